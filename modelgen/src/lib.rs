@@ -1,0 +1,8 @@
+//! # taut-modelgen
+//!
+//! The generator: a small symbolic engine of our own ([`expr`]), symbolic derivation of
+//! cable lengths, J, M, C and G for any description, common-subexpression elimination into
+//! a straight-line SSA IR, and the emitters that print that IR as Rust (and, later,
+//! Structured Text). See `docs/decisions/0001-symbolic-engine.md` for why the engine is ours.
+
+pub mod expr;
