@@ -6,3 +6,4 @@
 //! Structured Text). See `docs/decisions/0001-symbolic-engine.md` for why the engine is ours.
 
 pub mod expr;
+pub mod ir;
