@@ -22,106 +22,158 @@ pub(crate) fn line_column(text: &str, offset: usize) -> (usize, usize) {
 
 /// Best guess at the field a syntax error at `offset` belongs to, e.g. `body.mass`.
 ///
-/// The path is the last `[table]` / `[[array]]` header above the error (array entries
-/// indexed from 0, as in `cable[2]`) joined with the key of the error's line; when that
-/// line holds no key (a continuation of a multi-line array), the nearest key above it.
-/// `""` when the error lies before any header or key.
+/// A light scan of the text before the error (strings, comments and bracket depth, not a
+/// TOML parser): the path is the last `[table]` / `[[array]]` header (array entries
+/// indexed from 0, as in `cable[2]`) joined with the key whose value is open at the error
+/// (a multi-line array keeps its key), else the key of the error's own line. `""` when
+/// the error lies before any header or key.
 pub(crate) fn field_near(text: &str, offset: usize) -> String {
-    let (line_no, _) = line_column(text, offset);
-    let lines: Vec<&str> = text.lines().collect();
-    let error_line = line_no.saturating_sub(1).min(lines.len());
-
-    // The header in force at the error, counting array-of-tables entries.
+    let mut end = offset.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &text[..end];
     let mut header = String::new();
     let mut counts: Vec<(String, usize)> = Vec::new();
-    for line in lines.iter().take(error_line + 1) {
-        if let Some(h) = header_of(line) {
-            header = h;
-            if line.trim_start().starts_with("[[") {
-                let base = header.clone();
-                let k = match counts.iter_mut().find(|(name, _)| *name == base) {
-                    Some((_, c)) => {
-                        *c += 1;
-                        *c - 1
-                    }
-                    None => {
-                        counts.push((base.clone(), 1));
-                        0
-                    }
+    let mut key: Option<String> = None;
+    let mut depth = 0usize;
+    let mut depth_at_line_start = 0;
+    let mut rest = before;
+    while !rest.is_empty() {
+        depth_at_line_start = depth;
+        // At the start of a line outside any value: a header, a key, or neither.
+        let line_end = rest.find('\n').map_or(rest.len(), |i| i + 1);
+        let line = &rest[..line_end];
+        let mut value = "";
+        if depth == 0 {
+            key = None;
+            let t = line.trim_start();
+            if t.starts_with('[') {
+                let array = t.starts_with("[[");
+                let name = header_name(t);
+                header = if array {
+                    let k = match counts.iter_mut().find(|(n, _)| *n == name) {
+                        Some((_, c)) => {
+                            *c += 1;
+                            *c - 1
+                        }
+                        None => {
+                            counts.push((name.clone(), 1));
+                            0
+                        }
+                    };
+                    format!("{name}[{k}]")
+                } else {
+                    name
                 };
-                header = format!("{base}[{k}]");
+            } else if let Some((k, v)) = split_key(t) {
+                key = Some(k);
+                value = v;
             }
+        } else {
+            value = line;
+        }
+        depth = scan_value(value, depth);
+        rest = &rest[line_end..];
+    }
+    // Depth where the error's line starts (the scan may have stopped right at its start).
+    if before.is_empty() || before.ends_with('\n') {
+        depth_at_line_start = depth;
+    }
+    if depth_at_line_start == 0 {
+        // Not inside a multi-line value: the key of the error's whole line (the scan
+        // stopped at the error, possibly in the middle of the key).
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        let line = &text[line_start..];
+        let line = &line[..line.find('\n').unwrap_or(line.len())];
+        if !line.trim_start().starts_with('[') {
+            key = split_key(line.trim_start()).map(|(k, _)| k);
         }
     }
-
-    // The key: on the error's line, or on the nearest key line above (multi-line values).
-    let mut key = None;
-    for (i, line) in lines.iter().enumerate().take(error_line + 1).rev() {
-        if header_of(line).is_some() {
-            break;
-        }
-        if let Some(k) = key_of(line, i == error_line) {
-            key = Some(k);
-            break;
-        }
-    }
-    match (header.is_empty(), key) {
-        (_, Some(k)) if header.is_empty() => k,
-        (false, Some(k)) => format!("{header}.{k}"),
-        _ => header,
+    match key {
+        Some(k) if header.is_empty() => k,
+        Some(k) => format!("{header}.{k}"),
+        None => header,
     }
 }
 
-/// The table name of a `[name]` or `[[name]]` header line (spaces around dots removed).
-fn header_of(line: &str) -> Option<String> {
-    let t = line.trim_start();
-    if !t.starts_with('[') {
-        return None;
-    }
-    let inner = t.trim_start_matches('[');
-    let end = inner.find(']')?;
-    let name: String = inner[..end]
+/// The table name of a header line `[name]` / `[[name]]` (spaces around dots removed).
+fn header_name(line: &str) -> String {
+    let inner = line.trim_start_matches('[');
+    let inner = &inner[..inner.find(']').unwrap_or(inner.len())];
+    let inner = &inner[..inner.find('#').unwrap_or(inner.len())];
+    inner
         .split('.')
         .map(str::trim)
         .collect::<Vec<_>>()
-        .join(".");
-    if name.is_empty() || !name.chars().all(is_key_char) {
-        return None;
-    }
-    Some(name)
+        .join(".")
 }
 
-/// The (dotted, bare) key that starts a `key = value` line. On the error's own line a
-/// letter-initial word without `=` (a missing `=`) also counts as the key.
-fn key_of(line: &str, is_error_line: bool) -> Option<String> {
-    let t = line.trim_start();
-    let end = t.find(|c: char| !is_key_char(c) && c != ' ' && c != '\t');
-    let (candidate, rest) = match end {
-        Some(e) => (&t[..e], &t[e..]),
-        None => (t, ""),
-    };
-    let key: String = candidate
-        .split('.')
-        .map(str::trim)
-        .collect::<Vec<_>>()
-        .join(".");
-    if key.is_empty() || key.contains(' ') || key.contains('\t') || key.starts_with('.') {
-        // `a b = 1` or similar: take the first word on the error line only.
-        if is_error_line {
-            let word: String = t.chars().take_while(|&c| is_key_char(c)).collect();
-            if word.starts_with(|c: char| c.is_ascii_alphabetic()) {
-                return Some(word);
-            }
+/// A line that starts with a bare (dotted) key: the key and the text after its `=`.
+/// A letter-initial word without `=` (a forgotten `=`) counts as a key with no value.
+fn split_key(line: &str) -> Option<(String, &str)> {
+    let mut end = 0;
+    for (i, c) in line.char_indices() {
+        if is_key_char(c) || c == ' ' || c == '\t' {
+            end = i + c.len_utf8();
+        } else {
+            break;
         }
-        return None;
     }
-    if rest.starts_with('=') {
-        return Some(key);
+    let candidate = &line[..end];
+    let after = &line[end..];
+    let parts: Vec<&str> = candidate.split('.').map(str::trim).collect();
+    let dotted = parts
+        .iter()
+        .all(|p| !p.is_empty() && !p.contains([' ', '\t']));
+    if let Some(value) = after.strip_prefix('=')
+        && dotted
+    {
+        return Some((parts.join("."), value));
     }
-    if is_error_line && key.starts_with(|c: char| c.is_ascii_alphabetic()) {
-        return Some(key);
+    let word: String = line.chars().take_while(|&c| is_key_char(c)).collect();
+    if word.starts_with(|c: char| c.is_ascii_alphabetic()) {
+        Some((word, ""))
+    } else {
+        None
     }
-    None
+}
+
+/// Bracket depth after scanning `value` from `depth`, skipping strings and comments.
+fn scan_value(value: &str, mut depth: usize) -> usize {
+    let mut chars = value.char_indices().peekable();
+    while let Some((i, c)) = chars.next() {
+        match c {
+            '#' => break,
+            '[' | '{' => depth += 1,
+            ']' | '}' => depth = depth.saturating_sub(1),
+            '"' | '\'' => {
+                let triple: String = std::iter::repeat_n(c, 3).collect();
+                if value[i..].starts_with(&triple) {
+                    // A multi-line string: skip to its end if it closes on this line.
+                    let close = value[i + 3..].find(&triple).map(|j| i + 3 + j + 3);
+                    let close = close.unwrap_or(value.len());
+                    while chars.peek().is_some_and(|&(j, _)| j < close) {
+                        chars.next();
+                    }
+                } else {
+                    let mut escaped = false;
+                    for (_, d) in chars.by_ref() {
+                        if c == '"' && d == '\\' && !escaped {
+                            escaped = true;
+                            continue;
+                        }
+                        if d == c && !escaped {
+                            break;
+                        }
+                        escaped = false;
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    depth
 }
 
 fn is_key_char(c: char) -> bool {
@@ -163,6 +215,27 @@ mod tests {
     fn field_near_takes_a_word_without_equals_as_the_key() {
         let text = "[limits]\nu_min 15\n";
         assert_eq!(field_near(text, text.find("15").unwrap()), "limits.u_min");
+    }
+
+    #[test]
+    fn field_near_keeps_the_key_of_an_unclosed_array() {
+        let text = "[[cable]]\nanchor = [1, 2, 3  # \"]\"\nattachment = [0, 0, 0]\n";
+        let at = text.find("attachment").unwrap();
+        assert_eq!(field_near(text, at), "cable[0].anchor");
+    }
+
+    #[test]
+    fn field_near_names_the_key_of_a_duplicate() {
+        let text = "[drive]\ngear_ratio = 1\ngear_ratio = 2\n";
+        let at = text.rfind("gear_ratio").unwrap();
+        assert_eq!(field_near(text, at), "drive.gear_ratio");
+    }
+
+    #[test]
+    fn field_near_skips_brackets_in_strings() {
+        let text = "name = \"[x\"\n[units]\nlength = 'm]' \nangle = nope\n";
+        let at = text.find("nope").unwrap();
+        assert_eq!(field_near(text, at), "units.angle");
     }
 
     #[test]
