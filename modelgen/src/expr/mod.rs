@@ -249,6 +249,11 @@ impl Graph {
         self.nodes[e.index()]
     }
 
+    /// Every node with its id, in creation (= topological) order.
+    pub fn nodes(&self) -> impl Iterator<Item = (Expr, Node)> + '_ {
+        self.nodes.iter().enumerate().map(|(i, n)| (Expr(i as u32), *n))
+    }
+
     /// The constant value of `e`, if it is a constant.
     pub fn as_const(&self, e: Expr) -> Option<f64> {
         match self.node(e) {
