@@ -863,6 +863,110 @@ mod tests {
         assert_eq!(e.field, "cable[3].name");
     }
 
+    /// An 8-cable spatial robot in a 1 m cube frame, metres and radians. With `twist`,
+    /// each attachment sits turned about z from its anchor's corner (−10° in the top layer,
+    /// 45° in the bottom one). By symmetry the tensions are fixed by the weight (≈ 9 N top,
+    /// ≈ 2.3 N bottom), hence u_min = 1 N., so the cables can
+    /// resist yaw; without, every cable is radial in plan view and cannot.
+    fn spatial_text_with(twist: bool) -> String {
+        let mut text = String::from(
+            "name = \"cube8\"\ndof = \"spatial\"\n[units]\nlength = \"m\"\nangle = \"rad\"\n\
+             [body]\nmass = 2.0\nsize = [0.2, 0.2, 0.2]\n\
+             inertia = { xx = 0.01, yy = 0.01, zz = 0.01 }\n\
+             [home]\nposition = [0, 0, 0.5]\norientation = [0, 0, 0]\n",
+        );
+        let mut k = 0;
+        for z in [0.0, 1.0] {
+            for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                k += 1;
+                // Attachments crossed in z: bottom anchors pull the top of the body.
+                let bz = if z > 0.5 { -0.1 } else { 0.1 };
+                // Top and bottom layers twisted opposite ways so their yaw moments can
+                // balance, by different angles: with equal and opposite twists the two
+                // layers constrain z and yaw along the same line (a z–yaw screw singularity).
+                let turn: f64 = match (twist, z > 0.5) {
+                    (false, _) => 0.0,
+                    (true, true) => -10f64.to_radians(),
+                    (true, false) => 45f64.to_radians(),
+                };
+                let (bx, by) = (
+                    sx * turn.cos() - sy * turn.sin(),
+                    sx * turn.sin() + sy * turn.cos(),
+                );
+                text += &format!(
+                    "[[cable]]\nname = \"{k}\"\nanchor = [{}, {}, {z}]\nattachment = [{}, {}, {bz}]\n",
+                    0.5 * sx,
+                    0.5 * sy,
+                    0.1 * bx,
+                    0.1 * by
+                );
+            }
+        }
+        let tail = CONFIG1
+            .split_once("[cable_properties]")
+            .map(|(_, t)| format!("[cable_properties]{t}"))
+            .unwrap();
+        let six = |v: &str| format!("[{v}, {v}, {v}, {v}, {v}, {v}]");
+        let mut tail = tail;
+        for (key, old, value) in [
+            ("alpha", "[5, 5, 5]", "5"),
+            ("beta", "[1.5, 1.5, 1.5]", "1.5"),
+            ("alpha_bar", "[15000, 17000, 12]", "100"),
+            ("beta_bar", "[12000, 15000, 10]", "80"),
+            ("beta1", "[10, 10, 10]", "10"),
+            ("beta2", "[150, 150, 150]", "150"),
+            ("epsilon_bar", "[0.1, 0.001, 0.001]", "0.01"),
+            ("gamma_bar", "[0.1, 0.001, 0.01]", "0.01"),
+            ("k1", "[0.5, 0.5, 0.05]", "0.5"),
+            ("k2", "[5, 5, 0.5]", "5"),
+        ] {
+            let from = format!("{key} = {old}");
+            assert_eq!(tail.matches(&from).count(), 1, "{from}");
+            tail = tail.replace(&from, &format!("{key} = {}", six(value)));
+        }
+        text + &tail
+            .replace("u_min = 15.0", "u_min = 1.0")
+            .replace("drum_diameter = 25", "drum_diameter = 0.025")
+            .replace("helix_pitch = 1 ", "helix_pitch = 0.001 ")
+    }
+
+    fn spatial_text() -> String {
+        spatial_text_with(true)
+    }
+
+    #[test]
+    fn spatial_robot_with_radial_cables_cannot_resist_yaw() {
+        let e = error(&spatial_text_with(false));
+        assert_eq!(e.field, "cable");
+        assert!(e.message.contains("rank 5 < n = 6"), "{e}");
+        assert!(e.message.contains("(gamma: "), "{e}");
+    }
+
+    #[test]
+    fn spatial_robot_loads_with_six_coordinates() {
+        let r = parse(&spatial_text()).unwrap();
+        assert_eq!(r.dof, Dof::Spatial);
+        assert_eq!((r.n(), r.m()), (6, 8));
+        assert_eq!(r.cables[4].anchor, [-0.5, -0.5, 1.0]);
+        assert_eq!(r.gains.alpha.len(), 6);
+    }
+
+    #[test]
+    fn spatial_robot_may_leave_the_plane_but_needs_seven_cables() {
+        let text = spatial_text().replace("position = [0, 0, 0.5]", "position = [0, 0.01, 0.5]");
+        assert_eq!(parse(&text).unwrap().home[1], 0.01);
+        // Drop the last two cables: 6 < n + 1 = 7.
+        let mut six = spatial_text();
+        let seventh = six.match_indices("[[cable]]").nth(6).unwrap().0;
+        let end = six.find("[cable_properties]").unwrap();
+        six.replace_range(seventh..end, "");
+        let e = error(&six);
+        assert_eq!(e.field, "cable");
+        assert_eq!((e.line, e.column), position_of(&six, "[[cable]]"));
+        assert!(e.message.contains("n + 1 = 7 cables"), "{e}");
+        assert!(e.message.contains("found 6"), "{e}");
+    }
+
     #[test]
     fn unreadable_file_is_an_error_not_a_panic() {
         let e = load(Path::new("/nonexistent/robot.toml")).unwrap_err();

@@ -340,11 +340,13 @@ fn check_drive(robot: &Robot) -> Result<(), Problem> {
         ));
     }
     positive("drive.gear_ratio", d.gear_ratio, "")?;
-    positive("drive.max_motor_speed_rpm", d.max_motor_speed, "rad/s")?;
+    // Reported in the description's own unit, rpm.
+    let rpm = 60.0 / (2.0 * std::f64::consts::PI);
+    positive("drive.max_motor_speed_rpm", d.max_motor_speed * rpm, "rpm")?;
     positive(
         "drive.max_motor_acceleration_rpm_per_s",
-        d.max_motor_acceleration,
-        "rad/s²",
+        d.max_motor_acceleration * rpm,
+        "rpm/s",
     )?;
     positive(
         "drive.speed_loop_time_constant",
