@@ -1,2 +1,48 @@
-//! The `taut` command line.
-fn main() {}
+//! The `taut` command line: `taut check` validates a robot description, summarises it and
+//! maps its wrench-feasible workspace.
+
+mod check;
+mod plot;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// taut: from a cable-driven parallel robot description to a verified real-time controller.
+#[derive(Parser, Debug)]
+#[command(name = "taut", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Validate a robot description, print a summary and map its wrench-feasible workspace.
+    Check(check::CheckArgs),
+}
+
+/// Exit code for a description that is not valid (distinct from other failures, 1).
+const EXIT_DESCRIPTION: u8 = 2;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Check(args) => match check::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(check::CheckError::Description(e)) => {
+                eprintln!("error: {e}");
+                ExitCode::from(EXIT_DESCRIPTION)
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+    }
+}
+
+/// Default output folder for pictures, tables and logs.
+pub(crate) fn default_out_dir() -> PathBuf {
+    PathBuf::from("out")
+}

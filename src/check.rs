@@ -1,0 +1,285 @@
+//! `taut check`: validation, a summary of the robot, and its wrench-feasible workspace.
+
+use crate::plot;
+use nalgebra::DMatrix;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use taut_model::redistribution::{QpSettings, RedistributionStatus, redistribute};
+use taut_model::workspace::{WorkspaceGrid, WorkspaceMap, sample};
+use taut_model::{DescriptionError, Robot, dynamics, kinematics};
+
+/// Arguments of `taut check`.
+#[derive(clap::Args, Debug)]
+pub struct CheckArgs {
+    /// The robot description (TOML).
+    pub robot: PathBuf,
+    /// Orientation held on the workspace grid: roll, pitch, yaw in degrees.
+    #[arg(long, num_args = 3, value_names = ["ROLL", "PITCH", "YAW"], allow_negative_numbers = true, default_values_t = [0.0, 0.0, 0.0])]
+    pub orientation: Vec<f64>,
+    /// Grid samples along the longer side of the frame.
+    #[arg(long, default_value_t = 160)]
+    pub resolution: usize,
+    /// Folder for the picture and the JSON file.
+    #[arg(long, default_value_os_t = crate::default_out_dir())]
+    pub out: PathBuf,
+    /// Print the JSON summary on stdout instead of the text summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What can go wrong in `taut check`.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckError {
+    /// The description is not valid.
+    #[error("{0}")]
+    Description(#[from] DescriptionError),
+    /// Writing an output file failed.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Drawing the picture failed.
+    #[error("cannot draw {path}: {message}")]
+    Plot {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+}
+
+/// The numbers `taut check` reports, as printed and as written to JSON.
+#[derive(Debug, Serialize)]
+pub struct CheckSummary {
+    /// Robot name.
+    pub name: String,
+    /// Description file.
+    pub source: String,
+    /// Degrees-of-freedom selection (`planar-xz`, `spatial`).
+    pub dof: String,
+    /// Generalized coordinates.
+    pub coordinates: Vec<String>,
+    /// n.
+    pub n: usize,
+    /// m.
+    pub m: usize,
+    /// r = m − n.
+    pub redundancy: usize,
+    /// kg.
+    pub mass_kg: f64,
+    /// Cable-force limits, N.
+    pub u_min_n: f64,
+    /// N.
+    pub u_max_n: f64,
+    /// Home pose, SI (m, rad), active coordinates.
+    pub home: Vec<f64>,
+    /// Static cable tensions at home (least-norm in the limits), N.
+    pub home_tensions_n: Vec<f64>,
+    /// Status of the home redistribution.
+    pub home_status: String,
+    /// Condition number of J at home (largest / smallest singular value).
+    pub jacobian_condition_home: f64,
+    /// The workspace map.
+    pub workspace: WorkspaceSummary,
+}
+
+/// The sampled workspace, in numbers.
+#[derive(Debug, Serialize)]
+pub struct WorkspaceSummary {
+    /// Orientation held, degrees (roll, pitch, yaw).
+    pub orientation_deg: [f64; 3],
+    /// Plane sampled: `x-z` at the home y.
+    pub plane: String,
+    /// Grid size (nx, nz).
+    pub samples: [usize; 2],
+    /// Cell size (dx, dz), m.
+    pub cell_m: [f64; 2],
+    /// Feasible fraction of the frame's x–z bounding box.
+    pub feasible_fraction: f64,
+    /// Bounding box of the feasible cells (x_min, x_max, z_min, z_max), m, or null.
+    pub feasible_bounds_m: Option<[f64; 4]>,
+    /// Feasible x interval at the home height, m, or null.
+    pub feasible_x_at_home_z_m: Option<[f64; 2]>,
+    /// Width of that interval, m.
+    pub width_at_home_z_m: f64,
+    /// The picture.
+    pub picture: String,
+}
+
+/// Runs `taut check`.
+pub fn run(args: &CheckArgs) -> Result<(), CheckError> {
+    let robot = taut_model::load(&args.robot)?;
+    let orientation_deg = [
+        args.orientation[0],
+        args.orientation[1],
+        args.orientation[2],
+    ];
+    let map = workspace(&robot, orientation_deg, args.resolution);
+    std::fs::create_dir_all(&args.out).map_err(|source| CheckError::Write {
+        path: args.out.clone(),
+        source,
+    })?;
+    let picture = args.out.join(format!("{}-workspace.svg", robot.name));
+    plot::workspace_svg(&robot, &map, &picture).map_err(|message| CheckError::Plot {
+        path: picture.clone(),
+        message,
+    })?;
+    let summary = summarise(&robot, &map, orientation_deg, &picture);
+    let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
+    let json_path = args.out.join(format!("{}-check.json", robot.name));
+    std::fs::write(&json_path, format!("{json}\n")).map_err(|source| CheckError::Write {
+        path: json_path.clone(),
+        source,
+    })?;
+    if args.json {
+        println!("{json}");
+    } else {
+        print!("{}", render_text(&summary));
+        println!("wrote {} and {}", picture.display(), json_path.display());
+    }
+    Ok(())
+}
+
+/// Samples the x–z workspace of `robot` at `orientation_deg` with about `resolution`
+/// samples along the longer side of the frame.
+pub fn workspace(robot: &Robot, orientation_deg: [f64; 3], resolution: usize) -> WorkspaceMap {
+    let orientation = orientation_deg.map(f64::to_radians);
+    let probe = WorkspaceGrid::over_frame(robot, orientation, 2, 2);
+    let wx = probe.x_range.1 - probe.x_range.0;
+    let wz = probe.z_range.1 - probe.z_range.0;
+    let longest = wx.max(wz).max(f64::MIN_POSITIVE);
+    let nx = ((resolution as f64) * wx / longest).round().max(2.0) as usize;
+    let nz = ((resolution as f64) * wz / longest).round().max(2.0) as usize;
+    sample(
+        robot,
+        &WorkspaceGrid::over_frame(robot, orientation, nx, nz),
+    )
+}
+
+/// Condition number of a matrix: largest over smallest singular value (∞ if singular).
+fn condition_number(j: &DMatrix<f64>) -> f64 {
+    let sv = j.clone().svd(false, false).singular_values;
+    let max = sv.max();
+    let min = sv.min();
+    if min > 0.0 { max / min } else { f64::INFINITY }
+}
+
+/// The summary numbers for `robot` and its sampled workspace.
+pub fn summarise(
+    robot: &Robot,
+    map: &WorkspaceMap,
+    orientation_deg: [f64; 3],
+    picture: &Path,
+) -> CheckSummary {
+    let q = robot.home_coordinates();
+    let j = kinematics::jacobian(robot, &q);
+    let home = redistribute(
+        &j,
+        &dynamics::static_wrench(robot, &q),
+        robot.limits,
+        &QpSettings::default(),
+    );
+    let status = match home.status {
+        RedistributionStatus::Solved => "solved",
+        RedistributionStatus::Infeasible => "infeasible",
+        RedistributionStatus::SolverFailure => "solver failure",
+    };
+    let interval = map.feasible_x_interval_at(robot.home[2]);
+    CheckSummary {
+        name: robot.name.clone(),
+        source: robot.source.display().to_string(),
+        dof: robot.dof.name().to_string(),
+        coordinates: robot
+            .dof
+            .coordinate_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        n: robot.n(),
+        m: robot.m(),
+        redundancy: robot.redundancy(),
+        mass_kg: robot.mass,
+        u_min_n: robot.limits.u_min,
+        u_max_n: robot.limits.u_max,
+        home: q,
+        home_tensions_n: home.forces.iter().copied().collect(),
+        home_status: status.to_string(),
+        jacobian_condition_home: condition_number(&j),
+        workspace: WorkspaceSummary {
+            orientation_deg,
+            plane: "x-z at home y".into(),
+            samples: [map.grid.nx, map.grid.nz],
+            cell_m: [map.grid.dx(), map.grid.dz()],
+            feasible_fraction: map.feasible_fraction(),
+            feasible_bounds_m: map.feasible_bounds().map(|(a, b, c, d)| [a, b, c, d]),
+            feasible_x_at_home_z_m: interval.map(|(a, b)| [a, b]),
+            width_at_home_z_m: interval.map_or(0.0, |(a, b)| b - a),
+            picture: picture.display().to_string(),
+        },
+    }
+}
+
+/// The human-readable summary.
+pub fn render_text(s: &CheckSummary) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let _ = writeln!(out, "{} ({}): valid", s.name, s.source);
+    let _ = writeln!(
+        out,
+        "  dof        {} ({}), n = {}, m = {} cables, redundancy {}",
+        s.dof,
+        s.coordinates.join(", "),
+        s.n,
+        s.m,
+        s.redundancy
+    );
+    let _ = writeln!(out, "  mass       {} kg", s.mass_kg);
+    let _ = writeln!(
+        out,
+        "  limits     u_min = {} N, u_max = {} N",
+        s.u_min_n, s.u_max_n
+    );
+    let home: Vec<String> = s.home.iter().map(|v| format!("{v:.4}")).collect();
+    let _ = writeln!(out, "  home       ({})  [m, rad]", home.join(", "));
+    let tensions: Vec<String> = s
+        .home_tensions_n
+        .iter()
+        .map(|v| format!("{v:.2}"))
+        .collect();
+    let _ = writeln!(
+        out,
+        "  tensions   [{}] N at home ({})",
+        tensions.join(", "),
+        s.home_status
+    );
+    let _ = writeln!(out, "  cond(J)    {:.3} at home", s.jacobian_condition_home);
+    let w = &s.workspace;
+    let _ = writeln!(
+        out,
+        "  workspace  {:.1} % of the frame's x–z box feasible at orientation ({}, {}, {}) deg, {} × {} samples",
+        100.0 * w.feasible_fraction,
+        w.orientation_deg[0],
+        w.orientation_deg[1],
+        w.orientation_deg[2],
+        w.samples[0],
+        w.samples[1]
+    );
+    match w.feasible_x_at_home_z_m {
+        Some([a, b]) => {
+            let _ = writeln!(
+                out,
+                "             at the home height: x from {:.3} to {:.3} m ({:.1} cm wide)",
+                a,
+                b,
+                100.0 * (b - a)
+            );
+        }
+        None => {
+            let _ = writeln!(out, "             at the home height: nothing is feasible");
+        }
+    }
+    out
+}

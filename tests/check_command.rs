@@ -1,0 +1,100 @@
+//! `taut check` on every robot in `robots/`: it validates, writes the workspace picture and
+//! the JSON summary, and the numbers in them are the robot's.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn robots() -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("robots/ exists")
+        .map(|e| e.expect("readable entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
+fn run_check(robot: &Path, out: &Path) -> serde_json::Value {
+    let output = Command::new(env!("CARGO_BIN_EXE_taut"))
+        .args(["check", "--json", "--resolution", "80", "--out"])
+        .arg(out)
+        .arg(robot)
+        .output()
+        .expect("taut runs");
+    assert!(
+        output.status.success(),
+        "taut check {} failed: {}",
+        robot.display(),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).expect("stdout is the JSON summary")
+}
+
+#[test]
+fn check_writes_picture_and_json_for_every_robot() {
+    let out = std::env::temp_dir().join(format!("taut-check-{}", std::process::id()));
+    let files = robots();
+    assert!(
+        files.len() >= 3,
+        "the paper robots and a spatial robot are described"
+    );
+    for robot in &files {
+        let summary = run_check(robot, &out);
+        let name = summary["name"].as_str().expect("name").to_string();
+        let svg = std::fs::read_to_string(out.join(format!("{name}-workspace.svg")))
+            .expect("picture written");
+        assert!(svg.contains("<svg") && svg.contains("wrench-feasible workspace"));
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(format!("{name}-check.json"))).expect("json written"),
+        )
+        .expect("json file parses");
+        assert_eq!(json, summary, "the file holds what stdout printed");
+        let n = summary["n"].as_u64().unwrap();
+        let m = summary["m"].as_u64().unwrap();
+        assert_eq!(summary["redundancy"].as_u64().unwrap(), m - n);
+        assert_eq!(
+            summary["home_status"], "solved",
+            "{name}: home is wrench-feasible"
+        );
+        let tensions = summary["home_tensions_n"].as_array().unwrap();
+        assert_eq!(tensions.len() as u64, m);
+        let (lo, hi) = (
+            summary["u_min_n"].as_f64().unwrap(),
+            summary["u_max_n"].as_f64().unwrap(),
+        );
+        for t in tensions {
+            let t = t.as_f64().unwrap();
+            assert!(
+                t >= lo - 1e-6 && t <= hi + 1e-6,
+                "{name}: tension {t} in [{lo}, {hi}]"
+            );
+        }
+        assert!(summary["workspace"]["feasible_fraction"].as_f64().unwrap() > 0.0);
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn check_reports_the_narrow_band_of_configuration_1() {
+    let out = std::env::temp_dir().join(format!("taut-check-c1-{}", std::process::id()));
+    let robot = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/paper-config1.toml");
+    let summary = run_check(&robot, &out);
+    // At pitch 0 with [15, 120] N only a band around x = 0 holds the body.
+    let width = summary["workspace"]["width_at_home_z_m"].as_f64().unwrap();
+    assert!(width > 0.02 && width < 0.2, "band width {width} m");
+    // Static tensions at the centre: the upper cables carry the weight, the lower ones sit
+    // at u_min.
+    let t: Vec<f64> = summary["home_tensions_n"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(
+        (t[2] - 15.0).abs() < 1e-6 && (t[3] - 15.0).abs() < 1e-6,
+        "{t:?}"
+    );
+    assert!((t[0] - t[1]).abs() < 1e-6 && t[0] > 15.0, "{t:?}");
+    let _ = std::fs::remove_dir_all(&out);
+}
