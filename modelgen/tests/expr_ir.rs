@@ -21,8 +21,14 @@ fn an_expression_used_twice_is_computed_once() {
     let p = Program::schedule(&g, &[x, y], &[("a", a), ("b", b), ("again", a)]).unwrap();
     let c = p.op_count();
     assert_eq!((c.sin, c.add, c.mul, c.total()), (1, 2, 1, 4));
-    assert_eq!(p.outputs[0].1, p.outputs[2].1, "the same expression shares one slot");
-    assert_eq!(p.eval(&[0.5, 1.5]), vec![2f64.sin() * 0.5, 2f64.sin() + 1.5, 2f64.sin() * 0.5]);
+    assert_eq!(
+        p.outputs[0].1, p.outputs[2].1,
+        "the same expression shares one slot"
+    );
+    assert_eq!(
+        p.eval(&[0.5, 1.5]),
+        vec![2f64.sin() * 0.5, 2f64.sin() + 1.5, 2f64.sin() * 0.5]
+    );
 }
 
 #[test]
@@ -40,13 +46,24 @@ fn op_count_of_a_unit_vector_shares_one_reciprocal() {
     let c = prog.op_count();
     assert_eq!(
         c,
-        OpCount { sub: 3, mul: 6, add: 2, sqrt: 1, div: 1, ..OpCount::default() },
+        OpCount {
+            sub: 3,
+            mul: 6,
+            add: 2,
+            sqrt: 1,
+            div: 1,
+            ..OpCount::default()
+        },
         "{prog}"
     );
     assert_eq!(c.total(), 13);
     assert_eq!(c.to_string(), "13 ops (add 2, sub 3, mul 6, div 1, sqrt 1)");
     let exact = Program::schedule_with(&g, &p, &outs, ScheduleOptions::EXACT).unwrap();
-    assert_eq!(exact.op_count().div, 3, "without sharing: one division per component");
+    assert_eq!(
+        exact.op_count().div,
+        3,
+        "without sharing: one division per component"
+    );
     let v = prog.eval(&[0.0, 0.0, 0.0]);
     let len = 14f64.sqrt();
     for (k, want) in [1.0 / len, 2.0 / len, 3.0 / len, len].iter().enumerate() {
@@ -76,7 +93,11 @@ fn subtraction_is_one_instruction_and_times_minus_one_is_a_negation() {
     let n = g.mul(y, m1);
     let p = Program::schedule(&g, &[x, y], &[("d", d), ("n", n)]).unwrap();
     let c = p.op_count();
-    assert_eq!((c.sub, c.neg, c.add, c.mul, c.total()), (1, 1, 0, 0, 2), "{p}");
+    assert_eq!(
+        (c.sub, c.neg, c.add, c.mul, c.total()),
+        (1, 1, 0, 0, 2),
+        "{p}"
+    );
     assert_eq!(p.eval(&[5.0, 2.0]), vec![3.0, -2.0]);
 }
 
@@ -110,7 +131,10 @@ fn min_max_select_sign_and_abs_are_carried_by_the_ir() {
     assert_eq!((c.min, c.max, c.sign, c.abs, c.select), (1, 1, 1, 1, 1));
     assert_eq!(p.eval(&[5.0, -3.0]), vec![2.0, -1.0, 3.0]);
     assert_eq!(p.eval(&[-5.0, 0.5]), vec![-1.0, 1.0, -5.0]);
-    assert_eq!(p.eval(&[0.5, f64::NAN])[2].is_nan(), true, "select(NaN) takes |NaN|");
+    assert!(
+        p.eval(&[0.5, f64::NAN])[2].is_nan(),
+        "select(NaN) takes |NaN|"
+    );
 }
 
 #[test]
@@ -128,7 +152,13 @@ fn instructions_are_in_depth_first_post_order_from_the_outputs() {
         Instr::Add(Slot(1), Slot(3)),
     ];
     assert_eq!(p.instrs, want, "{p}");
-    assert_eq!(p.outputs, vec![("first".to_owned(), Slot(1)), ("second".to_owned(), Slot(4))]);
+    assert_eq!(
+        p.outputs,
+        vec![
+            ("first".to_owned(), Slot(1)),
+            ("second".to_owned(), Slot(4))
+        ]
+    );
 }
 
 fn workload(g: &mut Graph) -> Program {
@@ -181,7 +211,14 @@ fn dead_code_elimination_removes_unused_slots_of_a_hand_built_program() {
     };
     assert_eq!(p.validate(), Err(IrError::UnusedSlot { slot: 2 }));
     let q = p.dead_code_eliminated();
-    assert_eq!(q.instrs, vec![Instr::Input(0), Instr::Const(2.0), Instr::Mul(Slot(0), Slot(1))]);
+    assert_eq!(
+        q.instrs,
+        vec![
+            Instr::Input(0),
+            Instr::Const(2.0),
+            Instr::Mul(Slot(0), Slot(1))
+        ]
+    );
     assert_eq!(q.outputs, vec![("y".to_owned(), Slot(2))]);
     assert_eq!(q.validate(), Ok(()));
     assert_eq!(q.eval(&[3.0]), p.eval(&[3.0]));

@@ -1,10 +1,12 @@
 //! The symbolic vector/matrix helpers against direct numeric formulas.
 
+#![allow(clippy::needless_range_loop)] // index loops read like the matrix formulas
+
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use taut_modelgen::expr::linalg::{
-    cross, dot, euler_rate, mat_mul, mat_vec, rot_x, rot_y, rot_z, rotation_zyx, transpose,
-    vconst, vsub,
+    cross, dot, euler_rate, mat_mul, mat_vec, rot_x, rot_y, rot_z, rotation_zyx, transpose, vconst,
+    vsub,
 };
 use taut_modelgen::expr::{Graph, Node};
 
@@ -21,9 +23,21 @@ fn mm(a: M3, b: M3) -> M3 {
 }
 
 fn numeric_rotation(a: f64, b: f64, c: f64) -> M3 {
-    let rx = [[1.0, 0.0, 0.0], [0.0, a.cos(), -a.sin()], [0.0, a.sin(), a.cos()]];
-    let ry = [[b.cos(), 0.0, b.sin()], [0.0, 1.0, 0.0], [-b.sin(), 0.0, b.cos()]];
-    let rz = [[c.cos(), -c.sin(), 0.0], [c.sin(), c.cos(), 0.0], [0.0, 0.0, 1.0]];
+    let rx = [
+        [1.0, 0.0, 0.0],
+        [0.0, a.cos(), -a.sin()],
+        [0.0, a.sin(), a.cos()],
+    ];
+    let ry = [
+        [b.cos(), 0.0, b.sin()],
+        [0.0, 1.0, 0.0],
+        [-b.sin(), 0.0, b.cos()],
+    ];
+    let rz = [
+        [c.cos(), -c.sin(), 0.0],
+        [c.sin(), c.cos(), 0.0],
+        [0.0, 0.0, 1.0],
+    ];
     mm(mm(rz, ry), rx)
 }
 
@@ -59,7 +73,11 @@ fn planar_rotation_folds_to_the_rotation_about_y() {
     let beta = g.var("beta");
     let zero = g.zero();
     let r = rotation_zyx(&mut g, zero, beta, zero);
-    assert_eq!(r, rot_y(&mut g, beta), "with α = γ = 0 the product folds away");
+    assert_eq!(
+        r,
+        rot_y(&mut g, beta),
+        "with α = γ = 0 the product folds away"
+    );
     let (c, s) = (g.cos(beta), g.sin(beta));
     assert_eq!(r[0][0], c);
     assert_eq!(r[0][2], s);
@@ -78,9 +96,21 @@ fn elementary_rotations_match_their_formulas() {
     let t = g.var("t");
     let (x, y, z) = (rot_x(&mut g, t), rot_y(&mut g, t), rot_z(&mut g, t));
     let v = 0.7f64;
-    let want_z = [[v.cos(), -v.sin(), 0.0], [v.sin(), v.cos(), 0.0], [0.0, 0.0, 1.0]];
-    let want_x = [[1.0, 0.0, 0.0], [0.0, v.cos(), -v.sin()], [0.0, v.sin(), v.cos()]];
-    let want_y = [[v.cos(), 0.0, v.sin()], [0.0, 1.0, 0.0], [-v.sin(), 0.0, v.cos()]];
+    let want_z = [
+        [v.cos(), -v.sin(), 0.0],
+        [v.sin(), v.cos(), 0.0],
+        [0.0, 0.0, 1.0],
+    ];
+    let want_x = [
+        [1.0, 0.0, 0.0],
+        [0.0, v.cos(), -v.sin()],
+        [0.0, v.sin(), v.cos()],
+    ];
+    let want_y = [
+        [v.cos(), 0.0, v.sin()],
+        [0.0, 1.0, 0.0],
+        [-v.sin(), 0.0, v.cos()],
+    ];
     for i in 0..3 {
         for j in 0..3 {
             assert_eq!(g.eval(x[i][j], &[v]), want_x[i][j]);
@@ -106,7 +136,11 @@ fn euler_rate_matrix_maps_euler_rates_to_the_angular_velocity_of_the_rotation() 
     for _ in 0..100 {
         let env: Vec<f64> = (0..6).map(|_| rng.random_range(-2.0..2.0)).collect();
         let om = omega.map(|o| g.eval(o, &env));
-        let from_r = [g.eval(w[2][1], &env), g.eval(w[0][2], &env), g.eval(w[1][0], &env)];
+        let from_r = [
+            g.eval(w[2][1], &env),
+            g.eval(w[0][2], &env),
+            g.eval(w[1][0], &env),
+        ];
         for k in 0..3 {
             assert!((om[k] - from_r[k]).abs() < 1e-13, "ω[{k}] at {env:?}");
         }
@@ -132,7 +166,11 @@ fn dot_cross_and_products_match_numeric_vectors() {
     let diff = vsub(&mut g, a, k);
     let env = [1.0, -2.0, 0.5, 3.0, 0.25, -1.0];
     let (x, y) = ([1.0, -2.0, 0.5], [3.0, 0.25, -1.0]);
-    let want_c = [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]];
+    let want_c = [
+        x[1] * y[2] - x[2] * y[1],
+        x[2] * y[0] - x[0] * y[2],
+        x[0] * y[1] - x[1] * y[0],
+    ];
     for i in 0..3 {
         assert_eq!(g.eval(c[i], &env), want_c[i]);
         assert_eq!(g.eval(diff[i], &env), x[i] - [1.0, 2.0, 3.0][i]);

@@ -42,7 +42,12 @@ fn derivative_of_random_expressions_matches_finite_differences() {
             for (i, &de) in des.iter().enumerate() {
                 let sym = g.eval(de, &x);
                 let ok = [1e-3, 1e-4, 1e-5].iter().any(|&h| {
-                    close(finite_difference(&f, &x, i, h), sym, 1e-8, sym.abs() + val.s)
+                    close(
+                        finite_difference(&f, &x, i, h),
+                        sym,
+                        1e-8,
+                        sym.abs() + val.s,
+                    )
                 });
                 assert!(
                     ok,
@@ -54,7 +59,10 @@ fn derivative_of_random_expressions_matches_finite_differences() {
             }
         }
     }
-    assert!(checked > 7000, "only {checked} derivative checks ({skipped} points skipped)");
+    assert!(
+        checked > 7000,
+        "only {checked} derivative checks ({skipped} points skipped)"
+    );
 }
 
 #[test]
@@ -105,15 +113,24 @@ fn time_derivative_of_random_expressions_matches_finite_differences_along_a_path
             g.eval(e, &p)
         };
         let scale = naive(&t, &x0).s;
-        let ok = [1e-3, 1e-4, 1e-5]
-            .iter()
-            .any(|&h| close(finite_difference(&along, &[0.0], 0, h), sym, 1e-8, sym.abs() + scale));
+        let ok = [1e-3, 1e-4, 1e-5].iter().any(|&h| {
+            close(
+                finite_difference(&along, &[0.0], 0, h),
+                sym,
+                1e-8,
+                sym.abs() + scale,
+            )
+        });
         assert!(ok, "expression {n}: {} d/dt {sym}", g.display(e));
     }
 }
 
 /// Random expressions and their gradients as the outputs of one program.
-fn random_program(seed: u64, count: usize, options: ScheduleOptions) -> (Graph, Program, Vec<taut_modelgen::expr::Expr>) {
+fn random_program(
+    seed: u64,
+    count: usize,
+    options: ScheduleOptions,
+) -> (Graph, Program, Vec<taut_modelgen::expr::Expr>) {
     let mut gen_ = Gen::new(seed, NVARS, true);
     let mut g = Graph::new();
     let v = vars(&mut g, NVARS);
@@ -125,7 +142,11 @@ fn random_program(seed: u64, count: usize, options: ScheduleOptions) -> (Graph, 
         let d = g.diff(e, v[0]);
         outs.push(d);
     }
-    let named: Vec<(String, _)> = outs.iter().enumerate().map(|(i, &e)| (format!("o{i}"), e)).collect();
+    let named: Vec<(String, _)> = outs
+        .iter()
+        .enumerate()
+        .map(|(i, &e)| (format!("o{i}"), e))
+        .collect();
     let p = Program::schedule_with(&g, &v, &named, options).expect("schedules");
     (g, p, outs)
 }
@@ -140,7 +161,10 @@ fn ir_eval_equals_graph_eval_bit_exactly_without_reciprocal_rewrites() {
             let want = g.eval_many(&outs, &x);
             let got = p.eval(&x);
             for (k, (a, b)) in got.iter().zip(&want).enumerate() {
-                assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()), "seed {seed} output {k}: ir {a} graph {b}");
+                assert!(
+                    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                    "seed {seed} output {k}: ir {a} graph {b}"
+                );
             }
         }
     }

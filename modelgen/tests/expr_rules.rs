@@ -97,7 +97,10 @@ fn quotient_rules_fire_only_where_the_denominator_is_known_nonzero() {
     let (mut g, x, _) = xy();
     let zero = g.zero();
     let xx = g.div(x, x);
-    assert!(matches!(g.node(xx), Node::Div(..)), "x/x must stay: x may be 0");
+    assert!(
+        matches!(g.node(xx), Node::Div(..)),
+        "x/x must stay: x may be 0"
+    );
     let zx = g.div(zero, x);
     assert!(matches!(g.node(zx), Node::Div(..)), "0/x must stay");
     let x2 = g.powi(x, 2);
@@ -118,7 +121,10 @@ fn square_of_a_square_root_collapses_only_for_nonnegative_arguments() {
     let (mut g, x, _) = xy();
     let sx = g.sqrt(x);
     let p = g.mul(sx, sx);
-    assert!(matches!(g.node(p), Node::Powi(_, 2)), "√x·√x must stay: x may be negative");
+    assert!(
+        matches!(g.node(p), Node::Powi(_, 2)),
+        "√x·√x must stay: x may be negative"
+    );
     let x2 = g.powi(x, 2);
     let one = g.one();
     let d = g.add(x2, one);
@@ -169,7 +175,10 @@ fn derivative_rules_reuse_the_square_root_and_the_quotient_nodes() {
     let u = g.add(x2, y);
     let s = g.sqrt(u);
     let ds = g.diff(s, x);
-    assert!(g.reachable(&[ds]).contains(&s), "d√u divides by the √u node");
+    assert!(
+        g.reachable(&[ds]).contains(&s),
+        "d√u divides by the √u node"
+    );
     // d√(x²+y)/dx = x/√(x²+y): no leftover 2·…/2.
     let want = g.div(x, s);
     assert_eq!(ds, want);
@@ -192,7 +201,11 @@ fn derivative_rules_reuse_the_square_root_and_the_quotient_nodes() {
     assert_eq!(g.diff(x, x), g.one());
     assert_eq!(g.diff(y, x), zero);
     let c = g.constant(3.0);
-    assert_eq!(g.diff(x, c), zero, "differentiating by a non-variable gives 0");
+    assert_eq!(
+        g.diff(x, c),
+        zero,
+        "differentiating by a non-variable gives 0"
+    );
 }
 
 #[test]
@@ -248,7 +261,11 @@ fn piecewise_functions_have_piecewise_derivatives() {
     let dsel = g.diff(sel, x);
     assert_eq!(g.eval(dsel, &[3.0, 1.0]), 6.0);
     assert_eq!(g.eval(dsel, &[3.0, -1.0]), 1.0);
-    assert_eq!(g.eval(sel, &[3.0, f64::NAN]), 3.0, "NaN condition selects the else branch");
+    assert_eq!(
+        g.eval(sel, &[3.0, f64::NAN]),
+        3.0,
+        "NaN condition selects the else branch"
+    );
 }
 
 #[test]

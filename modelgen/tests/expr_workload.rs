@@ -8,8 +8,8 @@ use std::time::Instant;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use taut_modelgen::expr::linalg::{
-    Mat3, Vec3, cross, euler_rate, mat_mul, mat_vec, norm, rotation_zyx, transpose, vconst,
-    vdiv, vec_mat, vsub,
+    Mat3, Vec3, cross, euler_rate, mat_mul, mat_vec, norm, rotation_zyx, transpose, vconst, vdiv,
+    vec_mat, vsub,
 };
 use taut_modelgen::expr::{Expr, Graph};
 use taut_modelgen::ir::Program;
@@ -37,7 +37,11 @@ impl Pose {
         for &i in active {
             qd[i] = g.var(&format!("{}_dot", NAMES[i]));
         }
-        Pose { q, qd, active: active.to_vec() }
+        Pose {
+            q,
+            qd,
+            active: active.to_vec(),
+        }
     }
 
     fn inputs(&self) -> Vec<Expr> {
@@ -47,7 +51,10 @@ impl Pose {
     }
 
     fn pairs(&self) -> Vec<(Expr, Expr)> {
-        self.active.iter().map(|&i| (self.q[i], self.qd[i])).collect()
+        self.active
+            .iter()
+            .map(|&i| (self.q[i], self.qd[i]))
+            .collect()
     }
 }
 
@@ -64,7 +71,12 @@ fn kinematics(g: &mut Graph, pose: &Pose, anchors: &[[f64; 3]], attach: &[[f64; 
     let r = rotation_zyx(g, pose.q[3], pose.q[4], pose.q[5]);
     let e = euler_rate(g, pose.q[4], pose.q[5]);
     let pairs = pose.pairs();
-    let mut k = Kinematics { lengths: vec![], units: vec![], j: vec![], jdot: vec![] };
+    let mut k = Kinematics {
+        lengths: vec![],
+        units: vec![],
+        j: vec![],
+        jdot: vec![],
+    };
     for (a, b) in anchors.iter().zip(attach) {
         let a = vconst(g, *a);
         let b = vconst(g, *b);
@@ -88,7 +100,12 @@ fn kinematics(g: &mut Graph, pose: &Pose, anchors: &[[f64; 3]], attach: &[[f64; 
 
 /// `M = blockdiag(m·I, Eᵀ R I_b Rᵀ E)` restricted to the active coordinates, and the
 /// Christoffel matrix `C_ij = Σ_k ½(∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i)·q̇_k`.
-fn dynamics(g: &mut Graph, pose: &Pose, mass: f64, inertia: [f64; 3]) -> (Vec<Vec<Expr>>, Vec<Vec<Expr>>) {
+fn dynamics(
+    g: &mut Graph,
+    pose: &Pose,
+    mass: f64,
+    inertia: [f64; 3],
+) -> (Vec<Vec<Expr>>, Vec<Vec<Expr>>) {
     let r = rotation_zyx(g, pose.q[3], pose.q[4], pose.q[5]);
     let e = euler_rate(g, pose.q[4], pose.q[5]);
     let ib: Mat3 = {
@@ -109,13 +126,22 @@ fn dynamics(g: &mut Graph, pose: &Pose, mass: f64, inertia: [f64; 3]) -> (Vec<Ve
         }
     }
     let act = &pose.active;
-    let mm: Vec<Vec<Expr>> = act.iter().map(|&i| act.iter().map(|&j| full[i][j]).collect()).collect();
+    let mm: Vec<Vec<Expr>> = act
+        .iter()
+        .map(|&i| act.iter().map(|&j| full[i][j]).collect())
+        .collect();
     let n = act.len();
     let q: Vec<Expr> = act.iter().map(|&i| pose.q[i]).collect();
     let qd: Vec<Expr> = act.iter().map(|&i| pose.qd[i]).collect();
     // dm[k][i][j] = ∂M_ij/∂q_k
-    let dm: Vec<Vec<Vec<Expr>>> =
-        q.iter().map(|&qk| mm.iter().map(|row| row.iter().map(|&x| g.diff(x, qk)).collect()).collect()).collect();
+    let dm: Vec<Vec<Vec<Expr>>> = q
+        .iter()
+        .map(|&qk| {
+            mm.iter()
+                .map(|row| row.iter().map(|&x| g.diff(x, qk)).collect())
+                .collect()
+        })
+        .collect();
     let half = g.constant(0.5);
     let mut c = vec![vec![zero; n]; n];
     for i in 0..n {
@@ -180,7 +206,14 @@ fn build(active: &[usize], anchors: &[[f64; 3]], attach: &[[f64; 3]]) -> Built {
         }
     }
     let program = Program::schedule(&g, &pose.inputs(), &outs).expect("schedules");
-    Built { graph: g, pose, kin, m, c, program }
+    Built {
+        graph: g,
+        pose,
+        kin,
+        m,
+        c,
+        program,
+    }
 }
 
 #[test]
@@ -203,8 +236,18 @@ fn eight_cable_spatial_kinematics_and_dynamics_schedule_quickly() {
 
 #[test]
 fn four_cable_planar_kinematics_and_dynamics_schedule_quickly() {
-    let anchors = [[-1.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 0.0, -1.0]];
-    let attach = [[-0.1, 0.0, 0.05], [0.1, 0.0, 0.05], [0.1, 0.0, -0.05], [-0.1, 0.0, -0.05]];
+    let anchors = [
+        [-1.0, 0.0, 1.0],
+        [1.0, 0.0, 1.0],
+        [1.0, 0.0, -1.0],
+        [-1.0, 0.0, -1.0],
+    ];
+    let attach = [
+        [-0.1, 0.0, 0.05],
+        [0.1, 0.0, 0.05],
+        [0.1, 0.0, -0.05],
+        [-0.1, 0.0, -0.05],
+    ];
     let t0 = Instant::now();
     let b = build(&[0, 2, 4], &anchors, &attach);
     let elapsed = t0.elapsed();
@@ -232,20 +275,42 @@ fn jacobian_times_pose_rate_is_the_time_derivative_of_the_cable_lengths() {
     let (anchors, attach) = spatial_geometry();
     let mut b = build(&[0, 1, 2, 3, 4, 5], &anchors, &attach);
     let pairs = b.pose.pairs();
-    let ldot: Vec<Expr> = b.kin.lengths.iter().map(|&l| b.graph.time_derivative(l, &pairs)).collect();
+    let ldot: Vec<Expr> = b
+        .kin
+        .lengths
+        .iter()
+        .map(|&l| b.graph.time_derivative(l, &pairs))
+        .collect();
     let mut rng = SmallRng::seed_from_u64(3);
     for _ in 0..50 {
-        let env: Vec<f64> =
-            (0..12).map(|k| if k < 6 { rng.random_range(-0.3..0.3) } else { rng.random_range(-1.0..1.0) }).collect();
+        let env: Vec<f64> = (0..12)
+            .map(|k| {
+                if k < 6 {
+                    rng.random_range(-0.3..0.3)
+                } else {
+                    rng.random_range(-1.0..1.0)
+                }
+            })
+            .collect();
         let out = b.program.eval(&env);
         let by_name = |name: &str| {
-            let k = b.program.outputs.iter().position(|(n, _)| n == name).expect("output");
+            let k = b
+                .program
+                .outputs
+                .iter()
+                .position(|(n, _)| n == name)
+                .expect("output");
             out[k]
         };
         for (i, &ld) in ldot.iter().enumerate() {
             let want = b.graph.eval(ld, &env);
-            let got: f64 = (0..6).map(|j| by_name(&format!("J{i}_{j}")) * env[6 + j]).sum();
-            assert!((got - want).abs() < 1e-12 * (1.0 + want.abs()), "cable {i}: J·ẋ {got}, l̇ {want}");
+            let got: f64 = (0..6)
+                .map(|j| by_name(&format!("J{i}_{j}")) * env[6 + j])
+                .sum();
+            assert!(
+                (got - want).abs() < 1e-12 * (1.0 + want.abs()),
+                "cable {i}: J·ẋ {got}, l̇ {want}"
+            );
         }
         // Ṁ − 2C is skew-symmetric.
         let pairs = b.pose.pairs();

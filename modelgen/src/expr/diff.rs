@@ -31,7 +31,10 @@ impl Graph {
             let d = self.diff_node(n, var);
             self.diff_cache.insert((n, var), d);
         }
-        self.diff_cache.get(&(e, var)).copied().unwrap_or_else(|| self.zero())
+        self.diff_cache
+            .get(&(e, var))
+            .copied()
+            .unwrap_or_else(|| self.zero())
     }
 
     /// Derivative of node `n` given that all its operands' derivatives are cached.
@@ -44,7 +47,12 @@ impl Graph {
             Node::Var(_) => return if n == var { self.one() } else { zero },
             _ => {}
         }
-        if node.operands().as_slice().iter().all(|&x| d(self, x) == zero) {
+        if node
+            .operands()
+            .as_slice()
+            .iter()
+            .all(|&x| d(self, x) == zero)
+        {
             return zero;
         }
         match node {

@@ -75,7 +75,10 @@ pub enum Node {
 impl Node {
     /// The operands of the node, in order.
     pub fn operands(&self) -> Operands {
-        let mut ops = Operands { ids: [Expr(0); 3], len: 0 };
+        let mut ops = Operands {
+            ids: [Expr(0); 3],
+            len: 0,
+        };
         let mut push = |e: Expr| {
             ops.ids[ops.len as usize] = e;
             ops.len += 1;
@@ -89,7 +92,11 @@ impl Node {
             | Node::Abs(a)
             | Node::Sign(a)
             | Node::Powi(a, _) => push(a),
-            Node::Add(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Min(a, b) | Node::Max(a, b) => {
+            Node::Add(a, b)
+            | Node::Mul(a, b)
+            | Node::Div(a, b)
+            | Node::Min(a, b)
+            | Node::Max(a, b) => {
                 push(a);
                 push(b);
             }
@@ -251,7 +258,10 @@ impl Graph {
 
     /// Every node with its id, in creation (= topological) order.
     pub fn nodes(&self) -> impl Iterator<Item = (Expr, Node)> + '_ {
-        self.nodes.iter().enumerate().map(|(i, n)| (Expr(i as u32), *n))
+        self.nodes
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (Expr(i as u32), *n))
     }
 
     /// The constant value of `e`, if it is a constant.
@@ -365,17 +375,29 @@ impl Graph {
             Node::Neg(a) => p(a) & NONZERO,
             Node::Sqrt(a) => NONNEG | (p(a) & POSITIVE),
             Node::Abs(a) => {
-                if p(a) & NONZERO != 0 { POSITIVE } else { NONNEG }
+                if p(a) & NONZERO != 0 {
+                    POSITIVE
+                } else {
+                    NONNEG
+                }
             }
             Node::Powi(a, n) if n % 2 == 0 => {
-                if p(a) & NONZERO != 0 { POSITIVE } else { NONNEG }
+                if p(a) & NONZERO != 0 {
+                    POSITIVE
+                } else {
+                    NONNEG
+                }
             }
             Node::Powi(a, _) => p(a),
             Node::Sign(a) => p(a),
             Node::Min(a, b) => p(a) & p(b),
             Node::Max(a, b) => {
                 let (pa, pb) = (p(a), p(b));
-                if pos(pa) || pos(pb) { POSITIVE } else { (pa | pb) & NONNEG }
+                if pos(pa) || pos(pb) {
+                    POSITIVE
+                } else {
+                    (pa | pb) & NONNEG
+                }
             }
             Node::Select(_, a, b) => p(a) & p(b),
         }
@@ -411,8 +433,8 @@ impl Graph {
     pub fn add(&mut self, a: Expr, b: Expr) -> Expr {
         match (self.node(a), self.node(b)) {
             (Node::Const(x), Node::Const(y)) => return self.constant(x + y),
-            (Node::Const(x), _) if x == 0.0 => return b,
-            (_, Node::Const(y)) if y == 0.0 => return a,
+            (Node::Const(0.0), _) => return b,
+            (_, Node::Const(0.0)) => return a,
             (Node::Neg(x), _) if x == b => return self.zero(),
             (_, Node::Neg(y)) if y == a => return self.zero(),
             (Node::Neg(x), Node::Neg(y)) => {
@@ -520,8 +542,8 @@ impl Graph {
     pub fn div(&mut self, a: Expr, b: Expr) -> Expr {
         match (self.node(a), self.node(b)) {
             (Node::Const(x), Node::Const(y)) => return self.constant(x / y),
-            (_, Node::Const(y)) if y == 1.0 => return a,
-            (_, Node::Const(y)) if y == -1.0 => return self.neg(a),
+            (_, Node::Const(1.0)) => return a,
+            (_, Node::Const(-1.0)) => return self.neg(a),
             (Node::Const(x), _) if x == 0.0 && self.is_known_nonzero(b) => return self.zero(),
             (Node::Neg(x), _) => {
                 let q = self.div(x, b);
@@ -751,13 +773,18 @@ impl Graph {
             };
             vals.insert(n, r);
         }
-        es.iter().map(|e| vals.get(e).copied().unwrap_or(f64::NAN)).collect()
+        es.iter()
+            .map(|e| vals.get(e).copied().unwrap_or(f64::NAN))
+            .collect()
     }
 
     /// A printable form of `e` (infix, variables by name). The DAG is printed as a tree,
     /// so shared subexpressions repeat: meant for small expressions and debugging.
     pub fn display(&self, e: Expr) -> Display<'_> {
-        Display { graph: self, expr: e }
+        Display {
+            graph: self,
+            expr: e,
+        }
     }
 }
 

@@ -25,7 +25,8 @@ impl Dag {
             Instr::Mul(a, b) if b < a => Instr::Mul(b, a),
             Instr::Min(a, b) if b < a => Instr::Min(b, a),
             Instr::Max(a, b) if b < a => Instr::Max(b, a),
-            Instr::Const(c) if c == 0.0 => Instr::Const(0.0),
+            // Also turns −0.0 into 0.0.
+            Instr::Const(0.0) => Instr::Const(0.0),
             other => other,
         };
         let key = instr.key();
@@ -187,8 +188,10 @@ pub(super) fn schedule<S: AsRef<str>>(
         };
         map.insert(n, slot);
     }
-    let mut out_slots: Vec<Slot> =
-        roots.iter().map(|e| map.get(e).copied().unwrap_or(Slot(u32::MAX))).collect();
+    let mut out_slots: Vec<Slot> = roots
+        .iter()
+        .map(|e| map.get(e).copied().unwrap_or(Slot(u32::MAX)))
+        .collect();
 
     // Pass 2: one reciprocal per denominator that divides at least twice.
     if options.share_reciprocals {
@@ -257,8 +260,15 @@ pub(super) fn schedule<S: AsRef<str>>(
         .iter()
         .zip(&out_slots)
         .map(|((name, _), s)| {
-            (name.as_ref().to_owned(), slot_of[s.index()].unwrap_or(Slot(u32::MAX)))
+            (
+                name.as_ref().to_owned(),
+                slot_of[s.index()].unwrap_or(Slot(u32::MAX)),
+            )
         })
         .collect();
-    Ok(Program { inputs: input_names, instrs, outputs })
+    Ok(Program {
+        inputs: input_names,
+        instrs,
+        outputs,
+    })
 }

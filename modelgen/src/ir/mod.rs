@@ -1,6 +1,6 @@
 //! The straight-line SSA IR that both emitters (Rust and IEC Structured Text) print.
 //!
-//! [`Program::schedule`] turns named outputs of a [`Graph`](crate::expr::Graph) into a
+//! [`Program::schedule`] turns named outputs of a [`Graph`] into a
 //! [`Program`]: a list of [`Instr`]uctions, each defining one [`Slot`] (instruction `i`
 //! defines slot `i`), whose operands are earlier slots. Every node reachable from the
 //! outputs is computed exactly once (common-subexpression elimination comes from the
@@ -18,7 +18,7 @@
 //! - `x·(−1)` becomes a negation.
 //!
 //! Without the two reciprocal rules, [`Program::eval`] agrees bit for bit with
-//! [`Graph::eval_many`](crate::expr::Graph::eval_many); with them, to rounding.
+//! [`Graph::eval_many`]; with them, to rounding.
 
 mod lower;
 
@@ -97,7 +97,11 @@ impl Instr {
             | Instr::Div(a, b)
             | Instr::Min(a, b)
             | Instr::Max(a, b) => ([a, b, Slot(0)], 2),
-            Instr::Select { cond, then, otherwise } => ([cond, then, otherwise], 3),
+            Instr::Select {
+                cond,
+                then,
+                otherwise,
+            } => ([cond, then, otherwise], 3),
         };
         ops.into_iter().take(n)
     }
@@ -119,7 +123,11 @@ impl Instr {
             Instr::Sign(a) => Instr::Sign(f(a)),
             Instr::Min(a, b) => Instr::Min(f(a), f(b)),
             Instr::Max(a, b) => Instr::Max(f(a), f(b)),
-            Instr::Select { cond, then, otherwise } => Instr::Select {
+            Instr::Select {
+                cond,
+                then,
+                otherwise,
+            } => Instr::Select {
                 cond: f(cond),
                 then: f(then),
                 otherwise: f(otherwise),
@@ -285,7 +293,10 @@ impl fmt::Display for IrError {
             IrError::NotAVariable { index } => write!(f, "input {index} is not a variable"),
             IrError::DuplicateInput(n) => write!(f, "input `{n}` is listed twice"),
             IrError::UnboundVariable(n) => {
-                write!(f, "an output depends on variable `{n}`, which is not an input")
+                write!(
+                    f,
+                    "an output depends on variable `{n}`, which is not an input"
+                )
             }
             IrError::DuplicateOutput(n) => write!(f, "two outputs are named `{n}`"),
             IrError::InvalidOperand { instr } => {
@@ -315,13 +326,19 @@ pub struct ScheduleOptions {
 
 impl Default for ScheduleOptions {
     fn default() -> Self {
-        Self { fuse_reciprocal_mul: true, share_reciprocals: true }
+        Self {
+            fuse_reciprocal_mul: true,
+            share_reciprocals: true,
+        }
     }
 }
 
 impl ScheduleOptions {
     /// No value-changing rewrite: [`Program::eval`] then equals graph evaluation bit for bit.
-    pub const EXACT: Self = Self { fuse_reciprocal_mul: false, share_reciprocals: false };
+    pub const EXACT: Self = Self {
+        fuse_reciprocal_mul: false,
+        share_reciprocals: false,
+    };
 }
 
 /// A straight-line SSA program: see the [module docs](self).
@@ -403,7 +420,11 @@ impl Program {
                 Instr::Sign(a) => sign(s(a)),
                 Instr::Min(a, b) => s(a).min(s(b)),
                 Instr::Max(a, b) => s(a).max(s(b)),
-                Instr::Select { cond, then, otherwise } => {
+                Instr::Select {
+                    cond,
+                    then,
+                    otherwise,
+                } => {
                     if s(cond) > 0.0 {
                         s(then)
                     } else {
@@ -478,19 +499,28 @@ impl Program {
         for i in 0..n {
             if live[i] {
                 new_index[i] = Slot(instrs.len() as u32);
-                instrs.push(self.instrs[i].map_operands(|s| {
-                    new_index.get(s.index()).copied().unwrap_or(Slot(u32::MAX))
-                }));
+                instrs.push(
+                    self.instrs[i].map_operands(|s| {
+                        new_index.get(s.index()).copied().unwrap_or(Slot(u32::MAX))
+                    }),
+                );
             }
         }
         let outputs = self
             .outputs
             .iter()
             .map(|(name, s)| {
-                (name.clone(), new_index.get(s.index()).copied().unwrap_or(Slot(u32::MAX)))
+                (
+                    name.clone(),
+                    new_index.get(s.index()).copied().unwrap_or(Slot(u32::MAX)),
+                )
             })
             .collect();
-        Program { inputs: self.inputs.clone(), instrs, outputs }
+        Program {
+            inputs: self.inputs.clone(),
+            instrs,
+            outputs,
+        }
     }
 }
 
@@ -518,9 +548,11 @@ impl fmt::Display for Program {
                 Instr::Sign(a) => writeln!(f, "sign(t{})", a.0)?,
                 Instr::Min(a, b) => writeln!(f, "min(t{}, t{})", a.0, b.0)?,
                 Instr::Max(a, b) => writeln!(f, "max(t{}, t{})", a.0, b.0)?,
-                Instr::Select { cond, then, otherwise } => {
-                    writeln!(f, "select(t{} > 0, t{}, t{})", cond.0, then.0, otherwise.0)?
-                }
+                Instr::Select {
+                    cond,
+                    then,
+                    otherwise,
+                } => writeln!(f, "select(t{} > 0, t{}, t{})", cond.0, then.0, otherwise.0)?,
             }
         }
         for (name, s) in &self.outputs {

@@ -46,7 +46,11 @@ pub struct Gen {
 
 impl Gen {
     pub fn new(seed: u64, nvars: usize, kinks: bool) -> Self {
-        Self { rng: SmallRng::seed_from_u64(seed), nvars, kinks }
+        Self {
+            rng: SmallRng::seed_from_u64(seed),
+            nvars,
+            kinks,
+        }
     }
 
     fn constant(&mut self) -> f64 {
@@ -93,7 +97,10 @@ impl Gen {
                 let n = [2, 3, 2, 4, 0, 1][self.rng.random_range(0..6)];
                 Powi(b(self.tree(d)), n)
             }
-            12 => Powi(b(self.positive(d)), [-1, -2, -3][self.rng.random_range(0..3)]),
+            12 => Powi(
+                b(self.positive(d)),
+                [-1, -2, -3][self.rng.random_range(0..3)],
+            ),
             // Shapes that the simplifier rewrites.
             13 => {
                 let t = self.tree(d);
@@ -135,7 +142,9 @@ impl Gen {
 
     /// A random point with coordinates in `[-1.5, 1.5]`.
     pub fn point(&mut self) -> Vec<f64> {
-        (0..self.nvars).map(|_| self.rng.random_range(-1.5..1.5)).collect()
+        (0..self.nvars)
+            .map(|_| self.rng.random_range(-1.5..1.5))
+            .collect()
     }
 }
 
@@ -150,7 +159,11 @@ pub struct Val {
 }
 
 pub fn naive(t: &Tree, x: &[f64]) -> Val {
-    let leaf = |v: f64| Val { v, s: v.abs(), kink: f64::INFINITY };
+    let leaf = |v: f64| Val {
+        v,
+        s: v.abs(),
+        kink: f64::INFINITY,
+    };
     let k2 = |a: Val, b: Val| a.kink.min(b.kink);
     let near = |arg: f64, s: f64| arg.abs() / (1.0 + s);
     match t {
@@ -158,17 +171,33 @@ pub fn naive(t: &Tree, x: &[f64]) -> Val {
         Var(i) => leaf(x[*i]),
         Add(p, q) | Sub(p, q) => {
             let (a, c) = (naive(p, x), naive(q, x));
-            let v = if matches!(t, Add(..)) { a.v + c.v } else { a.v - c.v };
-            Val { v, s: a.s + c.s, kink: k2(a, c) }
+            let v = if matches!(t, Add(..)) {
+                a.v + c.v
+            } else {
+                a.v - c.v
+            };
+            Val {
+                v,
+                s: a.s + c.s,
+                kink: k2(a, c),
+            }
         }
         Mul(p, q) => {
             let (a, c) = (naive(p, x), naive(q, x));
-            Val { v: a.v * c.v, s: a.s * c.s, kink: k2(a, c) }
+            Val {
+                v: a.v * c.v,
+                s: a.s * c.s,
+                kink: k2(a, c),
+            }
         }
         Div(p, q) => {
             let (a, c) = (naive(p, x), naive(q, x));
             let v = a.v / c.v;
-            Val { v, s: a.s / c.v.abs() + v.abs() * c.s / c.v.abs(), kink: k2(a, c) }
+            Val {
+                v,
+                s: a.s / c.v.abs() + v.abs() * c.s / c.v.abs(),
+                kink: k2(a, c),
+            }
         }
         Neg(p) => {
             let a = naive(p, x);
@@ -177,23 +206,43 @@ pub fn naive(t: &Tree, x: &[f64]) -> Val {
         Sqrt(p) => {
             let a = naive(p, x);
             let v = a.v.sqrt();
-            Val { v, s: v + a.s / (2.0 * v.max(1e-300)), kink: a.kink }
+            Val {
+                v,
+                s: v + a.s / (2.0 * v.max(1e-300)),
+                kink: a.kink,
+            }
         }
         Sin(p) | Cos(p) => {
             let a = naive(p, x);
-            let v = if matches!(t, Sin(_)) { a.v.sin() } else { a.v.cos() };
-            Val { v, s: 1.0 + a.s, kink: a.kink }
+            let v = if matches!(t, Sin(_)) {
+                a.v.sin()
+            } else {
+                a.v.cos()
+            };
+            Val {
+                v,
+                s: 1.0 + a.s,
+                kink: a.kink,
+            }
         }
         Powi(p, n) => {
             let a = naive(p, x);
             let v = a.v.powi(*n);
             let m = f64::from(n.unsigned_abs());
             let s = v.abs() * (1.0 + m * a.s / a.v.abs().max(1e-300));
-            Val { v, s: if *n == 0 { 1.0 } else { s.max(v.abs()) }, kink: a.kink }
+            Val {
+                v,
+                s: if *n == 0 { 1.0 } else { s.max(v.abs()) },
+                kink: a.kink,
+            }
         }
         Abs(p) => {
             let a = naive(p, x);
-            Val { v: a.v.abs(), s: a.s, kink: a.kink.min(near(a.v, a.s)) }
+            Val {
+                v: a.v.abs(),
+                s: a.s,
+                kink: a.kink.min(near(a.v, a.s)),
+            }
         }
         Sign(p) => {
             let a = naive(p, x);
@@ -204,18 +253,34 @@ pub fn naive(t: &Tree, x: &[f64]) -> Val {
             } else {
                 0.0
             };
-            Val { v, s: 1.0, kink: a.kink.min(near(a.v, a.s)) }
+            Val {
+                v,
+                s: 1.0,
+                kink: a.kink.min(near(a.v, a.s)),
+            }
         }
         Min(p, q) | Max(p, q) => {
             let (a, c) = (naive(p, x), naive(q, x));
-            let v = if matches!(t, Min(..)) { a.v.min(c.v) } else { a.v.max(c.v) };
-            Val { v, s: a.s.max(c.s), kink: k2(a, c).min(near(a.v - c.v, a.s + c.s)) }
+            let v = if matches!(t, Min(..)) {
+                a.v.min(c.v)
+            } else {
+                a.v.max(c.v)
+            };
+            Val {
+                v,
+                s: a.s.max(c.s),
+                kink: k2(a, c).min(near(a.v - c.v, a.s + c.s)),
+            }
         }
         Select(cond, p, q) => {
             let (cv, a, c) = (naive(cond, x), naive(p, x), naive(q, x));
             let v = if cv.v > 0.0 { a.v } else { c.v };
             let kink = k2(a, c).min(cv.kink).min(near(cv.v, cv.s));
-            Val { v, s: a.s.max(c.s), kink }
+            Val {
+                v,
+                s: a.s.max(c.s),
+                kink,
+            }
         }
     }
 }
