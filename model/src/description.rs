@@ -858,6 +858,17 @@ mod tests {
     }
 
     #[test]
+    fn absurd_magnitudes_are_rejected_without_hanging() {
+        let text = edited(
+            "inertia = { xx = 0.04500665, yy = 0.0955039, zz = 0.0885105 }",
+            "inertia = { xx = 1e308, yy = 1e308, zz = 1e308, xy = 1e308, xz = -1e308 }",
+        );
+        assert_eq!(error(&text).field, "body.inertia");
+        let text = edited("[-549.5, 0, 1220]", "[-1e308, 0, 1e308]");
+        assert!(parse(&text).is_err());
+    }
+
+    #[test]
     fn duplicate_cable_names_are_rejected() {
         let e = error(&edited("name = \"4\"", "name = \"1\""));
         assert_eq!(e.field, "cable[3].name");
@@ -1007,8 +1018,13 @@ mod tests {
             "99999999999999999999",
         ];
         let lines: Vec<&str> = CONFIG1.lines().collect();
+        // TAUT_FUZZ_ROUNDS=100000 for a longer run.
+        let rounds: usize = std::env::var("TAUT_FUZZ_ROUNDS")
+            .ok()
+            .and_then(|r| r.parse().ok())
+            .unwrap_or(3000);
         let mut ok = 0;
-        for round in 0..3000 {
+        for round in 0..rounds {
             let text = match round % 3 {
                 0 => {
                     let mut bytes = CONFIG1.as_bytes().to_vec();
@@ -1062,6 +1078,6 @@ mod tests {
             }
         }
         // Comment and whitespace edits keep some descriptions valid; most are rejected.
-        assert!(ok > 0 && ok < 3000, "{ok} of 3000 mutations loaded");
+        assert!(ok > 0 && ok < rounds, "{ok} of {rounds} mutations loaded");
     }
 }

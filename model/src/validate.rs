@@ -193,8 +193,13 @@ fn check_inertia(inertia: &Matrix3<f64>) -> Result<(), Problem> {
     if symmetric.cholesky().is_some() {
         return Ok(());
     }
-    let eig = symmetric.symmetric_eigenvalues();
-    let smallest = eig.iter().copied().fold(f64::INFINITY, f64::min);
+    // For the message only; bounded iterations, so absurd magnitudes cannot hang it.
+    let smallest = nalgebra::SymmetricEigen::try_new(symmetric, f64::EPSILON, 1000)
+        .map(|e| e.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min));
+    let smallest = match smallest {
+        Some(x) if x.is_finite() => format!(" (smallest eigenvalue {x:.6e} kg·m²)"),
+        _ => String::new(),
+    };
     // Name the entry to look at: a non-positive diagonal entry if there is one.
     let diagonal = ["xx", "yy", "zz"]
         .iter()
@@ -208,7 +213,7 @@ fn check_inertia(inertia: &Matrix3<f64>) -> Result<(), Problem> {
         field,
         format!(
             "the inertia matrix [[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]] is not positive \
-             definite (smallest eigenvalue {smallest:.6e} kg·m²)"
+             definite{smallest}"
         ),
     ))
 }
@@ -434,7 +439,7 @@ fn check_gains(robot: &Robot) -> Result<(), Problem> {
 }
 
 /// Static load of gravity on the active coordinates: `G = (0, 0, m g, 0, 0, 0)` restricted.
-pub fn gravity_wrench(robot: &Robot) -> DVector<f64> {
+fn gravity_wrench(robot: &Robot) -> DVector<f64> {
     let mut full = [0.0; 6];
     full[coord::Z] = robot.mass * robot.gravity;
     DVector::from_iterator(robot.n(), robot.dof.active().iter().map(|&k| full[k]))
