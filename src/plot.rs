@@ -121,12 +121,25 @@ pub fn workspace_svg(robot: &Robot, map: &WorkspaceMap, path: &Path) -> Result<(
         .label("body at home")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 12, y)], BODY.stroke_width(2)));
 
-    // Anchors with their cable names.
+    // Anchors with their cable names; anchors that project onto the same x–z point (a
+    // spatial frame seen from the front) share one label.
+    let mut labels: Vec<((f64, f64), Vec<String>)> = Vec::new();
+    for c in &robot.cables {
+        let at = (c.anchor[0], c.anchor[2]);
+        let tol = 1e-6 * (1.0 + wx.max(wz));
+        match labels
+            .iter_mut()
+            .find(|(p, _)| (p.0 - at.0).abs() < tol && (p.1 - at.1).abs() < tol)
+        {
+            Some((_, names)) => names.push(format!("A{}", c.name)),
+            None => labels.push((at, vec![format!("A{}", c.name)])),
+        }
+    }
     chart
-        .draw_series(robot.cables.iter().map(|c| {
-            EmptyElement::at((c.anchor[0], c.anchor[2]))
+        .draw_series(labels.into_iter().map(|(at, names)| {
+            EmptyElement::at(at)
                 + Circle::new((0, 0), 5, BLACK.filled())
-                + Text::new(format!("A{}", c.name), (8, -16), ("sans-serif", 14))
+                + Text::new(names.join("/"), (8, -16), ("sans-serif", 14))
         }))
         .map_err(|e| e.to_string())?;
 
