@@ -32,6 +32,8 @@ pub fn mass_matrix_full(robot: &Robot, pose: &[f64; 6]) -> Matrix6<f64> {
     let e = euler_rate_matrix(theta);
     let r = rotation(theta);
     let rotational = e.transpose() * r * robot.inertia * r.transpose() * e;
+    // Symmetric by construction; symmetrise the round-off so M is exactly symmetric.
+    let rotational = (rotational + rotational.transpose()) * 0.5;
     let mut m = Matrix6::zeros();
     m.fixed_view_mut::<3, 3>(0, 0)
         .copy_from(&(Matrix3::identity() * robot.mass));
@@ -59,7 +61,8 @@ pub fn mass_matrix_full_partial(robot: &Robot, pose: &[f64; 6], c: usize) -> Mat
         + e.transpose() * rk * i * r.transpose() * e
         + e.transpose() * r * i * rk.transpose() * e
         + e.transpose() * r * i * r.transpose() * ek;
-    out.fixed_view_mut::<3, 3>(3, 3).copy_from(&d);
+    out.fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&((d + d.transpose()) * 0.5));
     out
 }
 

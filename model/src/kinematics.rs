@@ -4,9 +4,9 @@
 //! unit vector `r_i = l_i / l_i`, and the m × n Jacobian with `l̇ = J ẋ`:
 //! `row i = −[r_iᵀ, (R b_i × r_i)ᵀ E(θ)]` restricted to the active coordinates.
 
-use crate::pose::{angles, euler_rate_matrix, position, rotation};
+use crate::pose::{angles, euler_rate_matrix, euler_rate_matrix_derivative, position, rotation};
 use crate::robot::Robot;
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 /// The geometry of one cable at a pose.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -79,22 +79,51 @@ pub fn jacobian(robot: &Robot, q: &[f64]) -> DMatrix<f64> {
     DMatrix::from_fn(full.nrows(), active.len(), |i, k| full[(i, active[k])])
 }
 
-/// The time derivative `J̇(q, q̇)`, by central differences of J along q̇.
+/// The time derivative of [`jacobian_full`] along the full pose rate `ẋ_full`, exact.
 ///
-/// Plain and obviously correct: `J̇ = Σ_k ∂J/∂q_k q̇_k`, each partial a central difference
-/// with a step scaled to the coordinate; accurate to ~1e-8 relative, which is what the
-/// reference for generated `J̇` (exact, symbolic) needs as a cross-check.
-pub fn jacobian_rate(robot: &Robot, q: &[f64], qdot: &[f64]) -> DMatrix<f64> {
-    let n = robot.n();
-    let mut out = DMatrix::zeros(robot.m(), n);
-    for k in 0..n {
-        let h = 1e-5 * (1.0 + q[k].abs());
-        let mut plus = q.to_vec();
-        let mut minus = q.to_vec();
-        plus[k] += h;
-        minus[k] -= h;
-        let d = (jacobian(robot, &plus) - jacobian(robot, &minus)) / (2.0 * h);
-        out += d * qdot[k];
+/// Row i is `−[r_iᵀ, (R b_i × r_i)ᵀ E]`; with `ω = E θ̇` and `ρ_i = R b_i`:
+///
+/// ```text
+/// ρ̇_i = ω × ρ_i                                  (rigid body)
+/// l̇_vec,i = −ṗ − ρ̇_i                            (l_i = a_i − p − ρ_i)
+/// ṙ_i = (l̇_vec,i − r_i (r_i · l̇_vec,i)) / l_i   (derivative of a unit vector)
+/// Ė = Σ_k ∂E/∂θ_k θ̇_k
+/// d/dt row i = −[ṙ_iᵀ, (ρ̇_i × r_i + ρ_i × ṙ_i)ᵀ E + (ρ_i × r_i)ᵀ Ė]
+/// ```
+pub fn jacobian_full_rate(robot: &Robot, pose: &[f64; 6], pose_rate: &[f64; 6]) -> DMatrix<f64> {
+    let theta = angles(pose);
+    let theta_dot = Vector3::new(pose_rate[3], pose_rate[4], pose_rate[5]);
+    let p_dot = Vector3::new(pose_rate[0], pose_rate[1], pose_rate[2]);
+    let e = euler_rate_matrix(theta);
+    let e_dot: Matrix3<f64> = (0..3)
+        .map(|k| euler_rate_matrix_derivative(theta, k) * theta_dot[k])
+        .sum();
+    let omega = e * theta_dot;
+    let states = cable_states(robot, pose);
+    let mut j_dot = DMatrix::zeros(states.len(), 6);
+    for (i, s) in states.iter().enumerate() {
+        let lever_dot = omega.cross(&s.lever);
+        let vector_dot = -p_dot - lever_dot;
+        let unit_dot = if s.length > 0.0 {
+            (vector_dot - s.unit * s.unit.dot(&vector_dot)) / s.length
+        } else {
+            Vector3::zeros()
+        };
+        let moment = s.lever.cross(&s.unit);
+        let moment_dot = lever_dot.cross(&s.unit) + s.lever.cross(&unit_dot);
+        let angular_dot = e.transpose() * moment_dot + e_dot.transpose() * moment;
+        for k in 0..3 {
+            j_dot[(i, k)] = -unit_dot[k];
+            j_dot[(i, 3 + k)] = -angular_dot[k];
+        }
     }
-    out
+    j_dot
+}
+
+/// The time derivative `J̇(q, q̇)` (m × n), exact: the active columns of
+/// [`jacobian_full_rate`] with the inactive rates zero.
+pub fn jacobian_rate(robot: &Robot, q: &[f64], qdot: &[f64]) -> DMatrix<f64> {
+    let full = jacobian_full_rate(robot, &robot.pose(q), &robot.pose(qdot));
+    let active = robot.dof.active();
+    DMatrix::from_fn(full.nrows(), active.len(), |i, k| full[(i, active[k])])
 }
