@@ -2,7 +2,8 @@
 //! [`Instr`]s.
 //!
 //! 1. lower every graph node reachable from the outputs (ascending id, a topological
-//!    order), applying the local peephole rules (`a + (−b)`, powers, `a·(1/b)`, `x·(−1)`);
+//!    order), applying the local peephole rules (`a + (−b)`, `−(a − b)`, powers, `a·(1/b)`,
+//!    `x·(−1)`);
 //! 2. optionally share reciprocals among the divisions still reachable;
 //! 3. emit the reachable instructions in depth-first post-order from the outputs.
 
@@ -171,7 +172,11 @@ pub(super) fn schedule<S: AsRef<str>>(
                 }
             }
             Node::Div(a, b) => dag.intern(Instr::Div(l(a), l(b))),
-            Node::Neg(a) => dag.intern(Instr::Neg(l(a))),
+            Node::Neg(a) => match dag.instrs[l(a).index()] {
+                // −(p − q) = q − p exactly; the subtraction p − q goes if nothing else uses it.
+                Instr::Sub(p, q) => dag.intern(Instr::Sub(q, p)),
+                _ => dag.intern(Instr::Neg(l(a))),
+            },
             Node::Sqrt(a) => dag.intern(Instr::Sqrt(l(a))),
             Node::Sin(a) => dag.intern(Instr::Sin(l(a))),
             Node::Cos(a) => dag.intern(Instr::Cos(l(a))),

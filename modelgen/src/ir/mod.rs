@@ -9,6 +9,7 @@
 //!
 //! Peephole rules applied while lowering (each is counted by [`Program::op_count`]):
 //! - `a + (−b)` becomes one subtraction `a − b`;
+//! - `−(a − b)` becomes `b − a`;
 //! - `x^n` becomes multiplications by repeated squaring (`x^2` is `x·x`; shared squares
 //!   are computed once);
 //! - `a·(1/b)` becomes `a/b` ([`ScheduleOptions::fuse_reciprocal_mul`]);
