@@ -211,7 +211,7 @@ pub fn feasible_with_one_redundant_cable(
         sign * minor.determinant()
     });
     let scale = v.amax();
-    if !(scale > 0.0) || !u_p.iter().all(|x| x.is_finite()) {
+    if scale.is_nan() || scale <= 0.0 || !u_p.iter().all(|x| x.is_finite()) {
         return false;
     }
     let v = v / scale;
