@@ -57,6 +57,8 @@ fn op_count_of_a_unit_vector_shares_one_reciprocal() {
         "{prog}"
     );
     assert_eq!(c.total(), 13);
+    let twice = c + c;
+    assert_eq!((twice.total(), twice.mul), (26, 12));
     assert_eq!(c.to_string(), "13 ops (add 2, sub 3, mul 6, div 1, sqrt 1)");
     let exact = Program::schedule_with(&g, &p, &outs, ScheduleOptions::EXACT).unwrap();
     assert_eq!(

@@ -128,6 +128,11 @@ impl Graph {
         vars.iter().map(|&v| self.diff(e, v)).collect()
     }
 
+    /// The Jacobian `[[∂e_i/∂v_j for v_j in vars] for e_i in es]`.
+    pub fn jacobian(&mut self, es: &[Expr], vars: &[Expr]) -> Vec<Vec<Expr>> {
+        es.iter().map(|&e| self.gradient(e, vars)).collect()
+    }
+
     /// The total time derivative `Σ ∂e/∂q_i · q̇_i` for `pairs = [(q_i, q̇_i)]`, summed in
     /// the order given. The `q̇_i` are ordinary variables (or any expressions).
     pub fn time_derivative(&mut self, e: Expr, pairs: &[(Expr, Expr)]) -> Expr {

@@ -42,7 +42,8 @@ impl Slot {
 /// semantics are those of Rust's `f64` operators and methods named in each variant.
 #[derive(Clone, Copy, Debug)]
 pub enum Instr {
-    /// A literal constant (never `-0.0`). Costs no operation.
+    /// A literal constant (never `-0.0`; non-finite only where the expression itself folded
+    /// to infinity or NaN, e.g. `1/0`). Costs no operation.
     Const(f64),
     /// Input number `i` of the program (`Program::inputs[i]`). Costs no operation.
     Input(usize),
@@ -219,6 +220,35 @@ impl OpCount {
             + self.min
             + self.max
             + self.select
+    }
+}
+
+impl std::ops::Add for OpCount {
+    type Output = OpCount;
+
+    /// Kind-by-kind sum (the count of several programs together).
+    fn add(self, o: OpCount) -> OpCount {
+        OpCount {
+            add: self.add + o.add,
+            sub: self.sub + o.sub,
+            mul: self.mul + o.mul,
+            div: self.div + o.div,
+            neg: self.neg + o.neg,
+            sqrt: self.sqrt + o.sqrt,
+            sin: self.sin + o.sin,
+            cos: self.cos + o.cos,
+            abs: self.abs + o.abs,
+            sign: self.sign + o.sign,
+            min: self.min + o.min,
+            max: self.max + o.max,
+            select: self.select + o.select,
+        }
+    }
+}
+
+impl std::ops::AddAssign for OpCount {
+    fn add_assign(&mut self, o: OpCount) {
+        *self = *self + o;
     }
 }
 
