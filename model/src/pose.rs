@@ -96,7 +96,9 @@ mod tests {
         // ω× = Ṙ Rᵀ; check ω = E θ̇ against it.
         let theta = [0.2, 0.4, -0.9];
         let rate = Vector3::new(0.5, -1.2, 0.8);
-        let rdot: Matrix3<f64> = (0..3).map(|k| rotation_derivative(theta, k) * rate[k]).sum();
+        let rdot: Matrix3<f64> = (0..3)
+            .map(|k| rotation_derivative(theta, k) * rate[k])
+            .sum();
         let w = rdot * rotation(theta).transpose();
         let omega = Vector3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]);
         assert!((euler_rate_matrix(theta) * rate - omega).norm() < 1e-12);
