@@ -11,6 +11,7 @@
 #![forbid(unsafe_code)]
 
 pub mod dof;
+pub mod math;
 pub mod scalar;
 
 pub use dof::Dof;

@@ -5,5 +5,6 @@
 //! a straight-line SSA IR, and the emitters that print that IR as Rust (and, later,
 //! Structured Text). See `docs/decisions/0001-symbolic-engine.md` for why the engine is ours.
 
+pub mod codegen;
 pub mod expr;
 pub mod ir;
