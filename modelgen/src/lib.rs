@@ -6,5 +6,6 @@
 //! Structured Text). See `docs/decisions/0001-symbolic-engine.md` for why the engine is ours.
 
 pub mod codegen;
+pub mod derive;
 pub mod expr;
 pub mod ir;
