@@ -23,6 +23,9 @@
 //! Lengths are computed as `√max(|l_i|², L_MIN²)` so that no pose, however wild, divides
 //! by zero: below [`MIN_CABLE_LENGTH`] (a nanometre) the geometry is meaningless anyway.
 
+// Matrix algebra reads best with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
 use crate::codegen::{Function, Param, RobotCode, Shape};
 use crate::expr::linalg::{self, Mat3, Vec3};
 use crate::expr::{Expr, Graph};
