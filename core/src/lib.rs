@@ -12,6 +12,7 @@
 
 pub mod dof;
 pub mod math;
+pub mod model;
 pub mod scalar;
 
 pub use dof::Dof;
