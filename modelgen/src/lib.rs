@@ -7,5 +7,6 @@
 
 pub mod codegen;
 pub mod derive;
+pub mod emit;
 pub mod expr;
 pub mod ir;
