@@ -174,8 +174,15 @@ fn generated_forward_kinematics_recovers_random_poses_like_the_reference() {
                 let input: Vec<f64> = q.iter().chain(lengths.iter()).copied().collect();
                 q = step.program.eval(&input);
             }
-            let reference =
-                fk::forward_kinematics(&robot, lengths.as_slice(), &q, &fk::FkSettings::default());
+            let reference = fk::forward_kinematics(
+                &robot,
+                lengths.as_slice(),
+                &q,
+                &fk::FkSettings {
+                    tolerance: 1e-16,
+                    ..fk::FkSettings::default()
+                },
+            );
             assert_close(&format!("{} FK vs truth", robot.name), &q, &truth, 1e-12);
             assert_close(
                 &format!("{} FK vs reference", robot.name),
