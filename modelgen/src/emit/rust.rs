@@ -509,7 +509,18 @@ fn print_function(f: &Function, n: usize, m: usize) -> Result<Printed, EmitError
                 body.extend(lines);
             }
         };
-    if let [(_, item)] = values.as_slice() {
+    let last_let = format!("    let t{} = ", f.program.instrs.len().saturating_sub(1));
+    if let [(_, Item::Leaf(s))] = values.as_slice()
+        && body.last().is_some_and(|l| l.starts_with(&last_let))
+        && *s == format!("t{}", f.program.instrs.len() - 1)
+    {
+        // A scalar result computed last: return the expression itself, not
+        // `let t = …; t` (clippy's `let_and_return`).
+        if let Some(last) = body.pop() {
+            let rhs = last[last_let.len()..].trim_end_matches(';');
+            body.push(format!("    {rhs}"));
+        }
+    } else if let [(_, item)] = values.as_slice() {
         emit_value("", item, "", &mut body);
     } else {
         for (p, item) in &values {
@@ -767,11 +778,13 @@ struct RobotTemplate<'a> {
 fn header(code: &RobotCode, version: &str) -> Vec<String> {
     let mut text = vec![
         format!(
-            "Generated code for the robot `{}`: {} coordinates ({}), {} cables.",
+            "Generated code for the robot `{}`: {} coordinate{} ({}), {} cable{}.",
             code.robot,
             code.n,
+            if code.n == 1 { "" } else { "s" },
             code.coordinates.join(", "),
-            code.m
+            code.m,
+            if code.m == 1 { "" } else { "s" },
         ),
         String::new(),
         format!(
