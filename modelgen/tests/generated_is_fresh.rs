@@ -76,8 +76,9 @@ fn generated_code_is_what_taut_gen_makes_of_robots() {
     let src = emit::generated_src(&root);
     for path in emit::stale_files(&src, &files).unwrap_or_else(|e| panic!("{e}")) {
         if update {
+            let name = shown(&path);
             std::fs::remove_file(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            eprintln!("removed {}", shown(&path));
+            eprintln!("removed {name}");
         } else {
             problems.push(format!(
                 "{} is not generated from any description in robots/",

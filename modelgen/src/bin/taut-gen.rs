@@ -61,11 +61,12 @@ fn run(args: &Args) -> Result<(), Error> {
         let src = emit::generated_src(&root);
         let generation = emit::generate_workspace(&root)?;
         for path in emit::stale_files(&src, &generation.files)? {
+            let name = emit::source_name(&path, &root);
             std::fs::remove_file(&path).map_err(|error| Error::Io {
                 path: path.clone(),
                 error,
             })?;
-            println!("removed {}", emit::source_name(&path, &root));
+            println!("removed {name}");
         }
         for (path, content) in &generation.files {
             emit::write_if_changed(path, content)?;
