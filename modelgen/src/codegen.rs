@@ -69,7 +69,9 @@ impl Param {
 
     /// All element names, row-major.
     pub fn element_names(&self) -> Vec<String> {
-        (0..self.shape.len()).map(|k| self.element_name(k)).collect()
+        (0..self.shape.len())
+            .map(|k| self.element_name(k))
+            .collect()
     }
 }
 
