@@ -354,6 +354,56 @@ impl Operands<'_> {
     }
 }
 
+/// Role of an instruction in a fused sine/cosine pair.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum SinCos {
+    /// The first of the pair in program order: print `let (t_sin, t_cos) = sin_cos(arg)`.
+    First {
+        /// Slot of the sine.
+        sin: usize,
+        /// Slot of the cosine.
+        cos: usize,
+        /// The common argument.
+        arg: Slot,
+    },
+    /// The second: already defined by the first.
+    Second,
+}
+
+/// Instructions that are the sine and the cosine of the same slot, by instruction index.
+fn sin_cos_pairs(program: &crate::ir::Program) -> std::collections::BTreeMap<usize, SinCos> {
+    use std::collections::BTreeMap;
+    let mut sines: BTreeMap<Slot, usize> = BTreeMap::new();
+    let mut cosines: BTreeMap<Slot, usize> = BTreeMap::new();
+    for (i, instr) in program.instrs.iter().enumerate() {
+        match *instr {
+            Instr::Sin(a) => {
+                sines.entry(a).or_insert(i);
+            }
+            Instr::Cos(a) => {
+                cosines.entry(a).or_insert(i);
+            }
+            _ => {}
+        }
+    }
+    let mut roles = BTreeMap::new();
+    for (arg, &sin) in &sines {
+        if let Some(&cos) = cosines.get(arg) {
+            let (first, second) = (sin.min(cos), sin.max(cos));
+            roles.insert(
+                first,
+                SinCos::First {
+                    sin,
+                    cos,
+                    arg: *arg,
+                },
+            );
+            roles.insert(second, SinCos::Second);
+        }
+    }
+    roles
+}
+
 /// `f`'s operation count as in its doc comment: `150 ops (add 25, …)`, or `0 ops`.
 pub fn ops(f: &Function) -> String {
     let count = f.program.op_count();
@@ -478,9 +528,21 @@ fn print_function(f: &Function, n: usize, m: usize) -> Result<Printed, EmitError
     let ops = Operands {
         program: &f.program,
     };
+    // Sine and cosine of one argument: one `sin_cos` call where the first of the two is
+    // defined (bit-identical to separate calls, cheaper).
+    let pairs = sin_cos_pairs(&f.program);
     for (i, instr) in f.program.instrs.iter().enumerate() {
-        if let Some(rhs) = ops.expression(instr) {
-            body.push(format!("    let t{i} = {rhs};"));
+        match pairs.get(&i) {
+            Some(&SinCos::First { sin, cos, arg }) => body.push(format!(
+                "    let (t{sin}, t{cos}) = taut_core::math::sin_cos({});",
+                ops.arg(arg)
+            )),
+            Some(SinCos::Second) => {}
+            None => {
+                if let Some(rhs) = ops.expression(instr) {
+                    body.push(format!("    let t{i} = {rhs};"));
+                }
+            }
         }
     }
 
