@@ -67,9 +67,8 @@ pub const FK_DAMPING: f64 = 1e-9;
 #[inline]
 pub fn cable_lengths(q: &[f64; N]) -> [f64; M] {
     let t3 = (-0.5495) - q[0];
-    let t5 = taut_core::math::sin(q[2]);
+    let (t5, t8) = taut_core::math::sin_cos(q[2]);
     let t7 = t5 * 0.1;
-    let t8 = taut_core::math::cos(q[2]);
     let t9 = t8 * 0.1;
     let t10 = t7 - t9;
     let t11 = t3 - t10;
@@ -121,9 +120,8 @@ pub fn cable_lengths(q: &[f64; N]) -> [f64; M] {
 #[inline]
 pub fn jacobian(q: &[f64; N]) -> [[f64; N]; M] {
     let t2 = (-0.5495) - q[0];
-    let t4 = taut_core::math::sin(q[2]);
+    let (t4, t7) = taut_core::math::sin_cos(q[2]);
     let t6 = t4 * 0.1;
-    let t7 = taut_core::math::cos(q[2]);
     let t8 = t7 * 0.1;
     let t9 = t6 - t8;
     let t10 = t2 - t9;
@@ -215,9 +213,8 @@ pub fn jacobian(q: &[f64; N]) -> [[f64; N]; M] {
 #[inline]
 pub fn kinematics(q: &[f64; N], qd: &[f64; N]) -> ([f64; M], [[f64; N]; M], [[f64; N]; M]) {
     let t3 = (-0.5495) - q[0];
-    let t5 = taut_core::math::sin(q[2]);
+    let (t5, t8) = taut_core::math::sin_cos(q[2]);
     let t7 = t5 * 0.1;
-    let t8 = taut_core::math::cos(q[2]);
     let t9 = t8 * 0.1;
     let t10 = t7 - t9;
     let t11 = t3 - t10;
@@ -448,9 +445,8 @@ pub fn gravity(q: &[f64; N]) -> [f64; N] {
 #[inline]
 pub fn null_space(q: &[f64; N]) -> [f64; M] {
     let t2 = 0.5495 - q[0];
-    let t4 = taut_core::math::cos(q[2]);
+    let (t7, t4) = taut_core::math::sin_cos(q[2]);
     let t6 = t4 * 0.1;
-    let t7 = taut_core::math::sin(q[2]);
     let t8 = t7 * 0.1;
     let t9 = t6 - t8;
     let t10 = t2 - t9;
@@ -567,9 +563,8 @@ pub fn null_space(q: &[f64; N]) -> [f64; M] {
 #[inline]
 pub fn fk_step(q: &[f64; N], lengths: &[f64; M]) -> [f64; N] {
     let t5 = 0.5495 - q[0];
-    let t7 = taut_core::math::cos(q[2]);
+    let (t10, t7) = taut_core::math::sin_cos(q[2]);
     let t9 = t7 * 0.1;
-    let t10 = taut_core::math::sin(q[2]);
     let t11 = t10 * 0.1;
     let t12 = t9 - t11;
     let t13 = t5 - t12;
@@ -757,9 +752,8 @@ pub fn fk_step(q: &[f64; N], lengths: &[f64; M]) -> [f64; N] {
 #[inline]
 pub fn velocity(q: &[f64; N], ld: &[f64; M]) -> [f64; N] {
     let t4 = 0.5495 - q[0];
-    let t6 = taut_core::math::cos(q[2]);
+    let (t9, t6) = taut_core::math::sin_cos(q[2]);
     let t8 = t6 * 0.1;
-    let t9 = taut_core::math::sin(q[2]);
     let t10 = t9 * 0.1;
     let t11 = t8 - t10;
     let t12 = t4 - t11;

@@ -65,13 +65,11 @@ pub const FK_DAMPING: f64 = 1e-9;
 /// Operations: 148 ops (add 37, sub 42, mul 47, sqrt 8, sin 3, cos 3, max 8).
 #[inline]
 pub fn cable_lengths(q: &[f64; N]) -> [f64; M] {
-    let t2 = taut_core::math::cos(q[4]);
-    let t4 = taut_core::math::cos(q[3]);
+    let (t8, t2) = taut_core::math::sin_cos(q[4]);
+    let (t11, t4) = taut_core::math::sin_cos(q[3]);
     let t5 = t2 * t4;
     let t7 = t5 * 0.1;
-    let t8 = taut_core::math::sin(q[4]);
     let t10 = t8 * 0.15;
-    let t11 = taut_core::math::sin(q[3]);
     let t12 = t2 * t11;
     let t13 = t12 * 0.15;
     let t14 = t10 + t13;
@@ -80,12 +78,11 @@ pub fn cable_lengths(q: &[f64; N]) -> [f64; M] {
     let t19 = t15 + t18;
     let t20 = t19 * t19;
     let t23 = 1.0 - q[0];
-    let t25 = taut_core::math::cos(q[5]);
+    let (t30, t25) = taut_core::math::sin_cos(q[5]);
     let t26 = t25 * t2;
     let t27 = t26 * 0.15;
     let t28 = t25 * t8;
     let t29 = t11 * t28;
-    let t30 = taut_core::math::sin(q[5]);
     let t31 = t30 * t4;
     let t32 = t29 - t31;
     let t33 = t32 * 0.15;
@@ -230,16 +227,13 @@ pub fn cable_lengths(q: &[f64; N]) -> [f64; M] {
 #[inline]
 pub fn jacobian(q: &[f64; N]) -> [[f64; N]; M] {
     let t2 = 1.0 - q[0];
-    let t4 = taut_core::math::cos(q[5]);
-    let t6 = taut_core::math::cos(q[4]);
+    let (t15, t4) = taut_core::math::sin_cos(q[5]);
+    let (t12, t6) = taut_core::math::sin_cos(q[4]);
     let t7 = t4 * t6;
     let t9 = t7 * 0.15;
-    let t11 = taut_core::math::sin(q[3]);
-    let t12 = taut_core::math::sin(q[4]);
+    let (t11, t16) = taut_core::math::sin_cos(q[3]);
     let t13 = t4 * t12;
     let t14 = t11 * t13;
-    let t15 = taut_core::math::sin(q[5]);
-    let t16 = taut_core::math::cos(q[3]);
     let t17 = t15 * t16;
     let t18 = t14 - t17;
     let t19 = t18 * 0.15;
@@ -607,13 +601,11 @@ pub fn jacobian(q: &[f64; N]) -> [[f64; N]; M] {
 /// Operations: 912 ops (add 172, sub 193, mul 461, div 8, neg 56, sqrt 8, sin 3, cos 3, max 8).
 #[inline]
 pub fn kinematics(q: &[f64; N], qd: &[f64; N]) -> ([f64; M], [[f64; N]; M], [[f64; N]; M]) {
-    let t2 = taut_core::math::cos(q[4]);
-    let t4 = taut_core::math::cos(q[3]);
+    let (t8, t2) = taut_core::math::sin_cos(q[4]);
+    let (t11, t4) = taut_core::math::sin_cos(q[3]);
     let t5 = t2 * t4;
     let t7 = t5 * 0.1;
-    let t8 = taut_core::math::sin(q[4]);
     let t10 = t8 * 0.15;
-    let t11 = taut_core::math::sin(q[3]);
     let t12 = t2 * t11;
     let t13 = t12 * 0.15;
     let t14 = t10 + t13;
@@ -622,12 +614,11 @@ pub fn kinematics(q: &[f64; N], qd: &[f64; N]) -> ([f64; M], [[f64; N]; M], [[f6
     let t19 = t15 + t18;
     let t20 = t19 * t19;
     let t23 = 1.0 - q[0];
-    let t25 = taut_core::math::cos(q[5]);
+    let (t30, t25) = taut_core::math::sin_cos(q[5]);
     let t26 = t25 * t2;
     let t27 = t26 * 0.15;
     let t28 = t25 * t8;
     let t29 = t11 * t28;
-    let t30 = taut_core::math::sin(q[5]);
     let t31 = t30 * t4;
     let t32 = t29 - t31;
     let t33 = t32 * 0.15;
@@ -1556,14 +1547,11 @@ pub fn kinematics(q: &[f64; N], qd: &[f64; N]) -> ([f64; M], [[f64; N]; M], [[f6
 /// Operations: 102 ops (add 20, sub 11, mul 65, sin 3, cos 3).
 #[inline]
 pub fn mass_matrix(q: &[f64; N]) -> [[f64; N]; N] {
-    let t3 = taut_core::math::cos(q[5]);
-    let t5 = taut_core::math::cos(q[4]);
+    let (t7, t3) = taut_core::math::sin_cos(q[5]);
+    let (t12, t5) = taut_core::math::sin_cos(q[4]);
     let t6 = t3 * t5;
-    let t7 = taut_core::math::sin(q[5]);
-    let t9 = taut_core::math::sin(q[3]);
+    let (t9, t11) = taut_core::math::sin_cos(q[3]);
     let t10 = t7 * t9;
-    let t11 = taut_core::math::cos(q[3]);
-    let t12 = taut_core::math::sin(q[4]);
     let t13 = t3 * t12;
     let t14 = t11 * t13;
     let t15 = t10 + t14;
@@ -1682,13 +1670,11 @@ pub fn mass_matrix(q: &[f64; N]) -> [[f64; N]; N] {
 /// Operations: 355 ops (add 81, sub 57, mul 211, sin 3, cos 3).
 #[inline]
 pub fn coriolis(q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
-    let t5 = taut_core::math::sin(q[4]);
+    let (t5, t9) = taut_core::math::sin_cos(q[4]);
     let t6 = t5 * t5;
-    let t8 = taut_core::math::cos(q[5]);
-    let t9 = taut_core::math::cos(q[4]);
+    let (t12, t8) = taut_core::math::sin_cos(q[5]);
     let t10 = t8 * t9;
     let t11 = t10 * t10;
-    let t12 = taut_core::math::sin(q[5]);
     let t13 = t12 * t9;
     let t14 = t13 * t13;
     let t15 = t11 + t14;
@@ -1703,9 +1689,8 @@ pub fn coriolis(q: &[f64; N], qd: &[f64; N]) -> [[f64; N]; N] {
     let t25 = 0.05416666666666667 * t23;
     let t26 = t16 * t25;
     let t27 = t24 + t26;
-    let t30 = taut_core::math::sin(q[3]);
+    let (t30, t32) = taut_core::math::sin_cos(q[3]);
     let t31 = t12 * t30;
-    let t32 = taut_core::math::cos(q[3]);
     let t33 = t8 * t5;
     let t34 = t32 * t33;
     let t35 = t31 + t34;
@@ -2080,17 +2065,14 @@ pub fn gravity(q: &[f64; N]) -> [f64; N] {
 #[inline]
 pub fn fk_step(q: &[f64; N], lengths: &[f64; M]) -> [f64; N] {
     let t4 = 1.0 - q[0];
-    let t6 = taut_core::math::sin(q[5]);
-    let t8 = taut_core::math::sin(q[3]);
+    let (t6, t11) = taut_core::math::sin_cos(q[5]);
+    let (t8, t10) = taut_core::math::sin_cos(q[3]);
     let t9 = t6 * t8;
-    let t10 = taut_core::math::cos(q[3]);
-    let t11 = taut_core::math::cos(q[5]);
-    let t13 = taut_core::math::sin(q[4]);
+    let (t13, t19) = taut_core::math::sin_cos(q[4]);
     let t14 = t11 * t13;
     let t15 = t10 * t14;
     let t16 = t9 + t15;
     let t18 = t16 * 0.1;
-    let t19 = taut_core::math::cos(q[4]);
     let t20 = t11 * t19;
     let t22 = t20 * 0.15;
     let t23 = t8 * t14;
@@ -3013,17 +2995,14 @@ pub fn fk_step(q: &[f64; N], lengths: &[f64; M]) -> [f64; N] {
 #[inline]
 pub fn velocity(q: &[f64; N], ld: &[f64; M]) -> [f64; N] {
     let t3 = 1.0 - q[0];
-    let t5 = taut_core::math::sin(q[5]);
-    let t7 = taut_core::math::sin(q[3]);
+    let (t5, t10) = taut_core::math::sin_cos(q[5]);
+    let (t7, t9) = taut_core::math::sin_cos(q[3]);
     let t8 = t5 * t7;
-    let t9 = taut_core::math::cos(q[3]);
-    let t10 = taut_core::math::cos(q[5]);
-    let t12 = taut_core::math::sin(q[4]);
+    let (t12, t18) = taut_core::math::sin_cos(q[4]);
     let t13 = t10 * t12;
     let t14 = t9 * t13;
     let t15 = t8 + t14;
     let t17 = t15 * 0.1;
-    let t18 = taut_core::math::cos(q[4]);
     let t19 = t10 * t18;
     let t21 = t19 * 0.15;
     let t22 = t7 * t13;
