@@ -221,12 +221,8 @@ fn each_operation_is_one_let_with_inputs_and_constants_inlined() {
     assert!(lengths.contains(" = taut_core::math::sqrt(t"), "{lengths}");
     let odd = body(&text, "odd");
     assert!(odd.starts_with("pub fn odd(h: f64) -> f64 {\n"), "{odd}");
-    for call in [
-        "scalar::abs(h)",
-        "scalar::sign(h)",
-        "math::sin(h)",
-        "math::cos(h)",
-    ] {
+    // The sine and cosine of one argument are one fused call.
+    for call in ["scalar::abs(h)", "scalar::sign(h)", "math::sin_cos(h)"] {
         assert!(odd.contains(&format!("taut_core::{call}")), "{call}: {odd}");
     }
     assert!(
