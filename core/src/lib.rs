@@ -13,6 +13,7 @@
 pub mod dof;
 pub mod math;
 pub mod model;
+pub mod redistribution;
 pub mod scalar;
 
 pub use dof::Dof;

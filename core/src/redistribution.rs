@@ -1,0 +1,837 @@
+//! Fixed-dimension cable-force redistribution (eqs. 34–36; controller-math.md "Force
+//! redistribution"; `docs/redistribution.md`).
+//!
+//! ```text
+//! u_s = argmin ½‖u‖²   s.t.   −Jᵀu = w,   u_min ≤ u_i ≤ u_max
+//! ```
+//!
+//! with `J` the m × n Jacobian of `l̇ = J q̇` and `w` the n-vector wrench. [`redistribute`]
+//! solves it exactly for any redundancy `r = m − n ≥ 0`, with the dimensions in the types,
+//! no allocation and no panic. (For `r = 1` the generator also prints a branch-free closed
+//! form, `taut_modelgen::solver`; both share the status codes and the fallback below.)
+//!
+//! # Method
+//!
+//! 1. **Eliminate the wrench equation.** A Householder QR factorisation `J = Q R` gives the
+//!    least-norm solution `u_p = −Q₁ R⁻ᵀ w` of `−Jᵀu = w` and an orthonormal basis
+//!    `N = Q₂` (m × r) of null(Jᵀ). Every solution is `u = u_p + N z`, and since
+//!    `u_p ⊥ N`, `‖u‖² = ‖u_p‖² + ‖z‖²`: the problem becomes the projection of the origin
+//!    of `ℝʳ` onto the polytope
+//!
+//!    ```text
+//!    P(t) = { z : u_min − t ≤ u_p,i + n_iᵀ z ≤ u_max + t  for every cable i }
+//!    ```
+//!
+//!    (`n_i` the i-th row of N) at widening `t = 0`.
+//! 2. **Dual active set (Goldfarb–Idnani) in `ℝʳ`.** Start from the unconstrained optimum
+//!    `z = 0` (or from the previous call's active set, see [`ActiveSet`]), repeatedly add the
+//!    most violated bound, moving `z` and the multipliers `μ ≥ 0` along the G–I step; a
+//!    multiplier that reaches zero drops its bound (partial step). The Hessian is the
+//!    identity, so each step needs only a Gram–Schmidt factorisation of at most `r`
+//!    active normals in `ℝʳ`.
+//! 3. **Infeasibility and the fallback.** When a violated bound is a non-positive
+//!    combination of the active ones, G–I has a certificate `y ≥ 0`, `Σ y_k a_k = 0`, which
+//!    proves that every `z` violates some bound by at least `t_lb = −Σ y_k b_k / Σ y_k`. The
+//!    box is then widened to `t_lb` and G–I continues (warm) on `P(t_lb)`; the lower bounds
+//!    increase strictly and end at `t* = min_z max_i violation_i`, the smallest widening that
+//!    makes the wrench realisable. The result is the **fallback**: the projection of 0 onto
+//!    `P(t*)`, i.e. among the wrench-exact forces whose largest bound violation is smallest,
+//!    the one of least norm, then clamped into `[u_min, u_max]`. It is continuous with the
+//!    solution at the boundary of the wrench-feasible set (at `t* = 0` both are the same
+//!    point).
+//!
+//! # Status
+//!
+//! [`RedistributionStatus::Solved`] when `t* ≤` [`FEASIBILITY_TOLERANCE`]` · F`
+//! (`F = max(|u_min|, |u_max|)`) and the returned forces pass the wrench check
+//! `‖Jᵀu + w‖∞ ≤` [`WRENCH_TOLERANCE`]` · (‖w‖∞ + F ‖J‖₁)`; `Infeasible` when `t*` is larger
+//! (the fallback above is returned); `Degenerate` when J is rank-deficient
+//! (`√det(JᵀJ) / Π_k ‖J_{:,k}‖ ≤` [`DEGENERACY_RATIO`], Hadamard's ratio, 1 for orthogonal
+//! columns and 0 for dependent ones), an input is not finite, `m < n`, the wrench check
+//! fails, or the [`iteration_limit`] is reached; then every cable is at `u_min`.
+//!
+//! The forces are always finite and (for `u_min ≤ u_max`) inside `[u_min, u_max]`.
+//!
+//! # Iteration bound
+//!
+//! In exact arithmetic G–I terminates: every full step ends at the optimum of the
+//! subproblem with the current active set, whose objective strictly increases, so no
+//! active set repeats (at most `(r + 1) Σ_{k≤r} C(m, k) 2^k` steps), and each widening
+//! round starts from a strictly larger certified lower bound `t_lb`. That bound is far too
+//! loose for a real-time budget. Observed counts are tiny (`docs/redistribution.md`: at most
+//! a handful for the 8-cable robot over 10⁶ problems, feasible or not): the optimum has at
+//! most `r` active bounds, and each added bound is removed again only when its multiplier
+//! changes sign. The hard limit [`iteration_limit`]`(m, n) = 3 m` leaves a wide margin over
+//! every count observed and bounds the worst-case time: one iteration costs `O(m r + r³)`.
+
+use crate::math::sqrt;
+use crate::scalar::{abs, clamp};
+
+/// Relative feasibility tolerance: a problem is reported
+/// [`RedistributionStatus::Infeasible`] when the smallest widening `t*` of the box that
+/// makes the wrench realisable exceeds this times `F = max(|u_min|, |u_max|)`.
+pub const FEASIBILITY_TOLERANCE: f64 = 1e-10;
+
+/// Relative tolerance of the final wrench check `‖Jᵀu + w‖∞ ≤ tol · (‖w‖∞ + F ‖J‖₁)`
+/// (`‖J‖₁` the largest column sum of `|J_ik|`, so `F ‖J‖₁` bounds `‖Jᵀu‖∞` in the box).
+pub const WRENCH_TOLERANCE: f64 = 1e-9;
+
+/// J is rank-deficient (status [`RedistributionStatus::Degenerate`]) when
+/// `√det(JᵀJ) / Π_k ‖J_{:,k}‖₂` is at most this (the ratio lies in `[0, 1]` by Hadamard's
+/// inequality and does not depend on the scaling of the columns).
+pub const DEGENERACY_RATIO: f64 = 1e-9;
+
+/// A new bound is linearly dependent on the active ones when the part of its normal
+/// outside their span has a norm at most this (normals are rows of an orthonormal basis,
+/// so their norms are at most 1).
+const DEPENDENCE_TOLERANCE: f64 = 1e-10;
+
+/// A bound counts as violated when it is exceeded by more than this times
+/// `max(F, ‖u_p‖∞) + t` (rounding in `u_p + N z` is a few ulps of that).
+const VIOLATION_TOLERANCE: f64 = 1e-12;
+
+/// A dual step component `r̃_k` counts as positive above this (`r̃` expresses a normal of
+/// norm ≤ 1 in the active normals).
+const STEP_TOLERANCE: f64 = 1e-13;
+
+/// Outcome of a redistribution. The discriminants are the status codes of the generated
+/// closed form (`status` output of `redistribute`): 0, 1, 2.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum RedistributionStatus {
+    /// The forces realise the wrench (to [`WRENCH_TOLERANCE`]), lie in the box and are the
+    /// least-norm such forces.
+    Solved = 0,
+    /// No forces in the box realise the wrench (the box would have to be widened by more
+    /// than [`FEASIBILITY_TOLERANCE`]` · F`). The forces are the fallback: the least-norm
+    /// wrench-exact forces with the smallest largest bound violation, clamped into the box.
+    Infeasible = 1,
+    /// J is rank-deficient, an input is not finite, `m < n`, or the solution failed its
+    /// checks. Every cable is at `u_min`.
+    Degenerate = 2,
+}
+
+impl RedistributionStatus {
+    /// The numeric code (0 solved, 1 infeasible, 2 degenerate), as the generated code
+    /// returns it.
+    pub const fn code(self) -> u8 {
+        self as u8
+    }
+
+    /// The status of a numeric code as returned by generated code (`0.0`, `1.0`, `2.0`);
+    /// `None` for anything else.
+    pub fn from_code(code: f64) -> Option<RedistributionStatus> {
+        if code == 0.0 {
+            Some(RedistributionStatus::Solved)
+        } else if code == 1.0 {
+            Some(RedistributionStatus::Infeasible)
+        } else if code == 2.0 {
+            Some(RedistributionStatus::Degenerate)
+        } else {
+            None
+        }
+    }
+}
+
+/// Cable forces from [`redistribute`] and how they were obtained.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Redistribution<const M: usize> {
+    /// Cable forces, N: always finite, inside `[u_min, u_max]` when `u_min ≤ u_max`.
+    pub u: [f64; M],
+    /// Whether `u` is the optimum or a fallback. Read it.
+    pub status: RedistributionStatus,
+    /// Dual active-set iterations (added and dropped bounds, over all widening rounds).
+    pub iterations: u32,
+}
+
+/// Which bound of a cable is active.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Bound {
+    /// Strictly inside the box (not in the active set).
+    #[default]
+    Free,
+    /// At `u_min`.
+    Lower,
+    /// At `u_max`.
+    Upper,
+}
+
+/// The active bounds of the last solution, to warm-start the next call.
+///
+/// Start with [`ActiveSet::new`] (cold) and pass the same value to every call: the
+/// active set changes rarely along a trajectory, so a warm start usually needs no
+/// iteration at all. Any content is safe: dependent or wrong bounds are dropped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ActiveSet<const M: usize> {
+    bounds: [Bound; M],
+}
+
+impl<const M: usize> Default for ActiveSet<M> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const M: usize> ActiveSet<M> {
+    /// No active bound (a cold start).
+    pub const fn new() -> Self {
+        ActiveSet {
+            bounds: [Bound::Free; M],
+        }
+    }
+
+    /// The active bound of cable `i` ([`Bound::Free`] for `i ≥ M`).
+    pub fn bound(&self, i: usize) -> Bound {
+        self.bounds.get(i).copied().unwrap_or(Bound::Free)
+    }
+
+    /// Sets the active bound of cable `i` (ignored for `i ≥ M`).
+    pub fn set(&mut self, i: usize, bound: Bound) {
+        if let Some(b) = self.bounds.get_mut(i) {
+            *b = bound;
+        }
+    }
+
+    /// Number of active bounds.
+    pub fn len(&self) -> usize {
+        self.bounds.iter().filter(|b| **b != Bound::Free).count()
+    }
+
+    /// Whether no bound is active.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Forgets every active bound (the next call starts cold).
+    pub fn clear(&mut self) {
+        self.bounds = [Bound::Free; M];
+    }
+}
+
+/// The hard limit on dual active-set iterations of one call with `m` cables: `3 m`
+/// (module docs, "Iteration bound"). Reaching it gives
+/// [`RedistributionStatus::Degenerate`].
+pub const fn iteration_limit(m: usize, _n: usize) -> u32 {
+    let limit = 3 * m;
+    if limit > u32::MAX as usize {
+        u32::MAX
+    } else {
+        limit as u32
+    }
+}
+
+/// Solves eq. (34–36) for fixed dimensions: `u = argmin ½‖u‖²` s.t. `−Jᵀu = w`,
+/// `u_min ≤ u ≤ u_max`.
+///
+/// `j` is J (row i = cable i), `w` the wrench, `warm` the active set of the previous call
+/// (updated in place). See the [module docs](self) for the method, the status and the
+/// fallback. Never panics, never allocates, never returns a non-finite force.
+pub fn redistribute<const M: usize, const N: usize>(
+    j: &[[f64; N]; M],
+    w: &[f64; N],
+    u_min: f64,
+    u_max: f64,
+    warm: &mut ActiveSet<M>,
+) -> Redistribution<M> {
+    let degenerate = |iterations: u32| Redistribution {
+        u: [u_min; M],
+        status: RedistributionStatus::Degenerate,
+        iterations,
+    };
+    let finite = u_min.is_finite()
+        && u_max.is_finite()
+        && w.iter().all(|x| x.is_finite())
+        && j.iter().flatten().all(|x| x.is_finite());
+    if !finite || M < N {
+        warm.clear();
+        return Redistribution {
+            // u_min may be the non-finite input.
+            u: [if u_min.is_finite() { u_min } else { 0.0 }; M],
+            ..degenerate(0)
+        };
+    }
+    let Some(space) = Space::<M, N>::new(j, w) else {
+        warm.clear();
+        return degenerate(0);
+    };
+
+    let f = abs(u_min).max(abs(u_max));
+    let mut problem = Problem {
+        space: &space,
+        u_min,
+        u_max,
+        widening: 0.0,
+        scale: f.max(space.up.iter().fold(0.0, |s, x| s.max(abs(*x)))),
+    };
+    let limit = iteration_limit(M, N);
+    let mut iterations = 0;
+    let mut active = Active::<M>::new();
+    let mut z = [0.0; M];
+    let mut start = *warm;
+    loop {
+        if !problem.warm_start(&start, &mut z, &mut active, &mut iterations, limit) {
+            warm.clear();
+            return degenerate(iterations);
+        }
+        match problem.dual_active_set(&mut z, &mut active, &mut iterations, limit) {
+            Outcome::Optimal => break,
+            Outcome::Infeasible { increment } => {
+                // The certificate proves t* ≥ widening + increment; continue on P(t_lb).
+                problem.widening += increment.max(problem.violation_tolerance());
+                start = active.to_set();
+            }
+            Outcome::Limit => {
+                warm.clear();
+                return degenerate(iterations);
+            }
+        }
+    }
+    *warm = active.to_set();
+
+    // u = u_p + N z, clamped (it is inside the box up to rounding, or up to t* for the
+    // fallback).
+    let mut u = [0.0; M];
+    for (i, ui) in u.iter_mut().enumerate() {
+        *ui = clamp(space.up[i] + dot(&space.basis[i], &z, space.r), u_min, u_max);
+    }
+    let status = if problem.widening > FEASIBILITY_TOLERANCE * f {
+        RedistributionStatus::Infeasible
+    } else {
+        RedistributionStatus::Solved
+    };
+    if status == RedistributionStatus::Solved && !wrench_check(j, w, &u, f) {
+        return degenerate(iterations);
+    }
+    Redistribution {
+        u,
+        status,
+        iterations,
+    }
+}
+
+/// `‖Jᵀu + w‖∞ ≤ WRENCH_TOLERANCE · (‖w‖∞ + F ‖J‖₁)`.
+fn wrench_check<const M: usize, const N: usize>(
+    j: &[[f64; N]; M],
+    w: &[f64; N],
+    u: &[f64; M],
+    f: f64,
+) -> bool {
+    let mut residual: f64 = 0.0;
+    let mut w_max: f64 = 0.0;
+    let mut j_norm: f64 = 0.0;
+    for k in 0..N {
+        let (mut s, mut column) = (w[k], 0.0);
+        for i in 0..M {
+            s += j[i][k] * u[i];
+            column += abs(j[i][k]);
+        }
+        residual = residual.max(abs(s));
+        w_max = w_max.max(abs(w[k]));
+        j_norm = j_norm.max(column);
+    }
+    residual <= WRENCH_TOLERANCE * (w_max + f * j_norm)
+}
+
+/// `Σ_{k<len} a_k b_k`.
+fn dot<const M: usize>(a: &[f64; M], b: &[f64; M], len: usize) -> f64 {
+    let mut s = 0.0;
+    for k in 0..len.min(M) {
+        s += a[k] * b[k];
+    }
+    s
+}
+
+/// The wrench equation eliminated: `u = u_p + N z` (method step 1).
+struct Space<const M: usize, const N: usize> {
+    /// Least-norm solution of `−Jᵀu = w`.
+    up: [f64; M],
+    /// Row i is `n_i`, the i-th row of the orthonormal null-space basis N (first `r`
+    /// entries used).
+    basis: [[f64; M]; M],
+    /// Redundancy `r = M − N`.
+    r: usize,
+}
+
+impl<const M: usize, const N: usize> Space<M, N> {
+    /// Householder QR of J; `None` when J is rank-deficient (Hadamard ratio at most
+    /// [`DEGENERACY_RATIO`]) or the factorisation overflowed.
+    fn new(j: &[[f64; N]; M], w: &[f64; N]) -> Option<Self> {
+        let mut a = *j;
+        // Reflector k is H_k = I − β_k v_k v_kᵀ with v_k zero above row k.
+        let mut reflectors = [[0.0; M]; N];
+        let mut beta = [0.0; N];
+        let mut ratio = 1.0;
+        for k in 0..N {
+            let column: f64 = (0..M).map(|i| j[i][k] * j[i][k]).sum();
+            let tail: f64 = (k..M).map(|i| a[i][k] * a[i][k]).sum();
+            let norm = sqrt(tail);
+            let alpha = if a[k][k] > 0.0 { -norm } else { norm };
+            let v = &mut reflectors[k];
+            for i in k..M {
+                v[i] = a[i][k];
+            }
+            v[k] -= alpha;
+            let vtv: f64 = (k..M).map(|i| v[i] * v[i]).sum();
+            if !(vtv > 0.0) || !(column > 0.0) {
+                return None;
+            }
+            beta[k] = 2.0 / vtv;
+            for c in k..N {
+                let s: f64 = (k..M).map(|i| v[i] * a[i][c]).sum();
+                for i in k..M {
+                    a[i][c] -= beta[k] * s * v[i];
+                }
+            }
+            // |R_kk| / ‖J_{:,k}‖ ≤ 1: the product is √det(JᵀJ) / Π ‖J_{:,k}‖.
+            ratio *= (alpha * alpha) / column;
+        }
+        if !(ratio > DEGENERACY_RATIO * DEGENERACY_RATIO) {
+            return None;
+        }
+        // Q x = H_0 H_1 ⋯ H_{N−1} x.
+        let apply_q = |x: &mut [f64; M]| {
+            for k in (0..N).rev() {
+                let v = &reflectors[k];
+                let s: f64 = (k..M).map(|i| v[i] * x[i]).sum();
+                for i in k..M {
+                    x[i] -= beta[k] * s * v[i];
+                }
+            }
+        };
+        // Rᵀ y = w (forward substitution), u_p = −Q [y; 0].
+        let mut y = [0.0; M];
+        for k in 0..N {
+            let s: f64 = (0..k).map(|i| a[i][k] * y[i]).sum();
+            y[k] = (w[k] - s) / a[k][k];
+        }
+        apply_q(&mut y);
+        let mut up = [0.0; M];
+        for i in 0..M {
+            up[i] = -y[i];
+        }
+        // N = Q₂: columns N..M of Q.
+        let r = M - N;
+        let mut basis = [[0.0; M]; M];
+        for c in 0..r {
+            let mut e = [0.0; M];
+            e[N + c] = 1.0;
+            apply_q(&mut e);
+            for i in 0..M {
+                basis[i][c] = e[i];
+            }
+        }
+        let finite = up.iter().chain(basis.iter().flatten()).all(|x| x.is_finite());
+        finite.then_some(Space { up, basis, r })
+    }
+}
+
+/// A bound: cable `cable` at `u_max` (`upper`) or at `u_min`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Constraint {
+    cable: usize,
+    upper: bool,
+}
+
+/// The current active set of the dual method: constraints, their multipliers `μ ≥ 0`.
+struct Active<const M: usize> {
+    constraints: [Constraint; M],
+    mu: [f64; M],
+    len: usize,
+}
+
+impl<const M: usize> Active<M> {
+    fn new() -> Self {
+        Active {
+            constraints: [Constraint {
+                cable: 0,
+                upper: false,
+            }; M],
+            mu: [0.0; M],
+            len: 0,
+        }
+    }
+
+    fn contains(&self, c: Constraint) -> bool {
+        self.constraints[..self.len].contains(&c)
+    }
+
+    fn push(&mut self, c: Constraint, mu: f64) {
+        if self.len < M {
+            self.constraints[self.len] = c;
+            self.mu[self.len] = mu;
+            self.len += 1;
+        }
+    }
+
+    fn remove(&mut self, k: usize) {
+        if k < self.len {
+            for i in k..self.len - 1 {
+                self.constraints[i] = self.constraints[i + 1];
+                self.mu[i] = self.mu[i + 1];
+            }
+            self.len -= 1;
+        }
+    }
+
+    fn to_set(&self) -> ActiveSet<M> {
+        let mut set = ActiveSet::new();
+        for c in &self.constraints[..self.len] {
+            set.set(c.cable, if c.upper { Bound::Upper } else { Bound::Lower });
+        }
+        set
+    }
+}
+
+/// A Gram–Schmidt factorisation `A = Q R` of the active normals (columns of A, in `ℝʳ`).
+struct Factor<const M: usize> {
+    /// `q[k]` is the k-th orthonormal vector.
+    q: [[f64; M]; M],
+    /// Upper triangular, `r[i][k]` for `i ≤ k`.
+    r: [[f64; M]; M],
+    len: usize,
+}
+
+impl<const M: usize> Factor<M> {
+    /// The coefficients `c = Qᵀ a` and the remainder `d = a − Q c`, with one
+    /// re-orthogonalisation pass (classical Gram–Schmidt twice is enough).
+    fn project(&self, a: &[f64; M], dim: usize) -> ([f64; M], [f64; M]) {
+        let mut c = [0.0; M];
+        let mut d = *a;
+        for _ in 0..2 {
+            for k in 0..self.len {
+                let s = dot(&self.q[k], &d, dim);
+                c[k] += s;
+                for i in 0..dim {
+                    d[i] -= s * self.q[k][i];
+                }
+            }
+        }
+        (c, d)
+    }
+
+    /// `R⁻¹ c` (back substitution).
+    fn solve_r(&self, c: &[f64; M]) -> [f64; M] {
+        let mut x = [0.0; M];
+        for k in (0..self.len).rev() {
+            let mut s = c[k];
+            for i in k + 1..self.len {
+                s -= self.r[k][i] * x[i];
+            }
+            x[k] = s / self.r[k][k];
+        }
+        x
+    }
+
+    /// `R⁻ᵀ b` (forward substitution).
+    fn solve_rt(&self, b: &[f64; M]) -> [f64; M] {
+        let mut x = [0.0; M];
+        for k in 0..self.len {
+            let mut s = b[k];
+            for i in 0..k {
+                s -= self.r[i][k] * x[i];
+            }
+            x[k] = s / self.r[k][k];
+        }
+        x
+    }
+}
+
+enum Outcome {
+    /// No bound is violated: `z` is optimal for `P(t)`.
+    Optimal,
+    /// `P(t)` is empty: the certificate proves `t* ≥ t + increment`.
+    Infeasible { increment: f64 },
+    /// The iteration limit was reached.
+    Limit,
+}
+
+/// The projection problem in `ℝʳ` at the current widening `t` (method step 2).
+struct Problem<'a, const M: usize, const N: usize> {
+    space: &'a Space<M, N>,
+    u_min: f64,
+    u_max: f64,
+    /// The widening `t` of the box.
+    widening: f64,
+    /// `max(F, ‖u_p‖∞)`, the magnitude of the forces in the bound tests.
+    scale: f64,
+}
+
+impl<const M: usize, const N: usize> Problem<'_, M, N> {
+    fn violation_tolerance(&self) -> f64 {
+        VIOLATION_TOLERANCE * (self.scale + self.widening)
+    }
+
+    /// The bound's normal `a` in `ℝʳ` (`a z ≤ b`).
+    fn normal(&self, c: Constraint) -> [f64; M] {
+        let mut a = [0.0; M];
+        for k in 0..self.space.r {
+            let n = self.space.basis[c.cable][k];
+            a[k] = if c.upper { n } else { -n };
+        }
+        a
+    }
+
+    /// The bound's right-hand side `b`: `u_max + t − u_p,i` or `u_p,i − u_min + t`.
+    fn rhs(&self, c: Constraint) -> f64 {
+        let up = self.space.up[c.cable];
+        if c.upper {
+            self.u_max + self.widening - up
+        } else {
+            up - self.u_min + self.widening
+        }
+    }
+
+    fn violation(&self, c: Constraint, z: &[f64; M]) -> f64 {
+        dot(&self.normal(c), z, self.space.r) - self.rhs(c)
+    }
+
+    /// The most violated bound outside the active set (lowest cable first on ties).
+    fn most_violated(&self, z: &[f64; M], active: &Active<M>) -> Option<Constraint> {
+        let tolerance = self.violation_tolerance();
+        let mut best: Option<(Constraint, f64)> = None;
+        for cable in 0..M {
+            for upper in [true, false] {
+                let c = Constraint { cable, upper };
+                let v = self.violation(c, z);
+                if v > tolerance
+                    && !active.contains(c)
+                    && best.is_none_or(|(_, worst)| v > worst)
+                {
+                    best = Some((c, v));
+                }
+            }
+        }
+        best.map(|(c, _)| c)
+    }
+
+    /// Gram–Schmidt factorisation of the active normals; `None` if one is dependent.
+    fn factor(&self, active: &Active<M>) -> Option<Factor<M>> {
+        let mut f = Factor {
+            q: [[0.0; M]; M],
+            r: [[0.0; M]; M],
+            len: 0,
+        };
+        let dim = self.space.r;
+        for k in 0..active.len {
+            let (c, d) = f.project(&self.normal(active.constraints[k]), dim);
+            let norm = sqrt(dot(&d, &d, dim));
+            if !(norm > DEPENDENCE_TOLERANCE) {
+                return None;
+            }
+            for i in 0..k {
+                f.r[i][k] = c[i];
+            }
+            f.r[k][k] = norm;
+            for i in 0..dim {
+                f.q[k][i] = d[i] / norm;
+            }
+            f.len = k + 1;
+        }
+        Some(f)
+    }
+
+    /// Builds a dual-feasible start from `start`: its independent bounds (at most r, in
+    /// cable order), `z` the least-norm point on their hyperplanes, `μ = −(AᵀA)⁻¹ b_A`;
+    /// bounds with a negative multiplier are dropped one at a time (each an iteration).
+    /// `false` only if the iteration limit is reached.
+    fn warm_start(
+        &self,
+        start: &ActiveSet<M>,
+        z: &mut [f64; M],
+        active: &mut Active<M>,
+        iterations: &mut u32,
+        limit: u32,
+    ) -> bool {
+        let dim = self.space.r;
+        *active = Active::new();
+        for cable in 0..M {
+            let upper = match start.bound(cable) {
+                Bound::Free => continue,
+                Bound::Lower => false,
+                Bound::Upper => true,
+            };
+            if active.len >= dim {
+                break;
+            }
+            active.push(Constraint { cable, upper }, 0.0);
+            if self.factor(active).is_none() {
+                active.len -= 1;
+            }
+        }
+        loop {
+            *z = [0.0; M];
+            let Some(f) = self.factor(active) else {
+                // Cannot happen (only independent bounds were kept); start cold.
+                *active = Active::new();
+                return true;
+            };
+            let mut b = [0.0; M];
+            for k in 0..active.len {
+                b[k] = self.rhs(active.constraints[k]);
+            }
+            // z = A (AᵀA)⁻¹ b_A = Q R⁻ᵀ b_A, μ = −R⁻¹ R⁻ᵀ b_A.
+            let s = f.solve_rt(&b);
+            for k in 0..f.len {
+                for i in 0..dim {
+                    z[i] += s[k] * f.q[k][i];
+                }
+            }
+            let mu = f.solve_r(&s);
+            let mut worst: Option<usize> = None;
+            for k in 0..active.len {
+                active.mu[k] = -mu[k];
+                if active.mu[k] < 0.0 && worst.is_none_or(|w| active.mu[k] < active.mu[w]) {
+                    worst = Some(k);
+                }
+            }
+            match worst {
+                None => return true,
+                Some(k) => {
+                    if *iterations >= limit {
+                        return false;
+                    }
+                    *iterations += 1;
+                    active.remove(k);
+                }
+            }
+        }
+    }
+
+    /// Goldfarb–Idnani from a dual-feasible `(z, active)`.
+    fn dual_active_set(
+        &self,
+        z: &mut [f64; M],
+        active: &mut Active<M>,
+        iterations: &mut u32,
+        limit: u32,
+    ) -> Outcome {
+        let dim = self.space.r;
+        while let Some(j) = self.most_violated(z, active) {
+            let a = self.normal(j);
+            let mut mu_j = 0.0;
+            loop {
+                if *iterations >= limit {
+                    return Outcome::Limit;
+                }
+                *iterations += 1;
+                let Some(f) = self.factor(active) else {
+                    return Outcome::Limit;
+                };
+                // Primal direction d = (I − Q Qᵀ) a_j, dual direction r̃ = R⁻¹ Qᵀ a_j:
+                // along z − s d, μ_A − s r̃, μ_j + s the stationarity z + A μ + μ_j a_j = 0
+                // and the active equalities hold.
+                let (c, d) = f.project(&a, dim);
+                let step = f.solve_r(&c);
+                let violation = self.violation(j, z).max(0.0);
+                let d2 = dot(&d, &d, dim);
+                let full = d2 > DEPENDENCE_TOLERANCE * DEPENDENCE_TOLERANCE;
+                // Partial step: the first multiplier to reach zero.
+                let mut partial: Option<(usize, f64)> = None;
+                for k in 0..active.len {
+                    if step[k] > STEP_TOLERANCE {
+                        let s = active.mu[k].max(0.0) / step[k];
+                        if partial.is_none_or(|(_, best)| s < best) {
+                            partial = Some((k, s));
+                        }
+                    }
+                }
+                let full_step = if full { violation / d2 } else { f64::INFINITY };
+                let (s, drop) = match partial {
+                    Some((k, s)) if s < full_step => (s, Some(k)),
+                    _ if full => (full_step, None),
+                    _ => {
+                        // a_j = A r̃ with r̃ ≤ 0: y = (1, −r̃) ≥ 0, Σ y_k a_k = 0, and
+                        // Σ y_k b_k = b_j − a_jᵀz = −violation.
+                        let mut weight = 1.0;
+                        for k in 0..active.len {
+                            weight += (-step[k]).max(0.0);
+                        }
+                        return Outcome::Infeasible {
+                            increment: violation / weight,
+                        };
+                    }
+                };
+                for i in 0..dim {
+                    z[i] -= s * d[i];
+                }
+                for k in 0..active.len {
+                    active.mu[k] = (active.mu[k] - s * step[k]).max(0.0);
+                }
+                mu_j += s;
+                match drop {
+                    None => {
+                        active.push(j, mu_j);
+                        break;
+                    }
+                    Some(k) => active.remove(k),
+                }
+            }
+        }
+        Outcome::Optimal
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A planar 4-cable J (rows: unit vectors and moment arms), full rank.
+    const J4: [[f64; 3]; 4] = [
+        [0.6, -0.8, 0.05],
+        [-0.6, -0.8, -0.05],
+        [0.6, 0.8, -0.04],
+        [-0.6, 0.8, 0.04],
+    ];
+
+    fn residual<const M: usize, const N: usize>(
+        j: &[[f64; N]; M],
+        w: &[f64; N],
+        u: &[f64; M],
+    ) -> f64 {
+        (0..N)
+            .map(|k| abs((0..M).map(|i| j[i][k] * u[i]).sum::<f64>() + w[k]))
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn interior_optimum_is_the_least_norm_solution() {
+        let u_star = [50.0, 50.0, 50.0, 50.0];
+        let w: [f64; 3] =
+            core::array::from_fn(|k| -(0..4).map(|i| J4[i][k] * u_star[i]).sum::<f64>());
+        let r = redistribute(&J4, &w, 10.0, 100.0, &mut ActiveSet::new());
+        assert_eq!(r.status, RedistributionStatus::Solved);
+        assert!(residual(&J4, &w, &r.u) < 1e-12);
+        assert!(r.u.iter().all(|&u| (10.0..=100.0).contains(&u)));
+    }
+
+    #[test]
+    fn ten_times_the_load_is_infeasible_and_stays_in_the_box() {
+        let w = [0.0, 2000.0, 0.0];
+        let r = redistribute(&J4, &w, 10.0, 100.0, &mut ActiveSet::new());
+        assert_eq!(r.status, RedistributionStatus::Infeasible);
+        assert!(r.u.iter().all(|&u| (10.0..=100.0).contains(&u)));
+    }
+
+    #[test]
+    fn rank_deficient_or_non_finite_input_is_degenerate() {
+        let j = [[1.0, 2.0], [2.0, 4.0], [3.0, 6.0]];
+        let r = redistribute(&j, &[1.0, 1.0], 0.0, 10.0, &mut ActiveSet::new());
+        assert_eq!(r.status, RedistributionStatus::Degenerate);
+        assert_eq!(r.u, [0.0; 3]);
+        let r = redistribute(&J4, &[f64::NAN, 0.0, 0.0], 1.0, 10.0, &mut ActiveSet::new());
+        assert_eq!(r.status, RedistributionStatus::Degenerate);
+        assert_eq!(r.u, [1.0; 4]);
+    }
+
+    #[test]
+    fn status_codes_round_trip() {
+        for s in [
+            RedistributionStatus::Solved,
+            RedistributionStatus::Infeasible,
+            RedistributionStatus::Degenerate,
+        ] {
+            assert_eq!(RedistributionStatus::from_code(f64::from(s.code())), Some(s));
+        }
+        assert_eq!(RedistributionStatus::from_code(0.5), None);
+    }
+}
