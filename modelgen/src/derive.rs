@@ -259,7 +259,7 @@ fn determinant(
 }
 
 /// `v_i = (−1)^i det J_{−i}` (J without row i): `Jᵀ v = 0` for m = n + 1.
-fn null_space_vector(g: &mut Graph, j: &[Vec<Expr>]) -> Vec<Expr> {
+pub(crate) fn null_space_vector(g: &mut Graph, j: &[Vec<Expr>]) -> Vec<Expr> {
     let m = j.len();
     let mut memo = HashMap::new();
     (0..m)
@@ -274,6 +274,20 @@ fn null_space_vector(g: &mut Graph, j: &[Vec<Expr>]) -> Vec<Expr> {
 /// Solves `(JᵀJ + μ I) x = Jᵀ y` with an unrolled Cholesky factorisation.
 fn normal_equations_solve(g: &mut Graph, j: &[Vec<Expr>], y: &[Expr], mu: f64) -> Vec<Expr> {
     let n = j[0].len();
+    let (a, min_pivot) = gram_matrix(g, j, mu);
+    let rhs: Vec<Expr> = (0..n)
+        .map(|k| {
+            let products: Vec<Expr> = j.iter().zip(y).map(|(row, &z)| g.mul(row[k], z)).collect();
+            g.sum(&products)
+        })
+        .collect();
+    cholesky_solve(g, &a, &rhs, min_pivot)
+}
+
+/// The lower triangle of `JᵀJ + μ I` (`a[r][c]` for `c ≤ r`), and the pivot floor
+/// [`MIN_PIVOT`] as a node (created first, as the node order of the original helper).
+pub(crate) fn gram_matrix(g: &mut Graph, j: &[Vec<Expr>], mu: f64) -> (Vec<Vec<Expr>>, Expr) {
+    let n = j[0].len();
     let mu = g.constant(mu);
     let min_pivot = g.constant(MIN_PIVOT);
     let column = |k: usize| -> Vec<Expr> { j.iter().map(|row| row[k]).collect() };
@@ -286,16 +300,19 @@ fn normal_equations_solve(g: &mut Graph, j: &[Vec<Expr>], y: &[Expr], mu: f64) -
             a[r][c] = if r == c { g.add(s, mu) } else { s };
         }
     }
-    let rhs: Vec<Expr> = (0..n)
-        .map(|k| {
-            let products: Vec<Expr> = column(k)
-                .iter()
-                .zip(y)
-                .map(|(&x, &z)| g.mul(x, z))
-                .collect();
-            g.sum(&products)
-        })
-        .collect();
+    (a, min_pivot)
+}
+
+/// Solves `A x = rhs` for the symmetric positive (semi)definite `A` given by its lower
+/// triangle, with an unrolled Cholesky factorisation `A = L Lᵀ` whose pivots are clamped to
+/// at least `min_pivot` (a singular `A` gives large but finite numbers, not NaN).
+pub(crate) fn cholesky_solve(
+    g: &mut Graph,
+    a: &[Vec<Expr>],
+    rhs: &[Expr],
+    min_pivot: Expr,
+) -> Vec<Expr> {
+    let n = a.len();
     // A = L Lᵀ.
     let mut l = vec![vec![g.zero(); n]; n];
     for c in 0..n {

@@ -10,3 +10,4 @@ pub mod derive;
 pub mod emit;
 pub mod expr;
 pub mod ir;
+pub mod solver;
