@@ -1,4 +1,5 @@
-//! Generator wall time per robot: description → symbolic model → scheduled programs.
+//! Generator wall time per robot: description → symbolic model → scheduled programs →
+//! emitted Rust source (everything `taut-gen` does but writing the file).
 //!
 //! Goals (modelgen issue): ≤ 100 ms warm for the paper robot, ≤ 1 s for the spatial
 //! 8-cable robot. Results are recorded in BENCHMARKS.md.
@@ -13,12 +14,11 @@ fn generator(c: &mut Criterion) {
     group.sample_size(20);
     for name in ["paper-config1", "spatial-cube8"] {
         let path = root.join(format!("robots/{name}.toml"));
-        let source = format!("robots/{name}.toml");
         group.bench_function(name, |b| {
             b.iter(|| {
-                let robot = taut_model::load(black_box(&path)).expect("loads");
-                let code = taut_modelgen::derive::robot_code(&robot, &source).expect("generates");
-                black_box(code.functions.len())
+                let generated =
+                    taut_modelgen::emit::generate_robot(black_box(&path), root).expect("generates");
+                black_box(generated)
             })
         });
     }
