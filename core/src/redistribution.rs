@@ -30,15 +30,23 @@
 //!    identity, so each step needs only a Gram–Schmidt factorisation of at most `r`
 //!    active normals in `ℝʳ`.
 //! 3. **Infeasibility and the fallback.** When a violated bound is a non-positive
-//!    combination of the active ones, G–I has a certificate `y ≥ 0`, `Σ y_k a_k = 0`, which
-//!    proves that every `z` violates some bound by at least `t_lb = −Σ y_k b_k / Σ y_k`. The
-//!    box is then widened to `t_lb` and G–I continues (warm) on `P(t_lb)`; the lower bounds
-//!    increase strictly and end at `t* = min_z max_i violation_i`, the smallest widening that
-//!    makes the wrench realisable. The result is the **fallback**: the projection of 0 onto
-//!    `P(t*)`, i.e. among the wrench-exact forces whose largest bound violation is smallest,
-//!    the one of least norm, then clamped into `[u_min, u_max]`. It is continuous with the
-//!    solution at the boundary of the wrench-feasible set (at `t* = 0` both are the same
-//!    point).
+//!    combination of the active ones, G–I has a certificate `y ≥ 0`, `Σ y_k a_k = 0`,
+//!    `Σ y_k = 1`: every `z` violates some bound by at least `−Σ y_k b_k`. That `y` is a
+//!    dual-feasible point of the Chebyshev LP
+//!
+//!    ```text
+//!    t* = min_{z, t} t   s.t.   a_kᵀ z − t ≤ b_k   (every bound k)
+//!    ```
+//!
+//!    in `ℝʳ⁺¹`, the smallest widening of the box that makes the wrench realisable. A dual
+//!    simplex started from it (completed to r + 1 independent rows) enters the most
+//!    violated bound and leaves by the ratio test until the vertex is primal feasible; its
+//!    value is t*. G–I then restarts at that vertex on `P(t*)` (with the r basis bounds
+//!    whose multipliers there are non-negative, so usually with nothing left to do). The
+//!    result is the **fallback**: the projection of 0 onto `P(t*)`, i.e. among the
+//!    wrench-exact forces whose largest bound violation is smallest, the one of least
+//!    norm, then clamped into `[u_min, u_max]`. It is continuous with the solution at the
+//!    boundary of the wrench-feasible set (at `t* = 0` both are the same point).
 //!
 //! # Status
 //!
@@ -54,15 +62,27 @@
 //!
 //! # Iteration bound
 //!
-//! In exact arithmetic G–I terminates: every full step ends at the optimum of the
-//! subproblem with the current active set, whose objective strictly increases, so no
-//! active set repeats (at most `(r + 1) Σ_{k≤r} C(m, k) 2^k` steps), and each widening
-//! round starts from a strictly larger certified lower bound `t_lb`. That bound is far too
-//! loose for a real-time budget. Observed counts are tiny (`docs/redistribution.md`: at most
-//! a handful for the 8-cable robot over 10⁶ problems, feasible or not): the optimum has at
-//! most `r` active bounds, and each added bound is removed again only when its multiplier
-//! changes sign. The hard limit [`iteration_limit`]`(m, n) = 3 m` leaves a wide margin over
-//! every count observed and bounds the worst-case time: one iteration costs `O(m r + r³)`.
+//! One iteration is one G–I step (a bound added or dropped, including the drops of a warm
+//! start) or one dual-simplex pivot; each costs `O(m r + r³)` flops. In exact arithmetic
+//! every phase terminates: G–I never repeats an active set (each full step ends at the
+//! optimum of the subproblem with the current active set, whose objective strictly
+//! increases), and the dual simplex never repeats a basis while its value strictly
+//! increases. Those combinatorial bounds (for G–I `(r + 1) Σ_{k≤r} C(m, k) 2^k`, 387 for
+//! the 8-cable robot) are far too loose for a real-time budget, and no polynomial bound
+//! is known for any active-set or simplex method. What makes the counts small here is the
+//! structure: the optimum has at most `r` active bounds, a feasible problem needs about
+//! one G–I step per active bound (plus a drop when a bound's multiplier changes sign),
+//! and an infeasible one adds one certificate, about one dual-simplex pivot, and nothing
+//! at the vertex. Measured over 10⁶ problems per test run (`docs/redistribution.md`):
+//! at most 12 iterations for the 8-cable robot and 7 for the 4-cable robots on their own
+//! Jacobians (feasible or not, cold starts; warm starts along a trajectory almost always
+//! need 0), and at most 19 on wild input (J entries over sixteen orders of magnitude). The
+//! hard limit [`iteration_limit`]`(m, n) = 4 m` (32 and 16) bounds the worst-case time with
+//! a margin over every count observed; reaching it gives
+//! [`RedistributionStatus::Degenerate`].
+
+// Matrix algebra reads best with explicit indices.
+#![allow(clippy::needless_range_loop)]
 
 use crate::math::sqrt;
 use crate::scalar::{abs, clamp};
@@ -140,7 +160,7 @@ pub struct Redistribution<const M: usize> {
     pub u: [f64; M],
     /// Whether `u` is the optimum or a fallback. Read it.
     pub status: RedistributionStatus,
-    /// Dual active-set iterations (added and dropped bounds, over all widening rounds).
+    /// Iterations: G–I steps (added and dropped bounds) and dual-simplex pivots.
     pub iterations: u32,
 }
 
@@ -208,11 +228,11 @@ impl<const M: usize> ActiveSet<M> {
     }
 }
 
-/// The hard limit on dual active-set iterations of one call with `m` cables: `3 m`
-/// (module docs, "Iteration bound"). Reaching it gives
+/// The hard limit on iterations (G–I steps and dual-simplex pivots) of one call with `m`
+/// cables: `4 m` (module docs, "Iteration bound"). Reaching it gives
 /// [`RedistributionStatus::Degenerate`].
 pub const fn iteration_limit(m: usize, _n: usize) -> u32 {
-    let limit = 3 * m;
+    let limit = 4 * m;
     if limit > u32::MAX as usize {
         u32::MAX
     } else {
@@ -268,16 +288,37 @@ pub fn redistribute<const M: usize, const N: usize>(
     let mut active = Active::<M>::new();
     let mut z = [0.0; M];
     let mut start = *warm;
+    let mut vertex: Option<Certificate<M>> = None;
     loop {
-        if !problem.warm_start(&start, &mut z, &mut active, &mut iterations, limit) {
+        let at_vertex = vertex
+            .take()
+            .is_some_and(|basis| problem.start_at_vertex(&basis, &mut z, &mut active));
+        if !at_vertex && !problem.warm_start(&start, &mut z, &mut active, &mut iterations, limit) {
             warm.clear();
             return degenerate(iterations);
         }
         match problem.dual_active_set(&mut z, &mut active, &mut iterations, limit) {
             Outcome::Optimal => break,
-            Outcome::Infeasible { increment } => {
-                // The certificate proves t* ≥ widening + increment; continue on P(t_lb).
-                problem.widening += increment.max(problem.violation_tolerance());
+            Outcome::Infeasible {
+                increment,
+                certificate,
+            } => {
+                // The certificate proves t* ≥ widening + increment. From it, the dual
+                // simplex finds t* itself (method step 3); G–I then projects onto P(t*).
+                let floor = problem.widening + increment.max(problem.violation_tolerance());
+                match problem.chebyshev(&certificate, &mut iterations, limit) {
+                    Chebyshev::Optimal { t, basis } => {
+                        problem.widening = t.max(floor);
+                        vertex = Some(basis);
+                    }
+                    Chebyshev::Failed => {
+                        problem.widening = floor;
+                    }
+                    Chebyshev::Limit => {
+                        warm.clear();
+                        return degenerate(iterations);
+                    }
+                }
                 start = active.to_set();
             }
             Outcome::Limit => {
@@ -292,7 +333,11 @@ pub fn redistribute<const M: usize, const N: usize>(
     // fallback).
     let mut u = [0.0; M];
     for (i, ui) in u.iter_mut().enumerate() {
-        *ui = clamp(space.up[i] + dot(&space.basis[i], &z, space.r), u_min, u_max);
+        *ui = clamp(
+            space.up[i] + dot(&space.basis[i], &z, space.r),
+            u_min,
+            u_max,
+        );
     }
     let status = if problem.widening > FEASIBILITY_TOLERANCE * f {
         RedistributionStatus::Infeasible
@@ -330,6 +375,11 @@ fn wrench_check<const M: usize, const N: usize>(
         j_norm = j_norm.max(column);
     }
     residual <= WRENCH_TOLERANCE * (w_max + f * j_norm)
+}
+
+/// `x > floor`; false when either is NaN (so a NaN never passes a check).
+fn above(x: f64, floor: f64) -> bool {
+    x > floor
 }
 
 /// `Σ_{k<len} a_k b_k`.
@@ -372,7 +422,7 @@ impl<const M: usize, const N: usize> Space<M, N> {
             }
             v[k] -= alpha;
             let vtv: f64 = (k..M).map(|i| v[i] * v[i]).sum();
-            if !(vtv > 0.0) || !(column > 0.0) {
+            if !above(vtv, 0.0) || !above(column, 0.0) {
                 return None;
             }
             beta[k] = 2.0 / vtv;
@@ -385,7 +435,7 @@ impl<const M: usize, const N: usize> Space<M, N> {
             // |R_kk| / ‖J_{:,k}‖ ≤ 1: the product is √det(JᵀJ) / Π ‖J_{:,k}‖.
             ratio *= (alpha * alpha) / column;
         }
-        if !(ratio > DEGENERACY_RATIO * DEGENERACY_RATIO) {
+        if !above(ratio, DEGENERACY_RATIO * DEGENERACY_RATIO) {
             return None;
         }
         // Q x = H_0 H_1 ⋯ H_{N−1} x.
@@ -420,7 +470,10 @@ impl<const M: usize, const N: usize> Space<M, N> {
                 basis[i][c] = e[i];
             }
         }
-        let finite = up.iter().chain(basis.iter().flatten()).all(|x| x.is_finite());
+        let finite = up
+            .iter()
+            .chain(basis.iter().flatten())
+            .all(|x| x.is_finite());
         finite.then_some(Space { up, basis, r })
     }
 }
@@ -536,13 +589,76 @@ impl<const M: usize> Factor<M> {
     }
 }
 
-enum Outcome {
+enum Outcome<const M: usize> {
     /// No bound is violated: `z` is optimal for `P(t)`.
     Optimal,
     /// `P(t)` is empty: the certificate proves `t* ≥ t + increment`.
-    Infeasible { increment: f64 },
+    Infeasible {
+        increment: f64,
+        certificate: Certificate<M>,
+    },
     /// The iteration limit was reached.
     Limit,
+}
+
+/// `y ≥ 0` on at most r + 1 bounds with `Σ y_k a_k = 0`, `Σ y_k = 1`: a dual-feasible point
+/// of the Chebyshev LP `min t s.t. a_kᵀz − t ≤ b_k`, proving `t* ≥ −Σ y_k b_k`.
+struct Certificate<const M: usize> {
+    constraints: [Constraint; M],
+    y: [f64; M],
+    len: usize,
+}
+
+enum Chebyshev<const M: usize> {
+    /// The LP optimum `t*` and an optimal basis (its r + 1 bounds and weights), to start
+    /// G–I on P(t*) at the optimal vertex.
+    Optimal { t: f64, basis: Certificate<M> },
+    /// A singular basis (rounding); fall back to the certified lower bound.
+    Failed,
+    /// The iteration limit was reached.
+    Limit,
+}
+
+/// Solves the `d × d` system `a x = b` by Gaussian elimination with partial pivoting;
+/// `None` if a pivot is not above `1e-12` times the largest entry of its column.
+fn gauss_solve<const M: usize>(
+    mut a: [[f64; M]; M],
+    mut b: [f64; M],
+    d: usize,
+) -> Option<[f64; M]> {
+    for c in 0..d {
+        let mut p = c;
+        for r in c + 1..d {
+            if abs(a[r][c]) > abs(a[p][c]) {
+                p = r;
+            }
+        }
+        let mut column_max: f64 = 0.0;
+        for r in 0..d {
+            column_max = column_max.max(abs(a[r][c]));
+        }
+        if !above(abs(a[p][c]), 1e-12 * column_max) {
+            return None;
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..d {
+            let factor = a[r][c] / a[c][c];
+            for k in c..d {
+                a[r][k] -= factor * a[c][k];
+            }
+            b[r] -= factor * b[c];
+        }
+    }
+    let mut x = [0.0; M];
+    for r in (0..d).rev() {
+        let mut s = b[r];
+        for k in r + 1..d {
+            s -= a[r][k] * x[k];
+        }
+        x[r] = s / a[r][r];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
 /// The projection problem in `ℝʳ` at the current widening `t` (method step 2).
@@ -581,6 +697,150 @@ impl<const M: usize, const N: usize> Problem<'_, M, N> {
         }
     }
 
+    /// The right-hand side at widening `t` instead of the current one.
+    fn rhs_at(&self, c: Constraint, t: f64) -> f64 {
+        self.rhs(c) - self.widening + t
+    }
+
+    /// Row `g_k = (a_k, −1)` of the Chebyshev LP in `(z, t)` (`d = r + 1` entries).
+    fn lp_row(&self, c: Constraint) -> [f64; M] {
+        let mut g = self.normal(c);
+        g[self.space.r] = -1.0;
+        g
+    }
+
+    /// The Chebyshev LP `min t s.t. a_kᵀz − t ≤ b⁰_k` (b⁰ at widening 0) by the dual
+    /// simplex, starting from the dual-feasible `certificate`, completed to a basis of
+    /// `d = r + 1` independent rows with zero weights. Each pivot enters the most violated
+    /// bound and leaves by the ratio test, keeping `y ≥ 0`, so the dual value `−b⁰ᵀy`, a
+    /// lower bound on t*, never decreases; at primal feasibility it is t*.
+    fn chebyshev(
+        &self,
+        certificate: &Certificate<M>,
+        iterations: &mut u32,
+        limit: u32,
+    ) -> Chebyshev<M> {
+        let d = self.space.r + 1;
+        if d > M {
+            return Chebyshev::Failed;
+        }
+        let mut basis = [Constraint {
+            cable: 0,
+            upper: false,
+        }; M];
+        let mut y = [0.0; M];
+        // Orthonormalised basis rows, to complete the certificate with independent rows.
+        let mut ortho = [[0.0; M]; M];
+        let mut len = 0;
+        let mut add = |c: Constraint, weight: f64, len: &mut usize| -> bool {
+            if *len >= d || basis[..*len].contains(&c) {
+                return false;
+            }
+            let mut g = self.lp_row(c);
+            for _ in 0..2 {
+                for k in 0..*len {
+                    let s = dot(&ortho[k], &g, d);
+                    for i in 0..d {
+                        g[i] -= s * ortho[k][i];
+                    }
+                }
+            }
+            let norm = sqrt(dot(&g, &g, d));
+            if !above(norm, DEPENDENCE_TOLERANCE) {
+                return false;
+            }
+            for i in 0..d {
+                ortho[*len][i] = g[i] / norm;
+            }
+            basis[*len] = c;
+            y[*len] = weight;
+            *len += 1;
+            true
+        };
+        for k in 0..certificate.len {
+            add(certificate.constraints[k], certificate.y[k], &mut len);
+        }
+        'complete: for cable in 0..M {
+            for upper in [true, false] {
+                if len >= d {
+                    break 'complete;
+                }
+                add(Constraint { cable, upper }, 0.0, &mut len);
+            }
+        }
+        if len < d {
+            return Chebyshev::Failed;
+        }
+        loop {
+            // The primal vertex: g_kᵀ x = b⁰_k on the basis.
+            let mut g = [[0.0; M]; M];
+            let mut b = [0.0; M];
+            for k in 0..d {
+                g[k] = self.lp_row(basis[k]);
+                b[k] = self.rhs_at(basis[k], 0.0);
+            }
+            let Some(x) = gauss_solve(g, b, d) else {
+                return Chebyshev::Failed;
+            };
+            let t = x[d - 1];
+            let tolerance = VIOLATION_TOLERANCE * (self.scale + abs(t));
+            let mut entering: Option<(Constraint, f64)> = None;
+            for cable in 0..M {
+                for upper in [true, false] {
+                    let c = Constraint { cable, upper };
+                    let v = dot(&self.normal(c), &x, d - 1) - t - self.rhs_at(c, 0.0);
+                    if v > tolerance
+                        && !basis[..d].contains(&c)
+                        && entering.is_none_or(|(_, worst)| v > worst)
+                    {
+                        entering = Some((c, v));
+                    }
+                }
+            }
+            let Some((e, _)) = entering else {
+                return Chebyshev::Optimal {
+                    t,
+                    basis: Certificate {
+                        constraints: basis,
+                        y,
+                        len: d,
+                    },
+                };
+            };
+            if *iterations >= limit {
+                return Chebyshev::Limit;
+            }
+            *iterations += 1;
+            // g_e = Σ_B α_l g_l: Gᵀ α = g_e.
+            let mut gt = [[0.0; M]; M];
+            for r in 0..d {
+                for c in 0..d {
+                    gt[r][c] = g[c][r];
+                }
+            }
+            let Some(alpha) = gauss_solve(gt, self.lp_row(e), d) else {
+                return Chebyshev::Failed;
+            };
+            let mut leaving: Option<(usize, f64)> = None;
+            for l in 0..d {
+                if alpha[l] > STEP_TOLERANCE {
+                    let ratio = y[l].max(0.0) / alpha[l];
+                    if leaving.is_none_or(|(_, best)| ratio < best) {
+                        leaving = Some((l, ratio));
+                    }
+                }
+            }
+            let Some((l, theta)) = leaving else {
+                return Chebyshev::Failed;
+            };
+            for k in 0..d {
+                y[k] = (y[k] - theta * alpha[k]).max(0.0);
+            }
+            basis[l] = e;
+            y[l] = theta;
+        }
+    }
+
     fn violation(&self, c: Constraint, z: &[f64; M]) -> f64 {
         dot(&self.normal(c), z, self.space.r) - self.rhs(c)
     }
@@ -593,10 +853,7 @@ impl<const M: usize, const N: usize> Problem<'_, M, N> {
             for upper in [true, false] {
                 let c = Constraint { cable, upper };
                 let v = self.violation(c, z);
-                if v > tolerance
-                    && !active.contains(c)
-                    && best.is_none_or(|(_, worst)| v > worst)
-                {
+                if v > tolerance && !active.contains(c) && best.is_none_or(|(_, worst)| v > worst) {
                     best = Some((c, v));
                 }
             }
@@ -615,7 +872,7 @@ impl<const M: usize, const N: usize> Problem<'_, M, N> {
         for k in 0..active.len {
             let (c, d) = f.project(&self.normal(active.constraints[k]), dim);
             let norm = sqrt(dot(&d, &d, dim));
-            if !(norm > DEPENDENCE_TOLERANCE) {
+            if !above(norm, DEPENDENCE_TOLERANCE) {
                 return None;
             }
             for i in 0..k {
@@ -659,27 +916,14 @@ impl<const M: usize, const N: usize> Problem<'_, M, N> {
             }
         }
         loop {
-            *z = [0.0; M];
-            let Some(f) = self.factor(active) else {
+            if !self.settle(z, active) {
                 // Cannot happen (only independent bounds were kept); start cold.
                 *active = Active::new();
+                *z = [0.0; M];
                 return true;
-            };
-            let mut b = [0.0; M];
-            for k in 0..active.len {
-                b[k] = self.rhs(active.constraints[k]);
             }
-            // z = A (AᵀA)⁻¹ b_A = Q R⁻ᵀ b_A, μ = −R⁻¹ R⁻ᵀ b_A.
-            let s = f.solve_rt(&b);
-            for k in 0..f.len {
-                for i in 0..dim {
-                    z[i] += s[k] * f.q[k][i];
-                }
-            }
-            let mu = f.solve_r(&s);
             let mut worst: Option<usize> = None;
             for k in 0..active.len {
-                active.mu[k] = -mu[k];
                 if active.mu[k] < 0.0 && worst.is_none_or(|w| active.mu[k] < active.mu[w]) {
                     worst = Some(k);
                 }
@@ -697,6 +941,57 @@ impl<const M: usize, const N: usize> Problem<'_, M, N> {
         }
     }
 
+    /// `z` the least-norm point on the hyperplanes of the active bounds,
+    /// `z = A (AᵀA)⁻¹ b_A = Q R⁻ᵀ b_A`, and their multipliers `μ = −R⁻¹ R⁻ᵀ b_A` (so that
+    /// `z + A μ = 0`); `false` if the active normals are dependent.
+    fn settle(&self, z: &mut [f64; M], active: &mut Active<M>) -> bool {
+        let dim = self.space.r;
+        let Some(f) = self.factor(active) else {
+            return false;
+        };
+        let mut b = [0.0; M];
+        for k in 0..active.len {
+            b[k] = self.rhs(active.constraints[k]);
+        }
+        let s = f.solve_rt(&b);
+        *z = [0.0; M];
+        for k in 0..f.len {
+            for i in 0..dim {
+                z[i] += s[k] * f.q[k][i];
+            }
+        }
+        let mu = f.solve_r(&s);
+        for k in 0..active.len {
+            active.mu[k] = -mu[k];
+        }
+        true
+    }
+
+    /// Starts G–I at the optimal vertex of the Chebyshev LP: the r of its r + 1 basis
+    /// bounds whose multipliers at the vertex are non-negative (leaving out the first one
+    /// for which that holds; `z` is then the vertex itself). `false` if there is none.
+    fn start_at_vertex(
+        &self,
+        basis: &Certificate<M>,
+        z: &mut [f64; M],
+        active: &mut Active<M>,
+    ) -> bool {
+        for skip in 0..basis.len {
+            *active = Active::new();
+            for k in 0..basis.len {
+                if k != skip {
+                    active.push(basis.constraints[k], 0.0);
+                }
+            }
+            if self.settle(z, active) && active.mu[..active.len].iter().all(|&mu| mu >= 0.0) {
+                return true;
+            }
+        }
+        *active = Active::new();
+        *z = [0.0; M];
+        false
+    }
+
     /// Goldfarb–Idnani from a dual-feasible `(z, active)`.
     fn dual_active_set(
         &self,
@@ -704,7 +999,7 @@ impl<const M: usize, const N: usize> Problem<'_, M, N> {
         active: &mut Active<M>,
         iterations: &mut u32,
         limit: u32,
-    ) -> Outcome {
+    ) -> Outcome<M> {
         let dim = self.space.r;
         while let Some(j) = self.most_violated(z, active) {
             let a = self.normal(j);
@@ -742,12 +1037,28 @@ impl<const M: usize, const N: usize> Problem<'_, M, N> {
                     _ => {
                         // a_j = A r̃ with r̃ ≤ 0: y = (1, −r̃) ≥ 0, Σ y_k a_k = 0, and
                         // Σ y_k b_k = b_j − a_jᵀz = −violation.
+                        let mut certificate = Certificate {
+                            constraints: [j; M],
+                            y: [0.0; M],
+                            len: 1,
+                        };
                         let mut weight = 1.0;
                         for k in 0..active.len {
-                            weight += (-step[k]).max(0.0);
+                            let yk = (-step[k]).max(0.0);
+                            weight += yk;
+                            if certificate.len < M {
+                                certificate.constraints[certificate.len] = active.constraints[k];
+                                certificate.y[certificate.len] = yk;
+                                certificate.len += 1;
+                            }
+                        }
+                        certificate.y[0] = 1.0;
+                        for k in 0..certificate.len {
+                            certificate.y[k] /= weight;
                         }
                         return Outcome::Infeasible {
                             increment: violation / weight,
+                            certificate,
                         };
                     }
                 };
@@ -830,7 +1141,10 @@ mod tests {
             RedistributionStatus::Infeasible,
             RedistributionStatus::Degenerate,
         ] {
-            assert_eq!(RedistributionStatus::from_code(f64::from(s.code())), Some(s));
+            assert_eq!(
+                RedistributionStatus::from_code(f64::from(s.code())),
+                Some(s)
+            );
         }
         assert_eq!(RedistributionStatus::from_code(0.5), None);
     }
