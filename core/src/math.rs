@@ -22,6 +22,18 @@ pub fn cos(x: f64) -> f64 {
     libm::cos(x)
 }
 
+/// Exponential `eˣ`.
+#[inline]
+pub fn exp(x: f64) -> f64 {
+    libm::exp(x)
+}
+
+/// Natural logarithm (NaN for negative x, −∞ for 0).
+#[inline]
+pub fn ln(x: f64) -> f64 {
+    libm::log(x)
+}
+
 /// Sine and cosine of the same angle at once: `(sin x, cos x)`, sharing the argument
 /// reduction. Bit-identical to [`sin`] and [`cos`] (tested), about 40 % cheaper than both.
 #[inline]
@@ -45,7 +57,7 @@ mod tests {
             0.0,
             -0.0,
             1e-300,
-            3.141592653589793,
+            core::f64::consts::PI,
             1e22,
             f64::NAN,
             f64::INFINITY,

@@ -341,6 +341,8 @@ impl Operands<'_> {
             Instr::Sqrt(a) => call("math::sqrt", &[a]),
             Instr::Sin(a) => call("math::sin", &[a]),
             Instr::Cos(a) => call("math::cos", &[a]),
+            Instr::Exp(a) => call("math::exp", &[a]),
+            Instr::Ln(a) => call("math::ln", &[a]),
             Instr::Abs(a) => call("scalar::abs", &[a]),
             Instr::Sign(a) => call("scalar::sign", &[a]),
             Instr::Min(a, b) => call("scalar::min", &[a, b]),

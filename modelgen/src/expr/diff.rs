@@ -94,6 +94,15 @@ impl Graph {
                 let m = self.mul(s, da);
                 self.neg(m)
             }
+            Node::Exp(a) => {
+                // d exp(a) = exp(a)·a', reusing this node.
+                let da = d(self, a);
+                self.mul(n, da)
+            }
+            Node::Ln(a) => {
+                let da = d(self, a);
+                self.div(da, a)
+            }
             Node::Abs(a) => {
                 let da = d(self, a);
                 let s = self.sign(a);

@@ -57,6 +57,10 @@ pub enum Node {
     Sin(Expr),
     /// `cos a`.
     Cos(Expr),
+    /// `exp a`.
+    Exp(Expr),
+    /// `ln a` (natural logarithm).
+    Ln(Expr),
     /// `|a|`.
     Abs(Expr),
     /// `sign a`: 1 for a > 0, −1 for a < 0, 0 otherwise (0 and NaN), as `taut_core::sign`.
@@ -89,6 +93,8 @@ impl Node {
             | Node::Sqrt(a)
             | Node::Sin(a)
             | Node::Cos(a)
+            | Node::Exp(a)
+            | Node::Ln(a)
             | Node::Abs(a)
             | Node::Sign(a)
             | Node::Powi(a, _) => push(a),
@@ -128,6 +134,8 @@ impl Node {
             Node::Min(a, b) => Key(12, e(a), e(b), 0),
             Node::Max(a, b) => Key(13, e(a), e(b), 0),
             Node::Select(c, a, b) => Key(14, e(c), e(a), e(b)),
+            Node::Exp(a) => Key(15, e(a), 0, 0),
+            Node::Ln(a) => Key(16, e(a), 0, 0),
         }
     }
 }
@@ -374,6 +382,7 @@ impl Graph {
             }
             Node::Neg(a) => p(a) & NONZERO,
             Node::Sqrt(a) => NONNEG | (p(a) & POSITIVE),
+            Node::Exp(_) => POSITIVE,
             Node::Abs(a) => {
                 if p(a) & NONZERO != 0 {
                     POSITIVE
@@ -400,6 +409,7 @@ impl Graph {
                 }
             }
             Node::Select(_, a, b) => p(a) & p(b),
+            Node::Ln(_) => 0,
         }
     }
 
@@ -597,6 +607,24 @@ impl Graph {
         }
     }
 
+    /// `exp a`.
+    pub fn exp(&mut self, a: Expr) -> Expr {
+        match self.node(a) {
+            Node::Const(x) => self.constant(x.exp()),
+            Node::Ln(x) if self.is_known_positive(x) => x,
+            _ => self.intern(Node::Exp(a)),
+        }
+    }
+
+    /// `ln a` (natural logarithm).
+    pub fn ln(&mut self, a: Expr) -> Expr {
+        match self.node(a) {
+            Node::Const(x) => self.constant(x.ln()),
+            Node::Exp(x) => x,
+            _ => self.intern(Node::Ln(a)),
+        }
+    }
+
     /// `|a|`.
     pub fn abs(&mut self, a: Expr) -> Expr {
         match self.node(a) {
@@ -758,6 +786,8 @@ impl Graph {
                 Node::Sqrt(a) => v(a).sqrt(),
                 Node::Sin(a) => v(a).sin(),
                 Node::Cos(a) => v(a).cos(),
+                Node::Exp(a) => v(a).exp(),
+                Node::Ln(a) => v(a).ln(),
                 Node::Abs(a) => v(a).abs(),
                 Node::Sign(a) => sign(v(a)),
                 Node::Powi(a, k) => powi_by_squaring(v(a), k),
@@ -828,6 +858,8 @@ impl Display<'_> {
             Node::Sqrt(a) => un(f, "sqrt", a),
             Node::Sin(a) => un(f, "sin", a),
             Node::Cos(a) => un(f, "cos", a),
+            Node::Exp(a) => un(f, "exp", a),
+            Node::Ln(a) => un(f, "ln", a),
             Node::Abs(a) => un(f, "abs", a),
             Node::Sign(a) => un(f, "sign", a),
             Node::Powi(a, n) => {

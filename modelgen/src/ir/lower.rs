@@ -180,6 +180,8 @@ pub(super) fn schedule<S: AsRef<str>>(
             Node::Sqrt(a) => dag.intern(Instr::Sqrt(l(a))),
             Node::Sin(a) => dag.intern(Instr::Sin(l(a))),
             Node::Cos(a) => dag.intern(Instr::Cos(l(a))),
+            Node::Exp(a) => dag.intern(Instr::Exp(l(a))),
+            Node::Ln(a) => dag.intern(Instr::Ln(l(a))),
             Node::Abs(a) => dag.intern(Instr::Abs(l(a))),
             Node::Sign(a) => dag.intern(Instr::Sign(l(a))),
             Node::Powi(a, k) => dag.powi(l(a), k),

@@ -63,6 +63,10 @@ pub enum Instr {
     Sin(Slot),
     /// `a.cos()`.
     Cos(Slot),
+    /// `exp(a)`.
+    Exp(Slot),
+    /// `ln(a)`, the natural logarithm.
+    Ln(Slot),
     /// `a.abs()`.
     Abs(Slot),
     /// `sign(a)`: 1 if `a > 0`, −1 if `a < 0`, else 0 (also for NaN).
@@ -91,6 +95,8 @@ impl Instr {
             | Instr::Sqrt(a)
             | Instr::Sin(a)
             | Instr::Cos(a)
+            | Instr::Exp(a)
+            | Instr::Ln(a)
             | Instr::Abs(a)
             | Instr::Sign(a) => ([a, Slot(0), Slot(0)], 1),
             Instr::Add(a, b)
@@ -121,6 +127,8 @@ impl Instr {
             Instr::Sqrt(a) => Instr::Sqrt(f(a)),
             Instr::Sin(a) => Instr::Sin(f(a)),
             Instr::Cos(a) => Instr::Cos(f(a)),
+            Instr::Exp(a) => Instr::Exp(f(a)),
+            Instr::Ln(a) => Instr::Ln(f(a)),
             Instr::Abs(a) => Instr::Abs(f(a)),
             Instr::Sign(a) => Instr::Sign(f(a)),
             Instr::Min(a, b) => Instr::Min(f(a), f(b)),
@@ -159,6 +167,8 @@ impl Instr {
             Instr::Min(..) => 12,
             Instr::Max(..) => 13,
             Instr::Select { .. } => 14,
+            Instr::Exp(_) => 15,
+            Instr::Ln(_) => 16,
         };
         (tag, u64::from(ops[0]), ops[1], ops[2])
     }
@@ -192,6 +202,10 @@ pub struct OpCount {
     pub sin: usize,
     /// Cosines.
     pub cos: usize,
+    /// Exponentials.
+    pub exp: usize,
+    /// Natural logarithms.
+    pub ln: usize,
     /// Absolute values.
     pub abs: usize,
     /// Sign functions.
@@ -215,6 +229,8 @@ impl OpCount {
             + self.sqrt
             + self.sin
             + self.cos
+            + self.exp
+            + self.ln
             + self.abs
             + self.sign
             + self.min
@@ -237,6 +253,8 @@ impl std::ops::Add for OpCount {
             sqrt: self.sqrt + o.sqrt,
             sin: self.sin + o.sin,
             cos: self.cos + o.cos,
+            exp: self.exp + o.exp,
+            ln: self.ln + o.ln,
             abs: self.abs + o.abs,
             sign: self.sign + o.sign,
             min: self.min + o.min,
@@ -264,6 +282,8 @@ impl fmt::Display for OpCount {
             ("sqrt", self.sqrt),
             ("sin", self.sin),
             ("cos", self.cos),
+            ("exp", self.exp),
+            ("ln", self.ln),
             ("abs", self.abs),
             ("sign", self.sign),
             ("min", self.min),
@@ -420,6 +440,8 @@ impl Program {
                 Instr::Sqrt(_) => c.sqrt += 1,
                 Instr::Sin(_) => c.sin += 1,
                 Instr::Cos(_) => c.cos += 1,
+                Instr::Exp(_) => c.exp += 1,
+                Instr::Ln(_) => c.ln += 1,
                 Instr::Abs(_) => c.abs += 1,
                 Instr::Sign(_) => c.sign += 1,
                 Instr::Min(..) => c.min += 1,
@@ -447,6 +469,8 @@ impl Program {
                 Instr::Sqrt(a) => s(a).sqrt(),
                 Instr::Sin(a) => s(a).sin(),
                 Instr::Cos(a) => s(a).cos(),
+                Instr::Exp(a) => s(a).exp(),
+                Instr::Ln(a) => s(a).ln(),
                 Instr::Abs(a) => s(a).abs(),
                 Instr::Sign(a) => sign(s(a)),
                 Instr::Min(a, b) => s(a).min(s(b)),
@@ -575,6 +599,8 @@ impl fmt::Display for Program {
                 Instr::Sqrt(a) => writeln!(f, "sqrt(t{})", a.0)?,
                 Instr::Sin(a) => writeln!(f, "sin(t{})", a.0)?,
                 Instr::Cos(a) => writeln!(f, "cos(t{})", a.0)?,
+                Instr::Exp(a) => writeln!(f, "exp(t{})", a.0)?,
+                Instr::Ln(a) => writeln!(f, "ln(t{})", a.0)?,
                 Instr::Abs(a) => writeln!(f, "abs(t{})", a.0)?,
                 Instr::Sign(a) => writeln!(f, "sign(t{})", a.0)?,
                 Instr::Min(a, b) => writeln!(f, "min(t{}, t{})", a.0, b.0)?,
