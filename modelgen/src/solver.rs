@@ -65,11 +65,7 @@ pub fn redistribution_function(n: usize, m: usize) -> Result<Function, IrError> 
         "the closed form needs redundancy 1 (n = {n}, m = {m})"
     );
     let j_param = Param::new("j", Shape::Matrix(m, n), "J, with l̇ = J q̇");
-    let w_param = Param::new(
-        "w",
-        Shape::Vector(n),
-        "the wrench −Jᵀu to realise (N, N·m)",
-    );
+    let w_param = Param::new("w", Shape::Vector(n), "the wrench −Jᵀu to realise (N, N·m)");
     let u_min_param = Param::new("u_min", Shape::Scalar, "lower cable-force limit (N)");
     let u_max_param = Param::new("u_max", Shape::Scalar, "upper cable-force limit (N)");
     let u_param = Param::new(
