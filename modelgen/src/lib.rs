@@ -6,6 +6,7 @@
 //! Structured Text). See `docs/decisions/0001-symbolic-engine.md` for why the engine is ours.
 
 pub mod codegen;
+pub mod control;
 pub mod derive;
 pub mod emit;
 pub mod expr;

@@ -1,0 +1,545 @@
+//! The controller's straight-line parts (controller-math.md): the extended-state observer
+//! (eqs. 13–14), tracking law B (integral, chattering-free, eqs. 23–33), tracking law A
+//! (nonsingular fast terminal sliding mode, eqs. 17–18), the drive layer (speed command
+//! plus force PI) and the desired cable rates.
+//!
+//! Each is a [`Function`] over the robot's symbolic model, so the Rust and the Structured
+//! Text emitters print the same operations. Gains, limits and the period are arguments
+//! (runtime parameters); geometry, mass and inertia are baked in.
+//!
+//! Choices this module makes, where the paper is silent or its equations are garbled:
+//! - **Discretisation of law B.** `ū̇ = c − a·ū` with `a = ᾱ + Λ₂` is stiff
+//!   (ᾱ = 15000 s⁻¹: explicit Euler at 1 ms has the factor 1 − 15 and diverges). The
+//!   update is backward Euler on the linear part, `ū⁺ = (ū + T c) / (1 + T a)`: its pole
+//!   `1/(1 + T a)` lies in (0, 1) for every `a ≥ 0` and `T > 0`, so the discrete law is
+//!   stable for any gains, and it tends to the algebraic solution `c/a` as `T a → ∞`.
+//!   `c` (the sign term, the Λ₁ damping, the jerk and `f`) is held over the step.
+//! - **Observer.** Explicit Euler: the error dynamics per axis have the characteristic
+//!   polynomial `λ² + β₁ λ + β₂`; with the paper's β₁ = 10, β₂ = 150 and T = 1 ms,
+//!   `|1 + T λ| = 0.995 < 1`. The observer sees the forces commanded in the previous cycle
+//!   (`u_prev`), as the paper's Fig. 5 wires it.
+//! - **Units of the sliding surfaces.** `e`, `ė`, `ë`, `ū` enter the laws scaled by
+//!   `1/unit` for lengths (`unit` = metres per sliding unit, 1e-3 for the paper's mm) and
+//!   unscaled for angles; the wrench is converted back to SI.
+//! - **Fractional powers.** `|v|^γ = exp(γ ln |v|)` for `|v| > 10⁻³⁰⁰`, else 0, so γ stays
+//!   a runtime parameter and no `powf` appears; `sig^γ(v) = sign(v)·|v|^γ`.
+//! - **Law A's K₁, K₂, ρ** are arguments; the descriptions give documented defaults.
+//! - **Start-up.** With `init > 0` (the first cycle after a reset) law B starts from the
+//!   acceleration that keeps the body on the trajectory, `ū = ẍ_d − f`, instead of 0.
+//! - **Every division is guarded**: denominators are clamped away from zero, so no finite
+//!   input gives NaN or ∞.
+
+use crate::codegen::{Function, Param, Shape};
+use crate::derive::{SymbolicModel, cholesky_solve};
+use crate::expr::{Expr, Graph};
+use crate::ir::{IrError, Program};
+use taut_model::Robot;
+
+/// Magnitudes below this count as zero in `|v|^γ` (and keep `ln` finite).
+const POW_FLOOR: f64 = 1e-300;
+/// Smallest denominator any division of the controller uses.
+const MIN_DENOMINATOR: f64 = 1e-12;
+
+/// Symbolic arguments of one function, with their [`Param`]s, in order.
+struct Args<'g> {
+    graph: &'g mut Graph,
+    params: Vec<Param>,
+    vars: Vec<Expr>,
+}
+
+impl<'g> Args<'g> {
+    fn new(graph: &'g mut Graph) -> Self {
+        Args {
+            graph,
+            params: Vec::new(),
+            vars: Vec::new(),
+        }
+    }
+
+    /// Declares an argument; its scalars are graph variables named by element name.
+    fn arg(&mut self, name: &str, shape: Shape, doc: &str) -> Vec<Expr> {
+        let p = Param::new(name, shape, doc);
+        let vars: Vec<Expr> = p
+            .element_names()
+            .iter()
+            .map(|e| self.graph.var(e))
+            .collect();
+        self.vars.extend(&vars);
+        self.params.push(p);
+        vars
+    }
+
+    /// Re-uses the model's variables for an argument named like them (`q`, `qd`).
+    fn existing(&mut self, name: &str, vars: &[Expr], doc: &str) {
+        self.params
+            .push(Param::new(name, Shape::Vector(vars.len()), doc));
+        self.vars.extend(vars);
+    }
+}
+
+fn function(
+    graph: &Graph,
+    name: &str,
+    doc: &[&str],
+    args: (Vec<Param>, Vec<Expr>),
+    results: Vec<(Param, Vec<Expr>)>,
+) -> Result<Function, IrError> {
+    let outputs: Vec<(String, Expr)> = results
+        .iter()
+        .flat_map(|(p, es)| p.element_names().into_iter().zip(es.iter().copied()))
+        .collect();
+    let program = Program::schedule(graph, &args.1, &outputs)?;
+    Ok(Function {
+        name: name.into(),
+        doc: doc.iter().map(|s| s.to_string()).collect(),
+        args: args.0,
+        results: results.into_iter().map(|(p, _)| p).collect(),
+        program,
+    })
+}
+
+/// `|v|^γ` for a symbolic exponent (0 at v = 0).
+fn abs_pow(g: &mut Graph, v: Expr, gamma: Expr) -> Expr {
+    let a = g.abs(v);
+    let floor = g.constant(POW_FLOOR);
+    let safe = g.max(a, floor);
+    let l = g.ln(safe);
+    let gl = g.mul(gamma, l);
+    let p = g.exp(gl);
+    let above = g.sub(a, floor);
+    let zero = g.zero();
+    g.select(above, p, zero)
+}
+
+/// `sig^γ(v) = sign(v)·|v|^γ`.
+fn sig(g: &mut Graph, v: Expr, gamma: Expr) -> Expr {
+    let s = g.sign(v);
+    let p = abs_pow(g, v, gamma);
+    g.mul(s, p)
+}
+
+/// `x / max(d, MIN_DENOMINATOR)` for a denominator known to be meant positive.
+fn guarded_div(g: &mut Graph, x: Expr, d: Expr) -> Expr {
+    let floor = g.constant(MIN_DENOMINATOR);
+    let safe = g.max(d, floor);
+    g.div(x, safe)
+}
+
+fn mat_vec(g: &mut Graph, m: &[Vec<Expr>], v: &[Expr]) -> Vec<Expr> {
+    m.iter()
+        .map(|row| {
+            let terms: Vec<Expr> = row.iter().zip(v).map(|(&a, &b)| g.mul(a, b)).collect();
+            g.sum(&terms)
+        })
+        .collect()
+}
+
+/// `M⁻¹ v` by the unrolled Cholesky factorisation of M.
+fn solve_mass(g: &mut Graph, mass: &[Vec<Expr>], v: &[Expr]) -> Vec<Expr> {
+    let floor = g.constant(crate::derive::MIN_PIVOT);
+    cholesky_solve(g, mass, v, floor)
+}
+
+/// The quantities both laws share: errors, the observer update, f.
+struct Common {
+    /// Scaled position error σ∘e.
+    e: Vec<Expr>,
+    /// Scaled velocity error σ∘ė.
+    ed: Vec<Expr>,
+    /// Scaled ẍ_d and x⃛_d.
+    xdd: Vec<Expr>,
+    xddd: Vec<Expr>,
+    /// Scaled f = M⁻¹(−Cẋ − G − T̂_d).
+    f: Vec<Expr>,
+    /// Observer state after the update.
+    z1: Vec<Expr>,
+    z2: Vec<Expr>,
+    /// T̂_d = −M z₂ (SI).
+    disturbance: Vec<Expr>,
+    /// σ per coordinate (1/unit for lengths, 1 for angles) and its inverse.
+    sigma: Vec<Expr>,
+    inv_sigma: Vec<Expr>,
+}
+
+fn common(model: &mut SymbolicModel, robot: &Robot, a: &ArgsBuf) -> Common {
+    let n = robot.n();
+    let g = &mut model.graph;
+    let one = g.one();
+    let floor = g.constant(MIN_DENOMINATOR);
+    let unit = g.max(a.unit, floor);
+    let inv_unit = g.div(one, unit);
+    let sigma: Vec<Expr> = (0..n)
+        .map(|k| if robot.dof.is_angle(k) { one } else { inv_unit })
+        .collect();
+    let inv_sigma: Vec<Expr> = (0..n)
+        .map(|k| if robot.dof.is_angle(k) { one } else { unit })
+        .collect();
+
+    // Observer (eq. 14): a = M⁻¹(−Jᵀu − C ẋ − G) with the forces of the last cycle.
+    let jt_u: Vec<Expr> = (0..n)
+        .map(|k| {
+            let terms: Vec<Expr> = model
+                .jacobian
+                .iter()
+                .zip(&a.u_prev)
+                .map(|(row, &u)| g.mul(row[k], u))
+                .collect();
+            g.sum(&terms)
+        })
+        .collect();
+    let c_qd = mat_vec(g, &model.coriolis, &model.qd);
+    let rigid: Vec<Expr> = (0..n)
+        .map(|k| {
+            let s = g.add(jt_u[k], c_qd[k]);
+            let s = g.add(s, model.gravity[k]);
+            g.neg(s)
+        })
+        .collect();
+    let accel = solve_mass(g, &model.mass, &rigid);
+    let mut z1 = Vec::with_capacity(n);
+    let mut z2 = Vec::with_capacity(n);
+    let mut e = Vec::with_capacity(n);
+    let mut ed = Vec::with_capacity(n);
+    for k in 0..n {
+        let ek = g.sub(model.q[k], a.xd[k]);
+        let edk = g.sub(model.qd[k], a.xd_d[k]);
+        let innovation = g.sub(a.z1[k], edk);
+        // ż₁ = z₂ + a − ẍ_d − β₁ (z₁ − ė), ż₂ = −β₂ (z₁ − ė); explicit Euler.
+        let b1 = g.mul(a.beta1[k], innovation);
+        let dz1 = g.add(a.z2[k], accel[k]);
+        let dz1 = g.sub(dz1, a.xd_dd[k]);
+        let dz1 = g.sub(dz1, b1);
+        let b2 = g.mul(a.beta2[k], innovation);
+        let dz2 = g.neg(b2);
+        let step1 = g.mul(a.period, dz1);
+        let step2 = g.mul(a.period, dz2);
+        z1.push(g.add(a.z1[k], step1));
+        z2.push(g.add(a.z2[k], step2));
+        let es = g.mul(sigma[k], ek);
+        let eds = g.mul(sigma[k], edk);
+        e.push(es);
+        ed.push(eds);
+    }
+    // T̂_d = −M z₂; f = M⁻¹(−C ẋ − G − T̂_d) = M⁻¹(−C ẋ − G) + z₂.
+    let mz2 = mat_vec(g, &model.mass, &z2);
+    let disturbance: Vec<Expr> = mz2.iter().map(|&v| g.neg(v)).collect();
+    let passive: Vec<Expr> = (0..n)
+        .map(|k| {
+            let s = g.add(c_qd[k], model.gravity[k]);
+            g.neg(s)
+        })
+        .collect();
+    let free = solve_mass(g, &model.mass, &passive);
+    let mut f = Vec::with_capacity(n);
+    let mut xdd = Vec::with_capacity(n);
+    let mut xddd = Vec::with_capacity(n);
+    for k in 0..n {
+        let fk = g.add(free[k], z2[k]);
+        f.push(g.mul(sigma[k], fk));
+        xdd.push(g.mul(sigma[k], a.xd_dd[k]));
+        xddd.push(g.mul(sigma[k], a.xd_ddd[k]));
+    }
+    Common {
+        e,
+        ed,
+        xdd,
+        xddd,
+        f,
+        z1,
+        z2,
+        disturbance,
+        sigma,
+        inv_sigma,
+    }
+}
+
+/// The symbolic arguments the laws share.
+struct ArgsBuf {
+    xd: Vec<Expr>,
+    xd_d: Vec<Expr>,
+    xd_dd: Vec<Expr>,
+    xd_ddd: Vec<Expr>,
+    z1: Vec<Expr>,
+    z2: Vec<Expr>,
+    u_prev: Vec<Expr>,
+    beta1: Vec<Expr>,
+    beta2: Vec<Expr>,
+    alpha: Vec<Expr>,
+    beta: Vec<Expr>,
+    gamma1: Expr,
+    gamma2: Expr,
+    unit: Expr,
+    period: Expr,
+}
+
+fn declare_common(args: &mut Args<'_>, model_q: &[Expr], model_qd: &[Expr], n: usize, m: usize) -> ArgsBuf {
+    let v = Shape::Vector(n);
+    args.existing("q", model_q, "estimated generalized coordinates (m, rad)");
+    args.existing("qd", model_qd, "their estimated rates (m/s, rad/s)");
+    let xd = args.arg("xd", v, "desired pose x_d");
+    let xd_d = args.arg("xd_d", v, "desired velocity ẋ_d");
+    let xd_dd = args.arg("xd_dd", v, "desired acceleration ẍ_d");
+    let xd_ddd = args.arg("xd_ddd", v, "desired jerk x⃛_d");
+    let z1 = args.arg("z1", v, "observer state z₁ ≈ ė (SI)");
+    let z2 = args.arg("z2", v, "observer state z₂ ≈ −M⁻¹T_d (SI)");
+    let u_prev = args.arg("u_prev", Shape::Vector(m), "cable forces commanded in the last cycle (N)");
+    let beta1 = args.arg("beta1", v, "observer gain β₁ (1/s)");
+    let beta2 = args.arg("beta2", v, "observer gain β₂ (1/s²)");
+    let alpha = args.arg("alpha", v, "α of S (eq. 18)");
+    let beta = args.arg("beta", v, "β of S (eq. 18)");
+    let gamma1 = args.arg("gamma1", Shape::Scalar, "terminal exponent γ₁ > γ₂")[0];
+    let gamma2 = args.arg("gamma2", Shape::Scalar, "terminal exponent 1 < γ₂ < 2")[0];
+    let unit = args.arg("unit", Shape::Scalar, "metres per length unit of the sliding surfaces")[0];
+    let period = args.arg("period", Shape::Scalar, "control period T (s)")[0];
+    ArgsBuf {
+        xd,
+        xd_d,
+        xd_dd,
+        xd_ddd,
+        z1,
+        z2,
+        u_prev,
+        beta1,
+        beta2,
+        alpha,
+        beta,
+        gamma1,
+        gamma2,
+        unit,
+        period,
+    }
+}
+
+/// `S = e + α sig^γ₁(e) + β sig^γ₂(ė)` (eq. 18), scaled units.
+fn sliding_surface(g: &mut Graph, c: &Common, a: &ArgsBuf, k: usize) -> Expr {
+    let s1 = sig(g, c.e[k], a.gamma1);
+    let s2 = sig(g, c.ed[k], a.gamma2);
+    let t1 = g.mul(a.alpha[k], s1);
+    let t2 = g.mul(a.beta[k], s2);
+    g.sum(&[c.e[k], t1, t2])
+}
+
+/// Law B (eqs. 23–33) with the observer, and law A (eqs. 17–18) with the observer.
+pub fn law_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<Function>, IrError> {
+    let (n, m) = (robot.n(), robot.m());
+    let v = Shape::Vector(n);
+    let (q, qd) = (model.q.clone(), model.qd.clone());
+    let state_results = |c: &Common| {
+        vec![
+            (Param::new("z1_next", v, "observer state z₁ after the step"), c.z1.clone()),
+            (Param::new("z2_next", v, "observer state z₂ after the step"), c.z2.clone()),
+            (Param::new("disturbance", v, "disturbance estimate T̂_d = −M z₂ (N, N·m)"), c.disturbance.clone()),
+        ]
+    };
+    let jf: Vec<Expr> = model.jacobian.iter().flatten().copied().collect();
+    let j_result = Param::new("j", Shape::Matrix(m, n), "J at q, for the redistribution");
+
+    // ---- Law B.
+    let mut functions = Vec::new();
+    {
+        let mut graph = std::mem::take(&mut model.graph);
+        let mut args = Args::new(&mut graph);
+        let a = declare_common(&mut args, &q, &qd, n, m);
+        let alpha_bar = args.arg("alpha_bar", v, "ᾱ of S̄ (eq. 24, 1/s)");
+        let beta_bar = args.arg("beta_bar", v, "β̄ of S̄ (eq. 24)");
+        let rho_bar = args.arg("rho_bar", v, "ρ̄ = ε̄ + γ̄ (eq. 31)");
+        let ubar = args.arg("ubar", v, "law state ū (scaled units)");
+        let init = args.arg("init", Shape::Scalar, "> 0 on the first cycle after a reset")[0];
+        let (params, vars) = (args.params, args.vars);
+        model.graph = graph;
+        let c = common(model, robot, &a);
+        let g = &mut model.graph;
+        let one = g.one();
+        let mut ubar_next = Vec::with_capacity(n);
+        let mut sbar = Vec::with_capacity(n);
+        for k in 0..n {
+            // Start-up: the acceleration that holds the body on the trajectory.
+            let hold = g.sub(c.xdd[k], c.f[k]);
+            let u0 = g.select(init, hold, ubar[k]);
+            let s = sliding_surface(g, &c, &a, k);
+            // Λ₁ = β̄ γ₁ α |e|^(γ₁−1), Λ₂ = β̄ γ₂ β |ė|^(γ₂−1).
+            let g1m = g.sub(a.gamma1, one);
+            let g2m = g.sub(a.gamma2, one);
+            let p1 = abs_pow(g, c.e[k], g1m);
+            let p2 = abs_pow(g, c.ed[k], g2m);
+            let lambda1 = g.product(&[beta_bar[k], a.gamma1, a.alpha[k], p1]);
+            let lambda2 = g.product(&[beta_bar[k], a.gamma2, a.beta[k], p2]);
+            // S̄ = ᾱ ė + ë + β̄ S with ë = ū + f − ẍ_d (eqs. 24, 26).
+            let f_minus_xdd = g.sub(c.f[k], c.xdd[k]);
+            let edd = g.add(u0, f_minus_xdd);
+            let t1 = g.mul(alpha_bar[k], c.ed[k]);
+            let t3 = g.mul(beta_bar[k], s);
+            let sb = g.sum(&[t1, edd, t3]);
+            // u_v = c − a ū with a = ᾱ + Λ₂ (eq. 33):
+            // c = −ρ̄ sign(S̄) − (β̄ + Λ₁) ė − (ᾱ + Λ₂)(f − ẍ_d) + x⃛_d.
+            let sg = g.sign(sb);
+            let switching = g.mul(rho_bar[k], sg);
+            let damping_gain = g.add(beta_bar[k], lambda1);
+            let damping = g.mul(damping_gain, c.ed[k]);
+            let a_coef = g.add(alpha_bar[k], lambda2);
+            let drift = g.mul(a_coef, f_minus_xdd);
+            let rest = g.sum(&[switching, damping, drift]);
+            let cc = g.sub(c.xddd[k], rest);
+            // Backward Euler on the linear part: ū⁺ = (ū + T c) / (1 + T a).
+            let tc = g.mul(a.period, cc);
+            let num = g.add(u0, tc);
+            let ta = g.mul(a.period, a_coef);
+            let den = g.add(one, ta);
+            ubar_next.push(guarded_div(g, num, den));
+            sbar.push(sb);
+        }
+        // w = M ū (SI): the wrench −Jᵀu the redistribution must realise.
+        let u_si: Vec<Expr> = (0..n).map(|k| g.mul(c.inv_sigma[k], ubar_next[k])).collect();
+        let w = mat_vec(g, &model.mass, &u_si);
+        let mut results = vec![
+            (Param::new("w", v, "wrench −Jᵀu to realise (N, N·m)"), w),
+            (Param::new("ubar_next", v, "law state ū after the step"), ubar_next),
+            (Param::new("sbar", v, "sliding variable S̄ (scaled units)"), sbar),
+            (j_result.clone(), jf.clone()),
+        ];
+        results.extend(state_results(&c));
+        let _ = &c.sigma;
+        functions.push(function(
+            &model.graph,
+            "law_integral",
+            &[
+                "One cycle of the extended-state observer (eq. 14) and tracking law B (eqs. 23–33).",
+                "ū is updated by backward Euler on its stiff linear part, stable for any gains.",
+            ],
+            (params, vars),
+            results,
+        )?);
+    }
+
+    // ---- Law A.
+    {
+        let mut graph = std::mem::take(&mut model.graph);
+        let mut args = Args::new(&mut graph);
+        let a = declare_common(&mut args, &q, &qd, n, m);
+        let k1 = args.arg("k1", v, "K₁ of law A");
+        let k2 = args.arg("k2", v, "K₂ of law A");
+        let rho = args.arg("rho", Shape::Scalar, "exponent ρ of K₂ sig^ρ(S)")[0];
+        let (params, vars) = (args.params, args.vars);
+        model.graph = graph;
+        let c = common(model, robot, &a);
+        let g = &mut model.graph;
+        let one = g.one();
+        let two = g.constant(2.0);
+        let mut acc = Vec::with_capacity(n);
+        let mut surface = Vec::with_capacity(n);
+        for k in 0..n {
+            let s = sliding_surface(g, &c, &a, k);
+            // ẍ_cmd = ẍ_d − (β γ₂)⁻¹ sig^(2−γ₂)(ė)(1 + α γ₁ |e|^(γ₁−1)) − K₁ sign S − K₂ sig^ρ S.
+            let g2c = g.sub(two, a.gamma2);
+            let sg = sig(g, c.ed[k], g2c);
+            let g1m = g.sub(a.gamma1, one);
+            let p1 = abs_pow(g, c.e[k], g1m);
+            let t = g.product(&[a.alpha[k], a.gamma1, p1]);
+            let factor = g.add(one, t);
+            let num = g.mul(sg, factor);
+            let bg = g.mul(a.beta[k], a.gamma2);
+            let term = guarded_div(g, num, bg);
+            let sign_s = g.sign(s);
+            let sw = g.mul(k1[k], sign_s);
+            let sr = sig(g, s, rho);
+            let pw = g.mul(k2[k], sr);
+            let rest = g.sum(&[term, sw, pw]);
+            let cmd = g.sub(c.xdd[k], rest);
+            acc.push(g.mul(c.inv_sigma[k], cmd));
+            surface.push(s);
+        }
+        // w = M ẍ_cmd + C ẋ + G + T̂_d.
+        let m_acc = mat_vec(g, &model.mass, &acc);
+        let c_qd = mat_vec(g, &model.coriolis, &model.qd);
+        let w: Vec<Expr> = (0..n)
+            .map(|k| g.sum(&[m_acc[k], c_qd[k], model.gravity[k], c.disturbance[k]]))
+            .collect();
+        let mut results = vec![
+            (Param::new("w", v, "wrench −Jᵀu to realise (N, N·m)"), w),
+            (Param::new("s", v, "sliding variable S (scaled units)"), surface),
+            (j_result, jf),
+        ];
+        results.extend(state_results(&c));
+        functions.push(function(
+            &model.graph,
+            "law_terminal",
+            &["One cycle of the extended-state observer (eq. 14) and tracking law A (eqs. 17–18)."],
+            (params, vars),
+            results,
+        )?);
+    }
+    Ok(functions)
+}
+
+/// `cable_rates(q, qd) = J(q) q̇` (for the desired cable rates `l̇_d = J(x_d) ẋ_d`) and the
+/// drive layer: `l̇_cmd = l̇_d − (k_p e + PI state)` with `e = u_s − u_meas`, the PI state
+/// integrating `k_i e` and both it and the command clamped to `±v_max`.
+pub fn drive_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<Function>, IrError> {
+    let (n, m) = (robot.n(), robot.m());
+    let mut functions = Vec::new();
+    {
+        let mut graph = std::mem::take(&mut model.graph);
+        let mut args = Args::new(&mut graph);
+        args.existing("q", &model.q, "generalized coordinates (m, rad)");
+        args.existing("qd", &model.qd, "their rates (m/s, rad/s)");
+        let (params, vars) = (args.params, args.vars);
+        model.graph = graph;
+        let rates = mat_vec(&mut model.graph, &model.jacobian, &model.qd);
+        functions.push(function(
+            &model.graph,
+            "cable_rates",
+            &["Cable rates `l̇ = J(q) q̇` (with the desired pose and velocity: `l̇_d`)."],
+            (params, vars),
+            vec![(Param::new("ld", Shape::Vector(m), "cable rates (m/s)"), rates)],
+        )?);
+    }
+    let mut graph = std::mem::take(&mut model.graph);
+    let mut args = Args::new(&mut graph);
+    let u_s = args.arg("u_s", Shape::Vector(m), "cable forces from the redistribution (N)");
+    let u_meas = args.arg("u_meas", Shape::Vector(m), "measured cable forces (N)");
+    let ld_d = args.arg("ld_d", Shape::Vector(m), "desired cable rates l̇_d (m/s)");
+    let pi = args.arg("pi", Shape::Vector(m), "force PI integral state (m/s)");
+    let kp = args.arg("force_kp", Shape::Scalar, "PI proportional gain ((m/s)/N)")[0];
+    let ki = args.arg("force_ki", Shape::Scalar, "PI integral gain ((m/s)/(N·s))")[0];
+    let vmax = args.arg("max_cable_speed", Shape::Scalar, "cable speed limit (m/s)")[0];
+    let period = args.arg("period", Shape::Scalar, "control period T (s)")[0];
+    let (params, vars) = (args.params, args.vars);
+    let g = &mut graph;
+    let zero = g.zero();
+    let vmax = g.max(vmax, zero);
+    let neg_vmax = g.neg(vmax);
+    let mut cmd = Vec::with_capacity(m);
+    let mut pi_next = Vec::with_capacity(m);
+    for i in 0..m {
+        let e = g.sub(u_s[i], u_meas[i]);
+        let ke = g.mul(ki, e);
+        let step = g.mul(period, ke);
+        let integ = g.add(pi[i], step);
+        let integ = g.min(integ, vmax);
+        let integ = g.max(integ, neg_vmax);
+        let pe = g.mul(kp, e);
+        let correction = g.add(pe, integ);
+        // More tension wanted (e > 0) → reel in: a negative cable speed.
+        let c = g.sub(ld_d[i], correction);
+        let c = g.min(c, vmax);
+        let c = g.max(c, neg_vmax);
+        cmd.push(c);
+        pi_next.push(integ);
+    }
+    functions.push(function(
+        g,
+        "drive",
+        &[
+            "Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;",
+            "the drives run in speed mode, the runtime converts cable speed to motor speed.",
+        ],
+        (params, vars),
+        vec![
+            (Param::new("cable_speed", Shape::Vector(m), "cable speed commands (m/s)"), cmd),
+            (Param::new("pi_next", Shape::Vector(m), "PI state after the step"), pi_next),
+        ],
+    )?);
+    model.graph = graph;
+    let _ = n;
+    Ok(functions)
+}
