@@ -268,12 +268,8 @@ fn observer_converges_to_a_constant_disturbance_wrench() {
     let run = run_law_b(&robot, 6.0, 0.0, &td);
     println!("estimate {:?}", run.estimate);
     assert!(run.finite);
-    for k in 0..2 {
-        assert!(
-            (run.estimate[k] - td[k]).abs() < 0.1,
-            "T̂_d = {:?}",
-            run.estimate
-        );
+    for (estimate, truth) in run.estimate.iter().zip(&td).take(2) {
+        assert!((estimate - truth).abs() < 0.1, "T̂_d = {:?}", run.estimate);
     }
     assert!(run.estimate[2].abs() < 0.05);
 }
