@@ -14,6 +14,11 @@
 //! - `null_space`: 101 ops (add 16, sub 20, mul 50, div 4, neg 1, sqrt 4, sin 1, cos 1, max 4)
 //! - `fk_step`: 173 ops (add 36, sub 33, mul 81, div 7, sqrt 7, sin 1, cos 1, max 7)
 //! - `velocity`: 164 ops (add 32, sub 27, mul 81, div 7, neg 1, sqrt 7, sin 1, cos 1, max 7)
+//! - `redistribute`: 397 ops (add 80, sub 43, mul 155, div 14, neg 13, sqrt 4, abs 24, min 8, max 45, select 11)
+//! - `law_integral`: 335 ops (add 61, sub 49, mul 137, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 14, select 15)
+//! - `law_terminal`: 313 ops (add 45, sub 47, mul 121, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 17, select 15)
+//! - `cable_rates`: 84 ops (add 13, sub 17, mul 38, div 4, neg 2, sqrt 4, sin 1, cos 1, max 4)
+//! - `drive`: 46 ops (add 8, sub 8, mul 12, neg 1, min 8, max 9)
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -917,6 +922,1425 @@ pub fn velocity(q: &[f64; N], ld: &[f64; M]) -> [f64; N] {
     [t177, t171, t168]
 }
 
+/// Force redistribution for redundancy 1 (eqs. 34–36), closed form, no iteration:
+/// `u = argmin ½‖u‖²` s.t. `−Jᵀu = w`, `u_min ≤ u ≤ u_max`, as `u = u_p + λ* v̂` with
+/// `u_p = −J (JᵀJ)⁻¹ w`, `v̂` the unit null vector of Jᵀ and `λ*` the projection of 0 onto
+/// the interval of λ that the box allows. Infeasible: the wrench-exact forces with the
+/// smallest largest bound violation, clamped. Degenerate (J rank-deficient): all `u_min`.
+/// See docs/redistribution.md.
+///
+/// # Arguments
+///
+/// - `j`: J, with l̇ = J q̇
+/// - `w`: the wrench −Jᵀu to realise (N, N·m)
+/// - `u_min`: lower cable-force limit (N)
+/// - `u_max`: upper cable-force limit (N)
+///
+/// # Returns
+///
+/// - `u`: cable forces (N), always finite and in [u_min, u_max]
+/// - `status`: 0 solved, 1 infeasible (fallback), 2 degenerate (all u_min)
+///
+/// Operations: 397 ops (add 80, sub 43, mul 155, div 14, neg 13, sqrt 4, abs 24, min 8, max 45, select 11).
+#[inline]
+pub fn redistribute(j: &[[f64; N]; M], w: &[f64; N], u_min: f64, u_max: f64) -> ([f64; M], f64) {
+    let t3 = j[0][1] * j[1][2];
+    let t6 = j[0][2] * j[1][1];
+    let t7 = t3 - t6;
+    let t8 = j[2][0] * t7;
+    let t11 = j[1][1] * j[2][2];
+    let t13 = j[1][2] * j[2][1];
+    let t14 = t11 - t13;
+    let t15 = j[0][0] * t14;
+    let t17 = j[0][1] * j[2][2];
+    let t18 = j[0][2] * j[2][1];
+    let t19 = t17 - t18;
+    let t20 = j[1][0] * t19;
+    let t21 = t15 - t20;
+    let t22 = t8 + t21;
+    let t23 = t22 * t22;
+    let t25 = j[3][0] * t7;
+    let t27 = j[1][1] * j[3][2];
+    let t29 = j[1][2] * j[3][1];
+    let t30 = t27 - t29;
+    let t31 = j[0][0] * t30;
+    let t32 = j[0][1] * j[3][2];
+    let t33 = j[0][2] * j[3][1];
+    let t34 = t32 - t33;
+    let t35 = j[1][0] * t34;
+    let t36 = t31 - t35;
+    let t37 = t25 + t36;
+    let t38 = t37 * t37;
+    let t39 = j[3][0] * t14;
+    let t40 = j[2][1] * j[3][2];
+    let t41 = j[2][2] * j[3][1];
+    let t42 = t40 - t41;
+    let t43 = j[1][0] * t42;
+    let t44 = j[2][0] * t30;
+    let t45 = t43 - t44;
+    let t46 = t39 + t45;
+    let t47 = t46 * t46;
+    let t48 = j[3][0] * t19;
+    let t49 = j[0][0] * t42;
+    let t50 = j[2][0] * t34;
+    let t51 = t49 - t50;
+    let t52 = t48 + t51;
+    let t53 = t52 * t52;
+    let t54 = t47 + t53;
+    let t55 = t38 + t54;
+    let t56 = t23 + t55;
+    let t57 = j[3][2] * j[3][2];
+    let t58 = j[2][2] * j[2][2];
+    let t59 = j[0][2] * j[0][2];
+    let t60 = j[1][2] * j[1][2];
+    let t61 = t59 + t60;
+    let t62 = t58 + t61;
+    let t63 = t57 + t62;
+    let t64 = j[3][0] * j[3][0];
+    let t65 = j[2][0] * j[2][0];
+    let t66 = j[0][0] * j[0][0];
+    let t67 = j[1][0] * j[1][0];
+    let t68 = t66 + t67;
+    let t69 = t65 + t68;
+    let t70 = t64 + t69;
+    let t71 = j[3][1] * j[3][1];
+    let t72 = j[2][1] * j[2][1];
+    let t73 = j[0][1] * j[0][1];
+    let t74 = j[1][1] * j[1][1];
+    let t75 = t73 + t74;
+    let t76 = t72 + t75;
+    let t77 = t71 + t76;
+    let t78 = t70 * t77;
+    let t79 = t63 * t78;
+    let t81 = t79 * 1e-18;
+    let t82 = t56 - t81;
+    let t84 = taut_core::scalar::abs(u_min);
+    let t86 = taut_core::scalar::abs(u_max);
+    let t87 = taut_core::scalar::max(t84, t86);
+    let t89 = t87 * 1e-10;
+    let t91 = u_max - u_min;
+    let t92 = 0.5 * t91;
+    let t93 = -t92;
+    let t95 = taut_core::math::sqrt(t56);
+    let t97 = taut_core::scalar::max(t95, 2.2250738585072014e-308);
+    let t98 = 1.0 / t97;
+    let t99 = t46 * t98;
+    let t101 = j[3][0] * j[3][2];
+    let t102 = j[2][0] * j[2][2];
+    let t103 = j[0][0] * j[0][2];
+    let t104 = j[1][0] * j[1][2];
+    let t105 = t103 + t104;
+    let t106 = t102 + t105;
+    let t107 = t101 + t106;
+    let t108 = taut_core::scalar::max(1e-30, t70);
+    let t109 = taut_core::math::sqrt(t108);
+    let t110 = 1.0 / t109;
+    let t111 = t107 * t110;
+    let t112 = t111 * t111;
+    let t113 = j[3][1] * j[3][2];
+    let t114 = j[2][1] * j[2][2];
+    let t115 = j[0][1] * j[0][2];
+    let t116 = j[1][1] * j[1][2];
+    let t117 = t115 + t116;
+    let t118 = t114 + t117;
+    let t119 = t113 + t118;
+    let t120 = j[3][0] * j[3][1];
+    let t121 = j[2][0] * j[2][1];
+    let t122 = j[0][0] * j[0][1];
+    let t123 = j[1][0] * j[1][1];
+    let t124 = t122 + t123;
+    let t125 = t121 + t124;
+    let t126 = t120 + t125;
+    let t127 = t126 * t110;
+    let t128 = t127 * t111;
+    let t129 = t119 - t128;
+    let t130 = t127 * t127;
+    let t131 = t77 - t130;
+    let t132 = taut_core::scalar::max(1e-30, t131);
+    let t133 = taut_core::math::sqrt(t132);
+    let t134 = 1.0 / t133;
+    let t135 = t129 * t134;
+    let t136 = t135 * t135;
+    let t137 = t112 + t136;
+    let t138 = t63 - t137;
+    let t139 = taut_core::scalar::max(1e-30, t138);
+    let t140 = taut_core::math::sqrt(t139);
+    let t141 = 1.0 / t140;
+    let t144 = w[0] * t110;
+    let t145 = t111 * t144;
+    let t147 = t127 * t144;
+    let t148 = w[1] - t147;
+    let t149 = t134 * t148;
+    let t150 = t135 * t149;
+    let t151 = t145 + t150;
+    let t152 = w[2] - t151;
+    let t153 = t152 * t141;
+    let t154 = t141 * t153;
+    let t155 = j[0][2] * t154;
+    let t156 = t135 * t154;
+    let t157 = t149 - t156;
+    let t158 = t134 * t157;
+    let t159 = t127 * t158;
+    let t160 = t111 * t154;
+    let t161 = t159 + t160;
+    let t162 = t144 - t161;
+    let t163 = t110 * t162;
+    let t164 = j[0][0] * t163;
+    let t165 = j[0][1] * t158;
+    let t166 = t164 + t165;
+    let t167 = t155 + t166;
+    let t168 = u_min + u_max;
+    let t169 = 0.5 * t168;
+    let t170 = t167 + t169;
+    let t171 = -t170;
+    let t172 = taut_core::scalar::select(t99, t171, t170);
+    let t173 = t172 - t92;
+    let t174 = t52 * t98;
+    let t175 = taut_core::scalar::abs(t174);
+    let t176 = t173 * t175;
+    let t177 = taut_core::scalar::abs(t99);
+    let t178 = -t174;
+    let t179 = j[1][2] * t154;
+    let t180 = j[1][0] * t163;
+    let t181 = j[1][1] * t158;
+    let t182 = t180 + t181;
+    let t183 = t179 + t182;
+    let t184 = t183 + t169;
+    let t185 = -t184;
+    let t186 = taut_core::scalar::select(t178, t185, t184);
+    let t187 = t92 + t186;
+    let t188 = t177 * t187;
+    let t189 = t176 - t188;
+    let t191 = t177 + t175;
+    let t192 = taut_core::scalar::max(1e-12, t191);
+    let t193 = 1.0 / t192;
+    let t194 = t189 * t193;
+    let t195 = taut_core::scalar::max(t93, t194);
+    let t196 = t37 * t98;
+    let t197 = taut_core::scalar::abs(t196);
+    let t198 = t173 * t197;
+    let t199 = j[2][2] * t154;
+    let t200 = j[2][0] * t163;
+    let t201 = j[2][1] * t158;
+    let t202 = t200 + t201;
+    let t203 = t199 + t202;
+    let t204 = t203 + t169;
+    let t205 = -t204;
+    let t206 = taut_core::scalar::select(t196, t205, t204);
+    let t207 = t92 + t206;
+    let t208 = t177 * t207;
+    let t209 = t198 - t208;
+    let t210 = t177 + t197;
+    let t211 = taut_core::scalar::max(1e-12, t210);
+    let t212 = 1.0 / t211;
+    let t213 = t209 * t212;
+    let t214 = taut_core::scalar::max(t195, t213);
+    let t215 = t22 * t98;
+    let t216 = taut_core::scalar::abs(t215);
+    let t217 = t173 * t216;
+    let t218 = -t215;
+    let t219 = j[3][2] * t154;
+    let t220 = j[3][0] * t163;
+    let t221 = j[3][1] * t158;
+    let t222 = t220 + t221;
+    let t223 = t219 + t222;
+    let t224 = t223 + t169;
+    let t225 = -t224;
+    let t226 = taut_core::scalar::select(t218, t225, t224);
+    let t227 = t92 + t226;
+    let t228 = t177 * t227;
+    let t229 = t217 - t228;
+    let t230 = t177 + t216;
+    let t231 = taut_core::scalar::max(1e-12, t230);
+    let t232 = 1.0 / t231;
+    let t233 = t229 * t232;
+    let t234 = taut_core::scalar::max(t214, t233);
+    let t235 = t186 - t92;
+    let t236 = t177 * t235;
+    let t237 = t92 + t172;
+    let t238 = t237 * t175;
+    let t239 = t236 - t238;
+    let t240 = t193 * t239;
+    let t241 = taut_core::scalar::max(t234, t240);
+    let t242 = t235 * t197;
+    let t243 = t175 * t207;
+    let t244 = t242 - t243;
+    let t245 = t175 + t197;
+    let t246 = taut_core::scalar::max(1e-12, t245);
+    let t247 = 1.0 / t246;
+    let t248 = t244 * t247;
+    let t249 = taut_core::scalar::max(t241, t248);
+    let t250 = t235 * t216;
+    let t251 = t175 * t227;
+    let t252 = t250 - t251;
+    let t253 = t175 + t216;
+    let t254 = taut_core::scalar::max(1e-12, t253);
+    let t255 = 1.0 / t254;
+    let t256 = t252 * t255;
+    let t257 = taut_core::scalar::max(t249, t256);
+    let t258 = t206 - t92;
+    let t259 = t177 * t258;
+    let t260 = t237 * t197;
+    let t261 = t259 - t260;
+    let t262 = t212 * t261;
+    let t263 = taut_core::scalar::max(t257, t262);
+    let t264 = t175 * t258;
+    let t265 = t187 * t197;
+    let t266 = t264 - t265;
+    let t267 = t247 * t266;
+    let t268 = taut_core::scalar::max(t263, t267);
+    let t269 = t258 * t216;
+    let t270 = t197 * t227;
+    let t271 = t269 - t270;
+    let t272 = t197 + t216;
+    let t273 = taut_core::scalar::max(1e-12, t272);
+    let t274 = 1.0 / t273;
+    let t275 = t271 * t274;
+    let t276 = taut_core::scalar::max(t268, t275);
+    let t277 = t226 - t92;
+    let t278 = t177 * t277;
+    let t279 = t237 * t216;
+    let t280 = t278 - t279;
+    let t281 = t232 * t280;
+    let t282 = taut_core::scalar::max(t276, t281);
+    let t283 = t175 * t277;
+    let t284 = t187 * t216;
+    let t285 = t283 - t284;
+    let t286 = t255 * t285;
+    let t287 = taut_core::scalar::max(t282, t286);
+    let t288 = t197 * t277;
+    let t289 = t207 * t216;
+    let t290 = t288 - t289;
+    let t291 = t274 * t290;
+    let t292 = taut_core::scalar::max(t287, t291);
+    let t293 = t89 - t292;
+    let t295 = taut_core::scalar::abs(w[0]);
+    let t296 = taut_core::scalar::max(0.0, t295);
+    let t297 = taut_core::scalar::abs(w[1]);
+    let t298 = taut_core::scalar::max(t296, t297);
+    let t299 = taut_core::scalar::abs(w[2]);
+    let t300 = taut_core::scalar::max(t298, t299);
+    let t301 = taut_core::scalar::abs(j[3][0]);
+    let t302 = taut_core::scalar::abs(j[2][0]);
+    let t303 = taut_core::scalar::abs(j[0][0]);
+    let t304 = taut_core::scalar::abs(j[1][0]);
+    let t305 = t303 + t304;
+    let t306 = t302 + t305;
+    let t307 = t301 + t306;
+    let t308 = taut_core::scalar::max(0.0, t307);
+    let t309 = taut_core::scalar::abs(j[3][1]);
+    let t310 = taut_core::scalar::abs(j[2][1]);
+    let t311 = taut_core::scalar::abs(j[0][1]);
+    let t312 = taut_core::scalar::abs(j[1][1]);
+    let t313 = t311 + t312;
+    let t314 = t310 + t313;
+    let t315 = t309 + t314;
+    let t316 = taut_core::scalar::max(t308, t315);
+    let t317 = taut_core::scalar::abs(j[3][2]);
+    let t318 = taut_core::scalar::abs(j[2][2]);
+    let t319 = taut_core::scalar::abs(j[0][2]);
+    let t320 = taut_core::scalar::abs(j[1][2]);
+    let t321 = t319 + t320;
+    let t322 = t318 + t321;
+    let t323 = t317 + t322;
+    let t324 = taut_core::scalar::max(t316, t323);
+    let t325 = t87 * t324;
+    let t326 = t300 + t325;
+    let t328 = t326 * 1e-9;
+    let t329 = taut_core::scalar::max(1e-12, t177);
+    let t330 = 1.0 / t329;
+    let t331 = taut_core::scalar::max(0.0, t292);
+    let t332 = t331 - t173;
+    let t333 = t330 * t332;
+    let t334 = taut_core::scalar::max(1e-12, t175);
+    let t335 = 1.0 / t334;
+    let t336 = t331 - t235;
+    let t337 = t335 * t336;
+    let t338 = taut_core::scalar::min(t333, t337);
+    let t339 = taut_core::scalar::max(1e-12, t197);
+    let t340 = 1.0 / t339;
+    let t341 = t331 - t258;
+    let t342 = t340 * t341;
+    let t343 = taut_core::scalar::min(t338, t342);
+    let t344 = taut_core::scalar::max(1e-12, t216);
+    let t345 = 1.0 / t344;
+    let t346 = t331 - t277;
+    let t347 = t345 * t346;
+    let t348 = taut_core::scalar::min(t343, t347);
+    let t349 = t237 + t331;
+    let t350 = t349 * t330;
+    let t351 = -t350;
+    let t352 = t187 + t331;
+    let t353 = t352 * t335;
+    let t354 = -t353;
+    let t355 = taut_core::scalar::max(t351, t354);
+    let t356 = t207 + t331;
+    let t357 = t356 * t340;
+    let t358 = -t357;
+    let t359 = taut_core::scalar::max(t355, t358);
+    let t360 = t227 + t331;
+    let t361 = t360 * t345;
+    let t362 = -t361;
+    let t363 = taut_core::scalar::max(t359, t362);
+    let t364 = taut_core::scalar::max(0.0, t363);
+    let t365 = taut_core::scalar::min(t348, t364);
+    let t366 = t215 * t365;
+    let t367 = t223 + t366;
+    let t368 = -t367;
+    let t369 = taut_core::scalar::max(u_min, t368);
+    let t370 = taut_core::scalar::min(u_max, t369);
+    let t371 = j[3][0] * t370;
+    let t372 = t196 * t365;
+    let t373 = t372 - t203;
+    let t374 = taut_core::scalar::max(u_min, t373);
+    let t375 = taut_core::scalar::min(u_max, t374);
+    let t376 = j[2][0] * t375;
+    let t377 = t99 * t365;
+    let t378 = t377 - t167;
+    let t379 = taut_core::scalar::max(u_min, t378);
+    let t380 = taut_core::scalar::min(u_max, t379);
+    let t381 = j[0][0] * t380;
+    let t382 = t174 * t365;
+    let t383 = t183 + t382;
+    let t384 = -t383;
+    let t385 = taut_core::scalar::max(u_min, t384);
+    let t386 = taut_core::scalar::min(u_max, t385);
+    let t387 = j[1][0] * t386;
+    let t388 = t381 + t387;
+    let t389 = t376 + t388;
+    let t390 = t371 + t389;
+    let t391 = w[0] + t390;
+    let t392 = taut_core::scalar::abs(t391);
+    let t393 = taut_core::scalar::max(0.0, t392);
+    let t394 = j[3][1] * t370;
+    let t395 = j[2][1] * t375;
+    let t396 = j[0][1] * t380;
+    let t397 = j[1][1] * t386;
+    let t398 = t396 + t397;
+    let t399 = t395 + t398;
+    let t400 = t394 + t399;
+    let t401 = w[1] + t400;
+    let t402 = taut_core::scalar::abs(t401);
+    let t403 = taut_core::scalar::max(t393, t402);
+    let t404 = j[3][2] * t370;
+    let t405 = j[2][2] * t375;
+    let t406 = j[0][2] * t380;
+    let t407 = j[1][2] * t386;
+    let t408 = t406 + t407;
+    let t409 = t405 + t408;
+    let t410 = t404 + t409;
+    let t411 = w[2] + t410;
+    let t412 = taut_core::scalar::abs(t411);
+    let t413 = taut_core::scalar::max(t403, t412);
+    let t414 = t328 - t413;
+    let t416 = taut_core::scalar::select(t414, 0.0, 2.0);
+    let t417 = taut_core::scalar::select(t293, t416, 1.0);
+    let t418 = taut_core::scalar::select(t82, t417, 2.0);
+    let t420 = t418 + (-1.5);
+    let t421 = taut_core::scalar::select(t420, u_min, t380);
+    let t422 = taut_core::scalar::select(t420, u_min, t386);
+    let t423 = taut_core::scalar::select(t420, u_min, t375);
+    let t424 = taut_core::scalar::select(t420, u_min, t370);
+    let u = [t421, t422, t423, t424];
+    let status = t418;
+    (u, status)
+}
+
+/// One cycle of the extended-state observer (eq. 14) and tracking law B (eqs. 23–33).
+/// ū is updated by backward Euler on its stiff linear part, stable for any gains.
+///
+/// # Arguments
+///
+/// - `q`: estimated generalized coordinates (m, rad)
+/// - `qd`: their estimated rates (m/s, rad/s)
+/// - `xd`: desired pose x_d
+/// - `xd_d`: desired velocity ẋ_d
+/// - `xd_dd`: desired acceleration ẍ_d
+/// - `xd_ddd`: desired jerk x⃛_d
+/// - `z1`: observer state z₁ ≈ ė (SI)
+/// - `z2`: observer state z₂ ≈ −M⁻¹T_d (SI)
+/// - `u_prev`: cable forces commanded in the last cycle (N)
+/// - `beta1`: observer gain β₁ (1/s)
+/// - `beta2`: observer gain β₂ (1/s²)
+/// - `alpha`: α of S (eq. 18)
+/// - `beta`: β of S (eq. 18)
+/// - `gamma1`: terminal exponent γ₁ > γ₂
+/// - `gamma2`: terminal exponent 1 < γ₂ < 2
+/// - `unit`: metres per length unit of the sliding surfaces
+/// - `period`: control period T (s)
+/// - `alpha_bar`: ᾱ of S̄ (eq. 24, 1/s)
+/// - `beta_bar`: β̄ of S̄ (eq. 24)
+/// - `rho_bar`: ρ̄ = ε̄ + γ̄ (eq. 31)
+/// - `ubar`: law state ū (scaled units)
+/// - `init`: > 0 on the first cycle after a reset
+///
+/// # Returns
+///
+/// - `w`: wrench −Jᵀu to realise (N, N·m)
+/// - `ubar_next`: law state ū after the step
+/// - `sbar`: sliding variable S̄ (scaled units)
+/// - `j`: J at q, for the redistribution
+/// - `z1_next`: observer state z₁ after the step
+/// - `z2_next`: observer state z₂ after the step
+/// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
+///
+/// Operations: 335 ops (add 61, sub 49, mul 137, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 14, select 15).
+#[inline]
+pub fn law_integral(
+    q: &[f64; N],
+    qd: &[f64; N],
+    xd: &[f64; N],
+    xd_d: &[f64; N],
+    xd_dd: &[f64; N],
+    xd_ddd: &[f64; N],
+    z1: &[f64; N],
+    z2: &[f64; N],
+    u_prev: &[f64; M],
+    beta1: &[f64; N],
+    beta2: &[f64; N],
+    alpha: &[f64; N],
+    beta: &[f64; N],
+    gamma1: f64,
+    gamma2: f64,
+    unit: f64,
+    period: f64,
+    alpha_bar: &[f64; N],
+    beta_bar: &[f64; N],
+    rho_bar: &[f64; N],
+    ubar: &[f64; N],
+    init: f64,
+) -> (
+    [f64; N],
+    [f64; N],
+    [f64; N],
+    [[f64; N]; M],
+    [f64; N],
+    [f64; N],
+    [f64; N],
+) {
+    let t3 = taut_core::scalar::max(unit, 1e-12);
+    let t7 = 1.0 / t3;
+    let t8 = xd_dd[0] * t7;
+    let t15 = qd[0] - xd_d[0];
+    let t16 = z1[0] - t15;
+    let t17 = beta2[0] * t16;
+    let t18 = period * t17;
+    let t19 = z2[0] - t18;
+    let t20 = t19 * t7;
+    let t21 = t8 - t20;
+    let t23 = taut_core::scalar::select(init, t21, ubar[0]);
+    let t25 = xd_ddd[0] * t7;
+    let t26 = t20 - t8;
+    let t29 = t15 * t7;
+    let t30 = taut_core::scalar::abs(t29);
+    let t31 = (-1e-300) + t30;
+    let t33 = taut_core::scalar::max(1e-300, t30);
+    let t34 = taut_core::math::ln(t33);
+    let t37 = gamma2 + (-1.0);
+    let t38 = t34 * t37;
+    let t39 = taut_core::math::exp(t38);
+    let t41 = taut_core::scalar::select(t31, t39, 0.0);
+    let t44 = gamma2 * beta_bar[0];
+    let t45 = beta[0] * t44;
+    let t46 = t41 * t45;
+    let t47 = alpha_bar[0] + t46;
+    let t48 = t26 * t47;
+    let t50 = taut_core::scalar::sign(t29);
+    let t51 = gamma2 * t34;
+    let t52 = taut_core::math::exp(t51);
+    let t53 = taut_core::scalar::select(t31, t52, 0.0);
+    let t54 = t50 * t53;
+    let t55 = beta[0] * t54;
+    let t58 = q[0] - xd[0];
+    let t59 = t58 * t7;
+    let t61 = taut_core::scalar::sign(t59);
+    let t62 = taut_core::scalar::abs(t59);
+    let t63 = t62 + (-1e-300);
+    let t65 = taut_core::scalar::max(t62, 1e-300);
+    let t66 = taut_core::math::ln(t65);
+    let t67 = gamma1 * t66;
+    let t68 = taut_core::math::exp(t67);
+    let t69 = taut_core::scalar::select(t63, t68, 0.0);
+    let t70 = t61 * t69;
+    let t71 = alpha[0] * t70;
+    let t72 = t59 + t71;
+    let t73 = t55 + t72;
+    let t74 = beta_bar[0] * t73;
+    let t75 = t23 + t26;
+    let t76 = alpha_bar[0] * t29;
+    let t77 = t75 + t76;
+    let t78 = t74 + t77;
+    let t79 = taut_core::scalar::sign(t78);
+    let t80 = rho_bar[0] * t79;
+    let t81 = gamma1 + (-1.0);
+    let t82 = t66 * t81;
+    let t83 = taut_core::math::exp(t82);
+    let t84 = taut_core::scalar::select(t63, t83, 0.0);
+    let t85 = gamma1 * beta_bar[0];
+    let t86 = alpha[0] * t85;
+    let t87 = t84 * t86;
+    let t88 = beta_bar[0] + t87;
+    let t89 = t29 * t88;
+    let t90 = t80 + t89;
+    let t91 = t48 + t90;
+    let t92 = t25 - t91;
+    let t93 = period * t92;
+    let t94 = t23 + t93;
+    let t95 = period * t47;
+    let t96 = 1.0 + t95;
+    let t97 = taut_core::scalar::max(1e-12, t96);
+    let t98 = t94 / t97;
+    let t99 = t3 * t98;
+    let t100 = 7.8 * t99;
+    let t102 = xd_dd[1] * t7;
+    let t108 = qd[1] - xd_d[1];
+    let t109 = z1[1] - t108;
+    let t110 = beta2[1] * t109;
+    let t111 = period * t110;
+    let t112 = z2[1] - t111;
+    let t114 = t112 + (-9.81);
+    let t115 = t7 * t114;
+    let t116 = t102 - t115;
+    let t118 = taut_core::scalar::select(init, t116, ubar[1]);
+    let t120 = xd_ddd[1] * t7;
+    let t121 = t115 - t102;
+    let t123 = t7 * t108;
+    let t124 = taut_core::scalar::abs(t123);
+    let t125 = (-1e-300) + t124;
+    let t126 = taut_core::scalar::max(1e-300, t124);
+    let t127 = taut_core::math::ln(t126);
+    let t128 = t37 * t127;
+    let t129 = taut_core::math::exp(t128);
+    let t130 = taut_core::scalar::select(t125, t129, 0.0);
+    let t133 = gamma2 * beta_bar[1];
+    let t134 = beta[1] * t133;
+    let t135 = t130 * t134;
+    let t136 = alpha_bar[1] + t135;
+    let t137 = t121 * t136;
+    let t139 = taut_core::scalar::sign(t123);
+    let t140 = gamma2 * t127;
+    let t141 = taut_core::math::exp(t140);
+    let t142 = taut_core::scalar::select(t125, t141, 0.0);
+    let t143 = t139 * t142;
+    let t144 = beta[1] * t143;
+    let t147 = q[1] - xd[1];
+    let t148 = t7 * t147;
+    let t150 = taut_core::scalar::sign(t148);
+    let t151 = taut_core::scalar::abs(t148);
+    let t152 = (-1e-300) + t151;
+    let t153 = taut_core::scalar::max(1e-300, t151);
+    let t154 = taut_core::math::ln(t153);
+    let t155 = gamma1 * t154;
+    let t156 = taut_core::math::exp(t155);
+    let t157 = taut_core::scalar::select(t152, t156, 0.0);
+    let t158 = t150 * t157;
+    let t159 = alpha[1] * t158;
+    let t160 = t148 + t159;
+    let t161 = t144 + t160;
+    let t162 = beta_bar[1] * t161;
+    let t163 = t118 + t121;
+    let t164 = alpha_bar[1] * t123;
+    let t165 = t163 + t164;
+    let t166 = t162 + t165;
+    let t167 = taut_core::scalar::sign(t166);
+    let t168 = rho_bar[1] * t167;
+    let t169 = t81 * t154;
+    let t170 = taut_core::math::exp(t169);
+    let t171 = taut_core::scalar::select(t152, t170, 0.0);
+    let t172 = gamma1 * beta_bar[1];
+    let t173 = alpha[1] * t172;
+    let t174 = t171 * t173;
+    let t175 = beta_bar[1] + t174;
+    let t176 = t123 * t175;
+    let t177 = t168 + t176;
+    let t178 = t137 + t177;
+    let t179 = t120 - t178;
+    let t180 = period * t179;
+    let t181 = t118 + t180;
+    let t182 = period * t136;
+    let t183 = 1.0 + t182;
+    let t184 = taut_core::scalar::max(1e-12, t183);
+    let t185 = t181 / t184;
+    let t186 = t3 * t185;
+    let t187 = 7.8 * t186;
+    let t195 = qd[2] - xd_d[2];
+    let t196 = z1[2] - t195;
+    let t197 = beta2[2] * t196;
+    let t198 = period * t197;
+    let t199 = z2[2] - t198;
+    let t200 = xd_dd[2] - t199;
+    let t202 = taut_core::scalar::select(init, t200, ubar[2]);
+    let t204 = t199 - xd_dd[2];
+    let t206 = taut_core::scalar::abs(t195);
+    let t207 = (-1e-300) + t206;
+    let t208 = taut_core::scalar::max(1e-300, t206);
+    let t209 = taut_core::math::ln(t208);
+    let t210 = t37 * t209;
+    let t211 = taut_core::math::exp(t210);
+    let t212 = taut_core::scalar::select(t207, t211, 0.0);
+    let t215 = gamma2 * beta_bar[2];
+    let t216 = beta[2] * t215;
+    let t217 = t212 * t216;
+    let t218 = alpha_bar[2] + t217;
+    let t219 = t204 * t218;
+    let t221 = taut_core::scalar::sign(t195);
+    let t222 = gamma2 * t209;
+    let t223 = taut_core::math::exp(t222);
+    let t224 = taut_core::scalar::select(t207, t223, 0.0);
+    let t225 = t221 * t224;
+    let t226 = beta[2] * t225;
+    let t229 = q[2] - xd[2];
+    let t231 = taut_core::scalar::sign(t229);
+    let t232 = taut_core::scalar::abs(t229);
+    let t233 = (-1e-300) + t232;
+    let t234 = taut_core::scalar::max(1e-300, t232);
+    let t235 = taut_core::math::ln(t234);
+    let t236 = gamma1 * t235;
+    let t237 = taut_core::math::exp(t236);
+    let t238 = taut_core::scalar::select(t233, t237, 0.0);
+    let t239 = t231 * t238;
+    let t240 = alpha[2] * t239;
+    let t241 = t229 + t240;
+    let t242 = t226 + t241;
+    let t243 = beta_bar[2] * t242;
+    let t244 = t202 + t204;
+    let t245 = alpha_bar[2] * t195;
+    let t246 = t244 + t245;
+    let t247 = t243 + t246;
+    let t248 = taut_core::scalar::sign(t247);
+    let t249 = rho_bar[2] * t248;
+    let t250 = t81 * t235;
+    let t251 = taut_core::math::exp(t250);
+    let t252 = taut_core::scalar::select(t233, t251, 0.0);
+    let t253 = gamma1 * beta_bar[2];
+    let t254 = alpha[2] * t253;
+    let t255 = t252 * t254;
+    let t256 = beta_bar[2] + t255;
+    let t257 = t195 * t256;
+    let t258 = t249 + t257;
+    let t259 = t219 + t258;
+    let t260 = xd_ddd[2] - t259;
+    let t261 = period * t260;
+    let t262 = t202 + t261;
+    let t263 = period * t218;
+    let t264 = 1.0 + t263;
+    let t265 = taut_core::scalar::max(1e-12, t264);
+    let t266 = t262 / t265;
+    let t267 = 0.0955039 * t266;
+    let t269 = (-1.1595) - q[0];
+    let (t270, t273) = taut_core::math::sin_cos(q[2]);
+    let t272 = t270 * 0.1;
+    let t274 = t273 * 0.1;
+    let t275 = t272 - t274;
+    let t276 = t269 - t275;
+    let t278 = t276 * t276;
+    let t280 = 1.747 - q[1];
+    let t281 = t274 + t272;
+    let t282 = t280 - t281;
+    let t283 = t282 * t282;
+    let t284 = t278 + t283;
+    let t285 = taut_core::scalar::max(1e-18, t284);
+    let t286 = taut_core::math::sqrt(t285);
+    let t287 = 1.0 / t286;
+    let t288 = t276 * t287;
+    let t289 = -t288;
+    let t290 = t282 * t287;
+    let t291 = -t290;
+    let t292 = t275 * t290;
+    let t293 = t281 * t288;
+    let t294 = t292 - t293;
+    let t296 = 1.1595 - q[0];
+    let t297 = t296 - t281;
+    let t298 = t297 * t297;
+    let t299 = t274 - t272;
+    let t300 = t280 - t299;
+    let t301 = t300 * t300;
+    let t302 = t298 + t301;
+    let t303 = taut_core::scalar::max(1e-18, t302);
+    let t304 = taut_core::math::sqrt(t303);
+    let t305 = 1.0 / t304;
+    let t306 = t297 * t305;
+    let t307 = -t306;
+    let t308 = t300 * t305;
+    let t309 = -t308;
+    let t310 = t281 * t308;
+    let t311 = t299 * t306;
+    let t312 = t310 - t311;
+    let t313 = t281 + t269;
+    let t314 = t313 * t313;
+    let t315 = q[1] + t275;
+    let t316 = t315 * t315;
+    let t317 = t314 + t316;
+    let t318 = taut_core::scalar::max(1e-18, t317);
+    let t319 = taut_core::math::sqrt(t318);
+    let t320 = 1.0 / t319;
+    let t321 = t313 * t320;
+    let t322 = -t321;
+    let t323 = t315 * t320;
+    let t324 = t281 * t323;
+    let t325 = t275 * t321;
+    let t326 = t324 - t325;
+    let t327 = t296 - t299;
+    let t328 = t327 * t327;
+    let t329 = t281 - q[1];
+    let t330 = t329 * t329;
+    let t331 = t328 + t330;
+    let t332 = taut_core::scalar::max(1e-18, t331);
+    let t333 = taut_core::math::sqrt(t332);
+    let t334 = 1.0 / t333;
+    let t335 = t327 * t334;
+    let t336 = -t335;
+    let t337 = t329 * t334;
+    let t338 = -t337;
+    let t339 = t281 * t335;
+    let t340 = t299 * t337;
+    let t341 = t339 + t340;
+    let t343 = 1.0 / 2.792848008753788;
+    let t345 = t335 * u_prev[3];
+    let t347 = t321 * u_prev[2];
+    let t349 = t288 * u_prev[0];
+    let t351 = t306 * u_prev[1];
+    let t352 = t349 + t351;
+    let t353 = t347 + t352;
+    let t354 = t345 + t353;
+    let t355 = t354 * t343;
+    let t356 = t343 * t355;
+    let t357 = z2[0] + t356;
+    let t358 = t357 - xd_dd[0];
+    let t360 = beta1[0] * t16;
+    let t361 = t358 - t360;
+    let t362 = period * t361;
+    let t363 = z1[0] + t362;
+    let t365 = t323 * u_prev[2];
+    let t366 = t290 * u_prev[0];
+    let t367 = t308 * u_prev[1];
+    let t368 = t366 + t367;
+    let t369 = t365 - t368;
+    let t370 = t337 * u_prev[3];
+    let t371 = t369 - t370;
+    let t372 = 76.518 + t371;
+    let t373 = t372 * t343;
+    let t374 = t343 * t373;
+    let t375 = z2[1] - t374;
+    let t376 = t375 - xd_dd[1];
+    let t378 = beta1[1] * t109;
+    let t379 = t376 - t378;
+    let t380 = period * t379;
+    let t381 = z1[1] + t380;
+    let t383 = 1.0 / 0.30903705279464466;
+    let t384 = t341 * u_prev[3];
+    let t385 = t325 - t324;
+    let t386 = t385 * u_prev[2];
+    let t387 = t293 - t292;
+    let t388 = t387 * u_prev[0];
+    let t389 = t311 - t310;
+    let t390 = t389 * u_prev[1];
+    let t391 = t388 + t390;
+    let t392 = t386 + t391;
+    let t393 = t384 - t392;
+    let t394 = t393 * t383;
+    let t395 = t383 * t394;
+    let t396 = z2[2] - t395;
+    let t397 = t396 - xd_dd[2];
+    let t399 = beta1[2] * t196;
+    let t400 = t397 - t399;
+    let t401 = period * t400;
+    let t402 = z1[2] + t401;
+    let t403 = 7.8 * t19;
+    let t404 = -t403;
+    let t405 = 7.8 * t112;
+    let t406 = -t405;
+    let t407 = 0.0955039 * t199;
+    let t408 = -t407;
+    let w = [t100, t187, t267];
+    let ubar_next = [t98, t185, t266];
+    let sbar = [t78, t166, t247];
+    let j = [
+        [t289, t291, t294],
+        [t307, t309, t312],
+        [t322, t323, t326],
+        [t336, t338, t341],
+    ];
+    let z1_next = [t363, t381, t402];
+    let z2_next = [t19, t112, t199];
+    let disturbance = [t404, t406, t408];
+    (w, ubar_next, sbar, j, z1_next, z2_next, disturbance)
+}
+
+/// One cycle of the extended-state observer (eq. 14) and tracking law A (eqs. 17–18).
+///
+/// # Arguments
+///
+/// - `q`: estimated generalized coordinates (m, rad)
+/// - `qd`: their estimated rates (m/s, rad/s)
+/// - `xd`: desired pose x_d
+/// - `xd_d`: desired velocity ẋ_d
+/// - `xd_dd`: desired acceleration ẍ_d
+/// - `xd_ddd`: desired jerk x⃛_d
+/// - `z1`: observer state z₁ ≈ ė (SI)
+/// - `z2`: observer state z₂ ≈ −M⁻¹T_d (SI)
+/// - `u_prev`: cable forces commanded in the last cycle (N)
+/// - `beta1`: observer gain β₁ (1/s)
+/// - `beta2`: observer gain β₂ (1/s²)
+/// - `alpha`: α of S (eq. 18)
+/// - `beta`: β of S (eq. 18)
+/// - `gamma1`: terminal exponent γ₁ > γ₂
+/// - `gamma2`: terminal exponent 1 < γ₂ < 2
+/// - `unit`: metres per length unit of the sliding surfaces
+/// - `period`: control period T (s)
+/// - `k1`: K₁ of law A
+/// - `k2`: K₂ of law A
+/// - `rho`: exponent ρ of K₂ sig^ρ(S)
+///
+/// # Returns
+///
+/// - `w`: wrench −Jᵀu to realise (N, N·m)
+/// - `s`: sliding variable S (scaled units)
+/// - `j`: J at q, for the redistribution
+/// - `z1_next`: observer state z₁ after the step
+/// - `z2_next`: observer state z₂ after the step
+/// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
+///
+/// Operations: 313 ops (add 45, sub 47, mul 121, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 17, select 15).
+#[inline]
+pub fn law_terminal(
+    q: &[f64; N],
+    qd: &[f64; N],
+    xd: &[f64; N],
+    xd_d: &[f64; N],
+    xd_dd: &[f64; N],
+    xd_ddd: &[f64; N],
+    z1: &[f64; N],
+    z2: &[f64; N],
+    u_prev: &[f64; M],
+    beta1: &[f64; N],
+    beta2: &[f64; N],
+    alpha: &[f64; N],
+    beta: &[f64; N],
+    gamma1: f64,
+    gamma2: f64,
+    unit: f64,
+    period: f64,
+    k1: &[f64; N],
+    k2: &[f64; N],
+    rho: f64,
+) -> (
+    [f64; N],
+    [f64; N],
+    [[f64; N]; M],
+    [f64; N],
+    [f64; N],
+    [f64; N],
+) {
+    let _ = xd_ddd;
+    let t3 = taut_core::scalar::max(unit, 1e-12);
+    let t6 = 1.0 / t3;
+    let t7 = xd_dd[0] * t6;
+    let t12 = qd[0] - xd_d[0];
+    let t13 = t12 * t6;
+    let t14 = taut_core::scalar::sign(t13);
+    let t16 = taut_core::scalar::abs(t13);
+    let t17 = (-1e-300) + t16;
+    let t20 = taut_core::scalar::max(1e-300, t16);
+    let t21 = taut_core::math::ln(t20);
+    let t22 = gamma2 * t21;
+    let t23 = taut_core::math::exp(t22);
+    let t25 = taut_core::scalar::select(t17, t23, 0.0);
+    let t26 = t14 * t25;
+    let t27 = beta[0] * t26;
+    let t30 = q[0] - xd[0];
+    let t31 = t30 * t6;
+    let t33 = taut_core::scalar::sign(t31);
+    let t34 = taut_core::scalar::abs(t31);
+    let t35 = t34 + (-1e-300);
+    let t37 = taut_core::scalar::max(t34, 1e-300);
+    let t38 = taut_core::math::ln(t37);
+    let t39 = gamma1 * t38;
+    let t40 = taut_core::math::exp(t39);
+    let t41 = taut_core::scalar::select(t35, t40, 0.0);
+    let t42 = t33 * t41;
+    let t43 = alpha[0] * t42;
+    let t44 = t31 + t43;
+    let t45 = t27 + t44;
+    let t46 = taut_core::scalar::sign(t45);
+    let t47 = taut_core::scalar::abs(t45);
+    let t48 = (-1e-300) + t47;
+    let t50 = taut_core::scalar::max(1e-300, t47);
+    let t51 = taut_core::math::ln(t50);
+    let t52 = rho * t51;
+    let t53 = taut_core::math::exp(t52);
+    let t54 = taut_core::scalar::select(t48, t53, 0.0);
+    let t55 = t46 * t54;
+    let t56 = k2[0] * t55;
+    let t58 = 2.0 - gamma2;
+    let t59 = t21 * t58;
+    let t60 = taut_core::math::exp(t59);
+    let t61 = taut_core::scalar::select(t17, t60, 0.0);
+    let t62 = t14 * t61;
+    let t64 = gamma1 + (-1.0);
+    let t65 = t38 * t64;
+    let t66 = taut_core::math::exp(t65);
+    let t67 = taut_core::scalar::select(t35, t66, 0.0);
+    let t68 = alpha[0] * gamma1;
+    let t69 = t67 * t68;
+    let t70 = 1.0 + t69;
+    let t71 = t62 * t70;
+    let t72 = beta[0] * gamma2;
+    let t73 = taut_core::scalar::max(1e-12, t72);
+    let t74 = t71 / t73;
+    let t76 = k1[0] * t46;
+    let t77 = t74 + t76;
+    let t78 = t56 + t77;
+    let t79 = t7 - t78;
+    let t80 = t3 * t79;
+    let t81 = 7.8 * t80;
+    let t86 = z1[0] - t12;
+    let t87 = beta2[0] * t86;
+    let t88 = period * t87;
+    let t89 = z2[0] - t88;
+    let t90 = 7.8 * t89;
+    let t91 = t81 - t90;
+    let t94 = xd_dd[1] * t6;
+    let t99 = qd[1] - xd_d[1];
+    let t100 = t6 * t99;
+    let t101 = taut_core::scalar::sign(t100);
+    let t102 = taut_core::scalar::abs(t100);
+    let t103 = (-1e-300) + t102;
+    let t104 = taut_core::scalar::max(1e-300, t102);
+    let t105 = taut_core::math::ln(t104);
+    let t106 = gamma2 * t105;
+    let t107 = taut_core::math::exp(t106);
+    let t108 = taut_core::scalar::select(t103, t107, 0.0);
+    let t109 = t101 * t108;
+    let t110 = beta[1] * t109;
+    let t113 = q[1] - xd[1];
+    let t114 = t6 * t113;
+    let t116 = taut_core::scalar::sign(t114);
+    let t117 = taut_core::scalar::abs(t114);
+    let t118 = (-1e-300) + t117;
+    let t119 = taut_core::scalar::max(1e-300, t117);
+    let t120 = taut_core::math::ln(t119);
+    let t121 = gamma1 * t120;
+    let t122 = taut_core::math::exp(t121);
+    let t123 = taut_core::scalar::select(t118, t122, 0.0);
+    let t124 = t116 * t123;
+    let t125 = alpha[1] * t124;
+    let t126 = t114 + t125;
+    let t127 = t110 + t126;
+    let t128 = taut_core::scalar::sign(t127);
+    let t129 = taut_core::scalar::abs(t127);
+    let t130 = (-1e-300) + t129;
+    let t131 = taut_core::scalar::max(1e-300, t129);
+    let t132 = taut_core::math::ln(t131);
+    let t133 = rho * t132;
+    let t134 = taut_core::math::exp(t133);
+    let t135 = taut_core::scalar::select(t130, t134, 0.0);
+    let t136 = t128 * t135;
+    let t137 = k2[1] * t136;
+    let t138 = t105 * t58;
+    let t139 = taut_core::math::exp(t138);
+    let t140 = taut_core::scalar::select(t103, t139, 0.0);
+    let t141 = t101 * t140;
+    let t142 = t64 * t120;
+    let t143 = taut_core::math::exp(t142);
+    let t144 = taut_core::scalar::select(t118, t143, 0.0);
+    let t145 = alpha[1] * gamma1;
+    let t146 = t144 * t145;
+    let t147 = 1.0 + t146;
+    let t148 = t141 * t147;
+    let t149 = beta[1] * gamma2;
+    let t150 = taut_core::scalar::max(1e-12, t149);
+    let t151 = t148 / t150;
+    let t153 = k1[1] * t128;
+    let t154 = t151 + t153;
+    let t155 = t137 + t154;
+    let t156 = t94 - t155;
+    let t157 = t3 * t156;
+    let t158 = 7.8 * t157;
+    let t159 = 76.518 + t158;
+    let t163 = z1[1] - t99;
+    let t164 = beta2[1] * t163;
+    let t165 = period * t164;
+    let t166 = z2[1] - t165;
+    let t167 = 7.8 * t166;
+    let t168 = t159 - t167;
+    let t175 = qd[2] - xd_d[2];
+    let t176 = taut_core::scalar::sign(t175);
+    let t177 = taut_core::scalar::abs(t175);
+    let t178 = (-1e-300) + t177;
+    let t179 = taut_core::scalar::max(1e-300, t177);
+    let t180 = taut_core::math::ln(t179);
+    let t181 = gamma2 * t180;
+    let t182 = taut_core::math::exp(t181);
+    let t183 = taut_core::scalar::select(t178, t182, 0.0);
+    let t184 = t176 * t183;
+    let t185 = beta[2] * t184;
+    let t188 = q[2] - xd[2];
+    let t190 = taut_core::scalar::sign(t188);
+    let t191 = taut_core::scalar::abs(t188);
+    let t192 = (-1e-300) + t191;
+    let t193 = taut_core::scalar::max(1e-300, t191);
+    let t194 = taut_core::math::ln(t193);
+    let t195 = gamma1 * t194;
+    let t196 = taut_core::math::exp(t195);
+    let t197 = taut_core::scalar::select(t192, t196, 0.0);
+    let t198 = t190 * t197;
+    let t199 = alpha[2] * t198;
+    let t200 = t188 + t199;
+    let t201 = t185 + t200;
+    let t202 = taut_core::scalar::sign(t201);
+    let t203 = taut_core::scalar::abs(t201);
+    let t204 = (-1e-300) + t203;
+    let t205 = taut_core::scalar::max(1e-300, t203);
+    let t206 = taut_core::math::ln(t205);
+    let t207 = rho * t206;
+    let t208 = taut_core::math::exp(t207);
+    let t209 = taut_core::scalar::select(t204, t208, 0.0);
+    let t210 = t202 * t209;
+    let t211 = k2[2] * t210;
+    let t212 = t180 * t58;
+    let t213 = taut_core::math::exp(t212);
+    let t214 = taut_core::scalar::select(t178, t213, 0.0);
+    let t215 = t176 * t214;
+    let t216 = t64 * t194;
+    let t217 = taut_core::math::exp(t216);
+    let t218 = taut_core::scalar::select(t192, t217, 0.0);
+    let t219 = alpha[2] * gamma1;
+    let t220 = t218 * t219;
+    let t221 = 1.0 + t220;
+    let t222 = t215 * t221;
+    let t223 = beta[2] * gamma2;
+    let t224 = taut_core::scalar::max(1e-12, t223);
+    let t225 = t222 / t224;
+    let t227 = k1[2] * t202;
+    let t228 = t225 + t227;
+    let t229 = t211 + t228;
+    let t230 = xd_dd[2] - t229;
+    let t231 = 0.0955039 * t230;
+    let t235 = z1[2] - t175;
+    let t236 = beta2[2] * t235;
+    let t237 = period * t236;
+    let t238 = z2[2] - t237;
+    let t239 = 0.0955039 * t238;
+    let t240 = t231 - t239;
+    let t242 = (-1.1595) - q[0];
+    let (t243, t246) = taut_core::math::sin_cos(q[2]);
+    let t245 = t243 * 0.1;
+    let t247 = t246 * 0.1;
+    let t248 = t245 - t247;
+    let t249 = t242 - t248;
+    let t251 = t249 * t249;
+    let t253 = 1.747 - q[1];
+    let t254 = t247 + t245;
+    let t255 = t253 - t254;
+    let t256 = t255 * t255;
+    let t257 = t251 + t256;
+    let t258 = taut_core::scalar::max(1e-18, t257);
+    let t259 = taut_core::math::sqrt(t258);
+    let t260 = 1.0 / t259;
+    let t261 = t249 * t260;
+    let t262 = -t261;
+    let t263 = t255 * t260;
+    let t264 = -t263;
+    let t265 = t248 * t263;
+    let t266 = t254 * t261;
+    let t267 = t265 - t266;
+    let t269 = 1.1595 - q[0];
+    let t270 = t269 - t254;
+    let t271 = t270 * t270;
+    let t272 = t247 - t245;
+    let t273 = t253 - t272;
+    let t274 = t273 * t273;
+    let t275 = t271 + t274;
+    let t276 = taut_core::scalar::max(1e-18, t275);
+    let t277 = taut_core::math::sqrt(t276);
+    let t278 = 1.0 / t277;
+    let t279 = t270 * t278;
+    let t280 = -t279;
+    let t281 = t273 * t278;
+    let t282 = -t281;
+    let t283 = t254 * t281;
+    let t284 = t272 * t279;
+    let t285 = t283 - t284;
+    let t286 = t254 + t242;
+    let t287 = t286 * t286;
+    let t288 = q[1] + t248;
+    let t289 = t288 * t288;
+    let t290 = t287 + t289;
+    let t291 = taut_core::scalar::max(1e-18, t290);
+    let t292 = taut_core::math::sqrt(t291);
+    let t293 = 1.0 / t292;
+    let t294 = t286 * t293;
+    let t295 = -t294;
+    let t296 = t288 * t293;
+    let t297 = t254 * t296;
+    let t298 = t248 * t294;
+    let t299 = t297 - t298;
+    let t300 = t269 - t272;
+    let t301 = t300 * t300;
+    let t302 = t254 - q[1];
+    let t303 = t302 * t302;
+    let t304 = t301 + t303;
+    let t305 = taut_core::scalar::max(1e-18, t304);
+    let t306 = taut_core::math::sqrt(t305);
+    let t307 = 1.0 / t306;
+    let t308 = t300 * t307;
+    let t309 = -t308;
+    let t310 = t302 * t307;
+    let t311 = -t310;
+    let t312 = t254 * t308;
+    let t313 = t272 * t310;
+    let t314 = t312 + t313;
+    let t316 = 1.0 / 2.792848008753788;
+    let t318 = t308 * u_prev[3];
+    let t320 = t294 * u_prev[2];
+    let t322 = t261 * u_prev[0];
+    let t324 = t279 * u_prev[1];
+    let t325 = t322 + t324;
+    let t326 = t320 + t325;
+    let t327 = t318 + t326;
+    let t328 = t327 * t316;
+    let t329 = t316 * t328;
+    let t330 = z2[0] + t329;
+    let t331 = t330 - xd_dd[0];
+    let t333 = beta1[0] * t86;
+    let t334 = t331 - t333;
+    let t335 = period * t334;
+    let t336 = z1[0] + t335;
+    let t337 = t296 * u_prev[2];
+    let t338 = t263 * u_prev[0];
+    let t339 = t281 * u_prev[1];
+    let t340 = t338 + t339;
+    let t341 = t337 - t340;
+    let t342 = t310 * u_prev[3];
+    let t343 = t341 - t342;
+    let t344 = 76.518 + t343;
+    let t345 = t344 * t316;
+    let t346 = t316 * t345;
+    let t347 = z2[1] - t346;
+    let t348 = t347 - xd_dd[1];
+    let t350 = beta1[1] * t163;
+    let t351 = t348 - t350;
+    let t352 = period * t351;
+    let t353 = z1[1] + t352;
+    let t355 = 1.0 / 0.30903705279464466;
+    let t356 = t314 * u_prev[3];
+    let t357 = t298 - t297;
+    let t358 = t357 * u_prev[2];
+    let t359 = t266 - t265;
+    let t360 = t359 * u_prev[0];
+    let t361 = t284 - t283;
+    let t362 = t361 * u_prev[1];
+    let t363 = t360 + t362;
+    let t364 = t358 + t363;
+    let t365 = t356 - t364;
+    let t366 = t365 * t355;
+    let t367 = t355 * t366;
+    let t368 = z2[2] - t367;
+    let t369 = t368 - xd_dd[2];
+    let t371 = beta1[2] * t235;
+    let t372 = t369 - t371;
+    let t373 = period * t372;
+    let t374 = z1[2] + t373;
+    let t375 = -t90;
+    let t376 = -t167;
+    let t377 = -t239;
+    let w = [t91, t168, t240];
+    let s = [t45, t127, t201];
+    let j = [
+        [t262, t264, t267],
+        [t280, t282, t285],
+        [t295, t296, t299],
+        [t309, t311, t314],
+    ];
+    let z1_next = [t336, t353, t374];
+    let z2_next = [t89, t166, t238];
+    let disturbance = [t375, t376, t377];
+    (w, s, j, z1_next, z2_next, disturbance)
+}
+
+/// Cable rates `l̇ = J(q) q̇` (with the desired pose and velocity: `l̇_d`).
+///
+/// # Arguments
+///
+/// - `q`: generalized coordinates (m, rad)
+/// - `qd`: their rates (m/s, rad/s)
+///
+/// # Returns
+///
+/// - `ld`: cable rates (m/s)
+///
+/// Operations: 84 ops (add 13, sub 17, mul 38, div 4, neg 2, sqrt 4, sin 1, cos 1, max 4).
+#[inline]
+pub fn cable_rates(q: &[f64; N], qd: &[f64; N]) -> [f64; M] {
+    let (t5, t2) = taut_core::math::sin_cos(q[2]);
+    let t4 = t2 * 0.1;
+    let t6 = t5 * 0.1;
+    let t7 = t4 + t6;
+    let t10 = (-1.1595) - q[0];
+    let t11 = t6 - t4;
+    let t12 = t10 - t11;
+    let t15 = t12 * t12;
+    let t18 = 1.747 - q[1];
+    let t19 = t18 - t7;
+    let t20 = t19 * t19;
+    let t21 = t15 + t20;
+    let t22 = taut_core::scalar::max(1e-18, t21);
+    let t23 = taut_core::math::sqrt(t22);
+    let t24 = 1.0 / t23;
+    let t25 = t12 * t24;
+    let t26 = t7 * t25;
+    let t27 = t19 * t24;
+    let t28 = t11 * t27;
+    let t29 = t26 - t28;
+    let t30 = qd[2] * t29;
+    let t32 = qd[0] * t25;
+    let t34 = qd[1] * t27;
+    let t35 = t32 + t34;
+    let t36 = t30 + t35;
+    let t37 = -t36;
+    let t38 = t4 - t6;
+    let t40 = 1.1595 - q[0];
+    let t41 = t40 - t7;
+    let t42 = t41 * t41;
+    let t43 = t18 - t38;
+    let t44 = t43 * t43;
+    let t45 = t42 + t44;
+    let t46 = taut_core::scalar::max(1e-18, t45);
+    let t47 = taut_core::math::sqrt(t46);
+    let t48 = 1.0 / t47;
+    let t49 = t41 * t48;
+    let t50 = t38 * t49;
+    let t51 = t43 * t48;
+    let t52 = t7 * t51;
+    let t53 = t50 - t52;
+    let t54 = qd[2] * t53;
+    let t55 = qd[0] * t49;
+    let t56 = qd[1] * t51;
+    let t57 = t55 + t56;
+    let t58 = t54 + t57;
+    let t59 = -t58;
+    let t60 = q[1] + t11;
+    let t61 = t7 + t10;
+    let t62 = t61 * t61;
+    let t63 = t60 * t60;
+    let t64 = t62 + t63;
+    let t65 = taut_core::scalar::max(1e-18, t64);
+    let t66 = taut_core::math::sqrt(t65);
+    let t67 = 1.0 / t66;
+    let t68 = t60 * t67;
+    let t69 = qd[1] * t68;
+    let t70 = t61 * t67;
+    let t71 = qd[0] * t70;
+    let t72 = t69 - t71;
+    let t73 = t11 * t70;
+    let t74 = t7 * t68;
+    let t75 = t73 - t74;
+    let t76 = qd[2] * t75;
+    let t77 = t72 - t76;
+    let t78 = t40 - t38;
+    let t79 = t78 * t78;
+    let t80 = t7 - q[1];
+    let t81 = t80 * t80;
+    let t82 = t79 + t81;
+    let t83 = taut_core::scalar::max(1e-18, t82);
+    let t84 = taut_core::math::sqrt(t83);
+    let t85 = 1.0 / t84;
+    let t86 = t78 * t85;
+    let t87 = t7 * t86;
+    let t88 = t80 * t85;
+    let t89 = t38 * t88;
+    let t90 = t87 + t89;
+    let t91 = qd[2] * t90;
+    let t92 = qd[0] * t86;
+    let t93 = qd[1] * t88;
+    let t94 = t92 + t93;
+    let t95 = t91 - t94;
+    [t37, t59, t77, t95]
+}
+
+/// Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;
+/// the drives run in speed mode, the runtime converts cable speed to motor speed.
+///
+/// # Arguments
+///
+/// - `u_s`: cable forces from the redistribution (N)
+/// - `u_meas`: measured cable forces (N)
+/// - `ld_d`: desired cable rates l̇_d (m/s)
+/// - `pi`: force PI integral state (m/s)
+/// - `force_kp`: PI proportional gain ((m/s)/N)
+/// - `force_ki`: PI integral gain ((m/s)/(N·s))
+/// - `max_cable_speed`: cable speed limit (m/s)
+/// - `period`: control period T (s)
+///
+/// # Returns
+///
+/// - `cable_speed`: cable speed commands (m/s)
+/// - `pi_next`: PI state after the step
+///
+/// Operations: 46 ops (add 8, sub 8, mul 12, neg 1, min 8, max 9).
+#[inline]
+pub fn drive(
+    u_s: &[f64; M],
+    u_meas: &[f64; M],
+    ld_d: &[f64; M],
+    pi: &[f64; M],
+    force_kp: f64,
+    force_ki: f64,
+    max_cable_speed: f64,
+    period: f64,
+) -> ([f64; M], [f64; M]) {
+    let t2 = taut_core::scalar::max(0.0, max_cable_speed);
+    let t3 = -t2;
+    let t10 = u_s[0] - u_meas[0];
+    let t11 = force_ki * t10;
+    let t12 = period * t11;
+    let t13 = pi[0] + t12;
+    let t14 = taut_core::scalar::min(t2, t13);
+    let t15 = taut_core::scalar::max(t3, t14);
+    let t17 = force_kp * t10;
+    let t18 = t15 + t17;
+    let t19 = ld_d[0] - t18;
+    let t20 = taut_core::scalar::min(t2, t19);
+    let t21 = taut_core::scalar::max(t3, t20);
+    let t26 = u_s[1] - u_meas[1];
+    let t27 = force_ki * t26;
+    let t28 = period * t27;
+    let t29 = pi[1] + t28;
+    let t30 = taut_core::scalar::min(t2, t29);
+    let t31 = taut_core::scalar::max(t3, t30);
+    let t32 = force_kp * t26;
+    let t33 = t31 + t32;
+    let t34 = ld_d[1] - t33;
+    let t35 = taut_core::scalar::min(t2, t34);
+    let t36 = taut_core::scalar::max(t3, t35);
+    let t41 = u_s[2] - u_meas[2];
+    let t42 = force_ki * t41;
+    let t43 = period * t42;
+    let t44 = pi[2] + t43;
+    let t45 = taut_core::scalar::min(t2, t44);
+    let t46 = taut_core::scalar::max(t3, t45);
+    let t47 = force_kp * t41;
+    let t48 = t46 + t47;
+    let t49 = ld_d[2] - t48;
+    let t50 = taut_core::scalar::min(t2, t49);
+    let t51 = taut_core::scalar::max(t3, t50);
+    let t56 = u_s[3] - u_meas[3];
+    let t57 = force_ki * t56;
+    let t58 = period * t57;
+    let t59 = pi[3] + t58;
+    let t60 = taut_core::scalar::min(t2, t59);
+    let t61 = taut_core::scalar::max(t3, t60);
+    let t62 = force_kp * t56;
+    let t63 = t61 + t62;
+    let t64 = ld_d[3] - t63;
+    let t65 = taut_core::scalar::min(t2, t64);
+    let t66 = taut_core::scalar::max(t3, t65);
+    let cable_speed = [t21, t36, t51, t66];
+    let pi_next = [t15, t31, t46, t61];
+    (cable_speed, pi_next)
+}
+
 /// Gauss–Newton steps of [`forward_kinematics`].
 pub const FK_ITERATIONS: usize = 6;
 
@@ -1028,5 +2452,390 @@ impl model::RobotModel for Model {
         let q = model::vector(q, "q")?;
         let ld = model::vector(ld, "ld")?;
         model::write_vector(out, &velocity(q, ld))
+    }
+}
+
+/// Default gains and drive parameters, from the description.
+pub mod defaults {
+    /// The tracking law of the description.
+    pub const LAW: taut_core::control::Law = taut_core::control::Law::Integral;
+
+    /// Home pose (m, rad): where `Controller::new` starts.
+    pub const HOME: [f64; super::N] = [0.0, 0.8735, 0.0];
+
+    /// α of S (eq. 18).
+    pub const ALPHA: [f64; super::N] = [5.0, 5.0, 5.0];
+
+    /// β of S (eq. 18).
+    pub const BETA: [f64; super::N] = [1.5, 1.5, 1.5];
+
+    /// ᾱ of S̄ (eq. 24).
+    pub const ALPHA_BAR: [f64; super::N] = [15000.0, 17000.0, 12.0];
+
+    /// β̄ of S̄ (eq. 24).
+    pub const BETA_BAR: [f64; super::N] = [12000.0, 15000.0, 10.0];
+
+    /// Observer gain β₁ (eq. 14).
+    pub const BETA1: [f64; super::N] = [10.0, 10.0, 10.0];
+
+    /// Observer gain β₂ (eq. 14).
+    pub const BETA2: [f64; super::N] = [150.0, 150.0, 150.0];
+
+    /// ρ̄ = ε̄ + γ̄ (eq. 31).
+    pub const RHO_BAR: [f64; super::N] = [0.2, 0.002, 0.011];
+
+    /// K₁ of law A (not in the paper: the description's choice).
+    pub const K1: [f64; super::N] = [0.5, 0.5, 0.05];
+
+    /// K₂ of law A (not in the paper: the description's choice).
+    pub const K2: [f64; super::N] = [5.0, 5.0, 0.5];
+
+    /// Terminal exponent γ₁.
+    pub const GAMMA1: f64 = 2.3333333333333335;
+
+    /// Terminal exponent γ₂.
+    pub const GAMMA2: f64 = 1.6666666666666667;
+
+    /// Exponent ρ of law A.
+    pub const RHO: f64 = 0.5;
+
+    /// Metres per length unit of the sliding surfaces.
+    pub const UNIT: f64 = 0.001;
+
+    /// Force PI proportional gain ((m/s)/N).
+    pub const FORCE_KP: f64 = 0.0018;
+
+    /// Force PI integral gain ((m/s)/(N·s)).
+    pub const FORCE_KI: f64 = 0.02;
+
+    /// Cable speed limit (m/s): the motor speed limit through the drum.
+    pub const MAX_CABLE_SPEED: f64 = 2.186202073445447;
+}
+
+/// Runtime parameters of [`Controller`]: gains, limits and period (geometry, mass and
+/// inertia are baked into this module). Defaults come from the description.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    /// The tracking law.
+    pub law: taut_core::control::Law,
+    /// Control period T (s).
+    pub period: f64,
+    /// Lower cable-force limit u_min (N).
+    pub u_min: f64,
+    /// Upper cable-force limit u_max (N).
+    pub u_max: f64,
+    /// α of S (eq. 18).
+    pub alpha: [f64; N],
+    /// β of S (eq. 18).
+    pub beta: [f64; N],
+    /// ᾱ of S̄ (eq. 24).
+    pub alpha_bar: [f64; N],
+    /// β̄ of S̄ (eq. 24).
+    pub beta_bar: [f64; N],
+    /// Observer gain β₁ (eq. 14).
+    pub beta1: [f64; N],
+    /// Observer gain β₂ (eq. 14).
+    pub beta2: [f64; N],
+    /// ρ̄ = ε̄ + γ̄ (eq. 31).
+    pub rho_bar: [f64; N],
+    /// Terminal exponent γ₁.
+    pub gamma1: f64,
+    /// Terminal exponent γ₂.
+    pub gamma2: f64,
+    /// K₁ of law A.
+    pub k1: [f64; N],
+    /// K₂ of law A.
+    pub k2: [f64; N],
+    /// Exponent ρ of law A.
+    pub rho: f64,
+    /// Metres per length unit of the sliding surfaces (1e-3: millimetres).
+    pub unit: f64,
+    /// Force PI proportional gain ((m/s)/N).
+    pub force_kp: f64,
+    /// Force PI integral gain ((m/s)/(N·s)).
+    pub force_ki: f64,
+    /// Cable speed limit (m/s).
+    pub max_cable_speed: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            law: defaults::LAW,
+            period: PERIOD,
+            u_min: U_MIN,
+            u_max: U_MAX,
+            alpha: defaults::ALPHA,
+            beta: defaults::BETA,
+            alpha_bar: defaults::ALPHA_BAR,
+            beta_bar: defaults::BETA_BAR,
+            beta1: defaults::BETA1,
+            beta2: defaults::BETA2,
+            rho_bar: defaults::RHO_BAR,
+            gamma1: defaults::GAMMA1,
+            gamma2: defaults::GAMMA2,
+            k1: defaults::K1,
+            k2: defaults::K2,
+            rho: defaults::RHO,
+            unit: defaults::UNIT,
+            force_kp: defaults::FORCE_KP,
+            force_ki: defaults::FORCE_KI,
+            max_cable_speed: defaults::MAX_CABLE_SPEED,
+        }
+    }
+}
+
+/// What the hardware gives the controller each cycle, in SI units (the runtime converts
+/// encoder counts, rpm and load-cell values).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurements {
+    /// Cable lengths from the motor encoders (m).
+    pub lengths: [f64; M],
+    /// Cable rates from the motor speeds (m/s).
+    pub cable_rates: [f64; M],
+    /// Cable forces from the load cells (N).
+    pub forces: [f64; M],
+}
+
+/// The desired trajectory at this cycle, smooth to the jerk (law B needs x⃛_d).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reference {
+    /// Desired pose x_d (m, rad).
+    pub x: [f64; N],
+    /// ẋ_d.
+    pub xd: [f64; N],
+    /// ẍ_d.
+    pub xdd: [f64; N],
+    /// x⃛_d.
+    pub xddd: [f64; N],
+}
+
+impl Reference {
+    /// Standing still at `x`.
+    pub fn at_rest(x: [f64; N]) -> Self {
+        Reference {
+            x,
+            xd: [0.0; N],
+            xdd: [0.0; N],
+            xddd: [0.0; N],
+        }
+    }
+}
+
+/// One cycle's result.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Output {
+    /// Cable speed commands for the drives (m/s, positive pays out).
+    pub cable_speed: [f64; M],
+    /// Cable forces from the redistribution (N).
+    pub forces: [f64; M],
+    /// The law's wrench −Jᵀu (N, N·m).
+    pub wrench: [f64; N],
+    /// Estimated pose from forward kinematics (m, rad).
+    pub pose: [f64; N],
+    /// Estimated rates (m/s, rad/s).
+    pub rate: [f64; N],
+    /// The observer's disturbance estimate T̂_d (N, N·m).
+    pub disturbance: [f64; N],
+    /// What happened. Read it.
+    pub status: taut_core::control::Status,
+}
+
+/// The controller of this robot: forward kinematics, velocity estimate, observer, tracking
+/// law, force redistribution and drive layer, once per [`Params::period`]. No allocation,
+/// no panic; NaN or infinite inputs give a fault status and a hold (zero cable speed).
+#[derive(Clone, Debug)]
+pub struct Controller {
+    /// The parameters in force; change them between steps to tune online.
+    pub params: Params,
+    pose: [f64; N],
+    z1: [f64; N],
+    z2: [f64; N],
+    ubar: [f64; N],
+    forces: [f64; M],
+    pi: [f64; M],
+    first: bool,
+}
+
+impl Controller {
+    /// A controller at the home pose, holding the static load.
+    pub fn new(params: Params) -> Self {
+        let mut controller = Controller {
+            params,
+            pose: defaults::HOME,
+            z1: [0.0; N],
+            z2: [0.0; N],
+            ubar: [0.0; N],
+            forces: [0.0; M],
+            pi: [0.0; M],
+            first: true,
+        };
+        controller.reset(defaults::HOME);
+        controller
+    }
+
+    /// Restarts at `pose` (the body at rest there): clears the observer, the law and the
+    /// PI, and sets the forces of the last cycle to the static ones at `pose`.
+    pub fn reset(&mut self, pose: [f64; N]) {
+        self.pose = pose;
+        self.z1 = [0.0; N];
+        self.z2 = [0.0; N];
+        self.ubar = [0.0; N];
+        self.pi = [0.0; M];
+        self.first = true;
+        let (forces, _) = self.redistribute(&jacobian(&pose), &gravity(&pose));
+        self.forces = forces;
+    }
+
+    /// The estimated pose (the forward-kinematics warm start of the next step).
+    pub fn pose(&self) -> [f64; N] {
+        self.pose
+    }
+
+    /// Eq. (34–36) by the closed form for redundancy 1.
+    fn redistribute(&mut self, j: &[[f64; N]; M], w: &[f64; N]) -> ([f64; M], u8) {
+        let (u, status) = redistribute(j, w, self.params.u_min, self.params.u_max);
+        // Status codes 0, 1, 2 (solved, infeasible, degenerate).
+        let code = if status < 0.5 {
+            0
+        } else if status < 1.5 {
+            1
+        } else {
+            2
+        };
+        (u, code)
+    }
+
+    /// One control cycle.
+    pub fn step(&mut self, measured: &Measurements, reference: &Reference) -> Output {
+        use taut_core::control::{Law, Status, all_finite};
+        let hold = |status: Status, pose: [f64; N]| Output {
+            cable_speed: [0.0; M],
+            forces: measured.forces,
+            wrench: [0.0; N],
+            pose,
+            rate: [0.0; N],
+            disturbance: [0.0; N],
+            status,
+        };
+        let inputs_finite = all_finite(&measured.lengths)
+            && all_finite(&measured.cable_rates)
+            && all_finite(&measured.forces)
+            && all_finite(&reference.x)
+            && all_finite(&reference.xd)
+            && all_finite(&reference.xdd)
+            && all_finite(&reference.xddd);
+        if !inputs_finite {
+            return hold(Status::InputFault, self.pose);
+        }
+        let p = self.params;
+        let q = forward_kinematics(&measured.lengths, &self.pose);
+        let qd = velocity(&q, &measured.cable_rates);
+        let init = if self.first { 1.0 } else { 0.0 };
+        let (w, ubar, j, z1, z2, disturbance) = match p.law {
+            Law::Integral => {
+                let (w, ubar, _, j, z1, z2, d) = law_integral(
+                    &q,
+                    &qd,
+                    &reference.x,
+                    &reference.xd,
+                    &reference.xdd,
+                    &reference.xddd,
+                    &self.z1,
+                    &self.z2,
+                    &self.forces,
+                    &p.beta1,
+                    &p.beta2,
+                    &p.alpha,
+                    &p.beta,
+                    p.gamma1,
+                    p.gamma2,
+                    p.unit,
+                    p.period,
+                    &p.alpha_bar,
+                    &p.beta_bar,
+                    &p.rho_bar,
+                    &self.ubar,
+                    init,
+                );
+                (w, ubar, j, z1, z2, d)
+            }
+            Law::Terminal => {
+                let (w, _, j, z1, z2, d) = law_terminal(
+                    &q,
+                    &qd,
+                    &reference.x,
+                    &reference.xd,
+                    &reference.xdd,
+                    &reference.xddd,
+                    &self.z1,
+                    &self.z2,
+                    &self.forces,
+                    &p.beta1,
+                    &p.beta2,
+                    &p.alpha,
+                    &p.beta,
+                    p.gamma1,
+                    p.gamma2,
+                    p.unit,
+                    p.period,
+                    &p.k1,
+                    &p.k2,
+                    p.rho,
+                );
+                (w, self.ubar, j, z1, z2, d)
+            }
+        };
+        let (forces, code) = self.redistribute(&j, &w);
+        let ld_d = cable_rates(&reference.x, &reference.xd);
+        let (cable_speed, pi) = drive(
+            &forces,
+            &measured.forces,
+            &ld_d,
+            &self.pi,
+            p.force_kp,
+            p.force_ki,
+            p.max_cable_speed,
+            p.period,
+        );
+        let outputs_finite = all_finite(&q)
+            && all_finite(&qd)
+            && all_finite(&w)
+            && all_finite(&ubar)
+            && all_finite(&z1)
+            && all_finite(&z2)
+            && all_finite(&forces)
+            && all_finite(&cable_speed)
+            && all_finite(&pi);
+        if !outputs_finite {
+            return hold(Status::OutputFault, self.pose);
+        }
+        self.pose = q;
+        self.z1 = z1;
+        self.z2 = z2;
+        self.ubar = ubar;
+        self.forces = forces;
+        self.pi = pi;
+        self.first = false;
+        let status = match code {
+            0 => Status::Ok,
+            1 => Status::Infeasible,
+            _ => Status::Degenerate,
+        };
+        Output {
+            cable_speed,
+            forces,
+            wrench: w,
+            pose: q,
+            rate: qd,
+            disturbance,
+            status,
+        }
+    }
+}
+
+impl Default for Controller {
+    fn default() -> Self {
+        Controller::new(Params::default())
     }
 }

@@ -13,6 +13,10 @@
 //! - `gravity`: 0 ops
 //! - `fk_step`: 916 ops (add 254, sub 147, mul 467, div 14, sqrt 14, sin 3, cos 3, max 14)
 //! - `velocity`: 899 ops (add 245, sub 136, mul 467, div 14, neg 3, sqrt 14, sin 3, cos 3, max 14)
+//! - `law_integral`: 1389 ops (add 302, sub 225, mul 669, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 30, select 30)
+//! - `law_terminal`: 1329 ops (add 270, sub 215, mul 627, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 36, select 30)
+//! - `cable_rates`: 407 ops (add 79, sub 88, mul 207, div 8, neg 3, sqrt 8, sin 3, cos 3, max 8)
+//! - `drive`: 90 ops (add 16, sub 16, mul 24, neg 1, min 16, max 17)
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -3893,6 +3897,3440 @@ pub fn velocity(q: &[f64; N], ld: &[f64; M]) -> [f64; N] {
     [t917, t906, t898, t918, t884, t919]
 }
 
+/// One cycle of the extended-state observer (eq. 14) and tracking law B (eqs. 23–33).
+/// ū is updated by backward Euler on its stiff linear part, stable for any gains.
+///
+/// # Arguments
+///
+/// - `q`: estimated generalized coordinates (m, rad)
+/// - `qd`: their estimated rates (m/s, rad/s)
+/// - `xd`: desired pose x_d
+/// - `xd_d`: desired velocity ẋ_d
+/// - `xd_dd`: desired acceleration ẍ_d
+/// - `xd_ddd`: desired jerk x⃛_d
+/// - `z1`: observer state z₁ ≈ ė (SI)
+/// - `z2`: observer state z₂ ≈ −M⁻¹T_d (SI)
+/// - `u_prev`: cable forces commanded in the last cycle (N)
+/// - `beta1`: observer gain β₁ (1/s)
+/// - `beta2`: observer gain β₂ (1/s²)
+/// - `alpha`: α of S (eq. 18)
+/// - `beta`: β of S (eq. 18)
+/// - `gamma1`: terminal exponent γ₁ > γ₂
+/// - `gamma2`: terminal exponent 1 < γ₂ < 2
+/// - `unit`: metres per length unit of the sliding surfaces
+/// - `period`: control period T (s)
+/// - `alpha_bar`: ᾱ of S̄ (eq. 24, 1/s)
+/// - `beta_bar`: β̄ of S̄ (eq. 24)
+/// - `rho_bar`: ρ̄ = ε̄ + γ̄ (eq. 31)
+/// - `ubar`: law state ū (scaled units)
+/// - `init`: > 0 on the first cycle after a reset
+///
+/// # Returns
+///
+/// - `w`: wrench −Jᵀu to realise (N, N·m)
+/// - `ubar_next`: law state ū after the step
+/// - `sbar`: sliding variable S̄ (scaled units)
+/// - `j`: J at q, for the redistribution
+/// - `z1_next`: observer state z₁ after the step
+/// - `z2_next`: observer state z₂ after the step
+/// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
+///
+/// Operations: 1389 ops (add 302, sub 225, mul 669, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 30, select 30).
+#[inline]
+pub fn law_integral(
+    q: &[f64; N],
+    qd: &[f64; N],
+    xd: &[f64; N],
+    xd_d: &[f64; N],
+    xd_dd: &[f64; N],
+    xd_ddd: &[f64; N],
+    z1: &[f64; N],
+    z2: &[f64; N],
+    u_prev: &[f64; M],
+    beta1: &[f64; N],
+    beta2: &[f64; N],
+    alpha: &[f64; N],
+    beta: &[f64; N],
+    gamma1: f64,
+    gamma2: f64,
+    unit: f64,
+    period: f64,
+    alpha_bar: &[f64; N],
+    beta_bar: &[f64; N],
+    rho_bar: &[f64; N],
+    ubar: &[f64; N],
+    init: f64,
+) -> (
+    [f64; N],
+    [f64; N],
+    [f64; N],
+    [[f64; N]; M],
+    [f64; N],
+    [f64; N],
+    [f64; N],
+) {
+    let t3 = taut_core::scalar::max(unit, 1e-12);
+    let t7 = 1.0 / t3;
+    let t8 = xd_dd[0] * t7;
+    let t15 = qd[0] - xd_d[0];
+    let t16 = z1[0] - t15;
+    let t17 = beta2[0] * t16;
+    let t18 = period * t17;
+    let t19 = z2[0] - t18;
+    let t20 = t19 * t7;
+    let t21 = t8 - t20;
+    let t23 = taut_core::scalar::select(init, t21, ubar[0]);
+    let t25 = xd_ddd[0] * t7;
+    let t26 = t20 - t8;
+    let t29 = t15 * t7;
+    let t30 = taut_core::scalar::abs(t29);
+    let t31 = (-1e-300) + t30;
+    let t33 = taut_core::scalar::max(1e-300, t30);
+    let t34 = taut_core::math::ln(t33);
+    let t37 = (-1.0) + gamma2;
+    let t38 = t34 * t37;
+    let t39 = taut_core::math::exp(t38);
+    let t41 = taut_core::scalar::select(t31, t39, 0.0);
+    let t44 = gamma2 * beta_bar[0];
+    let t45 = beta[0] * t44;
+    let t46 = t41 * t45;
+    let t47 = alpha_bar[0] + t46;
+    let t48 = t26 * t47;
+    let t50 = taut_core::scalar::sign(t29);
+    let t51 = gamma2 * t34;
+    let t52 = taut_core::math::exp(t51);
+    let t53 = taut_core::scalar::select(t31, t52, 0.0);
+    let t54 = t50 * t53;
+    let t55 = beta[0] * t54;
+    let t58 = q[0] - xd[0];
+    let t59 = t58 * t7;
+    let t61 = taut_core::scalar::sign(t59);
+    let t62 = taut_core::scalar::abs(t59);
+    let t63 = t62 + (-1e-300);
+    let t65 = taut_core::scalar::max(t62, 1e-300);
+    let t66 = taut_core::math::ln(t65);
+    let t67 = gamma1 * t66;
+    let t68 = taut_core::math::exp(t67);
+    let t69 = taut_core::scalar::select(t63, t68, 0.0);
+    let t70 = t61 * t69;
+    let t71 = alpha[0] * t70;
+    let t72 = t59 + t71;
+    let t73 = t55 + t72;
+    let t74 = beta_bar[0] * t73;
+    let t75 = t23 + t26;
+    let t76 = alpha_bar[0] * t29;
+    let t77 = t75 + t76;
+    let t78 = t74 + t77;
+    let t79 = taut_core::scalar::sign(t78);
+    let t80 = rho_bar[0] * t79;
+    let t81 = (-1.0) + gamma1;
+    let t82 = t66 * t81;
+    let t83 = taut_core::math::exp(t82);
+    let t84 = taut_core::scalar::select(t63, t83, 0.0);
+    let t85 = gamma1 * beta_bar[0];
+    let t86 = alpha[0] * t85;
+    let t87 = t84 * t86;
+    let t88 = beta_bar[0] + t87;
+    let t89 = t29 * t88;
+    let t90 = t80 + t89;
+    let t91 = t48 + t90;
+    let t92 = t25 - t91;
+    let t93 = period * t92;
+    let t94 = t23 + t93;
+    let t95 = period * t47;
+    let t96 = 1.0 + t95;
+    let t97 = taut_core::scalar::max(1e-12, t96);
+    let t98 = t94 / t97;
+    let t99 = t3 * t98;
+    let t100 = 5.0 * t99;
+    let t102 = xd_dd[1] * t7;
+    let t108 = qd[1] - xd_d[1];
+    let t109 = z1[1] - t108;
+    let t110 = beta2[1] * t109;
+    let t111 = period * t110;
+    let t112 = z2[1] - t111;
+    let t113 = t7 * t112;
+    let t114 = t102 - t113;
+    let t116 = taut_core::scalar::select(init, t114, ubar[1]);
+    let t118 = xd_ddd[1] * t7;
+    let t119 = t113 - t102;
+    let t121 = t7 * t108;
+    let t122 = taut_core::scalar::abs(t121);
+    let t123 = (-1e-300) + t122;
+    let t124 = taut_core::scalar::max(1e-300, t122);
+    let t125 = taut_core::math::ln(t124);
+    let t126 = t37 * t125;
+    let t127 = taut_core::math::exp(t126);
+    let t128 = taut_core::scalar::select(t123, t127, 0.0);
+    let t131 = gamma2 * beta_bar[1];
+    let t132 = beta[1] * t131;
+    let t133 = t128 * t132;
+    let t134 = alpha_bar[1] + t133;
+    let t135 = t119 * t134;
+    let t137 = taut_core::scalar::sign(t121);
+    let t138 = gamma2 * t125;
+    let t139 = taut_core::math::exp(t138);
+    let t140 = taut_core::scalar::select(t123, t139, 0.0);
+    let t141 = t137 * t140;
+    let t142 = beta[1] * t141;
+    let t145 = q[1] - xd[1];
+    let t146 = t7 * t145;
+    let t148 = taut_core::scalar::sign(t146);
+    let t149 = taut_core::scalar::abs(t146);
+    let t150 = (-1e-300) + t149;
+    let t151 = taut_core::scalar::max(1e-300, t149);
+    let t152 = taut_core::math::ln(t151);
+    let t153 = gamma1 * t152;
+    let t154 = taut_core::math::exp(t153);
+    let t155 = taut_core::scalar::select(t150, t154, 0.0);
+    let t156 = t148 * t155;
+    let t157 = alpha[1] * t156;
+    let t158 = t146 + t157;
+    let t159 = t142 + t158;
+    let t160 = beta_bar[1] * t159;
+    let t161 = t116 + t119;
+    let t162 = alpha_bar[1] * t121;
+    let t163 = t161 + t162;
+    let t164 = t160 + t163;
+    let t165 = taut_core::scalar::sign(t164);
+    let t166 = rho_bar[1] * t165;
+    let t167 = t81 * t152;
+    let t168 = taut_core::math::exp(t167);
+    let t169 = taut_core::scalar::select(t150, t168, 0.0);
+    let t170 = gamma1 * beta_bar[1];
+    let t171 = alpha[1] * t170;
+    let t172 = t169 * t171;
+    let t173 = beta_bar[1] + t172;
+    let t174 = t121 * t173;
+    let t175 = t166 + t174;
+    let t176 = t135 + t175;
+    let t177 = t118 - t176;
+    let t178 = period * t177;
+    let t179 = t116 + t178;
+    let t180 = period * t134;
+    let t181 = 1.0 + t180;
+    let t182 = taut_core::scalar::max(1e-12, t181);
+    let t183 = t179 / t182;
+    let t184 = t3 * t183;
+    let t185 = 5.0 * t184;
+    let t187 = xd_dd[2] * t7;
+    let t193 = qd[2] - xd_d[2];
+    let t194 = z1[2] - t193;
+    let t195 = beta2[2] * t194;
+    let t196 = period * t195;
+    let t197 = z2[2] - t196;
+    let t199 = t197 + (-9.81);
+    let t200 = t7 * t199;
+    let t201 = t187 - t200;
+    let t203 = taut_core::scalar::select(init, t201, ubar[2]);
+    let t205 = xd_ddd[2] * t7;
+    let t206 = t200 - t187;
+    let t208 = t7 * t193;
+    let t209 = taut_core::scalar::abs(t208);
+    let t210 = (-1e-300) + t209;
+    let t211 = taut_core::scalar::max(1e-300, t209);
+    let t212 = taut_core::math::ln(t211);
+    let t213 = t37 * t212;
+    let t214 = taut_core::math::exp(t213);
+    let t215 = taut_core::scalar::select(t210, t214, 0.0);
+    let t218 = gamma2 * beta_bar[2];
+    let t219 = beta[2] * t218;
+    let t220 = t215 * t219;
+    let t221 = alpha_bar[2] + t220;
+    let t222 = t206 * t221;
+    let t224 = taut_core::scalar::sign(t208);
+    let t225 = gamma2 * t212;
+    let t226 = taut_core::math::exp(t225);
+    let t227 = taut_core::scalar::select(t210, t226, 0.0);
+    let t228 = t224 * t227;
+    let t229 = beta[2] * t228;
+    let t232 = q[2] - xd[2];
+    let t233 = t7 * t232;
+    let t235 = taut_core::scalar::sign(t233);
+    let t236 = taut_core::scalar::abs(t233);
+    let t237 = (-1e-300) + t236;
+    let t238 = taut_core::scalar::max(1e-300, t236);
+    let t239 = taut_core::math::ln(t238);
+    let t240 = gamma1 * t239;
+    let t241 = taut_core::math::exp(t240);
+    let t242 = taut_core::scalar::select(t237, t241, 0.0);
+    let t243 = t235 * t242;
+    let t244 = alpha[2] * t243;
+    let t245 = t233 + t244;
+    let t246 = t229 + t245;
+    let t247 = beta_bar[2] * t246;
+    let t248 = t203 + t206;
+    let t249 = alpha_bar[2] * t208;
+    let t250 = t248 + t249;
+    let t251 = t247 + t250;
+    let t252 = taut_core::scalar::sign(t251);
+    let t253 = rho_bar[2] * t252;
+    let t254 = t81 * t239;
+    let t255 = taut_core::math::exp(t254);
+    let t256 = taut_core::scalar::select(t237, t255, 0.0);
+    let t257 = gamma1 * beta_bar[2];
+    let t258 = alpha[2] * t257;
+    let t259 = t256 * t258;
+    let t260 = beta_bar[2] + t259;
+    let t261 = t208 * t260;
+    let t262 = t253 + t261;
+    let t263 = t222 + t262;
+    let t264 = t205 - t263;
+    let t265 = period * t264;
+    let t266 = t203 + t265;
+    let t267 = period * t221;
+    let t268 = 1.0 + t267;
+    let t269 = taut_core::scalar::max(1e-12, t268);
+    let t270 = t266 / t269;
+    let t271 = t3 * t270;
+    let t272 = 5.0 * t271;
+    let (t278, t274) = taut_core::math::sin_cos(q[5]);
+    let (t283, t276) = taut_core::math::sin_cos(q[4]);
+    let t277 = t274 * t276;
+    let (t280, t282) = taut_core::math::sin_cos(q[3]);
+    let t281 = t278 * t280;
+    let t284 = t274 * t283;
+    let t285 = t282 * t284;
+    let t286 = t281 + t285;
+    let t287 = t277 * t286;
+    let t288 = t278 * t276;
+    let t289 = t278 * t283;
+    let t290 = t282 * t289;
+    let t291 = t274 * t280;
+    let t292 = t290 - t291;
+    let t293 = t288 * t292;
+    let t294 = t287 + t293;
+    let t295 = t276 * t282;
+    let t296 = t283 * t295;
+    let t297 = t294 - t296;
+    let t299 = t295 * 0.075;
+    let t300 = t297 * t299;
+    let t301 = t280 * t284;
+    let t302 = t278 * t282;
+    let t303 = t301 - t302;
+    let t304 = t277 * t303;
+    let t305 = t274 * t282;
+    let t306 = t280 * t289;
+    let t307 = t305 + t306;
+    let t308 = t288 * t307;
+    let t309 = t304 + t308;
+    let t310 = t276 * t280;
+    let t311 = t283 * t310;
+    let t312 = t309 - t311;
+    let t314 = t310 * 0.05416666666666667;
+    let t315 = t312 * t314;
+    let t316 = t283 * t283;
+    let t317 = t277 * t277;
+    let t318 = t288 * t288;
+    let t319 = t317 + t318;
+    let t320 = t316 + t319;
+    let t321 = t283 * 0.05416666666666667;
+    let t322 = t320 * t321;
+    let t323 = t315 - t322;
+    let t324 = t300 + t323;
+    let t331 = qd[5] - xd_d[5];
+    let t332 = z1[5] - t331;
+    let t333 = beta2[5] * t332;
+    let t334 = period * t333;
+    let t335 = z2[5] - t334;
+    let t337 = t295 * t299;
+    let t338 = t283 * t321;
+    let t339 = t310 * t314;
+    let t340 = t338 + t339;
+    let t341 = t337 + t340;
+    let t342 = 0.075 * t297;
+    let t343 = t295 * t342;
+    let t344 = 0.05416666666666667 * t312;
+    let t345 = t310 * t344;
+    let t346 = 0.05416666666666667 * t320;
+    let t347 = t283 * t346;
+    let t348 = t345 - t347;
+    let t349 = t343 + t348;
+    let t350 = t297 * t342;
+    let t351 = t320 * t346;
+    let t352 = t312 * t344;
+    let t353 = t351 + t352;
+    let t354 = t350 + t353;
+    let t355 = taut_core::scalar::max(t354, 1e-30);
+    let t356 = taut_core::math::sqrt(t355);
+    let t357 = 1.0 / t356;
+    let t358 = t349 * t357;
+    let t359 = t358 * t358;
+    let t360 = t274 * t292;
+    let t361 = t278 * t286;
+    let t362 = t360 - t361;
+    let t363 = 0.075 * t362;
+    let t364 = t295 * t363;
+    let t365 = t274 * t307;
+    let t366 = t278 * t303;
+    let t367 = t365 - t366;
+    let t368 = 0.05416666666666667 * t367;
+    let t369 = t310 * t368;
+    let t370 = t274 * t288;
+    let t371 = t278 * t277;
+    let t372 = t370 - t371;
+    let t373 = 0.05416666666666667 * t372;
+    let t374 = t283 * t373;
+    let t375 = t369 - t374;
+    let t376 = t364 + t375;
+    let t377 = t362 * t342;
+    let t378 = t372 * t346;
+    let t379 = t367 * t344;
+    let t380 = t378 + t379;
+    let t381 = t377 + t380;
+    let t382 = t381 * t357;
+    let t383 = t382 * t358;
+    let t384 = t376 - t383;
+    let t385 = t362 * t363;
+    let t386 = t372 * t373;
+    let t387 = t367 * t368;
+    let t388 = t386 + t387;
+    let t389 = t385 + t388;
+    let t390 = t382 * t382;
+    let t391 = t389 - t390;
+    let t392 = taut_core::scalar::max(1e-30, t391);
+    let t393 = taut_core::math::sqrt(t392);
+    let t394 = 1.0 / t393;
+    let t395 = t384 * t394;
+    let t396 = t395 * t395;
+    let t397 = t359 + t396;
+    let t398 = t341 - t397;
+    let t399 = taut_core::scalar::max(1e-30, t398);
+    let t400 = taut_core::math::sqrt(t399);
+    let t401 = 1.0 / t400;
+    let t404 = t291 - t290;
+    let t405 = t277 * t404;
+    let t406 = t288 * t286;
+    let t407 = t405 - t406;
+    let t408 = t277 * t292;
+    let t409 = t406 + t408;
+    let t410 = t407 + t409;
+    let t411 = t299 * t410;
+    let t413 = t288 * 2.0;
+    let t414 = t277 * t413;
+    let t415 = t277 * 2.0;
+    let t416 = t288 * t415;
+    let t417 = t414 - t416;
+    let t418 = t321 * t417;
+    let t419 = t411 - t418;
+    let t420 = t295 * t314;
+    let t421 = t295 * 0.05416666666666667;
+    let t422 = t310 * t421;
+    let t423 = t420 + t422;
+    let t424 = t310 * t299;
+    let t425 = t310 * 0.075;
+    let t426 = t295 * t425;
+    let t427 = t424 + t426;
+    let t428 = t423 - t427;
+    let t429 = t419 + t428;
+    let t430 = t429 - t419;
+    let t431 = qd[3] * t430;
+    let t433 = t274 * t286;
+    let t434 = t278 * t292;
+    let t435 = t433 - t434;
+    let t436 = t278 * t404;
+    let t437 = t433 + t436;
+    let t438 = t435 - t437;
+    let t439 = t299 * t438;
+    let t440 = t276 * t321;
+    let t441 = t276 * 0.05416666666666667;
+    let t442 = t283 * t441;
+    let t443 = t440 + t442;
+    let t444 = t283 * t280;
+    let t445 = t314 * t444;
+    let t446 = 0.05416666666666667 * t444;
+    let t447 = t310 * t446;
+    let t448 = t445 + t447;
+    let t449 = t443 - t448;
+    let t450 = t283 * t282;
+    let t451 = t299 * t450;
+    let t452 = 0.075 * t450;
+    let t453 = t295 * t452;
+    let t454 = t451 + t453;
+    let t455 = t449 - t454;
+    let t456 = t439 + t455;
+    let t457 = t456 - t439;
+    let t458 = qd[4] * t457;
+    let t459 = t431 + t458;
+    let t460 = 0.5 * t459;
+    let t461 = qd[5] * t460;
+    let t462 = qd[5] * t430;
+    let t463 = t297 * t314;
+    let t464 = t312 * t421;
+    let t465 = t463 + t464;
+    let t466 = t302 - t301;
+    let t467 = t277 * t466;
+    let t468 = t467 - t308;
+    let t469 = t311 + t468;
+    let t470 = t299 * t469;
+    let t471 = t297 * t425;
+    let t472 = t470 - t471;
+    let t473 = t465 + t472;
+    let t474 = 2.0 * t473;
+    let t475 = t346 * t417;
+    let t476 = 0.05416666666666667 * t417;
+    let t477 = t320 * t476;
+    let t478 = t475 + t477;
+    let t479 = t342 * t410;
+    let t480 = 0.075 * t410;
+    let t481 = t297 * t480;
+    let t482 = t479 + t481;
+    let t483 = t478 + t482;
+    let t484 = t474 - t483;
+    let t485 = qd[3] * t484;
+    let t486 = t282 * t277;
+    let t487 = t277 * t486;
+    let t488 = t284 * t286;
+    let t489 = t487 - t488;
+    let t490 = t282 * t288;
+    let t491 = t288 * t490;
+    let t492 = t289 * t292;
+    let t493 = t491 - t492;
+    let t494 = t489 + t493;
+    let t495 = t276 * t295;
+    let t496 = t283 * t450;
+    let t497 = t495 - t496;
+    let t498 = t494 - t497;
+    let t499 = t299 * t498;
+    let t500 = t297 * t452;
+    let t501 = t499 - t500;
+    let t502 = t280 * t277;
+    let t503 = t277 * t502;
+    let t504 = t284 * t303;
+    let t505 = t503 - t504;
+    let t506 = t280 * t288;
+    let t507 = t288 * t506;
+    let t508 = t289 * t307;
+    let t509 = t507 - t508;
+    let t510 = t505 + t509;
+    let t511 = t276 * t310;
+    let t512 = t283 * t444;
+    let t513 = t511 - t512;
+    let t514 = t510 - t513;
+    let t515 = t314 * t514;
+    let t516 = t312 * t446;
+    let t517 = t515 - t516;
+    let t518 = t283 * 2.0;
+    let t519 = t276 * t518;
+    let t520 = t284 * t415;
+    let t521 = t289 * t413;
+    let t522 = t520 + t521;
+    let t523 = t519 - t522;
+    let t524 = t321 * t523;
+    let t525 = t320 * t441;
+    let t526 = t524 + t525;
+    let t527 = t517 - t526;
+    let t528 = t501 + t527;
+    let t529 = t295 * t368;
+    let t530 = 0.05416666666666667 * t362;
+    let t531 = t310 * t530;
+    let t532 = t529 + t531;
+    let t533 = t310 * t363;
+    let t534 = t278 * t466;
+    let t535 = t365 + t534;
+    let t536 = 0.075 * t535;
+    let t537 = t295 * t536;
+    let t538 = t533 + t537;
+    let t539 = t532 - t538;
+    let t540 = t528 + t539;
+    let t541 = t373 * t417;
+    let t542 = t363 * t410;
+    let t543 = 0.075 * t438;
+    let t544 = t297 * t543;
+    let t545 = t542 + t544;
+    let t546 = t541 + t545;
+    let t547 = t540 - t546;
+    let t548 = qd[4] * t547;
+    let t549 = t485 + t548;
+    let t550 = t462 + t549;
+    let t551 = 0.5 * t550;
+    let t552 = qd[3] * t551;
+    let t553 = qd[5] * t457;
+    let t554 = qd[3] * t547;
+    let t555 = t274 * t490;
+    let t556 = t278 * t486;
+    let t557 = t555 - t556;
+    let t558 = t299 * t557;
+    let t559 = t362 * t452;
+    let t560 = t558 - t559;
+    let t561 = t274 * t506;
+    let t562 = t278 * t502;
+    let t563 = t561 - t562;
+    let t564 = t314 * t563;
+    let t565 = t367 * t446;
+    let t566 = t564 - t565;
+    let t567 = t278 * t284;
+    let t568 = t274 * t289;
+    let t569 = t567 - t568;
+    let t570 = t321 * t569;
+    let t571 = t372 * t441;
+    let t572 = t570 + t571;
+    let t573 = t566 - t572;
+    let t574 = t560 + t573;
+    let t575 = 2.0 * t574;
+    let t576 = t363 * t438;
+    let t577 = t362 * t543;
+    let t578 = t576 + t577;
+    let t579 = t575 - t578;
+    let t580 = qd[4] * t579;
+    let t581 = t554 + t580;
+    let t582 = t553 + t581;
+    let t583 = 0.5 * t582;
+    let t584 = qd[4] * t583;
+    let t585 = t552 + t584;
+    let t586 = t461 + t585;
+    let t587 = 2.0 * t419;
+    let t588 = t587 - t428;
+    let t589 = qd[5] * t588;
+    let t590 = t483 + t473;
+    let t591 = t590 - t473;
+    let t592 = qd[3] * t591;
+    let t593 = t546 + t528;
+    let t594 = t593 - t539;
+    let t595 = qd[4] * t594;
+    let t596 = t592 + t595;
+    let t597 = t589 + t596;
+    let t598 = 0.5 * t597;
+    let t599 = qd[5] * t598;
+    let t600 = qd[5] * t591;
+    let t601 = t297 * t344;
+    let t602 = 0.05416666666666667 * t297;
+    let t603 = t312 * t602;
+    let t604 = t601 + t603;
+    let t605 = t342 * t469;
+    let t606 = 0.075 * t469;
+    let t607 = t297 * t606;
+    let t608 = t605 + t607;
+    let t609 = t604 + t608;
+    let t610 = 2.0 * t609;
+    let t611 = t610 - t609;
+    let t612 = qd[3] * t611;
+    let t613 = t342 * t498;
+    let t614 = 0.075 * t498;
+    let t615 = t297 * t614;
+    let t616 = t613 + t615;
+    let t617 = t346 * t523;
+    let t618 = 0.05416666666666667 * t523;
+    let t619 = t320 * t618;
+    let t620 = t617 + t619;
+    let t621 = t344 * t514;
+    let t622 = 0.05416666666666667 * t514;
+    let t623 = t312 * t622;
+    let t624 = t621 + t623;
+    let t625 = t620 + t624;
+    let t626 = t616 + t625;
+    let t627 = t297 * t368;
+    let t628 = t312 * t530;
+    let t629 = t627 + t628;
+    let t630 = t363 * t469;
+    let t631 = t297 * t536;
+    let t632 = t630 - t631;
+    let t633 = t629 + t632;
+    let t634 = t626 + t633;
+    let t635 = t634 - t633;
+    let t636 = qd[4] * t635;
+    let t637 = t612 + t636;
+    let t638 = t600 + t637;
+    let t639 = 0.5 * t638;
+    let t640 = qd[3] * t639;
+    let t641 = qd[5] * t594;
+    let t642 = qd[3] * t635;
+    let t643 = t363 * t498;
+    let t644 = 0.075 * t557;
+    let t645 = t297 * t644;
+    let t646 = t643 + t645;
+    let t647 = t373 * t523;
+    let t648 = 0.05416666666666667 * t569;
+    let t649 = t320 * t648;
+    let t650 = t647 + t649;
+    let t651 = t368 * t514;
+    let t652 = 0.05416666666666667 * t563;
+    let t653 = t312 * t652;
+    let t654 = t651 + t653;
+    let t655 = t650 + t654;
+    let t656 = t646 + t655;
+    let t657 = 2.0 * t656;
+    let t658 = t362 * t368;
+    let t659 = t367 * t530;
+    let t660 = t658 + t659;
+    let t661 = t363 * t535;
+    let t662 = t362 * t536;
+    let t663 = t661 + t662;
+    let t664 = t660 - t663;
+    let t665 = t657 - t664;
+    let t666 = qd[4] * t665;
+    let t667 = t642 + t666;
+    let t668 = t641 + t667;
+    let t669 = 0.5 * t668;
+    let t670 = qd[4] * t669;
+    let t671 = t640 + t670;
+    let t672 = t599 + t671;
+    let t673 = t672 * t357;
+    let t674 = t382 * t673;
+    let t675 = 2.0 * t439;
+    let t676 = t675 - t455;
+    let t677 = qd[5] * t676;
+    let t678 = t546 + t539;
+    let t679 = t678 - t528;
+    let t680 = qd[3] * t679;
+    let t681 = t578 + t574;
+    let t682 = t681 - t574;
+    let t683 = qd[4] * t682;
+    let t684 = t680 + t683;
+    let t685 = t677 + t684;
+    let t686 = 0.5 * t685;
+    let t687 = qd[5] * t686;
+    let t688 = qd[5] * t679;
+    let t689 = 2.0 * t633;
+    let t690 = t689 - t626;
+    let t691 = qd[3] * t690;
+    let t692 = t656 + t664;
+    let t693 = t692 - t656;
+    let t694 = qd[4] * t693;
+    let t695 = t691 + t694;
+    let t696 = t688 + t695;
+    let t697 = 0.5 * t696;
+    let t698 = qd[3] * t697;
+    let t699 = qd[5] * t682;
+    let t700 = qd[3] * t693;
+    let t701 = t363 * t557;
+    let t702 = t362 * t644;
+    let t703 = t701 + t702;
+    let t704 = t373 * t569;
+    let t705 = t372 * t648;
+    let t706 = t704 + t705;
+    let t707 = t368 * t563;
+    let t708 = t367 * t652;
+    let t709 = t707 + t708;
+    let t710 = t706 + t709;
+    let t711 = t703 + t710;
+    let t712 = 2.0 * t711;
+    let t713 = t712 - t711;
+    let t714 = qd[4] * t713;
+    let t715 = t700 + t714;
+    let t716 = t699 + t715;
+    let t717 = 0.5 * t716;
+    let t718 = qd[4] * t717;
+    let t719 = t698 + t718;
+    let t720 = t687 + t719;
+    let t721 = t674 - t720;
+    let t722 = t394 * t721;
+    let t723 = t395 * t722;
+    let t724 = t358 * t673;
+    let t725 = t723 - t724;
+    let t726 = t586 + t725;
+    let t727 = t401 * t726;
+    let t728 = t401 * t727;
+    let t729 = t335 - t728;
+    let t730 = xd_dd[5] - t729;
+    let t732 = taut_core::scalar::select(init, t730, ubar[5]);
+    let t734 = t729 - xd_dd[5];
+    let t736 = taut_core::scalar::abs(t331);
+    let t737 = (-1e-300) + t736;
+    let t738 = taut_core::scalar::max(1e-300, t736);
+    let t739 = taut_core::math::ln(t738);
+    let t740 = t37 * t739;
+    let t741 = taut_core::math::exp(t740);
+    let t742 = taut_core::scalar::select(t737, t741, 0.0);
+    let t745 = gamma2 * beta_bar[5];
+    let t746 = beta[5] * t745;
+    let t747 = t742 * t746;
+    let t748 = alpha_bar[5] + t747;
+    let t749 = t734 * t748;
+    let t751 = taut_core::scalar::sign(t331);
+    let t752 = gamma2 * t739;
+    let t753 = taut_core::math::exp(t752);
+    let t754 = taut_core::scalar::select(t737, t753, 0.0);
+    let t755 = t751 * t754;
+    let t756 = beta[5] * t755;
+    let t758 = q[5] - xd[5];
+    let t760 = taut_core::scalar::sign(t758);
+    let t761 = taut_core::scalar::abs(t758);
+    let t762 = (-1e-300) + t761;
+    let t763 = taut_core::scalar::max(1e-300, t761);
+    let t764 = taut_core::math::ln(t763);
+    let t765 = gamma1 * t764;
+    let t766 = taut_core::math::exp(t765);
+    let t767 = taut_core::scalar::select(t762, t766, 0.0);
+    let t768 = t760 * t767;
+    let t769 = alpha[5] * t768;
+    let t770 = t758 + t769;
+    let t771 = t756 + t770;
+    let t772 = beta_bar[5] * t771;
+    let t773 = t732 + t734;
+    let t774 = alpha_bar[5] * t331;
+    let t775 = t773 + t774;
+    let t776 = t772 + t775;
+    let t777 = taut_core::scalar::sign(t776);
+    let t778 = rho_bar[5] * t777;
+    let t779 = t81 * t764;
+    let t780 = taut_core::math::exp(t779);
+    let t781 = taut_core::scalar::select(t762, t780, 0.0);
+    let t782 = gamma1 * beta_bar[5];
+    let t783 = alpha[5] * t782;
+    let t784 = t781 * t783;
+    let t785 = beta_bar[5] + t784;
+    let t786 = t331 * t785;
+    let t787 = t778 + t786;
+    let t788 = t749 + t787;
+    let t789 = xd_ddd[5] - t788;
+    let t790 = period * t789;
+    let t791 = t732 + t790;
+    let t792 = period * t748;
+    let t793 = 1.0 + t792;
+    let t794 = taut_core::scalar::max(1e-12, t793);
+    let t795 = t791 / t794;
+    let t796 = t324 * t795;
+    let t802 = qd[3] - xd_d[3];
+    let t803 = z1[3] - t802;
+    let t804 = beta2[3] * t803;
+    let t805 = period * t804;
+    let t806 = z2[3] - t805;
+    let t807 = t395 * t728;
+    let t808 = t722 + t807;
+    let t809 = t394 * t808;
+    let t810 = t382 * t809;
+    let t811 = t358 * t728;
+    let t812 = t810 - t811;
+    let t813 = t673 + t812;
+    let t814 = t357 * t813;
+    let t815 = t806 - t814;
+    let t816 = xd_dd[3] - t815;
+    let t818 = taut_core::scalar::select(init, t816, ubar[3]);
+    let t820 = t815 - xd_dd[3];
+    let t822 = taut_core::scalar::abs(t802);
+    let t823 = (-1e-300) + t822;
+    let t824 = taut_core::scalar::max(1e-300, t822);
+    let t825 = taut_core::math::ln(t824);
+    let t826 = t37 * t825;
+    let t827 = taut_core::math::exp(t826);
+    let t828 = taut_core::scalar::select(t823, t827, 0.0);
+    let t831 = gamma2 * beta_bar[3];
+    let t832 = beta[3] * t831;
+    let t833 = t828 * t832;
+    let t834 = alpha_bar[3] + t833;
+    let t835 = t820 * t834;
+    let t837 = taut_core::scalar::sign(t802);
+    let t838 = gamma2 * t825;
+    let t839 = taut_core::math::exp(t838);
+    let t840 = taut_core::scalar::select(t823, t839, 0.0);
+    let t841 = t837 * t840;
+    let t842 = beta[3] * t841;
+    let t844 = q[3] - xd[3];
+    let t846 = taut_core::scalar::sign(t844);
+    let t847 = taut_core::scalar::abs(t844);
+    let t848 = (-1e-300) + t847;
+    let t849 = taut_core::scalar::max(1e-300, t847);
+    let t850 = taut_core::math::ln(t849);
+    let t851 = gamma1 * t850;
+    let t852 = taut_core::math::exp(t851);
+    let t853 = taut_core::scalar::select(t848, t852, 0.0);
+    let t854 = t846 * t853;
+    let t855 = alpha[3] * t854;
+    let t856 = t844 + t855;
+    let t857 = t842 + t856;
+    let t858 = beta_bar[3] * t857;
+    let t859 = t818 + t820;
+    let t860 = alpha_bar[3] * t802;
+    let t861 = t859 + t860;
+    let t862 = t858 + t861;
+    let t863 = taut_core::scalar::sign(t862);
+    let t864 = rho_bar[3] * t863;
+    let t865 = t81 * t850;
+    let t866 = taut_core::math::exp(t865);
+    let t867 = taut_core::scalar::select(t848, t866, 0.0);
+    let t868 = gamma1 * beta_bar[3];
+    let t869 = alpha[3] * t868;
+    let t870 = t867 * t869;
+    let t871 = beta_bar[3] + t870;
+    let t872 = t802 * t871;
+    let t873 = t864 + t872;
+    let t874 = t835 + t873;
+    let t875 = xd_ddd[3] - t874;
+    let t876 = period * t875;
+    let t877 = t818 + t876;
+    let t878 = period * t834;
+    let t879 = 1.0 + t878;
+    let t880 = taut_core::scalar::max(1e-12, t879);
+    let t881 = t877 / t880;
+    let t882 = t354 * t881;
+    let t883 = t297 * t363;
+    let t884 = t320 * t373;
+    let t885 = t312 * t368;
+    let t886 = t884 + t885;
+    let t887 = t883 + t886;
+    let t893 = qd[4] - xd_d[4];
+    let t894 = z1[4] - t893;
+    let t895 = beta2[4] * t894;
+    let t896 = period * t895;
+    let t897 = z2[4] - t896;
+    let t898 = t897 + t809;
+    let t899 = xd_dd[4] - t898;
+    let t901 = taut_core::scalar::select(init, t899, ubar[4]);
+    let t903 = t898 - xd_dd[4];
+    let t905 = taut_core::scalar::abs(t893);
+    let t906 = (-1e-300) + t905;
+    let t907 = taut_core::scalar::max(1e-300, t905);
+    let t908 = taut_core::math::ln(t907);
+    let t909 = t37 * t908;
+    let t910 = taut_core::math::exp(t909);
+    let t911 = taut_core::scalar::select(t906, t910, 0.0);
+    let t914 = gamma2 * beta_bar[4];
+    let t915 = beta[4] * t914;
+    let t916 = t911 * t915;
+    let t917 = alpha_bar[4] + t916;
+    let t918 = t903 * t917;
+    let t920 = taut_core::scalar::sign(t893);
+    let t921 = gamma2 * t908;
+    let t922 = taut_core::math::exp(t921);
+    let t923 = taut_core::scalar::select(t906, t922, 0.0);
+    let t924 = t920 * t923;
+    let t925 = beta[4] * t924;
+    let t927 = q[4] - xd[4];
+    let t929 = taut_core::scalar::sign(t927);
+    let t930 = taut_core::scalar::abs(t927);
+    let t931 = (-1e-300) + t930;
+    let t932 = taut_core::scalar::max(1e-300, t930);
+    let t933 = taut_core::math::ln(t932);
+    let t934 = gamma1 * t933;
+    let t935 = taut_core::math::exp(t934);
+    let t936 = taut_core::scalar::select(t931, t935, 0.0);
+    let t937 = t929 * t936;
+    let t938 = alpha[4] * t937;
+    let t939 = t927 + t938;
+    let t940 = t925 + t939;
+    let t941 = beta_bar[4] * t940;
+    let t942 = t901 + t903;
+    let t943 = alpha_bar[4] * t893;
+    let t944 = t942 + t943;
+    let t945 = t941 + t944;
+    let t946 = taut_core::scalar::sign(t945);
+    let t947 = rho_bar[4] * t946;
+    let t948 = t81 * t933;
+    let t949 = taut_core::math::exp(t948);
+    let t950 = taut_core::scalar::select(t931, t949, 0.0);
+    let t951 = gamma1 * beta_bar[4];
+    let t952 = alpha[4] * t951;
+    let t953 = t950 * t952;
+    let t954 = beta_bar[4] + t953;
+    let t955 = t893 * t954;
+    let t956 = t947 + t955;
+    let t957 = t918 + t956;
+    let t958 = xd_ddd[4] - t957;
+    let t959 = period * t958;
+    let t960 = t901 + t959;
+    let t961 = period * t917;
+    let t962 = 1.0 + t961;
+    let t963 = taut_core::scalar::max(1e-12, t962);
+    let t964 = t960 / t963;
+    let t965 = t887 * t964;
+    let t966 = t882 + t965;
+    let t967 = t796 + t966;
+    let t968 = t362 * t299;
+    let t969 = t367 * t314;
+    let t970 = t372 * t321;
+    let t971 = t969 - t970;
+    let t972 = t968 + t971;
+    let t973 = t972 * t795;
+    let t974 = t381 * t881;
+    let t975 = t389 * t964;
+    let t976 = t974 + t975;
+    let t977 = t973 + t976;
+    let t978 = t341 * t795;
+    let t979 = t349 * t881;
+    let t980 = t376 * t964;
+    let t981 = t979 + t980;
+    let t982 = t978 + t981;
+    let t983 = 1.0 - q[0];
+    let t985 = t277 * 0.15;
+    let t986 = t303 * 0.15;
+    let t987 = t985 - t986;
+    let t989 = t286 * 0.1;
+    let t990 = t987 - t989;
+    let t991 = t983 - t990;
+    let t993 = t295 * 0.1;
+    let t994 = t283 * 0.15;
+    let t995 = t310 * 0.15;
+    let t996 = t994 + t995;
+    let t997 = t993 + t996;
+    let t998 = 2.0 - q[2];
+    let t999 = t997 + t998;
+    let t1000 = t999 * t999;
+    let t1001 = t991 * t991;
+    let t1002 = 1.0 - q[1];
+    let t1003 = t288 * 0.15;
+    let t1004 = t307 * 0.15;
+    let t1005 = t1003 - t1004;
+    let t1006 = t292 * 0.1;
+    let t1007 = t1005 - t1006;
+    let t1008 = t1002 - t1007;
+    let t1009 = t1008 * t1008;
+    let t1010 = t1001 + t1009;
+    let t1011 = t1000 + t1010;
+    let t1012 = taut_core::scalar::max(1e-18, t1011);
+    let t1013 = taut_core::math::sqrt(t1012);
+    let t1014 = 1.0 / t1013;
+    let t1015 = t991 * t1014;
+    let t1016 = -t1015;
+    let t1017 = t1008 * t1014;
+    let t1018 = -t1017;
+    let t1019 = t999 * t1014;
+    let t1020 = -t1019;
+    let t1021 = t990 * t1017;
+    let t1022 = t1007 * t1015;
+    let t1023 = t1021 - t1022;
+    let t1024 = t283 * t1023;
+    let t1025 = t1007 * t1019;
+    let t1026 = t997 * t1017;
+    let t1027 = t1025 + t1026;
+    let t1028 = t277 * t1027;
+    let t1029 = t997 * t1015;
+    let t1030 = t990 * t1019;
+    let t1031 = t1029 + t1030;
+    let t1032 = t288 * t1031;
+    let t1033 = t1028 - t1032;
+    let t1034 = t1024 - t1033;
+    let t1035 = t278 * t1027;
+    let t1036 = t274 * t1031;
+    let t1037 = t1035 + t1036;
+    let t1038 = t1022 - t1021;
+    let t1039 = t985 + t986;
+    let t1040 = t989 + t1039;
+    let t1041 = (-1.0) - q[0];
+    let t1042 = t1040 + t1041;
+    let t1043 = t994 - t995;
+    let t1044 = t1043 - t993;
+    let t1045 = t998 - t1044;
+    let t1046 = t1045 * t1045;
+    let t1047 = t1042 * t1042;
+    let t1048 = t1003 + t1004;
+    let t1049 = t1006 + t1048;
+    let t1050 = t1002 + t1049;
+    let t1051 = t1050 * t1050;
+    let t1052 = t1047 + t1051;
+    let t1053 = t1046 + t1052;
+    let t1054 = taut_core::scalar::max(1e-18, t1053);
+    let t1055 = taut_core::math::sqrt(t1054);
+    let t1056 = 1.0 / t1055;
+    let t1057 = t1042 * t1056;
+    let t1058 = -t1057;
+    let t1059 = t1050 * t1056;
+    let t1060 = -t1059;
+    let t1061 = t1045 * t1056;
+    let t1062 = -t1061;
+    let t1063 = t1049 * t1057;
+    let t1064 = t1040 * t1059;
+    let t1065 = t1063 - t1064;
+    let t1066 = t283 * t1065;
+    let t1067 = t1044 * t1057;
+    let t1068 = t1040 * t1061;
+    let t1069 = t1067 + t1068;
+    let t1070 = t288 * t1069;
+    let t1071 = t1049 * t1061;
+    let t1072 = t1044 * t1059;
+    let t1073 = t1071 + t1072;
+    let t1074 = t277 * t1073;
+    let t1075 = t1070 - t1074;
+    let t1076 = t1066 - t1075;
+    let t1077 = t278 * t1073;
+    let t1078 = t274 * t1069;
+    let t1079 = t1077 + t1078;
+    let t1080 = -t1079;
+    let t1081 = t1064 - t1063;
+    let t1082 = t986 - t985;
+    let t1083 = t1082 - t989;
+    let t1084 = t1041 - t1083;
+    let t1085 = t996 - t993;
+    let t1086 = t998 - t1085;
+    let t1087 = t1086 * t1086;
+    let t1088 = t1084 * t1084;
+    let t1089 = (-1.0) - q[1];
+    let t1090 = t1004 - t1003;
+    let t1091 = t1090 - t1006;
+    let t1092 = t1089 - t1091;
+    let t1093 = t1092 * t1092;
+    let t1094 = t1088 + t1093;
+    let t1095 = t1087 + t1094;
+    let t1096 = taut_core::scalar::max(1e-18, t1095);
+    let t1097 = taut_core::math::sqrt(t1096);
+    let t1098 = 1.0 / t1097;
+    let t1099 = t1084 * t1098;
+    let t1100 = -t1099;
+    let t1101 = t1092 * t1098;
+    let t1102 = -t1101;
+    let t1103 = t1086 * t1098;
+    let t1104 = -t1103;
+    let t1105 = t1083 * t1101;
+    let t1106 = t1091 * t1099;
+    let t1107 = t1105 - t1106;
+    let t1108 = t283 * t1107;
+    let t1109 = t1091 * t1103;
+    let t1110 = t1085 * t1101;
+    let t1111 = t1109 - t1110;
+    let t1112 = t277 * t1111;
+    let t1113 = t1085 * t1099;
+    let t1114 = t1083 * t1103;
+    let t1115 = t1113 - t1114;
+    let t1116 = t288 * t1115;
+    let t1117 = t1112 + t1116;
+    let t1118 = t1108 - t1117;
+    let t1119 = t278 * t1111;
+    let t1120 = t274 * t1115;
+    let t1121 = t1119 - t1120;
+    let t1122 = t1106 - t1105;
+    let t1123 = t1039 - t989;
+    let t1124 = t983 - t1123;
+    let t1125 = t995 - t994;
+    let t1126 = t1125 - t993;
+    let t1127 = t998 - t1126;
+    let t1128 = t1127 * t1127;
+    let t1129 = t1124 * t1124;
+    let t1130 = t1048 - t1006;
+    let t1131 = t1089 - t1130;
+    let t1132 = t1131 * t1131;
+    let t1133 = t1129 + t1132;
+    let t1134 = t1128 + t1133;
+    let t1135 = taut_core::scalar::max(1e-18, t1134);
+    let t1136 = taut_core::math::sqrt(t1135);
+    let t1137 = 1.0 / t1136;
+    let t1138 = t1124 * t1137;
+    let t1139 = -t1138;
+    let t1140 = t1131 * t1137;
+    let t1141 = -t1140;
+    let t1142 = t1127 * t1137;
+    let t1143 = -t1142;
+    let t1144 = t1123 * t1140;
+    let t1145 = t1130 * t1138;
+    let t1146 = t1144 - t1145;
+    let t1147 = t283 * t1146;
+    let t1148 = t1130 * t1142;
+    let t1149 = t1126 * t1140;
+    let t1150 = t1148 - t1149;
+    let t1151 = t277 * t1150;
+    let t1152 = t1126 * t1138;
+    let t1153 = t1123 * t1142;
+    let t1154 = t1152 - t1153;
+    let t1155 = t288 * t1154;
+    let t1156 = t1151 + t1155;
+    let t1157 = t1147 - t1156;
+    let t1158 = t278 * t1150;
+    let t1159 = t274 * t1154;
+    let t1160 = t1158 - t1159;
+    let t1161 = t1145 - t1144;
+    let t1162 = t983 - t1040;
+    let t1163 = t993 + t1125;
+    let t1164 = q[2] + t1163;
+    let t1165 = t1164 * t1164;
+    let t1166 = t1162 * t1162;
+    let t1167 = t1002 - t1049;
+    let t1168 = t1167 * t1167;
+    let t1169 = t1166 + t1168;
+    let t1170 = t1165 + t1169;
+    let t1171 = taut_core::scalar::max(1e-18, t1170);
+    let t1172 = taut_core::math::sqrt(t1171);
+    let t1173 = 1.0 / t1172;
+    let t1174 = t1162 * t1173;
+    let t1175 = -t1174;
+    let t1176 = t1167 * t1173;
+    let t1177 = -t1176;
+    let t1178 = t1164 * t1173;
+    let t1179 = t1040 * t1176;
+    let t1180 = t1049 * t1174;
+    let t1181 = t1179 - t1180;
+    let t1182 = t283 * t1181;
+    let t1183 = t1163 * t1174;
+    let t1184 = t1040 * t1178;
+    let t1185 = t1183 + t1184;
+    let t1186 = t288 * t1185;
+    let t1187 = t1049 * t1178;
+    let t1188 = t1163 * t1176;
+    let t1189 = t1187 + t1188;
+    let t1190 = t277 * t1189;
+    let t1191 = t1186 - t1190;
+    let t1192 = t1182 - t1191;
+    let t1193 = t278 * t1189;
+    let t1194 = t274 * t1185;
+    let t1195 = t1193 + t1194;
+    let t1196 = -t1195;
+    let t1197 = t1180 - t1179;
+    let t1198 = t989 + t1082;
+    let t1199 = t1041 - t1198;
+    let t1200 = q[2] + t997;
+    let t1201 = t1200 * t1200;
+    let t1202 = t1199 * t1199;
+    let t1203 = t1006 + t1090;
+    let t1204 = t1002 - t1203;
+    let t1205 = t1204 * t1204;
+    let t1206 = t1202 + t1205;
+    let t1207 = t1201 + t1206;
+    let t1208 = taut_core::scalar::max(1e-18, t1207);
+    let t1209 = taut_core::math::sqrt(t1208);
+    let t1210 = 1.0 / t1209;
+    let t1211 = t1199 * t1210;
+    let t1212 = -t1211;
+    let t1213 = t1204 * t1210;
+    let t1214 = -t1213;
+    let t1215 = t1200 * t1210;
+    let t1216 = t1198 * t1213;
+    let t1217 = t1203 * t1211;
+    let t1218 = t1216 - t1217;
+    let t1219 = t283 * t1218;
+    let t1220 = t997 * t1211;
+    let t1221 = t1198 * t1215;
+    let t1222 = t1220 + t1221;
+    let t1223 = t288 * t1222;
+    let t1224 = t1203 * t1215;
+    let t1225 = t997 * t1213;
+    let t1226 = t1224 + t1225;
+    let t1227 = t277 * t1226;
+    let t1228 = t1223 - t1227;
+    let t1229 = t1219 - t1228;
+    let t1230 = t278 * t1226;
+    let t1231 = t274 * t1222;
+    let t1232 = t1230 + t1231;
+    let t1233 = -t1232;
+    let t1234 = t1217 - t1216;
+    let t1235 = t989 - t1039;
+    let t1236 = t1041 - t1235;
+    let t1237 = t993 + t1043;
+    let t1238 = q[2] + t1237;
+    let t1239 = t1238 * t1238;
+    let t1240 = t1236 * t1236;
+    let t1241 = t1006 - t1048;
+    let t1242 = t1089 - t1241;
+    let t1243 = t1242 * t1242;
+    let t1244 = t1240 + t1243;
+    let t1245 = t1239 + t1244;
+    let t1246 = taut_core::scalar::max(1e-18, t1245);
+    let t1247 = taut_core::math::sqrt(t1246);
+    let t1248 = 1.0 / t1247;
+    let t1249 = t1236 * t1248;
+    let t1250 = -t1249;
+    let t1251 = t1242 * t1248;
+    let t1252 = -t1251;
+    let t1253 = t1238 * t1248;
+    let t1254 = t1235 * t1251;
+    let t1255 = t1241 * t1249;
+    let t1256 = t1254 - t1255;
+    let t1257 = t283 * t1256;
+    let t1258 = t1237 * t1249;
+    let t1259 = t1235 * t1253;
+    let t1260 = t1258 + t1259;
+    let t1261 = t288 * t1260;
+    let t1262 = t1241 * t1253;
+    let t1263 = t1237 * t1251;
+    let t1264 = t1262 + t1263;
+    let t1265 = t277 * t1264;
+    let t1266 = t1261 - t1265;
+    let t1267 = t1257 - t1266;
+    let t1268 = t278 * t1264;
+    let t1269 = t274 * t1260;
+    let t1270 = t1268 + t1269;
+    let t1271 = -t1270;
+    let t1272 = t1255 - t1254;
+    let t1273 = t989 + t987;
+    let t1274 = t983 - t1273;
+    let t1275 = t993 - t996;
+    let t1276 = q[2] + t1275;
+    let t1277 = t1276 * t1276;
+    let t1278 = t1274 * t1274;
+    let t1279 = t1006 + t1005;
+    let t1280 = t1089 - t1279;
+    let t1281 = t1280 * t1280;
+    let t1282 = t1278 + t1281;
+    let t1283 = t1277 + t1282;
+    let t1284 = taut_core::scalar::max(1e-18, t1283);
+    let t1285 = taut_core::math::sqrt(t1284);
+    let t1286 = 1.0 / t1285;
+    let t1287 = t1274 * t1286;
+    let t1288 = -t1287;
+    let t1289 = t1280 * t1286;
+    let t1290 = -t1289;
+    let t1291 = t1276 * t1286;
+    let t1292 = t1273 * t1289;
+    let t1293 = t1279 * t1287;
+    let t1294 = t1292 - t1293;
+    let t1295 = t283 * t1294;
+    let t1296 = t1275 * t1287;
+    let t1297 = t1273 * t1291;
+    let t1298 = t1296 + t1297;
+    let t1299 = t288 * t1298;
+    let t1300 = t1279 * t1291;
+    let t1301 = t1275 * t1289;
+    let t1302 = t1300 + t1301;
+    let t1303 = t277 * t1302;
+    let t1304 = t1299 - t1303;
+    let t1305 = t1295 - t1304;
+    let t1306 = t278 * t1302;
+    let t1307 = t274 * t1298;
+    let t1308 = t1306 + t1307;
+    let t1309 = -t1308;
+    let t1310 = t1293 - t1292;
+    let t1312 = 1.0 / 2.23606797749979;
+    let t1314 = t1287 * u_prev[7];
+    let t1316 = t1249 * u_prev[6];
+    let t1318 = t1211 * u_prev[5];
+    let t1320 = t1174 * u_prev[4];
+    let t1322 = t1138 * u_prev[3];
+    let t1324 = t1099 * u_prev[2];
+    let t1326 = t1015 * u_prev[0];
+    let t1328 = t1057 * u_prev[1];
+    let t1329 = t1326 + t1328;
+    let t1330 = t1324 + t1329;
+    let t1331 = t1322 + t1330;
+    let t1332 = t1320 + t1331;
+    let t1333 = t1318 + t1332;
+    let t1334 = t1316 + t1333;
+    let t1335 = t1314 + t1334;
+    let t1336 = t1335 * t1312;
+    let t1337 = t1312 * t1336;
+    let t1338 = z2[0] + t1337;
+    let t1339 = t1338 - xd_dd[0];
+    let t1341 = beta1[0] * t16;
+    let t1342 = t1339 - t1341;
+    let t1343 = period * t1342;
+    let t1344 = z1[0] + t1343;
+    let t1345 = t1289 * u_prev[7];
+    let t1346 = t1251 * u_prev[6];
+    let t1347 = t1213 * u_prev[5];
+    let t1348 = t1176 * u_prev[4];
+    let t1349 = t1140 * u_prev[3];
+    let t1350 = t1101 * u_prev[2];
+    let t1351 = t1017 * u_prev[0];
+    let t1352 = t1059 * u_prev[1];
+    let t1353 = t1351 + t1352;
+    let t1354 = t1350 + t1353;
+    let t1355 = t1349 + t1354;
+    let t1356 = t1348 + t1355;
+    let t1357 = t1347 + t1356;
+    let t1358 = t1346 + t1357;
+    let t1359 = t1345 + t1358;
+    let t1360 = t1359 * t1312;
+    let t1361 = t1312 * t1360;
+    let t1362 = z2[1] + t1361;
+    let t1363 = t1362 - xd_dd[1];
+    let t1365 = beta1[1] * t109;
+    let t1366 = t1363 - t1365;
+    let t1367 = period * t1366;
+    let t1368 = z1[1] + t1367;
+    let t1370 = t1291 * u_prev[7];
+    let t1371 = t1253 * u_prev[6];
+    let t1372 = t1215 * u_prev[5];
+    let t1373 = t1178 * u_prev[4];
+    let t1374 = t1142 * u_prev[3];
+    let t1375 = t1103 * u_prev[2];
+    let t1376 = t1019 * u_prev[0];
+    let t1377 = t1061 * u_prev[1];
+    let t1378 = t1376 + t1377;
+    let t1379 = t1375 + t1378;
+    let t1380 = t1374 + t1379;
+    let t1381 = t1373 - t1380;
+    let t1382 = t1372 + t1381;
+    let t1383 = t1371 + t1382;
+    let t1384 = t1370 + t1383;
+    let t1385 = 49.050000000000004 + t1384;
+    let t1386 = t1385 * t1312;
+    let t1387 = t1312 * t1386;
+    let t1388 = z2[2] - t1387;
+    let t1389 = t1388 - xd_dd[2];
+    let t1391 = beta1[2] * t194;
+    let t1392 = t1389 - t1391;
+    let t1393 = period * t1392;
+    let t1394 = z1[2] + t1393;
+    let t1395 = t1304 - t1295;
+    let t1396 = t1395 * u_prev[7];
+    let t1397 = t1266 - t1257;
+    let t1398 = t1397 * u_prev[6];
+    let t1399 = t1228 - t1219;
+    let t1400 = t1399 * u_prev[5];
+    let t1401 = t1191 - t1182;
+    let t1402 = t1401 * u_prev[4];
+    let t1403 = t1156 - t1147;
+    let t1404 = t1403 * u_prev[3];
+    let t1405 = t1117 - t1108;
+    let t1406 = t1405 * u_prev[2];
+    let t1407 = t1033 - t1024;
+    let t1408 = t1407 * u_prev[0];
+    let t1409 = t1075 - t1066;
+    let t1410 = t1409 * u_prev[1];
+    let t1411 = t1408 + t1410;
+    let t1412 = t1406 + t1411;
+    let t1413 = t1404 + t1412;
+    let t1414 = t1402 + t1413;
+    let t1415 = t1400 + t1414;
+    let t1416 = t1398 + t1415;
+    let t1417 = t1396 + t1416;
+    let t1418 = t672 - t1417;
+    let t1419 = t1418 * t357;
+    let t1420 = t382 * t1419;
+    let t1421 = t1037 * u_prev[0];
+    let t1422 = t1079 * u_prev[1];
+    let t1423 = t1421 - t1422;
+    let t1424 = t1120 - t1119;
+    let t1425 = t1424 * u_prev[2];
+    let t1426 = t1423 - t1425;
+    let t1427 = t1159 - t1158;
+    let t1428 = t1427 * u_prev[3];
+    let t1429 = t1426 - t1428;
+    let t1430 = t1195 * u_prev[4];
+    let t1431 = t1429 - t1430;
+    let t1432 = t1232 * u_prev[5];
+    let t1433 = t1431 - t1432;
+    let t1434 = t1270 * u_prev[6];
+    let t1435 = t1433 - t1434;
+    let t1436 = t1308 * u_prev[7];
+    let t1437 = t1435 - t1436;
+    let t1438 = t1437 + t720;
+    let t1439 = t1420 - t1438;
+    let t1440 = t394 * t1439;
+    let t1441 = t1294 * u_prev[7];
+    let t1442 = t1256 * u_prev[6];
+    let t1443 = t1218 * u_prev[5];
+    let t1444 = t1181 * u_prev[4];
+    let t1445 = t1146 * u_prev[3];
+    let t1446 = t1107 * u_prev[2];
+    let t1447 = t1023 * u_prev[0];
+    let t1448 = t1065 * u_prev[1];
+    let t1449 = t1447 + t1448;
+    let t1450 = t1446 + t1449;
+    let t1451 = t1445 + t1450;
+    let t1452 = t1444 + t1451;
+    let t1453 = t1443 + t1452;
+    let t1454 = t1442 + t1453;
+    let t1455 = t1441 + t1454;
+    let t1456 = t586 - t1455;
+    let t1457 = t395 * t1440;
+    let t1458 = t358 * t1419;
+    let t1459 = t1457 - t1458;
+    let t1460 = t1456 + t1459;
+    let t1461 = t1460 * t401;
+    let t1462 = t401 * t1461;
+    let t1463 = t395 * t1462;
+    let t1464 = t1440 + t1463;
+    let t1465 = t394 * t1464;
+    let t1466 = t382 * t1465;
+    let t1467 = t358 * t1462;
+    let t1468 = t1466 - t1467;
+    let t1469 = t1419 + t1468;
+    let t1470 = t357 * t1469;
+    let t1471 = z2[3] - t1470;
+    let t1472 = t1471 - xd_dd[3];
+    let t1474 = beta1[3] * t803;
+    let t1475 = t1472 - t1474;
+    let t1476 = period * t1475;
+    let t1477 = z1[3] + t1476;
+    let t1478 = z2[4] + t1465;
+    let t1479 = t1478 - xd_dd[4];
+    let t1481 = beta1[4] * t894;
+    let t1482 = t1479 - t1481;
+    let t1483 = period * t1482;
+    let t1484 = z1[4] + t1483;
+    let t1485 = z2[5] - t1462;
+    let t1486 = t1485 - xd_dd[5];
+    let t1488 = beta1[5] * t332;
+    let t1489 = t1486 - t1488;
+    let t1490 = period * t1489;
+    let t1491 = z1[5] + t1490;
+    let t1492 = 5.0 * t19;
+    let t1493 = -t1492;
+    let t1494 = 5.0 * t112;
+    let t1495 = -t1494;
+    let t1496 = 5.0 * t197;
+    let t1497 = -t1496;
+    let t1498 = t324 * t335;
+    let t1499 = t354 * t806;
+    let t1500 = t887 * t897;
+    let t1501 = t1499 + t1500;
+    let t1502 = t1498 + t1501;
+    let t1503 = -t1502;
+    let t1504 = t972 * t335;
+    let t1505 = t381 * t806;
+    let t1506 = t389 * t897;
+    let t1507 = t1505 + t1506;
+    let t1508 = t1504 + t1507;
+    let t1509 = -t1508;
+    let t1510 = t341 * t335;
+    let t1511 = t349 * t806;
+    let t1512 = t376 * t897;
+    let t1513 = t1511 + t1512;
+    let t1514 = t1510 + t1513;
+    let t1515 = -t1514;
+    let w = [t100, t185, t272, t967, t977, t982];
+    let ubar_next = [t98, t183, t270, t881, t964, t795];
+    let sbar = [t78, t164, t251, t862, t945, t776];
+    let j = [
+        [t1016, t1018, t1020, t1034, t1037, t1038],
+        [t1058, t1060, t1062, t1076, t1080, t1081],
+        [t1100, t1102, t1104, t1118, t1121, t1122],
+        [t1139, t1141, t1143, t1157, t1160, t1161],
+        [t1175, t1177, t1178, t1192, t1196, t1197],
+        [t1212, t1214, t1215, t1229, t1233, t1234],
+        [t1250, t1252, t1253, t1267, t1271, t1272],
+        [t1288, t1290, t1291, t1305, t1309, t1310],
+    ];
+    let z1_next = [t1344, t1368, t1394, t1477, t1484, t1491];
+    let z2_next = [t19, t112, t197, t806, t897, t335];
+    let disturbance = [t1493, t1495, t1497, t1503, t1509, t1515];
+    (w, ubar_next, sbar, j, z1_next, z2_next, disturbance)
+}
+
+/// One cycle of the extended-state observer (eq. 14) and tracking law A (eqs. 17–18).
+///
+/// # Arguments
+///
+/// - `q`: estimated generalized coordinates (m, rad)
+/// - `qd`: their estimated rates (m/s, rad/s)
+/// - `xd`: desired pose x_d
+/// - `xd_d`: desired velocity ẋ_d
+/// - `xd_dd`: desired acceleration ẍ_d
+/// - `xd_ddd`: desired jerk x⃛_d
+/// - `z1`: observer state z₁ ≈ ė (SI)
+/// - `z2`: observer state z₂ ≈ −M⁻¹T_d (SI)
+/// - `u_prev`: cable forces commanded in the last cycle (N)
+/// - `beta1`: observer gain β₁ (1/s)
+/// - `beta2`: observer gain β₂ (1/s²)
+/// - `alpha`: α of S (eq. 18)
+/// - `beta`: β of S (eq. 18)
+/// - `gamma1`: terminal exponent γ₁ > γ₂
+/// - `gamma2`: terminal exponent 1 < γ₂ < 2
+/// - `unit`: metres per length unit of the sliding surfaces
+/// - `period`: control period T (s)
+/// - `k1`: K₁ of law A
+/// - `k2`: K₂ of law A
+/// - `rho`: exponent ρ of K₂ sig^ρ(S)
+///
+/// # Returns
+///
+/// - `w`: wrench −Jᵀu to realise (N, N·m)
+/// - `s`: sliding variable S (scaled units)
+/// - `j`: J at q, for the redistribution
+/// - `z1_next`: observer state z₁ after the step
+/// - `z2_next`: observer state z₂ after the step
+/// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
+///
+/// Operations: 1329 ops (add 270, sub 215, mul 627, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 36, select 30).
+#[inline]
+pub fn law_terminal(
+    q: &[f64; N],
+    qd: &[f64; N],
+    xd: &[f64; N],
+    xd_d: &[f64; N],
+    xd_dd: &[f64; N],
+    xd_ddd: &[f64; N],
+    z1: &[f64; N],
+    z2: &[f64; N],
+    u_prev: &[f64; M],
+    beta1: &[f64; N],
+    beta2: &[f64; N],
+    alpha: &[f64; N],
+    beta: &[f64; N],
+    gamma1: f64,
+    gamma2: f64,
+    unit: f64,
+    period: f64,
+    k1: &[f64; N],
+    k2: &[f64; N],
+    rho: f64,
+) -> (
+    [f64; N],
+    [f64; N],
+    [[f64; N]; M],
+    [f64; N],
+    [f64; N],
+    [f64; N],
+) {
+    let _ = xd_ddd;
+    let t3 = taut_core::scalar::max(unit, 1e-12);
+    let t6 = 1.0 / t3;
+    let t7 = xd_dd[0] * t6;
+    let t12 = qd[0] - xd_d[0];
+    let t13 = t12 * t6;
+    let t14 = taut_core::scalar::sign(t13);
+    let t16 = taut_core::scalar::abs(t13);
+    let t17 = (-1e-300) + t16;
+    let t20 = taut_core::scalar::max(1e-300, t16);
+    let t21 = taut_core::math::ln(t20);
+    let t22 = gamma2 * t21;
+    let t23 = taut_core::math::exp(t22);
+    let t25 = taut_core::scalar::select(t17, t23, 0.0);
+    let t26 = t14 * t25;
+    let t27 = beta[0] * t26;
+    let t30 = q[0] - xd[0];
+    let t31 = t30 * t6;
+    let t33 = taut_core::scalar::sign(t31);
+    let t34 = taut_core::scalar::abs(t31);
+    let t35 = t34 + (-1e-300);
+    let t37 = taut_core::scalar::max(t34, 1e-300);
+    let t38 = taut_core::math::ln(t37);
+    let t39 = gamma1 * t38;
+    let t40 = taut_core::math::exp(t39);
+    let t41 = taut_core::scalar::select(t35, t40, 0.0);
+    let t42 = t33 * t41;
+    let t43 = alpha[0] * t42;
+    let t44 = t31 + t43;
+    let t45 = t27 + t44;
+    let t46 = taut_core::scalar::sign(t45);
+    let t47 = taut_core::scalar::abs(t45);
+    let t48 = (-1e-300) + t47;
+    let t50 = taut_core::scalar::max(1e-300, t47);
+    let t51 = taut_core::math::ln(t50);
+    let t52 = rho * t51;
+    let t53 = taut_core::math::exp(t52);
+    let t54 = taut_core::scalar::select(t48, t53, 0.0);
+    let t55 = t46 * t54;
+    let t56 = k2[0] * t55;
+    let t58 = 2.0 - gamma2;
+    let t59 = t21 * t58;
+    let t60 = taut_core::math::exp(t59);
+    let t61 = taut_core::scalar::select(t17, t60, 0.0);
+    let t62 = t14 * t61;
+    let t64 = (-1.0) + gamma1;
+    let t65 = t38 * t64;
+    let t66 = taut_core::math::exp(t65);
+    let t67 = taut_core::scalar::select(t35, t66, 0.0);
+    let t68 = alpha[0] * gamma1;
+    let t69 = t67 * t68;
+    let t70 = 1.0 + t69;
+    let t71 = t62 * t70;
+    let t72 = beta[0] * gamma2;
+    let t73 = taut_core::scalar::max(1e-12, t72);
+    let t74 = t71 / t73;
+    let t76 = k1[0] * t46;
+    let t77 = t74 + t76;
+    let t78 = t56 + t77;
+    let t79 = t7 - t78;
+    let t80 = t3 * t79;
+    let t81 = 5.0 * t80;
+    let t86 = z1[0] - t12;
+    let t87 = beta2[0] * t86;
+    let t88 = period * t87;
+    let t89 = z2[0] - t88;
+    let t90 = 5.0 * t89;
+    let t91 = t81 - t90;
+    let t93 = xd_dd[1] * t6;
+    let t98 = qd[1] - xd_d[1];
+    let t99 = t6 * t98;
+    let t100 = taut_core::scalar::sign(t99);
+    let t101 = taut_core::scalar::abs(t99);
+    let t102 = (-1e-300) + t101;
+    let t103 = taut_core::scalar::max(1e-300, t101);
+    let t104 = taut_core::math::ln(t103);
+    let t105 = gamma2 * t104;
+    let t106 = taut_core::math::exp(t105);
+    let t107 = taut_core::scalar::select(t102, t106, 0.0);
+    let t108 = t100 * t107;
+    let t109 = beta[1] * t108;
+    let t112 = q[1] - xd[1];
+    let t113 = t6 * t112;
+    let t115 = taut_core::scalar::sign(t113);
+    let t116 = taut_core::scalar::abs(t113);
+    let t117 = (-1e-300) + t116;
+    let t118 = taut_core::scalar::max(1e-300, t116);
+    let t119 = taut_core::math::ln(t118);
+    let t120 = gamma1 * t119;
+    let t121 = taut_core::math::exp(t120);
+    let t122 = taut_core::scalar::select(t117, t121, 0.0);
+    let t123 = t115 * t122;
+    let t124 = alpha[1] * t123;
+    let t125 = t113 + t124;
+    let t126 = t109 + t125;
+    let t127 = taut_core::scalar::sign(t126);
+    let t128 = taut_core::scalar::abs(t126);
+    let t129 = (-1e-300) + t128;
+    let t130 = taut_core::scalar::max(1e-300, t128);
+    let t131 = taut_core::math::ln(t130);
+    let t132 = rho * t131;
+    let t133 = taut_core::math::exp(t132);
+    let t134 = taut_core::scalar::select(t129, t133, 0.0);
+    let t135 = t127 * t134;
+    let t136 = k2[1] * t135;
+    let t137 = t104 * t58;
+    let t138 = taut_core::math::exp(t137);
+    let t139 = taut_core::scalar::select(t102, t138, 0.0);
+    let t140 = t100 * t139;
+    let t141 = t64 * t119;
+    let t142 = taut_core::math::exp(t141);
+    let t143 = taut_core::scalar::select(t117, t142, 0.0);
+    let t144 = alpha[1] * gamma1;
+    let t145 = t143 * t144;
+    let t146 = 1.0 + t145;
+    let t147 = t140 * t146;
+    let t148 = beta[1] * gamma2;
+    let t149 = taut_core::scalar::max(1e-12, t148);
+    let t150 = t147 / t149;
+    let t152 = k1[1] * t127;
+    let t153 = t150 + t152;
+    let t154 = t136 + t153;
+    let t155 = t93 - t154;
+    let t156 = t3 * t155;
+    let t157 = 5.0 * t156;
+    let t161 = z1[1] - t98;
+    let t162 = beta2[1] * t161;
+    let t163 = period * t162;
+    let t164 = z2[1] - t163;
+    let t165 = 5.0 * t164;
+    let t166 = t157 - t165;
+    let t169 = xd_dd[2] * t6;
+    let t174 = qd[2] - xd_d[2];
+    let t175 = t6 * t174;
+    let t176 = taut_core::scalar::sign(t175);
+    let t177 = taut_core::scalar::abs(t175);
+    let t178 = (-1e-300) + t177;
+    let t179 = taut_core::scalar::max(1e-300, t177);
+    let t180 = taut_core::math::ln(t179);
+    let t181 = gamma2 * t180;
+    let t182 = taut_core::math::exp(t181);
+    let t183 = taut_core::scalar::select(t178, t182, 0.0);
+    let t184 = t176 * t183;
+    let t185 = beta[2] * t184;
+    let t188 = q[2] - xd[2];
+    let t189 = t6 * t188;
+    let t191 = taut_core::scalar::sign(t189);
+    let t192 = taut_core::scalar::abs(t189);
+    let t193 = (-1e-300) + t192;
+    let t194 = taut_core::scalar::max(1e-300, t192);
+    let t195 = taut_core::math::ln(t194);
+    let t196 = gamma1 * t195;
+    let t197 = taut_core::math::exp(t196);
+    let t198 = taut_core::scalar::select(t193, t197, 0.0);
+    let t199 = t191 * t198;
+    let t200 = alpha[2] * t199;
+    let t201 = t189 + t200;
+    let t202 = t185 + t201;
+    let t203 = taut_core::scalar::sign(t202);
+    let t204 = taut_core::scalar::abs(t202);
+    let t205 = (-1e-300) + t204;
+    let t206 = taut_core::scalar::max(1e-300, t204);
+    let t207 = taut_core::math::ln(t206);
+    let t208 = rho * t207;
+    let t209 = taut_core::math::exp(t208);
+    let t210 = taut_core::scalar::select(t205, t209, 0.0);
+    let t211 = t203 * t210;
+    let t212 = k2[2] * t211;
+    let t213 = t180 * t58;
+    let t214 = taut_core::math::exp(t213);
+    let t215 = taut_core::scalar::select(t178, t214, 0.0);
+    let t216 = t176 * t215;
+    let t217 = t64 * t195;
+    let t218 = taut_core::math::exp(t217);
+    let t219 = taut_core::scalar::select(t193, t218, 0.0);
+    let t220 = alpha[2] * gamma1;
+    let t221 = t219 * t220;
+    let t222 = 1.0 + t221;
+    let t223 = t216 * t222;
+    let t224 = beta[2] * gamma2;
+    let t225 = taut_core::scalar::max(1e-12, t224);
+    let t226 = t223 / t225;
+    let t228 = k1[2] * t203;
+    let t229 = t226 + t228;
+    let t230 = t212 + t229;
+    let t231 = t169 - t230;
+    let t232 = t3 * t231;
+    let t233 = 5.0 * t232;
+    let t234 = 49.050000000000004 + t233;
+    let t238 = z1[2] - t174;
+    let t239 = beta2[2] * t238;
+    let t240 = period * t239;
+    let t241 = z2[2] - t240;
+    let t242 = 5.0 * t241;
+    let t243 = t234 - t242;
+    let (t259, t247) = taut_core::math::sin_cos(q[4]);
+    let (t256, t249) = taut_core::math::sin_cos(q[3]);
+    let t250 = t247 * t249;
+    let t252 = t250 * 0.075;
+    let (t258, t254) = taut_core::math::sin_cos(q[5]);
+    let t255 = t254 * t247;
+    let t257 = t254 * t256;
+    let t260 = t258 * t259;
+    let t261 = t249 * t260;
+    let t262 = t257 - t261;
+    let t263 = t255 * t262;
+    let t264 = t258 * t247;
+    let t265 = t258 * t256;
+    let t266 = t254 * t259;
+    let t267 = t249 * t266;
+    let t268 = t265 + t267;
+    let t269 = t264 * t268;
+    let t270 = t263 - t269;
+    let t271 = t261 - t257;
+    let t272 = t255 * t271;
+    let t273 = t269 + t272;
+    let t274 = t270 + t273;
+    let t275 = t252 * t274;
+    let t277 = t259 * 0.05416666666666667;
+    let t278 = t264 * 2.0;
+    let t279 = t255 * t278;
+    let t280 = t255 * 2.0;
+    let t281 = t264 * t280;
+    let t282 = t279 - t281;
+    let t283 = t277 * t282;
+    let t284 = t275 - t283;
+    let t285 = 2.0 * t284;
+    let t286 = t247 * t256;
+    let t287 = t286 * 0.05416666666666667;
+    let t288 = t250 * t287;
+    let t289 = t250 * 0.05416666666666667;
+    let t290 = t286 * t289;
+    let t291 = t288 + t290;
+    let t292 = t286 * t252;
+    let t293 = t286 * 0.075;
+    let t294 = t250 * t293;
+    let t295 = t292 + t294;
+    let t296 = t291 - t295;
+    let t297 = t285 - t296;
+    let t298 = qd[5] * t297;
+    let t300 = t259 * t259;
+    let t301 = t255 * t255;
+    let t302 = t264 * t264;
+    let t303 = t301 + t302;
+    let t304 = t300 + t303;
+    let t305 = 0.05416666666666667 * t304;
+    let t306 = t305 * t282;
+    let t307 = 0.05416666666666667 * t282;
+    let t308 = t304 * t307;
+    let t309 = t306 + t308;
+    let t310 = t255 * t268;
+    let t311 = t264 * t271;
+    let t312 = t310 + t311;
+    let t313 = t259 * t250;
+    let t314 = t312 - t313;
+    let t315 = 0.075 * t314;
+    let t316 = t315 * t274;
+    let t317 = 0.075 * t274;
+    let t318 = t314 * t317;
+    let t319 = t316 + t318;
+    let t320 = t309 + t319;
+    let t321 = t314 * t287;
+    let t322 = t256 * t266;
+    let t323 = t258 * t249;
+    let t324 = t322 - t323;
+    let t325 = t255 * t324;
+    let t326 = t254 * t249;
+    let t327 = t256 * t260;
+    let t328 = t326 + t327;
+    let t329 = t264 * t328;
+    let t330 = t325 + t329;
+    let t331 = t259 * t286;
+    let t332 = t330 - t331;
+    let t333 = t332 * t289;
+    let t334 = t321 + t333;
+    let t335 = t323 - t322;
+    let t336 = t255 * t335;
+    let t337 = t336 - t329;
+    let t338 = t331 + t337;
+    let t339 = t252 * t338;
+    let t340 = t314 * t293;
+    let t341 = t339 - t340;
+    let t342 = t334 + t341;
+    let t343 = t320 + t342;
+    let t344 = t343 - t342;
+    let t345 = qd[3] * t344;
+    let t347 = t254 * t264;
+    let t348 = t258 * t255;
+    let t349 = t347 - t348;
+    let t350 = 0.05416666666666667 * t349;
+    let t351 = t350 * t282;
+    let t352 = t254 * t271;
+    let t353 = t258 * t268;
+    let t354 = t352 - t353;
+    let t355 = 0.075 * t354;
+    let t356 = t355 * t274;
+    let t357 = t254 * t268;
+    let t358 = t258 * t271;
+    let t359 = t357 - t358;
+    let t360 = t258 * t262;
+    let t361 = t357 + t360;
+    let t362 = t359 - t361;
+    let t363 = 0.075 * t362;
+    let t364 = t314 * t363;
+    let t365 = t356 + t364;
+    let t366 = t351 + t365;
+    let t367 = t249 * t255;
+    let t368 = t255 * t367;
+    let t369 = t266 * t268;
+    let t370 = t368 - t369;
+    let t371 = t249 * t264;
+    let t372 = t264 * t371;
+    let t373 = t260 * t271;
+    let t374 = t372 - t373;
+    let t375 = t370 + t374;
+    let t376 = t247 * t250;
+    let t377 = t259 * t249;
+    let t378 = t259 * t377;
+    let t379 = t376 - t378;
+    let t380 = t375 - t379;
+    let t381 = t252 * t380;
+    let t382 = 0.075 * t377;
+    let t383 = t314 * t382;
+    let t384 = t381 - t383;
+    let t385 = t256 * t255;
+    let t386 = t255 * t385;
+    let t387 = t266 * t324;
+    let t388 = t386 - t387;
+    let t389 = t256 * t264;
+    let t390 = t264 * t389;
+    let t391 = t260 * t328;
+    let t392 = t390 - t391;
+    let t393 = t388 + t392;
+    let t394 = t247 * t286;
+    let t395 = t259 * t256;
+    let t396 = t259 * t395;
+    let t397 = t394 - t396;
+    let t398 = t393 - t397;
+    let t399 = t287 * t398;
+    let t400 = 0.05416666666666667 * t395;
+    let t401 = t332 * t400;
+    let t402 = t399 - t401;
+    let t403 = t259 * 2.0;
+    let t404 = t247 * t403;
+    let t405 = t266 * t280;
+    let t406 = t260 * t278;
+    let t407 = t405 + t406;
+    let t408 = t404 - t407;
+    let t409 = t277 * t408;
+    let t410 = t247 * 0.05416666666666667;
+    let t411 = t304 * t410;
+    let t412 = t409 + t411;
+    let t413 = t402 - t412;
+    let t414 = t384 + t413;
+    let t415 = t366 + t414;
+    let t416 = t254 * t328;
+    let t417 = t258 * t324;
+    let t418 = t416 - t417;
+    let t419 = 0.05416666666666667 * t418;
+    let t420 = t250 * t419;
+    let t421 = 0.05416666666666667 * t354;
+    let t422 = t286 * t421;
+    let t423 = t420 + t422;
+    let t424 = t286 * t355;
+    let t425 = t258 * t335;
+    let t426 = t416 + t425;
+    let t427 = 0.075 * t426;
+    let t428 = t250 * t427;
+    let t429 = t424 + t428;
+    let t430 = t423 - t429;
+    let t431 = t415 - t430;
+    let t432 = qd[4] * t431;
+    let t433 = t345 + t432;
+    let t434 = t298 + t433;
+    let t435 = 0.5 * t434;
+    let t436 = qd[5] * t435;
+    let t437 = qd[5] * t344;
+    let t438 = 0.05416666666666667 * t332;
+    let t439 = t314 * t438;
+    let t440 = 0.05416666666666667 * t314;
+    let t441 = t332 * t440;
+    let t442 = t439 + t441;
+    let t443 = t315 * t338;
+    let t444 = 0.075 * t338;
+    let t445 = t314 * t444;
+    let t446 = t443 + t445;
+    let t447 = t442 + t446;
+    let t448 = 2.0 * t447;
+    let t449 = t448 - t447;
+    let t450 = qd[3] * t449;
+    let t451 = t315 * t380;
+    let t452 = 0.075 * t380;
+    let t453 = t314 * t452;
+    let t454 = t451 + t453;
+    let t455 = t305 * t408;
+    let t456 = 0.05416666666666667 * t408;
+    let t457 = t304 * t456;
+    let t458 = t455 + t457;
+    let t459 = t438 * t398;
+    let t460 = 0.05416666666666667 * t398;
+    let t461 = t332 * t460;
+    let t462 = t459 + t461;
+    let t463 = t458 + t462;
+    let t464 = t454 + t463;
+    let t465 = t314 * t419;
+    let t466 = t332 * t421;
+    let t467 = t465 + t466;
+    let t468 = t355 * t338;
+    let t469 = t314 * t427;
+    let t470 = t468 - t469;
+    let t471 = t467 + t470;
+    let t472 = t464 + t471;
+    let t473 = t472 - t471;
+    let t474 = qd[4] * t473;
+    let t475 = t450 + t474;
+    let t476 = t437 + t475;
+    let t477 = 0.5 * t476;
+    let t478 = qd[3] * t477;
+    let t479 = qd[5] * t431;
+    let t480 = qd[3] * t473;
+    let t481 = t355 * t380;
+    let t482 = t254 * t371;
+    let t483 = t258 * t367;
+    let t484 = t482 - t483;
+    let t485 = 0.075 * t484;
+    let t486 = t314 * t485;
+    let t487 = t481 + t486;
+    let t488 = t350 * t408;
+    let t489 = t258 * t266;
+    let t490 = t254 * t260;
+    let t491 = t489 - t490;
+    let t492 = 0.05416666666666667 * t491;
+    let t493 = t304 * t492;
+    let t494 = t488 + t493;
+    let t495 = t419 * t398;
+    let t496 = t254 * t389;
+    let t497 = t258 * t385;
+    let t498 = t496 - t497;
+    let t499 = 0.05416666666666667 * t498;
+    let t500 = t332 * t499;
+    let t501 = t495 + t500;
+    let t502 = t494 + t501;
+    let t503 = t487 + t502;
+    let t504 = 2.0 * t503;
+    let t505 = t354 * t419;
+    let t506 = t418 * t421;
+    let t507 = t505 + t506;
+    let t508 = t355 * t426;
+    let t509 = t354 * t427;
+    let t510 = t508 + t509;
+    let t511 = t507 - t510;
+    let t512 = t504 - t511;
+    let t513 = qd[4] * t512;
+    let t514 = t480 + t513;
+    let t515 = t479 + t514;
+    let t516 = 0.5 * t515;
+    let t517 = qd[4] * t516;
+    let t518 = t478 + t517;
+    let t519 = t436 + t518;
+    let t520 = t314 * t252;
+    let t521 = t332 * t287;
+    let t522 = t304 * t277;
+    let t523 = t521 - t522;
+    let t524 = t520 + t523;
+    let t529 = qd[5] - xd_d[5];
+    let t530 = taut_core::scalar::sign(t529);
+    let t531 = taut_core::scalar::abs(t529);
+    let t532 = (-1e-300) + t531;
+    let t533 = taut_core::scalar::max(1e-300, t531);
+    let t534 = taut_core::math::ln(t533);
+    let t535 = gamma2 * t534;
+    let t536 = taut_core::math::exp(t535);
+    let t537 = taut_core::scalar::select(t532, t536, 0.0);
+    let t538 = t530 * t537;
+    let t539 = beta[5] * t538;
+    let t541 = q[5] - xd[5];
+    let t543 = taut_core::scalar::sign(t541);
+    let t544 = taut_core::scalar::abs(t541);
+    let t545 = (-1e-300) + t544;
+    let t546 = taut_core::scalar::max(1e-300, t544);
+    let t547 = taut_core::math::ln(t546);
+    let t548 = gamma1 * t547;
+    let t549 = taut_core::math::exp(t548);
+    let t550 = taut_core::scalar::select(t545, t549, 0.0);
+    let t551 = t543 * t550;
+    let t552 = alpha[5] * t551;
+    let t553 = t541 + t552;
+    let t554 = t539 + t553;
+    let t555 = taut_core::scalar::sign(t554);
+    let t556 = taut_core::scalar::abs(t554);
+    let t557 = (-1e-300) + t556;
+    let t558 = taut_core::scalar::max(1e-300, t556);
+    let t559 = taut_core::math::ln(t558);
+    let t560 = rho * t559;
+    let t561 = taut_core::math::exp(t560);
+    let t562 = taut_core::scalar::select(t557, t561, 0.0);
+    let t563 = t555 * t562;
+    let t564 = k2[5] * t563;
+    let t565 = t534 * t58;
+    let t566 = taut_core::math::exp(t565);
+    let t567 = taut_core::scalar::select(t532, t566, 0.0);
+    let t568 = t530 * t567;
+    let t569 = t64 * t547;
+    let t570 = taut_core::math::exp(t569);
+    let t571 = taut_core::scalar::select(t545, t570, 0.0);
+    let t572 = alpha[5] * gamma1;
+    let t573 = t571 * t572;
+    let t574 = 1.0 + t573;
+    let t575 = t568 * t574;
+    let t576 = beta[5] * gamma2;
+    let t577 = taut_core::scalar::max(1e-12, t576);
+    let t578 = t575 / t577;
+    let t580 = k1[5] * t555;
+    let t581 = t578 + t580;
+    let t582 = t564 + t581;
+    let t583 = xd_dd[5] - t582;
+    let t584 = t524 * t583;
+    let t585 = t314 * t315;
+    let t586 = t304 * t305;
+    let t587 = t332 * t438;
+    let t588 = t586 + t587;
+    let t589 = t585 + t588;
+    let t594 = qd[3] - xd_d[3];
+    let t595 = taut_core::scalar::sign(t594);
+    let t596 = taut_core::scalar::abs(t594);
+    let t597 = (-1e-300) + t596;
+    let t598 = taut_core::scalar::max(1e-300, t596);
+    let t599 = taut_core::math::ln(t598);
+    let t600 = gamma2 * t599;
+    let t601 = taut_core::math::exp(t600);
+    let t602 = taut_core::scalar::select(t597, t601, 0.0);
+    let t603 = t595 * t602;
+    let t604 = beta[3] * t603;
+    let t606 = q[3] - xd[3];
+    let t608 = taut_core::scalar::sign(t606);
+    let t609 = taut_core::scalar::abs(t606);
+    let t610 = (-1e-300) + t609;
+    let t611 = taut_core::scalar::max(1e-300, t609);
+    let t612 = taut_core::math::ln(t611);
+    let t613 = gamma1 * t612;
+    let t614 = taut_core::math::exp(t613);
+    let t615 = taut_core::scalar::select(t610, t614, 0.0);
+    let t616 = t608 * t615;
+    let t617 = alpha[3] * t616;
+    let t618 = t606 + t617;
+    let t619 = t604 + t618;
+    let t620 = taut_core::scalar::sign(t619);
+    let t621 = taut_core::scalar::abs(t619);
+    let t622 = (-1e-300) + t621;
+    let t623 = taut_core::scalar::max(1e-300, t621);
+    let t624 = taut_core::math::ln(t623);
+    let t625 = rho * t624;
+    let t626 = taut_core::math::exp(t625);
+    let t627 = taut_core::scalar::select(t622, t626, 0.0);
+    let t628 = t620 * t627;
+    let t629 = k2[3] * t628;
+    let t630 = t599 * t58;
+    let t631 = taut_core::math::exp(t630);
+    let t632 = taut_core::scalar::select(t597, t631, 0.0);
+    let t633 = t595 * t632;
+    let t634 = t64 * t612;
+    let t635 = taut_core::math::exp(t634);
+    let t636 = taut_core::scalar::select(t610, t635, 0.0);
+    let t637 = alpha[3] * gamma1;
+    let t638 = t636 * t637;
+    let t639 = 1.0 + t638;
+    let t640 = t633 * t639;
+    let t641 = beta[3] * gamma2;
+    let t642 = taut_core::scalar::max(1e-12, t641);
+    let t643 = t640 / t642;
+    let t645 = k1[3] * t620;
+    let t646 = t643 + t645;
+    let t647 = t629 + t646;
+    let t648 = xd_dd[3] - t647;
+    let t649 = t589 * t648;
+    let t650 = t314 * t355;
+    let t651 = t304 * t350;
+    let t652 = t332 * t419;
+    let t653 = t651 + t652;
+    let t654 = t650 + t653;
+    let t659 = qd[4] - xd_d[4];
+    let t660 = taut_core::scalar::sign(t659);
+    let t661 = taut_core::scalar::abs(t659);
+    let t662 = (-1e-300) + t661;
+    let t663 = taut_core::scalar::max(1e-300, t661);
+    let t664 = taut_core::math::ln(t663);
+    let t665 = gamma2 * t664;
+    let t666 = taut_core::math::exp(t665);
+    let t667 = taut_core::scalar::select(t662, t666, 0.0);
+    let t668 = t660 * t667;
+    let t669 = beta[4] * t668;
+    let t671 = q[4] - xd[4];
+    let t673 = taut_core::scalar::sign(t671);
+    let t674 = taut_core::scalar::abs(t671);
+    let t675 = (-1e-300) + t674;
+    let t676 = taut_core::scalar::max(1e-300, t674);
+    let t677 = taut_core::math::ln(t676);
+    let t678 = gamma1 * t677;
+    let t679 = taut_core::math::exp(t678);
+    let t680 = taut_core::scalar::select(t675, t679, 0.0);
+    let t681 = t673 * t680;
+    let t682 = alpha[4] * t681;
+    let t683 = t671 + t682;
+    let t684 = t669 + t683;
+    let t685 = taut_core::scalar::sign(t684);
+    let t686 = taut_core::scalar::abs(t684);
+    let t687 = (-1e-300) + t686;
+    let t688 = taut_core::scalar::max(1e-300, t686);
+    let t689 = taut_core::math::ln(t688);
+    let t690 = rho * t689;
+    let t691 = taut_core::math::exp(t690);
+    let t692 = taut_core::scalar::select(t687, t691, 0.0);
+    let t693 = t685 * t692;
+    let t694 = k2[4] * t693;
+    let t695 = t664 * t58;
+    let t696 = taut_core::math::exp(t695);
+    let t697 = taut_core::scalar::select(t662, t696, 0.0);
+    let t698 = t660 * t697;
+    let t699 = t64 * t677;
+    let t700 = taut_core::math::exp(t699);
+    let t701 = taut_core::scalar::select(t675, t700, 0.0);
+    let t702 = alpha[4] * gamma1;
+    let t703 = t701 * t702;
+    let t704 = 1.0 + t703;
+    let t705 = t698 * t704;
+    let t706 = beta[4] * gamma2;
+    let t707 = taut_core::scalar::max(1e-12, t706);
+    let t708 = t705 / t707;
+    let t710 = k1[4] * t685;
+    let t711 = t708 + t710;
+    let t712 = t694 + t711;
+    let t713 = xd_dd[4] - t712;
+    let t714 = t654 * t713;
+    let t715 = t649 + t714;
+    let t716 = t584 + t715;
+    let t717 = t519 + t716;
+    let t721 = z1[5] - t529;
+    let t722 = beta2[5] * t721;
+    let t723 = period * t722;
+    let t724 = z2[5] - t723;
+    let t725 = t524 * t724;
+    let t729 = z1[3] - t594;
+    let t730 = beta2[3] * t729;
+    let t731 = period * t730;
+    let t732 = z2[3] - t731;
+    let t733 = t589 * t732;
+    let t737 = z1[4] - t659;
+    let t738 = beta2[4] * t737;
+    let t739 = period * t738;
+    let t740 = z2[4] - t739;
+    let t741 = t654 * t740;
+    let t742 = t733 + t741;
+    let t743 = t725 + t742;
+    let t744 = t717 - t743;
+    let t745 = t252 * t362;
+    let t746 = 2.0 * t745;
+    let t747 = t247 * t277;
+    let t748 = t259 * t410;
+    let t749 = t747 + t748;
+    let t750 = t287 * t395;
+    let t751 = t286 * t400;
+    let t752 = t750 + t751;
+    let t753 = t749 - t752;
+    let t754 = t252 * t377;
+    let t755 = t250 * t382;
+    let t756 = t754 + t755;
+    let t757 = t753 - t756;
+    let t758 = t746 - t757;
+    let t759 = qd[5] * t758;
+    let t760 = t366 + t430;
+    let t761 = t760 - t414;
+    let t762 = qd[3] * t761;
+    let t763 = t355 * t362;
+    let t764 = t354 * t363;
+    let t765 = t763 + t764;
+    let t766 = t252 * t484;
+    let t767 = t354 * t382;
+    let t768 = t766 - t767;
+    let t769 = t287 * t498;
+    let t770 = t418 * t400;
+    let t771 = t769 - t770;
+    let t772 = t277 * t491;
+    let t773 = t349 * t410;
+    let t774 = t772 + t773;
+    let t775 = t771 - t774;
+    let t776 = t768 + t775;
+    let t777 = t765 + t776;
+    let t778 = t777 - t776;
+    let t779 = qd[4] * t778;
+    let t780 = t762 + t779;
+    let t781 = t759 + t780;
+    let t782 = 0.5 * t781;
+    let t783 = qd[5] * t782;
+    let t784 = qd[5] * t761;
+    let t785 = 2.0 * t471;
+    let t786 = t785 - t464;
+    let t787 = qd[3] * t786;
+    let t788 = t503 + t511;
+    let t789 = t788 - t503;
+    let t790 = qd[4] * t789;
+    let t791 = t787 + t790;
+    let t792 = t784 + t791;
+    let t793 = 0.5 * t792;
+    let t794 = qd[3] * t793;
+    let t795 = qd[5] * t778;
+    let t796 = qd[3] * t789;
+    let t797 = t355 * t484;
+    let t798 = t354 * t485;
+    let t799 = t797 + t798;
+    let t800 = t350 * t491;
+    let t801 = t349 * t492;
+    let t802 = t800 + t801;
+    let t803 = t419 * t498;
+    let t804 = t418 * t499;
+    let t805 = t803 + t804;
+    let t806 = t802 + t805;
+    let t807 = t799 + t806;
+    let t808 = 2.0 * t807;
+    let t809 = t808 - t807;
+    let t810 = qd[4] * t809;
+    let t811 = t796 + t810;
+    let t812 = t795 + t811;
+    let t813 = 0.5 * t812;
+    let t814 = qd[4] * t813;
+    let t815 = t794 + t814;
+    let t816 = t783 + t815;
+    let t817 = t354 * t252;
+    let t818 = t418 * t287;
+    let t819 = t349 * t277;
+    let t820 = t818 - t819;
+    let t821 = t817 + t820;
+    let t822 = t821 * t583;
+    let t823 = t354 * t315;
+    let t824 = t349 * t305;
+    let t825 = t418 * t438;
+    let t826 = t824 + t825;
+    let t827 = t823 + t826;
+    let t828 = t827 * t648;
+    let t829 = t354 * t355;
+    let t830 = t349 * t350;
+    let t831 = t418 * t419;
+    let t832 = t830 + t831;
+    let t833 = t829 + t832;
+    let t834 = t833 * t713;
+    let t835 = t828 + t834;
+    let t836 = t822 + t835;
+    let t837 = t816 + t836;
+    let t838 = t821 * t724;
+    let t839 = t827 * t732;
+    let t840 = t833 * t740;
+    let t841 = t839 + t840;
+    let t842 = t838 + t841;
+    let t843 = t837 - t842;
+    let t844 = t284 + t296;
+    let t845 = t844 - t284;
+    let t846 = qd[3] * t845;
+    let t847 = t745 + t757;
+    let t848 = t847 - t745;
+    let t849 = qd[4] * t848;
+    let t850 = t846 + t849;
+    let t851 = 0.5 * t850;
+    let t852 = qd[5] * t851;
+    let t853 = qd[5] * t845;
+    let t854 = 2.0 * t342;
+    let t855 = t854 - t320;
+    let t856 = qd[3] * t855;
+    let t857 = t414 + t430;
+    let t858 = t857 - t366;
+    let t859 = qd[4] * t858;
+    let t860 = t856 + t859;
+    let t861 = t853 + t860;
+    let t862 = 0.5 * t861;
+    let t863 = qd[3] * t862;
+    let t864 = qd[5] * t848;
+    let t865 = qd[3] * t858;
+    let t866 = 2.0 * t776;
+    let t867 = t866 - t765;
+    let t868 = qd[4] * t867;
+    let t869 = t865 + t868;
+    let t870 = t864 + t869;
+    let t871 = 0.5 * t870;
+    let t872 = qd[4] * t871;
+    let t873 = t863 + t872;
+    let t874 = t852 + t873;
+    let t875 = t250 * t252;
+    let t876 = t259 * t277;
+    let t877 = t286 * t287;
+    let t878 = t876 + t877;
+    let t879 = t875 + t878;
+    let t880 = t879 * t583;
+    let t881 = t250 * t315;
+    let t882 = t286 * t438;
+    let t883 = t259 * t305;
+    let t884 = t882 - t883;
+    let t885 = t881 + t884;
+    let t886 = t885 * t648;
+    let t887 = t250 * t355;
+    let t888 = t286 * t419;
+    let t889 = t259 * t350;
+    let t890 = t888 - t889;
+    let t891 = t887 + t890;
+    let t892 = t891 * t713;
+    let t893 = t886 + t892;
+    let t894 = t880 + t893;
+    let t895 = t874 + t894;
+    let t896 = t879 * t724;
+    let t897 = t885 * t732;
+    let t898 = t891 * t740;
+    let t899 = t897 + t898;
+    let t900 = t896 + t899;
+    let t901 = t895 - t900;
+    let t902 = 1.0 - q[0];
+    let t904 = t255 * 0.15;
+    let t905 = t324 * 0.15;
+    let t906 = t904 - t905;
+    let t908 = t268 * 0.1;
+    let t909 = t906 - t908;
+    let t910 = t902 - t909;
+    let t912 = t250 * 0.1;
+    let t913 = t259 * 0.15;
+    let t914 = t286 * 0.15;
+    let t915 = t913 + t914;
+    let t916 = t912 + t915;
+    let t917 = 2.0 - q[2];
+    let t918 = t916 + t917;
+    let t919 = t918 * t918;
+    let t920 = t910 * t910;
+    let t921 = 1.0 - q[1];
+    let t922 = t264 * 0.15;
+    let t923 = t328 * 0.15;
+    let t924 = t922 - t923;
+    let t925 = t271 * 0.1;
+    let t926 = t924 - t925;
+    let t927 = t921 - t926;
+    let t928 = t927 * t927;
+    let t929 = t920 + t928;
+    let t930 = t919 + t929;
+    let t931 = taut_core::scalar::max(1e-18, t930);
+    let t932 = taut_core::math::sqrt(t931);
+    let t933 = 1.0 / t932;
+    let t934 = t910 * t933;
+    let t935 = -t934;
+    let t936 = t927 * t933;
+    let t937 = -t936;
+    let t938 = t918 * t933;
+    let t939 = -t938;
+    let t940 = t909 * t936;
+    let t941 = t926 * t934;
+    let t942 = t940 - t941;
+    let t943 = t259 * t942;
+    let t944 = t926 * t938;
+    let t945 = t916 * t936;
+    let t946 = t944 + t945;
+    let t947 = t255 * t946;
+    let t948 = t916 * t934;
+    let t949 = t909 * t938;
+    let t950 = t948 + t949;
+    let t951 = t264 * t950;
+    let t952 = t947 - t951;
+    let t953 = t943 - t952;
+    let t954 = t258 * t946;
+    let t955 = t254 * t950;
+    let t956 = t954 + t955;
+    let t957 = t941 - t940;
+    let t958 = t904 + t905;
+    let t959 = t908 + t958;
+    let t960 = (-1.0) - q[0];
+    let t961 = t959 + t960;
+    let t962 = t913 - t914;
+    let t963 = t962 - t912;
+    let t964 = t917 - t963;
+    let t965 = t964 * t964;
+    let t966 = t961 * t961;
+    let t967 = t922 + t923;
+    let t968 = t925 + t967;
+    let t969 = t921 + t968;
+    let t970 = t969 * t969;
+    let t971 = t966 + t970;
+    let t972 = t965 + t971;
+    let t973 = taut_core::scalar::max(1e-18, t972);
+    let t974 = taut_core::math::sqrt(t973);
+    let t975 = 1.0 / t974;
+    let t976 = t961 * t975;
+    let t977 = -t976;
+    let t978 = t969 * t975;
+    let t979 = -t978;
+    let t980 = t964 * t975;
+    let t981 = -t980;
+    let t982 = t968 * t976;
+    let t983 = t959 * t978;
+    let t984 = t982 - t983;
+    let t985 = t259 * t984;
+    let t986 = t963 * t976;
+    let t987 = t959 * t980;
+    let t988 = t986 + t987;
+    let t989 = t264 * t988;
+    let t990 = t968 * t980;
+    let t991 = t963 * t978;
+    let t992 = t990 + t991;
+    let t993 = t255 * t992;
+    let t994 = t989 - t993;
+    let t995 = t985 - t994;
+    let t996 = t258 * t992;
+    let t997 = t254 * t988;
+    let t998 = t996 + t997;
+    let t999 = -t998;
+    let t1000 = t983 - t982;
+    let t1001 = t905 - t904;
+    let t1002 = t1001 - t908;
+    let t1003 = t960 - t1002;
+    let t1004 = t915 - t912;
+    let t1005 = t917 - t1004;
+    let t1006 = t1005 * t1005;
+    let t1007 = t1003 * t1003;
+    let t1008 = (-1.0) - q[1];
+    let t1009 = t923 - t922;
+    let t1010 = t1009 - t925;
+    let t1011 = t1008 - t1010;
+    let t1012 = t1011 * t1011;
+    let t1013 = t1007 + t1012;
+    let t1014 = t1006 + t1013;
+    let t1015 = taut_core::scalar::max(1e-18, t1014);
+    let t1016 = taut_core::math::sqrt(t1015);
+    let t1017 = 1.0 / t1016;
+    let t1018 = t1003 * t1017;
+    let t1019 = -t1018;
+    let t1020 = t1011 * t1017;
+    let t1021 = -t1020;
+    let t1022 = t1005 * t1017;
+    let t1023 = -t1022;
+    let t1024 = t1002 * t1020;
+    let t1025 = t1010 * t1018;
+    let t1026 = t1024 - t1025;
+    let t1027 = t259 * t1026;
+    let t1028 = t1010 * t1022;
+    let t1029 = t1004 * t1020;
+    let t1030 = t1028 - t1029;
+    let t1031 = t255 * t1030;
+    let t1032 = t1004 * t1018;
+    let t1033 = t1002 * t1022;
+    let t1034 = t1032 - t1033;
+    let t1035 = t264 * t1034;
+    let t1036 = t1031 + t1035;
+    let t1037 = t1027 - t1036;
+    let t1038 = t258 * t1030;
+    let t1039 = t254 * t1034;
+    let t1040 = t1038 - t1039;
+    let t1041 = t1025 - t1024;
+    let t1042 = t958 - t908;
+    let t1043 = t902 - t1042;
+    let t1044 = t914 - t913;
+    let t1045 = t1044 - t912;
+    let t1046 = t917 - t1045;
+    let t1047 = t1046 * t1046;
+    let t1048 = t1043 * t1043;
+    let t1049 = t967 - t925;
+    let t1050 = t1008 - t1049;
+    let t1051 = t1050 * t1050;
+    let t1052 = t1048 + t1051;
+    let t1053 = t1047 + t1052;
+    let t1054 = taut_core::scalar::max(1e-18, t1053);
+    let t1055 = taut_core::math::sqrt(t1054);
+    let t1056 = 1.0 / t1055;
+    let t1057 = t1043 * t1056;
+    let t1058 = -t1057;
+    let t1059 = t1050 * t1056;
+    let t1060 = -t1059;
+    let t1061 = t1046 * t1056;
+    let t1062 = -t1061;
+    let t1063 = t1042 * t1059;
+    let t1064 = t1049 * t1057;
+    let t1065 = t1063 - t1064;
+    let t1066 = t259 * t1065;
+    let t1067 = t1049 * t1061;
+    let t1068 = t1045 * t1059;
+    let t1069 = t1067 - t1068;
+    let t1070 = t255 * t1069;
+    let t1071 = t1045 * t1057;
+    let t1072 = t1042 * t1061;
+    let t1073 = t1071 - t1072;
+    let t1074 = t264 * t1073;
+    let t1075 = t1070 + t1074;
+    let t1076 = t1066 - t1075;
+    let t1077 = t258 * t1069;
+    let t1078 = t254 * t1073;
+    let t1079 = t1077 - t1078;
+    let t1080 = t1064 - t1063;
+    let t1081 = t902 - t959;
+    let t1082 = t912 + t1044;
+    let t1083 = q[2] + t1082;
+    let t1084 = t1083 * t1083;
+    let t1085 = t1081 * t1081;
+    let t1086 = t921 - t968;
+    let t1087 = t1086 * t1086;
+    let t1088 = t1085 + t1087;
+    let t1089 = t1084 + t1088;
+    let t1090 = taut_core::scalar::max(1e-18, t1089);
+    let t1091 = taut_core::math::sqrt(t1090);
+    let t1092 = 1.0 / t1091;
+    let t1093 = t1081 * t1092;
+    let t1094 = -t1093;
+    let t1095 = t1086 * t1092;
+    let t1096 = -t1095;
+    let t1097 = t1083 * t1092;
+    let t1098 = t959 * t1095;
+    let t1099 = t968 * t1093;
+    let t1100 = t1098 - t1099;
+    let t1101 = t259 * t1100;
+    let t1102 = t1082 * t1093;
+    let t1103 = t959 * t1097;
+    let t1104 = t1102 + t1103;
+    let t1105 = t264 * t1104;
+    let t1106 = t968 * t1097;
+    let t1107 = t1082 * t1095;
+    let t1108 = t1106 + t1107;
+    let t1109 = t255 * t1108;
+    let t1110 = t1105 - t1109;
+    let t1111 = t1101 - t1110;
+    let t1112 = t258 * t1108;
+    let t1113 = t254 * t1104;
+    let t1114 = t1112 + t1113;
+    let t1115 = -t1114;
+    let t1116 = t1099 - t1098;
+    let t1117 = t908 + t1001;
+    let t1118 = t960 - t1117;
+    let t1119 = q[2] + t916;
+    let t1120 = t1119 * t1119;
+    let t1121 = t1118 * t1118;
+    let t1122 = t925 + t1009;
+    let t1123 = t921 - t1122;
+    let t1124 = t1123 * t1123;
+    let t1125 = t1121 + t1124;
+    let t1126 = t1120 + t1125;
+    let t1127 = taut_core::scalar::max(1e-18, t1126);
+    let t1128 = taut_core::math::sqrt(t1127);
+    let t1129 = 1.0 / t1128;
+    let t1130 = t1118 * t1129;
+    let t1131 = -t1130;
+    let t1132 = t1123 * t1129;
+    let t1133 = -t1132;
+    let t1134 = t1119 * t1129;
+    let t1135 = t1117 * t1132;
+    let t1136 = t1122 * t1130;
+    let t1137 = t1135 - t1136;
+    let t1138 = t259 * t1137;
+    let t1139 = t916 * t1130;
+    let t1140 = t1117 * t1134;
+    let t1141 = t1139 + t1140;
+    let t1142 = t264 * t1141;
+    let t1143 = t1122 * t1134;
+    let t1144 = t916 * t1132;
+    let t1145 = t1143 + t1144;
+    let t1146 = t255 * t1145;
+    let t1147 = t1142 - t1146;
+    let t1148 = t1138 - t1147;
+    let t1149 = t258 * t1145;
+    let t1150 = t254 * t1141;
+    let t1151 = t1149 + t1150;
+    let t1152 = -t1151;
+    let t1153 = t1136 - t1135;
+    let t1154 = t908 - t958;
+    let t1155 = t960 - t1154;
+    let t1156 = t912 + t962;
+    let t1157 = q[2] + t1156;
+    let t1158 = t1157 * t1157;
+    let t1159 = t1155 * t1155;
+    let t1160 = t925 - t967;
+    let t1161 = t1008 - t1160;
+    let t1162 = t1161 * t1161;
+    let t1163 = t1159 + t1162;
+    let t1164 = t1158 + t1163;
+    let t1165 = taut_core::scalar::max(1e-18, t1164);
+    let t1166 = taut_core::math::sqrt(t1165);
+    let t1167 = 1.0 / t1166;
+    let t1168 = t1155 * t1167;
+    let t1169 = -t1168;
+    let t1170 = t1161 * t1167;
+    let t1171 = -t1170;
+    let t1172 = t1157 * t1167;
+    let t1173 = t1154 * t1170;
+    let t1174 = t1160 * t1168;
+    let t1175 = t1173 - t1174;
+    let t1176 = t259 * t1175;
+    let t1177 = t1156 * t1168;
+    let t1178 = t1154 * t1172;
+    let t1179 = t1177 + t1178;
+    let t1180 = t264 * t1179;
+    let t1181 = t1160 * t1172;
+    let t1182 = t1156 * t1170;
+    let t1183 = t1181 + t1182;
+    let t1184 = t255 * t1183;
+    let t1185 = t1180 - t1184;
+    let t1186 = t1176 - t1185;
+    let t1187 = t258 * t1183;
+    let t1188 = t254 * t1179;
+    let t1189 = t1187 + t1188;
+    let t1190 = -t1189;
+    let t1191 = t1174 - t1173;
+    let t1192 = t908 + t906;
+    let t1193 = t902 - t1192;
+    let t1194 = t912 - t915;
+    let t1195 = q[2] + t1194;
+    let t1196 = t1195 * t1195;
+    let t1197 = t1193 * t1193;
+    let t1198 = t925 + t924;
+    let t1199 = t1008 - t1198;
+    let t1200 = t1199 * t1199;
+    let t1201 = t1197 + t1200;
+    let t1202 = t1196 + t1201;
+    let t1203 = taut_core::scalar::max(1e-18, t1202);
+    let t1204 = taut_core::math::sqrt(t1203);
+    let t1205 = 1.0 / t1204;
+    let t1206 = t1193 * t1205;
+    let t1207 = -t1206;
+    let t1208 = t1199 * t1205;
+    let t1209 = -t1208;
+    let t1210 = t1195 * t1205;
+    let t1211 = t1192 * t1208;
+    let t1212 = t1198 * t1206;
+    let t1213 = t1211 - t1212;
+    let t1214 = t259 * t1213;
+    let t1215 = t1194 * t1206;
+    let t1216 = t1192 * t1210;
+    let t1217 = t1215 + t1216;
+    let t1218 = t264 * t1217;
+    let t1219 = t1198 * t1210;
+    let t1220 = t1194 * t1208;
+    let t1221 = t1219 + t1220;
+    let t1222 = t255 * t1221;
+    let t1223 = t1218 - t1222;
+    let t1224 = t1214 - t1223;
+    let t1225 = t258 * t1221;
+    let t1226 = t254 * t1217;
+    let t1227 = t1225 + t1226;
+    let t1228 = -t1227;
+    let t1229 = t1212 - t1211;
+    let t1231 = 1.0 / 2.23606797749979;
+    let t1233 = t1206 * u_prev[7];
+    let t1235 = t1168 * u_prev[6];
+    let t1237 = t1130 * u_prev[5];
+    let t1239 = t1093 * u_prev[4];
+    let t1241 = t1057 * u_prev[3];
+    let t1243 = t1018 * u_prev[2];
+    let t1245 = t934 * u_prev[0];
+    let t1247 = t976 * u_prev[1];
+    let t1248 = t1245 + t1247;
+    let t1249 = t1243 + t1248;
+    let t1250 = t1241 + t1249;
+    let t1251 = t1239 + t1250;
+    let t1252 = t1237 + t1251;
+    let t1253 = t1235 + t1252;
+    let t1254 = t1233 + t1253;
+    let t1255 = t1254 * t1231;
+    let t1256 = t1231 * t1255;
+    let t1257 = z2[0] + t1256;
+    let t1258 = t1257 - xd_dd[0];
+    let t1260 = beta1[0] * t86;
+    let t1261 = t1258 - t1260;
+    let t1262 = period * t1261;
+    let t1263 = z1[0] + t1262;
+    let t1264 = t1208 * u_prev[7];
+    let t1265 = t1170 * u_prev[6];
+    let t1266 = t1132 * u_prev[5];
+    let t1267 = t1095 * u_prev[4];
+    let t1268 = t1059 * u_prev[3];
+    let t1269 = t1020 * u_prev[2];
+    let t1270 = t936 * u_prev[0];
+    let t1271 = t978 * u_prev[1];
+    let t1272 = t1270 + t1271;
+    let t1273 = t1269 + t1272;
+    let t1274 = t1268 + t1273;
+    let t1275 = t1267 + t1274;
+    let t1276 = t1266 + t1275;
+    let t1277 = t1265 + t1276;
+    let t1278 = t1264 + t1277;
+    let t1279 = t1278 * t1231;
+    let t1280 = t1231 * t1279;
+    let t1281 = z2[1] + t1280;
+    let t1282 = t1281 - xd_dd[1];
+    let t1284 = beta1[1] * t161;
+    let t1285 = t1282 - t1284;
+    let t1286 = period * t1285;
+    let t1287 = z1[1] + t1286;
+    let t1288 = t1210 * u_prev[7];
+    let t1289 = t1172 * u_prev[6];
+    let t1290 = t1134 * u_prev[5];
+    let t1291 = t1097 * u_prev[4];
+    let t1292 = t1061 * u_prev[3];
+    let t1293 = t1022 * u_prev[2];
+    let t1294 = t938 * u_prev[0];
+    let t1295 = t980 * u_prev[1];
+    let t1296 = t1294 + t1295;
+    let t1297 = t1293 + t1296;
+    let t1298 = t1292 + t1297;
+    let t1299 = t1291 - t1298;
+    let t1300 = t1290 + t1299;
+    let t1301 = t1289 + t1300;
+    let t1302 = t1288 + t1301;
+    let t1303 = 49.050000000000004 + t1302;
+    let t1304 = t1303 * t1231;
+    let t1305 = t1231 * t1304;
+    let t1306 = z2[2] - t1305;
+    let t1307 = t1306 - xd_dd[2];
+    let t1309 = beta1[2] * t238;
+    let t1310 = t1307 - t1309;
+    let t1311 = period * t1310;
+    let t1312 = z1[2] + t1311;
+    let t1314 = taut_core::scalar::max(t589, 1e-30);
+    let t1315 = taut_core::math::sqrt(t1314);
+    let t1316 = 1.0 / t1315;
+    let t1317 = t1223 - t1214;
+    let t1318 = t1317 * u_prev[7];
+    let t1319 = t1185 - t1176;
+    let t1320 = t1319 * u_prev[6];
+    let t1321 = t1147 - t1138;
+    let t1322 = t1321 * u_prev[5];
+    let t1323 = t1110 - t1101;
+    let t1324 = t1323 * u_prev[4];
+    let t1325 = t1075 - t1066;
+    let t1326 = t1325 * u_prev[3];
+    let t1327 = t1036 - t1027;
+    let t1328 = t1327 * u_prev[2];
+    let t1329 = t952 - t943;
+    let t1330 = t1329 * u_prev[0];
+    let t1331 = t994 - t985;
+    let t1332 = t1331 * u_prev[1];
+    let t1333 = t1330 + t1332;
+    let t1334 = t1328 + t1333;
+    let t1335 = t1326 + t1334;
+    let t1336 = t1324 + t1335;
+    let t1337 = t1322 + t1336;
+    let t1338 = t1320 + t1337;
+    let t1339 = t1318 + t1338;
+    let t1340 = t519 - t1339;
+    let t1341 = t1340 * t1316;
+    let t1342 = t827 * t1316;
+    let t1343 = t1342 * t1342;
+    let t1344 = t833 - t1343;
+    let t1345 = taut_core::scalar::max(1e-30, t1344);
+    let t1346 = taut_core::math::sqrt(t1345);
+    let t1347 = 1.0 / t1346;
+    let t1348 = t1342 * t1341;
+    let t1349 = t956 * u_prev[0];
+    let t1350 = t998 * u_prev[1];
+    let t1351 = t1349 - t1350;
+    let t1352 = t1039 - t1038;
+    let t1353 = t1352 * u_prev[2];
+    let t1354 = t1351 - t1353;
+    let t1355 = t1078 - t1077;
+    let t1356 = t1355 * u_prev[3];
+    let t1357 = t1354 - t1356;
+    let t1358 = t1114 * u_prev[4];
+    let t1359 = t1357 - t1358;
+    let t1360 = t1151 * u_prev[5];
+    let t1361 = t1359 - t1360;
+    let t1362 = t1189 * u_prev[6];
+    let t1363 = t1361 - t1362;
+    let t1364 = t1227 * u_prev[7];
+    let t1365 = t1363 - t1364;
+    let t1366 = t1365 + t816;
+    let t1367 = t1348 - t1366;
+    let t1368 = t1347 * t1367;
+    let t1369 = t885 * t1316;
+    let t1370 = t1342 * t1369;
+    let t1371 = t891 - t1370;
+    let t1372 = t1371 * t1347;
+    let t1373 = t1369 * t1369;
+    let t1374 = t1372 * t1372;
+    let t1375 = t1373 + t1374;
+    let t1376 = t879 - t1375;
+    let t1377 = taut_core::scalar::max(1e-30, t1376);
+    let t1378 = taut_core::math::sqrt(t1377);
+    let t1379 = 1.0 / t1378;
+    let t1380 = t1213 * u_prev[7];
+    let t1381 = t1175 * u_prev[6];
+    let t1382 = t1137 * u_prev[5];
+    let t1383 = t1100 * u_prev[4];
+    let t1384 = t1065 * u_prev[3];
+    let t1385 = t1026 * u_prev[2];
+    let t1386 = t942 * u_prev[0];
+    let t1387 = t984 * u_prev[1];
+    let t1388 = t1386 + t1387;
+    let t1389 = t1385 + t1388;
+    let t1390 = t1384 + t1389;
+    let t1391 = t1383 + t1390;
+    let t1392 = t1382 + t1391;
+    let t1393 = t1381 + t1392;
+    let t1394 = t1380 + t1393;
+    let t1395 = t874 - t1394;
+    let t1396 = t1372 * t1368;
+    let t1397 = t1369 * t1341;
+    let t1398 = t1396 - t1397;
+    let t1399 = t1395 + t1398;
+    let t1400 = t1399 * t1379;
+    let t1401 = t1379 * t1400;
+    let t1402 = t1372 * t1401;
+    let t1403 = t1368 + t1402;
+    let t1404 = t1347 * t1403;
+    let t1405 = t1342 * t1404;
+    let t1406 = t1369 * t1401;
+    let t1407 = t1405 - t1406;
+    let t1408 = t1341 + t1407;
+    let t1409 = t1316 * t1408;
+    let t1410 = z2[3] - t1409;
+    let t1411 = t1410 - xd_dd[3];
+    let t1413 = beta1[3] * t729;
+    let t1414 = t1411 - t1413;
+    let t1415 = period * t1414;
+    let t1416 = z1[3] + t1415;
+    let t1417 = z2[4] + t1404;
+    let t1418 = t1417 - xd_dd[4];
+    let t1420 = beta1[4] * t737;
+    let t1421 = t1418 - t1420;
+    let t1422 = period * t1421;
+    let t1423 = z1[4] + t1422;
+    let t1424 = z2[5] - t1401;
+    let t1425 = t1424 - xd_dd[5];
+    let t1427 = beta1[5] * t721;
+    let t1428 = t1425 - t1427;
+    let t1429 = period * t1428;
+    let t1430 = z1[5] + t1429;
+    let t1431 = -t90;
+    let t1432 = -t165;
+    let t1433 = -t242;
+    let t1434 = -t743;
+    let t1435 = -t842;
+    let t1436 = -t900;
+    let w = [t91, t166, t243, t744, t843, t901];
+    let s = [t45, t126, t202, t619, t684, t554];
+    let j = [
+        [t935, t937, t939, t953, t956, t957],
+        [t977, t979, t981, t995, t999, t1000],
+        [t1019, t1021, t1023, t1037, t1040, t1041],
+        [t1058, t1060, t1062, t1076, t1079, t1080],
+        [t1094, t1096, t1097, t1111, t1115, t1116],
+        [t1131, t1133, t1134, t1148, t1152, t1153],
+        [t1169, t1171, t1172, t1186, t1190, t1191],
+        [t1207, t1209, t1210, t1224, t1228, t1229],
+    ];
+    let z1_next = [t1263, t1287, t1312, t1416, t1423, t1430];
+    let z2_next = [t89, t164, t241, t732, t740, t724];
+    let disturbance = [t1431, t1432, t1433, t1434, t1435, t1436];
+    (w, s, j, z1_next, z2_next, disturbance)
+}
+
+/// Cable rates `l̇ = J(q) q̇` (with the desired pose and velocity: `l̇_d`).
+///
+/// # Arguments
+///
+/// - `q`: generalized coordinates (m, rad)
+/// - `qd`: their rates (m/s, rad/s)
+///
+/// # Returns
+///
+/// - `ld`: cable rates (m/s)
+///
+/// Operations: 407 ops (add 79, sub 88, mul 207, div 8, neg 3, sqrt 8, sin 3, cos 3, max 8).
+#[inline]
+pub fn cable_rates(q: &[f64; N], qd: &[f64; N]) -> [f64; M] {
+    let (t2, t8) = taut_core::math::sin_cos(q[5]);
+    let (t13, t4) = taut_core::math::sin_cos(q[4]);
+    let t5 = t2 * t4;
+    let t7 = t5 * 0.15;
+    let (t12, t10) = taut_core::math::sin_cos(q[3]);
+    let t11 = t8 * t10;
+    let t14 = t2 * t13;
+    let t15 = t12 * t14;
+    let t16 = t11 + t15;
+    let t17 = t16 * 0.15;
+    let t18 = t7 - t17;
+    let t19 = t10 * t14;
+    let t20 = t8 * t12;
+    let t21 = t19 - t20;
+    let t23 = t21 * 0.1;
+    let t24 = t18 - t23;
+    let t25 = t4 * t10;
+    let t26 = t25 * 0.1;
+    let t27 = t13 * 0.15;
+    let t28 = t4 * t12;
+    let t29 = t28 * 0.15;
+    let t30 = t27 + t29;
+    let t31 = t26 + t30;
+    let t34 = 2.0 - q[2];
+    let t35 = t31 + t34;
+    let t38 = t35 * t35;
+    let t40 = 1.0 - q[0];
+    let t41 = t8 * t4;
+    let t42 = t41 * 0.15;
+    let t43 = t8 * t13;
+    let t44 = t12 * t43;
+    let t45 = t2 * t10;
+    let t46 = t44 - t45;
+    let t47 = t46 * 0.15;
+    let t48 = t42 - t47;
+    let t49 = t2 * t12;
+    let t50 = t10 * t43;
+    let t51 = t49 + t50;
+    let t52 = t51 * 0.1;
+    let t53 = t48 - t52;
+    let t54 = t40 - t53;
+    let t55 = t54 * t54;
+    let t57 = 1.0 - q[1];
+    let t58 = t57 - t24;
+    let t59 = t58 * t58;
+    let t60 = t55 + t59;
+    let t61 = t38 + t60;
+    let t62 = taut_core::scalar::max(1e-18, t61);
+    let t63 = taut_core::math::sqrt(t62);
+    let t64 = 1.0 / t63;
+    let t65 = t35 * t64;
+    let t66 = t24 * t65;
+    let t67 = t58 * t64;
+    let t68 = t31 * t67;
+    let t69 = t66 + t68;
+    let t70 = t2 * t69;
+    let t71 = t54 * t64;
+    let t72 = t31 * t71;
+    let t73 = t53 * t65;
+    let t74 = t72 + t73;
+    let t75 = t8 * t74;
+    let t76 = t70 + t75;
+    let t77 = qd[4] * t76;
+    let t79 = t41 * t69;
+    let t80 = t5 * t74;
+    let t81 = t79 - t80;
+    let t82 = t53 * t67;
+    let t83 = t24 * t71;
+    let t84 = t82 - t83;
+    let t85 = t13 * t84;
+    let t86 = t81 - t85;
+    let t87 = qd[3] * t86;
+    let t89 = qd[2] * t65;
+    let t91 = qd[0] * t71;
+    let t93 = qd[1] * t67;
+    let t94 = t91 + t93;
+    let t95 = t89 + t94;
+    let t96 = t87 + t95;
+    let t97 = t77 - t96;
+    let t99 = qd[5] * t84;
+    let t100 = t97 - t99;
+    let t101 = t7 + t17;
+    let t102 = t23 + t101;
+    let t103 = t42 + t47;
+    let t104 = t52 + t103;
+    let t106 = (-1.0) - q[0];
+    let t107 = t104 + t106;
+    let t108 = t27 - t29;
+    let t109 = t108 - t26;
+    let t110 = t34 - t109;
+    let t111 = t110 * t110;
+    let t112 = t107 * t107;
+    let t113 = t57 + t102;
+    let t114 = t113 * t113;
+    let t115 = t112 + t114;
+    let t116 = t111 + t115;
+    let t117 = taut_core::scalar::max(1e-18, t116);
+    let t118 = taut_core::math::sqrt(t117);
+    let t119 = 1.0 / t118;
+    let t120 = t107 * t119;
+    let t121 = t102 * t120;
+    let t122 = t113 * t119;
+    let t123 = t104 * t122;
+    let t124 = t121 - t123;
+    let t125 = qd[5] * t124;
+    let t126 = t110 * t119;
+    let t127 = t102 * t126;
+    let t128 = t109 * t122;
+    let t129 = t127 + t128;
+    let t130 = t2 * t129;
+    let t131 = t109 * t120;
+    let t132 = t104 * t126;
+    let t133 = t131 + t132;
+    let t134 = t8 * t133;
+    let t135 = t130 + t134;
+    let t136 = qd[4] * t135;
+    let t137 = t5 * t133;
+    let t138 = t41 * t129;
+    let t139 = t137 - t138;
+    let t140 = t13 * t124;
+    let t141 = t139 - t140;
+    let t142 = qd[3] * t141;
+    let t143 = qd[2] * t126;
+    let t144 = qd[0] * t120;
+    let t145 = qd[1] * t122;
+    let t146 = t144 + t145;
+    let t147 = t143 + t146;
+    let t148 = t142 + t147;
+    let t149 = t136 + t148;
+    let t150 = t125 + t149;
+    let t151 = -t150;
+    let t152 = t47 - t42;
+    let t153 = t152 - t52;
+    let t154 = (-1.0) - q[1];
+    let t155 = t17 - t7;
+    let t156 = t155 - t23;
+    let t157 = t154 - t156;
+    let t158 = t30 - t26;
+    let t159 = t34 - t158;
+    let t160 = t159 * t159;
+    let t161 = t106 - t153;
+    let t162 = t161 * t161;
+    let t163 = t157 * t157;
+    let t164 = t162 + t163;
+    let t165 = t160 + t164;
+    let t166 = taut_core::scalar::max(1e-18, t165);
+    let t167 = taut_core::math::sqrt(t166);
+    let t168 = 1.0 / t167;
+    let t169 = t157 * t168;
+    let t170 = t153 * t169;
+    let t171 = t161 * t168;
+    let t172 = t156 * t171;
+    let t173 = t170 - t172;
+    let t174 = qd[5] * t173;
+    let t175 = t158 * t171;
+    let t176 = t159 * t168;
+    let t177 = t153 * t176;
+    let t178 = t175 - t177;
+    let t179 = t8 * t178;
+    let t180 = t156 * t176;
+    let t181 = t158 * t169;
+    let t182 = t180 - t181;
+    let t183 = t2 * t182;
+    let t184 = t179 - t183;
+    let t185 = qd[4] * t184;
+    let t186 = t41 * t182;
+    let t187 = t5 * t178;
+    let t188 = t186 + t187;
+    let t189 = t13 * t173;
+    let t190 = t188 - t189;
+    let t191 = qd[3] * t190;
+    let t192 = qd[2] * t176;
+    let t193 = qd[0] * t171;
+    let t194 = qd[1] * t169;
+    let t195 = t193 + t194;
+    let t196 = t192 + t195;
+    let t197 = t191 + t196;
+    let t198 = t185 + t197;
+    let t199 = t174 + t198;
+    let t200 = -t199;
+    let t201 = t103 - t52;
+    let t202 = t101 - t23;
+    let t203 = t154 - t202;
+    let t204 = t29 - t27;
+    let t205 = t204 - t26;
+    let t206 = t34 - t205;
+    let t207 = t206 * t206;
+    let t208 = t40 - t201;
+    let t209 = t208 * t208;
+    let t210 = t203 * t203;
+    let t211 = t209 + t210;
+    let t212 = t207 + t211;
+    let t213 = taut_core::scalar::max(1e-18, t212);
+    let t214 = taut_core::math::sqrt(t213);
+    let t215 = 1.0 / t214;
+    let t216 = t203 * t215;
+    let t217 = t201 * t216;
+    let t218 = t208 * t215;
+    let t219 = t202 * t218;
+    let t220 = t217 - t219;
+    let t221 = qd[5] * t220;
+    let t222 = t205 * t218;
+    let t223 = t206 * t215;
+    let t224 = t201 * t223;
+    let t225 = t222 - t224;
+    let t226 = t8 * t225;
+    let t227 = t202 * t223;
+    let t228 = t205 * t216;
+    let t229 = t227 - t228;
+    let t230 = t2 * t229;
+    let t231 = t226 - t230;
+    let t232 = qd[4] * t231;
+    let t233 = t41 * t229;
+    let t234 = t5 * t225;
+    let t235 = t233 + t234;
+    let t236 = t13 * t220;
+    let t237 = t235 - t236;
+    let t238 = qd[3] * t237;
+    let t239 = qd[2] * t223;
+    let t240 = qd[0] * t218;
+    let t241 = qd[1] * t216;
+    let t242 = t240 + t241;
+    let t243 = t239 + t242;
+    let t244 = t238 + t243;
+    let t245 = t232 + t244;
+    let t246 = t221 + t245;
+    let t247 = -t246;
+    let t248 = t26 + t204;
+    let t249 = q[2] + t248;
+    let t250 = t249 * t249;
+    let t251 = t40 - t104;
+    let t252 = t251 * t251;
+    let t253 = t57 - t102;
+    let t254 = t253 * t253;
+    let t255 = t252 + t254;
+    let t256 = t250 + t255;
+    let t257 = taut_core::scalar::max(1e-18, t256);
+    let t258 = taut_core::math::sqrt(t257);
+    let t259 = 1.0 / t258;
+    let t260 = t249 * t259;
+    let t261 = qd[2] * t260;
+    let t262 = t251 * t259;
+    let t263 = qd[0] * t262;
+    let t264 = t253 * t259;
+    let t265 = qd[1] * t264;
+    let t266 = t263 + t265;
+    let t267 = t261 - t266;
+    let t268 = t248 * t262;
+    let t269 = t104 * t260;
+    let t270 = t268 + t269;
+    let t271 = t5 * t270;
+    let t272 = t102 * t260;
+    let t273 = t248 * t264;
+    let t274 = t272 + t273;
+    let t275 = t41 * t274;
+    let t276 = t271 - t275;
+    let t277 = t104 * t264;
+    let t278 = t102 * t262;
+    let t279 = t277 - t278;
+    let t280 = t13 * t279;
+    let t281 = t276 - t280;
+    let t282 = qd[3] * t281;
+    let t283 = t267 - t282;
+    let t284 = t2 * t274;
+    let t285 = t8 * t270;
+    let t286 = t284 + t285;
+    let t287 = qd[4] * t286;
+    let t288 = t283 - t287;
+    let t289 = qd[5] * t279;
+    let t290 = t288 - t289;
+    let t291 = q[2] + t31;
+    let t292 = t291 * t291;
+    let t293 = t52 + t152;
+    let t294 = t106 - t293;
+    let t295 = t294 * t294;
+    let t296 = t23 + t155;
+    let t297 = t57 - t296;
+    let t298 = t297 * t297;
+    let t299 = t295 + t298;
+    let t300 = t292 + t299;
+    let t301 = taut_core::scalar::max(1e-18, t300);
+    let t302 = taut_core::math::sqrt(t301);
+    let t303 = 1.0 / t302;
+    let t304 = t291 * t303;
+    let t305 = qd[2] * t304;
+    let t306 = t294 * t303;
+    let t307 = qd[0] * t306;
+    let t308 = t297 * t303;
+    let t309 = qd[1] * t308;
+    let t310 = t307 + t309;
+    let t311 = t305 - t310;
+    let t312 = t31 * t306;
+    let t313 = t293 * t304;
+    let t314 = t312 + t313;
+    let t315 = t5 * t314;
+    let t316 = t296 * t304;
+    let t317 = t31 * t308;
+    let t318 = t316 + t317;
+    let t319 = t41 * t318;
+    let t320 = t315 - t319;
+    let t321 = t293 * t308;
+    let t322 = t296 * t306;
+    let t323 = t321 - t322;
+    let t324 = t13 * t323;
+    let t325 = t320 - t324;
+    let t326 = qd[3] * t325;
+    let t327 = t311 - t326;
+    let t328 = t2 * t318;
+    let t329 = t8 * t314;
+    let t330 = t328 + t329;
+    let t331 = qd[4] * t330;
+    let t332 = t327 - t331;
+    let t333 = qd[5] * t323;
+    let t334 = t332 - t333;
+    let t335 = t26 + t108;
+    let t336 = q[2] + t335;
+    let t337 = t336 * t336;
+    let t338 = t52 - t103;
+    let t339 = t106 - t338;
+    let t340 = t339 * t339;
+    let t341 = t23 - t101;
+    let t342 = t154 - t341;
+    let t343 = t342 * t342;
+    let t344 = t340 + t343;
+    let t345 = t337 + t344;
+    let t346 = taut_core::scalar::max(1e-18, t345);
+    let t347 = taut_core::math::sqrt(t346);
+    let t348 = 1.0 / t347;
+    let t349 = t336 * t348;
+    let t350 = qd[2] * t349;
+    let t351 = t339 * t348;
+    let t352 = qd[0] * t351;
+    let t353 = t342 * t348;
+    let t354 = qd[1] * t353;
+    let t355 = t352 + t354;
+    let t356 = t350 - t355;
+    let t357 = t335 * t351;
+    let t358 = t338 * t349;
+    let t359 = t357 + t358;
+    let t360 = t5 * t359;
+    let t361 = t341 * t349;
+    let t362 = t335 * t353;
+    let t363 = t361 + t362;
+    let t364 = t41 * t363;
+    let t365 = t360 - t364;
+    let t366 = t338 * t353;
+    let t367 = t341 * t351;
+    let t368 = t366 - t367;
+    let t369 = t13 * t368;
+    let t370 = t365 - t369;
+    let t371 = qd[3] * t370;
+    let t372 = t356 - t371;
+    let t373 = t2 * t363;
+    let t374 = t8 * t359;
+    let t375 = t373 + t374;
+    let t376 = qd[4] * t375;
+    let t377 = t372 - t376;
+    let t378 = qd[5] * t368;
+    let t379 = t377 - t378;
+    let t380 = t26 - t30;
+    let t381 = q[2] + t380;
+    let t382 = t381 * t381;
+    let t383 = t52 + t48;
+    let t384 = t40 - t383;
+    let t385 = t384 * t384;
+    let t386 = t23 + t18;
+    let t387 = t154 - t386;
+    let t388 = t387 * t387;
+    let t389 = t385 + t388;
+    let t390 = t382 + t389;
+    let t391 = taut_core::scalar::max(1e-18, t390);
+    let t392 = taut_core::math::sqrt(t391);
+    let t393 = 1.0 / t392;
+    let t394 = t381 * t393;
+    let t395 = qd[2] * t394;
+    let t396 = t384 * t393;
+    let t397 = qd[0] * t396;
+    let t398 = t387 * t393;
+    let t399 = qd[1] * t398;
+    let t400 = t397 + t399;
+    let t401 = t395 - t400;
+    let t402 = t380 * t396;
+    let t403 = t383 * t394;
+    let t404 = t402 + t403;
+    let t405 = t5 * t404;
+    let t406 = t386 * t394;
+    let t407 = t380 * t398;
+    let t408 = t406 + t407;
+    let t409 = t41 * t408;
+    let t410 = t405 - t409;
+    let t411 = t383 * t398;
+    let t412 = t386 * t396;
+    let t413 = t411 - t412;
+    let t414 = t13 * t413;
+    let t415 = t410 - t414;
+    let t416 = qd[3] * t415;
+    let t417 = t401 - t416;
+    let t418 = t2 * t408;
+    let t419 = t8 * t404;
+    let t420 = t418 + t419;
+    let t421 = qd[4] * t420;
+    let t422 = t417 - t421;
+    let t423 = qd[5] * t413;
+    let t424 = t422 - t423;
+    [t100, t151, t200, t247, t290, t334, t379, t424]
+}
+
+/// Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;
+/// the drives run in speed mode, the runtime converts cable speed to motor speed.
+///
+/// # Arguments
+///
+/// - `u_s`: cable forces from the redistribution (N)
+/// - `u_meas`: measured cable forces (N)
+/// - `ld_d`: desired cable rates l̇_d (m/s)
+/// - `pi`: force PI integral state (m/s)
+/// - `force_kp`: PI proportional gain ((m/s)/N)
+/// - `force_ki`: PI integral gain ((m/s)/(N·s))
+/// - `max_cable_speed`: cable speed limit (m/s)
+/// - `period`: control period T (s)
+///
+/// # Returns
+///
+/// - `cable_speed`: cable speed commands (m/s)
+/// - `pi_next`: PI state after the step
+///
+/// Operations: 90 ops (add 16, sub 16, mul 24, neg 1, min 16, max 17).
+#[inline]
+pub fn drive(
+    u_s: &[f64; M],
+    u_meas: &[f64; M],
+    ld_d: &[f64; M],
+    pi: &[f64; M],
+    force_kp: f64,
+    force_ki: f64,
+    max_cable_speed: f64,
+    period: f64,
+) -> ([f64; M], [f64; M]) {
+    let t2 = taut_core::scalar::max(0.0, max_cable_speed);
+    let t3 = -t2;
+    let t10 = u_s[0] - u_meas[0];
+    let t11 = force_ki * t10;
+    let t12 = period * t11;
+    let t13 = pi[0] + t12;
+    let t14 = taut_core::scalar::min(t2, t13);
+    let t15 = taut_core::scalar::max(t3, t14);
+    let t17 = force_kp * t10;
+    let t18 = t15 + t17;
+    let t19 = ld_d[0] - t18;
+    let t20 = taut_core::scalar::min(t2, t19);
+    let t21 = taut_core::scalar::max(t3, t20);
+    let t26 = u_s[1] - u_meas[1];
+    let t27 = force_ki * t26;
+    let t28 = period * t27;
+    let t29 = pi[1] + t28;
+    let t30 = taut_core::scalar::min(t2, t29);
+    let t31 = taut_core::scalar::max(t3, t30);
+    let t32 = force_kp * t26;
+    let t33 = t31 + t32;
+    let t34 = ld_d[1] - t33;
+    let t35 = taut_core::scalar::min(t2, t34);
+    let t36 = taut_core::scalar::max(t3, t35);
+    let t41 = u_s[2] - u_meas[2];
+    let t42 = force_ki * t41;
+    let t43 = period * t42;
+    let t44 = pi[2] + t43;
+    let t45 = taut_core::scalar::min(t2, t44);
+    let t46 = taut_core::scalar::max(t3, t45);
+    let t47 = force_kp * t41;
+    let t48 = t46 + t47;
+    let t49 = ld_d[2] - t48;
+    let t50 = taut_core::scalar::min(t2, t49);
+    let t51 = taut_core::scalar::max(t3, t50);
+    let t56 = u_s[3] - u_meas[3];
+    let t57 = force_ki * t56;
+    let t58 = period * t57;
+    let t59 = pi[3] + t58;
+    let t60 = taut_core::scalar::min(t2, t59);
+    let t61 = taut_core::scalar::max(t3, t60);
+    let t62 = force_kp * t56;
+    let t63 = t61 + t62;
+    let t64 = ld_d[3] - t63;
+    let t65 = taut_core::scalar::min(t2, t64);
+    let t66 = taut_core::scalar::max(t3, t65);
+    let t71 = u_s[4] - u_meas[4];
+    let t72 = force_ki * t71;
+    let t73 = period * t72;
+    let t74 = pi[4] + t73;
+    let t75 = taut_core::scalar::min(t2, t74);
+    let t76 = taut_core::scalar::max(t3, t75);
+    let t77 = force_kp * t71;
+    let t78 = t76 + t77;
+    let t79 = ld_d[4] - t78;
+    let t80 = taut_core::scalar::min(t2, t79);
+    let t81 = taut_core::scalar::max(t3, t80);
+    let t86 = u_s[5] - u_meas[5];
+    let t87 = force_ki * t86;
+    let t88 = period * t87;
+    let t89 = pi[5] + t88;
+    let t90 = taut_core::scalar::min(t2, t89);
+    let t91 = taut_core::scalar::max(t3, t90);
+    let t92 = force_kp * t86;
+    let t93 = t91 + t92;
+    let t94 = ld_d[5] - t93;
+    let t95 = taut_core::scalar::min(t2, t94);
+    let t96 = taut_core::scalar::max(t3, t95);
+    let t101 = u_s[6] - u_meas[6];
+    let t102 = force_ki * t101;
+    let t103 = period * t102;
+    let t104 = pi[6] + t103;
+    let t105 = taut_core::scalar::min(t2, t104);
+    let t106 = taut_core::scalar::max(t3, t105);
+    let t107 = force_kp * t101;
+    let t108 = t106 + t107;
+    let t109 = ld_d[6] - t108;
+    let t110 = taut_core::scalar::min(t2, t109);
+    let t111 = taut_core::scalar::max(t3, t110);
+    let t116 = u_s[7] - u_meas[7];
+    let t117 = force_ki * t116;
+    let t118 = period * t117;
+    let t119 = pi[7] + t118;
+    let t120 = taut_core::scalar::min(t2, t119);
+    let t121 = taut_core::scalar::max(t3, t120);
+    let t122 = force_kp * t116;
+    let t123 = t121 + t122;
+    let t124 = ld_d[7] - t123;
+    let t125 = taut_core::scalar::min(t2, t124);
+    let t126 = taut_core::scalar::max(t3, t125);
+    let cable_speed = [t21, t36, t51, t66, t81, t96, t111, t126];
+    let pi_next = [t15, t31, t46, t61, t76, t91, t106, t121];
+    (cable_speed, pi_next)
+}
+
 /// Gauss–Newton steps of [`forward_kinematics`].
 pub const FK_ITERATIONS: usize = 6;
 
@@ -4004,5 +7442,386 @@ impl model::RobotModel for Model {
         let q = model::vector(q, "q")?;
         let ld = model::vector(ld, "ld")?;
         model::write_vector(out, &velocity(q, ld))
+    }
+}
+
+/// Default gains and drive parameters, from the description.
+pub mod defaults {
+    /// The tracking law of the description.
+    pub const LAW: taut_core::control::Law = taut_core::control::Law::Integral;
+
+    /// Home pose (m, rad): where `Controller::new` starts.
+    pub const HOME: [f64; super::N] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+
+    /// α of S (eq. 18).
+    pub const ALPHA: [f64; super::N] = [5.0, 5.0, 5.0, 5.0, 5.0, 5.0];
+
+    /// β of S (eq. 18).
+    pub const BETA: [f64; super::N] = [1.5, 1.5, 1.5, 1.5, 1.5, 1.5];
+
+    /// ᾱ of S̄ (eq. 24).
+    pub const ALPHA_BAR: [f64; super::N] = [15000.0, 15000.0, 17000.0, 12.0, 12.0, 12.0];
+
+    /// β̄ of S̄ (eq. 24).
+    pub const BETA_BAR: [f64; super::N] = [12000.0, 12000.0, 15000.0, 10.0, 10.0, 10.0];
+
+    /// Observer gain β₁ (eq. 14).
+    pub const BETA1: [f64; super::N] = [10.0, 10.0, 10.0, 10.0, 10.0, 10.0];
+
+    /// Observer gain β₂ (eq. 14).
+    pub const BETA2: [f64; super::N] = [150.0, 150.0, 150.0, 150.0, 150.0, 150.0];
+
+    /// ρ̄ = ε̄ + γ̄ (eq. 31).
+    pub const RHO_BAR: [f64; super::N] = [0.2, 0.2, 0.002, 0.011, 0.011, 0.011];
+
+    /// K₁ of law A (not in the paper: the description's choice).
+    pub const K1: [f64; super::N] = [0.5, 0.5, 0.5, 0.05, 0.05, 0.05];
+
+    /// K₂ of law A (not in the paper: the description's choice).
+    pub const K2: [f64; super::N] = [5.0, 5.0, 5.0, 0.5, 0.5, 0.5];
+
+    /// Terminal exponent γ₁.
+    pub const GAMMA1: f64 = 2.3333333333333335;
+
+    /// Terminal exponent γ₂.
+    pub const GAMMA2: f64 = 1.6666666666666667;
+
+    /// Exponent ρ of law A.
+    pub const RHO: f64 = 0.5;
+
+    /// Metres per length unit of the sliding surfaces.
+    pub const UNIT: f64 = 0.001;
+
+    /// Force PI proportional gain ((m/s)/N).
+    pub const FORCE_KP: f64 = 0.0018;
+
+    /// Force PI integral gain ((m/s)/(N·s)).
+    pub const FORCE_KI: f64 = 0.02;
+
+    /// Cable speed limit (m/s): the motor speed limit through the drum.
+    pub const MAX_CABLE_SPEED: f64 = 2.186202073445447;
+}
+
+/// Runtime parameters of [`Controller`]: gains, limits and period (geometry, mass and
+/// inertia are baked into this module). Defaults come from the description.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    /// The tracking law.
+    pub law: taut_core::control::Law,
+    /// Control period T (s).
+    pub period: f64,
+    /// Lower cable-force limit u_min (N).
+    pub u_min: f64,
+    /// Upper cable-force limit u_max (N).
+    pub u_max: f64,
+    /// α of S (eq. 18).
+    pub alpha: [f64; N],
+    /// β of S (eq. 18).
+    pub beta: [f64; N],
+    /// ᾱ of S̄ (eq. 24).
+    pub alpha_bar: [f64; N],
+    /// β̄ of S̄ (eq. 24).
+    pub beta_bar: [f64; N],
+    /// Observer gain β₁ (eq. 14).
+    pub beta1: [f64; N],
+    /// Observer gain β₂ (eq. 14).
+    pub beta2: [f64; N],
+    /// ρ̄ = ε̄ + γ̄ (eq. 31).
+    pub rho_bar: [f64; N],
+    /// Terminal exponent γ₁.
+    pub gamma1: f64,
+    /// Terminal exponent γ₂.
+    pub gamma2: f64,
+    /// K₁ of law A.
+    pub k1: [f64; N],
+    /// K₂ of law A.
+    pub k2: [f64; N],
+    /// Exponent ρ of law A.
+    pub rho: f64,
+    /// Metres per length unit of the sliding surfaces (1e-3: millimetres).
+    pub unit: f64,
+    /// Force PI proportional gain ((m/s)/N).
+    pub force_kp: f64,
+    /// Force PI integral gain ((m/s)/(N·s)).
+    pub force_ki: f64,
+    /// Cable speed limit (m/s).
+    pub max_cable_speed: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            law: defaults::LAW,
+            period: PERIOD,
+            u_min: U_MIN,
+            u_max: U_MAX,
+            alpha: defaults::ALPHA,
+            beta: defaults::BETA,
+            alpha_bar: defaults::ALPHA_BAR,
+            beta_bar: defaults::BETA_BAR,
+            beta1: defaults::BETA1,
+            beta2: defaults::BETA2,
+            rho_bar: defaults::RHO_BAR,
+            gamma1: defaults::GAMMA1,
+            gamma2: defaults::GAMMA2,
+            k1: defaults::K1,
+            k2: defaults::K2,
+            rho: defaults::RHO,
+            unit: defaults::UNIT,
+            force_kp: defaults::FORCE_KP,
+            force_ki: defaults::FORCE_KI,
+            max_cable_speed: defaults::MAX_CABLE_SPEED,
+        }
+    }
+}
+
+/// What the hardware gives the controller each cycle, in SI units (the runtime converts
+/// encoder counts, rpm and load-cell values).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurements {
+    /// Cable lengths from the motor encoders (m).
+    pub lengths: [f64; M],
+    /// Cable rates from the motor speeds (m/s).
+    pub cable_rates: [f64; M],
+    /// Cable forces from the load cells (N).
+    pub forces: [f64; M],
+}
+
+/// The desired trajectory at this cycle, smooth to the jerk (law B needs x⃛_d).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reference {
+    /// Desired pose x_d (m, rad).
+    pub x: [f64; N],
+    /// ẋ_d.
+    pub xd: [f64; N],
+    /// ẍ_d.
+    pub xdd: [f64; N],
+    /// x⃛_d.
+    pub xddd: [f64; N],
+}
+
+impl Reference {
+    /// Standing still at `x`.
+    pub fn at_rest(x: [f64; N]) -> Self {
+        Reference {
+            x,
+            xd: [0.0; N],
+            xdd: [0.0; N],
+            xddd: [0.0; N],
+        }
+    }
+}
+
+/// One cycle's result.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Output {
+    /// Cable speed commands for the drives (m/s, positive pays out).
+    pub cable_speed: [f64; M],
+    /// Cable forces from the redistribution (N).
+    pub forces: [f64; M],
+    /// The law's wrench −Jᵀu (N, N·m).
+    pub wrench: [f64; N],
+    /// Estimated pose from forward kinematics (m, rad).
+    pub pose: [f64; N],
+    /// Estimated rates (m/s, rad/s).
+    pub rate: [f64; N],
+    /// The observer's disturbance estimate T̂_d (N, N·m).
+    pub disturbance: [f64; N],
+    /// What happened. Read it.
+    pub status: taut_core::control::Status,
+}
+
+/// The controller of this robot: forward kinematics, velocity estimate, observer, tracking
+/// law, force redistribution and drive layer, once per [`Params::period`]. No allocation,
+/// no panic; NaN or infinite inputs give a fault status and a hold (zero cable speed).
+#[derive(Clone, Debug)]
+pub struct Controller {
+    /// The parameters in force; change them between steps to tune online.
+    pub params: Params,
+    pose: [f64; N],
+    z1: [f64; N],
+    z2: [f64; N],
+    ubar: [f64; N],
+    forces: [f64; M],
+    pi: [f64; M],
+    first: bool,
+    active_set: taut_core::redistribution::ActiveSet<M>,
+}
+
+impl Controller {
+    /// A controller at the home pose, holding the static load.
+    pub fn new(params: Params) -> Self {
+        let mut controller = Controller {
+            params,
+            pose: defaults::HOME,
+            z1: [0.0; N],
+            z2: [0.0; N],
+            ubar: [0.0; N],
+            forces: [0.0; M],
+            pi: [0.0; M],
+            first: true,
+            active_set: taut_core::redistribution::ActiveSet::default(),
+        };
+        controller.reset(defaults::HOME);
+        controller
+    }
+
+    /// Restarts at `pose` (the body at rest there): clears the observer, the law and the
+    /// PI, and sets the forces of the last cycle to the static ones at `pose`.
+    pub fn reset(&mut self, pose: [f64; N]) {
+        self.pose = pose;
+        self.z1 = [0.0; N];
+        self.z2 = [0.0; N];
+        self.ubar = [0.0; N];
+        self.pi = [0.0; M];
+        self.first = true;
+        self.active_set = taut_core::redistribution::ActiveSet::default();
+        let (forces, _) = self.redistribute(&jacobian(&pose), &gravity(&pose));
+        self.forces = forces;
+    }
+
+    /// The estimated pose (the forward-kinematics warm start of the next step).
+    pub fn pose(&self) -> [f64; N] {
+        self.pose
+    }
+
+    /// Eq. (34–36) by the fixed-dimension active-set QP, warm-started.
+    fn redistribute(&mut self, j: &[[f64; N]; M], w: &[f64; N]) -> ([f64; M], u8) {
+        let (u_min, u_max) = (self.params.u_min, self.params.u_max);
+        let r = taut_core::redistribution::redistribute(j, w, u_min, u_max, &mut self.active_set);
+        (r.u, r.status.code())
+    }
+
+    /// One control cycle.
+    pub fn step(&mut self, measured: &Measurements, reference: &Reference) -> Output {
+        use taut_core::control::{Law, Status, all_finite};
+        let hold = |status: Status, pose: [f64; N]| Output {
+            cable_speed: [0.0; M],
+            forces: measured.forces,
+            wrench: [0.0; N],
+            pose,
+            rate: [0.0; N],
+            disturbance: [0.0; N],
+            status,
+        };
+        let inputs_finite = all_finite(&measured.lengths)
+            && all_finite(&measured.cable_rates)
+            && all_finite(&measured.forces)
+            && all_finite(&reference.x)
+            && all_finite(&reference.xd)
+            && all_finite(&reference.xdd)
+            && all_finite(&reference.xddd);
+        if !inputs_finite {
+            return hold(Status::InputFault, self.pose);
+        }
+        let p = self.params;
+        let q = forward_kinematics(&measured.lengths, &self.pose);
+        let qd = velocity(&q, &measured.cable_rates);
+        let init = if self.first { 1.0 } else { 0.0 };
+        let (w, ubar, j, z1, z2, disturbance) = match p.law {
+            Law::Integral => {
+                let (w, ubar, _, j, z1, z2, d) = law_integral(
+                    &q,
+                    &qd,
+                    &reference.x,
+                    &reference.xd,
+                    &reference.xdd,
+                    &reference.xddd,
+                    &self.z1,
+                    &self.z2,
+                    &self.forces,
+                    &p.beta1,
+                    &p.beta2,
+                    &p.alpha,
+                    &p.beta,
+                    p.gamma1,
+                    p.gamma2,
+                    p.unit,
+                    p.period,
+                    &p.alpha_bar,
+                    &p.beta_bar,
+                    &p.rho_bar,
+                    &self.ubar,
+                    init,
+                );
+                (w, ubar, j, z1, z2, d)
+            }
+            Law::Terminal => {
+                let (w, _, j, z1, z2, d) = law_terminal(
+                    &q,
+                    &qd,
+                    &reference.x,
+                    &reference.xd,
+                    &reference.xdd,
+                    &reference.xddd,
+                    &self.z1,
+                    &self.z2,
+                    &self.forces,
+                    &p.beta1,
+                    &p.beta2,
+                    &p.alpha,
+                    &p.beta,
+                    p.gamma1,
+                    p.gamma2,
+                    p.unit,
+                    p.period,
+                    &p.k1,
+                    &p.k2,
+                    p.rho,
+                );
+                (w, self.ubar, j, z1, z2, d)
+            }
+        };
+        let (forces, code) = self.redistribute(&j, &w);
+        let ld_d = cable_rates(&reference.x, &reference.xd);
+        let (cable_speed, pi) = drive(
+            &forces,
+            &measured.forces,
+            &ld_d,
+            &self.pi,
+            p.force_kp,
+            p.force_ki,
+            p.max_cable_speed,
+            p.period,
+        );
+        let outputs_finite = all_finite(&q)
+            && all_finite(&qd)
+            && all_finite(&w)
+            && all_finite(&ubar)
+            && all_finite(&z1)
+            && all_finite(&z2)
+            && all_finite(&forces)
+            && all_finite(&cable_speed)
+            && all_finite(&pi);
+        if !outputs_finite {
+            return hold(Status::OutputFault, self.pose);
+        }
+        self.pose = q;
+        self.z1 = z1;
+        self.z2 = z2;
+        self.ubar = ubar;
+        self.forces = forces;
+        self.pi = pi;
+        self.first = false;
+        let status = match code {
+            0 => Status::Ok,
+            1 => Status::Infeasible,
+            _ => Status::Degenerate,
+        };
+        Output {
+            cable_speed,
+            forces,
+            wrench: w,
+            pose: q,
+            rate: qd,
+            disturbance,
+            status,
+        }
+    }
+}
+
+impl Default for Controller {
+    fn default() -> Self {
+        Controller::new(Params::default())
     }
 }

@@ -113,4 +113,20 @@ pub struct RobotCode {
     pub constants: Vec<(String, f64, String)>,
     /// The functions.
     pub functions: Vec<Function>,
+    /// The controller's defaults, when the functions include the control laws (the
+    /// emitter then adds the `Controller` that chains them).
+    pub controller: Option<ControllerDefaults>,
+}
+
+/// Defaults of a generated `Controller` (from the description) and how it redistributes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControllerDefaults {
+    /// `true` for law B (integral), `false` for law A (terminal).
+    pub integral_law: bool,
+    /// Home pose, generalized coordinates.
+    pub home: Vec<f64>,
+    /// Per-coordinate gains: (name, values, doc).
+    pub vectors: Vec<(String, Vec<f64>, String)>,
+    /// Scalar parameters: (name, value, doc).
+    pub scalars: Vec<(String, f64, String)>,
 }

@@ -512,6 +512,16 @@ pub fn robot_code(robot: &Robot, source: &str) -> Result<RobotCode, IrError> {
         vel_inputs,
     )?;
 
+    // Force redistribution, redundancy 1: the closed form of `crate::solver` (its own graph).
+    if m == n + 1 {
+        functions.push(crate::solver::redistribution_function(n, m)?);
+    }
+
+    // The controller's parts (crate::control): observer and laws, drive layer, cable rates.
+    functions.extend(crate::control::law_functions(&mut model, robot)?);
+    functions.extend(crate::control::drive_functions(&mut model, robot)?);
+    let controller = Some(controller_defaults(robot));
+
     Ok(RobotCode {
         robot: robot.name.clone(),
         module: robot.name.replace('-', "_"),
@@ -554,5 +564,71 @@ pub fn robot_code(robot: &Robot, source: &str) -> Result<RobotCode, IrError> {
             ),
         ],
         functions,
+        controller,
     })
+}
+
+/// The generated controller's defaults, from the description.
+fn controller_defaults(robot: &Robot) -> crate::codegen::ControllerDefaults {
+    let g = &robot.gains;
+    let rho_bar: Vec<f64> = g
+        .epsilon_bar
+        .iter()
+        .zip(&g.gamma_bar)
+        .map(|(e, c)| e + c)
+        .collect();
+    let d = &robot.drive;
+    let max_cable_speed = d.max_motor_speed / d.gear_ratio * d.effective_radius();
+    let v = |name: &str, values: &[f64], doc: &str| {
+        (name.to_string(), values.to_vec(), doc.to_string())
+    };
+    let s = |name: &str, value: f64, doc: &str| (name.to_string(), value, doc.to_string());
+    crate::codegen::ControllerDefaults {
+        integral_law: robot.control.law == taut_model::Law::Integral,
+        home: robot.home_coordinates(),
+        vectors: vec![
+            v("alpha", &g.alpha, "α of S (eq. 18)."),
+            v("beta", &g.beta, "β of S (eq. 18)."),
+            v("alpha_bar", &g.alpha_bar, "ᾱ of S̄ (eq. 24)."),
+            v("beta_bar", &g.beta_bar, "β̄ of S̄ (eq. 24)."),
+            v("beta1", &g.beta1, "Observer gain β₁ (eq. 14)."),
+            v("beta2", &g.beta2, "Observer gain β₂ (eq. 14)."),
+            v("rho_bar", &rho_bar, "ρ̄ = ε̄ + γ̄ (eq. 31)."),
+            v(
+                "k1",
+                &g.k1,
+                "K₁ of law A (not in the paper: the description's choice).",
+            ),
+            v(
+                "k2",
+                &g.k2,
+                "K₂ of law A (not in the paper: the description's choice).",
+            ),
+        ],
+        scalars: vec![
+            s("gamma1", g.gamma1, "Terminal exponent γ₁."),
+            s("gamma2", g.gamma2, "Terminal exponent γ₂."),
+            s("rho", g.rho, "Exponent ρ of law A."),
+            s(
+                "unit",
+                robot.control.sliding_length_unit.metres(),
+                "Metres per length unit of the sliding surfaces.",
+            ),
+            s(
+                "force_kp",
+                d.force_kp,
+                "Force PI proportional gain ((m/s)/N).",
+            ),
+            s(
+                "force_ki",
+                d.force_ki,
+                "Force PI integral gain ((m/s)/(N·s)).",
+            ),
+            s(
+                "max_cable_speed",
+                max_cable_speed,
+                "Cable speed limit (m/s): the motor speed limit through the drum.",
+            ),
+        ],
+    }
 }

@@ -174,6 +174,7 @@ fn toy() -> RobotCode {
         coordinates: vec!["x".into()],
         constants: vec![("mass".into(), 2.0, "Mass (kg).".into())],
         functions,
+        controller: None,
     }
 }
 

@@ -182,8 +182,38 @@ pub fn signature(indent: usize, head: &str, params: &[String], ret: &str) -> Vec
     }
     let mut lines = vec![format!("{pad}{head}(")];
     lines.extend(params.iter().map(|p| format!("{pad}    {p},")));
-    lines.push(format!("{pad}){arrow} {{"));
+    let last = format!("{pad}){arrow} {{");
+    match tuple_elements(ret) {
+        // rustfmt breaks a return tuple one element per line when the line does not fit
+        // or the tuple's content is wider than its short-item width (60 columns).
+        Some(elements) if last.len() > MAX_WIDTH || elements.join(", ").len() > ARRAY_WIDTH => {
+            lines.push(format!("{pad}) -> ("));
+            lines.extend(elements.iter().map(|e| format!("{pad}    {e},")));
+            lines.push(format!("{pad}) {{"));
+        }
+        _ => lines.push(last),
+    }
     lines
+}
+
+/// The elements of a tuple type `(a, b, c)` (split at top-level commas), or `None`.
+fn tuple_elements(ty: &str) -> Option<Vec<String>> {
+    let inner = ty.strip_prefix('(')?.strip_suffix(')')?;
+    let mut elements = Vec::new();
+    let (mut depth, mut start) = (0usize, 0usize);
+    for (i, c) in inner.char_indices() {
+        match c {
+            '(' | '[' => depth += 1,
+            ')' | ']' => depth = depth.saturating_sub(1),
+            ',' if depth == 0 => {
+                elements.push(inner[start..i].trim().to_string());
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    elements.push(inner[start..].trim().to_string());
+    Some(elements)
 }
 
 /// An array literal's element: a leaf expression or a nested array.
@@ -913,10 +943,100 @@ pub fn robot_module(code: &RobotCode, version: &str) -> Result<String, EmitError
         methods: adapters(code)?.iter().map(|m| m.join("\n")).collect(),
     };
     // askama drops the template's final newline; files end with exactly one.
-    template
+    let mut text = template
         .render()
-        .map(|text| text + "\n")
-        .map_err(|e| error(&code.robot, format!("template: {e}")))
+        .map_err(|e| error(&code.robot, format!("template: {e}")))?;
+    if let Some(defaults) = &code.controller {
+        text.push('\n');
+        text.push_str(&controller(code, defaults)?);
+    }
+    Ok(text + "\n")
+}
+
+#[derive(Template)]
+#[template(path = "rust/controller.rs.txt", escape = "none")]
+struct ControllerTemplate {
+    defaults: Vec<String>,
+    redundancy_one: bool,
+}
+
+/// The `Controller` chaining the law, redistribution and drive functions.
+fn controller(
+    code: &RobotCode,
+    d: &crate::codegen::ControllerDefaults,
+) -> Result<String, EmitError> {
+    for needed in [
+        "law_integral",
+        "law_terminal",
+        "drive",
+        "cable_rates",
+        "velocity",
+        "jacobian",
+        "gravity",
+    ] {
+        if !code.functions.iter().any(|f| f.name == needed) {
+            return Err(error(
+                needed,
+                "is needed by the controller but not generated",
+            ));
+        }
+    }
+    let redundancy_one = code.m == code.n + 1;
+    if redundancy_one && !code.functions.iter().any(|f| f.name == "redistribute") {
+        return Err(error(
+            "redistribute",
+            "is needed for redundancy 1 but not generated",
+        ));
+    }
+    let mut lines = Vec::new();
+    let law = if d.integral_law {
+        "Integral"
+    } else {
+        "Terminal"
+    };
+    lines.push("    /// The tracking law of the description.".to_string());
+    lines.push(format!(
+        "    pub const LAW: taut_core::control::Law = taut_core::control::Law::{law};"
+    ));
+    let vector = |name: &str, values: &[f64], doc: &str, lines: &mut Vec<String>| {
+        lines.push(String::new());
+        lines.extend(doc_lines("    ", "///", [doc]));
+        let items: Vec<Item> = values.iter().map(|&v| Item::Leaf(literal(v))).collect();
+        let (statement, _) = array_statement(
+            4,
+            &format!(
+                "pub const {}: [f64; super::N] = ",
+                name.to_ascii_uppercase()
+            ),
+            &items,
+            ";",
+        );
+        lines.extend(statement);
+    };
+    vector(
+        "home",
+        &d.home,
+        "Home pose (m, rad): where `Controller::new` starts.",
+        &mut lines,
+    );
+    for (name, values, doc) in &d.vectors {
+        vector(name, values, doc, &mut lines);
+    }
+    for (name, value, doc) in &d.scalars {
+        lines.push(String::new());
+        lines.extend(doc_lines("    ", "///", [doc.as_str()]));
+        lines.push(format!(
+            "    pub const {}: f64 = {};",
+            name.to_ascii_uppercase(),
+            literal(*value)
+        ));
+    }
+    ControllerTemplate {
+        defaults: lines,
+        redundancy_one,
+    }
+    .render()
+    .map_err(|e| error(&code.robot, format!("controller template: {e}")))
 }
 
 #[derive(Template)]
