@@ -104,10 +104,16 @@ struct Run {
 }
 
 fn run_law_b(robot: &Robot, seconds: f64, radius: f64, disturbance: &[f64]) -> Run {
+    run_law(robot, "law_integral", seconds, radius, disturbance)
+}
+
+fn run_law(robot: &Robot, law_name: &str, seconds: f64, radius: f64, disturbance: &[f64]) -> Run {
     let mut model = derive(robot);
     let laws = law_functions(&mut model, robot).expect("derives");
-    let law = &laws[0];
-    assert_eq!(law.name, "law_integral");
+    let law = laws
+        .iter()
+        .find(|f| f.name == law_name)
+        .expect("law generated");
     let n = robot.n();
     let gains = &robot.gains;
     let mut values = HashMap::new();
@@ -124,6 +130,9 @@ fn run_law_b(robot: &Robot, seconds: f64, radius: f64, disturbance: &[f64]) -> R
         .map(|(a, b)| a + b)
         .collect();
     set(&mut values, "rho_bar", &rho_bar);
+    set(&mut values, "k1", &gains.k1);
+    set(&mut values, "k2", &gains.k2);
+    values.insert("rho".into(), gains.rho);
     values.insert("gamma1".into(), gains.gamma1);
     values.insert("gamma2".into(), gains.gamma2);
     values.insert("unit".into(), robot.control.sliding_length_unit.metres());
@@ -171,7 +180,9 @@ fn run_law_b(robot: &Robot, seconds: f64, radius: f64, disturbance: &[f64]) -> R
         let out = call(law, &values);
         z1 = get(&out, "z1_next", n);
         z2 = get(&out, "z2_next", n);
-        ubar = get(&out, "ubar_next", n);
+        if law_name == "law_integral" {
+            ubar = get(&out, "ubar_next", n);
+        }
         run.estimate = get(&out, "disturbance", n);
         let w = nalgebra::DVector::from_vec(get(&out, "w", n));
         let j = kinematics::jacobian(robot, &q);
@@ -332,4 +343,26 @@ fn explicit_euler_of_the_integral_law_diverges_and_the_generated_update_does_not
         "explicit Euler diverges: {explicit}"
     );
     assert!((1.0 - t * a).abs() > 1.0 && 1.0 / (1.0 + t * a) < 1.0);
+}
+
+#[test]
+fn terminal_law_with_the_chosen_gains_tracks_the_same_circle() {
+    // Law A (eqs. 17–18) with the descriptions' K₁, K₂, ρ (not in the paper; chosen). On
+    // the exact rigid model it is a computed-torque law with sliding-mode feedback: it tracks
+    // to micrometres (seen: ~5e-6 mm), far tighter than law B, whose ū lags by design.
+    let robot = robot("paper-config1");
+    let run = run_law(&robot, "law_terminal", 16.0, 0.03, &[0.0; 3]);
+    println!(
+        "law A: max error x {:.3e} mm, z {:.3e} mm, beta {:.3e} deg",
+        run.max_error[0] * 1e3,
+        run.max_error[1] * 1e3,
+        run.max_error[2].to_degrees()
+    );
+    assert!(run.finite);
+    assert!(
+        run.max_error[0] < 2e-3 && run.max_error[1] < 2e-3,
+        "{:?}",
+        run.max_error
+    );
+    assert!(run.late_max_error[0] <= run.max_error[0] && run.late_max_error[1] <= run.max_error[1]);
 }
