@@ -272,7 +272,13 @@ struct ArgsBuf {
     period: Expr,
 }
 
-fn declare_common(args: &mut Args<'_>, model_q: &[Expr], model_qd: &[Expr], n: usize, m: usize) -> ArgsBuf {
+fn declare_common(
+    args: &mut Args<'_>,
+    model_q: &[Expr],
+    model_qd: &[Expr],
+    n: usize,
+    m: usize,
+) -> ArgsBuf {
     let v = Shape::Vector(n);
     args.existing("q", model_q, "estimated generalized coordinates (m, rad)");
     args.existing("qd", model_qd, "their estimated rates (m/s, rad/s)");
@@ -282,14 +288,22 @@ fn declare_common(args: &mut Args<'_>, model_q: &[Expr], model_qd: &[Expr], n: u
     let xd_ddd = args.arg("xd_ddd", v, "desired jerk x⃛_d");
     let z1 = args.arg("z1", v, "observer state z₁ ≈ ė (SI)");
     let z2 = args.arg("z2", v, "observer state z₂ ≈ −M⁻¹T_d (SI)");
-    let u_prev = args.arg("u_prev", Shape::Vector(m), "cable forces commanded in the last cycle (N)");
+    let u_prev = args.arg(
+        "u_prev",
+        Shape::Vector(m),
+        "cable forces commanded in the last cycle (N)",
+    );
     let beta1 = args.arg("beta1", v, "observer gain β₁ (1/s)");
     let beta2 = args.arg("beta2", v, "observer gain β₂ (1/s²)");
     let alpha = args.arg("alpha", v, "α of S (eq. 18)");
     let beta = args.arg("beta", v, "β of S (eq. 18)");
     let gamma1 = args.arg("gamma1", Shape::Scalar, "terminal exponent γ₁ > γ₂")[0];
     let gamma2 = args.arg("gamma2", Shape::Scalar, "terminal exponent 1 < γ₂ < 2")[0];
-    let unit = args.arg("unit", Shape::Scalar, "metres per length unit of the sliding surfaces")[0];
+    let unit = args.arg(
+        "unit",
+        Shape::Scalar,
+        "metres per length unit of the sliding surfaces",
+    )[0];
     let period = args.arg("period", Shape::Scalar, "control period T (s)")[0];
     ArgsBuf {
         xd,
@@ -326,9 +340,22 @@ pub fn law_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<Fun
     let (q, qd) = (model.q.clone(), model.qd.clone());
     let state_results = |c: &Common| {
         vec![
-            (Param::new("z1_next", v, "observer state z₁ after the step"), c.z1.clone()),
-            (Param::new("z2_next", v, "observer state z₂ after the step"), c.z2.clone()),
-            (Param::new("disturbance", v, "disturbance estimate T̂_d = −M z₂ (N, N·m)"), c.disturbance.clone()),
+            (
+                Param::new("z1_next", v, "observer state z₁ after the step"),
+                c.z1.clone(),
+            ),
+            (
+                Param::new("z2_next", v, "observer state z₂ after the step"),
+                c.z2.clone(),
+            ),
+            (
+                Param::new(
+                    "disturbance",
+                    v,
+                    "disturbance estimate T̂_d = −M z₂ (N, N·m)",
+                ),
+                c.disturbance.clone(),
+            ),
         ]
     };
     let jf: Vec<Expr> = model.jacobian.iter().flatten().copied().collect();
@@ -344,7 +371,11 @@ pub fn law_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<Fun
         let beta_bar = args.arg("beta_bar", v, "β̄ of S̄ (eq. 24)");
         let rho_bar = args.arg("rho_bar", v, "ρ̄ = ε̄ + γ̄ (eq. 31)");
         let ubar = args.arg("ubar", v, "law state ū (scaled units)");
-        let init = args.arg("init", Shape::Scalar, "> 0 on the first cycle after a reset")[0];
+        let init = args.arg(
+            "init",
+            Shape::Scalar,
+            "> 0 on the first cycle after a reset",
+        )[0];
         let (params, vars) = (args.params, args.vars);
         model.graph = graph;
         let c = common(model, robot, &a);
@@ -389,12 +420,20 @@ pub fn law_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<Fun
             sbar.push(sb);
         }
         // w = M ū (SI): the wrench −Jᵀu the redistribution must realise.
-        let u_si: Vec<Expr> = (0..n).map(|k| g.mul(c.inv_sigma[k], ubar_next[k])).collect();
+        let u_si: Vec<Expr> = (0..n)
+            .map(|k| g.mul(c.inv_sigma[k], ubar_next[k]))
+            .collect();
         let w = mat_vec(g, &model.mass, &u_si);
         let mut results = vec![
             (Param::new("w", v, "wrench −Jᵀu to realise (N, N·m)"), w),
-            (Param::new("ubar_next", v, "law state ū after the step"), ubar_next),
-            (Param::new("sbar", v, "sliding variable S̄ (scaled units)"), sbar),
+            (
+                Param::new("ubar_next", v, "law state ū after the step"),
+                ubar_next,
+            ),
+            (
+                Param::new("sbar", v, "sliding variable S̄ (scaled units)"),
+                sbar,
+            ),
             (j_result.clone(), jf.clone()),
         ];
         results.extend(state_results(&c));
@@ -456,7 +495,10 @@ pub fn law_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<Fun
             .collect();
         let mut results = vec![
             (Param::new("w", v, "wrench −Jᵀu to realise (N, N·m)"), w),
-            (Param::new("s", v, "sliding variable S (scaled units)"), surface),
+            (
+                Param::new("s", v, "sliding variable S (scaled units)"),
+                surface,
+            ),
             (j_result, jf),
         ];
         results.extend(state_results(&c));
@@ -490,12 +532,19 @@ pub fn drive_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<F
             "cable_rates",
             &["Cable rates `l̇ = J(q) q̇` (with the desired pose and velocity: `l̇_d`)."],
             (params, vars),
-            vec![(Param::new("ld", Shape::Vector(m), "cable rates (m/s)"), rates)],
+            vec![(
+                Param::new("ld", Shape::Vector(m), "cable rates (m/s)"),
+                rates,
+            )],
         )?);
     }
     let mut graph = std::mem::take(&mut model.graph);
     let mut args = Args::new(&mut graph);
-    let u_s = args.arg("u_s", Shape::Vector(m), "cable forces from the redistribution (N)");
+    let u_s = args.arg(
+        "u_s",
+        Shape::Vector(m),
+        "cable forces from the redistribution (N)",
+    );
     let u_meas = args.arg("u_meas", Shape::Vector(m), "measured cable forces (N)");
     let ld_d = args.arg("ld_d", Shape::Vector(m), "desired cable rates l̇_d (m/s)");
     let pi = args.arg("pi", Shape::Vector(m), "force PI integral state (m/s)");
@@ -535,8 +584,18 @@ pub fn drive_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<F
         ],
         (params, vars),
         vec![
-            (Param::new("cable_speed", Shape::Vector(m), "cable speed commands (m/s)"), cmd),
-            (Param::new("pi_next", Shape::Vector(m), "PI state after the step"), pi_next),
+            (
+                Param::new(
+                    "cable_speed",
+                    Shape::Vector(m),
+                    "cable speed commands (m/s)",
+                ),
+                cmd,
+            ),
+            (
+                Param::new("pi_next", Shape::Vector(m), "PI state after the step"),
+                pi_next,
+            ),
         ],
     )?);
     model.graph = graph;
