@@ -12,6 +12,7 @@ pub mod paper_config1;
 pub mod paper_config2;
 pub mod spatial_cube8;
 
+use taut_core::control::ControllerVisitor;
 use taut_core::model::RobotModel;
 
 /// The robots' names (as in their descriptions), in module order.
@@ -31,4 +32,15 @@ pub static MODELS: &[&dyn RobotModel] = &[
 /// The model of the robot called `name` in its description, if it was generated.
 pub fn by_name(name: &str) -> Option<&'static dyn RobotModel> {
     MODELS.iter().copied().find(|m| m.name() == name)
+}
+
+/// Calls `visitor` with a fresh controller (default parameters) and the model of the robot
+/// called `name`; `None` if it was not generated.
+pub fn visit_controller<V: ControllerVisitor>(name: &str, visitor: V) -> Option<V::Output> {
+    match name {
+        paper_config1::NAME => Some(paper_config1::visit(visitor)),
+        paper_config2::NAME => Some(paper_config2::visit(visitor)),
+        spatial_cube8::NAME => Some(spatial_cube8::visit(visitor)),
+        _ => None,
+    }
 }

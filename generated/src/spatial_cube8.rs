@@ -7575,61 +7575,14 @@ impl Default for Params {
     }
 }
 
-/// What the hardware gives the controller each cycle, in SI units (the runtime converts
-/// encoder counts, rpm and load-cell values).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Measurements {
-    /// Cable lengths from the motor encoders (m).
-    pub lengths: [f64; M],
-    /// Cable rates from the motor speeds (m/s).
-    pub cable_rates: [f64; M],
-    /// Cable forces from the load cells (N).
-    pub forces: [f64; M],
-}
+/// What the hardware gives the controller each cycle (SI units).
+pub type Measurements = taut_core::control::Measurements<M>;
 
-/// The desired trajectory at this cycle, smooth to the jerk (law B needs x⃛_d).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Reference {
-    /// Desired pose x_d (m, rad).
-    pub x: [f64; N],
-    /// ẋ_d.
-    pub xd: [f64; N],
-    /// ẍ_d.
-    pub xdd: [f64; N],
-    /// x⃛_d.
-    pub xddd: [f64; N],
-}
-
-impl Reference {
-    /// Standing still at `x`.
-    pub fn at_rest(x: [f64; N]) -> Self {
-        Reference {
-            x,
-            xd: [0.0; N],
-            xdd: [0.0; N],
-            xddd: [0.0; N],
-        }
-    }
-}
+/// The desired trajectory at one cycle, smooth to the jerk.
+pub type Reference = taut_core::control::Reference<N>;
 
 /// One cycle's result.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Output {
-    /// Cable speed commands for the drives (m/s, positive pays out).
-    pub cable_speed: [f64; M],
-    /// Cable forces from the redistribution (N).
-    pub forces: [f64; M],
-    /// The law's wrench −Jᵀu (N, N·m).
-    pub wrench: [f64; N],
-    /// Estimated pose from forward kinematics (m, rad).
-    pub pose: [f64; N],
-    /// Estimated rates (m/s, rad/s).
-    pub rate: [f64; N],
-    /// The observer's disturbance estimate T̂_d (N, N·m).
-    pub disturbance: [f64; N],
-    /// What happened. Read it.
-    pub status: taut_core::control::Status,
-}
+pub type Output = taut_core::control::Output<N, M>;
 
 /// The controller of this robot: forward kinematics, velocity estimate, observer, tracking
 /// law, force redistribution and drive layer, once per [`Params::period`]. No allocation,
@@ -7704,14 +7657,7 @@ impl Controller {
             disturbance: [0.0; N],
             status,
         };
-        let inputs_finite = all_finite(&measured.lengths)
-            && all_finite(&measured.cable_rates)
-            && all_finite(&measured.forces)
-            && all_finite(&reference.x)
-            && all_finite(&reference.xd)
-            && all_finite(&reference.xdd)
-            && all_finite(&reference.xddd);
-        if !inputs_finite {
+        if !(measured.is_finite() && reference.is_finite()) {
             return hold(Status::InputFault, self.pose);
         }
         let p = self.params;
@@ -7824,4 +7770,37 @@ impl Default for Controller {
     fn default() -> Self {
         Controller::new(Params::default())
     }
+}
+
+impl taut_core::control::CableController<N, M> for Controller {
+    type Params = Params;
+
+    fn params(&self) -> &Params {
+        &self.params
+    }
+
+    fn params_mut(&mut self) -> &mut Params {
+        &mut self.params
+    }
+
+    fn period(&self) -> f64 {
+        self.params.period
+    }
+
+    fn reset(&mut self, pose: [f64; N]) {
+        Controller::reset(self, pose);
+    }
+
+    fn pose(&self) -> [f64; N] {
+        Controller::pose(self)
+    }
+
+    fn step(&mut self, measured: &Measurements, reference: &Reference) -> Output {
+        Controller::step(self, measured, reference)
+    }
+}
+
+/// Calls `visitor` with a fresh controller (default parameters) and this robot's model.
+pub fn visit<V: taut_core::control::ControllerVisitor>(visitor: V) -> V::Output {
+    visitor.visit(Controller::default(), &Model)
 }
