@@ -10,6 +10,10 @@
 
 pub mod paper_config1;
 pub mod paper_config2;
+pub mod planar_6;
+pub mod planar_8;
+pub mod spatial_12;
+pub mod spatial_7;
 pub mod spatial_cube8;
 
 use taut_core::control::ControllerVisitor;
@@ -19,6 +23,10 @@ use taut_core::model::RobotModel;
 pub const ROBOTS: &[&str] = &[
     paper_config1::NAME,
     paper_config2::NAME,
+    planar_6::NAME,
+    planar_8::NAME,
+    spatial_12::NAME,
+    spatial_7::NAME,
     spatial_cube8::NAME,
 ];
 
@@ -26,6 +34,10 @@ pub const ROBOTS: &[&str] = &[
 pub static MODELS: &[&dyn RobotModel] = &[
     &paper_config1::Model,
     &paper_config2::Model,
+    &planar_6::Model,
+    &planar_8::Model,
+    &spatial_12::Model,
+    &spatial_7::Model,
     &spatial_cube8::Model,
 ];
 
@@ -40,6 +52,10 @@ pub fn visit_controller<V: ControllerVisitor>(name: &str, visitor: V) -> Option<
     match name {
         paper_config1::NAME => Some(paper_config1::visit(visitor)),
         paper_config2::NAME => Some(paper_config2::visit(visitor)),
+        planar_6::NAME => Some(planar_6::visit(visitor)),
+        planar_8::NAME => Some(planar_8::visit(visitor)),
+        spatial_12::NAME => Some(spatial_12::visit(visitor)),
+        spatial_7::NAME => Some(spatial_7::visit(visitor)),
         spatial_cube8::NAME => Some(spatial_cube8::visit(visitor)),
         _ => None,
     }
