@@ -63,7 +63,7 @@ fn closed_form_agrees_with_clarabel_on_feasible_problems() {
     let problems = count("SOLVER_CLARABEL_PROBLEMS", 10_000);
     for (seed, robot) in paper_robots().iter().enumerate() {
         let mut rng = rng(20 + seed as u64);
-        let (mut worst, mut reference_failures) = (0.0_f64, 0);
+        let (mut worst, mut reference_failures, mut reference_inaccurate) = (0.0_f64, 0, 0);
         for p in 0..problems {
             let j = random_jacobian(robot, &mut rng);
             let draw = if p % 2 == 0 {
@@ -82,12 +82,25 @@ fn closed_form_agrees_with_clarabel_on_feasible_problems() {
             }
             assert_eq!(reference_status, ReferenceStatus::Solved);
             let d = max_diff(&u, &reference) / force_scale(robot.limits);
-            assert!(d <= 1e-7, "{}: |u − u_clarabel|/F = {d:e}", robot.name);
+            if d > 1e-7 {
+                // Beyond clarabel's usual accuracy: then clarabel's own KKT residual shows
+                // that it is the one that is off.
+                let theirs = kkt(&j, &w, &reference, robot.limits).max();
+                let ours = kkt(&j, &w, &u, robot.limits).max();
+                assert!(
+                    ours <= 1e-9 && theirs >= d / 10.0,
+                    "{}: |u − u_clarabel|/F = {d:e}, KKT ours {ours:e}, clarabel {theirs:e}",
+                    robot.name
+                );
+                reference_inaccurate += 1;
+                continue;
+            }
             worst = worst.max(d);
         }
         println!(
             "{}: {problems} problems, max |u − u_clarabel|∞ / F = {worst:.2e} \
-             ({reference_failures} clarabel failures)",
+             ({reference_failures} clarabel failures, {reference_inaccurate} where clarabel's own \
+             KKT residual is larger than the difference)",
             robot.name
         );
         assert!(
@@ -188,6 +201,7 @@ fn closed_form_flags_every_infeasible_wrench_outside_the_tolerance_band() {
         let mut rng = rng(50 + seed as u64);
         let band = 1e-9 * force_scale(robot.limits);
         let (mut infeasible, mut feasible, mut in_band, mut near) = (0, 0, 0, 0);
+        let (mut reference_checked, mut reference_failures) = (0, 0);
         for (k, (j, w)) in boundary_problems(robot, problems, &mut rng)
             .iter()
             .enumerate()
@@ -221,15 +235,27 @@ fn closed_form_flags_every_infeasible_wrench_outside_the_tolerance_band() {
                 } else {
                     ReferenceStatus::Solved
                 };
-                assert_eq!(reference, reference_expected, "clarabel at t* = {t:e}");
+                if reference == ReferenceStatus::SolverFailure {
+                    // Clarabel's iteration limit at the tightened tolerances (about 1e-4 of
+                    // all problems, feasible or not, far from the boundary too).
+                    reference_failures += 1;
+                } else {
+                    assert_eq!(reference, reference_expected, "clarabel at t* = {t:e}");
+                    reference_checked += 1;
+                }
             }
         }
         println!(
             "{}: {infeasible} infeasible, {feasible} feasible ({near} within 1e-5 F of the \
-             boundary), {in_band} inside the ±1e-9 F band",
+             boundary), {in_band} inside the ±1e-9 F band; clarabel agreed on \
+             {reference_checked} ({reference_failures} clarabel failures)",
             robot.name
         );
         assert!(infeasible > problems / 3 && feasible > problems / 10 && near > problems / 10);
+        assert!(
+            reference_failures * 100 <= reference_checked,
+            "clarabel fails too often"
+        );
     }
 }
 

@@ -113,7 +113,7 @@ pub struct Kkt {
     /// `max_i max(u_min − u_i, u_i − u_max, 0) / F`.
     pub bounds: f64,
     /// `‖u − clamp(J λ, u_min, u_max)‖∞ / F`, λ the least-squares solution of
-    /// `J_F λ = u_F` on the free cables (farther than 1e-9·F from both bounds). With fewer
+    /// `J_F λ = u_F` on the free cables (farther than 1e-12·F from both bounds). With fewer
     /// free cables than coordinates λ is not determined by them; then the residual of the
     /// multiplier problem instead ([`multiplier_residual`]).
     pub optimality: f64,
@@ -142,7 +142,9 @@ pub fn kkt(j: &DMatrix<f64>, w: &DVector<f64>, u: &[f64], limits: Limits) -> Kkt
         .map(|&x| (limits.u_min - x).max(x - limits.u_max).max(0.0))
         .fold(0.0, f64::max)
         / f;
-    let band = 1e-9 * f;
+    // Active bounds are exact (both solvers clamp), so only rounding-level distances count
+    // as "at the bound".
+    let band = 1e-12 * f;
     let free: Vec<usize> = (0..m)
         .filter(|&i| u[i] > limits.u_min + band && u[i] < limits.u_max - band)
         .collect();
