@@ -425,6 +425,14 @@ pub fn robot_code(robot: &Robot, source: &str) -> Result<RobotCode, IrError> {
         vec![&jf],
         model.q.clone(),
     )?;
+    function(
+        "lengths_and_jacobian",
+        &["Lengths and J together, sharing the square roots and the trigonometry."],
+        vec![q_arg.clone()],
+        vec![lengths.clone(), j.clone()],
+        vec![&model.lengths, &jf],
+        model.q.clone(),
+    )?;
     let both: Vec<Expr> = model.q.iter().chain(&model.qd).copied().collect();
     function(
         "kinematics",
