@@ -7,6 +7,7 @@
 //!
 //! - `cable_lengths`: 38 ops (add 7, sub 11, mul 10, sqrt 4, sin 1, cos 1, max 4)
 //! - `jacobian`: 69 ops (add 8, sub 14, mul 26, div 4, neg 7, sqrt 4, sin 1, cos 1, max 4)
+//! - `lengths_and_jacobian`: 69 ops (add 8, sub 14, mul 26, div 4, neg 7, sqrt 4, sin 1, cos 1, max 4)
 //! - `kinematics`: 150 ops (add 25, sub 29, mul 69, div 4, neg 13, sqrt 4, sin 1, cos 1, max 4)
 //! - `mass_matrix`: 0 ops
 //! - `coriolis`: 0 ops
@@ -198,6 +199,98 @@ pub fn jacobian(q: &[f64; N]) -> [[f64; N]; M] {
         [t58, t59, t62],
         [t72, t74, t77],
     ]
+}
+
+/// Lengths and J together, sharing the square roots and the trigonometry.
+///
+/// # Arguments
+///
+/// - `q`: generalized coordinates (m, rad)
+///
+/// # Returns
+///
+/// - `lengths`: cable lengths l_i (m)
+/// - `j`: J, with l̇ = J q̇
+///
+/// Operations: 69 ops (add 8, sub 14, mul 26, div 4, neg 7, sqrt 4, sin 1, cos 1, max 4).
+#[inline]
+pub fn lengths_and_jacobian(q: &[f64; N]) -> ([f64; M], [[f64; N]; M]) {
+    let t3 = (-0.5495) - q[0];
+    let (t5, t8) = taut_core::math::sin_cos(q[2]);
+    let t7 = t5 * 0.1;
+    let t9 = t8 * 0.1;
+    let t10 = t7 - t9;
+    let t11 = t3 - t10;
+    let t12 = t11 * t11;
+    let t15 = 1.22 - q[1];
+    let t16 = t9 + t7;
+    let t17 = t15 - t16;
+    let t18 = t17 * t17;
+    let t19 = t12 + t18;
+    let t20 = taut_core::scalar::max(1e-18, t19);
+    let t21 = taut_core::math::sqrt(t20);
+    let t23 = 0.5495 - q[0];
+    let t24 = t23 - t16;
+    let t25 = t24 * t24;
+    let t26 = t9 - t7;
+    let t27 = t15 - t26;
+    let t28 = t27 * t27;
+    let t29 = t25 + t28;
+    let t30 = taut_core::scalar::max(1e-18, t29);
+    let t31 = taut_core::math::sqrt(t30);
+    let t32 = t16 + t3;
+    let t33 = t32 * t32;
+    let t34 = q[1] + t10;
+    let t35 = t34 * t34;
+    let t36 = t33 + t35;
+    let t37 = taut_core::scalar::max(1e-18, t36);
+    let t38 = taut_core::math::sqrt(t37);
+    let t39 = t23 - t26;
+    let t40 = t39 * t39;
+    let t41 = t16 - q[1];
+    let t42 = t41 * t41;
+    let t43 = t40 + t42;
+    let t44 = taut_core::scalar::max(1e-18, t43);
+    let t45 = taut_core::math::sqrt(t44);
+    let t47 = 1.0 / t21;
+    let t48 = t11 * t47;
+    let t49 = -t48;
+    let t50 = t17 * t47;
+    let t51 = -t50;
+    let t52 = t10 * t50;
+    let t53 = t16 * t48;
+    let t54 = t52 - t53;
+    let t55 = 1.0 / t31;
+    let t56 = t24 * t55;
+    let t57 = -t56;
+    let t58 = t27 * t55;
+    let t59 = -t58;
+    let t60 = t16 * t58;
+    let t61 = t26 * t56;
+    let t62 = t60 - t61;
+    let t63 = 1.0 / t38;
+    let t64 = t32 * t63;
+    let t65 = -t64;
+    let t66 = t34 * t63;
+    let t67 = t16 * t66;
+    let t68 = t10 * t64;
+    let t69 = t67 - t68;
+    let t70 = 1.0 / t45;
+    let t71 = t39 * t70;
+    let t72 = -t71;
+    let t73 = t41 * t70;
+    let t74 = -t73;
+    let t75 = t16 * t71;
+    let t76 = t26 * t73;
+    let t77 = t75 + t76;
+    let lengths = [t21, t31, t38, t45];
+    let j = [
+        [t49, t51, t54],
+        [t57, t59, t62],
+        [t65, t66, t69],
+        [t72, t74, t77],
+    ];
+    (lengths, j)
 }
 
 /// Lengths, J and J̇ together, sharing their subexpressions.

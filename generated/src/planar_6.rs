@@ -7,6 +7,7 @@
 //!
 //! - `cable_lengths`: 59 ops (add 11, sub 18, mul 16, sqrt 6, sin 1, cos 1, max 6)
 //! - `jacobian`: 106 ops (add 12, sub 23, mul 40, div 6, neg 11, sqrt 6, sin 1, cos 1, max 6)
+//! - `lengths_and_jacobian`: 106 ops (add 12, sub 23, mul 40, div 6, neg 11, sqrt 6, sin 1, cos 1, max 6)
 //! - `kinematics`: 229 ops (add 39, sub 44, mul 107, div 6, neg 19, sqrt 6, sin 1, cos 1, max 6)
 //! - `mass_matrix`: 0 ops
 //! - `coriolis`: 0 ops
@@ -256,6 +257,137 @@ pub fn jacobian(q: &[f64; N]) -> [[f64; N]; M] {
         [t94, t96, t99],
         [t111, t113, t116],
     ]
+}
+
+/// Lengths and J together, sharing the square roots and the trigonometry.
+///
+/// # Arguments
+///
+/// - `q`: generalized coordinates (m, rad)
+///
+/// # Returns
+///
+/// - `lengths`: cable lengths l_i (m)
+/// - `j`: J, with l̇ = J q̇
+///
+/// Operations: 106 ops (add 12, sub 23, mul 40, div 6, neg 11, sqrt 6, sin 1, cos 1, max 6).
+#[inline]
+pub fn lengths_and_jacobian(q: &[f64; N]) -> ([f64; M], [[f64; N]; M]) {
+    let t3 = (-0.5495) - q[0];
+    let (t5, t8) = taut_core::math::sin_cos(q[2]);
+    let t7 = t5 * 0.1;
+    let t9 = t8 * 0.1;
+    let t10 = t7 - t9;
+    let t11 = t3 - t10;
+    let t12 = t11 * t11;
+    let t15 = 1.22 - q[1];
+    let t16 = t9 + t7;
+    let t17 = t15 - t16;
+    let t18 = t17 * t17;
+    let t19 = t12 + t18;
+    let t20 = taut_core::scalar::max(1e-18, t19);
+    let t21 = taut_core::math::sqrt(t20);
+    let t23 = 0.5495 - q[0];
+    let t24 = t23 - t16;
+    let t25 = t24 * t24;
+    let t26 = t9 - t7;
+    let t27 = t15 - t26;
+    let t28 = t27 * t27;
+    let t29 = t25 + t28;
+    let t30 = taut_core::scalar::max(1e-18, t29);
+    let t31 = taut_core::math::sqrt(t30);
+    let t32 = t16 + t3;
+    let t33 = t32 * t32;
+    let t34 = q[1] + t10;
+    let t35 = t34 * t34;
+    let t36 = t33 + t35;
+    let t37 = taut_core::scalar::max(1e-18, t36);
+    let t38 = taut_core::math::sqrt(t37);
+    let t39 = t23 - t26;
+    let t40 = t39 * t39;
+    let t41 = t16 - q[1];
+    let t42 = t41 * t41;
+    let t43 = t40 + t42;
+    let t44 = taut_core::scalar::max(1e-18, t43);
+    let t45 = taut_core::math::sqrt(t44);
+    let t47 = t8 * 0.1635;
+    let t48 = t7 - t47;
+    let t49 = t3 - t48;
+    let t50 = t49 * t49;
+    let t52 = 0.61 - q[1];
+    let t53 = t5 * 0.1635;
+    let t54 = t9 + t53;
+    let t55 = t52 - t54;
+    let t56 = t55 * t55;
+    let t57 = t50 + t56;
+    let t58 = taut_core::scalar::max(1e-18, t57);
+    let t59 = taut_core::math::sqrt(t58);
+    let t60 = t7 + t47;
+    let t61 = t23 - t60;
+    let t62 = t61 * t61;
+    let t63 = t9 - t53;
+    let t64 = t52 - t63;
+    let t65 = t64 * t64;
+    let t66 = t62 + t65;
+    let t67 = taut_core::scalar::max(1e-18, t66);
+    let t68 = taut_core::math::sqrt(t67);
+    let t70 = 1.0 / t21;
+    let t71 = t11 * t70;
+    let t72 = -t71;
+    let t73 = t17 * t70;
+    let t74 = -t73;
+    let t75 = t10 * t73;
+    let t76 = t16 * t71;
+    let t77 = t75 - t76;
+    let t78 = 1.0 / t31;
+    let t79 = t24 * t78;
+    let t80 = -t79;
+    let t81 = t27 * t78;
+    let t82 = -t81;
+    let t83 = t16 * t81;
+    let t84 = t26 * t79;
+    let t85 = t83 - t84;
+    let t86 = 1.0 / t38;
+    let t87 = t32 * t86;
+    let t88 = -t87;
+    let t89 = t34 * t86;
+    let t90 = t16 * t89;
+    let t91 = t10 * t87;
+    let t92 = t90 - t91;
+    let t93 = 1.0 / t45;
+    let t94 = t39 * t93;
+    let t95 = -t94;
+    let t96 = t41 * t93;
+    let t97 = -t96;
+    let t98 = t16 * t94;
+    let t99 = t26 * t96;
+    let t100 = t98 + t99;
+    let t101 = 1.0 / t59;
+    let t102 = t49 * t101;
+    let t103 = -t102;
+    let t104 = t55 * t101;
+    let t105 = -t104;
+    let t106 = t48 * t104;
+    let t107 = t54 * t102;
+    let t108 = t106 - t107;
+    let t109 = 1.0 / t68;
+    let t110 = t61 * t109;
+    let t111 = -t110;
+    let t112 = t64 * t109;
+    let t113 = -t112;
+    let t114 = t60 * t112;
+    let t115 = t63 * t110;
+    let t116 = t114 - t115;
+    let lengths = [t21, t31, t38, t45, t59, t68];
+    let j = [
+        [t72, t74, t77],
+        [t80, t82, t85],
+        [t88, t89, t92],
+        [t95, t97, t100],
+        [t103, t105, t108],
+        [t111, t113, t116],
+    ];
+    (lengths, j)
 }
 
 /// Lengths, J and J̇ together, sharing their subexpressions.

@@ -7,6 +7,7 @@
 //!
 //! - `cable_lengths`: 81 ops (add 15, sub 26, mul 22, sqrt 8, sin 1, cos 1, max 8)
 //! - `jacobian`: 144 ops (add 16, sub 33, mul 54, div 8, neg 15, sqrt 8, sin 1, cos 1, max 8)
+//! - `lengths_and_jacobian`: 144 ops (add 16, sub 33, mul 54, div 8, neg 15, sqrt 8, sin 1, cos 1, max 8)
 //! - `kinematics`: 309 ops (add 53, sub 60, mul 145, div 8, neg 25, sqrt 8, sin 1, cos 1, max 8)
 //! - `mass_matrix`: 0 ops
 //! - `coriolis`: 0 ops
@@ -318,6 +319,177 @@ pub fn jacobian(q: &[f64; N]) -> [[f64; N]; M] {
         [t133, t135, t138],
         [t152, t154, t157],
     ]
+}
+
+/// Lengths and J together, sharing the square roots and the trigonometry.
+///
+/// # Arguments
+///
+/// - `q`: generalized coordinates (m, rad)
+///
+/// # Returns
+///
+/// - `lengths`: cable lengths l_i (m)
+/// - `j`: J, with l̇ = J q̇
+///
+/// Operations: 144 ops (add 16, sub 33, mul 54, div 8, neg 15, sqrt 8, sin 1, cos 1, max 8).
+#[inline]
+pub fn lengths_and_jacobian(q: &[f64; N]) -> ([f64; M], [[f64; N]; M]) {
+    let t3 = (-0.5495) - q[0];
+    let (t5, t8) = taut_core::math::sin_cos(q[2]);
+    let t7 = t5 * 0.1;
+    let t9 = t8 * 0.1;
+    let t10 = t7 - t9;
+    let t11 = t3 - t10;
+    let t12 = t11 * t11;
+    let t15 = 1.22 - q[1];
+    let t16 = t9 + t7;
+    let t17 = t15 - t16;
+    let t18 = t17 * t17;
+    let t19 = t12 + t18;
+    let t20 = taut_core::scalar::max(1e-18, t19);
+    let t21 = taut_core::math::sqrt(t20);
+    let t23 = 0.5495 - q[0];
+    let t24 = t23 - t16;
+    let t25 = t24 * t24;
+    let t26 = t9 - t7;
+    let t27 = t15 - t26;
+    let t28 = t27 * t27;
+    let t29 = t25 + t28;
+    let t30 = taut_core::scalar::max(1e-18, t29);
+    let t31 = taut_core::math::sqrt(t30);
+    let t32 = t16 + t3;
+    let t33 = t32 * t32;
+    let t34 = q[1] + t10;
+    let t35 = t34 * t34;
+    let t36 = t33 + t35;
+    let t37 = taut_core::scalar::max(1e-18, t36);
+    let t38 = taut_core::math::sqrt(t37);
+    let t39 = t23 - t26;
+    let t40 = t39 * t39;
+    let t41 = t16 - q[1];
+    let t42 = t41 * t41;
+    let t43 = t40 + t42;
+    let t44 = taut_core::scalar::max(1e-18, t43);
+    let t45 = taut_core::math::sqrt(t44);
+    let t47 = t8 * 0.1635;
+    let t48 = t7 - t47;
+    let t49 = t3 - t48;
+    let t50 = t49 * t49;
+    let t52 = 0.61 - q[1];
+    let t53 = t5 * 0.1635;
+    let t54 = t9 + t53;
+    let t55 = t52 - t54;
+    let t56 = t55 * t55;
+    let t57 = t50 + t56;
+    let t58 = taut_core::scalar::max(1e-18, t57);
+    let t59 = taut_core::math::sqrt(t58);
+    let t60 = t7 + t47;
+    let t61 = t23 - t60;
+    let t62 = t61 * t61;
+    let t63 = t9 - t53;
+    let t64 = t52 - t63;
+    let t65 = t64 * t64;
+    let t66 = t62 + t65;
+    let t67 = taut_core::scalar::max(1e-18, t66);
+    let t68 = taut_core::math::sqrt(t67);
+    let t70 = (-0.1832) - q[0];
+    let t72 = t5 * 0.05;
+    let t73 = t72 - t47;
+    let t74 = t70 - t73;
+    let t75 = t74 * t74;
+    let t76 = t8 * 0.05;
+    let t77 = t53 + t76;
+    let t78 = t15 - t77;
+    let t79 = t78 * t78;
+    let t80 = t75 + t79;
+    let t81 = taut_core::scalar::max(1e-18, t80);
+    let t82 = taut_core::math::sqrt(t81);
+    let t84 = 0.1832 - q[0];
+    let t85 = t47 + t72;
+    let t86 = t84 - t85;
+    let t87 = t86 * t86;
+    let t88 = t76 - t53;
+    let t89 = t15 - t88;
+    let t90 = t89 * t89;
+    let t91 = t87 + t90;
+    let t92 = taut_core::scalar::max(1e-18, t91);
+    let t93 = taut_core::math::sqrt(t92);
+    let t95 = 1.0 / t21;
+    let t96 = t11 * t95;
+    let t97 = -t96;
+    let t98 = t17 * t95;
+    let t99 = -t98;
+    let t100 = t10 * t98;
+    let t101 = t16 * t96;
+    let t102 = t100 - t101;
+    let t103 = 1.0 / t31;
+    let t104 = t24 * t103;
+    let t105 = -t104;
+    let t106 = t27 * t103;
+    let t107 = -t106;
+    let t108 = t16 * t106;
+    let t109 = t26 * t104;
+    let t110 = t108 - t109;
+    let t111 = 1.0 / t38;
+    let t112 = t32 * t111;
+    let t113 = -t112;
+    let t114 = t34 * t111;
+    let t115 = t16 * t114;
+    let t116 = t10 * t112;
+    let t117 = t115 - t116;
+    let t118 = 1.0 / t45;
+    let t119 = t39 * t118;
+    let t120 = -t119;
+    let t121 = t41 * t118;
+    let t122 = -t121;
+    let t123 = t16 * t119;
+    let t124 = t26 * t121;
+    let t125 = t123 + t124;
+    let t126 = 1.0 / t59;
+    let t127 = t49 * t126;
+    let t128 = -t127;
+    let t129 = t55 * t126;
+    let t130 = -t129;
+    let t131 = t48 * t129;
+    let t132 = t54 * t127;
+    let t133 = t131 - t132;
+    let t134 = 1.0 / t68;
+    let t135 = t61 * t134;
+    let t136 = -t135;
+    let t137 = t64 * t134;
+    let t138 = -t137;
+    let t139 = t60 * t137;
+    let t140 = t63 * t135;
+    let t141 = t139 - t140;
+    let t142 = 1.0 / t82;
+    let t143 = t74 * t142;
+    let t144 = -t143;
+    let t145 = t78 * t142;
+    let t146 = -t145;
+    let t147 = t73 * t145;
+    let t148 = t77 * t143;
+    let t149 = t147 - t148;
+    let t150 = 1.0 / t93;
+    let t151 = t86 * t150;
+    let t152 = -t151;
+    let t153 = t89 * t150;
+    let t154 = -t153;
+    let t155 = t85 * t153;
+    let t156 = t88 * t151;
+    let t157 = t155 - t156;
+    let lengths = [t21, t31, t38, t45, t59, t68, t82, t93];
+    let j = [
+        [t97, t99, t102],
+        [t105, t107, t110],
+        [t113, t114, t117],
+        [t120, t122, t125],
+        [t128, t130, t133],
+        [t136, t138, t141],
+        [t144, t146, t149],
+        [t152, t154, t157],
+    ];
+    (lengths, j)
 }
 
 /// Lengths, J and J̇ together, sharing their subexpressions.

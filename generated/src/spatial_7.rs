@@ -7,6 +7,7 @@
 //!
 //! - `cable_lengths`: 153 ops (add 38, sub 45, mul 50, sqrt 7, sin 3, cos 3, max 7)
 //! - `jacobian`: 327 ops (add 56, sub 75, mul 148, div 7, neg 21, sqrt 7, sin 3, cos 3, max 7)
+//! - `lengths_and_jacobian`: 327 ops (add 56, sub 75, mul 148, div 7, neg 21, sqrt 7, sin 3, cos 3, max 7)
 //! - `kinematics`: 827 ops (add 155, sub 179, mul 419, div 7, neg 47, sqrt 7, sin 3, cos 3, max 7)
 //! - `mass_matrix`: 102 ops (add 20, sub 11, mul 65, sin 3, cos 3)
 //! - `coriolis`: 355 ops (add 81, sub 57, mul 211, sin 3, cos 3)
@@ -570,6 +571,357 @@ pub fn jacobian(q: &[f64; N]) -> [[f64; N]; M] {
         [t278, t280, t281, t295, t299, t300],
         [t321, t323, t324, t338, t342, t343],
     ]
+}
+
+/// Lengths and J together, sharing the square roots and the trigonometry.
+///
+/// # Arguments
+///
+/// - `q`: generalized coordinates (m, rad)
+///
+/// # Returns
+///
+/// - `lengths`: cable lengths l_i (m)
+/// - `j`: J, with l̇ = J q̇
+///
+/// Operations: 327 ops (add 56, sub 75, mul 148, div 7, neg 21, sqrt 7, sin 3, cos 3, max 7).
+#[inline]
+pub fn lengths_and_jacobian(q: &[f64; N]) -> ([f64; M], [[f64; N]; M]) {
+    let (t8, t2) = taut_core::math::sin_cos(q[4]);
+    let (t11, t4) = taut_core::math::sin_cos(q[3]);
+    let t5 = t2 * t4;
+    let t7 = t5 * 0.1;
+    let t10 = t8 * 0.15;
+    let t12 = t2 * t11;
+    let t13 = t12 * 0.15;
+    let t14 = t10 + t13;
+    let t15 = t7 + t14;
+    let t18 = 2.0 - q[2];
+    let t19 = t15 + t18;
+    let t20 = t19 * t19;
+    let t23 = 1.0 - q[0];
+    let (t30, t25) = taut_core::math::sin_cos(q[5]);
+    let t26 = t25 * t2;
+    let t27 = t26 * 0.15;
+    let t28 = t25 * t8;
+    let t29 = t11 * t28;
+    let t31 = t30 * t4;
+    let t32 = t29 - t31;
+    let t33 = t32 * 0.15;
+    let t34 = t27 - t33;
+    let t35 = t30 * t11;
+    let t36 = t4 * t28;
+    let t37 = t35 + t36;
+    let t38 = t37 * 0.1;
+    let t39 = t34 - t38;
+    let t40 = t23 - t39;
+    let t41 = t40 * t40;
+    let t43 = 1.0 - q[1];
+    let t44 = t30 * t2;
+    let t45 = t44 * 0.15;
+    let t46 = t25 * t4;
+    let t47 = t30 * t8;
+    let t48 = t11 * t47;
+    let t49 = t46 + t48;
+    let t50 = t49 * 0.15;
+    let t51 = t45 - t50;
+    let t52 = t4 * t47;
+    let t53 = t25 * t11;
+    let t54 = t52 - t53;
+    let t55 = t54 * 0.1;
+    let t56 = t51 - t55;
+    let t57 = t43 - t56;
+    let t58 = t57 * t57;
+    let t59 = t41 + t58;
+    let t60 = t20 + t59;
+    let t61 = taut_core::scalar::max(1e-18, t60);
+    let t62 = taut_core::math::sqrt(t61);
+    let t63 = t10 - t13;
+    let t64 = t63 - t7;
+    let t65 = t18 - t64;
+    let t66 = t65 * t65;
+    let t67 = t27 + t33;
+    let t68 = t38 + t67;
+    let t70 = (-1.0) - q[0];
+    let t71 = t68 + t70;
+    let t72 = t71 * t71;
+    let t73 = t45 + t50;
+    let t74 = t55 + t73;
+    let t75 = t43 + t74;
+    let t76 = t75 * t75;
+    let t77 = t72 + t76;
+    let t78 = t66 + t77;
+    let t79 = taut_core::scalar::max(1e-18, t78);
+    let t80 = taut_core::math::sqrt(t79);
+    let t81 = t14 - t7;
+    let t82 = t18 - t81;
+    let t83 = t82 * t82;
+    let t84 = t33 - t27;
+    let t85 = t84 - t38;
+    let t86 = t70 - t85;
+    let t87 = t86 * t86;
+    let t88 = (-1.0) - q[1];
+    let t89 = t50 - t45;
+    let t90 = t89 - t55;
+    let t91 = t88 - t90;
+    let t92 = t91 * t91;
+    let t93 = t87 + t92;
+    let t94 = t83 + t93;
+    let t95 = taut_core::scalar::max(1e-18, t94);
+    let t96 = taut_core::math::sqrt(t95);
+    let t97 = t13 - t10;
+    let t98 = t97 - t7;
+    let t99 = t18 - t98;
+    let t100 = t99 * t99;
+    let t101 = t67 - t38;
+    let t102 = t23 - t101;
+    let t103 = t102 * t102;
+    let t104 = t73 - t55;
+    let t105 = t88 - t104;
+    let t106 = t105 * t105;
+    let t107 = t103 + t106;
+    let t108 = t100 + t107;
+    let t109 = taut_core::scalar::max(1e-18, t108);
+    let t110 = taut_core::math::sqrt(t109);
+    let t111 = t7 - t10;
+    let t112 = q[2] + t111;
+    let t113 = t112 * t112;
+    let t114 = t27 + t38;
+    let t115 = t23 - t114;
+    let t116 = t115 * t115;
+    let t117 = t45 + t55;
+    let t118 = q[1] + t117;
+    let t119 = t118 * t118;
+    let t120 = t116 + t119;
+    let t121 = t113 + t120;
+    let t122 = taut_core::scalar::max(1e-18, t121);
+    let t123 = taut_core::math::sqrt(t122);
+    let t125 = t8 * 0.075;
+    let t127 = t12 * 0.12990000000000002;
+    let t128 = t125 + t127;
+    let t129 = t7 + t128;
+    let t130 = q[2] + t129;
+    let t131 = t130 * t130;
+    let t133 = (-0.5) - q[0];
+    let t134 = t32 * 0.12990000000000002;
+    let t135 = t26 * 0.075;
+    let t136 = t134 - t135;
+    let t137 = t38 + t136;
+    let t138 = t133 - t137;
+    let t139 = t138 * t138;
+    let t141 = 0.866 - q[1];
+    let t142 = t49 * 0.12990000000000002;
+    let t143 = t44 * 0.075;
+    let t144 = t142 - t143;
+    let t145 = t55 + t144;
+    let t146 = t141 - t145;
+    let t147 = t146 * t146;
+    let t148 = t139 + t147;
+    let t149 = t131 + t148;
+    let t150 = taut_core::scalar::max(1e-18, t149);
+    let t151 = taut_core::math::sqrt(t150);
+    let t152 = t125 - t127;
+    let t153 = t7 + t152;
+    let t154 = q[2] + t153;
+    let t155 = t154 * t154;
+    let t156 = t135 + t134;
+    let t157 = t38 - t156;
+    let t158 = t133 - t157;
+    let t159 = t158 * t158;
+    let t161 = (-0.866) - q[1];
+    let t162 = t143 + t142;
+    let t163 = t55 - t162;
+    let t164 = t161 - t163;
+    let t165 = t164 * t164;
+    let t166 = t159 + t165;
+    let t167 = t155 + t166;
+    let t168 = taut_core::scalar::max(1e-18, t167);
+    let t169 = taut_core::math::sqrt(t168);
+    let t170 = 1.0 / t62;
+    let t171 = t40 * t170;
+    let t172 = -t171;
+    let t173 = t57 * t170;
+    let t174 = -t173;
+    let t175 = t19 * t170;
+    let t176 = -t175;
+    let t177 = t39 * t173;
+    let t178 = t56 * t171;
+    let t179 = t177 - t178;
+    let t180 = t8 * t179;
+    let t181 = t56 * t175;
+    let t182 = t15 * t173;
+    let t183 = t181 + t182;
+    let t184 = t26 * t183;
+    let t185 = t15 * t171;
+    let t186 = t39 * t175;
+    let t187 = t185 + t186;
+    let t188 = t44 * t187;
+    let t189 = t184 - t188;
+    let t190 = t180 - t189;
+    let t191 = t30 * t183;
+    let t192 = t25 * t187;
+    let t193 = t191 + t192;
+    let t194 = t178 - t177;
+    let t195 = 1.0 / t80;
+    let t196 = t71 * t195;
+    let t197 = -t196;
+    let t198 = t75 * t195;
+    let t199 = -t198;
+    let t200 = t65 * t195;
+    let t201 = -t200;
+    let t202 = t74 * t196;
+    let t203 = t68 * t198;
+    let t204 = t202 - t203;
+    let t205 = t8 * t204;
+    let t206 = t64 * t196;
+    let t207 = t68 * t200;
+    let t208 = t206 + t207;
+    let t209 = t44 * t208;
+    let t210 = t74 * t200;
+    let t211 = t64 * t198;
+    let t212 = t210 + t211;
+    let t213 = t26 * t212;
+    let t214 = t209 - t213;
+    let t215 = t205 - t214;
+    let t216 = t30 * t212;
+    let t217 = t25 * t208;
+    let t218 = t216 + t217;
+    let t219 = -t218;
+    let t220 = t203 - t202;
+    let t221 = 1.0 / t96;
+    let t222 = t86 * t221;
+    let t223 = -t222;
+    let t224 = t91 * t221;
+    let t225 = -t224;
+    let t226 = t82 * t221;
+    let t227 = -t226;
+    let t228 = t85 * t224;
+    let t229 = t90 * t222;
+    let t230 = t228 - t229;
+    let t231 = t8 * t230;
+    let t232 = t90 * t226;
+    let t233 = t81 * t224;
+    let t234 = t232 - t233;
+    let t235 = t26 * t234;
+    let t236 = t81 * t222;
+    let t237 = t85 * t226;
+    let t238 = t236 - t237;
+    let t239 = t44 * t238;
+    let t240 = t235 + t239;
+    let t241 = t231 - t240;
+    let t242 = t30 * t234;
+    let t243 = t25 * t238;
+    let t244 = t242 - t243;
+    let t245 = t229 - t228;
+    let t246 = 1.0 / t110;
+    let t247 = t102 * t246;
+    let t248 = -t247;
+    let t249 = t105 * t246;
+    let t250 = -t249;
+    let t251 = t99 * t246;
+    let t252 = -t251;
+    let t253 = t101 * t249;
+    let t254 = t104 * t247;
+    let t255 = t253 - t254;
+    let t256 = t8 * t255;
+    let t257 = t104 * t251;
+    let t258 = t98 * t249;
+    let t259 = t257 - t258;
+    let t260 = t26 * t259;
+    let t261 = t98 * t247;
+    let t262 = t101 * t251;
+    let t263 = t261 - t262;
+    let t264 = t44 * t263;
+    let t265 = t260 + t264;
+    let t266 = t256 - t265;
+    let t267 = t30 * t259;
+    let t268 = t25 * t263;
+    let t269 = t267 - t268;
+    let t270 = t254 - t253;
+    let t271 = 1.0 / t123;
+    let t272 = t115 * t271;
+    let t273 = -t272;
+    let t274 = t118 * t271;
+    let t275 = t112 * t271;
+    let t276 = t114 * t274;
+    let t277 = t117 * t272;
+    let t278 = t276 + t277;
+    let t279 = t8 * t278;
+    let t280 = t111 * t274;
+    let t281 = t117 * t275;
+    let t282 = t280 - t281;
+    let t283 = t26 * t282;
+    let t284 = t111 * t272;
+    let t285 = t114 * t275;
+    let t286 = t284 + t285;
+    let t287 = t44 * t286;
+    let t288 = t283 + t287;
+    let t289 = t279 + t288;
+    let t290 = -t289;
+    let t291 = t30 * t282;
+    let t292 = t25 * t286;
+    let t293 = t291 - t292;
+    let t294 = 1.0 / t151;
+    let t295 = t138 * t294;
+    let t296 = -t295;
+    let t297 = t146 * t294;
+    let t298 = -t297;
+    let t299 = t130 * t294;
+    let t300 = t137 * t297;
+    let t301 = t145 * t295;
+    let t302 = t300 - t301;
+    let t303 = t8 * t302;
+    let t304 = t129 * t295;
+    let t305 = t137 * t299;
+    let t306 = t304 + t305;
+    let t307 = t44 * t306;
+    let t308 = t145 * t299;
+    let t309 = t129 * t297;
+    let t310 = t308 + t309;
+    let t311 = t26 * t310;
+    let t312 = t307 - t311;
+    let t313 = t303 - t312;
+    let t314 = t30 * t310;
+    let t315 = t25 * t306;
+    let t316 = t314 + t315;
+    let t317 = -t316;
+    let t318 = t301 - t300;
+    let t319 = 1.0 / t169;
+    let t320 = t158 * t319;
+    let t321 = -t320;
+    let t322 = t164 * t319;
+    let t323 = -t322;
+    let t324 = t154 * t319;
+    let t325 = t157 * t322;
+    let t326 = t163 * t320;
+    let t327 = t325 - t326;
+    let t328 = t8 * t327;
+    let t329 = t153 * t320;
+    let t330 = t157 * t324;
+    let t331 = t329 + t330;
+    let t332 = t44 * t331;
+    let t333 = t163 * t324;
+    let t334 = t153 * t322;
+    let t335 = t333 + t334;
+    let t336 = t26 * t335;
+    let t337 = t332 - t336;
+    let t338 = t328 - t337;
+    let t339 = t30 * t335;
+    let t340 = t25 * t331;
+    let t341 = t339 + t340;
+    let t342 = -t341;
+    let t343 = t326 - t325;
+    let lengths = [t62, t80, t96, t110, t123, t151, t169];
+    let j = [
+        [t172, t174, t176, t190, t193, t194],
+        [t197, t199, t201, t215, t219, t220],
+        [t223, t225, t227, t241, t244, t245],
+        [t248, t250, t252, t266, t269, t270],
+        [t273, t274, t275, t290, t293, t278],
+        [t296, t298, t299, t313, t317, t318],
+        [t321, t323, t324, t338, t342, t343],
+    ];
+    (lengths, j)
 }
 
 /// Lengths, J and J̇ together, sharing their subexpressions.

@@ -7,6 +7,7 @@
 //!
 //! - `cable_lengths`: 148 ops (add 37, sub 42, mul 47, sqrt 8, sin 3, cos 3, max 8)
 //! - `jacobian`: 349 ops (add 57, sub 78, mul 159, div 8, neg 25, sqrt 8, sin 3, cos 3, max 8)
+//! - `lengths_and_jacobian`: 349 ops (add 57, sub 78, mul 159, div 8, neg 25, sqrt 8, sin 3, cos 3, max 8)
 //! - `kinematics`: 912 ops (add 172, sub 193, mul 461, div 8, neg 56, sqrt 8, sin 3, cos 3, max 8)
 //! - `mass_matrix`: 102 ops (add 20, sub 11, mul 65, sin 3, cos 3)
 //! - `coriolis`: 355 ops (add 81, sub 57, mul 211, sin 3, cos 3)
@@ -586,6 +587,380 @@ pub fn jacobian(q: &[f64; N]) -> [[f64; N]; M] {
         [t300, t302, t303, t317, t321, t322],
         [t338, t340, t341, t355, t359, t360],
     ]
+}
+
+/// Lengths and J together, sharing the square roots and the trigonometry.
+///
+/// # Arguments
+///
+/// - `q`: generalized coordinates (m, rad)
+///
+/// # Returns
+///
+/// - `lengths`: cable lengths l_i (m)
+/// - `j`: J, with l̇ = J q̇
+///
+/// Operations: 349 ops (add 57, sub 78, mul 159, div 8, neg 25, sqrt 8, sin 3, cos 3, max 8).
+#[inline]
+pub fn lengths_and_jacobian(q: &[f64; N]) -> ([f64; M], [[f64; N]; M]) {
+    let (t8, t2) = taut_core::math::sin_cos(q[4]);
+    let (t11, t4) = taut_core::math::sin_cos(q[3]);
+    let t5 = t2 * t4;
+    let t7 = t5 * 0.1;
+    let t10 = t8 * 0.15;
+    let t12 = t2 * t11;
+    let t13 = t12 * 0.15;
+    let t14 = t10 + t13;
+    let t15 = t7 + t14;
+    let t18 = 2.0 - q[2];
+    let t19 = t15 + t18;
+    let t20 = t19 * t19;
+    let t23 = 1.0 - q[0];
+    let (t30, t25) = taut_core::math::sin_cos(q[5]);
+    let t26 = t25 * t2;
+    let t27 = t26 * 0.15;
+    let t28 = t25 * t8;
+    let t29 = t11 * t28;
+    let t31 = t30 * t4;
+    let t32 = t29 - t31;
+    let t33 = t32 * 0.15;
+    let t34 = t27 - t33;
+    let t35 = t30 * t11;
+    let t36 = t4 * t28;
+    let t37 = t35 + t36;
+    let t38 = t37 * 0.1;
+    let t39 = t34 - t38;
+    let t40 = t23 - t39;
+    let t41 = t40 * t40;
+    let t43 = 1.0 - q[1];
+    let t44 = t30 * t2;
+    let t45 = t44 * 0.15;
+    let t46 = t25 * t4;
+    let t47 = t30 * t8;
+    let t48 = t11 * t47;
+    let t49 = t46 + t48;
+    let t50 = t49 * 0.15;
+    let t51 = t45 - t50;
+    let t52 = t4 * t47;
+    let t53 = t25 * t11;
+    let t54 = t52 - t53;
+    let t55 = t54 * 0.1;
+    let t56 = t51 - t55;
+    let t57 = t43 - t56;
+    let t58 = t57 * t57;
+    let t59 = t41 + t58;
+    let t60 = t20 + t59;
+    let t61 = taut_core::scalar::max(1e-18, t60);
+    let t62 = taut_core::math::sqrt(t61);
+    let t63 = t10 - t13;
+    let t64 = t63 - t7;
+    let t65 = t18 - t64;
+    let t66 = t65 * t65;
+    let t67 = t27 + t33;
+    let t68 = t38 + t67;
+    let t70 = (-1.0) - q[0];
+    let t71 = t68 + t70;
+    let t72 = t71 * t71;
+    let t73 = t45 + t50;
+    let t74 = t55 + t73;
+    let t75 = t43 + t74;
+    let t76 = t75 * t75;
+    let t77 = t72 + t76;
+    let t78 = t66 + t77;
+    let t79 = taut_core::scalar::max(1e-18, t78);
+    let t80 = taut_core::math::sqrt(t79);
+    let t81 = t14 - t7;
+    let t82 = t18 - t81;
+    let t83 = t82 * t82;
+    let t84 = t33 - t27;
+    let t85 = t84 - t38;
+    let t86 = t70 - t85;
+    let t87 = t86 * t86;
+    let t88 = (-1.0) - q[1];
+    let t89 = t50 - t45;
+    let t90 = t89 - t55;
+    let t91 = t88 - t90;
+    let t92 = t91 * t91;
+    let t93 = t87 + t92;
+    let t94 = t83 + t93;
+    let t95 = taut_core::scalar::max(1e-18, t94);
+    let t96 = taut_core::math::sqrt(t95);
+    let t97 = t13 - t10;
+    let t98 = t97 - t7;
+    let t99 = t18 - t98;
+    let t100 = t99 * t99;
+    let t101 = t67 - t38;
+    let t102 = t23 - t101;
+    let t103 = t102 * t102;
+    let t104 = t73 - t55;
+    let t105 = t88 - t104;
+    let t106 = t105 * t105;
+    let t107 = t103 + t106;
+    let t108 = t100 + t107;
+    let t109 = taut_core::scalar::max(1e-18, t108);
+    let t110 = taut_core::math::sqrt(t109);
+    let t111 = t7 + t97;
+    let t112 = q[2] + t111;
+    let t113 = t112 * t112;
+    let t114 = t23 - t68;
+    let t115 = t114 * t114;
+    let t116 = t43 - t74;
+    let t117 = t116 * t116;
+    let t118 = t115 + t117;
+    let t119 = t113 + t118;
+    let t120 = taut_core::scalar::max(1e-18, t119);
+    let t121 = taut_core::math::sqrt(t120);
+    let t122 = q[2] + t15;
+    let t123 = t122 * t122;
+    let t124 = t38 + t84;
+    let t125 = t70 - t124;
+    let t126 = t125 * t125;
+    let t127 = t55 + t89;
+    let t128 = t43 - t127;
+    let t129 = t128 * t128;
+    let t130 = t126 + t129;
+    let t131 = t123 + t130;
+    let t132 = taut_core::scalar::max(1e-18, t131);
+    let t133 = taut_core::math::sqrt(t132);
+    let t134 = t7 + t63;
+    let t135 = q[2] + t134;
+    let t136 = t135 * t135;
+    let t137 = t38 - t67;
+    let t138 = t70 - t137;
+    let t139 = t138 * t138;
+    let t140 = t55 - t73;
+    let t141 = t88 - t140;
+    let t142 = t141 * t141;
+    let t143 = t139 + t142;
+    let t144 = t136 + t143;
+    let t145 = taut_core::scalar::max(1e-18, t144);
+    let t146 = taut_core::math::sqrt(t145);
+    let t147 = t7 - t14;
+    let t148 = q[2] + t147;
+    let t149 = t148 * t148;
+    let t150 = t38 + t34;
+    let t151 = t23 - t150;
+    let t152 = t151 * t151;
+    let t153 = t55 + t51;
+    let t154 = t88 - t153;
+    let t155 = t154 * t154;
+    let t156 = t152 + t155;
+    let t157 = t149 + t156;
+    let t158 = taut_core::scalar::max(1e-18, t157);
+    let t159 = taut_core::math::sqrt(t158);
+    let t160 = 1.0 / t62;
+    let t161 = t40 * t160;
+    let t162 = -t161;
+    let t163 = t57 * t160;
+    let t164 = -t163;
+    let t165 = t19 * t160;
+    let t166 = -t165;
+    let t167 = t39 * t163;
+    let t168 = t56 * t161;
+    let t169 = t167 - t168;
+    let t170 = t8 * t169;
+    let t171 = t56 * t165;
+    let t172 = t15 * t163;
+    let t173 = t171 + t172;
+    let t174 = t26 * t173;
+    let t175 = t15 * t161;
+    let t176 = t39 * t165;
+    let t177 = t175 + t176;
+    let t178 = t44 * t177;
+    let t179 = t174 - t178;
+    let t180 = t170 - t179;
+    let t181 = t30 * t173;
+    let t182 = t25 * t177;
+    let t183 = t181 + t182;
+    let t184 = t168 - t167;
+    let t185 = 1.0 / t80;
+    let t186 = t71 * t185;
+    let t187 = -t186;
+    let t188 = t75 * t185;
+    let t189 = -t188;
+    let t190 = t65 * t185;
+    let t191 = -t190;
+    let t192 = t74 * t186;
+    let t193 = t68 * t188;
+    let t194 = t192 - t193;
+    let t195 = t8 * t194;
+    let t196 = t64 * t186;
+    let t197 = t68 * t190;
+    let t198 = t196 + t197;
+    let t199 = t44 * t198;
+    let t200 = t74 * t190;
+    let t201 = t64 * t188;
+    let t202 = t200 + t201;
+    let t203 = t26 * t202;
+    let t204 = t199 - t203;
+    let t205 = t195 - t204;
+    let t206 = t30 * t202;
+    let t207 = t25 * t198;
+    let t208 = t206 + t207;
+    let t209 = -t208;
+    let t210 = t193 - t192;
+    let t211 = 1.0 / t96;
+    let t212 = t86 * t211;
+    let t213 = -t212;
+    let t214 = t91 * t211;
+    let t215 = -t214;
+    let t216 = t82 * t211;
+    let t217 = -t216;
+    let t218 = t85 * t214;
+    let t219 = t90 * t212;
+    let t220 = t218 - t219;
+    let t221 = t8 * t220;
+    let t222 = t90 * t216;
+    let t223 = t81 * t214;
+    let t224 = t222 - t223;
+    let t225 = t26 * t224;
+    let t226 = t81 * t212;
+    let t227 = t85 * t216;
+    let t228 = t226 - t227;
+    let t229 = t44 * t228;
+    let t230 = t225 + t229;
+    let t231 = t221 - t230;
+    let t232 = t30 * t224;
+    let t233 = t25 * t228;
+    let t234 = t232 - t233;
+    let t235 = t219 - t218;
+    let t236 = 1.0 / t110;
+    let t237 = t102 * t236;
+    let t238 = -t237;
+    let t239 = t105 * t236;
+    let t240 = -t239;
+    let t241 = t99 * t236;
+    let t242 = -t241;
+    let t243 = t101 * t239;
+    let t244 = t104 * t237;
+    let t245 = t243 - t244;
+    let t246 = t8 * t245;
+    let t247 = t104 * t241;
+    let t248 = t98 * t239;
+    let t249 = t247 - t248;
+    let t250 = t26 * t249;
+    let t251 = t98 * t237;
+    let t252 = t101 * t241;
+    let t253 = t251 - t252;
+    let t254 = t44 * t253;
+    let t255 = t250 + t254;
+    let t256 = t246 - t255;
+    let t257 = t30 * t249;
+    let t258 = t25 * t253;
+    let t259 = t257 - t258;
+    let t260 = t244 - t243;
+    let t261 = 1.0 / t121;
+    let t262 = t114 * t261;
+    let t263 = -t262;
+    let t264 = t116 * t261;
+    let t265 = -t264;
+    let t266 = t112 * t261;
+    let t267 = t68 * t264;
+    let t268 = t74 * t262;
+    let t269 = t267 - t268;
+    let t270 = t8 * t269;
+    let t271 = t111 * t262;
+    let t272 = t68 * t266;
+    let t273 = t271 + t272;
+    let t274 = t44 * t273;
+    let t275 = t74 * t266;
+    let t276 = t111 * t264;
+    let t277 = t275 + t276;
+    let t278 = t26 * t277;
+    let t279 = t274 - t278;
+    let t280 = t270 - t279;
+    let t281 = t30 * t277;
+    let t282 = t25 * t273;
+    let t283 = t281 + t282;
+    let t284 = -t283;
+    let t285 = t268 - t267;
+    let t286 = 1.0 / t133;
+    let t287 = t125 * t286;
+    let t288 = -t287;
+    let t289 = t128 * t286;
+    let t290 = -t289;
+    let t291 = t122 * t286;
+    let t292 = t124 * t289;
+    let t293 = t127 * t287;
+    let t294 = t292 - t293;
+    let t295 = t8 * t294;
+    let t296 = t15 * t287;
+    let t297 = t124 * t291;
+    let t298 = t296 + t297;
+    let t299 = t44 * t298;
+    let t300 = t127 * t291;
+    let t301 = t15 * t289;
+    let t302 = t300 + t301;
+    let t303 = t26 * t302;
+    let t304 = t299 - t303;
+    let t305 = t295 - t304;
+    let t306 = t30 * t302;
+    let t307 = t25 * t298;
+    let t308 = t306 + t307;
+    let t309 = -t308;
+    let t310 = t293 - t292;
+    let t311 = 1.0 / t146;
+    let t312 = t138 * t311;
+    let t313 = -t312;
+    let t314 = t141 * t311;
+    let t315 = -t314;
+    let t316 = t135 * t311;
+    let t317 = t137 * t314;
+    let t318 = t140 * t312;
+    let t319 = t317 - t318;
+    let t320 = t8 * t319;
+    let t321 = t134 * t312;
+    let t322 = t137 * t316;
+    let t323 = t321 + t322;
+    let t324 = t44 * t323;
+    let t325 = t140 * t316;
+    let t326 = t134 * t314;
+    let t327 = t325 + t326;
+    let t328 = t26 * t327;
+    let t329 = t324 - t328;
+    let t330 = t320 - t329;
+    let t331 = t30 * t327;
+    let t332 = t25 * t323;
+    let t333 = t331 + t332;
+    let t334 = -t333;
+    let t335 = t318 - t317;
+    let t336 = 1.0 / t159;
+    let t337 = t151 * t336;
+    let t338 = -t337;
+    let t339 = t154 * t336;
+    let t340 = -t339;
+    let t341 = t148 * t336;
+    let t342 = t150 * t339;
+    let t343 = t153 * t337;
+    let t344 = t342 - t343;
+    let t345 = t8 * t344;
+    let t346 = t147 * t337;
+    let t347 = t150 * t341;
+    let t348 = t346 + t347;
+    let t349 = t44 * t348;
+    let t350 = t153 * t341;
+    let t351 = t147 * t339;
+    let t352 = t350 + t351;
+    let t353 = t26 * t352;
+    let t354 = t349 - t353;
+    let t355 = t345 - t354;
+    let t356 = t30 * t352;
+    let t357 = t25 * t348;
+    let t358 = t356 + t357;
+    let t359 = -t358;
+    let t360 = t343 - t342;
+    let lengths = [t62, t80, t96, t110, t121, t133, t146, t159];
+    let j = [
+        [t162, t164, t166, t180, t183, t184],
+        [t187, t189, t191, t205, t209, t210],
+        [t213, t215, t217, t231, t234, t235],
+        [t238, t240, t242, t256, t259, t260],
+        [t263, t265, t266, t280, t284, t285],
+        [t288, t290, t291, t305, t309, t310],
+        [t313, t315, t316, t330, t334, t335],
+        [t338, t340, t341, t355, t359, t360],
+    ];
+    (lengths, j)
 }
 
 /// Lengths, J and J̇ together, sharing their subexpressions.
