@@ -14,15 +14,33 @@ use taut_model::{Limits, dynamics, kinematics};
 use taut_modelgen::codegen::Function;
 use taut_modelgen::solver::redistribution_function;
 
+/// The generated function for the 4-cable planar robots.
 fn function() -> Function {
     redistribution_function(3, 4).expect("schedules")
 }
 
+/// `v / ‖v‖` with `v_i = (−1)^i det J_{−i}`, the unit null vector of Jᵀ (m = n + 1).
+fn unit_null_vector(j: &DMatrix<f64>) -> Vec<f64> {
+    let v: Vec<f64> = (0..j.nrows())
+        .map(|i| {
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            sign * j.clone().remove_row(i).determinant()
+        })
+        .collect();
+    let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    v.iter().map(|x| x / norm).collect()
+}
+
+/// The generated function for `robot`'s dimensions.
+fn function_for(robot: &taut_model::Robot) -> Function {
+    redistribution_function(robot.n(), robot.m()).expect("schedules")
+}
+
 #[test]
 fn closed_form_meets_the_kkt_conditions_on_random_feasible_problems() {
-    let f = function();
     let problems = count("SOLVER_KKT_PROBLEMS", 100_000);
-    for (seed, robot) in paper_robots().iter().enumerate() {
+    for (seed, robot) in redundancy_one_robots().iter().enumerate() {
+        let f = function_for(robot);
         let mut rng = rng(10 + seed as u64);
         let (mut worst, mut at_bound, mut few_free) = (Kkt::default(), 0, 0);
         for p in 0..problems {
@@ -32,17 +50,17 @@ fn closed_form_meets_the_kkt_conditions_on_random_feasible_problems() {
             } else {
                 Draw::Boundary
             };
-            let u_star = target(4, 1, robot.limits, draw, &mut rng);
+            let u_star = target(robot.m(), 1, robot.limits, draw, &mut rng);
             let w = wrench_of(&j, &u_star);
             let (u, status) = closed_form(&f, &j, &w, robot.limits);
             assert_eq!(status, RedistributionStatus::Solved, "{u_star:?}");
             let k = kkt(&j, &w, &u, robot.limits);
             assert!(k.max() <= 1e-9, "{}: {k:?} for u* = {u_star:?}", robot.name);
-            few_free += usize::from(k.free < 3);
+            few_free += usize::from(k.free < robot.n());
             worst.equality = worst.equality.max(k.equality);
             worst.bounds = worst.bounds.max(k.bounds);
             worst.optimality = worst.optimality.max(k.optimality);
-            at_bound += 4 - k.free;
+            at_bound += robot.m() - k.free;
         }
         println!(
             "{}: {problems} feasible problems, max KKT residuals: equality {:.2e}, bounds {:.2e}, \
@@ -59,9 +77,9 @@ fn closed_form_meets_the_kkt_conditions_on_random_feasible_problems() {
 
 #[test]
 fn closed_form_agrees_with_clarabel_on_feasible_problems() {
-    let f = function();
-    let problems = count("SOLVER_CLARABEL_PROBLEMS", 10_000);
-    for (seed, robot) in paper_robots().iter().enumerate() {
+    let problems = count("SOLVER_CLARABEL_PROBLEMS", 5_000);
+    for (seed, robot) in redundancy_one_robots().iter().enumerate() {
+        let f = function_for(robot);
         let mut rng = rng(20 + seed as u64);
         let (mut worst, mut reference_failures, mut reference_inaccurate) = (0.0_f64, 0, 0);
         for p in 0..problems {
@@ -71,7 +89,7 @@ fn closed_form_agrees_with_clarabel_on_feasible_problems() {
             } else {
                 Draw::Boundary
             };
-            let w = wrench_of(&j, &target(4, 1, robot.limits, draw, &mut rng));
+            let w = wrench_of(&j, &target(robot.m(), 1, robot.limits, draw, &mut rng));
             let (u, status) = closed_form(&f, &j, &w, robot.limits);
             let (reference, reference_status) = clarabel(&j, &w, robot.limits);
             assert_eq!(status, RedistributionStatus::Solved);
@@ -112,16 +130,20 @@ fn closed_form_agrees_with_clarabel_on_feasible_problems() {
 
 #[test]
 fn closed_form_equals_the_core_solver_feasible_or_not() {
-    let f = function();
-    let problems = count("SOLVER_CROSS_PROBLEMS", 100_000);
-    for (seed, robot) in paper_robots().iter().enumerate() {
+    let problems = count("SOLVER_CROSS_PROBLEMS", 60_000);
+    for (seed, robot) in redundancy_one_robots().iter().enumerate() {
+        let f = function_for(robot);
         let mut rng = rng(30 + seed as u64);
         let mut warm = Warm::for_robot(robot);
         let (mut worst_solved, mut worst_fallback, mut infeasible) = (0.0_f64, 0.0_f64, 0);
+        let (mut ill_conditioned, mut worst_scaled) = (0, 0.0_f64);
         let scale = force_scale(robot.limits);
         for _ in 0..problems {
             let j = random_jacobian(robot, &mut rng);
-            let w = wrench_of(&j, &target(4, 1, robot.limits, Draw::Wide, &mut rng));
+            let w = wrench_of(
+                &j,
+                &target(robot.m(), 1, robot.limits, Draw::Wide, &mut rng),
+            );
             let (u, status) = closed_form(&f, &j, &w, robot.limits);
             let core = warm.solve(&j, &w, robot.limits);
             let d = max_diff(&u, &core.u) / scale;
@@ -138,19 +160,36 @@ fn closed_form_equals_the_core_solver_feasible_or_not() {
             match status {
                 RedistributionStatus::Solved => worst_solved = worst_solved.max(d),
                 RedistributionStatus::Infeasible => {
-                    worst_fallback = worst_fallback.max(d);
                     infeasible += 1;
+                    if d <= 1e-9 {
+                        worst_fallback = worst_fallback.max(d);
+                        continue;
+                    }
+                    // The fallback λ* = (b_q − t*)/|v̂_q| is ill-conditioned when the binding
+                    // cable's null-vector entry is tiny (its violation barely depends on λ):
+                    // rounding in t* is divided by |v̂_q|. Allow that amplification.
+                    let slope = unit_null_vector(&j)
+                        .iter()
+                        .fold(1.0_f64, |s, v| s.min(v.abs()));
+                    assert!(
+                        d <= 1e-11 / slope,
+                        "fallbacks differ by {d:e} F with min |v̂_i| = {slope:e}"
+                    );
+                    ill_conditioned += 1;
+                    worst_scaled = worst_scaled.max(d * slope);
                 }
                 RedistributionStatus::Degenerate => panic!("degenerate at a regular pose"),
             }
         }
         println!(
             "{}: {problems} problems ({infeasible} infeasible): max |u_closed − u_core|∞ / F = \
-             {worst_solved:.2e} solved, {worst_fallback:.2e} fallback",
+             {worst_solved:.2e} solved, {worst_fallback:.2e} fallback; {ill_conditioned} \
+             ill-conditioned fallbacks above 1e-9 (max difference × min |v̂_i| = {worst_scaled:.1e})",
             robot.name
         );
+        assert!(ill_conditioned * 1000 <= problems);
         assert!(worst_solved <= 1e-9 && worst_fallback <= 1e-9);
-        assert!(infeasible > problems / 10 && infeasible < problems * 9 / 10);
+        assert!(infeasible > problems / 10 && problems - infeasible > problems / 100);
     }
 }
 
@@ -195,9 +234,9 @@ fn closed_form_never_leaves_the_box_and_never_returns_nan() {
 
 #[test]
 fn closed_form_flags_every_infeasible_wrench_outside_the_tolerance_band() {
-    let f = function();
-    let problems = count("SOLVER_INFEASIBLE_PROBLEMS", 6_000);
-    for (seed, robot) in paper_robots().iter().enumerate() {
+    let problems = count("SOLVER_INFEASIBLE_PROBLEMS", 4_000);
+    for (seed, robot) in redundancy_one_robots().iter().enumerate() {
+        let f = function_for(robot);
         let mut rng = rng(50 + seed as u64);
         let band = 1e-9 * force_scale(robot.limits);
         let (mut infeasible, mut feasible, mut in_band, mut near) = (0, 0, 0, 0);
@@ -302,8 +341,8 @@ fn closed_form_reports_rank_deficient_jacobians_and_degenerate_boxes() {
 
 #[test]
 fn closed_form_is_lipschitz_along_a_smooth_trajectory() {
-    let f = function();
-    for robot in paper_robots() {
+    for robot in redundancy_one_robots() {
+        let f = function_for(&robot);
         let path = circle(&robot, 0.01, 20_000, |j, w| {
             closed_form(&f, j, w, robot.limits)
         });

@@ -24,6 +24,21 @@ pub fn paper_robots() -> Vec<Robot> {
     vec![robot("paper-config1"), robot("paper-config2")]
 }
 
+/// Every robot of redundancy 1: the paper robots and the 7-cable spatial robot.
+pub fn redundancy_one_robots() -> Vec<Robot> {
+    vec![
+        robot("paper-config1"),
+        robot("paper-config2"),
+        robot("spatial-7"),
+    ]
+}
+
+/// The scaling robots of `robots/` with redundancy above 2: planar 6 and 8 cables (r = 3,
+/// 5), spatial 12 cables (r = 6).
+pub fn high_redundancy_robots() -> Vec<Robot> {
+    vec![robot("planar-6"), robot("planar-8"), robot("spatial-12")]
+}
+
 /// A seeded generator.
 pub fn rng(seed: u64) -> SmallRng {
     SmallRng::seed_from_u64(seed)
@@ -400,36 +415,49 @@ pub fn core_fixed<const M: usize, const N: usize>(
     }
 }
 
-/// A cold-start core solve for the dimensions of the robots in `robots/` (4 × 3, 8 × 6).
+/// A cold-start core solve for the dimensions of the robots in `robots/`.
 pub fn core_cold(j: &DMatrix<f64>, w: &DVector<f64>, limits: Limits) -> CoreResult {
-    match j.shape() {
-        (4, 3) => core_fixed::<4, 3>(j, w, limits, &mut ActiveSet::new()),
-        (8, 6) => core_fixed::<8, 6>(j, w, limits, &mut ActiveSet::new()),
-        shape => panic!("no core instance for {shape:?}"),
-    }
+    Warm::new(j.nrows()).solve(j, w, limits)
 }
 
-/// A warm-started core solve: the caller keeps one `Warm` per robot.
+/// A warm-started core solve: the caller keeps one `Warm` per robot. One variant per cable
+/// count of the robots in `robots/` (4, 6, 7, 8, 12).
 pub enum Warm {
-    Planar(ActiveSet<4>),
-    Spatial(ActiveSet<8>),
+    M4(ActiveSet<4>),
+    M6(ActiveSet<6>),
+    M7(ActiveSet<7>),
+    M8(ActiveSet<8>),
+    M12(ActiveSet<12>),
 }
 
 impl Warm {
-    /// A cold active set for `robot`.
-    pub fn for_robot(robot: &Robot) -> Warm {
-        match robot.m() {
-            4 => Warm::Planar(ActiveSet::new()),
-            8 => Warm::Spatial(ActiveSet::new()),
+    /// A cold active set for `m` cables.
+    pub fn new(m: usize) -> Warm {
+        match m {
+            4 => Warm::M4(ActiveSet::new()),
+            6 => Warm::M6(ActiveSet::new()),
+            7 => Warm::M7(ActiveSet::new()),
+            8 => Warm::M8(ActiveSet::new()),
+            12 => Warm::M12(ActiveSet::new()),
             m => panic!("no core instance for {m} cables"),
         }
     }
 
+    /// A cold active set for `robot`.
+    pub fn for_robot(robot: &Robot) -> Warm {
+        Warm::new(robot.m())
+    }
+
     /// Solves, warm-started from and updating this active set.
     pub fn solve(&mut self, j: &DMatrix<f64>, w: &DVector<f64>, limits: Limits) -> CoreResult {
-        match self {
-            Warm::Planar(a) => core_fixed::<4, 3>(j, w, limits, a),
-            Warm::Spatial(a) => core_fixed::<8, 6>(j, w, limits, a),
+        match (self, j.ncols()) {
+            (Warm::M4(a), 3) => core_fixed::<4, 3>(j, w, limits, a),
+            (Warm::M6(a), 3) => core_fixed::<6, 3>(j, w, limits, a),
+            (Warm::M7(a), 6) => core_fixed::<7, 6>(j, w, limits, a),
+            (Warm::M8(a), 3) => core_fixed::<8, 3>(j, w, limits, a),
+            (Warm::M8(a), 6) => core_fixed::<8, 6>(j, w, limits, a),
+            (Warm::M12(a), 6) => core_fixed::<12, 6>(j, w, limits, a),
+            (_, n) => panic!("no core instance for {} × {n}", j.nrows()),
         }
     }
 }
