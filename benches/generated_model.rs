@@ -1,4 +1,5 @@
-//! Generated l + J + M + G evaluation against the nalgebra reference model, per robot.
+//! Generated l + J + M + G evaluation against the nalgebra reference model, per robot
+//! (`lengths_and_jacobian` computes l and J together, as a controller uses them).
 //!
 //! Goal (modelgen issue): the generated code ≥ 20× faster. Both are timed in the same run
 //! on the same poses; BENCHMARKS.md records the ratio.
@@ -48,8 +49,7 @@ fn l_j_m_g(c: &mut Criterion) {
             let mut acc = 0.0;
             for q in &planar_poses {
                 let q = black_box(q);
-                let l = paper_config1::cable_lengths(q);
-                let j = paper_config1::jacobian(q);
+                let (l, j) = paper_config1::lengths_and_jacobian(q);
                 let m = paper_config1::mass_matrix(q);
                 let g = paper_config1::gravity(q);
                 acc += l[0] + j[0][0] + m[0][0] + g[0];
@@ -75,8 +75,7 @@ fn l_j_m_g(c: &mut Criterion) {
             let mut acc = 0.0;
             for q in &spatial_poses {
                 let q = black_box(q);
-                let l = spatial_cube8::cable_lengths(q);
-                let j = spatial_cube8::jacobian(q);
+                let (l, j) = spatial_cube8::lengths_and_jacobian(q);
                 let m = spatial_cube8::mass_matrix(q);
                 let g = spatial_cube8::gravity(q);
                 acc += l[0] + j[0][0] + m[0][0] + g[0];
