@@ -1,5 +1,26 @@
 //! # taut-runtime
 //!
-//! Runs a generated controller: the cyclic executor, trajectories, the drive layer, the
-//! supervisor and the `Io` backends (simulated plant, EtherCAT). It never depends on the
-//! symbolic engine. (Skeleton: the simulation and EtherCAT issues fill it in.)
+//! Runs a generated controller. For now: the closed-loop **simulator** of the paper's
+//! experiments.
+//!
+//! - [`plant`]: the simulated robot (reference-model rigid body, elastic cables with slack,
+//!   speed-mode winches, encoder quantisation, noisy load cells, disturbances, mismatch);
+//! - [`trajectory`]: C³ trajectories (circle, rectangle, CSV waypoints) and their check
+//!   against the wrench-feasible workspace;
+//! - [`scenario`]: scenario files (TOML) naming robot, trajectory, limits, disturbance and
+//!   plant options;
+//! - [`sim`]: the closed loop, its log, events and the paper's metrics (Tables II–V).
+//!
+//! Main entry point: [`run_scenario`] (a scenario file → [`SimResult`]), then
+//! [`write_csv`] for the log. It never depends on the symbolic engine; the plant uses the
+//! numeric reference model of `taut-model`, never generated code.
+
+pub mod error;
+pub mod plant;
+pub mod scenario;
+pub mod sim;
+pub mod trajectory;
+
+pub use error::{PlantError, ScenarioError, SimError, TrajectoryError};
+pub use scenario::Scenario;
+pub use sim::{Events, Log, Metrics, SimResult, run, run_scenario, write_csv};

@@ -1,0 +1,184 @@
+//! What can go wrong in the simulator, named the way a user can act on it.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// A trajectory that cannot be built or that the robot cannot follow.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TrajectoryError {
+    /// A parameter is out of its range.
+    #[error("trajectory.{field}: {message}")]
+    Parameter {
+        /// The parameter's name (`radius`, `period`, …).
+        field: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// A waypoint is wrong (1-based row among the waypoints).
+    #[error("waypoint {row}: {message}")]
+    Waypoint {
+        /// 1-based index of the waypoint.
+        row: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A waypoint file cannot be read or parsed.
+    #[error("{}: {message}", file.display())]
+    File {
+        /// The file.
+        file: PathBuf,
+        /// What is wrong, with the line.
+        message: String,
+    },
+    /// The trajectory leaves the wrench-feasible set.
+    #[error(
+        "the trajectory leaves the wrench-feasible set at t = {time:.3} s, pose {}: {reason} \
+         (u in [{}, {}] N)",
+        PoseDisplay(pose), limits.0, limits.1
+    )]
+    Infeasible {
+        /// First sampled time where it fails (s).
+        time: f64,
+        /// The desired pose there (m, rad).
+        pose: [f64; 6],
+        /// The force limits `(u_min, u_max)` checked (N).
+        limits: (f64, f64),
+        /// Why (a cable force, a zero-length cable, the frame).
+        reason: String,
+    },
+}
+
+/// A full pose in mm and degrees.
+pub struct PoseDisplay<'a>(pub &'a [f64; 6]);
+
+impl fmt::Display for PoseDisplay<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let p = self.0;
+        write!(
+            f,
+            "x = {:.1} mm, y = {:.1} mm, z = {:.1} mm, α = {:.2}°, β = {:.2}°, γ = {:.2}°",
+            p[0] * 1e3,
+            p[1] * 1e3,
+            p[2] * 1e3,
+            p[3].to_degrees(),
+            p[4].to_degrees(),
+            p[5].to_degrees()
+        )
+    }
+}
+
+/// A scenario file that is wrong: which file, which field, what.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub struct ScenarioError {
+    /// The scenario file.
+    pub file: PathBuf,
+    /// Field path (`trajectory.radius`, `disturbance[0].force`); empty for a TOML syntax or
+    /// structure error, whose message carries toml's line and column.
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: ", self.file.display())?;
+        if !self.field.is_empty() {
+            write!(f, "{}: ", self.field)?;
+        }
+        f.write_str(&self.message)
+    }
+}
+
+/// The plant cannot be set up.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PlantError {
+    /// No cable forces in the limits hold the body at rest at the initial pose.
+    #[error(
+        "no cable forces in [{u_min}, {u_max}] N hold the body at rest at the initial pose \
+         {}",
+        PoseDisplay(pose)
+    )]
+    InitialPoseInfeasible {
+        /// The initial pose.
+        pose: [f64; 6],
+        /// Lower force limit (N).
+        u_min: f64,
+        /// Upper force limit (N).
+        u_max: f64,
+    },
+    /// An option is out of range.
+    #[error("plant.{field}: {message}")]
+    Option {
+        /// The option's name.
+        field: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// A closed-loop run that could not be done.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The scenario file is wrong.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The plant cannot be set up.
+    #[error("{}: {source}", file.display())]
+    Plant {
+        /// The scenario file.
+        file: PathBuf,
+        /// What is wrong.
+        source: PlantError,
+    },
+    /// The trajectory is not followable (typically: it leaves the wrench-feasible set).
+    #[error("{}: {source}", file.display())]
+    Trajectory {
+        /// The scenario file.
+        file: PathBuf,
+        /// What is wrong.
+        source: TrajectoryError,
+    },
+    /// No controller was generated for the robot.
+    #[error(
+        "no generated controller for robot `{0}`: add its description to robots/ and run \
+         `taut-gen --all`"
+    )]
+    UnknownRobot(String),
+    /// The scenario sets controller parameters the simulator cannot set for this robot.
+    #[error(
+        "robot `{0}`: the scenario overrides controller parameters, which the simulator can \
+         only do for the robots it knows (paper-config1, paper-config2, spatial-cube8)"
+    )]
+    OverridesUnsupported(String),
+    /// The generated controller and the description disagree on the dimensions.
+    #[error(
+        "robot `{robot}`: the generated controller has n = {n}, m = {m}, the description \
+         n = {n_description}, m = {m_description} (regenerate)"
+    )]
+    Dimensions {
+        /// The robot.
+        robot: String,
+        /// n of the controller.
+        n: usize,
+        /// m of the controller.
+        m: usize,
+        /// n of the description.
+        n_description: usize,
+        /// m of the description.
+        m_description: usize,
+    },
+    /// The plant state stopped being finite.
+    #[error("the plant diverged (non-finite state) at t = {time:.4} s")]
+    Diverged {
+        /// Simulation time (s).
+        time: f64,
+    },
+    /// Writing a log failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+}

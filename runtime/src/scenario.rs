@@ -1,0 +1,824 @@
+//! Scenario files: which robot, which trajectory, which force limits, which disturbance,
+//! which plant options, for how long.
+//!
+//! A scenario is a TOML file; unknown keys are errors, every error names the file and the
+//! field (toml's own message adds line and column). All values are SI: m, rad, s, N (N·m
+//! for a moment). Paths are relative to the scenario file. The 16 files in `scenarios/`
+//! (the paper's configurations 1 and 2 × circle and rectangle × scenarios 1–4) are the
+//! examples; the keys:
+//!
+//! ```toml
+//! description = "free text"                  # optional
+//! robot = "../robots/paper-config1.toml"     # the description
+//! duration = 24.0                            # s
+//!
+//! [limits]                                   # optional: the description's by default
+//! u_min = 15.0                               # N, the controller's redistribution and the
+//! u_max = 120.0                              # plant's initial pretension
+//!
+//! [trajectory]                               # shape = "circle" | "rectangle" | "waypoints" | "hold"
+//! shape = "circle"
+//! centre = { x = 0.0, z = 0.61 }             # optional (default: home); x y z alpha beta gamma
+//! radius = 0.035                             # m
+//! period = 8.0                               # s per turn at cruise speed
+//! turns = 2.0
+//! ramp = 1.0                                 # s, phase-rate ramp at each end
+//! start_angle = 0.0                          # rad, optional
+//! plane = "xz"                               # optional: "xz" | "xy" | "yz"
+//! wait = 0.5                                 # s at rest at home first, optional
+//! approach = 2.0                             # s, home → first point of the circle
+//! # rectangle: centre, width, height (m), speed (m/s, mean per side), laps, plane, wait,
+//! #            approach, dwell (s at each corner, optional)
+//! # waypoints: file = "path.csv", length_unit = "m" | "mm", angle_unit = "rad" | "deg"
+//! # hold:      no keys (stand at home)
+//!
+//! [[disturbance]]                            # any number; kind = "pulse" | "ramp" | "sinusoid"
+//! kind = "pulse"                             # smoothstep up over `rise`, hold, down over `rise`
+//! start = 9.0                                # s
+//! duration = 1.5                             # s, whole pulse
+//! rise = 0.3                                 # s
+//! force = { x = 20.0 }                       # external push on the body, N (N·m for angles)
+//! # ramp:     start, duration (linear rise), force, end (optional: back to 0 at `end`)
+//! # sinusoid: start, duration, force (amplitude), frequency (Hz), phase (rad, optional)
+//!
+//! [plant]                                    # optional, defaults in PlantOptions
+//! step = 1e-4                                # s
+//! cable_damping = 5e-4                       # s
+//! load_cell_noise = 0.05                     # N
+//! load_cell_resolution = 0.01                # N
+//! seed = 1
+//! mass_scale = 1.0                           # model mismatch
+//! anchor_offsets = [[0, 0, 0], ...]          # m, one per cable
+//! cable_stiffness = 20000.0                  # N, the plant's EA (default: the description's)
+//! length_sensor = "encoder"                  # or "geometric", "geometric-quantised" (diagnosis)
+//!
+//! [controller]                               # optional overrides of the generated Params
+//! law = "integral"                           # or "terminal"
+//! force_kp = 0.0018
+//! force_ki = 0.02
+//!
+//! [sensing]                                  # optional: the runtime's sensor conversion
+//! stretch_compensation = false               # correct encoder lengths for stretch (load cells)
+//!
+//! [check]                                    # optional
+//! step = 0.01                                # s between feasibility samples
+//!
+//! [metrics]                                  # optional
+//! from = 0.0                                 # s: errors are measured from this time on
+//! ```
+
+use crate::error::{ScenarioError, TrajectoryError};
+use crate::plant::{LengthSensor, PlantOptions};
+use crate::trajectory::{
+    self, CircleSpec, POSE_NAMES, Plane, RectangleSpec, Trajectory, WaypointUnits,
+};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use taut_model::robot::{Limits, Robot};
+
+/// A disturbance profile: an external generalized force on the body over time.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub enum Profile {
+    /// Smoothstep rise over `rise`, plateau, smoothstep fall over `rise`; `duration` in all.
+    Pulse {
+        /// Start time (s).
+        start: f64,
+        /// Whole duration (s).
+        duration: f64,
+        /// Rise (and fall) time (s).
+        rise: f64,
+    },
+    /// Linear rise from `start` over `duration`, then constant; back to zero at `end`.
+    Ramp {
+        /// Start time (s).
+        start: f64,
+        /// Rise time (s).
+        duration: f64,
+        /// Time the force stops (s), if it does.
+        end: Option<f64>,
+    },
+    /// `sin(2π f (t − start) + phase)` for `duration` seconds.
+    Sinusoid {
+        /// Start time (s).
+        start: f64,
+        /// Duration (s).
+        duration: f64,
+        /// Frequency (Hz).
+        frequency: f64,
+        /// Phase (rad).
+        phase: f64,
+    },
+}
+
+impl Profile {
+    /// The factor (0 to 1, or −1 to 1 for a sinusoid) at time `t`.
+    pub fn at(&self, t: f64) -> f64 {
+        match *self {
+            Profile::Pulse {
+                start,
+                duration,
+                rise,
+            } => {
+                let tau = t - start;
+                if tau <= 0.0 || tau >= duration {
+                    0.0
+                } else if rise <= 0.0 {
+                    1.0
+                } else {
+                    let up = trajectory::smoothstep7(tau / rise)[0];
+                    let down = trajectory::smoothstep7((duration - tau) / rise)[0];
+                    up.min(down)
+                }
+            }
+            Profile::Ramp {
+                start,
+                duration,
+                end,
+            } => {
+                if t <= start || end.is_some_and(|e| t >= e) {
+                    0.0
+                } else if duration <= 0.0 {
+                    1.0
+                } else {
+                    ((t - start) / duration).min(1.0)
+                }
+            }
+            Profile::Sinusoid {
+                start,
+                duration,
+                frequency,
+                phase,
+            } => {
+                let tau = t - start;
+                if tau < 0.0 || tau > duration {
+                    0.0
+                } else {
+                    (std::f64::consts::TAU * frequency * tau + phase).sin()
+                }
+            }
+        }
+    }
+}
+
+/// An external push on the body: `force · profile(t)`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Disturbance {
+    /// Time profile.
+    pub profile: Profile,
+    /// Generalized force at full scale over the full pose `(x, y, z, α, β, γ)`: N along
+    /// x, y, z; N·m about the angle axes (in the generalized coordinates' sense).
+    pub force: [f64; 6],
+}
+
+impl Disturbance {
+    /// The generalized force (full pose) at time `t`.
+    pub fn at(&self, t: f64) -> [f64; 6] {
+        let f = self.profile.at(t);
+        self.force.map(|v| v * f)
+    }
+}
+
+/// Controller parameters a scenario sets instead of the generated defaults.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ControllerOverrides {
+    /// Lower force limit u_min (N).
+    pub u_min: Option<f64>,
+    /// Upper force limit u_max (N).
+    pub u_max: Option<f64>,
+    /// The tracking law: `true` for law B (integral), `false` for law A (terminal).
+    pub integral_law: Option<bool>,
+    /// Force PI proportional gain ((m/s)/N).
+    pub force_kp: Option<f64>,
+    /// Force PI integral gain ((m/s)/(N·s)).
+    pub force_ki: Option<f64>,
+    /// Control period (s).
+    pub period: Option<f64>,
+}
+
+impl ControllerOverrides {
+    /// Whether nothing is overridden.
+    pub fn is_empty(&self) -> bool {
+        *self == ControllerOverrides::default()
+    }
+}
+
+/// How the runtime converts sensor readings into [`taut_core::control::Measurements`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Sensing {
+    /// Correct the encoder lengths for cable stretch with the load cells:
+    /// `l = l_enc + l_enc · (u_meas − u_home) / EA` (EA of the description, `u_home` the
+    /// readings when the encoders were zeroed). The encoders measure the cable paid out,
+    /// blind to stretch; without this the forward kinematics sees every tension change as
+    /// motion. Default false (the paper's drive layer does not mention it).
+    pub stretch_compensation: bool,
+}
+
+/// A loaded, checked scenario: what [`crate::sim::run`] simulates. Fields are public so a
+/// caller can adjust a scenario (a shorter duration, another seed) before running it.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// The file it came from.
+    pub file: PathBuf,
+    /// Its name (the file stem, `config1-circle-s1`).
+    pub name: String,
+    /// Free text from the file.
+    pub description: String,
+    /// The robot description (the controller's model; the plant applies the mismatch of
+    /// [`Self::plant`] to its copy).
+    pub robot: Robot,
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Force limits of the controller's redistribution and of the initial pretension.
+    pub limits: Limits,
+    /// The desired trajectory.
+    pub trajectory: Trajectory,
+    /// External pushes on the body.
+    pub disturbances: Vec<Disturbance>,
+    /// Plant options.
+    pub plant: PlantOptions,
+    /// Controller overrides from `[controller]` (the limits are applied separately, from
+    /// [`Self::limits`]).
+    pub controller: ControllerOverrides,
+    /// How the runtime turns raw sensor values into the controller's measurements.
+    pub sensing: Sensing,
+    /// Time between feasibility samples of the trajectory (s).
+    pub check_step: f64,
+    /// Errors are measured from this time on (s).
+    pub metrics_from: f64,
+}
+
+impl Scenario {
+    /// Reads and checks the scenario at `path` (and the robot description it names).
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: path.to_path_buf(),
+            field: String::new(),
+            message: format!("cannot read the scenario: {e}"),
+        })?;
+        Scenario::from_str(&text, path)
+    }
+
+    /// Parses and checks scenario text; `path` names it in errors and anchors relative
+    /// paths.
+    pub fn from_str(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+        let error = |field: &str, message: String| ScenarioError {
+            file: path.to_path_buf(),
+            field: field.to_string(),
+            message,
+        };
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| {
+            error(
+                "",
+                format!("invalid scenario: {}", e.to_string().trim_end()),
+            )
+        })?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let robot_path = dir.join(&file.robot);
+        let robot = taut_model::load(&robot_path)
+            .map_err(|e| error("robot", format!("cannot load the robot: {e}")))?;
+        positive(&error, "duration", file.duration)?;
+        let limits = Limits {
+            u_min: file.limits.u_min.unwrap_or(robot.limits.u_min),
+            u_max: file.limits.u_max.unwrap_or(robot.limits.u_max),
+        };
+        if !(limits.u_min.is_finite()
+            && limits.u_max.is_finite()
+            && limits.u_min >= 0.0
+            && limits.u_min < limits.u_max)
+        {
+            return Err(error(
+                "limits",
+                format!(
+                    "need 0 ≤ u_min < u_max, got [{}, {}] N",
+                    limits.u_min, limits.u_max
+                ),
+            ));
+        }
+        let trajectory = build_trajectory(&file.trajectory, &robot, dir)
+            .map_err(|e| trajectory_error(path, e))?;
+        let disturbances = file
+            .disturbance
+            .iter()
+            .enumerate()
+            .map(|(i, d)| d.resolve(&robot, &format!("disturbance[{i}]"), &error))
+            .collect::<Result<Vec<_>, _>>()?;
+        let defaults = PlantOptions::default();
+        let p = &file.plant;
+        let plant = PlantOptions {
+            step: p.step.unwrap_or(defaults.step),
+            cable_damping: p.cable_damping.unwrap_or(defaults.cable_damping),
+            load_cell_noise: p.load_cell_noise.unwrap_or(defaults.load_cell_noise),
+            load_cell_resolution: p
+                .load_cell_resolution
+                .unwrap_or(defaults.load_cell_resolution),
+            seed: p.seed.unwrap_or(defaults.seed),
+            mass_scale: p.mass_scale.unwrap_or(defaults.mass_scale),
+            anchor_offsets: p.anchor_offsets.clone().unwrap_or_default(),
+            cable_stiffness: p.cable_stiffness,
+            length_sensor: p.length_sensor.unwrap_or_default(),
+        };
+        // Range checks happen when the plant is built; check here too, to name the field.
+        if !(plant.step > 0.0 && plant.step <= 1e-4 * (1.0 + 1e-12)) {
+            return Err(error(
+                "plant.step",
+                format!("must be in (0, 1e-4] s, got {}", plant.step),
+            ));
+        }
+        for (name, v) in [
+            ("plant.cable_damping", plant.cable_damping),
+            ("plant.load_cell_noise", plant.load_cell_noise),
+            ("plant.load_cell_resolution", plant.load_cell_resolution),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(error(name, format!("must be non-negative, got {v}")));
+            }
+        }
+        positive(&error, "plant.mass_scale", plant.mass_scale)?;
+        if !plant.anchor_offsets.is_empty() && plant.anchor_offsets.len() != robot.m() {
+            return Err(error(
+                "plant.anchor_offsets",
+                format!(
+                    "has {} entries, the robot has {} cables",
+                    plant.anchor_offsets.len(),
+                    robot.m()
+                ),
+            ));
+        }
+        let c = &file.controller;
+        let integral_law = match c.law.as_deref() {
+            None => None,
+            Some("integral") => Some(true),
+            Some("terminal") => Some(false),
+            Some(other) => {
+                return Err(error(
+                    "controller.law",
+                    format!("unknown law `{other}` (expected \"integral\" or \"terminal\")"),
+                ));
+            }
+        };
+        for (name, v) in [
+            ("controller.force_kp", c.force_kp),
+            ("controller.force_ki", c.force_ki),
+        ] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(error(name, format!("must be non-negative, got {v}")));
+                }
+            }
+        }
+        if let Some(v) = c.period {
+            positive(&error, "controller.period", v)?;
+        }
+        let controller = ControllerOverrides {
+            u_min: None,
+            u_max: None,
+            integral_law,
+            force_kp: c.force_kp,
+            force_ki: c.force_ki,
+            period: c.period,
+        };
+        let sensing = Sensing {
+            stretch_compensation: file.sensing.stretch_compensation.unwrap_or(false),
+        };
+        let check_step = file.check.step.unwrap_or(0.01);
+        positive(&error, "check.step", check_step)?;
+        let metrics_from = file.metrics.from.unwrap_or(0.0);
+        if !(metrics_from.is_finite() && metrics_from >= 0.0 && metrics_from < file.duration) {
+            return Err(error(
+                "metrics.from",
+                format!("must be in [0, duration), got {metrics_from}"),
+            ));
+        }
+        Ok(Scenario {
+            file: path.to_path_buf(),
+            name: path
+                .file_stem()
+                .map_or_else(String::new, |s| s.to_string_lossy().into_owned()),
+            description: file.description.unwrap_or_default(),
+            robot,
+            duration: file.duration,
+            limits,
+            trajectory,
+            disturbances,
+            plant,
+            controller,
+            sensing,
+            check_step,
+            metrics_from,
+        })
+    }
+
+    /// The external generalized force on the body at time `t` (full pose), the sum of
+    /// the disturbances.
+    pub fn disturbance_at(&self, t: f64) -> [f64; 6] {
+        let mut f = [0.0; 6];
+        for d in &self.disturbances {
+            for (a, b) in f.iter_mut().zip(d.at(t)) {
+                *a += b;
+            }
+        }
+        f
+    }
+
+    /// The controller overrides including the scenario's limits where they differ from
+    /// the description's (the generated defaults).
+    pub fn controller_overrides(&self) -> ControllerOverrides {
+        let mut o = self.controller;
+        if self.limits.u_min != self.robot.limits.u_min {
+            o.u_min = Some(self.limits.u_min);
+        }
+        if self.limits.u_max != self.robot.limits.u_max {
+            o.u_max = Some(self.limits.u_max);
+        }
+        o
+    }
+}
+
+fn trajectory_error(path: &Path, e: TrajectoryError) -> ScenarioError {
+    let (field, message) = match &e {
+        TrajectoryError::Parameter { field, message } => {
+            (format!("trajectory.{field}"), message.clone())
+        }
+        _ => ("trajectory".to_string(), e.to_string()),
+    };
+    ScenarioError {
+        file: path.to_path_buf(),
+        field,
+        message,
+    }
+}
+
+fn positive(
+    error: &impl Fn(&str, String) -> ScenarioError,
+    field: &str,
+    v: f64,
+) -> Result<(), ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(error(
+            field,
+            format!("must be positive and finite, got {v}"),
+        ))
+    }
+}
+
+fn build_trajectory(
+    t: &TrajectoryFile,
+    robot: &Robot,
+    dir: &Path,
+) -> Result<Trajectory, TrajectoryError> {
+    let home = robot.home;
+    let centre = |c: &Option<PoseFile>| c.as_ref().map_or(home, |p| p.over(home));
+    match t {
+        TrajectoryFile::Circle {
+            centre: c,
+            radius,
+            period,
+            turns,
+            ramp,
+            start_angle,
+            plane,
+            wait,
+            approach,
+        } => trajectory::circle(&CircleSpec {
+            start_pose: home,
+            centre: centre(c),
+            radius: *radius,
+            period: *period,
+            turns: *turns,
+            ramp: *ramp,
+            start_angle: start_angle.unwrap_or(0.0),
+            plane: plane.unwrap_or(Plane::Xz),
+            wait: wait.unwrap_or(0.0),
+            approach: *approach,
+        }),
+        TrajectoryFile::Rectangle {
+            centre: c,
+            width,
+            height,
+            speed,
+            laps,
+            plane,
+            wait,
+            approach,
+            dwell,
+        } => trajectory::rectangle(&RectangleSpec {
+            start_pose: home,
+            centre: centre(c),
+            width: *width,
+            height: *height,
+            speed: *speed,
+            laps: *laps,
+            plane: plane.unwrap_or(Plane::Xz),
+            wait: wait.unwrap_or(0.0),
+            approach: *approach,
+            dwell: dwell.unwrap_or(0.0),
+        }),
+        TrajectoryFile::Waypoints {
+            file,
+            length_unit,
+            angle_unit,
+        } => {
+            let length = match length_unit.as_deref().unwrap_or("m") {
+                "m" => 1.0,
+                "mm" => 1e-3,
+                other => {
+                    return Err(TrajectoryError::Parameter {
+                        field: "length_unit",
+                        message: format!("unknown unit `{other}` (expected \"m\" or \"mm\")"),
+                    });
+                }
+            };
+            let angle = match angle_unit.as_deref().unwrap_or("rad") {
+                "rad" => 1.0,
+                "deg" => std::f64::consts::PI / 180.0,
+                other => {
+                    return Err(TrajectoryError::Parameter {
+                        field: "angle_unit",
+                        message: format!("unknown unit `{other}` (expected \"rad\" or \"deg\")"),
+                    });
+                }
+            };
+            trajectory::read_waypoints(&dir.join(file), home, WaypointUnits { length, angle })
+        }
+        TrajectoryFile::Hold {} => Ok(Trajectory::hold(home)),
+    }
+}
+
+// ---- the file's structure (serde) ----
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    description: Option<String>,
+    robot: String,
+    duration: f64,
+    #[serde(default)]
+    limits: LimitsFile,
+    trajectory: TrajectoryFile,
+    #[serde(default)]
+    disturbance: Vec<DisturbanceFile>,
+    #[serde(default)]
+    plant: PlantFile,
+    #[serde(default)]
+    controller: ControllerFile,
+    #[serde(default)]
+    sensing: SensingFile,
+    #[serde(default)]
+    check: CheckFile,
+    #[serde(default)]
+    metrics: MetricsFile,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimitsFile {
+    u_min: Option<f64>,
+    u_max: Option<f64>,
+}
+
+/// A pose or generalized force by coordinate name; missing coordinates take a default.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PoseFile {
+    x: Option<f64>,
+    y: Option<f64>,
+    z: Option<f64>,
+    alpha: Option<f64>,
+    beta: Option<f64>,
+    gamma: Option<f64>,
+}
+
+impl PoseFile {
+    fn entries(&self) -> [Option<f64>; 6] {
+        [self.x, self.y, self.z, self.alpha, self.beta, self.gamma]
+    }
+
+    /// `base` with the given coordinates replaced.
+    fn over(&self, base: [f64; 6]) -> [f64; 6] {
+        let mut p = base;
+        for (v, e) in p.iter_mut().zip(self.entries()) {
+            if let Some(e) = e {
+                *v = e;
+            }
+        }
+        p
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "shape", rename_all = "lowercase", deny_unknown_fields)]
+enum TrajectoryFile {
+    Circle {
+        centre: Option<PoseFile>,
+        radius: f64,
+        period: f64,
+        turns: f64,
+        ramp: f64,
+        start_angle: Option<f64>,
+        plane: Option<Plane>,
+        wait: Option<f64>,
+        approach: f64,
+    },
+    Rectangle {
+        centre: Option<PoseFile>,
+        width: f64,
+        height: f64,
+        speed: f64,
+        laps: u32,
+        plane: Option<Plane>,
+        wait: Option<f64>,
+        approach: f64,
+        dwell: Option<f64>,
+    },
+    Waypoints {
+        file: String,
+        length_unit: Option<String>,
+        angle_unit: Option<String>,
+    },
+    Hold {},
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+enum DisturbanceFile {
+    Pulse {
+        start: f64,
+        duration: f64,
+        rise: f64,
+        force: PoseFile,
+    },
+    Ramp {
+        start: f64,
+        duration: f64,
+        end: Option<f64>,
+        force: PoseFile,
+    },
+    Sinusoid {
+        start: f64,
+        duration: f64,
+        frequency: f64,
+        phase: Option<f64>,
+        force: PoseFile,
+    },
+}
+
+impl DisturbanceFile {
+    fn resolve(
+        &self,
+        robot: &Robot,
+        field: &str,
+        error: &impl Fn(&str, String) -> ScenarioError,
+    ) -> Result<Disturbance, ScenarioError> {
+        let non_negative = |name: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(error(
+                    &format!("{field}.{name}"),
+                    format!("must be non-negative and finite, got {v}"),
+                ))
+            }
+        };
+        let (profile, force) = match self {
+            DisturbanceFile::Pulse {
+                start,
+                duration,
+                rise,
+                force,
+            } => {
+                non_negative("start", *start)?;
+                non_negative("duration", *duration)?;
+                non_negative("rise", *rise)?;
+                if 2.0 * rise > *duration {
+                    return Err(error(
+                        &format!("{field}.rise"),
+                        format!("2 × rise ({rise} s) is longer than the pulse ({duration} s)"),
+                    ));
+                }
+                (
+                    Profile::Pulse {
+                        start: *start,
+                        duration: *duration,
+                        rise: *rise,
+                    },
+                    force,
+                )
+            }
+            DisturbanceFile::Ramp {
+                start,
+                duration,
+                end,
+                force,
+            } => {
+                non_negative("start", *start)?;
+                non_negative("duration", *duration)?;
+                if let Some(e) = end {
+                    if !(e.is_finite() && *e >= *start) {
+                        return Err(error(
+                            &format!("{field}.end"),
+                            format!("must be after the start, got {e}"),
+                        ));
+                    }
+                }
+                (
+                    Profile::Ramp {
+                        start: *start,
+                        duration: *duration,
+                        end: *end,
+                    },
+                    force,
+                )
+            }
+            DisturbanceFile::Sinusoid {
+                start,
+                duration,
+                frequency,
+                phase,
+                force,
+            } => {
+                non_negative("start", *start)?;
+                non_negative("duration", *duration)?;
+                non_negative("frequency", *frequency)?;
+                (
+                    Profile::Sinusoid {
+                        start: *start,
+                        duration: *duration,
+                        frequency: *frequency,
+                        phase: phase.unwrap_or(0.0),
+                    },
+                    force,
+                )
+            }
+        };
+        let active = robot.dof.active();
+        let mut full = [0.0; 6];
+        for (k, v) in force.entries().iter().enumerate() {
+            if let Some(v) = v {
+                if !v.is_finite() {
+                    return Err(error(
+                        &format!("{field}.force.{}", POSE_NAMES[k]),
+                        format!("must be finite, got {v}"),
+                    ));
+                }
+                if !active.contains(&k) {
+                    return Err(error(
+                        &format!("{field}.force.{}", POSE_NAMES[k]),
+                        format!(
+                            "the robot ({}) does not move along {}",
+                            robot.dof.name(),
+                            POSE_NAMES[k]
+                        ),
+                    ));
+                }
+                full[k] = *v;
+            }
+        }
+        Ok(Disturbance {
+            profile,
+            force: full,
+        })
+    }
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlantFile {
+    step: Option<f64>,
+    cable_damping: Option<f64>,
+    load_cell_noise: Option<f64>,
+    load_cell_resolution: Option<f64>,
+    seed: Option<u64>,
+    mass_scale: Option<f64>,
+    anchor_offsets: Option<Vec<[f64; 3]>>,
+    cable_stiffness: Option<f64>,
+    length_sensor: Option<LengthSensor>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ControllerFile {
+    law: Option<String>,
+    force_kp: Option<f64>,
+    force_ki: Option<f64>,
+    period: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SensingFile {
+    stretch_compensation: Option<bool>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CheckFile {
+    step: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MetricsFile {
+    from: Option<f64>,
+}

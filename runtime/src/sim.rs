@@ -1,0 +1,598 @@
+//! The closed loop: a generated controller driving the simulated plant along a scenario.
+//!
+//! Each control period T (the controller's `Params::period`, 1 ms for the paper's robot):
+//!
+//! 1. read the plant's sensors into [`Measurements`] (encoder lengths, drive speeds, load
+//!    cells), optionally correcting the lengths for stretch
+//!    ([`Sensing`](crate::scenario::Sensing));
+//! 2. sample the trajectory at t as the [`Reference`] (pose, velocity, acceleration, jerk
+//!    of the active coordinates);
+//! 3. call [`CableController::step`] — generic over the robot, dispatched by name through
+//!    [`taut_generated::visit_controller`] and a [`ControllerVisitor`];
+//! 4. convert the cable speed commands (m/s, positive pays out) to motor speed commands,
+//!    `ω_cmd = v / effective_radius · gear_ratio`, and hold them (zero-order hold) while
+//!    the plant integrates T in steps of at most [`PlantOptions::step`](crate::plant::PlantOptions);
+//! 5. log the cycle and count events.
+//!
+//! The command computed from the sensors at t acts from t on (no extra transport delay).
+//!
+//! Metrics follow the paper's Tables II–V: per coordinate the maximum |error| and the RMSE
+//! of `error = true pose − desired pose` (what the laser tracker measured against the
+//! plan), lengths in mm, angles in degrees; and the smallest and largest true cable
+//! tension over the run (every plant step).
+
+use crate::error::SimError;
+use crate::plant::{Plant, StepFlags};
+use crate::scenario::{ControllerOverrides, Scenario};
+use serde::Serialize;
+use std::io::Write;
+use std::path::Path;
+use taut_core::control::{
+    CableController, ControllerVisitor, Law, Measurements, Reference, Status,
+};
+use taut_core::model::RobotModel;
+
+/// Everything a run produced.
+#[derive(Clone, Debug, Serialize)]
+pub struct SimResult {
+    /// The scenario's name (file stem).
+    pub scenario: String,
+    /// The robot's name.
+    pub robot: String,
+    /// The trajectory, in words.
+    pub trajectory: String,
+    /// The force limits `(u_min, u_max)` of the run (N).
+    pub limits: (f64, f64),
+    /// Tracking errors and force extremes.
+    pub metrics: Metrics,
+    /// Counts of noteworthy cycles.
+    pub events: Events,
+    /// Every control cycle.
+    pub log: Log,
+}
+
+/// Tracking error of one coordinate.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CoordinateError {
+    /// Coordinate name (`x`, `z`, `beta`).
+    pub coordinate: String,
+    /// Unit of the numbers: `mm` or `deg`.
+    pub unit: String,
+    /// Largest |true − desired|.
+    pub max_abs: f64,
+    /// Root mean square of true − desired.
+    pub rmse: f64,
+}
+
+/// The paper's metrics (Tables II–V) and the force extremes.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Metrics {
+    /// Per active coordinate, in order.
+    pub errors: Vec<CoordinateError>,
+    /// Smallest true cable tension over the run, every plant step (N).
+    pub force_min: f64,
+    /// Largest true cable tension over the run, every plant step (N).
+    pub force_max: f64,
+    /// Smallest force the redistribution commanded (N).
+    pub commanded_force_min: f64,
+    /// Largest force the redistribution commanded (N).
+    pub commanded_force_max: f64,
+    /// Errors are measured from this time on (s).
+    pub from: f64,
+    /// Control cycles the errors are measured over.
+    pub samples: usize,
+}
+
+impl Metrics {
+    /// The error of coordinate `name` (`"x"`, `"z"`, `"beta"`, …).
+    pub fn error(&self, name: &str) -> Option<&CoordinateError> {
+        self.errors.iter().find(|e| e.coordinate == name)
+    }
+}
+
+/// Counts of control cycles in which something noteworthy happened.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Events {
+    /// Control cycles run.
+    pub cycles: u64,
+    /// Cycles in which some cable was slack (tension exactly 0) at some plant step.
+    pub slack_cycles: u64,
+    /// Per cable: cycles in which it was slack at some plant step.
+    pub slack_cycles_per_cable: Vec<u64>,
+    /// Cycles in which some drive's speed command exceeded the motor speed limit.
+    pub speed_saturation_cycles: u64,
+    /// Cycles in which some drive's speed loop hit the acceleration limit.
+    pub acceleration_saturation_cycles: u64,
+    /// Cycles whose redistribution was infeasible ([`Status::Infeasible`]).
+    pub infeasible_cycles: u64,
+    /// Cycles with [`Status::Degenerate`].
+    pub degenerate_cycles: u64,
+    /// Cycles with a fault status (input or output fault: the controller held).
+    pub fault_cycles: u64,
+    /// Time of the first slack cable (s).
+    pub first_slack: Option<f64>,
+    /// Time of the first infeasible redistribution (s).
+    pub first_infeasible: Option<f64>,
+    /// Time of the first fault (s).
+    pub first_fault: Option<f64>,
+}
+
+/// The per-cycle log, column-wise: `time[k]` and row k of every matrix (n entries per row
+/// for poses, m for cables), row-major in flat vectors so logging does not allocate per
+/// cycle. Use the accessors for one row.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Log {
+    /// Names of the n generalized coordinates.
+    pub coordinates: Vec<String>,
+    /// Whether coordinate k is an angle (rad) rather than a length (m).
+    pub angular: Vec<bool>,
+    /// Names of the m cables.
+    pub cables: Vec<String>,
+    /// Control cycle times (s).
+    pub time: Vec<f64>,
+    /// True pose (laser tracker), n per row (m, rad).
+    pub pose: Vec<f64>,
+    /// Desired pose, n per row.
+    pub desired: Vec<f64>,
+    /// The controller's pose estimate (forward kinematics of the encoder lengths), n per row.
+    pub estimated: Vec<f64>,
+    /// True cable tensions, m per row (N).
+    pub tension: Vec<f64>,
+    /// Forces from the redistribution u_s, m per row (N).
+    pub commanded_force: Vec<f64>,
+    /// Load-cell readings, m per row (N).
+    pub measured_force: Vec<f64>,
+    /// Cable speed commands, m per row (m/s, positive pays out).
+    pub cable_speed: Vec<f64>,
+    /// External push on the body, n per row (N, N·m).
+    pub disturbance: Vec<f64>,
+    /// The observer's estimate T̂_d, n per row (eq. 5's sign: a push f shows as −f).
+    pub disturbance_estimate: Vec<f64>,
+    /// Status of each step: 0 ok, 1 infeasible, 2 degenerate, 3 input fault, 4 output
+    /// fault ([`Status`] as `u8`; [`status_name`]).
+    pub status: Vec<u8>,
+}
+
+/// Name of a logged status code.
+pub fn status_name(code: u8) -> &'static str {
+    match code {
+        0 => "ok",
+        1 => "infeasible",
+        2 => "degenerate",
+        3 => "input-fault",
+        4 => "output-fault",
+        _ => "unknown",
+    }
+}
+
+impl Log {
+    /// Number of logged cycles.
+    pub fn len(&self) -> usize {
+        self.time.len()
+    }
+
+    /// Whether nothing was logged.
+    pub fn is_empty(&self) -> bool {
+        self.time.is_empty()
+    }
+
+    fn n(&self) -> usize {
+        self.coordinates.len()
+    }
+
+    fn m(&self) -> usize {
+        self.cables.len()
+    }
+
+    /// True pose at cycle k.
+    pub fn pose_at(&self, k: usize) -> &[f64] {
+        let n = self.n();
+        &self.pose[k * n..(k + 1) * n]
+    }
+
+    /// Desired pose at cycle k.
+    pub fn desired_at(&self, k: usize) -> &[f64] {
+        let n = self.n();
+        &self.desired[k * n..(k + 1) * n]
+    }
+
+    /// Estimated pose at cycle k.
+    pub fn estimated_at(&self, k: usize) -> &[f64] {
+        let n = self.n();
+        &self.estimated[k * n..(k + 1) * n]
+    }
+
+    /// True tensions at cycle k.
+    pub fn tension_at(&self, k: usize) -> &[f64] {
+        let m = self.m();
+        &self.tension[k * m..(k + 1) * m]
+    }
+
+    /// Commanded forces u_s at cycle k.
+    pub fn commanded_force_at(&self, k: usize) -> &[f64] {
+        let m = self.m();
+        &self.commanded_force[k * m..(k + 1) * m]
+    }
+
+    /// Load-cell readings at cycle k.
+    pub fn measured_force_at(&self, k: usize) -> &[f64] {
+        let m = self.m();
+        &self.measured_force[k * m..(k + 1) * m]
+    }
+
+    /// Cable speed commands at cycle k.
+    pub fn cable_speed_at(&self, k: usize) -> &[f64] {
+        let m = self.m();
+        &self.cable_speed[k * m..(k + 1) * m]
+    }
+
+    /// The tracking errors of the cycles at or after `from` (s), in mm and degrees.
+    pub fn errors(&self, from: f64) -> (Vec<CoordinateError>, usize) {
+        let n = self.n();
+        let mut max = vec![0.0_f64; n];
+        let mut sq = vec![0.0_f64; n];
+        let mut count = 0usize;
+        for k in 0..self.len() {
+            if self.time[k] < from {
+                continue;
+            }
+            count += 1;
+            for c in 0..n {
+                let e = self.pose[k * n + c] - self.desired[k * n + c];
+                max[c] = max[c].max(e.abs());
+                sq[c] += e * e;
+            }
+        }
+        let errors = (0..n)
+            .map(|c| {
+                let scale = if self.angular[c] {
+                    180.0 / std::f64::consts::PI
+                } else {
+                    1e3
+                };
+                CoordinateError {
+                    coordinate: self.coordinates[c].clone(),
+                    unit: if self.angular[c] { "deg" } else { "mm" }.to_string(),
+                    max_abs: max[c] * scale,
+                    rmse: if count > 0 {
+                        (sq[c] / count as f64).sqrt() * scale
+                    } else {
+                        0.0
+                    },
+                }
+            })
+            .collect();
+        (errors, count)
+    }
+}
+
+/// Loads the scenario at `path` and runs it.
+pub fn run_scenario(path: &Path) -> Result<SimResult, SimError> {
+    let scenario = Scenario::load(path)?;
+    run(&scenario)
+}
+
+/// Runs a loaded scenario: checks its trajectory against the wrench-feasible workspace,
+/// builds the plant and the robot's generated controller (with the scenario's overrides),
+/// and closes the loop for [`Scenario::duration`] seconds.
+pub fn run(scenario: &Scenario) -> Result<SimResult, SimError> {
+    crate::trajectory::check_feasible(
+        &scenario.trajectory,
+        &scenario.robot,
+        scenario.limits,
+        scenario.check_step,
+    )
+    .map_err(|source| SimError::Trajectory {
+        file: scenario.file.clone(),
+        source,
+    })?;
+    let overrides = scenario.controller_overrides();
+    dispatch(&scenario.robot.name, &overrides, ClosedLoop { scenario })?
+}
+
+/// Calls `visitor` with the generated controller of robot `name`, with `overrides` applied
+/// to its parameters.
+///
+/// The core's [`CableController`] has no generic access to the parameters (its `Params` is
+/// an opaque associated type), so overrides need the concrete type: the robots listed
+/// here. Any other generated robot runs through the registry with its defaults.
+fn dispatch<V: ControllerVisitor>(
+    name: &str,
+    overrides: &ControllerOverrides,
+    visitor: V,
+) -> Result<V::Output, SimError> {
+    macro_rules! tunable {
+        ($($module:ident),*) => {
+            $(
+                if name == taut_generated::$module::NAME {
+                    use taut_generated::$module as robot;
+                    let mut p = robot::Params::default();
+                    if let Some(v) = overrides.u_min { p.u_min = v; }
+                    if let Some(v) = overrides.u_max { p.u_max = v; }
+                    if let Some(v) = overrides.force_kp { p.force_kp = v; }
+                    if let Some(v) = overrides.force_ki { p.force_ki = v; }
+                    if let Some(v) = overrides.period { p.period = v; }
+                    if let Some(integral) = overrides.integral_law {
+                        p.law = if integral { Law::Integral } else { Law::Terminal };
+                    }
+                    return Ok(visitor.visit(robot::Controller::new(p), &robot::Model));
+                }
+            )*
+        };
+    }
+    tunable!(paper_config1, paper_config2, spatial_cube8);
+    if !overrides.is_empty() {
+        return Err(SimError::OverridesUnsupported(name.to_string()));
+    }
+    taut_generated::visit_controller(name, visitor)
+        .ok_or_else(|| SimError::UnknownRobot(name.to_string()))
+}
+
+struct ClosedLoop<'a> {
+    scenario: &'a Scenario,
+}
+
+impl ControllerVisitor for ClosedLoop<'_> {
+    type Output = Result<SimResult, SimError>;
+
+    fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
+        self,
+        controller: C,
+        _model: &'static dyn RobotModel,
+    ) -> Self::Output {
+        simulate::<N, M, C>(self.scenario, controller)
+    }
+}
+
+/// The closed loop with a controller of known dimensions.
+fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
+    scenario: &Scenario,
+    mut controller: C,
+) -> Result<SimResult, SimError> {
+    let robot = &scenario.robot;
+    if robot.n() != N || robot.m() != M {
+        return Err(SimError::Dimensions {
+            robot: robot.name.clone(),
+            n: N,
+            m: M,
+            n_description: robot.n(),
+            m_description: robot.m(),
+        });
+    }
+    let active = robot.dof.active();
+    let home = robot.home_coordinates();
+    let home_q: [f64; N] = core::array::from_fn(|k| home[k]);
+    let mut plant =
+        Plant::new(robot, &home, scenario.limits, &scenario.plant).map_err(|source| {
+            SimError::Plant {
+                file: scenario.file.clone(),
+                source,
+            }
+        })?;
+    controller.reset(home_q);
+
+    let period = controller.period();
+    let substeps = ((period / scenario.plant.step) * (1.0 - 1e-12))
+        .ceil()
+        .max(1.0) as usize;
+    let h = period / substeps as f64;
+    let cycles = (scenario.duration / period).round() as usize;
+    let drive = plant.robot().drive;
+    let to_motor = drive.gear_ratio / drive.effective_radius();
+
+    let names = robot.dof.coordinate_names();
+    let mut log = Log {
+        coordinates: names.iter().map(|s| s.to_string()).collect(),
+        angular: (0..N).map(|k| robot.dof.is_angle(k)).collect(),
+        cables: robot.cables.iter().map(|c| c.name.clone()).collect(),
+        ..Log::default()
+    };
+    for v in [
+        &mut log.pose,
+        &mut log.desired,
+        &mut log.estimated,
+        &mut log.disturbance,
+        &mut log.disturbance_estimate,
+    ] {
+        v.reserve(cycles * N);
+    }
+    for v in [
+        &mut log.tension,
+        &mut log.commanded_force,
+        &mut log.measured_force,
+        &mut log.cable_speed,
+    ] {
+        v.reserve(cycles * M);
+    }
+    log.time.reserve(cycles);
+    log.status.reserve(cycles);
+
+    let mut events = Events {
+        slack_cycles_per_cable: vec![0; M],
+        ..Events::default()
+    };
+    let (mut force_min, mut force_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut cmd_min, mut cmd_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut measured = Measurements {
+        lengths: [0.0; M],
+        cable_rates: [0.0; M],
+        forces: [0.0; M],
+    };
+    let mut motor = [0.0; M];
+    let ea = robot.cable_stiffness;
+    let mut u_home: Option<[f64; M]> = None;
+    let mut td = vec![0.0; N];
+
+    for k in 0..cycles {
+        let t = k as f64 * period;
+        plant.read_sensors(
+            &mut measured.lengths,
+            &mut measured.cable_rates,
+            &mut measured.forces,
+        );
+        if scenario.sensing.stretch_compensation {
+            let u0 = *u_home.get_or_insert(measured.forces);
+            for ((l, u), u0) in measured.lengths.iter_mut().zip(&measured.forces).zip(&u0) {
+                *l += *l * (u - u0) / ea;
+            }
+        }
+        let point = scenario.trajectory.sample(t);
+        let (x, xd, xdd, xddd) = point.restrict::<N>(active);
+        let reference = Reference { x, xd, xdd, xddd };
+        let out = controller.step(&measured, &reference);
+        for (w, v) in motor.iter_mut().zip(&out.cable_speed) {
+            *w = v * to_motor;
+        }
+
+        // Log the cycle (state at t, what the controller saw and decided).
+        let push = scenario.disturbance_at(t);
+        log.time.push(t);
+        log.pose.extend_from_slice(plant.q());
+        log.desired.extend_from_slice(&x);
+        log.estimated.extend_from_slice(&out.pose);
+        log.tension.extend_from_slice(plant.tensions());
+        log.commanded_force.extend_from_slice(&out.forces);
+        log.measured_force.extend_from_slice(&measured.forces);
+        log.cable_speed.extend_from_slice(&out.cable_speed);
+        log.disturbance.extend(active.iter().map(|&c| push[c]));
+        log.disturbance_estimate.extend_from_slice(&out.disturbance);
+        log.status.push(out.status as u8);
+
+        match out.status {
+            Status::Ok => {}
+            Status::Infeasible => {
+                events.infeasible_cycles += 1;
+                events.first_infeasible.get_or_insert(t);
+            }
+            Status::Degenerate => events.degenerate_cycles += 1,
+            Status::InputFault | Status::OutputFault => {
+                events.fault_cycles += 1;
+                events.first_fault.get_or_insert(t);
+            }
+        }
+        if !out.status.is_fault() {
+            for &u in &out.forces {
+                cmd_min = cmd_min.min(u);
+                cmd_max = cmd_max.max(u);
+            }
+        }
+
+        // Zero-order hold over the period.
+        let mut flags = StepFlags::default();
+        for s in 0..substeps {
+            let ts = t + s as f64 * h;
+            let push = scenario.disturbance_at(ts);
+            for (d, &c) in td.iter_mut().zip(active) {
+                *d = -push[c]; // eq. (5): T_d on the left-hand side
+            }
+            flags = flags.merge(plant.step_by(h, &motor, &td));
+            for &u in plant.tensions() {
+                force_min = force_min.min(u);
+                force_max = force_max.max(u);
+            }
+        }
+        if !plant.is_finite() {
+            return Err(SimError::Diverged { time: t + period });
+        }
+        events.cycles += 1;
+        if flags.slack != 0 {
+            events.slack_cycles += 1;
+            events.first_slack.get_or_insert(t);
+            for (i, c) in events.slack_cycles_per_cable.iter_mut().enumerate() {
+                if flags.slack & (1 << i) != 0 {
+                    *c += 1;
+                }
+            }
+        }
+        if flags.speed_saturated != 0 {
+            events.speed_saturation_cycles += 1;
+        }
+        if flags.acceleration_saturated != 0 {
+            events.acceleration_saturation_cycles += 1;
+        }
+    }
+
+    let (errors, samples) = log.errors(scenario.metrics_from);
+    let finite_or_nan = |v: f64| if v.is_finite() { v } else { f64::NAN };
+    let metrics = Metrics {
+        errors,
+        force_min: finite_or_nan(force_min),
+        force_max: finite_or_nan(force_max),
+        commanded_force_min: finite_or_nan(cmd_min),
+        commanded_force_max: finite_or_nan(cmd_max),
+        from: scenario.metrics_from,
+        samples,
+    };
+    Ok(SimResult {
+        scenario: scenario.name.clone(),
+        robot: robot.name.clone(),
+        trajectory: scenario.trajectory.description.clone(),
+        limits: (scenario.limits.u_min, scenario.limits.u_max),
+        metrics,
+        events,
+        log,
+    })
+}
+
+/// Writes the log as CSV to `path` (see [`write_csv_to`] for the columns).
+pub fn write_csv(log: &Log, path: &Path) -> Result<(), SimError> {
+    let io = |source| SimError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::File::create(path).map_err(io)?;
+    let mut w = std::io::BufWriter::new(file);
+    write_csv_to(log, &mut w).map_err(io)?;
+    w.flush().map_err(io)
+}
+
+/// Writes the log as CSV: one header line, one row per control cycle. Columns, SI units:
+/// `t`; per coordinate c `c_true`, `c_desired`, `c_estimated` (m or rad); per cable i
+/// `tension_i`, `u_s_i`, `measured_i` (N), `speed_i` (m/s); per coordinate
+/// `push_c` (external push) and `td_hat_c` (observer estimate); `status`.
+pub fn write_csv_to<W: Write>(log: &Log, w: &mut W) -> std::io::Result<()> {
+    let mut header = vec!["t".to_string()];
+    for suffix in ["true", "desired", "estimated"] {
+        for c in &log.coordinates {
+            header.push(format!("{c}_{suffix}"));
+        }
+    }
+    for prefix in ["tension", "u_s", "measured", "speed"] {
+        for c in &log.cables {
+            header.push(format!("{prefix}_{c}"));
+        }
+    }
+    for prefix in ["push", "td_hat"] {
+        for c in &log.coordinates {
+            header.push(format!("{prefix}_{c}"));
+        }
+    }
+    header.push("status".to_string());
+    writeln!(w, "{}", header.join(","))?;
+    let (n, m) = (log.n(), log.m());
+    for k in 0..log.len() {
+        write!(w, "{}", log.time[k])?;
+        for block in [&log.pose, &log.desired, &log.estimated] {
+            for v in &block[k * n..(k + 1) * n] {
+                write!(w, ",{v}")?;
+            }
+        }
+        for block in [
+            &log.tension,
+            &log.commanded_force,
+            &log.measured_force,
+            &log.cable_speed,
+        ] {
+            for v in &block[k * m..(k + 1) * m] {
+                write!(w, ",{v}")?;
+            }
+        }
+        for block in [&log.disturbance, &log.disturbance_estimate] {
+            for v in &block[k * n..(k + 1) * n] {
+                write!(w, ",{v}")?;
+            }
+        }
+        writeln!(w, ",{}", status_name(log.status[k]))?;
+    }
+    Ok(())
+}
