@@ -70,15 +70,17 @@
 //! increases. Those combinatorial bounds (for G–I `(r + 1) Σ_{k≤r} C(m, k) 2^k`, 387 for
 //! the 8-cable robot) are far too loose for a real-time budget, and no polynomial bound
 //! is known for any active-set or simplex method. What makes the counts small here is the
-//! structure: the optimum has at most `r` active bounds, a feasible problem needs about
-//! one G–I step per active bound (plus a drop when a bound's multiplier changes sign),
+//! structure: generically at most `r` bounds are active at the optimum, a feasible problem
+//! needs about one G–I step per active bound (plus a drop when a multiplier changes sign),
 //! and an infeasible one adds one certificate, about one dual-simplex pivot, and nothing
-//! at the vertex. Measured over 10⁶ problems per test run (`docs/redistribution.md`):
-//! at most 12 iterations for the 8-cable robot and 7 for the 4-cable robots on their own
-//! Jacobians (feasible or not, cold starts; warm starts along a trajectory almost always
-//! need 0), and at most 19 on wild input (J entries over sixteen orders of magnitude). The
-//! hard limit [`iteration_limit`]`(m, n) = 4 m` (32 and 16) bounds the worst-case time with
-//! a margin over every count observed; reaching it gives
+//! at the vertex. Measured on the robots of `robots/` (`docs/redistribution.md`; random
+//! poses, feasible and infeasible wrenches, cold starts and warm starts from unrelated
+//! problems): at most 7 iterations for 4 cables (r = 1), 14 for the 8-cable cube (r = 2),
+//! 13 for 6 planar cables (r = 3), 18 for 8 planar cables (r = 5) and 23 for 12 spatial
+//! cables (r = 6); warm starts along a trajectory almost always need 0. The hard limit
+//! [`iteration_limit`]`(m, n) = 4 m` (16, 32, 24, 32, 48) bounds the worst-case time with
+//! a margin over all of those; only wild input (J entries over sixteen orders of
+//! magnitude, point boxes) has reached it, a few times in 10⁵, which then gives
 //! [`RedistributionStatus::Degenerate`].
 
 // Matrix algebra reads best with explicit indices.
