@@ -5,8 +5,8 @@
 //! emitter prints it (controller-math.md "Force redistribution"; `docs/redistribution.md`):
 //!
 //! 1. `u_p = −J (JᵀJ)⁻¹ w`, the least-norm solution of `−Jᵀu = w` (unrolled Cholesky,
-//!    clamped pivots: [`crate::derive::cholesky_solve`]).
-//! 2. `v_i = (−1)^i det J_{−i}` spans null(Jᵀ) ([`crate::derive::null_space_vector`]);
+//!    clamped pivots: `derive::cholesky_solve`).
+//! 2. `v_i = (−1)^i det J_{−i}` spans null(Jᵀ) (`derive::null_space_vector`);
 //!    `v̂ = v / ‖v‖`. Every solution is `u = u_p + λ v̂`, and `u_p ⊥ v̂`, so
 //!    `‖u‖² = ‖u_p‖² + λ²`: the optimum is the λ of least magnitude that keeps every cable
 //!    in the box.
