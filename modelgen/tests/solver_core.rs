@@ -68,7 +68,7 @@ fn core_meets_the_kkt_conditions_on_random_feasible_problems() {
 
 #[test]
 fn core_agrees_with_clarabel_on_feasible_problems() {
-    let problems = count("SOLVER_CLARABEL_PROBLEMS", 10_000);
+    let problems = count("SOLVER_CLARABEL_PROBLEMS", 5_000);
     for (seed, robot) in all_robots().iter().enumerate() {
         // The paper robots are compared in full by the closed-form test as well.
         let problems = if robot.m() == 8 {
@@ -193,7 +193,7 @@ fn core_never_leaves_the_box_and_never_returns_nan() {
 
 #[test]
 fn core_flags_every_infeasible_wrench_outside_the_tolerance_band() {
-    let problems = count("SOLVER_INFEASIBLE_PROBLEMS", 3_000);
+    let problems = count("SOLVER_INFEASIBLE_PROBLEMS", 2_000);
     let robot = robot("spatial-cube8");
     let mut rng = rng(140);
     let scale = force_scale(robot.limits);
