@@ -1,8 +1,10 @@
 //! The `taut` command line: `taut check` validates a robot description, summarises it and
-//! maps its wrench-feasible workspace.
+//! maps its wrench-feasible workspace; `taut sim` runs closed-loop simulations.
 
 mod check;
 mod plot;
+mod sim;
+mod sim_plot;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -20,6 +22,9 @@ struct Cli {
 enum Command {
     /// Validate a robot description, print a summary and map its wrench-feasible workspace.
     Check(check::CheckArgs),
+    /// Simulate scenarios in closed loop (default: Configuration 1's circle, the paper's
+    /// four scenarios) and print the paper's tables, with CSV logs and plots.
+    Sim(sim::SimArgs),
 }
 
 /// Exit code for a description that is not valid (distinct from other failures, 1).
@@ -34,6 +39,13 @@ fn main() -> ExitCode {
                 eprintln!("error: {e}");
                 ExitCode::from(EXIT_DESCRIPTION)
             }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Command::Sim(args) => match sim::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("error: {e}");
                 ExitCode::FAILURE

@@ -1,0 +1,329 @@
+//! `taut sim`: closed-loop simulations of scenario files, with the paper's tables and plots.
+
+use crate::sim_plot;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+use taut_runtime::sim::{Events, Metrics, SimResult, run_scenario, write_csv};
+
+/// Arguments of `taut sim`.
+#[derive(clap::Args, Debug)]
+pub struct SimArgs {
+    /// Scenario files; default: Configuration 1's circle through the paper's four scenarios.
+    pub scenarios: Vec<PathBuf>,
+    /// Run every scenario in `scenarios/` (the 16 runs of both configurations and shapes).
+    #[arg(long)]
+    pub all: bool,
+    /// Folder for CSV logs, plots and the JSON summary.
+    #[arg(long, default_value_os_t = crate::default_out_dir())]
+    pub out: PathBuf,
+    /// Print the JSON summary on stdout instead of the tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Parallel runs (default: the number of cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Skip the plots (CSV and tables only).
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// What can go wrong in `taut sim`.
+#[derive(Debug, thiserror::Error)]
+pub enum SimCliError {
+    /// A scenario failed to load or run.
+    #[error("{scenario}: {message}")]
+    Run {
+        /// The scenario file.
+        scenario: String,
+        /// Why.
+        message: String,
+    },
+    /// An output could not be written.
+    #[error("cannot write {0}")]
+    Write(String),
+    /// No scenario to run.
+    #[error("no scenario files found ({0})")]
+    Empty(String),
+}
+
+/// One run in the summary (the log stays in the CSV file).
+#[derive(Debug, Serialize)]
+pub struct RunSummary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Robot name.
+    pub robot: String,
+    /// Trajectory, in words.
+    pub trajectory: String,
+    /// (u_min, u_max), N.
+    pub limits: (f64, f64),
+    /// Errors and forces.
+    pub metrics: Metrics,
+    /// Slack, saturation, infeasibility, fault counts.
+    pub events: Events,
+    /// The paper's numbers for the same case, if it has them.
+    pub paper: Option<PaperRow>,
+    /// Wall time of the run, s.
+    pub wall_time_s: f64,
+    /// The CSV log.
+    pub csv: String,
+}
+
+/// The paper's measured numbers for one scenario (Tables II–V), mm and degrees.
+#[derive(Clone, Debug, Serialize)]
+pub struct PaperRow {
+    /// Max |x error|, mm.
+    pub x_max: f64,
+    /// x RMSE, mm.
+    pub x_rmse: f64,
+    /// Max |z error|, mm.
+    pub z_max: f64,
+    /// z RMSE, mm.
+    pub z_rmse: f64,
+    /// Max |β error|, degrees.
+    pub beta_max: f64,
+    /// β RMSE, degrees.
+    pub beta_rmse: f64,
+    /// Peak cable force, N (NaN where the paper does not say).
+    pub force_max_n: f64,
+}
+
+const DEFAULT_SCENARIOS: [&str; 4] = [
+    "scenarios/config1-circle-s1.toml",
+    "scenarios/config1-circle-s2.toml",
+    "scenarios/config1-circle-s3.toml",
+    "scenarios/config1-circle-s4.toml",
+];
+
+fn scenario_files(args: &SimArgs) -> Result<Vec<PathBuf>, SimCliError> {
+    if args.all {
+        let dir = Path::new("scenarios");
+        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(|e| SimCliError::Empty(format!("{}: {e}", dir.display())))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        files.sort();
+        if files.is_empty() {
+            return Err(SimCliError::Empty(dir.display().to_string()));
+        }
+        Ok(files)
+    } else if args.scenarios.is_empty() {
+        Ok(DEFAULT_SCENARIOS.iter().map(PathBuf::from).collect())
+    } else {
+        Ok(args.scenarios.clone())
+    }
+}
+
+/// The paper's tables, keyed by `configN-shape` → scenario index 0..4.
+fn paper_tables() -> BTreeMap<String, Vec<PaperRow>> {
+    let text = include_str!("../docs/paper-tables.toml");
+    let Ok(value) = text.parse::<toml::Table>() else {
+        return BTreeMap::new();
+    };
+    let mut out = BTreeMap::new();
+    for (config, shapes) in &value {
+        let Some(shapes) = shapes.as_table() else {
+            continue;
+        };
+        for (shape, table) in shapes {
+            let get = |key: &str, i: usize| -> f64 {
+                table
+                    .get(key)
+                    .and_then(|v| v.as_array())
+                    .and_then(|a| a.get(i))
+                    .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+                    .unwrap_or(f64::NAN)
+            };
+            let rows = (0..4)
+                .map(|i| PaperRow {
+                    x_max: get("x_max", i),
+                    x_rmse: get("x_rmse", i),
+                    z_max: get("z_max", i),
+                    z_rmse: get("z_rmse", i),
+                    beta_max: get("beta_max", i),
+                    beta_rmse: get("beta_rmse", i),
+                    force_max_n: get("force_max_n", i),
+                })
+                .collect();
+            out.insert(format!("{config}-{shape}"), rows);
+        }
+    }
+    out
+}
+
+/// `config1-circle-s2` → (`config1-circle`, 1).
+fn paper_case(scenario: &str) -> Option<(String, usize)> {
+    let (case, s) = scenario.rsplit_once("-s")?;
+    let index: usize = s.parse().ok()?;
+    (1..=4)
+        .contains(&index)
+        .then(|| (case.to_string(), index - 1))
+}
+
+/// A finished run with its wall time (s), or why it failed.
+type RunOutcome = Result<(SimResult, f64), SimCliError>;
+
+/// Runs `taut sim`.
+pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
+    let files = scenario_files(args)?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| SimCliError::Write(format!("{}: {e}", args.out.display())))?;
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, files.len());
+    let started = Instant::now();
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<RunOutcome>>> =
+        Mutex::new((0..files.len()).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(file) = files.get(i) else { break };
+                    let t = Instant::now();
+                    let outcome = run_scenario(file)
+                        .map(|r| (r, t.elapsed().as_secs_f64()))
+                        .map_err(|e| SimCliError::Run {
+                            scenario: file.display().to_string(),
+                            message: e.to_string(),
+                        });
+                    let k = done.fetch_add(1, Ordering::Relaxed) + 1;
+                    progress(
+                        k,
+                        files.len(),
+                        file,
+                        t.elapsed().as_secs_f64(),
+                        outcome.is_ok(),
+                    );
+                    if let Ok(mut slots) = results.lock() {
+                        slots[i] = Some(outcome);
+                    }
+                }
+            });
+        }
+    });
+    let wall = started.elapsed().as_secs_f64();
+    let tables = paper_tables();
+    let mut summaries = Vec::new();
+    let results = results.into_inner().unwrap_or_default();
+    for outcome in results.into_iter().flatten() {
+        let (result, seconds) = outcome?;
+        let csv = args.out.join(format!("{}.csv", result.scenario));
+        write_csv(&result.log, &csv)
+            .map_err(|e| SimCliError::Write(format!("{}: {e}", csv.display())))?;
+        if !args.no_plots {
+            sim_plot::write_plots(&result, &args.out).map_err(SimCliError::Write)?;
+        }
+        let paper = paper_case(&result.scenario)
+            .and_then(|(case, i)| tables.get(&case).and_then(|rows| rows.get(i).cloned()));
+        summaries.push(RunSummary {
+            scenario: result.scenario,
+            robot: result.robot,
+            trajectory: result.trajectory,
+            limits: result.limits,
+            metrics: result.metrics,
+            events: result.events,
+            paper,
+            wall_time_s: seconds,
+            csv: csv.display().to_string(),
+        });
+    }
+    let json = serde_json::to_string_pretty(&summaries)
+        .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+    let json_path = args.out.join("sim-summary.json");
+    std::fs::write(&json_path, format!("{json}\n"))
+        .map_err(|e| SimCliError::Write(format!("{}: {e}", json_path.display())))?;
+    if args.json {
+        println!("{json}");
+    } else {
+        print!("{}", render_tables(&summaries));
+        println!(
+            "{} runs in {wall:.1} s wall time on {jobs} threads; logs, plots and sim-summary.json in {}",
+            summaries.len(),
+            args.out.display()
+        );
+    }
+    Ok(())
+}
+
+fn progress(k: usize, total: usize, file: &Path, seconds: f64, ok: bool) {
+    let width = 24;
+    let filled = width * k / total.max(1);
+    let bar: String = "#".repeat(filled) + &"-".repeat(width - filled);
+    let name = file
+        .file_stem()
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let verdict = if ok { "done" } else { "FAILED" };
+    let mut err = std::io::stderr().lock();
+    let _ = writeln!(
+        err,
+        "[{bar}] {k}/{total} {name} {verdict} in {seconds:.1} s"
+    );
+}
+
+fn cell(ours: f64, paper: Option<f64>) -> String {
+    match paper {
+        Some(p) if p.is_finite() => format!("{ours:.2} ({p:.2})"),
+        _ => format!("{ours:.2}"),
+    }
+}
+
+/// Markdown tables in the form of the paper's Tables II–V, ours with the paper's in
+/// parentheses, plus the force extremes and the event counts.
+pub fn render_tables(runs: &[RunSummary]) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "| scenario | u [N] | X max [mm] | X RMSE | Z max [mm] | Z RMSE | β max [°] | β RMSE | force min–max [N] (paper max) | slack / infeasible / fault cycles |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
+    for r in runs {
+        let e = |name: &str| {
+            r.metrics
+                .error(name)
+                .map_or((f64::NAN, f64::NAN), |c| (c.max_abs, c.rmse))
+        };
+        let (x, z, b) = (e("x"), e("z"), e("beta"));
+        let p = r.paper.as_ref();
+        let paper_force = p.map(|p| p.force_max_n).filter(|f| f.is_finite());
+        let force = match paper_force {
+            Some(f) => format!(
+                "{:.1}–{:.1} ({f:.1})",
+                r.metrics.force_min, r.metrics.force_max
+            ),
+            None => format!("{:.1}–{:.1}", r.metrics.force_min, r.metrics.force_max),
+        };
+        let _ = writeln!(
+            out,
+            "| {} | [{}, {}] | {} | {} | {} | {} | {} | {} | {} | {} / {} / {} |",
+            r.scenario,
+            r.limits.0,
+            r.limits.1,
+            cell(x.0, p.map(|p| p.x_max)),
+            cell(x.1, p.map(|p| p.x_rmse)),
+            cell(z.0, p.map(|p| p.z_max)),
+            cell(z.1, p.map(|p| p.z_rmse)),
+            cell(b.0, p.map(|p| p.beta_max)),
+            cell(b.1, p.map(|p| p.beta_rmse)),
+            force,
+            r.events.slack_cycles,
+            r.events.infeasible_cycles,
+            r.events.fault_cycles,
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nOurs, with the paper's hardware measurement in parentheses (Tables II–V)."
+    );
+    out
+}
