@@ -15,6 +15,8 @@
 //! [`write_csv`] for the log. It never depends on the symbolic engine; the plant uses the
 //! numeric reference model of `taut-model`, never generated code.
 
+#![warn(missing_docs)]
+
 pub mod error;
 pub mod plant;
 pub mod scenario;

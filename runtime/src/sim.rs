@@ -144,6 +144,8 @@ pub struct Log {
     pub measured_force: Vec<f64>,
     /// Cable speed commands, m per row (m/s, positive pays out).
     pub cable_speed: Vec<f64>,
+    /// The law's wrench `w = −Jᵀu` the redistribution was asked for, n per row (N, N·m).
+    pub wrench: Vec<f64>,
     /// External push on the body, n per row (N, N·m).
     pub disturbance: Vec<f64>,
     /// The observer's estimate T̂_d, n per row (eq. 5's sign: a push f shows as −f).
@@ -391,6 +393,7 @@ fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
         &mut log.pose,
         &mut log.desired,
         &mut log.estimated,
+        &mut log.wrench,
         &mut log.disturbance,
         &mut log.disturbance_estimate,
     ] {
@@ -454,6 +457,7 @@ fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
         log.commanded_force.extend_from_slice(&out.forces);
         log.measured_force.extend_from_slice(&measured.forces);
         log.cable_speed.extend_from_slice(&out.cable_speed);
+        log.wrench.extend_from_slice(&out.wrench);
         log.disturbance.extend(active.iter().map(|&c| push[c]));
         log.disturbance_estimate.extend_from_slice(&out.disturbance);
         log.status.push(out.status as u8);
@@ -548,8 +552,9 @@ pub fn write_csv(log: &Log, path: &Path) -> Result<(), SimError> {
 
 /// Writes the log as CSV: one header line, one row per control cycle. Columns, SI units:
 /// `t`; per coordinate c `c_true`, `c_desired`, `c_estimated` (m or rad); per cable i
-/// `tension_i`, `u_s_i`, `measured_i` (N), `speed_i` (m/s); per coordinate
-/// `push_c` (external push) and `td_hat_c` (observer estimate); `status`.
+/// `tension_i`, `u_s_i`, `measured_i` (N), `speed_i` (m/s); per coordinate `wrench_c`
+/// (the law's wrench), `push_c` (external push) and `td_hat_c` (observer estimate);
+/// `status`.
 pub fn write_csv_to<W: Write>(log: &Log, w: &mut W) -> std::io::Result<()> {
     let mut header = vec!["t".to_string()];
     for suffix in ["true", "desired", "estimated"] {
@@ -562,7 +567,7 @@ pub fn write_csv_to<W: Write>(log: &Log, w: &mut W) -> std::io::Result<()> {
             header.push(format!("{prefix}_{c}"));
         }
     }
-    for prefix in ["push", "td_hat"] {
+    for prefix in ["wrench", "push", "td_hat"] {
         for c in &log.coordinates {
             header.push(format!("{prefix}_{c}"));
         }
@@ -587,7 +592,7 @@ pub fn write_csv_to<W: Write>(log: &Log, w: &mut W) -> std::io::Result<()> {
                 write!(w, ",{v}")?;
             }
         }
-        for block in [&log.disturbance, &log.disturbance_estimate] {
+        for block in [&log.wrench, &log.disturbance, &log.disturbance_estimate] {
             for v in &block[k * n..(k + 1) * n] {
                 write!(w, ",{v}")?;
             }

@@ -1,0 +1,183 @@
+//! The 16 scenario files load, follow the paper's four scenarios, and fit; malformed
+//! scenarios are rejected naming the file and the field.
+
+mod common;
+
+use common::{root, scenario_path};
+use std::path::Path;
+use taut_runtime::Scenario;
+use taut_runtime::trajectory::check_feasible;
+
+#[test]
+fn the_sixteen_scenarios_load_follow_the_paper_and_fit_the_workspace() {
+    let mut count = 0;
+    for config in ["config1", "config2"] {
+        for shape in ["circle", "rectangle"] {
+            let mut pushes = Vec::new();
+            for s in 1..=4 {
+                let name = format!("{config}-{shape}-s{s}");
+                let sc = Scenario::load(&scenario_path(&name)).unwrap_or_else(|e| panic!("{e}"));
+                assert_eq!(sc.name, name);
+                assert_eq!(sc.robot.name, format!("paper-{config}"));
+                let u_min = [15.0, 0.0, 6.0, 15.0][s - 1];
+                assert_eq!((sc.limits.u_min, sc.limits.u_max), (u_min, 120.0), "{name}");
+                // Scenario 1 has no disturbance, 2–4 the same one.
+                if s == 1 {
+                    assert!(sc.disturbances.is_empty(), "{name}");
+                } else {
+                    pushes.push(sc.disturbances.clone());
+                }
+                assert!(
+                    sc.trajectory.end_time() < sc.duration,
+                    "{name} rests at the end"
+                );
+                check_feasible(&sc.trajectory, &sc.robot, sc.limits, sc.check_step)
+                    .unwrap_or_else(|e| panic!("{name}: {e}"));
+                count += 1;
+            }
+            assert!(pushes.windows(2).all(|w| w[0] == w[1]), "{config} {shape}");
+            assert_eq!(pushes[0].len(), 1);
+        }
+    }
+    assert_eq!(count, 16);
+}
+
+fn write(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("taut-scenarios-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    let robot = root().join("robots/paper-config1.toml");
+    std::fs::write(&path, text.replace("ROBOT", &robot.display().to_string())).unwrap();
+    path
+}
+
+const GOOD: &str = r#"
+robot = "ROBOT"
+duration = 1.0
+[trajectory]
+shape = "circle"
+radius = 0.03
+period = 10.0
+turns = 1.0
+ramp = 1.0
+approach = 2.0
+"#;
+
+#[test]
+fn a_good_scenario_loads_with_the_descriptions_defaults() {
+    let sc = Scenario::load(&write("good.toml", GOOD)).unwrap();
+    assert_eq!((sc.limits.u_min, sc.limits.u_max), (15.0, 120.0));
+    assert!(sc.controller_overrides().is_empty());
+    assert_eq!(sc.plant, taut_runtime::plant::PlantOptions::default());
+}
+
+#[test]
+fn an_unknown_key_is_rejected_naming_the_file_and_the_key() {
+    let path = write("unknown.toml", &GOOD.replace("radius", "radus"));
+    let err = Scenario::load(&path).unwrap_err().to_string();
+    assert!(
+        err.contains("unknown.toml") && err.contains("radus"),
+        "{err}"
+    );
+    let path = write(
+        "unknown-top.toml",
+        &format!("{GOOD}\n[plant]\nstep = 1e-4\ndampin = 1\n"),
+    );
+    let err = Scenario::load(&path).unwrap_err().to_string();
+    assert!(
+        err.contains("unknown-top.toml") && err.contains("dampin"),
+        "{err}"
+    );
+    assert!(err.contains("line"), "toml's message locates it: {err}");
+}
+
+#[test]
+fn a_bad_value_names_the_field() {
+    let cases = [
+        ("radius = 0.03", "radius = -0.03", "trajectory.radius"),
+        ("duration = 1.0", "duration = 0.0", "duration"),
+        (
+            "[trajectory]",
+            "[limits]\nu_min = 130.0\n[trajectory]",
+            "limits",
+        ),
+        (
+            "[trajectory]",
+            "[plant]\nstep = 1e-3\n[trajectory]",
+            "plant.step",
+        ),
+        (
+            "[trajectory]",
+            "[controller]\nlaw = \"pid\"\n[trajectory]",
+            "controller.law",
+        ),
+    ];
+    for (from, to, field) in cases {
+        let path = write("bad.toml", &GOOD.replace(from, to));
+        let err = Scenario::load(&path).unwrap_err();
+        assert_eq!(err.field, field, "{err}");
+        assert!(
+            err.to_string().starts_with(&path.display().to_string()),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn a_push_along_a_coordinate_the_robot_does_not_move_is_rejected() {
+    let text = format!(
+        "{GOOD}\n[[disturbance]]\nkind = \"pulse\"\nstart = 0.1\nduration = 0.5\nrise = 0.1\nforce = {{ y = 5.0 }}\n"
+    );
+    let err = Scenario::load(&write("y.toml", &text)).unwrap_err();
+    assert_eq!(err.field, "disturbance[0].force.y", "{err}");
+    let text =
+        format!("{GOOD}\n[[disturbance]]\nkind = \"kick\"\nstart = 0.1\nforce = {{ x = 5.0 }}\n");
+    let err = Scenario::load(&write("kick.toml", &text))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("kick"), "{err}");
+}
+
+#[test]
+fn a_missing_robot_file_names_the_robot_field() {
+    let path = write(
+        "norobot.toml",
+        &GOOD.replace("ROBOT", "/nonexistent/robot.toml"),
+    );
+    let err = Scenario::load(&path).unwrap_err();
+    assert_eq!(err.field, "robot");
+    let _ = Path::new("/nonexistent");
+}
+
+#[test]
+fn disturbance_profiles_have_the_documented_shapes() {
+    use taut_runtime::scenario::Profile;
+    let pulse = Profile::Pulse {
+        start: 1.0,
+        duration: 1.5,
+        rise: 0.3,
+    };
+    assert_eq!(pulse.at(0.99), 0.0);
+    assert!(
+        (pulse.at(1.15) - 0.5).abs() < 1e-12,
+        "half-way up the smoothstep"
+    );
+    assert_eq!(pulse.at(1.75), 1.0);
+    assert_eq!(pulse.at(2.5), 0.0);
+    let ramp = Profile::Ramp {
+        start: 1.0,
+        duration: 2.0,
+        end: Some(5.0),
+    };
+    assert_eq!(ramp.at(2.0), 0.5);
+    assert_eq!(ramp.at(4.0), 1.0);
+    assert_eq!(ramp.at(5.0), 0.0);
+    let sine = Profile::Sinusoid {
+        start: 0.0,
+        duration: 1.0,
+        frequency: 2.0,
+        phase: 0.0,
+    };
+    assert!((sine.at(0.125) - 1.0).abs() < 1e-12);
+    assert_eq!(sine.at(1.5), 0.0);
+}
