@@ -4,14 +4,21 @@ use nalgebra::{Matrix3, Vector3};
 
 /// Rotation matrix `R = Rz(γ)·Ry(β)·Rx(α)` for `θ = (α, β, γ)` (roll, pitch, yaw).
 pub fn rotation(theta: [f64; 3]) -> Matrix3<f64> {
+    let [rx, ry, rz] = elementary_rotations(theta);
+    rz * ry * rx
+}
+
+/// `[Rx(α), Ry(β), Rz(γ)]`.
+fn elementary_rotations(theta: [f64; 3]) -> [Matrix3<f64>; 3] {
     let [a, b, g] = theta;
     let (sa, ca) = a.sin_cos();
     let (sb, cb) = b.sin_cos();
     let (sg, cg) = g.sin_cos();
-    let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca);
-    let ry = Matrix3::new(cb, 0.0, sb, 0.0, 1.0, 0.0, -sb, 0.0, cb);
-    let rz = Matrix3::new(cg, -sg, 0.0, sg, cg, 0.0, 0.0, 0.0, 1.0);
-    rz * ry * rx
+    [
+        Matrix3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca),
+        Matrix3::new(cb, 0.0, sb, 0.0, 1.0, 0.0, -sb, 0.0, cb),
+        Matrix3::new(cg, -sg, 0.0, sg, cg, 0.0, 0.0, 0.0, 1.0),
+    ]
 }
 
 /// Partial derivative `∂R/∂θ_k` (k = 0: α, 1: β, 2: γ).
@@ -20,9 +27,7 @@ pub fn rotation_derivative(theta: [f64; 3], k: usize) -> Matrix3<f64> {
     let (sa, ca) = a.sin_cos();
     let (sb, cb) = b.sin_cos();
     let (sg, cg) = g.sin_cos();
-    let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca);
-    let ry = Matrix3::new(cb, 0.0, sb, 0.0, 1.0, 0.0, -sb, 0.0, cb);
-    let rz = Matrix3::new(cg, -sg, 0.0, sg, cg, 0.0, 0.0, 0.0, 1.0);
+    let [rx, ry, rz] = elementary_rotations(theta);
     match k {
         0 => rz * ry * Matrix3::new(0.0, 0.0, 0.0, 0.0, -sa, -ca, 0.0, ca, -sa),
         1 => rz * Matrix3::new(-sb, 0.0, cb, 0.0, 0.0, 0.0, -cb, 0.0, -sb) * rx,
