@@ -6,6 +6,8 @@
 //! taut-gen robots/a.toml … [--out DIR]  those robots → DIR/src/<module>.rs, then DIR/src/lib.rs
 //! ```
 //!
+//! Both also write each robot's Structured Text for TwinCAT into `st/<module>/` beside `src/`.
+//!
 //! A description error prints `file:line:col: field: message` and exits with status 2;
 //! any other failure exits with 1.
 
@@ -68,7 +70,20 @@ fn run(args: &Args) -> Result<(), Error> {
             })?;
             println!("removed {name}");
         }
-        for (path, content) in &generation.files {
+        let st = emit::generated_st(&root);
+        for path in emit::stale_st_files(&st, &generation.st_files)? {
+            let name = emit::source_name(&path, &root);
+            std::fs::remove_file(&path).map_err(|error| Error::Io {
+                path: path.clone(),
+                error,
+            })?;
+            println!("removed {name}");
+            if let Some(dir) = path.parent() {
+                // Only succeeds when the folder is now empty (a robot that was removed).
+                let _ = std::fs::remove_dir(dir);
+            }
+        }
+        for (path, content) in generation.files.iter().chain(&generation.st_files) {
             emit::write_if_changed(path, content)?;
         }
         for robot in &generation.robots {
@@ -79,7 +94,7 @@ fn run(args: &Args) -> Result<(), Error> {
     let out = args.out.clone().unwrap_or_else(|| root.join("generated"));
     let src = out.join("src");
     let generation = emit::generate_into(&args.robots, &root, &src)?;
-    for (path, content) in &generation.files {
+    for (path, content) in generation.files.iter().chain(&generation.st_files) {
         emit::write_if_changed(path, content)?;
     }
     for robot in &generation.robots {

@@ -7,8 +7,12 @@
 //! them with the checked-in copies (as rust-analyzer's `ensure_file_contents` does).
 //! Nothing in the output depends on the time, the machine or absolute paths, so generating
 //! twice gives the same bytes.
+//!
+//! Each robot is also printed as Structured Text for TwinCAT ([`st`]) into
+//! `generated/st/<module>/` ([`Generation::st_files`]); `taut-gen --all` writes those too.
 
 pub mod rust;
+pub mod st;
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -37,6 +41,8 @@ pub enum Error {
     },
     /// The derived code cannot be printed.
     Emit(rust::EmitError),
+    /// The derived code cannot be printed as Structured Text.
+    EmitSt(st::StError),
     /// Two descriptions map to the same module name.
     DuplicateModule(String),
     /// A file or folder could not be read or written.
@@ -54,6 +60,7 @@ impl fmt::Display for Error {
             Error::Description(e) => write!(f, "{e}"),
             Error::Derive { robot, error } => write!(f, "{robot}: derivation failed: {error}"),
             Error::Emit(e) => write!(f, "cannot print Rust: {e}"),
+            Error::EmitSt(e) => write!(f, "cannot print Structured Text: {e}"),
             Error::DuplicateModule(m) => {
                 write!(f, "two descriptions generate the module `{m}`")
             }
@@ -68,6 +75,7 @@ impl std::error::Error for Error {
             Error::Description(e) => Some(e),
             Error::Derive { error, .. } => Some(error),
             Error::Emit(e) => Some(e),
+            Error::EmitSt(e) => Some(e),
             Error::DuplicateModule(_) => None,
             Error::Io { error, .. } => Some(error),
         }
@@ -77,6 +85,12 @@ impl std::error::Error for Error {
 impl From<rust::EmitError> for Error {
     fn from(e: rust::EmitError) -> Self {
         Error::Emit(e)
+    }
+}
+
+impl From<st::StError> for Error {
+    fn from(e: st::StError) -> Self {
+        Error::EmitSt(e)
     }
 }
 
@@ -94,6 +108,8 @@ pub struct GeneratedRobot {
     pub code: RobotCode,
     /// The module's Rust source.
     pub text: String,
+    /// Its Structured Text files: file name → content ([`st::robot_files`]).
+    pub st: Vec<(String, String)>,
     /// Time spent deriving and printing it.
     pub elapsed: Duration,
 }
@@ -138,9 +154,11 @@ pub fn generate_robot(path: &Path, root: &Path) -> Result<GeneratedRobot, Error>
         }
     })?;
     let text = rust::robot_module(&code, VERSION)?;
+    let st = st::robot_files(&code, VERSION)?;
     Ok(GeneratedRobot {
         code,
         text,
+        st,
         elapsed: start.elapsed(),
     })
 }
@@ -164,6 +182,11 @@ pub fn generated_src(root: &Path) -> PathBuf {
     root.join("generated").join("src")
 }
 
+/// The folder `generated/st` of a workspace (one subfolder per robot module).
+pub fn generated_st(root: &Path) -> PathBuf {
+    root.join("generated").join("st")
+}
+
 /// Every robot of the workspace generated, with the files they make up.
 #[derive(Clone, Debug)]
 pub struct Generation {
@@ -171,9 +194,12 @@ pub struct Generation {
     pub robots: Vec<GeneratedRobot>,
     /// Path (under `root/generated/src`) → content, including `lib.rs`.
     pub files: BTreeMap<PathBuf, String>,
+    /// Path (under `generated/st/<module>/`, beside `src`) → content: the Structured Text.
+    pub st_files: BTreeMap<PathBuf, String>,
 }
 
-/// Generates every description in `root/robots` into files of `src_dir` (in memory).
+/// Generates every description in `root/robots` into files of `src_dir` (in memory), and
+/// their Structured Text into `src_dir/../st/<module>/`.
 pub fn generate_into(
     descriptions: &[PathBuf],
     root: &Path,
@@ -181,15 +207,28 @@ pub fn generate_into(
 ) -> Result<Generation, Error> {
     let mut robots = Vec::new();
     let mut files = BTreeMap::new();
+    let mut st_files = BTreeMap::new();
+    let st_dir = src_dir
+        .parent()
+        .map(|p| p.join("st"))
+        .unwrap_or_else(|| PathBuf::from("st"));
     for path in descriptions {
         let generated = generate_robot(path, root)?;
         let file = src_dir.join(format!("{}.rs", generated.code.module));
         if files.insert(file, generated.text.clone()).is_some() {
             return Err(Error::DuplicateModule(generated.code.module));
         }
+        let dir = st_dir.join(&generated.code.module);
+        for (name, text) in &generated.st {
+            st_files.insert(dir.join(name), text.clone());
+        }
         robots.push(generated);
     }
-    Ok(Generation { robots, files })
+    Ok(Generation {
+        robots,
+        files,
+        st_files,
+    })
 }
 
 /// Everything `taut-gen --all` writes for the workspace at `root`, in memory: path →
@@ -246,6 +285,35 @@ pub fn stale_files(
             stale.push(path);
         }
     }
+    stale.sort();
+    Ok(stale)
+}
+
+/// Files under `st_dir` (recursively) that `st_files` does not contain: the Structured
+/// Text of robots that no longer exist, or of POUs no longer generated. Sorted.
+pub fn stale_st_files(
+    st_dir: &Path,
+    st_files: &BTreeMap<PathBuf, String>,
+) -> Result<Vec<PathBuf>, Error> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), Error> {
+        for entry in std::fs::read_dir(dir).map_err(io(dir))? {
+            let path = entry.map_err(io(dir))?.path();
+            if path.is_dir() {
+                walk(&path, out)?;
+            } else {
+                out.push(path);
+            }
+        }
+        Ok(())
+    }
+    let mut all = Vec::new();
+    if st_dir.exists() {
+        walk(st_dir, &mut all)?;
+    }
+    let mut stale: Vec<PathBuf> = all
+        .into_iter()
+        .filter(|p| !st_files.contains_key(p))
+        .collect();
     stale.sort();
     Ok(stale)
 }

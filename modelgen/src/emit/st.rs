@@ -1,0 +1,1648 @@
+//! The Structured Text printer: a [`RobotCode`] as IEC 61131-3 Structured Text for
+//! TwinCAT 3 ([`robot_files`]), the second printer of the same straight-line
+//! [`Program`]s that [`super::rust`] prints, so the PLC computes the same operations in
+//! the same order as the Rust.
+//!
+//! # What is emitted, per robot (`generated/st/<module>/`)
+//!
+//! - one `FUNCTION_BLOCK FB_<Name>` (`.TcPOU`) per generated function: its arguments as
+//!   `VAR_INPUT`, its results as `VAR_OUTPUT`, one `VAR_TEMP` per IR slot (`fT<slot>`, the
+//!   `t<slot>` of the Rust); calling the block computes the outputs from the inputs and
+//!   nothing else (no state survives a call);
+//! - `FB_ForwardKinematics`: [`rust::FK_ITERATIONS`](super::rust::FK_ITERATIONS) calls of
+//!   `FB_FkStep` in a `FOR` loop, as the Rust `forward_kinematics`;
+//! - the helper `FUNCTION`s `F_Sign`, `F_Min` and `F_Max`;
+//! - `GVL_Robot` (`.TcGVL`, `{attribute 'qualified_only'}` `VAR_GLOBAL CONSTANT`): the
+//!   robot's constants (mass, default limits and period, …), the controller's default
+//!   gains and home pose, and the sizes;
+//! - `<module>_plcopen.xml`: the same POUs and GVL as one PLCopen TC6 XML project (for
+//!   CODESYS-family IDEs, or TwinCAT's "Import PLCopenXML"), bodies byte-identical.
+//!
+//! # Rules, and why the ST equals the Rust bit for bit
+//!
+//! - Only `LREAL` (IEEE 754 binary64, as `f64`) for reals; arrays are 1-based
+//!   (`q[0]` is `aQ[1]`, `j[2][1]` is `aJ[3, 2]`), matrices `ARRAY[1..rows, 1..cols]`.
+//! - Literals are the shortest decimal that reads back to the same bits, always with a
+//!   digit on both sides of the point (`1.0`, `1.0E-12`, `-2.5`), so they parse as reals.
+//! - `+ − · /` and unary `−` are the IEEE operations of the Rust; `SQRT` is correctly
+//!   rounded on both sides; `SIN`, `COS`, `EXP`, `LN` are libm's in the Rust (the
+//!   project's interpreter uses libm too: bit-identical; on a real PLC they are the
+//!   runtime's and may differ by an ulp or so).
+//! - No `EXPT`/`**` exists in the IR (powers are products, fractional powers
+//!   `EXP(γ·LN(x))`, in the Rust's order). No `SEL` (it evaluates both inputs).
+//! - `Min`/`Max` are `F_Min`/`F_Max`, written with `IF` to reproduce Rust's
+//!   `f64::min`/`f64::max` on x86-64 exactly: `F_Max(a, b)` is `b` when `a` is NaN or
+//!   `b > a`, else `a` (so a NaN operand yields the other one, and ties give `a`).
+//!   `Sign` is `F_Sign` (0 for 0 and NaN), `Select` an inline `IF c > 0.0`, `Abs` the
+//!   standard `ABS`.
+//! - **Division.** Every division by a value is guarded:
+//!   `IF d <> 0.0 THEN t := a / d; ELSE t := 0.0; END_IF`, so it can never raise
+//!   TwinCAT's division-by-zero exception (which stops the task). When `d` is 0 the ST
+//!   would give 0.0 where the Rust gives ±∞ or NaN — so the printer *proves* that this
+//!   cannot happen and refuses to print a program where it cannot ([`divisor_floors`]):
+//!   every divisor must be a positive constant, or a `max(·)` with a positive floor, its
+//!   square root, a sum or minimum of such — which is the case for every division the
+//!   derivation makes (`1/max(‖l‖, ε)`, `1/max(|v̂ᵢ|, 10⁻¹²)`, …). Since `F_Max` with
+//!   a positive operand returns at least that operand even for a NaN, the divisor is
+//!   positive on *every* input, the `ELSE` branch never runs, and the ST equals the Rust
+//!   bit for bit. A division by a non-zero literal cannot raise and is not wrapped.
+//! - Likewise every `SQRT` argument is provably non-negative (a floor, or a sum of
+//!   squares) and every `LN` argument provably positive, or the printer refuses.
+//! - Identifiers: at most 31 characters, Beckhoff prefixes (`FB_`, `F_`, `GVL_`; `a` for
+//!   arrays, `f` for LREAL, `n` for integers, `b` for BOOL, `fb` for instances), checked
+//!   case-insensitively against the IEC 61131-3/TwinCAT keyword list ([`KEYWORDS`]: `DT`,
+//!   `S`, `R`, `LN`, `MIN`, …) and for case-insensitive clashes.
+//! - GUIDs are name-based (UUID v5 of `taut/<module>/<POU>`), and nothing depends on the
+//!   time or the machine: generating twice gives the same bytes.
+//!
+//! The file frames come from the askama templates in `templates/st/`.
+
+use askama::Template;
+
+use crate::codegen::{Function, Param, RobotCode, Shape};
+use crate::ir::{Instr, Program, Slot};
+
+/// IEC 61131-3 and TwinCAT 3 keywords, standard function and function-block names, type
+/// names and operators: none may be used as an identifier (compared case-insensitively).
+pub const KEYWORDS: &[&str] = &[
+    "ABS",
+    "ABSTRACT",
+    "ACOS",
+    "ACTION",
+    "ADD",
+    "ADR",
+    "ADRINST",
+    "AND",
+    "AND_THEN",
+    "ANDN",
+    "ANY",
+    "ANY_BIT",
+    "ANY_DATE",
+    "ANY_INT",
+    "ANY_NUM",
+    "ANY_REAL",
+    "ANY_STRING",
+    "ARRAY",
+    "ASIN",
+    "AT",
+    "ATAN",
+    "ATAN2",
+    "BIT",
+    "BITADR",
+    "BOOL",
+    "BY",
+    "BYTE",
+    "CAL",
+    "CALC",
+    "CALCN",
+    "CASE",
+    "CHAR",
+    "CLASS",
+    "CONCAT",
+    "CONFIGURATION",
+    "CONSTANT",
+    "CONTINUE",
+    "COS",
+    "CTD",
+    "CTU",
+    "CTUD",
+    "D",
+    "DATE",
+    "DATE_AND_TIME",
+    "DELETE",
+    "DINT",
+    "DIV",
+    "DO",
+    "DT",
+    "DWORD",
+    "ELSE",
+    "ELSIF",
+    "END_ACTION",
+    "END_CASE",
+    "END_CLASS",
+    "END_CONFIGURATION",
+    "END_FOR",
+    "END_FUNCTION",
+    "END_FUNCTION_BLOCK",
+    "END_IF",
+    "END_INTERFACE",
+    "END_METHOD",
+    "END_NAMESPACE",
+    "END_PROGRAM",
+    "END_PROPERTY",
+    "END_REPEAT",
+    "END_RESOURCE",
+    "END_STEP",
+    "END_STRUCT",
+    "END_TRANSITION",
+    "END_TYPE",
+    "END_UNION",
+    "END_VAR",
+    "END_WHILE",
+    "EN",
+    "ENO",
+    "EQ",
+    "EXIT",
+    "EXP",
+    "EXPT",
+    "EXTENDS",
+    "F_EDGE",
+    "F_TRIG",
+    "FALSE",
+    "FINAL",
+    "FIND",
+    "FOR",
+    "FROM",
+    "FUNCTION",
+    "FUNCTION_BLOCK",
+    "GE",
+    "GT",
+    "IF",
+    "IMPLEMENTS",
+    "INDEXOF",
+    "INI",
+    "INITIAL_STEP",
+    "INSERT",
+    "INT",
+    "INTERFACE",
+    "INTERNAL",
+    "INTERVAL",
+    "JMP",
+    "JMPC",
+    "JMPCN",
+    "LD",
+    "LDATE",
+    "LDATE_AND_TIME",
+    "LDN",
+    "LDT",
+    "LE",
+    "LEFT",
+    "LEN",
+    "LIMIT",
+    "LINT",
+    "LN",
+    "LOG",
+    "LREAL",
+    "LT",
+    "LTIME",
+    "LTIME_OF_DAY",
+    "LTOD",
+    "LWORD",
+    "MAX",
+    "METHOD",
+    "MID",
+    "MIN",
+    "MOD",
+    "MOVE",
+    "MUL",
+    "MUX",
+    "NAMESPACE",
+    "NE",
+    "NON_RETAIN",
+    "NOT",
+    "NULL",
+    "OF",
+    "ON",
+    "OR",
+    "OR_ELSE",
+    "ORN",
+    "OVERLAP",
+    "PERSISTENT",
+    "POINTER",
+    "PRIORITY",
+    "PRIVATE",
+    "PROGRAM",
+    "PROPERTY",
+    "PROTECTED",
+    "PUBLIC",
+    "R",
+    "R_EDGE",
+    "R_TRIG",
+    "R1",
+    "READ_ONLY",
+    "READ_WRITE",
+    "REAL",
+    "REF",
+    "REF_TO",
+    "REFERENCE",
+    "REPEAT",
+    "REPLACE",
+    "RESOURCE",
+    "RET",
+    "RETAIN",
+    "RETC",
+    "RETCN",
+    "RETURN",
+    "RIGHT",
+    "ROL",
+    "ROR",
+    "RS",
+    "S",
+    "S1",
+    "SEL",
+    "SHL",
+    "SHR",
+    "SIN",
+    "SINGLE",
+    "SINT",
+    "SIZEOF",
+    "SQRT",
+    "SR",
+    "ST",
+    "STEP",
+    "STN",
+    "STRING",
+    "STRUCT",
+    "SUB",
+    "SUPER",
+    "T",
+    "TAN",
+    "TASK",
+    "THEN",
+    "THIS",
+    "TIME",
+    "TIME_OF_DAY",
+    "TO",
+    "TOD",
+    "TOF",
+    "TON",
+    "TP",
+    "TRANSITION",
+    "TRUE",
+    "TRUNC",
+    "TYPE",
+    "UDINT",
+    "UINT",
+    "ULINT",
+    "UNION",
+    "UNTIL",
+    "USING",
+    "USINT",
+    "VAR",
+    "VAR_ACCESS",
+    "VAR_CONFIG",
+    "VAR_EXTERNAL",
+    "VAR_GLOBAL",
+    "VAR_IN_OUT",
+    "VAR_INPUT",
+    "VAR_INST",
+    "VAR_OUTPUT",
+    "VAR_STAT",
+    "VAR_TEMP",
+    "WCHAR",
+    "WHILE",
+    "WITH",
+    "WORD",
+    "WSTRING",
+    "XOR",
+    "XORN",
+    "XSIZEOF",
+];
+
+/// The longest identifier TwinCAT accepts everywhere (and the IEC's portable minimum).
+pub const MAX_IDENTIFIER: usize = 31;
+
+/// The global variable list of every robot.
+pub const GVL: &str = "GVL_Robot";
+
+/// A [`RobotCode`] that cannot be printed as Structured Text: which item, and why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct StError {
+    /// The function, POU or name at fault.
+    pub item: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl std::fmt::Display for StError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "`{}`: {}", self.item, self.message)
+    }
+}
+
+impl std::error::Error for StError {}
+
+fn error(item: &str, message: impl Into<String>) -> StError {
+    StError {
+        item: item.to_string(),
+        message: message.into(),
+    }
+}
+
+/// An `f64` as the shortest IEC real literal that reads back to the same bits: `1.0`,
+/// `0.1`, `1.0E-12`, `-2.5`, `2.2250738585072014E-308` — always `digits.digits` with an
+/// optional `E` exponent, which every IEC parser reads as a real. `None` for NaN and ±∞,
+/// which have no literal.
+pub fn literal(x: f64) -> Option<String> {
+    if !x.is_finite() {
+        return None;
+    }
+    // `{:?}` is Rust's shortest round-trip form; it keeps `.0` on integers but writes
+    // `1e-12` and `1e16` without a point.
+    let s = format!("{x:?}");
+    Some(match s.split_once('e') {
+        Some((mantissa, exponent)) if mantissa.contains('.') => format!("{mantissa}E{exponent}"),
+        Some((mantissa, exponent)) => format!("{mantissa}.0E{exponent}"),
+        None => s,
+    })
+}
+
+/// `snake_case` as `CamelCase`: `u_min` → `UMin`, `xd_ddd` → `XdDdd`, `fk_step` → `FkStep`.
+pub fn camel(name: &str) -> String {
+    name.split('_')
+        .filter(|w| !w.is_empty())
+        .map(|w| {
+            let mut c = w.chars();
+            match c.next() {
+                Some(first) => first.to_ascii_uppercase().to_string() + c.as_str(),
+                None => String::new(),
+            }
+        })
+        .collect()
+}
+
+/// Why `name` is not a usable ST identifier, or `Ok`: letters, digits and single inner
+/// underscores, starting with a letter, at most [`MAX_IDENTIFIER`] characters, not a
+/// keyword (case-insensitive).
+pub fn check_identifier(name: &str) -> Result<(), String> {
+    let valid = name.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && !name.contains("__")
+        && !name.ends_with('_');
+    if !valid {
+        return Err(format!("`{name}` is not an IEC identifier"));
+    }
+    if name.len() > MAX_IDENTIFIER {
+        return Err(format!(
+            "`{name}` is longer than {MAX_IDENTIFIER} characters"
+        ));
+    }
+    if is_keyword(name) {
+        return Err(format!("`{name}` is an IEC 61131-3/TwinCAT keyword"));
+    }
+    Ok(())
+}
+
+/// Whether `name` is in [`KEYWORDS`] (case-insensitive).
+pub fn is_keyword(name: &str) -> bool {
+    KEYWORDS.iter().any(|k| k.eq_ignore_ascii_case(name))
+}
+
+/// RFC 4122 URL namespace, the namespace of every GUID taut emits.
+const NAMESPACE_URL: [u8; 16] = [
+    0x6b, 0xa7, 0xb8, 0x11, 0x9d, 0xad, 0x11, 0xd1, 0x80, 0xb4, 0x00, 0xc0, 0x4f, 0xd4, 0x30, 0xc8,
+];
+
+/// The name-based (version 5, SHA-1) UUID of `name` in `namespace` (RFC 4122 §4.3).
+pub fn uuid_v5(namespace: [u8; 16], name: &str) -> [u8; 16] {
+    let mut sha = sha1_smol::Sha1::new();
+    sha.update(&namespace);
+    sha.update(name.as_bytes());
+    let digest = sha.digest().bytes();
+    let mut u = [0u8; 16];
+    u.copy_from_slice(&digest[..16]);
+    u[6] = (u[6] & 0x0f) | 0x50;
+    u[8] = (u[8] & 0x3f) | 0x80;
+    u
+}
+
+/// `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}`, lower case, as TwinCAT writes GUIDs.
+pub fn guid_text(u: [u8; 16]) -> String {
+    let hex: String = u.iter().map(|b| format!("{b:02x}")).collect();
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &hex[0..8],
+        &hex[8..12],
+        &hex[12..16],
+        &hex[16..20],
+        &hex[20..32]
+    )
+}
+
+/// The GUID of object `object` (`FB_Jacobian`, `FB_Controller/Reset`) of robot `module`.
+pub fn guid(module: &str, object: &str) -> String {
+    guid_text(uuid_v5(NAMESPACE_URL, &format!("taut/{module}/{object}")))
+}
+
+/// For every slot of `program`, a floor `b > 0` that the slot's value is at least on
+/// every input (NaN included), or `None` where no such floor is evident. The rules:
+/// a positive constant is its own floor; `max(a, b)` has the larger floor of its operands
+/// (`F_Max` and `f64::max` return the other operand for a NaN); `sqrt`, `abs`, `min`,
+/// `+` and `select` of floored operands are floored (rounding is monotone).
+pub fn divisor_floors(program: &Program) -> Vec<Option<f64>> {
+    let mut floor: Vec<Option<f64>> = Vec::with_capacity(program.instrs.len());
+    for instr in &program.instrs {
+        let f = |s: Slot| floor.get(s.index()).copied().flatten();
+        let value = match *instr {
+            Instr::Const(c) if c > 0.0 && c.is_finite() => Some(c),
+            Instr::Max(a, b) => match (f(a), f(b)) {
+                (Some(x), Some(y)) => Some(x.max(y)),
+                (x, y) => x.or(y),
+            },
+            Instr::Min(a, b) => match (f(a), f(b)) {
+                (Some(x), Some(y)) => Some(x.min(y)),
+                _ => None,
+            },
+            Instr::Add(a, b) => match (f(a), f(b)) {
+                (Some(x), Some(y)) => Some(x + y),
+                _ => None,
+            },
+            Instr::Sqrt(a) => f(a).map(taut_core::math::sqrt),
+            Instr::Abs(a) => f(a),
+            Instr::Select {
+                then, otherwise, ..
+            } => match (f(then), f(otherwise)) {
+                (Some(x), Some(y)) => Some(x.min(y)),
+                _ => None,
+            },
+            _ => None,
+        };
+        floor.push(value.filter(|v| *v > 0.0));
+    }
+    floor
+}
+
+/// For every slot, whether its value is never negative (it may be +0, −0 or NaN): the
+/// arguments `SQRT` may take without an invalid-operation exception.
+pub fn never_negative(program: &Program) -> Vec<bool> {
+    let floors = divisor_floors(program);
+    let mut ok: Vec<bool> = Vec::with_capacity(program.instrs.len());
+    for (i, instr) in program.instrs.iter().enumerate() {
+        let n = |s: Slot| ok.get(s.index()).copied().unwrap_or(false);
+        let value = floors[i].is_some()
+            || match *instr {
+                Instr::Const(c) => c >= 0.0,
+                Instr::Mul(a, b) => a == b || (n(a) && n(b)),
+                Instr::Add(a, b) | Instr::Div(a, b) | Instr::Min(a, b) => n(a) && n(b),
+                Instr::Max(a, b) => n(a) || n(b),
+                Instr::Abs(_) | Instr::Exp(_) => true,
+                Instr::Sqrt(a) => n(a),
+                Instr::Select {
+                    then, otherwise, ..
+                } => n(then) && n(otherwise),
+                _ => false,
+            };
+        ok.push(value);
+    }
+    ok
+}
+
+/// The type of a declared variable.
+#[derive(Clone, Debug, PartialEq)]
+enum Ty {
+    LReal,
+    Bool,
+    Int,
+    /// `ARRAY[1..d0, 1..d1, …] OF LREAL`.
+    Array(Vec<usize>),
+    /// A function block or struct type.
+    Derived(String),
+}
+
+impl Ty {
+    fn of(shape: Shape) -> Ty {
+        match shape {
+            Shape::Scalar => Ty::LReal,
+            Shape::Vector(n) => Ty::Array(vec![n]),
+            Shape::Matrix(r, c) => Ty::Array(vec![r, c]),
+        }
+    }
+
+    fn text(&self) -> String {
+        match self {
+            Ty::LReal => "LREAL".into(),
+            Ty::Bool => "BOOL".into(),
+            Ty::Int => "INT".into(),
+            Ty::Array(dims) => {
+                let ranges: Vec<String> = dims.iter().map(|d| format!("1..{d}")).collect();
+                format!("ARRAY[{}] OF LREAL", ranges.join(", "))
+            }
+            Ty::Derived(name) => name.clone(),
+        }
+    }
+}
+
+/// A declared variable.
+#[derive(Clone, Debug)]
+struct Var {
+    name: String,
+    ty: Ty,
+    /// Initial value: one literal, or the elements of an array.
+    init: Option<Vec<String>>,
+    doc: String,
+}
+
+impl Var {
+    fn new(name: impl Into<String>, ty: Ty, doc: impl Into<String>) -> Var {
+        Var {
+            name: name.into(),
+            ty,
+            init: None,
+            doc: doc.into(),
+        }
+    }
+
+    fn line(&self) -> String {
+        let init = match &self.init {
+            None => String::new(),
+            Some(values) if matches!(self.ty, Ty::Array(_)) => {
+                format!(" := [{}]", values.join(", "))
+            }
+            Some(values) => format!(" := {}", values.join(", ")),
+        };
+        let doc = if self.doc.is_empty() {
+            String::new()
+        } else {
+            format!(" (* {} *)", comment_text(&self.doc))
+        };
+        format!("    {} : {}{init};{doc}", self.name, self.ty.text())
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    /// `FUNCTION <name> : LREAL`.
+    Function,
+    FunctionBlock,
+}
+
+/// A method of a function block.
+#[derive(Clone, Debug)]
+struct Method {
+    name: String,
+    comment: Vec<String>,
+    inputs: Vec<Var>,
+    temps: Vec<Var>,
+    body: Vec<String>,
+}
+
+/// One program organisation unit, printed twice (TcPOU and PLCopen) from this.
+#[derive(Clone, Debug)]
+struct Pou {
+    name: String,
+    kind: Kind,
+    comment: Vec<String>,
+    inputs: Vec<Var>,
+    outputs: Vec<Var>,
+    locals: Vec<Var>,
+    temps: Vec<Var>,
+    body: Vec<String>,
+    methods: Vec<Method>,
+}
+
+/// Comment text that cannot end or nest a comment or end a CDATA section.
+fn comment_text(text: &str) -> String {
+    text.replace("(*", "( *")
+        .replace("*)", "* )")
+        .replace("]]>", "]] >")
+}
+
+/// The widest comment line (text after the indentation), where words allow.
+const COMMENT_WIDTH: usize = 92;
+
+/// `text` broken at spaces into lines of at most [`COMMENT_WIDTH`] characters (a longer
+/// word stays whole); list items (`- `) continue indented by two.
+fn wrap(text: &str) -> Vec<String> {
+    let hang = if text.starts_with("- ") { "  " } else { "" };
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    for word in text.split(' ') {
+        let width = line.chars().count() + 1 + word.chars().count();
+        if !line.trim().is_empty() && width > COMMENT_WIDTH {
+            lines.push(std::mem::take(&mut line));
+            line.push_str(hang);
+        } else if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    lines.push(line);
+    lines
+}
+
+/// A block comment over `lines` (each wrapped).
+fn comment_block(lines: &[String]) -> Vec<String> {
+    let mut out = vec!["(*".to_string()];
+    for l in lines {
+        for l in l.split('\n').flat_map(|l| wrap(&comment_text(l))) {
+            let l = l.trim_end();
+            out.push(if l.is_empty() {
+                String::new()
+            } else {
+                format!("    {l}")
+            });
+        }
+    }
+    out.push("*)".into());
+    out
+}
+
+/// `VAR…END_VAR` sections; `VAR_TEMP` of plain LREALs are listed several per line.
+fn section(keyword: &str, vars: &[Var], out: &mut Vec<String>) {
+    if vars.is_empty() {
+        return;
+    }
+    out.push(keyword.into());
+    let plain = |v: &Var| v.ty == Ty::LReal && v.init.is_none() && v.doc.is_empty();
+    if keyword == "VAR_TEMP" && vars.iter().all(plain) {
+        for chunk in vars.chunks(10) {
+            let names: Vec<&str> = chunk.iter().map(|v| v.name.as_str()).collect();
+            out.push(format!("    {} : LREAL;", names.join(", ")));
+        }
+    } else {
+        out.extend(vars.iter().map(Var::line));
+    }
+    out.push("END_VAR".into());
+}
+
+fn joined(lines: &[String]) -> String {
+    let mut text = lines.join("\n");
+    text.push('\n');
+    text
+}
+
+impl Pou {
+    fn declaration(&self) -> String {
+        let mut out = comment_block(&self.comment);
+        out.push(match self.kind {
+            Kind::Function => format!("FUNCTION {} : LREAL", self.name),
+            Kind::FunctionBlock => format!("FUNCTION_BLOCK {}", self.name),
+        });
+        section("VAR_INPUT", &self.inputs, &mut out);
+        section("VAR_OUTPUT", &self.outputs, &mut out);
+        section("VAR", &self.locals, &mut out);
+        section("VAR_TEMP", &self.temps, &mut out);
+        joined(&out)
+    }
+
+    fn body_text(&self) -> String {
+        joined(&self.body)
+    }
+
+    /// Every name this POU declares, for the identifier and clash checks.
+    fn check(&self) -> Result<(), StError> {
+        check_identifier(&self.name).map_err(|m| error(&self.name, m))?;
+        let mut scopes: Vec<Vec<&Var>> = vec![
+            self.inputs
+                .iter()
+                .chain(&self.outputs)
+                .chain(&self.locals)
+                .chain(&self.temps)
+                .collect(),
+        ];
+        for m in &self.methods {
+            check_identifier(&m.name).map_err(|e| error(&self.name, e))?;
+            let mut scope = scopes[0].clone();
+            scope.extend(m.inputs.iter().chain(&m.temps));
+            scopes.push(scope);
+        }
+        for scope in scopes {
+            let mut seen: Vec<String> = vec![self.name.to_ascii_uppercase()];
+            for v in scope {
+                check_identifier(&v.name).map_err(|m| error(&self.name, m))?;
+                let upper = v.name.to_ascii_uppercase();
+                if seen.contains(&upper) {
+                    return Err(error(
+                        &self.name,
+                        format!("`{}` is declared twice (ST is case-insensitive)", v.name),
+                    ));
+                }
+                seen.push(upper);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Method {
+    fn declaration(&self) -> String {
+        let mut out = comment_block(&self.comment);
+        out.push(format!("METHOD {}", self.name));
+        section("VAR_INPUT", &self.inputs, &mut out);
+        section("VAR_TEMP", &self.temps, &mut out);
+        joined(&out)
+    }
+}
+
+/// The ST name of a parameter: `a<Name>` for arrays, `f<Name>` for scalars.
+fn param_name(p: &Param) -> String {
+    let prefix = if p.shape == Shape::Scalar { "f" } else { "a" };
+    format!("{prefix}{}", camel(&p.name))
+}
+
+/// The ST expression of element `k` (row-major) of parameter `p`.
+fn element(p: &Param, k: usize) -> String {
+    let name = param_name(p);
+    match p.shape {
+        Shape::Scalar => name,
+        Shape::Vector(_) => format!("{name}[{}]", k + 1),
+        Shape::Matrix(_, c) => format!("{name}[{}, {}]", k / c + 1, k % c + 1),
+    }
+}
+
+/// The name of the function block of generated function `name`.
+pub fn fb_name(name: &str) -> String {
+    format!("FB_{}", camel(name))
+}
+
+/// The name of the temporary holding slot `i`.
+fn temp(i: usize) -> String {
+    format!("fT{i}")
+}
+
+/// Prints one program's statements.
+struct Printer<'a> {
+    f: &'a Function,
+    inputs: Vec<String>,
+    floors: Vec<Option<f64>>,
+    never_negative: Vec<bool>,
+}
+
+impl Printer<'_> {
+    fn value(&self, s: Slot, in_operator: bool) -> Result<String, StError> {
+        Ok(match self.f.program.instrs.get(s.index()) {
+            Some(Instr::Const(c)) => {
+                let lit = literal(*c).ok_or_else(|| {
+                    error(
+                        &self.f.name,
+                        format!("slot {} is the non-finite constant {c}", s.0),
+                    )
+                })?;
+                if in_operator && lit.starts_with('-') {
+                    format!("({lit})")
+                } else {
+                    lit
+                }
+            }
+            Some(Instr::Input(i)) => self.inputs[*i].clone(),
+            Some(_) => temp(s.index()),
+            None => return Err(error(&self.f.name, format!("slot {} is missing", s.0))),
+        })
+    }
+
+    fn op(&self, s: Slot) -> Result<String, StError> {
+        self.value(s, true)
+    }
+
+    fn arg(&self, s: Slot) -> Result<String, StError> {
+        self.value(s, false)
+    }
+
+    /// The statements defining slot `i` (none for constants and inputs, inlined).
+    fn statements(&self, i: usize, out: &mut Vec<String>) -> Result<(), StError> {
+        let t = temp(i);
+        let call = |name: &str, args: &[Slot]| -> Result<String, StError> {
+            let args = args
+                .iter()
+                .map(|&a| self.arg(a))
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(format!("{t} := {name}({});", args.join(", ")))
+        };
+        let line = match self.f.program.instrs[i] {
+            Instr::Const(_) | Instr::Input(_) => return Ok(()),
+            Instr::Add(a, b) => format!("{t} := {} + {};", self.op(a)?, self.op(b)?),
+            Instr::Sub(a, b) => format!("{t} := {} - {};", self.op(a)?, self.op(b)?),
+            Instr::Mul(a, b) => format!("{t} := {} * {};", self.op(a)?, self.op(b)?),
+            Instr::Neg(a) => format!("{t} := -{};", self.op(a)?),
+            Instr::Div(a, b) => {
+                let quotient = format!("{t} := {} / {};", self.op(a)?, self.op(b)?);
+                if let Some(Instr::Const(c)) = self.f.program.instrs.get(b.index())
+                    && *c != 0.0
+                    && c.is_finite()
+                {
+                    // A non-zero literal divisor cannot raise.
+                    quotient
+                } else {
+                    let floor = self.floors[b.index()].ok_or_else(|| {
+                        error(
+                            &self.f.name,
+                            format!(
+                                "slot {i} divides by slot {}, which is not provably non-zero: \
+                                 the guarded ST would differ from the Rust at 0",
+                                b.0
+                            ),
+                        )
+                    })?;
+                    let d = self.arg(b)?;
+                    let floor = literal(floor).unwrap_or_default();
+                    out.push(format!("IF {d} <> 0.0 THEN"));
+                    out.push(format!("    {quotient}"));
+                    out.push("ELSE".into());
+                    out.push(format!(
+                        "    {t} := 0.0; (* never runs: {d} >= {floor} > 0 on every input *)"
+                    ));
+                    out.push("END_IF".into());
+                    return Ok(());
+                }
+            }
+            Instr::Sqrt(a) => {
+                if !self.never_negative[a.index()] {
+                    return Err(error(
+                        &self.f.name,
+                        format!("slot {i} takes the root of a value that may be negative"),
+                    ));
+                }
+                call("SQRT", &[a])?
+            }
+            Instr::Ln(a) => {
+                if self.floors[a.index()].is_none() {
+                    return Err(error(
+                        &self.f.name,
+                        format!("slot {i} takes the logarithm of a value not provably positive"),
+                    ));
+                }
+                call("LN", &[a])?
+            }
+            Instr::Sin(a) => call("SIN", &[a])?,
+            Instr::Cos(a) => call("COS", &[a])?,
+            Instr::Exp(a) => call("EXP", &[a])?,
+            Instr::Abs(a) => call("ABS", &[a])?,
+            Instr::Sign(a) => call("F_Sign", &[a])?,
+            Instr::Min(a, b) => call("F_Min", &[a, b])?,
+            Instr::Max(a, b) => call("F_Max", &[a, b])?,
+            Instr::Select {
+                cond,
+                then,
+                otherwise,
+            } => {
+                out.push(format!("IF {} > 0.0 THEN", self.op(cond)?));
+                out.push(format!("    {t} := {};", self.arg(then)?));
+                out.push("ELSE".into());
+                out.push(format!("    {t} := {};", self.arg(otherwise)?));
+                out.push("END_IF".into());
+                return Ok(());
+            }
+        };
+        out.push(line);
+        Ok(())
+    }
+}
+
+/// Checks that `f`'s program inputs and outputs are its parameters' elements, in order.
+fn check_signature(f: &Function) -> Result<(), StError> {
+    let inputs: Vec<String> = f.args.iter().flat_map(Param::element_names).collect();
+    let outputs: Vec<String> = f.results.iter().flat_map(Param::element_names).collect();
+    let program_outputs: Vec<String> = f.program.outputs.iter().map(|(n, _)| n.clone()).collect();
+    if inputs != f.program.inputs || outputs != program_outputs {
+        return Err(error(
+            &f.name,
+            "the program's inputs/outputs are not the parameters' elements in order",
+        ));
+    }
+    if f.results.is_empty() {
+        return Err(error(&f.name, "has no result"));
+    }
+    f.program
+        .validate()
+        .map_err(|e| error(&f.name, format!("invalid program: {e}")))
+}
+
+/// The lines that open every file's header: what it is and where it came from.
+fn provenance(code: &RobotCode, version: &str) -> Vec<String> {
+    let plural = |k: usize| if k == 1 { "" } else { "s" };
+    vec![format!(
+        "Generated by taut-gen {version} from {} (fnv1a64 {:016x}) for the robot {}: {} \
+         coordinate{} ({}), {} cable{}. Do not edit: regenerate with taut-gen --all.",
+        code.source,
+        code.source_hash,
+        code.robot,
+        code.n,
+        plural(code.n),
+        code.coordinates.join(", "),
+        code.m,
+        plural(code.m)
+    )]
+}
+
+/// The function block of one generated function.
+fn function_block(code: &RobotCode, f: &Function, version: &str) -> Result<Pou, StError> {
+    check_signature(f)?;
+    let name = fb_name(&f.name);
+    let var = |p: &Param| {
+        Var::new(
+            param_name(p),
+            Ty::of(p.shape),
+            format!("{}: {}", p.name, p.doc),
+        )
+    };
+    let inputs: Vec<Var> = f.args.iter().map(var).collect();
+    let outputs: Vec<Var> = f.results.iter().map(var).collect();
+    let printer = Printer {
+        f,
+        inputs: f
+            .args
+            .iter()
+            .flat_map(|p| (0..p.shape.len()).map(move |k| element(p, k)))
+            .collect(),
+        floors: divisor_floors(&f.program),
+        never_negative: never_negative(&f.program),
+    };
+    let mut body = Vec::new();
+    let mut temps = Vec::new();
+    let mut guarded = 0;
+    for (i, instr) in f.program.instrs.iter().enumerate() {
+        if matches!(instr, Instr::Const(_) | Instr::Input(_)) {
+            continue;
+        }
+        let before = body.len();
+        printer.statements(i, &mut body)?;
+        if body[before..].iter().any(|l| l.contains(" <> 0.0 THEN")) {
+            guarded += 1;
+        }
+        temps.push(Var::new(temp(i), Ty::LReal, ""));
+    }
+    body.push(format!(
+        "(* Results: {} *)",
+        f.results
+            .iter()
+            .map(|p| p.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    let mut outputs_iter = f.program.outputs.iter();
+    for p in &f.results {
+        for k in 0..p.shape.len() {
+            let (_, s) = outputs_iter
+                .next()
+                .ok_or_else(|| error(&f.name, "fewer outputs than result elements"))?;
+            body.push(format!("{} := {};", element(p, k), printer.arg(*s)?));
+        }
+    }
+    let mut comment = vec![format!("{name}: the generated function `{}`.", f.name)];
+    comment.extend(provenance(code, version));
+    comment.push(String::new());
+    comment.extend(f.doc.iter().cloned());
+    comment.push(String::new());
+    comment.push(format!("Operations: {}.", super::rust::ops(f)));
+    if guarded > 0 {
+        comment.push(format!(
+            "Divisions by a variable: {guarded}, each guarded by IF <divisor> <> 0.0 (no \
+             floating-point exception); every divisor is provably at least a positive floor \
+             (a MAX with a positive constant), so no ELSE branch ever runs and the results \
+             equal the Rust's bit for bit."
+        ));
+    }
+    comment.push(
+        "Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP)."
+            .into(),
+    );
+    let pou = Pou {
+        name,
+        kind: Kind::FunctionBlock,
+        comment,
+        inputs,
+        outputs,
+        locals: Vec::new(),
+        temps,
+        body,
+        methods: Vec::new(),
+    };
+    pou.check()?;
+    Ok(pou)
+}
+
+/// `FB_ForwardKinematics`: `FB_FkStep` iterated, as the Rust `forward_kinematics`.
+fn forward_kinematics(code: &RobotCode, version: &str) -> Result<Pou, StError> {
+    let step = code
+        .functions
+        .iter()
+        .find(|f| f.name == "fk_step")
+        .ok_or_else(|| {
+            error(
+                "fk_step",
+                "is required for FB_ForwardKinematics but missing",
+            )
+        })?;
+    let shapes: Vec<Shape> = step.args.iter().map(|p| p.shape).collect();
+    let results: Vec<Shape> = step.results.iter().map(|p| p.shape).collect();
+    if shapes != [Shape::Vector(code.n), Shape::Vector(code.m)]
+        || results != [Shape::Vector(code.n)]
+    {
+        return Err(error(
+            "fk_step",
+            "must map (q: [n], lengths: [m]) to q_next: [n]",
+        ));
+    }
+    let (q, lengths, next) = (
+        param_name(&step.args[0]),
+        param_name(&step.args[1]),
+        param_name(&step.results[0]),
+    );
+    let fb = fb_name(&step.name);
+    let mut comment =
+        vec!["FB_ForwardKinematics: forward kinematics from measured cable lengths.".to_string()];
+    comment.extend(provenance(code, version));
+    comment.push(String::new());
+    comment.push(format!(
+        "The pose whose cable lengths are aLengths, by GVL_Robot.nFkIterations ({}) damped \
+         Gauss-Newton steps ({fb}) warm-started from aInitial, normally the pose of the \
+         previous cycle; the fixed count keeps the cost the same every cycle.",
+        super::rust::FK_ITERATIONS
+    ));
+    comment.push(format!(
+        "Operations: {} x {fb} ({}).",
+        super::rust::FK_ITERATIONS,
+        super::rust::ops(step)
+    ));
+    let pou = Pou {
+        name: "FB_ForwardKinematics".into(),
+        kind: Kind::FunctionBlock,
+        comment,
+        inputs: vec![
+            Var::new(
+                "aLengths",
+                Ty::Array(vec![code.m]),
+                "measured cable lengths (m)",
+            ),
+            Var::new(
+                "aInitial",
+                Ty::Array(vec![code.n]),
+                "the pose to start from (m, rad)",
+            ),
+        ],
+        outputs: vec![Var::new(
+            "aQ",
+            Ty::Array(vec![code.n]),
+            "the pose after the last step (m, rad)",
+        )],
+        locals: vec![
+            Var::new(
+                "fbStep",
+                Ty::Derived(fb.clone()),
+                "one damped Gauss-Newton step",
+            ),
+            Var::new("nStep", Ty::Int, "loop counter"),
+        ],
+        temps: Vec::new(),
+        body: vec![
+            "aQ := aInitial;".into(),
+            format!("FOR nStep := 1 TO {GVL}.nFkIterations DO"),
+            format!("    fbStep({q} := aQ, {lengths} := aLengths);"),
+            format!("    aQ := fbStep.{next};"),
+            "END_FOR".into(),
+        ],
+        methods: Vec::new(),
+    };
+    pou.check()?;
+    Ok(pou)
+}
+
+/// The helper functions `F_Sign`, `F_Min`, `F_Max`.
+fn helpers(code: &RobotCode, version: &str) -> Vec<Pou> {
+    let input = |name: &str| Var::new(name, Ty::LReal, "");
+    let helper = |name: &str, what: &str, inputs: Vec<Var>, body: &[&str]| {
+        let mut comment = vec![format!("{name}: {what}")];
+        comment.extend(provenance(code, version));
+        Pou {
+            name: name.into(),
+            kind: Kind::Function,
+            comment,
+            inputs,
+            outputs: Vec::new(),
+            locals: Vec::new(),
+            temps: Vec::new(),
+            body: body.iter().map(|s| s.to_string()).collect(),
+            methods: Vec::new(),
+        }
+    };
+    vec![
+        helper(
+            "F_Max",
+            "the larger of fA and fB as Rust's f64::max on x86-64: fB when fA is NaN or \
+             fB > fA, else fA (a NaN operand yields the other one; ties give fA).",
+            vec![input("fA"), input("fB")],
+            &[
+                "IF fA <> fA OR fB > fA THEN",
+                "    F_Max := fB;",
+                "ELSE",
+                "    F_Max := fA;",
+                "END_IF",
+            ],
+        ),
+        helper(
+            "F_Min",
+            "the smaller of fA and fB as Rust's f64::min on x86-64: fB when fA is NaN or \
+             fB < fA, else fA (a NaN operand yields the other one; ties give fA).",
+            vec![input("fA"), input("fB")],
+            &[
+                "IF fA <> fA OR fB < fA THEN",
+                "    F_Min := fB;",
+                "ELSE",
+                "    F_Min := fA;",
+                "END_IF",
+            ],
+        ),
+        helper(
+            "F_Sign",
+            "sign(fX): 1.0 if fX > 0, -1.0 if fX < 0, else 0.0 (also for NaN), as \
+             taut_core::scalar::sign.",
+            vec![input("fX")],
+            &[
+                "IF fX > 0.0 THEN",
+                "    F_Sign := 1.0;",
+                "ELSIF fX < 0.0 THEN",
+                "    F_Sign := -1.0;",
+                "ELSE",
+                "    F_Sign := 0.0;",
+                "END_IF",
+            ],
+        ),
+    ]
+}
+
+/// The constants of `GVL_Robot`.
+fn gvl_vars(code: &RobotCode) -> Result<Vec<Var>, StError> {
+    let lit = |name: &str, x: f64| {
+        literal(x).ok_or_else(|| error(name, format!("the constant {x} has no ST literal")))
+    };
+    let int = |name: &str, k: usize, doc: &str| Var {
+        name: name.into(),
+        ty: Ty::Int,
+        init: Some(vec![k.to_string()]),
+        doc: doc.into(),
+    };
+    let mut vars = vec![
+        int(
+            "nCoordinates",
+            code.n,
+            &format!("generalized coordinates ({})", code.coordinates.join(", ")),
+        ),
+        int("nCables", code.m, "cables"),
+        int(
+            "nFkIterations",
+            super::rust::FK_ITERATIONS,
+            "Gauss-Newton steps of FB_ForwardKinematics",
+        ),
+    ];
+    for (name, value, doc) in &code.constants {
+        vars.push(Var {
+            name: format!("f{}", camel(name)),
+            ty: Ty::LReal,
+            init: Some(vec![lit(name, *value)?]),
+            doc: doc.clone(),
+        });
+    }
+    if let Some(d) = &code.controller {
+        vars.push(Var {
+            name: "bIntegralLaw".into(),
+            ty: Ty::Bool,
+            init: Some(vec![if d.integral_law { "TRUE" } else { "FALSE" }.into()]),
+            doc: "the description's tracking law: TRUE law B (integral), FALSE law A (terminal)"
+                .into(),
+        });
+        let mut vector = |name: &str, values: &[f64], doc: &str| -> Result<(), StError> {
+            vars.push(Var {
+                name: format!("a{}", camel(name)),
+                ty: Ty::Array(vec![values.len()]),
+                init: Some(
+                    values
+                        .iter()
+                        .map(|&v| lit(name, v))
+                        .collect::<Result<_, _>>()?,
+                ),
+                doc: doc.into(),
+            });
+            Ok(())
+        };
+        vector(
+            "home",
+            &d.home,
+            "home pose (m, rad): where the controller starts",
+        )?;
+        for (name, values, doc) in &d.vectors {
+            vector(name, values, doc)?;
+        }
+        for (name, value, doc) in &d.scalars {
+            vars.push(Var {
+                name: format!("f{}", camel(name)),
+                ty: Ty::LReal,
+                init: Some(vec![lit(name, *value)?]),
+                doc: doc.clone(),
+            });
+        }
+    }
+    let mut seen: Vec<String> = Vec::new();
+    for v in &vars {
+        check_identifier(&v.name).map_err(|m| error(GVL, m))?;
+        let upper = v.name.to_ascii_uppercase();
+        if seen.contains(&upper) {
+            return Err(error(GVL, format!("`{}` is declared twice", v.name)));
+        }
+        seen.push(upper);
+    }
+    Ok(vars)
+}
+
+/// The header shared by the GVL and the PLCopen file: provenance and every POU's
+/// operation count.
+fn summary(code: &RobotCode, version: &str) -> Vec<String> {
+    let mut lines = vec![format!(
+        "Structured Text (IEC 61131-3, TwinCAT 3) for the robot {}.",
+        code.robot
+    )];
+    lines.extend(provenance(code, version));
+    lines.push(String::new());
+    lines.push("Operations per function block:".into());
+    for f in &code.functions {
+        lines.push(format!("- {}: {}", fb_name(&f.name), super::rust::ops(f)));
+    }
+    lines.push(format!(
+        "- FB_ForwardKinematics: {} x FB_FkStep",
+        super::rust::FK_ITERATIONS
+    ));
+    lines
+}
+
+#[derive(Template)]
+#[template(path = "st/pou.TcPOU.txt", escape = "none")]
+struct PouTemplate {
+    name: String,
+    id: String,
+    declaration: String,
+    body: String,
+    methods: Vec<MethodText>,
+}
+
+struct MethodText {
+    name: String,
+    id: String,
+    declaration: String,
+    body: String,
+}
+
+#[derive(Template)]
+#[template(path = "st/gvl.TcGVL.txt", escape = "none")]
+struct GvlTemplate {
+    name: String,
+    id: String,
+    declaration: String,
+}
+
+fn tc_pou(module: &str, pou: &Pou) -> Result<String, StError> {
+    let t = PouTemplate {
+        name: pou.name.clone(),
+        id: guid(module, &pou.name),
+        declaration: pou.declaration(),
+        body: pou.body_text(),
+        methods: pou
+            .methods
+            .iter()
+            .map(|m| MethodText {
+                name: m.name.clone(),
+                id: guid(module, &format!("{}/{}", pou.name, m.name)),
+                declaration: m.declaration(),
+                body: joined(&m.body),
+            })
+            .collect(),
+    };
+    t.render()
+        .map(|s| s + "\n")
+        .map_err(|e| error(&pou.name, format!("template: {e}")))
+}
+
+fn gvl_declaration(code: &RobotCode, version: &str, vars: &[Var]) -> String {
+    let mut out = comment_block(&summary(code, version));
+    out.push("{attribute 'qualified_only'}".into());
+    out.push("VAR_GLOBAL CONSTANT".into());
+    out.extend(vars.iter().map(Var::line));
+    out.push("END_VAR".into());
+    joined(&out)
+}
+
+/// XML text escaping (element content and attribute values).
+fn xml(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// A minimal indenting XML writer for the PLCopen file.
+struct Xml {
+    lines: Vec<String>,
+    depth: usize,
+}
+
+impl Xml {
+    fn line(&mut self, text: impl AsRef<str>) {
+        self.lines
+            .push(format!("{}{}", "  ".repeat(self.depth), text.as_ref()));
+    }
+
+    fn open(&mut self, tag: impl AsRef<str>) {
+        self.line(format!("<{}>", tag.as_ref()));
+        self.depth += 1;
+    }
+
+    fn close(&mut self, name: &str) {
+        self.depth -= 1;
+        self.line(format!("</{name}>"));
+    }
+
+    /// `<xhtml>` with `text` verbatim (escaped), as PLCopen holds ST and documentation.
+    fn xhtml(&mut self, text: &str) {
+        let pad = "  ".repeat(self.depth);
+        self.lines.push(format!(
+            "{pad}<xhtml xmlns=\"http://www.w3.org/1999/xhtml\">{}</xhtml>",
+            xml(text)
+        ));
+    }
+
+    fn ty(&mut self, ty: &Ty) {
+        self.open("type");
+        match ty {
+            Ty::LReal => self.line("<LREAL />"),
+            Ty::Bool => self.line("<BOOL />"),
+            Ty::Int => self.line("<INT />"),
+            Ty::Derived(name) => self.line(format!("<derived name=\"{}\" />", xml(name))),
+            Ty::Array(dims) => {
+                self.open("array");
+                for d in dims {
+                    self.line(format!("<dimension lower=\"1\" upper=\"{d}\" />"));
+                }
+                self.open("baseType");
+                self.line("<LREAL />");
+                self.close("baseType");
+                self.close("array");
+            }
+        }
+        self.close("type");
+    }
+
+    fn variable(&mut self, v: &Var) {
+        if v.ty == Ty::LReal && v.init.is_none() && v.doc.is_empty() {
+            // The bulk of a file: the temporaries, one line each.
+            let name = xml(&v.name);
+            self.line(format!(
+                "<variable name=\"{name}\"><type><LREAL /></type></variable>"
+            ));
+            return;
+        }
+        self.open(format!("variable name=\"{}\"", xml(&v.name)));
+        self.ty(&v.ty);
+        if let Some(values) = &v.init {
+            self.open("initialValue");
+            if matches!(v.ty, Ty::Array(_)) {
+                self.open("arrayValue");
+                for value in values {
+                    self.line(format!(
+                        "<value><simpleValue value=\"{}\" /></value>",
+                        xml(value)
+                    ));
+                }
+                self.close("arrayValue");
+            } else {
+                self.line(format!(
+                    "<simpleValue value=\"{}\" />",
+                    xml(&values.join(", "))
+                ));
+            }
+            self.close("initialValue");
+        }
+        if !v.doc.is_empty() {
+            self.open("documentation");
+            self.xhtml(&v.doc);
+            self.close("documentation");
+        }
+        self.close("variable");
+    }
+
+    fn vars(&mut self, tag: &str, vars: &[Var]) {
+        if vars.is_empty() {
+            return;
+        }
+        self.open(tag);
+        for v in vars {
+            self.variable(v);
+        }
+        self.close(tag);
+    }
+
+    fn body(&mut self, body: &str) {
+        self.open("body");
+        self.open("ST");
+        self.xhtml(body);
+        self.close("ST");
+        self.close("body");
+    }
+}
+
+/// The PLCopen TC6 XML project holding `pous` and the GVL.
+fn plcopen(code: &RobotCode, version: &str, pous: &[Pou], gvl: &[Var]) -> String {
+    let mut x = Xml {
+        lines: vec!["<?xml version=\"1.0\" encoding=\"utf-8\"?>".into()],
+        depth: 0,
+    };
+    x.open("project xmlns=\"http://www.plcopen.org/xml/tc6_0200\"");
+    // The schema requires a creation time; a fixed one keeps the file deterministic.
+    x.line(format!(
+        "<fileHeader companyName=\"taut\" productName=\"taut-gen\" productVersion=\"{}\" \
+         creationDateTime=\"2000-01-01T00:00:00\" />",
+        xml(version)
+    ));
+    x.open(format!(
+        "contentHeader name=\"{}\" version=\"{}\"",
+        xml(&code.module),
+        xml(version)
+    ));
+    x.line(format!(
+        "<Comment>{}</Comment>",
+        xml(&summary(code, version).join("\n"))
+    ));
+    x.open("coordinateInfo");
+    for language in ["fbd", "ld", "sfc"] {
+        x.line(format!(
+            "<{language}><scaling x=\"1\" y=\"1\" /></{language}>"
+        ));
+    }
+    x.close("coordinateInfo");
+    x.close("contentHeader");
+    x.open("types");
+    x.line("<dataTypes />");
+    x.open("pous");
+    for pou in pous {
+        let kind = match pou.kind {
+            Kind::Function => "function",
+            Kind::FunctionBlock => "functionBlock",
+        };
+        x.open(format!(
+            "pou name=\"{}\" pouType=\"{kind}\"",
+            xml(&pou.name)
+        ));
+        x.open("interface");
+        if pou.kind == Kind::Function {
+            x.line("<returnType><LREAL /></returnType>");
+        }
+        x.vars("inputVars", &pou.inputs);
+        x.vars("outputVars", &pou.outputs);
+        x.vars("localVars", &pou.locals);
+        x.vars("tempVars", &pou.temps);
+        x.close("interface");
+        x.body(&pou.body_text());
+        if !pou.methods.is_empty() {
+            x.open("addData");
+            for m in &pou.methods {
+                x.open(
+                    "data name=\"http://www.3s-software.com/plcopenxml/method\" \
+                     handleUnknown=\"implementation\"",
+                );
+                x.open(format!(
+                    "Method name=\"{}\" ObjectId=\"{}\"",
+                    xml(&m.name),
+                    guid(&code.module, &format!("{}/{}", pou.name, m.name))
+                ));
+                x.open("interface");
+                x.vars("inputVars", &m.inputs);
+                x.vars("tempVars", &m.temps);
+                x.close("interface");
+                x.body(&joined(&m.body));
+                x.close("Method");
+                x.close("data");
+            }
+            x.close("addData");
+        }
+        x.open("documentation");
+        x.xhtml(&pou.comment.join("\n"));
+        x.close("documentation");
+        x.close("pou");
+    }
+    x.close("pous");
+    x.close("types");
+    x.open("instances");
+    x.line("<configurations />");
+    x.close("instances");
+    x.open("addData");
+    x.open(
+        "data name=\"http://www.3s-software.com/plcopenxml/globalvars\" \
+         handleUnknown=\"implementation\"",
+    );
+    x.open(format!("globalVars name=\"{GVL}\" constant=\"true\""));
+    for v in gvl {
+        x.variable(v);
+    }
+    x.open("addData");
+    x.open(
+        "data name=\"http://www.3s-software.com/plcopenxml/attributes\" \
+         handleUnknown=\"implementation\"",
+    );
+    x.line("<Attributes><Attribute Name=\"qualified_only\" Value=\"\" /></Attributes>");
+    x.close("data");
+    x.close("addData");
+    x.close("globalVars");
+    x.close("data");
+    x.close("addData");
+    x.close("project");
+    joined(&x.lines)
+}
+
+/// The name of the PLCopen file of robot module `module`.
+pub fn plcopen_file(module: &str) -> String {
+    format!("{module}_plcopen.xml")
+}
+
+/// Every file of `generated/st/<module>/` for one robot, by generator `version`: file name
+/// → content, in a fixed order (helpers, one FB per function, FB_ForwardKinematics, the
+/// GVL, the PLCopen XML).
+pub fn robot_files(code: &RobotCode, version: &str) -> Result<Vec<(String, String)>, StError> {
+    let mut pous = helpers(code, version);
+    for f in &code.functions {
+        pous.push(function_block(code, f, version)?);
+    }
+    pous.push(forward_kinematics(code, version)?);
+    let mut names: Vec<String> = pous.iter().map(|p| p.name.to_ascii_uppercase()).collect();
+    names.push(GVL.to_ascii_uppercase());
+    names.sort();
+    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+        return Err(error(&w[0], "two POUs have this name"));
+    }
+    let gvl = gvl_vars(code)?;
+    let mut files = Vec::new();
+    for pou in &pous {
+        files.push((format!("{}.TcPOU", pou.name), tc_pou(&code.module, pou)?));
+    }
+    let gvl_text = GvlTemplate {
+        name: GVL.into(),
+        id: guid(&code.module, GVL),
+        declaration: gvl_declaration(code, version, &gvl),
+    }
+    .render()
+    .map_err(|e| error(GVL, format!("template: {e}")))?;
+    files.push((format!("{GVL}.TcGVL"), gvl_text + "\n"));
+    files.push((
+        plcopen_file(&code.module),
+        plcopen(code, version, &pous, &gvl),
+    ));
+    Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn literals_read_back_exactly_and_always_have_a_point() {
+        for x in [
+            0.1,
+            1.0,
+            -2.5,
+            1e-12,
+            1e16,
+            1e300,
+            7.8,
+            f64::MIN_POSITIVE,
+            5e-324,
+            123456.0,
+        ] {
+            let s = literal(x).unwrap();
+            let (mantissa, _) = s.split_once('E').unwrap_or((&s, ""));
+            let digits = mantissa.trim_start_matches('-');
+            let (int, frac) = digits.split_once('.').expect("a point");
+            assert!(!int.is_empty() && !frac.is_empty(), "{s}");
+            assert_eq!(
+                s.replace('E', "e").parse::<f64>().unwrap().to_bits(),
+                x.to_bits()
+            );
+        }
+        assert_eq!(literal(1e-12).unwrap(), "1.0E-12");
+        assert_eq!(
+            literal(2.2250738585072014e-308).unwrap(),
+            "2.2250738585072014E-308"
+        );
+        assert_eq!(literal(f64::NAN), None);
+    }
+
+    #[test]
+    fn uuid_v5_matches_the_rfc_example() {
+        // uuid.uuid5(uuid.NAMESPACE_DNS, "python.org")
+        let dns = [
+            0x6b, 0xa7, 0xb8, 0x10, 0x9d, 0xad, 0x11, 0xd1, 0x80, 0xb4, 0x00, 0xc0, 0x4f, 0xd4,
+            0x30, 0xc8,
+        ];
+        assert_eq!(
+            guid_text(uuid_v5(dns, "python.org")),
+            "{886313e1-3b8a-5372-9b90-0c9aee199e5d}"
+        );
+    }
+
+    #[test]
+    fn keywords_and_long_names_are_rejected_case_insensitively() {
+        for bad in [
+            "dt", "Dt", "S", "r", "ln", "Min", "max", "sel", "REAL", "fT_", "a__b", "1a",
+        ] {
+            assert!(check_identifier(bad).is_err(), "{bad}");
+        }
+        assert!(check_identifier(&"a".repeat(32)).is_err());
+        for good in [
+            "fDt",
+            "aQ",
+            "FB_Jacobian",
+            "fT12",
+            "GVL_Robot",
+            &"a".repeat(31),
+        ] {
+            assert!(check_identifier(good).is_ok(), "{good}");
+        }
+        assert_eq!(camel("xd_ddd"), "XdDdd");
+        assert_eq!(camel("u_min"), "UMin");
+    }
+}

@@ -1,0 +1,29 @@
+//! An insta snapshot of the Structured Text of `paper-config1` (every native TwinCAT file,
+//! in file-name order), so that any change to the ST shows in review. Update with
+//! `cargo insta review` (or `INSTA_UPDATE=always`); CI never writes it.
+
+use std::path::{Path, PathBuf};
+
+use taut_modelgen::emit;
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("modelgen lies inside the workspace")
+        .to_path_buf()
+}
+
+#[test]
+fn paper_config1_structured_text() {
+    let root = workspace_root();
+    let robot = emit::generate_robot(&root.join("robots/paper-config1.toml"), &root)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut files = robot.st.clone();
+    files.retain(|(name, _)| name.ends_with(".TcPOU") || name.ends_with(".TcGVL"));
+    files.sort();
+    let mut text = String::new();
+    for (name, content) in &files {
+        text.push_str(&format!("==== {name}\n{content}"));
+    }
+    insta::assert_snapshot!("paper_config1_st", text);
+}
