@@ -7707,7 +7707,7 @@ pub fn drive(
 }
 
 /// Gauss–Newton steps of [`forward_kinematics`].
-pub const FK_ITERATIONS: usize = 6;
+pub const FK_ITERATIONS: usize = 4;
 
 /// Forward kinematics: the pose whose cable lengths are `lengths`, by [`FK_ITERATIONS`]
 /// damped Gauss–Newton steps ([`fk_step`]) warm-started from `initial`, normally the pose

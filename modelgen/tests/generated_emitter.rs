@@ -249,7 +249,7 @@ fn each_operation_is_one_let_with_inputs_and_constants_inlined() {
 #[test]
 fn forward_kinematics_and_the_model_adapters_are_emitted() {
     let text = emit(&toy()).unwrap();
-    assert!(text.contains("pub const FK_ITERATIONS: usize = 6;\n"));
+    assert!(text.contains("pub const FK_ITERATIONS: usize = 4;\n"));
     assert!(text.contains(
         "pub fn forward_kinematics(lengths: &[f64; M], initial: &[f64; N]) -> [f64; N] {\n"
     ));

@@ -21,7 +21,7 @@ use crate::codegen::{Function, Param, RobotCode, Shape};
 use crate::ir::{Instr, Program, Slot};
 
 /// Gauss–Newton steps of the generated `forward_kinematics`.
-pub const FK_ITERATIONS: usize = 6;
+pub const FK_ITERATIONS: usize = 4;
 
 /// rustfmt's `max_width`.
 const MAX_WIDTH: usize = 100;
