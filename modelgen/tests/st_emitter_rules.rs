@@ -1,0 +1,128 @@
+//! The Structured Text printer refuses what it cannot print faithfully: a division whose
+//! divisor is not provably non-zero (the guarded ST would give 0.0 where the Rust gives
+//! ±∞ or NaN), a root of a value that may be negative, a logarithm of one that may not
+//! be positive, and names that clash once prefixed (ST is case-insensitive).
+
+use std::path::{Path, PathBuf};
+
+use taut_modelgen::codegen::{Function, Param, RobotCode, Shape};
+use taut_modelgen::emit::st;
+use taut_modelgen::ir::{Instr, Program, Slot};
+
+fn paper() -> RobotCode {
+    let root: PathBuf = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .into();
+    let robot = taut_model::load(&root.join("robots/paper-config1.toml")).unwrap();
+    taut_modelgen::derive::robot_code(&robot, "robots/paper-config1.toml").unwrap()
+}
+
+/// The paper robot plus `f(a, b) -> r` computing `instrs` (slots 0 and 1 are a and b).
+fn with_function(name: &str, args: [&str; 2], instrs: Vec<Instr>) -> Result<(), st::StError> {
+    let mut code = paper();
+    let last = Slot(instrs.len() as u32 - 1);
+    code.functions.push(Function {
+        name: name.into(),
+        doc: vec!["a test function".into()],
+        args: args
+            .iter()
+            .map(|a| Param::new(a, Shape::Scalar, "x"))
+            .collect(),
+        results: vec![Param::new("r", Shape::Scalar, "the result")],
+        program: Program {
+            inputs: args.iter().map(|a| a.to_string()).collect(),
+            instrs,
+            outputs: vec![("r".into(), last)],
+        },
+    });
+    st::robot_files(&code, "test").map(|_| ())
+}
+
+#[test]
+fn every_robot_prints() {
+    let files = st::robot_files(&paper(), "test").unwrap();
+    assert!(files.iter().any(|(n, _)| n == "FB_Redistribute.TcPOU"));
+}
+
+#[test]
+fn a_division_by_an_input_is_refused() {
+    let e = with_function(
+        "ratio",
+        ["a", "b"],
+        vec![
+            Instr::Input(0),
+            Instr::Input(1),
+            Instr::Div(Slot(0), Slot(1)),
+        ],
+    )
+    .unwrap_err();
+    assert!(e.message.contains("not provably non-zero"), "{e}");
+}
+
+#[test]
+fn a_division_by_a_floored_value_prints_guarded() {
+    let instrs = vec![
+        Instr::Input(0),
+        Instr::Input(1),
+        Instr::Const(1e-12),
+        Instr::Abs(Slot(1)),
+        Instr::Max(Slot(2), Slot(3)),
+        Instr::Div(Slot(0), Slot(4)),
+    ];
+    with_function("ratio", ["a", "b"], instrs).unwrap();
+    // A product of floored values may underflow to zero: refused.
+    let instrs = vec![
+        Instr::Input(0),
+        Instr::Input(1),
+        Instr::Const(1e-200),
+        Instr::Max(Slot(2), Slot(1)),
+        Instr::Mul(Slot(3), Slot(3)),
+        Instr::Div(Slot(0), Slot(4)),
+    ];
+    assert!(with_function("ratio", ["a", "b"], instrs).is_err());
+}
+
+#[test]
+fn roots_and_logarithms_need_safe_arguments() {
+    let sqrt = vec![
+        Instr::Input(0),
+        Instr::Input(1),
+        Instr::Sub(Slot(0), Slot(1)),
+        Instr::Sqrt(Slot(2)),
+    ];
+    assert!(with_function("root", ["a", "b"], sqrt).is_err());
+    let squares = vec![
+        Instr::Input(0),
+        Instr::Input(1),
+        Instr::Mul(Slot(0), Slot(0)),
+        Instr::Mul(Slot(1), Slot(1)),
+        Instr::Add(Slot(2), Slot(3)),
+        Instr::Sqrt(Slot(4)),
+    ];
+    with_function("root", ["a", "b"], squares).unwrap();
+    let ln = vec![
+        Instr::Input(0),
+        Instr::Input(1),
+        Instr::Abs(Slot(1)),
+        Instr::Ln(Slot(2)),
+    ];
+    assert!(with_function("log", ["a", "b"], ln).is_err());
+}
+
+#[test]
+fn names_that_clash_in_st_are_refused() {
+    // `t3` becomes fT3, the temporary of slot 3.
+    let instrs = vec![
+        Instr::Input(0),
+        Instr::Input(1),
+        Instr::Add(Slot(0), Slot(1)),
+        Instr::Mul(Slot(2), Slot(0)),
+    ];
+    let e = with_function("sum", ["a", "t3"], instrs.clone()).unwrap_err();
+    assert!(e.message.contains("declared twice"), "{e}");
+    // `u_min` and `umin` become fUMin and fUmin.
+    assert!(with_function("sum", ["u_min", "umin"], instrs.clone()).is_err());
+    // A function whose block name is taken.
+    assert!(with_function("jacobian", ["a", "b"], instrs).is_err());
+}
