@@ -1603,6 +1603,33 @@ impl Instance {
         Ok(self.outputs(program))
     }
 
+    /// Sets the input `name` (flattened; BOOL from 0/1) without running anything; inputs
+    /// keep their values between calls, as on the PLC.
+    pub fn set(&mut self, program: &Program, name: &str, values: &[f64]) -> Result<(), Error> {
+        let unit = &program.units[self.fb];
+        let (k, v) = unit
+            .vars
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.section == Section::Input && upper(&v.name) == upper(name))
+            .ok_or_else(|| Error::new(Rule::Name, &unit.name, format!("no input `{name}`")))?;
+        if values.len() != v.ty.len() {
+            return Err(Error::new(
+                Rule::Name,
+                &unit.name,
+                format!("`{name}` takes {} scalars", v.ty.len()),
+            ));
+        }
+        self.vars[k] = from_flat(&v.ty, values);
+        Ok(())
+    }
+
+    /// Runs the body once with the inputs as they are; returns every `VAR_OUTPUT`.
+    pub fn run(&mut self, program: &Program) -> Result<Vec<f64>, Error> {
+        program.run_fb(self)?;
+        Ok(self.outputs(program))
+    }
+
     /// Every `VAR_OUTPUT`, flattened, in order.
     pub fn outputs(&self, program: &Program) -> Vec<f64> {
         self.section_vars(program, Section::Output)

@@ -22820,6 +22820,900 @@ The pose whose cable lengths are aLengths, by GVL_Robot.nFkIterations (4) damped
 Operations: 4 x FB_FkStep (845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, sin 3, cos 3, max 13)).</xhtml>
         </documentation>
       </pou>
+      <pou name="FB_Controller" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="aLengths">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">measured cable lengths (m), from the encoders</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aCableRates">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">measured cable rates (m/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aMeasuredForces">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">measured cable forces (N), from the load cells</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aX">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">reference pose (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">its first derivative</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXdd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">its second derivative</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXddd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">its third derivative</xhtml>
+              </documentation>
+            </variable>
+            <variable name="bIntegralLaw">
+              <type>
+                <BOOL />
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.bIntegralLaw" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">TRUE law B (integral), FALSE law A (terminal)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fPeriod">
+              <type>
+                <LREAL />
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.fPeriod" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">control period T (s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fUMin">
+              <type>
+                <LREAL />
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.fUMin" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lower cable-force limit (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fUMax">
+              <type>
+                <LREAL />
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.fUMax" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">upper cable-force limit (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aAlpha">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.aAlpha" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">α of S (eq. 18).</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBeta">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.aBeta" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">β of S (eq. 18).</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aAlphaBar">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.aAlphaBar" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">ᾱ of S̄ (eq. 24).</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBetaBar">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.aBetaBar" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">β̄ of S̄ (eq. 24).</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBeta1">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.aBeta1" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Observer gain β₁ (eq. 14).</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBeta2">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.aBeta2" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Observer gain β₂ (eq. 14).</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aRhoBar">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.aRhoBar" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">ρ̄ = ε̄ + γ̄ (eq. 31).</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aK1">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.aK1" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">K₁ of law A (not in the paper: the description's choice).</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aK2">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.aK2" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">K₂ of law A (not in the paper: the description's choice).</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fGamma1">
+              <type>
+                <LREAL />
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.fGamma1" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Terminal exponent γ₁.</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fGamma2">
+              <type>
+                <LREAL />
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.fGamma2" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Terminal exponent γ₂.</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fRho">
+              <type>
+                <LREAL />
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.fRho" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Exponent ρ of law A.</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fUnit">
+              <type>
+                <LREAL />
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.fUnit" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Metres per length unit of the sliding surfaces.</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fForceKp">
+              <type>
+                <LREAL />
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.fForceKp" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Force PI proportional gain ((m/s)/N).</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fForceKi">
+              <type>
+                <LREAL />
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.fForceKi" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Force PI integral gain ((m/s)/(N·s)).</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fMaxCableSpeed">
+              <type>
+                <LREAL />
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.fMaxCableSpeed" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Cable speed limit (m/s): the motor speed limit through the drum.</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="aCableSpeed">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">cable speed commands (m/s, positive pays out); zero on a fault</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForces">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the force set-points (N); the measured forces on a fault</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aWrench">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the law's wrench (N, N m); zero on a fault</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPose">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the estimated pose (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aRate">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the estimated rates; zero on a fault</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDisturbance">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the observer's disturbance estimate; zero on a fault</xhtml>
+              </documentation>
+            </variable>
+            <variable name="nStatus">
+              <type>
+                <INT />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">0 ok, 1 infeasible, 2 degenerate, 3 input fault, 4 output fault (taut_core::control::Status)</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <localVars>
+            <variable name="aEstimate">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the pose estimate: the forward-kinematics warm start</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ1">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer state z1</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ2">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer state z2</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUbar">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">law B's integral state</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesPrev">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the last cycle's force set-points</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPi">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the force PI's integrals</xhtml>
+              </documentation>
+            </variable>
+            <variable name="bFirst">
+              <type>
+                <BOOL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">no step since the last reset</xhtml>
+              </documentation>
+            </variable>
+            <variable name="bInitialised">
+              <type>
+                <BOOL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Reset has run (at the first call, at the home pose)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fbForwardKinematics">
+              <type>
+                <derived name="FB_ForwardKinematics" />
+              </type>
+            </variable>
+            <variable name="fbVelocity">
+              <type>
+                <derived name="FB_Velocity" />
+              </type>
+            </variable>
+            <variable name="fbLawIntegral">
+              <type>
+                <derived name="FB_LawIntegral" />
+              </type>
+            </variable>
+            <variable name="fbLawTerminal">
+              <type>
+                <derived name="FB_LawTerminal" />
+              </type>
+            </variable>
+            <variable name="fbRedistribute">
+              <type>
+                <derived name="FB_Redistribute" />
+              </type>
+            </variable>
+            <variable name="fbCableRates">
+              <type>
+                <derived name="FB_CableRates" />
+              </type>
+            </variable>
+            <variable name="fbDrive">
+              <type>
+                <derived name="FB_Drive" />
+              </type>
+            </variable>
+            <variable name="fbJacobian">
+              <type>
+                <derived name="FB_Jacobian" />
+              </type>
+            </variable>
+            <variable name="fbGravity">
+              <type>
+                <derived name="FB_Gravity" />
+              </type>
+            </variable>
+          </localVars>
+          <tempVars>
+            <variable name="aQ">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+            </variable>
+            <variable name="aQd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+            </variable>
+            <variable name="aW">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+            </variable>
+            <variable name="aUbarNew">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+            </variable>
+            <variable name="aZ1New">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+            </variable>
+            <variable name="aZ2New">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+            </variable>
+            <variable name="aD">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+            </variable>
+            <variable name="aJ">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+            </variable>
+            <variable name="aU">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+            </variable>
+            <variable name="fInit"><type><LREAL /></type></variable>
+            <variable name="nCode">
+              <type>
+                <INT />
+              </type>
+            </variable>
+            <variable name="nI">
+              <type>
+                <INT />
+              </type>
+            </variable>
+            <variable name="bFinite">
+              <type>
+                <BOOL />
+              </type>
+            </variable>
+          </tempVars>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">IF NOT bInitialised THEN
+    Reset(aStart := GVL_Robot.aHome);
+END_IF
+(* Inputs: NaN or infinite gives an input fault and a hold, the state kept. *)
+bFinite := TRUE;
+FOR nI := 1 TO 7 DO
+    bFinite := bFinite AND ABS(aLengths[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(aCableRates[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(aMeasuredForces[nI]) &lt;= 1.7976931348623157E308;
+END_FOR
+FOR nI := 1 TO 6 DO
+    bFinite := bFinite AND ABS(aX[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(aXd[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(aXdd[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(aXddd[nI]) &lt;= 1.7976931348623157E308;
+END_FOR
+IF NOT bFinite THEN
+    Hold(nFault := 3);
+    RETURN;
+END_IF
+(* Forward kinematics from the measured lengths, warm-started; velocity estimate. *)
+fbForwardKinematics(aLengths := aLengths, aInitial := aEstimate);
+aQ := fbForwardKinematics.aQ;
+fbVelocity(aQ := aQ, aLd := aCableRates);
+aQd := fbVelocity.aQd;
+IF bFirst THEN
+    fInit := 1.0;
+ELSE
+    fInit := 0.0;
+END_IF
+(* The observer (eq. 14) and the tracking law: B (eqs. 23-33) or A (eqs. 17-18). *)
+IF bIntegralLaw THEN
+    fbLawIntegral(aQ := aQ, aQd := aQd, aXd := aX, aXdD := aXd, aXdDd := aXdd, aXdDdd := aXddd, aZ1 := aZ1, aZ2 := aZ2, aUPrev := aForcesPrev, aBeta1 := aBeta1, aBeta2 := aBeta2, aAlpha := aAlpha, aBeta := aBeta, fGamma1 := fGamma1, fGamma2 := fGamma2, fUnit := fUnit, fPeriod := fPeriod, aAlphaBar := aAlphaBar, aBetaBar := aBetaBar, aRhoBar := aRhoBar, aUbar := aUbar, fInit := fInit);
+    aW := fbLawIntegral.aW;
+    aUbarNew := fbLawIntegral.aUbarNext;
+    aJ := fbLawIntegral.aJ;
+    aZ1New := fbLawIntegral.aZ1Next;
+    aZ2New := fbLawIntegral.aZ2Next;
+    aD := fbLawIntegral.aDisturbance;
+ELSE
+    fbLawTerminal(aQ := aQ, aQd := aQd, aXd := aX, aXdD := aXd, aXdDd := aXdd, aXdDdd := aXddd, aZ1 := aZ1, aZ2 := aZ2, aUPrev := aForcesPrev, aBeta1 := aBeta1, aBeta2 := aBeta2, aAlpha := aAlpha, aBeta := aBeta, fGamma1 := fGamma1, fGamma2 := fGamma2, fUnit := fUnit, fPeriod := fPeriod, aK1 := aK1, aK2 := aK2, fRho := fRho);
+    aW := fbLawTerminal.aW;
+    aUbarNew := aUbar;
+    aJ := fbLawTerminal.aJ;
+    aZ1New := fbLawTerminal.aZ1Next;
+    aZ2New := fbLawTerminal.aZ2Next;
+    aD := fbLawTerminal.aDisturbance;
+END_IF
+(* Force redistribution (eqs. 34-36), closed form for redundancy 1. *)
+fbRedistribute(aJ := aJ, aW := aW, fUMin := fUMin, fUMax := fUMax);
+aU := fbRedistribute.aU;
+IF fbRedistribute.fStatus &lt; 0.5 THEN
+    nCode := 0;
+ELSIF fbRedistribute.fStatus &lt; 1.5 THEN
+    nCode := 1;
+ELSE
+    nCode := 2;
+END_IF
+(* The drive layer: cable speed from the reference's cable rates and the force PI. *)
+fbCableRates(aQ := aX, aQd := aXd);
+fbDrive(aUS := aU, aUMeas := aMeasuredForces, aLdD := fbCableRates.aLd, aPi := aPi, fForceKp := fForceKp, fForceKi := fForceKi, fMaxCableSpeed := fMaxCableSpeed, fPeriod := fPeriod);
+(* Every computed value finite, or an output fault and a hold. *)
+bFinite := TRUE;
+FOR nI := 1 TO 6 DO
+    bFinite := bFinite AND ABS(aQ[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(aQd[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(aW[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(aUbarNew[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(aZ1New[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(aZ2New[nI]) &lt;= 1.7976931348623157E308;
+END_FOR
+FOR nI := 1 TO 7 DO
+    bFinite := bFinite AND ABS(aU[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(fbDrive.aCableSpeed[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(fbDrive.aPiNext[nI]) &lt;= 1.7976931348623157E308;
+END_FOR
+IF NOT bFinite THEN
+    Hold(nFault := 4);
+    RETURN;
+END_IF
+aEstimate := aQ;
+aZ1 := aZ1New;
+aZ2 := aZ2New;
+aUbar := aUbarNew;
+aForcesPrev := aU;
+aPi := fbDrive.aPiNext;
+bFirst := FALSE;
+aCableSpeed := fbDrive.aCableSpeed;
+aForces := aU;
+aWrench := aW;
+aPose := aQ;
+aRate := aQd;
+aDisturbance := aD;
+nStatus := nCode;
+</xhtml>
+          </ST>
+        </body>
+        <addData>
+          <data name="http://www.3s-software.com/plcopenxml/method" handleUnknown="implementation">
+            <Method name="Reset" ObjectId="{ae6ef19a-a2b3-54d7-91e1-eef7e18688c1}">
+              <interface>
+                <inputVars>
+                  <variable name="aStart">
+                    <type>
+                      <array>
+                        <dimension lower="1" upper="6" />
+                        <baseType>
+                          <LREAL />
+                        </baseType>
+                      </array>
+                    </type>
+                    <documentation>
+                      <xhtml xmlns="http://www.w3.org/1999/xhtml">the pose to restart at (m, rad)</xhtml>
+                    </documentation>
+                  </variable>
+                </inputVars>
+                <tempVars>
+                  <variable name="nK">
+                    <type>
+                      <INT />
+                    </type>
+                  </variable>
+                </tempVars>
+              </interface>
+              <body>
+                <ST>
+                  <xhtml xmlns="http://www.w3.org/1999/xhtml">aEstimate := aStart;
+FOR nK := 1 TO 6 DO
+    aZ1[nK] := 0.0;
+    aZ2[nK] := 0.0;
+    aUbar[nK] := 0.0;
+END_FOR
+FOR nK := 1 TO 7 DO
+    aPi[nK] := 0.0;
+END_FOR
+bFirst := TRUE;
+bInitialised := TRUE;
+fbJacobian(aQ := aStart);
+fbGravity(aQ := aStart);
+fbRedistribute(aJ := fbJacobian.aJ, aW := fbGravity.aG, fUMin := fUMin, fUMax := fUMax);
+aForcesPrev := fbRedistribute.aU;
+</xhtml>
+                </ST>
+              </body>
+            </Method>
+          </data>
+          <data name="http://www.3s-software.com/plcopenxml/method" handleUnknown="implementation">
+            <Method name="Hold" ObjectId="{8fc9a744-7aa0-5108-aa4b-f5db2cd069c0}">
+              <interface>
+                <inputVars>
+                  <variable name="nFault">
+                    <type>
+                      <INT />
+                    </type>
+                    <documentation>
+                      <xhtml xmlns="http://www.w3.org/1999/xhtml">the fault: 3 input, 4 output</xhtml>
+                    </documentation>
+                  </variable>
+                </inputVars>
+                <tempVars>
+                  <variable name="nK">
+                    <type>
+                      <INT />
+                    </type>
+                  </variable>
+                </tempVars>
+              </interface>
+              <body>
+                <ST>
+                  <xhtml xmlns="http://www.w3.org/1999/xhtml">FOR nK := 1 TO 7 DO
+    aCableSpeed[nK] := 0.0;
+    aForces[nK] := aMeasuredForces[nK];
+END_FOR
+FOR nK := 1 TO 6 DO
+    aWrench[nK] := 0.0;
+    aRate[nK] := 0.0;
+    aDisturbance[nK] := 0.0;
+END_FOR
+aPose := aEstimate;
+nStatus := nFault;
+</xhtml>
+                </ST>
+              </body>
+            </Method>
+          </data>
+        </addData>
+        <documentation>
+          <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_Controller: the robot's controller, once per fPeriod.
+Generated by taut-gen 0.1.0 from robots/spatial-7.toml (fnv1a64 4d443f795d747bed) for the robot spatial-7: 6 coordinates (x, y, z, alpha, beta, gamma), 7 cables. Do not edit: regenerate with taut-gen --all.
+
+Forward kinematics, velocity estimate, observer, tracking law (B or A by bIntegralLaw), closed-form force redistribution and the drive layer, step for step as the Rust Controller::step of this robot: same blocks, same order, same state. NaN or infinite inputs, or a non-finite computed value, give a fault status and a hold (zero cable speed), the state kept. The gains, limits and period are inputs with the description's defaults (GVL_Robot); change them between calls to tune online. The first call resets at GVL_Robot.aHome (with the limits then in force); call Reset to restart elsewhere.</xhtml>
+        </documentation>
+      </pou>
     </pous>
   </types>
   <instances>

@@ -545,7 +545,7 @@ impl Var {
     fn line(&self) -> String {
         let init = match &self.init {
             None => String::new(),
-            Some(values) if matches!(self.ty, Ty::Array(_)) => {
+            Some(values) if matches!(self.ty, Ty::Array(_)) && !is_reference(values) => {
                 format!(" := [{}]", values.join(", "))
             }
             Some(values) => format!(" := {}", values.join(", ")),
@@ -557,6 +557,11 @@ impl Var {
         };
         format!("    {} : {}{init};{doc}", self.name, self.ty.text())
     }
+}
+
+/// Whether an initial value is a (qualified) constant's name rather than literals.
+fn is_reference(values: &[String]) -> bool {
+    matches!(values, [one] if one.starts_with("GVL_"))
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -1087,6 +1092,453 @@ fn forward_kinematics(code: &RobotCode, version: &str) -> Result<Pou, StError> {
     Ok(pou)
 }
 
+/// The largest finite LREAL: `ABS(x) <= FINITE_MAX` is false for NaN and ±∞.
+const FINITE_MAX: &str = "1.7976931348623157E308";
+
+/// `FB_Controller`: the Rust `Controller` of a robot of redundancy 1 (closed-form
+/// redistribution), step for step — `None` for other robots (their redistribution is the
+/// Rust active-set solver of taut-core, which has no ST version) and for robots without
+/// control laws.
+fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
+    let Some(defaults) = &code.controller else {
+        return Ok(None);
+    };
+    let find = |name: &str| code.functions.iter().find(|f| f.name == name);
+    let (
+        Some(integral),
+        Some(terminal),
+        Some(redistribute),
+        Some(rates),
+        Some(drive),
+        Some(velocity),
+    ) = (
+        find("law_integral"),
+        find("law_terminal"),
+        find("redistribute"),
+        find("cable_rates"),
+        find("drive"),
+        find("velocity"),
+    )
+    else {
+        return Ok(None);
+    };
+    if code.m != code.n + 1 {
+        return Ok(None);
+    }
+    let (n, m) = (code.n, code.m);
+    let vec_n = || Ty::Array(vec![n]);
+    let vec_m = || Ty::Array(vec![m]);
+    let gvl = |name: &str| Some(vec![format!("{GVL}.{name}")]);
+    let mut inputs = vec![
+        Var::new(
+            "aLengths",
+            vec_m(),
+            "measured cable lengths (m), from the encoders",
+        ),
+        Var::new("aCableRates", vec_m(), "measured cable rates (m/s)"),
+        Var::new(
+            "aMeasuredForces",
+            vec_m(),
+            "measured cable forces (N), from the load cells",
+        ),
+        Var::new("aX", vec_n(), "reference pose (m, rad)"),
+        Var::new("aXd", vec_n(), "its first derivative"),
+        Var::new("aXdd", vec_n(), "its second derivative"),
+        Var::new("aXddd", vec_n(), "its third derivative"),
+        Var {
+            name: "bIntegralLaw".into(),
+            ty: Ty::Bool,
+            init: gvl("bIntegralLaw"),
+            doc: "TRUE law B (integral), FALSE law A (terminal)".into(),
+        },
+    ];
+    // The runtime parameters (the Rust `Params`), defaults from the GVL; inputs keep their
+    // values between calls, so a PLC program tunes them online.
+    let mut params: Vec<(String, String)> = Vec::new();
+    for (name, doc) in [
+        ("period", "control period T (s)"),
+        ("u_min", "lower cable-force limit (N)"),
+        ("u_max", "upper cable-force limit (N)"),
+    ] {
+        params.push((name.into(), doc.into()));
+    }
+    for (name, _, doc) in &defaults.vectors {
+        params.push((name.clone(), doc.clone()));
+    }
+    for (name, _, doc) in &defaults.scalars {
+        params.push((name.clone(), doc.clone()));
+    }
+    for (name, doc) in &params {
+        let vector = defaults.vectors.iter().any(|(v, _, _)| v == name);
+        let st = format!("{}{}", if vector { "a" } else { "f" }, camel(name));
+        inputs.push(Var {
+            init: gvl(&st),
+            ty: if vector { vec_n() } else { Ty::LReal },
+            doc: doc.clone(),
+            name: st,
+        });
+    }
+    let outputs = vec![
+        Var::new(
+            "aCableSpeed",
+            vec_m(),
+            "cable speed commands (m/s, positive pays out); zero on a fault",
+        ),
+        Var::new(
+            "aForces",
+            vec_m(),
+            "the force set-points (N); the measured forces on a fault",
+        ),
+        Var::new(
+            "aWrench",
+            vec_n(),
+            "the law's wrench (N, N m); zero on a fault",
+        ),
+        Var::new("aPose", vec_n(), "the estimated pose (m, rad)"),
+        Var::new("aRate", vec_n(), "the estimated rates; zero on a fault"),
+        Var::new(
+            "aDisturbance",
+            vec_n(),
+            "the observer's disturbance estimate; zero on a fault",
+        ),
+        Var::new(
+            "nStatus",
+            Ty::Int,
+            "0 ok, 1 infeasible, 2 degenerate, 3 input fault, 4 output fault (taut_core::control::Status)",
+        ),
+    ];
+    let fb = |name: &str| Ty::Derived(fb_name(name));
+    let locals = vec![
+        Var::new(
+            "aEstimate",
+            vec_n(),
+            "the pose estimate: the forward-kinematics warm start",
+        ),
+        Var::new("aZ1", vec_n(), "observer state z1"),
+        Var::new("aZ2", vec_n(), "observer state z2"),
+        Var::new("aUbar", vec_n(), "law B's integral state"),
+        Var::new("aForcesPrev", vec_m(), "the last cycle's force set-points"),
+        Var::new("aPi", vec_m(), "the force PI's integrals"),
+        Var::new("bFirst", Ty::Bool, "no step since the last reset"),
+        Var::new(
+            "bInitialised",
+            Ty::Bool,
+            "Reset has run (at the first call, at the home pose)",
+        ),
+        Var::new(
+            "fbForwardKinematics",
+            Ty::Derived("FB_ForwardKinematics".into()),
+            "",
+        ),
+        Var::new("fbVelocity", fb("velocity"), ""),
+        Var::new("fbLawIntegral", fb("law_integral"), ""),
+        Var::new("fbLawTerminal", fb("law_terminal"), ""),
+        Var::new("fbRedistribute", fb("redistribute"), ""),
+        Var::new("fbCableRates", fb("cable_rates"), ""),
+        Var::new("fbDrive", fb("drive"), ""),
+        Var::new("fbJacobian", fb("jacobian"), ""),
+        Var::new("fbGravity", fb("gravity"), ""),
+    ];
+    let temps = vec![
+        Var::new("aQ", vec_n(), ""),
+        Var::new("aQd", vec_n(), ""),
+        Var::new("aW", vec_n(), ""),
+        Var::new("aUbarNew", vec_n(), ""),
+        Var::new("aZ1New", vec_n(), ""),
+        Var::new("aZ2New", vec_n(), ""),
+        Var::new("aD", vec_n(), ""),
+        Var::new("aJ", Ty::Array(vec![m, n]), ""),
+        Var::new("aU", vec_m(), ""),
+        Var::new("fInit", Ty::LReal, ""),
+        Var::new("nCode", Ty::Int, ""),
+        Var::new("nI", Ty::Int, ""),
+        Var::new("bFinite", Ty::Bool, ""),
+    ];
+
+    // A law's arguments by their Rust names.
+    let law_arg = |f: &Function, p: &Param| -> Result<String, StError> {
+        Ok(match p.name.as_str() {
+            "q" => "aQ".into(),
+            "qd" => "aQd".into(),
+            "xd" => "aX".into(),
+            "xd_d" => "aXd".into(),
+            "xd_dd" => "aXdd".into(),
+            "xd_ddd" => "aXddd".into(),
+            "z1" => "aZ1".into(),
+            "z2" => "aZ2".into(),
+            "u_prev" => "aForcesPrev".into(),
+            "ubar" => "aUbar".into(),
+            "init" => "fInit".into(),
+            other if params.iter().any(|(n, _)| n == other) => param_name(p),
+            other => {
+                return Err(error(
+                    &f.name,
+                    format!("FB_Controller has no value for `{other}`"),
+                ));
+            }
+        })
+    };
+    let call = |f: &Function, instance: &str, value: &dyn Fn(&Param) -> Result<String, StError>| {
+        let args = f
+            .args
+            .iter()
+            .map(|p| Ok(format!("{} := {}", param_name(p), value(p)?)))
+            .collect::<Result<Vec<_>, StError>>()?;
+        Ok::<String, StError>(format!("{instance}({});", args.join(", ")))
+    };
+    let out = |f: &Function, k: usize, shape: Shape| -> Result<String, StError> {
+        match f.results.get(k) {
+            Some(p) if p.shape == shape => Ok(param_name(p)),
+            _ => Err(error(
+                &f.name,
+                format!("result {k} is not what FB_Controller expects"),
+            )),
+        }
+    };
+    let finite = |arrays: &[&str], k: usize| -> Vec<String> {
+        let mut lines = vec![format!("FOR nI := 1 TO {k} DO")];
+        for a in arrays {
+            lines.push(format!(
+                "    bFinite := bFinite AND ABS({a}[nI]) <= {FINITE_MAX};"
+            ));
+        }
+        lines.push("END_FOR".into());
+        lines
+    };
+    let sv = Shape::Vector(n);
+    let mut body = vec![
+        "IF NOT bInitialised THEN".to_string(),
+        format!("    Reset(aStart := {GVL}.aHome);"),
+        "END_IF".into(),
+        "(* Inputs: NaN or infinite gives an input fault and a hold, the state kept. *)".into(),
+        "bFinite := TRUE;".into(),
+    ];
+    body.extend(finite(&["aLengths", "aCableRates", "aMeasuredForces"], m));
+    body.extend(finite(&["aX", "aXd", "aXdd", "aXddd"], n));
+    body.extend([
+        "IF NOT bFinite THEN".to_string(),
+        "    Hold(nFault := 3);".into(),
+        "    RETURN;".into(),
+        "END_IF".into(),
+        "(* Forward kinematics from the measured lengths, warm-started; velocity estimate. *)"
+            .into(),
+        "fbForwardKinematics(aLengths := aLengths, aInitial := aEstimate);".into(),
+        "aQ := fbForwardKinematics.aQ;".into(),
+        format!(
+            "fbVelocity({} := aQ, {} := aCableRates);",
+            param_name(&velocity.args[0]),
+            param_name(&velocity.args[1])
+        ),
+        format!("aQd := fbVelocity.{};", out(velocity, 0, sv)?),
+        "IF bFirst THEN".into(),
+        "    fInit := 1.0;".into(),
+        "ELSE".into(),
+        "    fInit := 0.0;".into(),
+        "END_IF".into(),
+        "(* The observer (eq. 14) and the tracking law: B (eqs. 23-33) or A (eqs. 17-18). *)"
+            .into(),
+        "IF bIntegralLaw THEN".into(),
+        format!(
+            "    {}",
+            call(integral, "fbLawIntegral", &|p| law_arg(integral, p))?
+        ),
+        format!("    aW := fbLawIntegral.{};", out(integral, 0, sv)?),
+        format!("    aUbarNew := fbLawIntegral.{};", out(integral, 1, sv)?),
+        format!(
+            "    aJ := fbLawIntegral.{};",
+            out(integral, 3, Shape::Matrix(m, n))?
+        ),
+        format!("    aZ1New := fbLawIntegral.{};", out(integral, 4, sv)?),
+        format!("    aZ2New := fbLawIntegral.{};", out(integral, 5, sv)?),
+        format!("    aD := fbLawIntegral.{};", out(integral, 6, sv)?),
+        "ELSE".into(),
+        format!(
+            "    {}",
+            call(terminal, "fbLawTerminal", &|p| law_arg(terminal, p))?
+        ),
+        format!("    aW := fbLawTerminal.{};", out(terminal, 0, sv)?),
+        "    aUbarNew := aUbar;".into(),
+        format!(
+            "    aJ := fbLawTerminal.{};",
+            out(terminal, 2, Shape::Matrix(m, n))?
+        ),
+        format!("    aZ1New := fbLawTerminal.{};", out(terminal, 3, sv)?),
+        format!("    aZ2New := fbLawTerminal.{};", out(terminal, 4, sv)?),
+        format!("    aD := fbLawTerminal.{};", out(terminal, 5, sv)?),
+        "END_IF".into(),
+        "(* Force redistribution (eqs. 34-36), closed form for redundancy 1. *)".into(),
+        format!(
+            "fbRedistribute({} := aJ, {} := aW, {} := fUMin, {} := fUMax);",
+            param_name(&redistribute.args[0]),
+            param_name(&redistribute.args[1]),
+            param_name(&redistribute.args[2]),
+            param_name(&redistribute.args[3])
+        ),
+        format!(
+            "aU := fbRedistribute.{};",
+            out(redistribute, 0, Shape::Vector(m))?
+        ),
+    ]);
+    let status = format!("fbRedistribute.{}", out(redistribute, 1, Shape::Scalar)?);
+    body.extend([
+        format!("IF {status} < 0.5 THEN"),
+        "    nCode := 0;".into(),
+        format!("ELSIF {status} < 1.5 THEN"),
+        "    nCode := 1;".into(),
+        "ELSE".into(),
+        "    nCode := 2;".into(),
+        "END_IF".into(),
+        "(* The drive layer: cable speed from the reference's cable rates and the force PI. *)"
+            .into(),
+        format!(
+            "fbCableRates({} := aX, {} := aXd);",
+            param_name(&rates.args[0]),
+            param_name(&rates.args[1])
+        ),
+    ]);
+    let drive_value = |p: &Param| -> Result<String, StError> {
+        Ok(match p.name.as_str() {
+            "u_s" => "aU".into(),
+            "u_meas" => "aMeasuredForces".into(),
+            "ld_d" => format!("fbCableRates.{}", out(rates, 0, Shape::Vector(m))?),
+            "pi" => "aPi".into(),
+            other if params.iter().any(|(n, _)| n == other) => param_name(p),
+            other => {
+                return Err(error(
+                    &drive.name,
+                    format!("FB_Controller has no value for `{other}`"),
+                ));
+            }
+        })
+    };
+    body.push(call(drive, "fbDrive", &drive_value)?);
+    let speed = format!("fbDrive.{}", out(drive, 0, Shape::Vector(m))?);
+    let pi_next = format!("fbDrive.{}", out(drive, 1, Shape::Vector(m))?);
+    body.push("(* Every computed value finite, or an output fault and a hold. *)".into());
+    body.push("bFinite := TRUE;".into());
+    body.extend(finite(
+        &["aQ", "aQd", "aW", "aUbarNew", "aZ1New", "aZ2New"],
+        n,
+    ));
+    body.extend(finite(&["aU", &speed, &pi_next], m));
+    body.extend([
+        "IF NOT bFinite THEN".to_string(),
+        "    Hold(nFault := 4);".into(),
+        "    RETURN;".into(),
+        "END_IF".into(),
+        "aEstimate := aQ;".into(),
+        "aZ1 := aZ1New;".into(),
+        "aZ2 := aZ2New;".into(),
+        "aUbar := aUbarNew;".into(),
+        "aForcesPrev := aU;".into(),
+        format!("aPi := {pi_next};"),
+        "bFirst := FALSE;".into(),
+        format!("aCableSpeed := {speed};"),
+        "aForces := aU;".into(),
+        "aWrench := aW;".into(),
+        "aPose := aQ;".into(),
+        "aRate := aQd;".into(),
+        "aDisturbance := aD;".into(),
+        "nStatus := nCode;".into(),
+    ]);
+    let jac = find("jacobian").ok_or_else(|| error("jacobian", "needed by FB_Controller"))?;
+    let grav = find("gravity").ok_or_else(|| error("gravity", "needed by FB_Controller"))?;
+    let mut reset = Method {
+        name: "Reset".into(),
+        comment: vec![
+            "Reset: restarts at aStart (the body at rest there): clears the observer, the law and \
+             the PI, and sets the last cycle's forces to the static ones at aStart (the \
+             redistribution of the gravity wrench), as the Rust Controller::reset."
+                .into(),
+        ],
+        inputs: vec![Var::new(
+            "aStart",
+            vec_n(),
+            "the pose to restart at (m, rad)",
+        )],
+        temps: vec![Var::new("nK", Ty::Int, "")],
+        body: Vec::new(),
+    };
+    reset.body = vec![
+        "aEstimate := aStart;".into(),
+        format!("FOR nK := 1 TO {n} DO"),
+        "    aZ1[nK] := 0.0;".into(),
+        "    aZ2[nK] := 0.0;".into(),
+        "    aUbar[nK] := 0.0;".into(),
+        "END_FOR".into(),
+        format!("FOR nK := 1 TO {m} DO"),
+        "    aPi[nK] := 0.0;".into(),
+        "END_FOR".into(),
+        "bFirst := TRUE;".into(),
+        "bInitialised := TRUE;".into(),
+        format!("fbJacobian({} := aStart);", param_name(&jac.args[0])),
+        format!("fbGravity({} := aStart);", param_name(&grav.args[0])),
+        format!(
+            "fbRedistribute({} := fbJacobian.{}, {} := fbGravity.{}, {} := fUMin, {} := fUMax);",
+            param_name(&redistribute.args[0]),
+            out(jac, 0, Shape::Matrix(m, n))?,
+            param_name(&redistribute.args[1]),
+            out(grav, 0, Shape::Vector(n))?,
+            param_name(&redistribute.args[2]),
+            param_name(&redistribute.args[3])
+        ),
+        format!(
+            "aForcesPrev := fbRedistribute.{};",
+            out(redistribute, 0, Shape::Vector(m))?
+        ),
+    ];
+    let hold = Method {
+        name: "Hold".into(),
+        comment: vec![
+            "Hold: the output of a fault: zero cable speed, wrench, rates and disturbance, the \
+             measured forces, the pose estimate of the last good cycle; the state is kept."
+                .into(),
+        ],
+        inputs: vec![Var::new("nFault", Ty::Int, "the fault: 3 input, 4 output")],
+        temps: vec![Var::new("nK", Ty::Int, "")],
+        body: vec![
+            format!("FOR nK := 1 TO {m} DO"),
+            "    aCableSpeed[nK] := 0.0;".into(),
+            "    aForces[nK] := aMeasuredForces[nK];".into(),
+            "END_FOR".into(),
+            format!("FOR nK := 1 TO {n} DO"),
+            "    aWrench[nK] := 0.0;".into(),
+            "    aRate[nK] := 0.0;".into(),
+            "    aDisturbance[nK] := 0.0;".into(),
+            "END_FOR".into(),
+            "aPose := aEstimate;".into(),
+            "nStatus := nFault;".into(),
+        ],
+    };
+    let mut comment = vec!["FB_Controller: the robot's controller, once per fPeriod.".to_string()];
+    comment.extend(provenance(code, version));
+    comment.push(String::new());
+    comment.push(
+        "Forward kinematics, velocity estimate, observer, tracking law (B or A by \
+         bIntegralLaw), closed-form force redistribution and the drive layer, step for step \
+         as the Rust Controller::step of this robot: same blocks, same order, same state. \
+         NaN or infinite inputs, or a non-finite computed value, give a fault status and a \
+         hold (zero cable speed), the state kept. The gains, limits and period are inputs \
+         with the description's defaults (GVL_Robot); change them between calls to tune \
+         online. The first call resets at GVL_Robot.aHome (with the limits then in force); \
+         call Reset to restart elsewhere."
+            .into(),
+    );
+    let pou = Pou {
+        name: "FB_Controller".into(),
+        kind: Kind::FunctionBlock,
+        comment,
+        inputs,
+        outputs,
+        locals,
+        temps,
+        body,
+        methods: vec![reset, hold],
+    };
+    pou.check()?;
+    Ok(Some(pou))
+}
+
 /// The helper functions `F_Sign`, `F_Min`, `F_Max`.
 fn helpers(code: &RobotCode, version: &str) -> Vec<Pou> {
     let input = |name: &str| Var::new(name, Ty::LReal, "");
@@ -1382,7 +1834,7 @@ impl Xml {
         self.ty(&v.ty);
         if let Some(values) = &v.init {
             self.open("initialValue");
-            if matches!(v.ty, Ty::Array(_)) {
+            if matches!(v.ty, Ty::Array(_)) && !is_reference(values) {
                 self.open("arrayValue");
                 for value in values {
                     self.line(format!(
@@ -1549,6 +2001,9 @@ pub fn robot_files(code: &RobotCode, version: &str) -> Result<Vec<(String, Strin
         pous.push(function_block(code, f, version)?);
     }
     pous.push(forward_kinematics(code, version)?);
+    if let Some(c) = controller(code, version)? {
+        pous.push(c);
+    }
     let mut names: Vec<String> = pous.iter().map(|p| p.name.to_ascii_uppercase()).collect();
     names.push(GVL.to_ascii_uppercase());
     names.sort();

@@ -1,0 +1,237 @@
+//! `FB_Controller` (the emitted ST, executed) and the generated Rust `Controller` run the
+//! same closed loop in lockstep — 10⁴ cycles per robot of redundancy 1 — and agree bit for
+//! bit (`f64::to_bits`) every cycle: every output (cable speeds, forces, wrench, pose,
+//! rates, disturbance, status) and the persistent pose estimate (the observer, law and PI
+//! states are private to the Rust; any difference in them shows in the next outputs). The
+//! loop tracks a 2 cm circle on a servo-like plant (the body follows the reference with a
+//! lag and a wobble; encoders and load cells are noisy; the measured forces are the last
+//! commanded ones) and goes through the events a PLC sees: NaN and infinite inputs (input
+//! faults), absurd forces, a `Reset` elsewhere, a switch from law B to law A, u_min raised
+//! (into infeasibility) and lowered online, the period changed.
+
+mod support;
+
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+use support::same;
+use taut_core::control::Law;
+
+const CYCLES: usize = 10_000;
+
+/// Compares one cycle; returns the first difference.
+fn compare(cycle: usize, names: &[(&str, &[f64], &[f64])]) -> Result<(), String> {
+    for (name, rust, st) in names {
+        assert_eq!(rust.len(), st.len(), "{name}");
+        for (i, (r, s)) in rust.iter().zip(*st).enumerate() {
+            if !same(*r, *s) {
+                return Err(format!(
+                    "cycle {cycle}: {name}[{i}]: Rust {r:e} ({:#x}), ST {s:e} ({:#x})",
+                    r.to_bits(),
+                    s.to_bits()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+macro_rules! lockstep {
+    ($test:ident, $m:ident) => {
+        #[test]
+        fn $test() {
+            use taut_generated::$m as g;
+            const N: usize = g::N;
+            const M: usize = g::M;
+            let program = support::load(stringify!($m));
+            let mut fb = program.instance("FB_Controller").unwrap();
+            let mut rust = g::Controller::new(g::Params::default());
+            let mut rng = SmallRng::seed_from_u64(7);
+            let home = g::defaults::HOME;
+            let mut pose = home;
+            let mut forces = rust
+                .step(
+                    &g::Measurements {
+                        lengths: g::cable_lengths(&home),
+                        cable_rates: [0.0; M],
+                        forces: [0.0; M],
+                    },
+                    &g::Reference::at_rest(home),
+                )
+                .forces;
+            // The ST's first call (reset at home, then the same step).
+            let set = |fb: &mut stinterp::Instance, name: &str, v: &[f64]| {
+                fb.set(&program, name, v).unwrap_or_else(|e| panic!("{e}"))
+            };
+            set(&mut fb, "aLengths", &g::cable_lengths(&home));
+            set(&mut fb, "aCableRates", &[0.0; M]);
+            set(&mut fb, "aMeasuredForces", &[0.0; M]);
+            for r in ["aX"] {
+                set(&mut fb, r, &home);
+            }
+            for r in ["aXd", "aXdd", "aXddd"] {
+                set(&mut fb, r, &[0.0; N]);
+            }
+            fb.run(&program).unwrap_or_else(|e| panic!("{e}"));
+            let mut statuses = [0usize; 5];
+            let mut rates = [0.0; M];
+            let mut t = 0.0;
+            for cycle in 0..CYCLES {
+                // Online changes, on both sides.
+                match cycle {
+                    2_000 => {
+                        rust.params.u_min = 110.0;
+                        set(&mut fb, "fUMin", &[110.0]);
+                    }
+                    3_000 => {
+                        rust.params.u_min = g::U_MIN;
+                        set(&mut fb, "fUMin", &[g::U_MIN]);
+                    }
+                    4_000 => {
+                        let start: [f64; N] =
+                            std::array::from_fn(|k| home[k] + rng.random_range(-0.005..0.005));
+                        rust.reset(start);
+                        fb.call_method(&program, "Reset", &start)
+                            .unwrap_or_else(|e| panic!("{e}"));
+                        pose = start;
+                    }
+                    6_000 => {
+                        rust.params.law = Law::Terminal;
+                        set(&mut fb, "bIntegralLaw", &[0.0]);
+                    }
+                    8_000 => {
+                        rust.params.period = 2.0 * g::PERIOD;
+                        set(&mut fb, "fPeriod", &[2.0 * g::PERIOD]);
+                    }
+                    _ => {}
+                }
+                let dt = rust.params.period;
+                // A 2 cm circle in the first two translations at 0.5 Hz, smooth to the jerk.
+                let w = std::f64::consts::PI;
+                let (s, c) = (w * t).sin_cos();
+                let mut reference = g::Reference::at_rest(home);
+                let amp = 0.02 * (1.0 - (-t).exp());
+                reference.x[0] += amp * s;
+                reference.xd[0] = amp * w * c;
+                reference.xdd[0] = -amp * w * w * s;
+                reference.xddd[0] = -amp * w * w * w * c;
+                reference.x[1] += amp * (1.0 - c);
+                reference.xd[1] = amp * w * s;
+                reference.xdd[1] = amp * w * w * c;
+                reference.xddd[1] = -amp * w * w * w * s;
+                let mut lengths = g::cable_lengths(&pose);
+                for l in &mut lengths {
+                    *l += rng.random_range(-2e-6..2e-6);
+                }
+                let mut measured_forces = forces;
+                for f in &mut measured_forces {
+                    *f += rng.random_range(-0.5..0.5);
+                }
+                let mut measurements = g::Measurements {
+                    lengths,
+                    cable_rates: rates,
+                    forces: measured_forces,
+                };
+                // Faults and absurd inputs every now and then.
+                if cycle % 997 == 500 {
+                    measurements.lengths[cycle % M] = f64::NAN;
+                }
+                if cycle % 1499 == 700 {
+                    reference.xdd[0] = f64::INFINITY;
+                }
+                if cycle % 1999 == 900 {
+                    measurements.forces[0] = 1e300;
+                }
+                let out = rust.step(&measurements, &reference);
+                set(&mut fb, "aLengths", &measurements.lengths);
+                set(&mut fb, "aCableRates", &measurements.cable_rates);
+                set(&mut fb, "aMeasuredForces", &measurements.forces);
+                set(&mut fb, "aX", &reference.x);
+                set(&mut fb, "aXd", &reference.xd);
+                set(&mut fb, "aXdd", &reference.xdd);
+                set(&mut fb, "aXddd", &reference.xddd);
+                fb.run(&program)
+                    .unwrap_or_else(|e| panic!("cycle {cycle}: {e}"));
+                let get = |name: &str| fb.get(&program, name).unwrap();
+                let status = [out.status as u8 as f64];
+                compare(
+                    cycle,
+                    &[
+                        ("cable_speed", &out.cable_speed, &get("aCableSpeed")),
+                        ("forces", &out.forces, &get("aForces")),
+                        ("wrench", &out.wrench, &get("aWrench")),
+                        ("pose", &out.pose, &get("aPose")),
+                        ("rate", &out.rate, &get("aRate")),
+                        ("disturbance", &out.disturbance, &get("aDisturbance")),
+                        ("status", &status, &get("nStatus")),
+                        ("state: pose estimate", &rust.pose(), &get("aEstimate")),
+                    ],
+                )
+                .unwrap_or_else(|e| panic!("{}: {e}", stringify!($m)));
+                statuses[out.status as usize] += 1;
+                if !out.status.is_fault() {
+                    forces = out.forces;
+                }
+                // The plant: a stiff servo that follows the reference with a lag and a
+                // small wobble; the encoders see its lengths and rates.
+                let previous = pose;
+                for k in 0..N {
+                    pose[k] += 0.05 * (reference.x[k] - pose[k]) + rng.random_range(-2e-6..2e-6);
+                    if !reference.x[k].is_finite() {
+                        pose[k] = previous[k];
+                    }
+                }
+                let qd: [f64; N] = std::array::from_fn(|k| (pose[k] - previous[k]) / dt);
+                rates = g::cable_rates(&pose, &qd);
+                t += dt;
+            }
+            eprintln!(
+                "{}: statuses (ok, infeasible, degenerate, input fault, output fault) {statuses:?}",
+                stringify!($m)
+            );
+            assert!(statuses[0] > CYCLES / 2, "mostly ok: {statuses:?}");
+            assert!(statuses[3] > 0, "input faults exercised: {statuses:?}");
+            assert!(
+                statuses[1] > 0,
+                "the infeasible fallback exercised: {statuses:?}"
+            );
+        }
+    };
+}
+
+lockstep!(
+    paper_config1_controller_fb_equals_rust_every_cycle,
+    paper_config1
+);
+lockstep!(
+    paper_config2_controller_fb_equals_rust_every_cycle,
+    paper_config2
+);
+lockstep!(spatial_7_controller_fb_equals_rust_every_cycle, spatial_7);
+
+/// A known difference, kept visible: a finite but absurd input (a 10³⁰⁰ m cable length)
+/// overflows inside the forward kinematics. The Rust computes NaN and reports an output
+/// fault (a hold); on a PLC whose invalid-operation exception is enabled, the same
+/// `0 · ∞` stops the task — the interpreter reports it as that exception. Inputs within
+/// physical ranges never get there.
+#[test]
+fn an_absurd_finite_length_is_an_output_fault_in_rust_and_an_invalid_operation_in_st() {
+    use taut_generated::paper_config1 as g;
+    let program = support::load("paper_config1");
+    let mut fb = program.instance("FB_Controller").unwrap();
+    let mut rust = g::Controller::new(g::Params::default());
+    let mut lengths = g::cable_lengths(&g::defaults::HOME);
+    lengths[0] = 1e300;
+    let measured = g::Measurements {
+        lengths,
+        cable_rates: [0.0; g::M],
+        forces: [50.0; g::M],
+    };
+    let reference = g::Reference::at_rest(g::defaults::HOME);
+    let out = rust.step(&measured, &reference);
+    assert_eq!(out.status, taut_core::control::Status::OutputFault);
+    fb.set(&program, "aLengths", &lengths).unwrap();
+    fb.set(&program, "aMeasuredForces", &[50.0; g::M]).unwrap();
+    fb.set(&program, "aX", &g::defaults::HOME).unwrap();
+    let e = fb.run(&program).unwrap_err();
+    assert_eq!(e.rule, stinterp::Rule::InvalidOperation, "{e}");
+}
