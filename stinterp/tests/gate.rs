@@ -347,8 +347,17 @@ fn the_plcopen_file_holds_the_same_bodies_as_the_native_files() {
                     });
                 assert_eq!(body.1, object.implementation, "{robot} {}", object.name);
                 native += 1;
+                for m in &object.methods {
+                    let key = format!("{}.{}", object.name, m.name);
+                    let body = bodies
+                        .iter()
+                        .find(|(n, _)| *n == key)
+                        .unwrap_or_else(|| panic!("{robot}: {key} missing from the PLCopen file"));
+                    assert_eq!(body.1, m.implementation, "{robot} {key}");
+                    native += 1;
+                }
             }
         }
-        assert_eq!(native, bodies.len(), "{robot}: the same POUs");
+        assert_eq!(native, bodies.len(), "{robot}: the same POUs and methods");
     }
 }
