@@ -16,7 +16,10 @@ const VECTORS: usize = 3_000;
 fn check_robot(module: &str, rust: Vec<(&'static str, Caller)>) {
     let program = support::load(module);
     let mut inputs = Inputs::new(&program, &rust, 0x5eed ^ module.len() as u64);
+    // Every block but the controller (tested in lockstep in st_controller.rs) and the
+    // TcUnit suite.
     let mut fbs = program.function_blocks();
+    fbs.retain(|f| f != "FB_Controller" && f != "FB_TautTests");
     fbs.sort();
     assert_eq!(
         fbs.len(),
