@@ -59,6 +59,8 @@ pub enum Expr {
     Int(i64),
     /// `TRUE` / `FALSE`.
     Bool(bool),
+    /// A string literal (TcUnit arguments only).
+    Str(String),
     /// A name, possibly dotted and indexed: `a`, `a[i, j]`, `fb.out`, `GVL.x[2]`.
     Path(Path),
     /// `-e`.
@@ -152,6 +154,8 @@ pub enum Stmt {
         inputs: Vec<(String, Expr)>,
         /// `name => place` outputs.
         outputs: Vec<(String, Path)>,
+        /// Positional arguments (TcUnit's `TEST('name')`).
+        positional: Vec<Expr>,
     },
     /// `RETURN;`.
     Return,
@@ -177,6 +181,8 @@ pub struct Pou {
     pub name: String,
     /// Return type of a function.
     pub ret: Option<TypeName>,
+    /// `EXTENDS base` of a function block, as written.
+    pub extends: Option<String>,
     /// Declarations by section, in order.
     pub decls: Vec<(Section, Decl)>,
     /// The body.

@@ -34,6 +34,8 @@ pub enum Rule {
     InvalidOperation,
     /// A name that is not declared, declared twice, or used against its kind.
     Name,
+    /// A TcUnit assertion (`AssertEquals_LREAL`) failed.
+    Assertion,
 }
 
 /// A rejected program or a failed execution: the rule, where, and what.

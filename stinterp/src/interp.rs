@@ -87,6 +87,8 @@ enum Builtin {
 #[derive(Clone, Debug)]
 enum Cx {
     Const(Val),
+    /// An element of a constant array (a GVL constant) at run-time indices.
+    ConstIndex(Vec<f64>, Vec<Index>, String),
     Load(Box<Place>),
     Neg(Box<Cx>),
     Not(Box<Cx>),
@@ -120,6 +122,15 @@ enum Cs {
         inputs: Vec<(usize, Cx)>,
     },
     Return,
+    /// TcUnit's `AssertEquals_LREAL`.
+    Assert {
+        expected: Cx,
+        actual: Cx,
+        delta: Cx,
+        message: String,
+    },
+    /// TcUnit's `TEST('…')` and `TEST_FINISHED()`: bookkeeping only.
+    Nop,
 }
 
 #[derive(Clone, Debug)]
@@ -160,6 +171,8 @@ pub struct Instance {
 /// A loaded, checked set of POUs and global variable lists.
 #[derive(Clone, Debug, Default)]
 pub struct Program {
+    /// TcUnit assertions evaluated so far.
+    assertions: std::cell::Cell<usize>,
     units: Vec<Unit>,
     by_name: HashMap<String, usize>,
     globals: HashMap<String, HashMap<String, (Ty, Val)>>,
@@ -249,7 +262,7 @@ impl Compiler<'_> {
         let Some(gvl) = self.program.globals.get(&upper(&p.parts[0].0)) else {
             return Ok(None);
         };
-        if p.parts.len() != 2 || !p.parts[0].1.is_empty() || !p.parts[1].1.is_empty() {
+        if p.parts.len() != 2 || !p.parts[0].1.is_empty() {
             return Err(self.err(Rule::Name, p.line, format!("`{}`: use GVL.name", p.text())));
         }
         match gvl.get(&upper(&p.parts[1].0)) {
@@ -463,14 +476,70 @@ impl Compiler<'_> {
         })
     }
 
+    /// An element of an array constant at (possibly run-time) indices: `GVL.a[nV, 2]`.
+    fn const_index(&self, p: &ast::Path, ty: &Ty, v: Val) -> R<(Cx, Ty)> {
+        let (Ty::Array(dims), Val::Array(values)) = (ty, v) else {
+            return Err(self.err(
+                Rule::Type,
+                p.line,
+                format!("`{}` is not an array", p.text()),
+            ));
+        };
+        let index = &p.parts[1].1;
+        if dims.len() != index.len() {
+            return Err(self.err(
+                Rule::OutOfBounds,
+                p.line,
+                format!("`{}` has {} dimensions", p.text(), dims.len()),
+            ));
+        }
+        let mut strides = vec![0; dims.len()];
+        let mut stride = 1;
+        for k in (0..dims.len()).rev() {
+            strides[k] = stride;
+            stride *= (dims[k].1 - dims[k].0 + 1) as usize;
+        }
+        let mut idx = Vec::new();
+        for (k, e) in index.iter().enumerate() {
+            let (expr, t) = self.expr(e, p.line)?;
+            if t != Ty::Int {
+                return Err(self.err(Rule::Type, p.line, "an index must be an integer"));
+            }
+            let (lo, hi) = dims[k];
+            if let Expr::Int(i) = e
+                && (*i < lo || *i > hi)
+            {
+                return Err(self.err(
+                    Rule::OutOfBounds,
+                    p.line,
+                    format!("index {i} of `{}` is outside {lo}..{hi}", p.text()),
+                ));
+            }
+            idx.push(Index {
+                expr,
+                lo,
+                hi,
+                stride: strides[k],
+            });
+        }
+        Ok((Cx::ConstIndex(values, idx, p.text()), Ty::Real))
+    }
+
     fn expr(&self, e: &Expr, line: usize) -> R<(Cx, Ty)> {
         Ok(match e {
             Expr::Real(v) => (Cx::Const(Val::Real(*v)), Ty::Real),
             Expr::Int(v) => (Cx::Const(Val::Int(*v)), Ty::Int),
             Expr::Bool(b) => (Cx::Const(Val::Bool(*b)), Ty::Bool),
+            Expr::Str(_) => {
+                return Err(self.err(Rule::Type, line, "a string outside a TcUnit call"));
+            }
             Expr::Path(p) => {
                 if let Some((ty, v)) = self.global(p)? {
-                    (Cx::Const(v), ty)
+                    if p.parts[1].1.is_empty() {
+                        (Cx::Const(v), ty)
+                    } else {
+                        self.const_index(p, &ty, v)?
+                    }
                 } else {
                     let place = self.place(p)?;
                     let ty = place.ty.clone();
@@ -754,9 +823,85 @@ impl Compiler<'_> {
                 target,
                 inputs,
                 outputs,
-            } => self.call_stmt(target, inputs, outputs)?,
+                positional,
+            } => {
+                if let Some(cs) = self.tcunit(target, inputs, positional)? {
+                    cs
+                } else if !positional.is_empty() {
+                    return Err(self.err(
+                        Rule::Syntax,
+                        target.line,
+                        "a call statement takes named arguments",
+                    ));
+                } else {
+                    self.call_stmt(target, inputs, outputs)?
+                }
+            }
             Stmt::Return => Cs::Return,
         })
+    }
+
+    /// TcUnit's `TEST('name')`, `TEST_FINISHED()` and `AssertEquals_LREAL(Expected :=,
+    /// Actual :=, Delta :=, Message :=)`, when `target` names one and nothing declared.
+    fn tcunit(
+        &self,
+        target: &ast::Path,
+        inputs: &[(String, Expr)],
+        positional: &[Expr],
+    ) -> R<Option<Cs>> {
+        let [(name, idx)] = target.parts.as_slice() else {
+            return Ok(None);
+        };
+        if !idx.is_empty() || self.lookup(name).is_some() {
+            return Ok(None);
+        }
+        let line = target.line;
+        match upper(name).as_str() {
+            "TEST" => match (positional, inputs) {
+                ([Expr::Str(_)], []) => Ok(Some(Cs::Nop)),
+                _ => Err(self.err(Rule::Syntax, line, "TEST takes one string")),
+            },
+            "TEST_FINISHED" => match (positional, inputs) {
+                ([], []) => Ok(Some(Cs::Nop)),
+                _ => Err(self.err(Rule::Syntax, line, "TEST_FINISHED takes nothing")),
+            },
+            "ASSERTEQUALS_LREAL" => {
+                let arg = |n: &str| {
+                    inputs
+                        .iter()
+                        .find(|(k, _)| upper(k) == upper(n))
+                        .map(|(_, e)| e)
+                        .ok_or_else(|| {
+                            self.err(Rule::Syntax, line, format!("AssertEquals_LREAL needs {n}"))
+                        })
+                };
+                let real = |n: &str| -> R<Cx> {
+                    let (c, t) = self.expr(arg(n)?, line)?;
+                    if t != Ty::Real {
+                        return Err(self.err(Rule::Type, line, format!("{n} must be LREAL")));
+                    }
+                    Ok(c)
+                };
+                let message = match arg("Message")? {
+                    Expr::Str(m) => m.clone(),
+                    _ => return Err(self.err(Rule::Type, line, "Message must be a string")),
+                };
+                if inputs.len() != 4 || !positional.is_empty() {
+                    return Err(self.err(
+                        Rule::Syntax,
+                        line,
+                        "AssertEquals_LREAL takes Expected, Actual, Delta, Message",
+                    ));
+                }
+                Ok(Some(Cs::Assert {
+                    expected: real("Expected")?,
+                    actual: real("Actual")?,
+                    delta: real("Delta")?,
+                    message,
+                }))
+            }
+            _ => Ok(None),
+        }
     }
 
     fn call_stmt(
@@ -1007,6 +1152,15 @@ impl Sources {
 
 /// The variables of a POU and its methods (bodies compiled later).
 fn signature(program: &Program, place: &str, p: &ast::Pou) -> R<Unit> {
+    if let Some(base) = &p.extends
+        && !matches!(upper(base).as_str(), "TCUNIT.FB_TESTSUITE" | "FB_TESTSUITE")
+    {
+        return Err(Error::new(
+            Rule::Type,
+            place,
+            format!("EXTENDS {base}: only TcUnit's FB_TestSuite is in the subset"),
+        ));
+    }
     let c = Compiler {
         program,
         place: place.to_string(),
@@ -1245,6 +1399,23 @@ impl Program {
     fn eval(&self, c: &Cx, f: &Frames, unit: &str) -> R<Val> {
         Ok(match c {
             Cx::Const(v) => v.clone(),
+            Cx::ConstIndex(values, index, text) => {
+                let mut off = 0usize;
+                for ix in index {
+                    let Val::Int(i) = self.eval(&ix.expr, f, unit)? else {
+                        return Err(run_err(Rule::Type, unit, "index is not an integer"));
+                    };
+                    if i < ix.lo || i > ix.hi {
+                        return Err(run_err(
+                            Rule::OutOfBounds,
+                            unit,
+                            format!("index {i} of `{text}` is outside {}..{}", ix.lo, ix.hi),
+                        ));
+                    }
+                    off += (i - ix.lo) as usize * ix.stride;
+                }
+                Val::Real(values[off])
+            }
             Cx::Load(p) => self.load(p, f, unit)?,
             Cx::Neg(a) => match self.eval(a, f, unit)? {
                 Val::Real(x) => Val::Real(-x),
@@ -1482,6 +1653,27 @@ impl Program {
                     }
                 }
                 Cs::Return => return Ok(Flow::Return),
+                Cs::Nop => {}
+                Cs::Assert {
+                    expected,
+                    actual,
+                    delta,
+                    message,
+                } => {
+                    let e = self.real(expected, f, unit)?;
+                    let a = self.real(actual, f, unit)?;
+                    let d = self.real(delta, f, unit)?;
+                    self.assertions.set(self.assertions.get() + 1);
+                    // TcUnit: |expected − actual| ≤ delta (NaN never passes).
+                    let passed = (e - a).abs() <= d;
+                    if !passed {
+                        return Err(run_err(
+                            Rule::Assertion,
+                            unit,
+                            format!("{message}: expected {e:e}, actual {a:e}, delta {d:e}"),
+                        ));
+                    }
+                }
             }
         }
         Ok(Flow::Next)
@@ -1539,6 +1731,12 @@ impl Program {
     pub fn global(&self, gvl: &str, name: &str) -> Option<Vec<f64>> {
         let (_, v) = self.globals.get(&upper(gvl))?.get(&upper(name))?;
         Some(flatten(v))
+    }
+
+    /// The number of TcUnit assertions evaluated so far (all passed: a failing one is an
+    /// error of the run).
+    pub fn assertions(&self) -> usize {
+        self.assertions.get()
     }
 
     /// The names of the function blocks.

@@ -14,6 +14,8 @@ pub enum Tok {
     Int(i64),
     /// A real literal (`digits.digits[E±digits]`).
     Real(f64),
+    /// A string literal `'…'` (TcUnit messages and test names only).
+    Str(String),
     /// A punctuation or operator: `:=`, `=>`, `..`, `**`, `<>`, `<=`, `>=`, and single
     /// characters.
     Sym(&'static str),
@@ -109,6 +111,15 @@ pub fn tokens(place: &str, text: &str) -> Result<Vec<Spanned>, Error> {
         } else if b[i..].starts_with(b"//") {
             while i < b.len() && b[i] != b'\n' {
                 i += 1;
+            }
+        } else if c == b'\'' {
+            let start = i + 1;
+            match text[start..].find('\'') {
+                Some(k) => {
+                    out.push((Tok::Str(text[start..start + k].to_string()), line));
+                    i = start + k + 1;
+                }
+                None => return Err(err(line, "unterminated string".into())),
             }
         } else if c == b'{' {
             match text[i..].find('}') {

@@ -287,6 +287,7 @@ impl<'a> Parser<'a> {
             Some(Tok::Int(v)) => Ok(Expr::Int(v)),
             Some(Tok::Kw("TRUE")) => Ok(Expr::Bool(true)),
             Some(Tok::Kw("FALSE")) => Ok(Expr::Bool(false)),
+            Some(Tok::Str(text)) => Ok(Expr::Str(text)),
             Some(Tok::Sym("(")) => {
                 let e = self.expr()?;
                 self.sym(")")?;
@@ -405,8 +406,18 @@ impl<'a> Parser<'a> {
         if self.eat_sym("(") {
             let mut inputs = Vec::new();
             let mut outputs = Vec::new();
+            let mut positional = Vec::new();
             if !self.eat_sym(")") {
                 loop {
+                    let named = matches!(self.peek(), Some(Tok::Ident(_)))
+                        && matches!(self.peek_at(1), Some(Tok::Sym(":=")) | Some(Tok::Sym("=>")));
+                    if !named {
+                        positional.push(self.expr()?);
+                        if !self.eat_sym(",") {
+                            break;
+                        }
+                        continue;
+                    }
                     let name = self.ident()?;
                     if self.eat_sym(":=") {
                         inputs.push((name, self.expr()?));
@@ -428,6 +439,7 @@ impl<'a> Parser<'a> {
                 target,
                 inputs,
                 outputs,
+                positional,
             });
         }
         Err(self.err("expected `:=` or a call"))
@@ -435,7 +447,7 @@ impl<'a> Parser<'a> {
 
     // ---- units ----
 
-    fn pou_head(&mut self) -> R<(PouKind, String, Option<TypeName>)> {
+    fn pou_head(&mut self) -> R<(PouKind, String, Option<TypeName>, Option<String>)> {
         let kind = if self.eat_kw("FUNCTION_BLOCK") {
             PouKind::FunctionBlock
         } else if self.eat_kw("FUNCTION") {
@@ -446,6 +458,15 @@ impl<'a> Parser<'a> {
             return Err(self.err("expected FUNCTION, FUNCTION_BLOCK or METHOD"));
         };
         let name = self.ident()?;
+        let mut extends = None;
+        if matches!(self.peek(), Some(Tok::Ident(w)) if w.eq_ignore_ascii_case("EXTENDS")) {
+            self.pos += 1;
+            let mut base = self.ident()?;
+            while self.eat_sym(".") {
+                base = format!("{base}.{}", self.ident()?);
+            }
+            extends = Some(base);
+        }
         let ret = if self.eat_sym(":") {
             Some(self.type_name()?)
         } else {
@@ -454,14 +475,14 @@ impl<'a> Parser<'a> {
         if kind == PouKind::Function && ret.is_none() {
             return Err(self.err("a FUNCTION needs a return type"));
         }
-        Ok((kind, name, ret))
+        Ok((kind, name, ret, extends))
     }
 }
 
 /// Parses a POU from its declaration and implementation texts (`place` names it).
 pub fn pou(place: &str, declaration: &str, implementation: &str) -> Result<Pou, Error> {
     let mut p = Parser::new(place, declaration)?;
-    let (kind, name, ret) = p.pou_head()?;
+    let (kind, name, ret, extends) = p.pou_head()?;
     let mut decls = Vec::new();
     p.sections(&mut decls)?;
     for end in ["END_FUNCTION", "END_FUNCTION_BLOCK", "END_METHOD"] {
@@ -476,6 +497,7 @@ pub fn pou(place: &str, declaration: &str, implementation: &str) -> Result<Pou, 
         kind,
         name,
         ret,
+        extends,
         decls,
         body,
         methods: Vec::new(),

@@ -339,6 +339,9 @@ fn the_plcopen_file_holds_the_same_bodies_as_the_native_files() {
             if path.extension().is_some_and(|e| e == "TcPOU") {
                 let text = std::fs::read_to_string(&path).unwrap();
                 let object = stinterp::xml::tc_object("pou", &text).unwrap();
+                if object.name == "FB_TautTests" {
+                    continue; // the TcUnit suite is a native file only
+                }
                 let body = bodies
                     .iter()
                     .find(|(n, _)| *n == object.name)

@@ -577,6 +577,7 @@ struct Method {
     name: String,
     comment: Vec<String>,
     inputs: Vec<Var>,
+    locals: Vec<Var>,
     temps: Vec<Var>,
     body: Vec<String>,
 }
@@ -586,6 +587,8 @@ struct Method {
 struct Pou {
     name: String,
     kind: Kind,
+    /// `EXTENDS` base of a function block (the TcUnit suite's `TcUnit.FB_TestSuite`).
+    extends: Option<String>,
     comment: Vec<String>,
     inputs: Vec<Var>,
     outputs: Vec<Var>,
@@ -671,7 +674,10 @@ impl Pou {
         let mut out = comment_block(&self.comment);
         out.push(match self.kind {
             Kind::Function => format!("FUNCTION {} : LREAL", self.name),
-            Kind::FunctionBlock => format!("FUNCTION_BLOCK {}", self.name),
+            Kind::FunctionBlock => match &self.extends {
+                Some(base) => format!("FUNCTION_BLOCK {} EXTENDS {base}", self.name),
+                None => format!("FUNCTION_BLOCK {}", self.name),
+            },
         });
         section("VAR_INPUT", &self.inputs, &mut out);
         section("VAR_OUTPUT", &self.outputs, &mut out);
@@ -698,7 +704,7 @@ impl Pou {
         for m in &self.methods {
             check_identifier(&m.name).map_err(|e| error(&self.name, e))?;
             let mut scope = scopes[0].clone();
-            scope.extend(m.inputs.iter().chain(&m.temps));
+            scope.extend(m.inputs.iter().chain(&m.locals).chain(&m.temps));
             scopes.push(scope);
         }
         for scope in scopes {
@@ -724,6 +730,7 @@ impl Method {
         let mut out = comment_block(&self.comment);
         out.push(format!("METHOD {}", self.name));
         section("VAR_INPUT", &self.inputs, &mut out);
+        section("VAR", &self.locals, &mut out);
         section("VAR_TEMP", &self.temps, &mut out);
         joined(&out)
     }
@@ -994,6 +1001,7 @@ fn function_block(code: &RobotCode, f: &Function, version: &str) -> Result<Pou, 
     let pou = Pou {
         name,
         kind: Kind::FunctionBlock,
+        extends: None,
         comment,
         inputs,
         outputs,
@@ -1052,6 +1060,7 @@ fn forward_kinematics(code: &RobotCode, version: &str) -> Result<Pou, StError> {
     let pou = Pou {
         name: "FB_ForwardKinematics".into(),
         kind: Kind::FunctionBlock,
+        extends: None,
         comment,
         inputs: vec![
             Var::new(
@@ -1456,6 +1465,7 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
             vec_n(),
             "the pose to restart at (m, rad)",
         )],
+        locals: Vec::new(),
         temps: vec![Var::new("nK", Ty::Int, "")],
         body: Vec::new(),
     };
@@ -1495,6 +1505,7 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
                 .into(),
         ],
         inputs: vec![Var::new("nFault", Ty::Int, "the fault: 3 input, 4 output")],
+        locals: Vec::new(),
         temps: vec![Var::new("nK", Ty::Int, "")],
         body: vec![
             format!("FOR nK := 1 TO {m} DO"),
@@ -1527,6 +1538,7 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
     let pou = Pou {
         name: "FB_Controller".into(),
         kind: Kind::FunctionBlock,
+        extends: None,
         comment,
         inputs,
         outputs,
@@ -1539,6 +1551,330 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
     Ok(Some(pou))
 }
 
+/// Recorded vectors per block in the TcUnit suite.
+const SUITE_VECTORS: usize = 3;
+
+/// The suite's relative tolerance: `|expected − actual| ≤ tol · (1 + |expected|)`. The
+/// project's interpreter reproduces the Rust bit for bit; a PLC's own SIN, COS, EXP and LN
+/// may differ from libm by an ulp, which the blocks amplify by at most their conditioning.
+const SUITE_TOLERANCE: f64 = 1e-9;
+
+/// The TcUnit suite's vector list.
+pub const VECTORS_GVL: &str = "GVL_TautVectors";
+
+/// Evaluates `program` as the generated Rust does (libm's functions, taut-core's
+/// scalar helpers), so the recorded outputs are the Rust's bit for bit.
+pub fn eval_as_rust(program: &Program, inputs: &[f64]) -> Vec<f64> {
+    use taut_core::{math, scalar};
+    let mut v: Vec<f64> = Vec::with_capacity(program.instrs.len());
+    for instr in &program.instrs {
+        let s = |x: Slot| v[x.index()];
+        let r = match *instr {
+            Instr::Const(c) => c,
+            Instr::Input(i) => inputs.get(i).copied().unwrap_or(f64::NAN),
+            Instr::Add(a, b) => s(a) + s(b),
+            Instr::Sub(a, b) => s(a) - s(b),
+            Instr::Mul(a, b) => s(a) * s(b),
+            Instr::Div(a, b) => s(a) / s(b),
+            Instr::Neg(a) => -s(a),
+            Instr::Sqrt(a) => math::sqrt(s(a)),
+            Instr::Sin(a) => math::sin(s(a)),
+            Instr::Cos(a) => math::cos(s(a)),
+            Instr::Exp(a) => math::exp(s(a)),
+            Instr::Ln(a) => math::ln(s(a)),
+            Instr::Abs(a) => scalar::abs(s(a)),
+            Instr::Sign(a) => scalar::sign(s(a)),
+            Instr::Min(a, b) => scalar::min(s(a), s(b)),
+            Instr::Max(a, b) => scalar::max(s(a), s(b)),
+            Instr::Select {
+                cond,
+                then,
+                otherwise,
+            } => scalar::select(s(cond), s(then), s(otherwise)),
+        };
+        v.push(r);
+    }
+    program.outputs.iter().map(|(_, s)| v[s.index()]).collect()
+}
+
+/// Recorded input `v` (0-based) of `f`: poses near home, small rates, forces inside the
+/// box, the description's gains; consistent where it matters (lengths and J of a pose).
+fn suite_inputs(code: &RobotCode, args: &[Param], v: usize) -> Vec<f64> {
+    let find = |name: &str| code.functions.iter().find(|f| f.name == name);
+    let constant = |name: &str| {
+        code.constants
+            .iter()
+            .find(|(n, _, _)| n == name)
+            .map(|c| c.1)
+    };
+    let d = code.controller.as_ref();
+    let home = d
+        .map(|d| d.home.clone())
+        .unwrap_or_else(|| vec![0.0; code.n]);
+    let wobble = |k: usize, scale: f64| scale * [0.0, 1.0, -1.5][v % 3] * (1.0 + 0.3 * k as f64);
+    let translations = if code.n == 3 { 2 } else { 3 };
+    let q: Vec<f64> = home
+        .iter()
+        .enumerate()
+        .map(|(k, h)| h + wobble(k, if k < translations { 0.004 } else { 0.01 }))
+        .collect();
+    let qd: Vec<f64> = (0..code.n).map(|k| wobble(k, 0.05)).collect();
+    let run = |name: &str, inputs: &[f64]| {
+        find(name)
+            .map(|f| eval_as_rust(&f.program, inputs))
+            .unwrap_or_default()
+    };
+    let (u_min, u_max) = (
+        constant("u_min").unwrap_or(0.0),
+        constant("u_max").unwrap_or(1.0),
+    );
+    let mid: Vec<f64> = (0..code.m)
+        .map(|i| u_min + (u_max - u_min) * (0.3 + 0.1 * ((i + v) % 4) as f64))
+        .collect();
+    let mut out = Vec::new();
+    for p in args {
+        let len = p.shape.len();
+        let gain = |name: &str| -> Option<Vec<f64>> {
+            let d = d?;
+            if let Some((_, values, _)) = d.vectors.iter().find(|(n, _, _)| n == name) {
+                return Some(values.clone());
+            }
+            d.scalars
+                .iter()
+                .find(|(n, _, _)| n == name)
+                .map(|(_, x, _)| vec![*x])
+        };
+        let value: Vec<f64> = match p.name.as_str() {
+            "q" | "initial" => q.clone(),
+            "qd" => qd.clone(),
+            "lengths" => {
+                let truth: Vec<f64> = q
+                    .iter()
+                    .enumerate()
+                    .map(|(k, x)| x + wobble(k, 0.002))
+                    .collect();
+                run("cable_lengths", &truth)
+            }
+            "ld" => [q.clone(), qd.clone()].concat(),
+            "j" => run("jacobian", &q),
+            "w" => match v {
+                0 => run("gravity", &q),
+                1 => {
+                    let j = run("jacobian", &q);
+                    (0..code.n)
+                        .map(|k| -(0..code.m).map(|i| j[i * code.n + k] * mid[i]).sum::<f64>())
+                        .collect()
+                }
+                _ => (0..code.n).map(|k| 400.0 * (1.0 + k as f64)).collect(),
+            },
+            "u_min" => vec![u_min],
+            "u_max" => vec![u_max],
+            "xd" => q
+                .iter()
+                .enumerate()
+                .map(|(k, x)| x + wobble(k, 0.001))
+                .collect(),
+            "xd_d" => (0..len).map(|k| wobble(k, 0.02)).collect(),
+            "xd_dd" => (0..len).map(|k| wobble(k, 0.2)).collect(),
+            "xd_ddd" => (0..len).map(|k| wobble(k, 2.0)).collect(),
+            "z1" => (0..len).map(|k| wobble(k, 0.01)).collect(),
+            "z2" => (0..len).map(|k| wobble(k, 1.0)).collect(),
+            "u_prev" | "u_s" => mid.clone(),
+            "u_meas" => mid.iter().map(|u| u + 0.5).collect(),
+            "ubar" => (0..len).map(|k| wobble(k, 0.5)).collect(),
+            "init" => vec![if v == 0 { 1.0 } else { 0.0 }],
+            "ld_d" => (0..len).map(|k| wobble(k, 0.01)).collect(),
+            "pi" => (0..len).map(|k| wobble(k, 0.001)).collect(),
+            "period" => vec![constant("period").unwrap_or(1e-3)],
+            other => {
+                gain(other).unwrap_or_else(|| (0..len).map(|k| 0.01 * (k + 1) as f64).collect())
+            }
+        };
+        // The velocity estimate wants cable rates: those of (q, qd).
+        let value = if p.name == "ld" {
+            run("cable_rates", &value)
+        } else {
+            value
+        };
+        let mut value = value;
+        value.resize(len, 0.0);
+        out.extend(value);
+    }
+    out
+}
+
+/// One block of the TcUnit suite: name, arguments, results, and how the Rust computes it.
+type SuiteCase<'a> = (
+    String,
+    Vec<Param>,
+    Vec<Param>,
+    Box<dyn Fn(&[f64]) -> Vec<f64> + 'a>,
+);
+
+/// The generated TcUnit suite `FB_TautTests` (one test METHOD per block, recorded vectors
+/// from `GVL_TautVectors`) and the vectors, so that a user with TwinCAT and TcUnit can
+/// repeat the equivalence check on the PLC.
+fn test_suite(code: &RobotCode, version: &str) -> Result<(Pou, Vec<Var>), StError> {
+    let mut methods = Vec::new();
+    let mut vectors = vec![Var {
+        name: "fTolerance".into(),
+        ty: Ty::LReal,
+        init: Some(vec![literal(SUITE_TOLERANCE).unwrap_or_default()]),
+        doc: "relative tolerance: |expected - actual| <= fTolerance * (1 + |expected|)".into(),
+    }];
+    let mut cases: Vec<SuiteCase<'_>> = Vec::new();
+    for f in &code.functions {
+        cases.push((
+            f.name.clone(),
+            f.args.clone(),
+            f.results.clone(),
+            Box::new(move |x: &[f64]| eval_as_rust(&f.program, x)),
+        ));
+    }
+    if let Some(step) = code.functions.iter().find(|f| f.name == "fk_step") {
+        let (n, m) = (code.n, code.m);
+        cases.push((
+            "forward_kinematics".into(),
+            vec![
+                Param::new("lengths", Shape::Vector(m), "measured cable lengths (m)"),
+                Param::new("initial", Shape::Vector(n), "the pose to start from"),
+            ],
+            vec![Param::new("q", Shape::Vector(n), "the pose")],
+            Box::new(move |x: &[f64]| {
+                let (lengths, mut q) = (x[..m].to_vec(), x[m..].to_vec());
+                for _ in 0..super::rust::FK_ITERATIONS {
+                    q = eval_as_rust(&step.program, &[q.clone(), lengths.clone()].concat());
+                }
+                q
+            }),
+        ));
+    }
+    for (name, args, results, run) in &cases {
+        let block = fb_name(name);
+        let base = camel(name);
+        let (nin, nout): (usize, usize) = (
+            args.iter().map(|p| p.shape.len()).sum(),
+            results.iter().map(|p| p.shape.len()).sum(),
+        );
+        let mut ins = Vec::new();
+        let mut outs = Vec::new();
+        for v in 0..SUITE_VECTORS {
+            let x = suite_inputs(code, args, v);
+            let y = run(&x);
+            for value in x.iter().chain(&y) {
+                if !value.is_finite() {
+                    return Err(error(&block, "a recorded vector is not finite"));
+                }
+            }
+            ins.extend(x.iter().map(|&x| literal(x).unwrap_or_default()));
+            outs.extend(y.iter().map(|&y| literal(y).unwrap_or_default()));
+        }
+        let table_in = format!("a{base}In");
+        let table_out = format!("a{base}Out");
+        vectors.push(Var {
+            name: table_in.clone(),
+            ty: Ty::Array(vec![SUITE_VECTORS, nin]),
+            init: Some(ins),
+            doc: format!("inputs of {block}, one vector per row"),
+        });
+        vectors.push(Var {
+            name: table_out.clone(),
+            ty: Ty::Array(vec![SUITE_VECTORS, nout]),
+            init: Some(outs),
+            doc: "its outputs computed by the Rust, one vector per row".into(),
+        });
+        let mut locals = vec![Var::new("fbUnderTest", Ty::Derived(block.clone()), "")];
+        locals.extend(
+            args.iter()
+                .map(|p| Var::new(param_name(p), Ty::of(p.shape), "")),
+        );
+        locals.push(Var::new("nV", Ty::Int, ""));
+        let mut body = vec![
+            format!("TEST('{block}');"),
+            format!("FOR nV := 1 TO {SUITE_VECTORS} DO"),
+        ];
+        let mut column = 0;
+        for p in args {
+            for k in 0..p.shape.len() {
+                column += 1;
+                body.push(format!(
+                    "    {} := {VECTORS_GVL}.{table_in}[nV, {column}];",
+                    element(p, k)
+                ));
+            }
+        }
+        let call: Vec<String> = args
+            .iter()
+            .map(|p| format!("{0} := {0}", param_name(p)))
+            .collect();
+        body.push(format!("    fbUnderTest({});", call.join(", ")));
+        let mut column = 0;
+        for p in results {
+            for k in 0..p.shape.len() {
+                column += 1;
+                let expected = format!("{VECTORS_GVL}.{table_out}[nV, {column}]");
+                body.push(format!(
+                    "    AssertEquals_LREAL(Expected := {expected}, Actual := fbUnderTest.{}, \
+                     Delta := {VECTORS_GVL}.fTolerance * (1.0 + ABS({expected})), \
+                     Message := '{block} {}');",
+                    element(p, k),
+                    element(p, k)
+                ));
+            }
+        }
+        body.push("END_FOR".into());
+        body.push("TEST_FINISHED();".into());
+        methods.push(Method {
+            name: format!("Test{base}"),
+            comment: vec![format!(
+                "Test{base}: {block} on the {SUITE_VECTORS} recorded vectors of {VECTORS_GVL}."
+            )],
+            inputs: Vec::new(),
+            locals,
+            temps: Vec::new(),
+            body,
+        });
+    }
+    let mut comment =
+        vec!["FB_TautTests: a TcUnit test suite of the generated blocks.".to_string()];
+    comment.extend(provenance(code, version));
+    comment.push(String::new());
+    comment.push(format!(
+        "Each test method runs one block on {SUITE_VECTORS} recorded input vectors and \
+         compares every output with the Rust's result (GVL_TautVectors, computed by the \
+         generator with the Rust's arithmetic and libm), within fTolerance relative: the \
+         project's own ST interpreter reproduces them bit for bit, a PLC's SIN, COS, EXP and \
+         LN may differ from libm by an ulp. Needs the TcUnit library; run it from a test \
+         program: VAR fbTests : FB_TautTests; END_VAR and TcUnit.RUN();"
+    ));
+    let pou = Pou {
+        name: "FB_TautTests".into(),
+        kind: Kind::FunctionBlock,
+        extends: Some("TcUnit.FB_TestSuite".into()),
+        comment,
+        inputs: Vec::new(),
+        outputs: Vec::new(),
+        locals: Vec::new(),
+        temps: Vec::new(),
+        body: methods.iter().map(|m| format!("{}();", m.name)).collect(),
+        methods,
+    };
+    pou.check()?;
+    let mut seen = Vec::new();
+    for v in &vectors {
+        check_identifier(&v.name).map_err(|m| error(VECTORS_GVL, m))?;
+        let upper = v.name.to_ascii_uppercase();
+        if seen.contains(&upper) {
+            return Err(error(
+                VECTORS_GVL,
+                format!("`{}` is declared twice", v.name),
+            ));
+        }
+        seen.push(upper);
+    }
+    Ok((pou, vectors))
+}
+
 /// The helper functions `F_Sign`, `F_Min`, `F_Max`.
 fn helpers(code: &RobotCode, version: &str) -> Vec<Pou> {
     let input = |name: &str| Var::new(name, Ty::LReal, "");
@@ -1548,6 +1884,7 @@ fn helpers(code: &RobotCode, version: &str) -> Vec<Pou> {
         Pou {
             name: name.into(),
             kind: Kind::Function,
+            extends: None,
             comment,
             inputs,
             outputs: Vec::new(),
@@ -2023,6 +2360,28 @@ pub fn robot_files(code: &RobotCode, version: &str) -> Result<Vec<(String, Strin
     .render()
     .map_err(|e| error(GVL, format!("template: {e}")))?;
     files.push((format!("{GVL}.TcGVL"), gvl_text + "\n"));
+    // The TcUnit suite: native files only (it needs the TcUnit library).
+    let (suite, vectors) = test_suite(code, version)?;
+    files.push((
+        format!("{}.TcPOU", suite.name),
+        tc_pou(&code.module, &suite)?,
+    ));
+    let mut declaration = comment_block(&[
+        format!("{VECTORS_GVL}: the recorded vectors of FB_TautTests."),
+        provenance(code, version).join(" "),
+    ]);
+    declaration.push("{attribute 'qualified_only'}".into());
+    declaration.push("VAR_GLOBAL CONSTANT".into());
+    declaration.extend(vectors.iter().map(Var::line));
+    declaration.push("END_VAR".into());
+    let vectors_text = GvlTemplate {
+        name: VECTORS_GVL.into(),
+        id: guid(&code.module, VECTORS_GVL),
+        declaration: joined(&declaration),
+    }
+    .render()
+    .map_err(|e| error(VECTORS_GVL, format!("template: {e}")))?;
+    files.push((format!("{VECTORS_GVL}.TcGVL"), vectors_text + "\n"));
     files.push((
         plcopen_file(&code.module),
         plcopen(code, version, &pous, &gvl),
