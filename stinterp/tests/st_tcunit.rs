@@ -17,9 +17,10 @@ const ROBOTS: &[&str] = &[
     "spatial_cube8",
 ];
 
-/// Loads a robot's files, with `edit` applied to the vector list's text.
+/// Loads a robot's files, with `edit` applied to the text of `file`.
 fn load_edited(
     module: &str,
+    file: &str,
     edit: &dyn Fn(String) -> String,
 ) -> Result<stinterp::Program, stinterp::Error> {
     let dir = support::st_dir(module);
@@ -33,7 +34,7 @@ fn load_edited(
     for path in paths {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let mut text = std::fs::read_to_string(&path).unwrap();
-        if name == "GVL_TautVectors.TcGVL" {
+        if name == file {
             text = edit(text);
         }
         sources.add_file(&name, &text)?;
@@ -44,17 +45,22 @@ fn load_edited(
 #[test]
 fn every_robots_suite_passes_with_zero_tolerance() {
     for module in ROBOTS {
+        // Every Delta := <literal> becomes 0.0: bit-for-bit (up to the sign of zero).
         let exact = |t: String| {
-            t.replace(
-                "fTolerance : LREAL := 1.0E-9;",
-                "fTolerance : LREAL := 0.0;",
-            )
+            let mut out = String::new();
+            let mut rest = t.as_str();
+            while let Some(i) = rest.find("Delta := ") {
+                let after = &rest[i + 9..];
+                let end = after.find(',').unwrap_or(0);
+                out.push_str(&rest[..i + 9]);
+                out.push_str("0.0");
+                rest = &after[end..];
+            }
+            out.push_str(rest);
+            out
         };
-        let program = load_edited(module, &exact).unwrap_or_else(|e| panic!("{module}: {e}"));
-        assert_eq!(
-            program.global("GVL_TautVectors", "fTolerance"),
-            Some(vec![0.0])
-        );
+        let program = load_edited(module, "FB_TautTests.TcPOU", &exact)
+            .unwrap_or_else(|e| panic!("{module}: {e}"));
         let mut suite = program.instance("FB_TautTests").unwrap();
         suite
             .run(&program)
@@ -72,14 +78,14 @@ fn every_robots_suite_passes_with_zero_tolerance() {
 fn a_wrong_recorded_value_fails_the_suite() {
     let wrong = |t: String| {
         t.replacen(
-            "aCableLengthsOut : ARRAY[1..3, 1..4] OF LREAL := [0.",
-            "aCableLengthsOut : ARRAY[1..3, 1..4] OF LREAL := [1.",
+            "fCableLengthsOut1_1 : LREAL := 0.",
+            "fCableLengthsOut1_1 : LREAL := 1.",
             1,
         )
     };
-    let program = load_edited("paper_config1", &wrong).unwrap();
+    let program = load_edited("paper_config1", "GVL_TautVectors.TcGVL", &wrong).unwrap();
     let mut suite = program.instance("FB_TautTests").unwrap();
     let e = suite.run(&program).unwrap_err();
     assert_eq!(e.rule, Rule::Assertion, "{e}");
-    assert!(e.message.contains("FB_CableLengths aLengths[1]"), "{e}");
+    assert!(e.message.contains("aLengths[1] #1"), "{e}");
 }

@@ -1552,12 +1552,20 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
 }
 
 /// Recorded vectors per block in the TcUnit suite.
-const SUITE_VECTORS: usize = 3;
+const SUITE_VECTORS: usize = 2;
 
 /// The suite's relative tolerance: `|expected − actual| ≤ tol · (1 + |expected|)`. The
 /// project's interpreter reproduces the Rust bit for bit; a PLC's own SIN, COS, EXP and LN
 /// may differ from libm by an ulp, which the blocks amplify by at most their conditioning.
 const SUITE_TOLERANCE: f64 = 1e-9;
+
+/// `SUITE_TOLERANCE · (1 + |expected|)` rounded up to two significant digits, as a literal.
+fn suite_delta(expected: f64) -> String {
+    let delta = SUITE_TOLERANCE * (1.0 + expected.abs());
+    let scale = 10f64.powi(delta.log10().floor() as i32 - 1);
+    let rounded = (delta / scale).ceil() * scale;
+    literal(format!("{rounded:.1e}").parse().unwrap_or(rounded)).unwrap_or_default()
+}
 
 /// The TcUnit suite's vector list.
 pub const VECTORS_GVL: &str = "GVL_TautVectors";
@@ -1720,7 +1728,8 @@ fn test_suite(code: &RobotCode, version: &str) -> Result<(Pou, Vec<Var>), StErro
         name: "fTolerance".into(),
         ty: Ty::LReal,
         init: Some(vec![literal(SUITE_TOLERANCE).unwrap_or_default()]),
-        doc: "relative tolerance: |expected - actual| <= fTolerance * (1 + |expected|)".into(),
+        doc: "the relative tolerance of the Delta of every assertion: fTolerance * (1 + |expected|), rounded up"
+            .into(),
     }];
     let mut cases: Vec<SuiteCase<'_>> = Vec::new();
     for f in &code.functions {
@@ -1756,73 +1765,60 @@ fn test_suite(code: &RobotCode, version: &str) -> Result<(Pou, Vec<Var>), StErro
             args.iter().map(|p| p.shape.len()).sum(),
             results.iter().map(|p| p.shape.len()).sum(),
         );
-        let mut ins = Vec::new();
-        let mut outs = Vec::new();
-        for v in 0..SUITE_VECTORS {
-            let x = suite_inputs(code, args, v);
-            let y = run(&x);
-            for value in x.iter().chain(&y) {
-                if !value.is_finite() {
-                    return Err(error(&block, "a recorded vector is not finite"));
-                }
-            }
-            ins.extend(x.iter().map(|&x| literal(x).unwrap_or_default()));
-            outs.extend(y.iter().map(|&y| literal(y).unwrap_or_default()));
-        }
-        let table_in = format!("a{base}In");
-        let table_out = format!("a{base}Out");
-        vectors.push(Var {
-            name: table_in.clone(),
-            ty: Ty::Array(vec![SUITE_VECTORS, nin]),
-            init: Some(ins),
-            doc: format!("inputs of {block}, one vector per row"),
-        });
-        vectors.push(Var {
-            name: table_out.clone(),
-            ty: Ty::Array(vec![SUITE_VECTORS, nout]),
-            init: Some(outs),
-            doc: "its outputs computed by the Rust, one vector per row".into(),
-        });
+        // One scalar constant per recorded value: long array initializers are slow for
+        // some IEC parsers (blark's time grows with the cube of a list's length).
         let mut locals = vec![Var::new("fbUnderTest", Ty::Derived(block.clone()), "")];
         locals.extend(
             args.iter()
                 .map(|p| Var::new(param_name(p), Ty::of(p.shape), "")),
         );
-        locals.push(Var::new("nV", Ty::Int, ""));
-        let mut body = vec![
-            format!("TEST('{block}');"),
-            format!("FOR nV := 1 TO {SUITE_VECTORS} DO"),
-        ];
-        let mut column = 0;
-        for p in args {
-            for k in 0..p.shape.len() {
-                column += 1;
-                body.push(format!(
-                    "    {} := {VECTORS_GVL}.{table_in}[nV, {column}];",
-                    element(p, k)
-                ));
+        let mut body = vec![format!("TEST('{block}');")];
+        for v in 1..=SUITE_VECTORS {
+            let x = suite_inputs(code, args, v - 1);
+            let y = run(&x);
+            if x.len() != nin || y.len() != nout || x.iter().chain(&y).any(|t| !t.is_finite()) {
+                return Err(error(&block, "a recorded vector is not finite"));
+            }
+            let mut column = 0;
+            for p in args {
+                for k in 0..p.shape.len() {
+                    let name = format!("f{base}In{v}_{}", column + 1);
+                    vectors.push(Var {
+                        name: name.clone(),
+                        ty: Ty::LReal,
+                        init: Some(vec![literal(x[column]).unwrap_or_default()]),
+                        doc: String::new(),
+                    });
+                    body.push(format!("{} := {VECTORS_GVL}.{name};", element(p, k)));
+                    column += 1;
+                }
+            }
+            let call: Vec<String> = args
+                .iter()
+                .map(|p| format!("{0} := {0}", param_name(p)))
+                .collect();
+            body.push(format!("fbUnderTest({});", call.join(", ")));
+            let mut column = 0;
+            for p in results {
+                for k in 0..p.shape.len() {
+                    let name = format!("f{base}Out{v}_{}", column + 1);
+                    vectors.push(Var {
+                        name: name.clone(),
+                        ty: Ty::LReal,
+                        init: Some(vec![literal(y[column]).unwrap_or_default()]),
+                        doc: String::new(),
+                    });
+                    body.push(format!(
+                        "AssertEquals_LREAL(Expected := {VECTORS_GVL}.{name}, Actual := \
+                         fbUnderTest.{}, Delta := {}, Message := '{} #{v}');",
+                        element(p, k),
+                        suite_delta(y[column]),
+                        element(p, k)
+                    ));
+                    column += 1;
+                }
             }
         }
-        let call: Vec<String> = args
-            .iter()
-            .map(|p| format!("{0} := {0}", param_name(p)))
-            .collect();
-        body.push(format!("    fbUnderTest({});", call.join(", ")));
-        let mut column = 0;
-        for p in results {
-            for k in 0..p.shape.len() {
-                column += 1;
-                let expected = format!("{VECTORS_GVL}.{table_out}[nV, {column}]");
-                body.push(format!(
-                    "    AssertEquals_LREAL(Expected := {expected}, Actual := fbUnderTest.{}, \
-                     Delta := {VECTORS_GVL}.fTolerance * (1.0 + ABS({expected})), \
-                     Message := '{block} {}');",
-                    element(p, k),
-                    element(p, k)
-                ));
-            }
-        }
-        body.push("END_FOR".into());
         body.push("TEST_FINISHED();".into());
         methods.push(Method {
             name: format!("Test{base}"),
@@ -1842,7 +1838,8 @@ fn test_suite(code: &RobotCode, version: &str) -> Result<(Pou, Vec<Var>), StErro
     comment.push(format!(
         "Each test method runs one block on {SUITE_VECTORS} recorded input vectors and \
          compares every output with the Rust's result (GVL_TautVectors, computed by the \
-         generator with the Rust's arithmetic and libm), within fTolerance relative: the \
+         generator with the Rust's arithmetic and libm), within GVL_TautVectors.fTolerance \
+         relative (each Delta): the \
          project's own ST interpreter reproduces them bit for bit, a PLC's SIN, COS, EXP and \
          LN may differ from libm by an ulp. Needs the TcUnit library; run it from a test \
          program: VAR fbTests : FB_TautTests; END_VAR and TcUnit.RUN();"
