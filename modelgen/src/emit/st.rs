@@ -11,12 +11,19 @@
 //!   nothing else (no state survives a call);
 //! - `FB_ForwardKinematics`: [`rust::FK_ITERATIONS`](super::rust::FK_ITERATIONS) calls of
 //!   `FB_FkStep` in a `FOR` loop, as the Rust `forward_kinematics`;
+//! - `FB_Controller` (robots of redundancy 1): the Rust `Controller`, step for step, with
+//!   its state in `VAR`, `Reset` and `Hold` METHODs and the runtime parameters as
+//!   `VAR_INPUT`s defaulting to the GVL (robots of higher redundancy have none: their
+//!   redistribution is taut-core's active-set solver, which has no ST version);
+//! - a TcUnit suite, `FB_TautTests` with one test METHOD per block and the recorded
+//!   vectors (inputs and the Rust's outputs, [`eval_as_rust`]) in `GVL_TautVectors`;
 //! - the helper `FUNCTION`s `F_Sign`, `F_Min` and `F_Max`;
 //! - `GVL_Robot` (`.TcGVL`, `{attribute 'qualified_only'}` `VAR_GLOBAL CONSTANT`): the
 //!   robot's constants (mass, default limits and period, …), the controller's default
 //!   gains and home pose, and the sizes;
-//! - `<module>_plcopen.xml`: the same POUs and GVL as one PLCopen TC6 XML project (for
-//!   CODESYS-family IDEs, or TwinCAT's "Import PLCopenXML"), bodies byte-identical.
+//! - `<module>_plcopen.xml`: the same POUs (but the TcUnit suite) and GVL as one PLCopen
+//!   TC6 XML project (for CODESYS-family IDEs, or TwinCAT's "Import PLCopenXML"), bodies
+//!   byte-identical.
 //!
 //! # Rules, and why the ST equals the Rust bit for bit
 //!
