@@ -18,9 +18,12 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod ethercat;
+pub mod io;
 pub mod plant;
 pub mod scenario;
 pub mod sim;
+pub mod supervisor;
 pub mod trajectory;
 
 pub use error::{PlantError, ScenarioError, SimError, TrajectoryError};

@@ -1,0 +1,1 @@
+//! The EtherCAT backend (ethercrab). (Being written.)

@@ -1,0 +1,1 @@
+//! The boundary between the pure control loop and the world. (Being written.)

@@ -1,0 +1,1 @@
+//! The safety supervisor. (Being written.)
