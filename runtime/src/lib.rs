@@ -22,6 +22,7 @@ pub mod ethercat;
 pub mod io;
 pub mod plant;
 pub mod scenario;
+pub mod sensing;
 pub mod sim;
 pub mod supervisor;
 pub mod trajectory;

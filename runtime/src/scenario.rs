@@ -58,7 +58,7 @@
 //! force_ki = 0.02
 //!
 //! [sensing]                                  # optional: the runtime's sensor conversion
-//! stretch_compensation = false               # correct encoder lengths for stretch (load cells)
+//! stretch_compensation = true                # correct encoder lengths for stretch (load cells)
 //!
 //! [check]                                    # optional
 //! step = 0.01                                # s between feasibility samples
@@ -203,14 +203,22 @@ impl ControllerOverrides {
 }
 
 /// How the runtime converts sensor readings into [`taut_core::control::Measurements`].
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Sensing {
-    /// Correct the encoder lengths for cable stretch with the load cells:
-    /// `l = l_enc + l_enc · (u_meas − u_home) / EA` (EA of the description, `u_home` the
-    /// readings when the encoders were zeroed). The encoders measure the cable paid out,
-    /// blind to stretch; without this the forward kinematics sees every tension change as
-    /// motion. Default false (the paper's drive layer does not mention it).
+    /// Correct the encoder lengths for cable stretch with the load cells
+    /// ([`crate::sensing::StretchCompensation`], EA of the description, encoders zeroed at
+    /// home under the first readings). The encoders measure the cable paid out, blind to
+    /// stretch; without this the forward kinematics sees every tension change as motion.
+    /// Default **true** (docs/decisions/0002-stretch-compensation.md).
     pub stretch_compensation: bool,
+}
+
+impl Default for Sensing {
+    fn default() -> Self {
+        Sensing {
+            stretch_compensation: true,
+        }
+    }
 }
 
 /// A loaded, checked scenario: what [`crate::sim::run`] simulates. Fields are public so a
@@ -378,7 +386,7 @@ impl Scenario {
             period: c.period,
         };
         let sensing = Sensing {
-            stretch_compensation: file.sensing.stretch_compensation.unwrap_or(false),
+            stretch_compensation: file.sensing.stretch_compensation.unwrap_or(true),
         };
         let check_step = file.check.step.unwrap_or(0.01);
         positive(&error, "check.step", check_step)?;

@@ -24,6 +24,7 @@
 use crate::error::SimError;
 use crate::plant::{Plant, StepFlags};
 use crate::scenario::{ControllerOverrides, Scenario};
+use crate::sensing::StretchCompensation;
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
@@ -423,7 +424,7 @@ fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
     };
     let mut motor = [0.0; M];
     let ea = robot.cable_stiffness;
-    let mut u_home: Option<[f64; M]> = None;
+    let mut stretch: Option<StretchCompensation<M>> = None;
     let mut td = vec![0.0; N];
 
     for k in 0..cycles {
@@ -434,10 +435,12 @@ fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
             &mut measured.forces,
         );
         if scenario.sensing.stretch_compensation {
-            let u0 = *u_home.get_or_insert(measured.forces);
-            for ((l, u), u0) in measured.lengths.iter_mut().zip(&measured.forces).zip(&u0) {
-                *l += *l * (u - u0) / ea;
-            }
+            // The encoders were zeroed at home under the first load-cell readings.
+            stretch
+                .get_or_insert_with(|| {
+                    StretchCompensation::zeroed_at(measured.lengths, measured.forces, ea)
+                })
+                .apply(&mut measured.lengths, &measured.forces);
         }
         let point = scenario.trajectory.sample(t);
         let (x, xd, xdd, xddd) = point.restrict::<N>(active);

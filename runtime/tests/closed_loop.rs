@@ -6,9 +6,9 @@ use common::scenario_path;
 use taut_runtime::{Scenario, run, write_csv};
 
 /// Scenario 1 of configuration 1 (circle), first 4 s: wait, approach and the start of the
-/// circle. Measured when written (seed 1): x max 0.71 mm, z max 3.08 mm, β max 1.88°,
-/// true tensions 13.39–116.4 N (the minimum at t ≈ 0.85 s, where the approach starts and
-/// the force PI lags the redistribution), 88 infeasible cycles, no slack, no fault.
+/// circle, with the default sensing (encoder lengths corrected for stretch). Measured when
+/// written (seed 1, 25 s run in tests/paper_scenarios.rs): x max 0.98 mm, z max 0.66 mm,
+/// β max 0.70°, true tensions 14.94–79.1 N, no infeasible cycle, no slack, no fault.
 #[test]
 fn scenario_1_of_configuration_1_circle_runs_finite_taut_and_tracks() {
     let mut sc = Scenario::load(&scenario_path("config1-circle-s1")).unwrap();
@@ -36,10 +36,10 @@ fn scenario_1_of_configuration_1_circle_runs_finite_taut_and_tracks() {
     // The redistribution never leaves the box.
     let m = &r.metrics;
     assert!(m.commanded_force_min >= 15.0 - 1e-9 && m.commanded_force_max <= 120.0 + 1e-9);
-    // True tensions: the brief's bound u_min − 1 N is missed (13.39 N, see above); the
-    // assertion is the looser u_min − 2 N, so a regression beyond today's lag fails.
-    assert!(m.force_min >= 13.0, "smallest tension {} N", m.force_min);
-    assert!(m.force_max <= 125.0, "largest tension {} N", m.force_max);
+    // True tensions: the brief's bound u_min − 1 N.
+    assert!(m.force_min >= 14.0, "smallest tension {} N", m.force_min);
+    assert!(m.force_max <= 121.0, "largest tension {} N", m.force_max);
+    assert_eq!(r.events.infeasible_cycles, 0);
     let (x, z, beta) = (
         m.error("x").unwrap(),
         m.error("z").unwrap(),
@@ -58,8 +58,8 @@ fn scenario_1_of_configuration_1_circle_runs_finite_taut_and_tracks() {
         m.force_max,
         r.events.infeasible_cycles
     );
-    assert!(x.max_abs < 10.0 && z.max_abs < 10.0, "{x:?} {z:?}");
-    assert!(beta.max_abs < 5.0, "{beta:?}");
+    assert!(x.max_abs < 2.0 && z.max_abs < 2.0, "{x:?} {z:?}");
+    assert!(beta.max_abs < 1.5, "{beta:?}");
     assert_eq!((x.unit.as_str(), beta.unit.as_str()), ("mm", "deg"));
 
     // The result serialises, the log writes as CSV.
@@ -94,18 +94,36 @@ fn the_scenarios_force_limits_reach_the_controller() {
     );
 }
 
-/// Configuration 2 standing at home, with the encoder lengths corrected for stretch by
-/// the load cells: the loop holds the body (without the correction it diverges within
-/// about 2.3 s; see the runtime's notes).
+/// Configuration 2 standing at home: with the encoder lengths corrected for stretch by the
+/// load cells (the default) the loop holds the body; without the correction the forward
+/// kinematics reads the tension changes the load-cell noise causes as motion and the loop
+/// diverges within a few seconds (docs/decisions/0002-stretch-compensation.md).
 #[test]
-fn configuration_2_holds_at_home_with_stretch_compensation() {
+fn configuration_2_holds_at_home_only_with_stretch_compensation() {
     let mut sc = Scenario::load(&scenario_path("config2-circle-s1")).unwrap();
     sc.trajectory = taut_runtime::trajectory::Trajectory::hold(sc.robot.home);
     sc.duration = 5.0;
-    sc.sensing.stretch_compensation = true;
+    assert!(sc.sensing.stretch_compensation, "the default");
     let r = run(&sc).unwrap();
     let m = &r.metrics;
     assert!(m.error("x").unwrap().max_abs < 0.1 && m.error("z").unwrap().max_abs < 0.1);
     assert!(m.error("beta").unwrap().max_abs < 0.2);
     assert_eq!(r.events.slack_cycles + r.events.infeasible_cycles, 0);
+
+    sc.sensing.stretch_compensation = false;
+    let r = run(&sc).unwrap();
+    let m = &r.metrics;
+    let (z, beta) = (
+        m.error("z").unwrap().max_abs,
+        m.error("beta").unwrap().max_abs,
+    );
+    eprintln!(
+        "configuration 2 at home without the correction: z max {z:.1} mm, β max {beta:.1}°, \
+         {} slack and {} infeasible cycles",
+        r.events.slack_cycles, r.events.infeasible_cycles
+    );
+    assert!(
+        z > 10.0 && r.events.infeasible_cycles > 0,
+        "without the correction the loop was expected to diverge: z max {z} mm"
+    );
 }
