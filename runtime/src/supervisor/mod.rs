@@ -1,1 +1,76 @@
-//! The safety supervisor. (Being written.)
+//! The safety supervisor of the EtherCAT runtime.
+//!
+//! Fed once per cycle with a [`CycleReport`] (working counters, AL states, statuswords,
+//! load cells, the controller's and the measured cable speeds, cycle timing), the
+//! [`Supervisor`] runs every check, sequences the drives' CiA 402 state machines
+//! ([`cia402`]) and, on any fault, overrides the controller with a **safe hold** that keeps
+//! a minimum tension, then disables the drives. It returns the [`Outputs`] to send:
+//! controlwords, cable speeds, its [`State`] and whether the controller's output is used.
+//!
+//! Pure: no I/O, no clock reads (all time comes in through the reports), no allocation,
+//! no panics. Fixed capacity: `M` drives / cables (const generic), a [`FaultLog`] of
+//! [`FAULT_LOG_CAPACITY`] records; exchanges and devices are slices of the report
+//! (per-index latches for up to 63, beyond that they share one).
+//!
+//! # State machine
+//!
+//! `Starting` (enable sequence; speeds 0) → `Running` (every drive in Operation enabled;
+//! the controller's commands pass) → on any fault `SafeHold { cause, since_ns }` (the
+//! hold, [`HoldConfig`]) → after [`HoldConfig::hold_time_ns`], or at once when the bus is
+//! lost, `Disabling` (quick stop, then disable voltage; speeds ramped to 0) → `Disabled`
+//! once every drive reports the power stage off or after
+//! [`Config::disable_timeout_ns`]. [`Supervisor::restart`] goes back to `Starting`.
+//!
+//! # Checks and their worst-case latency
+//!
+//! Latency counts from the fault's occurrence to the first output frame with the hold,
+//! for a report every period `T` (default 1 ms) and the override sent in the frame after
+//! the report ([`Config::latencies_ns`]; [`Config::validate`] refuses more than 10 ms).
+//! With the defaults:
+//!
+//! | check | trips when | latency |
+//! |---|---|---|
+//! | working counter | actual ≠ expected on an exchange | 1 report + 1 frame = 2 ms |
+//! | bus lost | every exchange returns 0 (→ Disabling at once) | 2 ms |
+//! | AL state | a device not in OP | 2 ms |
+//! | drive fault / left operation | Running or SafeHold and a statusword not Operation enabled | 2 ms |
+//! | enable timeout / resets exhausted | the [`Sequencer`] gives up (Starting) | its timeout |
+//! | load-cell error / NaN | status & error mask ≠ 0, or a non-finite force | 2 ms |
+//! | load-cell stale | toggle unchanged for more than `stale_cycles` (5) reports | 6 + 1 = 7 ms |
+//! | slack | force < `slack_force` (u_min/2) for `slack_cycles` (3) reports | 3 + 1 = 4 ms |
+//! | over-force | force > `over_force` (1.25 u_max) for `over_force_cycles` (2) reports | 3 ms |
+//! | over-speed | \|measured speed\| > `max_cable_speed` (off by default) for 3 reports | 4 ms |
+//! | command NaN | the controller's command is not finite (Running) | 2 ms |
+//! | overrun | more than `overrun_tolerance` (2) overruns in a row | 3 + 1 = 4 ms |
+//! | watchdog | no report for more than `watchdog_ns` (4 ms), seen by the next `step` or `check_watchdog` | 4 + 1 + 1 = 6 ms |
+//!
+//! The watchdog needs the runner to keep calling; if the runner itself stops, the drives'
+//! own EtherCAT sync-manager watchdog is the backstop. Force checks (slack, over-force,
+//! over-speed) are armed in Running and SafeHold only, so pre-tensioning during the
+//! enable sequence is not a fault. Every check logs on the rising edge of its condition
+//! only; the first fault is kept as [`Supervisor::stop_cause`].
+//!
+//! # Each cycle
+//!
+//! ```ignore
+//! let out = supervisor.step(&CycleReport { time_ns, cycle_duration_ns, overran,
+//!     exchanges: &wkcs, al_states: &al, statuswords, load_cells,
+//!     commanded_speed: controller_out.cable_speed, measured_speed });
+//! // or, in a cycle whose inputs did not arrive: supervisor.check_watchdog(now_ns)
+//! send(out.controlwords, out.cable_speed);
+//! for record in supervisor.drain_faults() { /* log it */ }
+//! ```
+
+pub mod cia402;
+mod config;
+mod fault;
+mod machine;
+mod report;
+mod stats;
+
+pub use cia402::{DriveState, Goal, Sequencer, SequencerConfig, SequencerStatus, SequencerStep};
+pub use config::{Config, ConfigError, HoldConfig, MAX_HOLD_LATENCY_NS};
+pub use fault::{Cause, Check, Drain, FAULT_LOG_CAPACITY, FaultLog, FaultRecord};
+pub use machine::{Outputs, State, Supervisor, hold_target, ramp};
+pub use report::{AlState, CycleReport, LoadCell, Wkc, load_cell_bits};
+pub use stats::{CycleStats, JITTER_BIN_EDGES_NS, JITTER_BINS};

@@ -1,0 +1,232 @@
+//! The supervisor's configuration and the worst-case latency of its checks.
+
+use super::cia402::SequencerConfig;
+use super::report::load_cell_bits;
+
+/// The safe hold must be in effect within this time of a fault's occurrence (ns).
+pub const MAX_HOLD_LATENCY_NS: u64 = 10_000_000;
+
+/// The fault reaction's hold: per cable a speed ramped from the last command towards
+/// `gain · (u − u_release)` above `u_release`, `gain · (u − u_hold)` below `u_hold`, and 0
+/// in between (positive pays out: a tight cable is paid out, a loose one reeled in).
+///
+/// With `u_release = u_hold` this is the plain law `gain · (u − u_hold)` on every cable.
+/// The band (default `[u_min, u_max]`) keeps the body where it is as long as every cable
+/// is between the limits, instead of lowering it until all cables are at `u_hold`.
+///
+/// The ramp never changes the command by more than `decel_limit · period` per cycle and
+/// the target never exceeds `speed_limit`. For the ramp to follow the law without
+/// overshoot, `gain · k_cable · speed_limit < decel_limit` should hold, `k_cable` being
+/// the cable's stiffness EA/L (paper robot: 20 kN / 0.7 m ≈ 29 kN/m, so
+/// 0.001 · 29 000 · 0.05 ≈ 1.4 m/s² < 2 m/s²).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HoldConfig {
+    /// Tension the hold keeps at least (N). Default u_min.
+    pub u_hold: f64,
+    /// Tension above which the hold pays out (N). Default u_max.
+    pub u_release: f64,
+    /// (m/s)/N. Default 0.001 (the paper robot's drive force gain is 0.0018).
+    pub gain: f64,
+    /// Largest hold speed (m/s). Default 0.05.
+    pub speed_limit: f64,
+    /// Largest change of the commanded speed (m/s², applied per cycle as
+    /// `decel_limit · period`). Default 2.0.
+    pub decel_limit: f64,
+    /// Time in the hold before disabling the drives (ns). Default 2 s.
+    pub hold_time_ns: u64,
+}
+
+/// Everything the supervisor needs to know. Build with [`Config::new`] from the robot's
+/// limits and the period, then adjust fields; [`Config::validate`] before use.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Config {
+    /// Nominal cycle period (ns). Default 1 ms.
+    pub period_ns: u64,
+    /// The robot's lower force limit u_min (N).
+    pub u_min: f64,
+    /// The robot's upper force limit u_max (N).
+    pub u_max: f64,
+    /// No report for longer than this → [`super::Check::Watchdog`] (ns). Default 4 periods.
+    pub watchdog_ns: u64,
+    /// A load cell whose toggle bit is unchanged for more than this many consecutive
+    /// reports is stale. Default 5 (the EL3356 updates at least every cycle at 1 ms with
+    /// its fast filter settings; raise it for slow filters).
+    pub stale_cycles: u32,
+    /// Load-cell status bits that count as an error. Default
+    /// [`load_cell_bits::DEFAULT_ERROR_MASK`].
+    pub load_cell_error_mask: u16,
+    /// Consecutive overruns tolerated; one more is a fault. Default 2.
+    pub overrun_tolerance: u32,
+    /// A force below this (N) is slack. Default u_min / 2.
+    pub slack_force: f64,
+    /// Consecutive slack reports that make a fault. Default 3.
+    pub slack_cycles: u32,
+    /// A force above this (N) is over-force. Default u_max + u_max / 4.
+    pub over_force: f64,
+    /// Consecutive over-force reports that make a fault. Default 2.
+    pub over_force_cycles: u32,
+    /// A measured cable speed above this (m/s, absolute) is over-speed. Default ∞ (off).
+    pub max_cable_speed: f64,
+    /// Consecutive over-speed reports that make a fault. Default 3.
+    pub over_speed_cycles: u32,
+    /// The hold.
+    pub hold: HoldConfig,
+    /// The drives' enable sequencer.
+    pub sequencer: SequencerConfig,
+    /// Time allowed in Disabling for the drives to confirm the power stage off (ns).
+    /// Default 500 ms.
+    pub disable_timeout_ns: u64,
+}
+
+/// A configuration the supervisor refuses.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// A field that must be positive and finite is not.
+    #[error("supervisor config: {field} = {value} must be positive and finite")]
+    NotPositive {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// u_min ≥ u_max, or u_hold / u_release outside the order u_hold ≤ u_release.
+    #[error("supervisor config: {0}")]
+    Order(&'static str),
+    /// The worst-case latency of some check exceeds [`MAX_HOLD_LATENCY_NS`].
+    #[error("supervisor config: {check} reacts in up to {latency_ns} ns, more than 10 ms")]
+    TooSlow {
+        /// The check.
+        check: &'static str,
+        /// Its worst-case latency (ns).
+        latency_ns: u64,
+    },
+}
+
+impl Config {
+    /// The defaults derived from the robot's force limits and the period (see each field).
+    pub fn new(u_min: f64, u_max: f64, period_ns: u64) -> Self {
+        Config {
+            period_ns,
+            u_min,
+            u_max,
+            watchdog_ns: 4 * period_ns,
+            stale_cycles: 5,
+            load_cell_error_mask: load_cell_bits::DEFAULT_ERROR_MASK,
+            overrun_tolerance: 2,
+            slack_force: 0.5 * u_min,
+            slack_cycles: 3,
+            over_force: u_max + 0.25 * u_max,
+            over_force_cycles: 2,
+            max_cable_speed: f64::INFINITY,
+            over_speed_cycles: 3,
+            hold: HoldConfig {
+                u_hold: u_min,
+                u_release: u_max,
+                gain: 0.001,
+                speed_limit: 0.05,
+                decel_limit: 2.0,
+                hold_time_ns: 2_000_000_000,
+            },
+            sequencer: SequencerConfig::default(),
+            disable_timeout_ns: 500_000_000,
+        }
+    }
+
+    /// The period in seconds.
+    pub fn period_s(&self) -> f64 {
+        self.period_ns as f64 * 1e-9
+    }
+
+    /// Worst-case time (ns) from a fault's occurrence to the first output frame carrying
+    /// the safe hold, per check: detection (reports until the check trips, each report
+    /// at most one period after the previous) plus one period for the frame that sends
+    /// the override. The watchdog assumes the runner calls
+    /// [`super::Supervisor::check_watchdog`] once per period when it has no report.
+    pub fn latencies_ns(&self) -> [(&'static str, u64); 9] {
+        let p = self.period_ns;
+        let cycles = |n: u32| u64::from(n).saturating_mul(p).saturating_add(p);
+        [
+            ("working counter / bus lost", cycles(1)),
+            ("AL state", cycles(1)),
+            ("drive fault / left operation", cycles(1)),
+            ("load-cell error bits / NaN", cycles(1)),
+            (
+                "load-cell stale",
+                cycles(self.stale_cycles.saturating_add(1)),
+            ),
+            ("slack", cycles(self.slack_cycles.max(1))),
+            ("over-force", cycles(self.over_force_cycles.max(1))),
+            ("overrun", cycles(self.overrun_tolerance.saturating_add(1))),
+            (
+                "watchdog",
+                self.watchdog_ns.saturating_add(p).saturating_add(p),
+            ),
+        ]
+    }
+
+    /// The largest of [`Config::latencies_ns`].
+    pub fn worst_case_latency_ns(&self) -> u64 {
+        self.latencies_ns()
+            .iter()
+            .map(|&(_, l)| l)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Checks signs, order and the 10 ms latency bound.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let positive = [
+            ("period_ns", self.period_ns as f64),
+            ("u_min", self.u_min),
+            ("u_max", self.u_max),
+            ("watchdog_ns", self.watchdog_ns as f64),
+            ("over_force", self.over_force),
+            ("hold.u_hold", self.hold.u_hold),
+            ("hold.u_release", self.hold.u_release),
+            ("hold.gain", self.hold.gain),
+            ("hold.speed_limit", self.hold.speed_limit),
+            ("hold.decel_limit", self.hold.decel_limit),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ConfigError::NotPositive { field, value });
+            }
+        }
+        if !(self.slack_force.is_finite() && self.slack_force >= 0.0) {
+            return Err(ConfigError::NotPositive {
+                field: "slack_force",
+                value: self.slack_force,
+            });
+        }
+        if self.max_cable_speed.is_nan() || self.max_cable_speed <= 0.0 {
+            return Err(ConfigError::NotPositive {
+                field: "max_cable_speed",
+                value: self.max_cable_speed,
+            });
+        }
+        if self.u_min >= self.u_max {
+            return Err(ConfigError::Order("u_min must be below u_max"));
+        }
+        if self.hold.u_hold > self.hold.u_release {
+            return Err(ConfigError::Order(
+                "hold.u_hold must not exceed hold.u_release",
+            ));
+        }
+        if self.slack_force >= self.hold.u_hold {
+            return Err(ConfigError::Order("slack_force must be below hold.u_hold"));
+        }
+        for (check, latency_ns) in self.latencies_ns() {
+            if latency_ns > MAX_HOLD_LATENCY_NS {
+                return Err(ConfigError::TooSlow { check, latency_ns });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for Config {
+    /// The paper's robot: u ∈ [15, 120] N, 1 ms.
+    fn default() -> Self {
+        Config::new(15.0, 120.0, 1_000_000)
+    }
+}
