@@ -1,1 +1,646 @@
-//! The boundary between the pure control loop and the world. (Being written.)
+//! The boundary between the pure control loop and the world.
+//!
+//! The generated controller never does I/O: each cycle the runner ([`crate::runner`])
+//! calls [`Io::read`] for the [`Measurements`] (SI: cable lengths in m, cable rates in m/s,
+//! forces in N) and the bus [`Health`], and [`Io::write`] with a [`Command`] (cable
+//! speeds in m/s, positive pays out, and one CiA 402 controlword per drive). Two backends:
+//!
+//! - [`SimIo`]: the simulated plant ([`Plant`]), zero-order hold over the control period in
+//!   the plant's substeps, exactly as [`crate::sim`] closes the loop, with a tiny CiA 402
+//!   emulation so a supervisor can run its enable sequence against it;
+//! - [`crate::ethercat::EthercatIo`]: the ethercrab backend (EPOS4 drives in cyclic
+//!   synchronous velocity mode, EL3356 load-cell terminals).
+//!
+//! The unit conversions between the drives' and terminals' raw values and SI live in
+//! [`units`], in one place.
+//!
+//! The cycle is `read → decide → write`: `read` gives the state at the cycle's start, the
+//! command of `write` acts from then on. On EtherCAT the outputs written at cycle k travel
+//! with the exchange that starts cycle k + 1 (one frame per cycle carries both).
+
+use crate::plant::Plant;
+use crate::scenario::Disturbance;
+use taut_core::control::Measurements;
+
+/// Conversions between raw drive / terminal values and SI, one place for all of them.
+///
+/// Motor side: `ω_motor = v_cable / effective_radius · gear_ratio` (rad/s), the drive's
+/// velocity in its own unit (`velocity_unit_rpm` rpm per digit, 0x60A9 on an EPOS4), the
+/// encoder `cable_per_count` m per count; `sign` is +1 when positive motor rotation pays
+/// cable out. Load cells: `F = sign · (scale · raw + offset)` N.
+pub mod units {
+    use std::f64::consts::PI;
+    use taut_model::robot::Drive;
+
+    /// rpm per rad/s (`60 / 2π`).
+    pub const RPM_PER_RAD_S: f64 = 60.0 / (2.0 * PI);
+
+    /// rpm → rad/s.
+    pub fn rpm_to_rad_s(rpm: f64) -> f64 {
+        rpm / RPM_PER_RAD_S
+    }
+
+    /// rad/s → rpm.
+    pub fn rad_s_to_rpm(rad_s: f64) -> f64 {
+        rad_s * RPM_PER_RAD_S
+    }
+
+    /// Rounds to the nearest i32, saturating at its range; NaN gives 0 (the safe command).
+    pub fn saturating_i32(v: f64) -> i32 {
+        if v.is_nan() {
+            0
+        } else {
+            // `as` saturates for floats; round first.
+            v.round() as i32
+        }
+    }
+
+    /// The conversions of one winch axis (drive, motor, drum, helix, encoder).
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct AxisUnits {
+        /// Motor rad/s per cable m/s: `gear_ratio / effective_radius`.
+        pub motor_per_cable: f64,
+        /// Cable m per encoder count.
+        pub cable_per_count: f64,
+        /// Motor rpm per digit of the drive's velocity unit (1, 0.1, 0.01, 0.001).
+        pub velocity_unit_rpm: f64,
+        /// +1 when a positive motor velocity pays cable out, −1 when it reels in.
+        pub sign: f64,
+    }
+
+    impl AxisUnits {
+        /// From the description's drive: drum and helix (`effective_radius`), gear ratio,
+        /// and `counts_per_turn` counts per motor turn (the description's `encoder_counts`
+        /// unless the hardware differs, e.g. quadrature counts), velocity unit and sign.
+        pub fn new(drive: &Drive, counts_per_turn: u32, velocity_unit_rpm: f64, sign: f64) -> Self {
+            AxisUnits {
+                motor_per_cable: drive.gear_ratio / drive.effective_radius(),
+                cable_per_count: drive.cable_per_drum_turn()
+                    / (drive.gear_ratio * f64::from(counts_per_turn.max(1))),
+                velocity_unit_rpm,
+                sign: if sign < 0.0 { -1.0 } else { 1.0 },
+            }
+        }
+
+        /// The description's drive as the simulator models it: its encoder counts, rpm,
+        /// sign +1.
+        pub fn from_drive(drive: &Drive) -> Self {
+            AxisUnits::new(drive, drive.encoder_counts, 1.0, 1.0)
+        }
+
+        /// Motor speed (rad/s, the drive's sense) for a cable speed (m/s, + pays out).
+        pub fn motor_rad_s(&self, cable_m_s: f64) -> f64 {
+            self.sign * (cable_m_s * self.motor_per_cable)
+        }
+
+        /// Cable speed (m/s) for a motor speed (rad/s).
+        pub fn cable_m_s(&self, motor_rad_s: f64) -> f64 {
+            self.sign * motor_rad_s / self.motor_per_cable
+        }
+
+        /// Target velocity in drive units (0x60FF) for a cable speed (m/s), rounded and
+        /// saturated; NaN gives 0.
+        pub fn velocity_command(&self, cable_m_s: f64) -> i32 {
+            saturating_i32(rad_s_to_rpm(self.motor_rad_s(cable_m_s)) / self.velocity_unit_rpm)
+        }
+
+        /// Cable rate (m/s) from a drive velocity (0x606C, drive units).
+        pub fn cable_rate(&self, velocity: i32) -> f64 {
+            self.cable_m_s(rpm_to_rad_s(f64::from(velocity) * self.velocity_unit_rpm))
+        }
+
+        /// Cable length change (m) for an encoder change of `counts` (0x6064 difference).
+        pub fn counts_to_m(&self, counts: i64) -> f64 {
+            self.sign * counts as f64 * self.cable_per_count
+        }
+
+        /// Encoder change (counts, rounded) for a cable length change (m).
+        pub fn m_to_counts(&self, metres: f64) -> i64 {
+            (self.sign * metres / self.cable_per_count).round() as i64
+        }
+    }
+
+    /// Difference `now − zero` of two 32-bit encoder positions, across a wrap-around.
+    pub fn count_delta(now: i32, zero: i32) -> i64 {
+        i64::from(now.wrapping_sub(zero))
+    }
+
+    /// The calibration of one load cell behind an EL3356: `F = sign · (scale · raw + offset)`.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct LoadCellCalibration {
+        /// N per digit of the EL3356 value.
+        pub scale: f64,
+        /// N added after scaling (tare).
+        pub offset: f64,
+        /// +1 when tension reads positive, −1 when the cell is mounted in compression.
+        pub sign: f64,
+    }
+
+    impl LoadCellCalibration {
+        /// Force (N) of a raw EL3356 value.
+        pub fn force(&self, raw: i32) -> f64 {
+            self.sign * (self.scale * f64::from(raw) + self.offset)
+        }
+
+        /// Raw value that reads as `force` (N), rounded and saturated: what an emulated
+        /// terminal reports.
+        pub fn raw(&self, force: f64) -> i32 {
+            saturating_i32((self.sign * force - self.offset) / self.scale)
+        }
+    }
+}
+
+/// Most SubDevices a segment may have (the paper's robot has 9).
+pub const MAX_DEVICES: usize = 16;
+
+/// EtherCAT application-layer state of a SubDevice (register 0x0130).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum AlState {
+    /// Not read (no response, or no bus).
+    #[default]
+    None,
+    /// INIT.
+    Init,
+    /// PRE-OP.
+    PreOp,
+    /// BOOT.
+    Bootstrap,
+    /// SAFE-OP.
+    SafeOp,
+    /// OP.
+    Op,
+    /// Any other value (an error flag or a transition in progress).
+    Other(u8),
+}
+
+impl AlState {
+    /// From the AL status register's state bits.
+    pub fn from_code(code: u8) -> AlState {
+        match code {
+            0 => AlState::None,
+            1 => AlState::Init,
+            2 => AlState::PreOp,
+            3 => AlState::Bootstrap,
+            4 => AlState::SafeOp,
+            8 => AlState::Op,
+            other => AlState::Other(other),
+        }
+    }
+}
+
+/// How the cycle's process-data exchange went.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Exchange {
+    /// The frame came back (check the working counter too).
+    #[default]
+    Ok,
+    /// No answer in time: the frame was lost; the measurements are the previous cycle's.
+    Lost,
+    /// The exchange failed otherwise (send error, malformed answer); measurements stale.
+    Failed,
+}
+
+/// What the supervisor needs to judge the bus each cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Health<const M: usize> {
+    /// Cycle counter of the backend (exchanges attempted).
+    pub cycle: u64,
+    /// The backend's clock at the exchange (s since start).
+    pub time: f64,
+    /// Outcome of the exchange.
+    pub exchange: Exchange,
+    /// Working counter the process data should return (computed at bring-up from the PDI:
+    /// per SubDevice +1 with inputs, +2 with outputs). 0 without a bus.
+    pub wkc_expected: u16,
+    /// Working counter returned (0 when the frame was lost).
+    pub wkc: u16,
+    /// Number of SubDevices whose AL state is reported in `al_states`.
+    pub devices: usize,
+    /// AL state of each SubDevice in bus order (the first `devices` entries).
+    pub al_states: [AlState; MAX_DEVICES],
+    /// CiA 402 statusword (0x6041) of each drive, in cable order.
+    pub statusword: [u16; M],
+    /// Whether each drive's inputs were decoded this cycle.
+    pub drive_fresh: [bool; M],
+    /// EL3356 status word of each load cell, in cable order (bit 15: TxPDO toggle).
+    pub load_cell_status: [u16; M],
+    /// The TxPDO toggle bit of each load cell (flips with every new sample).
+    pub load_cell_toggle: [bool; M],
+    /// DC system time of the exchange (ns), when distributed clocks run.
+    pub dc_time: Option<u64>,
+}
+
+impl<const M: usize> Default for Health<M> {
+    fn default() -> Self {
+        Health {
+            cycle: 0,
+            time: 0.0,
+            exchange: Exchange::Ok,
+            wkc_expected: 0,
+            wkc: 0,
+            devices: 0,
+            al_states: [AlState::None; MAX_DEVICES],
+            statusword: [0; M],
+            drive_fresh: [false; M],
+            load_cell_status: [0; M],
+            load_cell_toggle: [false; M],
+            dc_time: None,
+        }
+    }
+}
+
+impl<const M: usize> Health<M> {
+    /// Whether the working counter is as expected and the frame came back.
+    pub fn wkc_ok(&self) -> bool {
+        self.exchange == Exchange::Ok && self.wkc == self.wkc_expected
+    }
+
+    /// AL states of the SubDevices present.
+    pub fn al_states(&self) -> &[AlState] {
+        &self.al_states[..self.devices.min(MAX_DEVICES)]
+    }
+
+    /// Whether every SubDevice is in OP (true without a bus).
+    pub fn all_op(&self) -> bool {
+        self.al_states().iter().all(|s| *s == AlState::Op)
+    }
+}
+
+/// What the runner sends each cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Command<const M: usize> {
+    /// Cable speed per drive (m/s, positive pays out).
+    pub cable_speed: [f64; M],
+    /// CiA 402 controlword (0x6040) per drive.
+    pub controlword: [u16; M],
+}
+
+impl<const M: usize> Command<M> {
+    /// Zero speed, controlword 0 (disable voltage).
+    pub fn idle() -> Self {
+        Command {
+            cable_speed: [0.0; M],
+            controlword: [0; M],
+        }
+    }
+}
+
+/// The simulated world's truth, for the log (not available on hardware).
+#[derive(Clone, Copy, Debug)]
+pub struct Truth<'a> {
+    /// True generalized coordinates (m, rad).
+    pub q: &'a [f64],
+    /// True cable tensions (N).
+    pub tensions: &'a [f64],
+    /// External push on the body at the cycle's start, active coordinates (N, N·m).
+    pub push: &'a [f64],
+}
+
+/// An I/O failure the loop cannot continue through.
+#[derive(Debug, thiserror::Error)]
+pub enum IoError {
+    /// The simulated plant's state stopped being finite.
+    #[error("the plant diverged (non-finite state) at t = {time:.4} s")]
+    Diverged {
+        /// Time (s).
+        time: f64,
+    },
+    /// The EtherCAT backend failed in a way a cycle cannot report as health.
+    #[error("EtherCAT: {0}")]
+    Bus(String),
+}
+
+/// The world as the control loop sees it.
+pub trait Io<const M: usize> {
+    /// Exchanges with the world and fills the measurements and the bus health of the
+    /// cycle's start. A lost frame or a silent device is health, not an error: the
+    /// measurements keep their previous values and `health` says why. Never allocates.
+    fn read(&mut self, measured: &mut Measurements<M>, health: &mut Health<M>)
+    -> Result<(), IoError>;
+
+    /// Sets the command that acts from this cycle's start until the next `write`. Never
+    /// allocates.
+    fn write(&mut self, command: &Command<M>) -> Result<(), IoError>;
+
+    /// The simulated truth at the last `read`, if this backend has one.
+    fn truth(&self) -> Option<Truth<'_>> {
+        None
+    }
+}
+
+/// CiA 402 statusword bits and the drive states they encode (the subset the runtime uses).
+pub mod cia402 {
+    /// Statusword: ready to switch on.
+    pub const SW_READY_TO_SWITCH_ON: u16 = 1 << 0;
+    /// Statusword: switched on.
+    pub const SW_SWITCHED_ON: u16 = 1 << 1;
+    /// Statusword: operation enabled.
+    pub const SW_OPERATION_ENABLED: u16 = 1 << 2;
+    /// Statusword: fault.
+    pub const SW_FAULT: u16 = 1 << 3;
+    /// Statusword: voltage enabled.
+    pub const SW_VOLTAGE_ENABLED: u16 = 1 << 4;
+    /// Statusword: quick stop (active low: 1 = not quick-stopping).
+    pub const SW_QUICK_STOP: u16 = 1 << 5;
+    /// Statusword: switch on disabled.
+    pub const SW_SWITCH_ON_DISABLED: u16 = 1 << 6;
+
+    /// Controlword "shutdown" (→ ready to switch on).
+    pub const CW_SHUTDOWN: u16 = 0x0006;
+    /// Controlword "switch on" (→ switched on).
+    pub const CW_SWITCH_ON: u16 = 0x0007;
+    /// Controlword "enable operation" (→ operation enabled).
+    pub const CW_ENABLE_OPERATION: u16 = 0x000F;
+    /// Controlword "disable voltage" (→ switch on disabled).
+    pub const CW_DISABLE_VOLTAGE: u16 = 0x0000;
+    /// Controlword "quick stop".
+    pub const CW_QUICK_STOP: u16 = 0x0002;
+    /// Controlword "fault reset" (rising edge of bit 7).
+    pub const CW_FAULT_RESET: u16 = 0x0080;
+
+    /// The drive states of CiA 402 (statusword decoding).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum State {
+        /// Not ready to switch on.
+        NotReady,
+        /// Switch on disabled.
+        SwitchOnDisabled,
+        /// Ready to switch on.
+        ReadyToSwitchOn,
+        /// Switched on.
+        SwitchedOn,
+        /// Operation enabled: the drive follows the target velocity.
+        OperationEnabled,
+        /// Quick stop active.
+        QuickStopActive,
+        /// Fault reaction active.
+        FaultReactionActive,
+        /// Fault.
+        Fault,
+    }
+
+    /// Decodes a statusword (CiA 402 Table 30).
+    pub fn state(statusword: u16) -> State {
+        let s = statusword;
+        if s & 0x4F == 0x00 {
+            State::NotReady
+        } else if s & 0x4F == 0x40 {
+            State::SwitchOnDisabled
+        } else if s & 0x6F == 0x21 {
+            State::ReadyToSwitchOn
+        } else if s & 0x6F == 0x23 {
+            State::SwitchedOn
+        } else if s & 0x6F == 0x27 {
+            State::OperationEnabled
+        } else if s & 0x6F == 0x07 {
+            State::QuickStopActive
+        } else if s & 0x4F == 0x0F {
+            State::FaultReactionActive
+        } else if s & 0x4F == 0x08 {
+            State::Fault
+        } else {
+            State::NotReady
+        }
+    }
+
+    /// The statusword a drive in `state` reports (voltage enabled where it applies).
+    pub fn statusword(state: State) -> u16 {
+        match state {
+            State::NotReady => 0x0000,
+            State::SwitchOnDisabled => 0x0040,
+            State::ReadyToSwitchOn => 0x0031,
+            State::SwitchedOn => 0x0033,
+            State::OperationEnabled => 0x0037,
+            State::QuickStopActive => 0x0017,
+            State::FaultReactionActive => 0x001F,
+            State::Fault => 0x0018,
+        }
+    }
+
+    /// The next state of a drive in `state` given `controlword` (the device side of the
+    /// state machine, as a drive or an emulator implements it); `previous` is the
+    /// controlword of the cycle before (fault reset acts on the rising edge of bit 7).
+    pub fn next(state: State, controlword: u16, previous: u16) -> State {
+        let cw = controlword;
+        let reset_edge = cw & 0x80 != 0 && previous & 0x80 == 0;
+        let disable_voltage = cw & 0x02 == 0;
+        let quick_stop = cw & 0x06 == 0x02;
+        match state {
+            State::NotReady => State::SwitchOnDisabled,
+            State::Fault | State::FaultReactionActive => {
+                if reset_edge {
+                    State::SwitchOnDisabled
+                } else {
+                    State::Fault
+                }
+            }
+            _ if disable_voltage => State::SwitchOnDisabled,
+            State::QuickStopActive => State::QuickStopActive,
+            _ if quick_stop => match state {
+                State::OperationEnabled => State::QuickStopActive,
+                _ => State::SwitchOnDisabled,
+            },
+            State::SwitchOnDisabled => {
+                if cw & 0x87 == 0x06 {
+                    State::ReadyToSwitchOn
+                } else {
+                    State::SwitchOnDisabled
+                }
+            }
+            State::ReadyToSwitchOn => match cw & 0x8F {
+                0x07 => State::SwitchedOn,
+                0x0F => State::OperationEnabled,
+                _ => State::ReadyToSwitchOn,
+            },
+            State::SwitchedOn => match cw & 0x8F {
+                0x0F => State::OperationEnabled,
+                0x06 => State::ReadyToSwitchOn,
+                _ => State::SwitchedOn,
+            },
+            State::OperationEnabled => match cw & 0x8F {
+                0x0F => State::OperationEnabled,
+                0x07 => State::SwitchedOn,
+                0x06 => State::ReadyToSwitchOn,
+                _ => State::OperationEnabled,
+            },
+        }
+    }
+}
+
+/// The simulated plant as an [`Io`]: sensors read at the cycle's start, the command held
+/// over the control period in `substeps` plant steps (zero-order hold), exactly as
+/// [`crate::sim::run`] does, with the scenario's disturbances applied at every substep.
+///
+/// The drives are emulated as CiA 402 devices ([`cia402::next`]): they follow the speed
+/// command only in *operation enabled*; in any other state they hold the motor at zero
+/// speed (as if a brake held the drum — the plant has no free-wheeling winch). With
+/// [`SimIo::assume_enabled`] the drives follow the command whatever the controlword (what
+/// `taut sim` assumes). There is no bus: the working counter is 0 of 0, no SubDevices,
+/// every load-cell toggle flips each cycle.
+pub struct SimIo<const M: usize> {
+    plant: Plant,
+    units: [units::AxisUnits; M],
+    period: f64,
+    substeps: usize,
+    h: f64,
+    cycle: u64,
+    active: Vec<usize>,
+    disturbances: Vec<Disturbance>,
+    td: Vec<f64>,
+    push: Vec<f64>,
+    motor: [f64; M],
+    drives: [cia402::State; M],
+    previous_cw: [u16; M],
+    assume_enabled: bool,
+    toggle: bool,
+}
+
+impl<const M: usize> SimIo<M> {
+    /// The plant `plant` driven at control period `period` (s), with `disturbances`
+    /// (external pushes; empty for none). The drives start in *switch on disabled*.
+    ///
+    /// # Panics
+    ///
+    /// Never; a plant with a number of cables other than `M` gets `M` clipped commands
+    /// (construct it from the same robot as the controller).
+    pub fn new(plant: Plant, period: f64, disturbances: Vec<Disturbance>) -> Self {
+        let step = plant.options().step;
+        let substeps = ((period / step) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+        let h = period / substeps as f64;
+        let drive = plant.robot().drive;
+        let active = plant.robot().dof.active().to_vec();
+        let n = active.len();
+        SimIo {
+            units: [units::AxisUnits::from_drive(&drive); M],
+            plant,
+            period,
+            substeps,
+            h,
+            cycle: 0,
+            td: vec![0.0; n],
+            push: vec![0.0; n],
+            active,
+            disturbances,
+            motor: [0.0; M],
+            drives: [cia402::State::SwitchOnDisabled; M],
+            previous_cw: [0; M],
+            assume_enabled: false,
+            toggle: false,
+        }
+    }
+
+    /// Drives follow the speed command whatever the controlword (as `taut sim`).
+    pub fn assume_enabled(mut self) -> Self {
+        self.assume_enabled = true;
+        self.drives = [cia402::State::OperationEnabled; M];
+        self
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The plant, to inject faults in tests (e.g. change its state between cycles).
+    pub fn plant_mut(&mut self) -> &mut Plant {
+        &mut self.plant
+    }
+
+    /// Simulation time of the next read (s).
+    pub fn time(&self) -> f64 {
+        self.cycle as f64 * self.period
+    }
+
+    /// Plant steps per control period.
+    pub fn substeps(&self) -> usize {
+        self.substeps
+    }
+
+    /// The emulated drive states.
+    pub fn drive_states(&self) -> &[cia402::State; M] {
+        &self.drives
+    }
+
+    fn disturbance_at(&self, t: f64) -> [f64; 6] {
+        let mut f = [0.0; 6];
+        for d in &self.disturbances {
+            for (a, b) in f.iter_mut().zip(d.at(t)) {
+                *a += b;
+            }
+        }
+        f
+    }
+}
+
+impl<const M: usize> Io<M> for SimIo<M> {
+    fn read(
+        &mut self,
+        measured: &mut Measurements<M>,
+        health: &mut Health<M>,
+    ) -> Result<(), IoError> {
+        let t = self.time();
+        self.plant.read_sensors(
+            &mut measured.lengths,
+            &mut measured.cable_rates,
+            &mut measured.forces,
+        );
+        let push = self.disturbance_at(t);
+        for (p, &c) in self.push.iter_mut().zip(&self.active) {
+            *p = push[c];
+        }
+        self.toggle = !self.toggle;
+        health.cycle = self.cycle;
+        health.time = t;
+        health.exchange = Exchange::Ok;
+        health.wkc_expected = 0;
+        health.wkc = 0;
+        health.devices = 0;
+        health.dc_time = None;
+        for i in 0..M {
+            health.statusword[i] = cia402::statusword(self.drives[i]);
+            health.drive_fresh[i] = true;
+            health.load_cell_status[i] = if self.toggle { 0x8000 } else { 0 };
+            health.load_cell_toggle[i] = self.toggle;
+        }
+        Ok(())
+    }
+
+    fn write(&mut self, command: &Command<M>) -> Result<(), IoError> {
+        let t = self.time();
+        for i in 0..M {
+            if !self.assume_enabled {
+                self.drives[i] =
+                    cia402::next(self.drives[i], command.controlword[i], self.previous_cw[i]);
+                self.previous_cw[i] = command.controlword[i];
+            }
+            self.motor[i] = if self.drives[i] == cia402::State::OperationEnabled {
+                self.units[i].motor_rad_s(command.cable_speed[i])
+            } else {
+                0.0
+            };
+        }
+        for s in 0..self.substeps {
+            let ts = t + s as f64 * self.h;
+            let push = self.disturbance_at(ts);
+            for (d, &c) in self.td.iter_mut().zip(&self.active) {
+                *d = -push[c]; // eq. (5): T_d on the left-hand side
+            }
+            self.plant.step_by(self.h, &self.motor, &self.td);
+        }
+        self.cycle += 1;
+        if !self.plant.is_finite() {
+            return Err(IoError::Diverged {
+                time: self.time(),
+            });
+        }
+        Ok(())
+    }
+
+    fn truth(&self) -> Option<Truth<'_>> {
+        Some(Truth {
+            q: self.plant.q(),
+            tensions: self.plant.tensions(),
+            push: &self.push,
+        })
+    }
+}
