@@ -315,8 +315,11 @@ pub trait Io<const M: usize> {
     /// Exchanges with the world and fills the measurements and the bus health of the
     /// cycle's start. A lost frame or a silent device is health, not an error: the
     /// measurements keep their previous values and `health` says why. Never allocates.
-    fn read(&mut self, measured: &mut Measurements<M>, health: &mut Health<M>)
-    -> Result<(), IoError>;
+    fn read(
+        &mut self,
+        measured: &mut Measurements<M>,
+        health: &mut Health<M>,
+    ) -> Result<(), IoError>;
 
     /// Sets the command that acts from this cycle's start until the next `write`. Never
     /// allocates.
@@ -629,9 +632,7 @@ impl<const M: usize> Io<M> for SimIo<M> {
         }
         self.cycle += 1;
         if !self.plant.is_finite() {
-            return Err(IoError::Diverged {
-                time: self.time(),
-            });
+            return Err(IoError::Diverged { time: self.time() });
         }
         Ok(())
     }

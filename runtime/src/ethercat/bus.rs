@@ -72,7 +72,10 @@ enum Group {
 #[derive(Debug, thiserror::Error)]
 pub enum BusError {
     /// The network interface cannot be opened.
-    #[error("cannot open network interface `{iface}`: {source}{}", interface_hint(source))]
+    #[error(
+        "cannot open network interface `{iface}`: {source}{}",
+        interface_hint(source)
+    )]
     Interface {
         /// Interface name.
         iface: String,
@@ -353,7 +356,10 @@ async fn sdo_read_value(
 ) -> Result<(u64, u64), EcError> {
     use super::devices::SdoValue;
     Ok(match w.value {
-        SdoValue::U8(v) => (u64::from(sd.sdo_read::<u8>(w.index, w.sub).await?), u64::from(v)),
+        SdoValue::U8(v) => (
+            u64::from(sd.sdo_read::<u8>(w.index, w.sub).await?),
+            u64::from(v),
+        ),
         SdoValue::I8(v) => (
             u64::from(sd.sdo_read::<i8>(w.index, w.sub).await? as u8),
             u64::from(v as u8),
@@ -445,16 +451,17 @@ pub async fn bring_up<'a, const M: usize>(
                 writes.push(unit);
             } else {
                 // Only check it: the read-back below compares with the assumption.
-                let (found, expected) = sdo_read_value(&sd, &unit).await.map_err(|source| {
-                    BusError::Sdo {
-                        position,
-                        device,
-                        index: unit.index,
-                        sub: unit.sub,
-                        what: unit.what,
-                        source,
-                    }
-                })?;
+                let (found, expected) =
+                    sdo_read_value(&sd, &unit)
+                        .await
+                        .map_err(|source| BusError::Sdo {
+                            position,
+                            device,
+                            index: unit.index,
+                            sub: unit.sub,
+                            what: unit.what,
+                            source,
+                        })?;
                 if found != expected {
                     return Err(BusError::Readback {
                         position,
@@ -688,7 +695,11 @@ pub async fn bring_up<'a, const M: usize>(
         io.count_zero[i] = position;
     }
     io.report.count_zero = io.count_zero.to_vec();
-    debug_assert!(io.drives.iter().all(|&d| hardware.devices[d].spec.role == Role::Drive));
+    debug_assert!(
+        io.drives
+            .iter()
+            .all(|&d| hardware.devices[d].spec.role == Role::Drive)
+    );
     Ok(io)
 }
 
@@ -707,8 +718,7 @@ impl<const M: usize> EthercatIo<'_, M> {
     /// Sets the encoder zero: the current positions stand for `lengths` (m).
     pub fn rezero(&mut self, lengths: [f64; M]) {
         for i in 0..M {
-            if let Some(Some(d)) =
-                self.with_inputs(self.drives[i], |b| Epos4Inputs::decode(b).ok())
+            if let Some(Some(d)) = self.with_inputs(self.drives[i], |b| Epos4Inputs::decode(b).ok())
             {
                 self.count_zero[i] = d.position;
             }
@@ -718,8 +728,14 @@ impl<const M: usize> EthercatIo<'_, M> {
 
     fn with_inputs<R>(&self, index: usize, f: impl FnOnce(&[u8]) -> R) -> Option<R> {
         match &self.group {
-            Group::Dc(g) => g.subdevice(self.md, index).ok().map(|sd| f(&sd.inputs_raw())),
-            Group::NoDc(g) => g.subdevice(self.md, index).ok().map(|sd| f(&sd.inputs_raw())),
+            Group::Dc(g) => g
+                .subdevice(self.md, index)
+                .ok()
+                .map(|sd| f(&sd.inputs_raw())),
+            Group::NoDc(g) => g
+                .subdevice(self.md, index)
+                .ok()
+                .map(|sd| f(&sd.inputs_raw())),
         }
     }
 
