@@ -21,6 +21,7 @@ pub mod error;
 pub mod ethercat;
 pub mod io;
 pub mod plant;
+pub mod runner;
 pub mod scenario;
 pub mod sensing;
 pub mod sim;

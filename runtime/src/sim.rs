@@ -299,7 +299,7 @@ pub fn run(scenario: &Scenario) -> Result<SimResult, SimError> {
 /// The core's [`CableController`] has no generic access to the parameters (its `Params` is
 /// an opaque associated type), so overrides need the concrete type: the robots listed
 /// here. Any other generated robot runs through the registry with its defaults.
-fn dispatch<V: ControllerVisitor>(
+pub(crate) fn dispatch<V: ControllerVisitor>(
     name: &str,
     overrides: &ControllerOverrides,
     visitor: V,

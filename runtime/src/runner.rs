@@ -1,0 +1,1206 @@
+//! The real-time loop: a generated controller and the safety [`Supervisor`] over any
+//! [`Io`] backend, paced by a [`CycleClock`].
+//!
+//! Each cycle k:
+//!
+//! 1. [`CycleClock::start_cycle`]: wait for the cycle's start (the wall clock sleeps until
+//!    `start + k·T`; the simulated clock just sets `t = k·T`);
+//! 2. [`Io::read`]: measurements and bus [`Health`]; the true state ([`Io::truth`], dry
+//!    run only) is copied into the log now, before the plant moves on;
+//! 3. stretch compensation of the encoder lengths by the load cells, exactly as
+//!    [`crate::sim`] does ([`StretchCompensation`], zeroed at the first reading, on unless
+//!    the scenario's `[sensing]` turns it off);
+//! 4. the generated controller steps against the trajectory at `τ = t − t_run`, `t_run`
+//!    being the time the supervisor reached `Running`. Until then (`Starting`) the
+//!    controller is reset to the home pose every cycle and steps against the trajectory's
+//!    start, so at `t_run` it is in exactly the state [`crate::sim::run`] starts from;
+//! 5. a [`CycleReport`] from the health and the measurements goes to
+//!    [`Supervisor::step`]; its [`Outputs`] (controlwords and cable speeds: the
+//!    controller's while `Running`, the safe hold after a fault) go to [`Io::write`];
+//! 6. the cycle is logged (columns of `taut sim`, [`crate::sim::write_csv`]), the
+//!    supervisor's faults are drained into [`RunResult::faults`].
+//!
+//! The run ends when the trajectory time reaches the duration (then the drives are
+//! brought down: speeds ramped to 0, quick stop, disable voltage, by the supervisor's
+//! [`Sequencer`]; see [`Phase::Ending`]), when the supervisor reaches `Disabled` (after
+//! a fault: hold, then disable), when the enable sequence does not finish within
+//! [`RunOptions::start_allowance`], or when the backend fails ([`Ending::Io`]).
+//!
+//! # No allocation in the loop
+//!
+//! Every buffer (the log's columns, the supervisor telemetry, the fault list) is reserved
+//! before the first cycle for the largest number of cycles the run can have; a row that
+//! would not fit is dropped and counted ([`RunResult::rows_dropped`]), never grown into.
+//! The controller and the supervisor never allocate; [`crate::ethercat::EthercatIo`]
+//! does not either. (The simulated plant behind [`SimIo`] is the simulated world, not the
+//! loop; it may use heap scratch of its own.)
+//!
+//! # What the log holds
+//!
+//! The same [`Log`] as `taut sim`, so its CSV, tables and plots come out the same way,
+//! with these differences: `t` is the run's time (the enable sequence first; the
+//! trajectory starts at [`RunResult::trajectory_start`]), `speed_i` is what was **sent**
+//! (the supervisor's output, the controller's command only while running), and without a
+//! simulated truth (hardware) the `c_true`, `tension_i` and `push_c` columns are NaN in
+//! memory and **empty cells** in the CSV ([`write_csv`]; [`RunResult::has_truth`]), the
+//! metrics then compare the *estimated* pose with the desired one and the force extremes
+//! come from the load cells. Per-cycle supervisor telemetry (state, working counter,
+//! cycle time, controlwords, statuswords) is in [`SupervisorTrace`], written by
+//! [`write_trace_csv`].
+
+use crate::error::SimError;
+use crate::ethercat::bus::{BringUpOptions, BusError, bring_up};
+use crate::ethercat::hardware::Hardware;
+use crate::io::{Command, Exchange, Health, Io, MAX_DEVICES, SimIo};
+use crate::plant::Plant;
+use crate::scenario::Scenario;
+use crate::sensing::StretchCompensation;
+use crate::sim::{Events, Log, Metrics, SimResult};
+use crate::supervisor::{
+    self, Config, ConfigError, CycleReport, CycleStats, FaultRecord, Goal, LoadCell, Outputs,
+    Sequencer, State, Supervisor, Wkc,
+};
+use std::io::Write;
+use std::path::Path;
+use std::time::{Duration, Instant};
+use taut_core::control::{
+    CableController, ControllerVisitor, Measurements, Output, Reference, Status,
+};
+use taut_core::model::RobotModel;
+
+/// Capacity of [`RunResult::faults`]; further records are counted in
+/// [`RunResult::faults_dropped`].
+pub const FAULT_CAPACITY: usize = 1024;
+
+// ---------------------------------------------------------------------------------------
+// Clocks
+// ---------------------------------------------------------------------------------------
+
+/// The start of one cycle as a [`CycleClock`] saw it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CycleStart {
+    /// Time of the cycle's start (ns since the run's start).
+    pub time_ns: u64,
+    /// How late the start was against its deadline (ns; 0 on time).
+    pub late_ns: u64,
+}
+
+/// What paces the loop: a simulated clock (dry runs, tests) or the wall clock (hardware).
+pub trait CycleClock {
+    /// Waits for the start of cycle `k` (0, 1, 2, … in order) and returns it.
+    fn start_cycle(&mut self, k: u64) -> CycleStart;
+
+    /// Time now (ns since the run's start): the runner measures the cycle's work with it
+    /// (from [`CycleStart::time_ns`] to after the controller step).
+    fn now_ns(&mut self) -> u64;
+
+    /// The nominal period (ns).
+    fn period_ns(&self) -> u64;
+
+    /// Whether time is simulated (no sleeping, durations are not measured).
+    fn is_simulated(&self) -> bool;
+}
+
+/// Simulated time: cycle k starts at exactly `k · period`, never late; every cycle's work
+/// takes [`SimClock::work_ns`] (default 0), so the supervisor's timing checks see what a
+/// test decides, never the machine's stalls.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SimClock {
+    period_ns: u64,
+    /// Simulated duration of every cycle's work (ns).
+    pub work_ns: u64,
+    now_ns: u64,
+}
+
+impl SimClock {
+    /// A simulated clock of period `period_ns`.
+    pub fn new(period_ns: u64) -> Self {
+        SimClock {
+            period_ns,
+            work_ns: 0,
+            now_ns: 0,
+        }
+    }
+}
+
+impl CycleClock for SimClock {
+    fn start_cycle(&mut self, k: u64) -> CycleStart {
+        self.now_ns = k.saturating_mul(self.period_ns);
+        CycleStart {
+            time_ns: self.now_ns,
+            late_ns: 0,
+        }
+    }
+
+    fn now_ns(&mut self) -> u64 {
+        self.now_ns.saturating_add(self.work_ns)
+    }
+
+    fn period_ns(&self) -> u64 {
+        self.period_ns
+    }
+
+    fn is_simulated(&self) -> bool {
+        true
+    }
+}
+
+/// The wall clock (monotonic, [`Instant`]): cycle k's deadline is `start + k · period`;
+/// [`CycleClock::start_cycle`] sleeps until `spin` before it and busy-waits the rest (the
+/// OS's sleep granularity is typically 50–100 µs). A start more than one period late
+/// re-bases the deadlines on now (no burst of catch-up cycles); the lateness is reported
+/// and the supervisor counts it as an overrun.
+#[derive(Clone, Copy, Debug)]
+pub struct WallClock {
+    start: Instant,
+    period: Duration,
+    /// Time before each deadline spent busy-waiting instead of sleeping.
+    pub spin: Duration,
+    /// Added to the deadlines after a re-base (ns).
+    offset_ns: u64,
+}
+
+impl WallClock {
+    /// A wall clock of period `period`, starting now.
+    pub fn new(period: Duration) -> Self {
+        WallClock {
+            start: Instant::now(),
+            period,
+            spin: Duration::from_micros(100),
+            offset_ns: 0,
+        }
+    }
+
+    fn elapsed_ns(&self) -> u64 {
+        u64::try_from(self.start.elapsed().as_nanos()).unwrap_or(u64::MAX)
+    }
+}
+
+impl CycleClock for WallClock {
+    fn start_cycle(&mut self, k: u64) -> CycleStart {
+        let period_ns = self.period_ns();
+        let deadline = k.saturating_mul(period_ns).saturating_add(self.offset_ns);
+        let now = self.elapsed_ns();
+        if now < deadline {
+            let wait = Duration::from_nanos(deadline - now);
+            if wait > self.spin {
+                std::thread::sleep(wait - self.spin);
+            }
+            while self.elapsed_ns() < deadline {
+                std::hint::spin_loop();
+            }
+        }
+        let now = self.elapsed_ns();
+        let late = now.saturating_sub(deadline);
+        if late > period_ns {
+            // Re-base: the next deadline is one period from now.
+            self.offset_ns = now.saturating_sub(k.saturating_mul(period_ns));
+        }
+        CycleStart {
+            time_ns: now,
+            late_ns: late,
+        }
+    }
+
+    fn now_ns(&mut self) -> u64 {
+        self.elapsed_ns()
+    }
+
+    fn period_ns(&self) -> u64 {
+        u64::try_from(self.period.as_nanos()).unwrap_or(u64::MAX)
+    }
+
+    fn is_simulated(&self) -> bool {
+        false
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Options, results, errors
+// ---------------------------------------------------------------------------------------
+
+/// How to run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunOptions {
+    /// Trajectory time to run (s) once the drives are enabled; default the scenario's
+    /// duration.
+    pub duration: Option<f64>,
+    /// Time allowed for the enable sequence (s); if the supervisor is not `Running` by
+    /// then the run ends ([`Ending::NotEnabled`]). Default 2 s (the sequencer's own
+    /// timeouts, 200 ms per transition and 3 fault resets, fire well before).
+    pub start_allowance: f64,
+    /// Time allowed for bringing the drives down at the end (s). Default 0.5 s.
+    pub end_allowance: f64,
+    /// The supervisor's configuration; default [`Config::new`] from the scenario's limits
+    /// and the controller's period.
+    pub supervisor: Option<Config>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            duration: None,
+            start_allowance: 2.0,
+            end_allowance: 0.5,
+            supervisor: None,
+        }
+    }
+}
+
+/// Why the loop stopped.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Ending {
+    /// The trajectory ran to the end and the drives were brought down.
+    Completed,
+    /// The supervisor reached `Disabled` (a fault: hold, then disable).
+    Disabled,
+    /// The drives were not enabled within [`RunOptions::start_allowance`].
+    NotEnabled,
+    /// The backend failed (the message); the log holds the cycles before.
+    Io(String),
+}
+
+/// The loop's phase (the supervisor's state, plus the runner's own end phase).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Supervisor `Starting` (code 0).
+    Starting,
+    /// Supervisor `Running` (1).
+    Running,
+    /// Supervisor `SafeHold` (2).
+    SafeHold,
+    /// Supervisor `Disabling` (3).
+    Disabling,
+    /// Supervisor `Disabled` (4).
+    Disabled,
+    /// The trajectory is done; the runner ramps the speeds to 0 and takes the drives to
+    /// switch-on-disabled with the supervisor's [`Sequencer`] (quick stop, then disable
+    /// voltage) (5).
+    Ending,
+}
+
+impl Phase {
+    /// The code in [`SupervisorTrace::phase`].
+    pub const fn code(self) -> u8 {
+        match self {
+            Phase::Starting => 0,
+            Phase::Running => 1,
+            Phase::SafeHold => 2,
+            Phase::Disabling => 3,
+            Phase::Disabled => 4,
+            Phase::Ending => 5,
+        }
+    }
+
+    /// The phase of a code (unknown codes read as `Disabled`).
+    pub const fn from_code(code: u8) -> Phase {
+        match code {
+            0 => Phase::Starting,
+            1 => Phase::Running,
+            2 => Phase::SafeHold,
+            3 => Phase::Disabling,
+            5 => Phase::Ending,
+            _ => Phase::Disabled,
+        }
+    }
+
+    /// Name for logs and tables.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Phase::Starting => "starting",
+            Phase::Running => "running",
+            Phase::SafeHold => "safe-hold",
+            Phase::Disabling => "disabling",
+            Phase::Disabled => "disabled",
+            Phase::Ending => "ending",
+        }
+    }
+
+    fn of(state: State) -> Phase {
+        match state {
+            State::Starting => Phase::Starting,
+            State::Running => Phase::Running,
+            State::SafeHold { .. } => Phase::SafeHold,
+            State::Disabling { .. } => Phase::Disabling,
+            State::Disabled => Phase::Disabled,
+        }
+    }
+}
+
+/// Per-cycle supervisor telemetry, column-wise like [`Log`] (same rows).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SupervisorTrace {
+    /// Number of drives (entries per row of the per-drive columns).
+    pub drives: usize,
+    /// Cycle time (s, same as [`Log::time`]).
+    pub time: Vec<f64>,
+    /// [`Phase::code`] after the cycle.
+    pub phase: Vec<u8>,
+    /// Working counter expected.
+    pub wkc_expected: Vec<u16>,
+    /// Working counter returned (0 when the frame was lost).
+    pub wkc: Vec<u16>,
+    /// The cycle's work (ns): start to after the controller step, as the supervisor saw it
+    /// (simulated: [`SimClock::work_ns`]).
+    pub cycle_ns: Vec<u64>,
+    /// Lateness of the cycle's start (ns).
+    pub late_ns: Vec<u64>,
+    /// Statusword per drive, `drives` per row.
+    pub statusword: Vec<u16>,
+    /// Controlword sent per drive, `drives` per row.
+    pub controlword: Vec<u16>,
+}
+
+/// Wall-clock time of the loop's own work per cycle (read, controller, supervisor, write;
+/// the pacing sleep excluded), measured in every mode for the summary only — the
+/// supervisor never sees it in a simulated run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ComputeTime {
+    /// Cycles measured.
+    pub cycles: u64,
+    /// Longest (ns).
+    pub max_ns: u64,
+    /// Sum (ns), for the mean.
+    pub total_ns: u64,
+}
+
+impl ComputeTime {
+    /// Mean per cycle (ns).
+    pub fn mean_ns(&self) -> f64 {
+        if self.cycles == 0 {
+            0.0
+        } else {
+            self.total_ns as f64 / self.cycles as f64
+        }
+    }
+}
+
+/// Everything a run produced.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    /// The run in `taut sim`'s form: names, metrics, events and the per-cycle [`Log`]
+    /// (see the module docs for what differs).
+    pub sim: SimResult,
+    /// Whether the log's true-pose, tension and push columns are a simulated truth.
+    pub has_truth: bool,
+    /// Time (s, run time) at which the supervisor reached `Running` and the trajectory
+    /// started; `None` if it never did.
+    pub trajectory_start: Option<f64>,
+    /// Why the loop stopped.
+    pub ending: Ending,
+    /// The supervisor's state at the end (it is not stepped in [`Phase::Ending`]).
+    pub final_state: State,
+    /// The loop's phase after the last cycle.
+    pub final_phase: Phase,
+    /// The first fault of the run (why the robot stopped), if any.
+    pub stop_cause: Option<FaultRecord>,
+    /// Every fault record, oldest first (times in ns of run time).
+    pub faults: Vec<FaultRecord>,
+    /// Records lost: the supervisor's log overflowed within a cycle, or
+    /// [`FAULT_CAPACITY`] was reached.
+    pub faults_dropped: u64,
+    /// The supervisor's cycle statistics.
+    pub stats: CycleStats,
+    /// The loop's own compute time.
+    pub compute: ComputeTime,
+    /// Per-cycle supervisor telemetry.
+    pub trace: SupervisorTrace,
+    /// Rows that did not fit in the preallocated log (should be 0).
+    pub rows_dropped: u64,
+    /// Control period (s).
+    pub period: f64,
+}
+
+impl RunResult {
+    /// Phase after cycle k.
+    pub fn phase_at(&self, k: usize) -> Phase {
+        Phase::from_code(self.trace.phase.get(k).copied().unwrap_or(4))
+    }
+
+    /// Time (s) of the first cycle whose phase is `phase`.
+    pub fn first_time_in(&self, phase: Phase) -> Option<f64> {
+        let code = phase.code();
+        self.trace
+            .phase
+            .iter()
+            .position(|&p| p == code)
+            .and_then(|k| self.trace.time.get(k).copied())
+    }
+}
+
+/// A run that could not be started.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The scenario, robot, controller or plant (same errors as `taut sim`).
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The supervisor refuses its configuration.
+    #[error(transparent)]
+    Supervisor(#[from] ConfigError),
+    /// The EtherCAT bus could not be brought up.
+    #[error(transparent)]
+    Bus(#[from] BusError),
+    /// The duration is not a positive finite number.
+    #[error("duration = {0} s must be positive and finite")]
+    Duration(f64),
+}
+
+// ---------------------------------------------------------------------------------------
+// The loop
+// ---------------------------------------------------------------------------------------
+
+fn to_supervisor_al(s: crate::io::AlState) -> supervisor::AlState {
+    use crate::io::AlState as A;
+    match s {
+        A::None => supervisor::AlState::Unknown(0),
+        A::Init => supervisor::AlState::Init,
+        A::PreOp => supervisor::AlState::PreOp,
+        A::Bootstrap => supervisor::AlState::Bootstrap,
+        A::SafeOp => supervisor::AlState::SafeOp,
+        A::Op => supervisor::AlState::Op,
+        A::Other(code) => supervisor::AlState::from_register(code),
+    }
+}
+
+/// Pushes `values` if the column has room (never reallocates).
+fn put<T: Copy>(column: &mut Vec<T>, values: &[T]) {
+    if column.capacity() - column.len() >= values.len() {
+        column.extend_from_slice(values);
+    }
+}
+
+/// The loop for a controller of known dimensions; build with [`Runner::new`], run over
+/// any backend with [`Runner::run`].
+pub struct Runner<'s, const N: usize, const M: usize, C: CableController<N, M>> {
+    scenario: &'s Scenario,
+    controller: C,
+    config: Config,
+    duration: f64,
+    options: RunOptions,
+}
+
+impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N, M, C> {
+    /// The loop of `controller` (the robot's generated controller with the scenario's
+    /// parameters) along `scenario`'s trajectory. Checks the dimensions against the
+    /// description, the duration and the supervisor's configuration.
+    pub fn new(
+        scenario: &'s Scenario,
+        controller: C,
+        options: &RunOptions,
+    ) -> Result<Self, RunError> {
+        let robot = &scenario.robot;
+        if robot.n() != N || robot.m() != M {
+            return Err(SimError::Dimensions {
+                robot: robot.name.clone(),
+                n: N,
+                m: M,
+                n_description: robot.n(),
+                m_description: robot.m(),
+            }
+            .into());
+        }
+        let duration = options.duration.unwrap_or(scenario.duration);
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(RunError::Duration(duration));
+        }
+        let period_ns = (controller.period() * 1e9).round().max(1.0) as u64;
+        let config = options.supervisor.unwrap_or_else(|| {
+            Config::new(scenario.limits.u_min, scenario.limits.u_max, period_ns)
+        });
+        config.validate()?;
+        Ok(Runner {
+            scenario,
+            controller,
+            config,
+            duration,
+            options: *options,
+        })
+    }
+
+    /// The supervisor's configuration in force.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// The control period (s).
+    pub fn period(&self) -> f64 {
+        self.controller.period()
+    }
+
+    /// Runs the loop over `io`, paced by `clock`, until the trajectory is done, the
+    /// supervisor has disabled the drives, the enable sequence did not finish, or `io`
+    /// failed. Never panics; does not allocate inside the loop.
+    pub fn run<I: Io<M>, K: CycleClock>(mut self, io: &mut I, clock: &mut K) -> RunResult {
+        let scenario = self.scenario;
+        let robot = &scenario.robot;
+        let active = robot.dof.active();
+        let home = robot.home_coordinates();
+        let home_q: [f64; N] = core::array::from_fn(|k| home.get(k).copied().unwrap_or(0.0));
+        let period = self.controller.period();
+        let period_ns = clock.period_ns();
+        let cfg = self.config;
+        let duration = self.duration;
+        let start_cycles = (self.options.start_allowance.max(0.0) / period).ceil() as u64;
+        let end_cycles = (self.options.end_allowance.max(0.0) / period).ceil() as u64 + 1;
+        let hold_cycles = (cfg.hold.hold_time_ns + cfg.disable_timeout_ns) / period_ns.max(1) + 2;
+        let run_cycles = (duration / period).round() as u64;
+        // The most cycles the run can have: start, trajectory (or a fault's hold and
+        // disabling, whichever is longer), end.
+        let max_cycles = start_cycles + run_cycles.max(hold_cycles) + end_cycles + hold_cycles;
+        let rows = usize::try_from(max_cycles).unwrap_or(usize::MAX / 64);
+
+        let names = robot.dof.coordinate_names();
+        let mut log = Log {
+            coordinates: names.iter().map(|s| s.to_string()).collect(),
+            angular: (0..N).map(|k| robot.dof.is_angle(k)).collect(),
+            cables: robot.cables.iter().map(|c| c.name.clone()).collect(),
+            ..Log::default()
+        };
+        for v in [
+            &mut log.pose,
+            &mut log.desired,
+            &mut log.estimated,
+            &mut log.wrench,
+            &mut log.disturbance,
+            &mut log.disturbance_estimate,
+        ] {
+            v.reserve_exact(rows * N);
+        }
+        for v in [
+            &mut log.tension,
+            &mut log.commanded_force,
+            &mut log.measured_force,
+            &mut log.cable_speed,
+        ] {
+            v.reserve_exact(rows * M);
+        }
+        log.time.reserve_exact(rows);
+        log.status.reserve_exact(rows);
+        let mut trace = SupervisorTrace {
+            drives: M,
+            ..SupervisorTrace::default()
+        };
+        trace.time.reserve_exact(rows);
+        trace.phase.reserve_exact(rows);
+        trace.wkc_expected.reserve_exact(rows);
+        trace.wkc.reserve_exact(rows);
+        trace.cycle_ns.reserve_exact(rows);
+        trace.late_ns.reserve_exact(rows);
+        trace.statusword.reserve_exact(rows * M);
+        trace.controlword.reserve_exact(rows * M);
+        let mut faults: Vec<FaultRecord> = Vec::with_capacity(FAULT_CAPACITY);
+        let mut faults_dropped = 0u64;
+        let mut rows_dropped = 0u64;
+        let mut events = Events {
+            slack_cycles_per_cable: vec![0; M],
+            ..Events::default()
+        };
+
+        let mut supervisor = match Supervisor::<M>::new(cfg, 0) {
+            Ok(s) => s,
+            Err(e) => {
+                // Validated in `new`; kept as an ending rather than a panic.
+                return self.finish_early(log, trace, Ending::Io(e.to_string()));
+            }
+        };
+
+        let mut measured = Measurements {
+            lengths: [0.0; M],
+            cable_rates: [0.0; M],
+            forces: [0.0; M],
+        };
+        let mut health = Health::<M>::default();
+        let mut al = [supervisor::AlState::Unknown(0); MAX_DEVICES];
+        let mut stretch: Option<StretchCompensation<M>> = None;
+        let ea = robot.cable_stiffness;
+        let mut t_run: Option<f64> = None;
+        let mut has_truth = true;
+        let (mut cmd_min, mut cmd_max) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut compute = ComputeTime::default();
+        let nan_n = [f64::NAN; N];
+        let nan_m = [f64::NAN; M];
+        // The end phase.
+        let mut ending_since: Option<u64> = None;
+        let mut sequencers = [Sequencer::new(cfg.sequencer); M];
+        let mut last_sent = Command::<M>::idle();
+        let dv = cfg.hold.decel_limit * period;
+        let mut result_ending = Ending::Completed;
+        let mut stop = false;
+        let mut final_phase = Phase::Starting;
+        // Rows of the trajectory (before the end phase): the metrics' range.
+        let mut end_row: Option<usize> = None;
+
+        let mut k: u64 = 0;
+        loop {
+            if k >= max_cycles {
+                result_ending = if t_run.is_some() {
+                    Ending::Completed
+                } else {
+                    Ending::NotEnabled
+                };
+                break;
+            }
+            let start = clock.start_cycle(k);
+            let work = Instant::now();
+            let t = start.time_ns as f64 * 1e-9;
+            if let Err(e) = io.read(&mut measured, &mut health) {
+                result_ending = Ending::Io(e.to_string());
+                break;
+            }
+
+            // Truth at the cycle's start, before the plant moves on.
+            let room = log.time.capacity() > log.time.len();
+            match io.truth() {
+                Some(truth) if truth.q.len() == N && truth.tensions.len() == M => {
+                    if room {
+                        put(&mut log.pose, truth.q);
+                        put(&mut log.tension, truth.tensions);
+                        if truth.push.len() == N {
+                            put(&mut log.disturbance, truth.push);
+                        } else {
+                            put(&mut log.disturbance, &nan_n);
+                        }
+                    }
+                    let mut slack = false;
+                    for (i, &u) in truth.tensions.iter().enumerate() {
+                        if u <= 0.0 {
+                            slack = true;
+                            if let Some(c) = events.slack_cycles_per_cable.get_mut(i) {
+                                *c += 1;
+                            }
+                        }
+                    }
+                    if slack {
+                        events.slack_cycles += 1;
+                        events.first_slack.get_or_insert(t);
+                    }
+                }
+                _ => {
+                    has_truth = false;
+                    if room {
+                        put(&mut log.pose, &nan_n);
+                        put(&mut log.tension, &nan_m);
+                        put(&mut log.disturbance, &nan_n);
+                    }
+                }
+            }
+
+            if scenario.sensing.stretch_compensation {
+                // The encoders were zeroed at home under the first load-cell readings.
+                stretch
+                    .get_or_insert_with(|| {
+                        StretchCompensation::zeroed_at(measured.lengths, measured.forces, ea)
+                    })
+                    .apply(&mut measured.lengths, &measured.forces);
+            }
+
+            let tau = match t_run {
+                Some(t0) => t - t0,
+                None => {
+                    // Until the drives are enabled the body stands at home: the controller
+                    // starts over every cycle, as the simulator starts it.
+                    self.controller.reset(home_q);
+                    0.0
+                }
+            };
+            let point = scenario.trajectory.sample(tau);
+            let (x, xd, xdd, xddd) = point.restrict::<N>(active);
+            let reference = Reference { x, xd, xdd, xddd };
+            let out: Output<N, M> = self.controller.step(&measured, &reference);
+            let cycle_ns = clock.now_ns().saturating_sub(start.time_ns);
+
+            let exchange = if health.exchange == Exchange::Ok {
+                Wkc {
+                    expected: health.wkc_expected,
+                    actual: health.wkc,
+                }
+            } else {
+                // Lost or failed: nothing came back, whatever was expected.
+                Wkc {
+                    expected: health.wkc_expected.max(1),
+                    actual: 0,
+                }
+            };
+            let exchanges = [exchange];
+            let devices = health.devices.min(MAX_DEVICES);
+            for (slot, &s) in al.iter_mut().zip(health.al_states.iter()).take(devices) {
+                *slot = to_supervisor_al(s);
+            }
+            let load_cells: [LoadCell; M] = core::array::from_fn(|i| LoadCell {
+                status: health.load_cell_status[i],
+                force: measured.forces[i],
+            });
+
+            let phase;
+            let command = if let Some(since) = ending_since {
+                // The trajectory is done: bring the drives down ourselves.
+                phase = Phase::Ending;
+                let mut c = Command::<M>::idle();
+                let mut all_off = true;
+                for (i, sequencer) in sequencers.iter_mut().enumerate() {
+                    let sw = health.statusword[i];
+                    c.controlword[i] = sequencer.step(sw, Goal::Disabled).controlword;
+                    c.cable_speed[i] = supervisor::ramp(last_sent.cable_speed[i], 0.0, dv);
+                    all_off &= supervisor::DriveState::decode(sw)
+                        .is_some_and(supervisor::DriveState::is_power_disabled);
+                }
+                if all_off || k.saturating_sub(since) >= end_cycles {
+                    // Log and send this cycle, then stop.
+                    result_ending = Ending::Completed;
+                    stop = true;
+                }
+                c
+            } else {
+                let report = CycleReport {
+                    time_ns: start.time_ns,
+                    cycle_duration_ns: cycle_ns,
+                    overran: start.late_ns.saturating_add(cycle_ns) > period_ns,
+                    exchanges: &exchanges,
+                    al_states: &al[..devices],
+                    statuswords: health.statusword,
+                    load_cells,
+                    commanded_speed: out.cable_speed,
+                    measured_speed: measured.cable_rates,
+                };
+                let outputs: Outputs<M> = *supervisor.step(&report);
+                for record in supervisor.drain_faults() {
+                    if faults.len() < faults.capacity() {
+                        faults.push(record);
+                    } else {
+                        faults_dropped += 1;
+                    }
+                }
+                phase = Phase::of(outputs.state);
+                if phase == Phase::Running && t_run.is_none() {
+                    t_run = Some(t);
+                }
+                Command {
+                    cable_speed: outputs.cable_speed,
+                    controlword: outputs.controlwords,
+                }
+            };
+
+            // Log the cycle (the truth columns are in already).
+            if room {
+                log.time.push(t);
+                put(&mut log.desired, &x);
+                put(&mut log.estimated, &out.pose);
+                put(&mut log.commanded_force, &out.forces);
+                put(&mut log.measured_force, &measured.forces);
+                put(&mut log.cable_speed, &command.cable_speed);
+                put(&mut log.wrench, &out.wrench);
+                put(&mut log.disturbance_estimate, &out.disturbance);
+                put(&mut log.status, &[out.status as u8]);
+                put(&mut trace.time, &[t]);
+                put(&mut trace.phase, &[phase.code()]);
+                put(&mut trace.wkc_expected, &[exchange.expected]);
+                put(&mut trace.wkc, &[exchange.actual]);
+                put(&mut trace.cycle_ns, &[cycle_ns]);
+                put(&mut trace.late_ns, &[start.late_ns]);
+                put(&mut trace.statusword, &health.statusword);
+                put(&mut trace.controlword, &command.controlword);
+            } else {
+                rows_dropped += 1;
+            }
+            events.cycles += 1;
+            match out.status {
+                Status::Ok => {}
+                Status::Infeasible => {
+                    events.infeasible_cycles += 1;
+                    events.first_infeasible.get_or_insert(t);
+                }
+                Status::Degenerate => events.degenerate_cycles += 1,
+                Status::InputFault | Status::OutputFault => {
+                    events.fault_cycles += 1;
+                    events.first_fault.get_or_insert(t);
+                }
+            }
+            if !out.status.is_fault() && phase == Phase::Running {
+                for &u in &out.forces {
+                    cmd_min = cmd_min.min(u);
+                    cmd_max = cmd_max.max(u);
+                }
+            }
+
+            if let Err(e) = io.write(&command) {
+                result_ending = Ending::Io(e.to_string());
+                break;
+            }
+            last_sent = command;
+            final_phase = phase;
+            let spent = u64::try_from(work.elapsed().as_nanos()).unwrap_or(u64::MAX);
+            compute.cycles += 1;
+            compute.max_ns = compute.max_ns.max(spent);
+            compute.total_ns = compute.total_ns.saturating_add(spent);
+
+            if stop {
+                break;
+            }
+            if phase == Phase::Disabled {
+                result_ending = Ending::Disabled;
+                break;
+            }
+            if ending_since.is_none() {
+                if let Some(t0) = t_run {
+                    // As the simulator: cycles at τ = 0, T, …, duration − T.
+                    if phase == Phase::Running && t - t0 + 1.5 * period >= duration {
+                        ending_since = Some(k + 1);
+                        end_row = Some(log.len());
+                    }
+                } else if k + 1 >= start_cycles && phase == Phase::Starting {
+                    result_ending = Ending::NotEnabled;
+                    break;
+                }
+            }
+            k += 1;
+        }
+
+        let from = t_run.unwrap_or(0.0) + scenario.metrics_from;
+        let mut view = truncated(&log, end_row.unwrap_or(log.len()));
+        if !has_truth {
+            // No truth: the estimate against the plan.
+            view.pose.clone_from(&view.estimated);
+        }
+        let (errors, samples) = view.errors(from);
+        // Force extremes over the trajectory's cycles: the truth, else the load cells.
+        let forces = if has_truth {
+            &view.tension
+        } else {
+            &view.measured_force
+        };
+        let (force_min, force_max) = forces
+            .iter()
+            .filter(|u| u.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &u| {
+                (lo.min(u), hi.max(u))
+            });
+        let finite_or_nan = |v: f64| if v.is_finite() { v } else { f64::NAN };
+        let metrics = Metrics {
+            errors,
+            force_min: finite_or_nan(force_min),
+            force_max: finite_or_nan(force_max),
+            commanded_force_min: finite_or_nan(cmd_min),
+            commanded_force_max: finite_or_nan(cmd_max),
+            from,
+            samples,
+        };
+        faults_dropped += u64::from(supervisor.log().dropped());
+        RunResult {
+            sim: SimResult {
+                scenario: scenario.name.clone(),
+                robot: robot.name.clone(),
+                trajectory: scenario.trajectory.description.clone(),
+                limits: (scenario.limits.u_min, scenario.limits.u_max),
+                metrics,
+                events,
+                log,
+            },
+            has_truth,
+            trajectory_start: t_run,
+            ending: result_ending,
+            final_state: supervisor.state(),
+            final_phase,
+            stop_cause: supervisor.stop_cause(),
+            faults,
+            faults_dropped,
+            stats: *supervisor.stats(),
+            compute,
+            trace,
+            rows_dropped,
+            period,
+        }
+    }
+
+    fn finish_early(self, log: Log, trace: SupervisorTrace, ending: Ending) -> RunResult {
+        let scenario = self.scenario;
+        RunResult {
+            sim: SimResult {
+                scenario: scenario.name.clone(),
+                robot: scenario.robot.name.clone(),
+                trajectory: scenario.trajectory.description.clone(),
+                limits: (scenario.limits.u_min, scenario.limits.u_max),
+                metrics: Metrics {
+                    errors: Vec::new(),
+                    force_min: f64::NAN,
+                    force_max: f64::NAN,
+                    commanded_force_min: f64::NAN,
+                    commanded_force_max: f64::NAN,
+                    from: 0.0,
+                    samples: 0,
+                },
+                events: Events::default(),
+                log,
+            },
+            has_truth: false,
+            trajectory_start: None,
+            ending,
+            final_state: State::Starting,
+            final_phase: Phase::Starting,
+            stop_cause: None,
+            faults: Vec::new(),
+            faults_dropped: 0,
+            stats: CycleStats::new(),
+            compute: ComputeTime::default(),
+            trace,
+            rows_dropped: 0,
+            period: self.controller.period(),
+        }
+    }
+}
+
+/// The first `rows` rows of a log (for the metrics: the end phase left out).
+fn truncated(log: &Log, rows: usize) -> Log {
+    let rows = rows.min(log.len());
+    let (n, m) = (log.coordinates.len(), log.cables.len());
+    let cut = |v: &Vec<f64>, w: usize| v.get(..rows * w).unwrap_or(v).to_vec();
+    Log {
+        coordinates: log.coordinates.clone(),
+        angular: log.angular.clone(),
+        cables: log.cables.clone(),
+        time: cut(&log.time, 1),
+        pose: cut(&log.pose, n),
+        desired: cut(&log.desired, n),
+        estimated: cut(&log.estimated, n),
+        tension: cut(&log.tension, m),
+        commanded_force: cut(&log.commanded_force, m),
+        measured_force: cut(&log.measured_force, m),
+        cable_speed: cut(&log.cable_speed, m),
+        wrench: cut(&log.wrench, n),
+        disturbance: cut(&log.disturbance, n),
+        disturbance_estimate: cut(&log.disturbance_estimate, n),
+        status: log.status.get(..rows).unwrap_or(&log.status).to_vec(),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Backends: the simulated plant (dry run) and EtherCAT
+// ---------------------------------------------------------------------------------------
+
+/// The simulated plant of `scenario` (its plant options, mismatch and disturbances) as
+/// an [`Io`] at control period `period` (s), the drives emulated as CiA 402 devices that
+/// start in switch-on disabled.
+pub fn sim_io<const M: usize>(scenario: &Scenario, period: f64) -> Result<SimIo<M>, RunError> {
+    let home = scenario.robot.home_coordinates();
+    let plant =
+        Plant::new(&scenario.robot, &home, scenario.limits, &scenario.plant).map_err(|source| {
+            SimError::Plant {
+                file: scenario.file.clone(),
+                source,
+            }
+        })?;
+    Ok(SimIo::new(plant, period, scenario.disturbances.clone()))
+}
+
+fn check_trajectory(scenario: &Scenario) -> Result<(), RunError> {
+    crate::trajectory::check_feasible(
+        &scenario.trajectory,
+        &scenario.robot,
+        scenario.limits,
+        scenario.check_step,
+    )
+    .map_err(|source| {
+        RunError::Sim(SimError::Trajectory {
+            file: scenario.file.clone(),
+            source,
+        })
+    })
+}
+
+struct DryRun<'a> {
+    scenario: &'a Scenario,
+    options: &'a RunOptions,
+}
+
+impl ControllerVisitor for DryRun<'_> {
+    type Output = Result<RunResult, RunError>;
+
+    fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
+        self,
+        controller: C,
+        _model: &'static dyn RobotModel,
+    ) -> Self::Output {
+        let runner = Runner::<N, M, C>::new(self.scenario, controller, self.options)?;
+        let period = runner.period();
+        let mut io = sim_io::<M>(self.scenario, period)?;
+        let mut clock = SimClock::new(runner.config().period_ns);
+        Ok(runner.run(&mut io, &mut clock))
+    }
+}
+
+/// The dry run: the scenario's trajectory checked against the wrench-feasible workspace,
+/// then the robot's generated controller (with the scenario's overrides, as `taut sim`)
+/// and the supervisor over the simulated plant ([`SimIo`], drives enabled through their
+/// CiA 402 sequence), on a simulated clock.
+pub fn dry_run(scenario: &Scenario, options: &RunOptions) -> Result<RunResult, RunError> {
+    check_trajectory(scenario)?;
+    let overrides = scenario.controller_overrides();
+    crate::sim::dispatch(
+        &scenario.robot.name,
+        &overrides,
+        DryRun { scenario, options },
+    )?
+}
+
+struct OnEthercat<'a, 'm> {
+    md: &'a ethercrab::MainDevice<'m>,
+    hardware: &'a Hardware,
+    scenario: &'a Scenario,
+    options: &'a RunOptions,
+    bring_up: &'a BringUpOptions,
+}
+
+impl ControllerVisitor for OnEthercat<'_, '_> {
+    type Output = Result<RunResult, RunError>;
+
+    fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
+        self,
+        controller: C,
+        _model: &'static dyn RobotModel,
+    ) -> Self::Output {
+        let runner = Runner::<N, M, C>::new(self.scenario, controller, self.options)?;
+        let robot = &self.scenario.robot;
+        let home = robot.home_coordinates();
+        let lengths = taut_model::kinematics::lengths(robot, &home);
+        let home_lengths: [f64; M] =
+            core::array::from_fn(|i| lengths.get(i).copied().unwrap_or(0.0));
+        let mut options = *self.bring_up;
+        options.period = Duration::from_nanos(runner.config().period_ns);
+        let mut io = futures_lite::future::block_on(bring_up::<M>(
+            self.md,
+            self.hardware,
+            robot,
+            home_lengths,
+            &options,
+        ))?;
+        let mut clock = WallClock::new(options.period);
+        let result = runner.run(&mut io, &mut clock);
+        // Back to INIT; a failure here does not hide the run's result.
+        let _ = futures_lite::future::block_on(io.shutdown());
+        Ok(result)
+    }
+}
+
+/// The run on the robot: the trajectory checked, the bus brought up on `md` (whose
+/// transport must be running, e.g. [`crate::ethercat::spawn_raw_socket`]) as `hardware`
+/// describes it, the encoders zeroed with the body at home, then the loop over
+/// [`crate::ethercat::EthercatIo`] on the wall clock, and the segment taken back to INIT.
+pub fn run_ethercat(
+    md: &ethercrab::MainDevice<'_>,
+    hardware: &Hardware,
+    scenario: &Scenario,
+    options: &RunOptions,
+    bring_up: &BringUpOptions,
+) -> Result<RunResult, RunError> {
+    check_trajectory(scenario)?;
+    let overrides = scenario.controller_overrides();
+    crate::sim::dispatch(
+        &scenario.robot.name,
+        &overrides,
+        OnEthercat {
+            md,
+            hardware,
+            scenario,
+            options,
+            bring_up,
+        },
+    )?
+}
+
+// ---------------------------------------------------------------------------------------
+// Output files
+// ---------------------------------------------------------------------------------------
+
+fn io_error(path: &Path) -> impl Fn(std::io::Error) -> SimError + '_ {
+    move |source| SimError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Writes the log as CSV with `taut sim`'s columns ([`crate::sim::write_csv_to`]);
+/// non-finite values (the missing truth on hardware) become empty cells.
+pub fn write_csv(result: &RunResult, path: &Path) -> Result<(), SimError> {
+    let mut bytes = Vec::new();
+    crate::sim::write_csv_to(&result.sim.log, &mut bytes).map_err(io_error(path))?;
+    let text = String::from_utf8_lossy(&bytes);
+    let file = std::fs::File::create(path).map_err(io_error(path))?;
+    let mut w = std::io::BufWriter::new(file);
+    for line in text.lines() {
+        let mut first = true;
+        for field in line.split(',') {
+            if !first {
+                w.write_all(b",").map_err(io_error(path))?;
+            }
+            first = false;
+            if !matches!(field, "NaN" | "inf" | "-inf") {
+                w.write_all(field.as_bytes()).map_err(io_error(path))?;
+            }
+        }
+        w.write_all(b"\n").map_err(io_error(path))?;
+    }
+    w.flush().map_err(io_error(path))
+}
+
+/// Writes the supervisor telemetry as CSV: `t, phase, wkc_expected, wkc, cycle_ns,
+/// late_ns`, then `statusword_<cable>` and `controlword_<cable>` (hex) per drive.
+pub fn write_trace_csv(result: &RunResult, path: &Path) -> Result<(), SimError> {
+    let e = io_error(path);
+    let file = std::fs::File::create(path).map_err(&e)?;
+    let mut w = std::io::BufWriter::new(file);
+    let tr = &result.trace;
+    let cables = &result.sim.log.cables;
+    let mut header = String::from("t,phase,wkc_expected,wkc,cycle_ns,late_ns");
+    for prefix in ["statusword", "controlword"] {
+        for c in cables {
+            header.push_str(&format!(",{prefix}_{c}"));
+        }
+    }
+    writeln!(w, "{header}").map_err(&e)?;
+    let m = tr.drives;
+    for k in 0..tr.time.len() {
+        write!(
+            w,
+            "{},{},{},{},{},{}",
+            tr.time[k],
+            Phase::from_code(tr.phase[k]).name(),
+            tr.wkc_expected[k],
+            tr.wkc[k],
+            tr.cycle_ns[k],
+            tr.late_ns[k]
+        )
+        .map_err(&e)?;
+        for block in [&tr.statusword, &tr.controlword] {
+            for v in block.get(k * m..(k + 1) * m).unwrap_or(&[]) {
+                write!(w, ",{v:#06x}").map_err(&e)?;
+            }
+        }
+        writeln!(w).map_err(&e)?;
+    }
+    w.flush().map_err(&e)
+}
+
+/// Writes the fault records as CSV: `t_s, check, cable, cause` (the cause in Rust's
+/// debug form, with every value that tripped it).
+pub fn write_faults_csv(result: &RunResult, path: &Path) -> Result<(), SimError> {
+    let e = io_error(path);
+    let file = std::fs::File::create(path).map_err(&e)?;
+    let mut w = std::io::BufWriter::new(file);
+    writeln!(w, "t_s,check,cable,cause").map_err(&e)?;
+    for r in &result.faults {
+        let cable = r
+            .cause
+            .cable()
+            .and_then(|i| result.sim.log.cables.get(usize::from(i)).cloned())
+            .unwrap_or_default();
+        writeln!(
+            w,
+            "{},{:?},{},\"{:?}\"",
+            r.time_ns as f64 * 1e-9,
+            r.cause.check(),
+            cable,
+            r.cause
+        )
+        .map_err(&e)?;
+    }
+    w.flush().map_err(&e)
+}
