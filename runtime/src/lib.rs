@@ -17,6 +17,7 @@
 
 #![warn(missing_docs)]
 
+mod body;
 pub mod error;
 pub mod ethercat;
 pub mod io;

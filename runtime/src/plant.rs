@@ -52,10 +52,10 @@
 //! mass and inertia, [`PlantOptions::anchor_offsets`] moves its anchors; the controller's
 //! baked model stays as generated.
 
+use crate::body::{Body, CableGeometry};
 use crate::error::PlantError;
-use nalgebra::DVector;
 use std::f64::consts::TAU;
-use taut_model::dynamics::{forward_dynamics, static_wrench};
+use taut_model::dynamics::static_wrench;
 use taut_model::kinematics::{cable_states, jacobian};
 use taut_model::redistribution::{QpSettings, RedistributionStatus, redistribute};
 use taut_model::robot::{Limits, Robot};
@@ -270,6 +270,81 @@ pub struct Sensors {
     pub forces: Vec<f64>,
 }
 
+/// Buffers of one derivative evaluation (allocated once).
+#[derive(Clone, Debug, Default)]
+struct Scratch {
+    geometry: CableGeometry,
+    tensions: Vec<f64>,
+    qdd: Vec<f64>,
+}
+
+/// The plant's ODE `ẏ = f(y, ω_cmd, T_d)` (module docs), allocation-free.
+#[derive(Clone, Debug)]
+struct Dynamics {
+    body: Body,
+    n: usize,
+    m: usize,
+    /// Cable paid out per motor radian (m): `effective_radius / gear_ratio`.
+    length_per_motor_radian: f64,
+    /// EA (N).
+    ea: f64,
+    /// Damping time constant η (s).
+    damping: f64,
+    drive: taut_model::robot::Drive,
+}
+
+impl Dynamics {
+    /// Tensions at state `y` whose cable geometry is `geometry` (module docs: one-sided
+    /// Kelvin–Voigt).
+    fn tensions(&self, y: &[f64], geometry: &CableGeometry, tensions: &mut [f64]) {
+        let (n, m) = (self.n, self.m);
+        for (i, u) in tensions.iter_mut().enumerate().take(m) {
+            let l = geometry.lengths[i];
+            let l0 = self.length_per_motor_radian * y[2 * n + m + i];
+            let l0_rate = self.length_per_motor_radian * y[2 * n + i];
+            *u = if l > l0 && l0 > 0.0 {
+                let k = self.ea / l0;
+                (k * (l - l0) + self.damping * k * (geometry.rates[i] - l0_rate)).max(0.0)
+            } else {
+                0.0
+            };
+        }
+    }
+
+    /// Geometry and tensions at state `y`.
+    fn cables(&self, y: &[f64], geometry: &mut CableGeometry, tensions: &mut [f64]) {
+        let n = self.n;
+        self.body.cables(&y[..n], &y[n..2 * n], geometry);
+        self.tensions(y, geometry, tensions);
+    }
+
+    /// `ẏ` at state `y` whose geometry and tensions are given, with the (saturated) speed
+    /// commands `command` and the disturbance `T_d`.
+    #[allow(clippy::too_many_arguments)]
+    fn derivative(
+        &self,
+        y: &[f64],
+        geometry: &CableGeometry,
+        tensions: &[f64],
+        command: &[f64],
+        disturbance: &[f64],
+        qdd: &mut [f64],
+        dy: &mut [f64],
+    ) {
+        let (n, m) = (self.n, self.m);
+        self.body.acceleration(geometry, tensions, disturbance, qdd);
+        dy[..n].copy_from_slice(&y[n..2 * n]);
+        dy[n..2 * n].copy_from_slice(qdd);
+        let tau = self.drive.speed_loop_time_constant.max(1e-9);
+        let a_max = self.drive.max_motor_acceleration;
+        for i in 0..m {
+            let omega = y[2 * n + i];
+            dy[2 * n + i] = ((command[i] - omega) / tau).clamp(-a_max, a_max);
+            dy[2 * n + m + i] = omega;
+        }
+    }
+}
+
 /// The simulated robot. See the module docs for the model.
 #[derive(Clone, Debug)]
 pub struct Plant {
@@ -286,14 +361,19 @@ pub struct Plant {
     /// Tensions, geometric lengths at the current state.
     tensions: Vec<f64>,
     lengths: Vec<f64>,
+    /// The equations of motion ([`Dynamics`]).
+    dynamics: Dynamics,
+    /// Cable geometry at the current state `y` (consistent with `tensions`, `lengths`).
+    geometry: CableGeometry,
+    /// Buffers of the RK4 stages' evaluations.
+    scratch: Scratch,
     /// Saturated speed command of the current step, per drive (rad/s).
     command: Vec<f64>,
     /// Encoder: counts at the start and the length they stand for.
     counts_zero: Vec<i64>,
     length_zero: Vec<f64>,
     noise: Noise,
-    /// Cable stiffness EA (N), effective radius (m/rad), gear ratio.
-    ea: f64,
+    /// Effective drum radius (m/rad) and gear ratio.
     radius: f64,
     gear: f64,
 }
@@ -348,7 +428,24 @@ impl Plant {
             y[2 * n + m + i] = phi;
             counts_zero.push((phi * counts_per_radian).floor() as i64);
         }
+        let dynamics = Dynamics {
+            body: Body::new(&robot),
+            n,
+            m,
+            length_per_motor_radian: radius / gear,
+            ea,
+            damping: options.cable_damping,
+            drive,
+        };
+        let scratch = Scratch {
+            geometry: CableGeometry::new(m),
+            tensions: vec![0.0; m],
+            qdd: vec![0.0; n],
+        };
         let mut plant = Plant {
+            dynamics,
+            geometry: CableGeometry::new(m),
+            scratch,
             robot,
             options: options.clone(),
             n,
@@ -363,7 +460,6 @@ impl Plant {
             counts_zero,
             length_zero: lengths,
             noise: Noise::new(options.seed),
-            ea,
             radius,
             gear,
         };
@@ -504,23 +600,37 @@ impl Plant {
                 flags.acceleration_saturated |= 1 << i;
             }
         }
-        // Classical RK4 on the whole state.
-        let mut k = std::mem::take(&mut self.k);
-        let mut trial = std::mem::take(&mut self.trial);
-        trial.copy_from_slice(&self.y);
-        self.derivative(&trial, disturbance, &mut k[0]);
+        // Classical RK4 on the whole state. Stage 1 is at the current state, whose
+        // geometry and tensions `refresh` already holds.
+        let (dynamics, scratch, k) = (&self.dynamics, &mut self.scratch, &mut self.k);
+        dynamics.derivative(
+            &self.y,
+            &self.geometry,
+            &self.tensions,
+            &self.command,
+            disturbance,
+            &mut scratch.qdd,
+            &mut k[0],
+        );
         for stage in 1..4 {
             let factor = if stage == 3 { h } else { 0.5 * h };
-            for ((t, y), d) in trial.iter_mut().zip(&self.y).zip(&k[stage - 1]) {
+            for ((t, y), d) in self.trial.iter_mut().zip(&self.y).zip(&k[stage - 1]) {
                 *t = y + factor * d;
             }
-            self.derivative(&trial, disturbance, &mut k[stage]);
+            dynamics.cables(&self.trial, &mut scratch.geometry, &mut scratch.tensions);
+            dynamics.derivative(
+                &self.trial,
+                &scratch.geometry,
+                &scratch.tensions,
+                &self.command,
+                disturbance,
+                &mut scratch.qdd,
+                &mut k[stage],
+            );
         }
         for (j, y) in self.y.iter_mut().enumerate() {
             *y += h / 6.0 * (k[0][j] + 2.0 * k[1][j] + 2.0 * k[2][j] + k[3][j]);
         }
-        self.k = k;
-        self.trial = trial;
         self.time += h;
         self.refresh();
         for (i, &u) in self.tensions.iter().enumerate() {
@@ -531,59 +641,10 @@ impl Plant {
         flags
     }
 
-    /// Recomputes the cached tensions and lengths at the current state.
+    /// Recomputes the cached geometry, tensions and lengths at the current state.
     fn refresh(&mut self) {
-        let y = std::mem::take(&mut self.y);
-        let mut tensions = std::mem::take(&mut self.tensions);
-        let mut lengths = std::mem::take(&mut self.lengths);
-        self.cable_forces(&y, &mut tensions, &mut lengths);
-        self.y = y;
-        self.tensions = tensions;
-        self.lengths = lengths;
-    }
-
-    /// Tensions and geometric lengths at state `y` (module docs: one-sided Kelvin–Voigt).
-    fn cable_forces(&self, y: &[f64], tensions: &mut [f64], lengths: &mut [f64]) {
-        let (n, m) = (self.n, self.m);
-        let q = &y[..n];
-        let qd = &y[n..2 * n];
-        let states = cable_states(&self.robot, &self.robot.pose(q));
-        let j = jacobian(&self.robot, q);
-        let scale = self.radius / self.gear;
-        for i in 0..m {
-            let l = states[i].length;
-            lengths[i] = l;
-            let l0 = scale * y[2 * n + m + i];
-            let l0_rate = scale * y[2 * n + i];
-            tensions[i] = if l > l0 && l0 > 0.0 {
-                let ld: f64 = (0..n).map(|c| j[(i, c)] * qd[c]).sum();
-                let k = self.ea / l0;
-                (k * (l - l0) + self.options.cable_damping * k * (ld - l0_rate)).max(0.0)
-            } else {
-                0.0
-            };
-        }
-    }
-
-    /// `ẏ` at state `y` with the current (saturated) speed commands.
-    fn derivative(&self, y: &[f64], disturbance: &[f64], dy: &mut [f64]) {
-        let (n, m) = (self.n, self.m);
-        // The reference model allocates anyway; two more small vectors do not matter.
-        let mut tensions = vec![0.0; m];
-        let mut lengths = vec![0.0; m];
-        self.cable_forces(y, &mut tensions, &mut lengths);
-        let qdd: DVector<f64> =
-            forward_dynamics(&self.robot, &y[..n], &y[n..2 * n], &tensions, disturbance);
-        dy[..n].copy_from_slice(&y[n..2 * n]);
-        dy[n..2 * n].copy_from_slice(qdd.as_slice());
-        let drive = self.robot.drive;
-        let tau = drive.speed_loop_time_constant.max(1e-9);
-        for i in 0..m {
-            let omega = y[2 * n + i];
-            let accel = ((self.command[i] - omega) / tau)
-                .clamp(-drive.max_motor_acceleration, drive.max_motor_acceleration);
-            dy[2 * n + i] = accel;
-            dy[2 * n + m + i] = omega;
-        }
+        self.dynamics
+            .cables(&self.y, &mut self.geometry, &mut self.tensions);
+        self.lengths.copy_from_slice(&self.geometry.lengths);
     }
 }

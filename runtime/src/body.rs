@@ -1,0 +1,363 @@
+//! The plant's rigid body on its cables, evaluated on fixed-size vectors without
+//! allocation: the hot path of the simulator (five evaluations per 0.1 ms plant step).
+//!
+//! It implements the same equations as the reference model (`taut_model::kinematics`,
+//! `taut_model::dynamics`, controller-math.md) in their Newton–Euler form, which is
+//! cheaper than the reference's Christoffel-symbol construction; the tests below check it
+//! against the reference to round-off at random states of every robot in `robots/`.
+//!
+//! ```text
+//! cable i:   ρ_i = R b_i,   l_i = a_i − p − ρ_i,   l_i = |l_i|,   r_i = l_i / l_i
+//!            l̇_i = J_i q̇ = −r_i · (ṗ + ω × ρ_i),   ω = E(θ) θ̇
+//! wrench:    F = Σ u_i r_i,   τ = Σ ρ_i × u_i r_i        (−Jᵀu = [F; Eᵀ τ])
+//! body:      m p̈ = F − m g e_z − T_d,pos
+//!            Eᵀ I_w E θ̈ = Eᵀ (τ − I_w Ė θ̇ − ω × I_w ω) − T_d,rot,   I_w = R I_b Rᵀ
+//! ```
+//!
+//! The rotational line is eq. (5)'s `M θ̈ + C θ̇` with `M = Eᵀ I_w E` and
+//! `C θ̇ = Eᵀ (I_w Ė θ̇ + ω × I_w ω)` (Euler's equations projected by Eᵀ, the same
+//! Lagrangian equations the reference derives from the Christoffel symbols). Inactive
+//! coordinates are held at zero: their rows and columns drop out, as in the reference.
+
+use nalgebra::{Matrix3, Vector3};
+use taut_model::robot::Robot;
+
+/// The body's constant data, taken from a robot description once.
+#[derive(Clone, Debug)]
+pub(crate) struct Body {
+    /// Full-pose index of each generalized coordinate.
+    active: &'static [usize],
+    /// The active angles (0: α, 1: β, 2: γ), the first `angle_count` entries.
+    angles: [usize; 3],
+    angle_count: usize,
+    /// Whether each angle is a generalized coordinate.
+    angle_active: [bool; 3],
+    mass: f64,
+    inertia: Matrix3<f64>,
+    gravity: f64,
+    anchors: Vec<Vector3<f64>>,
+    attachments: Vec<Vector3<f64>>,
+}
+
+/// Geometry of the cables at one state, filled by [`Body::cables`].
+#[derive(Clone, Debug, Default)]
+pub(crate) struct CableGeometry {
+    /// Lengths `l_i` (m).
+    pub lengths: Vec<f64>,
+    /// Rates `l̇_i = J_i q̇` (m/s).
+    pub rates: Vec<f64>,
+    /// Unit vectors `r_i` (zero for a zero-length cable).
+    units: Vec<Vector3<f64>>,
+    /// Levers `ρ_i = R b_i`.
+    levers: Vec<Vector3<f64>>,
+    /// The pose's trigonometry, kept for [`Body::acceleration`].
+    frame: Frame,
+}
+
+/// Rotation, Euler-rate matrix and angular velocity at one state.
+#[derive(Clone, Copy, Debug, Default)]
+struct Frame {
+    rotation: Matrix3<f64>,
+    euler_rate: Matrix3<f64>,
+    /// The vector `Ė θ̇` (the time derivative of E applied to the angle rates).
+    euler_rate_dot_times_rate: Vector3<f64>,
+    /// World angular velocity `ω = E θ̇`.
+    omega: Vector3<f64>,
+}
+
+impl CableGeometry {
+    /// Buffers for `m` cables.
+    pub fn new(m: usize) -> Self {
+        CableGeometry {
+            lengths: vec![0.0; m],
+            rates: vec![0.0; m],
+            units: vec![Vector3::zeros(); m],
+            levers: vec![Vector3::zeros(); m],
+            frame: Frame::default(),
+        }
+    }
+}
+
+impl Body {
+    /// The body of `robot` (its mass, inertia, gravity, anchors and attachments).
+    pub fn new(robot: &Robot) -> Self {
+        let active = robot.dof.active();
+        let mut angles = [0; 3];
+        let mut angle_count = 0;
+        let mut angle_active = [false; 3];
+        for &c in active.iter().filter(|&&c| c >= 3) {
+            angles[angle_count] = c - 3;
+            angle_active[c - 3] = true;
+            angle_count += 1;
+        }
+        Body {
+            active,
+            angles,
+            angle_count,
+            angle_active,
+            mass: robot.mass,
+            inertia: robot.inertia,
+            gravity: robot.gravity,
+            anchors: robot
+                .cables
+                .iter()
+                .map(|c| Vector3::from(c.anchor))
+                .collect(),
+            attachments: robot
+                .cables
+                .iter()
+                .map(|c| Vector3::from(c.attachment))
+                .collect(),
+        }
+    }
+
+    /// Full pose and pose rate from generalized coordinates and rates (inactive ones 0).
+    fn full(&self, q: &[f64], qd: &[f64]) -> ([f64; 6], [f64; 6]) {
+        let (mut x, mut xd) = ([0.0; 6], [0.0; 6]);
+        for (k, &c) in self.active.iter().enumerate() {
+            x[c] = q[k];
+            xd[c] = qd[k];
+        }
+        (x, xd)
+    }
+
+    /// Cable lengths, rates, unit vectors and levers at `(q, q̇)` into `geometry`.
+    pub fn cables(&self, q: &[f64], qd: &[f64], geometry: &mut CableGeometry) {
+        let (x, xd) = self.full(q, qd);
+        // Inactive angles are exactly zero: skip their trigonometry.
+        let trig = |k: usize| {
+            if self.angle_active[k] {
+                x[3 + k].sin_cos()
+            } else {
+                (0.0, 1.0)
+            }
+        };
+        let (sa, ca) = trig(0);
+        let (sb, cb) = trig(1);
+        let (sg, cg) = trig(2);
+        // R = Rz(γ) Ry(β) Rx(α) (taut_model::pose::rotation), expanded.
+        let rotation = Matrix3::new(
+            cg * cb,
+            cg * sb * sa - sg * ca,
+            cg * sb * ca + sg * sa,
+            sg * cb,
+            sg * sb * sa + cg * ca,
+            sg * sb * ca - cg * sa,
+            -sb,
+            cb * sa,
+            cb * ca,
+        );
+        // E(θ) of eq. (9) and Ė θ̇ = (∂E/∂β β̇ + ∂E/∂γ γ̇) θ̇ (pose::euler_rate_matrix*).
+        let euler_rate = Matrix3::new(cb * cg, -sg, 0.0, cb * sg, cg, 0.0, -sb, 0.0, 1.0);
+        let rate = Vector3::new(xd[3], xd[4], xd[5]);
+        let (bd, gd) = (xd[4], xd[5]);
+        let e_dot = Matrix3::new(
+            -sb * cg * bd - cb * sg * gd,
+            -cg * gd,
+            0.0,
+            -sb * sg * bd + cb * cg * gd,
+            -sg * gd,
+            0.0,
+            -cb * bd,
+            0.0,
+            0.0,
+        );
+        let omega = euler_rate * rate;
+        let position = Vector3::new(x[0], x[1], x[2]);
+        let p_dot = Vector3::new(xd[0], xd[1], xd[2]);
+        for i in 0..self.anchors.len() {
+            let lever = rotation * self.attachments[i];
+            let vector = self.anchors[i] - position - lever;
+            let length = vector.norm();
+            let unit = if length > 0.0 {
+                vector / length
+            } else {
+                Vector3::zeros()
+            };
+            geometry.lengths[i] = length;
+            geometry.rates[i] = -unit.dot(&(p_dot + omega.cross(&lever)));
+            geometry.units[i] = unit;
+            geometry.levers[i] = lever;
+        }
+        geometry.frame = Frame {
+            rotation,
+            euler_rate,
+            euler_rate_dot_times_rate: e_dot * rate,
+            omega,
+        };
+    }
+
+    /// Generalized acceleration `q̈` (n entries into `qdd`) from eq. (5) with cable tensions
+    /// `tensions` (m entries, N) and the disturbance `T_d` (n entries), at the state of the
+    /// last [`Self::cables`] call. NaN only where the reference is singular too
+    /// (`cos β = 0` with rotational coordinates).
+    pub fn acceleration(
+        &self,
+        geometry: &CableGeometry,
+        tensions: &[f64],
+        disturbance: &[f64],
+        qdd: &mut [f64],
+    ) {
+        let f = &geometry.frame;
+        let mut force = Vector3::zeros();
+        let mut torque = Vector3::zeros();
+        for ((unit, lever), &u) in geometry.units.iter().zip(&geometry.levers).zip(tensions) {
+            let pull = unit * u;
+            force += pull;
+            torque += lever.cross(&pull);
+        }
+        // In the body frame: with A = Rᵀ E (so ω_b = Rᵀ ω = A θ̇), M_θθ = Eᵀ I_w E = Aᵀ I_b A
+        // and Eᵀ (τ − I_w Ė θ̇ − ω × I_w ω) = Aᵀ (Rᵀ τ − I_b Rᵀ Ė θ̇ − ω_b × I_b ω_b).
+        // Only the active angles' columns of A are needed.
+        let rt = f.rotation.transpose();
+        let omega_b = rt * f.omega;
+        let bias_b = self.inertia * (rt * f.euler_rate_dot_times_rate)
+            + omega_b.cross(&(self.inertia * omega_b));
+        let rhs_b = rt * torque - bias_b;
+        let mut full_rhs = [
+            force.x,
+            force.y,
+            force.z - self.mass * self.gravity,
+            0.0,
+            0.0,
+            0.0,
+        ];
+        let angles = &self.angles[..self.angle_count];
+        let mut columns = [Vector3::zeros(); 3];
+        let mut inertia_columns = [Vector3::zeros(); 3];
+        for (slot, &a) in angles.iter().enumerate() {
+            columns[slot] = rt * f.euler_rate.column(a);
+            inertia_columns[slot] = self.inertia * columns[slot];
+            full_rhs[3 + a] = columns[slot].dot(&rhs_b);
+        }
+        for (k, &c) in self.active.iter().enumerate() {
+            full_rhs[c] -= disturbance[k];
+        }
+        let mut angular = [0.0; 3];
+        match *angles {
+            [] => {}
+            [a] => angular[a] = full_rhs[3 + a] / columns[0].dot(&inertia_columns[0]),
+            _ => {
+                // The active block of Aᵀ I_b A (symmetric: I_b is), solved by Cholesky;
+                // unused slots get an identity row and a zero right-hand side.
+                let mut h = Matrix3::identity();
+                let mut rhs = Vector3::zeros();
+                for (s, &a) in angles.iter().enumerate() {
+                    rhs[s] = full_rhs[3 + a];
+                    for t in 0..angles.len() {
+                        h[(s, t)] = columns[s].dot(&inertia_columns[t]);
+                    }
+                }
+                let h = (h + h.transpose()) * 0.5;
+                let x = match h.cholesky() {
+                    Some(chol) => chol.solve(&rhs),
+                    None => h.lu().solve(&rhs).unwrap_or(Vector3::repeat(f64::NAN)),
+                };
+                for (s, &a) in angles.iter().enumerate() {
+                    angular[a] = x[s];
+                }
+            }
+        }
+        let full_qdd = [
+            full_rhs[0] / self.mass,
+            full_rhs[1] / self.mass,
+            full_rhs[2] / self.mass,
+            angular[0],
+            angular[1],
+            angular[2],
+        ];
+        for (k, &c) in self.active.iter().enumerate() {
+            qdd[k] = full_qdd[c];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DVector;
+    use std::path::Path;
+    use taut_model::dynamics::forward_dynamics;
+    use taut_model::kinematics::{jacobian, lengths};
+
+    fn robots() -> Vec<Robot> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots");
+        let mut paths: Vec<_> = std::fs::read_dir(&dir)
+            .expect("robots/")
+            .map(|e| e.expect("entry").path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        paths.sort();
+        let robots: Vec<Robot> = paths
+            .iter()
+            .map(|p| taut_model::load(p).expect("robot loads"))
+            .collect();
+        assert!(
+            robots.len() >= 2,
+            "robots/ holds the paper's two configurations"
+        );
+        robots
+    }
+
+    /// Deterministic pseudo-random numbers in [−1, 1).
+    fn sequence(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s = s
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (s >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+
+    #[test]
+    fn matches_the_reference_model_at_random_states() {
+        for robot in robots() {
+            let (n, m) = (robot.n(), robot.m());
+            let body = Body::new(&robot);
+            let mut geometry = CableGeometry::new(m);
+            let mut rnd = sequence(7);
+            let home = robot.home_coordinates();
+            let mut worst = [0.0f64; 3];
+            for _ in 0..200 {
+                let q: Vec<f64> = home.iter().map(|h| h + 0.05 * rnd()).collect();
+                let qd: Vec<f64> = (0..n).map(|_| 0.8 * rnd()).collect();
+                let u: Vec<f64> = (0..m).map(|_| 60.0 + 50.0 * rnd()).collect();
+                let td: Vec<f64> = (0..n).map(|_| 3.0 * rnd()).collect();
+                body.cables(&q, &qd, &mut geometry);
+                let mut qdd = vec![0.0; n];
+                body.acceleration(&geometry, &u, &td, &mut qdd);
+
+                let l_ref = lengths(&robot, &q);
+                let ld_ref = jacobian(&robot, &q) * DVector::from_column_slice(&qd);
+                let qdd_ref = forward_dynamics(&robot, &q, &qd, &u, &td);
+                for i in 0..m {
+                    worst[0] = worst[0].max((geometry.lengths[i] - l_ref[i]).abs());
+                    worst[1] = worst[1].max((geometry.rates[i] - ld_ref[i]).abs());
+                }
+                for k in 0..n {
+                    let scale = 1.0 + qdd_ref[k].abs();
+                    worst[2] = worst[2].max((qdd[k] - qdd_ref[k]).abs() / scale);
+                }
+            }
+            assert!(
+                worst[0] < 1e-12,
+                "{}: lengths differ by {}",
+                robot.name,
+                worst[0]
+            );
+            assert!(
+                worst[1] < 1e-12,
+                "{}: rates differ by {}",
+                robot.name,
+                worst[1]
+            );
+            assert!(
+                worst[2] < 1e-9,
+                "{}: q̈ differs by {} (relative)",
+                robot.name,
+                worst[2]
+            );
+        }
+    }
+}
