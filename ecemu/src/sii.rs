@@ -182,8 +182,7 @@ impl SiiDescription {
         g[5] = self.coe_details;
         g[0x0B] = 0; // flags
         g[0x0C..0x0E].copy_from_slice(&self.ebus_current_ma.to_le_bytes());
-        g[0x0E] = 1; // group index (compat)
-        g[0x10..0x12].copy_from_slice(&0x0011u16.to_le_bytes()); // physical ports: MII, MII
+        g[0x0E..0x10].copy_from_slice(&0x0011u16.to_le_bytes()); // physical ports 0, 1: MII
         push_category(&mut w, 30, g);
 
         if !self.fmmus.is_empty() {
