@@ -6,7 +6,8 @@
 //!
 //! # Model
 //!
-//! **Body.** `M(q) q̈ + C(q, q̇) q̇ + G + T_d = −Jᵀ u` (eq. 5) by
+//! **Body.** `M(q) q̈ + C(q, q̇) q̇ + G + T_d = −Jᵀ u` (eq. 5), evaluated allocation-free
+//! by `crate::body` in Newton–Euler form and tested equal to the reference
 //! [`taut_model::dynamics::forward_dynamics`], with `u` the cable tensions below and `T_d`
 //! the disturbance in the equation's convention (an external push `f` on the body enters as
 //! `T_d = −f`). Integrated by classical RK4 at [`PlantOptions::step`] (default 0.1 ms),

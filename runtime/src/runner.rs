@@ -1080,6 +1080,34 @@ impl ControllerVisitor for OnEthercat<'_, '_> {
     }
 }
 
+/// The run on the robot over the network interface `iface` (ethercrab's raw-socket
+/// transport, which needs `CAP_NET_RAW`: run as root or `setcap cap_net_raw,cap_net_admin=eip`
+/// the binary): the trajectory checked first, then the socket opened
+/// ([`crate::ethercat::spawn_raw_socket`]; its error names `CAP_NET_RAW` or a missing
+/// interface), then [`run_ethercat`] with the hardware's 1 ms defaults
+/// ([`BringUpOptions::default`], ethercrab's default timeouts). The frame storage is
+/// leaked and the TX/RX thread runs until the process ends: call it once per process.
+pub fn run_on_interface(
+    iface: &str,
+    hardware: &Hardware,
+    scenario: &Scenario,
+    options: &RunOptions,
+) -> Result<RunResult, RunError> {
+    check_trajectory(scenario)?;
+    let storage = crate::ethercat::leak_storage();
+    let (tx, rx, pdu_loop) = storage.try_split().map_err(|()| BusError::Interface {
+        iface: iface.to_string(),
+        source: std::io::Error::other("ethercrab's frame storage was already split"),
+    })?;
+    let _txrx = crate::ethercat::spawn_raw_socket(iface, tx, rx)?;
+    let md = ethercrab::MainDevice::new(
+        pdu_loop,
+        ethercrab::Timeouts::default(),
+        ethercrab::MainDeviceConfig::default(),
+    );
+    ethercat_checked(&md, hardware, scenario, options, &BringUpOptions::default())
+}
+
 /// The run on the robot: the trajectory checked, the bus brought up on `md` (whose
 /// transport must be running, e.g. [`crate::ethercat::spawn_raw_socket`]) as `hardware`
 /// describes it, the encoders zeroed with the body at home, then the loop over
@@ -1092,6 +1120,17 @@ pub fn run_ethercat(
     bring_up: &BringUpOptions,
 ) -> Result<RunResult, RunError> {
     check_trajectory(scenario)?;
+    ethercat_checked(md, hardware, scenario, options, bring_up)
+}
+
+/// [`run_ethercat`] after the trajectory check.
+fn ethercat_checked(
+    md: &ethercrab::MainDevice<'_>,
+    hardware: &Hardware,
+    scenario: &Scenario,
+    options: &RunOptions,
+    bring_up: &BringUpOptions,
+) -> Result<RunResult, RunError> {
     let overrides = scenario.controller_overrides();
     crate::sim::dispatch(
         &scenario.robot.name,
