@@ -231,6 +231,13 @@ impl SubDevice {
         (sum(&self.tx_map), sum(&self.rx_map))
     }
 
+    /// Raw ESC memory `addr..addr + len` as stored (computed registers such as AL status
+    /// or DC times are refreshed only when the MainDevice reads them). Empty if out of
+    /// range.
+    pub fn register(&self, addr: usize, len: usize) -> &[u8] {
+        self.mem.get(addr..addr.saturating_add(len)).unwrap_or(&[])
+    }
+
     /// The EEPROM image (words).
     pub fn eeprom(&self) -> &[u16] {
         &self.eeprom
@@ -598,7 +605,12 @@ impl SubDevice {
             self.serve_mailbox();
         }
         if let Some(req) = self.al_request.take() {
+            let before = self.al_state;
             self.al_transition(req);
+            if self.al_state != before {
+                // The SM watchdog starts counting at the state change.
+                self.last_output_ns = now_ns;
+            }
         }
         if self.watchdog_ns > 0
             && self.al_state == al::OP

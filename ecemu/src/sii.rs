@@ -241,7 +241,8 @@ mod tests {
         assert_eq!(w[0x0B], 0x044C);
         assert_eq!(w[0x0D], 0x0011);
         assert_eq!(w[0x40], 10); // strings first
-        // Checksum matches ethercrab's algorithm check value on "123456789".
-        assert_eq!(crc8(b"123456789"), 0x80);
+        // MSB-first CRC-8, polynomial 0x07, initial value 0xFF (ETG.1000.6) on "123456789"
+        // (ethercrab's `check: 0x80` annotation is not what this algorithm gives).
+        assert_eq!(crc8(b"123456789"), 0xFB);
     }
 }
