@@ -1,8 +1,11 @@
 //! The `taut` command line: `taut check` validates a robot description, summarises it and
-//! maps its wrench-feasible workspace; `taut sim` runs closed-loop simulations.
+//! maps its wrench-feasible workspace; `taut sim` runs closed-loop simulations; `taut run`
+//! runs the real-time loop on the robot (EtherCAT) or, with `--dry-run`, on the simulated
+//! plant.
 
 mod check;
 mod plot;
+mod run;
 mod sim;
 mod sim_plot;
 
@@ -25,6 +28,9 @@ enum Command {
     /// Simulate scenarios in closed loop (default: Configuration 1's circle, the paper's
     /// four scenarios) and print the paper's tables, with CSV logs and plots.
     Sim(sim::SimArgs),
+    /// Run the real-time loop with the safety supervisor on the robot over EtherCAT, or
+    /// with --dry-run on the simulated plant; CSV telemetry with taut sim's columns.
+    Run(run::RunArgs),
 }
 
 /// Exit code for a description that is not valid (distinct from other failures, 1).
@@ -45,6 +51,13 @@ fn main() -> ExitCode {
             }
         },
         Command::Sim(args) => match sim::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Command::Run(args) => match run::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("error: {e}");

@@ -1,0 +1,486 @@
+//! `taut run`: the real-time loop on the robot over EtherCAT, or `--dry-run` over the
+//! simulated plant — the same runner, controller and safety supervisor either way.
+//!
+//! ```text
+//! taut run <robot-or-scenario> [--trajectory <scenario.toml|waypoints.csv>]
+//!          [--iface <name>] [--hardware <file>] [--dry-run] [--out DIR] [--duration S]
+//! ```
+//!
+//! The first argument is a robot name (`paper-config1` → `robots/paper-config1.toml`), a
+//! robot description file, or a scenario file (which names its robot and trajectory).
+//! `--trajectory` gives the trajectory: a scenario file (its robot must be the same) or a
+//! waypoint CSV (`t` and some of `x, y, z, alpha, beta, gamma`; `--length-unit`,
+//! `--angle-unit`), which then runs with the description's limits, the default plant
+//! and sensing, for the waypoints' duration plus 1 s unless `--duration` says otherwise.
+//!
+//! Hardware: `robots/hardware/<robot>.hardware.toml` (or `--hardware`), the interface from
+//! `--iface` or the hardware file; the raw socket needs `CAP_NET_RAW`. Written to `--out`
+//! (default `out/`): `<name>-run.csv` (or `-dry-run.csv`; `taut sim`'s columns),
+//! `…-supervisor.csv` (phase, working counter, cycle time, status/controlwords per cycle),
+//! `…-faults.csv`, `…-summary.json` and the plots of `taut sim`.
+
+use crate::sim::{RunSummary, render_tables};
+use crate::sim_plot;
+use std::path::{Path, PathBuf};
+use taut_runtime::Scenario;
+use taut_runtime::ethercat::Hardware;
+use taut_runtime::runner::{self, Ending, Phase, RunOptions, RunResult};
+use taut_runtime::supervisor::JITTER_BIN_EDGES_NS;
+
+/// Arguments of `taut run`.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// A robot name (robots/<name>.toml), a robot description file, or a scenario file.
+    pub target: String,
+    /// The trajectory: a scenario file (.toml) or a waypoint CSV (.csv). Optional when the
+    /// first argument is a scenario.
+    #[arg(long)]
+    pub trajectory: Option<PathBuf>,
+    /// Network interface of the EtherCAT segment (default: the hardware file's).
+    #[arg(long)]
+    pub iface: Option<String>,
+    /// The hardware file (default: robots/hardware/<robot>.hardware.toml).
+    #[arg(long)]
+    pub hardware: Option<PathBuf>,
+    /// Run against the simulated plant instead of the robot (no network, simulated clock).
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Folder for the CSV logs, plots and the JSON summary.
+    #[arg(long, default_value_os_t = crate::default_out_dir())]
+    pub out: PathBuf,
+    /// Trajectory time to run (s; default: the scenario's duration).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Length unit of a waypoint CSV: m or mm.
+    #[arg(long, default_value = "m")]
+    pub length_unit: String,
+    /// Angle unit of a waypoint CSV: rad or deg.
+    #[arg(long, default_value = "rad")]
+    pub angle_unit: String,
+    /// Skip the plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// What can go wrong in `taut run`.
+#[derive(Debug, thiserror::Error)]
+pub enum RunCliError {
+    /// The arguments do not make a run.
+    #[error("{0}")]
+    Usage(String),
+    /// A file failed to load (the message names it).
+    #[error("{0}")]
+    Load(String),
+    /// The run could not start (scenario, controller, bus).
+    #[error("{0}")]
+    Run(String),
+    /// An output could not be written.
+    #[error("cannot write {0}")]
+    Write(String),
+    /// The run ended on a fault or a backend failure (the summary was printed).
+    #[error("{0}")]
+    Stopped(String),
+}
+
+/// The robot description a target names, and whether the target is a scenario instead.
+enum Target {
+    Robot(PathBuf),
+    Scenario(PathBuf),
+}
+
+fn is_scenario_file(path: &Path) -> Result<bool, RunCliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| RunCliError::Load(format!("{}: cannot read: {e}", path.display())))?;
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e| RunCliError::Load(format!("{}: invalid TOML: {e}", path.display())))?;
+    Ok(table.get("robot").is_some_and(|v| v.is_str()) && table.contains_key("trajectory"))
+}
+
+fn target(arg: &str) -> Result<Target, RunCliError> {
+    let as_path = PathBuf::from(arg);
+    let path = if as_path.extension().is_some_and(|e| e == "toml") || arg.contains('/') {
+        as_path
+    } else {
+        PathBuf::from("robots").join(format!("{arg}.toml"))
+    };
+    if !path.is_file() {
+        return Err(RunCliError::Usage(format!(
+            "no robot or scenario `{arg}`: {} does not exist (give a robot name of robots/, \
+             a description or a scenario file)",
+            path.display()
+        )));
+    }
+    if is_scenario_file(&path)? {
+        Ok(Target::Scenario(path))
+    } else {
+        Ok(Target::Robot(path))
+    }
+}
+
+/// The robot description a scenario file names (relative to the scenario).
+fn scenario_robot_path(scenario: &Path) -> Option<PathBuf> {
+    let text = std::fs::read_to_string(scenario).ok()?;
+    let table: toml::Table = text.parse().ok()?;
+    let robot = table.get("robot")?.as_str()?;
+    Some(scenario.parent().unwrap_or(Path::new(".")).join(robot))
+}
+
+fn absolute(path: &Path) -> PathBuf {
+    std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// `s` as a TOML basic string.
+fn toml_string(s: &str) -> String {
+    let mut out = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if c.is_control() => out.push_str(&format!("\\u{:04X}", u32::from(c))),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+/// A scenario around a waypoint CSV for the robot at `robot_path`.
+fn csv_scenario(args: &RunArgs, robot_path: &Path, csv: &Path) -> Result<Scenario, RunCliError> {
+    let quote = |p: &Path| toml_string(&absolute(p).display().to_string());
+    let text = format!(
+        "description = \"waypoints of {name}\"\nrobot = {robot}\nduration = 1.0\n\n\
+         [trajectory]\nshape = \"waypoints\"\nfile = {file}\nlength_unit = {lu}\nangle_unit = {au}\n",
+        name = csv.display().to_string().replace(['"', '\\'], "_"),
+        robot = quote(robot_path),
+        file = quote(csv),
+        lu = toml_string(&args.length_unit),
+        au = toml_string(&args.angle_unit),
+    );
+    let mut scenario = Scenario::from_str(&text, csv)
+        .map_err(|e| RunCliError::Load(format!("--trajectory: {e}")))?;
+    scenario.duration = scenario.trajectory.end_time() + 1.0;
+    Ok(scenario)
+}
+
+/// The scenario to run and the robot description it is for.
+fn resolve(args: &RunArgs) -> Result<(Scenario, PathBuf), RunCliError> {
+    let load = |p: &Path| Scenario::load(p).map_err(|e| RunCliError::Load(e.to_string()));
+    let (robot_path, from_target) = match target(&args.target)? {
+        Target::Robot(p) => (p, None),
+        Target::Scenario(s) => {
+            let robot = scenario_robot_path(&s)
+                .ok_or_else(|| RunCliError::Load(format!("{}: robot: not a path", s.display())))?;
+            (robot, Some(s))
+        }
+    };
+    let scenario = match (&args.trajectory, from_target) {
+        (None, Some(s)) => load(&s)?,
+        (None, None) => {
+            return Err(RunCliError::Usage(format!(
+                "`{}` is a robot: give the trajectory with --trajectory <scenario.toml|waypoints.csv>",
+                args.target
+            )));
+        }
+        (Some(t), _) => {
+            if t.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+                csv_scenario(args, &robot_path, t)?
+            } else {
+                load(t)?
+            }
+        }
+    };
+    let robot = taut_model::load(&robot_path).map_err(|e| RunCliError::Load(e.to_string()))?;
+    if robot.name != scenario.robot.name {
+        return Err(RunCliError::Usage(format!(
+            "the trajectory {} is for robot `{}`, not `{}` ({})",
+            scenario.file.display(),
+            scenario.robot.name,
+            robot.name,
+            robot_path.display()
+        )));
+    }
+    Ok((scenario, robot_path))
+}
+
+/// Runs `taut run`.
+pub fn run(args: &RunArgs) -> Result<(), RunCliError> {
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(RunCliError::Usage(format!(
+                "--duration {d}: must be a positive number of seconds"
+            )));
+        }
+    }
+    let (scenario, robot_path) = resolve(args)?;
+    let options = RunOptions {
+        duration: args.duration,
+        ..RunOptions::default()
+    };
+    let (result, mode, suffix) = if args.dry_run {
+        let r =
+            runner::dry_run(&scenario, &options).map_err(|e| RunCliError::Run(e.to_string()))?;
+        (
+            r,
+            "dry run: simulated plant and clock, no network".to_string(),
+            "dry-run",
+        )
+    } else {
+        let hw_path = args
+            .hardware
+            .clone()
+            .unwrap_or_else(|| Hardware::default_path(&robot_path));
+        let hardware = Hardware::load(&hw_path, &scenario.robot)
+            .map_err(|e| RunCliError::Load(e.to_string()))?;
+        let iface = args
+            .iface
+            .clone()
+            .or_else(|| hardware.interface.clone())
+            .ok_or_else(|| {
+                RunCliError::Usage(format!(
+                    "no network interface: give --iface <name> or `interface` in {} (or \
+                     --dry-run for the simulated plant)",
+                    hw_path.display()
+                ))
+            })?;
+        eprintln!(
+            "taut run: {} on {iface} ({}); the body must be at home: the encoders are zeroed there",
+            scenario.robot.name,
+            hw_path.display()
+        );
+        let r = runner::run_on_interface(&iface, &hardware, &scenario, &options)
+            .map_err(|e| RunCliError::Run(bus_hint(&e, &iface)))?;
+        (r, format!("EtherCAT on {iface}, wall clock"), "run")
+    };
+    let written = write_outputs(args, &result, suffix)?;
+    print!("{}", summary(&result, &mode, &written));
+    match &result.ending {
+        Ending::Completed => Ok(()),
+        Ending::Disabled => Err(RunCliError::Stopped(format!(
+            "the supervisor stopped the run: {}",
+            result
+                .stop_cause
+                .map_or_else(|| "no cause logged".to_string(), |r| describe(&result, &r))
+        ))),
+        Ending::NotEnabled => Err(RunCliError::Stopped(
+            "the drives were not enabled in time (see the supervisor log)".to_string(),
+        )),
+        Ending::Io(e) => Err(RunCliError::Stopped(format!("the backend failed: {e}"))),
+    }
+}
+
+/// The error, with a hint where the bring-up timed out before any SubDevice answered.
+fn bus_hint(e: &runner::RunError, iface: &str) -> String {
+    use taut_runtime::ethercat::BusError;
+    match e {
+        runner::RunError::Bus(BusError::Ethercrab {
+            stage: "INIT → PRE-OP",
+            source: ethercrab_timeout,
+        }) if ethercrab_timeout.to_string().contains("timeout") => format!(
+            "{e} (no EtherCAT SubDevice answered on `{iface}`: is it the port the segment is \
+             cabled to, is the segment powered, is the link up?)"
+        ),
+        _ => e.to_string(),
+    }
+}
+
+fn write_outputs(args: &RunArgs, r: &RunResult, suffix: &str) -> Result<Vec<String>, RunCliError> {
+    let out = &args.out;
+    std::fs::create_dir_all(out)
+        .map_err(|e| RunCliError::Write(format!("{}: {e}", out.display())))?;
+    let stem = format!("{}-{suffix}", r.sim.scenario);
+    let mut written = Vec::new();
+    let csv = out.join(format!("{stem}.csv"));
+    runner::write_csv(r, &csv).map_err(|e| RunCliError::Write(e.to_string()))?;
+    written.push(csv.display().to_string());
+    let trace = out.join(format!("{stem}-supervisor.csv"));
+    runner::write_trace_csv(r, &trace).map_err(|e| RunCliError::Write(e.to_string()))?;
+    written.push(trace.display().to_string());
+    let faults = out.join(format!("{stem}-faults.csv"));
+    runner::write_faults_csv(r, &faults).map_err(|e| RunCliError::Write(e.to_string()))?;
+    written.push(faults.display().to_string());
+    if !args.no_plots {
+        let mut renamed = r.sim.clone();
+        renamed.scenario = stem.clone();
+        written.extend(sim_plot::write_plots(&renamed, out).map_err(RunCliError::Write)?);
+    }
+    let json = out.join(format!("{stem}-summary.json"));
+    let text = serde_json::to_string_pretty(&summary_json(r, &written))
+        .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+    std::fs::write(&json, format!("{text}\n"))
+        .map_err(|e| RunCliError::Write(format!("{}: {e}", json.display())))?;
+    written.push(json.display().to_string());
+    Ok(written)
+}
+
+fn describe(r: &RunResult, record: &taut_runtime::supervisor::FaultRecord) -> String {
+    let cable = record
+        .cause
+        .cable()
+        .and_then(|i| r.sim.log.cables.get(usize::from(i)))
+        .map_or_else(String::new, |c| format!(" (cable {c})"));
+    format!(
+        "t = {:.4} s: {:?}{cable}: {:?}",
+        record.time_ns as f64 * 1e-9,
+        record.cause.check(),
+        record.cause
+    )
+}
+
+fn ending_text(e: &Ending) -> String {
+    match e {
+        Ending::Completed => "completed; drives brought down".to_string(),
+        Ending::Disabled => "stopped by the supervisor (hold, then disabled)".to_string(),
+        Ending::NotEnabled => "drives not enabled in time".to_string(),
+        Ending::Io(m) => format!("backend failed: {m}"),
+    }
+}
+
+fn summary_json(r: &RunResult, written: &[String]) -> serde_json::Value {
+    let s = &r.stats;
+    serde_json::json!({
+        "scenario": r.sim.scenario,
+        "robot": r.sim.robot,
+        "trajectory": r.sim.trajectory,
+        "limits": r.sim.limits,
+        "metrics": r.sim.metrics,
+        "events": r.sim.events,
+        "has_truth": r.has_truth,
+        "trajectory_start_s": r.trajectory_start,
+        "ending": ending_text(&r.ending),
+        "final_phase": r.final_phase.name(),
+        "final_state": format!("{:?}", r.final_state),
+        "stop_cause": r.stop_cause.map(|c| describe(r, &c)),
+        "faults": r.faults.iter().map(|c| describe(r, c)).collect::<Vec<_>>(),
+        "faults_dropped": r.faults_dropped,
+        "cycles": r.sim.log.len(),
+        "rows_dropped": r.rows_dropped,
+        "supervisor_stats": {
+            "reports": s.cycles,
+            "missed": s.missed,
+            "duration_min_ns": if s.cycles > 0 { s.min_duration_ns } else { 0 },
+            "duration_max_ns": s.max_duration_ns,
+            "duration_mean_ns": s.mean_duration_ns(),
+            "overruns": s.overruns,
+            "max_jitter_ns": s.max_jitter_ns,
+            "jitter_bin_edges_ns": JITTER_BIN_EDGES_NS,
+            "jitter_histogram": s.jitter_histogram,
+        },
+        "compute_mean_ns": r.compute.mean_ns(),
+        "compute_max_ns": r.compute.max_ns,
+        "files": written,
+    })
+}
+
+fn summary(r: &RunResult, mode: &str, written: &[String]) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "taut run {} — {} ({mode})",
+        r.sim.robot, r.sim.scenario
+    );
+    let _ = writeln!(out, "trajectory: {}", r.sim.trajectory);
+    match r.trajectory_start {
+        Some(t) if r.final_phase == Phase::Ending => {
+            let _ = writeln!(
+                out,
+                "supervisor: drives enabled (Running) at t = {t:.3} s; run {} (quick stop, \
+                 disable voltage; speeds ramped to 0)",
+                ending_text(&r.ending),
+            );
+        }
+        Some(t) => {
+            let _ = writeln!(
+                out,
+                "supervisor: drives enabled (Running) at t = {t:.3} s; run {}; final state {:?}",
+                ending_text(&r.ending),
+                r.final_state
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "supervisor: never Running; run {}; final phase {}, state {:?}",
+                ending_text(&r.ending),
+                r.final_phase.name(),
+                r.final_state
+            );
+        }
+    }
+    if let Some(t) = r.first_time_in(Phase::SafeHold) {
+        let _ = writeln!(out, "safe hold from t = {t:.4} s");
+    }
+    let _ = writeln!(out);
+    let summary = RunSummary {
+        scenario: r.sim.scenario.clone(),
+        robot: r.sim.robot.clone(),
+        trajectory: r.sim.trajectory.clone(),
+        limits: r.sim.limits,
+        metrics: r.sim.metrics.clone(),
+        events: r.sim.events.clone(),
+        paper: None,
+        wall_time_s: 0.0,
+        csv: String::new(),
+    };
+    let table = render_tables(std::slice::from_ref(&summary));
+    // The table's footnote is about the paper's numbers, which a run does not show.
+    for line in table.lines().filter(|l| l.starts_with('|')) {
+        let _ = writeln!(out, "{line}");
+    }
+    if r.has_truth {
+        let _ = writeln!(
+            out,
+            "\nErrors: true pose (simulated) − desired, from t = {:.3} s; forces: true tensions.",
+            r.sim.metrics.from
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "\nErrors: ESTIMATED pose (forward kinematics) − desired (no ground truth on \
+             hardware), from t = {:.3} s; forces: load cells.",
+            r.sim.metrics.from
+        );
+    }
+    let _ = writeln!(out, "\nfaults ({}):", r.faults.len());
+    if r.faults.is_empty() {
+        let _ = writeln!(out, "  none");
+    }
+    for f in &r.faults {
+        let _ = writeln!(out, "  {}", describe(r, f));
+    }
+    if r.faults_dropped > 0 {
+        let _ = writeln!(out, "  ({} more not kept)", r.faults_dropped);
+    }
+    let s = &r.stats;
+    let _ = writeln!(
+        out,
+        "\ncycles: {} logged ({} dropped), period {:.3} ms",
+        r.sim.log.len(),
+        r.rows_dropped,
+        r.period * 1e3
+    );
+    let _ = writeln!(
+        out,
+        "supervisor stats: {} reports, {} missed, duration min/mean/max {:.1}/{:.1}/{:.1} µs, {} overruns, max jitter {:.1} µs",
+        s.cycles,
+        s.missed,
+        if s.cycles > 0 {
+            s.min_duration_ns as f64 * 1e-3
+        } else {
+            0.0
+        },
+        s.mean_duration_ns() * 1e-3,
+        s.max_duration_ns as f64 * 1e-3,
+        s.overruns,
+        s.max_jitter_ns as f64 * 1e-3
+    );
+    let _ = writeln!(
+        out,
+        "compute per cycle (wall clock): mean {:.1} µs, max {:.1} µs",
+        r.compute.mean_ns() * 1e-3,
+        r.compute.max_ns as f64 * 1e-3
+    );
+    let _ = writeln!(out, "\nwritten: {}", written.join(", "));
+    out
+}

@@ -1,0 +1,207 @@
+//! `taut run --dry-run`: the runner over the simulated plant from the command line writes
+//! the telemetry CSV with `taut sim`'s columns, the supervisor trace, the fault log and the
+//! summary; wrong arguments fail with a message naming what is wrong. No network.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn taut(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_taut"))
+        .current_dir(root())
+        .args(args)
+        .output()
+        .expect("taut runs")
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("taut-run-{name}-{}", std::process::id()))
+}
+
+fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn dry_run_writes_the_csv_with_the_simulator_columns() {
+    let out = out_dir("dry");
+    let out_s = out.display().to_string();
+    let o = taut(&[
+        "run",
+        "paper-config1",
+        "--dry-run",
+        "--trajectory",
+        "scenarios/config1-circle-s1.toml",
+        "--duration",
+        "3",
+        "--no-plots",
+        "--out",
+        &out_s,
+    ]);
+    let (stdout, stderr) = text(&o);
+    assert!(o.status.success(), "taut run failed:\n{stdout}\n{stderr}");
+    assert!(stdout.contains("drives enabled (Running)"), "{stdout}");
+    assert!(stdout.contains("faults (0)"), "{stdout}");
+    assert!(stdout.contains("| config1-circle-s1 |"), "{stdout}");
+
+    let csv = std::fs::read_to_string(out.join("config1-circle-s1-dry-run.csv")).expect("csv");
+    let mut lines = csv.lines();
+    let header = lines.next().expect("header");
+    // taut sim's columns for paper-config1 (n = 3: x, z, beta; m = 4 cables).
+    let mut expected = vec!["t".to_string()];
+    for suffix in ["true", "desired", "estimated"] {
+        for c in ["x", "z", "beta"] {
+            expected.push(format!("{c}_{suffix}"));
+        }
+    }
+    for prefix in ["tension", "u_s", "measured", "speed"] {
+        for c in ["1", "2", "3", "4"] {
+            expected.push(format!("{prefix}_{c}"));
+        }
+    }
+    for prefix in ["wrench", "push", "td_hat"] {
+        for c in ["x", "z", "beta"] {
+            expected.push(format!("{prefix}_{c}"));
+        }
+    }
+    expected.push("status".to_string());
+    assert_eq!(header, expected.join(","));
+    let rows: Vec<&str> = lines.collect();
+    // 3 s of trajectory at 1 ms after the enable sequence, then the drives brought down.
+    assert!(
+        rows.len() >= 3000 && rows.len() < 3000 + 500,
+        "{} rows",
+        rows.len()
+    );
+    for row in &rows {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells.len(), expected.len(), "{row}");
+        assert!(
+            cells.iter().all(|c| !c.is_empty()),
+            "the dry run has a truth: {row}"
+        );
+        assert_eq!(cells.last(), Some(&"ok"), "{row}");
+    }
+    let last_t: f64 = rows
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(last_t > 3.0, "ran for 3 s of trajectory: {last_t}");
+
+    let trace = std::fs::read_to_string(out.join("config1-circle-s1-dry-run-supervisor.csv"))
+        .expect("supervisor trace");
+    assert!(trace.starts_with("t,phase,wkc_expected,wkc,cycle_ns,late_ns,statusword_1"));
+    assert!(trace.lines().nth(1).unwrap().contains(",starting,"));
+    assert!(trace.contains(",running,"));
+    let faults = std::fs::read_to_string(out.join("config1-circle-s1-dry-run-faults.csv"))
+        .expect("fault log");
+    assert_eq!(faults.lines().count(), 1, "no fault: {faults}");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("config1-circle-s1-dry-run-summary.json"))
+            .expect("summary"),
+    )
+    .expect("json");
+    assert_eq!(summary["robot"], "paper-config1");
+    assert_eq!(summary["has_truth"], true);
+    assert!(summary["metrics"]["errors"][0]["max_abs"].as_f64().unwrap() < 2.0);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn a_waypoint_csv_runs_for_its_own_duration() {
+    let out = out_dir("csv");
+    std::fs::create_dir_all(&out).unwrap();
+    let csv = out.join("nudge.csv");
+    // Home of paper-config1 is (0, 610) mm; move 10 mm right and back.
+    std::fs::write(&csv, "t,x,z\n1.0,10,610\n2.0,0,610\n").unwrap();
+    let out_s = out.display().to_string();
+    let csv_s = csv.display().to_string();
+    let o = taut(&[
+        "run",
+        "paper-config1",
+        "--dry-run",
+        "--trajectory",
+        &csv_s,
+        "--length-unit",
+        "mm",
+        "--no-plots",
+        "--out",
+        &out_s,
+    ]);
+    let (stdout, stderr) = text(&o);
+    assert!(o.status.success(), "taut run failed:\n{stdout}\n{stderr}");
+    let log = std::fs::read_to_string(out.join("nudge-dry-run.csv")).expect("csv");
+    // 2 s of waypoints + 1 s settling.
+    let rows = log.lines().count() - 1;
+    assert!((3000..3500).contains(&rows), "{rows} rows");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn wrong_arguments_fail_with_a_clear_message() {
+    let cases: [(&[&str], &str); 4] = [
+        (&["run", "paper-config1", "--dry-run"], "--trajectory"),
+        (&["run", "no-such-robot", "--dry-run"], "no-such-robot"),
+        (
+            &[
+                "run",
+                "paper-config2",
+                "--dry-run",
+                "--trajectory",
+                "scenarios/config1-circle-s1.toml",
+            ],
+            "is for robot `paper-config1`",
+        ),
+        (
+            &[
+                "run",
+                "paper-config1",
+                "--dry-run",
+                "--trajectory",
+                "scenarios/config1-circle-s1.toml",
+                "--duration",
+                "0",
+            ],
+            "--duration",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = taut(args);
+        let (_, stderr) = text(&o);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(
+            stderr.contains(needle) && stderr.starts_with("error: "),
+            "{args:?}: {stderr}"
+        );
+    }
+}
+
+/// The hardware path refuses a hardware file that does not exist, naming it (before any
+/// network access).
+#[test]
+fn hardware_run_names_a_missing_hardware_file() {
+    let missing = Path::new("robots/hardware/no-such.hardware.toml");
+    let o = taut(&[
+        "run",
+        "paper-config1",
+        "--trajectory",
+        "scenarios/config1-circle-s1.toml",
+        "--hardware",
+        missing.to_str().unwrap(),
+        "--iface",
+        "does-not-exist0",
+    ]);
+    let (_, stderr) = text(&o);
+    assert!(!o.status.success());
+    assert!(stderr.contains("no-such.hardware.toml"), "{stderr}");
+}
