@@ -195,7 +195,7 @@ impl SubDevice {
     }
 
     /// The order name (ethercrab's `SubDevice::name`).
-    pub fn name(&self) -> &str {
+    pub fn order_name(&self) -> &str {
         &self.sii.order
     }
 
