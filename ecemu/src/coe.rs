@@ -221,7 +221,7 @@ impl Dictionary {
         if data.len() != e.value.len() {
             return Err(abort::LENGTH);
         }
-        if !e.allowed.is_empty() {
+        if !e.allowed.is_empty() && data.len() <= 8 {
             let mut b = [0u8; 8];
             b[..data.len()].copy_from_slice(data);
             let raw = u64::from_le_bytes(b);

@@ -64,7 +64,7 @@ impl DcUnit {
         let diff = received.wrapping_sub(self.system(t)) as i64;
         let mag = diff.unsigned_abs().min(0x7FFF_FFFF) as u32;
         self.diff_reg = if diff > 0 { mag | 0x8000_0000 } else { mag };
-        let step = ((diff + diff.signum()) / 2).clamp(-MAX_STEP_NS, MAX_STEP_NS);
+        let step = (diff.saturating_add(diff.signum()) / 2).clamp(-MAX_STEP_NS, MAX_STEP_NS);
         self.correction_ns = self.correction_ns.wrapping_add(step);
     }
 

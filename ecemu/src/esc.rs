@@ -644,11 +644,23 @@ impl SubDevice {
             self.mbx_rx_full = false;
             return;
         };
-        let request = self.mem[rx.start..rx.start + rx.len].to_vec();
         self.mbx_rx_full = false;
+        // SM addresses come from the MainDevice: never index out of the memory.
+        let Some(request) = self
+            .mem
+            .get(rx.start..rx.start + rx.len)
+            .map(<[u8]>::to_vec)
+        else {
+            return;
+        };
+        if self.mem.get(tx.start..tx.start + tx.len).is_none() {
+            return;
+        }
         let preop = self.al_state <= al::PRE_OP;
         if let Some(resp) = self.sdo.handle(&mut self.dict, &request, tx.len, preop) {
-            let area = &mut self.mem[tx.start..tx.start + tx.len];
+            let Some(area) = self.mem.get_mut(tx.start..tx.start + tx.len) else {
+                return;
+            };
             area.fill(0);
             let n = resp.len().min(area.len());
             area[..n].copy_from_slice(&resp[..n]);

@@ -442,7 +442,7 @@ impl Segment {
             let i = i as u64;
             let ctx = Ctx {
                 arrival_ns: now + i * HOP_NS,
-                return_ns: now + (2 * n - 1 - i) * HOP_NS,
+                return_ns: now + (2 * n - 2 - i) * HOP_NS,
                 port1_open: dev.port1_open,
             };
             for p in &pdus {
