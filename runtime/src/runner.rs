@@ -1072,6 +1072,17 @@ impl ControllerVisitor for OnEthercat<'_, '_> {
             home_lengths,
             &options,
         ))?;
+        // Zero the encoders again on one full exchange in OP (the bring-up zeroes them on
+        // the inputs of its last cycle, which a drive may not have filled yet).
+        let mut measured = Measurements {
+            lengths: home_lengths,
+            cable_rates: [0.0; M],
+            forces: [0.0; M],
+        };
+        let mut health = Health::<M>::default();
+        if io.read(&mut measured, &mut health).is_ok() && health.wkc_ok() {
+            io.rezero(home_lengths);
+        }
         let mut clock = WallClock::new(options.period);
         let result = runner.run(&mut io, &mut clock);
         // Back to INIT; a failure here does not hide the run's result.

@@ -1,0 +1,330 @@
+//! The runner over the **real EtherCAT code path** without hardware: ethercrab, taut's
+//! bring-up and `EthercatIo` (PDO encode/decode, working counters, DC) against the
+//! emulated paper segment of `taut-ecemu` (4 × EPOS4, EK1100, 4 × EL3356) served
+//! in-process, the simulated plant behind the emulated drives and load cells.
+//!
+//! ```sh
+//! cargo run --release -p taut-runtime --example emulated [scenarios/<name>.toml] [duration_s]
+//! ```
+//!
+//! Time is the segment's simulated clock (each frame moves it by 5 µs, each cycle starts
+//! 1 ms after the previous one): the runner uses a [`CycleClock`] over it, so the run
+//! goes as fast as the machine allows. The plant's state is copied out of the segment for
+//! the log's truth columns, and the run is compared with `taut sim` on the same scenario
+//! (the EtherCAT path adds one cycle of output delay: outputs written in cycle k travel
+//! with the frame of cycle k + 1).
+
+use ethercrab::{MainDevice, MainDeviceConfig, RetryBehaviour};
+use futures_lite::future::block_on;
+use std::f64::consts::TAU;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use taut_core::control::Measurements;
+use taut_ecemu::{
+    CycleIo, Segment, SimClock, Timing, install_thread_clock, spawn_in_process, thread_clock_now,
+};
+use taut_generated::paper_config1 as robot;
+use taut_runtime::Scenario;
+use taut_runtime::ethercat::{
+    BringUpOptions, EthercatIo, Hardware, bring_up, generous_timeouts, leak_storage,
+};
+use taut_runtime::io::{Command, Health, Io, IoError, Truth};
+use taut_runtime::plant::Plant;
+use taut_runtime::runner::{CycleClock, CycleStart, RunOptions, Runner, write_csv};
+
+const M: usize = 4;
+
+/// The simulated plant behind the emulated devices: drive i winds cable i, load cell i
+/// measures it (the hardware file's bus order).
+struct PlantApp {
+    plant: Plant,
+    pending_s: f64,
+    counts_per_radian: f64,
+    newtons_per_digit: f64,
+    zero: Vec<f64>,
+    truth: Arc<Mutex<Snapshot>>,
+}
+
+/// The plant's state after the cycle the inputs were latched in (the log's truth).
+#[derive(Clone, Debug, Default)]
+struct Snapshot {
+    q: Vec<f64>,
+    tensions: Vec<f64>,
+}
+
+impl taut_ecemu::Application for PlantApp {
+    fn cycle(&mut self, io: &mut CycleIo<'_>) {
+        let mut speed = [0.0; M];
+        for (s, d) in speed.iter_mut().zip(io.drives.iter()) {
+            let per_unit = taut_ecemu::devices::rpm_per_unit(d.velocity_unit).unwrap_or(1.0);
+            if d.enabled {
+                *s = f64::from(d.target_velocity) * per_unit * TAU / 60.0;
+            }
+        }
+        let h = self.plant.options().step;
+        self.pending_s += io.dt_ns as f64 * 1e-9;
+        while self.pending_s >= h {
+            self.plant.step(&speed, &self.zero);
+            self.pending_s -= h;
+        }
+        for (i, d) in io.drives.iter_mut().enumerate() {
+            let per_unit = taut_ecemu::devices::rpm_per_unit(d.velocity_unit).unwrap_or(1.0);
+            d.position_actual =
+                (self.plant.motor_angles()[i] * self.counts_per_radian).floor() as i64 as i32;
+            d.velocity_actual =
+                (self.plant.motor_speeds()[i] * 60.0 / TAU / per_unit).round() as i32;
+        }
+        for (i, c) in io.load_cells.iter_mut().enumerate() {
+            c.value = (self.plant.tensions()[i] / self.newtons_per_digit).round() as i32;
+        }
+        if let Ok(mut t) = self.truth.lock() {
+            t.q.copy_from_slice(self.plant.q());
+            t.tensions.copy_from_slice(self.plant.tensions());
+        }
+    }
+}
+
+/// [`EthercatIo`] with the plant's truth for the log (copied at each read, no allocation).
+struct WithTruth<'a> {
+    io: EthercatIo<'a, M>,
+    shared: Arc<Mutex<Snapshot>>,
+    copy: Snapshot,
+    push: Vec<f64>,
+}
+
+impl Io<M> for WithTruth<'_> {
+    fn read(
+        &mut self,
+        measured: &mut Measurements<M>,
+        health: &mut Health<M>,
+    ) -> Result<(), IoError> {
+        self.io.read(measured, health)?;
+        if let Ok(t) = self.shared.lock() {
+            self.copy.q.copy_from_slice(&t.q);
+            self.copy.tensions.copy_from_slice(&t.tensions);
+        }
+        Ok(())
+    }
+
+    fn write(&mut self, command: &Command<M>) -> Result<(), IoError> {
+        self.io.write(command)
+    }
+
+    fn truth(&self) -> Option<Truth<'_>> {
+        Some(Truth {
+            q: &self.copy.q,
+            tensions: &self.copy.tensions,
+            push: &self.push,
+        })
+    }
+}
+
+/// The runner's clock over the segment's simulated clock: cycle k starts at
+/// `origin + k · period` (or later, if the frames of the cycle before took longer).
+struct EmulatedClock {
+    clock: SimClock,
+    origin: u64,
+    period_ns: u64,
+}
+
+impl CycleClock for EmulatedClock {
+    fn start_cycle(&mut self, k: u64) -> CycleStart {
+        let deadline = self.origin + k * self.period_ns;
+        let start = deadline.max(self.clock.now_ns());
+        self.clock.advance_to(start);
+        CycleStart {
+            time_ns: start - self.origin,
+            late_ns: start - deadline,
+        }
+    }
+
+    fn now_ns(&mut self) -> u64 {
+        self.clock.now_ns() - self.origin
+    }
+
+    fn period_ns(&self) -> u64 {
+        self.period_ns
+    }
+
+    fn is_simulated(&self) -> bool {
+        true
+    }
+}
+
+/// One exchange, then the encoder zero: the body stands at `home_lengths`.
+fn rezero(io: &mut EthercatIo<'_, M>, home_lengths: [f64; M]) -> Result<(), String> {
+    let mut measured = Measurements {
+        lengths: [0.0; M],
+        cable_rates: [0.0; M],
+        forces: [0.0; M],
+    };
+    let mut health = Health::<M>::default();
+    io.read(&mut measured, &mut health)
+        .map_err(|e| e.to_string())?;
+    io.rezero(home_lengths);
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> Result<(), String> {
+    let mut args = std::env::args().skip(1);
+    let path = args.next().map_or_else(
+        || PathBuf::from("scenarios/config1-circle-s1.toml"),
+        PathBuf::from,
+    );
+    let duration = args
+        .next()
+        .and_then(|d| d.parse::<f64>().ok())
+        .or(Some(5.0));
+    let scenario = Scenario::load(&path).map_err(|e| e.to_string())?;
+    if scenario.robot.name != robot::NAME || !scenario.controller_overrides().is_empty() {
+        return Err(format!(
+            "this example runs {} with the generated defaults; {} is for {} or overrides them",
+            robot::NAME,
+            path.display(),
+            scenario.robot.name
+        ));
+    }
+    let hw_path = PathBuf::from(format!("robots/hardware/{}.hardware.toml", robot::NAME));
+    let hardware = Hardware::load(&hw_path, &scenario.robot).map_err(|e| e.to_string())?;
+
+    // The plant behind the segment, at home.
+    let home = scenario.robot.home_coordinates();
+    let plant = Plant::new(&scenario.robot, &home, scenario.limits, &scenario.plant)
+        .map_err(|e| e.to_string())?;
+    let home_lengths: [f64; M] = std::array::from_fn(|i| plant.cable_lengths()[i]);
+    let n = plant.q().len();
+    let zero = vec![0.0; n];
+    let snapshot = Snapshot {
+        q: plant.q().to_vec(),
+        tensions: plant.tensions().to_vec(),
+    };
+    let shared = Arc::new(Mutex::new(snapshot.clone()));
+    let clock = SimClock::new(1_000_000_000);
+    let mut segment = Segment::paper(clock.clone());
+    segment.set_timing(Timing {
+        frame_ns: 5_000,
+        cycle_ns: 0,
+    });
+    segment.set_application(Box::new(PlantApp {
+        plant,
+        pending_s: 0.0,
+        counts_per_radian: f64::from(scenario.robot.drive.encoder_counts) / TAU,
+        newtons_per_digit: hardware.calibration(0).map_or(0.001, |c| c.scale),
+        zero,
+        truth: shared.clone(),
+    }));
+
+    // ethercrab over the in-process transport; its timeouts are wall-clock and generous.
+    let (tx, rx, pdu_loop) = leak_storage()
+        .try_split()
+        .map_err(|()| "frame storage already split".to_string())?;
+    let transport = spawn_in_process(Arc::new(Mutex::new(segment)), tx, rx);
+    let md = MainDevice::new(
+        pdu_loop,
+        generous_timeouts(),
+        MainDeviceConfig {
+            dc_static_sync_iterations: 500,
+            retry_behaviour: RetryBehaviour::None,
+        },
+    );
+    install_thread_clock(&clock);
+    let controller = robot::Controller::new(robot::Params::default());
+    let options = RunOptions {
+        duration,
+        ..RunOptions::default()
+    };
+    let runner = Runner::new(&scenario, controller, &options).map_err(|e| e.to_string())?;
+    let period_ns = runner.config().period_ns;
+    let bring_up_options = BringUpOptions {
+        period: Duration::from_nanos(period_ns),
+        now: thread_clock_now,
+        pace: false,
+        dc_align_cycles: 100,
+        op_cycles: 2_000,
+        sync0_start_delay: Duration::from_millis(10),
+    };
+    let mut io = block_on(bring_up::<M>(
+        &md,
+        &hardware,
+        &scenario.robot,
+        home_lengths,
+        &bring_up_options,
+    ))
+    .map_err(|e| e.to_string())?;
+    println!(
+        "bring-up: {} SubDevices in OP after {} cycles, working counter {}",
+        io.report().identities.len(),
+        io.report().op_after_cycles,
+        io.report().wkc_expected
+    );
+    // Zero the encoders on a full exchange in OP (the bring-up zeroes them on its last
+    // cycle's inputs, which the emulated drives fill only from their first OP cycle on).
+    rezero(&mut io, home_lengths)?;
+    let mut cycle_clock = EmulatedClock {
+        origin: clock.now_ns(),
+        clock: clock.clone(),
+        period_ns,
+    };
+    let mut io = WithTruth {
+        io,
+        shared,
+        copy: snapshot,
+        push: vec![0.0; n],
+    };
+    let result = runner.run(&mut io, &mut cycle_clock);
+    let _ = block_on(io.io.shutdown());
+    transport.stop();
+
+    println!(
+        "{}: {} cycles, drives enabled at t = {:?} s, ended: {:?}",
+        result.sim.scenario,
+        result.sim.log.len(),
+        result.trajectory_start,
+        result.ending
+    );
+    // The same scenario in `taut sim`'s loop (no bus, no supervisor), for comparison.
+    let mut short = scenario.clone();
+    short.duration = options.duration.unwrap_or(scenario.duration);
+    let sim = taut_runtime::run(&short).map_err(|e| e.to_string())?;
+    println!("  true error over EtherCAT (emulated) | taut sim:");
+    for e in &result.sim.metrics.errors {
+        let s = sim.metrics.error(&e.coordinate);
+        println!(
+            "  {:>5}: max {:.3} {}, RMSE {:.3} | max {:.3}, RMSE {:.3}",
+            e.coordinate,
+            e.max_abs,
+            e.unit,
+            e.rmse,
+            s.map_or(f64::NAN, |s| s.max_abs),
+            s.map_or(f64::NAN, |s| s.rmse)
+        );
+    }
+    println!(
+        "  true tension {:.2}–{:.2} N | {:.2}–{:.2} N",
+        result.sim.metrics.force_min,
+        result.sim.metrics.force_max,
+        sim.metrics.force_min,
+        sim.metrics.force_max
+    );
+    for f in &result.faults {
+        println!("  fault at {:.4} s: {:?}", f.time_ns as f64 * 1e-9, f.cause);
+    }
+    let out = PathBuf::from("out");
+    std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+    let csv = out.join(format!("{}-emulated.csv", result.sim.scenario));
+    write_csv(&result, &csv).map_err(|e| e.to_string())?;
+    println!("  log: {}", csv.display());
+    Ok(())
+}
