@@ -610,6 +610,11 @@ impl SubDevice {
             if self.al_state != before {
                 // The SM watchdog starts counting at the state change.
                 self.last_output_ns = now_ns;
+                if before < al::SAFE_OP && self.al_state >= al::SAFE_OP {
+                    // SAFE-OP means valid inputs: latch them at once, not only at the
+                    // next process-data cycle.
+                    self.encode_inputs();
+                }
             }
         }
         if self.watchdog_ns > 0

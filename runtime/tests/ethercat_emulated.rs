@@ -17,6 +17,7 @@ use futures_lite::future::block_on;
 use std::f64::consts::TAU;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
+use taut_core::control::Law;
 use taut_core::control::Measurements;
 use taut_ecemu::{
     CycleIo, Segment, SimClock, Timing, Transport, install_thread_clock, spawn_in_process,
@@ -28,6 +29,7 @@ use taut_runtime::ethercat::{
 };
 use taut_runtime::io::{self, Command, Exchange, Health, Io, MAX_DEVICES};
 use taut_runtime::plant::Plant;
+use taut_runtime::runner::{CycleClock, CycleStart, Ending, RunOptions, Runner, dry_run};
 use taut_runtime::supervisor::{
     self, Check, Config, CycleReport, FaultRecord, LoadCell, Outputs, State, Supervisor, Wkc,
 };
@@ -108,7 +110,11 @@ impl Rig {
         let hardware = Hardware::load(&hw_path, &robot).expect("hardware file");
         let home = robot.home_coordinates();
         let plant = Plant::new(&robot, &home, scenario.limits, &scenario.plant).unwrap();
-        let home_lengths: [f64; M] = std::array::from_fn(|i| plant.cable_lengths()[i]);
+        // The encoders are zeroed on the description's lengths at home (what the
+        // controller's model believes), as `taut run` does; the plant's own geometry may
+        // differ by the scenario's mismatch.
+        let lengths = taut_model::kinematics::lengths(&robot, &home);
+        let home_lengths: [f64; M] = std::array::from_fn(|i| lengths[i]);
         let counts_per_radian = f64::from(robot.drive.encoder_counts) / TAU;
         let newtons_per_digit = hardware.calibration(0).map_or(0.001, |c| c.scale);
 
@@ -280,6 +286,8 @@ fn bring_up_reads_back_the_mapping_and_exchanges_in_op() {
     );
     assert!(r.dc);
     assert_eq!(r.wkc_expected, 24);
+    // The encoders were zeroed on real positions (the drives latch inputs in SAFE-OP).
+    assert!(r.count_zero.iter().all(|&c| c > 0), "{:?}", r.count_zero);
     // Every drive's configuration, read back after the writes.
     for drive in 0..4 {
         let value = |index: u16, sub: u8| {
@@ -464,4 +472,117 @@ fn overruns_hold() {
     assert_hold_in_time(latency);
     assert!(matches!(state, State::SafeHold { .. }), "{state:?}");
     assert!(logged(&faults, Check::Overrun), "{faults:?}");
+}
+
+/// The runner's [`CycleClock`] on the segment's simulated clock: cycle k starts at
+/// `base + k·T` (or later, if an exchange overran), time is reported since `base`.
+struct SegmentClock {
+    clock: SimClock,
+    base: u64,
+}
+
+impl CycleClock for SegmentClock {
+    fn start_cycle(&mut self, k: u64) -> CycleStart {
+        let target = self.base + k * PERIOD_NS;
+        let now = self.clock.now_ns();
+        self.clock.advance_to(target);
+        CycleStart {
+            time_ns: now.max(target) - self.base,
+            late_ns: now.saturating_sub(target),
+        }
+    }
+
+    fn now_ns(&mut self) -> u64 {
+        self.clock.now_ns() - self.base
+    }
+
+    fn period_ns(&self) -> u64 {
+        PERIOD_NS
+    }
+
+    fn is_simulated(&self) -> bool {
+        true
+    }
+}
+
+/// The generated controller of paper-config1 with the scenario's overrides, as `taut sim`
+/// builds it.
+fn paper_controller(scenario: &Scenario) -> taut_generated::paper_config1::Controller {
+    use taut_generated::paper_config1 as robot;
+    let o = scenario.controller_overrides();
+    let mut p = robot::Params::default();
+    if let Some(v) = o.u_min {
+        p.u_min = v;
+    }
+    if let Some(v) = o.u_max {
+        p.u_max = v;
+    }
+    if let Some(v) = o.force_kp {
+        p.force_kp = v;
+    }
+    if let Some(v) = o.force_ki {
+        p.force_ki = v;
+    }
+    if let Some(v) = o.period {
+        p.period = v;
+    }
+    if let Some(integral) = o.integral_law {
+        p.law = if integral {
+            Law::Integral
+        } else {
+            Law::Terminal
+        };
+    }
+    robot::Controller::new(p)
+}
+
+#[test]
+fn closed_loop_trajectory_through_ethercat_matches_the_dry_run() {
+    const SECONDS: f64 = 3.0;
+    let scenario = Scenario::load(&common::scenario_path("config1-circle-s1")).unwrap();
+    let options = RunOptions {
+        duration: Some(SECONDS),
+        ..RunOptions::default()
+    };
+    let mut rig = Rig::new();
+    let base = rig.clock.now_ns();
+    let mut clock = SegmentClock {
+        clock: rig.clock.clone(),
+        base,
+    };
+    let runner = Runner::<
+        { taut_generated::paper_config1::N },
+        M,
+        taut_generated::paper_config1::Controller,
+    >::new(&scenario, paper_controller(&scenario), &options)
+    .expect("runner");
+    let bus = runner.run(&mut rig.io, &mut clock);
+    let dry = dry_run(&scenario, &options).expect("dry run");
+    assert_eq!(bus.ending, Ending::Completed, "{:?}", bus.stop_cause);
+    assert_eq!(dry.ending, Ending::Completed);
+    assert!(bus.faults.is_empty(), "{:?}", bus.faults);
+    let (b, d) = (&bus.sim.metrics, &dry.sim.metrics);
+    for c in ["x", "z", "beta"] {
+        let (eb, ed) = (b.error(c).unwrap(), d.error(c).unwrap());
+        eprintln!(
+            "{c}: EtherCAT max {:.3} rmse {:.3}, dry run max {:.3} rmse {:.3}",
+            eb.max_abs, eb.rmse, ed.max_abs, ed.rmse
+        );
+        // Same controller, plant and supervisor; the EtherCAT path adds the drives' and
+        // terminals' quantisation (0.001 rpm, 1 mN) and its own start-up timing.
+        assert!(
+            (eb.rmse - ed.rmse).abs() <= 0.25 * ed.rmse.max(0.1),
+            "{c}: rmse {} vs {}",
+            eb.rmse,
+            ed.rmse
+        );
+        assert!(eb.max_abs <= 1.5 * ed.max_abs.max(0.2), "{c}");
+    }
+    eprintln!(
+        "tensions: EtherCAT {:.2}–{:.2} N, dry run {:.2}–{:.2} N",
+        b.force_min, b.force_max, d.force_min, d.force_max
+    );
+    assert!(b.force_min >= 14.0 && b.force_max <= 121.0);
+    // The log has the run's cycles with the full working counter while running.
+    assert!(bus.trace.wkc.iter().all(|&w| w == 24));
 }
