@@ -21,6 +21,28 @@
 //! - Time: every DC time derives from a [`SimClock`] the test controls; nothing here reads
 //!   the wall clock. [`Timing`] says how far a frame moves the clock.
 //! - Transport: [`spawn_in_process`] serves ethercrab's `PduTx`/`PduRx` from a thread.
+//!   Another transport (e.g. a raw socket on one end of a veth pair) only needs
+//!   [`Segment::process_frame`] on each received frame and to send it back; it should skip
+//!   frames whose source MAC already has the locally-administered bit (`frame[6] & 0x02`),
+//!   which are the segment's own answers.
+//!
+//! ```no_run
+//! use std::sync::{Arc, Mutex};
+//! use ethercrab::{MainDevice, MainDeviceConfig, PduStorage, Timeouts};
+//! use taut_ecemu::{Segment, SimClock, spawn_in_process, install_thread_clock, thread_clock_now};
+//!
+//! static STORAGE: PduStorage<16, { PduStorage::element_size(1100) }> = PduStorage::new();
+//! let (tx, rx, pdu_loop) = STORAGE.try_split().unwrap();
+//! let clock = SimClock::new(1_000_000_000);
+//! let transport = spawn_in_process(Arc::new(Mutex::new(Segment::paper(clock.clone()))), tx, rx);
+//! let md = MainDevice::new(pdu_loop, Timeouts::default(), MainDeviceConfig::default());
+//! install_thread_clock(&clock); // ethercrab's `now` must be a plain fn
+//! let group = futures_lite::future::block_on(
+//!     md.init_single_group::<16, 256>(thread_clock_now),
+//! ).unwrap();
+//! assert_eq!(group.len(), 9);
+//! transport.lock().fault_drive(0, 0x8611, false); // inject faults while it runs
+//! ```
 
 pub mod clock;
 pub mod coe;
@@ -399,7 +421,7 @@ impl Segment {
 
     /// Runs one Ethernet frame (as ethercrab sends it) through the segment in place: every
     /// datagram is answered with data and working counter, and the source MAC is marked as
-    /// a SubDevice does. Returns `false` (frame unchanged) when the frame is dropped: by
+    /// a SubDevice does (`frame[6] |= 0x02`, which ethercrab's receive filter needs). Returns `false` (frame unchanged) when the frame is dropped: by
     /// fault injection, or because it is not a well-formed EtherCAT frame.
     pub fn process_frame(&mut self, frame: &mut [u8]) -> bool {
         if frame.len() < 16 || u16::from_be_bytes([frame[12], frame[13]]) != ETHERCAT_ETHERTYPE {

@@ -312,6 +312,13 @@ fn distributed_clocks_and_2000_cycles_with_tx_rx_dc() {
             }
             assert_eq!(r.working_counter, 24, "cycle {cycle}");
             let t = r.extra.dc_system_time;
+            // ethercrab set the offsets from the simulated clock: DC time is that clock
+            // (plus the few frames between the latch and the offset computation).
+            let lead = t as i64 - b.clock.now_ns() as i64;
+            assert!(
+                (0..1_000_000).contains(&lead),
+                "DC time leads the clock by {lead} ns"
+            );
             if let Some(l) = last {
                 let d = t as i64 - l as i64;
                 assert!(
