@@ -274,3 +274,71 @@ fn injected_faults_end_in_the_safe_hold_within_10_ms_with_the_cause_logged() {
         );
     }
 }
+
+/// Counts the heap allocations of the calling thread (the other tests of this binary run
+/// on their own threads and do not disturb the count).
+mod counting {
+    use std::alloc::{GlobalAlloc, Layout, System};
+    use std::cell::Cell;
+
+    thread_local! {
+        static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+    }
+
+    pub struct Counting;
+
+    unsafe impl GlobalAlloc for Counting {
+        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+            let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+            unsafe { System.alloc(layout) }
+        }
+
+        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+            unsafe { System.dealloc(ptr, layout) }
+        }
+
+        unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+            let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+            unsafe { System.realloc(ptr, layout, new_size) }
+        }
+    }
+
+    pub fn allocations() -> u64 {
+        ALLOCATIONS.with(Cell::get)
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: counting::Counting = counting::Counting;
+
+/// No allocation per cycle: a run of 3 s allocates exactly as often as a run of 1 s
+/// (everything is reserved up front; the count covers the runner, the controller, the
+/// supervisor and the simulated plant behind `SimIo`).
+#[test]
+fn the_loop_does_not_allocate_per_cycle() {
+    let sc = scenario();
+    let count = |duration: f64| {
+        let controller = robot::Controller::new(robot::Params::default());
+        let period = controller.period();
+        let options = RunOptions {
+            duration: Some(duration),
+            ..RunOptions::default()
+        };
+        let runner = Runner::new(&sc, controller, &options).expect("runner");
+        let mut io = sim_io::<4>(&sc, period).expect("plant");
+        let mut clock = SimClock::new(runner.config().period_ns);
+        let before = counting::allocations();
+        let r = runner.run(&mut io, &mut clock);
+        let after = counting::allocations();
+        assert_eq!(r.ending, Ending::Completed);
+        (after - before, r.sim.log.len())
+    };
+    let (short, short_rows) = count(1.0);
+    let (long, long_rows) = count(3.0);
+    assert!(long_rows > short_rows + 1900);
+    assert!(short > 0, "the counter counts (the log is reserved up front)");
+    assert_eq!(
+        short, long,
+        "allocations: {short} for {short_rows} cycles, {long} for {long_rows} cycles"
+    );
+}
