@@ -617,6 +617,11 @@ impl SubDevice {
                 }
             }
         }
+    }
+
+    /// Before a frame reaches the device at `now_ns`: the SM watchdog, which expires in
+    /// (simulated) time, not with frames.
+    pub(crate) fn before_frame(&mut self, now_ns: u64) {
         if self.watchdog_ns > 0
             && self.al_state == al::OP
             && self.rx_map.iter().any(|e| e.2 > 0)

@@ -16,8 +16,10 @@
 //!   tests plug in a simulated plant.
 //! - Faults: [`Segment::set_silent`] (a device stops answering: no working-counter
 //!   increment), [`Segment::fault_drive`], [`Segment::freeze_load_cell`],
+//!   [`Segment::set_load_cell_status`], [`Segment::set_al_error`] (a device leaves OP),
 //!   [`Segment::drop_frames`] / [`Segment::drop_cyclic_frames`], [`Segment::inject_delay`]
-//!   (a cycle overrun on the simulated clock).
+//!   (a cycle overrun on the simulated clock). The EPOS4 and EL3356 also have an SM
+//!   watchdog (100 ms of simulated time without outputs in OP → SAFE-OP, code 0x001B).
 //! - Time: every DC time derives from a [`SimClock`] the test controls; nothing here reads
 //!   the wall clock. [`Timing`] says how far a frame moves the clock.
 //! - Transport: [`spawn_in_process`] serves ethercrab's `PduTx`/`PduRx` from a thread.
@@ -385,6 +387,22 @@ impl Segment {
         }
     }
 
+    /// Fault: device `i` drops out of OP to `state` (e.g. 4, SAFE-OP) with the AL status
+    /// error indicator and AL status code `code` (e.g. 0x001A synchronization error), as a
+    /// device does on a local error. The MainDevice must acknowledge it (AL control with
+    /// bit 4) before the device follows state requests again.
+    pub fn set_al_error(&mut self, i: usize, state: u8, code: u16) -> bool {
+        match self.devices.get_mut(i) {
+            Some(d) if matches!(state, 1 | 2 | 4 | 8) => {
+                d.al_state = d.al_state.min(state);
+                d.al_error = true;
+                d.al_code = code;
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// Fault: the next `n` frames (of any kind) are lost.
     pub fn drop_frames(&mut self, n: u32) {
         self.drop_frames = n;
@@ -458,6 +476,7 @@ impl Segment {
         let now = self.clock.advance(advance);
         let n = self.devices.len() as u64;
         for (i, dev) in self.devices.iter_mut().enumerate() {
+            dev.before_frame(now);
             if dev.silent {
                 continue;
             }

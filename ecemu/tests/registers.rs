@@ -224,6 +224,15 @@ fn al_state_machine_refuses_bad_configurations() {
     // A logical address nobody maps.
     let (_, wkc) = one(&mut seg, dg(LRW, 0x0000, 0x0009, &[0; 8]));
     assert_eq!(wkc, 0);
+    // SM watchdog: 100 ms of simulated time without outputs in OP.
+    seg.clock().advance(150_000_000);
+    let (s, _) = one(&mut seg, dg(FPRD, st, 0x0130, &[0; 6]));
+    assert_eq!((s[0], u16::from_le_bytes([s[4], s[5]])), (0x14, 0x001B));
+    assert_eq!(al(&mut seg, st, 0x18), (0x08, 0), "acknowledged back to OP");
+    // Injected AL error: out of OP until acknowledged.
+    assert!(seg.set_al_error(0, 0x04, 0x001A));
+    assert_eq!(al(&mut seg, st, 0x08), (0x14, 0x001A));
+    assert_eq!(al(&mut seg, st, 0x18), (0x08, 0));
     // BOOT is not supported.
     assert_eq!(al(&mut seg, st, 0x03), (0x18, 0x0013));
 }

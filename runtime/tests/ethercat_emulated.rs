@@ -444,6 +444,19 @@ fn stale_load_cell_holds() {
 }
 
 #[test]
+fn device_leaving_op_holds() {
+    let mut rig = Rig::new();
+    let (latency, state, faults) = inject(&mut rig, |s, k| {
+        if k == 0 {
+            assert!(s.set_al_error(1, 4, 0x001A));
+        }
+    });
+    assert_hold_in_time(latency);
+    assert!(matches!(state, State::SafeHold { .. }), "{state:?}");
+    assert!(logged(&faults, Check::AlState), "{faults:?}");
+}
+
+#[test]
 fn lost_frame_is_a_lost_exchange() {
     let mut rig = Rig::new();
     let (latency, state, faults) = inject(&mut rig, |s, k| {
