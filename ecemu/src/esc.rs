@@ -199,6 +199,13 @@ impl SubDevice {
         &self.sii.order
     }
 
+    /// The name ethercrab reports for this device: the SII order name (kept from the
+    /// first published API; same as [`Self::order_name`]).
+    #[allow(clippy::misnamed_getters)]
+    pub fn name(&self) -> &str {
+        &self.sii.order
+    }
+
     /// Configured station address (0x0010).
     pub fn station_address(&self) -> u16 {
         le16(&self.mem, 0x0010)

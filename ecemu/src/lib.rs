@@ -74,7 +74,8 @@ pub struct DriveIo {
     /// Whether the power stage is on and following the command (Operation enabled or
     /// Quick stop active — in quick stop the target is 0).
     pub enabled: bool,
-    /// Target velocity (0x60FF) in the units of `velocity_unit`.
+    /// Target velocity (0x60FF) in the units of `velocity_unit`; 0 unless the drive is in
+    /// Operation enabled with a velocity mode (0x6060 = 9 or 3).
     pub target_velocity: i32,
     /// The SI unit of velocity (0x60A9).
     pub velocity_unit: u32,
@@ -541,11 +542,15 @@ impl Segment {
                     let io = &mut self.drives[di];
                     io.enabled =
                         matches!(m.state, Cia402::OperationEnabled | Cia402::QuickStopActive);
-                    io.target_velocity = if m.state == Cia402::OperationEnabled {
-                        dev.dict.value(0x60FF, 0).unwrap_or(0) as u32 as i32
-                    } else {
-                        0
-                    };
+                    // The drive follows 0x60FF in operation enabled and a velocity mode
+                    // (9 cyclic synchronous velocity, 3 profile velocity) only.
+                    let mode = dev.dict.value(0x6060, 0).unwrap_or(0) as u8 as i8;
+                    io.target_velocity =
+                        if m.state == Cia402::OperationEnabled && matches!(mode, 3 | 9) {
+                            dev.dict.value(0x60FF, 0).unwrap_or(0) as u32 as i32
+                        } else {
+                            0
+                        };
                     io.velocity_unit = dev
                         .dict
                         .value(0x60A9, 0)

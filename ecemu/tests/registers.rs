@@ -266,6 +266,30 @@ fn frmw_distributes_the_reference_time() {
 }
 
 #[test]
+fn timing_moves_the_simulated_clock() {
+    let mut seg = addressed_segment();
+    seg.set_timing(taut_ecemu::Timing {
+        frame_ns: 10_000,
+        cycle_ns: 1_000_000,
+    });
+    let t0 = seg.clock().now_ns();
+    one(&mut seg, dg(BRD, 0, 0x0000, &[0]));
+    assert_eq!(seg.clock().now_ns() - t0, 10_000);
+    one(&mut seg, dg(LRW, 0, 0, &[0; 8]));
+    assert_eq!(seg.clock().now_ns() - t0, 1_010_000);
+    seg.inject_delay(300_000);
+    one(&mut seg, dg(BRD, 0, 0x0000, &[0]));
+    assert_eq!(
+        seg.clock().now_ns() - t0,
+        1_020_000,
+        "delays act on the next cycle"
+    );
+    one(&mut seg, dg(LRW, 0, 0, &[0; 8]));
+    assert_eq!(seg.clock().now_ns() - t0, 2_320_000);
+    assert_eq!(seg.stats().cycles, 2);
+}
+
+#[test]
 fn a_single_device_segment_works() {
     let mut seg = Segment::new(SimClock::new(0));
     seg.push(SubDevice::el3356(1));
