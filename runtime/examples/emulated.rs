@@ -4,8 +4,12 @@
 //! in-process, the simulated plant behind the emulated drives and load cells.
 //!
 //! ```sh
-//! cargo run --release -p taut-runtime --example emulated [scenarios/<name>.toml] [duration_s]
+//! cargo run --release -p taut-runtime --example emulated [--wall] [scenarios/<name>.toml] [duration_s]
 //! ```
+//!
+//! `--wall`: the hardware path unchanged (`runner::run_ethercat`: the DC-paced wall clock,
+//! in real time) with only the transport swapped for the emulated segment; a smoke test of
+//! that path, whose timing depends on this machine.
 //!
 //! Time is the segment's simulated clock (each frame moves it by 5 µs, each cycle starts
 //! 1 ms after the previous one): the runner uses a [`CycleClock`] over it, so the run
@@ -21,7 +25,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
-use taut_core::control::Measurements;
+use taut_core::control::{CableController, Measurements};
 use taut_ecemu::{
     CycleIo, Segment, SimClock, Timing, install_thread_clock, spawn_in_process, thread_clock_now,
 };
@@ -32,7 +36,7 @@ use taut_runtime::ethercat::{
 };
 use taut_runtime::io::{Command, Health, Io, IoError, Truth};
 use taut_runtime::plant::Plant;
-use taut_runtime::runner::{CycleClock, CycleStart, RunOptions, Runner, write_csv};
+use taut_runtime::runner::{self, CycleClock, CycleStart, RunOptions, Runner, write_csv};
 
 const M: usize = 4;
 
@@ -178,7 +182,8 @@ fn main() -> ExitCode {
 }
 
 fn run() -> Result<(), String> {
-    let mut args = std::env::args().skip(1);
+    let wall = std::env::args().any(|a| a == "--wall");
+    let mut args = std::env::args().skip(1).filter(|a| a != "--wall");
     let path = args.next().map_or_else(
         || PathBuf::from("scenarios/config1-circle-s1.toml"),
         PathBuf::from,
@@ -215,7 +220,8 @@ fn run() -> Result<(), String> {
     let mut segment = Segment::paper(clock.clone());
     segment.set_timing(Timing {
         frame_ns: 5_000,
-        cycle_ns: 0,
+        // --wall: every process-data frame is one period of simulated time.
+        cycle_ns: if wall { 1_000_000 } else { 0 },
     });
     segment.set_application(Box::new(PlantApp {
         plant,
@@ -245,8 +251,7 @@ fn run() -> Result<(), String> {
         duration,
         ..RunOptions::default()
     };
-    let runner = Runner::new(&scenario, controller, &options).map_err(|e| e.to_string())?;
-    let period_ns = runner.config().period_ns;
+    let period_ns = (controller.period() * 1e9).round() as u64;
     let bring_up_options = BringUpOptions {
         period: Duration::from_nanos(period_ns),
         now: thread_clock_now,
@@ -255,6 +260,40 @@ fn run() -> Result<(), String> {
         op_cycles: 2_000,
         sync0_start_delay: Duration::from_millis(10),
     };
+    if wall {
+        // The hardware path unchanged (`runner::run_ethercat`: bring-up, re-zero, DC-paced
+        // wall clock), only the transport is the emulated segment. Runs in real time; no
+        // truth columns (the plant is inside the segment).
+        let result = runner::run_ethercat(&md, &hardware, &scenario, &options, &bring_up_options)
+            .map_err(|e| e.to_string())?;
+        transport.stop();
+        println!(
+            "{} (wall clock, DC-paced): {} cycles, drives enabled at t = {:?} s, ended: {:?}",
+            result.sim.scenario,
+            result.sim.log.len(),
+            result.trajectory_start,
+            result.ending
+        );
+        for e in &result.sim.metrics.errors {
+            println!(
+                "  {:>5}: estimated max {:.3} {}, RMSE {:.3} {}",
+                e.coordinate, e.max_abs, e.unit, e.rmse, e.unit
+            );
+        }
+        let s = &result.stats;
+        println!(
+            "  cycle: mean {:.1} µs, max {:.1} µs, {} overruns, max jitter {:.1} µs (this machine)",
+            s.mean_duration_ns() * 1e-3,
+            s.max_duration_ns as f64 * 1e-3,
+            s.overruns,
+            s.max_jitter_ns as f64 * 1e-3
+        );
+        for f in &result.faults {
+            println!("  fault at {:.4} s: {:?}", f.time_ns as f64 * 1e-9, f.cause);
+        }
+        return Ok(());
+    }
+    let runner = Runner::new(&scenario, controller, &options).map_err(|e| e.to_string())?;
     let mut io = block_on(bring_up::<M>(
         &md,
         &hardware,

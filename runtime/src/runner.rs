@@ -44,9 +44,11 @@
 //! simulated truth (hardware) the `c_true`, `tension_i` and `push_c` columns are NaN in
 //! memory and **empty cells** in the CSV ([`write_csv`]; [`RunResult::has_truth`]), the
 //! metrics then compare the *estimated* pose with the desired one and the force extremes
-//! come from the load cells. Per-cycle supervisor telemetry (state, working counter,
-//! cycle time, controlwords, statuswords) is in [`SupervisorTrace`], written by
-//! [`write_trace_csv`].
+//! come from the load cells. The metrics cover the cycles in which the controller drove
+//! the robot (`Running`, from [`Scenario::metrics_from`] after the trajectory's start),
+//! not a fault's hold or the end phase; the log has every cycle. Per-cycle supervisor
+//! telemetry (state, working counter, cycle time, controlwords, statuswords) is in
+//! [`SupervisorTrace`], written by [`write_trace_csv`].
 
 use crate::error::SimError;
 use crate::ethercat::bus::{BringUpOptions, BusError, bring_up};
@@ -150,7 +152,11 @@ impl CycleClock for SimClock {
 /// OS's sleep granularity is typically 50–100 µs). A start more than one period late
 /// re-bases the deadlines on now (no burst of catch-up cycles); the lateness is reported
 /// and the supervisor counts it as an overrun.
-#[derive(Clone, Copy, Debug)]
+///
+/// With [`WallClock::aligned`] the next deadline comes from a [`CycleHint`] when one is
+/// set (the DC-aligned wait of [`DcPaced`]), so the exchange stays at the SYNC0 shift
+/// instead of drifting with the host's clock.
+#[derive(Clone, Debug)]
 pub struct WallClock {
     start: Instant,
     period: Duration,
@@ -158,6 +164,56 @@ pub struct WallClock {
     pub spin: Duration,
     /// Added to the deadlines after a re-base (ns).
     offset_ns: u64,
+    hint: Option<CycleHint>,
+}
+
+/// When the next cycle should start, as the bus says (ethercrab's `next_cycle_wait` after
+/// the exchange); shared between [`DcPaced`] and [`WallClock::aligned`]. Taken once per
+/// cycle.
+pub type CycleHint = std::rc::Rc<std::cell::Cell<Option<Instant>>>;
+
+/// [`EthercatIo`](crate::ethercat::EthercatIo) that records ethercrab's DC-aligned wait
+/// ([`EthercatIo::next_cycle_wait`](crate::ethercat::EthercatIo::next_cycle_wait),
+/// measured from the start of the exchange, as ethercrab's examples use it) into a
+/// [`CycleHint`] for [`WallClock::aligned`]. Without DC there is no hint and the wall clock
+/// keeps its own period.
+pub struct DcPaced<'a, const M: usize> {
+    /// The bus.
+    pub io: crate::ethercat::EthercatIo<'a, M>,
+    hint: CycleHint,
+}
+
+impl<'a, const M: usize> DcPaced<'a, M> {
+    /// Wraps `io`; the returned hint goes to [`WallClock::aligned`].
+    pub fn new(io: crate::ethercat::EthercatIo<'a, M>) -> (Self, CycleHint) {
+        let hint = CycleHint::default();
+        (
+            DcPaced {
+                io,
+                hint: hint.clone(),
+            },
+            hint,
+        )
+    }
+}
+
+impl<const M: usize> Io<M> for DcPaced<'_, M> {
+    fn read(
+        &mut self,
+        measured: &mut Measurements<M>,
+        health: &mut Health<M>,
+    ) -> Result<(), crate::io::IoError> {
+        let before = Instant::now();
+        self.io.read(measured, health)?;
+        if let Some(wait) = self.io.next_cycle_wait() {
+            self.hint.set(Some(before + wait));
+        }
+        Ok(())
+    }
+
+    fn write(&mut self, command: &Command<M>) -> Result<(), crate::io::IoError> {
+        self.io.write(command)
+    }
 }
 
 impl WallClock {
@@ -168,6 +224,16 @@ impl WallClock {
             period,
             spin: Duration::from_micros(100),
             offset_ns: 0,
+            hint: None,
+        }
+    }
+
+    /// A wall clock whose deadlines follow `hint` when it is set (a hint more than two
+    /// periods ahead, or none, falls back to the own period).
+    pub fn aligned(period: Duration, hint: CycleHint) -> Self {
+        WallClock {
+            hint: Some(hint),
+            ..WallClock::new(period)
         }
     }
 
@@ -179,8 +245,17 @@ impl WallClock {
 impl CycleClock for WallClock {
     fn start_cycle(&mut self, k: u64) -> CycleStart {
         let period_ns = self.period_ns();
-        let deadline = k.saturating_mul(period_ns).saturating_add(self.offset_ns);
+        let mut deadline = k.saturating_mul(period_ns).saturating_add(self.offset_ns);
         let now = self.elapsed_ns();
+        if let Some(at) = self.hint.as_ref().and_then(|h| h.take()) {
+            let at = u64::try_from(at.saturating_duration_since(self.start).as_nanos())
+                .unwrap_or(u64::MAX);
+            if at <= now.saturating_add(2 * period_ns) {
+                deadline = at;
+                // Later periodic deadlines continue from the aligned one.
+                self.offset_ns = at.saturating_sub(k.saturating_mul(period_ns));
+            }
+        }
         if now < deadline {
             let wait = Duration::from_nanos(deadline - now);
             if wait > self.spin {
@@ -627,7 +702,8 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
         let mut result_ending = Ending::Completed;
         let mut stop = false;
         let mut final_phase = Phase::Starting;
-        // Rows of the trajectory (before the end phase): the metrics' range.
+        // The first row after the controller drove the robot (a fault's hold, or the end
+        // phase): the metrics cover the rows before it.
         let mut end_row: Option<usize> = None;
 
         let mut k: u64 = 0;
@@ -780,6 +856,9 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                 }
             };
 
+            if end_row.is_none() && t_run.is_some() && phase != Phase::Running {
+                end_row = Some(log.len());
+            }
             // Log the cycle (the truth columns are in already).
             if room {
                 log.time.push(t);
@@ -845,7 +924,6 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                     // As the simulator: cycles at τ = 0, T, …, duration − T.
                     if phase == Phase::Running && t - t0 + 1.5 * period >= duration {
                         ending_since = Some(k + 1);
-                        end_row = Some(log.len());
                     }
                 } else if k + 1 >= start_cycles && phase == Phase::Starting {
                     result_ending = Ending::NotEnabled;
@@ -948,7 +1026,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
     }
 }
 
-/// The first `rows` rows of a log (for the metrics: the end phase left out).
+/// The first `rows` rows of a log (for the metrics: the hold or end phase left out).
 fn truncated(log: &Log, rows: usize) -> Log {
     let rows = rows.min(log.len());
     let (n, m) = (log.coordinates.len(), log.cables.len());
@@ -1083,10 +1161,11 @@ impl ControllerVisitor for OnEthercat<'_, '_> {
         if io.read(&mut measured, &mut health).is_ok() && health.wkc_ok() {
             io.rezero(home_lengths);
         }
-        let mut clock = WallClock::new(options.period);
+        let (mut io, hint) = DcPaced::new(io);
+        let mut clock = WallClock::aligned(options.period, hint);
         let result = runner.run(&mut io, &mut clock);
         // Back to INIT; a failure here does not hide the run's result.
-        let _ = futures_lite::future::block_on(io.shutdown());
+        let _ = futures_lite::future::block_on(io.io.shutdown());
         Ok(result)
     }
 }
