@@ -217,6 +217,9 @@ pub fn run(args: &RunArgs) -> Result<(), RunCliError> {
         duration: args.duration,
         ..RunOptions::default()
     };
+    if args.dry_run && (args.iface.is_some() || args.hardware.is_some()) {
+        eprintln!("note: --iface and --hardware are not used by a dry run (no network)");
+    }
     let (result, mode, suffix) = if args.dry_run {
         let r =
             runner::dry_run(&scenario, &options).map_err(|e| RunCliError::Run(e.to_string()))?;

@@ -205,3 +205,27 @@ fn hardware_run_names_a_missing_hardware_file() {
     assert!(!o.status.success());
     assert!(stderr.contains("no-such.hardware.toml"), "{stderr}");
 }
+
+/// A network interface that does not exist: the error names it and says why (no such
+/// interface as root, `CAP_NET_RAW` without the capability). No frame is sent.
+#[test]
+fn hardware_run_names_a_missing_interface_or_the_missing_capability() {
+    let o = taut(&[
+        "run",
+        "paper-config1",
+        "--trajectory",
+        "scenarios/config1-circle-s1.toml",
+        "--iface",
+        "taut-no-such0",
+        "--out",
+        &out_dir("iface").display().to_string(),
+    ]);
+    let (_, stderr) = text(&o);
+    assert!(!o.status.success());
+    assert!(
+        stderr.contains("`taut-no-such0`")
+            && (stderr.contains("no such interface") || stderr.contains("CAP_NET_RAW")),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(out_dir("iface"));
+}
