@@ -149,7 +149,7 @@ fn a_waypoint_csv_runs_for_its_own_duration() {
 
 #[test]
 fn wrong_arguments_fail_with_a_clear_message() {
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 5] = [
         (&["run", "paper-config1", "--dry-run"], "--trajectory"),
         (&["run", "no-such-robot", "--dry-run"], "no-such-robot"),
         (
@@ -173,6 +173,18 @@ fn wrong_arguments_fail_with_a_clear_message() {
                 "0",
             ],
             "--duration",
+        ),
+        (
+            &[
+                "run",
+                "paper-config1",
+                "--dry-run",
+                "--trajectory",
+                "scenarios/config1-circle-s1.toml",
+                "--duration",
+                "1e9",
+            ],
+            "would exceed 2 GiB",
         ),
     ];
     for (args, needle) in cases {

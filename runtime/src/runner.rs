@@ -70,6 +70,9 @@ use taut_core::control::{
 };
 use taut_core::model::RobotModel;
 
+/// Largest log a run reserves (bytes): about 1.8 h of the paper's robot at 1 ms.
+pub const MAX_LOG_BYTES: usize = 1 << 31;
+
 /// Capacity of [`RunResult::faults`]; further records are counted in
 /// [`RunResult::faults_dropped`].
 pub const FAULT_CAPACITY: usize = 1024;
@@ -518,6 +521,17 @@ pub enum RunError {
     /// The duration is not a positive finite number.
     #[error("duration = {0} s must be positive and finite")]
     Duration(f64),
+    /// The run's log would not fit in [`MAX_LOG_BYTES`].
+    #[error(
+        "duration = {duration} s: the run's log (reserved before the first cycle) would \
+         exceed 2 GiB; at most about {max:.0} s per run"
+    )]
+    TooLong {
+        /// The duration asked for (s).
+        duration: f64,
+        /// About the longest that fits (s).
+        max: f64,
+    },
 }
 
 // ---------------------------------------------------------------------------------------
@@ -583,6 +597,18 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             Config::new(scenario.limits.u_min, scenario.limits.u_max, period_ns)
         });
         config.validate()?;
+        // The log is reserved up front: refuse a run whose log would not fit.
+        let cycles = (duration + options.start_allowance.max(0.0) + options.end_allowance.max(0.0))
+            / controller.period()
+            + 2.0 * (config.hold.hold_time_ns + config.disable_timeout_ns) as f64
+                / period_ns as f64;
+        let bytes = cycles * Self::row_bytes() as f64;
+        if bytes.is_nan() || bytes > MAX_LOG_BYTES as f64 {
+            return Err(RunError::TooLong {
+                duration,
+                max: duration * MAX_LOG_BYTES as f64 / bytes,
+            });
+        }
         Ok(Runner {
             scenario,
             controller,
@@ -590,6 +616,11 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             duration,
             options: *options,
         })
+    }
+
+    /// Bytes of log and trace per cycle.
+    const fn row_bytes() -> usize {
+        8 * (6 * N + 4 * M + 1) + 1 + (8 + 1 + 2 + 2 + 8 + 8 + 4 * M)
     }
 
     /// The supervisor's configuration in force.
