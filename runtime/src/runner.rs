@@ -793,12 +793,21 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             }
 
             if scenario.sensing.stretch_compensation {
-                // The encoders were zeroed at home under the first load-cell readings.
-                stretch
-                    .get_or_insert_with(|| {
-                        StretchCompensation::zeroed_at(measured.lengths, measured.forces, ea)
-                    })
-                    .apply(&mut measured.lengths, &measured.forces);
+                // The encoders were zeroed at home under the first load-cell readings (of
+                // the first complete exchange: a lost frame's readings are stale).
+                if stretch.is_none()
+                    && health.wkc_ok()
+                    && measured.forces.iter().all(|f| f.is_finite())
+                {
+                    stretch = Some(StretchCompensation::zeroed_at(
+                        measured.lengths,
+                        measured.forces,
+                        ea,
+                    ));
+                }
+                if let Some(comp) = &stretch {
+                    comp.apply(&mut measured.lengths, &measured.forces);
+                }
             }
 
             let tau = match t_run {
@@ -1317,7 +1326,18 @@ pub fn write_trace_csv(result: &RunResult, path: &Path) -> Result<(), SimError> 
     }
     writeln!(w, "{header}").map_err(&e)?;
     let m = tr.drives;
-    for k in 0..tr.time.len() {
+    let rows = [
+        tr.time.len(),
+        tr.phase.len(),
+        tr.wkc_expected.len(),
+        tr.wkc.len(),
+        tr.cycle_ns.len(),
+        tr.late_ns.len(),
+    ]
+    .into_iter()
+    .min()
+    .unwrap_or(0);
+    for k in 0..rows {
         write!(
             w,
             "{},{},{},{},{},{}",
