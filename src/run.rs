@@ -305,6 +305,13 @@ fn write_outputs(args: &RunArgs, r: &RunResult, suffix: &str) -> Result<Vec<Stri
     if !args.no_plots {
         let mut renamed = r.sim.clone();
         renamed.scenario = stem.clone();
+        if !r.has_truth {
+            // No ground truth (hardware): plot the estimated pose and the load cells, and
+            // say so in the files' names (the plots' legends say "true pose").
+            renamed.scenario = format!("{stem}-estimated-pose");
+            renamed.log.pose.clone_from(&renamed.log.estimated);
+            renamed.log.tension.clone_from(&renamed.log.measured_force);
+        }
         written.extend(sim_plot::write_plots(&renamed, out).map_err(RunCliError::Write)?);
     }
     let json = out.join(format!("{stem}-summary.json"));
