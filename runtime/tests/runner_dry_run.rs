@@ -129,6 +129,8 @@ enum Inject {
     DriveFault,
     /// Load cell 3's toggle bit freezes.
     StaleLoadCell,
+    /// No frame comes back any more (the bus is gone).
+    BusLost,
 }
 
 /// [`SimIo`] behind a pretend bus: 9 SubDevices in OP and a working counter of 12 every
@@ -153,6 +155,10 @@ impl Io<4> for Faulty {
             match self.inject {
                 Inject::WorkingCounter => h.wkc = 11,
                 Inject::DriveFault => h.statusword[1] = 0x0018,
+                Inject::BusLost => {
+                    h.exchange = taut_runtime::io::Exchange::Lost;
+                    h.wkc = 0;
+                }
                 Inject::StaleLoadCell => {
                     let s = *self.frozen_status.get_or_insert(h.load_cell_status[2]);
                     h.load_cell_status[2] = s;
@@ -336,9 +342,42 @@ fn the_loop_does_not_allocate_per_cycle() {
     let (short, short_rows) = count(1.0);
     let (long, long_rows) = count(3.0);
     assert!(long_rows > short_rows + 1900);
-    assert!(short > 0, "the counter counts (the log is reserved up front)");
+    assert!(
+        short > 0,
+        "the counter counts (the log is reserved up front)"
+    );
     assert_eq!(
         short, long,
         "allocations: {short} for {short_rows} cycles, {long} for {long_rows} cycles"
     );
+}
+
+/// The bus gone (no frame comes back from 5 s on): the fault reaction starts within
+/// 10 ms with `BusLost` logged (a hold that ramps every speed to 0 — no force is trusted —
+/// or Disabling at once, as the supervisor decides), it reaches Disabling within 20 ms
+/// (the hold gives up on a bus that stays lost) and ends Disabled (after the disable
+/// timeout: the drives cannot confirm).
+#[test]
+fn a_lost_bus_ends_in_the_fault_reaction_with_the_cause_logged() {
+    let r = run_with(Inject::BusLost);
+    let cause = r.stop_cause.expect("a fault");
+    assert_eq!(cause.cause.check(), Check::BusLost, "{cause:?}");
+    let at = cause.time_ns as f64 * 1e-9;
+    assert!(
+        (5.0 - 1e-9..5.0 + 0.010).contains(&at),
+        "detected at {at} s"
+    );
+    let log = &r.sim.log;
+    let reaction = (0..log.len())
+        .find(|&k| log.time[k] > 1.0 && r.phase_at(k) != Phase::Running)
+        .map(|k| (log.time[k], r.phase_at(k)))
+        .expect("a fault reaction");
+    assert!(
+        matches!(reaction.1, Phase::SafeHold | Phase::Disabling) && reaction.0 - 5.0 <= 0.010,
+        "{reaction:?}"
+    );
+    let disabling = r.first_time_in(Phase::Disabling).expect("disabling");
+    assert!(disabling - 5.0 <= 0.020, "disabling at {disabling} s");
+    assert_eq!(r.ending, Ending::Disabled);
+    assert_eq!(r.final_state, State::Disabled);
 }
