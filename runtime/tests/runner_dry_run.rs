@@ -10,7 +10,8 @@ use taut_core::control::Measurements;
 use taut_generated::paper_config1 as robot;
 use taut_runtime::io::{Command, Health, Io, IoError, SimIo, Truth};
 use taut_runtime::runner::{
-    Ending, Phase, RunOptions, RunResult, Runner, SimClock, dry_run, sim_io, write_csv,
+    CycleClock, CycleStart, Ending, Phase, RunOptions, RunResult, Runner, SimClock, dry_run,
+    sim_io, write_csv,
 };
 use taut_runtime::supervisor::{Cause, Check, State};
 use taut_runtime::{Scenario, run};
@@ -380,4 +381,61 @@ fn a_lost_bus_ends_in_the_fault_reaction_with_the_cause_logged() {
     assert!(disabling - 5.0 <= 0.020, "disabling at {disabling} s");
     assert_eq!(r.ending, Ending::Disabled);
     assert_eq!(r.final_state, State::Disabled);
+}
+
+/// A simulated clock whose cycles take 1.5 periods of work from `at_ns` on.
+struct SlowFrom {
+    inner: SimClock,
+    at_ns: u64,
+}
+
+impl CycleClock for SlowFrom {
+    fn start_cycle(&mut self, k: u64) -> CycleStart {
+        let start = self.inner.start_cycle(k);
+        if start.time_ns >= self.at_ns {
+            self.inner.work_ns = self.inner.period_ns() * 3 / 2;
+        }
+        start
+    }
+
+    fn now_ns(&mut self) -> u64 {
+        self.inner.now_ns()
+    }
+
+    fn period_ns(&self) -> u64 {
+        self.inner.period_ns()
+    }
+
+    fn is_simulated(&self) -> bool {
+        true
+    }
+}
+
+/// Cycle overruns from 5 s on (every cycle's work takes 1.5 periods, on the simulated
+/// clock): more than 2 in a row is a fault, so the hold starts on the third, within 10 ms,
+/// with `Overrun` logged.
+#[test]
+fn overruns_end_in_the_safe_hold_within_10_ms() {
+    let sc = scenario();
+    let controller = robot::Controller::new(robot::Params::default());
+    let period = controller.period();
+    let runner = Runner::new(&sc, controller, &RunOptions::default()).expect("runner");
+    let mut io = sim_io::<4>(&sc, period).expect("plant");
+    let mut clock = SlowFrom {
+        inner: SimClock::new(runner.config().period_ns),
+        at_ns: 5_000_000_000,
+    };
+    let r = runner.run(&mut io, &mut clock);
+    let cause = r.stop_cause.expect("a fault");
+    assert!(
+        matches!(cause.cause, Cause::Overrun { consecutive: 3, .. }),
+        "{cause:?}"
+    );
+    let hold = r.first_time_in(Phase::SafeHold).expect("hold");
+    assert!(
+        (hold - 5.002).abs() < 1e-6 && hold - 5.0 <= 0.010,
+        "hold at {hold} s"
+    );
+    assert!(r.stats.overruns > 3);
+    assert_eq!(r.ending, Ending::Disabled);
 }
