@@ -39,18 +39,14 @@ pub(crate) struct Body {
     attachments: Vec<Vector3<f64>>,
 }
 
-/// Geometry of the cables at one state, filled by [`Body::cables`].
-#[derive(Clone, Debug, Default)]
-pub(crate) struct CableGeometry {
-    /// Lengths `l_i` (m).
-    pub lengths: Vec<f64>,
-    /// Rates `l̇_i = J_i q̇` (m/s).
-    pub rates: Vec<f64>,
-    /// Unit vectors `r_i` (zero for a zero-length cable).
-    units: Vec<Vector3<f64>>,
-    /// Levers `ρ_i = R b_i`.
-    levers: Vec<Vector3<f64>>,
-    /// The pose's trigonometry, kept for [`Body::acceleration`].
+/// The cables' resultant on the body and the pose's frame at one state, from
+/// [`Body::cables`]; what [`Body::acceleration`] needs.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct CableWrench {
+    /// `F = Σ u_i r_i` (N).
+    force: Vector3<f64>,
+    /// `τ = Σ ρ_i × u_i r_i` about the body origin, world frame (N·m).
+    torque: Vector3<f64>,
     frame: Frame,
 }
 
@@ -63,19 +59,6 @@ struct Frame {
     euler_rate_dot_times_rate: Vector3<f64>,
     /// World angular velocity `ω = E θ̇`.
     omega: Vector3<f64>,
-}
-
-impl CableGeometry {
-    /// Buffers for `m` cables.
-    pub fn new(m: usize) -> Self {
-        CableGeometry {
-            lengths: vec![0.0; m],
-            rates: vec![0.0; m],
-            units: vec![Vector3::zeros(); m],
-            levers: vec![Vector3::zeros(); m],
-            frame: Frame::default(),
-        }
-    }
 }
 
 impl Body {
@@ -121,8 +104,14 @@ impl Body {
         (x, xd)
     }
 
-    /// Cable lengths, rates, unit vectors and levers at `(q, q̇)` into `geometry`.
-    pub fn cables(&self, q: &[f64], qd: &[f64], geometry: &mut CableGeometry) {
+    /// The cables at `(q, q̇)`: for each cable i, `tension(i, l_i, l̇_i)` gives its tension
+    /// u_i (N) from its length and rate; returns their resultant on the body.
+    pub fn cables(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        mut tension: impl FnMut(usize, f64, f64) -> f64,
+    ) -> CableWrench {
         let (x, xd) = self.full(q, qd);
         // Inactive angles are exactly zero: skip their trigonometry.
         let trig = |k: usize| {
@@ -165,47 +154,42 @@ impl Body {
         let omega = euler_rate * rate;
         let position = Vector3::new(x[0], x[1], x[2]);
         let p_dot = Vector3::new(xd[0], xd[1], xd[2]);
-        for i in 0..self.anchors.len() {
-            let lever = rotation * self.attachments[i];
-            let vector = self.anchors[i] - position - lever;
+        let mut force = Vector3::zeros();
+        let mut torque = Vector3::zeros();
+        for (i, (anchor, attachment)) in self.anchors.iter().zip(&self.attachments).enumerate() {
+            let lever = rotation * attachment;
+            let vector = anchor - position - lever;
             let length = vector.norm();
+            // One division for the three components.
             let unit = if length > 0.0 {
-                vector / length
+                vector * (1.0 / length)
             } else {
                 Vector3::zeros()
             };
-            geometry.lengths[i] = length;
-            geometry.rates[i] = -unit.dot(&(p_dot + omega.cross(&lever)));
-            geometry.units[i] = unit;
-            geometry.levers[i] = lever;
-        }
-        geometry.frame = Frame {
-            rotation,
-            euler_rate,
-            euler_rate_dot_times_rate: e_dot * rate,
-            omega,
-        };
-    }
-
-    /// Generalized acceleration `q̈` (n entries into `qdd`) from eq. (5) with cable tensions
-    /// `tensions` (m entries, N) and the disturbance `T_d` (n entries), at the state of the
-    /// last [`Self::cables`] call. NaN only where the reference is singular too
-    /// (`cos β = 0` with rotational coordinates).
-    pub fn acceleration(
-        &self,
-        geometry: &CableGeometry,
-        tensions: &[f64],
-        disturbance: &[f64],
-        qdd: &mut [f64],
-    ) {
-        let f = &geometry.frame;
-        let mut force = Vector3::zeros();
-        let mut torque = Vector3::zeros();
-        for ((unit, lever), &u) in geometry.units.iter().zip(&geometry.levers).zip(tensions) {
-            let pull = unit * u;
+            let length_rate = -unit.dot(&(p_dot + omega.cross(&lever)));
+            let pull = unit * tension(i, length, length_rate);
             force += pull;
             torque += lever.cross(&pull);
         }
+        CableWrench {
+            force,
+            torque,
+            frame: Frame {
+                rotation,
+                euler_rate,
+                euler_rate_dot_times_rate: e_dot * rate,
+                omega,
+            },
+        }
+    }
+
+    /// Generalized acceleration `q̈` (n entries into `qdd`) from eq. (5) with the cables'
+    /// resultant `wrench` (from [`Self::cables`] at the state) and the disturbance `T_d`
+    /// (n entries). NaN only where the reference is singular too (`cos β = 0` with
+    /// rotational coordinates).
+    pub fn acceleration(&self, wrench: &CableWrench, disturbance: &[f64], qdd: &mut [f64]) {
+        let f = &wrench.frame;
+        let (force, torque) = (wrench.force, wrench.torque);
         // In the body frame: with A = Rᵀ E (so ω_b = Rᵀ ω = A θ̇), M_θθ = Eᵀ I_w E = Aᵀ I_b A
         // and Eᵀ (τ − I_w Ė θ̇ − ω × I_w ω) = Aᵀ (Rᵀ τ − I_b Rᵀ Ė θ̇ − ω_b × I_b ω_b).
         // Only the active angles' columns of A are needed.
@@ -315,7 +299,7 @@ mod tests {
         for robot in robots() {
             let (n, m) = (robot.n(), robot.m());
             let body = Body::new(&robot);
-            let mut geometry = CableGeometry::new(m);
+            let (mut l, mut ld) = (vec![0.0; m], vec![0.0; m]);
             let mut rnd = sequence(7);
             let home = robot.home_coordinates();
             let mut worst = [0.0f64; 3];
@@ -324,16 +308,20 @@ mod tests {
                 let qd: Vec<f64> = (0..n).map(|_| 0.8 * rnd()).collect();
                 let u: Vec<f64> = (0..m).map(|_| 60.0 + 50.0 * rnd()).collect();
                 let td: Vec<f64> = (0..n).map(|_| 3.0 * rnd()).collect();
-                body.cables(&q, &qd, &mut geometry);
+                let wrench = body.cables(&q, &qd, |i, length, rate| {
+                    l[i] = length;
+                    ld[i] = rate;
+                    u[i]
+                });
                 let mut qdd = vec![0.0; n];
-                body.acceleration(&geometry, &u, &td, &mut qdd);
+                body.acceleration(&wrench, &td, &mut qdd);
 
                 let l_ref = lengths(&robot, &q);
                 let ld_ref = jacobian(&robot, &q) * DVector::from_column_slice(&qd);
                 let qdd_ref = forward_dynamics(&robot, &q, &qd, &u, &td);
                 for i in 0..m {
-                    worst[0] = worst[0].max((geometry.lengths[i] - l_ref[i]).abs());
-                    worst[1] = worst[1].max((geometry.rates[i] - ld_ref[i]).abs());
+                    worst[0] = worst[0].max((l[i] - l_ref[i]).abs());
+                    worst[1] = worst[1].max((ld[i] - ld_ref[i]).abs());
                 }
                 for k in 0..n {
                     let scale = 1.0 + qdd_ref[k].abs();

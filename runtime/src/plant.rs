@@ -53,7 +53,7 @@
 //! mass and inertia, [`PlantOptions::anchor_offsets`] moves its anchors; the controller's
 //! baked model stays as generated.
 
-use crate::body::{Body, CableGeometry};
+use crate::body::{Body, CableWrench};
 use crate::error::PlantError;
 use std::f64::consts::TAU;
 use taut_model::dynamics::static_wrench;
@@ -274,7 +274,7 @@ pub struct Sensors {
 /// Buffers of one derivative evaluation (allocated once).
 #[derive(Clone, Debug, Default)]
 struct Scratch {
-    geometry: CableGeometry,
+    lengths: Vec<f64>,
     tensions: Vec<f64>,
     qdd: Vec<f64>,
 }
@@ -295,45 +295,39 @@ struct Dynamics {
 }
 
 impl Dynamics {
-    /// Tensions at state `y` whose cable geometry is `geometry` (module docs: one-sided
-    /// Kelvin–Voigt).
-    fn tensions(&self, y: &[f64], geometry: &CableGeometry, tensions: &mut [f64]) {
+    /// Cable lengths and tensions at state `y` into `lengths`, `tensions` (module docs:
+    /// one-sided Kelvin–Voigt), and their resultant on the body.
+    fn cables(&self, y: &[f64], lengths: &mut [f64], tensions: &mut [f64]) -> CableWrench {
         let (n, m) = (self.n, self.m);
-        for (i, u) in tensions.iter_mut().enumerate().take(m) {
-            let l = geometry.lengths[i];
-            let l0 = self.length_per_motor_radian * y[2 * n + m + i];
-            let l0_rate = self.length_per_motor_radian * y[2 * n + i];
-            *u = if l > l0 && l0 > 0.0 {
+        let (paid_out, paying_out) = (&y[2 * n + m..], &y[2 * n..2 * n + m]);
+        self.body.cables(&y[..n], &y[n..2 * n], |i, l, l_rate| {
+            let l0 = self.length_per_motor_radian * paid_out[i];
+            let l0_rate = self.length_per_motor_radian * paying_out[i];
+            let u = if l > l0 && l0 > 0.0 {
                 let k = self.ea / l0;
-                (k * (l - l0) + self.damping * k * (geometry.rates[i] - l0_rate)).max(0.0)
+                (k * (l - l0) + self.damping * k * (l_rate - l0_rate)).max(0.0)
             } else {
                 0.0
             };
-        }
+            lengths[i] = l;
+            tensions[i] = u;
+            u
+        })
     }
 
-    /// Geometry and tensions at state `y`.
-    fn cables(&self, y: &[f64], geometry: &mut CableGeometry, tensions: &mut [f64]) {
-        let n = self.n;
-        self.body.cables(&y[..n], &y[n..2 * n], geometry);
-        self.tensions(y, geometry, tensions);
-    }
-
-    /// `ẏ` at state `y` whose geometry and tensions are given, with the (saturated) speed
+    /// `ẏ` at state `y` whose cables' resultant is `wrench`, with the (saturated) speed
     /// commands `command` and the disturbance `T_d`.
-    #[allow(clippy::too_many_arguments)]
     fn derivative(
         &self,
         y: &[f64],
-        geometry: &CableGeometry,
-        tensions: &[f64],
+        wrench: &CableWrench,
         command: &[f64],
         disturbance: &[f64],
         qdd: &mut [f64],
         dy: &mut [f64],
     ) {
         let (n, m) = (self.n, self.m);
-        self.body.acceleration(geometry, tensions, disturbance, qdd);
+        self.body.acceleration(wrench, disturbance, qdd);
         dy[..n].copy_from_slice(&y[n..2 * n]);
         dy[n..2 * n].copy_from_slice(qdd);
         let tau = self.drive.speed_loop_time_constant.max(1e-9);
@@ -364,8 +358,9 @@ pub struct Plant {
     lengths: Vec<f64>,
     /// The equations of motion ([`Dynamics`]).
     dynamics: Dynamics,
-    /// Cable geometry at the current state `y` (consistent with `tensions`, `lengths`).
-    geometry: CableGeometry,
+    /// The cables' resultant at the current state `y` (consistent with `tensions`,
+    /// `lengths`).
+    wrench: CableWrench,
     /// Buffers of the RK4 stages' evaluations.
     scratch: Scratch,
     /// Saturated speed command of the current step, per drive (rad/s).
@@ -439,13 +434,13 @@ impl Plant {
             drive,
         };
         let scratch = Scratch {
-            geometry: CableGeometry::new(m),
+            lengths: vec![0.0; m],
             tensions: vec![0.0; m],
             qdd: vec![0.0; n],
         };
         let mut plant = Plant {
             dynamics,
-            geometry: CableGeometry::new(m),
+            wrench: CableWrench::default(),
             scratch,
             robot,
             options: options.clone(),
@@ -606,8 +601,7 @@ impl Plant {
         let (dynamics, scratch, k) = (&self.dynamics, &mut self.scratch, &mut self.k);
         dynamics.derivative(
             &self.y,
-            &self.geometry,
-            &self.tensions,
+            &self.wrench,
             &self.command,
             disturbance,
             &mut scratch.qdd,
@@ -618,11 +612,10 @@ impl Plant {
             for ((t, y), d) in self.trial.iter_mut().zip(&self.y).zip(&k[stage - 1]) {
                 *t = y + factor * d;
             }
-            dynamics.cables(&self.trial, &mut scratch.geometry, &mut scratch.tensions);
+            let wrench = dynamics.cables(&self.trial, &mut scratch.lengths, &mut scratch.tensions);
             dynamics.derivative(
                 &self.trial,
-                &scratch.geometry,
-                &scratch.tensions,
+                &wrench,
                 &self.command,
                 disturbance,
                 &mut scratch.qdd,
@@ -642,10 +635,10 @@ impl Plant {
         flags
     }
 
-    /// Recomputes the cached geometry, tensions and lengths at the current state.
+    /// Recomputes the cached resultant, tensions and lengths at the current state.
     fn refresh(&mut self) {
-        self.dynamics
-            .cables(&self.y, &mut self.geometry, &mut self.tensions);
-        self.lengths.copy_from_slice(&self.geometry.lengths);
+        self.wrench = self
+            .dynamics
+            .cables(&self.y, &mut self.lengths, &mut self.tensions);
     }
 }
