@@ -21,7 +21,7 @@
 use ethercrab::{MainDevice, MainDeviceConfig, RetryBehaviour};
 use futures_lite::future::block_on;
 use std::f64::consts::TAU;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -36,7 +36,9 @@ use taut_runtime::ethercat::{
 };
 use taut_runtime::io::{Command, Health, Io, IoError, Truth};
 use taut_runtime::plant::Plant;
-use taut_runtime::runner::{self, CycleClock, CycleStart, RunOptions, Runner, write_csv};
+use taut_runtime::runner::{
+    self, CycleClock, CycleStart, RunOptions, RunResult, Runner, write_csv,
+};
 
 const M: usize = 4;
 
@@ -193,17 +195,92 @@ fn run() -> Result<(), String> {
         .and_then(|d| d.parse::<f64>().ok())
         .or(Some(5.0));
     let scenario = Scenario::load(&path).map_err(|e| e.to_string())?;
+    let hw_path = PathBuf::from(format!("robots/hardware/{}.hardware.toml", robot::NAME));
+    let result = closed_loop(&scenario, &hw_path, duration, wall)?;
+    let mode = if wall {
+        "wall clock, DC-paced"
+    } else {
+        "simulated clock"
+    };
+    println!(
+        "{} ({mode}): {} cycles, drives enabled at t = {:?} s, ended: {:?}",
+        result.sim.scenario,
+        result.sim.log.len(),
+        result.trajectory_start,
+        result.ending
+    );
+    if wall {
+        for e in &result.sim.metrics.errors {
+            println!(
+                "  {:>5}: estimated max {:.3} {}, RMSE {:.3} {}",
+                e.coordinate, e.max_abs, e.unit, e.rmse, e.unit
+            );
+        }
+        let s = &result.stats;
+        println!(
+            "  cycle: mean {:.1} µs, max {:.1} µs, {} overruns, max jitter {:.1} µs (this machine)",
+            s.mean_duration_ns() * 1e-3,
+            s.max_duration_ns as f64 * 1e-3,
+            s.overruns,
+            s.max_jitter_ns as f64 * 1e-3
+        );
+    } else {
+        // The same scenario in `taut sim`'s loop (no bus, no supervisor), for comparison.
+        let mut short = scenario.clone();
+        short.duration = duration.unwrap_or(scenario.duration);
+        let sim = taut_runtime::run(&short).map_err(|e| e.to_string())?;
+        println!("  true error over EtherCAT (emulated) | taut sim:");
+        for e in &result.sim.metrics.errors {
+            let s = sim.metrics.error(&e.coordinate);
+            println!(
+                "  {:>5}: max {:.3} {}, RMSE {:.3} | max {:.3}, RMSE {:.3}",
+                e.coordinate,
+                e.max_abs,
+                e.unit,
+                e.rmse,
+                s.map_or(f64::NAN, |s| s.max_abs),
+                s.map_or(f64::NAN, |s| s.rmse)
+            );
+        }
+        println!(
+            "  true tension {:.2}–{:.2} N | {:.2}–{:.2} N",
+            result.sim.metrics.force_min,
+            result.sim.metrics.force_max,
+            sim.metrics.force_min,
+            sim.metrics.force_max
+        );
+    }
+    for f in &result.faults {
+        println!("  fault at {:.4} s: {:?}", f.time_ns as f64 * 1e-9, f.cause);
+    }
+    let out = PathBuf::from("out");
+    std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+    let csv = out.join(format!("{}-emulated.csv", result.sim.scenario));
+    write_csv(&result, &csv).map_err(|e| e.to_string())?;
+    println!("  log: {}", csv.display());
+    Ok(())
+}
+
+/// The closed loop over the emulated segment: `scenario` (paper-config1, the generated
+/// defaults) for `duration` s of trajectory, the hardware file at `hw_path`. `wall`: the
+/// hardware path unchanged (`runner::run_ethercat`, DC-paced wall clock, real time, no
+/// truth); otherwise the runner on the segment's simulated clock, with the plant's truth
+/// in the log.
+pub fn closed_loop(
+    scenario: &Scenario,
+    hw_path: &Path,
+    duration: Option<f64>,
+    wall: bool,
+) -> Result<RunResult, String> {
     if scenario.robot.name != robot::NAME || !scenario.controller_overrides().is_empty() {
         return Err(format!(
             "this example runs {} with the generated defaults; {} is for {} or overrides them",
             robot::NAME,
-            path.display(),
+            scenario.file.display(),
             scenario.robot.name
         ));
     }
-    let hw_path = PathBuf::from(format!("robots/hardware/{}.hardware.toml", robot::NAME));
-    let hardware = Hardware::load(&hw_path, &scenario.robot).map_err(|e| e.to_string())?;
-
+    let hardware = Hardware::load(hw_path, &scenario.robot).map_err(|e| e.to_string())?;
     // The plant behind the segment, at home.
     let home = scenario.robot.home_coordinates();
     let plant = Plant::new(&scenario.robot, &home, scenario.limits, &scenario.plant)
@@ -261,39 +338,12 @@ fn run() -> Result<(), String> {
         sync0_start_delay: Duration::from_millis(10),
     };
     if wall {
-        // The hardware path unchanged (`runner::run_ethercat`: bring-up, re-zero, DC-paced
-        // wall clock), only the transport is the emulated segment. Runs in real time; no
-        // truth columns (the plant is inside the segment).
-        let result = runner::run_ethercat(&md, &hardware, &scenario, &options, &bring_up_options)
-            .map_err(|e| e.to_string())?;
+        let result = runner::run_ethercat(&md, &hardware, scenario, &options, &bring_up_options)
+            .map_err(|e| e.to_string());
         transport.stop();
-        println!(
-            "{} (wall clock, DC-paced): {} cycles, drives enabled at t = {:?} s, ended: {:?}",
-            result.sim.scenario,
-            result.sim.log.len(),
-            result.trajectory_start,
-            result.ending
-        );
-        for e in &result.sim.metrics.errors {
-            println!(
-                "  {:>5}: estimated max {:.3} {}, RMSE {:.3} {}",
-                e.coordinate, e.max_abs, e.unit, e.rmse, e.unit
-            );
-        }
-        let s = &result.stats;
-        println!(
-            "  cycle: mean {:.1} µs, max {:.1} µs, {} overruns, max jitter {:.1} µs (this machine)",
-            s.mean_duration_ns() * 1e-3,
-            s.max_duration_ns as f64 * 1e-3,
-            s.overruns,
-            s.max_jitter_ns as f64 * 1e-3
-        );
-        for f in &result.faults {
-            println!("  fault at {:.4} s: {:?}", f.time_ns as f64 * 1e-9, f.cause);
-        }
-        return Ok(());
+        return result;
     }
-    let runner = Runner::new(&scenario, controller, &options).map_err(|e| e.to_string())?;
+    let runner = Runner::new(scenario, controller, &options).map_err(|e| e.to_string())?;
     let mut io = block_on(bring_up::<M>(
         &md,
         &hardware,
@@ -302,12 +352,6 @@ fn run() -> Result<(), String> {
         &bring_up_options,
     ))
     .map_err(|e| e.to_string())?;
-    println!(
-        "bring-up: {} SubDevices in OP after {} cycles, working counter {}",
-        io.report().identities.len(),
-        io.report().op_after_cycles,
-        io.report().wkc_expected
-    );
     // Zero the encoders on a full exchange in OP (the bring-up zeroes them on its last
     // cycle's inputs, which the emulated drives fill only from their first OP cycle on).
     rezero(&mut io, home_lengths)?;
@@ -325,45 +369,5 @@ fn run() -> Result<(), String> {
     let result = runner.run(&mut io, &mut cycle_clock);
     let _ = block_on(io.io.shutdown());
     transport.stop();
-
-    println!(
-        "{}: {} cycles, drives enabled at t = {:?} s, ended: {:?}",
-        result.sim.scenario,
-        result.sim.log.len(),
-        result.trajectory_start,
-        result.ending
-    );
-    // The same scenario in `taut sim`'s loop (no bus, no supervisor), for comparison.
-    let mut short = scenario.clone();
-    short.duration = options.duration.unwrap_or(scenario.duration);
-    let sim = taut_runtime::run(&short).map_err(|e| e.to_string())?;
-    println!("  true error over EtherCAT (emulated) | taut sim:");
-    for e in &result.sim.metrics.errors {
-        let s = sim.metrics.error(&e.coordinate);
-        println!(
-            "  {:>5}: max {:.3} {}, RMSE {:.3} | max {:.3}, RMSE {:.3}",
-            e.coordinate,
-            e.max_abs,
-            e.unit,
-            e.rmse,
-            s.map_or(f64::NAN, |s| s.max_abs),
-            s.map_or(f64::NAN, |s| s.rmse)
-        );
-    }
-    println!(
-        "  true tension {:.2}–{:.2} N | {:.2}–{:.2} N",
-        result.sim.metrics.force_min,
-        result.sim.metrics.force_max,
-        sim.metrics.force_min,
-        sim.metrics.force_max
-    );
-    for f in &result.faults {
-        println!("  fault at {:.4} s: {:?}", f.time_ns as f64 * 1e-9, f.cause);
-    }
-    let out = PathBuf::from("out");
-    std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
-    let csv = out.join(format!("{}-emulated.csv", result.sim.scenario));
-    write_csv(&result, &csv).map_err(|e| e.to_string())?;
-    println!("  log: {}", csv.display());
-    Ok(())
+    Ok(result)
 }
