@@ -655,33 +655,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
         let max_cycles = start_cycles + run_cycles.max(hold_cycles) + end_cycles + hold_cycles;
         let rows = usize::try_from(max_cycles).unwrap_or(usize::MAX / 64);
 
-        let names = robot.dof.coordinate_names();
-        let mut log = Log {
-            coordinates: names.iter().map(|s| s.to_string()).collect(),
-            angular: (0..N).map(|k| robot.dof.is_angle(k)).collect(),
-            cables: robot.cables.iter().map(|c| c.name.clone()).collect(),
-            ..Log::default()
-        };
-        for v in [
-            &mut log.pose,
-            &mut log.desired,
-            &mut log.estimated,
-            &mut log.wrench,
-            &mut log.disturbance,
-            &mut log.disturbance_estimate,
-        ] {
-            v.reserve_exact(rows * N);
-        }
-        for v in [
-            &mut log.tension,
-            &mut log.commanded_force,
-            &mut log.measured_force,
-            &mut log.cable_speed,
-        ] {
-            v.reserve_exact(rows * M);
-        }
-        log.time.reserve_exact(rows);
-        log.status.reserve_exact(rows);
+        let mut log = Log::preallocated(robot, rows);
         let mut trace = SupervisorTrace {
             drives: M,
             ..SupervisorTrace::default()

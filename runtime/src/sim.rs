@@ -169,6 +169,44 @@ pub fn status_name(code: u8) -> &'static str {
 }
 
 impl Log {
+    /// An empty log of `robot` (n coordinates, m cables) with room for `rows` rows, so
+    /// that logging does not allocate per cycle.
+    pub(crate) fn preallocated(robot: &taut_model::Robot, rows: usize) -> Log {
+        let (n, m) = (robot.n(), robot.m());
+        let mut log = Log {
+            coordinates: robot
+                .dof
+                .coordinate_names()
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            angular: (0..n).map(|k| robot.dof.is_angle(k)).collect(),
+            cables: robot.cables.iter().map(|c| c.name.clone()).collect(),
+            ..Log::default()
+        };
+        for v in [
+            &mut log.pose,
+            &mut log.desired,
+            &mut log.estimated,
+            &mut log.wrench,
+            &mut log.disturbance,
+            &mut log.disturbance_estimate,
+        ] {
+            v.reserve_exact(rows * n);
+        }
+        for v in [
+            &mut log.tension,
+            &mut log.commanded_force,
+            &mut log.measured_force,
+            &mut log.cable_speed,
+        ] {
+            v.reserve_exact(rows * m);
+        }
+        log.time.reserve_exact(rows);
+        log.status.reserve_exact(rows);
+        log
+    }
+
     /// Number of logged cycles.
     pub fn len(&self) -> usize {
         self.time.len()
@@ -383,33 +421,7 @@ fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
     let drive = plant.robot().drive;
     let to_motor = drive.gear_ratio / drive.effective_radius();
 
-    let names = robot.dof.coordinate_names();
-    let mut log = Log {
-        coordinates: names.iter().map(|s| s.to_string()).collect(),
-        angular: (0..N).map(|k| robot.dof.is_angle(k)).collect(),
-        cables: robot.cables.iter().map(|c| c.name.clone()).collect(),
-        ..Log::default()
-    };
-    for v in [
-        &mut log.pose,
-        &mut log.desired,
-        &mut log.estimated,
-        &mut log.wrench,
-        &mut log.disturbance,
-        &mut log.disturbance_estimate,
-    ] {
-        v.reserve(cycles * N);
-    }
-    for v in [
-        &mut log.tension,
-        &mut log.commanded_force,
-        &mut log.measured_force,
-        &mut log.cable_speed,
-    ] {
-        v.reserve(cycles * M);
-    }
-    log.time.reserve(cycles);
-    log.status.reserve(cycles);
+    let mut log = Log::preallocated(robot, cycles);
 
     let mut events = Events {
         slack_cycles_per_cable: vec![0; M],
