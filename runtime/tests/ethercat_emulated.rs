@@ -465,15 +465,32 @@ fn lost_frame_is_a_lost_exchange() {
         }
     });
     assert_hold_in_time(latency);
-    assert!(state.is_fault_reaction(), "{state:?}");
+    // A lost frame starts the safe hold like any other fault (not Disabling at once).
     assert!(
-        logged(&faults, Check::BusLost) || logged(&faults, Check::WorkingCounter),
-        "{faults:?}"
+        matches!(
+            state,
+            State::SafeHold {
+                cause: supervisor::Cause::BusLost { .. },
+                ..
+            }
+        ),
+        "{state:?}"
     );
-    // The bus itself is fine again in the next cycle.
-    rig.cycle();
+    assert!(logged(&faults, Check::BusLost), "{faults:?}");
+    // The bus itself is fine again in the next cycle, and the hold keeps running on it.
+    let (_, out) = rig.cycle();
     assert_eq!(rig.health.exchange, Exchange::Ok);
     assert_eq!(rig.health.wkc, 24);
+    assert!(
+        matches!(out.state, State::SafeHold { .. }),
+        "{:?}",
+        out.state
+    );
+    assert!(
+        out.force_trusted.iter().all(|&t| t),
+        "{:?}",
+        out.force_trusted
+    );
 }
 
 #[test]

@@ -122,6 +122,11 @@ pub struct Rig {
     /// Added to the next report's time (jitter or a gap).
     pub time_offset_ns: i64,
     pub out: Outputs<M>,
+    /// The cycle's outputs do not reach the drives (a lost frame): they keep their last
+    /// controlword and speed.
+    pub outputs_lost: bool,
+    /// The cable speed each drive follows (the last one that reached it).
+    pub applied: [f64; M],
 }
 
 impl Rig {
@@ -147,6 +152,8 @@ impl Rig {
             overran: false,
             time_offset_ns: 0,
             out,
+            outputs_lost: false,
+            applied: [0.0; M],
         }
     }
 
@@ -200,17 +207,29 @@ impl Rig {
         self.out
     }
 
+    /// Makes every exchange of the next reports come back empty (`lost`) and their
+    /// outputs not reach the drives, or restores the full working counters.
+    pub fn set_bus_lost(&mut self, lost: bool) {
+        for w in &mut self.wkc {
+            w.actual = if lost { 0 } else { w.expected };
+        }
+        self.outputs_lost = lost;
+    }
+
     fn after(&mut self, delivered: bool) {
-        if delivered {
+        if delivered && !self.outputs_lost {
             for i in 0..M {
                 self.drives[i].apply(self.out.controlwords[i]);
             }
+        }
+        if !self.outputs_lost {
+            self.applied = self.out.cable_speed;
         }
         if self.cable_model {
             let dt = PERIOD as f64 * 1e-9;
             for i in 0..M {
                 let v = if self.drives[i].state == DriveState::OperationEnabled {
-                    self.out.cable_speed[i]
+                    self.applied[i]
                 } else {
                     0.0
                 };

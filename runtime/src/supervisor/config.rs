@@ -66,6 +66,7 @@ pub struct Config {
     /// Consecutive over-force reports that make a fault. Default 2.
     pub over_force_cycles: u32,
     /// A measured cable speed above this (m/s, absolute) is over-speed. Default ∞ (off).
+    /// A non-finite measured speed counts as over-speed whatever the limit.
     pub max_cable_speed: f64,
     /// Consecutive over-speed reports that make a fault. Default 3.
     pub over_speed_cycles: u32,
@@ -76,6 +77,12 @@ pub struct Config {
     /// Time allowed in Disabling for the drives to confirm the power stage off (ns).
     /// Default 500 ms.
     pub disable_timeout_ns: u64,
+    /// Consecutive lost reports (every exchange returned nothing) after which the safe
+    /// hold gives up and the supervisor goes to Disabling: the hold cannot reach the
+    /// drives any more, their own sync-manager watchdog is the backstop. The first lost
+    /// report starts the hold like any other fault; a bus that comes back before this
+    /// count keeps the hold running. At least 1. Default 10 (10 ms at 1 ms).
+    pub bus_lost_cycles: u32,
 }
 
 /// A configuration the supervisor refuses.
@@ -92,6 +99,12 @@ pub enum ConfigError {
     /// u_min ≥ u_max, or u_hold / u_release outside the order u_hold ≤ u_release.
     #[error("supervisor config: {0}")]
     Order(&'static str),
+    /// A count that must be at least 1 is 0.
+    #[error("supervisor config: {field} must be at least 1")]
+    Zero {
+        /// The field.
+        field: &'static str,
+    },
     /// The worst-case latency of some check exceeds [`MAX_HOLD_LATENCY_NS`].
     #[error("supervisor config: {check} reacts in up to {latency_ns} ns, more than 10 ms")]
     TooSlow {
@@ -129,6 +142,7 @@ impl Config {
             },
             sequencer: SequencerConfig::default(),
             disable_timeout_ns: 500_000_000,
+            bus_lost_cycles: 10,
         }
     }
 
@@ -142,7 +156,14 @@ impl Config {
     /// at most one period after the previous) plus one period for the frame that sends
     /// the override. The watchdog assumes the runner calls
     /// [`super::Supervisor::check_watchdog`] once per period when it has no report.
-    pub fn latencies_ns(&self) -> [(&'static str, u64); 9] {
+    ///
+    /// A lost bus starts the hold after one report like a working-counter mismatch (the
+    /// frame with the hold goes out; whether it arrives is up to the bus). Giving up the
+    /// hold after [`Config::bus_lost_cycles`] lost reports is not a hold latency and is
+    /// not listed. Over-speed is listed (and bounded by [`Config::validate`]) also while
+    /// it is off. The enable sequencer's give-up (timeout, fault resets exhausted) is not
+    /// listed: it happens while starting, with every cable speed 0.
+    pub fn latencies_ns(&self) -> [(&'static str, u64); 11] {
         let p = self.period_ns;
         let cycles = |n: u32| u64::from(n).saturating_mul(p).saturating_add(p);
         [
@@ -156,6 +177,8 @@ impl Config {
             ),
             ("slack", cycles(self.slack_cycles.max(1))),
             ("over-force", cycles(self.over_force_cycles.max(1))),
+            ("over-speed", cycles(self.over_speed_cycles.max(1))),
+            ("command NaN", cycles(1)),
             ("overrun", cycles(self.overrun_tolerance.saturating_add(1))),
             (
                 "watchdog",
@@ -202,6 +225,11 @@ impl Config {
             return Err(ConfigError::NotPositive {
                 field: "max_cable_speed",
                 value: self.max_cable_speed,
+            });
+        }
+        if self.bus_lost_cycles == 0 {
+            return Err(ConfigError::Zero {
+                field: "bus_lost_cycles",
             });
         }
         if self.u_min >= self.u_max {

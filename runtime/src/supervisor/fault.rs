@@ -203,8 +203,9 @@ impl Cause {
         }
     }
 
-    /// Whether the cause means the bus itself is gone (the safe hold is skipped and the
-    /// supervisor goes straight to Disabling).
+    /// Whether the cause means the bus itself is gone. It starts the safe hold like any
+    /// other fault; after [`super::Config::bus_lost_cycles`] lost reports in a row the
+    /// supervisor gives the hold up and goes to Disabling.
     pub const fn is_bus_lost(&self) -> bool {
         matches!(self, Cause::BusLost { .. })
     }

@@ -67,9 +67,13 @@ pub struct Outputs<const M: usize> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Checks<const M: usize> {
     bus_lost: bool,
+    /// Consecutive lost reports (reset by a report with anything on the bus).
+    lost_in_row: u32,
     wkc: u64,
     al: u64,
     drive: [bool; M],
+    /// Drives seen in Operation enabled since the start: only those can leave it.
+    was_enabled: [bool; M],
     sequencer: [bool; M],
     toggle: [Option<bool>; M],
     same_toggle: [u32; M],
@@ -92,9 +96,11 @@ impl<const M: usize> Checks<M> {
     const fn new() -> Self {
         Checks {
             bus_lost: false,
+            lost_in_row: 0,
             wkc: 0,
             al: 0,
             drive: [false; M],
+            was_enabled: [false; M],
             sequencer: [false; M],
             toggle: [None; M],
             same_toggle: [0; M],
@@ -238,6 +244,13 @@ impl<const M: usize> Supervisor<M> {
         self.bus_lost
     }
 
+    /// Consecutive reports, up to the last one, that showed the bus lost (0 when the
+    /// last report had anything on the bus). At [`Config::bus_lost_cycles`] the hold
+    /// gives up and the supervisor goes to Disabling.
+    pub const fn lost_reports_in_row(&self) -> u32 {
+        self.checks.lost_in_row
+    }
+
     /// From [`State::Disabled`] only: back to [`State::Starting`] with fresh sequencers
     /// and checks; clears the stop cause (the log and statistics are kept). Returns
     /// whether it restarted.
@@ -305,23 +318,13 @@ impl<const M: usize> Supervisor<M> {
         if self.stop_cause.is_none() {
             self.stop_cause = Some(record);
         }
-        match self.state {
-            State::Starting | State::Running => {
-                if cause.is_bus_lost() {
-                    self.enter_disabling(now);
-                } else {
-                    self.state = State::SafeHold {
-                        cause,
-                        since_ns: now,
-                    };
-                }
-            }
-            State::SafeHold { .. } => {
-                if cause.is_bus_lost() {
-                    self.enter_disabling(now);
-                }
-            }
-            State::Disabling { .. } | State::Disabled => {}
+        // Every fault, a lost bus included, starts the hold; a lost bus ends it early
+        // (see `transitions`).
+        if matches!(self.state, State::Starting | State::Running) {
+            self.state = State::SafeHold {
+                cause,
+                since_ns: now,
+            };
         }
     }
 
@@ -362,6 +365,11 @@ impl<const M: usize> Supervisor<M> {
         // The bus: nothing came back.
         let lost = r.exchanges.iter().all(|w| w.is_lost());
         self.bus_lost = lost;
+        self.checks.lost_in_row = if lost {
+            self.checks.lost_in_row.saturating_add(1)
+        } else {
+            0
+        };
         if edge(&mut self.checks.bus_lost, lost) {
             self.raise(
                 now,
@@ -402,14 +410,20 @@ impl<const M: usize> Supervisor<M> {
 
         // Drives: once running, any leave of Operation enabled is a fault. (While
         // starting, the sequencer handles faults with its bounded resets; while
-        // disabling, leaving is the point.)
+        // disabling, leaving is the point. A drive that never got to Operation enabled,
+        // in a hold that began while starting, has not left it: the sequencer's fault
+        // already names it.)
+        for (seen, &sw) in self.checks.was_enabled.iter_mut().zip(&r.statuswords) {
+            *seen |= DriveState::decode(sw) == Some(DriveState::OperationEnabled);
+        }
         if matches!(self.state, State::Running | State::SafeHold { .. }) {
             for i in 0..M {
                 let sw = r.statuswords[i];
                 let state = DriveState::decode(sw);
                 let fault = state.is_some_and(DriveState::is_fault);
                 let left = !fault && state != Some(DriveState::OperationEnabled);
-                if edge(&mut self.checks.drive[i], fault || left) {
+                let off = self.checks.was_enabled[i] && (fault || left);
+                if edge(&mut self.checks.drive[i], off) {
                     let drive = idx(i);
                     let cause = if fault {
                         Cause::DriveFault {
@@ -521,11 +535,14 @@ impl<const M: usize> Supervisor<M> {
         trusted
     }
 
-    /// Time-based transitions: end of the hold, end of Disabling.
+    /// Time- and count-based transitions: end of the hold (its time is up, or the bus
+    /// has been lost for [`Config::bus_lost_cycles`] reports), end of Disabling.
     fn transitions(&mut self, now: u64, report: Option<&CycleReport<'_, M>>) {
         match self.state {
             State::SafeHold { since_ns, .. } => {
-                if now.saturating_sub(since_ns) >= self.config.hold.hold_time_ns {
+                let held = now.saturating_sub(since_ns) >= self.config.hold.hold_time_ns;
+                let gone = self.checks.lost_in_row >= self.config.bus_lost_cycles;
+                if held || gone {
                     self.enter_disabling(now);
                 }
             }
@@ -613,6 +630,15 @@ impl<const M: usize> Supervisor<M> {
                 }
                 if all_reached && self.state == State::Starting {
                     self.state = State::Running;
+                    // The command check ran before this transition (it is armed in
+                    // Running only): check this cycle's command too, or a non-finite
+                    // one would go to the drives in the first Running frame.
+                    for i in 0..M {
+                        let bad = !r.commanded_speed[i].is_finite();
+                        if edge(&mut self.checks.command_nan[i], bad) {
+                            self.raise(now, Cause::CommandNotFinite { cable: idx(i) });
+                        }
+                    }
                 }
             }
         }

@@ -16,10 +16,18 @@
 //!
 //! `Starting` (enable sequence; speeds 0) → `Running` (every drive in Operation enabled;
 //! the controller's commands pass) → on any fault `SafeHold { cause, since_ns }` (the
-//! hold, [`HoldConfig`]) → after [`HoldConfig::hold_time_ns`], or at once when the bus is
-//! lost, `Disabling` (quick stop, then disable voltage; speeds ramped to 0) → `Disabled`
-//! once every drive reports the power stage off or after
-//! [`Config::disable_timeout_ns`]. [`Supervisor::restart`] goes back to `Starting`.
+//! hold, [`HoldConfig`]) → after [`HoldConfig::hold_time_ns`], or once the bus has been
+//! lost for [`Config::bus_lost_cycles`] (10) reports in a row, `Disabling` (quick stop,
+//! then disable voltage; speeds ramped to 0) → `Disabled` once every drive reports the
+//! power stage off or after [`Config::disable_timeout_ns`]. [`Supervisor::restart`] goes
+//! back to `Starting`.
+//!
+//! A lost bus (every exchange of a report returned nothing) starts the hold like any other
+//! fault: the hold's frames go out and reach the drives as soon as the bus answers again,
+//! and with no force trusted it ramps every cable speed to 0. A bus that comes back
+//! within `bus_lost_cycles` reports keeps the hold running on fresh forces; one that stays
+//! lost ends it in Disabling, with the drives' own sync-manager watchdog as the backstop
+//! (the supervisor's frames no longer reach them).
 //!
 //! # Checks and their worst-case latency
 //!
@@ -31,16 +39,16 @@
 //! | check | trips when | latency |
 //! |---|---|---|
 //! | working counter | actual ≠ expected on an exchange | 1 report + 1 frame = 2 ms |
-//! | bus lost | every exchange returns 0 (→ Disabling at once) | 2 ms |
+//! | bus lost | every exchange returns 0 (→ Disabling after `bus_lost_cycles` (10) lost reports in a row) | 2 ms |
 //! | AL state | a device not in OP | 2 ms |
 //! | drive fault / left operation | Running or SafeHold and a statusword not Operation enabled | 2 ms |
-//! | enable timeout / resets exhausted | the [`Sequencer`] gives up (Starting) | its timeout |
+//! | enable timeout / resets exhausted | the [`Sequencer`] gives up (Starting; speeds are 0 anyway) | its timeout: (`transition_timeout_cycles` + 1) reports in one state + 1 = 202 ms, or `max_fault_resets` × (`fault_reset_hold_cycles` + 1) reports + 1 = 64 ms |
 //! | load-cell error / NaN | status & error mask ≠ 0, or a non-finite force | 2 ms |
 //! | load-cell stale | toggle unchanged for more than `stale_cycles` (5) reports | 6 + 1 = 7 ms |
 //! | slack | force < `slack_force` (u_min/2) for `slack_cycles` (3) reports | 3 + 1 = 4 ms |
 //! | over-force | force > `over_force` (1.25 u_max) for `over_force_cycles` (2) reports | 3 ms |
-//! | over-speed | \|measured speed\| > `max_cable_speed` (off by default) for 3 reports | 4 ms |
-//! | command NaN | the controller's command is not finite (Running) | 2 ms |
+//! | over-speed | \|measured speed\| > `max_cable_speed` (off by default; a non-finite measured speed counts also when off) for 3 reports | 4 ms |
+//! | command NaN | the controller's command is not finite (Running, and the report that enters Running) | 2 ms |
 //! | overrun | more than `overrun_tolerance` (2) overruns in a row | 3 + 1 = 4 ms |
 //! | watchdog | no report for more than `watchdog_ns` (4 ms), seen by the next `step` or `check_watchdog` | 4 + 1 + 1 = 6 ms |
 //!
