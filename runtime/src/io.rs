@@ -153,40 +153,9 @@ pub mod units {
 /// Most SubDevices a segment may have (the paper's robot has 9).
 pub const MAX_DEVICES: usize = 16;
 
-/// EtherCAT application-layer state of a SubDevice (register 0x0130).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum AlState {
-    /// Not read (no response, or no bus).
-    #[default]
-    None,
-    /// INIT.
-    Init,
-    /// PRE-OP.
-    PreOp,
-    /// BOOT.
-    Bootstrap,
-    /// SAFE-OP.
-    SafeOp,
-    /// OP.
-    Op,
-    /// Any other value (an error flag or a transition in progress).
-    Other(u8),
-}
-
-impl AlState {
-    /// From the AL status register's state bits.
-    pub fn from_code(code: u8) -> AlState {
-        match code {
-            0 => AlState::None,
-            1 => AlState::Init,
-            2 => AlState::PreOp,
-            3 => AlState::Bootstrap,
-            4 => AlState::SafeOp,
-            8 => AlState::Op,
-            other => AlState::Other(other),
-        }
-    }
-}
+/// EtherCAT application-layer state of a SubDevice (register 0x0130): the supervisor's
+/// type; `Unknown(0)` when not read (no response, or no bus).
+pub use crate::supervisor::AlState;
 
 /// How the cycle's process-data exchange went.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -239,7 +208,7 @@ impl<const M: usize> Default for Health<M> {
             wkc_expected: 0,
             wkc: 0,
             devices: 0,
-            al_states: [AlState::None; MAX_DEVICES],
+            al_states: [AlState::Unknown(0); MAX_DEVICES],
             statusword: [0; M],
             drive_fresh: [false; M],
             load_cell_status: [0; M],
@@ -262,7 +231,7 @@ impl<const M: usize> Health<M> {
 
     /// Whether every SubDevice is in OP (true without a bus).
     pub fn all_op(&self) -> bool {
-        self.al_states().iter().all(|s| *s == AlState::Op)
+        self.al_states().iter().all(|s| s.is_op())
     }
 }
 
@@ -331,93 +300,26 @@ pub trait Io<const M: usize> {
     }
 }
 
-/// CiA 402 statusword bits and the drive states they encode (the subset the runtime uses).
+/// The device side of the CiA 402 state machine, as the simulated drives of [`SimIo`]
+/// implement it (the states and statusword patterns are the supervisor's,
+/// [`crate::supervisor::cia402`]).
 pub mod cia402 {
-    /// Statusword: ready to switch on.
-    pub const SW_READY_TO_SWITCH_ON: u16 = 1 << 0;
-    /// Statusword: switched on.
-    pub const SW_SWITCHED_ON: u16 = 1 << 1;
-    /// Statusword: operation enabled.
-    pub const SW_OPERATION_ENABLED: u16 = 1 << 2;
-    /// Statusword: fault.
-    pub const SW_FAULT: u16 = 1 << 3;
-    /// Statusword: voltage enabled.
-    pub const SW_VOLTAGE_ENABLED: u16 = 1 << 4;
-    /// Statusword: quick stop (active low: 1 = not quick-stopping).
-    pub const SW_QUICK_STOP: u16 = 1 << 5;
-    /// Statusword: switch on disabled.
-    pub const SW_SWITCH_ON_DISABLED: u16 = 1 << 6;
+    pub use crate::supervisor::cia402::DriveState as State;
+    use crate::supervisor::cia402::SW_VOLTAGE_ENABLED;
 
-    /// Controlword "shutdown" (→ ready to switch on).
-    pub const CW_SHUTDOWN: u16 = 0x0006;
-    /// Controlword "switch on" (→ switched on).
-    pub const CW_SWITCH_ON: u16 = 0x0007;
-    /// Controlword "enable operation" (→ operation enabled).
-    pub const CW_ENABLE_OPERATION: u16 = 0x000F;
-    /// Controlword "disable voltage" (→ switch on disabled).
-    pub const CW_DISABLE_VOLTAGE: u16 = 0x0000;
-    /// Controlword "quick stop".
-    pub const CW_QUICK_STOP: u16 = 0x0002;
-    /// Controlword "fault reset" (rising edge of bit 7).
-    pub const CW_FAULT_RESET: u16 = 0x0080;
-
-    /// The drive states of CiA 402 (statusword decoding).
-    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-    pub enum State {
-        /// Not ready to switch on.
-        NotReady,
-        /// Switch on disabled.
-        SwitchOnDisabled,
-        /// Ready to switch on.
-        ReadyToSwitchOn,
-        /// Switched on.
-        SwitchedOn,
-        /// Operation enabled: the drive follows the target velocity.
-        OperationEnabled,
-        /// Quick stop active.
-        QuickStopActive,
-        /// Fault reaction active.
-        FaultReactionActive,
-        /// Fault.
-        Fault,
-    }
-
-    /// Decodes a statusword (CiA 402 Table 30).
-    pub fn state(statusword: u16) -> State {
-        let s = statusword;
-        if s & 0x4F == 0x00 {
-            State::NotReady
-        } else if s & 0x4F == 0x40 {
-            State::SwitchOnDisabled
-        } else if s & 0x6F == 0x21 {
-            State::ReadyToSwitchOn
-        } else if s & 0x6F == 0x23 {
-            State::SwitchedOn
-        } else if s & 0x6F == 0x27 {
-            State::OperationEnabled
-        } else if s & 0x6F == 0x07 {
-            State::QuickStopActive
-        } else if s & 0x4F == 0x0F {
-            State::FaultReactionActive
-        } else if s & 0x4F == 0x08 {
-            State::Fault
-        } else {
-            State::NotReady
-        }
-    }
-
-    /// The statusword a drive in `state` reports (voltage enabled where it applies).
+    /// The statusword a simulated drive in `state` reports: the state's pattern, with
+    /// *voltage enabled* where the power stage has voltage.
     pub fn statusword(state: State) -> u16 {
-        match state {
-            State::NotReady => 0x0000,
-            State::SwitchOnDisabled => 0x0040,
-            State::ReadyToSwitchOn => 0x0031,
-            State::SwitchedOn => 0x0033,
-            State::OperationEnabled => 0x0037,
-            State::QuickStopActive => 0x0017,
-            State::FaultReactionActive => 0x001F,
-            State::Fault => 0x0018,
-        }
+        let voltage = matches!(
+            state,
+            State::ReadyToSwitchOn
+                | State::SwitchedOn
+                | State::OperationEnabled
+                | State::QuickStopActive
+                | State::FaultReactionActive
+                | State::Fault
+        );
+        state.statusword() | if voltage { SW_VOLTAGE_ENABLED } else { 0 }
     }
 
     /// The next state of a drive in `state` given `controlword` (the device side of the
@@ -429,7 +331,7 @@ pub mod cia402 {
         let disable_voltage = cw & 0x02 == 0;
         let quick_stop = cw & 0x06 == 0x02;
         match state {
-            State::NotReady => State::SwitchOnDisabled,
+            State::NotReadyToSwitchOn => State::SwitchOnDisabled,
             State::Fault | State::FaultReactionActive => {
                 if reset_edge {
                     State::SwitchOnDisabled

@@ -538,19 +538,6 @@ pub enum RunError {
 // The loop
 // ---------------------------------------------------------------------------------------
 
-fn to_supervisor_al(s: crate::io::AlState) -> supervisor::AlState {
-    use crate::io::AlState as A;
-    match s {
-        A::None => supervisor::AlState::Unknown(0),
-        A::Init => supervisor::AlState::Init,
-        A::PreOp => supervisor::AlState::PreOp,
-        A::Bootstrap => supervisor::AlState::Bootstrap,
-        A::SafeOp => supervisor::AlState::SafeOp,
-        A::Op => supervisor::AlState::Op,
-        A::Other(code) => supervisor::AlState::from_register(code),
-    }
-}
-
 /// Pushes `values` if the column has room (never reallocates).
 fn put<T: Copy>(column: &mut Vec<T>, values: &[T]) {
     if column.capacity() - column.len() >= values.len() {
@@ -813,9 +800,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             };
             let exchanges = [exchange];
             let devices = health.devices.min(MAX_DEVICES);
-            for (slot, &s) in al.iter_mut().zip(health.al_states.iter()).take(devices) {
-                *slot = to_supervisor_al(s);
-            }
+            al[..devices].copy_from_slice(&health.al_states[..devices]);
             let load_cells: [LoadCell; M] = core::array::from_fn(|i| LoadCell {
                 status: health.load_cell_status[i],
                 force: measured.forces[i],

@@ -90,18 +90,6 @@ struct Rig {
     report: BringUpReport,
 }
 
-fn to_supervisor_al(s: io::AlState) -> supervisor::AlState {
-    match s {
-        io::AlState::None => supervisor::AlState::Unknown(0),
-        io::AlState::Init => supervisor::AlState::Init,
-        io::AlState::PreOp => supervisor::AlState::PreOp,
-        io::AlState::Bootstrap => supervisor::AlState::Bootstrap,
-        io::AlState::SafeOp => supervisor::AlState::SafeOp,
-        io::AlState::Op => supervisor::AlState::Op,
-        io::AlState::Other(code) => supervisor::AlState::from_register(code),
-    }
-}
-
 impl Rig {
     fn new() -> Rig {
         let scenario = Scenario::load(&common::scenario_path("config1-circle-s1")).unwrap();
@@ -200,7 +188,7 @@ impl Rig {
         let mut al = [supervisor::AlState::Unknown(0); MAX_DEVICES];
         let devices = h.devices.min(MAX_DEVICES);
         for (slot, &s) in al.iter_mut().zip(h.al_states.iter()).take(devices) {
-            *slot = to_supervisor_al(s);
+            *slot = s;
         }
         let exchanges = [exchange];
         let report = CycleReport {

@@ -773,10 +773,10 @@ impl<const M: usize> EthercatIo<'_, M> {
 
 fn fill_states<const M: usize>(health: &mut Health<M>, states: &[SubDeviceState]) {
     for (slot, s) in health.al_states.iter_mut().zip(states) {
-        *slot = AlState::from_code(u8::from(*s));
+        *slot = AlState::from_register(u8::from(*s));
     }
     for slot in health.al_states.iter_mut().skip(states.len()) {
-        *slot = AlState::None;
+        *slot = AlState::Unknown(0);
     }
 }
 

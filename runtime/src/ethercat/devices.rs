@@ -338,29 +338,9 @@ pub const EL3356_RX: [PdoEntry; 1] = [PdoEntry {
     offset: 0,
 }];
 
-/// EL3356 status bits (0x6000:01..10 → bits 0..15).
-pub mod el3356_status {
-    /// Underrange.
-    pub const UNDERRANGE: u16 = 1 << 0;
-    /// Overrange.
-    pub const OVERRANGE: u16 = 1 << 1;
-    /// Data invalid.
-    pub const DATA_INVALID: u16 = 1 << 3;
-    /// Error (bridge supply or input fault).
-    pub const ERROR: u16 = 1 << 6;
-    /// Calibration in progress.
-    pub const CALIBRATION: u16 = 1 << 7;
-    /// Steady state (the value is settled).
-    pub const STEADY_STATE: u16 = 1 << 8;
-    /// Sync error (DC).
-    pub const SYNC_ERROR: u16 = 1 << 13;
-    /// TxPDO state (1: the data is invalid).
-    pub const TXPDO_STATE: u16 = 1 << 14;
-    /// TxPDO toggle: flips with every new sample.
-    pub const TXPDO_TOGGLE: u16 = 1 << 15;
-    /// Bits that make a reading unusable.
-    pub const BAD: u16 = UNDERRANGE | OVERRANGE | DATA_INVALID | ERROR | TXPDO_STATE;
-}
+/// EL3356 status bits (0x6000:01..10 → bits 0..15): the supervisor's definitions, one
+/// place for both.
+pub use crate::supervisor::load_cell_bits as el3356_status;
 
 /// Beckhoff EL3356 (1-channel precise load-cell analysis): its fixed default PDOs, RMB
 /// status (u16, bit 15 the TxPDO toggle) and RMB value (i32), and the RMB control word.

@@ -159,9 +159,10 @@ impl El3356Inputs {
         self.status & el3356_status::TXPDO_TOGGLE != 0
     }
 
-    /// Whether a status bit makes the value unusable (over/underrange, invalid, error).
+    /// Whether a status bit makes the value unusable (the supervisor's default error mask:
+    /// over/underrange, invalid, error, calibration, sync error, TxPDO state).
     pub fn is_bad(&self) -> bool {
-        self.status & el3356_status::BAD != 0
+        self.status & el3356_status::DEFAULT_ERROR_MASK != 0
     }
 }
 
