@@ -4,7 +4,8 @@
 //! drives and load cells: bring-up and mapping read-back, the drives' enable sequence
 //! through the supervisor, and fault injection (a device that stops answering, a drive
 //! fault, a stale load cell, a lost frame, cycle overruns), each ending in the supervisor's
-//! fault reaction within 10 ms of simulated time and logged with its cause.
+//! fault reaction within 10 ms of simulated time and logged with its cause. The closed-loop
+//! trajectory over this path is `runner_emulated.rs` (the runner itself).
 //!
 //! Time is the segment's simulated clock: every cycle starts 1 ms after the previous one
 //! (later if an injected delay made it overrun); ethercrab's own timeouts are wall-clock
@@ -17,7 +18,6 @@ use futures_lite::future::block_on;
 use std::f64::consts::TAU;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
-use taut_core::control::Law;
 use taut_core::control::Measurements;
 use taut_ecemu::{
     CycleIo, Segment, SimClock, Timing, Transport, install_thread_clock, spawn_in_process,
@@ -29,7 +29,6 @@ use taut_runtime::ethercat::{
 };
 use taut_runtime::io::{self, Command, Exchange, Health, Io, MAX_DEVICES};
 use taut_runtime::plant::Plant;
-use taut_runtime::runner::{CycleClock, CycleStart, Ending, RunOptions, Runner, dry_run};
 use taut_runtime::supervisor::{
     self, Check, Config, CycleReport, FaultRecord, LoadCell, Outputs, State, Supervisor, Wkc,
 };
@@ -490,117 +489,4 @@ fn overruns_hold() {
     assert_hold_in_time(latency);
     assert!(matches!(state, State::SafeHold { .. }), "{state:?}");
     assert!(logged(&faults, Check::Overrun), "{faults:?}");
-}
-
-/// The runner's [`CycleClock`] on the segment's simulated clock: cycle k starts at
-/// `base + k·T` (or later, if an exchange overran), time is reported since `base`.
-struct SegmentClock {
-    clock: SimClock,
-    base: u64,
-}
-
-impl CycleClock for SegmentClock {
-    fn start_cycle(&mut self, k: u64) -> CycleStart {
-        let target = self.base + k * PERIOD_NS;
-        let now = self.clock.now_ns();
-        self.clock.advance_to(target);
-        CycleStart {
-            time_ns: now.max(target) - self.base,
-            late_ns: now.saturating_sub(target),
-        }
-    }
-
-    fn now_ns(&mut self) -> u64 {
-        self.clock.now_ns() - self.base
-    }
-
-    fn period_ns(&self) -> u64 {
-        PERIOD_NS
-    }
-
-    fn is_simulated(&self) -> bool {
-        true
-    }
-}
-
-/// The generated controller of paper-config1 with the scenario's overrides, as `taut sim`
-/// builds it.
-fn paper_controller(scenario: &Scenario) -> taut_generated::paper_config1::Controller {
-    use taut_generated::paper_config1 as robot;
-    let o = scenario.controller_overrides();
-    let mut p = robot::Params::default();
-    if let Some(v) = o.u_min {
-        p.u_min = v;
-    }
-    if let Some(v) = o.u_max {
-        p.u_max = v;
-    }
-    if let Some(v) = o.force_kp {
-        p.force_kp = v;
-    }
-    if let Some(v) = o.force_ki {
-        p.force_ki = v;
-    }
-    if let Some(v) = o.period {
-        p.period = v;
-    }
-    if let Some(integral) = o.integral_law {
-        p.law = if integral {
-            Law::Integral
-        } else {
-            Law::Terminal
-        };
-    }
-    robot::Controller::new(p)
-}
-
-#[test]
-fn closed_loop_trajectory_through_ethercat_matches_the_dry_run() {
-    const SECONDS: f64 = 3.0;
-    let scenario = Scenario::load(&common::scenario_path("config1-circle-s1")).unwrap();
-    let options = RunOptions {
-        duration: Some(SECONDS),
-        ..RunOptions::default()
-    };
-    let mut rig = Rig::new();
-    let base = rig.clock.now_ns();
-    let mut clock = SegmentClock {
-        clock: rig.clock.clone(),
-        base,
-    };
-    let runner = Runner::<
-        { taut_generated::paper_config1::N },
-        M,
-        taut_generated::paper_config1::Controller,
-    >::new(&scenario, paper_controller(&scenario), &options)
-    .expect("runner");
-    let bus = runner.run(&mut rig.io, &mut clock);
-    let dry = dry_run(&scenario, &options).expect("dry run");
-    assert_eq!(bus.ending, Ending::Completed, "{:?}", bus.stop_cause);
-    assert_eq!(dry.ending, Ending::Completed);
-    assert!(bus.faults.is_empty(), "{:?}", bus.faults);
-    let (b, d) = (&bus.sim.metrics, &dry.sim.metrics);
-    for c in ["x", "z", "beta"] {
-        let (eb, ed) = (b.error(c).unwrap(), d.error(c).unwrap());
-        eprintln!(
-            "{c}: EtherCAT max {:.3} rmse {:.3}, dry run max {:.3} rmse {:.3}",
-            eb.max_abs, eb.rmse, ed.max_abs, ed.rmse
-        );
-        // Same controller, plant and supervisor; the EtherCAT path adds the drives' and
-        // terminals' quantisation (0.001 rpm, 1 mN) and its own start-up timing.
-        assert!(
-            (eb.rmse - ed.rmse).abs() <= 0.25 * ed.rmse.max(0.1),
-            "{c}: rmse {} vs {}",
-            eb.rmse,
-            ed.rmse
-        );
-        assert!(eb.max_abs <= 1.5 * ed.max_abs.max(0.2), "{c}");
-    }
-    eprintln!(
-        "tensions: EtherCAT {:.2}–{:.2} N, dry run {:.2}–{:.2} N",
-        b.force_min, b.force_max, d.force_min, d.force_max
-    );
-    assert!(b.force_min >= 14.0 && b.force_max <= 121.0);
-    // The log has the run's cycles with the full working counter while running.
-    assert!(bus.trace.wkc.iter().all(|&w| w == 24));
 }
