@@ -1295,6 +1295,34 @@ fn restart_goes_back_to_starting_and_runs_again() {
 }
 
 #[test]
+fn restart_with_the_fault_still_there_logs_it_again_as_the_new_stop_cause() {
+    let mut config = Config::default();
+    config.hold.hold_time_ns = 10 * MS;
+    let mut rig = Rig::running(config);
+    rig.wkc[1].actual = 3;
+    for _ in 0..30 {
+        rig.cycle();
+    }
+    assert_eq!(rig.sup.state(), State::Disabled);
+    assert_eq!(rig.sup.drain_faults().count(), 1);
+    // Restarted with the working counter still wrong: a fault of the new run at once.
+    let t = rig.report_time();
+    assert!(rig.sup.restart(t));
+    let out = rig.cycle();
+    let cause = Cause::WorkingCounter {
+        exchange: 1,
+        expected: 6,
+        actual: 3,
+    };
+    assert_eq!(out.state, State::SafeHold { cause, since_ns: t });
+    assert_eq!(
+        rig.sup.stop_cause(),
+        Some(FaultRecord { time_ns: t, cause })
+    );
+    assert_eq!(rig.sup.drain_faults().count(), 1);
+}
+
+#[test]
 fn bus_lost_starts_the_hold_then_disables_after_bus_lost_cycles() {
     let config = Config::default();
     assert_eq!(config.bus_lost_cycles, 10);
