@@ -30,8 +30,6 @@ pub(crate) struct Body {
     /// The active angles (0: α, 1: β, 2: γ), the first `angle_count` entries.
     angles: [usize; 3],
     angle_count: usize,
-    /// Whether each angle is a generalized coordinate.
-    angle_active: [bool; 3],
     mass: f64,
     inertia: Matrix3<f64>,
     gravity: f64,
@@ -61,23 +59,50 @@ struct Frame {
     omega: Vector3<f64>,
 }
 
+/// Sines and cosines of the three Euler angles at one pose (inactive angles: 0 and 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Trig {
+    angles: [f64; 3],
+    sin: [f64; 3],
+    cos: [f64; 3],
+}
+
+impl Default for Trig {
+    fn default() -> Self {
+        Trig {
+            angles: [0.0; 3],
+            sin: [0.0; 3],
+            cos: [1.0; 3],
+        }
+    }
+}
+
+/// Largest angle offset (rad) for which [`Body::trig_near`] uses the series.
+const SERIES_OFFSET: f64 = 1e-3;
+
+/// `(sin δ, cos δ)` by their Taylor series, for `|δ| ≤ SERIES_OFFSET`: the first omitted
+/// terms, δ⁷/5040 and δ⁸/40320, are below 2·10⁻²⁵, far below an ulp of the result.
+fn sin_cos_small(d: f64) -> (f64, f64) {
+    let d2 = d * d;
+    let sin = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0));
+    let cos = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+    (sin, cos)
+}
+
 impl Body {
     /// The body of `robot` (its mass, inertia, gravity, anchors and attachments).
     pub fn new(robot: &Robot) -> Self {
         let active = robot.dof.active();
         let mut angles = [0; 3];
         let mut angle_count = 0;
-        let mut angle_active = [false; 3];
         for &c in active.iter().filter(|&&c| c >= 3) {
             angles[angle_count] = c - 3;
-            angle_active[c - 3] = true;
             angle_count += 1;
         }
         Body {
             active,
             angles,
             angle_count,
-            angle_active,
             mass: robot.mass,
             inertia: robot.inertia,
             gravity: robot.gravity,
@@ -104,26 +129,57 @@ impl Body {
         (x, xd)
     }
 
-    /// The cables at `(q, q̇)`: for each cable i, `tension(i, l_i, l̇_i)` gives its tension
+    /// The angles' sines and cosines at `q` (one `sin_cos` per active angle).
+    pub fn trig(&self, q: &[f64]) -> Trig {
+        let mut t = Trig::default();
+        for (k, &c) in self.active.iter().enumerate() {
+            if c >= 3 {
+                let a = c - 3;
+                t.angles[a] = q[k];
+                (t.sin[a], t.cos[a]) = q[k].sin_cos();
+            }
+        }
+        t
+    }
+
+    /// [`Self::trig`] at `q` from `near`, computed at nearby angles (an RK4 stage near its
+    /// step's start): `sin(θ₀ + δ) = sin θ₀ cos δ + cos θ₀ sin δ` with the series of δ, or
+    /// `sin_cos` where an offset exceeds 10⁻³ rad. Equal to [`Self::trig`] within an ulp
+    /// or two.
+    pub fn trig_near(&self, q: &[f64], near: &Trig) -> Trig {
+        let mut t = *near;
+        for (k, &c) in self.active.iter().enumerate() {
+            if c >= 3 {
+                let a = c - 3;
+                let d = q[k] - near.angles[a];
+                t.angles[a] = q[k];
+                (t.sin[a], t.cos[a]) = if d.abs() <= SERIES_OFFSET {
+                    let (sd, cd) = sin_cos_small(d);
+                    (
+                        near.sin[a] * cd + near.cos[a] * sd,
+                        near.cos[a] * cd - near.sin[a] * sd,
+                    )
+                } else {
+                    q[k].sin_cos()
+                };
+            }
+        }
+        t
+    }
+
+    /// The cables at `(q, q̇)`, with `trig` the angles' trigonometry at `q`
+    /// ([`Self::trig`], [`Self::trig_near`]): for each cable i, `tension(i, l_i, l̇_i)` gives its tension
     /// u_i (N) from its length and rate; returns their resultant on the body.
     pub fn cables(
         &self,
         q: &[f64],
         qd: &[f64],
+        trig: &Trig,
         mut tension: impl FnMut(usize, f64, f64) -> f64,
     ) -> CableWrench {
         let (x, xd) = self.full(q, qd);
-        // Inactive angles are exactly zero: skip their trigonometry.
-        let trig = |k: usize| {
-            if self.angle_active[k] {
-                x[3 + k].sin_cos()
-            } else {
-                (0.0, 1.0)
-            }
-        };
-        let (sa, ca) = trig(0);
-        let (sb, cb) = trig(1);
-        let (sg, cg) = trig(2);
+        let [sa, sb, sg] = trig.sin;
+        let [ca, cb, cg] = trig.cos;
         // R = Rz(γ) Ry(β) Rx(α) (taut_model::pose::rotation), expanded.
         let rotation = Matrix3::new(
             cg * cb,
@@ -308,7 +364,7 @@ mod tests {
                 let qd: Vec<f64> = (0..n).map(|_| 0.8 * rnd()).collect();
                 let u: Vec<f64> = (0..m).map(|_| 60.0 + 50.0 * rnd()).collect();
                 let td: Vec<f64> = (0..n).map(|_| 3.0 * rnd()).collect();
-                let wrench = body.cables(&q, &qd, |i, length, rate| {
+                let wrench = body.cables(&q, &qd, &body.trig(&q), |i, length, rate| {
                     l[i] = length;
                     ld[i] = rate;
                     u[i]
@@ -347,5 +403,29 @@ mod tests {
                 worst[2]
             );
         }
+    }
+
+    #[test]
+    fn trigonometry_near_a_pose_equals_the_direct_one() {
+        let robots = robots();
+        let robot = robots.iter().find(|r| r.n() == 6).expect("a spatial robot");
+        let body = Body::new(robot);
+        let mut rnd = sequence(3);
+        let mut worst = 0.0f64;
+        for _ in 0..2000 {
+            let q0: Vec<f64> = (0..6).map(|_| 1.5 * rnd()).collect();
+            // Offsets from 10⁻⁹ to 10⁻² rad: the series below 10⁻³, sin_cos above.
+            let scale = 10f64.powf(-9.0 + 7.0 * (0.5 + 0.5 * rnd()));
+            let q: Vec<f64> = q0.iter().map(|a| a + scale * rnd()).collect();
+            let near = body.trig_near(&q, &body.trig(&q0));
+            let direct = body.trig(&q);
+            assert_eq!(near.angles, direct.angles);
+            for a in 0..3 {
+                worst = worst
+                    .max((near.sin[a] - direct.sin[a]).abs())
+                    .max((near.cos[a] - direct.cos[a]).abs());
+            }
+        }
+        assert!(worst < 1e-15, "sin/cos differ by {worst}");
     }
 }

@@ -53,7 +53,7 @@
 //! mass and inertia, [`PlantOptions::anchor_offsets`] moves its anchors; the controller's
 //! baked model stays as generated.
 
-use crate::body::{Body, CableWrench};
+use crate::body::{Body, CableWrench, Trig};
 use crate::error::PlantError;
 use std::f64::consts::TAU;
 use taut_model::dynamics::static_wrench;
@@ -295,24 +295,32 @@ struct Dynamics {
 }
 
 impl Dynamics {
-    /// Cable lengths and tensions at state `y` into `lengths`, `tensions` (module docs:
-    /// one-sided Kelvin–Voigt), and their resultant on the body.
-    fn cables(&self, y: &[f64], lengths: &mut [f64], tensions: &mut [f64]) -> CableWrench {
+    /// Cable lengths and tensions at state `y` (whose angles' trigonometry is `trig`) into
+    /// `lengths`, `tensions` (module docs: one-sided Kelvin–Voigt), and their resultant on
+    /// the body.
+    fn cables(
+        &self,
+        y: &[f64],
+        trig: &Trig,
+        lengths: &mut [f64],
+        tensions: &mut [f64],
+    ) -> CableWrench {
         let (n, m) = (self.n, self.m);
         let (paid_out, paying_out) = (&y[2 * n + m..], &y[2 * n..2 * n + m]);
-        self.body.cables(&y[..n], &y[n..2 * n], |i, l, l_rate| {
-            let l0 = self.length_per_motor_radian * paid_out[i];
-            let l0_rate = self.length_per_motor_radian * paying_out[i];
-            let u = if l > l0 && l0 > 0.0 {
-                let k = self.ea / l0;
-                (k * (l - l0) + self.damping * k * (l_rate - l0_rate)).max(0.0)
-            } else {
-                0.0
-            };
-            lengths[i] = l;
-            tensions[i] = u;
-            u
-        })
+        self.body
+            .cables(&y[..n], &y[n..2 * n], trig, |i, l, l_rate| {
+                let l0 = self.length_per_motor_radian * paid_out[i];
+                let l0_rate = self.length_per_motor_radian * paying_out[i];
+                let u = if l > l0 && l0 > 0.0 {
+                    let k = self.ea / l0;
+                    (k * (l - l0) + self.damping * k * (l_rate - l0_rate)).max(0.0)
+                } else {
+                    0.0
+                };
+                lengths[i] = l;
+                tensions[i] = u;
+                u
+            })
     }
 
     /// `ẏ` at state `y` whose cables' resultant is `wrench`, with the (saturated) speed
@@ -359,8 +367,9 @@ pub struct Plant {
     /// The equations of motion ([`Dynamics`]).
     dynamics: Dynamics,
     /// The cables' resultant at the current state `y` (consistent with `tensions`,
-    /// `lengths`).
+    /// `lengths`) and the trigonometry of its angles.
     wrench: CableWrench,
+    trig: Trig,
     /// Buffers of the RK4 stages' evaluations.
     scratch: Scratch,
     /// Saturated speed command of the current step, per drive (rad/s).
@@ -441,6 +450,7 @@ impl Plant {
         let mut plant = Plant {
             dynamics,
             wrench: CableWrench::default(),
+            trig: Trig::default(),
             scratch,
             robot,
             options: options.clone(),
@@ -612,7 +622,17 @@ impl Plant {
             for ((t, y), d) in self.trial.iter_mut().zip(&self.y).zip(&k[stage - 1]) {
                 *t = y + factor * d;
             }
-            let wrench = dynamics.cables(&self.trial, &mut scratch.lengths, &mut scratch.tensions);
+            // The stage's angles are within h·θ̇ of the step's start: its trigonometry
+            // follows from the start's by angle addition (Body::trig_near).
+            let trig = dynamics
+                .body
+                .trig_near(&self.trial[..dynamics.n], &self.trig);
+            let wrench = dynamics.cables(
+                &self.trial,
+                &trig,
+                &mut scratch.lengths,
+                &mut scratch.tensions,
+            );
             dynamics.derivative(
                 &self.trial,
                 &wrench,
@@ -637,8 +657,9 @@ impl Plant {
 
     /// Recomputes the cached resultant, tensions and lengths at the current state.
     fn refresh(&mut self) {
-        self.wrench = self
-            .dynamics
-            .cables(&self.y, &mut self.lengths, &mut self.tensions);
+        self.trig = self.dynamics.body.trig(&self.y[..self.n]);
+        self.wrench =
+            self.dynamics
+                .cables(&self.y, &self.trig, &mut self.lengths, &mut self.tensions);
     }
 }
