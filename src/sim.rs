@@ -94,15 +94,30 @@ pub struct PaperRow {
 }
 
 const DEFAULT_SCENARIOS: [&str; 4] = [
-    "scenarios/config1-circle-s1.toml",
-    "scenarios/config1-circle-s2.toml",
-    "scenarios/config1-circle-s3.toml",
-    "scenarios/config1-circle-s4.toml",
+    "config1-circle-s1.toml",
+    "config1-circle-s2.toml",
+    "config1-circle-s3.toml",
+    "config1-circle-s4.toml",
 ];
+
+/// The scenario folder: `scenarios/` of the working directory, or else the one of the
+/// repository taut was built from (so `taut sim` works from any directory of a checkout).
+fn scenario_dir() -> PathBuf {
+    let local = PathBuf::from("scenarios");
+    if local.is_dir() {
+        return local;
+    }
+    let repository = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    if repository.is_dir() {
+        repository
+    } else {
+        local
+    }
+}
 
 fn scenario_files(args: &SimArgs) -> Result<Vec<PathBuf>, SimCliError> {
     if args.all {
-        let dir = Path::new("scenarios");
+        let dir = &scenario_dir();
         let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
             .map_err(|e| SimCliError::Empty(format!("{}: {e}", dir.display())))?
             .filter_map(|e| e.ok().map(|e| e.path()))
@@ -114,7 +129,8 @@ fn scenario_files(args: &SimArgs) -> Result<Vec<PathBuf>, SimCliError> {
         }
         Ok(files)
     } else if args.scenarios.is_empty() {
-        Ok(DEFAULT_SCENARIOS.iter().map(PathBuf::from).collect())
+        let dir = scenario_dir();
+        Ok(DEFAULT_SCENARIOS.iter().map(|f| dir.join(f)).collect())
     } else {
         Ok(args.scenarios.clone())
     }
