@@ -263,8 +263,9 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
     } else {
         print!("{}", render_tables(&summaries));
         println!(
-            "{} runs in {wall:.1} s wall time on {jobs} threads; logs, plots and sim-summary.json in {}",
+            "{} runs in {wall:.1} s wall time on {jobs} threads; logs, {}sim-summary.json in {}",
             summaries.len(),
+            if args.no_plots { "" } else { "plots and " },
             args.out.display()
         );
     }
