@@ -43,8 +43,9 @@ use taut_runtime::runner::{
 const M: usize = 4;
 
 /// The simulated plant behind the emulated devices: drive i winds cable i, load cell i
-/// measures it (the hardware file's bus order).
-struct PlantApp {
+/// measures it (the hardware file's bus order). Also the rig of the runtime's emulated
+/// tests (`tests/ethercat_emulated.rs`, `tests/runner_emulated.rs` include this file).
+pub struct PlantApp {
     plant: Plant,
     pending_s: f64,
     counts_per_radian: f64,
@@ -55,9 +56,34 @@ struct PlantApp {
 
 /// The plant's state after the cycle the inputs were latched in (the log's truth).
 #[derive(Clone, Debug, Default)]
-struct Snapshot {
+pub struct Snapshot {
     q: Vec<f64>,
     tensions: Vec<f64>,
+}
+
+impl PlantApp {
+    /// `plant` behind the segment: encoder counts per motor radian from `robot`'s drive,
+    /// the load cells' newtons per digit from `hardware`; with the shared snapshot of the
+    /// plant's truth it updates every cycle.
+    pub fn new(
+        plant: Plant,
+        robot: &taut_model::Robot,
+        hardware: &Hardware,
+    ) -> (Self, Arc<Mutex<Snapshot>>) {
+        let truth = Arc::new(Mutex::new(Snapshot {
+            q: plant.q().to_vec(),
+            tensions: plant.tensions().to_vec(),
+        }));
+        let app = PlantApp {
+            zero: vec![0.0; plant.q().len()],
+            plant,
+            pending_s: 0.0,
+            counts_per_radian: f64::from(robot.drive.encoder_counts) / TAU,
+            newtons_per_digit: hardware.calibration(0).map_or(0.001, |c| c.scale),
+            truth: truth.clone(),
+        };
+        (app, truth)
+    }
 }
 
 impl taut_ecemu::Application for PlantApp {
@@ -287,12 +313,8 @@ pub fn closed_loop(
         .map_err(|e| e.to_string())?;
     let home_lengths: [f64; M] = std::array::from_fn(|i| plant.cable_lengths()[i]);
     let n = plant.q().len();
-    let zero = vec![0.0; n];
-    let snapshot = Snapshot {
-        q: plant.q().to_vec(),
-        tensions: plant.tensions().to_vec(),
-    };
-    let shared = Arc::new(Mutex::new(snapshot.clone()));
+    let (app, shared) = PlantApp::new(plant, &scenario.robot, &hardware);
+    let snapshot = shared.lock().map_err(|e| e.to_string())?.clone();
     let clock = SimClock::new(1_000_000_000);
     let mut segment = Segment::paper(clock.clone());
     segment.set_timing(Timing {
@@ -300,14 +322,7 @@ pub fn closed_loop(
         // --wall: every process-data frame is one period of simulated time.
         cycle_ns: if wall { 1_000_000 } else { 0 },
     });
-    segment.set_application(Box::new(PlantApp {
-        plant,
-        pending_s: 0.0,
-        counts_per_radian: f64::from(scenario.robot.drive.encoder_counts) / TAU,
-        newtons_per_digit: hardware.calibration(0).map_or(0.001, |c| c.scale),
-        zero,
-        truth: shared.clone(),
-    }));
+    segment.set_application(Box::new(app));
 
     // ethercrab over the in-process transport; its timeouts are wall-clock and generous.
     let (tx, rx, pdu_loop) = leak_storage()

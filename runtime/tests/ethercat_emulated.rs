@@ -13,15 +13,17 @@
 
 mod common;
 
+#[path = "../examples/emulated.rs"]
+#[allow(dead_code)]
+mod emulated;
+
 use ethercrab::{MainDevice, MainDeviceConfig, RetryBehaviour};
 use futures_lite::future::block_on;
-use std::f64::consts::TAU;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use taut_core::control::Measurements;
 use taut_ecemu::{
-    CycleIo, Segment, SimClock, Timing, Transport, install_thread_clock, spawn_in_process,
-    thread_clock_now,
+    Segment, SimClock, Timing, Transport, install_thread_clock, spawn_in_process, thread_clock_now,
 };
 use taut_runtime::Scenario;
 use taut_runtime::ethercat::{
@@ -36,45 +38,6 @@ use taut_runtime::supervisor::{
 const M: usize = 4;
 const PERIOD_NS: u64 = 1_000_000;
 const START_NS: u64 = 1_000_000_000;
-
-/// The simulated plant behind the emulated devices: drive `i` is cable `i`, load cell `i`
-/// measures cable `i` (the bus order of the hardware file).
-struct PlantApp {
-    plant: Plant,
-    pending_s: f64,
-    counts_per_radian: f64,
-    newtons_per_digit: f64,
-}
-
-impl taut_ecemu::Application for PlantApp {
-    fn cycle(&mut self, io: &mut CycleIo<'_>) {
-        let mut speed = [0.0; M];
-        for (s, d) in speed.iter_mut().zip(io.drives.iter()) {
-            let rpm_per_unit = taut_ecemu::devices::rpm_per_unit(d.velocity_unit).unwrap_or(1.0);
-            if d.enabled {
-                *s = f64::from(d.target_velocity) * rpm_per_unit * TAU / 60.0;
-            }
-        }
-        let n = self.plant.q().len();
-        let zero = vec![0.0; n];
-        let h = self.plant.options().step;
-        self.pending_s += io.dt_ns as f64 * 1e-9;
-        while self.pending_s >= h {
-            self.plant.step(&speed, &zero);
-            self.pending_s -= h;
-        }
-        for (i, d) in io.drives.iter_mut().enumerate() {
-            let rpm_per_unit = taut_ecemu::devices::rpm_per_unit(d.velocity_unit).unwrap_or(1.0);
-            d.position_actual =
-                (self.plant.motor_angles()[i] * self.counts_per_radian).floor() as i64 as i32;
-            d.velocity_actual =
-                (self.plant.motor_speeds()[i] * 60.0 / TAU / rpm_per_unit).round() as i32;
-        }
-        for (i, c) in io.load_cells.iter_mut().enumerate() {
-            c.value = (self.plant.tensions()[i] / self.newtons_per_digit).round() as i32;
-        }
-    }
-}
 
 /// A brought-up bus with its supervisor.
 struct Rig {
@@ -102,8 +65,6 @@ impl Rig {
         // differ by the scenario's mismatch.
         let lengths = taut_model::kinematics::lengths(&robot, &home);
         let home_lengths: [f64; M] = std::array::from_fn(|i| lengths[i]);
-        let counts_per_radian = f64::from(robot.drive.encoder_counts) / TAU;
-        let newtons_per_digit = hardware.calibration(0).map_or(0.001, |c| c.scale);
 
         let clock = SimClock::new(START_NS);
         let mut segment = Segment::paper(clock.clone());
@@ -111,12 +72,8 @@ impl Rig {
             frame_ns: 5_000,
             cycle_ns: 0,
         });
-        segment.set_application(Box::new(PlantApp {
-            plant,
-            pending_s: 0.0,
-            counts_per_radian,
-            newtons_per_digit,
-        }));
+        let (app, _truth) = emulated::PlantApp::new(plant, &robot, &hardware);
+        segment.set_application(Box::new(app));
         let storage = leak_storage();
         let (tx, rx, pdu_loop) = storage.try_split().expect("split once");
         let transport = spawn_in_process(Arc::new(Mutex::new(segment)), tx, rx);
