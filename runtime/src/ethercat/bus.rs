@@ -439,6 +439,18 @@ pub async fn bring_up<'a, const M: usize>(
     // PRE-OP: the SDO configuration from the table, then its read-back.
     for (position, (sd, entry)) in group.iter(md).zip(&hardware.devices).enumerate() {
         let device = entry.spec.name;
+        // An SDO failure on object `w` of this device.
+        let sdo_error = |w: &super::devices::SdoWrite| {
+            let (index, sub, what) = (w.index, w.sub, w.what);
+            move |source| BusError::Sdo {
+                position,
+                device,
+                index,
+                sub,
+                what,
+                source,
+            }
+        };
         let mut writes = entry.spec.config_writes();
         if let Some(drive) = entry.drive {
             let unit = super::devices::SdoWrite {
@@ -452,16 +464,7 @@ pub async fn bring_up<'a, const M: usize>(
             } else {
                 // Only check it: the read-back below compares with the assumption.
                 let (found, expected) =
-                    sdo_read_value(&sd, &unit)
-                        .await
-                        .map_err(|source| BusError::Sdo {
-                            position,
-                            device,
-                            index: unit.index,
-                            sub: unit.sub,
-                            what: unit.what,
-                            source,
-                        })?;
+                    sdo_read_value(&sd, &unit).await.map_err(sdo_error(&unit))?;
                 if found != expected {
                     return Err(BusError::Readback {
                         position,
@@ -479,16 +482,7 @@ pub async fn bring_up<'a, const M: usize>(
             }
         }
         for w in &writes {
-            sdo_write_value(&sd, w)
-                .await
-                .map_err(|source| BusError::Sdo {
-                    position,
-                    device,
-                    index: w.index,
-                    sub: w.sub,
-                    what: w.what,
-                    source,
-                })?;
+            sdo_write_value(&sd, w).await.map_err(sdo_error(w))?;
         }
         // Final value of each object written, in order of its last write.
         let mut last: Vec<&super::devices::SdoWrite> = Vec::new();
@@ -497,17 +491,7 @@ pub async fn bring_up<'a, const M: usize>(
             last.push(w);
         }
         for w in last {
-            let (found, expected) =
-                sdo_read_value(&sd, w)
-                    .await
-                    .map_err(|source| BusError::Sdo {
-                        position,
-                        device,
-                        index: w.index,
-                        sub: w.sub,
-                        what: w.what,
-                        source,
-                    })?;
+            let (found, expected) = sdo_read_value(&sd, w).await.map_err(sdo_error(w))?;
             report.readback.push(Readback {
                 position,
                 index: w.index,
