@@ -27,7 +27,8 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use taut_core::control::{CableController, Measurements};
 use taut_ecemu::{
-    CycleIo, Segment, SimClock, Timing, install_thread_clock, spawn_in_process, thread_clock_now,
+    CycleIo, Segment, SimClock, Timing, Transport, install_thread_clock, spawn_in_process,
+    thread_clock_now,
 };
 use taut_generated::paper_config1 as robot;
 use taut_runtime::Scenario;
@@ -287,6 +288,41 @@ fn run() -> Result<(), String> {
     Ok(())
 }
 
+/// ethercrab over the in-process transport to `segment`, with `clock` (the segment's)
+/// installed as this thread's clock for ethercrab's `now`; ethercrab's own timeouts are
+/// wall-clock and generous.
+pub fn connect(
+    segment: Segment,
+    clock: &SimClock,
+) -> Result<(Transport, MainDevice<'static>), String> {
+    let (tx, rx, pdu_loop) = leak_storage()
+        .try_split()
+        .map_err(|()| "frame storage already split".to_string())?;
+    let transport = spawn_in_process(Arc::new(Mutex::new(segment)), tx, rx);
+    let md = MainDevice::new(
+        pdu_loop,
+        generous_timeouts(),
+        MainDeviceConfig {
+            dc_static_sync_iterations: 500,
+            retry_behaviour: RetryBehaviour::None,
+        },
+    );
+    install_thread_clock(clock);
+    Ok((transport, md))
+}
+
+/// Bring-up on the simulated clock: not paced, short DC alignment.
+pub fn bring_up_options(period_ns: u64) -> BringUpOptions {
+    BringUpOptions {
+        period: Duration::from_nanos(period_ns),
+        now: thread_clock_now,
+        pace: false,
+        dc_align_cycles: 100,
+        op_cycles: 2_000,
+        sync0_start_delay: Duration::from_millis(10),
+    }
+}
+
 /// The closed loop over the emulated segment: `scenario` (paper-config1, the generated
 /// defaults) for `duration` s of trajectory, the hardware file at `hw_path`. `wall`: the
 /// hardware path unchanged (`runner::run_ethercat`, DC-paced wall clock, real time, no
@@ -324,34 +360,14 @@ pub fn closed_loop(
     });
     segment.set_application(Box::new(app));
 
-    // ethercrab over the in-process transport; its timeouts are wall-clock and generous.
-    let (tx, rx, pdu_loop) = leak_storage()
-        .try_split()
-        .map_err(|()| "frame storage already split".to_string())?;
-    let transport = spawn_in_process(Arc::new(Mutex::new(segment)), tx, rx);
-    let md = MainDevice::new(
-        pdu_loop,
-        generous_timeouts(),
-        MainDeviceConfig {
-            dc_static_sync_iterations: 500,
-            retry_behaviour: RetryBehaviour::None,
-        },
-    );
-    install_thread_clock(&clock);
+    let (transport, md) = connect(segment, &clock)?;
     let controller = robot::Controller::new(robot::Params::default());
     let options = RunOptions {
         duration,
         ..RunOptions::default()
     };
     let period_ns = (controller.period() * 1e9).round() as u64;
-    let bring_up_options = BringUpOptions {
-        period: Duration::from_nanos(period_ns),
-        now: thread_clock_now,
-        pace: false,
-        dc_align_cycles: 100,
-        op_cycles: 2_000,
-        sync0_start_delay: Duration::from_millis(10),
-    };
+    let bring_up_options = bring_up_options(period_ns);
     if wall {
         let result = runner::run_ethercat(&md, &hardware, scenario, &options, &bring_up_options)
             .map_err(|e| e.to_string());

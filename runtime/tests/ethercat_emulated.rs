@@ -17,18 +17,12 @@ mod common;
 #[allow(dead_code)]
 mod emulated;
 
-use ethercrab::{MainDevice, MainDeviceConfig, RetryBehaviour};
+use ethercrab::MainDevice;
 use futures_lite::future::block_on;
-use std::sync::{Arc, Mutex};
-use std::time::Duration;
 use taut_core::control::Measurements;
-use taut_ecemu::{
-    Segment, SimClock, Timing, Transport, install_thread_clock, spawn_in_process, thread_clock_now,
-};
+use taut_ecemu::{Segment, SimClock, Timing, Transport};
 use taut_runtime::Scenario;
-use taut_runtime::ethercat::{
-    BringUpOptions, BringUpReport, EthercatIo, Hardware, bring_up, generous_timeouts, leak_storage,
-};
+use taut_runtime::ethercat::{BringUpReport, EthercatIo, Hardware, bring_up};
 use taut_runtime::io::{self, Command, Exchange, Health, Io, MAX_DEVICES};
 use taut_runtime::plant::Plant;
 use taut_runtime::supervisor::{
@@ -74,26 +68,9 @@ impl Rig {
         });
         let (app, _truth) = emulated::PlantApp::new(plant, &robot, &hardware);
         segment.set_application(Box::new(app));
-        let storage = leak_storage();
-        let (tx, rx, pdu_loop) = storage.try_split().expect("split once");
-        let transport = spawn_in_process(Arc::new(Mutex::new(segment)), tx, rx);
-        let md: &'static MainDevice<'static> = Box::leak(Box::new(MainDevice::new(
-            pdu_loop,
-            generous_timeouts(),
-            MainDeviceConfig {
-                dc_static_sync_iterations: 500,
-                retry_behaviour: RetryBehaviour::None,
-            },
-        )));
-        install_thread_clock(&clock);
-        let options = BringUpOptions {
-            period: Duration::from_millis(1),
-            now: thread_clock_now,
-            pace: false,
-            dc_align_cycles: 100,
-            op_cycles: 2_000,
-            sync0_start_delay: Duration::from_millis(10),
-        };
+        let (transport, md) = emulated::connect(segment, &clock).expect("in-process bus");
+        let md: &'static MainDevice<'static> = Box::leak(Box::new(md));
+        let options = emulated::bring_up_options(PERIOD_NS);
         let io = block_on(bring_up::<M>(md, &hardware, &robot, home_lengths, &options))
             .expect("bring-up");
         let report = io.report().clone();
