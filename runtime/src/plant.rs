@@ -271,14 +271,6 @@ pub struct Sensors {
     pub forces: Vec<f64>,
 }
 
-/// Buffers of one derivative evaluation (allocated once).
-#[derive(Clone, Debug, Default)]
-struct Scratch {
-    lengths: Vec<f64>,
-    tensions: Vec<f64>,
-    qdd: Vec<f64>,
-}
-
 /// The plant's ODE `ẏ = f(y, ω_cmd, T_d)` (module docs), allocation-free.
 #[derive(Clone, Debug)]
 struct Dynamics {
@@ -295,15 +287,14 @@ struct Dynamics {
 }
 
 impl Dynamics {
-    /// Cable lengths and tensions at state `y` (whose angles' trigonometry is `trig`) into
-    /// `lengths`, `tensions` (module docs: one-sided Kelvin–Voigt), and their resultant on
-    /// the body.
+    /// The cables' resultant on the body at state `y` (whose angles' trigonometry is
+    /// `trig`), with the tensions of the module docs (one-sided Kelvin–Voigt); `record(i,
+    /// length, tension)` sees each cable's.
     fn cables(
         &self,
         y: &[f64],
         trig: &Trig,
-        lengths: &mut [f64],
-        tensions: &mut [f64],
+        mut record: impl FnMut(usize, f64, f64),
     ) -> CableWrench {
         let (n, m) = (self.n, self.m);
         let (paid_out, paying_out) = (&y[2 * n + m..], &y[2 * n..2 * n + m]);
@@ -317,8 +308,7 @@ impl Dynamics {
                 } else {
                     0.0
                 };
-                lengths[i] = l;
-                tensions[i] = u;
+                record(i, l, u);
                 u
             })
     }
@@ -370,8 +360,8 @@ pub struct Plant {
     /// `lengths`) and the trigonometry of its angles.
     wrench: CableWrench,
     trig: Trig,
-    /// Buffers of the RK4 stages' evaluations.
-    scratch: Scratch,
+    /// The body's acceleration in one RK4 stage (a buffer, allocated once).
+    qdd: Vec<f64>,
     /// Saturated speed command of the current step, per drive (rad/s).
     command: Vec<f64>,
     /// Encoder: counts at the start and the length they stand for.
@@ -442,16 +432,11 @@ impl Plant {
             damping: options.cable_damping,
             drive,
         };
-        let scratch = Scratch {
-            lengths: vec![0.0; m],
-            tensions: vec![0.0; m],
-            qdd: vec![0.0; n],
-        };
         let mut plant = Plant {
             dynamics,
             wrench: CableWrench::default(),
             trig: Trig::default(),
-            scratch,
+            qdd: vec![0.0; n],
             robot,
             options: options.clone(),
             n,
@@ -608,13 +593,13 @@ impl Plant {
         }
         // Classical RK4 on the whole state. Stage 1 is at the current state, whose
         // geometry and tensions `refresh` already holds.
-        let (dynamics, scratch, k) = (&self.dynamics, &mut self.scratch, &mut self.k);
+        let (dynamics, qdd, k) = (&self.dynamics, &mut self.qdd, &mut self.k);
         dynamics.derivative(
             &self.y,
             &self.wrench,
             &self.command,
             disturbance,
-            &mut scratch.qdd,
+            qdd,
             &mut k[0],
         );
         for stage in 1..4 {
@@ -627,18 +612,14 @@ impl Plant {
             let trig = dynamics
                 .body
                 .trig_near(&self.trial[..dynamics.n], &self.trig);
-            let wrench = dynamics.cables(
-                &self.trial,
-                &trig,
-                &mut scratch.lengths,
-                &mut scratch.tensions,
-            );
+            // The stages need only the resultant, not the lengths and tensions.
+            let wrench = dynamics.cables(&self.trial, &trig, |_, _, _| {});
             dynamics.derivative(
                 &self.trial,
                 &wrench,
                 &self.command,
                 disturbance,
-                &mut scratch.qdd,
+                qdd,
                 &mut k[stage],
             );
         }
@@ -658,8 +639,11 @@ impl Plant {
     /// Recomputes the cached resultant, tensions and lengths at the current state.
     fn refresh(&mut self) {
         self.trig = self.dynamics.body.trig(&self.y[..self.n]);
-        self.wrench =
-            self.dynamics
-                .cables(&self.y, &self.trig, &mut self.lengths, &mut self.tensions);
+        self.wrench = self
+            .dynamics
+            .cables(&self.y, &self.trig, |i, length, tension| {
+                self.lengths[i] = length;
+                self.tensions[i] = tension;
+            });
     }
 }
