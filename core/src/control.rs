@@ -7,6 +7,115 @@ pub enum Law {
     Integral,
     /// Law A: the nonsingular fast terminal sliding mode of eqs. (17–18).
     Terminal,
+    /// Law C, taut's robust mode: an admittance layer driven by the observer's
+    /// disturbance estimate (compliance as a designed stiffness and damping per
+    /// coordinate) on an observer-compensated linear tracking law
+    /// (`modelgen/src/control.rs`, docs/compliance.md).
+    Compliant,
+}
+
+impl Law {
+    /// The code the Structured Text `FB_Controller` takes as `nLaw`.
+    pub const fn code(self) -> u8 {
+        match self {
+            Law::Integral => 0,
+            Law::Terminal => 1,
+            Law::Compliant => 2,
+        }
+    }
+}
+
+/// Which controller a generated module's `params(mode)` sets up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Mode {
+    /// taut's robust mode: law C with the designed compliance, the observer on the
+    /// description's choice of forces, the drive layer's slack floor.
+    Robust,
+    /// The paper's controller as printed (the description's law B or A, the observer on
+    /// the commanded forces, no slack floor), for reproduction.
+    Paper,
+}
+
+/// Which cable forces the extended-state observer (eq. 14) is fed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ObserverInput {
+    /// The forces the redistribution commanded in the last cycle (the paper's Fig. 5).
+    Commanded,
+    /// The load cells of this cycle: the forces that actually acted over the last period.
+    Measured,
+}
+
+impl ObserverInput {
+    /// The value of the generated laws' `observer_measured` argument (1 for measured).
+    pub const fn flag(self) -> f64 {
+        match self {
+            ObserverInput::Commanded => 0.0,
+            ObserverInput::Measured => 1.0,
+        }
+    }
+}
+
+/// Runtime parameters of every generated controller: gains, limits, period and the robust
+/// mode's compliance (geometry, mass and inertia are baked into the generated code). One
+/// type for every robot, so generic code (the simulator's scenario overrides, a tuning
+/// tool) reads and sets them whatever the robot; each generated module gives its
+/// description's defaults (`default_params()`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params<const N: usize> {
+    /// The tracking law.
+    pub law: Law,
+    /// Which forces the observer sees.
+    pub observer: ObserverInput,
+    /// Control period T (s).
+    pub period: f64,
+    /// Lower cable-force limit u_min (N).
+    pub u_min: f64,
+    /// Upper cable-force limit u_max (N).
+    pub u_max: f64,
+    /// α of S (eq. 18).
+    pub alpha: [f64; N],
+    /// β of S (eq. 18).
+    pub beta: [f64; N],
+    /// ᾱ of S̄ (eq. 24).
+    pub alpha_bar: [f64; N],
+    /// β̄ of S̄ (eq. 24).
+    pub beta_bar: [f64; N],
+    /// Observer gain β₁ (eq. 14).
+    pub beta1: [f64; N],
+    /// Observer gain β₂ (eq. 14).
+    pub beta2: [f64; N],
+    /// ρ̄ = ε̄ + γ̄ (eq. 31).
+    pub rho_bar: [f64; N],
+    /// Terminal exponent γ₁.
+    pub gamma1: f64,
+    /// Terminal exponent γ₂.
+    pub gamma2: f64,
+    /// K₁ of law A.
+    pub k1: [f64; N],
+    /// K₂ of law A.
+    pub k2: [f64; N],
+    /// Exponent ρ of law A.
+    pub rho: f64,
+    /// Metres per length unit of the sliding surfaces (1e-3: millimetres).
+    pub unit: f64,
+    /// Law C: stiffness of the body's designed compliance per coordinate (N/m for
+    /// lengths, N·m/rad for angles): under a constant push F the body settles F/K off
+    /// the path.
+    pub stiffness: [f64; N],
+    /// Law C: damping ratio of the compliance (1 = critically damped).
+    pub damping_ratio: [f64; N],
+    /// Law C: bandwidth of the tracking loop that follows the compliant reference (rad/s).
+    pub bandwidth: [f64; N],
+    /// Force PI proportional gain ((m/s)/N).
+    pub force_kp: f64,
+    /// Force PI integral gain ((m/s)/(N·s)).
+    pub force_ki: f64,
+    /// Cable speed limit (m/s).
+    pub max_cable_speed: f64,
+    /// Slack floor of the drive layer (N): a cable that reads less is never paid out and
+    /// its force set-point is raised to the floor, so encoder lengths stay spans. 0 turns
+    /// it off (the paper's drive layer).
+    pub slack_floor: f64,
 }
 
 /// What a control step did. Read it: anything but [`Status::Ok`] means the output is a
@@ -117,14 +226,14 @@ pub struct Output<const N: usize, const M: usize> {
 /// A generated controller with its dimensions in the type: what the runtime and the
 /// simulator drive, whatever the robot.
 pub trait CableController<const N: usize, const M: usize> {
-    /// The robot's runtime parameters (gains, limits, period).
-    type Params: Copy;
-
     /// The parameters in force.
-    fn params(&self) -> &Self::Params;
+    fn params(&self) -> &Params<N>;
 
     /// The parameters, to tune between steps.
-    fn params_mut(&mut self) -> &mut Self::Params;
+    fn params_mut(&mut self) -> &mut Params<N>;
+
+    /// The robot's parameters for `mode`, with its description's values.
+    fn params_for(&self, mode: Mode) -> Params<N>;
 
     /// The control period of the parameters in force (s).
     fn period(&self) -> f64;

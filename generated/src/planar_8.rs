@@ -14,10 +14,11 @@
 //! - `gravity`: 0 ops
 //! - `fk_step`: 316 ops (add 72, sub 64, mul 145, div 11, sqrt 11, sin 1, cos 1, max 11)
 //! - `velocity`: 303 ops (add 68, sub 54, mul 145, div 11, neg 1, sqrt 11, sin 1, cos 1, max 11)
-//! - `law_integral`: 438 ops (add 73, sub 80, mul 177, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 18, select 15)
-//! - `law_terminal`: 416 ops (add 57, sub 78, mul 161, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 21, select 15)
+//! - `law_integral`: 446 ops (add 73, sub 80, mul 177, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 18, select 23)
+//! - `law_terminal`: 424 ops (add 57, sub 78, mul 161, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 21, select 23)
+//! - `law_compliant`: 372 ops (add 59, sub 86, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 8)
 //! - `cable_rates`: 175 ops (add 29, sub 36, mul 78, div 8, neg 6, sqrt 8, sin 1, cos 1, max 8)
-//! - `drive`: 90 ops (add 16, sub 16, mul 24, neg 1, min 16, max 17)
+//! - `drive`: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24)
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -1560,6 +1561,8 @@ pub fn velocity(q: &[f64; N], ld: &[f64; M]) -> [f64; N] {
 /// - `z1`: observer state z₁ ≈ ė (SI)
 /// - `z2`: observer state z₂ ≈ −M⁻¹T_d (SI)
 /// - `u_prev`: cable forces commanded in the last cycle (N)
+/// - `u_meas`: cable forces measured this cycle by the load cells (N)
+/// - `observer_measured`: > 0: the observer sees u_meas, else u_prev
 /// - `beta1`: observer gain β₁ (1/s)
 /// - `beta2`: observer gain β₂ (1/s²)
 /// - `alpha`: α of S (eq. 18)
@@ -1584,7 +1587,7 @@ pub fn velocity(q: &[f64; N], ld: &[f64; M]) -> [f64; N] {
 /// - `z2_next`: observer state z₂ after the step
 /// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
 ///
-/// Operations: 438 ops (add 73, sub 80, mul 177, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 18, select 15).
+/// Operations: 446 ops (add 73, sub 80, mul 177, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 18, select 23).
 #[inline]
 pub fn law_integral(
     q: &[f64; N],
@@ -1596,6 +1599,8 @@ pub fn law_integral(
     z1: &[f64; N],
     z2: &[f64; N],
     u_prev: &[f64; M],
+    u_meas: &[f64; M],
+    observer_measured: f64,
     beta1: &[f64; N],
     beta2: &[f64; N],
     alpha: &[f64; N],
@@ -1704,7 +1709,7 @@ pub fn law_integral(
     let t118 = taut_core::scalar::select(init, t116, ubar[1]);
     let t120 = xd_ddd[1] * t7;
     let t121 = t115 - t102;
-    let t123 = t7 * t108;
+    let t123 = t108 * t7;
     let t124 = taut_core::scalar::abs(t123);
     let t125 = (-1e-300) + t124;
     let t126 = taut_core::scalar::max(1e-300, t124);
@@ -1971,90 +1976,98 @@ pub fn law_integral(
     let t420 = t408 * t415;
     let t421 = t419 - t420;
     let t423 = 1.0 / 2.792848008753788;
-    let t425 = t415 * u_prev[7];
-    let t427 = t396 * u_prev[6];
-    let t429 = t374 * u_prev[5];
-    let t431 = t357 * u_prev[4];
-    let t433 = t335 * u_prev[3];
-    let t435 = t321 * u_prev[2];
-    let t437 = t288 * u_prev[0];
-    let t439 = t306 * u_prev[1];
-    let t440 = t437 + t439;
-    let t441 = t435 + t440;
-    let t442 = t433 + t441;
-    let t443 = t431 + t442;
-    let t444 = t429 + t443;
-    let t445 = t427 + t444;
-    let t446 = t425 + t445;
-    let t447 = t446 * t423;
-    let t448 = t423 * t447;
-    let t449 = z2[0] + t448;
-    let t450 = t449 - xd_dd[0];
-    let t452 = beta1[0] * t16;
-    let t453 = t450 - t452;
-    let t454 = period * t453;
-    let t455 = z1[0] + t454;
-    let t457 = t323 * u_prev[2];
-    let t458 = t290 * u_prev[0];
-    let t459 = t308 * u_prev[1];
-    let t460 = t458 + t459;
-    let t461 = t457 - t460;
-    let t462 = t337 * u_prev[3];
-    let t463 = t461 - t462;
-    let t464 = t359 * u_prev[4];
-    let t465 = t463 - t464;
-    let t466 = t376 * u_prev[5];
-    let t467 = t465 - t466;
-    let t468 = t398 * u_prev[6];
-    let t469 = t467 - t468;
-    let t470 = t417 * u_prev[7];
-    let t471 = t469 - t470;
-    let t472 = 76.518 + t471;
-    let t473 = t472 * t423;
-    let t474 = t423 * t473;
-    let t475 = z2[1] - t474;
-    let t476 = t475 - xd_dd[1];
-    let t478 = beta1[1] * t109;
-    let t479 = t476 - t478;
-    let t480 = period * t479;
-    let t481 = z1[1] + t480;
-    let t483 = 1.0 / 0.30903705279464466;
-    let t484 = t341 * u_prev[3];
-    let t485 = t325 - t324;
-    let t486 = t485 * u_prev[2];
-    let t487 = t293 - t292;
-    let t488 = t487 * u_prev[0];
-    let t489 = t311 - t310;
-    let t490 = t489 * u_prev[1];
-    let t491 = t488 + t490;
-    let t492 = t486 + t491;
-    let t493 = t484 - t492;
-    let t494 = t362 - t361;
-    let t495 = t494 * u_prev[4];
+    let t427 = taut_core::scalar::select(observer_measured, u_meas[7], u_prev[7]);
+    let t428 = t415 * t427;
+    let t431 = taut_core::scalar::select(observer_measured, u_meas[6], u_prev[6]);
+    let t432 = t396 * t431;
+    let t435 = taut_core::scalar::select(observer_measured, u_meas[5], u_prev[5]);
+    let t436 = t374 * t435;
+    let t439 = taut_core::scalar::select(observer_measured, u_meas[4], u_prev[4]);
+    let t440 = t357 * t439;
+    let t443 = taut_core::scalar::select(observer_measured, u_meas[3], u_prev[3]);
+    let t444 = t335 * t443;
+    let t447 = taut_core::scalar::select(observer_measured, u_meas[2], u_prev[2]);
+    let t448 = t321 * t447;
+    let t451 = taut_core::scalar::select(observer_measured, u_meas[0], u_prev[0]);
+    let t452 = t288 * t451;
+    let t455 = taut_core::scalar::select(observer_measured, u_meas[1], u_prev[1]);
+    let t456 = t306 * t455;
+    let t457 = t452 + t456;
+    let t458 = t448 + t457;
+    let t459 = t444 + t458;
+    let t460 = t440 + t459;
+    let t461 = t436 + t460;
+    let t462 = t432 + t461;
+    let t463 = t428 + t462;
+    let t464 = t463 * t423;
+    let t465 = t423 * t464;
+    let t466 = z2[0] + t465;
+    let t467 = t466 - xd_dd[0];
+    let t469 = beta1[0] * t16;
+    let t470 = t467 - t469;
+    let t471 = period * t470;
+    let t472 = z1[0] + t471;
+    let t474 = t323 * t447;
+    let t475 = t290 * t451;
+    let t476 = t308 * t455;
+    let t477 = t475 + t476;
+    let t478 = t474 - t477;
+    let t479 = t337 * t443;
+    let t480 = t478 - t479;
+    let t481 = t359 * t439;
+    let t482 = t480 - t481;
+    let t483 = t376 * t435;
+    let t484 = t482 - t483;
+    let t485 = t398 * t431;
+    let t486 = t484 - t485;
+    let t487 = t417 * t427;
+    let t488 = t486 - t487;
+    let t489 = 76.518 + t488;
+    let t490 = t489 * t423;
+    let t491 = t423 * t490;
+    let t492 = z2[1] - t491;
+    let t493 = t492 - xd_dd[1];
+    let t495 = beta1[1] * t109;
     let t496 = t493 - t495;
-    let t497 = t379 - t378;
-    let t498 = t497 * u_prev[5];
-    let t499 = t496 - t498;
-    let t500 = t401 - t400;
-    let t501 = t500 * u_prev[6];
-    let t502 = t499 - t501;
-    let t503 = t420 - t419;
-    let t504 = t503 * u_prev[7];
-    let t505 = t502 - t504;
-    let t506 = t505 * t483;
-    let t507 = t483 * t506;
-    let t508 = z2[2] - t507;
-    let t509 = t508 - xd_dd[2];
-    let t511 = beta1[2] * t196;
-    let t512 = t509 - t511;
-    let t513 = period * t512;
-    let t514 = z1[2] + t513;
-    let t515 = 7.8 * t19;
-    let t516 = -t515;
-    let t517 = 7.8 * t112;
-    let t518 = -t517;
-    let t519 = 0.0955039 * t199;
-    let t520 = -t519;
+    let t497 = period * t496;
+    let t498 = z1[1] + t497;
+    let t500 = 1.0 / 0.30903705279464466;
+    let t501 = t341 * t443;
+    let t502 = t325 - t324;
+    let t503 = t502 * t447;
+    let t504 = t293 - t292;
+    let t505 = t504 * t451;
+    let t506 = t311 - t310;
+    let t507 = t506 * t455;
+    let t508 = t505 + t507;
+    let t509 = t503 + t508;
+    let t510 = t501 - t509;
+    let t511 = t362 - t361;
+    let t512 = t511 * t439;
+    let t513 = t510 - t512;
+    let t514 = t379 - t378;
+    let t515 = t514 * t435;
+    let t516 = t513 - t515;
+    let t517 = t401 - t400;
+    let t518 = t517 * t431;
+    let t519 = t516 - t518;
+    let t520 = t420 - t419;
+    let t521 = t520 * t427;
+    let t522 = t519 - t521;
+    let t523 = t522 * t500;
+    let t524 = t500 * t523;
+    let t525 = z2[2] - t524;
+    let t526 = t525 - xd_dd[2];
+    let t528 = beta1[2] * t196;
+    let t529 = t526 - t528;
+    let t530 = period * t529;
+    let t531 = z1[2] + t530;
+    let t532 = 7.8 * t19;
+    let t533 = -t532;
+    let t534 = 7.8 * t112;
+    let t535 = -t534;
+    let t536 = 0.0955039 * t199;
+    let t537 = -t536;
     let w = [t100, t187, t267];
     let ubar_next = [t98, t185, t266];
     let sbar = [t78, t166, t247];
@@ -2068,9 +2081,9 @@ pub fn law_integral(
         [t397, t399, t402],
         [t416, t418, t421],
     ];
-    let z1_next = [t455, t481, t514];
+    let z1_next = [t472, t498, t531];
     let z2_next = [t19, t112, t199];
-    let disturbance = [t516, t518, t520];
+    let disturbance = [t533, t535, t537];
     (w, ubar_next, sbar, j, z1_next, z2_next, disturbance)
 }
 
@@ -2087,6 +2100,8 @@ pub fn law_integral(
 /// - `z1`: observer state z₁ ≈ ė (SI)
 /// - `z2`: observer state z₂ ≈ −M⁻¹T_d (SI)
 /// - `u_prev`: cable forces commanded in the last cycle (N)
+/// - `u_meas`: cable forces measured this cycle by the load cells (N)
+/// - `observer_measured`: > 0: the observer sees u_meas, else u_prev
 /// - `beta1`: observer gain β₁ (1/s)
 /// - `beta2`: observer gain β₂ (1/s²)
 /// - `alpha`: α of S (eq. 18)
@@ -2108,7 +2123,7 @@ pub fn law_integral(
 /// - `z2_next`: observer state z₂ after the step
 /// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
 ///
-/// Operations: 416 ops (add 57, sub 78, mul 161, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 21, select 15).
+/// Operations: 424 ops (add 57, sub 78, mul 161, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 21, select 23).
 #[inline]
 pub fn law_terminal(
     q: &[f64; N],
@@ -2120,6 +2135,8 @@ pub fn law_terminal(
     z1: &[f64; N],
     z2: &[f64; N],
     u_prev: &[f64; M],
+    u_meas: &[f64; M],
+    observer_measured: f64,
     beta1: &[f64; N],
     beta2: &[f64; N],
     alpha: &[f64; N],
@@ -2209,7 +2226,7 @@ pub fn law_terminal(
     let t91 = t81 - t90;
     let t94 = xd_dd[1] * t6;
     let t99 = qd[1] - xd_d[1];
-    let t100 = t6 * t99;
+    let t100 = t99 * t6;
     let t101 = taut_core::scalar::sign(t100);
     let t102 = taut_core::scalar::abs(t100);
     let t103 = (-1e-300) + t102;
@@ -2474,87 +2491,95 @@ pub fn law_terminal(
     let t393 = t381 * t388;
     let t394 = t392 - t393;
     let t396 = 1.0 / 2.792848008753788;
-    let t398 = t388 * u_prev[7];
-    let t400 = t369 * u_prev[6];
-    let t402 = t347 * u_prev[5];
-    let t404 = t330 * u_prev[4];
-    let t406 = t308 * u_prev[3];
-    let t408 = t294 * u_prev[2];
-    let t410 = t261 * u_prev[0];
-    let t412 = t279 * u_prev[1];
-    let t413 = t410 + t412;
-    let t414 = t408 + t413;
-    let t415 = t406 + t414;
-    let t416 = t404 + t415;
-    let t417 = t402 + t416;
-    let t418 = t400 + t417;
-    let t419 = t398 + t418;
-    let t420 = t419 * t396;
-    let t421 = t396 * t420;
-    let t422 = z2[0] + t421;
-    let t423 = t422 - xd_dd[0];
-    let t425 = beta1[0] * t86;
-    let t426 = t423 - t425;
-    let t427 = period * t426;
-    let t428 = z1[0] + t427;
-    let t429 = t296 * u_prev[2];
-    let t430 = t263 * u_prev[0];
-    let t431 = t281 * u_prev[1];
-    let t432 = t430 + t431;
-    let t433 = t429 - t432;
-    let t434 = t310 * u_prev[3];
-    let t435 = t433 - t434;
-    let t436 = t332 * u_prev[4];
-    let t437 = t435 - t436;
-    let t438 = t349 * u_prev[5];
-    let t439 = t437 - t438;
-    let t440 = t371 * u_prev[6];
-    let t441 = t439 - t440;
-    let t442 = t390 * u_prev[7];
-    let t443 = t441 - t442;
-    let t444 = 76.518 + t443;
-    let t445 = t444 * t396;
-    let t446 = t396 * t445;
-    let t447 = z2[1] - t446;
-    let t448 = t447 - xd_dd[1];
-    let t450 = beta1[1] * t163;
-    let t451 = t448 - t450;
-    let t452 = period * t451;
-    let t453 = z1[1] + t452;
-    let t455 = 1.0 / 0.30903705279464466;
-    let t456 = t314 * u_prev[3];
-    let t457 = t298 - t297;
-    let t458 = t457 * u_prev[2];
-    let t459 = t266 - t265;
-    let t460 = t459 * u_prev[0];
-    let t461 = t284 - t283;
-    let t462 = t461 * u_prev[1];
-    let t463 = t460 + t462;
-    let t464 = t458 + t463;
-    let t465 = t456 - t464;
-    let t466 = t335 - t334;
-    let t467 = t466 * u_prev[4];
+    let t400 = taut_core::scalar::select(observer_measured, u_meas[7], u_prev[7]);
+    let t401 = t388 * t400;
+    let t404 = taut_core::scalar::select(observer_measured, u_meas[6], u_prev[6]);
+    let t405 = t369 * t404;
+    let t408 = taut_core::scalar::select(observer_measured, u_meas[5], u_prev[5]);
+    let t409 = t347 * t408;
+    let t412 = taut_core::scalar::select(observer_measured, u_meas[4], u_prev[4]);
+    let t413 = t330 * t412;
+    let t416 = taut_core::scalar::select(observer_measured, u_meas[3], u_prev[3]);
+    let t417 = t308 * t416;
+    let t420 = taut_core::scalar::select(observer_measured, u_meas[2], u_prev[2]);
+    let t421 = t294 * t420;
+    let t424 = taut_core::scalar::select(observer_measured, u_meas[0], u_prev[0]);
+    let t425 = t261 * t424;
+    let t428 = taut_core::scalar::select(observer_measured, u_meas[1], u_prev[1]);
+    let t429 = t279 * t428;
+    let t430 = t425 + t429;
+    let t431 = t421 + t430;
+    let t432 = t417 + t431;
+    let t433 = t413 + t432;
+    let t434 = t409 + t433;
+    let t435 = t405 + t434;
+    let t436 = t401 + t435;
+    let t437 = t436 * t396;
+    let t438 = t396 * t437;
+    let t439 = z2[0] + t438;
+    let t440 = t439 - xd_dd[0];
+    let t442 = beta1[0] * t86;
+    let t443 = t440 - t442;
+    let t444 = period * t443;
+    let t445 = z1[0] + t444;
+    let t446 = t296 * t420;
+    let t447 = t263 * t424;
+    let t448 = t281 * t428;
+    let t449 = t447 + t448;
+    let t450 = t446 - t449;
+    let t451 = t310 * t416;
+    let t452 = t450 - t451;
+    let t453 = t332 * t412;
+    let t454 = t452 - t453;
+    let t455 = t349 * t408;
+    let t456 = t454 - t455;
+    let t457 = t371 * t404;
+    let t458 = t456 - t457;
+    let t459 = t390 * t400;
+    let t460 = t458 - t459;
+    let t461 = 76.518 + t460;
+    let t462 = t461 * t396;
+    let t463 = t396 * t462;
+    let t464 = z2[1] - t463;
+    let t465 = t464 - xd_dd[1];
+    let t467 = beta1[1] * t163;
     let t468 = t465 - t467;
-    let t469 = t352 - t351;
-    let t470 = t469 * u_prev[5];
-    let t471 = t468 - t470;
-    let t472 = t374 - t373;
-    let t473 = t472 * u_prev[6];
-    let t474 = t471 - t473;
-    let t475 = t393 - t392;
-    let t476 = t475 * u_prev[7];
-    let t477 = t474 - t476;
-    let t478 = t477 * t455;
-    let t479 = t455 * t478;
-    let t480 = z2[2] - t479;
-    let t481 = t480 - xd_dd[2];
-    let t483 = beta1[2] * t235;
-    let t484 = t481 - t483;
-    let t485 = period * t484;
-    let t486 = z1[2] + t485;
-    let t487 = -t90;
-    let t488 = -t167;
-    let t489 = -t239;
+    let t469 = period * t468;
+    let t470 = z1[1] + t469;
+    let t472 = 1.0 / 0.30903705279464466;
+    let t473 = t314 * t416;
+    let t474 = t298 - t297;
+    let t475 = t474 * t420;
+    let t476 = t266 - t265;
+    let t477 = t476 * t424;
+    let t478 = t284 - t283;
+    let t479 = t478 * t428;
+    let t480 = t477 + t479;
+    let t481 = t475 + t480;
+    let t482 = t473 - t481;
+    let t483 = t335 - t334;
+    let t484 = t483 * t412;
+    let t485 = t482 - t484;
+    let t486 = t352 - t351;
+    let t487 = t486 * t408;
+    let t488 = t485 - t487;
+    let t489 = t374 - t373;
+    let t490 = t489 * t404;
+    let t491 = t488 - t490;
+    let t492 = t393 - t392;
+    let t493 = t492 * t400;
+    let t494 = t491 - t493;
+    let t495 = t494 * t472;
+    let t496 = t472 * t495;
+    let t497 = z2[2] - t496;
+    let t498 = t497 - xd_dd[2];
+    let t500 = beta1[2] * t235;
+    let t501 = t498 - t500;
+    let t502 = period * t501;
+    let t503 = z1[2] + t502;
+    let t504 = -t90;
+    let t505 = -t167;
+    let t506 = -t239;
     let w = [t91, t168, t240];
     let s = [t45, t127, t201];
     let j = [
@@ -2567,10 +2592,465 @@ pub fn law_terminal(
         [t370, t372, t375],
         [t389, t391, t394],
     ];
-    let z1_next = [t428, t453, t486];
+    let z1_next = [t445, t470, t503];
     let z2_next = [t89, t166, t238];
-    let disturbance = [t487, t488, t489];
+    let disturbance = [t504, t505, t506];
     (w, s, j, z1_next, z2_next, disturbance)
+}
+
+/// One cycle of the extended-state observer (eq. 14) and law C (the robust mode): the
+/// compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves the reference to
+/// x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled.
+///
+/// # Arguments
+///
+/// - `q`: estimated generalized coordinates (m, rad)
+/// - `qd`: their estimated rates (m/s, rad/s)
+/// - `xd`: desired pose x_d
+/// - `xd_d`: desired velocity ẋ_d
+/// - `xd_dd`: desired acceleration ẍ_d
+/// - `z1`: observer state z₁ ≈ ė (SI)
+/// - `z2`: observer state z₂ ≈ −M⁻¹T_d (SI)
+/// - `u_prev`: cable forces commanded in the last cycle (N)
+/// - `u_meas`: cable forces measured this cycle by the load cells (N)
+/// - `observer_measured`: > 0: the observer sees u_meas, else u_prev
+/// - `beta1`: observer gain β₁ (1/s)
+/// - `beta2`: observer gain β₂ (1/s²)
+/// - `period`: control period T (s)
+/// - `stiffness`: compliance stiffness K (N/m, N·m/rad); negative counts as 0
+/// - `damping_ratio`: compliance damping ratio ζ; negative counts as 0
+/// - `bandwidth`: tracking bandwidth ω (rad/s); negative counts as 0
+/// - `delta`: compliance state δ: the compliant reference's offset
+/// - `delta_d`: compliance state δ̇
+///
+/// # Returns
+///
+/// - `w`: wrench −Jᵀu to realise (N, N·m)
+/// - `delta_next`: compliance state δ after the step
+/// - `delta_d_next`: compliance state δ̇ after the step
+/// - `j`: J at q, for the redistribution
+/// - `z1_next`: observer state z₁ after the step
+/// - `z2_next`: observer state z₂ after the step
+/// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
+///
+/// Operations: 372 ops (add 59, sub 86, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 8).
+#[inline]
+pub fn law_compliant(
+    q: &[f64; N],
+    qd: &[f64; N],
+    xd: &[f64; N],
+    xd_d: &[f64; N],
+    xd_dd: &[f64; N],
+    z1: &[f64; N],
+    z2: &[f64; N],
+    u_prev: &[f64; M],
+    u_meas: &[f64; M],
+    observer_measured: f64,
+    beta1: &[f64; N],
+    beta2: &[f64; N],
+    period: f64,
+    stiffness: &[f64; N],
+    damping_ratio: &[f64; N],
+    bandwidth: &[f64; N],
+    delta: &[f64; N],
+    delta_d: &[f64; N],
+) -> (
+    [f64; N],
+    [f64; N],
+    [f64; N],
+    [[f64; N]; M],
+    [f64; N],
+    [f64; N],
+    [f64; N],
+) {
+    let t8 = qd[0] - xd_d[0];
+    let t9 = z1[0] - t8;
+    let t10 = beta2[0] * t9;
+    let t11 = period * t10;
+    let t12 = z2[0] - t11;
+    let t13 = 7.8 * t12;
+    let t16 = taut_core::scalar::max(0.0, stiffness[0]);
+    let t17 = 7.8 * t16;
+    let t18 = taut_core::scalar::max(0.0, t17);
+    let t19 = taut_core::math::sqrt(t18);
+    let t22 = taut_core::scalar::max(0.0, damping_ratio[0]);
+    let t23 = 2.0 * t22;
+    let t24 = t19 * t23;
+    let t26 = delta[0] * t16;
+    let t27 = t13 - t26;
+    let t28 = period * t27;
+    let t30 = 7.8 * delta_d[0];
+    let t31 = t28 + t30;
+    let t33 = period * period;
+    let t34 = t16 * t33;
+    let t35 = period * t24;
+    let t36 = 7.8 + t35;
+    let t37 = t34 + t36;
+    let t38 = taut_core::scalar::max(1e-12, t37);
+    let t39 = t31 / t38;
+    let t40 = t24 * t39;
+    let t41 = period * t39;
+    let t42 = delta[0] + t41;
+    let t43 = t16 * t42;
+    let t44 = t40 + t43;
+    let t45 = t13 - t44;
+    let t47 = 1.0 / 7.8;
+    let t48 = t45 * t47;
+    let t49 = xd_dd[0] + t48;
+    let t52 = xd[0] + t42;
+    let t53 = q[0] - t52;
+    let t55 = taut_core::scalar::max(0.0, bandwidth[0]);
+    let t56 = t55 * t55;
+    let t57 = t53 * t56;
+    let t58 = xd_d[0] + t39;
+    let t59 = qd[0] - t58;
+    let t60 = 2.0 * t55;
+    let t61 = t59 * t60;
+    let t62 = t57 + t61;
+    let t63 = t49 - t62;
+    let t64 = t63 - t12;
+    let t65 = 7.8 * t64;
+    let t73 = qd[1] - xd_d[1];
+    let t74 = z1[1] - t73;
+    let t75 = beta2[1] * t74;
+    let t76 = period * t75;
+    let t77 = z2[1] - t76;
+    let t78 = 7.8 * t77;
+    let t80 = taut_core::scalar::max(0.0, stiffness[1]);
+    let t81 = 7.8 * t80;
+    let t82 = taut_core::scalar::max(0.0, t81);
+    let t83 = taut_core::math::sqrt(t82);
+    let t85 = taut_core::scalar::max(0.0, damping_ratio[1]);
+    let t86 = 2.0 * t85;
+    let t87 = t83 * t86;
+    let t89 = delta[1] * t80;
+    let t90 = t78 - t89;
+    let t91 = period * t90;
+    let t93 = 7.8 * delta_d[1];
+    let t94 = t91 + t93;
+    let t95 = t33 * t80;
+    let t96 = period * t87;
+    let t97 = 7.8 + t96;
+    let t98 = t95 + t97;
+    let t99 = taut_core::scalar::max(1e-12, t98);
+    let t100 = t94 / t99;
+    let t101 = t87 * t100;
+    let t102 = period * t100;
+    let t103 = delta[1] + t102;
+    let t104 = t80 * t103;
+    let t105 = t101 + t104;
+    let t106 = t78 - t105;
+    let t107 = t47 * t106;
+    let t108 = xd_dd[1] + t107;
+    let t111 = xd[1] + t103;
+    let t112 = q[1] - t111;
+    let t114 = taut_core::scalar::max(0.0, bandwidth[1]);
+    let t115 = t114 * t114;
+    let t116 = t112 * t115;
+    let t117 = xd_d[1] + t100;
+    let t118 = qd[1] - t117;
+    let t119 = 2.0 * t114;
+    let t120 = t118 * t119;
+    let t121 = t116 + t120;
+    let t122 = t108 - t121;
+    let t123 = t122 - t77;
+    let t124 = 7.8 * t123;
+    let t125 = 76.518 + t124;
+    let t133 = qd[2] - xd_d[2];
+    let t134 = z1[2] - t133;
+    let t135 = beta2[2] * t134;
+    let t136 = period * t135;
+    let t137 = z2[2] - t136;
+    let t138 = 0.0955039 * t137;
+    let t140 = taut_core::scalar::max(0.0, stiffness[2]);
+    let t141 = 0.0955039 * t140;
+    let t142 = taut_core::scalar::max(0.0, t141);
+    let t143 = taut_core::math::sqrt(t142);
+    let t145 = taut_core::scalar::max(0.0, damping_ratio[2]);
+    let t146 = 2.0 * t145;
+    let t147 = t143 * t146;
+    let t149 = delta[2] * t140;
+    let t150 = t138 - t149;
+    let t151 = period * t150;
+    let t153 = 0.0955039 * delta_d[2];
+    let t154 = t151 + t153;
+    let t155 = t33 * t140;
+    let t156 = period * t147;
+    let t157 = 0.0955039 + t156;
+    let t158 = t155 + t157;
+    let t159 = taut_core::scalar::max(1e-12, t158);
+    let t160 = t154 / t159;
+    let t161 = t147 * t160;
+    let t162 = period * t160;
+    let t163 = delta[2] + t162;
+    let t164 = t140 * t163;
+    let t165 = t161 + t164;
+    let t166 = t138 - t165;
+    let t167 = t166 / 0.0955039;
+    let t168 = xd_dd[2] + t167;
+    let t171 = xd[2] + t163;
+    let t172 = q[2] - t171;
+    let t174 = taut_core::scalar::max(0.0, bandwidth[2]);
+    let t175 = t174 * t174;
+    let t176 = t172 * t175;
+    let t177 = xd_d[2] + t160;
+    let t178 = qd[2] - t177;
+    let t179 = 2.0 * t174;
+    let t180 = t178 * t179;
+    let t181 = t176 + t180;
+    let t182 = t168 - t181;
+    let t183 = t182 - t137;
+    let t184 = 0.0955039 * t183;
+    let t186 = (-0.5495) - q[0];
+    let (t187, t190) = taut_core::math::sin_cos(q[2]);
+    let t189 = t187 * 0.1;
+    let t191 = t190 * 0.1;
+    let t192 = t189 - t191;
+    let t193 = t186 - t192;
+    let t195 = t193 * t193;
+    let t197 = 1.22 - q[1];
+    let t198 = t191 + t189;
+    let t199 = t197 - t198;
+    let t200 = t199 * t199;
+    let t201 = t195 + t200;
+    let t202 = taut_core::scalar::max(1e-18, t201);
+    let t203 = taut_core::math::sqrt(t202);
+    let t204 = 1.0 / t203;
+    let t205 = t193 * t204;
+    let t206 = -t205;
+    let t207 = t199 * t204;
+    let t208 = -t207;
+    let t209 = t192 * t207;
+    let t210 = t198 * t205;
+    let t211 = t209 - t210;
+    let t213 = 0.5495 - q[0];
+    let t214 = t213 - t198;
+    let t215 = t214 * t214;
+    let t216 = t191 - t189;
+    let t217 = t197 - t216;
+    let t218 = t217 * t217;
+    let t219 = t215 + t218;
+    let t220 = taut_core::scalar::max(1e-18, t219);
+    let t221 = taut_core::math::sqrt(t220);
+    let t222 = 1.0 / t221;
+    let t223 = t214 * t222;
+    let t224 = -t223;
+    let t225 = t217 * t222;
+    let t226 = -t225;
+    let t227 = t198 * t225;
+    let t228 = t216 * t223;
+    let t229 = t227 - t228;
+    let t230 = t198 + t186;
+    let t231 = t230 * t230;
+    let t232 = q[1] + t192;
+    let t233 = t232 * t232;
+    let t234 = t231 + t233;
+    let t235 = taut_core::scalar::max(1e-18, t234);
+    let t236 = taut_core::math::sqrt(t235);
+    let t237 = 1.0 / t236;
+    let t238 = t230 * t237;
+    let t239 = -t238;
+    let t240 = t232 * t237;
+    let t241 = t198 * t240;
+    let t242 = t192 * t238;
+    let t243 = t241 - t242;
+    let t244 = t213 - t216;
+    let t245 = t244 * t244;
+    let t246 = t198 - q[1];
+    let t247 = t246 * t246;
+    let t248 = t245 + t247;
+    let t249 = taut_core::scalar::max(1e-18, t248);
+    let t250 = taut_core::math::sqrt(t249);
+    let t251 = 1.0 / t250;
+    let t252 = t244 * t251;
+    let t253 = -t252;
+    let t254 = t246 * t251;
+    let t255 = -t254;
+    let t256 = t198 * t252;
+    let t257 = t216 * t254;
+    let t258 = t256 + t257;
+    let t260 = t190 * 0.1635;
+    let t261 = t189 - t260;
+    let t262 = t186 - t261;
+    let t263 = t262 * t262;
+    let t265 = 0.61 - q[1];
+    let t266 = t187 * 0.1635;
+    let t267 = t191 + t266;
+    let t268 = t265 - t267;
+    let t269 = t268 * t268;
+    let t270 = t263 + t269;
+    let t271 = taut_core::scalar::max(1e-18, t270);
+    let t272 = taut_core::math::sqrt(t271);
+    let t273 = 1.0 / t272;
+    let t274 = t262 * t273;
+    let t275 = -t274;
+    let t276 = t268 * t273;
+    let t277 = -t276;
+    let t278 = t261 * t276;
+    let t279 = t267 * t274;
+    let t280 = t278 - t279;
+    let t281 = t189 + t260;
+    let t282 = t213 - t281;
+    let t283 = t282 * t282;
+    let t284 = t191 - t266;
+    let t285 = t265 - t284;
+    let t286 = t285 * t285;
+    let t287 = t283 + t286;
+    let t288 = taut_core::scalar::max(1e-18, t287);
+    let t289 = taut_core::math::sqrt(t288);
+    let t290 = 1.0 / t289;
+    let t291 = t282 * t290;
+    let t292 = -t291;
+    let t293 = t285 * t290;
+    let t294 = -t293;
+    let t295 = t281 * t293;
+    let t296 = t284 * t291;
+    let t297 = t295 - t296;
+    let t299 = (-0.1832) - q[0];
+    let t301 = t187 * 0.05;
+    let t302 = t301 - t260;
+    let t303 = t299 - t302;
+    let t304 = t303 * t303;
+    let t305 = t190 * 0.05;
+    let t306 = t266 + t305;
+    let t307 = t197 - t306;
+    let t308 = t307 * t307;
+    let t309 = t304 + t308;
+    let t310 = taut_core::scalar::max(1e-18, t309);
+    let t311 = taut_core::math::sqrt(t310);
+    let t312 = 1.0 / t311;
+    let t313 = t303 * t312;
+    let t314 = -t313;
+    let t315 = t307 * t312;
+    let t316 = -t315;
+    let t317 = t302 * t315;
+    let t318 = t306 * t313;
+    let t319 = t317 - t318;
+    let t321 = 0.1832 - q[0];
+    let t322 = t260 + t301;
+    let t323 = t321 - t322;
+    let t324 = t323 * t323;
+    let t325 = t305 - t266;
+    let t326 = t197 - t325;
+    let t327 = t326 * t326;
+    let t328 = t324 + t327;
+    let t329 = taut_core::scalar::max(1e-18, t328);
+    let t330 = taut_core::math::sqrt(t329);
+    let t331 = 1.0 / t330;
+    let t332 = t323 * t331;
+    let t333 = -t332;
+    let t334 = t326 * t331;
+    let t335 = -t334;
+    let t336 = t322 * t334;
+    let t337 = t325 * t332;
+    let t338 = t336 - t337;
+    let t340 = 1.0 / 2.792848008753788;
+    let t344 = taut_core::scalar::select(observer_measured, u_meas[7], u_prev[7]);
+    let t345 = t332 * t344;
+    let t348 = taut_core::scalar::select(observer_measured, u_meas[6], u_prev[6]);
+    let t349 = t313 * t348;
+    let t352 = taut_core::scalar::select(observer_measured, u_meas[5], u_prev[5]);
+    let t353 = t291 * t352;
+    let t356 = taut_core::scalar::select(observer_measured, u_meas[4], u_prev[4]);
+    let t357 = t274 * t356;
+    let t360 = taut_core::scalar::select(observer_measured, u_meas[3], u_prev[3]);
+    let t361 = t252 * t360;
+    let t364 = taut_core::scalar::select(observer_measured, u_meas[2], u_prev[2]);
+    let t365 = t238 * t364;
+    let t368 = taut_core::scalar::select(observer_measured, u_meas[0], u_prev[0]);
+    let t369 = t205 * t368;
+    let t372 = taut_core::scalar::select(observer_measured, u_meas[1], u_prev[1]);
+    let t373 = t223 * t372;
+    let t374 = t369 + t373;
+    let t375 = t365 + t374;
+    let t376 = t361 + t375;
+    let t377 = t357 + t376;
+    let t378 = t353 + t377;
+    let t379 = t349 + t378;
+    let t380 = t345 + t379;
+    let t381 = t380 * t340;
+    let t382 = t340 * t381;
+    let t383 = z2[0] + t382;
+    let t384 = t383 - xd_dd[0];
+    let t386 = beta1[0] * t9;
+    let t387 = t384 - t386;
+    let t388 = period * t387;
+    let t389 = z1[0] + t388;
+    let t390 = t240 * t364;
+    let t391 = t207 * t368;
+    let t392 = t225 * t372;
+    let t393 = t391 + t392;
+    let t394 = t390 - t393;
+    let t395 = t254 * t360;
+    let t396 = t394 - t395;
+    let t397 = t276 * t356;
+    let t398 = t396 - t397;
+    let t399 = t293 * t352;
+    let t400 = t398 - t399;
+    let t401 = t315 * t348;
+    let t402 = t400 - t401;
+    let t403 = t334 * t344;
+    let t404 = t402 - t403;
+    let t405 = 76.518 + t404;
+    let t406 = t405 * t340;
+    let t407 = t340 * t406;
+    let t408 = z2[1] - t407;
+    let t409 = t408 - xd_dd[1];
+    let t411 = beta1[1] * t74;
+    let t412 = t409 - t411;
+    let t413 = period * t412;
+    let t414 = z1[1] + t413;
+    let t416 = 1.0 / 0.30903705279464466;
+    let t417 = t258 * t360;
+    let t418 = t242 - t241;
+    let t419 = t418 * t364;
+    let t420 = t210 - t209;
+    let t421 = t420 * t368;
+    let t422 = t228 - t227;
+    let t423 = t422 * t372;
+    let t424 = t421 + t423;
+    let t425 = t419 + t424;
+    let t426 = t417 - t425;
+    let t427 = t279 - t278;
+    let t428 = t427 * t356;
+    let t429 = t426 - t428;
+    let t430 = t296 - t295;
+    let t431 = t430 * t352;
+    let t432 = t429 - t431;
+    let t433 = t318 - t317;
+    let t434 = t433 * t348;
+    let t435 = t432 - t434;
+    let t436 = t337 - t336;
+    let t437 = t436 * t344;
+    let t438 = t435 - t437;
+    let t439 = t438 * t416;
+    let t440 = t416 * t439;
+    let t441 = z2[2] - t440;
+    let t442 = t441 - xd_dd[2];
+    let t444 = beta1[2] * t134;
+    let t445 = t442 - t444;
+    let t446 = period * t445;
+    let t447 = z1[2] + t446;
+    let t448 = -t13;
+    let t449 = -t78;
+    let t450 = -t138;
+    let w = [t65, t125, t184];
+    let delta_next = [t42, t103, t163];
+    let delta_d_next = [t39, t100, t160];
+    let j = [
+        [t206, t208, t211],
+        [t224, t226, t229],
+        [t239, t240, t243],
+        [t253, t255, t258],
+        [t275, t277, t280],
+        [t292, t294, t297],
+        [t314, t316, t319],
+        [t333, t335, t338],
+    ];
+    let z1_next = [t389, t414, t447];
+    let z2_next = [t12, t77, t137];
+    let disturbance = [t448, t449, t450];
+    (w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance)
 }
 
 /// Cable rates `l̇ = J(q) q̇` (with the desired pose and velocity: `l̇_d`).
@@ -2777,13 +3257,14 @@ pub fn cable_rates(q: &[f64; N], qd: &[f64; N]) -> [f64; M] {
 /// - `force_ki`: PI integral gain ((m/s)/(N·s))
 /// - `max_cable_speed`: cable speed limit (m/s)
 /// - `period`: control period T (s)
+/// - `slack_floor`: slack floor (N); 0 turns it off
 ///
 /// # Returns
 ///
 /// - `cable_speed`: cable speed commands (m/s)
 /// - `pi_next`: PI state after the step
 ///
-/// Operations: 90 ops (add 16, sub 16, mul 24, neg 1, min 16, max 17).
+/// Operations: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24).
 #[inline]
 pub fn drive(
     u_s: &[f64; M],
@@ -2794,99 +3275,149 @@ pub fn drive(
     force_ki: f64,
     max_cable_speed: f64,
     period: f64,
+    slack_floor: f64,
 ) -> ([f64; M], [f64; M]) {
     let t2 = taut_core::scalar::max(0.0, max_cable_speed);
     let t3 = -t2;
-    let t10 = u_s[0] - u_meas[0];
-    let t11 = force_ki * t10;
-    let t12 = period * t11;
-    let t13 = pi[0] + t12;
-    let t14 = taut_core::scalar::min(t2, t13);
-    let t15 = taut_core::scalar::max(t3, t14);
-    let t17 = force_kp * t10;
-    let t18 = t15 + t17;
-    let t19 = ld_d[0] - t18;
-    let t20 = taut_core::scalar::min(t2, t19);
-    let t21 = taut_core::scalar::max(t3, t20);
-    let t26 = u_s[1] - u_meas[1];
-    let t27 = force_ki * t26;
-    let t28 = period * t27;
-    let t29 = pi[1] + t28;
-    let t30 = taut_core::scalar::min(t2, t29);
-    let t31 = taut_core::scalar::max(t3, t30);
-    let t32 = force_kp * t26;
-    let t33 = t31 + t32;
-    let t34 = ld_d[1] - t33;
-    let t35 = taut_core::scalar::min(t2, t34);
-    let t36 = taut_core::scalar::max(t3, t35);
-    let t41 = u_s[2] - u_meas[2];
-    let t42 = force_ki * t41;
-    let t43 = period * t42;
-    let t44 = pi[2] + t43;
-    let t45 = taut_core::scalar::min(t2, t44);
-    let t46 = taut_core::scalar::max(t3, t45);
-    let t47 = force_kp * t41;
-    let t48 = t46 + t47;
-    let t49 = ld_d[2] - t48;
-    let t50 = taut_core::scalar::min(t2, t49);
-    let t51 = taut_core::scalar::max(t3, t50);
-    let t56 = u_s[3] - u_meas[3];
-    let t57 = force_ki * t56;
-    let t58 = period * t57;
-    let t59 = pi[3] + t58;
-    let t60 = taut_core::scalar::min(t2, t59);
-    let t61 = taut_core::scalar::max(t3, t60);
-    let t62 = force_kp * t56;
-    let t63 = t61 + t62;
-    let t64 = ld_d[3] - t63;
-    let t65 = taut_core::scalar::min(t2, t64);
-    let t66 = taut_core::scalar::max(t3, t65);
-    let t71 = u_s[4] - u_meas[4];
-    let t72 = force_ki * t71;
-    let t73 = period * t72;
-    let t74 = pi[4] + t73;
-    let t75 = taut_core::scalar::min(t2, t74);
-    let t76 = taut_core::scalar::max(t3, t75);
-    let t77 = force_kp * t71;
-    let t78 = t76 + t77;
-    let t79 = ld_d[4] - t78;
-    let t80 = taut_core::scalar::min(t2, t79);
-    let t81 = taut_core::scalar::max(t3, t80);
-    let t86 = u_s[5] - u_meas[5];
-    let t87 = force_ki * t86;
-    let t88 = period * t87;
-    let t89 = pi[5] + t88;
-    let t90 = taut_core::scalar::min(t2, t89);
-    let t91 = taut_core::scalar::max(t3, t90);
-    let t92 = force_kp * t86;
-    let t93 = t91 + t92;
-    let t94 = ld_d[5] - t93;
-    let t95 = taut_core::scalar::min(t2, t94);
-    let t96 = taut_core::scalar::max(t3, t95);
-    let t101 = u_s[6] - u_meas[6];
-    let t102 = force_ki * t101;
-    let t103 = period * t102;
-    let t104 = pi[6] + t103;
-    let t105 = taut_core::scalar::min(t2, t104);
-    let t106 = taut_core::scalar::max(t3, t105);
-    let t107 = force_kp * t101;
-    let t108 = t106 + t107;
-    let t109 = ld_d[6] - t108;
-    let t110 = taut_core::scalar::min(t2, t109);
-    let t111 = taut_core::scalar::max(t3, t110);
-    let t116 = u_s[7] - u_meas[7];
-    let t117 = force_ki * t116;
-    let t118 = period * t117;
-    let t119 = pi[7] + t118;
-    let t120 = taut_core::scalar::min(t2, t119);
-    let t121 = taut_core::scalar::max(t3, t120);
-    let t122 = force_kp * t116;
-    let t123 = t121 + t122;
-    let t124 = ld_d[7] - t123;
+    let t5 = taut_core::scalar::max(0.0, slack_floor);
+    let t7 = t5 - u_meas[0];
+    let t13 = taut_core::scalar::max(u_s[0], t5);
+    let t14 = taut_core::scalar::select(t5, t13, u_s[0]);
+    let t15 = t14 - u_meas[0];
+    let t16 = force_ki * t15;
+    let t17 = period * t16;
+    let t18 = pi[0] + t17;
+    let t19 = taut_core::scalar::min(t2, t18);
+    let t20 = taut_core::scalar::max(t3, t19);
+    let t22 = force_kp * t15;
+    let t23 = t20 + t22;
+    let t24 = ld_d[0] - t23;
+    let t25 = taut_core::scalar::min(0.0, t24);
+    let t26 = taut_core::scalar::select(t7, t25, t24);
+    let t27 = taut_core::scalar::select(t5, t26, t24);
+    let t28 = taut_core::scalar::min(t2, t27);
+    let t29 = taut_core::scalar::max(t3, t28);
+    let t31 = t5 - u_meas[1];
+    let t35 = taut_core::scalar::max(u_s[1], t5);
+    let t36 = taut_core::scalar::select(t5, t35, u_s[1]);
+    let t37 = t36 - u_meas[1];
+    let t38 = force_ki * t37;
+    let t39 = period * t38;
+    let t40 = pi[1] + t39;
+    let t41 = taut_core::scalar::min(t2, t40);
+    let t42 = taut_core::scalar::max(t3, t41);
+    let t43 = force_kp * t37;
+    let t44 = t42 + t43;
+    let t45 = ld_d[1] - t44;
+    let t46 = taut_core::scalar::min(0.0, t45);
+    let t47 = taut_core::scalar::select(t31, t46, t45);
+    let t48 = taut_core::scalar::select(t5, t47, t45);
+    let t49 = taut_core::scalar::min(t2, t48);
+    let t50 = taut_core::scalar::max(t3, t49);
+    let t52 = t5 - u_meas[2];
+    let t56 = taut_core::scalar::max(u_s[2], t5);
+    let t57 = taut_core::scalar::select(t5, t56, u_s[2]);
+    let t58 = t57 - u_meas[2];
+    let t59 = force_ki * t58;
+    let t60 = period * t59;
+    let t61 = pi[2] + t60;
+    let t62 = taut_core::scalar::min(t2, t61);
+    let t63 = taut_core::scalar::max(t3, t62);
+    let t64 = force_kp * t58;
+    let t65 = t63 + t64;
+    let t66 = ld_d[2] - t65;
+    let t67 = taut_core::scalar::min(0.0, t66);
+    let t68 = taut_core::scalar::select(t52, t67, t66);
+    let t69 = taut_core::scalar::select(t5, t68, t66);
+    let t70 = taut_core::scalar::min(t2, t69);
+    let t71 = taut_core::scalar::max(t3, t70);
+    let t73 = t5 - u_meas[3];
+    let t77 = taut_core::scalar::max(u_s[3], t5);
+    let t78 = taut_core::scalar::select(t5, t77, u_s[3]);
+    let t79 = t78 - u_meas[3];
+    let t80 = force_ki * t79;
+    let t81 = period * t80;
+    let t82 = pi[3] + t81;
+    let t83 = taut_core::scalar::min(t2, t82);
+    let t84 = taut_core::scalar::max(t3, t83);
+    let t85 = force_kp * t79;
+    let t86 = t84 + t85;
+    let t87 = ld_d[3] - t86;
+    let t88 = taut_core::scalar::min(0.0, t87);
+    let t89 = taut_core::scalar::select(t73, t88, t87);
+    let t90 = taut_core::scalar::select(t5, t89, t87);
+    let t91 = taut_core::scalar::min(t2, t90);
+    let t92 = taut_core::scalar::max(t3, t91);
+    let t94 = t5 - u_meas[4];
+    let t98 = taut_core::scalar::max(u_s[4], t5);
+    let t99 = taut_core::scalar::select(t5, t98, u_s[4]);
+    let t100 = t99 - u_meas[4];
+    let t101 = force_ki * t100;
+    let t102 = period * t101;
+    let t103 = pi[4] + t102;
+    let t104 = taut_core::scalar::min(t2, t103);
+    let t105 = taut_core::scalar::max(t3, t104);
+    let t106 = force_kp * t100;
+    let t107 = t105 + t106;
+    let t108 = ld_d[4] - t107;
+    let t109 = taut_core::scalar::min(0.0, t108);
+    let t110 = taut_core::scalar::select(t94, t109, t108);
+    let t111 = taut_core::scalar::select(t5, t110, t108);
+    let t112 = taut_core::scalar::min(t2, t111);
+    let t113 = taut_core::scalar::max(t3, t112);
+    let t115 = t5 - u_meas[5];
+    let t119 = taut_core::scalar::max(u_s[5], t5);
+    let t120 = taut_core::scalar::select(t5, t119, u_s[5]);
+    let t121 = t120 - u_meas[5];
+    let t122 = force_ki * t121;
+    let t123 = period * t122;
+    let t124 = pi[5] + t123;
     let t125 = taut_core::scalar::min(t2, t124);
     let t126 = taut_core::scalar::max(t3, t125);
-    let cable_speed = [t21, t36, t51, t66, t81, t96, t111, t126];
-    let pi_next = [t15, t31, t46, t61, t76, t91, t106, t121];
+    let t127 = force_kp * t121;
+    let t128 = t126 + t127;
+    let t129 = ld_d[5] - t128;
+    let t130 = taut_core::scalar::min(0.0, t129);
+    let t131 = taut_core::scalar::select(t115, t130, t129);
+    let t132 = taut_core::scalar::select(t5, t131, t129);
+    let t133 = taut_core::scalar::min(t2, t132);
+    let t134 = taut_core::scalar::max(t3, t133);
+    let t136 = t5 - u_meas[6];
+    let t140 = taut_core::scalar::max(u_s[6], t5);
+    let t141 = taut_core::scalar::select(t5, t140, u_s[6]);
+    let t142 = t141 - u_meas[6];
+    let t143 = force_ki * t142;
+    let t144 = period * t143;
+    let t145 = pi[6] + t144;
+    let t146 = taut_core::scalar::min(t2, t145);
+    let t147 = taut_core::scalar::max(t3, t146);
+    let t148 = force_kp * t142;
+    let t149 = t147 + t148;
+    let t150 = ld_d[6] - t149;
+    let t151 = taut_core::scalar::min(0.0, t150);
+    let t152 = taut_core::scalar::select(t136, t151, t150);
+    let t153 = taut_core::scalar::select(t5, t152, t150);
+    let t154 = taut_core::scalar::min(t2, t153);
+    let t155 = taut_core::scalar::max(t3, t154);
+    let t157 = t5 - u_meas[7];
+    let t161 = taut_core::scalar::max(u_s[7], t5);
+    let t162 = taut_core::scalar::select(t5, t161, u_s[7]);
+    let t163 = t162 - u_meas[7];
+    let t164 = force_ki * t163;
+    let t165 = period * t164;
+    let t166 = pi[7] + t165;
+    let t167 = taut_core::scalar::min(t2, t166);
+    let t168 = taut_core::scalar::max(t3, t167);
+    let t169 = force_kp * t163;
+    let t170 = t168 + t169;
+    let t171 = ld_d[7] - t170;
+    let t172 = taut_core::scalar::min(0.0, t171);
+    let t173 = taut_core::scalar::select(t157, t172, t171);
+    let t174 = taut_core::scalar::select(t5, t173, t171);
+    let t175 = taut_core::scalar::min(t2, t174);
+    let t176 = taut_core::scalar::max(t3, t175);
+    let cable_speed = [t29, t50, t71, t92, t113, t134, t155, t176];
+    let pi_next = [t20, t42, t63, t84, t105, t126, t147, t168];
     (cable_speed, pi_next)
 }
 
@@ -3006,8 +3537,18 @@ impl model::RobotModel for Model {
 
 /// Default gains and drive parameters, from the description.
 pub mod defaults {
-    /// The tracking law of the description.
+    /// The paper mode's tracking law (the description's `control.law`).
     pub const LAW: taut_core::control::Law = taut_core::control::Law::Integral;
+
+    /// The description's default mode (`control.mode`).
+    pub const MODE: taut_core::control::Mode = taut_core::control::Mode::Robust;
+
+    /// The robust mode's observer input (`compliance.observer`).
+    pub const ROBUST_OBSERVER: taut_core::control::ObserverInput =
+        taut_core::control::ObserverInput::Measured;
+
+    /// The robust mode's slack floor (N, `compliance.slack_floor`).
+    pub const ROBUST_SLACK_FLOOR: f64 = 2.0;
 
     /// Home pose (m, rad): where `Controller::new` starts.
     pub const HOME: [f64; super::N] = [0.0, 0.61, 0.0];
@@ -3039,6 +3580,15 @@ pub mod defaults {
     /// K₂ of law A (not in the paper: the description's choice).
     pub const K2: [f64; super::N] = [5.0, 5.0, 0.5];
 
+    /// Law C: compliance stiffness K (N/m, N·m/rad).
+    pub const STIFFNESS: [f64; super::N] = [1996.8, 1996.8, 24.4489984];
+
+    /// Law C: compliance damping ratio ζ.
+    pub const DAMPING_RATIO: [f64; super::N] = [1.0, 1.0, 1.0];
+
+    /// Law C: tracking bandwidth ω (rad/s).
+    pub const BANDWIDTH: [f64; super::N] = [10.0, 10.0, 10.0];
+
     /// Terminal exponent γ₁.
     pub const GAMMA1: f64 = 2.3333333333333335;
 
@@ -3059,79 +3609,67 @@ pub mod defaults {
 
     /// Cable speed limit (m/s): the motor speed limit through the drum.
     pub const MAX_CABLE_SPEED: f64 = 2.186202073445447;
+
+    /// Slack floor of the drive layer (N), 0: off (the paper mode).
+    pub const SLACK_FLOOR: f64 = 2.0;
+
+    /// 1: the observer sees the load cells, 0: the commanded forces (the paper mode).
+    pub const OBSERVER_MEASURED: f64 = 1.0;
 }
 
-/// Runtime parameters of [`Controller`]: gains, limits and period (geometry, mass and
-/// inertia are baked into this module). Defaults come from the description.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Params {
-    /// The tracking law.
-    pub law: taut_core::control::Law,
-    /// Control period T (s).
-    pub period: f64,
-    /// Lower cable-force limit u_min (N).
-    pub u_min: f64,
-    /// Upper cable-force limit u_max (N).
-    pub u_max: f64,
-    /// α of S (eq. 18).
-    pub alpha: [f64; N],
-    /// β of S (eq. 18).
-    pub beta: [f64; N],
-    /// ᾱ of S̄ (eq. 24).
-    pub alpha_bar: [f64; N],
-    /// β̄ of S̄ (eq. 24).
-    pub beta_bar: [f64; N],
-    /// Observer gain β₁ (eq. 14).
-    pub beta1: [f64; N],
-    /// Observer gain β₂ (eq. 14).
-    pub beta2: [f64; N],
-    /// ρ̄ = ε̄ + γ̄ (eq. 31).
-    pub rho_bar: [f64; N],
-    /// Terminal exponent γ₁.
-    pub gamma1: f64,
-    /// Terminal exponent γ₂.
-    pub gamma2: f64,
-    /// K₁ of law A.
-    pub k1: [f64; N],
-    /// K₂ of law A.
-    pub k2: [f64; N],
-    /// Exponent ρ of law A.
-    pub rho: f64,
-    /// Metres per length unit of the sliding surfaces (1e-3: millimetres).
-    pub unit: f64,
-    /// Force PI proportional gain ((m/s)/N).
-    pub force_kp: f64,
-    /// Force PI integral gain ((m/s)/(N·s)).
-    pub force_ki: f64,
-    /// Cable speed limit (m/s).
-    pub max_cable_speed: f64,
-}
+/// Runtime parameters of [`Controller`]: gains, limits, period and the robust mode's
+/// compliance (geometry, mass and inertia are baked into this module); the one type of
+/// every generated robot. [`default_params`] gives the description's.
+pub type Params = taut_core::control::Params<N>;
 
-impl Default for Params {
-    fn default() -> Self {
-        Params {
-            law: defaults::LAW,
-            period: PERIOD,
-            u_min: U_MIN,
-            u_max: U_MAX,
-            alpha: defaults::ALPHA,
-            beta: defaults::BETA,
-            alpha_bar: defaults::ALPHA_BAR,
-            beta_bar: defaults::BETA_BAR,
-            beta1: defaults::BETA1,
-            beta2: defaults::BETA2,
-            rho_bar: defaults::RHO_BAR,
-            gamma1: defaults::GAMMA1,
-            gamma2: defaults::GAMMA2,
-            k1: defaults::K1,
-            k2: defaults::K2,
-            rho: defaults::RHO,
-            unit: defaults::UNIT,
-            force_kp: defaults::FORCE_KP,
-            force_ki: defaults::FORCE_KI,
-            max_cable_speed: defaults::MAX_CABLE_SPEED,
-        }
+/// The parameters of `mode` with the description's values: [`Mode::Robust`] runs law C
+/// with the description's compliance, observer input and slack floor; [`Mode::Paper`] the
+/// description's law B or A with the observer on the commanded forces and no slack floor.
+///
+/// [`Mode::Robust`]: taut_core::control::Mode::Robust
+/// [`Mode::Paper`]: taut_core::control::Mode::Paper
+pub fn params(mode: taut_core::control::Mode) -> Params {
+    use taut_core::control::{Law, Mode, ObserverInput};
+    let (law, observer, slack_floor) = match mode {
+        Mode::Robust => (
+            Law::Compliant,
+            defaults::ROBUST_OBSERVER,
+            defaults::ROBUST_SLACK_FLOOR,
+        ),
+        Mode::Paper => (defaults::LAW, ObserverInput::Commanded, 0.0),
+    };
+    Params {
+        law,
+        observer,
+        period: PERIOD,
+        u_min: U_MIN,
+        u_max: U_MAX,
+        alpha: defaults::ALPHA,
+        beta: defaults::BETA,
+        alpha_bar: defaults::ALPHA_BAR,
+        beta_bar: defaults::BETA_BAR,
+        beta1: defaults::BETA1,
+        beta2: defaults::BETA2,
+        rho_bar: defaults::RHO_BAR,
+        gamma1: defaults::GAMMA1,
+        gamma2: defaults::GAMMA2,
+        k1: defaults::K1,
+        k2: defaults::K2,
+        rho: defaults::RHO,
+        unit: defaults::UNIT,
+        stiffness: defaults::STIFFNESS,
+        damping_ratio: defaults::DAMPING_RATIO,
+        bandwidth: defaults::BANDWIDTH,
+        force_kp: defaults::FORCE_KP,
+        force_ki: defaults::FORCE_KI,
+        max_cable_speed: defaults::MAX_CABLE_SPEED,
+        slack_floor,
     }
+}
+
+/// The description's parameters: [`params`] of its default mode ([`defaults::MODE`]).
+pub fn default_params() -> Params {
+    params(defaults::MODE)
 }
 
 /// What the hardware gives the controller each cycle (SI units).
@@ -3154,6 +3692,8 @@ pub struct Controller {
     z1: [f64; N],
     z2: [f64; N],
     ubar: [f64; N],
+    delta: [f64; N],
+    delta_d: [f64; N],
     forces: [f64; M],
     pi: [f64; M],
     first: bool,
@@ -3169,6 +3709,8 @@ impl Controller {
             z1: [0.0; N],
             z2: [0.0; N],
             ubar: [0.0; N],
+            delta: [0.0; N],
+            delta_d: [0.0; N],
             forces: [0.0; M],
             pi: [0.0; M],
             first: true,
@@ -3178,13 +3720,15 @@ impl Controller {
         controller
     }
 
-    /// Restarts at `pose` (the body at rest there): clears the observer, the law and the
-    /// PI, and sets the forces of the last cycle to the static ones at `pose`.
+    /// Restarts at `pose` (the body at rest there): clears the observer, the laws' states
+    /// and the PI, and sets the forces of the last cycle to the static ones at `pose`.
     pub fn reset(&mut self, pose: [f64; N]) {
         self.pose = pose;
         self.z1 = [0.0; N];
         self.z2 = [0.0; N];
         self.ubar = [0.0; N];
+        self.delta = [0.0; N];
+        self.delta_d = [0.0; N];
         self.pi = [0.0; M];
         self.first = true;
         self.active_set = taut_core::redistribution::ActiveSet::default();
@@ -3223,9 +3767,11 @@ impl Controller {
         let q = forward_kinematics(&measured.lengths, &self.pose);
         let qd = velocity(&q, &measured.cable_rates);
         let init = if self.first { 1.0 } else { 0.0 };
-        let (w, ubar, j, z1, z2, disturbance) = match p.law {
+        let observer = p.observer.flag();
+        let (mut ubar, mut delta, mut delta_d) = (self.ubar, self.delta, self.delta_d);
+        let (w, j, z1, z2, disturbance) = match p.law {
             Law::Integral => {
-                let (w, ubar, _, j, z1, z2, d) = law_integral(
+                let (w, ubar_next, _, j, z1, z2, d) = law_integral(
                     &q,
                     &qd,
                     &reference.x,
@@ -3235,6 +3781,8 @@ impl Controller {
                     &self.z1,
                     &self.z2,
                     &self.forces,
+                    &measured.forces,
+                    observer,
                     &p.beta1,
                     &p.beta2,
                     &p.alpha,
@@ -3249,7 +3797,8 @@ impl Controller {
                     &self.ubar,
                     init,
                 );
-                (w, ubar, j, z1, z2, d)
+                ubar = ubar_next;
+                (w, j, z1, z2, d)
             }
             Law::Terminal => {
                 let (w, _, j, z1, z2, d) = law_terminal(
@@ -3262,6 +3811,8 @@ impl Controller {
                     &self.z1,
                     &self.z2,
                     &self.forces,
+                    &measured.forces,
+                    observer,
                     &p.beta1,
                     &p.beta2,
                     &p.alpha,
@@ -3274,7 +3825,32 @@ impl Controller {
                     &p.k2,
                     p.rho,
                 );
-                (w, self.ubar, j, z1, z2, d)
+                (w, j, z1, z2, d)
+            }
+            Law::Compliant => {
+                let (w, delta_next, delta_d_next, j, z1, z2, d) = law_compliant(
+                    &q,
+                    &qd,
+                    &reference.x,
+                    &reference.xd,
+                    &reference.xdd,
+                    &self.z1,
+                    &self.z2,
+                    &self.forces,
+                    &measured.forces,
+                    observer,
+                    &p.beta1,
+                    &p.beta2,
+                    p.period,
+                    &p.stiffness,
+                    &p.damping_ratio,
+                    &p.bandwidth,
+                    &self.delta,
+                    &self.delta_d,
+                );
+                delta = delta_next;
+                delta_d = delta_d_next;
+                (w, j, z1, z2, d)
             }
         };
         let (forces, code) = self.redistribute(&j, &w);
@@ -3288,11 +3864,14 @@ impl Controller {
             p.force_ki,
             p.max_cable_speed,
             p.period,
+            p.slack_floor,
         );
         let outputs_finite = all_finite(&q)
             && all_finite(&qd)
             && all_finite(&w)
             && all_finite(&ubar)
+            && all_finite(&delta)
+            && all_finite(&delta_d)
             && all_finite(&z1)
             && all_finite(&z2)
             && all_finite(&forces)
@@ -3305,6 +3884,8 @@ impl Controller {
         self.z1 = z1;
         self.z2 = z2;
         self.ubar = ubar;
+        self.delta = delta;
+        self.delta_d = delta_d;
         self.forces = forces;
         self.pi = pi;
         self.first = false;
@@ -3327,19 +3908,21 @@ impl Controller {
 
 impl Default for Controller {
     fn default() -> Self {
-        Controller::new(Params::default())
+        Controller::new(default_params())
     }
 }
 
 impl taut_core::control::CableController<N, M> for Controller {
-    type Params = Params;
-
     fn params(&self) -> &Params {
         &self.params
     }
 
     fn params_mut(&mut self) -> &mut Params {
         &mut self.params
+    }
+
+    fn params_for(&self, mode: taut_core::control::Mode) -> Params {
+        params(mode)
     }
 
     fn period(&self) -> f64 {

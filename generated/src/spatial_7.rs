@@ -16,10 +16,11 @@
 //! - `fk_step`: 845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, sin 3, cos 3, max 13)
 //! - `velocity`: 828 ops (add 216, sub 136, mul 429, div 13, neg 2, sqrt 13, sin 3, cos 3, max 13)
 //! - `redistribute`: 1934 ops (add 459, sub 278, mul 929, div 35, neg 21, sqrt 7, abs 63, min 14, max 111, select 17)
-//! - `law_integral`: 1354 ops (add 290, sub 226, mul 652, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 29, select 30)
-//! - `law_terminal`: 1294 ops (add 258, sub 216, mul 610, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 35, select 30)
+//! - `law_integral`: 1361 ops (add 290, sub 226, mul 652, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 29, select 37)
+//! - `law_terminal`: 1301 ops (add 258, sub 216, mul 610, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 35, select 37)
+//! - `law_compliant`: 1209 ops (add 263, sub 233, mul 590, div 21, neg 27, sqrt 16, sin 3, cos 3, max 46, select 7)
 //! - `cable_rates`: 380 ops (add 78, sub 82, mul 190, div 7, neg 3, sqrt 7, sin 3, cos 3, max 7)
-//! - `drive`: 79 ops (add 14, sub 14, mul 21, neg 1, min 14, max 15)
+//! - `drive`: 122 ops (add 14, sub 21, mul 21, neg 1, min 21, max 23, select 21)
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -7045,6 +7046,8 @@ pub fn redistribute(j: &[[f64; N]; M], w: &[f64; N], u_min: f64, u_max: f64) -> 
 /// - `z1`: observer state z₁ ≈ ė (SI)
 /// - `z2`: observer state z₂ ≈ −M⁻¹T_d (SI)
 /// - `u_prev`: cable forces commanded in the last cycle (N)
+/// - `u_meas`: cable forces measured this cycle by the load cells (N)
+/// - `observer_measured`: > 0: the observer sees u_meas, else u_prev
 /// - `beta1`: observer gain β₁ (1/s)
 /// - `beta2`: observer gain β₂ (1/s²)
 /// - `alpha`: α of S (eq. 18)
@@ -7069,7 +7072,7 @@ pub fn redistribute(j: &[[f64; N]; M], w: &[f64; N], u_min: f64, u_max: f64) -> 
 /// - `z2_next`: observer state z₂ after the step
 /// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
 ///
-/// Operations: 1354 ops (add 290, sub 226, mul 652, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 29, select 30).
+/// Operations: 1361 ops (add 290, sub 226, mul 652, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 29, select 37).
 #[inline]
 pub fn law_integral(
     q: &[f64; N],
@@ -7081,6 +7084,8 @@ pub fn law_integral(
     z1: &[f64; N],
     z2: &[f64; N],
     u_prev: &[f64; M],
+    u_meas: &[f64; M],
+    observer_measured: f64,
     beta1: &[f64; N],
     beta2: &[f64; N],
     alpha: &[f64; N],
@@ -7183,12 +7188,12 @@ pub fn law_integral(
     let t110 = beta2[1] * t109;
     let t111 = period * t110;
     let t112 = z2[1] - t111;
-    let t113 = t7 * t112;
+    let t113 = t112 * t7;
     let t114 = t102 - t113;
     let t116 = taut_core::scalar::select(init, t114, ubar[1]);
     let t118 = xd_ddd[1] * t7;
     let t119 = t113 - t102;
-    let t121 = t7 * t108;
+    let t121 = t108 * t7;
     let t122 = taut_core::scalar::abs(t121);
     let t123 = (-1e-300) + t122;
     let t124 = taut_core::scalar::max(1e-300, t122);
@@ -7259,7 +7264,7 @@ pub fn law_integral(
     let t203 = taut_core::scalar::select(init, t201, ubar[2]);
     let t205 = xd_ddd[2] * t7;
     let t206 = t200 - t187;
-    let t208 = t7 * t193;
+    let t208 = t193 * t7;
     let t209 = taut_core::scalar::abs(t208);
     let t210 = (-1e-300) + t209;
     let t211 = taut_core::scalar::max(1e-300, t209);
@@ -8279,181 +8284,188 @@ pub fn law_integral(
     let t1291 = -t1290;
     let t1292 = t1275 - t1274;
     let t1294 = 1.0 / 2.23606797749979;
-    let t1296 = t1269 * u_prev[6];
-    let t1298 = t1226 * u_prev[5];
-    let t1300 = t1176 * u_prev[4];
-    let t1302 = t1138 * u_prev[3];
-    let t1304 = t1099 * u_prev[2];
-    let t1306 = t1015 * u_prev[0];
-    let t1308 = t1057 * u_prev[1];
-    let t1309 = t1306 + t1308;
-    let t1310 = t1304 + t1309;
-    let t1311 = t1302 + t1310;
-    let t1312 = t1300 + t1311;
-    let t1313 = t1298 + t1312;
-    let t1314 = t1296 + t1313;
-    let t1315 = t1314 * t1294;
-    let t1316 = t1294 * t1315;
-    let t1317 = z2[0] + t1316;
-    let t1318 = t1317 - xd_dd[0];
-    let t1320 = beta1[0] * t16;
-    let t1321 = t1318 - t1320;
-    let t1322 = period * t1321;
-    let t1323 = z1[0] + t1322;
-    let t1324 = t1178 * u_prev[4];
-    let t1325 = t1140 * u_prev[3];
-    let t1326 = t1101 * u_prev[2];
-    let t1327 = t1017 * u_prev[0];
-    let t1328 = t1059 * u_prev[1];
-    let t1329 = t1327 + t1328;
-    let t1330 = t1326 + t1329;
-    let t1331 = t1325 + t1330;
-    let t1332 = t1324 - t1331;
-    let t1333 = t1228 * u_prev[5];
-    let t1334 = t1332 - t1333;
-    let t1335 = t1271 * u_prev[6];
-    let t1336 = t1334 - t1335;
-    let t1337 = t1336 * t1294;
-    let t1338 = t1294 * t1337;
-    let t1339 = z2[1] - t1338;
-    let t1340 = t1339 - xd_dd[1];
-    let t1342 = beta1[1] * t109;
-    let t1343 = t1340 - t1342;
-    let t1344 = period * t1343;
-    let t1345 = z1[1] + t1344;
-    let t1347 = t1273 * u_prev[6];
-    let t1348 = t1230 * u_prev[5];
-    let t1349 = t1179 * u_prev[4];
-    let t1350 = t1142 * u_prev[3];
-    let t1351 = t1103 * u_prev[2];
-    let t1352 = t1019 * u_prev[0];
-    let t1353 = t1061 * u_prev[1];
-    let t1354 = t1352 + t1353;
-    let t1355 = t1351 + t1354;
-    let t1356 = t1350 + t1355;
-    let t1357 = t1349 - t1356;
-    let t1358 = t1348 + t1357;
-    let t1359 = t1347 + t1358;
-    let t1360 = 49.050000000000004 + t1359;
-    let t1361 = t1360 * t1294;
-    let t1362 = t1294 * t1361;
-    let t1363 = z2[2] - t1362;
-    let t1364 = t1363 - xd_dd[2];
-    let t1366 = beta1[2] * t194;
-    let t1367 = t1364 - t1366;
-    let t1368 = period * t1367;
-    let t1369 = z1[2] + t1368;
-    let t1370 = t1286 - t1277;
-    let t1371 = t1370 * u_prev[6];
-    let t1372 = t1243 - t1234;
-    let t1373 = t1372 * u_prev[5];
-    let t1374 = t1193 * u_prev[4];
-    let t1375 = t1156 - t1147;
-    let t1376 = t1375 * u_prev[3];
-    let t1377 = t1117 - t1108;
-    let t1378 = t1377 * u_prev[2];
-    let t1379 = t1033 - t1024;
-    let t1380 = t1379 * u_prev[0];
-    let t1381 = t1075 - t1066;
-    let t1382 = t1381 * u_prev[1];
-    let t1383 = t1380 + t1382;
-    let t1384 = t1378 + t1383;
-    let t1385 = t1376 + t1384;
-    let t1386 = t1374 + t1385;
-    let t1387 = t1373 + t1386;
-    let t1388 = t1371 + t1387;
-    let t1389 = t672 - t1388;
-    let t1390 = t1389 * t357;
-    let t1391 = t382 * t1390;
-    let t1392 = t1037 * u_prev[0];
-    let t1393 = t1079 * u_prev[1];
-    let t1394 = t1392 - t1393;
-    let t1395 = t1120 - t1119;
-    let t1396 = t1395 * u_prev[2];
-    let t1397 = t1394 - t1396;
-    let t1398 = t1159 - t1158;
-    let t1399 = t1398 * u_prev[3];
-    let t1400 = t1397 - t1399;
-    let t1401 = t1196 - t1195;
-    let t1402 = t1401 * u_prev[4];
-    let t1403 = t1400 - t1402;
-    let t1404 = t1247 * u_prev[5];
-    let t1405 = t1403 - t1404;
-    let t1406 = t1290 * u_prev[6];
-    let t1407 = t1405 - t1406;
-    let t1408 = t1407 + t720;
-    let t1409 = t1391 - t1408;
-    let t1410 = t394 * t1409;
-    let t1411 = t1182 * u_prev[4];
-    let t1412 = t1146 * u_prev[3];
-    let t1413 = t1107 * u_prev[2];
-    let t1414 = t1023 * u_prev[0];
-    let t1415 = t1065 * u_prev[1];
-    let t1416 = t1414 + t1415;
-    let t1417 = t1413 + t1416;
-    let t1418 = t1412 + t1417;
-    let t1419 = t1411 - t1418;
-    let t1420 = t1233 * u_prev[5];
-    let t1421 = t1419 - t1420;
-    let t1422 = t1276 * u_prev[6];
-    let t1423 = t1421 - t1422;
-    let t1424 = t1423 + t586;
-    let t1425 = t395 * t1410;
-    let t1426 = t358 * t1390;
-    let t1427 = t1425 - t1426;
-    let t1428 = t1424 + t1427;
-    let t1429 = t1428 * t401;
-    let t1430 = t401 * t1429;
-    let t1431 = t395 * t1430;
-    let t1432 = t1410 + t1431;
-    let t1433 = t394 * t1432;
-    let t1434 = t382 * t1433;
-    let t1435 = t358 * t1430;
+    let t1298 = taut_core::scalar::select(observer_measured, u_meas[6], u_prev[6]);
+    let t1299 = t1269 * t1298;
+    let t1302 = taut_core::scalar::select(observer_measured, u_meas[5], u_prev[5]);
+    let t1303 = t1226 * t1302;
+    let t1306 = taut_core::scalar::select(observer_measured, u_meas[4], u_prev[4]);
+    let t1307 = t1176 * t1306;
+    let t1310 = taut_core::scalar::select(observer_measured, u_meas[3], u_prev[3]);
+    let t1311 = t1138 * t1310;
+    let t1314 = taut_core::scalar::select(observer_measured, u_meas[2], u_prev[2]);
+    let t1315 = t1099 * t1314;
+    let t1318 = taut_core::scalar::select(observer_measured, u_meas[0], u_prev[0]);
+    let t1319 = t1015 * t1318;
+    let t1322 = taut_core::scalar::select(observer_measured, u_meas[1], u_prev[1]);
+    let t1323 = t1057 * t1322;
+    let t1324 = t1319 + t1323;
+    let t1325 = t1315 + t1324;
+    let t1326 = t1311 + t1325;
+    let t1327 = t1307 + t1326;
+    let t1328 = t1303 + t1327;
+    let t1329 = t1299 + t1328;
+    let t1330 = t1329 * t1294;
+    let t1331 = t1294 * t1330;
+    let t1332 = z2[0] + t1331;
+    let t1333 = t1332 - xd_dd[0];
+    let t1335 = beta1[0] * t16;
+    let t1336 = t1333 - t1335;
+    let t1337 = period * t1336;
+    let t1338 = z1[0] + t1337;
+    let t1339 = t1178 * t1306;
+    let t1340 = t1140 * t1310;
+    let t1341 = t1101 * t1314;
+    let t1342 = t1017 * t1318;
+    let t1343 = t1059 * t1322;
+    let t1344 = t1342 + t1343;
+    let t1345 = t1341 + t1344;
+    let t1346 = t1340 + t1345;
+    let t1347 = t1339 - t1346;
+    let t1348 = t1228 * t1302;
+    let t1349 = t1347 - t1348;
+    let t1350 = t1271 * t1298;
+    let t1351 = t1349 - t1350;
+    let t1352 = t1351 * t1294;
+    let t1353 = t1294 * t1352;
+    let t1354 = z2[1] - t1353;
+    let t1355 = t1354 - xd_dd[1];
+    let t1357 = beta1[1] * t109;
+    let t1358 = t1355 - t1357;
+    let t1359 = period * t1358;
+    let t1360 = z1[1] + t1359;
+    let t1362 = t1273 * t1298;
+    let t1363 = t1230 * t1302;
+    let t1364 = t1179 * t1306;
+    let t1365 = t1142 * t1310;
+    let t1366 = t1103 * t1314;
+    let t1367 = t1019 * t1318;
+    let t1368 = t1061 * t1322;
+    let t1369 = t1367 + t1368;
+    let t1370 = t1366 + t1369;
+    let t1371 = t1365 + t1370;
+    let t1372 = t1364 - t1371;
+    let t1373 = t1363 + t1372;
+    let t1374 = t1362 + t1373;
+    let t1375 = 49.050000000000004 + t1374;
+    let t1376 = t1375 * t1294;
+    let t1377 = t1294 * t1376;
+    let t1378 = z2[2] - t1377;
+    let t1379 = t1378 - xd_dd[2];
+    let t1381 = beta1[2] * t194;
+    let t1382 = t1379 - t1381;
+    let t1383 = period * t1382;
+    let t1384 = z1[2] + t1383;
+    let t1385 = t1286 - t1277;
+    let t1386 = t1385 * t1298;
+    let t1387 = t1243 - t1234;
+    let t1388 = t1387 * t1302;
+    let t1389 = t1193 * t1306;
+    let t1390 = t1156 - t1147;
+    let t1391 = t1390 * t1310;
+    let t1392 = t1117 - t1108;
+    let t1393 = t1392 * t1314;
+    let t1394 = t1033 - t1024;
+    let t1395 = t1394 * t1318;
+    let t1396 = t1075 - t1066;
+    let t1397 = t1396 * t1322;
+    let t1398 = t1395 + t1397;
+    let t1399 = t1393 + t1398;
+    let t1400 = t1391 + t1399;
+    let t1401 = t1389 + t1400;
+    let t1402 = t1388 + t1401;
+    let t1403 = t1386 + t1402;
+    let t1404 = t672 - t1403;
+    let t1405 = t1404 * t357;
+    let t1406 = t382 * t1405;
+    let t1407 = t1037 * t1318;
+    let t1408 = t1079 * t1322;
+    let t1409 = t1407 - t1408;
+    let t1410 = t1120 - t1119;
+    let t1411 = t1410 * t1314;
+    let t1412 = t1409 - t1411;
+    let t1413 = t1159 - t1158;
+    let t1414 = t1413 * t1310;
+    let t1415 = t1412 - t1414;
+    let t1416 = t1196 - t1195;
+    let t1417 = t1416 * t1306;
+    let t1418 = t1415 - t1417;
+    let t1419 = t1247 * t1302;
+    let t1420 = t1418 - t1419;
+    let t1421 = t1290 * t1298;
+    let t1422 = t1420 - t1421;
+    let t1423 = t1422 + t720;
+    let t1424 = t1406 - t1423;
+    let t1425 = t394 * t1424;
+    let t1426 = t1182 * t1306;
+    let t1427 = t1146 * t1310;
+    let t1428 = t1107 * t1314;
+    let t1429 = t1023 * t1318;
+    let t1430 = t1065 * t1322;
+    let t1431 = t1429 + t1430;
+    let t1432 = t1428 + t1431;
+    let t1433 = t1427 + t1432;
+    let t1434 = t1426 - t1433;
+    let t1435 = t1233 * t1302;
     let t1436 = t1434 - t1435;
-    let t1437 = t1390 + t1436;
-    let t1438 = t357 * t1437;
-    let t1439 = z2[3] - t1438;
-    let t1440 = t1439 - xd_dd[3];
-    let t1442 = beta1[3] * t803;
-    let t1443 = t1440 - t1442;
-    let t1444 = period * t1443;
-    let t1445 = z1[3] + t1444;
-    let t1446 = z2[4] + t1433;
-    let t1447 = t1446 - xd_dd[4];
-    let t1449 = beta1[4] * t894;
-    let t1450 = t1447 - t1449;
-    let t1451 = period * t1450;
-    let t1452 = z1[4] + t1451;
-    let t1453 = z2[5] - t1430;
-    let t1454 = t1453 - xd_dd[5];
-    let t1456 = beta1[5] * t332;
-    let t1457 = t1454 - t1456;
-    let t1458 = period * t1457;
-    let t1459 = z1[5] + t1458;
-    let t1460 = 5.0 * t19;
-    let t1461 = -t1460;
-    let t1462 = 5.0 * t112;
-    let t1463 = -t1462;
-    let t1464 = 5.0 * t197;
-    let t1465 = -t1464;
-    let t1466 = t324 * t335;
-    let t1467 = t354 * t806;
-    let t1468 = t887 * t897;
-    let t1469 = t1467 + t1468;
-    let t1470 = t1466 + t1469;
-    let t1471 = -t1470;
-    let t1472 = t972 * t335;
-    let t1473 = t381 * t806;
-    let t1474 = t389 * t897;
-    let t1475 = t1473 + t1474;
-    let t1476 = t1472 + t1475;
-    let t1477 = -t1476;
-    let t1478 = t341 * t335;
-    let t1479 = t349 * t806;
-    let t1480 = t376 * t897;
-    let t1481 = t1479 + t1480;
-    let t1482 = t1478 + t1481;
-    let t1483 = -t1482;
+    let t1437 = t1276 * t1298;
+    let t1438 = t1436 - t1437;
+    let t1439 = t1438 + t586;
+    let t1440 = t395 * t1425;
+    let t1441 = t358 * t1405;
+    let t1442 = t1440 - t1441;
+    let t1443 = t1439 + t1442;
+    let t1444 = t1443 * t401;
+    let t1445 = t401 * t1444;
+    let t1446 = t395 * t1445;
+    let t1447 = t1425 + t1446;
+    let t1448 = t394 * t1447;
+    let t1449 = t382 * t1448;
+    let t1450 = t358 * t1445;
+    let t1451 = t1449 - t1450;
+    let t1452 = t1405 + t1451;
+    let t1453 = t357 * t1452;
+    let t1454 = z2[3] - t1453;
+    let t1455 = t1454 - xd_dd[3];
+    let t1457 = beta1[3] * t803;
+    let t1458 = t1455 - t1457;
+    let t1459 = period * t1458;
+    let t1460 = z1[3] + t1459;
+    let t1461 = z2[4] + t1448;
+    let t1462 = t1461 - xd_dd[4];
+    let t1464 = beta1[4] * t894;
+    let t1465 = t1462 - t1464;
+    let t1466 = period * t1465;
+    let t1467 = z1[4] + t1466;
+    let t1468 = z2[5] - t1445;
+    let t1469 = t1468 - xd_dd[5];
+    let t1471 = beta1[5] * t332;
+    let t1472 = t1469 - t1471;
+    let t1473 = period * t1472;
+    let t1474 = z1[5] + t1473;
+    let t1475 = 5.0 * t19;
+    let t1476 = -t1475;
+    let t1477 = 5.0 * t112;
+    let t1478 = -t1477;
+    let t1479 = 5.0 * t197;
+    let t1480 = -t1479;
+    let t1481 = t324 * t335;
+    let t1482 = t354 * t806;
+    let t1483 = t887 * t897;
+    let t1484 = t1482 + t1483;
+    let t1485 = t1481 + t1484;
+    let t1486 = -t1485;
+    let t1487 = t972 * t335;
+    let t1488 = t381 * t806;
+    let t1489 = t389 * t897;
+    let t1490 = t1488 + t1489;
+    let t1491 = t1487 + t1490;
+    let t1492 = -t1491;
+    let t1493 = t341 * t335;
+    let t1494 = t349 * t806;
+    let t1495 = t376 * t897;
+    let t1496 = t1494 + t1495;
+    let t1497 = t1493 + t1496;
+    let t1498 = -t1497;
     let w = [t100, t185, t272, t967, t977, t982];
     let ubar_next = [t98, t183, t270, t881, t964, t795];
     let sbar = [t78, t164, t251, t862, t945, t776];
@@ -8466,9 +8478,9 @@ pub fn law_integral(
         [t1227, t1229, t1230, t1244, t1248, t1249],
         [t1270, t1272, t1273, t1287, t1291, t1292],
     ];
-    let z1_next = [t1323, t1345, t1369, t1445, t1452, t1459];
+    let z1_next = [t1338, t1360, t1384, t1460, t1467, t1474];
     let z2_next = [t19, t112, t197, t806, t897, t335];
-    let disturbance = [t1461, t1463, t1465, t1471, t1477, t1483];
+    let disturbance = [t1476, t1478, t1480, t1486, t1492, t1498];
     (w, ubar_next, sbar, j, z1_next, z2_next, disturbance)
 }
 
@@ -8485,6 +8497,8 @@ pub fn law_integral(
 /// - `z1`: observer state z₁ ≈ ė (SI)
 /// - `z2`: observer state z₂ ≈ −M⁻¹T_d (SI)
 /// - `u_prev`: cable forces commanded in the last cycle (N)
+/// - `u_meas`: cable forces measured this cycle by the load cells (N)
+/// - `observer_measured`: > 0: the observer sees u_meas, else u_prev
 /// - `beta1`: observer gain β₁ (1/s)
 /// - `beta2`: observer gain β₂ (1/s²)
 /// - `alpha`: α of S (eq. 18)
@@ -8506,7 +8520,7 @@ pub fn law_integral(
 /// - `z2_next`: observer state z₂ after the step
 /// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
 ///
-/// Operations: 1294 ops (add 258, sub 216, mul 610, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 35, select 30).
+/// Operations: 1301 ops (add 258, sub 216, mul 610, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 35, select 37).
 #[inline]
 pub fn law_terminal(
     q: &[f64; N],
@@ -8518,6 +8532,8 @@ pub fn law_terminal(
     z1: &[f64; N],
     z2: &[f64; N],
     u_prev: &[f64; M],
+    u_meas: &[f64; M],
+    observer_measured: f64,
     beta1: &[f64; N],
     beta2: &[f64; N],
     alpha: &[f64; N],
@@ -8607,7 +8623,7 @@ pub fn law_terminal(
     let t91 = t81 - t90;
     let t93 = xd_dd[1] * t6;
     let t98 = qd[1] - xd_d[1];
-    let t99 = t6 * t98;
+    let t99 = t98 * t6;
     let t100 = taut_core::scalar::sign(t99);
     let t101 = taut_core::scalar::abs(t99);
     let t102 = (-1e-300) + t101;
@@ -8670,7 +8686,7 @@ pub fn law_terminal(
     let t166 = t157 - t165;
     let t169 = xd_dd[2] * t6;
     let t174 = qd[2] - xd_d[2];
-    let t175 = t6 * t174;
+    let t175 = t174 * t6;
     let t176 = taut_core::scalar::sign(t175);
     let t177 = taut_core::scalar::abs(t175);
     let t178 = (-1e-300) + t177;
@@ -9652,183 +9668,190 @@ pub fn law_terminal(
     let t1210 = -t1209;
     let t1211 = t1194 - t1193;
     let t1213 = 1.0 / 2.23606797749979;
-    let t1215 = t1188 * u_prev[6];
-    let t1217 = t1145 * u_prev[5];
-    let t1219 = t1095 * u_prev[4];
-    let t1221 = t1057 * u_prev[3];
-    let t1223 = t1018 * u_prev[2];
-    let t1225 = t934 * u_prev[0];
-    let t1227 = t976 * u_prev[1];
-    let t1228 = t1225 + t1227;
-    let t1229 = t1223 + t1228;
-    let t1230 = t1221 + t1229;
-    let t1231 = t1219 + t1230;
-    let t1232 = t1217 + t1231;
-    let t1233 = t1215 + t1232;
-    let t1234 = t1233 * t1213;
-    let t1235 = t1213 * t1234;
-    let t1236 = z2[0] + t1235;
-    let t1237 = t1236 - xd_dd[0];
-    let t1239 = beta1[0] * t86;
-    let t1240 = t1237 - t1239;
-    let t1241 = period * t1240;
-    let t1242 = z1[0] + t1241;
-    let t1243 = t1097 * u_prev[4];
-    let t1244 = t1059 * u_prev[3];
-    let t1245 = t1020 * u_prev[2];
-    let t1246 = t936 * u_prev[0];
-    let t1247 = t978 * u_prev[1];
-    let t1248 = t1246 + t1247;
-    let t1249 = t1245 + t1248;
-    let t1250 = t1244 + t1249;
-    let t1251 = t1243 - t1250;
-    let t1252 = t1147 * u_prev[5];
-    let t1253 = t1251 - t1252;
-    let t1254 = t1190 * u_prev[6];
-    let t1255 = t1253 - t1254;
-    let t1256 = t1255 * t1213;
-    let t1257 = t1213 * t1256;
-    let t1258 = z2[1] - t1257;
-    let t1259 = t1258 - xd_dd[1];
-    let t1261 = beta1[1] * t161;
-    let t1262 = t1259 - t1261;
-    let t1263 = period * t1262;
-    let t1264 = z1[1] + t1263;
-    let t1265 = t1192 * u_prev[6];
-    let t1266 = t1149 * u_prev[5];
-    let t1267 = t1098 * u_prev[4];
-    let t1268 = t1061 * u_prev[3];
-    let t1269 = t1022 * u_prev[2];
-    let t1270 = t938 * u_prev[0];
-    let t1271 = t980 * u_prev[1];
-    let t1272 = t1270 + t1271;
-    let t1273 = t1269 + t1272;
-    let t1274 = t1268 + t1273;
-    let t1275 = t1267 - t1274;
-    let t1276 = t1266 + t1275;
-    let t1277 = t1265 + t1276;
-    let t1278 = 49.050000000000004 + t1277;
-    let t1279 = t1278 * t1213;
-    let t1280 = t1213 * t1279;
-    let t1281 = z2[2] - t1280;
-    let t1282 = t1281 - xd_dd[2];
-    let t1284 = beta1[2] * t238;
-    let t1285 = t1282 - t1284;
-    let t1286 = period * t1285;
-    let t1287 = z1[2] + t1286;
-    let t1289 = taut_core::scalar::max(t589, 1e-30);
-    let t1290 = taut_core::math::sqrt(t1289);
-    let t1291 = 1.0 / t1290;
-    let t1292 = t1205 - t1196;
-    let t1293 = t1292 * u_prev[6];
-    let t1294 = t1162 - t1153;
-    let t1295 = t1294 * u_prev[5];
-    let t1296 = t1112 * u_prev[4];
-    let t1297 = t1075 - t1066;
-    let t1298 = t1297 * u_prev[3];
-    let t1299 = t1036 - t1027;
-    let t1300 = t1299 * u_prev[2];
-    let t1301 = t952 - t943;
-    let t1302 = t1301 * u_prev[0];
-    let t1303 = t994 - t985;
-    let t1304 = t1303 * u_prev[1];
-    let t1305 = t1302 + t1304;
-    let t1306 = t1300 + t1305;
-    let t1307 = t1298 + t1306;
-    let t1308 = t1296 + t1307;
-    let t1309 = t1295 + t1308;
-    let t1310 = t1293 + t1309;
-    let t1311 = t519 - t1310;
-    let t1312 = t1311 * t1291;
-    let t1313 = t827 * t1291;
-    let t1314 = t1313 * t1313;
-    let t1315 = t833 - t1314;
-    let t1316 = taut_core::scalar::max(1e-30, t1315);
-    let t1317 = taut_core::math::sqrt(t1316);
-    let t1318 = 1.0 / t1317;
-    let t1319 = t1313 * t1312;
-    let t1320 = t956 * u_prev[0];
-    let t1321 = t998 * u_prev[1];
-    let t1322 = t1320 - t1321;
-    let t1323 = t1039 - t1038;
-    let t1324 = t1323 * u_prev[2];
-    let t1325 = t1322 - t1324;
-    let t1326 = t1078 - t1077;
-    let t1327 = t1326 * u_prev[3];
-    let t1328 = t1325 - t1327;
-    let t1329 = t1115 - t1114;
-    let t1330 = t1329 * u_prev[4];
-    let t1331 = t1328 - t1330;
-    let t1332 = t1166 * u_prev[5];
-    let t1333 = t1331 - t1332;
-    let t1334 = t1209 * u_prev[6];
-    let t1335 = t1333 - t1334;
-    let t1336 = t1335 + t816;
-    let t1337 = t1319 - t1336;
-    let t1338 = t1318 * t1337;
-    let t1339 = t885 * t1291;
-    let t1340 = t1313 * t1339;
-    let t1341 = t891 - t1340;
-    let t1342 = t1341 * t1318;
-    let t1343 = t1339 * t1339;
-    let t1344 = t1342 * t1342;
-    let t1345 = t1343 + t1344;
-    let t1346 = t879 - t1345;
-    let t1347 = taut_core::scalar::max(1e-30, t1346);
-    let t1348 = taut_core::math::sqrt(t1347);
-    let t1349 = 1.0 / t1348;
-    let t1350 = t1101 * u_prev[4];
-    let t1351 = t1065 * u_prev[3];
-    let t1352 = t1026 * u_prev[2];
-    let t1353 = t942 * u_prev[0];
-    let t1354 = t984 * u_prev[1];
-    let t1355 = t1353 + t1354;
-    let t1356 = t1352 + t1355;
-    let t1357 = t1351 + t1356;
-    let t1358 = t1350 - t1357;
-    let t1359 = t1152 * u_prev[5];
-    let t1360 = t1358 - t1359;
-    let t1361 = t1195 * u_prev[6];
-    let t1362 = t1360 - t1361;
-    let t1363 = t1362 + t874;
-    let t1364 = t1342 * t1338;
-    let t1365 = t1339 * t1312;
-    let t1366 = t1364 - t1365;
-    let t1367 = t1363 + t1366;
-    let t1368 = t1367 * t1349;
-    let t1369 = t1349 * t1368;
-    let t1370 = t1342 * t1369;
-    let t1371 = t1338 + t1370;
-    let t1372 = t1318 * t1371;
-    let t1373 = t1313 * t1372;
-    let t1374 = t1339 * t1369;
+    let t1217 = taut_core::scalar::select(observer_measured, u_meas[6], u_prev[6]);
+    let t1218 = t1188 * t1217;
+    let t1221 = taut_core::scalar::select(observer_measured, u_meas[5], u_prev[5]);
+    let t1222 = t1145 * t1221;
+    let t1225 = taut_core::scalar::select(observer_measured, u_meas[4], u_prev[4]);
+    let t1226 = t1095 * t1225;
+    let t1229 = taut_core::scalar::select(observer_measured, u_meas[3], u_prev[3]);
+    let t1230 = t1057 * t1229;
+    let t1233 = taut_core::scalar::select(observer_measured, u_meas[2], u_prev[2]);
+    let t1234 = t1018 * t1233;
+    let t1237 = taut_core::scalar::select(observer_measured, u_meas[0], u_prev[0]);
+    let t1238 = t934 * t1237;
+    let t1241 = taut_core::scalar::select(observer_measured, u_meas[1], u_prev[1]);
+    let t1242 = t976 * t1241;
+    let t1243 = t1238 + t1242;
+    let t1244 = t1234 + t1243;
+    let t1245 = t1230 + t1244;
+    let t1246 = t1226 + t1245;
+    let t1247 = t1222 + t1246;
+    let t1248 = t1218 + t1247;
+    let t1249 = t1248 * t1213;
+    let t1250 = t1213 * t1249;
+    let t1251 = z2[0] + t1250;
+    let t1252 = t1251 - xd_dd[0];
+    let t1254 = beta1[0] * t86;
+    let t1255 = t1252 - t1254;
+    let t1256 = period * t1255;
+    let t1257 = z1[0] + t1256;
+    let t1258 = t1097 * t1225;
+    let t1259 = t1059 * t1229;
+    let t1260 = t1020 * t1233;
+    let t1261 = t936 * t1237;
+    let t1262 = t978 * t1241;
+    let t1263 = t1261 + t1262;
+    let t1264 = t1260 + t1263;
+    let t1265 = t1259 + t1264;
+    let t1266 = t1258 - t1265;
+    let t1267 = t1147 * t1221;
+    let t1268 = t1266 - t1267;
+    let t1269 = t1190 * t1217;
+    let t1270 = t1268 - t1269;
+    let t1271 = t1270 * t1213;
+    let t1272 = t1213 * t1271;
+    let t1273 = z2[1] - t1272;
+    let t1274 = t1273 - xd_dd[1];
+    let t1276 = beta1[1] * t161;
+    let t1277 = t1274 - t1276;
+    let t1278 = period * t1277;
+    let t1279 = z1[1] + t1278;
+    let t1280 = t1192 * t1217;
+    let t1281 = t1149 * t1221;
+    let t1282 = t1098 * t1225;
+    let t1283 = t1061 * t1229;
+    let t1284 = t1022 * t1233;
+    let t1285 = t938 * t1237;
+    let t1286 = t980 * t1241;
+    let t1287 = t1285 + t1286;
+    let t1288 = t1284 + t1287;
+    let t1289 = t1283 + t1288;
+    let t1290 = t1282 - t1289;
+    let t1291 = t1281 + t1290;
+    let t1292 = t1280 + t1291;
+    let t1293 = 49.050000000000004 + t1292;
+    let t1294 = t1293 * t1213;
+    let t1295 = t1213 * t1294;
+    let t1296 = z2[2] - t1295;
+    let t1297 = t1296 - xd_dd[2];
+    let t1299 = beta1[2] * t238;
+    let t1300 = t1297 - t1299;
+    let t1301 = period * t1300;
+    let t1302 = z1[2] + t1301;
+    let t1304 = taut_core::scalar::max(t589, 1e-30);
+    let t1305 = taut_core::math::sqrt(t1304);
+    let t1306 = 1.0 / t1305;
+    let t1307 = t1205 - t1196;
+    let t1308 = t1307 * t1217;
+    let t1309 = t1162 - t1153;
+    let t1310 = t1309 * t1221;
+    let t1311 = t1112 * t1225;
+    let t1312 = t1075 - t1066;
+    let t1313 = t1312 * t1229;
+    let t1314 = t1036 - t1027;
+    let t1315 = t1314 * t1233;
+    let t1316 = t952 - t943;
+    let t1317 = t1316 * t1237;
+    let t1318 = t994 - t985;
+    let t1319 = t1318 * t1241;
+    let t1320 = t1317 + t1319;
+    let t1321 = t1315 + t1320;
+    let t1322 = t1313 + t1321;
+    let t1323 = t1311 + t1322;
+    let t1324 = t1310 + t1323;
+    let t1325 = t1308 + t1324;
+    let t1326 = t519 - t1325;
+    let t1327 = t1326 * t1306;
+    let t1328 = t827 * t1306;
+    let t1329 = t1328 * t1328;
+    let t1330 = t833 - t1329;
+    let t1331 = taut_core::scalar::max(1e-30, t1330);
+    let t1332 = taut_core::math::sqrt(t1331);
+    let t1333 = 1.0 / t1332;
+    let t1334 = t1328 * t1327;
+    let t1335 = t956 * t1237;
+    let t1336 = t998 * t1241;
+    let t1337 = t1335 - t1336;
+    let t1338 = t1039 - t1038;
+    let t1339 = t1338 * t1233;
+    let t1340 = t1337 - t1339;
+    let t1341 = t1078 - t1077;
+    let t1342 = t1341 * t1229;
+    let t1343 = t1340 - t1342;
+    let t1344 = t1115 - t1114;
+    let t1345 = t1344 * t1225;
+    let t1346 = t1343 - t1345;
+    let t1347 = t1166 * t1221;
+    let t1348 = t1346 - t1347;
+    let t1349 = t1209 * t1217;
+    let t1350 = t1348 - t1349;
+    let t1351 = t1350 + t816;
+    let t1352 = t1334 - t1351;
+    let t1353 = t1333 * t1352;
+    let t1354 = t885 * t1306;
+    let t1355 = t1328 * t1354;
+    let t1356 = t891 - t1355;
+    let t1357 = t1356 * t1333;
+    let t1358 = t1354 * t1354;
+    let t1359 = t1357 * t1357;
+    let t1360 = t1358 + t1359;
+    let t1361 = t879 - t1360;
+    let t1362 = taut_core::scalar::max(1e-30, t1361);
+    let t1363 = taut_core::math::sqrt(t1362);
+    let t1364 = 1.0 / t1363;
+    let t1365 = t1101 * t1225;
+    let t1366 = t1065 * t1229;
+    let t1367 = t1026 * t1233;
+    let t1368 = t942 * t1237;
+    let t1369 = t984 * t1241;
+    let t1370 = t1368 + t1369;
+    let t1371 = t1367 + t1370;
+    let t1372 = t1366 + t1371;
+    let t1373 = t1365 - t1372;
+    let t1374 = t1152 * t1221;
     let t1375 = t1373 - t1374;
-    let t1376 = t1312 + t1375;
-    let t1377 = t1291 * t1376;
-    let t1378 = z2[3] - t1377;
-    let t1379 = t1378 - xd_dd[3];
-    let t1381 = beta1[3] * t729;
-    let t1382 = t1379 - t1381;
-    let t1383 = period * t1382;
-    let t1384 = z1[3] + t1383;
-    let t1385 = z2[4] + t1372;
-    let t1386 = t1385 - xd_dd[4];
-    let t1388 = beta1[4] * t737;
-    let t1389 = t1386 - t1388;
-    let t1390 = period * t1389;
-    let t1391 = z1[4] + t1390;
-    let t1392 = z2[5] - t1369;
-    let t1393 = t1392 - xd_dd[5];
-    let t1395 = beta1[5] * t721;
-    let t1396 = t1393 - t1395;
-    let t1397 = period * t1396;
-    let t1398 = z1[5] + t1397;
-    let t1399 = -t90;
-    let t1400 = -t165;
-    let t1401 = -t242;
-    let t1402 = -t743;
-    let t1403 = -t842;
-    let t1404 = -t900;
+    let t1376 = t1195 * t1217;
+    let t1377 = t1375 - t1376;
+    let t1378 = t1377 + t874;
+    let t1379 = t1357 * t1353;
+    let t1380 = t1354 * t1327;
+    let t1381 = t1379 - t1380;
+    let t1382 = t1378 + t1381;
+    let t1383 = t1382 * t1364;
+    let t1384 = t1364 * t1383;
+    let t1385 = t1357 * t1384;
+    let t1386 = t1353 + t1385;
+    let t1387 = t1333 * t1386;
+    let t1388 = t1328 * t1387;
+    let t1389 = t1354 * t1384;
+    let t1390 = t1388 - t1389;
+    let t1391 = t1327 + t1390;
+    let t1392 = t1306 * t1391;
+    let t1393 = z2[3] - t1392;
+    let t1394 = t1393 - xd_dd[3];
+    let t1396 = beta1[3] * t729;
+    let t1397 = t1394 - t1396;
+    let t1398 = period * t1397;
+    let t1399 = z1[3] + t1398;
+    let t1400 = z2[4] + t1387;
+    let t1401 = t1400 - xd_dd[4];
+    let t1403 = beta1[4] * t737;
+    let t1404 = t1401 - t1403;
+    let t1405 = period * t1404;
+    let t1406 = z1[4] + t1405;
+    let t1407 = z2[5] - t1384;
+    let t1408 = t1407 - xd_dd[5];
+    let t1410 = beta1[5] * t721;
+    let t1411 = t1408 - t1410;
+    let t1412 = period * t1411;
+    let t1413 = z1[5] + t1412;
+    let t1414 = -t90;
+    let t1415 = -t165;
+    let t1416 = -t242;
+    let t1417 = -t743;
+    let t1418 = -t842;
+    let t1419 = -t900;
     let w = [t91, t166, t243, t744, t843, t901];
     let s = [t45, t126, t202, t619, t684, t554];
     let j = [
@@ -9840,10 +9863,1299 @@ pub fn law_terminal(
         [t1146, t1148, t1149, t1163, t1167, t1168],
         [t1189, t1191, t1192, t1206, t1210, t1211],
     ];
-    let z1_next = [t1242, t1264, t1287, t1384, t1391, t1398];
+    let z1_next = [t1257, t1279, t1302, t1399, t1406, t1413];
     let z2_next = [t89, t164, t241, t732, t740, t724];
-    let disturbance = [t1399, t1400, t1401, t1402, t1403, t1404];
+    let disturbance = [t1414, t1415, t1416, t1417, t1418, t1419];
     (w, s, j, z1_next, z2_next, disturbance)
+}
+
+/// One cycle of the extended-state observer (eq. 14) and law C (the robust mode): the
+/// compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves the reference to
+/// x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled.
+///
+/// # Arguments
+///
+/// - `q`: estimated generalized coordinates (m, rad)
+/// - `qd`: their estimated rates (m/s, rad/s)
+/// - `xd`: desired pose x_d
+/// - `xd_d`: desired velocity ẋ_d
+/// - `xd_dd`: desired acceleration ẍ_d
+/// - `z1`: observer state z₁ ≈ ė (SI)
+/// - `z2`: observer state z₂ ≈ −M⁻¹T_d (SI)
+/// - `u_prev`: cable forces commanded in the last cycle (N)
+/// - `u_meas`: cable forces measured this cycle by the load cells (N)
+/// - `observer_measured`: > 0: the observer sees u_meas, else u_prev
+/// - `beta1`: observer gain β₁ (1/s)
+/// - `beta2`: observer gain β₂ (1/s²)
+/// - `period`: control period T (s)
+/// - `stiffness`: compliance stiffness K (N/m, N·m/rad); negative counts as 0
+/// - `damping_ratio`: compliance damping ratio ζ; negative counts as 0
+/// - `bandwidth`: tracking bandwidth ω (rad/s); negative counts as 0
+/// - `delta`: compliance state δ: the compliant reference's offset
+/// - `delta_d`: compliance state δ̇
+///
+/// # Returns
+///
+/// - `w`: wrench −Jᵀu to realise (N, N·m)
+/// - `delta_next`: compliance state δ after the step
+/// - `delta_d_next`: compliance state δ̇ after the step
+/// - `j`: J at q, for the redistribution
+/// - `z1_next`: observer state z₁ after the step
+/// - `z2_next`: observer state z₂ after the step
+/// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
+///
+/// Operations: 1209 ops (add 263, sub 233, mul 590, div 21, neg 27, sqrt 16, sin 3, cos 3, max 46, select 7).
+#[inline]
+pub fn law_compliant(
+    q: &[f64; N],
+    qd: &[f64; N],
+    xd: &[f64; N],
+    xd_d: &[f64; N],
+    xd_dd: &[f64; N],
+    z1: &[f64; N],
+    z2: &[f64; N],
+    u_prev: &[f64; M],
+    u_meas: &[f64; M],
+    observer_measured: f64,
+    beta1: &[f64; N],
+    beta2: &[f64; N],
+    period: f64,
+    stiffness: &[f64; N],
+    damping_ratio: &[f64; N],
+    bandwidth: &[f64; N],
+    delta: &[f64; N],
+    delta_d: &[f64; N],
+) -> (
+    [f64; N],
+    [f64; N],
+    [f64; N],
+    [[f64; N]; M],
+    [f64; N],
+    [f64; N],
+    [f64; N],
+) {
+    let t8 = qd[0] - xd_d[0];
+    let t9 = z1[0] - t8;
+    let t10 = beta2[0] * t9;
+    let t11 = period * t10;
+    let t12 = z2[0] - t11;
+    let t13 = 5.0 * t12;
+    let t16 = taut_core::scalar::max(0.0, stiffness[0]);
+    let t17 = 5.0 * t16;
+    let t18 = taut_core::scalar::max(0.0, t17);
+    let t19 = taut_core::math::sqrt(t18);
+    let t22 = taut_core::scalar::max(0.0, damping_ratio[0]);
+    let t23 = 2.0 * t22;
+    let t24 = t19 * t23;
+    let t26 = delta[0] * t16;
+    let t27 = t13 - t26;
+    let t28 = period * t27;
+    let t30 = 5.0 * delta_d[0];
+    let t31 = t28 + t30;
+    let t33 = period * period;
+    let t34 = t16 * t33;
+    let t35 = period * t24;
+    let t36 = 5.0 + t35;
+    let t37 = t34 + t36;
+    let t38 = taut_core::scalar::max(1e-12, t37);
+    let t39 = t31 / t38;
+    let t40 = t24 * t39;
+    let t41 = period * t39;
+    let t42 = delta[0] + t41;
+    let t43 = t16 * t42;
+    let t44 = t40 + t43;
+    let t45 = t13 - t44;
+    let t47 = 1.0 / 5.0;
+    let t48 = t45 * t47;
+    let t49 = xd_dd[0] + t48;
+    let t52 = xd[0] + t42;
+    let t53 = q[0] - t52;
+    let t55 = taut_core::scalar::max(0.0, bandwidth[0]);
+    let t56 = t55 * t55;
+    let t57 = t53 * t56;
+    let t58 = xd_d[0] + t39;
+    let t59 = qd[0] - t58;
+    let t60 = 2.0 * t55;
+    let t61 = t59 * t60;
+    let t62 = t57 + t61;
+    let t63 = t49 - t62;
+    let t64 = t63 - t12;
+    let t65 = 5.0 * t64;
+    let t72 = qd[1] - xd_d[1];
+    let t73 = z1[1] - t72;
+    let t74 = beta2[1] * t73;
+    let t75 = period * t74;
+    let t76 = z2[1] - t75;
+    let t77 = 5.0 * t76;
+    let t79 = taut_core::scalar::max(0.0, stiffness[1]);
+    let t80 = 5.0 * t79;
+    let t81 = taut_core::scalar::max(0.0, t80);
+    let t82 = taut_core::math::sqrt(t81);
+    let t84 = taut_core::scalar::max(0.0, damping_ratio[1]);
+    let t85 = 2.0 * t84;
+    let t86 = t82 * t85;
+    let t88 = delta[1] * t79;
+    let t89 = t77 - t88;
+    let t90 = period * t89;
+    let t92 = 5.0 * delta_d[1];
+    let t93 = t90 + t92;
+    let t94 = t33 * t79;
+    let t95 = period * t86;
+    let t96 = 5.0 + t95;
+    let t97 = t94 + t96;
+    let t98 = taut_core::scalar::max(1e-12, t97);
+    let t99 = t93 / t98;
+    let t100 = t86 * t99;
+    let t101 = period * t99;
+    let t102 = delta[1] + t101;
+    let t103 = t79 * t102;
+    let t104 = t100 + t103;
+    let t105 = t77 - t104;
+    let t106 = t47 * t105;
+    let t107 = xd_dd[1] + t106;
+    let t110 = xd[1] + t102;
+    let t111 = q[1] - t110;
+    let t113 = taut_core::scalar::max(0.0, bandwidth[1]);
+    let t114 = t113 * t113;
+    let t115 = t111 * t114;
+    let t116 = xd_d[1] + t99;
+    let t117 = qd[1] - t116;
+    let t118 = 2.0 * t113;
+    let t119 = t117 * t118;
+    let t120 = t115 + t119;
+    let t121 = t107 - t120;
+    let t122 = t121 - t76;
+    let t123 = 5.0 * t122;
+    let t131 = qd[2] - xd_d[2];
+    let t132 = z1[2] - t131;
+    let t133 = beta2[2] * t132;
+    let t134 = period * t133;
+    let t135 = z2[2] - t134;
+    let t136 = 5.0 * t135;
+    let t138 = taut_core::scalar::max(0.0, stiffness[2]);
+    let t139 = 5.0 * t138;
+    let t140 = taut_core::scalar::max(0.0, t139);
+    let t141 = taut_core::math::sqrt(t140);
+    let t143 = taut_core::scalar::max(0.0, damping_ratio[2]);
+    let t144 = 2.0 * t143;
+    let t145 = t141 * t144;
+    let t147 = delta[2] * t138;
+    let t148 = t136 - t147;
+    let t149 = period * t148;
+    let t151 = 5.0 * delta_d[2];
+    let t152 = t149 + t151;
+    let t153 = t33 * t138;
+    let t154 = period * t145;
+    let t155 = 5.0 + t154;
+    let t156 = t153 + t155;
+    let t157 = taut_core::scalar::max(1e-12, t156);
+    let t158 = t152 / t157;
+    let t159 = t145 * t158;
+    let t160 = period * t158;
+    let t161 = delta[2] + t160;
+    let t162 = t138 * t161;
+    let t163 = t159 + t162;
+    let t164 = t136 - t163;
+    let t165 = t47 * t164;
+    let t166 = xd_dd[2] + t165;
+    let t169 = xd[2] + t161;
+    let t170 = q[2] - t169;
+    let t172 = taut_core::scalar::max(0.0, bandwidth[2]);
+    let t173 = t172 * t172;
+    let t174 = t170 * t173;
+    let t175 = xd_d[2] + t158;
+    let t176 = qd[2] - t175;
+    let t177 = 2.0 * t172;
+    let t178 = t176 * t177;
+    let t179 = t174 + t178;
+    let t180 = t166 - t179;
+    let t181 = t180 - t135;
+    let t182 = 5.0 * t181;
+    let t183 = 49.050000000000004 + t182;
+    let (t199, t187) = taut_core::math::sin_cos(q[4]);
+    let (t196, t189) = taut_core::math::sin_cos(q[3]);
+    let t190 = t187 * t189;
+    let t192 = t190 * 0.075;
+    let (t198, t194) = taut_core::math::sin_cos(q[5]);
+    let t195 = t194 * t187;
+    let t197 = t194 * t196;
+    let t200 = t198 * t199;
+    let t201 = t189 * t200;
+    let t202 = t197 - t201;
+    let t203 = t195 * t202;
+    let t204 = t198 * t187;
+    let t205 = t198 * t196;
+    let t206 = t194 * t199;
+    let t207 = t189 * t206;
+    let t208 = t205 + t207;
+    let t209 = t204 * t208;
+    let t210 = t203 - t209;
+    let t211 = t201 - t197;
+    let t212 = t195 * t211;
+    let t213 = t209 + t212;
+    let t214 = t210 + t213;
+    let t215 = t192 * t214;
+    let t217 = t199 * 0.05416666666666667;
+    let t218 = t204 * 2.0;
+    let t219 = t195 * t218;
+    let t220 = t195 * 2.0;
+    let t221 = t204 * t220;
+    let t222 = t219 - t221;
+    let t223 = t217 * t222;
+    let t224 = t215 - t223;
+    let t225 = 2.0 * t224;
+    let t226 = t187 * t196;
+    let t227 = t226 * 0.05416666666666667;
+    let t228 = t190 * t227;
+    let t229 = t190 * 0.05416666666666667;
+    let t230 = t226 * t229;
+    let t231 = t228 + t230;
+    let t232 = t226 * t192;
+    let t233 = t226 * 0.075;
+    let t234 = t190 * t233;
+    let t235 = t232 + t234;
+    let t236 = t231 - t235;
+    let t237 = t225 - t236;
+    let t238 = qd[5] * t237;
+    let t240 = t199 * t199;
+    let t241 = t195 * t195;
+    let t242 = t204 * t204;
+    let t243 = t241 + t242;
+    let t244 = t240 + t243;
+    let t245 = 0.05416666666666667 * t244;
+    let t246 = t245 * t222;
+    let t247 = 0.05416666666666667 * t222;
+    let t248 = t244 * t247;
+    let t249 = t246 + t248;
+    let t250 = t195 * t208;
+    let t251 = t204 * t211;
+    let t252 = t250 + t251;
+    let t253 = t199 * t190;
+    let t254 = t252 - t253;
+    let t255 = 0.075 * t254;
+    let t256 = t255 * t214;
+    let t257 = 0.075 * t214;
+    let t258 = t254 * t257;
+    let t259 = t256 + t258;
+    let t260 = t249 + t259;
+    let t261 = t254 * t227;
+    let t262 = t196 * t206;
+    let t263 = t198 * t189;
+    let t264 = t262 - t263;
+    let t265 = t195 * t264;
+    let t266 = t194 * t189;
+    let t267 = t196 * t200;
+    let t268 = t266 + t267;
+    let t269 = t204 * t268;
+    let t270 = t265 + t269;
+    let t271 = t199 * t226;
+    let t272 = t270 - t271;
+    let t273 = t272 * t229;
+    let t274 = t261 + t273;
+    let t275 = t263 - t262;
+    let t276 = t195 * t275;
+    let t277 = t276 - t269;
+    let t278 = t271 + t277;
+    let t279 = t192 * t278;
+    let t280 = t254 * t233;
+    let t281 = t279 - t280;
+    let t282 = t274 + t281;
+    let t283 = t260 + t282;
+    let t284 = t283 - t282;
+    let t285 = qd[3] * t284;
+    let t287 = t194 * t204;
+    let t288 = t198 * t195;
+    let t289 = t287 - t288;
+    let t290 = 0.05416666666666667 * t289;
+    let t291 = t290 * t222;
+    let t292 = t194 * t211;
+    let t293 = t198 * t208;
+    let t294 = t292 - t293;
+    let t295 = 0.075 * t294;
+    let t296 = t295 * t214;
+    let t297 = t194 * t208;
+    let t298 = t198 * t211;
+    let t299 = t297 - t298;
+    let t300 = t198 * t202;
+    let t301 = t297 + t300;
+    let t302 = t299 - t301;
+    let t303 = 0.075 * t302;
+    let t304 = t254 * t303;
+    let t305 = t296 + t304;
+    let t306 = t291 + t305;
+    let t307 = t189 * t195;
+    let t308 = t195 * t307;
+    let t309 = t206 * t208;
+    let t310 = t308 - t309;
+    let t311 = t189 * t204;
+    let t312 = t204 * t311;
+    let t313 = t200 * t211;
+    let t314 = t312 - t313;
+    let t315 = t310 + t314;
+    let t316 = t187 * t190;
+    let t317 = t199 * t189;
+    let t318 = t199 * t317;
+    let t319 = t316 - t318;
+    let t320 = t315 - t319;
+    let t321 = t192 * t320;
+    let t322 = 0.075 * t317;
+    let t323 = t254 * t322;
+    let t324 = t321 - t323;
+    let t325 = t196 * t195;
+    let t326 = t195 * t325;
+    let t327 = t206 * t264;
+    let t328 = t326 - t327;
+    let t329 = t196 * t204;
+    let t330 = t204 * t329;
+    let t331 = t200 * t268;
+    let t332 = t330 - t331;
+    let t333 = t328 + t332;
+    let t334 = t187 * t226;
+    let t335 = t199 * t196;
+    let t336 = t199 * t335;
+    let t337 = t334 - t336;
+    let t338 = t333 - t337;
+    let t339 = t227 * t338;
+    let t340 = 0.05416666666666667 * t335;
+    let t341 = t272 * t340;
+    let t342 = t339 - t341;
+    let t343 = t199 * 2.0;
+    let t344 = t187 * t343;
+    let t345 = t206 * t220;
+    let t346 = t200 * t218;
+    let t347 = t345 + t346;
+    let t348 = t344 - t347;
+    let t349 = t217 * t348;
+    let t350 = t187 * 0.05416666666666667;
+    let t351 = t244 * t350;
+    let t352 = t349 + t351;
+    let t353 = t342 - t352;
+    let t354 = t324 + t353;
+    let t355 = t306 + t354;
+    let t356 = t194 * t268;
+    let t357 = t198 * t264;
+    let t358 = t356 - t357;
+    let t359 = 0.05416666666666667 * t358;
+    let t360 = t190 * t359;
+    let t361 = 0.05416666666666667 * t294;
+    let t362 = t226 * t361;
+    let t363 = t360 + t362;
+    let t364 = t226 * t295;
+    let t365 = t198 * t275;
+    let t366 = t356 + t365;
+    let t367 = 0.075 * t366;
+    let t368 = t190 * t367;
+    let t369 = t364 + t368;
+    let t370 = t363 - t369;
+    let t371 = t355 - t370;
+    let t372 = qd[4] * t371;
+    let t373 = t285 + t372;
+    let t374 = t238 + t373;
+    let t375 = 0.5 * t374;
+    let t376 = qd[5] * t375;
+    let t377 = qd[5] * t284;
+    let t378 = 0.05416666666666667 * t272;
+    let t379 = t254 * t378;
+    let t380 = 0.05416666666666667 * t254;
+    let t381 = t272 * t380;
+    let t382 = t379 + t381;
+    let t383 = t255 * t278;
+    let t384 = 0.075 * t278;
+    let t385 = t254 * t384;
+    let t386 = t383 + t385;
+    let t387 = t382 + t386;
+    let t388 = 2.0 * t387;
+    let t389 = t388 - t387;
+    let t390 = qd[3] * t389;
+    let t391 = t255 * t320;
+    let t392 = 0.075 * t320;
+    let t393 = t254 * t392;
+    let t394 = t391 + t393;
+    let t395 = t245 * t348;
+    let t396 = 0.05416666666666667 * t348;
+    let t397 = t244 * t396;
+    let t398 = t395 + t397;
+    let t399 = t378 * t338;
+    let t400 = 0.05416666666666667 * t338;
+    let t401 = t272 * t400;
+    let t402 = t399 + t401;
+    let t403 = t398 + t402;
+    let t404 = t394 + t403;
+    let t405 = t254 * t359;
+    let t406 = t272 * t361;
+    let t407 = t405 + t406;
+    let t408 = t295 * t278;
+    let t409 = t254 * t367;
+    let t410 = t408 - t409;
+    let t411 = t407 + t410;
+    let t412 = t404 + t411;
+    let t413 = t412 - t411;
+    let t414 = qd[4] * t413;
+    let t415 = t390 + t414;
+    let t416 = t377 + t415;
+    let t417 = 0.5 * t416;
+    let t418 = qd[3] * t417;
+    let t419 = qd[5] * t371;
+    let t420 = qd[3] * t413;
+    let t421 = t295 * t320;
+    let t422 = t194 * t311;
+    let t423 = t198 * t307;
+    let t424 = t422 - t423;
+    let t425 = 0.075 * t424;
+    let t426 = t254 * t425;
+    let t427 = t421 + t426;
+    let t428 = t290 * t348;
+    let t429 = t198 * t206;
+    let t430 = t194 * t200;
+    let t431 = t429 - t430;
+    let t432 = 0.05416666666666667 * t431;
+    let t433 = t244 * t432;
+    let t434 = t428 + t433;
+    let t435 = t359 * t338;
+    let t436 = t194 * t329;
+    let t437 = t198 * t325;
+    let t438 = t436 - t437;
+    let t439 = 0.05416666666666667 * t438;
+    let t440 = t272 * t439;
+    let t441 = t435 + t440;
+    let t442 = t434 + t441;
+    let t443 = t427 + t442;
+    let t444 = 2.0 * t443;
+    let t445 = t294 * t359;
+    let t446 = t358 * t361;
+    let t447 = t445 + t446;
+    let t448 = t295 * t366;
+    let t449 = t294 * t367;
+    let t450 = t448 + t449;
+    let t451 = t447 - t450;
+    let t452 = t444 - t451;
+    let t453 = qd[4] * t452;
+    let t454 = t420 + t453;
+    let t455 = t419 + t454;
+    let t456 = 0.5 * t455;
+    let t457 = qd[4] * t456;
+    let t458 = t418 + t457;
+    let t459 = t376 + t458;
+    let t460 = t254 * t192;
+    let t461 = t272 * t227;
+    let t462 = t244 * t217;
+    let t463 = t461 - t462;
+    let t464 = t460 + t463;
+    let t466 = t190 * t192;
+    let t467 = t199 * t217;
+    let t468 = t226 * t227;
+    let t469 = t467 + t468;
+    let t470 = t466 + t469;
+    let t475 = qd[5] - xd_d[5];
+    let t476 = z1[5] - t475;
+    let t477 = beta2[5] * t476;
+    let t478 = period * t477;
+    let t479 = z2[5] - t478;
+    let t480 = t470 * t479;
+    let t481 = t190 * t255;
+    let t482 = t226 * t378;
+    let t483 = t199 * t245;
+    let t484 = t482 - t483;
+    let t485 = t481 + t484;
+    let t490 = qd[3] - xd_d[3];
+    let t491 = z1[3] - t490;
+    let t492 = beta2[3] * t491;
+    let t493 = period * t492;
+    let t494 = z2[3] - t493;
+    let t495 = t485 * t494;
+    let t496 = t190 * t295;
+    let t497 = t226 * t359;
+    let t498 = t199 * t290;
+    let t499 = t497 - t498;
+    let t500 = t496 + t499;
+    let t505 = qd[4] - xd_d[4];
+    let t506 = z1[4] - t505;
+    let t507 = beta2[4] * t506;
+    let t508 = period * t507;
+    let t509 = z2[4] - t508;
+    let t510 = t500 * t509;
+    let t511 = t495 + t510;
+    let t512 = t480 + t511;
+    let t513 = taut_core::scalar::max(t470, 1e-12);
+    let t515 = taut_core::scalar::max(0.0, stiffness[5]);
+    let t516 = t513 * t515;
+    let t517 = taut_core::scalar::max(0.0, t516);
+    let t518 = taut_core::math::sqrt(t517);
+    let t520 = taut_core::scalar::max(0.0, damping_ratio[5]);
+    let t521 = 2.0 * t520;
+    let t522 = t518 * t521;
+    let t524 = delta[5] * t515;
+    let t525 = t512 - t524;
+    let t526 = period * t525;
+    let t528 = delta_d[5] * t513;
+    let t529 = t526 + t528;
+    let t530 = t33 * t515;
+    let t531 = period * t522;
+    let t532 = t513 + t531;
+    let t533 = t530 + t532;
+    let t534 = taut_core::scalar::max(1e-12, t533);
+    let t535 = t529 / t534;
+    let t536 = t522 * t535;
+    let t537 = period * t535;
+    let t538 = delta[5] + t537;
+    let t539 = t515 * t538;
+    let t540 = t536 + t539;
+    let t541 = t512 - t540;
+    let t542 = taut_core::scalar::max(1e-12, t513);
+    let t543 = t541 / t542;
+    let t544 = xd_dd[5] + t543;
+    let t546 = xd[5] + t538;
+    let t547 = q[5] - t546;
+    let t549 = taut_core::scalar::max(0.0, bandwidth[5]);
+    let t550 = t549 * t549;
+    let t551 = t547 * t550;
+    let t552 = xd_d[5] + t535;
+    let t553 = qd[5] - t552;
+    let t554 = 2.0 * t549;
+    let t555 = t553 * t554;
+    let t556 = t551 + t555;
+    let t557 = t544 - t556;
+    let t558 = t557 - t479;
+    let t559 = t464 * t558;
+    let t560 = t254 * t255;
+    let t561 = t244 * t245;
+    let t562 = t272 * t378;
+    let t563 = t561 + t562;
+    let t564 = t560 + t563;
+    let t566 = t464 * t479;
+    let t567 = t564 * t494;
+    let t568 = t254 * t295;
+    let t569 = t244 * t290;
+    let t570 = t272 * t359;
+    let t571 = t569 + t570;
+    let t572 = t568 + t571;
+    let t573 = t572 * t509;
+    let t574 = t567 + t573;
+    let t575 = t566 + t574;
+    let t576 = taut_core::scalar::max(t564, 1e-12);
+    let t578 = taut_core::scalar::max(0.0, stiffness[3]);
+    let t579 = t576 * t578;
+    let t580 = taut_core::scalar::max(0.0, t579);
+    let t581 = taut_core::math::sqrt(t580);
+    let t583 = taut_core::scalar::max(0.0, damping_ratio[3]);
+    let t584 = 2.0 * t583;
+    let t585 = t581 * t584;
+    let t587 = delta[3] * t578;
+    let t588 = t575 - t587;
+    let t589 = period * t588;
+    let t591 = delta_d[3] * t576;
+    let t592 = t589 + t591;
+    let t593 = t33 * t578;
+    let t594 = period * t585;
+    let t595 = t576 + t594;
+    let t596 = t593 + t595;
+    let t597 = taut_core::scalar::max(1e-12, t596);
+    let t598 = t592 / t597;
+    let t599 = t585 * t598;
+    let t600 = period * t598;
+    let t601 = delta[3] + t600;
+    let t602 = t578 * t601;
+    let t603 = t599 + t602;
+    let t604 = t575 - t603;
+    let t605 = taut_core::scalar::max(1e-12, t576);
+    let t606 = t604 / t605;
+    let t607 = xd_dd[3] + t606;
+    let t609 = xd[3] + t601;
+    let t610 = q[3] - t609;
+    let t612 = taut_core::scalar::max(0.0, bandwidth[3]);
+    let t613 = t612 * t612;
+    let t614 = t610 * t613;
+    let t615 = xd_d[3] + t598;
+    let t616 = qd[3] - t615;
+    let t617 = 2.0 * t612;
+    let t618 = t616 * t617;
+    let t619 = t614 + t618;
+    let t620 = t607 - t619;
+    let t621 = t620 - t494;
+    let t622 = t564 * t621;
+    let t624 = t294 * t192;
+    let t625 = t358 * t227;
+    let t626 = t289 * t217;
+    let t627 = t625 - t626;
+    let t628 = t624 + t627;
+    let t629 = t628 * t479;
+    let t630 = t294 * t255;
+    let t631 = t289 * t245;
+    let t632 = t358 * t378;
+    let t633 = t631 + t632;
+    let t634 = t630 + t633;
+    let t635 = t634 * t494;
+    let t636 = t294 * t295;
+    let t637 = t289 * t290;
+    let t638 = t358 * t359;
+    let t639 = t637 + t638;
+    let t640 = t636 + t639;
+    let t641 = t640 * t509;
+    let t642 = t635 + t641;
+    let t643 = t629 + t642;
+    let t644 = taut_core::scalar::max(t640, 1e-12);
+    let t646 = taut_core::scalar::max(0.0, stiffness[4]);
+    let t647 = t644 * t646;
+    let t648 = taut_core::scalar::max(0.0, t647);
+    let t649 = taut_core::math::sqrt(t648);
+    let t651 = taut_core::scalar::max(0.0, damping_ratio[4]);
+    let t652 = 2.0 * t651;
+    let t653 = t649 * t652;
+    let t655 = delta[4] * t646;
+    let t656 = t643 - t655;
+    let t657 = period * t656;
+    let t659 = delta_d[4] * t644;
+    let t660 = t657 + t659;
+    let t661 = t33 * t646;
+    let t662 = period * t653;
+    let t663 = t644 + t662;
+    let t664 = t661 + t663;
+    let t665 = taut_core::scalar::max(1e-12, t664);
+    let t666 = t660 / t665;
+    let t667 = t653 * t666;
+    let t668 = period * t666;
+    let t669 = delta[4] + t668;
+    let t670 = t646 * t669;
+    let t671 = t667 + t670;
+    let t672 = t643 - t671;
+    let t673 = taut_core::scalar::max(1e-12, t644);
+    let t674 = t672 / t673;
+    let t675 = xd_dd[4] + t674;
+    let t677 = xd[4] + t669;
+    let t678 = q[4] - t677;
+    let t680 = taut_core::scalar::max(0.0, bandwidth[4]);
+    let t681 = t680 * t680;
+    let t682 = t678 * t681;
+    let t683 = xd_d[4] + t666;
+    let t684 = qd[4] - t683;
+    let t685 = 2.0 * t680;
+    let t686 = t684 * t685;
+    let t687 = t682 + t686;
+    let t688 = t675 - t687;
+    let t689 = t688 - t509;
+    let t690 = t572 * t689;
+    let t691 = t622 + t690;
+    let t692 = t559 + t691;
+    let t693 = t459 + t692;
+    let t694 = t192 * t302;
+    let t695 = 2.0 * t694;
+    let t696 = t187 * t217;
+    let t697 = t199 * t350;
+    let t698 = t696 + t697;
+    let t699 = t227 * t335;
+    let t700 = t226 * t340;
+    let t701 = t699 + t700;
+    let t702 = t698 - t701;
+    let t703 = t192 * t317;
+    let t704 = t190 * t322;
+    let t705 = t703 + t704;
+    let t706 = t702 - t705;
+    let t707 = t695 - t706;
+    let t708 = qd[5] * t707;
+    let t709 = t306 + t370;
+    let t710 = t709 - t354;
+    let t711 = qd[3] * t710;
+    let t712 = t295 * t302;
+    let t713 = t294 * t303;
+    let t714 = t712 + t713;
+    let t715 = t192 * t424;
+    let t716 = t294 * t322;
+    let t717 = t715 - t716;
+    let t718 = t227 * t438;
+    let t719 = t358 * t340;
+    let t720 = t718 - t719;
+    let t721 = t217 * t431;
+    let t722 = t289 * t350;
+    let t723 = t721 + t722;
+    let t724 = t720 - t723;
+    let t725 = t717 + t724;
+    let t726 = t714 + t725;
+    let t727 = t726 - t725;
+    let t728 = qd[4] * t727;
+    let t729 = t711 + t728;
+    let t730 = t708 + t729;
+    let t731 = 0.5 * t730;
+    let t732 = qd[5] * t731;
+    let t733 = qd[5] * t710;
+    let t734 = 2.0 * t411;
+    let t735 = t734 - t404;
+    let t736 = qd[3] * t735;
+    let t737 = t443 + t451;
+    let t738 = t737 - t443;
+    let t739 = qd[4] * t738;
+    let t740 = t736 + t739;
+    let t741 = t733 + t740;
+    let t742 = 0.5 * t741;
+    let t743 = qd[3] * t742;
+    let t744 = qd[5] * t727;
+    let t745 = qd[3] * t738;
+    let t746 = t295 * t424;
+    let t747 = t294 * t425;
+    let t748 = t746 + t747;
+    let t749 = t290 * t431;
+    let t750 = t289 * t432;
+    let t751 = t749 + t750;
+    let t752 = t359 * t438;
+    let t753 = t358 * t439;
+    let t754 = t752 + t753;
+    let t755 = t751 + t754;
+    let t756 = t748 + t755;
+    let t757 = 2.0 * t756;
+    let t758 = t757 - t756;
+    let t759 = qd[4] * t758;
+    let t760 = t745 + t759;
+    let t761 = t744 + t760;
+    let t762 = 0.5 * t761;
+    let t763 = qd[4] * t762;
+    let t764 = t743 + t763;
+    let t765 = t732 + t764;
+    let t766 = t628 * t558;
+    let t767 = t634 * t621;
+    let t768 = t640 * t689;
+    let t769 = t767 + t768;
+    let t770 = t766 + t769;
+    let t771 = t765 + t770;
+    let t772 = t224 + t236;
+    let t773 = t772 - t224;
+    let t774 = qd[3] * t773;
+    let t775 = t694 + t706;
+    let t776 = t775 - t694;
+    let t777 = qd[4] * t776;
+    let t778 = t774 + t777;
+    let t779 = 0.5 * t778;
+    let t780 = qd[5] * t779;
+    let t781 = qd[5] * t773;
+    let t782 = 2.0 * t282;
+    let t783 = t782 - t260;
+    let t784 = qd[3] * t783;
+    let t785 = t354 + t370;
+    let t786 = t785 - t306;
+    let t787 = qd[4] * t786;
+    let t788 = t784 + t787;
+    let t789 = t781 + t788;
+    let t790 = 0.5 * t789;
+    let t791 = qd[3] * t790;
+    let t792 = qd[5] * t776;
+    let t793 = qd[3] * t786;
+    let t794 = 2.0 * t725;
+    let t795 = t794 - t714;
+    let t796 = qd[4] * t795;
+    let t797 = t793 + t796;
+    let t798 = t792 + t797;
+    let t799 = 0.5 * t798;
+    let t800 = qd[4] * t799;
+    let t801 = t791 + t800;
+    let t802 = t780 + t801;
+    let t803 = t470 * t558;
+    let t804 = t485 * t621;
+    let t805 = t500 * t689;
+    let t806 = t804 + t805;
+    let t807 = t803 + t806;
+    let t808 = t802 + t807;
+    let t809 = 1.0 - q[0];
+    let t811 = t195 * 0.15;
+    let t812 = t264 * 0.15;
+    let t813 = t811 - t812;
+    let t815 = t208 * 0.1;
+    let t816 = t813 - t815;
+    let t817 = t809 - t816;
+    let t819 = t190 * 0.1;
+    let t820 = t199 * 0.15;
+    let t821 = t226 * 0.15;
+    let t822 = t820 + t821;
+    let t823 = t819 + t822;
+    let t824 = 2.0 - q[2];
+    let t825 = t823 + t824;
+    let t826 = t825 * t825;
+    let t827 = t817 * t817;
+    let t828 = 1.0 - q[1];
+    let t829 = t204 * 0.15;
+    let t830 = t268 * 0.15;
+    let t831 = t829 - t830;
+    let t832 = t211 * 0.1;
+    let t833 = t831 - t832;
+    let t834 = t828 - t833;
+    let t835 = t834 * t834;
+    let t836 = t827 + t835;
+    let t837 = t826 + t836;
+    let t838 = taut_core::scalar::max(1e-18, t837);
+    let t839 = taut_core::math::sqrt(t838);
+    let t840 = 1.0 / t839;
+    let t841 = t817 * t840;
+    let t842 = -t841;
+    let t843 = t834 * t840;
+    let t844 = -t843;
+    let t845 = t825 * t840;
+    let t846 = -t845;
+    let t847 = t816 * t843;
+    let t848 = t833 * t841;
+    let t849 = t847 - t848;
+    let t850 = t199 * t849;
+    let t851 = t833 * t845;
+    let t852 = t823 * t843;
+    let t853 = t851 + t852;
+    let t854 = t195 * t853;
+    let t855 = t823 * t841;
+    let t856 = t816 * t845;
+    let t857 = t855 + t856;
+    let t858 = t204 * t857;
+    let t859 = t854 - t858;
+    let t860 = t850 - t859;
+    let t861 = t198 * t853;
+    let t862 = t194 * t857;
+    let t863 = t861 + t862;
+    let t864 = t848 - t847;
+    let t865 = t811 + t812;
+    let t866 = t815 + t865;
+    let t868 = (-1.0) - q[0];
+    let t869 = t866 + t868;
+    let t870 = t820 - t821;
+    let t871 = t870 - t819;
+    let t872 = t824 - t871;
+    let t873 = t872 * t872;
+    let t874 = t869 * t869;
+    let t875 = t829 + t830;
+    let t876 = t832 + t875;
+    let t877 = t828 + t876;
+    let t878 = t877 * t877;
+    let t879 = t874 + t878;
+    let t880 = t873 + t879;
+    let t881 = taut_core::scalar::max(1e-18, t880);
+    let t882 = taut_core::math::sqrt(t881);
+    let t883 = 1.0 / t882;
+    let t884 = t869 * t883;
+    let t885 = -t884;
+    let t886 = t877 * t883;
+    let t887 = -t886;
+    let t888 = t872 * t883;
+    let t889 = -t888;
+    let t890 = t876 * t884;
+    let t891 = t866 * t886;
+    let t892 = t890 - t891;
+    let t893 = t199 * t892;
+    let t894 = t871 * t884;
+    let t895 = t866 * t888;
+    let t896 = t894 + t895;
+    let t897 = t204 * t896;
+    let t898 = t876 * t888;
+    let t899 = t871 * t886;
+    let t900 = t898 + t899;
+    let t901 = t195 * t900;
+    let t902 = t897 - t901;
+    let t903 = t893 - t902;
+    let t904 = t198 * t900;
+    let t905 = t194 * t896;
+    let t906 = t904 + t905;
+    let t907 = -t906;
+    let t908 = t891 - t890;
+    let t909 = t812 - t811;
+    let t910 = t909 - t815;
+    let t911 = t868 - t910;
+    let t912 = t822 - t819;
+    let t913 = t824 - t912;
+    let t914 = t913 * t913;
+    let t915 = t911 * t911;
+    let t916 = (-1.0) - q[1];
+    let t917 = t830 - t829;
+    let t918 = t917 - t832;
+    let t919 = t916 - t918;
+    let t920 = t919 * t919;
+    let t921 = t915 + t920;
+    let t922 = t914 + t921;
+    let t923 = taut_core::scalar::max(1e-18, t922);
+    let t924 = taut_core::math::sqrt(t923);
+    let t925 = 1.0 / t924;
+    let t926 = t911 * t925;
+    let t927 = -t926;
+    let t928 = t919 * t925;
+    let t929 = -t928;
+    let t930 = t913 * t925;
+    let t931 = -t930;
+    let t932 = t910 * t928;
+    let t933 = t918 * t926;
+    let t934 = t932 - t933;
+    let t935 = t199 * t934;
+    let t936 = t918 * t930;
+    let t937 = t912 * t928;
+    let t938 = t936 - t937;
+    let t939 = t195 * t938;
+    let t940 = t912 * t926;
+    let t941 = t910 * t930;
+    let t942 = t940 - t941;
+    let t943 = t204 * t942;
+    let t944 = t939 + t943;
+    let t945 = t935 - t944;
+    let t946 = t198 * t938;
+    let t947 = t194 * t942;
+    let t948 = t946 - t947;
+    let t949 = t933 - t932;
+    let t950 = t865 - t815;
+    let t951 = t809 - t950;
+    let t952 = t821 - t820;
+    let t953 = t952 - t819;
+    let t954 = t824 - t953;
+    let t955 = t954 * t954;
+    let t956 = t951 * t951;
+    let t957 = t875 - t832;
+    let t958 = t916 - t957;
+    let t959 = t958 * t958;
+    let t960 = t956 + t959;
+    let t961 = t955 + t960;
+    let t962 = taut_core::scalar::max(1e-18, t961);
+    let t963 = taut_core::math::sqrt(t962);
+    let t964 = 1.0 / t963;
+    let t965 = t951 * t964;
+    let t966 = -t965;
+    let t967 = t958 * t964;
+    let t968 = -t967;
+    let t969 = t954 * t964;
+    let t970 = -t969;
+    let t971 = t950 * t967;
+    let t972 = t957 * t965;
+    let t973 = t971 - t972;
+    let t974 = t199 * t973;
+    let t975 = t957 * t969;
+    let t976 = t953 * t967;
+    let t977 = t975 - t976;
+    let t978 = t195 * t977;
+    let t979 = t953 * t965;
+    let t980 = t950 * t969;
+    let t981 = t979 - t980;
+    let t982 = t204 * t981;
+    let t983 = t978 + t982;
+    let t984 = t974 - t983;
+    let t985 = t198 * t977;
+    let t986 = t194 * t981;
+    let t987 = t985 - t986;
+    let t988 = t972 - t971;
+    let t989 = t811 + t815;
+    let t990 = t809 - t989;
+    let t991 = t819 - t820;
+    let t992 = q[2] + t991;
+    let t993 = t992 * t992;
+    let t994 = t990 * t990;
+    let t995 = t829 + t832;
+    let t996 = q[1] + t995;
+    let t997 = t996 * t996;
+    let t998 = t994 + t997;
+    let t999 = t993 + t998;
+    let t1000 = taut_core::scalar::max(1e-18, t999);
+    let t1001 = taut_core::math::sqrt(t1000);
+    let t1002 = 1.0 / t1001;
+    let t1003 = t990 * t1002;
+    let t1004 = -t1003;
+    let t1005 = t996 * t1002;
+    let t1006 = t992 * t1002;
+    let t1007 = t989 * t1005;
+    let t1008 = t995 * t1003;
+    let t1009 = t1007 + t1008;
+    let t1010 = t199 * t1009;
+    let t1011 = t991 * t1005;
+    let t1012 = t995 * t1006;
+    let t1013 = t1011 - t1012;
+    let t1014 = t195 * t1013;
+    let t1015 = t991 * t1003;
+    let t1016 = t989 * t1006;
+    let t1017 = t1015 + t1016;
+    let t1018 = t204 * t1017;
+    let t1019 = t1014 + t1018;
+    let t1020 = t1010 + t1019;
+    let t1021 = -t1020;
+    let t1022 = t198 * t1013;
+    let t1023 = t194 * t1017;
+    let t1024 = t1022 - t1023;
+    let t1026 = (-0.5) - q[0];
+    let t1028 = t264 * 0.12990000000000002;
+    let t1029 = t195 * 0.075;
+    let t1030 = t1028 - t1029;
+    let t1031 = t815 + t1030;
+    let t1032 = t1026 - t1031;
+    let t1033 = t199 * 0.075;
+    let t1034 = t226 * 0.12990000000000002;
+    let t1035 = t1033 + t1034;
+    let t1036 = t819 + t1035;
+    let t1037 = q[2] + t1036;
+    let t1038 = t1037 * t1037;
+    let t1039 = t1032 * t1032;
+    let t1041 = 0.866 - q[1];
+    let t1042 = t268 * 0.12990000000000002;
+    let t1043 = t204 * 0.075;
+    let t1044 = t1042 - t1043;
+    let t1045 = t832 + t1044;
+    let t1046 = t1041 - t1045;
+    let t1047 = t1046 * t1046;
+    let t1048 = t1039 + t1047;
+    let t1049 = t1038 + t1048;
+    let t1050 = taut_core::scalar::max(1e-18, t1049);
+    let t1051 = taut_core::math::sqrt(t1050);
+    let t1052 = 1.0 / t1051;
+    let t1053 = t1032 * t1052;
+    let t1054 = -t1053;
+    let t1055 = t1046 * t1052;
+    let t1056 = -t1055;
+    let t1057 = t1037 * t1052;
+    let t1058 = t1031 * t1055;
+    let t1059 = t1045 * t1053;
+    let t1060 = t1058 - t1059;
+    let t1061 = t199 * t1060;
+    let t1062 = t1036 * t1053;
+    let t1063 = t1031 * t1057;
+    let t1064 = t1062 + t1063;
+    let t1065 = t204 * t1064;
+    let t1066 = t1045 * t1057;
+    let t1067 = t1036 * t1055;
+    let t1068 = t1066 + t1067;
+    let t1069 = t195 * t1068;
+    let t1070 = t1065 - t1069;
+    let t1071 = t1061 - t1070;
+    let t1072 = t198 * t1068;
+    let t1073 = t194 * t1064;
+    let t1074 = t1072 + t1073;
+    let t1075 = -t1074;
+    let t1076 = t1059 - t1058;
+    let t1077 = t1029 + t1028;
+    let t1078 = t815 - t1077;
+    let t1079 = t1026 - t1078;
+    let t1080 = t1033 - t1034;
+    let t1081 = t819 + t1080;
+    let t1082 = q[2] + t1081;
+    let t1083 = t1082 * t1082;
+    let t1084 = t1079 * t1079;
+    let t1086 = (-0.866) - q[1];
+    let t1087 = t1043 + t1042;
+    let t1088 = t832 - t1087;
+    let t1089 = t1086 - t1088;
+    let t1090 = t1089 * t1089;
+    let t1091 = t1084 + t1090;
+    let t1092 = t1083 + t1091;
+    let t1093 = taut_core::scalar::max(1e-18, t1092);
+    let t1094 = taut_core::math::sqrt(t1093);
+    let t1095 = 1.0 / t1094;
+    let t1096 = t1079 * t1095;
+    let t1097 = -t1096;
+    let t1098 = t1089 * t1095;
+    let t1099 = -t1098;
+    let t1100 = t1082 * t1095;
+    let t1101 = t1078 * t1098;
+    let t1102 = t1088 * t1096;
+    let t1103 = t1101 - t1102;
+    let t1104 = t199 * t1103;
+    let t1105 = t1081 * t1096;
+    let t1106 = t1078 * t1100;
+    let t1107 = t1105 + t1106;
+    let t1108 = t204 * t1107;
+    let t1109 = t1088 * t1100;
+    let t1110 = t1081 * t1098;
+    let t1111 = t1109 + t1110;
+    let t1112 = t195 * t1111;
+    let t1113 = t1108 - t1112;
+    let t1114 = t1104 - t1113;
+    let t1115 = t198 * t1111;
+    let t1116 = t194 * t1107;
+    let t1117 = t1115 + t1116;
+    let t1118 = -t1117;
+    let t1119 = t1102 - t1101;
+    let t1121 = 1.0 / 2.23606797749979;
+    let t1125 = taut_core::scalar::select(observer_measured, u_meas[6], u_prev[6]);
+    let t1126 = t1096 * t1125;
+    let t1129 = taut_core::scalar::select(observer_measured, u_meas[5], u_prev[5]);
+    let t1130 = t1053 * t1129;
+    let t1133 = taut_core::scalar::select(observer_measured, u_meas[4], u_prev[4]);
+    let t1134 = t1003 * t1133;
+    let t1137 = taut_core::scalar::select(observer_measured, u_meas[3], u_prev[3]);
+    let t1138 = t965 * t1137;
+    let t1141 = taut_core::scalar::select(observer_measured, u_meas[2], u_prev[2]);
+    let t1142 = t926 * t1141;
+    let t1145 = taut_core::scalar::select(observer_measured, u_meas[0], u_prev[0]);
+    let t1146 = t841 * t1145;
+    let t1149 = taut_core::scalar::select(observer_measured, u_meas[1], u_prev[1]);
+    let t1150 = t884 * t1149;
+    let t1151 = t1146 + t1150;
+    let t1152 = t1142 + t1151;
+    let t1153 = t1138 + t1152;
+    let t1154 = t1134 + t1153;
+    let t1155 = t1130 + t1154;
+    let t1156 = t1126 + t1155;
+    let t1157 = t1156 * t1121;
+    let t1158 = t1121 * t1157;
+    let t1159 = z2[0] + t1158;
+    let t1160 = t1159 - xd_dd[0];
+    let t1162 = beta1[0] * t9;
+    let t1163 = t1160 - t1162;
+    let t1164 = period * t1163;
+    let t1165 = z1[0] + t1164;
+    let t1166 = t1005 * t1133;
+    let t1167 = t967 * t1137;
+    let t1168 = t928 * t1141;
+    let t1169 = t843 * t1145;
+    let t1170 = t886 * t1149;
+    let t1171 = t1169 + t1170;
+    let t1172 = t1168 + t1171;
+    let t1173 = t1167 + t1172;
+    let t1174 = t1166 - t1173;
+    let t1175 = t1055 * t1129;
+    let t1176 = t1174 - t1175;
+    let t1177 = t1098 * t1125;
+    let t1178 = t1176 - t1177;
+    let t1179 = t1178 * t1121;
+    let t1180 = t1121 * t1179;
+    let t1181 = z2[1] - t1180;
+    let t1182 = t1181 - xd_dd[1];
+    let t1184 = beta1[1] * t73;
+    let t1185 = t1182 - t1184;
+    let t1186 = period * t1185;
+    let t1187 = z1[1] + t1186;
+    let t1188 = t1100 * t1125;
+    let t1189 = t1057 * t1129;
+    let t1190 = t1006 * t1133;
+    let t1191 = t969 * t1137;
+    let t1192 = t930 * t1141;
+    let t1193 = t845 * t1145;
+    let t1194 = t888 * t1149;
+    let t1195 = t1193 + t1194;
+    let t1196 = t1192 + t1195;
+    let t1197 = t1191 + t1196;
+    let t1198 = t1190 - t1197;
+    let t1199 = t1189 + t1198;
+    let t1200 = t1188 + t1199;
+    let t1201 = 49.050000000000004 + t1200;
+    let t1202 = t1201 * t1121;
+    let t1203 = t1121 * t1202;
+    let t1204 = z2[2] - t1203;
+    let t1205 = t1204 - xd_dd[2];
+    let t1207 = beta1[2] * t132;
+    let t1208 = t1205 - t1207;
+    let t1209 = period * t1208;
+    let t1210 = z1[2] + t1209;
+    let t1212 = taut_core::scalar::max(t564, 1e-30);
+    let t1213 = taut_core::math::sqrt(t1212);
+    let t1214 = 1.0 / t1213;
+    let t1215 = t1113 - t1104;
+    let t1216 = t1215 * t1125;
+    let t1217 = t1070 - t1061;
+    let t1218 = t1217 * t1129;
+    let t1219 = t1020 * t1133;
+    let t1220 = t983 - t974;
+    let t1221 = t1220 * t1137;
+    let t1222 = t944 - t935;
+    let t1223 = t1222 * t1141;
+    let t1224 = t859 - t850;
+    let t1225 = t1224 * t1145;
+    let t1226 = t902 - t893;
+    let t1227 = t1226 * t1149;
+    let t1228 = t1225 + t1227;
+    let t1229 = t1223 + t1228;
+    let t1230 = t1221 + t1229;
+    let t1231 = t1219 + t1230;
+    let t1232 = t1218 + t1231;
+    let t1233 = t1216 + t1232;
+    let t1234 = t459 - t1233;
+    let t1235 = t1234 * t1214;
+    let t1236 = t634 * t1214;
+    let t1237 = t1236 * t1236;
+    let t1238 = t640 - t1237;
+    let t1239 = taut_core::scalar::max(1e-30, t1238);
+    let t1240 = taut_core::math::sqrt(t1239);
+    let t1241 = 1.0 / t1240;
+    let t1242 = t1236 * t1235;
+    let t1243 = t863 * t1145;
+    let t1244 = t906 * t1149;
+    let t1245 = t1243 - t1244;
+    let t1246 = t947 - t946;
+    let t1247 = t1246 * t1141;
+    let t1248 = t1245 - t1247;
+    let t1249 = t986 - t985;
+    let t1250 = t1249 * t1137;
+    let t1251 = t1248 - t1250;
+    let t1252 = t1023 - t1022;
+    let t1253 = t1252 * t1133;
+    let t1254 = t1251 - t1253;
+    let t1255 = t1074 * t1129;
+    let t1256 = t1254 - t1255;
+    let t1257 = t1117 * t1125;
+    let t1258 = t1256 - t1257;
+    let t1259 = t1258 + t765;
+    let t1260 = t1242 - t1259;
+    let t1261 = t1241 * t1260;
+    let t1262 = t485 * t1214;
+    let t1263 = t1236 * t1262;
+    let t1264 = t500 - t1263;
+    let t1265 = t1264 * t1241;
+    let t1266 = t1262 * t1262;
+    let t1267 = t1265 * t1265;
+    let t1268 = t1266 + t1267;
+    let t1269 = t470 - t1268;
+    let t1270 = taut_core::scalar::max(1e-30, t1269);
+    let t1271 = taut_core::math::sqrt(t1270);
+    let t1272 = 1.0 / t1271;
+    let t1273 = t1009 * t1133;
+    let t1274 = t973 * t1137;
+    let t1275 = t934 * t1141;
+    let t1276 = t849 * t1145;
+    let t1277 = t892 * t1149;
+    let t1278 = t1276 + t1277;
+    let t1279 = t1275 + t1278;
+    let t1280 = t1274 + t1279;
+    let t1281 = t1273 - t1280;
+    let t1282 = t1060 * t1129;
+    let t1283 = t1281 - t1282;
+    let t1284 = t1103 * t1125;
+    let t1285 = t1283 - t1284;
+    let t1286 = t1285 + t802;
+    let t1287 = t1265 * t1261;
+    let t1288 = t1262 * t1235;
+    let t1289 = t1287 - t1288;
+    let t1290 = t1286 + t1289;
+    let t1291 = t1290 * t1272;
+    let t1292 = t1272 * t1291;
+    let t1293 = t1265 * t1292;
+    let t1294 = t1261 + t1293;
+    let t1295 = t1241 * t1294;
+    let t1296 = t1236 * t1295;
+    let t1297 = t1262 * t1292;
+    let t1298 = t1296 - t1297;
+    let t1299 = t1235 + t1298;
+    let t1300 = t1214 * t1299;
+    let t1301 = z2[3] - t1300;
+    let t1302 = t1301 - xd_dd[3];
+    let t1304 = beta1[3] * t491;
+    let t1305 = t1302 - t1304;
+    let t1306 = period * t1305;
+    let t1307 = z1[3] + t1306;
+    let t1308 = z2[4] + t1295;
+    let t1309 = t1308 - xd_dd[4];
+    let t1311 = beta1[4] * t506;
+    let t1312 = t1309 - t1311;
+    let t1313 = period * t1312;
+    let t1314 = z1[4] + t1313;
+    let t1315 = z2[5] - t1292;
+    let t1316 = t1315 - xd_dd[5];
+    let t1318 = beta1[5] * t476;
+    let t1319 = t1316 - t1318;
+    let t1320 = period * t1319;
+    let t1321 = z1[5] + t1320;
+    let t1322 = -t13;
+    let t1323 = -t77;
+    let t1324 = -t136;
+    let t1325 = -t575;
+    let t1326 = -t643;
+    let t1327 = -t512;
+    let w = [t65, t123, t183, t693, t771, t808];
+    let delta_next = [t42, t102, t161, t601, t669, t538];
+    let delta_d_next = [t39, t99, t158, t598, t666, t535];
+    let j = [
+        [t842, t844, t846, t860, t863, t864],
+        [t885, t887, t889, t903, t907, t908],
+        [t927, t929, t931, t945, t948, t949],
+        [t966, t968, t970, t984, t987, t988],
+        [t1004, t1005, t1006, t1021, t1024, t1009],
+        [t1054, t1056, t1057, t1071, t1075, t1076],
+        [t1097, t1099, t1100, t1114, t1118, t1119],
+    ];
+    let z1_next = [t1165, t1187, t1210, t1307, t1314, t1321];
+    let z2_next = [t12, t76, t135, t494, t509, t479];
+    let disturbance = [t1322, t1323, t1324, t1325, t1326, t1327];
+    (w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance)
 }
 
 /// Cable rates `l̇ = J(q) q̇` (with the desired pose and velocity: `l̇_d`).
@@ -10253,13 +11565,14 @@ pub fn cable_rates(q: &[f64; N], qd: &[f64; N]) -> [f64; M] {
 /// - `force_ki`: PI integral gain ((m/s)/(N·s))
 /// - `max_cable_speed`: cable speed limit (m/s)
 /// - `period`: control period T (s)
+/// - `slack_floor`: slack floor (N); 0 turns it off
 ///
 /// # Returns
 ///
 /// - `cable_speed`: cable speed commands (m/s)
 /// - `pi_next`: PI state after the step
 ///
-/// Operations: 79 ops (add 14, sub 14, mul 21, neg 1, min 14, max 15).
+/// Operations: 122 ops (add 14, sub 21, mul 21, neg 1, min 21, max 23, select 21).
 #[inline]
 pub fn drive(
     u_s: &[f64; M],
@@ -10270,88 +11583,132 @@ pub fn drive(
     force_ki: f64,
     max_cable_speed: f64,
     period: f64,
+    slack_floor: f64,
 ) -> ([f64; M], [f64; M]) {
     let t2 = taut_core::scalar::max(0.0, max_cable_speed);
     let t3 = -t2;
-    let t10 = u_s[0] - u_meas[0];
-    let t11 = force_ki * t10;
-    let t12 = period * t11;
-    let t13 = pi[0] + t12;
-    let t14 = taut_core::scalar::min(t2, t13);
-    let t15 = taut_core::scalar::max(t3, t14);
-    let t17 = force_kp * t10;
-    let t18 = t15 + t17;
-    let t19 = ld_d[0] - t18;
-    let t20 = taut_core::scalar::min(t2, t19);
-    let t21 = taut_core::scalar::max(t3, t20);
-    let t26 = u_s[1] - u_meas[1];
-    let t27 = force_ki * t26;
-    let t28 = period * t27;
-    let t29 = pi[1] + t28;
-    let t30 = taut_core::scalar::min(t2, t29);
-    let t31 = taut_core::scalar::max(t3, t30);
-    let t32 = force_kp * t26;
-    let t33 = t31 + t32;
-    let t34 = ld_d[1] - t33;
-    let t35 = taut_core::scalar::min(t2, t34);
-    let t36 = taut_core::scalar::max(t3, t35);
-    let t41 = u_s[2] - u_meas[2];
-    let t42 = force_ki * t41;
-    let t43 = period * t42;
-    let t44 = pi[2] + t43;
-    let t45 = taut_core::scalar::min(t2, t44);
-    let t46 = taut_core::scalar::max(t3, t45);
-    let t47 = force_kp * t41;
-    let t48 = t46 + t47;
-    let t49 = ld_d[2] - t48;
-    let t50 = taut_core::scalar::min(t2, t49);
-    let t51 = taut_core::scalar::max(t3, t50);
-    let t56 = u_s[3] - u_meas[3];
-    let t57 = force_ki * t56;
-    let t58 = period * t57;
-    let t59 = pi[3] + t58;
-    let t60 = taut_core::scalar::min(t2, t59);
-    let t61 = taut_core::scalar::max(t3, t60);
-    let t62 = force_kp * t56;
-    let t63 = t61 + t62;
-    let t64 = ld_d[3] - t63;
-    let t65 = taut_core::scalar::min(t2, t64);
-    let t66 = taut_core::scalar::max(t3, t65);
-    let t71 = u_s[4] - u_meas[4];
-    let t72 = force_ki * t71;
-    let t73 = period * t72;
-    let t74 = pi[4] + t73;
-    let t75 = taut_core::scalar::min(t2, t74);
-    let t76 = taut_core::scalar::max(t3, t75);
-    let t77 = force_kp * t71;
-    let t78 = t76 + t77;
-    let t79 = ld_d[4] - t78;
-    let t80 = taut_core::scalar::min(t2, t79);
-    let t81 = taut_core::scalar::max(t3, t80);
-    let t86 = u_s[5] - u_meas[5];
-    let t87 = force_ki * t86;
-    let t88 = period * t87;
-    let t89 = pi[5] + t88;
-    let t90 = taut_core::scalar::min(t2, t89);
-    let t91 = taut_core::scalar::max(t3, t90);
-    let t92 = force_kp * t86;
-    let t93 = t91 + t92;
-    let t94 = ld_d[5] - t93;
-    let t95 = taut_core::scalar::min(t2, t94);
-    let t96 = taut_core::scalar::max(t3, t95);
-    let t101 = u_s[6] - u_meas[6];
-    let t102 = force_ki * t101;
-    let t103 = period * t102;
-    let t104 = pi[6] + t103;
-    let t105 = taut_core::scalar::min(t2, t104);
-    let t106 = taut_core::scalar::max(t3, t105);
-    let t107 = force_kp * t101;
-    let t108 = t106 + t107;
-    let t109 = ld_d[6] - t108;
-    let t110 = taut_core::scalar::min(t2, t109);
-    let t111 = taut_core::scalar::max(t3, t110);
-    let cable_speed = [t21, t36, t51, t66, t81, t96, t111];
-    let pi_next = [t15, t31, t46, t61, t76, t91, t106];
+    let t5 = taut_core::scalar::max(0.0, slack_floor);
+    let t7 = t5 - u_meas[0];
+    let t13 = taut_core::scalar::max(u_s[0], t5);
+    let t14 = taut_core::scalar::select(t5, t13, u_s[0]);
+    let t15 = t14 - u_meas[0];
+    let t16 = force_ki * t15;
+    let t17 = period * t16;
+    let t18 = pi[0] + t17;
+    let t19 = taut_core::scalar::min(t2, t18);
+    let t20 = taut_core::scalar::max(t3, t19);
+    let t22 = force_kp * t15;
+    let t23 = t20 + t22;
+    let t24 = ld_d[0] - t23;
+    let t25 = taut_core::scalar::min(0.0, t24);
+    let t26 = taut_core::scalar::select(t7, t25, t24);
+    let t27 = taut_core::scalar::select(t5, t26, t24);
+    let t28 = taut_core::scalar::min(t2, t27);
+    let t29 = taut_core::scalar::max(t3, t28);
+    let t31 = t5 - u_meas[1];
+    let t35 = taut_core::scalar::max(u_s[1], t5);
+    let t36 = taut_core::scalar::select(t5, t35, u_s[1]);
+    let t37 = t36 - u_meas[1];
+    let t38 = force_ki * t37;
+    let t39 = period * t38;
+    let t40 = pi[1] + t39;
+    let t41 = taut_core::scalar::min(t2, t40);
+    let t42 = taut_core::scalar::max(t3, t41);
+    let t43 = force_kp * t37;
+    let t44 = t42 + t43;
+    let t45 = ld_d[1] - t44;
+    let t46 = taut_core::scalar::min(0.0, t45);
+    let t47 = taut_core::scalar::select(t31, t46, t45);
+    let t48 = taut_core::scalar::select(t5, t47, t45);
+    let t49 = taut_core::scalar::min(t2, t48);
+    let t50 = taut_core::scalar::max(t3, t49);
+    let t52 = t5 - u_meas[2];
+    let t56 = taut_core::scalar::max(u_s[2], t5);
+    let t57 = taut_core::scalar::select(t5, t56, u_s[2]);
+    let t58 = t57 - u_meas[2];
+    let t59 = force_ki * t58;
+    let t60 = period * t59;
+    let t61 = pi[2] + t60;
+    let t62 = taut_core::scalar::min(t2, t61);
+    let t63 = taut_core::scalar::max(t3, t62);
+    let t64 = force_kp * t58;
+    let t65 = t63 + t64;
+    let t66 = ld_d[2] - t65;
+    let t67 = taut_core::scalar::min(0.0, t66);
+    let t68 = taut_core::scalar::select(t52, t67, t66);
+    let t69 = taut_core::scalar::select(t5, t68, t66);
+    let t70 = taut_core::scalar::min(t2, t69);
+    let t71 = taut_core::scalar::max(t3, t70);
+    let t73 = t5 - u_meas[3];
+    let t77 = taut_core::scalar::max(u_s[3], t5);
+    let t78 = taut_core::scalar::select(t5, t77, u_s[3]);
+    let t79 = t78 - u_meas[3];
+    let t80 = force_ki * t79;
+    let t81 = period * t80;
+    let t82 = pi[3] + t81;
+    let t83 = taut_core::scalar::min(t2, t82);
+    let t84 = taut_core::scalar::max(t3, t83);
+    let t85 = force_kp * t79;
+    let t86 = t84 + t85;
+    let t87 = ld_d[3] - t86;
+    let t88 = taut_core::scalar::min(0.0, t87);
+    let t89 = taut_core::scalar::select(t73, t88, t87);
+    let t90 = taut_core::scalar::select(t5, t89, t87);
+    let t91 = taut_core::scalar::min(t2, t90);
+    let t92 = taut_core::scalar::max(t3, t91);
+    let t94 = t5 - u_meas[4];
+    let t98 = taut_core::scalar::max(u_s[4], t5);
+    let t99 = taut_core::scalar::select(t5, t98, u_s[4]);
+    let t100 = t99 - u_meas[4];
+    let t101 = force_ki * t100;
+    let t102 = period * t101;
+    let t103 = pi[4] + t102;
+    let t104 = taut_core::scalar::min(t2, t103);
+    let t105 = taut_core::scalar::max(t3, t104);
+    let t106 = force_kp * t100;
+    let t107 = t105 + t106;
+    let t108 = ld_d[4] - t107;
+    let t109 = taut_core::scalar::min(0.0, t108);
+    let t110 = taut_core::scalar::select(t94, t109, t108);
+    let t111 = taut_core::scalar::select(t5, t110, t108);
+    let t112 = taut_core::scalar::min(t2, t111);
+    let t113 = taut_core::scalar::max(t3, t112);
+    let t115 = t5 - u_meas[5];
+    let t119 = taut_core::scalar::max(u_s[5], t5);
+    let t120 = taut_core::scalar::select(t5, t119, u_s[5]);
+    let t121 = t120 - u_meas[5];
+    let t122 = force_ki * t121;
+    let t123 = period * t122;
+    let t124 = pi[5] + t123;
+    let t125 = taut_core::scalar::min(t2, t124);
+    let t126 = taut_core::scalar::max(t3, t125);
+    let t127 = force_kp * t121;
+    let t128 = t126 + t127;
+    let t129 = ld_d[5] - t128;
+    let t130 = taut_core::scalar::min(0.0, t129);
+    let t131 = taut_core::scalar::select(t115, t130, t129);
+    let t132 = taut_core::scalar::select(t5, t131, t129);
+    let t133 = taut_core::scalar::min(t2, t132);
+    let t134 = taut_core::scalar::max(t3, t133);
+    let t136 = t5 - u_meas[6];
+    let t140 = taut_core::scalar::max(u_s[6], t5);
+    let t141 = taut_core::scalar::select(t5, t140, u_s[6]);
+    let t142 = t141 - u_meas[6];
+    let t143 = force_ki * t142;
+    let t144 = period * t143;
+    let t145 = pi[6] + t144;
+    let t146 = taut_core::scalar::min(t2, t145);
+    let t147 = taut_core::scalar::max(t3, t146);
+    let t148 = force_kp * t142;
+    let t149 = t147 + t148;
+    let t150 = ld_d[6] - t149;
+    let t151 = taut_core::scalar::min(0.0, t150);
+    let t152 = taut_core::scalar::select(t136, t151, t150);
+    let t153 = taut_core::scalar::select(t5, t152, t150);
+    let t154 = taut_core::scalar::min(t2, t153);
+    let t155 = taut_core::scalar::max(t3, t154);
+    let cable_speed = [t29, t50, t71, t92, t113, t134, t155];
+    let pi_next = [t20, t42, t63, t84, t105, t126, t147];
     (cable_speed, pi_next)
 }
 
@@ -10471,8 +11828,18 @@ impl model::RobotModel for Model {
 
 /// Default gains and drive parameters, from the description.
 pub mod defaults {
-    /// The tracking law of the description.
+    /// The paper mode's tracking law (the description's `control.law`).
     pub const LAW: taut_core::control::Law = taut_core::control::Law::Integral;
+
+    /// The description's default mode (`control.mode`).
+    pub const MODE: taut_core::control::Mode = taut_core::control::Mode::Robust;
+
+    /// The robust mode's observer input (`compliance.observer`).
+    pub const ROBUST_OBSERVER: taut_core::control::ObserverInput =
+        taut_core::control::ObserverInput::Measured;
+
+    /// The robust mode's slack floor (N, `compliance.slack_floor`).
+    pub const ROBUST_SLACK_FLOOR: f64 = 2.0;
 
     /// Home pose (m, rad): where `Controller::new` starts.
     pub const HOME: [f64; super::N] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
@@ -10504,6 +11871,22 @@ pub mod defaults {
     /// K₂ of law A (not in the paper: the description's choice).
     pub const K2: [f64; super::N] = [5.0, 5.0, 5.0, 0.5, 0.5, 0.5];
 
+    /// Law C: compliance stiffness K (N/m, N·m/rad).
+    pub const STIFFNESS: [f64; super::N] = [
+        1280.0,
+        1280.0,
+        1280.0,
+        13.866666666666667,
+        13.866666666666667,
+        19.2,
+    ];
+
+    /// Law C: compliance damping ratio ζ.
+    pub const DAMPING_RATIO: [f64; super::N] = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+
+    /// Law C: tracking bandwidth ω (rad/s).
+    pub const BANDWIDTH: [f64; super::N] = [10.0, 10.0, 10.0, 10.0, 10.0, 10.0];
+
     /// Terminal exponent γ₁.
     pub const GAMMA1: f64 = 2.3333333333333335;
 
@@ -10524,79 +11907,67 @@ pub mod defaults {
 
     /// Cable speed limit (m/s): the motor speed limit through the drum.
     pub const MAX_CABLE_SPEED: f64 = 2.186202073445447;
+
+    /// Slack floor of the drive layer (N), 0: off (the paper mode).
+    pub const SLACK_FLOOR: f64 = 2.0;
+
+    /// 1: the observer sees the load cells, 0: the commanded forces (the paper mode).
+    pub const OBSERVER_MEASURED: f64 = 1.0;
 }
 
-/// Runtime parameters of [`Controller`]: gains, limits and period (geometry, mass and
-/// inertia are baked into this module). Defaults come from the description.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Params {
-    /// The tracking law.
-    pub law: taut_core::control::Law,
-    /// Control period T (s).
-    pub period: f64,
-    /// Lower cable-force limit u_min (N).
-    pub u_min: f64,
-    /// Upper cable-force limit u_max (N).
-    pub u_max: f64,
-    /// α of S (eq. 18).
-    pub alpha: [f64; N],
-    /// β of S (eq. 18).
-    pub beta: [f64; N],
-    /// ᾱ of S̄ (eq. 24).
-    pub alpha_bar: [f64; N],
-    /// β̄ of S̄ (eq. 24).
-    pub beta_bar: [f64; N],
-    /// Observer gain β₁ (eq. 14).
-    pub beta1: [f64; N],
-    /// Observer gain β₂ (eq. 14).
-    pub beta2: [f64; N],
-    /// ρ̄ = ε̄ + γ̄ (eq. 31).
-    pub rho_bar: [f64; N],
-    /// Terminal exponent γ₁.
-    pub gamma1: f64,
-    /// Terminal exponent γ₂.
-    pub gamma2: f64,
-    /// K₁ of law A.
-    pub k1: [f64; N],
-    /// K₂ of law A.
-    pub k2: [f64; N],
-    /// Exponent ρ of law A.
-    pub rho: f64,
-    /// Metres per length unit of the sliding surfaces (1e-3: millimetres).
-    pub unit: f64,
-    /// Force PI proportional gain ((m/s)/N).
-    pub force_kp: f64,
-    /// Force PI integral gain ((m/s)/(N·s)).
-    pub force_ki: f64,
-    /// Cable speed limit (m/s).
-    pub max_cable_speed: f64,
-}
+/// Runtime parameters of [`Controller`]: gains, limits, period and the robust mode's
+/// compliance (geometry, mass and inertia are baked into this module); the one type of
+/// every generated robot. [`default_params`] gives the description's.
+pub type Params = taut_core::control::Params<N>;
 
-impl Default for Params {
-    fn default() -> Self {
-        Params {
-            law: defaults::LAW,
-            period: PERIOD,
-            u_min: U_MIN,
-            u_max: U_MAX,
-            alpha: defaults::ALPHA,
-            beta: defaults::BETA,
-            alpha_bar: defaults::ALPHA_BAR,
-            beta_bar: defaults::BETA_BAR,
-            beta1: defaults::BETA1,
-            beta2: defaults::BETA2,
-            rho_bar: defaults::RHO_BAR,
-            gamma1: defaults::GAMMA1,
-            gamma2: defaults::GAMMA2,
-            k1: defaults::K1,
-            k2: defaults::K2,
-            rho: defaults::RHO,
-            unit: defaults::UNIT,
-            force_kp: defaults::FORCE_KP,
-            force_ki: defaults::FORCE_KI,
-            max_cable_speed: defaults::MAX_CABLE_SPEED,
-        }
+/// The parameters of `mode` with the description's values: [`Mode::Robust`] runs law C
+/// with the description's compliance, observer input and slack floor; [`Mode::Paper`] the
+/// description's law B or A with the observer on the commanded forces and no slack floor.
+///
+/// [`Mode::Robust`]: taut_core::control::Mode::Robust
+/// [`Mode::Paper`]: taut_core::control::Mode::Paper
+pub fn params(mode: taut_core::control::Mode) -> Params {
+    use taut_core::control::{Law, Mode, ObserverInput};
+    let (law, observer, slack_floor) = match mode {
+        Mode::Robust => (
+            Law::Compliant,
+            defaults::ROBUST_OBSERVER,
+            defaults::ROBUST_SLACK_FLOOR,
+        ),
+        Mode::Paper => (defaults::LAW, ObserverInput::Commanded, 0.0),
+    };
+    Params {
+        law,
+        observer,
+        period: PERIOD,
+        u_min: U_MIN,
+        u_max: U_MAX,
+        alpha: defaults::ALPHA,
+        beta: defaults::BETA,
+        alpha_bar: defaults::ALPHA_BAR,
+        beta_bar: defaults::BETA_BAR,
+        beta1: defaults::BETA1,
+        beta2: defaults::BETA2,
+        rho_bar: defaults::RHO_BAR,
+        gamma1: defaults::GAMMA1,
+        gamma2: defaults::GAMMA2,
+        k1: defaults::K1,
+        k2: defaults::K2,
+        rho: defaults::RHO,
+        unit: defaults::UNIT,
+        stiffness: defaults::STIFFNESS,
+        damping_ratio: defaults::DAMPING_RATIO,
+        bandwidth: defaults::BANDWIDTH,
+        force_kp: defaults::FORCE_KP,
+        force_ki: defaults::FORCE_KI,
+        max_cable_speed: defaults::MAX_CABLE_SPEED,
+        slack_floor,
     }
+}
+
+/// The description's parameters: [`params`] of its default mode ([`defaults::MODE`]).
+pub fn default_params() -> Params {
+    params(defaults::MODE)
 }
 
 /// What the hardware gives the controller each cycle (SI units).
@@ -10619,6 +11990,8 @@ pub struct Controller {
     z1: [f64; N],
     z2: [f64; N],
     ubar: [f64; N],
+    delta: [f64; N],
+    delta_d: [f64; N],
     forces: [f64; M],
     pi: [f64; M],
     first: bool,
@@ -10633,6 +12006,8 @@ impl Controller {
             z1: [0.0; N],
             z2: [0.0; N],
             ubar: [0.0; N],
+            delta: [0.0; N],
+            delta_d: [0.0; N],
             forces: [0.0; M],
             pi: [0.0; M],
             first: true,
@@ -10641,13 +12016,15 @@ impl Controller {
         controller
     }
 
-    /// Restarts at `pose` (the body at rest there): clears the observer, the law and the
-    /// PI, and sets the forces of the last cycle to the static ones at `pose`.
+    /// Restarts at `pose` (the body at rest there): clears the observer, the laws' states
+    /// and the PI, and sets the forces of the last cycle to the static ones at `pose`.
     pub fn reset(&mut self, pose: [f64; N]) {
         self.pose = pose;
         self.z1 = [0.0; N];
         self.z2 = [0.0; N];
         self.ubar = [0.0; N];
+        self.delta = [0.0; N];
+        self.delta_d = [0.0; N];
         self.pi = [0.0; M];
         self.first = true;
         let (forces, _) = self.redistribute(&jacobian(&pose), &gravity(&pose));
@@ -10692,9 +12069,11 @@ impl Controller {
         let q = forward_kinematics(&measured.lengths, &self.pose);
         let qd = velocity(&q, &measured.cable_rates);
         let init = if self.first { 1.0 } else { 0.0 };
-        let (w, ubar, j, z1, z2, disturbance) = match p.law {
+        let observer = p.observer.flag();
+        let (mut ubar, mut delta, mut delta_d) = (self.ubar, self.delta, self.delta_d);
+        let (w, j, z1, z2, disturbance) = match p.law {
             Law::Integral => {
-                let (w, ubar, _, j, z1, z2, d) = law_integral(
+                let (w, ubar_next, _, j, z1, z2, d) = law_integral(
                     &q,
                     &qd,
                     &reference.x,
@@ -10704,6 +12083,8 @@ impl Controller {
                     &self.z1,
                     &self.z2,
                     &self.forces,
+                    &measured.forces,
+                    observer,
                     &p.beta1,
                     &p.beta2,
                     &p.alpha,
@@ -10718,7 +12099,8 @@ impl Controller {
                     &self.ubar,
                     init,
                 );
-                (w, ubar, j, z1, z2, d)
+                ubar = ubar_next;
+                (w, j, z1, z2, d)
             }
             Law::Terminal => {
                 let (w, _, j, z1, z2, d) = law_terminal(
@@ -10731,6 +12113,8 @@ impl Controller {
                     &self.z1,
                     &self.z2,
                     &self.forces,
+                    &measured.forces,
+                    observer,
                     &p.beta1,
                     &p.beta2,
                     &p.alpha,
@@ -10743,7 +12127,32 @@ impl Controller {
                     &p.k2,
                     p.rho,
                 );
-                (w, self.ubar, j, z1, z2, d)
+                (w, j, z1, z2, d)
+            }
+            Law::Compliant => {
+                let (w, delta_next, delta_d_next, j, z1, z2, d) = law_compliant(
+                    &q,
+                    &qd,
+                    &reference.x,
+                    &reference.xd,
+                    &reference.xdd,
+                    &self.z1,
+                    &self.z2,
+                    &self.forces,
+                    &measured.forces,
+                    observer,
+                    &p.beta1,
+                    &p.beta2,
+                    p.period,
+                    &p.stiffness,
+                    &p.damping_ratio,
+                    &p.bandwidth,
+                    &self.delta,
+                    &self.delta_d,
+                );
+                delta = delta_next;
+                delta_d = delta_d_next;
+                (w, j, z1, z2, d)
             }
         };
         let (forces, code) = self.redistribute(&j, &w);
@@ -10757,11 +12166,14 @@ impl Controller {
             p.force_ki,
             p.max_cable_speed,
             p.period,
+            p.slack_floor,
         );
         let outputs_finite = all_finite(&q)
             && all_finite(&qd)
             && all_finite(&w)
             && all_finite(&ubar)
+            && all_finite(&delta)
+            && all_finite(&delta_d)
             && all_finite(&z1)
             && all_finite(&z2)
             && all_finite(&forces)
@@ -10774,6 +12186,8 @@ impl Controller {
         self.z1 = z1;
         self.z2 = z2;
         self.ubar = ubar;
+        self.delta = delta;
+        self.delta_d = delta_d;
         self.forces = forces;
         self.pi = pi;
         self.first = false;
@@ -10796,19 +12210,21 @@ impl Controller {
 
 impl Default for Controller {
     fn default() -> Self {
-        Controller::new(Params::default())
+        Controller::new(default_params())
     }
 }
 
 impl taut_core::control::CableController<N, M> for Controller {
-    type Params = Params;
-
     fn params(&self) -> &Params {
         &self.params
     }
 
     fn params_mut(&mut self) -> &mut Params {
         &mut self.params
+    }
+
+    fn params_for(&self, mode: taut_core::control::Mode) -> Params {
+        params(mode)
     }
 
     fn period(&self) -> f64 {

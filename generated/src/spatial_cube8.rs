@@ -14,10 +14,11 @@
 //! - `gravity`: 0 ops
 //! - `fk_step`: 916 ops (add 254, sub 147, mul 467, div 14, sqrt 14, sin 3, cos 3, max 14)
 //! - `velocity`: 899 ops (add 245, sub 136, mul 467, div 14, neg 3, sqrt 14, sin 3, cos 3, max 14)
-//! - `law_integral`: 1389 ops (add 302, sub 225, mul 669, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 30, select 30)
-//! - `law_terminal`: 1329 ops (add 270, sub 215, mul 627, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 36, select 30)
+//! - `law_integral`: 1397 ops (add 302, sub 225, mul 669, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 30, select 38)
+//! - `law_terminal`: 1337 ops (add 270, sub 215, mul 627, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 36, select 38)
+//! - `law_compliant`: 1245 ops (add 275, sub 232, mul 607, div 22, neg 31, sqrt 17, sin 3, cos 3, max 47, select 8)
 //! - `cable_rates`: 407 ops (add 79, sub 88, mul 207, div 8, neg 3, sqrt 8, sin 3, cos 3, max 8)
-//! - `drive`: 90 ops (add 16, sub 16, mul 24, neg 1, min 16, max 17)
+//! - `drive`: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24)
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -4286,6 +4287,8 @@ pub fn velocity(q: &[f64; N], ld: &[f64; M]) -> [f64; N] {
 /// - `z1`: observer state z₁ ≈ ė (SI)
 /// - `z2`: observer state z₂ ≈ −M⁻¹T_d (SI)
 /// - `u_prev`: cable forces commanded in the last cycle (N)
+/// - `u_meas`: cable forces measured this cycle by the load cells (N)
+/// - `observer_measured`: > 0: the observer sees u_meas, else u_prev
 /// - `beta1`: observer gain β₁ (1/s)
 /// - `beta2`: observer gain β₂ (1/s²)
 /// - `alpha`: α of S (eq. 18)
@@ -4310,7 +4313,7 @@ pub fn velocity(q: &[f64; N], ld: &[f64; M]) -> [f64; N] {
 /// - `z2_next`: observer state z₂ after the step
 /// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
 ///
-/// Operations: 1389 ops (add 302, sub 225, mul 669, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 30, select 30).
+/// Operations: 1397 ops (add 302, sub 225, mul 669, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 30, select 38).
 #[inline]
 pub fn law_integral(
     q: &[f64; N],
@@ -4322,6 +4325,8 @@ pub fn law_integral(
     z1: &[f64; N],
     z2: &[f64; N],
     u_prev: &[f64; M],
+    u_meas: &[f64; M],
+    observer_measured: f64,
     beta1: &[f64; N],
     beta2: &[f64; N],
     alpha: &[f64; N],
@@ -4424,12 +4429,12 @@ pub fn law_integral(
     let t110 = beta2[1] * t109;
     let t111 = period * t110;
     let t112 = z2[1] - t111;
-    let t113 = t7 * t112;
+    let t113 = t112 * t7;
     let t114 = t102 - t113;
     let t116 = taut_core::scalar::select(init, t114, ubar[1]);
     let t118 = xd_ddd[1] * t7;
     let t119 = t113 - t102;
-    let t121 = t7 * t108;
+    let t121 = t108 * t7;
     let t122 = taut_core::scalar::abs(t121);
     let t123 = (-1e-300) + t122;
     let t124 = taut_core::scalar::max(1e-300, t122);
@@ -4500,7 +4505,7 @@ pub fn law_integral(
     let t203 = taut_core::scalar::select(init, t201, ubar[2]);
     let t205 = xd_ddd[2] * t7;
     let t206 = t200 - t187;
-    let t208 = t7 * t193;
+    let t208 = t193 * t7;
     let t209 = taut_core::scalar::abs(t208);
     let t210 = (-1e-300) + t209;
     let t211 = taut_core::scalar::max(1e-300, t209);
@@ -5542,194 +5547,202 @@ pub fn law_integral(
     let t1309 = -t1308;
     let t1310 = t1293 - t1292;
     let t1312 = 1.0 / 2.23606797749979;
-    let t1314 = t1287 * u_prev[7];
-    let t1316 = t1249 * u_prev[6];
-    let t1318 = t1211 * u_prev[5];
-    let t1320 = t1174 * u_prev[4];
-    let t1322 = t1138 * u_prev[3];
-    let t1324 = t1099 * u_prev[2];
-    let t1326 = t1015 * u_prev[0];
-    let t1328 = t1057 * u_prev[1];
-    let t1329 = t1326 + t1328;
-    let t1330 = t1324 + t1329;
-    let t1331 = t1322 + t1330;
-    let t1332 = t1320 + t1331;
-    let t1333 = t1318 + t1332;
-    let t1334 = t1316 + t1333;
-    let t1335 = t1314 + t1334;
-    let t1336 = t1335 * t1312;
-    let t1337 = t1312 * t1336;
-    let t1338 = z2[0] + t1337;
-    let t1339 = t1338 - xd_dd[0];
-    let t1341 = beta1[0] * t16;
-    let t1342 = t1339 - t1341;
-    let t1343 = period * t1342;
-    let t1344 = z1[0] + t1343;
-    let t1345 = t1289 * u_prev[7];
-    let t1346 = t1251 * u_prev[6];
-    let t1347 = t1213 * u_prev[5];
-    let t1348 = t1176 * u_prev[4];
-    let t1349 = t1140 * u_prev[3];
-    let t1350 = t1101 * u_prev[2];
-    let t1351 = t1017 * u_prev[0];
-    let t1352 = t1059 * u_prev[1];
-    let t1353 = t1351 + t1352;
-    let t1354 = t1350 + t1353;
-    let t1355 = t1349 + t1354;
-    let t1356 = t1348 + t1355;
-    let t1357 = t1347 + t1356;
-    let t1358 = t1346 + t1357;
-    let t1359 = t1345 + t1358;
-    let t1360 = t1359 * t1312;
-    let t1361 = t1312 * t1360;
-    let t1362 = z2[1] + t1361;
-    let t1363 = t1362 - xd_dd[1];
-    let t1365 = beta1[1] * t109;
-    let t1366 = t1363 - t1365;
-    let t1367 = period * t1366;
-    let t1368 = z1[1] + t1367;
-    let t1370 = t1291 * u_prev[7];
-    let t1371 = t1253 * u_prev[6];
-    let t1372 = t1215 * u_prev[5];
-    let t1373 = t1178 * u_prev[4];
-    let t1374 = t1142 * u_prev[3];
-    let t1375 = t1103 * u_prev[2];
-    let t1376 = t1019 * u_prev[0];
-    let t1377 = t1061 * u_prev[1];
-    let t1378 = t1376 + t1377;
-    let t1379 = t1375 + t1378;
-    let t1380 = t1374 + t1379;
-    let t1381 = t1373 - t1380;
-    let t1382 = t1372 + t1381;
-    let t1383 = t1371 + t1382;
-    let t1384 = t1370 + t1383;
-    let t1385 = 49.050000000000004 + t1384;
-    let t1386 = t1385 * t1312;
-    let t1387 = t1312 * t1386;
-    let t1388 = z2[2] - t1387;
-    let t1389 = t1388 - xd_dd[2];
-    let t1391 = beta1[2] * t194;
-    let t1392 = t1389 - t1391;
-    let t1393 = period * t1392;
-    let t1394 = z1[2] + t1393;
-    let t1395 = t1304 - t1295;
-    let t1396 = t1395 * u_prev[7];
-    let t1397 = t1266 - t1257;
-    let t1398 = t1397 * u_prev[6];
-    let t1399 = t1228 - t1219;
-    let t1400 = t1399 * u_prev[5];
-    let t1401 = t1191 - t1182;
-    let t1402 = t1401 * u_prev[4];
-    let t1403 = t1156 - t1147;
-    let t1404 = t1403 * u_prev[3];
-    let t1405 = t1117 - t1108;
-    let t1406 = t1405 * u_prev[2];
-    let t1407 = t1033 - t1024;
-    let t1408 = t1407 * u_prev[0];
-    let t1409 = t1075 - t1066;
-    let t1410 = t1409 * u_prev[1];
-    let t1411 = t1408 + t1410;
-    let t1412 = t1406 + t1411;
-    let t1413 = t1404 + t1412;
-    let t1414 = t1402 + t1413;
-    let t1415 = t1400 + t1414;
-    let t1416 = t1398 + t1415;
-    let t1417 = t1396 + t1416;
-    let t1418 = t672 - t1417;
-    let t1419 = t1418 * t357;
-    let t1420 = t382 * t1419;
-    let t1421 = t1037 * u_prev[0];
-    let t1422 = t1079 * u_prev[1];
-    let t1423 = t1421 - t1422;
-    let t1424 = t1120 - t1119;
-    let t1425 = t1424 * u_prev[2];
-    let t1426 = t1423 - t1425;
-    let t1427 = t1159 - t1158;
-    let t1428 = t1427 * u_prev[3];
-    let t1429 = t1426 - t1428;
-    let t1430 = t1195 * u_prev[4];
-    let t1431 = t1429 - t1430;
-    let t1432 = t1232 * u_prev[5];
-    let t1433 = t1431 - t1432;
-    let t1434 = t1270 * u_prev[6];
-    let t1435 = t1433 - t1434;
-    let t1436 = t1308 * u_prev[7];
-    let t1437 = t1435 - t1436;
-    let t1438 = t1437 + t720;
-    let t1439 = t1420 - t1438;
-    let t1440 = t394 * t1439;
-    let t1441 = t1294 * u_prev[7];
-    let t1442 = t1256 * u_prev[6];
-    let t1443 = t1218 * u_prev[5];
-    let t1444 = t1181 * u_prev[4];
-    let t1445 = t1146 * u_prev[3];
-    let t1446 = t1107 * u_prev[2];
-    let t1447 = t1023 * u_prev[0];
-    let t1448 = t1065 * u_prev[1];
-    let t1449 = t1447 + t1448;
-    let t1450 = t1446 + t1449;
-    let t1451 = t1445 + t1450;
-    let t1452 = t1444 + t1451;
-    let t1453 = t1443 + t1452;
-    let t1454 = t1442 + t1453;
-    let t1455 = t1441 + t1454;
-    let t1456 = t586 - t1455;
-    let t1457 = t395 * t1440;
-    let t1458 = t358 * t1419;
-    let t1459 = t1457 - t1458;
-    let t1460 = t1456 + t1459;
-    let t1461 = t1460 * t401;
-    let t1462 = t401 * t1461;
-    let t1463 = t395 * t1462;
-    let t1464 = t1440 + t1463;
-    let t1465 = t394 * t1464;
-    let t1466 = t382 * t1465;
-    let t1467 = t358 * t1462;
-    let t1468 = t1466 - t1467;
-    let t1469 = t1419 + t1468;
-    let t1470 = t357 * t1469;
-    let t1471 = z2[3] - t1470;
-    let t1472 = t1471 - xd_dd[3];
-    let t1474 = beta1[3] * t803;
-    let t1475 = t1472 - t1474;
-    let t1476 = period * t1475;
-    let t1477 = z1[3] + t1476;
-    let t1478 = z2[4] + t1465;
-    let t1479 = t1478 - xd_dd[4];
-    let t1481 = beta1[4] * t894;
-    let t1482 = t1479 - t1481;
-    let t1483 = period * t1482;
-    let t1484 = z1[4] + t1483;
-    let t1485 = z2[5] - t1462;
-    let t1486 = t1485 - xd_dd[5];
-    let t1488 = beta1[5] * t332;
-    let t1489 = t1486 - t1488;
-    let t1490 = period * t1489;
-    let t1491 = z1[5] + t1490;
-    let t1492 = 5.0 * t19;
-    let t1493 = -t1492;
-    let t1494 = 5.0 * t112;
-    let t1495 = -t1494;
-    let t1496 = 5.0 * t197;
-    let t1497 = -t1496;
-    let t1498 = t324 * t335;
-    let t1499 = t354 * t806;
-    let t1500 = t887 * t897;
-    let t1501 = t1499 + t1500;
-    let t1502 = t1498 + t1501;
-    let t1503 = -t1502;
-    let t1504 = t972 * t335;
-    let t1505 = t381 * t806;
-    let t1506 = t389 * t897;
-    let t1507 = t1505 + t1506;
-    let t1508 = t1504 + t1507;
-    let t1509 = -t1508;
-    let t1510 = t341 * t335;
-    let t1511 = t349 * t806;
-    let t1512 = t376 * t897;
-    let t1513 = t1511 + t1512;
-    let t1514 = t1510 + t1513;
-    let t1515 = -t1514;
+    let t1316 = taut_core::scalar::select(observer_measured, u_meas[7], u_prev[7]);
+    let t1317 = t1287 * t1316;
+    let t1320 = taut_core::scalar::select(observer_measured, u_meas[6], u_prev[6]);
+    let t1321 = t1249 * t1320;
+    let t1324 = taut_core::scalar::select(observer_measured, u_meas[5], u_prev[5]);
+    let t1325 = t1211 * t1324;
+    let t1328 = taut_core::scalar::select(observer_measured, u_meas[4], u_prev[4]);
+    let t1329 = t1174 * t1328;
+    let t1332 = taut_core::scalar::select(observer_measured, u_meas[3], u_prev[3]);
+    let t1333 = t1138 * t1332;
+    let t1336 = taut_core::scalar::select(observer_measured, u_meas[2], u_prev[2]);
+    let t1337 = t1099 * t1336;
+    let t1340 = taut_core::scalar::select(observer_measured, u_meas[0], u_prev[0]);
+    let t1341 = t1015 * t1340;
+    let t1344 = taut_core::scalar::select(observer_measured, u_meas[1], u_prev[1]);
+    let t1345 = t1057 * t1344;
+    let t1346 = t1341 + t1345;
+    let t1347 = t1337 + t1346;
+    let t1348 = t1333 + t1347;
+    let t1349 = t1329 + t1348;
+    let t1350 = t1325 + t1349;
+    let t1351 = t1321 + t1350;
+    let t1352 = t1317 + t1351;
+    let t1353 = t1352 * t1312;
+    let t1354 = t1312 * t1353;
+    let t1355 = z2[0] + t1354;
+    let t1356 = t1355 - xd_dd[0];
+    let t1358 = beta1[0] * t16;
+    let t1359 = t1356 - t1358;
+    let t1360 = period * t1359;
+    let t1361 = z1[0] + t1360;
+    let t1362 = t1289 * t1316;
+    let t1363 = t1251 * t1320;
+    let t1364 = t1213 * t1324;
+    let t1365 = t1176 * t1328;
+    let t1366 = t1140 * t1332;
+    let t1367 = t1101 * t1336;
+    let t1368 = t1017 * t1340;
+    let t1369 = t1059 * t1344;
+    let t1370 = t1368 + t1369;
+    let t1371 = t1367 + t1370;
+    let t1372 = t1366 + t1371;
+    let t1373 = t1365 + t1372;
+    let t1374 = t1364 + t1373;
+    let t1375 = t1363 + t1374;
+    let t1376 = t1362 + t1375;
+    let t1377 = t1376 * t1312;
+    let t1378 = t1312 * t1377;
+    let t1379 = z2[1] + t1378;
+    let t1380 = t1379 - xd_dd[1];
+    let t1382 = beta1[1] * t109;
+    let t1383 = t1380 - t1382;
+    let t1384 = period * t1383;
+    let t1385 = z1[1] + t1384;
+    let t1387 = t1291 * t1316;
+    let t1388 = t1253 * t1320;
+    let t1389 = t1215 * t1324;
+    let t1390 = t1178 * t1328;
+    let t1391 = t1142 * t1332;
+    let t1392 = t1103 * t1336;
+    let t1393 = t1019 * t1340;
+    let t1394 = t1061 * t1344;
+    let t1395 = t1393 + t1394;
+    let t1396 = t1392 + t1395;
+    let t1397 = t1391 + t1396;
+    let t1398 = t1390 - t1397;
+    let t1399 = t1389 + t1398;
+    let t1400 = t1388 + t1399;
+    let t1401 = t1387 + t1400;
+    let t1402 = 49.050000000000004 + t1401;
+    let t1403 = t1402 * t1312;
+    let t1404 = t1312 * t1403;
+    let t1405 = z2[2] - t1404;
+    let t1406 = t1405 - xd_dd[2];
+    let t1408 = beta1[2] * t194;
+    let t1409 = t1406 - t1408;
+    let t1410 = period * t1409;
+    let t1411 = z1[2] + t1410;
+    let t1412 = t1304 - t1295;
+    let t1413 = t1412 * t1316;
+    let t1414 = t1266 - t1257;
+    let t1415 = t1414 * t1320;
+    let t1416 = t1228 - t1219;
+    let t1417 = t1416 * t1324;
+    let t1418 = t1191 - t1182;
+    let t1419 = t1418 * t1328;
+    let t1420 = t1156 - t1147;
+    let t1421 = t1420 * t1332;
+    let t1422 = t1117 - t1108;
+    let t1423 = t1422 * t1336;
+    let t1424 = t1033 - t1024;
+    let t1425 = t1424 * t1340;
+    let t1426 = t1075 - t1066;
+    let t1427 = t1426 * t1344;
+    let t1428 = t1425 + t1427;
+    let t1429 = t1423 + t1428;
+    let t1430 = t1421 + t1429;
+    let t1431 = t1419 + t1430;
+    let t1432 = t1417 + t1431;
+    let t1433 = t1415 + t1432;
+    let t1434 = t1413 + t1433;
+    let t1435 = t672 - t1434;
+    let t1436 = t1435 * t357;
+    let t1437 = t382 * t1436;
+    let t1438 = t1037 * t1340;
+    let t1439 = t1079 * t1344;
+    let t1440 = t1438 - t1439;
+    let t1441 = t1120 - t1119;
+    let t1442 = t1441 * t1336;
+    let t1443 = t1440 - t1442;
+    let t1444 = t1159 - t1158;
+    let t1445 = t1444 * t1332;
+    let t1446 = t1443 - t1445;
+    let t1447 = t1195 * t1328;
+    let t1448 = t1446 - t1447;
+    let t1449 = t1232 * t1324;
+    let t1450 = t1448 - t1449;
+    let t1451 = t1270 * t1320;
+    let t1452 = t1450 - t1451;
+    let t1453 = t1308 * t1316;
+    let t1454 = t1452 - t1453;
+    let t1455 = t1454 + t720;
+    let t1456 = t1437 - t1455;
+    let t1457 = t394 * t1456;
+    let t1458 = t1294 * t1316;
+    let t1459 = t1256 * t1320;
+    let t1460 = t1218 * t1324;
+    let t1461 = t1181 * t1328;
+    let t1462 = t1146 * t1332;
+    let t1463 = t1107 * t1336;
+    let t1464 = t1023 * t1340;
+    let t1465 = t1065 * t1344;
+    let t1466 = t1464 + t1465;
+    let t1467 = t1463 + t1466;
+    let t1468 = t1462 + t1467;
+    let t1469 = t1461 + t1468;
+    let t1470 = t1460 + t1469;
+    let t1471 = t1459 + t1470;
+    let t1472 = t1458 + t1471;
+    let t1473 = t586 - t1472;
+    let t1474 = t395 * t1457;
+    let t1475 = t358 * t1436;
+    let t1476 = t1474 - t1475;
+    let t1477 = t1473 + t1476;
+    let t1478 = t1477 * t401;
+    let t1479 = t401 * t1478;
+    let t1480 = t395 * t1479;
+    let t1481 = t1457 + t1480;
+    let t1482 = t394 * t1481;
+    let t1483 = t382 * t1482;
+    let t1484 = t358 * t1479;
+    let t1485 = t1483 - t1484;
+    let t1486 = t1436 + t1485;
+    let t1487 = t357 * t1486;
+    let t1488 = z2[3] - t1487;
+    let t1489 = t1488 - xd_dd[3];
+    let t1491 = beta1[3] * t803;
+    let t1492 = t1489 - t1491;
+    let t1493 = period * t1492;
+    let t1494 = z1[3] + t1493;
+    let t1495 = z2[4] + t1482;
+    let t1496 = t1495 - xd_dd[4];
+    let t1498 = beta1[4] * t894;
+    let t1499 = t1496 - t1498;
+    let t1500 = period * t1499;
+    let t1501 = z1[4] + t1500;
+    let t1502 = z2[5] - t1479;
+    let t1503 = t1502 - xd_dd[5];
+    let t1505 = beta1[5] * t332;
+    let t1506 = t1503 - t1505;
+    let t1507 = period * t1506;
+    let t1508 = z1[5] + t1507;
+    let t1509 = 5.0 * t19;
+    let t1510 = -t1509;
+    let t1511 = 5.0 * t112;
+    let t1512 = -t1511;
+    let t1513 = 5.0 * t197;
+    let t1514 = -t1513;
+    let t1515 = t324 * t335;
+    let t1516 = t354 * t806;
+    let t1517 = t887 * t897;
+    let t1518 = t1516 + t1517;
+    let t1519 = t1515 + t1518;
+    let t1520 = -t1519;
+    let t1521 = t972 * t335;
+    let t1522 = t381 * t806;
+    let t1523 = t389 * t897;
+    let t1524 = t1522 + t1523;
+    let t1525 = t1521 + t1524;
+    let t1526 = -t1525;
+    let t1527 = t341 * t335;
+    let t1528 = t349 * t806;
+    let t1529 = t376 * t897;
+    let t1530 = t1528 + t1529;
+    let t1531 = t1527 + t1530;
+    let t1532 = -t1531;
     let w = [t100, t185, t272, t967, t977, t982];
     let ubar_next = [t98, t183, t270, t881, t964, t795];
     let sbar = [t78, t164, t251, t862, t945, t776];
@@ -5743,9 +5756,9 @@ pub fn law_integral(
         [t1250, t1252, t1253, t1267, t1271, t1272],
         [t1288, t1290, t1291, t1305, t1309, t1310],
     ];
-    let z1_next = [t1344, t1368, t1394, t1477, t1484, t1491];
+    let z1_next = [t1361, t1385, t1411, t1494, t1501, t1508];
     let z2_next = [t19, t112, t197, t806, t897, t335];
-    let disturbance = [t1493, t1495, t1497, t1503, t1509, t1515];
+    let disturbance = [t1510, t1512, t1514, t1520, t1526, t1532];
     (w, ubar_next, sbar, j, z1_next, z2_next, disturbance)
 }
 
@@ -5762,6 +5775,8 @@ pub fn law_integral(
 /// - `z1`: observer state z₁ ≈ ė (SI)
 /// - `z2`: observer state z₂ ≈ −M⁻¹T_d (SI)
 /// - `u_prev`: cable forces commanded in the last cycle (N)
+/// - `u_meas`: cable forces measured this cycle by the load cells (N)
+/// - `observer_measured`: > 0: the observer sees u_meas, else u_prev
 /// - `beta1`: observer gain β₁ (1/s)
 /// - `beta2`: observer gain β₂ (1/s²)
 /// - `alpha`: α of S (eq. 18)
@@ -5783,7 +5798,7 @@ pub fn law_integral(
 /// - `z2_next`: observer state z₂ after the step
 /// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
 ///
-/// Operations: 1329 ops (add 270, sub 215, mul 627, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 36, select 30).
+/// Operations: 1337 ops (add 270, sub 215, mul 627, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 36, select 38).
 #[inline]
 pub fn law_terminal(
     q: &[f64; N],
@@ -5795,6 +5810,8 @@ pub fn law_terminal(
     z1: &[f64; N],
     z2: &[f64; N],
     u_prev: &[f64; M],
+    u_meas: &[f64; M],
+    observer_measured: f64,
     beta1: &[f64; N],
     beta2: &[f64; N],
     alpha: &[f64; N],
@@ -5884,7 +5901,7 @@ pub fn law_terminal(
     let t91 = t81 - t90;
     let t93 = xd_dd[1] * t6;
     let t98 = qd[1] - xd_d[1];
-    let t99 = t6 * t98;
+    let t99 = t98 * t6;
     let t100 = taut_core::scalar::sign(t99);
     let t101 = taut_core::scalar::abs(t99);
     let t102 = (-1e-300) + t101;
@@ -5947,7 +5964,7 @@ pub fn law_terminal(
     let t166 = t157 - t165;
     let t169 = xd_dd[2] * t6;
     let t174 = qd[2] - xd_d[2];
-    let t175 = t6 * t174;
+    let t175 = t174 * t6;
     let t176 = taut_core::scalar::sign(t175);
     let t177 = taut_core::scalar::abs(t175);
     let t178 = (-1e-300) + t177;
@@ -6951,196 +6968,204 @@ pub fn law_terminal(
     let t1228 = -t1227;
     let t1229 = t1212 - t1211;
     let t1231 = 1.0 / 2.23606797749979;
-    let t1233 = t1206 * u_prev[7];
-    let t1235 = t1168 * u_prev[6];
-    let t1237 = t1130 * u_prev[5];
-    let t1239 = t1093 * u_prev[4];
-    let t1241 = t1057 * u_prev[3];
-    let t1243 = t1018 * u_prev[2];
-    let t1245 = t934 * u_prev[0];
-    let t1247 = t976 * u_prev[1];
-    let t1248 = t1245 + t1247;
-    let t1249 = t1243 + t1248;
-    let t1250 = t1241 + t1249;
-    let t1251 = t1239 + t1250;
-    let t1252 = t1237 + t1251;
-    let t1253 = t1235 + t1252;
-    let t1254 = t1233 + t1253;
-    let t1255 = t1254 * t1231;
-    let t1256 = t1231 * t1255;
-    let t1257 = z2[0] + t1256;
-    let t1258 = t1257 - xd_dd[0];
-    let t1260 = beta1[0] * t86;
-    let t1261 = t1258 - t1260;
-    let t1262 = period * t1261;
-    let t1263 = z1[0] + t1262;
-    let t1264 = t1208 * u_prev[7];
-    let t1265 = t1170 * u_prev[6];
-    let t1266 = t1132 * u_prev[5];
-    let t1267 = t1095 * u_prev[4];
-    let t1268 = t1059 * u_prev[3];
-    let t1269 = t1020 * u_prev[2];
-    let t1270 = t936 * u_prev[0];
-    let t1271 = t978 * u_prev[1];
-    let t1272 = t1270 + t1271;
-    let t1273 = t1269 + t1272;
-    let t1274 = t1268 + t1273;
-    let t1275 = t1267 + t1274;
-    let t1276 = t1266 + t1275;
-    let t1277 = t1265 + t1276;
-    let t1278 = t1264 + t1277;
-    let t1279 = t1278 * t1231;
-    let t1280 = t1231 * t1279;
-    let t1281 = z2[1] + t1280;
-    let t1282 = t1281 - xd_dd[1];
-    let t1284 = beta1[1] * t161;
-    let t1285 = t1282 - t1284;
-    let t1286 = period * t1285;
-    let t1287 = z1[1] + t1286;
-    let t1288 = t1210 * u_prev[7];
-    let t1289 = t1172 * u_prev[6];
-    let t1290 = t1134 * u_prev[5];
-    let t1291 = t1097 * u_prev[4];
-    let t1292 = t1061 * u_prev[3];
-    let t1293 = t1022 * u_prev[2];
-    let t1294 = t938 * u_prev[0];
-    let t1295 = t980 * u_prev[1];
-    let t1296 = t1294 + t1295;
-    let t1297 = t1293 + t1296;
-    let t1298 = t1292 + t1297;
-    let t1299 = t1291 - t1298;
-    let t1300 = t1290 + t1299;
-    let t1301 = t1289 + t1300;
-    let t1302 = t1288 + t1301;
-    let t1303 = 49.050000000000004 + t1302;
-    let t1304 = t1303 * t1231;
-    let t1305 = t1231 * t1304;
-    let t1306 = z2[2] - t1305;
-    let t1307 = t1306 - xd_dd[2];
-    let t1309 = beta1[2] * t238;
-    let t1310 = t1307 - t1309;
-    let t1311 = period * t1310;
-    let t1312 = z1[2] + t1311;
-    let t1314 = taut_core::scalar::max(t589, 1e-30);
-    let t1315 = taut_core::math::sqrt(t1314);
-    let t1316 = 1.0 / t1315;
-    let t1317 = t1223 - t1214;
-    let t1318 = t1317 * u_prev[7];
-    let t1319 = t1185 - t1176;
-    let t1320 = t1319 * u_prev[6];
-    let t1321 = t1147 - t1138;
-    let t1322 = t1321 * u_prev[5];
-    let t1323 = t1110 - t1101;
-    let t1324 = t1323 * u_prev[4];
-    let t1325 = t1075 - t1066;
-    let t1326 = t1325 * u_prev[3];
-    let t1327 = t1036 - t1027;
-    let t1328 = t1327 * u_prev[2];
-    let t1329 = t952 - t943;
-    let t1330 = t1329 * u_prev[0];
-    let t1331 = t994 - t985;
-    let t1332 = t1331 * u_prev[1];
-    let t1333 = t1330 + t1332;
-    let t1334 = t1328 + t1333;
-    let t1335 = t1326 + t1334;
-    let t1336 = t1324 + t1335;
-    let t1337 = t1322 + t1336;
-    let t1338 = t1320 + t1337;
-    let t1339 = t1318 + t1338;
-    let t1340 = t519 - t1339;
-    let t1341 = t1340 * t1316;
-    let t1342 = t827 * t1316;
-    let t1343 = t1342 * t1342;
-    let t1344 = t833 - t1343;
-    let t1345 = taut_core::scalar::max(1e-30, t1344);
-    let t1346 = taut_core::math::sqrt(t1345);
-    let t1347 = 1.0 / t1346;
-    let t1348 = t1342 * t1341;
-    let t1349 = t956 * u_prev[0];
-    let t1350 = t998 * u_prev[1];
-    let t1351 = t1349 - t1350;
-    let t1352 = t1039 - t1038;
-    let t1353 = t1352 * u_prev[2];
-    let t1354 = t1351 - t1353;
-    let t1355 = t1078 - t1077;
-    let t1356 = t1355 * u_prev[3];
-    let t1357 = t1354 - t1356;
-    let t1358 = t1114 * u_prev[4];
-    let t1359 = t1357 - t1358;
-    let t1360 = t1151 * u_prev[5];
-    let t1361 = t1359 - t1360;
-    let t1362 = t1189 * u_prev[6];
-    let t1363 = t1361 - t1362;
-    let t1364 = t1227 * u_prev[7];
-    let t1365 = t1363 - t1364;
-    let t1366 = t1365 + t816;
-    let t1367 = t1348 - t1366;
-    let t1368 = t1347 * t1367;
-    let t1369 = t885 * t1316;
-    let t1370 = t1342 * t1369;
-    let t1371 = t891 - t1370;
-    let t1372 = t1371 * t1347;
-    let t1373 = t1369 * t1369;
-    let t1374 = t1372 * t1372;
-    let t1375 = t1373 + t1374;
-    let t1376 = t879 - t1375;
-    let t1377 = taut_core::scalar::max(1e-30, t1376);
-    let t1378 = taut_core::math::sqrt(t1377);
-    let t1379 = 1.0 / t1378;
-    let t1380 = t1213 * u_prev[7];
-    let t1381 = t1175 * u_prev[6];
-    let t1382 = t1137 * u_prev[5];
-    let t1383 = t1100 * u_prev[4];
-    let t1384 = t1065 * u_prev[3];
-    let t1385 = t1026 * u_prev[2];
-    let t1386 = t942 * u_prev[0];
-    let t1387 = t984 * u_prev[1];
-    let t1388 = t1386 + t1387;
-    let t1389 = t1385 + t1388;
-    let t1390 = t1384 + t1389;
-    let t1391 = t1383 + t1390;
-    let t1392 = t1382 + t1391;
-    let t1393 = t1381 + t1392;
-    let t1394 = t1380 + t1393;
-    let t1395 = t874 - t1394;
-    let t1396 = t1372 * t1368;
-    let t1397 = t1369 * t1341;
-    let t1398 = t1396 - t1397;
-    let t1399 = t1395 + t1398;
-    let t1400 = t1399 * t1379;
-    let t1401 = t1379 * t1400;
-    let t1402 = t1372 * t1401;
-    let t1403 = t1368 + t1402;
-    let t1404 = t1347 * t1403;
-    let t1405 = t1342 * t1404;
-    let t1406 = t1369 * t1401;
-    let t1407 = t1405 - t1406;
-    let t1408 = t1341 + t1407;
-    let t1409 = t1316 * t1408;
-    let t1410 = z2[3] - t1409;
-    let t1411 = t1410 - xd_dd[3];
-    let t1413 = beta1[3] * t729;
-    let t1414 = t1411 - t1413;
-    let t1415 = period * t1414;
-    let t1416 = z1[3] + t1415;
-    let t1417 = z2[4] + t1404;
-    let t1418 = t1417 - xd_dd[4];
-    let t1420 = beta1[4] * t737;
-    let t1421 = t1418 - t1420;
-    let t1422 = period * t1421;
-    let t1423 = z1[4] + t1422;
-    let t1424 = z2[5] - t1401;
-    let t1425 = t1424 - xd_dd[5];
-    let t1427 = beta1[5] * t721;
-    let t1428 = t1425 - t1427;
-    let t1429 = period * t1428;
-    let t1430 = z1[5] + t1429;
-    let t1431 = -t90;
-    let t1432 = -t165;
-    let t1433 = -t242;
-    let t1434 = -t743;
-    let t1435 = -t842;
-    let t1436 = -t900;
+    let t1235 = taut_core::scalar::select(observer_measured, u_meas[7], u_prev[7]);
+    let t1236 = t1206 * t1235;
+    let t1239 = taut_core::scalar::select(observer_measured, u_meas[6], u_prev[6]);
+    let t1240 = t1168 * t1239;
+    let t1243 = taut_core::scalar::select(observer_measured, u_meas[5], u_prev[5]);
+    let t1244 = t1130 * t1243;
+    let t1247 = taut_core::scalar::select(observer_measured, u_meas[4], u_prev[4]);
+    let t1248 = t1093 * t1247;
+    let t1251 = taut_core::scalar::select(observer_measured, u_meas[3], u_prev[3]);
+    let t1252 = t1057 * t1251;
+    let t1255 = taut_core::scalar::select(observer_measured, u_meas[2], u_prev[2]);
+    let t1256 = t1018 * t1255;
+    let t1259 = taut_core::scalar::select(observer_measured, u_meas[0], u_prev[0]);
+    let t1260 = t934 * t1259;
+    let t1263 = taut_core::scalar::select(observer_measured, u_meas[1], u_prev[1]);
+    let t1264 = t976 * t1263;
+    let t1265 = t1260 + t1264;
+    let t1266 = t1256 + t1265;
+    let t1267 = t1252 + t1266;
+    let t1268 = t1248 + t1267;
+    let t1269 = t1244 + t1268;
+    let t1270 = t1240 + t1269;
+    let t1271 = t1236 + t1270;
+    let t1272 = t1271 * t1231;
+    let t1273 = t1231 * t1272;
+    let t1274 = z2[0] + t1273;
+    let t1275 = t1274 - xd_dd[0];
+    let t1277 = beta1[0] * t86;
+    let t1278 = t1275 - t1277;
+    let t1279 = period * t1278;
+    let t1280 = z1[0] + t1279;
+    let t1281 = t1208 * t1235;
+    let t1282 = t1170 * t1239;
+    let t1283 = t1132 * t1243;
+    let t1284 = t1095 * t1247;
+    let t1285 = t1059 * t1251;
+    let t1286 = t1020 * t1255;
+    let t1287 = t936 * t1259;
+    let t1288 = t978 * t1263;
+    let t1289 = t1287 + t1288;
+    let t1290 = t1286 + t1289;
+    let t1291 = t1285 + t1290;
+    let t1292 = t1284 + t1291;
+    let t1293 = t1283 + t1292;
+    let t1294 = t1282 + t1293;
+    let t1295 = t1281 + t1294;
+    let t1296 = t1295 * t1231;
+    let t1297 = t1231 * t1296;
+    let t1298 = z2[1] + t1297;
+    let t1299 = t1298 - xd_dd[1];
+    let t1301 = beta1[1] * t161;
+    let t1302 = t1299 - t1301;
+    let t1303 = period * t1302;
+    let t1304 = z1[1] + t1303;
+    let t1305 = t1210 * t1235;
+    let t1306 = t1172 * t1239;
+    let t1307 = t1134 * t1243;
+    let t1308 = t1097 * t1247;
+    let t1309 = t1061 * t1251;
+    let t1310 = t1022 * t1255;
+    let t1311 = t938 * t1259;
+    let t1312 = t980 * t1263;
+    let t1313 = t1311 + t1312;
+    let t1314 = t1310 + t1313;
+    let t1315 = t1309 + t1314;
+    let t1316 = t1308 - t1315;
+    let t1317 = t1307 + t1316;
+    let t1318 = t1306 + t1317;
+    let t1319 = t1305 + t1318;
+    let t1320 = 49.050000000000004 + t1319;
+    let t1321 = t1320 * t1231;
+    let t1322 = t1231 * t1321;
+    let t1323 = z2[2] - t1322;
+    let t1324 = t1323 - xd_dd[2];
+    let t1326 = beta1[2] * t238;
+    let t1327 = t1324 - t1326;
+    let t1328 = period * t1327;
+    let t1329 = z1[2] + t1328;
+    let t1331 = taut_core::scalar::max(t589, 1e-30);
+    let t1332 = taut_core::math::sqrt(t1331);
+    let t1333 = 1.0 / t1332;
+    let t1334 = t1223 - t1214;
+    let t1335 = t1334 * t1235;
+    let t1336 = t1185 - t1176;
+    let t1337 = t1336 * t1239;
+    let t1338 = t1147 - t1138;
+    let t1339 = t1338 * t1243;
+    let t1340 = t1110 - t1101;
+    let t1341 = t1340 * t1247;
+    let t1342 = t1075 - t1066;
+    let t1343 = t1342 * t1251;
+    let t1344 = t1036 - t1027;
+    let t1345 = t1344 * t1255;
+    let t1346 = t952 - t943;
+    let t1347 = t1346 * t1259;
+    let t1348 = t994 - t985;
+    let t1349 = t1348 * t1263;
+    let t1350 = t1347 + t1349;
+    let t1351 = t1345 + t1350;
+    let t1352 = t1343 + t1351;
+    let t1353 = t1341 + t1352;
+    let t1354 = t1339 + t1353;
+    let t1355 = t1337 + t1354;
+    let t1356 = t1335 + t1355;
+    let t1357 = t519 - t1356;
+    let t1358 = t1357 * t1333;
+    let t1359 = t827 * t1333;
+    let t1360 = t1359 * t1359;
+    let t1361 = t833 - t1360;
+    let t1362 = taut_core::scalar::max(1e-30, t1361);
+    let t1363 = taut_core::math::sqrt(t1362);
+    let t1364 = 1.0 / t1363;
+    let t1365 = t1359 * t1358;
+    let t1366 = t956 * t1259;
+    let t1367 = t998 * t1263;
+    let t1368 = t1366 - t1367;
+    let t1369 = t1039 - t1038;
+    let t1370 = t1369 * t1255;
+    let t1371 = t1368 - t1370;
+    let t1372 = t1078 - t1077;
+    let t1373 = t1372 * t1251;
+    let t1374 = t1371 - t1373;
+    let t1375 = t1114 * t1247;
+    let t1376 = t1374 - t1375;
+    let t1377 = t1151 * t1243;
+    let t1378 = t1376 - t1377;
+    let t1379 = t1189 * t1239;
+    let t1380 = t1378 - t1379;
+    let t1381 = t1227 * t1235;
+    let t1382 = t1380 - t1381;
+    let t1383 = t1382 + t816;
+    let t1384 = t1365 - t1383;
+    let t1385 = t1364 * t1384;
+    let t1386 = t885 * t1333;
+    let t1387 = t1359 * t1386;
+    let t1388 = t891 - t1387;
+    let t1389 = t1388 * t1364;
+    let t1390 = t1386 * t1386;
+    let t1391 = t1389 * t1389;
+    let t1392 = t1390 + t1391;
+    let t1393 = t879 - t1392;
+    let t1394 = taut_core::scalar::max(1e-30, t1393);
+    let t1395 = taut_core::math::sqrt(t1394);
+    let t1396 = 1.0 / t1395;
+    let t1397 = t1213 * t1235;
+    let t1398 = t1175 * t1239;
+    let t1399 = t1137 * t1243;
+    let t1400 = t1100 * t1247;
+    let t1401 = t1065 * t1251;
+    let t1402 = t1026 * t1255;
+    let t1403 = t942 * t1259;
+    let t1404 = t984 * t1263;
+    let t1405 = t1403 + t1404;
+    let t1406 = t1402 + t1405;
+    let t1407 = t1401 + t1406;
+    let t1408 = t1400 + t1407;
+    let t1409 = t1399 + t1408;
+    let t1410 = t1398 + t1409;
+    let t1411 = t1397 + t1410;
+    let t1412 = t874 - t1411;
+    let t1413 = t1389 * t1385;
+    let t1414 = t1386 * t1358;
+    let t1415 = t1413 - t1414;
+    let t1416 = t1412 + t1415;
+    let t1417 = t1416 * t1396;
+    let t1418 = t1396 * t1417;
+    let t1419 = t1389 * t1418;
+    let t1420 = t1385 + t1419;
+    let t1421 = t1364 * t1420;
+    let t1422 = t1359 * t1421;
+    let t1423 = t1386 * t1418;
+    let t1424 = t1422 - t1423;
+    let t1425 = t1358 + t1424;
+    let t1426 = t1333 * t1425;
+    let t1427 = z2[3] - t1426;
+    let t1428 = t1427 - xd_dd[3];
+    let t1430 = beta1[3] * t729;
+    let t1431 = t1428 - t1430;
+    let t1432 = period * t1431;
+    let t1433 = z1[3] + t1432;
+    let t1434 = z2[4] + t1421;
+    let t1435 = t1434 - xd_dd[4];
+    let t1437 = beta1[4] * t737;
+    let t1438 = t1435 - t1437;
+    let t1439 = period * t1438;
+    let t1440 = z1[4] + t1439;
+    let t1441 = z2[5] - t1418;
+    let t1442 = t1441 - xd_dd[5];
+    let t1444 = beta1[5] * t721;
+    let t1445 = t1442 - t1444;
+    let t1446 = period * t1445;
+    let t1447 = z1[5] + t1446;
+    let t1448 = -t90;
+    let t1449 = -t165;
+    let t1450 = -t242;
+    let t1451 = -t743;
+    let t1452 = -t842;
+    let t1453 = -t900;
     let w = [t91, t166, t243, t744, t843, t901];
     let s = [t45, t126, t202, t619, t684, t554];
     let j = [
@@ -7153,10 +7178,1336 @@ pub fn law_terminal(
         [t1169, t1171, t1172, t1186, t1190, t1191],
         [t1207, t1209, t1210, t1224, t1228, t1229],
     ];
-    let z1_next = [t1263, t1287, t1312, t1416, t1423, t1430];
+    let z1_next = [t1280, t1304, t1329, t1433, t1440, t1447];
     let z2_next = [t89, t164, t241, t732, t740, t724];
-    let disturbance = [t1431, t1432, t1433, t1434, t1435, t1436];
+    let disturbance = [t1448, t1449, t1450, t1451, t1452, t1453];
     (w, s, j, z1_next, z2_next, disturbance)
+}
+
+/// One cycle of the extended-state observer (eq. 14) and law C (the robust mode): the
+/// compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves the reference to
+/// x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled.
+///
+/// # Arguments
+///
+/// - `q`: estimated generalized coordinates (m, rad)
+/// - `qd`: their estimated rates (m/s, rad/s)
+/// - `xd`: desired pose x_d
+/// - `xd_d`: desired velocity ẋ_d
+/// - `xd_dd`: desired acceleration ẍ_d
+/// - `z1`: observer state z₁ ≈ ė (SI)
+/// - `z2`: observer state z₂ ≈ −M⁻¹T_d (SI)
+/// - `u_prev`: cable forces commanded in the last cycle (N)
+/// - `u_meas`: cable forces measured this cycle by the load cells (N)
+/// - `observer_measured`: > 0: the observer sees u_meas, else u_prev
+/// - `beta1`: observer gain β₁ (1/s)
+/// - `beta2`: observer gain β₂ (1/s²)
+/// - `period`: control period T (s)
+/// - `stiffness`: compliance stiffness K (N/m, N·m/rad); negative counts as 0
+/// - `damping_ratio`: compliance damping ratio ζ; negative counts as 0
+/// - `bandwidth`: tracking bandwidth ω (rad/s); negative counts as 0
+/// - `delta`: compliance state δ: the compliant reference's offset
+/// - `delta_d`: compliance state δ̇
+///
+/// # Returns
+///
+/// - `w`: wrench −Jᵀu to realise (N, N·m)
+/// - `delta_next`: compliance state δ after the step
+/// - `delta_d_next`: compliance state δ̇ after the step
+/// - `j`: J at q, for the redistribution
+/// - `z1_next`: observer state z₁ after the step
+/// - `z2_next`: observer state z₂ after the step
+/// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
+///
+/// Operations: 1245 ops (add 275, sub 232, mul 607, div 22, neg 31, sqrt 17, sin 3, cos 3, max 47, select 8).
+#[inline]
+pub fn law_compliant(
+    q: &[f64; N],
+    qd: &[f64; N],
+    xd: &[f64; N],
+    xd_d: &[f64; N],
+    xd_dd: &[f64; N],
+    z1: &[f64; N],
+    z2: &[f64; N],
+    u_prev: &[f64; M],
+    u_meas: &[f64; M],
+    observer_measured: f64,
+    beta1: &[f64; N],
+    beta2: &[f64; N],
+    period: f64,
+    stiffness: &[f64; N],
+    damping_ratio: &[f64; N],
+    bandwidth: &[f64; N],
+    delta: &[f64; N],
+    delta_d: &[f64; N],
+) -> (
+    [f64; N],
+    [f64; N],
+    [f64; N],
+    [[f64; N]; M],
+    [f64; N],
+    [f64; N],
+    [f64; N],
+) {
+    let t8 = qd[0] - xd_d[0];
+    let t9 = z1[0] - t8;
+    let t10 = beta2[0] * t9;
+    let t11 = period * t10;
+    let t12 = z2[0] - t11;
+    let t13 = 5.0 * t12;
+    let t16 = taut_core::scalar::max(0.0, stiffness[0]);
+    let t17 = 5.0 * t16;
+    let t18 = taut_core::scalar::max(0.0, t17);
+    let t19 = taut_core::math::sqrt(t18);
+    let t22 = taut_core::scalar::max(0.0, damping_ratio[0]);
+    let t23 = 2.0 * t22;
+    let t24 = t19 * t23;
+    let t26 = delta[0] * t16;
+    let t27 = t13 - t26;
+    let t28 = period * t27;
+    let t30 = 5.0 * delta_d[0];
+    let t31 = t28 + t30;
+    let t33 = period * period;
+    let t34 = t16 * t33;
+    let t35 = period * t24;
+    let t36 = 5.0 + t35;
+    let t37 = t34 + t36;
+    let t38 = taut_core::scalar::max(1e-12, t37);
+    let t39 = t31 / t38;
+    let t40 = t24 * t39;
+    let t41 = period * t39;
+    let t42 = delta[0] + t41;
+    let t43 = t16 * t42;
+    let t44 = t40 + t43;
+    let t45 = t13 - t44;
+    let t47 = 1.0 / 5.0;
+    let t48 = t45 * t47;
+    let t49 = xd_dd[0] + t48;
+    let t52 = xd[0] + t42;
+    let t53 = q[0] - t52;
+    let t55 = taut_core::scalar::max(0.0, bandwidth[0]);
+    let t56 = t55 * t55;
+    let t57 = t53 * t56;
+    let t58 = xd_d[0] + t39;
+    let t59 = qd[0] - t58;
+    let t60 = 2.0 * t55;
+    let t61 = t59 * t60;
+    let t62 = t57 + t61;
+    let t63 = t49 - t62;
+    let t64 = t63 - t12;
+    let t65 = 5.0 * t64;
+    let t72 = qd[1] - xd_d[1];
+    let t73 = z1[1] - t72;
+    let t74 = beta2[1] * t73;
+    let t75 = period * t74;
+    let t76 = z2[1] - t75;
+    let t77 = 5.0 * t76;
+    let t79 = taut_core::scalar::max(0.0, stiffness[1]);
+    let t80 = 5.0 * t79;
+    let t81 = taut_core::scalar::max(0.0, t80);
+    let t82 = taut_core::math::sqrt(t81);
+    let t84 = taut_core::scalar::max(0.0, damping_ratio[1]);
+    let t85 = 2.0 * t84;
+    let t86 = t82 * t85;
+    let t88 = delta[1] * t79;
+    let t89 = t77 - t88;
+    let t90 = period * t89;
+    let t92 = 5.0 * delta_d[1];
+    let t93 = t90 + t92;
+    let t94 = t33 * t79;
+    let t95 = period * t86;
+    let t96 = 5.0 + t95;
+    let t97 = t94 + t96;
+    let t98 = taut_core::scalar::max(1e-12, t97);
+    let t99 = t93 / t98;
+    let t100 = t86 * t99;
+    let t101 = period * t99;
+    let t102 = delta[1] + t101;
+    let t103 = t79 * t102;
+    let t104 = t100 + t103;
+    let t105 = t77 - t104;
+    let t106 = t47 * t105;
+    let t107 = xd_dd[1] + t106;
+    let t110 = xd[1] + t102;
+    let t111 = q[1] - t110;
+    let t113 = taut_core::scalar::max(0.0, bandwidth[1]);
+    let t114 = t113 * t113;
+    let t115 = t111 * t114;
+    let t116 = xd_d[1] + t99;
+    let t117 = qd[1] - t116;
+    let t118 = 2.0 * t113;
+    let t119 = t117 * t118;
+    let t120 = t115 + t119;
+    let t121 = t107 - t120;
+    let t122 = t121 - t76;
+    let t123 = 5.0 * t122;
+    let t131 = qd[2] - xd_d[2];
+    let t132 = z1[2] - t131;
+    let t133 = beta2[2] * t132;
+    let t134 = period * t133;
+    let t135 = z2[2] - t134;
+    let t136 = 5.0 * t135;
+    let t138 = taut_core::scalar::max(0.0, stiffness[2]);
+    let t139 = 5.0 * t138;
+    let t140 = taut_core::scalar::max(0.0, t139);
+    let t141 = taut_core::math::sqrt(t140);
+    let t143 = taut_core::scalar::max(0.0, damping_ratio[2]);
+    let t144 = 2.0 * t143;
+    let t145 = t141 * t144;
+    let t147 = delta[2] * t138;
+    let t148 = t136 - t147;
+    let t149 = period * t148;
+    let t151 = 5.0 * delta_d[2];
+    let t152 = t149 + t151;
+    let t153 = t33 * t138;
+    let t154 = period * t145;
+    let t155 = 5.0 + t154;
+    let t156 = t153 + t155;
+    let t157 = taut_core::scalar::max(1e-12, t156);
+    let t158 = t152 / t157;
+    let t159 = t145 * t158;
+    let t160 = period * t158;
+    let t161 = delta[2] + t160;
+    let t162 = t138 * t161;
+    let t163 = t159 + t162;
+    let t164 = t136 - t163;
+    let t165 = t47 * t164;
+    let t166 = xd_dd[2] + t165;
+    let t169 = xd[2] + t161;
+    let t170 = q[2] - t169;
+    let t172 = taut_core::scalar::max(0.0, bandwidth[2]);
+    let t173 = t172 * t172;
+    let t174 = t170 * t173;
+    let t175 = xd_d[2] + t158;
+    let t176 = qd[2] - t175;
+    let t177 = 2.0 * t172;
+    let t178 = t176 * t177;
+    let t179 = t174 + t178;
+    let t180 = t166 - t179;
+    let t181 = t180 - t135;
+    let t182 = 5.0 * t181;
+    let t183 = 49.050000000000004 + t182;
+    let (t199, t187) = taut_core::math::sin_cos(q[4]);
+    let (t196, t189) = taut_core::math::sin_cos(q[3]);
+    let t190 = t187 * t189;
+    let t192 = t190 * 0.075;
+    let (t198, t194) = taut_core::math::sin_cos(q[5]);
+    let t195 = t194 * t187;
+    let t197 = t194 * t196;
+    let t200 = t198 * t199;
+    let t201 = t189 * t200;
+    let t202 = t197 - t201;
+    let t203 = t195 * t202;
+    let t204 = t198 * t187;
+    let t205 = t198 * t196;
+    let t206 = t194 * t199;
+    let t207 = t189 * t206;
+    let t208 = t205 + t207;
+    let t209 = t204 * t208;
+    let t210 = t203 - t209;
+    let t211 = t201 - t197;
+    let t212 = t195 * t211;
+    let t213 = t209 + t212;
+    let t214 = t210 + t213;
+    let t215 = t192 * t214;
+    let t217 = t199 * 0.05416666666666667;
+    let t218 = t204 * 2.0;
+    let t219 = t195 * t218;
+    let t220 = t195 * 2.0;
+    let t221 = t204 * t220;
+    let t222 = t219 - t221;
+    let t223 = t217 * t222;
+    let t224 = t215 - t223;
+    let t225 = 2.0 * t224;
+    let t226 = t187 * t196;
+    let t227 = t226 * 0.05416666666666667;
+    let t228 = t190 * t227;
+    let t229 = t190 * 0.05416666666666667;
+    let t230 = t226 * t229;
+    let t231 = t228 + t230;
+    let t232 = t226 * t192;
+    let t233 = t226 * 0.075;
+    let t234 = t190 * t233;
+    let t235 = t232 + t234;
+    let t236 = t231 - t235;
+    let t237 = t225 - t236;
+    let t238 = qd[5] * t237;
+    let t240 = t199 * t199;
+    let t241 = t195 * t195;
+    let t242 = t204 * t204;
+    let t243 = t241 + t242;
+    let t244 = t240 + t243;
+    let t245 = 0.05416666666666667 * t244;
+    let t246 = t245 * t222;
+    let t247 = 0.05416666666666667 * t222;
+    let t248 = t244 * t247;
+    let t249 = t246 + t248;
+    let t250 = t195 * t208;
+    let t251 = t204 * t211;
+    let t252 = t250 + t251;
+    let t253 = t199 * t190;
+    let t254 = t252 - t253;
+    let t255 = 0.075 * t254;
+    let t256 = t255 * t214;
+    let t257 = 0.075 * t214;
+    let t258 = t254 * t257;
+    let t259 = t256 + t258;
+    let t260 = t249 + t259;
+    let t261 = t254 * t227;
+    let t262 = t196 * t206;
+    let t263 = t198 * t189;
+    let t264 = t262 - t263;
+    let t265 = t195 * t264;
+    let t266 = t194 * t189;
+    let t267 = t196 * t200;
+    let t268 = t266 + t267;
+    let t269 = t204 * t268;
+    let t270 = t265 + t269;
+    let t271 = t199 * t226;
+    let t272 = t270 - t271;
+    let t273 = t272 * t229;
+    let t274 = t261 + t273;
+    let t275 = t263 - t262;
+    let t276 = t195 * t275;
+    let t277 = t276 - t269;
+    let t278 = t271 + t277;
+    let t279 = t192 * t278;
+    let t280 = t254 * t233;
+    let t281 = t279 - t280;
+    let t282 = t274 + t281;
+    let t283 = t260 + t282;
+    let t284 = t283 - t282;
+    let t285 = qd[3] * t284;
+    let t287 = t194 * t204;
+    let t288 = t198 * t195;
+    let t289 = t287 - t288;
+    let t290 = 0.05416666666666667 * t289;
+    let t291 = t290 * t222;
+    let t292 = t194 * t211;
+    let t293 = t198 * t208;
+    let t294 = t292 - t293;
+    let t295 = 0.075 * t294;
+    let t296 = t295 * t214;
+    let t297 = t194 * t208;
+    let t298 = t198 * t211;
+    let t299 = t297 - t298;
+    let t300 = t198 * t202;
+    let t301 = t297 + t300;
+    let t302 = t299 - t301;
+    let t303 = 0.075 * t302;
+    let t304 = t254 * t303;
+    let t305 = t296 + t304;
+    let t306 = t291 + t305;
+    let t307 = t189 * t195;
+    let t308 = t195 * t307;
+    let t309 = t206 * t208;
+    let t310 = t308 - t309;
+    let t311 = t189 * t204;
+    let t312 = t204 * t311;
+    let t313 = t200 * t211;
+    let t314 = t312 - t313;
+    let t315 = t310 + t314;
+    let t316 = t187 * t190;
+    let t317 = t199 * t189;
+    let t318 = t199 * t317;
+    let t319 = t316 - t318;
+    let t320 = t315 - t319;
+    let t321 = t192 * t320;
+    let t322 = 0.075 * t317;
+    let t323 = t254 * t322;
+    let t324 = t321 - t323;
+    let t325 = t196 * t195;
+    let t326 = t195 * t325;
+    let t327 = t206 * t264;
+    let t328 = t326 - t327;
+    let t329 = t196 * t204;
+    let t330 = t204 * t329;
+    let t331 = t200 * t268;
+    let t332 = t330 - t331;
+    let t333 = t328 + t332;
+    let t334 = t187 * t226;
+    let t335 = t199 * t196;
+    let t336 = t199 * t335;
+    let t337 = t334 - t336;
+    let t338 = t333 - t337;
+    let t339 = t227 * t338;
+    let t340 = 0.05416666666666667 * t335;
+    let t341 = t272 * t340;
+    let t342 = t339 - t341;
+    let t343 = t199 * 2.0;
+    let t344 = t187 * t343;
+    let t345 = t206 * t220;
+    let t346 = t200 * t218;
+    let t347 = t345 + t346;
+    let t348 = t344 - t347;
+    let t349 = t217 * t348;
+    let t350 = t187 * 0.05416666666666667;
+    let t351 = t244 * t350;
+    let t352 = t349 + t351;
+    let t353 = t342 - t352;
+    let t354 = t324 + t353;
+    let t355 = t306 + t354;
+    let t356 = t194 * t268;
+    let t357 = t198 * t264;
+    let t358 = t356 - t357;
+    let t359 = 0.05416666666666667 * t358;
+    let t360 = t190 * t359;
+    let t361 = 0.05416666666666667 * t294;
+    let t362 = t226 * t361;
+    let t363 = t360 + t362;
+    let t364 = t226 * t295;
+    let t365 = t198 * t275;
+    let t366 = t356 + t365;
+    let t367 = 0.075 * t366;
+    let t368 = t190 * t367;
+    let t369 = t364 + t368;
+    let t370 = t363 - t369;
+    let t371 = t355 - t370;
+    let t372 = qd[4] * t371;
+    let t373 = t285 + t372;
+    let t374 = t238 + t373;
+    let t375 = 0.5 * t374;
+    let t376 = qd[5] * t375;
+    let t377 = qd[5] * t284;
+    let t378 = 0.05416666666666667 * t272;
+    let t379 = t254 * t378;
+    let t380 = 0.05416666666666667 * t254;
+    let t381 = t272 * t380;
+    let t382 = t379 + t381;
+    let t383 = t255 * t278;
+    let t384 = 0.075 * t278;
+    let t385 = t254 * t384;
+    let t386 = t383 + t385;
+    let t387 = t382 + t386;
+    let t388 = 2.0 * t387;
+    let t389 = t388 - t387;
+    let t390 = qd[3] * t389;
+    let t391 = t255 * t320;
+    let t392 = 0.075 * t320;
+    let t393 = t254 * t392;
+    let t394 = t391 + t393;
+    let t395 = t245 * t348;
+    let t396 = 0.05416666666666667 * t348;
+    let t397 = t244 * t396;
+    let t398 = t395 + t397;
+    let t399 = t378 * t338;
+    let t400 = 0.05416666666666667 * t338;
+    let t401 = t272 * t400;
+    let t402 = t399 + t401;
+    let t403 = t398 + t402;
+    let t404 = t394 + t403;
+    let t405 = t254 * t359;
+    let t406 = t272 * t361;
+    let t407 = t405 + t406;
+    let t408 = t295 * t278;
+    let t409 = t254 * t367;
+    let t410 = t408 - t409;
+    let t411 = t407 + t410;
+    let t412 = t404 + t411;
+    let t413 = t412 - t411;
+    let t414 = qd[4] * t413;
+    let t415 = t390 + t414;
+    let t416 = t377 + t415;
+    let t417 = 0.5 * t416;
+    let t418 = qd[3] * t417;
+    let t419 = qd[5] * t371;
+    let t420 = qd[3] * t413;
+    let t421 = t295 * t320;
+    let t422 = t194 * t311;
+    let t423 = t198 * t307;
+    let t424 = t422 - t423;
+    let t425 = 0.075 * t424;
+    let t426 = t254 * t425;
+    let t427 = t421 + t426;
+    let t428 = t290 * t348;
+    let t429 = t198 * t206;
+    let t430 = t194 * t200;
+    let t431 = t429 - t430;
+    let t432 = 0.05416666666666667 * t431;
+    let t433 = t244 * t432;
+    let t434 = t428 + t433;
+    let t435 = t359 * t338;
+    let t436 = t194 * t329;
+    let t437 = t198 * t325;
+    let t438 = t436 - t437;
+    let t439 = 0.05416666666666667 * t438;
+    let t440 = t272 * t439;
+    let t441 = t435 + t440;
+    let t442 = t434 + t441;
+    let t443 = t427 + t442;
+    let t444 = 2.0 * t443;
+    let t445 = t294 * t359;
+    let t446 = t358 * t361;
+    let t447 = t445 + t446;
+    let t448 = t295 * t366;
+    let t449 = t294 * t367;
+    let t450 = t448 + t449;
+    let t451 = t447 - t450;
+    let t452 = t444 - t451;
+    let t453 = qd[4] * t452;
+    let t454 = t420 + t453;
+    let t455 = t419 + t454;
+    let t456 = 0.5 * t455;
+    let t457 = qd[4] * t456;
+    let t458 = t418 + t457;
+    let t459 = t376 + t458;
+    let t460 = t254 * t192;
+    let t461 = t272 * t227;
+    let t462 = t244 * t217;
+    let t463 = t461 - t462;
+    let t464 = t460 + t463;
+    let t466 = t190 * t192;
+    let t467 = t199 * t217;
+    let t468 = t226 * t227;
+    let t469 = t467 + t468;
+    let t470 = t466 + t469;
+    let t475 = qd[5] - xd_d[5];
+    let t476 = z1[5] - t475;
+    let t477 = beta2[5] * t476;
+    let t478 = period * t477;
+    let t479 = z2[5] - t478;
+    let t480 = t470 * t479;
+    let t481 = t190 * t255;
+    let t482 = t226 * t378;
+    let t483 = t199 * t245;
+    let t484 = t482 - t483;
+    let t485 = t481 + t484;
+    let t490 = qd[3] - xd_d[3];
+    let t491 = z1[3] - t490;
+    let t492 = beta2[3] * t491;
+    let t493 = period * t492;
+    let t494 = z2[3] - t493;
+    let t495 = t485 * t494;
+    let t496 = t190 * t295;
+    let t497 = t226 * t359;
+    let t498 = t199 * t290;
+    let t499 = t497 - t498;
+    let t500 = t496 + t499;
+    let t505 = qd[4] - xd_d[4];
+    let t506 = z1[4] - t505;
+    let t507 = beta2[4] * t506;
+    let t508 = period * t507;
+    let t509 = z2[4] - t508;
+    let t510 = t500 * t509;
+    let t511 = t495 + t510;
+    let t512 = t480 + t511;
+    let t513 = taut_core::scalar::max(t470, 1e-12);
+    let t515 = taut_core::scalar::max(0.0, stiffness[5]);
+    let t516 = t513 * t515;
+    let t517 = taut_core::scalar::max(0.0, t516);
+    let t518 = taut_core::math::sqrt(t517);
+    let t520 = taut_core::scalar::max(0.0, damping_ratio[5]);
+    let t521 = 2.0 * t520;
+    let t522 = t518 * t521;
+    let t524 = delta[5] * t515;
+    let t525 = t512 - t524;
+    let t526 = period * t525;
+    let t528 = delta_d[5] * t513;
+    let t529 = t526 + t528;
+    let t530 = t33 * t515;
+    let t531 = period * t522;
+    let t532 = t513 + t531;
+    let t533 = t530 + t532;
+    let t534 = taut_core::scalar::max(1e-12, t533);
+    let t535 = t529 / t534;
+    let t536 = t522 * t535;
+    let t537 = period * t535;
+    let t538 = delta[5] + t537;
+    let t539 = t515 * t538;
+    let t540 = t536 + t539;
+    let t541 = t512 - t540;
+    let t542 = taut_core::scalar::max(1e-12, t513);
+    let t543 = t541 / t542;
+    let t544 = xd_dd[5] + t543;
+    let t546 = xd[5] + t538;
+    let t547 = q[5] - t546;
+    let t549 = taut_core::scalar::max(0.0, bandwidth[5]);
+    let t550 = t549 * t549;
+    let t551 = t547 * t550;
+    let t552 = xd_d[5] + t535;
+    let t553 = qd[5] - t552;
+    let t554 = 2.0 * t549;
+    let t555 = t553 * t554;
+    let t556 = t551 + t555;
+    let t557 = t544 - t556;
+    let t558 = t557 - t479;
+    let t559 = t464 * t558;
+    let t560 = t254 * t255;
+    let t561 = t244 * t245;
+    let t562 = t272 * t378;
+    let t563 = t561 + t562;
+    let t564 = t560 + t563;
+    let t566 = t464 * t479;
+    let t567 = t564 * t494;
+    let t568 = t254 * t295;
+    let t569 = t244 * t290;
+    let t570 = t272 * t359;
+    let t571 = t569 + t570;
+    let t572 = t568 + t571;
+    let t573 = t572 * t509;
+    let t574 = t567 + t573;
+    let t575 = t566 + t574;
+    let t576 = taut_core::scalar::max(t564, 1e-12);
+    let t578 = taut_core::scalar::max(0.0, stiffness[3]);
+    let t579 = t576 * t578;
+    let t580 = taut_core::scalar::max(0.0, t579);
+    let t581 = taut_core::math::sqrt(t580);
+    let t583 = taut_core::scalar::max(0.0, damping_ratio[3]);
+    let t584 = 2.0 * t583;
+    let t585 = t581 * t584;
+    let t587 = delta[3] * t578;
+    let t588 = t575 - t587;
+    let t589 = period * t588;
+    let t591 = delta_d[3] * t576;
+    let t592 = t589 + t591;
+    let t593 = t33 * t578;
+    let t594 = period * t585;
+    let t595 = t576 + t594;
+    let t596 = t593 + t595;
+    let t597 = taut_core::scalar::max(1e-12, t596);
+    let t598 = t592 / t597;
+    let t599 = t585 * t598;
+    let t600 = period * t598;
+    let t601 = delta[3] + t600;
+    let t602 = t578 * t601;
+    let t603 = t599 + t602;
+    let t604 = t575 - t603;
+    let t605 = taut_core::scalar::max(1e-12, t576);
+    let t606 = t604 / t605;
+    let t607 = xd_dd[3] + t606;
+    let t609 = xd[3] + t601;
+    let t610 = q[3] - t609;
+    let t612 = taut_core::scalar::max(0.0, bandwidth[3]);
+    let t613 = t612 * t612;
+    let t614 = t610 * t613;
+    let t615 = xd_d[3] + t598;
+    let t616 = qd[3] - t615;
+    let t617 = 2.0 * t612;
+    let t618 = t616 * t617;
+    let t619 = t614 + t618;
+    let t620 = t607 - t619;
+    let t621 = t620 - t494;
+    let t622 = t564 * t621;
+    let t624 = t294 * t192;
+    let t625 = t358 * t227;
+    let t626 = t289 * t217;
+    let t627 = t625 - t626;
+    let t628 = t624 + t627;
+    let t629 = t628 * t479;
+    let t630 = t294 * t255;
+    let t631 = t289 * t245;
+    let t632 = t358 * t378;
+    let t633 = t631 + t632;
+    let t634 = t630 + t633;
+    let t635 = t634 * t494;
+    let t636 = t294 * t295;
+    let t637 = t289 * t290;
+    let t638 = t358 * t359;
+    let t639 = t637 + t638;
+    let t640 = t636 + t639;
+    let t641 = t640 * t509;
+    let t642 = t635 + t641;
+    let t643 = t629 + t642;
+    let t644 = taut_core::scalar::max(t640, 1e-12);
+    let t646 = taut_core::scalar::max(0.0, stiffness[4]);
+    let t647 = t644 * t646;
+    let t648 = taut_core::scalar::max(0.0, t647);
+    let t649 = taut_core::math::sqrt(t648);
+    let t651 = taut_core::scalar::max(0.0, damping_ratio[4]);
+    let t652 = 2.0 * t651;
+    let t653 = t649 * t652;
+    let t655 = delta[4] * t646;
+    let t656 = t643 - t655;
+    let t657 = period * t656;
+    let t659 = delta_d[4] * t644;
+    let t660 = t657 + t659;
+    let t661 = t33 * t646;
+    let t662 = period * t653;
+    let t663 = t644 + t662;
+    let t664 = t661 + t663;
+    let t665 = taut_core::scalar::max(1e-12, t664);
+    let t666 = t660 / t665;
+    let t667 = t653 * t666;
+    let t668 = period * t666;
+    let t669 = delta[4] + t668;
+    let t670 = t646 * t669;
+    let t671 = t667 + t670;
+    let t672 = t643 - t671;
+    let t673 = taut_core::scalar::max(1e-12, t644);
+    let t674 = t672 / t673;
+    let t675 = xd_dd[4] + t674;
+    let t677 = xd[4] + t669;
+    let t678 = q[4] - t677;
+    let t680 = taut_core::scalar::max(0.0, bandwidth[4]);
+    let t681 = t680 * t680;
+    let t682 = t678 * t681;
+    let t683 = xd_d[4] + t666;
+    let t684 = qd[4] - t683;
+    let t685 = 2.0 * t680;
+    let t686 = t684 * t685;
+    let t687 = t682 + t686;
+    let t688 = t675 - t687;
+    let t689 = t688 - t509;
+    let t690 = t572 * t689;
+    let t691 = t622 + t690;
+    let t692 = t559 + t691;
+    let t693 = t459 + t692;
+    let t694 = t192 * t302;
+    let t695 = 2.0 * t694;
+    let t696 = t187 * t217;
+    let t697 = t199 * t350;
+    let t698 = t696 + t697;
+    let t699 = t227 * t335;
+    let t700 = t226 * t340;
+    let t701 = t699 + t700;
+    let t702 = t698 - t701;
+    let t703 = t192 * t317;
+    let t704 = t190 * t322;
+    let t705 = t703 + t704;
+    let t706 = t702 - t705;
+    let t707 = t695 - t706;
+    let t708 = qd[5] * t707;
+    let t709 = t306 + t370;
+    let t710 = t709 - t354;
+    let t711 = qd[3] * t710;
+    let t712 = t295 * t302;
+    let t713 = t294 * t303;
+    let t714 = t712 + t713;
+    let t715 = t192 * t424;
+    let t716 = t294 * t322;
+    let t717 = t715 - t716;
+    let t718 = t227 * t438;
+    let t719 = t358 * t340;
+    let t720 = t718 - t719;
+    let t721 = t217 * t431;
+    let t722 = t289 * t350;
+    let t723 = t721 + t722;
+    let t724 = t720 - t723;
+    let t725 = t717 + t724;
+    let t726 = t714 + t725;
+    let t727 = t726 - t725;
+    let t728 = qd[4] * t727;
+    let t729 = t711 + t728;
+    let t730 = t708 + t729;
+    let t731 = 0.5 * t730;
+    let t732 = qd[5] * t731;
+    let t733 = qd[5] * t710;
+    let t734 = 2.0 * t411;
+    let t735 = t734 - t404;
+    let t736 = qd[3] * t735;
+    let t737 = t443 + t451;
+    let t738 = t737 - t443;
+    let t739 = qd[4] * t738;
+    let t740 = t736 + t739;
+    let t741 = t733 + t740;
+    let t742 = 0.5 * t741;
+    let t743 = qd[3] * t742;
+    let t744 = qd[5] * t727;
+    let t745 = qd[3] * t738;
+    let t746 = t295 * t424;
+    let t747 = t294 * t425;
+    let t748 = t746 + t747;
+    let t749 = t290 * t431;
+    let t750 = t289 * t432;
+    let t751 = t749 + t750;
+    let t752 = t359 * t438;
+    let t753 = t358 * t439;
+    let t754 = t752 + t753;
+    let t755 = t751 + t754;
+    let t756 = t748 + t755;
+    let t757 = 2.0 * t756;
+    let t758 = t757 - t756;
+    let t759 = qd[4] * t758;
+    let t760 = t745 + t759;
+    let t761 = t744 + t760;
+    let t762 = 0.5 * t761;
+    let t763 = qd[4] * t762;
+    let t764 = t743 + t763;
+    let t765 = t732 + t764;
+    let t766 = t628 * t558;
+    let t767 = t634 * t621;
+    let t768 = t640 * t689;
+    let t769 = t767 + t768;
+    let t770 = t766 + t769;
+    let t771 = t765 + t770;
+    let t772 = t224 + t236;
+    let t773 = t772 - t224;
+    let t774 = qd[3] * t773;
+    let t775 = t694 + t706;
+    let t776 = t775 - t694;
+    let t777 = qd[4] * t776;
+    let t778 = t774 + t777;
+    let t779 = 0.5 * t778;
+    let t780 = qd[5] * t779;
+    let t781 = qd[5] * t773;
+    let t782 = 2.0 * t282;
+    let t783 = t782 - t260;
+    let t784 = qd[3] * t783;
+    let t785 = t354 + t370;
+    let t786 = t785 - t306;
+    let t787 = qd[4] * t786;
+    let t788 = t784 + t787;
+    let t789 = t781 + t788;
+    let t790 = 0.5 * t789;
+    let t791 = qd[3] * t790;
+    let t792 = qd[5] * t776;
+    let t793 = qd[3] * t786;
+    let t794 = 2.0 * t725;
+    let t795 = t794 - t714;
+    let t796 = qd[4] * t795;
+    let t797 = t793 + t796;
+    let t798 = t792 + t797;
+    let t799 = 0.5 * t798;
+    let t800 = qd[4] * t799;
+    let t801 = t791 + t800;
+    let t802 = t780 + t801;
+    let t803 = t470 * t558;
+    let t804 = t485 * t621;
+    let t805 = t500 * t689;
+    let t806 = t804 + t805;
+    let t807 = t803 + t806;
+    let t808 = t802 + t807;
+    let t809 = 1.0 - q[0];
+    let t811 = t195 * 0.15;
+    let t812 = t264 * 0.15;
+    let t813 = t811 - t812;
+    let t815 = t208 * 0.1;
+    let t816 = t813 - t815;
+    let t817 = t809 - t816;
+    let t819 = t190 * 0.1;
+    let t820 = t199 * 0.15;
+    let t821 = t226 * 0.15;
+    let t822 = t820 + t821;
+    let t823 = t819 + t822;
+    let t824 = 2.0 - q[2];
+    let t825 = t823 + t824;
+    let t826 = t825 * t825;
+    let t827 = t817 * t817;
+    let t828 = 1.0 - q[1];
+    let t829 = t204 * 0.15;
+    let t830 = t268 * 0.15;
+    let t831 = t829 - t830;
+    let t832 = t211 * 0.1;
+    let t833 = t831 - t832;
+    let t834 = t828 - t833;
+    let t835 = t834 * t834;
+    let t836 = t827 + t835;
+    let t837 = t826 + t836;
+    let t838 = taut_core::scalar::max(1e-18, t837);
+    let t839 = taut_core::math::sqrt(t838);
+    let t840 = 1.0 / t839;
+    let t841 = t817 * t840;
+    let t842 = -t841;
+    let t843 = t834 * t840;
+    let t844 = -t843;
+    let t845 = t825 * t840;
+    let t846 = -t845;
+    let t847 = t816 * t843;
+    let t848 = t833 * t841;
+    let t849 = t847 - t848;
+    let t850 = t199 * t849;
+    let t851 = t833 * t845;
+    let t852 = t823 * t843;
+    let t853 = t851 + t852;
+    let t854 = t195 * t853;
+    let t855 = t823 * t841;
+    let t856 = t816 * t845;
+    let t857 = t855 + t856;
+    let t858 = t204 * t857;
+    let t859 = t854 - t858;
+    let t860 = t850 - t859;
+    let t861 = t198 * t853;
+    let t862 = t194 * t857;
+    let t863 = t861 + t862;
+    let t864 = t848 - t847;
+    let t865 = t811 + t812;
+    let t866 = t815 + t865;
+    let t868 = (-1.0) - q[0];
+    let t869 = t866 + t868;
+    let t870 = t820 - t821;
+    let t871 = t870 - t819;
+    let t872 = t824 - t871;
+    let t873 = t872 * t872;
+    let t874 = t869 * t869;
+    let t875 = t829 + t830;
+    let t876 = t832 + t875;
+    let t877 = t828 + t876;
+    let t878 = t877 * t877;
+    let t879 = t874 + t878;
+    let t880 = t873 + t879;
+    let t881 = taut_core::scalar::max(1e-18, t880);
+    let t882 = taut_core::math::sqrt(t881);
+    let t883 = 1.0 / t882;
+    let t884 = t869 * t883;
+    let t885 = -t884;
+    let t886 = t877 * t883;
+    let t887 = -t886;
+    let t888 = t872 * t883;
+    let t889 = -t888;
+    let t890 = t876 * t884;
+    let t891 = t866 * t886;
+    let t892 = t890 - t891;
+    let t893 = t199 * t892;
+    let t894 = t871 * t884;
+    let t895 = t866 * t888;
+    let t896 = t894 + t895;
+    let t897 = t204 * t896;
+    let t898 = t876 * t888;
+    let t899 = t871 * t886;
+    let t900 = t898 + t899;
+    let t901 = t195 * t900;
+    let t902 = t897 - t901;
+    let t903 = t893 - t902;
+    let t904 = t198 * t900;
+    let t905 = t194 * t896;
+    let t906 = t904 + t905;
+    let t907 = -t906;
+    let t908 = t891 - t890;
+    let t909 = t812 - t811;
+    let t910 = t909 - t815;
+    let t911 = t868 - t910;
+    let t912 = t822 - t819;
+    let t913 = t824 - t912;
+    let t914 = t913 * t913;
+    let t915 = t911 * t911;
+    let t916 = (-1.0) - q[1];
+    let t917 = t830 - t829;
+    let t918 = t917 - t832;
+    let t919 = t916 - t918;
+    let t920 = t919 * t919;
+    let t921 = t915 + t920;
+    let t922 = t914 + t921;
+    let t923 = taut_core::scalar::max(1e-18, t922);
+    let t924 = taut_core::math::sqrt(t923);
+    let t925 = 1.0 / t924;
+    let t926 = t911 * t925;
+    let t927 = -t926;
+    let t928 = t919 * t925;
+    let t929 = -t928;
+    let t930 = t913 * t925;
+    let t931 = -t930;
+    let t932 = t910 * t928;
+    let t933 = t918 * t926;
+    let t934 = t932 - t933;
+    let t935 = t199 * t934;
+    let t936 = t918 * t930;
+    let t937 = t912 * t928;
+    let t938 = t936 - t937;
+    let t939 = t195 * t938;
+    let t940 = t912 * t926;
+    let t941 = t910 * t930;
+    let t942 = t940 - t941;
+    let t943 = t204 * t942;
+    let t944 = t939 + t943;
+    let t945 = t935 - t944;
+    let t946 = t198 * t938;
+    let t947 = t194 * t942;
+    let t948 = t946 - t947;
+    let t949 = t933 - t932;
+    let t950 = t865 - t815;
+    let t951 = t809 - t950;
+    let t952 = t821 - t820;
+    let t953 = t952 - t819;
+    let t954 = t824 - t953;
+    let t955 = t954 * t954;
+    let t956 = t951 * t951;
+    let t957 = t875 - t832;
+    let t958 = t916 - t957;
+    let t959 = t958 * t958;
+    let t960 = t956 + t959;
+    let t961 = t955 + t960;
+    let t962 = taut_core::scalar::max(1e-18, t961);
+    let t963 = taut_core::math::sqrt(t962);
+    let t964 = 1.0 / t963;
+    let t965 = t951 * t964;
+    let t966 = -t965;
+    let t967 = t958 * t964;
+    let t968 = -t967;
+    let t969 = t954 * t964;
+    let t970 = -t969;
+    let t971 = t950 * t967;
+    let t972 = t957 * t965;
+    let t973 = t971 - t972;
+    let t974 = t199 * t973;
+    let t975 = t957 * t969;
+    let t976 = t953 * t967;
+    let t977 = t975 - t976;
+    let t978 = t195 * t977;
+    let t979 = t953 * t965;
+    let t980 = t950 * t969;
+    let t981 = t979 - t980;
+    let t982 = t204 * t981;
+    let t983 = t978 + t982;
+    let t984 = t974 - t983;
+    let t985 = t198 * t977;
+    let t986 = t194 * t981;
+    let t987 = t985 - t986;
+    let t988 = t972 - t971;
+    let t989 = t809 - t866;
+    let t990 = t819 + t952;
+    let t991 = q[2] + t990;
+    let t992 = t991 * t991;
+    let t993 = t989 * t989;
+    let t994 = t828 - t876;
+    let t995 = t994 * t994;
+    let t996 = t993 + t995;
+    let t997 = t992 + t996;
+    let t998 = taut_core::scalar::max(1e-18, t997);
+    let t999 = taut_core::math::sqrt(t998);
+    let t1000 = 1.0 / t999;
+    let t1001 = t989 * t1000;
+    let t1002 = -t1001;
+    let t1003 = t994 * t1000;
+    let t1004 = -t1003;
+    let t1005 = t991 * t1000;
+    let t1006 = t866 * t1003;
+    let t1007 = t876 * t1001;
+    let t1008 = t1006 - t1007;
+    let t1009 = t199 * t1008;
+    let t1010 = t990 * t1001;
+    let t1011 = t866 * t1005;
+    let t1012 = t1010 + t1011;
+    let t1013 = t204 * t1012;
+    let t1014 = t876 * t1005;
+    let t1015 = t990 * t1003;
+    let t1016 = t1014 + t1015;
+    let t1017 = t195 * t1016;
+    let t1018 = t1013 - t1017;
+    let t1019 = t1009 - t1018;
+    let t1020 = t198 * t1016;
+    let t1021 = t194 * t1012;
+    let t1022 = t1020 + t1021;
+    let t1023 = -t1022;
+    let t1024 = t1007 - t1006;
+    let t1025 = t815 + t909;
+    let t1026 = t868 - t1025;
+    let t1027 = q[2] + t823;
+    let t1028 = t1027 * t1027;
+    let t1029 = t1026 * t1026;
+    let t1030 = t832 + t917;
+    let t1031 = t828 - t1030;
+    let t1032 = t1031 * t1031;
+    let t1033 = t1029 + t1032;
+    let t1034 = t1028 + t1033;
+    let t1035 = taut_core::scalar::max(1e-18, t1034);
+    let t1036 = taut_core::math::sqrt(t1035);
+    let t1037 = 1.0 / t1036;
+    let t1038 = t1026 * t1037;
+    let t1039 = -t1038;
+    let t1040 = t1031 * t1037;
+    let t1041 = -t1040;
+    let t1042 = t1027 * t1037;
+    let t1043 = t1025 * t1040;
+    let t1044 = t1030 * t1038;
+    let t1045 = t1043 - t1044;
+    let t1046 = t199 * t1045;
+    let t1047 = t823 * t1038;
+    let t1048 = t1025 * t1042;
+    let t1049 = t1047 + t1048;
+    let t1050 = t204 * t1049;
+    let t1051 = t1030 * t1042;
+    let t1052 = t823 * t1040;
+    let t1053 = t1051 + t1052;
+    let t1054 = t195 * t1053;
+    let t1055 = t1050 - t1054;
+    let t1056 = t1046 - t1055;
+    let t1057 = t198 * t1053;
+    let t1058 = t194 * t1049;
+    let t1059 = t1057 + t1058;
+    let t1060 = -t1059;
+    let t1061 = t1044 - t1043;
+    let t1062 = t815 - t865;
+    let t1063 = t868 - t1062;
+    let t1064 = t819 + t870;
+    let t1065 = q[2] + t1064;
+    let t1066 = t1065 * t1065;
+    let t1067 = t1063 * t1063;
+    let t1068 = t832 - t875;
+    let t1069 = t916 - t1068;
+    let t1070 = t1069 * t1069;
+    let t1071 = t1067 + t1070;
+    let t1072 = t1066 + t1071;
+    let t1073 = taut_core::scalar::max(1e-18, t1072);
+    let t1074 = taut_core::math::sqrt(t1073);
+    let t1075 = 1.0 / t1074;
+    let t1076 = t1063 * t1075;
+    let t1077 = -t1076;
+    let t1078 = t1069 * t1075;
+    let t1079 = -t1078;
+    let t1080 = t1065 * t1075;
+    let t1081 = t1062 * t1078;
+    let t1082 = t1068 * t1076;
+    let t1083 = t1081 - t1082;
+    let t1084 = t199 * t1083;
+    let t1085 = t1064 * t1076;
+    let t1086 = t1062 * t1080;
+    let t1087 = t1085 + t1086;
+    let t1088 = t204 * t1087;
+    let t1089 = t1068 * t1080;
+    let t1090 = t1064 * t1078;
+    let t1091 = t1089 + t1090;
+    let t1092 = t195 * t1091;
+    let t1093 = t1088 - t1092;
+    let t1094 = t1084 - t1093;
+    let t1095 = t198 * t1091;
+    let t1096 = t194 * t1087;
+    let t1097 = t1095 + t1096;
+    let t1098 = -t1097;
+    let t1099 = t1082 - t1081;
+    let t1100 = t815 + t813;
+    let t1101 = t809 - t1100;
+    let t1102 = t819 - t822;
+    let t1103 = q[2] + t1102;
+    let t1104 = t1103 * t1103;
+    let t1105 = t1101 * t1101;
+    let t1106 = t832 + t831;
+    let t1107 = t916 - t1106;
+    let t1108 = t1107 * t1107;
+    let t1109 = t1105 + t1108;
+    let t1110 = t1104 + t1109;
+    let t1111 = taut_core::scalar::max(1e-18, t1110);
+    let t1112 = taut_core::math::sqrt(t1111);
+    let t1113 = 1.0 / t1112;
+    let t1114 = t1101 * t1113;
+    let t1115 = -t1114;
+    let t1116 = t1107 * t1113;
+    let t1117 = -t1116;
+    let t1118 = t1103 * t1113;
+    let t1119 = t1100 * t1116;
+    let t1120 = t1106 * t1114;
+    let t1121 = t1119 - t1120;
+    let t1122 = t199 * t1121;
+    let t1123 = t1102 * t1114;
+    let t1124 = t1100 * t1118;
+    let t1125 = t1123 + t1124;
+    let t1126 = t204 * t1125;
+    let t1127 = t1106 * t1118;
+    let t1128 = t1102 * t1116;
+    let t1129 = t1127 + t1128;
+    let t1130 = t195 * t1129;
+    let t1131 = t1126 - t1130;
+    let t1132 = t1122 - t1131;
+    let t1133 = t198 * t1129;
+    let t1134 = t194 * t1125;
+    let t1135 = t1133 + t1134;
+    let t1136 = -t1135;
+    let t1137 = t1120 - t1119;
+    let t1139 = 1.0 / 2.23606797749979;
+    let t1143 = taut_core::scalar::select(observer_measured, u_meas[7], u_prev[7]);
+    let t1144 = t1114 * t1143;
+    let t1147 = taut_core::scalar::select(observer_measured, u_meas[6], u_prev[6]);
+    let t1148 = t1076 * t1147;
+    let t1151 = taut_core::scalar::select(observer_measured, u_meas[5], u_prev[5]);
+    let t1152 = t1038 * t1151;
+    let t1155 = taut_core::scalar::select(observer_measured, u_meas[4], u_prev[4]);
+    let t1156 = t1001 * t1155;
+    let t1159 = taut_core::scalar::select(observer_measured, u_meas[3], u_prev[3]);
+    let t1160 = t965 * t1159;
+    let t1163 = taut_core::scalar::select(observer_measured, u_meas[2], u_prev[2]);
+    let t1164 = t926 * t1163;
+    let t1167 = taut_core::scalar::select(observer_measured, u_meas[0], u_prev[0]);
+    let t1168 = t841 * t1167;
+    let t1171 = taut_core::scalar::select(observer_measured, u_meas[1], u_prev[1]);
+    let t1172 = t884 * t1171;
+    let t1173 = t1168 + t1172;
+    let t1174 = t1164 + t1173;
+    let t1175 = t1160 + t1174;
+    let t1176 = t1156 + t1175;
+    let t1177 = t1152 + t1176;
+    let t1178 = t1148 + t1177;
+    let t1179 = t1144 + t1178;
+    let t1180 = t1179 * t1139;
+    let t1181 = t1139 * t1180;
+    let t1182 = z2[0] + t1181;
+    let t1183 = t1182 - xd_dd[0];
+    let t1185 = beta1[0] * t9;
+    let t1186 = t1183 - t1185;
+    let t1187 = period * t1186;
+    let t1188 = z1[0] + t1187;
+    let t1189 = t1116 * t1143;
+    let t1190 = t1078 * t1147;
+    let t1191 = t1040 * t1151;
+    let t1192 = t1003 * t1155;
+    let t1193 = t967 * t1159;
+    let t1194 = t928 * t1163;
+    let t1195 = t843 * t1167;
+    let t1196 = t886 * t1171;
+    let t1197 = t1195 + t1196;
+    let t1198 = t1194 + t1197;
+    let t1199 = t1193 + t1198;
+    let t1200 = t1192 + t1199;
+    let t1201 = t1191 + t1200;
+    let t1202 = t1190 + t1201;
+    let t1203 = t1189 + t1202;
+    let t1204 = t1203 * t1139;
+    let t1205 = t1139 * t1204;
+    let t1206 = z2[1] + t1205;
+    let t1207 = t1206 - xd_dd[1];
+    let t1209 = beta1[1] * t73;
+    let t1210 = t1207 - t1209;
+    let t1211 = period * t1210;
+    let t1212 = z1[1] + t1211;
+    let t1213 = t1118 * t1143;
+    let t1214 = t1080 * t1147;
+    let t1215 = t1042 * t1151;
+    let t1216 = t1005 * t1155;
+    let t1217 = t969 * t1159;
+    let t1218 = t930 * t1163;
+    let t1219 = t845 * t1167;
+    let t1220 = t888 * t1171;
+    let t1221 = t1219 + t1220;
+    let t1222 = t1218 + t1221;
+    let t1223 = t1217 + t1222;
+    let t1224 = t1216 - t1223;
+    let t1225 = t1215 + t1224;
+    let t1226 = t1214 + t1225;
+    let t1227 = t1213 + t1226;
+    let t1228 = 49.050000000000004 + t1227;
+    let t1229 = t1228 * t1139;
+    let t1230 = t1139 * t1229;
+    let t1231 = z2[2] - t1230;
+    let t1232 = t1231 - xd_dd[2];
+    let t1234 = beta1[2] * t132;
+    let t1235 = t1232 - t1234;
+    let t1236 = period * t1235;
+    let t1237 = z1[2] + t1236;
+    let t1239 = taut_core::scalar::max(t564, 1e-30);
+    let t1240 = taut_core::math::sqrt(t1239);
+    let t1241 = 1.0 / t1240;
+    let t1242 = t1131 - t1122;
+    let t1243 = t1242 * t1143;
+    let t1244 = t1093 - t1084;
+    let t1245 = t1244 * t1147;
+    let t1246 = t1055 - t1046;
+    let t1247 = t1246 * t1151;
+    let t1248 = t1018 - t1009;
+    let t1249 = t1248 * t1155;
+    let t1250 = t983 - t974;
+    let t1251 = t1250 * t1159;
+    let t1252 = t944 - t935;
+    let t1253 = t1252 * t1163;
+    let t1254 = t859 - t850;
+    let t1255 = t1254 * t1167;
+    let t1256 = t902 - t893;
+    let t1257 = t1256 * t1171;
+    let t1258 = t1255 + t1257;
+    let t1259 = t1253 + t1258;
+    let t1260 = t1251 + t1259;
+    let t1261 = t1249 + t1260;
+    let t1262 = t1247 + t1261;
+    let t1263 = t1245 + t1262;
+    let t1264 = t1243 + t1263;
+    let t1265 = t459 - t1264;
+    let t1266 = t1265 * t1241;
+    let t1267 = t634 * t1241;
+    let t1268 = t1267 * t1267;
+    let t1269 = t640 - t1268;
+    let t1270 = taut_core::scalar::max(1e-30, t1269);
+    let t1271 = taut_core::math::sqrt(t1270);
+    let t1272 = 1.0 / t1271;
+    let t1273 = t1267 * t1266;
+    let t1274 = t863 * t1167;
+    let t1275 = t906 * t1171;
+    let t1276 = t1274 - t1275;
+    let t1277 = t947 - t946;
+    let t1278 = t1277 * t1163;
+    let t1279 = t1276 - t1278;
+    let t1280 = t986 - t985;
+    let t1281 = t1280 * t1159;
+    let t1282 = t1279 - t1281;
+    let t1283 = t1022 * t1155;
+    let t1284 = t1282 - t1283;
+    let t1285 = t1059 * t1151;
+    let t1286 = t1284 - t1285;
+    let t1287 = t1097 * t1147;
+    let t1288 = t1286 - t1287;
+    let t1289 = t1135 * t1143;
+    let t1290 = t1288 - t1289;
+    let t1291 = t1290 + t765;
+    let t1292 = t1273 - t1291;
+    let t1293 = t1272 * t1292;
+    let t1294 = t485 * t1241;
+    let t1295 = t1267 * t1294;
+    let t1296 = t500 - t1295;
+    let t1297 = t1296 * t1272;
+    let t1298 = t1294 * t1294;
+    let t1299 = t1297 * t1297;
+    let t1300 = t1298 + t1299;
+    let t1301 = t470 - t1300;
+    let t1302 = taut_core::scalar::max(1e-30, t1301);
+    let t1303 = taut_core::math::sqrt(t1302);
+    let t1304 = 1.0 / t1303;
+    let t1305 = t1121 * t1143;
+    let t1306 = t1083 * t1147;
+    let t1307 = t1045 * t1151;
+    let t1308 = t1008 * t1155;
+    let t1309 = t973 * t1159;
+    let t1310 = t934 * t1163;
+    let t1311 = t849 * t1167;
+    let t1312 = t892 * t1171;
+    let t1313 = t1311 + t1312;
+    let t1314 = t1310 + t1313;
+    let t1315 = t1309 + t1314;
+    let t1316 = t1308 + t1315;
+    let t1317 = t1307 + t1316;
+    let t1318 = t1306 + t1317;
+    let t1319 = t1305 + t1318;
+    let t1320 = t802 - t1319;
+    let t1321 = t1297 * t1293;
+    let t1322 = t1294 * t1266;
+    let t1323 = t1321 - t1322;
+    let t1324 = t1320 + t1323;
+    let t1325 = t1324 * t1304;
+    let t1326 = t1304 * t1325;
+    let t1327 = t1297 * t1326;
+    let t1328 = t1293 + t1327;
+    let t1329 = t1272 * t1328;
+    let t1330 = t1267 * t1329;
+    let t1331 = t1294 * t1326;
+    let t1332 = t1330 - t1331;
+    let t1333 = t1266 + t1332;
+    let t1334 = t1241 * t1333;
+    let t1335 = z2[3] - t1334;
+    let t1336 = t1335 - xd_dd[3];
+    let t1338 = beta1[3] * t491;
+    let t1339 = t1336 - t1338;
+    let t1340 = period * t1339;
+    let t1341 = z1[3] + t1340;
+    let t1342 = z2[4] + t1329;
+    let t1343 = t1342 - xd_dd[4];
+    let t1345 = beta1[4] * t506;
+    let t1346 = t1343 - t1345;
+    let t1347 = period * t1346;
+    let t1348 = z1[4] + t1347;
+    let t1349 = z2[5] - t1326;
+    let t1350 = t1349 - xd_dd[5];
+    let t1352 = beta1[5] * t476;
+    let t1353 = t1350 - t1352;
+    let t1354 = period * t1353;
+    let t1355 = z1[5] + t1354;
+    let t1356 = -t13;
+    let t1357 = -t77;
+    let t1358 = -t136;
+    let t1359 = -t575;
+    let t1360 = -t643;
+    let t1361 = -t512;
+    let w = [t65, t123, t183, t693, t771, t808];
+    let delta_next = [t42, t102, t161, t601, t669, t538];
+    let delta_d_next = [t39, t99, t158, t598, t666, t535];
+    let j = [
+        [t842, t844, t846, t860, t863, t864],
+        [t885, t887, t889, t903, t907, t908],
+        [t927, t929, t931, t945, t948, t949],
+        [t966, t968, t970, t984, t987, t988],
+        [t1002, t1004, t1005, t1019, t1023, t1024],
+        [t1039, t1041, t1042, t1056, t1060, t1061],
+        [t1077, t1079, t1080, t1094, t1098, t1099],
+        [t1115, t1117, t1118, t1132, t1136, t1137],
+    ];
+    let z1_next = [t1188, t1212, t1237, t1341, t1348, t1355];
+    let z2_next = [t12, t76, t135, t494, t509, t479];
+    let disturbance = [t1356, t1357, t1358, t1359, t1360, t1361];
+    (w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance)
 }
 
 /// Cable rates `l̇ = J(q) q̇` (with the desired pose and velocity: `l̇_d`).
@@ -7593,13 +8944,14 @@ pub fn cable_rates(q: &[f64; N], qd: &[f64; N]) -> [f64; M] {
 /// - `force_ki`: PI integral gain ((m/s)/(N·s))
 /// - `max_cable_speed`: cable speed limit (m/s)
 /// - `period`: control period T (s)
+/// - `slack_floor`: slack floor (N); 0 turns it off
 ///
 /// # Returns
 ///
 /// - `cable_speed`: cable speed commands (m/s)
 /// - `pi_next`: PI state after the step
 ///
-/// Operations: 90 ops (add 16, sub 16, mul 24, neg 1, min 16, max 17).
+/// Operations: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24).
 #[inline]
 pub fn drive(
     u_s: &[f64; M],
@@ -7610,99 +8962,149 @@ pub fn drive(
     force_ki: f64,
     max_cable_speed: f64,
     period: f64,
+    slack_floor: f64,
 ) -> ([f64; M], [f64; M]) {
     let t2 = taut_core::scalar::max(0.0, max_cable_speed);
     let t3 = -t2;
-    let t10 = u_s[0] - u_meas[0];
-    let t11 = force_ki * t10;
-    let t12 = period * t11;
-    let t13 = pi[0] + t12;
-    let t14 = taut_core::scalar::min(t2, t13);
-    let t15 = taut_core::scalar::max(t3, t14);
-    let t17 = force_kp * t10;
-    let t18 = t15 + t17;
-    let t19 = ld_d[0] - t18;
-    let t20 = taut_core::scalar::min(t2, t19);
-    let t21 = taut_core::scalar::max(t3, t20);
-    let t26 = u_s[1] - u_meas[1];
-    let t27 = force_ki * t26;
-    let t28 = period * t27;
-    let t29 = pi[1] + t28;
-    let t30 = taut_core::scalar::min(t2, t29);
-    let t31 = taut_core::scalar::max(t3, t30);
-    let t32 = force_kp * t26;
-    let t33 = t31 + t32;
-    let t34 = ld_d[1] - t33;
-    let t35 = taut_core::scalar::min(t2, t34);
-    let t36 = taut_core::scalar::max(t3, t35);
-    let t41 = u_s[2] - u_meas[2];
-    let t42 = force_ki * t41;
-    let t43 = period * t42;
-    let t44 = pi[2] + t43;
-    let t45 = taut_core::scalar::min(t2, t44);
-    let t46 = taut_core::scalar::max(t3, t45);
-    let t47 = force_kp * t41;
-    let t48 = t46 + t47;
-    let t49 = ld_d[2] - t48;
-    let t50 = taut_core::scalar::min(t2, t49);
-    let t51 = taut_core::scalar::max(t3, t50);
-    let t56 = u_s[3] - u_meas[3];
-    let t57 = force_ki * t56;
-    let t58 = period * t57;
-    let t59 = pi[3] + t58;
-    let t60 = taut_core::scalar::min(t2, t59);
-    let t61 = taut_core::scalar::max(t3, t60);
-    let t62 = force_kp * t56;
-    let t63 = t61 + t62;
-    let t64 = ld_d[3] - t63;
-    let t65 = taut_core::scalar::min(t2, t64);
-    let t66 = taut_core::scalar::max(t3, t65);
-    let t71 = u_s[4] - u_meas[4];
-    let t72 = force_ki * t71;
-    let t73 = period * t72;
-    let t74 = pi[4] + t73;
-    let t75 = taut_core::scalar::min(t2, t74);
-    let t76 = taut_core::scalar::max(t3, t75);
-    let t77 = force_kp * t71;
-    let t78 = t76 + t77;
-    let t79 = ld_d[4] - t78;
-    let t80 = taut_core::scalar::min(t2, t79);
-    let t81 = taut_core::scalar::max(t3, t80);
-    let t86 = u_s[5] - u_meas[5];
-    let t87 = force_ki * t86;
-    let t88 = period * t87;
-    let t89 = pi[5] + t88;
-    let t90 = taut_core::scalar::min(t2, t89);
-    let t91 = taut_core::scalar::max(t3, t90);
-    let t92 = force_kp * t86;
-    let t93 = t91 + t92;
-    let t94 = ld_d[5] - t93;
-    let t95 = taut_core::scalar::min(t2, t94);
-    let t96 = taut_core::scalar::max(t3, t95);
-    let t101 = u_s[6] - u_meas[6];
-    let t102 = force_ki * t101;
-    let t103 = period * t102;
-    let t104 = pi[6] + t103;
-    let t105 = taut_core::scalar::min(t2, t104);
-    let t106 = taut_core::scalar::max(t3, t105);
-    let t107 = force_kp * t101;
-    let t108 = t106 + t107;
-    let t109 = ld_d[6] - t108;
-    let t110 = taut_core::scalar::min(t2, t109);
-    let t111 = taut_core::scalar::max(t3, t110);
-    let t116 = u_s[7] - u_meas[7];
-    let t117 = force_ki * t116;
-    let t118 = period * t117;
-    let t119 = pi[7] + t118;
-    let t120 = taut_core::scalar::min(t2, t119);
-    let t121 = taut_core::scalar::max(t3, t120);
-    let t122 = force_kp * t116;
-    let t123 = t121 + t122;
-    let t124 = ld_d[7] - t123;
+    let t5 = taut_core::scalar::max(0.0, slack_floor);
+    let t7 = t5 - u_meas[0];
+    let t13 = taut_core::scalar::max(u_s[0], t5);
+    let t14 = taut_core::scalar::select(t5, t13, u_s[0]);
+    let t15 = t14 - u_meas[0];
+    let t16 = force_ki * t15;
+    let t17 = period * t16;
+    let t18 = pi[0] + t17;
+    let t19 = taut_core::scalar::min(t2, t18);
+    let t20 = taut_core::scalar::max(t3, t19);
+    let t22 = force_kp * t15;
+    let t23 = t20 + t22;
+    let t24 = ld_d[0] - t23;
+    let t25 = taut_core::scalar::min(0.0, t24);
+    let t26 = taut_core::scalar::select(t7, t25, t24);
+    let t27 = taut_core::scalar::select(t5, t26, t24);
+    let t28 = taut_core::scalar::min(t2, t27);
+    let t29 = taut_core::scalar::max(t3, t28);
+    let t31 = t5 - u_meas[1];
+    let t35 = taut_core::scalar::max(u_s[1], t5);
+    let t36 = taut_core::scalar::select(t5, t35, u_s[1]);
+    let t37 = t36 - u_meas[1];
+    let t38 = force_ki * t37;
+    let t39 = period * t38;
+    let t40 = pi[1] + t39;
+    let t41 = taut_core::scalar::min(t2, t40);
+    let t42 = taut_core::scalar::max(t3, t41);
+    let t43 = force_kp * t37;
+    let t44 = t42 + t43;
+    let t45 = ld_d[1] - t44;
+    let t46 = taut_core::scalar::min(0.0, t45);
+    let t47 = taut_core::scalar::select(t31, t46, t45);
+    let t48 = taut_core::scalar::select(t5, t47, t45);
+    let t49 = taut_core::scalar::min(t2, t48);
+    let t50 = taut_core::scalar::max(t3, t49);
+    let t52 = t5 - u_meas[2];
+    let t56 = taut_core::scalar::max(u_s[2], t5);
+    let t57 = taut_core::scalar::select(t5, t56, u_s[2]);
+    let t58 = t57 - u_meas[2];
+    let t59 = force_ki * t58;
+    let t60 = period * t59;
+    let t61 = pi[2] + t60;
+    let t62 = taut_core::scalar::min(t2, t61);
+    let t63 = taut_core::scalar::max(t3, t62);
+    let t64 = force_kp * t58;
+    let t65 = t63 + t64;
+    let t66 = ld_d[2] - t65;
+    let t67 = taut_core::scalar::min(0.0, t66);
+    let t68 = taut_core::scalar::select(t52, t67, t66);
+    let t69 = taut_core::scalar::select(t5, t68, t66);
+    let t70 = taut_core::scalar::min(t2, t69);
+    let t71 = taut_core::scalar::max(t3, t70);
+    let t73 = t5 - u_meas[3];
+    let t77 = taut_core::scalar::max(u_s[3], t5);
+    let t78 = taut_core::scalar::select(t5, t77, u_s[3]);
+    let t79 = t78 - u_meas[3];
+    let t80 = force_ki * t79;
+    let t81 = period * t80;
+    let t82 = pi[3] + t81;
+    let t83 = taut_core::scalar::min(t2, t82);
+    let t84 = taut_core::scalar::max(t3, t83);
+    let t85 = force_kp * t79;
+    let t86 = t84 + t85;
+    let t87 = ld_d[3] - t86;
+    let t88 = taut_core::scalar::min(0.0, t87);
+    let t89 = taut_core::scalar::select(t73, t88, t87);
+    let t90 = taut_core::scalar::select(t5, t89, t87);
+    let t91 = taut_core::scalar::min(t2, t90);
+    let t92 = taut_core::scalar::max(t3, t91);
+    let t94 = t5 - u_meas[4];
+    let t98 = taut_core::scalar::max(u_s[4], t5);
+    let t99 = taut_core::scalar::select(t5, t98, u_s[4]);
+    let t100 = t99 - u_meas[4];
+    let t101 = force_ki * t100;
+    let t102 = period * t101;
+    let t103 = pi[4] + t102;
+    let t104 = taut_core::scalar::min(t2, t103);
+    let t105 = taut_core::scalar::max(t3, t104);
+    let t106 = force_kp * t100;
+    let t107 = t105 + t106;
+    let t108 = ld_d[4] - t107;
+    let t109 = taut_core::scalar::min(0.0, t108);
+    let t110 = taut_core::scalar::select(t94, t109, t108);
+    let t111 = taut_core::scalar::select(t5, t110, t108);
+    let t112 = taut_core::scalar::min(t2, t111);
+    let t113 = taut_core::scalar::max(t3, t112);
+    let t115 = t5 - u_meas[5];
+    let t119 = taut_core::scalar::max(u_s[5], t5);
+    let t120 = taut_core::scalar::select(t5, t119, u_s[5]);
+    let t121 = t120 - u_meas[5];
+    let t122 = force_ki * t121;
+    let t123 = period * t122;
+    let t124 = pi[5] + t123;
     let t125 = taut_core::scalar::min(t2, t124);
     let t126 = taut_core::scalar::max(t3, t125);
-    let cable_speed = [t21, t36, t51, t66, t81, t96, t111, t126];
-    let pi_next = [t15, t31, t46, t61, t76, t91, t106, t121];
+    let t127 = force_kp * t121;
+    let t128 = t126 + t127;
+    let t129 = ld_d[5] - t128;
+    let t130 = taut_core::scalar::min(0.0, t129);
+    let t131 = taut_core::scalar::select(t115, t130, t129);
+    let t132 = taut_core::scalar::select(t5, t131, t129);
+    let t133 = taut_core::scalar::min(t2, t132);
+    let t134 = taut_core::scalar::max(t3, t133);
+    let t136 = t5 - u_meas[6];
+    let t140 = taut_core::scalar::max(u_s[6], t5);
+    let t141 = taut_core::scalar::select(t5, t140, u_s[6]);
+    let t142 = t141 - u_meas[6];
+    let t143 = force_ki * t142;
+    let t144 = period * t143;
+    let t145 = pi[6] + t144;
+    let t146 = taut_core::scalar::min(t2, t145);
+    let t147 = taut_core::scalar::max(t3, t146);
+    let t148 = force_kp * t142;
+    let t149 = t147 + t148;
+    let t150 = ld_d[6] - t149;
+    let t151 = taut_core::scalar::min(0.0, t150);
+    let t152 = taut_core::scalar::select(t136, t151, t150);
+    let t153 = taut_core::scalar::select(t5, t152, t150);
+    let t154 = taut_core::scalar::min(t2, t153);
+    let t155 = taut_core::scalar::max(t3, t154);
+    let t157 = t5 - u_meas[7];
+    let t161 = taut_core::scalar::max(u_s[7], t5);
+    let t162 = taut_core::scalar::select(t5, t161, u_s[7]);
+    let t163 = t162 - u_meas[7];
+    let t164 = force_ki * t163;
+    let t165 = period * t164;
+    let t166 = pi[7] + t165;
+    let t167 = taut_core::scalar::min(t2, t166);
+    let t168 = taut_core::scalar::max(t3, t167);
+    let t169 = force_kp * t163;
+    let t170 = t168 + t169;
+    let t171 = ld_d[7] - t170;
+    let t172 = taut_core::scalar::min(0.0, t171);
+    let t173 = taut_core::scalar::select(t157, t172, t171);
+    let t174 = taut_core::scalar::select(t5, t173, t171);
+    let t175 = taut_core::scalar::min(t2, t174);
+    let t176 = taut_core::scalar::max(t3, t175);
+    let cable_speed = [t29, t50, t71, t92, t113, t134, t155, t176];
+    let pi_next = [t20, t42, t63, t84, t105, t126, t147, t168];
     (cable_speed, pi_next)
 }
 
@@ -7822,8 +9224,18 @@ impl model::RobotModel for Model {
 
 /// Default gains and drive parameters, from the description.
 pub mod defaults {
-    /// The tracking law of the description.
+    /// The paper mode's tracking law (the description's `control.law`).
     pub const LAW: taut_core::control::Law = taut_core::control::Law::Integral;
+
+    /// The description's default mode (`control.mode`).
+    pub const MODE: taut_core::control::Mode = taut_core::control::Mode::Robust;
+
+    /// The robust mode's observer input (`compliance.observer`).
+    pub const ROBUST_OBSERVER: taut_core::control::ObserverInput =
+        taut_core::control::ObserverInput::Measured;
+
+    /// The robust mode's slack floor (N, `compliance.slack_floor`).
+    pub const ROBUST_SLACK_FLOOR: f64 = 2.0;
 
     /// Home pose (m, rad): where `Controller::new` starts.
     pub const HOME: [f64; super::N] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
@@ -7855,6 +9267,22 @@ pub mod defaults {
     /// K₂ of law A (not in the paper: the description's choice).
     pub const K2: [f64; super::N] = [5.0, 5.0, 5.0, 0.5, 0.5, 0.5];
 
+    /// Law C: compliance stiffness K (N/m, N·m/rad).
+    pub const STIFFNESS: [f64; super::N] = [
+        1280.0,
+        1280.0,
+        1280.0,
+        13.866666666666667,
+        13.866666666666667,
+        19.2,
+    ];
+
+    /// Law C: compliance damping ratio ζ.
+    pub const DAMPING_RATIO: [f64; super::N] = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+
+    /// Law C: tracking bandwidth ω (rad/s).
+    pub const BANDWIDTH: [f64; super::N] = [10.0, 10.0, 10.0, 10.0, 10.0, 10.0];
+
     /// Terminal exponent γ₁.
     pub const GAMMA1: f64 = 2.3333333333333335;
 
@@ -7875,79 +9303,67 @@ pub mod defaults {
 
     /// Cable speed limit (m/s): the motor speed limit through the drum.
     pub const MAX_CABLE_SPEED: f64 = 2.186202073445447;
+
+    /// Slack floor of the drive layer (N), 0: off (the paper mode).
+    pub const SLACK_FLOOR: f64 = 2.0;
+
+    /// 1: the observer sees the load cells, 0: the commanded forces (the paper mode).
+    pub const OBSERVER_MEASURED: f64 = 1.0;
 }
 
-/// Runtime parameters of [`Controller`]: gains, limits and period (geometry, mass and
-/// inertia are baked into this module). Defaults come from the description.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Params {
-    /// The tracking law.
-    pub law: taut_core::control::Law,
-    /// Control period T (s).
-    pub period: f64,
-    /// Lower cable-force limit u_min (N).
-    pub u_min: f64,
-    /// Upper cable-force limit u_max (N).
-    pub u_max: f64,
-    /// α of S (eq. 18).
-    pub alpha: [f64; N],
-    /// β of S (eq. 18).
-    pub beta: [f64; N],
-    /// ᾱ of S̄ (eq. 24).
-    pub alpha_bar: [f64; N],
-    /// β̄ of S̄ (eq. 24).
-    pub beta_bar: [f64; N],
-    /// Observer gain β₁ (eq. 14).
-    pub beta1: [f64; N],
-    /// Observer gain β₂ (eq. 14).
-    pub beta2: [f64; N],
-    /// ρ̄ = ε̄ + γ̄ (eq. 31).
-    pub rho_bar: [f64; N],
-    /// Terminal exponent γ₁.
-    pub gamma1: f64,
-    /// Terminal exponent γ₂.
-    pub gamma2: f64,
-    /// K₁ of law A.
-    pub k1: [f64; N],
-    /// K₂ of law A.
-    pub k2: [f64; N],
-    /// Exponent ρ of law A.
-    pub rho: f64,
-    /// Metres per length unit of the sliding surfaces (1e-3: millimetres).
-    pub unit: f64,
-    /// Force PI proportional gain ((m/s)/N).
-    pub force_kp: f64,
-    /// Force PI integral gain ((m/s)/(N·s)).
-    pub force_ki: f64,
-    /// Cable speed limit (m/s).
-    pub max_cable_speed: f64,
-}
+/// Runtime parameters of [`Controller`]: gains, limits, period and the robust mode's
+/// compliance (geometry, mass and inertia are baked into this module); the one type of
+/// every generated robot. [`default_params`] gives the description's.
+pub type Params = taut_core::control::Params<N>;
 
-impl Default for Params {
-    fn default() -> Self {
-        Params {
-            law: defaults::LAW,
-            period: PERIOD,
-            u_min: U_MIN,
-            u_max: U_MAX,
-            alpha: defaults::ALPHA,
-            beta: defaults::BETA,
-            alpha_bar: defaults::ALPHA_BAR,
-            beta_bar: defaults::BETA_BAR,
-            beta1: defaults::BETA1,
-            beta2: defaults::BETA2,
-            rho_bar: defaults::RHO_BAR,
-            gamma1: defaults::GAMMA1,
-            gamma2: defaults::GAMMA2,
-            k1: defaults::K1,
-            k2: defaults::K2,
-            rho: defaults::RHO,
-            unit: defaults::UNIT,
-            force_kp: defaults::FORCE_KP,
-            force_ki: defaults::FORCE_KI,
-            max_cable_speed: defaults::MAX_CABLE_SPEED,
-        }
+/// The parameters of `mode` with the description's values: [`Mode::Robust`] runs law C
+/// with the description's compliance, observer input and slack floor; [`Mode::Paper`] the
+/// description's law B or A with the observer on the commanded forces and no slack floor.
+///
+/// [`Mode::Robust`]: taut_core::control::Mode::Robust
+/// [`Mode::Paper`]: taut_core::control::Mode::Paper
+pub fn params(mode: taut_core::control::Mode) -> Params {
+    use taut_core::control::{Law, Mode, ObserverInput};
+    let (law, observer, slack_floor) = match mode {
+        Mode::Robust => (
+            Law::Compliant,
+            defaults::ROBUST_OBSERVER,
+            defaults::ROBUST_SLACK_FLOOR,
+        ),
+        Mode::Paper => (defaults::LAW, ObserverInput::Commanded, 0.0),
+    };
+    Params {
+        law,
+        observer,
+        period: PERIOD,
+        u_min: U_MIN,
+        u_max: U_MAX,
+        alpha: defaults::ALPHA,
+        beta: defaults::BETA,
+        alpha_bar: defaults::ALPHA_BAR,
+        beta_bar: defaults::BETA_BAR,
+        beta1: defaults::BETA1,
+        beta2: defaults::BETA2,
+        rho_bar: defaults::RHO_BAR,
+        gamma1: defaults::GAMMA1,
+        gamma2: defaults::GAMMA2,
+        k1: defaults::K1,
+        k2: defaults::K2,
+        rho: defaults::RHO,
+        unit: defaults::UNIT,
+        stiffness: defaults::STIFFNESS,
+        damping_ratio: defaults::DAMPING_RATIO,
+        bandwidth: defaults::BANDWIDTH,
+        force_kp: defaults::FORCE_KP,
+        force_ki: defaults::FORCE_KI,
+        max_cable_speed: defaults::MAX_CABLE_SPEED,
+        slack_floor,
     }
+}
+
+/// The description's parameters: [`params`] of its default mode ([`defaults::MODE`]).
+pub fn default_params() -> Params {
+    params(defaults::MODE)
 }
 
 /// What the hardware gives the controller each cycle (SI units).
@@ -7970,6 +9386,8 @@ pub struct Controller {
     z1: [f64; N],
     z2: [f64; N],
     ubar: [f64; N],
+    delta: [f64; N],
+    delta_d: [f64; N],
     forces: [f64; M],
     pi: [f64; M],
     first: bool,
@@ -7985,6 +9403,8 @@ impl Controller {
             z1: [0.0; N],
             z2: [0.0; N],
             ubar: [0.0; N],
+            delta: [0.0; N],
+            delta_d: [0.0; N],
             forces: [0.0; M],
             pi: [0.0; M],
             first: true,
@@ -7994,13 +9414,15 @@ impl Controller {
         controller
     }
 
-    /// Restarts at `pose` (the body at rest there): clears the observer, the law and the
-    /// PI, and sets the forces of the last cycle to the static ones at `pose`.
+    /// Restarts at `pose` (the body at rest there): clears the observer, the laws' states
+    /// and the PI, and sets the forces of the last cycle to the static ones at `pose`.
     pub fn reset(&mut self, pose: [f64; N]) {
         self.pose = pose;
         self.z1 = [0.0; N];
         self.z2 = [0.0; N];
         self.ubar = [0.0; N];
+        self.delta = [0.0; N];
+        self.delta_d = [0.0; N];
         self.pi = [0.0; M];
         self.first = true;
         self.active_set = taut_core::redistribution::ActiveSet::default();
@@ -8039,9 +9461,11 @@ impl Controller {
         let q = forward_kinematics(&measured.lengths, &self.pose);
         let qd = velocity(&q, &measured.cable_rates);
         let init = if self.first { 1.0 } else { 0.0 };
-        let (w, ubar, j, z1, z2, disturbance) = match p.law {
+        let observer = p.observer.flag();
+        let (mut ubar, mut delta, mut delta_d) = (self.ubar, self.delta, self.delta_d);
+        let (w, j, z1, z2, disturbance) = match p.law {
             Law::Integral => {
-                let (w, ubar, _, j, z1, z2, d) = law_integral(
+                let (w, ubar_next, _, j, z1, z2, d) = law_integral(
                     &q,
                     &qd,
                     &reference.x,
@@ -8051,6 +9475,8 @@ impl Controller {
                     &self.z1,
                     &self.z2,
                     &self.forces,
+                    &measured.forces,
+                    observer,
                     &p.beta1,
                     &p.beta2,
                     &p.alpha,
@@ -8065,7 +9491,8 @@ impl Controller {
                     &self.ubar,
                     init,
                 );
-                (w, ubar, j, z1, z2, d)
+                ubar = ubar_next;
+                (w, j, z1, z2, d)
             }
             Law::Terminal => {
                 let (w, _, j, z1, z2, d) = law_terminal(
@@ -8078,6 +9505,8 @@ impl Controller {
                     &self.z1,
                     &self.z2,
                     &self.forces,
+                    &measured.forces,
+                    observer,
                     &p.beta1,
                     &p.beta2,
                     &p.alpha,
@@ -8090,7 +9519,32 @@ impl Controller {
                     &p.k2,
                     p.rho,
                 );
-                (w, self.ubar, j, z1, z2, d)
+                (w, j, z1, z2, d)
+            }
+            Law::Compliant => {
+                let (w, delta_next, delta_d_next, j, z1, z2, d) = law_compliant(
+                    &q,
+                    &qd,
+                    &reference.x,
+                    &reference.xd,
+                    &reference.xdd,
+                    &self.z1,
+                    &self.z2,
+                    &self.forces,
+                    &measured.forces,
+                    observer,
+                    &p.beta1,
+                    &p.beta2,
+                    p.period,
+                    &p.stiffness,
+                    &p.damping_ratio,
+                    &p.bandwidth,
+                    &self.delta,
+                    &self.delta_d,
+                );
+                delta = delta_next;
+                delta_d = delta_d_next;
+                (w, j, z1, z2, d)
             }
         };
         let (forces, code) = self.redistribute(&j, &w);
@@ -8104,11 +9558,14 @@ impl Controller {
             p.force_ki,
             p.max_cable_speed,
             p.period,
+            p.slack_floor,
         );
         let outputs_finite = all_finite(&q)
             && all_finite(&qd)
             && all_finite(&w)
             && all_finite(&ubar)
+            && all_finite(&delta)
+            && all_finite(&delta_d)
             && all_finite(&z1)
             && all_finite(&z2)
             && all_finite(&forces)
@@ -8121,6 +9578,8 @@ impl Controller {
         self.z1 = z1;
         self.z2 = z2;
         self.ubar = ubar;
+        self.delta = delta;
+        self.delta_d = delta_d;
         self.forces = forces;
         self.pi = pi;
         self.first = false;
@@ -8143,19 +9602,21 @@ impl Controller {
 
 impl Default for Controller {
     fn default() -> Self {
-        Controller::new(Params::default())
+        Controller::new(default_params())
     }
 }
 
 impl taut_core::control::CableController<N, M> for Controller {
-    type Params = Params;
-
     fn params(&self) -> &Params {
         &self.params
     }
 
     fn params_mut(&mut self) -> &mut Params {
         &mut self.params
+    }
+
+    fn params_for(&self, mode: taut_core::control::Mode) -> Params {
+        params(mode)
     }
 
     fn period(&self) -> f64 {

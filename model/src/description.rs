@@ -15,7 +15,9 @@
 
 use crate::error::DescriptionError;
 use crate::locate::{field_near, line_column};
-use crate::robot::{Cable, Control, Drive, Gains, Law, LengthUnit, Limits, Robot, fnv1a64};
+use crate::robot::{
+    Cable, Compliance, Control, Drive, Gains, Law, LengthUnit, Limits, Mode, Robot, fnv1a64,
+};
 use crate::validate::{self, Problem};
 use nalgebra::Matrix3;
 use std::collections::HashMap;
@@ -476,8 +478,20 @@ impl<'t> Reader<'t> {
 
         let drive = self.drive(root, units)?;
 
-        let t = self.sub_table(root, "control", &["period", "law", "sliding_length_unit"])?;
+        let t = self.sub_table(
+            root,
+            "control",
+            &["period", "mode", "law", "sliding_length_unit"],
+        )?;
         let period = self.field_number(&t, "period", 1.0)?;
+        let mode = match t.table.get("mode") {
+            None => Mode::Robust,
+            Some(v) => self.choice(
+                v,
+                "control.mode",
+                &[("robust", Mode::Robust), ("paper", Mode::Paper)],
+            )?,
+        };
         let v = t.get(self, "law")?;
         let law = self.choice(
             v,
@@ -492,11 +506,13 @@ impl<'t> Reader<'t> {
         )?;
         let control = Control {
             period,
+            mode,
             law,
             sliding_length_unit,
         };
 
         let gains = self.gains(root)?;
+        let compliance = self.compliance(root, &dof, mass, &inertia)?;
 
         Ok(Robot {
             name,
@@ -513,6 +529,7 @@ impl<'t> Reader<'t> {
             drive,
             control,
             gains,
+            compliance,
             gravity: GRAVITY,
         })
     }
@@ -627,6 +644,90 @@ impl<'t> Reader<'t> {
         })
     }
 }
+
+impl Reader<'_> {
+    /// The optional `[compliance]` table (law C, the robust mode); without it (or without
+    /// a key) the defaults of [`crate::robot::Compliance`]'s documentation: the stiffness
+    /// that gives each coordinate a natural frequency of [`DEFAULT_COMPLIANCE_FREQUENCY`]
+    /// with the body's own mass or inertia, critical damping, a tracking bandwidth of
+    /// [`DEFAULT_TRACKING_BANDWIDTH`], a slack floor of [`DEFAULT_SLACK_FLOOR`] and the
+    /// observer on the load cells.
+    fn compliance(
+        &mut self,
+        root: &Table<'_, '_>,
+        dof: &Dof,
+        mass: f64,
+        inertia: &Matrix3<f64>,
+    ) -> Result<Compliance, DescriptionError> {
+        let n = dof.n();
+        let inertia_of = |k: usize| -> f64 {
+            // The coordinate's own inertia: mass for a length, the body-frame moment
+            // about the rotation's axis for an angle (at zero orientation).
+            let axis = dof.active()[k];
+            if axis < 3 {
+                mass
+            } else {
+                inertia[(axis - 3, axis - 3)]
+            }
+        };
+        let w0 = DEFAULT_COMPLIANCE_FREQUENCY;
+        let mut c = Compliance {
+            stiffness: (0..n).map(|k| inertia_of(k) * w0 * w0).collect(),
+            damping_ratio: vec![1.0; n],
+            bandwidth: vec![DEFAULT_TRACKING_BANDWIDTH; n],
+            slack_floor: DEFAULT_SLACK_FLOOR,
+            observer_measured: true,
+        };
+        let Some(v) = root.table.get("compliance") else {
+            return Ok(c);
+        };
+        let t = self.table(v, "compliance".to_string())?;
+        t.deny_unknown(
+            self,
+            &[
+                "stiffness",
+                "damping_ratio",
+                "bandwidth",
+                "slack_floor",
+                "observer",
+            ],
+        )?;
+        if t.table.get("stiffness").is_some() {
+            // N/mm for lengths, N·m/rad for angles.
+            let values = self.field_numbers(&t, "stiffness")?;
+            c.stiffness = values
+                .iter()
+                .enumerate()
+                .map(|(k, &v)| if dof.is_angle(k) { v } else { v * 1e3 })
+                .collect();
+        }
+        if t.table.get("damping_ratio").is_some() {
+            c.damping_ratio = self.field_numbers(&t, "damping_ratio")?;
+        }
+        if t.table.get("bandwidth").is_some() {
+            c.bandwidth = self.field_numbers(&t, "bandwidth")?;
+        }
+        if t.table.get("slack_floor").is_some() {
+            c.slack_floor = self.field_number(&t, "slack_floor", 1.0)?;
+        }
+        if let Some(v) = t.table.get("observer") {
+            c.observer_measured = self.choice(
+                v,
+                "compliance.observer",
+                &[("measured", true), ("commanded", false)],
+            )?;
+        }
+        Ok(c)
+    }
+}
+
+/// Natural frequency (rad/s) of the default compliance: stiffness `m ω₀²` per coordinate
+/// (≈ 2 N/mm for the paper's 7.8 kg body).
+pub const DEFAULT_COMPLIANCE_FREQUENCY: f64 = 16.0;
+/// Default tracking bandwidth of law C (rad/s).
+pub const DEFAULT_TRACKING_BANDWIDTH: f64 = 10.0;
+/// Default slack floor of the drive layer in the robust mode (N).
+pub const DEFAULT_SLACK_FLOOR: f64 = 2.0;
 
 /// A TOML type in words, with its article.
 fn type_name(v: &DeValue<'_>) -> &'static str {

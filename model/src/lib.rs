@@ -26,4 +26,6 @@ pub mod workspace;
 
 pub use description::{from_str, load};
 pub use error::DescriptionError;
-pub use robot::{Cable, Control, Drive, Gains, Law, LengthUnit, Limits, Robot};
+pub use robot::{
+    Cable, Compliance, Control, Drive, Gains, Law, LengthUnit, Limits, Mode, Robot,
+};

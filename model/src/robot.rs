@@ -98,12 +98,41 @@ impl LengthUnit {
     }
 }
 
+/// Which controller a description runs by default.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// taut's robust mode: law C (designed compliance, [`Compliance`]), the observer on
+    /// the chosen forces, the drive layer's slack floor. The default.
+    Robust,
+    /// The paper's controller as printed: [`Control::law`] with the paper's observer
+    /// input and drive layer, for reproduction.
+    Paper,
+}
+
+/// Law C (the robust mode): the designed compliance and the drive layer's slack floor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Compliance {
+    /// Stiffness per coordinate, SI: N/m for lengths, N·m/rad for angles (the
+    /// description gives N/mm and N·m/rad).
+    pub stiffness: Vec<f64>,
+    /// Damping ratio per coordinate (1 = critically damped).
+    pub damping_ratio: Vec<f64>,
+    /// Bandwidth of the tracking loop per coordinate, rad/s.
+    pub bandwidth: Vec<f64>,
+    /// Slack floor of the drive layer, N (0: off).
+    pub slack_floor: f64,
+    /// Whether the observer sees the load cells (else the commanded forces).
+    pub observer_measured: bool,
+}
+
 /// Control-loop settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Control {
     /// Sample time T, s.
     pub period: f64,
-    /// The tracking law.
+    /// Which controller runs by default.
+    pub mode: Mode,
+    /// The paper mode's tracking law.
     pub law: Law,
     /// Length unit of e inside the sliding surfaces.
     pub sliding_length_unit: LengthUnit,
@@ -171,6 +200,8 @@ pub struct Robot {
     pub control: Control,
     /// Gains.
     pub gains: Gains,
+    /// The robust mode's compliance.
+    pub compliance: Compliance,
     /// Gravitational acceleration, m/s², acting along −z.
     pub gravity: f64,
 }

@@ -70,7 +70,61 @@ pub fn check(robot: &Robot) -> Result<(), Problem> {
     check_drive(robot)?;
     positive("control.period", robot.control.period, "s")?;
     check_gains(robot)?;
+    check_compliance(robot)?;
     check_home(robot)
+}
+
+/// `[compliance]`: one entry per coordinate, stiffness and bandwidth positive, damping
+/// ratio at least 0, the slack floor in [0, u_max).
+fn check_compliance(robot: &Robot) -> Result<(), Problem> {
+    let n = robot.n();
+    let c = &robot.compliance;
+    for (key, xs, allow_zero) in [
+        ("stiffness", &c.stiffness, false),
+        ("damping_ratio", &c.damping_ratio, true),
+        ("bandwidth", &c.bandwidth, false),
+    ] {
+        let field = format!("compliance.{key}");
+        if xs.len() != n {
+            return Err(problem(
+                field,
+                format!(
+                    "expected one entry per coordinate ({}: {n} entries), found {}",
+                    robot.dof.coordinate_names().join(", "),
+                    xs.len()
+                ),
+            ));
+        }
+        if let Some(i) = xs
+            .iter()
+            .position(|&x| !x.is_finite() || x < 0.0 || (!allow_zero && x == 0.0))
+        {
+            let rule = if allow_zero {
+                "finite and at least 0"
+            } else {
+                "finite and positive"
+            };
+            return Err(element_problem(
+                field,
+                i,
+                format!(
+                    "every entry of {key} must be {rule}; the {} entry is {}",
+                    robot.dof.coordinate_names()[i],
+                    xs[i]
+                ),
+            ));
+        }
+    }
+    if !(c.slack_floor >= 0.0 && c.slack_floor < robot.limits.u_max) {
+        return Err(problem(
+            "compliance.slack_floor",
+            format!(
+                "slack_floor = {} N must be at least 0 and below u_max = {} N",
+                c.slack_floor, robot.limits.u_max
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn check_name(robot: &Robot) -> Result<(), Problem> {

@@ -121,8 +121,14 @@ pub struct RobotCode {
 /// Defaults of a generated `Controller` (from the description) and how it redistributes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ControllerDefaults {
-    /// `true` for law B (integral), `false` for law A (terminal).
+    /// The paper mode's law: `true` for law B (integral), `false` for law A (terminal).
     pub integral_law: bool,
+    /// Whether the description's default mode is the robust one (law C).
+    pub robust: bool,
+    /// The robust mode's slack floor (N).
+    pub robust_slack_floor: f64,
+    /// Whether the robust mode's observer sees the load cells.
+    pub robust_observer_measured: bool,
     /// Home pose, generalized coordinates.
     pub home: Vec<f64>,
     /// Per-coordinate gains: (name, values, doc).

@@ -140,6 +140,79 @@ fn solve_mass(g: &mut Graph, mass: &[Vec<Expr>], v: &[Expr]) -> Vec<Expr> {
     cholesky_solve(g, mass, v, floor)
 }
 
+/// The observer's inputs (symbolic arguments of a law function).
+struct ObserverIn<'a> {
+    xd_d: &'a [Expr],
+    xd_dd: &'a [Expr],
+    z1: &'a [Expr],
+    z2: &'a [Expr],
+    u_prev: &'a [Expr],
+    u_meas: &'a [Expr],
+    observer_measured: Expr,
+    beta1: &'a [Expr],
+    beta2: &'a [Expr],
+    period: Expr,
+}
+
+/// The observer's state after the step, and `C ẋ` (which the laws reuse).
+struct Observed {
+    z1: Vec<Expr>,
+    z2: Vec<Expr>,
+    c_qd: Vec<Expr>,
+}
+
+/// One explicit-Euler step of the extended-state observer (eq. 14).
+fn observer(model: &mut SymbolicModel, o: &ObserverIn<'_>) -> Observed {
+    let n = model.q.len();
+    let g = &mut model.graph;
+    // a = M⁻¹(−Jᵀu − C ẋ − G) with the forces of the last cycle: the commanded ones (the
+    // paper's Fig. 5) or the load cells' (`observer_measured > 0`).
+    let u_obs: Vec<Expr> = o
+        .u_meas
+        .iter()
+        .zip(o.u_prev)
+        .map(|(&measured, &commanded)| g.select(o.observer_measured, measured, commanded))
+        .collect();
+    let jt_u: Vec<Expr> = (0..n)
+        .map(|k| {
+            let terms: Vec<Expr> = model
+                .jacobian
+                .iter()
+                .zip(&u_obs)
+                .map(|(row, &u)| g.mul(row[k], u))
+                .collect();
+            g.sum(&terms)
+        })
+        .collect();
+    let c_qd = mat_vec(g, &model.coriolis, &model.qd);
+    let rigid: Vec<Expr> = (0..n)
+        .map(|k| {
+            let s = g.add(jt_u[k], c_qd[k]);
+            let s = g.add(s, model.gravity[k]);
+            g.neg(s)
+        })
+        .collect();
+    let accel = solve_mass(g, &model.mass, &rigid);
+    let mut z1 = Vec::with_capacity(n);
+    let mut z2 = Vec::with_capacity(n);
+    for k in 0..n {
+        let edk = g.sub(model.qd[k], o.xd_d[k]);
+        let innovation = g.sub(o.z1[k], edk);
+        // ż₁ = z₂ + a − ẍ_d − β₁ (z₁ − ė), ż₂ = −β₂ (z₁ − ė); explicit Euler.
+        let b1 = g.mul(o.beta1[k], innovation);
+        let dz1 = g.add(o.z2[k], accel[k]);
+        let dz1 = g.sub(dz1, o.xd_dd[k]);
+        let dz1 = g.sub(dz1, b1);
+        let b2 = g.mul(o.beta2[k], innovation);
+        let dz2 = g.neg(b2);
+        let step1 = g.mul(o.period, dz1);
+        let step2 = g.mul(o.period, dz2);
+        z1.push(g.add(o.z1[k], step1));
+        z2.push(g.add(o.z2[k], step2));
+    }
+    Observed { z1, z2, c_qd }
+}
+
 /// The quantities both laws share: errors, the observer update, f.
 struct Common {
     /// Scaled position error σ∘e.
@@ -175,46 +248,28 @@ fn common(model: &mut SymbolicModel, robot: &Robot, a: &ArgsBuf) -> Common {
         .map(|k| if robot.dof.is_angle(k) { one } else { unit })
         .collect();
 
-    // Observer (eq. 14): a = M⁻¹(−Jᵀu − C ẋ − G) with the forces of the last cycle.
-    let jt_u: Vec<Expr> = (0..n)
-        .map(|k| {
-            let terms: Vec<Expr> = model
-                .jacobian
-                .iter()
-                .zip(&a.u_prev)
-                .map(|(row, &u)| g.mul(row[k], u))
-                .collect();
-            g.sum(&terms)
-        })
-        .collect();
-    let c_qd = mat_vec(g, &model.coriolis, &model.qd);
-    let rigid: Vec<Expr> = (0..n)
-        .map(|k| {
-            let s = g.add(jt_u[k], c_qd[k]);
-            let s = g.add(s, model.gravity[k]);
-            g.neg(s)
-        })
-        .collect();
-    let accel = solve_mass(g, &model.mass, &rigid);
-    let mut z1 = Vec::with_capacity(n);
-    let mut z2 = Vec::with_capacity(n);
+    let observed = observer(
+        model,
+        &ObserverIn {
+            xd_d: &a.xd_d,
+            xd_dd: &a.xd_dd,
+            z1: &a.z1,
+            z2: &a.z2,
+            u_prev: &a.u_prev,
+            u_meas: &a.u_meas,
+            observer_measured: a.observer_measured,
+            beta1: &a.beta1,
+            beta2: &a.beta2,
+            period: a.period,
+        },
+    );
+    let (z1, z2, c_qd) = (observed.z1, observed.z2, observed.c_qd);
+    let g = &mut model.graph;
     let mut e = Vec::with_capacity(n);
     let mut ed = Vec::with_capacity(n);
     for k in 0..n {
         let ek = g.sub(model.q[k], a.xd[k]);
         let edk = g.sub(model.qd[k], a.xd_d[k]);
-        let innovation = g.sub(a.z1[k], edk);
-        // ż₁ = z₂ + a − ẍ_d − β₁ (z₁ − ė), ż₂ = −β₂ (z₁ − ė); explicit Euler.
-        let b1 = g.mul(a.beta1[k], innovation);
-        let dz1 = g.add(a.z2[k], accel[k]);
-        let dz1 = g.sub(dz1, a.xd_dd[k]);
-        let dz1 = g.sub(dz1, b1);
-        let b2 = g.mul(a.beta2[k], innovation);
-        let dz2 = g.neg(b2);
-        let step1 = g.mul(a.period, dz1);
-        let step2 = g.mul(a.period, dz2);
-        z1.push(g.add(a.z1[k], step1));
-        z2.push(g.add(a.z2[k], step2));
         let es = g.mul(sigma[k], ek);
         let eds = g.mul(sigma[k], edk);
         e.push(es);
@@ -262,6 +317,8 @@ struct ArgsBuf {
     z1: Vec<Expr>,
     z2: Vec<Expr>,
     u_prev: Vec<Expr>,
+    u_meas: Vec<Expr>,
+    observer_measured: Expr,
     beta1: Vec<Expr>,
     beta2: Vec<Expr>,
     alpha: Vec<Expr>,
@@ -293,6 +350,16 @@ fn declare_common(
         Shape::Vector(m),
         "cable forces commanded in the last cycle (N)",
     );
+    let u_meas = args.arg(
+        "u_meas",
+        Shape::Vector(m),
+        "cable forces measured this cycle by the load cells (N)",
+    );
+    let observer_measured = args.arg(
+        "observer_measured",
+        Shape::Scalar,
+        "> 0: the observer sees u_meas, else u_prev",
+    )[0];
     let beta1 = args.arg("beta1", v, "observer gain β₁ (1/s)");
     let beta2 = args.arg("beta2", v, "observer gain β₂ (1/s²)");
     let alpha = args.arg("alpha", v, "α of S (eq. 18)");
@@ -313,6 +380,8 @@ fn declare_common(
         z1,
         z2,
         u_prev,
+        u_meas,
+        observer_measured,
         beta1,
         beta2,
         alpha,
@@ -510,7 +579,182 @@ pub fn law_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<Fun
             results,
         )?);
     }
+    functions.push(compliant_law(model, robot)?);
     Ok(functions)
+}
+
+/// Law C, the robust mode: an admittance layer driven by the observer's disturbance
+/// estimate on an observer-compensated linear tracking law (module docs, "Law C").
+fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, IrError> {
+    let (n, m) = (robot.n(), robot.m());
+    let v = Shape::Vector(n);
+    let (q, qd) = (model.q.clone(), model.qd.clone());
+    let mut graph = std::mem::take(&mut model.graph);
+    let mut args = Args::new(&mut graph);
+    args.existing("q", &q, "estimated generalized coordinates (m, rad)");
+    args.existing("qd", &qd, "their estimated rates (m/s, rad/s)");
+    let xd = args.arg("xd", v, "desired pose x_d");
+    let xd_d = args.arg("xd_d", v, "desired velocity ẋ_d");
+    let xd_dd = args.arg("xd_dd", v, "desired acceleration ẍ_d");
+    let z1 = args.arg("z1", v, "observer state z₁ ≈ ė (SI)");
+    let z2 = args.arg("z2", v, "observer state z₂ ≈ −M⁻¹T_d (SI)");
+    let u_prev = args.arg(
+        "u_prev",
+        Shape::Vector(m),
+        "cable forces commanded in the last cycle (N)",
+    );
+    let u_meas = args.arg(
+        "u_meas",
+        Shape::Vector(m),
+        "cable forces measured this cycle by the load cells (N)",
+    );
+    let observer_measured = args.arg(
+        "observer_measured",
+        Shape::Scalar,
+        "> 0: the observer sees u_meas, else u_prev",
+    )[0];
+    let beta1 = args.arg("beta1", v, "observer gain β₁ (1/s)");
+    let beta2 = args.arg("beta2", v, "observer gain β₂ (1/s²)");
+    let period = args.arg("period", Shape::Scalar, "control period T (s)")[0];
+    let stiffness = args.arg(
+        "stiffness",
+        v,
+        "compliance stiffness K (N/m, N·m/rad); negative counts as 0",
+    );
+    let damping_ratio = args.arg(
+        "damping_ratio",
+        v,
+        "compliance damping ratio ζ; negative counts as 0",
+    );
+    let bandwidth = args.arg(
+        "bandwidth",
+        v,
+        "tracking bandwidth ω (rad/s); negative counts as 0",
+    );
+    let delta = args.arg("delta", v, "compliance state δ: the compliant reference's offset");
+    let delta_d = args.arg("delta_d", v, "compliance state δ̇");
+    let (params, vars) = (args.params, args.vars);
+    model.graph = graph;
+    let observed = observer(
+        model,
+        &ObserverIn {
+            xd_d: &xd_d,
+            xd_dd: &xd_dd,
+            z1: &z1,
+            z2: &z2,
+            u_prev: &u_prev,
+            u_meas: &u_meas,
+            observer_measured,
+            beta1: &beta1,
+            beta2: &beta2,
+            period,
+        },
+    );
+    let g = &mut model.graph;
+    let zero = g.zero();
+    let two = g.constant(2.0);
+    let floor = g.constant(MIN_DENOMINATOR);
+    // F̂ = M z₂ = −T̂_d: the external generalized force the observer sees (SI).
+    let f_hat = mat_vec(g, &model.mass, &observed.z2);
+    let mut acc = Vec::with_capacity(n);
+    let mut delta_next = Vec::with_capacity(n);
+    let mut delta_d_next = Vec::with_capacity(n);
+    for k in 0..n {
+        // The compliance, m_k δ̈ + d_k δ̇ + K_k δ = F̂_k with the body's own inertia
+        // m_k = M_kk and d_k = 2 ζ_k √(K_k m_k), by backward Euler:
+        // δ̇⁺ = (m δ̇ + T (F̂ − K δ)) / (m + T d + T² K), δ⁺ = δ + T δ̇⁺.
+        let mk = g.max(model.mass[k][k], floor);
+        let kk = g.max(stiffness[k], zero);
+        let zeta = g.max(damping_ratio[k], zero);
+        let km = g.mul(kk, mk);
+        let km = g.max(km, zero);
+        let root = g.sqrt(km);
+        let dk = g.product(&[two, zeta, root]);
+        let k_delta = g.mul(kk, delta[k]);
+        let push = g.sub(f_hat[k], k_delta);
+        let t_push = g.mul(period, push);
+        let momentum = g.mul(mk, delta_d[k]);
+        let num = g.add(momentum, t_push);
+        let td = g.mul(period, dk);
+        let tt = g.mul(period, period);
+        let ttk = g.mul(tt, kk);
+        let den = g.sum(&[mk, td, ttk]);
+        let vel = guarded_div(g, num, den);
+        let step = g.mul(period, vel);
+        let pos = g.add(delta[k], step);
+        // δ̈⁺ = (F̂ − d δ̇⁺ − K δ⁺) / m: the compliant reference's acceleration.
+        let damp = g.mul(dk, vel);
+        let spring = g.mul(kk, pos);
+        let rest = g.sum(&[damp, spring]);
+        let net = g.sub(f_hat[k], rest);
+        let acc_c = guarded_div(g, net, mk);
+        // Track x_c = x_d + δ⁺: ẍ_cmd = ẍ_d + δ̈⁺ − 2ω (ẋ − ẋ_c) − ω² (x − x_c).
+        let w_k = g.max(bandwidth[k], zero);
+        let xc = g.add(xd[k], pos);
+        let xcd = g.add(xd_d[k], vel);
+        let e = g.sub(q[k], xc);
+        let ed = g.sub(qd[k], xcd);
+        let kp = g.mul(w_k, w_k);
+        let kd = g.mul(two, w_k);
+        let pe = g.mul(kp, e);
+        let de = g.mul(kd, ed);
+        let feedback = g.add(pe, de);
+        let ff = g.add(xd_dd[k], acc_c);
+        acc.push(g.sub(ff, feedback));
+        delta_next.push(pos);
+        delta_d_next.push(vel);
+    }
+    // w = M (ẍ_cmd − z₂) + C ẋ + G: the model's wrench for ẍ_cmd with the observed
+    // disturbance cancelled (T̂_d = −M z₂).
+    let net: Vec<Expr> = (0..n).map(|k| g.sub(acc[k], observed.z2[k])).collect();
+    let m_net = mat_vec(g, &model.mass, &net);
+    let w: Vec<Expr> = (0..n)
+        .map(|k| g.sum(&[m_net[k], observed.c_qd[k], model.gravity[k]]))
+        .collect();
+    let disturbance: Vec<Expr> = f_hat.iter().map(|&f| g.neg(f)).collect();
+    let jf: Vec<Expr> = model.jacobian.iter().flatten().copied().collect();
+    let results = vec![
+        (Param::new("w", v, "wrench −Jᵀu to realise (N, N·m)"), w),
+        (
+            Param::new("delta_next", v, "compliance state δ after the step"),
+            delta_next,
+        ),
+        (
+            Param::new("delta_d_next", v, "compliance state δ̇ after the step"),
+            delta_d_next,
+        ),
+        (
+            Param::new("j", Shape::Matrix(m, n), "J at q, for the redistribution"),
+            jf,
+        ),
+        (
+            Param::new("z1_next", v, "observer state z₁ after the step"),
+            observed.z1,
+        ),
+        (
+            Param::new("z2_next", v, "observer state z₂ after the step"),
+            observed.z2,
+        ),
+        (
+            Param::new(
+                "disturbance",
+                v,
+                "disturbance estimate T̂_d = −M z₂ (N, N·m)",
+            ),
+            disturbance,
+        ),
+    ];
+    function(
+        &model.graph,
+        "law_compliant",
+        &[
+            "One cycle of the extended-state observer (eq. 14) and law C (the robust mode): the",
+            "compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves the reference to",
+            "x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled.",
+        ],
+        (params, vars),
+        results,
+    )
 }
 
 /// `cable_rates(q, qd) = J(q) q̇` (for the desired cable rates `l̇_d = J(x_d) ẋ_d`) and the
@@ -552,15 +796,24 @@ pub fn drive_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<F
     let ki = args.arg("force_ki", Shape::Scalar, "PI integral gain ((m/s)/(N·s))")[0];
     let vmax = args.arg("max_cable_speed", Shape::Scalar, "cable speed limit (m/s)")[0];
     let period = args.arg("period", Shape::Scalar, "control period T (s)")[0];
+    let slack_floor = args.arg(
+        "slack_floor",
+        Shape::Scalar,
+        "slack floor (N); 0 turns it off",
+    )[0];
     let (params, vars) = (args.params, args.vars);
     let g = &mut graph;
     let zero = g.zero();
     let vmax = g.max(vmax, zero);
     let neg_vmax = g.neg(vmax);
+    let floor = g.max(slack_floor, zero);
     let mut cmd = Vec::with_capacity(m);
     let mut pi_next = Vec::with_capacity(m);
     for i in 0..m {
-        let e = g.sub(u_s[i], u_meas[i]);
+        // With a slack floor, the set-point is at least the floor.
+        let raised = g.max(u_s[i], floor);
+        let target = g.select(floor, raised, u_s[i]);
+        let e = g.sub(target, u_meas[i]);
         let ke = g.mul(ki, e);
         let step = g.mul(period, ke);
         let integ = g.add(pi[i], step);
@@ -570,6 +823,12 @@ pub fn drive_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<F
         let correction = g.add(pe, integ);
         // More tension wanted (e > 0) → reel in: a negative cable speed.
         let c = g.sub(ld_d[i], correction);
+        // A cable that reads below the floor is never paid out (a slack cable's encoder
+        // length is not its span).
+        let below = g.sub(floor, u_meas[i]);
+        let no_payout = g.min(c, zero);
+        let guarded = g.select(below, no_payout, c);
+        let c = g.select(floor, guarded, c);
         let c = g.min(c, vmax);
         let c = g.max(c, neg_vmax);
         cmd.push(c);

@@ -591,8 +591,13 @@ fn controller_defaults(robot: &Robot) -> crate::codegen::ControllerDefaults {
         (name.to_string(), values.to_vec(), doc.to_string())
     };
     let s = |name: &str, value: f64, doc: &str| (name.to_string(), value, doc.to_string());
+    let c = &robot.compliance;
+    let robust = robot.control.mode == taut_model::Mode::Robust;
     crate::codegen::ControllerDefaults {
         integral_law: robot.control.law == taut_model::Law::Integral,
+        robust,
+        robust_slack_floor: c.slack_floor,
+        robust_observer_measured: c.observer_measured,
         home: robot.home_coordinates(),
         vectors: vec![
             v("alpha", &g.alpha, "α of S (eq. 18)."),
@@ -611,6 +616,21 @@ fn controller_defaults(robot: &Robot) -> crate::codegen::ControllerDefaults {
                 "k2",
                 &g.k2,
                 "K₂ of law A (not in the paper: the description's choice).",
+            ),
+            v(
+                "stiffness",
+                &c.stiffness,
+                "Law C: compliance stiffness K (N/m, N·m/rad).",
+            ),
+            v(
+                "damping_ratio",
+                &c.damping_ratio,
+                "Law C: compliance damping ratio ζ.",
+            ),
+            v(
+                "bandwidth",
+                &c.bandwidth,
+                "Law C: tracking bandwidth ω (rad/s).",
             ),
         ],
         scalars: vec![
@@ -636,6 +656,16 @@ fn controller_defaults(robot: &Robot) -> crate::codegen::ControllerDefaults {
                 "max_cable_speed",
                 max_cable_speed,
                 "Cable speed limit (m/s): the motor speed limit through the drum.",
+            ),
+            s(
+                "slack_floor",
+                if robust { c.slack_floor } else { 0.0 },
+                "Slack floor of the drive layer (N), 0: off (the paper mode).",
+            ),
+            s(
+                "observer_measured",
+                if robust && c.observer_measured { 1.0 } else { 0.0 },
+                "1: the observer sees the load cells, 0: the commanded forces (the paper mode).",
             ),
         ],
     }

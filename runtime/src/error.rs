@@ -144,12 +144,6 @@ pub enum SimError {
          `taut-gen --all`"
     )]
     UnknownRobot(String),
-    /// The scenario sets controller parameters the simulator cannot set for this robot.
-    #[error(
-        "robot `{0}`: the scenario overrides controller parameters, which the simulator can \
-         only do for the robots it knows (paper-config1, paper-config2, spatial-cube8)"
-    )]
-    OverridesUnsupported(String),
     /// The generated controller and the description disagree on the dimensions.
     #[error(
         "robot `{robot}`: the generated controller has n = {n}, m = {m}, the description \

@@ -53,7 +53,13 @@
 //! length_sensor = "encoder"                  # or "geometric", "geometric-quantised" (diagnosis)
 //!
 //! [controller]                               # optional overrides of the generated Params
-//! law = "integral"                           # or "terminal"
+//! mode = "robust"                            # or "paper": start from that mode's parameters
+//! law = "integral"                           # or "terminal", "compliant"
+//! stiffness = [2.0, 2.0, 25.0]               # law C: N/mm for lengths, N·m/rad for angles
+//! damping_ratio = [1.0, 1.0, 1.0]            # law C
+//! bandwidth = [10.0, 10.0, 10.0]             # law C: rad/s
+//! slack_floor = 2.0                          # N, the drive layer's (0: off)
+//! observer = "measured"                      # or "commanded": the forces the observer sees
 //! force_kp = 0.0018
 //! force_ki = 0.02
 //!
@@ -74,6 +80,7 @@ use crate::trajectory::{
 };
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
+use taut_core::control::{CableController, Law, Mode, ObserverInput};
 use taut_model::robot::{Limits, Robot};
 
 /// A disturbance profile: an external generalized force on the body over time.
@@ -179,26 +186,77 @@ impl Disturbance {
 }
 
 /// Controller parameters a scenario sets instead of the generated defaults.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct ControllerOverrides {
+    /// The mode whose parameters the others start from (the description's by default).
+    pub mode: Option<Mode>,
     /// Lower force limit u_min (N).
     pub u_min: Option<f64>,
     /// Upper force limit u_max (N).
     pub u_max: Option<f64>,
-    /// The tracking law: `true` for law B (integral), `false` for law A (terminal).
-    pub integral_law: Option<bool>,
+    /// The tracking law.
+    pub law: Option<Law>,
     /// Force PI proportional gain ((m/s)/N).
     pub force_kp: Option<f64>,
     /// Force PI integral gain ((m/s)/(N·s)).
     pub force_ki: Option<f64>,
     /// Control period (s).
     pub period: Option<f64>,
+    /// Law C's stiffness per coordinate, SI (N/m, N·m/rad).
+    pub stiffness: Option<Vec<f64>>,
+    /// Law C's damping ratio per coordinate.
+    pub damping_ratio: Option<Vec<f64>>,
+    /// Law C's tracking bandwidth per coordinate (rad/s).
+    pub bandwidth: Option<Vec<f64>>,
+    /// The drive layer's slack floor (N).
+    pub slack_floor: Option<f64>,
+    /// Which forces the observer sees.
+    pub observer: Option<ObserverInput>,
 }
 
 impl ControllerOverrides {
     /// Whether nothing is overridden.
     pub fn is_empty(&self) -> bool {
         *self == ControllerOverrides::default()
+    }
+
+    /// Sets `controller`'s parameters: those of [`Self::mode`] (when given), then every
+    /// other override. Vectors of the wrong length (checked when the scenario is loaded)
+    /// are ignored.
+    pub fn apply<const N: usize, const M: usize, C: CableController<N, M>>(
+        &self,
+        controller: &mut C,
+    ) {
+        if let Some(mode) = self.mode {
+            *controller.params_mut() = controller.params_for(mode);
+        }
+        let p = controller.params_mut();
+        let set = |target: &mut f64, v: Option<f64>| {
+            if let Some(v) = v {
+                *target = v;
+            }
+        };
+        set(&mut p.u_min, self.u_min);
+        set(&mut p.u_max, self.u_max);
+        set(&mut p.force_kp, self.force_kp);
+        set(&mut p.force_ki, self.force_ki);
+        set(&mut p.period, self.period);
+        set(&mut p.slack_floor, self.slack_floor);
+        if let Some(law) = self.law {
+            p.law = law;
+        }
+        if let Some(observer) = self.observer {
+            p.observer = observer;
+        }
+        for (target, v) in [
+            (&mut p.stiffness, &self.stiffness),
+            (&mut p.damping_ratio, &self.damping_ratio),
+            (&mut p.bandwidth, &self.bandwidth),
+        ] {
+            if let Some(v) = v.as_deref().and_then(|v| <[f64; N]>::try_from(v).ok()) {
+                *target = v;
+            }
+        }
     }
 }
 
@@ -352,39 +410,7 @@ impl Scenario {
                 ),
             ));
         }
-        let c = &file.controller;
-        let integral_law = match c.law.as_deref() {
-            None => None,
-            Some("integral") => Some(true),
-            Some("terminal") => Some(false),
-            Some(other) => {
-                return Err(error(
-                    "controller.law",
-                    format!("unknown law `{other}` (expected \"integral\" or \"terminal\")"),
-                ));
-            }
-        };
-        for (name, v) in [
-            ("controller.force_kp", c.force_kp),
-            ("controller.force_ki", c.force_ki),
-        ] {
-            if let Some(v) = v {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(error(name, format!("must be non-negative, got {v}")));
-                }
-            }
-        }
-        if let Some(v) = c.period {
-            positive(&error, "controller.period", v)?;
-        }
-        let controller = ControllerOverrides {
-            u_min: None,
-            u_max: None,
-            integral_law,
-            force_kp: c.force_kp,
-            force_ki: c.force_ki,
-            period: c.period,
-        };
+        let controller = controller_overrides(&file.controller, &robot, &error)?;
         let sensing = Sensing {
             stretch_compensation: file.sensing.stretch_compensation.unwrap_or(true),
         };
@@ -431,7 +457,7 @@ impl Scenario {
     /// The controller overrides including the scenario's limits where they differ from
     /// the description's (the generated defaults).
     pub fn controller_overrides(&self) -> ControllerOverrides {
-        let mut o = self.controller;
+        let mut o = self.controller.clone();
         if self.limits.u_min != self.robot.limits.u_min {
             o.u_min = Some(self.limits.u_min);
         }
@@ -440,6 +466,107 @@ impl Scenario {
         }
         o
     }
+}
+
+/// The `[controller]` table as overrides, checked (units of the description format:
+/// stiffness in N/mm for lengths and N·m/rad for angles).
+fn controller_overrides(
+    c: &ControllerFile,
+    robot: &Robot,
+    error: &impl Fn(&str, String) -> ScenarioError,
+) -> Result<ControllerOverrides, ScenarioError> {
+    let mode = match c.mode.as_deref() {
+        None => None,
+        Some("robust") => Some(Mode::Robust),
+        Some("paper") => Some(Mode::Paper),
+        Some(other) => {
+            return Err(error(
+                "controller.mode",
+                format!("unknown mode `{other}` (expected \"robust\" or \"paper\")"),
+            ));
+        }
+    };
+    let law = match c.law.as_deref() {
+        None => None,
+        Some("integral") => Some(Law::Integral),
+        Some("terminal") => Some(Law::Terminal),
+        Some("compliant") => Some(Law::Compliant),
+        Some(other) => {
+            return Err(error(
+                "controller.law",
+                format!(
+                    "unknown law `{other}` (expected \"integral\", \"terminal\" or \"compliant\")"
+                ),
+            ));
+        }
+    };
+    let observer = match c.observer.as_deref() {
+        None => None,
+        Some("measured") => Some(ObserverInput::Measured),
+        Some("commanded") => Some(ObserverInput::Commanded),
+        Some(other) => {
+            return Err(error(
+                "controller.observer",
+                format!("unknown observer input `{other}` (expected \"measured\" or \"commanded\")"),
+            ));
+        }
+    };
+    for (name, v) in [
+        ("controller.force_kp", c.force_kp),
+        ("controller.force_ki", c.force_ki),
+        ("controller.slack_floor", c.slack_floor),
+    ] {
+        if let Some(v) = v {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(error(name, format!("must be non-negative, got {v}")));
+            }
+        }
+    }
+    if let Some(v) = c.period {
+        positive(error, "controller.period", v)?;
+    }
+    let n = robot.n();
+    let vector = |name: &str,
+                  v: &Option<Vec<f64>>,
+                  allow_zero: bool,
+                  to_si: &dyn Fn(usize, f64) -> f64|
+     -> Result<Option<Vec<f64>>, ScenarioError> {
+        let Some(v) = v else { return Ok(None) };
+        if v.len() != n {
+            return Err(error(
+                name,
+                format!(
+                    "expected one entry per coordinate ({}), found {}",
+                    robot.dof.coordinate_names().join(", "),
+                    v.len()
+                ),
+            ));
+        }
+        if let Some(x) = v
+            .iter()
+            .find(|x| !x.is_finite() || **x < 0.0 || (!allow_zero && **x == 0.0))
+        {
+            let rule = if allow_zero { "non-negative" } else { "positive" };
+            return Err(error(name, format!("every entry must be {rule}, got {x}")));
+        }
+        Ok(Some(v.iter().enumerate().map(|(k, &x)| to_si(k, x)).collect()))
+    };
+    let same = |_: usize, x: f64| x;
+    let per_mm = |k: usize, x: f64| if robot.dof.is_angle(k) { x } else { x * 1e3 };
+    Ok(ControllerOverrides {
+        mode,
+        u_min: None,
+        u_max: None,
+        law,
+        force_kp: c.force_kp,
+        force_ki: c.force_ki,
+        period: c.period,
+        stiffness: vector("controller.stiffness", &c.stiffness, false, &per_mm)?,
+        damping_ratio: vector("controller.damping_ratio", &c.damping_ratio, true, &same)?,
+        bandwidth: vector("controller.bandwidth", &c.bandwidth, false, &same)?,
+        slack_floor: c.slack_floor,
+        observer,
+    })
 }
 
 fn trajectory_error(path: &Path, e: TrajectoryError) -> ScenarioError {
@@ -807,10 +934,16 @@ struct PlantFile {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ControllerFile {
+    mode: Option<String>,
     law: Option<String>,
     force_kp: Option<f64>,
     force_ki: Option<f64>,
     period: Option<f64>,
+    stiffness: Option<Vec<f64>>,
+    damping_ratio: Option<Vec<f64>>,
+    bandwidth: Option<Vec<f64>>,
+    slack_floor: Option<f64>,
+    observer: Option<String>,
 }
 
 #[derive(Debug, Default, Deserialize)]

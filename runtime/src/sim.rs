@@ -28,9 +28,7 @@ use crate::sensing::StretchCompensation;
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
-use taut_core::control::{
-    CableController, ControllerVisitor, Law, Measurements, Reference, Status,
-};
+use taut_core::control::{CableController, ControllerVisitor, Measurements, Reference, Status};
 use taut_core::model::RobotModel;
 
 /// Everything a run produced.
@@ -332,41 +330,34 @@ pub fn run(scenario: &Scenario) -> Result<SimResult, SimError> {
 }
 
 /// Calls `visitor` with the generated controller of robot `name`, with `overrides` applied
-/// to its parameters.
-///
-/// The core's [`CableController`] has no generic access to the parameters (its `Params` is
-/// an opaque associated type), so overrides need the concrete type: the robots listed
-/// here. Any other generated robot runs through the registry with its defaults.
+/// to its parameters (every generated robot: the parameters are one type,
+/// [`taut_core::control::Params`]).
 pub(crate) fn dispatch<V: ControllerVisitor>(
     name: &str,
     overrides: &ControllerOverrides,
     visitor: V,
 ) -> Result<V::Output, SimError> {
-    macro_rules! tunable {
-        ($($module:ident),*) => {
-            $(
-                if name == taut_generated::$module::NAME {
-                    use taut_generated::$module as robot;
-                    let mut p = robot::Params::default();
-                    if let Some(v) = overrides.u_min { p.u_min = v; }
-                    if let Some(v) = overrides.u_max { p.u_max = v; }
-                    if let Some(v) = overrides.force_kp { p.force_kp = v; }
-                    if let Some(v) = overrides.force_ki { p.force_ki = v; }
-                    if let Some(v) = overrides.period { p.period = v; }
-                    if let Some(integral) = overrides.integral_law {
-                        p.law = if integral { Law::Integral } else { Law::Terminal };
-                    }
-                    return Ok(visitor.visit(robot::Controller::new(p), &robot::Model));
-                }
-            )*
-        };
-    }
-    tunable!(paper_config1, paper_config2, spatial_cube8);
-    if !overrides.is_empty() {
-        return Err(SimError::OverridesUnsupported(name.to_string()));
-    }
-    taut_generated::visit_controller(name, visitor)
+    taut_generated::visit_controller(name, WithOverrides { overrides, visitor })
         .ok_or_else(|| SimError::UnknownRobot(name.to_string()))
+}
+
+/// A visitor that applies overrides to the controller before handing it on.
+struct WithOverrides<'a, V> {
+    overrides: &'a ControllerOverrides,
+    visitor: V,
+}
+
+impl<V: ControllerVisitor> ControllerVisitor for WithOverrides<'_, V> {
+    type Output = V::Output;
+
+    fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
+        self,
+        mut controller: C,
+        model: &'static dyn RobotModel,
+    ) -> Self::Output {
+        self.overrides.apply(&mut controller);
+        self.visitor.visit(controller, model)
+    }
 }
 
 struct ClosedLoop<'a> {

@@ -15,10 +15,11 @@ Operations per function block:
 - FB_Gravity: 0 ops
 - FB_FkStep: 244 ops (add 54, sub 48, mul 113, div 9, sqrt 9, sin 1, cos 1, max 9)
 - FB_Velocity: 233 ops (add 50, sub 40, mul 113, div 9, neg 1, sqrt 9, sin 1, cos 1, max 9)
-- FB_LawIntegral: 386 ops (add 67, sub 64, mul 157, div 12, neg 14, sqrt 6, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 16, select 15)
-- FB_LawTerminal: 364 ops (add 51, sub 62, mul 141, div 12, neg 14, sqrt 6, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 19, select 15)
+- FB_LawIntegral: 392 ops (add 67, sub 64, mul 157, div 12, neg 14, sqrt 6, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 16, select 21)
+- FB_LawTerminal: 370 ops (add 51, sub 62, mul 141, div 12, neg 14, sqrt 6, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 19, select 21)
+- FB_LawCompliant: 318 ops (add 53, sub 70, mul 130, div 13, neg 14, sqrt 9, sin 1, cos 1, max 21, select 6)
 - FB_CableRates: 129 ops (add 21, sub 26, mul 58, div 6, neg 4, sqrt 6, sin 1, cos 1, max 6)
-- FB_Drive: 68 ops (add 12, sub 12, mul 18, neg 1, min 12, max 13)
+- FB_Drive: 105 ops (add 12, sub 18, mul 18, neg 1, min 18, max 20, select 18)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -2991,6 +2992,27 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
               </documentation>
             </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
+              </documentation>
+            </variable>
             <variable name="aBeta1">
               <type>
                 <array>
@@ -3547,25 +3569,20 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT379"><type><LREAL /></type></variable>
             <variable name="fT380"><type><LREAL /></type></variable>
             <variable name="fT382"><type><LREAL /></type></variable>
-            <variable name="fT384"><type><LREAL /></type></variable>
             <variable name="fT386"><type><LREAL /></type></variable>
-            <variable name="fT388"><type><LREAL /></type></variable>
+            <variable name="fT387"><type><LREAL /></type></variable>
             <variable name="fT390"><type><LREAL /></type></variable>
-            <variable name="fT392"><type><LREAL /></type></variable>
+            <variable name="fT391"><type><LREAL /></type></variable>
             <variable name="fT394"><type><LREAL /></type></variable>
             <variable name="fT395"><type><LREAL /></type></variable>
-            <variable name="fT396"><type><LREAL /></type></variable>
-            <variable name="fT397"><type><LREAL /></type></variable>
             <variable name="fT398"><type><LREAL /></type></variable>
             <variable name="fT399"><type><LREAL /></type></variable>
-            <variable name="fT400"><type><LREAL /></type></variable>
-            <variable name="fT401"><type><LREAL /></type></variable>
             <variable name="fT402"><type><LREAL /></type></variable>
             <variable name="fT403"><type><LREAL /></type></variable>
-            <variable name="fT405"><type><LREAL /></type></variable>
             <variable name="fT406"><type><LREAL /></type></variable>
             <variable name="fT407"><type><LREAL /></type></variable>
             <variable name="fT408"><type><LREAL /></type></variable>
+            <variable name="fT409"><type><LREAL /></type></variable>
             <variable name="fT410"><type><LREAL /></type></variable>
             <variable name="fT411"><type><LREAL /></type></variable>
             <variable name="fT412"><type><LREAL /></type></variable>
@@ -3573,19 +3590,19 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT414"><type><LREAL /></type></variable>
             <variable name="fT415"><type><LREAL /></type></variable>
             <variable name="fT416"><type><LREAL /></type></variable>
-            <variable name="fT417"><type><LREAL /></type></variable>
             <variable name="fT418"><type><LREAL /></type></variable>
             <variable name="fT419"><type><LREAL /></type></variable>
             <variable name="fT420"><type><LREAL /></type></variable>
             <variable name="fT421"><type><LREAL /></type></variable>
-            <variable name="fT422"><type><LREAL /></type></variable>
             <variable name="fT423"><type><LREAL /></type></variable>
             <variable name="fT424"><type><LREAL /></type></variable>
             <variable name="fT425"><type><LREAL /></type></variable>
+            <variable name="fT426"><type><LREAL /></type></variable>
             <variable name="fT427"><type><LREAL /></type></variable>
             <variable name="fT428"><type><LREAL /></type></variable>
             <variable name="fT429"><type><LREAL /></type></variable>
             <variable name="fT430"><type><LREAL /></type></variable>
+            <variable name="fT431"><type><LREAL /></type></variable>
             <variable name="fT432"><type><LREAL /></type></variable>
             <variable name="fT433"><type><LREAL /></type></variable>
             <variable name="fT434"><type><LREAL /></type></variable>
@@ -3593,12 +3610,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT436"><type><LREAL /></type></variable>
             <variable name="fT437"><type><LREAL /></type></variable>
             <variable name="fT438"><type><LREAL /></type></variable>
-            <variable name="fT439"><type><LREAL /></type></variable>
             <variable name="fT440"><type><LREAL /></type></variable>
             <variable name="fT441"><type><LREAL /></type></variable>
             <variable name="fT442"><type><LREAL /></type></variable>
             <variable name="fT443"><type><LREAL /></type></variable>
-            <variable name="fT444"><type><LREAL /></type></variable>
             <variable name="fT445"><type><LREAL /></type></variable>
             <variable name="fT446"><type><LREAL /></type></variable>
             <variable name="fT447"><type><LREAL /></type></variable>
@@ -3607,6 +3622,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT450"><type><LREAL /></type></variable>
             <variable name="fT451"><type><LREAL /></type></variable>
             <variable name="fT452"><type><LREAL /></type></variable>
+            <variable name="fT453"><type><LREAL /></type></variable>
             <variable name="fT454"><type><LREAL /></type></variable>
             <variable name="fT455"><type><LREAL /></type></variable>
             <variable name="fT456"><type><LREAL /></type></variable>
@@ -3617,6 +3633,18 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT461"><type><LREAL /></type></variable>
             <variable name="fT462"><type><LREAL /></type></variable>
             <variable name="fT463"><type><LREAL /></type></variable>
+            <variable name="fT464"><type><LREAL /></type></variable>
+            <variable name="fT465"><type><LREAL /></type></variable>
+            <variable name="fT467"><type><LREAL /></type></variable>
+            <variable name="fT468"><type><LREAL /></type></variable>
+            <variable name="fT469"><type><LREAL /></type></variable>
+            <variable name="fT470"><type><LREAL /></type></variable>
+            <variable name="fT471"><type><LREAL /></type></variable>
+            <variable name="fT472"><type><LREAL /></type></variable>
+            <variable name="fT473"><type><LREAL /></type></variable>
+            <variable name="fT474"><type><LREAL /></type></variable>
+            <variable name="fT475"><type><LREAL /></type></variable>
+            <variable name="fT476"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -3739,7 +3767,7 @@ ELSE
 END_IF
 fT120 := aXdDdd[2] * fT7;
 fT121 := fT115 - fT102;
-fT123 := fT7 * fT108;
+fT123 := fT108 * fT7;
 fT124 := ABS(fT123);
 fT125 := (-1.0E-300) + fT124;
 fT126 := F_Max(1.0E-300, fT124);
@@ -4037,76 +4065,106 @@ fT378 := fT364 * fT376;
 fT379 := fT367 * fT374;
 fT380 := fT378 - fT379;
 fT382 := 1.0 / 2.792848008753788;
-fT384 := fT374 * aUPrev[6];
-fT386 := fT357 * aUPrev[5];
-fT388 := fT335 * aUPrev[4];
-fT390 := fT321 * aUPrev[3];
-fT392 := fT288 * aUPrev[1];
-fT394 := fT306 * aUPrev[2];
-fT395 := fT392 + fT394;
-fT396 := fT390 + fT395;
-fT397 := fT388 + fT396;
-fT398 := fT386 + fT397;
-fT399 := fT384 + fT398;
-fT400 := fT399 * fT382;
-fT401 := fT382 * fT400;
-fT402 := aZ2[1] + fT401;
-fT403 := fT402 - aXdDd[1];
-fT405 := aBeta1[1] * fT16;
-fT406 := fT403 - fT405;
-fT407 := fPeriod * fT406;
-fT408 := aZ1[1] + fT407;
-fT410 := fT323 * aUPrev[3];
-fT411 := fT290 * aUPrev[1];
-fT412 := fT308 * aUPrev[2];
-fT413 := fT411 + fT412;
-fT414 := fT410 - fT413;
-fT415 := fT337 * aUPrev[4];
-fT416 := fT414 - fT415;
-fT417 := fT359 * aUPrev[5];
-fT418 := fT416 - fT417;
-fT419 := fT376 * aUPrev[6];
-fT420 := fT418 - fT419;
-fT421 := 76.518 + fT420;
-fT422 := fT421 * fT382;
-fT423 := fT382 * fT422;
-fT424 := aZ2[2] - fT423;
-fT425 := fT424 - aXdDd[2];
-fT427 := aBeta1[2] * fT109;
-fT428 := fT425 - fT427;
-fT429 := fPeriod * fT428;
-fT430 := aZ1[2] + fT429;
-fT432 := 1.0 / 0.30903705279464466;
-fT433 := fT341 * aUPrev[4];
-fT434 := fT325 - fT324;
-fT435 := fT434 * aUPrev[3];
-fT436 := fT293 - fT292;
-fT437 := fT436 * aUPrev[1];
-fT438 := fT311 - fT310;
-fT439 := fT438 * aUPrev[2];
-fT440 := fT437 + fT439;
-fT441 := fT435 + fT440;
-fT442 := fT433 - fT441;
-fT443 := fT362 - fT361;
-fT444 := fT443 * aUPrev[5];
-fT445 := fT442 - fT444;
-fT446 := fT379 - fT378;
-fT447 := fT446 * aUPrev[6];
-fT448 := fT445 - fT447;
-fT449 := fT448 * fT432;
-fT450 := fT432 * fT449;
-fT451 := aZ2[3] - fT450;
-fT452 := fT451 - aXdDd[3];
-fT454 := aBeta1[3] * fT196;
-fT455 := fT452 - fT454;
-fT456 := fPeriod * fT455;
-fT457 := aZ1[3] + fT456;
-fT458 := 7.8 * fT19;
-fT459 := -fT458;
-fT460 := 7.8 * fT112;
-fT461 := -fT460;
-fT462 := 0.0955039 * fT199;
-fT463 := -fT462;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT386 := aUMeas[6];
+ELSE
+    fT386 := aUPrev[6];
+END_IF
+fT387 := fT374 * fT386;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT390 := aUMeas[5];
+ELSE
+    fT390 := aUPrev[5];
+END_IF
+fT391 := fT357 * fT390;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT394 := aUMeas[4];
+ELSE
+    fT394 := aUPrev[4];
+END_IF
+fT395 := fT335 * fT394;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT398 := aUMeas[3];
+ELSE
+    fT398 := aUPrev[3];
+END_IF
+fT399 := fT321 * fT398;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT402 := aUMeas[1];
+ELSE
+    fT402 := aUPrev[1];
+END_IF
+fT403 := fT288 * fT402;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT406 := aUMeas[2];
+ELSE
+    fT406 := aUPrev[2];
+END_IF
+fT407 := fT306 * fT406;
+fT408 := fT403 + fT407;
+fT409 := fT399 + fT408;
+fT410 := fT395 + fT409;
+fT411 := fT391 + fT410;
+fT412 := fT387 + fT411;
+fT413 := fT412 * fT382;
+fT414 := fT382 * fT413;
+fT415 := aZ2[1] + fT414;
+fT416 := fT415 - aXdDd[1];
+fT418 := aBeta1[1] * fT16;
+fT419 := fT416 - fT418;
+fT420 := fPeriod * fT419;
+fT421 := aZ1[1] + fT420;
+fT423 := fT323 * fT398;
+fT424 := fT290 * fT402;
+fT425 := fT308 * fT406;
+fT426 := fT424 + fT425;
+fT427 := fT423 - fT426;
+fT428 := fT337 * fT394;
+fT429 := fT427 - fT428;
+fT430 := fT359 * fT390;
+fT431 := fT429 - fT430;
+fT432 := fT376 * fT386;
+fT433 := fT431 - fT432;
+fT434 := 76.518 + fT433;
+fT435 := fT434 * fT382;
+fT436 := fT382 * fT435;
+fT437 := aZ2[2] - fT436;
+fT438 := fT437 - aXdDd[2];
+fT440 := aBeta1[2] * fT109;
+fT441 := fT438 - fT440;
+fT442 := fPeriod * fT441;
+fT443 := aZ1[2] + fT442;
+fT445 := 1.0 / 0.30903705279464466;
+fT446 := fT341 * fT394;
+fT447 := fT325 - fT324;
+fT448 := fT447 * fT398;
+fT449 := fT293 - fT292;
+fT450 := fT449 * fT402;
+fT451 := fT311 - fT310;
+fT452 := fT451 * fT406;
+fT453 := fT450 + fT452;
+fT454 := fT448 + fT453;
+fT455 := fT446 - fT454;
+fT456 := fT362 - fT361;
+fT457 := fT456 * fT390;
+fT458 := fT455 - fT457;
+fT459 := fT379 - fT378;
+fT460 := fT459 * fT386;
+fT461 := fT458 - fT460;
+fT462 := fT461 * fT445;
+fT463 := fT445 * fT462;
+fT464 := aZ2[3] - fT463;
+fT465 := fT464 - aXdDd[3];
+fT467 := aBeta1[3] * fT196;
+fT468 := fT465 - fT467;
+fT469 := fPeriod * fT468;
+fT470 := aZ1[3] + fT469;
+fT471 := 7.8 * fT19;
+fT472 := -fT471;
+fT473 := 7.8 * fT112;
+fT474 := -fT473;
+fT475 := 0.0955039 * fT199;
+fT476 := -fT475;
 (* Results: w, ubar_next, sbar, j, z1_next, z2_next, disturbance *)
 aW[1] := fT100;
 aW[2] := fT187;
@@ -4135,15 +4193,15 @@ aJ[5, 3] := fT363;
 aJ[6, 1] := fT375;
 aJ[6, 2] := fT377;
 aJ[6, 3] := fT380;
-aZ1Next[1] := fT408;
-aZ1Next[2] := fT430;
-aZ1Next[3] := fT457;
+aZ1Next[1] := fT421;
+aZ1Next[2] := fT443;
+aZ1Next[3] := fT470;
 aZ2Next[1] := fT19;
 aZ2Next[2] := fT112;
 aZ2Next[3] := fT199;
-aDisturbance[1] := fT459;
-aDisturbance[2] := fT461;
-aDisturbance[3] := fT463;
+aDisturbance[1] := fT472;
+aDisturbance[2] := fT474;
+aDisturbance[3] := fT476;
 </xhtml>
           </ST>
         </body>
@@ -4154,7 +4212,7 @@ Generated by taut-gen 0.1.0 from robots/planar-6.toml (fnv1a64 7095c5606d40d4ae)
 One cycle of the extended-state observer (eq. 14) and tracking law B (eqs. 23–33).
 ū is updated by backward Euler on its stiff linear part, stable for any gains.
 
-Operations: 386 ops (add 67, sub 64, mul 157, div 12, neg 14, sqrt 6, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 16, select 15).
+Operations: 392 ops (add 67, sub 64, mul 157, div 12, neg 14, sqrt 6, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 16, select 21).
 Divisions by a variable: 10, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
@@ -4277,6 +4335,27 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
               </type>
               <documentation>
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
               </documentation>
             </variable>
             <variable name="aBeta1">
@@ -4777,22 +4856,16 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT352"><type><LREAL /></type></variable>
             <variable name="fT353"><type><LREAL /></type></variable>
             <variable name="fT355"><type><LREAL /></type></variable>
-            <variable name="fT357"><type><LREAL /></type></variable>
             <variable name="fT359"><type><LREAL /></type></variable>
-            <variable name="fT361"><type><LREAL /></type></variable>
+            <variable name="fT360"><type><LREAL /></type></variable>
             <variable name="fT363"><type><LREAL /></type></variable>
-            <variable name="fT365"><type><LREAL /></type></variable>
+            <variable name="fT364"><type><LREAL /></type></variable>
             <variable name="fT367"><type><LREAL /></type></variable>
             <variable name="fT368"><type><LREAL /></type></variable>
-            <variable name="fT369"><type><LREAL /></type></variable>
-            <variable name="fT370"><type><LREAL /></type></variable>
             <variable name="fT371"><type><LREAL /></type></variable>
             <variable name="fT372"><type><LREAL /></type></variable>
-            <variable name="fT373"><type><LREAL /></type></variable>
-            <variable name="fT374"><type><LREAL /></type></variable>
             <variable name="fT375"><type><LREAL /></type></variable>
             <variable name="fT376"><type><LREAL /></type></variable>
-            <variable name="fT378"><type><LREAL /></type></variable>
             <variable name="fT379"><type><LREAL /></type></variable>
             <variable name="fT380"><type><LREAL /></type></variable>
             <variable name="fT381"><type><LREAL /></type></variable>
@@ -4804,7 +4877,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT387"><type><LREAL /></type></variable>
             <variable name="fT388"><type><LREAL /></type></variable>
             <variable name="fT389"><type><LREAL /></type></variable>
-            <variable name="fT390"><type><LREAL /></type></variable>
             <variable name="fT391"><type><LREAL /></type></variable>
             <variable name="fT392"><type><LREAL /></type></variable>
             <variable name="fT393"><type><LREAL /></type></variable>
@@ -4812,10 +4884,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT395"><type><LREAL /></type></variable>
             <variable name="fT396"><type><LREAL /></type></variable>
             <variable name="fT397"><type><LREAL /></type></variable>
+            <variable name="fT398"><type><LREAL /></type></variable>
             <variable name="fT399"><type><LREAL /></type></variable>
             <variable name="fT400"><type><LREAL /></type></variable>
             <variable name="fT401"><type><LREAL /></type></variable>
             <variable name="fT402"><type><LREAL /></type></variable>
+            <variable name="fT403"><type><LREAL /></type></variable>
             <variable name="fT404"><type><LREAL /></type></variable>
             <variable name="fT405"><type><LREAL /></type></variable>
             <variable name="fT406"><type><LREAL /></type></variable>
@@ -4823,12 +4897,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT408"><type><LREAL /></type></variable>
             <variable name="fT409"><type><LREAL /></type></variable>
             <variable name="fT410"><type><LREAL /></type></variable>
-            <variable name="fT411"><type><LREAL /></type></variable>
             <variable name="fT412"><type><LREAL /></type></variable>
             <variable name="fT413"><type><LREAL /></type></variable>
             <variable name="fT414"><type><LREAL /></type></variable>
             <variable name="fT415"><type><LREAL /></type></variable>
-            <variable name="fT416"><type><LREAL /></type></variable>
             <variable name="fT417"><type><LREAL /></type></variable>
             <variable name="fT418"><type><LREAL /></type></variable>
             <variable name="fT419"><type><LREAL /></type></variable>
@@ -4837,6 +4909,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT422"><type><LREAL /></type></variable>
             <variable name="fT423"><type><LREAL /></type></variable>
             <variable name="fT424"><type><LREAL /></type></variable>
+            <variable name="fT425"><type><LREAL /></type></variable>
             <variable name="fT426"><type><LREAL /></type></variable>
             <variable name="fT427"><type><LREAL /></type></variable>
             <variable name="fT428"><type><LREAL /></type></variable>
@@ -4844,6 +4917,18 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT430"><type><LREAL /></type></variable>
             <variable name="fT431"><type><LREAL /></type></variable>
             <variable name="fT432"><type><LREAL /></type></variable>
+            <variable name="fT433"><type><LREAL /></type></variable>
+            <variable name="fT434"><type><LREAL /></type></variable>
+            <variable name="fT435"><type><LREAL /></type></variable>
+            <variable name="fT436"><type><LREAL /></type></variable>
+            <variable name="fT437"><type><LREAL /></type></variable>
+            <variable name="fT439"><type><LREAL /></type></variable>
+            <variable name="fT440"><type><LREAL /></type></variable>
+            <variable name="fT441"><type><LREAL /></type></variable>
+            <variable name="fT442"><type><LREAL /></type></variable>
+            <variable name="fT443"><type><LREAL /></type></variable>
+            <variable name="fT444"><type><LREAL /></type></variable>
+            <variable name="fT445"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -4945,7 +5030,7 @@ fT90 := 7.8 * fT89;
 fT91 := fT81 - fT90;
 fT94 := aXdDd[2] * fT6;
 fT99 := aQd[2] - aXdD[2];
-fT100 := fT6 * fT99;
+fT100 := fT99 * fT6;
 fT101 := F_Sign(fT100);
 fT102 := ABS(fT100);
 fT103 := (-1.0E-300) + fT102;
@@ -5245,73 +5330,103 @@ fT351 := fT337 * fT349;
 fT352 := fT340 * fT347;
 fT353 := fT351 - fT352;
 fT355 := 1.0 / 2.792848008753788;
-fT357 := fT347 * aUPrev[6];
-fT359 := fT330 * aUPrev[5];
-fT361 := fT308 * aUPrev[4];
-fT363 := fT294 * aUPrev[3];
-fT365 := fT261 * aUPrev[1];
-fT367 := fT279 * aUPrev[2];
-fT368 := fT365 + fT367;
-fT369 := fT363 + fT368;
-fT370 := fT361 + fT369;
-fT371 := fT359 + fT370;
-fT372 := fT357 + fT371;
-fT373 := fT372 * fT355;
-fT374 := fT355 * fT373;
-fT375 := aZ2[1] + fT374;
-fT376 := fT375 - aXdDd[1];
-fT378 := aBeta1[1] * fT86;
-fT379 := fT376 - fT378;
-fT380 := fPeriod * fT379;
-fT381 := aZ1[1] + fT380;
-fT382 := fT296 * aUPrev[3];
-fT383 := fT263 * aUPrev[1];
-fT384 := fT281 * aUPrev[2];
-fT385 := fT383 + fT384;
-fT386 := fT382 - fT385;
-fT387 := fT310 * aUPrev[4];
-fT388 := fT386 - fT387;
-fT389 := fT332 * aUPrev[5];
-fT390 := fT388 - fT389;
-fT391 := fT349 * aUPrev[6];
-fT392 := fT390 - fT391;
-fT393 := 76.518 + fT392;
-fT394 := fT393 * fT355;
-fT395 := fT355 * fT394;
-fT396 := aZ2[2] - fT395;
-fT397 := fT396 - aXdDd[2];
-fT399 := aBeta1[2] * fT163;
-fT400 := fT397 - fT399;
-fT401 := fPeriod * fT400;
-fT402 := aZ1[2] + fT401;
-fT404 := 1.0 / 0.30903705279464466;
-fT405 := fT314 * aUPrev[4];
-fT406 := fT298 - fT297;
-fT407 := fT406 * aUPrev[3];
-fT408 := fT266 - fT265;
-fT409 := fT408 * aUPrev[1];
-fT410 := fT284 - fT283;
-fT411 := fT410 * aUPrev[2];
-fT412 := fT409 + fT411;
-fT413 := fT407 + fT412;
-fT414 := fT405 - fT413;
-fT415 := fT335 - fT334;
-fT416 := fT415 * aUPrev[5];
-fT417 := fT414 - fT416;
-fT418 := fT352 - fT351;
-fT419 := fT418 * aUPrev[6];
-fT420 := fT417 - fT419;
-fT421 := fT420 * fT404;
-fT422 := fT404 * fT421;
-fT423 := aZ2[3] - fT422;
-fT424 := fT423 - aXdDd[3];
-fT426 := aBeta1[3] * fT235;
-fT427 := fT424 - fT426;
-fT428 := fPeriod * fT427;
-fT429 := aZ1[3] + fT428;
-fT430 := -fT90;
-fT431 := -fT167;
-fT432 := -fT239;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT359 := aUMeas[6];
+ELSE
+    fT359 := aUPrev[6];
+END_IF
+fT360 := fT347 * fT359;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT363 := aUMeas[5];
+ELSE
+    fT363 := aUPrev[5];
+END_IF
+fT364 := fT330 * fT363;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT367 := aUMeas[4];
+ELSE
+    fT367 := aUPrev[4];
+END_IF
+fT368 := fT308 * fT367;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT371 := aUMeas[3];
+ELSE
+    fT371 := aUPrev[3];
+END_IF
+fT372 := fT294 * fT371;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT375 := aUMeas[1];
+ELSE
+    fT375 := aUPrev[1];
+END_IF
+fT376 := fT261 * fT375;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT379 := aUMeas[2];
+ELSE
+    fT379 := aUPrev[2];
+END_IF
+fT380 := fT279 * fT379;
+fT381 := fT376 + fT380;
+fT382 := fT372 + fT381;
+fT383 := fT368 + fT382;
+fT384 := fT364 + fT383;
+fT385 := fT360 + fT384;
+fT386 := fT385 * fT355;
+fT387 := fT355 * fT386;
+fT388 := aZ2[1] + fT387;
+fT389 := fT388 - aXdDd[1];
+fT391 := aBeta1[1] * fT86;
+fT392 := fT389 - fT391;
+fT393 := fPeriod * fT392;
+fT394 := aZ1[1] + fT393;
+fT395 := fT296 * fT371;
+fT396 := fT263 * fT375;
+fT397 := fT281 * fT379;
+fT398 := fT396 + fT397;
+fT399 := fT395 - fT398;
+fT400 := fT310 * fT367;
+fT401 := fT399 - fT400;
+fT402 := fT332 * fT363;
+fT403 := fT401 - fT402;
+fT404 := fT349 * fT359;
+fT405 := fT403 - fT404;
+fT406 := 76.518 + fT405;
+fT407 := fT406 * fT355;
+fT408 := fT355 * fT407;
+fT409 := aZ2[2] - fT408;
+fT410 := fT409 - aXdDd[2];
+fT412 := aBeta1[2] * fT163;
+fT413 := fT410 - fT412;
+fT414 := fPeriod * fT413;
+fT415 := aZ1[2] + fT414;
+fT417 := 1.0 / 0.30903705279464466;
+fT418 := fT314 * fT367;
+fT419 := fT298 - fT297;
+fT420 := fT419 * fT371;
+fT421 := fT266 - fT265;
+fT422 := fT421 * fT375;
+fT423 := fT284 - fT283;
+fT424 := fT423 * fT379;
+fT425 := fT422 + fT424;
+fT426 := fT420 + fT425;
+fT427 := fT418 - fT426;
+fT428 := fT335 - fT334;
+fT429 := fT428 * fT363;
+fT430 := fT427 - fT429;
+fT431 := fT352 - fT351;
+fT432 := fT431 * fT359;
+fT433 := fT430 - fT432;
+fT434 := fT433 * fT417;
+fT435 := fT417 * fT434;
+fT436 := aZ2[3] - fT435;
+fT437 := fT436 - aXdDd[3];
+fT439 := aBeta1[3] * fT235;
+fT440 := fT437 - fT439;
+fT441 := fPeriod * fT440;
+fT442 := aZ1[3] + fT441;
+fT443 := -fT90;
+fT444 := -fT167;
+fT445 := -fT239;
 (* Results: w, s, j, z1_next, z2_next, disturbance *)
 aW[1] := fT91;
 aW[2] := fT168;
@@ -5337,15 +5452,15 @@ aJ[5, 3] := fT336;
 aJ[6, 1] := fT348;
 aJ[6, 2] := fT350;
 aJ[6, 3] := fT353;
-aZ1Next[1] := fT381;
-aZ1Next[2] := fT402;
-aZ1Next[3] := fT429;
+aZ1Next[1] := fT394;
+aZ1Next[2] := fT415;
+aZ1Next[3] := fT442;
 aZ2Next[1] := fT89;
 aZ2Next[2] := fT166;
 aZ2Next[3] := fT238;
-aDisturbance[1] := fT430;
-aDisturbance[2] := fT431;
-aDisturbance[3] := fT432;
+aDisturbance[1] := fT443;
+aDisturbance[2] := fT444;
+aDisturbance[3] := fT445;
 </xhtml>
           </ST>
         </body>
@@ -5355,8 +5470,1084 @@ Generated by taut-gen 0.1.0 from robots/planar-6.toml (fnv1a64 7095c5606d40d4ae)
 
 One cycle of the extended-state observer (eq. 14) and tracking law A (eqs. 17–18).
 
-Operations: 364 ops (add 51, sub 62, mul 141, div 12, neg 14, sqrt 6, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 19, select 15).
+Operations: 370 ops (add 51, sub 62, mul 141, div 12, neg 14, sqrt 6, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 19, select 21).
 Divisions by a variable: 10, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
+Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
+        </documentation>
+      </pou>
+      <pou name="FB_LawCompliant" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="aQ">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q: estimated generalized coordinates (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aQd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">qd: their estimated rates (m/s, rad/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd: desired pose x_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXdD">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd_d: desired velocity ẋ_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXdDd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd_dd: desired acceleration ẍ_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ1">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z1: observer state z₁ ≈ ė (SI)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ2">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z2: observer state z₂ ≈ −M⁻¹T_d (SI)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUPrev">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBeta1">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">beta1: observer gain β₁ (1/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBeta2">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">beta2: observer gain β₂ (1/s²)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fPeriod">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aStiffness">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">stiffness: compliance stiffness K (N/m, N·m/rad); negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDampingRatio">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">damping_ratio: compliance damping ratio ζ; negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBandwidth">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">bandwidth: tracking bandwidth ω (rad/s); negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDelta">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta: compliance state δ: the compliant reference's offset</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaD">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_d: compliance state δ̇</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="aW">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">w: wrench −Jᵀu to realise (N, N·m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaNext">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_next: compliance state δ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaDNext">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_d_next: compliance state δ̇ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aJ">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">j: J at q, for the redistribution</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ1Next">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z1_next: observer state z₁ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ2Next">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z2_next: observer state z₂ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDisturbance">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">disturbance: disturbance estimate T̂_d = −M z₂ (N, N·m)</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <tempVars>
+            <variable name="fT8"><type><LREAL /></type></variable>
+            <variable name="fT9"><type><LREAL /></type></variable>
+            <variable name="fT10"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT13"><type><LREAL /></type></variable>
+            <variable name="fT16"><type><LREAL /></type></variable>
+            <variable name="fT17"><type><LREAL /></type></variable>
+            <variable name="fT18"><type><LREAL /></type></variable>
+            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
+            <variable name="fT26"><type><LREAL /></type></variable>
+            <variable name="fT27"><type><LREAL /></type></variable>
+            <variable name="fT28"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
+            <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
+            <variable name="fT35"><type><LREAL /></type></variable>
+            <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT37"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT40"><type><LREAL /></type></variable>
+            <variable name="fT41"><type><LREAL /></type></variable>
+            <variable name="fT42"><type><LREAL /></type></variable>
+            <variable name="fT43"><type><LREAL /></type></variable>
+            <variable name="fT44"><type><LREAL /></type></variable>
+            <variable name="fT45"><type><LREAL /></type></variable>
+            <variable name="fT47"><type><LREAL /></type></variable>
+            <variable name="fT48"><type><LREAL /></type></variable>
+            <variable name="fT49"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
+            <variable name="fT56"><type><LREAL /></type></variable>
+            <variable name="fT57"><type><LREAL /></type></variable>
+            <variable name="fT58"><type><LREAL /></type></variable>
+            <variable name="fT59"><type><LREAL /></type></variable>
+            <variable name="fT60"><type><LREAL /></type></variable>
+            <variable name="fT61"><type><LREAL /></type></variable>
+            <variable name="fT62"><type><LREAL /></type></variable>
+            <variable name="fT63"><type><LREAL /></type></variable>
+            <variable name="fT64"><type><LREAL /></type></variable>
+            <variable name="fT65"><type><LREAL /></type></variable>
+            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
+            <variable name="fT75"><type><LREAL /></type></variable>
+            <variable name="fT76"><type><LREAL /></type></variable>
+            <variable name="fT77"><type><LREAL /></type></variable>
+            <variable name="fT78"><type><LREAL /></type></variable>
+            <variable name="fT80"><type><LREAL /></type></variable>
+            <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT83"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
+            <variable name="fT86"><type><LREAL /></type></variable>
+            <variable name="fT87"><type><LREAL /></type></variable>
+            <variable name="fT89"><type><LREAL /></type></variable>
+            <variable name="fT90"><type><LREAL /></type></variable>
+            <variable name="fT91"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT102"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
+            <variable name="fT104"><type><LREAL /></type></variable>
+            <variable name="fT105"><type><LREAL /></type></variable>
+            <variable name="fT106"><type><LREAL /></type></variable>
+            <variable name="fT107"><type><LREAL /></type></variable>
+            <variable name="fT108"><type><LREAL /></type></variable>
+            <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT122"><type><LREAL /></type></variable>
+            <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT124"><type><LREAL /></type></variable>
+            <variable name="fT125"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT137"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT146"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT150"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT168"><type><LREAL /></type></variable>
+            <variable name="fT171"><type><LREAL /></type></variable>
+            <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT177"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT201"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT203"><type><LREAL /></type></variable>
+            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT207"><type><LREAL /></type></variable>
+            <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT209"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT216"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
+            <variable name="fT233"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT235"><type><LREAL /></type></variable>
+            <variable name="fT236"><type><LREAL /></type></variable>
+            <variable name="fT237"><type><LREAL /></type></variable>
+            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT239"><type><LREAL /></type></variable>
+            <variable name="fT240"><type><LREAL /></type></variable>
+            <variable name="fT241"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT255"><type><LREAL /></type></variable>
+            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT257"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT260"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT265"><type><LREAL /></type></variable>
+            <variable name="fT266"><type><LREAL /></type></variable>
+            <variable name="fT267"><type><LREAL /></type></variable>
+            <variable name="fT268"><type><LREAL /></type></variable>
+            <variable name="fT269"><type><LREAL /></type></variable>
+            <variable name="fT270"><type><LREAL /></type></variable>
+            <variable name="fT271"><type><LREAL /></type></variable>
+            <variable name="fT272"><type><LREAL /></type></variable>
+            <variable name="fT273"><type><LREAL /></type></variable>
+            <variable name="fT274"><type><LREAL /></type></variable>
+            <variable name="fT275"><type><LREAL /></type></variable>
+            <variable name="fT276"><type><LREAL /></type></variable>
+            <variable name="fT277"><type><LREAL /></type></variable>
+            <variable name="fT278"><type><LREAL /></type></variable>
+            <variable name="fT279"><type><LREAL /></type></variable>
+            <variable name="fT280"><type><LREAL /></type></variable>
+            <variable name="fT281"><type><LREAL /></type></variable>
+            <variable name="fT282"><type><LREAL /></type></variable>
+            <variable name="fT283"><type><LREAL /></type></variable>
+            <variable name="fT284"><type><LREAL /></type></variable>
+            <variable name="fT285"><type><LREAL /></type></variable>
+            <variable name="fT286"><type><LREAL /></type></variable>
+            <variable name="fT287"><type><LREAL /></type></variable>
+            <variable name="fT288"><type><LREAL /></type></variable>
+            <variable name="fT289"><type><LREAL /></type></variable>
+            <variable name="fT290"><type><LREAL /></type></variable>
+            <variable name="fT291"><type><LREAL /></type></variable>
+            <variable name="fT292"><type><LREAL /></type></variable>
+            <variable name="fT293"><type><LREAL /></type></variable>
+            <variable name="fT294"><type><LREAL /></type></variable>
+            <variable name="fT295"><type><LREAL /></type></variable>
+            <variable name="fT296"><type><LREAL /></type></variable>
+            <variable name="fT297"><type><LREAL /></type></variable>
+            <variable name="fT299"><type><LREAL /></type></variable>
+            <variable name="fT303"><type><LREAL /></type></variable>
+            <variable name="fT304"><type><LREAL /></type></variable>
+            <variable name="fT307"><type><LREAL /></type></variable>
+            <variable name="fT308"><type><LREAL /></type></variable>
+            <variable name="fT311"><type><LREAL /></type></variable>
+            <variable name="fT312"><type><LREAL /></type></variable>
+            <variable name="fT315"><type><LREAL /></type></variable>
+            <variable name="fT316"><type><LREAL /></type></variable>
+            <variable name="fT319"><type><LREAL /></type></variable>
+            <variable name="fT320"><type><LREAL /></type></variable>
+            <variable name="fT323"><type><LREAL /></type></variable>
+            <variable name="fT324"><type><LREAL /></type></variable>
+            <variable name="fT325"><type><LREAL /></type></variable>
+            <variable name="fT326"><type><LREAL /></type></variable>
+            <variable name="fT327"><type><LREAL /></type></variable>
+            <variable name="fT328"><type><LREAL /></type></variable>
+            <variable name="fT329"><type><LREAL /></type></variable>
+            <variable name="fT330"><type><LREAL /></type></variable>
+            <variable name="fT331"><type><LREAL /></type></variable>
+            <variable name="fT332"><type><LREAL /></type></variable>
+            <variable name="fT333"><type><LREAL /></type></variable>
+            <variable name="fT335"><type><LREAL /></type></variable>
+            <variable name="fT336"><type><LREAL /></type></variable>
+            <variable name="fT337"><type><LREAL /></type></variable>
+            <variable name="fT338"><type><LREAL /></type></variable>
+            <variable name="fT339"><type><LREAL /></type></variable>
+            <variable name="fT340"><type><LREAL /></type></variable>
+            <variable name="fT341"><type><LREAL /></type></variable>
+            <variable name="fT342"><type><LREAL /></type></variable>
+            <variable name="fT343"><type><LREAL /></type></variable>
+            <variable name="fT344"><type><LREAL /></type></variable>
+            <variable name="fT345"><type><LREAL /></type></variable>
+            <variable name="fT346"><type><LREAL /></type></variable>
+            <variable name="fT347"><type><LREAL /></type></variable>
+            <variable name="fT348"><type><LREAL /></type></variable>
+            <variable name="fT349"><type><LREAL /></type></variable>
+            <variable name="fT350"><type><LREAL /></type></variable>
+            <variable name="fT351"><type><LREAL /></type></variable>
+            <variable name="fT352"><type><LREAL /></type></variable>
+            <variable name="fT353"><type><LREAL /></type></variable>
+            <variable name="fT354"><type><LREAL /></type></variable>
+            <variable name="fT356"><type><LREAL /></type></variable>
+            <variable name="fT357"><type><LREAL /></type></variable>
+            <variable name="fT358"><type><LREAL /></type></variable>
+            <variable name="fT359"><type><LREAL /></type></variable>
+            <variable name="fT361"><type><LREAL /></type></variable>
+            <variable name="fT362"><type><LREAL /></type></variable>
+            <variable name="fT363"><type><LREAL /></type></variable>
+            <variable name="fT364"><type><LREAL /></type></variable>
+            <variable name="fT365"><type><LREAL /></type></variable>
+            <variable name="fT366"><type><LREAL /></type></variable>
+            <variable name="fT367"><type><LREAL /></type></variable>
+            <variable name="fT368"><type><LREAL /></type></variable>
+            <variable name="fT369"><type><LREAL /></type></variable>
+            <variable name="fT370"><type><LREAL /></type></variable>
+            <variable name="fT371"><type><LREAL /></type></variable>
+            <variable name="fT372"><type><LREAL /></type></variable>
+            <variable name="fT373"><type><LREAL /></type></variable>
+            <variable name="fT374"><type><LREAL /></type></variable>
+            <variable name="fT375"><type><LREAL /></type></variable>
+            <variable name="fT376"><type><LREAL /></type></variable>
+            <variable name="fT377"><type><LREAL /></type></variable>
+            <variable name="fT378"><type><LREAL /></type></variable>
+            <variable name="fT379"><type><LREAL /></type></variable>
+            <variable name="fT380"><type><LREAL /></type></variable>
+            <variable name="fT381"><type><LREAL /></type></variable>
+            <variable name="fT383"><type><LREAL /></type></variable>
+            <variable name="fT384"><type><LREAL /></type></variable>
+            <variable name="fT385"><type><LREAL /></type></variable>
+            <variable name="fT386"><type><LREAL /></type></variable>
+            <variable name="fT387"><type><LREAL /></type></variable>
+            <variable name="fT388"><type><LREAL /></type></variable>
+            <variable name="fT389"><type><LREAL /></type></variable>
+          </tempVars>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT8 := aQd[1] - aXdD[1];
+fT9 := aZ1[1] - fT8;
+fT10 := aBeta2[1] * fT9;
+fT11 := fPeriod * fT10;
+fT12 := aZ2[1] - fT11;
+fT13 := 7.8 * fT12;
+fT16 := F_Max(0.0, aStiffness[1]);
+fT17 := 7.8 * fT16;
+fT18 := F_Max(0.0, fT17);
+fT19 := SQRT(fT18);
+fT22 := F_Max(0.0, aDampingRatio[1]);
+fT23 := 2.0 * fT22;
+fT24 := fT19 * fT23;
+fT26 := aDelta[1] * fT16;
+fT27 := fT13 - fT26;
+fT28 := fPeriod * fT27;
+fT30 := 7.8 * aDeltaD[1];
+fT31 := fT28 + fT30;
+fT33 := fPeriod * fPeriod;
+fT34 := fT16 * fT33;
+fT35 := fPeriod * fT24;
+fT36 := 7.8 + fT35;
+fT37 := fT34 + fT36;
+fT38 := F_Max(1.0E-12, fT37);
+IF fT38 &lt;&gt; 0.0 THEN
+    fT39 := fT31 / fT38;
+ELSE
+    fT39 := 0.0; (* never runs: fT38 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT40 := fT24 * fT39;
+fT41 := fPeriod * fT39;
+fT42 := aDelta[1] + fT41;
+fT43 := fT16 * fT42;
+fT44 := fT40 + fT43;
+fT45 := fT13 - fT44;
+fT47 := 1.0 / 7.8;
+fT48 := fT45 * fT47;
+fT49 := aXdDd[1] + fT48;
+fT52 := aXd[1] + fT42;
+fT53 := aQ[1] - fT52;
+fT55 := F_Max(0.0, aBandwidth[1]);
+fT56 := fT55 * fT55;
+fT57 := fT53 * fT56;
+fT58 := aXdD[1] + fT39;
+fT59 := aQd[1] - fT58;
+fT60 := 2.0 * fT55;
+fT61 := fT59 * fT60;
+fT62 := fT57 + fT61;
+fT63 := fT49 - fT62;
+fT64 := fT63 - fT12;
+fT65 := 7.8 * fT64;
+fT73 := aQd[2] - aXdD[2];
+fT74 := aZ1[2] - fT73;
+fT75 := aBeta2[2] * fT74;
+fT76 := fPeriod * fT75;
+fT77 := aZ2[2] - fT76;
+fT78 := 7.8 * fT77;
+fT80 := F_Max(0.0, aStiffness[2]);
+fT81 := 7.8 * fT80;
+fT82 := F_Max(0.0, fT81);
+fT83 := SQRT(fT82);
+fT85 := F_Max(0.0, aDampingRatio[2]);
+fT86 := 2.0 * fT85;
+fT87 := fT83 * fT86;
+fT89 := aDelta[2] * fT80;
+fT90 := fT78 - fT89;
+fT91 := fPeriod * fT90;
+fT93 := 7.8 * aDeltaD[2];
+fT94 := fT91 + fT93;
+fT95 := fT33 * fT80;
+fT96 := fPeriod * fT87;
+fT97 := 7.8 + fT96;
+fT98 := fT95 + fT97;
+fT99 := F_Max(1.0E-12, fT98);
+IF fT99 &lt;&gt; 0.0 THEN
+    fT100 := fT94 / fT99;
+ELSE
+    fT100 := 0.0; (* never runs: fT99 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT101 := fT87 * fT100;
+fT102 := fPeriod * fT100;
+fT103 := aDelta[2] + fT102;
+fT104 := fT80 * fT103;
+fT105 := fT101 + fT104;
+fT106 := fT78 - fT105;
+fT107 := fT47 * fT106;
+fT108 := aXdDd[2] + fT107;
+fT111 := aXd[2] + fT103;
+fT112 := aQ[2] - fT111;
+fT114 := F_Max(0.0, aBandwidth[2]);
+fT115 := fT114 * fT114;
+fT116 := fT112 * fT115;
+fT117 := aXdD[2] + fT100;
+fT118 := aQd[2] - fT117;
+fT119 := 2.0 * fT114;
+fT120 := fT118 * fT119;
+fT121 := fT116 + fT120;
+fT122 := fT108 - fT121;
+fT123 := fT122 - fT77;
+fT124 := 7.8 * fT123;
+fT125 := 76.518 + fT124;
+fT133 := aQd[3] - aXdD[3];
+fT134 := aZ1[3] - fT133;
+fT135 := aBeta2[3] * fT134;
+fT136 := fPeriod * fT135;
+fT137 := aZ2[3] - fT136;
+fT138 := 0.0955039 * fT137;
+fT140 := F_Max(0.0, aStiffness[3]);
+fT141 := 0.0955039 * fT140;
+fT142 := F_Max(0.0, fT141);
+fT143 := SQRT(fT142);
+fT145 := F_Max(0.0, aDampingRatio[3]);
+fT146 := 2.0 * fT145;
+fT147 := fT143 * fT146;
+fT149 := aDelta[3] * fT140;
+fT150 := fT138 - fT149;
+fT151 := fPeriod * fT150;
+fT153 := 0.0955039 * aDeltaD[3];
+fT154 := fT151 + fT153;
+fT155 := fT33 * fT140;
+fT156 := fPeriod * fT147;
+fT157 := 0.0955039 + fT156;
+fT158 := fT155 + fT157;
+fT159 := F_Max(1.0E-12, fT158);
+IF fT159 &lt;&gt; 0.0 THEN
+    fT160 := fT154 / fT159;
+ELSE
+    fT160 := 0.0; (* never runs: fT159 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT161 := fT147 * fT160;
+fT162 := fPeriod * fT160;
+fT163 := aDelta[3] + fT162;
+fT164 := fT140 * fT163;
+fT165 := fT161 + fT164;
+fT166 := fT138 - fT165;
+fT167 := fT166 / 0.0955039;
+fT168 := aXdDd[3] + fT167;
+fT171 := aXd[3] + fT163;
+fT172 := aQ[3] - fT171;
+fT174 := F_Max(0.0, aBandwidth[3]);
+fT175 := fT174 * fT174;
+fT176 := fT172 * fT175;
+fT177 := aXdD[3] + fT160;
+fT178 := aQd[3] - fT177;
+fT179 := 2.0 * fT174;
+fT180 := fT178 * fT179;
+fT181 := fT176 + fT180;
+fT182 := fT168 - fT181;
+fT183 := fT182 - fT137;
+fT184 := 0.0955039 * fT183;
+fT186 := (-0.5495) - aQ[1];
+fT187 := SIN(aQ[3]);
+fT189 := fT187 * 0.1;
+fT190 := COS(aQ[3]);
+fT191 := fT190 * 0.1;
+fT192 := fT189 - fT191;
+fT193 := fT186 - fT192;
+fT195 := fT193 * fT193;
+fT197 := 1.22 - aQ[2];
+fT198 := fT191 + fT189;
+fT199 := fT197 - fT198;
+fT200 := fT199 * fT199;
+fT201 := fT195 + fT200;
+fT202 := F_Max(1.0E-18, fT201);
+fT203 := SQRT(fT202);
+IF fT203 &lt;&gt; 0.0 THEN
+    fT204 := 1.0 / fT203;
+ELSE
+    fT204 := 0.0; (* never runs: fT203 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT205 := fT193 * fT204;
+fT206 := -fT205;
+fT207 := fT199 * fT204;
+fT208 := -fT207;
+fT209 := fT192 * fT207;
+fT210 := fT198 * fT205;
+fT211 := fT209 - fT210;
+fT213 := 0.5495 - aQ[1];
+fT214 := fT213 - fT198;
+fT215 := fT214 * fT214;
+fT216 := fT191 - fT189;
+fT217 := fT197 - fT216;
+fT218 := fT217 * fT217;
+fT219 := fT215 + fT218;
+fT220 := F_Max(1.0E-18, fT219);
+fT221 := SQRT(fT220);
+IF fT221 &lt;&gt; 0.0 THEN
+    fT222 := 1.0 / fT221;
+ELSE
+    fT222 := 0.0; (* never runs: fT221 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT223 := fT214 * fT222;
+fT224 := -fT223;
+fT225 := fT217 * fT222;
+fT226 := -fT225;
+fT227 := fT198 * fT225;
+fT228 := fT216 * fT223;
+fT229 := fT227 - fT228;
+fT230 := fT198 + fT186;
+fT231 := fT230 * fT230;
+fT232 := aQ[2] + fT192;
+fT233 := fT232 * fT232;
+fT234 := fT231 + fT233;
+fT235 := F_Max(1.0E-18, fT234);
+fT236 := SQRT(fT235);
+IF fT236 &lt;&gt; 0.0 THEN
+    fT237 := 1.0 / fT236;
+ELSE
+    fT237 := 0.0; (* never runs: fT236 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT238 := fT230 * fT237;
+fT239 := -fT238;
+fT240 := fT232 * fT237;
+fT241 := fT198 * fT240;
+fT242 := fT192 * fT238;
+fT243 := fT241 - fT242;
+fT244 := fT213 - fT216;
+fT245 := fT244 * fT244;
+fT246 := fT198 - aQ[2];
+fT247 := fT246 * fT246;
+fT248 := fT245 + fT247;
+fT249 := F_Max(1.0E-18, fT248);
+fT250 := SQRT(fT249);
+IF fT250 &lt;&gt; 0.0 THEN
+    fT251 := 1.0 / fT250;
+ELSE
+    fT251 := 0.0; (* never runs: fT250 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT252 := fT244 * fT251;
+fT253 := -fT252;
+fT254 := fT246 * fT251;
+fT255 := -fT254;
+fT256 := fT198 * fT252;
+fT257 := fT216 * fT254;
+fT258 := fT256 + fT257;
+fT260 := fT190 * 0.1635;
+fT261 := fT189 - fT260;
+fT262 := fT186 - fT261;
+fT263 := fT262 * fT262;
+fT265 := 0.61 - aQ[2];
+fT266 := fT187 * 0.1635;
+fT267 := fT191 + fT266;
+fT268 := fT265 - fT267;
+fT269 := fT268 * fT268;
+fT270 := fT263 + fT269;
+fT271 := F_Max(1.0E-18, fT270);
+fT272 := SQRT(fT271);
+IF fT272 &lt;&gt; 0.0 THEN
+    fT273 := 1.0 / fT272;
+ELSE
+    fT273 := 0.0; (* never runs: fT272 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT274 := fT262 * fT273;
+fT275 := -fT274;
+fT276 := fT268 * fT273;
+fT277 := -fT276;
+fT278 := fT261 * fT276;
+fT279 := fT267 * fT274;
+fT280 := fT278 - fT279;
+fT281 := fT189 + fT260;
+fT282 := fT213 - fT281;
+fT283 := fT282 * fT282;
+fT284 := fT191 - fT266;
+fT285 := fT265 - fT284;
+fT286 := fT285 * fT285;
+fT287 := fT283 + fT286;
+fT288 := F_Max(1.0E-18, fT287);
+fT289 := SQRT(fT288);
+IF fT289 &lt;&gt; 0.0 THEN
+    fT290 := 1.0 / fT289;
+ELSE
+    fT290 := 0.0; (* never runs: fT289 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT291 := fT282 * fT290;
+fT292 := -fT291;
+fT293 := fT285 * fT290;
+fT294 := -fT293;
+fT295 := fT281 * fT293;
+fT296 := fT284 * fT291;
+fT297 := fT295 - fT296;
+fT299 := 1.0 / 2.792848008753788;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT303 := aUMeas[6];
+ELSE
+    fT303 := aUPrev[6];
+END_IF
+fT304 := fT291 * fT303;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT307 := aUMeas[5];
+ELSE
+    fT307 := aUPrev[5];
+END_IF
+fT308 := fT274 * fT307;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT311 := aUMeas[4];
+ELSE
+    fT311 := aUPrev[4];
+END_IF
+fT312 := fT252 * fT311;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT315 := aUMeas[3];
+ELSE
+    fT315 := aUPrev[3];
+END_IF
+fT316 := fT238 * fT315;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT319 := aUMeas[1];
+ELSE
+    fT319 := aUPrev[1];
+END_IF
+fT320 := fT205 * fT319;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT323 := aUMeas[2];
+ELSE
+    fT323 := aUPrev[2];
+END_IF
+fT324 := fT223 * fT323;
+fT325 := fT320 + fT324;
+fT326 := fT316 + fT325;
+fT327 := fT312 + fT326;
+fT328 := fT308 + fT327;
+fT329 := fT304 + fT328;
+fT330 := fT329 * fT299;
+fT331 := fT299 * fT330;
+fT332 := aZ2[1] + fT331;
+fT333 := fT332 - aXdDd[1];
+fT335 := aBeta1[1] * fT9;
+fT336 := fT333 - fT335;
+fT337 := fPeriod * fT336;
+fT338 := aZ1[1] + fT337;
+fT339 := fT240 * fT315;
+fT340 := fT207 * fT319;
+fT341 := fT225 * fT323;
+fT342 := fT340 + fT341;
+fT343 := fT339 - fT342;
+fT344 := fT254 * fT311;
+fT345 := fT343 - fT344;
+fT346 := fT276 * fT307;
+fT347 := fT345 - fT346;
+fT348 := fT293 * fT303;
+fT349 := fT347 - fT348;
+fT350 := 76.518 + fT349;
+fT351 := fT350 * fT299;
+fT352 := fT299 * fT351;
+fT353 := aZ2[2] - fT352;
+fT354 := fT353 - aXdDd[2];
+fT356 := aBeta1[2] * fT74;
+fT357 := fT354 - fT356;
+fT358 := fPeriod * fT357;
+fT359 := aZ1[2] + fT358;
+fT361 := 1.0 / 0.30903705279464466;
+fT362 := fT258 * fT311;
+fT363 := fT242 - fT241;
+fT364 := fT363 * fT315;
+fT365 := fT210 - fT209;
+fT366 := fT365 * fT319;
+fT367 := fT228 - fT227;
+fT368 := fT367 * fT323;
+fT369 := fT366 + fT368;
+fT370 := fT364 + fT369;
+fT371 := fT362 - fT370;
+fT372 := fT279 - fT278;
+fT373 := fT372 * fT307;
+fT374 := fT371 - fT373;
+fT375 := fT296 - fT295;
+fT376 := fT375 * fT303;
+fT377 := fT374 - fT376;
+fT378 := fT377 * fT361;
+fT379 := fT361 * fT378;
+fT380 := aZ2[3] - fT379;
+fT381 := fT380 - aXdDd[3];
+fT383 := aBeta1[3] * fT134;
+fT384 := fT381 - fT383;
+fT385 := fPeriod * fT384;
+fT386 := aZ1[3] + fT385;
+fT387 := -fT13;
+fT388 := -fT78;
+fT389 := -fT138;
+(* Results: w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance *)
+aW[1] := fT65;
+aW[2] := fT125;
+aW[3] := fT184;
+aDeltaNext[1] := fT42;
+aDeltaNext[2] := fT103;
+aDeltaNext[3] := fT163;
+aDeltaDNext[1] := fT39;
+aDeltaDNext[2] := fT100;
+aDeltaDNext[3] := fT160;
+aJ[1, 1] := fT206;
+aJ[1, 2] := fT208;
+aJ[1, 3] := fT211;
+aJ[2, 1] := fT224;
+aJ[2, 2] := fT226;
+aJ[2, 3] := fT229;
+aJ[3, 1] := fT239;
+aJ[3, 2] := fT240;
+aJ[3, 3] := fT243;
+aJ[4, 1] := fT253;
+aJ[4, 2] := fT255;
+aJ[4, 3] := fT258;
+aJ[5, 1] := fT275;
+aJ[5, 2] := fT277;
+aJ[5, 3] := fT280;
+aJ[6, 1] := fT292;
+aJ[6, 2] := fT294;
+aJ[6, 3] := fT297;
+aZ1Next[1] := fT338;
+aZ1Next[2] := fT359;
+aZ1Next[3] := fT386;
+aZ2Next[1] := fT12;
+aZ2Next[2] := fT77;
+aZ2Next[3] := fT137;
+aDisturbance[1] := fT387;
+aDisturbance[2] := fT388;
+aDisturbance[3] := fT389;
+</xhtml>
+          </ST>
+        </body>
+        <documentation>
+          <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_LawCompliant: the generated function `law_compliant`.
+Generated by taut-gen 0.1.0 from robots/planar-6.toml (fnv1a64 7095c5606d40d4ae) for the robot planar-6: 3 coordinates (x, z, beta), 6 cables. Do not edit: regenerate with taut-gen --all.
+
+One cycle of the extended-state observer (eq. 14) and law C (the robust mode): the
+compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves the reference to
+x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled.
+
+Operations: 318 ops (add 53, sub 70, mul 130, div 13, neg 14, sqrt 9, sin 1, cos 1, max 21, select 6).
+Divisions by a variable: 9, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
@@ -5800,6 +6991,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
               </documentation>
             </variable>
+            <variable name="fSlackFloor">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">slack_floor: slack floor (N); 0 turns it off</xhtml>
+              </documentation>
+            </variable>
           </inputVars>
           <outputVars>
             <variable name="aCableSpeed">
@@ -5832,28 +7031,31 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
           <tempVars>
             <variable name="fT2"><type><LREAL /></type></variable>
             <variable name="fT3"><type><LREAL /></type></variable>
-            <variable name="fT10"><type><LREAL /></type></variable>
-            <variable name="fT11"><type><LREAL /></type></variable>
-            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT5"><type><LREAL /></type></variable>
+            <variable name="fT7"><type><LREAL /></type></variable>
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT14"><type><LREAL /></type></variable>
             <variable name="fT15"><type><LREAL /></type></variable>
+            <variable name="fT16"><type><LREAL /></type></variable>
             <variable name="fT17"><type><LREAL /></type></variable>
             <variable name="fT18"><type><LREAL /></type></variable>
             <variable name="fT19"><type><LREAL /></type></variable>
             <variable name="fT20"><type><LREAL /></type></variable>
-            <variable name="fT21"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
+            <variable name="fT25"><type><LREAL /></type></variable>
             <variable name="fT26"><type><LREAL /></type></variable>
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT28"><type><LREAL /></type></variable>
             <variable name="fT29"><type><LREAL /></type></variable>
-            <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
-            <variable name="fT32"><type><LREAL /></type></variable>
-            <variable name="fT33"><type><LREAL /></type></variable>
-            <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
             <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT37"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT40"><type><LREAL /></type></variable>
             <variable name="fT41"><type><LREAL /></type></variable>
             <variable name="fT42"><type><LREAL /></type></variable>
             <variable name="fT43"><type><LREAL /></type></variable>
@@ -5864,7 +7066,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT48"><type><LREAL /></type></variable>
             <variable name="fT49"><type><LREAL /></type></variable>
             <variable name="fT50"><type><LREAL /></type></variable>
-            <variable name="fT51"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
             <variable name="fT56"><type><LREAL /></type></variable>
             <variable name="fT57"><type><LREAL /></type></variable>
             <variable name="fT58"><type><LREAL /></type></variable>
@@ -5876,17 +7078,21 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT64"><type><LREAL /></type></variable>
             <variable name="fT65"><type><LREAL /></type></variable>
             <variable name="fT66"><type><LREAL /></type></variable>
+            <variable name="fT67"><type><LREAL /></type></variable>
+            <variable name="fT68"><type><LREAL /></type></variable>
+            <variable name="fT69"><type><LREAL /></type></variable>
+            <variable name="fT70"><type><LREAL /></type></variable>
             <variable name="fT71"><type><LREAL /></type></variable>
-            <variable name="fT72"><type><LREAL /></type></variable>
             <variable name="fT73"><type><LREAL /></type></variable>
-            <variable name="fT74"><type><LREAL /></type></variable>
-            <variable name="fT75"><type><LREAL /></type></variable>
-            <variable name="fT76"><type><LREAL /></type></variable>
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
             <variable name="fT80"><type><LREAL /></type></variable>
             <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT83"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
             <variable name="fT86"><type><LREAL /></type></variable>
             <variable name="fT87"><type><LREAL /></type></variable>
             <variable name="fT88"><type><LREAL /></type></variable>
@@ -5894,95 +7100,234 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT91"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
-            <variable name="fT93"><type><LREAL /></type></variable>
             <variable name="fT94"><type><LREAL /></type></variable>
-            <variable name="fT95"><type><LREAL /></type></variable>
-            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT102"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
+            <variable name="fT104"><type><LREAL /></type></variable>
+            <variable name="fT105"><type><LREAL /></type></variable>
+            <variable name="fT106"><type><LREAL /></type></variable>
+            <variable name="fT107"><type><LREAL /></type></variable>
+            <variable name="fT108"><type><LREAL /></type></variable>
+            <variable name="fT109"><type><LREAL /></type></variable>
+            <variable name="fT110"><type><LREAL /></type></variable>
+            <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT122"><type><LREAL /></type></variable>
+            <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT124"><type><LREAL /></type></variable>
+            <variable name="fT125"><type><LREAL /></type></variable>
+            <variable name="fT126"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT128"><type><LREAL /></type></variable>
+            <variable name="fT129"><type><LREAL /></type></variable>
+            <variable name="fT130"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT134"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
           <ST>
             <xhtml xmlns="http://www.w3.org/1999/xhtml">fT2 := F_Max(0.0, fMaxCableSpeed);
 fT3 := -fT2;
-fT10 := aUS[1] - aUMeas[1];
-fT11 := fForceKi * fT10;
-fT12 := fPeriod * fT11;
-fT13 := aPi[1] + fT12;
-fT14 := F_Min(fT2, fT13);
-fT15 := F_Max(fT3, fT14);
-fT17 := fForceKp * fT10;
-fT18 := fT15 + fT17;
-fT19 := aLdD[1] - fT18;
-fT20 := F_Min(fT2, fT19);
-fT21 := F_Max(fT3, fT20);
-fT26 := aUS[2] - aUMeas[2];
-fT27 := fForceKi * fT26;
-fT28 := fPeriod * fT27;
-fT29 := aPi[2] + fT28;
-fT30 := F_Min(fT2, fT29);
-fT31 := F_Max(fT3, fT30);
-fT32 := fForceKp * fT26;
-fT33 := fT31 + fT32;
-fT34 := aLdD[2] - fT33;
-fT35 := F_Min(fT2, fT34);
-fT36 := F_Max(fT3, fT35);
-fT41 := aUS[3] - aUMeas[3];
-fT42 := fForceKi * fT41;
-fT43 := fPeriod * fT42;
-fT44 := aPi[3] + fT43;
-fT45 := F_Min(fT2, fT44);
-fT46 := F_Max(fT3, fT45);
-fT47 := fForceKp * fT41;
-fT48 := fT46 + fT47;
-fT49 := aLdD[3] - fT48;
-fT50 := F_Min(fT2, fT49);
-fT51 := F_Max(fT3, fT50);
-fT56 := aUS[4] - aUMeas[4];
-fT57 := fForceKi * fT56;
-fT58 := fPeriod * fT57;
-fT59 := aPi[4] + fT58;
-fT60 := F_Min(fT2, fT59);
-fT61 := F_Max(fT3, fT60);
-fT62 := fForceKp * fT56;
-fT63 := fT61 + fT62;
-fT64 := aLdD[4] - fT63;
-fT65 := F_Min(fT2, fT64);
-fT66 := F_Max(fT3, fT65);
-fT71 := aUS[5] - aUMeas[5];
-fT72 := fForceKi * fT71;
-fT73 := fPeriod * fT72;
-fT74 := aPi[5] + fT73;
-fT75 := F_Min(fT2, fT74);
-fT76 := F_Max(fT3, fT75);
-fT77 := fForceKp * fT71;
-fT78 := fT76 + fT77;
-fT79 := aLdD[5] - fT78;
-fT80 := F_Min(fT2, fT79);
-fT81 := F_Max(fT3, fT80);
-fT86 := aUS[6] - aUMeas[6];
-fT87 := fForceKi * fT86;
-fT88 := fPeriod * fT87;
-fT89 := aPi[6] + fT88;
-fT90 := F_Min(fT2, fT89);
-fT91 := F_Max(fT3, fT90);
-fT92 := fForceKp * fT86;
-fT93 := fT91 + fT92;
-fT94 := aLdD[6] - fT93;
-fT95 := F_Min(fT2, fT94);
-fT96 := F_Max(fT3, fT95);
+fT5 := F_Max(0.0, fSlackFloor);
+fT7 := fT5 - aUMeas[1];
+fT13 := F_Max(aUS[1], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT14 := fT13;
+ELSE
+    fT14 := aUS[1];
+END_IF
+fT15 := fT14 - aUMeas[1];
+fT16 := fForceKi * fT15;
+fT17 := fPeriod * fT16;
+fT18 := aPi[1] + fT17;
+fT19 := F_Min(fT2, fT18);
+fT20 := F_Max(fT3, fT19);
+fT22 := fForceKp * fT15;
+fT23 := fT20 + fT22;
+fT24 := aLdD[1] - fT23;
+fT25 := F_Min(0.0, fT24);
+IF fT7 &gt; 0.0 THEN
+    fT26 := fT25;
+ELSE
+    fT26 := fT24;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT27 := fT26;
+ELSE
+    fT27 := fT24;
+END_IF
+fT28 := F_Min(fT2, fT27);
+fT29 := F_Max(fT3, fT28);
+fT31 := fT5 - aUMeas[2];
+fT35 := F_Max(aUS[2], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT36 := fT35;
+ELSE
+    fT36 := aUS[2];
+END_IF
+fT37 := fT36 - aUMeas[2];
+fT38 := fForceKi * fT37;
+fT39 := fPeriod * fT38;
+fT40 := aPi[2] + fT39;
+fT41 := F_Min(fT2, fT40);
+fT42 := F_Max(fT3, fT41);
+fT43 := fForceKp * fT37;
+fT44 := fT42 + fT43;
+fT45 := aLdD[2] - fT44;
+fT46 := F_Min(0.0, fT45);
+IF fT31 &gt; 0.0 THEN
+    fT47 := fT46;
+ELSE
+    fT47 := fT45;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT48 := fT47;
+ELSE
+    fT48 := fT45;
+END_IF
+fT49 := F_Min(fT2, fT48);
+fT50 := F_Max(fT3, fT49);
+fT52 := fT5 - aUMeas[3];
+fT56 := F_Max(aUS[3], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT57 := fT56;
+ELSE
+    fT57 := aUS[3];
+END_IF
+fT58 := fT57 - aUMeas[3];
+fT59 := fForceKi * fT58;
+fT60 := fPeriod * fT59;
+fT61 := aPi[3] + fT60;
+fT62 := F_Min(fT2, fT61);
+fT63 := F_Max(fT3, fT62);
+fT64 := fForceKp * fT58;
+fT65 := fT63 + fT64;
+fT66 := aLdD[3] - fT65;
+fT67 := F_Min(0.0, fT66);
+IF fT52 &gt; 0.0 THEN
+    fT68 := fT67;
+ELSE
+    fT68 := fT66;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT69 := fT68;
+ELSE
+    fT69 := fT66;
+END_IF
+fT70 := F_Min(fT2, fT69);
+fT71 := F_Max(fT3, fT70);
+fT73 := fT5 - aUMeas[4];
+fT77 := F_Max(aUS[4], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT78 := fT77;
+ELSE
+    fT78 := aUS[4];
+END_IF
+fT79 := fT78 - aUMeas[4];
+fT80 := fForceKi * fT79;
+fT81 := fPeriod * fT80;
+fT82 := aPi[4] + fT81;
+fT83 := F_Min(fT2, fT82);
+fT84 := F_Max(fT3, fT83);
+fT85 := fForceKp * fT79;
+fT86 := fT84 + fT85;
+fT87 := aLdD[4] - fT86;
+fT88 := F_Min(0.0, fT87);
+IF fT73 &gt; 0.0 THEN
+    fT89 := fT88;
+ELSE
+    fT89 := fT87;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT90 := fT89;
+ELSE
+    fT90 := fT87;
+END_IF
+fT91 := F_Min(fT2, fT90);
+fT92 := F_Max(fT3, fT91);
+fT94 := fT5 - aUMeas[5];
+fT98 := F_Max(aUS[5], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT99 := fT98;
+ELSE
+    fT99 := aUS[5];
+END_IF
+fT100 := fT99 - aUMeas[5];
+fT101 := fForceKi * fT100;
+fT102 := fPeriod * fT101;
+fT103 := aPi[5] + fT102;
+fT104 := F_Min(fT2, fT103);
+fT105 := F_Max(fT3, fT104);
+fT106 := fForceKp * fT100;
+fT107 := fT105 + fT106;
+fT108 := aLdD[5] - fT107;
+fT109 := F_Min(0.0, fT108);
+IF fT94 &gt; 0.0 THEN
+    fT110 := fT109;
+ELSE
+    fT110 := fT108;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT111 := fT110;
+ELSE
+    fT111 := fT108;
+END_IF
+fT112 := F_Min(fT2, fT111);
+fT113 := F_Max(fT3, fT112);
+fT115 := fT5 - aUMeas[6];
+fT119 := F_Max(aUS[6], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT120 := fT119;
+ELSE
+    fT120 := aUS[6];
+END_IF
+fT121 := fT120 - aUMeas[6];
+fT122 := fForceKi * fT121;
+fT123 := fPeriod * fT122;
+fT124 := aPi[6] + fT123;
+fT125 := F_Min(fT2, fT124);
+fT126 := F_Max(fT3, fT125);
+fT127 := fForceKp * fT121;
+fT128 := fT126 + fT127;
+fT129 := aLdD[6] - fT128;
+fT130 := F_Min(0.0, fT129);
+IF fT115 &gt; 0.0 THEN
+    fT131 := fT130;
+ELSE
+    fT131 := fT129;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT132 := fT131;
+ELSE
+    fT132 := fT129;
+END_IF
+fT133 := F_Min(fT2, fT132);
+fT134 := F_Max(fT3, fT133);
 (* Results: cable_speed, pi_next *)
-aCableSpeed[1] := fT21;
-aCableSpeed[2] := fT36;
-aCableSpeed[3] := fT51;
-aCableSpeed[4] := fT66;
-aCableSpeed[5] := fT81;
-aCableSpeed[6] := fT96;
-aPiNext[1] := fT15;
-aPiNext[2] := fT31;
-aPiNext[3] := fT46;
-aPiNext[4] := fT61;
-aPiNext[5] := fT76;
-aPiNext[6] := fT91;
+aCableSpeed[1] := fT29;
+aCableSpeed[2] := fT50;
+aCableSpeed[3] := fT71;
+aCableSpeed[4] := fT92;
+aCableSpeed[5] := fT113;
+aCableSpeed[6] := fT134;
+aPiNext[1] := fT20;
+aPiNext[2] := fT42;
+aPiNext[3] := fT63;
+aPiNext[4] := fT84;
+aPiNext[5] := fT105;
+aPiNext[6] := fT126;
 </xhtml>
           </ST>
         </body>
@@ -5993,7 +7338,7 @@ Generated by taut-gen 0.1.0 from robots/planar-6.toml (fnv1a64 7095c5606d40d4ae)
 Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;
 the drives run in speed mode, the runtime converts cable speed to motor speed.
 
-Operations: 68 ops (add 12, sub 12, mul 18, neg 1, min 12, max 13).
+Operations: 105 ops (add 12, sub 18, mul 18, neg 1, min 18, max 20, select 18).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
@@ -6186,15 +7531,15 @@ Operations: 4 x FB_FkStep (244 ops (add 54, sub 48, mul 113, div 9, sqrt 9, sin 
             <xhtml xmlns="http://www.w3.org/1999/xhtml">Levenberg damping μ of `fk_step`.</xhtml>
           </documentation>
         </variable>
-        <variable name="bIntegralLaw">
+        <variable name="nLaw">
           <type>
-            <BOOL />
+            <INT />
           </type>
           <initialValue>
-            <simpleValue value="TRUE" />
+            <simpleValue value="2" />
           </initialValue>
           <documentation>
-            <xhtml xmlns="http://www.w3.org/1999/xhtml">the description's tracking law: TRUE law B (integral), FALSE law A (terminal)</xhtml>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">the description's default law: 0 law B (integral), 1 law A (terminal), 2 law C (compliant, the robust mode)</xhtml>
           </documentation>
         </variable>
         <variable name="aHome">
@@ -6397,6 +7742,66 @@ Operations: 4 x FB_FkStep (244 ops (add 54, sub 48, mul 113, div 9, sqrt 9, sin 
             <xhtml xmlns="http://www.w3.org/1999/xhtml">K₂ of law A (not in the paper: the description's choice).</xhtml>
           </documentation>
         </variable>
+        <variable name="aStiffness">
+          <type>
+            <array>
+              <dimension lower="1" upper="3" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="1996.8" /></value>
+              <value><simpleValue value="1996.8" /></value>
+              <value><simpleValue value="24.4489984" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: compliance stiffness K (N/m, N·m/rad).</xhtml>
+          </documentation>
+        </variable>
+        <variable name="aDampingRatio">
+          <type>
+            <array>
+              <dimension lower="1" upper="3" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: compliance damping ratio ζ.</xhtml>
+          </documentation>
+        </variable>
+        <variable name="aBandwidth">
+          <type>
+            <array>
+              <dimension lower="1" upper="3" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: tracking bandwidth ω (rad/s).</xhtml>
+          </documentation>
+        </variable>
         <variable name="fGamma1">
           <type>
             <LREAL />
@@ -6472,6 +7877,28 @@ Operations: 4 x FB_FkStep (244 ops (add 54, sub 48, mul 113, div 9, sqrt 9, sin 
           </initialValue>
           <documentation>
             <xhtml xmlns="http://www.w3.org/1999/xhtml">Cable speed limit (m/s): the motor speed limit through the drum.</xhtml>
+          </documentation>
+        </variable>
+        <variable name="fSlackFloor">
+          <type>
+            <LREAL />
+          </type>
+          <initialValue>
+            <simpleValue value="2.0" />
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Slack floor of the drive layer (N), 0: off (the paper mode).</xhtml>
+          </documentation>
+        </variable>
+        <variable name="fObserverMeasured">
+          <type>
+            <LREAL />
+          </type>
+          <initialValue>
+            <simpleValue value="1.0" />
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">1: the observer sees the load cells, 0: the commanded forces (the paper mode).</xhtml>
           </documentation>
         </variable>
         <addData>

@@ -15,10 +15,11 @@ Operations per function block:
 - FB_Gravity: 0 ops
 - FB_FkStep: 316 ops (add 72, sub 64, mul 145, div 11, sqrt 11, sin 1, cos 1, max 11)
 - FB_Velocity: 303 ops (add 68, sub 54, mul 145, div 11, neg 1, sqrt 11, sin 1, cos 1, max 11)
-- FB_LawIntegral: 438 ops (add 73, sub 80, mul 177, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 18, select 15)
-- FB_LawTerminal: 416 ops (add 57, sub 78, mul 161, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 21, select 15)
+- FB_LawIntegral: 446 ops (add 73, sub 80, mul 177, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 18, select 23)
+- FB_LawTerminal: 424 ops (add 57, sub 78, mul 161, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 21, select 23)
+- FB_LawCompliant: 372 ops (add 59, sub 86, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 8)
 - FB_CableRates: 175 ops (add 29, sub 36, mul 78, div 8, neg 6, sqrt 8, sin 1, cos 1, max 8)
-- FB_Drive: 90 ops (add 16, sub 16, mul 24, neg 1, min 16, max 17)
+- FB_Drive: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -3701,6 +3702,27 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
               </documentation>
             </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="8" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
+              </documentation>
+            </variable>
             <variable name="aBeta1">
               <type>
                 <array>
@@ -4295,29 +4317,22 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT420"><type><LREAL /></type></variable>
             <variable name="fT421"><type><LREAL /></type></variable>
             <variable name="fT423"><type><LREAL /></type></variable>
-            <variable name="fT425"><type><LREAL /></type></variable>
             <variable name="fT427"><type><LREAL /></type></variable>
-            <variable name="fT429"><type><LREAL /></type></variable>
+            <variable name="fT428"><type><LREAL /></type></variable>
             <variable name="fT431"><type><LREAL /></type></variable>
-            <variable name="fT433"><type><LREAL /></type></variable>
+            <variable name="fT432"><type><LREAL /></type></variable>
             <variable name="fT435"><type><LREAL /></type></variable>
-            <variable name="fT437"><type><LREAL /></type></variable>
+            <variable name="fT436"><type><LREAL /></type></variable>
             <variable name="fT439"><type><LREAL /></type></variable>
             <variable name="fT440"><type><LREAL /></type></variable>
-            <variable name="fT441"><type><LREAL /></type></variable>
-            <variable name="fT442"><type><LREAL /></type></variable>
             <variable name="fT443"><type><LREAL /></type></variable>
             <variable name="fT444"><type><LREAL /></type></variable>
-            <variable name="fT445"><type><LREAL /></type></variable>
-            <variable name="fT446"><type><LREAL /></type></variable>
             <variable name="fT447"><type><LREAL /></type></variable>
             <variable name="fT448"><type><LREAL /></type></variable>
-            <variable name="fT449"><type><LREAL /></type></variable>
-            <variable name="fT450"><type><LREAL /></type></variable>
+            <variable name="fT451"><type><LREAL /></type></variable>
             <variable name="fT452"><type><LREAL /></type></variable>
-            <variable name="fT453"><type><LREAL /></type></variable>
-            <variable name="fT454"><type><LREAL /></type></variable>
             <variable name="fT455"><type><LREAL /></type></variable>
+            <variable name="fT456"><type><LREAL /></type></variable>
             <variable name="fT457"><type><LREAL /></type></variable>
             <variable name="fT458"><type><LREAL /></type></variable>
             <variable name="fT459"><type><LREAL /></type></variable>
@@ -4329,19 +4344,19 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT465"><type><LREAL /></type></variable>
             <variable name="fT466"><type><LREAL /></type></variable>
             <variable name="fT467"><type><LREAL /></type></variable>
-            <variable name="fT468"><type><LREAL /></type></variable>
             <variable name="fT469"><type><LREAL /></type></variable>
             <variable name="fT470"><type><LREAL /></type></variable>
             <variable name="fT471"><type><LREAL /></type></variable>
             <variable name="fT472"><type><LREAL /></type></variable>
-            <variable name="fT473"><type><LREAL /></type></variable>
             <variable name="fT474"><type><LREAL /></type></variable>
             <variable name="fT475"><type><LREAL /></type></variable>
             <variable name="fT476"><type><LREAL /></type></variable>
+            <variable name="fT477"><type><LREAL /></type></variable>
             <variable name="fT478"><type><LREAL /></type></variable>
             <variable name="fT479"><type><LREAL /></type></variable>
             <variable name="fT480"><type><LREAL /></type></variable>
             <variable name="fT481"><type><LREAL /></type></variable>
+            <variable name="fT482"><type><LREAL /></type></variable>
             <variable name="fT483"><type><LREAL /></type></variable>
             <variable name="fT484"><type><LREAL /></type></variable>
             <variable name="fT485"><type><LREAL /></type></variable>
@@ -4353,12 +4368,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT491"><type><LREAL /></type></variable>
             <variable name="fT492"><type><LREAL /></type></variable>
             <variable name="fT493"><type><LREAL /></type></variable>
-            <variable name="fT494"><type><LREAL /></type></variable>
             <variable name="fT495"><type><LREAL /></type></variable>
             <variable name="fT496"><type><LREAL /></type></variable>
             <variable name="fT497"><type><LREAL /></type></variable>
             <variable name="fT498"><type><LREAL /></type></variable>
-            <variable name="fT499"><type><LREAL /></type></variable>
             <variable name="fT500"><type><LREAL /></type></variable>
             <variable name="fT501"><type><LREAL /></type></variable>
             <variable name="fT502"><type><LREAL /></type></variable>
@@ -4369,6 +4382,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT507"><type><LREAL /></type></variable>
             <variable name="fT508"><type><LREAL /></type></variable>
             <variable name="fT509"><type><LREAL /></type></variable>
+            <variable name="fT510"><type><LREAL /></type></variable>
             <variable name="fT511"><type><LREAL /></type></variable>
             <variable name="fT512"><type><LREAL /></type></variable>
             <variable name="fT513"><type><LREAL /></type></variable>
@@ -4379,6 +4393,22 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT518"><type><LREAL /></type></variable>
             <variable name="fT519"><type><LREAL /></type></variable>
             <variable name="fT520"><type><LREAL /></type></variable>
+            <variable name="fT521"><type><LREAL /></type></variable>
+            <variable name="fT522"><type><LREAL /></type></variable>
+            <variable name="fT523"><type><LREAL /></type></variable>
+            <variable name="fT524"><type><LREAL /></type></variable>
+            <variable name="fT525"><type><LREAL /></type></variable>
+            <variable name="fT526"><type><LREAL /></type></variable>
+            <variable name="fT528"><type><LREAL /></type></variable>
+            <variable name="fT529"><type><LREAL /></type></variable>
+            <variable name="fT530"><type><LREAL /></type></variable>
+            <variable name="fT531"><type><LREAL /></type></variable>
+            <variable name="fT532"><type><LREAL /></type></variable>
+            <variable name="fT533"><type><LREAL /></type></variable>
+            <variable name="fT534"><type><LREAL /></type></variable>
+            <variable name="fT535"><type><LREAL /></type></variable>
+            <variable name="fT536"><type><LREAL /></type></variable>
+            <variable name="fT537"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -4501,7 +4531,7 @@ ELSE
 END_IF
 fT120 := aXdDdd[2] * fT7;
 fT121 := fT115 - fT102;
-fT123 := fT7 * fT108;
+fT123 := fT108 * fT7;
 fT124 := ABS(fT123);
 fT125 := (-1.0E-300) + fT124;
 fT126 := F_Max(1.0E-300, fT124);
@@ -4845,90 +4875,130 @@ fT419 := fT405 * fT417;
 fT420 := fT408 * fT415;
 fT421 := fT419 - fT420;
 fT423 := 1.0 / 2.792848008753788;
-fT425 := fT415 * aUPrev[8];
-fT427 := fT396 * aUPrev[7];
-fT429 := fT374 * aUPrev[6];
-fT431 := fT357 * aUPrev[5];
-fT433 := fT335 * aUPrev[4];
-fT435 := fT321 * aUPrev[3];
-fT437 := fT288 * aUPrev[1];
-fT439 := fT306 * aUPrev[2];
-fT440 := fT437 + fT439;
-fT441 := fT435 + fT440;
-fT442 := fT433 + fT441;
-fT443 := fT431 + fT442;
-fT444 := fT429 + fT443;
-fT445 := fT427 + fT444;
-fT446 := fT425 + fT445;
-fT447 := fT446 * fT423;
-fT448 := fT423 * fT447;
-fT449 := aZ2[1] + fT448;
-fT450 := fT449 - aXdDd[1];
-fT452 := aBeta1[1] * fT16;
-fT453 := fT450 - fT452;
-fT454 := fPeriod * fT453;
-fT455 := aZ1[1] + fT454;
-fT457 := fT323 * aUPrev[3];
-fT458 := fT290 * aUPrev[1];
-fT459 := fT308 * aUPrev[2];
-fT460 := fT458 + fT459;
-fT461 := fT457 - fT460;
-fT462 := fT337 * aUPrev[4];
-fT463 := fT461 - fT462;
-fT464 := fT359 * aUPrev[5];
-fT465 := fT463 - fT464;
-fT466 := fT376 * aUPrev[6];
-fT467 := fT465 - fT466;
-fT468 := fT398 * aUPrev[7];
-fT469 := fT467 - fT468;
-fT470 := fT417 * aUPrev[8];
-fT471 := fT469 - fT470;
-fT472 := 76.518 + fT471;
-fT473 := fT472 * fT423;
-fT474 := fT423 * fT473;
-fT475 := aZ2[2] - fT474;
-fT476 := fT475 - aXdDd[2];
-fT478 := aBeta1[2] * fT109;
-fT479 := fT476 - fT478;
-fT480 := fPeriod * fT479;
-fT481 := aZ1[2] + fT480;
-fT483 := 1.0 / 0.30903705279464466;
-fT484 := fT341 * aUPrev[4];
-fT485 := fT325 - fT324;
-fT486 := fT485 * aUPrev[3];
-fT487 := fT293 - fT292;
-fT488 := fT487 * aUPrev[1];
-fT489 := fT311 - fT310;
-fT490 := fT489 * aUPrev[2];
-fT491 := fT488 + fT490;
-fT492 := fT486 + fT491;
-fT493 := fT484 - fT492;
-fT494 := fT362 - fT361;
-fT495 := fT494 * aUPrev[5];
+IF fObserverMeasured &gt; 0.0 THEN
+    fT427 := aUMeas[8];
+ELSE
+    fT427 := aUPrev[8];
+END_IF
+fT428 := fT415 * fT427;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT431 := aUMeas[7];
+ELSE
+    fT431 := aUPrev[7];
+END_IF
+fT432 := fT396 * fT431;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT435 := aUMeas[6];
+ELSE
+    fT435 := aUPrev[6];
+END_IF
+fT436 := fT374 * fT435;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT439 := aUMeas[5];
+ELSE
+    fT439 := aUPrev[5];
+END_IF
+fT440 := fT357 * fT439;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT443 := aUMeas[4];
+ELSE
+    fT443 := aUPrev[4];
+END_IF
+fT444 := fT335 * fT443;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT447 := aUMeas[3];
+ELSE
+    fT447 := aUPrev[3];
+END_IF
+fT448 := fT321 * fT447;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT451 := aUMeas[1];
+ELSE
+    fT451 := aUPrev[1];
+END_IF
+fT452 := fT288 * fT451;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT455 := aUMeas[2];
+ELSE
+    fT455 := aUPrev[2];
+END_IF
+fT456 := fT306 * fT455;
+fT457 := fT452 + fT456;
+fT458 := fT448 + fT457;
+fT459 := fT444 + fT458;
+fT460 := fT440 + fT459;
+fT461 := fT436 + fT460;
+fT462 := fT432 + fT461;
+fT463 := fT428 + fT462;
+fT464 := fT463 * fT423;
+fT465 := fT423 * fT464;
+fT466 := aZ2[1] + fT465;
+fT467 := fT466 - aXdDd[1];
+fT469 := aBeta1[1] * fT16;
+fT470 := fT467 - fT469;
+fT471 := fPeriod * fT470;
+fT472 := aZ1[1] + fT471;
+fT474 := fT323 * fT447;
+fT475 := fT290 * fT451;
+fT476 := fT308 * fT455;
+fT477 := fT475 + fT476;
+fT478 := fT474 - fT477;
+fT479 := fT337 * fT443;
+fT480 := fT478 - fT479;
+fT481 := fT359 * fT439;
+fT482 := fT480 - fT481;
+fT483 := fT376 * fT435;
+fT484 := fT482 - fT483;
+fT485 := fT398 * fT431;
+fT486 := fT484 - fT485;
+fT487 := fT417 * fT427;
+fT488 := fT486 - fT487;
+fT489 := 76.518 + fT488;
+fT490 := fT489 * fT423;
+fT491 := fT423 * fT490;
+fT492 := aZ2[2] - fT491;
+fT493 := fT492 - aXdDd[2];
+fT495 := aBeta1[2] * fT109;
 fT496 := fT493 - fT495;
-fT497 := fT379 - fT378;
-fT498 := fT497 * aUPrev[6];
-fT499 := fT496 - fT498;
-fT500 := fT401 - fT400;
-fT501 := fT500 * aUPrev[7];
-fT502 := fT499 - fT501;
-fT503 := fT420 - fT419;
-fT504 := fT503 * aUPrev[8];
-fT505 := fT502 - fT504;
-fT506 := fT505 * fT483;
-fT507 := fT483 * fT506;
-fT508 := aZ2[3] - fT507;
-fT509 := fT508 - aXdDd[3];
-fT511 := aBeta1[3] * fT196;
-fT512 := fT509 - fT511;
-fT513 := fPeriod * fT512;
-fT514 := aZ1[3] + fT513;
-fT515 := 7.8 * fT19;
-fT516 := -fT515;
-fT517 := 7.8 * fT112;
-fT518 := -fT517;
-fT519 := 0.0955039 * fT199;
-fT520 := -fT519;
+fT497 := fPeriod * fT496;
+fT498 := aZ1[2] + fT497;
+fT500 := 1.0 / 0.30903705279464466;
+fT501 := fT341 * fT443;
+fT502 := fT325 - fT324;
+fT503 := fT502 * fT447;
+fT504 := fT293 - fT292;
+fT505 := fT504 * fT451;
+fT506 := fT311 - fT310;
+fT507 := fT506 * fT455;
+fT508 := fT505 + fT507;
+fT509 := fT503 + fT508;
+fT510 := fT501 - fT509;
+fT511 := fT362 - fT361;
+fT512 := fT511 * fT439;
+fT513 := fT510 - fT512;
+fT514 := fT379 - fT378;
+fT515 := fT514 * fT435;
+fT516 := fT513 - fT515;
+fT517 := fT401 - fT400;
+fT518 := fT517 * fT431;
+fT519 := fT516 - fT518;
+fT520 := fT420 - fT419;
+fT521 := fT520 * fT427;
+fT522 := fT519 - fT521;
+fT523 := fT522 * fT500;
+fT524 := fT500 * fT523;
+fT525 := aZ2[3] - fT524;
+fT526 := fT525 - aXdDd[3];
+fT528 := aBeta1[3] * fT196;
+fT529 := fT526 - fT528;
+fT530 := fPeriod * fT529;
+fT531 := aZ1[3] + fT530;
+fT532 := 7.8 * fT19;
+fT533 := -fT532;
+fT534 := 7.8 * fT112;
+fT535 := -fT534;
+fT536 := 0.0955039 * fT199;
+fT537 := -fT536;
 (* Results: w, ubar_next, sbar, j, z1_next, z2_next, disturbance *)
 aW[1] := fT100;
 aW[2] := fT187;
@@ -4963,15 +5033,15 @@ aJ[7, 3] := fT402;
 aJ[8, 1] := fT416;
 aJ[8, 2] := fT418;
 aJ[8, 3] := fT421;
-aZ1Next[1] := fT455;
-aZ1Next[2] := fT481;
-aZ1Next[3] := fT514;
+aZ1Next[1] := fT472;
+aZ1Next[2] := fT498;
+aZ1Next[3] := fT531;
 aZ2Next[1] := fT19;
 aZ2Next[2] := fT112;
 aZ2Next[3] := fT199;
-aDisturbance[1] := fT516;
-aDisturbance[2] := fT518;
-aDisturbance[3] := fT520;
+aDisturbance[1] := fT533;
+aDisturbance[2] := fT535;
+aDisturbance[3] := fT537;
 </xhtml>
           </ST>
         </body>
@@ -4982,7 +5052,7 @@ Generated by taut-gen 0.1.0 from robots/planar-8.toml (fnv1a64 b758857611cf865a)
 One cycle of the extended-state observer (eq. 14) and tracking law B (eqs. 23–33).
 ū is updated by backward Euler on its stiff linear part, stable for any gains.
 
-Operations: 438 ops (add 73, sub 80, mul 177, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 18, select 15).
+Operations: 446 ops (add 73, sub 80, mul 177, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 18, select 23).
 Divisions by a variable: 12, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
@@ -5105,6 +5175,27 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
               </type>
               <documentation>
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="8" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
               </documentation>
             </variable>
             <variable name="aBeta1">
@@ -5643,28 +5734,20 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT393"><type><LREAL /></type></variable>
             <variable name="fT394"><type><LREAL /></type></variable>
             <variable name="fT396"><type><LREAL /></type></variable>
-            <variable name="fT398"><type><LREAL /></type></variable>
             <variable name="fT400"><type><LREAL /></type></variable>
-            <variable name="fT402"><type><LREAL /></type></variable>
+            <variable name="fT401"><type><LREAL /></type></variable>
             <variable name="fT404"><type><LREAL /></type></variable>
-            <variable name="fT406"><type><LREAL /></type></variable>
+            <variable name="fT405"><type><LREAL /></type></variable>
             <variable name="fT408"><type><LREAL /></type></variable>
-            <variable name="fT410"><type><LREAL /></type></variable>
+            <variable name="fT409"><type><LREAL /></type></variable>
             <variable name="fT412"><type><LREAL /></type></variable>
             <variable name="fT413"><type><LREAL /></type></variable>
-            <variable name="fT414"><type><LREAL /></type></variable>
-            <variable name="fT415"><type><LREAL /></type></variable>
             <variable name="fT416"><type><LREAL /></type></variable>
             <variable name="fT417"><type><LREAL /></type></variable>
-            <variable name="fT418"><type><LREAL /></type></variable>
-            <variable name="fT419"><type><LREAL /></type></variable>
             <variable name="fT420"><type><LREAL /></type></variable>
             <variable name="fT421"><type><LREAL /></type></variable>
-            <variable name="fT422"><type><LREAL /></type></variable>
-            <variable name="fT423"><type><LREAL /></type></variable>
+            <variable name="fT424"><type><LREAL /></type></variable>
             <variable name="fT425"><type><LREAL /></type></variable>
-            <variable name="fT426"><type><LREAL /></type></variable>
-            <variable name="fT427"><type><LREAL /></type></variable>
             <variable name="fT428"><type><LREAL /></type></variable>
             <variable name="fT429"><type><LREAL /></type></variable>
             <variable name="fT430"><type><LREAL /></type></variable>
@@ -5678,7 +5761,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT438"><type><LREAL /></type></variable>
             <variable name="fT439"><type><LREAL /></type></variable>
             <variable name="fT440"><type><LREAL /></type></variable>
-            <variable name="fT441"><type><LREAL /></type></variable>
             <variable name="fT442"><type><LREAL /></type></variable>
             <variable name="fT443"><type><LREAL /></type></variable>
             <variable name="fT444"><type><LREAL /></type></variable>
@@ -5686,10 +5768,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT446"><type><LREAL /></type></variable>
             <variable name="fT447"><type><LREAL /></type></variable>
             <variable name="fT448"><type><LREAL /></type></variable>
+            <variable name="fT449"><type><LREAL /></type></variable>
             <variable name="fT450"><type><LREAL /></type></variable>
             <variable name="fT451"><type><LREAL /></type></variable>
             <variable name="fT452"><type><LREAL /></type></variable>
             <variable name="fT453"><type><LREAL /></type></variable>
+            <variable name="fT454"><type><LREAL /></type></variable>
             <variable name="fT455"><type><LREAL /></type></variable>
             <variable name="fT456"><type><LREAL /></type></variable>
             <variable name="fT457"><type><LREAL /></type></variable>
@@ -5701,12 +5785,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT463"><type><LREAL /></type></variable>
             <variable name="fT464"><type><LREAL /></type></variable>
             <variable name="fT465"><type><LREAL /></type></variable>
-            <variable name="fT466"><type><LREAL /></type></variable>
             <variable name="fT467"><type><LREAL /></type></variable>
             <variable name="fT468"><type><LREAL /></type></variable>
             <variable name="fT469"><type><LREAL /></type></variable>
             <variable name="fT470"><type><LREAL /></type></variable>
-            <variable name="fT471"><type><LREAL /></type></variable>
             <variable name="fT472"><type><LREAL /></type></variable>
             <variable name="fT473"><type><LREAL /></type></variable>
             <variable name="fT474"><type><LREAL /></type></variable>
@@ -5717,6 +5799,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT479"><type><LREAL /></type></variable>
             <variable name="fT480"><type><LREAL /></type></variable>
             <variable name="fT481"><type><LREAL /></type></variable>
+            <variable name="fT482"><type><LREAL /></type></variable>
             <variable name="fT483"><type><LREAL /></type></variable>
             <variable name="fT484"><type><LREAL /></type></variable>
             <variable name="fT485"><type><LREAL /></type></variable>
@@ -5724,6 +5807,22 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT487"><type><LREAL /></type></variable>
             <variable name="fT488"><type><LREAL /></type></variable>
             <variable name="fT489"><type><LREAL /></type></variable>
+            <variable name="fT490"><type><LREAL /></type></variable>
+            <variable name="fT491"><type><LREAL /></type></variable>
+            <variable name="fT492"><type><LREAL /></type></variable>
+            <variable name="fT493"><type><LREAL /></type></variable>
+            <variable name="fT494"><type><LREAL /></type></variable>
+            <variable name="fT495"><type><LREAL /></type></variable>
+            <variable name="fT496"><type><LREAL /></type></variable>
+            <variable name="fT497"><type><LREAL /></type></variable>
+            <variable name="fT498"><type><LREAL /></type></variable>
+            <variable name="fT500"><type><LREAL /></type></variable>
+            <variable name="fT501"><type><LREAL /></type></variable>
+            <variable name="fT502"><type><LREAL /></type></variable>
+            <variable name="fT503"><type><LREAL /></type></variable>
+            <variable name="fT504"><type><LREAL /></type></variable>
+            <variable name="fT505"><type><LREAL /></type></variable>
+            <variable name="fT506"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -5825,7 +5924,7 @@ fT90 := 7.8 * fT89;
 fT91 := fT81 - fT90;
 fT94 := aXdDd[2] * fT6;
 fT99 := aQd[2] - aXdD[2];
-fT100 := fT6 * fT99;
+fT100 := fT99 * fT6;
 fT101 := F_Sign(fT100);
 fT102 := ABS(fT100);
 fT103 := (-1.0E-300) + fT102;
@@ -6171,87 +6270,127 @@ fT392 := fT378 * fT390;
 fT393 := fT381 * fT388;
 fT394 := fT392 - fT393;
 fT396 := 1.0 / 2.792848008753788;
-fT398 := fT388 * aUPrev[8];
-fT400 := fT369 * aUPrev[7];
-fT402 := fT347 * aUPrev[6];
-fT404 := fT330 * aUPrev[5];
-fT406 := fT308 * aUPrev[4];
-fT408 := fT294 * aUPrev[3];
-fT410 := fT261 * aUPrev[1];
-fT412 := fT279 * aUPrev[2];
-fT413 := fT410 + fT412;
-fT414 := fT408 + fT413;
-fT415 := fT406 + fT414;
-fT416 := fT404 + fT415;
-fT417 := fT402 + fT416;
-fT418 := fT400 + fT417;
-fT419 := fT398 + fT418;
-fT420 := fT419 * fT396;
-fT421 := fT396 * fT420;
-fT422 := aZ2[1] + fT421;
-fT423 := fT422 - aXdDd[1];
-fT425 := aBeta1[1] * fT86;
-fT426 := fT423 - fT425;
-fT427 := fPeriod * fT426;
-fT428 := aZ1[1] + fT427;
-fT429 := fT296 * aUPrev[3];
-fT430 := fT263 * aUPrev[1];
-fT431 := fT281 * aUPrev[2];
-fT432 := fT430 + fT431;
-fT433 := fT429 - fT432;
-fT434 := fT310 * aUPrev[4];
-fT435 := fT433 - fT434;
-fT436 := fT332 * aUPrev[5];
-fT437 := fT435 - fT436;
-fT438 := fT349 * aUPrev[6];
-fT439 := fT437 - fT438;
-fT440 := fT371 * aUPrev[7];
-fT441 := fT439 - fT440;
-fT442 := fT390 * aUPrev[8];
-fT443 := fT441 - fT442;
-fT444 := 76.518 + fT443;
-fT445 := fT444 * fT396;
-fT446 := fT396 * fT445;
-fT447 := aZ2[2] - fT446;
-fT448 := fT447 - aXdDd[2];
-fT450 := aBeta1[2] * fT163;
-fT451 := fT448 - fT450;
-fT452 := fPeriod * fT451;
-fT453 := aZ1[2] + fT452;
-fT455 := 1.0 / 0.30903705279464466;
-fT456 := fT314 * aUPrev[4];
-fT457 := fT298 - fT297;
-fT458 := fT457 * aUPrev[3];
-fT459 := fT266 - fT265;
-fT460 := fT459 * aUPrev[1];
-fT461 := fT284 - fT283;
-fT462 := fT461 * aUPrev[2];
-fT463 := fT460 + fT462;
-fT464 := fT458 + fT463;
-fT465 := fT456 - fT464;
-fT466 := fT335 - fT334;
-fT467 := fT466 * aUPrev[5];
+IF fObserverMeasured &gt; 0.0 THEN
+    fT400 := aUMeas[8];
+ELSE
+    fT400 := aUPrev[8];
+END_IF
+fT401 := fT388 * fT400;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT404 := aUMeas[7];
+ELSE
+    fT404 := aUPrev[7];
+END_IF
+fT405 := fT369 * fT404;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT408 := aUMeas[6];
+ELSE
+    fT408 := aUPrev[6];
+END_IF
+fT409 := fT347 * fT408;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT412 := aUMeas[5];
+ELSE
+    fT412 := aUPrev[5];
+END_IF
+fT413 := fT330 * fT412;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT416 := aUMeas[4];
+ELSE
+    fT416 := aUPrev[4];
+END_IF
+fT417 := fT308 * fT416;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT420 := aUMeas[3];
+ELSE
+    fT420 := aUPrev[3];
+END_IF
+fT421 := fT294 * fT420;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT424 := aUMeas[1];
+ELSE
+    fT424 := aUPrev[1];
+END_IF
+fT425 := fT261 * fT424;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT428 := aUMeas[2];
+ELSE
+    fT428 := aUPrev[2];
+END_IF
+fT429 := fT279 * fT428;
+fT430 := fT425 + fT429;
+fT431 := fT421 + fT430;
+fT432 := fT417 + fT431;
+fT433 := fT413 + fT432;
+fT434 := fT409 + fT433;
+fT435 := fT405 + fT434;
+fT436 := fT401 + fT435;
+fT437 := fT436 * fT396;
+fT438 := fT396 * fT437;
+fT439 := aZ2[1] + fT438;
+fT440 := fT439 - aXdDd[1];
+fT442 := aBeta1[1] * fT86;
+fT443 := fT440 - fT442;
+fT444 := fPeriod * fT443;
+fT445 := aZ1[1] + fT444;
+fT446 := fT296 * fT420;
+fT447 := fT263 * fT424;
+fT448 := fT281 * fT428;
+fT449 := fT447 + fT448;
+fT450 := fT446 - fT449;
+fT451 := fT310 * fT416;
+fT452 := fT450 - fT451;
+fT453 := fT332 * fT412;
+fT454 := fT452 - fT453;
+fT455 := fT349 * fT408;
+fT456 := fT454 - fT455;
+fT457 := fT371 * fT404;
+fT458 := fT456 - fT457;
+fT459 := fT390 * fT400;
+fT460 := fT458 - fT459;
+fT461 := 76.518 + fT460;
+fT462 := fT461 * fT396;
+fT463 := fT396 * fT462;
+fT464 := aZ2[2] - fT463;
+fT465 := fT464 - aXdDd[2];
+fT467 := aBeta1[2] * fT163;
 fT468 := fT465 - fT467;
-fT469 := fT352 - fT351;
-fT470 := fT469 * aUPrev[6];
-fT471 := fT468 - fT470;
-fT472 := fT374 - fT373;
-fT473 := fT472 * aUPrev[7];
-fT474 := fT471 - fT473;
-fT475 := fT393 - fT392;
-fT476 := fT475 * aUPrev[8];
-fT477 := fT474 - fT476;
-fT478 := fT477 * fT455;
-fT479 := fT455 * fT478;
-fT480 := aZ2[3] - fT479;
-fT481 := fT480 - aXdDd[3];
-fT483 := aBeta1[3] * fT235;
-fT484 := fT481 - fT483;
-fT485 := fPeriod * fT484;
-fT486 := aZ1[3] + fT485;
-fT487 := -fT90;
-fT488 := -fT167;
-fT489 := -fT239;
+fT469 := fPeriod * fT468;
+fT470 := aZ1[2] + fT469;
+fT472 := 1.0 / 0.30903705279464466;
+fT473 := fT314 * fT416;
+fT474 := fT298 - fT297;
+fT475 := fT474 * fT420;
+fT476 := fT266 - fT265;
+fT477 := fT476 * fT424;
+fT478 := fT284 - fT283;
+fT479 := fT478 * fT428;
+fT480 := fT477 + fT479;
+fT481 := fT475 + fT480;
+fT482 := fT473 - fT481;
+fT483 := fT335 - fT334;
+fT484 := fT483 * fT412;
+fT485 := fT482 - fT484;
+fT486 := fT352 - fT351;
+fT487 := fT486 * fT408;
+fT488 := fT485 - fT487;
+fT489 := fT374 - fT373;
+fT490 := fT489 * fT404;
+fT491 := fT488 - fT490;
+fT492 := fT393 - fT392;
+fT493 := fT492 * fT400;
+fT494 := fT491 - fT493;
+fT495 := fT494 * fT472;
+fT496 := fT472 * fT495;
+fT497 := aZ2[3] - fT496;
+fT498 := fT497 - aXdDd[3];
+fT500 := aBeta1[3] * fT235;
+fT501 := fT498 - fT500;
+fT502 := fPeriod * fT501;
+fT503 := aZ1[3] + fT502;
+fT504 := -fT90;
+fT505 := -fT167;
+fT506 := -fT239;
 (* Results: w, s, j, z1_next, z2_next, disturbance *)
 aW[1] := fT91;
 aW[2] := fT168;
@@ -6283,15 +6422,15 @@ aJ[7, 3] := fT375;
 aJ[8, 1] := fT389;
 aJ[8, 2] := fT391;
 aJ[8, 3] := fT394;
-aZ1Next[1] := fT428;
-aZ1Next[2] := fT453;
-aZ1Next[3] := fT486;
+aZ1Next[1] := fT445;
+aZ1Next[2] := fT470;
+aZ1Next[3] := fT503;
 aZ2Next[1] := fT89;
 aZ2Next[2] := fT166;
 aZ2Next[3] := fT238;
-aDisturbance[1] := fT487;
-aDisturbance[2] := fT488;
-aDisturbance[3] := fT489;
+aDisturbance[1] := fT504;
+aDisturbance[2] := fT505;
+aDisturbance[3] := fT506;
 </xhtml>
           </ST>
         </body>
@@ -6301,8 +6440,1214 @@ Generated by taut-gen 0.1.0 from robots/planar-8.toml (fnv1a64 b758857611cf865a)
 
 One cycle of the extended-state observer (eq. 14) and tracking law A (eqs. 17–18).
 
-Operations: 416 ops (add 57, sub 78, mul 161, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 21, select 15).
+Operations: 424 ops (add 57, sub 78, mul 161, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 21, select 23).
 Divisions by a variable: 12, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
+Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
+        </documentation>
+      </pou>
+      <pou name="FB_LawCompliant" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="aQ">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q: estimated generalized coordinates (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aQd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">qd: their estimated rates (m/s, rad/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd: desired pose x_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXdD">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd_d: desired velocity ẋ_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXdDd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd_dd: desired acceleration ẍ_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ1">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z1: observer state z₁ ≈ ė (SI)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ2">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z2: observer state z₂ ≈ −M⁻¹T_d (SI)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUPrev">
+              <type>
+                <array>
+                  <dimension lower="1" upper="8" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="8" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBeta1">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">beta1: observer gain β₁ (1/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBeta2">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">beta2: observer gain β₂ (1/s²)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fPeriod">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aStiffness">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">stiffness: compliance stiffness K (N/m, N·m/rad); negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDampingRatio">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">damping_ratio: compliance damping ratio ζ; negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBandwidth">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">bandwidth: tracking bandwidth ω (rad/s); negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDelta">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta: compliance state δ: the compliant reference's offset</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaD">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_d: compliance state δ̇</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="aW">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">w: wrench −Jᵀu to realise (N, N·m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaNext">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_next: compliance state δ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaDNext">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_d_next: compliance state δ̇ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aJ">
+              <type>
+                <array>
+                  <dimension lower="1" upper="8" />
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">j: J at q, for the redistribution</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ1Next">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z1_next: observer state z₁ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ2Next">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z2_next: observer state z₂ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDisturbance">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">disturbance: disturbance estimate T̂_d = −M z₂ (N, N·m)</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <tempVars>
+            <variable name="fT8"><type><LREAL /></type></variable>
+            <variable name="fT9"><type><LREAL /></type></variable>
+            <variable name="fT10"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT13"><type><LREAL /></type></variable>
+            <variable name="fT16"><type><LREAL /></type></variable>
+            <variable name="fT17"><type><LREAL /></type></variable>
+            <variable name="fT18"><type><LREAL /></type></variable>
+            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
+            <variable name="fT26"><type><LREAL /></type></variable>
+            <variable name="fT27"><type><LREAL /></type></variable>
+            <variable name="fT28"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
+            <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
+            <variable name="fT35"><type><LREAL /></type></variable>
+            <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT37"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT40"><type><LREAL /></type></variable>
+            <variable name="fT41"><type><LREAL /></type></variable>
+            <variable name="fT42"><type><LREAL /></type></variable>
+            <variable name="fT43"><type><LREAL /></type></variable>
+            <variable name="fT44"><type><LREAL /></type></variable>
+            <variable name="fT45"><type><LREAL /></type></variable>
+            <variable name="fT47"><type><LREAL /></type></variable>
+            <variable name="fT48"><type><LREAL /></type></variable>
+            <variable name="fT49"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
+            <variable name="fT56"><type><LREAL /></type></variable>
+            <variable name="fT57"><type><LREAL /></type></variable>
+            <variable name="fT58"><type><LREAL /></type></variable>
+            <variable name="fT59"><type><LREAL /></type></variable>
+            <variable name="fT60"><type><LREAL /></type></variable>
+            <variable name="fT61"><type><LREAL /></type></variable>
+            <variable name="fT62"><type><LREAL /></type></variable>
+            <variable name="fT63"><type><LREAL /></type></variable>
+            <variable name="fT64"><type><LREAL /></type></variable>
+            <variable name="fT65"><type><LREAL /></type></variable>
+            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
+            <variable name="fT75"><type><LREAL /></type></variable>
+            <variable name="fT76"><type><LREAL /></type></variable>
+            <variable name="fT77"><type><LREAL /></type></variable>
+            <variable name="fT78"><type><LREAL /></type></variable>
+            <variable name="fT80"><type><LREAL /></type></variable>
+            <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT83"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
+            <variable name="fT86"><type><LREAL /></type></variable>
+            <variable name="fT87"><type><LREAL /></type></variable>
+            <variable name="fT89"><type><LREAL /></type></variable>
+            <variable name="fT90"><type><LREAL /></type></variable>
+            <variable name="fT91"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT102"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
+            <variable name="fT104"><type><LREAL /></type></variable>
+            <variable name="fT105"><type><LREAL /></type></variable>
+            <variable name="fT106"><type><LREAL /></type></variable>
+            <variable name="fT107"><type><LREAL /></type></variable>
+            <variable name="fT108"><type><LREAL /></type></variable>
+            <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT122"><type><LREAL /></type></variable>
+            <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT124"><type><LREAL /></type></variable>
+            <variable name="fT125"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT137"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT146"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT150"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT168"><type><LREAL /></type></variable>
+            <variable name="fT171"><type><LREAL /></type></variable>
+            <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT177"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT201"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT203"><type><LREAL /></type></variable>
+            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT207"><type><LREAL /></type></variable>
+            <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT209"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT216"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
+            <variable name="fT233"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT235"><type><LREAL /></type></variable>
+            <variable name="fT236"><type><LREAL /></type></variable>
+            <variable name="fT237"><type><LREAL /></type></variable>
+            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT239"><type><LREAL /></type></variable>
+            <variable name="fT240"><type><LREAL /></type></variable>
+            <variable name="fT241"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT255"><type><LREAL /></type></variable>
+            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT257"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT260"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT265"><type><LREAL /></type></variable>
+            <variable name="fT266"><type><LREAL /></type></variable>
+            <variable name="fT267"><type><LREAL /></type></variable>
+            <variable name="fT268"><type><LREAL /></type></variable>
+            <variable name="fT269"><type><LREAL /></type></variable>
+            <variable name="fT270"><type><LREAL /></type></variable>
+            <variable name="fT271"><type><LREAL /></type></variable>
+            <variable name="fT272"><type><LREAL /></type></variable>
+            <variable name="fT273"><type><LREAL /></type></variable>
+            <variable name="fT274"><type><LREAL /></type></variable>
+            <variable name="fT275"><type><LREAL /></type></variable>
+            <variable name="fT276"><type><LREAL /></type></variable>
+            <variable name="fT277"><type><LREAL /></type></variable>
+            <variable name="fT278"><type><LREAL /></type></variable>
+            <variable name="fT279"><type><LREAL /></type></variable>
+            <variable name="fT280"><type><LREAL /></type></variable>
+            <variable name="fT281"><type><LREAL /></type></variable>
+            <variable name="fT282"><type><LREAL /></type></variable>
+            <variable name="fT283"><type><LREAL /></type></variable>
+            <variable name="fT284"><type><LREAL /></type></variable>
+            <variable name="fT285"><type><LREAL /></type></variable>
+            <variable name="fT286"><type><LREAL /></type></variable>
+            <variable name="fT287"><type><LREAL /></type></variable>
+            <variable name="fT288"><type><LREAL /></type></variable>
+            <variable name="fT289"><type><LREAL /></type></variable>
+            <variable name="fT290"><type><LREAL /></type></variable>
+            <variable name="fT291"><type><LREAL /></type></variable>
+            <variable name="fT292"><type><LREAL /></type></variable>
+            <variable name="fT293"><type><LREAL /></type></variable>
+            <variable name="fT294"><type><LREAL /></type></variable>
+            <variable name="fT295"><type><LREAL /></type></variable>
+            <variable name="fT296"><type><LREAL /></type></variable>
+            <variable name="fT297"><type><LREAL /></type></variable>
+            <variable name="fT299"><type><LREAL /></type></variable>
+            <variable name="fT301"><type><LREAL /></type></variable>
+            <variable name="fT302"><type><LREAL /></type></variable>
+            <variable name="fT303"><type><LREAL /></type></variable>
+            <variable name="fT304"><type><LREAL /></type></variable>
+            <variable name="fT305"><type><LREAL /></type></variable>
+            <variable name="fT306"><type><LREAL /></type></variable>
+            <variable name="fT307"><type><LREAL /></type></variable>
+            <variable name="fT308"><type><LREAL /></type></variable>
+            <variable name="fT309"><type><LREAL /></type></variable>
+            <variable name="fT310"><type><LREAL /></type></variable>
+            <variable name="fT311"><type><LREAL /></type></variable>
+            <variable name="fT312"><type><LREAL /></type></variable>
+            <variable name="fT313"><type><LREAL /></type></variable>
+            <variable name="fT314"><type><LREAL /></type></variable>
+            <variable name="fT315"><type><LREAL /></type></variable>
+            <variable name="fT316"><type><LREAL /></type></variable>
+            <variable name="fT317"><type><LREAL /></type></variable>
+            <variable name="fT318"><type><LREAL /></type></variable>
+            <variable name="fT319"><type><LREAL /></type></variable>
+            <variable name="fT321"><type><LREAL /></type></variable>
+            <variable name="fT322"><type><LREAL /></type></variable>
+            <variable name="fT323"><type><LREAL /></type></variable>
+            <variable name="fT324"><type><LREAL /></type></variable>
+            <variable name="fT325"><type><LREAL /></type></variable>
+            <variable name="fT326"><type><LREAL /></type></variable>
+            <variable name="fT327"><type><LREAL /></type></variable>
+            <variable name="fT328"><type><LREAL /></type></variable>
+            <variable name="fT329"><type><LREAL /></type></variable>
+            <variable name="fT330"><type><LREAL /></type></variable>
+            <variable name="fT331"><type><LREAL /></type></variable>
+            <variable name="fT332"><type><LREAL /></type></variable>
+            <variable name="fT333"><type><LREAL /></type></variable>
+            <variable name="fT334"><type><LREAL /></type></variable>
+            <variable name="fT335"><type><LREAL /></type></variable>
+            <variable name="fT336"><type><LREAL /></type></variable>
+            <variable name="fT337"><type><LREAL /></type></variable>
+            <variable name="fT338"><type><LREAL /></type></variable>
+            <variable name="fT340"><type><LREAL /></type></variable>
+            <variable name="fT344"><type><LREAL /></type></variable>
+            <variable name="fT345"><type><LREAL /></type></variable>
+            <variable name="fT348"><type><LREAL /></type></variable>
+            <variable name="fT349"><type><LREAL /></type></variable>
+            <variable name="fT352"><type><LREAL /></type></variable>
+            <variable name="fT353"><type><LREAL /></type></variable>
+            <variable name="fT356"><type><LREAL /></type></variable>
+            <variable name="fT357"><type><LREAL /></type></variable>
+            <variable name="fT360"><type><LREAL /></type></variable>
+            <variable name="fT361"><type><LREAL /></type></variable>
+            <variable name="fT364"><type><LREAL /></type></variable>
+            <variable name="fT365"><type><LREAL /></type></variable>
+            <variable name="fT368"><type><LREAL /></type></variable>
+            <variable name="fT369"><type><LREAL /></type></variable>
+            <variable name="fT372"><type><LREAL /></type></variable>
+            <variable name="fT373"><type><LREAL /></type></variable>
+            <variable name="fT374"><type><LREAL /></type></variable>
+            <variable name="fT375"><type><LREAL /></type></variable>
+            <variable name="fT376"><type><LREAL /></type></variable>
+            <variable name="fT377"><type><LREAL /></type></variable>
+            <variable name="fT378"><type><LREAL /></type></variable>
+            <variable name="fT379"><type><LREAL /></type></variable>
+            <variable name="fT380"><type><LREAL /></type></variable>
+            <variable name="fT381"><type><LREAL /></type></variable>
+            <variable name="fT382"><type><LREAL /></type></variable>
+            <variable name="fT383"><type><LREAL /></type></variable>
+            <variable name="fT384"><type><LREAL /></type></variable>
+            <variable name="fT386"><type><LREAL /></type></variable>
+            <variable name="fT387"><type><LREAL /></type></variable>
+            <variable name="fT388"><type><LREAL /></type></variable>
+            <variable name="fT389"><type><LREAL /></type></variable>
+            <variable name="fT390"><type><LREAL /></type></variable>
+            <variable name="fT391"><type><LREAL /></type></variable>
+            <variable name="fT392"><type><LREAL /></type></variable>
+            <variable name="fT393"><type><LREAL /></type></variable>
+            <variable name="fT394"><type><LREAL /></type></variable>
+            <variable name="fT395"><type><LREAL /></type></variable>
+            <variable name="fT396"><type><LREAL /></type></variable>
+            <variable name="fT397"><type><LREAL /></type></variable>
+            <variable name="fT398"><type><LREAL /></type></variable>
+            <variable name="fT399"><type><LREAL /></type></variable>
+            <variable name="fT400"><type><LREAL /></type></variable>
+            <variable name="fT401"><type><LREAL /></type></variable>
+            <variable name="fT402"><type><LREAL /></type></variable>
+            <variable name="fT403"><type><LREAL /></type></variable>
+            <variable name="fT404"><type><LREAL /></type></variable>
+            <variable name="fT405"><type><LREAL /></type></variable>
+            <variable name="fT406"><type><LREAL /></type></variable>
+            <variable name="fT407"><type><LREAL /></type></variable>
+            <variable name="fT408"><type><LREAL /></type></variable>
+            <variable name="fT409"><type><LREAL /></type></variable>
+            <variable name="fT411"><type><LREAL /></type></variable>
+            <variable name="fT412"><type><LREAL /></type></variable>
+            <variable name="fT413"><type><LREAL /></type></variable>
+            <variable name="fT414"><type><LREAL /></type></variable>
+            <variable name="fT416"><type><LREAL /></type></variable>
+            <variable name="fT417"><type><LREAL /></type></variable>
+            <variable name="fT418"><type><LREAL /></type></variable>
+            <variable name="fT419"><type><LREAL /></type></variable>
+            <variable name="fT420"><type><LREAL /></type></variable>
+            <variable name="fT421"><type><LREAL /></type></variable>
+            <variable name="fT422"><type><LREAL /></type></variable>
+            <variable name="fT423"><type><LREAL /></type></variable>
+            <variable name="fT424"><type><LREAL /></type></variable>
+            <variable name="fT425"><type><LREAL /></type></variable>
+            <variable name="fT426"><type><LREAL /></type></variable>
+            <variable name="fT427"><type><LREAL /></type></variable>
+            <variable name="fT428"><type><LREAL /></type></variable>
+            <variable name="fT429"><type><LREAL /></type></variable>
+            <variable name="fT430"><type><LREAL /></type></variable>
+            <variable name="fT431"><type><LREAL /></type></variable>
+            <variable name="fT432"><type><LREAL /></type></variable>
+            <variable name="fT433"><type><LREAL /></type></variable>
+            <variable name="fT434"><type><LREAL /></type></variable>
+            <variable name="fT435"><type><LREAL /></type></variable>
+            <variable name="fT436"><type><LREAL /></type></variable>
+            <variable name="fT437"><type><LREAL /></type></variable>
+            <variable name="fT438"><type><LREAL /></type></variable>
+            <variable name="fT439"><type><LREAL /></type></variable>
+            <variable name="fT440"><type><LREAL /></type></variable>
+            <variable name="fT441"><type><LREAL /></type></variable>
+            <variable name="fT442"><type><LREAL /></type></variable>
+            <variable name="fT444"><type><LREAL /></type></variable>
+            <variable name="fT445"><type><LREAL /></type></variable>
+            <variable name="fT446"><type><LREAL /></type></variable>
+            <variable name="fT447"><type><LREAL /></type></variable>
+            <variable name="fT448"><type><LREAL /></type></variable>
+            <variable name="fT449"><type><LREAL /></type></variable>
+            <variable name="fT450"><type><LREAL /></type></variable>
+          </tempVars>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT8 := aQd[1] - aXdD[1];
+fT9 := aZ1[1] - fT8;
+fT10 := aBeta2[1] * fT9;
+fT11 := fPeriod * fT10;
+fT12 := aZ2[1] - fT11;
+fT13 := 7.8 * fT12;
+fT16 := F_Max(0.0, aStiffness[1]);
+fT17 := 7.8 * fT16;
+fT18 := F_Max(0.0, fT17);
+fT19 := SQRT(fT18);
+fT22 := F_Max(0.0, aDampingRatio[1]);
+fT23 := 2.0 * fT22;
+fT24 := fT19 * fT23;
+fT26 := aDelta[1] * fT16;
+fT27 := fT13 - fT26;
+fT28 := fPeriod * fT27;
+fT30 := 7.8 * aDeltaD[1];
+fT31 := fT28 + fT30;
+fT33 := fPeriod * fPeriod;
+fT34 := fT16 * fT33;
+fT35 := fPeriod * fT24;
+fT36 := 7.8 + fT35;
+fT37 := fT34 + fT36;
+fT38 := F_Max(1.0E-12, fT37);
+IF fT38 &lt;&gt; 0.0 THEN
+    fT39 := fT31 / fT38;
+ELSE
+    fT39 := 0.0; (* never runs: fT38 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT40 := fT24 * fT39;
+fT41 := fPeriod * fT39;
+fT42 := aDelta[1] + fT41;
+fT43 := fT16 * fT42;
+fT44 := fT40 + fT43;
+fT45 := fT13 - fT44;
+fT47 := 1.0 / 7.8;
+fT48 := fT45 * fT47;
+fT49 := aXdDd[1] + fT48;
+fT52 := aXd[1] + fT42;
+fT53 := aQ[1] - fT52;
+fT55 := F_Max(0.0, aBandwidth[1]);
+fT56 := fT55 * fT55;
+fT57 := fT53 * fT56;
+fT58 := aXdD[1] + fT39;
+fT59 := aQd[1] - fT58;
+fT60 := 2.0 * fT55;
+fT61 := fT59 * fT60;
+fT62 := fT57 + fT61;
+fT63 := fT49 - fT62;
+fT64 := fT63 - fT12;
+fT65 := 7.8 * fT64;
+fT73 := aQd[2] - aXdD[2];
+fT74 := aZ1[2] - fT73;
+fT75 := aBeta2[2] * fT74;
+fT76 := fPeriod * fT75;
+fT77 := aZ2[2] - fT76;
+fT78 := 7.8 * fT77;
+fT80 := F_Max(0.0, aStiffness[2]);
+fT81 := 7.8 * fT80;
+fT82 := F_Max(0.0, fT81);
+fT83 := SQRT(fT82);
+fT85 := F_Max(0.0, aDampingRatio[2]);
+fT86 := 2.0 * fT85;
+fT87 := fT83 * fT86;
+fT89 := aDelta[2] * fT80;
+fT90 := fT78 - fT89;
+fT91 := fPeriod * fT90;
+fT93 := 7.8 * aDeltaD[2];
+fT94 := fT91 + fT93;
+fT95 := fT33 * fT80;
+fT96 := fPeriod * fT87;
+fT97 := 7.8 + fT96;
+fT98 := fT95 + fT97;
+fT99 := F_Max(1.0E-12, fT98);
+IF fT99 &lt;&gt; 0.0 THEN
+    fT100 := fT94 / fT99;
+ELSE
+    fT100 := 0.0; (* never runs: fT99 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT101 := fT87 * fT100;
+fT102 := fPeriod * fT100;
+fT103 := aDelta[2] + fT102;
+fT104 := fT80 * fT103;
+fT105 := fT101 + fT104;
+fT106 := fT78 - fT105;
+fT107 := fT47 * fT106;
+fT108 := aXdDd[2] + fT107;
+fT111 := aXd[2] + fT103;
+fT112 := aQ[2] - fT111;
+fT114 := F_Max(0.0, aBandwidth[2]);
+fT115 := fT114 * fT114;
+fT116 := fT112 * fT115;
+fT117 := aXdD[2] + fT100;
+fT118 := aQd[2] - fT117;
+fT119 := 2.0 * fT114;
+fT120 := fT118 * fT119;
+fT121 := fT116 + fT120;
+fT122 := fT108 - fT121;
+fT123 := fT122 - fT77;
+fT124 := 7.8 * fT123;
+fT125 := 76.518 + fT124;
+fT133 := aQd[3] - aXdD[3];
+fT134 := aZ1[3] - fT133;
+fT135 := aBeta2[3] * fT134;
+fT136 := fPeriod * fT135;
+fT137 := aZ2[3] - fT136;
+fT138 := 0.0955039 * fT137;
+fT140 := F_Max(0.0, aStiffness[3]);
+fT141 := 0.0955039 * fT140;
+fT142 := F_Max(0.0, fT141);
+fT143 := SQRT(fT142);
+fT145 := F_Max(0.0, aDampingRatio[3]);
+fT146 := 2.0 * fT145;
+fT147 := fT143 * fT146;
+fT149 := aDelta[3] * fT140;
+fT150 := fT138 - fT149;
+fT151 := fPeriod * fT150;
+fT153 := 0.0955039 * aDeltaD[3];
+fT154 := fT151 + fT153;
+fT155 := fT33 * fT140;
+fT156 := fPeriod * fT147;
+fT157 := 0.0955039 + fT156;
+fT158 := fT155 + fT157;
+fT159 := F_Max(1.0E-12, fT158);
+IF fT159 &lt;&gt; 0.0 THEN
+    fT160 := fT154 / fT159;
+ELSE
+    fT160 := 0.0; (* never runs: fT159 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT161 := fT147 * fT160;
+fT162 := fPeriod * fT160;
+fT163 := aDelta[3] + fT162;
+fT164 := fT140 * fT163;
+fT165 := fT161 + fT164;
+fT166 := fT138 - fT165;
+fT167 := fT166 / 0.0955039;
+fT168 := aXdDd[3] + fT167;
+fT171 := aXd[3] + fT163;
+fT172 := aQ[3] - fT171;
+fT174 := F_Max(0.0, aBandwidth[3]);
+fT175 := fT174 * fT174;
+fT176 := fT172 * fT175;
+fT177 := aXdD[3] + fT160;
+fT178 := aQd[3] - fT177;
+fT179 := 2.0 * fT174;
+fT180 := fT178 * fT179;
+fT181 := fT176 + fT180;
+fT182 := fT168 - fT181;
+fT183 := fT182 - fT137;
+fT184 := 0.0955039 * fT183;
+fT186 := (-0.5495) - aQ[1];
+fT187 := SIN(aQ[3]);
+fT189 := fT187 * 0.1;
+fT190 := COS(aQ[3]);
+fT191 := fT190 * 0.1;
+fT192 := fT189 - fT191;
+fT193 := fT186 - fT192;
+fT195 := fT193 * fT193;
+fT197 := 1.22 - aQ[2];
+fT198 := fT191 + fT189;
+fT199 := fT197 - fT198;
+fT200 := fT199 * fT199;
+fT201 := fT195 + fT200;
+fT202 := F_Max(1.0E-18, fT201);
+fT203 := SQRT(fT202);
+IF fT203 &lt;&gt; 0.0 THEN
+    fT204 := 1.0 / fT203;
+ELSE
+    fT204 := 0.0; (* never runs: fT203 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT205 := fT193 * fT204;
+fT206 := -fT205;
+fT207 := fT199 * fT204;
+fT208 := -fT207;
+fT209 := fT192 * fT207;
+fT210 := fT198 * fT205;
+fT211 := fT209 - fT210;
+fT213 := 0.5495 - aQ[1];
+fT214 := fT213 - fT198;
+fT215 := fT214 * fT214;
+fT216 := fT191 - fT189;
+fT217 := fT197 - fT216;
+fT218 := fT217 * fT217;
+fT219 := fT215 + fT218;
+fT220 := F_Max(1.0E-18, fT219);
+fT221 := SQRT(fT220);
+IF fT221 &lt;&gt; 0.0 THEN
+    fT222 := 1.0 / fT221;
+ELSE
+    fT222 := 0.0; (* never runs: fT221 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT223 := fT214 * fT222;
+fT224 := -fT223;
+fT225 := fT217 * fT222;
+fT226 := -fT225;
+fT227 := fT198 * fT225;
+fT228 := fT216 * fT223;
+fT229 := fT227 - fT228;
+fT230 := fT198 + fT186;
+fT231 := fT230 * fT230;
+fT232 := aQ[2] + fT192;
+fT233 := fT232 * fT232;
+fT234 := fT231 + fT233;
+fT235 := F_Max(1.0E-18, fT234);
+fT236 := SQRT(fT235);
+IF fT236 &lt;&gt; 0.0 THEN
+    fT237 := 1.0 / fT236;
+ELSE
+    fT237 := 0.0; (* never runs: fT236 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT238 := fT230 * fT237;
+fT239 := -fT238;
+fT240 := fT232 * fT237;
+fT241 := fT198 * fT240;
+fT242 := fT192 * fT238;
+fT243 := fT241 - fT242;
+fT244 := fT213 - fT216;
+fT245 := fT244 * fT244;
+fT246 := fT198 - aQ[2];
+fT247 := fT246 * fT246;
+fT248 := fT245 + fT247;
+fT249 := F_Max(1.0E-18, fT248);
+fT250 := SQRT(fT249);
+IF fT250 &lt;&gt; 0.0 THEN
+    fT251 := 1.0 / fT250;
+ELSE
+    fT251 := 0.0; (* never runs: fT250 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT252 := fT244 * fT251;
+fT253 := -fT252;
+fT254 := fT246 * fT251;
+fT255 := -fT254;
+fT256 := fT198 * fT252;
+fT257 := fT216 * fT254;
+fT258 := fT256 + fT257;
+fT260 := fT190 * 0.1635;
+fT261 := fT189 - fT260;
+fT262 := fT186 - fT261;
+fT263 := fT262 * fT262;
+fT265 := 0.61 - aQ[2];
+fT266 := fT187 * 0.1635;
+fT267 := fT191 + fT266;
+fT268 := fT265 - fT267;
+fT269 := fT268 * fT268;
+fT270 := fT263 + fT269;
+fT271 := F_Max(1.0E-18, fT270);
+fT272 := SQRT(fT271);
+IF fT272 &lt;&gt; 0.0 THEN
+    fT273 := 1.0 / fT272;
+ELSE
+    fT273 := 0.0; (* never runs: fT272 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT274 := fT262 * fT273;
+fT275 := -fT274;
+fT276 := fT268 * fT273;
+fT277 := -fT276;
+fT278 := fT261 * fT276;
+fT279 := fT267 * fT274;
+fT280 := fT278 - fT279;
+fT281 := fT189 + fT260;
+fT282 := fT213 - fT281;
+fT283 := fT282 * fT282;
+fT284 := fT191 - fT266;
+fT285 := fT265 - fT284;
+fT286 := fT285 * fT285;
+fT287 := fT283 + fT286;
+fT288 := F_Max(1.0E-18, fT287);
+fT289 := SQRT(fT288);
+IF fT289 &lt;&gt; 0.0 THEN
+    fT290 := 1.0 / fT289;
+ELSE
+    fT290 := 0.0; (* never runs: fT289 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT291 := fT282 * fT290;
+fT292 := -fT291;
+fT293 := fT285 * fT290;
+fT294 := -fT293;
+fT295 := fT281 * fT293;
+fT296 := fT284 * fT291;
+fT297 := fT295 - fT296;
+fT299 := (-0.1832) - aQ[1];
+fT301 := fT187 * 0.05;
+fT302 := fT301 - fT260;
+fT303 := fT299 - fT302;
+fT304 := fT303 * fT303;
+fT305 := fT190 * 0.05;
+fT306 := fT266 + fT305;
+fT307 := fT197 - fT306;
+fT308 := fT307 * fT307;
+fT309 := fT304 + fT308;
+fT310 := F_Max(1.0E-18, fT309);
+fT311 := SQRT(fT310);
+IF fT311 &lt;&gt; 0.0 THEN
+    fT312 := 1.0 / fT311;
+ELSE
+    fT312 := 0.0; (* never runs: fT311 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT313 := fT303 * fT312;
+fT314 := -fT313;
+fT315 := fT307 * fT312;
+fT316 := -fT315;
+fT317 := fT302 * fT315;
+fT318 := fT306 * fT313;
+fT319 := fT317 - fT318;
+fT321 := 0.1832 - aQ[1];
+fT322 := fT260 + fT301;
+fT323 := fT321 - fT322;
+fT324 := fT323 * fT323;
+fT325 := fT305 - fT266;
+fT326 := fT197 - fT325;
+fT327 := fT326 * fT326;
+fT328 := fT324 + fT327;
+fT329 := F_Max(1.0E-18, fT328);
+fT330 := SQRT(fT329);
+IF fT330 &lt;&gt; 0.0 THEN
+    fT331 := 1.0 / fT330;
+ELSE
+    fT331 := 0.0; (* never runs: fT330 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT332 := fT323 * fT331;
+fT333 := -fT332;
+fT334 := fT326 * fT331;
+fT335 := -fT334;
+fT336 := fT322 * fT334;
+fT337 := fT325 * fT332;
+fT338 := fT336 - fT337;
+fT340 := 1.0 / 2.792848008753788;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT344 := aUMeas[8];
+ELSE
+    fT344 := aUPrev[8];
+END_IF
+fT345 := fT332 * fT344;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT348 := aUMeas[7];
+ELSE
+    fT348 := aUPrev[7];
+END_IF
+fT349 := fT313 * fT348;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT352 := aUMeas[6];
+ELSE
+    fT352 := aUPrev[6];
+END_IF
+fT353 := fT291 * fT352;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT356 := aUMeas[5];
+ELSE
+    fT356 := aUPrev[5];
+END_IF
+fT357 := fT274 * fT356;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT360 := aUMeas[4];
+ELSE
+    fT360 := aUPrev[4];
+END_IF
+fT361 := fT252 * fT360;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT364 := aUMeas[3];
+ELSE
+    fT364 := aUPrev[3];
+END_IF
+fT365 := fT238 * fT364;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT368 := aUMeas[1];
+ELSE
+    fT368 := aUPrev[1];
+END_IF
+fT369 := fT205 * fT368;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT372 := aUMeas[2];
+ELSE
+    fT372 := aUPrev[2];
+END_IF
+fT373 := fT223 * fT372;
+fT374 := fT369 + fT373;
+fT375 := fT365 + fT374;
+fT376 := fT361 + fT375;
+fT377 := fT357 + fT376;
+fT378 := fT353 + fT377;
+fT379 := fT349 + fT378;
+fT380 := fT345 + fT379;
+fT381 := fT380 * fT340;
+fT382 := fT340 * fT381;
+fT383 := aZ2[1] + fT382;
+fT384 := fT383 - aXdDd[1];
+fT386 := aBeta1[1] * fT9;
+fT387 := fT384 - fT386;
+fT388 := fPeriod * fT387;
+fT389 := aZ1[1] + fT388;
+fT390 := fT240 * fT364;
+fT391 := fT207 * fT368;
+fT392 := fT225 * fT372;
+fT393 := fT391 + fT392;
+fT394 := fT390 - fT393;
+fT395 := fT254 * fT360;
+fT396 := fT394 - fT395;
+fT397 := fT276 * fT356;
+fT398 := fT396 - fT397;
+fT399 := fT293 * fT352;
+fT400 := fT398 - fT399;
+fT401 := fT315 * fT348;
+fT402 := fT400 - fT401;
+fT403 := fT334 * fT344;
+fT404 := fT402 - fT403;
+fT405 := 76.518 + fT404;
+fT406 := fT405 * fT340;
+fT407 := fT340 * fT406;
+fT408 := aZ2[2] - fT407;
+fT409 := fT408 - aXdDd[2];
+fT411 := aBeta1[2] * fT74;
+fT412 := fT409 - fT411;
+fT413 := fPeriod * fT412;
+fT414 := aZ1[2] + fT413;
+fT416 := 1.0 / 0.30903705279464466;
+fT417 := fT258 * fT360;
+fT418 := fT242 - fT241;
+fT419 := fT418 * fT364;
+fT420 := fT210 - fT209;
+fT421 := fT420 * fT368;
+fT422 := fT228 - fT227;
+fT423 := fT422 * fT372;
+fT424 := fT421 + fT423;
+fT425 := fT419 + fT424;
+fT426 := fT417 - fT425;
+fT427 := fT279 - fT278;
+fT428 := fT427 * fT356;
+fT429 := fT426 - fT428;
+fT430 := fT296 - fT295;
+fT431 := fT430 * fT352;
+fT432 := fT429 - fT431;
+fT433 := fT318 - fT317;
+fT434 := fT433 * fT348;
+fT435 := fT432 - fT434;
+fT436 := fT337 - fT336;
+fT437 := fT436 * fT344;
+fT438 := fT435 - fT437;
+fT439 := fT438 * fT416;
+fT440 := fT416 * fT439;
+fT441 := aZ2[3] - fT440;
+fT442 := fT441 - aXdDd[3];
+fT444 := aBeta1[3] * fT134;
+fT445 := fT442 - fT444;
+fT446 := fPeriod * fT445;
+fT447 := aZ1[3] + fT446;
+fT448 := -fT13;
+fT449 := -fT78;
+fT450 := -fT138;
+(* Results: w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance *)
+aW[1] := fT65;
+aW[2] := fT125;
+aW[3] := fT184;
+aDeltaNext[1] := fT42;
+aDeltaNext[2] := fT103;
+aDeltaNext[3] := fT163;
+aDeltaDNext[1] := fT39;
+aDeltaDNext[2] := fT100;
+aDeltaDNext[3] := fT160;
+aJ[1, 1] := fT206;
+aJ[1, 2] := fT208;
+aJ[1, 3] := fT211;
+aJ[2, 1] := fT224;
+aJ[2, 2] := fT226;
+aJ[2, 3] := fT229;
+aJ[3, 1] := fT239;
+aJ[3, 2] := fT240;
+aJ[3, 3] := fT243;
+aJ[4, 1] := fT253;
+aJ[4, 2] := fT255;
+aJ[4, 3] := fT258;
+aJ[5, 1] := fT275;
+aJ[5, 2] := fT277;
+aJ[5, 3] := fT280;
+aJ[6, 1] := fT292;
+aJ[6, 2] := fT294;
+aJ[6, 3] := fT297;
+aJ[7, 1] := fT314;
+aJ[7, 2] := fT316;
+aJ[7, 3] := fT319;
+aJ[8, 1] := fT333;
+aJ[8, 2] := fT335;
+aJ[8, 3] := fT338;
+aZ1Next[1] := fT389;
+aZ1Next[2] := fT414;
+aZ1Next[3] := fT447;
+aZ2Next[1] := fT12;
+aZ2Next[2] := fT77;
+aZ2Next[3] := fT137;
+aDisturbance[1] := fT448;
+aDisturbance[2] := fT449;
+aDisturbance[3] := fT450;
+</xhtml>
+          </ST>
+        </body>
+        <documentation>
+          <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_LawCompliant: the generated function `law_compliant`.
+Generated by taut-gen 0.1.0 from robots/planar-8.toml (fnv1a64 b758857611cf865a) for the robot planar-8: 3 coordinates (x, z, beta), 8 cables. Do not edit: regenerate with taut-gen --all.
+
+One cycle of the extended-state observer (eq. 14) and law C (the robust mode): the
+compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves the reference to
+x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled.
+
+Operations: 372 ops (add 59, sub 86, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 8).
+Divisions by a variable: 11, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
@@ -6848,6 +8193,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
               </documentation>
             </variable>
+            <variable name="fSlackFloor">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">slack_floor: slack floor (N); 0 turns it off</xhtml>
+              </documentation>
+            </variable>
           </inputVars>
           <outputVars>
             <variable name="aCableSpeed">
@@ -6880,28 +8233,31 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
           <tempVars>
             <variable name="fT2"><type><LREAL /></type></variable>
             <variable name="fT3"><type><LREAL /></type></variable>
-            <variable name="fT10"><type><LREAL /></type></variable>
-            <variable name="fT11"><type><LREAL /></type></variable>
-            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT5"><type><LREAL /></type></variable>
+            <variable name="fT7"><type><LREAL /></type></variable>
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT14"><type><LREAL /></type></variable>
             <variable name="fT15"><type><LREAL /></type></variable>
+            <variable name="fT16"><type><LREAL /></type></variable>
             <variable name="fT17"><type><LREAL /></type></variable>
             <variable name="fT18"><type><LREAL /></type></variable>
             <variable name="fT19"><type><LREAL /></type></variable>
             <variable name="fT20"><type><LREAL /></type></variable>
-            <variable name="fT21"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
+            <variable name="fT25"><type><LREAL /></type></variable>
             <variable name="fT26"><type><LREAL /></type></variable>
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT28"><type><LREAL /></type></variable>
             <variable name="fT29"><type><LREAL /></type></variable>
-            <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
-            <variable name="fT32"><type><LREAL /></type></variable>
-            <variable name="fT33"><type><LREAL /></type></variable>
-            <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
             <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT37"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT40"><type><LREAL /></type></variable>
             <variable name="fT41"><type><LREAL /></type></variable>
             <variable name="fT42"><type><LREAL /></type></variable>
             <variable name="fT43"><type><LREAL /></type></variable>
@@ -6912,7 +8268,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT48"><type><LREAL /></type></variable>
             <variable name="fT49"><type><LREAL /></type></variable>
             <variable name="fT50"><type><LREAL /></type></variable>
-            <variable name="fT51"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
             <variable name="fT56"><type><LREAL /></type></variable>
             <variable name="fT57"><type><LREAL /></type></variable>
             <variable name="fT58"><type><LREAL /></type></variable>
@@ -6924,17 +8280,21 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT64"><type><LREAL /></type></variable>
             <variable name="fT65"><type><LREAL /></type></variable>
             <variable name="fT66"><type><LREAL /></type></variable>
+            <variable name="fT67"><type><LREAL /></type></variable>
+            <variable name="fT68"><type><LREAL /></type></variable>
+            <variable name="fT69"><type><LREAL /></type></variable>
+            <variable name="fT70"><type><LREAL /></type></variable>
             <variable name="fT71"><type><LREAL /></type></variable>
-            <variable name="fT72"><type><LREAL /></type></variable>
             <variable name="fT73"><type><LREAL /></type></variable>
-            <variable name="fT74"><type><LREAL /></type></variable>
-            <variable name="fT75"><type><LREAL /></type></variable>
-            <variable name="fT76"><type><LREAL /></type></variable>
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
             <variable name="fT80"><type><LREAL /></type></variable>
             <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT83"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
             <variable name="fT86"><type><LREAL /></type></variable>
             <variable name="fT87"><type><LREAL /></type></variable>
             <variable name="fT88"><type><LREAL /></type></variable>
@@ -6942,10 +8302,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT91"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
-            <variable name="fT93"><type><LREAL /></type></variable>
             <variable name="fT94"><type><LREAL /></type></variable>
-            <variable name="fT95"><type><LREAL /></type></variable>
-            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
             <variable name="fT101"><type><LREAL /></type></variable>
             <variable name="fT102"><type><LREAL /></type></variable>
             <variable name="fT103"><type><LREAL /></type></variable>
@@ -6957,9 +8317,9 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT109"><type><LREAL /></type></variable>
             <variable name="fT110"><type><LREAL /></type></variable>
             <variable name="fT111"><type><LREAL /></type></variable>
-            <variable name="fT116"><type><LREAL /></type></variable>
-            <variable name="fT117"><type><LREAL /></type></variable>
-            <variable name="fT118"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
             <variable name="fT119"><type><LREAL /></type></variable>
             <variable name="fT120"><type><LREAL /></type></variable>
             <variable name="fT121"><type><LREAL /></type></variable>
@@ -6968,117 +8328,304 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT124"><type><LREAL /></type></variable>
             <variable name="fT125"><type><LREAL /></type></variable>
             <variable name="fT126"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT128"><type><LREAL /></type></variable>
+            <variable name="fT129"><type><LREAL /></type></variable>
+            <variable name="fT130"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT146"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT148"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT150"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT168"><type><LREAL /></type></variable>
+            <variable name="fT169"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
+            <variable name="fT171"><type><LREAL /></type></variable>
+            <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
           <ST>
             <xhtml xmlns="http://www.w3.org/1999/xhtml">fT2 := F_Max(0.0, fMaxCableSpeed);
 fT3 := -fT2;
-fT10 := aUS[1] - aUMeas[1];
-fT11 := fForceKi * fT10;
-fT12 := fPeriod * fT11;
-fT13 := aPi[1] + fT12;
-fT14 := F_Min(fT2, fT13);
-fT15 := F_Max(fT3, fT14);
-fT17 := fForceKp * fT10;
-fT18 := fT15 + fT17;
-fT19 := aLdD[1] - fT18;
-fT20 := F_Min(fT2, fT19);
-fT21 := F_Max(fT3, fT20);
-fT26 := aUS[2] - aUMeas[2];
-fT27 := fForceKi * fT26;
-fT28 := fPeriod * fT27;
-fT29 := aPi[2] + fT28;
-fT30 := F_Min(fT2, fT29);
-fT31 := F_Max(fT3, fT30);
-fT32 := fForceKp * fT26;
-fT33 := fT31 + fT32;
-fT34 := aLdD[2] - fT33;
-fT35 := F_Min(fT2, fT34);
-fT36 := F_Max(fT3, fT35);
-fT41 := aUS[3] - aUMeas[3];
-fT42 := fForceKi * fT41;
-fT43 := fPeriod * fT42;
-fT44 := aPi[3] + fT43;
-fT45 := F_Min(fT2, fT44);
-fT46 := F_Max(fT3, fT45);
-fT47 := fForceKp * fT41;
-fT48 := fT46 + fT47;
-fT49 := aLdD[3] - fT48;
-fT50 := F_Min(fT2, fT49);
-fT51 := F_Max(fT3, fT50);
-fT56 := aUS[4] - aUMeas[4];
-fT57 := fForceKi * fT56;
-fT58 := fPeriod * fT57;
-fT59 := aPi[4] + fT58;
-fT60 := F_Min(fT2, fT59);
-fT61 := F_Max(fT3, fT60);
-fT62 := fForceKp * fT56;
-fT63 := fT61 + fT62;
-fT64 := aLdD[4] - fT63;
-fT65 := F_Min(fT2, fT64);
-fT66 := F_Max(fT3, fT65);
-fT71 := aUS[5] - aUMeas[5];
-fT72 := fForceKi * fT71;
-fT73 := fPeriod * fT72;
-fT74 := aPi[5] + fT73;
-fT75 := F_Min(fT2, fT74);
-fT76 := F_Max(fT3, fT75);
-fT77 := fForceKp * fT71;
-fT78 := fT76 + fT77;
-fT79 := aLdD[5] - fT78;
-fT80 := F_Min(fT2, fT79);
-fT81 := F_Max(fT3, fT80);
-fT86 := aUS[6] - aUMeas[6];
-fT87 := fForceKi * fT86;
-fT88 := fPeriod * fT87;
-fT89 := aPi[6] + fT88;
-fT90 := F_Min(fT2, fT89);
-fT91 := F_Max(fT3, fT90);
-fT92 := fForceKp * fT86;
-fT93 := fT91 + fT92;
-fT94 := aLdD[6] - fT93;
-fT95 := F_Min(fT2, fT94);
-fT96 := F_Max(fT3, fT95);
-fT101 := aUS[7] - aUMeas[7];
-fT102 := fForceKi * fT101;
-fT103 := fPeriod * fT102;
-fT104 := aPi[7] + fT103;
-fT105 := F_Min(fT2, fT104);
-fT106 := F_Max(fT3, fT105);
-fT107 := fForceKp * fT101;
-fT108 := fT106 + fT107;
-fT109 := aLdD[7] - fT108;
-fT110 := F_Min(fT2, fT109);
-fT111 := F_Max(fT3, fT110);
-fT116 := aUS[8] - aUMeas[8];
-fT117 := fForceKi * fT116;
-fT118 := fPeriod * fT117;
-fT119 := aPi[8] + fT118;
-fT120 := F_Min(fT2, fT119);
-fT121 := F_Max(fT3, fT120);
-fT122 := fForceKp * fT116;
-fT123 := fT121 + fT122;
-fT124 := aLdD[8] - fT123;
+fT5 := F_Max(0.0, fSlackFloor);
+fT7 := fT5 - aUMeas[1];
+fT13 := F_Max(aUS[1], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT14 := fT13;
+ELSE
+    fT14 := aUS[1];
+END_IF
+fT15 := fT14 - aUMeas[1];
+fT16 := fForceKi * fT15;
+fT17 := fPeriod * fT16;
+fT18 := aPi[1] + fT17;
+fT19 := F_Min(fT2, fT18);
+fT20 := F_Max(fT3, fT19);
+fT22 := fForceKp * fT15;
+fT23 := fT20 + fT22;
+fT24 := aLdD[1] - fT23;
+fT25 := F_Min(0.0, fT24);
+IF fT7 &gt; 0.0 THEN
+    fT26 := fT25;
+ELSE
+    fT26 := fT24;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT27 := fT26;
+ELSE
+    fT27 := fT24;
+END_IF
+fT28 := F_Min(fT2, fT27);
+fT29 := F_Max(fT3, fT28);
+fT31 := fT5 - aUMeas[2];
+fT35 := F_Max(aUS[2], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT36 := fT35;
+ELSE
+    fT36 := aUS[2];
+END_IF
+fT37 := fT36 - aUMeas[2];
+fT38 := fForceKi * fT37;
+fT39 := fPeriod * fT38;
+fT40 := aPi[2] + fT39;
+fT41 := F_Min(fT2, fT40);
+fT42 := F_Max(fT3, fT41);
+fT43 := fForceKp * fT37;
+fT44 := fT42 + fT43;
+fT45 := aLdD[2] - fT44;
+fT46 := F_Min(0.0, fT45);
+IF fT31 &gt; 0.0 THEN
+    fT47 := fT46;
+ELSE
+    fT47 := fT45;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT48 := fT47;
+ELSE
+    fT48 := fT45;
+END_IF
+fT49 := F_Min(fT2, fT48);
+fT50 := F_Max(fT3, fT49);
+fT52 := fT5 - aUMeas[3];
+fT56 := F_Max(aUS[3], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT57 := fT56;
+ELSE
+    fT57 := aUS[3];
+END_IF
+fT58 := fT57 - aUMeas[3];
+fT59 := fForceKi * fT58;
+fT60 := fPeriod * fT59;
+fT61 := aPi[3] + fT60;
+fT62 := F_Min(fT2, fT61);
+fT63 := F_Max(fT3, fT62);
+fT64 := fForceKp * fT58;
+fT65 := fT63 + fT64;
+fT66 := aLdD[3] - fT65;
+fT67 := F_Min(0.0, fT66);
+IF fT52 &gt; 0.0 THEN
+    fT68 := fT67;
+ELSE
+    fT68 := fT66;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT69 := fT68;
+ELSE
+    fT69 := fT66;
+END_IF
+fT70 := F_Min(fT2, fT69);
+fT71 := F_Max(fT3, fT70);
+fT73 := fT5 - aUMeas[4];
+fT77 := F_Max(aUS[4], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT78 := fT77;
+ELSE
+    fT78 := aUS[4];
+END_IF
+fT79 := fT78 - aUMeas[4];
+fT80 := fForceKi * fT79;
+fT81 := fPeriod * fT80;
+fT82 := aPi[4] + fT81;
+fT83 := F_Min(fT2, fT82);
+fT84 := F_Max(fT3, fT83);
+fT85 := fForceKp * fT79;
+fT86 := fT84 + fT85;
+fT87 := aLdD[4] - fT86;
+fT88 := F_Min(0.0, fT87);
+IF fT73 &gt; 0.0 THEN
+    fT89 := fT88;
+ELSE
+    fT89 := fT87;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT90 := fT89;
+ELSE
+    fT90 := fT87;
+END_IF
+fT91 := F_Min(fT2, fT90);
+fT92 := F_Max(fT3, fT91);
+fT94 := fT5 - aUMeas[5];
+fT98 := F_Max(aUS[5], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT99 := fT98;
+ELSE
+    fT99 := aUS[5];
+END_IF
+fT100 := fT99 - aUMeas[5];
+fT101 := fForceKi * fT100;
+fT102 := fPeriod * fT101;
+fT103 := aPi[5] + fT102;
+fT104 := F_Min(fT2, fT103);
+fT105 := F_Max(fT3, fT104);
+fT106 := fForceKp * fT100;
+fT107 := fT105 + fT106;
+fT108 := aLdD[5] - fT107;
+fT109 := F_Min(0.0, fT108);
+IF fT94 &gt; 0.0 THEN
+    fT110 := fT109;
+ELSE
+    fT110 := fT108;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT111 := fT110;
+ELSE
+    fT111 := fT108;
+END_IF
+fT112 := F_Min(fT2, fT111);
+fT113 := F_Max(fT3, fT112);
+fT115 := fT5 - aUMeas[6];
+fT119 := F_Max(aUS[6], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT120 := fT119;
+ELSE
+    fT120 := aUS[6];
+END_IF
+fT121 := fT120 - aUMeas[6];
+fT122 := fForceKi * fT121;
+fT123 := fPeriod * fT122;
+fT124 := aPi[6] + fT123;
 fT125 := F_Min(fT2, fT124);
 fT126 := F_Max(fT3, fT125);
+fT127 := fForceKp * fT121;
+fT128 := fT126 + fT127;
+fT129 := aLdD[6] - fT128;
+fT130 := F_Min(0.0, fT129);
+IF fT115 &gt; 0.0 THEN
+    fT131 := fT130;
+ELSE
+    fT131 := fT129;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT132 := fT131;
+ELSE
+    fT132 := fT129;
+END_IF
+fT133 := F_Min(fT2, fT132);
+fT134 := F_Max(fT3, fT133);
+fT136 := fT5 - aUMeas[7];
+fT140 := F_Max(aUS[7], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT141 := fT140;
+ELSE
+    fT141 := aUS[7];
+END_IF
+fT142 := fT141 - aUMeas[7];
+fT143 := fForceKi * fT142;
+fT144 := fPeriod * fT143;
+fT145 := aPi[7] + fT144;
+fT146 := F_Min(fT2, fT145);
+fT147 := F_Max(fT3, fT146);
+fT148 := fForceKp * fT142;
+fT149 := fT147 + fT148;
+fT150 := aLdD[7] - fT149;
+fT151 := F_Min(0.0, fT150);
+IF fT136 &gt; 0.0 THEN
+    fT152 := fT151;
+ELSE
+    fT152 := fT150;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT153 := fT152;
+ELSE
+    fT153 := fT150;
+END_IF
+fT154 := F_Min(fT2, fT153);
+fT155 := F_Max(fT3, fT154);
+fT157 := fT5 - aUMeas[8];
+fT161 := F_Max(aUS[8], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT162 := fT161;
+ELSE
+    fT162 := aUS[8];
+END_IF
+fT163 := fT162 - aUMeas[8];
+fT164 := fForceKi * fT163;
+fT165 := fPeriod * fT164;
+fT166 := aPi[8] + fT165;
+fT167 := F_Min(fT2, fT166);
+fT168 := F_Max(fT3, fT167);
+fT169 := fForceKp * fT163;
+fT170 := fT168 + fT169;
+fT171 := aLdD[8] - fT170;
+fT172 := F_Min(0.0, fT171);
+IF fT157 &gt; 0.0 THEN
+    fT173 := fT172;
+ELSE
+    fT173 := fT171;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT174 := fT173;
+ELSE
+    fT174 := fT171;
+END_IF
+fT175 := F_Min(fT2, fT174);
+fT176 := F_Max(fT3, fT175);
 (* Results: cable_speed, pi_next *)
-aCableSpeed[1] := fT21;
-aCableSpeed[2] := fT36;
-aCableSpeed[3] := fT51;
-aCableSpeed[4] := fT66;
-aCableSpeed[5] := fT81;
-aCableSpeed[6] := fT96;
-aCableSpeed[7] := fT111;
-aCableSpeed[8] := fT126;
-aPiNext[1] := fT15;
-aPiNext[2] := fT31;
-aPiNext[3] := fT46;
-aPiNext[4] := fT61;
-aPiNext[5] := fT76;
-aPiNext[6] := fT91;
-aPiNext[7] := fT106;
-aPiNext[8] := fT121;
+aCableSpeed[1] := fT29;
+aCableSpeed[2] := fT50;
+aCableSpeed[3] := fT71;
+aCableSpeed[4] := fT92;
+aCableSpeed[5] := fT113;
+aCableSpeed[6] := fT134;
+aCableSpeed[7] := fT155;
+aCableSpeed[8] := fT176;
+aPiNext[1] := fT20;
+aPiNext[2] := fT42;
+aPiNext[3] := fT63;
+aPiNext[4] := fT84;
+aPiNext[5] := fT105;
+aPiNext[6] := fT126;
+aPiNext[7] := fT147;
+aPiNext[8] := fT168;
 </xhtml>
           </ST>
         </body>
@@ -7089,7 +8636,7 @@ Generated by taut-gen 0.1.0 from robots/planar-8.toml (fnv1a64 b758857611cf865a)
 Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;
 the drives run in speed mode, the runtime converts cable speed to motor speed.
 
-Operations: 90 ops (add 16, sub 16, mul 24, neg 1, min 16, max 17).
+Operations: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
@@ -7282,15 +8829,15 @@ Operations: 4 x FB_FkStep (316 ops (add 72, sub 64, mul 145, div 11, sqrt 11, si
             <xhtml xmlns="http://www.w3.org/1999/xhtml">Levenberg damping μ of `fk_step`.</xhtml>
           </documentation>
         </variable>
-        <variable name="bIntegralLaw">
+        <variable name="nLaw">
           <type>
-            <BOOL />
+            <INT />
           </type>
           <initialValue>
-            <simpleValue value="TRUE" />
+            <simpleValue value="2" />
           </initialValue>
           <documentation>
-            <xhtml xmlns="http://www.w3.org/1999/xhtml">the description's tracking law: TRUE law B (integral), FALSE law A (terminal)</xhtml>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">the description's default law: 0 law B (integral), 1 law A (terminal), 2 law C (compliant, the robust mode)</xhtml>
           </documentation>
         </variable>
         <variable name="aHome">
@@ -7493,6 +9040,66 @@ Operations: 4 x FB_FkStep (316 ops (add 72, sub 64, mul 145, div 11, sqrt 11, si
             <xhtml xmlns="http://www.w3.org/1999/xhtml">K₂ of law A (not in the paper: the description's choice).</xhtml>
           </documentation>
         </variable>
+        <variable name="aStiffness">
+          <type>
+            <array>
+              <dimension lower="1" upper="3" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="1996.8" /></value>
+              <value><simpleValue value="1996.8" /></value>
+              <value><simpleValue value="24.4489984" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: compliance stiffness K (N/m, N·m/rad).</xhtml>
+          </documentation>
+        </variable>
+        <variable name="aDampingRatio">
+          <type>
+            <array>
+              <dimension lower="1" upper="3" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: compliance damping ratio ζ.</xhtml>
+          </documentation>
+        </variable>
+        <variable name="aBandwidth">
+          <type>
+            <array>
+              <dimension lower="1" upper="3" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: tracking bandwidth ω (rad/s).</xhtml>
+          </documentation>
+        </variable>
         <variable name="fGamma1">
           <type>
             <LREAL />
@@ -7568,6 +9175,28 @@ Operations: 4 x FB_FkStep (316 ops (add 72, sub 64, mul 145, div 11, sqrt 11, si
           </initialValue>
           <documentation>
             <xhtml xmlns="http://www.w3.org/1999/xhtml">Cable speed limit (m/s): the motor speed limit through the drum.</xhtml>
+          </documentation>
+        </variable>
+        <variable name="fSlackFloor">
+          <type>
+            <LREAL />
+          </type>
+          <initialValue>
+            <simpleValue value="2.0" />
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Slack floor of the drive layer (N), 0: off (the paper mode).</xhtml>
+          </documentation>
+        </variable>
+        <variable name="fObserverMeasured">
+          <type>
+            <LREAL />
+          </type>
+          <initialValue>
+            <simpleValue value="1.0" />
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">1: the observer sees the load cells, 0: the commanded forces (the paper mode).</xhtml>
           </documentation>
         </variable>
         <addData>

@@ -15,10 +15,11 @@ Operations per function block:
 - FB_Gravity: 0 ops
 - FB_FkStep: 1273 ops (add 372, sub 195, mul 646, div 18, sqrt 18, sin 3, cos 3, max 18)
 - FB_Velocity: 1252 ops (add 363, sub 180, mul 646, div 18, neg 3, sqrt 18, sin 3, cos 3, max 18)
-- FB_LawIntegral: 1597 ops (add 341, sub 274, mul 764, div 23, neg 44, sqrt 15, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 34, select 30)
-- FB_LawTerminal: 1537 ops (add 309, sub 264, mul 722, div 23, neg 44, sqrt 15, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 40, select 30)
+- FB_LawIntegral: 1609 ops (add 341, sub 274, mul 764, div 23, neg 44, sqrt 15, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 34, select 42)
+- FB_LawTerminal: 1549 ops (add 309, sub 264, mul 722, div 23, neg 44, sqrt 15, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 40, select 42)
+- FB_LawCompliant: 1457 ops (add 314, sub 281, mul 702, div 26, neg 44, sqrt 21, sin 3, cos 3, max 51, select 12)
 - FB_CableRates: 591 ops (add 119, sub 122, mul 302, div 12, neg 6, sqrt 12, sin 3, cos 3, max 12)
-- FB_Drive: 134 ops (add 24, sub 24, mul 36, neg 1, min 24, max 25)
+- FB_Drive: 207 ops (add 24, sub 36, mul 36, neg 1, min 36, max 38, select 36)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -12532,6 +12533,27 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
               </documentation>
             </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="12" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
+              </documentation>
+            </variable>
             <variable name="aBeta1">
               <type>
                 <array>
@@ -14127,40 +14149,28 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1464"><type><LREAL /></type></variable>
             <variable name="fT1465"><type><LREAL /></type></variable>
             <variable name="fT1467"><type><LREAL /></type></variable>
-            <variable name="fT1469"><type><LREAL /></type></variable>
             <variable name="fT1471"><type><LREAL /></type></variable>
-            <variable name="fT1473"><type><LREAL /></type></variable>
+            <variable name="fT1472"><type><LREAL /></type></variable>
             <variable name="fT1475"><type><LREAL /></type></variable>
-            <variable name="fT1477"><type><LREAL /></type></variable>
+            <variable name="fT1476"><type><LREAL /></type></variable>
             <variable name="fT1479"><type><LREAL /></type></variable>
-            <variable name="fT1481"><type><LREAL /></type></variable>
+            <variable name="fT1480"><type><LREAL /></type></variable>
             <variable name="fT1483"><type><LREAL /></type></variable>
-            <variable name="fT1485"><type><LREAL /></type></variable>
+            <variable name="fT1484"><type><LREAL /></type></variable>
             <variable name="fT1487"><type><LREAL /></type></variable>
-            <variable name="fT1489"><type><LREAL /></type></variable>
+            <variable name="fT1488"><type><LREAL /></type></variable>
             <variable name="fT1491"><type><LREAL /></type></variable>
             <variable name="fT1492"><type><LREAL /></type></variable>
-            <variable name="fT1493"><type><LREAL /></type></variable>
-            <variable name="fT1494"><type><LREAL /></type></variable>
             <variable name="fT1495"><type><LREAL /></type></variable>
             <variable name="fT1496"><type><LREAL /></type></variable>
-            <variable name="fT1497"><type><LREAL /></type></variable>
-            <variable name="fT1498"><type><LREAL /></type></variable>
             <variable name="fT1499"><type><LREAL /></type></variable>
             <variable name="fT1500"><type><LREAL /></type></variable>
-            <variable name="fT1501"><type><LREAL /></type></variable>
-            <variable name="fT1502"><type><LREAL /></type></variable>
             <variable name="fT1503"><type><LREAL /></type></variable>
             <variable name="fT1504"><type><LREAL /></type></variable>
-            <variable name="fT1505"><type><LREAL /></type></variable>
-            <variable name="fT1506"><type><LREAL /></type></variable>
+            <variable name="fT1507"><type><LREAL /></type></variable>
             <variable name="fT1508"><type><LREAL /></type></variable>
-            <variable name="fT1509"><type><LREAL /></type></variable>
-            <variable name="fT1510"><type><LREAL /></type></variable>
             <variable name="fT1511"><type><LREAL /></type></variable>
             <variable name="fT1512"><type><LREAL /></type></variable>
-            <variable name="fT1513"><type><LREAL /></type></variable>
-            <variable name="fT1514"><type><LREAL /></type></variable>
             <variable name="fT1515"><type><LREAL /></type></variable>
             <variable name="fT1516"><type><LREAL /></type></variable>
             <variable name="fT1517"><type><LREAL /></type></variable>
@@ -14178,17 +14188,18 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1529"><type><LREAL /></type></variable>
             <variable name="fT1530"><type><LREAL /></type></variable>
             <variable name="fT1531"><type><LREAL /></type></variable>
-            <variable name="fT1532"><type><LREAL /></type></variable>
             <variable name="fT1533"><type><LREAL /></type></variable>
             <variable name="fT1534"><type><LREAL /></type></variable>
             <variable name="fT1535"><type><LREAL /></type></variable>
             <variable name="fT1536"><type><LREAL /></type></variable>
             <variable name="fT1537"><type><LREAL /></type></variable>
             <variable name="fT1538"><type><LREAL /></type></variable>
+            <variable name="fT1539"><type><LREAL /></type></variable>
             <variable name="fT1540"><type><LREAL /></type></variable>
             <variable name="fT1541"><type><LREAL /></type></variable>
             <variable name="fT1542"><type><LREAL /></type></variable>
             <variable name="fT1543"><type><LREAL /></type></variable>
+            <variable name="fT1544"><type><LREAL /></type></variable>
             <variable name="fT1545"><type><LREAL /></type></variable>
             <variable name="fT1546"><type><LREAL /></type></variable>
             <variable name="fT1547"><type><LREAL /></type></variable>
@@ -14208,15 +14219,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1561"><type><LREAL /></type></variable>
             <variable name="fT1562"><type><LREAL /></type></variable>
             <variable name="fT1563"><type><LREAL /></type></variable>
-            <variable name="fT1564"><type><LREAL /></type></variable>
             <variable name="fT1565"><type><LREAL /></type></variable>
             <variable name="fT1566"><type><LREAL /></type></variable>
             <variable name="fT1567"><type><LREAL /></type></variable>
             <variable name="fT1568"><type><LREAL /></type></variable>
-            <variable name="fT1569"><type><LREAL /></type></variable>
             <variable name="fT1570"><type><LREAL /></type></variable>
             <variable name="fT1571"><type><LREAL /></type></variable>
             <variable name="fT1572"><type><LREAL /></type></variable>
+            <variable name="fT1573"><type><LREAL /></type></variable>
             <variable name="fT1574"><type><LREAL /></type></variable>
             <variable name="fT1575"><type><LREAL /></type></variable>
             <variable name="fT1576"><type><LREAL /></type></variable>
@@ -14241,7 +14251,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1595"><type><LREAL /></type></variable>
             <variable name="fT1596"><type><LREAL /></type></variable>
             <variable name="fT1597"><type><LREAL /></type></variable>
-            <variable name="fT1598"><type><LREAL /></type></variable>
             <variable name="fT1599"><type><LREAL /></type></variable>
             <variable name="fT1600"><type><LREAL /></type></variable>
             <variable name="fT1601"><type><LREAL /></type></variable>
@@ -14329,18 +14338,21 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1683"><type><LREAL /></type></variable>
             <variable name="fT1684"><type><LREAL /></type></variable>
             <variable name="fT1685"><type><LREAL /></type></variable>
+            <variable name="fT1686"><type><LREAL /></type></variable>
             <variable name="fT1687"><type><LREAL /></type></variable>
             <variable name="fT1688"><type><LREAL /></type></variable>
             <variable name="fT1689"><type><LREAL /></type></variable>
             <variable name="fT1690"><type><LREAL /></type></variable>
             <variable name="fT1691"><type><LREAL /></type></variable>
             <variable name="fT1692"><type><LREAL /></type></variable>
+            <variable name="fT1693"><type><LREAL /></type></variable>
             <variable name="fT1694"><type><LREAL /></type></variable>
             <variable name="fT1695"><type><LREAL /></type></variable>
             <variable name="fT1696"><type><LREAL /></type></variable>
             <variable name="fT1697"><type><LREAL /></type></variable>
             <variable name="fT1698"><type><LREAL /></type></variable>
             <variable name="fT1699"><type><LREAL /></type></variable>
+            <variable name="fT1700"><type><LREAL /></type></variable>
             <variable name="fT1701"><type><LREAL /></type></variable>
             <variable name="fT1702"><type><LREAL /></type></variable>
             <variable name="fT1703"><type><LREAL /></type></variable>
@@ -14351,24 +14363,46 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1708"><type><LREAL /></type></variable>
             <variable name="fT1709"><type><LREAL /></type></variable>
             <variable name="fT1710"><type><LREAL /></type></variable>
-            <variable name="fT1711"><type><LREAL /></type></variable>
             <variable name="fT1712"><type><LREAL /></type></variable>
             <variable name="fT1713"><type><LREAL /></type></variable>
             <variable name="fT1714"><type><LREAL /></type></variable>
             <variable name="fT1715"><type><LREAL /></type></variable>
             <variable name="fT1716"><type><LREAL /></type></variable>
             <variable name="fT1717"><type><LREAL /></type></variable>
-            <variable name="fT1718"><type><LREAL /></type></variable>
             <variable name="fT1719"><type><LREAL /></type></variable>
             <variable name="fT1720"><type><LREAL /></type></variable>
             <variable name="fT1721"><type><LREAL /></type></variable>
             <variable name="fT1722"><type><LREAL /></type></variable>
             <variable name="fT1723"><type><LREAL /></type></variable>
             <variable name="fT1724"><type><LREAL /></type></variable>
-            <variable name="fT1725"><type><LREAL /></type></variable>
             <variable name="fT1726"><type><LREAL /></type></variable>
             <variable name="fT1727"><type><LREAL /></type></variable>
             <variable name="fT1728"><type><LREAL /></type></variable>
+            <variable name="fT1729"><type><LREAL /></type></variable>
+            <variable name="fT1730"><type><LREAL /></type></variable>
+            <variable name="fT1731"><type><LREAL /></type></variable>
+            <variable name="fT1732"><type><LREAL /></type></variable>
+            <variable name="fT1733"><type><LREAL /></type></variable>
+            <variable name="fT1734"><type><LREAL /></type></variable>
+            <variable name="fT1735"><type><LREAL /></type></variable>
+            <variable name="fT1736"><type><LREAL /></type></variable>
+            <variable name="fT1737"><type><LREAL /></type></variable>
+            <variable name="fT1738"><type><LREAL /></type></variable>
+            <variable name="fT1739"><type><LREAL /></type></variable>
+            <variable name="fT1740"><type><LREAL /></type></variable>
+            <variable name="fT1741"><type><LREAL /></type></variable>
+            <variable name="fT1742"><type><LREAL /></type></variable>
+            <variable name="fT1743"><type><LREAL /></type></variable>
+            <variable name="fT1744"><type><LREAL /></type></variable>
+            <variable name="fT1745"><type><LREAL /></type></variable>
+            <variable name="fT1746"><type><LREAL /></type></variable>
+            <variable name="fT1747"><type><LREAL /></type></variable>
+            <variable name="fT1748"><type><LREAL /></type></variable>
+            <variable name="fT1749"><type><LREAL /></type></variable>
+            <variable name="fT1750"><type><LREAL /></type></variable>
+            <variable name="fT1751"><type><LREAL /></type></variable>
+            <variable name="fT1752"><type><LREAL /></type></variable>
+            <variable name="fT1753"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -14481,7 +14515,7 @@ fT109 := aZ1[2] - fT108;
 fT110 := aBeta2[2] * fT109;
 fT111 := fPeriod * fT110;
 fT112 := aZ2[2] - fT111;
-fT113 := fT7 * fT112;
+fT113 := fT112 * fT7;
 fT114 := fT102 - fT113;
 IF fInit &gt; 0.0 THEN
     fT116 := fT114;
@@ -14490,7 +14524,7 @@ ELSE
 END_IF
 fT118 := aXdDdd[2] * fT7;
 fT119 := fT113 - fT102;
-fT121 := fT7 * fT108;
+fT121 := fT108 * fT7;
 fT122 := ABS(fT121);
 fT123 := (-1.0E-300) + fT122;
 fT124 := F_Max(1.0E-300, fT122);
@@ -14585,7 +14619,7 @@ ELSE
 END_IF
 fT205 := aXdDdd[3] * fT7;
 fT206 := fT200 - fT187;
-fT208 := fT7 * fT193;
+fT208 := fT193 * fT7;
 fT209 := ABS(fT208);
 fT210 := (-1.0E-300) + fT209;
 fT211 := F_Max(1.0E-300, fT209);
@@ -15936,248 +15970,308 @@ fT1463 := fT274 * fT1458;
 fT1464 := fT1462 - fT1463;
 fT1465 := fT1449 - fT1448;
 fT1467 := 1.0 / 2.23606797749979;
-fT1469 := fT1442 * aUPrev[12];
-fT1471 := fT1404 * aUPrev[11];
-fT1473 := fT1368 * aUPrev[10];
-fT1475 := fT1330 * aUPrev[9];
-fT1477 := fT1287 * aUPrev[8];
-fT1479 := fT1249 * aUPrev[7];
-fT1481 := fT1211 * aUPrev[6];
-fT1483 := fT1174 * aUPrev[5];
-fT1485 := fT1138 * aUPrev[4];
-fT1487 := fT1099 * aUPrev[3];
-fT1489 := fT1015 * aUPrev[1];
-fT1491 := fT1057 * aUPrev[2];
-fT1492 := fT1489 + fT1491;
-fT1493 := fT1487 + fT1492;
-fT1494 := fT1485 + fT1493;
-fT1495 := fT1483 + fT1494;
-fT1496 := fT1481 + fT1495;
-fT1497 := fT1479 + fT1496;
-fT1498 := fT1477 + fT1497;
-fT1499 := fT1475 + fT1498;
-fT1500 := fT1473 + fT1499;
-fT1501 := fT1471 + fT1500;
-fT1502 := fT1469 + fT1501;
-fT1503 := fT1502 * fT1467;
-fT1504 := fT1467 * fT1503;
-fT1505 := aZ2[1] + fT1504;
-fT1506 := fT1505 - aXdDd[1];
-fT1508 := aBeta1[1] * fT16;
-fT1509 := fT1506 - fT1508;
-fT1510 := fPeriod * fT1509;
-fT1511 := aZ1[1] + fT1510;
-fT1512 := fT1444 * aUPrev[12];
-fT1513 := fT1406 * aUPrev[11];
-fT1514 := fT1370 * aUPrev[10];
-fT1515 := fT1332 * aUPrev[9];
-fT1516 := fT1289 * aUPrev[8];
-fT1517 := fT1251 * aUPrev[7];
-fT1518 := fT1213 * aUPrev[6];
-fT1519 := fT1176 * aUPrev[5];
-fT1520 := fT1140 * aUPrev[4];
-fT1521 := fT1101 * aUPrev[3];
-fT1522 := fT1017 * aUPrev[1];
-fT1523 := fT1059 * aUPrev[2];
-fT1524 := fT1522 + fT1523;
-fT1525 := fT1521 + fT1524;
-fT1526 := fT1520 + fT1525;
-fT1527 := fT1519 + fT1526;
-fT1528 := fT1518 + fT1527;
-fT1529 := fT1517 + fT1528;
-fT1530 := fT1516 + fT1529;
-fT1531 := fT1515 + fT1530;
-fT1532 := fT1514 + fT1531;
-fT1533 := fT1513 + fT1532;
-fT1534 := fT1512 + fT1533;
-fT1535 := fT1534 * fT1467;
-fT1536 := fT1467 * fT1535;
-fT1537 := aZ2[2] + fT1536;
-fT1538 := fT1537 - aXdDd[2];
-fT1540 := aBeta1[2] * fT109;
-fT1541 := fT1538 - fT1540;
-fT1542 := fPeriod * fT1541;
-fT1543 := aZ1[2] + fT1542;
-fT1545 := fT1291 * aUPrev[8];
-fT1546 := fT1253 * aUPrev[7];
-fT1547 := fT1215 * aUPrev[6];
-fT1548 := fT1178 * aUPrev[5];
-fT1549 := fT1142 * aUPrev[4];
-fT1550 := fT1103 * aUPrev[3];
-fT1551 := fT1019 * aUPrev[1];
-fT1552 := fT1061 * aUPrev[2];
-fT1553 := fT1551 + fT1552;
-fT1554 := fT1550 + fT1553;
-fT1555 := fT1549 + fT1554;
-fT1556 := fT1548 - fT1555;
-fT1557 := fT1547 + fT1556;
-fT1558 := fT1546 + fT1557;
-fT1559 := fT1545 + fT1558;
-fT1560 := fT1334 * aUPrev[9];
-fT1561 := fT1559 - fT1560;
-fT1562 := fT1372 * aUPrev[10];
-fT1563 := fT1561 - fT1562;
-fT1564 := fT1408 * aUPrev[11];
-fT1565 := fT1563 - fT1564;
-fT1566 := fT1446 * aUPrev[12];
-fT1567 := fT1565 - fT1566;
-fT1568 := 49.050000000000004 + fT1567;
-fT1569 := fT1568 * fT1467;
-fT1570 := fT1467 * fT1569;
-fT1571 := aZ2[3] - fT1570;
-fT1572 := fT1571 - aXdDd[3];
-fT1574 := aBeta1[3] * fT194;
-fT1575 := fT1572 - fT1574;
-fT1576 := fPeriod * fT1575;
-fT1577 := aZ1[3] + fT1576;
-fT1578 := fT1460 - fT1451;
-fT1579 := fT1578 * aUPrev[12];
-fT1580 := fT1422 - fT1413;
-fT1581 := fT1580 * aUPrev[11];
-fT1582 := fT1386 - fT1377;
-fT1583 := fT1582 * aUPrev[10];
-fT1584 := fT1348 - fT1339;
-fT1585 := fT1584 * aUPrev[9];
-fT1586 := fT1304 - fT1295;
-fT1587 := fT1586 * aUPrev[8];
-fT1588 := fT1266 - fT1257;
-fT1589 := fT1588 * aUPrev[7];
-fT1590 := fT1228 - fT1219;
-fT1591 := fT1590 * aUPrev[6];
-fT1592 := fT1191 - fT1182;
-fT1593 := fT1592 * aUPrev[5];
-fT1594 := fT1156 - fT1147;
-fT1595 := fT1594 * aUPrev[4];
-fT1596 := fT1117 - fT1108;
-fT1597 := fT1596 * aUPrev[3];
-fT1598 := fT1033 - fT1024;
-fT1599 := fT1598 * aUPrev[1];
-fT1600 := fT1075 - fT1066;
-fT1601 := fT1600 * aUPrev[2];
-fT1602 := fT1599 + fT1601;
-fT1603 := fT1597 + fT1602;
-fT1604 := fT1595 + fT1603;
-fT1605 := fT1593 + fT1604;
-fT1606 := fT1591 + fT1605;
-fT1607 := fT1589 + fT1606;
-fT1608 := fT1587 + fT1607;
-fT1609 := fT1585 + fT1608;
-fT1610 := fT1583 + fT1609;
-fT1611 := fT1581 + fT1610;
-fT1612 := fT1579 + fT1611;
-fT1613 := fT672 - fT1612;
-fT1614 := fT1613 * fT357;
-fT1615 := fT382 * fT1614;
-fT1616 := fT1352 * aUPrev[9];
-fT1617 := fT1037 * aUPrev[1];
-fT1618 := fT1079 * aUPrev[2];
-fT1619 := fT1617 - fT1618;
-fT1620 := fT1120 - fT1119;
-fT1621 := fT1620 * aUPrev[3];
-fT1622 := fT1619 - fT1621;
-fT1623 := fT1159 - fT1158;
-fT1624 := fT1623 * aUPrev[4];
-fT1625 := fT1622 - fT1624;
-fT1626 := fT1195 * aUPrev[5];
-fT1627 := fT1625 - fT1626;
-fT1628 := fT1232 * aUPrev[6];
-fT1629 := fT1627 - fT1628;
-fT1630 := fT1270 * aUPrev[7];
-fT1631 := fT1629 - fT1630;
-fT1632 := fT1308 * aUPrev[8];
-fT1633 := fT1631 - fT1632;
-fT1634 := fT1616 + fT1633;
-fT1635 := fT1389 - fT1388;
-fT1636 := fT1635 * aUPrev[10];
-fT1637 := fT1634 - fT1636;
-fT1638 := fT1426 * aUPrev[11];
-fT1639 := fT1637 - fT1638;
-fT1640 := fT1463 - fT1462;
-fT1641 := fT1640 * aUPrev[12];
-fT1642 := fT1639 - fT1641;
-fT1643 := fT1642 + fT720;
-fT1644 := fT1615 - fT1643;
-fT1645 := fT394 * fT1644;
-fT1646 := fT1450 * aUPrev[12];
-fT1647 := fT1412 * aUPrev[11];
-fT1648 := fT1376 * aUPrev[10];
-fT1649 := fT1338 * aUPrev[9];
-fT1650 := fT1294 * aUPrev[8];
-fT1651 := fT1256 * aUPrev[7];
-fT1652 := fT1218 * aUPrev[6];
-fT1653 := fT1181 * aUPrev[5];
-fT1654 := fT1146 * aUPrev[4];
-fT1655 := fT1107 * aUPrev[3];
-fT1656 := fT1023 * aUPrev[1];
-fT1657 := fT1065 * aUPrev[2];
-fT1658 := fT1656 + fT1657;
-fT1659 := fT1655 + fT1658;
-fT1660 := fT1654 + fT1659;
-fT1661 := fT1653 + fT1660;
-fT1662 := fT1652 + fT1661;
-fT1663 := fT1651 + fT1662;
-fT1664 := fT1650 + fT1663;
-fT1665 := fT1649 + fT1664;
-fT1666 := fT1648 + fT1665;
-fT1667 := fT1647 + fT1666;
-fT1668 := fT1646 + fT1667;
-fT1669 := fT586 - fT1668;
-fT1670 := fT395 * fT1645;
-fT1671 := fT358 * fT1614;
-fT1672 := fT1670 - fT1671;
-fT1673 := fT1669 + fT1672;
-fT1674 := fT1673 * fT401;
-fT1675 := fT401 * fT1674;
-fT1676 := fT395 * fT1675;
-fT1677 := fT1645 + fT1676;
-fT1678 := fT394 * fT1677;
-fT1679 := fT382 * fT1678;
-fT1680 := fT358 * fT1675;
-fT1681 := fT1679 - fT1680;
-fT1682 := fT1614 + fT1681;
-fT1683 := fT357 * fT1682;
-fT1684 := aZ2[4] - fT1683;
-fT1685 := fT1684 - aXdDd[4];
-fT1687 := aBeta1[4] * fT803;
-fT1688 := fT1685 - fT1687;
-fT1689 := fPeriod * fT1688;
-fT1690 := aZ1[4] + fT1689;
-fT1691 := aZ2[5] + fT1678;
-fT1692 := fT1691 - aXdDd[5];
-fT1694 := aBeta1[5] * fT894;
-fT1695 := fT1692 - fT1694;
-fT1696 := fPeriod * fT1695;
-fT1697 := aZ1[5] + fT1696;
-fT1698 := aZ2[6] - fT1675;
-fT1699 := fT1698 - aXdDd[6];
-fT1701 := aBeta1[6] * fT332;
-fT1702 := fT1699 - fT1701;
-fT1703 := fPeriod * fT1702;
-fT1704 := aZ1[6] + fT1703;
-fT1705 := 5.0 * fT19;
-fT1706 := -fT1705;
-fT1707 := 5.0 * fT112;
-fT1708 := -fT1707;
-fT1709 := 5.0 * fT197;
-fT1710 := -fT1709;
-fT1711 := fT324 * fT335;
-fT1712 := fT354 * fT806;
-fT1713 := fT887 * fT897;
-fT1714 := fT1712 + fT1713;
-fT1715 := fT1711 + fT1714;
-fT1716 := -fT1715;
-fT1717 := fT972 * fT335;
-fT1718 := fT381 * fT806;
-fT1719 := fT389 * fT897;
-fT1720 := fT1718 + fT1719;
-fT1721 := fT1717 + fT1720;
-fT1722 := -fT1721;
-fT1723 := fT341 * fT335;
-fT1724 := fT349 * fT806;
-fT1725 := fT376 * fT897;
-fT1726 := fT1724 + fT1725;
-fT1727 := fT1723 + fT1726;
-fT1728 := -fT1727;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1471 := aUMeas[12];
+ELSE
+    fT1471 := aUPrev[12];
+END_IF
+fT1472 := fT1442 * fT1471;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1475 := aUMeas[11];
+ELSE
+    fT1475 := aUPrev[11];
+END_IF
+fT1476 := fT1404 * fT1475;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1479 := aUMeas[10];
+ELSE
+    fT1479 := aUPrev[10];
+END_IF
+fT1480 := fT1368 * fT1479;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1483 := aUMeas[9];
+ELSE
+    fT1483 := aUPrev[9];
+END_IF
+fT1484 := fT1330 * fT1483;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1487 := aUMeas[8];
+ELSE
+    fT1487 := aUPrev[8];
+END_IF
+fT1488 := fT1287 * fT1487;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1491 := aUMeas[7];
+ELSE
+    fT1491 := aUPrev[7];
+END_IF
+fT1492 := fT1249 * fT1491;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1495 := aUMeas[6];
+ELSE
+    fT1495 := aUPrev[6];
+END_IF
+fT1496 := fT1211 * fT1495;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1499 := aUMeas[5];
+ELSE
+    fT1499 := aUPrev[5];
+END_IF
+fT1500 := fT1174 * fT1499;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1503 := aUMeas[4];
+ELSE
+    fT1503 := aUPrev[4];
+END_IF
+fT1504 := fT1138 * fT1503;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1507 := aUMeas[3];
+ELSE
+    fT1507 := aUPrev[3];
+END_IF
+fT1508 := fT1099 * fT1507;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1511 := aUMeas[1];
+ELSE
+    fT1511 := aUPrev[1];
+END_IF
+fT1512 := fT1015 * fT1511;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1515 := aUMeas[2];
+ELSE
+    fT1515 := aUPrev[2];
+END_IF
+fT1516 := fT1057 * fT1515;
+fT1517 := fT1512 + fT1516;
+fT1518 := fT1508 + fT1517;
+fT1519 := fT1504 + fT1518;
+fT1520 := fT1500 + fT1519;
+fT1521 := fT1496 + fT1520;
+fT1522 := fT1492 + fT1521;
+fT1523 := fT1488 + fT1522;
+fT1524 := fT1484 + fT1523;
+fT1525 := fT1480 + fT1524;
+fT1526 := fT1476 + fT1525;
+fT1527 := fT1472 + fT1526;
+fT1528 := fT1527 * fT1467;
+fT1529 := fT1467 * fT1528;
+fT1530 := aZ2[1] + fT1529;
+fT1531 := fT1530 - aXdDd[1];
+fT1533 := aBeta1[1] * fT16;
+fT1534 := fT1531 - fT1533;
+fT1535 := fPeriod * fT1534;
+fT1536 := aZ1[1] + fT1535;
+fT1537 := fT1444 * fT1471;
+fT1538 := fT1406 * fT1475;
+fT1539 := fT1370 * fT1479;
+fT1540 := fT1332 * fT1483;
+fT1541 := fT1289 * fT1487;
+fT1542 := fT1251 * fT1491;
+fT1543 := fT1213 * fT1495;
+fT1544 := fT1176 * fT1499;
+fT1545 := fT1140 * fT1503;
+fT1546 := fT1101 * fT1507;
+fT1547 := fT1017 * fT1511;
+fT1548 := fT1059 * fT1515;
+fT1549 := fT1547 + fT1548;
+fT1550 := fT1546 + fT1549;
+fT1551 := fT1545 + fT1550;
+fT1552 := fT1544 + fT1551;
+fT1553 := fT1543 + fT1552;
+fT1554 := fT1542 + fT1553;
+fT1555 := fT1541 + fT1554;
+fT1556 := fT1540 + fT1555;
+fT1557 := fT1539 + fT1556;
+fT1558 := fT1538 + fT1557;
+fT1559 := fT1537 + fT1558;
+fT1560 := fT1559 * fT1467;
+fT1561 := fT1467 * fT1560;
+fT1562 := aZ2[2] + fT1561;
+fT1563 := fT1562 - aXdDd[2];
+fT1565 := aBeta1[2] * fT109;
+fT1566 := fT1563 - fT1565;
+fT1567 := fPeriod * fT1566;
+fT1568 := aZ1[2] + fT1567;
+fT1570 := fT1291 * fT1487;
+fT1571 := fT1253 * fT1491;
+fT1572 := fT1215 * fT1495;
+fT1573 := fT1178 * fT1499;
+fT1574 := fT1142 * fT1503;
+fT1575 := fT1103 * fT1507;
+fT1576 := fT1019 * fT1511;
+fT1577 := fT1061 * fT1515;
+fT1578 := fT1576 + fT1577;
+fT1579 := fT1575 + fT1578;
+fT1580 := fT1574 + fT1579;
+fT1581 := fT1573 - fT1580;
+fT1582 := fT1572 + fT1581;
+fT1583 := fT1571 + fT1582;
+fT1584 := fT1570 + fT1583;
+fT1585 := fT1334 * fT1483;
+fT1586 := fT1584 - fT1585;
+fT1587 := fT1372 * fT1479;
+fT1588 := fT1586 - fT1587;
+fT1589 := fT1408 * fT1475;
+fT1590 := fT1588 - fT1589;
+fT1591 := fT1446 * fT1471;
+fT1592 := fT1590 - fT1591;
+fT1593 := 49.050000000000004 + fT1592;
+fT1594 := fT1593 * fT1467;
+fT1595 := fT1467 * fT1594;
+fT1596 := aZ2[3] - fT1595;
+fT1597 := fT1596 - aXdDd[3];
+fT1599 := aBeta1[3] * fT194;
+fT1600 := fT1597 - fT1599;
+fT1601 := fPeriod * fT1600;
+fT1602 := aZ1[3] + fT1601;
+fT1603 := fT1460 - fT1451;
+fT1604 := fT1603 * fT1471;
+fT1605 := fT1422 - fT1413;
+fT1606 := fT1605 * fT1475;
+fT1607 := fT1386 - fT1377;
+fT1608 := fT1607 * fT1479;
+fT1609 := fT1348 - fT1339;
+fT1610 := fT1609 * fT1483;
+fT1611 := fT1304 - fT1295;
+fT1612 := fT1611 * fT1487;
+fT1613 := fT1266 - fT1257;
+fT1614 := fT1613 * fT1491;
+fT1615 := fT1228 - fT1219;
+fT1616 := fT1615 * fT1495;
+fT1617 := fT1191 - fT1182;
+fT1618 := fT1617 * fT1499;
+fT1619 := fT1156 - fT1147;
+fT1620 := fT1619 * fT1503;
+fT1621 := fT1117 - fT1108;
+fT1622 := fT1621 * fT1507;
+fT1623 := fT1033 - fT1024;
+fT1624 := fT1623 * fT1511;
+fT1625 := fT1075 - fT1066;
+fT1626 := fT1625 * fT1515;
+fT1627 := fT1624 + fT1626;
+fT1628 := fT1622 + fT1627;
+fT1629 := fT1620 + fT1628;
+fT1630 := fT1618 + fT1629;
+fT1631 := fT1616 + fT1630;
+fT1632 := fT1614 + fT1631;
+fT1633 := fT1612 + fT1632;
+fT1634 := fT1610 + fT1633;
+fT1635 := fT1608 + fT1634;
+fT1636 := fT1606 + fT1635;
+fT1637 := fT1604 + fT1636;
+fT1638 := fT672 - fT1637;
+fT1639 := fT1638 * fT357;
+fT1640 := fT382 * fT1639;
+fT1641 := fT1352 * fT1483;
+fT1642 := fT1037 * fT1511;
+fT1643 := fT1079 * fT1515;
+fT1644 := fT1642 - fT1643;
+fT1645 := fT1120 - fT1119;
+fT1646 := fT1645 * fT1507;
+fT1647 := fT1644 - fT1646;
+fT1648 := fT1159 - fT1158;
+fT1649 := fT1648 * fT1503;
+fT1650 := fT1647 - fT1649;
+fT1651 := fT1195 * fT1499;
+fT1652 := fT1650 - fT1651;
+fT1653 := fT1232 * fT1495;
+fT1654 := fT1652 - fT1653;
+fT1655 := fT1270 * fT1491;
+fT1656 := fT1654 - fT1655;
+fT1657 := fT1308 * fT1487;
+fT1658 := fT1656 - fT1657;
+fT1659 := fT1641 + fT1658;
+fT1660 := fT1389 - fT1388;
+fT1661 := fT1660 * fT1479;
+fT1662 := fT1659 - fT1661;
+fT1663 := fT1426 * fT1475;
+fT1664 := fT1662 - fT1663;
+fT1665 := fT1463 - fT1462;
+fT1666 := fT1665 * fT1471;
+fT1667 := fT1664 - fT1666;
+fT1668 := fT1667 + fT720;
+fT1669 := fT1640 - fT1668;
+fT1670 := fT394 * fT1669;
+fT1671 := fT1450 * fT1471;
+fT1672 := fT1412 * fT1475;
+fT1673 := fT1376 * fT1479;
+fT1674 := fT1338 * fT1483;
+fT1675 := fT1294 * fT1487;
+fT1676 := fT1256 * fT1491;
+fT1677 := fT1218 * fT1495;
+fT1678 := fT1181 * fT1499;
+fT1679 := fT1146 * fT1503;
+fT1680 := fT1107 * fT1507;
+fT1681 := fT1023 * fT1511;
+fT1682 := fT1065 * fT1515;
+fT1683 := fT1681 + fT1682;
+fT1684 := fT1680 + fT1683;
+fT1685 := fT1679 + fT1684;
+fT1686 := fT1678 + fT1685;
+fT1687 := fT1677 + fT1686;
+fT1688 := fT1676 + fT1687;
+fT1689 := fT1675 + fT1688;
+fT1690 := fT1674 + fT1689;
+fT1691 := fT1673 + fT1690;
+fT1692 := fT1672 + fT1691;
+fT1693 := fT1671 + fT1692;
+fT1694 := fT586 - fT1693;
+fT1695 := fT395 * fT1670;
+fT1696 := fT358 * fT1639;
+fT1697 := fT1695 - fT1696;
+fT1698 := fT1694 + fT1697;
+fT1699 := fT1698 * fT401;
+fT1700 := fT401 * fT1699;
+fT1701 := fT395 * fT1700;
+fT1702 := fT1670 + fT1701;
+fT1703 := fT394 * fT1702;
+fT1704 := fT382 * fT1703;
+fT1705 := fT358 * fT1700;
+fT1706 := fT1704 - fT1705;
+fT1707 := fT1639 + fT1706;
+fT1708 := fT357 * fT1707;
+fT1709 := aZ2[4] - fT1708;
+fT1710 := fT1709 - aXdDd[4];
+fT1712 := aBeta1[4] * fT803;
+fT1713 := fT1710 - fT1712;
+fT1714 := fPeriod * fT1713;
+fT1715 := aZ1[4] + fT1714;
+fT1716 := aZ2[5] + fT1703;
+fT1717 := fT1716 - aXdDd[5];
+fT1719 := aBeta1[5] * fT894;
+fT1720 := fT1717 - fT1719;
+fT1721 := fPeriod * fT1720;
+fT1722 := aZ1[5] + fT1721;
+fT1723 := aZ2[6] - fT1700;
+fT1724 := fT1723 - aXdDd[6];
+fT1726 := aBeta1[6] * fT332;
+fT1727 := fT1724 - fT1726;
+fT1728 := fPeriod * fT1727;
+fT1729 := aZ1[6] + fT1728;
+fT1730 := 5.0 * fT19;
+fT1731 := -fT1730;
+fT1732 := 5.0 * fT112;
+fT1733 := -fT1732;
+fT1734 := 5.0 * fT197;
+fT1735 := -fT1734;
+fT1736 := fT324 * fT335;
+fT1737 := fT354 * fT806;
+fT1738 := fT887 * fT897;
+fT1739 := fT1737 + fT1738;
+fT1740 := fT1736 + fT1739;
+fT1741 := -fT1740;
+fT1742 := fT972 * fT335;
+fT1743 := fT381 * fT806;
+fT1744 := fT389 * fT897;
+fT1745 := fT1743 + fT1744;
+fT1746 := fT1742 + fT1745;
+fT1747 := -fT1746;
+fT1748 := fT341 * fT335;
+fT1749 := fT349 * fT806;
+fT1750 := fT376 * fT897;
+fT1751 := fT1749 + fT1750;
+fT1752 := fT1748 + fT1751;
+fT1753 := -fT1752;
 (* Results: w, ubar_next, sbar, j, z1_next, z2_next, disturbance *)
 aW[1] := fT100;
 aW[2] := fT185;
@@ -16269,24 +16363,24 @@ aJ[12, 3] := fT1447;
 aJ[12, 4] := fT1461;
 aJ[12, 5] := fT1464;
 aJ[12, 6] := fT1465;
-aZ1Next[1] := fT1511;
-aZ1Next[2] := fT1543;
-aZ1Next[3] := fT1577;
-aZ1Next[4] := fT1690;
-aZ1Next[5] := fT1697;
-aZ1Next[6] := fT1704;
+aZ1Next[1] := fT1536;
+aZ1Next[2] := fT1568;
+aZ1Next[3] := fT1602;
+aZ1Next[4] := fT1715;
+aZ1Next[5] := fT1722;
+aZ1Next[6] := fT1729;
 aZ2Next[1] := fT19;
 aZ2Next[2] := fT112;
 aZ2Next[3] := fT197;
 aZ2Next[4] := fT806;
 aZ2Next[5] := fT897;
 aZ2Next[6] := fT335;
-aDisturbance[1] := fT1706;
-aDisturbance[2] := fT1708;
-aDisturbance[3] := fT1710;
-aDisturbance[4] := fT1716;
-aDisturbance[5] := fT1722;
-aDisturbance[6] := fT1728;
+aDisturbance[1] := fT1731;
+aDisturbance[2] := fT1733;
+aDisturbance[3] := fT1735;
+aDisturbance[4] := fT1741;
+aDisturbance[5] := fT1747;
+aDisturbance[6] := fT1753;
 </xhtml>
           </ST>
         </body>
@@ -16297,7 +16391,7 @@ Generated by taut-gen 0.1.0 from robots/spatial-12.toml (fnv1a64 5d4415d6a997f8c
 One cycle of the extended-state observer (eq. 14) and tracking law B (eqs. 23–33).
 ū is updated by backward Euler on its stiff linear part, stable for any gains.
 
-Operations: 1597 ops (add 341, sub 274, mul 764, div 23, neg 44, sqrt 15, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 34, select 30).
+Operations: 1609 ops (add 341, sub 274, mul 764, div 23, neg 44, sqrt 15, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 34, select 42).
 Divisions by a variable: 22, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
@@ -16420,6 +16514,27 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
               </type>
               <documentation>
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="12" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
               </documentation>
             </variable>
             <variable name="aBeta1">
@@ -17916,40 +18031,28 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1383"><type><LREAL /></type></variable>
             <variable name="fT1384"><type><LREAL /></type></variable>
             <variable name="fT1386"><type><LREAL /></type></variable>
-            <variable name="fT1388"><type><LREAL /></type></variable>
             <variable name="fT1390"><type><LREAL /></type></variable>
-            <variable name="fT1392"><type><LREAL /></type></variable>
+            <variable name="fT1391"><type><LREAL /></type></variable>
             <variable name="fT1394"><type><LREAL /></type></variable>
-            <variable name="fT1396"><type><LREAL /></type></variable>
+            <variable name="fT1395"><type><LREAL /></type></variable>
             <variable name="fT1398"><type><LREAL /></type></variable>
-            <variable name="fT1400"><type><LREAL /></type></variable>
+            <variable name="fT1399"><type><LREAL /></type></variable>
             <variable name="fT1402"><type><LREAL /></type></variable>
-            <variable name="fT1404"><type><LREAL /></type></variable>
+            <variable name="fT1403"><type><LREAL /></type></variable>
             <variable name="fT1406"><type><LREAL /></type></variable>
-            <variable name="fT1408"><type><LREAL /></type></variable>
+            <variable name="fT1407"><type><LREAL /></type></variable>
             <variable name="fT1410"><type><LREAL /></type></variable>
             <variable name="fT1411"><type><LREAL /></type></variable>
-            <variable name="fT1412"><type><LREAL /></type></variable>
-            <variable name="fT1413"><type><LREAL /></type></variable>
             <variable name="fT1414"><type><LREAL /></type></variable>
             <variable name="fT1415"><type><LREAL /></type></variable>
-            <variable name="fT1416"><type><LREAL /></type></variable>
-            <variable name="fT1417"><type><LREAL /></type></variable>
             <variable name="fT1418"><type><LREAL /></type></variable>
             <variable name="fT1419"><type><LREAL /></type></variable>
-            <variable name="fT1420"><type><LREAL /></type></variable>
-            <variable name="fT1421"><type><LREAL /></type></variable>
             <variable name="fT1422"><type><LREAL /></type></variable>
             <variable name="fT1423"><type><LREAL /></type></variable>
-            <variable name="fT1424"><type><LREAL /></type></variable>
-            <variable name="fT1425"><type><LREAL /></type></variable>
+            <variable name="fT1426"><type><LREAL /></type></variable>
             <variable name="fT1427"><type><LREAL /></type></variable>
-            <variable name="fT1428"><type><LREAL /></type></variable>
-            <variable name="fT1429"><type><LREAL /></type></variable>
             <variable name="fT1430"><type><LREAL /></type></variable>
             <variable name="fT1431"><type><LREAL /></type></variable>
-            <variable name="fT1432"><type><LREAL /></type></variable>
-            <variable name="fT1433"><type><LREAL /></type></variable>
             <variable name="fT1434"><type><LREAL /></type></variable>
             <variable name="fT1435"><type><LREAL /></type></variable>
             <variable name="fT1436"><type><LREAL /></type></variable>
@@ -17967,13 +18070,13 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1448"><type><LREAL /></type></variable>
             <variable name="fT1449"><type><LREAL /></type></variable>
             <variable name="fT1450"><type><LREAL /></type></variable>
-            <variable name="fT1451"><type><LREAL /></type></variable>
             <variable name="fT1452"><type><LREAL /></type></variable>
             <variable name="fT1453"><type><LREAL /></type></variable>
             <variable name="fT1454"><type><LREAL /></type></variable>
             <variable name="fT1455"><type><LREAL /></type></variable>
             <variable name="fT1456"><type><LREAL /></type></variable>
             <variable name="fT1457"><type><LREAL /></type></variable>
+            <variable name="fT1458"><type><LREAL /></type></variable>
             <variable name="fT1459"><type><LREAL /></type></variable>
             <variable name="fT1460"><type><LREAL /></type></variable>
             <variable name="fT1461"><type><LREAL /></type></variable>
@@ -17998,7 +18101,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1480"><type><LREAL /></type></variable>
             <variable name="fT1481"><type><LREAL /></type></variable>
             <variable name="fT1482"><type><LREAL /></type></variable>
-            <variable name="fT1483"><type><LREAL /></type></variable>
             <variable name="fT1484"><type><LREAL /></type></variable>
             <variable name="fT1485"><type><LREAL /></type></variable>
             <variable name="fT1486"><type><LREAL /></type></variable>
@@ -18006,10 +18108,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1488"><type><LREAL /></type></variable>
             <variable name="fT1489"><type><LREAL /></type></variable>
             <variable name="fT1490"><type><LREAL /></type></variable>
+            <variable name="fT1491"><type><LREAL /></type></variable>
             <variable name="fT1492"><type><LREAL /></type></variable>
             <variable name="fT1493"><type><LREAL /></type></variable>
             <variable name="fT1494"><type><LREAL /></type></variable>
             <variable name="fT1495"><type><LREAL /></type></variable>
+            <variable name="fT1496"><type><LREAL /></type></variable>
             <variable name="fT1497"><type><LREAL /></type></variable>
             <variable name="fT1498"><type><LREAL /></type></variable>
             <variable name="fT1499"><type><LREAL /></type></variable>
@@ -18029,12 +18133,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1513"><type><LREAL /></type></variable>
             <variable name="fT1514"><type><LREAL /></type></variable>
             <variable name="fT1515"><type><LREAL /></type></variable>
-            <variable name="fT1516"><type><LREAL /></type></variable>
             <variable name="fT1517"><type><LREAL /></type></variable>
             <variable name="fT1518"><type><LREAL /></type></variable>
             <variable name="fT1519"><type><LREAL /></type></variable>
             <variable name="fT1520"><type><LREAL /></type></variable>
-            <variable name="fT1521"><type><LREAL /></type></variable>
             <variable name="fT1522"><type><LREAL /></type></variable>
             <variable name="fT1523"><type><LREAL /></type></variable>
             <variable name="fT1524"><type><LREAL /></type></variable>
@@ -18138,18 +18240,21 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1622"><type><LREAL /></type></variable>
             <variable name="fT1623"><type><LREAL /></type></variable>
             <variable name="fT1624"><type><LREAL /></type></variable>
+            <variable name="fT1625"><type><LREAL /></type></variable>
             <variable name="fT1626"><type><LREAL /></type></variable>
             <variable name="fT1627"><type><LREAL /></type></variable>
             <variable name="fT1628"><type><LREAL /></type></variable>
             <variable name="fT1629"><type><LREAL /></type></variable>
             <variable name="fT1630"><type><LREAL /></type></variable>
             <variable name="fT1631"><type><LREAL /></type></variable>
+            <variable name="fT1632"><type><LREAL /></type></variable>
             <variable name="fT1633"><type><LREAL /></type></variable>
             <variable name="fT1634"><type><LREAL /></type></variable>
             <variable name="fT1635"><type><LREAL /></type></variable>
             <variable name="fT1636"><type><LREAL /></type></variable>
             <variable name="fT1637"><type><LREAL /></type></variable>
             <variable name="fT1638"><type><LREAL /></type></variable>
+            <variable name="fT1639"><type><LREAL /></type></variable>
             <variable name="fT1640"><type><LREAL /></type></variable>
             <variable name="fT1641"><type><LREAL /></type></variable>
             <variable name="fT1642"><type><LREAL /></type></variable>
@@ -18160,6 +18265,28 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1647"><type><LREAL /></type></variable>
             <variable name="fT1648"><type><LREAL /></type></variable>
             <variable name="fT1649"><type><LREAL /></type></variable>
+            <variable name="fT1651"><type><LREAL /></type></variable>
+            <variable name="fT1652"><type><LREAL /></type></variable>
+            <variable name="fT1653"><type><LREAL /></type></variable>
+            <variable name="fT1654"><type><LREAL /></type></variable>
+            <variable name="fT1655"><type><LREAL /></type></variable>
+            <variable name="fT1656"><type><LREAL /></type></variable>
+            <variable name="fT1658"><type><LREAL /></type></variable>
+            <variable name="fT1659"><type><LREAL /></type></variable>
+            <variable name="fT1660"><type><LREAL /></type></variable>
+            <variable name="fT1661"><type><LREAL /></type></variable>
+            <variable name="fT1662"><type><LREAL /></type></variable>
+            <variable name="fT1663"><type><LREAL /></type></variable>
+            <variable name="fT1665"><type><LREAL /></type></variable>
+            <variable name="fT1666"><type><LREAL /></type></variable>
+            <variable name="fT1667"><type><LREAL /></type></variable>
+            <variable name="fT1668"><type><LREAL /></type></variable>
+            <variable name="fT1669"><type><LREAL /></type></variable>
+            <variable name="fT1670"><type><LREAL /></type></variable>
+            <variable name="fT1671"><type><LREAL /></type></variable>
+            <variable name="fT1672"><type><LREAL /></type></variable>
+            <variable name="fT1673"><type><LREAL /></type></variable>
+            <variable name="fT1674"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -18261,7 +18388,7 @@ fT90 := 5.0 * fT89;
 fT91 := fT81 - fT90;
 fT93 := aXdDd[2] * fT6;
 fT98 := aQd[2] - aXdD[2];
-fT99 := fT6 * fT98;
+fT99 := fT98 * fT6;
 fT100 := F_Sign(fT99);
 fT101 := ABS(fT99);
 fT102 := (-1.0E-300) + fT101;
@@ -18348,7 +18475,7 @@ fT165 := 5.0 * fT164;
 fT166 := fT157 - fT165;
 fT169 := aXdDd[3] * fT6;
 fT174 := aQd[3] - aXdD[3];
-fT175 := fT6 * fT174;
+fT175 := fT174 * fT6;
 fT176 := F_Sign(fT175);
 fT177 := ABS(fT175);
 fT178 := (-1.0E-300) + fT177;
@@ -19653,262 +19780,322 @@ fT1382 := fT254 * fT1377;
 fT1383 := fT1381 - fT1382;
 fT1384 := fT1368 - fT1367;
 fT1386 := 1.0 / 2.23606797749979;
-fT1388 := fT1361 * aUPrev[12];
-fT1390 := fT1323 * aUPrev[11];
-fT1392 := fT1287 * aUPrev[10];
-fT1394 := fT1249 * aUPrev[9];
-fT1396 := fT1206 * aUPrev[8];
-fT1398 := fT1168 * aUPrev[7];
-fT1400 := fT1130 * aUPrev[6];
-fT1402 := fT1093 * aUPrev[5];
-fT1404 := fT1057 * aUPrev[4];
-fT1406 := fT1018 * aUPrev[3];
-fT1408 := fT934 * aUPrev[1];
-fT1410 := fT976 * aUPrev[2];
-fT1411 := fT1408 + fT1410;
-fT1412 := fT1406 + fT1411;
-fT1413 := fT1404 + fT1412;
-fT1414 := fT1402 + fT1413;
-fT1415 := fT1400 + fT1414;
-fT1416 := fT1398 + fT1415;
-fT1417 := fT1396 + fT1416;
-fT1418 := fT1394 + fT1417;
-fT1419 := fT1392 + fT1418;
-fT1420 := fT1390 + fT1419;
-fT1421 := fT1388 + fT1420;
-fT1422 := fT1421 * fT1386;
-fT1423 := fT1386 * fT1422;
-fT1424 := aZ2[1] + fT1423;
-fT1425 := fT1424 - aXdDd[1];
-fT1427 := aBeta1[1] * fT86;
-fT1428 := fT1425 - fT1427;
-fT1429 := fPeriod * fT1428;
-fT1430 := aZ1[1] + fT1429;
-fT1431 := fT1363 * aUPrev[12];
-fT1432 := fT1325 * aUPrev[11];
-fT1433 := fT1289 * aUPrev[10];
-fT1434 := fT1251 * aUPrev[9];
-fT1435 := fT1208 * aUPrev[8];
-fT1436 := fT1170 * aUPrev[7];
-fT1437 := fT1132 * aUPrev[6];
-fT1438 := fT1095 * aUPrev[5];
-fT1439 := fT1059 * aUPrev[4];
-fT1440 := fT1020 * aUPrev[3];
-fT1441 := fT936 * aUPrev[1];
-fT1442 := fT978 * aUPrev[2];
-fT1443 := fT1441 + fT1442;
-fT1444 := fT1440 + fT1443;
-fT1445 := fT1439 + fT1444;
-fT1446 := fT1438 + fT1445;
-fT1447 := fT1437 + fT1446;
-fT1448 := fT1436 + fT1447;
-fT1449 := fT1435 + fT1448;
-fT1450 := fT1434 + fT1449;
-fT1451 := fT1433 + fT1450;
-fT1452 := fT1432 + fT1451;
-fT1453 := fT1431 + fT1452;
-fT1454 := fT1453 * fT1386;
-fT1455 := fT1386 * fT1454;
-fT1456 := aZ2[2] + fT1455;
-fT1457 := fT1456 - aXdDd[2];
-fT1459 := aBeta1[2] * fT161;
-fT1460 := fT1457 - fT1459;
-fT1461 := fPeriod * fT1460;
-fT1462 := aZ1[2] + fT1461;
-fT1463 := fT1210 * aUPrev[8];
-fT1464 := fT1172 * aUPrev[7];
-fT1465 := fT1134 * aUPrev[6];
-fT1466 := fT1097 * aUPrev[5];
-fT1467 := fT1061 * aUPrev[4];
-fT1468 := fT1022 * aUPrev[3];
-fT1469 := fT938 * aUPrev[1];
-fT1470 := fT980 * aUPrev[2];
-fT1471 := fT1469 + fT1470;
-fT1472 := fT1468 + fT1471;
-fT1473 := fT1467 + fT1472;
-fT1474 := fT1466 - fT1473;
-fT1475 := fT1465 + fT1474;
-fT1476 := fT1464 + fT1475;
-fT1477 := fT1463 + fT1476;
-fT1478 := fT1253 * aUPrev[9];
-fT1479 := fT1477 - fT1478;
-fT1480 := fT1291 * aUPrev[10];
-fT1481 := fT1479 - fT1480;
-fT1482 := fT1327 * aUPrev[11];
-fT1483 := fT1481 - fT1482;
-fT1484 := fT1365 * aUPrev[12];
-fT1485 := fT1483 - fT1484;
-fT1486 := 49.050000000000004 + fT1485;
-fT1487 := fT1486 * fT1386;
-fT1488 := fT1386 * fT1487;
-fT1489 := aZ2[3] - fT1488;
-fT1490 := fT1489 - aXdDd[3];
-fT1492 := aBeta1[3] * fT238;
-fT1493 := fT1490 - fT1492;
-fT1494 := fPeriod * fT1493;
-fT1495 := aZ1[3] + fT1494;
-fT1497 := F_Max(fT589, 1.0E-30);
-fT1498 := SQRT(fT1497);
-IF fT1498 &lt;&gt; 0.0 THEN
-    fT1499 := 1.0 / fT1498;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1390 := aUMeas[12];
 ELSE
-    fT1499 := 0.0; (* never runs: fT1498 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT1390 := aUPrev[12];
 END_IF
-fT1500 := fT1379 - fT1370;
-fT1501 := fT1500 * aUPrev[12];
-fT1502 := fT1341 - fT1332;
-fT1503 := fT1502 * aUPrev[11];
-fT1504 := fT1305 - fT1296;
-fT1505 := fT1504 * aUPrev[10];
-fT1506 := fT1267 - fT1258;
-fT1507 := fT1506 * aUPrev[9];
-fT1508 := fT1223 - fT1214;
-fT1509 := fT1508 * aUPrev[8];
-fT1510 := fT1185 - fT1176;
-fT1511 := fT1510 * aUPrev[7];
-fT1512 := fT1147 - fT1138;
-fT1513 := fT1512 * aUPrev[6];
-fT1514 := fT1110 - fT1101;
-fT1515 := fT1514 * aUPrev[5];
-fT1516 := fT1075 - fT1066;
-fT1517 := fT1516 * aUPrev[4];
-fT1518 := fT1036 - fT1027;
-fT1519 := fT1518 * aUPrev[3];
-fT1520 := fT952 - fT943;
-fT1521 := fT1520 * aUPrev[1];
-fT1522 := fT994 - fT985;
-fT1523 := fT1522 * aUPrev[2];
-fT1524 := fT1521 + fT1523;
-fT1525 := fT1519 + fT1524;
-fT1526 := fT1517 + fT1525;
-fT1527 := fT1515 + fT1526;
-fT1528 := fT1513 + fT1527;
-fT1529 := fT1511 + fT1528;
-fT1530 := fT1509 + fT1529;
-fT1531 := fT1507 + fT1530;
-fT1532 := fT1505 + fT1531;
-fT1533 := fT1503 + fT1532;
-fT1534 := fT1501 + fT1533;
-fT1535 := fT519 - fT1534;
-fT1536 := fT1535 * fT1499;
-fT1537 := fT827 * fT1499;
-fT1538 := fT1537 * fT1537;
-fT1539 := fT833 - fT1538;
-fT1540 := F_Max(1.0E-30, fT1539);
-fT1541 := SQRT(fT1540);
-IF fT1541 &lt;&gt; 0.0 THEN
-    fT1542 := 1.0 / fT1541;
+fT1391 := fT1361 * fT1390;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1394 := aUMeas[11];
 ELSE
-    fT1542 := 0.0; (* never runs: fT1541 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT1394 := aUPrev[11];
 END_IF
-fT1543 := fT1537 * fT1536;
-fT1544 := fT1271 * aUPrev[9];
-fT1545 := fT956 * aUPrev[1];
-fT1546 := fT998 * aUPrev[2];
-fT1547 := fT1545 - fT1546;
-fT1548 := fT1039 - fT1038;
-fT1549 := fT1548 * aUPrev[3];
-fT1550 := fT1547 - fT1549;
-fT1551 := fT1078 - fT1077;
-fT1552 := fT1551 * aUPrev[4];
-fT1553 := fT1550 - fT1552;
-fT1554 := fT1114 * aUPrev[5];
-fT1555 := fT1553 - fT1554;
-fT1556 := fT1151 * aUPrev[6];
-fT1557 := fT1555 - fT1556;
-fT1558 := fT1189 * aUPrev[7];
-fT1559 := fT1557 - fT1558;
-fT1560 := fT1227 * aUPrev[8];
-fT1561 := fT1559 - fT1560;
-fT1562 := fT1544 + fT1561;
-fT1563 := fT1308 - fT1307;
-fT1564 := fT1563 * aUPrev[10];
-fT1565 := fT1562 - fT1564;
-fT1566 := fT1345 * aUPrev[11];
-fT1567 := fT1565 - fT1566;
-fT1568 := fT1382 - fT1381;
-fT1569 := fT1568 * aUPrev[12];
-fT1570 := fT1567 - fT1569;
-fT1571 := fT1570 + fT816;
-fT1572 := fT1543 - fT1571;
-fT1573 := fT1542 * fT1572;
-fT1574 := fT885 * fT1499;
-fT1575 := fT1537 * fT1574;
-fT1576 := fT891 - fT1575;
-fT1577 := fT1576 * fT1542;
-fT1578 := fT1574 * fT1574;
-fT1579 := fT1577 * fT1577;
-fT1580 := fT1578 + fT1579;
-fT1581 := fT879 - fT1580;
-fT1582 := F_Max(1.0E-30, fT1581);
-fT1583 := SQRT(fT1582);
-IF fT1583 &lt;&gt; 0.0 THEN
-    fT1584 := 1.0 / fT1583;
+fT1395 := fT1323 * fT1394;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1398 := aUMeas[10];
 ELSE
-    fT1584 := 0.0; (* never runs: fT1583 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT1398 := aUPrev[10];
 END_IF
-fT1585 := fT1369 * aUPrev[12];
-fT1586 := fT1331 * aUPrev[11];
-fT1587 := fT1295 * aUPrev[10];
-fT1588 := fT1257 * aUPrev[9];
-fT1589 := fT1213 * aUPrev[8];
-fT1590 := fT1175 * aUPrev[7];
-fT1591 := fT1137 * aUPrev[6];
-fT1592 := fT1100 * aUPrev[5];
-fT1593 := fT1065 * aUPrev[4];
-fT1594 := fT1026 * aUPrev[3];
-fT1595 := fT942 * aUPrev[1];
-fT1596 := fT984 * aUPrev[2];
-fT1597 := fT1595 + fT1596;
-fT1598 := fT1594 + fT1597;
-fT1599 := fT1593 + fT1598;
-fT1600 := fT1592 + fT1599;
-fT1601 := fT1591 + fT1600;
-fT1602 := fT1590 + fT1601;
-fT1603 := fT1589 + fT1602;
-fT1604 := fT1588 + fT1603;
-fT1605 := fT1587 + fT1604;
-fT1606 := fT1586 + fT1605;
-fT1607 := fT1585 + fT1606;
-fT1608 := fT874 - fT1607;
-fT1609 := fT1577 * fT1573;
-fT1610 := fT1574 * fT1536;
-fT1611 := fT1609 - fT1610;
-fT1612 := fT1608 + fT1611;
-fT1613 := fT1612 * fT1584;
-fT1614 := fT1584 * fT1613;
-fT1615 := fT1577 * fT1614;
-fT1616 := fT1573 + fT1615;
-fT1617 := fT1542 * fT1616;
-fT1618 := fT1537 * fT1617;
-fT1619 := fT1574 * fT1614;
-fT1620 := fT1618 - fT1619;
-fT1621 := fT1536 + fT1620;
-fT1622 := fT1499 * fT1621;
-fT1623 := aZ2[4] - fT1622;
-fT1624 := fT1623 - aXdDd[4];
-fT1626 := aBeta1[4] * fT729;
-fT1627 := fT1624 - fT1626;
-fT1628 := fPeriod * fT1627;
-fT1629 := aZ1[4] + fT1628;
-fT1630 := aZ2[5] + fT1617;
-fT1631 := fT1630 - aXdDd[5];
-fT1633 := aBeta1[5] * fT737;
-fT1634 := fT1631 - fT1633;
-fT1635 := fPeriod * fT1634;
-fT1636 := aZ1[5] + fT1635;
-fT1637 := aZ2[6] - fT1614;
-fT1638 := fT1637 - aXdDd[6];
-fT1640 := aBeta1[6] * fT721;
-fT1641 := fT1638 - fT1640;
-fT1642 := fPeriod * fT1641;
-fT1643 := aZ1[6] + fT1642;
-fT1644 := -fT90;
-fT1645 := -fT165;
-fT1646 := -fT242;
-fT1647 := -fT743;
-fT1648 := -fT842;
-fT1649 := -fT900;
+fT1399 := fT1287 * fT1398;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1402 := aUMeas[9];
+ELSE
+    fT1402 := aUPrev[9];
+END_IF
+fT1403 := fT1249 * fT1402;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1406 := aUMeas[8];
+ELSE
+    fT1406 := aUPrev[8];
+END_IF
+fT1407 := fT1206 * fT1406;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1410 := aUMeas[7];
+ELSE
+    fT1410 := aUPrev[7];
+END_IF
+fT1411 := fT1168 * fT1410;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1414 := aUMeas[6];
+ELSE
+    fT1414 := aUPrev[6];
+END_IF
+fT1415 := fT1130 * fT1414;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1418 := aUMeas[5];
+ELSE
+    fT1418 := aUPrev[5];
+END_IF
+fT1419 := fT1093 * fT1418;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1422 := aUMeas[4];
+ELSE
+    fT1422 := aUPrev[4];
+END_IF
+fT1423 := fT1057 * fT1422;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1426 := aUMeas[3];
+ELSE
+    fT1426 := aUPrev[3];
+END_IF
+fT1427 := fT1018 * fT1426;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1430 := aUMeas[1];
+ELSE
+    fT1430 := aUPrev[1];
+END_IF
+fT1431 := fT934 * fT1430;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1434 := aUMeas[2];
+ELSE
+    fT1434 := aUPrev[2];
+END_IF
+fT1435 := fT976 * fT1434;
+fT1436 := fT1431 + fT1435;
+fT1437 := fT1427 + fT1436;
+fT1438 := fT1423 + fT1437;
+fT1439 := fT1419 + fT1438;
+fT1440 := fT1415 + fT1439;
+fT1441 := fT1411 + fT1440;
+fT1442 := fT1407 + fT1441;
+fT1443 := fT1403 + fT1442;
+fT1444 := fT1399 + fT1443;
+fT1445 := fT1395 + fT1444;
+fT1446 := fT1391 + fT1445;
+fT1447 := fT1446 * fT1386;
+fT1448 := fT1386 * fT1447;
+fT1449 := aZ2[1] + fT1448;
+fT1450 := fT1449 - aXdDd[1];
+fT1452 := aBeta1[1] * fT86;
+fT1453 := fT1450 - fT1452;
+fT1454 := fPeriod * fT1453;
+fT1455 := aZ1[1] + fT1454;
+fT1456 := fT1363 * fT1390;
+fT1457 := fT1325 * fT1394;
+fT1458 := fT1289 * fT1398;
+fT1459 := fT1251 * fT1402;
+fT1460 := fT1208 * fT1406;
+fT1461 := fT1170 * fT1410;
+fT1462 := fT1132 * fT1414;
+fT1463 := fT1095 * fT1418;
+fT1464 := fT1059 * fT1422;
+fT1465 := fT1020 * fT1426;
+fT1466 := fT936 * fT1430;
+fT1467 := fT978 * fT1434;
+fT1468 := fT1466 + fT1467;
+fT1469 := fT1465 + fT1468;
+fT1470 := fT1464 + fT1469;
+fT1471 := fT1463 + fT1470;
+fT1472 := fT1462 + fT1471;
+fT1473 := fT1461 + fT1472;
+fT1474 := fT1460 + fT1473;
+fT1475 := fT1459 + fT1474;
+fT1476 := fT1458 + fT1475;
+fT1477 := fT1457 + fT1476;
+fT1478 := fT1456 + fT1477;
+fT1479 := fT1478 * fT1386;
+fT1480 := fT1386 * fT1479;
+fT1481 := aZ2[2] + fT1480;
+fT1482 := fT1481 - aXdDd[2];
+fT1484 := aBeta1[2] * fT161;
+fT1485 := fT1482 - fT1484;
+fT1486 := fPeriod * fT1485;
+fT1487 := aZ1[2] + fT1486;
+fT1488 := fT1210 * fT1406;
+fT1489 := fT1172 * fT1410;
+fT1490 := fT1134 * fT1414;
+fT1491 := fT1097 * fT1418;
+fT1492 := fT1061 * fT1422;
+fT1493 := fT1022 * fT1426;
+fT1494 := fT938 * fT1430;
+fT1495 := fT980 * fT1434;
+fT1496 := fT1494 + fT1495;
+fT1497 := fT1493 + fT1496;
+fT1498 := fT1492 + fT1497;
+fT1499 := fT1491 - fT1498;
+fT1500 := fT1490 + fT1499;
+fT1501 := fT1489 + fT1500;
+fT1502 := fT1488 + fT1501;
+fT1503 := fT1253 * fT1402;
+fT1504 := fT1502 - fT1503;
+fT1505 := fT1291 * fT1398;
+fT1506 := fT1504 - fT1505;
+fT1507 := fT1327 * fT1394;
+fT1508 := fT1506 - fT1507;
+fT1509 := fT1365 * fT1390;
+fT1510 := fT1508 - fT1509;
+fT1511 := 49.050000000000004 + fT1510;
+fT1512 := fT1511 * fT1386;
+fT1513 := fT1386 * fT1512;
+fT1514 := aZ2[3] - fT1513;
+fT1515 := fT1514 - aXdDd[3];
+fT1517 := aBeta1[3] * fT238;
+fT1518 := fT1515 - fT1517;
+fT1519 := fPeriod * fT1518;
+fT1520 := aZ1[3] + fT1519;
+fT1522 := F_Max(fT589, 1.0E-30);
+fT1523 := SQRT(fT1522);
+IF fT1523 &lt;&gt; 0.0 THEN
+    fT1524 := 1.0 / fT1523;
+ELSE
+    fT1524 := 0.0; (* never runs: fT1523 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1525 := fT1379 - fT1370;
+fT1526 := fT1525 * fT1390;
+fT1527 := fT1341 - fT1332;
+fT1528 := fT1527 * fT1394;
+fT1529 := fT1305 - fT1296;
+fT1530 := fT1529 * fT1398;
+fT1531 := fT1267 - fT1258;
+fT1532 := fT1531 * fT1402;
+fT1533 := fT1223 - fT1214;
+fT1534 := fT1533 * fT1406;
+fT1535 := fT1185 - fT1176;
+fT1536 := fT1535 * fT1410;
+fT1537 := fT1147 - fT1138;
+fT1538 := fT1537 * fT1414;
+fT1539 := fT1110 - fT1101;
+fT1540 := fT1539 * fT1418;
+fT1541 := fT1075 - fT1066;
+fT1542 := fT1541 * fT1422;
+fT1543 := fT1036 - fT1027;
+fT1544 := fT1543 * fT1426;
+fT1545 := fT952 - fT943;
+fT1546 := fT1545 * fT1430;
+fT1547 := fT994 - fT985;
+fT1548 := fT1547 * fT1434;
+fT1549 := fT1546 + fT1548;
+fT1550 := fT1544 + fT1549;
+fT1551 := fT1542 + fT1550;
+fT1552 := fT1540 + fT1551;
+fT1553 := fT1538 + fT1552;
+fT1554 := fT1536 + fT1553;
+fT1555 := fT1534 + fT1554;
+fT1556 := fT1532 + fT1555;
+fT1557 := fT1530 + fT1556;
+fT1558 := fT1528 + fT1557;
+fT1559 := fT1526 + fT1558;
+fT1560 := fT519 - fT1559;
+fT1561 := fT1560 * fT1524;
+fT1562 := fT827 * fT1524;
+fT1563 := fT1562 * fT1562;
+fT1564 := fT833 - fT1563;
+fT1565 := F_Max(1.0E-30, fT1564);
+fT1566 := SQRT(fT1565);
+IF fT1566 &lt;&gt; 0.0 THEN
+    fT1567 := 1.0 / fT1566;
+ELSE
+    fT1567 := 0.0; (* never runs: fT1566 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1568 := fT1562 * fT1561;
+fT1569 := fT1271 * fT1402;
+fT1570 := fT956 * fT1430;
+fT1571 := fT998 * fT1434;
+fT1572 := fT1570 - fT1571;
+fT1573 := fT1039 - fT1038;
+fT1574 := fT1573 * fT1426;
+fT1575 := fT1572 - fT1574;
+fT1576 := fT1078 - fT1077;
+fT1577 := fT1576 * fT1422;
+fT1578 := fT1575 - fT1577;
+fT1579 := fT1114 * fT1418;
+fT1580 := fT1578 - fT1579;
+fT1581 := fT1151 * fT1414;
+fT1582 := fT1580 - fT1581;
+fT1583 := fT1189 * fT1410;
+fT1584 := fT1582 - fT1583;
+fT1585 := fT1227 * fT1406;
+fT1586 := fT1584 - fT1585;
+fT1587 := fT1569 + fT1586;
+fT1588 := fT1308 - fT1307;
+fT1589 := fT1588 * fT1398;
+fT1590 := fT1587 - fT1589;
+fT1591 := fT1345 * fT1394;
+fT1592 := fT1590 - fT1591;
+fT1593 := fT1382 - fT1381;
+fT1594 := fT1593 * fT1390;
+fT1595 := fT1592 - fT1594;
+fT1596 := fT1595 + fT816;
+fT1597 := fT1568 - fT1596;
+fT1598 := fT1567 * fT1597;
+fT1599 := fT885 * fT1524;
+fT1600 := fT1562 * fT1599;
+fT1601 := fT891 - fT1600;
+fT1602 := fT1601 * fT1567;
+fT1603 := fT1599 * fT1599;
+fT1604 := fT1602 * fT1602;
+fT1605 := fT1603 + fT1604;
+fT1606 := fT879 - fT1605;
+fT1607 := F_Max(1.0E-30, fT1606);
+fT1608 := SQRT(fT1607);
+IF fT1608 &lt;&gt; 0.0 THEN
+    fT1609 := 1.0 / fT1608;
+ELSE
+    fT1609 := 0.0; (* never runs: fT1608 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1610 := fT1369 * fT1390;
+fT1611 := fT1331 * fT1394;
+fT1612 := fT1295 * fT1398;
+fT1613 := fT1257 * fT1402;
+fT1614 := fT1213 * fT1406;
+fT1615 := fT1175 * fT1410;
+fT1616 := fT1137 * fT1414;
+fT1617 := fT1100 * fT1418;
+fT1618 := fT1065 * fT1422;
+fT1619 := fT1026 * fT1426;
+fT1620 := fT942 * fT1430;
+fT1621 := fT984 * fT1434;
+fT1622 := fT1620 + fT1621;
+fT1623 := fT1619 + fT1622;
+fT1624 := fT1618 + fT1623;
+fT1625 := fT1617 + fT1624;
+fT1626 := fT1616 + fT1625;
+fT1627 := fT1615 + fT1626;
+fT1628 := fT1614 + fT1627;
+fT1629 := fT1613 + fT1628;
+fT1630 := fT1612 + fT1629;
+fT1631 := fT1611 + fT1630;
+fT1632 := fT1610 + fT1631;
+fT1633 := fT874 - fT1632;
+fT1634 := fT1602 * fT1598;
+fT1635 := fT1599 * fT1561;
+fT1636 := fT1634 - fT1635;
+fT1637 := fT1633 + fT1636;
+fT1638 := fT1637 * fT1609;
+fT1639 := fT1609 * fT1638;
+fT1640 := fT1602 * fT1639;
+fT1641 := fT1598 + fT1640;
+fT1642 := fT1567 * fT1641;
+fT1643 := fT1562 * fT1642;
+fT1644 := fT1599 * fT1639;
+fT1645 := fT1643 - fT1644;
+fT1646 := fT1561 + fT1645;
+fT1647 := fT1524 * fT1646;
+fT1648 := aZ2[4] - fT1647;
+fT1649 := fT1648 - aXdDd[4];
+fT1651 := aBeta1[4] * fT729;
+fT1652 := fT1649 - fT1651;
+fT1653 := fPeriod * fT1652;
+fT1654 := aZ1[4] + fT1653;
+fT1655 := aZ2[5] + fT1642;
+fT1656 := fT1655 - aXdDd[5];
+fT1658 := aBeta1[5] * fT737;
+fT1659 := fT1656 - fT1658;
+fT1660 := fPeriod * fT1659;
+fT1661 := aZ1[5] + fT1660;
+fT1662 := aZ2[6] - fT1639;
+fT1663 := fT1662 - aXdDd[6];
+fT1665 := aBeta1[6] * fT721;
+fT1666 := fT1663 - fT1665;
+fT1667 := fPeriod * fT1666;
+fT1668 := aZ1[6] + fT1667;
+fT1669 := -fT90;
+fT1670 := -fT165;
+fT1671 := -fT242;
+fT1672 := -fT743;
+fT1673 := -fT842;
+fT1674 := -fT900;
 (* Results: w, s, j, z1_next, z2_next, disturbance *)
 aW[1] := fT91;
 aW[2] := fT166;
@@ -19994,24 +20181,24 @@ aJ[12, 3] := fT1366;
 aJ[12, 4] := fT1380;
 aJ[12, 5] := fT1383;
 aJ[12, 6] := fT1384;
-aZ1Next[1] := fT1430;
-aZ1Next[2] := fT1462;
-aZ1Next[3] := fT1495;
-aZ1Next[4] := fT1629;
-aZ1Next[5] := fT1636;
-aZ1Next[6] := fT1643;
+aZ1Next[1] := fT1455;
+aZ1Next[2] := fT1487;
+aZ1Next[3] := fT1520;
+aZ1Next[4] := fT1654;
+aZ1Next[5] := fT1661;
+aZ1Next[6] := fT1668;
 aZ2Next[1] := fT89;
 aZ2Next[2] := fT164;
 aZ2Next[3] := fT241;
 aZ2Next[4] := fT732;
 aZ2Next[5] := fT740;
 aZ2Next[6] := fT724;
-aDisturbance[1] := fT1644;
-aDisturbance[2] := fT1645;
-aDisturbance[3] := fT1646;
-aDisturbance[4] := fT1647;
-aDisturbance[5] := fT1648;
-aDisturbance[6] := fT1649;
+aDisturbance[1] := fT1669;
+aDisturbance[2] := fT1670;
+aDisturbance[3] := fT1671;
+aDisturbance[4] := fT1672;
+aDisturbance[5] := fT1673;
+aDisturbance[6] := fT1674;
 </xhtml>
           </ST>
         </body>
@@ -20021,8 +20208,3518 @@ Generated by taut-gen 0.1.0 from robots/spatial-12.toml (fnv1a64 5d4415d6a997f8c
 
 One cycle of the extended-state observer (eq. 14) and tracking law A (eqs. 17–18).
 
-Operations: 1537 ops (add 309, sub 264, mul 722, div 23, neg 44, sqrt 15, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 40, select 30).
+Operations: 1549 ops (add 309, sub 264, mul 722, div 23, neg 44, sqrt 15, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 40, select 42).
 Divisions by a variable: 22, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
+Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
+        </documentation>
+      </pou>
+      <pou name="FB_LawCompliant" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="aQ">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q: estimated generalized coordinates (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aQd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">qd: their estimated rates (m/s, rad/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd: desired pose x_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXdD">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd_d: desired velocity ẋ_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXdDd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd_dd: desired acceleration ẍ_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ1">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z1: observer state z₁ ≈ ė (SI)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ2">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z2: observer state z₂ ≈ −M⁻¹T_d (SI)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUPrev">
+              <type>
+                <array>
+                  <dimension lower="1" upper="12" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="12" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBeta1">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">beta1: observer gain β₁ (1/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBeta2">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">beta2: observer gain β₂ (1/s²)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fPeriod">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aStiffness">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">stiffness: compliance stiffness K (N/m, N·m/rad); negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDampingRatio">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">damping_ratio: compliance damping ratio ζ; negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBandwidth">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">bandwidth: tracking bandwidth ω (rad/s); negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDelta">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta: compliance state δ: the compliant reference's offset</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaD">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_d: compliance state δ̇</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="aW">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">w: wrench −Jᵀu to realise (N, N·m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaNext">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_next: compliance state δ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaDNext">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_d_next: compliance state δ̇ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aJ">
+              <type>
+                <array>
+                  <dimension lower="1" upper="12" />
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">j: J at q, for the redistribution</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ1Next">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z1_next: observer state z₁ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ2Next">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z2_next: observer state z₂ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDisturbance">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">disturbance: disturbance estimate T̂_d = −M z₂ (N, N·m)</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <tempVars>
+            <variable name="fT8"><type><LREAL /></type></variable>
+            <variable name="fT9"><type><LREAL /></type></variable>
+            <variable name="fT10"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT13"><type><LREAL /></type></variable>
+            <variable name="fT16"><type><LREAL /></type></variable>
+            <variable name="fT17"><type><LREAL /></type></variable>
+            <variable name="fT18"><type><LREAL /></type></variable>
+            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
+            <variable name="fT26"><type><LREAL /></type></variable>
+            <variable name="fT27"><type><LREAL /></type></variable>
+            <variable name="fT28"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
+            <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
+            <variable name="fT35"><type><LREAL /></type></variable>
+            <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT37"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT40"><type><LREAL /></type></variable>
+            <variable name="fT41"><type><LREAL /></type></variable>
+            <variable name="fT42"><type><LREAL /></type></variable>
+            <variable name="fT43"><type><LREAL /></type></variable>
+            <variable name="fT44"><type><LREAL /></type></variable>
+            <variable name="fT45"><type><LREAL /></type></variable>
+            <variable name="fT47"><type><LREAL /></type></variable>
+            <variable name="fT48"><type><LREAL /></type></variable>
+            <variable name="fT49"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
+            <variable name="fT56"><type><LREAL /></type></variable>
+            <variable name="fT57"><type><LREAL /></type></variable>
+            <variable name="fT58"><type><LREAL /></type></variable>
+            <variable name="fT59"><type><LREAL /></type></variable>
+            <variable name="fT60"><type><LREAL /></type></variable>
+            <variable name="fT61"><type><LREAL /></type></variable>
+            <variable name="fT62"><type><LREAL /></type></variable>
+            <variable name="fT63"><type><LREAL /></type></variable>
+            <variable name="fT64"><type><LREAL /></type></variable>
+            <variable name="fT65"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
+            <variable name="fT75"><type><LREAL /></type></variable>
+            <variable name="fT76"><type><LREAL /></type></variable>
+            <variable name="fT77"><type><LREAL /></type></variable>
+            <variable name="fT79"><type><LREAL /></type></variable>
+            <variable name="fT80"><type><LREAL /></type></variable>
+            <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
+            <variable name="fT86"><type><LREAL /></type></variable>
+            <variable name="fT88"><type><LREAL /></type></variable>
+            <variable name="fT89"><type><LREAL /></type></variable>
+            <variable name="fT90"><type><LREAL /></type></variable>
+            <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT102"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
+            <variable name="fT104"><type><LREAL /></type></variable>
+            <variable name="fT105"><type><LREAL /></type></variable>
+            <variable name="fT106"><type><LREAL /></type></variable>
+            <variable name="fT107"><type><LREAL /></type></variable>
+            <variable name="fT110"><type><LREAL /></type></variable>
+            <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT122"><type><LREAL /></type></variable>
+            <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
+            <variable name="fT139"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT148"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT169"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
+            <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT177"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT201"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT203"><type><LREAL /></type></variable>
+            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT207"><type><LREAL /></type></variable>
+            <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT209"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
+            <variable name="fT233"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT235"><type><LREAL /></type></variable>
+            <variable name="fT236"><type><LREAL /></type></variable>
+            <variable name="fT237"><type><LREAL /></type></variable>
+            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT240"><type><LREAL /></type></variable>
+            <variable name="fT241"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT255"><type><LREAL /></type></variable>
+            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT257"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT259"><type><LREAL /></type></variable>
+            <variable name="fT260"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT264"><type><LREAL /></type></variable>
+            <variable name="fT265"><type><LREAL /></type></variable>
+            <variable name="fT266"><type><LREAL /></type></variable>
+            <variable name="fT267"><type><LREAL /></type></variable>
+            <variable name="fT268"><type><LREAL /></type></variable>
+            <variable name="fT269"><type><LREAL /></type></variable>
+            <variable name="fT270"><type><LREAL /></type></variable>
+            <variable name="fT271"><type><LREAL /></type></variable>
+            <variable name="fT272"><type><LREAL /></type></variable>
+            <variable name="fT273"><type><LREAL /></type></variable>
+            <variable name="fT274"><type><LREAL /></type></variable>
+            <variable name="fT275"><type><LREAL /></type></variable>
+            <variable name="fT276"><type><LREAL /></type></variable>
+            <variable name="fT277"><type><LREAL /></type></variable>
+            <variable name="fT278"><type><LREAL /></type></variable>
+            <variable name="fT279"><type><LREAL /></type></variable>
+            <variable name="fT280"><type><LREAL /></type></variable>
+            <variable name="fT281"><type><LREAL /></type></variable>
+            <variable name="fT282"><type><LREAL /></type></variable>
+            <variable name="fT283"><type><LREAL /></type></variable>
+            <variable name="fT284"><type><LREAL /></type></variable>
+            <variable name="fT285"><type><LREAL /></type></variable>
+            <variable name="fT287"><type><LREAL /></type></variable>
+            <variable name="fT288"><type><LREAL /></type></variable>
+            <variable name="fT289"><type><LREAL /></type></variable>
+            <variable name="fT290"><type><LREAL /></type></variable>
+            <variable name="fT291"><type><LREAL /></type></variable>
+            <variable name="fT292"><type><LREAL /></type></variable>
+            <variable name="fT293"><type><LREAL /></type></variable>
+            <variable name="fT294"><type><LREAL /></type></variable>
+            <variable name="fT295"><type><LREAL /></type></variable>
+            <variable name="fT296"><type><LREAL /></type></variable>
+            <variable name="fT297"><type><LREAL /></type></variable>
+            <variable name="fT298"><type><LREAL /></type></variable>
+            <variable name="fT299"><type><LREAL /></type></variable>
+            <variable name="fT300"><type><LREAL /></type></variable>
+            <variable name="fT301"><type><LREAL /></type></variable>
+            <variable name="fT302"><type><LREAL /></type></variable>
+            <variable name="fT303"><type><LREAL /></type></variable>
+            <variable name="fT304"><type><LREAL /></type></variable>
+            <variable name="fT305"><type><LREAL /></type></variable>
+            <variable name="fT306"><type><LREAL /></type></variable>
+            <variable name="fT307"><type><LREAL /></type></variable>
+            <variable name="fT308"><type><LREAL /></type></variable>
+            <variable name="fT309"><type><LREAL /></type></variable>
+            <variable name="fT310"><type><LREAL /></type></variable>
+            <variable name="fT311"><type><LREAL /></type></variable>
+            <variable name="fT312"><type><LREAL /></type></variable>
+            <variable name="fT313"><type><LREAL /></type></variable>
+            <variable name="fT314"><type><LREAL /></type></variable>
+            <variable name="fT315"><type><LREAL /></type></variable>
+            <variable name="fT316"><type><LREAL /></type></variable>
+            <variable name="fT317"><type><LREAL /></type></variable>
+            <variable name="fT318"><type><LREAL /></type></variable>
+            <variable name="fT319"><type><LREAL /></type></variable>
+            <variable name="fT320"><type><LREAL /></type></variable>
+            <variable name="fT321"><type><LREAL /></type></variable>
+            <variable name="fT322"><type><LREAL /></type></variable>
+            <variable name="fT323"><type><LREAL /></type></variable>
+            <variable name="fT324"><type><LREAL /></type></variable>
+            <variable name="fT325"><type><LREAL /></type></variable>
+            <variable name="fT326"><type><LREAL /></type></variable>
+            <variable name="fT327"><type><LREAL /></type></variable>
+            <variable name="fT328"><type><LREAL /></type></variable>
+            <variable name="fT329"><type><LREAL /></type></variable>
+            <variable name="fT330"><type><LREAL /></type></variable>
+            <variable name="fT331"><type><LREAL /></type></variable>
+            <variable name="fT332"><type><LREAL /></type></variable>
+            <variable name="fT333"><type><LREAL /></type></variable>
+            <variable name="fT334"><type><LREAL /></type></variable>
+            <variable name="fT335"><type><LREAL /></type></variable>
+            <variable name="fT336"><type><LREAL /></type></variable>
+            <variable name="fT337"><type><LREAL /></type></variable>
+            <variable name="fT338"><type><LREAL /></type></variable>
+            <variable name="fT339"><type><LREAL /></type></variable>
+            <variable name="fT340"><type><LREAL /></type></variable>
+            <variable name="fT341"><type><LREAL /></type></variable>
+            <variable name="fT342"><type><LREAL /></type></variable>
+            <variable name="fT343"><type><LREAL /></type></variable>
+            <variable name="fT344"><type><LREAL /></type></variable>
+            <variable name="fT345"><type><LREAL /></type></variable>
+            <variable name="fT346"><type><LREAL /></type></variable>
+            <variable name="fT347"><type><LREAL /></type></variable>
+            <variable name="fT348"><type><LREAL /></type></variable>
+            <variable name="fT349"><type><LREAL /></type></variable>
+            <variable name="fT350"><type><LREAL /></type></variable>
+            <variable name="fT351"><type><LREAL /></type></variable>
+            <variable name="fT352"><type><LREAL /></type></variable>
+            <variable name="fT353"><type><LREAL /></type></variable>
+            <variable name="fT354"><type><LREAL /></type></variable>
+            <variable name="fT355"><type><LREAL /></type></variable>
+            <variable name="fT356"><type><LREAL /></type></variable>
+            <variable name="fT357"><type><LREAL /></type></variable>
+            <variable name="fT358"><type><LREAL /></type></variable>
+            <variable name="fT359"><type><LREAL /></type></variable>
+            <variable name="fT360"><type><LREAL /></type></variable>
+            <variable name="fT361"><type><LREAL /></type></variable>
+            <variable name="fT362"><type><LREAL /></type></variable>
+            <variable name="fT363"><type><LREAL /></type></variable>
+            <variable name="fT364"><type><LREAL /></type></variable>
+            <variable name="fT365"><type><LREAL /></type></variable>
+            <variable name="fT366"><type><LREAL /></type></variable>
+            <variable name="fT367"><type><LREAL /></type></variable>
+            <variable name="fT368"><type><LREAL /></type></variable>
+            <variable name="fT369"><type><LREAL /></type></variable>
+            <variable name="fT370"><type><LREAL /></type></variable>
+            <variable name="fT371"><type><LREAL /></type></variable>
+            <variable name="fT372"><type><LREAL /></type></variable>
+            <variable name="fT373"><type><LREAL /></type></variable>
+            <variable name="fT374"><type><LREAL /></type></variable>
+            <variable name="fT375"><type><LREAL /></type></variable>
+            <variable name="fT376"><type><LREAL /></type></variable>
+            <variable name="fT377"><type><LREAL /></type></variable>
+            <variable name="fT378"><type><LREAL /></type></variable>
+            <variable name="fT379"><type><LREAL /></type></variable>
+            <variable name="fT380"><type><LREAL /></type></variable>
+            <variable name="fT381"><type><LREAL /></type></variable>
+            <variable name="fT382"><type><LREAL /></type></variable>
+            <variable name="fT383"><type><LREAL /></type></variable>
+            <variable name="fT384"><type><LREAL /></type></variable>
+            <variable name="fT385"><type><LREAL /></type></variable>
+            <variable name="fT386"><type><LREAL /></type></variable>
+            <variable name="fT387"><type><LREAL /></type></variable>
+            <variable name="fT388"><type><LREAL /></type></variable>
+            <variable name="fT389"><type><LREAL /></type></variable>
+            <variable name="fT390"><type><LREAL /></type></variable>
+            <variable name="fT391"><type><LREAL /></type></variable>
+            <variable name="fT392"><type><LREAL /></type></variable>
+            <variable name="fT393"><type><LREAL /></type></variable>
+            <variable name="fT394"><type><LREAL /></type></variable>
+            <variable name="fT395"><type><LREAL /></type></variable>
+            <variable name="fT396"><type><LREAL /></type></variable>
+            <variable name="fT397"><type><LREAL /></type></variable>
+            <variable name="fT398"><type><LREAL /></type></variable>
+            <variable name="fT399"><type><LREAL /></type></variable>
+            <variable name="fT400"><type><LREAL /></type></variable>
+            <variable name="fT401"><type><LREAL /></type></variable>
+            <variable name="fT402"><type><LREAL /></type></variable>
+            <variable name="fT403"><type><LREAL /></type></variable>
+            <variable name="fT404"><type><LREAL /></type></variable>
+            <variable name="fT405"><type><LREAL /></type></variable>
+            <variable name="fT406"><type><LREAL /></type></variable>
+            <variable name="fT407"><type><LREAL /></type></variable>
+            <variable name="fT408"><type><LREAL /></type></variable>
+            <variable name="fT409"><type><LREAL /></type></variable>
+            <variable name="fT410"><type><LREAL /></type></variable>
+            <variable name="fT411"><type><LREAL /></type></variable>
+            <variable name="fT412"><type><LREAL /></type></variable>
+            <variable name="fT413"><type><LREAL /></type></variable>
+            <variable name="fT414"><type><LREAL /></type></variable>
+            <variable name="fT415"><type><LREAL /></type></variable>
+            <variable name="fT416"><type><LREAL /></type></variable>
+            <variable name="fT417"><type><LREAL /></type></variable>
+            <variable name="fT418"><type><LREAL /></type></variable>
+            <variable name="fT419"><type><LREAL /></type></variable>
+            <variable name="fT420"><type><LREAL /></type></variable>
+            <variable name="fT421"><type><LREAL /></type></variable>
+            <variable name="fT422"><type><LREAL /></type></variable>
+            <variable name="fT423"><type><LREAL /></type></variable>
+            <variable name="fT424"><type><LREAL /></type></variable>
+            <variable name="fT425"><type><LREAL /></type></variable>
+            <variable name="fT426"><type><LREAL /></type></variable>
+            <variable name="fT427"><type><LREAL /></type></variable>
+            <variable name="fT428"><type><LREAL /></type></variable>
+            <variable name="fT429"><type><LREAL /></type></variable>
+            <variable name="fT430"><type><LREAL /></type></variable>
+            <variable name="fT431"><type><LREAL /></type></variable>
+            <variable name="fT432"><type><LREAL /></type></variable>
+            <variable name="fT433"><type><LREAL /></type></variable>
+            <variable name="fT434"><type><LREAL /></type></variable>
+            <variable name="fT435"><type><LREAL /></type></variable>
+            <variable name="fT436"><type><LREAL /></type></variable>
+            <variable name="fT437"><type><LREAL /></type></variable>
+            <variable name="fT438"><type><LREAL /></type></variable>
+            <variable name="fT439"><type><LREAL /></type></variable>
+            <variable name="fT440"><type><LREAL /></type></variable>
+            <variable name="fT441"><type><LREAL /></type></variable>
+            <variable name="fT442"><type><LREAL /></type></variable>
+            <variable name="fT443"><type><LREAL /></type></variable>
+            <variable name="fT444"><type><LREAL /></type></variable>
+            <variable name="fT445"><type><LREAL /></type></variable>
+            <variable name="fT446"><type><LREAL /></type></variable>
+            <variable name="fT447"><type><LREAL /></type></variable>
+            <variable name="fT448"><type><LREAL /></type></variable>
+            <variable name="fT449"><type><LREAL /></type></variable>
+            <variable name="fT450"><type><LREAL /></type></variable>
+            <variable name="fT451"><type><LREAL /></type></variable>
+            <variable name="fT452"><type><LREAL /></type></variable>
+            <variable name="fT453"><type><LREAL /></type></variable>
+            <variable name="fT454"><type><LREAL /></type></variable>
+            <variable name="fT455"><type><LREAL /></type></variable>
+            <variable name="fT456"><type><LREAL /></type></variable>
+            <variable name="fT457"><type><LREAL /></type></variable>
+            <variable name="fT458"><type><LREAL /></type></variable>
+            <variable name="fT459"><type><LREAL /></type></variable>
+            <variable name="fT460"><type><LREAL /></type></variable>
+            <variable name="fT461"><type><LREAL /></type></variable>
+            <variable name="fT462"><type><LREAL /></type></variable>
+            <variable name="fT463"><type><LREAL /></type></variable>
+            <variable name="fT464"><type><LREAL /></type></variable>
+            <variable name="fT466"><type><LREAL /></type></variable>
+            <variable name="fT467"><type><LREAL /></type></variable>
+            <variable name="fT468"><type><LREAL /></type></variable>
+            <variable name="fT469"><type><LREAL /></type></variable>
+            <variable name="fT470"><type><LREAL /></type></variable>
+            <variable name="fT475"><type><LREAL /></type></variable>
+            <variable name="fT476"><type><LREAL /></type></variable>
+            <variable name="fT477"><type><LREAL /></type></variable>
+            <variable name="fT478"><type><LREAL /></type></variable>
+            <variable name="fT479"><type><LREAL /></type></variable>
+            <variable name="fT480"><type><LREAL /></type></variable>
+            <variable name="fT481"><type><LREAL /></type></variable>
+            <variable name="fT482"><type><LREAL /></type></variable>
+            <variable name="fT483"><type><LREAL /></type></variable>
+            <variable name="fT484"><type><LREAL /></type></variable>
+            <variable name="fT485"><type><LREAL /></type></variable>
+            <variable name="fT490"><type><LREAL /></type></variable>
+            <variable name="fT491"><type><LREAL /></type></variable>
+            <variable name="fT492"><type><LREAL /></type></variable>
+            <variable name="fT493"><type><LREAL /></type></variable>
+            <variable name="fT494"><type><LREAL /></type></variable>
+            <variable name="fT495"><type><LREAL /></type></variable>
+            <variable name="fT496"><type><LREAL /></type></variable>
+            <variable name="fT497"><type><LREAL /></type></variable>
+            <variable name="fT498"><type><LREAL /></type></variable>
+            <variable name="fT499"><type><LREAL /></type></variable>
+            <variable name="fT500"><type><LREAL /></type></variable>
+            <variable name="fT505"><type><LREAL /></type></variable>
+            <variable name="fT506"><type><LREAL /></type></variable>
+            <variable name="fT507"><type><LREAL /></type></variable>
+            <variable name="fT508"><type><LREAL /></type></variable>
+            <variable name="fT509"><type><LREAL /></type></variable>
+            <variable name="fT510"><type><LREAL /></type></variable>
+            <variable name="fT511"><type><LREAL /></type></variable>
+            <variable name="fT512"><type><LREAL /></type></variable>
+            <variable name="fT513"><type><LREAL /></type></variable>
+            <variable name="fT515"><type><LREAL /></type></variable>
+            <variable name="fT516"><type><LREAL /></type></variable>
+            <variable name="fT517"><type><LREAL /></type></variable>
+            <variable name="fT518"><type><LREAL /></type></variable>
+            <variable name="fT520"><type><LREAL /></type></variable>
+            <variable name="fT521"><type><LREAL /></type></variable>
+            <variable name="fT522"><type><LREAL /></type></variable>
+            <variable name="fT524"><type><LREAL /></type></variable>
+            <variable name="fT525"><type><LREAL /></type></variable>
+            <variable name="fT526"><type><LREAL /></type></variable>
+            <variable name="fT528"><type><LREAL /></type></variable>
+            <variable name="fT529"><type><LREAL /></type></variable>
+            <variable name="fT530"><type><LREAL /></type></variable>
+            <variable name="fT531"><type><LREAL /></type></variable>
+            <variable name="fT532"><type><LREAL /></type></variable>
+            <variable name="fT533"><type><LREAL /></type></variable>
+            <variable name="fT534"><type><LREAL /></type></variable>
+            <variable name="fT535"><type><LREAL /></type></variable>
+            <variable name="fT536"><type><LREAL /></type></variable>
+            <variable name="fT537"><type><LREAL /></type></variable>
+            <variable name="fT538"><type><LREAL /></type></variable>
+            <variable name="fT539"><type><LREAL /></type></variable>
+            <variable name="fT540"><type><LREAL /></type></variable>
+            <variable name="fT541"><type><LREAL /></type></variable>
+            <variable name="fT542"><type><LREAL /></type></variable>
+            <variable name="fT543"><type><LREAL /></type></variable>
+            <variable name="fT544"><type><LREAL /></type></variable>
+            <variable name="fT546"><type><LREAL /></type></variable>
+            <variable name="fT547"><type><LREAL /></type></variable>
+            <variable name="fT549"><type><LREAL /></type></variable>
+            <variable name="fT550"><type><LREAL /></type></variable>
+            <variable name="fT551"><type><LREAL /></type></variable>
+            <variable name="fT552"><type><LREAL /></type></variable>
+            <variable name="fT553"><type><LREAL /></type></variable>
+            <variable name="fT554"><type><LREAL /></type></variable>
+            <variable name="fT555"><type><LREAL /></type></variable>
+            <variable name="fT556"><type><LREAL /></type></variable>
+            <variable name="fT557"><type><LREAL /></type></variable>
+            <variable name="fT558"><type><LREAL /></type></variable>
+            <variable name="fT559"><type><LREAL /></type></variable>
+            <variable name="fT560"><type><LREAL /></type></variable>
+            <variable name="fT561"><type><LREAL /></type></variable>
+            <variable name="fT562"><type><LREAL /></type></variable>
+            <variable name="fT563"><type><LREAL /></type></variable>
+            <variable name="fT564"><type><LREAL /></type></variable>
+            <variable name="fT566"><type><LREAL /></type></variable>
+            <variable name="fT567"><type><LREAL /></type></variable>
+            <variable name="fT568"><type><LREAL /></type></variable>
+            <variable name="fT569"><type><LREAL /></type></variable>
+            <variable name="fT570"><type><LREAL /></type></variable>
+            <variable name="fT571"><type><LREAL /></type></variable>
+            <variable name="fT572"><type><LREAL /></type></variable>
+            <variable name="fT573"><type><LREAL /></type></variable>
+            <variable name="fT574"><type><LREAL /></type></variable>
+            <variable name="fT575"><type><LREAL /></type></variable>
+            <variable name="fT576"><type><LREAL /></type></variable>
+            <variable name="fT578"><type><LREAL /></type></variable>
+            <variable name="fT579"><type><LREAL /></type></variable>
+            <variable name="fT580"><type><LREAL /></type></variable>
+            <variable name="fT581"><type><LREAL /></type></variable>
+            <variable name="fT583"><type><LREAL /></type></variable>
+            <variable name="fT584"><type><LREAL /></type></variable>
+            <variable name="fT585"><type><LREAL /></type></variable>
+            <variable name="fT587"><type><LREAL /></type></variable>
+            <variable name="fT588"><type><LREAL /></type></variable>
+            <variable name="fT589"><type><LREAL /></type></variable>
+            <variable name="fT591"><type><LREAL /></type></variable>
+            <variable name="fT592"><type><LREAL /></type></variable>
+            <variable name="fT593"><type><LREAL /></type></variable>
+            <variable name="fT594"><type><LREAL /></type></variable>
+            <variable name="fT595"><type><LREAL /></type></variable>
+            <variable name="fT596"><type><LREAL /></type></variable>
+            <variable name="fT597"><type><LREAL /></type></variable>
+            <variable name="fT598"><type><LREAL /></type></variable>
+            <variable name="fT599"><type><LREAL /></type></variable>
+            <variable name="fT600"><type><LREAL /></type></variable>
+            <variable name="fT601"><type><LREAL /></type></variable>
+            <variable name="fT602"><type><LREAL /></type></variable>
+            <variable name="fT603"><type><LREAL /></type></variable>
+            <variable name="fT604"><type><LREAL /></type></variable>
+            <variable name="fT605"><type><LREAL /></type></variable>
+            <variable name="fT606"><type><LREAL /></type></variable>
+            <variable name="fT607"><type><LREAL /></type></variable>
+            <variable name="fT609"><type><LREAL /></type></variable>
+            <variable name="fT610"><type><LREAL /></type></variable>
+            <variable name="fT612"><type><LREAL /></type></variable>
+            <variable name="fT613"><type><LREAL /></type></variable>
+            <variable name="fT614"><type><LREAL /></type></variable>
+            <variable name="fT615"><type><LREAL /></type></variable>
+            <variable name="fT616"><type><LREAL /></type></variable>
+            <variable name="fT617"><type><LREAL /></type></variable>
+            <variable name="fT618"><type><LREAL /></type></variable>
+            <variable name="fT619"><type><LREAL /></type></variable>
+            <variable name="fT620"><type><LREAL /></type></variable>
+            <variable name="fT621"><type><LREAL /></type></variable>
+            <variable name="fT622"><type><LREAL /></type></variable>
+            <variable name="fT624"><type><LREAL /></type></variable>
+            <variable name="fT625"><type><LREAL /></type></variable>
+            <variable name="fT626"><type><LREAL /></type></variable>
+            <variable name="fT627"><type><LREAL /></type></variable>
+            <variable name="fT628"><type><LREAL /></type></variable>
+            <variable name="fT629"><type><LREAL /></type></variable>
+            <variable name="fT630"><type><LREAL /></type></variable>
+            <variable name="fT631"><type><LREAL /></type></variable>
+            <variable name="fT632"><type><LREAL /></type></variable>
+            <variable name="fT633"><type><LREAL /></type></variable>
+            <variable name="fT634"><type><LREAL /></type></variable>
+            <variable name="fT635"><type><LREAL /></type></variable>
+            <variable name="fT636"><type><LREAL /></type></variable>
+            <variable name="fT637"><type><LREAL /></type></variable>
+            <variable name="fT638"><type><LREAL /></type></variable>
+            <variable name="fT639"><type><LREAL /></type></variable>
+            <variable name="fT640"><type><LREAL /></type></variable>
+            <variable name="fT641"><type><LREAL /></type></variable>
+            <variable name="fT642"><type><LREAL /></type></variable>
+            <variable name="fT643"><type><LREAL /></type></variable>
+            <variable name="fT644"><type><LREAL /></type></variable>
+            <variable name="fT646"><type><LREAL /></type></variable>
+            <variable name="fT647"><type><LREAL /></type></variable>
+            <variable name="fT648"><type><LREAL /></type></variable>
+            <variable name="fT649"><type><LREAL /></type></variable>
+            <variable name="fT651"><type><LREAL /></type></variable>
+            <variable name="fT652"><type><LREAL /></type></variable>
+            <variable name="fT653"><type><LREAL /></type></variable>
+            <variable name="fT655"><type><LREAL /></type></variable>
+            <variable name="fT656"><type><LREAL /></type></variable>
+            <variable name="fT657"><type><LREAL /></type></variable>
+            <variable name="fT659"><type><LREAL /></type></variable>
+            <variable name="fT660"><type><LREAL /></type></variable>
+            <variable name="fT661"><type><LREAL /></type></variable>
+            <variable name="fT662"><type><LREAL /></type></variable>
+            <variable name="fT663"><type><LREAL /></type></variable>
+            <variable name="fT664"><type><LREAL /></type></variable>
+            <variable name="fT665"><type><LREAL /></type></variable>
+            <variable name="fT666"><type><LREAL /></type></variable>
+            <variable name="fT667"><type><LREAL /></type></variable>
+            <variable name="fT668"><type><LREAL /></type></variable>
+            <variable name="fT669"><type><LREAL /></type></variable>
+            <variable name="fT670"><type><LREAL /></type></variable>
+            <variable name="fT671"><type><LREAL /></type></variable>
+            <variable name="fT672"><type><LREAL /></type></variable>
+            <variable name="fT673"><type><LREAL /></type></variable>
+            <variable name="fT674"><type><LREAL /></type></variable>
+            <variable name="fT675"><type><LREAL /></type></variable>
+            <variable name="fT677"><type><LREAL /></type></variable>
+            <variable name="fT678"><type><LREAL /></type></variable>
+            <variable name="fT680"><type><LREAL /></type></variable>
+            <variable name="fT681"><type><LREAL /></type></variable>
+            <variable name="fT682"><type><LREAL /></type></variable>
+            <variable name="fT683"><type><LREAL /></type></variable>
+            <variable name="fT684"><type><LREAL /></type></variable>
+            <variable name="fT685"><type><LREAL /></type></variable>
+            <variable name="fT686"><type><LREAL /></type></variable>
+            <variable name="fT687"><type><LREAL /></type></variable>
+            <variable name="fT688"><type><LREAL /></type></variable>
+            <variable name="fT689"><type><LREAL /></type></variable>
+            <variable name="fT690"><type><LREAL /></type></variable>
+            <variable name="fT691"><type><LREAL /></type></variable>
+            <variable name="fT692"><type><LREAL /></type></variable>
+            <variable name="fT693"><type><LREAL /></type></variable>
+            <variable name="fT694"><type><LREAL /></type></variable>
+            <variable name="fT695"><type><LREAL /></type></variable>
+            <variable name="fT696"><type><LREAL /></type></variable>
+            <variable name="fT697"><type><LREAL /></type></variable>
+            <variable name="fT698"><type><LREAL /></type></variable>
+            <variable name="fT699"><type><LREAL /></type></variable>
+            <variable name="fT700"><type><LREAL /></type></variable>
+            <variable name="fT701"><type><LREAL /></type></variable>
+            <variable name="fT702"><type><LREAL /></type></variable>
+            <variable name="fT703"><type><LREAL /></type></variable>
+            <variable name="fT704"><type><LREAL /></type></variable>
+            <variable name="fT705"><type><LREAL /></type></variable>
+            <variable name="fT706"><type><LREAL /></type></variable>
+            <variable name="fT707"><type><LREAL /></type></variable>
+            <variable name="fT708"><type><LREAL /></type></variable>
+            <variable name="fT709"><type><LREAL /></type></variable>
+            <variable name="fT710"><type><LREAL /></type></variable>
+            <variable name="fT711"><type><LREAL /></type></variable>
+            <variable name="fT712"><type><LREAL /></type></variable>
+            <variable name="fT713"><type><LREAL /></type></variable>
+            <variable name="fT714"><type><LREAL /></type></variable>
+            <variable name="fT715"><type><LREAL /></type></variable>
+            <variable name="fT716"><type><LREAL /></type></variable>
+            <variable name="fT717"><type><LREAL /></type></variable>
+            <variable name="fT718"><type><LREAL /></type></variable>
+            <variable name="fT719"><type><LREAL /></type></variable>
+            <variable name="fT720"><type><LREAL /></type></variable>
+            <variable name="fT721"><type><LREAL /></type></variable>
+            <variable name="fT722"><type><LREAL /></type></variable>
+            <variable name="fT723"><type><LREAL /></type></variable>
+            <variable name="fT724"><type><LREAL /></type></variable>
+            <variable name="fT725"><type><LREAL /></type></variable>
+            <variable name="fT726"><type><LREAL /></type></variable>
+            <variable name="fT727"><type><LREAL /></type></variable>
+            <variable name="fT728"><type><LREAL /></type></variable>
+            <variable name="fT729"><type><LREAL /></type></variable>
+            <variable name="fT730"><type><LREAL /></type></variable>
+            <variable name="fT731"><type><LREAL /></type></variable>
+            <variable name="fT732"><type><LREAL /></type></variable>
+            <variable name="fT733"><type><LREAL /></type></variable>
+            <variable name="fT734"><type><LREAL /></type></variable>
+            <variable name="fT735"><type><LREAL /></type></variable>
+            <variable name="fT736"><type><LREAL /></type></variable>
+            <variable name="fT737"><type><LREAL /></type></variable>
+            <variable name="fT738"><type><LREAL /></type></variable>
+            <variable name="fT739"><type><LREAL /></type></variable>
+            <variable name="fT740"><type><LREAL /></type></variable>
+            <variable name="fT741"><type><LREAL /></type></variable>
+            <variable name="fT742"><type><LREAL /></type></variable>
+            <variable name="fT743"><type><LREAL /></type></variable>
+            <variable name="fT744"><type><LREAL /></type></variable>
+            <variable name="fT745"><type><LREAL /></type></variable>
+            <variable name="fT746"><type><LREAL /></type></variable>
+            <variable name="fT747"><type><LREAL /></type></variable>
+            <variable name="fT748"><type><LREAL /></type></variable>
+            <variable name="fT749"><type><LREAL /></type></variable>
+            <variable name="fT750"><type><LREAL /></type></variable>
+            <variable name="fT751"><type><LREAL /></type></variable>
+            <variable name="fT752"><type><LREAL /></type></variable>
+            <variable name="fT753"><type><LREAL /></type></variable>
+            <variable name="fT754"><type><LREAL /></type></variable>
+            <variable name="fT755"><type><LREAL /></type></variable>
+            <variable name="fT756"><type><LREAL /></type></variable>
+            <variable name="fT757"><type><LREAL /></type></variable>
+            <variable name="fT758"><type><LREAL /></type></variable>
+            <variable name="fT759"><type><LREAL /></type></variable>
+            <variable name="fT760"><type><LREAL /></type></variable>
+            <variable name="fT761"><type><LREAL /></type></variable>
+            <variable name="fT762"><type><LREAL /></type></variable>
+            <variable name="fT763"><type><LREAL /></type></variable>
+            <variable name="fT764"><type><LREAL /></type></variable>
+            <variable name="fT765"><type><LREAL /></type></variable>
+            <variable name="fT766"><type><LREAL /></type></variable>
+            <variable name="fT767"><type><LREAL /></type></variable>
+            <variable name="fT768"><type><LREAL /></type></variable>
+            <variable name="fT769"><type><LREAL /></type></variable>
+            <variable name="fT770"><type><LREAL /></type></variable>
+            <variable name="fT771"><type><LREAL /></type></variable>
+            <variable name="fT772"><type><LREAL /></type></variable>
+            <variable name="fT773"><type><LREAL /></type></variable>
+            <variable name="fT774"><type><LREAL /></type></variable>
+            <variable name="fT775"><type><LREAL /></type></variable>
+            <variable name="fT776"><type><LREAL /></type></variable>
+            <variable name="fT777"><type><LREAL /></type></variable>
+            <variable name="fT778"><type><LREAL /></type></variable>
+            <variable name="fT779"><type><LREAL /></type></variable>
+            <variable name="fT780"><type><LREAL /></type></variable>
+            <variable name="fT781"><type><LREAL /></type></variable>
+            <variable name="fT782"><type><LREAL /></type></variable>
+            <variable name="fT783"><type><LREAL /></type></variable>
+            <variable name="fT784"><type><LREAL /></type></variable>
+            <variable name="fT785"><type><LREAL /></type></variable>
+            <variable name="fT786"><type><LREAL /></type></variable>
+            <variable name="fT787"><type><LREAL /></type></variable>
+            <variable name="fT788"><type><LREAL /></type></variable>
+            <variable name="fT789"><type><LREAL /></type></variable>
+            <variable name="fT790"><type><LREAL /></type></variable>
+            <variable name="fT791"><type><LREAL /></type></variable>
+            <variable name="fT792"><type><LREAL /></type></variable>
+            <variable name="fT793"><type><LREAL /></type></variable>
+            <variable name="fT794"><type><LREAL /></type></variable>
+            <variable name="fT795"><type><LREAL /></type></variable>
+            <variable name="fT796"><type><LREAL /></type></variable>
+            <variable name="fT797"><type><LREAL /></type></variable>
+            <variable name="fT798"><type><LREAL /></type></variable>
+            <variable name="fT799"><type><LREAL /></type></variable>
+            <variable name="fT800"><type><LREAL /></type></variable>
+            <variable name="fT801"><type><LREAL /></type></variable>
+            <variable name="fT802"><type><LREAL /></type></variable>
+            <variable name="fT803"><type><LREAL /></type></variable>
+            <variable name="fT804"><type><LREAL /></type></variable>
+            <variable name="fT805"><type><LREAL /></type></variable>
+            <variable name="fT806"><type><LREAL /></type></variable>
+            <variable name="fT807"><type><LREAL /></type></variable>
+            <variable name="fT808"><type><LREAL /></type></variable>
+            <variable name="fT809"><type><LREAL /></type></variable>
+            <variable name="fT811"><type><LREAL /></type></variable>
+            <variable name="fT812"><type><LREAL /></type></variable>
+            <variable name="fT813"><type><LREAL /></type></variable>
+            <variable name="fT815"><type><LREAL /></type></variable>
+            <variable name="fT816"><type><LREAL /></type></variable>
+            <variable name="fT817"><type><LREAL /></type></variable>
+            <variable name="fT819"><type><LREAL /></type></variable>
+            <variable name="fT820"><type><LREAL /></type></variable>
+            <variable name="fT821"><type><LREAL /></type></variable>
+            <variable name="fT822"><type><LREAL /></type></variable>
+            <variable name="fT823"><type><LREAL /></type></variable>
+            <variable name="fT824"><type><LREAL /></type></variable>
+            <variable name="fT825"><type><LREAL /></type></variable>
+            <variable name="fT826"><type><LREAL /></type></variable>
+            <variable name="fT827"><type><LREAL /></type></variable>
+            <variable name="fT828"><type><LREAL /></type></variable>
+            <variable name="fT829"><type><LREAL /></type></variable>
+            <variable name="fT830"><type><LREAL /></type></variable>
+            <variable name="fT831"><type><LREAL /></type></variable>
+            <variable name="fT832"><type><LREAL /></type></variable>
+            <variable name="fT833"><type><LREAL /></type></variable>
+            <variable name="fT834"><type><LREAL /></type></variable>
+            <variable name="fT835"><type><LREAL /></type></variable>
+            <variable name="fT836"><type><LREAL /></type></variable>
+            <variable name="fT837"><type><LREAL /></type></variable>
+            <variable name="fT838"><type><LREAL /></type></variable>
+            <variable name="fT839"><type><LREAL /></type></variable>
+            <variable name="fT840"><type><LREAL /></type></variable>
+            <variable name="fT841"><type><LREAL /></type></variable>
+            <variable name="fT842"><type><LREAL /></type></variable>
+            <variable name="fT843"><type><LREAL /></type></variable>
+            <variable name="fT844"><type><LREAL /></type></variable>
+            <variable name="fT845"><type><LREAL /></type></variable>
+            <variable name="fT846"><type><LREAL /></type></variable>
+            <variable name="fT847"><type><LREAL /></type></variable>
+            <variable name="fT848"><type><LREAL /></type></variable>
+            <variable name="fT849"><type><LREAL /></type></variable>
+            <variable name="fT850"><type><LREAL /></type></variable>
+            <variable name="fT851"><type><LREAL /></type></variable>
+            <variable name="fT852"><type><LREAL /></type></variable>
+            <variable name="fT853"><type><LREAL /></type></variable>
+            <variable name="fT854"><type><LREAL /></type></variable>
+            <variable name="fT855"><type><LREAL /></type></variable>
+            <variable name="fT856"><type><LREAL /></type></variable>
+            <variable name="fT857"><type><LREAL /></type></variable>
+            <variable name="fT858"><type><LREAL /></type></variable>
+            <variable name="fT859"><type><LREAL /></type></variable>
+            <variable name="fT860"><type><LREAL /></type></variable>
+            <variable name="fT861"><type><LREAL /></type></variable>
+            <variable name="fT862"><type><LREAL /></type></variable>
+            <variable name="fT863"><type><LREAL /></type></variable>
+            <variable name="fT864"><type><LREAL /></type></variable>
+            <variable name="fT865"><type><LREAL /></type></variable>
+            <variable name="fT866"><type><LREAL /></type></variable>
+            <variable name="fT868"><type><LREAL /></type></variable>
+            <variable name="fT869"><type><LREAL /></type></variable>
+            <variable name="fT870"><type><LREAL /></type></variable>
+            <variable name="fT871"><type><LREAL /></type></variable>
+            <variable name="fT872"><type><LREAL /></type></variable>
+            <variable name="fT873"><type><LREAL /></type></variable>
+            <variable name="fT874"><type><LREAL /></type></variable>
+            <variable name="fT875"><type><LREAL /></type></variable>
+            <variable name="fT876"><type><LREAL /></type></variable>
+            <variable name="fT877"><type><LREAL /></type></variable>
+            <variable name="fT878"><type><LREAL /></type></variable>
+            <variable name="fT879"><type><LREAL /></type></variable>
+            <variable name="fT880"><type><LREAL /></type></variable>
+            <variable name="fT881"><type><LREAL /></type></variable>
+            <variable name="fT882"><type><LREAL /></type></variable>
+            <variable name="fT883"><type><LREAL /></type></variable>
+            <variable name="fT884"><type><LREAL /></type></variable>
+            <variable name="fT885"><type><LREAL /></type></variable>
+            <variable name="fT886"><type><LREAL /></type></variable>
+            <variable name="fT887"><type><LREAL /></type></variable>
+            <variable name="fT888"><type><LREAL /></type></variable>
+            <variable name="fT889"><type><LREAL /></type></variable>
+            <variable name="fT890"><type><LREAL /></type></variable>
+            <variable name="fT891"><type><LREAL /></type></variable>
+            <variable name="fT892"><type><LREAL /></type></variable>
+            <variable name="fT893"><type><LREAL /></type></variable>
+            <variable name="fT894"><type><LREAL /></type></variable>
+            <variable name="fT895"><type><LREAL /></type></variable>
+            <variable name="fT896"><type><LREAL /></type></variable>
+            <variable name="fT897"><type><LREAL /></type></variable>
+            <variable name="fT898"><type><LREAL /></type></variable>
+            <variable name="fT899"><type><LREAL /></type></variable>
+            <variable name="fT900"><type><LREAL /></type></variable>
+            <variable name="fT901"><type><LREAL /></type></variable>
+            <variable name="fT902"><type><LREAL /></type></variable>
+            <variable name="fT903"><type><LREAL /></type></variable>
+            <variable name="fT904"><type><LREAL /></type></variable>
+            <variable name="fT905"><type><LREAL /></type></variable>
+            <variable name="fT906"><type><LREAL /></type></variable>
+            <variable name="fT907"><type><LREAL /></type></variable>
+            <variable name="fT908"><type><LREAL /></type></variable>
+            <variable name="fT909"><type><LREAL /></type></variable>
+            <variable name="fT910"><type><LREAL /></type></variable>
+            <variable name="fT911"><type><LREAL /></type></variable>
+            <variable name="fT912"><type><LREAL /></type></variable>
+            <variable name="fT913"><type><LREAL /></type></variable>
+            <variable name="fT914"><type><LREAL /></type></variable>
+            <variable name="fT915"><type><LREAL /></type></variable>
+            <variable name="fT916"><type><LREAL /></type></variable>
+            <variable name="fT917"><type><LREAL /></type></variable>
+            <variable name="fT918"><type><LREAL /></type></variable>
+            <variable name="fT919"><type><LREAL /></type></variable>
+            <variable name="fT920"><type><LREAL /></type></variable>
+            <variable name="fT921"><type><LREAL /></type></variable>
+            <variable name="fT922"><type><LREAL /></type></variable>
+            <variable name="fT923"><type><LREAL /></type></variable>
+            <variable name="fT924"><type><LREAL /></type></variable>
+            <variable name="fT925"><type><LREAL /></type></variable>
+            <variable name="fT926"><type><LREAL /></type></variable>
+            <variable name="fT927"><type><LREAL /></type></variable>
+            <variable name="fT928"><type><LREAL /></type></variable>
+            <variable name="fT929"><type><LREAL /></type></variable>
+            <variable name="fT930"><type><LREAL /></type></variable>
+            <variable name="fT931"><type><LREAL /></type></variable>
+            <variable name="fT932"><type><LREAL /></type></variable>
+            <variable name="fT933"><type><LREAL /></type></variable>
+            <variable name="fT934"><type><LREAL /></type></variable>
+            <variable name="fT935"><type><LREAL /></type></variable>
+            <variable name="fT936"><type><LREAL /></type></variable>
+            <variable name="fT937"><type><LREAL /></type></variable>
+            <variable name="fT938"><type><LREAL /></type></variable>
+            <variable name="fT939"><type><LREAL /></type></variable>
+            <variable name="fT940"><type><LREAL /></type></variable>
+            <variable name="fT941"><type><LREAL /></type></variable>
+            <variable name="fT942"><type><LREAL /></type></variable>
+            <variable name="fT943"><type><LREAL /></type></variable>
+            <variable name="fT944"><type><LREAL /></type></variable>
+            <variable name="fT945"><type><LREAL /></type></variable>
+            <variable name="fT946"><type><LREAL /></type></variable>
+            <variable name="fT947"><type><LREAL /></type></variable>
+            <variable name="fT948"><type><LREAL /></type></variable>
+            <variable name="fT949"><type><LREAL /></type></variable>
+            <variable name="fT950"><type><LREAL /></type></variable>
+            <variable name="fT951"><type><LREAL /></type></variable>
+            <variable name="fT952"><type><LREAL /></type></variable>
+            <variable name="fT953"><type><LREAL /></type></variable>
+            <variable name="fT954"><type><LREAL /></type></variable>
+            <variable name="fT955"><type><LREAL /></type></variable>
+            <variable name="fT956"><type><LREAL /></type></variable>
+            <variable name="fT957"><type><LREAL /></type></variable>
+            <variable name="fT958"><type><LREAL /></type></variable>
+            <variable name="fT959"><type><LREAL /></type></variable>
+            <variable name="fT960"><type><LREAL /></type></variable>
+            <variable name="fT961"><type><LREAL /></type></variable>
+            <variable name="fT962"><type><LREAL /></type></variable>
+            <variable name="fT963"><type><LREAL /></type></variable>
+            <variable name="fT964"><type><LREAL /></type></variable>
+            <variable name="fT965"><type><LREAL /></type></variable>
+            <variable name="fT966"><type><LREAL /></type></variable>
+            <variable name="fT967"><type><LREAL /></type></variable>
+            <variable name="fT968"><type><LREAL /></type></variable>
+            <variable name="fT969"><type><LREAL /></type></variable>
+            <variable name="fT970"><type><LREAL /></type></variable>
+            <variable name="fT971"><type><LREAL /></type></variable>
+            <variable name="fT972"><type><LREAL /></type></variable>
+            <variable name="fT973"><type><LREAL /></type></variable>
+            <variable name="fT974"><type><LREAL /></type></variable>
+            <variable name="fT975"><type><LREAL /></type></variable>
+            <variable name="fT976"><type><LREAL /></type></variable>
+            <variable name="fT977"><type><LREAL /></type></variable>
+            <variable name="fT978"><type><LREAL /></type></variable>
+            <variable name="fT979"><type><LREAL /></type></variable>
+            <variable name="fT980"><type><LREAL /></type></variable>
+            <variable name="fT981"><type><LREAL /></type></variable>
+            <variable name="fT982"><type><LREAL /></type></variable>
+            <variable name="fT983"><type><LREAL /></type></variable>
+            <variable name="fT984"><type><LREAL /></type></variable>
+            <variable name="fT985"><type><LREAL /></type></variable>
+            <variable name="fT986"><type><LREAL /></type></variable>
+            <variable name="fT987"><type><LREAL /></type></variable>
+            <variable name="fT988"><type><LREAL /></type></variable>
+            <variable name="fT989"><type><LREAL /></type></variable>
+            <variable name="fT990"><type><LREAL /></type></variable>
+            <variable name="fT991"><type><LREAL /></type></variable>
+            <variable name="fT992"><type><LREAL /></type></variable>
+            <variable name="fT993"><type><LREAL /></type></variable>
+            <variable name="fT994"><type><LREAL /></type></variable>
+            <variable name="fT995"><type><LREAL /></type></variable>
+            <variable name="fT996"><type><LREAL /></type></variable>
+            <variable name="fT997"><type><LREAL /></type></variable>
+            <variable name="fT998"><type><LREAL /></type></variable>
+            <variable name="fT999"><type><LREAL /></type></variable>
+            <variable name="fT1000"><type><LREAL /></type></variable>
+            <variable name="fT1001"><type><LREAL /></type></variable>
+            <variable name="fT1002"><type><LREAL /></type></variable>
+            <variable name="fT1003"><type><LREAL /></type></variable>
+            <variable name="fT1004"><type><LREAL /></type></variable>
+            <variable name="fT1005"><type><LREAL /></type></variable>
+            <variable name="fT1006"><type><LREAL /></type></variable>
+            <variable name="fT1007"><type><LREAL /></type></variable>
+            <variable name="fT1008"><type><LREAL /></type></variable>
+            <variable name="fT1009"><type><LREAL /></type></variable>
+            <variable name="fT1010"><type><LREAL /></type></variable>
+            <variable name="fT1011"><type><LREAL /></type></variable>
+            <variable name="fT1012"><type><LREAL /></type></variable>
+            <variable name="fT1013"><type><LREAL /></type></variable>
+            <variable name="fT1014"><type><LREAL /></type></variable>
+            <variable name="fT1015"><type><LREAL /></type></variable>
+            <variable name="fT1016"><type><LREAL /></type></variable>
+            <variable name="fT1017"><type><LREAL /></type></variable>
+            <variable name="fT1018"><type><LREAL /></type></variable>
+            <variable name="fT1019"><type><LREAL /></type></variable>
+            <variable name="fT1020"><type><LREAL /></type></variable>
+            <variable name="fT1021"><type><LREAL /></type></variable>
+            <variable name="fT1022"><type><LREAL /></type></variable>
+            <variable name="fT1023"><type><LREAL /></type></variable>
+            <variable name="fT1024"><type><LREAL /></type></variable>
+            <variable name="fT1025"><type><LREAL /></type></variable>
+            <variable name="fT1026"><type><LREAL /></type></variable>
+            <variable name="fT1027"><type><LREAL /></type></variable>
+            <variable name="fT1028"><type><LREAL /></type></variable>
+            <variable name="fT1029"><type><LREAL /></type></variable>
+            <variable name="fT1030"><type><LREAL /></type></variable>
+            <variable name="fT1031"><type><LREAL /></type></variable>
+            <variable name="fT1032"><type><LREAL /></type></variable>
+            <variable name="fT1033"><type><LREAL /></type></variable>
+            <variable name="fT1034"><type><LREAL /></type></variable>
+            <variable name="fT1035"><type><LREAL /></type></variable>
+            <variable name="fT1036"><type><LREAL /></type></variable>
+            <variable name="fT1037"><type><LREAL /></type></variable>
+            <variable name="fT1038"><type><LREAL /></type></variable>
+            <variable name="fT1039"><type><LREAL /></type></variable>
+            <variable name="fT1040"><type><LREAL /></type></variable>
+            <variable name="fT1041"><type><LREAL /></type></variable>
+            <variable name="fT1042"><type><LREAL /></type></variable>
+            <variable name="fT1043"><type><LREAL /></type></variable>
+            <variable name="fT1044"><type><LREAL /></type></variable>
+            <variable name="fT1045"><type><LREAL /></type></variable>
+            <variable name="fT1046"><type><LREAL /></type></variable>
+            <variable name="fT1047"><type><LREAL /></type></variable>
+            <variable name="fT1048"><type><LREAL /></type></variable>
+            <variable name="fT1049"><type><LREAL /></type></variable>
+            <variable name="fT1050"><type><LREAL /></type></variable>
+            <variable name="fT1051"><type><LREAL /></type></variable>
+            <variable name="fT1052"><type><LREAL /></type></variable>
+            <variable name="fT1053"><type><LREAL /></type></variable>
+            <variable name="fT1054"><type><LREAL /></type></variable>
+            <variable name="fT1055"><type><LREAL /></type></variable>
+            <variable name="fT1056"><type><LREAL /></type></variable>
+            <variable name="fT1057"><type><LREAL /></type></variable>
+            <variable name="fT1058"><type><LREAL /></type></variable>
+            <variable name="fT1059"><type><LREAL /></type></variable>
+            <variable name="fT1060"><type><LREAL /></type></variable>
+            <variable name="fT1061"><type><LREAL /></type></variable>
+            <variable name="fT1062"><type><LREAL /></type></variable>
+            <variable name="fT1063"><type><LREAL /></type></variable>
+            <variable name="fT1064"><type><LREAL /></type></variable>
+            <variable name="fT1065"><type><LREAL /></type></variable>
+            <variable name="fT1066"><type><LREAL /></type></variable>
+            <variable name="fT1067"><type><LREAL /></type></variable>
+            <variable name="fT1068"><type><LREAL /></type></variable>
+            <variable name="fT1069"><type><LREAL /></type></variable>
+            <variable name="fT1070"><type><LREAL /></type></variable>
+            <variable name="fT1071"><type><LREAL /></type></variable>
+            <variable name="fT1072"><type><LREAL /></type></variable>
+            <variable name="fT1073"><type><LREAL /></type></variable>
+            <variable name="fT1074"><type><LREAL /></type></variable>
+            <variable name="fT1075"><type><LREAL /></type></variable>
+            <variable name="fT1076"><type><LREAL /></type></variable>
+            <variable name="fT1077"><type><LREAL /></type></variable>
+            <variable name="fT1078"><type><LREAL /></type></variable>
+            <variable name="fT1079"><type><LREAL /></type></variable>
+            <variable name="fT1080"><type><LREAL /></type></variable>
+            <variable name="fT1081"><type><LREAL /></type></variable>
+            <variable name="fT1082"><type><LREAL /></type></variable>
+            <variable name="fT1083"><type><LREAL /></type></variable>
+            <variable name="fT1084"><type><LREAL /></type></variable>
+            <variable name="fT1085"><type><LREAL /></type></variable>
+            <variable name="fT1086"><type><LREAL /></type></variable>
+            <variable name="fT1087"><type><LREAL /></type></variable>
+            <variable name="fT1088"><type><LREAL /></type></variable>
+            <variable name="fT1089"><type><LREAL /></type></variable>
+            <variable name="fT1090"><type><LREAL /></type></variable>
+            <variable name="fT1091"><type><LREAL /></type></variable>
+            <variable name="fT1092"><type><LREAL /></type></variable>
+            <variable name="fT1093"><type><LREAL /></type></variable>
+            <variable name="fT1094"><type><LREAL /></type></variable>
+            <variable name="fT1095"><type><LREAL /></type></variable>
+            <variable name="fT1096"><type><LREAL /></type></variable>
+            <variable name="fT1097"><type><LREAL /></type></variable>
+            <variable name="fT1098"><type><LREAL /></type></variable>
+            <variable name="fT1099"><type><LREAL /></type></variable>
+            <variable name="fT1100"><type><LREAL /></type></variable>
+            <variable name="fT1101"><type><LREAL /></type></variable>
+            <variable name="fT1102"><type><LREAL /></type></variable>
+            <variable name="fT1103"><type><LREAL /></type></variable>
+            <variable name="fT1104"><type><LREAL /></type></variable>
+            <variable name="fT1105"><type><LREAL /></type></variable>
+            <variable name="fT1106"><type><LREAL /></type></variable>
+            <variable name="fT1107"><type><LREAL /></type></variable>
+            <variable name="fT1108"><type><LREAL /></type></variable>
+            <variable name="fT1109"><type><LREAL /></type></variable>
+            <variable name="fT1110"><type><LREAL /></type></variable>
+            <variable name="fT1111"><type><LREAL /></type></variable>
+            <variable name="fT1112"><type><LREAL /></type></variable>
+            <variable name="fT1113"><type><LREAL /></type></variable>
+            <variable name="fT1114"><type><LREAL /></type></variable>
+            <variable name="fT1115"><type><LREAL /></type></variable>
+            <variable name="fT1116"><type><LREAL /></type></variable>
+            <variable name="fT1117"><type><LREAL /></type></variable>
+            <variable name="fT1118"><type><LREAL /></type></variable>
+            <variable name="fT1119"><type><LREAL /></type></variable>
+            <variable name="fT1120"><type><LREAL /></type></variable>
+            <variable name="fT1121"><type><LREAL /></type></variable>
+            <variable name="fT1122"><type><LREAL /></type></variable>
+            <variable name="fT1123"><type><LREAL /></type></variable>
+            <variable name="fT1124"><type><LREAL /></type></variable>
+            <variable name="fT1125"><type><LREAL /></type></variable>
+            <variable name="fT1126"><type><LREAL /></type></variable>
+            <variable name="fT1127"><type><LREAL /></type></variable>
+            <variable name="fT1128"><type><LREAL /></type></variable>
+            <variable name="fT1129"><type><LREAL /></type></variable>
+            <variable name="fT1130"><type><LREAL /></type></variable>
+            <variable name="fT1131"><type><LREAL /></type></variable>
+            <variable name="fT1132"><type><LREAL /></type></variable>
+            <variable name="fT1133"><type><LREAL /></type></variable>
+            <variable name="fT1134"><type><LREAL /></type></variable>
+            <variable name="fT1135"><type><LREAL /></type></variable>
+            <variable name="fT1136"><type><LREAL /></type></variable>
+            <variable name="fT1137"><type><LREAL /></type></variable>
+            <variable name="fT1139"><type><LREAL /></type></variable>
+            <variable name="fT1140"><type><LREAL /></type></variable>
+            <variable name="fT1141"><type><LREAL /></type></variable>
+            <variable name="fT1142"><type><LREAL /></type></variable>
+            <variable name="fT1143"><type><LREAL /></type></variable>
+            <variable name="fT1144"><type><LREAL /></type></variable>
+            <variable name="fT1145"><type><LREAL /></type></variable>
+            <variable name="fT1146"><type><LREAL /></type></variable>
+            <variable name="fT1147"><type><LREAL /></type></variable>
+            <variable name="fT1148"><type><LREAL /></type></variable>
+            <variable name="fT1149"><type><LREAL /></type></variable>
+            <variable name="fT1150"><type><LREAL /></type></variable>
+            <variable name="fT1151"><type><LREAL /></type></variable>
+            <variable name="fT1152"><type><LREAL /></type></variable>
+            <variable name="fT1153"><type><LREAL /></type></variable>
+            <variable name="fT1154"><type><LREAL /></type></variable>
+            <variable name="fT1155"><type><LREAL /></type></variable>
+            <variable name="fT1156"><type><LREAL /></type></variable>
+            <variable name="fT1157"><type><LREAL /></type></variable>
+            <variable name="fT1158"><type><LREAL /></type></variable>
+            <variable name="fT1159"><type><LREAL /></type></variable>
+            <variable name="fT1160"><type><LREAL /></type></variable>
+            <variable name="fT1161"><type><LREAL /></type></variable>
+            <variable name="fT1162"><type><LREAL /></type></variable>
+            <variable name="fT1163"><type><LREAL /></type></variable>
+            <variable name="fT1164"><type><LREAL /></type></variable>
+            <variable name="fT1165"><type><LREAL /></type></variable>
+            <variable name="fT1166"><type><LREAL /></type></variable>
+            <variable name="fT1167"><type><LREAL /></type></variable>
+            <variable name="fT1168"><type><LREAL /></type></variable>
+            <variable name="fT1169"><type><LREAL /></type></variable>
+            <variable name="fT1170"><type><LREAL /></type></variable>
+            <variable name="fT1171"><type><LREAL /></type></variable>
+            <variable name="fT1172"><type><LREAL /></type></variable>
+            <variable name="fT1173"><type><LREAL /></type></variable>
+            <variable name="fT1174"><type><LREAL /></type></variable>
+            <variable name="fT1175"><type><LREAL /></type></variable>
+            <variable name="fT1176"><type><LREAL /></type></variable>
+            <variable name="fT1177"><type><LREAL /></type></variable>
+            <variable name="fT1178"><type><LREAL /></type></variable>
+            <variable name="fT1179"><type><LREAL /></type></variable>
+            <variable name="fT1180"><type><LREAL /></type></variable>
+            <variable name="fT1181"><type><LREAL /></type></variable>
+            <variable name="fT1182"><type><LREAL /></type></variable>
+            <variable name="fT1183"><type><LREAL /></type></variable>
+            <variable name="fT1184"><type><LREAL /></type></variable>
+            <variable name="fT1185"><type><LREAL /></type></variable>
+            <variable name="fT1186"><type><LREAL /></type></variable>
+            <variable name="fT1187"><type><LREAL /></type></variable>
+            <variable name="fT1188"><type><LREAL /></type></variable>
+            <variable name="fT1189"><type><LREAL /></type></variable>
+            <variable name="fT1190"><type><LREAL /></type></variable>
+            <variable name="fT1191"><type><LREAL /></type></variable>
+            <variable name="fT1192"><type><LREAL /></type></variable>
+            <variable name="fT1193"><type><LREAL /></type></variable>
+            <variable name="fT1194"><type><LREAL /></type></variable>
+            <variable name="fT1195"><type><LREAL /></type></variable>
+            <variable name="fT1196"><type><LREAL /></type></variable>
+            <variable name="fT1197"><type><LREAL /></type></variable>
+            <variable name="fT1198"><type><LREAL /></type></variable>
+            <variable name="fT1199"><type><LREAL /></type></variable>
+            <variable name="fT1200"><type><LREAL /></type></variable>
+            <variable name="fT1201"><type><LREAL /></type></variable>
+            <variable name="fT1202"><type><LREAL /></type></variable>
+            <variable name="fT1203"><type><LREAL /></type></variable>
+            <variable name="fT1204"><type><LREAL /></type></variable>
+            <variable name="fT1205"><type><LREAL /></type></variable>
+            <variable name="fT1206"><type><LREAL /></type></variable>
+            <variable name="fT1207"><type><LREAL /></type></variable>
+            <variable name="fT1208"><type><LREAL /></type></variable>
+            <variable name="fT1209"><type><LREAL /></type></variable>
+            <variable name="fT1210"><type><LREAL /></type></variable>
+            <variable name="fT1211"><type><LREAL /></type></variable>
+            <variable name="fT1212"><type><LREAL /></type></variable>
+            <variable name="fT1213"><type><LREAL /></type></variable>
+            <variable name="fT1214"><type><LREAL /></type></variable>
+            <variable name="fT1215"><type><LREAL /></type></variable>
+            <variable name="fT1216"><type><LREAL /></type></variable>
+            <variable name="fT1217"><type><LREAL /></type></variable>
+            <variable name="fT1218"><type><LREAL /></type></variable>
+            <variable name="fT1219"><type><LREAL /></type></variable>
+            <variable name="fT1220"><type><LREAL /></type></variable>
+            <variable name="fT1221"><type><LREAL /></type></variable>
+            <variable name="fT1222"><type><LREAL /></type></variable>
+            <variable name="fT1223"><type><LREAL /></type></variable>
+            <variable name="fT1224"><type><LREAL /></type></variable>
+            <variable name="fT1225"><type><LREAL /></type></variable>
+            <variable name="fT1226"><type><LREAL /></type></variable>
+            <variable name="fT1227"><type><LREAL /></type></variable>
+            <variable name="fT1228"><type><LREAL /></type></variable>
+            <variable name="fT1229"><type><LREAL /></type></variable>
+            <variable name="fT1230"><type><LREAL /></type></variable>
+            <variable name="fT1231"><type><LREAL /></type></variable>
+            <variable name="fT1232"><type><LREAL /></type></variable>
+            <variable name="fT1233"><type><LREAL /></type></variable>
+            <variable name="fT1234"><type><LREAL /></type></variable>
+            <variable name="fT1235"><type><LREAL /></type></variable>
+            <variable name="fT1236"><type><LREAL /></type></variable>
+            <variable name="fT1237"><type><LREAL /></type></variable>
+            <variable name="fT1238"><type><LREAL /></type></variable>
+            <variable name="fT1239"><type><LREAL /></type></variable>
+            <variable name="fT1240"><type><LREAL /></type></variable>
+            <variable name="fT1241"><type><LREAL /></type></variable>
+            <variable name="fT1242"><type><LREAL /></type></variable>
+            <variable name="fT1243"><type><LREAL /></type></variable>
+            <variable name="fT1244"><type><LREAL /></type></variable>
+            <variable name="fT1245"><type><LREAL /></type></variable>
+            <variable name="fT1246"><type><LREAL /></type></variable>
+            <variable name="fT1247"><type><LREAL /></type></variable>
+            <variable name="fT1248"><type><LREAL /></type></variable>
+            <variable name="fT1249"><type><LREAL /></type></variable>
+            <variable name="fT1250"><type><LREAL /></type></variable>
+            <variable name="fT1251"><type><LREAL /></type></variable>
+            <variable name="fT1252"><type><LREAL /></type></variable>
+            <variable name="fT1253"><type><LREAL /></type></variable>
+            <variable name="fT1254"><type><LREAL /></type></variable>
+            <variable name="fT1255"><type><LREAL /></type></variable>
+            <variable name="fT1256"><type><LREAL /></type></variable>
+            <variable name="fT1257"><type><LREAL /></type></variable>
+            <variable name="fT1258"><type><LREAL /></type></variable>
+            <variable name="fT1259"><type><LREAL /></type></variable>
+            <variable name="fT1260"><type><LREAL /></type></variable>
+            <variable name="fT1261"><type><LREAL /></type></variable>
+            <variable name="fT1262"><type><LREAL /></type></variable>
+            <variable name="fT1263"><type><LREAL /></type></variable>
+            <variable name="fT1264"><type><LREAL /></type></variable>
+            <variable name="fT1265"><type><LREAL /></type></variable>
+            <variable name="fT1266"><type><LREAL /></type></variable>
+            <variable name="fT1267"><type><LREAL /></type></variable>
+            <variable name="fT1268"><type><LREAL /></type></variable>
+            <variable name="fT1269"><type><LREAL /></type></variable>
+            <variable name="fT1270"><type><LREAL /></type></variable>
+            <variable name="fT1271"><type><LREAL /></type></variable>
+            <variable name="fT1272"><type><LREAL /></type></variable>
+            <variable name="fT1273"><type><LREAL /></type></variable>
+            <variable name="fT1274"><type><LREAL /></type></variable>
+            <variable name="fT1275"><type><LREAL /></type></variable>
+            <variable name="fT1276"><type><LREAL /></type></variable>
+            <variable name="fT1277"><type><LREAL /></type></variable>
+            <variable name="fT1278"><type><LREAL /></type></variable>
+            <variable name="fT1279"><type><LREAL /></type></variable>
+            <variable name="fT1280"><type><LREAL /></type></variable>
+            <variable name="fT1281"><type><LREAL /></type></variable>
+            <variable name="fT1282"><type><LREAL /></type></variable>
+            <variable name="fT1283"><type><LREAL /></type></variable>
+            <variable name="fT1284"><type><LREAL /></type></variable>
+            <variable name="fT1285"><type><LREAL /></type></variable>
+            <variable name="fT1286"><type><LREAL /></type></variable>
+            <variable name="fT1287"><type><LREAL /></type></variable>
+            <variable name="fT1288"><type><LREAL /></type></variable>
+            <variable name="fT1289"><type><LREAL /></type></variable>
+            <variable name="fT1290"><type><LREAL /></type></variable>
+            <variable name="fT1291"><type><LREAL /></type></variable>
+            <variable name="fT1292"><type><LREAL /></type></variable>
+            <variable name="fT1294"><type><LREAL /></type></variable>
+            <variable name="fT1298"><type><LREAL /></type></variable>
+            <variable name="fT1299"><type><LREAL /></type></variable>
+            <variable name="fT1302"><type><LREAL /></type></variable>
+            <variable name="fT1303"><type><LREAL /></type></variable>
+            <variable name="fT1306"><type><LREAL /></type></variable>
+            <variable name="fT1307"><type><LREAL /></type></variable>
+            <variable name="fT1310"><type><LREAL /></type></variable>
+            <variable name="fT1311"><type><LREAL /></type></variable>
+            <variable name="fT1314"><type><LREAL /></type></variable>
+            <variable name="fT1315"><type><LREAL /></type></variable>
+            <variable name="fT1318"><type><LREAL /></type></variable>
+            <variable name="fT1319"><type><LREAL /></type></variable>
+            <variable name="fT1322"><type><LREAL /></type></variable>
+            <variable name="fT1323"><type><LREAL /></type></variable>
+            <variable name="fT1326"><type><LREAL /></type></variable>
+            <variable name="fT1327"><type><LREAL /></type></variable>
+            <variable name="fT1330"><type><LREAL /></type></variable>
+            <variable name="fT1331"><type><LREAL /></type></variable>
+            <variable name="fT1334"><type><LREAL /></type></variable>
+            <variable name="fT1335"><type><LREAL /></type></variable>
+            <variable name="fT1338"><type><LREAL /></type></variable>
+            <variable name="fT1339"><type><LREAL /></type></variable>
+            <variable name="fT1342"><type><LREAL /></type></variable>
+            <variable name="fT1343"><type><LREAL /></type></variable>
+            <variable name="fT1344"><type><LREAL /></type></variable>
+            <variable name="fT1345"><type><LREAL /></type></variable>
+            <variable name="fT1346"><type><LREAL /></type></variable>
+            <variable name="fT1347"><type><LREAL /></type></variable>
+            <variable name="fT1348"><type><LREAL /></type></variable>
+            <variable name="fT1349"><type><LREAL /></type></variable>
+            <variable name="fT1350"><type><LREAL /></type></variable>
+            <variable name="fT1351"><type><LREAL /></type></variable>
+            <variable name="fT1352"><type><LREAL /></type></variable>
+            <variable name="fT1353"><type><LREAL /></type></variable>
+            <variable name="fT1354"><type><LREAL /></type></variable>
+            <variable name="fT1355"><type><LREAL /></type></variable>
+            <variable name="fT1356"><type><LREAL /></type></variable>
+            <variable name="fT1357"><type><LREAL /></type></variable>
+            <variable name="fT1358"><type><LREAL /></type></variable>
+            <variable name="fT1360"><type><LREAL /></type></variable>
+            <variable name="fT1361"><type><LREAL /></type></variable>
+            <variable name="fT1362"><type><LREAL /></type></variable>
+            <variable name="fT1363"><type><LREAL /></type></variable>
+            <variable name="fT1364"><type><LREAL /></type></variable>
+            <variable name="fT1365"><type><LREAL /></type></variable>
+            <variable name="fT1366"><type><LREAL /></type></variable>
+            <variable name="fT1367"><type><LREAL /></type></variable>
+            <variable name="fT1368"><type><LREAL /></type></variable>
+            <variable name="fT1369"><type><LREAL /></type></variable>
+            <variable name="fT1370"><type><LREAL /></type></variable>
+            <variable name="fT1371"><type><LREAL /></type></variable>
+            <variable name="fT1372"><type><LREAL /></type></variable>
+            <variable name="fT1373"><type><LREAL /></type></variable>
+            <variable name="fT1374"><type><LREAL /></type></variable>
+            <variable name="fT1375"><type><LREAL /></type></variable>
+            <variable name="fT1376"><type><LREAL /></type></variable>
+            <variable name="fT1377"><type><LREAL /></type></variable>
+            <variable name="fT1378"><type><LREAL /></type></variable>
+            <variable name="fT1379"><type><LREAL /></type></variable>
+            <variable name="fT1380"><type><LREAL /></type></variable>
+            <variable name="fT1381"><type><LREAL /></type></variable>
+            <variable name="fT1382"><type><LREAL /></type></variable>
+            <variable name="fT1383"><type><LREAL /></type></variable>
+            <variable name="fT1384"><type><LREAL /></type></variable>
+            <variable name="fT1385"><type><LREAL /></type></variable>
+            <variable name="fT1386"><type><LREAL /></type></variable>
+            <variable name="fT1387"><type><LREAL /></type></variable>
+            <variable name="fT1388"><type><LREAL /></type></variable>
+            <variable name="fT1389"><type><LREAL /></type></variable>
+            <variable name="fT1390"><type><LREAL /></type></variable>
+            <variable name="fT1392"><type><LREAL /></type></variable>
+            <variable name="fT1393"><type><LREAL /></type></variable>
+            <variable name="fT1394"><type><LREAL /></type></variable>
+            <variable name="fT1395"><type><LREAL /></type></variable>
+            <variable name="fT1396"><type><LREAL /></type></variable>
+            <variable name="fT1397"><type><LREAL /></type></variable>
+            <variable name="fT1398"><type><LREAL /></type></variable>
+            <variable name="fT1399"><type><LREAL /></type></variable>
+            <variable name="fT1400"><type><LREAL /></type></variable>
+            <variable name="fT1401"><type><LREAL /></type></variable>
+            <variable name="fT1402"><type><LREAL /></type></variable>
+            <variable name="fT1403"><type><LREAL /></type></variable>
+            <variable name="fT1404"><type><LREAL /></type></variable>
+            <variable name="fT1405"><type><LREAL /></type></variable>
+            <variable name="fT1406"><type><LREAL /></type></variable>
+            <variable name="fT1407"><type><LREAL /></type></variable>
+            <variable name="fT1408"><type><LREAL /></type></variable>
+            <variable name="fT1409"><type><LREAL /></type></variable>
+            <variable name="fT1410"><type><LREAL /></type></variable>
+            <variable name="fT1411"><type><LREAL /></type></variable>
+            <variable name="fT1412"><type><LREAL /></type></variable>
+            <variable name="fT1413"><type><LREAL /></type></variable>
+            <variable name="fT1414"><type><LREAL /></type></variable>
+            <variable name="fT1415"><type><LREAL /></type></variable>
+            <variable name="fT1416"><type><LREAL /></type></variable>
+            <variable name="fT1417"><type><LREAL /></type></variable>
+            <variable name="fT1418"><type><LREAL /></type></variable>
+            <variable name="fT1419"><type><LREAL /></type></variable>
+            <variable name="fT1420"><type><LREAL /></type></variable>
+            <variable name="fT1421"><type><LREAL /></type></variable>
+            <variable name="fT1422"><type><LREAL /></type></variable>
+            <variable name="fT1423"><type><LREAL /></type></variable>
+            <variable name="fT1425"><type><LREAL /></type></variable>
+            <variable name="fT1426"><type><LREAL /></type></variable>
+            <variable name="fT1427"><type><LREAL /></type></variable>
+            <variable name="fT1428"><type><LREAL /></type></variable>
+            <variable name="fT1430"><type><LREAL /></type></variable>
+            <variable name="fT1431"><type><LREAL /></type></variable>
+            <variable name="fT1432"><type><LREAL /></type></variable>
+            <variable name="fT1433"><type><LREAL /></type></variable>
+            <variable name="fT1434"><type><LREAL /></type></variable>
+            <variable name="fT1435"><type><LREAL /></type></variable>
+            <variable name="fT1436"><type><LREAL /></type></variable>
+            <variable name="fT1437"><type><LREAL /></type></variable>
+            <variable name="fT1438"><type><LREAL /></type></variable>
+            <variable name="fT1439"><type><LREAL /></type></variable>
+            <variable name="fT1440"><type><LREAL /></type></variable>
+            <variable name="fT1441"><type><LREAL /></type></variable>
+            <variable name="fT1442"><type><LREAL /></type></variable>
+            <variable name="fT1443"><type><LREAL /></type></variable>
+            <variable name="fT1444"><type><LREAL /></type></variable>
+            <variable name="fT1445"><type><LREAL /></type></variable>
+            <variable name="fT1446"><type><LREAL /></type></variable>
+            <variable name="fT1447"><type><LREAL /></type></variable>
+            <variable name="fT1448"><type><LREAL /></type></variable>
+            <variable name="fT1449"><type><LREAL /></type></variable>
+            <variable name="fT1450"><type><LREAL /></type></variable>
+            <variable name="fT1451"><type><LREAL /></type></variable>
+            <variable name="fT1452"><type><LREAL /></type></variable>
+            <variable name="fT1453"><type><LREAL /></type></variable>
+            <variable name="fT1454"><type><LREAL /></type></variable>
+            <variable name="fT1455"><type><LREAL /></type></variable>
+            <variable name="fT1456"><type><LREAL /></type></variable>
+            <variable name="fT1457"><type><LREAL /></type></variable>
+            <variable name="fT1458"><type><LREAL /></type></variable>
+            <variable name="fT1459"><type><LREAL /></type></variable>
+            <variable name="fT1460"><type><LREAL /></type></variable>
+            <variable name="fT1461"><type><LREAL /></type></variable>
+            <variable name="fT1462"><type><LREAL /></type></variable>
+            <variable name="fT1463"><type><LREAL /></type></variable>
+            <variable name="fT1464"><type><LREAL /></type></variable>
+            <variable name="fT1465"><type><LREAL /></type></variable>
+            <variable name="fT1466"><type><LREAL /></type></variable>
+            <variable name="fT1467"><type><LREAL /></type></variable>
+            <variable name="fT1468"><type><LREAL /></type></variable>
+            <variable name="fT1469"><type><LREAL /></type></variable>
+            <variable name="fT1470"><type><LREAL /></type></variable>
+            <variable name="fT1471"><type><LREAL /></type></variable>
+            <variable name="fT1472"><type><LREAL /></type></variable>
+            <variable name="fT1473"><type><LREAL /></type></variable>
+            <variable name="fT1474"><type><LREAL /></type></variable>
+            <variable name="fT1475"><type><LREAL /></type></variable>
+            <variable name="fT1476"><type><LREAL /></type></variable>
+            <variable name="fT1477"><type><LREAL /></type></variable>
+            <variable name="fT1478"><type><LREAL /></type></variable>
+            <variable name="fT1479"><type><LREAL /></type></variable>
+            <variable name="fT1480"><type><LREAL /></type></variable>
+            <variable name="fT1481"><type><LREAL /></type></variable>
+            <variable name="fT1482"><type><LREAL /></type></variable>
+            <variable name="fT1483"><type><LREAL /></type></variable>
+            <variable name="fT1484"><type><LREAL /></type></variable>
+            <variable name="fT1485"><type><LREAL /></type></variable>
+            <variable name="fT1486"><type><LREAL /></type></variable>
+            <variable name="fT1487"><type><LREAL /></type></variable>
+            <variable name="fT1488"><type><LREAL /></type></variable>
+            <variable name="fT1489"><type><LREAL /></type></variable>
+            <variable name="fT1490"><type><LREAL /></type></variable>
+            <variable name="fT1491"><type><LREAL /></type></variable>
+            <variable name="fT1492"><type><LREAL /></type></variable>
+            <variable name="fT1493"><type><LREAL /></type></variable>
+            <variable name="fT1494"><type><LREAL /></type></variable>
+            <variable name="fT1495"><type><LREAL /></type></variable>
+            <variable name="fT1496"><type><LREAL /></type></variable>
+            <variable name="fT1497"><type><LREAL /></type></variable>
+            <variable name="fT1498"><type><LREAL /></type></variable>
+            <variable name="fT1499"><type><LREAL /></type></variable>
+            <variable name="fT1500"><type><LREAL /></type></variable>
+            <variable name="fT1501"><type><LREAL /></type></variable>
+            <variable name="fT1502"><type><LREAL /></type></variable>
+            <variable name="fT1503"><type><LREAL /></type></variable>
+            <variable name="fT1504"><type><LREAL /></type></variable>
+            <variable name="fT1505"><type><LREAL /></type></variable>
+            <variable name="fT1506"><type><LREAL /></type></variable>
+            <variable name="fT1507"><type><LREAL /></type></variable>
+            <variable name="fT1508"><type><LREAL /></type></variable>
+            <variable name="fT1509"><type><LREAL /></type></variable>
+            <variable name="fT1510"><type><LREAL /></type></variable>
+            <variable name="fT1511"><type><LREAL /></type></variable>
+            <variable name="fT1512"><type><LREAL /></type></variable>
+            <variable name="fT1513"><type><LREAL /></type></variable>
+            <variable name="fT1514"><type><LREAL /></type></variable>
+            <variable name="fT1515"><type><LREAL /></type></variable>
+            <variable name="fT1516"><type><LREAL /></type></variable>
+            <variable name="fT1517"><type><LREAL /></type></variable>
+            <variable name="fT1518"><type><LREAL /></type></variable>
+            <variable name="fT1519"><type><LREAL /></type></variable>
+            <variable name="fT1520"><type><LREAL /></type></variable>
+            <variable name="fT1521"><type><LREAL /></type></variable>
+            <variable name="fT1522"><type><LREAL /></type></variable>
+            <variable name="fT1523"><type><LREAL /></type></variable>
+            <variable name="fT1524"><type><LREAL /></type></variable>
+            <variable name="fT1525"><type><LREAL /></type></variable>
+            <variable name="fT1526"><type><LREAL /></type></variable>
+            <variable name="fT1527"><type><LREAL /></type></variable>
+            <variable name="fT1528"><type><LREAL /></type></variable>
+            <variable name="fT1529"><type><LREAL /></type></variable>
+            <variable name="fT1530"><type><LREAL /></type></variable>
+            <variable name="fT1531"><type><LREAL /></type></variable>
+            <variable name="fT1532"><type><LREAL /></type></variable>
+            <variable name="fT1533"><type><LREAL /></type></variable>
+            <variable name="fT1534"><type><LREAL /></type></variable>
+            <variable name="fT1535"><type><LREAL /></type></variable>
+            <variable name="fT1536"><type><LREAL /></type></variable>
+            <variable name="fT1537"><type><LREAL /></type></variable>
+            <variable name="fT1538"><type><LREAL /></type></variable>
+            <variable name="fT1539"><type><LREAL /></type></variable>
+            <variable name="fT1540"><type><LREAL /></type></variable>
+            <variable name="fT1541"><type><LREAL /></type></variable>
+            <variable name="fT1542"><type><LREAL /></type></variable>
+            <variable name="fT1543"><type><LREAL /></type></variable>
+            <variable name="fT1544"><type><LREAL /></type></variable>
+            <variable name="fT1545"><type><LREAL /></type></variable>
+            <variable name="fT1546"><type><LREAL /></type></variable>
+            <variable name="fT1547"><type><LREAL /></type></variable>
+            <variable name="fT1548"><type><LREAL /></type></variable>
+            <variable name="fT1549"><type><LREAL /></type></variable>
+            <variable name="fT1550"><type><LREAL /></type></variable>
+            <variable name="fT1551"><type><LREAL /></type></variable>
+            <variable name="fT1552"><type><LREAL /></type></variable>
+            <variable name="fT1553"><type><LREAL /></type></variable>
+            <variable name="fT1554"><type><LREAL /></type></variable>
+            <variable name="fT1555"><type><LREAL /></type></variable>
+            <variable name="fT1556"><type><LREAL /></type></variable>
+            <variable name="fT1557"><type><LREAL /></type></variable>
+            <variable name="fT1559"><type><LREAL /></type></variable>
+            <variable name="fT1560"><type><LREAL /></type></variable>
+            <variable name="fT1561"><type><LREAL /></type></variable>
+            <variable name="fT1562"><type><LREAL /></type></variable>
+            <variable name="fT1563"><type><LREAL /></type></variable>
+            <variable name="fT1564"><type><LREAL /></type></variable>
+            <variable name="fT1566"><type><LREAL /></type></variable>
+            <variable name="fT1567"><type><LREAL /></type></variable>
+            <variable name="fT1568"><type><LREAL /></type></variable>
+            <variable name="fT1569"><type><LREAL /></type></variable>
+            <variable name="fT1570"><type><LREAL /></type></variable>
+            <variable name="fT1571"><type><LREAL /></type></variable>
+            <variable name="fT1573"><type><LREAL /></type></variable>
+            <variable name="fT1574"><type><LREAL /></type></variable>
+            <variable name="fT1575"><type><LREAL /></type></variable>
+            <variable name="fT1576"><type><LREAL /></type></variable>
+            <variable name="fT1577"><type><LREAL /></type></variable>
+            <variable name="fT1578"><type><LREAL /></type></variable>
+            <variable name="fT1579"><type><LREAL /></type></variable>
+            <variable name="fT1580"><type><LREAL /></type></variable>
+            <variable name="fT1581"><type><LREAL /></type></variable>
+            <variable name="fT1582"><type><LREAL /></type></variable>
+          </tempVars>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT8 := aQd[1] - aXdD[1];
+fT9 := aZ1[1] - fT8;
+fT10 := aBeta2[1] * fT9;
+fT11 := fPeriod * fT10;
+fT12 := aZ2[1] - fT11;
+fT13 := 5.0 * fT12;
+fT16 := F_Max(0.0, aStiffness[1]);
+fT17 := 5.0 * fT16;
+fT18 := F_Max(0.0, fT17);
+fT19 := SQRT(fT18);
+fT22 := F_Max(0.0, aDampingRatio[1]);
+fT23 := 2.0 * fT22;
+fT24 := fT19 * fT23;
+fT26 := aDelta[1] * fT16;
+fT27 := fT13 - fT26;
+fT28 := fPeriod * fT27;
+fT30 := 5.0 * aDeltaD[1];
+fT31 := fT28 + fT30;
+fT33 := fPeriod * fPeriod;
+fT34 := fT16 * fT33;
+fT35 := fPeriod * fT24;
+fT36 := 5.0 + fT35;
+fT37 := fT34 + fT36;
+fT38 := F_Max(1.0E-12, fT37);
+IF fT38 &lt;&gt; 0.0 THEN
+    fT39 := fT31 / fT38;
+ELSE
+    fT39 := 0.0; (* never runs: fT38 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT40 := fT24 * fT39;
+fT41 := fPeriod * fT39;
+fT42 := aDelta[1] + fT41;
+fT43 := fT16 * fT42;
+fT44 := fT40 + fT43;
+fT45 := fT13 - fT44;
+fT47 := 1.0 / 5.0;
+fT48 := fT45 * fT47;
+fT49 := aXdDd[1] + fT48;
+fT52 := aXd[1] + fT42;
+fT53 := aQ[1] - fT52;
+fT55 := F_Max(0.0, aBandwidth[1]);
+fT56 := fT55 * fT55;
+fT57 := fT53 * fT56;
+fT58 := aXdD[1] + fT39;
+fT59 := aQd[1] - fT58;
+fT60 := 2.0 * fT55;
+fT61 := fT59 * fT60;
+fT62 := fT57 + fT61;
+fT63 := fT49 - fT62;
+fT64 := fT63 - fT12;
+fT65 := 5.0 * fT64;
+fT72 := aQd[2] - aXdD[2];
+fT73 := aZ1[2] - fT72;
+fT74 := aBeta2[2] * fT73;
+fT75 := fPeriod * fT74;
+fT76 := aZ2[2] - fT75;
+fT77 := 5.0 * fT76;
+fT79 := F_Max(0.0, aStiffness[2]);
+fT80 := 5.0 * fT79;
+fT81 := F_Max(0.0, fT80);
+fT82 := SQRT(fT81);
+fT84 := F_Max(0.0, aDampingRatio[2]);
+fT85 := 2.0 * fT84;
+fT86 := fT82 * fT85;
+fT88 := aDelta[2] * fT79;
+fT89 := fT77 - fT88;
+fT90 := fPeriod * fT89;
+fT92 := 5.0 * aDeltaD[2];
+fT93 := fT90 + fT92;
+fT94 := fT33 * fT79;
+fT95 := fPeriod * fT86;
+fT96 := 5.0 + fT95;
+fT97 := fT94 + fT96;
+fT98 := F_Max(1.0E-12, fT97);
+IF fT98 &lt;&gt; 0.0 THEN
+    fT99 := fT93 / fT98;
+ELSE
+    fT99 := 0.0; (* never runs: fT98 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT100 := fT86 * fT99;
+fT101 := fPeriod * fT99;
+fT102 := aDelta[2] + fT101;
+fT103 := fT79 * fT102;
+fT104 := fT100 + fT103;
+fT105 := fT77 - fT104;
+fT106 := fT47 * fT105;
+fT107 := aXdDd[2] + fT106;
+fT110 := aXd[2] + fT102;
+fT111 := aQ[2] - fT110;
+fT113 := F_Max(0.0, aBandwidth[2]);
+fT114 := fT113 * fT113;
+fT115 := fT111 * fT114;
+fT116 := aXdD[2] + fT99;
+fT117 := aQd[2] - fT116;
+fT118 := 2.0 * fT113;
+fT119 := fT117 * fT118;
+fT120 := fT115 + fT119;
+fT121 := fT107 - fT120;
+fT122 := fT121 - fT76;
+fT123 := 5.0 * fT122;
+fT131 := aQd[3] - aXdD[3];
+fT132 := aZ1[3] - fT131;
+fT133 := aBeta2[3] * fT132;
+fT134 := fPeriod * fT133;
+fT135 := aZ2[3] - fT134;
+fT136 := 5.0 * fT135;
+fT138 := F_Max(0.0, aStiffness[3]);
+fT139 := 5.0 * fT138;
+fT140 := F_Max(0.0, fT139);
+fT141 := SQRT(fT140);
+fT143 := F_Max(0.0, aDampingRatio[3]);
+fT144 := 2.0 * fT143;
+fT145 := fT141 * fT144;
+fT147 := aDelta[3] * fT138;
+fT148 := fT136 - fT147;
+fT149 := fPeriod * fT148;
+fT151 := 5.0 * aDeltaD[3];
+fT152 := fT149 + fT151;
+fT153 := fT33 * fT138;
+fT154 := fPeriod * fT145;
+fT155 := 5.0 + fT154;
+fT156 := fT153 + fT155;
+fT157 := F_Max(1.0E-12, fT156);
+IF fT157 &lt;&gt; 0.0 THEN
+    fT158 := fT152 / fT157;
+ELSE
+    fT158 := 0.0; (* never runs: fT157 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT159 := fT145 * fT158;
+fT160 := fPeriod * fT158;
+fT161 := aDelta[3] + fT160;
+fT162 := fT138 * fT161;
+fT163 := fT159 + fT162;
+fT164 := fT136 - fT163;
+fT165 := fT47 * fT164;
+fT166 := aXdDd[3] + fT165;
+fT169 := aXd[3] + fT161;
+fT170 := aQ[3] - fT169;
+fT172 := F_Max(0.0, aBandwidth[3]);
+fT173 := fT172 * fT172;
+fT174 := fT170 * fT173;
+fT175 := aXdD[3] + fT158;
+fT176 := aQd[3] - fT175;
+fT177 := 2.0 * fT172;
+fT178 := fT176 * fT177;
+fT179 := fT174 + fT178;
+fT180 := fT166 - fT179;
+fT181 := fT180 - fT135;
+fT182 := 5.0 * fT181;
+fT183 := 49.050000000000004 + fT182;
+fT187 := COS(aQ[5]);
+fT189 := COS(aQ[4]);
+fT190 := fT187 * fT189;
+fT192 := fT190 * 0.075;
+fT194 := COS(aQ[6]);
+fT195 := fT194 * fT187;
+fT196 := SIN(aQ[4]);
+fT197 := fT194 * fT196;
+fT198 := SIN(aQ[6]);
+fT199 := SIN(aQ[5]);
+fT200 := fT198 * fT199;
+fT201 := fT189 * fT200;
+fT202 := fT197 - fT201;
+fT203 := fT195 * fT202;
+fT204 := fT198 * fT187;
+fT205 := fT198 * fT196;
+fT206 := fT194 * fT199;
+fT207 := fT189 * fT206;
+fT208 := fT205 + fT207;
+fT209 := fT204 * fT208;
+fT210 := fT203 - fT209;
+fT211 := fT201 - fT197;
+fT212 := fT195 * fT211;
+fT213 := fT209 + fT212;
+fT214 := fT210 + fT213;
+fT215 := fT192 * fT214;
+fT217 := fT199 * 0.05416666666666667;
+fT218 := fT204 * 2.0;
+fT219 := fT195 * fT218;
+fT220 := fT195 * 2.0;
+fT221 := fT204 * fT220;
+fT222 := fT219 - fT221;
+fT223 := fT217 * fT222;
+fT224 := fT215 - fT223;
+fT225 := 2.0 * fT224;
+fT226 := fT187 * fT196;
+fT227 := fT226 * 0.05416666666666667;
+fT228 := fT190 * fT227;
+fT229 := fT190 * 0.05416666666666667;
+fT230 := fT226 * fT229;
+fT231 := fT228 + fT230;
+fT232 := fT226 * fT192;
+fT233 := fT226 * 0.075;
+fT234 := fT190 * fT233;
+fT235 := fT232 + fT234;
+fT236 := fT231 - fT235;
+fT237 := fT225 - fT236;
+fT238 := aQd[6] * fT237;
+fT240 := fT199 * fT199;
+fT241 := fT195 * fT195;
+fT242 := fT204 * fT204;
+fT243 := fT241 + fT242;
+fT244 := fT240 + fT243;
+fT245 := 0.05416666666666667 * fT244;
+fT246 := fT245 * fT222;
+fT247 := 0.05416666666666667 * fT222;
+fT248 := fT244 * fT247;
+fT249 := fT246 + fT248;
+fT250 := fT195 * fT208;
+fT251 := fT204 * fT211;
+fT252 := fT250 + fT251;
+fT253 := fT199 * fT190;
+fT254 := fT252 - fT253;
+fT255 := 0.075 * fT254;
+fT256 := fT255 * fT214;
+fT257 := 0.075 * fT214;
+fT258 := fT254 * fT257;
+fT259 := fT256 + fT258;
+fT260 := fT249 + fT259;
+fT261 := fT254 * fT227;
+fT262 := fT196 * fT206;
+fT263 := fT198 * fT189;
+fT264 := fT262 - fT263;
+fT265 := fT195 * fT264;
+fT266 := fT194 * fT189;
+fT267 := fT196 * fT200;
+fT268 := fT266 + fT267;
+fT269 := fT204 * fT268;
+fT270 := fT265 + fT269;
+fT271 := fT199 * fT226;
+fT272 := fT270 - fT271;
+fT273 := fT272 * fT229;
+fT274 := fT261 + fT273;
+fT275 := fT263 - fT262;
+fT276 := fT195 * fT275;
+fT277 := fT276 - fT269;
+fT278 := fT271 + fT277;
+fT279 := fT192 * fT278;
+fT280 := fT254 * fT233;
+fT281 := fT279 - fT280;
+fT282 := fT274 + fT281;
+fT283 := fT260 + fT282;
+fT284 := fT283 - fT282;
+fT285 := aQd[4] * fT284;
+fT287 := fT194 * fT204;
+fT288 := fT198 * fT195;
+fT289 := fT287 - fT288;
+fT290 := 0.05416666666666667 * fT289;
+fT291 := fT290 * fT222;
+fT292 := fT194 * fT211;
+fT293 := fT198 * fT208;
+fT294 := fT292 - fT293;
+fT295 := 0.075 * fT294;
+fT296 := fT295 * fT214;
+fT297 := fT194 * fT208;
+fT298 := fT198 * fT211;
+fT299 := fT297 - fT298;
+fT300 := fT198 * fT202;
+fT301 := fT297 + fT300;
+fT302 := fT299 - fT301;
+fT303 := 0.075 * fT302;
+fT304 := fT254 * fT303;
+fT305 := fT296 + fT304;
+fT306 := fT291 + fT305;
+fT307 := fT189 * fT195;
+fT308 := fT195 * fT307;
+fT309 := fT206 * fT208;
+fT310 := fT308 - fT309;
+fT311 := fT189 * fT204;
+fT312 := fT204 * fT311;
+fT313 := fT200 * fT211;
+fT314 := fT312 - fT313;
+fT315 := fT310 + fT314;
+fT316 := fT187 * fT190;
+fT317 := fT199 * fT189;
+fT318 := fT199 * fT317;
+fT319 := fT316 - fT318;
+fT320 := fT315 - fT319;
+fT321 := fT192 * fT320;
+fT322 := 0.075 * fT317;
+fT323 := fT254 * fT322;
+fT324 := fT321 - fT323;
+fT325 := fT196 * fT195;
+fT326 := fT195 * fT325;
+fT327 := fT206 * fT264;
+fT328 := fT326 - fT327;
+fT329 := fT196 * fT204;
+fT330 := fT204 * fT329;
+fT331 := fT200 * fT268;
+fT332 := fT330 - fT331;
+fT333 := fT328 + fT332;
+fT334 := fT187 * fT226;
+fT335 := fT199 * fT196;
+fT336 := fT199 * fT335;
+fT337 := fT334 - fT336;
+fT338 := fT333 - fT337;
+fT339 := fT227 * fT338;
+fT340 := 0.05416666666666667 * fT335;
+fT341 := fT272 * fT340;
+fT342 := fT339 - fT341;
+fT343 := fT199 * 2.0;
+fT344 := fT187 * fT343;
+fT345 := fT206 * fT220;
+fT346 := fT200 * fT218;
+fT347 := fT345 + fT346;
+fT348 := fT344 - fT347;
+fT349 := fT217 * fT348;
+fT350 := fT187 * 0.05416666666666667;
+fT351 := fT244 * fT350;
+fT352 := fT349 + fT351;
+fT353 := fT342 - fT352;
+fT354 := fT324 + fT353;
+fT355 := fT306 + fT354;
+fT356 := fT194 * fT268;
+fT357 := fT198 * fT264;
+fT358 := fT356 - fT357;
+fT359 := 0.05416666666666667 * fT358;
+fT360 := fT190 * fT359;
+fT361 := 0.05416666666666667 * fT294;
+fT362 := fT226 * fT361;
+fT363 := fT360 + fT362;
+fT364 := fT226 * fT295;
+fT365 := fT198 * fT275;
+fT366 := fT356 + fT365;
+fT367 := 0.075 * fT366;
+fT368 := fT190 * fT367;
+fT369 := fT364 + fT368;
+fT370 := fT363 - fT369;
+fT371 := fT355 - fT370;
+fT372 := aQd[5] * fT371;
+fT373 := fT285 + fT372;
+fT374 := fT238 + fT373;
+fT375 := 0.5 * fT374;
+fT376 := aQd[6] * fT375;
+fT377 := aQd[6] * fT284;
+fT378 := 0.05416666666666667 * fT272;
+fT379 := fT254 * fT378;
+fT380 := 0.05416666666666667 * fT254;
+fT381 := fT272 * fT380;
+fT382 := fT379 + fT381;
+fT383 := fT255 * fT278;
+fT384 := 0.075 * fT278;
+fT385 := fT254 * fT384;
+fT386 := fT383 + fT385;
+fT387 := fT382 + fT386;
+fT388 := 2.0 * fT387;
+fT389 := fT388 - fT387;
+fT390 := aQd[4] * fT389;
+fT391 := fT255 * fT320;
+fT392 := 0.075 * fT320;
+fT393 := fT254 * fT392;
+fT394 := fT391 + fT393;
+fT395 := fT245 * fT348;
+fT396 := 0.05416666666666667 * fT348;
+fT397 := fT244 * fT396;
+fT398 := fT395 + fT397;
+fT399 := fT378 * fT338;
+fT400 := 0.05416666666666667 * fT338;
+fT401 := fT272 * fT400;
+fT402 := fT399 + fT401;
+fT403 := fT398 + fT402;
+fT404 := fT394 + fT403;
+fT405 := fT254 * fT359;
+fT406 := fT272 * fT361;
+fT407 := fT405 + fT406;
+fT408 := fT295 * fT278;
+fT409 := fT254 * fT367;
+fT410 := fT408 - fT409;
+fT411 := fT407 + fT410;
+fT412 := fT404 + fT411;
+fT413 := fT412 - fT411;
+fT414 := aQd[5] * fT413;
+fT415 := fT390 + fT414;
+fT416 := fT377 + fT415;
+fT417 := 0.5 * fT416;
+fT418 := aQd[4] * fT417;
+fT419 := aQd[6] * fT371;
+fT420 := aQd[4] * fT413;
+fT421 := fT295 * fT320;
+fT422 := fT194 * fT311;
+fT423 := fT198 * fT307;
+fT424 := fT422 - fT423;
+fT425 := 0.075 * fT424;
+fT426 := fT254 * fT425;
+fT427 := fT421 + fT426;
+fT428 := fT290 * fT348;
+fT429 := fT198 * fT206;
+fT430 := fT194 * fT200;
+fT431 := fT429 - fT430;
+fT432 := 0.05416666666666667 * fT431;
+fT433 := fT244 * fT432;
+fT434 := fT428 + fT433;
+fT435 := fT359 * fT338;
+fT436 := fT194 * fT329;
+fT437 := fT198 * fT325;
+fT438 := fT436 - fT437;
+fT439 := 0.05416666666666667 * fT438;
+fT440 := fT272 * fT439;
+fT441 := fT435 + fT440;
+fT442 := fT434 + fT441;
+fT443 := fT427 + fT442;
+fT444 := 2.0 * fT443;
+fT445 := fT294 * fT359;
+fT446 := fT358 * fT361;
+fT447 := fT445 + fT446;
+fT448 := fT295 * fT366;
+fT449 := fT294 * fT367;
+fT450 := fT448 + fT449;
+fT451 := fT447 - fT450;
+fT452 := fT444 - fT451;
+fT453 := aQd[5] * fT452;
+fT454 := fT420 + fT453;
+fT455 := fT419 + fT454;
+fT456 := 0.5 * fT455;
+fT457 := aQd[5] * fT456;
+fT458 := fT418 + fT457;
+fT459 := fT376 + fT458;
+fT460 := fT254 * fT192;
+fT461 := fT272 * fT227;
+fT462 := fT244 * fT217;
+fT463 := fT461 - fT462;
+fT464 := fT460 + fT463;
+fT466 := fT190 * fT192;
+fT467 := fT199 * fT217;
+fT468 := fT226 * fT227;
+fT469 := fT467 + fT468;
+fT470 := fT466 + fT469;
+fT475 := aQd[6] - aXdD[6];
+fT476 := aZ1[6] - fT475;
+fT477 := aBeta2[6] * fT476;
+fT478 := fPeriod * fT477;
+fT479 := aZ2[6] - fT478;
+fT480 := fT470 * fT479;
+fT481 := fT190 * fT255;
+fT482 := fT226 * fT378;
+fT483 := fT199 * fT245;
+fT484 := fT482 - fT483;
+fT485 := fT481 + fT484;
+fT490 := aQd[4] - aXdD[4];
+fT491 := aZ1[4] - fT490;
+fT492 := aBeta2[4] * fT491;
+fT493 := fPeriod * fT492;
+fT494 := aZ2[4] - fT493;
+fT495 := fT485 * fT494;
+fT496 := fT190 * fT295;
+fT497 := fT226 * fT359;
+fT498 := fT199 * fT290;
+fT499 := fT497 - fT498;
+fT500 := fT496 + fT499;
+fT505 := aQd[5] - aXdD[5];
+fT506 := aZ1[5] - fT505;
+fT507 := aBeta2[5] * fT506;
+fT508 := fPeriod * fT507;
+fT509 := aZ2[5] - fT508;
+fT510 := fT500 * fT509;
+fT511 := fT495 + fT510;
+fT512 := fT480 + fT511;
+fT513 := F_Max(fT470, 1.0E-12);
+fT515 := F_Max(0.0, aStiffness[6]);
+fT516 := fT513 * fT515;
+fT517 := F_Max(0.0, fT516);
+fT518 := SQRT(fT517);
+fT520 := F_Max(0.0, aDampingRatio[6]);
+fT521 := 2.0 * fT520;
+fT522 := fT518 * fT521;
+fT524 := aDelta[6] * fT515;
+fT525 := fT512 - fT524;
+fT526 := fPeriod * fT525;
+fT528 := aDeltaD[6] * fT513;
+fT529 := fT526 + fT528;
+fT530 := fT33 * fT515;
+fT531 := fPeriod * fT522;
+fT532 := fT513 + fT531;
+fT533 := fT530 + fT532;
+fT534 := F_Max(1.0E-12, fT533);
+IF fT534 &lt;&gt; 0.0 THEN
+    fT535 := fT529 / fT534;
+ELSE
+    fT535 := 0.0; (* never runs: fT534 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT536 := fT522 * fT535;
+fT537 := fPeriod * fT535;
+fT538 := aDelta[6] + fT537;
+fT539 := fT515 * fT538;
+fT540 := fT536 + fT539;
+fT541 := fT512 - fT540;
+fT542 := F_Max(1.0E-12, fT513);
+IF fT542 &lt;&gt; 0.0 THEN
+    fT543 := fT541 / fT542;
+ELSE
+    fT543 := 0.0; (* never runs: fT542 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT544 := aXdDd[6] + fT543;
+fT546 := aXd[6] + fT538;
+fT547 := aQ[6] - fT546;
+fT549 := F_Max(0.0, aBandwidth[6]);
+fT550 := fT549 * fT549;
+fT551 := fT547 * fT550;
+fT552 := aXdD[6] + fT535;
+fT553 := aQd[6] - fT552;
+fT554 := 2.0 * fT549;
+fT555 := fT553 * fT554;
+fT556 := fT551 + fT555;
+fT557 := fT544 - fT556;
+fT558 := fT557 - fT479;
+fT559 := fT464 * fT558;
+fT560 := fT254 * fT255;
+fT561 := fT244 * fT245;
+fT562 := fT272 * fT378;
+fT563 := fT561 + fT562;
+fT564 := fT560 + fT563;
+fT566 := fT464 * fT479;
+fT567 := fT564 * fT494;
+fT568 := fT254 * fT295;
+fT569 := fT244 * fT290;
+fT570 := fT272 * fT359;
+fT571 := fT569 + fT570;
+fT572 := fT568 + fT571;
+fT573 := fT572 * fT509;
+fT574 := fT567 + fT573;
+fT575 := fT566 + fT574;
+fT576 := F_Max(fT564, 1.0E-12);
+fT578 := F_Max(0.0, aStiffness[4]);
+fT579 := fT576 * fT578;
+fT580 := F_Max(0.0, fT579);
+fT581 := SQRT(fT580);
+fT583 := F_Max(0.0, aDampingRatio[4]);
+fT584 := 2.0 * fT583;
+fT585 := fT581 * fT584;
+fT587 := aDelta[4] * fT578;
+fT588 := fT575 - fT587;
+fT589 := fPeriod * fT588;
+fT591 := aDeltaD[4] * fT576;
+fT592 := fT589 + fT591;
+fT593 := fT33 * fT578;
+fT594 := fPeriod * fT585;
+fT595 := fT576 + fT594;
+fT596 := fT593 + fT595;
+fT597 := F_Max(1.0E-12, fT596);
+IF fT597 &lt;&gt; 0.0 THEN
+    fT598 := fT592 / fT597;
+ELSE
+    fT598 := 0.0; (* never runs: fT597 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT599 := fT585 * fT598;
+fT600 := fPeriod * fT598;
+fT601 := aDelta[4] + fT600;
+fT602 := fT578 * fT601;
+fT603 := fT599 + fT602;
+fT604 := fT575 - fT603;
+fT605 := F_Max(1.0E-12, fT576);
+IF fT605 &lt;&gt; 0.0 THEN
+    fT606 := fT604 / fT605;
+ELSE
+    fT606 := 0.0; (* never runs: fT605 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT607 := aXdDd[4] + fT606;
+fT609 := aXd[4] + fT601;
+fT610 := aQ[4] - fT609;
+fT612 := F_Max(0.0, aBandwidth[4]);
+fT613 := fT612 * fT612;
+fT614 := fT610 * fT613;
+fT615 := aXdD[4] + fT598;
+fT616 := aQd[4] - fT615;
+fT617 := 2.0 * fT612;
+fT618 := fT616 * fT617;
+fT619 := fT614 + fT618;
+fT620 := fT607 - fT619;
+fT621 := fT620 - fT494;
+fT622 := fT564 * fT621;
+fT624 := fT294 * fT192;
+fT625 := fT358 * fT227;
+fT626 := fT289 * fT217;
+fT627 := fT625 - fT626;
+fT628 := fT624 + fT627;
+fT629 := fT628 * fT479;
+fT630 := fT294 * fT255;
+fT631 := fT289 * fT245;
+fT632 := fT358 * fT378;
+fT633 := fT631 + fT632;
+fT634 := fT630 + fT633;
+fT635 := fT634 * fT494;
+fT636 := fT294 * fT295;
+fT637 := fT289 * fT290;
+fT638 := fT358 * fT359;
+fT639 := fT637 + fT638;
+fT640 := fT636 + fT639;
+fT641 := fT640 * fT509;
+fT642 := fT635 + fT641;
+fT643 := fT629 + fT642;
+fT644 := F_Max(fT640, 1.0E-12);
+fT646 := F_Max(0.0, aStiffness[5]);
+fT647 := fT644 * fT646;
+fT648 := F_Max(0.0, fT647);
+fT649 := SQRT(fT648);
+fT651 := F_Max(0.0, aDampingRatio[5]);
+fT652 := 2.0 * fT651;
+fT653 := fT649 * fT652;
+fT655 := aDelta[5] * fT646;
+fT656 := fT643 - fT655;
+fT657 := fPeriod * fT656;
+fT659 := aDeltaD[5] * fT644;
+fT660 := fT657 + fT659;
+fT661 := fT33 * fT646;
+fT662 := fPeriod * fT653;
+fT663 := fT644 + fT662;
+fT664 := fT661 + fT663;
+fT665 := F_Max(1.0E-12, fT664);
+IF fT665 &lt;&gt; 0.0 THEN
+    fT666 := fT660 / fT665;
+ELSE
+    fT666 := 0.0; (* never runs: fT665 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT667 := fT653 * fT666;
+fT668 := fPeriod * fT666;
+fT669 := aDelta[5] + fT668;
+fT670 := fT646 * fT669;
+fT671 := fT667 + fT670;
+fT672 := fT643 - fT671;
+fT673 := F_Max(1.0E-12, fT644);
+IF fT673 &lt;&gt; 0.0 THEN
+    fT674 := fT672 / fT673;
+ELSE
+    fT674 := 0.0; (* never runs: fT673 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT675 := aXdDd[5] + fT674;
+fT677 := aXd[5] + fT669;
+fT678 := aQ[5] - fT677;
+fT680 := F_Max(0.0, aBandwidth[5]);
+fT681 := fT680 * fT680;
+fT682 := fT678 * fT681;
+fT683 := aXdD[5] + fT666;
+fT684 := aQd[5] - fT683;
+fT685 := 2.0 * fT680;
+fT686 := fT684 * fT685;
+fT687 := fT682 + fT686;
+fT688 := fT675 - fT687;
+fT689 := fT688 - fT509;
+fT690 := fT572 * fT689;
+fT691 := fT622 + fT690;
+fT692 := fT559 + fT691;
+fT693 := fT459 + fT692;
+fT694 := fT192 * fT302;
+fT695 := 2.0 * fT694;
+fT696 := fT187 * fT217;
+fT697 := fT199 * fT350;
+fT698 := fT696 + fT697;
+fT699 := fT227 * fT335;
+fT700 := fT226 * fT340;
+fT701 := fT699 + fT700;
+fT702 := fT698 - fT701;
+fT703 := fT192 * fT317;
+fT704 := fT190 * fT322;
+fT705 := fT703 + fT704;
+fT706 := fT702 - fT705;
+fT707 := fT695 - fT706;
+fT708 := aQd[6] * fT707;
+fT709 := fT306 + fT370;
+fT710 := fT709 - fT354;
+fT711 := aQd[4] * fT710;
+fT712 := fT295 * fT302;
+fT713 := fT294 * fT303;
+fT714 := fT712 + fT713;
+fT715 := fT192 * fT424;
+fT716 := fT294 * fT322;
+fT717 := fT715 - fT716;
+fT718 := fT227 * fT438;
+fT719 := fT358 * fT340;
+fT720 := fT718 - fT719;
+fT721 := fT217 * fT431;
+fT722 := fT289 * fT350;
+fT723 := fT721 + fT722;
+fT724 := fT720 - fT723;
+fT725 := fT717 + fT724;
+fT726 := fT714 + fT725;
+fT727 := fT726 - fT725;
+fT728 := aQd[5] * fT727;
+fT729 := fT711 + fT728;
+fT730 := fT708 + fT729;
+fT731 := 0.5 * fT730;
+fT732 := aQd[6] * fT731;
+fT733 := aQd[6] * fT710;
+fT734 := 2.0 * fT411;
+fT735 := fT734 - fT404;
+fT736 := aQd[4] * fT735;
+fT737 := fT443 + fT451;
+fT738 := fT737 - fT443;
+fT739 := aQd[5] * fT738;
+fT740 := fT736 + fT739;
+fT741 := fT733 + fT740;
+fT742 := 0.5 * fT741;
+fT743 := aQd[4] * fT742;
+fT744 := aQd[6] * fT727;
+fT745 := aQd[4] * fT738;
+fT746 := fT295 * fT424;
+fT747 := fT294 * fT425;
+fT748 := fT746 + fT747;
+fT749 := fT290 * fT431;
+fT750 := fT289 * fT432;
+fT751 := fT749 + fT750;
+fT752 := fT359 * fT438;
+fT753 := fT358 * fT439;
+fT754 := fT752 + fT753;
+fT755 := fT751 + fT754;
+fT756 := fT748 + fT755;
+fT757 := 2.0 * fT756;
+fT758 := fT757 - fT756;
+fT759 := aQd[5] * fT758;
+fT760 := fT745 + fT759;
+fT761 := fT744 + fT760;
+fT762 := 0.5 * fT761;
+fT763 := aQd[5] * fT762;
+fT764 := fT743 + fT763;
+fT765 := fT732 + fT764;
+fT766 := fT628 * fT558;
+fT767 := fT634 * fT621;
+fT768 := fT640 * fT689;
+fT769 := fT767 + fT768;
+fT770 := fT766 + fT769;
+fT771 := fT765 + fT770;
+fT772 := fT224 + fT236;
+fT773 := fT772 - fT224;
+fT774 := aQd[4] * fT773;
+fT775 := fT694 + fT706;
+fT776 := fT775 - fT694;
+fT777 := aQd[5] * fT776;
+fT778 := fT774 + fT777;
+fT779 := 0.5 * fT778;
+fT780 := aQd[6] * fT779;
+fT781 := aQd[6] * fT773;
+fT782 := 2.0 * fT282;
+fT783 := fT782 - fT260;
+fT784 := aQd[4] * fT783;
+fT785 := fT354 + fT370;
+fT786 := fT785 - fT306;
+fT787 := aQd[5] * fT786;
+fT788 := fT784 + fT787;
+fT789 := fT781 + fT788;
+fT790 := 0.5 * fT789;
+fT791 := aQd[4] * fT790;
+fT792 := aQd[6] * fT776;
+fT793 := aQd[4] * fT786;
+fT794 := 2.0 * fT725;
+fT795 := fT794 - fT714;
+fT796 := aQd[5] * fT795;
+fT797 := fT793 + fT796;
+fT798 := fT792 + fT797;
+fT799 := 0.5 * fT798;
+fT800 := aQd[5] * fT799;
+fT801 := fT791 + fT800;
+fT802 := fT780 + fT801;
+fT803 := fT470 * fT558;
+fT804 := fT485 * fT621;
+fT805 := fT500 * fT689;
+fT806 := fT804 + fT805;
+fT807 := fT803 + fT806;
+fT808 := fT802 + fT807;
+fT809 := 1.0 - aQ[1];
+fT811 := fT195 * 0.15;
+fT812 := fT264 * 0.15;
+fT813 := fT811 - fT812;
+fT815 := fT208 * 0.1;
+fT816 := fT813 - fT815;
+fT817 := fT809 - fT816;
+fT819 := fT190 * 0.1;
+fT820 := fT199 * 0.15;
+fT821 := fT226 * 0.15;
+fT822 := fT820 + fT821;
+fT823 := fT819 + fT822;
+fT824 := 2.0 - aQ[3];
+fT825 := fT823 + fT824;
+fT826 := fT825 * fT825;
+fT827 := fT817 * fT817;
+fT828 := 1.0 - aQ[2];
+fT829 := fT204 * 0.15;
+fT830 := fT268 * 0.15;
+fT831 := fT829 - fT830;
+fT832 := fT211 * 0.1;
+fT833 := fT831 - fT832;
+fT834 := fT828 - fT833;
+fT835 := fT834 * fT834;
+fT836 := fT827 + fT835;
+fT837 := fT826 + fT836;
+fT838 := F_Max(1.0E-18, fT837);
+fT839 := SQRT(fT838);
+IF fT839 &lt;&gt; 0.0 THEN
+    fT840 := 1.0 / fT839;
+ELSE
+    fT840 := 0.0; (* never runs: fT839 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT841 := fT817 * fT840;
+fT842 := -fT841;
+fT843 := fT834 * fT840;
+fT844 := -fT843;
+fT845 := fT825 * fT840;
+fT846 := -fT845;
+fT847 := fT816 * fT843;
+fT848 := fT833 * fT841;
+fT849 := fT847 - fT848;
+fT850 := fT199 * fT849;
+fT851 := fT833 * fT845;
+fT852 := fT823 * fT843;
+fT853 := fT851 + fT852;
+fT854 := fT195 * fT853;
+fT855 := fT823 * fT841;
+fT856 := fT816 * fT845;
+fT857 := fT855 + fT856;
+fT858 := fT204 * fT857;
+fT859 := fT854 - fT858;
+fT860 := fT850 - fT859;
+fT861 := fT198 * fT853;
+fT862 := fT194 * fT857;
+fT863 := fT861 + fT862;
+fT864 := fT848 - fT847;
+fT865 := fT811 + fT812;
+fT866 := fT815 + fT865;
+fT868 := (-1.0) - aQ[1];
+fT869 := fT866 + fT868;
+fT870 := fT820 - fT821;
+fT871 := fT870 - fT819;
+fT872 := fT824 - fT871;
+fT873 := fT872 * fT872;
+fT874 := fT869 * fT869;
+fT875 := fT829 + fT830;
+fT876 := fT832 + fT875;
+fT877 := fT828 + fT876;
+fT878 := fT877 * fT877;
+fT879 := fT874 + fT878;
+fT880 := fT873 + fT879;
+fT881 := F_Max(1.0E-18, fT880);
+fT882 := SQRT(fT881);
+IF fT882 &lt;&gt; 0.0 THEN
+    fT883 := 1.0 / fT882;
+ELSE
+    fT883 := 0.0; (* never runs: fT882 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT884 := fT869 * fT883;
+fT885 := -fT884;
+fT886 := fT877 * fT883;
+fT887 := -fT886;
+fT888 := fT872 * fT883;
+fT889 := -fT888;
+fT890 := fT876 * fT884;
+fT891 := fT866 * fT886;
+fT892 := fT890 - fT891;
+fT893 := fT199 * fT892;
+fT894 := fT871 * fT884;
+fT895 := fT866 * fT888;
+fT896 := fT894 + fT895;
+fT897 := fT204 * fT896;
+fT898 := fT876 * fT888;
+fT899 := fT871 * fT886;
+fT900 := fT898 + fT899;
+fT901 := fT195 * fT900;
+fT902 := fT897 - fT901;
+fT903 := fT893 - fT902;
+fT904 := fT198 * fT900;
+fT905 := fT194 * fT896;
+fT906 := fT904 + fT905;
+fT907 := -fT906;
+fT908 := fT891 - fT890;
+fT909 := fT812 - fT811;
+fT910 := fT909 - fT815;
+fT911 := fT868 - fT910;
+fT912 := fT822 - fT819;
+fT913 := fT824 - fT912;
+fT914 := fT913 * fT913;
+fT915 := fT911 * fT911;
+fT916 := (-1.0) - aQ[2];
+fT917 := fT830 - fT829;
+fT918 := fT917 - fT832;
+fT919 := fT916 - fT918;
+fT920 := fT919 * fT919;
+fT921 := fT915 + fT920;
+fT922 := fT914 + fT921;
+fT923 := F_Max(1.0E-18, fT922);
+fT924 := SQRT(fT923);
+IF fT924 &lt;&gt; 0.0 THEN
+    fT925 := 1.0 / fT924;
+ELSE
+    fT925 := 0.0; (* never runs: fT924 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT926 := fT911 * fT925;
+fT927 := -fT926;
+fT928 := fT919 * fT925;
+fT929 := -fT928;
+fT930 := fT913 * fT925;
+fT931 := -fT930;
+fT932 := fT910 * fT928;
+fT933 := fT918 * fT926;
+fT934 := fT932 - fT933;
+fT935 := fT199 * fT934;
+fT936 := fT918 * fT930;
+fT937 := fT912 * fT928;
+fT938 := fT936 - fT937;
+fT939 := fT195 * fT938;
+fT940 := fT912 * fT926;
+fT941 := fT910 * fT930;
+fT942 := fT940 - fT941;
+fT943 := fT204 * fT942;
+fT944 := fT939 + fT943;
+fT945 := fT935 - fT944;
+fT946 := fT198 * fT938;
+fT947 := fT194 * fT942;
+fT948 := fT946 - fT947;
+fT949 := fT933 - fT932;
+fT950 := fT865 - fT815;
+fT951 := fT809 - fT950;
+fT952 := fT821 - fT820;
+fT953 := fT952 - fT819;
+fT954 := fT824 - fT953;
+fT955 := fT954 * fT954;
+fT956 := fT951 * fT951;
+fT957 := fT875 - fT832;
+fT958 := fT916 - fT957;
+fT959 := fT958 * fT958;
+fT960 := fT956 + fT959;
+fT961 := fT955 + fT960;
+fT962 := F_Max(1.0E-18, fT961);
+fT963 := SQRT(fT962);
+IF fT963 &lt;&gt; 0.0 THEN
+    fT964 := 1.0 / fT963;
+ELSE
+    fT964 := 0.0; (* never runs: fT963 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT965 := fT951 * fT964;
+fT966 := -fT965;
+fT967 := fT958 * fT964;
+fT968 := -fT967;
+fT969 := fT954 * fT964;
+fT970 := -fT969;
+fT971 := fT950 * fT967;
+fT972 := fT957 * fT965;
+fT973 := fT971 - fT972;
+fT974 := fT199 * fT973;
+fT975 := fT957 * fT969;
+fT976 := fT953 * fT967;
+fT977 := fT975 - fT976;
+fT978 := fT195 * fT977;
+fT979 := fT953 * fT965;
+fT980 := fT950 * fT969;
+fT981 := fT979 - fT980;
+fT982 := fT204 * fT981;
+fT983 := fT978 + fT982;
+fT984 := fT974 - fT983;
+fT985 := fT198 * fT977;
+fT986 := fT194 * fT981;
+fT987 := fT985 - fT986;
+fT988 := fT972 - fT971;
+fT989 := fT809 - fT866;
+fT990 := fT819 + fT952;
+fT991 := aQ[3] + fT990;
+fT992 := fT991 * fT991;
+fT993 := fT989 * fT989;
+fT994 := fT828 - fT876;
+fT995 := fT994 * fT994;
+fT996 := fT993 + fT995;
+fT997 := fT992 + fT996;
+fT998 := F_Max(1.0E-18, fT997);
+fT999 := SQRT(fT998);
+IF fT999 &lt;&gt; 0.0 THEN
+    fT1000 := 1.0 / fT999;
+ELSE
+    fT1000 := 0.0; (* never runs: fT999 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1001 := fT989 * fT1000;
+fT1002 := -fT1001;
+fT1003 := fT994 * fT1000;
+fT1004 := -fT1003;
+fT1005 := fT991 * fT1000;
+fT1006 := fT866 * fT1003;
+fT1007 := fT876 * fT1001;
+fT1008 := fT1006 - fT1007;
+fT1009 := fT199 * fT1008;
+fT1010 := fT990 * fT1001;
+fT1011 := fT866 * fT1005;
+fT1012 := fT1010 + fT1011;
+fT1013 := fT204 * fT1012;
+fT1014 := fT876 * fT1005;
+fT1015 := fT990 * fT1003;
+fT1016 := fT1014 + fT1015;
+fT1017 := fT195 * fT1016;
+fT1018 := fT1013 - fT1017;
+fT1019 := fT1009 - fT1018;
+fT1020 := fT198 * fT1016;
+fT1021 := fT194 * fT1012;
+fT1022 := fT1020 + fT1021;
+fT1023 := -fT1022;
+fT1024 := fT1007 - fT1006;
+fT1025 := fT815 + fT909;
+fT1026 := fT868 - fT1025;
+fT1027 := aQ[3] + fT823;
+fT1028 := fT1027 * fT1027;
+fT1029 := fT1026 * fT1026;
+fT1030 := fT832 + fT917;
+fT1031 := fT828 - fT1030;
+fT1032 := fT1031 * fT1031;
+fT1033 := fT1029 + fT1032;
+fT1034 := fT1028 + fT1033;
+fT1035 := F_Max(1.0E-18, fT1034);
+fT1036 := SQRT(fT1035);
+IF fT1036 &lt;&gt; 0.0 THEN
+    fT1037 := 1.0 / fT1036;
+ELSE
+    fT1037 := 0.0; (* never runs: fT1036 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1038 := fT1026 * fT1037;
+fT1039 := -fT1038;
+fT1040 := fT1031 * fT1037;
+fT1041 := -fT1040;
+fT1042 := fT1027 * fT1037;
+fT1043 := fT1025 * fT1040;
+fT1044 := fT1030 * fT1038;
+fT1045 := fT1043 - fT1044;
+fT1046 := fT199 * fT1045;
+fT1047 := fT823 * fT1038;
+fT1048 := fT1025 * fT1042;
+fT1049 := fT1047 + fT1048;
+fT1050 := fT204 * fT1049;
+fT1051 := fT1030 * fT1042;
+fT1052 := fT823 * fT1040;
+fT1053 := fT1051 + fT1052;
+fT1054 := fT195 * fT1053;
+fT1055 := fT1050 - fT1054;
+fT1056 := fT1046 - fT1055;
+fT1057 := fT198 * fT1053;
+fT1058 := fT194 * fT1049;
+fT1059 := fT1057 + fT1058;
+fT1060 := -fT1059;
+fT1061 := fT1044 - fT1043;
+fT1062 := fT815 - fT865;
+fT1063 := fT868 - fT1062;
+fT1064 := fT819 + fT870;
+fT1065 := aQ[3] + fT1064;
+fT1066 := fT1065 * fT1065;
+fT1067 := fT1063 * fT1063;
+fT1068 := fT832 - fT875;
+fT1069 := fT916 - fT1068;
+fT1070 := fT1069 * fT1069;
+fT1071 := fT1067 + fT1070;
+fT1072 := fT1066 + fT1071;
+fT1073 := F_Max(1.0E-18, fT1072);
+fT1074 := SQRT(fT1073);
+IF fT1074 &lt;&gt; 0.0 THEN
+    fT1075 := 1.0 / fT1074;
+ELSE
+    fT1075 := 0.0; (* never runs: fT1074 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1076 := fT1063 * fT1075;
+fT1077 := -fT1076;
+fT1078 := fT1069 * fT1075;
+fT1079 := -fT1078;
+fT1080 := fT1065 * fT1075;
+fT1081 := fT1062 * fT1078;
+fT1082 := fT1068 * fT1076;
+fT1083 := fT1081 - fT1082;
+fT1084 := fT199 * fT1083;
+fT1085 := fT1064 * fT1076;
+fT1086 := fT1062 * fT1080;
+fT1087 := fT1085 + fT1086;
+fT1088 := fT204 * fT1087;
+fT1089 := fT1068 * fT1080;
+fT1090 := fT1064 * fT1078;
+fT1091 := fT1089 + fT1090;
+fT1092 := fT195 * fT1091;
+fT1093 := fT1088 - fT1092;
+fT1094 := fT1084 - fT1093;
+fT1095 := fT198 * fT1091;
+fT1096 := fT194 * fT1087;
+fT1097 := fT1095 + fT1096;
+fT1098 := -fT1097;
+fT1099 := fT1082 - fT1081;
+fT1100 := fT815 + fT813;
+fT1101 := fT809 - fT1100;
+fT1102 := fT819 - fT822;
+fT1103 := aQ[3] + fT1102;
+fT1104 := fT1103 * fT1103;
+fT1105 := fT1101 * fT1101;
+fT1106 := fT832 + fT831;
+fT1107 := fT916 - fT1106;
+fT1108 := fT1107 * fT1107;
+fT1109 := fT1105 + fT1108;
+fT1110 := fT1104 + fT1109;
+fT1111 := F_Max(1.0E-18, fT1110);
+fT1112 := SQRT(fT1111);
+IF fT1112 &lt;&gt; 0.0 THEN
+    fT1113 := 1.0 / fT1112;
+ELSE
+    fT1113 := 0.0; (* never runs: fT1112 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1114 := fT1101 * fT1113;
+fT1115 := -fT1114;
+fT1116 := fT1107 * fT1113;
+fT1117 := -fT1116;
+fT1118 := fT1103 * fT1113;
+fT1119 := fT1100 * fT1116;
+fT1120 := fT1106 * fT1114;
+fT1121 := fT1119 - fT1120;
+fT1122 := fT199 * fT1121;
+fT1123 := fT1102 * fT1114;
+fT1124 := fT1100 * fT1118;
+fT1125 := fT1123 + fT1124;
+fT1126 := fT204 * fT1125;
+fT1127 := fT1106 * fT1118;
+fT1128 := fT1102 * fT1116;
+fT1129 := fT1127 + fT1128;
+fT1130 := fT195 * fT1129;
+fT1131 := fT1126 - fT1130;
+fT1132 := fT1122 - fT1131;
+fT1133 := fT198 * fT1129;
+fT1134 := fT194 * fT1125;
+fT1135 := fT1133 + fT1134;
+fT1136 := -fT1135;
+fT1137 := fT1120 - fT1119;
+fT1139 := fT264 * 0.05;
+fT1140 := fT811 - fT1139;
+fT1141 := fT809 - fT1140;
+fT1142 := fT226 * 0.05;
+fT1143 := fT820 + fT1142;
+fT1144 := 1.0 - aQ[3];
+fT1145 := fT1143 + fT1144;
+fT1146 := fT1145 * fT1145;
+fT1147 := fT1141 * fT1141;
+fT1148 := fT268 * 0.05;
+fT1149 := fT829 - fT1148;
+fT1150 := fT828 - fT1149;
+fT1151 := fT1150 * fT1150;
+fT1152 := fT1147 + fT1151;
+fT1153 := fT1146 + fT1152;
+fT1154 := F_Max(1.0E-18, fT1153);
+fT1155 := SQRT(fT1154);
+IF fT1155 &lt;&gt; 0.0 THEN
+    fT1156 := 1.0 / fT1155;
+ELSE
+    fT1156 := 0.0; (* never runs: fT1155 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1157 := fT1141 * fT1156;
+fT1158 := -fT1157;
+fT1159 := fT1150 * fT1156;
+fT1160 := -fT1159;
+fT1161 := fT1145 * fT1156;
+fT1162 := -fT1161;
+fT1163 := fT1140 * fT1159;
+fT1164 := fT1149 * fT1157;
+fT1165 := fT1163 - fT1164;
+fT1166 := fT199 * fT1165;
+fT1167 := fT1149 * fT1161;
+fT1168 := fT1143 * fT1159;
+fT1169 := fT1167 + fT1168;
+fT1170 := fT195 * fT1169;
+fT1171 := fT1143 * fT1157;
+fT1172 := fT1140 * fT1161;
+fT1173 := fT1171 + fT1172;
+fT1174 := fT204 * fT1173;
+fT1175 := fT1170 - fT1174;
+fT1176 := fT1166 - fT1175;
+fT1177 := fT198 * fT1169;
+fT1178 := fT194 * fT1173;
+fT1179 := fT1177 + fT1178;
+fT1180 := fT1164 - fT1163;
+fT1181 := fT811 + fT1139;
+fT1182 := fT809 - fT1181;
+fT1183 := fT1142 - fT820;
+fT1184 := fT1144 - fT1183;
+fT1185 := fT1184 * fT1184;
+fT1186 := fT1182 * fT1182;
+fT1187 := fT829 + fT1148;
+fT1188 := fT916 - fT1187;
+fT1189 := fT1188 * fT1188;
+fT1190 := fT1186 + fT1189;
+fT1191 := fT1185 + fT1190;
+fT1192 := F_Max(1.0E-18, fT1191);
+fT1193 := SQRT(fT1192);
+IF fT1193 &lt;&gt; 0.0 THEN
+    fT1194 := 1.0 / fT1193;
+ELSE
+    fT1194 := 0.0; (* never runs: fT1193 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1195 := fT1182 * fT1194;
+fT1196 := -fT1195;
+fT1197 := fT1188 * fT1194;
+fT1198 := -fT1197;
+fT1199 := fT1184 * fT1194;
+fT1200 := -fT1199;
+fT1201 := fT1181 * fT1197;
+fT1202 := fT1187 * fT1195;
+fT1203 := fT1201 - fT1202;
+fT1204 := fT199 * fT1203;
+fT1205 := fT1187 * fT1199;
+fT1206 := fT1183 * fT1197;
+fT1207 := fT1205 - fT1206;
+fT1208 := fT195 * fT1207;
+fT1209 := fT1183 * fT1195;
+fT1210 := fT1181 * fT1199;
+fT1211 := fT1209 - fT1210;
+fT1212 := fT204 * fT1211;
+fT1213 := fT1208 + fT1212;
+fT1214 := fT1204 - fT1213;
+fT1215 := fT198 * fT1207;
+fT1216 := fT194 * fT1211;
+fT1217 := fT1215 - fT1216;
+fT1218 := fT1202 - fT1201;
+fT1219 := fT868 + fT1181;
+fT1220 := fT820 - fT1142;
+fT1221 := fT1144 - fT1220;
+fT1222 := fT1221 * fT1221;
+fT1223 := fT1219 * fT1219;
+fT1224 := fT828 + fT1187;
+fT1225 := fT1224 * fT1224;
+fT1226 := fT1223 + fT1225;
+fT1227 := fT1222 + fT1226;
+fT1228 := F_Max(1.0E-18, fT1227);
+fT1229 := SQRT(fT1228);
+IF fT1229 &lt;&gt; 0.0 THEN
+    fT1230 := 1.0 / fT1229;
+ELSE
+    fT1230 := 0.0; (* never runs: fT1229 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1231 := fT1219 * fT1230;
+fT1232 := -fT1231;
+fT1233 := fT1224 * fT1230;
+fT1234 := -fT1233;
+fT1235 := fT1221 * fT1230;
+fT1236 := -fT1235;
+fT1237 := fT1187 * fT1231;
+fT1238 := fT1181 * fT1233;
+fT1239 := fT1237 - fT1238;
+fT1240 := fT199 * fT1239;
+fT1241 := fT1220 * fT1231;
+fT1242 := fT1181 * fT1235;
+fT1243 := fT1241 + fT1242;
+fT1244 := fT204 * fT1243;
+fT1245 := fT1187 * fT1235;
+fT1246 := fT1220 * fT1233;
+fT1247 := fT1245 + fT1246;
+fT1248 := fT195 * fT1247;
+fT1249 := fT1244 - fT1248;
+fT1250 := fT1240 - fT1249;
+fT1251 := fT198 * fT1247;
+fT1252 := fT194 * fT1243;
+fT1253 := fT1251 + fT1252;
+fT1254 := -fT1253;
+fT1255 := fT1238 - fT1237;
+fT1256 := fT1139 - fT811;
+fT1257 := fT868 - fT1256;
+fT1258 := fT1144 - fT1143;
+fT1259 := fT1258 * fT1258;
+fT1260 := fT1257 * fT1257;
+fT1261 := fT1148 - fT829;
+fT1262 := fT916 - fT1261;
+fT1263 := fT1262 * fT1262;
+fT1264 := fT1260 + fT1263;
+fT1265 := fT1259 + fT1264;
+fT1266 := F_Max(1.0E-18, fT1265);
+fT1267 := SQRT(fT1266);
+IF fT1267 &lt;&gt; 0.0 THEN
+    fT1268 := 1.0 / fT1267;
+ELSE
+    fT1268 := 0.0; (* never runs: fT1267 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1269 := fT1257 * fT1268;
+fT1270 := -fT1269;
+fT1271 := fT1262 * fT1268;
+fT1272 := -fT1271;
+fT1273 := fT1258 * fT1268;
+fT1274 := -fT1273;
+fT1275 := fT1256 * fT1271;
+fT1276 := fT1261 * fT1269;
+fT1277 := fT1275 - fT1276;
+fT1278 := fT199 * fT1277;
+fT1279 := fT1261 * fT1273;
+fT1280 := fT1143 * fT1271;
+fT1281 := fT1279 - fT1280;
+fT1282 := fT195 * fT1281;
+fT1283 := fT1143 * fT1269;
+fT1284 := fT1256 * fT1273;
+fT1285 := fT1283 - fT1284;
+fT1286 := fT204 * fT1285;
+fT1287 := fT1282 + fT1286;
+fT1288 := fT1278 - fT1287;
+fT1289 := fT198 * fT1281;
+fT1290 := fT194 * fT1285;
+fT1291 := fT1289 - fT1290;
+fT1292 := fT1276 - fT1275;
+fT1294 := 1.0 / 2.23606797749979;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1298 := aUMeas[12];
+ELSE
+    fT1298 := aUPrev[12];
+END_IF
+fT1299 := fT1269 * fT1298;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1302 := aUMeas[11];
+ELSE
+    fT1302 := aUPrev[11];
+END_IF
+fT1303 := fT1231 * fT1302;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1306 := aUMeas[10];
+ELSE
+    fT1306 := aUPrev[10];
+END_IF
+fT1307 := fT1195 * fT1306;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1310 := aUMeas[9];
+ELSE
+    fT1310 := aUPrev[9];
+END_IF
+fT1311 := fT1157 * fT1310;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1314 := aUMeas[8];
+ELSE
+    fT1314 := aUPrev[8];
+END_IF
+fT1315 := fT1114 * fT1314;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1318 := aUMeas[7];
+ELSE
+    fT1318 := aUPrev[7];
+END_IF
+fT1319 := fT1076 * fT1318;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1322 := aUMeas[6];
+ELSE
+    fT1322 := aUPrev[6];
+END_IF
+fT1323 := fT1038 * fT1322;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1326 := aUMeas[5];
+ELSE
+    fT1326 := aUPrev[5];
+END_IF
+fT1327 := fT1001 * fT1326;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1330 := aUMeas[4];
+ELSE
+    fT1330 := aUPrev[4];
+END_IF
+fT1331 := fT965 * fT1330;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1334 := aUMeas[3];
+ELSE
+    fT1334 := aUPrev[3];
+END_IF
+fT1335 := fT926 * fT1334;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1338 := aUMeas[1];
+ELSE
+    fT1338 := aUPrev[1];
+END_IF
+fT1339 := fT841 * fT1338;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1342 := aUMeas[2];
+ELSE
+    fT1342 := aUPrev[2];
+END_IF
+fT1343 := fT884 * fT1342;
+fT1344 := fT1339 + fT1343;
+fT1345 := fT1335 + fT1344;
+fT1346 := fT1331 + fT1345;
+fT1347 := fT1327 + fT1346;
+fT1348 := fT1323 + fT1347;
+fT1349 := fT1319 + fT1348;
+fT1350 := fT1315 + fT1349;
+fT1351 := fT1311 + fT1350;
+fT1352 := fT1307 + fT1351;
+fT1353 := fT1303 + fT1352;
+fT1354 := fT1299 + fT1353;
+fT1355 := fT1354 * fT1294;
+fT1356 := fT1294 * fT1355;
+fT1357 := aZ2[1] + fT1356;
+fT1358 := fT1357 - aXdDd[1];
+fT1360 := aBeta1[1] * fT9;
+fT1361 := fT1358 - fT1360;
+fT1362 := fPeriod * fT1361;
+fT1363 := aZ1[1] + fT1362;
+fT1364 := fT1271 * fT1298;
+fT1365 := fT1233 * fT1302;
+fT1366 := fT1197 * fT1306;
+fT1367 := fT1159 * fT1310;
+fT1368 := fT1116 * fT1314;
+fT1369 := fT1078 * fT1318;
+fT1370 := fT1040 * fT1322;
+fT1371 := fT1003 * fT1326;
+fT1372 := fT967 * fT1330;
+fT1373 := fT928 * fT1334;
+fT1374 := fT843 * fT1338;
+fT1375 := fT886 * fT1342;
+fT1376 := fT1374 + fT1375;
+fT1377 := fT1373 + fT1376;
+fT1378 := fT1372 + fT1377;
+fT1379 := fT1371 + fT1378;
+fT1380 := fT1370 + fT1379;
+fT1381 := fT1369 + fT1380;
+fT1382 := fT1368 + fT1381;
+fT1383 := fT1367 + fT1382;
+fT1384 := fT1366 + fT1383;
+fT1385 := fT1365 + fT1384;
+fT1386 := fT1364 + fT1385;
+fT1387 := fT1386 * fT1294;
+fT1388 := fT1294 * fT1387;
+fT1389 := aZ2[2] + fT1388;
+fT1390 := fT1389 - aXdDd[2];
+fT1392 := aBeta1[2] * fT73;
+fT1393 := fT1390 - fT1392;
+fT1394 := fPeriod * fT1393;
+fT1395 := aZ1[2] + fT1394;
+fT1396 := fT1118 * fT1314;
+fT1397 := fT1080 * fT1318;
+fT1398 := fT1042 * fT1322;
+fT1399 := fT1005 * fT1326;
+fT1400 := fT969 * fT1330;
+fT1401 := fT930 * fT1334;
+fT1402 := fT845 * fT1338;
+fT1403 := fT888 * fT1342;
+fT1404 := fT1402 + fT1403;
+fT1405 := fT1401 + fT1404;
+fT1406 := fT1400 + fT1405;
+fT1407 := fT1399 - fT1406;
+fT1408 := fT1398 + fT1407;
+fT1409 := fT1397 + fT1408;
+fT1410 := fT1396 + fT1409;
+fT1411 := fT1161 * fT1310;
+fT1412 := fT1410 - fT1411;
+fT1413 := fT1199 * fT1306;
+fT1414 := fT1412 - fT1413;
+fT1415 := fT1235 * fT1302;
+fT1416 := fT1414 - fT1415;
+fT1417 := fT1273 * fT1298;
+fT1418 := fT1416 - fT1417;
+fT1419 := 49.050000000000004 + fT1418;
+fT1420 := fT1419 * fT1294;
+fT1421 := fT1294 * fT1420;
+fT1422 := aZ2[3] - fT1421;
+fT1423 := fT1422 - aXdDd[3];
+fT1425 := aBeta1[3] * fT132;
+fT1426 := fT1423 - fT1425;
+fT1427 := fPeriod * fT1426;
+fT1428 := aZ1[3] + fT1427;
+fT1430 := F_Max(fT564, 1.0E-30);
+fT1431 := SQRT(fT1430);
+IF fT1431 &lt;&gt; 0.0 THEN
+    fT1432 := 1.0 / fT1431;
+ELSE
+    fT1432 := 0.0; (* never runs: fT1431 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1433 := fT1287 - fT1278;
+fT1434 := fT1433 * fT1298;
+fT1435 := fT1249 - fT1240;
+fT1436 := fT1435 * fT1302;
+fT1437 := fT1213 - fT1204;
+fT1438 := fT1437 * fT1306;
+fT1439 := fT1175 - fT1166;
+fT1440 := fT1439 * fT1310;
+fT1441 := fT1131 - fT1122;
+fT1442 := fT1441 * fT1314;
+fT1443 := fT1093 - fT1084;
+fT1444 := fT1443 * fT1318;
+fT1445 := fT1055 - fT1046;
+fT1446 := fT1445 * fT1322;
+fT1447 := fT1018 - fT1009;
+fT1448 := fT1447 * fT1326;
+fT1449 := fT983 - fT974;
+fT1450 := fT1449 * fT1330;
+fT1451 := fT944 - fT935;
+fT1452 := fT1451 * fT1334;
+fT1453 := fT859 - fT850;
+fT1454 := fT1453 * fT1338;
+fT1455 := fT902 - fT893;
+fT1456 := fT1455 * fT1342;
+fT1457 := fT1454 + fT1456;
+fT1458 := fT1452 + fT1457;
+fT1459 := fT1450 + fT1458;
+fT1460 := fT1448 + fT1459;
+fT1461 := fT1446 + fT1460;
+fT1462 := fT1444 + fT1461;
+fT1463 := fT1442 + fT1462;
+fT1464 := fT1440 + fT1463;
+fT1465 := fT1438 + fT1464;
+fT1466 := fT1436 + fT1465;
+fT1467 := fT1434 + fT1466;
+fT1468 := fT459 - fT1467;
+fT1469 := fT1468 * fT1432;
+fT1470 := fT634 * fT1432;
+fT1471 := fT1470 * fT1470;
+fT1472 := fT640 - fT1471;
+fT1473 := F_Max(1.0E-30, fT1472);
+fT1474 := SQRT(fT1473);
+IF fT1474 &lt;&gt; 0.0 THEN
+    fT1475 := 1.0 / fT1474;
+ELSE
+    fT1475 := 0.0; (* never runs: fT1474 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1476 := fT1470 * fT1469;
+fT1477 := fT1179 * fT1310;
+fT1478 := fT863 * fT1338;
+fT1479 := fT906 * fT1342;
+fT1480 := fT1478 - fT1479;
+fT1481 := fT947 - fT946;
+fT1482 := fT1481 * fT1334;
+fT1483 := fT1480 - fT1482;
+fT1484 := fT986 - fT985;
+fT1485 := fT1484 * fT1330;
+fT1486 := fT1483 - fT1485;
+fT1487 := fT1022 * fT1326;
+fT1488 := fT1486 - fT1487;
+fT1489 := fT1059 * fT1322;
+fT1490 := fT1488 - fT1489;
+fT1491 := fT1097 * fT1318;
+fT1492 := fT1490 - fT1491;
+fT1493 := fT1135 * fT1314;
+fT1494 := fT1492 - fT1493;
+fT1495 := fT1477 + fT1494;
+fT1496 := fT1216 - fT1215;
+fT1497 := fT1496 * fT1306;
+fT1498 := fT1495 - fT1497;
+fT1499 := fT1253 * fT1302;
+fT1500 := fT1498 - fT1499;
+fT1501 := fT1290 - fT1289;
+fT1502 := fT1501 * fT1298;
+fT1503 := fT1500 - fT1502;
+fT1504 := fT1503 + fT765;
+fT1505 := fT1476 - fT1504;
+fT1506 := fT1475 * fT1505;
+fT1507 := fT485 * fT1432;
+fT1508 := fT1470 * fT1507;
+fT1509 := fT500 - fT1508;
+fT1510 := fT1509 * fT1475;
+fT1511 := fT1507 * fT1507;
+fT1512 := fT1510 * fT1510;
+fT1513 := fT1511 + fT1512;
+fT1514 := fT470 - fT1513;
+fT1515 := F_Max(1.0E-30, fT1514);
+fT1516 := SQRT(fT1515);
+IF fT1516 &lt;&gt; 0.0 THEN
+    fT1517 := 1.0 / fT1516;
+ELSE
+    fT1517 := 0.0; (* never runs: fT1516 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1518 := fT1277 * fT1298;
+fT1519 := fT1239 * fT1302;
+fT1520 := fT1203 * fT1306;
+fT1521 := fT1165 * fT1310;
+fT1522 := fT1121 * fT1314;
+fT1523 := fT1083 * fT1318;
+fT1524 := fT1045 * fT1322;
+fT1525 := fT1008 * fT1326;
+fT1526 := fT973 * fT1330;
+fT1527 := fT934 * fT1334;
+fT1528 := fT849 * fT1338;
+fT1529 := fT892 * fT1342;
+fT1530 := fT1528 + fT1529;
+fT1531 := fT1527 + fT1530;
+fT1532 := fT1526 + fT1531;
+fT1533 := fT1525 + fT1532;
+fT1534 := fT1524 + fT1533;
+fT1535 := fT1523 + fT1534;
+fT1536 := fT1522 + fT1535;
+fT1537 := fT1521 + fT1536;
+fT1538 := fT1520 + fT1537;
+fT1539 := fT1519 + fT1538;
+fT1540 := fT1518 + fT1539;
+fT1541 := fT802 - fT1540;
+fT1542 := fT1510 * fT1506;
+fT1543 := fT1507 * fT1469;
+fT1544 := fT1542 - fT1543;
+fT1545 := fT1541 + fT1544;
+fT1546 := fT1545 * fT1517;
+fT1547 := fT1517 * fT1546;
+fT1548 := fT1510 * fT1547;
+fT1549 := fT1506 + fT1548;
+fT1550 := fT1475 * fT1549;
+fT1551 := fT1470 * fT1550;
+fT1552 := fT1507 * fT1547;
+fT1553 := fT1551 - fT1552;
+fT1554 := fT1469 + fT1553;
+fT1555 := fT1432 * fT1554;
+fT1556 := aZ2[4] - fT1555;
+fT1557 := fT1556 - aXdDd[4];
+fT1559 := aBeta1[4] * fT491;
+fT1560 := fT1557 - fT1559;
+fT1561 := fPeriod * fT1560;
+fT1562 := aZ1[4] + fT1561;
+fT1563 := aZ2[5] + fT1550;
+fT1564 := fT1563 - aXdDd[5];
+fT1566 := aBeta1[5] * fT506;
+fT1567 := fT1564 - fT1566;
+fT1568 := fPeriod * fT1567;
+fT1569 := aZ1[5] + fT1568;
+fT1570 := aZ2[6] - fT1547;
+fT1571 := fT1570 - aXdDd[6];
+fT1573 := aBeta1[6] * fT476;
+fT1574 := fT1571 - fT1573;
+fT1575 := fPeriod * fT1574;
+fT1576 := aZ1[6] + fT1575;
+fT1577 := -fT13;
+fT1578 := -fT77;
+fT1579 := -fT136;
+fT1580 := -fT575;
+fT1581 := -fT643;
+fT1582 := -fT512;
+(* Results: w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance *)
+aW[1] := fT65;
+aW[2] := fT123;
+aW[3] := fT183;
+aW[4] := fT693;
+aW[5] := fT771;
+aW[6] := fT808;
+aDeltaNext[1] := fT42;
+aDeltaNext[2] := fT102;
+aDeltaNext[3] := fT161;
+aDeltaNext[4] := fT601;
+aDeltaNext[5] := fT669;
+aDeltaNext[6] := fT538;
+aDeltaDNext[1] := fT39;
+aDeltaDNext[2] := fT99;
+aDeltaDNext[3] := fT158;
+aDeltaDNext[4] := fT598;
+aDeltaDNext[5] := fT666;
+aDeltaDNext[6] := fT535;
+aJ[1, 1] := fT842;
+aJ[1, 2] := fT844;
+aJ[1, 3] := fT846;
+aJ[1, 4] := fT860;
+aJ[1, 5] := fT863;
+aJ[1, 6] := fT864;
+aJ[2, 1] := fT885;
+aJ[2, 2] := fT887;
+aJ[2, 3] := fT889;
+aJ[2, 4] := fT903;
+aJ[2, 5] := fT907;
+aJ[2, 6] := fT908;
+aJ[3, 1] := fT927;
+aJ[3, 2] := fT929;
+aJ[3, 3] := fT931;
+aJ[3, 4] := fT945;
+aJ[3, 5] := fT948;
+aJ[3, 6] := fT949;
+aJ[4, 1] := fT966;
+aJ[4, 2] := fT968;
+aJ[4, 3] := fT970;
+aJ[4, 4] := fT984;
+aJ[4, 5] := fT987;
+aJ[4, 6] := fT988;
+aJ[5, 1] := fT1002;
+aJ[5, 2] := fT1004;
+aJ[5, 3] := fT1005;
+aJ[5, 4] := fT1019;
+aJ[5, 5] := fT1023;
+aJ[5, 6] := fT1024;
+aJ[6, 1] := fT1039;
+aJ[6, 2] := fT1041;
+aJ[6, 3] := fT1042;
+aJ[6, 4] := fT1056;
+aJ[6, 5] := fT1060;
+aJ[6, 6] := fT1061;
+aJ[7, 1] := fT1077;
+aJ[7, 2] := fT1079;
+aJ[7, 3] := fT1080;
+aJ[7, 4] := fT1094;
+aJ[7, 5] := fT1098;
+aJ[7, 6] := fT1099;
+aJ[8, 1] := fT1115;
+aJ[8, 2] := fT1117;
+aJ[8, 3] := fT1118;
+aJ[8, 4] := fT1132;
+aJ[8, 5] := fT1136;
+aJ[8, 6] := fT1137;
+aJ[9, 1] := fT1158;
+aJ[9, 2] := fT1160;
+aJ[9, 3] := fT1162;
+aJ[9, 4] := fT1176;
+aJ[9, 5] := fT1179;
+aJ[9, 6] := fT1180;
+aJ[10, 1] := fT1196;
+aJ[10, 2] := fT1198;
+aJ[10, 3] := fT1200;
+aJ[10, 4] := fT1214;
+aJ[10, 5] := fT1217;
+aJ[10, 6] := fT1218;
+aJ[11, 1] := fT1232;
+aJ[11, 2] := fT1234;
+aJ[11, 3] := fT1236;
+aJ[11, 4] := fT1250;
+aJ[11, 5] := fT1254;
+aJ[11, 6] := fT1255;
+aJ[12, 1] := fT1270;
+aJ[12, 2] := fT1272;
+aJ[12, 3] := fT1274;
+aJ[12, 4] := fT1288;
+aJ[12, 5] := fT1291;
+aJ[12, 6] := fT1292;
+aZ1Next[1] := fT1363;
+aZ1Next[2] := fT1395;
+aZ1Next[3] := fT1428;
+aZ1Next[4] := fT1562;
+aZ1Next[5] := fT1569;
+aZ1Next[6] := fT1576;
+aZ2Next[1] := fT12;
+aZ2Next[2] := fT76;
+aZ2Next[3] := fT135;
+aZ2Next[4] := fT494;
+aZ2Next[5] := fT509;
+aZ2Next[6] := fT479;
+aDisturbance[1] := fT1577;
+aDisturbance[2] := fT1578;
+aDisturbance[3] := fT1579;
+aDisturbance[4] := fT1580;
+aDisturbance[5] := fT1581;
+aDisturbance[6] := fT1582;
+</xhtml>
+          </ST>
+        </body>
+        <documentation>
+          <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_LawCompliant: the generated function `law_compliant`.
+Generated by taut-gen 0.1.0 from robots/spatial-12.toml (fnv1a64 5d4415d6a997f8c2) for the robot spatial-12: 6 coordinates (x, y, z, alpha, beta, gamma), 12 cables. Do not edit: regenerate with taut-gen --all.
+
+One cycle of the extended-state observer (eq. 14) and law C (the robust mode): the
+compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves the reference to
+x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled.
+
+Operations: 1457 ops (add 314, sub 281, mul 702, div 26, neg 44, sqrt 21, sin 3, cos 3, max 51, select 12).
+Divisions by a variable: 24, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
@@ -21420,6 +25117,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
               </documentation>
             </variable>
+            <variable name="fSlackFloor">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">slack_floor: slack floor (N); 0 turns it off</xhtml>
+              </documentation>
+            </variable>
           </inputVars>
           <outputVars>
             <variable name="aCableSpeed">
@@ -21452,28 +25157,31 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
           <tempVars>
             <variable name="fT2"><type><LREAL /></type></variable>
             <variable name="fT3"><type><LREAL /></type></variable>
-            <variable name="fT10"><type><LREAL /></type></variable>
-            <variable name="fT11"><type><LREAL /></type></variable>
-            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT5"><type><LREAL /></type></variable>
+            <variable name="fT7"><type><LREAL /></type></variable>
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT14"><type><LREAL /></type></variable>
             <variable name="fT15"><type><LREAL /></type></variable>
+            <variable name="fT16"><type><LREAL /></type></variable>
             <variable name="fT17"><type><LREAL /></type></variable>
             <variable name="fT18"><type><LREAL /></type></variable>
             <variable name="fT19"><type><LREAL /></type></variable>
             <variable name="fT20"><type><LREAL /></type></variable>
-            <variable name="fT21"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
+            <variable name="fT25"><type><LREAL /></type></variable>
             <variable name="fT26"><type><LREAL /></type></variable>
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT28"><type><LREAL /></type></variable>
             <variable name="fT29"><type><LREAL /></type></variable>
-            <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
-            <variable name="fT32"><type><LREAL /></type></variable>
-            <variable name="fT33"><type><LREAL /></type></variable>
-            <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
             <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT37"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT40"><type><LREAL /></type></variable>
             <variable name="fT41"><type><LREAL /></type></variable>
             <variable name="fT42"><type><LREAL /></type></variable>
             <variable name="fT43"><type><LREAL /></type></variable>
@@ -21484,7 +25192,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT48"><type><LREAL /></type></variable>
             <variable name="fT49"><type><LREAL /></type></variable>
             <variable name="fT50"><type><LREAL /></type></variable>
-            <variable name="fT51"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
             <variable name="fT56"><type><LREAL /></type></variable>
             <variable name="fT57"><type><LREAL /></type></variable>
             <variable name="fT58"><type><LREAL /></type></variable>
@@ -21496,17 +25204,21 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT64"><type><LREAL /></type></variable>
             <variable name="fT65"><type><LREAL /></type></variable>
             <variable name="fT66"><type><LREAL /></type></variable>
+            <variable name="fT67"><type><LREAL /></type></variable>
+            <variable name="fT68"><type><LREAL /></type></variable>
+            <variable name="fT69"><type><LREAL /></type></variable>
+            <variable name="fT70"><type><LREAL /></type></variable>
             <variable name="fT71"><type><LREAL /></type></variable>
-            <variable name="fT72"><type><LREAL /></type></variable>
             <variable name="fT73"><type><LREAL /></type></variable>
-            <variable name="fT74"><type><LREAL /></type></variable>
-            <variable name="fT75"><type><LREAL /></type></variable>
-            <variable name="fT76"><type><LREAL /></type></variable>
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
             <variable name="fT80"><type><LREAL /></type></variable>
             <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT83"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
             <variable name="fT86"><type><LREAL /></type></variable>
             <variable name="fT87"><type><LREAL /></type></variable>
             <variable name="fT88"><type><LREAL /></type></variable>
@@ -21514,10 +25226,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT91"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
-            <variable name="fT93"><type><LREAL /></type></variable>
             <variable name="fT94"><type><LREAL /></type></variable>
-            <variable name="fT95"><type><LREAL /></type></variable>
-            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
             <variable name="fT101"><type><LREAL /></type></variable>
             <variable name="fT102"><type><LREAL /></type></variable>
             <variable name="fT103"><type><LREAL /></type></variable>
@@ -21529,9 +25241,9 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT109"><type><LREAL /></type></variable>
             <variable name="fT110"><type><LREAL /></type></variable>
             <variable name="fT111"><type><LREAL /></type></variable>
-            <variable name="fT116"><type><LREAL /></type></variable>
-            <variable name="fT117"><type><LREAL /></type></variable>
-            <variable name="fT118"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
             <variable name="fT119"><type><LREAL /></type></variable>
             <variable name="fT120"><type><LREAL /></type></variable>
             <variable name="fT121"><type><LREAL /></type></variable>
@@ -21540,17 +25252,21 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT124"><type><LREAL /></type></variable>
             <variable name="fT125"><type><LREAL /></type></variable>
             <variable name="fT126"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT128"><type><LREAL /></type></variable>
+            <variable name="fT129"><type><LREAL /></type></variable>
+            <variable name="fT130"><type><LREAL /></type></variable>
             <variable name="fT131"><type><LREAL /></type></variable>
             <variable name="fT132"><type><LREAL /></type></variable>
             <variable name="fT133"><type><LREAL /></type></variable>
             <variable name="fT134"><type><LREAL /></type></variable>
-            <variable name="fT135"><type><LREAL /></type></variable>
             <variable name="fT136"><type><LREAL /></type></variable>
-            <variable name="fT137"><type><LREAL /></type></variable>
-            <variable name="fT138"><type><LREAL /></type></variable>
-            <variable name="fT139"><type><LREAL /></type></variable>
             <variable name="fT140"><type><LREAL /></type></variable>
             <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
             <variable name="fT146"><type><LREAL /></type></variable>
             <variable name="fT147"><type><LREAL /></type></variable>
             <variable name="fT148"><type><LREAL /></type></variable>
@@ -21561,7 +25277,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT153"><type><LREAL /></type></variable>
             <variable name="fT154"><type><LREAL /></type></variable>
             <variable name="fT155"><type><LREAL /></type></variable>
-            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
             <variable name="fT161"><type><LREAL /></type></variable>
             <variable name="fT162"><type><LREAL /></type></variable>
             <variable name="fT163"><type><LREAL /></type></variable>
@@ -21573,180 +25289,459 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT169"><type><LREAL /></type></variable>
             <variable name="fT170"><type><LREAL /></type></variable>
             <variable name="fT171"><type><LREAL /></type></variable>
+            <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
             <variable name="fT176"><type><LREAL /></type></variable>
-            <variable name="fT177"><type><LREAL /></type></variable>
             <variable name="fT178"><type><LREAL /></type></variable>
-            <variable name="fT179"><type><LREAL /></type></variable>
-            <variable name="fT180"><type><LREAL /></type></variable>
-            <variable name="fT181"><type><LREAL /></type></variable>
             <variable name="fT182"><type><LREAL /></type></variable>
             <variable name="fT183"><type><LREAL /></type></variable>
             <variable name="fT184"><type><LREAL /></type></variable>
             <variable name="fT185"><type><LREAL /></type></variable>
             <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT188"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT203"><type><LREAL /></type></variable>
+            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT207"><type><LREAL /></type></variable>
+            <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT209"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT216"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
+            <variable name="fT233"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT235"><type><LREAL /></type></variable>
+            <variable name="fT236"><type><LREAL /></type></variable>
+            <variable name="fT237"><type><LREAL /></type></variable>
+            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT239"><type><LREAL /></type></variable>
+            <variable name="fT241"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT255"><type><LREAL /></type></variable>
+            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT257"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT259"><type><LREAL /></type></variable>
+            <variable name="fT260"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
           <ST>
             <xhtml xmlns="http://www.w3.org/1999/xhtml">fT2 := F_Max(0.0, fMaxCableSpeed);
 fT3 := -fT2;
-fT10 := aUS[1] - aUMeas[1];
-fT11 := fForceKi * fT10;
-fT12 := fPeriod * fT11;
-fT13 := aPi[1] + fT12;
-fT14 := F_Min(fT2, fT13);
-fT15 := F_Max(fT3, fT14);
-fT17 := fForceKp * fT10;
-fT18 := fT15 + fT17;
-fT19 := aLdD[1] - fT18;
-fT20 := F_Min(fT2, fT19);
-fT21 := F_Max(fT3, fT20);
-fT26 := aUS[2] - aUMeas[2];
-fT27 := fForceKi * fT26;
-fT28 := fPeriod * fT27;
-fT29 := aPi[2] + fT28;
-fT30 := F_Min(fT2, fT29);
-fT31 := F_Max(fT3, fT30);
-fT32 := fForceKp * fT26;
-fT33 := fT31 + fT32;
-fT34 := aLdD[2] - fT33;
-fT35 := F_Min(fT2, fT34);
-fT36 := F_Max(fT3, fT35);
-fT41 := aUS[3] - aUMeas[3];
-fT42 := fForceKi * fT41;
-fT43 := fPeriod * fT42;
-fT44 := aPi[3] + fT43;
-fT45 := F_Min(fT2, fT44);
-fT46 := F_Max(fT3, fT45);
-fT47 := fForceKp * fT41;
-fT48 := fT46 + fT47;
-fT49 := aLdD[3] - fT48;
-fT50 := F_Min(fT2, fT49);
-fT51 := F_Max(fT3, fT50);
-fT56 := aUS[4] - aUMeas[4];
-fT57 := fForceKi * fT56;
-fT58 := fPeriod * fT57;
-fT59 := aPi[4] + fT58;
-fT60 := F_Min(fT2, fT59);
-fT61 := F_Max(fT3, fT60);
-fT62 := fForceKp * fT56;
-fT63 := fT61 + fT62;
-fT64 := aLdD[4] - fT63;
-fT65 := F_Min(fT2, fT64);
-fT66 := F_Max(fT3, fT65);
-fT71 := aUS[5] - aUMeas[5];
-fT72 := fForceKi * fT71;
-fT73 := fPeriod * fT72;
-fT74 := aPi[5] + fT73;
-fT75 := F_Min(fT2, fT74);
-fT76 := F_Max(fT3, fT75);
-fT77 := fForceKp * fT71;
-fT78 := fT76 + fT77;
-fT79 := aLdD[5] - fT78;
-fT80 := F_Min(fT2, fT79);
-fT81 := F_Max(fT3, fT80);
-fT86 := aUS[6] - aUMeas[6];
-fT87 := fForceKi * fT86;
-fT88 := fPeriod * fT87;
-fT89 := aPi[6] + fT88;
-fT90 := F_Min(fT2, fT89);
-fT91 := F_Max(fT3, fT90);
-fT92 := fForceKp * fT86;
-fT93 := fT91 + fT92;
-fT94 := aLdD[6] - fT93;
-fT95 := F_Min(fT2, fT94);
-fT96 := F_Max(fT3, fT95);
-fT101 := aUS[7] - aUMeas[7];
-fT102 := fForceKi * fT101;
-fT103 := fPeriod * fT102;
-fT104 := aPi[7] + fT103;
-fT105 := F_Min(fT2, fT104);
-fT106 := F_Max(fT3, fT105);
-fT107 := fForceKp * fT101;
-fT108 := fT106 + fT107;
-fT109 := aLdD[7] - fT108;
-fT110 := F_Min(fT2, fT109);
-fT111 := F_Max(fT3, fT110);
-fT116 := aUS[8] - aUMeas[8];
-fT117 := fForceKi * fT116;
-fT118 := fPeriod * fT117;
-fT119 := aPi[8] + fT118;
-fT120 := F_Min(fT2, fT119);
-fT121 := F_Max(fT3, fT120);
-fT122 := fForceKp * fT116;
-fT123 := fT121 + fT122;
-fT124 := aLdD[8] - fT123;
+fT5 := F_Max(0.0, fSlackFloor);
+fT7 := fT5 - aUMeas[1];
+fT13 := F_Max(aUS[1], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT14 := fT13;
+ELSE
+    fT14 := aUS[1];
+END_IF
+fT15 := fT14 - aUMeas[1];
+fT16 := fForceKi * fT15;
+fT17 := fPeriod * fT16;
+fT18 := aPi[1] + fT17;
+fT19 := F_Min(fT2, fT18);
+fT20 := F_Max(fT3, fT19);
+fT22 := fForceKp * fT15;
+fT23 := fT20 + fT22;
+fT24 := aLdD[1] - fT23;
+fT25 := F_Min(0.0, fT24);
+IF fT7 &gt; 0.0 THEN
+    fT26 := fT25;
+ELSE
+    fT26 := fT24;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT27 := fT26;
+ELSE
+    fT27 := fT24;
+END_IF
+fT28 := F_Min(fT2, fT27);
+fT29 := F_Max(fT3, fT28);
+fT31 := fT5 - aUMeas[2];
+fT35 := F_Max(aUS[2], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT36 := fT35;
+ELSE
+    fT36 := aUS[2];
+END_IF
+fT37 := fT36 - aUMeas[2];
+fT38 := fForceKi * fT37;
+fT39 := fPeriod * fT38;
+fT40 := aPi[2] + fT39;
+fT41 := F_Min(fT2, fT40);
+fT42 := F_Max(fT3, fT41);
+fT43 := fForceKp * fT37;
+fT44 := fT42 + fT43;
+fT45 := aLdD[2] - fT44;
+fT46 := F_Min(0.0, fT45);
+IF fT31 &gt; 0.0 THEN
+    fT47 := fT46;
+ELSE
+    fT47 := fT45;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT48 := fT47;
+ELSE
+    fT48 := fT45;
+END_IF
+fT49 := F_Min(fT2, fT48);
+fT50 := F_Max(fT3, fT49);
+fT52 := fT5 - aUMeas[3];
+fT56 := F_Max(aUS[3], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT57 := fT56;
+ELSE
+    fT57 := aUS[3];
+END_IF
+fT58 := fT57 - aUMeas[3];
+fT59 := fForceKi * fT58;
+fT60 := fPeriod * fT59;
+fT61 := aPi[3] + fT60;
+fT62 := F_Min(fT2, fT61);
+fT63 := F_Max(fT3, fT62);
+fT64 := fForceKp * fT58;
+fT65 := fT63 + fT64;
+fT66 := aLdD[3] - fT65;
+fT67 := F_Min(0.0, fT66);
+IF fT52 &gt; 0.0 THEN
+    fT68 := fT67;
+ELSE
+    fT68 := fT66;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT69 := fT68;
+ELSE
+    fT69 := fT66;
+END_IF
+fT70 := F_Min(fT2, fT69);
+fT71 := F_Max(fT3, fT70);
+fT73 := fT5 - aUMeas[4];
+fT77 := F_Max(aUS[4], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT78 := fT77;
+ELSE
+    fT78 := aUS[4];
+END_IF
+fT79 := fT78 - aUMeas[4];
+fT80 := fForceKi * fT79;
+fT81 := fPeriod * fT80;
+fT82 := aPi[4] + fT81;
+fT83 := F_Min(fT2, fT82);
+fT84 := F_Max(fT3, fT83);
+fT85 := fForceKp * fT79;
+fT86 := fT84 + fT85;
+fT87 := aLdD[4] - fT86;
+fT88 := F_Min(0.0, fT87);
+IF fT73 &gt; 0.0 THEN
+    fT89 := fT88;
+ELSE
+    fT89 := fT87;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT90 := fT89;
+ELSE
+    fT90 := fT87;
+END_IF
+fT91 := F_Min(fT2, fT90);
+fT92 := F_Max(fT3, fT91);
+fT94 := fT5 - aUMeas[5];
+fT98 := F_Max(aUS[5], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT99 := fT98;
+ELSE
+    fT99 := aUS[5];
+END_IF
+fT100 := fT99 - aUMeas[5];
+fT101 := fForceKi * fT100;
+fT102 := fPeriod * fT101;
+fT103 := aPi[5] + fT102;
+fT104 := F_Min(fT2, fT103);
+fT105 := F_Max(fT3, fT104);
+fT106 := fForceKp * fT100;
+fT107 := fT105 + fT106;
+fT108 := aLdD[5] - fT107;
+fT109 := F_Min(0.0, fT108);
+IF fT94 &gt; 0.0 THEN
+    fT110 := fT109;
+ELSE
+    fT110 := fT108;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT111 := fT110;
+ELSE
+    fT111 := fT108;
+END_IF
+fT112 := F_Min(fT2, fT111);
+fT113 := F_Max(fT3, fT112);
+fT115 := fT5 - aUMeas[6];
+fT119 := F_Max(aUS[6], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT120 := fT119;
+ELSE
+    fT120 := aUS[6];
+END_IF
+fT121 := fT120 - aUMeas[6];
+fT122 := fForceKi * fT121;
+fT123 := fPeriod * fT122;
+fT124 := aPi[6] + fT123;
 fT125 := F_Min(fT2, fT124);
 fT126 := F_Max(fT3, fT125);
-fT131 := aUS[9] - aUMeas[9];
-fT132 := fForceKi * fT131;
-fT133 := fPeriod * fT132;
-fT134 := aPi[9] + fT133;
-fT135 := F_Min(fT2, fT134);
-fT136 := F_Max(fT3, fT135);
-fT137 := fForceKp * fT131;
-fT138 := fT136 + fT137;
-fT139 := aLdD[9] - fT138;
-fT140 := F_Min(fT2, fT139);
-fT141 := F_Max(fT3, fT140);
-fT146 := aUS[10] - aUMeas[10];
-fT147 := fForceKi * fT146;
-fT148 := fPeriod * fT147;
-fT149 := aPi[10] + fT148;
-fT150 := F_Min(fT2, fT149);
-fT151 := F_Max(fT3, fT150);
-fT152 := fForceKp * fT146;
-fT153 := fT151 + fT152;
-fT154 := aLdD[10] - fT153;
-fT155 := F_Min(fT2, fT154);
-fT156 := F_Max(fT3, fT155);
-fT161 := aUS[11] - aUMeas[11];
-fT162 := fForceKi * fT161;
-fT163 := fPeriod * fT162;
-fT164 := aPi[11] + fT163;
-fT165 := F_Min(fT2, fT164);
-fT166 := F_Max(fT3, fT165);
-fT167 := fForceKp * fT161;
-fT168 := fT166 + fT167;
-fT169 := aLdD[11] - fT168;
-fT170 := F_Min(fT2, fT169);
-fT171 := F_Max(fT3, fT170);
-fT176 := aUS[12] - aUMeas[12];
-fT177 := fForceKi * fT176;
-fT178 := fPeriod * fT177;
-fT179 := aPi[12] + fT178;
-fT180 := F_Min(fT2, fT179);
-fT181 := F_Max(fT3, fT180);
-fT182 := fForceKp * fT176;
-fT183 := fT181 + fT182;
-fT184 := aLdD[12] - fT183;
-fT185 := F_Min(fT2, fT184);
-fT186 := F_Max(fT3, fT185);
+fT127 := fForceKp * fT121;
+fT128 := fT126 + fT127;
+fT129 := aLdD[6] - fT128;
+fT130 := F_Min(0.0, fT129);
+IF fT115 &gt; 0.0 THEN
+    fT131 := fT130;
+ELSE
+    fT131 := fT129;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT132 := fT131;
+ELSE
+    fT132 := fT129;
+END_IF
+fT133 := F_Min(fT2, fT132);
+fT134 := F_Max(fT3, fT133);
+fT136 := fT5 - aUMeas[7];
+fT140 := F_Max(aUS[7], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT141 := fT140;
+ELSE
+    fT141 := aUS[7];
+END_IF
+fT142 := fT141 - aUMeas[7];
+fT143 := fForceKi * fT142;
+fT144 := fPeriod * fT143;
+fT145 := aPi[7] + fT144;
+fT146 := F_Min(fT2, fT145);
+fT147 := F_Max(fT3, fT146);
+fT148 := fForceKp * fT142;
+fT149 := fT147 + fT148;
+fT150 := aLdD[7] - fT149;
+fT151 := F_Min(0.0, fT150);
+IF fT136 &gt; 0.0 THEN
+    fT152 := fT151;
+ELSE
+    fT152 := fT150;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT153 := fT152;
+ELSE
+    fT153 := fT150;
+END_IF
+fT154 := F_Min(fT2, fT153);
+fT155 := F_Max(fT3, fT154);
+fT157 := fT5 - aUMeas[8];
+fT161 := F_Max(aUS[8], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT162 := fT161;
+ELSE
+    fT162 := aUS[8];
+END_IF
+fT163 := fT162 - aUMeas[8];
+fT164 := fForceKi * fT163;
+fT165 := fPeriod * fT164;
+fT166 := aPi[8] + fT165;
+fT167 := F_Min(fT2, fT166);
+fT168 := F_Max(fT3, fT167);
+fT169 := fForceKp * fT163;
+fT170 := fT168 + fT169;
+fT171 := aLdD[8] - fT170;
+fT172 := F_Min(0.0, fT171);
+IF fT157 &gt; 0.0 THEN
+    fT173 := fT172;
+ELSE
+    fT173 := fT171;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT174 := fT173;
+ELSE
+    fT174 := fT171;
+END_IF
+fT175 := F_Min(fT2, fT174);
+fT176 := F_Max(fT3, fT175);
+fT178 := fT5 - aUMeas[9];
+fT182 := F_Max(aUS[9], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT183 := fT182;
+ELSE
+    fT183 := aUS[9];
+END_IF
+fT184 := fT183 - aUMeas[9];
+fT185 := fForceKi * fT184;
+fT186 := fPeriod * fT185;
+fT187 := aPi[9] + fT186;
+fT188 := F_Min(fT2, fT187);
+fT189 := F_Max(fT3, fT188);
+fT190 := fForceKp * fT184;
+fT191 := fT189 + fT190;
+fT192 := aLdD[9] - fT191;
+fT193 := F_Min(0.0, fT192);
+IF fT178 &gt; 0.0 THEN
+    fT194 := fT193;
+ELSE
+    fT194 := fT192;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT195 := fT194;
+ELSE
+    fT195 := fT192;
+END_IF
+fT196 := F_Min(fT2, fT195);
+fT197 := F_Max(fT3, fT196);
+fT199 := fT5 - aUMeas[10];
+fT203 := F_Max(aUS[10], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT204 := fT203;
+ELSE
+    fT204 := aUS[10];
+END_IF
+fT205 := fT204 - aUMeas[10];
+fT206 := fForceKi * fT205;
+fT207 := fPeriod * fT206;
+fT208 := aPi[10] + fT207;
+fT209 := F_Min(fT2, fT208);
+fT210 := F_Max(fT3, fT209);
+fT211 := fForceKp * fT205;
+fT212 := fT210 + fT211;
+fT213 := aLdD[10] - fT212;
+fT214 := F_Min(0.0, fT213);
+IF fT199 &gt; 0.0 THEN
+    fT215 := fT214;
+ELSE
+    fT215 := fT213;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT216 := fT215;
+ELSE
+    fT216 := fT213;
+END_IF
+fT217 := F_Min(fT2, fT216);
+fT218 := F_Max(fT3, fT217);
+fT220 := fT5 - aUMeas[11];
+fT224 := F_Max(aUS[11], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT225 := fT224;
+ELSE
+    fT225 := aUS[11];
+END_IF
+fT226 := fT225 - aUMeas[11];
+fT227 := fForceKi * fT226;
+fT228 := fPeriod * fT227;
+fT229 := aPi[11] + fT228;
+fT230 := F_Min(fT2, fT229);
+fT231 := F_Max(fT3, fT230);
+fT232 := fForceKp * fT226;
+fT233 := fT231 + fT232;
+fT234 := aLdD[11] - fT233;
+fT235 := F_Min(0.0, fT234);
+IF fT220 &gt; 0.0 THEN
+    fT236 := fT235;
+ELSE
+    fT236 := fT234;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT237 := fT236;
+ELSE
+    fT237 := fT234;
+END_IF
+fT238 := F_Min(fT2, fT237);
+fT239 := F_Max(fT3, fT238);
+fT241 := fT5 - aUMeas[12];
+fT245 := F_Max(aUS[12], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT246 := fT245;
+ELSE
+    fT246 := aUS[12];
+END_IF
+fT247 := fT246 - aUMeas[12];
+fT248 := fForceKi * fT247;
+fT249 := fPeriod * fT248;
+fT250 := aPi[12] + fT249;
+fT251 := F_Min(fT2, fT250);
+fT252 := F_Max(fT3, fT251);
+fT253 := fForceKp * fT247;
+fT254 := fT252 + fT253;
+fT255 := aLdD[12] - fT254;
+fT256 := F_Min(0.0, fT255);
+IF fT241 &gt; 0.0 THEN
+    fT257 := fT256;
+ELSE
+    fT257 := fT255;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT258 := fT257;
+ELSE
+    fT258 := fT255;
+END_IF
+fT259 := F_Min(fT2, fT258);
+fT260 := F_Max(fT3, fT259);
 (* Results: cable_speed, pi_next *)
-aCableSpeed[1] := fT21;
-aCableSpeed[2] := fT36;
-aCableSpeed[3] := fT51;
-aCableSpeed[4] := fT66;
-aCableSpeed[5] := fT81;
-aCableSpeed[6] := fT96;
-aCableSpeed[7] := fT111;
-aCableSpeed[8] := fT126;
-aCableSpeed[9] := fT141;
-aCableSpeed[10] := fT156;
-aCableSpeed[11] := fT171;
-aCableSpeed[12] := fT186;
-aPiNext[1] := fT15;
-aPiNext[2] := fT31;
-aPiNext[3] := fT46;
-aPiNext[4] := fT61;
-aPiNext[5] := fT76;
-aPiNext[6] := fT91;
-aPiNext[7] := fT106;
-aPiNext[8] := fT121;
-aPiNext[9] := fT136;
-aPiNext[10] := fT151;
-aPiNext[11] := fT166;
-aPiNext[12] := fT181;
+aCableSpeed[1] := fT29;
+aCableSpeed[2] := fT50;
+aCableSpeed[3] := fT71;
+aCableSpeed[4] := fT92;
+aCableSpeed[5] := fT113;
+aCableSpeed[6] := fT134;
+aCableSpeed[7] := fT155;
+aCableSpeed[8] := fT176;
+aCableSpeed[9] := fT197;
+aCableSpeed[10] := fT218;
+aCableSpeed[11] := fT239;
+aCableSpeed[12] := fT260;
+aPiNext[1] := fT20;
+aPiNext[2] := fT42;
+aPiNext[3] := fT63;
+aPiNext[4] := fT84;
+aPiNext[5] := fT105;
+aPiNext[6] := fT126;
+aPiNext[7] := fT147;
+aPiNext[8] := fT168;
+aPiNext[9] := fT189;
+aPiNext[10] := fT210;
+aPiNext[11] := fT231;
+aPiNext[12] := fT252;
 </xhtml>
           </ST>
         </body>
@@ -21757,7 +25752,7 @@ Generated by taut-gen 0.1.0 from robots/spatial-12.toml (fnv1a64 5d4415d6a997f8c
 Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;
 the drives run in speed mode, the runtime converts cable speed to motor speed.
 
-Operations: 134 ops (add 24, sub 24, mul 36, neg 1, min 24, max 25).
+Operations: 207 ops (add 24, sub 36, mul 36, neg 1, min 36, max 38, select 36).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
@@ -21950,15 +25945,15 @@ Operations: 4 x FB_FkStep (1273 ops (add 372, sub 195, mul 646, div 18, sqrt 18,
             <xhtml xmlns="http://www.w3.org/1999/xhtml">Levenberg damping μ of `fk_step`.</xhtml>
           </documentation>
         </variable>
-        <variable name="bIntegralLaw">
+        <variable name="nLaw">
           <type>
-            <BOOL />
+            <INT />
           </type>
           <initialValue>
-            <simpleValue value="TRUE" />
+            <simpleValue value="2" />
           </initialValue>
           <documentation>
-            <xhtml xmlns="http://www.w3.org/1999/xhtml">the description's tracking law: TRUE law B (integral), FALSE law A (terminal)</xhtml>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">the description's default law: 0 law B (integral), 1 law A (terminal), 2 law C (compliant, the robust mode)</xhtml>
           </documentation>
         </variable>
         <variable name="aHome">
@@ -22191,6 +26186,75 @@ Operations: 4 x FB_FkStep (1273 ops (add 372, sub 195, mul 646, div 18, sqrt 18,
             <xhtml xmlns="http://www.w3.org/1999/xhtml">K₂ of law A (not in the paper: the description's choice).</xhtml>
           </documentation>
         </variable>
+        <variable name="aStiffness">
+          <type>
+            <array>
+              <dimension lower="1" upper="6" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="1280.0" /></value>
+              <value><simpleValue value="1280.0" /></value>
+              <value><simpleValue value="1280.0" /></value>
+              <value><simpleValue value="13.866666666666667" /></value>
+              <value><simpleValue value="13.866666666666667" /></value>
+              <value><simpleValue value="19.2" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: compliance stiffness K (N/m, N·m/rad).</xhtml>
+          </documentation>
+        </variable>
+        <variable name="aDampingRatio">
+          <type>
+            <array>
+              <dimension lower="1" upper="6" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: compliance damping ratio ζ.</xhtml>
+          </documentation>
+        </variable>
+        <variable name="aBandwidth">
+          <type>
+            <array>
+              <dimension lower="1" upper="6" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: tracking bandwidth ω (rad/s).</xhtml>
+          </documentation>
+        </variable>
         <variable name="fGamma1">
           <type>
             <LREAL />
@@ -22266,6 +26330,28 @@ Operations: 4 x FB_FkStep (1273 ops (add 372, sub 195, mul 646, div 18, sqrt 18,
           </initialValue>
           <documentation>
             <xhtml xmlns="http://www.w3.org/1999/xhtml">Cable speed limit (m/s): the motor speed limit through the drum.</xhtml>
+          </documentation>
+        </variable>
+        <variable name="fSlackFloor">
+          <type>
+            <LREAL />
+          </type>
+          <initialValue>
+            <simpleValue value="2.0" />
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Slack floor of the drive layer (N), 0: off (the paper mode).</xhtml>
+          </documentation>
+        </variable>
+        <variable name="fObserverMeasured">
+          <type>
+            <LREAL />
+          </type>
+          <initialValue>
+            <simpleValue value="1.0" />
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">1: the observer sees the load cells, 0: the commanded forces (the paper mode).</xhtml>
           </documentation>
         </variable>
         <addData>

@@ -17,10 +17,11 @@ Operations per function block:
 - FB_FkStep: 845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, sin 3, cos 3, max 13)
 - FB_Velocity: 828 ops (add 216, sub 136, mul 429, div 13, neg 2, sqrt 13, sin 3, cos 3, max 13)
 - FB_Redistribute: 1934 ops (add 459, sub 278, mul 929, div 35, neg 21, sqrt 7, abs 63, min 14, max 111, select 17)
-- FB_LawIntegral: 1354 ops (add 290, sub 226, mul 652, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 29, select 30)
-- FB_LawTerminal: 1294 ops (add 258, sub 216, mul 610, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 35, select 30)
+- FB_LawIntegral: 1361 ops (add 290, sub 226, mul 652, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 29, select 37)
+- FB_LawTerminal: 1301 ops (add 258, sub 216, mul 610, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 35, select 37)
+- FB_LawCompliant: 1209 ops (add 263, sub 233, mul 590, div 21, neg 27, sqrt 16, sin 3, cos 3, max 46, select 7)
 - FB_CableRates: 380 ops (add 78, sub 82, mul 190, div 7, neg 3, sqrt 7, sin 3, cos 3, max 7)
-- FB_Drive: 79 ops (add 14, sub 14, mul 21, neg 1, min 14, max 15)
+- FB_Drive: 122 ops (add 14, sub 21, mul 21, neg 1, min 21, max 23, select 21)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -15148,6 +15149,27 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
               </documentation>
             </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
+              </documentation>
+            </variable>
             <variable name="aBeta1">
               <type>
                 <array>
@@ -16567,25 +16589,18 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1291"><type><LREAL /></type></variable>
             <variable name="fT1292"><type><LREAL /></type></variable>
             <variable name="fT1294"><type><LREAL /></type></variable>
-            <variable name="fT1296"><type><LREAL /></type></variable>
             <variable name="fT1298"><type><LREAL /></type></variable>
-            <variable name="fT1300"><type><LREAL /></type></variable>
+            <variable name="fT1299"><type><LREAL /></type></variable>
             <variable name="fT1302"><type><LREAL /></type></variable>
-            <variable name="fT1304"><type><LREAL /></type></variable>
+            <variable name="fT1303"><type><LREAL /></type></variable>
             <variable name="fT1306"><type><LREAL /></type></variable>
-            <variable name="fT1308"><type><LREAL /></type></variable>
-            <variable name="fT1309"><type><LREAL /></type></variable>
+            <variable name="fT1307"><type><LREAL /></type></variable>
             <variable name="fT1310"><type><LREAL /></type></variable>
             <variable name="fT1311"><type><LREAL /></type></variable>
-            <variable name="fT1312"><type><LREAL /></type></variable>
-            <variable name="fT1313"><type><LREAL /></type></variable>
             <variable name="fT1314"><type><LREAL /></type></variable>
             <variable name="fT1315"><type><LREAL /></type></variable>
-            <variable name="fT1316"><type><LREAL /></type></variable>
-            <variable name="fT1317"><type><LREAL /></type></variable>
             <variable name="fT1318"><type><LREAL /></type></variable>
-            <variable name="fT1320"><type><LREAL /></type></variable>
-            <variable name="fT1321"><type><LREAL /></type></variable>
+            <variable name="fT1319"><type><LREAL /></type></variable>
             <variable name="fT1322"><type><LREAL /></type></variable>
             <variable name="fT1323"><type><LREAL /></type></variable>
             <variable name="fT1324"><type><LREAL /></type></variable>
@@ -16598,17 +16613,18 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1331"><type><LREAL /></type></variable>
             <variable name="fT1332"><type><LREAL /></type></variable>
             <variable name="fT1333"><type><LREAL /></type></variable>
-            <variable name="fT1334"><type><LREAL /></type></variable>
             <variable name="fT1335"><type><LREAL /></type></variable>
             <variable name="fT1336"><type><LREAL /></type></variable>
             <variable name="fT1337"><type><LREAL /></type></variable>
             <variable name="fT1338"><type><LREAL /></type></variable>
             <variable name="fT1339"><type><LREAL /></type></variable>
             <variable name="fT1340"><type><LREAL /></type></variable>
+            <variable name="fT1341"><type><LREAL /></type></variable>
             <variable name="fT1342"><type><LREAL /></type></variable>
             <variable name="fT1343"><type><LREAL /></type></variable>
             <variable name="fT1344"><type><LREAL /></type></variable>
             <variable name="fT1345"><type><LREAL /></type></variable>
+            <variable name="fT1346"><type><LREAL /></type></variable>
             <variable name="fT1347"><type><LREAL /></type></variable>
             <variable name="fT1348"><type><LREAL /></type></variable>
             <variable name="fT1349"><type><LREAL /></type></variable>
@@ -16618,15 +16634,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1353"><type><LREAL /></type></variable>
             <variable name="fT1354"><type><LREAL /></type></variable>
             <variable name="fT1355"><type><LREAL /></type></variable>
-            <variable name="fT1356"><type><LREAL /></type></variable>
             <variable name="fT1357"><type><LREAL /></type></variable>
             <variable name="fT1358"><type><LREAL /></type></variable>
             <variable name="fT1359"><type><LREAL /></type></variable>
             <variable name="fT1360"><type><LREAL /></type></variable>
-            <variable name="fT1361"><type><LREAL /></type></variable>
             <variable name="fT1362"><type><LREAL /></type></variable>
             <variable name="fT1363"><type><LREAL /></type></variable>
             <variable name="fT1364"><type><LREAL /></type></variable>
+            <variable name="fT1365"><type><LREAL /></type></variable>
             <variable name="fT1366"><type><LREAL /></type></variable>
             <variable name="fT1367"><type><LREAL /></type></variable>
             <variable name="fT1368"><type><LREAL /></type></variable>
@@ -16641,7 +16656,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1377"><type><LREAL /></type></variable>
             <variable name="fT1378"><type><LREAL /></type></variable>
             <variable name="fT1379"><type><LREAL /></type></variable>
-            <variable name="fT1380"><type><LREAL /></type></variable>
             <variable name="fT1381"><type><LREAL /></type></variable>
             <variable name="fT1382"><type><LREAL /></type></variable>
             <variable name="fT1383"><type><LREAL /></type></variable>
@@ -16702,33 +16716,33 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1438"><type><LREAL /></type></variable>
             <variable name="fT1439"><type><LREAL /></type></variable>
             <variable name="fT1440"><type><LREAL /></type></variable>
+            <variable name="fT1441"><type><LREAL /></type></variable>
             <variable name="fT1442"><type><LREAL /></type></variable>
             <variable name="fT1443"><type><LREAL /></type></variable>
             <variable name="fT1444"><type><LREAL /></type></variable>
             <variable name="fT1445"><type><LREAL /></type></variable>
             <variable name="fT1446"><type><LREAL /></type></variable>
             <variable name="fT1447"><type><LREAL /></type></variable>
+            <variable name="fT1448"><type><LREAL /></type></variable>
             <variable name="fT1449"><type><LREAL /></type></variable>
             <variable name="fT1450"><type><LREAL /></type></variable>
             <variable name="fT1451"><type><LREAL /></type></variable>
             <variable name="fT1452"><type><LREAL /></type></variable>
             <variable name="fT1453"><type><LREAL /></type></variable>
             <variable name="fT1454"><type><LREAL /></type></variable>
-            <variable name="fT1456"><type><LREAL /></type></variable>
+            <variable name="fT1455"><type><LREAL /></type></variable>
             <variable name="fT1457"><type><LREAL /></type></variable>
             <variable name="fT1458"><type><LREAL /></type></variable>
             <variable name="fT1459"><type><LREAL /></type></variable>
             <variable name="fT1460"><type><LREAL /></type></variable>
             <variable name="fT1461"><type><LREAL /></type></variable>
             <variable name="fT1462"><type><LREAL /></type></variable>
-            <variable name="fT1463"><type><LREAL /></type></variable>
             <variable name="fT1464"><type><LREAL /></type></variable>
             <variable name="fT1465"><type><LREAL /></type></variable>
             <variable name="fT1466"><type><LREAL /></type></variable>
             <variable name="fT1467"><type><LREAL /></type></variable>
             <variable name="fT1468"><type><LREAL /></type></variable>
             <variable name="fT1469"><type><LREAL /></type></variable>
-            <variable name="fT1470"><type><LREAL /></type></variable>
             <variable name="fT1471"><type><LREAL /></type></variable>
             <variable name="fT1472"><type><LREAL /></type></variable>
             <variable name="fT1473"><type><LREAL /></type></variable>
@@ -16742,6 +16756,21 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1481"><type><LREAL /></type></variable>
             <variable name="fT1482"><type><LREAL /></type></variable>
             <variable name="fT1483"><type><LREAL /></type></variable>
+            <variable name="fT1484"><type><LREAL /></type></variable>
+            <variable name="fT1485"><type><LREAL /></type></variable>
+            <variable name="fT1486"><type><LREAL /></type></variable>
+            <variable name="fT1487"><type><LREAL /></type></variable>
+            <variable name="fT1488"><type><LREAL /></type></variable>
+            <variable name="fT1489"><type><LREAL /></type></variable>
+            <variable name="fT1490"><type><LREAL /></type></variable>
+            <variable name="fT1491"><type><LREAL /></type></variable>
+            <variable name="fT1492"><type><LREAL /></type></variable>
+            <variable name="fT1493"><type><LREAL /></type></variable>
+            <variable name="fT1494"><type><LREAL /></type></variable>
+            <variable name="fT1495"><type><LREAL /></type></variable>
+            <variable name="fT1496"><type><LREAL /></type></variable>
+            <variable name="fT1497"><type><LREAL /></type></variable>
+            <variable name="fT1498"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -16854,7 +16883,7 @@ fT109 := aZ1[2] - fT108;
 fT110 := aBeta2[2] * fT109;
 fT111 := fPeriod * fT110;
 fT112 := aZ2[2] - fT111;
-fT113 := fT7 * fT112;
+fT113 := fT112 * fT7;
 fT114 := fT102 - fT113;
 IF fInit &gt; 0.0 THEN
     fT116 := fT114;
@@ -16863,7 +16892,7 @@ ELSE
 END_IF
 fT118 := aXdDdd[2] * fT7;
 fT119 := fT113 - fT102;
-fT121 := fT7 * fT108;
+fT121 := fT108 * fT7;
 fT122 := ABS(fT121);
 fT123 := (-1.0E-300) + fT122;
 fT124 := F_Max(1.0E-300, fT122);
@@ -16958,7 +16987,7 @@ ELSE
 END_IF
 fT205 := aXdDdd[3] * fT7;
 fT206 := fT200 - fT187;
-fT208 := fT7 * fT193;
+fT208 := fT193 * fT7;
 fT209 := ABS(fT208);
 fT210 := (-1.0E-300) + fT209;
 fT211 := F_Max(1.0E-300, fT209);
@@ -18113,181 +18142,216 @@ fT1290 := fT1288 + fT1289;
 fT1291 := -fT1290;
 fT1292 := fT1275 - fT1274;
 fT1294 := 1.0 / 2.23606797749979;
-fT1296 := fT1269 * aUPrev[7];
-fT1298 := fT1226 * aUPrev[6];
-fT1300 := fT1176 * aUPrev[5];
-fT1302 := fT1138 * aUPrev[4];
-fT1304 := fT1099 * aUPrev[3];
-fT1306 := fT1015 * aUPrev[1];
-fT1308 := fT1057 * aUPrev[2];
-fT1309 := fT1306 + fT1308;
-fT1310 := fT1304 + fT1309;
-fT1311 := fT1302 + fT1310;
-fT1312 := fT1300 + fT1311;
-fT1313 := fT1298 + fT1312;
-fT1314 := fT1296 + fT1313;
-fT1315 := fT1314 * fT1294;
-fT1316 := fT1294 * fT1315;
-fT1317 := aZ2[1] + fT1316;
-fT1318 := fT1317 - aXdDd[1];
-fT1320 := aBeta1[1] * fT16;
-fT1321 := fT1318 - fT1320;
-fT1322 := fPeriod * fT1321;
-fT1323 := aZ1[1] + fT1322;
-fT1324 := fT1178 * aUPrev[5];
-fT1325 := fT1140 * aUPrev[4];
-fT1326 := fT1101 * aUPrev[3];
-fT1327 := fT1017 * aUPrev[1];
-fT1328 := fT1059 * aUPrev[2];
-fT1329 := fT1327 + fT1328;
-fT1330 := fT1326 + fT1329;
-fT1331 := fT1325 + fT1330;
-fT1332 := fT1324 - fT1331;
-fT1333 := fT1228 * aUPrev[6];
-fT1334 := fT1332 - fT1333;
-fT1335 := fT1271 * aUPrev[7];
-fT1336 := fT1334 - fT1335;
-fT1337 := fT1336 * fT1294;
-fT1338 := fT1294 * fT1337;
-fT1339 := aZ2[2] - fT1338;
-fT1340 := fT1339 - aXdDd[2];
-fT1342 := aBeta1[2] * fT109;
-fT1343 := fT1340 - fT1342;
-fT1344 := fPeriod * fT1343;
-fT1345 := aZ1[2] + fT1344;
-fT1347 := fT1273 * aUPrev[7];
-fT1348 := fT1230 * aUPrev[6];
-fT1349 := fT1179 * aUPrev[5];
-fT1350 := fT1142 * aUPrev[4];
-fT1351 := fT1103 * aUPrev[3];
-fT1352 := fT1019 * aUPrev[1];
-fT1353 := fT1061 * aUPrev[2];
-fT1354 := fT1352 + fT1353;
-fT1355 := fT1351 + fT1354;
-fT1356 := fT1350 + fT1355;
-fT1357 := fT1349 - fT1356;
-fT1358 := fT1348 + fT1357;
-fT1359 := fT1347 + fT1358;
-fT1360 := 49.050000000000004 + fT1359;
-fT1361 := fT1360 * fT1294;
-fT1362 := fT1294 * fT1361;
-fT1363 := aZ2[3] - fT1362;
-fT1364 := fT1363 - aXdDd[3];
-fT1366 := aBeta1[3] * fT194;
-fT1367 := fT1364 - fT1366;
-fT1368 := fPeriod * fT1367;
-fT1369 := aZ1[3] + fT1368;
-fT1370 := fT1286 - fT1277;
-fT1371 := fT1370 * aUPrev[7];
-fT1372 := fT1243 - fT1234;
-fT1373 := fT1372 * aUPrev[6];
-fT1374 := fT1193 * aUPrev[5];
-fT1375 := fT1156 - fT1147;
-fT1376 := fT1375 * aUPrev[4];
-fT1377 := fT1117 - fT1108;
-fT1378 := fT1377 * aUPrev[3];
-fT1379 := fT1033 - fT1024;
-fT1380 := fT1379 * aUPrev[1];
-fT1381 := fT1075 - fT1066;
-fT1382 := fT1381 * aUPrev[2];
-fT1383 := fT1380 + fT1382;
-fT1384 := fT1378 + fT1383;
-fT1385 := fT1376 + fT1384;
-fT1386 := fT1374 + fT1385;
-fT1387 := fT1373 + fT1386;
-fT1388 := fT1371 + fT1387;
-fT1389 := fT672 - fT1388;
-fT1390 := fT1389 * fT357;
-fT1391 := fT382 * fT1390;
-fT1392 := fT1037 * aUPrev[1];
-fT1393 := fT1079 * aUPrev[2];
-fT1394 := fT1392 - fT1393;
-fT1395 := fT1120 - fT1119;
-fT1396 := fT1395 * aUPrev[3];
-fT1397 := fT1394 - fT1396;
-fT1398 := fT1159 - fT1158;
-fT1399 := fT1398 * aUPrev[4];
-fT1400 := fT1397 - fT1399;
-fT1401 := fT1196 - fT1195;
-fT1402 := fT1401 * aUPrev[5];
-fT1403 := fT1400 - fT1402;
-fT1404 := fT1247 * aUPrev[6];
-fT1405 := fT1403 - fT1404;
-fT1406 := fT1290 * aUPrev[7];
-fT1407 := fT1405 - fT1406;
-fT1408 := fT1407 + fT720;
-fT1409 := fT1391 - fT1408;
-fT1410 := fT394 * fT1409;
-fT1411 := fT1182 * aUPrev[5];
-fT1412 := fT1146 * aUPrev[4];
-fT1413 := fT1107 * aUPrev[3];
-fT1414 := fT1023 * aUPrev[1];
-fT1415 := fT1065 * aUPrev[2];
-fT1416 := fT1414 + fT1415;
-fT1417 := fT1413 + fT1416;
-fT1418 := fT1412 + fT1417;
-fT1419 := fT1411 - fT1418;
-fT1420 := fT1233 * aUPrev[6];
-fT1421 := fT1419 - fT1420;
-fT1422 := fT1276 * aUPrev[7];
-fT1423 := fT1421 - fT1422;
-fT1424 := fT1423 + fT586;
-fT1425 := fT395 * fT1410;
-fT1426 := fT358 * fT1390;
-fT1427 := fT1425 - fT1426;
-fT1428 := fT1424 + fT1427;
-fT1429 := fT1428 * fT401;
-fT1430 := fT401 * fT1429;
-fT1431 := fT395 * fT1430;
-fT1432 := fT1410 + fT1431;
-fT1433 := fT394 * fT1432;
-fT1434 := fT382 * fT1433;
-fT1435 := fT358 * fT1430;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1298 := aUMeas[7];
+ELSE
+    fT1298 := aUPrev[7];
+END_IF
+fT1299 := fT1269 * fT1298;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1302 := aUMeas[6];
+ELSE
+    fT1302 := aUPrev[6];
+END_IF
+fT1303 := fT1226 * fT1302;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1306 := aUMeas[5];
+ELSE
+    fT1306 := aUPrev[5];
+END_IF
+fT1307 := fT1176 * fT1306;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1310 := aUMeas[4];
+ELSE
+    fT1310 := aUPrev[4];
+END_IF
+fT1311 := fT1138 * fT1310;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1314 := aUMeas[3];
+ELSE
+    fT1314 := aUPrev[3];
+END_IF
+fT1315 := fT1099 * fT1314;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1318 := aUMeas[1];
+ELSE
+    fT1318 := aUPrev[1];
+END_IF
+fT1319 := fT1015 * fT1318;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1322 := aUMeas[2];
+ELSE
+    fT1322 := aUPrev[2];
+END_IF
+fT1323 := fT1057 * fT1322;
+fT1324 := fT1319 + fT1323;
+fT1325 := fT1315 + fT1324;
+fT1326 := fT1311 + fT1325;
+fT1327 := fT1307 + fT1326;
+fT1328 := fT1303 + fT1327;
+fT1329 := fT1299 + fT1328;
+fT1330 := fT1329 * fT1294;
+fT1331 := fT1294 * fT1330;
+fT1332 := aZ2[1] + fT1331;
+fT1333 := fT1332 - aXdDd[1];
+fT1335 := aBeta1[1] * fT16;
+fT1336 := fT1333 - fT1335;
+fT1337 := fPeriod * fT1336;
+fT1338 := aZ1[1] + fT1337;
+fT1339 := fT1178 * fT1306;
+fT1340 := fT1140 * fT1310;
+fT1341 := fT1101 * fT1314;
+fT1342 := fT1017 * fT1318;
+fT1343 := fT1059 * fT1322;
+fT1344 := fT1342 + fT1343;
+fT1345 := fT1341 + fT1344;
+fT1346 := fT1340 + fT1345;
+fT1347 := fT1339 - fT1346;
+fT1348 := fT1228 * fT1302;
+fT1349 := fT1347 - fT1348;
+fT1350 := fT1271 * fT1298;
+fT1351 := fT1349 - fT1350;
+fT1352 := fT1351 * fT1294;
+fT1353 := fT1294 * fT1352;
+fT1354 := aZ2[2] - fT1353;
+fT1355 := fT1354 - aXdDd[2];
+fT1357 := aBeta1[2] * fT109;
+fT1358 := fT1355 - fT1357;
+fT1359 := fPeriod * fT1358;
+fT1360 := aZ1[2] + fT1359;
+fT1362 := fT1273 * fT1298;
+fT1363 := fT1230 * fT1302;
+fT1364 := fT1179 * fT1306;
+fT1365 := fT1142 * fT1310;
+fT1366 := fT1103 * fT1314;
+fT1367 := fT1019 * fT1318;
+fT1368 := fT1061 * fT1322;
+fT1369 := fT1367 + fT1368;
+fT1370 := fT1366 + fT1369;
+fT1371 := fT1365 + fT1370;
+fT1372 := fT1364 - fT1371;
+fT1373 := fT1363 + fT1372;
+fT1374 := fT1362 + fT1373;
+fT1375 := 49.050000000000004 + fT1374;
+fT1376 := fT1375 * fT1294;
+fT1377 := fT1294 * fT1376;
+fT1378 := aZ2[3] - fT1377;
+fT1379 := fT1378 - aXdDd[3];
+fT1381 := aBeta1[3] * fT194;
+fT1382 := fT1379 - fT1381;
+fT1383 := fPeriod * fT1382;
+fT1384 := aZ1[3] + fT1383;
+fT1385 := fT1286 - fT1277;
+fT1386 := fT1385 * fT1298;
+fT1387 := fT1243 - fT1234;
+fT1388 := fT1387 * fT1302;
+fT1389 := fT1193 * fT1306;
+fT1390 := fT1156 - fT1147;
+fT1391 := fT1390 * fT1310;
+fT1392 := fT1117 - fT1108;
+fT1393 := fT1392 * fT1314;
+fT1394 := fT1033 - fT1024;
+fT1395 := fT1394 * fT1318;
+fT1396 := fT1075 - fT1066;
+fT1397 := fT1396 * fT1322;
+fT1398 := fT1395 + fT1397;
+fT1399 := fT1393 + fT1398;
+fT1400 := fT1391 + fT1399;
+fT1401 := fT1389 + fT1400;
+fT1402 := fT1388 + fT1401;
+fT1403 := fT1386 + fT1402;
+fT1404 := fT672 - fT1403;
+fT1405 := fT1404 * fT357;
+fT1406 := fT382 * fT1405;
+fT1407 := fT1037 * fT1318;
+fT1408 := fT1079 * fT1322;
+fT1409 := fT1407 - fT1408;
+fT1410 := fT1120 - fT1119;
+fT1411 := fT1410 * fT1314;
+fT1412 := fT1409 - fT1411;
+fT1413 := fT1159 - fT1158;
+fT1414 := fT1413 * fT1310;
+fT1415 := fT1412 - fT1414;
+fT1416 := fT1196 - fT1195;
+fT1417 := fT1416 * fT1306;
+fT1418 := fT1415 - fT1417;
+fT1419 := fT1247 * fT1302;
+fT1420 := fT1418 - fT1419;
+fT1421 := fT1290 * fT1298;
+fT1422 := fT1420 - fT1421;
+fT1423 := fT1422 + fT720;
+fT1424 := fT1406 - fT1423;
+fT1425 := fT394 * fT1424;
+fT1426 := fT1182 * fT1306;
+fT1427 := fT1146 * fT1310;
+fT1428 := fT1107 * fT1314;
+fT1429 := fT1023 * fT1318;
+fT1430 := fT1065 * fT1322;
+fT1431 := fT1429 + fT1430;
+fT1432 := fT1428 + fT1431;
+fT1433 := fT1427 + fT1432;
+fT1434 := fT1426 - fT1433;
+fT1435 := fT1233 * fT1302;
 fT1436 := fT1434 - fT1435;
-fT1437 := fT1390 + fT1436;
-fT1438 := fT357 * fT1437;
-fT1439 := aZ2[4] - fT1438;
-fT1440 := fT1439 - aXdDd[4];
-fT1442 := aBeta1[4] * fT803;
-fT1443 := fT1440 - fT1442;
-fT1444 := fPeriod * fT1443;
-fT1445 := aZ1[4] + fT1444;
-fT1446 := aZ2[5] + fT1433;
-fT1447 := fT1446 - aXdDd[5];
-fT1449 := aBeta1[5] * fT894;
-fT1450 := fT1447 - fT1449;
-fT1451 := fPeriod * fT1450;
-fT1452 := aZ1[5] + fT1451;
-fT1453 := aZ2[6] - fT1430;
-fT1454 := fT1453 - aXdDd[6];
-fT1456 := aBeta1[6] * fT332;
-fT1457 := fT1454 - fT1456;
-fT1458 := fPeriod * fT1457;
-fT1459 := aZ1[6] + fT1458;
-fT1460 := 5.0 * fT19;
-fT1461 := -fT1460;
-fT1462 := 5.0 * fT112;
-fT1463 := -fT1462;
-fT1464 := 5.0 * fT197;
-fT1465 := -fT1464;
-fT1466 := fT324 * fT335;
-fT1467 := fT354 * fT806;
-fT1468 := fT887 * fT897;
-fT1469 := fT1467 + fT1468;
-fT1470 := fT1466 + fT1469;
-fT1471 := -fT1470;
-fT1472 := fT972 * fT335;
-fT1473 := fT381 * fT806;
-fT1474 := fT389 * fT897;
-fT1475 := fT1473 + fT1474;
-fT1476 := fT1472 + fT1475;
-fT1477 := -fT1476;
-fT1478 := fT341 * fT335;
-fT1479 := fT349 * fT806;
-fT1480 := fT376 * fT897;
-fT1481 := fT1479 + fT1480;
-fT1482 := fT1478 + fT1481;
-fT1483 := -fT1482;
+fT1437 := fT1276 * fT1298;
+fT1438 := fT1436 - fT1437;
+fT1439 := fT1438 + fT586;
+fT1440 := fT395 * fT1425;
+fT1441 := fT358 * fT1405;
+fT1442 := fT1440 - fT1441;
+fT1443 := fT1439 + fT1442;
+fT1444 := fT1443 * fT401;
+fT1445 := fT401 * fT1444;
+fT1446 := fT395 * fT1445;
+fT1447 := fT1425 + fT1446;
+fT1448 := fT394 * fT1447;
+fT1449 := fT382 * fT1448;
+fT1450 := fT358 * fT1445;
+fT1451 := fT1449 - fT1450;
+fT1452 := fT1405 + fT1451;
+fT1453 := fT357 * fT1452;
+fT1454 := aZ2[4] - fT1453;
+fT1455 := fT1454 - aXdDd[4];
+fT1457 := aBeta1[4] * fT803;
+fT1458 := fT1455 - fT1457;
+fT1459 := fPeriod * fT1458;
+fT1460 := aZ1[4] + fT1459;
+fT1461 := aZ2[5] + fT1448;
+fT1462 := fT1461 - aXdDd[5];
+fT1464 := aBeta1[5] * fT894;
+fT1465 := fT1462 - fT1464;
+fT1466 := fPeriod * fT1465;
+fT1467 := aZ1[5] + fT1466;
+fT1468 := aZ2[6] - fT1445;
+fT1469 := fT1468 - aXdDd[6];
+fT1471 := aBeta1[6] * fT332;
+fT1472 := fT1469 - fT1471;
+fT1473 := fPeriod * fT1472;
+fT1474 := aZ1[6] + fT1473;
+fT1475 := 5.0 * fT19;
+fT1476 := -fT1475;
+fT1477 := 5.0 * fT112;
+fT1478 := -fT1477;
+fT1479 := 5.0 * fT197;
+fT1480 := -fT1479;
+fT1481 := fT324 * fT335;
+fT1482 := fT354 * fT806;
+fT1483 := fT887 * fT897;
+fT1484 := fT1482 + fT1483;
+fT1485 := fT1481 + fT1484;
+fT1486 := -fT1485;
+fT1487 := fT972 * fT335;
+fT1488 := fT381 * fT806;
+fT1489 := fT389 * fT897;
+fT1490 := fT1488 + fT1489;
+fT1491 := fT1487 + fT1490;
+fT1492 := -fT1491;
+fT1493 := fT341 * fT335;
+fT1494 := fT349 * fT806;
+fT1495 := fT376 * fT897;
+fT1496 := fT1494 + fT1495;
+fT1497 := fT1493 + fT1496;
+fT1498 := -fT1497;
 (* Results: w, ubar_next, sbar, j, z1_next, z2_next, disturbance *)
 aW[1] := fT100;
 aW[2] := fT185;
@@ -18349,24 +18413,24 @@ aJ[7, 3] := fT1273;
 aJ[7, 4] := fT1287;
 aJ[7, 5] := fT1291;
 aJ[7, 6] := fT1292;
-aZ1Next[1] := fT1323;
-aZ1Next[2] := fT1345;
-aZ1Next[3] := fT1369;
-aZ1Next[4] := fT1445;
-aZ1Next[5] := fT1452;
-aZ1Next[6] := fT1459;
+aZ1Next[1] := fT1338;
+aZ1Next[2] := fT1360;
+aZ1Next[3] := fT1384;
+aZ1Next[4] := fT1460;
+aZ1Next[5] := fT1467;
+aZ1Next[6] := fT1474;
 aZ2Next[1] := fT19;
 aZ2Next[2] := fT112;
 aZ2Next[3] := fT197;
 aZ2Next[4] := fT806;
 aZ2Next[5] := fT897;
 aZ2Next[6] := fT335;
-aDisturbance[1] := fT1461;
-aDisturbance[2] := fT1463;
-aDisturbance[3] := fT1465;
-aDisturbance[4] := fT1471;
-aDisturbance[5] := fT1477;
-aDisturbance[6] := fT1483;
+aDisturbance[1] := fT1476;
+aDisturbance[2] := fT1478;
+aDisturbance[3] := fT1480;
+aDisturbance[4] := fT1486;
+aDisturbance[5] := fT1492;
+aDisturbance[6] := fT1498;
 </xhtml>
           </ST>
         </body>
@@ -18377,7 +18441,7 @@ Generated by taut-gen 0.1.0 from robots/spatial-7.toml (fnv1a64 4d443f795d747bed
 One cycle of the extended-state observer (eq. 14) and tracking law B (eqs. 23–33).
 ū is updated by backward Euler on its stiff linear part, stable for any gains.
 
-Operations: 1354 ops (add 290, sub 226, mul 652, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 29, select 30).
+Operations: 1361 ops (add 290, sub 226, mul 652, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 29, select 37).
 Divisions by a variable: 17, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
@@ -18500,6 +18564,27 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
               </type>
               <documentation>
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
               </documentation>
             </variable>
             <variable name="aBeta1">
@@ -19820,25 +19905,18 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1210"><type><LREAL /></type></variable>
             <variable name="fT1211"><type><LREAL /></type></variable>
             <variable name="fT1213"><type><LREAL /></type></variable>
-            <variable name="fT1215"><type><LREAL /></type></variable>
             <variable name="fT1217"><type><LREAL /></type></variable>
-            <variable name="fT1219"><type><LREAL /></type></variable>
+            <variable name="fT1218"><type><LREAL /></type></variable>
             <variable name="fT1221"><type><LREAL /></type></variable>
-            <variable name="fT1223"><type><LREAL /></type></variable>
+            <variable name="fT1222"><type><LREAL /></type></variable>
             <variable name="fT1225"><type><LREAL /></type></variable>
-            <variable name="fT1227"><type><LREAL /></type></variable>
-            <variable name="fT1228"><type><LREAL /></type></variable>
+            <variable name="fT1226"><type><LREAL /></type></variable>
             <variable name="fT1229"><type><LREAL /></type></variable>
             <variable name="fT1230"><type><LREAL /></type></variable>
-            <variable name="fT1231"><type><LREAL /></type></variable>
-            <variable name="fT1232"><type><LREAL /></type></variable>
             <variable name="fT1233"><type><LREAL /></type></variable>
             <variable name="fT1234"><type><LREAL /></type></variable>
-            <variable name="fT1235"><type><LREAL /></type></variable>
-            <variable name="fT1236"><type><LREAL /></type></variable>
             <variable name="fT1237"><type><LREAL /></type></variable>
-            <variable name="fT1239"><type><LREAL /></type></variable>
-            <variable name="fT1240"><type><LREAL /></type></variable>
+            <variable name="fT1238"><type><LREAL /></type></variable>
             <variable name="fT1241"><type><LREAL /></type></variable>
             <variable name="fT1242"><type><LREAL /></type></variable>
             <variable name="fT1243"><type><LREAL /></type></variable>
@@ -19851,13 +19929,13 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1250"><type><LREAL /></type></variable>
             <variable name="fT1251"><type><LREAL /></type></variable>
             <variable name="fT1252"><type><LREAL /></type></variable>
-            <variable name="fT1253"><type><LREAL /></type></variable>
             <variable name="fT1254"><type><LREAL /></type></variable>
             <variable name="fT1255"><type><LREAL /></type></variable>
             <variable name="fT1256"><type><LREAL /></type></variable>
             <variable name="fT1257"><type><LREAL /></type></variable>
             <variable name="fT1258"><type><LREAL /></type></variable>
             <variable name="fT1259"><type><LREAL /></type></variable>
+            <variable name="fT1260"><type><LREAL /></type></variable>
             <variable name="fT1261"><type><LREAL /></type></variable>
             <variable name="fT1262"><type><LREAL /></type></variable>
             <variable name="fT1263"><type><LREAL /></type></variable>
@@ -19872,7 +19950,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1272"><type><LREAL /></type></variable>
             <variable name="fT1273"><type><LREAL /></type></variable>
             <variable name="fT1274"><type><LREAL /></type></variable>
-            <variable name="fT1275"><type><LREAL /></type></variable>
             <variable name="fT1276"><type><LREAL /></type></variable>
             <variable name="fT1277"><type><LREAL /></type></variable>
             <variable name="fT1278"><type><LREAL /></type></variable>
@@ -19880,10 +19957,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1280"><type><LREAL /></type></variable>
             <variable name="fT1281"><type><LREAL /></type></variable>
             <variable name="fT1282"><type><LREAL /></type></variable>
+            <variable name="fT1283"><type><LREAL /></type></variable>
             <variable name="fT1284"><type><LREAL /></type></variable>
             <variable name="fT1285"><type><LREAL /></type></variable>
             <variable name="fT1286"><type><LREAL /></type></variable>
             <variable name="fT1287"><type><LREAL /></type></variable>
+            <variable name="fT1288"><type><LREAL /></type></variable>
             <variable name="fT1289"><type><LREAL /></type></variable>
             <variable name="fT1290"><type><LREAL /></type></variable>
             <variable name="fT1291"><type><LREAL /></type></variable>
@@ -19893,12 +19972,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1295"><type><LREAL /></type></variable>
             <variable name="fT1296"><type><LREAL /></type></variable>
             <variable name="fT1297"><type><LREAL /></type></variable>
-            <variable name="fT1298"><type><LREAL /></type></variable>
             <variable name="fT1299"><type><LREAL /></type></variable>
             <variable name="fT1300"><type><LREAL /></type></variable>
             <variable name="fT1301"><type><LREAL /></type></variable>
             <variable name="fT1302"><type><LREAL /></type></variable>
-            <variable name="fT1303"><type><LREAL /></type></variable>
             <variable name="fT1304"><type><LREAL /></type></variable>
             <variable name="fT1305"><type><LREAL /></type></variable>
             <variable name="fT1306"><type><LREAL /></type></variable>
@@ -19975,28 +20052,43 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1377"><type><LREAL /></type></variable>
             <variable name="fT1378"><type><LREAL /></type></variable>
             <variable name="fT1379"><type><LREAL /></type></variable>
+            <variable name="fT1380"><type><LREAL /></type></variable>
             <variable name="fT1381"><type><LREAL /></type></variable>
             <variable name="fT1382"><type><LREAL /></type></variable>
             <variable name="fT1383"><type><LREAL /></type></variable>
             <variable name="fT1384"><type><LREAL /></type></variable>
             <variable name="fT1385"><type><LREAL /></type></variable>
             <variable name="fT1386"><type><LREAL /></type></variable>
+            <variable name="fT1387"><type><LREAL /></type></variable>
             <variable name="fT1388"><type><LREAL /></type></variable>
             <variable name="fT1389"><type><LREAL /></type></variable>
             <variable name="fT1390"><type><LREAL /></type></variable>
             <variable name="fT1391"><type><LREAL /></type></variable>
             <variable name="fT1392"><type><LREAL /></type></variable>
             <variable name="fT1393"><type><LREAL /></type></variable>
-            <variable name="fT1395"><type><LREAL /></type></variable>
+            <variable name="fT1394"><type><LREAL /></type></variable>
             <variable name="fT1396"><type><LREAL /></type></variable>
             <variable name="fT1397"><type><LREAL /></type></variable>
             <variable name="fT1398"><type><LREAL /></type></variable>
             <variable name="fT1399"><type><LREAL /></type></variable>
             <variable name="fT1400"><type><LREAL /></type></variable>
             <variable name="fT1401"><type><LREAL /></type></variable>
-            <variable name="fT1402"><type><LREAL /></type></variable>
             <variable name="fT1403"><type><LREAL /></type></variable>
             <variable name="fT1404"><type><LREAL /></type></variable>
+            <variable name="fT1405"><type><LREAL /></type></variable>
+            <variable name="fT1406"><type><LREAL /></type></variable>
+            <variable name="fT1407"><type><LREAL /></type></variable>
+            <variable name="fT1408"><type><LREAL /></type></variable>
+            <variable name="fT1410"><type><LREAL /></type></variable>
+            <variable name="fT1411"><type><LREAL /></type></variable>
+            <variable name="fT1412"><type><LREAL /></type></variable>
+            <variable name="fT1413"><type><LREAL /></type></variable>
+            <variable name="fT1414"><type><LREAL /></type></variable>
+            <variable name="fT1415"><type><LREAL /></type></variable>
+            <variable name="fT1416"><type><LREAL /></type></variable>
+            <variable name="fT1417"><type><LREAL /></type></variable>
+            <variable name="fT1418"><type><LREAL /></type></variable>
+            <variable name="fT1419"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -20098,7 +20190,7 @@ fT90 := 5.0 * fT89;
 fT91 := fT81 - fT90;
 fT93 := aXdDd[2] * fT6;
 fT98 := aQd[2] - aXdD[2];
-fT99 := fT6 * fT98;
+fT99 := fT98 * fT6;
 fT100 := F_Sign(fT99);
 fT101 := ABS(fT99);
 fT102 := (-1.0E-300) + fT101;
@@ -20185,7 +20277,7 @@ fT165 := 5.0 * fT164;
 fT166 := fT157 - fT165;
 fT169 := aXdDd[3] * fT6;
 fT174 := aQd[3] - aXdD[3];
-fT175 := fT6 * fT174;
+fT175 := fT174 * fT6;
 fT176 := F_Sign(fT175);
 fT177 := ABS(fT175);
 fT178 := (-1.0E-300) + fT177;
@@ -21294,195 +21386,230 @@ fT1209 := fT1207 + fT1208;
 fT1210 := -fT1209;
 fT1211 := fT1194 - fT1193;
 fT1213 := 1.0 / 2.23606797749979;
-fT1215 := fT1188 * aUPrev[7];
-fT1217 := fT1145 * aUPrev[6];
-fT1219 := fT1095 * aUPrev[5];
-fT1221 := fT1057 * aUPrev[4];
-fT1223 := fT1018 * aUPrev[3];
-fT1225 := fT934 * aUPrev[1];
-fT1227 := fT976 * aUPrev[2];
-fT1228 := fT1225 + fT1227;
-fT1229 := fT1223 + fT1228;
-fT1230 := fT1221 + fT1229;
-fT1231 := fT1219 + fT1230;
-fT1232 := fT1217 + fT1231;
-fT1233 := fT1215 + fT1232;
-fT1234 := fT1233 * fT1213;
-fT1235 := fT1213 * fT1234;
-fT1236 := aZ2[1] + fT1235;
-fT1237 := fT1236 - aXdDd[1];
-fT1239 := aBeta1[1] * fT86;
-fT1240 := fT1237 - fT1239;
-fT1241 := fPeriod * fT1240;
-fT1242 := aZ1[1] + fT1241;
-fT1243 := fT1097 * aUPrev[5];
-fT1244 := fT1059 * aUPrev[4];
-fT1245 := fT1020 * aUPrev[3];
-fT1246 := fT936 * aUPrev[1];
-fT1247 := fT978 * aUPrev[2];
-fT1248 := fT1246 + fT1247;
-fT1249 := fT1245 + fT1248;
-fT1250 := fT1244 + fT1249;
-fT1251 := fT1243 - fT1250;
-fT1252 := fT1147 * aUPrev[6];
-fT1253 := fT1251 - fT1252;
-fT1254 := fT1190 * aUPrev[7];
-fT1255 := fT1253 - fT1254;
-fT1256 := fT1255 * fT1213;
-fT1257 := fT1213 * fT1256;
-fT1258 := aZ2[2] - fT1257;
-fT1259 := fT1258 - aXdDd[2];
-fT1261 := aBeta1[2] * fT161;
-fT1262 := fT1259 - fT1261;
-fT1263 := fPeriod * fT1262;
-fT1264 := aZ1[2] + fT1263;
-fT1265 := fT1192 * aUPrev[7];
-fT1266 := fT1149 * aUPrev[6];
-fT1267 := fT1098 * aUPrev[5];
-fT1268 := fT1061 * aUPrev[4];
-fT1269 := fT1022 * aUPrev[3];
-fT1270 := fT938 * aUPrev[1];
-fT1271 := fT980 * aUPrev[2];
-fT1272 := fT1270 + fT1271;
-fT1273 := fT1269 + fT1272;
-fT1274 := fT1268 + fT1273;
-fT1275 := fT1267 - fT1274;
-fT1276 := fT1266 + fT1275;
-fT1277 := fT1265 + fT1276;
-fT1278 := 49.050000000000004 + fT1277;
-fT1279 := fT1278 * fT1213;
-fT1280 := fT1213 * fT1279;
-fT1281 := aZ2[3] - fT1280;
-fT1282 := fT1281 - aXdDd[3];
-fT1284 := aBeta1[3] * fT238;
-fT1285 := fT1282 - fT1284;
-fT1286 := fPeriod * fT1285;
-fT1287 := aZ1[3] + fT1286;
-fT1289 := F_Max(fT589, 1.0E-30);
-fT1290 := SQRT(fT1289);
-IF fT1290 &lt;&gt; 0.0 THEN
-    fT1291 := 1.0 / fT1290;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1217 := aUMeas[7];
 ELSE
-    fT1291 := 0.0; (* never runs: fT1290 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT1217 := aUPrev[7];
 END_IF
-fT1292 := fT1205 - fT1196;
-fT1293 := fT1292 * aUPrev[7];
-fT1294 := fT1162 - fT1153;
-fT1295 := fT1294 * aUPrev[6];
-fT1296 := fT1112 * aUPrev[5];
-fT1297 := fT1075 - fT1066;
-fT1298 := fT1297 * aUPrev[4];
-fT1299 := fT1036 - fT1027;
-fT1300 := fT1299 * aUPrev[3];
-fT1301 := fT952 - fT943;
-fT1302 := fT1301 * aUPrev[1];
-fT1303 := fT994 - fT985;
-fT1304 := fT1303 * aUPrev[2];
-fT1305 := fT1302 + fT1304;
-fT1306 := fT1300 + fT1305;
-fT1307 := fT1298 + fT1306;
-fT1308 := fT1296 + fT1307;
-fT1309 := fT1295 + fT1308;
-fT1310 := fT1293 + fT1309;
-fT1311 := fT519 - fT1310;
-fT1312 := fT1311 * fT1291;
-fT1313 := fT827 * fT1291;
-fT1314 := fT1313 * fT1313;
-fT1315 := fT833 - fT1314;
-fT1316 := F_Max(1.0E-30, fT1315);
-fT1317 := SQRT(fT1316);
-IF fT1317 &lt;&gt; 0.0 THEN
-    fT1318 := 1.0 / fT1317;
+fT1218 := fT1188 * fT1217;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1221 := aUMeas[6];
 ELSE
-    fT1318 := 0.0; (* never runs: fT1317 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT1221 := aUPrev[6];
 END_IF
-fT1319 := fT1313 * fT1312;
-fT1320 := fT956 * aUPrev[1];
-fT1321 := fT998 * aUPrev[2];
-fT1322 := fT1320 - fT1321;
-fT1323 := fT1039 - fT1038;
-fT1324 := fT1323 * aUPrev[3];
-fT1325 := fT1322 - fT1324;
-fT1326 := fT1078 - fT1077;
-fT1327 := fT1326 * aUPrev[4];
-fT1328 := fT1325 - fT1327;
-fT1329 := fT1115 - fT1114;
-fT1330 := fT1329 * aUPrev[5];
-fT1331 := fT1328 - fT1330;
-fT1332 := fT1166 * aUPrev[6];
-fT1333 := fT1331 - fT1332;
-fT1334 := fT1209 * aUPrev[7];
-fT1335 := fT1333 - fT1334;
-fT1336 := fT1335 + fT816;
-fT1337 := fT1319 - fT1336;
-fT1338 := fT1318 * fT1337;
-fT1339 := fT885 * fT1291;
-fT1340 := fT1313 * fT1339;
-fT1341 := fT891 - fT1340;
-fT1342 := fT1341 * fT1318;
-fT1343 := fT1339 * fT1339;
-fT1344 := fT1342 * fT1342;
-fT1345 := fT1343 + fT1344;
-fT1346 := fT879 - fT1345;
-fT1347 := F_Max(1.0E-30, fT1346);
-fT1348 := SQRT(fT1347);
-IF fT1348 &lt;&gt; 0.0 THEN
-    fT1349 := 1.0 / fT1348;
+fT1222 := fT1145 * fT1221;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1225 := aUMeas[5];
 ELSE
-    fT1349 := 0.0; (* never runs: fT1348 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT1225 := aUPrev[5];
 END_IF
-fT1350 := fT1101 * aUPrev[5];
-fT1351 := fT1065 * aUPrev[4];
-fT1352 := fT1026 * aUPrev[3];
-fT1353 := fT942 * aUPrev[1];
-fT1354 := fT984 * aUPrev[2];
-fT1355 := fT1353 + fT1354;
-fT1356 := fT1352 + fT1355;
-fT1357 := fT1351 + fT1356;
-fT1358 := fT1350 - fT1357;
-fT1359 := fT1152 * aUPrev[6];
-fT1360 := fT1358 - fT1359;
-fT1361 := fT1195 * aUPrev[7];
-fT1362 := fT1360 - fT1361;
-fT1363 := fT1362 + fT874;
-fT1364 := fT1342 * fT1338;
-fT1365 := fT1339 * fT1312;
-fT1366 := fT1364 - fT1365;
-fT1367 := fT1363 + fT1366;
-fT1368 := fT1367 * fT1349;
-fT1369 := fT1349 * fT1368;
-fT1370 := fT1342 * fT1369;
-fT1371 := fT1338 + fT1370;
-fT1372 := fT1318 * fT1371;
-fT1373 := fT1313 * fT1372;
-fT1374 := fT1339 * fT1369;
+fT1226 := fT1095 * fT1225;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1229 := aUMeas[4];
+ELSE
+    fT1229 := aUPrev[4];
+END_IF
+fT1230 := fT1057 * fT1229;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1233 := aUMeas[3];
+ELSE
+    fT1233 := aUPrev[3];
+END_IF
+fT1234 := fT1018 * fT1233;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1237 := aUMeas[1];
+ELSE
+    fT1237 := aUPrev[1];
+END_IF
+fT1238 := fT934 * fT1237;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1241 := aUMeas[2];
+ELSE
+    fT1241 := aUPrev[2];
+END_IF
+fT1242 := fT976 * fT1241;
+fT1243 := fT1238 + fT1242;
+fT1244 := fT1234 + fT1243;
+fT1245 := fT1230 + fT1244;
+fT1246 := fT1226 + fT1245;
+fT1247 := fT1222 + fT1246;
+fT1248 := fT1218 + fT1247;
+fT1249 := fT1248 * fT1213;
+fT1250 := fT1213 * fT1249;
+fT1251 := aZ2[1] + fT1250;
+fT1252 := fT1251 - aXdDd[1];
+fT1254 := aBeta1[1] * fT86;
+fT1255 := fT1252 - fT1254;
+fT1256 := fPeriod * fT1255;
+fT1257 := aZ1[1] + fT1256;
+fT1258 := fT1097 * fT1225;
+fT1259 := fT1059 * fT1229;
+fT1260 := fT1020 * fT1233;
+fT1261 := fT936 * fT1237;
+fT1262 := fT978 * fT1241;
+fT1263 := fT1261 + fT1262;
+fT1264 := fT1260 + fT1263;
+fT1265 := fT1259 + fT1264;
+fT1266 := fT1258 - fT1265;
+fT1267 := fT1147 * fT1221;
+fT1268 := fT1266 - fT1267;
+fT1269 := fT1190 * fT1217;
+fT1270 := fT1268 - fT1269;
+fT1271 := fT1270 * fT1213;
+fT1272 := fT1213 * fT1271;
+fT1273 := aZ2[2] - fT1272;
+fT1274 := fT1273 - aXdDd[2];
+fT1276 := aBeta1[2] * fT161;
+fT1277 := fT1274 - fT1276;
+fT1278 := fPeriod * fT1277;
+fT1279 := aZ1[2] + fT1278;
+fT1280 := fT1192 * fT1217;
+fT1281 := fT1149 * fT1221;
+fT1282 := fT1098 * fT1225;
+fT1283 := fT1061 * fT1229;
+fT1284 := fT1022 * fT1233;
+fT1285 := fT938 * fT1237;
+fT1286 := fT980 * fT1241;
+fT1287 := fT1285 + fT1286;
+fT1288 := fT1284 + fT1287;
+fT1289 := fT1283 + fT1288;
+fT1290 := fT1282 - fT1289;
+fT1291 := fT1281 + fT1290;
+fT1292 := fT1280 + fT1291;
+fT1293 := 49.050000000000004 + fT1292;
+fT1294 := fT1293 * fT1213;
+fT1295 := fT1213 * fT1294;
+fT1296 := aZ2[3] - fT1295;
+fT1297 := fT1296 - aXdDd[3];
+fT1299 := aBeta1[3] * fT238;
+fT1300 := fT1297 - fT1299;
+fT1301 := fPeriod * fT1300;
+fT1302 := aZ1[3] + fT1301;
+fT1304 := F_Max(fT589, 1.0E-30);
+fT1305 := SQRT(fT1304);
+IF fT1305 &lt;&gt; 0.0 THEN
+    fT1306 := 1.0 / fT1305;
+ELSE
+    fT1306 := 0.0; (* never runs: fT1305 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1307 := fT1205 - fT1196;
+fT1308 := fT1307 * fT1217;
+fT1309 := fT1162 - fT1153;
+fT1310 := fT1309 * fT1221;
+fT1311 := fT1112 * fT1225;
+fT1312 := fT1075 - fT1066;
+fT1313 := fT1312 * fT1229;
+fT1314 := fT1036 - fT1027;
+fT1315 := fT1314 * fT1233;
+fT1316 := fT952 - fT943;
+fT1317 := fT1316 * fT1237;
+fT1318 := fT994 - fT985;
+fT1319 := fT1318 * fT1241;
+fT1320 := fT1317 + fT1319;
+fT1321 := fT1315 + fT1320;
+fT1322 := fT1313 + fT1321;
+fT1323 := fT1311 + fT1322;
+fT1324 := fT1310 + fT1323;
+fT1325 := fT1308 + fT1324;
+fT1326 := fT519 - fT1325;
+fT1327 := fT1326 * fT1306;
+fT1328 := fT827 * fT1306;
+fT1329 := fT1328 * fT1328;
+fT1330 := fT833 - fT1329;
+fT1331 := F_Max(1.0E-30, fT1330);
+fT1332 := SQRT(fT1331);
+IF fT1332 &lt;&gt; 0.0 THEN
+    fT1333 := 1.0 / fT1332;
+ELSE
+    fT1333 := 0.0; (* never runs: fT1332 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1334 := fT1328 * fT1327;
+fT1335 := fT956 * fT1237;
+fT1336 := fT998 * fT1241;
+fT1337 := fT1335 - fT1336;
+fT1338 := fT1039 - fT1038;
+fT1339 := fT1338 * fT1233;
+fT1340 := fT1337 - fT1339;
+fT1341 := fT1078 - fT1077;
+fT1342 := fT1341 * fT1229;
+fT1343 := fT1340 - fT1342;
+fT1344 := fT1115 - fT1114;
+fT1345 := fT1344 * fT1225;
+fT1346 := fT1343 - fT1345;
+fT1347 := fT1166 * fT1221;
+fT1348 := fT1346 - fT1347;
+fT1349 := fT1209 * fT1217;
+fT1350 := fT1348 - fT1349;
+fT1351 := fT1350 + fT816;
+fT1352 := fT1334 - fT1351;
+fT1353 := fT1333 * fT1352;
+fT1354 := fT885 * fT1306;
+fT1355 := fT1328 * fT1354;
+fT1356 := fT891 - fT1355;
+fT1357 := fT1356 * fT1333;
+fT1358 := fT1354 * fT1354;
+fT1359 := fT1357 * fT1357;
+fT1360 := fT1358 + fT1359;
+fT1361 := fT879 - fT1360;
+fT1362 := F_Max(1.0E-30, fT1361);
+fT1363 := SQRT(fT1362);
+IF fT1363 &lt;&gt; 0.0 THEN
+    fT1364 := 1.0 / fT1363;
+ELSE
+    fT1364 := 0.0; (* never runs: fT1363 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1365 := fT1101 * fT1225;
+fT1366 := fT1065 * fT1229;
+fT1367 := fT1026 * fT1233;
+fT1368 := fT942 * fT1237;
+fT1369 := fT984 * fT1241;
+fT1370 := fT1368 + fT1369;
+fT1371 := fT1367 + fT1370;
+fT1372 := fT1366 + fT1371;
+fT1373 := fT1365 - fT1372;
+fT1374 := fT1152 * fT1221;
 fT1375 := fT1373 - fT1374;
-fT1376 := fT1312 + fT1375;
-fT1377 := fT1291 * fT1376;
-fT1378 := aZ2[4] - fT1377;
-fT1379 := fT1378 - aXdDd[4];
-fT1381 := aBeta1[4] * fT729;
-fT1382 := fT1379 - fT1381;
-fT1383 := fPeriod * fT1382;
-fT1384 := aZ1[4] + fT1383;
-fT1385 := aZ2[5] + fT1372;
-fT1386 := fT1385 - aXdDd[5];
-fT1388 := aBeta1[5] * fT737;
-fT1389 := fT1386 - fT1388;
-fT1390 := fPeriod * fT1389;
-fT1391 := aZ1[5] + fT1390;
-fT1392 := aZ2[6] - fT1369;
-fT1393 := fT1392 - aXdDd[6];
-fT1395 := aBeta1[6] * fT721;
-fT1396 := fT1393 - fT1395;
-fT1397 := fPeriod * fT1396;
-fT1398 := aZ1[6] + fT1397;
-fT1399 := -fT90;
-fT1400 := -fT165;
-fT1401 := -fT242;
-fT1402 := -fT743;
-fT1403 := -fT842;
-fT1404 := -fT900;
+fT1376 := fT1195 * fT1217;
+fT1377 := fT1375 - fT1376;
+fT1378 := fT1377 + fT874;
+fT1379 := fT1357 * fT1353;
+fT1380 := fT1354 * fT1327;
+fT1381 := fT1379 - fT1380;
+fT1382 := fT1378 + fT1381;
+fT1383 := fT1382 * fT1364;
+fT1384 := fT1364 * fT1383;
+fT1385 := fT1357 * fT1384;
+fT1386 := fT1353 + fT1385;
+fT1387 := fT1333 * fT1386;
+fT1388 := fT1328 * fT1387;
+fT1389 := fT1354 * fT1384;
+fT1390 := fT1388 - fT1389;
+fT1391 := fT1327 + fT1390;
+fT1392 := fT1306 * fT1391;
+fT1393 := aZ2[4] - fT1392;
+fT1394 := fT1393 - aXdDd[4];
+fT1396 := aBeta1[4] * fT729;
+fT1397 := fT1394 - fT1396;
+fT1398 := fPeriod * fT1397;
+fT1399 := aZ1[4] + fT1398;
+fT1400 := aZ2[5] + fT1387;
+fT1401 := fT1400 - aXdDd[5];
+fT1403 := aBeta1[5] * fT737;
+fT1404 := fT1401 - fT1403;
+fT1405 := fPeriod * fT1404;
+fT1406 := aZ1[5] + fT1405;
+fT1407 := aZ2[6] - fT1384;
+fT1408 := fT1407 - aXdDd[6];
+fT1410 := aBeta1[6] * fT721;
+fT1411 := fT1408 - fT1410;
+fT1412 := fPeriod * fT1411;
+fT1413 := aZ1[6] + fT1412;
+fT1414 := -fT90;
+fT1415 := -fT165;
+fT1416 := -fT242;
+fT1417 := -fT743;
+fT1418 := -fT842;
+fT1419 := -fT900;
 (* Results: w, s, j, z1_next, z2_next, disturbance *)
 aW[1] := fT91;
 aW[2] := fT166;
@@ -21538,24 +21665,24 @@ aJ[7, 3] := fT1192;
 aJ[7, 4] := fT1206;
 aJ[7, 5] := fT1210;
 aJ[7, 6] := fT1211;
-aZ1Next[1] := fT1242;
-aZ1Next[2] := fT1264;
-aZ1Next[3] := fT1287;
-aZ1Next[4] := fT1384;
-aZ1Next[5] := fT1391;
-aZ1Next[6] := fT1398;
+aZ1Next[1] := fT1257;
+aZ1Next[2] := fT1279;
+aZ1Next[3] := fT1302;
+aZ1Next[4] := fT1399;
+aZ1Next[5] := fT1406;
+aZ1Next[6] := fT1413;
 aZ2Next[1] := fT89;
 aZ2Next[2] := fT164;
 aZ2Next[3] := fT241;
 aZ2Next[4] := fT732;
 aZ2Next[5] := fT740;
 aZ2Next[6] := fT724;
-aDisturbance[1] := fT1399;
-aDisturbance[2] := fT1400;
-aDisturbance[3] := fT1401;
-aDisturbance[4] := fT1402;
-aDisturbance[5] := fT1403;
-aDisturbance[6] := fT1404;
+aDisturbance[1] := fT1414;
+aDisturbance[2] := fT1415;
+aDisturbance[3] := fT1416;
+aDisturbance[4] := fT1417;
+aDisturbance[5] := fT1418;
+aDisturbance[6] := fT1419;
 </xhtml>
           </ST>
         </body>
@@ -21565,8 +21692,2952 @@ Generated by taut-gen 0.1.0 from robots/spatial-7.toml (fnv1a64 4d443f795d747bed
 
 One cycle of the extended-state observer (eq. 14) and tracking law A (eqs. 17–18).
 
-Operations: 1294 ops (add 258, sub 216, mul 610, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 35, select 30).
+Operations: 1301 ops (add 258, sub 216, mul 610, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 35, select 37).
 Divisions by a variable: 17, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
+Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
+        </documentation>
+      </pou>
+      <pou name="FB_LawCompliant" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="aQ">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q: estimated generalized coordinates (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aQd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">qd: their estimated rates (m/s, rad/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd: desired pose x_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXdD">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd_d: desired velocity ẋ_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXdDd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd_dd: desired acceleration ẍ_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ1">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z1: observer state z₁ ≈ ė (SI)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ2">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z2: observer state z₂ ≈ −M⁻¹T_d (SI)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUPrev">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBeta1">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">beta1: observer gain β₁ (1/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBeta2">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">beta2: observer gain β₂ (1/s²)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fPeriod">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aStiffness">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">stiffness: compliance stiffness K (N/m, N·m/rad); negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDampingRatio">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">damping_ratio: compliance damping ratio ζ; negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBandwidth">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">bandwidth: tracking bandwidth ω (rad/s); negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDelta">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta: compliance state δ: the compliant reference's offset</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaD">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_d: compliance state δ̇</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="aW">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">w: wrench −Jᵀu to realise (N, N·m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaNext">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_next: compliance state δ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaDNext">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_d_next: compliance state δ̇ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aJ">
+              <type>
+                <array>
+                  <dimension lower="1" upper="7" />
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">j: J at q, for the redistribution</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ1Next">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z1_next: observer state z₁ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ2Next">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z2_next: observer state z₂ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDisturbance">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">disturbance: disturbance estimate T̂_d = −M z₂ (N, N·m)</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <tempVars>
+            <variable name="fT8"><type><LREAL /></type></variable>
+            <variable name="fT9"><type><LREAL /></type></variable>
+            <variable name="fT10"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT13"><type><LREAL /></type></variable>
+            <variable name="fT16"><type><LREAL /></type></variable>
+            <variable name="fT17"><type><LREAL /></type></variable>
+            <variable name="fT18"><type><LREAL /></type></variable>
+            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
+            <variable name="fT26"><type><LREAL /></type></variable>
+            <variable name="fT27"><type><LREAL /></type></variable>
+            <variable name="fT28"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
+            <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
+            <variable name="fT35"><type><LREAL /></type></variable>
+            <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT37"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT40"><type><LREAL /></type></variable>
+            <variable name="fT41"><type><LREAL /></type></variable>
+            <variable name="fT42"><type><LREAL /></type></variable>
+            <variable name="fT43"><type><LREAL /></type></variable>
+            <variable name="fT44"><type><LREAL /></type></variable>
+            <variable name="fT45"><type><LREAL /></type></variable>
+            <variable name="fT47"><type><LREAL /></type></variable>
+            <variable name="fT48"><type><LREAL /></type></variable>
+            <variable name="fT49"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
+            <variable name="fT56"><type><LREAL /></type></variable>
+            <variable name="fT57"><type><LREAL /></type></variable>
+            <variable name="fT58"><type><LREAL /></type></variable>
+            <variable name="fT59"><type><LREAL /></type></variable>
+            <variable name="fT60"><type><LREAL /></type></variable>
+            <variable name="fT61"><type><LREAL /></type></variable>
+            <variable name="fT62"><type><LREAL /></type></variable>
+            <variable name="fT63"><type><LREAL /></type></variable>
+            <variable name="fT64"><type><LREAL /></type></variable>
+            <variable name="fT65"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
+            <variable name="fT75"><type><LREAL /></type></variable>
+            <variable name="fT76"><type><LREAL /></type></variable>
+            <variable name="fT77"><type><LREAL /></type></variable>
+            <variable name="fT79"><type><LREAL /></type></variable>
+            <variable name="fT80"><type><LREAL /></type></variable>
+            <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
+            <variable name="fT86"><type><LREAL /></type></variable>
+            <variable name="fT88"><type><LREAL /></type></variable>
+            <variable name="fT89"><type><LREAL /></type></variable>
+            <variable name="fT90"><type><LREAL /></type></variable>
+            <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT102"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
+            <variable name="fT104"><type><LREAL /></type></variable>
+            <variable name="fT105"><type><LREAL /></type></variable>
+            <variable name="fT106"><type><LREAL /></type></variable>
+            <variable name="fT107"><type><LREAL /></type></variable>
+            <variable name="fT110"><type><LREAL /></type></variable>
+            <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT122"><type><LREAL /></type></variable>
+            <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
+            <variable name="fT139"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT148"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT169"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
+            <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT177"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT201"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT203"><type><LREAL /></type></variable>
+            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT207"><type><LREAL /></type></variable>
+            <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT209"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
+            <variable name="fT233"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT235"><type><LREAL /></type></variable>
+            <variable name="fT236"><type><LREAL /></type></variable>
+            <variable name="fT237"><type><LREAL /></type></variable>
+            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT240"><type><LREAL /></type></variable>
+            <variable name="fT241"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT255"><type><LREAL /></type></variable>
+            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT257"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT259"><type><LREAL /></type></variable>
+            <variable name="fT260"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT264"><type><LREAL /></type></variable>
+            <variable name="fT265"><type><LREAL /></type></variable>
+            <variable name="fT266"><type><LREAL /></type></variable>
+            <variable name="fT267"><type><LREAL /></type></variable>
+            <variable name="fT268"><type><LREAL /></type></variable>
+            <variable name="fT269"><type><LREAL /></type></variable>
+            <variable name="fT270"><type><LREAL /></type></variable>
+            <variable name="fT271"><type><LREAL /></type></variable>
+            <variable name="fT272"><type><LREAL /></type></variable>
+            <variable name="fT273"><type><LREAL /></type></variable>
+            <variable name="fT274"><type><LREAL /></type></variable>
+            <variable name="fT275"><type><LREAL /></type></variable>
+            <variable name="fT276"><type><LREAL /></type></variable>
+            <variable name="fT277"><type><LREAL /></type></variable>
+            <variable name="fT278"><type><LREAL /></type></variable>
+            <variable name="fT279"><type><LREAL /></type></variable>
+            <variable name="fT280"><type><LREAL /></type></variable>
+            <variable name="fT281"><type><LREAL /></type></variable>
+            <variable name="fT282"><type><LREAL /></type></variable>
+            <variable name="fT283"><type><LREAL /></type></variable>
+            <variable name="fT284"><type><LREAL /></type></variable>
+            <variable name="fT285"><type><LREAL /></type></variable>
+            <variable name="fT287"><type><LREAL /></type></variable>
+            <variable name="fT288"><type><LREAL /></type></variable>
+            <variable name="fT289"><type><LREAL /></type></variable>
+            <variable name="fT290"><type><LREAL /></type></variable>
+            <variable name="fT291"><type><LREAL /></type></variable>
+            <variable name="fT292"><type><LREAL /></type></variable>
+            <variable name="fT293"><type><LREAL /></type></variable>
+            <variable name="fT294"><type><LREAL /></type></variable>
+            <variable name="fT295"><type><LREAL /></type></variable>
+            <variable name="fT296"><type><LREAL /></type></variable>
+            <variable name="fT297"><type><LREAL /></type></variable>
+            <variable name="fT298"><type><LREAL /></type></variable>
+            <variable name="fT299"><type><LREAL /></type></variable>
+            <variable name="fT300"><type><LREAL /></type></variable>
+            <variable name="fT301"><type><LREAL /></type></variable>
+            <variable name="fT302"><type><LREAL /></type></variable>
+            <variable name="fT303"><type><LREAL /></type></variable>
+            <variable name="fT304"><type><LREAL /></type></variable>
+            <variable name="fT305"><type><LREAL /></type></variable>
+            <variable name="fT306"><type><LREAL /></type></variable>
+            <variable name="fT307"><type><LREAL /></type></variable>
+            <variable name="fT308"><type><LREAL /></type></variable>
+            <variable name="fT309"><type><LREAL /></type></variable>
+            <variable name="fT310"><type><LREAL /></type></variable>
+            <variable name="fT311"><type><LREAL /></type></variable>
+            <variable name="fT312"><type><LREAL /></type></variable>
+            <variable name="fT313"><type><LREAL /></type></variable>
+            <variable name="fT314"><type><LREAL /></type></variable>
+            <variable name="fT315"><type><LREAL /></type></variable>
+            <variable name="fT316"><type><LREAL /></type></variable>
+            <variable name="fT317"><type><LREAL /></type></variable>
+            <variable name="fT318"><type><LREAL /></type></variable>
+            <variable name="fT319"><type><LREAL /></type></variable>
+            <variable name="fT320"><type><LREAL /></type></variable>
+            <variable name="fT321"><type><LREAL /></type></variable>
+            <variable name="fT322"><type><LREAL /></type></variable>
+            <variable name="fT323"><type><LREAL /></type></variable>
+            <variable name="fT324"><type><LREAL /></type></variable>
+            <variable name="fT325"><type><LREAL /></type></variable>
+            <variable name="fT326"><type><LREAL /></type></variable>
+            <variable name="fT327"><type><LREAL /></type></variable>
+            <variable name="fT328"><type><LREAL /></type></variable>
+            <variable name="fT329"><type><LREAL /></type></variable>
+            <variable name="fT330"><type><LREAL /></type></variable>
+            <variable name="fT331"><type><LREAL /></type></variable>
+            <variable name="fT332"><type><LREAL /></type></variable>
+            <variable name="fT333"><type><LREAL /></type></variable>
+            <variable name="fT334"><type><LREAL /></type></variable>
+            <variable name="fT335"><type><LREAL /></type></variable>
+            <variable name="fT336"><type><LREAL /></type></variable>
+            <variable name="fT337"><type><LREAL /></type></variable>
+            <variable name="fT338"><type><LREAL /></type></variable>
+            <variable name="fT339"><type><LREAL /></type></variable>
+            <variable name="fT340"><type><LREAL /></type></variable>
+            <variable name="fT341"><type><LREAL /></type></variable>
+            <variable name="fT342"><type><LREAL /></type></variable>
+            <variable name="fT343"><type><LREAL /></type></variable>
+            <variable name="fT344"><type><LREAL /></type></variable>
+            <variable name="fT345"><type><LREAL /></type></variable>
+            <variable name="fT346"><type><LREAL /></type></variable>
+            <variable name="fT347"><type><LREAL /></type></variable>
+            <variable name="fT348"><type><LREAL /></type></variable>
+            <variable name="fT349"><type><LREAL /></type></variable>
+            <variable name="fT350"><type><LREAL /></type></variable>
+            <variable name="fT351"><type><LREAL /></type></variable>
+            <variable name="fT352"><type><LREAL /></type></variable>
+            <variable name="fT353"><type><LREAL /></type></variable>
+            <variable name="fT354"><type><LREAL /></type></variable>
+            <variable name="fT355"><type><LREAL /></type></variable>
+            <variable name="fT356"><type><LREAL /></type></variable>
+            <variable name="fT357"><type><LREAL /></type></variable>
+            <variable name="fT358"><type><LREAL /></type></variable>
+            <variable name="fT359"><type><LREAL /></type></variable>
+            <variable name="fT360"><type><LREAL /></type></variable>
+            <variable name="fT361"><type><LREAL /></type></variable>
+            <variable name="fT362"><type><LREAL /></type></variable>
+            <variable name="fT363"><type><LREAL /></type></variable>
+            <variable name="fT364"><type><LREAL /></type></variable>
+            <variable name="fT365"><type><LREAL /></type></variable>
+            <variable name="fT366"><type><LREAL /></type></variable>
+            <variable name="fT367"><type><LREAL /></type></variable>
+            <variable name="fT368"><type><LREAL /></type></variable>
+            <variable name="fT369"><type><LREAL /></type></variable>
+            <variable name="fT370"><type><LREAL /></type></variable>
+            <variable name="fT371"><type><LREAL /></type></variable>
+            <variable name="fT372"><type><LREAL /></type></variable>
+            <variable name="fT373"><type><LREAL /></type></variable>
+            <variable name="fT374"><type><LREAL /></type></variable>
+            <variable name="fT375"><type><LREAL /></type></variable>
+            <variable name="fT376"><type><LREAL /></type></variable>
+            <variable name="fT377"><type><LREAL /></type></variable>
+            <variable name="fT378"><type><LREAL /></type></variable>
+            <variable name="fT379"><type><LREAL /></type></variable>
+            <variable name="fT380"><type><LREAL /></type></variable>
+            <variable name="fT381"><type><LREAL /></type></variable>
+            <variable name="fT382"><type><LREAL /></type></variable>
+            <variable name="fT383"><type><LREAL /></type></variable>
+            <variable name="fT384"><type><LREAL /></type></variable>
+            <variable name="fT385"><type><LREAL /></type></variable>
+            <variable name="fT386"><type><LREAL /></type></variable>
+            <variable name="fT387"><type><LREAL /></type></variable>
+            <variable name="fT388"><type><LREAL /></type></variable>
+            <variable name="fT389"><type><LREAL /></type></variable>
+            <variable name="fT390"><type><LREAL /></type></variable>
+            <variable name="fT391"><type><LREAL /></type></variable>
+            <variable name="fT392"><type><LREAL /></type></variable>
+            <variable name="fT393"><type><LREAL /></type></variable>
+            <variable name="fT394"><type><LREAL /></type></variable>
+            <variable name="fT395"><type><LREAL /></type></variable>
+            <variable name="fT396"><type><LREAL /></type></variable>
+            <variable name="fT397"><type><LREAL /></type></variable>
+            <variable name="fT398"><type><LREAL /></type></variable>
+            <variable name="fT399"><type><LREAL /></type></variable>
+            <variable name="fT400"><type><LREAL /></type></variable>
+            <variable name="fT401"><type><LREAL /></type></variable>
+            <variable name="fT402"><type><LREAL /></type></variable>
+            <variable name="fT403"><type><LREAL /></type></variable>
+            <variable name="fT404"><type><LREAL /></type></variable>
+            <variable name="fT405"><type><LREAL /></type></variable>
+            <variable name="fT406"><type><LREAL /></type></variable>
+            <variable name="fT407"><type><LREAL /></type></variable>
+            <variable name="fT408"><type><LREAL /></type></variable>
+            <variable name="fT409"><type><LREAL /></type></variable>
+            <variable name="fT410"><type><LREAL /></type></variable>
+            <variable name="fT411"><type><LREAL /></type></variable>
+            <variable name="fT412"><type><LREAL /></type></variable>
+            <variable name="fT413"><type><LREAL /></type></variable>
+            <variable name="fT414"><type><LREAL /></type></variable>
+            <variable name="fT415"><type><LREAL /></type></variable>
+            <variable name="fT416"><type><LREAL /></type></variable>
+            <variable name="fT417"><type><LREAL /></type></variable>
+            <variable name="fT418"><type><LREAL /></type></variable>
+            <variable name="fT419"><type><LREAL /></type></variable>
+            <variable name="fT420"><type><LREAL /></type></variable>
+            <variable name="fT421"><type><LREAL /></type></variable>
+            <variable name="fT422"><type><LREAL /></type></variable>
+            <variable name="fT423"><type><LREAL /></type></variable>
+            <variable name="fT424"><type><LREAL /></type></variable>
+            <variable name="fT425"><type><LREAL /></type></variable>
+            <variable name="fT426"><type><LREAL /></type></variable>
+            <variable name="fT427"><type><LREAL /></type></variable>
+            <variable name="fT428"><type><LREAL /></type></variable>
+            <variable name="fT429"><type><LREAL /></type></variable>
+            <variable name="fT430"><type><LREAL /></type></variable>
+            <variable name="fT431"><type><LREAL /></type></variable>
+            <variable name="fT432"><type><LREAL /></type></variable>
+            <variable name="fT433"><type><LREAL /></type></variable>
+            <variable name="fT434"><type><LREAL /></type></variable>
+            <variable name="fT435"><type><LREAL /></type></variable>
+            <variable name="fT436"><type><LREAL /></type></variable>
+            <variable name="fT437"><type><LREAL /></type></variable>
+            <variable name="fT438"><type><LREAL /></type></variable>
+            <variable name="fT439"><type><LREAL /></type></variable>
+            <variable name="fT440"><type><LREAL /></type></variable>
+            <variable name="fT441"><type><LREAL /></type></variable>
+            <variable name="fT442"><type><LREAL /></type></variable>
+            <variable name="fT443"><type><LREAL /></type></variable>
+            <variable name="fT444"><type><LREAL /></type></variable>
+            <variable name="fT445"><type><LREAL /></type></variable>
+            <variable name="fT446"><type><LREAL /></type></variable>
+            <variable name="fT447"><type><LREAL /></type></variable>
+            <variable name="fT448"><type><LREAL /></type></variable>
+            <variable name="fT449"><type><LREAL /></type></variable>
+            <variable name="fT450"><type><LREAL /></type></variable>
+            <variable name="fT451"><type><LREAL /></type></variable>
+            <variable name="fT452"><type><LREAL /></type></variable>
+            <variable name="fT453"><type><LREAL /></type></variable>
+            <variable name="fT454"><type><LREAL /></type></variable>
+            <variable name="fT455"><type><LREAL /></type></variable>
+            <variable name="fT456"><type><LREAL /></type></variable>
+            <variable name="fT457"><type><LREAL /></type></variable>
+            <variable name="fT458"><type><LREAL /></type></variable>
+            <variable name="fT459"><type><LREAL /></type></variable>
+            <variable name="fT460"><type><LREAL /></type></variable>
+            <variable name="fT461"><type><LREAL /></type></variable>
+            <variable name="fT462"><type><LREAL /></type></variable>
+            <variable name="fT463"><type><LREAL /></type></variable>
+            <variable name="fT464"><type><LREAL /></type></variable>
+            <variable name="fT466"><type><LREAL /></type></variable>
+            <variable name="fT467"><type><LREAL /></type></variable>
+            <variable name="fT468"><type><LREAL /></type></variable>
+            <variable name="fT469"><type><LREAL /></type></variable>
+            <variable name="fT470"><type><LREAL /></type></variable>
+            <variable name="fT475"><type><LREAL /></type></variable>
+            <variable name="fT476"><type><LREAL /></type></variable>
+            <variable name="fT477"><type><LREAL /></type></variable>
+            <variable name="fT478"><type><LREAL /></type></variable>
+            <variable name="fT479"><type><LREAL /></type></variable>
+            <variable name="fT480"><type><LREAL /></type></variable>
+            <variable name="fT481"><type><LREAL /></type></variable>
+            <variable name="fT482"><type><LREAL /></type></variable>
+            <variable name="fT483"><type><LREAL /></type></variable>
+            <variable name="fT484"><type><LREAL /></type></variable>
+            <variable name="fT485"><type><LREAL /></type></variable>
+            <variable name="fT490"><type><LREAL /></type></variable>
+            <variable name="fT491"><type><LREAL /></type></variable>
+            <variable name="fT492"><type><LREAL /></type></variable>
+            <variable name="fT493"><type><LREAL /></type></variable>
+            <variable name="fT494"><type><LREAL /></type></variable>
+            <variable name="fT495"><type><LREAL /></type></variable>
+            <variable name="fT496"><type><LREAL /></type></variable>
+            <variable name="fT497"><type><LREAL /></type></variable>
+            <variable name="fT498"><type><LREAL /></type></variable>
+            <variable name="fT499"><type><LREAL /></type></variable>
+            <variable name="fT500"><type><LREAL /></type></variable>
+            <variable name="fT505"><type><LREAL /></type></variable>
+            <variable name="fT506"><type><LREAL /></type></variable>
+            <variable name="fT507"><type><LREAL /></type></variable>
+            <variable name="fT508"><type><LREAL /></type></variable>
+            <variable name="fT509"><type><LREAL /></type></variable>
+            <variable name="fT510"><type><LREAL /></type></variable>
+            <variable name="fT511"><type><LREAL /></type></variable>
+            <variable name="fT512"><type><LREAL /></type></variable>
+            <variable name="fT513"><type><LREAL /></type></variable>
+            <variable name="fT515"><type><LREAL /></type></variable>
+            <variable name="fT516"><type><LREAL /></type></variable>
+            <variable name="fT517"><type><LREAL /></type></variable>
+            <variable name="fT518"><type><LREAL /></type></variable>
+            <variable name="fT520"><type><LREAL /></type></variable>
+            <variable name="fT521"><type><LREAL /></type></variable>
+            <variable name="fT522"><type><LREAL /></type></variable>
+            <variable name="fT524"><type><LREAL /></type></variable>
+            <variable name="fT525"><type><LREAL /></type></variable>
+            <variable name="fT526"><type><LREAL /></type></variable>
+            <variable name="fT528"><type><LREAL /></type></variable>
+            <variable name="fT529"><type><LREAL /></type></variable>
+            <variable name="fT530"><type><LREAL /></type></variable>
+            <variable name="fT531"><type><LREAL /></type></variable>
+            <variable name="fT532"><type><LREAL /></type></variable>
+            <variable name="fT533"><type><LREAL /></type></variable>
+            <variable name="fT534"><type><LREAL /></type></variable>
+            <variable name="fT535"><type><LREAL /></type></variable>
+            <variable name="fT536"><type><LREAL /></type></variable>
+            <variable name="fT537"><type><LREAL /></type></variable>
+            <variable name="fT538"><type><LREAL /></type></variable>
+            <variable name="fT539"><type><LREAL /></type></variable>
+            <variable name="fT540"><type><LREAL /></type></variable>
+            <variable name="fT541"><type><LREAL /></type></variable>
+            <variable name="fT542"><type><LREAL /></type></variable>
+            <variable name="fT543"><type><LREAL /></type></variable>
+            <variable name="fT544"><type><LREAL /></type></variable>
+            <variable name="fT546"><type><LREAL /></type></variable>
+            <variable name="fT547"><type><LREAL /></type></variable>
+            <variable name="fT549"><type><LREAL /></type></variable>
+            <variable name="fT550"><type><LREAL /></type></variable>
+            <variable name="fT551"><type><LREAL /></type></variable>
+            <variable name="fT552"><type><LREAL /></type></variable>
+            <variable name="fT553"><type><LREAL /></type></variable>
+            <variable name="fT554"><type><LREAL /></type></variable>
+            <variable name="fT555"><type><LREAL /></type></variable>
+            <variable name="fT556"><type><LREAL /></type></variable>
+            <variable name="fT557"><type><LREAL /></type></variable>
+            <variable name="fT558"><type><LREAL /></type></variable>
+            <variable name="fT559"><type><LREAL /></type></variable>
+            <variable name="fT560"><type><LREAL /></type></variable>
+            <variable name="fT561"><type><LREAL /></type></variable>
+            <variable name="fT562"><type><LREAL /></type></variable>
+            <variable name="fT563"><type><LREAL /></type></variable>
+            <variable name="fT564"><type><LREAL /></type></variable>
+            <variable name="fT566"><type><LREAL /></type></variable>
+            <variable name="fT567"><type><LREAL /></type></variable>
+            <variable name="fT568"><type><LREAL /></type></variable>
+            <variable name="fT569"><type><LREAL /></type></variable>
+            <variable name="fT570"><type><LREAL /></type></variable>
+            <variable name="fT571"><type><LREAL /></type></variable>
+            <variable name="fT572"><type><LREAL /></type></variable>
+            <variable name="fT573"><type><LREAL /></type></variable>
+            <variable name="fT574"><type><LREAL /></type></variable>
+            <variable name="fT575"><type><LREAL /></type></variable>
+            <variable name="fT576"><type><LREAL /></type></variable>
+            <variable name="fT578"><type><LREAL /></type></variable>
+            <variable name="fT579"><type><LREAL /></type></variable>
+            <variable name="fT580"><type><LREAL /></type></variable>
+            <variable name="fT581"><type><LREAL /></type></variable>
+            <variable name="fT583"><type><LREAL /></type></variable>
+            <variable name="fT584"><type><LREAL /></type></variable>
+            <variable name="fT585"><type><LREAL /></type></variable>
+            <variable name="fT587"><type><LREAL /></type></variable>
+            <variable name="fT588"><type><LREAL /></type></variable>
+            <variable name="fT589"><type><LREAL /></type></variable>
+            <variable name="fT591"><type><LREAL /></type></variable>
+            <variable name="fT592"><type><LREAL /></type></variable>
+            <variable name="fT593"><type><LREAL /></type></variable>
+            <variable name="fT594"><type><LREAL /></type></variable>
+            <variable name="fT595"><type><LREAL /></type></variable>
+            <variable name="fT596"><type><LREAL /></type></variable>
+            <variable name="fT597"><type><LREAL /></type></variable>
+            <variable name="fT598"><type><LREAL /></type></variable>
+            <variable name="fT599"><type><LREAL /></type></variable>
+            <variable name="fT600"><type><LREAL /></type></variable>
+            <variable name="fT601"><type><LREAL /></type></variable>
+            <variable name="fT602"><type><LREAL /></type></variable>
+            <variable name="fT603"><type><LREAL /></type></variable>
+            <variable name="fT604"><type><LREAL /></type></variable>
+            <variable name="fT605"><type><LREAL /></type></variable>
+            <variable name="fT606"><type><LREAL /></type></variable>
+            <variable name="fT607"><type><LREAL /></type></variable>
+            <variable name="fT609"><type><LREAL /></type></variable>
+            <variable name="fT610"><type><LREAL /></type></variable>
+            <variable name="fT612"><type><LREAL /></type></variable>
+            <variable name="fT613"><type><LREAL /></type></variable>
+            <variable name="fT614"><type><LREAL /></type></variable>
+            <variable name="fT615"><type><LREAL /></type></variable>
+            <variable name="fT616"><type><LREAL /></type></variable>
+            <variable name="fT617"><type><LREAL /></type></variable>
+            <variable name="fT618"><type><LREAL /></type></variable>
+            <variable name="fT619"><type><LREAL /></type></variable>
+            <variable name="fT620"><type><LREAL /></type></variable>
+            <variable name="fT621"><type><LREAL /></type></variable>
+            <variable name="fT622"><type><LREAL /></type></variable>
+            <variable name="fT624"><type><LREAL /></type></variable>
+            <variable name="fT625"><type><LREAL /></type></variable>
+            <variable name="fT626"><type><LREAL /></type></variable>
+            <variable name="fT627"><type><LREAL /></type></variable>
+            <variable name="fT628"><type><LREAL /></type></variable>
+            <variable name="fT629"><type><LREAL /></type></variable>
+            <variable name="fT630"><type><LREAL /></type></variable>
+            <variable name="fT631"><type><LREAL /></type></variable>
+            <variable name="fT632"><type><LREAL /></type></variable>
+            <variable name="fT633"><type><LREAL /></type></variable>
+            <variable name="fT634"><type><LREAL /></type></variable>
+            <variable name="fT635"><type><LREAL /></type></variable>
+            <variable name="fT636"><type><LREAL /></type></variable>
+            <variable name="fT637"><type><LREAL /></type></variable>
+            <variable name="fT638"><type><LREAL /></type></variable>
+            <variable name="fT639"><type><LREAL /></type></variable>
+            <variable name="fT640"><type><LREAL /></type></variable>
+            <variable name="fT641"><type><LREAL /></type></variable>
+            <variable name="fT642"><type><LREAL /></type></variable>
+            <variable name="fT643"><type><LREAL /></type></variable>
+            <variable name="fT644"><type><LREAL /></type></variable>
+            <variable name="fT646"><type><LREAL /></type></variable>
+            <variable name="fT647"><type><LREAL /></type></variable>
+            <variable name="fT648"><type><LREAL /></type></variable>
+            <variable name="fT649"><type><LREAL /></type></variable>
+            <variable name="fT651"><type><LREAL /></type></variable>
+            <variable name="fT652"><type><LREAL /></type></variable>
+            <variable name="fT653"><type><LREAL /></type></variable>
+            <variable name="fT655"><type><LREAL /></type></variable>
+            <variable name="fT656"><type><LREAL /></type></variable>
+            <variable name="fT657"><type><LREAL /></type></variable>
+            <variable name="fT659"><type><LREAL /></type></variable>
+            <variable name="fT660"><type><LREAL /></type></variable>
+            <variable name="fT661"><type><LREAL /></type></variable>
+            <variable name="fT662"><type><LREAL /></type></variable>
+            <variable name="fT663"><type><LREAL /></type></variable>
+            <variable name="fT664"><type><LREAL /></type></variable>
+            <variable name="fT665"><type><LREAL /></type></variable>
+            <variable name="fT666"><type><LREAL /></type></variable>
+            <variable name="fT667"><type><LREAL /></type></variable>
+            <variable name="fT668"><type><LREAL /></type></variable>
+            <variable name="fT669"><type><LREAL /></type></variable>
+            <variable name="fT670"><type><LREAL /></type></variable>
+            <variable name="fT671"><type><LREAL /></type></variable>
+            <variable name="fT672"><type><LREAL /></type></variable>
+            <variable name="fT673"><type><LREAL /></type></variable>
+            <variable name="fT674"><type><LREAL /></type></variable>
+            <variable name="fT675"><type><LREAL /></type></variable>
+            <variable name="fT677"><type><LREAL /></type></variable>
+            <variable name="fT678"><type><LREAL /></type></variable>
+            <variable name="fT680"><type><LREAL /></type></variable>
+            <variable name="fT681"><type><LREAL /></type></variable>
+            <variable name="fT682"><type><LREAL /></type></variable>
+            <variable name="fT683"><type><LREAL /></type></variable>
+            <variable name="fT684"><type><LREAL /></type></variable>
+            <variable name="fT685"><type><LREAL /></type></variable>
+            <variable name="fT686"><type><LREAL /></type></variable>
+            <variable name="fT687"><type><LREAL /></type></variable>
+            <variable name="fT688"><type><LREAL /></type></variable>
+            <variable name="fT689"><type><LREAL /></type></variable>
+            <variable name="fT690"><type><LREAL /></type></variable>
+            <variable name="fT691"><type><LREAL /></type></variable>
+            <variable name="fT692"><type><LREAL /></type></variable>
+            <variable name="fT693"><type><LREAL /></type></variable>
+            <variable name="fT694"><type><LREAL /></type></variable>
+            <variable name="fT695"><type><LREAL /></type></variable>
+            <variable name="fT696"><type><LREAL /></type></variable>
+            <variable name="fT697"><type><LREAL /></type></variable>
+            <variable name="fT698"><type><LREAL /></type></variable>
+            <variable name="fT699"><type><LREAL /></type></variable>
+            <variable name="fT700"><type><LREAL /></type></variable>
+            <variable name="fT701"><type><LREAL /></type></variable>
+            <variable name="fT702"><type><LREAL /></type></variable>
+            <variable name="fT703"><type><LREAL /></type></variable>
+            <variable name="fT704"><type><LREAL /></type></variable>
+            <variable name="fT705"><type><LREAL /></type></variable>
+            <variable name="fT706"><type><LREAL /></type></variable>
+            <variable name="fT707"><type><LREAL /></type></variable>
+            <variable name="fT708"><type><LREAL /></type></variable>
+            <variable name="fT709"><type><LREAL /></type></variable>
+            <variable name="fT710"><type><LREAL /></type></variable>
+            <variable name="fT711"><type><LREAL /></type></variable>
+            <variable name="fT712"><type><LREAL /></type></variable>
+            <variable name="fT713"><type><LREAL /></type></variable>
+            <variable name="fT714"><type><LREAL /></type></variable>
+            <variable name="fT715"><type><LREAL /></type></variable>
+            <variable name="fT716"><type><LREAL /></type></variable>
+            <variable name="fT717"><type><LREAL /></type></variable>
+            <variable name="fT718"><type><LREAL /></type></variable>
+            <variable name="fT719"><type><LREAL /></type></variable>
+            <variable name="fT720"><type><LREAL /></type></variable>
+            <variable name="fT721"><type><LREAL /></type></variable>
+            <variable name="fT722"><type><LREAL /></type></variable>
+            <variable name="fT723"><type><LREAL /></type></variable>
+            <variable name="fT724"><type><LREAL /></type></variable>
+            <variable name="fT725"><type><LREAL /></type></variable>
+            <variable name="fT726"><type><LREAL /></type></variable>
+            <variable name="fT727"><type><LREAL /></type></variable>
+            <variable name="fT728"><type><LREAL /></type></variable>
+            <variable name="fT729"><type><LREAL /></type></variable>
+            <variable name="fT730"><type><LREAL /></type></variable>
+            <variable name="fT731"><type><LREAL /></type></variable>
+            <variable name="fT732"><type><LREAL /></type></variable>
+            <variable name="fT733"><type><LREAL /></type></variable>
+            <variable name="fT734"><type><LREAL /></type></variable>
+            <variable name="fT735"><type><LREAL /></type></variable>
+            <variable name="fT736"><type><LREAL /></type></variable>
+            <variable name="fT737"><type><LREAL /></type></variable>
+            <variable name="fT738"><type><LREAL /></type></variable>
+            <variable name="fT739"><type><LREAL /></type></variable>
+            <variable name="fT740"><type><LREAL /></type></variable>
+            <variable name="fT741"><type><LREAL /></type></variable>
+            <variable name="fT742"><type><LREAL /></type></variable>
+            <variable name="fT743"><type><LREAL /></type></variable>
+            <variable name="fT744"><type><LREAL /></type></variable>
+            <variable name="fT745"><type><LREAL /></type></variable>
+            <variable name="fT746"><type><LREAL /></type></variable>
+            <variable name="fT747"><type><LREAL /></type></variable>
+            <variable name="fT748"><type><LREAL /></type></variable>
+            <variable name="fT749"><type><LREAL /></type></variable>
+            <variable name="fT750"><type><LREAL /></type></variable>
+            <variable name="fT751"><type><LREAL /></type></variable>
+            <variable name="fT752"><type><LREAL /></type></variable>
+            <variable name="fT753"><type><LREAL /></type></variable>
+            <variable name="fT754"><type><LREAL /></type></variable>
+            <variable name="fT755"><type><LREAL /></type></variable>
+            <variable name="fT756"><type><LREAL /></type></variable>
+            <variable name="fT757"><type><LREAL /></type></variable>
+            <variable name="fT758"><type><LREAL /></type></variable>
+            <variable name="fT759"><type><LREAL /></type></variable>
+            <variable name="fT760"><type><LREAL /></type></variable>
+            <variable name="fT761"><type><LREAL /></type></variable>
+            <variable name="fT762"><type><LREAL /></type></variable>
+            <variable name="fT763"><type><LREAL /></type></variable>
+            <variable name="fT764"><type><LREAL /></type></variable>
+            <variable name="fT765"><type><LREAL /></type></variable>
+            <variable name="fT766"><type><LREAL /></type></variable>
+            <variable name="fT767"><type><LREAL /></type></variable>
+            <variable name="fT768"><type><LREAL /></type></variable>
+            <variable name="fT769"><type><LREAL /></type></variable>
+            <variable name="fT770"><type><LREAL /></type></variable>
+            <variable name="fT771"><type><LREAL /></type></variable>
+            <variable name="fT772"><type><LREAL /></type></variable>
+            <variable name="fT773"><type><LREAL /></type></variable>
+            <variable name="fT774"><type><LREAL /></type></variable>
+            <variable name="fT775"><type><LREAL /></type></variable>
+            <variable name="fT776"><type><LREAL /></type></variable>
+            <variable name="fT777"><type><LREAL /></type></variable>
+            <variable name="fT778"><type><LREAL /></type></variable>
+            <variable name="fT779"><type><LREAL /></type></variable>
+            <variable name="fT780"><type><LREAL /></type></variable>
+            <variable name="fT781"><type><LREAL /></type></variable>
+            <variable name="fT782"><type><LREAL /></type></variable>
+            <variable name="fT783"><type><LREAL /></type></variable>
+            <variable name="fT784"><type><LREAL /></type></variable>
+            <variable name="fT785"><type><LREAL /></type></variable>
+            <variable name="fT786"><type><LREAL /></type></variable>
+            <variable name="fT787"><type><LREAL /></type></variable>
+            <variable name="fT788"><type><LREAL /></type></variable>
+            <variable name="fT789"><type><LREAL /></type></variable>
+            <variable name="fT790"><type><LREAL /></type></variable>
+            <variable name="fT791"><type><LREAL /></type></variable>
+            <variable name="fT792"><type><LREAL /></type></variable>
+            <variable name="fT793"><type><LREAL /></type></variable>
+            <variable name="fT794"><type><LREAL /></type></variable>
+            <variable name="fT795"><type><LREAL /></type></variable>
+            <variable name="fT796"><type><LREAL /></type></variable>
+            <variable name="fT797"><type><LREAL /></type></variable>
+            <variable name="fT798"><type><LREAL /></type></variable>
+            <variable name="fT799"><type><LREAL /></type></variable>
+            <variable name="fT800"><type><LREAL /></type></variable>
+            <variable name="fT801"><type><LREAL /></type></variable>
+            <variable name="fT802"><type><LREAL /></type></variable>
+            <variable name="fT803"><type><LREAL /></type></variable>
+            <variable name="fT804"><type><LREAL /></type></variable>
+            <variable name="fT805"><type><LREAL /></type></variable>
+            <variable name="fT806"><type><LREAL /></type></variable>
+            <variable name="fT807"><type><LREAL /></type></variable>
+            <variable name="fT808"><type><LREAL /></type></variable>
+            <variable name="fT809"><type><LREAL /></type></variable>
+            <variable name="fT811"><type><LREAL /></type></variable>
+            <variable name="fT812"><type><LREAL /></type></variable>
+            <variable name="fT813"><type><LREAL /></type></variable>
+            <variable name="fT815"><type><LREAL /></type></variable>
+            <variable name="fT816"><type><LREAL /></type></variable>
+            <variable name="fT817"><type><LREAL /></type></variable>
+            <variable name="fT819"><type><LREAL /></type></variable>
+            <variable name="fT820"><type><LREAL /></type></variable>
+            <variable name="fT821"><type><LREAL /></type></variable>
+            <variable name="fT822"><type><LREAL /></type></variable>
+            <variable name="fT823"><type><LREAL /></type></variable>
+            <variable name="fT824"><type><LREAL /></type></variable>
+            <variable name="fT825"><type><LREAL /></type></variable>
+            <variable name="fT826"><type><LREAL /></type></variable>
+            <variable name="fT827"><type><LREAL /></type></variable>
+            <variable name="fT828"><type><LREAL /></type></variable>
+            <variable name="fT829"><type><LREAL /></type></variable>
+            <variable name="fT830"><type><LREAL /></type></variable>
+            <variable name="fT831"><type><LREAL /></type></variable>
+            <variable name="fT832"><type><LREAL /></type></variable>
+            <variable name="fT833"><type><LREAL /></type></variable>
+            <variable name="fT834"><type><LREAL /></type></variable>
+            <variable name="fT835"><type><LREAL /></type></variable>
+            <variable name="fT836"><type><LREAL /></type></variable>
+            <variable name="fT837"><type><LREAL /></type></variable>
+            <variable name="fT838"><type><LREAL /></type></variable>
+            <variable name="fT839"><type><LREAL /></type></variable>
+            <variable name="fT840"><type><LREAL /></type></variable>
+            <variable name="fT841"><type><LREAL /></type></variable>
+            <variable name="fT842"><type><LREAL /></type></variable>
+            <variable name="fT843"><type><LREAL /></type></variable>
+            <variable name="fT844"><type><LREAL /></type></variable>
+            <variable name="fT845"><type><LREAL /></type></variable>
+            <variable name="fT846"><type><LREAL /></type></variable>
+            <variable name="fT847"><type><LREAL /></type></variable>
+            <variable name="fT848"><type><LREAL /></type></variable>
+            <variable name="fT849"><type><LREAL /></type></variable>
+            <variable name="fT850"><type><LREAL /></type></variable>
+            <variable name="fT851"><type><LREAL /></type></variable>
+            <variable name="fT852"><type><LREAL /></type></variable>
+            <variable name="fT853"><type><LREAL /></type></variable>
+            <variable name="fT854"><type><LREAL /></type></variable>
+            <variable name="fT855"><type><LREAL /></type></variable>
+            <variable name="fT856"><type><LREAL /></type></variable>
+            <variable name="fT857"><type><LREAL /></type></variable>
+            <variable name="fT858"><type><LREAL /></type></variable>
+            <variable name="fT859"><type><LREAL /></type></variable>
+            <variable name="fT860"><type><LREAL /></type></variable>
+            <variable name="fT861"><type><LREAL /></type></variable>
+            <variable name="fT862"><type><LREAL /></type></variable>
+            <variable name="fT863"><type><LREAL /></type></variable>
+            <variable name="fT864"><type><LREAL /></type></variable>
+            <variable name="fT865"><type><LREAL /></type></variable>
+            <variable name="fT866"><type><LREAL /></type></variable>
+            <variable name="fT868"><type><LREAL /></type></variable>
+            <variable name="fT869"><type><LREAL /></type></variable>
+            <variable name="fT870"><type><LREAL /></type></variable>
+            <variable name="fT871"><type><LREAL /></type></variable>
+            <variable name="fT872"><type><LREAL /></type></variable>
+            <variable name="fT873"><type><LREAL /></type></variable>
+            <variable name="fT874"><type><LREAL /></type></variable>
+            <variable name="fT875"><type><LREAL /></type></variable>
+            <variable name="fT876"><type><LREAL /></type></variable>
+            <variable name="fT877"><type><LREAL /></type></variable>
+            <variable name="fT878"><type><LREAL /></type></variable>
+            <variable name="fT879"><type><LREAL /></type></variable>
+            <variable name="fT880"><type><LREAL /></type></variable>
+            <variable name="fT881"><type><LREAL /></type></variable>
+            <variable name="fT882"><type><LREAL /></type></variable>
+            <variable name="fT883"><type><LREAL /></type></variable>
+            <variable name="fT884"><type><LREAL /></type></variable>
+            <variable name="fT885"><type><LREAL /></type></variable>
+            <variable name="fT886"><type><LREAL /></type></variable>
+            <variable name="fT887"><type><LREAL /></type></variable>
+            <variable name="fT888"><type><LREAL /></type></variable>
+            <variable name="fT889"><type><LREAL /></type></variable>
+            <variable name="fT890"><type><LREAL /></type></variable>
+            <variable name="fT891"><type><LREAL /></type></variable>
+            <variable name="fT892"><type><LREAL /></type></variable>
+            <variable name="fT893"><type><LREAL /></type></variable>
+            <variable name="fT894"><type><LREAL /></type></variable>
+            <variable name="fT895"><type><LREAL /></type></variable>
+            <variable name="fT896"><type><LREAL /></type></variable>
+            <variable name="fT897"><type><LREAL /></type></variable>
+            <variable name="fT898"><type><LREAL /></type></variable>
+            <variable name="fT899"><type><LREAL /></type></variable>
+            <variable name="fT900"><type><LREAL /></type></variable>
+            <variable name="fT901"><type><LREAL /></type></variable>
+            <variable name="fT902"><type><LREAL /></type></variable>
+            <variable name="fT903"><type><LREAL /></type></variable>
+            <variable name="fT904"><type><LREAL /></type></variable>
+            <variable name="fT905"><type><LREAL /></type></variable>
+            <variable name="fT906"><type><LREAL /></type></variable>
+            <variable name="fT907"><type><LREAL /></type></variable>
+            <variable name="fT908"><type><LREAL /></type></variable>
+            <variable name="fT909"><type><LREAL /></type></variable>
+            <variable name="fT910"><type><LREAL /></type></variable>
+            <variable name="fT911"><type><LREAL /></type></variable>
+            <variable name="fT912"><type><LREAL /></type></variable>
+            <variable name="fT913"><type><LREAL /></type></variable>
+            <variable name="fT914"><type><LREAL /></type></variable>
+            <variable name="fT915"><type><LREAL /></type></variable>
+            <variable name="fT916"><type><LREAL /></type></variable>
+            <variable name="fT917"><type><LREAL /></type></variable>
+            <variable name="fT918"><type><LREAL /></type></variable>
+            <variable name="fT919"><type><LREAL /></type></variable>
+            <variable name="fT920"><type><LREAL /></type></variable>
+            <variable name="fT921"><type><LREAL /></type></variable>
+            <variable name="fT922"><type><LREAL /></type></variable>
+            <variable name="fT923"><type><LREAL /></type></variable>
+            <variable name="fT924"><type><LREAL /></type></variable>
+            <variable name="fT925"><type><LREAL /></type></variable>
+            <variable name="fT926"><type><LREAL /></type></variable>
+            <variable name="fT927"><type><LREAL /></type></variable>
+            <variable name="fT928"><type><LREAL /></type></variable>
+            <variable name="fT929"><type><LREAL /></type></variable>
+            <variable name="fT930"><type><LREAL /></type></variable>
+            <variable name="fT931"><type><LREAL /></type></variable>
+            <variable name="fT932"><type><LREAL /></type></variable>
+            <variable name="fT933"><type><LREAL /></type></variable>
+            <variable name="fT934"><type><LREAL /></type></variable>
+            <variable name="fT935"><type><LREAL /></type></variable>
+            <variable name="fT936"><type><LREAL /></type></variable>
+            <variable name="fT937"><type><LREAL /></type></variable>
+            <variable name="fT938"><type><LREAL /></type></variable>
+            <variable name="fT939"><type><LREAL /></type></variable>
+            <variable name="fT940"><type><LREAL /></type></variable>
+            <variable name="fT941"><type><LREAL /></type></variable>
+            <variable name="fT942"><type><LREAL /></type></variable>
+            <variable name="fT943"><type><LREAL /></type></variable>
+            <variable name="fT944"><type><LREAL /></type></variable>
+            <variable name="fT945"><type><LREAL /></type></variable>
+            <variable name="fT946"><type><LREAL /></type></variable>
+            <variable name="fT947"><type><LREAL /></type></variable>
+            <variable name="fT948"><type><LREAL /></type></variable>
+            <variable name="fT949"><type><LREAL /></type></variable>
+            <variable name="fT950"><type><LREAL /></type></variable>
+            <variable name="fT951"><type><LREAL /></type></variable>
+            <variable name="fT952"><type><LREAL /></type></variable>
+            <variable name="fT953"><type><LREAL /></type></variable>
+            <variable name="fT954"><type><LREAL /></type></variable>
+            <variable name="fT955"><type><LREAL /></type></variable>
+            <variable name="fT956"><type><LREAL /></type></variable>
+            <variable name="fT957"><type><LREAL /></type></variable>
+            <variable name="fT958"><type><LREAL /></type></variable>
+            <variable name="fT959"><type><LREAL /></type></variable>
+            <variable name="fT960"><type><LREAL /></type></variable>
+            <variable name="fT961"><type><LREAL /></type></variable>
+            <variable name="fT962"><type><LREAL /></type></variable>
+            <variable name="fT963"><type><LREAL /></type></variable>
+            <variable name="fT964"><type><LREAL /></type></variable>
+            <variable name="fT965"><type><LREAL /></type></variable>
+            <variable name="fT966"><type><LREAL /></type></variable>
+            <variable name="fT967"><type><LREAL /></type></variable>
+            <variable name="fT968"><type><LREAL /></type></variable>
+            <variable name="fT969"><type><LREAL /></type></variable>
+            <variable name="fT970"><type><LREAL /></type></variable>
+            <variable name="fT971"><type><LREAL /></type></variable>
+            <variable name="fT972"><type><LREAL /></type></variable>
+            <variable name="fT973"><type><LREAL /></type></variable>
+            <variable name="fT974"><type><LREAL /></type></variable>
+            <variable name="fT975"><type><LREAL /></type></variable>
+            <variable name="fT976"><type><LREAL /></type></variable>
+            <variable name="fT977"><type><LREAL /></type></variable>
+            <variable name="fT978"><type><LREAL /></type></variable>
+            <variable name="fT979"><type><LREAL /></type></variable>
+            <variable name="fT980"><type><LREAL /></type></variable>
+            <variable name="fT981"><type><LREAL /></type></variable>
+            <variable name="fT982"><type><LREAL /></type></variable>
+            <variable name="fT983"><type><LREAL /></type></variable>
+            <variable name="fT984"><type><LREAL /></type></variable>
+            <variable name="fT985"><type><LREAL /></type></variable>
+            <variable name="fT986"><type><LREAL /></type></variable>
+            <variable name="fT987"><type><LREAL /></type></variable>
+            <variable name="fT988"><type><LREAL /></type></variable>
+            <variable name="fT989"><type><LREAL /></type></variable>
+            <variable name="fT990"><type><LREAL /></type></variable>
+            <variable name="fT991"><type><LREAL /></type></variable>
+            <variable name="fT992"><type><LREAL /></type></variable>
+            <variable name="fT993"><type><LREAL /></type></variable>
+            <variable name="fT994"><type><LREAL /></type></variable>
+            <variable name="fT995"><type><LREAL /></type></variable>
+            <variable name="fT996"><type><LREAL /></type></variable>
+            <variable name="fT997"><type><LREAL /></type></variable>
+            <variable name="fT998"><type><LREAL /></type></variable>
+            <variable name="fT999"><type><LREAL /></type></variable>
+            <variable name="fT1000"><type><LREAL /></type></variable>
+            <variable name="fT1001"><type><LREAL /></type></variable>
+            <variable name="fT1002"><type><LREAL /></type></variable>
+            <variable name="fT1003"><type><LREAL /></type></variable>
+            <variable name="fT1004"><type><LREAL /></type></variable>
+            <variable name="fT1005"><type><LREAL /></type></variable>
+            <variable name="fT1006"><type><LREAL /></type></variable>
+            <variable name="fT1007"><type><LREAL /></type></variable>
+            <variable name="fT1008"><type><LREAL /></type></variable>
+            <variable name="fT1009"><type><LREAL /></type></variable>
+            <variable name="fT1010"><type><LREAL /></type></variable>
+            <variable name="fT1011"><type><LREAL /></type></variable>
+            <variable name="fT1012"><type><LREAL /></type></variable>
+            <variable name="fT1013"><type><LREAL /></type></variable>
+            <variable name="fT1014"><type><LREAL /></type></variable>
+            <variable name="fT1015"><type><LREAL /></type></variable>
+            <variable name="fT1016"><type><LREAL /></type></variable>
+            <variable name="fT1017"><type><LREAL /></type></variable>
+            <variable name="fT1018"><type><LREAL /></type></variable>
+            <variable name="fT1019"><type><LREAL /></type></variable>
+            <variable name="fT1020"><type><LREAL /></type></variable>
+            <variable name="fT1021"><type><LREAL /></type></variable>
+            <variable name="fT1022"><type><LREAL /></type></variable>
+            <variable name="fT1023"><type><LREAL /></type></variable>
+            <variable name="fT1024"><type><LREAL /></type></variable>
+            <variable name="fT1026"><type><LREAL /></type></variable>
+            <variable name="fT1028"><type><LREAL /></type></variable>
+            <variable name="fT1029"><type><LREAL /></type></variable>
+            <variable name="fT1030"><type><LREAL /></type></variable>
+            <variable name="fT1031"><type><LREAL /></type></variable>
+            <variable name="fT1032"><type><LREAL /></type></variable>
+            <variable name="fT1033"><type><LREAL /></type></variable>
+            <variable name="fT1034"><type><LREAL /></type></variable>
+            <variable name="fT1035"><type><LREAL /></type></variable>
+            <variable name="fT1036"><type><LREAL /></type></variable>
+            <variable name="fT1037"><type><LREAL /></type></variable>
+            <variable name="fT1038"><type><LREAL /></type></variable>
+            <variable name="fT1039"><type><LREAL /></type></variable>
+            <variable name="fT1041"><type><LREAL /></type></variable>
+            <variable name="fT1042"><type><LREAL /></type></variable>
+            <variable name="fT1043"><type><LREAL /></type></variable>
+            <variable name="fT1044"><type><LREAL /></type></variable>
+            <variable name="fT1045"><type><LREAL /></type></variable>
+            <variable name="fT1046"><type><LREAL /></type></variable>
+            <variable name="fT1047"><type><LREAL /></type></variable>
+            <variable name="fT1048"><type><LREAL /></type></variable>
+            <variable name="fT1049"><type><LREAL /></type></variable>
+            <variable name="fT1050"><type><LREAL /></type></variable>
+            <variable name="fT1051"><type><LREAL /></type></variable>
+            <variable name="fT1052"><type><LREAL /></type></variable>
+            <variable name="fT1053"><type><LREAL /></type></variable>
+            <variable name="fT1054"><type><LREAL /></type></variable>
+            <variable name="fT1055"><type><LREAL /></type></variable>
+            <variable name="fT1056"><type><LREAL /></type></variable>
+            <variable name="fT1057"><type><LREAL /></type></variable>
+            <variable name="fT1058"><type><LREAL /></type></variable>
+            <variable name="fT1059"><type><LREAL /></type></variable>
+            <variable name="fT1060"><type><LREAL /></type></variable>
+            <variable name="fT1061"><type><LREAL /></type></variable>
+            <variable name="fT1062"><type><LREAL /></type></variable>
+            <variable name="fT1063"><type><LREAL /></type></variable>
+            <variable name="fT1064"><type><LREAL /></type></variable>
+            <variable name="fT1065"><type><LREAL /></type></variable>
+            <variable name="fT1066"><type><LREAL /></type></variable>
+            <variable name="fT1067"><type><LREAL /></type></variable>
+            <variable name="fT1068"><type><LREAL /></type></variable>
+            <variable name="fT1069"><type><LREAL /></type></variable>
+            <variable name="fT1070"><type><LREAL /></type></variable>
+            <variable name="fT1071"><type><LREAL /></type></variable>
+            <variable name="fT1072"><type><LREAL /></type></variable>
+            <variable name="fT1073"><type><LREAL /></type></variable>
+            <variable name="fT1074"><type><LREAL /></type></variable>
+            <variable name="fT1075"><type><LREAL /></type></variable>
+            <variable name="fT1076"><type><LREAL /></type></variable>
+            <variable name="fT1077"><type><LREAL /></type></variable>
+            <variable name="fT1078"><type><LREAL /></type></variable>
+            <variable name="fT1079"><type><LREAL /></type></variable>
+            <variable name="fT1080"><type><LREAL /></type></variable>
+            <variable name="fT1081"><type><LREAL /></type></variable>
+            <variable name="fT1082"><type><LREAL /></type></variable>
+            <variable name="fT1083"><type><LREAL /></type></variable>
+            <variable name="fT1084"><type><LREAL /></type></variable>
+            <variable name="fT1086"><type><LREAL /></type></variable>
+            <variable name="fT1087"><type><LREAL /></type></variable>
+            <variable name="fT1088"><type><LREAL /></type></variable>
+            <variable name="fT1089"><type><LREAL /></type></variable>
+            <variable name="fT1090"><type><LREAL /></type></variable>
+            <variable name="fT1091"><type><LREAL /></type></variable>
+            <variable name="fT1092"><type><LREAL /></type></variable>
+            <variable name="fT1093"><type><LREAL /></type></variable>
+            <variable name="fT1094"><type><LREAL /></type></variable>
+            <variable name="fT1095"><type><LREAL /></type></variable>
+            <variable name="fT1096"><type><LREAL /></type></variable>
+            <variable name="fT1097"><type><LREAL /></type></variable>
+            <variable name="fT1098"><type><LREAL /></type></variable>
+            <variable name="fT1099"><type><LREAL /></type></variable>
+            <variable name="fT1100"><type><LREAL /></type></variable>
+            <variable name="fT1101"><type><LREAL /></type></variable>
+            <variable name="fT1102"><type><LREAL /></type></variable>
+            <variable name="fT1103"><type><LREAL /></type></variable>
+            <variable name="fT1104"><type><LREAL /></type></variable>
+            <variable name="fT1105"><type><LREAL /></type></variable>
+            <variable name="fT1106"><type><LREAL /></type></variable>
+            <variable name="fT1107"><type><LREAL /></type></variable>
+            <variable name="fT1108"><type><LREAL /></type></variable>
+            <variable name="fT1109"><type><LREAL /></type></variable>
+            <variable name="fT1110"><type><LREAL /></type></variable>
+            <variable name="fT1111"><type><LREAL /></type></variable>
+            <variable name="fT1112"><type><LREAL /></type></variable>
+            <variable name="fT1113"><type><LREAL /></type></variable>
+            <variable name="fT1114"><type><LREAL /></type></variable>
+            <variable name="fT1115"><type><LREAL /></type></variable>
+            <variable name="fT1116"><type><LREAL /></type></variable>
+            <variable name="fT1117"><type><LREAL /></type></variable>
+            <variable name="fT1118"><type><LREAL /></type></variable>
+            <variable name="fT1119"><type><LREAL /></type></variable>
+            <variable name="fT1121"><type><LREAL /></type></variable>
+            <variable name="fT1125"><type><LREAL /></type></variable>
+            <variable name="fT1126"><type><LREAL /></type></variable>
+            <variable name="fT1129"><type><LREAL /></type></variable>
+            <variable name="fT1130"><type><LREAL /></type></variable>
+            <variable name="fT1133"><type><LREAL /></type></variable>
+            <variable name="fT1134"><type><LREAL /></type></variable>
+            <variable name="fT1137"><type><LREAL /></type></variable>
+            <variable name="fT1138"><type><LREAL /></type></variable>
+            <variable name="fT1141"><type><LREAL /></type></variable>
+            <variable name="fT1142"><type><LREAL /></type></variable>
+            <variable name="fT1145"><type><LREAL /></type></variable>
+            <variable name="fT1146"><type><LREAL /></type></variable>
+            <variable name="fT1149"><type><LREAL /></type></variable>
+            <variable name="fT1150"><type><LREAL /></type></variable>
+            <variable name="fT1151"><type><LREAL /></type></variable>
+            <variable name="fT1152"><type><LREAL /></type></variable>
+            <variable name="fT1153"><type><LREAL /></type></variable>
+            <variable name="fT1154"><type><LREAL /></type></variable>
+            <variable name="fT1155"><type><LREAL /></type></variable>
+            <variable name="fT1156"><type><LREAL /></type></variable>
+            <variable name="fT1157"><type><LREAL /></type></variable>
+            <variable name="fT1158"><type><LREAL /></type></variable>
+            <variable name="fT1159"><type><LREAL /></type></variable>
+            <variable name="fT1160"><type><LREAL /></type></variable>
+            <variable name="fT1162"><type><LREAL /></type></variable>
+            <variable name="fT1163"><type><LREAL /></type></variable>
+            <variable name="fT1164"><type><LREAL /></type></variable>
+            <variable name="fT1165"><type><LREAL /></type></variable>
+            <variable name="fT1166"><type><LREAL /></type></variable>
+            <variable name="fT1167"><type><LREAL /></type></variable>
+            <variable name="fT1168"><type><LREAL /></type></variable>
+            <variable name="fT1169"><type><LREAL /></type></variable>
+            <variable name="fT1170"><type><LREAL /></type></variable>
+            <variable name="fT1171"><type><LREAL /></type></variable>
+            <variable name="fT1172"><type><LREAL /></type></variable>
+            <variable name="fT1173"><type><LREAL /></type></variable>
+            <variable name="fT1174"><type><LREAL /></type></variable>
+            <variable name="fT1175"><type><LREAL /></type></variable>
+            <variable name="fT1176"><type><LREAL /></type></variable>
+            <variable name="fT1177"><type><LREAL /></type></variable>
+            <variable name="fT1178"><type><LREAL /></type></variable>
+            <variable name="fT1179"><type><LREAL /></type></variable>
+            <variable name="fT1180"><type><LREAL /></type></variable>
+            <variable name="fT1181"><type><LREAL /></type></variable>
+            <variable name="fT1182"><type><LREAL /></type></variable>
+            <variable name="fT1184"><type><LREAL /></type></variable>
+            <variable name="fT1185"><type><LREAL /></type></variable>
+            <variable name="fT1186"><type><LREAL /></type></variable>
+            <variable name="fT1187"><type><LREAL /></type></variable>
+            <variable name="fT1188"><type><LREAL /></type></variable>
+            <variable name="fT1189"><type><LREAL /></type></variable>
+            <variable name="fT1190"><type><LREAL /></type></variable>
+            <variable name="fT1191"><type><LREAL /></type></variable>
+            <variable name="fT1192"><type><LREAL /></type></variable>
+            <variable name="fT1193"><type><LREAL /></type></variable>
+            <variable name="fT1194"><type><LREAL /></type></variable>
+            <variable name="fT1195"><type><LREAL /></type></variable>
+            <variable name="fT1196"><type><LREAL /></type></variable>
+            <variable name="fT1197"><type><LREAL /></type></variable>
+            <variable name="fT1198"><type><LREAL /></type></variable>
+            <variable name="fT1199"><type><LREAL /></type></variable>
+            <variable name="fT1200"><type><LREAL /></type></variable>
+            <variable name="fT1201"><type><LREAL /></type></variable>
+            <variable name="fT1202"><type><LREAL /></type></variable>
+            <variable name="fT1203"><type><LREAL /></type></variable>
+            <variable name="fT1204"><type><LREAL /></type></variable>
+            <variable name="fT1205"><type><LREAL /></type></variable>
+            <variable name="fT1207"><type><LREAL /></type></variable>
+            <variable name="fT1208"><type><LREAL /></type></variable>
+            <variable name="fT1209"><type><LREAL /></type></variable>
+            <variable name="fT1210"><type><LREAL /></type></variable>
+            <variable name="fT1212"><type><LREAL /></type></variable>
+            <variable name="fT1213"><type><LREAL /></type></variable>
+            <variable name="fT1214"><type><LREAL /></type></variable>
+            <variable name="fT1215"><type><LREAL /></type></variable>
+            <variable name="fT1216"><type><LREAL /></type></variable>
+            <variable name="fT1217"><type><LREAL /></type></variable>
+            <variable name="fT1218"><type><LREAL /></type></variable>
+            <variable name="fT1219"><type><LREAL /></type></variable>
+            <variable name="fT1220"><type><LREAL /></type></variable>
+            <variable name="fT1221"><type><LREAL /></type></variable>
+            <variable name="fT1222"><type><LREAL /></type></variable>
+            <variable name="fT1223"><type><LREAL /></type></variable>
+            <variable name="fT1224"><type><LREAL /></type></variable>
+            <variable name="fT1225"><type><LREAL /></type></variable>
+            <variable name="fT1226"><type><LREAL /></type></variable>
+            <variable name="fT1227"><type><LREAL /></type></variable>
+            <variable name="fT1228"><type><LREAL /></type></variable>
+            <variable name="fT1229"><type><LREAL /></type></variable>
+            <variable name="fT1230"><type><LREAL /></type></variable>
+            <variable name="fT1231"><type><LREAL /></type></variable>
+            <variable name="fT1232"><type><LREAL /></type></variable>
+            <variable name="fT1233"><type><LREAL /></type></variable>
+            <variable name="fT1234"><type><LREAL /></type></variable>
+            <variable name="fT1235"><type><LREAL /></type></variable>
+            <variable name="fT1236"><type><LREAL /></type></variable>
+            <variable name="fT1237"><type><LREAL /></type></variable>
+            <variable name="fT1238"><type><LREAL /></type></variable>
+            <variable name="fT1239"><type><LREAL /></type></variable>
+            <variable name="fT1240"><type><LREAL /></type></variable>
+            <variable name="fT1241"><type><LREAL /></type></variable>
+            <variable name="fT1242"><type><LREAL /></type></variable>
+            <variable name="fT1243"><type><LREAL /></type></variable>
+            <variable name="fT1244"><type><LREAL /></type></variable>
+            <variable name="fT1245"><type><LREAL /></type></variable>
+            <variable name="fT1246"><type><LREAL /></type></variable>
+            <variable name="fT1247"><type><LREAL /></type></variable>
+            <variable name="fT1248"><type><LREAL /></type></variable>
+            <variable name="fT1249"><type><LREAL /></type></variable>
+            <variable name="fT1250"><type><LREAL /></type></variable>
+            <variable name="fT1251"><type><LREAL /></type></variable>
+            <variable name="fT1252"><type><LREAL /></type></variable>
+            <variable name="fT1253"><type><LREAL /></type></variable>
+            <variable name="fT1254"><type><LREAL /></type></variable>
+            <variable name="fT1255"><type><LREAL /></type></variable>
+            <variable name="fT1256"><type><LREAL /></type></variable>
+            <variable name="fT1257"><type><LREAL /></type></variable>
+            <variable name="fT1258"><type><LREAL /></type></variable>
+            <variable name="fT1259"><type><LREAL /></type></variable>
+            <variable name="fT1260"><type><LREAL /></type></variable>
+            <variable name="fT1261"><type><LREAL /></type></variable>
+            <variable name="fT1262"><type><LREAL /></type></variable>
+            <variable name="fT1263"><type><LREAL /></type></variable>
+            <variable name="fT1264"><type><LREAL /></type></variable>
+            <variable name="fT1265"><type><LREAL /></type></variable>
+            <variable name="fT1266"><type><LREAL /></type></variable>
+            <variable name="fT1267"><type><LREAL /></type></variable>
+            <variable name="fT1268"><type><LREAL /></type></variable>
+            <variable name="fT1269"><type><LREAL /></type></variable>
+            <variable name="fT1270"><type><LREAL /></type></variable>
+            <variable name="fT1271"><type><LREAL /></type></variable>
+            <variable name="fT1272"><type><LREAL /></type></variable>
+            <variable name="fT1273"><type><LREAL /></type></variable>
+            <variable name="fT1274"><type><LREAL /></type></variable>
+            <variable name="fT1275"><type><LREAL /></type></variable>
+            <variable name="fT1276"><type><LREAL /></type></variable>
+            <variable name="fT1277"><type><LREAL /></type></variable>
+            <variable name="fT1278"><type><LREAL /></type></variable>
+            <variable name="fT1279"><type><LREAL /></type></variable>
+            <variable name="fT1280"><type><LREAL /></type></variable>
+            <variable name="fT1281"><type><LREAL /></type></variable>
+            <variable name="fT1282"><type><LREAL /></type></variable>
+            <variable name="fT1283"><type><LREAL /></type></variable>
+            <variable name="fT1284"><type><LREAL /></type></variable>
+            <variable name="fT1285"><type><LREAL /></type></variable>
+            <variable name="fT1286"><type><LREAL /></type></variable>
+            <variable name="fT1287"><type><LREAL /></type></variable>
+            <variable name="fT1288"><type><LREAL /></type></variable>
+            <variable name="fT1289"><type><LREAL /></type></variable>
+            <variable name="fT1290"><type><LREAL /></type></variable>
+            <variable name="fT1291"><type><LREAL /></type></variable>
+            <variable name="fT1292"><type><LREAL /></type></variable>
+            <variable name="fT1293"><type><LREAL /></type></variable>
+            <variable name="fT1294"><type><LREAL /></type></variable>
+            <variable name="fT1295"><type><LREAL /></type></variable>
+            <variable name="fT1296"><type><LREAL /></type></variable>
+            <variable name="fT1297"><type><LREAL /></type></variable>
+            <variable name="fT1298"><type><LREAL /></type></variable>
+            <variable name="fT1299"><type><LREAL /></type></variable>
+            <variable name="fT1300"><type><LREAL /></type></variable>
+            <variable name="fT1301"><type><LREAL /></type></variable>
+            <variable name="fT1302"><type><LREAL /></type></variable>
+            <variable name="fT1304"><type><LREAL /></type></variable>
+            <variable name="fT1305"><type><LREAL /></type></variable>
+            <variable name="fT1306"><type><LREAL /></type></variable>
+            <variable name="fT1307"><type><LREAL /></type></variable>
+            <variable name="fT1308"><type><LREAL /></type></variable>
+            <variable name="fT1309"><type><LREAL /></type></variable>
+            <variable name="fT1311"><type><LREAL /></type></variable>
+            <variable name="fT1312"><type><LREAL /></type></variable>
+            <variable name="fT1313"><type><LREAL /></type></variable>
+            <variable name="fT1314"><type><LREAL /></type></variable>
+            <variable name="fT1315"><type><LREAL /></type></variable>
+            <variable name="fT1316"><type><LREAL /></type></variable>
+            <variable name="fT1318"><type><LREAL /></type></variable>
+            <variable name="fT1319"><type><LREAL /></type></variable>
+            <variable name="fT1320"><type><LREAL /></type></variable>
+            <variable name="fT1321"><type><LREAL /></type></variable>
+            <variable name="fT1322"><type><LREAL /></type></variable>
+            <variable name="fT1323"><type><LREAL /></type></variable>
+            <variable name="fT1324"><type><LREAL /></type></variable>
+            <variable name="fT1325"><type><LREAL /></type></variable>
+            <variable name="fT1326"><type><LREAL /></type></variable>
+            <variable name="fT1327"><type><LREAL /></type></variable>
+          </tempVars>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT8 := aQd[1] - aXdD[1];
+fT9 := aZ1[1] - fT8;
+fT10 := aBeta2[1] * fT9;
+fT11 := fPeriod * fT10;
+fT12 := aZ2[1] - fT11;
+fT13 := 5.0 * fT12;
+fT16 := F_Max(0.0, aStiffness[1]);
+fT17 := 5.0 * fT16;
+fT18 := F_Max(0.0, fT17);
+fT19 := SQRT(fT18);
+fT22 := F_Max(0.0, aDampingRatio[1]);
+fT23 := 2.0 * fT22;
+fT24 := fT19 * fT23;
+fT26 := aDelta[1] * fT16;
+fT27 := fT13 - fT26;
+fT28 := fPeriod * fT27;
+fT30 := 5.0 * aDeltaD[1];
+fT31 := fT28 + fT30;
+fT33 := fPeriod * fPeriod;
+fT34 := fT16 * fT33;
+fT35 := fPeriod * fT24;
+fT36 := 5.0 + fT35;
+fT37 := fT34 + fT36;
+fT38 := F_Max(1.0E-12, fT37);
+IF fT38 &lt;&gt; 0.0 THEN
+    fT39 := fT31 / fT38;
+ELSE
+    fT39 := 0.0; (* never runs: fT38 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT40 := fT24 * fT39;
+fT41 := fPeriod * fT39;
+fT42 := aDelta[1] + fT41;
+fT43 := fT16 * fT42;
+fT44 := fT40 + fT43;
+fT45 := fT13 - fT44;
+fT47 := 1.0 / 5.0;
+fT48 := fT45 * fT47;
+fT49 := aXdDd[1] + fT48;
+fT52 := aXd[1] + fT42;
+fT53 := aQ[1] - fT52;
+fT55 := F_Max(0.0, aBandwidth[1]);
+fT56 := fT55 * fT55;
+fT57 := fT53 * fT56;
+fT58 := aXdD[1] + fT39;
+fT59 := aQd[1] - fT58;
+fT60 := 2.0 * fT55;
+fT61 := fT59 * fT60;
+fT62 := fT57 + fT61;
+fT63 := fT49 - fT62;
+fT64 := fT63 - fT12;
+fT65 := 5.0 * fT64;
+fT72 := aQd[2] - aXdD[2];
+fT73 := aZ1[2] - fT72;
+fT74 := aBeta2[2] * fT73;
+fT75 := fPeriod * fT74;
+fT76 := aZ2[2] - fT75;
+fT77 := 5.0 * fT76;
+fT79 := F_Max(0.0, aStiffness[2]);
+fT80 := 5.0 * fT79;
+fT81 := F_Max(0.0, fT80);
+fT82 := SQRT(fT81);
+fT84 := F_Max(0.0, aDampingRatio[2]);
+fT85 := 2.0 * fT84;
+fT86 := fT82 * fT85;
+fT88 := aDelta[2] * fT79;
+fT89 := fT77 - fT88;
+fT90 := fPeriod * fT89;
+fT92 := 5.0 * aDeltaD[2];
+fT93 := fT90 + fT92;
+fT94 := fT33 * fT79;
+fT95 := fPeriod * fT86;
+fT96 := 5.0 + fT95;
+fT97 := fT94 + fT96;
+fT98 := F_Max(1.0E-12, fT97);
+IF fT98 &lt;&gt; 0.0 THEN
+    fT99 := fT93 / fT98;
+ELSE
+    fT99 := 0.0; (* never runs: fT98 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT100 := fT86 * fT99;
+fT101 := fPeriod * fT99;
+fT102 := aDelta[2] + fT101;
+fT103 := fT79 * fT102;
+fT104 := fT100 + fT103;
+fT105 := fT77 - fT104;
+fT106 := fT47 * fT105;
+fT107 := aXdDd[2] + fT106;
+fT110 := aXd[2] + fT102;
+fT111 := aQ[2] - fT110;
+fT113 := F_Max(0.0, aBandwidth[2]);
+fT114 := fT113 * fT113;
+fT115 := fT111 * fT114;
+fT116 := aXdD[2] + fT99;
+fT117 := aQd[2] - fT116;
+fT118 := 2.0 * fT113;
+fT119 := fT117 * fT118;
+fT120 := fT115 + fT119;
+fT121 := fT107 - fT120;
+fT122 := fT121 - fT76;
+fT123 := 5.0 * fT122;
+fT131 := aQd[3] - aXdD[3];
+fT132 := aZ1[3] - fT131;
+fT133 := aBeta2[3] * fT132;
+fT134 := fPeriod * fT133;
+fT135 := aZ2[3] - fT134;
+fT136 := 5.0 * fT135;
+fT138 := F_Max(0.0, aStiffness[3]);
+fT139 := 5.0 * fT138;
+fT140 := F_Max(0.0, fT139);
+fT141 := SQRT(fT140);
+fT143 := F_Max(0.0, aDampingRatio[3]);
+fT144 := 2.0 * fT143;
+fT145 := fT141 * fT144;
+fT147 := aDelta[3] * fT138;
+fT148 := fT136 - fT147;
+fT149 := fPeriod * fT148;
+fT151 := 5.0 * aDeltaD[3];
+fT152 := fT149 + fT151;
+fT153 := fT33 * fT138;
+fT154 := fPeriod * fT145;
+fT155 := 5.0 + fT154;
+fT156 := fT153 + fT155;
+fT157 := F_Max(1.0E-12, fT156);
+IF fT157 &lt;&gt; 0.0 THEN
+    fT158 := fT152 / fT157;
+ELSE
+    fT158 := 0.0; (* never runs: fT157 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT159 := fT145 * fT158;
+fT160 := fPeriod * fT158;
+fT161 := aDelta[3] + fT160;
+fT162 := fT138 * fT161;
+fT163 := fT159 + fT162;
+fT164 := fT136 - fT163;
+fT165 := fT47 * fT164;
+fT166 := aXdDd[3] + fT165;
+fT169 := aXd[3] + fT161;
+fT170 := aQ[3] - fT169;
+fT172 := F_Max(0.0, aBandwidth[3]);
+fT173 := fT172 * fT172;
+fT174 := fT170 * fT173;
+fT175 := aXdD[3] + fT158;
+fT176 := aQd[3] - fT175;
+fT177 := 2.0 * fT172;
+fT178 := fT176 * fT177;
+fT179 := fT174 + fT178;
+fT180 := fT166 - fT179;
+fT181 := fT180 - fT135;
+fT182 := 5.0 * fT181;
+fT183 := 49.050000000000004 + fT182;
+fT187 := COS(aQ[5]);
+fT189 := COS(aQ[4]);
+fT190 := fT187 * fT189;
+fT192 := fT190 * 0.075;
+fT194 := COS(aQ[6]);
+fT195 := fT194 * fT187;
+fT196 := SIN(aQ[4]);
+fT197 := fT194 * fT196;
+fT198 := SIN(aQ[6]);
+fT199 := SIN(aQ[5]);
+fT200 := fT198 * fT199;
+fT201 := fT189 * fT200;
+fT202 := fT197 - fT201;
+fT203 := fT195 * fT202;
+fT204 := fT198 * fT187;
+fT205 := fT198 * fT196;
+fT206 := fT194 * fT199;
+fT207 := fT189 * fT206;
+fT208 := fT205 + fT207;
+fT209 := fT204 * fT208;
+fT210 := fT203 - fT209;
+fT211 := fT201 - fT197;
+fT212 := fT195 * fT211;
+fT213 := fT209 + fT212;
+fT214 := fT210 + fT213;
+fT215 := fT192 * fT214;
+fT217 := fT199 * 0.05416666666666667;
+fT218 := fT204 * 2.0;
+fT219 := fT195 * fT218;
+fT220 := fT195 * 2.0;
+fT221 := fT204 * fT220;
+fT222 := fT219 - fT221;
+fT223 := fT217 * fT222;
+fT224 := fT215 - fT223;
+fT225 := 2.0 * fT224;
+fT226 := fT187 * fT196;
+fT227 := fT226 * 0.05416666666666667;
+fT228 := fT190 * fT227;
+fT229 := fT190 * 0.05416666666666667;
+fT230 := fT226 * fT229;
+fT231 := fT228 + fT230;
+fT232 := fT226 * fT192;
+fT233 := fT226 * 0.075;
+fT234 := fT190 * fT233;
+fT235 := fT232 + fT234;
+fT236 := fT231 - fT235;
+fT237 := fT225 - fT236;
+fT238 := aQd[6] * fT237;
+fT240 := fT199 * fT199;
+fT241 := fT195 * fT195;
+fT242 := fT204 * fT204;
+fT243 := fT241 + fT242;
+fT244 := fT240 + fT243;
+fT245 := 0.05416666666666667 * fT244;
+fT246 := fT245 * fT222;
+fT247 := 0.05416666666666667 * fT222;
+fT248 := fT244 * fT247;
+fT249 := fT246 + fT248;
+fT250 := fT195 * fT208;
+fT251 := fT204 * fT211;
+fT252 := fT250 + fT251;
+fT253 := fT199 * fT190;
+fT254 := fT252 - fT253;
+fT255 := 0.075 * fT254;
+fT256 := fT255 * fT214;
+fT257 := 0.075 * fT214;
+fT258 := fT254 * fT257;
+fT259 := fT256 + fT258;
+fT260 := fT249 + fT259;
+fT261 := fT254 * fT227;
+fT262 := fT196 * fT206;
+fT263 := fT198 * fT189;
+fT264 := fT262 - fT263;
+fT265 := fT195 * fT264;
+fT266 := fT194 * fT189;
+fT267 := fT196 * fT200;
+fT268 := fT266 + fT267;
+fT269 := fT204 * fT268;
+fT270 := fT265 + fT269;
+fT271 := fT199 * fT226;
+fT272 := fT270 - fT271;
+fT273 := fT272 * fT229;
+fT274 := fT261 + fT273;
+fT275 := fT263 - fT262;
+fT276 := fT195 * fT275;
+fT277 := fT276 - fT269;
+fT278 := fT271 + fT277;
+fT279 := fT192 * fT278;
+fT280 := fT254 * fT233;
+fT281 := fT279 - fT280;
+fT282 := fT274 + fT281;
+fT283 := fT260 + fT282;
+fT284 := fT283 - fT282;
+fT285 := aQd[4] * fT284;
+fT287 := fT194 * fT204;
+fT288 := fT198 * fT195;
+fT289 := fT287 - fT288;
+fT290 := 0.05416666666666667 * fT289;
+fT291 := fT290 * fT222;
+fT292 := fT194 * fT211;
+fT293 := fT198 * fT208;
+fT294 := fT292 - fT293;
+fT295 := 0.075 * fT294;
+fT296 := fT295 * fT214;
+fT297 := fT194 * fT208;
+fT298 := fT198 * fT211;
+fT299 := fT297 - fT298;
+fT300 := fT198 * fT202;
+fT301 := fT297 + fT300;
+fT302 := fT299 - fT301;
+fT303 := 0.075 * fT302;
+fT304 := fT254 * fT303;
+fT305 := fT296 + fT304;
+fT306 := fT291 + fT305;
+fT307 := fT189 * fT195;
+fT308 := fT195 * fT307;
+fT309 := fT206 * fT208;
+fT310 := fT308 - fT309;
+fT311 := fT189 * fT204;
+fT312 := fT204 * fT311;
+fT313 := fT200 * fT211;
+fT314 := fT312 - fT313;
+fT315 := fT310 + fT314;
+fT316 := fT187 * fT190;
+fT317 := fT199 * fT189;
+fT318 := fT199 * fT317;
+fT319 := fT316 - fT318;
+fT320 := fT315 - fT319;
+fT321 := fT192 * fT320;
+fT322 := 0.075 * fT317;
+fT323 := fT254 * fT322;
+fT324 := fT321 - fT323;
+fT325 := fT196 * fT195;
+fT326 := fT195 * fT325;
+fT327 := fT206 * fT264;
+fT328 := fT326 - fT327;
+fT329 := fT196 * fT204;
+fT330 := fT204 * fT329;
+fT331 := fT200 * fT268;
+fT332 := fT330 - fT331;
+fT333 := fT328 + fT332;
+fT334 := fT187 * fT226;
+fT335 := fT199 * fT196;
+fT336 := fT199 * fT335;
+fT337 := fT334 - fT336;
+fT338 := fT333 - fT337;
+fT339 := fT227 * fT338;
+fT340 := 0.05416666666666667 * fT335;
+fT341 := fT272 * fT340;
+fT342 := fT339 - fT341;
+fT343 := fT199 * 2.0;
+fT344 := fT187 * fT343;
+fT345 := fT206 * fT220;
+fT346 := fT200 * fT218;
+fT347 := fT345 + fT346;
+fT348 := fT344 - fT347;
+fT349 := fT217 * fT348;
+fT350 := fT187 * 0.05416666666666667;
+fT351 := fT244 * fT350;
+fT352 := fT349 + fT351;
+fT353 := fT342 - fT352;
+fT354 := fT324 + fT353;
+fT355 := fT306 + fT354;
+fT356 := fT194 * fT268;
+fT357 := fT198 * fT264;
+fT358 := fT356 - fT357;
+fT359 := 0.05416666666666667 * fT358;
+fT360 := fT190 * fT359;
+fT361 := 0.05416666666666667 * fT294;
+fT362 := fT226 * fT361;
+fT363 := fT360 + fT362;
+fT364 := fT226 * fT295;
+fT365 := fT198 * fT275;
+fT366 := fT356 + fT365;
+fT367 := 0.075 * fT366;
+fT368 := fT190 * fT367;
+fT369 := fT364 + fT368;
+fT370 := fT363 - fT369;
+fT371 := fT355 - fT370;
+fT372 := aQd[5] * fT371;
+fT373 := fT285 + fT372;
+fT374 := fT238 + fT373;
+fT375 := 0.5 * fT374;
+fT376 := aQd[6] * fT375;
+fT377 := aQd[6] * fT284;
+fT378 := 0.05416666666666667 * fT272;
+fT379 := fT254 * fT378;
+fT380 := 0.05416666666666667 * fT254;
+fT381 := fT272 * fT380;
+fT382 := fT379 + fT381;
+fT383 := fT255 * fT278;
+fT384 := 0.075 * fT278;
+fT385 := fT254 * fT384;
+fT386 := fT383 + fT385;
+fT387 := fT382 + fT386;
+fT388 := 2.0 * fT387;
+fT389 := fT388 - fT387;
+fT390 := aQd[4] * fT389;
+fT391 := fT255 * fT320;
+fT392 := 0.075 * fT320;
+fT393 := fT254 * fT392;
+fT394 := fT391 + fT393;
+fT395 := fT245 * fT348;
+fT396 := 0.05416666666666667 * fT348;
+fT397 := fT244 * fT396;
+fT398 := fT395 + fT397;
+fT399 := fT378 * fT338;
+fT400 := 0.05416666666666667 * fT338;
+fT401 := fT272 * fT400;
+fT402 := fT399 + fT401;
+fT403 := fT398 + fT402;
+fT404 := fT394 + fT403;
+fT405 := fT254 * fT359;
+fT406 := fT272 * fT361;
+fT407 := fT405 + fT406;
+fT408 := fT295 * fT278;
+fT409 := fT254 * fT367;
+fT410 := fT408 - fT409;
+fT411 := fT407 + fT410;
+fT412 := fT404 + fT411;
+fT413 := fT412 - fT411;
+fT414 := aQd[5] * fT413;
+fT415 := fT390 + fT414;
+fT416 := fT377 + fT415;
+fT417 := 0.5 * fT416;
+fT418 := aQd[4] * fT417;
+fT419 := aQd[6] * fT371;
+fT420 := aQd[4] * fT413;
+fT421 := fT295 * fT320;
+fT422 := fT194 * fT311;
+fT423 := fT198 * fT307;
+fT424 := fT422 - fT423;
+fT425 := 0.075 * fT424;
+fT426 := fT254 * fT425;
+fT427 := fT421 + fT426;
+fT428 := fT290 * fT348;
+fT429 := fT198 * fT206;
+fT430 := fT194 * fT200;
+fT431 := fT429 - fT430;
+fT432 := 0.05416666666666667 * fT431;
+fT433 := fT244 * fT432;
+fT434 := fT428 + fT433;
+fT435 := fT359 * fT338;
+fT436 := fT194 * fT329;
+fT437 := fT198 * fT325;
+fT438 := fT436 - fT437;
+fT439 := 0.05416666666666667 * fT438;
+fT440 := fT272 * fT439;
+fT441 := fT435 + fT440;
+fT442 := fT434 + fT441;
+fT443 := fT427 + fT442;
+fT444 := 2.0 * fT443;
+fT445 := fT294 * fT359;
+fT446 := fT358 * fT361;
+fT447 := fT445 + fT446;
+fT448 := fT295 * fT366;
+fT449 := fT294 * fT367;
+fT450 := fT448 + fT449;
+fT451 := fT447 - fT450;
+fT452 := fT444 - fT451;
+fT453 := aQd[5] * fT452;
+fT454 := fT420 + fT453;
+fT455 := fT419 + fT454;
+fT456 := 0.5 * fT455;
+fT457 := aQd[5] * fT456;
+fT458 := fT418 + fT457;
+fT459 := fT376 + fT458;
+fT460 := fT254 * fT192;
+fT461 := fT272 * fT227;
+fT462 := fT244 * fT217;
+fT463 := fT461 - fT462;
+fT464 := fT460 + fT463;
+fT466 := fT190 * fT192;
+fT467 := fT199 * fT217;
+fT468 := fT226 * fT227;
+fT469 := fT467 + fT468;
+fT470 := fT466 + fT469;
+fT475 := aQd[6] - aXdD[6];
+fT476 := aZ1[6] - fT475;
+fT477 := aBeta2[6] * fT476;
+fT478 := fPeriod * fT477;
+fT479 := aZ2[6] - fT478;
+fT480 := fT470 * fT479;
+fT481 := fT190 * fT255;
+fT482 := fT226 * fT378;
+fT483 := fT199 * fT245;
+fT484 := fT482 - fT483;
+fT485 := fT481 + fT484;
+fT490 := aQd[4] - aXdD[4];
+fT491 := aZ1[4] - fT490;
+fT492 := aBeta2[4] * fT491;
+fT493 := fPeriod * fT492;
+fT494 := aZ2[4] - fT493;
+fT495 := fT485 * fT494;
+fT496 := fT190 * fT295;
+fT497 := fT226 * fT359;
+fT498 := fT199 * fT290;
+fT499 := fT497 - fT498;
+fT500 := fT496 + fT499;
+fT505 := aQd[5] - aXdD[5];
+fT506 := aZ1[5] - fT505;
+fT507 := aBeta2[5] * fT506;
+fT508 := fPeriod * fT507;
+fT509 := aZ2[5] - fT508;
+fT510 := fT500 * fT509;
+fT511 := fT495 + fT510;
+fT512 := fT480 + fT511;
+fT513 := F_Max(fT470, 1.0E-12);
+fT515 := F_Max(0.0, aStiffness[6]);
+fT516 := fT513 * fT515;
+fT517 := F_Max(0.0, fT516);
+fT518 := SQRT(fT517);
+fT520 := F_Max(0.0, aDampingRatio[6]);
+fT521 := 2.0 * fT520;
+fT522 := fT518 * fT521;
+fT524 := aDelta[6] * fT515;
+fT525 := fT512 - fT524;
+fT526 := fPeriod * fT525;
+fT528 := aDeltaD[6] * fT513;
+fT529 := fT526 + fT528;
+fT530 := fT33 * fT515;
+fT531 := fPeriod * fT522;
+fT532 := fT513 + fT531;
+fT533 := fT530 + fT532;
+fT534 := F_Max(1.0E-12, fT533);
+IF fT534 &lt;&gt; 0.0 THEN
+    fT535 := fT529 / fT534;
+ELSE
+    fT535 := 0.0; (* never runs: fT534 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT536 := fT522 * fT535;
+fT537 := fPeriod * fT535;
+fT538 := aDelta[6] + fT537;
+fT539 := fT515 * fT538;
+fT540 := fT536 + fT539;
+fT541 := fT512 - fT540;
+fT542 := F_Max(1.0E-12, fT513);
+IF fT542 &lt;&gt; 0.0 THEN
+    fT543 := fT541 / fT542;
+ELSE
+    fT543 := 0.0; (* never runs: fT542 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT544 := aXdDd[6] + fT543;
+fT546 := aXd[6] + fT538;
+fT547 := aQ[6] - fT546;
+fT549 := F_Max(0.0, aBandwidth[6]);
+fT550 := fT549 * fT549;
+fT551 := fT547 * fT550;
+fT552 := aXdD[6] + fT535;
+fT553 := aQd[6] - fT552;
+fT554 := 2.0 * fT549;
+fT555 := fT553 * fT554;
+fT556 := fT551 + fT555;
+fT557 := fT544 - fT556;
+fT558 := fT557 - fT479;
+fT559 := fT464 * fT558;
+fT560 := fT254 * fT255;
+fT561 := fT244 * fT245;
+fT562 := fT272 * fT378;
+fT563 := fT561 + fT562;
+fT564 := fT560 + fT563;
+fT566 := fT464 * fT479;
+fT567 := fT564 * fT494;
+fT568 := fT254 * fT295;
+fT569 := fT244 * fT290;
+fT570 := fT272 * fT359;
+fT571 := fT569 + fT570;
+fT572 := fT568 + fT571;
+fT573 := fT572 * fT509;
+fT574 := fT567 + fT573;
+fT575 := fT566 + fT574;
+fT576 := F_Max(fT564, 1.0E-12);
+fT578 := F_Max(0.0, aStiffness[4]);
+fT579 := fT576 * fT578;
+fT580 := F_Max(0.0, fT579);
+fT581 := SQRT(fT580);
+fT583 := F_Max(0.0, aDampingRatio[4]);
+fT584 := 2.0 * fT583;
+fT585 := fT581 * fT584;
+fT587 := aDelta[4] * fT578;
+fT588 := fT575 - fT587;
+fT589 := fPeriod * fT588;
+fT591 := aDeltaD[4] * fT576;
+fT592 := fT589 + fT591;
+fT593 := fT33 * fT578;
+fT594 := fPeriod * fT585;
+fT595 := fT576 + fT594;
+fT596 := fT593 + fT595;
+fT597 := F_Max(1.0E-12, fT596);
+IF fT597 &lt;&gt; 0.0 THEN
+    fT598 := fT592 / fT597;
+ELSE
+    fT598 := 0.0; (* never runs: fT597 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT599 := fT585 * fT598;
+fT600 := fPeriod * fT598;
+fT601 := aDelta[4] + fT600;
+fT602 := fT578 * fT601;
+fT603 := fT599 + fT602;
+fT604 := fT575 - fT603;
+fT605 := F_Max(1.0E-12, fT576);
+IF fT605 &lt;&gt; 0.0 THEN
+    fT606 := fT604 / fT605;
+ELSE
+    fT606 := 0.0; (* never runs: fT605 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT607 := aXdDd[4] + fT606;
+fT609 := aXd[4] + fT601;
+fT610 := aQ[4] - fT609;
+fT612 := F_Max(0.0, aBandwidth[4]);
+fT613 := fT612 * fT612;
+fT614 := fT610 * fT613;
+fT615 := aXdD[4] + fT598;
+fT616 := aQd[4] - fT615;
+fT617 := 2.0 * fT612;
+fT618 := fT616 * fT617;
+fT619 := fT614 + fT618;
+fT620 := fT607 - fT619;
+fT621 := fT620 - fT494;
+fT622 := fT564 * fT621;
+fT624 := fT294 * fT192;
+fT625 := fT358 * fT227;
+fT626 := fT289 * fT217;
+fT627 := fT625 - fT626;
+fT628 := fT624 + fT627;
+fT629 := fT628 * fT479;
+fT630 := fT294 * fT255;
+fT631 := fT289 * fT245;
+fT632 := fT358 * fT378;
+fT633 := fT631 + fT632;
+fT634 := fT630 + fT633;
+fT635 := fT634 * fT494;
+fT636 := fT294 * fT295;
+fT637 := fT289 * fT290;
+fT638 := fT358 * fT359;
+fT639 := fT637 + fT638;
+fT640 := fT636 + fT639;
+fT641 := fT640 * fT509;
+fT642 := fT635 + fT641;
+fT643 := fT629 + fT642;
+fT644 := F_Max(fT640, 1.0E-12);
+fT646 := F_Max(0.0, aStiffness[5]);
+fT647 := fT644 * fT646;
+fT648 := F_Max(0.0, fT647);
+fT649 := SQRT(fT648);
+fT651 := F_Max(0.0, aDampingRatio[5]);
+fT652 := 2.0 * fT651;
+fT653 := fT649 * fT652;
+fT655 := aDelta[5] * fT646;
+fT656 := fT643 - fT655;
+fT657 := fPeriod * fT656;
+fT659 := aDeltaD[5] * fT644;
+fT660 := fT657 + fT659;
+fT661 := fT33 * fT646;
+fT662 := fPeriod * fT653;
+fT663 := fT644 + fT662;
+fT664 := fT661 + fT663;
+fT665 := F_Max(1.0E-12, fT664);
+IF fT665 &lt;&gt; 0.0 THEN
+    fT666 := fT660 / fT665;
+ELSE
+    fT666 := 0.0; (* never runs: fT665 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT667 := fT653 * fT666;
+fT668 := fPeriod * fT666;
+fT669 := aDelta[5] + fT668;
+fT670 := fT646 * fT669;
+fT671 := fT667 + fT670;
+fT672 := fT643 - fT671;
+fT673 := F_Max(1.0E-12, fT644);
+IF fT673 &lt;&gt; 0.0 THEN
+    fT674 := fT672 / fT673;
+ELSE
+    fT674 := 0.0; (* never runs: fT673 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT675 := aXdDd[5] + fT674;
+fT677 := aXd[5] + fT669;
+fT678 := aQ[5] - fT677;
+fT680 := F_Max(0.0, aBandwidth[5]);
+fT681 := fT680 * fT680;
+fT682 := fT678 * fT681;
+fT683 := aXdD[5] + fT666;
+fT684 := aQd[5] - fT683;
+fT685 := 2.0 * fT680;
+fT686 := fT684 * fT685;
+fT687 := fT682 + fT686;
+fT688 := fT675 - fT687;
+fT689 := fT688 - fT509;
+fT690 := fT572 * fT689;
+fT691 := fT622 + fT690;
+fT692 := fT559 + fT691;
+fT693 := fT459 + fT692;
+fT694 := fT192 * fT302;
+fT695 := 2.0 * fT694;
+fT696 := fT187 * fT217;
+fT697 := fT199 * fT350;
+fT698 := fT696 + fT697;
+fT699 := fT227 * fT335;
+fT700 := fT226 * fT340;
+fT701 := fT699 + fT700;
+fT702 := fT698 - fT701;
+fT703 := fT192 * fT317;
+fT704 := fT190 * fT322;
+fT705 := fT703 + fT704;
+fT706 := fT702 - fT705;
+fT707 := fT695 - fT706;
+fT708 := aQd[6] * fT707;
+fT709 := fT306 + fT370;
+fT710 := fT709 - fT354;
+fT711 := aQd[4] * fT710;
+fT712 := fT295 * fT302;
+fT713 := fT294 * fT303;
+fT714 := fT712 + fT713;
+fT715 := fT192 * fT424;
+fT716 := fT294 * fT322;
+fT717 := fT715 - fT716;
+fT718 := fT227 * fT438;
+fT719 := fT358 * fT340;
+fT720 := fT718 - fT719;
+fT721 := fT217 * fT431;
+fT722 := fT289 * fT350;
+fT723 := fT721 + fT722;
+fT724 := fT720 - fT723;
+fT725 := fT717 + fT724;
+fT726 := fT714 + fT725;
+fT727 := fT726 - fT725;
+fT728 := aQd[5] * fT727;
+fT729 := fT711 + fT728;
+fT730 := fT708 + fT729;
+fT731 := 0.5 * fT730;
+fT732 := aQd[6] * fT731;
+fT733 := aQd[6] * fT710;
+fT734 := 2.0 * fT411;
+fT735 := fT734 - fT404;
+fT736 := aQd[4] * fT735;
+fT737 := fT443 + fT451;
+fT738 := fT737 - fT443;
+fT739 := aQd[5] * fT738;
+fT740 := fT736 + fT739;
+fT741 := fT733 + fT740;
+fT742 := 0.5 * fT741;
+fT743 := aQd[4] * fT742;
+fT744 := aQd[6] * fT727;
+fT745 := aQd[4] * fT738;
+fT746 := fT295 * fT424;
+fT747 := fT294 * fT425;
+fT748 := fT746 + fT747;
+fT749 := fT290 * fT431;
+fT750 := fT289 * fT432;
+fT751 := fT749 + fT750;
+fT752 := fT359 * fT438;
+fT753 := fT358 * fT439;
+fT754 := fT752 + fT753;
+fT755 := fT751 + fT754;
+fT756 := fT748 + fT755;
+fT757 := 2.0 * fT756;
+fT758 := fT757 - fT756;
+fT759 := aQd[5] * fT758;
+fT760 := fT745 + fT759;
+fT761 := fT744 + fT760;
+fT762 := 0.5 * fT761;
+fT763 := aQd[5] * fT762;
+fT764 := fT743 + fT763;
+fT765 := fT732 + fT764;
+fT766 := fT628 * fT558;
+fT767 := fT634 * fT621;
+fT768 := fT640 * fT689;
+fT769 := fT767 + fT768;
+fT770 := fT766 + fT769;
+fT771 := fT765 + fT770;
+fT772 := fT224 + fT236;
+fT773 := fT772 - fT224;
+fT774 := aQd[4] * fT773;
+fT775 := fT694 + fT706;
+fT776 := fT775 - fT694;
+fT777 := aQd[5] * fT776;
+fT778 := fT774 + fT777;
+fT779 := 0.5 * fT778;
+fT780 := aQd[6] * fT779;
+fT781 := aQd[6] * fT773;
+fT782 := 2.0 * fT282;
+fT783 := fT782 - fT260;
+fT784 := aQd[4] * fT783;
+fT785 := fT354 + fT370;
+fT786 := fT785 - fT306;
+fT787 := aQd[5] * fT786;
+fT788 := fT784 + fT787;
+fT789 := fT781 + fT788;
+fT790 := 0.5 * fT789;
+fT791 := aQd[4] * fT790;
+fT792 := aQd[6] * fT776;
+fT793 := aQd[4] * fT786;
+fT794 := 2.0 * fT725;
+fT795 := fT794 - fT714;
+fT796 := aQd[5] * fT795;
+fT797 := fT793 + fT796;
+fT798 := fT792 + fT797;
+fT799 := 0.5 * fT798;
+fT800 := aQd[5] * fT799;
+fT801 := fT791 + fT800;
+fT802 := fT780 + fT801;
+fT803 := fT470 * fT558;
+fT804 := fT485 * fT621;
+fT805 := fT500 * fT689;
+fT806 := fT804 + fT805;
+fT807 := fT803 + fT806;
+fT808 := fT802 + fT807;
+fT809 := 1.0 - aQ[1];
+fT811 := fT195 * 0.15;
+fT812 := fT264 * 0.15;
+fT813 := fT811 - fT812;
+fT815 := fT208 * 0.1;
+fT816 := fT813 - fT815;
+fT817 := fT809 - fT816;
+fT819 := fT190 * 0.1;
+fT820 := fT199 * 0.15;
+fT821 := fT226 * 0.15;
+fT822 := fT820 + fT821;
+fT823 := fT819 + fT822;
+fT824 := 2.0 - aQ[3];
+fT825 := fT823 + fT824;
+fT826 := fT825 * fT825;
+fT827 := fT817 * fT817;
+fT828 := 1.0 - aQ[2];
+fT829 := fT204 * 0.15;
+fT830 := fT268 * 0.15;
+fT831 := fT829 - fT830;
+fT832 := fT211 * 0.1;
+fT833 := fT831 - fT832;
+fT834 := fT828 - fT833;
+fT835 := fT834 * fT834;
+fT836 := fT827 + fT835;
+fT837 := fT826 + fT836;
+fT838 := F_Max(1.0E-18, fT837);
+fT839 := SQRT(fT838);
+IF fT839 &lt;&gt; 0.0 THEN
+    fT840 := 1.0 / fT839;
+ELSE
+    fT840 := 0.0; (* never runs: fT839 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT841 := fT817 * fT840;
+fT842 := -fT841;
+fT843 := fT834 * fT840;
+fT844 := -fT843;
+fT845 := fT825 * fT840;
+fT846 := -fT845;
+fT847 := fT816 * fT843;
+fT848 := fT833 * fT841;
+fT849 := fT847 - fT848;
+fT850 := fT199 * fT849;
+fT851 := fT833 * fT845;
+fT852 := fT823 * fT843;
+fT853 := fT851 + fT852;
+fT854 := fT195 * fT853;
+fT855 := fT823 * fT841;
+fT856 := fT816 * fT845;
+fT857 := fT855 + fT856;
+fT858 := fT204 * fT857;
+fT859 := fT854 - fT858;
+fT860 := fT850 - fT859;
+fT861 := fT198 * fT853;
+fT862 := fT194 * fT857;
+fT863 := fT861 + fT862;
+fT864 := fT848 - fT847;
+fT865 := fT811 + fT812;
+fT866 := fT815 + fT865;
+fT868 := (-1.0) - aQ[1];
+fT869 := fT866 + fT868;
+fT870 := fT820 - fT821;
+fT871 := fT870 - fT819;
+fT872 := fT824 - fT871;
+fT873 := fT872 * fT872;
+fT874 := fT869 * fT869;
+fT875 := fT829 + fT830;
+fT876 := fT832 + fT875;
+fT877 := fT828 + fT876;
+fT878 := fT877 * fT877;
+fT879 := fT874 + fT878;
+fT880 := fT873 + fT879;
+fT881 := F_Max(1.0E-18, fT880);
+fT882 := SQRT(fT881);
+IF fT882 &lt;&gt; 0.0 THEN
+    fT883 := 1.0 / fT882;
+ELSE
+    fT883 := 0.0; (* never runs: fT882 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT884 := fT869 * fT883;
+fT885 := -fT884;
+fT886 := fT877 * fT883;
+fT887 := -fT886;
+fT888 := fT872 * fT883;
+fT889 := -fT888;
+fT890 := fT876 * fT884;
+fT891 := fT866 * fT886;
+fT892 := fT890 - fT891;
+fT893 := fT199 * fT892;
+fT894 := fT871 * fT884;
+fT895 := fT866 * fT888;
+fT896 := fT894 + fT895;
+fT897 := fT204 * fT896;
+fT898 := fT876 * fT888;
+fT899 := fT871 * fT886;
+fT900 := fT898 + fT899;
+fT901 := fT195 * fT900;
+fT902 := fT897 - fT901;
+fT903 := fT893 - fT902;
+fT904 := fT198 * fT900;
+fT905 := fT194 * fT896;
+fT906 := fT904 + fT905;
+fT907 := -fT906;
+fT908 := fT891 - fT890;
+fT909 := fT812 - fT811;
+fT910 := fT909 - fT815;
+fT911 := fT868 - fT910;
+fT912 := fT822 - fT819;
+fT913 := fT824 - fT912;
+fT914 := fT913 * fT913;
+fT915 := fT911 * fT911;
+fT916 := (-1.0) - aQ[2];
+fT917 := fT830 - fT829;
+fT918 := fT917 - fT832;
+fT919 := fT916 - fT918;
+fT920 := fT919 * fT919;
+fT921 := fT915 + fT920;
+fT922 := fT914 + fT921;
+fT923 := F_Max(1.0E-18, fT922);
+fT924 := SQRT(fT923);
+IF fT924 &lt;&gt; 0.0 THEN
+    fT925 := 1.0 / fT924;
+ELSE
+    fT925 := 0.0; (* never runs: fT924 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT926 := fT911 * fT925;
+fT927 := -fT926;
+fT928 := fT919 * fT925;
+fT929 := -fT928;
+fT930 := fT913 * fT925;
+fT931 := -fT930;
+fT932 := fT910 * fT928;
+fT933 := fT918 * fT926;
+fT934 := fT932 - fT933;
+fT935 := fT199 * fT934;
+fT936 := fT918 * fT930;
+fT937 := fT912 * fT928;
+fT938 := fT936 - fT937;
+fT939 := fT195 * fT938;
+fT940 := fT912 * fT926;
+fT941 := fT910 * fT930;
+fT942 := fT940 - fT941;
+fT943 := fT204 * fT942;
+fT944 := fT939 + fT943;
+fT945 := fT935 - fT944;
+fT946 := fT198 * fT938;
+fT947 := fT194 * fT942;
+fT948 := fT946 - fT947;
+fT949 := fT933 - fT932;
+fT950 := fT865 - fT815;
+fT951 := fT809 - fT950;
+fT952 := fT821 - fT820;
+fT953 := fT952 - fT819;
+fT954 := fT824 - fT953;
+fT955 := fT954 * fT954;
+fT956 := fT951 * fT951;
+fT957 := fT875 - fT832;
+fT958 := fT916 - fT957;
+fT959 := fT958 * fT958;
+fT960 := fT956 + fT959;
+fT961 := fT955 + fT960;
+fT962 := F_Max(1.0E-18, fT961);
+fT963 := SQRT(fT962);
+IF fT963 &lt;&gt; 0.0 THEN
+    fT964 := 1.0 / fT963;
+ELSE
+    fT964 := 0.0; (* never runs: fT963 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT965 := fT951 * fT964;
+fT966 := -fT965;
+fT967 := fT958 * fT964;
+fT968 := -fT967;
+fT969 := fT954 * fT964;
+fT970 := -fT969;
+fT971 := fT950 * fT967;
+fT972 := fT957 * fT965;
+fT973 := fT971 - fT972;
+fT974 := fT199 * fT973;
+fT975 := fT957 * fT969;
+fT976 := fT953 * fT967;
+fT977 := fT975 - fT976;
+fT978 := fT195 * fT977;
+fT979 := fT953 * fT965;
+fT980 := fT950 * fT969;
+fT981 := fT979 - fT980;
+fT982 := fT204 * fT981;
+fT983 := fT978 + fT982;
+fT984 := fT974 - fT983;
+fT985 := fT198 * fT977;
+fT986 := fT194 * fT981;
+fT987 := fT985 - fT986;
+fT988 := fT972 - fT971;
+fT989 := fT811 + fT815;
+fT990 := fT809 - fT989;
+fT991 := fT819 - fT820;
+fT992 := aQ[3] + fT991;
+fT993 := fT992 * fT992;
+fT994 := fT990 * fT990;
+fT995 := fT829 + fT832;
+fT996 := aQ[2] + fT995;
+fT997 := fT996 * fT996;
+fT998 := fT994 + fT997;
+fT999 := fT993 + fT998;
+fT1000 := F_Max(1.0E-18, fT999);
+fT1001 := SQRT(fT1000);
+IF fT1001 &lt;&gt; 0.0 THEN
+    fT1002 := 1.0 / fT1001;
+ELSE
+    fT1002 := 0.0; (* never runs: fT1001 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1003 := fT990 * fT1002;
+fT1004 := -fT1003;
+fT1005 := fT996 * fT1002;
+fT1006 := fT992 * fT1002;
+fT1007 := fT989 * fT1005;
+fT1008 := fT995 * fT1003;
+fT1009 := fT1007 + fT1008;
+fT1010 := fT199 * fT1009;
+fT1011 := fT991 * fT1005;
+fT1012 := fT995 * fT1006;
+fT1013 := fT1011 - fT1012;
+fT1014 := fT195 * fT1013;
+fT1015 := fT991 * fT1003;
+fT1016 := fT989 * fT1006;
+fT1017 := fT1015 + fT1016;
+fT1018 := fT204 * fT1017;
+fT1019 := fT1014 + fT1018;
+fT1020 := fT1010 + fT1019;
+fT1021 := -fT1020;
+fT1022 := fT198 * fT1013;
+fT1023 := fT194 * fT1017;
+fT1024 := fT1022 - fT1023;
+fT1026 := (-0.5) - aQ[1];
+fT1028 := fT264 * 0.12990000000000002;
+fT1029 := fT195 * 0.075;
+fT1030 := fT1028 - fT1029;
+fT1031 := fT815 + fT1030;
+fT1032 := fT1026 - fT1031;
+fT1033 := fT199 * 0.075;
+fT1034 := fT226 * 0.12990000000000002;
+fT1035 := fT1033 + fT1034;
+fT1036 := fT819 + fT1035;
+fT1037 := aQ[3] + fT1036;
+fT1038 := fT1037 * fT1037;
+fT1039 := fT1032 * fT1032;
+fT1041 := 0.866 - aQ[2];
+fT1042 := fT268 * 0.12990000000000002;
+fT1043 := fT204 * 0.075;
+fT1044 := fT1042 - fT1043;
+fT1045 := fT832 + fT1044;
+fT1046 := fT1041 - fT1045;
+fT1047 := fT1046 * fT1046;
+fT1048 := fT1039 + fT1047;
+fT1049 := fT1038 + fT1048;
+fT1050 := F_Max(1.0E-18, fT1049);
+fT1051 := SQRT(fT1050);
+IF fT1051 &lt;&gt; 0.0 THEN
+    fT1052 := 1.0 / fT1051;
+ELSE
+    fT1052 := 0.0; (* never runs: fT1051 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1053 := fT1032 * fT1052;
+fT1054 := -fT1053;
+fT1055 := fT1046 * fT1052;
+fT1056 := -fT1055;
+fT1057 := fT1037 * fT1052;
+fT1058 := fT1031 * fT1055;
+fT1059 := fT1045 * fT1053;
+fT1060 := fT1058 - fT1059;
+fT1061 := fT199 * fT1060;
+fT1062 := fT1036 * fT1053;
+fT1063 := fT1031 * fT1057;
+fT1064 := fT1062 + fT1063;
+fT1065 := fT204 * fT1064;
+fT1066 := fT1045 * fT1057;
+fT1067 := fT1036 * fT1055;
+fT1068 := fT1066 + fT1067;
+fT1069 := fT195 * fT1068;
+fT1070 := fT1065 - fT1069;
+fT1071 := fT1061 - fT1070;
+fT1072 := fT198 * fT1068;
+fT1073 := fT194 * fT1064;
+fT1074 := fT1072 + fT1073;
+fT1075 := -fT1074;
+fT1076 := fT1059 - fT1058;
+fT1077 := fT1029 + fT1028;
+fT1078 := fT815 - fT1077;
+fT1079 := fT1026 - fT1078;
+fT1080 := fT1033 - fT1034;
+fT1081 := fT819 + fT1080;
+fT1082 := aQ[3] + fT1081;
+fT1083 := fT1082 * fT1082;
+fT1084 := fT1079 * fT1079;
+fT1086 := (-0.866) - aQ[2];
+fT1087 := fT1043 + fT1042;
+fT1088 := fT832 - fT1087;
+fT1089 := fT1086 - fT1088;
+fT1090 := fT1089 * fT1089;
+fT1091 := fT1084 + fT1090;
+fT1092 := fT1083 + fT1091;
+fT1093 := F_Max(1.0E-18, fT1092);
+fT1094 := SQRT(fT1093);
+IF fT1094 &lt;&gt; 0.0 THEN
+    fT1095 := 1.0 / fT1094;
+ELSE
+    fT1095 := 0.0; (* never runs: fT1094 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1096 := fT1079 * fT1095;
+fT1097 := -fT1096;
+fT1098 := fT1089 * fT1095;
+fT1099 := -fT1098;
+fT1100 := fT1082 * fT1095;
+fT1101 := fT1078 * fT1098;
+fT1102 := fT1088 * fT1096;
+fT1103 := fT1101 - fT1102;
+fT1104 := fT199 * fT1103;
+fT1105 := fT1081 * fT1096;
+fT1106 := fT1078 * fT1100;
+fT1107 := fT1105 + fT1106;
+fT1108 := fT204 * fT1107;
+fT1109 := fT1088 * fT1100;
+fT1110 := fT1081 * fT1098;
+fT1111 := fT1109 + fT1110;
+fT1112 := fT195 * fT1111;
+fT1113 := fT1108 - fT1112;
+fT1114 := fT1104 - fT1113;
+fT1115 := fT198 * fT1111;
+fT1116 := fT194 * fT1107;
+fT1117 := fT1115 + fT1116;
+fT1118 := -fT1117;
+fT1119 := fT1102 - fT1101;
+fT1121 := 1.0 / 2.23606797749979;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1125 := aUMeas[7];
+ELSE
+    fT1125 := aUPrev[7];
+END_IF
+fT1126 := fT1096 * fT1125;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1129 := aUMeas[6];
+ELSE
+    fT1129 := aUPrev[6];
+END_IF
+fT1130 := fT1053 * fT1129;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1133 := aUMeas[5];
+ELSE
+    fT1133 := aUPrev[5];
+END_IF
+fT1134 := fT1003 * fT1133;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1137 := aUMeas[4];
+ELSE
+    fT1137 := aUPrev[4];
+END_IF
+fT1138 := fT965 * fT1137;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1141 := aUMeas[3];
+ELSE
+    fT1141 := aUPrev[3];
+END_IF
+fT1142 := fT926 * fT1141;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1145 := aUMeas[1];
+ELSE
+    fT1145 := aUPrev[1];
+END_IF
+fT1146 := fT841 * fT1145;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1149 := aUMeas[2];
+ELSE
+    fT1149 := aUPrev[2];
+END_IF
+fT1150 := fT884 * fT1149;
+fT1151 := fT1146 + fT1150;
+fT1152 := fT1142 + fT1151;
+fT1153 := fT1138 + fT1152;
+fT1154 := fT1134 + fT1153;
+fT1155 := fT1130 + fT1154;
+fT1156 := fT1126 + fT1155;
+fT1157 := fT1156 * fT1121;
+fT1158 := fT1121 * fT1157;
+fT1159 := aZ2[1] + fT1158;
+fT1160 := fT1159 - aXdDd[1];
+fT1162 := aBeta1[1] * fT9;
+fT1163 := fT1160 - fT1162;
+fT1164 := fPeriod * fT1163;
+fT1165 := aZ1[1] + fT1164;
+fT1166 := fT1005 * fT1133;
+fT1167 := fT967 * fT1137;
+fT1168 := fT928 * fT1141;
+fT1169 := fT843 * fT1145;
+fT1170 := fT886 * fT1149;
+fT1171 := fT1169 + fT1170;
+fT1172 := fT1168 + fT1171;
+fT1173 := fT1167 + fT1172;
+fT1174 := fT1166 - fT1173;
+fT1175 := fT1055 * fT1129;
+fT1176 := fT1174 - fT1175;
+fT1177 := fT1098 * fT1125;
+fT1178 := fT1176 - fT1177;
+fT1179 := fT1178 * fT1121;
+fT1180 := fT1121 * fT1179;
+fT1181 := aZ2[2] - fT1180;
+fT1182 := fT1181 - aXdDd[2];
+fT1184 := aBeta1[2] * fT73;
+fT1185 := fT1182 - fT1184;
+fT1186 := fPeriod * fT1185;
+fT1187 := aZ1[2] + fT1186;
+fT1188 := fT1100 * fT1125;
+fT1189 := fT1057 * fT1129;
+fT1190 := fT1006 * fT1133;
+fT1191 := fT969 * fT1137;
+fT1192 := fT930 * fT1141;
+fT1193 := fT845 * fT1145;
+fT1194 := fT888 * fT1149;
+fT1195 := fT1193 + fT1194;
+fT1196 := fT1192 + fT1195;
+fT1197 := fT1191 + fT1196;
+fT1198 := fT1190 - fT1197;
+fT1199 := fT1189 + fT1198;
+fT1200 := fT1188 + fT1199;
+fT1201 := 49.050000000000004 + fT1200;
+fT1202 := fT1201 * fT1121;
+fT1203 := fT1121 * fT1202;
+fT1204 := aZ2[3] - fT1203;
+fT1205 := fT1204 - aXdDd[3];
+fT1207 := aBeta1[3] * fT132;
+fT1208 := fT1205 - fT1207;
+fT1209 := fPeriod * fT1208;
+fT1210 := aZ1[3] + fT1209;
+fT1212 := F_Max(fT564, 1.0E-30);
+fT1213 := SQRT(fT1212);
+IF fT1213 &lt;&gt; 0.0 THEN
+    fT1214 := 1.0 / fT1213;
+ELSE
+    fT1214 := 0.0; (* never runs: fT1213 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1215 := fT1113 - fT1104;
+fT1216 := fT1215 * fT1125;
+fT1217 := fT1070 - fT1061;
+fT1218 := fT1217 * fT1129;
+fT1219 := fT1020 * fT1133;
+fT1220 := fT983 - fT974;
+fT1221 := fT1220 * fT1137;
+fT1222 := fT944 - fT935;
+fT1223 := fT1222 * fT1141;
+fT1224 := fT859 - fT850;
+fT1225 := fT1224 * fT1145;
+fT1226 := fT902 - fT893;
+fT1227 := fT1226 * fT1149;
+fT1228 := fT1225 + fT1227;
+fT1229 := fT1223 + fT1228;
+fT1230 := fT1221 + fT1229;
+fT1231 := fT1219 + fT1230;
+fT1232 := fT1218 + fT1231;
+fT1233 := fT1216 + fT1232;
+fT1234 := fT459 - fT1233;
+fT1235 := fT1234 * fT1214;
+fT1236 := fT634 * fT1214;
+fT1237 := fT1236 * fT1236;
+fT1238 := fT640 - fT1237;
+fT1239 := F_Max(1.0E-30, fT1238);
+fT1240 := SQRT(fT1239);
+IF fT1240 &lt;&gt; 0.0 THEN
+    fT1241 := 1.0 / fT1240;
+ELSE
+    fT1241 := 0.0; (* never runs: fT1240 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1242 := fT1236 * fT1235;
+fT1243 := fT863 * fT1145;
+fT1244 := fT906 * fT1149;
+fT1245 := fT1243 - fT1244;
+fT1246 := fT947 - fT946;
+fT1247 := fT1246 * fT1141;
+fT1248 := fT1245 - fT1247;
+fT1249 := fT986 - fT985;
+fT1250 := fT1249 * fT1137;
+fT1251 := fT1248 - fT1250;
+fT1252 := fT1023 - fT1022;
+fT1253 := fT1252 * fT1133;
+fT1254 := fT1251 - fT1253;
+fT1255 := fT1074 * fT1129;
+fT1256 := fT1254 - fT1255;
+fT1257 := fT1117 * fT1125;
+fT1258 := fT1256 - fT1257;
+fT1259 := fT1258 + fT765;
+fT1260 := fT1242 - fT1259;
+fT1261 := fT1241 * fT1260;
+fT1262 := fT485 * fT1214;
+fT1263 := fT1236 * fT1262;
+fT1264 := fT500 - fT1263;
+fT1265 := fT1264 * fT1241;
+fT1266 := fT1262 * fT1262;
+fT1267 := fT1265 * fT1265;
+fT1268 := fT1266 + fT1267;
+fT1269 := fT470 - fT1268;
+fT1270 := F_Max(1.0E-30, fT1269);
+fT1271 := SQRT(fT1270);
+IF fT1271 &lt;&gt; 0.0 THEN
+    fT1272 := 1.0 / fT1271;
+ELSE
+    fT1272 := 0.0; (* never runs: fT1271 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1273 := fT1009 * fT1133;
+fT1274 := fT973 * fT1137;
+fT1275 := fT934 * fT1141;
+fT1276 := fT849 * fT1145;
+fT1277 := fT892 * fT1149;
+fT1278 := fT1276 + fT1277;
+fT1279 := fT1275 + fT1278;
+fT1280 := fT1274 + fT1279;
+fT1281 := fT1273 - fT1280;
+fT1282 := fT1060 * fT1129;
+fT1283 := fT1281 - fT1282;
+fT1284 := fT1103 * fT1125;
+fT1285 := fT1283 - fT1284;
+fT1286 := fT1285 + fT802;
+fT1287 := fT1265 * fT1261;
+fT1288 := fT1262 * fT1235;
+fT1289 := fT1287 - fT1288;
+fT1290 := fT1286 + fT1289;
+fT1291 := fT1290 * fT1272;
+fT1292 := fT1272 * fT1291;
+fT1293 := fT1265 * fT1292;
+fT1294 := fT1261 + fT1293;
+fT1295 := fT1241 * fT1294;
+fT1296 := fT1236 * fT1295;
+fT1297 := fT1262 * fT1292;
+fT1298 := fT1296 - fT1297;
+fT1299 := fT1235 + fT1298;
+fT1300 := fT1214 * fT1299;
+fT1301 := aZ2[4] - fT1300;
+fT1302 := fT1301 - aXdDd[4];
+fT1304 := aBeta1[4] * fT491;
+fT1305 := fT1302 - fT1304;
+fT1306 := fPeriod * fT1305;
+fT1307 := aZ1[4] + fT1306;
+fT1308 := aZ2[5] + fT1295;
+fT1309 := fT1308 - aXdDd[5];
+fT1311 := aBeta1[5] * fT506;
+fT1312 := fT1309 - fT1311;
+fT1313 := fPeriod * fT1312;
+fT1314 := aZ1[5] + fT1313;
+fT1315 := aZ2[6] - fT1292;
+fT1316 := fT1315 - aXdDd[6];
+fT1318 := aBeta1[6] * fT476;
+fT1319 := fT1316 - fT1318;
+fT1320 := fPeriod * fT1319;
+fT1321 := aZ1[6] + fT1320;
+fT1322 := -fT13;
+fT1323 := -fT77;
+fT1324 := -fT136;
+fT1325 := -fT575;
+fT1326 := -fT643;
+fT1327 := -fT512;
+(* Results: w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance *)
+aW[1] := fT65;
+aW[2] := fT123;
+aW[3] := fT183;
+aW[4] := fT693;
+aW[5] := fT771;
+aW[6] := fT808;
+aDeltaNext[1] := fT42;
+aDeltaNext[2] := fT102;
+aDeltaNext[3] := fT161;
+aDeltaNext[4] := fT601;
+aDeltaNext[5] := fT669;
+aDeltaNext[6] := fT538;
+aDeltaDNext[1] := fT39;
+aDeltaDNext[2] := fT99;
+aDeltaDNext[3] := fT158;
+aDeltaDNext[4] := fT598;
+aDeltaDNext[5] := fT666;
+aDeltaDNext[6] := fT535;
+aJ[1, 1] := fT842;
+aJ[1, 2] := fT844;
+aJ[1, 3] := fT846;
+aJ[1, 4] := fT860;
+aJ[1, 5] := fT863;
+aJ[1, 6] := fT864;
+aJ[2, 1] := fT885;
+aJ[2, 2] := fT887;
+aJ[2, 3] := fT889;
+aJ[2, 4] := fT903;
+aJ[2, 5] := fT907;
+aJ[2, 6] := fT908;
+aJ[3, 1] := fT927;
+aJ[3, 2] := fT929;
+aJ[3, 3] := fT931;
+aJ[3, 4] := fT945;
+aJ[3, 5] := fT948;
+aJ[3, 6] := fT949;
+aJ[4, 1] := fT966;
+aJ[4, 2] := fT968;
+aJ[4, 3] := fT970;
+aJ[4, 4] := fT984;
+aJ[4, 5] := fT987;
+aJ[4, 6] := fT988;
+aJ[5, 1] := fT1004;
+aJ[5, 2] := fT1005;
+aJ[5, 3] := fT1006;
+aJ[5, 4] := fT1021;
+aJ[5, 5] := fT1024;
+aJ[5, 6] := fT1009;
+aJ[6, 1] := fT1054;
+aJ[6, 2] := fT1056;
+aJ[6, 3] := fT1057;
+aJ[6, 4] := fT1071;
+aJ[6, 5] := fT1075;
+aJ[6, 6] := fT1076;
+aJ[7, 1] := fT1097;
+aJ[7, 2] := fT1099;
+aJ[7, 3] := fT1100;
+aJ[7, 4] := fT1114;
+aJ[7, 5] := fT1118;
+aJ[7, 6] := fT1119;
+aZ1Next[1] := fT1165;
+aZ1Next[2] := fT1187;
+aZ1Next[3] := fT1210;
+aZ1Next[4] := fT1307;
+aZ1Next[5] := fT1314;
+aZ1Next[6] := fT1321;
+aZ2Next[1] := fT12;
+aZ2Next[2] := fT76;
+aZ2Next[3] := fT135;
+aZ2Next[4] := fT494;
+aZ2Next[5] := fT509;
+aZ2Next[6] := fT479;
+aDisturbance[1] := fT1322;
+aDisturbance[2] := fT1323;
+aDisturbance[3] := fT1324;
+aDisturbance[4] := fT1325;
+aDisturbance[5] := fT1326;
+aDisturbance[6] := fT1327;
+</xhtml>
+          </ST>
+        </body>
+        <documentation>
+          <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_LawCompliant: the generated function `law_compliant`.
+Generated by taut-gen 0.1.0 from robots/spatial-7.toml (fnv1a64 4d443f795d747bed) for the robot spatial-7: 6 coordinates (x, y, z, alpha, beta, gamma), 7 cables. Do not edit: regenerate with taut-gen --all.
+
+One cycle of the extended-state observer (eq. 14) and law C (the robust mode): the
+compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves the reference to
+x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled.
+
+Operations: 1209 ops (add 263, sub 233, mul 590, div 21, neg 27, sqrt 16, sin 3, cos 3, max 46, select 7).
+Divisions by a variable: 19, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
@@ -22517,6 +25588,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
               </documentation>
             </variable>
+            <variable name="fSlackFloor">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">slack_floor: slack floor (N); 0 turns it off</xhtml>
+              </documentation>
+            </variable>
           </inputVars>
           <outputVars>
             <variable name="aCableSpeed">
@@ -22549,28 +25628,31 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
           <tempVars>
             <variable name="fT2"><type><LREAL /></type></variable>
             <variable name="fT3"><type><LREAL /></type></variable>
-            <variable name="fT10"><type><LREAL /></type></variable>
-            <variable name="fT11"><type><LREAL /></type></variable>
-            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT5"><type><LREAL /></type></variable>
+            <variable name="fT7"><type><LREAL /></type></variable>
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT14"><type><LREAL /></type></variable>
             <variable name="fT15"><type><LREAL /></type></variable>
+            <variable name="fT16"><type><LREAL /></type></variable>
             <variable name="fT17"><type><LREAL /></type></variable>
             <variable name="fT18"><type><LREAL /></type></variable>
             <variable name="fT19"><type><LREAL /></type></variable>
             <variable name="fT20"><type><LREAL /></type></variable>
-            <variable name="fT21"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
+            <variable name="fT25"><type><LREAL /></type></variable>
             <variable name="fT26"><type><LREAL /></type></variable>
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT28"><type><LREAL /></type></variable>
             <variable name="fT29"><type><LREAL /></type></variable>
-            <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
-            <variable name="fT32"><type><LREAL /></type></variable>
-            <variable name="fT33"><type><LREAL /></type></variable>
-            <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
             <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT37"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT40"><type><LREAL /></type></variable>
             <variable name="fT41"><type><LREAL /></type></variable>
             <variable name="fT42"><type><LREAL /></type></variable>
             <variable name="fT43"><type><LREAL /></type></variable>
@@ -22581,7 +25663,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT48"><type><LREAL /></type></variable>
             <variable name="fT49"><type><LREAL /></type></variable>
             <variable name="fT50"><type><LREAL /></type></variable>
-            <variable name="fT51"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
             <variable name="fT56"><type><LREAL /></type></variable>
             <variable name="fT57"><type><LREAL /></type></variable>
             <variable name="fT58"><type><LREAL /></type></variable>
@@ -22593,17 +25675,21 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT64"><type><LREAL /></type></variable>
             <variable name="fT65"><type><LREAL /></type></variable>
             <variable name="fT66"><type><LREAL /></type></variable>
+            <variable name="fT67"><type><LREAL /></type></variable>
+            <variable name="fT68"><type><LREAL /></type></variable>
+            <variable name="fT69"><type><LREAL /></type></variable>
+            <variable name="fT70"><type><LREAL /></type></variable>
             <variable name="fT71"><type><LREAL /></type></variable>
-            <variable name="fT72"><type><LREAL /></type></variable>
             <variable name="fT73"><type><LREAL /></type></variable>
-            <variable name="fT74"><type><LREAL /></type></variable>
-            <variable name="fT75"><type><LREAL /></type></variable>
-            <variable name="fT76"><type><LREAL /></type></variable>
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
             <variable name="fT80"><type><LREAL /></type></variable>
             <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT83"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
             <variable name="fT86"><type><LREAL /></type></variable>
             <variable name="fT87"><type><LREAL /></type></variable>
             <variable name="fT88"><type><LREAL /></type></variable>
@@ -22611,10 +25697,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT91"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
-            <variable name="fT93"><type><LREAL /></type></variable>
             <variable name="fT94"><type><LREAL /></type></variable>
-            <variable name="fT95"><type><LREAL /></type></variable>
-            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
             <variable name="fT101"><type><LREAL /></type></variable>
             <variable name="fT102"><type><LREAL /></type></variable>
             <variable name="fT103"><type><LREAL /></type></variable>
@@ -22626,104 +25712,267 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT109"><type><LREAL /></type></variable>
             <variable name="fT110"><type><LREAL /></type></variable>
             <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT122"><type><LREAL /></type></variable>
+            <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT124"><type><LREAL /></type></variable>
+            <variable name="fT125"><type><LREAL /></type></variable>
+            <variable name="fT126"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT128"><type><LREAL /></type></variable>
+            <variable name="fT129"><type><LREAL /></type></variable>
+            <variable name="fT130"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT146"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT148"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT150"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
           <ST>
             <xhtml xmlns="http://www.w3.org/1999/xhtml">fT2 := F_Max(0.0, fMaxCableSpeed);
 fT3 := -fT2;
-fT10 := aUS[1] - aUMeas[1];
-fT11 := fForceKi * fT10;
-fT12 := fPeriod * fT11;
-fT13 := aPi[1] + fT12;
-fT14 := F_Min(fT2, fT13);
-fT15 := F_Max(fT3, fT14);
-fT17 := fForceKp * fT10;
-fT18 := fT15 + fT17;
-fT19 := aLdD[1] - fT18;
-fT20 := F_Min(fT2, fT19);
-fT21 := F_Max(fT3, fT20);
-fT26 := aUS[2] - aUMeas[2];
-fT27 := fForceKi * fT26;
-fT28 := fPeriod * fT27;
-fT29 := aPi[2] + fT28;
-fT30 := F_Min(fT2, fT29);
-fT31 := F_Max(fT3, fT30);
-fT32 := fForceKp * fT26;
-fT33 := fT31 + fT32;
-fT34 := aLdD[2] - fT33;
-fT35 := F_Min(fT2, fT34);
-fT36 := F_Max(fT3, fT35);
-fT41 := aUS[3] - aUMeas[3];
-fT42 := fForceKi * fT41;
-fT43 := fPeriod * fT42;
-fT44 := aPi[3] + fT43;
-fT45 := F_Min(fT2, fT44);
-fT46 := F_Max(fT3, fT45);
-fT47 := fForceKp * fT41;
-fT48 := fT46 + fT47;
-fT49 := aLdD[3] - fT48;
-fT50 := F_Min(fT2, fT49);
-fT51 := F_Max(fT3, fT50);
-fT56 := aUS[4] - aUMeas[4];
-fT57 := fForceKi * fT56;
-fT58 := fPeriod * fT57;
-fT59 := aPi[4] + fT58;
-fT60 := F_Min(fT2, fT59);
-fT61 := F_Max(fT3, fT60);
-fT62 := fForceKp * fT56;
-fT63 := fT61 + fT62;
-fT64 := aLdD[4] - fT63;
-fT65 := F_Min(fT2, fT64);
-fT66 := F_Max(fT3, fT65);
-fT71 := aUS[5] - aUMeas[5];
-fT72 := fForceKi * fT71;
-fT73 := fPeriod * fT72;
-fT74 := aPi[5] + fT73;
-fT75 := F_Min(fT2, fT74);
-fT76 := F_Max(fT3, fT75);
-fT77 := fForceKp * fT71;
-fT78 := fT76 + fT77;
-fT79 := aLdD[5] - fT78;
-fT80 := F_Min(fT2, fT79);
-fT81 := F_Max(fT3, fT80);
-fT86 := aUS[6] - aUMeas[6];
-fT87 := fForceKi * fT86;
-fT88 := fPeriod * fT87;
-fT89 := aPi[6] + fT88;
-fT90 := F_Min(fT2, fT89);
-fT91 := F_Max(fT3, fT90);
-fT92 := fForceKp * fT86;
-fT93 := fT91 + fT92;
-fT94 := aLdD[6] - fT93;
-fT95 := F_Min(fT2, fT94);
-fT96 := F_Max(fT3, fT95);
-fT101 := aUS[7] - aUMeas[7];
-fT102 := fForceKi * fT101;
-fT103 := fPeriod * fT102;
-fT104 := aPi[7] + fT103;
-fT105 := F_Min(fT2, fT104);
-fT106 := F_Max(fT3, fT105);
-fT107 := fForceKp * fT101;
-fT108 := fT106 + fT107;
-fT109 := aLdD[7] - fT108;
-fT110 := F_Min(fT2, fT109);
-fT111 := F_Max(fT3, fT110);
+fT5 := F_Max(0.0, fSlackFloor);
+fT7 := fT5 - aUMeas[1];
+fT13 := F_Max(aUS[1], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT14 := fT13;
+ELSE
+    fT14 := aUS[1];
+END_IF
+fT15 := fT14 - aUMeas[1];
+fT16 := fForceKi * fT15;
+fT17 := fPeriod * fT16;
+fT18 := aPi[1] + fT17;
+fT19 := F_Min(fT2, fT18);
+fT20 := F_Max(fT3, fT19);
+fT22 := fForceKp * fT15;
+fT23 := fT20 + fT22;
+fT24 := aLdD[1] - fT23;
+fT25 := F_Min(0.0, fT24);
+IF fT7 &gt; 0.0 THEN
+    fT26 := fT25;
+ELSE
+    fT26 := fT24;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT27 := fT26;
+ELSE
+    fT27 := fT24;
+END_IF
+fT28 := F_Min(fT2, fT27);
+fT29 := F_Max(fT3, fT28);
+fT31 := fT5 - aUMeas[2];
+fT35 := F_Max(aUS[2], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT36 := fT35;
+ELSE
+    fT36 := aUS[2];
+END_IF
+fT37 := fT36 - aUMeas[2];
+fT38 := fForceKi * fT37;
+fT39 := fPeriod * fT38;
+fT40 := aPi[2] + fT39;
+fT41 := F_Min(fT2, fT40);
+fT42 := F_Max(fT3, fT41);
+fT43 := fForceKp * fT37;
+fT44 := fT42 + fT43;
+fT45 := aLdD[2] - fT44;
+fT46 := F_Min(0.0, fT45);
+IF fT31 &gt; 0.0 THEN
+    fT47 := fT46;
+ELSE
+    fT47 := fT45;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT48 := fT47;
+ELSE
+    fT48 := fT45;
+END_IF
+fT49 := F_Min(fT2, fT48);
+fT50 := F_Max(fT3, fT49);
+fT52 := fT5 - aUMeas[3];
+fT56 := F_Max(aUS[3], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT57 := fT56;
+ELSE
+    fT57 := aUS[3];
+END_IF
+fT58 := fT57 - aUMeas[3];
+fT59 := fForceKi * fT58;
+fT60 := fPeriod * fT59;
+fT61 := aPi[3] + fT60;
+fT62 := F_Min(fT2, fT61);
+fT63 := F_Max(fT3, fT62);
+fT64 := fForceKp * fT58;
+fT65 := fT63 + fT64;
+fT66 := aLdD[3] - fT65;
+fT67 := F_Min(0.0, fT66);
+IF fT52 &gt; 0.0 THEN
+    fT68 := fT67;
+ELSE
+    fT68 := fT66;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT69 := fT68;
+ELSE
+    fT69 := fT66;
+END_IF
+fT70 := F_Min(fT2, fT69);
+fT71 := F_Max(fT3, fT70);
+fT73 := fT5 - aUMeas[4];
+fT77 := F_Max(aUS[4], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT78 := fT77;
+ELSE
+    fT78 := aUS[4];
+END_IF
+fT79 := fT78 - aUMeas[4];
+fT80 := fForceKi * fT79;
+fT81 := fPeriod * fT80;
+fT82 := aPi[4] + fT81;
+fT83 := F_Min(fT2, fT82);
+fT84 := F_Max(fT3, fT83);
+fT85 := fForceKp * fT79;
+fT86 := fT84 + fT85;
+fT87 := aLdD[4] - fT86;
+fT88 := F_Min(0.0, fT87);
+IF fT73 &gt; 0.0 THEN
+    fT89 := fT88;
+ELSE
+    fT89 := fT87;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT90 := fT89;
+ELSE
+    fT90 := fT87;
+END_IF
+fT91 := F_Min(fT2, fT90);
+fT92 := F_Max(fT3, fT91);
+fT94 := fT5 - aUMeas[5];
+fT98 := F_Max(aUS[5], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT99 := fT98;
+ELSE
+    fT99 := aUS[5];
+END_IF
+fT100 := fT99 - aUMeas[5];
+fT101 := fForceKi * fT100;
+fT102 := fPeriod * fT101;
+fT103 := aPi[5] + fT102;
+fT104 := F_Min(fT2, fT103);
+fT105 := F_Max(fT3, fT104);
+fT106 := fForceKp * fT100;
+fT107 := fT105 + fT106;
+fT108 := aLdD[5] - fT107;
+fT109 := F_Min(0.0, fT108);
+IF fT94 &gt; 0.0 THEN
+    fT110 := fT109;
+ELSE
+    fT110 := fT108;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT111 := fT110;
+ELSE
+    fT111 := fT108;
+END_IF
+fT112 := F_Min(fT2, fT111);
+fT113 := F_Max(fT3, fT112);
+fT115 := fT5 - aUMeas[6];
+fT119 := F_Max(aUS[6], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT120 := fT119;
+ELSE
+    fT120 := aUS[6];
+END_IF
+fT121 := fT120 - aUMeas[6];
+fT122 := fForceKi * fT121;
+fT123 := fPeriod * fT122;
+fT124 := aPi[6] + fT123;
+fT125 := F_Min(fT2, fT124);
+fT126 := F_Max(fT3, fT125);
+fT127 := fForceKp * fT121;
+fT128 := fT126 + fT127;
+fT129 := aLdD[6] - fT128;
+fT130 := F_Min(0.0, fT129);
+IF fT115 &gt; 0.0 THEN
+    fT131 := fT130;
+ELSE
+    fT131 := fT129;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT132 := fT131;
+ELSE
+    fT132 := fT129;
+END_IF
+fT133 := F_Min(fT2, fT132);
+fT134 := F_Max(fT3, fT133);
+fT136 := fT5 - aUMeas[7];
+fT140 := F_Max(aUS[7], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT141 := fT140;
+ELSE
+    fT141 := aUS[7];
+END_IF
+fT142 := fT141 - aUMeas[7];
+fT143 := fForceKi * fT142;
+fT144 := fPeriod * fT143;
+fT145 := aPi[7] + fT144;
+fT146 := F_Min(fT2, fT145);
+fT147 := F_Max(fT3, fT146);
+fT148 := fForceKp * fT142;
+fT149 := fT147 + fT148;
+fT150 := aLdD[7] - fT149;
+fT151 := F_Min(0.0, fT150);
+IF fT136 &gt; 0.0 THEN
+    fT152 := fT151;
+ELSE
+    fT152 := fT150;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT153 := fT152;
+ELSE
+    fT153 := fT150;
+END_IF
+fT154 := F_Min(fT2, fT153);
+fT155 := F_Max(fT3, fT154);
 (* Results: cable_speed, pi_next *)
-aCableSpeed[1] := fT21;
-aCableSpeed[2] := fT36;
-aCableSpeed[3] := fT51;
-aCableSpeed[4] := fT66;
-aCableSpeed[5] := fT81;
-aCableSpeed[6] := fT96;
-aCableSpeed[7] := fT111;
-aPiNext[1] := fT15;
-aPiNext[2] := fT31;
-aPiNext[3] := fT46;
-aPiNext[4] := fT61;
-aPiNext[5] := fT76;
-aPiNext[6] := fT91;
-aPiNext[7] := fT106;
+aCableSpeed[1] := fT29;
+aCableSpeed[2] := fT50;
+aCableSpeed[3] := fT71;
+aCableSpeed[4] := fT92;
+aCableSpeed[5] := fT113;
+aCableSpeed[6] := fT134;
+aCableSpeed[7] := fT155;
+aPiNext[1] := fT20;
+aPiNext[2] := fT42;
+aPiNext[3] := fT63;
+aPiNext[4] := fT84;
+aPiNext[5] := fT105;
+aPiNext[6] := fT126;
+aPiNext[7] := fT147;
 </xhtml>
           </ST>
         </body>
@@ -22734,7 +25983,7 @@ Generated by taut-gen 0.1.0 from robots/spatial-7.toml (fnv1a64 4d443f795d747bed
 Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;
 the drives run in speed mode, the runtime converts cable speed to motor speed.
 
-Operations: 79 ops (add 14, sub 14, mul 21, neg 1, min 14, max 15).
+Operations: 122 ops (add 14, sub 21, mul 21, neg 1, min 21, max 23, select 21).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
@@ -22914,15 +26163,15 @@ Operations: 4 x FB_FkStep (845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, 
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">its third derivative</xhtml>
               </documentation>
             </variable>
-            <variable name="bIntegralLaw">
+            <variable name="nLaw">
               <type>
-                <BOOL />
+                <INT />
               </type>
               <initialValue>
-                <simpleValue value="GVL_Robot.bIntegralLaw" />
+                <simpleValue value="GVL_Robot.nLaw" />
               </initialValue>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">TRUE law B (integral), FALSE law A (terminal)</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">0 law B (integral), 1 law A (terminal), 2 law C (compliant)</xhtml>
               </documentation>
             </variable>
             <variable name="fPeriod">
@@ -23102,6 +26351,54 @@ Operations: 4 x FB_FkStep (845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, 
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">K₂ of law A (not in the paper: the description's choice).</xhtml>
               </documentation>
             </variable>
+            <variable name="aStiffness">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.aStiffness" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: compliance stiffness K (N/m, N·m/rad).</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDampingRatio">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.aDampingRatio" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: compliance damping ratio ζ.</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBandwidth">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.aBandwidth" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: tracking bandwidth ω (rad/s).</xhtml>
+              </documentation>
+            </variable>
             <variable name="fGamma1">
               <type>
                 <LREAL />
@@ -23177,6 +26474,28 @@ Operations: 4 x FB_FkStep (845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, 
               </initialValue>
               <documentation>
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">Cable speed limit (m/s): the motor speed limit through the drum.</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fSlackFloor">
+              <type>
+                <LREAL />
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.fSlackFloor" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Slack floor of the drive layer (N), 0: off (the paper mode).</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <initialValue>
+                <simpleValue value="GVL_Robot.fObserverMeasured" />
+              </initialValue>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">1: the observer sees the load cells, 0: the commanded forces (the paper mode).</xhtml>
               </documentation>
             </variable>
           </inputVars>
@@ -23321,6 +26640,32 @@ Operations: 4 x FB_FkStep (845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, 
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">law B's integral state</xhtml>
               </documentation>
             </variable>
+            <variable name="aDelta">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">law C's compliance offset</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaRate">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">law C's compliance offset rate</xhtml>
+              </documentation>
+            </variable>
             <variable name="aForcesPrev">
               <type>
                 <array>
@@ -23383,6 +26728,11 @@ Operations: 4 x FB_FkStep (845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, 
                 <derived name="FB_LawTerminal" />
               </type>
             </variable>
+            <variable name="fbLawCompliant">
+              <type>
+                <derived name="FB_LawCompliant" />
+              </type>
+            </variable>
             <variable name="fbRedistribute">
               <type>
                 <derived name="FB_Redistribute" />
@@ -23441,6 +26791,26 @@ Operations: 4 x FB_FkStep (845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, 
               </type>
             </variable>
             <variable name="aUbarNew">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+            </variable>
+            <variable name="aDeltaNew">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+            </variable>
+            <variable name="aDeltaRateNew">
               <type>
                 <array>
                   <dimension lower="1" upper="6" />
@@ -23551,23 +26921,37 @@ IF bFirst THEN
 ELSE
     fInit := 0.0;
 END_IF
-(* The observer (eq. 14) and the tracking law: B (eqs. 23-33) or A (eqs. 17-18). *)
-IF bIntegralLaw THEN
-    fbLawIntegral(aQ := aQ, aQd := aQd, aXd := aX, aXdD := aXd, aXdDd := aXdd, aXdDdd := aXddd, aZ1 := aZ1, aZ2 := aZ2, aUPrev := aForcesPrev, aBeta1 := aBeta1, aBeta2 := aBeta2, aAlpha := aAlpha, aBeta := aBeta, fGamma1 := fGamma1, fGamma2 := fGamma2, fUnit := fUnit, fPeriod := fPeriod, aAlphaBar := aAlphaBar, aBetaBar := aBetaBar, aRhoBar := aRhoBar, aUbar := aUbar, fInit := fInit);
+(* The observer (eq. 14) and the tracking law: C (the robust mode), A (eqs. 17-18) or B (eqs. 23-33). *)
+IF nLaw = 2 THEN
+    fbLawCompliant(aQ := aQ, aQd := aQd, aXd := aX, aXdD := aXd, aXdDd := aXdd, aZ1 := aZ1, aZ2 := aZ2, aUPrev := aForcesPrev, aUMeas := aMeasuredForces, fObserverMeasured := fObserverMeasured, aBeta1 := aBeta1, aBeta2 := aBeta2, fPeriod := fPeriod, aStiffness := aStiffness, aDampingRatio := aDampingRatio, aBandwidth := aBandwidth, aDelta := aDelta, aDeltaD := aDeltaRate);
+    aW := fbLawCompliant.aW;
+    aUbarNew := aUbar;
+    aDeltaNew := fbLawCompliant.aDeltaNext;
+    aDeltaRateNew := fbLawCompliant.aDeltaDNext;
+    aJ := fbLawCompliant.aJ;
+    aZ1New := fbLawCompliant.aZ1Next;
+    aZ2New := fbLawCompliant.aZ2Next;
+    aD := fbLawCompliant.aDisturbance;
+ELSIF nLaw = 1 THEN
+    fbLawTerminal(aQ := aQ, aQd := aQd, aXd := aX, aXdD := aXd, aXdDd := aXdd, aXdDdd := aXddd, aZ1 := aZ1, aZ2 := aZ2, aUPrev := aForcesPrev, aUMeas := aMeasuredForces, fObserverMeasured := fObserverMeasured, aBeta1 := aBeta1, aBeta2 := aBeta2, aAlpha := aAlpha, aBeta := aBeta, fGamma1 := fGamma1, fGamma2 := fGamma2, fUnit := fUnit, fPeriod := fPeriod, aK1 := aK1, aK2 := aK2, fRho := fRho);
+    aW := fbLawTerminal.aW;
+    aUbarNew := aUbar;
+    aDeltaNew := aDelta;
+    aDeltaRateNew := aDeltaRate;
+    aJ := fbLawTerminal.aJ;
+    aZ1New := fbLawTerminal.aZ1Next;
+    aZ2New := fbLawTerminal.aZ2Next;
+    aD := fbLawTerminal.aDisturbance;
+ELSE
+    fbLawIntegral(aQ := aQ, aQd := aQd, aXd := aX, aXdD := aXd, aXdDd := aXdd, aXdDdd := aXddd, aZ1 := aZ1, aZ2 := aZ2, aUPrev := aForcesPrev, aUMeas := aMeasuredForces, fObserverMeasured := fObserverMeasured, aBeta1 := aBeta1, aBeta2 := aBeta2, aAlpha := aAlpha, aBeta := aBeta, fGamma1 := fGamma1, fGamma2 := fGamma2, fUnit := fUnit, fPeriod := fPeriod, aAlphaBar := aAlphaBar, aBetaBar := aBetaBar, aRhoBar := aRhoBar, aUbar := aUbar, fInit := fInit);
     aW := fbLawIntegral.aW;
     aUbarNew := fbLawIntegral.aUbarNext;
     aJ := fbLawIntegral.aJ;
     aZ1New := fbLawIntegral.aZ1Next;
     aZ2New := fbLawIntegral.aZ2Next;
     aD := fbLawIntegral.aDisturbance;
-ELSE
-    fbLawTerminal(aQ := aQ, aQd := aQd, aXd := aX, aXdD := aXd, aXdDd := aXdd, aXdDdd := aXddd, aZ1 := aZ1, aZ2 := aZ2, aUPrev := aForcesPrev, aBeta1 := aBeta1, aBeta2 := aBeta2, aAlpha := aAlpha, aBeta := aBeta, fGamma1 := fGamma1, fGamma2 := fGamma2, fUnit := fUnit, fPeriod := fPeriod, aK1 := aK1, aK2 := aK2, fRho := fRho);
-    aW := fbLawTerminal.aW;
-    aUbarNew := aUbar;
-    aJ := fbLawTerminal.aJ;
-    aZ1New := fbLawTerminal.aZ1Next;
-    aZ2New := fbLawTerminal.aZ2Next;
-    aD := fbLawTerminal.aDisturbance;
+    aDeltaNew := aDelta;
+    aDeltaRateNew := aDeltaRate;
 END_IF
 (* Force redistribution (eqs. 34-36), closed form for redundancy 1. *)
 fbRedistribute(aJ := aJ, aW := aW, fUMin := fUMin, fUMax := fUMax);
@@ -23581,7 +26965,7 @@ ELSE
 END_IF
 (* The drive layer: cable speed from the reference's cable rates and the force PI. *)
 fbCableRates(aQ := aX, aQd := aXd);
-fbDrive(aUS := aU, aUMeas := aMeasuredForces, aLdD := fbCableRates.aLd, aPi := aPi, fForceKp := fForceKp, fForceKi := fForceKi, fMaxCableSpeed := fMaxCableSpeed, fPeriod := fPeriod);
+fbDrive(aUS := aU, aUMeas := aMeasuredForces, aLdD := fbCableRates.aLd, aPi := aPi, fForceKp := fForceKp, fForceKi := fForceKi, fMaxCableSpeed := fMaxCableSpeed, fPeriod := fPeriod, fSlackFloor := fSlackFloor);
 (* Every computed value finite, or an output fault and a hold. *)
 bFinite := TRUE;
 FOR nI := 1 TO 6 DO
@@ -23589,6 +26973,8 @@ FOR nI := 1 TO 6 DO
     bFinite := bFinite AND ABS(aQd[nI]) &lt;= 1.7976931348623157E308;
     bFinite := bFinite AND ABS(aW[nI]) &lt;= 1.7976931348623157E308;
     bFinite := bFinite AND ABS(aUbarNew[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(aDeltaNew[nI]) &lt;= 1.7976931348623157E308;
+    bFinite := bFinite AND ABS(aDeltaRateNew[nI]) &lt;= 1.7976931348623157E308;
     bFinite := bFinite AND ABS(aZ1New[nI]) &lt;= 1.7976931348623157E308;
     bFinite := bFinite AND ABS(aZ2New[nI]) &lt;= 1.7976931348623157E308;
 END_FOR
@@ -23605,6 +26991,8 @@ aEstimate := aQ;
 aZ1 := aZ1New;
 aZ2 := aZ2New;
 aUbar := aUbarNew;
+aDelta := aDeltaNew;
+aDeltaRate := aDeltaRateNew;
 aForcesPrev := aU;
 aPi := fbDrive.aPiNext;
 bFirst := FALSE;
@@ -23652,6 +27040,8 @@ FOR nK := 1 TO 6 DO
     aZ1[nK] := 0.0;
     aZ2[nK] := 0.0;
     aUbar[nK] := 0.0;
+    aDelta[nK] := 0.0;
+    aDeltaRate[nK] := 0.0;
 END_FOR
 FOR nK := 1 TO 7 DO
     aPi[nK] := 0.0;
@@ -23711,7 +27101,7 @@ nStatus := nFault;
           <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_Controller: the robot's controller, once per fPeriod.
 Generated by taut-gen 0.1.0 from robots/spatial-7.toml (fnv1a64 4d443f795d747bed) for the robot spatial-7: 6 coordinates (x, y, z, alpha, beta, gamma), 7 cables. Do not edit: regenerate with taut-gen --all.
 
-Forward kinematics, velocity estimate, observer, tracking law (B or A by bIntegralLaw), closed-form force redistribution and the drive layer, step for step as the Rust Controller::step of this robot: same blocks, same order, same state. NaN or infinite inputs, or a non-finite computed value, give a fault status and a hold (zero cable speed), the state kept. The gains, limits and period are inputs with the description's defaults (GVL_Robot); change them between calls to tune online. The first call resets at GVL_Robot.aHome (with the limits then in force); call Reset to restart elsewhere.</xhtml>
+Forward kinematics, velocity estimate, observer, tracking law (B or A by nLaw), closed-form force redistribution and the drive layer, step for step as the Rust Controller::step of this robot: same blocks, same order, same state. NaN or infinite inputs, or a non-finite computed value, give a fault status and a hold (zero cable speed), the state kept. The gains, limits and period are inputs with the description's defaults (GVL_Robot); change them between calls to tune online. The first call resets at GVL_Robot.aHome (with the limits then in force); call Reset to restart elsewhere.</xhtml>
         </documentation>
       </pou>
     </pous>
@@ -23821,15 +27211,15 @@ Forward kinematics, velocity estimate, observer, tracking law (B or A by bIntegr
             <xhtml xmlns="http://www.w3.org/1999/xhtml">Levenberg damping μ of `fk_step`.</xhtml>
           </documentation>
         </variable>
-        <variable name="bIntegralLaw">
+        <variable name="nLaw">
           <type>
-            <BOOL />
+            <INT />
           </type>
           <initialValue>
-            <simpleValue value="TRUE" />
+            <simpleValue value="2" />
           </initialValue>
           <documentation>
-            <xhtml xmlns="http://www.w3.org/1999/xhtml">the description's tracking law: TRUE law B (integral), FALSE law A (terminal)</xhtml>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">the description's default law: 0 law B (integral), 1 law A (terminal), 2 law C (compliant, the robust mode)</xhtml>
           </documentation>
         </variable>
         <variable name="aHome">
@@ -24062,6 +27452,75 @@ Forward kinematics, velocity estimate, observer, tracking law (B or A by bIntegr
             <xhtml xmlns="http://www.w3.org/1999/xhtml">K₂ of law A (not in the paper: the description's choice).</xhtml>
           </documentation>
         </variable>
+        <variable name="aStiffness">
+          <type>
+            <array>
+              <dimension lower="1" upper="6" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="1280.0" /></value>
+              <value><simpleValue value="1280.0" /></value>
+              <value><simpleValue value="1280.0" /></value>
+              <value><simpleValue value="13.866666666666667" /></value>
+              <value><simpleValue value="13.866666666666667" /></value>
+              <value><simpleValue value="19.2" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: compliance stiffness K (N/m, N·m/rad).</xhtml>
+          </documentation>
+        </variable>
+        <variable name="aDampingRatio">
+          <type>
+            <array>
+              <dimension lower="1" upper="6" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: compliance damping ratio ζ.</xhtml>
+          </documentation>
+        </variable>
+        <variable name="aBandwidth">
+          <type>
+            <array>
+              <dimension lower="1" upper="6" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: tracking bandwidth ω (rad/s).</xhtml>
+          </documentation>
+        </variable>
         <variable name="fGamma1">
           <type>
             <LREAL />
@@ -24137,6 +27596,28 @@ Forward kinematics, velocity estimate, observer, tracking law (B or A by bIntegr
           </initialValue>
           <documentation>
             <xhtml xmlns="http://www.w3.org/1999/xhtml">Cable speed limit (m/s): the motor speed limit through the drum.</xhtml>
+          </documentation>
+        </variable>
+        <variable name="fSlackFloor">
+          <type>
+            <LREAL />
+          </type>
+          <initialValue>
+            <simpleValue value="2.0" />
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Slack floor of the drive layer (N), 0: off (the paper mode).</xhtml>
+          </documentation>
+        </variable>
+        <variable name="fObserverMeasured">
+          <type>
+            <LREAL />
+          </type>
+          <initialValue>
+            <simpleValue value="1.0" />
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">1: the observer sees the load cells, 0: the commanded forces (the paper mode).</xhtml>
           </documentation>
         </variable>
         <addData>

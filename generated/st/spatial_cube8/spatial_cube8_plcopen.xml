@@ -15,10 +15,11 @@ Operations per function block:
 - FB_Gravity: 0 ops
 - FB_FkStep: 916 ops (add 254, sub 147, mul 467, div 14, sqrt 14, sin 3, cos 3, max 14)
 - FB_Velocity: 899 ops (add 245, sub 136, mul 467, div 14, neg 3, sqrt 14, sin 3, cos 3, max 14)
-- FB_LawIntegral: 1389 ops (add 302, sub 225, mul 669, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 30, select 30)
-- FB_LawTerminal: 1329 ops (add 270, sub 215, mul 627, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 36, select 30)
+- FB_LawIntegral: 1397 ops (add 302, sub 225, mul 669, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 30, select 38)
+- FB_LawTerminal: 1337 ops (add 270, sub 215, mul 627, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 36, select 38)
+- FB_LawCompliant: 1245 ops (add 275, sub 232, mul 607, div 22, neg 31, sqrt 17, sin 3, cos 3, max 47, select 8)
 - FB_CableRates: 407 ops (add 79, sub 88, mul 207, div 8, neg 3, sqrt 8, sin 3, cos 3, max 8)
-- FB_Drive: 90 ops (add 16, sub 16, mul 24, neg 1, min 16, max 17)
+- FB_Drive: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -9354,6 +9355,27 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
               </documentation>
             </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="8" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
+              </documentation>
+            </variable>
             <variable name="aBeta1">
               <type>
                 <array>
@@ -10795,28 +10817,20 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1309"><type><LREAL /></type></variable>
             <variable name="fT1310"><type><LREAL /></type></variable>
             <variable name="fT1312"><type><LREAL /></type></variable>
-            <variable name="fT1314"><type><LREAL /></type></variable>
             <variable name="fT1316"><type><LREAL /></type></variable>
-            <variable name="fT1318"><type><LREAL /></type></variable>
+            <variable name="fT1317"><type><LREAL /></type></variable>
             <variable name="fT1320"><type><LREAL /></type></variable>
-            <variable name="fT1322"><type><LREAL /></type></variable>
+            <variable name="fT1321"><type><LREAL /></type></variable>
             <variable name="fT1324"><type><LREAL /></type></variable>
-            <variable name="fT1326"><type><LREAL /></type></variable>
+            <variable name="fT1325"><type><LREAL /></type></variable>
             <variable name="fT1328"><type><LREAL /></type></variable>
             <variable name="fT1329"><type><LREAL /></type></variable>
-            <variable name="fT1330"><type><LREAL /></type></variable>
-            <variable name="fT1331"><type><LREAL /></type></variable>
             <variable name="fT1332"><type><LREAL /></type></variable>
             <variable name="fT1333"><type><LREAL /></type></variable>
-            <variable name="fT1334"><type><LREAL /></type></variable>
-            <variable name="fT1335"><type><LREAL /></type></variable>
             <variable name="fT1336"><type><LREAL /></type></variable>
             <variable name="fT1337"><type><LREAL /></type></variable>
-            <variable name="fT1338"><type><LREAL /></type></variable>
-            <variable name="fT1339"><type><LREAL /></type></variable>
+            <variable name="fT1340"><type><LREAL /></type></variable>
             <variable name="fT1341"><type><LREAL /></type></variable>
-            <variable name="fT1342"><type><LREAL /></type></variable>
-            <variable name="fT1343"><type><LREAL /></type></variable>
             <variable name="fT1344"><type><LREAL /></type></variable>
             <variable name="fT1345"><type><LREAL /></type></variable>
             <variable name="fT1346"><type><LREAL /></type></variable>
@@ -10830,17 +10844,18 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1354"><type><LREAL /></type></variable>
             <variable name="fT1355"><type><LREAL /></type></variable>
             <variable name="fT1356"><type><LREAL /></type></variable>
-            <variable name="fT1357"><type><LREAL /></type></variable>
             <variable name="fT1358"><type><LREAL /></type></variable>
             <variable name="fT1359"><type><LREAL /></type></variable>
             <variable name="fT1360"><type><LREAL /></type></variable>
             <variable name="fT1361"><type><LREAL /></type></variable>
             <variable name="fT1362"><type><LREAL /></type></variable>
             <variable name="fT1363"><type><LREAL /></type></variable>
+            <variable name="fT1364"><type><LREAL /></type></variable>
             <variable name="fT1365"><type><LREAL /></type></variable>
             <variable name="fT1366"><type><LREAL /></type></variable>
             <variable name="fT1367"><type><LREAL /></type></variable>
             <variable name="fT1368"><type><LREAL /></type></variable>
+            <variable name="fT1369"><type><LREAL /></type></variable>
             <variable name="fT1370"><type><LREAL /></type></variable>
             <variable name="fT1371"><type><LREAL /></type></variable>
             <variable name="fT1372"><type><LREAL /></type></variable>
@@ -10852,15 +10867,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1378"><type><LREAL /></type></variable>
             <variable name="fT1379"><type><LREAL /></type></variable>
             <variable name="fT1380"><type><LREAL /></type></variable>
-            <variable name="fT1381"><type><LREAL /></type></variable>
             <variable name="fT1382"><type><LREAL /></type></variable>
             <variable name="fT1383"><type><LREAL /></type></variable>
             <variable name="fT1384"><type><LREAL /></type></variable>
             <variable name="fT1385"><type><LREAL /></type></variable>
-            <variable name="fT1386"><type><LREAL /></type></variable>
             <variable name="fT1387"><type><LREAL /></type></variable>
             <variable name="fT1388"><type><LREAL /></type></variable>
             <variable name="fT1389"><type><LREAL /></type></variable>
+            <variable name="fT1390"><type><LREAL /></type></variable>
             <variable name="fT1391"><type><LREAL /></type></variable>
             <variable name="fT1392"><type><LREAL /></type></variable>
             <variable name="fT1393"><type><LREAL /></type></variable>
@@ -10877,7 +10891,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1404"><type><LREAL /></type></variable>
             <variable name="fT1405"><type><LREAL /></type></variable>
             <variable name="fT1406"><type><LREAL /></type></variable>
-            <variable name="fT1407"><type><LREAL /></type></variable>
             <variable name="fT1408"><type><LREAL /></type></variable>
             <variable name="fT1409"><type><LREAL /></type></variable>
             <variable name="fT1410"><type><LREAL /></type></variable>
@@ -10943,35 +10956,35 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1470"><type><LREAL /></type></variable>
             <variable name="fT1471"><type><LREAL /></type></variable>
             <variable name="fT1472"><type><LREAL /></type></variable>
+            <variable name="fT1473"><type><LREAL /></type></variable>
             <variable name="fT1474"><type><LREAL /></type></variable>
             <variable name="fT1475"><type><LREAL /></type></variable>
             <variable name="fT1476"><type><LREAL /></type></variable>
             <variable name="fT1477"><type><LREAL /></type></variable>
             <variable name="fT1478"><type><LREAL /></type></variable>
             <variable name="fT1479"><type><LREAL /></type></variable>
+            <variable name="fT1480"><type><LREAL /></type></variable>
             <variable name="fT1481"><type><LREAL /></type></variable>
             <variable name="fT1482"><type><LREAL /></type></variable>
             <variable name="fT1483"><type><LREAL /></type></variable>
             <variable name="fT1484"><type><LREAL /></type></variable>
             <variable name="fT1485"><type><LREAL /></type></variable>
             <variable name="fT1486"><type><LREAL /></type></variable>
+            <variable name="fT1487"><type><LREAL /></type></variable>
             <variable name="fT1488"><type><LREAL /></type></variable>
             <variable name="fT1489"><type><LREAL /></type></variable>
-            <variable name="fT1490"><type><LREAL /></type></variable>
             <variable name="fT1491"><type><LREAL /></type></variable>
             <variable name="fT1492"><type><LREAL /></type></variable>
             <variable name="fT1493"><type><LREAL /></type></variable>
             <variable name="fT1494"><type><LREAL /></type></variable>
             <variable name="fT1495"><type><LREAL /></type></variable>
             <variable name="fT1496"><type><LREAL /></type></variable>
-            <variable name="fT1497"><type><LREAL /></type></variable>
             <variable name="fT1498"><type><LREAL /></type></variable>
             <variable name="fT1499"><type><LREAL /></type></variable>
             <variable name="fT1500"><type><LREAL /></type></variable>
             <variable name="fT1501"><type><LREAL /></type></variable>
             <variable name="fT1502"><type><LREAL /></type></variable>
             <variable name="fT1503"><type><LREAL /></type></variable>
-            <variable name="fT1504"><type><LREAL /></type></variable>
             <variable name="fT1505"><type><LREAL /></type></variable>
             <variable name="fT1506"><type><LREAL /></type></variable>
             <variable name="fT1507"><type><LREAL /></type></variable>
@@ -10983,6 +10996,23 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1513"><type><LREAL /></type></variable>
             <variable name="fT1514"><type><LREAL /></type></variable>
             <variable name="fT1515"><type><LREAL /></type></variable>
+            <variable name="fT1516"><type><LREAL /></type></variable>
+            <variable name="fT1517"><type><LREAL /></type></variable>
+            <variable name="fT1518"><type><LREAL /></type></variable>
+            <variable name="fT1519"><type><LREAL /></type></variable>
+            <variable name="fT1520"><type><LREAL /></type></variable>
+            <variable name="fT1521"><type><LREAL /></type></variable>
+            <variable name="fT1522"><type><LREAL /></type></variable>
+            <variable name="fT1523"><type><LREAL /></type></variable>
+            <variable name="fT1524"><type><LREAL /></type></variable>
+            <variable name="fT1525"><type><LREAL /></type></variable>
+            <variable name="fT1526"><type><LREAL /></type></variable>
+            <variable name="fT1527"><type><LREAL /></type></variable>
+            <variable name="fT1528"><type><LREAL /></type></variable>
+            <variable name="fT1529"><type><LREAL /></type></variable>
+            <variable name="fT1530"><type><LREAL /></type></variable>
+            <variable name="fT1531"><type><LREAL /></type></variable>
+            <variable name="fT1532"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -11095,7 +11125,7 @@ fT109 := aZ1[2] - fT108;
 fT110 := aBeta2[2] * fT109;
 fT111 := fPeriod * fT110;
 fT112 := aZ2[2] - fT111;
-fT113 := fT7 * fT112;
+fT113 := fT112 * fT7;
 fT114 := fT102 - fT113;
 IF fInit &gt; 0.0 THEN
     fT116 := fT114;
@@ -11104,7 +11134,7 @@ ELSE
 END_IF
 fT118 := aXdDdd[2] * fT7;
 fT119 := fT113 - fT102;
-fT121 := fT7 * fT108;
+fT121 := fT108 * fT7;
 fT122 := ABS(fT121);
 fT123 := (-1.0E-300) + fT122;
 fT124 := F_Max(1.0E-300, fT122);
@@ -11199,7 +11229,7 @@ ELSE
 END_IF
 fT205 := aXdDdd[3] * fT7;
 fT206 := fT200 - fT187;
-fT208 := fT7 * fT193;
+fT208 := fT193 * fT7;
 fT209 := ABS(fT208);
 fT210 := (-1.0E-300) + fT209;
 fT211 := F_Max(1.0E-300, fT209);
@@ -12380,194 +12410,234 @@ fT1308 := fT1306 + fT1307;
 fT1309 := -fT1308;
 fT1310 := fT1293 - fT1292;
 fT1312 := 1.0 / 2.23606797749979;
-fT1314 := fT1287 * aUPrev[8];
-fT1316 := fT1249 * aUPrev[7];
-fT1318 := fT1211 * aUPrev[6];
-fT1320 := fT1174 * aUPrev[5];
-fT1322 := fT1138 * aUPrev[4];
-fT1324 := fT1099 * aUPrev[3];
-fT1326 := fT1015 * aUPrev[1];
-fT1328 := fT1057 * aUPrev[2];
-fT1329 := fT1326 + fT1328;
-fT1330 := fT1324 + fT1329;
-fT1331 := fT1322 + fT1330;
-fT1332 := fT1320 + fT1331;
-fT1333 := fT1318 + fT1332;
-fT1334 := fT1316 + fT1333;
-fT1335 := fT1314 + fT1334;
-fT1336 := fT1335 * fT1312;
-fT1337 := fT1312 * fT1336;
-fT1338 := aZ2[1] + fT1337;
-fT1339 := fT1338 - aXdDd[1];
-fT1341 := aBeta1[1] * fT16;
-fT1342 := fT1339 - fT1341;
-fT1343 := fPeriod * fT1342;
-fT1344 := aZ1[1] + fT1343;
-fT1345 := fT1289 * aUPrev[8];
-fT1346 := fT1251 * aUPrev[7];
-fT1347 := fT1213 * aUPrev[6];
-fT1348 := fT1176 * aUPrev[5];
-fT1349 := fT1140 * aUPrev[4];
-fT1350 := fT1101 * aUPrev[3];
-fT1351 := fT1017 * aUPrev[1];
-fT1352 := fT1059 * aUPrev[2];
-fT1353 := fT1351 + fT1352;
-fT1354 := fT1350 + fT1353;
-fT1355 := fT1349 + fT1354;
-fT1356 := fT1348 + fT1355;
-fT1357 := fT1347 + fT1356;
-fT1358 := fT1346 + fT1357;
-fT1359 := fT1345 + fT1358;
-fT1360 := fT1359 * fT1312;
-fT1361 := fT1312 * fT1360;
-fT1362 := aZ2[2] + fT1361;
-fT1363 := fT1362 - aXdDd[2];
-fT1365 := aBeta1[2] * fT109;
-fT1366 := fT1363 - fT1365;
-fT1367 := fPeriod * fT1366;
-fT1368 := aZ1[2] + fT1367;
-fT1370 := fT1291 * aUPrev[8];
-fT1371 := fT1253 * aUPrev[7];
-fT1372 := fT1215 * aUPrev[6];
-fT1373 := fT1178 * aUPrev[5];
-fT1374 := fT1142 * aUPrev[4];
-fT1375 := fT1103 * aUPrev[3];
-fT1376 := fT1019 * aUPrev[1];
-fT1377 := fT1061 * aUPrev[2];
-fT1378 := fT1376 + fT1377;
-fT1379 := fT1375 + fT1378;
-fT1380 := fT1374 + fT1379;
-fT1381 := fT1373 - fT1380;
-fT1382 := fT1372 + fT1381;
-fT1383 := fT1371 + fT1382;
-fT1384 := fT1370 + fT1383;
-fT1385 := 49.050000000000004 + fT1384;
-fT1386 := fT1385 * fT1312;
-fT1387 := fT1312 * fT1386;
-fT1388 := aZ2[3] - fT1387;
-fT1389 := fT1388 - aXdDd[3];
-fT1391 := aBeta1[3] * fT194;
-fT1392 := fT1389 - fT1391;
-fT1393 := fPeriod * fT1392;
-fT1394 := aZ1[3] + fT1393;
-fT1395 := fT1304 - fT1295;
-fT1396 := fT1395 * aUPrev[8];
-fT1397 := fT1266 - fT1257;
-fT1398 := fT1397 * aUPrev[7];
-fT1399 := fT1228 - fT1219;
-fT1400 := fT1399 * aUPrev[6];
-fT1401 := fT1191 - fT1182;
-fT1402 := fT1401 * aUPrev[5];
-fT1403 := fT1156 - fT1147;
-fT1404 := fT1403 * aUPrev[4];
-fT1405 := fT1117 - fT1108;
-fT1406 := fT1405 * aUPrev[3];
-fT1407 := fT1033 - fT1024;
-fT1408 := fT1407 * aUPrev[1];
-fT1409 := fT1075 - fT1066;
-fT1410 := fT1409 * aUPrev[2];
-fT1411 := fT1408 + fT1410;
-fT1412 := fT1406 + fT1411;
-fT1413 := fT1404 + fT1412;
-fT1414 := fT1402 + fT1413;
-fT1415 := fT1400 + fT1414;
-fT1416 := fT1398 + fT1415;
-fT1417 := fT1396 + fT1416;
-fT1418 := fT672 - fT1417;
-fT1419 := fT1418 * fT357;
-fT1420 := fT382 * fT1419;
-fT1421 := fT1037 * aUPrev[1];
-fT1422 := fT1079 * aUPrev[2];
-fT1423 := fT1421 - fT1422;
-fT1424 := fT1120 - fT1119;
-fT1425 := fT1424 * aUPrev[3];
-fT1426 := fT1423 - fT1425;
-fT1427 := fT1159 - fT1158;
-fT1428 := fT1427 * aUPrev[4];
-fT1429 := fT1426 - fT1428;
-fT1430 := fT1195 * aUPrev[5];
-fT1431 := fT1429 - fT1430;
-fT1432 := fT1232 * aUPrev[6];
-fT1433 := fT1431 - fT1432;
-fT1434 := fT1270 * aUPrev[7];
-fT1435 := fT1433 - fT1434;
-fT1436 := fT1308 * aUPrev[8];
-fT1437 := fT1435 - fT1436;
-fT1438 := fT1437 + fT720;
-fT1439 := fT1420 - fT1438;
-fT1440 := fT394 * fT1439;
-fT1441 := fT1294 * aUPrev[8];
-fT1442 := fT1256 * aUPrev[7];
-fT1443 := fT1218 * aUPrev[6];
-fT1444 := fT1181 * aUPrev[5];
-fT1445 := fT1146 * aUPrev[4];
-fT1446 := fT1107 * aUPrev[3];
-fT1447 := fT1023 * aUPrev[1];
-fT1448 := fT1065 * aUPrev[2];
-fT1449 := fT1447 + fT1448;
-fT1450 := fT1446 + fT1449;
-fT1451 := fT1445 + fT1450;
-fT1452 := fT1444 + fT1451;
-fT1453 := fT1443 + fT1452;
-fT1454 := fT1442 + fT1453;
-fT1455 := fT1441 + fT1454;
-fT1456 := fT586 - fT1455;
-fT1457 := fT395 * fT1440;
-fT1458 := fT358 * fT1419;
-fT1459 := fT1457 - fT1458;
-fT1460 := fT1456 + fT1459;
-fT1461 := fT1460 * fT401;
-fT1462 := fT401 * fT1461;
-fT1463 := fT395 * fT1462;
-fT1464 := fT1440 + fT1463;
-fT1465 := fT394 * fT1464;
-fT1466 := fT382 * fT1465;
-fT1467 := fT358 * fT1462;
-fT1468 := fT1466 - fT1467;
-fT1469 := fT1419 + fT1468;
-fT1470 := fT357 * fT1469;
-fT1471 := aZ2[4] - fT1470;
-fT1472 := fT1471 - aXdDd[4];
-fT1474 := aBeta1[4] * fT803;
-fT1475 := fT1472 - fT1474;
-fT1476 := fPeriod * fT1475;
-fT1477 := aZ1[4] + fT1476;
-fT1478 := aZ2[5] + fT1465;
-fT1479 := fT1478 - aXdDd[5];
-fT1481 := aBeta1[5] * fT894;
-fT1482 := fT1479 - fT1481;
-fT1483 := fPeriod * fT1482;
-fT1484 := aZ1[5] + fT1483;
-fT1485 := aZ2[6] - fT1462;
-fT1486 := fT1485 - aXdDd[6];
-fT1488 := aBeta1[6] * fT332;
-fT1489 := fT1486 - fT1488;
-fT1490 := fPeriod * fT1489;
-fT1491 := aZ1[6] + fT1490;
-fT1492 := 5.0 * fT19;
-fT1493 := -fT1492;
-fT1494 := 5.0 * fT112;
-fT1495 := -fT1494;
-fT1496 := 5.0 * fT197;
-fT1497 := -fT1496;
-fT1498 := fT324 * fT335;
-fT1499 := fT354 * fT806;
-fT1500 := fT887 * fT897;
-fT1501 := fT1499 + fT1500;
-fT1502 := fT1498 + fT1501;
-fT1503 := -fT1502;
-fT1504 := fT972 * fT335;
-fT1505 := fT381 * fT806;
-fT1506 := fT389 * fT897;
-fT1507 := fT1505 + fT1506;
-fT1508 := fT1504 + fT1507;
-fT1509 := -fT1508;
-fT1510 := fT341 * fT335;
-fT1511 := fT349 * fT806;
-fT1512 := fT376 * fT897;
-fT1513 := fT1511 + fT1512;
-fT1514 := fT1510 + fT1513;
-fT1515 := -fT1514;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1316 := aUMeas[8];
+ELSE
+    fT1316 := aUPrev[8];
+END_IF
+fT1317 := fT1287 * fT1316;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1320 := aUMeas[7];
+ELSE
+    fT1320 := aUPrev[7];
+END_IF
+fT1321 := fT1249 * fT1320;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1324 := aUMeas[6];
+ELSE
+    fT1324 := aUPrev[6];
+END_IF
+fT1325 := fT1211 * fT1324;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1328 := aUMeas[5];
+ELSE
+    fT1328 := aUPrev[5];
+END_IF
+fT1329 := fT1174 * fT1328;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1332 := aUMeas[4];
+ELSE
+    fT1332 := aUPrev[4];
+END_IF
+fT1333 := fT1138 * fT1332;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1336 := aUMeas[3];
+ELSE
+    fT1336 := aUPrev[3];
+END_IF
+fT1337 := fT1099 * fT1336;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1340 := aUMeas[1];
+ELSE
+    fT1340 := aUPrev[1];
+END_IF
+fT1341 := fT1015 * fT1340;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1344 := aUMeas[2];
+ELSE
+    fT1344 := aUPrev[2];
+END_IF
+fT1345 := fT1057 * fT1344;
+fT1346 := fT1341 + fT1345;
+fT1347 := fT1337 + fT1346;
+fT1348 := fT1333 + fT1347;
+fT1349 := fT1329 + fT1348;
+fT1350 := fT1325 + fT1349;
+fT1351 := fT1321 + fT1350;
+fT1352 := fT1317 + fT1351;
+fT1353 := fT1352 * fT1312;
+fT1354 := fT1312 * fT1353;
+fT1355 := aZ2[1] + fT1354;
+fT1356 := fT1355 - aXdDd[1];
+fT1358 := aBeta1[1] * fT16;
+fT1359 := fT1356 - fT1358;
+fT1360 := fPeriod * fT1359;
+fT1361 := aZ1[1] + fT1360;
+fT1362 := fT1289 * fT1316;
+fT1363 := fT1251 * fT1320;
+fT1364 := fT1213 * fT1324;
+fT1365 := fT1176 * fT1328;
+fT1366 := fT1140 * fT1332;
+fT1367 := fT1101 * fT1336;
+fT1368 := fT1017 * fT1340;
+fT1369 := fT1059 * fT1344;
+fT1370 := fT1368 + fT1369;
+fT1371 := fT1367 + fT1370;
+fT1372 := fT1366 + fT1371;
+fT1373 := fT1365 + fT1372;
+fT1374 := fT1364 + fT1373;
+fT1375 := fT1363 + fT1374;
+fT1376 := fT1362 + fT1375;
+fT1377 := fT1376 * fT1312;
+fT1378 := fT1312 * fT1377;
+fT1379 := aZ2[2] + fT1378;
+fT1380 := fT1379 - aXdDd[2];
+fT1382 := aBeta1[2] * fT109;
+fT1383 := fT1380 - fT1382;
+fT1384 := fPeriod * fT1383;
+fT1385 := aZ1[2] + fT1384;
+fT1387 := fT1291 * fT1316;
+fT1388 := fT1253 * fT1320;
+fT1389 := fT1215 * fT1324;
+fT1390 := fT1178 * fT1328;
+fT1391 := fT1142 * fT1332;
+fT1392 := fT1103 * fT1336;
+fT1393 := fT1019 * fT1340;
+fT1394 := fT1061 * fT1344;
+fT1395 := fT1393 + fT1394;
+fT1396 := fT1392 + fT1395;
+fT1397 := fT1391 + fT1396;
+fT1398 := fT1390 - fT1397;
+fT1399 := fT1389 + fT1398;
+fT1400 := fT1388 + fT1399;
+fT1401 := fT1387 + fT1400;
+fT1402 := 49.050000000000004 + fT1401;
+fT1403 := fT1402 * fT1312;
+fT1404 := fT1312 * fT1403;
+fT1405 := aZ2[3] - fT1404;
+fT1406 := fT1405 - aXdDd[3];
+fT1408 := aBeta1[3] * fT194;
+fT1409 := fT1406 - fT1408;
+fT1410 := fPeriod * fT1409;
+fT1411 := aZ1[3] + fT1410;
+fT1412 := fT1304 - fT1295;
+fT1413 := fT1412 * fT1316;
+fT1414 := fT1266 - fT1257;
+fT1415 := fT1414 * fT1320;
+fT1416 := fT1228 - fT1219;
+fT1417 := fT1416 * fT1324;
+fT1418 := fT1191 - fT1182;
+fT1419 := fT1418 * fT1328;
+fT1420 := fT1156 - fT1147;
+fT1421 := fT1420 * fT1332;
+fT1422 := fT1117 - fT1108;
+fT1423 := fT1422 * fT1336;
+fT1424 := fT1033 - fT1024;
+fT1425 := fT1424 * fT1340;
+fT1426 := fT1075 - fT1066;
+fT1427 := fT1426 * fT1344;
+fT1428 := fT1425 + fT1427;
+fT1429 := fT1423 + fT1428;
+fT1430 := fT1421 + fT1429;
+fT1431 := fT1419 + fT1430;
+fT1432 := fT1417 + fT1431;
+fT1433 := fT1415 + fT1432;
+fT1434 := fT1413 + fT1433;
+fT1435 := fT672 - fT1434;
+fT1436 := fT1435 * fT357;
+fT1437 := fT382 * fT1436;
+fT1438 := fT1037 * fT1340;
+fT1439 := fT1079 * fT1344;
+fT1440 := fT1438 - fT1439;
+fT1441 := fT1120 - fT1119;
+fT1442 := fT1441 * fT1336;
+fT1443 := fT1440 - fT1442;
+fT1444 := fT1159 - fT1158;
+fT1445 := fT1444 * fT1332;
+fT1446 := fT1443 - fT1445;
+fT1447 := fT1195 * fT1328;
+fT1448 := fT1446 - fT1447;
+fT1449 := fT1232 * fT1324;
+fT1450 := fT1448 - fT1449;
+fT1451 := fT1270 * fT1320;
+fT1452 := fT1450 - fT1451;
+fT1453 := fT1308 * fT1316;
+fT1454 := fT1452 - fT1453;
+fT1455 := fT1454 + fT720;
+fT1456 := fT1437 - fT1455;
+fT1457 := fT394 * fT1456;
+fT1458 := fT1294 * fT1316;
+fT1459 := fT1256 * fT1320;
+fT1460 := fT1218 * fT1324;
+fT1461 := fT1181 * fT1328;
+fT1462 := fT1146 * fT1332;
+fT1463 := fT1107 * fT1336;
+fT1464 := fT1023 * fT1340;
+fT1465 := fT1065 * fT1344;
+fT1466 := fT1464 + fT1465;
+fT1467 := fT1463 + fT1466;
+fT1468 := fT1462 + fT1467;
+fT1469 := fT1461 + fT1468;
+fT1470 := fT1460 + fT1469;
+fT1471 := fT1459 + fT1470;
+fT1472 := fT1458 + fT1471;
+fT1473 := fT586 - fT1472;
+fT1474 := fT395 * fT1457;
+fT1475 := fT358 * fT1436;
+fT1476 := fT1474 - fT1475;
+fT1477 := fT1473 + fT1476;
+fT1478 := fT1477 * fT401;
+fT1479 := fT401 * fT1478;
+fT1480 := fT395 * fT1479;
+fT1481 := fT1457 + fT1480;
+fT1482 := fT394 * fT1481;
+fT1483 := fT382 * fT1482;
+fT1484 := fT358 * fT1479;
+fT1485 := fT1483 - fT1484;
+fT1486 := fT1436 + fT1485;
+fT1487 := fT357 * fT1486;
+fT1488 := aZ2[4] - fT1487;
+fT1489 := fT1488 - aXdDd[4];
+fT1491 := aBeta1[4] * fT803;
+fT1492 := fT1489 - fT1491;
+fT1493 := fPeriod * fT1492;
+fT1494 := aZ1[4] + fT1493;
+fT1495 := aZ2[5] + fT1482;
+fT1496 := fT1495 - aXdDd[5];
+fT1498 := aBeta1[5] * fT894;
+fT1499 := fT1496 - fT1498;
+fT1500 := fPeriod * fT1499;
+fT1501 := aZ1[5] + fT1500;
+fT1502 := aZ2[6] - fT1479;
+fT1503 := fT1502 - aXdDd[6];
+fT1505 := aBeta1[6] * fT332;
+fT1506 := fT1503 - fT1505;
+fT1507 := fPeriod * fT1506;
+fT1508 := aZ1[6] + fT1507;
+fT1509 := 5.0 * fT19;
+fT1510 := -fT1509;
+fT1511 := 5.0 * fT112;
+fT1512 := -fT1511;
+fT1513 := 5.0 * fT197;
+fT1514 := -fT1513;
+fT1515 := fT324 * fT335;
+fT1516 := fT354 * fT806;
+fT1517 := fT887 * fT897;
+fT1518 := fT1516 + fT1517;
+fT1519 := fT1515 + fT1518;
+fT1520 := -fT1519;
+fT1521 := fT972 * fT335;
+fT1522 := fT381 * fT806;
+fT1523 := fT389 * fT897;
+fT1524 := fT1522 + fT1523;
+fT1525 := fT1521 + fT1524;
+fT1526 := -fT1525;
+fT1527 := fT341 * fT335;
+fT1528 := fT349 * fT806;
+fT1529 := fT376 * fT897;
+fT1530 := fT1528 + fT1529;
+fT1531 := fT1527 + fT1530;
+fT1532 := -fT1531;
 (* Results: w, ubar_next, sbar, j, z1_next, z2_next, disturbance *)
 aW[1] := fT100;
 aW[2] := fT185;
@@ -12635,24 +12705,24 @@ aJ[8, 3] := fT1291;
 aJ[8, 4] := fT1305;
 aJ[8, 5] := fT1309;
 aJ[8, 6] := fT1310;
-aZ1Next[1] := fT1344;
-aZ1Next[2] := fT1368;
-aZ1Next[3] := fT1394;
-aZ1Next[4] := fT1477;
-aZ1Next[5] := fT1484;
-aZ1Next[6] := fT1491;
+aZ1Next[1] := fT1361;
+aZ1Next[2] := fT1385;
+aZ1Next[3] := fT1411;
+aZ1Next[4] := fT1494;
+aZ1Next[5] := fT1501;
+aZ1Next[6] := fT1508;
 aZ2Next[1] := fT19;
 aZ2Next[2] := fT112;
 aZ2Next[3] := fT197;
 aZ2Next[4] := fT806;
 aZ2Next[5] := fT897;
 aZ2Next[6] := fT335;
-aDisturbance[1] := fT1493;
-aDisturbance[2] := fT1495;
-aDisturbance[3] := fT1497;
-aDisturbance[4] := fT1503;
-aDisturbance[5] := fT1509;
-aDisturbance[6] := fT1515;
+aDisturbance[1] := fT1510;
+aDisturbance[2] := fT1512;
+aDisturbance[3] := fT1514;
+aDisturbance[4] := fT1520;
+aDisturbance[5] := fT1526;
+aDisturbance[6] := fT1532;
 </xhtml>
           </ST>
         </body>
@@ -12663,7 +12733,7 @@ Generated by taut-gen 0.1.0 from robots/spatial-cube8.toml (fnv1a64 1cdd315225b4
 One cycle of the extended-state observer (eq. 14) and tracking law B (eqs. 23–33).
 ū is updated by backward Euler on its stiff linear part, stable for any gains.
 
-Operations: 1389 ops (add 302, sub 225, mul 669, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 30, select 30).
+Operations: 1397 ops (add 302, sub 225, mul 669, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 24, ln 12, abs 12, sign 18, max 30, select 38).
 Divisions by a variable: 18, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
@@ -12786,6 +12856,27 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
               </type>
               <documentation>
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="8" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
               </documentation>
             </variable>
             <variable name="aBeta1">
@@ -14128,28 +14219,20 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1228"><type><LREAL /></type></variable>
             <variable name="fT1229"><type><LREAL /></type></variable>
             <variable name="fT1231"><type><LREAL /></type></variable>
-            <variable name="fT1233"><type><LREAL /></type></variable>
             <variable name="fT1235"><type><LREAL /></type></variable>
-            <variable name="fT1237"><type><LREAL /></type></variable>
+            <variable name="fT1236"><type><LREAL /></type></variable>
             <variable name="fT1239"><type><LREAL /></type></variable>
-            <variable name="fT1241"><type><LREAL /></type></variable>
+            <variable name="fT1240"><type><LREAL /></type></variable>
             <variable name="fT1243"><type><LREAL /></type></variable>
-            <variable name="fT1245"><type><LREAL /></type></variable>
+            <variable name="fT1244"><type><LREAL /></type></variable>
             <variable name="fT1247"><type><LREAL /></type></variable>
             <variable name="fT1248"><type><LREAL /></type></variable>
-            <variable name="fT1249"><type><LREAL /></type></variable>
-            <variable name="fT1250"><type><LREAL /></type></variable>
             <variable name="fT1251"><type><LREAL /></type></variable>
             <variable name="fT1252"><type><LREAL /></type></variable>
-            <variable name="fT1253"><type><LREAL /></type></variable>
-            <variable name="fT1254"><type><LREAL /></type></variable>
             <variable name="fT1255"><type><LREAL /></type></variable>
             <variable name="fT1256"><type><LREAL /></type></variable>
-            <variable name="fT1257"><type><LREAL /></type></variable>
-            <variable name="fT1258"><type><LREAL /></type></variable>
+            <variable name="fT1259"><type><LREAL /></type></variable>
             <variable name="fT1260"><type><LREAL /></type></variable>
-            <variable name="fT1261"><type><LREAL /></type></variable>
-            <variable name="fT1262"><type><LREAL /></type></variable>
             <variable name="fT1263"><type><LREAL /></type></variable>
             <variable name="fT1264"><type><LREAL /></type></variable>
             <variable name="fT1265"><type><LREAL /></type></variable>
@@ -14163,13 +14246,13 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1273"><type><LREAL /></type></variable>
             <variable name="fT1274"><type><LREAL /></type></variable>
             <variable name="fT1275"><type><LREAL /></type></variable>
-            <variable name="fT1276"><type><LREAL /></type></variable>
             <variable name="fT1277"><type><LREAL /></type></variable>
             <variable name="fT1278"><type><LREAL /></type></variable>
             <variable name="fT1279"><type><LREAL /></type></variable>
             <variable name="fT1280"><type><LREAL /></type></variable>
             <variable name="fT1281"><type><LREAL /></type></variable>
             <variable name="fT1282"><type><LREAL /></type></variable>
+            <variable name="fT1283"><type><LREAL /></type></variable>
             <variable name="fT1284"><type><LREAL /></type></variable>
             <variable name="fT1285"><type><LREAL /></type></variable>
             <variable name="fT1286"><type><LREAL /></type></variable>
@@ -14186,7 +14269,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1297"><type><LREAL /></type></variable>
             <variable name="fT1298"><type><LREAL /></type></variable>
             <variable name="fT1299"><type><LREAL /></type></variable>
-            <variable name="fT1300"><type><LREAL /></type></variable>
             <variable name="fT1301"><type><LREAL /></type></variable>
             <variable name="fT1302"><type><LREAL /></type></variable>
             <variable name="fT1303"><type><LREAL /></type></variable>
@@ -14194,10 +14276,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1305"><type><LREAL /></type></variable>
             <variable name="fT1306"><type><LREAL /></type></variable>
             <variable name="fT1307"><type><LREAL /></type></variable>
+            <variable name="fT1308"><type><LREAL /></type></variable>
             <variable name="fT1309"><type><LREAL /></type></variable>
             <variable name="fT1310"><type><LREAL /></type></variable>
             <variable name="fT1311"><type><LREAL /></type></variable>
             <variable name="fT1312"><type><LREAL /></type></variable>
+            <variable name="fT1313"><type><LREAL /></type></variable>
             <variable name="fT1314"><type><LREAL /></type></variable>
             <variable name="fT1315"><type><LREAL /></type></variable>
             <variable name="fT1316"><type><LREAL /></type></variable>
@@ -14209,12 +14293,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1322"><type><LREAL /></type></variable>
             <variable name="fT1323"><type><LREAL /></type></variable>
             <variable name="fT1324"><type><LREAL /></type></variable>
-            <variable name="fT1325"><type><LREAL /></type></variable>
             <variable name="fT1326"><type><LREAL /></type></variable>
             <variable name="fT1327"><type><LREAL /></type></variable>
             <variable name="fT1328"><type><LREAL /></type></variable>
             <variable name="fT1329"><type><LREAL /></type></variable>
-            <variable name="fT1330"><type><LREAL /></type></variable>
             <variable name="fT1331"><type><LREAL /></type></variable>
             <variable name="fT1332"><type><LREAL /></type></variable>
             <variable name="fT1333"><type><LREAL /></type></variable>
@@ -14296,28 +14378,45 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT1409"><type><LREAL /></type></variable>
             <variable name="fT1410"><type><LREAL /></type></variable>
             <variable name="fT1411"><type><LREAL /></type></variable>
+            <variable name="fT1412"><type><LREAL /></type></variable>
             <variable name="fT1413"><type><LREAL /></type></variable>
             <variable name="fT1414"><type><LREAL /></type></variable>
             <variable name="fT1415"><type><LREAL /></type></variable>
             <variable name="fT1416"><type><LREAL /></type></variable>
             <variable name="fT1417"><type><LREAL /></type></variable>
             <variable name="fT1418"><type><LREAL /></type></variable>
+            <variable name="fT1419"><type><LREAL /></type></variable>
             <variable name="fT1420"><type><LREAL /></type></variable>
             <variable name="fT1421"><type><LREAL /></type></variable>
             <variable name="fT1422"><type><LREAL /></type></variable>
             <variable name="fT1423"><type><LREAL /></type></variable>
             <variable name="fT1424"><type><LREAL /></type></variable>
             <variable name="fT1425"><type><LREAL /></type></variable>
+            <variable name="fT1426"><type><LREAL /></type></variable>
             <variable name="fT1427"><type><LREAL /></type></variable>
             <variable name="fT1428"><type><LREAL /></type></variable>
-            <variable name="fT1429"><type><LREAL /></type></variable>
             <variable name="fT1430"><type><LREAL /></type></variable>
             <variable name="fT1431"><type><LREAL /></type></variable>
             <variable name="fT1432"><type><LREAL /></type></variable>
             <variable name="fT1433"><type><LREAL /></type></variable>
             <variable name="fT1434"><type><LREAL /></type></variable>
             <variable name="fT1435"><type><LREAL /></type></variable>
-            <variable name="fT1436"><type><LREAL /></type></variable>
+            <variable name="fT1437"><type><LREAL /></type></variable>
+            <variable name="fT1438"><type><LREAL /></type></variable>
+            <variable name="fT1439"><type><LREAL /></type></variable>
+            <variable name="fT1440"><type><LREAL /></type></variable>
+            <variable name="fT1441"><type><LREAL /></type></variable>
+            <variable name="fT1442"><type><LREAL /></type></variable>
+            <variable name="fT1444"><type><LREAL /></type></variable>
+            <variable name="fT1445"><type><LREAL /></type></variable>
+            <variable name="fT1446"><type><LREAL /></type></variable>
+            <variable name="fT1447"><type><LREAL /></type></variable>
+            <variable name="fT1448"><type><LREAL /></type></variable>
+            <variable name="fT1449"><type><LREAL /></type></variable>
+            <variable name="fT1450"><type><LREAL /></type></variable>
+            <variable name="fT1451"><type><LREAL /></type></variable>
+            <variable name="fT1452"><type><LREAL /></type></variable>
+            <variable name="fT1453"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -14419,7 +14518,7 @@ fT90 := 5.0 * fT89;
 fT91 := fT81 - fT90;
 fT93 := aXdDd[2] * fT6;
 fT98 := aQd[2] - aXdD[2];
-fT99 := fT6 * fT98;
+fT99 := fT98 * fT6;
 fT100 := F_Sign(fT99);
 fT101 := ABS(fT99);
 fT102 := (-1.0E-300) + fT101;
@@ -14506,7 +14605,7 @@ fT165 := 5.0 * fT164;
 fT166 := fT157 - fT165;
 fT169 := aXdDd[3] * fT6;
 fT174 := aQd[3] - aXdD[3];
-fT175 := fT6 * fT174;
+fT175 := fT174 * fT6;
 fT176 := F_Sign(fT175);
 fT177 := ABS(fT175);
 fT178 := (-1.0E-300) + fT177;
@@ -15641,208 +15740,248 @@ fT1227 := fT1225 + fT1226;
 fT1228 := -fT1227;
 fT1229 := fT1212 - fT1211;
 fT1231 := 1.0 / 2.23606797749979;
-fT1233 := fT1206 * aUPrev[8];
-fT1235 := fT1168 * aUPrev[7];
-fT1237 := fT1130 * aUPrev[6];
-fT1239 := fT1093 * aUPrev[5];
-fT1241 := fT1057 * aUPrev[4];
-fT1243 := fT1018 * aUPrev[3];
-fT1245 := fT934 * aUPrev[1];
-fT1247 := fT976 * aUPrev[2];
-fT1248 := fT1245 + fT1247;
-fT1249 := fT1243 + fT1248;
-fT1250 := fT1241 + fT1249;
-fT1251 := fT1239 + fT1250;
-fT1252 := fT1237 + fT1251;
-fT1253 := fT1235 + fT1252;
-fT1254 := fT1233 + fT1253;
-fT1255 := fT1254 * fT1231;
-fT1256 := fT1231 * fT1255;
-fT1257 := aZ2[1] + fT1256;
-fT1258 := fT1257 - aXdDd[1];
-fT1260 := aBeta1[1] * fT86;
-fT1261 := fT1258 - fT1260;
-fT1262 := fPeriod * fT1261;
-fT1263 := aZ1[1] + fT1262;
-fT1264 := fT1208 * aUPrev[8];
-fT1265 := fT1170 * aUPrev[7];
-fT1266 := fT1132 * aUPrev[6];
-fT1267 := fT1095 * aUPrev[5];
-fT1268 := fT1059 * aUPrev[4];
-fT1269 := fT1020 * aUPrev[3];
-fT1270 := fT936 * aUPrev[1];
-fT1271 := fT978 * aUPrev[2];
-fT1272 := fT1270 + fT1271;
-fT1273 := fT1269 + fT1272;
-fT1274 := fT1268 + fT1273;
-fT1275 := fT1267 + fT1274;
-fT1276 := fT1266 + fT1275;
-fT1277 := fT1265 + fT1276;
-fT1278 := fT1264 + fT1277;
-fT1279 := fT1278 * fT1231;
-fT1280 := fT1231 * fT1279;
-fT1281 := aZ2[2] + fT1280;
-fT1282 := fT1281 - aXdDd[2];
-fT1284 := aBeta1[2] * fT161;
-fT1285 := fT1282 - fT1284;
-fT1286 := fPeriod * fT1285;
-fT1287 := aZ1[2] + fT1286;
-fT1288 := fT1210 * aUPrev[8];
-fT1289 := fT1172 * aUPrev[7];
-fT1290 := fT1134 * aUPrev[6];
-fT1291 := fT1097 * aUPrev[5];
-fT1292 := fT1061 * aUPrev[4];
-fT1293 := fT1022 * aUPrev[3];
-fT1294 := fT938 * aUPrev[1];
-fT1295 := fT980 * aUPrev[2];
-fT1296 := fT1294 + fT1295;
-fT1297 := fT1293 + fT1296;
-fT1298 := fT1292 + fT1297;
-fT1299 := fT1291 - fT1298;
-fT1300 := fT1290 + fT1299;
-fT1301 := fT1289 + fT1300;
-fT1302 := fT1288 + fT1301;
-fT1303 := 49.050000000000004 + fT1302;
-fT1304 := fT1303 * fT1231;
-fT1305 := fT1231 * fT1304;
-fT1306 := aZ2[3] - fT1305;
-fT1307 := fT1306 - aXdDd[3];
-fT1309 := aBeta1[3] * fT238;
-fT1310 := fT1307 - fT1309;
-fT1311 := fPeriod * fT1310;
-fT1312 := aZ1[3] + fT1311;
-fT1314 := F_Max(fT589, 1.0E-30);
-fT1315 := SQRT(fT1314);
-IF fT1315 &lt;&gt; 0.0 THEN
-    fT1316 := 1.0 / fT1315;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1235 := aUMeas[8];
 ELSE
-    fT1316 := 0.0; (* never runs: fT1315 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT1235 := aUPrev[8];
 END_IF
-fT1317 := fT1223 - fT1214;
-fT1318 := fT1317 * aUPrev[8];
-fT1319 := fT1185 - fT1176;
-fT1320 := fT1319 * aUPrev[7];
-fT1321 := fT1147 - fT1138;
-fT1322 := fT1321 * aUPrev[6];
-fT1323 := fT1110 - fT1101;
-fT1324 := fT1323 * aUPrev[5];
-fT1325 := fT1075 - fT1066;
-fT1326 := fT1325 * aUPrev[4];
-fT1327 := fT1036 - fT1027;
-fT1328 := fT1327 * aUPrev[3];
-fT1329 := fT952 - fT943;
-fT1330 := fT1329 * aUPrev[1];
-fT1331 := fT994 - fT985;
-fT1332 := fT1331 * aUPrev[2];
-fT1333 := fT1330 + fT1332;
-fT1334 := fT1328 + fT1333;
-fT1335 := fT1326 + fT1334;
-fT1336 := fT1324 + fT1335;
-fT1337 := fT1322 + fT1336;
-fT1338 := fT1320 + fT1337;
-fT1339 := fT1318 + fT1338;
-fT1340 := fT519 - fT1339;
-fT1341 := fT1340 * fT1316;
-fT1342 := fT827 * fT1316;
-fT1343 := fT1342 * fT1342;
-fT1344 := fT833 - fT1343;
-fT1345 := F_Max(1.0E-30, fT1344);
-fT1346 := SQRT(fT1345);
-IF fT1346 &lt;&gt; 0.0 THEN
-    fT1347 := 1.0 / fT1346;
+fT1236 := fT1206 * fT1235;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1239 := aUMeas[7];
 ELSE
-    fT1347 := 0.0; (* never runs: fT1346 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT1239 := aUPrev[7];
 END_IF
-fT1348 := fT1342 * fT1341;
-fT1349 := fT956 * aUPrev[1];
-fT1350 := fT998 * aUPrev[2];
-fT1351 := fT1349 - fT1350;
-fT1352 := fT1039 - fT1038;
-fT1353 := fT1352 * aUPrev[3];
-fT1354 := fT1351 - fT1353;
-fT1355 := fT1078 - fT1077;
-fT1356 := fT1355 * aUPrev[4];
-fT1357 := fT1354 - fT1356;
-fT1358 := fT1114 * aUPrev[5];
-fT1359 := fT1357 - fT1358;
-fT1360 := fT1151 * aUPrev[6];
-fT1361 := fT1359 - fT1360;
-fT1362 := fT1189 * aUPrev[7];
-fT1363 := fT1361 - fT1362;
-fT1364 := fT1227 * aUPrev[8];
-fT1365 := fT1363 - fT1364;
-fT1366 := fT1365 + fT816;
-fT1367 := fT1348 - fT1366;
-fT1368 := fT1347 * fT1367;
-fT1369 := fT885 * fT1316;
-fT1370 := fT1342 * fT1369;
-fT1371 := fT891 - fT1370;
-fT1372 := fT1371 * fT1347;
-fT1373 := fT1369 * fT1369;
-fT1374 := fT1372 * fT1372;
-fT1375 := fT1373 + fT1374;
-fT1376 := fT879 - fT1375;
-fT1377 := F_Max(1.0E-30, fT1376);
-fT1378 := SQRT(fT1377);
-IF fT1378 &lt;&gt; 0.0 THEN
-    fT1379 := 1.0 / fT1378;
+fT1240 := fT1168 * fT1239;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1243 := aUMeas[6];
 ELSE
-    fT1379 := 0.0; (* never runs: fT1378 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT1243 := aUPrev[6];
 END_IF
-fT1380 := fT1213 * aUPrev[8];
-fT1381 := fT1175 * aUPrev[7];
-fT1382 := fT1137 * aUPrev[6];
-fT1383 := fT1100 * aUPrev[5];
-fT1384 := fT1065 * aUPrev[4];
-fT1385 := fT1026 * aUPrev[3];
-fT1386 := fT942 * aUPrev[1];
-fT1387 := fT984 * aUPrev[2];
-fT1388 := fT1386 + fT1387;
-fT1389 := fT1385 + fT1388;
-fT1390 := fT1384 + fT1389;
-fT1391 := fT1383 + fT1390;
-fT1392 := fT1382 + fT1391;
-fT1393 := fT1381 + fT1392;
-fT1394 := fT1380 + fT1393;
-fT1395 := fT874 - fT1394;
-fT1396 := fT1372 * fT1368;
-fT1397 := fT1369 * fT1341;
-fT1398 := fT1396 - fT1397;
-fT1399 := fT1395 + fT1398;
-fT1400 := fT1399 * fT1379;
-fT1401 := fT1379 * fT1400;
-fT1402 := fT1372 * fT1401;
-fT1403 := fT1368 + fT1402;
-fT1404 := fT1347 * fT1403;
-fT1405 := fT1342 * fT1404;
-fT1406 := fT1369 * fT1401;
-fT1407 := fT1405 - fT1406;
-fT1408 := fT1341 + fT1407;
-fT1409 := fT1316 * fT1408;
-fT1410 := aZ2[4] - fT1409;
-fT1411 := fT1410 - aXdDd[4];
-fT1413 := aBeta1[4] * fT729;
-fT1414 := fT1411 - fT1413;
-fT1415 := fPeriod * fT1414;
-fT1416 := aZ1[4] + fT1415;
-fT1417 := aZ2[5] + fT1404;
-fT1418 := fT1417 - aXdDd[5];
-fT1420 := aBeta1[5] * fT737;
-fT1421 := fT1418 - fT1420;
-fT1422 := fPeriod * fT1421;
-fT1423 := aZ1[5] + fT1422;
-fT1424 := aZ2[6] - fT1401;
-fT1425 := fT1424 - aXdDd[6];
-fT1427 := aBeta1[6] * fT721;
-fT1428 := fT1425 - fT1427;
-fT1429 := fPeriod * fT1428;
-fT1430 := aZ1[6] + fT1429;
-fT1431 := -fT90;
-fT1432 := -fT165;
-fT1433 := -fT242;
-fT1434 := -fT743;
-fT1435 := -fT842;
-fT1436 := -fT900;
+fT1244 := fT1130 * fT1243;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1247 := aUMeas[5];
+ELSE
+    fT1247 := aUPrev[5];
+END_IF
+fT1248 := fT1093 * fT1247;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1251 := aUMeas[4];
+ELSE
+    fT1251 := aUPrev[4];
+END_IF
+fT1252 := fT1057 * fT1251;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1255 := aUMeas[3];
+ELSE
+    fT1255 := aUPrev[3];
+END_IF
+fT1256 := fT1018 * fT1255;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1259 := aUMeas[1];
+ELSE
+    fT1259 := aUPrev[1];
+END_IF
+fT1260 := fT934 * fT1259;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1263 := aUMeas[2];
+ELSE
+    fT1263 := aUPrev[2];
+END_IF
+fT1264 := fT976 * fT1263;
+fT1265 := fT1260 + fT1264;
+fT1266 := fT1256 + fT1265;
+fT1267 := fT1252 + fT1266;
+fT1268 := fT1248 + fT1267;
+fT1269 := fT1244 + fT1268;
+fT1270 := fT1240 + fT1269;
+fT1271 := fT1236 + fT1270;
+fT1272 := fT1271 * fT1231;
+fT1273 := fT1231 * fT1272;
+fT1274 := aZ2[1] + fT1273;
+fT1275 := fT1274 - aXdDd[1];
+fT1277 := aBeta1[1] * fT86;
+fT1278 := fT1275 - fT1277;
+fT1279 := fPeriod * fT1278;
+fT1280 := aZ1[1] + fT1279;
+fT1281 := fT1208 * fT1235;
+fT1282 := fT1170 * fT1239;
+fT1283 := fT1132 * fT1243;
+fT1284 := fT1095 * fT1247;
+fT1285 := fT1059 * fT1251;
+fT1286 := fT1020 * fT1255;
+fT1287 := fT936 * fT1259;
+fT1288 := fT978 * fT1263;
+fT1289 := fT1287 + fT1288;
+fT1290 := fT1286 + fT1289;
+fT1291 := fT1285 + fT1290;
+fT1292 := fT1284 + fT1291;
+fT1293 := fT1283 + fT1292;
+fT1294 := fT1282 + fT1293;
+fT1295 := fT1281 + fT1294;
+fT1296 := fT1295 * fT1231;
+fT1297 := fT1231 * fT1296;
+fT1298 := aZ2[2] + fT1297;
+fT1299 := fT1298 - aXdDd[2];
+fT1301 := aBeta1[2] * fT161;
+fT1302 := fT1299 - fT1301;
+fT1303 := fPeriod * fT1302;
+fT1304 := aZ1[2] + fT1303;
+fT1305 := fT1210 * fT1235;
+fT1306 := fT1172 * fT1239;
+fT1307 := fT1134 * fT1243;
+fT1308 := fT1097 * fT1247;
+fT1309 := fT1061 * fT1251;
+fT1310 := fT1022 * fT1255;
+fT1311 := fT938 * fT1259;
+fT1312 := fT980 * fT1263;
+fT1313 := fT1311 + fT1312;
+fT1314 := fT1310 + fT1313;
+fT1315 := fT1309 + fT1314;
+fT1316 := fT1308 - fT1315;
+fT1317 := fT1307 + fT1316;
+fT1318 := fT1306 + fT1317;
+fT1319 := fT1305 + fT1318;
+fT1320 := 49.050000000000004 + fT1319;
+fT1321 := fT1320 * fT1231;
+fT1322 := fT1231 * fT1321;
+fT1323 := aZ2[3] - fT1322;
+fT1324 := fT1323 - aXdDd[3];
+fT1326 := aBeta1[3] * fT238;
+fT1327 := fT1324 - fT1326;
+fT1328 := fPeriod * fT1327;
+fT1329 := aZ1[3] + fT1328;
+fT1331 := F_Max(fT589, 1.0E-30);
+fT1332 := SQRT(fT1331);
+IF fT1332 &lt;&gt; 0.0 THEN
+    fT1333 := 1.0 / fT1332;
+ELSE
+    fT1333 := 0.0; (* never runs: fT1332 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1334 := fT1223 - fT1214;
+fT1335 := fT1334 * fT1235;
+fT1336 := fT1185 - fT1176;
+fT1337 := fT1336 * fT1239;
+fT1338 := fT1147 - fT1138;
+fT1339 := fT1338 * fT1243;
+fT1340 := fT1110 - fT1101;
+fT1341 := fT1340 * fT1247;
+fT1342 := fT1075 - fT1066;
+fT1343 := fT1342 * fT1251;
+fT1344 := fT1036 - fT1027;
+fT1345 := fT1344 * fT1255;
+fT1346 := fT952 - fT943;
+fT1347 := fT1346 * fT1259;
+fT1348 := fT994 - fT985;
+fT1349 := fT1348 * fT1263;
+fT1350 := fT1347 + fT1349;
+fT1351 := fT1345 + fT1350;
+fT1352 := fT1343 + fT1351;
+fT1353 := fT1341 + fT1352;
+fT1354 := fT1339 + fT1353;
+fT1355 := fT1337 + fT1354;
+fT1356 := fT1335 + fT1355;
+fT1357 := fT519 - fT1356;
+fT1358 := fT1357 * fT1333;
+fT1359 := fT827 * fT1333;
+fT1360 := fT1359 * fT1359;
+fT1361 := fT833 - fT1360;
+fT1362 := F_Max(1.0E-30, fT1361);
+fT1363 := SQRT(fT1362);
+IF fT1363 &lt;&gt; 0.0 THEN
+    fT1364 := 1.0 / fT1363;
+ELSE
+    fT1364 := 0.0; (* never runs: fT1363 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1365 := fT1359 * fT1358;
+fT1366 := fT956 * fT1259;
+fT1367 := fT998 * fT1263;
+fT1368 := fT1366 - fT1367;
+fT1369 := fT1039 - fT1038;
+fT1370 := fT1369 * fT1255;
+fT1371 := fT1368 - fT1370;
+fT1372 := fT1078 - fT1077;
+fT1373 := fT1372 * fT1251;
+fT1374 := fT1371 - fT1373;
+fT1375 := fT1114 * fT1247;
+fT1376 := fT1374 - fT1375;
+fT1377 := fT1151 * fT1243;
+fT1378 := fT1376 - fT1377;
+fT1379 := fT1189 * fT1239;
+fT1380 := fT1378 - fT1379;
+fT1381 := fT1227 * fT1235;
+fT1382 := fT1380 - fT1381;
+fT1383 := fT1382 + fT816;
+fT1384 := fT1365 - fT1383;
+fT1385 := fT1364 * fT1384;
+fT1386 := fT885 * fT1333;
+fT1387 := fT1359 * fT1386;
+fT1388 := fT891 - fT1387;
+fT1389 := fT1388 * fT1364;
+fT1390 := fT1386 * fT1386;
+fT1391 := fT1389 * fT1389;
+fT1392 := fT1390 + fT1391;
+fT1393 := fT879 - fT1392;
+fT1394 := F_Max(1.0E-30, fT1393);
+fT1395 := SQRT(fT1394);
+IF fT1395 &lt;&gt; 0.0 THEN
+    fT1396 := 1.0 / fT1395;
+ELSE
+    fT1396 := 0.0; (* never runs: fT1395 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1397 := fT1213 * fT1235;
+fT1398 := fT1175 * fT1239;
+fT1399 := fT1137 * fT1243;
+fT1400 := fT1100 * fT1247;
+fT1401 := fT1065 * fT1251;
+fT1402 := fT1026 * fT1255;
+fT1403 := fT942 * fT1259;
+fT1404 := fT984 * fT1263;
+fT1405 := fT1403 + fT1404;
+fT1406 := fT1402 + fT1405;
+fT1407 := fT1401 + fT1406;
+fT1408 := fT1400 + fT1407;
+fT1409 := fT1399 + fT1408;
+fT1410 := fT1398 + fT1409;
+fT1411 := fT1397 + fT1410;
+fT1412 := fT874 - fT1411;
+fT1413 := fT1389 * fT1385;
+fT1414 := fT1386 * fT1358;
+fT1415 := fT1413 - fT1414;
+fT1416 := fT1412 + fT1415;
+fT1417 := fT1416 * fT1396;
+fT1418 := fT1396 * fT1417;
+fT1419 := fT1389 * fT1418;
+fT1420 := fT1385 + fT1419;
+fT1421 := fT1364 * fT1420;
+fT1422 := fT1359 * fT1421;
+fT1423 := fT1386 * fT1418;
+fT1424 := fT1422 - fT1423;
+fT1425 := fT1358 + fT1424;
+fT1426 := fT1333 * fT1425;
+fT1427 := aZ2[4] - fT1426;
+fT1428 := fT1427 - aXdDd[4];
+fT1430 := aBeta1[4] * fT729;
+fT1431 := fT1428 - fT1430;
+fT1432 := fPeriod * fT1431;
+fT1433 := aZ1[4] + fT1432;
+fT1434 := aZ2[5] + fT1421;
+fT1435 := fT1434 - aXdDd[5];
+fT1437 := aBeta1[5] * fT737;
+fT1438 := fT1435 - fT1437;
+fT1439 := fPeriod * fT1438;
+fT1440 := aZ1[5] + fT1439;
+fT1441 := aZ2[6] - fT1418;
+fT1442 := fT1441 - aXdDd[6];
+fT1444 := aBeta1[6] * fT721;
+fT1445 := fT1442 - fT1444;
+fT1446 := fPeriod * fT1445;
+fT1447 := aZ1[6] + fT1446;
+fT1448 := -fT90;
+fT1449 := -fT165;
+fT1450 := -fT242;
+fT1451 := -fT743;
+fT1452 := -fT842;
+fT1453 := -fT900;
 (* Results: w, s, j, z1_next, z2_next, disturbance *)
 aW[1] := fT91;
 aW[2] := fT166;
@@ -15904,24 +16043,24 @@ aJ[8, 3] := fT1210;
 aJ[8, 4] := fT1224;
 aJ[8, 5] := fT1228;
 aJ[8, 6] := fT1229;
-aZ1Next[1] := fT1263;
-aZ1Next[2] := fT1287;
-aZ1Next[3] := fT1312;
-aZ1Next[4] := fT1416;
-aZ1Next[5] := fT1423;
-aZ1Next[6] := fT1430;
+aZ1Next[1] := fT1280;
+aZ1Next[2] := fT1304;
+aZ1Next[3] := fT1329;
+aZ1Next[4] := fT1433;
+aZ1Next[5] := fT1440;
+aZ1Next[6] := fT1447;
 aZ2Next[1] := fT89;
 aZ2Next[2] := fT164;
 aZ2Next[3] := fT241;
 aZ2Next[4] := fT732;
 aZ2Next[5] := fT740;
 aZ2Next[6] := fT724;
-aDisturbance[1] := fT1431;
-aDisturbance[2] := fT1432;
-aDisturbance[3] := fT1433;
-aDisturbance[4] := fT1434;
-aDisturbance[5] := fT1435;
-aDisturbance[6] := fT1436;
+aDisturbance[1] := fT1448;
+aDisturbance[2] := fT1449;
+aDisturbance[3] := fT1450;
+aDisturbance[4] := fT1451;
+aDisturbance[5] := fT1452;
+aDisturbance[6] := fT1453;
 </xhtml>
           </ST>
         </body>
@@ -15931,8 +16070,3038 @@ Generated by taut-gen 0.1.0 from robots/spatial-cube8.toml (fnv1a64 1cdd315225b4
 
 One cycle of the extended-state observer (eq. 14) and tracking law A (eqs. 17–18).
 
-Operations: 1329 ops (add 270, sub 215, mul 627, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 36, select 30).
+Operations: 1337 ops (add 270, sub 215, mul 627, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 36, select 38).
 Divisions by a variable: 18, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
+Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
+        </documentation>
+      </pou>
+      <pou name="FB_LawCompliant" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="aQ">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q: estimated generalized coordinates (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aQd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">qd: their estimated rates (m/s, rad/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd: desired pose x_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXdD">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd_d: desired velocity ẋ_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aXdDd">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd_dd: desired acceleration ẍ_d</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ1">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z1: observer state z₁ ≈ ė (SI)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ2">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z2: observer state z₂ ≈ −M⁻¹T_d (SI)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUPrev">
+              <type>
+                <array>
+                  <dimension lower="1" upper="8" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_prev: cable forces commanded in the last cycle (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aUMeas">
+              <type>
+                <array>
+                  <dimension lower="1" upper="8" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: cable forces measured this cycle by the load cells (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fObserverMeasured">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">observer_measured: &gt; 0: the observer sees u_meas, else u_prev</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBeta1">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">beta1: observer gain β₁ (1/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBeta2">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">beta2: observer gain β₂ (1/s²)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fPeriod">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aStiffness">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">stiffness: compliance stiffness K (N/m, N·m/rad); negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDampingRatio">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">damping_ratio: compliance damping ratio ζ; negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aBandwidth">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">bandwidth: tracking bandwidth ω (rad/s); negative counts as 0</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDelta">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta: compliance state δ: the compliant reference's offset</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaD">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_d: compliance state δ̇</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="aW">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">w: wrench −Jᵀu to realise (N, N·m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaNext">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_next: compliance state δ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDeltaDNext">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_d_next: compliance state δ̇ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aJ">
+              <type>
+                <array>
+                  <dimension lower="1" upper="8" />
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">j: J at q, for the redistribution</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ1Next">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z1_next: observer state z₁ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aZ2Next">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">z2_next: observer state z₂ after the step</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aDisturbance">
+              <type>
+                <array>
+                  <dimension lower="1" upper="6" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">disturbance: disturbance estimate T̂_d = −M z₂ (N, N·m)</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <tempVars>
+            <variable name="fT8"><type><LREAL /></type></variable>
+            <variable name="fT9"><type><LREAL /></type></variable>
+            <variable name="fT10"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT13"><type><LREAL /></type></variable>
+            <variable name="fT16"><type><LREAL /></type></variable>
+            <variable name="fT17"><type><LREAL /></type></variable>
+            <variable name="fT18"><type><LREAL /></type></variable>
+            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
+            <variable name="fT26"><type><LREAL /></type></variable>
+            <variable name="fT27"><type><LREAL /></type></variable>
+            <variable name="fT28"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
+            <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
+            <variable name="fT35"><type><LREAL /></type></variable>
+            <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT37"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT40"><type><LREAL /></type></variable>
+            <variable name="fT41"><type><LREAL /></type></variable>
+            <variable name="fT42"><type><LREAL /></type></variable>
+            <variable name="fT43"><type><LREAL /></type></variable>
+            <variable name="fT44"><type><LREAL /></type></variable>
+            <variable name="fT45"><type><LREAL /></type></variable>
+            <variable name="fT47"><type><LREAL /></type></variable>
+            <variable name="fT48"><type><LREAL /></type></variable>
+            <variable name="fT49"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
+            <variable name="fT56"><type><LREAL /></type></variable>
+            <variable name="fT57"><type><LREAL /></type></variable>
+            <variable name="fT58"><type><LREAL /></type></variable>
+            <variable name="fT59"><type><LREAL /></type></variable>
+            <variable name="fT60"><type><LREAL /></type></variable>
+            <variable name="fT61"><type><LREAL /></type></variable>
+            <variable name="fT62"><type><LREAL /></type></variable>
+            <variable name="fT63"><type><LREAL /></type></variable>
+            <variable name="fT64"><type><LREAL /></type></variable>
+            <variable name="fT65"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
+            <variable name="fT75"><type><LREAL /></type></variable>
+            <variable name="fT76"><type><LREAL /></type></variable>
+            <variable name="fT77"><type><LREAL /></type></variable>
+            <variable name="fT79"><type><LREAL /></type></variable>
+            <variable name="fT80"><type><LREAL /></type></variable>
+            <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
+            <variable name="fT86"><type><LREAL /></type></variable>
+            <variable name="fT88"><type><LREAL /></type></variable>
+            <variable name="fT89"><type><LREAL /></type></variable>
+            <variable name="fT90"><type><LREAL /></type></variable>
+            <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT102"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
+            <variable name="fT104"><type><LREAL /></type></variable>
+            <variable name="fT105"><type><LREAL /></type></variable>
+            <variable name="fT106"><type><LREAL /></type></variable>
+            <variable name="fT107"><type><LREAL /></type></variable>
+            <variable name="fT110"><type><LREAL /></type></variable>
+            <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT122"><type><LREAL /></type></variable>
+            <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
+            <variable name="fT139"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT148"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT169"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
+            <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT177"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT201"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT203"><type><LREAL /></type></variable>
+            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT207"><type><LREAL /></type></variable>
+            <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT209"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
+            <variable name="fT233"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT235"><type><LREAL /></type></variable>
+            <variable name="fT236"><type><LREAL /></type></variable>
+            <variable name="fT237"><type><LREAL /></type></variable>
+            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT240"><type><LREAL /></type></variable>
+            <variable name="fT241"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT255"><type><LREAL /></type></variable>
+            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT257"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT259"><type><LREAL /></type></variable>
+            <variable name="fT260"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT264"><type><LREAL /></type></variable>
+            <variable name="fT265"><type><LREAL /></type></variable>
+            <variable name="fT266"><type><LREAL /></type></variable>
+            <variable name="fT267"><type><LREAL /></type></variable>
+            <variable name="fT268"><type><LREAL /></type></variable>
+            <variable name="fT269"><type><LREAL /></type></variable>
+            <variable name="fT270"><type><LREAL /></type></variable>
+            <variable name="fT271"><type><LREAL /></type></variable>
+            <variable name="fT272"><type><LREAL /></type></variable>
+            <variable name="fT273"><type><LREAL /></type></variable>
+            <variable name="fT274"><type><LREAL /></type></variable>
+            <variable name="fT275"><type><LREAL /></type></variable>
+            <variable name="fT276"><type><LREAL /></type></variable>
+            <variable name="fT277"><type><LREAL /></type></variable>
+            <variable name="fT278"><type><LREAL /></type></variable>
+            <variable name="fT279"><type><LREAL /></type></variable>
+            <variable name="fT280"><type><LREAL /></type></variable>
+            <variable name="fT281"><type><LREAL /></type></variable>
+            <variable name="fT282"><type><LREAL /></type></variable>
+            <variable name="fT283"><type><LREAL /></type></variable>
+            <variable name="fT284"><type><LREAL /></type></variable>
+            <variable name="fT285"><type><LREAL /></type></variable>
+            <variable name="fT287"><type><LREAL /></type></variable>
+            <variable name="fT288"><type><LREAL /></type></variable>
+            <variable name="fT289"><type><LREAL /></type></variable>
+            <variable name="fT290"><type><LREAL /></type></variable>
+            <variable name="fT291"><type><LREAL /></type></variable>
+            <variable name="fT292"><type><LREAL /></type></variable>
+            <variable name="fT293"><type><LREAL /></type></variable>
+            <variable name="fT294"><type><LREAL /></type></variable>
+            <variable name="fT295"><type><LREAL /></type></variable>
+            <variable name="fT296"><type><LREAL /></type></variable>
+            <variable name="fT297"><type><LREAL /></type></variable>
+            <variable name="fT298"><type><LREAL /></type></variable>
+            <variable name="fT299"><type><LREAL /></type></variable>
+            <variable name="fT300"><type><LREAL /></type></variable>
+            <variable name="fT301"><type><LREAL /></type></variable>
+            <variable name="fT302"><type><LREAL /></type></variable>
+            <variable name="fT303"><type><LREAL /></type></variable>
+            <variable name="fT304"><type><LREAL /></type></variable>
+            <variable name="fT305"><type><LREAL /></type></variable>
+            <variable name="fT306"><type><LREAL /></type></variable>
+            <variable name="fT307"><type><LREAL /></type></variable>
+            <variable name="fT308"><type><LREAL /></type></variable>
+            <variable name="fT309"><type><LREAL /></type></variable>
+            <variable name="fT310"><type><LREAL /></type></variable>
+            <variable name="fT311"><type><LREAL /></type></variable>
+            <variable name="fT312"><type><LREAL /></type></variable>
+            <variable name="fT313"><type><LREAL /></type></variable>
+            <variable name="fT314"><type><LREAL /></type></variable>
+            <variable name="fT315"><type><LREAL /></type></variable>
+            <variable name="fT316"><type><LREAL /></type></variable>
+            <variable name="fT317"><type><LREAL /></type></variable>
+            <variable name="fT318"><type><LREAL /></type></variable>
+            <variable name="fT319"><type><LREAL /></type></variable>
+            <variable name="fT320"><type><LREAL /></type></variable>
+            <variable name="fT321"><type><LREAL /></type></variable>
+            <variable name="fT322"><type><LREAL /></type></variable>
+            <variable name="fT323"><type><LREAL /></type></variable>
+            <variable name="fT324"><type><LREAL /></type></variable>
+            <variable name="fT325"><type><LREAL /></type></variable>
+            <variable name="fT326"><type><LREAL /></type></variable>
+            <variable name="fT327"><type><LREAL /></type></variable>
+            <variable name="fT328"><type><LREAL /></type></variable>
+            <variable name="fT329"><type><LREAL /></type></variable>
+            <variable name="fT330"><type><LREAL /></type></variable>
+            <variable name="fT331"><type><LREAL /></type></variable>
+            <variable name="fT332"><type><LREAL /></type></variable>
+            <variable name="fT333"><type><LREAL /></type></variable>
+            <variable name="fT334"><type><LREAL /></type></variable>
+            <variable name="fT335"><type><LREAL /></type></variable>
+            <variable name="fT336"><type><LREAL /></type></variable>
+            <variable name="fT337"><type><LREAL /></type></variable>
+            <variable name="fT338"><type><LREAL /></type></variable>
+            <variable name="fT339"><type><LREAL /></type></variable>
+            <variable name="fT340"><type><LREAL /></type></variable>
+            <variable name="fT341"><type><LREAL /></type></variable>
+            <variable name="fT342"><type><LREAL /></type></variable>
+            <variable name="fT343"><type><LREAL /></type></variable>
+            <variable name="fT344"><type><LREAL /></type></variable>
+            <variable name="fT345"><type><LREAL /></type></variable>
+            <variable name="fT346"><type><LREAL /></type></variable>
+            <variable name="fT347"><type><LREAL /></type></variable>
+            <variable name="fT348"><type><LREAL /></type></variable>
+            <variable name="fT349"><type><LREAL /></type></variable>
+            <variable name="fT350"><type><LREAL /></type></variable>
+            <variable name="fT351"><type><LREAL /></type></variable>
+            <variable name="fT352"><type><LREAL /></type></variable>
+            <variable name="fT353"><type><LREAL /></type></variable>
+            <variable name="fT354"><type><LREAL /></type></variable>
+            <variable name="fT355"><type><LREAL /></type></variable>
+            <variable name="fT356"><type><LREAL /></type></variable>
+            <variable name="fT357"><type><LREAL /></type></variable>
+            <variable name="fT358"><type><LREAL /></type></variable>
+            <variable name="fT359"><type><LREAL /></type></variable>
+            <variable name="fT360"><type><LREAL /></type></variable>
+            <variable name="fT361"><type><LREAL /></type></variable>
+            <variable name="fT362"><type><LREAL /></type></variable>
+            <variable name="fT363"><type><LREAL /></type></variable>
+            <variable name="fT364"><type><LREAL /></type></variable>
+            <variable name="fT365"><type><LREAL /></type></variable>
+            <variable name="fT366"><type><LREAL /></type></variable>
+            <variable name="fT367"><type><LREAL /></type></variable>
+            <variable name="fT368"><type><LREAL /></type></variable>
+            <variable name="fT369"><type><LREAL /></type></variable>
+            <variable name="fT370"><type><LREAL /></type></variable>
+            <variable name="fT371"><type><LREAL /></type></variable>
+            <variable name="fT372"><type><LREAL /></type></variable>
+            <variable name="fT373"><type><LREAL /></type></variable>
+            <variable name="fT374"><type><LREAL /></type></variable>
+            <variable name="fT375"><type><LREAL /></type></variable>
+            <variable name="fT376"><type><LREAL /></type></variable>
+            <variable name="fT377"><type><LREAL /></type></variable>
+            <variable name="fT378"><type><LREAL /></type></variable>
+            <variable name="fT379"><type><LREAL /></type></variable>
+            <variable name="fT380"><type><LREAL /></type></variable>
+            <variable name="fT381"><type><LREAL /></type></variable>
+            <variable name="fT382"><type><LREAL /></type></variable>
+            <variable name="fT383"><type><LREAL /></type></variable>
+            <variable name="fT384"><type><LREAL /></type></variable>
+            <variable name="fT385"><type><LREAL /></type></variable>
+            <variable name="fT386"><type><LREAL /></type></variable>
+            <variable name="fT387"><type><LREAL /></type></variable>
+            <variable name="fT388"><type><LREAL /></type></variable>
+            <variable name="fT389"><type><LREAL /></type></variable>
+            <variable name="fT390"><type><LREAL /></type></variable>
+            <variable name="fT391"><type><LREAL /></type></variable>
+            <variable name="fT392"><type><LREAL /></type></variable>
+            <variable name="fT393"><type><LREAL /></type></variable>
+            <variable name="fT394"><type><LREAL /></type></variable>
+            <variable name="fT395"><type><LREAL /></type></variable>
+            <variable name="fT396"><type><LREAL /></type></variable>
+            <variable name="fT397"><type><LREAL /></type></variable>
+            <variable name="fT398"><type><LREAL /></type></variable>
+            <variable name="fT399"><type><LREAL /></type></variable>
+            <variable name="fT400"><type><LREAL /></type></variable>
+            <variable name="fT401"><type><LREAL /></type></variable>
+            <variable name="fT402"><type><LREAL /></type></variable>
+            <variable name="fT403"><type><LREAL /></type></variable>
+            <variable name="fT404"><type><LREAL /></type></variable>
+            <variable name="fT405"><type><LREAL /></type></variable>
+            <variable name="fT406"><type><LREAL /></type></variable>
+            <variable name="fT407"><type><LREAL /></type></variable>
+            <variable name="fT408"><type><LREAL /></type></variable>
+            <variable name="fT409"><type><LREAL /></type></variable>
+            <variable name="fT410"><type><LREAL /></type></variable>
+            <variable name="fT411"><type><LREAL /></type></variable>
+            <variable name="fT412"><type><LREAL /></type></variable>
+            <variable name="fT413"><type><LREAL /></type></variable>
+            <variable name="fT414"><type><LREAL /></type></variable>
+            <variable name="fT415"><type><LREAL /></type></variable>
+            <variable name="fT416"><type><LREAL /></type></variable>
+            <variable name="fT417"><type><LREAL /></type></variable>
+            <variable name="fT418"><type><LREAL /></type></variable>
+            <variable name="fT419"><type><LREAL /></type></variable>
+            <variable name="fT420"><type><LREAL /></type></variable>
+            <variable name="fT421"><type><LREAL /></type></variable>
+            <variable name="fT422"><type><LREAL /></type></variable>
+            <variable name="fT423"><type><LREAL /></type></variable>
+            <variable name="fT424"><type><LREAL /></type></variable>
+            <variable name="fT425"><type><LREAL /></type></variable>
+            <variable name="fT426"><type><LREAL /></type></variable>
+            <variable name="fT427"><type><LREAL /></type></variable>
+            <variable name="fT428"><type><LREAL /></type></variable>
+            <variable name="fT429"><type><LREAL /></type></variable>
+            <variable name="fT430"><type><LREAL /></type></variable>
+            <variable name="fT431"><type><LREAL /></type></variable>
+            <variable name="fT432"><type><LREAL /></type></variable>
+            <variable name="fT433"><type><LREAL /></type></variable>
+            <variable name="fT434"><type><LREAL /></type></variable>
+            <variable name="fT435"><type><LREAL /></type></variable>
+            <variable name="fT436"><type><LREAL /></type></variable>
+            <variable name="fT437"><type><LREAL /></type></variable>
+            <variable name="fT438"><type><LREAL /></type></variable>
+            <variable name="fT439"><type><LREAL /></type></variable>
+            <variable name="fT440"><type><LREAL /></type></variable>
+            <variable name="fT441"><type><LREAL /></type></variable>
+            <variable name="fT442"><type><LREAL /></type></variable>
+            <variable name="fT443"><type><LREAL /></type></variable>
+            <variable name="fT444"><type><LREAL /></type></variable>
+            <variable name="fT445"><type><LREAL /></type></variable>
+            <variable name="fT446"><type><LREAL /></type></variable>
+            <variable name="fT447"><type><LREAL /></type></variable>
+            <variable name="fT448"><type><LREAL /></type></variable>
+            <variable name="fT449"><type><LREAL /></type></variable>
+            <variable name="fT450"><type><LREAL /></type></variable>
+            <variable name="fT451"><type><LREAL /></type></variable>
+            <variable name="fT452"><type><LREAL /></type></variable>
+            <variable name="fT453"><type><LREAL /></type></variable>
+            <variable name="fT454"><type><LREAL /></type></variable>
+            <variable name="fT455"><type><LREAL /></type></variable>
+            <variable name="fT456"><type><LREAL /></type></variable>
+            <variable name="fT457"><type><LREAL /></type></variable>
+            <variable name="fT458"><type><LREAL /></type></variable>
+            <variable name="fT459"><type><LREAL /></type></variable>
+            <variable name="fT460"><type><LREAL /></type></variable>
+            <variable name="fT461"><type><LREAL /></type></variable>
+            <variable name="fT462"><type><LREAL /></type></variable>
+            <variable name="fT463"><type><LREAL /></type></variable>
+            <variable name="fT464"><type><LREAL /></type></variable>
+            <variable name="fT466"><type><LREAL /></type></variable>
+            <variable name="fT467"><type><LREAL /></type></variable>
+            <variable name="fT468"><type><LREAL /></type></variable>
+            <variable name="fT469"><type><LREAL /></type></variable>
+            <variable name="fT470"><type><LREAL /></type></variable>
+            <variable name="fT475"><type><LREAL /></type></variable>
+            <variable name="fT476"><type><LREAL /></type></variable>
+            <variable name="fT477"><type><LREAL /></type></variable>
+            <variable name="fT478"><type><LREAL /></type></variable>
+            <variable name="fT479"><type><LREAL /></type></variable>
+            <variable name="fT480"><type><LREAL /></type></variable>
+            <variable name="fT481"><type><LREAL /></type></variable>
+            <variable name="fT482"><type><LREAL /></type></variable>
+            <variable name="fT483"><type><LREAL /></type></variable>
+            <variable name="fT484"><type><LREAL /></type></variable>
+            <variable name="fT485"><type><LREAL /></type></variable>
+            <variable name="fT490"><type><LREAL /></type></variable>
+            <variable name="fT491"><type><LREAL /></type></variable>
+            <variable name="fT492"><type><LREAL /></type></variable>
+            <variable name="fT493"><type><LREAL /></type></variable>
+            <variable name="fT494"><type><LREAL /></type></variable>
+            <variable name="fT495"><type><LREAL /></type></variable>
+            <variable name="fT496"><type><LREAL /></type></variable>
+            <variable name="fT497"><type><LREAL /></type></variable>
+            <variable name="fT498"><type><LREAL /></type></variable>
+            <variable name="fT499"><type><LREAL /></type></variable>
+            <variable name="fT500"><type><LREAL /></type></variable>
+            <variable name="fT505"><type><LREAL /></type></variable>
+            <variable name="fT506"><type><LREAL /></type></variable>
+            <variable name="fT507"><type><LREAL /></type></variable>
+            <variable name="fT508"><type><LREAL /></type></variable>
+            <variable name="fT509"><type><LREAL /></type></variable>
+            <variable name="fT510"><type><LREAL /></type></variable>
+            <variable name="fT511"><type><LREAL /></type></variable>
+            <variable name="fT512"><type><LREAL /></type></variable>
+            <variable name="fT513"><type><LREAL /></type></variable>
+            <variable name="fT515"><type><LREAL /></type></variable>
+            <variable name="fT516"><type><LREAL /></type></variable>
+            <variable name="fT517"><type><LREAL /></type></variable>
+            <variable name="fT518"><type><LREAL /></type></variable>
+            <variable name="fT520"><type><LREAL /></type></variable>
+            <variable name="fT521"><type><LREAL /></type></variable>
+            <variable name="fT522"><type><LREAL /></type></variable>
+            <variable name="fT524"><type><LREAL /></type></variable>
+            <variable name="fT525"><type><LREAL /></type></variable>
+            <variable name="fT526"><type><LREAL /></type></variable>
+            <variable name="fT528"><type><LREAL /></type></variable>
+            <variable name="fT529"><type><LREAL /></type></variable>
+            <variable name="fT530"><type><LREAL /></type></variable>
+            <variable name="fT531"><type><LREAL /></type></variable>
+            <variable name="fT532"><type><LREAL /></type></variable>
+            <variable name="fT533"><type><LREAL /></type></variable>
+            <variable name="fT534"><type><LREAL /></type></variable>
+            <variable name="fT535"><type><LREAL /></type></variable>
+            <variable name="fT536"><type><LREAL /></type></variable>
+            <variable name="fT537"><type><LREAL /></type></variable>
+            <variable name="fT538"><type><LREAL /></type></variable>
+            <variable name="fT539"><type><LREAL /></type></variable>
+            <variable name="fT540"><type><LREAL /></type></variable>
+            <variable name="fT541"><type><LREAL /></type></variable>
+            <variable name="fT542"><type><LREAL /></type></variable>
+            <variable name="fT543"><type><LREAL /></type></variable>
+            <variable name="fT544"><type><LREAL /></type></variable>
+            <variable name="fT546"><type><LREAL /></type></variable>
+            <variable name="fT547"><type><LREAL /></type></variable>
+            <variable name="fT549"><type><LREAL /></type></variable>
+            <variable name="fT550"><type><LREAL /></type></variable>
+            <variable name="fT551"><type><LREAL /></type></variable>
+            <variable name="fT552"><type><LREAL /></type></variable>
+            <variable name="fT553"><type><LREAL /></type></variable>
+            <variable name="fT554"><type><LREAL /></type></variable>
+            <variable name="fT555"><type><LREAL /></type></variable>
+            <variable name="fT556"><type><LREAL /></type></variable>
+            <variable name="fT557"><type><LREAL /></type></variable>
+            <variable name="fT558"><type><LREAL /></type></variable>
+            <variable name="fT559"><type><LREAL /></type></variable>
+            <variable name="fT560"><type><LREAL /></type></variable>
+            <variable name="fT561"><type><LREAL /></type></variable>
+            <variable name="fT562"><type><LREAL /></type></variable>
+            <variable name="fT563"><type><LREAL /></type></variable>
+            <variable name="fT564"><type><LREAL /></type></variable>
+            <variable name="fT566"><type><LREAL /></type></variable>
+            <variable name="fT567"><type><LREAL /></type></variable>
+            <variable name="fT568"><type><LREAL /></type></variable>
+            <variable name="fT569"><type><LREAL /></type></variable>
+            <variable name="fT570"><type><LREAL /></type></variable>
+            <variable name="fT571"><type><LREAL /></type></variable>
+            <variable name="fT572"><type><LREAL /></type></variable>
+            <variable name="fT573"><type><LREAL /></type></variable>
+            <variable name="fT574"><type><LREAL /></type></variable>
+            <variable name="fT575"><type><LREAL /></type></variable>
+            <variable name="fT576"><type><LREAL /></type></variable>
+            <variable name="fT578"><type><LREAL /></type></variable>
+            <variable name="fT579"><type><LREAL /></type></variable>
+            <variable name="fT580"><type><LREAL /></type></variable>
+            <variable name="fT581"><type><LREAL /></type></variable>
+            <variable name="fT583"><type><LREAL /></type></variable>
+            <variable name="fT584"><type><LREAL /></type></variable>
+            <variable name="fT585"><type><LREAL /></type></variable>
+            <variable name="fT587"><type><LREAL /></type></variable>
+            <variable name="fT588"><type><LREAL /></type></variable>
+            <variable name="fT589"><type><LREAL /></type></variable>
+            <variable name="fT591"><type><LREAL /></type></variable>
+            <variable name="fT592"><type><LREAL /></type></variable>
+            <variable name="fT593"><type><LREAL /></type></variable>
+            <variable name="fT594"><type><LREAL /></type></variable>
+            <variable name="fT595"><type><LREAL /></type></variable>
+            <variable name="fT596"><type><LREAL /></type></variable>
+            <variable name="fT597"><type><LREAL /></type></variable>
+            <variable name="fT598"><type><LREAL /></type></variable>
+            <variable name="fT599"><type><LREAL /></type></variable>
+            <variable name="fT600"><type><LREAL /></type></variable>
+            <variable name="fT601"><type><LREAL /></type></variable>
+            <variable name="fT602"><type><LREAL /></type></variable>
+            <variable name="fT603"><type><LREAL /></type></variable>
+            <variable name="fT604"><type><LREAL /></type></variable>
+            <variable name="fT605"><type><LREAL /></type></variable>
+            <variable name="fT606"><type><LREAL /></type></variable>
+            <variable name="fT607"><type><LREAL /></type></variable>
+            <variable name="fT609"><type><LREAL /></type></variable>
+            <variable name="fT610"><type><LREAL /></type></variable>
+            <variable name="fT612"><type><LREAL /></type></variable>
+            <variable name="fT613"><type><LREAL /></type></variable>
+            <variable name="fT614"><type><LREAL /></type></variable>
+            <variable name="fT615"><type><LREAL /></type></variable>
+            <variable name="fT616"><type><LREAL /></type></variable>
+            <variable name="fT617"><type><LREAL /></type></variable>
+            <variable name="fT618"><type><LREAL /></type></variable>
+            <variable name="fT619"><type><LREAL /></type></variable>
+            <variable name="fT620"><type><LREAL /></type></variable>
+            <variable name="fT621"><type><LREAL /></type></variable>
+            <variable name="fT622"><type><LREAL /></type></variable>
+            <variable name="fT624"><type><LREAL /></type></variable>
+            <variable name="fT625"><type><LREAL /></type></variable>
+            <variable name="fT626"><type><LREAL /></type></variable>
+            <variable name="fT627"><type><LREAL /></type></variable>
+            <variable name="fT628"><type><LREAL /></type></variable>
+            <variable name="fT629"><type><LREAL /></type></variable>
+            <variable name="fT630"><type><LREAL /></type></variable>
+            <variable name="fT631"><type><LREAL /></type></variable>
+            <variable name="fT632"><type><LREAL /></type></variable>
+            <variable name="fT633"><type><LREAL /></type></variable>
+            <variable name="fT634"><type><LREAL /></type></variable>
+            <variable name="fT635"><type><LREAL /></type></variable>
+            <variable name="fT636"><type><LREAL /></type></variable>
+            <variable name="fT637"><type><LREAL /></type></variable>
+            <variable name="fT638"><type><LREAL /></type></variable>
+            <variable name="fT639"><type><LREAL /></type></variable>
+            <variable name="fT640"><type><LREAL /></type></variable>
+            <variable name="fT641"><type><LREAL /></type></variable>
+            <variable name="fT642"><type><LREAL /></type></variable>
+            <variable name="fT643"><type><LREAL /></type></variable>
+            <variable name="fT644"><type><LREAL /></type></variable>
+            <variable name="fT646"><type><LREAL /></type></variable>
+            <variable name="fT647"><type><LREAL /></type></variable>
+            <variable name="fT648"><type><LREAL /></type></variable>
+            <variable name="fT649"><type><LREAL /></type></variable>
+            <variable name="fT651"><type><LREAL /></type></variable>
+            <variable name="fT652"><type><LREAL /></type></variable>
+            <variable name="fT653"><type><LREAL /></type></variable>
+            <variable name="fT655"><type><LREAL /></type></variable>
+            <variable name="fT656"><type><LREAL /></type></variable>
+            <variable name="fT657"><type><LREAL /></type></variable>
+            <variable name="fT659"><type><LREAL /></type></variable>
+            <variable name="fT660"><type><LREAL /></type></variable>
+            <variable name="fT661"><type><LREAL /></type></variable>
+            <variable name="fT662"><type><LREAL /></type></variable>
+            <variable name="fT663"><type><LREAL /></type></variable>
+            <variable name="fT664"><type><LREAL /></type></variable>
+            <variable name="fT665"><type><LREAL /></type></variable>
+            <variable name="fT666"><type><LREAL /></type></variable>
+            <variable name="fT667"><type><LREAL /></type></variable>
+            <variable name="fT668"><type><LREAL /></type></variable>
+            <variable name="fT669"><type><LREAL /></type></variable>
+            <variable name="fT670"><type><LREAL /></type></variable>
+            <variable name="fT671"><type><LREAL /></type></variable>
+            <variable name="fT672"><type><LREAL /></type></variable>
+            <variable name="fT673"><type><LREAL /></type></variable>
+            <variable name="fT674"><type><LREAL /></type></variable>
+            <variable name="fT675"><type><LREAL /></type></variable>
+            <variable name="fT677"><type><LREAL /></type></variable>
+            <variable name="fT678"><type><LREAL /></type></variable>
+            <variable name="fT680"><type><LREAL /></type></variable>
+            <variable name="fT681"><type><LREAL /></type></variable>
+            <variable name="fT682"><type><LREAL /></type></variable>
+            <variable name="fT683"><type><LREAL /></type></variable>
+            <variable name="fT684"><type><LREAL /></type></variable>
+            <variable name="fT685"><type><LREAL /></type></variable>
+            <variable name="fT686"><type><LREAL /></type></variable>
+            <variable name="fT687"><type><LREAL /></type></variable>
+            <variable name="fT688"><type><LREAL /></type></variable>
+            <variable name="fT689"><type><LREAL /></type></variable>
+            <variable name="fT690"><type><LREAL /></type></variable>
+            <variable name="fT691"><type><LREAL /></type></variable>
+            <variable name="fT692"><type><LREAL /></type></variable>
+            <variable name="fT693"><type><LREAL /></type></variable>
+            <variable name="fT694"><type><LREAL /></type></variable>
+            <variable name="fT695"><type><LREAL /></type></variable>
+            <variable name="fT696"><type><LREAL /></type></variable>
+            <variable name="fT697"><type><LREAL /></type></variable>
+            <variable name="fT698"><type><LREAL /></type></variable>
+            <variable name="fT699"><type><LREAL /></type></variable>
+            <variable name="fT700"><type><LREAL /></type></variable>
+            <variable name="fT701"><type><LREAL /></type></variable>
+            <variable name="fT702"><type><LREAL /></type></variable>
+            <variable name="fT703"><type><LREAL /></type></variable>
+            <variable name="fT704"><type><LREAL /></type></variable>
+            <variable name="fT705"><type><LREAL /></type></variable>
+            <variable name="fT706"><type><LREAL /></type></variable>
+            <variable name="fT707"><type><LREAL /></type></variable>
+            <variable name="fT708"><type><LREAL /></type></variable>
+            <variable name="fT709"><type><LREAL /></type></variable>
+            <variable name="fT710"><type><LREAL /></type></variable>
+            <variable name="fT711"><type><LREAL /></type></variable>
+            <variable name="fT712"><type><LREAL /></type></variable>
+            <variable name="fT713"><type><LREAL /></type></variable>
+            <variable name="fT714"><type><LREAL /></type></variable>
+            <variable name="fT715"><type><LREAL /></type></variable>
+            <variable name="fT716"><type><LREAL /></type></variable>
+            <variable name="fT717"><type><LREAL /></type></variable>
+            <variable name="fT718"><type><LREAL /></type></variable>
+            <variable name="fT719"><type><LREAL /></type></variable>
+            <variable name="fT720"><type><LREAL /></type></variable>
+            <variable name="fT721"><type><LREAL /></type></variable>
+            <variable name="fT722"><type><LREAL /></type></variable>
+            <variable name="fT723"><type><LREAL /></type></variable>
+            <variable name="fT724"><type><LREAL /></type></variable>
+            <variable name="fT725"><type><LREAL /></type></variable>
+            <variable name="fT726"><type><LREAL /></type></variable>
+            <variable name="fT727"><type><LREAL /></type></variable>
+            <variable name="fT728"><type><LREAL /></type></variable>
+            <variable name="fT729"><type><LREAL /></type></variable>
+            <variable name="fT730"><type><LREAL /></type></variable>
+            <variable name="fT731"><type><LREAL /></type></variable>
+            <variable name="fT732"><type><LREAL /></type></variable>
+            <variable name="fT733"><type><LREAL /></type></variable>
+            <variable name="fT734"><type><LREAL /></type></variable>
+            <variable name="fT735"><type><LREAL /></type></variable>
+            <variable name="fT736"><type><LREAL /></type></variable>
+            <variable name="fT737"><type><LREAL /></type></variable>
+            <variable name="fT738"><type><LREAL /></type></variable>
+            <variable name="fT739"><type><LREAL /></type></variable>
+            <variable name="fT740"><type><LREAL /></type></variable>
+            <variable name="fT741"><type><LREAL /></type></variable>
+            <variable name="fT742"><type><LREAL /></type></variable>
+            <variable name="fT743"><type><LREAL /></type></variable>
+            <variable name="fT744"><type><LREAL /></type></variable>
+            <variable name="fT745"><type><LREAL /></type></variable>
+            <variable name="fT746"><type><LREAL /></type></variable>
+            <variable name="fT747"><type><LREAL /></type></variable>
+            <variable name="fT748"><type><LREAL /></type></variable>
+            <variable name="fT749"><type><LREAL /></type></variable>
+            <variable name="fT750"><type><LREAL /></type></variable>
+            <variable name="fT751"><type><LREAL /></type></variable>
+            <variable name="fT752"><type><LREAL /></type></variable>
+            <variable name="fT753"><type><LREAL /></type></variable>
+            <variable name="fT754"><type><LREAL /></type></variable>
+            <variable name="fT755"><type><LREAL /></type></variable>
+            <variable name="fT756"><type><LREAL /></type></variable>
+            <variable name="fT757"><type><LREAL /></type></variable>
+            <variable name="fT758"><type><LREAL /></type></variable>
+            <variable name="fT759"><type><LREAL /></type></variable>
+            <variable name="fT760"><type><LREAL /></type></variable>
+            <variable name="fT761"><type><LREAL /></type></variable>
+            <variable name="fT762"><type><LREAL /></type></variable>
+            <variable name="fT763"><type><LREAL /></type></variable>
+            <variable name="fT764"><type><LREAL /></type></variable>
+            <variable name="fT765"><type><LREAL /></type></variable>
+            <variable name="fT766"><type><LREAL /></type></variable>
+            <variable name="fT767"><type><LREAL /></type></variable>
+            <variable name="fT768"><type><LREAL /></type></variable>
+            <variable name="fT769"><type><LREAL /></type></variable>
+            <variable name="fT770"><type><LREAL /></type></variable>
+            <variable name="fT771"><type><LREAL /></type></variable>
+            <variable name="fT772"><type><LREAL /></type></variable>
+            <variable name="fT773"><type><LREAL /></type></variable>
+            <variable name="fT774"><type><LREAL /></type></variable>
+            <variable name="fT775"><type><LREAL /></type></variable>
+            <variable name="fT776"><type><LREAL /></type></variable>
+            <variable name="fT777"><type><LREAL /></type></variable>
+            <variable name="fT778"><type><LREAL /></type></variable>
+            <variable name="fT779"><type><LREAL /></type></variable>
+            <variable name="fT780"><type><LREAL /></type></variable>
+            <variable name="fT781"><type><LREAL /></type></variable>
+            <variable name="fT782"><type><LREAL /></type></variable>
+            <variable name="fT783"><type><LREAL /></type></variable>
+            <variable name="fT784"><type><LREAL /></type></variable>
+            <variable name="fT785"><type><LREAL /></type></variable>
+            <variable name="fT786"><type><LREAL /></type></variable>
+            <variable name="fT787"><type><LREAL /></type></variable>
+            <variable name="fT788"><type><LREAL /></type></variable>
+            <variable name="fT789"><type><LREAL /></type></variable>
+            <variable name="fT790"><type><LREAL /></type></variable>
+            <variable name="fT791"><type><LREAL /></type></variable>
+            <variable name="fT792"><type><LREAL /></type></variable>
+            <variable name="fT793"><type><LREAL /></type></variable>
+            <variable name="fT794"><type><LREAL /></type></variable>
+            <variable name="fT795"><type><LREAL /></type></variable>
+            <variable name="fT796"><type><LREAL /></type></variable>
+            <variable name="fT797"><type><LREAL /></type></variable>
+            <variable name="fT798"><type><LREAL /></type></variable>
+            <variable name="fT799"><type><LREAL /></type></variable>
+            <variable name="fT800"><type><LREAL /></type></variable>
+            <variable name="fT801"><type><LREAL /></type></variable>
+            <variable name="fT802"><type><LREAL /></type></variable>
+            <variable name="fT803"><type><LREAL /></type></variable>
+            <variable name="fT804"><type><LREAL /></type></variable>
+            <variable name="fT805"><type><LREAL /></type></variable>
+            <variable name="fT806"><type><LREAL /></type></variable>
+            <variable name="fT807"><type><LREAL /></type></variable>
+            <variable name="fT808"><type><LREAL /></type></variable>
+            <variable name="fT809"><type><LREAL /></type></variable>
+            <variable name="fT811"><type><LREAL /></type></variable>
+            <variable name="fT812"><type><LREAL /></type></variable>
+            <variable name="fT813"><type><LREAL /></type></variable>
+            <variable name="fT815"><type><LREAL /></type></variable>
+            <variable name="fT816"><type><LREAL /></type></variable>
+            <variable name="fT817"><type><LREAL /></type></variable>
+            <variable name="fT819"><type><LREAL /></type></variable>
+            <variable name="fT820"><type><LREAL /></type></variable>
+            <variable name="fT821"><type><LREAL /></type></variable>
+            <variable name="fT822"><type><LREAL /></type></variable>
+            <variable name="fT823"><type><LREAL /></type></variable>
+            <variable name="fT824"><type><LREAL /></type></variable>
+            <variable name="fT825"><type><LREAL /></type></variable>
+            <variable name="fT826"><type><LREAL /></type></variable>
+            <variable name="fT827"><type><LREAL /></type></variable>
+            <variable name="fT828"><type><LREAL /></type></variable>
+            <variable name="fT829"><type><LREAL /></type></variable>
+            <variable name="fT830"><type><LREAL /></type></variable>
+            <variable name="fT831"><type><LREAL /></type></variable>
+            <variable name="fT832"><type><LREAL /></type></variable>
+            <variable name="fT833"><type><LREAL /></type></variable>
+            <variable name="fT834"><type><LREAL /></type></variable>
+            <variable name="fT835"><type><LREAL /></type></variable>
+            <variable name="fT836"><type><LREAL /></type></variable>
+            <variable name="fT837"><type><LREAL /></type></variable>
+            <variable name="fT838"><type><LREAL /></type></variable>
+            <variable name="fT839"><type><LREAL /></type></variable>
+            <variable name="fT840"><type><LREAL /></type></variable>
+            <variable name="fT841"><type><LREAL /></type></variable>
+            <variable name="fT842"><type><LREAL /></type></variable>
+            <variable name="fT843"><type><LREAL /></type></variable>
+            <variable name="fT844"><type><LREAL /></type></variable>
+            <variable name="fT845"><type><LREAL /></type></variable>
+            <variable name="fT846"><type><LREAL /></type></variable>
+            <variable name="fT847"><type><LREAL /></type></variable>
+            <variable name="fT848"><type><LREAL /></type></variable>
+            <variable name="fT849"><type><LREAL /></type></variable>
+            <variable name="fT850"><type><LREAL /></type></variable>
+            <variable name="fT851"><type><LREAL /></type></variable>
+            <variable name="fT852"><type><LREAL /></type></variable>
+            <variable name="fT853"><type><LREAL /></type></variable>
+            <variable name="fT854"><type><LREAL /></type></variable>
+            <variable name="fT855"><type><LREAL /></type></variable>
+            <variable name="fT856"><type><LREAL /></type></variable>
+            <variable name="fT857"><type><LREAL /></type></variable>
+            <variable name="fT858"><type><LREAL /></type></variable>
+            <variable name="fT859"><type><LREAL /></type></variable>
+            <variable name="fT860"><type><LREAL /></type></variable>
+            <variable name="fT861"><type><LREAL /></type></variable>
+            <variable name="fT862"><type><LREAL /></type></variable>
+            <variable name="fT863"><type><LREAL /></type></variable>
+            <variable name="fT864"><type><LREAL /></type></variable>
+            <variable name="fT865"><type><LREAL /></type></variable>
+            <variable name="fT866"><type><LREAL /></type></variable>
+            <variable name="fT868"><type><LREAL /></type></variable>
+            <variable name="fT869"><type><LREAL /></type></variable>
+            <variable name="fT870"><type><LREAL /></type></variable>
+            <variable name="fT871"><type><LREAL /></type></variable>
+            <variable name="fT872"><type><LREAL /></type></variable>
+            <variable name="fT873"><type><LREAL /></type></variable>
+            <variable name="fT874"><type><LREAL /></type></variable>
+            <variable name="fT875"><type><LREAL /></type></variable>
+            <variable name="fT876"><type><LREAL /></type></variable>
+            <variable name="fT877"><type><LREAL /></type></variable>
+            <variable name="fT878"><type><LREAL /></type></variable>
+            <variable name="fT879"><type><LREAL /></type></variable>
+            <variable name="fT880"><type><LREAL /></type></variable>
+            <variable name="fT881"><type><LREAL /></type></variable>
+            <variable name="fT882"><type><LREAL /></type></variable>
+            <variable name="fT883"><type><LREAL /></type></variable>
+            <variable name="fT884"><type><LREAL /></type></variable>
+            <variable name="fT885"><type><LREAL /></type></variable>
+            <variable name="fT886"><type><LREAL /></type></variable>
+            <variable name="fT887"><type><LREAL /></type></variable>
+            <variable name="fT888"><type><LREAL /></type></variable>
+            <variable name="fT889"><type><LREAL /></type></variable>
+            <variable name="fT890"><type><LREAL /></type></variable>
+            <variable name="fT891"><type><LREAL /></type></variable>
+            <variable name="fT892"><type><LREAL /></type></variable>
+            <variable name="fT893"><type><LREAL /></type></variable>
+            <variable name="fT894"><type><LREAL /></type></variable>
+            <variable name="fT895"><type><LREAL /></type></variable>
+            <variable name="fT896"><type><LREAL /></type></variable>
+            <variable name="fT897"><type><LREAL /></type></variable>
+            <variable name="fT898"><type><LREAL /></type></variable>
+            <variable name="fT899"><type><LREAL /></type></variable>
+            <variable name="fT900"><type><LREAL /></type></variable>
+            <variable name="fT901"><type><LREAL /></type></variable>
+            <variable name="fT902"><type><LREAL /></type></variable>
+            <variable name="fT903"><type><LREAL /></type></variable>
+            <variable name="fT904"><type><LREAL /></type></variable>
+            <variable name="fT905"><type><LREAL /></type></variable>
+            <variable name="fT906"><type><LREAL /></type></variable>
+            <variable name="fT907"><type><LREAL /></type></variable>
+            <variable name="fT908"><type><LREAL /></type></variable>
+            <variable name="fT909"><type><LREAL /></type></variable>
+            <variable name="fT910"><type><LREAL /></type></variable>
+            <variable name="fT911"><type><LREAL /></type></variable>
+            <variable name="fT912"><type><LREAL /></type></variable>
+            <variable name="fT913"><type><LREAL /></type></variable>
+            <variable name="fT914"><type><LREAL /></type></variable>
+            <variable name="fT915"><type><LREAL /></type></variable>
+            <variable name="fT916"><type><LREAL /></type></variable>
+            <variable name="fT917"><type><LREAL /></type></variable>
+            <variable name="fT918"><type><LREAL /></type></variable>
+            <variable name="fT919"><type><LREAL /></type></variable>
+            <variable name="fT920"><type><LREAL /></type></variable>
+            <variable name="fT921"><type><LREAL /></type></variable>
+            <variable name="fT922"><type><LREAL /></type></variable>
+            <variable name="fT923"><type><LREAL /></type></variable>
+            <variable name="fT924"><type><LREAL /></type></variable>
+            <variable name="fT925"><type><LREAL /></type></variable>
+            <variable name="fT926"><type><LREAL /></type></variable>
+            <variable name="fT927"><type><LREAL /></type></variable>
+            <variable name="fT928"><type><LREAL /></type></variable>
+            <variable name="fT929"><type><LREAL /></type></variable>
+            <variable name="fT930"><type><LREAL /></type></variable>
+            <variable name="fT931"><type><LREAL /></type></variable>
+            <variable name="fT932"><type><LREAL /></type></variable>
+            <variable name="fT933"><type><LREAL /></type></variable>
+            <variable name="fT934"><type><LREAL /></type></variable>
+            <variable name="fT935"><type><LREAL /></type></variable>
+            <variable name="fT936"><type><LREAL /></type></variable>
+            <variable name="fT937"><type><LREAL /></type></variable>
+            <variable name="fT938"><type><LREAL /></type></variable>
+            <variable name="fT939"><type><LREAL /></type></variable>
+            <variable name="fT940"><type><LREAL /></type></variable>
+            <variable name="fT941"><type><LREAL /></type></variable>
+            <variable name="fT942"><type><LREAL /></type></variable>
+            <variable name="fT943"><type><LREAL /></type></variable>
+            <variable name="fT944"><type><LREAL /></type></variable>
+            <variable name="fT945"><type><LREAL /></type></variable>
+            <variable name="fT946"><type><LREAL /></type></variable>
+            <variable name="fT947"><type><LREAL /></type></variable>
+            <variable name="fT948"><type><LREAL /></type></variable>
+            <variable name="fT949"><type><LREAL /></type></variable>
+            <variable name="fT950"><type><LREAL /></type></variable>
+            <variable name="fT951"><type><LREAL /></type></variable>
+            <variable name="fT952"><type><LREAL /></type></variable>
+            <variable name="fT953"><type><LREAL /></type></variable>
+            <variable name="fT954"><type><LREAL /></type></variable>
+            <variable name="fT955"><type><LREAL /></type></variable>
+            <variable name="fT956"><type><LREAL /></type></variable>
+            <variable name="fT957"><type><LREAL /></type></variable>
+            <variable name="fT958"><type><LREAL /></type></variable>
+            <variable name="fT959"><type><LREAL /></type></variable>
+            <variable name="fT960"><type><LREAL /></type></variable>
+            <variable name="fT961"><type><LREAL /></type></variable>
+            <variable name="fT962"><type><LREAL /></type></variable>
+            <variable name="fT963"><type><LREAL /></type></variable>
+            <variable name="fT964"><type><LREAL /></type></variable>
+            <variable name="fT965"><type><LREAL /></type></variable>
+            <variable name="fT966"><type><LREAL /></type></variable>
+            <variable name="fT967"><type><LREAL /></type></variable>
+            <variable name="fT968"><type><LREAL /></type></variable>
+            <variable name="fT969"><type><LREAL /></type></variable>
+            <variable name="fT970"><type><LREAL /></type></variable>
+            <variable name="fT971"><type><LREAL /></type></variable>
+            <variable name="fT972"><type><LREAL /></type></variable>
+            <variable name="fT973"><type><LREAL /></type></variable>
+            <variable name="fT974"><type><LREAL /></type></variable>
+            <variable name="fT975"><type><LREAL /></type></variable>
+            <variable name="fT976"><type><LREAL /></type></variable>
+            <variable name="fT977"><type><LREAL /></type></variable>
+            <variable name="fT978"><type><LREAL /></type></variable>
+            <variable name="fT979"><type><LREAL /></type></variable>
+            <variable name="fT980"><type><LREAL /></type></variable>
+            <variable name="fT981"><type><LREAL /></type></variable>
+            <variable name="fT982"><type><LREAL /></type></variable>
+            <variable name="fT983"><type><LREAL /></type></variable>
+            <variable name="fT984"><type><LREAL /></type></variable>
+            <variable name="fT985"><type><LREAL /></type></variable>
+            <variable name="fT986"><type><LREAL /></type></variable>
+            <variable name="fT987"><type><LREAL /></type></variable>
+            <variable name="fT988"><type><LREAL /></type></variable>
+            <variable name="fT989"><type><LREAL /></type></variable>
+            <variable name="fT990"><type><LREAL /></type></variable>
+            <variable name="fT991"><type><LREAL /></type></variable>
+            <variable name="fT992"><type><LREAL /></type></variable>
+            <variable name="fT993"><type><LREAL /></type></variable>
+            <variable name="fT994"><type><LREAL /></type></variable>
+            <variable name="fT995"><type><LREAL /></type></variable>
+            <variable name="fT996"><type><LREAL /></type></variable>
+            <variable name="fT997"><type><LREAL /></type></variable>
+            <variable name="fT998"><type><LREAL /></type></variable>
+            <variable name="fT999"><type><LREAL /></type></variable>
+            <variable name="fT1000"><type><LREAL /></type></variable>
+            <variable name="fT1001"><type><LREAL /></type></variable>
+            <variable name="fT1002"><type><LREAL /></type></variable>
+            <variable name="fT1003"><type><LREAL /></type></variable>
+            <variable name="fT1004"><type><LREAL /></type></variable>
+            <variable name="fT1005"><type><LREAL /></type></variable>
+            <variable name="fT1006"><type><LREAL /></type></variable>
+            <variable name="fT1007"><type><LREAL /></type></variable>
+            <variable name="fT1008"><type><LREAL /></type></variable>
+            <variable name="fT1009"><type><LREAL /></type></variable>
+            <variable name="fT1010"><type><LREAL /></type></variable>
+            <variable name="fT1011"><type><LREAL /></type></variable>
+            <variable name="fT1012"><type><LREAL /></type></variable>
+            <variable name="fT1013"><type><LREAL /></type></variable>
+            <variable name="fT1014"><type><LREAL /></type></variable>
+            <variable name="fT1015"><type><LREAL /></type></variable>
+            <variable name="fT1016"><type><LREAL /></type></variable>
+            <variable name="fT1017"><type><LREAL /></type></variable>
+            <variable name="fT1018"><type><LREAL /></type></variable>
+            <variable name="fT1019"><type><LREAL /></type></variable>
+            <variable name="fT1020"><type><LREAL /></type></variable>
+            <variable name="fT1021"><type><LREAL /></type></variable>
+            <variable name="fT1022"><type><LREAL /></type></variable>
+            <variable name="fT1023"><type><LREAL /></type></variable>
+            <variable name="fT1024"><type><LREAL /></type></variable>
+            <variable name="fT1025"><type><LREAL /></type></variable>
+            <variable name="fT1026"><type><LREAL /></type></variable>
+            <variable name="fT1027"><type><LREAL /></type></variable>
+            <variable name="fT1028"><type><LREAL /></type></variable>
+            <variable name="fT1029"><type><LREAL /></type></variable>
+            <variable name="fT1030"><type><LREAL /></type></variable>
+            <variable name="fT1031"><type><LREAL /></type></variable>
+            <variable name="fT1032"><type><LREAL /></type></variable>
+            <variable name="fT1033"><type><LREAL /></type></variable>
+            <variable name="fT1034"><type><LREAL /></type></variable>
+            <variable name="fT1035"><type><LREAL /></type></variable>
+            <variable name="fT1036"><type><LREAL /></type></variable>
+            <variable name="fT1037"><type><LREAL /></type></variable>
+            <variable name="fT1038"><type><LREAL /></type></variable>
+            <variable name="fT1039"><type><LREAL /></type></variable>
+            <variable name="fT1040"><type><LREAL /></type></variable>
+            <variable name="fT1041"><type><LREAL /></type></variable>
+            <variable name="fT1042"><type><LREAL /></type></variable>
+            <variable name="fT1043"><type><LREAL /></type></variable>
+            <variable name="fT1044"><type><LREAL /></type></variable>
+            <variable name="fT1045"><type><LREAL /></type></variable>
+            <variable name="fT1046"><type><LREAL /></type></variable>
+            <variable name="fT1047"><type><LREAL /></type></variable>
+            <variable name="fT1048"><type><LREAL /></type></variable>
+            <variable name="fT1049"><type><LREAL /></type></variable>
+            <variable name="fT1050"><type><LREAL /></type></variable>
+            <variable name="fT1051"><type><LREAL /></type></variable>
+            <variable name="fT1052"><type><LREAL /></type></variable>
+            <variable name="fT1053"><type><LREAL /></type></variable>
+            <variable name="fT1054"><type><LREAL /></type></variable>
+            <variable name="fT1055"><type><LREAL /></type></variable>
+            <variable name="fT1056"><type><LREAL /></type></variable>
+            <variable name="fT1057"><type><LREAL /></type></variable>
+            <variable name="fT1058"><type><LREAL /></type></variable>
+            <variable name="fT1059"><type><LREAL /></type></variable>
+            <variable name="fT1060"><type><LREAL /></type></variable>
+            <variable name="fT1061"><type><LREAL /></type></variable>
+            <variable name="fT1062"><type><LREAL /></type></variable>
+            <variable name="fT1063"><type><LREAL /></type></variable>
+            <variable name="fT1064"><type><LREAL /></type></variable>
+            <variable name="fT1065"><type><LREAL /></type></variable>
+            <variable name="fT1066"><type><LREAL /></type></variable>
+            <variable name="fT1067"><type><LREAL /></type></variable>
+            <variable name="fT1068"><type><LREAL /></type></variable>
+            <variable name="fT1069"><type><LREAL /></type></variable>
+            <variable name="fT1070"><type><LREAL /></type></variable>
+            <variable name="fT1071"><type><LREAL /></type></variable>
+            <variable name="fT1072"><type><LREAL /></type></variable>
+            <variable name="fT1073"><type><LREAL /></type></variable>
+            <variable name="fT1074"><type><LREAL /></type></variable>
+            <variable name="fT1075"><type><LREAL /></type></variable>
+            <variable name="fT1076"><type><LREAL /></type></variable>
+            <variable name="fT1077"><type><LREAL /></type></variable>
+            <variable name="fT1078"><type><LREAL /></type></variable>
+            <variable name="fT1079"><type><LREAL /></type></variable>
+            <variable name="fT1080"><type><LREAL /></type></variable>
+            <variable name="fT1081"><type><LREAL /></type></variable>
+            <variable name="fT1082"><type><LREAL /></type></variable>
+            <variable name="fT1083"><type><LREAL /></type></variable>
+            <variable name="fT1084"><type><LREAL /></type></variable>
+            <variable name="fT1085"><type><LREAL /></type></variable>
+            <variable name="fT1086"><type><LREAL /></type></variable>
+            <variable name="fT1087"><type><LREAL /></type></variable>
+            <variable name="fT1088"><type><LREAL /></type></variable>
+            <variable name="fT1089"><type><LREAL /></type></variable>
+            <variable name="fT1090"><type><LREAL /></type></variable>
+            <variable name="fT1091"><type><LREAL /></type></variable>
+            <variable name="fT1092"><type><LREAL /></type></variable>
+            <variable name="fT1093"><type><LREAL /></type></variable>
+            <variable name="fT1094"><type><LREAL /></type></variable>
+            <variable name="fT1095"><type><LREAL /></type></variable>
+            <variable name="fT1096"><type><LREAL /></type></variable>
+            <variable name="fT1097"><type><LREAL /></type></variable>
+            <variable name="fT1098"><type><LREAL /></type></variable>
+            <variable name="fT1099"><type><LREAL /></type></variable>
+            <variable name="fT1100"><type><LREAL /></type></variable>
+            <variable name="fT1101"><type><LREAL /></type></variable>
+            <variable name="fT1102"><type><LREAL /></type></variable>
+            <variable name="fT1103"><type><LREAL /></type></variable>
+            <variable name="fT1104"><type><LREAL /></type></variable>
+            <variable name="fT1105"><type><LREAL /></type></variable>
+            <variable name="fT1106"><type><LREAL /></type></variable>
+            <variable name="fT1107"><type><LREAL /></type></variable>
+            <variable name="fT1108"><type><LREAL /></type></variable>
+            <variable name="fT1109"><type><LREAL /></type></variable>
+            <variable name="fT1110"><type><LREAL /></type></variable>
+            <variable name="fT1111"><type><LREAL /></type></variable>
+            <variable name="fT1112"><type><LREAL /></type></variable>
+            <variable name="fT1113"><type><LREAL /></type></variable>
+            <variable name="fT1114"><type><LREAL /></type></variable>
+            <variable name="fT1115"><type><LREAL /></type></variable>
+            <variable name="fT1116"><type><LREAL /></type></variable>
+            <variable name="fT1117"><type><LREAL /></type></variable>
+            <variable name="fT1118"><type><LREAL /></type></variable>
+            <variable name="fT1119"><type><LREAL /></type></variable>
+            <variable name="fT1120"><type><LREAL /></type></variable>
+            <variable name="fT1121"><type><LREAL /></type></variable>
+            <variable name="fT1122"><type><LREAL /></type></variable>
+            <variable name="fT1123"><type><LREAL /></type></variable>
+            <variable name="fT1124"><type><LREAL /></type></variable>
+            <variable name="fT1125"><type><LREAL /></type></variable>
+            <variable name="fT1126"><type><LREAL /></type></variable>
+            <variable name="fT1127"><type><LREAL /></type></variable>
+            <variable name="fT1128"><type><LREAL /></type></variable>
+            <variable name="fT1129"><type><LREAL /></type></variable>
+            <variable name="fT1130"><type><LREAL /></type></variable>
+            <variable name="fT1131"><type><LREAL /></type></variable>
+            <variable name="fT1132"><type><LREAL /></type></variable>
+            <variable name="fT1133"><type><LREAL /></type></variable>
+            <variable name="fT1134"><type><LREAL /></type></variable>
+            <variable name="fT1135"><type><LREAL /></type></variable>
+            <variable name="fT1136"><type><LREAL /></type></variable>
+            <variable name="fT1137"><type><LREAL /></type></variable>
+            <variable name="fT1139"><type><LREAL /></type></variable>
+            <variable name="fT1143"><type><LREAL /></type></variable>
+            <variable name="fT1144"><type><LREAL /></type></variable>
+            <variable name="fT1147"><type><LREAL /></type></variable>
+            <variable name="fT1148"><type><LREAL /></type></variable>
+            <variable name="fT1151"><type><LREAL /></type></variable>
+            <variable name="fT1152"><type><LREAL /></type></variable>
+            <variable name="fT1155"><type><LREAL /></type></variable>
+            <variable name="fT1156"><type><LREAL /></type></variable>
+            <variable name="fT1159"><type><LREAL /></type></variable>
+            <variable name="fT1160"><type><LREAL /></type></variable>
+            <variable name="fT1163"><type><LREAL /></type></variable>
+            <variable name="fT1164"><type><LREAL /></type></variable>
+            <variable name="fT1167"><type><LREAL /></type></variable>
+            <variable name="fT1168"><type><LREAL /></type></variable>
+            <variable name="fT1171"><type><LREAL /></type></variable>
+            <variable name="fT1172"><type><LREAL /></type></variable>
+            <variable name="fT1173"><type><LREAL /></type></variable>
+            <variable name="fT1174"><type><LREAL /></type></variable>
+            <variable name="fT1175"><type><LREAL /></type></variable>
+            <variable name="fT1176"><type><LREAL /></type></variable>
+            <variable name="fT1177"><type><LREAL /></type></variable>
+            <variable name="fT1178"><type><LREAL /></type></variable>
+            <variable name="fT1179"><type><LREAL /></type></variable>
+            <variable name="fT1180"><type><LREAL /></type></variable>
+            <variable name="fT1181"><type><LREAL /></type></variable>
+            <variable name="fT1182"><type><LREAL /></type></variable>
+            <variable name="fT1183"><type><LREAL /></type></variable>
+            <variable name="fT1185"><type><LREAL /></type></variable>
+            <variable name="fT1186"><type><LREAL /></type></variable>
+            <variable name="fT1187"><type><LREAL /></type></variable>
+            <variable name="fT1188"><type><LREAL /></type></variable>
+            <variable name="fT1189"><type><LREAL /></type></variable>
+            <variable name="fT1190"><type><LREAL /></type></variable>
+            <variable name="fT1191"><type><LREAL /></type></variable>
+            <variable name="fT1192"><type><LREAL /></type></variable>
+            <variable name="fT1193"><type><LREAL /></type></variable>
+            <variable name="fT1194"><type><LREAL /></type></variable>
+            <variable name="fT1195"><type><LREAL /></type></variable>
+            <variable name="fT1196"><type><LREAL /></type></variable>
+            <variable name="fT1197"><type><LREAL /></type></variable>
+            <variable name="fT1198"><type><LREAL /></type></variable>
+            <variable name="fT1199"><type><LREAL /></type></variable>
+            <variable name="fT1200"><type><LREAL /></type></variable>
+            <variable name="fT1201"><type><LREAL /></type></variable>
+            <variable name="fT1202"><type><LREAL /></type></variable>
+            <variable name="fT1203"><type><LREAL /></type></variable>
+            <variable name="fT1204"><type><LREAL /></type></variable>
+            <variable name="fT1205"><type><LREAL /></type></variable>
+            <variable name="fT1206"><type><LREAL /></type></variable>
+            <variable name="fT1207"><type><LREAL /></type></variable>
+            <variable name="fT1209"><type><LREAL /></type></variable>
+            <variable name="fT1210"><type><LREAL /></type></variable>
+            <variable name="fT1211"><type><LREAL /></type></variable>
+            <variable name="fT1212"><type><LREAL /></type></variable>
+            <variable name="fT1213"><type><LREAL /></type></variable>
+            <variable name="fT1214"><type><LREAL /></type></variable>
+            <variable name="fT1215"><type><LREAL /></type></variable>
+            <variable name="fT1216"><type><LREAL /></type></variable>
+            <variable name="fT1217"><type><LREAL /></type></variable>
+            <variable name="fT1218"><type><LREAL /></type></variable>
+            <variable name="fT1219"><type><LREAL /></type></variable>
+            <variable name="fT1220"><type><LREAL /></type></variable>
+            <variable name="fT1221"><type><LREAL /></type></variable>
+            <variable name="fT1222"><type><LREAL /></type></variable>
+            <variable name="fT1223"><type><LREAL /></type></variable>
+            <variable name="fT1224"><type><LREAL /></type></variable>
+            <variable name="fT1225"><type><LREAL /></type></variable>
+            <variable name="fT1226"><type><LREAL /></type></variable>
+            <variable name="fT1227"><type><LREAL /></type></variable>
+            <variable name="fT1228"><type><LREAL /></type></variable>
+            <variable name="fT1229"><type><LREAL /></type></variable>
+            <variable name="fT1230"><type><LREAL /></type></variable>
+            <variable name="fT1231"><type><LREAL /></type></variable>
+            <variable name="fT1232"><type><LREAL /></type></variable>
+            <variable name="fT1234"><type><LREAL /></type></variable>
+            <variable name="fT1235"><type><LREAL /></type></variable>
+            <variable name="fT1236"><type><LREAL /></type></variable>
+            <variable name="fT1237"><type><LREAL /></type></variable>
+            <variable name="fT1239"><type><LREAL /></type></variable>
+            <variable name="fT1240"><type><LREAL /></type></variable>
+            <variable name="fT1241"><type><LREAL /></type></variable>
+            <variable name="fT1242"><type><LREAL /></type></variable>
+            <variable name="fT1243"><type><LREAL /></type></variable>
+            <variable name="fT1244"><type><LREAL /></type></variable>
+            <variable name="fT1245"><type><LREAL /></type></variable>
+            <variable name="fT1246"><type><LREAL /></type></variable>
+            <variable name="fT1247"><type><LREAL /></type></variable>
+            <variable name="fT1248"><type><LREAL /></type></variable>
+            <variable name="fT1249"><type><LREAL /></type></variable>
+            <variable name="fT1250"><type><LREAL /></type></variable>
+            <variable name="fT1251"><type><LREAL /></type></variable>
+            <variable name="fT1252"><type><LREAL /></type></variable>
+            <variable name="fT1253"><type><LREAL /></type></variable>
+            <variable name="fT1254"><type><LREAL /></type></variable>
+            <variable name="fT1255"><type><LREAL /></type></variable>
+            <variable name="fT1256"><type><LREAL /></type></variable>
+            <variable name="fT1257"><type><LREAL /></type></variable>
+            <variable name="fT1258"><type><LREAL /></type></variable>
+            <variable name="fT1259"><type><LREAL /></type></variable>
+            <variable name="fT1260"><type><LREAL /></type></variable>
+            <variable name="fT1261"><type><LREAL /></type></variable>
+            <variable name="fT1262"><type><LREAL /></type></variable>
+            <variable name="fT1263"><type><LREAL /></type></variable>
+            <variable name="fT1264"><type><LREAL /></type></variable>
+            <variable name="fT1265"><type><LREAL /></type></variable>
+            <variable name="fT1266"><type><LREAL /></type></variable>
+            <variable name="fT1267"><type><LREAL /></type></variable>
+            <variable name="fT1268"><type><LREAL /></type></variable>
+            <variable name="fT1269"><type><LREAL /></type></variable>
+            <variable name="fT1270"><type><LREAL /></type></variable>
+            <variable name="fT1271"><type><LREAL /></type></variable>
+            <variable name="fT1272"><type><LREAL /></type></variable>
+            <variable name="fT1273"><type><LREAL /></type></variable>
+            <variable name="fT1274"><type><LREAL /></type></variable>
+            <variable name="fT1275"><type><LREAL /></type></variable>
+            <variable name="fT1276"><type><LREAL /></type></variable>
+            <variable name="fT1277"><type><LREAL /></type></variable>
+            <variable name="fT1278"><type><LREAL /></type></variable>
+            <variable name="fT1279"><type><LREAL /></type></variable>
+            <variable name="fT1280"><type><LREAL /></type></variable>
+            <variable name="fT1281"><type><LREAL /></type></variable>
+            <variable name="fT1282"><type><LREAL /></type></variable>
+            <variable name="fT1283"><type><LREAL /></type></variable>
+            <variable name="fT1284"><type><LREAL /></type></variable>
+            <variable name="fT1285"><type><LREAL /></type></variable>
+            <variable name="fT1286"><type><LREAL /></type></variable>
+            <variable name="fT1287"><type><LREAL /></type></variable>
+            <variable name="fT1288"><type><LREAL /></type></variable>
+            <variable name="fT1289"><type><LREAL /></type></variable>
+            <variable name="fT1290"><type><LREAL /></type></variable>
+            <variable name="fT1291"><type><LREAL /></type></variable>
+            <variable name="fT1292"><type><LREAL /></type></variable>
+            <variable name="fT1293"><type><LREAL /></type></variable>
+            <variable name="fT1294"><type><LREAL /></type></variable>
+            <variable name="fT1295"><type><LREAL /></type></variable>
+            <variable name="fT1296"><type><LREAL /></type></variable>
+            <variable name="fT1297"><type><LREAL /></type></variable>
+            <variable name="fT1298"><type><LREAL /></type></variable>
+            <variable name="fT1299"><type><LREAL /></type></variable>
+            <variable name="fT1300"><type><LREAL /></type></variable>
+            <variable name="fT1301"><type><LREAL /></type></variable>
+            <variable name="fT1302"><type><LREAL /></type></variable>
+            <variable name="fT1303"><type><LREAL /></type></variable>
+            <variable name="fT1304"><type><LREAL /></type></variable>
+            <variable name="fT1305"><type><LREAL /></type></variable>
+            <variable name="fT1306"><type><LREAL /></type></variable>
+            <variable name="fT1307"><type><LREAL /></type></variable>
+            <variable name="fT1308"><type><LREAL /></type></variable>
+            <variable name="fT1309"><type><LREAL /></type></variable>
+            <variable name="fT1310"><type><LREAL /></type></variable>
+            <variable name="fT1311"><type><LREAL /></type></variable>
+            <variable name="fT1312"><type><LREAL /></type></variable>
+            <variable name="fT1313"><type><LREAL /></type></variable>
+            <variable name="fT1314"><type><LREAL /></type></variable>
+            <variable name="fT1315"><type><LREAL /></type></variable>
+            <variable name="fT1316"><type><LREAL /></type></variable>
+            <variable name="fT1317"><type><LREAL /></type></variable>
+            <variable name="fT1318"><type><LREAL /></type></variable>
+            <variable name="fT1319"><type><LREAL /></type></variable>
+            <variable name="fT1320"><type><LREAL /></type></variable>
+            <variable name="fT1321"><type><LREAL /></type></variable>
+            <variable name="fT1322"><type><LREAL /></type></variable>
+            <variable name="fT1323"><type><LREAL /></type></variable>
+            <variable name="fT1324"><type><LREAL /></type></variable>
+            <variable name="fT1325"><type><LREAL /></type></variable>
+            <variable name="fT1326"><type><LREAL /></type></variable>
+            <variable name="fT1327"><type><LREAL /></type></variable>
+            <variable name="fT1328"><type><LREAL /></type></variable>
+            <variable name="fT1329"><type><LREAL /></type></variable>
+            <variable name="fT1330"><type><LREAL /></type></variable>
+            <variable name="fT1331"><type><LREAL /></type></variable>
+            <variable name="fT1332"><type><LREAL /></type></variable>
+            <variable name="fT1333"><type><LREAL /></type></variable>
+            <variable name="fT1334"><type><LREAL /></type></variable>
+            <variable name="fT1335"><type><LREAL /></type></variable>
+            <variable name="fT1336"><type><LREAL /></type></variable>
+            <variable name="fT1338"><type><LREAL /></type></variable>
+            <variable name="fT1339"><type><LREAL /></type></variable>
+            <variable name="fT1340"><type><LREAL /></type></variable>
+            <variable name="fT1341"><type><LREAL /></type></variable>
+            <variable name="fT1342"><type><LREAL /></type></variable>
+            <variable name="fT1343"><type><LREAL /></type></variable>
+            <variable name="fT1345"><type><LREAL /></type></variable>
+            <variable name="fT1346"><type><LREAL /></type></variable>
+            <variable name="fT1347"><type><LREAL /></type></variable>
+            <variable name="fT1348"><type><LREAL /></type></variable>
+            <variable name="fT1349"><type><LREAL /></type></variable>
+            <variable name="fT1350"><type><LREAL /></type></variable>
+            <variable name="fT1352"><type><LREAL /></type></variable>
+            <variable name="fT1353"><type><LREAL /></type></variable>
+            <variable name="fT1354"><type><LREAL /></type></variable>
+            <variable name="fT1355"><type><LREAL /></type></variable>
+            <variable name="fT1356"><type><LREAL /></type></variable>
+            <variable name="fT1357"><type><LREAL /></type></variable>
+            <variable name="fT1358"><type><LREAL /></type></variable>
+            <variable name="fT1359"><type><LREAL /></type></variable>
+            <variable name="fT1360"><type><LREAL /></type></variable>
+            <variable name="fT1361"><type><LREAL /></type></variable>
+          </tempVars>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT8 := aQd[1] - aXdD[1];
+fT9 := aZ1[1] - fT8;
+fT10 := aBeta2[1] * fT9;
+fT11 := fPeriod * fT10;
+fT12 := aZ2[1] - fT11;
+fT13 := 5.0 * fT12;
+fT16 := F_Max(0.0, aStiffness[1]);
+fT17 := 5.0 * fT16;
+fT18 := F_Max(0.0, fT17);
+fT19 := SQRT(fT18);
+fT22 := F_Max(0.0, aDampingRatio[1]);
+fT23 := 2.0 * fT22;
+fT24 := fT19 * fT23;
+fT26 := aDelta[1] * fT16;
+fT27 := fT13 - fT26;
+fT28 := fPeriod * fT27;
+fT30 := 5.0 * aDeltaD[1];
+fT31 := fT28 + fT30;
+fT33 := fPeriod * fPeriod;
+fT34 := fT16 * fT33;
+fT35 := fPeriod * fT24;
+fT36 := 5.0 + fT35;
+fT37 := fT34 + fT36;
+fT38 := F_Max(1.0E-12, fT37);
+IF fT38 &lt;&gt; 0.0 THEN
+    fT39 := fT31 / fT38;
+ELSE
+    fT39 := 0.0; (* never runs: fT38 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT40 := fT24 * fT39;
+fT41 := fPeriod * fT39;
+fT42 := aDelta[1] + fT41;
+fT43 := fT16 * fT42;
+fT44 := fT40 + fT43;
+fT45 := fT13 - fT44;
+fT47 := 1.0 / 5.0;
+fT48 := fT45 * fT47;
+fT49 := aXdDd[1] + fT48;
+fT52 := aXd[1] + fT42;
+fT53 := aQ[1] - fT52;
+fT55 := F_Max(0.0, aBandwidth[1]);
+fT56 := fT55 * fT55;
+fT57 := fT53 * fT56;
+fT58 := aXdD[1] + fT39;
+fT59 := aQd[1] - fT58;
+fT60 := 2.0 * fT55;
+fT61 := fT59 * fT60;
+fT62 := fT57 + fT61;
+fT63 := fT49 - fT62;
+fT64 := fT63 - fT12;
+fT65 := 5.0 * fT64;
+fT72 := aQd[2] - aXdD[2];
+fT73 := aZ1[2] - fT72;
+fT74 := aBeta2[2] * fT73;
+fT75 := fPeriod * fT74;
+fT76 := aZ2[2] - fT75;
+fT77 := 5.0 * fT76;
+fT79 := F_Max(0.0, aStiffness[2]);
+fT80 := 5.0 * fT79;
+fT81 := F_Max(0.0, fT80);
+fT82 := SQRT(fT81);
+fT84 := F_Max(0.0, aDampingRatio[2]);
+fT85 := 2.0 * fT84;
+fT86 := fT82 * fT85;
+fT88 := aDelta[2] * fT79;
+fT89 := fT77 - fT88;
+fT90 := fPeriod * fT89;
+fT92 := 5.0 * aDeltaD[2];
+fT93 := fT90 + fT92;
+fT94 := fT33 * fT79;
+fT95 := fPeriod * fT86;
+fT96 := 5.0 + fT95;
+fT97 := fT94 + fT96;
+fT98 := F_Max(1.0E-12, fT97);
+IF fT98 &lt;&gt; 0.0 THEN
+    fT99 := fT93 / fT98;
+ELSE
+    fT99 := 0.0; (* never runs: fT98 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT100 := fT86 * fT99;
+fT101 := fPeriod * fT99;
+fT102 := aDelta[2] + fT101;
+fT103 := fT79 * fT102;
+fT104 := fT100 + fT103;
+fT105 := fT77 - fT104;
+fT106 := fT47 * fT105;
+fT107 := aXdDd[2] + fT106;
+fT110 := aXd[2] + fT102;
+fT111 := aQ[2] - fT110;
+fT113 := F_Max(0.0, aBandwidth[2]);
+fT114 := fT113 * fT113;
+fT115 := fT111 * fT114;
+fT116 := aXdD[2] + fT99;
+fT117 := aQd[2] - fT116;
+fT118 := 2.0 * fT113;
+fT119 := fT117 * fT118;
+fT120 := fT115 + fT119;
+fT121 := fT107 - fT120;
+fT122 := fT121 - fT76;
+fT123 := 5.0 * fT122;
+fT131 := aQd[3] - aXdD[3];
+fT132 := aZ1[3] - fT131;
+fT133 := aBeta2[3] * fT132;
+fT134 := fPeriod * fT133;
+fT135 := aZ2[3] - fT134;
+fT136 := 5.0 * fT135;
+fT138 := F_Max(0.0, aStiffness[3]);
+fT139 := 5.0 * fT138;
+fT140 := F_Max(0.0, fT139);
+fT141 := SQRT(fT140);
+fT143 := F_Max(0.0, aDampingRatio[3]);
+fT144 := 2.0 * fT143;
+fT145 := fT141 * fT144;
+fT147 := aDelta[3] * fT138;
+fT148 := fT136 - fT147;
+fT149 := fPeriod * fT148;
+fT151 := 5.0 * aDeltaD[3];
+fT152 := fT149 + fT151;
+fT153 := fT33 * fT138;
+fT154 := fPeriod * fT145;
+fT155 := 5.0 + fT154;
+fT156 := fT153 + fT155;
+fT157 := F_Max(1.0E-12, fT156);
+IF fT157 &lt;&gt; 0.0 THEN
+    fT158 := fT152 / fT157;
+ELSE
+    fT158 := 0.0; (* never runs: fT157 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT159 := fT145 * fT158;
+fT160 := fPeriod * fT158;
+fT161 := aDelta[3] + fT160;
+fT162 := fT138 * fT161;
+fT163 := fT159 + fT162;
+fT164 := fT136 - fT163;
+fT165 := fT47 * fT164;
+fT166 := aXdDd[3] + fT165;
+fT169 := aXd[3] + fT161;
+fT170 := aQ[3] - fT169;
+fT172 := F_Max(0.0, aBandwidth[3]);
+fT173 := fT172 * fT172;
+fT174 := fT170 * fT173;
+fT175 := aXdD[3] + fT158;
+fT176 := aQd[3] - fT175;
+fT177 := 2.0 * fT172;
+fT178 := fT176 * fT177;
+fT179 := fT174 + fT178;
+fT180 := fT166 - fT179;
+fT181 := fT180 - fT135;
+fT182 := 5.0 * fT181;
+fT183 := 49.050000000000004 + fT182;
+fT187 := COS(aQ[5]);
+fT189 := COS(aQ[4]);
+fT190 := fT187 * fT189;
+fT192 := fT190 * 0.075;
+fT194 := COS(aQ[6]);
+fT195 := fT194 * fT187;
+fT196 := SIN(aQ[4]);
+fT197 := fT194 * fT196;
+fT198 := SIN(aQ[6]);
+fT199 := SIN(aQ[5]);
+fT200 := fT198 * fT199;
+fT201 := fT189 * fT200;
+fT202 := fT197 - fT201;
+fT203 := fT195 * fT202;
+fT204 := fT198 * fT187;
+fT205 := fT198 * fT196;
+fT206 := fT194 * fT199;
+fT207 := fT189 * fT206;
+fT208 := fT205 + fT207;
+fT209 := fT204 * fT208;
+fT210 := fT203 - fT209;
+fT211 := fT201 - fT197;
+fT212 := fT195 * fT211;
+fT213 := fT209 + fT212;
+fT214 := fT210 + fT213;
+fT215 := fT192 * fT214;
+fT217 := fT199 * 0.05416666666666667;
+fT218 := fT204 * 2.0;
+fT219 := fT195 * fT218;
+fT220 := fT195 * 2.0;
+fT221 := fT204 * fT220;
+fT222 := fT219 - fT221;
+fT223 := fT217 * fT222;
+fT224 := fT215 - fT223;
+fT225 := 2.0 * fT224;
+fT226 := fT187 * fT196;
+fT227 := fT226 * 0.05416666666666667;
+fT228 := fT190 * fT227;
+fT229 := fT190 * 0.05416666666666667;
+fT230 := fT226 * fT229;
+fT231 := fT228 + fT230;
+fT232 := fT226 * fT192;
+fT233 := fT226 * 0.075;
+fT234 := fT190 * fT233;
+fT235 := fT232 + fT234;
+fT236 := fT231 - fT235;
+fT237 := fT225 - fT236;
+fT238 := aQd[6] * fT237;
+fT240 := fT199 * fT199;
+fT241 := fT195 * fT195;
+fT242 := fT204 * fT204;
+fT243 := fT241 + fT242;
+fT244 := fT240 + fT243;
+fT245 := 0.05416666666666667 * fT244;
+fT246 := fT245 * fT222;
+fT247 := 0.05416666666666667 * fT222;
+fT248 := fT244 * fT247;
+fT249 := fT246 + fT248;
+fT250 := fT195 * fT208;
+fT251 := fT204 * fT211;
+fT252 := fT250 + fT251;
+fT253 := fT199 * fT190;
+fT254 := fT252 - fT253;
+fT255 := 0.075 * fT254;
+fT256 := fT255 * fT214;
+fT257 := 0.075 * fT214;
+fT258 := fT254 * fT257;
+fT259 := fT256 + fT258;
+fT260 := fT249 + fT259;
+fT261 := fT254 * fT227;
+fT262 := fT196 * fT206;
+fT263 := fT198 * fT189;
+fT264 := fT262 - fT263;
+fT265 := fT195 * fT264;
+fT266 := fT194 * fT189;
+fT267 := fT196 * fT200;
+fT268 := fT266 + fT267;
+fT269 := fT204 * fT268;
+fT270 := fT265 + fT269;
+fT271 := fT199 * fT226;
+fT272 := fT270 - fT271;
+fT273 := fT272 * fT229;
+fT274 := fT261 + fT273;
+fT275 := fT263 - fT262;
+fT276 := fT195 * fT275;
+fT277 := fT276 - fT269;
+fT278 := fT271 + fT277;
+fT279 := fT192 * fT278;
+fT280 := fT254 * fT233;
+fT281 := fT279 - fT280;
+fT282 := fT274 + fT281;
+fT283 := fT260 + fT282;
+fT284 := fT283 - fT282;
+fT285 := aQd[4] * fT284;
+fT287 := fT194 * fT204;
+fT288 := fT198 * fT195;
+fT289 := fT287 - fT288;
+fT290 := 0.05416666666666667 * fT289;
+fT291 := fT290 * fT222;
+fT292 := fT194 * fT211;
+fT293 := fT198 * fT208;
+fT294 := fT292 - fT293;
+fT295 := 0.075 * fT294;
+fT296 := fT295 * fT214;
+fT297 := fT194 * fT208;
+fT298 := fT198 * fT211;
+fT299 := fT297 - fT298;
+fT300 := fT198 * fT202;
+fT301 := fT297 + fT300;
+fT302 := fT299 - fT301;
+fT303 := 0.075 * fT302;
+fT304 := fT254 * fT303;
+fT305 := fT296 + fT304;
+fT306 := fT291 + fT305;
+fT307 := fT189 * fT195;
+fT308 := fT195 * fT307;
+fT309 := fT206 * fT208;
+fT310 := fT308 - fT309;
+fT311 := fT189 * fT204;
+fT312 := fT204 * fT311;
+fT313 := fT200 * fT211;
+fT314 := fT312 - fT313;
+fT315 := fT310 + fT314;
+fT316 := fT187 * fT190;
+fT317 := fT199 * fT189;
+fT318 := fT199 * fT317;
+fT319 := fT316 - fT318;
+fT320 := fT315 - fT319;
+fT321 := fT192 * fT320;
+fT322 := 0.075 * fT317;
+fT323 := fT254 * fT322;
+fT324 := fT321 - fT323;
+fT325 := fT196 * fT195;
+fT326 := fT195 * fT325;
+fT327 := fT206 * fT264;
+fT328 := fT326 - fT327;
+fT329 := fT196 * fT204;
+fT330 := fT204 * fT329;
+fT331 := fT200 * fT268;
+fT332 := fT330 - fT331;
+fT333 := fT328 + fT332;
+fT334 := fT187 * fT226;
+fT335 := fT199 * fT196;
+fT336 := fT199 * fT335;
+fT337 := fT334 - fT336;
+fT338 := fT333 - fT337;
+fT339 := fT227 * fT338;
+fT340 := 0.05416666666666667 * fT335;
+fT341 := fT272 * fT340;
+fT342 := fT339 - fT341;
+fT343 := fT199 * 2.0;
+fT344 := fT187 * fT343;
+fT345 := fT206 * fT220;
+fT346 := fT200 * fT218;
+fT347 := fT345 + fT346;
+fT348 := fT344 - fT347;
+fT349 := fT217 * fT348;
+fT350 := fT187 * 0.05416666666666667;
+fT351 := fT244 * fT350;
+fT352 := fT349 + fT351;
+fT353 := fT342 - fT352;
+fT354 := fT324 + fT353;
+fT355 := fT306 + fT354;
+fT356 := fT194 * fT268;
+fT357 := fT198 * fT264;
+fT358 := fT356 - fT357;
+fT359 := 0.05416666666666667 * fT358;
+fT360 := fT190 * fT359;
+fT361 := 0.05416666666666667 * fT294;
+fT362 := fT226 * fT361;
+fT363 := fT360 + fT362;
+fT364 := fT226 * fT295;
+fT365 := fT198 * fT275;
+fT366 := fT356 + fT365;
+fT367 := 0.075 * fT366;
+fT368 := fT190 * fT367;
+fT369 := fT364 + fT368;
+fT370 := fT363 - fT369;
+fT371 := fT355 - fT370;
+fT372 := aQd[5] * fT371;
+fT373 := fT285 + fT372;
+fT374 := fT238 + fT373;
+fT375 := 0.5 * fT374;
+fT376 := aQd[6] * fT375;
+fT377 := aQd[6] * fT284;
+fT378 := 0.05416666666666667 * fT272;
+fT379 := fT254 * fT378;
+fT380 := 0.05416666666666667 * fT254;
+fT381 := fT272 * fT380;
+fT382 := fT379 + fT381;
+fT383 := fT255 * fT278;
+fT384 := 0.075 * fT278;
+fT385 := fT254 * fT384;
+fT386 := fT383 + fT385;
+fT387 := fT382 + fT386;
+fT388 := 2.0 * fT387;
+fT389 := fT388 - fT387;
+fT390 := aQd[4] * fT389;
+fT391 := fT255 * fT320;
+fT392 := 0.075 * fT320;
+fT393 := fT254 * fT392;
+fT394 := fT391 + fT393;
+fT395 := fT245 * fT348;
+fT396 := 0.05416666666666667 * fT348;
+fT397 := fT244 * fT396;
+fT398 := fT395 + fT397;
+fT399 := fT378 * fT338;
+fT400 := 0.05416666666666667 * fT338;
+fT401 := fT272 * fT400;
+fT402 := fT399 + fT401;
+fT403 := fT398 + fT402;
+fT404 := fT394 + fT403;
+fT405 := fT254 * fT359;
+fT406 := fT272 * fT361;
+fT407 := fT405 + fT406;
+fT408 := fT295 * fT278;
+fT409 := fT254 * fT367;
+fT410 := fT408 - fT409;
+fT411 := fT407 + fT410;
+fT412 := fT404 + fT411;
+fT413 := fT412 - fT411;
+fT414 := aQd[5] * fT413;
+fT415 := fT390 + fT414;
+fT416 := fT377 + fT415;
+fT417 := 0.5 * fT416;
+fT418 := aQd[4] * fT417;
+fT419 := aQd[6] * fT371;
+fT420 := aQd[4] * fT413;
+fT421 := fT295 * fT320;
+fT422 := fT194 * fT311;
+fT423 := fT198 * fT307;
+fT424 := fT422 - fT423;
+fT425 := 0.075 * fT424;
+fT426 := fT254 * fT425;
+fT427 := fT421 + fT426;
+fT428 := fT290 * fT348;
+fT429 := fT198 * fT206;
+fT430 := fT194 * fT200;
+fT431 := fT429 - fT430;
+fT432 := 0.05416666666666667 * fT431;
+fT433 := fT244 * fT432;
+fT434 := fT428 + fT433;
+fT435 := fT359 * fT338;
+fT436 := fT194 * fT329;
+fT437 := fT198 * fT325;
+fT438 := fT436 - fT437;
+fT439 := 0.05416666666666667 * fT438;
+fT440 := fT272 * fT439;
+fT441 := fT435 + fT440;
+fT442 := fT434 + fT441;
+fT443 := fT427 + fT442;
+fT444 := 2.0 * fT443;
+fT445 := fT294 * fT359;
+fT446 := fT358 * fT361;
+fT447 := fT445 + fT446;
+fT448 := fT295 * fT366;
+fT449 := fT294 * fT367;
+fT450 := fT448 + fT449;
+fT451 := fT447 - fT450;
+fT452 := fT444 - fT451;
+fT453 := aQd[5] * fT452;
+fT454 := fT420 + fT453;
+fT455 := fT419 + fT454;
+fT456 := 0.5 * fT455;
+fT457 := aQd[5] * fT456;
+fT458 := fT418 + fT457;
+fT459 := fT376 + fT458;
+fT460 := fT254 * fT192;
+fT461 := fT272 * fT227;
+fT462 := fT244 * fT217;
+fT463 := fT461 - fT462;
+fT464 := fT460 + fT463;
+fT466 := fT190 * fT192;
+fT467 := fT199 * fT217;
+fT468 := fT226 * fT227;
+fT469 := fT467 + fT468;
+fT470 := fT466 + fT469;
+fT475 := aQd[6] - aXdD[6];
+fT476 := aZ1[6] - fT475;
+fT477 := aBeta2[6] * fT476;
+fT478 := fPeriod * fT477;
+fT479 := aZ2[6] - fT478;
+fT480 := fT470 * fT479;
+fT481 := fT190 * fT255;
+fT482 := fT226 * fT378;
+fT483 := fT199 * fT245;
+fT484 := fT482 - fT483;
+fT485 := fT481 + fT484;
+fT490 := aQd[4] - aXdD[4];
+fT491 := aZ1[4] - fT490;
+fT492 := aBeta2[4] * fT491;
+fT493 := fPeriod * fT492;
+fT494 := aZ2[4] - fT493;
+fT495 := fT485 * fT494;
+fT496 := fT190 * fT295;
+fT497 := fT226 * fT359;
+fT498 := fT199 * fT290;
+fT499 := fT497 - fT498;
+fT500 := fT496 + fT499;
+fT505 := aQd[5] - aXdD[5];
+fT506 := aZ1[5] - fT505;
+fT507 := aBeta2[5] * fT506;
+fT508 := fPeriod * fT507;
+fT509 := aZ2[5] - fT508;
+fT510 := fT500 * fT509;
+fT511 := fT495 + fT510;
+fT512 := fT480 + fT511;
+fT513 := F_Max(fT470, 1.0E-12);
+fT515 := F_Max(0.0, aStiffness[6]);
+fT516 := fT513 * fT515;
+fT517 := F_Max(0.0, fT516);
+fT518 := SQRT(fT517);
+fT520 := F_Max(0.0, aDampingRatio[6]);
+fT521 := 2.0 * fT520;
+fT522 := fT518 * fT521;
+fT524 := aDelta[6] * fT515;
+fT525 := fT512 - fT524;
+fT526 := fPeriod * fT525;
+fT528 := aDeltaD[6] * fT513;
+fT529 := fT526 + fT528;
+fT530 := fT33 * fT515;
+fT531 := fPeriod * fT522;
+fT532 := fT513 + fT531;
+fT533 := fT530 + fT532;
+fT534 := F_Max(1.0E-12, fT533);
+IF fT534 &lt;&gt; 0.0 THEN
+    fT535 := fT529 / fT534;
+ELSE
+    fT535 := 0.0; (* never runs: fT534 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT536 := fT522 * fT535;
+fT537 := fPeriod * fT535;
+fT538 := aDelta[6] + fT537;
+fT539 := fT515 * fT538;
+fT540 := fT536 + fT539;
+fT541 := fT512 - fT540;
+fT542 := F_Max(1.0E-12, fT513);
+IF fT542 &lt;&gt; 0.0 THEN
+    fT543 := fT541 / fT542;
+ELSE
+    fT543 := 0.0; (* never runs: fT542 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT544 := aXdDd[6] + fT543;
+fT546 := aXd[6] + fT538;
+fT547 := aQ[6] - fT546;
+fT549 := F_Max(0.0, aBandwidth[6]);
+fT550 := fT549 * fT549;
+fT551 := fT547 * fT550;
+fT552 := aXdD[6] + fT535;
+fT553 := aQd[6] - fT552;
+fT554 := 2.0 * fT549;
+fT555 := fT553 * fT554;
+fT556 := fT551 + fT555;
+fT557 := fT544 - fT556;
+fT558 := fT557 - fT479;
+fT559 := fT464 * fT558;
+fT560 := fT254 * fT255;
+fT561 := fT244 * fT245;
+fT562 := fT272 * fT378;
+fT563 := fT561 + fT562;
+fT564 := fT560 + fT563;
+fT566 := fT464 * fT479;
+fT567 := fT564 * fT494;
+fT568 := fT254 * fT295;
+fT569 := fT244 * fT290;
+fT570 := fT272 * fT359;
+fT571 := fT569 + fT570;
+fT572 := fT568 + fT571;
+fT573 := fT572 * fT509;
+fT574 := fT567 + fT573;
+fT575 := fT566 + fT574;
+fT576 := F_Max(fT564, 1.0E-12);
+fT578 := F_Max(0.0, aStiffness[4]);
+fT579 := fT576 * fT578;
+fT580 := F_Max(0.0, fT579);
+fT581 := SQRT(fT580);
+fT583 := F_Max(0.0, aDampingRatio[4]);
+fT584 := 2.0 * fT583;
+fT585 := fT581 * fT584;
+fT587 := aDelta[4] * fT578;
+fT588 := fT575 - fT587;
+fT589 := fPeriod * fT588;
+fT591 := aDeltaD[4] * fT576;
+fT592 := fT589 + fT591;
+fT593 := fT33 * fT578;
+fT594 := fPeriod * fT585;
+fT595 := fT576 + fT594;
+fT596 := fT593 + fT595;
+fT597 := F_Max(1.0E-12, fT596);
+IF fT597 &lt;&gt; 0.0 THEN
+    fT598 := fT592 / fT597;
+ELSE
+    fT598 := 0.0; (* never runs: fT597 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT599 := fT585 * fT598;
+fT600 := fPeriod * fT598;
+fT601 := aDelta[4] + fT600;
+fT602 := fT578 * fT601;
+fT603 := fT599 + fT602;
+fT604 := fT575 - fT603;
+fT605 := F_Max(1.0E-12, fT576);
+IF fT605 &lt;&gt; 0.0 THEN
+    fT606 := fT604 / fT605;
+ELSE
+    fT606 := 0.0; (* never runs: fT605 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT607 := aXdDd[4] + fT606;
+fT609 := aXd[4] + fT601;
+fT610 := aQ[4] - fT609;
+fT612 := F_Max(0.0, aBandwidth[4]);
+fT613 := fT612 * fT612;
+fT614 := fT610 * fT613;
+fT615 := aXdD[4] + fT598;
+fT616 := aQd[4] - fT615;
+fT617 := 2.0 * fT612;
+fT618 := fT616 * fT617;
+fT619 := fT614 + fT618;
+fT620 := fT607 - fT619;
+fT621 := fT620 - fT494;
+fT622 := fT564 * fT621;
+fT624 := fT294 * fT192;
+fT625 := fT358 * fT227;
+fT626 := fT289 * fT217;
+fT627 := fT625 - fT626;
+fT628 := fT624 + fT627;
+fT629 := fT628 * fT479;
+fT630 := fT294 * fT255;
+fT631 := fT289 * fT245;
+fT632 := fT358 * fT378;
+fT633 := fT631 + fT632;
+fT634 := fT630 + fT633;
+fT635 := fT634 * fT494;
+fT636 := fT294 * fT295;
+fT637 := fT289 * fT290;
+fT638 := fT358 * fT359;
+fT639 := fT637 + fT638;
+fT640 := fT636 + fT639;
+fT641 := fT640 * fT509;
+fT642 := fT635 + fT641;
+fT643 := fT629 + fT642;
+fT644 := F_Max(fT640, 1.0E-12);
+fT646 := F_Max(0.0, aStiffness[5]);
+fT647 := fT644 * fT646;
+fT648 := F_Max(0.0, fT647);
+fT649 := SQRT(fT648);
+fT651 := F_Max(0.0, aDampingRatio[5]);
+fT652 := 2.0 * fT651;
+fT653 := fT649 * fT652;
+fT655 := aDelta[5] * fT646;
+fT656 := fT643 - fT655;
+fT657 := fPeriod * fT656;
+fT659 := aDeltaD[5] * fT644;
+fT660 := fT657 + fT659;
+fT661 := fT33 * fT646;
+fT662 := fPeriod * fT653;
+fT663 := fT644 + fT662;
+fT664 := fT661 + fT663;
+fT665 := F_Max(1.0E-12, fT664);
+IF fT665 &lt;&gt; 0.0 THEN
+    fT666 := fT660 / fT665;
+ELSE
+    fT666 := 0.0; (* never runs: fT665 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT667 := fT653 * fT666;
+fT668 := fPeriod * fT666;
+fT669 := aDelta[5] + fT668;
+fT670 := fT646 * fT669;
+fT671 := fT667 + fT670;
+fT672 := fT643 - fT671;
+fT673 := F_Max(1.0E-12, fT644);
+IF fT673 &lt;&gt; 0.0 THEN
+    fT674 := fT672 / fT673;
+ELSE
+    fT674 := 0.0; (* never runs: fT673 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT675 := aXdDd[5] + fT674;
+fT677 := aXd[5] + fT669;
+fT678 := aQ[5] - fT677;
+fT680 := F_Max(0.0, aBandwidth[5]);
+fT681 := fT680 * fT680;
+fT682 := fT678 * fT681;
+fT683 := aXdD[5] + fT666;
+fT684 := aQd[5] - fT683;
+fT685 := 2.0 * fT680;
+fT686 := fT684 * fT685;
+fT687 := fT682 + fT686;
+fT688 := fT675 - fT687;
+fT689 := fT688 - fT509;
+fT690 := fT572 * fT689;
+fT691 := fT622 + fT690;
+fT692 := fT559 + fT691;
+fT693 := fT459 + fT692;
+fT694 := fT192 * fT302;
+fT695 := 2.0 * fT694;
+fT696 := fT187 * fT217;
+fT697 := fT199 * fT350;
+fT698 := fT696 + fT697;
+fT699 := fT227 * fT335;
+fT700 := fT226 * fT340;
+fT701 := fT699 + fT700;
+fT702 := fT698 - fT701;
+fT703 := fT192 * fT317;
+fT704 := fT190 * fT322;
+fT705 := fT703 + fT704;
+fT706 := fT702 - fT705;
+fT707 := fT695 - fT706;
+fT708 := aQd[6] * fT707;
+fT709 := fT306 + fT370;
+fT710 := fT709 - fT354;
+fT711 := aQd[4] * fT710;
+fT712 := fT295 * fT302;
+fT713 := fT294 * fT303;
+fT714 := fT712 + fT713;
+fT715 := fT192 * fT424;
+fT716 := fT294 * fT322;
+fT717 := fT715 - fT716;
+fT718 := fT227 * fT438;
+fT719 := fT358 * fT340;
+fT720 := fT718 - fT719;
+fT721 := fT217 * fT431;
+fT722 := fT289 * fT350;
+fT723 := fT721 + fT722;
+fT724 := fT720 - fT723;
+fT725 := fT717 + fT724;
+fT726 := fT714 + fT725;
+fT727 := fT726 - fT725;
+fT728 := aQd[5] * fT727;
+fT729 := fT711 + fT728;
+fT730 := fT708 + fT729;
+fT731 := 0.5 * fT730;
+fT732 := aQd[6] * fT731;
+fT733 := aQd[6] * fT710;
+fT734 := 2.0 * fT411;
+fT735 := fT734 - fT404;
+fT736 := aQd[4] * fT735;
+fT737 := fT443 + fT451;
+fT738 := fT737 - fT443;
+fT739 := aQd[5] * fT738;
+fT740 := fT736 + fT739;
+fT741 := fT733 + fT740;
+fT742 := 0.5 * fT741;
+fT743 := aQd[4] * fT742;
+fT744 := aQd[6] * fT727;
+fT745 := aQd[4] * fT738;
+fT746 := fT295 * fT424;
+fT747 := fT294 * fT425;
+fT748 := fT746 + fT747;
+fT749 := fT290 * fT431;
+fT750 := fT289 * fT432;
+fT751 := fT749 + fT750;
+fT752 := fT359 * fT438;
+fT753 := fT358 * fT439;
+fT754 := fT752 + fT753;
+fT755 := fT751 + fT754;
+fT756 := fT748 + fT755;
+fT757 := 2.0 * fT756;
+fT758 := fT757 - fT756;
+fT759 := aQd[5] * fT758;
+fT760 := fT745 + fT759;
+fT761 := fT744 + fT760;
+fT762 := 0.5 * fT761;
+fT763 := aQd[5] * fT762;
+fT764 := fT743 + fT763;
+fT765 := fT732 + fT764;
+fT766 := fT628 * fT558;
+fT767 := fT634 * fT621;
+fT768 := fT640 * fT689;
+fT769 := fT767 + fT768;
+fT770 := fT766 + fT769;
+fT771 := fT765 + fT770;
+fT772 := fT224 + fT236;
+fT773 := fT772 - fT224;
+fT774 := aQd[4] * fT773;
+fT775 := fT694 + fT706;
+fT776 := fT775 - fT694;
+fT777 := aQd[5] * fT776;
+fT778 := fT774 + fT777;
+fT779 := 0.5 * fT778;
+fT780 := aQd[6] * fT779;
+fT781 := aQd[6] * fT773;
+fT782 := 2.0 * fT282;
+fT783 := fT782 - fT260;
+fT784 := aQd[4] * fT783;
+fT785 := fT354 + fT370;
+fT786 := fT785 - fT306;
+fT787 := aQd[5] * fT786;
+fT788 := fT784 + fT787;
+fT789 := fT781 + fT788;
+fT790 := 0.5 * fT789;
+fT791 := aQd[4] * fT790;
+fT792 := aQd[6] * fT776;
+fT793 := aQd[4] * fT786;
+fT794 := 2.0 * fT725;
+fT795 := fT794 - fT714;
+fT796 := aQd[5] * fT795;
+fT797 := fT793 + fT796;
+fT798 := fT792 + fT797;
+fT799 := 0.5 * fT798;
+fT800 := aQd[5] * fT799;
+fT801 := fT791 + fT800;
+fT802 := fT780 + fT801;
+fT803 := fT470 * fT558;
+fT804 := fT485 * fT621;
+fT805 := fT500 * fT689;
+fT806 := fT804 + fT805;
+fT807 := fT803 + fT806;
+fT808 := fT802 + fT807;
+fT809 := 1.0 - aQ[1];
+fT811 := fT195 * 0.15;
+fT812 := fT264 * 0.15;
+fT813 := fT811 - fT812;
+fT815 := fT208 * 0.1;
+fT816 := fT813 - fT815;
+fT817 := fT809 - fT816;
+fT819 := fT190 * 0.1;
+fT820 := fT199 * 0.15;
+fT821 := fT226 * 0.15;
+fT822 := fT820 + fT821;
+fT823 := fT819 + fT822;
+fT824 := 2.0 - aQ[3];
+fT825 := fT823 + fT824;
+fT826 := fT825 * fT825;
+fT827 := fT817 * fT817;
+fT828 := 1.0 - aQ[2];
+fT829 := fT204 * 0.15;
+fT830 := fT268 * 0.15;
+fT831 := fT829 - fT830;
+fT832 := fT211 * 0.1;
+fT833 := fT831 - fT832;
+fT834 := fT828 - fT833;
+fT835 := fT834 * fT834;
+fT836 := fT827 + fT835;
+fT837 := fT826 + fT836;
+fT838 := F_Max(1.0E-18, fT837);
+fT839 := SQRT(fT838);
+IF fT839 &lt;&gt; 0.0 THEN
+    fT840 := 1.0 / fT839;
+ELSE
+    fT840 := 0.0; (* never runs: fT839 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT841 := fT817 * fT840;
+fT842 := -fT841;
+fT843 := fT834 * fT840;
+fT844 := -fT843;
+fT845 := fT825 * fT840;
+fT846 := -fT845;
+fT847 := fT816 * fT843;
+fT848 := fT833 * fT841;
+fT849 := fT847 - fT848;
+fT850 := fT199 * fT849;
+fT851 := fT833 * fT845;
+fT852 := fT823 * fT843;
+fT853 := fT851 + fT852;
+fT854 := fT195 * fT853;
+fT855 := fT823 * fT841;
+fT856 := fT816 * fT845;
+fT857 := fT855 + fT856;
+fT858 := fT204 * fT857;
+fT859 := fT854 - fT858;
+fT860 := fT850 - fT859;
+fT861 := fT198 * fT853;
+fT862 := fT194 * fT857;
+fT863 := fT861 + fT862;
+fT864 := fT848 - fT847;
+fT865 := fT811 + fT812;
+fT866 := fT815 + fT865;
+fT868 := (-1.0) - aQ[1];
+fT869 := fT866 + fT868;
+fT870 := fT820 - fT821;
+fT871 := fT870 - fT819;
+fT872 := fT824 - fT871;
+fT873 := fT872 * fT872;
+fT874 := fT869 * fT869;
+fT875 := fT829 + fT830;
+fT876 := fT832 + fT875;
+fT877 := fT828 + fT876;
+fT878 := fT877 * fT877;
+fT879 := fT874 + fT878;
+fT880 := fT873 + fT879;
+fT881 := F_Max(1.0E-18, fT880);
+fT882 := SQRT(fT881);
+IF fT882 &lt;&gt; 0.0 THEN
+    fT883 := 1.0 / fT882;
+ELSE
+    fT883 := 0.0; (* never runs: fT882 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT884 := fT869 * fT883;
+fT885 := -fT884;
+fT886 := fT877 * fT883;
+fT887 := -fT886;
+fT888 := fT872 * fT883;
+fT889 := -fT888;
+fT890 := fT876 * fT884;
+fT891 := fT866 * fT886;
+fT892 := fT890 - fT891;
+fT893 := fT199 * fT892;
+fT894 := fT871 * fT884;
+fT895 := fT866 * fT888;
+fT896 := fT894 + fT895;
+fT897 := fT204 * fT896;
+fT898 := fT876 * fT888;
+fT899 := fT871 * fT886;
+fT900 := fT898 + fT899;
+fT901 := fT195 * fT900;
+fT902 := fT897 - fT901;
+fT903 := fT893 - fT902;
+fT904 := fT198 * fT900;
+fT905 := fT194 * fT896;
+fT906 := fT904 + fT905;
+fT907 := -fT906;
+fT908 := fT891 - fT890;
+fT909 := fT812 - fT811;
+fT910 := fT909 - fT815;
+fT911 := fT868 - fT910;
+fT912 := fT822 - fT819;
+fT913 := fT824 - fT912;
+fT914 := fT913 * fT913;
+fT915 := fT911 * fT911;
+fT916 := (-1.0) - aQ[2];
+fT917 := fT830 - fT829;
+fT918 := fT917 - fT832;
+fT919 := fT916 - fT918;
+fT920 := fT919 * fT919;
+fT921 := fT915 + fT920;
+fT922 := fT914 + fT921;
+fT923 := F_Max(1.0E-18, fT922);
+fT924 := SQRT(fT923);
+IF fT924 &lt;&gt; 0.0 THEN
+    fT925 := 1.0 / fT924;
+ELSE
+    fT925 := 0.0; (* never runs: fT924 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT926 := fT911 * fT925;
+fT927 := -fT926;
+fT928 := fT919 * fT925;
+fT929 := -fT928;
+fT930 := fT913 * fT925;
+fT931 := -fT930;
+fT932 := fT910 * fT928;
+fT933 := fT918 * fT926;
+fT934 := fT932 - fT933;
+fT935 := fT199 * fT934;
+fT936 := fT918 * fT930;
+fT937 := fT912 * fT928;
+fT938 := fT936 - fT937;
+fT939 := fT195 * fT938;
+fT940 := fT912 * fT926;
+fT941 := fT910 * fT930;
+fT942 := fT940 - fT941;
+fT943 := fT204 * fT942;
+fT944 := fT939 + fT943;
+fT945 := fT935 - fT944;
+fT946 := fT198 * fT938;
+fT947 := fT194 * fT942;
+fT948 := fT946 - fT947;
+fT949 := fT933 - fT932;
+fT950 := fT865 - fT815;
+fT951 := fT809 - fT950;
+fT952 := fT821 - fT820;
+fT953 := fT952 - fT819;
+fT954 := fT824 - fT953;
+fT955 := fT954 * fT954;
+fT956 := fT951 * fT951;
+fT957 := fT875 - fT832;
+fT958 := fT916 - fT957;
+fT959 := fT958 * fT958;
+fT960 := fT956 + fT959;
+fT961 := fT955 + fT960;
+fT962 := F_Max(1.0E-18, fT961);
+fT963 := SQRT(fT962);
+IF fT963 &lt;&gt; 0.0 THEN
+    fT964 := 1.0 / fT963;
+ELSE
+    fT964 := 0.0; (* never runs: fT963 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT965 := fT951 * fT964;
+fT966 := -fT965;
+fT967 := fT958 * fT964;
+fT968 := -fT967;
+fT969 := fT954 * fT964;
+fT970 := -fT969;
+fT971 := fT950 * fT967;
+fT972 := fT957 * fT965;
+fT973 := fT971 - fT972;
+fT974 := fT199 * fT973;
+fT975 := fT957 * fT969;
+fT976 := fT953 * fT967;
+fT977 := fT975 - fT976;
+fT978 := fT195 * fT977;
+fT979 := fT953 * fT965;
+fT980 := fT950 * fT969;
+fT981 := fT979 - fT980;
+fT982 := fT204 * fT981;
+fT983 := fT978 + fT982;
+fT984 := fT974 - fT983;
+fT985 := fT198 * fT977;
+fT986 := fT194 * fT981;
+fT987 := fT985 - fT986;
+fT988 := fT972 - fT971;
+fT989 := fT809 - fT866;
+fT990 := fT819 + fT952;
+fT991 := aQ[3] + fT990;
+fT992 := fT991 * fT991;
+fT993 := fT989 * fT989;
+fT994 := fT828 - fT876;
+fT995 := fT994 * fT994;
+fT996 := fT993 + fT995;
+fT997 := fT992 + fT996;
+fT998 := F_Max(1.0E-18, fT997);
+fT999 := SQRT(fT998);
+IF fT999 &lt;&gt; 0.0 THEN
+    fT1000 := 1.0 / fT999;
+ELSE
+    fT1000 := 0.0; (* never runs: fT999 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1001 := fT989 * fT1000;
+fT1002 := -fT1001;
+fT1003 := fT994 * fT1000;
+fT1004 := -fT1003;
+fT1005 := fT991 * fT1000;
+fT1006 := fT866 * fT1003;
+fT1007 := fT876 * fT1001;
+fT1008 := fT1006 - fT1007;
+fT1009 := fT199 * fT1008;
+fT1010 := fT990 * fT1001;
+fT1011 := fT866 * fT1005;
+fT1012 := fT1010 + fT1011;
+fT1013 := fT204 * fT1012;
+fT1014 := fT876 * fT1005;
+fT1015 := fT990 * fT1003;
+fT1016 := fT1014 + fT1015;
+fT1017 := fT195 * fT1016;
+fT1018 := fT1013 - fT1017;
+fT1019 := fT1009 - fT1018;
+fT1020 := fT198 * fT1016;
+fT1021 := fT194 * fT1012;
+fT1022 := fT1020 + fT1021;
+fT1023 := -fT1022;
+fT1024 := fT1007 - fT1006;
+fT1025 := fT815 + fT909;
+fT1026 := fT868 - fT1025;
+fT1027 := aQ[3] + fT823;
+fT1028 := fT1027 * fT1027;
+fT1029 := fT1026 * fT1026;
+fT1030 := fT832 + fT917;
+fT1031 := fT828 - fT1030;
+fT1032 := fT1031 * fT1031;
+fT1033 := fT1029 + fT1032;
+fT1034 := fT1028 + fT1033;
+fT1035 := F_Max(1.0E-18, fT1034);
+fT1036 := SQRT(fT1035);
+IF fT1036 &lt;&gt; 0.0 THEN
+    fT1037 := 1.0 / fT1036;
+ELSE
+    fT1037 := 0.0; (* never runs: fT1036 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1038 := fT1026 * fT1037;
+fT1039 := -fT1038;
+fT1040 := fT1031 * fT1037;
+fT1041 := -fT1040;
+fT1042 := fT1027 * fT1037;
+fT1043 := fT1025 * fT1040;
+fT1044 := fT1030 * fT1038;
+fT1045 := fT1043 - fT1044;
+fT1046 := fT199 * fT1045;
+fT1047 := fT823 * fT1038;
+fT1048 := fT1025 * fT1042;
+fT1049 := fT1047 + fT1048;
+fT1050 := fT204 * fT1049;
+fT1051 := fT1030 * fT1042;
+fT1052 := fT823 * fT1040;
+fT1053 := fT1051 + fT1052;
+fT1054 := fT195 * fT1053;
+fT1055 := fT1050 - fT1054;
+fT1056 := fT1046 - fT1055;
+fT1057 := fT198 * fT1053;
+fT1058 := fT194 * fT1049;
+fT1059 := fT1057 + fT1058;
+fT1060 := -fT1059;
+fT1061 := fT1044 - fT1043;
+fT1062 := fT815 - fT865;
+fT1063 := fT868 - fT1062;
+fT1064 := fT819 + fT870;
+fT1065 := aQ[3] + fT1064;
+fT1066 := fT1065 * fT1065;
+fT1067 := fT1063 * fT1063;
+fT1068 := fT832 - fT875;
+fT1069 := fT916 - fT1068;
+fT1070 := fT1069 * fT1069;
+fT1071 := fT1067 + fT1070;
+fT1072 := fT1066 + fT1071;
+fT1073 := F_Max(1.0E-18, fT1072);
+fT1074 := SQRT(fT1073);
+IF fT1074 &lt;&gt; 0.0 THEN
+    fT1075 := 1.0 / fT1074;
+ELSE
+    fT1075 := 0.0; (* never runs: fT1074 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1076 := fT1063 * fT1075;
+fT1077 := -fT1076;
+fT1078 := fT1069 * fT1075;
+fT1079 := -fT1078;
+fT1080 := fT1065 * fT1075;
+fT1081 := fT1062 * fT1078;
+fT1082 := fT1068 * fT1076;
+fT1083 := fT1081 - fT1082;
+fT1084 := fT199 * fT1083;
+fT1085 := fT1064 * fT1076;
+fT1086 := fT1062 * fT1080;
+fT1087 := fT1085 + fT1086;
+fT1088 := fT204 * fT1087;
+fT1089 := fT1068 * fT1080;
+fT1090 := fT1064 * fT1078;
+fT1091 := fT1089 + fT1090;
+fT1092 := fT195 * fT1091;
+fT1093 := fT1088 - fT1092;
+fT1094 := fT1084 - fT1093;
+fT1095 := fT198 * fT1091;
+fT1096 := fT194 * fT1087;
+fT1097 := fT1095 + fT1096;
+fT1098 := -fT1097;
+fT1099 := fT1082 - fT1081;
+fT1100 := fT815 + fT813;
+fT1101 := fT809 - fT1100;
+fT1102 := fT819 - fT822;
+fT1103 := aQ[3] + fT1102;
+fT1104 := fT1103 * fT1103;
+fT1105 := fT1101 * fT1101;
+fT1106 := fT832 + fT831;
+fT1107 := fT916 - fT1106;
+fT1108 := fT1107 * fT1107;
+fT1109 := fT1105 + fT1108;
+fT1110 := fT1104 + fT1109;
+fT1111 := F_Max(1.0E-18, fT1110);
+fT1112 := SQRT(fT1111);
+IF fT1112 &lt;&gt; 0.0 THEN
+    fT1113 := 1.0 / fT1112;
+ELSE
+    fT1113 := 0.0; (* never runs: fT1112 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT1114 := fT1101 * fT1113;
+fT1115 := -fT1114;
+fT1116 := fT1107 * fT1113;
+fT1117 := -fT1116;
+fT1118 := fT1103 * fT1113;
+fT1119 := fT1100 * fT1116;
+fT1120 := fT1106 * fT1114;
+fT1121 := fT1119 - fT1120;
+fT1122 := fT199 * fT1121;
+fT1123 := fT1102 * fT1114;
+fT1124 := fT1100 * fT1118;
+fT1125 := fT1123 + fT1124;
+fT1126 := fT204 * fT1125;
+fT1127 := fT1106 * fT1118;
+fT1128 := fT1102 * fT1116;
+fT1129 := fT1127 + fT1128;
+fT1130 := fT195 * fT1129;
+fT1131 := fT1126 - fT1130;
+fT1132 := fT1122 - fT1131;
+fT1133 := fT198 * fT1129;
+fT1134 := fT194 * fT1125;
+fT1135 := fT1133 + fT1134;
+fT1136 := -fT1135;
+fT1137 := fT1120 - fT1119;
+fT1139 := 1.0 / 2.23606797749979;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1143 := aUMeas[8];
+ELSE
+    fT1143 := aUPrev[8];
+END_IF
+fT1144 := fT1114 * fT1143;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1147 := aUMeas[7];
+ELSE
+    fT1147 := aUPrev[7];
+END_IF
+fT1148 := fT1076 * fT1147;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1151 := aUMeas[6];
+ELSE
+    fT1151 := aUPrev[6];
+END_IF
+fT1152 := fT1038 * fT1151;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1155 := aUMeas[5];
+ELSE
+    fT1155 := aUPrev[5];
+END_IF
+fT1156 := fT1001 * fT1155;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1159 := aUMeas[4];
+ELSE
+    fT1159 := aUPrev[4];
+END_IF
+fT1160 := fT965 * fT1159;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1163 := aUMeas[3];
+ELSE
+    fT1163 := aUPrev[3];
+END_IF
+fT1164 := fT926 * fT1163;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1167 := aUMeas[1];
+ELSE
+    fT1167 := aUPrev[1];
+END_IF
+fT1168 := fT841 * fT1167;
+IF fObserverMeasured &gt; 0.0 THEN
+    fT1171 := aUMeas[2];
+ELSE
+    fT1171 := aUPrev[2];
+END_IF
+fT1172 := fT884 * fT1171;
+fT1173 := fT1168 + fT1172;
+fT1174 := fT1164 + fT1173;
+fT1175 := fT1160 + fT1174;
+fT1176 := fT1156 + fT1175;
+fT1177 := fT1152 + fT1176;
+fT1178 := fT1148 + fT1177;
+fT1179 := fT1144 + fT1178;
+fT1180 := fT1179 * fT1139;
+fT1181 := fT1139 * fT1180;
+fT1182 := aZ2[1] + fT1181;
+fT1183 := fT1182 - aXdDd[1];
+fT1185 := aBeta1[1] * fT9;
+fT1186 := fT1183 - fT1185;
+fT1187 := fPeriod * fT1186;
+fT1188 := aZ1[1] + fT1187;
+fT1189 := fT1116 * fT1143;
+fT1190 := fT1078 * fT1147;
+fT1191 := fT1040 * fT1151;
+fT1192 := fT1003 * fT1155;
+fT1193 := fT967 * fT1159;
+fT1194 := fT928 * fT1163;
+fT1195 := fT843 * fT1167;
+fT1196 := fT886 * fT1171;
+fT1197 := fT1195 + fT1196;
+fT1198 := fT1194 + fT1197;
+fT1199 := fT1193 + fT1198;
+fT1200 := fT1192 + fT1199;
+fT1201 := fT1191 + fT1200;
+fT1202 := fT1190 + fT1201;
+fT1203 := fT1189 + fT1202;
+fT1204 := fT1203 * fT1139;
+fT1205 := fT1139 * fT1204;
+fT1206 := aZ2[2] + fT1205;
+fT1207 := fT1206 - aXdDd[2];
+fT1209 := aBeta1[2] * fT73;
+fT1210 := fT1207 - fT1209;
+fT1211 := fPeriod * fT1210;
+fT1212 := aZ1[2] + fT1211;
+fT1213 := fT1118 * fT1143;
+fT1214 := fT1080 * fT1147;
+fT1215 := fT1042 * fT1151;
+fT1216 := fT1005 * fT1155;
+fT1217 := fT969 * fT1159;
+fT1218 := fT930 * fT1163;
+fT1219 := fT845 * fT1167;
+fT1220 := fT888 * fT1171;
+fT1221 := fT1219 + fT1220;
+fT1222 := fT1218 + fT1221;
+fT1223 := fT1217 + fT1222;
+fT1224 := fT1216 - fT1223;
+fT1225 := fT1215 + fT1224;
+fT1226 := fT1214 + fT1225;
+fT1227 := fT1213 + fT1226;
+fT1228 := 49.050000000000004 + fT1227;
+fT1229 := fT1228 * fT1139;
+fT1230 := fT1139 * fT1229;
+fT1231 := aZ2[3] - fT1230;
+fT1232 := fT1231 - aXdDd[3];
+fT1234 := aBeta1[3] * fT132;
+fT1235 := fT1232 - fT1234;
+fT1236 := fPeriod * fT1235;
+fT1237 := aZ1[3] + fT1236;
+fT1239 := F_Max(fT564, 1.0E-30);
+fT1240 := SQRT(fT1239);
+IF fT1240 &lt;&gt; 0.0 THEN
+    fT1241 := 1.0 / fT1240;
+ELSE
+    fT1241 := 0.0; (* never runs: fT1240 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1242 := fT1131 - fT1122;
+fT1243 := fT1242 * fT1143;
+fT1244 := fT1093 - fT1084;
+fT1245 := fT1244 * fT1147;
+fT1246 := fT1055 - fT1046;
+fT1247 := fT1246 * fT1151;
+fT1248 := fT1018 - fT1009;
+fT1249 := fT1248 * fT1155;
+fT1250 := fT983 - fT974;
+fT1251 := fT1250 * fT1159;
+fT1252 := fT944 - fT935;
+fT1253 := fT1252 * fT1163;
+fT1254 := fT859 - fT850;
+fT1255 := fT1254 * fT1167;
+fT1256 := fT902 - fT893;
+fT1257 := fT1256 * fT1171;
+fT1258 := fT1255 + fT1257;
+fT1259 := fT1253 + fT1258;
+fT1260 := fT1251 + fT1259;
+fT1261 := fT1249 + fT1260;
+fT1262 := fT1247 + fT1261;
+fT1263 := fT1245 + fT1262;
+fT1264 := fT1243 + fT1263;
+fT1265 := fT459 - fT1264;
+fT1266 := fT1265 * fT1241;
+fT1267 := fT634 * fT1241;
+fT1268 := fT1267 * fT1267;
+fT1269 := fT640 - fT1268;
+fT1270 := F_Max(1.0E-30, fT1269);
+fT1271 := SQRT(fT1270);
+IF fT1271 &lt;&gt; 0.0 THEN
+    fT1272 := 1.0 / fT1271;
+ELSE
+    fT1272 := 0.0; (* never runs: fT1271 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1273 := fT1267 * fT1266;
+fT1274 := fT863 * fT1167;
+fT1275 := fT906 * fT1171;
+fT1276 := fT1274 - fT1275;
+fT1277 := fT947 - fT946;
+fT1278 := fT1277 * fT1163;
+fT1279 := fT1276 - fT1278;
+fT1280 := fT986 - fT985;
+fT1281 := fT1280 * fT1159;
+fT1282 := fT1279 - fT1281;
+fT1283 := fT1022 * fT1155;
+fT1284 := fT1282 - fT1283;
+fT1285 := fT1059 * fT1151;
+fT1286 := fT1284 - fT1285;
+fT1287 := fT1097 * fT1147;
+fT1288 := fT1286 - fT1287;
+fT1289 := fT1135 * fT1143;
+fT1290 := fT1288 - fT1289;
+fT1291 := fT1290 + fT765;
+fT1292 := fT1273 - fT1291;
+fT1293 := fT1272 * fT1292;
+fT1294 := fT485 * fT1241;
+fT1295 := fT1267 * fT1294;
+fT1296 := fT500 - fT1295;
+fT1297 := fT1296 * fT1272;
+fT1298 := fT1294 * fT1294;
+fT1299 := fT1297 * fT1297;
+fT1300 := fT1298 + fT1299;
+fT1301 := fT470 - fT1300;
+fT1302 := F_Max(1.0E-30, fT1301);
+fT1303 := SQRT(fT1302);
+IF fT1303 &lt;&gt; 0.0 THEN
+    fT1304 := 1.0 / fT1303;
+ELSE
+    fT1304 := 0.0; (* never runs: fT1303 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1305 := fT1121 * fT1143;
+fT1306 := fT1083 * fT1147;
+fT1307 := fT1045 * fT1151;
+fT1308 := fT1008 * fT1155;
+fT1309 := fT973 * fT1159;
+fT1310 := fT934 * fT1163;
+fT1311 := fT849 * fT1167;
+fT1312 := fT892 * fT1171;
+fT1313 := fT1311 + fT1312;
+fT1314 := fT1310 + fT1313;
+fT1315 := fT1309 + fT1314;
+fT1316 := fT1308 + fT1315;
+fT1317 := fT1307 + fT1316;
+fT1318 := fT1306 + fT1317;
+fT1319 := fT1305 + fT1318;
+fT1320 := fT802 - fT1319;
+fT1321 := fT1297 * fT1293;
+fT1322 := fT1294 * fT1266;
+fT1323 := fT1321 - fT1322;
+fT1324 := fT1320 + fT1323;
+fT1325 := fT1324 * fT1304;
+fT1326 := fT1304 * fT1325;
+fT1327 := fT1297 * fT1326;
+fT1328 := fT1293 + fT1327;
+fT1329 := fT1272 * fT1328;
+fT1330 := fT1267 * fT1329;
+fT1331 := fT1294 * fT1326;
+fT1332 := fT1330 - fT1331;
+fT1333 := fT1266 + fT1332;
+fT1334 := fT1241 * fT1333;
+fT1335 := aZ2[4] - fT1334;
+fT1336 := fT1335 - aXdDd[4];
+fT1338 := aBeta1[4] * fT491;
+fT1339 := fT1336 - fT1338;
+fT1340 := fPeriod * fT1339;
+fT1341 := aZ1[4] + fT1340;
+fT1342 := aZ2[5] + fT1329;
+fT1343 := fT1342 - aXdDd[5];
+fT1345 := aBeta1[5] * fT506;
+fT1346 := fT1343 - fT1345;
+fT1347 := fPeriod * fT1346;
+fT1348 := aZ1[5] + fT1347;
+fT1349 := aZ2[6] - fT1326;
+fT1350 := fT1349 - aXdDd[6];
+fT1352 := aBeta1[6] * fT476;
+fT1353 := fT1350 - fT1352;
+fT1354 := fPeriod * fT1353;
+fT1355 := aZ1[6] + fT1354;
+fT1356 := -fT13;
+fT1357 := -fT77;
+fT1358 := -fT136;
+fT1359 := -fT575;
+fT1360 := -fT643;
+fT1361 := -fT512;
+(* Results: w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance *)
+aW[1] := fT65;
+aW[2] := fT123;
+aW[3] := fT183;
+aW[4] := fT693;
+aW[5] := fT771;
+aW[6] := fT808;
+aDeltaNext[1] := fT42;
+aDeltaNext[2] := fT102;
+aDeltaNext[3] := fT161;
+aDeltaNext[4] := fT601;
+aDeltaNext[5] := fT669;
+aDeltaNext[6] := fT538;
+aDeltaDNext[1] := fT39;
+aDeltaDNext[2] := fT99;
+aDeltaDNext[3] := fT158;
+aDeltaDNext[4] := fT598;
+aDeltaDNext[5] := fT666;
+aDeltaDNext[6] := fT535;
+aJ[1, 1] := fT842;
+aJ[1, 2] := fT844;
+aJ[1, 3] := fT846;
+aJ[1, 4] := fT860;
+aJ[1, 5] := fT863;
+aJ[1, 6] := fT864;
+aJ[2, 1] := fT885;
+aJ[2, 2] := fT887;
+aJ[2, 3] := fT889;
+aJ[2, 4] := fT903;
+aJ[2, 5] := fT907;
+aJ[2, 6] := fT908;
+aJ[3, 1] := fT927;
+aJ[3, 2] := fT929;
+aJ[3, 3] := fT931;
+aJ[3, 4] := fT945;
+aJ[3, 5] := fT948;
+aJ[3, 6] := fT949;
+aJ[4, 1] := fT966;
+aJ[4, 2] := fT968;
+aJ[4, 3] := fT970;
+aJ[4, 4] := fT984;
+aJ[4, 5] := fT987;
+aJ[4, 6] := fT988;
+aJ[5, 1] := fT1002;
+aJ[5, 2] := fT1004;
+aJ[5, 3] := fT1005;
+aJ[5, 4] := fT1019;
+aJ[5, 5] := fT1023;
+aJ[5, 6] := fT1024;
+aJ[6, 1] := fT1039;
+aJ[6, 2] := fT1041;
+aJ[6, 3] := fT1042;
+aJ[6, 4] := fT1056;
+aJ[6, 5] := fT1060;
+aJ[6, 6] := fT1061;
+aJ[7, 1] := fT1077;
+aJ[7, 2] := fT1079;
+aJ[7, 3] := fT1080;
+aJ[7, 4] := fT1094;
+aJ[7, 5] := fT1098;
+aJ[7, 6] := fT1099;
+aJ[8, 1] := fT1115;
+aJ[8, 2] := fT1117;
+aJ[8, 3] := fT1118;
+aJ[8, 4] := fT1132;
+aJ[8, 5] := fT1136;
+aJ[8, 6] := fT1137;
+aZ1Next[1] := fT1188;
+aZ1Next[2] := fT1212;
+aZ1Next[3] := fT1237;
+aZ1Next[4] := fT1341;
+aZ1Next[5] := fT1348;
+aZ1Next[6] := fT1355;
+aZ2Next[1] := fT12;
+aZ2Next[2] := fT76;
+aZ2Next[3] := fT135;
+aZ2Next[4] := fT494;
+aZ2Next[5] := fT509;
+aZ2Next[6] := fT479;
+aDisturbance[1] := fT1356;
+aDisturbance[2] := fT1357;
+aDisturbance[3] := fT1358;
+aDisturbance[4] := fT1359;
+aDisturbance[5] := fT1360;
+aDisturbance[6] := fT1361;
+</xhtml>
+          </ST>
+        </body>
+        <documentation>
+          <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_LawCompliant: the generated function `law_compliant`.
+Generated by taut-gen 0.1.0 from robots/spatial-cube8.toml (fnv1a64 1cdd315225b4e999) for the robot spatial-cube8: 6 coordinates (x, y, z, alpha, beta, gamma), 8 cables. Do not edit: regenerate with taut-gen --all.
+
+One cycle of the extended-state observer (eq. 14) and law C (the robust mode): the
+compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves the reference to
+x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled.
+
+Operations: 1245 ops (add 275, sub 232, mul 607, div 22, neg 31, sqrt 17, sin 3, cos 3, max 47, select 8).
+Divisions by a variable: 20, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
@@ -16942,6 +20111,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
               </documentation>
             </variable>
+            <variable name="fSlackFloor">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">slack_floor: slack floor (N); 0 turns it off</xhtml>
+              </documentation>
+            </variable>
           </inputVars>
           <outputVars>
             <variable name="aCableSpeed">
@@ -16974,28 +20151,31 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
           <tempVars>
             <variable name="fT2"><type><LREAL /></type></variable>
             <variable name="fT3"><type><LREAL /></type></variable>
-            <variable name="fT10"><type><LREAL /></type></variable>
-            <variable name="fT11"><type><LREAL /></type></variable>
-            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT5"><type><LREAL /></type></variable>
+            <variable name="fT7"><type><LREAL /></type></variable>
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT14"><type><LREAL /></type></variable>
             <variable name="fT15"><type><LREAL /></type></variable>
+            <variable name="fT16"><type><LREAL /></type></variable>
             <variable name="fT17"><type><LREAL /></type></variable>
             <variable name="fT18"><type><LREAL /></type></variable>
             <variable name="fT19"><type><LREAL /></type></variable>
             <variable name="fT20"><type><LREAL /></type></variable>
-            <variable name="fT21"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
+            <variable name="fT25"><type><LREAL /></type></variable>
             <variable name="fT26"><type><LREAL /></type></variable>
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT28"><type><LREAL /></type></variable>
             <variable name="fT29"><type><LREAL /></type></variable>
-            <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
-            <variable name="fT32"><type><LREAL /></type></variable>
-            <variable name="fT33"><type><LREAL /></type></variable>
-            <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
             <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT37"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT40"><type><LREAL /></type></variable>
             <variable name="fT41"><type><LREAL /></type></variable>
             <variable name="fT42"><type><LREAL /></type></variable>
             <variable name="fT43"><type><LREAL /></type></variable>
@@ -17006,7 +20186,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT48"><type><LREAL /></type></variable>
             <variable name="fT49"><type><LREAL /></type></variable>
             <variable name="fT50"><type><LREAL /></type></variable>
-            <variable name="fT51"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
             <variable name="fT56"><type><LREAL /></type></variable>
             <variable name="fT57"><type><LREAL /></type></variable>
             <variable name="fT58"><type><LREAL /></type></variable>
@@ -17018,17 +20198,21 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT64"><type><LREAL /></type></variable>
             <variable name="fT65"><type><LREAL /></type></variable>
             <variable name="fT66"><type><LREAL /></type></variable>
+            <variable name="fT67"><type><LREAL /></type></variable>
+            <variable name="fT68"><type><LREAL /></type></variable>
+            <variable name="fT69"><type><LREAL /></type></variable>
+            <variable name="fT70"><type><LREAL /></type></variable>
             <variable name="fT71"><type><LREAL /></type></variable>
-            <variable name="fT72"><type><LREAL /></type></variable>
             <variable name="fT73"><type><LREAL /></type></variable>
-            <variable name="fT74"><type><LREAL /></type></variable>
-            <variable name="fT75"><type><LREAL /></type></variable>
-            <variable name="fT76"><type><LREAL /></type></variable>
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
             <variable name="fT80"><type><LREAL /></type></variable>
             <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT83"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
             <variable name="fT86"><type><LREAL /></type></variable>
             <variable name="fT87"><type><LREAL /></type></variable>
             <variable name="fT88"><type><LREAL /></type></variable>
@@ -17036,10 +20220,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT91"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
-            <variable name="fT93"><type><LREAL /></type></variable>
             <variable name="fT94"><type><LREAL /></type></variable>
-            <variable name="fT95"><type><LREAL /></type></variable>
-            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
             <variable name="fT101"><type><LREAL /></type></variable>
             <variable name="fT102"><type><LREAL /></type></variable>
             <variable name="fT103"><type><LREAL /></type></variable>
@@ -17051,9 +20235,9 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT109"><type><LREAL /></type></variable>
             <variable name="fT110"><type><LREAL /></type></variable>
             <variable name="fT111"><type><LREAL /></type></variable>
-            <variable name="fT116"><type><LREAL /></type></variable>
-            <variable name="fT117"><type><LREAL /></type></variable>
-            <variable name="fT118"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
             <variable name="fT119"><type><LREAL /></type></variable>
             <variable name="fT120"><type><LREAL /></type></variable>
             <variable name="fT121"><type><LREAL /></type></variable>
@@ -17062,117 +20246,304 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT124"><type><LREAL /></type></variable>
             <variable name="fT125"><type><LREAL /></type></variable>
             <variable name="fT126"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT128"><type><LREAL /></type></variable>
+            <variable name="fT129"><type><LREAL /></type></variable>
+            <variable name="fT130"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT146"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT148"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT150"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT168"><type><LREAL /></type></variable>
+            <variable name="fT169"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
+            <variable name="fT171"><type><LREAL /></type></variable>
+            <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
           <ST>
             <xhtml xmlns="http://www.w3.org/1999/xhtml">fT2 := F_Max(0.0, fMaxCableSpeed);
 fT3 := -fT2;
-fT10 := aUS[1] - aUMeas[1];
-fT11 := fForceKi * fT10;
-fT12 := fPeriod * fT11;
-fT13 := aPi[1] + fT12;
-fT14 := F_Min(fT2, fT13);
-fT15 := F_Max(fT3, fT14);
-fT17 := fForceKp * fT10;
-fT18 := fT15 + fT17;
-fT19 := aLdD[1] - fT18;
-fT20 := F_Min(fT2, fT19);
-fT21 := F_Max(fT3, fT20);
-fT26 := aUS[2] - aUMeas[2];
-fT27 := fForceKi * fT26;
-fT28 := fPeriod * fT27;
-fT29 := aPi[2] + fT28;
-fT30 := F_Min(fT2, fT29);
-fT31 := F_Max(fT3, fT30);
-fT32 := fForceKp * fT26;
-fT33 := fT31 + fT32;
-fT34 := aLdD[2] - fT33;
-fT35 := F_Min(fT2, fT34);
-fT36 := F_Max(fT3, fT35);
-fT41 := aUS[3] - aUMeas[3];
-fT42 := fForceKi * fT41;
-fT43 := fPeriod * fT42;
-fT44 := aPi[3] + fT43;
-fT45 := F_Min(fT2, fT44);
-fT46 := F_Max(fT3, fT45);
-fT47 := fForceKp * fT41;
-fT48 := fT46 + fT47;
-fT49 := aLdD[3] - fT48;
-fT50 := F_Min(fT2, fT49);
-fT51 := F_Max(fT3, fT50);
-fT56 := aUS[4] - aUMeas[4];
-fT57 := fForceKi * fT56;
-fT58 := fPeriod * fT57;
-fT59 := aPi[4] + fT58;
-fT60 := F_Min(fT2, fT59);
-fT61 := F_Max(fT3, fT60);
-fT62 := fForceKp * fT56;
-fT63 := fT61 + fT62;
-fT64 := aLdD[4] - fT63;
-fT65 := F_Min(fT2, fT64);
-fT66 := F_Max(fT3, fT65);
-fT71 := aUS[5] - aUMeas[5];
-fT72 := fForceKi * fT71;
-fT73 := fPeriod * fT72;
-fT74 := aPi[5] + fT73;
-fT75 := F_Min(fT2, fT74);
-fT76 := F_Max(fT3, fT75);
-fT77 := fForceKp * fT71;
-fT78 := fT76 + fT77;
-fT79 := aLdD[5] - fT78;
-fT80 := F_Min(fT2, fT79);
-fT81 := F_Max(fT3, fT80);
-fT86 := aUS[6] - aUMeas[6];
-fT87 := fForceKi * fT86;
-fT88 := fPeriod * fT87;
-fT89 := aPi[6] + fT88;
-fT90 := F_Min(fT2, fT89);
-fT91 := F_Max(fT3, fT90);
-fT92 := fForceKp * fT86;
-fT93 := fT91 + fT92;
-fT94 := aLdD[6] - fT93;
-fT95 := F_Min(fT2, fT94);
-fT96 := F_Max(fT3, fT95);
-fT101 := aUS[7] - aUMeas[7];
-fT102 := fForceKi * fT101;
-fT103 := fPeriod * fT102;
-fT104 := aPi[7] + fT103;
-fT105 := F_Min(fT2, fT104);
-fT106 := F_Max(fT3, fT105);
-fT107 := fForceKp * fT101;
-fT108 := fT106 + fT107;
-fT109 := aLdD[7] - fT108;
-fT110 := F_Min(fT2, fT109);
-fT111 := F_Max(fT3, fT110);
-fT116 := aUS[8] - aUMeas[8];
-fT117 := fForceKi * fT116;
-fT118 := fPeriod * fT117;
-fT119 := aPi[8] + fT118;
-fT120 := F_Min(fT2, fT119);
-fT121 := F_Max(fT3, fT120);
-fT122 := fForceKp * fT116;
-fT123 := fT121 + fT122;
-fT124 := aLdD[8] - fT123;
+fT5 := F_Max(0.0, fSlackFloor);
+fT7 := fT5 - aUMeas[1];
+fT13 := F_Max(aUS[1], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT14 := fT13;
+ELSE
+    fT14 := aUS[1];
+END_IF
+fT15 := fT14 - aUMeas[1];
+fT16 := fForceKi * fT15;
+fT17 := fPeriod * fT16;
+fT18 := aPi[1] + fT17;
+fT19 := F_Min(fT2, fT18);
+fT20 := F_Max(fT3, fT19);
+fT22 := fForceKp * fT15;
+fT23 := fT20 + fT22;
+fT24 := aLdD[1] - fT23;
+fT25 := F_Min(0.0, fT24);
+IF fT7 &gt; 0.0 THEN
+    fT26 := fT25;
+ELSE
+    fT26 := fT24;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT27 := fT26;
+ELSE
+    fT27 := fT24;
+END_IF
+fT28 := F_Min(fT2, fT27);
+fT29 := F_Max(fT3, fT28);
+fT31 := fT5 - aUMeas[2];
+fT35 := F_Max(aUS[2], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT36 := fT35;
+ELSE
+    fT36 := aUS[2];
+END_IF
+fT37 := fT36 - aUMeas[2];
+fT38 := fForceKi * fT37;
+fT39 := fPeriod * fT38;
+fT40 := aPi[2] + fT39;
+fT41 := F_Min(fT2, fT40);
+fT42 := F_Max(fT3, fT41);
+fT43 := fForceKp * fT37;
+fT44 := fT42 + fT43;
+fT45 := aLdD[2] - fT44;
+fT46 := F_Min(0.0, fT45);
+IF fT31 &gt; 0.0 THEN
+    fT47 := fT46;
+ELSE
+    fT47 := fT45;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT48 := fT47;
+ELSE
+    fT48 := fT45;
+END_IF
+fT49 := F_Min(fT2, fT48);
+fT50 := F_Max(fT3, fT49);
+fT52 := fT5 - aUMeas[3];
+fT56 := F_Max(aUS[3], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT57 := fT56;
+ELSE
+    fT57 := aUS[3];
+END_IF
+fT58 := fT57 - aUMeas[3];
+fT59 := fForceKi * fT58;
+fT60 := fPeriod * fT59;
+fT61 := aPi[3] + fT60;
+fT62 := F_Min(fT2, fT61);
+fT63 := F_Max(fT3, fT62);
+fT64 := fForceKp * fT58;
+fT65 := fT63 + fT64;
+fT66 := aLdD[3] - fT65;
+fT67 := F_Min(0.0, fT66);
+IF fT52 &gt; 0.0 THEN
+    fT68 := fT67;
+ELSE
+    fT68 := fT66;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT69 := fT68;
+ELSE
+    fT69 := fT66;
+END_IF
+fT70 := F_Min(fT2, fT69);
+fT71 := F_Max(fT3, fT70);
+fT73 := fT5 - aUMeas[4];
+fT77 := F_Max(aUS[4], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT78 := fT77;
+ELSE
+    fT78 := aUS[4];
+END_IF
+fT79 := fT78 - aUMeas[4];
+fT80 := fForceKi * fT79;
+fT81 := fPeriod * fT80;
+fT82 := aPi[4] + fT81;
+fT83 := F_Min(fT2, fT82);
+fT84 := F_Max(fT3, fT83);
+fT85 := fForceKp * fT79;
+fT86 := fT84 + fT85;
+fT87 := aLdD[4] - fT86;
+fT88 := F_Min(0.0, fT87);
+IF fT73 &gt; 0.0 THEN
+    fT89 := fT88;
+ELSE
+    fT89 := fT87;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT90 := fT89;
+ELSE
+    fT90 := fT87;
+END_IF
+fT91 := F_Min(fT2, fT90);
+fT92 := F_Max(fT3, fT91);
+fT94 := fT5 - aUMeas[5];
+fT98 := F_Max(aUS[5], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT99 := fT98;
+ELSE
+    fT99 := aUS[5];
+END_IF
+fT100 := fT99 - aUMeas[5];
+fT101 := fForceKi * fT100;
+fT102 := fPeriod * fT101;
+fT103 := aPi[5] + fT102;
+fT104 := F_Min(fT2, fT103);
+fT105 := F_Max(fT3, fT104);
+fT106 := fForceKp * fT100;
+fT107 := fT105 + fT106;
+fT108 := aLdD[5] - fT107;
+fT109 := F_Min(0.0, fT108);
+IF fT94 &gt; 0.0 THEN
+    fT110 := fT109;
+ELSE
+    fT110 := fT108;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT111 := fT110;
+ELSE
+    fT111 := fT108;
+END_IF
+fT112 := F_Min(fT2, fT111);
+fT113 := F_Max(fT3, fT112);
+fT115 := fT5 - aUMeas[6];
+fT119 := F_Max(aUS[6], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT120 := fT119;
+ELSE
+    fT120 := aUS[6];
+END_IF
+fT121 := fT120 - aUMeas[6];
+fT122 := fForceKi * fT121;
+fT123 := fPeriod * fT122;
+fT124 := aPi[6] + fT123;
 fT125 := F_Min(fT2, fT124);
 fT126 := F_Max(fT3, fT125);
+fT127 := fForceKp * fT121;
+fT128 := fT126 + fT127;
+fT129 := aLdD[6] - fT128;
+fT130 := F_Min(0.0, fT129);
+IF fT115 &gt; 0.0 THEN
+    fT131 := fT130;
+ELSE
+    fT131 := fT129;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT132 := fT131;
+ELSE
+    fT132 := fT129;
+END_IF
+fT133 := F_Min(fT2, fT132);
+fT134 := F_Max(fT3, fT133);
+fT136 := fT5 - aUMeas[7];
+fT140 := F_Max(aUS[7], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT141 := fT140;
+ELSE
+    fT141 := aUS[7];
+END_IF
+fT142 := fT141 - aUMeas[7];
+fT143 := fForceKi * fT142;
+fT144 := fPeriod * fT143;
+fT145 := aPi[7] + fT144;
+fT146 := F_Min(fT2, fT145);
+fT147 := F_Max(fT3, fT146);
+fT148 := fForceKp * fT142;
+fT149 := fT147 + fT148;
+fT150 := aLdD[7] - fT149;
+fT151 := F_Min(0.0, fT150);
+IF fT136 &gt; 0.0 THEN
+    fT152 := fT151;
+ELSE
+    fT152 := fT150;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT153 := fT152;
+ELSE
+    fT153 := fT150;
+END_IF
+fT154 := F_Min(fT2, fT153);
+fT155 := F_Max(fT3, fT154);
+fT157 := fT5 - aUMeas[8];
+fT161 := F_Max(aUS[8], fT5);
+IF fT5 &gt; 0.0 THEN
+    fT162 := fT161;
+ELSE
+    fT162 := aUS[8];
+END_IF
+fT163 := fT162 - aUMeas[8];
+fT164 := fForceKi * fT163;
+fT165 := fPeriod * fT164;
+fT166 := aPi[8] + fT165;
+fT167 := F_Min(fT2, fT166);
+fT168 := F_Max(fT3, fT167);
+fT169 := fForceKp * fT163;
+fT170 := fT168 + fT169;
+fT171 := aLdD[8] - fT170;
+fT172 := F_Min(0.0, fT171);
+IF fT157 &gt; 0.0 THEN
+    fT173 := fT172;
+ELSE
+    fT173 := fT171;
+END_IF
+IF fT5 &gt; 0.0 THEN
+    fT174 := fT173;
+ELSE
+    fT174 := fT171;
+END_IF
+fT175 := F_Min(fT2, fT174);
+fT176 := F_Max(fT3, fT175);
 (* Results: cable_speed, pi_next *)
-aCableSpeed[1] := fT21;
-aCableSpeed[2] := fT36;
-aCableSpeed[3] := fT51;
-aCableSpeed[4] := fT66;
-aCableSpeed[5] := fT81;
-aCableSpeed[6] := fT96;
-aCableSpeed[7] := fT111;
-aCableSpeed[8] := fT126;
-aPiNext[1] := fT15;
-aPiNext[2] := fT31;
-aPiNext[3] := fT46;
-aPiNext[4] := fT61;
-aPiNext[5] := fT76;
-aPiNext[6] := fT91;
-aPiNext[7] := fT106;
-aPiNext[8] := fT121;
+aCableSpeed[1] := fT29;
+aCableSpeed[2] := fT50;
+aCableSpeed[3] := fT71;
+aCableSpeed[4] := fT92;
+aCableSpeed[5] := fT113;
+aCableSpeed[6] := fT134;
+aCableSpeed[7] := fT155;
+aCableSpeed[8] := fT176;
+aPiNext[1] := fT20;
+aPiNext[2] := fT42;
+aPiNext[3] := fT63;
+aPiNext[4] := fT84;
+aPiNext[5] := fT105;
+aPiNext[6] := fT126;
+aPiNext[7] := fT147;
+aPiNext[8] := fT168;
 </xhtml>
           </ST>
         </body>
@@ -17183,7 +20554,7 @@ Generated by taut-gen 0.1.0 from robots/spatial-cube8.toml (fnv1a64 1cdd315225b4
 Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;
 the drives run in speed mode, the runtime converts cable speed to motor speed.
 
-Operations: 90 ops (add 16, sub 16, mul 24, neg 1, min 16, max 17).
+Operations: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
@@ -17376,15 +20747,15 @@ Operations: 4 x FB_FkStep (916 ops (add 254, sub 147, mul 467, div 14, sqrt 14, 
             <xhtml xmlns="http://www.w3.org/1999/xhtml">Levenberg damping μ of `fk_step`.</xhtml>
           </documentation>
         </variable>
-        <variable name="bIntegralLaw">
+        <variable name="nLaw">
           <type>
-            <BOOL />
+            <INT />
           </type>
           <initialValue>
-            <simpleValue value="TRUE" />
+            <simpleValue value="2" />
           </initialValue>
           <documentation>
-            <xhtml xmlns="http://www.w3.org/1999/xhtml">the description's tracking law: TRUE law B (integral), FALSE law A (terminal)</xhtml>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">the description's default law: 0 law B (integral), 1 law A (terminal), 2 law C (compliant, the robust mode)</xhtml>
           </documentation>
         </variable>
         <variable name="aHome">
@@ -17617,6 +20988,75 @@ Operations: 4 x FB_FkStep (916 ops (add 254, sub 147, mul 467, div 14, sqrt 14, 
             <xhtml xmlns="http://www.w3.org/1999/xhtml">K₂ of law A (not in the paper: the description's choice).</xhtml>
           </documentation>
         </variable>
+        <variable name="aStiffness">
+          <type>
+            <array>
+              <dimension lower="1" upper="6" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="1280.0" /></value>
+              <value><simpleValue value="1280.0" /></value>
+              <value><simpleValue value="1280.0" /></value>
+              <value><simpleValue value="13.866666666666667" /></value>
+              <value><simpleValue value="13.866666666666667" /></value>
+              <value><simpleValue value="19.2" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: compliance stiffness K (N/m, N·m/rad).</xhtml>
+          </documentation>
+        </variable>
+        <variable name="aDampingRatio">
+          <type>
+            <array>
+              <dimension lower="1" upper="6" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="1.0" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: compliance damping ratio ζ.</xhtml>
+          </documentation>
+        </variable>
+        <variable name="aBandwidth">
+          <type>
+            <array>
+              <dimension lower="1" upper="6" />
+              <baseType>
+                <LREAL />
+              </baseType>
+            </array>
+          </type>
+          <initialValue>
+            <arrayValue>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+              <value><simpleValue value="10.0" /></value>
+            </arrayValue>
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Law C: tracking bandwidth ω (rad/s).</xhtml>
+          </documentation>
+        </variable>
         <variable name="fGamma1">
           <type>
             <LREAL />
@@ -17692,6 +21132,28 @@ Operations: 4 x FB_FkStep (916 ops (add 254, sub 147, mul 467, div 14, sqrt 14, 
           </initialValue>
           <documentation>
             <xhtml xmlns="http://www.w3.org/1999/xhtml">Cable speed limit (m/s): the motor speed limit through the drum.</xhtml>
+          </documentation>
+        </variable>
+        <variable name="fSlackFloor">
+          <type>
+            <LREAL />
+          </type>
+          <initialValue>
+            <simpleValue value="2.0" />
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">Slack floor of the drive layer (N), 0: off (the paper mode).</xhtml>
+          </documentation>
+        </variable>
+        <variable name="fObserverMeasured">
+          <type>
+            <LREAL />
+          </type>
+          <initialValue>
+            <simpleValue value="1.0" />
+          </initialValue>
+          <documentation>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">1: the observer sees the load cells, 0: the commanded forces (the paper mode).</xhtml>
           </documentation>
         </variable>
         <addData>

@@ -11,7 +11,9 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use std::path::PathBuf;
 use taut_core::Dof;
-use taut_model::{Cable, Control, Drive, Gains, Law, LengthUnit, Limits, Robot};
+use taut_model::{
+    Cable, Compliance, Control, Drive, Gains, Law, LengthUnit, Limits, Mode, Robot,
+};
 
 /// Gravitational acceleration of every description, m/s².
 pub const GRAVITY: f64 = 9.81;
@@ -64,9 +66,20 @@ fn paper_gains() -> Gains {
     }
 }
 
+fn paper_compliance() -> Compliance {
+    Compliance {
+        stiffness: vec![2000.0, 2000.0, 25.0],
+        damping_ratio: vec![1.0; 3],
+        bandwidth: vec![10.0; 3],
+        slack_floor: 2.0,
+        observer_measured: true,
+    }
+}
+
 fn control() -> Control {
     Control {
         period: 0.001,
+        mode: Mode::Paper,
         law: Law::Integral,
         sliding_length_unit: LengthUnit::Millimetre,
     }
@@ -100,6 +113,7 @@ fn paper(name: &str, half_width: f64, height: f64) -> Robot {
         drive: paper_drive(),
         control: control(),
         gains: paper_gains(),
+        compliance: paper_compliance(),
         gravity: GRAVITY,
     }
 }
@@ -155,6 +169,13 @@ pub fn spatial_with_cables(cables: Vec<Cable>) -> Robot {
             k1: vec![0.5, 0.5, 0.5, 0.05, 0.05, 0.05],
             k2: vec![5.0, 5.0, 5.0, 0.5, 0.5, 0.5],
             rho: 0.5,
+        },
+        compliance: Compliance {
+            stiffness: vec![2000.0, 2000.0, 2000.0, 25.0, 25.0, 25.0],
+            damping_ratio: vec![1.0; 6],
+            bandwidth: vec![10.0; 6],
+            slack_floor: 2.0,
+            observer_measured: true,
         },
         gravity: GRAVITY,
     }

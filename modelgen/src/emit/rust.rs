@@ -968,6 +968,7 @@ fn controller(
     for needed in [
         "law_integral",
         "law_terminal",
+        "law_compliant",
         "drive",
         "cable_rates",
         "velocity",
@@ -994,9 +995,34 @@ fn controller(
     } else {
         "Terminal"
     };
-    lines.push("    /// The tracking law of the description.".to_string());
+    lines.push("    /// The paper mode's tracking law (the description's `control.law`).".to_string());
     lines.push(format!(
         "    pub const LAW: taut_core::control::Law = taut_core::control::Law::{law};"
+    ));
+    let mode = if d.robust { "Robust" } else { "Paper" };
+    lines.push(String::new());
+    lines.push("    /// The description's default mode (`control.mode`).".to_string());
+    lines.push(format!(
+        "    pub const MODE: taut_core::control::Mode = taut_core::control::Mode::{mode};"
+    ));
+    let observer = if d.robust_observer_measured {
+        "Measured"
+    } else {
+        "Commanded"
+    };
+    lines.push(String::new());
+    lines.push("    /// The robust mode's observer input (`compliance.observer`).".to_string());
+    lines.push(
+        "    pub const ROBUST_OBSERVER: taut_core::control::ObserverInput =".to_string(),
+    );
+    lines.push(format!(
+        "        taut_core::control::ObserverInput::{observer};"
+    ));
+    lines.push(String::new());
+    lines.push("    /// The robust mode's slack floor (N, `compliance.slack_floor`).".to_string());
+    lines.push(format!(
+        "    pub const ROBUST_SLACK_FLOOR: f64 = {};",
+        literal(d.robust_slack_floor)
     ));
     let vector = |name: &str, values: &[f64], doc: &str, lines: &mut Vec<String>| {
         lines.push(String::new());

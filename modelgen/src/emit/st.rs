@@ -1123,6 +1123,7 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
     let (
         Some(integral),
         Some(terminal),
+        Some(compliant),
         Some(redistribute),
         Some(rates),
         Some(drive),
@@ -1130,6 +1131,7 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
     ) = (
         find("law_integral"),
         find("law_terminal"),
+        find("law_compliant"),
         find("redistribute"),
         find("cable_rates"),
         find("drive"),
@@ -1162,10 +1164,10 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         Var::new("aXdd", vec_n(), "its second derivative"),
         Var::new("aXddd", vec_n(), "its third derivative"),
         Var {
-            name: "bIntegralLaw".into(),
-            ty: Ty::Bool,
-            init: gvl("bIntegralLaw"),
-            doc: "TRUE law B (integral), FALSE law A (terminal)".into(),
+            name: "nLaw".into(),
+            ty: Ty::Int,
+            init: gvl("nLaw"),
+            doc: "0 law B (integral), 1 law A (terminal), 2 law C (compliant)".into(),
         },
     ];
     // The runtime parameters (the Rust `Params`), defaults from the GVL; inputs keep their
@@ -1233,6 +1235,8 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         Var::new("aZ1", vec_n(), "observer state z1"),
         Var::new("aZ2", vec_n(), "observer state z2"),
         Var::new("aUbar", vec_n(), "law B's integral state"),
+        Var::new("aDelta", vec_n(), "law C's compliance offset"),
+        Var::new("aDeltaRate", vec_n(), "law C's compliance offset rate"),
         Var::new("aForcesPrev", vec_m(), "the last cycle's force set-points"),
         Var::new("aPi", vec_m(), "the force PI's integrals"),
         Var::new("bFirst", Ty::Bool, "no step since the last reset"),
@@ -1249,6 +1253,7 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         Var::new("fbVelocity", fb("velocity"), ""),
         Var::new("fbLawIntegral", fb("law_integral"), ""),
         Var::new("fbLawTerminal", fb("law_terminal"), ""),
+        Var::new("fbLawCompliant", fb("law_compliant"), ""),
         Var::new("fbRedistribute", fb("redistribute"), ""),
         Var::new("fbCableRates", fb("cable_rates"), ""),
         Var::new("fbDrive", fb("drive"), ""),
@@ -1260,6 +1265,8 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         Var::new("aQd", vec_n(), ""),
         Var::new("aW", vec_n(), ""),
         Var::new("aUbarNew", vec_n(), ""),
+        Var::new("aDeltaNew", vec_n(), ""),
+        Var::new("aDeltaRateNew", vec_n(), ""),
         Var::new("aZ1New", vec_n(), ""),
         Var::new("aZ2New", vec_n(), ""),
         Var::new("aD", vec_n(), ""),
@@ -1283,7 +1290,10 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
             "z1" => "aZ1".into(),
             "z2" => "aZ2".into(),
             "u_prev" => "aForcesPrev".into(),
+            "u_meas" => "aMeasuredForces".into(),
             "ubar" => "aUbar".into(),
+            "delta" => "aDelta".into(),
+            "delta_d" => "aDeltaRate".into(),
             "init" => "fInit".into(),
             other if params.iter().any(|(n, _)| n == other) => param_name(p),
             other => {
@@ -1351,9 +1361,42 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         "ELSE".into(),
         "    fInit := 0.0;".into(),
         "END_IF".into(),
-        "(* The observer (eq. 14) and the tracking law: B (eqs. 23-33) or A (eqs. 17-18). *)"
+        "(* The observer (eq. 14) and the tracking law: C (the robust mode), A (eqs. 17-18) \
+         or B (eqs. 23-33). *)"
             .into(),
-        "IF bIntegralLaw THEN".into(),
+        "IF nLaw = 2 THEN".into(),
+        format!(
+            "    {}",
+            call(compliant, "fbLawCompliant", &|p| law_arg(compliant, p))?
+        ),
+        format!("    aW := fbLawCompliant.{};", out(compliant, 0, sv)?),
+        "    aUbarNew := aUbar;".into(),
+        format!("    aDeltaNew := fbLawCompliant.{};", out(compliant, 1, sv)?),
+        format!("    aDeltaRateNew := fbLawCompliant.{};", out(compliant, 2, sv)?),
+        format!(
+            "    aJ := fbLawCompliant.{};",
+            out(compliant, 3, Shape::Matrix(m, n))?
+        ),
+        format!("    aZ1New := fbLawCompliant.{};", out(compliant, 4, sv)?),
+        format!("    aZ2New := fbLawCompliant.{};", out(compliant, 5, sv)?),
+        format!("    aD := fbLawCompliant.{};", out(compliant, 6, sv)?),
+        "ELSIF nLaw = 1 THEN".into(),
+        format!(
+            "    {}",
+            call(terminal, "fbLawTerminal", &|p| law_arg(terminal, p))?
+        ),
+        format!("    aW := fbLawTerminal.{};", out(terminal, 0, sv)?),
+        "    aUbarNew := aUbar;".into(),
+        "    aDeltaNew := aDelta;".into(),
+        "    aDeltaRateNew := aDeltaRate;".into(),
+        format!(
+            "    aJ := fbLawTerminal.{};",
+            out(terminal, 2, Shape::Matrix(m, n))?
+        ),
+        format!("    aZ1New := fbLawTerminal.{};", out(terminal, 3, sv)?),
+        format!("    aZ2New := fbLawTerminal.{};", out(terminal, 4, sv)?),
+        format!("    aD := fbLawTerminal.{};", out(terminal, 5, sv)?),
+        "ELSE".into(),
         format!(
             "    {}",
             call(integral, "fbLawIntegral", &|p| law_arg(integral, p))?
@@ -1367,20 +1410,8 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         format!("    aZ1New := fbLawIntegral.{};", out(integral, 4, sv)?),
         format!("    aZ2New := fbLawIntegral.{};", out(integral, 5, sv)?),
         format!("    aD := fbLawIntegral.{};", out(integral, 6, sv)?),
-        "ELSE".into(),
-        format!(
-            "    {}",
-            call(terminal, "fbLawTerminal", &|p| law_arg(terminal, p))?
-        ),
-        format!("    aW := fbLawTerminal.{};", out(terminal, 0, sv)?),
-        "    aUbarNew := aUbar;".into(),
-        format!(
-            "    aJ := fbLawTerminal.{};",
-            out(terminal, 2, Shape::Matrix(m, n))?
-        ),
-        format!("    aZ1New := fbLawTerminal.{};", out(terminal, 3, sv)?),
-        format!("    aZ2New := fbLawTerminal.{};", out(terminal, 4, sv)?),
-        format!("    aD := fbLawTerminal.{};", out(terminal, 5, sv)?),
+        "    aDeltaNew := aDelta;".into(),
+        "    aDeltaRateNew := aDeltaRate;".into(),
         "END_IF".into(),
         "(* Force redistribution (eqs. 34-36), closed form for redundancy 1. *)".into(),
         format!(
@@ -1433,7 +1464,16 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
     body.push("(* Every computed value finite, or an output fault and a hold. *)".into());
     body.push("bFinite := TRUE;".into());
     body.extend(finite(
-        &["aQ", "aQd", "aW", "aUbarNew", "aZ1New", "aZ2New"],
+        &[
+            "aQ",
+            "aQd",
+            "aW",
+            "aUbarNew",
+            "aDeltaNew",
+            "aDeltaRateNew",
+            "aZ1New",
+            "aZ2New",
+        ],
         n,
     ));
     body.extend(finite(&["aU", &speed, &pi_next], m));
@@ -1446,6 +1486,8 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         "aZ1 := aZ1New;".into(),
         "aZ2 := aZ2New;".into(),
         "aUbar := aUbarNew;".into(),
+        "aDelta := aDeltaNew;".into(),
+        "aDeltaRate := aDeltaRateNew;".into(),
         "aForcesPrev := aU;".into(),
         format!("aPi := {pi_next};"),
         "bFirst := FALSE;".into(),
@@ -1482,6 +1524,8 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         "    aZ1[nK] := 0.0;".into(),
         "    aZ2[nK] := 0.0;".into(),
         "    aUbar[nK] := 0.0;".into(),
+        "    aDelta[nK] := 0.0;".into(),
+        "    aDeltaRate[nK] := 0.0;".into(),
         "END_FOR".into(),
         format!("FOR nK := 1 TO {m} DO"),
         "    aPi[nK] := 0.0;".into(),
@@ -1533,7 +1577,7 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
     comment.push(String::new());
     comment.push(
         "Forward kinematics, velocity estimate, observer, tracking law (B or A by \
-         bIntegralLaw), closed-form force redistribution and the drive layer, step for step \
+         nLaw), closed-form force redistribution and the drive layer, step for step \
          as the Rust Controller::step of this robot: same blocks, same order, same state. \
          NaN or infinite inputs, or a non-finite computed value, give a fault status and a \
          hold (zero cable speed), the state kept. The gains, limits and period are inputs \
@@ -1976,11 +2020,19 @@ fn gvl_vars(code: &RobotCode) -> Result<Vec<Var>, StError> {
         });
     }
     if let Some(d) = &code.controller {
+        let law = if d.robust {
+            2
+        } else if d.integral_law {
+            0
+        } else {
+            1
+        };
         vars.push(Var {
-            name: "bIntegralLaw".into(),
-            ty: Ty::Bool,
-            init: Some(vec![if d.integral_law { "TRUE" } else { "FALSE" }.into()]),
-            doc: "the description's tracking law: TRUE law B (integral), FALSE law A (terminal)"
+            name: "nLaw".into(),
+            ty: Ty::Int,
+            init: Some(vec![law.to_string()]),
+            doc: "the description's default law: 0 law B (integral), 1 law A (terminal), \
+                  2 law C (compliant, the robust mode)"
                 .into(),
         });
         let mut vector = |name: &str, values: &[f64], doc: &str| -> Result<(), StError> {
