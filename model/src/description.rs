@@ -651,7 +651,7 @@ impl Reader<'_> {
     /// that gives each coordinate a natural frequency of [`DEFAULT_COMPLIANCE_FREQUENCY`]
     /// with the body's own mass or inertia, critical damping, a tracking bandwidth of
     /// [`DEFAULT_TRACKING_BANDWIDTH`], a slack floor of [`DEFAULT_SLACK_FLOOR`] and the
-    /// observer on the load cells.
+    /// observer on the load cells (angles: [`DEFAULT_ANGLE_BANDWIDTH`]).
     fn compliance(
         &mut self,
         root: &Table<'_, '_>,
@@ -674,7 +674,15 @@ impl Reader<'_> {
         let mut c = Compliance {
             stiffness: (0..n).map(|k| inertia_of(k) * w0 * w0).collect(),
             damping_ratio: vec![1.0; n],
-            bandwidth: vec![DEFAULT_TRACKING_BANDWIDTH; n],
+            bandwidth: (0..n)
+                .map(|k| {
+                    if dof.is_angle(k) {
+                        DEFAULT_ANGLE_BANDWIDTH
+                    } else {
+                        DEFAULT_TRACKING_BANDWIDTH
+                    }
+                })
+                .collect(),
             slack_floor: DEFAULT_SLACK_FLOOR,
             observer_measured: true,
         };
@@ -724,8 +732,12 @@ impl Reader<'_> {
 /// Natural frequency (rad/s) of the default compliance: stiffness `m ω₀²` per coordinate
 /// (≈ 2 N/mm for the paper's 7.8 kg body).
 pub const DEFAULT_COMPLIANCE_FREQUENCY: f64 = 16.0;
-/// Default tracking bandwidth of law C (rad/s).
+/// Default tracking bandwidth of law C for lengths (rad/s).
 pub const DEFAULT_TRACKING_BANDWIDTH: f64 = 10.0;
+/// Default tracking bandwidth of law C for angles (rad/s): low, because a body whose cables
+/// pass close to its centre of mass has little moment authority and a noisy angle rate
+/// (measured on the paper's robot: 10 rad/s asks for infeasible pitch moments every cycle).
+pub const DEFAULT_ANGLE_BANDWIDTH: f64 = 1.0;
 /// Default slack floor of the drive layer in the robust mode (N).
 pub const DEFAULT_SLACK_FLOOR: f64 = 2.0;
 
