@@ -119,13 +119,16 @@ macro_rules! generated {
                     force_kp: p.force_kp,
                     force_ki: p.force_ki,
                     max_cable_speed: p.max_cable_speed,
+                    // The reference implements the paper mode (laws A and B).
+                    ..taut_generated::$module::params(taut_core::control::Mode::Paper)
                 }
             }
         }
 
         impl Generated for $adapter {
             fn defaults_are(params: &Params) -> bool {
-                Self::params(params) == taut_generated::$module::Params::default()
+                Self::params(params)
+                    == taut_generated::$module::params(taut_core::control::Mode::Paper)
             }
 
             fn new(params: &Params) -> Self {

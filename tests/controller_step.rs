@@ -6,7 +6,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;
 use taut_core::control::Status;
-use taut_generated::paper_config1::{self as robot1, Controller, Measurements, Params, Reference};
+use taut_generated::paper_config1::{self as robot1, Controller, Measurements, Reference};
 use taut_model::{dynamics, kinematics};
 
 /// Counts the allocations of the thread that asked for it.
@@ -171,7 +171,7 @@ fn plant_step(robot: &taut_model::Robot, q: &mut [f64], qd: &mut [f64], forces: 
 #[test]
 fn generated_controller_moves_the_rigid_plant_along_a_line_within_a_millimetre() {
     let robot = description();
-    let params = Params::default();
+    let params = robot1::default_params();
     let mut controller = Controller::new(params);
     let home = robot1::defaults::HOME;
     let (mut q, mut qd) = (home.to_vec(), vec![0.0; 3]);

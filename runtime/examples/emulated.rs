@@ -361,7 +361,7 @@ pub fn closed_loop(
     segment.set_application(Box::new(app));
 
     let (transport, md) = connect(segment, &clock)?;
-    let controller = robot::Controller::new(robot::Params::default());
+    let controller = robot::Controller::new(robot::default_params());
     let options = RunOptions {
         duration,
         ..RunOptions::default()

@@ -14,7 +14,7 @@ mod support;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use support::same;
-use taut_core::control::Law;
+use taut_core::control::{Law, ObserverInput};
 
 const CYCLES: usize = 10_000;
 
@@ -44,7 +44,7 @@ macro_rules! lockstep {
             const M: usize = g::M;
             let program = support::load(stringify!($m));
             let mut fb = program.instance("FB_Controller").unwrap();
-            let mut rust = g::Controller::new(g::Params::default());
+            let mut rust = g::Controller::new(g::default_params());
             let mut rng = SmallRng::seed_from_u64(7);
             let home = g::defaults::HOME;
             let mut pose = home;
@@ -94,9 +94,26 @@ macro_rules! lockstep {
                             .unwrap_or_else(|e| panic!("{e}"));
                         pose = start;
                     }
+                    5_000 => {
+                        // Law C with the observer on the load cells and the slack floor.
+                        rust.params.law = Law::Compliant;
+                        rust.params.observer = ObserverInput::Measured;
+                        rust.params.slack_floor = 20.0;
+                        set(&mut fb, "nLaw", &[2.0]);
+                        set(&mut fb, "fObserverMeasured", &[1.0]);
+                        set(&mut fb, "fSlackFloor", &[20.0]);
+                    }
                     6_000 => {
                         rust.params.law = Law::Terminal;
-                        set(&mut fb, "bIntegralLaw", &[0.0]);
+                        rust.params.observer = ObserverInput::Commanded;
+                        rust.params.slack_floor = 0.0;
+                        set(&mut fb, "nLaw", &[1.0]);
+                        set(&mut fb, "fObserverMeasured", &[0.0]);
+                        set(&mut fb, "fSlackFloor", &[0.0]);
+                    }
+                    7_000 => {
+                        rust.params.law = Law::Integral;
+                        set(&mut fb, "nLaw", &[0.0]);
                     }
                     8_000 => {
                         rust.params.period = 2.0 * g::PERIOD;
@@ -218,7 +235,7 @@ fn an_absurd_finite_length_is_an_output_fault_in_rust_and_an_invalid_operation_i
     use taut_generated::paper_config1 as g;
     let program = support::load("paper_config1");
     let mut fb = program.instance("FB_Controller").unwrap();
-    let mut rust = g::Controller::new(g::Params::default());
+    let mut rust = g::Controller::new(g::default_params());
     let mut lengths = g::cable_lengths(&g::defaults::HOME);
     lengths[0] = 1e300;
     let measured = g::Measurements {

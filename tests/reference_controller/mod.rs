@@ -380,6 +380,9 @@ impl ReferenceController {
                 }
                 (&mass * u_si, ubar)
             }
+            Law::Compliant => {
+                panic!("the reference controller implements the paper mode (laws A and B) only")
+            }
             Law::Terminal => {
                 let mut acc_si = DVector::zeros(n);
                 for k in 0..n {

@@ -168,6 +168,8 @@ macro_rules! common_functions {
                     &r.v(),
                     &r.v(),
                     &r.v(),
+                    r.s(),
+                    &r.v(),
                     &r.v(),
                     &r.v(),
                     &r.v(),
@@ -196,6 +198,8 @@ macro_rules! common_functions {
                     &r.v(),
                     &r.v(),
                     &r.v(),
+                    &r.v(),
+                    r.s(),
                     &r.v(),
                     &r.v(),
                     &r.v(),
@@ -228,6 +232,32 @@ macro_rules! common_functions {
                     r.s(),
                     r.s(),
                     r.s(),
+                    r.s(),
+                ));
+                r.finish();
+                out
+            }),
+            ("FB_LawCompliant", |x| {
+                let mut r = Reader::new(x);
+                let out = flat(&g::law_compliant(
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    r.s(),
+                    &r.v(),
+                    &r.v(),
+                    r.s(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
                 ));
                 r.finish();
                 out
