@@ -424,6 +424,12 @@ fn summary(r: &RunResult, mode: &str, written: &[String]) -> String {
     let _ = writeln!(out);
     let summary = RunSummary {
         scenario: r.sim.scenario.clone(),
+        mode: if r.sim.law == "compliant" {
+            "robust"
+        } else {
+            "paper"
+        }
+        .to_string(),
         robot: r.sim.robot.clone(),
         trajectory: r.sim.trajectory.clone(),
         limits: r.sim.limits,

@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
-use taut_runtime::sim::{Events, Metrics, SimResult, run_scenario, write_csv};
+use taut_core::control::Mode;
+use taut_runtime::scenario::Scenario;
+use taut_runtime::sim::{Events, Metrics, SimResult, write_csv};
 
 /// Arguments of `taut sim`.
 #[derive(clap::Args, Debug)]
@@ -56,6 +58,8 @@ pub enum SimCliError {
 pub struct RunSummary {
     /// Scenario name.
     pub scenario: String,
+    /// The controller's mode: `paper` or `robust`.
+    pub mode: String,
     /// Robot name.
     pub robot: String,
     /// Trajectory, in words.
@@ -182,8 +186,47 @@ fn paper_case(scenario: &str) -> Option<(String, usize)> {
         .then(|| (case.to_string(), index - 1))
 }
 
-/// A finished run with its wall time (s), or why it failed.
-type RunOutcome = Result<(SimResult, f64), SimCliError>;
+/// A finished run with its mode and wall time (s), or why it failed; `None` for a robust
+/// companion run that is not needed (the scenario already runs in the robust mode).
+type RunOutcome = Option<Result<(SimResult, Mode, f64), SimCliError>>;
+
+/// Runs scenario `file` as given (`robust_companion == false`), or, for a scenario whose
+/// controller runs the paper mode, a second time in the robust mode.
+fn run_one(file: &Path, robust_companion: bool) -> RunOutcome {
+    let failed = |message: String| SimCliError::Run {
+        scenario: file.display().to_string(),
+        message,
+    };
+    let mut scenario = match Scenario::load(file) {
+        Ok(s) => s,
+        // The error is reported once, by the run as given.
+        Err(_) if robust_companion => return None,
+        Err(e) => return Some(Err(failed(e.to_string()))),
+    };
+    let mode = scenario.controller.mode.unwrap_or(match scenario.robot.control.mode {
+        taut_model::Mode::Robust => Mode::Robust,
+        taut_model::Mode::Paper => Mode::Paper,
+    });
+    let mode = if robust_companion {
+        if mode == Mode::Robust {
+            return None;
+        }
+        scenario.controller.mode = Some(Mode::Robust);
+        Mode::Robust
+    } else {
+        mode
+    };
+    Some(
+        taut_runtime::sim::run(&scenario)
+            .map(|mut r| {
+                if robust_companion {
+                    r.scenario.push_str("-robust");
+                }
+                (r, mode, 0.0)
+            })
+            .map_err(|e| failed(e.to_string())),
+    )
+}
 
 /// Runs `taut sim`.
 pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
@@ -197,31 +240,34 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
     let started = Instant::now();
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<RunOutcome>>> =
-        Mutex::new((0..files.len()).map(|_| None).collect());
+    // Every file as given, and in the robust mode where it runs the paper mode.
+    let runs: Vec<(&PathBuf, bool)> = files
+        .iter()
+        .flat_map(|f| [(f, false), (f, true)])
+        .collect();
+    let results: Mutex<Vec<RunOutcome>> = Mutex::new((0..runs.len()).map(|_| None).collect());
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| {
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(file) = files.get(i) else { break };
+                    let Some(&(file, companion)) = runs.get(i) else {
+                        break;
+                    };
                     let t = Instant::now();
-                    let outcome = run_scenario(file)
-                        .map(|r| (r, t.elapsed().as_secs_f64()))
-                        .map_err(|e| SimCliError::Run {
-                            scenario: file.display().to_string(),
-                            message: e.to_string(),
-                        });
+                    let outcome = run_one(file, companion)
+                        .map(|o| o.map(|(r, mode, _)| (r, mode, t.elapsed().as_secs_f64())));
                     let k = done.fetch_add(1, Ordering::Relaxed) + 1;
                     progress(
                         k,
-                        files.len(),
+                        runs.len(),
                         file,
+                        companion,
                         t.elapsed().as_secs_f64(),
-                        outcome.is_ok(),
+                        outcome.as_ref().is_none_or(|o| o.is_ok()),
                     );
                     if let Ok(mut slots) = results.lock() {
-                        slots[i] = Some(outcome);
+                        slots[i] = outcome;
                     }
                 }
             });
@@ -232,17 +278,22 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
     let mut summaries = Vec::new();
     let results = results.into_inner().unwrap_or_default();
     for outcome in results.into_iter().flatten() {
-        let (result, seconds) = outcome?;
+        let (result, mode, seconds) = outcome?;
         let csv = args.out.join(format!("{}.csv", result.scenario));
         write_csv(&result.log, &csv)
             .map_err(|e| SimCliError::Write(format!("{}: {e}", csv.display())))?;
         if !args.no_plots {
             sim_plot::write_plots(&result, &args.out).map_err(SimCliError::Write)?;
         }
-        let paper = paper_case(&result.scenario)
+        let paper = paper_case(result.scenario.trim_end_matches("-robust"))
             .and_then(|(case, i)| tables.get(&case).and_then(|rows| rows.get(i).cloned()));
         summaries.push(RunSummary {
             scenario: result.scenario,
+            mode: match mode {
+                Mode::Robust => "robust",
+                Mode::Paper => "paper",
+            }
+            .to_string(),
             robot: result.robot,
             trajectory: result.trajectory,
             limits: result.limits,
@@ -272,13 +323,14 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
     Ok(())
 }
 
-fn progress(k: usize, total: usize, file: &Path, seconds: f64, ok: bool) {
+fn progress(k: usize, total: usize, file: &Path, robust: bool, seconds: f64, ok: bool) {
     let width = 24;
     let filled = width * k / total.max(1);
     let bar: String = "#".repeat(filled) + &"-".repeat(width - filled);
     let name = file
         .file_stem()
-        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned())
+        + if robust { " (robust)" } else { "" };
     let verdict = if ok { "done" } else { "FAILED" };
     let mut err = std::io::stderr().lock();
     let _ = writeln!(
@@ -301,9 +353,9 @@ pub fn render_tables(runs: &[RunSummary]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "| scenario | u [N] | X max [mm] | X RMSE | Z max [mm] | Z RMSE | β max [°] | β RMSE | force min–max [N] (paper max) | slack / infeasible / fault cycles |"
+        "| scenario | mode | u [N] | X max [mm] | X RMSE | Z max [mm] | Z RMSE | β max [°] | β RMSE | force min–max [N] (paper max) | slack / infeasible / fault cycles |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|");
     for r in runs {
         let e = |name: &str| {
             r.metrics
@@ -322,8 +374,9 @@ pub fn render_tables(runs: &[RunSummary]) -> String {
         };
         let _ = writeln!(
             out,
-            "| {} | [{}, {}] | {} | {} | {} | {} | {} | {} | {} | {} / {} / {} |",
-            r.scenario,
+            "| {} | {} | [{}, {}] | {} | {} | {} | {} | {} | {} | {} | {} / {} / {} |",
+            r.scenario.trim_end_matches("-robust"),
+            r.mode,
             r.limits.0,
             r.limits.1,
             cell(x.0, p.map(|p| p.x_max)),
@@ -340,7 +393,9 @@ pub fn render_tables(runs: &[RunSummary]) -> String {
     }
     let _ = writeln!(
         out,
-        "\nOurs, with the paper's hardware measurement in parentheses (Tables II–V)."
+        "\nOurs, with the paper's hardware measurement in parentheses (Tables II–V). Mode \
+         `paper`: the paper's law and gains as printed; `robust`: law C (designed compliance, \
+         observer on the load cells, slack floor; scenarios/README.md)."
     );
     out
 }

@@ -42,6 +42,8 @@ pub struct SimResult {
     pub trajectory: String,
     /// The force limits `(u_min, u_max)` of the run (N).
     pub limits: (f64, f64),
+    /// The tracking law that ran ([`law_name`]).
+    pub law: String,
     /// Tracking errors and force extremes.
     pub metrics: Metrics,
     /// Counts of noteworthy cycles.
@@ -152,6 +154,15 @@ pub struct Log {
     /// Status of each step: 0 ok, 1 infeasible, 2 degenerate, 3 input fault, 4 output
     /// fault ([`Status`] as `u8`; [`status_name`]).
     pub status: Vec<u8>,
+}
+
+/// Name of a tracking law: `integral` (B), `terminal` (A), `compliant` (C).
+pub fn law_name(law: taut_core::control::Law) -> &'static str {
+    match law {
+        taut_core::control::Law::Integral => "integral",
+        taut_core::control::Law::Terminal => "terminal",
+        taut_core::control::Law::Compliant => "compliant",
+    }
 }
 
 /// Name of a logged status code.
@@ -538,6 +549,7 @@ fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
         robot: robot.name.clone(),
         trajectory: scenario.trajectory.description.clone(),
         limits: (scenario.limits.u_min, scenario.limits.u_max),
+        law: law_name(controller.params().law).to_string(),
         metrics,
         events,
         log,

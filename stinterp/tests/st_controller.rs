@@ -14,7 +14,7 @@ mod support;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use support::same;
-use taut_core::control::{Law, ObserverInput};
+use taut_core::control::{Law, Mode, ObserverInput};
 
 const CYCLES: usize = 10_000;
 
@@ -44,7 +44,9 @@ macro_rules! lockstep {
             const M: usize = g::M;
             let program = support::load(stringify!($m));
             let mut fb = program.instance("FB_Controller").unwrap();
-            let mut rust = g::Controller::new(g::default_params());
+            // The paper mode first (this plant is a kinematic servo, deaf to forces, on which
+            // law C's observer-driven compliance drifts), law C from cycle 5000.
+            let mut rust = g::Controller::new(g::params(Mode::Paper));
             let mut rng = SmallRng::seed_from_u64(7);
             let home = g::defaults::HOME;
             let mut pose = home;
@@ -62,6 +64,10 @@ macro_rules! lockstep {
             let set = |fb: &mut stinterp::Instance, name: &str, v: &[f64]| {
                 fb.set(&program, name, v).unwrap_or_else(|e| panic!("{e}"))
             };
+            let law = f64::from(g::params(Mode::Paper).law.code());
+            set(&mut fb, "nLaw", &[law]);
+            set(&mut fb, "fObserverMeasured", &[0.0]);
+            set(&mut fb, "fSlackFloor", &[0.0]);
             set(&mut fb, "aLengths", &g::cable_lengths(&home));
             set(&mut fb, "aCableRates", &[0.0; M]);
             set(&mut fb, "aMeasuredForces", &[0.0; M]);
