@@ -203,10 +203,13 @@ fn run_one(file: &Path, robust_companion: bool) -> RunOutcome {
         Err(_) if robust_companion => return None,
         Err(e) => return Some(Err(failed(e.to_string()))),
     };
-    let mode = scenario.controller.mode.unwrap_or(match scenario.robot.control.mode {
-        taut_model::Mode::Robust => Mode::Robust,
-        taut_model::Mode::Paper => Mode::Paper,
-    });
+    let mode = scenario
+        .controller
+        .mode
+        .unwrap_or(match scenario.robot.control.mode {
+            taut_model::Mode::Robust => Mode::Robust,
+            taut_model::Mode::Paper => Mode::Paper,
+        });
     let mode = if robust_companion {
         if mode == Mode::Robust {
             return None;
@@ -241,10 +244,7 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     // Every file as given, and in the robust mode where it runs the paper mode.
-    let runs: Vec<(&PathBuf, bool)> = files
-        .iter()
-        .flat_map(|f| [(f, false), (f, true)])
-        .collect();
+    let runs: Vec<(&PathBuf, bool)> = files.iter().flat_map(|f| [(f, false), (f, true)]).collect();
     let results: Mutex<Vec<RunOutcome>> = Mutex::new((0..runs.len()).map(|_| None).collect());
     std::thread::scope(|scope| {
         for _ in 0..jobs {

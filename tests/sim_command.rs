@@ -25,23 +25,39 @@ fn sim_without_arguments_runs_the_papers_four_scenarios_with_tables_logs_and_plo
         .lines()
         .filter(|l| l.starts_with("| config1-circle-s"))
         .collect();
-    assert_eq!(rows.len(), 4, "one table row per scenario:\n{stdout}");
-    // Scenario 1's X max with the paper's 2.92 mm alongside: ours must be below it.
-    let s1 = rows
-        .iter()
-        .find(|r| r.starts_with("| config1-circle-s1 |"))
-        .expect("scenario 1 row");
-    let x_max: f64 = s1
-        .split('|')
-        .nth(3)
-        .and_then(|c| c.split_whitespace().next())
-        .and_then(|v| v.parse().ok())
-        .expect("X max cell");
-    assert!(s1.contains("(2.92)"), "the paper's figure alongside: {s1}");
-    assert!(x_max < 2.92, "scenario 1 X max {x_max} mm");
+    assert_eq!(
+        rows.len(),
+        8,
+        "one row per scenario in the paper mode and one in the robust mode:\n{stdout}"
+    );
+    let x_max = |row: &str| -> f64 {
+        row.split('|')
+            .nth(4)
+            .and_then(|c| c.split_whitespace().next())
+            .and_then(|v| v.parse().ok())
+            .expect("X max cell")
+    };
+    // Scenario 1's X max with the paper's 2.92 mm alongside: ours must be below it, in
+    // both modes.
+    for mode in ["paper", "robust"] {
+        let s1 = rows
+            .iter()
+            .find(|r| r.starts_with(&format!("| config1-circle-s1 | {mode} |")))
+            .unwrap_or_else(|| panic!("scenario 1 row, {mode} mode:\n{stdout}"));
+        assert!(s1.contains("(2.92)"), "the paper's figure alongside: {s1}");
+        assert!(
+            x_max(s1) < 2.92,
+            "scenario 1 X max {} mm ({mode})",
+            x_max(s1)
+        );
+    }
 
-    for k in 1..=4 {
-        let name = format!("config1-circle-s{k}");
+    for name in (1..=4).flat_map(|k| {
+        [
+            format!("config1-circle-s{k}"),
+            format!("config1-circle-s{k}-robust"),
+        ]
+    }) {
         for file in [
             format!("{name}.csv"),
             format!("{name}-path.svg"),
@@ -53,6 +69,7 @@ fn sim_without_arguments_runs_the_papers_four_scenarios_with_tables_logs_and_plo
         }
     }
     let json = std::fs::read_to_string(out.join("sim-summary.json")).expect("JSON summary");
-    assert!(json.matches("\"config1-circle-s").count() >= 4, "{json}");
+    assert!(json.matches("\"config1-circle-s").count() >= 8, "{json}");
+    assert!(json.contains("\"mode\": \"robust\""), "{json}");
     let _ = std::fs::remove_dir_all(&work);
 }

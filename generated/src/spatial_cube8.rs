@@ -8507,7 +8507,15 @@ pub fn law_compliant(
     let z1_next = [t1188, t1212, t1237, t1341, t1348, t1355];
     let z2_next = [t12, t76, t135, t494, t509, t479];
     let disturbance = [t1356, t1357, t1358, t1359, t1360, t1361];
-    (w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance)
+    (
+        w,
+        delta_next,
+        delta_d_next,
+        j,
+        z1_next,
+        z2_next,
+        disturbance,
+    )
 }
 
 /// Cable rates `l̇ = J(q) q̇` (with the desired pose and velocity: `l̇_d`).
@@ -9548,7 +9556,15 @@ impl Controller {
             }
         };
         let (forces, code) = self.redistribute(&j, &w);
-        let ld_d = cable_rates(&reference.x, &reference.xd);
+        // The desired cable rates of the reference the law tracks: law C's compliant
+        // reference x_d + δ, else x_d.
+        let ld_d = if p.law == Law::Compliant {
+            let xc: [f64; N] = core::array::from_fn(|k| reference.x[k] + delta[k]);
+            let xcd: [f64; N] = core::array::from_fn(|k| reference.xd[k] + delta_d[k]);
+            cable_rates(&xc, &xcd)
+        } else {
+            cable_rates(&reference.x, &reference.xd)
+        };
         let (cable_speed, pi) = drive(
             &forces,
             &measured.forces,

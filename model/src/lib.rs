@@ -26,6 +26,4 @@ pub mod workspace;
 
 pub use description::{from_str, load};
 pub use error::DescriptionError;
-pub use robot::{
-    Cable, Compliance, Control, Drive, Gains, Law, LengthUnit, Limits, Mode, Robot,
-};
+pub use robot::{Cable, Compliance, Control, Drive, Gains, Law, LengthUnit, Limits, Mode, Robot};

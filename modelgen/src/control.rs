@@ -28,6 +28,44 @@
 //!   acceleration that keeps the body on the trajectory, `ū = ẍ_d − f`, instead of 0.
 //! - **Every division is guarded**: denominators are clamped away from zero, so no finite
 //!   input gives NaN or ∞.
+//! - **Observer input** (`observer_measured`): the paper's Fig. 5 feeds the observer the
+//!   forces commanded in the last cycle; the drives realise them with the force loop's lag
+//!   (≈ 20 ms), so the observer then reads the force-tracking error as a disturbance. The
+//!   load cells of this cycle are the forces that acted over the last period. Measured in
+//!   closed loop (law C, the 16 scenarios): the load cells give smaller push deviations
+//!   (config1-circle-s4 13.3 vs 15.0 mm) and keep configuration 2 up with u_min = 0
+//!   (config2-circle-s2 Z max 9 vs 126 mm with a 5 N floor), so the robust mode uses them;
+//!   the paper mode keeps the commanded forces, as printed.
+//!
+//! # Law C (the robust mode)
+//!
+//! Law B with the paper's gains regulates ė, not e (controller-math.md): nothing brings the
+//! body back after a push, and its compliance is not a parameter. Law C makes compliance a
+//! designed quantity. The observer's estimate F̂ = M z₂ = −T̂_d of the external generalized
+//! force drives, per coordinate k, the compliance
+//!
+//! ```text
+//! m_k δ̈ + d_k δ̇ + K_k δ = F̂_k,     m_k = M_kk(q),  d_k = 2 ζ_k √(K_k m_k)
+//! ```
+//!
+//! and the body tracks the compliant reference `x_c = x_d + δ` with the observed
+//! disturbance cancelled: `ẍ_cmd = ẍ_d + δ̈ − 2ω(ẋ − ẋ_c) − ω²(x − x_c)`,
+//! `w = M(ẍ_cmd − z₂) + C ẋ + G`. Under a constant push F the observer converges to
+//! F̂ = F, δ to F/K and x to x_c: the static deviation is F/K, whatever ω; when the push
+//! ends F̂ → 0, δ → 0 and the body returns. No sign function: chattering-free.
+//!
+//! **Discretisation.** The compliance is stepped by backward Euler,
+//! `δ̇⁺ = (m δ̇ + T(F̂ − K δ)) / (m + T d + T² K)`, `δ⁺ = δ + T δ̇⁺` — that is
+//! `m(δ̇⁺ − δ̇)/T = F̂ − d δ̇⁺ − K δ⁺`, backward Euler on `(δ, δ̇)`. Its transition matrix
+//! `(I − T A_c)⁻¹` has the eigenvalues `1/(1 − T λ)` for the continuous poles λ of
+//! `m λ² + d λ + K = 0`, and Re λ < 0 for K > 0, d ≥ 0 gives `|1 − T λ| > 1`: the discrete
+//! compliance is stable for every T > 0, K > 0, ζ ≥ 0 and m > 0, not only in the documented
+//! range (K = 0.5–10 N/mm), and it never amplifies (no overshoot beyond the continuous
+//! system's for ζ ≥ 1). The tracking loop acts through the force loop of
+//! the drives, a lag of ≈ 20 ms the controller cannot see; its bandwidth ω is kept well
+//! below that (defaults: 10 rad/s for lengths, 1 rad/s for angles, whose moment authority
+//! is small on robots whose cables pass near the centre of mass). Measured: K from 0.5 to
+//! 10 N/mm gives the static deviation F/K within 0.5 % (runtime/tests/robust_mode.rs).
 
 use crate::codegen::{Function, Param, Shape};
 use crate::derive::{SymbolicModel, cholesky_solve};
@@ -631,7 +669,11 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
         v,
         "tracking bandwidth ω (rad/s); negative counts as 0",
     );
-    let delta = args.arg("delta", v, "compliance state δ: the compliant reference's offset");
+    let delta = args.arg(
+        "delta",
+        v,
+        "compliance state δ: the compliant reference's offset",
+    );
     let delta_d = args.arg("delta_d", v, "compliance state δ̇");
     let (params, vars) = (args.params, args.vars);
     model.graph = graph;

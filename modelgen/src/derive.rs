@@ -664,7 +664,11 @@ fn controller_defaults(robot: &Robot) -> crate::codegen::ControllerDefaults {
             ),
             s(
                 "observer_measured",
-                if robust && c.observer_measured { 1.0 } else { 0.0 },
+                if robust && c.observer_measured {
+                    1.0
+                } else {
+                    0.0
+                },
                 "1: the observer sees the load cells, 0: the commanded forces (the paper mode).",
             ),
         ],

@@ -176,6 +176,9 @@ fn run_law(robot: &Robot, law_name: &str, seconds: f64, radius: f64, disturbance
         set(&mut values, "z2", &z2);
         set(&mut values, "ubar", &ubar);
         set(&mut values, "u_prev", &u_prev);
+        // The paper's observer input: the commanded forces (u_meas unused).
+        set(&mut values, "u_meas", &u_prev);
+        values.insert("observer_measured".into(), 0.0);
         values.insert("init".into(), if k == 0 { 1.0 } else { 0.0 });
         let out = call(law, &values);
         z1 = get(&out, "z1_next", n);
@@ -317,6 +320,8 @@ fn explicit_euler_of_the_integral_law_diverges_and_the_generated_update_does_not
         set(&mut values, name, &vec![0.0; n]);
     }
     set(&mut values, "u_prev", &[66.0, 66.0, 15.0, 15.0]);
+    set(&mut values, "u_meas", &[66.0, 66.0, 15.0, 15.0]);
+    values.insert("observer_measured".into(), 0.0);
     // Iterate the update of ū alone (the rest frozen): the generated update contracts to
     // its fixed point; explicit Euler of u̇ = c − a ū with the same a = ᾱ multiplies
     // deviations by 1 − T a = 1 − 17 for z and explodes.

@@ -507,7 +507,9 @@ fn controller_overrides(
         Some(other) => {
             return Err(error(
                 "controller.observer",
-                format!("unknown observer input `{other}` (expected \"measured\" or \"commanded\")"),
+                format!(
+                    "unknown observer input `{other}` (expected \"measured\" or \"commanded\")"
+                ),
             ));
         }
     };
@@ -546,10 +548,16 @@ fn controller_overrides(
             .iter()
             .find(|x| !x.is_finite() || **x < 0.0 || (!allow_zero && **x == 0.0))
         {
-            let rule = if allow_zero { "non-negative" } else { "positive" };
+            let rule = if allow_zero {
+                "non-negative"
+            } else {
+                "positive"
+            };
             return Err(error(name, format!("every entry must be {rule}, got {x}")));
         }
-        Ok(Some(v.iter().enumerate().map(|(k, &x)| to_si(k, x)).collect()))
+        Ok(Some(
+            v.iter().enumerate().map(|(k, &x)| to_si(k, x)).collect(),
+        ))
     };
     let same = |_: usize, x: f64| x;
     let per_mm = |k: usize, x: f64| if robot.dof.is_angle(k) { x } else { x * 1e3 };

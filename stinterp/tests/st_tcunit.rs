@@ -49,10 +49,11 @@ fn every_robots_suite_passes_with_zero_tolerance() {
         let exact = |t: String| {
             let mut out = String::new();
             let mut rest = t.as_str();
-            while let Some(i) = rest.find("Delta := ") {
-                let after = &rest[i + 9..];
+            // The assertion's argument, not an input named …Delta (law C's aDelta).
+            while let Some(i) = rest.find(", Delta := ") {
+                let after = &rest[i + 11..];
                 let end = after.find(',').unwrap_or(0);
-                out.push_str(&rest[..i + 9]);
+                out.push_str(&rest[..i + 11]);
                 out.push_str("0.0");
                 rest = &after[end..];
             }

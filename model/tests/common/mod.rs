@@ -11,9 +11,7 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use std::path::PathBuf;
 use taut_core::Dof;
-use taut_model::{
-    Cable, Compliance, Control, Drive, Gains, Law, LengthUnit, Limits, Mode, Robot,
-};
+use taut_model::{Cable, Compliance, Control, Drive, Gains, Law, LengthUnit, Limits, Mode, Robot};
 
 /// Gravitational acceleration of every description, m/s².
 pub const GRAVITY: f64 = 9.81;

@@ -995,7 +995,9 @@ fn controller(
     } else {
         "Terminal"
     };
-    lines.push("    /// The paper mode's tracking law (the description's `control.law`).".to_string());
+    lines.push(
+        "    /// The paper mode's tracking law (the description's `control.law`).".to_string(),
+    );
     lines.push(format!(
         "    pub const LAW: taut_core::control::Law = taut_core::control::Law::{law};"
     ));
@@ -1012,9 +1014,7 @@ fn controller(
     };
     lines.push(String::new());
     lines.push("    /// The robust mode's observer input (`compliance.observer`).".to_string());
-    lines.push(
-        "    pub const ROBUST_OBSERVER: taut_core::control::ObserverInput =".to_string(),
-    );
+    lines.push("    pub const ROBUST_OBSERVER: taut_core::control::ObserverInput =".to_string());
     lines.push(format!(
         "        taut_core::control::ObserverInput::{observer};"
     ));

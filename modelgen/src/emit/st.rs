@@ -1371,8 +1371,14 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         ),
         format!("    aW := fbLawCompliant.{};", out(compliant, 0, sv)?),
         "    aUbarNew := aUbar;".into(),
-        format!("    aDeltaNew := fbLawCompliant.{};", out(compliant, 1, sv)?),
-        format!("    aDeltaRateNew := fbLawCompliant.{};", out(compliant, 2, sv)?),
+        format!(
+            "    aDeltaNew := fbLawCompliant.{};",
+            out(compliant, 1, sv)?
+        ),
+        format!(
+            "    aDeltaRateNew := fbLawCompliant.{};",
+            out(compliant, 2, sv)?
+        ),
         format!(
             "    aJ := fbLawCompliant.{};",
             out(compliant, 3, Shape::Matrix(m, n))?

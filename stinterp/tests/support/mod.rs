@@ -520,6 +520,15 @@ impl<'a> Inputs<'a> {
                 }
                 "fForceKp" | "fForceKi" | "fMaxCableSpeed" => self.gains(&name, case),
                 "aUbar" => small(self, n, 50.0),
+                "aDelta" => small(self, n, 0.05),
+                "aDeltaD" => small(self, n, 0.2),
+                "aStiffness" | "aDampingRatio" | "aBandwidth" => self.gains(&name, case),
+                "fSlackFloor" => vec![if self.rng.random_bool(0.5) {
+                    0.0
+                } else {
+                    self.rng.random_range(0.5..10.0)
+                }],
+                "fObserverMeasured" => vec![if self.rng.random_bool(0.5) { 1.0 } else { 0.0 }],
                 "fInit" => vec![if self.rng.random_bool(0.2) { 1.0 } else { 0.0 }],
                 "aLdD" => small(self, m, 0.2),
                 "aPi" => small(self, m, 0.05),

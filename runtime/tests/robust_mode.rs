@@ -1,0 +1,221 @@
+//! The robust mode (law C: designed compliance on the observer's disturbance estimate,
+//! observer on the load cells, the drive layer's slack floor) in closed loop: the paper's 16
+//! scenarios and the compliance as a designed quantity (static deviation F/K under a
+//! constant push, return when the push ends). Numbers are in scenarios/README.md.
+
+mod common;
+
+use common::scenario_path;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::OnceLock;
+use taut_core::control::Mode;
+use taut_runtime::{Scenario, SimResult, run};
+
+const CASES: [&str; 4] = [
+    "config1-circle",
+    "config1-rectangle",
+    "config2-circle",
+    "config2-rectangle",
+];
+
+/// All 16 scenarios in the robust mode (and in the paper mode, for comparison), once.
+fn runs() -> &'static BTreeMap<(String, bool), SimResult> {
+    static RUNS: OnceLock<BTreeMap<(String, bool), SimResult>> = OnceLock::new();
+    RUNS.get_or_init(|| {
+        let jobs: Vec<(String, bool)> = CASES
+            .iter()
+            .flat_map(|c| (1..=4).map(move |s| format!("{c}-s{s}")))
+            .flat_map(|n| [(n.clone(), true), (n, false)])
+            .collect();
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = jobs
+                .iter()
+                .map(|(name, robust)| {
+                    scope.spawn(move || {
+                        let mut sc = Scenario::load(&scenario_path(name)).unwrap();
+                        sc.controller.mode = Some(if *robust { Mode::Robust } else { Mode::Paper });
+                        ((name.clone(), *robust), run(&sc).unwrap())
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        })
+    })
+}
+
+fn max_error(r: &SimResult, coordinate: &str) -> f64 {
+    r.metrics.error(coordinate).unwrap().max_abs
+}
+
+/// Largest |true − desired| of the lengths (mm) over the cycles at or after `from` (s).
+fn position_error_after(r: &SimResult, from: f64) -> f64 {
+    let log = &r.log;
+    (0..log.len())
+        .filter(|&k| log.time[k] >= from)
+        .map(|k| {
+            let (p, d) = (log.pose_at(k), log.desired_at(k));
+            (0..p.len())
+                .filter(|&c| !log.angular[c])
+                .map(|c| (p[c] - d[c]).abs() * 1e3)
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn robust_mode_runs_law_c() {
+    for ((name, robust), r) in runs() {
+        let expected = if *robust { "compliant" } else { "integral" };
+        assert_eq!(r.law, expected, "{name}");
+    }
+}
+
+#[test]
+fn robust_mode_tracks_and_survives_the_push_with_u_min_of_6_and_15_n() {
+    for case in CASES {
+        for s in [1, 3, 4] {
+            let name = format!("{case}-s{s}");
+            let r = &runs()[&(name.clone(), true)];
+            let (x, z, b) = (max_error(r, "x"), max_error(r, "z"), max_error(r, "beta"));
+            eprintln!(
+                "{name} robust: X {x:.2} mm, Z {z:.2} mm, β {b:.2}°, tension {:.1}–{:.1} N",
+                r.metrics.force_min, r.metrics.force_max
+            );
+            assert!(z <= 25.0, "{name}: Z max {z} mm");
+            assert!(b <= 8.0, "{name}: β max {b}°");
+            assert!(
+                r.metrics.force_max <= r.limits.1 + 10.0,
+                "{name}: peak tension {} N",
+                r.metrics.force_max
+            );
+            assert_eq!(r.events.fault_cycles, 0, "{name}");
+            if s == 1 {
+                assert!(x <= 1.0 && z <= 1.0, "{name}: X {x}, Z {z} mm");
+            }
+        }
+    }
+}
+
+#[test]
+fn after_the_push_the_body_returns_within_2_mm_in_3_s_and_stays() {
+    // The push is a 1.5 s pulse from 9 s; it is over at 10.5 s.
+    for case in CASES {
+        for s in [3, 4] {
+            let name = format!("{case}-s{s}");
+            let robust = position_error_after(&runs()[&(name.clone(), true)], 13.5);
+            let paper = position_error_after(&runs()[&(name.clone(), false)], 13.5);
+            eprintln!("{name}: error after 13.5 s: robust {robust:.3} mm, paper {paper:.2} mm");
+            assert!(robust <= 2.0, "{name}: {robust} mm after the push");
+            assert!(
+                paper > 10.0,
+                "{name}: the paper mode stays off ({paper} mm)"
+            );
+        }
+    }
+}
+
+/// The known miss: with u_min = 0 the robust mode keeps the lower cables at the slack floor
+/// while tracking, but the push still slackens them and the body sags (scenarios/README.md);
+/// it falls much less far than in the paper mode.
+#[test]
+fn with_u_min_0_the_robust_mode_sags_less_than_half_as_far_as_the_paper_mode() {
+    for case in CASES {
+        let name = format!("{case}-s2");
+        let robust = max_error(&runs()[&(name.clone(), true)], "z");
+        let paper = max_error(&runs()[&(name.clone(), false)], "z");
+        eprintln!("{name}: Z max robust {robust:.1} mm, paper {paper:.1} mm");
+        assert!(robust < 0.5 * paper, "{name}: {robust} vs {paper} mm");
+    }
+}
+
+/// A constant 20 N push along x on the paper's robot at rest at home with stiffness K.
+fn push_at_rest(k_n_per_mm: f64) -> SimResult {
+    let text = format!(
+        r#"
+robot = "../robots/paper-config1.toml"
+duration = 10.0
+[trajectory]
+shape = "hold"
+[[disturbance]]
+kind = "ramp"
+start = 1.0
+duration = 1.0
+force = {{ x = 20.0 }}
+end = 7.0
+[controller]
+mode = "robust"
+stiffness = [{k_n_per_mm}, 2.0, 25.0]
+"#
+    );
+    let path = scenario_path("config1-circle-s1");
+    let dir = path.parent().unwrap();
+    let sc = Scenario::from_str(&text, &dir.join("push.toml")).unwrap();
+    run(&sc).unwrap()
+}
+
+fn x_error(r: &SimResult, k: usize) -> f64 {
+    r.log.pose_at(k)[0] - r.log.desired_at(k)[0]
+}
+
+#[test]
+fn under_a_constant_push_the_static_deviation_is_f_over_k_and_the_body_returns() {
+    let stiffness = [0.5, 1.0, 2.0, 5.0, 10.0]; // N/mm: the documented range
+    let results: Vec<SimResult> = std::thread::scope(|s| {
+        let handles: Vec<_> = stiffness
+            .iter()
+            .map(|&k| s.spawn(move || push_at_rest(k)))
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let mut peaks = Vec::new();
+    for (&k, r) in stiffness.iter().zip(&results) {
+        let log = &r.log;
+        let held: Vec<f64> = (0..log.len())
+            .filter(|&i| (6.0..7.0).contains(&log.time[i]))
+            .map(|i| x_error(r, i))
+            .collect();
+        let static_mm = held.iter().sum::<f64>() / held.len() as f64 * 1e3;
+        let expected = 20.0 / k;
+        let peak = (0..log.len())
+            .map(|i| x_error(r, i).abs() * 1e3)
+            .fold(0.0, f64::max);
+        let after = position_error_after(r, 9.0);
+        eprintln!(
+            "K = {k} N/mm: static {static_mm:.2} mm (F/K = {expected:.2}), peak {peak:.2} mm, \
+             {after:.3} mm after 9 s, peak tension {:.1} N",
+            r.metrics.force_max
+        );
+        assert!(
+            (static_mm - expected).abs() <= 0.1 * expected,
+            "K = {k}: {static_mm} mm vs F/K = {expected} mm"
+        );
+        assert!(
+            after <= 2.0,
+            "K = {k}: {after} mm two seconds after the push"
+        );
+        peaks.push(peak);
+    }
+    assert!(
+        peaks.windows(2).all(|w| w[0] > w[1]),
+        "the deviation falls as K rises: {peaks:?}"
+    );
+    assert!(
+        peaks[0] >= 4.0 * peaks[peaks.len() - 1],
+        "at least 4x across the range: {peaks:?}"
+    );
+}
+
+#[test]
+fn a_scenario_can_switch_modes_for_any_robot() {
+    let path = scenario_path("config1-circle-s1");
+    let text = std::fs::read_to_string(&path).unwrap() + "\n[controller]\nmode = \"robust\"\n";
+    let sc = Scenario::from_str(&text, Path::new(&path)).unwrap();
+    assert_eq!(sc.controller.mode, Some(Mode::Robust));
+    let bad = std::fs::read_to_string(&path).unwrap() + "\n[controller]\nmode = \"stiff\"\n";
+    let e = Scenario::from_str(&bad, Path::new(&path)).unwrap_err();
+    assert!(e.to_string().contains("controller.mode"), "{e}");
+    let bad = std::fs::read_to_string(&path).unwrap() + "\n[controller]\nstiffness = [1.0, 2.0]\n";
+    let e = Scenario::from_str(&bad, Path::new(&path)).unwrap_err();
+    assert!(e.to_string().contains("controller.stiffness"), "{e}");
+}
