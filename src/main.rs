@@ -8,6 +8,7 @@ mod plot;
 mod run;
 mod sim;
 mod sim_plot;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

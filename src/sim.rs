@@ -30,6 +30,18 @@ pub struct SimArgs {
     /// Skip the plots (CSV and tables only).
     #[arg(long)]
     pub no_plots: bool,
+    /// Robustness sweep: N Monte-Carlo samples of plant model error per scenario
+    /// (anchors, attachments, mass, inertia, EA, load-cell gains, drive time constant,
+    /// noise seed); prints survival and error percentiles, writes sweep-summary.json and
+    /// sweep-max-errors.svg, no per-run logs.
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub sweep: Option<i64>,
+    /// Sweep: half-width of the uniform anchor and attachment offsets, mm (default 2).
+    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
+    pub sweep_d: Option<f64>,
+    /// Sweep: the seed of the samples' perturbations (default 1).
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
 }
 
 /// What can go wrong in `taut sim`.
@@ -49,6 +61,9 @@ pub enum SimCliError {
     /// No scenario to run.
     #[error("no scenario files found ({0})")]
     Empty(String),
+    /// Options that do not fit together or are out of range.
+    #[error("{0}")]
+    Usage(String),
 }
 
 /// One run in the summary (the log stays in the CSV file).
@@ -115,7 +130,7 @@ fn scenario_dir() -> PathBuf {
     }
 }
 
-fn scenario_files(args: &SimArgs) -> Result<Vec<PathBuf>, SimCliError> {
+pub(crate) fn scenario_files(args: &SimArgs) -> Result<Vec<PathBuf>, SimCliError> {
     if args.all {
         let dir = &scenario_dir();
         let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -187,51 +202,46 @@ type RunOutcome = Result<(SimResult, f64), SimCliError>;
 
 /// Runs `taut sim`.
 pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
+    if let Some(samples) = args.sweep {
+        let config = taut_runtime::sweep::SweepConfig::new(
+            samples,
+            args.seed.unwrap_or(1),
+            args.sweep_d.unwrap_or(2.0),
+        )
+        .map_err(|e| SimCliError::Usage(e.to_string()))?;
+        return crate::sweep::run(args, &scenario_files(args)?, &config);
+    }
+    if args.sweep_d.is_some() || args.seed.is_some() {
+        return Err(SimCliError::Usage(
+            "--sweep-d and --seed need --sweep N".to_string(),
+        ));
+    }
     let files = scenario_files(args)?;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| SimCliError::Write(format!("{}: {e}", args.out.display())))?;
-    let jobs = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, files.len());
+    let jobs = job_count(args.jobs, files.len());
     let started = Instant::now();
-    let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<RunOutcome>>> =
-        Mutex::new((0..files.len()).map(|_| None).collect());
-    std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            scope.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(file) = files.get(i) else { break };
-                    let t = Instant::now();
-                    let outcome = run_scenario(file)
-                        .map(|r| (r, t.elapsed().as_secs_f64()))
-                        .map_err(|e| SimCliError::Run {
-                            scenario: file.display().to_string(),
-                            message: e.to_string(),
-                        });
-                    let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-                    progress(
-                        k,
-                        files.len(),
-                        file,
-                        t.elapsed().as_secs_f64(),
-                        outcome.is_ok(),
-                    );
-                    if let Ok(mut slots) = results.lock() {
-                        slots[i] = Some(outcome);
-                    }
-                }
-            });
-        }
-    });
+    let results = parallel_map(
+        files.len(),
+        jobs,
+        |i| {
+            let file = &files[i];
+            let t = Instant::now();
+            run_scenario(file)
+                .map(|r| (r, t.elapsed().as_secs_f64()))
+                .map_err(|e| SimCliError::Run {
+                    scenario: file.display().to_string(),
+                    message: e.to_string(),
+                })
+        },
+        |k, i, outcome, seconds| {
+            progress(k, files.len(), &files[i], seconds, outcome.is_ok());
+        },
+    );
     let wall = started.elapsed().as_secs_f64();
     let tables = paper_tables();
     let mut summaries = Vec::new();
-    let results = results.into_inner().unwrap_or_default();
-    for outcome in results.into_iter().flatten() {
+    for outcome in results {
         let (result, seconds) = outcome?;
         let csv = args.out.join(format!("{}.csv", result.scenario));
         write_csv(&result.log, &csv)
@@ -272,10 +282,61 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
     Ok(())
 }
 
-fn progress(k: usize, total: usize, file: &Path, seconds: f64, ok: bool) {
+/// Runs `work(i)` for every i in `0..count` on `jobs` threads (work stealing: each thread
+/// takes the next index), calls `report(k, i, &outcome, seconds)` as the k-th (1-based)
+/// finishes, and returns the outcomes in index order. Shared by `taut sim` and
+/// `taut sim --sweep`.
+pub(crate) fn parallel_map<R: Send>(
+    count: usize,
+    jobs: usize,
+    work: impl Fn(usize) -> R + Sync,
+    report: impl Fn(usize, usize, &R, f64) + Sync,
+) -> Vec<R> {
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<R>>> = Mutex::new((0..count).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.clamp(1, count.max(1)) {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    if i >= count {
+                        break;
+                    }
+                    let t = Instant::now();
+                    let outcome = work(i);
+                    let k = done.fetch_add(1, Ordering::Relaxed) + 1;
+                    report(k, i, &outcome, t.elapsed().as_secs_f64());
+                    if let Ok(mut slots) = results.lock() {
+                        slots[i] = Some(outcome);
+                    }
+                }
+            });
+        }
+    });
+    results
+        .into_inner()
+        .unwrap_or_default()
+        .into_iter()
+        .flatten()
+        .collect()
+}
+
+/// The number of parallel runs: `--jobs`, else the number of cores, at most `runs`.
+pub(crate) fn job_count(jobs: Option<usize>, runs: usize) -> usize {
+    jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, runs.max(1))
+}
+
+/// The progress bar: `[####----] k/total`.
+pub(crate) fn bar(k: usize, total: usize) -> String {
     let width = 24;
-    let filled = width * k / total.max(1);
-    let bar: String = "#".repeat(filled) + &"-".repeat(width - filled);
+    let filled = (width * k / total.max(1)).min(width);
+    "#".repeat(filled) + &"-".repeat(width - filled)
+}
+
+fn progress(k: usize, total: usize, file: &Path, seconds: f64, ok: bool) {
+    let bar = bar(k, total);
     let name = file
         .file_stem()
         .map_or_else(String::new, |s| s.to_string_lossy().into_owned());

@@ -10,6 +10,7 @@
 //! - [`scenario`]: scenario files (TOML) naming robot, trajectory, limits, disturbance and
 //!   plant options;
 //! - [`sim`]: the closed loop, its log, events and the paper's metrics (Tables II–V).
+//! - [`sweep`]: Monte-Carlo robustness sweeps of plant model error over the closed loop.
 //!
 //! Main entry point: [`run_scenario`] (a scenario file → [`SimResult`]), then
 //! [`write_csv`] for the log. It never depends on the symbolic engine; the plant uses the
@@ -27,6 +28,7 @@ pub mod scenario;
 pub mod sensing;
 pub mod sim;
 pub mod supervisor;
+pub mod sweep;
 pub mod trajectory;
 
 pub use error::{PlantError, ScenarioError, SimError, TrajectoryError};

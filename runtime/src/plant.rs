@@ -39,7 +39,8 @@
 //! `l_meas = l_i(q₀) + (counts − counts₀) · cable_per_count`: it measures the cable paid
 //! out, not the stretch, as the paper's motor encoders do. Cable rate from the drive's
 //! speed `ω · effective_radius / gear_ratio` (unquantised, as a drive reports its speed
-//! loop's velocity). Load cells: the true tension plus Gaussian noise
+//! loop's velocity). Load cells: the true tension (times the cell's gain,
+//! [`PlantOptions::load_cell_gain`], 1 by default) plus Gaussian noise
 //! ([`PlantOptions::load_cell_noise`], default σ = 0.05 N) from a seeded xorshift64* with
 //! Box–Muller, rounded to [`PlantOptions::load_cell_resolution`] (default 0.01 N).
 //!
@@ -49,9 +50,16 @@
 //! `φ_i = gear_ratio · l0_i / effective_radius`, motor speeds 0; the encoder zero makes the
 //! measured length equal the true length at the start.
 //!
-//! **Model mismatch** (robustness runs): [`PlantOptions::mass_scale`] scales the plant's
-//! mass and inertia, [`PlantOptions::anchor_offsets`] moves its anchors; the controller's
-//! baked model stays as generated.
+//! **Model mismatch** (robustness runs, `taut sim --sweep`): [`PlantOptions::mass_scale`]
+//! scales the plant's mass and inertia, [`PlantOptions::inertia_scale`] the inertia once
+//! more (so the inertia factor is `mass_scale · inertia_scale`),
+//! [`PlantOptions::anchor_offsets`] and [`PlantOptions::attachment_offsets`] move its
+//! anchors (world frame) and attachments (body frame), [`PlantOptions::cable_stiffness`]
+//! replaces EA, [`PlantOptions::load_cell_gain`] scales each load cell's reading and
+//! [`PlantOptions::drive_time_constant_scale`] the drives' speed-loop time constant. The
+//! controller's baked model stays as generated. The encoders are zeroed on the plant's
+//! own (perturbed) lengths at the initial pose, as with anchor offsets before: at the
+//! start the controller reads the true lengths of the perturbed plant.
 
 use crate::body::{Body, CableWrench, Trig};
 use crate::error::PlantError;
@@ -78,10 +86,23 @@ pub struct PlantOptions {
     pub seed: u64,
     /// Factor on the plant's mass and inertia (model mismatch). Default 1.
     pub mass_scale: f64,
-    /// Offsets added to the plant's anchors (m), one per cable, or empty (no offsets).
+    /// Further factor on the plant's inertia only (model mismatch): the plant's inertia is
+    /// the description's times `mass_scale · inertia_scale`. Default 1.
+    pub inertia_scale: f64,
+    /// Offsets added to the plant's anchors (m, world frame), one per cable, or empty (no
+    /// offsets).
     pub anchor_offsets: Vec<[f64; 3]>,
+    /// Offsets added to the plant's attachment points (m, body frame), one per cable, or
+    /// empty (no offsets).
+    pub attachment_offsets: Vec<[f64; 3]>,
     /// The plant's cable stiffness EA (N) instead of the description's, if set.
     pub cable_stiffness: Option<f64>,
+    /// Gain of each load cell (1 = exact): a cable's reading is `gain · tension + noise`.
+    /// One per cable, or empty (all exact). Default empty.
+    pub load_cell_gain: Vec<f64>,
+    /// Factor on the drives' speed-loop time constant
+    /// ([`taut_model::robot::Drive::speed_loop_time_constant`]) in the plant. Default 1.
+    pub drive_time_constant_scale: f64,
     /// What the length sensor measures. Default [`LengthSensor::Encoder`]; the others are
     /// for diagnosis.
     pub length_sensor: LengthSensor,
@@ -111,8 +132,12 @@ impl Default for PlantOptions {
             load_cell_resolution: 0.01,
             seed: 1,
             mass_scale: 1.0,
+            inertia_scale: 1.0,
             anchor_offsets: Vec::new(),
+            attachment_offsets: Vec::new(),
             cable_stiffness: None,
+            load_cell_gain: Vec::new(),
+            drive_time_constant_scale: 1.0,
             length_sensor: LengthSensor::Encoder,
         }
     }
@@ -122,38 +147,60 @@ impl PlantOptions {
     /// The plant's robot: `robot` with the mismatch of these options applied.
     pub fn plant_robot(&self, robot: &Robot) -> Result<Robot, PlantError> {
         let mut plant = robot.clone();
-        if !(self.mass_scale.is_finite() && self.mass_scale > 0.0) {
-            return Err(PlantError::Option {
-                field: "mass_scale",
-                message: format!("must be positive, got {}", self.mass_scale),
-            });
-        }
+        let positive = |field: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(PlantError::Option {
+                    field,
+                    message: format!("must be positive, got {v}"),
+                })
+            }
+        };
+        positive("mass_scale", self.mass_scale)?;
+        positive("inertia_scale", self.inertia_scale)?;
+        positive("drive_time_constant_scale", self.drive_time_constant_scale)?;
         plant.mass *= self.mass_scale;
         if let Some(ea) = self.cable_stiffness {
-            if !(ea.is_finite() && ea > 0.0) {
-                return Err(PlantError::Option {
-                    field: "cable_stiffness",
-                    message: format!("must be positive, got {ea}"),
-                });
-            }
-            plant.cable_stiffness = ea;
+            plant.cable_stiffness = positive("cable_stiffness", ea)?;
         }
-        plant.inertia *= self.mass_scale;
-        if !self.anchor_offsets.is_empty() {
-            if self.anchor_offsets.len() != robot.m() {
+        plant.inertia *= self.mass_scale * self.inertia_scale;
+        plant.drive.speed_loop_time_constant *= self.drive_time_constant_scale;
+        let per_cable = |field: &'static str, len: usize| {
+            if len == 0 || len == robot.m() {
+                Ok(())
+            } else {
+                Err(PlantError::Option {
+                    field,
+                    message: format!("has {len} entries, the robot has {} cables", robot.m()),
+                })
+            }
+        };
+        per_cable("anchor_offsets", self.anchor_offsets.len())?;
+        per_cable("attachment_offsets", self.attachment_offsets.len())?;
+        per_cable("load_cell_gain", self.load_cell_gain.len())?;
+        for (field, offsets) in [
+            ("anchor_offsets", &self.anchor_offsets),
+            ("attachment_offsets", &self.attachment_offsets),
+        ] {
+            if let Some(bad) = offsets.iter().flatten().find(|v| !v.is_finite()) {
                 return Err(PlantError::Option {
-                    field: "anchor_offsets",
-                    message: format!(
-                        "has {} entries, the robot has {} cables",
-                        self.anchor_offsets.len(),
-                        robot.m()
-                    ),
+                    field,
+                    message: format!("must be finite, got {bad}"),
                 });
             }
-            for (cable, offset) in plant.cables.iter_mut().zip(&self.anchor_offsets) {
-                for (a, d) in cable.anchor.iter_mut().zip(offset) {
-                    *a += d;
-                }
+        }
+        for &g in &self.load_cell_gain {
+            positive("load_cell_gain", g)?;
+        }
+        for (cable, offset) in plant.cables.iter_mut().zip(&self.anchor_offsets) {
+            for (a, d) in cable.anchor.iter_mut().zip(offset) {
+                *a += d;
+            }
+        }
+        for (cable, offset) in plant.cables.iter_mut().zip(&self.attachment_offsets) {
+            for (b, d) in cable.attachment.iter_mut().zip(offset) {
+                *b += d;
             }
         }
         Ok(plant)
@@ -546,7 +593,9 @@ impl Plant {
                 }
             };
             rates[i] = self.motor_speeds()[i] * scale;
-            let noisy = self.tensions[i] + self.options.load_cell_noise * self.noise.gaussian();
+            let gain = self.options.load_cell_gain.get(i).copied().unwrap_or(1.0);
+            let noisy =
+                gain * self.tensions[i] + self.options.load_cell_noise * self.noise.gaussian();
             let res = self.options.load_cell_resolution;
             forces[i] = if res > 0.0 {
                 (noisy / res).round() * res

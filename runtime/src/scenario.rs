@@ -47,9 +47,13 @@
 //! load_cell_noise = 0.05                     # N
 //! load_cell_resolution = 0.01                # N
 //! seed = 1
-//! mass_scale = 1.0                           # model mismatch
-//! anchor_offsets = [[0, 0, 0], ...]          # m, one per cable
+//! mass_scale = 1.0                           # model mismatch: mass and inertia
+//! inertia_scale = 1.0                        # inertia only (× mass_scale)
+//! anchor_offsets = [[0, 0, 0], ...]          # m, world frame, one per cable
+//! attachment_offsets = [[0, 0, 0], ...]      # m, body frame, one per cable
 //! cable_stiffness = 20000.0                  # N, the plant's EA (default: the description's)
+//! load_cell_gain = 1.0                       # 1 = exact; or one per cable [1.0, 1.03, ...]
+//! drive_time_constant_scale = 1.0            # factor on the drives' speed-loop τ
 //! length_sensor = "encoder"                  # or "geometric", "geometric-quantised" (diagnosis)
 //!
 //! [controller]                               # optional overrides of the generated Params
@@ -321,8 +325,18 @@ impl Scenario {
                 .unwrap_or(defaults.load_cell_resolution),
             seed: p.seed.unwrap_or(defaults.seed),
             mass_scale: p.mass_scale.unwrap_or(defaults.mass_scale),
+            inertia_scale: p.inertia_scale.unwrap_or(defaults.inertia_scale),
             anchor_offsets: p.anchor_offsets.clone().unwrap_or_default(),
+            attachment_offsets: p.attachment_offsets.clone().unwrap_or_default(),
             cable_stiffness: p.cable_stiffness,
+            load_cell_gain: match &p.load_cell_gain {
+                None => Vec::new(),
+                Some(GainFile::All(g)) => vec![*g; robot.m()],
+                Some(GainFile::Each(g)) => g.clone(),
+            },
+            drive_time_constant_scale: p
+                .drive_time_constant_scale
+                .unwrap_or(defaults.drive_time_constant_scale),
             length_sensor: p.length_sensor.unwrap_or_default(),
         };
         // Range checks happen when the plant is built; check here too, to name the field.
@@ -342,15 +356,37 @@ impl Scenario {
             }
         }
         positive(&error, "plant.mass_scale", plant.mass_scale)?;
-        if !plant.anchor_offsets.is_empty() && plant.anchor_offsets.len() != robot.m() {
-            return Err(error(
-                "plant.anchor_offsets",
-                format!(
-                    "has {} entries, the robot has {} cables",
-                    plant.anchor_offsets.len(),
-                    robot.m()
-                ),
-            ));
+        positive(&error, "plant.inertia_scale", plant.inertia_scale)?;
+        positive(
+            &error,
+            "plant.drive_time_constant_scale",
+            plant.drive_time_constant_scale,
+        )?;
+        if let Some(ea) = plant.cable_stiffness {
+            positive(&error, "plant.cable_stiffness", ea)?;
+        }
+        for (name, len) in [
+            ("plant.anchor_offsets", plant.anchor_offsets.len()),
+            ("plant.attachment_offsets", plant.attachment_offsets.len()),
+            ("plant.load_cell_gain", plant.load_cell_gain.len()),
+        ] {
+            if len != 0 && len != robot.m() {
+                return Err(error(
+                    name,
+                    format!("has {len} entries, the robot has {} cables", robot.m()),
+                ));
+            }
+        }
+        for (name, offsets) in [
+            ("plant.anchor_offsets", &plant.anchor_offsets),
+            ("plant.attachment_offsets", &plant.attachment_offsets),
+        ] {
+            if let Some(v) = offsets.iter().flatten().find(|v| !v.is_finite()) {
+                return Err(error(name, format!("must be finite, got {v}")));
+            }
+        }
+        for &g in &plant.load_cell_gain {
+            positive(&error, "plant.load_cell_gain", g)?;
         }
         let c = &file.controller;
         let integral_law = match c.law.as_deref() {
@@ -799,9 +835,21 @@ struct PlantFile {
     load_cell_resolution: Option<f64>,
     seed: Option<u64>,
     mass_scale: Option<f64>,
+    inertia_scale: Option<f64>,
     anchor_offsets: Option<Vec<[f64; 3]>>,
+    attachment_offsets: Option<Vec<[f64; 3]>>,
     cable_stiffness: Option<f64>,
+    load_cell_gain: Option<GainFile>,
+    drive_time_constant_scale: Option<f64>,
     length_sensor: Option<LengthSensor>,
+}
+
+/// `load_cell_gain`: one gain for every cable, or one per cable.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum GainFile {
+    All(f64),
+    Each(Vec<f64>),
 }
 
 #[derive(Debug, Default, Deserialize)]

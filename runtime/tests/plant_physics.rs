@@ -219,3 +219,147 @@ fn mismatch_changes_the_plant_not_the_description() {
     let err = Plant::new(&r, &r.home_coordinates(), PAPER, &bad).unwrap_err();
     assert!(err.to_string().contains("anchor_offsets"), "{err}");
 }
+
+#[test]
+fn a_load_cell_gain_of_1_03_reads_three_percent_high() {
+    let options = PlantOptions {
+        load_cell_gain: vec![1.03, 1.0, 1.0, 0.97],
+        ..quiet()
+    };
+    let mut plant = at_home("paper-config1", &options);
+    let true_tension = plant.tensions().to_vec();
+    let read = plant.sensors().forces;
+    assert!((read[0] - 1.03 * true_tension[0]).abs() < 1e-9, "{read:?}");
+    assert!((read[1] - true_tension[1]).abs() < 1e-9, "{read:?}");
+    assert!((read[3] - 0.97 * true_tension[3]).abs() < 1e-9, "{read:?}");
+    // The true tensions are those of the exact plant: the gain is the sensor's only.
+    let exact = at_home("paper-config1", &quiet());
+    assert_eq!(exact.tensions(), &true_tension[..]);
+}
+
+#[test]
+fn an_attachment_offset_changes_the_plants_cable_lengths_at_home() {
+    let r = robot("paper-config1");
+    let options = PlantOptions {
+        attachment_offsets: vec![[0.002, 0.0, 0.0], [0.0; 3], [0.0; 3], [0.0; 3]],
+        ..quiet()
+    };
+    let plant = at_home("paper-config1", &options);
+    let exact = at_home("paper-config1", &quiet());
+    assert_eq!(
+        plant.robot().cables[0].attachment[0],
+        r.cables[0].attachment[0] + 0.002
+    );
+    // Cable 1 runs from (−549.5, 1220) mm to the body's (−100, 100) mm: moving the
+    // attachment 2 mm along +x lengthens it by 2 mm · cos(angle to x) ≈ 0.77 mm.
+    let (dx, dz) = (0.5495 - 0.100, 1.220 - 0.710);
+    let expected = 0.002 * dx / (dx * dx + dz * dz).sqrt();
+    let change = plant.cable_lengths()[0] - exact.cable_lengths()[0];
+    assert!((change - expected).abs() < 2e-5, "{change} vs {expected}");
+    assert_eq!(plant.cable_lengths()[1], exact.cable_lengths()[1]);
+    assert_eq!(r.cables[0].attachment, robot("paper-config1").cables[0].attachment);
+}
+
+#[test]
+fn inertia_scale_scales_the_inertia_only_and_slows_the_pitch() {
+    let r = robot("paper-config1");
+    let heavy = PlantOptions {
+        inertia_scale: 2.0,
+        ..quiet()
+    };
+    let mut plant = at_home("paper-config1", &heavy);
+    let mut exact = at_home("paper-config1", &quiet());
+    assert_eq!(plant.robot().mass, r.mass);
+    assert_eq!(plant.robot().inertia, r.inertia * 2.0);
+    let both = PlantOptions {
+        mass_scale: 1.1,
+        inertia_scale: 2.0,
+        ..quiet()
+    };
+    let p = Plant::new(&r, &r.home_coordinates(), PAPER, &both).unwrap();
+    assert!((p.robot().inertia[(1, 1)] - r.inertia[(1, 1)] * 2.2).abs() < 1e-12);
+    // A pitch moment turns the body half as far in the first 2 ms (before the cables
+    // push back noticeably).
+    for _ in 0..20 {
+        plant.step(&[0.0; 4], &[0.0, 0.0, -0.5]);
+        exact.step(&[0.0; 4], &[0.0, 0.0, -0.5]);
+    }
+    let home = r.home_coordinates()[2];
+    let ratio = (plant.q()[2] - home) / (exact.q()[2] - home);
+    assert!((ratio - 0.5).abs() < 0.05, "pitch ratio {ratio}");
+}
+
+#[test]
+fn drive_time_constant_scale_slows_the_speed_loop() {
+    let r = robot("paper-config1");
+    let slow = PlantOptions {
+        drive_time_constant_scale: 2.0,
+        ..quiet()
+    };
+    let mut plant = at_home("paper-config1", &slow);
+    let mut exact = at_home("paper-config1", &quiet());
+    let tau = r.drive.speed_loop_time_constant;
+    assert_eq!(plant.robot().drive.speed_loop_time_constant, 2.0 * tau);
+    // A small speed step (well below the acceleration limit) for a tenth of τ.
+    let command = [1.0, 0.0, 0.0, 0.0];
+    let steps = ((0.1 * tau / 1e-4).round() as usize).max(1);
+    for _ in 0..steps {
+        plant.step(&command, &[0.0; 3]);
+        exact.step(&command, &[0.0; 3]);
+    }
+    let ratio = plant.motor_speeds()[0] / exact.motor_speeds()[0];
+    assert!((ratio - 0.5).abs() < 0.05, "speed ratio {ratio}");
+}
+
+#[test]
+fn new_mismatch_options_out_of_range_are_errors_naming_the_option() {
+    let r = robot("paper-config1");
+    let cases = [
+        (
+            PlantOptions {
+                load_cell_gain: vec![1.0; 3],
+                ..quiet()
+            },
+            "load_cell_gain",
+        ),
+        (
+            PlantOptions {
+                load_cell_gain: vec![1.0, -1.0, 1.0, 1.0],
+                ..quiet()
+            },
+            "load_cell_gain",
+        ),
+        (
+            PlantOptions {
+                attachment_offsets: vec![[0.0; 3]; 5],
+                ..quiet()
+            },
+            "attachment_offsets",
+        ),
+        (
+            PlantOptions {
+                attachment_offsets: vec![[f64::NAN, 0.0, 0.0]; 4],
+                ..quiet()
+            },
+            "attachment_offsets",
+        ),
+        (
+            PlantOptions {
+                inertia_scale: 0.0,
+                ..quiet()
+            },
+            "inertia_scale",
+        ),
+        (
+            PlantOptions {
+                drive_time_constant_scale: f64::INFINITY,
+                ..quiet()
+            },
+            "drive_time_constant_scale",
+        ),
+    ];
+    for (options, field) in cases {
+        let err = Plant::new(&r, &r.home_coordinates(), PAPER, &options).unwrap_err();
+        assert!(err.to_string().contains(field), "{field}: {err}");
+    }
+}

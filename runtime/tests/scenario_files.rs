@@ -181,3 +181,41 @@ fn disturbance_profiles_have_the_documented_shapes() {
     assert!((sine.at(0.125) - 1.0).abs() < 1e-12);
     assert_eq!(sine.at(1.5), 0.0);
 }
+
+#[test]
+fn the_new_plant_mismatch_keys_load_and_bad_values_name_the_field() {
+    let text = GOOD.replace(
+        "[trajectory]",
+        "[plant]\ninertia_scale = 1.1\nload_cell_gain = 1.03\ndrive_time_constant_scale = 1.5\nattachment_offsets = [[0.001, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0.002]]\n[trajectory]",
+    );
+    let sc = Scenario::load(&write("mismatch.toml", &text)).unwrap();
+    assert_eq!(sc.plant.inertia_scale, 1.1);
+    assert_eq!(sc.plant.load_cell_gain, vec![1.03; 4]);
+    assert_eq!(sc.plant.drive_time_constant_scale, 1.5);
+    assert_eq!(sc.plant.attachment_offsets[3], [0.0, 0.0, 0.002]);
+    let per_cable = GOOD.replace(
+        "[trajectory]",
+        "[plant]\nload_cell_gain = [1.0, 1.01, 0.99, 1.0]\n[trajectory]",
+    );
+    let sc = Scenario::load(&write("gains.toml", &per_cable)).unwrap();
+    assert_eq!(sc.plant.load_cell_gain, vec![1.0, 1.01, 0.99, 1.0]);
+
+    for (plant, field) in [
+        ("inertia_scale = 0.0", "plant.inertia_scale"),
+        ("drive_time_constant_scale = -1.0", "plant.drive_time_constant_scale"),
+        ("load_cell_gain = [1.0, 1.0, 1.0]", "plant.load_cell_gain"),
+        ("load_cell_gain = -0.5", "plant.load_cell_gain"),
+        ("attachment_offsets = [[0, 0, 0]]", "plant.attachment_offsets"),
+        ("cable_stiffness = 0.0", "plant.cable_stiffness"),
+    ] {
+        let text = GOOD.replace("[trajectory]", &format!("[plant]\n{plant}\n[trajectory]"));
+        let path = write("bad-plant.toml", &text);
+        let err = Scenario::load(&path).unwrap_err();
+        assert_eq!(err.field, field, "{plant}: {err}");
+        assert!(err.to_string().starts_with(&path.display().to_string()), "{err}");
+    }
+    // A wrong type is a toml error that names the key.
+    let text = GOOD.replace("[trajectory]", "[plant]\nload_cell_gain = \"high\"\n[trajectory]");
+    let err = Scenario::load(&write("bad-gain-type.toml", &text)).unwrap_err().to_string();
+    assert!(err.contains("load_cell_gain"), "{err}");
+}
