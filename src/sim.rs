@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
-use taut_runtime::sim::{Events, Metrics, SimResult, run_scenario, write_csv};
+use taut_runtime::sim::{Events, Metrics, run_scenario, write_csv};
 
 /// Arguments of `taut sim`.
 #[derive(clap::Args, Debug)]
@@ -196,9 +196,6 @@ fn paper_case(scenario: &str) -> Option<(String, usize)> {
         .contains(&index)
         .then(|| (case.to_string(), index - 1))
 }
-
-/// A finished run with its wall time (s), or why it failed.
-type RunOutcome = Result<(SimResult, f64), SimCliError>;
 
 /// Runs `taut sim`.
 pub fn run(args: &SimArgs) -> Result<(), SimCliError> {

@@ -104,14 +104,15 @@ pub fn run(args: &SimArgs, files: &[PathBuf], config: &SweepConfig) -> Result<()
             sample_outcomes: mine,
         });
     }
-    let json = serde_json::to_string_pretty(&report)
-        .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+    let json =
+        serde_json::to_string_pretty(&report).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
     let json_path = args.out.join("sweep-summary.json");
     std::fs::write(&json_path, format!("{json}\n"))
         .map_err(|e| SimCliError::Write(format!("{}: {e}", json_path.display())))?;
     let plot_path = args.out.join("sweep-max-errors.svg");
     if !args.no_plots {
-        plot(&report, &plot_path).map_err(|e| SimCliError::Write(format!("{}: {e}", plot_path.display())))?;
+        plot(&report, &plot_path)
+            .map_err(|e| SimCliError::Write(format!("{}: {e}", plot_path.display())))?;
     }
     if args.json {
         println!("{json}");
@@ -121,7 +122,11 @@ pub fn run(args: &SimArgs, files: &[PathBuf], config: &SweepConfig) -> Result<()
             "{total} samples ({n} per scenario, seed {}, d = {} mm) in {wall:.1} s wall time on {jobs} threads; sweep-summary.json{} in {}",
             config.seed,
             config.spread.offset * 1e3,
-            if args.no_plots { "" } else { ", sweep-max-errors.svg" },
+            if args.no_plots {
+                ""
+            } else {
+                ", sweep-max-errors.svg"
+            },
             args.out.display()
         );
     }
@@ -193,7 +198,12 @@ pub fn render_table(report: &SweepReport) -> String {
         if lost.is_empty() {
             continue;
         }
-        let _ = writeln!(out, "\n{}: {} not surviving:", s.summary.scenario, lost.len());
+        let _ = writeln!(
+            out,
+            "\n{}: {} not surviving:",
+            s.summary.scenario,
+            lost.len()
+        );
         for c in lost.iter().take(10) {
             let _ = writeln!(out, "- sample {} (seed {}): {}", c.index, c.seed, c.reason);
         }
@@ -246,7 +256,12 @@ fn plot(report: &SweepReport, file: &Path) -> Result<(), Box<dyn std::error::Err
         .map(|p| p.2)
         .fold(FALL_LIMIT_MM * 2.0, f64::max)
         * 1.5;
-    let bottom = points.iter().map(|p| p.2).fold(f64::INFINITY, f64::min).min(0.1) * 0.7;
+    let bottom = points
+        .iter()
+        .map(|p| p.2)
+        .fold(f64::INFINITY, f64::min)
+        .min(0.1)
+        * 0.7;
     let count = report.scenarios.len().max(1);
     let width = (220 * count as u32).clamp(700, 2400);
     let root = SVGBackend::new(file, (width, 520)).into_drawing_area();

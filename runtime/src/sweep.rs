@@ -91,7 +91,9 @@ pub enum SweepError {
     #[error("--sweep: the number of samples must be in 1..={MAX_SAMPLES}, got {0}")]
     Samples(i64),
     /// The geometric spread is not in [0, [`MAX_OFFSET_MM`]] mm.
-    #[error("--sweep-d: the anchor/attachment spread must be in [0, {MAX_OFFSET_MM}] mm, got {0} mm")]
+    #[error(
+        "--sweep-d: the anchor/attachment spread must be in [0, {MAX_OFFSET_MM}] mm, got {0} mm"
+    )]
     Offset(f64),
 }
 
@@ -175,7 +177,7 @@ impl Perturbation {
             .copied()
             .filter(|&c| c < 3)
             .collect();
-        let mut offsets = |symmetric: &mut dyn FnMut() -> f64| {
+        let offsets = |symmetric: &mut dyn FnMut() -> f64| {
             (0..robot.m())
                 .map(|_| {
                     let mut o = [0.0; 3];
@@ -247,7 +249,11 @@ impl Perturbation {
 /// Sample `k` of `scenario`: the scenario with its plant perturbed (everything else —
 /// robot description, limits, `[controller]` overrides, trajectory — unchanged), and the
 /// perturbation.
-pub fn sample_scenario(scenario: &Scenario, config: &SweepConfig, k: usize) -> (Scenario, Perturbation) {
+pub fn sample_scenario(
+    scenario: &Scenario,
+    config: &SweepConfig,
+    k: usize,
+) -> (Scenario, Perturbation) {
     let seed = sample_seed(config.seed, &scenario.name, k);
     let perturbation = Perturbation::draw(&scenario.robot, &config.spread, seed);
     let mut sample = scenario.clone();
@@ -425,8 +431,10 @@ pub struct SweepSummary {
 
 /// Summarises the outcomes of one scenario's samples.
 pub fn summarize(scenario: &str, outcomes: &[SampleOutcome]) -> SweepSummary {
-    let completed: Vec<&SampleMetrics> =
-        outcomes.iter().filter_map(|o| o.result.as_ref().ok()).collect();
+    let completed: Vec<&SampleMetrics> = outcomes
+        .iter()
+        .filter_map(|o| o.result.as_ref().ok())
+        .collect();
     let names: Vec<(String, String)> = completed.first().map_or_else(Vec::new, |m| {
         m.errors
             .iter()
@@ -484,8 +492,8 @@ mod tests {
     use super::*;
 
     fn robot() -> Robot {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../robots/paper-config1.toml");
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots/paper-config1.toml");
         taut_model::load(&path).expect("robot loads")
     }
 
@@ -541,7 +549,10 @@ mod tests {
         }
         // The draws use the whole range, not a sliver of it.
         assert!(lo < -4.5e-3 && hi > 4.5e-3, "[{lo}, {hi}]");
-        assert!(gain_range.0 < 0.975 && gain_range.1 > 1.025, "{gain_range:?}");
+        assert!(
+            gain_range.0 < 0.975 && gain_range.1 > 1.025,
+            "{gain_range:?}"
+        );
     }
 
     #[test]
@@ -651,7 +662,11 @@ mod tests {
         assert_eq!(s.survival, 0.4);
         let lost: Vec<usize> = s.casualties.iter().map(|c| c.index).collect();
         assert_eq!(lost, [2, 3, 4]);
-        assert!(s.casualties[0].reason.contains("fell"), "{:?}", s.casualties);
+        assert!(
+            s.casualties[0].reason.contains("fell"),
+            "{:?}",
+            s.casualties
+        );
         assert!(s.casualties[2].reason.contains("diverged"));
         assert_eq!(s.errors[0].max_abs.max, 3.0);
         assert_eq!(s.force_max.p50, 81.0);

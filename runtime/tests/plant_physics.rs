@@ -257,7 +257,10 @@ fn an_attachment_offset_changes_the_plants_cable_lengths_at_home() {
     let change = plant.cable_lengths()[0] - exact.cable_lengths()[0];
     assert!((change - expected).abs() < 2e-5, "{change} vs {expected}");
     assert_eq!(plant.cable_lengths()[1], exact.cable_lengths()[1]);
-    assert_eq!(r.cables[0].attachment, robot("paper-config1").cables[0].attachment);
+    assert_eq!(
+        r.cables[0].attachment,
+        robot("paper-config1").cables[0].attachment
+    );
 }
 
 #[test]

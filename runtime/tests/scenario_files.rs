@@ -202,20 +202,34 @@ fn the_new_plant_mismatch_keys_load_and_bad_values_name_the_field() {
 
     for (plant, field) in [
         ("inertia_scale = 0.0", "plant.inertia_scale"),
-        ("drive_time_constant_scale = -1.0", "plant.drive_time_constant_scale"),
+        (
+            "drive_time_constant_scale = -1.0",
+            "plant.drive_time_constant_scale",
+        ),
         ("load_cell_gain = [1.0, 1.0, 1.0]", "plant.load_cell_gain"),
         ("load_cell_gain = -0.5", "plant.load_cell_gain"),
-        ("attachment_offsets = [[0, 0, 0]]", "plant.attachment_offsets"),
+        (
+            "attachment_offsets = [[0, 0, 0]]",
+            "plant.attachment_offsets",
+        ),
         ("cable_stiffness = 0.0", "plant.cable_stiffness"),
     ] {
         let text = GOOD.replace("[trajectory]", &format!("[plant]\n{plant}\n[trajectory]"));
         let path = write("bad-plant.toml", &text);
         let err = Scenario::load(&path).unwrap_err();
         assert_eq!(err.field, field, "{plant}: {err}");
-        assert!(err.to_string().starts_with(&path.display().to_string()), "{err}");
+        assert!(
+            err.to_string().starts_with(&path.display().to_string()),
+            "{err}"
+        );
     }
     // A wrong type is a toml error that names the key.
-    let text = GOOD.replace("[trajectory]", "[plant]\nload_cell_gain = \"high\"\n[trajectory]");
-    let err = Scenario::load(&write("bad-gain-type.toml", &text)).unwrap_err().to_string();
+    let text = GOOD.replace(
+        "[trajectory]",
+        "[plant]\nload_cell_gain = \"high\"\n[trajectory]",
+    );
+    let err = Scenario::load(&write("bad-gain-type.toml", &text))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("load_cell_gain"), "{err}");
 }
