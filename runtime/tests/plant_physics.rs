@@ -252,7 +252,7 @@ fn an_attachment_offset_changes_the_plants_cable_lengths_at_home() {
     );
     // Cable 1 runs from (−549.5, 1220) mm to the body's (−100, 100) mm: moving the
     // attachment 2 mm along +x lengthens it by 2 mm · cos(angle to x) ≈ 0.77 mm.
-    let (dx, dz) = (0.5495 - 0.100, 1.220 - 0.710);
+    let (dx, dz): (f64, f64) = (0.5495 - 0.100, 1.220 - 0.710);
     let expected = 0.002 * dx / (dx * dx + dz * dz).sqrt();
     let change = plant.cable_lengths()[0] - exact.cable_lengths()[0];
     assert!((change - expected).abs() < 2e-5, "{change} vs {expected}");
