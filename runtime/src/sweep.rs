@@ -206,7 +206,7 @@ impl Perturbation {
             cable_stiffness_factor,
             load_cell_gain,
             drive_time_constant_factor,
-            plant_seed: mix(seed ^ 0x5EED_0F_C0FFEE),
+            plant_seed: mix(seed ^ 0x5EED_0FC0_FFEE),
         }
     }
 
@@ -307,7 +307,7 @@ pub fn fall_or_fault(metrics: &SampleMetrics) -> Option<String> {
                 .max_by(|a, b| a.1.total_cmp(&b.1))
         });
     if let Some((name, v)) = fall {
-        if !(v < FALL_LIMIT_MM) {
+        if v.is_nan() || v >= FALL_LIMIT_MM {
             return Some(format!("fell: {name} max |error| {v:.1} mm"));
         }
     }
