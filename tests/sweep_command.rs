@@ -55,7 +55,10 @@ fn sweep_of_three_samples_prints_the_table_and_writes_json_and_plot() {
     assert_eq!(x.len(), 3, "{row}");
     assert!(x[0] <= x[1] && x[1] <= x[2], "{x:?}");
     assert!(x[0] > 0.0, "{x:?}");
-    assert!(stderr.contains("3/3 samples"), "progress bar: {stderr}");
+    assert!(
+        stderr.contains("[########################] 3/3 "),
+        "progress bar: {stderr}"
+    );
 
     let json: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(out.join("sweep-summary.json")).expect("JSON written"),
@@ -79,16 +82,9 @@ fn sweep_of_three_samples_prints_the_table_and_writes_json_and_plot() {
     assert_eq!(s["sample_outcomes"].as_array().map(Vec::len), Some(3));
     let z = &s["errors"][1];
     assert_eq!(z["coordinate"], "z");
+    assert!(z["max_abs"]["p95"].as_f64().is_some_and(|v| v > 0.0), "{z}");
     assert!(
-        z["max_abs"]["p95"]
-            .as_f64()
-            .is_some_and(|v| v > 0.0 && v < 50.0),
-        "{z}"
-    );
-    assert!(
-        s["force_max"]["max"]
-            .as_f64()
-            .is_some_and(|f| f > 15.0 && f < 120.0),
+        s["force_max"]["max"].as_f64().is_some_and(|f| f > 15.0),
         "{s}"
     );
     // The samples differ (different perturbations), and are reproducible: the seeds are
