@@ -621,7 +621,15 @@ fn print_function(f: &Function, n: usize, m: usize) -> Result<Printed, EmitError
             emit_value(&format!("let {} = ", p.name), item, ";", &mut body);
         }
         let names: Vec<&str> = values.iter().map(|(p, _)| p.name.as_str()).collect();
-        body.push(format!("    ({})", names.join(", ")));
+        let one = names.join(", ");
+        if one.len() > ARRAY_WIDTH {
+            // rustfmt's width heuristic for a tuple: one element per line.
+            body.push("    (".into());
+            body.extend(names.iter().map(|n| format!("        {n},")));
+            body.push("    )".into());
+        } else {
+            body.push(format!("    ({one})"));
+        }
     }
 
     if !verified {
