@@ -734,10 +734,13 @@ impl Reader<'_> {
 pub const DEFAULT_COMPLIANCE_FREQUENCY: f64 = 16.0;
 /// Default tracking bandwidth of law C for lengths (rad/s).
 pub const DEFAULT_TRACKING_BANDWIDTH: f64 = 10.0;
-/// Default tracking bandwidth of law C for angles (rad/s): low, because a body whose cables
-/// pass close to its centre of mass has little moment authority and a noisy angle rate
-/// (measured on the paper's robot: 10 rad/s asks for infeasible pitch moments every cycle).
-pub const DEFAULT_ANGLE_BANDWIDTH: f64 = 1.0;
+/// Default tracking bandwidth of law C for angles (rad/s): lower than for lengths, because a
+/// body whose cables pass close to its centre of mass has little moment authority. Measured
+/// on the paper's robot (scenarios/README.md): 10 rad/s asks for infeasible pitch moments
+/// every cycle, 5 rad/s in a few hundred cycles of scenario 1, 1 rad/s lets the pitch
+/// oscillate when the plant's EA is 20–30 % below the description's; 3 rad/s is the best of
+/// those.
+pub const DEFAULT_ANGLE_BANDWIDTH: f64 = 3.0;
 /// Default slack floor of the drive layer in the robust mode (N).
 pub const DEFAULT_SLACK_FLOOR: f64 = 2.0;
 

@@ -63,7 +63,7 @@
 //! range (K = 0.5–10 N/mm), and it never amplifies (no overshoot beyond the continuous
 //! system's for ζ ≥ 1). The tracking loop acts through the force loop of
 //! the drives, a lag of ≈ 20 ms the controller cannot see; its bandwidth ω is kept well
-//! below that (defaults: 10 rad/s for lengths, 1 rad/s for angles, whose moment authority
+//! below that (defaults: 10 rad/s for lengths, 3 rad/s for angles, whose moment authority
 //! is small on robots whose cables pass near the centre of mass). Measured: K from 0.5 to
 //! 10 N/mm gives the static deviation F/K within 0.5 % (runtime/tests/robust_mode.rs).
 

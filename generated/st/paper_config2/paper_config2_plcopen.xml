@@ -8823,7 +8823,7 @@ Forward kinematics, velocity estimate, observer, tracking law (B or A by nLaw), 
             <arrayValue>
               <value><simpleValue value="10.0" /></value>
               <value><simpleValue value="10.0" /></value>
-              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="3.0" /></value>
             </arrayValue>
           </initialValue>
           <documentation>

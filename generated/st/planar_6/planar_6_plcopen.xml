@@ -7795,7 +7795,7 @@ Operations: 4 x FB_FkStep (244 ops (add 54, sub 48, mul 113, div 9, sqrt 9, sin 
             <arrayValue>
               <value><simpleValue value="10.0" /></value>
               <value><simpleValue value="10.0" /></value>
-              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="3.0" /></value>
             </arrayValue>
           </initialValue>
           <documentation>

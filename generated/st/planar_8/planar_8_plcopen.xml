@@ -9093,7 +9093,7 @@ Operations: 4 x FB_FkStep (316 ops (add 72, sub 64, mul 145, div 11, sqrt 11, si
             <arrayValue>
               <value><simpleValue value="10.0" /></value>
               <value><simpleValue value="10.0" /></value>
-              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="3.0" /></value>
             </arrayValue>
           </initialValue>
           <documentation>

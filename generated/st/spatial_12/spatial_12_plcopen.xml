@@ -26246,9 +26246,9 @@ Operations: 4 x FB_FkStep (1273 ops (add 372, sub 195, mul 646, div 18, sqrt 18,
               <value><simpleValue value="10.0" /></value>
               <value><simpleValue value="10.0" /></value>
               <value><simpleValue value="10.0" /></value>
-              <value><simpleValue value="1.0" /></value>
-              <value><simpleValue value="1.0" /></value>
-              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="3.0" /></value>
+              <value><simpleValue value="3.0" /></value>
+              <value><simpleValue value="3.0" /></value>
             </arrayValue>
           </initialValue>
           <documentation>

@@ -27512,9 +27512,9 @@ Forward kinematics, velocity estimate, observer, tracking law (B or A by nLaw), 
               <value><simpleValue value="10.0" /></value>
               <value><simpleValue value="10.0" /></value>
               <value><simpleValue value="10.0" /></value>
-              <value><simpleValue value="1.0" /></value>
-              <value><simpleValue value="1.0" /></value>
-              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="3.0" /></value>
+              <value><simpleValue value="3.0" /></value>
+              <value><simpleValue value="3.0" /></value>
             </arrayValue>
           </initialValue>
           <documentation>

@@ -21048,9 +21048,9 @@ Operations: 4 x FB_FkStep (916 ops (add 254, sub 147, mul 467, div 14, sqrt 14, 
               <value><simpleValue value="10.0" /></value>
               <value><simpleValue value="10.0" /></value>
               <value><simpleValue value="10.0" /></value>
-              <value><simpleValue value="1.0" /></value>
-              <value><simpleValue value="1.0" /></value>
-              <value><simpleValue value="1.0" /></value>
+              <value><simpleValue value="3.0" /></value>
+              <value><simpleValue value="3.0" /></value>
+              <value><simpleValue value="3.0" /></value>
             </arrayValue>
           </initialValue>
           <documentation>
