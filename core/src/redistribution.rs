@@ -253,6 +253,66 @@ pub fn redistribute<const M: usize, const N: usize>(
     w: &[f64; N],
     u_min: f64,
     u_max: f64,
+    weights: &[f64; N],
+    warm: &mut ActiveSet<M>,
+) -> Redistribution<M> {
+    let weights_ok = weights.iter().all(|x| x.is_finite() && *x > 0.0);
+    let first = least_norm(j, w, u_min, u_max, warm);
+    if first.status != RedistributionStatus::Infeasible {
+        return first;
+    }
+    if !weights_ok {
+        warm.clear();
+        return Redistribution {
+            u: [u_min; M],
+            status: RedistributionStatus::Degenerate,
+            iterations: first.iterations,
+        };
+    }
+    let mut iterations = first.iterations;
+    // Stage 1: a minimiser of ‖W (Jᵀu + w)‖² over the box (eq. F1), from the vertex
+    // nearest the wrench-exact compromise of `least_norm`.
+    let Some(u1) = weighted_least_squares(j, w, u_min, u_max, weights, &first.u, &mut iterations)
+    else {
+        // The iteration limit or a singular free set (rounding): the least-norm compromise.
+        return Redistribution {
+            iterations,
+            ..first
+        };
+    };
+    // Stage 2: the least-norm forces realising the achieved wrench s* = −Jᵀu₁ (eq. F2),
+    // which lies in the wrench-feasible set (on its boundary).
+    let mut achieved = [0.0; N];
+    for k in 0..N {
+        let mut s = 0.0;
+        for i in 0..M {
+            s -= j[i][k] * u1[i];
+        }
+        achieved[k] = s;
+    }
+    let second = least_norm(j, &achieved, u_min, u_max, warm);
+    iterations = iterations.saturating_add(second.iterations);
+    let u = if second.status == RedistributionStatus::Degenerate {
+        warm.clear();
+        u1
+    } else {
+        second.u
+    };
+    Redistribution {
+        u,
+        status: RedistributionStatus::Infeasible,
+        iterations,
+    }
+}
+
+/// The least-norm problem (eq. 34–36) with the widening fallback of steps 1–3: solved, or
+/// `Infeasible` with the projection of 0 onto `P(t*)`, clamped (stage 2 of the weighted
+/// fallback uses it at a wrench on the boundary, where `t* = 0` up to rounding).
+fn least_norm<const M: usize, const N: usize>(
+    j: &[[f64; N]; M],
+    w: &[f64; N],
+    u_min: f64,
+    u_max: f64,
     warm: &mut ActiveSet<M>,
 ) -> Redistribution<M> {
     let degenerate = |iterations: u32| Redistribution {
@@ -353,6 +413,202 @@ pub fn redistribute<const M: usize, const N: usize>(
         u,
         status,
         iterations,
+    }
+}
+
+/// The hard limit on the iterations of stage 1 of the weighted fallback (one
+/// bounded-variable least-squares solve on the current free set each) with `m` cables:
+/// `4 m` (module docs, "Iteration bound").
+pub const fn fallback_iteration_limit(m: usize, _n: usize) -> u32 {
+    iteration_limit(m, _n)
+}
+
+/// Relative tolerance of the optimality test of stage 1: a cable at a bound may leave it
+/// when its gradient `g_i = j_iᵀ W² e` has the wrong sign by more than this times
+/// `‖W j_i‖ ‖W e‖` (the Cauchy–Schwarz bound of `|g_i|`).
+const GRADIENT_TOLERANCE: f64 = 1e-12;
+
+/// The weights of the fallback's wrench error for a robot's coordinates: 1 for a
+/// translational coordinate (N), `length` for a rotational one (N·m, scaled by the
+/// characteristic length `length` in m). `length` should be positive and finite (the
+/// solver rejects other weights with [`RedistributionStatus::Degenerate`] on infeasible
+/// problems).
+pub fn wrench_weights<const N: usize>(dof: crate::Dof, length: f64) -> [f64; N] {
+    core::array::from_fn(|k| {
+        if k < dof.n() && dof.is_angle(k) {
+            length
+        } else {
+            1.0
+        }
+    })
+}
+
+/// Stage 1 of the weighted fallback (eq. F1): a minimiser of `½‖W (Jᵀu + w)‖²` over
+/// `u_min ≤ u ≤ u_max` by bounded-variable least squares (Stark–Parker, the box form of
+/// Lawson–Hanson's NNLS), from the vertex of the box nearest `start`.
+///
+/// Each outer step frees the fixed cable whose gradient `g = J W² e`
+/// (`e = Jᵀu + w`) violates its sign condition most (`g_i < 0` at `u_min`, `g_i > 0` at
+/// `u_max`); each inner step solves the free cables' normal equations
+/// `(J_F W² J_Fᵀ) d_F = −g_F` (Cholesky) and moves `u_F ← u_F + α d_F` with the largest
+/// `α ≤ 1` that stays in the box, fixing the cables that reach a bound. The problem is
+/// infeasible, so a full step on `n` free cables with J_F of rank n (zero residual) can
+/// never stay in the box: at most n cables are free, and the Cholesky factor is at most
+/// n × n. `None` when the [`fallback_iteration_limit`] is reached or a free set is
+/// singular.
+fn weighted_least_squares<const M: usize, const N: usize>(
+    j: &[[f64; N]; M],
+    w: &[f64; N],
+    u_min: f64,
+    u_max: f64,
+    weights: &[f64; N],
+    start: &[f64; M],
+    iterations: &mut u32,
+) -> Option<[f64; M]> {
+    let limit = iterations.saturating_add(fallback_iteration_limit(M, N));
+    let mid = 0.5 * (u_min + u_max);
+    let mut u = [0.0; M];
+    let mut free = [false; M];
+    for i in 0..M {
+        u[i] = if start[i] < mid { u_min } else { u_max };
+    }
+    let w2: [f64; N] = core::array::from_fn(|k| weights[k] * weights[k]);
+    // ‖W j_i‖ for the gradient tolerance.
+    let row_norm: [f64; M] = core::array::from_fn(|i| {
+        sqrt((0..N).map(|k| w2[k] * j[i][k] * j[i][k]).sum::<f64>())
+    });
+    let gradient = |u: &[f64; M]| -> ([f64; M], f64) {
+        let mut e = [0.0; N];
+        for k in 0..N {
+            let mut s = w[k];
+            for i in 0..M {
+                s += j[i][k] * u[i];
+            }
+            e[k] = s;
+        }
+        let we = sqrt((0..N).map(|k| w2[k] * e[k] * e[k]).sum::<f64>());
+        let g = core::array::from_fn(|i| (0..N).map(|k| j[i][k] * w2[k] * e[k]).sum::<f64>());
+        (g, we)
+    };
+    loop {
+        // Outer step: the most violated sign condition among the fixed cables.
+        let (g, we) = gradient(&u);
+        let mut entering: Option<(usize, f64)> = None;
+        let mut free_count = 0;
+        for i in 0..M {
+            if free[i] {
+                free_count += 1;
+                continue;
+            }
+            let tolerance = GRADIENT_TOLERANCE * row_norm[i] * we;
+            let violation = if u[i] <= u_min { -g[i] } else { g[i] };
+            if violation > tolerance && entering.is_none_or(|(_, worst)| violation > worst) {
+                entering = Some((i, violation));
+            }
+        }
+        let Some((t, _)) = entering else {
+            return Some(u);
+        };
+        if free_count >= N {
+            // Cannot happen in exact arithmetic (see above): the current point is optimal
+            // up to rounding.
+            return Some(u);
+        }
+        free[t] = true;
+        // Inner steps.
+        loop {
+            if *iterations >= limit {
+                return None;
+            }
+            *iterations += 1;
+            let (g, _) = gradient(&u);
+            let mut index = [0usize; N];
+            let mut len = 0;
+            for i in 0..M {
+                if free[i] && len < N {
+                    index[len] = i;
+                    len += 1;
+                }
+            }
+            // H_FF = J_F W² J_Fᵀ, lower Cholesky factor in place.
+            let mut h = [[0.0; N]; N];
+            for a in 0..len {
+                for b in 0..=a {
+                    h[a][b] = (0..N)
+                        .map(|k| j[index[a]][k] * w2[k] * j[index[b]][k])
+                        .sum::<f64>();
+                }
+            }
+            for c in 0..len {
+                let mut pivot = h[c][c];
+                for k in 0..c {
+                    pivot -= h[c][k] * h[c][k];
+                }
+                let scale = row_norm[index[c]] * row_norm[index[c]];
+                if !above(pivot, DEPENDENCE_TOLERANCE * DEPENDENCE_TOLERANCE * scale) {
+                    return None;
+                }
+                h[c][c] = sqrt(pivot);
+                for r in c + 1..len {
+                    let mut s = h[r][c];
+                    for k in 0..c {
+                        s -= h[r][k] * h[c][k];
+                    }
+                    h[r][c] = s / h[c][c];
+                }
+            }
+            // L Lᵀ d = −g_F.
+            let mut d = [0.0; N];
+            for r in 0..len {
+                let mut s = -g[index[r]];
+                for k in 0..r {
+                    s -= h[r][k] * d[k];
+                }
+                d[r] = s / h[r][r];
+            }
+            for r in (0..len).rev() {
+                let mut s = d[r];
+                for k in r + 1..len {
+                    s -= h[k][r] * d[k];
+                }
+                d[r] = s / h[r][r];
+            }
+            // The largest step α ≤ 1 in the box.
+            let mut alpha: f64 = 1.0;
+            let mut blocking: Option<usize> = None;
+            for a in 0..len {
+                let i = index[a];
+                let room = if d[a] > 0.0 {
+                    (u_max - u[i]) / d[a]
+                } else if d[a] < 0.0 {
+                    (u_min - u[i]) / d[a]
+                } else {
+                    f64::INFINITY
+                };
+                if room < alpha {
+                    alpha = room.max(0.0);
+                    blocking = Some(a);
+                }
+            }
+            for a in 0..len {
+                let i = index[a];
+                u[i] = clamp(u[i] + alpha * d[a], u_min, u_max);
+            }
+            if !u.iter().all(|x| x.is_finite()) {
+                return None;
+            }
+            let Some(b) = blocking else {
+                break;
+            };
+            // Fix the blocking cable and any other free cable that reached a bound.
+            for a in 0..len {
+                let i = index[a];
+                if a == b || u[i] <= u_min || u[i] >= u_max {
+                    u[i] = if d[a] > 0.0 { u_max } else { u_min };
+                    free[i] = false;
+                }
+            }
+        }
     }
 }
 
@@ -1096,6 +1352,9 @@ mod tests {
         [-0.6, 0.8, 0.04],
     ];
 
+    /// Unit force weights, 0.1 m for the moment.
+    const W3: [f64; 3] = [1.0, 1.0, 0.1];
+
     fn residual<const M: usize, const N: usize>(
         j: &[[f64; N]; M],
         w: &[f64; N],
@@ -1111,7 +1370,7 @@ mod tests {
         let u_star = [50.0, 50.0, 50.0, 50.0];
         let w: [f64; 3] =
             core::array::from_fn(|k| -(0..4).map(|i| J4[i][k] * u_star[i]).sum::<f64>());
-        let r = redistribute(&J4, &w, 10.0, 100.0, &mut ActiveSet::new());
+        let r = redistribute(&J4, &w, 10.0, 100.0, &W3, &mut ActiveSet::new());
         assert_eq!(r.status, RedistributionStatus::Solved);
         assert!(residual(&J4, &w, &r.u) < 1e-12);
         assert!(r.u.iter().all(|&u| (10.0..=100.0).contains(&u)));
@@ -1120,7 +1379,7 @@ mod tests {
     #[test]
     fn ten_times_the_load_is_infeasible_and_stays_in_the_box() {
         let w = [0.0, 2000.0, 0.0];
-        let r = redistribute(&J4, &w, 10.0, 100.0, &mut ActiveSet::new());
+        let r = redistribute(&J4, &w, 10.0, 100.0, &W3, &mut ActiveSet::new());
         assert_eq!(r.status, RedistributionStatus::Infeasible);
         assert!(r.u.iter().all(|&u| (10.0..=100.0).contains(&u)));
     }
@@ -1128,10 +1387,17 @@ mod tests {
     #[test]
     fn rank_deficient_or_non_finite_input_is_degenerate() {
         let j = [[1.0, 2.0], [2.0, 4.0], [3.0, 6.0]];
-        let r = redistribute(&j, &[1.0, 1.0], 0.0, 10.0, &mut ActiveSet::new());
+        let r = redistribute(&j, &[1.0, 1.0], 0.0, 10.0, &[1.0; 2], &mut ActiveSet::new());
         assert_eq!(r.status, RedistributionStatus::Degenerate);
         assert_eq!(r.u, [0.0; 3]);
-        let r = redistribute(&J4, &[f64::NAN, 0.0, 0.0], 1.0, 10.0, &mut ActiveSet::new());
+        let r = redistribute(
+            &J4,
+            &[f64::NAN, 0.0, 0.0],
+            1.0,
+            10.0,
+            &W3,
+            &mut ActiveSet::new(),
+        );
         assert_eq!(r.status, RedistributionStatus::Degenerate);
         assert_eq!(r.u, [1.0; 4]);
     }
