@@ -207,6 +207,33 @@ impl Robot {
         pose
     }
 
+    /// The characteristic length L of the body (m): the largest distance from the body
+    /// origin to a cable attachment point, the longest moment arm a cable force can have.
+    /// It converts moments (N·m) of the redistribution fallback's wrench error into the
+    /// force units of the translational errors (`docs/redistribution.md`, "Weighting").
+    pub fn characteristic_length(&self) -> f64 {
+        self.cables
+            .iter()
+            .map(|c| c.attachment.iter().map(|x| x * x).sum::<f64>().sqrt())
+            .fold(0.0, f64::max)
+    }
+
+    /// The weights W of the redistribution fallback's wrench error `‖W (Jᵀu + w)‖`, one per
+    /// generalized coordinate: 1 for a translational coordinate, [`Self::characteristic_length`]
+    /// for a rotational one (`taut_core::redistribution::wrench_weights`). A length of 0
+    /// (every attachment at the origin, which validation rejects) gives weight 1.
+    pub fn redistribution_weights(&self) -> Vec<f64> {
+        let length = self.characteristic_length();
+        let length = if length > 0.0 && length.is_finite() {
+            length
+        } else {
+            1.0
+        };
+        (0..self.n())
+            .map(|k| if self.dof.is_angle(k) { length } else { 1.0 })
+            .collect()
+    }
+
     /// Generalized coordinates of the home pose.
     pub fn home_coordinates(&self) -> Vec<f64> {
         self.coordinates(&self.home)

@@ -111,6 +111,10 @@ pub struct RobotCode {
     pub coordinates: Vec<String>,
     /// Named scalar constants (`name`, value, doc), e.g. the mass and default limits.
     pub constants: Vec<(String, f64, String)>,
+    /// Named per-coordinate constants (`name`, n values, doc), e.g. the weights of the
+    /// redistribution fallback; printed as `[f64; N]` constants of the Rust module (the
+    /// Structured Text has no consumer for them and leaves them out).
+    pub vector_constants: Vec<(String, Vec<f64>, String)>,
     /// The functions.
     pub functions: Vec<Function>,
     /// The controller's defaults, when the functions include the control laws (the

@@ -522,7 +522,11 @@ pub fn robot_code(robot: &Robot, source: &str) -> Result<RobotCode, IrError> {
 
     // Force redistribution, redundancy 1: the closed form of `crate::solver` (its own graph).
     if m == n + 1 {
-        functions.push(crate::solver::redistribution_function(n, m)?);
+        functions.push(crate::solver::redistribution_function(
+            n,
+            m,
+            &robot.redistribution_weights(),
+        )?);
     }
 
     // The controller's parts (crate::control): observer and laws, drive layer, cable rates.
@@ -571,6 +575,16 @@ pub fn robot_code(robot: &Robot, source: &str) -> Result<RobotCode, IrError> {
                 "Levenberg damping μ of `fk_step`.".into(),
             ),
         ],
+        vector_constants: vec![(
+            "redistribution_weights".into(),
+            robot.redistribution_weights(),
+            format!(
+                "Weights W of the redistribution fallback's wrench error `‖W (Jᵀu + w)‖`: 1 for \
+                 forces, the characteristic length L = {} m for moments \
+                 (docs/redistribution.md, \"Weighting\").",
+                robot.characteristic_length()
+            ),
+        )],
         functions,
         controller,
     })

@@ -57,13 +57,17 @@ pub const SLOPE_FLOOR: f64 = 1e-12;
 /// The function `redistribute(j, w, u_min, u_max) -> (u, status)` for m = n + 1 cables,
 /// built in a fresh graph (see the [module docs](self) for the equations).
 ///
+/// `weights` are the n weights W of the fallback's wrench error (baked in as constants;
+/// `taut_model::Robot::redistribution_weights`).
+///
 /// # Panics
-/// If `m != n + 1` or `n == 0`.
-pub fn redistribution_function(n: usize, m: usize) -> Result<Function, IrError> {
+/// If `m != n + 1`, `n == 0` or `weights` does not have n entries.
+pub fn redistribution_function(n: usize, m: usize, weights: &[f64]) -> Result<Function, IrError> {
     assert!(
         n >= 1 && m == n + 1,
         "the closed form needs redundancy 1 (n = {n}, m = {m})"
     );
+    assert_eq!(weights.len(), n, "one weight per coordinate");
     let j_param = Param::new("j", Shape::Matrix(m, n), "J, with l̇ = J q̇");
     let w_param = Param::new("w", Shape::Vector(n), "the wrench −Jᵀu to realise (N, N·m)");
     let u_min_param = Param::new("u_min", Shape::Scalar, "lower cable-force limit (N)");
@@ -86,7 +90,7 @@ pub fn redistribution_function(n: usize, m: usize) -> Result<Function, IrError> 
     let w: Vec<Expr> = (0..n).map(|k| g.var(&format!("w[{k}]"))).collect();
     let u_min = g.var("u_min");
     let u_max = g.var("u_max");
-    let (u, status) = closed_form(&mut g, &j, &w, u_min, u_max);
+    let (u, status) = closed_form(&mut g, &j, &w, u_min, u_max, weights);
 
     let mut inputs: Vec<Expr> = j.iter().flatten().copied().collect();
     inputs.extend(&w);
@@ -100,8 +104,9 @@ pub fn redistribution_function(n: usize, m: usize) -> Result<Function, IrError> 
             "Force redistribution for redundancy 1 (eqs. 34–36), closed form, no iteration:".into(),
             "`u = argmin ½‖u‖²` s.t. `−Jᵀu = w`, `u_min ≤ u ≤ u_max`, as `u = u_p + λ* v̂` with".into(),
             "`u_p = −J (JᵀJ)⁻¹ w`, `v̂` the unit null vector of Jᵀ and `λ*` the projection of 0 onto".into(),
-            "the interval of λ that the box allows. Infeasible: the wrench-exact forces with the".into(),
-            "smallest largest bound violation, clamped. Degenerate (J rank-deficient): all `u_min`.".into(),
+            "the interval of λ that the box allows. Infeasible: the box point minimising the".into(),
+            "weighted wrench error `‖W (Jᵀu + w)‖` (W = REDISTRIBUTION_WEIGHTS, baked in), least".into(),
+            "norm among the minimisers. Degenerate (J rank-deficient): all `u_min`.".into(),
             "See docs/redistribution.md.".into(),
         ],
         args: vec![j_param, w_param, u_min_param, u_max_param],
@@ -110,19 +115,104 @@ pub fn redistribution_function(n: usize, m: usize) -> Result<Function, IrError> 
     })
 }
 
-/// The forces and the status code of the closed form (module docs, steps 1–5).
+/// The forces and the status code of the closed form (module docs, steps 1–6).
 fn closed_form(
     g: &mut Graph,
     j: &[Vec<Expr>],
     w: &[Expr],
     u_min: Expr,
     u_max: Expr,
+    weights: &[f64],
 ) -> (Vec<Expr>, Expr) {
     let (m, n) = (j.len(), w.len());
     let zero = g.zero();
     let one = g.one();
-    let half = g.constant(0.5);
+    let LeastNorm {
+        clamped,
+        h,
+        gram,
+        v_norm2,
+    } = least_norm(g, j, w, u_min, u_max);
+    // Step 6: the weighted fallback, used when the status is not "solved or degenerate
+    // because of the wrench check" (i.e. h* above the feasibility tolerance).
+    let achieved = weighted_least_squares(g, j, w, u_min, u_max, weights);
+    let fallback = least_norm(g, j, &achieved, u_min, u_max).clamped;
 
+    // Status. Rank: ‖v‖² − ρ² Π_k ‖J_{:,k}‖² > 0.
+    let mut columns = one;
+    for k in 0..n {
+        columns = g.mul(columns, gram[k][k]);
+    }
+    let rho2 = g.constant(DEGENERACY_RATIO * DEGENERACY_RATIO);
+    let bound = g.mul(rho2, columns);
+    let rank_ok = g.sub(v_norm2, bound);
+    // Feasibility: FEASIBILITY_TOLERANCE · F − h* > 0, F = max(|u_min|, |u_max|).
+    let abs_min = g.abs(u_min);
+    let abs_max = g.abs(u_max);
+    let f = g.max(abs_min, abs_max);
+    let feas_tol = g.constant(FEASIBILITY_TOLERANCE);
+    let tol = g.mul(feas_tol, f);
+    let feasible = g.sub(tol, h);
+    // Wrench check: WRENCH_TOLERANCE · (‖w‖∞ + F ‖J‖₁) − ‖Jᵀu + w‖∞ > 0.
+    let mut residual = zero;
+    let mut w_max = zero;
+    let mut j_norm = zero;
+    for k in 0..n {
+        let products: Vec<Expr> = (0..m).map(|i| g.mul(j[i][k], clamped[i])).collect();
+        let s = g.sum(&products);
+        let r = g.add(s, w[k]);
+        let r = g.abs(r);
+        residual = g.max(residual, r);
+        let wk = g.abs(w[k]);
+        w_max = g.max(w_max, wk);
+        let magnitudes: Vec<Expr> = (0..m).map(|i| g.abs(j[i][k])).collect();
+        let column = g.sum(&magnitudes);
+        j_norm = g.max(j_norm, column);
+    }
+    let fj = g.mul(f, j_norm);
+    let scale = g.add(w_max, fj);
+    let wrench_tol = g.constant(WRENCH_TOLERANCE);
+    let wrench_bound = g.mul(wrench_tol, scale);
+    let wrench_ok = g.sub(wrench_bound, residual);
+
+    let code = |g: &mut Graph, s: RedistributionStatus| g.constant(f64::from(s.code()));
+    let solved = code(g, RedistributionStatus::Solved);
+    let infeasible = code(g, RedistributionStatus::Infeasible);
+    let degenerate = code(g, RedistributionStatus::Degenerate);
+    let checked = g.select(wrench_ok, solved, degenerate);
+    let feasible_status = g.select(feasible, checked, infeasible);
+    let status = g.select(rank_ok, feasible_status, degenerate);
+
+    // Degenerate (status 2 > 1.5): every cable at u_min.
+    let threshold = g.constant(1.5);
+    let is_degenerate = g.sub(status, threshold);
+    let u = clamped
+        .iter()
+        .zip(&fallback)
+        .map(|(&ui, &fi)| {
+            // Infeasible (h* above the tolerance): the weighted fallback.
+            let ui = g.select(feasible, ui, fi);
+            g.select(is_degenerate, u_min, ui)
+        })
+        .collect();
+    (u, status)
+}
+
+/// Steps 1–5 for the wrench `w`: the clamped least-norm forces and the margin h*, with the
+/// Gram matrix JᵀJ (lower triangle) and ‖v‖² for the status.
+struct LeastNorm {
+    clamped: Vec<Expr>,
+    h: Expr,
+    gram: Vec<Vec<Expr>>,
+    v_norm2: Expr,
+}
+
+/// Steps 1–5 of the module docs (the J-only parts are shared between calls by the graph's
+/// hash-consing).
+fn least_norm(g: &mut Graph, j: &[Vec<Expr>], w: &[Expr], u_min: Expr, u_max: Expr) -> LeastNorm {
+    let m = j.len();
+    let zero = g.zero();
+    let half = g.constant(0.5);
     // Step 1: (JᵀJ) x = w, u_p = −J x.
     let (gram, min_pivot) = gram_matrix(g, j, 0.0);
     let x = cholesky_solve(g, &gram, w, min_pivot);
@@ -211,57 +301,135 @@ fn closed_form(
         })
         .collect();
 
-    // Status. Rank: ‖v‖² − ρ² Π_k ‖J_{:,k}‖² > 0.
-    let mut columns = one;
-    for k in 0..n {
-        columns = g.mul(columns, gram[k][k]);
+    LeastNorm {
+        clamped,
+        h,
+        gram,
+        v_norm2,
     }
-    let rho2 = g.constant(DEGENERACY_RATIO * DEGENERACY_RATIO);
-    let bound = g.mul(rho2, columns);
-    let rank_ok = g.sub(v_norm2, bound);
-    // Feasibility: FEASIBILITY_TOLERANCE · F − h* > 0, F = max(|u_min|, |u_max|).
-    let abs_min = g.abs(u_min);
-    let abs_max = g.abs(u_max);
-    let f = g.max(abs_min, abs_max);
-    let feas_tol = g.constant(FEASIBILITY_TOLERANCE);
-    let tol = g.mul(feas_tol, f);
-    let feasible = g.sub(tol, h);
-    // Wrench check: WRENCH_TOLERANCE · (‖w‖∞ + F ‖J‖₁) − ‖Jᵀu + w‖∞ > 0.
-    let mut residual = zero;
-    let mut w_max = zero;
-    let mut j_norm = zero;
-    for k in 0..n {
-        let products: Vec<Expr> = (0..m).map(|i| g.mul(j[i][k], clamped[i])).collect();
-        let s = g.sum(&products);
-        let r = g.add(s, w[k]);
-        let r = g.abs(r);
-        residual = g.max(residual, r);
-        let wk = g.abs(w[k]);
-        w_max = g.max(w_max, wk);
-        let magnitudes: Vec<Expr> = (0..m).map(|i| g.abs(j[i][k])).collect();
-        let column = g.sum(&magnitudes);
-        j_norm = g.max(j_norm, column);
-    }
-    let fj = g.mul(f, j_norm);
-    let scale = g.add(w_max, fj);
-    let wrench_tol = g.constant(WRENCH_TOLERANCE);
-    let wrench_bound = g.mul(wrench_tol, scale);
-    let wrench_ok = g.sub(wrench_bound, residual);
+}
 
-    let code = |g: &mut Graph, s: RedistributionStatus| g.constant(f64::from(s.code()));
-    let solved = code(g, RedistributionStatus::Solved);
-    let infeasible = code(g, RedistributionStatus::Infeasible);
-    let degenerate = code(g, RedistributionStatus::Degenerate);
-    let checked = g.select(wrench_ok, solved, degenerate);
-    let feasible_status = g.select(feasible, checked, infeasible);
-    let status = g.select(rank_ok, feasible_status, degenerate);
-
-    // Degenerate (status 2 > 1.5): every cable at u_min.
-    let threshold = g.constant(1.5);
-    let is_degenerate = g.sub(status, threshold);
-    let u = clamped
+/// Step 6a: the achieved wrench `s* = −Jᵀu₁` of a minimiser `u₁` of `‖W (Jᵀu + w)‖²` over
+/// the box (eq. F1), by enumeration of the candidate active sets.
+///
+/// For a free set F (the other cables A at `u_min` or `u_max`, pattern p) the candidate is
+/// the minimiser over `u_F` with `u_A` fixed, `(J_F W² J_Fᵀ) u_F = −J_F W² (w + J_Aᵀ u_A)`
+/// (Cholesky, pivots clamped to [`crate::derive::MIN_PIVOT`]), clamped into the box. Every
+/// candidate is a point of the box and its objective is evaluated at that point, so the
+/// smallest objective over the candidates is at least the optimum; the optimum is a
+/// candidate, because (module docs, step 6) some minimiser has a free set with at most
+/// n − 1 cables and independent rows J_F, whose candidate is that minimiser (unclamped). So
+/// the smallest candidate objective *is* the optimum, and its achieved wrench is `s*`
+/// (unique: the objective is strictly convex in `Jᵀu`). Free sets with at most n − 1
+/// cables: `Σ_{k<n} C(m, k) 2^(m−k)` candidates (72 for m = 4).
+fn weighted_least_squares(
+    g: &mut Graph,
+    j: &[Vec<Expr>],
+    w: &[Expr],
+    u_min: Expr,
+    u_max: Expr,
+    weights: &[f64],
+) -> Vec<Expr> {
+    let (m, n) = (j.len(), w.len());
+    let c: Vec<Expr> = weights.iter().map(|&x| g.constant(x * x)).collect();
+    // J W² rows, the Gram G = J W² Jᵀ (m × m) and J W² w.
+    let jw: Vec<Vec<Expr>> = j
         .iter()
-        .map(|&ui| g.select(is_degenerate, u_min, ui))
+        .map(|row| (0..n).map(|k| g.mul(row[k], c[k])).collect())
         .collect();
-    (u, status)
+    let mut gram = vec![vec![g.zero(); m]; m];
+    for i in 0..m {
+        for l in 0..=i {
+            let products: Vec<Expr> = (0..n).map(|k| g.mul(j[i][k], jw[l][k])).collect();
+            let s = g.sum(&products);
+            gram[i][l] = s;
+            gram[l][i] = s;
+        }
+    }
+    let b0: Vec<Expr> = (0..m)
+        .map(|i| {
+            let products: Vec<Expr> = (0..n).map(|k| g.mul(jw[i][k], w[k])).collect();
+            g.sum(&products)
+        })
+        .collect();
+    let bound = [u_min, u_max];
+    let min_pivot = g.constant(crate::derive::MIN_PIVOT);
+
+    let mut best: Option<(Expr, Vec<Expr>)> = None;
+    for mask in 0u32..(1 << m) {
+        let free: Vec<usize> = (0..m).filter(|&i| mask & (1 << i) != 0).collect();
+        if free.len() >= n {
+            continue;
+        }
+        let fixed: Vec<usize> = (0..m).filter(|&i| mask & (1 << i) == 0).collect();
+        let h_ff: Vec<Vec<Expr>> = free
+            .iter()
+            .map(|&a| free.iter().map(|&b| gram[a][b]).collect())
+            .collect();
+        for pattern in 0u32..(1 << fixed.len()) {
+            // u_A and the right-hand side −(J_F W² w + G_FA u_A).
+            let u_a: Vec<Expr> = (0..fixed.len())
+                .map(|t| bound[((pattern >> t) & 1) as usize])
+                .collect();
+            let rhs: Vec<Expr> = free
+                .iter()
+                .map(|&x| {
+                    let mut terms = vec![b0[x]];
+                    for (t, &a) in fixed.iter().enumerate() {
+                        terms.push(g.mul(gram[x][a], u_a[t]));
+                    }
+                    let s = g.sum(&terms);
+                    g.neg(s)
+                })
+                .collect();
+            let u_f: Vec<Expr> = if free.is_empty() {
+                Vec::new()
+            } else {
+                crate::derive::cholesky_solve(g, &h_ff, &rhs, min_pivot)
+                    .into_iter()
+                    .map(|x| {
+                        let x = g.max(x, u_min);
+                        g.min(x, u_max)
+                    })
+                    .collect()
+            };
+            // e = Jᵀu + w and the objective Σ_k W_k² e_k².
+            let e: Vec<Expr> = (0..n)
+                .map(|k| {
+                    let mut terms = vec![w[k]];
+                    for (t, &a) in fixed.iter().enumerate() {
+                        terms.push(g.mul(j[a][k], u_a[t]));
+                    }
+                    for (t, &x) in free.iter().enumerate() {
+                        terms.push(g.mul(j[x][k], u_f[t]));
+                    }
+                    g.sum(&terms)
+                })
+                .collect();
+            let squares: Vec<Expr> = (0..n)
+                .map(|k| {
+                    let e2 = g.mul(e[k], e[k]);
+                    g.mul(c[k], e2)
+                })
+                .collect();
+            let objective = g.sum(&squares);
+            best = Some(match best {
+                None => (objective, e),
+                Some((best_objective, best_e)) => {
+                    // Strictly smaller objective: take the candidate (first one on ties).
+                    let better = g.sub(best_objective, objective);
+                    let o = g.select(better, objective, best_objective);
+                    let e = best_e
+                        .iter()
+                        .zip(&e)
+                        .map(|(&b, &x)| g.select(better, x, b))
+                        .collect();
+                    (o, e)
+                }
+            });
+        }
+    }
+    let e = best.map(|(_, e)| e).unwrap_or_else(|| w.to_vec());
+    // s* = −Jᵀu₁ = w − e.
+    w.iter().zip(&e).map(|(&wk, &ek)| g.sub(wk, ek)).collect()
 }

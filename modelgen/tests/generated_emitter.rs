@@ -173,6 +173,7 @@ fn toy() -> RobotCode {
         m: 2,
         coordinates: vec!["x".into()],
         constants: vec![("mass".into(), 2.0, "Mass (kg).".into())],
+        vector_constants: Vec::new(),
         functions,
         controller: None,
     }

@@ -843,12 +843,13 @@ struct Constant {
     doc: Vec<String>,
     name: String,
     value: String,
+    ty: &'static str,
 }
 
 impl Constant {
     fn lines(&self) -> String {
         let mut lines = self.doc.clone();
-        lines.push(format!("pub const {}: f64 = {};", self.name, self.value));
+        lines.push(format!("pub const {}: {} = {};", self.name, self.ty, self.value));
         lines.join("\n")
     }
 }
@@ -923,6 +924,24 @@ pub fn robot_module(code: &RobotCode, version: &str) -> Result<String, EmitError
             doc: doc_lines("", "///", [doc.as_str()]),
             name: upper,
             value: literal(*value),
+            ty: "f64",
+        });
+    }
+    for (name, values, doc) in &code.vector_constants {
+        let upper = name.to_ascii_uppercase();
+        if !is_plain_identifier(name)
+            || RESERVED.contains(&upper.as_str())
+            || constants.iter().any(|c: &Constant| c.name == upper)
+            || values.len() != code.n
+        {
+            return Err(error(name, "is not a usable constant name or has not n values"));
+        }
+        let items: Vec<String> = values.iter().map(|&v| literal(v)).collect();
+        constants.push(Constant {
+            doc: doc_lines("", "///", [doc.as_str()]),
+            name: upper,
+            value: format!("[{}]", items.join(", ")),
+            ty: "[f64; N]",
         });
     }
     let functions = code
