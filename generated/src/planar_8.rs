@@ -57,6 +57,9 @@ pub const PERIOD: f64 = 0.001;
 /// Levenberg damping μ of `fk_step`.
 pub const FK_DAMPING: f64 = 1e-9;
 
+/// Weights W of the redistribution fallback's wrench error `‖W (Jᵀu + w)‖`: 1 for forces, the characteristic length L = 0.19165659393822068 m for moments (docs/redistribution.md, "Weighting").
+pub const REDISTRIBUTION_WEIGHTS: [f64; N] = [1.0, 1.0, 0.19165659393822068];
+
 /// Cable lengths `l_i = |a_i − p − R(θ) b_i|` (eqs. 1, 4).
 ///
 /// # Arguments
@@ -3200,7 +3203,8 @@ impl Controller {
     /// Eq. (34–36) by the fixed-dimension active-set QP, warm-started.
     fn redistribute(&mut self, j: &[[f64; N]; M], w: &[f64; N]) -> ([f64; M], u8) {
         let (u_min, u_max) = (self.params.u_min, self.params.u_max);
-        let r = taut_core::redistribution::redistribute(j, w, u_min, u_max, &mut self.active_set);
+        let weights = &REDISTRIBUTION_WEIGHTS;
+        let r = taut_core::redistribution::redistribute(j, w, u_min, u_max, weights, &mut self.active_set);
         (r.u, r.status.code())
     }
 

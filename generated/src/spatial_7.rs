@@ -59,6 +59,9 @@ pub const PERIOD: f64 = 0.001;
 /// Levenberg damping μ of `fk_step`.
 pub const FK_DAMPING: f64 = 1e-9;
 
+/// Weights W of the redistribution fallback's wrench error `‖W (Jᵀu + w)‖`: 1 for forces, the characteristic length L = 0.2345207879911715 m for moments (docs/redistribution.md, "Weighting").
+pub const REDISTRIBUTION_WEIGHTS: [f64; N] = [1.0, 1.0, 1.0, 0.2345207879911715, 0.2345207879911715, 0.2345207879911715];
+
 /// Cable lengths `l_i = |a_i − p − R(θ) b_i|` (eqs. 1, 4).
 ///
 /// # Arguments
@@ -5073,8 +5076,9 @@ pub fn velocity(q: &[f64; N], ld: &[f64; M]) -> [f64; N] {
 /// Force redistribution for redundancy 1 (eqs. 34–36), closed form, no iteration:
 /// `u = argmin ½‖u‖²` s.t. `−Jᵀu = w`, `u_min ≤ u ≤ u_max`, as `u = u_p + λ* v̂` with
 /// `u_p = −J (JᵀJ)⁻¹ w`, `v̂` the unit null vector of Jᵀ and `λ*` the projection of 0 onto
-/// the interval of λ that the box allows. Infeasible: the wrench-exact forces with the
-/// smallest largest bound violation, clamped. Degenerate (J rank-deficient): all `u_min`.
+/// the interval of λ that the box allows. Infeasible: the box point minimising the
+/// weighted wrench error `‖W (Jᵀu + w)‖` (W = REDISTRIBUTION_WEIGHTS, baked in), least
+/// norm among the minimisers. Degenerate (J rank-deficient): all `u_min`.
 /// See docs/redistribution.md.
 ///
 /// # Arguments

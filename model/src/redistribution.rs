@@ -317,3 +317,94 @@ fn csc(dense: &DMatrix<f64>) -> CscMatrix<f64> {
     }
     CscMatrix::new(rows, cols, colptr, rowval, nzval)
 }
+
+/// The reference of the generated solvers' weighted fallback (`docs/redistribution.md`,
+/// "The fallback"): a minimiser of `½‖W (Jᵀu + w)‖²` over `u_min ≤ u ≤ u_max`
+/// (`W = diag(weights)`), by clarabel with `settings`' tolerances, then *polished*: the
+/// cables within `1e-7 F` of a bound are fixed there and the free cables' least-squares
+/// problem is solved exactly (SVD), accepted if it stays in the box and does not increase
+/// the objective. `None` if clarabel fails or the dimensions disagree. No tie-breaking: the
+/// minimiser is unique when the free rows of J are independent (the generic case).
+pub fn weighted_least_squares(
+    jacobian: &DMatrix<f64>,
+    wrench: &DVector<f64>,
+    limits: Limits,
+    weights: &[f64],
+    settings: &QpSettings,
+) -> Option<DVector<f64>> {
+    let (m, n) = jacobian.shape();
+    if wrench.len() != n || weights.len() != n {
+        return None;
+    }
+    let w2 = DMatrix::from_diagonal(&DVector::from_iterator(n, weights.iter().map(|x| x * x)));
+    let hessian = jacobian * &w2 * jacobian.transpose();
+    let upper_triangle = DMatrix::from_fn(m, m, |i, j| if i <= j { hessian[(i, j)] } else { 0.0 });
+    let linear: Vec<f64> = (jacobian * &w2 * wrench).iter().copied().collect();
+    let mut a = DMatrix::zeros(2 * m, m);
+    a.rows_mut(0, m).fill_diagonal(1.0);
+    a.rows_mut(m, m).fill_diagonal(-1.0);
+    let mut b = vec![limits.u_max; m];
+    b.extend(std::iter::repeat_n(-limits.u_min, m));
+    let cones = [NonnegativeConeT(2 * m)];
+    let mut solver = DefaultSolver::new(
+        &csc(&upper_triangle),
+        &linear,
+        &csc(&a),
+        &b,
+        &cones,
+        settings.clarabel(),
+    )
+    .ok()?;
+    solver.solve();
+    let s = &solver.solution;
+    if !matches!(s.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+        return None;
+    }
+    let x = clamp(&DVector::from_column_slice(&s.x), limits);
+    let objective = |u: &DVector<f64>| {
+        let e = jacobian.transpose() * u + wrench;
+        (0..n).map(|k| (weights[k] * e[k]).powi(2)).sum::<f64>()
+    };
+    // Polish on the active set clarabel identified.
+    let f = limits.u_min.abs().max(limits.u_max.abs());
+    let mut polished = x.clone();
+    let free: Vec<usize> = (0..m)
+        .filter(|&i| {
+            let (lo, hi) = (x[i] - limits.u_min, limits.u_max - x[i]);
+            if lo <= 1e-7 * f {
+                polished[i] = limits.u_min;
+                false
+            } else if hi <= 1e-7 * f {
+                polished[i] = limits.u_max;
+                false
+            } else {
+                true
+            }
+        })
+        .collect();
+    if !free.is_empty() {
+        // min ‖W (J_Fᵀ u_F + J_Aᵀ u_A + w)‖.
+        let mut fixed = wrench.clone();
+        for i in 0..m {
+            if !free.contains(&i) {
+                fixed += jacobian.row(i).transpose() * polished[i];
+            }
+        }
+        let a_f = DMatrix::from_fn(n, free.len(), |k, c| weights[k] * jacobian[(free[c], k)]);
+        let b_f = DVector::from_fn(n, |k, _| -weights[k] * fixed[k]);
+        let svd = a_f.svd(true, true);
+        let tolerance = 1e-12 * svd.singular_values.max();
+        let u_f = svd.solve(&b_f, tolerance).ok()?;
+        for (c, &i) in free.iter().enumerate() {
+            polished[i] = u_f[c];
+        }
+    }
+    let in_box = polished
+        .iter()
+        .all(|&v| v.is_finite() && v >= limits.u_min && v <= limits.u_max);
+    if in_box && objective(&polished) <= objective(&x) * (1.0 + 1e-12) {
+        Some(polished)
+    } else {
+        Some(x)
+    }
+}

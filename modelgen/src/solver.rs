@@ -54,6 +54,23 @@ use taut_core::redistribution::{
 /// crossing that defines `h*`; a cable whose slope is below it acts as a constant bound.
 pub const SLOPE_FLOOR: f64 = 1e-12;
 
+/// The largest number of candidate active sets the generated weighted fallback enumerates
+/// (step 6); 72 for the 4-cable robots. Larger robots (spatial-7: 2172) keep the clamped
+/// wrench-exact fallback of step 5 in the generated code.
+pub const MAX_FALLBACK_CANDIDATES: usize = 200;
+
+/// Candidates of the enumeration of step 6 for m = n + 1 cables:
+/// `Σ_{k<n} C(m, k) 2^(m−k)` (free sets of at most n − 1 cables, the others at a bound).
+pub fn fallback_candidates(m: usize, n: usize) -> usize {
+    let mut total = 0usize;
+    let mut binomial = 1usize; // C(m, k)
+    for k in 0..n.min(m + 1) {
+        total = total.saturating_add(binomial.saturating_mul(1usize << (m - k).min(63)));
+        binomial = binomial * (m - k) / (k + 1);
+    }
+    total
+}
+
 /// The function `redistribute(j, w, u_min, u_max) -> (u, status)` for m = n + 1 cables,
 /// built in a fresh graph (see the [module docs](self) for the equations).
 ///
@@ -98,15 +115,29 @@ pub fn redistribution_function(n: usize, m: usize, weights: &[f64]) -> Result<Fu
     let mut outputs: Vec<(String, Expr)> = u_param.element_names().into_iter().zip(u).collect();
     outputs.push(("status".into(), status));
     let program = Program::schedule(&g, &inputs, &outputs)?;
+    let fallback_doc = if fallback_candidates(m, n) <= MAX_FALLBACK_CANDIDATES {
+        [
+            "Infeasible: the box point minimising the weighted wrench error `‖W (Jᵀu + w)‖`",
+            "(W = REDISTRIBUTION_WEIGHTS, baked in), least norm among the minimisers.",
+            "Degenerate (J rank-deficient): all `u_min`.",
+        ]
+    } else {
+        [
+            "Infeasible: the wrench-exact forces with the smallest largest bound violation,",
+            "clamped (too many cables for the enumerated weighted fallback).",
+            "Degenerate (J rank-deficient): all `u_min`.",
+        ]
+    };
     Ok(Function {
         name: "redistribute".into(),
         doc: vec![
             "Force redistribution for redundancy 1 (eqs. 34–36), closed form, no iteration:".into(),
             "`u = argmin ½‖u‖²` s.t. `−Jᵀu = w`, `u_min ≤ u ≤ u_max`, as `u = u_p + λ* v̂` with".into(),
             "`u_p = −J (JᵀJ)⁻¹ w`, `v̂` the unit null vector of Jᵀ and `λ*` the projection of 0 onto".into(),
-            "the interval of λ that the box allows. Infeasible: the box point minimising the".into(),
-            "weighted wrench error `‖W (Jᵀu + w)‖` (W = REDISTRIBUTION_WEIGHTS, baked in), least".into(),
-            "norm among the minimisers. Degenerate (J rank-deficient): all `u_min`.".into(),
+            "the interval of λ that the box allows.".into(),
+            fallback_doc[0].into(),
+            fallback_doc[1].into(),
+            fallback_doc[2].into(),
             "See docs/redistribution.md.".into(),
         ],
         args: vec![j_param, w_param, u_min_param, u_max_param],
@@ -135,8 +166,15 @@ fn closed_form(
     } = least_norm(g, j, w, u_min, u_max);
     // Step 6: the weighted fallback, used when the status is not "solved or degenerate
     // because of the wrench check" (i.e. h* above the feasibility tolerance).
-    let achieved = weighted_least_squares(g, j, w, u_min, u_max, weights);
-    let fallback = least_norm(g, j, &achieved, u_min, u_max).clamped;
+    // Above MAX_FALLBACK_CANDIDATES (spatial-7: 2172 candidates, 1.7·10⁵ operations) the
+    // enumeration is not printed and the fallback stays the clamped wrench-exact compromise
+    // of step 5 (docs/redistribution.md, "What is left").
+    let fallback = if fallback_candidates(m, n) <= MAX_FALLBACK_CANDIDATES {
+        let achieved = weighted_least_squares(g, j, w, u_min, u_max, weights);
+        least_norm(g, j, &achieved, u_min, u_max).clamped
+    } else {
+        clamped.clone()
+    };
 
     // Status. Rank: ‖v‖² − ρ² Π_k ‖J_{:,k}‖² > 0.
     let mut columns = one;

@@ -16,7 +16,7 @@ use taut_modelgen::solver::redistribution_function;
 
 /// The generated function for the 4-cable planar robots.
 fn function() -> Function {
-    redistribution_function(3, 4).expect("schedules")
+    redistribution_function(3, 4, &test_weights(taut_core::Dof::PlanarXz)).expect("schedules")
 }
 
 /// `v / ‖v‖` with `v_i = (−1)^i det J_{−i}`, the unit null vector of Jᵀ (m = n + 1).
@@ -33,7 +33,7 @@ fn unit_null_vector(j: &DMatrix<f64>) -> Vec<f64> {
 
 /// The generated function for `robot`'s dimensions.
 fn function_for(robot: &taut_model::Robot) -> Function {
-    redistribution_function(robot.n(), robot.m()).expect("schedules")
+    redistribution_function(robot.n(), robot.m(), &test_weights(robot.dof)).expect("schedules")
 }
 
 #[test]

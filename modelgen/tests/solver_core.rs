@@ -252,12 +252,14 @@ fn core_flags_every_infeasible_wrench_outside_the_tolerance_band() {
 }
 
 #[test]
-fn fallback_misses_the_wrench_by_at_most_the_margin() {
-    // For an infeasible wrench the forces before clamping violate the box by exactly the
-    // margin t*: the clamped forces miss the wrench, but no forces in the box could do
-    // better in the largest violation. Checked through the wrench error: forces at most t*
-    // outside the box, clamped, move by at most t*.
+fn fallback_misses_the_wrench_by_at_most_the_margin_bound() {
+    // Some box point (the clamped wrench-exact forces with the smallest largest violation
+    // t*) misses the wrench by at most t* ‖J‖₁ in every coordinate; the weighted fallback
+    // minimises ‖W (Jᵀu + w)‖₂ over the box, so its weighted error is at most
+    // ‖W‖∞ √n t* ‖J‖₁.
     let robot = robot("spatial-cube8");
+    let weights = test_weights(robot.dof);
+    let w_max = weights.iter().copied().fold(0.0, f64::max);
     let mut rng = rng(150);
     let (mut checked, mut worst): (usize, f64) = (0, 0.0);
     while checked < 300 {
@@ -269,21 +271,24 @@ fn fallback_misses_the_wrench_by_at_most_the_margin() {
         }
         let result = core_cold(&j, &w, robot.limits);
         assert_eq!(result.status, RedistributionStatus::Infeasible);
-        // Some wrench-exact u₀ has max violation t*; the returned u = clamp(u₀).
         let u = DVector::from_column_slice(&result.u);
         let j_norm = (0..6)
             .map(|k| j.column(k).iter().map(|x| x.abs()).sum::<f64>())
             .fold(0.0, f64::max);
-        let residual = (j.transpose() * &u + &w).amax();
+        let e = j.transpose() * &u + &w;
+        let weighted = (0..6)
+            .map(|k| (weights[k] * e[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let bound = w_max * 6f64.sqrt() * t * j_norm;
         assert!(
-            residual <= t * j_norm * (1.0 + 1e-9) + 1e-9,
-            "wrench error {residual} > t* ‖J‖₁ = {}",
-            t * j_norm
+            weighted <= bound * (1.0 + 1e-9) + 1e-9,
+            "weighted wrench error {weighted} > {bound}"
         );
-        worst = worst.max(residual / (t * j_norm));
+        worst = worst.max(weighted / bound);
         checked += 1;
     }
-    println!("fallback wrench error / (t* ‖J‖₁) ≤ {worst:.3}");
+    println!("fallback weighted wrench error / (‖W‖∞ √n t* ‖J‖₁) ≤ {worst:.3}");
 }
 
 #[test]

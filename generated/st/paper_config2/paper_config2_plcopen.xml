@@ -16,7 +16,7 @@ Operations per function block:
 - FB_NullSpace: 101 ops (add 16, sub 20, mul 50, div 4, neg 1, sqrt 4, sin 1, cos 1, max 4)
 - FB_FkStep: 173 ops (add 36, sub 33, mul 81, div 7, sqrt 7, sin 1, cos 1, max 7)
 - FB_Velocity: 164 ops (add 32, sub 27, mul 81, div 7, neg 1, sqrt 7, sin 1, cos 1, max 7)
-- FB_Redistribute: 397 ops (add 80, sub 43, mul 155, div 14, neg 13, sqrt 4, abs 24, min 8, max 45, select 11)
+- FB_Redistribute: 2787 ops (add 870, sub 173, mul 1049, div 24, neg 79, sqrt 14, abs 24, min 96, max 156, select 302)
 - FB_LawIntegral: 335 ops (add 61, sub 49, mul 137, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 14, select 15)
 - FB_LawTerminal: 313 ops (add 45, sub 47, mul 121, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 17, select 15)
 - FB_CableRates: 84 ops (add 13, sub 17, mul 38, div 4, neg 2, sqrt 4, sin 1, cos 1, max 4)
@@ -2914,10 +2914,2400 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT417"><type><LREAL /></type></variable>
             <variable name="fT418"><type><LREAL /></type></variable>
             <variable name="fT420"><type><LREAL /></type></variable>
-            <variable name="fT421"><type><LREAL /></type></variable>
             <variable name="fT422"><type><LREAL /></type></variable>
             <variable name="fT423"><type><LREAL /></type></variable>
             <variable name="fT424"><type><LREAL /></type></variable>
+            <variable name="fT425"><type><LREAL /></type></variable>
+            <variable name="fT426"><type><LREAL /></type></variable>
+            <variable name="fT427"><type><LREAL /></type></variable>
+            <variable name="fT428"><type><LREAL /></type></variable>
+            <variable name="fT429"><type><LREAL /></type></variable>
+            <variable name="fT430"><type><LREAL /></type></variable>
+            <variable name="fT431"><type><LREAL /></type></variable>
+            <variable name="fT432"><type><LREAL /></type></variable>
+            <variable name="fT433"><type><LREAL /></type></variable>
+            <variable name="fT434"><type><LREAL /></type></variable>
+            <variable name="fT435"><type><LREAL /></type></variable>
+            <variable name="fT436"><type><LREAL /></type></variable>
+            <variable name="fT437"><type><LREAL /></type></variable>
+            <variable name="fT438"><type><LREAL /></type></variable>
+            <variable name="fT439"><type><LREAL /></type></variable>
+            <variable name="fT440"><type><LREAL /></type></variable>
+            <variable name="fT441"><type><LREAL /></type></variable>
+            <variable name="fT442"><type><LREAL /></type></variable>
+            <variable name="fT443"><type><LREAL /></type></variable>
+            <variable name="fT444"><type><LREAL /></type></variable>
+            <variable name="fT445"><type><LREAL /></type></variable>
+            <variable name="fT446"><type><LREAL /></type></variable>
+            <variable name="fT447"><type><LREAL /></type></variable>
+            <variable name="fT448"><type><LREAL /></type></variable>
+            <variable name="fT449"><type><LREAL /></type></variable>
+            <variable name="fT450"><type><LREAL /></type></variable>
+            <variable name="fT451"><type><LREAL /></type></variable>
+            <variable name="fT452"><type><LREAL /></type></variable>
+            <variable name="fT453"><type><LREAL /></type></variable>
+            <variable name="fT454"><type><LREAL /></type></variable>
+            <variable name="fT455"><type><LREAL /></type></variable>
+            <variable name="fT456"><type><LREAL /></type></variable>
+            <variable name="fT457"><type><LREAL /></type></variable>
+            <variable name="fT458"><type><LREAL /></type></variable>
+            <variable name="fT459"><type><LREAL /></type></variable>
+            <variable name="fT460"><type><LREAL /></type></variable>
+            <variable name="fT461"><type><LREAL /></type></variable>
+            <variable name="fT462"><type><LREAL /></type></variable>
+            <variable name="fT463"><type><LREAL /></type></variable>
+            <variable name="fT464"><type><LREAL /></type></variable>
+            <variable name="fT465"><type><LREAL /></type></variable>
+            <variable name="fT466"><type><LREAL /></type></variable>
+            <variable name="fT467"><type><LREAL /></type></variable>
+            <variable name="fT468"><type><LREAL /></type></variable>
+            <variable name="fT469"><type><LREAL /></type></variable>
+            <variable name="fT470"><type><LREAL /></type></variable>
+            <variable name="fT471"><type><LREAL /></type></variable>
+            <variable name="fT472"><type><LREAL /></type></variable>
+            <variable name="fT473"><type><LREAL /></type></variable>
+            <variable name="fT474"><type><LREAL /></type></variable>
+            <variable name="fT475"><type><LREAL /></type></variable>
+            <variable name="fT476"><type><LREAL /></type></variable>
+            <variable name="fT477"><type><LREAL /></type></variable>
+            <variable name="fT478"><type><LREAL /></type></variable>
+            <variable name="fT479"><type><LREAL /></type></variable>
+            <variable name="fT480"><type><LREAL /></type></variable>
+            <variable name="fT481"><type><LREAL /></type></variable>
+            <variable name="fT482"><type><LREAL /></type></variable>
+            <variable name="fT483"><type><LREAL /></type></variable>
+            <variable name="fT484"><type><LREAL /></type></variable>
+            <variable name="fT485"><type><LREAL /></type></variable>
+            <variable name="fT486"><type><LREAL /></type></variable>
+            <variable name="fT487"><type><LREAL /></type></variable>
+            <variable name="fT488"><type><LREAL /></type></variable>
+            <variable name="fT489"><type><LREAL /></type></variable>
+            <variable name="fT490"><type><LREAL /></type></variable>
+            <variable name="fT491"><type><LREAL /></type></variable>
+            <variable name="fT492"><type><LREAL /></type></variable>
+            <variable name="fT493"><type><LREAL /></type></variable>
+            <variable name="fT494"><type><LREAL /></type></variable>
+            <variable name="fT495"><type><LREAL /></type></variable>
+            <variable name="fT496"><type><LREAL /></type></variable>
+            <variable name="fT497"><type><LREAL /></type></variable>
+            <variable name="fT498"><type><LREAL /></type></variable>
+            <variable name="fT499"><type><LREAL /></type></variable>
+            <variable name="fT500"><type><LREAL /></type></variable>
+            <variable name="fT501"><type><LREAL /></type></variable>
+            <variable name="fT502"><type><LREAL /></type></variable>
+            <variable name="fT503"><type><LREAL /></type></variable>
+            <variable name="fT504"><type><LREAL /></type></variable>
+            <variable name="fT505"><type><LREAL /></type></variable>
+            <variable name="fT506"><type><LREAL /></type></variable>
+            <variable name="fT507"><type><LREAL /></type></variable>
+            <variable name="fT508"><type><LREAL /></type></variable>
+            <variable name="fT509"><type><LREAL /></type></variable>
+            <variable name="fT510"><type><LREAL /></type></variable>
+            <variable name="fT511"><type><LREAL /></type></variable>
+            <variable name="fT512"><type><LREAL /></type></variable>
+            <variable name="fT513"><type><LREAL /></type></variable>
+            <variable name="fT514"><type><LREAL /></type></variable>
+            <variable name="fT515"><type><LREAL /></type></variable>
+            <variable name="fT516"><type><LREAL /></type></variable>
+            <variable name="fT517"><type><LREAL /></type></variable>
+            <variable name="fT518"><type><LREAL /></type></variable>
+            <variable name="fT519"><type><LREAL /></type></variable>
+            <variable name="fT520"><type><LREAL /></type></variable>
+            <variable name="fT521"><type><LREAL /></type></variable>
+            <variable name="fT522"><type><LREAL /></type></variable>
+            <variable name="fT523"><type><LREAL /></type></variable>
+            <variable name="fT524"><type><LREAL /></type></variable>
+            <variable name="fT525"><type><LREAL /></type></variable>
+            <variable name="fT526"><type><LREAL /></type></variable>
+            <variable name="fT527"><type><LREAL /></type></variable>
+            <variable name="fT528"><type><LREAL /></type></variable>
+            <variable name="fT529"><type><LREAL /></type></variable>
+            <variable name="fT530"><type><LREAL /></type></variable>
+            <variable name="fT531"><type><LREAL /></type></variable>
+            <variable name="fT532"><type><LREAL /></type></variable>
+            <variable name="fT533"><type><LREAL /></type></variable>
+            <variable name="fT534"><type><LREAL /></type></variable>
+            <variable name="fT535"><type><LREAL /></type></variable>
+            <variable name="fT536"><type><LREAL /></type></variable>
+            <variable name="fT537"><type><LREAL /></type></variable>
+            <variable name="fT538"><type><LREAL /></type></variable>
+            <variable name="fT539"><type><LREAL /></type></variable>
+            <variable name="fT540"><type><LREAL /></type></variable>
+            <variable name="fT541"><type><LREAL /></type></variable>
+            <variable name="fT542"><type><LREAL /></type></variable>
+            <variable name="fT543"><type><LREAL /></type></variable>
+            <variable name="fT544"><type><LREAL /></type></variable>
+            <variable name="fT545"><type><LREAL /></type></variable>
+            <variable name="fT546"><type><LREAL /></type></variable>
+            <variable name="fT547"><type><LREAL /></type></variable>
+            <variable name="fT548"><type><LREAL /></type></variable>
+            <variable name="fT549"><type><LREAL /></type></variable>
+            <variable name="fT550"><type><LREAL /></type></variable>
+            <variable name="fT551"><type><LREAL /></type></variable>
+            <variable name="fT552"><type><LREAL /></type></variable>
+            <variable name="fT553"><type><LREAL /></type></variable>
+            <variable name="fT554"><type><LREAL /></type></variable>
+            <variable name="fT555"><type><LREAL /></type></variable>
+            <variable name="fT556"><type><LREAL /></type></variable>
+            <variable name="fT557"><type><LREAL /></type></variable>
+            <variable name="fT558"><type><LREAL /></type></variable>
+            <variable name="fT559"><type><LREAL /></type></variable>
+            <variable name="fT560"><type><LREAL /></type></variable>
+            <variable name="fT561"><type><LREAL /></type></variable>
+            <variable name="fT562"><type><LREAL /></type></variable>
+            <variable name="fT563"><type><LREAL /></type></variable>
+            <variable name="fT564"><type><LREAL /></type></variable>
+            <variable name="fT565"><type><LREAL /></type></variable>
+            <variable name="fT566"><type><LREAL /></type></variable>
+            <variable name="fT567"><type><LREAL /></type></variable>
+            <variable name="fT568"><type><LREAL /></type></variable>
+            <variable name="fT569"><type><LREAL /></type></variable>
+            <variable name="fT570"><type><LREAL /></type></variable>
+            <variable name="fT571"><type><LREAL /></type></variable>
+            <variable name="fT572"><type><LREAL /></type></variable>
+            <variable name="fT573"><type><LREAL /></type></variable>
+            <variable name="fT574"><type><LREAL /></type></variable>
+            <variable name="fT575"><type><LREAL /></type></variable>
+            <variable name="fT576"><type><LREAL /></type></variable>
+            <variable name="fT577"><type><LREAL /></type></variable>
+            <variable name="fT578"><type><LREAL /></type></variable>
+            <variable name="fT579"><type><LREAL /></type></variable>
+            <variable name="fT580"><type><LREAL /></type></variable>
+            <variable name="fT581"><type><LREAL /></type></variable>
+            <variable name="fT582"><type><LREAL /></type></variable>
+            <variable name="fT583"><type><LREAL /></type></variable>
+            <variable name="fT584"><type><LREAL /></type></variable>
+            <variable name="fT585"><type><LREAL /></type></variable>
+            <variable name="fT586"><type><LREAL /></type></variable>
+            <variable name="fT587"><type><LREAL /></type></variable>
+            <variable name="fT588"><type><LREAL /></type></variable>
+            <variable name="fT589"><type><LREAL /></type></variable>
+            <variable name="fT590"><type><LREAL /></type></variable>
+            <variable name="fT591"><type><LREAL /></type></variable>
+            <variable name="fT592"><type><LREAL /></type></variable>
+            <variable name="fT593"><type><LREAL /></type></variable>
+            <variable name="fT594"><type><LREAL /></type></variable>
+            <variable name="fT595"><type><LREAL /></type></variable>
+            <variable name="fT596"><type><LREAL /></type></variable>
+            <variable name="fT597"><type><LREAL /></type></variable>
+            <variable name="fT598"><type><LREAL /></type></variable>
+            <variable name="fT599"><type><LREAL /></type></variable>
+            <variable name="fT600"><type><LREAL /></type></variable>
+            <variable name="fT601"><type><LREAL /></type></variable>
+            <variable name="fT602"><type><LREAL /></type></variable>
+            <variable name="fT603"><type><LREAL /></type></variable>
+            <variable name="fT604"><type><LREAL /></type></variable>
+            <variable name="fT605"><type><LREAL /></type></variable>
+            <variable name="fT606"><type><LREAL /></type></variable>
+            <variable name="fT607"><type><LREAL /></type></variable>
+            <variable name="fT608"><type><LREAL /></type></variable>
+            <variable name="fT609"><type><LREAL /></type></variable>
+            <variable name="fT610"><type><LREAL /></type></variable>
+            <variable name="fT611"><type><LREAL /></type></variable>
+            <variable name="fT612"><type><LREAL /></type></variable>
+            <variable name="fT613"><type><LREAL /></type></variable>
+            <variable name="fT614"><type><LREAL /></type></variable>
+            <variable name="fT615"><type><LREAL /></type></variable>
+            <variable name="fT616"><type><LREAL /></type></variable>
+            <variable name="fT617"><type><LREAL /></type></variable>
+            <variable name="fT618"><type><LREAL /></type></variable>
+            <variable name="fT619"><type><LREAL /></type></variable>
+            <variable name="fT620"><type><LREAL /></type></variable>
+            <variable name="fT621"><type><LREAL /></type></variable>
+            <variable name="fT622"><type><LREAL /></type></variable>
+            <variable name="fT623"><type><LREAL /></type></variable>
+            <variable name="fT624"><type><LREAL /></type></variable>
+            <variable name="fT625"><type><LREAL /></type></variable>
+            <variable name="fT626"><type><LREAL /></type></variable>
+            <variable name="fT627"><type><LREAL /></type></variable>
+            <variable name="fT628"><type><LREAL /></type></variable>
+            <variable name="fT629"><type><LREAL /></type></variable>
+            <variable name="fT630"><type><LREAL /></type></variable>
+            <variable name="fT631"><type><LREAL /></type></variable>
+            <variable name="fT632"><type><LREAL /></type></variable>
+            <variable name="fT633"><type><LREAL /></type></variable>
+            <variable name="fT634"><type><LREAL /></type></variable>
+            <variable name="fT635"><type><LREAL /></type></variable>
+            <variable name="fT636"><type><LREAL /></type></variable>
+            <variable name="fT637"><type><LREAL /></type></variable>
+            <variable name="fT638"><type><LREAL /></type></variable>
+            <variable name="fT639"><type><LREAL /></type></variable>
+            <variable name="fT640"><type><LREAL /></type></variable>
+            <variable name="fT641"><type><LREAL /></type></variable>
+            <variable name="fT642"><type><LREAL /></type></variable>
+            <variable name="fT643"><type><LREAL /></type></variable>
+            <variable name="fT644"><type><LREAL /></type></variable>
+            <variable name="fT645"><type><LREAL /></type></variable>
+            <variable name="fT646"><type><LREAL /></type></variable>
+            <variable name="fT647"><type><LREAL /></type></variable>
+            <variable name="fT648"><type><LREAL /></type></variable>
+            <variable name="fT649"><type><LREAL /></type></variable>
+            <variable name="fT650"><type><LREAL /></type></variable>
+            <variable name="fT651"><type><LREAL /></type></variable>
+            <variable name="fT652"><type><LREAL /></type></variable>
+            <variable name="fT653"><type><LREAL /></type></variable>
+            <variable name="fT654"><type><LREAL /></type></variable>
+            <variable name="fT655"><type><LREAL /></type></variable>
+            <variable name="fT656"><type><LREAL /></type></variable>
+            <variable name="fT657"><type><LREAL /></type></variable>
+            <variable name="fT658"><type><LREAL /></type></variable>
+            <variable name="fT659"><type><LREAL /></type></variable>
+            <variable name="fT660"><type><LREAL /></type></variable>
+            <variable name="fT661"><type><LREAL /></type></variable>
+            <variable name="fT662"><type><LREAL /></type></variable>
+            <variable name="fT663"><type><LREAL /></type></variable>
+            <variable name="fT664"><type><LREAL /></type></variable>
+            <variable name="fT665"><type><LREAL /></type></variable>
+            <variable name="fT666"><type><LREAL /></type></variable>
+            <variable name="fT667"><type><LREAL /></type></variable>
+            <variable name="fT668"><type><LREAL /></type></variable>
+            <variable name="fT669"><type><LREAL /></type></variable>
+            <variable name="fT670"><type><LREAL /></type></variable>
+            <variable name="fT671"><type><LREAL /></type></variable>
+            <variable name="fT672"><type><LREAL /></type></variable>
+            <variable name="fT673"><type><LREAL /></type></variable>
+            <variable name="fT674"><type><LREAL /></type></variable>
+            <variable name="fT675"><type><LREAL /></type></variable>
+            <variable name="fT676"><type><LREAL /></type></variable>
+            <variable name="fT677"><type><LREAL /></type></variable>
+            <variable name="fT678"><type><LREAL /></type></variable>
+            <variable name="fT679"><type><LREAL /></type></variable>
+            <variable name="fT680"><type><LREAL /></type></variable>
+            <variable name="fT681"><type><LREAL /></type></variable>
+            <variable name="fT682"><type><LREAL /></type></variable>
+            <variable name="fT683"><type><LREAL /></type></variable>
+            <variable name="fT684"><type><LREAL /></type></variable>
+            <variable name="fT685"><type><LREAL /></type></variable>
+            <variable name="fT686"><type><LREAL /></type></variable>
+            <variable name="fT687"><type><LREAL /></type></variable>
+            <variable name="fT688"><type><LREAL /></type></variable>
+            <variable name="fT689"><type><LREAL /></type></variable>
+            <variable name="fT690"><type><LREAL /></type></variable>
+            <variable name="fT691"><type><LREAL /></type></variable>
+            <variable name="fT692"><type><LREAL /></type></variable>
+            <variable name="fT693"><type><LREAL /></type></variable>
+            <variable name="fT694"><type><LREAL /></type></variable>
+            <variable name="fT695"><type><LREAL /></type></variable>
+            <variable name="fT696"><type><LREAL /></type></variable>
+            <variable name="fT697"><type><LREAL /></type></variable>
+            <variable name="fT698"><type><LREAL /></type></variable>
+            <variable name="fT699"><type><LREAL /></type></variable>
+            <variable name="fT700"><type><LREAL /></type></variable>
+            <variable name="fT701"><type><LREAL /></type></variable>
+            <variable name="fT702"><type><LREAL /></type></variable>
+            <variable name="fT703"><type><LREAL /></type></variable>
+            <variable name="fT704"><type><LREAL /></type></variable>
+            <variable name="fT705"><type><LREAL /></type></variable>
+            <variable name="fT706"><type><LREAL /></type></variable>
+            <variable name="fT707"><type><LREAL /></type></variable>
+            <variable name="fT708"><type><LREAL /></type></variable>
+            <variable name="fT709"><type><LREAL /></type></variable>
+            <variable name="fT710"><type><LREAL /></type></variable>
+            <variable name="fT711"><type><LREAL /></type></variable>
+            <variable name="fT712"><type><LREAL /></type></variable>
+            <variable name="fT713"><type><LREAL /></type></variable>
+            <variable name="fT714"><type><LREAL /></type></variable>
+            <variable name="fT715"><type><LREAL /></type></variable>
+            <variable name="fT716"><type><LREAL /></type></variable>
+            <variable name="fT717"><type><LREAL /></type></variable>
+            <variable name="fT718"><type><LREAL /></type></variable>
+            <variable name="fT719"><type><LREAL /></type></variable>
+            <variable name="fT720"><type><LREAL /></type></variable>
+            <variable name="fT721"><type><LREAL /></type></variable>
+            <variable name="fT722"><type><LREAL /></type></variable>
+            <variable name="fT723"><type><LREAL /></type></variable>
+            <variable name="fT724"><type><LREAL /></type></variable>
+            <variable name="fT725"><type><LREAL /></type></variable>
+            <variable name="fT726"><type><LREAL /></type></variable>
+            <variable name="fT727"><type><LREAL /></type></variable>
+            <variable name="fT728"><type><LREAL /></type></variable>
+            <variable name="fT729"><type><LREAL /></type></variable>
+            <variable name="fT730"><type><LREAL /></type></variable>
+            <variable name="fT731"><type><LREAL /></type></variable>
+            <variable name="fT732"><type><LREAL /></type></variable>
+            <variable name="fT733"><type><LREAL /></type></variable>
+            <variable name="fT734"><type><LREAL /></type></variable>
+            <variable name="fT735"><type><LREAL /></type></variable>
+            <variable name="fT736"><type><LREAL /></type></variable>
+            <variable name="fT737"><type><LREAL /></type></variable>
+            <variable name="fT738"><type><LREAL /></type></variable>
+            <variable name="fT739"><type><LREAL /></type></variable>
+            <variable name="fT740"><type><LREAL /></type></variable>
+            <variable name="fT741"><type><LREAL /></type></variable>
+            <variable name="fT742"><type><LREAL /></type></variable>
+            <variable name="fT743"><type><LREAL /></type></variable>
+            <variable name="fT744"><type><LREAL /></type></variable>
+            <variable name="fT745"><type><LREAL /></type></variable>
+            <variable name="fT746"><type><LREAL /></type></variable>
+            <variable name="fT747"><type><LREAL /></type></variable>
+            <variable name="fT748"><type><LREAL /></type></variable>
+            <variable name="fT749"><type><LREAL /></type></variable>
+            <variable name="fT750"><type><LREAL /></type></variable>
+            <variable name="fT751"><type><LREAL /></type></variable>
+            <variable name="fT752"><type><LREAL /></type></variable>
+            <variable name="fT753"><type><LREAL /></type></variable>
+            <variable name="fT754"><type><LREAL /></type></variable>
+            <variable name="fT755"><type><LREAL /></type></variable>
+            <variable name="fT756"><type><LREAL /></type></variable>
+            <variable name="fT757"><type><LREAL /></type></variable>
+            <variable name="fT758"><type><LREAL /></type></variable>
+            <variable name="fT759"><type><LREAL /></type></variable>
+            <variable name="fT760"><type><LREAL /></type></variable>
+            <variable name="fT761"><type><LREAL /></type></variable>
+            <variable name="fT762"><type><LREAL /></type></variable>
+            <variable name="fT763"><type><LREAL /></type></variable>
+            <variable name="fT764"><type><LREAL /></type></variable>
+            <variable name="fT765"><type><LREAL /></type></variable>
+            <variable name="fT766"><type><LREAL /></type></variable>
+            <variable name="fT767"><type><LREAL /></type></variable>
+            <variable name="fT768"><type><LREAL /></type></variable>
+            <variable name="fT769"><type><LREAL /></type></variable>
+            <variable name="fT770"><type><LREAL /></type></variable>
+            <variable name="fT771"><type><LREAL /></type></variable>
+            <variable name="fT772"><type><LREAL /></type></variable>
+            <variable name="fT773"><type><LREAL /></type></variable>
+            <variable name="fT774"><type><LREAL /></type></variable>
+            <variable name="fT775"><type><LREAL /></type></variable>
+            <variable name="fT776"><type><LREAL /></type></variable>
+            <variable name="fT777"><type><LREAL /></type></variable>
+            <variable name="fT778"><type><LREAL /></type></variable>
+            <variable name="fT779"><type><LREAL /></type></variable>
+            <variable name="fT780"><type><LREAL /></type></variable>
+            <variable name="fT781"><type><LREAL /></type></variable>
+            <variable name="fT782"><type><LREAL /></type></variable>
+            <variable name="fT783"><type><LREAL /></type></variable>
+            <variable name="fT784"><type><LREAL /></type></variable>
+            <variable name="fT785"><type><LREAL /></type></variable>
+            <variable name="fT786"><type><LREAL /></type></variable>
+            <variable name="fT787"><type><LREAL /></type></variable>
+            <variable name="fT788"><type><LREAL /></type></variable>
+            <variable name="fT789"><type><LREAL /></type></variable>
+            <variable name="fT790"><type><LREAL /></type></variable>
+            <variable name="fT791"><type><LREAL /></type></variable>
+            <variable name="fT792"><type><LREAL /></type></variable>
+            <variable name="fT793"><type><LREAL /></type></variable>
+            <variable name="fT794"><type><LREAL /></type></variable>
+            <variable name="fT795"><type><LREAL /></type></variable>
+            <variable name="fT796"><type><LREAL /></type></variable>
+            <variable name="fT797"><type><LREAL /></type></variable>
+            <variable name="fT798"><type><LREAL /></type></variable>
+            <variable name="fT799"><type><LREAL /></type></variable>
+            <variable name="fT800"><type><LREAL /></type></variable>
+            <variable name="fT801"><type><LREAL /></type></variable>
+            <variable name="fT802"><type><LREAL /></type></variable>
+            <variable name="fT803"><type><LREAL /></type></variable>
+            <variable name="fT804"><type><LREAL /></type></variable>
+            <variable name="fT805"><type><LREAL /></type></variable>
+            <variable name="fT806"><type><LREAL /></type></variable>
+            <variable name="fT807"><type><LREAL /></type></variable>
+            <variable name="fT808"><type><LREAL /></type></variable>
+            <variable name="fT809"><type><LREAL /></type></variable>
+            <variable name="fT810"><type><LREAL /></type></variable>
+            <variable name="fT811"><type><LREAL /></type></variable>
+            <variable name="fT812"><type><LREAL /></type></variable>
+            <variable name="fT813"><type><LREAL /></type></variable>
+            <variable name="fT814"><type><LREAL /></type></variable>
+            <variable name="fT815"><type><LREAL /></type></variable>
+            <variable name="fT816"><type><LREAL /></type></variable>
+            <variable name="fT817"><type><LREAL /></type></variable>
+            <variable name="fT818"><type><LREAL /></type></variable>
+            <variable name="fT819"><type><LREAL /></type></variable>
+            <variable name="fT820"><type><LREAL /></type></variable>
+            <variable name="fT821"><type><LREAL /></type></variable>
+            <variable name="fT822"><type><LREAL /></type></variable>
+            <variable name="fT823"><type><LREAL /></type></variable>
+            <variable name="fT824"><type><LREAL /></type></variable>
+            <variable name="fT825"><type><LREAL /></type></variable>
+            <variable name="fT826"><type><LREAL /></type></variable>
+            <variable name="fT827"><type><LREAL /></type></variable>
+            <variable name="fT828"><type><LREAL /></type></variable>
+            <variable name="fT829"><type><LREAL /></type></variable>
+            <variable name="fT830"><type><LREAL /></type></variable>
+            <variable name="fT831"><type><LREAL /></type></variable>
+            <variable name="fT832"><type><LREAL /></type></variable>
+            <variable name="fT833"><type><LREAL /></type></variable>
+            <variable name="fT834"><type><LREAL /></type></variable>
+            <variable name="fT835"><type><LREAL /></type></variable>
+            <variable name="fT836"><type><LREAL /></type></variable>
+            <variable name="fT837"><type><LREAL /></type></variable>
+            <variable name="fT838"><type><LREAL /></type></variable>
+            <variable name="fT839"><type><LREAL /></type></variable>
+            <variable name="fT840"><type><LREAL /></type></variable>
+            <variable name="fT841"><type><LREAL /></type></variable>
+            <variable name="fT842"><type><LREAL /></type></variable>
+            <variable name="fT843"><type><LREAL /></type></variable>
+            <variable name="fT844"><type><LREAL /></type></variable>
+            <variable name="fT845"><type><LREAL /></type></variable>
+            <variable name="fT846"><type><LREAL /></type></variable>
+            <variable name="fT847"><type><LREAL /></type></variable>
+            <variable name="fT848"><type><LREAL /></type></variable>
+            <variable name="fT849"><type><LREAL /></type></variable>
+            <variable name="fT850"><type><LREAL /></type></variable>
+            <variable name="fT851"><type><LREAL /></type></variable>
+            <variable name="fT852"><type><LREAL /></type></variable>
+            <variable name="fT853"><type><LREAL /></type></variable>
+            <variable name="fT854"><type><LREAL /></type></variable>
+            <variable name="fT855"><type><LREAL /></type></variable>
+            <variable name="fT856"><type><LREAL /></type></variable>
+            <variable name="fT857"><type><LREAL /></type></variable>
+            <variable name="fT858"><type><LREAL /></type></variable>
+            <variable name="fT859"><type><LREAL /></type></variable>
+            <variable name="fT860"><type><LREAL /></type></variable>
+            <variable name="fT861"><type><LREAL /></type></variable>
+            <variable name="fT862"><type><LREAL /></type></variable>
+            <variable name="fT863"><type><LREAL /></type></variable>
+            <variable name="fT864"><type><LREAL /></type></variable>
+            <variable name="fT865"><type><LREAL /></type></variable>
+            <variable name="fT866"><type><LREAL /></type></variable>
+            <variable name="fT867"><type><LREAL /></type></variable>
+            <variable name="fT868"><type><LREAL /></type></variable>
+            <variable name="fT869"><type><LREAL /></type></variable>
+            <variable name="fT870"><type><LREAL /></type></variable>
+            <variable name="fT871"><type><LREAL /></type></variable>
+            <variable name="fT872"><type><LREAL /></type></variable>
+            <variable name="fT873"><type><LREAL /></type></variable>
+            <variable name="fT874"><type><LREAL /></type></variable>
+            <variable name="fT875"><type><LREAL /></type></variable>
+            <variable name="fT876"><type><LREAL /></type></variable>
+            <variable name="fT877"><type><LREAL /></type></variable>
+            <variable name="fT878"><type><LREAL /></type></variable>
+            <variable name="fT879"><type><LREAL /></type></variable>
+            <variable name="fT880"><type><LREAL /></type></variable>
+            <variable name="fT881"><type><LREAL /></type></variable>
+            <variable name="fT882"><type><LREAL /></type></variable>
+            <variable name="fT883"><type><LREAL /></type></variable>
+            <variable name="fT884"><type><LREAL /></type></variable>
+            <variable name="fT885"><type><LREAL /></type></variable>
+            <variable name="fT886"><type><LREAL /></type></variable>
+            <variable name="fT887"><type><LREAL /></type></variable>
+            <variable name="fT888"><type><LREAL /></type></variable>
+            <variable name="fT889"><type><LREAL /></type></variable>
+            <variable name="fT890"><type><LREAL /></type></variable>
+            <variable name="fT891"><type><LREAL /></type></variable>
+            <variable name="fT892"><type><LREAL /></type></variable>
+            <variable name="fT893"><type><LREAL /></type></variable>
+            <variable name="fT894"><type><LREAL /></type></variable>
+            <variable name="fT895"><type><LREAL /></type></variable>
+            <variable name="fT896"><type><LREAL /></type></variable>
+            <variable name="fT897"><type><LREAL /></type></variable>
+            <variable name="fT898"><type><LREAL /></type></variable>
+            <variable name="fT899"><type><LREAL /></type></variable>
+            <variable name="fT900"><type><LREAL /></type></variable>
+            <variable name="fT901"><type><LREAL /></type></variable>
+            <variable name="fT902"><type><LREAL /></type></variable>
+            <variable name="fT903"><type><LREAL /></type></variable>
+            <variable name="fT904"><type><LREAL /></type></variable>
+            <variable name="fT905"><type><LREAL /></type></variable>
+            <variable name="fT906"><type><LREAL /></type></variable>
+            <variable name="fT907"><type><LREAL /></type></variable>
+            <variable name="fT908"><type><LREAL /></type></variable>
+            <variable name="fT909"><type><LREAL /></type></variable>
+            <variable name="fT910"><type><LREAL /></type></variable>
+            <variable name="fT911"><type><LREAL /></type></variable>
+            <variable name="fT912"><type><LREAL /></type></variable>
+            <variable name="fT913"><type><LREAL /></type></variable>
+            <variable name="fT914"><type><LREAL /></type></variable>
+            <variable name="fT915"><type><LREAL /></type></variable>
+            <variable name="fT916"><type><LREAL /></type></variable>
+            <variable name="fT917"><type><LREAL /></type></variable>
+            <variable name="fT918"><type><LREAL /></type></variable>
+            <variable name="fT919"><type><LREAL /></type></variable>
+            <variable name="fT920"><type><LREAL /></type></variable>
+            <variable name="fT921"><type><LREAL /></type></variable>
+            <variable name="fT922"><type><LREAL /></type></variable>
+            <variable name="fT923"><type><LREAL /></type></variable>
+            <variable name="fT924"><type><LREAL /></type></variable>
+            <variable name="fT925"><type><LREAL /></type></variable>
+            <variable name="fT926"><type><LREAL /></type></variable>
+            <variable name="fT927"><type><LREAL /></type></variable>
+            <variable name="fT928"><type><LREAL /></type></variable>
+            <variable name="fT929"><type><LREAL /></type></variable>
+            <variable name="fT930"><type><LREAL /></type></variable>
+            <variable name="fT931"><type><LREAL /></type></variable>
+            <variable name="fT932"><type><LREAL /></type></variable>
+            <variable name="fT933"><type><LREAL /></type></variable>
+            <variable name="fT934"><type><LREAL /></type></variable>
+            <variable name="fT935"><type><LREAL /></type></variable>
+            <variable name="fT936"><type><LREAL /></type></variable>
+            <variable name="fT937"><type><LREAL /></type></variable>
+            <variable name="fT938"><type><LREAL /></type></variable>
+            <variable name="fT939"><type><LREAL /></type></variable>
+            <variable name="fT940"><type><LREAL /></type></variable>
+            <variable name="fT941"><type><LREAL /></type></variable>
+            <variable name="fT942"><type><LREAL /></type></variable>
+            <variable name="fT943"><type><LREAL /></type></variable>
+            <variable name="fT944"><type><LREAL /></type></variable>
+            <variable name="fT945"><type><LREAL /></type></variable>
+            <variable name="fT946"><type><LREAL /></type></variable>
+            <variable name="fT947"><type><LREAL /></type></variable>
+            <variable name="fT948"><type><LREAL /></type></variable>
+            <variable name="fT949"><type><LREAL /></type></variable>
+            <variable name="fT950"><type><LREAL /></type></variable>
+            <variable name="fT951"><type><LREAL /></type></variable>
+            <variable name="fT952"><type><LREAL /></type></variable>
+            <variable name="fT953"><type><LREAL /></type></variable>
+            <variable name="fT954"><type><LREAL /></type></variable>
+            <variable name="fT955"><type><LREAL /></type></variable>
+            <variable name="fT956"><type><LREAL /></type></variable>
+            <variable name="fT957"><type><LREAL /></type></variable>
+            <variable name="fT958"><type><LREAL /></type></variable>
+            <variable name="fT959"><type><LREAL /></type></variable>
+            <variable name="fT960"><type><LREAL /></type></variable>
+            <variable name="fT961"><type><LREAL /></type></variable>
+            <variable name="fT962"><type><LREAL /></type></variable>
+            <variable name="fT963"><type><LREAL /></type></variable>
+            <variable name="fT964"><type><LREAL /></type></variable>
+            <variable name="fT965"><type><LREAL /></type></variable>
+            <variable name="fT966"><type><LREAL /></type></variable>
+            <variable name="fT967"><type><LREAL /></type></variable>
+            <variable name="fT968"><type><LREAL /></type></variable>
+            <variable name="fT969"><type><LREAL /></type></variable>
+            <variable name="fT970"><type><LREAL /></type></variable>
+            <variable name="fT971"><type><LREAL /></type></variable>
+            <variable name="fT972"><type><LREAL /></type></variable>
+            <variable name="fT973"><type><LREAL /></type></variable>
+            <variable name="fT974"><type><LREAL /></type></variable>
+            <variable name="fT975"><type><LREAL /></type></variable>
+            <variable name="fT976"><type><LREAL /></type></variable>
+            <variable name="fT977"><type><LREAL /></type></variable>
+            <variable name="fT978"><type><LREAL /></type></variable>
+            <variable name="fT979"><type><LREAL /></type></variable>
+            <variable name="fT980"><type><LREAL /></type></variable>
+            <variable name="fT981"><type><LREAL /></type></variable>
+            <variable name="fT982"><type><LREAL /></type></variable>
+            <variable name="fT983"><type><LREAL /></type></variable>
+            <variable name="fT984"><type><LREAL /></type></variable>
+            <variable name="fT985"><type><LREAL /></type></variable>
+            <variable name="fT986"><type><LREAL /></type></variable>
+            <variable name="fT987"><type><LREAL /></type></variable>
+            <variable name="fT988"><type><LREAL /></type></variable>
+            <variable name="fT989"><type><LREAL /></type></variable>
+            <variable name="fT990"><type><LREAL /></type></variable>
+            <variable name="fT991"><type><LREAL /></type></variable>
+            <variable name="fT992"><type><LREAL /></type></variable>
+            <variable name="fT993"><type><LREAL /></type></variable>
+            <variable name="fT994"><type><LREAL /></type></variable>
+            <variable name="fT995"><type><LREAL /></type></variable>
+            <variable name="fT996"><type><LREAL /></type></variable>
+            <variable name="fT997"><type><LREAL /></type></variable>
+            <variable name="fT998"><type><LREAL /></type></variable>
+            <variable name="fT999"><type><LREAL /></type></variable>
+            <variable name="fT1000"><type><LREAL /></type></variable>
+            <variable name="fT1001"><type><LREAL /></type></variable>
+            <variable name="fT1002"><type><LREAL /></type></variable>
+            <variable name="fT1003"><type><LREAL /></type></variable>
+            <variable name="fT1004"><type><LREAL /></type></variable>
+            <variable name="fT1005"><type><LREAL /></type></variable>
+            <variable name="fT1006"><type><LREAL /></type></variable>
+            <variable name="fT1007"><type><LREAL /></type></variable>
+            <variable name="fT1008"><type><LREAL /></type></variable>
+            <variable name="fT1009"><type><LREAL /></type></variable>
+            <variable name="fT1010"><type><LREAL /></type></variable>
+            <variable name="fT1011"><type><LREAL /></type></variable>
+            <variable name="fT1012"><type><LREAL /></type></variable>
+            <variable name="fT1013"><type><LREAL /></type></variable>
+            <variable name="fT1014"><type><LREAL /></type></variable>
+            <variable name="fT1015"><type><LREAL /></type></variable>
+            <variable name="fT1016"><type><LREAL /></type></variable>
+            <variable name="fT1017"><type><LREAL /></type></variable>
+            <variable name="fT1018"><type><LREAL /></type></variable>
+            <variable name="fT1019"><type><LREAL /></type></variable>
+            <variable name="fT1020"><type><LREAL /></type></variable>
+            <variable name="fT1021"><type><LREAL /></type></variable>
+            <variable name="fT1022"><type><LREAL /></type></variable>
+            <variable name="fT1023"><type><LREAL /></type></variable>
+            <variable name="fT1024"><type><LREAL /></type></variable>
+            <variable name="fT1025"><type><LREAL /></type></variable>
+            <variable name="fT1026"><type><LREAL /></type></variable>
+            <variable name="fT1027"><type><LREAL /></type></variable>
+            <variable name="fT1028"><type><LREAL /></type></variable>
+            <variable name="fT1029"><type><LREAL /></type></variable>
+            <variable name="fT1030"><type><LREAL /></type></variable>
+            <variable name="fT1031"><type><LREAL /></type></variable>
+            <variable name="fT1032"><type><LREAL /></type></variable>
+            <variable name="fT1033"><type><LREAL /></type></variable>
+            <variable name="fT1034"><type><LREAL /></type></variable>
+            <variable name="fT1035"><type><LREAL /></type></variable>
+            <variable name="fT1036"><type><LREAL /></type></variable>
+            <variable name="fT1037"><type><LREAL /></type></variable>
+            <variable name="fT1038"><type><LREAL /></type></variable>
+            <variable name="fT1039"><type><LREAL /></type></variable>
+            <variable name="fT1040"><type><LREAL /></type></variable>
+            <variable name="fT1041"><type><LREAL /></type></variable>
+            <variable name="fT1042"><type><LREAL /></type></variable>
+            <variable name="fT1043"><type><LREAL /></type></variable>
+            <variable name="fT1044"><type><LREAL /></type></variable>
+            <variable name="fT1045"><type><LREAL /></type></variable>
+            <variable name="fT1046"><type><LREAL /></type></variable>
+            <variable name="fT1047"><type><LREAL /></type></variable>
+            <variable name="fT1048"><type><LREAL /></type></variable>
+            <variable name="fT1049"><type><LREAL /></type></variable>
+            <variable name="fT1050"><type><LREAL /></type></variable>
+            <variable name="fT1051"><type><LREAL /></type></variable>
+            <variable name="fT1052"><type><LREAL /></type></variable>
+            <variable name="fT1053"><type><LREAL /></type></variable>
+            <variable name="fT1054"><type><LREAL /></type></variable>
+            <variable name="fT1055"><type><LREAL /></type></variable>
+            <variable name="fT1056"><type><LREAL /></type></variable>
+            <variable name="fT1057"><type><LREAL /></type></variable>
+            <variable name="fT1058"><type><LREAL /></type></variable>
+            <variable name="fT1059"><type><LREAL /></type></variable>
+            <variable name="fT1060"><type><LREAL /></type></variable>
+            <variable name="fT1061"><type><LREAL /></type></variable>
+            <variable name="fT1062"><type><LREAL /></type></variable>
+            <variable name="fT1063"><type><LREAL /></type></variable>
+            <variable name="fT1064"><type><LREAL /></type></variable>
+            <variable name="fT1065"><type><LREAL /></type></variable>
+            <variable name="fT1066"><type><LREAL /></type></variable>
+            <variable name="fT1067"><type><LREAL /></type></variable>
+            <variable name="fT1068"><type><LREAL /></type></variable>
+            <variable name="fT1069"><type><LREAL /></type></variable>
+            <variable name="fT1070"><type><LREAL /></type></variable>
+            <variable name="fT1071"><type><LREAL /></type></variable>
+            <variable name="fT1072"><type><LREAL /></type></variable>
+            <variable name="fT1073"><type><LREAL /></type></variable>
+            <variable name="fT1074"><type><LREAL /></type></variable>
+            <variable name="fT1075"><type><LREAL /></type></variable>
+            <variable name="fT1076"><type><LREAL /></type></variable>
+            <variable name="fT1077"><type><LREAL /></type></variable>
+            <variable name="fT1078"><type><LREAL /></type></variable>
+            <variable name="fT1079"><type><LREAL /></type></variable>
+            <variable name="fT1080"><type><LREAL /></type></variable>
+            <variable name="fT1081"><type><LREAL /></type></variable>
+            <variable name="fT1082"><type><LREAL /></type></variable>
+            <variable name="fT1083"><type><LREAL /></type></variable>
+            <variable name="fT1084"><type><LREAL /></type></variable>
+            <variable name="fT1085"><type><LREAL /></type></variable>
+            <variable name="fT1086"><type><LREAL /></type></variable>
+            <variable name="fT1087"><type><LREAL /></type></variable>
+            <variable name="fT1088"><type><LREAL /></type></variable>
+            <variable name="fT1089"><type><LREAL /></type></variable>
+            <variable name="fT1090"><type><LREAL /></type></variable>
+            <variable name="fT1091"><type><LREAL /></type></variable>
+            <variable name="fT1092"><type><LREAL /></type></variable>
+            <variable name="fT1093"><type><LREAL /></type></variable>
+            <variable name="fT1094"><type><LREAL /></type></variable>
+            <variable name="fT1095"><type><LREAL /></type></variable>
+            <variable name="fT1096"><type><LREAL /></type></variable>
+            <variable name="fT1097"><type><LREAL /></type></variable>
+            <variable name="fT1098"><type><LREAL /></type></variable>
+            <variable name="fT1099"><type><LREAL /></type></variable>
+            <variable name="fT1100"><type><LREAL /></type></variable>
+            <variable name="fT1101"><type><LREAL /></type></variable>
+            <variable name="fT1102"><type><LREAL /></type></variable>
+            <variable name="fT1103"><type><LREAL /></type></variable>
+            <variable name="fT1104"><type><LREAL /></type></variable>
+            <variable name="fT1105"><type><LREAL /></type></variable>
+            <variable name="fT1106"><type><LREAL /></type></variable>
+            <variable name="fT1107"><type><LREAL /></type></variable>
+            <variable name="fT1108"><type><LREAL /></type></variable>
+            <variable name="fT1109"><type><LREAL /></type></variable>
+            <variable name="fT1110"><type><LREAL /></type></variable>
+            <variable name="fT1111"><type><LREAL /></type></variable>
+            <variable name="fT1112"><type><LREAL /></type></variable>
+            <variable name="fT1113"><type><LREAL /></type></variable>
+            <variable name="fT1114"><type><LREAL /></type></variable>
+            <variable name="fT1115"><type><LREAL /></type></variable>
+            <variable name="fT1116"><type><LREAL /></type></variable>
+            <variable name="fT1117"><type><LREAL /></type></variable>
+            <variable name="fT1118"><type><LREAL /></type></variable>
+            <variable name="fT1119"><type><LREAL /></type></variable>
+            <variable name="fT1120"><type><LREAL /></type></variable>
+            <variable name="fT1121"><type><LREAL /></type></variable>
+            <variable name="fT1122"><type><LREAL /></type></variable>
+            <variable name="fT1123"><type><LREAL /></type></variable>
+            <variable name="fT1124"><type><LREAL /></type></variable>
+            <variable name="fT1125"><type><LREAL /></type></variable>
+            <variable name="fT1126"><type><LREAL /></type></variable>
+            <variable name="fT1127"><type><LREAL /></type></variable>
+            <variable name="fT1128"><type><LREAL /></type></variable>
+            <variable name="fT1129"><type><LREAL /></type></variable>
+            <variable name="fT1130"><type><LREAL /></type></variable>
+            <variable name="fT1131"><type><LREAL /></type></variable>
+            <variable name="fT1132"><type><LREAL /></type></variable>
+            <variable name="fT1133"><type><LREAL /></type></variable>
+            <variable name="fT1134"><type><LREAL /></type></variable>
+            <variable name="fT1135"><type><LREAL /></type></variable>
+            <variable name="fT1136"><type><LREAL /></type></variable>
+            <variable name="fT1137"><type><LREAL /></type></variable>
+            <variable name="fT1138"><type><LREAL /></type></variable>
+            <variable name="fT1139"><type><LREAL /></type></variable>
+            <variable name="fT1140"><type><LREAL /></type></variable>
+            <variable name="fT1141"><type><LREAL /></type></variable>
+            <variable name="fT1142"><type><LREAL /></type></variable>
+            <variable name="fT1143"><type><LREAL /></type></variable>
+            <variable name="fT1144"><type><LREAL /></type></variable>
+            <variable name="fT1145"><type><LREAL /></type></variable>
+            <variable name="fT1146"><type><LREAL /></type></variable>
+            <variable name="fT1147"><type><LREAL /></type></variable>
+            <variable name="fT1148"><type><LREAL /></type></variable>
+            <variable name="fT1149"><type><LREAL /></type></variable>
+            <variable name="fT1150"><type><LREAL /></type></variable>
+            <variable name="fT1151"><type><LREAL /></type></variable>
+            <variable name="fT1152"><type><LREAL /></type></variable>
+            <variable name="fT1153"><type><LREAL /></type></variable>
+            <variable name="fT1154"><type><LREAL /></type></variable>
+            <variable name="fT1155"><type><LREAL /></type></variable>
+            <variable name="fT1156"><type><LREAL /></type></variable>
+            <variable name="fT1157"><type><LREAL /></type></variable>
+            <variable name="fT1158"><type><LREAL /></type></variable>
+            <variable name="fT1159"><type><LREAL /></type></variable>
+            <variable name="fT1160"><type><LREAL /></type></variable>
+            <variable name="fT1161"><type><LREAL /></type></variable>
+            <variable name="fT1162"><type><LREAL /></type></variable>
+            <variable name="fT1163"><type><LREAL /></type></variable>
+            <variable name="fT1164"><type><LREAL /></type></variable>
+            <variable name="fT1165"><type><LREAL /></type></variable>
+            <variable name="fT1166"><type><LREAL /></type></variable>
+            <variable name="fT1167"><type><LREAL /></type></variable>
+            <variable name="fT1168"><type><LREAL /></type></variable>
+            <variable name="fT1169"><type><LREAL /></type></variable>
+            <variable name="fT1170"><type><LREAL /></type></variable>
+            <variable name="fT1171"><type><LREAL /></type></variable>
+            <variable name="fT1172"><type><LREAL /></type></variable>
+            <variable name="fT1173"><type><LREAL /></type></variable>
+            <variable name="fT1174"><type><LREAL /></type></variable>
+            <variable name="fT1175"><type><LREAL /></type></variable>
+            <variable name="fT1176"><type><LREAL /></type></variable>
+            <variable name="fT1177"><type><LREAL /></type></variable>
+            <variable name="fT1178"><type><LREAL /></type></variable>
+            <variable name="fT1179"><type><LREAL /></type></variable>
+            <variable name="fT1180"><type><LREAL /></type></variable>
+            <variable name="fT1181"><type><LREAL /></type></variable>
+            <variable name="fT1182"><type><LREAL /></type></variable>
+            <variable name="fT1183"><type><LREAL /></type></variable>
+            <variable name="fT1184"><type><LREAL /></type></variable>
+            <variable name="fT1185"><type><LREAL /></type></variable>
+            <variable name="fT1186"><type><LREAL /></type></variable>
+            <variable name="fT1187"><type><LREAL /></type></variable>
+            <variable name="fT1188"><type><LREAL /></type></variable>
+            <variable name="fT1189"><type><LREAL /></type></variable>
+            <variable name="fT1190"><type><LREAL /></type></variable>
+            <variable name="fT1191"><type><LREAL /></type></variable>
+            <variable name="fT1192"><type><LREAL /></type></variable>
+            <variable name="fT1193"><type><LREAL /></type></variable>
+            <variable name="fT1194"><type><LREAL /></type></variable>
+            <variable name="fT1195"><type><LREAL /></type></variable>
+            <variable name="fT1196"><type><LREAL /></type></variable>
+            <variable name="fT1197"><type><LREAL /></type></variable>
+            <variable name="fT1198"><type><LREAL /></type></variable>
+            <variable name="fT1199"><type><LREAL /></type></variable>
+            <variable name="fT1200"><type><LREAL /></type></variable>
+            <variable name="fT1201"><type><LREAL /></type></variable>
+            <variable name="fT1202"><type><LREAL /></type></variable>
+            <variable name="fT1203"><type><LREAL /></type></variable>
+            <variable name="fT1204"><type><LREAL /></type></variable>
+            <variable name="fT1205"><type><LREAL /></type></variable>
+            <variable name="fT1206"><type><LREAL /></type></variable>
+            <variable name="fT1207"><type><LREAL /></type></variable>
+            <variable name="fT1208"><type><LREAL /></type></variable>
+            <variable name="fT1209"><type><LREAL /></type></variable>
+            <variable name="fT1210"><type><LREAL /></type></variable>
+            <variable name="fT1211"><type><LREAL /></type></variable>
+            <variable name="fT1212"><type><LREAL /></type></variable>
+            <variable name="fT1213"><type><LREAL /></type></variable>
+            <variable name="fT1214"><type><LREAL /></type></variable>
+            <variable name="fT1215"><type><LREAL /></type></variable>
+            <variable name="fT1216"><type><LREAL /></type></variable>
+            <variable name="fT1217"><type><LREAL /></type></variable>
+            <variable name="fT1218"><type><LREAL /></type></variable>
+            <variable name="fT1219"><type><LREAL /></type></variable>
+            <variable name="fT1220"><type><LREAL /></type></variable>
+            <variable name="fT1221"><type><LREAL /></type></variable>
+            <variable name="fT1222"><type><LREAL /></type></variable>
+            <variable name="fT1223"><type><LREAL /></type></variable>
+            <variable name="fT1224"><type><LREAL /></type></variable>
+            <variable name="fT1225"><type><LREAL /></type></variable>
+            <variable name="fT1226"><type><LREAL /></type></variable>
+            <variable name="fT1227"><type><LREAL /></type></variable>
+            <variable name="fT1228"><type><LREAL /></type></variable>
+            <variable name="fT1229"><type><LREAL /></type></variable>
+            <variable name="fT1230"><type><LREAL /></type></variable>
+            <variable name="fT1231"><type><LREAL /></type></variable>
+            <variable name="fT1232"><type><LREAL /></type></variable>
+            <variable name="fT1233"><type><LREAL /></type></variable>
+            <variable name="fT1234"><type><LREAL /></type></variable>
+            <variable name="fT1235"><type><LREAL /></type></variable>
+            <variable name="fT1236"><type><LREAL /></type></variable>
+            <variable name="fT1237"><type><LREAL /></type></variable>
+            <variable name="fT1238"><type><LREAL /></type></variable>
+            <variable name="fT1239"><type><LREAL /></type></variable>
+            <variable name="fT1240"><type><LREAL /></type></variable>
+            <variable name="fT1241"><type><LREAL /></type></variable>
+            <variable name="fT1242"><type><LREAL /></type></variable>
+            <variable name="fT1243"><type><LREAL /></type></variable>
+            <variable name="fT1244"><type><LREAL /></type></variable>
+            <variable name="fT1245"><type><LREAL /></type></variable>
+            <variable name="fT1246"><type><LREAL /></type></variable>
+            <variable name="fT1247"><type><LREAL /></type></variable>
+            <variable name="fT1248"><type><LREAL /></type></variable>
+            <variable name="fT1249"><type><LREAL /></type></variable>
+            <variable name="fT1250"><type><LREAL /></type></variable>
+            <variable name="fT1251"><type><LREAL /></type></variable>
+            <variable name="fT1252"><type><LREAL /></type></variable>
+            <variable name="fT1253"><type><LREAL /></type></variable>
+            <variable name="fT1254"><type><LREAL /></type></variable>
+            <variable name="fT1255"><type><LREAL /></type></variable>
+            <variable name="fT1256"><type><LREAL /></type></variable>
+            <variable name="fT1257"><type><LREAL /></type></variable>
+            <variable name="fT1258"><type><LREAL /></type></variable>
+            <variable name="fT1259"><type><LREAL /></type></variable>
+            <variable name="fT1260"><type><LREAL /></type></variable>
+            <variable name="fT1261"><type><LREAL /></type></variable>
+            <variable name="fT1262"><type><LREAL /></type></variable>
+            <variable name="fT1263"><type><LREAL /></type></variable>
+            <variable name="fT1264"><type><LREAL /></type></variable>
+            <variable name="fT1265"><type><LREAL /></type></variable>
+            <variable name="fT1266"><type><LREAL /></type></variable>
+            <variable name="fT1267"><type><LREAL /></type></variable>
+            <variable name="fT1268"><type><LREAL /></type></variable>
+            <variable name="fT1269"><type><LREAL /></type></variable>
+            <variable name="fT1270"><type><LREAL /></type></variable>
+            <variable name="fT1271"><type><LREAL /></type></variable>
+            <variable name="fT1272"><type><LREAL /></type></variable>
+            <variable name="fT1273"><type><LREAL /></type></variable>
+            <variable name="fT1274"><type><LREAL /></type></variable>
+            <variable name="fT1275"><type><LREAL /></type></variable>
+            <variable name="fT1276"><type><LREAL /></type></variable>
+            <variable name="fT1277"><type><LREAL /></type></variable>
+            <variable name="fT1278"><type><LREAL /></type></variable>
+            <variable name="fT1279"><type><LREAL /></type></variable>
+            <variable name="fT1280"><type><LREAL /></type></variable>
+            <variable name="fT1281"><type><LREAL /></type></variable>
+            <variable name="fT1282"><type><LREAL /></type></variable>
+            <variable name="fT1283"><type><LREAL /></type></variable>
+            <variable name="fT1284"><type><LREAL /></type></variable>
+            <variable name="fT1285"><type><LREAL /></type></variable>
+            <variable name="fT1286"><type><LREAL /></type></variable>
+            <variable name="fT1287"><type><LREAL /></type></variable>
+            <variable name="fT1288"><type><LREAL /></type></variable>
+            <variable name="fT1289"><type><LREAL /></type></variable>
+            <variable name="fT1290"><type><LREAL /></type></variable>
+            <variable name="fT1291"><type><LREAL /></type></variable>
+            <variable name="fT1292"><type><LREAL /></type></variable>
+            <variable name="fT1293"><type><LREAL /></type></variable>
+            <variable name="fT1294"><type><LREAL /></type></variable>
+            <variable name="fT1295"><type><LREAL /></type></variable>
+            <variable name="fT1296"><type><LREAL /></type></variable>
+            <variable name="fT1297"><type><LREAL /></type></variable>
+            <variable name="fT1298"><type><LREAL /></type></variable>
+            <variable name="fT1299"><type><LREAL /></type></variable>
+            <variable name="fT1300"><type><LREAL /></type></variable>
+            <variable name="fT1301"><type><LREAL /></type></variable>
+            <variable name="fT1302"><type><LREAL /></type></variable>
+            <variable name="fT1303"><type><LREAL /></type></variable>
+            <variable name="fT1304"><type><LREAL /></type></variable>
+            <variable name="fT1305"><type><LREAL /></type></variable>
+            <variable name="fT1306"><type><LREAL /></type></variable>
+            <variable name="fT1307"><type><LREAL /></type></variable>
+            <variable name="fT1308"><type><LREAL /></type></variable>
+            <variable name="fT1309"><type><LREAL /></type></variable>
+            <variable name="fT1310"><type><LREAL /></type></variable>
+            <variable name="fT1311"><type><LREAL /></type></variable>
+            <variable name="fT1312"><type><LREAL /></type></variable>
+            <variable name="fT1313"><type><LREAL /></type></variable>
+            <variable name="fT1314"><type><LREAL /></type></variable>
+            <variable name="fT1315"><type><LREAL /></type></variable>
+            <variable name="fT1316"><type><LREAL /></type></variable>
+            <variable name="fT1317"><type><LREAL /></type></variable>
+            <variable name="fT1318"><type><LREAL /></type></variable>
+            <variable name="fT1319"><type><LREAL /></type></variable>
+            <variable name="fT1320"><type><LREAL /></type></variable>
+            <variable name="fT1321"><type><LREAL /></type></variable>
+            <variable name="fT1322"><type><LREAL /></type></variable>
+            <variable name="fT1323"><type><LREAL /></type></variable>
+            <variable name="fT1324"><type><LREAL /></type></variable>
+            <variable name="fT1325"><type><LREAL /></type></variable>
+            <variable name="fT1326"><type><LREAL /></type></variable>
+            <variable name="fT1327"><type><LREAL /></type></variable>
+            <variable name="fT1328"><type><LREAL /></type></variable>
+            <variable name="fT1329"><type><LREAL /></type></variable>
+            <variable name="fT1330"><type><LREAL /></type></variable>
+            <variable name="fT1331"><type><LREAL /></type></variable>
+            <variable name="fT1332"><type><LREAL /></type></variable>
+            <variable name="fT1333"><type><LREAL /></type></variable>
+            <variable name="fT1334"><type><LREAL /></type></variable>
+            <variable name="fT1335"><type><LREAL /></type></variable>
+            <variable name="fT1336"><type><LREAL /></type></variable>
+            <variable name="fT1337"><type><LREAL /></type></variable>
+            <variable name="fT1338"><type><LREAL /></type></variable>
+            <variable name="fT1339"><type><LREAL /></type></variable>
+            <variable name="fT1340"><type><LREAL /></type></variable>
+            <variable name="fT1341"><type><LREAL /></type></variable>
+            <variable name="fT1342"><type><LREAL /></type></variable>
+            <variable name="fT1343"><type><LREAL /></type></variable>
+            <variable name="fT1344"><type><LREAL /></type></variable>
+            <variable name="fT1345"><type><LREAL /></type></variable>
+            <variable name="fT1346"><type><LREAL /></type></variable>
+            <variable name="fT1347"><type><LREAL /></type></variable>
+            <variable name="fT1348"><type><LREAL /></type></variable>
+            <variable name="fT1349"><type><LREAL /></type></variable>
+            <variable name="fT1350"><type><LREAL /></type></variable>
+            <variable name="fT1351"><type><LREAL /></type></variable>
+            <variable name="fT1352"><type><LREAL /></type></variable>
+            <variable name="fT1353"><type><LREAL /></type></variable>
+            <variable name="fT1354"><type><LREAL /></type></variable>
+            <variable name="fT1355"><type><LREAL /></type></variable>
+            <variable name="fT1356"><type><LREAL /></type></variable>
+            <variable name="fT1357"><type><LREAL /></type></variable>
+            <variable name="fT1358"><type><LREAL /></type></variable>
+            <variable name="fT1359"><type><LREAL /></type></variable>
+            <variable name="fT1360"><type><LREAL /></type></variable>
+            <variable name="fT1361"><type><LREAL /></type></variable>
+            <variable name="fT1362"><type><LREAL /></type></variable>
+            <variable name="fT1363"><type><LREAL /></type></variable>
+            <variable name="fT1364"><type><LREAL /></type></variable>
+            <variable name="fT1365"><type><LREAL /></type></variable>
+            <variable name="fT1366"><type><LREAL /></type></variable>
+            <variable name="fT1367"><type><LREAL /></type></variable>
+            <variable name="fT1368"><type><LREAL /></type></variable>
+            <variable name="fT1369"><type><LREAL /></type></variable>
+            <variable name="fT1370"><type><LREAL /></type></variable>
+            <variable name="fT1371"><type><LREAL /></type></variable>
+            <variable name="fT1372"><type><LREAL /></type></variable>
+            <variable name="fT1373"><type><LREAL /></type></variable>
+            <variable name="fT1374"><type><LREAL /></type></variable>
+            <variable name="fT1375"><type><LREAL /></type></variable>
+            <variable name="fT1376"><type><LREAL /></type></variable>
+            <variable name="fT1377"><type><LREAL /></type></variable>
+            <variable name="fT1378"><type><LREAL /></type></variable>
+            <variable name="fT1379"><type><LREAL /></type></variable>
+            <variable name="fT1380"><type><LREAL /></type></variable>
+            <variable name="fT1381"><type><LREAL /></type></variable>
+            <variable name="fT1382"><type><LREAL /></type></variable>
+            <variable name="fT1383"><type><LREAL /></type></variable>
+            <variable name="fT1384"><type><LREAL /></type></variable>
+            <variable name="fT1385"><type><LREAL /></type></variable>
+            <variable name="fT1386"><type><LREAL /></type></variable>
+            <variable name="fT1387"><type><LREAL /></type></variable>
+            <variable name="fT1388"><type><LREAL /></type></variable>
+            <variable name="fT1389"><type><LREAL /></type></variable>
+            <variable name="fT1390"><type><LREAL /></type></variable>
+            <variable name="fT1391"><type><LREAL /></type></variable>
+            <variable name="fT1392"><type><LREAL /></type></variable>
+            <variable name="fT1393"><type><LREAL /></type></variable>
+            <variable name="fT1394"><type><LREAL /></type></variable>
+            <variable name="fT1395"><type><LREAL /></type></variable>
+            <variable name="fT1396"><type><LREAL /></type></variable>
+            <variable name="fT1397"><type><LREAL /></type></variable>
+            <variable name="fT1398"><type><LREAL /></type></variable>
+            <variable name="fT1399"><type><LREAL /></type></variable>
+            <variable name="fT1400"><type><LREAL /></type></variable>
+            <variable name="fT1401"><type><LREAL /></type></variable>
+            <variable name="fT1402"><type><LREAL /></type></variable>
+            <variable name="fT1403"><type><LREAL /></type></variable>
+            <variable name="fT1404"><type><LREAL /></type></variable>
+            <variable name="fT1405"><type><LREAL /></type></variable>
+            <variable name="fT1406"><type><LREAL /></type></variable>
+            <variable name="fT1407"><type><LREAL /></type></variable>
+            <variable name="fT1408"><type><LREAL /></type></variable>
+            <variable name="fT1409"><type><LREAL /></type></variable>
+            <variable name="fT1410"><type><LREAL /></type></variable>
+            <variable name="fT1411"><type><LREAL /></type></variable>
+            <variable name="fT1412"><type><LREAL /></type></variable>
+            <variable name="fT1413"><type><LREAL /></type></variable>
+            <variable name="fT1414"><type><LREAL /></type></variable>
+            <variable name="fT1415"><type><LREAL /></type></variable>
+            <variable name="fT1416"><type><LREAL /></type></variable>
+            <variable name="fT1417"><type><LREAL /></type></variable>
+            <variable name="fT1418"><type><LREAL /></type></variable>
+            <variable name="fT1419"><type><LREAL /></type></variable>
+            <variable name="fT1420"><type><LREAL /></type></variable>
+            <variable name="fT1421"><type><LREAL /></type></variable>
+            <variable name="fT1422"><type><LREAL /></type></variable>
+            <variable name="fT1423"><type><LREAL /></type></variable>
+            <variable name="fT1424"><type><LREAL /></type></variable>
+            <variable name="fT1425"><type><LREAL /></type></variable>
+            <variable name="fT1426"><type><LREAL /></type></variable>
+            <variable name="fT1427"><type><LREAL /></type></variable>
+            <variable name="fT1428"><type><LREAL /></type></variable>
+            <variable name="fT1429"><type><LREAL /></type></variable>
+            <variable name="fT1430"><type><LREAL /></type></variable>
+            <variable name="fT1431"><type><LREAL /></type></variable>
+            <variable name="fT1432"><type><LREAL /></type></variable>
+            <variable name="fT1433"><type><LREAL /></type></variable>
+            <variable name="fT1434"><type><LREAL /></type></variable>
+            <variable name="fT1435"><type><LREAL /></type></variable>
+            <variable name="fT1436"><type><LREAL /></type></variable>
+            <variable name="fT1437"><type><LREAL /></type></variable>
+            <variable name="fT1438"><type><LREAL /></type></variable>
+            <variable name="fT1439"><type><LREAL /></type></variable>
+            <variable name="fT1440"><type><LREAL /></type></variable>
+            <variable name="fT1441"><type><LREAL /></type></variable>
+            <variable name="fT1442"><type><LREAL /></type></variable>
+            <variable name="fT1443"><type><LREAL /></type></variable>
+            <variable name="fT1444"><type><LREAL /></type></variable>
+            <variable name="fT1445"><type><LREAL /></type></variable>
+            <variable name="fT1446"><type><LREAL /></type></variable>
+            <variable name="fT1447"><type><LREAL /></type></variable>
+            <variable name="fT1448"><type><LREAL /></type></variable>
+            <variable name="fT1449"><type><LREAL /></type></variable>
+            <variable name="fT1450"><type><LREAL /></type></variable>
+            <variable name="fT1451"><type><LREAL /></type></variable>
+            <variable name="fT1452"><type><LREAL /></type></variable>
+            <variable name="fT1453"><type><LREAL /></type></variable>
+            <variable name="fT1454"><type><LREAL /></type></variable>
+            <variable name="fT1455"><type><LREAL /></type></variable>
+            <variable name="fT1456"><type><LREAL /></type></variable>
+            <variable name="fT1457"><type><LREAL /></type></variable>
+            <variable name="fT1458"><type><LREAL /></type></variable>
+            <variable name="fT1459"><type><LREAL /></type></variable>
+            <variable name="fT1460"><type><LREAL /></type></variable>
+            <variable name="fT1461"><type><LREAL /></type></variable>
+            <variable name="fT1462"><type><LREAL /></type></variable>
+            <variable name="fT1463"><type><LREAL /></type></variable>
+            <variable name="fT1464"><type><LREAL /></type></variable>
+            <variable name="fT1465"><type><LREAL /></type></variable>
+            <variable name="fT1466"><type><LREAL /></type></variable>
+            <variable name="fT1467"><type><LREAL /></type></variable>
+            <variable name="fT1468"><type><LREAL /></type></variable>
+            <variable name="fT1469"><type><LREAL /></type></variable>
+            <variable name="fT1470"><type><LREAL /></type></variable>
+            <variable name="fT1471"><type><LREAL /></type></variable>
+            <variable name="fT1472"><type><LREAL /></type></variable>
+            <variable name="fT1473"><type><LREAL /></type></variable>
+            <variable name="fT1474"><type><LREAL /></type></variable>
+            <variable name="fT1475"><type><LREAL /></type></variable>
+            <variable name="fT1476"><type><LREAL /></type></variable>
+            <variable name="fT1477"><type><LREAL /></type></variable>
+            <variable name="fT1478"><type><LREAL /></type></variable>
+            <variable name="fT1479"><type><LREAL /></type></variable>
+            <variable name="fT1480"><type><LREAL /></type></variable>
+            <variable name="fT1481"><type><LREAL /></type></variable>
+            <variable name="fT1482"><type><LREAL /></type></variable>
+            <variable name="fT1483"><type><LREAL /></type></variable>
+            <variable name="fT1484"><type><LREAL /></type></variable>
+            <variable name="fT1485"><type><LREAL /></type></variable>
+            <variable name="fT1486"><type><LREAL /></type></variable>
+            <variable name="fT1487"><type><LREAL /></type></variable>
+            <variable name="fT1488"><type><LREAL /></type></variable>
+            <variable name="fT1489"><type><LREAL /></type></variable>
+            <variable name="fT1490"><type><LREAL /></type></variable>
+            <variable name="fT1491"><type><LREAL /></type></variable>
+            <variable name="fT1492"><type><LREAL /></type></variable>
+            <variable name="fT1493"><type><LREAL /></type></variable>
+            <variable name="fT1494"><type><LREAL /></type></variable>
+            <variable name="fT1495"><type><LREAL /></type></variable>
+            <variable name="fT1496"><type><LREAL /></type></variable>
+            <variable name="fT1497"><type><LREAL /></type></variable>
+            <variable name="fT1498"><type><LREAL /></type></variable>
+            <variable name="fT1499"><type><LREAL /></type></variable>
+            <variable name="fT1500"><type><LREAL /></type></variable>
+            <variable name="fT1501"><type><LREAL /></type></variable>
+            <variable name="fT1502"><type><LREAL /></type></variable>
+            <variable name="fT1503"><type><LREAL /></type></variable>
+            <variable name="fT1504"><type><LREAL /></type></variable>
+            <variable name="fT1505"><type><LREAL /></type></variable>
+            <variable name="fT1506"><type><LREAL /></type></variable>
+            <variable name="fT1507"><type><LREAL /></type></variable>
+            <variable name="fT1508"><type><LREAL /></type></variable>
+            <variable name="fT1509"><type><LREAL /></type></variable>
+            <variable name="fT1510"><type><LREAL /></type></variable>
+            <variable name="fT1511"><type><LREAL /></type></variable>
+            <variable name="fT1512"><type><LREAL /></type></variable>
+            <variable name="fT1513"><type><LREAL /></type></variable>
+            <variable name="fT1514"><type><LREAL /></type></variable>
+            <variable name="fT1515"><type><LREAL /></type></variable>
+            <variable name="fT1516"><type><LREAL /></type></variable>
+            <variable name="fT1517"><type><LREAL /></type></variable>
+            <variable name="fT1518"><type><LREAL /></type></variable>
+            <variable name="fT1519"><type><LREAL /></type></variable>
+            <variable name="fT1520"><type><LREAL /></type></variable>
+            <variable name="fT1521"><type><LREAL /></type></variable>
+            <variable name="fT1522"><type><LREAL /></type></variable>
+            <variable name="fT1523"><type><LREAL /></type></variable>
+            <variable name="fT1524"><type><LREAL /></type></variable>
+            <variable name="fT1525"><type><LREAL /></type></variable>
+            <variable name="fT1526"><type><LREAL /></type></variable>
+            <variable name="fT1527"><type><LREAL /></type></variable>
+            <variable name="fT1528"><type><LREAL /></type></variable>
+            <variable name="fT1529"><type><LREAL /></type></variable>
+            <variable name="fT1530"><type><LREAL /></type></variable>
+            <variable name="fT1531"><type><LREAL /></type></variable>
+            <variable name="fT1532"><type><LREAL /></type></variable>
+            <variable name="fT1533"><type><LREAL /></type></variable>
+            <variable name="fT1534"><type><LREAL /></type></variable>
+            <variable name="fT1535"><type><LREAL /></type></variable>
+            <variable name="fT1536"><type><LREAL /></type></variable>
+            <variable name="fT1537"><type><LREAL /></type></variable>
+            <variable name="fT1538"><type><LREAL /></type></variable>
+            <variable name="fT1539"><type><LREAL /></type></variable>
+            <variable name="fT1540"><type><LREAL /></type></variable>
+            <variable name="fT1541"><type><LREAL /></type></variable>
+            <variable name="fT1542"><type><LREAL /></type></variable>
+            <variable name="fT1543"><type><LREAL /></type></variable>
+            <variable name="fT1544"><type><LREAL /></type></variable>
+            <variable name="fT1545"><type><LREAL /></type></variable>
+            <variable name="fT1546"><type><LREAL /></type></variable>
+            <variable name="fT1547"><type><LREAL /></type></variable>
+            <variable name="fT1548"><type><LREAL /></type></variable>
+            <variable name="fT1549"><type><LREAL /></type></variable>
+            <variable name="fT1550"><type><LREAL /></type></variable>
+            <variable name="fT1551"><type><LREAL /></type></variable>
+            <variable name="fT1552"><type><LREAL /></type></variable>
+            <variable name="fT1553"><type><LREAL /></type></variable>
+            <variable name="fT1554"><type><LREAL /></type></variable>
+            <variable name="fT1555"><type><LREAL /></type></variable>
+            <variable name="fT1556"><type><LREAL /></type></variable>
+            <variable name="fT1557"><type><LREAL /></type></variable>
+            <variable name="fT1558"><type><LREAL /></type></variable>
+            <variable name="fT1559"><type><LREAL /></type></variable>
+            <variable name="fT1560"><type><LREAL /></type></variable>
+            <variable name="fT1561"><type><LREAL /></type></variable>
+            <variable name="fT1562"><type><LREAL /></type></variable>
+            <variable name="fT1563"><type><LREAL /></type></variable>
+            <variable name="fT1564"><type><LREAL /></type></variable>
+            <variable name="fT1565"><type><LREAL /></type></variable>
+            <variable name="fT1566"><type><LREAL /></type></variable>
+            <variable name="fT1567"><type><LREAL /></type></variable>
+            <variable name="fT1568"><type><LREAL /></type></variable>
+            <variable name="fT1569"><type><LREAL /></type></variable>
+            <variable name="fT1570"><type><LREAL /></type></variable>
+            <variable name="fT1571"><type><LREAL /></type></variable>
+            <variable name="fT1572"><type><LREAL /></type></variable>
+            <variable name="fT1573"><type><LREAL /></type></variable>
+            <variable name="fT1574"><type><LREAL /></type></variable>
+            <variable name="fT1575"><type><LREAL /></type></variable>
+            <variable name="fT1576"><type><LREAL /></type></variable>
+            <variable name="fT1577"><type><LREAL /></type></variable>
+            <variable name="fT1578"><type><LREAL /></type></variable>
+            <variable name="fT1579"><type><LREAL /></type></variable>
+            <variable name="fT1580"><type><LREAL /></type></variable>
+            <variable name="fT1581"><type><LREAL /></type></variable>
+            <variable name="fT1582"><type><LREAL /></type></variable>
+            <variable name="fT1583"><type><LREAL /></type></variable>
+            <variable name="fT1584"><type><LREAL /></type></variable>
+            <variable name="fT1585"><type><LREAL /></type></variable>
+            <variable name="fT1586"><type><LREAL /></type></variable>
+            <variable name="fT1587"><type><LREAL /></type></variable>
+            <variable name="fT1588"><type><LREAL /></type></variable>
+            <variable name="fT1589"><type><LREAL /></type></variable>
+            <variable name="fT1590"><type><LREAL /></type></variable>
+            <variable name="fT1591"><type><LREAL /></type></variable>
+            <variable name="fT1592"><type><LREAL /></type></variable>
+            <variable name="fT1593"><type><LREAL /></type></variable>
+            <variable name="fT1594"><type><LREAL /></type></variable>
+            <variable name="fT1595"><type><LREAL /></type></variable>
+            <variable name="fT1596"><type><LREAL /></type></variable>
+            <variable name="fT1597"><type><LREAL /></type></variable>
+            <variable name="fT1598"><type><LREAL /></type></variable>
+            <variable name="fT1599"><type><LREAL /></type></variable>
+            <variable name="fT1600"><type><LREAL /></type></variable>
+            <variable name="fT1601"><type><LREAL /></type></variable>
+            <variable name="fT1602"><type><LREAL /></type></variable>
+            <variable name="fT1603"><type><LREAL /></type></variable>
+            <variable name="fT1604"><type><LREAL /></type></variable>
+            <variable name="fT1605"><type><LREAL /></type></variable>
+            <variable name="fT1606"><type><LREAL /></type></variable>
+            <variable name="fT1607"><type><LREAL /></type></variable>
+            <variable name="fT1608"><type><LREAL /></type></variable>
+            <variable name="fT1609"><type><LREAL /></type></variable>
+            <variable name="fT1610"><type><LREAL /></type></variable>
+            <variable name="fT1611"><type><LREAL /></type></variable>
+            <variable name="fT1612"><type><LREAL /></type></variable>
+            <variable name="fT1613"><type><LREAL /></type></variable>
+            <variable name="fT1614"><type><LREAL /></type></variable>
+            <variable name="fT1615"><type><LREAL /></type></variable>
+            <variable name="fT1616"><type><LREAL /></type></variable>
+            <variable name="fT1617"><type><LREAL /></type></variable>
+            <variable name="fT1618"><type><LREAL /></type></variable>
+            <variable name="fT1619"><type><LREAL /></type></variable>
+            <variable name="fT1620"><type><LREAL /></type></variable>
+            <variable name="fT1621"><type><LREAL /></type></variable>
+            <variable name="fT1622"><type><LREAL /></type></variable>
+            <variable name="fT1623"><type><LREAL /></type></variable>
+            <variable name="fT1624"><type><LREAL /></type></variable>
+            <variable name="fT1625"><type><LREAL /></type></variable>
+            <variable name="fT1626"><type><LREAL /></type></variable>
+            <variable name="fT1627"><type><LREAL /></type></variable>
+            <variable name="fT1628"><type><LREAL /></type></variable>
+            <variable name="fT1629"><type><LREAL /></type></variable>
+            <variable name="fT1630"><type><LREAL /></type></variable>
+            <variable name="fT1631"><type><LREAL /></type></variable>
+            <variable name="fT1632"><type><LREAL /></type></variable>
+            <variable name="fT1633"><type><LREAL /></type></variable>
+            <variable name="fT1634"><type><LREAL /></type></variable>
+            <variable name="fT1635"><type><LREAL /></type></variable>
+            <variable name="fT1636"><type><LREAL /></type></variable>
+            <variable name="fT1637"><type><LREAL /></type></variable>
+            <variable name="fT1638"><type><LREAL /></type></variable>
+            <variable name="fT1639"><type><LREAL /></type></variable>
+            <variable name="fT1640"><type><LREAL /></type></variable>
+            <variable name="fT1641"><type><LREAL /></type></variable>
+            <variable name="fT1642"><type><LREAL /></type></variable>
+            <variable name="fT1643"><type><LREAL /></type></variable>
+            <variable name="fT1644"><type><LREAL /></type></variable>
+            <variable name="fT1645"><type><LREAL /></type></variable>
+            <variable name="fT1646"><type><LREAL /></type></variable>
+            <variable name="fT1647"><type><LREAL /></type></variable>
+            <variable name="fT1648"><type><LREAL /></type></variable>
+            <variable name="fT1649"><type><LREAL /></type></variable>
+            <variable name="fT1650"><type><LREAL /></type></variable>
+            <variable name="fT1651"><type><LREAL /></type></variable>
+            <variable name="fT1652"><type><LREAL /></type></variable>
+            <variable name="fT1653"><type><LREAL /></type></variable>
+            <variable name="fT1654"><type><LREAL /></type></variable>
+            <variable name="fT1655"><type><LREAL /></type></variable>
+            <variable name="fT1656"><type><LREAL /></type></variable>
+            <variable name="fT1657"><type><LREAL /></type></variable>
+            <variable name="fT1658"><type><LREAL /></type></variable>
+            <variable name="fT1659"><type><LREAL /></type></variable>
+            <variable name="fT1660"><type><LREAL /></type></variable>
+            <variable name="fT1661"><type><LREAL /></type></variable>
+            <variable name="fT1662"><type><LREAL /></type></variable>
+            <variable name="fT1663"><type><LREAL /></type></variable>
+            <variable name="fT1664"><type><LREAL /></type></variable>
+            <variable name="fT1665"><type><LREAL /></type></variable>
+            <variable name="fT1666"><type><LREAL /></type></variable>
+            <variable name="fT1667"><type><LREAL /></type></variable>
+            <variable name="fT1668"><type><LREAL /></type></variable>
+            <variable name="fT1669"><type><LREAL /></type></variable>
+            <variable name="fT1670"><type><LREAL /></type></variable>
+            <variable name="fT1671"><type><LREAL /></type></variable>
+            <variable name="fT1672"><type><LREAL /></type></variable>
+            <variable name="fT1673"><type><LREAL /></type></variable>
+            <variable name="fT1674"><type><LREAL /></type></variable>
+            <variable name="fT1675"><type><LREAL /></type></variable>
+            <variable name="fT1676"><type><LREAL /></type></variable>
+            <variable name="fT1677"><type><LREAL /></type></variable>
+            <variable name="fT1678"><type><LREAL /></type></variable>
+            <variable name="fT1679"><type><LREAL /></type></variable>
+            <variable name="fT1680"><type><LREAL /></type></variable>
+            <variable name="fT1681"><type><LREAL /></type></variable>
+            <variable name="fT1682"><type><LREAL /></type></variable>
+            <variable name="fT1683"><type><LREAL /></type></variable>
+            <variable name="fT1684"><type><LREAL /></type></variable>
+            <variable name="fT1685"><type><LREAL /></type></variable>
+            <variable name="fT1686"><type><LREAL /></type></variable>
+            <variable name="fT1687"><type><LREAL /></type></variable>
+            <variable name="fT1688"><type><LREAL /></type></variable>
+            <variable name="fT1689"><type><LREAL /></type></variable>
+            <variable name="fT1690"><type><LREAL /></type></variable>
+            <variable name="fT1691"><type><LREAL /></type></variable>
+            <variable name="fT1692"><type><LREAL /></type></variable>
+            <variable name="fT1693"><type><LREAL /></type></variable>
+            <variable name="fT1694"><type><LREAL /></type></variable>
+            <variable name="fT1695"><type><LREAL /></type></variable>
+            <variable name="fT1696"><type><LREAL /></type></variable>
+            <variable name="fT1697"><type><LREAL /></type></variable>
+            <variable name="fT1698"><type><LREAL /></type></variable>
+            <variable name="fT1699"><type><LREAL /></type></variable>
+            <variable name="fT1700"><type><LREAL /></type></variable>
+            <variable name="fT1701"><type><LREAL /></type></variable>
+            <variable name="fT1702"><type><LREAL /></type></variable>
+            <variable name="fT1703"><type><LREAL /></type></variable>
+            <variable name="fT1704"><type><LREAL /></type></variable>
+            <variable name="fT1705"><type><LREAL /></type></variable>
+            <variable name="fT1706"><type><LREAL /></type></variable>
+            <variable name="fT1707"><type><LREAL /></type></variable>
+            <variable name="fT1708"><type><LREAL /></type></variable>
+            <variable name="fT1709"><type><LREAL /></type></variable>
+            <variable name="fT1710"><type><LREAL /></type></variable>
+            <variable name="fT1711"><type><LREAL /></type></variable>
+            <variable name="fT1712"><type><LREAL /></type></variable>
+            <variable name="fT1713"><type><LREAL /></type></variable>
+            <variable name="fT1714"><type><LREAL /></type></variable>
+            <variable name="fT1715"><type><LREAL /></type></variable>
+            <variable name="fT1716"><type><LREAL /></type></variable>
+            <variable name="fT1717"><type><LREAL /></type></variable>
+            <variable name="fT1718"><type><LREAL /></type></variable>
+            <variable name="fT1719"><type><LREAL /></type></variable>
+            <variable name="fT1720"><type><LREAL /></type></variable>
+            <variable name="fT1721"><type><LREAL /></type></variable>
+            <variable name="fT1722"><type><LREAL /></type></variable>
+            <variable name="fT1723"><type><LREAL /></type></variable>
+            <variable name="fT1724"><type><LREAL /></type></variable>
+            <variable name="fT1725"><type><LREAL /></type></variable>
+            <variable name="fT1726"><type><LREAL /></type></variable>
+            <variable name="fT1727"><type><LREAL /></type></variable>
+            <variable name="fT1728"><type><LREAL /></type></variable>
+            <variable name="fT1729"><type><LREAL /></type></variable>
+            <variable name="fT1730"><type><LREAL /></type></variable>
+            <variable name="fT1731"><type><LREAL /></type></variable>
+            <variable name="fT1732"><type><LREAL /></type></variable>
+            <variable name="fT1733"><type><LREAL /></type></variable>
+            <variable name="fT1734"><type><LREAL /></type></variable>
+            <variable name="fT1735"><type><LREAL /></type></variable>
+            <variable name="fT1736"><type><LREAL /></type></variable>
+            <variable name="fT1737"><type><LREAL /></type></variable>
+            <variable name="fT1738"><type><LREAL /></type></variable>
+            <variable name="fT1739"><type><LREAL /></type></variable>
+            <variable name="fT1740"><type><LREAL /></type></variable>
+            <variable name="fT1741"><type><LREAL /></type></variable>
+            <variable name="fT1742"><type><LREAL /></type></variable>
+            <variable name="fT1743"><type><LREAL /></type></variable>
+            <variable name="fT1744"><type><LREAL /></type></variable>
+            <variable name="fT1745"><type><LREAL /></type></variable>
+            <variable name="fT1746"><type><LREAL /></type></variable>
+            <variable name="fT1747"><type><LREAL /></type></variable>
+            <variable name="fT1748"><type><LREAL /></type></variable>
+            <variable name="fT1749"><type><LREAL /></type></variable>
+            <variable name="fT1750"><type><LREAL /></type></variable>
+            <variable name="fT1751"><type><LREAL /></type></variable>
+            <variable name="fT1752"><type><LREAL /></type></variable>
+            <variable name="fT1753"><type><LREAL /></type></variable>
+            <variable name="fT1754"><type><LREAL /></type></variable>
+            <variable name="fT1755"><type><LREAL /></type></variable>
+            <variable name="fT1756"><type><LREAL /></type></variable>
+            <variable name="fT1757"><type><LREAL /></type></variable>
+            <variable name="fT1758"><type><LREAL /></type></variable>
+            <variable name="fT1759"><type><LREAL /></type></variable>
+            <variable name="fT1760"><type><LREAL /></type></variable>
+            <variable name="fT1761"><type><LREAL /></type></variable>
+            <variable name="fT1762"><type><LREAL /></type></variable>
+            <variable name="fT1763"><type><LREAL /></type></variable>
+            <variable name="fT1764"><type><LREAL /></type></variable>
+            <variable name="fT1765"><type><LREAL /></type></variable>
+            <variable name="fT1766"><type><LREAL /></type></variable>
+            <variable name="fT1767"><type><LREAL /></type></variable>
+            <variable name="fT1768"><type><LREAL /></type></variable>
+            <variable name="fT1769"><type><LREAL /></type></variable>
+            <variable name="fT1770"><type><LREAL /></type></variable>
+            <variable name="fT1771"><type><LREAL /></type></variable>
+            <variable name="fT1772"><type><LREAL /></type></variable>
+            <variable name="fT1773"><type><LREAL /></type></variable>
+            <variable name="fT1774"><type><LREAL /></type></variable>
+            <variable name="fT1775"><type><LREAL /></type></variable>
+            <variable name="fT1776"><type><LREAL /></type></variable>
+            <variable name="fT1777"><type><LREAL /></type></variable>
+            <variable name="fT1778"><type><LREAL /></type></variable>
+            <variable name="fT1779"><type><LREAL /></type></variable>
+            <variable name="fT1780"><type><LREAL /></type></variable>
+            <variable name="fT1781"><type><LREAL /></type></variable>
+            <variable name="fT1782"><type><LREAL /></type></variable>
+            <variable name="fT1783"><type><LREAL /></type></variable>
+            <variable name="fT1784"><type><LREAL /></type></variable>
+            <variable name="fT1785"><type><LREAL /></type></variable>
+            <variable name="fT1786"><type><LREAL /></type></variable>
+            <variable name="fT1787"><type><LREAL /></type></variable>
+            <variable name="fT1788"><type><LREAL /></type></variable>
+            <variable name="fT1789"><type><LREAL /></type></variable>
+            <variable name="fT1790"><type><LREAL /></type></variable>
+            <variable name="fT1791"><type><LREAL /></type></variable>
+            <variable name="fT1792"><type><LREAL /></type></variable>
+            <variable name="fT1793"><type><LREAL /></type></variable>
+            <variable name="fT1794"><type><LREAL /></type></variable>
+            <variable name="fT1795"><type><LREAL /></type></variable>
+            <variable name="fT1796"><type><LREAL /></type></variable>
+            <variable name="fT1797"><type><LREAL /></type></variable>
+            <variable name="fT1798"><type><LREAL /></type></variable>
+            <variable name="fT1799"><type><LREAL /></type></variable>
+            <variable name="fT1800"><type><LREAL /></type></variable>
+            <variable name="fT1801"><type><LREAL /></type></variable>
+            <variable name="fT1802"><type><LREAL /></type></variable>
+            <variable name="fT1803"><type><LREAL /></type></variable>
+            <variable name="fT1804"><type><LREAL /></type></variable>
+            <variable name="fT1805"><type><LREAL /></type></variable>
+            <variable name="fT1806"><type><LREAL /></type></variable>
+            <variable name="fT1807"><type><LREAL /></type></variable>
+            <variable name="fT1808"><type><LREAL /></type></variable>
+            <variable name="fT1809"><type><LREAL /></type></variable>
+            <variable name="fT1810"><type><LREAL /></type></variable>
+            <variable name="fT1811"><type><LREAL /></type></variable>
+            <variable name="fT1812"><type><LREAL /></type></variable>
+            <variable name="fT1813"><type><LREAL /></type></variable>
+            <variable name="fT1814"><type><LREAL /></type></variable>
+            <variable name="fT1815"><type><LREAL /></type></variable>
+            <variable name="fT1816"><type><LREAL /></type></variable>
+            <variable name="fT1817"><type><LREAL /></type></variable>
+            <variable name="fT1818"><type><LREAL /></type></variable>
+            <variable name="fT1819"><type><LREAL /></type></variable>
+            <variable name="fT1820"><type><LREAL /></type></variable>
+            <variable name="fT1821"><type><LREAL /></type></variable>
+            <variable name="fT1822"><type><LREAL /></type></variable>
+            <variable name="fT1823"><type><LREAL /></type></variable>
+            <variable name="fT1824"><type><LREAL /></type></variable>
+            <variable name="fT1825"><type><LREAL /></type></variable>
+            <variable name="fT1826"><type><LREAL /></type></variable>
+            <variable name="fT1827"><type><LREAL /></type></variable>
+            <variable name="fT1828"><type><LREAL /></type></variable>
+            <variable name="fT1829"><type><LREAL /></type></variable>
+            <variable name="fT1830"><type><LREAL /></type></variable>
+            <variable name="fT1831"><type><LREAL /></type></variable>
+            <variable name="fT1832"><type><LREAL /></type></variable>
+            <variable name="fT1833"><type><LREAL /></type></variable>
+            <variable name="fT1834"><type><LREAL /></type></variable>
+            <variable name="fT1835"><type><LREAL /></type></variable>
+            <variable name="fT1836"><type><LREAL /></type></variable>
+            <variable name="fT1837"><type><LREAL /></type></variable>
+            <variable name="fT1838"><type><LREAL /></type></variable>
+            <variable name="fT1839"><type><LREAL /></type></variable>
+            <variable name="fT1840"><type><LREAL /></type></variable>
+            <variable name="fT1841"><type><LREAL /></type></variable>
+            <variable name="fT1842"><type><LREAL /></type></variable>
+            <variable name="fT1843"><type><LREAL /></type></variable>
+            <variable name="fT1844"><type><LREAL /></type></variable>
+            <variable name="fT1845"><type><LREAL /></type></variable>
+            <variable name="fT1846"><type><LREAL /></type></variable>
+            <variable name="fT1847"><type><LREAL /></type></variable>
+            <variable name="fT1848"><type><LREAL /></type></variable>
+            <variable name="fT1849"><type><LREAL /></type></variable>
+            <variable name="fT1850"><type><LREAL /></type></variable>
+            <variable name="fT1851"><type><LREAL /></type></variable>
+            <variable name="fT1852"><type><LREAL /></type></variable>
+            <variable name="fT1853"><type><LREAL /></type></variable>
+            <variable name="fT1854"><type><LREAL /></type></variable>
+            <variable name="fT1855"><type><LREAL /></type></variable>
+            <variable name="fT1856"><type><LREAL /></type></variable>
+            <variable name="fT1857"><type><LREAL /></type></variable>
+            <variable name="fT1858"><type><LREAL /></type></variable>
+            <variable name="fT1859"><type><LREAL /></type></variable>
+            <variable name="fT1860"><type><LREAL /></type></variable>
+            <variable name="fT1861"><type><LREAL /></type></variable>
+            <variable name="fT1862"><type><LREAL /></type></variable>
+            <variable name="fT1863"><type><LREAL /></type></variable>
+            <variable name="fT1864"><type><LREAL /></type></variable>
+            <variable name="fT1865"><type><LREAL /></type></variable>
+            <variable name="fT1866"><type><LREAL /></type></variable>
+            <variable name="fT1867"><type><LREAL /></type></variable>
+            <variable name="fT1868"><type><LREAL /></type></variable>
+            <variable name="fT1869"><type><LREAL /></type></variable>
+            <variable name="fT1870"><type><LREAL /></type></variable>
+            <variable name="fT1871"><type><LREAL /></type></variable>
+            <variable name="fT1872"><type><LREAL /></type></variable>
+            <variable name="fT1873"><type><LREAL /></type></variable>
+            <variable name="fT1874"><type><LREAL /></type></variable>
+            <variable name="fT1875"><type><LREAL /></type></variable>
+            <variable name="fT1876"><type><LREAL /></type></variable>
+            <variable name="fT1877"><type><LREAL /></type></variable>
+            <variable name="fT1878"><type><LREAL /></type></variable>
+            <variable name="fT1879"><type><LREAL /></type></variable>
+            <variable name="fT1880"><type><LREAL /></type></variable>
+            <variable name="fT1881"><type><LREAL /></type></variable>
+            <variable name="fT1882"><type><LREAL /></type></variable>
+            <variable name="fT1883"><type><LREAL /></type></variable>
+            <variable name="fT1884"><type><LREAL /></type></variable>
+            <variable name="fT1885"><type><LREAL /></type></variable>
+            <variable name="fT1886"><type><LREAL /></type></variable>
+            <variable name="fT1887"><type><LREAL /></type></variable>
+            <variable name="fT1888"><type><LREAL /></type></variable>
+            <variable name="fT1889"><type><LREAL /></type></variable>
+            <variable name="fT1890"><type><LREAL /></type></variable>
+            <variable name="fT1891"><type><LREAL /></type></variable>
+            <variable name="fT1892"><type><LREAL /></type></variable>
+            <variable name="fT1893"><type><LREAL /></type></variable>
+            <variable name="fT1894"><type><LREAL /></type></variable>
+            <variable name="fT1895"><type><LREAL /></type></variable>
+            <variable name="fT1896"><type><LREAL /></type></variable>
+            <variable name="fT1897"><type><LREAL /></type></variable>
+            <variable name="fT1898"><type><LREAL /></type></variable>
+            <variable name="fT1899"><type><LREAL /></type></variable>
+            <variable name="fT1900"><type><LREAL /></type></variable>
+            <variable name="fT1901"><type><LREAL /></type></variable>
+            <variable name="fT1902"><type><LREAL /></type></variable>
+            <variable name="fT1903"><type><LREAL /></type></variable>
+            <variable name="fT1904"><type><LREAL /></type></variable>
+            <variable name="fT1905"><type><LREAL /></type></variable>
+            <variable name="fT1906"><type><LREAL /></type></variable>
+            <variable name="fT1907"><type><LREAL /></type></variable>
+            <variable name="fT1908"><type><LREAL /></type></variable>
+            <variable name="fT1909"><type><LREAL /></type></variable>
+            <variable name="fT1910"><type><LREAL /></type></variable>
+            <variable name="fT1911"><type><LREAL /></type></variable>
+            <variable name="fT1912"><type><LREAL /></type></variable>
+            <variable name="fT1913"><type><LREAL /></type></variable>
+            <variable name="fT1914"><type><LREAL /></type></variable>
+            <variable name="fT1915"><type><LREAL /></type></variable>
+            <variable name="fT1916"><type><LREAL /></type></variable>
+            <variable name="fT1917"><type><LREAL /></type></variable>
+            <variable name="fT1918"><type><LREAL /></type></variable>
+            <variable name="fT1919"><type><LREAL /></type></variable>
+            <variable name="fT1920"><type><LREAL /></type></variable>
+            <variable name="fT1921"><type><LREAL /></type></variable>
+            <variable name="fT1922"><type><LREAL /></type></variable>
+            <variable name="fT1923"><type><LREAL /></type></variable>
+            <variable name="fT1924"><type><LREAL /></type></variable>
+            <variable name="fT1925"><type><LREAL /></type></variable>
+            <variable name="fT1926"><type><LREAL /></type></variable>
+            <variable name="fT1927"><type><LREAL /></type></variable>
+            <variable name="fT1928"><type><LREAL /></type></variable>
+            <variable name="fT1929"><type><LREAL /></type></variable>
+            <variable name="fT1930"><type><LREAL /></type></variable>
+            <variable name="fT1931"><type><LREAL /></type></variable>
+            <variable name="fT1932"><type><LREAL /></type></variable>
+            <variable name="fT1933"><type><LREAL /></type></variable>
+            <variable name="fT1934"><type><LREAL /></type></variable>
+            <variable name="fT1935"><type><LREAL /></type></variable>
+            <variable name="fT1936"><type><LREAL /></type></variable>
+            <variable name="fT1937"><type><LREAL /></type></variable>
+            <variable name="fT1938"><type><LREAL /></type></variable>
+            <variable name="fT1939"><type><LREAL /></type></variable>
+            <variable name="fT1940"><type><LREAL /></type></variable>
+            <variable name="fT1941"><type><LREAL /></type></variable>
+            <variable name="fT1942"><type><LREAL /></type></variable>
+            <variable name="fT1943"><type><LREAL /></type></variable>
+            <variable name="fT1944"><type><LREAL /></type></variable>
+            <variable name="fT1945"><type><LREAL /></type></variable>
+            <variable name="fT1946"><type><LREAL /></type></variable>
+            <variable name="fT1947"><type><LREAL /></type></variable>
+            <variable name="fT1948"><type><LREAL /></type></variable>
+            <variable name="fT1949"><type><LREAL /></type></variable>
+            <variable name="fT1950"><type><LREAL /></type></variable>
+            <variable name="fT1951"><type><LREAL /></type></variable>
+            <variable name="fT1952"><type><LREAL /></type></variable>
+            <variable name="fT1953"><type><LREAL /></type></variable>
+            <variable name="fT1954"><type><LREAL /></type></variable>
+            <variable name="fT1955"><type><LREAL /></type></variable>
+            <variable name="fT1956"><type><LREAL /></type></variable>
+            <variable name="fT1957"><type><LREAL /></type></variable>
+            <variable name="fT1958"><type><LREAL /></type></variable>
+            <variable name="fT1959"><type><LREAL /></type></variable>
+            <variable name="fT1960"><type><LREAL /></type></variable>
+            <variable name="fT1961"><type><LREAL /></type></variable>
+            <variable name="fT1962"><type><LREAL /></type></variable>
+            <variable name="fT1963"><type><LREAL /></type></variable>
+            <variable name="fT1964"><type><LREAL /></type></variable>
+            <variable name="fT1965"><type><LREAL /></type></variable>
+            <variable name="fT1966"><type><LREAL /></type></variable>
+            <variable name="fT1967"><type><LREAL /></type></variable>
+            <variable name="fT1968"><type><LREAL /></type></variable>
+            <variable name="fT1969"><type><LREAL /></type></variable>
+            <variable name="fT1970"><type><LREAL /></type></variable>
+            <variable name="fT1971"><type><LREAL /></type></variable>
+            <variable name="fT1972"><type><LREAL /></type></variable>
+            <variable name="fT1973"><type><LREAL /></type></variable>
+            <variable name="fT1974"><type><LREAL /></type></variable>
+            <variable name="fT1975"><type><LREAL /></type></variable>
+            <variable name="fT1976"><type><LREAL /></type></variable>
+            <variable name="fT1977"><type><LREAL /></type></variable>
+            <variable name="fT1978"><type><LREAL /></type></variable>
+            <variable name="fT1979"><type><LREAL /></type></variable>
+            <variable name="fT1980"><type><LREAL /></type></variable>
+            <variable name="fT1981"><type><LREAL /></type></variable>
+            <variable name="fT1982"><type><LREAL /></type></variable>
+            <variable name="fT1983"><type><LREAL /></type></variable>
+            <variable name="fT1984"><type><LREAL /></type></variable>
+            <variable name="fT1985"><type><LREAL /></type></variable>
+            <variable name="fT1986"><type><LREAL /></type></variable>
+            <variable name="fT1987"><type><LREAL /></type></variable>
+            <variable name="fT1988"><type><LREAL /></type></variable>
+            <variable name="fT1989"><type><LREAL /></type></variable>
+            <variable name="fT1990"><type><LREAL /></type></variable>
+            <variable name="fT1991"><type><LREAL /></type></variable>
+            <variable name="fT1992"><type><LREAL /></type></variable>
+            <variable name="fT1993"><type><LREAL /></type></variable>
+            <variable name="fT1994"><type><LREAL /></type></variable>
+            <variable name="fT1995"><type><LREAL /></type></variable>
+            <variable name="fT1996"><type><LREAL /></type></variable>
+            <variable name="fT1997"><type><LREAL /></type></variable>
+            <variable name="fT1998"><type><LREAL /></type></variable>
+            <variable name="fT1999"><type><LREAL /></type></variable>
+            <variable name="fT2000"><type><LREAL /></type></variable>
+            <variable name="fT2001"><type><LREAL /></type></variable>
+            <variable name="fT2002"><type><LREAL /></type></variable>
+            <variable name="fT2003"><type><LREAL /></type></variable>
+            <variable name="fT2004"><type><LREAL /></type></variable>
+            <variable name="fT2005"><type><LREAL /></type></variable>
+            <variable name="fT2006"><type><LREAL /></type></variable>
+            <variable name="fT2007"><type><LREAL /></type></variable>
+            <variable name="fT2008"><type><LREAL /></type></variable>
+            <variable name="fT2009"><type><LREAL /></type></variable>
+            <variable name="fT2010"><type><LREAL /></type></variable>
+            <variable name="fT2011"><type><LREAL /></type></variable>
+            <variable name="fT2012"><type><LREAL /></type></variable>
+            <variable name="fT2013"><type><LREAL /></type></variable>
+            <variable name="fT2014"><type><LREAL /></type></variable>
+            <variable name="fT2015"><type><LREAL /></type></variable>
+            <variable name="fT2016"><type><LREAL /></type></variable>
+            <variable name="fT2017"><type><LREAL /></type></variable>
+            <variable name="fT2018"><type><LREAL /></type></variable>
+            <variable name="fT2019"><type><LREAL /></type></variable>
+            <variable name="fT2020"><type><LREAL /></type></variable>
+            <variable name="fT2021"><type><LREAL /></type></variable>
+            <variable name="fT2022"><type><LREAL /></type></variable>
+            <variable name="fT2023"><type><LREAL /></type></variable>
+            <variable name="fT2024"><type><LREAL /></type></variable>
+            <variable name="fT2025"><type><LREAL /></type></variable>
+            <variable name="fT2026"><type><LREAL /></type></variable>
+            <variable name="fT2027"><type><LREAL /></type></variable>
+            <variable name="fT2028"><type><LREAL /></type></variable>
+            <variable name="fT2029"><type><LREAL /></type></variable>
+            <variable name="fT2030"><type><LREAL /></type></variable>
+            <variable name="fT2031"><type><LREAL /></type></variable>
+            <variable name="fT2032"><type><LREAL /></type></variable>
+            <variable name="fT2033"><type><LREAL /></type></variable>
+            <variable name="fT2034"><type><LREAL /></type></variable>
+            <variable name="fT2035"><type><LREAL /></type></variable>
+            <variable name="fT2036"><type><LREAL /></type></variable>
+            <variable name="fT2037"><type><LREAL /></type></variable>
+            <variable name="fT2038"><type><LREAL /></type></variable>
+            <variable name="fT2039"><type><LREAL /></type></variable>
+            <variable name="fT2040"><type><LREAL /></type></variable>
+            <variable name="fT2041"><type><LREAL /></type></variable>
+            <variable name="fT2042"><type><LREAL /></type></variable>
+            <variable name="fT2043"><type><LREAL /></type></variable>
+            <variable name="fT2044"><type><LREAL /></type></variable>
+            <variable name="fT2045"><type><LREAL /></type></variable>
+            <variable name="fT2046"><type><LREAL /></type></variable>
+            <variable name="fT2047"><type><LREAL /></type></variable>
+            <variable name="fT2048"><type><LREAL /></type></variable>
+            <variable name="fT2049"><type><LREAL /></type></variable>
+            <variable name="fT2050"><type><LREAL /></type></variable>
+            <variable name="fT2051"><type><LREAL /></type></variable>
+            <variable name="fT2052"><type><LREAL /></type></variable>
+            <variable name="fT2053"><type><LREAL /></type></variable>
+            <variable name="fT2054"><type><LREAL /></type></variable>
+            <variable name="fT2055"><type><LREAL /></type></variable>
+            <variable name="fT2056"><type><LREAL /></type></variable>
+            <variable name="fT2057"><type><LREAL /></type></variable>
+            <variable name="fT2058"><type><LREAL /></type></variable>
+            <variable name="fT2059"><type><LREAL /></type></variable>
+            <variable name="fT2060"><type><LREAL /></type></variable>
+            <variable name="fT2061"><type><LREAL /></type></variable>
+            <variable name="fT2062"><type><LREAL /></type></variable>
+            <variable name="fT2063"><type><LREAL /></type></variable>
+            <variable name="fT2064"><type><LREAL /></type></variable>
+            <variable name="fT2065"><type><LREAL /></type></variable>
+            <variable name="fT2066"><type><LREAL /></type></variable>
+            <variable name="fT2067"><type><LREAL /></type></variable>
+            <variable name="fT2068"><type><LREAL /></type></variable>
+            <variable name="fT2069"><type><LREAL /></type></variable>
+            <variable name="fT2070"><type><LREAL /></type></variable>
+            <variable name="fT2071"><type><LREAL /></type></variable>
+            <variable name="fT2072"><type><LREAL /></type></variable>
+            <variable name="fT2073"><type><LREAL /></type></variable>
+            <variable name="fT2074"><type><LREAL /></type></variable>
+            <variable name="fT2075"><type><LREAL /></type></variable>
+            <variable name="fT2076"><type><LREAL /></type></variable>
+            <variable name="fT2077"><type><LREAL /></type></variable>
+            <variable name="fT2078"><type><LREAL /></type></variable>
+            <variable name="fT2079"><type><LREAL /></type></variable>
+            <variable name="fT2080"><type><LREAL /></type></variable>
+            <variable name="fT2081"><type><LREAL /></type></variable>
+            <variable name="fT2082"><type><LREAL /></type></variable>
+            <variable name="fT2083"><type><LREAL /></type></variable>
+            <variable name="fT2084"><type><LREAL /></type></variable>
+            <variable name="fT2085"><type><LREAL /></type></variable>
+            <variable name="fT2086"><type><LREAL /></type></variable>
+            <variable name="fT2087"><type><LREAL /></type></variable>
+            <variable name="fT2088"><type><LREAL /></type></variable>
+            <variable name="fT2089"><type><LREAL /></type></variable>
+            <variable name="fT2090"><type><LREAL /></type></variable>
+            <variable name="fT2091"><type><LREAL /></type></variable>
+            <variable name="fT2092"><type><LREAL /></type></variable>
+            <variable name="fT2093"><type><LREAL /></type></variable>
+            <variable name="fT2094"><type><LREAL /></type></variable>
+            <variable name="fT2095"><type><LREAL /></type></variable>
+            <variable name="fT2096"><type><LREAL /></type></variable>
+            <variable name="fT2097"><type><LREAL /></type></variable>
+            <variable name="fT2098"><type><LREAL /></type></variable>
+            <variable name="fT2099"><type><LREAL /></type></variable>
+            <variable name="fT2100"><type><LREAL /></type></variable>
+            <variable name="fT2101"><type><LREAL /></type></variable>
+            <variable name="fT2102"><type><LREAL /></type></variable>
+            <variable name="fT2103"><type><LREAL /></type></variable>
+            <variable name="fT2104"><type><LREAL /></type></variable>
+            <variable name="fT2105"><type><LREAL /></type></variable>
+            <variable name="fT2106"><type><LREAL /></type></variable>
+            <variable name="fT2107"><type><LREAL /></type></variable>
+            <variable name="fT2108"><type><LREAL /></type></variable>
+            <variable name="fT2109"><type><LREAL /></type></variable>
+            <variable name="fT2110"><type><LREAL /></type></variable>
+            <variable name="fT2111"><type><LREAL /></type></variable>
+            <variable name="fT2112"><type><LREAL /></type></variable>
+            <variable name="fT2113"><type><LREAL /></type></variable>
+            <variable name="fT2114"><type><LREAL /></type></variable>
+            <variable name="fT2115"><type><LREAL /></type></variable>
+            <variable name="fT2116"><type><LREAL /></type></variable>
+            <variable name="fT2117"><type><LREAL /></type></variable>
+            <variable name="fT2118"><type><LREAL /></type></variable>
+            <variable name="fT2119"><type><LREAL /></type></variable>
+            <variable name="fT2120"><type><LREAL /></type></variable>
+            <variable name="fT2121"><type><LREAL /></type></variable>
+            <variable name="fT2122"><type><LREAL /></type></variable>
+            <variable name="fT2123"><type><LREAL /></type></variable>
+            <variable name="fT2124"><type><LREAL /></type></variable>
+            <variable name="fT2125"><type><LREAL /></type></variable>
+            <variable name="fT2126"><type><LREAL /></type></variable>
+            <variable name="fT2127"><type><LREAL /></type></variable>
+            <variable name="fT2128"><type><LREAL /></type></variable>
+            <variable name="fT2129"><type><LREAL /></type></variable>
+            <variable name="fT2130"><type><LREAL /></type></variable>
+            <variable name="fT2131"><type><LREAL /></type></variable>
+            <variable name="fT2132"><type><LREAL /></type></variable>
+            <variable name="fT2133"><type><LREAL /></type></variable>
+            <variable name="fT2134"><type><LREAL /></type></variable>
+            <variable name="fT2135"><type><LREAL /></type></variable>
+            <variable name="fT2136"><type><LREAL /></type></variable>
+            <variable name="fT2137"><type><LREAL /></type></variable>
+            <variable name="fT2138"><type><LREAL /></type></variable>
+            <variable name="fT2139"><type><LREAL /></type></variable>
+            <variable name="fT2140"><type><LREAL /></type></variable>
+            <variable name="fT2141"><type><LREAL /></type></variable>
+            <variable name="fT2142"><type><LREAL /></type></variable>
+            <variable name="fT2143"><type><LREAL /></type></variable>
+            <variable name="fT2144"><type><LREAL /></type></variable>
+            <variable name="fT2145"><type><LREAL /></type></variable>
+            <variable name="fT2146"><type><LREAL /></type></variable>
+            <variable name="fT2147"><type><LREAL /></type></variable>
+            <variable name="fT2148"><type><LREAL /></type></variable>
+            <variable name="fT2149"><type><LREAL /></type></variable>
+            <variable name="fT2150"><type><LREAL /></type></variable>
+            <variable name="fT2151"><type><LREAL /></type></variable>
+            <variable name="fT2152"><type><LREAL /></type></variable>
+            <variable name="fT2153"><type><LREAL /></type></variable>
+            <variable name="fT2154"><type><LREAL /></type></variable>
+            <variable name="fT2155"><type><LREAL /></type></variable>
+            <variable name="fT2156"><type><LREAL /></type></variable>
+            <variable name="fT2157"><type><LREAL /></type></variable>
+            <variable name="fT2158"><type><LREAL /></type></variable>
+            <variable name="fT2159"><type><LREAL /></type></variable>
+            <variable name="fT2160"><type><LREAL /></type></variable>
+            <variable name="fT2161"><type><LREAL /></type></variable>
+            <variable name="fT2162"><type><LREAL /></type></variable>
+            <variable name="fT2163"><type><LREAL /></type></variable>
+            <variable name="fT2164"><type><LREAL /></type></variable>
+            <variable name="fT2165"><type><LREAL /></type></variable>
+            <variable name="fT2166"><type><LREAL /></type></variable>
+            <variable name="fT2167"><type><LREAL /></type></variable>
+            <variable name="fT2168"><type><LREAL /></type></variable>
+            <variable name="fT2169"><type><LREAL /></type></variable>
+            <variable name="fT2170"><type><LREAL /></type></variable>
+            <variable name="fT2171"><type><LREAL /></type></variable>
+            <variable name="fT2172"><type><LREAL /></type></variable>
+            <variable name="fT2173"><type><LREAL /></type></variable>
+            <variable name="fT2174"><type><LREAL /></type></variable>
+            <variable name="fT2175"><type><LREAL /></type></variable>
+            <variable name="fT2176"><type><LREAL /></type></variable>
+            <variable name="fT2177"><type><LREAL /></type></variable>
+            <variable name="fT2178"><type><LREAL /></type></variable>
+            <variable name="fT2179"><type><LREAL /></type></variable>
+            <variable name="fT2180"><type><LREAL /></type></variable>
+            <variable name="fT2181"><type><LREAL /></type></variable>
+            <variable name="fT2182"><type><LREAL /></type></variable>
+            <variable name="fT2183"><type><LREAL /></type></variable>
+            <variable name="fT2184"><type><LREAL /></type></variable>
+            <variable name="fT2185"><type><LREAL /></type></variable>
+            <variable name="fT2186"><type><LREAL /></type></variable>
+            <variable name="fT2187"><type><LREAL /></type></variable>
+            <variable name="fT2188"><type><LREAL /></type></variable>
+            <variable name="fT2189"><type><LREAL /></type></variable>
+            <variable name="fT2190"><type><LREAL /></type></variable>
+            <variable name="fT2191"><type><LREAL /></type></variable>
+            <variable name="fT2192"><type><LREAL /></type></variable>
+            <variable name="fT2193"><type><LREAL /></type></variable>
+            <variable name="fT2194"><type><LREAL /></type></variable>
+            <variable name="fT2195"><type><LREAL /></type></variable>
+            <variable name="fT2196"><type><LREAL /></type></variable>
+            <variable name="fT2197"><type><LREAL /></type></variable>
+            <variable name="fT2198"><type><LREAL /></type></variable>
+            <variable name="fT2199"><type><LREAL /></type></variable>
+            <variable name="fT2200"><type><LREAL /></type></variable>
+            <variable name="fT2201"><type><LREAL /></type></variable>
+            <variable name="fT2202"><type><LREAL /></type></variable>
+            <variable name="fT2203"><type><LREAL /></type></variable>
+            <variable name="fT2204"><type><LREAL /></type></variable>
+            <variable name="fT2205"><type><LREAL /></type></variable>
+            <variable name="fT2206"><type><LREAL /></type></variable>
+            <variable name="fT2207"><type><LREAL /></type></variable>
+            <variable name="fT2208"><type><LREAL /></type></variable>
+            <variable name="fT2209"><type><LREAL /></type></variable>
+            <variable name="fT2210"><type><LREAL /></type></variable>
+            <variable name="fT2211"><type><LREAL /></type></variable>
+            <variable name="fT2212"><type><LREAL /></type></variable>
+            <variable name="fT2213"><type><LREAL /></type></variable>
+            <variable name="fT2214"><type><LREAL /></type></variable>
+            <variable name="fT2215"><type><LREAL /></type></variable>
+            <variable name="fT2216"><type><LREAL /></type></variable>
+            <variable name="fT2217"><type><LREAL /></type></variable>
+            <variable name="fT2218"><type><LREAL /></type></variable>
+            <variable name="fT2219"><type><LREAL /></type></variable>
+            <variable name="fT2220"><type><LREAL /></type></variable>
+            <variable name="fT2221"><type><LREAL /></type></variable>
+            <variable name="fT2222"><type><LREAL /></type></variable>
+            <variable name="fT2223"><type><LREAL /></type></variable>
+            <variable name="fT2224"><type><LREAL /></type></variable>
+            <variable name="fT2225"><type><LREAL /></type></variable>
+            <variable name="fT2226"><type><LREAL /></type></variable>
+            <variable name="fT2227"><type><LREAL /></type></variable>
+            <variable name="fT2228"><type><LREAL /></type></variable>
+            <variable name="fT2229"><type><LREAL /></type></variable>
+            <variable name="fT2230"><type><LREAL /></type></variable>
+            <variable name="fT2231"><type><LREAL /></type></variable>
+            <variable name="fT2232"><type><LREAL /></type></variable>
+            <variable name="fT2233"><type><LREAL /></type></variable>
+            <variable name="fT2234"><type><LREAL /></type></variable>
+            <variable name="fT2235"><type><LREAL /></type></variable>
+            <variable name="fT2236"><type><LREAL /></type></variable>
+            <variable name="fT2237"><type><LREAL /></type></variable>
+            <variable name="fT2238"><type><LREAL /></type></variable>
+            <variable name="fT2239"><type><LREAL /></type></variable>
+            <variable name="fT2240"><type><LREAL /></type></variable>
+            <variable name="fT2241"><type><LREAL /></type></variable>
+            <variable name="fT2242"><type><LREAL /></type></variable>
+            <variable name="fT2243"><type><LREAL /></type></variable>
+            <variable name="fT2244"><type><LREAL /></type></variable>
+            <variable name="fT2245"><type><LREAL /></type></variable>
+            <variable name="fT2246"><type><LREAL /></type></variable>
+            <variable name="fT2247"><type><LREAL /></type></variable>
+            <variable name="fT2248"><type><LREAL /></type></variable>
+            <variable name="fT2249"><type><LREAL /></type></variable>
+            <variable name="fT2250"><type><LREAL /></type></variable>
+            <variable name="fT2251"><type><LREAL /></type></variable>
+            <variable name="fT2252"><type><LREAL /></type></variable>
+            <variable name="fT2253"><type><LREAL /></type></variable>
+            <variable name="fT2254"><type><LREAL /></type></variable>
+            <variable name="fT2255"><type><LREAL /></type></variable>
+            <variable name="fT2256"><type><LREAL /></type></variable>
+            <variable name="fT2257"><type><LREAL /></type></variable>
+            <variable name="fT2258"><type><LREAL /></type></variable>
+            <variable name="fT2259"><type><LREAL /></type></variable>
+            <variable name="fT2260"><type><LREAL /></type></variable>
+            <variable name="fT2261"><type><LREAL /></type></variable>
+            <variable name="fT2262"><type><LREAL /></type></variable>
+            <variable name="fT2263"><type><LREAL /></type></variable>
+            <variable name="fT2264"><type><LREAL /></type></variable>
+            <variable name="fT2265"><type><LREAL /></type></variable>
+            <variable name="fT2266"><type><LREAL /></type></variable>
+            <variable name="fT2267"><type><LREAL /></type></variable>
+            <variable name="fT2268"><type><LREAL /></type></variable>
+            <variable name="fT2269"><type><LREAL /></type></variable>
+            <variable name="fT2270"><type><LREAL /></type></variable>
+            <variable name="fT2271"><type><LREAL /></type></variable>
+            <variable name="fT2272"><type><LREAL /></type></variable>
+            <variable name="fT2273"><type><LREAL /></type></variable>
+            <variable name="fT2274"><type><LREAL /></type></variable>
+            <variable name="fT2275"><type><LREAL /></type></variable>
+            <variable name="fT2276"><type><LREAL /></type></variable>
+            <variable name="fT2277"><type><LREAL /></type></variable>
+            <variable name="fT2278"><type><LREAL /></type></variable>
+            <variable name="fT2279"><type><LREAL /></type></variable>
+            <variable name="fT2280"><type><LREAL /></type></variable>
+            <variable name="fT2281"><type><LREAL /></type></variable>
+            <variable name="fT2282"><type><LREAL /></type></variable>
+            <variable name="fT2283"><type><LREAL /></type></variable>
+            <variable name="fT2284"><type><LREAL /></type></variable>
+            <variable name="fT2285"><type><LREAL /></type></variable>
+            <variable name="fT2286"><type><LREAL /></type></variable>
+            <variable name="fT2287"><type><LREAL /></type></variable>
+            <variable name="fT2288"><type><LREAL /></type></variable>
+            <variable name="fT2289"><type><LREAL /></type></variable>
+            <variable name="fT2290"><type><LREAL /></type></variable>
+            <variable name="fT2291"><type><LREAL /></type></variable>
+            <variable name="fT2292"><type><LREAL /></type></variable>
+            <variable name="fT2293"><type><LREAL /></type></variable>
+            <variable name="fT2294"><type><LREAL /></type></variable>
+            <variable name="fT2295"><type><LREAL /></type></variable>
+            <variable name="fT2296"><type><LREAL /></type></variable>
+            <variable name="fT2297"><type><LREAL /></type></variable>
+            <variable name="fT2298"><type><LREAL /></type></variable>
+            <variable name="fT2299"><type><LREAL /></type></variable>
+            <variable name="fT2300"><type><LREAL /></type></variable>
+            <variable name="fT2301"><type><LREAL /></type></variable>
+            <variable name="fT2302"><type><LREAL /></type></variable>
+            <variable name="fT2303"><type><LREAL /></type></variable>
+            <variable name="fT2304"><type><LREAL /></type></variable>
+            <variable name="fT2305"><type><LREAL /></type></variable>
+            <variable name="fT2306"><type><LREAL /></type></variable>
+            <variable name="fT2307"><type><LREAL /></type></variable>
+            <variable name="fT2308"><type><LREAL /></type></variable>
+            <variable name="fT2309"><type><LREAL /></type></variable>
+            <variable name="fT2310"><type><LREAL /></type></variable>
+            <variable name="fT2311"><type><LREAL /></type></variable>
+            <variable name="fT2312"><type><LREAL /></type></variable>
+            <variable name="fT2313"><type><LREAL /></type></variable>
+            <variable name="fT2314"><type><LREAL /></type></variable>
+            <variable name="fT2315"><type><LREAL /></type></variable>
+            <variable name="fT2316"><type><LREAL /></type></variable>
+            <variable name="fT2317"><type><LREAL /></type></variable>
+            <variable name="fT2318"><type><LREAL /></type></variable>
+            <variable name="fT2319"><type><LREAL /></type></variable>
+            <variable name="fT2320"><type><LREAL /></type></variable>
+            <variable name="fT2321"><type><LREAL /></type></variable>
+            <variable name="fT2322"><type><LREAL /></type></variable>
+            <variable name="fT2323"><type><LREAL /></type></variable>
+            <variable name="fT2324"><type><LREAL /></type></variable>
+            <variable name="fT2325"><type><LREAL /></type></variable>
+            <variable name="fT2326"><type><LREAL /></type></variable>
+            <variable name="fT2327"><type><LREAL /></type></variable>
+            <variable name="fT2328"><type><LREAL /></type></variable>
+            <variable name="fT2329"><type><LREAL /></type></variable>
+            <variable name="fT2330"><type><LREAL /></type></variable>
+            <variable name="fT2331"><type><LREAL /></type></variable>
+            <variable name="fT2332"><type><LREAL /></type></variable>
+            <variable name="fT2333"><type><LREAL /></type></variable>
+            <variable name="fT2334"><type><LREAL /></type></variable>
+            <variable name="fT2335"><type><LREAL /></type></variable>
+            <variable name="fT2336"><type><LREAL /></type></variable>
+            <variable name="fT2337"><type><LREAL /></type></variable>
+            <variable name="fT2338"><type><LREAL /></type></variable>
+            <variable name="fT2339"><type><LREAL /></type></variable>
+            <variable name="fT2340"><type><LREAL /></type></variable>
+            <variable name="fT2341"><type><LREAL /></type></variable>
+            <variable name="fT2342"><type><LREAL /></type></variable>
+            <variable name="fT2343"><type><LREAL /></type></variable>
+            <variable name="fT2344"><type><LREAL /></type></variable>
+            <variable name="fT2345"><type><LREAL /></type></variable>
+            <variable name="fT2346"><type><LREAL /></type></variable>
+            <variable name="fT2347"><type><LREAL /></type></variable>
+            <variable name="fT2348"><type><LREAL /></type></variable>
+            <variable name="fT2349"><type><LREAL /></type></variable>
+            <variable name="fT2350"><type><LREAL /></type></variable>
+            <variable name="fT2351"><type><LREAL /></type></variable>
+            <variable name="fT2352"><type><LREAL /></type></variable>
+            <variable name="fT2353"><type><LREAL /></type></variable>
+            <variable name="fT2354"><type><LREAL /></type></variable>
+            <variable name="fT2355"><type><LREAL /></type></variable>
+            <variable name="fT2356"><type><LREAL /></type></variable>
+            <variable name="fT2357"><type><LREAL /></type></variable>
+            <variable name="fT2358"><type><LREAL /></type></variable>
+            <variable name="fT2359"><type><LREAL /></type></variable>
+            <variable name="fT2360"><type><LREAL /></type></variable>
+            <variable name="fT2361"><type><LREAL /></type></variable>
+            <variable name="fT2362"><type><LREAL /></type></variable>
+            <variable name="fT2363"><type><LREAL /></type></variable>
+            <variable name="fT2364"><type><LREAL /></type></variable>
+            <variable name="fT2365"><type><LREAL /></type></variable>
+            <variable name="fT2366"><type><LREAL /></type></variable>
+            <variable name="fT2367"><type><LREAL /></type></variable>
+            <variable name="fT2368"><type><LREAL /></type></variable>
+            <variable name="fT2369"><type><LREAL /></type></variable>
+            <variable name="fT2370"><type><LREAL /></type></variable>
+            <variable name="fT2371"><type><LREAL /></type></variable>
+            <variable name="fT2372"><type><LREAL /></type></variable>
+            <variable name="fT2373"><type><LREAL /></type></variable>
+            <variable name="fT2374"><type><LREAL /></type></variable>
+            <variable name="fT2375"><type><LREAL /></type></variable>
+            <variable name="fT2376"><type><LREAL /></type></variable>
+            <variable name="fT2377"><type><LREAL /></type></variable>
+            <variable name="fT2378"><type><LREAL /></type></variable>
+            <variable name="fT2379"><type><LREAL /></type></variable>
+            <variable name="fT2380"><type><LREAL /></type></variable>
+            <variable name="fT2381"><type><LREAL /></type></variable>
+            <variable name="fT2382"><type><LREAL /></type></variable>
+            <variable name="fT2383"><type><LREAL /></type></variable>
+            <variable name="fT2384"><type><LREAL /></type></variable>
+            <variable name="fT2385"><type><LREAL /></type></variable>
+            <variable name="fT2386"><type><LREAL /></type></variable>
+            <variable name="fT2387"><type><LREAL /></type></variable>
+            <variable name="fT2388"><type><LREAL /></type></variable>
+            <variable name="fT2389"><type><LREAL /></type></variable>
+            <variable name="fT2390"><type><LREAL /></type></variable>
+            <variable name="fT2391"><type><LREAL /></type></variable>
+            <variable name="fT2392"><type><LREAL /></type></variable>
+            <variable name="fT2393"><type><LREAL /></type></variable>
+            <variable name="fT2394"><type><LREAL /></type></variable>
+            <variable name="fT2395"><type><LREAL /></type></variable>
+            <variable name="fT2396"><type><LREAL /></type></variable>
+            <variable name="fT2397"><type><LREAL /></type></variable>
+            <variable name="fT2398"><type><LREAL /></type></variable>
+            <variable name="fT2399"><type><LREAL /></type></variable>
+            <variable name="fT2400"><type><LREAL /></type></variable>
+            <variable name="fT2401"><type><LREAL /></type></variable>
+            <variable name="fT2402"><type><LREAL /></type></variable>
+            <variable name="fT2403"><type><LREAL /></type></variable>
+            <variable name="fT2404"><type><LREAL /></type></variable>
+            <variable name="fT2405"><type><LREAL /></type></variable>
+            <variable name="fT2406"><type><LREAL /></type></variable>
+            <variable name="fT2407"><type><LREAL /></type></variable>
+            <variable name="fT2408"><type><LREAL /></type></variable>
+            <variable name="fT2409"><type><LREAL /></type></variable>
+            <variable name="fT2410"><type><LREAL /></type></variable>
+            <variable name="fT2411"><type><LREAL /></type></variable>
+            <variable name="fT2412"><type><LREAL /></type></variable>
+            <variable name="fT2413"><type><LREAL /></type></variable>
+            <variable name="fT2414"><type><LREAL /></type></variable>
+            <variable name="fT2415"><type><LREAL /></type></variable>
+            <variable name="fT2416"><type><LREAL /></type></variable>
+            <variable name="fT2417"><type><LREAL /></type></variable>
+            <variable name="fT2418"><type><LREAL /></type></variable>
+            <variable name="fT2419"><type><LREAL /></type></variable>
+            <variable name="fT2420"><type><LREAL /></type></variable>
+            <variable name="fT2421"><type><LREAL /></type></variable>
+            <variable name="fT2422"><type><LREAL /></type></variable>
+            <variable name="fT2423"><type><LREAL /></type></variable>
+            <variable name="fT2424"><type><LREAL /></type></variable>
+            <variable name="fT2425"><type><LREAL /></type></variable>
+            <variable name="fT2426"><type><LREAL /></type></variable>
+            <variable name="fT2427"><type><LREAL /></type></variable>
+            <variable name="fT2428"><type><LREAL /></type></variable>
+            <variable name="fT2429"><type><LREAL /></type></variable>
+            <variable name="fT2430"><type><LREAL /></type></variable>
+            <variable name="fT2431"><type><LREAL /></type></variable>
+            <variable name="fT2432"><type><LREAL /></type></variable>
+            <variable name="fT2433"><type><LREAL /></type></variable>
+            <variable name="fT2434"><type><LREAL /></type></variable>
+            <variable name="fT2435"><type><LREAL /></type></variable>
+            <variable name="fT2436"><type><LREAL /></type></variable>
+            <variable name="fT2437"><type><LREAL /></type></variable>
+            <variable name="fT2438"><type><LREAL /></type></variable>
+            <variable name="fT2439"><type><LREAL /></type></variable>
+            <variable name="fT2440"><type><LREAL /></type></variable>
+            <variable name="fT2441"><type><LREAL /></type></variable>
+            <variable name="fT2442"><type><LREAL /></type></variable>
+            <variable name="fT2443"><type><LREAL /></type></variable>
+            <variable name="fT2444"><type><LREAL /></type></variable>
+            <variable name="fT2445"><type><LREAL /></type></variable>
+            <variable name="fT2446"><type><LREAL /></type></variable>
+            <variable name="fT2447"><type><LREAL /></type></variable>
+            <variable name="fT2448"><type><LREAL /></type></variable>
+            <variable name="fT2449"><type><LREAL /></type></variable>
+            <variable name="fT2450"><type><LREAL /></type></variable>
+            <variable name="fT2451"><type><LREAL /></type></variable>
+            <variable name="fT2452"><type><LREAL /></type></variable>
+            <variable name="fT2453"><type><LREAL /></type></variable>
+            <variable name="fT2454"><type><LREAL /></type></variable>
+            <variable name="fT2455"><type><LREAL /></type></variable>
+            <variable name="fT2456"><type><LREAL /></type></variable>
+            <variable name="fT2457"><type><LREAL /></type></variable>
+            <variable name="fT2458"><type><LREAL /></type></variable>
+            <variable name="fT2459"><type><LREAL /></type></variable>
+            <variable name="fT2460"><type><LREAL /></type></variable>
+            <variable name="fT2461"><type><LREAL /></type></variable>
+            <variable name="fT2462"><type><LREAL /></type></variable>
+            <variable name="fT2463"><type><LREAL /></type></variable>
+            <variable name="fT2464"><type><LREAL /></type></variable>
+            <variable name="fT2465"><type><LREAL /></type></variable>
+            <variable name="fT2466"><type><LREAL /></type></variable>
+            <variable name="fT2467"><type><LREAL /></type></variable>
+            <variable name="fT2468"><type><LREAL /></type></variable>
+            <variable name="fT2469"><type><LREAL /></type></variable>
+            <variable name="fT2470"><type><LREAL /></type></variable>
+            <variable name="fT2471"><type><LREAL /></type></variable>
+            <variable name="fT2472"><type><LREAL /></type></variable>
+            <variable name="fT2473"><type><LREAL /></type></variable>
+            <variable name="fT2474"><type><LREAL /></type></variable>
+            <variable name="fT2475"><type><LREAL /></type></variable>
+            <variable name="fT2476"><type><LREAL /></type></variable>
+            <variable name="fT2477"><type><LREAL /></type></variable>
+            <variable name="fT2478"><type><LREAL /></type></variable>
+            <variable name="fT2479"><type><LREAL /></type></variable>
+            <variable name="fT2480"><type><LREAL /></type></variable>
+            <variable name="fT2481"><type><LREAL /></type></variable>
+            <variable name="fT2482"><type><LREAL /></type></variable>
+            <variable name="fT2483"><type><LREAL /></type></variable>
+            <variable name="fT2484"><type><LREAL /></type></variable>
+            <variable name="fT2485"><type><LREAL /></type></variable>
+            <variable name="fT2486"><type><LREAL /></type></variable>
+            <variable name="fT2487"><type><LREAL /></type></variable>
+            <variable name="fT2488"><type><LREAL /></type></variable>
+            <variable name="fT2489"><type><LREAL /></type></variable>
+            <variable name="fT2490"><type><LREAL /></type></variable>
+            <variable name="fT2491"><type><LREAL /></type></variable>
+            <variable name="fT2492"><type><LREAL /></type></variable>
+            <variable name="fT2493"><type><LREAL /></type></variable>
+            <variable name="fT2494"><type><LREAL /></type></variable>
+            <variable name="fT2495"><type><LREAL /></type></variable>
+            <variable name="fT2496"><type><LREAL /></type></variable>
+            <variable name="fT2497"><type><LREAL /></type></variable>
+            <variable name="fT2498"><type><LREAL /></type></variable>
+            <variable name="fT2499"><type><LREAL /></type></variable>
+            <variable name="fT2500"><type><LREAL /></type></variable>
+            <variable name="fT2501"><type><LREAL /></type></variable>
+            <variable name="fT2502"><type><LREAL /></type></variable>
+            <variable name="fT2503"><type><LREAL /></type></variable>
+            <variable name="fT2504"><type><LREAL /></type></variable>
+            <variable name="fT2505"><type><LREAL /></type></variable>
+            <variable name="fT2506"><type><LREAL /></type></variable>
+            <variable name="fT2507"><type><LREAL /></type></variable>
+            <variable name="fT2508"><type><LREAL /></type></variable>
+            <variable name="fT2509"><type><LREAL /></type></variable>
+            <variable name="fT2510"><type><LREAL /></type></variable>
+            <variable name="fT2511"><type><LREAL /></type></variable>
+            <variable name="fT2512"><type><LREAL /></type></variable>
+            <variable name="fT2513"><type><LREAL /></type></variable>
+            <variable name="fT2514"><type><LREAL /></type></variable>
+            <variable name="fT2515"><type><LREAL /></type></variable>
+            <variable name="fT2516"><type><LREAL /></type></variable>
+            <variable name="fT2517"><type><LREAL /></type></variable>
+            <variable name="fT2518"><type><LREAL /></type></variable>
+            <variable name="fT2519"><type><LREAL /></type></variable>
+            <variable name="fT2520"><type><LREAL /></type></variable>
+            <variable name="fT2521"><type><LREAL /></type></variable>
+            <variable name="fT2522"><type><LREAL /></type></variable>
+            <variable name="fT2523"><type><LREAL /></type></variable>
+            <variable name="fT2524"><type><LREAL /></type></variable>
+            <variable name="fT2525"><type><LREAL /></type></variable>
+            <variable name="fT2526"><type><LREAL /></type></variable>
+            <variable name="fT2527"><type><LREAL /></type></variable>
+            <variable name="fT2528"><type><LREAL /></type></variable>
+            <variable name="fT2529"><type><LREAL /></type></variable>
+            <variable name="fT2530"><type><LREAL /></type></variable>
+            <variable name="fT2531"><type><LREAL /></type></variable>
+            <variable name="fT2532"><type><LREAL /></type></variable>
+            <variable name="fT2533"><type><LREAL /></type></variable>
+            <variable name="fT2534"><type><LREAL /></type></variable>
+            <variable name="fT2535"><type><LREAL /></type></variable>
+            <variable name="fT2536"><type><LREAL /></type></variable>
+            <variable name="fT2537"><type><LREAL /></type></variable>
+            <variable name="fT2538"><type><LREAL /></type></variable>
+            <variable name="fT2539"><type><LREAL /></type></variable>
+            <variable name="fT2540"><type><LREAL /></type></variable>
+            <variable name="fT2541"><type><LREAL /></type></variable>
+            <variable name="fT2542"><type><LREAL /></type></variable>
+            <variable name="fT2543"><type><LREAL /></type></variable>
+            <variable name="fT2544"><type><LREAL /></type></variable>
+            <variable name="fT2545"><type><LREAL /></type></variable>
+            <variable name="fT2546"><type><LREAL /></type></variable>
+            <variable name="fT2547"><type><LREAL /></type></variable>
+            <variable name="fT2548"><type><LREAL /></type></variable>
+            <variable name="fT2549"><type><LREAL /></type></variable>
+            <variable name="fT2550"><type><LREAL /></type></variable>
+            <variable name="fT2551"><type><LREAL /></type></variable>
+            <variable name="fT2552"><type><LREAL /></type></variable>
+            <variable name="fT2553"><type><LREAL /></type></variable>
+            <variable name="fT2554"><type><LREAL /></type></variable>
+            <variable name="fT2555"><type><LREAL /></type></variable>
+            <variable name="fT2556"><type><LREAL /></type></variable>
+            <variable name="fT2557"><type><LREAL /></type></variable>
+            <variable name="fT2558"><type><LREAL /></type></variable>
+            <variable name="fT2559"><type><LREAL /></type></variable>
+            <variable name="fT2560"><type><LREAL /></type></variable>
+            <variable name="fT2561"><type><LREAL /></type></variable>
+            <variable name="fT2562"><type><LREAL /></type></variable>
+            <variable name="fT2563"><type><LREAL /></type></variable>
+            <variable name="fT2564"><type><LREAL /></type></variable>
+            <variable name="fT2565"><type><LREAL /></type></variable>
+            <variable name="fT2566"><type><LREAL /></type></variable>
+            <variable name="fT2567"><type><LREAL /></type></variable>
+            <variable name="fT2568"><type><LREAL /></type></variable>
+            <variable name="fT2569"><type><LREAL /></type></variable>
+            <variable name="fT2570"><type><LREAL /></type></variable>
+            <variable name="fT2571"><type><LREAL /></type></variable>
+            <variable name="fT2572"><type><LREAL /></type></variable>
+            <variable name="fT2573"><type><LREAL /></type></variable>
+            <variable name="fT2574"><type><LREAL /></type></variable>
+            <variable name="fT2575"><type><LREAL /></type></variable>
+            <variable name="fT2576"><type><LREAL /></type></variable>
+            <variable name="fT2577"><type><LREAL /></type></variable>
+            <variable name="fT2578"><type><LREAL /></type></variable>
+            <variable name="fT2579"><type><LREAL /></type></variable>
+            <variable name="fT2580"><type><LREAL /></type></variable>
+            <variable name="fT2581"><type><LREAL /></type></variable>
+            <variable name="fT2582"><type><LREAL /></type></variable>
+            <variable name="fT2583"><type><LREAL /></type></variable>
+            <variable name="fT2584"><type><LREAL /></type></variable>
+            <variable name="fT2585"><type><LREAL /></type></variable>
+            <variable name="fT2586"><type><LREAL /></type></variable>
+            <variable name="fT2587"><type><LREAL /></type></variable>
+            <variable name="fT2588"><type><LREAL /></type></variable>
+            <variable name="fT2589"><type><LREAL /></type></variable>
+            <variable name="fT2590"><type><LREAL /></type></variable>
+            <variable name="fT2591"><type><LREAL /></type></variable>
+            <variable name="fT2592"><type><LREAL /></type></variable>
+            <variable name="fT2593"><type><LREAL /></type></variable>
+            <variable name="fT2594"><type><LREAL /></type></variable>
+            <variable name="fT2595"><type><LREAL /></type></variable>
+            <variable name="fT2596"><type><LREAL /></type></variable>
+            <variable name="fT2597"><type><LREAL /></type></variable>
+            <variable name="fT2598"><type><LREAL /></type></variable>
+            <variable name="fT2599"><type><LREAL /></type></variable>
+            <variable name="fT2600"><type><LREAL /></type></variable>
+            <variable name="fT2601"><type><LREAL /></type></variable>
+            <variable name="fT2602"><type><LREAL /></type></variable>
+            <variable name="fT2603"><type><LREAL /></type></variable>
+            <variable name="fT2604"><type><LREAL /></type></variable>
+            <variable name="fT2605"><type><LREAL /></type></variable>
+            <variable name="fT2606"><type><LREAL /></type></variable>
+            <variable name="fT2607"><type><LREAL /></type></variable>
+            <variable name="fT2608"><type><LREAL /></type></variable>
+            <variable name="fT2609"><type><LREAL /></type></variable>
+            <variable name="fT2610"><type><LREAL /></type></variable>
+            <variable name="fT2611"><type><LREAL /></type></variable>
+            <variable name="fT2612"><type><LREAL /></type></variable>
+            <variable name="fT2613"><type><LREAL /></type></variable>
+            <variable name="fT2614"><type><LREAL /></type></variable>
+            <variable name="fT2615"><type><LREAL /></type></variable>
+            <variable name="fT2616"><type><LREAL /></type></variable>
+            <variable name="fT2617"><type><LREAL /></type></variable>
+            <variable name="fT2618"><type><LREAL /></type></variable>
+            <variable name="fT2619"><type><LREAL /></type></variable>
+            <variable name="fT2620"><type><LREAL /></type></variable>
+            <variable name="fT2621"><type><LREAL /></type></variable>
+            <variable name="fT2622"><type><LREAL /></type></variable>
+            <variable name="fT2623"><type><LREAL /></type></variable>
+            <variable name="fT2624"><type><LREAL /></type></variable>
+            <variable name="fT2625"><type><LREAL /></type></variable>
+            <variable name="fT2626"><type><LREAL /></type></variable>
+            <variable name="fT2627"><type><LREAL /></type></variable>
+            <variable name="fT2628"><type><LREAL /></type></variable>
+            <variable name="fT2629"><type><LREAL /></type></variable>
+            <variable name="fT2630"><type><LREAL /></type></variable>
+            <variable name="fT2631"><type><LREAL /></type></variable>
+            <variable name="fT2632"><type><LREAL /></type></variable>
+            <variable name="fT2633"><type><LREAL /></type></variable>
+            <variable name="fT2634"><type><LREAL /></type></variable>
+            <variable name="fT2635"><type><LREAL /></type></variable>
+            <variable name="fT2636"><type><LREAL /></type></variable>
+            <variable name="fT2637"><type><LREAL /></type></variable>
+            <variable name="fT2638"><type><LREAL /></type></variable>
+            <variable name="fT2639"><type><LREAL /></type></variable>
+            <variable name="fT2640"><type><LREAL /></type></variable>
+            <variable name="fT2641"><type><LREAL /></type></variable>
+            <variable name="fT2642"><type><LREAL /></type></variable>
+            <variable name="fT2643"><type><LREAL /></type></variable>
+            <variable name="fT2644"><type><LREAL /></type></variable>
+            <variable name="fT2645"><type><LREAL /></type></variable>
+            <variable name="fT2646"><type><LREAL /></type></variable>
+            <variable name="fT2647"><type><LREAL /></type></variable>
+            <variable name="fT2648"><type><LREAL /></type></variable>
+            <variable name="fT2649"><type><LREAL /></type></variable>
+            <variable name="fT2650"><type><LREAL /></type></variable>
+            <variable name="fT2651"><type><LREAL /></type></variable>
+            <variable name="fT2652"><type><LREAL /></type></variable>
+            <variable name="fT2653"><type><LREAL /></type></variable>
+            <variable name="fT2654"><type><LREAL /></type></variable>
+            <variable name="fT2655"><type><LREAL /></type></variable>
+            <variable name="fT2656"><type><LREAL /></type></variable>
+            <variable name="fT2657"><type><LREAL /></type></variable>
+            <variable name="fT2658"><type><LREAL /></type></variable>
+            <variable name="fT2659"><type><LREAL /></type></variable>
+            <variable name="fT2660"><type><LREAL /></type></variable>
+            <variable name="fT2661"><type><LREAL /></type></variable>
+            <variable name="fT2662"><type><LREAL /></type></variable>
+            <variable name="fT2663"><type><LREAL /></type></variable>
+            <variable name="fT2664"><type><LREAL /></type></variable>
+            <variable name="fT2665"><type><LREAL /></type></variable>
+            <variable name="fT2666"><type><LREAL /></type></variable>
+            <variable name="fT2667"><type><LREAL /></type></variable>
+            <variable name="fT2668"><type><LREAL /></type></variable>
+            <variable name="fT2669"><type><LREAL /></type></variable>
+            <variable name="fT2670"><type><LREAL /></type></variable>
+            <variable name="fT2671"><type><LREAL /></type></variable>
+            <variable name="fT2672"><type><LREAL /></type></variable>
+            <variable name="fT2673"><type><LREAL /></type></variable>
+            <variable name="fT2674"><type><LREAL /></type></variable>
+            <variable name="fT2675"><type><LREAL /></type></variable>
+            <variable name="fT2676"><type><LREAL /></type></variable>
+            <variable name="fT2677"><type><LREAL /></type></variable>
+            <variable name="fT2678"><type><LREAL /></type></variable>
+            <variable name="fT2679"><type><LREAL /></type></variable>
+            <variable name="fT2680"><type><LREAL /></type></variable>
+            <variable name="fT2681"><type><LREAL /></type></variable>
+            <variable name="fT2682"><type><LREAL /></type></variable>
+            <variable name="fT2683"><type><LREAL /></type></variable>
+            <variable name="fT2684"><type><LREAL /></type></variable>
+            <variable name="fT2685"><type><LREAL /></type></variable>
+            <variable name="fT2686"><type><LREAL /></type></variable>
+            <variable name="fT2687"><type><LREAL /></type></variable>
+            <variable name="fT2688"><type><LREAL /></type></variable>
+            <variable name="fT2689"><type><LREAL /></type></variable>
+            <variable name="fT2690"><type><LREAL /></type></variable>
+            <variable name="fT2691"><type><LREAL /></type></variable>
+            <variable name="fT2692"><type><LREAL /></type></variable>
+            <variable name="fT2693"><type><LREAL /></type></variable>
+            <variable name="fT2694"><type><LREAL /></type></variable>
+            <variable name="fT2695"><type><LREAL /></type></variable>
+            <variable name="fT2696"><type><LREAL /></type></variable>
+            <variable name="fT2697"><type><LREAL /></type></variable>
+            <variable name="fT2698"><type><LREAL /></type></variable>
+            <variable name="fT2699"><type><LREAL /></type></variable>
+            <variable name="fT2700"><type><LREAL /></type></variable>
+            <variable name="fT2701"><type><LREAL /></type></variable>
+            <variable name="fT2702"><type><LREAL /></type></variable>
+            <variable name="fT2703"><type><LREAL /></type></variable>
+            <variable name="fT2704"><type><LREAL /></type></variable>
+            <variable name="fT2705"><type><LREAL /></type></variable>
+            <variable name="fT2706"><type><LREAL /></type></variable>
+            <variable name="fT2707"><type><LREAL /></type></variable>
+            <variable name="fT2708"><type><LREAL /></type></variable>
+            <variable name="fT2709"><type><LREAL /></type></variable>
+            <variable name="fT2710"><type><LREAL /></type></variable>
+            <variable name="fT2711"><type><LREAL /></type></variable>
+            <variable name="fT2712"><type><LREAL /></type></variable>
+            <variable name="fT2713"><type><LREAL /></type></variable>
+            <variable name="fT2714"><type><LREAL /></type></variable>
+            <variable name="fT2715"><type><LREAL /></type></variable>
+            <variable name="fT2716"><type><LREAL /></type></variable>
+            <variable name="fT2717"><type><LREAL /></type></variable>
+            <variable name="fT2718"><type><LREAL /></type></variable>
+            <variable name="fT2719"><type><LREAL /></type></variable>
+            <variable name="fT2720"><type><LREAL /></type></variable>
+            <variable name="fT2721"><type><LREAL /></type></variable>
+            <variable name="fT2722"><type><LREAL /></type></variable>
+            <variable name="fT2723"><type><LREAL /></type></variable>
+            <variable name="fT2724"><type><LREAL /></type></variable>
+            <variable name="fT2725"><type><LREAL /></type></variable>
+            <variable name="fT2726"><type><LREAL /></type></variable>
+            <variable name="fT2727"><type><LREAL /></type></variable>
+            <variable name="fT2728"><type><LREAL /></type></variable>
+            <variable name="fT2729"><type><LREAL /></type></variable>
+            <variable name="fT2730"><type><LREAL /></type></variable>
+            <variable name="fT2731"><type><LREAL /></type></variable>
+            <variable name="fT2732"><type><LREAL /></type></variable>
+            <variable name="fT2733"><type><LREAL /></type></variable>
+            <variable name="fT2734"><type><LREAL /></type></variable>
+            <variable name="fT2735"><type><LREAL /></type></variable>
+            <variable name="fT2736"><type><LREAL /></type></variable>
+            <variable name="fT2737"><type><LREAL /></type></variable>
+            <variable name="fT2738"><type><LREAL /></type></variable>
+            <variable name="fT2739"><type><LREAL /></type></variable>
+            <variable name="fT2740"><type><LREAL /></type></variable>
+            <variable name="fT2741"><type><LREAL /></type></variable>
+            <variable name="fT2742"><type><LREAL /></type></variable>
+            <variable name="fT2743"><type><LREAL /></type></variable>
+            <variable name="fT2744"><type><LREAL /></type></variable>
+            <variable name="fT2745"><type><LREAL /></type></variable>
+            <variable name="fT2746"><type><LREAL /></type></variable>
+            <variable name="fT2747"><type><LREAL /></type></variable>
+            <variable name="fT2748"><type><LREAL /></type></variable>
+            <variable name="fT2749"><type><LREAL /></type></variable>
+            <variable name="fT2750"><type><LREAL /></type></variable>
+            <variable name="fT2751"><type><LREAL /></type></variable>
+            <variable name="fT2752"><type><LREAL /></type></variable>
+            <variable name="fT2753"><type><LREAL /></type></variable>
+            <variable name="fT2754"><type><LREAL /></type></variable>
+            <variable name="fT2755"><type><LREAL /></type></variable>
+            <variable name="fT2756"><type><LREAL /></type></variable>
+            <variable name="fT2757"><type><LREAL /></type></variable>
+            <variable name="fT2758"><type><LREAL /></type></variable>
+            <variable name="fT2759"><type><LREAL /></type></variable>
+            <variable name="fT2760"><type><LREAL /></type></variable>
+            <variable name="fT2761"><type><LREAL /></type></variable>
+            <variable name="fT2762"><type><LREAL /></type></variable>
+            <variable name="fT2763"><type><LREAL /></type></variable>
+            <variable name="fT2764"><type><LREAL /></type></variable>
+            <variable name="fT2765"><type><LREAL /></type></variable>
+            <variable name="fT2766"><type><LREAL /></type></variable>
+            <variable name="fT2767"><type><LREAL /></type></variable>
+            <variable name="fT2768"><type><LREAL /></type></variable>
+            <variable name="fT2769"><type><LREAL /></type></variable>
+            <variable name="fT2770"><type><LREAL /></type></variable>
+            <variable name="fT2771"><type><LREAL /></type></variable>
+            <variable name="fT2772"><type><LREAL /></type></variable>
+            <variable name="fT2773"><type><LREAL /></type></variable>
+            <variable name="fT2774"><type><LREAL /></type></variable>
+            <variable name="fT2775"><type><LREAL /></type></variable>
+            <variable name="fT2776"><type><LREAL /></type></variable>
+            <variable name="fT2777"><type><LREAL /></type></variable>
+            <variable name="fT2778"><type><LREAL /></type></variable>
+            <variable name="fT2779"><type><LREAL /></type></variable>
+            <variable name="fT2780"><type><LREAL /></type></variable>
+            <variable name="fT2781"><type><LREAL /></type></variable>
+            <variable name="fT2782"><type><LREAL /></type></variable>
+            <variable name="fT2783"><type><LREAL /></type></variable>
+            <variable name="fT2784"><type><LREAL /></type></variable>
+            <variable name="fT2785"><type><LREAL /></type></variable>
+            <variable name="fT2786"><type><LREAL /></type></variable>
+            <variable name="fT2787"><type><LREAL /></type></variable>
+            <variable name="fT2788"><type><LREAL /></type></variable>
+            <variable name="fT2789"><type><LREAL /></type></variable>
+            <variable name="fT2790"><type><LREAL /></type></variable>
+            <variable name="fT2791"><type><LREAL /></type></variable>
+            <variable name="fT2792"><type><LREAL /></type></variable>
+            <variable name="fT2793"><type><LREAL /></type></variable>
+            <variable name="fT2794"><type><LREAL /></type></variable>
+            <variable name="fT2795"><type><LREAL /></type></variable>
+            <variable name="fT2796"><type><LREAL /></type></variable>
+            <variable name="fT2797"><type><LREAL /></type></variable>
+            <variable name="fT2798"><type><LREAL /></type></variable>
+            <variable name="fT2799"><type><LREAL /></type></variable>
+            <variable name="fT2800"><type><LREAL /></type></variable>
+            <variable name="fT2801"><type><LREAL /></type></variable>
+            <variable name="fT2802"><type><LREAL /></type></variable>
+            <variable name="fT2803"><type><LREAL /></type></variable>
+            <variable name="fT2804"><type><LREAL /></type></variable>
+            <variable name="fT2805"><type><LREAL /></type></variable>
+            <variable name="fT2806"><type><LREAL /></type></variable>
+            <variable name="fT2807"><type><LREAL /></type></variable>
+            <variable name="fT2808"><type><LREAL /></type></variable>
+            <variable name="fT2809"><type><LREAL /></type></variable>
+            <variable name="fT2810"><type><LREAL /></type></variable>
+            <variable name="fT2811"><type><LREAL /></type></variable>
+            <variable name="fT2812"><type><LREAL /></type></variable>
+            <variable name="fT2813"><type><LREAL /></type></variable>
+            <variable name="fT2814"><type><LREAL /></type></variable>
+            <variable name="fT2815"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -3399,31 +5789,3625 @@ ELSE
     fT418 := 2.0;
 END_IF
 fT420 := fT418 + (-1.5);
-IF fT420 &gt; 0.0 THEN
-    fT421 := fUMin;
+fT422 := aJ[4, 3] * fUMin;
+fT423 := aJ[3, 3] * fUMin;
+fT424 := aJ[2, 3] * fUMin;
+fT425 := aJ[1, 3] * fUMin;
+fT426 := aW[3] + fT425;
+fT427 := fT424 + fT426;
+fT428 := fT423 + fT427;
+fT429 := fT422 + fT428;
+fT430 := fT429 * fT429;
+fT431 := 0.020000000000000007 * fT430;
+fT432 := aJ[4, 1] * fUMin;
+fT433 := aJ[3, 1] * fUMin;
+fT434 := aJ[2, 1] * fUMin;
+fT435 := aJ[1, 1] * fUMin;
+fT436 := aW[1] + fT435;
+fT437 := fT434 + fT436;
+fT438 := fT433 + fT437;
+fT439 := fT432 + fT438;
+fT440 := fT439 * fT439;
+fT441 := aJ[4, 2] * fUMin;
+fT442 := aJ[3, 2] * fUMin;
+fT443 := aJ[2, 2] * fUMin;
+fT444 := aJ[1, 2] * fUMin;
+fT445 := aW[2] + fT444;
+fT446 := fT443 + fT445;
+fT447 := fT442 + fT446;
+fT448 := fT441 + fT447;
+fT449 := fT448 * fT448;
+fT450 := fT440 + fT449;
+fT451 := fT431 + fT450;
+fT452 := aJ[1, 3] * fUMax;
+fT453 := aW[3] + fT452;
+fT454 := fT424 + fT453;
+fT455 := fT423 + fT454;
+fT456 := fT422 + fT455;
+fT457 := fT456 * fT456;
+fT458 := 0.020000000000000007 * fT457;
+fT459 := aJ[1, 1] * fUMax;
+fT460 := aW[1] + fT459;
+fT461 := fT434 + fT460;
+fT462 := fT433 + fT461;
+fT463 := fT432 + fT462;
+fT464 := fT463 * fT463;
+fT465 := aJ[1, 2] * fUMax;
+fT466 := aW[2] + fT465;
+fT467 := fT443 + fT466;
+fT468 := fT442 + fT467;
+fT469 := fT441 + fT468;
+fT470 := fT469 * fT469;
+fT471 := fT464 + fT470;
+fT472 := fT458 + fT471;
+fT473 := fT451 - fT472;
+IF fT473 &gt; 0.0 THEN
+    fT474 := fT472;
 ELSE
-    fT421 := fT380;
+    fT474 := fT451;
+END_IF
+fT475 := aJ[2, 3] * fUMax;
+fT476 := fT426 + fT475;
+fT477 := fT423 + fT476;
+fT478 := fT422 + fT477;
+fT479 := fT478 * fT478;
+fT480 := 0.020000000000000007 * fT479;
+fT481 := aJ[2, 1] * fUMax;
+fT482 := fT436 + fT481;
+fT483 := fT433 + fT482;
+fT484 := fT432 + fT483;
+fT485 := fT484 * fT484;
+fT486 := aJ[2, 2] * fUMax;
+fT487 := fT445 + fT486;
+fT488 := fT442 + fT487;
+fT489 := fT441 + fT488;
+fT490 := fT489 * fT489;
+fT491 := fT485 + fT490;
+fT492 := fT480 + fT491;
+fT493 := fT474 - fT492;
+IF fT493 &gt; 0.0 THEN
+    fT494 := fT492;
+ELSE
+    fT494 := fT474;
+END_IF
+fT495 := fT453 + fT475;
+fT496 := fT423 + fT495;
+fT497 := fT422 + fT496;
+fT498 := fT497 * fT497;
+fT499 := 0.020000000000000007 * fT498;
+fT500 := fT460 + fT481;
+fT501 := fT433 + fT500;
+fT502 := fT432 + fT501;
+fT503 := fT502 * fT502;
+fT504 := fT466 + fT486;
+fT505 := fT442 + fT504;
+fT506 := fT441 + fT505;
+fT507 := fT506 * fT506;
+fT508 := fT503 + fT507;
+fT509 := fT499 + fT508;
+fT510 := fT494 - fT509;
+IF fT510 &gt; 0.0 THEN
+    fT511 := fT509;
+ELSE
+    fT511 := fT494;
+END_IF
+fT512 := aJ[3, 3] * fUMax;
+fT513 := fT427 + fT512;
+fT514 := fT422 + fT513;
+fT515 := fT514 * fT514;
+fT516 := 0.020000000000000007 * fT515;
+fT517 := aJ[3, 1] * fUMax;
+fT518 := fT437 + fT517;
+fT519 := fT432 + fT518;
+fT520 := fT519 * fT519;
+fT521 := aJ[3, 2] * fUMax;
+fT522 := fT446 + fT521;
+fT523 := fT441 + fT522;
+fT524 := fT523 * fT523;
+fT525 := fT520 + fT524;
+fT526 := fT516 + fT525;
+fT527 := fT511 - fT526;
+IF fT527 &gt; 0.0 THEN
+    fT528 := fT526;
+ELSE
+    fT528 := fT511;
+END_IF
+fT529 := fT454 + fT512;
+fT530 := fT422 + fT529;
+fT531 := fT530 * fT530;
+fT532 := 0.020000000000000007 * fT531;
+fT533 := fT461 + fT517;
+fT534 := fT432 + fT533;
+fT535 := fT534 * fT534;
+fT536 := fT467 + fT521;
+fT537 := fT441 + fT536;
+fT538 := fT537 * fT537;
+fT539 := fT535 + fT538;
+fT540 := fT532 + fT539;
+fT541 := fT528 - fT540;
+IF fT541 &gt; 0.0 THEN
+    fT542 := fT540;
+ELSE
+    fT542 := fT528;
+END_IF
+fT543 := fT476 + fT512;
+fT544 := fT422 + fT543;
+fT545 := fT544 * fT544;
+fT546 := 0.020000000000000007 * fT545;
+fT547 := fT482 + fT517;
+fT548 := fT432 + fT547;
+fT549 := fT548 * fT548;
+fT550 := fT487 + fT521;
+fT551 := fT441 + fT550;
+fT552 := fT551 * fT551;
+fT553 := fT549 + fT552;
+fT554 := fT546 + fT553;
+fT555 := fT542 - fT554;
+IF fT555 &gt; 0.0 THEN
+    fT556 := fT554;
+ELSE
+    fT556 := fT542;
+END_IF
+fT557 := fT495 + fT512;
+fT558 := fT422 + fT557;
+fT559 := fT558 * fT558;
+fT560 := 0.020000000000000007 * fT559;
+fT561 := fT500 + fT517;
+fT562 := fT432 + fT561;
+fT563 := fT562 * fT562;
+fT564 := fT504 + fT521;
+fT565 := fT441 + fT564;
+fT566 := fT565 * fT565;
+fT567 := fT563 + fT566;
+fT568 := fT560 + fT567;
+fT569 := fT556 - fT568;
+IF fT569 &gt; 0.0 THEN
+    fT570 := fT568;
+ELSE
+    fT570 := fT556;
+END_IF
+fT571 := aJ[4, 3] * fUMax;
+fT572 := fT428 + fT571;
+fT573 := fT572 * fT572;
+fT574 := 0.020000000000000007 * fT573;
+fT575 := aJ[4, 1] * fUMax;
+fT576 := fT438 + fT575;
+fT577 := fT576 * fT576;
+fT578 := aJ[4, 2] * fUMax;
+fT579 := fT447 + fT578;
+fT580 := fT579 * fT579;
+fT581 := fT577 + fT580;
+fT582 := fT574 + fT581;
+fT583 := fT570 - fT582;
+IF fT583 &gt; 0.0 THEN
+    fT584 := fT582;
+ELSE
+    fT584 := fT570;
+END_IF
+fT585 := fT455 + fT571;
+fT586 := fT585 * fT585;
+fT587 := 0.020000000000000007 * fT586;
+fT588 := fT462 + fT575;
+fT589 := fT588 * fT588;
+fT590 := fT468 + fT578;
+fT591 := fT590 * fT590;
+fT592 := fT589 + fT591;
+fT593 := fT587 + fT592;
+fT594 := fT584 - fT593;
+IF fT594 &gt; 0.0 THEN
+    fT595 := fT593;
+ELSE
+    fT595 := fT584;
+END_IF
+fT596 := fT477 + fT571;
+fT597 := fT596 * fT596;
+fT598 := 0.020000000000000007 * fT597;
+fT599 := fT483 + fT575;
+fT600 := fT599 * fT599;
+fT601 := fT488 + fT578;
+fT602 := fT601 * fT601;
+fT603 := fT600 + fT602;
+fT604 := fT598 + fT603;
+fT605 := fT595 - fT604;
+IF fT605 &gt; 0.0 THEN
+    fT606 := fT604;
+ELSE
+    fT606 := fT595;
+END_IF
+fT607 := fT496 + fT571;
+fT608 := fT607 * fT607;
+fT609 := 0.020000000000000007 * fT608;
+fT610 := fT501 + fT575;
+fT611 := fT610 * fT610;
+fT612 := fT505 + fT578;
+fT613 := fT612 * fT612;
+fT614 := fT611 + fT613;
+fT615 := fT609 + fT614;
+fT616 := fT606 - fT615;
+IF fT616 &gt; 0.0 THEN
+    fT617 := fT615;
+ELSE
+    fT617 := fT606;
+END_IF
+fT618 := fT513 + fT571;
+fT619 := fT618 * fT618;
+fT620 := 0.020000000000000007 * fT619;
+fT621 := fT518 + fT575;
+fT622 := fT621 * fT621;
+fT623 := fT522 + fT578;
+fT624 := fT623 * fT623;
+fT625 := fT622 + fT624;
+fT626 := fT620 + fT625;
+fT627 := fT617 - fT626;
+IF fT627 &gt; 0.0 THEN
+    fT628 := fT626;
+ELSE
+    fT628 := fT617;
+END_IF
+fT629 := fT529 + fT571;
+fT630 := fT629 * fT629;
+fT631 := 0.020000000000000007 * fT630;
+fT632 := fT533 + fT575;
+fT633 := fT632 * fT632;
+fT634 := fT536 + fT578;
+fT635 := fT634 * fT634;
+fT636 := fT633 + fT635;
+fT637 := fT631 + fT636;
+fT638 := fT628 - fT637;
+IF fT638 &gt; 0.0 THEN
+    fT639 := fT637;
+ELSE
+    fT639 := fT628;
+END_IF
+fT640 := fT543 + fT571;
+fT641 := fT640 * fT640;
+fT642 := 0.020000000000000007 * fT641;
+fT643 := fT547 + fT575;
+fT644 := fT643 * fT643;
+fT645 := fT550 + fT578;
+fT646 := fT645 * fT645;
+fT647 := fT644 + fT646;
+fT648 := fT642 + fT647;
+fT649 := fT639 - fT648;
+IF fT649 &gt; 0.0 THEN
+    fT650 := fT648;
+ELSE
+    fT650 := fT639;
+END_IF
+fT651 := fT557 + fT571;
+fT652 := fT651 * fT651;
+fT653 := 0.020000000000000007 * fT652;
+fT654 := fT561 + fT575;
+fT655 := fT654 * fT654;
+fT656 := fT564 + fT578;
+fT657 := fT656 * fT656;
+fT658 := fT655 + fT657;
+fT659 := fT653 + fT658;
+fT660 := fT650 - fT659;
+IF fT660 &gt; 0.0 THEN
+    fT661 := fT659;
+ELSE
+    fT661 := fT650;
+END_IF
+fT662 := aJ[1, 3] * 0.020000000000000007;
+fT663 := aJ[1, 3] * fT662;
+fT664 := fT66 + fT73;
+fT665 := fT663 + fT664;
+fT666 := F_Max(1.0E-30, fT665);
+fT667 := SQRT(fT666);
+IF fT667 &lt;&gt; 0.0 THEN
+    fT668 := 1.0 / fT667;
+ELSE
+    fT668 := 0.0; (* never runs: fT667 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT669 := aJ[4, 3] * fT662;
+fT670 := aJ[1, 1] * aJ[4, 1];
+fT671 := aJ[1, 2] * aJ[4, 2];
+fT672 := fT670 + fT671;
+fT673 := fT669 + fT672;
+fT674 := fUMin * fT673;
+fT675 := aJ[3, 3] * fT662;
+fT676 := aJ[1, 1] * aJ[3, 1];
+fT677 := aJ[1, 2] * aJ[3, 2];
+fT678 := fT676 + fT677;
+fT679 := fT675 + fT678;
+fT680 := fUMin * fT679;
+fT681 := aW[3] * fT662;
+fT682 := aJ[1, 1] * aW[1];
+fT683 := aJ[1, 2] * aW[2];
+fT684 := fT682 + fT683;
+fT685 := fT681 + fT684;
+fT686 := aJ[2, 3] * fT662;
+fT687 := aJ[1, 1] * aJ[2, 1];
+fT688 := aJ[1, 2] * aJ[2, 2];
+fT689 := fT687 + fT688;
+fT690 := fT686 + fT689;
+fT691 := fUMin * fT690;
+fT692 := fT685 + fT691;
+fT693 := fT680 + fT692;
+fT694 := fT674 + fT693;
+fT695 := fT694 * fT668;
+fT696 := fT668 * fT695;
+fT697 := -fT696;
+fT698 := F_Max(fUMin, fT697);
+fT699 := F_Min(fUMax, fT698);
+fT700 := aJ[1, 3] * fT699;
+fT701 := aW[3] + fT424;
+fT702 := fT423 + fT701;
+fT703 := fT422 + fT702;
+fT704 := fT700 + fT703;
+fT705 := fT704 * fT704;
+fT706 := 0.020000000000000007 * fT705;
+fT707 := aJ[1, 1] * fT699;
+fT708 := aW[1] + fT434;
+fT709 := fT433 + fT708;
+fT710 := fT432 + fT709;
+fT711 := fT707 + fT710;
+fT712 := fT711 * fT711;
+fT713 := aJ[1, 2] * fT699;
+fT714 := aW[2] + fT443;
+fT715 := fT442 + fT714;
+fT716 := fT441 + fT715;
+fT717 := fT713 + fT716;
+fT718 := fT717 * fT717;
+fT719 := fT712 + fT718;
+fT720 := fT706 + fT719;
+fT721 := fT661 - fT720;
+IF fT721 &gt; 0.0 THEN
+    fT722 := fT720;
+ELSE
+    fT722 := fT661;
+END_IF
+fT723 := fUMax * fT690;
+fT724 := fT685 + fT723;
+fT725 := fT680 + fT724;
+fT726 := fT674 + fT725;
+fT727 := fT668 * fT726;
+fT728 := fT668 * fT727;
+fT729 := -fT728;
+fT730 := F_Max(fUMin, fT729);
+fT731 := F_Min(fUMax, fT730);
+fT732 := aJ[1, 3] * fT731;
+fT733 := aW[3] + fT475;
+fT734 := fT423 + fT733;
+fT735 := fT422 + fT734;
+fT736 := fT732 + fT735;
+fT737 := fT736 * fT736;
+fT738 := 0.020000000000000007 * fT737;
+fT739 := aJ[1, 1] * fT731;
+fT740 := aW[1] + fT481;
+fT741 := fT433 + fT740;
+fT742 := fT432 + fT741;
+fT743 := fT739 + fT742;
+fT744 := fT743 * fT743;
+fT745 := aJ[1, 2] * fT731;
+fT746 := aW[2] + fT486;
+fT747 := fT442 + fT746;
+fT748 := fT441 + fT747;
+fT749 := fT745 + fT748;
+fT750 := fT749 * fT749;
+fT751 := fT744 + fT750;
+fT752 := fT738 + fT751;
+fT753 := fT722 - fT752;
+IF fT753 &gt; 0.0 THEN
+    fT754 := fT752;
+ELSE
+    fT754 := fT722;
+END_IF
+fT755 := fUMax * fT679;
+fT756 := fT692 + fT755;
+fT757 := fT674 + fT756;
+fT758 := fT668 * fT757;
+fT759 := fT668 * fT758;
+fT760 := -fT759;
+fT761 := F_Max(fUMin, fT760);
+fT762 := F_Min(fUMax, fT761);
+fT763 := aJ[1, 3] * fT762;
+fT764 := fT512 + fT701;
+fT765 := fT422 + fT764;
+fT766 := fT763 + fT765;
+fT767 := fT766 * fT766;
+fT768 := 0.020000000000000007 * fT767;
+fT769 := aJ[1, 1] * fT762;
+fT770 := fT517 + fT708;
+fT771 := fT432 + fT770;
+fT772 := fT769 + fT771;
+fT773 := fT772 * fT772;
+fT774 := aJ[1, 2] * fT762;
+fT775 := fT521 + fT714;
+fT776 := fT441 + fT775;
+fT777 := fT774 + fT776;
+fT778 := fT777 * fT777;
+fT779 := fT773 + fT778;
+fT780 := fT768 + fT779;
+fT781 := fT754 - fT780;
+IF fT781 &gt; 0.0 THEN
+    fT782 := fT780;
+ELSE
+    fT782 := fT754;
+END_IF
+fT783 := fT724 + fT755;
+fT784 := fT674 + fT783;
+fT785 := fT668 * fT784;
+fT786 := fT668 * fT785;
+fT787 := -fT786;
+fT788 := F_Max(fUMin, fT787);
+fT789 := F_Min(fUMax, fT788);
+fT790 := aJ[1, 3] * fT789;
+fT791 := fT512 + fT733;
+fT792 := fT422 + fT791;
+fT793 := fT790 + fT792;
+fT794 := fT793 * fT793;
+fT795 := 0.020000000000000007 * fT794;
+fT796 := aJ[1, 1] * fT789;
+fT797 := fT517 + fT740;
+fT798 := fT432 + fT797;
+fT799 := fT796 + fT798;
+fT800 := fT799 * fT799;
+fT801 := aJ[1, 2] * fT789;
+fT802 := fT521 + fT746;
+fT803 := fT441 + fT802;
+fT804 := fT801 + fT803;
+fT805 := fT804 * fT804;
+fT806 := fT800 + fT805;
+fT807 := fT795 + fT806;
+fT808 := fT782 - fT807;
+IF fT808 &gt; 0.0 THEN
+    fT809 := fT807;
+ELSE
+    fT809 := fT782;
+END_IF
+fT810 := fUMax * fT673;
+fT811 := fT693 + fT810;
+fT812 := fT668 * fT811;
+fT813 := fT668 * fT812;
+fT814 := -fT813;
+fT815 := F_Max(fUMin, fT814);
+fT816 := F_Min(fUMax, fT815);
+fT817 := aJ[1, 3] * fT816;
+fT818 := fT571 + fT702;
+fT819 := fT817 + fT818;
+fT820 := fT819 * fT819;
+fT821 := 0.020000000000000007 * fT820;
+fT822 := aJ[1, 1] * fT816;
+fT823 := fT575 + fT709;
+fT824 := fT822 + fT823;
+fT825 := fT824 * fT824;
+fT826 := aJ[1, 2] * fT816;
+fT827 := fT578 + fT715;
+fT828 := fT826 + fT827;
+fT829 := fT828 * fT828;
+fT830 := fT825 + fT829;
+fT831 := fT821 + fT830;
+fT832 := fT809 - fT831;
+IF fT832 &gt; 0.0 THEN
+    fT833 := fT831;
+ELSE
+    fT833 := fT809;
+END_IF
+fT834 := fT725 + fT810;
+fT835 := fT668 * fT834;
+fT836 := fT668 * fT835;
+fT837 := -fT836;
+fT838 := F_Max(fUMin, fT837);
+fT839 := F_Min(fUMax, fT838);
+fT840 := aJ[1, 3] * fT839;
+fT841 := fT571 + fT734;
+fT842 := fT840 + fT841;
+fT843 := fT842 * fT842;
+fT844 := 0.020000000000000007 * fT843;
+fT845 := aJ[1, 1] * fT839;
+fT846 := fT575 + fT741;
+fT847 := fT845 + fT846;
+fT848 := fT847 * fT847;
+fT849 := aJ[1, 2] * fT839;
+fT850 := fT578 + fT747;
+fT851 := fT849 + fT850;
+fT852 := fT851 * fT851;
+fT853 := fT848 + fT852;
+fT854 := fT844 + fT853;
+fT855 := fT833 - fT854;
+IF fT855 &gt; 0.0 THEN
+    fT856 := fT854;
+ELSE
+    fT856 := fT833;
+END_IF
+fT857 := fT756 + fT810;
+fT858 := fT668 * fT857;
+fT859 := fT668 * fT858;
+fT860 := -fT859;
+fT861 := F_Max(fUMin, fT860);
+fT862 := F_Min(fUMax, fT861);
+fT863 := aJ[1, 3] * fT862;
+fT864 := fT571 + fT764;
+fT865 := fT863 + fT864;
+fT866 := fT865 * fT865;
+fT867 := 0.020000000000000007 * fT866;
+fT868 := aJ[1, 1] * fT862;
+fT869 := fT575 + fT770;
+fT870 := fT868 + fT869;
+fT871 := fT870 * fT870;
+fT872 := aJ[1, 2] * fT862;
+fT873 := fT578 + fT775;
+fT874 := fT872 + fT873;
+fT875 := fT874 * fT874;
+fT876 := fT871 + fT875;
+fT877 := fT867 + fT876;
+fT878 := fT856 - fT877;
+IF fT878 &gt; 0.0 THEN
+    fT879 := fT877;
+ELSE
+    fT879 := fT856;
+END_IF
+fT880 := fT783 + fT810;
+fT881 := fT668 * fT880;
+fT882 := fT668 * fT881;
+fT883 := -fT882;
+fT884 := F_Max(fUMin, fT883);
+fT885 := F_Min(fUMax, fT884);
+fT886 := aJ[1, 3] * fT885;
+fT887 := fT571 + fT791;
+fT888 := fT886 + fT887;
+fT889 := fT888 * fT888;
+fT890 := 0.020000000000000007 * fT889;
+fT891 := aJ[1, 1] * fT885;
+fT892 := fT575 + fT797;
+fT893 := fT891 + fT892;
+fT894 := fT893 * fT893;
+fT895 := aJ[1, 2] * fT885;
+fT896 := fT578 + fT802;
+fT897 := fT895 + fT896;
+fT898 := fT897 * fT897;
+fT899 := fT894 + fT898;
+fT900 := fT890 + fT899;
+fT901 := fT879 - fT900;
+IF fT901 &gt; 0.0 THEN
+    fT902 := fT900;
+ELSE
+    fT902 := fT879;
+END_IF
+fT903 := aJ[2, 3] * 0.020000000000000007;
+fT904 := aJ[2, 3] * fT903;
+fT905 := fT67 + fT74;
+fT906 := fT904 + fT905;
+fT907 := F_Max(1.0E-30, fT906);
+fT908 := SQRT(fT907);
+IF fT908 &lt;&gt; 0.0 THEN
+    fT909 := 1.0 / fT908;
+ELSE
+    fT909 := 0.0; (* never runs: fT908 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT910 := aJ[4, 3] * fT903;
+fT911 := aJ[2, 1] * aJ[4, 1];
+fT912 := aJ[2, 2] * aJ[4, 2];
+fT913 := fT911 + fT912;
+fT914 := fT910 + fT913;
+fT915 := fUMin * fT914;
+fT916 := aJ[3, 3] * fT903;
+fT917 := aJ[2, 1] * aJ[3, 1];
+fT918 := aJ[2, 2] * aJ[3, 2];
+fT919 := fT917 + fT918;
+fT920 := fT916 + fT919;
+fT921 := fUMin * fT920;
+fT922 := aW[3] * fT903;
+fT923 := aJ[2, 1] * aW[1];
+fT924 := aJ[2, 2] * aW[2];
+fT925 := fT923 + fT924;
+fT926 := fT922 + fT925;
+fT927 := fT926 + fT691;
+fT928 := fT921 + fT927;
+fT929 := fT915 + fT928;
+fT930 := fT929 * fT909;
+fT931 := fT909 * fT930;
+fT932 := -fT931;
+fT933 := F_Max(fUMin, fT932);
+fT934 := F_Min(fUMax, fT933);
+fT935 := aJ[2, 3] * fT934;
+fT936 := fT423 + fT426;
+fT937 := fT422 + fT936;
+fT938 := fT935 + fT937;
+fT939 := fT938 * fT938;
+fT940 := 0.020000000000000007 * fT939;
+fT941 := aJ[2, 1] * fT934;
+fT942 := fT433 + fT436;
+fT943 := fT432 + fT942;
+fT944 := fT941 + fT943;
+fT945 := fT944 * fT944;
+fT946 := aJ[2, 2] * fT934;
+fT947 := fT442 + fT445;
+fT948 := fT441 + fT947;
+fT949 := fT946 + fT948;
+fT950 := fT949 * fT949;
+fT951 := fT945 + fT950;
+fT952 := fT940 + fT951;
+fT953 := fT902 - fT952;
+IF fT953 &gt; 0.0 THEN
+    fT954 := fT952;
+ELSE
+    fT954 := fT902;
+END_IF
+fT955 := fT926 + fT723;
+fT956 := fT921 + fT955;
+fT957 := fT915 + fT956;
+fT958 := fT909 * fT957;
+fT959 := fT909 * fT958;
+fT960 := -fT959;
+fT961 := F_Max(fUMin, fT960);
+fT962 := F_Min(fUMax, fT961);
+fT963 := aJ[2, 3] * fT962;
+fT964 := fT423 + fT453;
+fT965 := fT422 + fT964;
+fT966 := fT963 + fT965;
+fT967 := fT966 * fT966;
+fT968 := 0.020000000000000007 * fT967;
+fT969 := aJ[2, 1] * fT962;
+fT970 := fT433 + fT460;
+fT971 := fT432 + fT970;
+fT972 := fT969 + fT971;
+fT973 := fT972 * fT972;
+fT974 := aJ[2, 2] * fT962;
+fT975 := fT442 + fT466;
+fT976 := fT441 + fT975;
+fT977 := fT974 + fT976;
+fT978 := fT977 * fT977;
+fT979 := fT973 + fT978;
+fT980 := fT968 + fT979;
+fT981 := fT954 - fT980;
+IF fT981 &gt; 0.0 THEN
+    fT982 := fT980;
+ELSE
+    fT982 := fT954;
+END_IF
+fT983 := fUMax * fT920;
+fT984 := fT927 + fT983;
+fT985 := fT915 + fT984;
+fT986 := fT909 * fT985;
+fT987 := fT909 * fT986;
+fT988 := -fT987;
+fT989 := F_Max(fUMin, fT988);
+fT990 := F_Min(fUMax, fT989);
+fT991 := aJ[2, 3] * fT990;
+fT992 := fT426 + fT512;
+fT993 := fT422 + fT992;
+fT994 := fT991 + fT993;
+fT995 := fT994 * fT994;
+fT996 := 0.020000000000000007 * fT995;
+fT997 := aJ[2, 1] * fT990;
+fT998 := fT436 + fT517;
+fT999 := fT432 + fT998;
+fT1000 := fT997 + fT999;
+fT1001 := fT1000 * fT1000;
+fT1002 := aJ[2, 2] * fT990;
+fT1003 := fT445 + fT521;
+fT1004 := fT441 + fT1003;
+fT1005 := fT1002 + fT1004;
+fT1006 := fT1005 * fT1005;
+fT1007 := fT1001 + fT1006;
+fT1008 := fT996 + fT1007;
+fT1009 := fT982 - fT1008;
+IF fT1009 &gt; 0.0 THEN
+    fT1010 := fT1008;
+ELSE
+    fT1010 := fT982;
+END_IF
+fT1011 := fT955 + fT983;
+fT1012 := fT915 + fT1011;
+fT1013 := fT909 * fT1012;
+fT1014 := fT909 * fT1013;
+fT1015 := -fT1014;
+fT1016 := F_Max(fUMin, fT1015);
+fT1017 := F_Min(fUMax, fT1016);
+fT1018 := aJ[2, 3] * fT1017;
+fT1019 := fT453 + fT512;
+fT1020 := fT422 + fT1019;
+fT1021 := fT1018 + fT1020;
+fT1022 := fT1021 * fT1021;
+fT1023 := 0.020000000000000007 * fT1022;
+fT1024 := aJ[2, 1] * fT1017;
+fT1025 := fT460 + fT517;
+fT1026 := fT432 + fT1025;
+fT1027 := fT1024 + fT1026;
+fT1028 := fT1027 * fT1027;
+fT1029 := aJ[2, 2] * fT1017;
+fT1030 := fT466 + fT521;
+fT1031 := fT441 + fT1030;
+fT1032 := fT1029 + fT1031;
+fT1033 := fT1032 * fT1032;
+fT1034 := fT1028 + fT1033;
+fT1035 := fT1023 + fT1034;
+fT1036 := fT1010 - fT1035;
+IF fT1036 &gt; 0.0 THEN
+    fT1037 := fT1035;
+ELSE
+    fT1037 := fT1010;
+END_IF
+fT1038 := fUMax * fT914;
+fT1039 := fT928 + fT1038;
+fT1040 := fT909 * fT1039;
+fT1041 := fT909 * fT1040;
+fT1042 := -fT1041;
+fT1043 := F_Max(fUMin, fT1042);
+fT1044 := F_Min(fUMax, fT1043);
+fT1045 := aJ[2, 3] * fT1044;
+fT1046 := fT571 + fT936;
+fT1047 := fT1045 + fT1046;
+fT1048 := fT1047 * fT1047;
+fT1049 := 0.020000000000000007 * fT1048;
+fT1050 := aJ[2, 1] * fT1044;
+fT1051 := fT575 + fT942;
+fT1052 := fT1050 + fT1051;
+fT1053 := fT1052 * fT1052;
+fT1054 := aJ[2, 2] * fT1044;
+fT1055 := fT578 + fT947;
+fT1056 := fT1054 + fT1055;
+fT1057 := fT1056 * fT1056;
+fT1058 := fT1053 + fT1057;
+fT1059 := fT1049 + fT1058;
+fT1060 := fT1037 - fT1059;
+IF fT1060 &gt; 0.0 THEN
+    fT1061 := fT1059;
+ELSE
+    fT1061 := fT1037;
+END_IF
+fT1062 := fT956 + fT1038;
+fT1063 := fT909 * fT1062;
+fT1064 := fT909 * fT1063;
+fT1065 := -fT1064;
+fT1066 := F_Max(fUMin, fT1065);
+fT1067 := F_Min(fUMax, fT1066);
+fT1068 := aJ[2, 3] * fT1067;
+fT1069 := fT571 + fT964;
+fT1070 := fT1068 + fT1069;
+fT1071 := fT1070 * fT1070;
+fT1072 := 0.020000000000000007 * fT1071;
+fT1073 := aJ[2, 1] * fT1067;
+fT1074 := fT575 + fT970;
+fT1075 := fT1073 + fT1074;
+fT1076 := fT1075 * fT1075;
+fT1077 := aJ[2, 2] * fT1067;
+fT1078 := fT578 + fT975;
+fT1079 := fT1077 + fT1078;
+fT1080 := fT1079 * fT1079;
+fT1081 := fT1076 + fT1080;
+fT1082 := fT1072 + fT1081;
+fT1083 := fT1061 - fT1082;
+IF fT1083 &gt; 0.0 THEN
+    fT1084 := fT1082;
+ELSE
+    fT1084 := fT1061;
+END_IF
+fT1085 := fT984 + fT1038;
+fT1086 := fT909 * fT1085;
+fT1087 := fT909 * fT1086;
+fT1088 := -fT1087;
+fT1089 := F_Max(fUMin, fT1088);
+fT1090 := F_Min(fUMax, fT1089);
+fT1091 := aJ[2, 3] * fT1090;
+fT1092 := fT571 + fT992;
+fT1093 := fT1091 + fT1092;
+fT1094 := fT1093 * fT1093;
+fT1095 := 0.020000000000000007 * fT1094;
+fT1096 := aJ[2, 1] * fT1090;
+fT1097 := fT575 + fT998;
+fT1098 := fT1096 + fT1097;
+fT1099 := fT1098 * fT1098;
+fT1100 := aJ[2, 2] * fT1090;
+fT1101 := fT578 + fT1003;
+fT1102 := fT1100 + fT1101;
+fT1103 := fT1102 * fT1102;
+fT1104 := fT1099 + fT1103;
+fT1105 := fT1095 + fT1104;
+fT1106 := fT1084 - fT1105;
+IF fT1106 &gt; 0.0 THEN
+    fT1107 := fT1105;
+ELSE
+    fT1107 := fT1084;
+END_IF
+fT1108 := fT1011 + fT1038;
+fT1109 := fT909 * fT1108;
+fT1110 := fT909 * fT1109;
+fT1111 := -fT1110;
+fT1112 := F_Max(fUMin, fT1111);
+fT1113 := F_Min(fUMax, fT1112);
+fT1114 := aJ[2, 3] * fT1113;
+fT1115 := fT571 + fT1019;
+fT1116 := fT1114 + fT1115;
+fT1117 := fT1116 * fT1116;
+fT1118 := 0.020000000000000007 * fT1117;
+fT1119 := aJ[2, 1] * fT1113;
+fT1120 := fT575 + fT1025;
+fT1121 := fT1119 + fT1120;
+fT1122 := fT1121 * fT1121;
+fT1123 := aJ[2, 2] * fT1113;
+fT1124 := fT578 + fT1030;
+fT1125 := fT1123 + fT1124;
+fT1126 := fT1125 * fT1125;
+fT1127 := fT1122 + fT1126;
+fT1128 := fT1118 + fT1127;
+fT1129 := fT1107 - fT1128;
+IF fT1129 &gt; 0.0 THEN
+    fT1130 := fT1128;
+ELSE
+    fT1130 := fT1107;
+END_IF
+fT1131 := fT690 * fT668;
+fT1132 := fT1131 * fT1131;
+fT1133 := fT906 - fT1132;
+fT1134 := F_Max(1.0E-30, fT1133);
+fT1135 := SQRT(fT1134);
+IF fT1135 &lt;&gt; 0.0 THEN
+    fT1136 := 1.0 / fT1135;
+ELSE
+    fT1136 := 0.0; (* never runs: fT1135 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1137 := fT685 + fT680;
+fT1138 := fT674 + fT1137;
+fT1139 := fT668 * fT1138;
+fT1140 := fT1131 * fT1139;
+fT1141 := fT926 + fT921;
+fT1142 := fT915 + fT1141;
+fT1143 := fT1140 - fT1142;
+fT1144 := fT1143 * fT1136;
+fT1145 := fT1136 * fT1144;
+fT1146 := F_Max(fUMin, fT1145);
+fT1147 := F_Min(fUMax, fT1146);
+fT1148 := aJ[2, 3] * fT1147;
+fT1149 := fT1131 * fT1145;
+fT1150 := fT1139 + fT1149;
+fT1151 := fT668 * fT1150;
+fT1152 := -fT1151;
+fT1153 := F_Max(fUMin, fT1152);
+fT1154 := F_Min(fUMax, fT1153);
+fT1155 := aJ[1, 3] * fT1154;
+fT1156 := aW[3] + fT423;
+fT1157 := fT422 + fT1156;
+fT1158 := fT1155 + fT1157;
+fT1159 := fT1148 + fT1158;
+fT1160 := fT1159 * fT1159;
+fT1161 := 0.020000000000000007 * fT1160;
+fT1162 := aJ[2, 1] * fT1147;
+fT1163 := aJ[1, 1] * fT1154;
+fT1164 := aW[1] + fT433;
+fT1165 := fT432 + fT1164;
+fT1166 := fT1163 + fT1165;
+fT1167 := fT1162 + fT1166;
+fT1168 := fT1167 * fT1167;
+fT1169 := aJ[2, 2] * fT1147;
+fT1170 := aJ[1, 2] * fT1154;
+fT1171 := aW[2] + fT442;
+fT1172 := fT441 + fT1171;
+fT1173 := fT1170 + fT1172;
+fT1174 := fT1169 + fT1173;
+fT1175 := fT1174 * fT1174;
+fT1176 := fT1168 + fT1175;
+fT1177 := fT1161 + fT1176;
+fT1178 := fT1130 - fT1177;
+IF fT1178 &gt; 0.0 THEN
+    fT1179 := fT1177;
+ELSE
+    fT1179 := fT1130;
+END_IF
+fT1180 := fT685 + fT755;
+fT1181 := fT674 + fT1180;
+fT1182 := fT668 * fT1181;
+fT1183 := fT1131 * fT1182;
+fT1184 := fT926 + fT983;
+fT1185 := fT915 + fT1184;
+fT1186 := fT1183 - fT1185;
+fT1187 := fT1136 * fT1186;
+fT1188 := fT1136 * fT1187;
+fT1189 := F_Max(fUMin, fT1188);
+fT1190 := F_Min(fUMax, fT1189);
+fT1191 := aJ[2, 3] * fT1190;
+fT1192 := fT1131 * fT1188;
+fT1193 := fT1182 + fT1192;
+fT1194 := fT668 * fT1193;
+fT1195 := -fT1194;
+fT1196 := F_Max(fUMin, fT1195);
+fT1197 := F_Min(fUMax, fT1196);
+fT1198 := aJ[1, 3] * fT1197;
+fT1199 := aW[3] + fT512;
+fT1200 := fT422 + fT1199;
+fT1201 := fT1198 + fT1200;
+fT1202 := fT1191 + fT1201;
+fT1203 := fT1202 * fT1202;
+fT1204 := 0.020000000000000007 * fT1203;
+fT1205 := aJ[2, 1] * fT1190;
+fT1206 := aJ[1, 1] * fT1197;
+fT1207 := aW[1] + fT517;
+fT1208 := fT432 + fT1207;
+fT1209 := fT1206 + fT1208;
+fT1210 := fT1205 + fT1209;
+fT1211 := fT1210 * fT1210;
+fT1212 := aJ[2, 2] * fT1190;
+fT1213 := aJ[1, 2] * fT1197;
+fT1214 := aW[2] + fT521;
+fT1215 := fT441 + fT1214;
+fT1216 := fT1213 + fT1215;
+fT1217 := fT1212 + fT1216;
+fT1218 := fT1217 * fT1217;
+fT1219 := fT1211 + fT1218;
+fT1220 := fT1204 + fT1219;
+fT1221 := fT1179 - fT1220;
+IF fT1221 &gt; 0.0 THEN
+    fT1222 := fT1220;
+ELSE
+    fT1222 := fT1179;
+END_IF
+fT1223 := fT810 + fT1137;
+fT1224 := fT668 * fT1223;
+fT1225 := fT1131 * fT1224;
+fT1226 := fT1038 + fT1141;
+fT1227 := fT1225 - fT1226;
+fT1228 := fT1136 * fT1227;
+fT1229 := fT1136 * fT1228;
+fT1230 := F_Max(fUMin, fT1229);
+fT1231 := F_Min(fUMax, fT1230);
+fT1232 := aJ[2, 3] * fT1231;
+fT1233 := fT1131 * fT1229;
+fT1234 := fT1224 + fT1233;
+fT1235 := fT668 * fT1234;
+fT1236 := -fT1235;
+fT1237 := F_Max(fUMin, fT1236);
+fT1238 := F_Min(fUMax, fT1237);
+fT1239 := aJ[1, 3] * fT1238;
+fT1240 := fT571 + fT1156;
+fT1241 := fT1239 + fT1240;
+fT1242 := fT1232 + fT1241;
+fT1243 := fT1242 * fT1242;
+fT1244 := 0.020000000000000007 * fT1243;
+fT1245 := aJ[2, 1] * fT1231;
+fT1246 := aJ[1, 1] * fT1238;
+fT1247 := fT575 + fT1164;
+fT1248 := fT1246 + fT1247;
+fT1249 := fT1245 + fT1248;
+fT1250 := fT1249 * fT1249;
+fT1251 := aJ[2, 2] * fT1231;
+fT1252 := aJ[1, 2] * fT1238;
+fT1253 := fT578 + fT1171;
+fT1254 := fT1252 + fT1253;
+fT1255 := fT1251 + fT1254;
+fT1256 := fT1255 * fT1255;
+fT1257 := fT1250 + fT1256;
+fT1258 := fT1244 + fT1257;
+fT1259 := fT1222 - fT1258;
+IF fT1259 &gt; 0.0 THEN
+    fT1260 := fT1258;
+ELSE
+    fT1260 := fT1222;
+END_IF
+fT1261 := fT810 + fT1180;
+fT1262 := fT668 * fT1261;
+fT1263 := fT1131 * fT1262;
+fT1264 := fT1038 + fT1184;
+fT1265 := fT1263 - fT1264;
+fT1266 := fT1136 * fT1265;
+fT1267 := fT1136 * fT1266;
+fT1268 := F_Max(fUMin, fT1267);
+fT1269 := F_Min(fUMax, fT1268);
+fT1270 := aJ[2, 3] * fT1269;
+fT1271 := fT1131 * fT1267;
+fT1272 := fT1262 + fT1271;
+fT1273 := fT668 * fT1272;
+fT1274 := -fT1273;
+fT1275 := F_Max(fUMin, fT1274);
+fT1276 := F_Min(fUMax, fT1275);
+fT1277 := aJ[1, 3] * fT1276;
+fT1278 := fT571 + fT1199;
+fT1279 := fT1277 + fT1278;
+fT1280 := fT1270 + fT1279;
+fT1281 := fT1280 * fT1280;
+fT1282 := 0.020000000000000007 * fT1281;
+fT1283 := aJ[2, 1] * fT1269;
+fT1284 := aJ[1, 1] * fT1276;
+fT1285 := fT575 + fT1207;
+fT1286 := fT1284 + fT1285;
+fT1287 := fT1283 + fT1286;
+fT1288 := fT1287 * fT1287;
+fT1289 := aJ[2, 2] * fT1269;
+fT1290 := aJ[1, 2] * fT1276;
+fT1291 := fT578 + fT1214;
+fT1292 := fT1290 + fT1291;
+fT1293 := fT1289 + fT1292;
+fT1294 := fT1293 * fT1293;
+fT1295 := fT1288 + fT1294;
+fT1296 := fT1282 + fT1295;
+fT1297 := fT1260 - fT1296;
+IF fT1297 &gt; 0.0 THEN
+    fT1298 := fT1296;
+ELSE
+    fT1298 := fT1260;
+END_IF
+fT1299 := aJ[3, 3] * 0.020000000000000007;
+fT1300 := aJ[3, 3] * fT1299;
+fT1301 := fT65 + fT72;
+fT1302 := fT1300 + fT1301;
+fT1303 := F_Max(1.0E-30, fT1302);
+fT1304 := SQRT(fT1303);
+IF fT1304 &lt;&gt; 0.0 THEN
+    fT1305 := 1.0 / fT1304;
+ELSE
+    fT1305 := 0.0; (* never runs: fT1304 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1306 := aJ[4, 3] * fT1299;
+fT1307 := aJ[3, 1] * aJ[4, 1];
+fT1308 := aJ[3, 2] * aJ[4, 2];
+fT1309 := fT1307 + fT1308;
+fT1310 := fT1306 + fT1309;
+fT1311 := fUMin * fT1310;
+fT1312 := aW[3] * fT1299;
+fT1313 := aJ[3, 1] * aW[1];
+fT1314 := aJ[3, 2] * aW[2];
+fT1315 := fT1313 + fT1314;
+fT1316 := fT1312 + fT1315;
+fT1317 := fT1316 + fT680;
+fT1318 := fT921 + fT1317;
+fT1319 := fT1311 + fT1318;
+fT1320 := fT1319 * fT1305;
+fT1321 := fT1305 * fT1320;
+fT1322 := -fT1321;
+fT1323 := F_Max(fUMin, fT1322);
+fT1324 := F_Min(fUMax, fT1323);
+fT1325 := aJ[3, 3] * fT1324;
+fT1326 := fT422 + fT427;
+fT1327 := fT1325 + fT1326;
+fT1328 := fT1327 * fT1327;
+fT1329 := 0.020000000000000007 * fT1328;
+fT1330 := aJ[3, 1] * fT1324;
+fT1331 := fT432 + fT437;
+fT1332 := fT1330 + fT1331;
+fT1333 := fT1332 * fT1332;
+fT1334 := aJ[3, 2] * fT1324;
+fT1335 := fT441 + fT446;
+fT1336 := fT1334 + fT1335;
+fT1337 := fT1336 * fT1336;
+fT1338 := fT1333 + fT1337;
+fT1339 := fT1329 + fT1338;
+fT1340 := fT1298 - fT1339;
+IF fT1340 &gt; 0.0 THEN
+    fT1341 := fT1339;
+ELSE
+    fT1341 := fT1298;
+END_IF
+fT1342 := fT1316 + fT755;
+fT1343 := fT921 + fT1342;
+fT1344 := fT1311 + fT1343;
+fT1345 := fT1305 * fT1344;
+fT1346 := fT1305 * fT1345;
+fT1347 := -fT1346;
+fT1348 := F_Max(fUMin, fT1347);
+fT1349 := F_Min(fUMax, fT1348);
+fT1350 := aJ[3, 3] * fT1349;
+fT1351 := fT422 + fT454;
+fT1352 := fT1350 + fT1351;
+fT1353 := fT1352 * fT1352;
+fT1354 := 0.020000000000000007 * fT1353;
+fT1355 := aJ[3, 1] * fT1349;
+fT1356 := fT432 + fT461;
+fT1357 := fT1355 + fT1356;
+fT1358 := fT1357 * fT1357;
+fT1359 := aJ[3, 2] * fT1349;
+fT1360 := fT441 + fT467;
+fT1361 := fT1359 + fT1360;
+fT1362 := fT1361 * fT1361;
+fT1363 := fT1358 + fT1362;
+fT1364 := fT1354 + fT1363;
+fT1365 := fT1341 - fT1364;
+IF fT1365 &gt; 0.0 THEN
+    fT1366 := fT1364;
+ELSE
+    fT1366 := fT1341;
+END_IF
+fT1367 := fT983 + fT1317;
+fT1368 := fT1311 + fT1367;
+fT1369 := fT1305 * fT1368;
+fT1370 := fT1305 * fT1369;
+fT1371 := -fT1370;
+fT1372 := F_Max(fUMin, fT1371);
+fT1373 := F_Min(fUMax, fT1372);
+fT1374 := aJ[3, 3] * fT1373;
+fT1375 := fT422 + fT476;
+fT1376 := fT1374 + fT1375;
+fT1377 := fT1376 * fT1376;
+fT1378 := 0.020000000000000007 * fT1377;
+fT1379 := aJ[3, 1] * fT1373;
+fT1380 := fT432 + fT482;
+fT1381 := fT1379 + fT1380;
+fT1382 := fT1381 * fT1381;
+fT1383 := aJ[3, 2] * fT1373;
+fT1384 := fT441 + fT487;
+fT1385 := fT1383 + fT1384;
+fT1386 := fT1385 * fT1385;
+fT1387 := fT1382 + fT1386;
+fT1388 := fT1378 + fT1387;
+fT1389 := fT1366 - fT1388;
+IF fT1389 &gt; 0.0 THEN
+    fT1390 := fT1388;
+ELSE
+    fT1390 := fT1366;
+END_IF
+fT1391 := fT983 + fT1342;
+fT1392 := fT1311 + fT1391;
+fT1393 := fT1305 * fT1392;
+fT1394 := fT1305 * fT1393;
+fT1395 := -fT1394;
+fT1396 := F_Max(fUMin, fT1395);
+fT1397 := F_Min(fUMax, fT1396);
+fT1398 := aJ[3, 3] * fT1397;
+fT1399 := fT422 + fT495;
+fT1400 := fT1398 + fT1399;
+fT1401 := fT1400 * fT1400;
+fT1402 := 0.020000000000000007 * fT1401;
+fT1403 := aJ[3, 1] * fT1397;
+fT1404 := fT432 + fT500;
+fT1405 := fT1403 + fT1404;
+fT1406 := fT1405 * fT1405;
+fT1407 := aJ[3, 2] * fT1397;
+fT1408 := fT441 + fT504;
+fT1409 := fT1407 + fT1408;
+fT1410 := fT1409 * fT1409;
+fT1411 := fT1406 + fT1410;
+fT1412 := fT1402 + fT1411;
+fT1413 := fT1390 - fT1412;
+IF fT1413 &gt; 0.0 THEN
+    fT1414 := fT1412;
+ELSE
+    fT1414 := fT1390;
+END_IF
+fT1415 := fUMax * fT1310;
+fT1416 := fT1318 + fT1415;
+fT1417 := fT1305 * fT1416;
+fT1418 := fT1305 * fT1417;
+fT1419 := -fT1418;
+fT1420 := F_Max(fUMin, fT1419);
+fT1421 := F_Min(fUMax, fT1420);
+fT1422 := aJ[3, 3] * fT1421;
+fT1423 := fT427 + fT571;
+fT1424 := fT1422 + fT1423;
+fT1425 := fT1424 * fT1424;
+fT1426 := 0.020000000000000007 * fT1425;
+fT1427 := aJ[3, 1] * fT1421;
+fT1428 := fT437 + fT575;
+fT1429 := fT1427 + fT1428;
+fT1430 := fT1429 * fT1429;
+fT1431 := aJ[3, 2] * fT1421;
+fT1432 := fT446 + fT578;
+fT1433 := fT1431 + fT1432;
+fT1434 := fT1433 * fT1433;
+fT1435 := fT1430 + fT1434;
+fT1436 := fT1426 + fT1435;
+fT1437 := fT1414 - fT1436;
+IF fT1437 &gt; 0.0 THEN
+    fT1438 := fT1436;
+ELSE
+    fT1438 := fT1414;
+END_IF
+fT1439 := fT1343 + fT1415;
+fT1440 := fT1305 * fT1439;
+fT1441 := fT1305 * fT1440;
+fT1442 := -fT1441;
+fT1443 := F_Max(fUMin, fT1442);
+fT1444 := F_Min(fUMax, fT1443);
+fT1445 := aJ[3, 3] * fT1444;
+fT1446 := fT454 + fT571;
+fT1447 := fT1445 + fT1446;
+fT1448 := fT1447 * fT1447;
+fT1449 := 0.020000000000000007 * fT1448;
+fT1450 := aJ[3, 1] * fT1444;
+fT1451 := fT461 + fT575;
+fT1452 := fT1450 + fT1451;
+fT1453 := fT1452 * fT1452;
+fT1454 := aJ[3, 2] * fT1444;
+fT1455 := fT467 + fT578;
+fT1456 := fT1454 + fT1455;
+fT1457 := fT1456 * fT1456;
+fT1458 := fT1453 + fT1457;
+fT1459 := fT1449 + fT1458;
+fT1460 := fT1438 - fT1459;
+IF fT1460 &gt; 0.0 THEN
+    fT1461 := fT1459;
+ELSE
+    fT1461 := fT1438;
+END_IF
+fT1462 := fT1367 + fT1415;
+fT1463 := fT1305 * fT1462;
+fT1464 := fT1305 * fT1463;
+fT1465 := -fT1464;
+fT1466 := F_Max(fUMin, fT1465);
+fT1467 := F_Min(fUMax, fT1466);
+fT1468 := aJ[3, 3] * fT1467;
+fT1469 := fT476 + fT571;
+fT1470 := fT1468 + fT1469;
+fT1471 := fT1470 * fT1470;
+fT1472 := 0.020000000000000007 * fT1471;
+fT1473 := aJ[3, 1] * fT1467;
+fT1474 := fT482 + fT575;
+fT1475 := fT1473 + fT1474;
+fT1476 := fT1475 * fT1475;
+fT1477 := aJ[3, 2] * fT1467;
+fT1478 := fT487 + fT578;
+fT1479 := fT1477 + fT1478;
+fT1480 := fT1479 * fT1479;
+fT1481 := fT1476 + fT1480;
+fT1482 := fT1472 + fT1481;
+fT1483 := fT1461 - fT1482;
+IF fT1483 &gt; 0.0 THEN
+    fT1484 := fT1482;
+ELSE
+    fT1484 := fT1461;
+END_IF
+fT1485 := fT1391 + fT1415;
+fT1486 := fT1305 * fT1485;
+fT1487 := fT1305 * fT1486;
+fT1488 := -fT1487;
+fT1489 := F_Max(fUMin, fT1488);
+fT1490 := F_Min(fUMax, fT1489);
+fT1491 := aJ[3, 3] * fT1490;
+fT1492 := fT495 + fT571;
+fT1493 := fT1491 + fT1492;
+fT1494 := fT1493 * fT1493;
+fT1495 := 0.020000000000000007 * fT1494;
+fT1496 := aJ[3, 1] * fT1490;
+fT1497 := fT500 + fT575;
+fT1498 := fT1496 + fT1497;
+fT1499 := fT1498 * fT1498;
+fT1500 := aJ[3, 2] * fT1490;
+fT1501 := fT504 + fT578;
+fT1502 := fT1500 + fT1501;
+fT1503 := fT1502 * fT1502;
+fT1504 := fT1499 + fT1503;
+fT1505 := fT1495 + fT1504;
+fT1506 := fT1484 - fT1505;
+IF fT1506 &gt; 0.0 THEN
+    fT1507 := fT1505;
+ELSE
+    fT1507 := fT1484;
+END_IF
+fT1508 := fT679 * fT668;
+fT1509 := fT1508 * fT1508;
+fT1510 := fT1302 - fT1509;
+fT1511 := F_Max(1.0E-30, fT1510);
+fT1512 := SQRT(fT1511);
+IF fT1512 &lt;&gt; 0.0 THEN
+    fT1513 := 1.0 / fT1512;
+ELSE
+    fT1513 := 0.0; (* never runs: fT1512 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1514 := fT674 + fT692;
+fT1515 := fT668 * fT1514;
+fT1516 := fT1508 * fT1515;
+fT1517 := fT1316 + fT921;
+fT1518 := fT1311 + fT1517;
+fT1519 := fT1516 - fT1518;
+fT1520 := fT1519 * fT1513;
+fT1521 := fT1513 * fT1520;
+fT1522 := F_Max(fUMin, fT1521);
+fT1523 := F_Min(fUMax, fT1522);
+fT1524 := aJ[3, 3] * fT1523;
+fT1525 := fT1508 * fT1521;
+fT1526 := fT1515 + fT1525;
+fT1527 := fT668 * fT1526;
+fT1528 := -fT1527;
+fT1529 := F_Max(fUMin, fT1528);
+fT1530 := F_Min(fUMax, fT1529);
+fT1531 := aJ[1, 3] * fT1530;
+fT1532 := fT422 + fT701;
+fT1533 := fT1531 + fT1532;
+fT1534 := fT1524 + fT1533;
+fT1535 := fT1534 * fT1534;
+fT1536 := 0.020000000000000007 * fT1535;
+fT1537 := aJ[3, 1] * fT1523;
+fT1538 := aJ[1, 1] * fT1530;
+fT1539 := fT432 + fT708;
+fT1540 := fT1538 + fT1539;
+fT1541 := fT1537 + fT1540;
+fT1542 := fT1541 * fT1541;
+fT1543 := aJ[3, 2] * fT1523;
+fT1544 := aJ[1, 2] * fT1530;
+fT1545 := fT441 + fT714;
+fT1546 := fT1544 + fT1545;
+fT1547 := fT1543 + fT1546;
+fT1548 := fT1547 * fT1547;
+fT1549 := fT1542 + fT1548;
+fT1550 := fT1536 + fT1549;
+fT1551 := fT1507 - fT1550;
+IF fT1551 &gt; 0.0 THEN
+    fT1552 := fT1550;
+ELSE
+    fT1552 := fT1507;
+END_IF
+fT1553 := fT674 + fT724;
+fT1554 := fT668 * fT1553;
+fT1555 := fT1508 * fT1554;
+fT1556 := fT1316 + fT983;
+fT1557 := fT1311 + fT1556;
+fT1558 := fT1555 - fT1557;
+fT1559 := fT1513 * fT1558;
+fT1560 := fT1513 * fT1559;
+fT1561 := F_Max(fUMin, fT1560);
+fT1562 := F_Min(fUMax, fT1561);
+fT1563 := aJ[3, 3] * fT1562;
+fT1564 := fT1508 * fT1560;
+fT1565 := fT1554 + fT1564;
+fT1566 := fT668 * fT1565;
+fT1567 := -fT1566;
+fT1568 := F_Max(fUMin, fT1567);
+fT1569 := F_Min(fUMax, fT1568);
+fT1570 := aJ[1, 3] * fT1569;
+fT1571 := fT422 + fT733;
+fT1572 := fT1570 + fT1571;
+fT1573 := fT1563 + fT1572;
+fT1574 := fT1573 * fT1573;
+fT1575 := 0.020000000000000007 * fT1574;
+fT1576 := aJ[3, 1] * fT1562;
+fT1577 := aJ[1, 1] * fT1569;
+fT1578 := fT432 + fT740;
+fT1579 := fT1577 + fT1578;
+fT1580 := fT1576 + fT1579;
+fT1581 := fT1580 * fT1580;
+fT1582 := aJ[3, 2] * fT1562;
+fT1583 := aJ[1, 2] * fT1569;
+fT1584 := fT441 + fT746;
+fT1585 := fT1583 + fT1584;
+fT1586 := fT1582 + fT1585;
+fT1587 := fT1586 * fT1586;
+fT1588 := fT1581 + fT1587;
+fT1589 := fT1575 + fT1588;
+fT1590 := fT1552 - fT1589;
+IF fT1590 &gt; 0.0 THEN
+    fT1591 := fT1589;
+ELSE
+    fT1591 := fT1552;
+END_IF
+fT1592 := fT692 + fT810;
+fT1593 := fT668 * fT1592;
+fT1594 := fT1508 * fT1593;
+fT1595 := fT1415 + fT1517;
+fT1596 := fT1594 - fT1595;
+fT1597 := fT1513 * fT1596;
+fT1598 := fT1513 * fT1597;
+fT1599 := F_Max(fUMin, fT1598);
+fT1600 := F_Min(fUMax, fT1599);
+fT1601 := aJ[3, 3] * fT1600;
+fT1602 := fT1508 * fT1598;
+fT1603 := fT1593 + fT1602;
+fT1604 := fT668 * fT1603;
+fT1605 := -fT1604;
+fT1606 := F_Max(fUMin, fT1605);
+fT1607 := F_Min(fUMax, fT1606);
+fT1608 := aJ[1, 3] * fT1607;
+fT1609 := fT571 + fT701;
+fT1610 := fT1608 + fT1609;
+fT1611 := fT1601 + fT1610;
+fT1612 := fT1611 * fT1611;
+fT1613 := 0.020000000000000007 * fT1612;
+fT1614 := aJ[3, 1] * fT1600;
+fT1615 := aJ[1, 1] * fT1607;
+fT1616 := fT575 + fT708;
+fT1617 := fT1615 + fT1616;
+fT1618 := fT1614 + fT1617;
+fT1619 := fT1618 * fT1618;
+fT1620 := aJ[3, 2] * fT1600;
+fT1621 := aJ[1, 2] * fT1607;
+fT1622 := fT578 + fT714;
+fT1623 := fT1621 + fT1622;
+fT1624 := fT1620 + fT1623;
+fT1625 := fT1624 * fT1624;
+fT1626 := fT1619 + fT1625;
+fT1627 := fT1613 + fT1626;
+fT1628 := fT1591 - fT1627;
+IF fT1628 &gt; 0.0 THEN
+    fT1629 := fT1627;
+ELSE
+    fT1629 := fT1591;
+END_IF
+fT1630 := fT724 + fT810;
+fT1631 := fT668 * fT1630;
+fT1632 := fT1508 * fT1631;
+fT1633 := fT1415 + fT1556;
+fT1634 := fT1632 - fT1633;
+fT1635 := fT1513 * fT1634;
+fT1636 := fT1513 * fT1635;
+fT1637 := F_Max(fUMin, fT1636);
+fT1638 := F_Min(fUMax, fT1637);
+fT1639 := aJ[3, 3] * fT1638;
+fT1640 := fT1508 * fT1636;
+fT1641 := fT1631 + fT1640;
+fT1642 := fT668 * fT1641;
+fT1643 := -fT1642;
+fT1644 := F_Max(fUMin, fT1643);
+fT1645 := F_Min(fUMax, fT1644);
+fT1646 := aJ[1, 3] * fT1645;
+fT1647 := fT571 + fT733;
+fT1648 := fT1646 + fT1647;
+fT1649 := fT1639 + fT1648;
+fT1650 := fT1649 * fT1649;
+fT1651 := 0.020000000000000007 * fT1650;
+fT1652 := aJ[3, 1] * fT1638;
+fT1653 := aJ[1, 1] * fT1645;
+fT1654 := fT575 + fT740;
+fT1655 := fT1653 + fT1654;
+fT1656 := fT1652 + fT1655;
+fT1657 := fT1656 * fT1656;
+fT1658 := aJ[3, 2] * fT1638;
+fT1659 := aJ[1, 2] * fT1645;
+fT1660 := fT578 + fT746;
+fT1661 := fT1659 + fT1660;
+fT1662 := fT1658 + fT1661;
+fT1663 := fT1662 * fT1662;
+fT1664 := fT1657 + fT1663;
+fT1665 := fT1651 + fT1664;
+fT1666 := fT1629 - fT1665;
+IF fT1666 &gt; 0.0 THEN
+    fT1667 := fT1665;
+ELSE
+    fT1667 := fT1629;
+END_IF
+fT1668 := fT920 * fT909;
+fT1669 := fT1668 * fT1668;
+fT1670 := fT1302 - fT1669;
+fT1671 := F_Max(1.0E-30, fT1670);
+fT1672 := SQRT(fT1671);
+IF fT1672 &lt;&gt; 0.0 THEN
+    fT1673 := 1.0 / fT1672;
+ELSE
+    fT1673 := 0.0; (* never runs: fT1672 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1674 := fT915 + fT927;
+fT1675 := fT909 * fT1674;
+fT1676 := fT1668 * fT1675;
+fT1677 := fT1311 + fT1317;
+fT1678 := fT1676 - fT1677;
+fT1679 := fT1678 * fT1673;
+fT1680 := fT1673 * fT1679;
+fT1681 := F_Max(fUMin, fT1680);
+fT1682 := F_Min(fUMax, fT1681);
+fT1683 := aJ[3, 3] * fT1682;
+fT1684 := fT1668 * fT1680;
+fT1685 := fT1675 + fT1684;
+fT1686 := fT909 * fT1685;
+fT1687 := -fT1686;
+fT1688 := F_Max(fUMin, fT1687);
+fT1689 := F_Min(fUMax, fT1688);
+fT1690 := aJ[2, 3] * fT1689;
+fT1691 := fT422 + fT426;
+fT1692 := fT1690 + fT1691;
+fT1693 := fT1683 + fT1692;
+fT1694 := fT1693 * fT1693;
+fT1695 := 0.020000000000000007 * fT1694;
+fT1696 := aJ[3, 1] * fT1682;
+fT1697 := aJ[2, 1] * fT1689;
+fT1698 := fT432 + fT436;
+fT1699 := fT1697 + fT1698;
+fT1700 := fT1696 + fT1699;
+fT1701 := fT1700 * fT1700;
+fT1702 := aJ[3, 2] * fT1682;
+fT1703 := aJ[2, 2] * fT1689;
+fT1704 := fT441 + fT445;
+fT1705 := fT1703 + fT1704;
+fT1706 := fT1702 + fT1705;
+fT1707 := fT1706 * fT1706;
+fT1708 := fT1701 + fT1707;
+fT1709 := fT1695 + fT1708;
+fT1710 := fT1667 - fT1709;
+IF fT1710 &gt; 0.0 THEN
+    fT1711 := fT1709;
+ELSE
+    fT1711 := fT1667;
+END_IF
+fT1712 := fT915 + fT955;
+fT1713 := fT909 * fT1712;
+fT1714 := fT1668 * fT1713;
+fT1715 := fT1311 + fT1342;
+fT1716 := fT1714 - fT1715;
+fT1717 := fT1673 * fT1716;
+fT1718 := fT1673 * fT1717;
+fT1719 := F_Max(fUMin, fT1718);
+fT1720 := F_Min(fUMax, fT1719);
+fT1721 := aJ[3, 3] * fT1720;
+fT1722 := fT1668 * fT1718;
+fT1723 := fT1713 + fT1722;
+fT1724 := fT909 * fT1723;
+fT1725 := -fT1724;
+fT1726 := F_Max(fUMin, fT1725);
+fT1727 := F_Min(fUMax, fT1726);
+fT1728 := aJ[2, 3] * fT1727;
+fT1729 := fT422 + fT453;
+fT1730 := fT1728 + fT1729;
+fT1731 := fT1721 + fT1730;
+fT1732 := fT1731 * fT1731;
+fT1733 := 0.020000000000000007 * fT1732;
+fT1734 := aJ[3, 1] * fT1720;
+fT1735 := aJ[2, 1] * fT1727;
+fT1736 := fT432 + fT460;
+fT1737 := fT1735 + fT1736;
+fT1738 := fT1734 + fT1737;
+fT1739 := fT1738 * fT1738;
+fT1740 := aJ[3, 2] * fT1720;
+fT1741 := aJ[2, 2] * fT1727;
+fT1742 := fT441 + fT466;
+fT1743 := fT1741 + fT1742;
+fT1744 := fT1740 + fT1743;
+fT1745 := fT1744 * fT1744;
+fT1746 := fT1739 + fT1745;
+fT1747 := fT1733 + fT1746;
+fT1748 := fT1711 - fT1747;
+IF fT1748 &gt; 0.0 THEN
+    fT1749 := fT1747;
+ELSE
+    fT1749 := fT1711;
+END_IF
+fT1750 := fT927 + fT1038;
+fT1751 := fT909 * fT1750;
+fT1752 := fT1668 * fT1751;
+fT1753 := fT1317 + fT1415;
+fT1754 := fT1752 - fT1753;
+fT1755 := fT1673 * fT1754;
+fT1756 := fT1673 * fT1755;
+fT1757 := F_Max(fUMin, fT1756);
+fT1758 := F_Min(fUMax, fT1757);
+fT1759 := aJ[3, 3] * fT1758;
+fT1760 := fT1668 * fT1756;
+fT1761 := fT1751 + fT1760;
+fT1762 := fT909 * fT1761;
+fT1763 := -fT1762;
+fT1764 := F_Max(fUMin, fT1763);
+fT1765 := F_Min(fUMax, fT1764);
+fT1766 := aJ[2, 3] * fT1765;
+fT1767 := fT426 + fT571;
+fT1768 := fT1766 + fT1767;
+fT1769 := fT1759 + fT1768;
+fT1770 := fT1769 * fT1769;
+fT1771 := 0.020000000000000007 * fT1770;
+fT1772 := aJ[3, 1] * fT1758;
+fT1773 := aJ[2, 1] * fT1765;
+fT1774 := fT436 + fT575;
+fT1775 := fT1773 + fT1774;
+fT1776 := fT1772 + fT1775;
+fT1777 := fT1776 * fT1776;
+fT1778 := aJ[3, 2] * fT1758;
+fT1779 := aJ[2, 2] * fT1765;
+fT1780 := fT445 + fT578;
+fT1781 := fT1779 + fT1780;
+fT1782 := fT1778 + fT1781;
+fT1783 := fT1782 * fT1782;
+fT1784 := fT1777 + fT1783;
+fT1785 := fT1771 + fT1784;
+fT1786 := fT1749 - fT1785;
+IF fT1786 &gt; 0.0 THEN
+    fT1787 := fT1785;
+ELSE
+    fT1787 := fT1749;
+END_IF
+fT1788 := fT955 + fT1038;
+fT1789 := fT909 * fT1788;
+fT1790 := fT1668 * fT1789;
+fT1791 := fT1342 + fT1415;
+fT1792 := fT1790 - fT1791;
+fT1793 := fT1673 * fT1792;
+fT1794 := fT1673 * fT1793;
+fT1795 := F_Max(fUMin, fT1794);
+fT1796 := F_Min(fUMax, fT1795);
+fT1797 := aJ[3, 3] * fT1796;
+fT1798 := fT1668 * fT1794;
+fT1799 := fT1789 + fT1798;
+fT1800 := fT909 * fT1799;
+fT1801 := -fT1800;
+fT1802 := F_Max(fUMin, fT1801);
+fT1803 := F_Min(fUMax, fT1802);
+fT1804 := aJ[2, 3] * fT1803;
+fT1805 := fT453 + fT571;
+fT1806 := fT1804 + fT1805;
+fT1807 := fT1797 + fT1806;
+fT1808 := fT1807 * fT1807;
+fT1809 := 0.020000000000000007 * fT1808;
+fT1810 := aJ[3, 1] * fT1796;
+fT1811 := aJ[2, 1] * fT1803;
+fT1812 := fT460 + fT575;
+fT1813 := fT1811 + fT1812;
+fT1814 := fT1810 + fT1813;
+fT1815 := fT1814 * fT1814;
+fT1816 := aJ[3, 2] * fT1796;
+fT1817 := aJ[2, 2] * fT1803;
+fT1818 := fT466 + fT578;
+fT1819 := fT1817 + fT1818;
+fT1820 := fT1816 + fT1819;
+fT1821 := fT1820 * fT1820;
+fT1822 := fT1815 + fT1821;
+fT1823 := fT1809 + fT1822;
+fT1824 := fT1787 - fT1823;
+IF fT1824 &gt; 0.0 THEN
+    fT1825 := fT1823;
+ELSE
+    fT1825 := fT1787;
+END_IF
+fT1826 := aJ[4, 3] * 0.020000000000000007;
+fT1827 := aJ[4, 3] * fT1826;
+fT1828 := fT64 + fT71;
+fT1829 := fT1827 + fT1828;
+fT1830 := F_Max(1.0E-30, fT1829);
+fT1831 := SQRT(fT1830);
+IF fT1831 &lt;&gt; 0.0 THEN
+    fT1832 := 1.0 / fT1831;
+ELSE
+    fT1832 := 0.0; (* never runs: fT1831 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1833 := aW[3] * fT1826;
+fT1834 := aJ[4, 1] * aW[1];
+fT1835 := aJ[4, 2] * aW[2];
+fT1836 := fT1834 + fT1835;
+fT1837 := fT1833 + fT1836;
+fT1838 := fT1837 + fT674;
+fT1839 := fT915 + fT1838;
+fT1840 := fT1311 + fT1839;
+fT1841 := fT1840 * fT1832;
+fT1842 := fT1832 * fT1841;
+fT1843 := -fT1842;
+fT1844 := F_Max(fUMin, fT1843);
+fT1845 := F_Min(fUMax, fT1844);
+fT1846 := aJ[4, 3] * fT1845;
+fT1847 := fT428 + fT1846;
+fT1848 := fT1847 * fT1847;
+fT1849 := 0.020000000000000007 * fT1848;
+fT1850 := aJ[4, 1] * fT1845;
+fT1851 := fT438 + fT1850;
+fT1852 := fT1851 * fT1851;
+fT1853 := aJ[4, 2] * fT1845;
+fT1854 := fT447 + fT1853;
+fT1855 := fT1854 * fT1854;
+fT1856 := fT1852 + fT1855;
+fT1857 := fT1849 + fT1856;
+fT1858 := fT1825 - fT1857;
+IF fT1858 &gt; 0.0 THEN
+    fT1859 := fT1857;
+ELSE
+    fT1859 := fT1825;
+END_IF
+fT1860 := fT1837 + fT810;
+fT1861 := fT915 + fT1860;
+fT1862 := fT1311 + fT1861;
+fT1863 := fT1832 * fT1862;
+fT1864 := fT1832 * fT1863;
+fT1865 := -fT1864;
+fT1866 := F_Max(fUMin, fT1865);
+fT1867 := F_Min(fUMax, fT1866);
+fT1868 := aJ[4, 3] * fT1867;
+fT1869 := fT455 + fT1868;
+fT1870 := fT1869 * fT1869;
+fT1871 := 0.020000000000000007 * fT1870;
+fT1872 := aJ[4, 1] * fT1867;
+fT1873 := fT462 + fT1872;
+fT1874 := fT1873 * fT1873;
+fT1875 := aJ[4, 2] * fT1867;
+fT1876 := fT468 + fT1875;
+fT1877 := fT1876 * fT1876;
+fT1878 := fT1874 + fT1877;
+fT1879 := fT1871 + fT1878;
+fT1880 := fT1859 - fT1879;
+IF fT1880 &gt; 0.0 THEN
+    fT1881 := fT1879;
+ELSE
+    fT1881 := fT1859;
+END_IF
+fT1882 := fT1038 + fT1838;
+fT1883 := fT1311 + fT1882;
+fT1884 := fT1832 * fT1883;
+fT1885 := fT1832 * fT1884;
+fT1886 := -fT1885;
+fT1887 := F_Max(fUMin, fT1886);
+fT1888 := F_Min(fUMax, fT1887);
+fT1889 := aJ[4, 3] * fT1888;
+fT1890 := fT477 + fT1889;
+fT1891 := fT1890 * fT1890;
+fT1892 := 0.020000000000000007 * fT1891;
+fT1893 := aJ[4, 1] * fT1888;
+fT1894 := fT483 + fT1893;
+fT1895 := fT1894 * fT1894;
+fT1896 := aJ[4, 2] * fT1888;
+fT1897 := fT488 + fT1896;
+fT1898 := fT1897 * fT1897;
+fT1899 := fT1895 + fT1898;
+fT1900 := fT1892 + fT1899;
+fT1901 := fT1881 - fT1900;
+IF fT1901 &gt; 0.0 THEN
+    fT1902 := fT1900;
+ELSE
+    fT1902 := fT1881;
+END_IF
+fT1903 := fT1038 + fT1860;
+fT1904 := fT1311 + fT1903;
+fT1905 := fT1832 * fT1904;
+fT1906 := fT1832 * fT1905;
+fT1907 := -fT1906;
+fT1908 := F_Max(fUMin, fT1907);
+fT1909 := F_Min(fUMax, fT1908);
+fT1910 := aJ[4, 3] * fT1909;
+fT1911 := fT496 + fT1910;
+fT1912 := fT1911 * fT1911;
+fT1913 := 0.020000000000000007 * fT1912;
+fT1914 := aJ[4, 1] * fT1909;
+fT1915 := fT501 + fT1914;
+fT1916 := fT1915 * fT1915;
+fT1917 := aJ[4, 2] * fT1909;
+fT1918 := fT505 + fT1917;
+fT1919 := fT1918 * fT1918;
+fT1920 := fT1916 + fT1919;
+fT1921 := fT1913 + fT1920;
+fT1922 := fT1902 - fT1921;
+IF fT1922 &gt; 0.0 THEN
+    fT1923 := fT1921;
+ELSE
+    fT1923 := fT1902;
+END_IF
+fT1924 := fT1415 + fT1839;
+fT1925 := fT1832 * fT1924;
+fT1926 := fT1832 * fT1925;
+fT1927 := -fT1926;
+fT1928 := F_Max(fUMin, fT1927);
+fT1929 := F_Min(fUMax, fT1928);
+fT1930 := aJ[4, 3] * fT1929;
+fT1931 := fT513 + fT1930;
+fT1932 := fT1931 * fT1931;
+fT1933 := 0.020000000000000007 * fT1932;
+fT1934 := aJ[4, 1] * fT1929;
+fT1935 := fT518 + fT1934;
+fT1936 := fT1935 * fT1935;
+fT1937 := aJ[4, 2] * fT1929;
+fT1938 := fT522 + fT1937;
+fT1939 := fT1938 * fT1938;
+fT1940 := fT1936 + fT1939;
+fT1941 := fT1933 + fT1940;
+fT1942 := fT1923 - fT1941;
+IF fT1942 &gt; 0.0 THEN
+    fT1943 := fT1941;
+ELSE
+    fT1943 := fT1923;
+END_IF
+fT1944 := fT1415 + fT1861;
+fT1945 := fT1832 * fT1944;
+fT1946 := fT1832 * fT1945;
+fT1947 := -fT1946;
+fT1948 := F_Max(fUMin, fT1947);
+fT1949 := F_Min(fUMax, fT1948);
+fT1950 := aJ[4, 3] * fT1949;
+fT1951 := fT529 + fT1950;
+fT1952 := fT1951 * fT1951;
+fT1953 := 0.020000000000000007 * fT1952;
+fT1954 := aJ[4, 1] * fT1949;
+fT1955 := fT533 + fT1954;
+fT1956 := fT1955 * fT1955;
+fT1957 := aJ[4, 2] * fT1949;
+fT1958 := fT536 + fT1957;
+fT1959 := fT1958 * fT1958;
+fT1960 := fT1956 + fT1959;
+fT1961 := fT1953 + fT1960;
+fT1962 := fT1943 - fT1961;
+IF fT1962 &gt; 0.0 THEN
+    fT1963 := fT1961;
+ELSE
+    fT1963 := fT1943;
+END_IF
+fT1964 := fT1415 + fT1882;
+fT1965 := fT1832 * fT1964;
+fT1966 := fT1832 * fT1965;
+fT1967 := -fT1966;
+fT1968 := F_Max(fUMin, fT1967);
+fT1969 := F_Min(fUMax, fT1968);
+fT1970 := aJ[4, 3] * fT1969;
+fT1971 := fT543 + fT1970;
+fT1972 := fT1971 * fT1971;
+fT1973 := 0.020000000000000007 * fT1972;
+fT1974 := aJ[4, 1] * fT1969;
+fT1975 := fT547 + fT1974;
+fT1976 := fT1975 * fT1975;
+fT1977 := aJ[4, 2] * fT1969;
+fT1978 := fT550 + fT1977;
+fT1979 := fT1978 * fT1978;
+fT1980 := fT1976 + fT1979;
+fT1981 := fT1973 + fT1980;
+fT1982 := fT1963 - fT1981;
+IF fT1982 &gt; 0.0 THEN
+    fT1983 := fT1981;
+ELSE
+    fT1983 := fT1963;
+END_IF
+fT1984 := fT1415 + fT1903;
+fT1985 := fT1832 * fT1984;
+fT1986 := fT1832 * fT1985;
+fT1987 := -fT1986;
+fT1988 := F_Max(fUMin, fT1987);
+fT1989 := F_Min(fUMax, fT1988);
+fT1990 := aJ[4, 3] * fT1989;
+fT1991 := fT557 + fT1990;
+fT1992 := fT1991 * fT1991;
+fT1993 := 0.020000000000000007 * fT1992;
+fT1994 := aJ[4, 1] * fT1989;
+fT1995 := fT561 + fT1994;
+fT1996 := fT1995 * fT1995;
+fT1997 := aJ[4, 2] * fT1989;
+fT1998 := fT564 + fT1997;
+fT1999 := fT1998 * fT1998;
+fT2000 := fT1996 + fT1999;
+fT2001 := fT1993 + fT2000;
+fT2002 := fT1983 - fT2001;
+IF fT2002 &gt; 0.0 THEN
+    fT2003 := fT2001;
+ELSE
+    fT2003 := fT1983;
+END_IF
+fT2004 := fT673 * fT668;
+fT2005 := fT2004 * fT2004;
+fT2006 := fT1829 - fT2005;
+fT2007 := F_Max(1.0E-30, fT2006);
+fT2008 := SQRT(fT2007);
+IF fT2008 &lt;&gt; 0.0 THEN
+    fT2009 := 1.0 / fT2008;
+ELSE
+    fT2009 := 0.0; (* never runs: fT2008 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT2010 := fT693 * fT668;
+fT2011 := fT2004 * fT2010;
+fT2012 := fT1837 + fT915;
+fT2013 := fT1311 + fT2012;
+fT2014 := fT2011 - fT2013;
+fT2015 := fT2014 * fT2009;
+fT2016 := fT2009 * fT2015;
+fT2017 := F_Max(fUMin, fT2016);
+fT2018 := F_Min(fUMax, fT2017);
+fT2019 := aJ[4, 3] * fT2018;
+fT2020 := fT2004 * fT2016;
+fT2021 := fT2010 + fT2020;
+fT2022 := fT668 * fT2021;
+fT2023 := -fT2022;
+fT2024 := F_Max(fUMin, fT2023);
+fT2025 := F_Min(fUMax, fT2024);
+fT2026 := aJ[1, 3] * fT2025;
+fT2027 := fT702 + fT2026;
+fT2028 := fT2019 + fT2027;
+fT2029 := fT2028 * fT2028;
+fT2030 := 0.020000000000000007 * fT2029;
+fT2031 := aJ[4, 1] * fT2018;
+fT2032 := aJ[1, 1] * fT2025;
+fT2033 := fT709 + fT2032;
+fT2034 := fT2031 + fT2033;
+fT2035 := fT2034 * fT2034;
+fT2036 := aJ[4, 2] * fT2018;
+fT2037 := aJ[1, 2] * fT2025;
+fT2038 := fT715 + fT2037;
+fT2039 := fT2036 + fT2038;
+fT2040 := fT2039 * fT2039;
+fT2041 := fT2035 + fT2040;
+fT2042 := fT2030 + fT2041;
+fT2043 := fT2003 - fT2042;
+IF fT2043 &gt; 0.0 THEN
+    fT2044 := fT2042;
+ELSE
+    fT2044 := fT2003;
+END_IF
+fT2045 := fT668 * fT725;
+fT2046 := fT2004 * fT2045;
+fT2047 := fT1837 + fT1038;
+fT2048 := fT1311 + fT2047;
+fT2049 := fT2046 - fT2048;
+fT2050 := fT2009 * fT2049;
+fT2051 := fT2009 * fT2050;
+fT2052 := F_Max(fUMin, fT2051);
+fT2053 := F_Min(fUMax, fT2052);
+fT2054 := aJ[4, 3] * fT2053;
+fT2055 := fT2004 * fT2051;
+fT2056 := fT2045 + fT2055;
+fT2057 := fT668 * fT2056;
+fT2058 := -fT2057;
+fT2059 := F_Max(fUMin, fT2058);
+fT2060 := F_Min(fUMax, fT2059);
+fT2061 := aJ[1, 3] * fT2060;
+fT2062 := fT734 + fT2061;
+fT2063 := fT2054 + fT2062;
+fT2064 := fT2063 * fT2063;
+fT2065 := 0.020000000000000007 * fT2064;
+fT2066 := aJ[4, 1] * fT2053;
+fT2067 := aJ[1, 1] * fT2060;
+fT2068 := fT741 + fT2067;
+fT2069 := fT2066 + fT2068;
+fT2070 := fT2069 * fT2069;
+fT2071 := aJ[4, 2] * fT2053;
+fT2072 := aJ[1, 2] * fT2060;
+fT2073 := fT747 + fT2072;
+fT2074 := fT2071 + fT2073;
+fT2075 := fT2074 * fT2074;
+fT2076 := fT2070 + fT2075;
+fT2077 := fT2065 + fT2076;
+fT2078 := fT2044 - fT2077;
+IF fT2078 &gt; 0.0 THEN
+    fT2079 := fT2077;
+ELSE
+    fT2079 := fT2044;
+END_IF
+fT2080 := fT668 * fT756;
+fT2081 := fT2004 * fT2080;
+fT2082 := fT1415 + fT2012;
+fT2083 := fT2081 - fT2082;
+fT2084 := fT2009 * fT2083;
+fT2085 := fT2009 * fT2084;
+fT2086 := F_Max(fUMin, fT2085);
+fT2087 := F_Min(fUMax, fT2086);
+fT2088 := aJ[4, 3] * fT2087;
+fT2089 := fT2004 * fT2085;
+fT2090 := fT2080 + fT2089;
+fT2091 := fT668 * fT2090;
+fT2092 := -fT2091;
+fT2093 := F_Max(fUMin, fT2092);
+fT2094 := F_Min(fUMax, fT2093);
+fT2095 := aJ[1, 3] * fT2094;
+fT2096 := fT764 + fT2095;
+fT2097 := fT2088 + fT2096;
+fT2098 := fT2097 * fT2097;
+fT2099 := 0.020000000000000007 * fT2098;
+fT2100 := aJ[4, 1] * fT2087;
+fT2101 := aJ[1, 1] * fT2094;
+fT2102 := fT770 + fT2101;
+fT2103 := fT2100 + fT2102;
+fT2104 := fT2103 * fT2103;
+fT2105 := aJ[4, 2] * fT2087;
+fT2106 := aJ[1, 2] * fT2094;
+fT2107 := fT775 + fT2106;
+fT2108 := fT2105 + fT2107;
+fT2109 := fT2108 * fT2108;
+fT2110 := fT2104 + fT2109;
+fT2111 := fT2099 + fT2110;
+fT2112 := fT2079 - fT2111;
+IF fT2112 &gt; 0.0 THEN
+    fT2113 := fT2111;
+ELSE
+    fT2113 := fT2079;
+END_IF
+fT2114 := fT668 * fT783;
+fT2115 := fT2004 * fT2114;
+fT2116 := fT1415 + fT2047;
+fT2117 := fT2115 - fT2116;
+fT2118 := fT2009 * fT2117;
+fT2119 := fT2009 * fT2118;
+fT2120 := F_Max(fUMin, fT2119);
+fT2121 := F_Min(fUMax, fT2120);
+fT2122 := aJ[4, 3] * fT2121;
+fT2123 := fT2004 * fT2119;
+fT2124 := fT2114 + fT2123;
+fT2125 := fT668 * fT2124;
+fT2126 := -fT2125;
+fT2127 := F_Max(fUMin, fT2126);
+fT2128 := F_Min(fUMax, fT2127);
+fT2129 := aJ[1, 3] * fT2128;
+fT2130 := fT791 + fT2129;
+fT2131 := fT2122 + fT2130;
+fT2132 := fT2131 * fT2131;
+fT2133 := 0.020000000000000007 * fT2132;
+fT2134 := aJ[4, 1] * fT2121;
+fT2135 := aJ[1, 1] * fT2128;
+fT2136 := fT797 + fT2135;
+fT2137 := fT2134 + fT2136;
+fT2138 := fT2137 * fT2137;
+fT2139 := aJ[4, 2] * fT2121;
+fT2140 := aJ[1, 2] * fT2128;
+fT2141 := fT802 + fT2140;
+fT2142 := fT2139 + fT2141;
+fT2143 := fT2142 * fT2142;
+fT2144 := fT2138 + fT2143;
+fT2145 := fT2133 + fT2144;
+fT2146 := fT2113 - fT2145;
+IF fT2146 &gt; 0.0 THEN
+    fT2147 := fT2145;
+ELSE
+    fT2147 := fT2113;
+END_IF
+fT2148 := fT914 * fT909;
+fT2149 := fT2148 * fT2148;
+fT2150 := fT1829 - fT2149;
+fT2151 := F_Max(1.0E-30, fT2150);
+fT2152 := SQRT(fT2151);
+IF fT2152 &lt;&gt; 0.0 THEN
+    fT2153 := 1.0 / fT2152;
+ELSE
+    fT2153 := 0.0; (* never runs: fT2152 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT2154 := fT928 * fT909;
+fT2155 := fT2148 * fT2154;
+fT2156 := fT1311 + fT1838;
+fT2157 := fT2155 - fT2156;
+fT2158 := fT2157 * fT2153;
+fT2159 := fT2153 * fT2158;
+fT2160 := F_Max(fUMin, fT2159);
+fT2161 := F_Min(fUMax, fT2160);
+fT2162 := aJ[4, 3] * fT2161;
+fT2163 := fT2148 * fT2159;
+fT2164 := fT2154 + fT2163;
+fT2165 := fT909 * fT2164;
+fT2166 := -fT2165;
+fT2167 := F_Max(fUMin, fT2166);
+fT2168 := F_Min(fUMax, fT2167);
+fT2169 := aJ[2, 3] * fT2168;
+fT2170 := fT936 + fT2169;
+fT2171 := fT2162 + fT2170;
+fT2172 := fT2171 * fT2171;
+fT2173 := 0.020000000000000007 * fT2172;
+fT2174 := aJ[4, 1] * fT2161;
+fT2175 := aJ[2, 1] * fT2168;
+fT2176 := fT942 + fT2175;
+fT2177 := fT2174 + fT2176;
+fT2178 := fT2177 * fT2177;
+fT2179 := aJ[4, 2] * fT2161;
+fT2180 := aJ[2, 2] * fT2168;
+fT2181 := fT947 + fT2180;
+fT2182 := fT2179 + fT2181;
+fT2183 := fT2182 * fT2182;
+fT2184 := fT2178 + fT2183;
+fT2185 := fT2173 + fT2184;
+fT2186 := fT2147 - fT2185;
+IF fT2186 &gt; 0.0 THEN
+    fT2187 := fT2185;
+ELSE
+    fT2187 := fT2147;
+END_IF
+fT2188 := fT909 * fT956;
+fT2189 := fT2148 * fT2188;
+fT2190 := fT1311 + fT1860;
+fT2191 := fT2189 - fT2190;
+fT2192 := fT2153 * fT2191;
+fT2193 := fT2153 * fT2192;
+fT2194 := F_Max(fUMin, fT2193);
+fT2195 := F_Min(fUMax, fT2194);
+fT2196 := aJ[4, 3] * fT2195;
+fT2197 := fT2148 * fT2193;
+fT2198 := fT2188 + fT2197;
+fT2199 := fT909 * fT2198;
+fT2200 := -fT2199;
+fT2201 := F_Max(fUMin, fT2200);
+fT2202 := F_Min(fUMax, fT2201);
+fT2203 := aJ[2, 3] * fT2202;
+fT2204 := fT964 + fT2203;
+fT2205 := fT2196 + fT2204;
+fT2206 := fT2205 * fT2205;
+fT2207 := 0.020000000000000007 * fT2206;
+fT2208 := aJ[4, 1] * fT2195;
+fT2209 := aJ[2, 1] * fT2202;
+fT2210 := fT970 + fT2209;
+fT2211 := fT2208 + fT2210;
+fT2212 := fT2211 * fT2211;
+fT2213 := aJ[4, 2] * fT2195;
+fT2214 := aJ[2, 2] * fT2202;
+fT2215 := fT975 + fT2214;
+fT2216 := fT2213 + fT2215;
+fT2217 := fT2216 * fT2216;
+fT2218 := fT2212 + fT2217;
+fT2219 := fT2207 + fT2218;
+fT2220 := fT2187 - fT2219;
+IF fT2220 &gt; 0.0 THEN
+    fT2221 := fT2219;
+ELSE
+    fT2221 := fT2187;
+END_IF
+fT2222 := fT909 * fT984;
+fT2223 := fT2148 * fT2222;
+fT2224 := fT1415 + fT1838;
+fT2225 := fT2223 - fT2224;
+fT2226 := fT2153 * fT2225;
+fT2227 := fT2153 * fT2226;
+fT2228 := F_Max(fUMin, fT2227);
+fT2229 := F_Min(fUMax, fT2228);
+fT2230 := aJ[4, 3] * fT2229;
+fT2231 := fT2148 * fT2227;
+fT2232 := fT2222 + fT2231;
+fT2233 := fT909 * fT2232;
+fT2234 := -fT2233;
+fT2235 := F_Max(fUMin, fT2234);
+fT2236 := F_Min(fUMax, fT2235);
+fT2237 := aJ[2, 3] * fT2236;
+fT2238 := fT992 + fT2237;
+fT2239 := fT2230 + fT2238;
+fT2240 := fT2239 * fT2239;
+fT2241 := 0.020000000000000007 * fT2240;
+fT2242 := aJ[4, 1] * fT2229;
+fT2243 := aJ[2, 1] * fT2236;
+fT2244 := fT998 + fT2243;
+fT2245 := fT2242 + fT2244;
+fT2246 := fT2245 * fT2245;
+fT2247 := aJ[4, 2] * fT2229;
+fT2248 := aJ[2, 2] * fT2236;
+fT2249 := fT1003 + fT2248;
+fT2250 := fT2247 + fT2249;
+fT2251 := fT2250 * fT2250;
+fT2252 := fT2246 + fT2251;
+fT2253 := fT2241 + fT2252;
+fT2254 := fT2221 - fT2253;
+IF fT2254 &gt; 0.0 THEN
+    fT2255 := fT2253;
+ELSE
+    fT2255 := fT2221;
+END_IF
+fT2256 := fT909 * fT1011;
+fT2257 := fT2148 * fT2256;
+fT2258 := fT1415 + fT1860;
+fT2259 := fT2257 - fT2258;
+fT2260 := fT2153 * fT2259;
+fT2261 := fT2153 * fT2260;
+fT2262 := F_Max(fUMin, fT2261);
+fT2263 := F_Min(fUMax, fT2262);
+fT2264 := aJ[4, 3] * fT2263;
+fT2265 := fT2148 * fT2261;
+fT2266 := fT2256 + fT2265;
+fT2267 := fT909 * fT2266;
+fT2268 := -fT2267;
+fT2269 := F_Max(fUMin, fT2268);
+fT2270 := F_Min(fUMax, fT2269);
+fT2271 := aJ[2, 3] * fT2270;
+fT2272 := fT1019 + fT2271;
+fT2273 := fT2264 + fT2272;
+fT2274 := fT2273 * fT2273;
+fT2275 := 0.020000000000000007 * fT2274;
+fT2276 := aJ[4, 1] * fT2263;
+fT2277 := aJ[2, 1] * fT2270;
+fT2278 := fT1025 + fT2277;
+fT2279 := fT2276 + fT2278;
+fT2280 := fT2279 * fT2279;
+fT2281 := aJ[4, 2] * fT2263;
+fT2282 := aJ[2, 2] * fT2270;
+fT2283 := fT1030 + fT2282;
+fT2284 := fT2281 + fT2283;
+fT2285 := fT2284 * fT2284;
+fT2286 := fT2280 + fT2285;
+fT2287 := fT2275 + fT2286;
+fT2288 := fT2255 - fT2287;
+IF fT2288 &gt; 0.0 THEN
+    fT2289 := fT2287;
+ELSE
+    fT2289 := fT2255;
+END_IF
+fT2290 := fT1310 * fT1305;
+fT2291 := fT2290 * fT2290;
+fT2292 := fT1829 - fT2291;
+fT2293 := F_Max(1.0E-30, fT2292);
+fT2294 := SQRT(fT2293);
+IF fT2294 &lt;&gt; 0.0 THEN
+    fT2295 := 1.0 / fT2294;
+ELSE
+    fT2295 := 0.0; (* never runs: fT2294 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT2296 := fT1318 * fT1305;
+fT2297 := fT2290 * fT2296;
+fT2298 := fT2297 - fT1839;
+fT2299 := fT2298 * fT2295;
+fT2300 := fT2295 * fT2299;
+fT2301 := F_Max(fUMin, fT2300);
+fT2302 := F_Min(fUMax, fT2301);
+fT2303 := aJ[4, 3] * fT2302;
+fT2304 := fT2290 * fT2300;
+fT2305 := fT2296 + fT2304;
+fT2306 := fT1305 * fT2305;
+fT2307 := -fT2306;
+fT2308 := F_Max(fUMin, fT2307);
+fT2309 := F_Min(fUMax, fT2308);
+fT2310 := aJ[3, 3] * fT2309;
+fT2311 := fT427 + fT2310;
+fT2312 := fT2303 + fT2311;
+fT2313 := fT2312 * fT2312;
+fT2314 := 0.020000000000000007 * fT2313;
+fT2315 := aJ[4, 1] * fT2302;
+fT2316 := aJ[3, 1] * fT2309;
+fT2317 := fT437 + fT2316;
+fT2318 := fT2315 + fT2317;
+fT2319 := fT2318 * fT2318;
+fT2320 := aJ[4, 2] * fT2302;
+fT2321 := aJ[3, 2] * fT2309;
+fT2322 := fT446 + fT2321;
+fT2323 := fT2320 + fT2322;
+fT2324 := fT2323 * fT2323;
+fT2325 := fT2319 + fT2324;
+fT2326 := fT2314 + fT2325;
+fT2327 := fT2289 - fT2326;
+IF fT2327 &gt; 0.0 THEN
+    fT2328 := fT2326;
+ELSE
+    fT2328 := fT2289;
+END_IF
+fT2329 := fT1305 * fT1343;
+fT2330 := fT2290 * fT2329;
+fT2331 := fT2330 - fT1861;
+fT2332 := fT2295 * fT2331;
+fT2333 := fT2295 * fT2332;
+fT2334 := F_Max(fUMin, fT2333);
+fT2335 := F_Min(fUMax, fT2334);
+fT2336 := aJ[4, 3] * fT2335;
+fT2337 := fT2290 * fT2333;
+fT2338 := fT2329 + fT2337;
+fT2339 := fT1305 * fT2338;
+fT2340 := -fT2339;
+fT2341 := F_Max(fUMin, fT2340);
+fT2342 := F_Min(fUMax, fT2341);
+fT2343 := aJ[3, 3] * fT2342;
+fT2344 := fT454 + fT2343;
+fT2345 := fT2336 + fT2344;
+fT2346 := fT2345 * fT2345;
+fT2347 := 0.020000000000000007 * fT2346;
+fT2348 := aJ[4, 1] * fT2335;
+fT2349 := aJ[3, 1] * fT2342;
+fT2350 := fT461 + fT2349;
+fT2351 := fT2348 + fT2350;
+fT2352 := fT2351 * fT2351;
+fT2353 := aJ[4, 2] * fT2335;
+fT2354 := aJ[3, 2] * fT2342;
+fT2355 := fT467 + fT2354;
+fT2356 := fT2353 + fT2355;
+fT2357 := fT2356 * fT2356;
+fT2358 := fT2352 + fT2357;
+fT2359 := fT2347 + fT2358;
+fT2360 := fT2328 - fT2359;
+IF fT2360 &gt; 0.0 THEN
+    fT2361 := fT2359;
+ELSE
+    fT2361 := fT2328;
+END_IF
+fT2362 := fT1305 * fT1367;
+fT2363 := fT2290 * fT2362;
+fT2364 := fT2363 - fT1882;
+fT2365 := fT2295 * fT2364;
+fT2366 := fT2295 * fT2365;
+fT2367 := F_Max(fUMin, fT2366);
+fT2368 := F_Min(fUMax, fT2367);
+fT2369 := aJ[4, 3] * fT2368;
+fT2370 := fT2290 * fT2366;
+fT2371 := fT2362 + fT2370;
+fT2372 := fT1305 * fT2371;
+fT2373 := -fT2372;
+fT2374 := F_Max(fUMin, fT2373);
+fT2375 := F_Min(fUMax, fT2374);
+fT2376 := aJ[3, 3] * fT2375;
+fT2377 := fT476 + fT2376;
+fT2378 := fT2369 + fT2377;
+fT2379 := fT2378 * fT2378;
+fT2380 := 0.020000000000000007 * fT2379;
+fT2381 := aJ[4, 1] * fT2368;
+fT2382 := aJ[3, 1] * fT2375;
+fT2383 := fT482 + fT2382;
+fT2384 := fT2381 + fT2383;
+fT2385 := fT2384 * fT2384;
+fT2386 := aJ[4, 2] * fT2368;
+fT2387 := aJ[3, 2] * fT2375;
+fT2388 := fT487 + fT2387;
+fT2389 := fT2386 + fT2388;
+fT2390 := fT2389 * fT2389;
+fT2391 := fT2385 + fT2390;
+fT2392 := fT2380 + fT2391;
+fT2393 := fT2361 - fT2392;
+IF fT2393 &gt; 0.0 THEN
+    fT2394 := fT2392;
+ELSE
+    fT2394 := fT2361;
+END_IF
+fT2395 := fT1305 * fT1391;
+fT2396 := fT2290 * fT2395;
+fT2397 := fT2396 - fT1903;
+fT2398 := fT2295 * fT2397;
+fT2399 := fT2295 * fT2398;
+fT2400 := F_Max(fUMin, fT2399);
+fT2401 := F_Min(fUMax, fT2400);
+fT2402 := aJ[4, 3] * fT2401;
+fT2403 := fT2290 * fT2399;
+fT2404 := fT2395 + fT2403;
+fT2405 := fT1305 * fT2404;
+fT2406 := -fT2405;
+fT2407 := F_Max(fUMin, fT2406);
+fT2408 := F_Min(fUMax, fT2407);
+fT2409 := aJ[3, 3] * fT2408;
+fT2410 := fT495 + fT2409;
+fT2411 := fT2402 + fT2410;
+fT2412 := fT2411 * fT2411;
+fT2413 := 0.020000000000000007 * fT2412;
+fT2414 := aJ[4, 1] * fT2401;
+fT2415 := aJ[3, 1] * fT2408;
+fT2416 := fT500 + fT2415;
+fT2417 := fT2414 + fT2416;
+fT2418 := fT2417 * fT2417;
+fT2419 := aJ[4, 2] * fT2401;
+fT2420 := aJ[3, 2] * fT2408;
+fT2421 := fT504 + fT2420;
+fT2422 := fT2419 + fT2421;
+fT2423 := fT2422 * fT2422;
+fT2424 := fT2418 + fT2423;
+fT2425 := fT2413 + fT2424;
+fT2426 := fT2394 - fT2425;
+IF fT473 &gt; 0.0 THEN
+    fT2427 := fT456;
+ELSE
+    fT2427 := fT429;
+END_IF
+IF fT493 &gt; 0.0 THEN
+    fT2428 := fT478;
+ELSE
+    fT2428 := fT2427;
+END_IF
+IF fT510 &gt; 0.0 THEN
+    fT2429 := fT497;
+ELSE
+    fT2429 := fT2428;
+END_IF
+IF fT527 &gt; 0.0 THEN
+    fT2430 := fT514;
+ELSE
+    fT2430 := fT2429;
+END_IF
+IF fT541 &gt; 0.0 THEN
+    fT2431 := fT530;
+ELSE
+    fT2431 := fT2430;
+END_IF
+IF fT555 &gt; 0.0 THEN
+    fT2432 := fT544;
+ELSE
+    fT2432 := fT2431;
+END_IF
+IF fT569 &gt; 0.0 THEN
+    fT2433 := fT558;
+ELSE
+    fT2433 := fT2432;
+END_IF
+IF fT583 &gt; 0.0 THEN
+    fT2434 := fT572;
+ELSE
+    fT2434 := fT2433;
+END_IF
+IF fT594 &gt; 0.0 THEN
+    fT2435 := fT585;
+ELSE
+    fT2435 := fT2434;
+END_IF
+IF fT605 &gt; 0.0 THEN
+    fT2436 := fT596;
+ELSE
+    fT2436 := fT2435;
+END_IF
+IF fT616 &gt; 0.0 THEN
+    fT2437 := fT607;
+ELSE
+    fT2437 := fT2436;
+END_IF
+IF fT627 &gt; 0.0 THEN
+    fT2438 := fT618;
+ELSE
+    fT2438 := fT2437;
+END_IF
+IF fT638 &gt; 0.0 THEN
+    fT2439 := fT629;
+ELSE
+    fT2439 := fT2438;
+END_IF
+IF fT649 &gt; 0.0 THEN
+    fT2440 := fT640;
+ELSE
+    fT2440 := fT2439;
+END_IF
+IF fT660 &gt; 0.0 THEN
+    fT2441 := fT651;
+ELSE
+    fT2441 := fT2440;
+END_IF
+IF fT721 &gt; 0.0 THEN
+    fT2442 := fT704;
+ELSE
+    fT2442 := fT2441;
+END_IF
+IF fT753 &gt; 0.0 THEN
+    fT2443 := fT736;
+ELSE
+    fT2443 := fT2442;
+END_IF
+IF fT781 &gt; 0.0 THEN
+    fT2444 := fT766;
+ELSE
+    fT2444 := fT2443;
+END_IF
+IF fT808 &gt; 0.0 THEN
+    fT2445 := fT793;
+ELSE
+    fT2445 := fT2444;
+END_IF
+IF fT832 &gt; 0.0 THEN
+    fT2446 := fT819;
+ELSE
+    fT2446 := fT2445;
+END_IF
+IF fT855 &gt; 0.0 THEN
+    fT2447 := fT842;
+ELSE
+    fT2447 := fT2446;
+END_IF
+IF fT878 &gt; 0.0 THEN
+    fT2448 := fT865;
+ELSE
+    fT2448 := fT2447;
+END_IF
+IF fT901 &gt; 0.0 THEN
+    fT2449 := fT888;
+ELSE
+    fT2449 := fT2448;
+END_IF
+IF fT953 &gt; 0.0 THEN
+    fT2450 := fT938;
+ELSE
+    fT2450 := fT2449;
+END_IF
+IF fT981 &gt; 0.0 THEN
+    fT2451 := fT966;
+ELSE
+    fT2451 := fT2450;
+END_IF
+IF fT1009 &gt; 0.0 THEN
+    fT2452 := fT994;
+ELSE
+    fT2452 := fT2451;
+END_IF
+IF fT1036 &gt; 0.0 THEN
+    fT2453 := fT1021;
+ELSE
+    fT2453 := fT2452;
+END_IF
+IF fT1060 &gt; 0.0 THEN
+    fT2454 := fT1047;
+ELSE
+    fT2454 := fT2453;
+END_IF
+IF fT1083 &gt; 0.0 THEN
+    fT2455 := fT1070;
+ELSE
+    fT2455 := fT2454;
+END_IF
+IF fT1106 &gt; 0.0 THEN
+    fT2456 := fT1093;
+ELSE
+    fT2456 := fT2455;
+END_IF
+IF fT1129 &gt; 0.0 THEN
+    fT2457 := fT1116;
+ELSE
+    fT2457 := fT2456;
+END_IF
+IF fT1178 &gt; 0.0 THEN
+    fT2458 := fT1159;
+ELSE
+    fT2458 := fT2457;
+END_IF
+IF fT1221 &gt; 0.0 THEN
+    fT2459 := fT1202;
+ELSE
+    fT2459 := fT2458;
+END_IF
+IF fT1259 &gt; 0.0 THEN
+    fT2460 := fT1242;
+ELSE
+    fT2460 := fT2459;
+END_IF
+IF fT1297 &gt; 0.0 THEN
+    fT2461 := fT1280;
+ELSE
+    fT2461 := fT2460;
+END_IF
+IF fT1340 &gt; 0.0 THEN
+    fT2462 := fT1327;
+ELSE
+    fT2462 := fT2461;
+END_IF
+IF fT1365 &gt; 0.0 THEN
+    fT2463 := fT1352;
+ELSE
+    fT2463 := fT2462;
+END_IF
+IF fT1389 &gt; 0.0 THEN
+    fT2464 := fT1376;
+ELSE
+    fT2464 := fT2463;
+END_IF
+IF fT1413 &gt; 0.0 THEN
+    fT2465 := fT1400;
+ELSE
+    fT2465 := fT2464;
+END_IF
+IF fT1437 &gt; 0.0 THEN
+    fT2466 := fT1424;
+ELSE
+    fT2466 := fT2465;
+END_IF
+IF fT1460 &gt; 0.0 THEN
+    fT2467 := fT1447;
+ELSE
+    fT2467 := fT2466;
+END_IF
+IF fT1483 &gt; 0.0 THEN
+    fT2468 := fT1470;
+ELSE
+    fT2468 := fT2467;
+END_IF
+IF fT1506 &gt; 0.0 THEN
+    fT2469 := fT1493;
+ELSE
+    fT2469 := fT2468;
+END_IF
+IF fT1551 &gt; 0.0 THEN
+    fT2470 := fT1534;
+ELSE
+    fT2470 := fT2469;
+END_IF
+IF fT1590 &gt; 0.0 THEN
+    fT2471 := fT1573;
+ELSE
+    fT2471 := fT2470;
+END_IF
+IF fT1628 &gt; 0.0 THEN
+    fT2472 := fT1611;
+ELSE
+    fT2472 := fT2471;
+END_IF
+IF fT1666 &gt; 0.0 THEN
+    fT2473 := fT1649;
+ELSE
+    fT2473 := fT2472;
+END_IF
+IF fT1710 &gt; 0.0 THEN
+    fT2474 := fT1693;
+ELSE
+    fT2474 := fT2473;
+END_IF
+IF fT1748 &gt; 0.0 THEN
+    fT2475 := fT1731;
+ELSE
+    fT2475 := fT2474;
+END_IF
+IF fT1786 &gt; 0.0 THEN
+    fT2476 := fT1769;
+ELSE
+    fT2476 := fT2475;
+END_IF
+IF fT1824 &gt; 0.0 THEN
+    fT2477 := fT1807;
+ELSE
+    fT2477 := fT2476;
+END_IF
+IF fT1858 &gt; 0.0 THEN
+    fT2478 := fT1847;
+ELSE
+    fT2478 := fT2477;
+END_IF
+IF fT1880 &gt; 0.0 THEN
+    fT2479 := fT1869;
+ELSE
+    fT2479 := fT2478;
+END_IF
+IF fT1901 &gt; 0.0 THEN
+    fT2480 := fT1890;
+ELSE
+    fT2480 := fT2479;
+END_IF
+IF fT1922 &gt; 0.0 THEN
+    fT2481 := fT1911;
+ELSE
+    fT2481 := fT2480;
+END_IF
+IF fT1942 &gt; 0.0 THEN
+    fT2482 := fT1931;
+ELSE
+    fT2482 := fT2481;
+END_IF
+IF fT1962 &gt; 0.0 THEN
+    fT2483 := fT1951;
+ELSE
+    fT2483 := fT2482;
+END_IF
+IF fT1982 &gt; 0.0 THEN
+    fT2484 := fT1971;
+ELSE
+    fT2484 := fT2483;
+END_IF
+IF fT2002 &gt; 0.0 THEN
+    fT2485 := fT1991;
+ELSE
+    fT2485 := fT2484;
+END_IF
+IF fT2043 &gt; 0.0 THEN
+    fT2486 := fT2028;
+ELSE
+    fT2486 := fT2485;
+END_IF
+IF fT2078 &gt; 0.0 THEN
+    fT2487 := fT2063;
+ELSE
+    fT2487 := fT2486;
+END_IF
+IF fT2112 &gt; 0.0 THEN
+    fT2488 := fT2097;
+ELSE
+    fT2488 := fT2487;
+END_IF
+IF fT2146 &gt; 0.0 THEN
+    fT2489 := fT2131;
+ELSE
+    fT2489 := fT2488;
+END_IF
+IF fT2186 &gt; 0.0 THEN
+    fT2490 := fT2171;
+ELSE
+    fT2490 := fT2489;
+END_IF
+IF fT2220 &gt; 0.0 THEN
+    fT2491 := fT2205;
+ELSE
+    fT2491 := fT2490;
+END_IF
+IF fT2254 &gt; 0.0 THEN
+    fT2492 := fT2239;
+ELSE
+    fT2492 := fT2491;
+END_IF
+IF fT2288 &gt; 0.0 THEN
+    fT2493 := fT2273;
+ELSE
+    fT2493 := fT2492;
+END_IF
+IF fT2327 &gt; 0.0 THEN
+    fT2494 := fT2312;
+ELSE
+    fT2494 := fT2493;
+END_IF
+IF fT2360 &gt; 0.0 THEN
+    fT2495 := fT2345;
+ELSE
+    fT2495 := fT2494;
+END_IF
+IF fT2393 &gt; 0.0 THEN
+    fT2496 := fT2378;
+ELSE
+    fT2496 := fT2495;
+END_IF
+IF fT2426 &gt; 0.0 THEN
+    fT2497 := fT2411;
+ELSE
+    fT2497 := fT2496;
+END_IF
+fT2498 := aW[3] - fT2497;
+IF fT473 &gt; 0.0 THEN
+    fT2499 := fT463;
+ELSE
+    fT2499 := fT439;
+END_IF
+IF fT493 &gt; 0.0 THEN
+    fT2500 := fT484;
+ELSE
+    fT2500 := fT2499;
+END_IF
+IF fT510 &gt; 0.0 THEN
+    fT2501 := fT502;
+ELSE
+    fT2501 := fT2500;
+END_IF
+IF fT527 &gt; 0.0 THEN
+    fT2502 := fT519;
+ELSE
+    fT2502 := fT2501;
+END_IF
+IF fT541 &gt; 0.0 THEN
+    fT2503 := fT534;
+ELSE
+    fT2503 := fT2502;
+END_IF
+IF fT555 &gt; 0.0 THEN
+    fT2504 := fT548;
+ELSE
+    fT2504 := fT2503;
+END_IF
+IF fT569 &gt; 0.0 THEN
+    fT2505 := fT562;
+ELSE
+    fT2505 := fT2504;
+END_IF
+IF fT583 &gt; 0.0 THEN
+    fT2506 := fT576;
+ELSE
+    fT2506 := fT2505;
+END_IF
+IF fT594 &gt; 0.0 THEN
+    fT2507 := fT588;
+ELSE
+    fT2507 := fT2506;
+END_IF
+IF fT605 &gt; 0.0 THEN
+    fT2508 := fT599;
+ELSE
+    fT2508 := fT2507;
+END_IF
+IF fT616 &gt; 0.0 THEN
+    fT2509 := fT610;
+ELSE
+    fT2509 := fT2508;
+END_IF
+IF fT627 &gt; 0.0 THEN
+    fT2510 := fT621;
+ELSE
+    fT2510 := fT2509;
+END_IF
+IF fT638 &gt; 0.0 THEN
+    fT2511 := fT632;
+ELSE
+    fT2511 := fT2510;
+END_IF
+IF fT649 &gt; 0.0 THEN
+    fT2512 := fT643;
+ELSE
+    fT2512 := fT2511;
+END_IF
+IF fT660 &gt; 0.0 THEN
+    fT2513 := fT654;
+ELSE
+    fT2513 := fT2512;
+END_IF
+IF fT721 &gt; 0.0 THEN
+    fT2514 := fT711;
+ELSE
+    fT2514 := fT2513;
+END_IF
+IF fT753 &gt; 0.0 THEN
+    fT2515 := fT743;
+ELSE
+    fT2515 := fT2514;
+END_IF
+IF fT781 &gt; 0.0 THEN
+    fT2516 := fT772;
+ELSE
+    fT2516 := fT2515;
+END_IF
+IF fT808 &gt; 0.0 THEN
+    fT2517 := fT799;
+ELSE
+    fT2517 := fT2516;
+END_IF
+IF fT832 &gt; 0.0 THEN
+    fT2518 := fT824;
+ELSE
+    fT2518 := fT2517;
+END_IF
+IF fT855 &gt; 0.0 THEN
+    fT2519 := fT847;
+ELSE
+    fT2519 := fT2518;
+END_IF
+IF fT878 &gt; 0.0 THEN
+    fT2520 := fT870;
+ELSE
+    fT2520 := fT2519;
+END_IF
+IF fT901 &gt; 0.0 THEN
+    fT2521 := fT893;
+ELSE
+    fT2521 := fT2520;
+END_IF
+IF fT953 &gt; 0.0 THEN
+    fT2522 := fT944;
+ELSE
+    fT2522 := fT2521;
+END_IF
+IF fT981 &gt; 0.0 THEN
+    fT2523 := fT972;
+ELSE
+    fT2523 := fT2522;
+END_IF
+IF fT1009 &gt; 0.0 THEN
+    fT2524 := fT1000;
+ELSE
+    fT2524 := fT2523;
+END_IF
+IF fT1036 &gt; 0.0 THEN
+    fT2525 := fT1027;
+ELSE
+    fT2525 := fT2524;
+END_IF
+IF fT1060 &gt; 0.0 THEN
+    fT2526 := fT1052;
+ELSE
+    fT2526 := fT2525;
+END_IF
+IF fT1083 &gt; 0.0 THEN
+    fT2527 := fT1075;
+ELSE
+    fT2527 := fT2526;
+END_IF
+IF fT1106 &gt; 0.0 THEN
+    fT2528 := fT1098;
+ELSE
+    fT2528 := fT2527;
+END_IF
+IF fT1129 &gt; 0.0 THEN
+    fT2529 := fT1121;
+ELSE
+    fT2529 := fT2528;
+END_IF
+IF fT1178 &gt; 0.0 THEN
+    fT2530 := fT1167;
+ELSE
+    fT2530 := fT2529;
+END_IF
+IF fT1221 &gt; 0.0 THEN
+    fT2531 := fT1210;
+ELSE
+    fT2531 := fT2530;
+END_IF
+IF fT1259 &gt; 0.0 THEN
+    fT2532 := fT1249;
+ELSE
+    fT2532 := fT2531;
+END_IF
+IF fT1297 &gt; 0.0 THEN
+    fT2533 := fT1287;
+ELSE
+    fT2533 := fT2532;
+END_IF
+IF fT1340 &gt; 0.0 THEN
+    fT2534 := fT1332;
+ELSE
+    fT2534 := fT2533;
+END_IF
+IF fT1365 &gt; 0.0 THEN
+    fT2535 := fT1357;
+ELSE
+    fT2535 := fT2534;
+END_IF
+IF fT1389 &gt; 0.0 THEN
+    fT2536 := fT1381;
+ELSE
+    fT2536 := fT2535;
+END_IF
+IF fT1413 &gt; 0.0 THEN
+    fT2537 := fT1405;
+ELSE
+    fT2537 := fT2536;
+END_IF
+IF fT1437 &gt; 0.0 THEN
+    fT2538 := fT1429;
+ELSE
+    fT2538 := fT2537;
+END_IF
+IF fT1460 &gt; 0.0 THEN
+    fT2539 := fT1452;
+ELSE
+    fT2539 := fT2538;
+END_IF
+IF fT1483 &gt; 0.0 THEN
+    fT2540 := fT1475;
+ELSE
+    fT2540 := fT2539;
+END_IF
+IF fT1506 &gt; 0.0 THEN
+    fT2541 := fT1498;
+ELSE
+    fT2541 := fT2540;
+END_IF
+IF fT1551 &gt; 0.0 THEN
+    fT2542 := fT1541;
+ELSE
+    fT2542 := fT2541;
+END_IF
+IF fT1590 &gt; 0.0 THEN
+    fT2543 := fT1580;
+ELSE
+    fT2543 := fT2542;
+END_IF
+IF fT1628 &gt; 0.0 THEN
+    fT2544 := fT1618;
+ELSE
+    fT2544 := fT2543;
+END_IF
+IF fT1666 &gt; 0.0 THEN
+    fT2545 := fT1656;
+ELSE
+    fT2545 := fT2544;
+END_IF
+IF fT1710 &gt; 0.0 THEN
+    fT2546 := fT1700;
+ELSE
+    fT2546 := fT2545;
+END_IF
+IF fT1748 &gt; 0.0 THEN
+    fT2547 := fT1738;
+ELSE
+    fT2547 := fT2546;
+END_IF
+IF fT1786 &gt; 0.0 THEN
+    fT2548 := fT1776;
+ELSE
+    fT2548 := fT2547;
+END_IF
+IF fT1824 &gt; 0.0 THEN
+    fT2549 := fT1814;
+ELSE
+    fT2549 := fT2548;
+END_IF
+IF fT1858 &gt; 0.0 THEN
+    fT2550 := fT1851;
+ELSE
+    fT2550 := fT2549;
+END_IF
+IF fT1880 &gt; 0.0 THEN
+    fT2551 := fT1873;
+ELSE
+    fT2551 := fT2550;
+END_IF
+IF fT1901 &gt; 0.0 THEN
+    fT2552 := fT1894;
+ELSE
+    fT2552 := fT2551;
+END_IF
+IF fT1922 &gt; 0.0 THEN
+    fT2553 := fT1915;
+ELSE
+    fT2553 := fT2552;
+END_IF
+IF fT1942 &gt; 0.0 THEN
+    fT2554 := fT1935;
+ELSE
+    fT2554 := fT2553;
+END_IF
+IF fT1962 &gt; 0.0 THEN
+    fT2555 := fT1955;
+ELSE
+    fT2555 := fT2554;
+END_IF
+IF fT1982 &gt; 0.0 THEN
+    fT2556 := fT1975;
+ELSE
+    fT2556 := fT2555;
+END_IF
+IF fT2002 &gt; 0.0 THEN
+    fT2557 := fT1995;
+ELSE
+    fT2557 := fT2556;
+END_IF
+IF fT2043 &gt; 0.0 THEN
+    fT2558 := fT2034;
+ELSE
+    fT2558 := fT2557;
+END_IF
+IF fT2078 &gt; 0.0 THEN
+    fT2559 := fT2069;
+ELSE
+    fT2559 := fT2558;
+END_IF
+IF fT2112 &gt; 0.0 THEN
+    fT2560 := fT2103;
+ELSE
+    fT2560 := fT2559;
+END_IF
+IF fT2146 &gt; 0.0 THEN
+    fT2561 := fT2137;
+ELSE
+    fT2561 := fT2560;
+END_IF
+IF fT2186 &gt; 0.0 THEN
+    fT2562 := fT2177;
+ELSE
+    fT2562 := fT2561;
+END_IF
+IF fT2220 &gt; 0.0 THEN
+    fT2563 := fT2211;
+ELSE
+    fT2563 := fT2562;
+END_IF
+IF fT2254 &gt; 0.0 THEN
+    fT2564 := fT2245;
+ELSE
+    fT2564 := fT2563;
+END_IF
+IF fT2288 &gt; 0.0 THEN
+    fT2565 := fT2279;
+ELSE
+    fT2565 := fT2564;
+END_IF
+IF fT2327 &gt; 0.0 THEN
+    fT2566 := fT2318;
+ELSE
+    fT2566 := fT2565;
+END_IF
+IF fT2360 &gt; 0.0 THEN
+    fT2567 := fT2351;
+ELSE
+    fT2567 := fT2566;
+END_IF
+IF fT2393 &gt; 0.0 THEN
+    fT2568 := fT2384;
+ELSE
+    fT2568 := fT2567;
+END_IF
+IF fT2426 &gt; 0.0 THEN
+    fT2569 := fT2417;
+ELSE
+    fT2569 := fT2568;
+END_IF
+fT2570 := aW[1] - fT2569;
+fT2571 := fT110 * fT2570;
+fT2572 := fT111 * fT2571;
+IF fT473 &gt; 0.0 THEN
+    fT2573 := fT469;
+ELSE
+    fT2573 := fT448;
+END_IF
+IF fT493 &gt; 0.0 THEN
+    fT2574 := fT489;
+ELSE
+    fT2574 := fT2573;
+END_IF
+IF fT510 &gt; 0.0 THEN
+    fT2575 := fT506;
+ELSE
+    fT2575 := fT2574;
+END_IF
+IF fT527 &gt; 0.0 THEN
+    fT2576 := fT523;
+ELSE
+    fT2576 := fT2575;
+END_IF
+IF fT541 &gt; 0.0 THEN
+    fT2577 := fT537;
+ELSE
+    fT2577 := fT2576;
+END_IF
+IF fT555 &gt; 0.0 THEN
+    fT2578 := fT551;
+ELSE
+    fT2578 := fT2577;
+END_IF
+IF fT569 &gt; 0.0 THEN
+    fT2579 := fT565;
+ELSE
+    fT2579 := fT2578;
+END_IF
+IF fT583 &gt; 0.0 THEN
+    fT2580 := fT579;
+ELSE
+    fT2580 := fT2579;
+END_IF
+IF fT594 &gt; 0.0 THEN
+    fT2581 := fT590;
+ELSE
+    fT2581 := fT2580;
+END_IF
+IF fT605 &gt; 0.0 THEN
+    fT2582 := fT601;
+ELSE
+    fT2582 := fT2581;
+END_IF
+IF fT616 &gt; 0.0 THEN
+    fT2583 := fT612;
+ELSE
+    fT2583 := fT2582;
+END_IF
+IF fT627 &gt; 0.0 THEN
+    fT2584 := fT623;
+ELSE
+    fT2584 := fT2583;
+END_IF
+IF fT638 &gt; 0.0 THEN
+    fT2585 := fT634;
+ELSE
+    fT2585 := fT2584;
+END_IF
+IF fT649 &gt; 0.0 THEN
+    fT2586 := fT645;
+ELSE
+    fT2586 := fT2585;
+END_IF
+IF fT660 &gt; 0.0 THEN
+    fT2587 := fT656;
+ELSE
+    fT2587 := fT2586;
+END_IF
+IF fT721 &gt; 0.0 THEN
+    fT2588 := fT717;
+ELSE
+    fT2588 := fT2587;
+END_IF
+IF fT753 &gt; 0.0 THEN
+    fT2589 := fT749;
+ELSE
+    fT2589 := fT2588;
+END_IF
+IF fT781 &gt; 0.0 THEN
+    fT2590 := fT777;
+ELSE
+    fT2590 := fT2589;
+END_IF
+IF fT808 &gt; 0.0 THEN
+    fT2591 := fT804;
+ELSE
+    fT2591 := fT2590;
+END_IF
+IF fT832 &gt; 0.0 THEN
+    fT2592 := fT828;
+ELSE
+    fT2592 := fT2591;
+END_IF
+IF fT855 &gt; 0.0 THEN
+    fT2593 := fT851;
+ELSE
+    fT2593 := fT2592;
+END_IF
+IF fT878 &gt; 0.0 THEN
+    fT2594 := fT874;
+ELSE
+    fT2594 := fT2593;
+END_IF
+IF fT901 &gt; 0.0 THEN
+    fT2595 := fT897;
+ELSE
+    fT2595 := fT2594;
+END_IF
+IF fT953 &gt; 0.0 THEN
+    fT2596 := fT949;
+ELSE
+    fT2596 := fT2595;
+END_IF
+IF fT981 &gt; 0.0 THEN
+    fT2597 := fT977;
+ELSE
+    fT2597 := fT2596;
+END_IF
+IF fT1009 &gt; 0.0 THEN
+    fT2598 := fT1005;
+ELSE
+    fT2598 := fT2597;
+END_IF
+IF fT1036 &gt; 0.0 THEN
+    fT2599 := fT1032;
+ELSE
+    fT2599 := fT2598;
+END_IF
+IF fT1060 &gt; 0.0 THEN
+    fT2600 := fT1056;
+ELSE
+    fT2600 := fT2599;
+END_IF
+IF fT1083 &gt; 0.0 THEN
+    fT2601 := fT1079;
+ELSE
+    fT2601 := fT2600;
+END_IF
+IF fT1106 &gt; 0.0 THEN
+    fT2602 := fT1102;
+ELSE
+    fT2602 := fT2601;
+END_IF
+IF fT1129 &gt; 0.0 THEN
+    fT2603 := fT1125;
+ELSE
+    fT2603 := fT2602;
+END_IF
+IF fT1178 &gt; 0.0 THEN
+    fT2604 := fT1174;
+ELSE
+    fT2604 := fT2603;
+END_IF
+IF fT1221 &gt; 0.0 THEN
+    fT2605 := fT1217;
+ELSE
+    fT2605 := fT2604;
+END_IF
+IF fT1259 &gt; 0.0 THEN
+    fT2606 := fT1255;
+ELSE
+    fT2606 := fT2605;
+END_IF
+IF fT1297 &gt; 0.0 THEN
+    fT2607 := fT1293;
+ELSE
+    fT2607 := fT2606;
+END_IF
+IF fT1340 &gt; 0.0 THEN
+    fT2608 := fT1336;
+ELSE
+    fT2608 := fT2607;
+END_IF
+IF fT1365 &gt; 0.0 THEN
+    fT2609 := fT1361;
+ELSE
+    fT2609 := fT2608;
+END_IF
+IF fT1389 &gt; 0.0 THEN
+    fT2610 := fT1385;
+ELSE
+    fT2610 := fT2609;
+END_IF
+IF fT1413 &gt; 0.0 THEN
+    fT2611 := fT1409;
+ELSE
+    fT2611 := fT2610;
+END_IF
+IF fT1437 &gt; 0.0 THEN
+    fT2612 := fT1433;
+ELSE
+    fT2612 := fT2611;
+END_IF
+IF fT1460 &gt; 0.0 THEN
+    fT2613 := fT1456;
+ELSE
+    fT2613 := fT2612;
+END_IF
+IF fT1483 &gt; 0.0 THEN
+    fT2614 := fT1479;
+ELSE
+    fT2614 := fT2613;
+END_IF
+IF fT1506 &gt; 0.0 THEN
+    fT2615 := fT1502;
+ELSE
+    fT2615 := fT2614;
+END_IF
+IF fT1551 &gt; 0.0 THEN
+    fT2616 := fT1547;
+ELSE
+    fT2616 := fT2615;
+END_IF
+IF fT1590 &gt; 0.0 THEN
+    fT2617 := fT1586;
+ELSE
+    fT2617 := fT2616;
+END_IF
+IF fT1628 &gt; 0.0 THEN
+    fT2618 := fT1624;
+ELSE
+    fT2618 := fT2617;
+END_IF
+IF fT1666 &gt; 0.0 THEN
+    fT2619 := fT1662;
+ELSE
+    fT2619 := fT2618;
+END_IF
+IF fT1710 &gt; 0.0 THEN
+    fT2620 := fT1706;
+ELSE
+    fT2620 := fT2619;
+END_IF
+IF fT1748 &gt; 0.0 THEN
+    fT2621 := fT1744;
+ELSE
+    fT2621 := fT2620;
+END_IF
+IF fT1786 &gt; 0.0 THEN
+    fT2622 := fT1782;
+ELSE
+    fT2622 := fT2621;
+END_IF
+IF fT1824 &gt; 0.0 THEN
+    fT2623 := fT1820;
+ELSE
+    fT2623 := fT2622;
+END_IF
+IF fT1858 &gt; 0.0 THEN
+    fT2624 := fT1854;
+ELSE
+    fT2624 := fT2623;
+END_IF
+IF fT1880 &gt; 0.0 THEN
+    fT2625 := fT1876;
+ELSE
+    fT2625 := fT2624;
+END_IF
+IF fT1901 &gt; 0.0 THEN
+    fT2626 := fT1897;
+ELSE
+    fT2626 := fT2625;
+END_IF
+IF fT1922 &gt; 0.0 THEN
+    fT2627 := fT1918;
+ELSE
+    fT2627 := fT2626;
+END_IF
+IF fT1942 &gt; 0.0 THEN
+    fT2628 := fT1938;
+ELSE
+    fT2628 := fT2627;
+END_IF
+IF fT1962 &gt; 0.0 THEN
+    fT2629 := fT1958;
+ELSE
+    fT2629 := fT2628;
+END_IF
+IF fT1982 &gt; 0.0 THEN
+    fT2630 := fT1978;
+ELSE
+    fT2630 := fT2629;
+END_IF
+IF fT2002 &gt; 0.0 THEN
+    fT2631 := fT1998;
+ELSE
+    fT2631 := fT2630;
+END_IF
+IF fT2043 &gt; 0.0 THEN
+    fT2632 := fT2039;
+ELSE
+    fT2632 := fT2631;
+END_IF
+IF fT2078 &gt; 0.0 THEN
+    fT2633 := fT2074;
+ELSE
+    fT2633 := fT2632;
+END_IF
+IF fT2112 &gt; 0.0 THEN
+    fT2634 := fT2108;
+ELSE
+    fT2634 := fT2633;
+END_IF
+IF fT2146 &gt; 0.0 THEN
+    fT2635 := fT2142;
+ELSE
+    fT2635 := fT2634;
+END_IF
+IF fT2186 &gt; 0.0 THEN
+    fT2636 := fT2182;
+ELSE
+    fT2636 := fT2635;
+END_IF
+IF fT2220 &gt; 0.0 THEN
+    fT2637 := fT2216;
+ELSE
+    fT2637 := fT2636;
+END_IF
+IF fT2254 &gt; 0.0 THEN
+    fT2638 := fT2250;
+ELSE
+    fT2638 := fT2637;
+END_IF
+IF fT2288 &gt; 0.0 THEN
+    fT2639 := fT2284;
+ELSE
+    fT2639 := fT2638;
+END_IF
+IF fT2327 &gt; 0.0 THEN
+    fT2640 := fT2323;
+ELSE
+    fT2640 := fT2639;
+END_IF
+IF fT2360 &gt; 0.0 THEN
+    fT2641 := fT2356;
+ELSE
+    fT2641 := fT2640;
+END_IF
+IF fT2393 &gt; 0.0 THEN
+    fT2642 := fT2389;
+ELSE
+    fT2642 := fT2641;
+END_IF
+IF fT2426 &gt; 0.0 THEN
+    fT2643 := fT2422;
+ELSE
+    fT2643 := fT2642;
+END_IF
+fT2644 := aW[2] - fT2643;
+fT2645 := fT127 * fT2571;
+fT2646 := fT2644 - fT2645;
+fT2647 := fT134 * fT2646;
+fT2648 := fT135 * fT2647;
+fT2649 := fT2572 + fT2648;
+fT2650 := fT2498 - fT2649;
+fT2651 := fT141 * fT2650;
+fT2652 := fT141 * fT2651;
+fT2653 := aJ[1, 3] * fT2652;
+fT2654 := fT135 * fT2652;
+fT2655 := fT2647 - fT2654;
+fT2656 := fT134 * fT2655;
+fT2657 := fT127 * fT2656;
+fT2658 := fT111 * fT2652;
+fT2659 := fT2657 + fT2658;
+fT2660 := fT2571 - fT2659;
+fT2661 := fT110 * fT2660;
+fT2662 := aJ[1, 1] * fT2661;
+fT2663 := aJ[1, 2] * fT2656;
+fT2664 := fT2662 + fT2663;
+fT2665 := fT2653 + fT2664;
+fT2666 := fT169 + fT2665;
+fT2667 := -fT2666;
+IF fT99 &gt; 0.0 THEN
+    fT2668 := fT2667;
+ELSE
+    fT2668 := fT2666;
+END_IF
+fT2669 := fT2668 - fT92;
+fT2670 := fT175 * fT2669;
+fT2671 := aJ[2, 3] * fT2652;
+fT2672 := aJ[2, 1] * fT2661;
+fT2673 := aJ[2, 2] * fT2656;
+fT2674 := fT2672 + fT2673;
+fT2675 := fT2671 + fT2674;
+fT2676 := fT169 + fT2675;
+fT2677 := -fT2676;
+IF fT178 &gt; 0.0 THEN
+    fT2678 := fT2677;
+ELSE
+    fT2678 := fT2676;
+END_IF
+fT2679 := fT92 + fT2678;
+fT2680 := fT177 * fT2679;
+fT2681 := fT2670 - fT2680;
+fT2682 := fT193 * fT2681;
+fT2683 := F_Max(fT93, fT2682);
+fT2684 := fT197 * fT2669;
+fT2685 := aJ[3, 3] * fT2652;
+fT2686 := aJ[3, 1] * fT2661;
+fT2687 := aJ[3, 2] * fT2656;
+fT2688 := fT2686 + fT2687;
+fT2689 := fT2685 + fT2688;
+fT2690 := fT169 + fT2689;
+fT2691 := -fT2690;
+IF fT196 &gt; 0.0 THEN
+    fT2692 := fT2691;
+ELSE
+    fT2692 := fT2690;
+END_IF
+fT2693 := fT92 + fT2692;
+fT2694 := fT177 * fT2693;
+fT2695 := fT2684 - fT2694;
+fT2696 := fT212 * fT2695;
+fT2697 := F_Max(fT2683, fT2696);
+fT2698 := fT216 * fT2669;
+fT2699 := aJ[4, 3] * fT2652;
+fT2700 := aJ[4, 1] * fT2661;
+fT2701 := aJ[4, 2] * fT2656;
+fT2702 := fT2700 + fT2701;
+fT2703 := fT2699 + fT2702;
+fT2704 := fT169 + fT2703;
+fT2705 := -fT2704;
+IF fT218 &gt; 0.0 THEN
+    fT2706 := fT2705;
+ELSE
+    fT2706 := fT2704;
+END_IF
+fT2707 := fT92 + fT2706;
+fT2708 := fT177 * fT2707;
+fT2709 := fT2698 - fT2708;
+fT2710 := fT232 * fT2709;
+fT2711 := F_Max(fT2697, fT2710);
+fT2712 := fT2678 - fT92;
+fT2713 := fT177 * fT2712;
+fT2714 := fT92 + fT2668;
+fT2715 := fT175 * fT2714;
+fT2716 := fT2713 - fT2715;
+fT2717 := fT193 * fT2716;
+fT2718 := F_Max(fT2711, fT2717);
+fT2719 := fT197 * fT2712;
+fT2720 := fT175 * fT2693;
+fT2721 := fT2719 - fT2720;
+fT2722 := fT247 * fT2721;
+fT2723 := F_Max(fT2718, fT2722);
+fT2724 := fT216 * fT2712;
+fT2725 := fT175 * fT2707;
+fT2726 := fT2724 - fT2725;
+fT2727 := fT255 * fT2726;
+fT2728 := F_Max(fT2723, fT2727);
+fT2729 := fT2692 - fT92;
+fT2730 := fT177 * fT2729;
+fT2731 := fT197 * fT2714;
+fT2732 := fT2730 - fT2731;
+fT2733 := fT212 * fT2732;
+fT2734 := F_Max(fT2728, fT2733);
+fT2735 := fT175 * fT2729;
+fT2736 := fT197 * fT2679;
+fT2737 := fT2735 - fT2736;
+fT2738 := fT247 * fT2737;
+fT2739 := F_Max(fT2734, fT2738);
+fT2740 := fT216 * fT2729;
+fT2741 := fT197 * fT2707;
+fT2742 := fT2740 - fT2741;
+fT2743 := fT274 * fT2742;
+fT2744 := F_Max(fT2739, fT2743);
+fT2745 := fT2706 - fT92;
+fT2746 := fT177 * fT2745;
+fT2747 := fT216 * fT2714;
+fT2748 := fT2746 - fT2747;
+fT2749 := fT232 * fT2748;
+fT2750 := F_Max(fT2744, fT2749);
+fT2751 := fT175 * fT2745;
+fT2752 := fT216 * fT2679;
+fT2753 := fT2751 - fT2752;
+fT2754 := fT255 * fT2753;
+fT2755 := F_Max(fT2750, fT2754);
+fT2756 := fT197 * fT2745;
+fT2757 := fT216 * fT2693;
+fT2758 := fT2756 - fT2757;
+fT2759 := fT274 * fT2758;
+fT2760 := F_Max(fT2755, fT2759);
+fT2761 := F_Max(0.0, fT2760);
+fT2762 := fT2761 - fT2669;
+fT2763 := fT330 * fT2762;
+fT2764 := fT2761 - fT2712;
+fT2765 := fT335 * fT2764;
+fT2766 := F_Min(fT2763, fT2765);
+fT2767 := fT2761 - fT2729;
+fT2768 := fT340 * fT2767;
+fT2769 := F_Min(fT2766, fT2768);
+fT2770 := fT2761 - fT2745;
+fT2771 := fT345 * fT2770;
+fT2772 := F_Min(fT2769, fT2771);
+fT2773 := fT2714 + fT2761;
+fT2774 := fT330 * fT2773;
+fT2775 := -fT2774;
+fT2776 := fT2679 + fT2761;
+fT2777 := fT335 * fT2776;
+fT2778 := -fT2777;
+fT2779 := F_Max(fT2775, fT2778);
+fT2780 := fT2693 + fT2761;
+fT2781 := fT340 * fT2780;
+fT2782 := -fT2781;
+fT2783 := F_Max(fT2779, fT2782);
+fT2784 := fT2707 + fT2761;
+fT2785 := fT345 * fT2784;
+fT2786 := -fT2785;
+fT2787 := F_Max(fT2783, fT2786);
+fT2788 := F_Max(0.0, fT2787);
+fT2789 := F_Min(fT2772, fT2788);
+fT2790 := fT99 * fT2789;
+fT2791 := fT2790 - fT2665;
+fT2792 := F_Max(fUMin, fT2791);
+fT2793 := F_Min(fUMax, fT2792);
+IF fT293 &gt; 0.0 THEN
+    fT2794 := fT380;
+ELSE
+    fT2794 := fT2793;
 END_IF
 IF fT420 &gt; 0.0 THEN
-    fT422 := fUMin;
+    fT2795 := fUMin;
 ELSE
-    fT422 := fT386;
+    fT2795 := fT2794;
+END_IF
+fT2796 := fT174 * fT2789;
+fT2797 := fT2675 + fT2796;
+fT2798 := -fT2797;
+fT2799 := F_Max(fUMin, fT2798);
+fT2800 := F_Min(fUMax, fT2799);
+IF fT293 &gt; 0.0 THEN
+    fT2801 := fT386;
+ELSE
+    fT2801 := fT2800;
 END_IF
 IF fT420 &gt; 0.0 THEN
-    fT423 := fUMin;
+    fT2802 := fUMin;
 ELSE
-    fT423 := fT375;
+    fT2802 := fT2801;
+END_IF
+fT2803 := fT196 * fT2789;
+fT2804 := fT2803 - fT2689;
+fT2805 := F_Max(fUMin, fT2804);
+fT2806 := F_Min(fUMax, fT2805);
+IF fT293 &gt; 0.0 THEN
+    fT2807 := fT375;
+ELSE
+    fT2807 := fT2806;
 END_IF
 IF fT420 &gt; 0.0 THEN
-    fT424 := fUMin;
+    fT2808 := fUMin;
 ELSE
-    fT424 := fT370;
+    fT2808 := fT2807;
+END_IF
+fT2809 := fT215 * fT2789;
+fT2810 := fT2703 + fT2809;
+fT2811 := -fT2810;
+fT2812 := F_Max(fUMin, fT2811);
+fT2813 := F_Min(fUMax, fT2812);
+IF fT293 &gt; 0.0 THEN
+    fT2814 := fT370;
+ELSE
+    fT2814 := fT2813;
+END_IF
+IF fT420 &gt; 0.0 THEN
+    fT2815 := fUMin;
+ELSE
+    fT2815 := fT2814;
 END_IF
 (* Results: u, status *)
-aU[1] := fT421;
-aU[2] := fT422;
-aU[3] := fT423;
-aU[4] := fT424;
+aU[1] := fT2795;
+aU[2] := fT2802;
+aU[3] := fT2808;
+aU[4] := fT2815;
 fStatus := fT418;
 </xhtml>
           </ST>
@@ -3435,12 +9419,13 @@ Generated by taut-gen 0.1.0 from robots/paper-config2.toml (fnv1a64 83253e1026a4
 Force redistribution for redundancy 1 (eqs. 34–36), closed form, no iteration:
 `u = argmin ½‖u‖²` s.t. `−Jᵀu = w`, `u_min ≤ u ≤ u_max`, as `u = u_p + λ* v̂` with
 `u_p = −J (JᵀJ)⁻¹ w`, `v̂` the unit null vector of Jᵀ and `λ*` the projection of 0 onto
-the interval of λ that the box allows. Infeasible: the wrench-exact forces with the
-smallest largest bound violation, clamped. Degenerate (J rank-deficient): all `u_min`.
+the interval of λ that the box allows. Infeasible: the box point minimising the
+weighted wrench error `‖W (Jᵀu + w)‖` (W = REDISTRIBUTION_WEIGHTS, baked in), least
+norm among the minimisers. Degenerate (J rank-deficient): all `u_min`.
 See docs/redistribution.md.
 
-Operations: 397 ops (add 80, sub 43, mul 155, div 14, neg 13, sqrt 4, abs 24, min 8, max 45, select 11).
-Divisions by a variable: 14, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
+Operations: 2787 ops (add 870, sub 173, mul 1049, div 24, neg 79, sqrt 14, abs 24, min 96, max 156, select 302).
+Divisions by a variable: 24, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>

@@ -388,6 +388,18 @@ pub fn closed_form(
     (out, status)
 }
 
+/// The characteristic length used for the core solver's fallback weights in these tests
+/// (the closed-form cross-checks compare feasible results and statuses only).
+pub const FALLBACK_LENGTH: f64 = 0.15;
+
+/// The fallback weights of `core_fixed` for `dof` (characteristic length
+/// [`FALLBACK_LENGTH`]), for closed forms that must match it.
+pub fn test_weights(dof: taut_core::Dof) -> Vec<f64> {
+    (0..dof.n())
+        .map(|k| if dof.is_angle(k) { FALLBACK_LENGTH } else { 1.0 })
+        .collect()
+}
+
 /// The core solver's result on dynamic data.
 #[derive(Clone, Debug)]
 pub struct CoreResult {
@@ -407,7 +419,15 @@ pub fn core_fixed<const M: usize, const N: usize>(
     assert_eq!(j.shape(), (M, N));
     let ja: [[f64; N]; M] = std::array::from_fn(|i| std::array::from_fn(|k| j[(i, k)]));
     let wa: [f64; N] = std::array::from_fn(|k| w[k]);
-    let r = core_solver::redistribute(&ja, &wa, limits.u_min, limits.u_max, warm);
+    let weights = core_solver::wrench_weights::<N>(
+        if N == 3 {
+            taut_core::Dof::PlanarXz
+        } else {
+            taut_core::Dof::Spatial
+        },
+        FALLBACK_LENGTH,
+    );
+    let r = core_solver::redistribute(&ja, &wa, limits.u_min, limits.u_max, &weights, warm);
     CoreResult {
         u: r.u.to_vec(),
         status: r.status,
