@@ -292,11 +292,19 @@ pub fn redistribute<const M: usize, const N: usize>(
     }
     let second = least_norm(j, &achieved, u_min, u_max, warm);
     iterations = iterations.saturating_add(second.iterations);
+    // Lexicographic choice: u₂ (least norm) unless rounding in the degenerate polytope at
+    // s* (a single point, generically) made its weighted error measurably larger than u₁'s.
     let u = if second.status == RedistributionStatus::Degenerate {
         warm.clear();
         u1
     } else {
-        second.u
+        let (e1, scale) = weighted_error(j, w, &u1, weights, u_min, u_max);
+        let (e2, _) = weighted_error(j, w, &second.u, weights, u_min, u_max);
+        if e2 <= e1 + TIE_TOLERANCE * scale {
+            second.u
+        } else {
+            u1
+        }
     };
     Redistribution {
         u,
@@ -443,6 +451,38 @@ pub fn wrench_weights<const N: usize>(dof: crate::Dof, length: f64) -> [f64; N] 
     })
 }
 
+/// Relative tolerance of the lexicographic choice between the two stages (a few ulps of
+/// the error's rounding, so that a u₂ the degenerate stage 2 moved off the optimum by
+/// rounding, ~1e-8 F, loses against u₁): u₂ is taken
+/// when `‖W e(u₂)‖ ≤ ‖W e(u₁)‖ + tol · (‖W w‖ + F Σ_i ‖W j_i‖)`.
+const TIE_TOLERANCE: f64 = 4e-15;
+
+/// `‖W (Jᵀu + w)‖₂` and the scale `‖W w‖₂ + F Σ_i ‖W j_i‖₂` of its rounding.
+fn weighted_error<const M: usize, const N: usize>(
+    j: &[[f64; N]; M],
+    w: &[f64; N],
+    u: &[f64; M],
+    weights: &[f64; N],
+    u_min: f64,
+    u_max: f64,
+) -> (f64, f64) {
+    let f = abs(u_min).max(abs(u_max));
+    let (mut error, mut ww) = (0.0, 0.0);
+    for k in 0..N {
+        let mut e = w[k];
+        for i in 0..M {
+            e += j[i][k] * u[i];
+        }
+        error += weights[k] * weights[k] * e * e;
+        ww += weights[k] * weights[k] * w[k] * w[k];
+    }
+    let mut rows = 0.0;
+    for i in 0..M {
+        rows += sqrt((0..N).map(|k| weights[k] * weights[k] * j[i][k] * j[i][k]).sum::<f64>());
+    }
+    (sqrt(error), sqrt(ww) + f * rows)
+}
+
 /// Stage 1 of the weighted fallback (eq. F1): a minimiser of `½‖W (Jᵀu + w)‖²` over
 /// `u_min ≤ u ≤ u_max` by bounded-variable least squares (Stark–Parker, the box form of
 /// Lawson–Hanson's NNLS), from the vertex of the box nearest `start`.
@@ -477,6 +517,8 @@ fn weighted_least_squares<const M: usize, const N: usize>(
     let row_norm: [f64; M] = core::array::from_fn(|i| {
         sqrt((0..N).map(|k| w2[k] * j[i][k] * j[i][k]).sum::<f64>())
     });
+    // Whether the last inner step used the ridge (its free cables may be off optimum).
+    let mut regularised = false;
     let gradient = |u: &[f64; M]| -> ([f64; M], f64) {
         let mut e = [0.0; N];
         for k in 0..N {
@@ -506,15 +548,22 @@ fn weighted_least_squares<const M: usize, const N: usize>(
                 entering = Some((i, violation));
             }
         }
-        let Some((t, _)) = entering else {
-            return Some(u);
-        };
-        if free_count >= N {
-            // Cannot happen in exact arithmetic (see above): the current point is optimal
-            // up to rounding.
-            return Some(u);
+        // A free cable off its subproblem optimum (after a regularised step, below) is
+        // improved before anything else enters.
+        let unsettled = regularised
+            && (0..M).any(|i| free[i] && abs(g[i]) > GRADIENT_TOLERANCE * row_norm[i] * we);
+        regularised = false;
+        if !unsettled {
+            let Some((t, _)) = entering else {
+                return Some(u);
+            };
+            if free_count >= N {
+                // Cannot happen in exact arithmetic (see above): the current point is
+                // optimal up to rounding.
+                return Some(u);
+            }
+            free[t] = true;
         }
-        free[t] = true;
         // Inner steps.
         loop {
             if *iterations >= limit {
@@ -544,9 +593,16 @@ fn weighted_least_squares<const M: usize, const N: usize>(
                 for k in 0..c {
                     pivot -= h[c][k] * h[c][k];
                 }
+                // A free row (nearly) dependent on the others: a small ridge keeps the step
+                // a descent direction (the next outer step settles the free cables).
                 let scale = row_norm[index[c]] * row_norm[index[c]];
-                if !above(pivot, DEPENDENCE_TOLERANCE * DEPENDENCE_TOLERANCE * scale) {
+                let floor = DEPENDENCE_TOLERANCE * DEPENDENCE_TOLERANCE * scale;
+                if !above(scale, 0.0) {
                     return None;
+                }
+                if !above(pivot, floor) {
+                    regularised = true;
+                    pivot = floor;
                 }
                 h[c][c] = sqrt(pivot);
                 for r in c + 1..len {
