@@ -234,7 +234,14 @@ fn redistribution_r1(c: &mut Criterion) {
         let (u, status) = paper_config1::redistribute(jf, wf, U_MIN, U_MAX);
         assert_eq!(status, 0.0, "closed form solves every problem");
         let core =
-            taut_core::redistribution::redistribute(jf, wf, U_MIN, U_MAX, &mut ActiveSet::new());
+            taut_core::redistribution::redistribute(
+                jf,
+                wf,
+                U_MIN,
+                U_MAX,
+                &paper_config1::REDISTRIBUTION_WEIGHTS,
+                &mut ActiveSet::new(),
+            );
         assert_eq!(core.status, RedistributionStatus::Solved);
         for (k, settings) in [&reference, &clarabel_defaults].into_iter().enumerate() {
             let qp = taut_model::redistribution::redistribute(j, w, limits, settings);
@@ -277,6 +284,7 @@ fn redistribution_r1(c: &mut Criterion) {
                 black_box(w),
                 U_MIN,
                 U_MAX,
+                &paper_config1::REDISTRIBUTION_WEIGHTS,
                 &mut cold,
             )
         })
@@ -584,7 +592,15 @@ macro_rules! scale {
     };
     ($group:expr, $module:ident, active_set) => {
         scale!(@ $group, $module, true, |j, w, active| {
-            taut_core::redistribution::redistribute(j, w, $module::U_MIN, $module::U_MAX, active).u
+            taut_core::redistribution::redistribute(
+                j,
+                w,
+                $module::U_MIN,
+                $module::U_MAX,
+                &$module::REDISTRIBUTION_WEIGHTS,
+                active,
+            )
+            .u
         })
     };
     (@ $group:expr, $module:ident, $warm:expr, $solve:expr) => {
@@ -615,8 +631,121 @@ fn scaling(c: &mut Criterion) {
     group.finish();
 }
 
+/// Feasible (`w = −Jᵀu*`, u* in the box) and infeasible (3–5 × the static load, a wrench
+/// the box cannot realise) problems at random poses near home, `count` of each.
+fn fallback_problems<const N: usize, const M: usize>(
+    robot: &Robot,
+    count: usize,
+) -> (Vec<([[f64; N]; M], [f64; N])>, Vec<([[f64; N]; M], [f64; N])>) {
+    let feasible = random_problems(robot, count)
+        .iter()
+        .map(|(j, w)| fixed(j, w))
+        .collect();
+    let mut rng = SmallRng::seed_from_u64(77);
+    let home = robot.home_coordinates();
+    let mut infeasible = Vec::with_capacity(count);
+    while infeasible.len() < count {
+        let q: Vec<f64> = home
+            .iter()
+            .enumerate()
+            .map(|(k, h)| {
+                let spread = if robot.dof.is_angle(k) { 0.1 } else { 0.04 };
+                h + rng.random_range(-spread..spread)
+            })
+            .collect();
+        let j = kinematics::jacobian(robot, &q);
+        let w = taut_model::dynamics::static_wrench(robot, &q) * rng.random_range(3.0..5.0);
+        if !taut_model::redistribution::is_wrench_feasible(&j, &w, robot.limits) {
+            infeasible.push(fixed(&j, &w));
+        }
+    }
+    (feasible, infeasible)
+}
+
+/// `redistribution_fallback`: the weighted fallback (infeasible problems) against the
+/// feasible path (baseline) in the same run, for the generated r = 1 closed form
+/// (paper-config1) and the core solver (paper-config1, spatial-cube8, planar-8,
+/// spatial-12), cold starts.
+fn redistribution_fallback(c: &mut Criterion) {
+    let mut group = c.benchmark_group("redistribution_fallback");
+    configure(&mut group);
+    macro_rules! core_pair {
+        ($module:ident) => {{
+            use $module::{M, N};
+            let robot = robot($module::NAME);
+            let (feasible, infeasible) = fallback_problems::<N, M>(&robot, PROBLEMS);
+            for (kind, problems) in [("feasible", &feasible), ("infeasible", &infeasible)] {
+                let expected = if kind == "feasible" {
+                    RedistributionStatus::Solved
+                } else {
+                    RedistributionStatus::Infeasible
+                };
+                let mut worst = 0;
+                for (j, w) in problems.iter() {
+                    let r = taut_core::redistribution::redistribute(
+                        j,
+                        w,
+                        $module::U_MIN,
+                        $module::U_MAX,
+                        &$module::REDISTRIBUTION_WEIGHTS,
+                        &mut ActiveSet::new(),
+                    );
+                    assert_eq!(r.status, expected, "{} {kind}", $module::NAME);
+                    worst = worst.max(r.iterations);
+                }
+                eprintln!(
+                    "redistribution_fallback: core {} {kind}: max {worst} iterations",
+                    $module::NAME
+                );
+                group.bench_function(BenchmarkId::new(format!("core-{kind}"), $module::NAME), |b| {
+                    let mut k = 0;
+                    b.iter(|| {
+                        let (j, w) = &problems[k];
+                        k = (k + 1) % problems.len();
+                        taut_core::redistribution::redistribute(
+                            black_box(j),
+                            black_box(w),
+                            $module::U_MIN,
+                            $module::U_MAX,
+                            &$module::REDISTRIBUTION_WEIGHTS,
+                            &mut ActiveSet::new(),
+                        )
+                    })
+                });
+            }
+            (feasible, infeasible)
+        }};
+    }
+    let (feasible, infeasible) = core_pair!(paper_config1);
+    for (kind, problems) in [("feasible", &feasible), ("infeasible", &infeasible)] {
+        let code = if kind == "feasible" { 0.0 } else { 1.0 };
+        for (j, w) in problems.iter() {
+            let (_, status) = paper_config1::redistribute(j, w, paper_config1::U_MIN, paper_config1::U_MAX);
+            assert_eq!(status, code, "generated {kind}");
+        }
+        group.bench_function(BenchmarkId::new(format!("generated-{kind}"), paper_config1::NAME), |b| {
+            let mut k = 0;
+            b.iter(|| {
+                let (j, w) = &problems[k];
+                k = (k + 1) % problems.len();
+                paper_config1::redistribute(
+                    black_box(j),
+                    black_box(w),
+                    paper_config1::U_MIN,
+                    paper_config1::U_MAX,
+                )
+            })
+        });
+    }
+    core_pair!(spatial_cube8);
+    core_pair!(planar_8);
+    core_pair!(spatial_12);
+    group.finish();
+}
+
 criterion_group!(
     benches,
+    redistribution_fallback,
     redistribution_r1,
     controller_step,
     step_parts,

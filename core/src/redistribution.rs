@@ -29,7 +29,7 @@
 //!    multiplier that reaches zero drops its bound (partial step). The Hessian is the
 //!    identity, so each step needs only a Gram–Schmidt factorisation of at most `r`
 //!    active normals in `ℝʳ`.
-//! 3. **Infeasibility and the fallback.** When a violated bound is a non-positive
+//! 3. **Infeasibility.** When a violated bound is a non-positive
 //!    combination of the active ones, G–I has a certificate `y ≥ 0`, `Σ y_k a_k = 0`,
 //!    `Σ y_k = 1`: every `z` violates some bound by at least `−Σ y_k b_k`. That `y` is a
 //!    dual-feasible point of the Chebyshev LP
@@ -42,18 +42,34 @@
 //!    simplex started from it (completed to r + 1 independent rows) enters the most
 //!    violated bound and leaves by the ratio test until the vertex is primal feasible; its
 //!    value is t*. G–I then restarts at that vertex on `P(t*)` (with the r basis bounds
-//!    whose multipliers there are non-negative, so usually with nothing left to do). The
-//!    result is the **fallback**: the projection of 0 onto `P(t*)`, i.e. among the
-//!    wrench-exact forces whose largest bound violation is smallest, the one of least
-//!    norm, then clamped into `[u_min, u_max]`. It is continuous with the solution at the
-//!    boundary of the wrench-feasible set (at `t* = 0` both are the same point).
+//!    whose multipliers there are non-negative, so usually with nothing left to do): the
+//!    projection of 0 onto `P(t*)`, clamped — the *compromise*, the start of step 4 and
+//!    the answer when step 4 fails.
+//! 4. **The weighted fallback** (`t* > 0`; `docs/redistribution.md`, "The fallback"):
+//!
+//!    ```text
+//!    (F1)  u₁ ∈ argmin ‖W (Jᵀu + w)‖²  over the box,   W = diag(weights)
+//!    (F2)  u  = argmin ‖u‖²  s.t.  −Jᵀu = s* = −Jᵀu₁,  u in the box
+//!    ```
+//!
+//!    F1 by bounded-variable least squares from the box vertex nearest the compromise
+//!    (`weighted_least_squares`); its achieved wrench s* is unique and lies in the
+//!    wrench-feasible set, so F2 is steps 1–3 at s* (on the boundary, `t* = 0` up to
+//!    rounding): the least-norm minimiser, an exact lexicographic tie-break without any
+//!    ε. At the boundary of the wrench-feasible set s* = w, so the fallback *is* the
+//!    solved optimum there: it is continuous across the boundary. Rounding in the
+//!    degenerate F2 can move it by ~1e-8 F; u₂ is kept unless its weighted error exceeds
+//!    u₁'s by more than a few ulps (`TIE_TOLERANCE`), else u₁ is returned. The weights
+//!    (1 for forces, the characteristic length L for moments: [`wrench_weights`]) give up
+//!    the cheap pitch moment before lift, which keeps the body up near the workspace
+//!    boundary (the clamped compromise of step 3 gave up lift).
 //!
 //! # Status
 //!
 //! [`RedistributionStatus::Solved`] when `t* ≤` [`FEASIBILITY_TOLERANCE`]` · F`
 //! (`F = max(|u_min|, |u_max|)`) and the returned forces pass the wrench check
 //! `‖Jᵀu + w‖∞ ≤` [`WRENCH_TOLERANCE`]` · (‖w‖∞ + F ‖J‖₁)`; `Infeasible` when `t*` is larger
-//! (the fallback above is returned); `Degenerate` when J is rank-deficient
+//! (the weighted fallback of step 4 is returned); `Degenerate` when J is rank-deficient
 //! (`√det(JᵀJ) / Π_k ‖J_{:,k}‖ ≤` [`DEGENERACY_RATIO`], Hadamard's ratio, 1 for orthogonal
 //! columns and 0 for dependent ones), an input is not finite, `m < n`, the wrench check
 //! fails, or the [`iteration_limit`] is reached; then every cable is at `u_min`.
@@ -82,6 +98,14 @@
 //! a margin over all of those; only wild input (J entries over sixteen orders of
 //! magnitude, point boxes) has reached it, a few times in 10⁵, which then gives
 //! [`RedistributionStatus::Degenerate`].
+//!
+//! The weighted fallback adds stage 1 (one iteration per solve on a free set, i.e. per
+//! freed or fixed cable) with its own limit [`fallback_iteration_limit`]`(m, n) = 4 m`,
+//! and stage 2, a second least-norm solve under [`iteration_limit`]. Lawson–Hanson's
+//! argument (the objective strictly decreases between outer steps, so no free set
+//! repeats) gives termination, not a useful bound; the counts on the robots are in
+//! `docs/redistribution.md` ("Iteration bound of the fallback"). Reaching the stage-1
+//! limit returns the clamped compromise of step 3, still `Infeasible`.
 
 // Matrix algebra reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
@@ -125,8 +149,8 @@ pub enum RedistributionStatus {
     /// least-norm such forces.
     Solved = 0,
     /// No forces in the box realise the wrench (the box would have to be widened by more
-    /// than [`FEASIBILITY_TOLERANCE`]` · F`). The forces are the fallback: the least-norm
-    /// wrench-exact forces with the smallest largest bound violation, clamped into the box.
+    /// than [`FEASIBILITY_TOLERANCE`]` · F`). The forces are the weighted fallback: the box
+    /// point minimising `‖W (Jᵀu + w)‖`, least norm among the minimisers (module docs).
     Infeasible = 1,
     /// J is rank-deficient, an input is not finite, `m < n`, or the solution failed its
     /// checks. Every cable is at `u_min`.
@@ -243,10 +267,13 @@ pub const fn iteration_limit(m: usize, _n: usize) -> u32 {
 }
 
 /// Solves eq. (34–36) for fixed dimensions: `u = argmin ½‖u‖²` s.t. `−Jᵀu = w`,
-/// `u_min ≤ u ≤ u_max`.
+/// `u_min ≤ u ≤ u_max`; when no such u exists, the weighted fallback F1–F2 (module docs,
+/// step 4).
 ///
-/// `j` is J (row i = cable i), `w` the wrench, `warm` the active set of the previous call
-/// (updated in place). See the [module docs](self) for the method, the status and the
+/// `j` is J (row i = cable i), `w` the wrench, `weights` the diagonal of W of the
+/// fallback's wrench error `‖W (Jᵀu + w)‖` (positive and finite; [`wrench_weights`]; used
+/// only on infeasible problems), `warm` the active set of the previous call (updated in
+/// place). See the [module docs](self) for the method, the status and the
 /// fallback. Never panics, never allocates, never returns a non-finite force.
 pub fn redistribute<const M: usize, const N: usize>(
     j: &[[f64; N]; M],

@@ -375,6 +375,7 @@ fn fallback_meets_the_kkt_conditions_and_is_least_norm() {
         let scale = force_scale(robot.limits);
         let mut rng = rng(1210);
         let (mut worst_kkt, mut worst_norm, mut checked) = (0.0_f64, 0.0_f64, 0);
+        let (mut max_iterations, mut total_iterations) = (0u32, 0u64);
         while checked < 2000 {
             let q = random_pose(&robot, &mut rng);
             let j = kinematics::jacobian(&robot, &q);
@@ -385,15 +386,22 @@ fn fallback_meets_the_kkt_conditions_and_is_least_norm() {
             }
             let kkt = kkt_residual(&j, &w, &r.u, &weights, robot.limits);
             worst_kkt = worst_kkt.max(kkt);
+            max_iterations = max_iterations.max(r.iterations);
+            total_iterations += u64::from(r.iterations);
             let achieved = wrench_of(&j, &r.u);
             let again = core_weighted(&j, &achieved, robot.limits, &weights);
             worst_norm = worst_norm.max(max_diff(&again.u, &r.u) / scale);
             checked += 1;
         }
         println!(
-            "{}: {checked} fallbacks: KKT residual {worst_kkt:.2e}, |u − least-norm(s*)|∞ / F = {worst_norm:.2e}",
-            robot.name
+            "{}: {checked} fallbacks: KKT residual {worst_kkt:.2e}, |u − least-norm(s*)|∞ / F = \
+             {worst_norm:.2e}; iterations (first solve + stage 1 + stage 2) mean {:.1}, max \
+             {max_iterations}",
+            robot.name,
+            total_iterations as f64 / checked as f64
         );
+        // The three phases each have a limit of 4 m.
+        assert!(max_iterations < 12 * robot.m() as u32);
         assert!(worst_kkt <= 1e-9, "{}: {worst_kkt:e}", robot.name);
         // The least-norm stage at a boundary wrench solves a degenerate polytope (generically
         // a single point): rounding moves it by up to ~3e-8 F (planar-6).
