@@ -1021,9 +1021,10 @@ pub fn velocity(q: &[f64; N], ld: &[f64; M]) -> [f64; N] {
 /// Force redistribution for redundancy 1 (eqs. 34–36), closed form, no iteration:
 /// `u = argmin ½‖u‖²` s.t. `−Jᵀu = w`, `u_min ≤ u ≤ u_max`, as `u = u_p + λ* v̂` with
 /// `u_p = −J (JᵀJ)⁻¹ w`, `v̂` the unit null vector of Jᵀ and `λ*` the projection of 0 onto
-/// the interval of λ that the box allows. Infeasible: the box point minimising the
-/// weighted wrench error `‖W (Jᵀu + w)‖` (W = REDISTRIBUTION_WEIGHTS, baked in), least
-/// norm among the minimisers. Degenerate (J rank-deficient): all `u_min`.
+/// the interval of λ that the box allows.
+/// Infeasible: the box point minimising the weighted wrench error `‖W (Jᵀu + w)‖`
+/// (W = REDISTRIBUTION_WEIGHTS, baked in), least norm among the minimisers.
+/// Degenerate (J rank-deficient): all `u_min`.
 /// See docs/redistribution.md.
 ///
 /// # Arguments
