@@ -58,8 +58,8 @@
 //!    rounding): the least-norm minimiser, an exact lexicographic tie-break without any
 //!    ε. At the boundary of the wrench-feasible set s* = w, so the fallback *is* the
 //!    solved optimum there: it is continuous across the boundary. Rounding in the
-//!    degenerate F2 can move it by ~1e-8 F; u₂ is kept unless its weighted error exceeds
-//!    u₁'s by more than a few ulps (`TIE_TOLERANCE`), else u₁ is returned. The weights
+//!    degenerate F2 can move it by ~3e-8 F; u₂ is kept unless its weighted error exceeds
+//!    u₁'s by more than `TIE_TOLERANCE` (1e-12 of its scale), else u₁ is returned. The weights
 //!    (1 for forces, the characteristic length L for moments: [`wrench_weights`]) give up
 //!    the cheap pitch moment before lift, which keeps the body up near the workspace
 //!    boundary (the clamped compromise of step 3 gave up lift).
@@ -478,11 +478,11 @@ pub fn wrench_weights<const N: usize>(dof: crate::Dof, length: f64) -> [f64; N] 
     })
 }
 
-/// Relative tolerance of the lexicographic choice between the two stages (a few ulps of
-/// the error's rounding, so that a u₂ the degenerate stage 2 moved off the optimum by
-/// rounding, ~1e-8 F, loses against u₁): u₂ is taken
+/// Relative tolerance of the lexicographic choice between the two stages (u₂, the least
+/// norm, wins every tie up to rounding of the error; it can sit ~3e-8 F off a bound that
+/// u₁ has exactly, from rounding in the degenerate stage 2): u₂ is taken
 /// when `‖W e(u₂)‖ ≤ ‖W e(u₁)‖ + tol · (‖W w‖ + F Σ_i ‖W j_i‖)`.
-const TIE_TOLERANCE: f64 = 4e-15;
+const TIE_TOLERANCE: f64 = 1e-12;
 
 /// `‖W (Jᵀu + w)‖₂` and the scale `‖W w‖₂ + F Σ_i ‖W j_i‖₂` of its rounding.
 fn weighted_error<const M: usize, const N: usize>(

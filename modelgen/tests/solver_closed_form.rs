@@ -133,6 +133,8 @@ fn closed_form_equals_the_core_solver_feasible_or_not() {
     let problems = count("SOLVER_CROSS_PROBLEMS", 60_000);
     for (seed, robot) in redundancy_one_robots().iter().enumerate() {
         let f = function_for(robot);
+        let enumerated = taut_modelgen::solver::fallback_candidates(robot.m(), robot.n())
+            <= taut_modelgen::solver::MAX_FALLBACK_CANDIDATES;
         let mut rng = rng(30 + seed as u64);
         let mut warm = Warm::for_robot(robot);
         let (mut worst_solved, mut worst_fallback, mut infeasible) = (0.0_f64, 0.0_f64, 0);
@@ -161,6 +163,11 @@ fn closed_form_equals_the_core_solver_feasible_or_not() {
                 RedistributionStatus::Solved => worst_solved = worst_solved.max(d),
                 RedistributionStatus::Infeasible => {
                     infeasible += 1;
+                    if !enumerated {
+                        // spatial-7: the generated fallback is the clamped compromise, the
+                        // core's the weighted one (docs/redistribution.md, "What is left").
+                        continue;
+                    }
                     if d <= 1e-9 {
                         worst_fallback = worst_fallback.max(d);
                         continue;

@@ -8,7 +8,9 @@ mod solver_support;
 use nalgebra::DVector;
 use rand::Rng;
 use solver_support::*;
-use taut_core::redistribution::{ActiveSet, Bound, RedistributionStatus, iteration_limit};
+use taut_core::redistribution::{
+    ActiveSet, Bound, RedistributionStatus, fallback_iteration_limit, iteration_limit,
+};
 use taut_model::Robot;
 use taut_model::redistribution::RedistributionStatus as ReferenceStatus;
 
@@ -176,8 +178,15 @@ fn core_never_leaves_the_box_and_never_returns_nan() {
                 RedistributionStatus::Degenerate,
                 "J = {j}, w = {w}"
             );
-            let slot = usize::from(m == 8);
-            worst_iterations[slot] = worst_iterations[slot].max(result.iterations);
+            // The weighted fallback adds its two stages (limits 4 m each): compare the
+            // least-norm solve alone with its limit.
+            if result.status == RedistributionStatus::Solved {
+                let slot = usize::from(m == 8);
+                worst_iterations[slot] = worst_iterations[slot].max(result.iterations);
+            } else {
+                let cap = 2 * iteration_limit(m, n) + fallback_iteration_limit(m, n);
+                assert!(result.iterations < cap, "{} ≥ {cap}", result.iterations);
+            }
         }
     }
     println!(

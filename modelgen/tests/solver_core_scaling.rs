@@ -216,7 +216,12 @@ fn core_never_leaves_the_box_on_the_scaling_robots() {
                 worst_wild = worst_wild.max(result.iterations);
             } else {
                 assert_ne!(result.status, RedistributionStatus::Degenerate);
-                worst_robot = worst_robot.max(result.iterations);
+                // Infeasible results include the weighted fallback's two stages.
+                if result.status == RedistributionStatus::Solved {
+                    worst_robot = worst_robot.max(result.iterations);
+                } else {
+                    assert!(result.iterations < 3 * limit);
+                }
             }
         }
         println!(

@@ -105,8 +105,9 @@ fn kkt_residual(j: &DMatrix<f64>, w: &DVector<f64>, u: &[f64], weights: &[f64], 
             .sum::<f64>()
             .sqrt();
         let scale = (norm * we).max(f64::MIN_POSITIVE);
-        // At a bound up to rounding (the least-norm stage returns bounds to a few ulps).
-        let near = 1e-10 * limits.u_min.abs().max(limits.u_max.abs());
+        // At a bound up to rounding: the least-norm stage F2 solves a degenerate polytope
+        // and returns bounds to ~3e-8 F (docs/redistribution.md).
+        let near = 1e-7 * limits.u_min.abs().max(limits.u_max.abs());
         let violation = if ui <= limits.u_min + near {
             (-g).max(0.0)
         } else if ui >= limits.u_max - near {
