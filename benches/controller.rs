@@ -233,15 +233,14 @@ fn redistribution_r1(c: &mut Criterion) {
     for ((j, w), (jf, wf)) in problems.iter().zip(&fixed_problems) {
         let (u, status) = paper_config1::redistribute(jf, wf, U_MIN, U_MAX);
         assert_eq!(status, 0.0, "closed form solves every problem");
-        let core =
-            taut_core::redistribution::redistribute(
-                jf,
-                wf,
-                U_MIN,
-                U_MAX,
-                &paper_config1::REDISTRIBUTION_WEIGHTS,
-                &mut ActiveSet::new(),
-            );
+        let core = taut_core::redistribution::redistribute(
+            jf,
+            wf,
+            U_MIN,
+            U_MAX,
+            &paper_config1::REDISTRIBUTION_WEIGHTS,
+            &mut ActiveSet::new(),
+        );
         assert_eq!(core.status, RedistributionStatus::Solved);
         for (k, settings) in [&reference, &clarabel_defaults].into_iter().enumerate() {
             let qp = taut_model::redistribution::redistribute(j, w, limits, settings);
@@ -636,7 +635,10 @@ fn scaling(c: &mut Criterion) {
 fn fallback_problems<const N: usize, const M: usize>(
     robot: &Robot,
     count: usize,
-) -> (Vec<([[f64; N]; M], [f64; N])>, Vec<([[f64; N]; M], [f64; N])>) {
+) -> (
+    Vec<([[f64; N]; M], [f64; N])>,
+    Vec<([[f64; N]; M], [f64; N])>,
+) {
     let feasible = random_problems(robot, count)
         .iter()
         .map(|(j, w)| fixed(j, w))
@@ -697,21 +699,24 @@ fn redistribution_fallback(c: &mut Criterion) {
                     "redistribution_fallback: core {} {kind}: max {worst} iterations",
                     $module::NAME
                 );
-                group.bench_function(BenchmarkId::new(format!("core-{kind}"), $module::NAME), |b| {
-                    let mut k = 0;
-                    b.iter(|| {
-                        let (j, w) = &problems[k];
-                        k = (k + 1) % problems.len();
-                        taut_core::redistribution::redistribute(
-                            black_box(j),
-                            black_box(w),
-                            $module::U_MIN,
-                            $module::U_MAX,
-                            &$module::REDISTRIBUTION_WEIGHTS,
-                            &mut ActiveSet::new(),
-                        )
-                    })
-                });
+                group.bench_function(
+                    BenchmarkId::new(format!("core-{kind}"), $module::NAME),
+                    |b| {
+                        let mut k = 0;
+                        b.iter(|| {
+                            let (j, w) = &problems[k];
+                            k = (k + 1) % problems.len();
+                            taut_core::redistribution::redistribute(
+                                black_box(j),
+                                black_box(w),
+                                $module::U_MIN,
+                                $module::U_MAX,
+                                &$module::REDISTRIBUTION_WEIGHTS,
+                                &mut ActiveSet::new(),
+                            )
+                        })
+                    },
+                );
             }
             (feasible, infeasible)
         }};
@@ -720,22 +725,26 @@ fn redistribution_fallback(c: &mut Criterion) {
     for (kind, problems) in [("feasible", &feasible), ("infeasible", &infeasible)] {
         let code = if kind == "feasible" { 0.0 } else { 1.0 };
         for (j, w) in problems.iter() {
-            let (_, status) = paper_config1::redistribute(j, w, paper_config1::U_MIN, paper_config1::U_MAX);
+            let (_, status) =
+                paper_config1::redistribute(j, w, paper_config1::U_MIN, paper_config1::U_MAX);
             assert_eq!(status, code, "generated {kind}");
         }
-        group.bench_function(BenchmarkId::new(format!("generated-{kind}"), paper_config1::NAME), |b| {
-            let mut k = 0;
-            b.iter(|| {
-                let (j, w) = &problems[k];
-                k = (k + 1) % problems.len();
-                paper_config1::redistribute(
-                    black_box(j),
-                    black_box(w),
-                    paper_config1::U_MIN,
-                    paper_config1::U_MAX,
-                )
-            })
-        });
+        group.bench_function(
+            BenchmarkId::new(format!("generated-{kind}"), paper_config1::NAME),
+            |b| {
+                let mut k = 0;
+                b.iter(|| {
+                    let (j, w) = &problems[k];
+                    k = (k + 1) % problems.len();
+                    paper_config1::redistribute(
+                        black_box(j),
+                        black_box(w),
+                        paper_config1::U_MIN,
+                        paper_config1::U_MAX,
+                    )
+                })
+            },
+        );
     }
     core_pair!(spatial_cube8);
     core_pair!(planar_8);

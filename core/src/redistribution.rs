@@ -505,7 +505,11 @@ fn weighted_error<const M: usize, const N: usize>(
     }
     let mut rows = 0.0;
     for i in 0..M {
-        rows += sqrt((0..N).map(|k| weights[k] * weights[k] * j[i][k] * j[i][k]).sum::<f64>());
+        rows += sqrt(
+            (0..N)
+                .map(|k| weights[k] * weights[k] * j[i][k] * j[i][k])
+                .sum::<f64>(),
+        );
     }
     (sqrt(error), sqrt(ww) + f * rows)
 }
@@ -541,9 +545,8 @@ fn weighted_least_squares<const M: usize, const N: usize>(
     }
     let w2: [f64; N] = core::array::from_fn(|k| weights[k] * weights[k]);
     // ‖W j_i‖ for the gradient tolerance.
-    let row_norm: [f64; M] = core::array::from_fn(|i| {
-        sqrt((0..N).map(|k| w2[k] * j[i][k] * j[i][k]).sum::<f64>())
-    });
+    let row_norm: [f64; M] =
+        core::array::from_fn(|i| sqrt((0..N).map(|k| w2[k] * j[i][k] * j[i][k]).sum::<f64>()));
     // Whether the last inner step used the ridge (its free cables may be off optimum).
     let mut regularised = false;
     let gradient = |u: &[f64; M]| -> ([f64; M], f64) {

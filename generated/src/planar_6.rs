@@ -2699,8 +2699,8 @@ impl Controller {
     /// Eq. (34–36) by the fixed-dimension active-set QP, warm-started.
     fn redistribute(&mut self, j: &[[f64; N]; M], w: &[f64; N]) -> ([f64; M], u8) {
         let (u_min, u_max) = (self.params.u_min, self.params.u_max);
-        let weights = &REDISTRIBUTION_WEIGHTS;
-        let r = taut_core::redistribution::redistribute(j, w, u_min, u_max, weights, &mut self.active_set);
+        let (weights, active) = (&REDISTRIBUTION_WEIGHTS, &mut self.active_set);
+        let r = taut_core::redistribution::redistribute(j, w, u_min, u_max, weights, active);
         (r.u, r.status.code())
     }
 

@@ -60,7 +60,14 @@ pub const PERIOD: f64 = 0.001;
 pub const FK_DAMPING: f64 = 1e-9;
 
 /// Weights W of the redistribution fallback's wrench error `‖W (Jᵀu + w)‖`: 1 for forces, the characteristic length L = 0.2345207879911715 m for moments (docs/redistribution.md, "Weighting").
-pub const REDISTRIBUTION_WEIGHTS: [f64; N] = [1.0, 1.0, 1.0, 0.2345207879911715, 0.2345207879911715, 0.2345207879911715];
+pub const REDISTRIBUTION_WEIGHTS: [f64; N] = [
+    1.0,
+    1.0,
+    1.0,
+    0.2345207879911715,
+    0.2345207879911715,
+    0.2345207879911715,
+];
 
 /// Cable lengths `l_i = |a_i − p − R(θ) b_i|` (eqs. 1, 4).
 ///

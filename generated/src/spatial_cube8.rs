@@ -58,7 +58,14 @@ pub const PERIOD: f64 = 0.001;
 pub const FK_DAMPING: f64 = 1e-9;
 
 /// Weights W of the redistribution fallback's wrench error `‖W (Jᵀu + w)‖`: 1 for forces, the characteristic length L = 0.2345207879911715 m for moments (docs/redistribution.md, "Weighting").
-pub const REDISTRIBUTION_WEIGHTS: [f64; N] = [1.0, 1.0, 1.0, 0.2345207879911715, 0.2345207879911715, 0.2345207879911715];
+pub const REDISTRIBUTION_WEIGHTS: [f64; N] = [
+    1.0,
+    1.0,
+    1.0,
+    0.2345207879911715,
+    0.2345207879911715,
+    0.2345207879911715,
+];
 
 /// Cable lengths `l_i = |a_i − p − R(θ) b_i|` (eqs. 1, 4).
 ///
@@ -8019,8 +8026,8 @@ impl Controller {
     /// Eq. (34–36) by the fixed-dimension active-set QP, warm-started.
     fn redistribute(&mut self, j: &[[f64; N]; M], w: &[f64; N]) -> ([f64; M], u8) {
         let (u_min, u_max) = (self.params.u_min, self.params.u_max);
-        let weights = &REDISTRIBUTION_WEIGHTS;
-        let r = taut_core::redistribution::redistribute(j, w, u_min, u_max, weights, &mut self.active_set);
+        let (weights, active) = (&REDISTRIBUTION_WEIGHTS, &mut self.active_set);
+        let r = taut_core::redistribution::redistribute(j, w, u_min, u_max, weights, active);
         (r.u, r.status.code())
     }
 

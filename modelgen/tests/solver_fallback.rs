@@ -35,7 +35,12 @@ fn all_robots() -> Vec<Robot> {
 }
 
 /// The core solver with `weights` for the dimensions of the robots in `robots/`.
-fn core_weighted(j: &DMatrix<f64>, w: &DVector<f64>, limits: Limits, weights: &[f64]) -> CoreResult {
+fn core_weighted(
+    j: &DMatrix<f64>,
+    w: &DVector<f64>,
+    limits: Limits,
+    weights: &[f64],
+) -> CoreResult {
     fn fixed<const M: usize, const N: usize>(
         j: &DMatrix<f64>,
         w: &DVector<f64>,
@@ -78,7 +83,12 @@ fn objective(j: &DMatrix<f64>, w: &DVector<f64>, u: &[f64], weights: &[f64]) -> 
 
 /// An infeasible-looking wrench: `−Jᵀu*` with u* well outside the box, or the static load
 /// scaled by 2–6.
-fn infeasible_wrench(robot: &Robot, q: &[f64], j: &DMatrix<f64>, rng: &mut SmallRng) -> DVector<f64> {
+fn infeasible_wrench(
+    robot: &Robot,
+    q: &[f64],
+    j: &DMatrix<f64>,
+    rng: &mut SmallRng,
+) -> DVector<f64> {
     let l = robot.limits;
     if rng.random_bool(0.5) {
         let u: Vec<f64> = (0..robot.m())
@@ -93,13 +103,24 @@ fn infeasible_wrench(robot: &Robot, q: &[f64], j: &DMatrix<f64>, rng: &mut Small
 /// The KKT residual of a box least-squares minimiser: with `g = J W² e`, a free cable needs
 /// `g_i = 0`, one at `u_min` `g_i ≥ 0`, one at `u_max` `g_i ≤ 0`; the violation relative to
 /// `‖W j_i‖ ‖W e‖`.
-fn kkt_residual(j: &DMatrix<f64>, w: &DVector<f64>, u: &[f64], weights: &[f64], limits: Limits) -> f64 {
+fn kkt_residual(
+    j: &DMatrix<f64>,
+    w: &DVector<f64>,
+    u: &[f64],
+    weights: &[f64],
+    limits: Limits,
+) -> f64 {
     let n = w.len();
     let e = j.transpose() * DVector::from_column_slice(u) + w;
-    let we = (0..n).map(|k| (weights[k] * e[k]).powi(2)).sum::<f64>().sqrt();
+    let we = (0..n)
+        .map(|k| (weights[k] * e[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let mut worst: f64 = 0.0;
     for (i, &ui) in u.iter().enumerate() {
-        let g: f64 = (0..n).map(|k| j[(i, k)] * weights[k] * weights[k] * e[k]).sum();
+        let g: f64 = (0..n)
+            .map(|k| j[(i, k)] * weights[k] * weights[k] * e[k])
+            .sum();
         let norm = (0..n)
             .map(|k| (weights[k] * j[(i, k)]).powi(2))
             .sum::<f64>()
@@ -128,7 +149,8 @@ fn fallback_agrees_with_clarabel_on_every_robot() {
         let weights = robot.redistribution_weights();
         let scale = force_scale(robot.limits);
         let mut rng = rng(710);
-        let (mut checked, mut worst_u, mut worst_objective, mut worst_kkt) = (0, 0.0_f64, 0.0_f64, 0.0_f64);
+        let (mut checked, mut worst_u, mut worst_objective, mut worst_kkt) =
+            (0, 0.0_f64, 0.0_f64, 0.0_f64);
         let mut reference_failures = 0;
         let mut attempts = 0;
         while checked < problems && attempts < 20 * problems {
@@ -141,7 +163,8 @@ fn fallback_agrees_with_clarabel_on_every_robot() {
                 continue;
             }
             assert!(in_box(&ours.u, robot.limits));
-            let Some(reference) = weighted_least_squares(&j, &w, robot.limits, &weights, &settings) else {
+            let Some(reference) = weighted_least_squares(&j, &w, robot.limits, &weights, &settings)
+            else {
                 reference_failures += 1;
                 continue;
             };
@@ -152,7 +175,11 @@ fn fallback_agrees_with_clarabel_on_every_robot() {
             );
             // Never worse than the reference, and the same point.
             let relative_objective = (o - r) / r.max(f64::MIN_POSITIVE);
-            assert!(relative_objective <= 1e-9, "{}: objective {o} vs clarabel {r}", robot.name);
+            assert!(
+                relative_objective <= 1e-9,
+                "{}: objective {o} vs clarabel {r}",
+                robot.name
+            );
             worst_objective = worst_objective.max(relative_objective.abs());
             let d = max_diff(&ours.u, &reference) / scale;
             if d > 1e-9 {
@@ -177,15 +204,27 @@ fn fallback_agrees_with_clarabel_on_every_robot() {
              ({reference_failures} clarabel failures or inaccurate answers, where ours is better)",
             robot.name
         );
-        assert!(checked >= problems / 2, "{}: only {checked} infeasible problems", robot.name);
+        assert!(
+            checked >= problems / 2,
+            "{}: only {checked} infeasible problems",
+            robot.name
+        );
         assert!(worst_u <= 1e-9, "{}: {worst_u:e}", robot.name);
         assert!(worst_kkt <= 1e-9, "{}: KKT {worst_kkt:e}", robot.name);
-        assert!(reference_failures <= problems / 20, "{}: {reference_failures} clarabel failures", robot.name);
+        assert!(
+            reference_failures <= problems / 20,
+            "{}: {reference_failures} clarabel failures",
+            robot.name
+        );
     }
 }
 
 /// Pools of random Jacobians and random (mostly infeasible, sometimes wild) wrenches.
-fn box_run(robot: &Robot, problems: usize, mut solve: impl FnMut(&DMatrix<f64>, &DVector<f64>) -> Vec<f64>) -> (usize, usize) {
+fn box_run(
+    robot: &Robot,
+    problems: usize,
+    mut solve: impl FnMut(&DMatrix<f64>, &DVector<f64>) -> Vec<f64>,
+) -> (usize, usize) {
     let mut rng = rng(910);
     let l = robot.limits;
     let poses: Vec<(Vec<f64>, DMatrix<f64>)> = (0..64)
@@ -215,7 +254,9 @@ fn box_run(robot: &Robot, problems: usize, mut solve: impl FnMut(&DMatrix<f64>, 
         if !in_box(&u, l) {
             violations += 1;
         }
-        if !taut_model::redistribution::wrench_residual(j, &w, &DVector::from_column_slice(&u)).is_finite() {
+        if !taut_model::redistribution::wrench_residual(j, &w, &DVector::from_column_slice(&u))
+            .is_finite()
+        {
             violations += 1;
         }
         infeasible += usize::from(p % 5 != 0);
@@ -244,7 +285,11 @@ fn fallback_stays_in_the_box_on_a_million_problems_per_robot() {
             start.elapsed().as_secs_f64()
         );
         assert_eq!(violations, 0, "{}", robot.name);
-        assert!(statuses[1] > problems / 4, "{}: too few infeasible problems", robot.name);
+        assert!(
+            statuses[1] > problems / 4,
+            "{}: too few infeasible problems",
+            robot.name
+        );
     }
     // The generated closed forms (r = 1), compiled.
     for name in ["paper-config1", "paper-config2", "spatial-7"] {
@@ -260,7 +305,11 @@ fn fallback_stays_in_the_box_on_a_million_problems_per_robot() {
 }
 
 /// The compiled generated `redistribute` of an r = 1 robot.
-fn generated(robot: &Robot, j: &DMatrix<f64>, w: &DVector<f64>) -> (Vec<f64>, RedistributionStatus) {
+fn generated(
+    robot: &Robot,
+    j: &DMatrix<f64>,
+    w: &DVector<f64>,
+) -> (Vec<f64>, RedistributionStatus) {
     use taut_generated::{paper_config1, paper_config2, spatial_7};
     fn call<const M: usize, const N: usize>(
         f: fn(&[[f64; N]; M], &[f64; N], f64, f64) -> ([f64; M], f64),
@@ -271,7 +320,10 @@ fn generated(robot: &Robot, j: &DMatrix<f64>, w: &DVector<f64>) -> (Vec<f64>, Re
         let ja: [[f64; N]; M] = std::array::from_fn(|i| std::array::from_fn(|k| j[(i, k)]));
         let wa: [f64; N] = std::array::from_fn(|k| w[k]);
         let (u, status) = f(&ja, &wa, limits.u_min, limits.u_max);
-        (u.to_vec(), RedistributionStatus::from_code(status).expect("status code"))
+        (
+            u.to_vec(),
+            RedistributionStatus::from_code(status).expect("status code"),
+        )
     }
     match robot.name.as_str() {
         "paper-config1" => call(paper_config1::redistribute, j, w, robot.limits),
@@ -299,13 +351,19 @@ fn generated_fallback_equals_the_core_fallback_on_the_four_cable_robots() {
             if status != core.status {
                 // Only inside the tolerance band of the feasibility decision.
                 let t = margin(&j, &w, robot.limits);
-                assert!(t.abs() <= 1e-9 * scale, "{status:?} vs {:?}, t* = {t:e}", core.status);
+                assert!(
+                    t.abs() <= 1e-9 * scale,
+                    "{status:?} vs {:?}, t* = {t:e}",
+                    core.status
+                );
                 continue;
             }
             infeasible += usize::from(status == RedistributionStatus::Infeasible);
             worst = worst.max(max_diff(&u, &core.u) / scale);
         }
-        println!("{name}: {problems} problems ({infeasible} infeasible): max |u_generated − u_core|∞ / F = {worst:.2e}");
+        println!(
+            "{name}: {problems} problems ({infeasible} infeasible): max |u_generated − u_core|∞ / F = {worst:.2e}"
+        );
         assert!(infeasible > problems / 2);
         assert!(worst <= 1e-9, "{name}: {worst:e}");
     }
@@ -324,7 +382,16 @@ fn fallback_is_continuous_at_the_boundary_of_the_wrench_feasible_set() {
         while cases < 40 {
             let q = random_pose(&robot, &mut rng);
             let j = kinematics::jacobian(&robot, &q);
-            let w0 = wrench_of(&j, &target(robot.m(), robot.redundancy(), robot.limits, Draw::Interior, &mut rng));
+            let w0 = wrench_of(
+                &j,
+                &target(
+                    robot.m(),
+                    robot.redundancy(),
+                    robot.limits,
+                    Draw::Interior,
+                    &mut rng,
+                ),
+            );
             let w1 = infeasible_wrench(&robot, &q, &j, &mut rng);
             let at = |tau: f64| &w0 + (&w1 - &w0) * tau;
             let solve = |tau: f64| core_weighted(&j, &at(tau), robot.limits, &weights);
@@ -362,8 +429,16 @@ fn fallback_is_continuous_at_the_boundary_of_the_wrench_feasible_set() {
         );
         // δ = 1e-8 of a segment of some 10²–10³ N: the forces move by ~1e-6 F (linear in δ,
         // no jump).
-        assert!(worst_near <= 1e-4, "{}: jump {worst_near:e} F at the boundary", robot.name);
-        assert!(worst_ratio.is_finite() && worst_ratio <= 1e4, "{}: {worst_ratio:e}", robot.name);
+        assert!(
+            worst_near <= 1e-4,
+            "{}: jump {worst_near:e} F at the boundary",
+            robot.name
+        );
+        assert!(
+            worst_ratio.is_finite() && worst_ratio <= 1e4,
+            "{}: {worst_ratio:e}",
+            robot.name
+        );
     }
 }
 
@@ -423,7 +498,11 @@ fn moments_weighted_by_the_length_keep_the_lift_in_configuration_1() {
     let mut pitch = [0.0_f64; 3];
     let mut cases = 0;
     while cases < 500 {
-        let q = vec![rng.random_range(-0.3..0.3), rng.random_range(0.75..0.95), rng.random_range(-0.2..0.2)];
+        let q = vec![
+            rng.random_range(-0.3..0.3),
+            rng.random_range(0.75..0.95),
+            rng.random_range(-0.2..0.2),
+        ];
         let j = kinematics::jacobian(&robot, &q);
         let mut w = dynamics::static_wrench(&robot, &q);
         w[1] *= rng.random_range(1.0..2.0);
@@ -432,7 +511,10 @@ fn moments_weighted_by_the_length_keep_the_lift_in_configuration_1() {
             .iter()
             .map(|&(_, wb)| core_weighted(&j, &w, robot.limits, &[1.0, 1.0, wb]))
             .collect();
-        if results.iter().any(|r| r.status != RedistributionStatus::Infeasible) {
+        if results
+            .iter()
+            .any(|r| r.status != RedistributionStatus::Infeasible)
+        {
             continue;
         }
         for (c, r) in results.iter().enumerate() {

@@ -849,7 +849,10 @@ struct Constant {
 impl Constant {
     fn lines(&self) -> String {
         let mut lines = self.doc.clone();
-        lines.push(format!("pub const {}: {} = {};", self.name, self.ty, self.value));
+        lines.push(format!(
+            "pub const {}: {} = {};",
+            self.name, self.ty, self.value
+        ));
         lines.join("\n")
     }
 }
@@ -934,7 +937,10 @@ pub fn robot_module(code: &RobotCode, version: &str) -> Result<String, EmitError
             || constants.iter().any(|c: &Constant| c.name == upper)
             || values.len() != code.n
         {
-            return Err(error(name, "is not a usable constant name or has not n values"));
+            return Err(error(
+                name,
+                "is not a usable constant name or has not n values",
+            ));
         }
         let items: Vec<String> = values.iter().map(|&v| literal(v)).collect();
         constants.push(Constant {

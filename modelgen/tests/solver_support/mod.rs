@@ -396,7 +396,13 @@ pub const FALLBACK_LENGTH: f64 = 0.15;
 /// [`FALLBACK_LENGTH`]), for closed forms that must match it.
 pub fn test_weights(dof: taut_core::Dof) -> Vec<f64> {
     (0..dof.n())
-        .map(|k| if dof.is_angle(k) { FALLBACK_LENGTH } else { 1.0 })
+        .map(|k| {
+            if dof.is_angle(k) {
+                FALLBACK_LENGTH
+            } else {
+                1.0
+            }
+        })
         .collect()
 }
 
