@@ -311,8 +311,11 @@ fn generated(
     w: &DVector<f64>,
 ) -> (Vec<f64>, RedistributionStatus) {
     use taut_generated::{paper_config1, paper_config2, spatial_7};
+    /// A generated `redistribute`.
+    type Redistribute<const M: usize, const N: usize> =
+        fn(&[[f64; N]; M], &[f64; N], f64, f64) -> ([f64; M], f64);
     fn call<const M: usize, const N: usize>(
-        f: fn(&[[f64; N]; M], &[f64; N], f64, f64) -> ([f64; M], f64),
+        f: Redistribute<M, N>,
         j: &DMatrix<f64>,
         w: &DVector<f64>,
         limits: Limits,
