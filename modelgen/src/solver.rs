@@ -22,9 +22,18 @@
 //! 5. `t = max(h*, 0)`, `λ_lo = max_q (b_q − t) / |v̂_q|`, `λ_hi = min_p (t − a_p) / |v̂_p|`,
 //!    `λ* = min(max(0, λ_lo), λ_hi)` (the projection of 0 onto the interval), and
 //!    `u = clamp(u_p + λ* v̂, u_min, u_max)`. For a feasible w this is the optimum; for an
-//!    infeasible one (`t = h* > 0`) it is the fallback of `taut_core::redistribution`: the
-//!    wrench-exact forces with the smallest largest bound violation (least norm among
-//!    them), clamped into the box.
+//!    infeasible one (`t = h* > 0`) it is the clamped wrench-exact compromise with the
+//!    smallest largest bound violation.
+//! 6. **Weighted fallback** (infeasible w, `docs/redistribution.md` "The fallback"): the
+//!    box point minimising `‖W (Jᵀu + w)‖²` (W baked in from the robot: 1 for forces, the
+//!    characteristic length L for moments), least norm among the minimisers, as in
+//!    `taut_core::redistribution`: (a) the achieved wrench `s*` of a minimiser by
+//!    enumeration of the free sets with at most n − 1 cables and the bound patterns of
+//!    the others (`weighted_least_squares`: every candidate is a box point evaluated where
+//!    it is, so the smallest objective is exact), (b) steps 1–5 at `s*`. Selected by the
+//!    feasibility test, so feasible results are unchanged. Only printed when the candidate
+//!    count is at most [`MAX_FALLBACK_CANDIDATES`] (72 for m = 4; spatial-7's 2172 keep the
+//!    compromise of step 5).
 //!
 //! The status (0 solved, 1 infeasible, 2 degenerate, the codes of
 //! [`taut_core::redistribution::RedistributionStatus`]) uses the tolerances of the core
