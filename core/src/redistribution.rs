@@ -29,7 +29,7 @@
 //!    multiplier that reaches zero drops its bound (partial step). The Hessian is the
 //!    identity, so each step needs only a Gram–Schmidt factorisation of at most `r`
 //!    active normals in `ℝʳ`.
-//! 3. **Infeasibility and the fallback.** When a violated bound is a non-positive
+//! 3. **Infeasibility.** When a violated bound is a non-positive
 //!    combination of the active ones, G–I has a certificate `y ≥ 0`, `Σ y_k a_k = 0`,
 //!    `Σ y_k = 1`: every `z` violates some bound by at least `−Σ y_k b_k`. That `y` is a
 //!    dual-feasible point of the Chebyshev LP
@@ -42,18 +42,34 @@
 //!    simplex started from it (completed to r + 1 independent rows) enters the most
 //!    violated bound and leaves by the ratio test until the vertex is primal feasible; its
 //!    value is t*. G–I then restarts at that vertex on `P(t*)` (with the r basis bounds
-//!    whose multipliers there are non-negative, so usually with nothing left to do). The
-//!    result is the **fallback**: the projection of 0 onto `P(t*)`, i.e. among the
-//!    wrench-exact forces whose largest bound violation is smallest, the one of least
-//!    norm, then clamped into `[u_min, u_max]`. It is continuous with the solution at the
-//!    boundary of the wrench-feasible set (at `t* = 0` both are the same point).
+//!    whose multipliers there are non-negative, so usually with nothing left to do): the
+//!    projection of 0 onto `P(t*)`, clamped — the *compromise*, the start of step 4 and
+//!    the answer when step 4 fails.
+//! 4. **The weighted fallback** (`t* > 0`; `docs/redistribution.md`, "The fallback"):
+//!
+//!    ```text
+//!    (F1)  u₁ ∈ argmin ‖W (Jᵀu + w)‖²  over the box,   W = diag(weights)
+//!    (F2)  u  = argmin ‖u‖²  s.t.  −Jᵀu = s* = −Jᵀu₁,  u in the box
+//!    ```
+//!
+//!    F1 by bounded-variable least squares from the box vertex nearest the compromise
+//!    (`weighted_least_squares`); its achieved wrench s* is unique and lies in the
+//!    wrench-feasible set, so F2 is steps 1–3 at s* (on the boundary, `t* = 0` up to
+//!    rounding): the least-norm minimiser, an exact lexicographic tie-break without any
+//!    ε. At the boundary of the wrench-feasible set s* = w, so the fallback *is* the
+//!    solved optimum there: it is continuous across the boundary. Rounding in the
+//!    degenerate F2 can move it by ~3e-8 F; u₂ is kept unless its weighted error exceeds
+//!    u₁'s by more than `TIE_TOLERANCE` (1e-12 of its scale), else u₁ is returned. The weights
+//!    (1 for forces, the characteristic length L for moments: [`wrench_weights`]) give up
+//!    the cheap pitch moment before lift, which keeps the body up near the workspace
+//!    boundary (the clamped compromise of step 3 gave up lift).
 //!
 //! # Status
 //!
 //! [`RedistributionStatus::Solved`] when `t* ≤` [`FEASIBILITY_TOLERANCE`]` · F`
 //! (`F = max(|u_min|, |u_max|)`) and the returned forces pass the wrench check
 //! `‖Jᵀu + w‖∞ ≤` [`WRENCH_TOLERANCE`]` · (‖w‖∞ + F ‖J‖₁)`; `Infeasible` when `t*` is larger
-//! (the fallback above is returned); `Degenerate` when J is rank-deficient
+//! (the weighted fallback of step 4 is returned); `Degenerate` when J is rank-deficient
 //! (`√det(JᵀJ) / Π_k ‖J_{:,k}‖ ≤` [`DEGENERACY_RATIO`], Hadamard's ratio, 1 for orthogonal
 //! columns and 0 for dependent ones), an input is not finite, `m < n`, the wrench check
 //! fails, or the [`iteration_limit`] is reached; then every cable is at `u_min`.
@@ -82,6 +98,14 @@
 //! a margin over all of those; only wild input (J entries over sixteen orders of
 //! magnitude, point boxes) has reached it, a few times in 10⁵, which then gives
 //! [`RedistributionStatus::Degenerate`].
+//!
+//! The weighted fallback adds stage 1 (one iteration per solve on a free set, i.e. per
+//! freed or fixed cable) with its own limit [`fallback_iteration_limit`]`(m, n) = 4 m`,
+//! and stage 2, a second least-norm solve under [`iteration_limit`]. Lawson–Hanson's
+//! argument (the objective strictly decreases between outer steps, so no free set
+//! repeats) gives termination, not a useful bound; the counts on the robots are in
+//! `docs/redistribution.md` ("Iteration bound of the fallback"). Reaching the stage-1
+//! limit returns the clamped compromise of step 3, still `Infeasible`.
 
 // Matrix algebra reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
@@ -125,8 +149,8 @@ pub enum RedistributionStatus {
     /// least-norm such forces.
     Solved = 0,
     /// No forces in the box realise the wrench (the box would have to be widened by more
-    /// than [`FEASIBILITY_TOLERANCE`]` · F`). The forces are the fallback: the least-norm
-    /// wrench-exact forces with the smallest largest bound violation, clamped into the box.
+    /// than [`FEASIBILITY_TOLERANCE`]` · F`). The forces are the weighted fallback: the box
+    /// point minimising `‖W (Jᵀu + w)‖`, least norm among the minimisers (module docs).
     Infeasible = 1,
     /// J is rank-deficient, an input is not finite, `m < n`, or the solution failed its
     /// checks. Every cable is at `u_min`.
@@ -243,12 +267,83 @@ pub const fn iteration_limit(m: usize, _n: usize) -> u32 {
 }
 
 /// Solves eq. (34–36) for fixed dimensions: `u = argmin ½‖u‖²` s.t. `−Jᵀu = w`,
-/// `u_min ≤ u ≤ u_max`.
+/// `u_min ≤ u ≤ u_max`; when no such u exists, the weighted fallback F1–F2 (module docs,
+/// step 4).
 ///
-/// `j` is J (row i = cable i), `w` the wrench, `warm` the active set of the previous call
-/// (updated in place). See the [module docs](self) for the method, the status and the
+/// `j` is J (row i = cable i), `w` the wrench, `weights` the diagonal of W of the
+/// fallback's wrench error `‖W (Jᵀu + w)‖` (positive and finite; [`wrench_weights`]; used
+/// only on infeasible problems), `warm` the active set of the previous call (updated in
+/// place). See the [module docs](self) for the method, the status and the
 /// fallback. Never panics, never allocates, never returns a non-finite force.
 pub fn redistribute<const M: usize, const N: usize>(
+    j: &[[f64; N]; M],
+    w: &[f64; N],
+    u_min: f64,
+    u_max: f64,
+    weights: &[f64; N],
+    warm: &mut ActiveSet<M>,
+) -> Redistribution<M> {
+    let weights_ok = weights.iter().all(|x| x.is_finite() && *x > 0.0);
+    let first = least_norm(j, w, u_min, u_max, warm);
+    if first.status != RedistributionStatus::Infeasible {
+        return first;
+    }
+    if !weights_ok {
+        warm.clear();
+        return Redistribution {
+            u: [u_min; M],
+            status: RedistributionStatus::Degenerate,
+            iterations: first.iterations,
+        };
+    }
+    let mut iterations = first.iterations;
+    // Stage 1: a minimiser of ‖W (Jᵀu + w)‖² over the box (eq. F1), from the vertex
+    // nearest the wrench-exact compromise of `least_norm`.
+    let Some(u1) = weighted_least_squares(j, w, u_min, u_max, weights, &first.u, &mut iterations)
+    else {
+        // The iteration limit or a singular free set (rounding): the least-norm compromise.
+        return Redistribution {
+            iterations,
+            ..first
+        };
+    };
+    // Stage 2: the least-norm forces realising the achieved wrench s* = −Jᵀu₁ (eq. F2),
+    // which lies in the wrench-feasible set (on its boundary).
+    let mut achieved = [0.0; N];
+    for k in 0..N {
+        let mut s = 0.0;
+        for i in 0..M {
+            s -= j[i][k] * u1[i];
+        }
+        achieved[k] = s;
+    }
+    let second = least_norm(j, &achieved, u_min, u_max, warm);
+    iterations = iterations.saturating_add(second.iterations);
+    // Lexicographic choice: u₂ (least norm) unless rounding in the degenerate polytope at
+    // s* (a single point, generically) made its weighted error measurably larger than u₁'s.
+    let u = if second.status == RedistributionStatus::Degenerate {
+        warm.clear();
+        u1
+    } else {
+        let (e1, scale) = weighted_error(j, w, &u1, weights, u_min, u_max);
+        let (e2, _) = weighted_error(j, w, &second.u, weights, u_min, u_max);
+        if e2 <= e1 + TIE_TOLERANCE * scale {
+            second.u
+        } else {
+            u1
+        }
+    };
+    Redistribution {
+        u,
+        status: RedistributionStatus::Infeasible,
+        iterations,
+    }
+}
+
+/// The least-norm problem (eq. 34–36) with the widening fallback of steps 1–3: solved, or
+/// `Infeasible` with the projection of 0 onto `P(t*)`, clamped (stage 2 of the weighted
+/// fallback uses it at a wrench on the boundary, where `t* = 0` up to rounding).
+fn least_norm<const M: usize, const N: usize>(
     j: &[[f64; N]; M],
     w: &[f64; N],
     u_min: f64,
@@ -353,6 +448,253 @@ pub fn redistribute<const M: usize, const N: usize>(
         u,
         status,
         iterations,
+    }
+}
+
+/// The hard limit on the iterations of stage 1 of the weighted fallback (one
+/// bounded-variable least-squares solve on the current free set each) with `m` cables:
+/// `4 m` (module docs, "Iteration bound").
+pub const fn fallback_iteration_limit(m: usize, _n: usize) -> u32 {
+    iteration_limit(m, _n)
+}
+
+/// Relative tolerance of the optimality test of stage 1: a cable at a bound may leave it
+/// when its gradient `g_i = j_iᵀ W² e` has the wrong sign by more than this times
+/// `‖W j_i‖ ‖W e‖` (the Cauchy–Schwarz bound of `|g_i|`).
+const GRADIENT_TOLERANCE: f64 = 1e-12;
+
+/// The weights of the fallback's wrench error for a robot's coordinates: 1 for a
+/// translational coordinate (N), `length` for a rotational one (N·m, scaled by the
+/// characteristic length `length` in m). `length` should be positive and finite (the
+/// solver rejects other weights with [`RedistributionStatus::Degenerate`] on infeasible
+/// problems).
+pub fn wrench_weights<const N: usize>(dof: crate::Dof, length: f64) -> [f64; N] {
+    core::array::from_fn(|k| {
+        if k < dof.n() && dof.is_angle(k) {
+            length
+        } else {
+            1.0
+        }
+    })
+}
+
+/// Relative tolerance of the lexicographic choice between the two stages (u₂, the least
+/// norm, wins every tie up to rounding of the error; it can sit ~3e-8 F off a bound that
+/// u₁ has exactly, from rounding in the degenerate stage 2): u₂ is taken
+/// when `‖W e(u₂)‖ ≤ ‖W e(u₁)‖ + tol · (‖W w‖ + F Σ_i ‖W j_i‖)`.
+const TIE_TOLERANCE: f64 = 1e-12;
+
+/// `‖W (Jᵀu + w)‖₂` and the scale `‖W w‖₂ + F Σ_i ‖W j_i‖₂` of its rounding.
+fn weighted_error<const M: usize, const N: usize>(
+    j: &[[f64; N]; M],
+    w: &[f64; N],
+    u: &[f64; M],
+    weights: &[f64; N],
+    u_min: f64,
+    u_max: f64,
+) -> (f64, f64) {
+    let f = abs(u_min).max(abs(u_max));
+    let (mut error, mut ww) = (0.0, 0.0);
+    for k in 0..N {
+        let mut e = w[k];
+        for i in 0..M {
+            e += j[i][k] * u[i];
+        }
+        error += weights[k] * weights[k] * e * e;
+        ww += weights[k] * weights[k] * w[k] * w[k];
+    }
+    let mut rows = 0.0;
+    for i in 0..M {
+        rows += sqrt(
+            (0..N)
+                .map(|k| weights[k] * weights[k] * j[i][k] * j[i][k])
+                .sum::<f64>(),
+        );
+    }
+    (sqrt(error), sqrt(ww) + f * rows)
+}
+
+/// Stage 1 of the weighted fallback (eq. F1): a minimiser of `½‖W (Jᵀu + w)‖²` over
+/// `u_min ≤ u ≤ u_max` by bounded-variable least squares (Stark–Parker, the box form of
+/// Lawson–Hanson's NNLS), from the vertex of the box nearest `start`.
+///
+/// Each outer step frees the fixed cable whose gradient `g = J W² e`
+/// (`e = Jᵀu + w`) violates its sign condition most (`g_i < 0` at `u_min`, `g_i > 0` at
+/// `u_max`); each inner step solves the free cables' normal equations
+/// `(J_F W² J_Fᵀ) d_F = −g_F` (Cholesky) and moves `u_F ← u_F + α d_F` with the largest
+/// `α ≤ 1` that stays in the box, fixing the cables that reach a bound. The problem is
+/// infeasible, so a full step on `n` free cables with J_F of rank n (zero residual) can
+/// never stay in the box: at most n cables are free, and the Cholesky factor is at most
+/// n × n. `None` when the [`fallback_iteration_limit`] is reached or a free set is
+/// singular.
+fn weighted_least_squares<const M: usize, const N: usize>(
+    j: &[[f64; N]; M],
+    w: &[f64; N],
+    u_min: f64,
+    u_max: f64,
+    weights: &[f64; N],
+    start: &[f64; M],
+    iterations: &mut u32,
+) -> Option<[f64; M]> {
+    let limit = iterations.saturating_add(fallback_iteration_limit(M, N));
+    let mid = 0.5 * (u_min + u_max);
+    let mut u = [0.0; M];
+    let mut free = [false; M];
+    for i in 0..M {
+        u[i] = if start[i] < mid { u_min } else { u_max };
+    }
+    let w2: [f64; N] = core::array::from_fn(|k| weights[k] * weights[k]);
+    // ‖W j_i‖ for the gradient tolerance.
+    let row_norm: [f64; M] =
+        core::array::from_fn(|i| sqrt((0..N).map(|k| w2[k] * j[i][k] * j[i][k]).sum::<f64>()));
+    // Whether the last inner step used the ridge (its free cables may be off optimum).
+    let mut regularised = false;
+    let gradient = |u: &[f64; M]| -> ([f64; M], f64) {
+        let mut e = [0.0; N];
+        for k in 0..N {
+            let mut s = w[k];
+            for i in 0..M {
+                s += j[i][k] * u[i];
+            }
+            e[k] = s;
+        }
+        let we = sqrt((0..N).map(|k| w2[k] * e[k] * e[k]).sum::<f64>());
+        let g = core::array::from_fn(|i| (0..N).map(|k| j[i][k] * w2[k] * e[k]).sum::<f64>());
+        (g, we)
+    };
+    loop {
+        // Outer step: the most violated sign condition among the fixed cables.
+        let (g, we) = gradient(&u);
+        let mut entering: Option<(usize, f64)> = None;
+        let mut free_count = 0;
+        for i in 0..M {
+            if free[i] {
+                free_count += 1;
+                continue;
+            }
+            let tolerance = GRADIENT_TOLERANCE * row_norm[i] * we;
+            let violation = if u[i] <= u_min { -g[i] } else { g[i] };
+            if violation > tolerance && entering.is_none_or(|(_, worst)| violation > worst) {
+                entering = Some((i, violation));
+            }
+        }
+        // A free cable off its subproblem optimum (after a regularised step, below) is
+        // improved before anything else enters.
+        let unsettled = regularised
+            && (0..M).any(|i| free[i] && abs(g[i]) > GRADIENT_TOLERANCE * row_norm[i] * we);
+        regularised = false;
+        if !unsettled {
+            let Some((t, _)) = entering else {
+                return Some(u);
+            };
+            if free_count >= N {
+                // Cannot happen in exact arithmetic (see above): the current point is
+                // optimal up to rounding.
+                return Some(u);
+            }
+            free[t] = true;
+        }
+        // Inner steps.
+        loop {
+            if *iterations >= limit {
+                return None;
+            }
+            *iterations += 1;
+            let (g, _) = gradient(&u);
+            let mut index = [0usize; N];
+            let mut len = 0;
+            for i in 0..M {
+                if free[i] && len < N {
+                    index[len] = i;
+                    len += 1;
+                }
+            }
+            // H_FF = J_F W² J_Fᵀ, lower Cholesky factor in place.
+            let mut h = [[0.0; N]; N];
+            for a in 0..len {
+                for b in 0..=a {
+                    h[a][b] = (0..N)
+                        .map(|k| j[index[a]][k] * w2[k] * j[index[b]][k])
+                        .sum::<f64>();
+                }
+            }
+            for c in 0..len {
+                let mut pivot = h[c][c];
+                for k in 0..c {
+                    pivot -= h[c][k] * h[c][k];
+                }
+                // A free row (nearly) dependent on the others: a small ridge keeps the step
+                // a descent direction (the next outer step settles the free cables).
+                let scale = row_norm[index[c]] * row_norm[index[c]];
+                let floor = DEPENDENCE_TOLERANCE * DEPENDENCE_TOLERANCE * scale;
+                if !above(scale, 0.0) {
+                    return None;
+                }
+                if !above(pivot, floor) {
+                    regularised = true;
+                    pivot = floor;
+                }
+                h[c][c] = sqrt(pivot);
+                for r in c + 1..len {
+                    let mut s = h[r][c];
+                    for k in 0..c {
+                        s -= h[r][k] * h[c][k];
+                    }
+                    h[r][c] = s / h[c][c];
+                }
+            }
+            // L Lᵀ d = −g_F.
+            let mut d = [0.0; N];
+            for r in 0..len {
+                let mut s = -g[index[r]];
+                for k in 0..r {
+                    s -= h[r][k] * d[k];
+                }
+                d[r] = s / h[r][r];
+            }
+            for r in (0..len).rev() {
+                let mut s = d[r];
+                for k in r + 1..len {
+                    s -= h[k][r] * d[k];
+                }
+                d[r] = s / h[r][r];
+            }
+            // The largest step α ≤ 1 in the box.
+            let mut alpha: f64 = 1.0;
+            let mut blocking: Option<usize> = None;
+            for a in 0..len {
+                let i = index[a];
+                let room = if d[a] > 0.0 {
+                    (u_max - u[i]) / d[a]
+                } else if d[a] < 0.0 {
+                    (u_min - u[i]) / d[a]
+                } else {
+                    f64::INFINITY
+                };
+                if room < alpha {
+                    alpha = room.max(0.0);
+                    blocking = Some(a);
+                }
+            }
+            for a in 0..len {
+                let i = index[a];
+                u[i] = clamp(u[i] + alpha * d[a], u_min, u_max);
+            }
+            if !u.iter().all(|x| x.is_finite()) {
+                return None;
+            }
+            let Some(b) = blocking else {
+                break;
+            };
+            // Fix the blocking cable and any other free cable that reached a bound.
+            for a in 0..len {
+                let i = index[a];
+                if a == b || u[i] <= u_min || u[i] >= u_max {
+                    u[i] = if d[a] > 0.0 { u_max } else { u_min };
+                    free[i] = false;
+                }
+            }
+        }
     }
 }
 
@@ -1096,6 +1438,9 @@ mod tests {
         [-0.6, 0.8, 0.04],
     ];
 
+    /// Unit force weights, 0.1 m for the moment.
+    const W3: [f64; 3] = [1.0, 1.0, 0.1];
+
     fn residual<const M: usize, const N: usize>(
         j: &[[f64; N]; M],
         w: &[f64; N],
@@ -1111,7 +1456,7 @@ mod tests {
         let u_star = [50.0, 50.0, 50.0, 50.0];
         let w: [f64; 3] =
             core::array::from_fn(|k| -(0..4).map(|i| J4[i][k] * u_star[i]).sum::<f64>());
-        let r = redistribute(&J4, &w, 10.0, 100.0, &mut ActiveSet::new());
+        let r = redistribute(&J4, &w, 10.0, 100.0, &W3, &mut ActiveSet::new());
         assert_eq!(r.status, RedistributionStatus::Solved);
         assert!(residual(&J4, &w, &r.u) < 1e-12);
         assert!(r.u.iter().all(|&u| (10.0..=100.0).contains(&u)));
@@ -1120,7 +1465,7 @@ mod tests {
     #[test]
     fn ten_times_the_load_is_infeasible_and_stays_in_the_box() {
         let w = [0.0, 2000.0, 0.0];
-        let r = redistribute(&J4, &w, 10.0, 100.0, &mut ActiveSet::new());
+        let r = redistribute(&J4, &w, 10.0, 100.0, &W3, &mut ActiveSet::new());
         assert_eq!(r.status, RedistributionStatus::Infeasible);
         assert!(r.u.iter().all(|&u| (10.0..=100.0).contains(&u)));
     }
@@ -1128,10 +1473,17 @@ mod tests {
     #[test]
     fn rank_deficient_or_non_finite_input_is_degenerate() {
         let j = [[1.0, 2.0], [2.0, 4.0], [3.0, 6.0]];
-        let r = redistribute(&j, &[1.0, 1.0], 0.0, 10.0, &mut ActiveSet::new());
+        let r = redistribute(&j, &[1.0, 1.0], 0.0, 10.0, &[1.0; 2], &mut ActiveSet::new());
         assert_eq!(r.status, RedistributionStatus::Degenerate);
         assert_eq!(r.u, [0.0; 3]);
-        let r = redistribute(&J4, &[f64::NAN, 0.0, 0.0], 1.0, 10.0, &mut ActiveSet::new());
+        let r = redistribute(
+            &J4,
+            &[f64::NAN, 0.0, 0.0],
+            1.0,
+            10.0,
+            &W3,
+            &mut ActiveSet::new(),
+        );
         assert_eq!(r.status, RedistributionStatus::Degenerate);
         assert_eq!(r.u, [1.0; 4]);
     }
