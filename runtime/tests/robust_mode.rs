@@ -72,9 +72,9 @@ fn robust_mode_runs_law_c() {
 }
 
 #[test]
-fn robust_mode_tracks_and_survives_the_push_with_u_min_of_6_and_15_n() {
+fn robust_mode_keeps_every_paper_scenario_up_within_the_issue_bounds() {
     for case in CASES {
-        for s in [1, 3, 4] {
+        for s in 1..=4 {
             let name = format!("{case}-s{s}");
             let r = &runs()[&(name.clone(), true)];
             let (x, z, b) = (max_error(r, "x"), max_error(r, "z"), max_error(r, "beta"));
@@ -101,31 +101,21 @@ fn robust_mode_tracks_and_survives_the_push_with_u_min_of_6_and_15_n() {
 fn after_the_push_the_body_returns_within_2_mm_in_3_s_and_stays() {
     // The push is a 1.5 s pulse from 9 s; it is over at 10.5 s.
     for case in CASES {
-        for s in [3, 4] {
+        for s in [2, 3, 4] {
             let name = format!("{case}-s{s}");
             let robust = position_error_after(&runs()[&(name.clone(), true)], 13.5);
             let paper = position_error_after(&runs()[&(name.clone(), false)], 13.5);
             eprintln!("{name}: error after 13.5 s: robust {robust:.3} mm, paper {paper:.2} mm");
-            assert!(robust <= 2.0, "{name}: {robust} mm after the push");
+            // The known miss (scenarios/README.md): with u_min = 0 the lower cables run at
+            // the 2 N slack floor and the tracking error is 2.5–3 mm throughout the second
+            // lap, before and after the push alike.
+            let bound = if s == 2 { 3.5 } else { 2.0 };
+            assert!(robust <= bound, "{name}: {robust} mm after the push");
             assert!(
                 paper > 10.0,
                 "{name}: the paper mode stays off ({paper} mm)"
             );
         }
-    }
-}
-
-/// The known miss: with u_min = 0 the robust mode keeps the lower cables at the slack floor
-/// while tracking, but the push still slackens them and the body sags (scenarios/README.md);
-/// it falls much less far than in the paper mode.
-#[test]
-fn with_u_min_0_the_robust_mode_sags_less_than_half_as_far_as_the_paper_mode() {
-    for case in CASES {
-        let name = format!("{case}-s2");
-        let robust = max_error(&runs()[&(name.clone(), true)], "z");
-        let paper = max_error(&runs()[&(name.clone(), false)], "z");
-        eprintln!("{name}: Z max robust {robust:.1} mm, paper {paper:.1} mm");
-        assert!(robust < 0.5 * paper, "{name}: {robust} vs {paper} mm");
     }
 }
 
