@@ -849,10 +849,20 @@ struct Constant {
 impl Constant {
     fn lines(&self) -> String {
         let mut lines = self.doc.clone();
-        lines.push(format!(
-            "pub const {}: {} = {};",
-            self.name, self.ty, self.value
-        ));
+        let line = format!("pub const {}: {} = {};", self.name, self.ty, self.value);
+        // rustfmt's layout of an array that does not fit on one line: one item per line.
+        match self
+            .value
+            .strip_prefix('[')
+            .and_then(|v| v.strip_suffix(']'))
+        {
+            Some(items) if line.chars().count() > 100 => {
+                lines.push(format!("pub const {}: {} = [", self.name, self.ty));
+                lines.extend(items.split(", ").map(|item| format!("    {item},")));
+                lines.push("];".into());
+            }
+            _ => lines.push(line),
+        }
         lines.join("\n")
     }
 }
