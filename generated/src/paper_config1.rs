@@ -16,6 +16,7 @@
 //! - `fk_step`: 173 ops (add 36, sub 33, mul 81, div 7, sqrt 7, sin 1, cos 1, max 7)
 //! - `velocity`: 164 ops (add 32, sub 27, mul 81, div 7, neg 1, sqrt 7, sin 1, cos 1, max 7)
 //! - `redistribute`: 2787 ops (add 870, sub 173, mul 1049, div 24, neg 79, sqrt 14, abs 24, min 96, max 156, select 302)
+//! - `redistribute_closed_form`: 397 ops (add 80, sub 43, mul 155, div 14, neg 13, sqrt 4, abs 24, min 8, max 45, select 11)
 //! - `law_integral`: 339 ops (add 61, sub 49, mul 137, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 14, select 19)
 //! - `law_terminal`: 317 ops (add 45, sub 47, mul 121, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 17, select 19)
 //! - `law_compliant`: 265 ops (add 47, sub 55, mul 110, div 11, neg 10, sqrt 7, sin 1, cos 1, max 19, select 4)
@@ -3835,6 +3836,437 @@ pub fn redistribute(j: &[[f64; N]; M], w: &[f64; N], u_min: f64, u_max: f64) -> 
     (u, status)
 }
 
+/// Force redistribution for redundancy 1 (eqs. 34–36), closed form, no iteration:
+/// `u = argmin ½‖u‖²` s.t. `−Jᵀu = w`, `u_min ≤ u ≤ u_max`, as `u = u_p + λ* v̂` with
+/// `u_p = −J (JᵀJ)⁻¹ w`, `v̂` the unit null vector of Jᵀ and `λ*` the projection of 0 onto
+/// the interval of λ that the box allows.
+/// Infeasible: the wrench-exact forces with the smallest largest bound violation,
+/// clamped (the controller then calls `redistribute` for the weighted fallback).
+/// Degenerate (J rank-deficient): all `u_min`.
+/// See docs/redistribution.md.
+///
+/// # Arguments
+///
+/// - `j`: J, with l̇ = J q̇
+/// - `w`: the wrench −Jᵀu to realise (N, N·m)
+/// - `u_min`: lower cable-force limit (N)
+/// - `u_max`: upper cable-force limit (N)
+///
+/// # Returns
+///
+/// - `u`: cable forces (N), always finite and in [u_min, u_max]
+/// - `status`: 0 solved, 1 infeasible (fallback), 2 degenerate (all u_min)
+///
+/// Operations: 397 ops (add 80, sub 43, mul 155, div 14, neg 13, sqrt 4, abs 24, min 8, max 45, select 11).
+#[inline]
+pub fn redistribute_closed_form(
+    j: &[[f64; N]; M],
+    w: &[f64; N],
+    u_min: f64,
+    u_max: f64,
+) -> ([f64; M], f64) {
+    let t3 = j[0][1] * j[1][2];
+    let t6 = j[0][2] * j[1][1];
+    let t7 = t3 - t6;
+    let t8 = j[2][0] * t7;
+    let t11 = j[1][1] * j[2][2];
+    let t13 = j[1][2] * j[2][1];
+    let t14 = t11 - t13;
+    let t15 = j[0][0] * t14;
+    let t17 = j[0][1] * j[2][2];
+    let t18 = j[0][2] * j[2][1];
+    let t19 = t17 - t18;
+    let t20 = j[1][0] * t19;
+    let t21 = t15 - t20;
+    let t22 = t8 + t21;
+    let t23 = t22 * t22;
+    let t25 = j[3][0] * t7;
+    let t27 = j[1][1] * j[3][2];
+    let t29 = j[1][2] * j[3][1];
+    let t30 = t27 - t29;
+    let t31 = j[0][0] * t30;
+    let t32 = j[0][1] * j[3][2];
+    let t33 = j[0][2] * j[3][1];
+    let t34 = t32 - t33;
+    let t35 = j[1][0] * t34;
+    let t36 = t31 - t35;
+    let t37 = t25 + t36;
+    let t38 = t37 * t37;
+    let t39 = j[3][0] * t14;
+    let t40 = j[2][1] * j[3][2];
+    let t41 = j[2][2] * j[3][1];
+    let t42 = t40 - t41;
+    let t43 = j[1][0] * t42;
+    let t44 = j[2][0] * t30;
+    let t45 = t43 - t44;
+    let t46 = t39 + t45;
+    let t47 = t46 * t46;
+    let t48 = j[3][0] * t19;
+    let t49 = j[0][0] * t42;
+    let t50 = j[2][0] * t34;
+    let t51 = t49 - t50;
+    let t52 = t48 + t51;
+    let t53 = t52 * t52;
+    let t54 = t47 + t53;
+    let t55 = t38 + t54;
+    let t56 = t23 + t55;
+    let t57 = j[3][2] * j[3][2];
+    let t58 = j[2][2] * j[2][2];
+    let t59 = j[0][2] * j[0][2];
+    let t60 = j[1][2] * j[1][2];
+    let t61 = t59 + t60;
+    let t62 = t58 + t61;
+    let t63 = t57 + t62;
+    let t64 = j[3][0] * j[3][0];
+    let t65 = j[2][0] * j[2][0];
+    let t66 = j[0][0] * j[0][0];
+    let t67 = j[1][0] * j[1][0];
+    let t68 = t66 + t67;
+    let t69 = t65 + t68;
+    let t70 = t64 + t69;
+    let t71 = j[3][1] * j[3][1];
+    let t72 = j[2][1] * j[2][1];
+    let t73 = j[0][1] * j[0][1];
+    let t74 = j[1][1] * j[1][1];
+    let t75 = t73 + t74;
+    let t76 = t72 + t75;
+    let t77 = t71 + t76;
+    let t78 = t70 * t77;
+    let t79 = t63 * t78;
+    let t81 = t79 * 1e-18;
+    let t82 = t56 - t81;
+    let t84 = taut_core::scalar::abs(u_min);
+    let t86 = taut_core::scalar::abs(u_max);
+    let t87 = taut_core::scalar::max(t84, t86);
+    let t89 = t87 * 1e-10;
+    let t91 = u_max - u_min;
+    let t92 = 0.5 * t91;
+    let t93 = -t92;
+    let t95 = taut_core::math::sqrt(t56);
+    let t97 = taut_core::scalar::max(t95, 2.2250738585072014e-308);
+    let t98 = 1.0 / t97;
+    let t99 = t46 * t98;
+    let t101 = j[3][0] * j[3][2];
+    let t102 = j[2][0] * j[2][2];
+    let t103 = j[0][0] * j[0][2];
+    let t104 = j[1][0] * j[1][2];
+    let t105 = t103 + t104;
+    let t106 = t102 + t105;
+    let t107 = t101 + t106;
+    let t108 = taut_core::scalar::max(1e-30, t70);
+    let t109 = taut_core::math::sqrt(t108);
+    let t110 = 1.0 / t109;
+    let t111 = t107 * t110;
+    let t112 = t111 * t111;
+    let t113 = j[3][1] * j[3][2];
+    let t114 = j[2][1] * j[2][2];
+    let t115 = j[0][1] * j[0][2];
+    let t116 = j[1][1] * j[1][2];
+    let t117 = t115 + t116;
+    let t118 = t114 + t117;
+    let t119 = t113 + t118;
+    let t120 = j[3][0] * j[3][1];
+    let t121 = j[2][0] * j[2][1];
+    let t122 = j[0][0] * j[0][1];
+    let t123 = j[1][0] * j[1][1];
+    let t124 = t122 + t123;
+    let t125 = t121 + t124;
+    let t126 = t120 + t125;
+    let t127 = t126 * t110;
+    let t128 = t127 * t111;
+    let t129 = t119 - t128;
+    let t130 = t127 * t127;
+    let t131 = t77 - t130;
+    let t132 = taut_core::scalar::max(1e-30, t131);
+    let t133 = taut_core::math::sqrt(t132);
+    let t134 = 1.0 / t133;
+    let t135 = t129 * t134;
+    let t136 = t135 * t135;
+    let t137 = t112 + t136;
+    let t138 = t63 - t137;
+    let t139 = taut_core::scalar::max(1e-30, t138);
+    let t140 = taut_core::math::sqrt(t139);
+    let t141 = 1.0 / t140;
+    let t144 = w[0] * t110;
+    let t145 = t111 * t144;
+    let t147 = t127 * t144;
+    let t148 = w[1] - t147;
+    let t149 = t134 * t148;
+    let t150 = t135 * t149;
+    let t151 = t145 + t150;
+    let t152 = w[2] - t151;
+    let t153 = t152 * t141;
+    let t154 = t141 * t153;
+    let t155 = j[0][2] * t154;
+    let t156 = t135 * t154;
+    let t157 = t149 - t156;
+    let t158 = t134 * t157;
+    let t159 = t127 * t158;
+    let t160 = t111 * t154;
+    let t161 = t159 + t160;
+    let t162 = t144 - t161;
+    let t163 = t110 * t162;
+    let t164 = j[0][0] * t163;
+    let t165 = j[0][1] * t158;
+    let t166 = t164 + t165;
+    let t167 = t155 + t166;
+    let t168 = u_min + u_max;
+    let t169 = 0.5 * t168;
+    let t170 = t167 + t169;
+    let t171 = -t170;
+    let t172 = taut_core::scalar::select(t99, t171, t170);
+    let t173 = t172 - t92;
+    let t174 = t52 * t98;
+    let t175 = taut_core::scalar::abs(t174);
+    let t176 = t173 * t175;
+    let t177 = taut_core::scalar::abs(t99);
+    let t178 = -t174;
+    let t179 = j[1][2] * t154;
+    let t180 = j[1][0] * t163;
+    let t181 = j[1][1] * t158;
+    let t182 = t180 + t181;
+    let t183 = t179 + t182;
+    let t184 = t183 + t169;
+    let t185 = -t184;
+    let t186 = taut_core::scalar::select(t178, t185, t184);
+    let t187 = t92 + t186;
+    let t188 = t177 * t187;
+    let t189 = t176 - t188;
+    let t191 = t177 + t175;
+    let t192 = taut_core::scalar::max(1e-12, t191);
+    let t193 = 1.0 / t192;
+    let t194 = t189 * t193;
+    let t195 = taut_core::scalar::max(t93, t194);
+    let t196 = t37 * t98;
+    let t197 = taut_core::scalar::abs(t196);
+    let t198 = t173 * t197;
+    let t199 = j[2][2] * t154;
+    let t200 = j[2][0] * t163;
+    let t201 = j[2][1] * t158;
+    let t202 = t200 + t201;
+    let t203 = t199 + t202;
+    let t204 = t203 + t169;
+    let t205 = -t204;
+    let t206 = taut_core::scalar::select(t196, t205, t204);
+    let t207 = t92 + t206;
+    let t208 = t177 * t207;
+    let t209 = t198 - t208;
+    let t210 = t177 + t197;
+    let t211 = taut_core::scalar::max(1e-12, t210);
+    let t212 = 1.0 / t211;
+    let t213 = t209 * t212;
+    let t214 = taut_core::scalar::max(t195, t213);
+    let t215 = t22 * t98;
+    let t216 = taut_core::scalar::abs(t215);
+    let t217 = t173 * t216;
+    let t218 = -t215;
+    let t219 = j[3][2] * t154;
+    let t220 = j[3][0] * t163;
+    let t221 = j[3][1] * t158;
+    let t222 = t220 + t221;
+    let t223 = t219 + t222;
+    let t224 = t223 + t169;
+    let t225 = -t224;
+    let t226 = taut_core::scalar::select(t218, t225, t224);
+    let t227 = t92 + t226;
+    let t228 = t177 * t227;
+    let t229 = t217 - t228;
+    let t230 = t177 + t216;
+    let t231 = taut_core::scalar::max(1e-12, t230);
+    let t232 = 1.0 / t231;
+    let t233 = t229 * t232;
+    let t234 = taut_core::scalar::max(t214, t233);
+    let t235 = t186 - t92;
+    let t236 = t177 * t235;
+    let t237 = t92 + t172;
+    let t238 = t237 * t175;
+    let t239 = t236 - t238;
+    let t240 = t193 * t239;
+    let t241 = taut_core::scalar::max(t234, t240);
+    let t242 = t235 * t197;
+    let t243 = t175 * t207;
+    let t244 = t242 - t243;
+    let t245 = t175 + t197;
+    let t246 = taut_core::scalar::max(1e-12, t245);
+    let t247 = 1.0 / t246;
+    let t248 = t244 * t247;
+    let t249 = taut_core::scalar::max(t241, t248);
+    let t250 = t235 * t216;
+    let t251 = t175 * t227;
+    let t252 = t250 - t251;
+    let t253 = t175 + t216;
+    let t254 = taut_core::scalar::max(1e-12, t253);
+    let t255 = 1.0 / t254;
+    let t256 = t252 * t255;
+    let t257 = taut_core::scalar::max(t249, t256);
+    let t258 = t206 - t92;
+    let t259 = t177 * t258;
+    let t260 = t237 * t197;
+    let t261 = t259 - t260;
+    let t262 = t212 * t261;
+    let t263 = taut_core::scalar::max(t257, t262);
+    let t264 = t175 * t258;
+    let t265 = t187 * t197;
+    let t266 = t264 - t265;
+    let t267 = t247 * t266;
+    let t268 = taut_core::scalar::max(t263, t267);
+    let t269 = t258 * t216;
+    let t270 = t197 * t227;
+    let t271 = t269 - t270;
+    let t272 = t197 + t216;
+    let t273 = taut_core::scalar::max(1e-12, t272);
+    let t274 = 1.0 / t273;
+    let t275 = t271 * t274;
+    let t276 = taut_core::scalar::max(t268, t275);
+    let t277 = t226 - t92;
+    let t278 = t177 * t277;
+    let t279 = t237 * t216;
+    let t280 = t278 - t279;
+    let t281 = t232 * t280;
+    let t282 = taut_core::scalar::max(t276, t281);
+    let t283 = t175 * t277;
+    let t284 = t187 * t216;
+    let t285 = t283 - t284;
+    let t286 = t255 * t285;
+    let t287 = taut_core::scalar::max(t282, t286);
+    let t288 = t197 * t277;
+    let t289 = t207 * t216;
+    let t290 = t288 - t289;
+    let t291 = t274 * t290;
+    let t292 = taut_core::scalar::max(t287, t291);
+    let t293 = t89 - t292;
+    let t295 = taut_core::scalar::abs(w[0]);
+    let t296 = taut_core::scalar::max(0.0, t295);
+    let t297 = taut_core::scalar::abs(w[1]);
+    let t298 = taut_core::scalar::max(t296, t297);
+    let t299 = taut_core::scalar::abs(w[2]);
+    let t300 = taut_core::scalar::max(t298, t299);
+    let t301 = taut_core::scalar::abs(j[3][0]);
+    let t302 = taut_core::scalar::abs(j[2][0]);
+    let t303 = taut_core::scalar::abs(j[0][0]);
+    let t304 = taut_core::scalar::abs(j[1][0]);
+    let t305 = t303 + t304;
+    let t306 = t302 + t305;
+    let t307 = t301 + t306;
+    let t308 = taut_core::scalar::max(0.0, t307);
+    let t309 = taut_core::scalar::abs(j[3][1]);
+    let t310 = taut_core::scalar::abs(j[2][1]);
+    let t311 = taut_core::scalar::abs(j[0][1]);
+    let t312 = taut_core::scalar::abs(j[1][1]);
+    let t313 = t311 + t312;
+    let t314 = t310 + t313;
+    let t315 = t309 + t314;
+    let t316 = taut_core::scalar::max(t308, t315);
+    let t317 = taut_core::scalar::abs(j[3][2]);
+    let t318 = taut_core::scalar::abs(j[2][2]);
+    let t319 = taut_core::scalar::abs(j[0][2]);
+    let t320 = taut_core::scalar::abs(j[1][2]);
+    let t321 = t319 + t320;
+    let t322 = t318 + t321;
+    let t323 = t317 + t322;
+    let t324 = taut_core::scalar::max(t316, t323);
+    let t325 = t87 * t324;
+    let t326 = t300 + t325;
+    let t328 = t326 * 1e-9;
+    let t329 = taut_core::scalar::max(1e-12, t177);
+    let t330 = 1.0 / t329;
+    let t331 = taut_core::scalar::max(0.0, t292);
+    let t332 = t331 - t173;
+    let t333 = t330 * t332;
+    let t334 = taut_core::scalar::max(1e-12, t175);
+    let t335 = 1.0 / t334;
+    let t336 = t331 - t235;
+    let t337 = t335 * t336;
+    let t338 = taut_core::scalar::min(t333, t337);
+    let t339 = taut_core::scalar::max(1e-12, t197);
+    let t340 = 1.0 / t339;
+    let t341 = t331 - t258;
+    let t342 = t340 * t341;
+    let t343 = taut_core::scalar::min(t338, t342);
+    let t344 = taut_core::scalar::max(1e-12, t216);
+    let t345 = 1.0 / t344;
+    let t346 = t331 - t277;
+    let t347 = t345 * t346;
+    let t348 = taut_core::scalar::min(t343, t347);
+    let t349 = t237 + t331;
+    let t350 = t349 * t330;
+    let t351 = -t350;
+    let t352 = t187 + t331;
+    let t353 = t352 * t335;
+    let t354 = -t353;
+    let t355 = taut_core::scalar::max(t351, t354);
+    let t356 = t207 + t331;
+    let t357 = t356 * t340;
+    let t358 = -t357;
+    let t359 = taut_core::scalar::max(t355, t358);
+    let t360 = t227 + t331;
+    let t361 = t360 * t345;
+    let t362 = -t361;
+    let t363 = taut_core::scalar::max(t359, t362);
+    let t364 = taut_core::scalar::max(0.0, t363);
+    let t365 = taut_core::scalar::min(t348, t364);
+    let t366 = t215 * t365;
+    let t367 = t223 + t366;
+    let t368 = -t367;
+    let t369 = taut_core::scalar::max(u_min, t368);
+    let t370 = taut_core::scalar::min(u_max, t369);
+    let t371 = j[3][0] * t370;
+    let t372 = t196 * t365;
+    let t373 = t372 - t203;
+    let t374 = taut_core::scalar::max(u_min, t373);
+    let t375 = taut_core::scalar::min(u_max, t374);
+    let t376 = j[2][0] * t375;
+    let t377 = t99 * t365;
+    let t378 = t377 - t167;
+    let t379 = taut_core::scalar::max(u_min, t378);
+    let t380 = taut_core::scalar::min(u_max, t379);
+    let t381 = j[0][0] * t380;
+    let t382 = t174 * t365;
+    let t383 = t183 + t382;
+    let t384 = -t383;
+    let t385 = taut_core::scalar::max(u_min, t384);
+    let t386 = taut_core::scalar::min(u_max, t385);
+    let t387 = j[1][0] * t386;
+    let t388 = t381 + t387;
+    let t389 = t376 + t388;
+    let t390 = t371 + t389;
+    let t391 = w[0] + t390;
+    let t392 = taut_core::scalar::abs(t391);
+    let t393 = taut_core::scalar::max(0.0, t392);
+    let t394 = j[3][1] * t370;
+    let t395 = j[2][1] * t375;
+    let t396 = j[0][1] * t380;
+    let t397 = j[1][1] * t386;
+    let t398 = t396 + t397;
+    let t399 = t395 + t398;
+    let t400 = t394 + t399;
+    let t401 = w[1] + t400;
+    let t402 = taut_core::scalar::abs(t401);
+    let t403 = taut_core::scalar::max(t393, t402);
+    let t404 = j[3][2] * t370;
+    let t405 = j[2][2] * t375;
+    let t406 = j[0][2] * t380;
+    let t407 = j[1][2] * t386;
+    let t408 = t406 + t407;
+    let t409 = t405 + t408;
+    let t410 = t404 + t409;
+    let t411 = w[2] + t410;
+    let t412 = taut_core::scalar::abs(t411);
+    let t413 = taut_core::scalar::max(t403, t412);
+    let t414 = t328 - t413;
+    let t416 = taut_core::scalar::select(t414, 0.0, 2.0);
+    let t417 = taut_core::scalar::select(t293, t416, 1.0);
+    let t418 = taut_core::scalar::select(t82, t417, 2.0);
+    let t420 = t418 + (-1.5);
+    let t421 = taut_core::scalar::select(t420, u_min, t380);
+    let t422 = taut_core::scalar::select(t420, u_min, t386);
+    let t423 = taut_core::scalar::select(t420, u_min, t375);
+    let t424 = taut_core::scalar::select(t420, u_min, t370);
+    let u = [t421, t422, t423, t424];
+    let status = t418;
+    (u, status)
+}
+
 /// One cycle of the extended-state observer (eq. 14) and tracking law B (eqs. 23–33).
 /// ū is updated by backward Euler on its stiff linear part, stable for any gains.
 ///
@@ -5542,9 +5974,14 @@ impl Controller {
         self.pose
     }
 
-    /// Eq. (34–36) by the closed form for redundancy 1.
+    /// Eq. (34–36) by the closed form for redundancy 1; the weighted fallback (the full
+    /// `redistribute`, ten times the operations) only when the closed form says infeasible.
     fn redistribute(&mut self, j: &[[f64; N]; M], w: &[f64; N]) -> ([f64; M], u8) {
-        let (u, status) = redistribute(j, w, self.params.u_min, self.params.u_max);
+        let (u_min, u_max) = (self.params.u_min, self.params.u_max);
+        let (mut u, status) = redistribute_closed_form(j, w, u_min, u_max);
+        if status > 0.5 && status < 1.5 {
+            u = redistribute(j, w, u_min, u_max).0;
+        }
         // Status codes 0, 1, 2 (solved, infeasible, degenerate).
         let code = if status < 0.5 {
             0

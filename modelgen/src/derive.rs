@@ -527,6 +527,7 @@ pub fn robot_code(robot: &Robot, source: &str) -> Result<RobotCode, IrError> {
             m,
             &robot.redistribution_weights(),
         )?);
+        functions.push(crate::solver::closed_form_function(n, m)?);
     }
 
     // The controller's parts (crate::control): observer and laws, drive layer, cable rates.

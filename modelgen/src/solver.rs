@@ -89,6 +89,27 @@ pub fn fallback_candidates(m: usize, n: usize) -> usize {
 /// # Panics
 /// If `m != n + 1`, `n == 0` or `weights` does not have n entries.
 pub fn redistribution_function(n: usize, m: usize, weights: &[f64]) -> Result<Function, IrError> {
+    redistribution(n, m, weights, true)
+}
+
+/// `redistribute_closed_form(j, w, u_min, u_max) -> (u, status)`: [`redistribution_function`]
+/// without the weighted fallback — the same status, and for infeasible problems the clamped
+/// wrench-exact compromise of step 5. A tenth of the operations: the generated Rust
+/// controller calls it every cycle and the full `redistribute` only when it says
+/// infeasible (same results, bit for bit).
+///
+/// # Panics
+/// As [`redistribution_function`].
+pub fn closed_form_function(n: usize, m: usize) -> Result<Function, IrError> {
+    redistribution(n, m, &vec![1.0; n], false)
+}
+
+fn redistribution(
+    n: usize,
+    m: usize,
+    weights: &[f64],
+    with_fallback: bool,
+) -> Result<Function, IrError> {
     assert!(
         n >= 1 && m == n + 1,
         "the closed form needs redundancy 1 (n = {n}, m = {m})"
@@ -116,7 +137,7 @@ pub fn redistribution_function(n: usize, m: usize, weights: &[f64]) -> Result<Fu
     let w: Vec<Expr> = (0..n).map(|k| g.var(&format!("w[{k}]"))).collect();
     let u_min = g.var("u_min");
     let u_max = g.var("u_max");
-    let (u, status) = closed_form(&mut g, &j, &w, u_min, u_max, weights);
+    let (u, status) = closed_form(&mut g, &j, &w, u_min, u_max, weights, with_fallback);
 
     let mut inputs: Vec<Expr> = j.iter().flatten().copied().collect();
     inputs.extend(&w);
@@ -124,7 +145,13 @@ pub fn redistribution_function(n: usize, m: usize, weights: &[f64]) -> Result<Fu
     let mut outputs: Vec<(String, Expr)> = u_param.element_names().into_iter().zip(u).collect();
     outputs.push(("status".into(), status));
     let program = Program::schedule(&g, &inputs, &outputs)?;
-    let fallback_doc = if fallback_candidates(m, n) <= MAX_FALLBACK_CANDIDATES {
+    let fallback_doc = if !with_fallback {
+        [
+            "Infeasible: the wrench-exact forces with the smallest largest bound violation,",
+            "clamped (the controller then calls `redistribute` for the weighted fallback).",
+            "Degenerate (J rank-deficient): all `u_min`.",
+        ]
+    } else if fallback_candidates(m, n) <= MAX_FALLBACK_CANDIDATES {
         [
             "Infeasible: the box point minimising the weighted wrench error `‖W (Jᵀu + w)‖`",
             "(W = REDISTRIBUTION_WEIGHTS, baked in), least norm among the minimisers.",
@@ -138,7 +165,12 @@ pub fn redistribution_function(n: usize, m: usize, weights: &[f64]) -> Result<Fu
         ]
     };
     Ok(Function {
-        name: "redistribute".into(),
+        name: if with_fallback {
+            "redistribute"
+        } else {
+            "redistribute_closed_form"
+        }
+        .into(),
         doc: vec![
             "Force redistribution for redundancy 1 (eqs. 34–36), closed form, no iteration:".into(),
             "`u = argmin ½‖u‖²` s.t. `−Jᵀu = w`, `u_min ≤ u ≤ u_max`, as `u = u_p + λ* v̂` with".into(),
@@ -163,6 +195,7 @@ fn closed_form(
     u_min: Expr,
     u_max: Expr,
     weights: &[f64],
+    with_fallback: bool,
 ) -> (Vec<Expr>, Expr) {
     let (m, n) = (j.len(), w.len());
     let zero = g.zero();
@@ -178,7 +211,7 @@ fn closed_form(
     // Above MAX_FALLBACK_CANDIDATES (spatial-7: 2172 candidates, 1.7·10⁵ operations) the
     // enumeration is not printed and the fallback stays the clamped wrench-exact compromise
     // of step 5 (docs/redistribution.md, "What is left").
-    let fallback = if fallback_candidates(m, n) <= MAX_FALLBACK_CANDIDATES {
+    let fallback = if with_fallback && fallback_candidates(m, n) <= MAX_FALLBACK_CANDIDATES {
         let achieved = weighted_least_squares(g, j, w, u_min, u_max, weights);
         least_norm(g, j, &achieved, u_min, u_max).clamped
     } else {

@@ -96,10 +96,11 @@ fn the_scenarios_force_limits_reach_the_controller() {
 
 /// Configuration 2 standing at home: with the encoder lengths corrected for stretch by the
 /// load cells (the default) the loop holds the body; without the correction the forward
-/// kinematics reads the tension changes the load-cell noise causes as motion and the loop
-/// diverges within a few seconds (docs/decisions/0002-stretch-compensation.md).
+/// kinematics reads the tension changes the load-cell noise causes as motion; before the
+/// weighted redistribution fallback the loop then diverged within a few seconds
+/// (docs/decisions/0002-stretch-compensation.md), now it stays up, less precisely.
 #[test]
-fn configuration_2_holds_at_home_only_with_stretch_compensation() {
+fn configuration_2_holds_at_home_better_with_stretch_compensation() {
     let mut sc = Scenario::load(&scenario_path("config2-circle-s1")).unwrap();
     sc.trajectory = taut_runtime::trajectory::Trajectory::hold(sc.robot.home);
     sc.duration = 5.0;
@@ -122,8 +123,19 @@ fn configuration_2_holds_at_home_only_with_stretch_compensation() {
          {} slack and {} infeasible cycles",
         r.events.slack_cycles, r.events.infeasible_cycles
     );
+    // Before the weighted redistribution fallback this diverged (z > 10 mm, decision
+    // 0002): the fallback that gave up lift let the body fall. With the weighted fallback
+    // (docs/redistribution.md) the pose error of the uncorrected encoders still costs
+    // infeasible cycles but the body stays up.
     assert!(
-        z > 10.0 && r.events.infeasible_cycles > 0,
-        "without the correction the loop was expected to diverge: z max {z} mm"
+        z > m_with_correction(&sc) && z < 10.0,
+        "without the correction: z max {z} mm"
     );
+}
+
+/// Z max of the same run with the stretch compensation on.
+fn m_with_correction(sc: &Scenario) -> f64 {
+    let mut sc = sc.clone();
+    sc.sensing.stretch_compensation = true;
+    run(&sc).unwrap().metrics.error("z").unwrap().max_abs
 }

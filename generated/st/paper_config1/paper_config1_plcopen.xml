@@ -17,6 +17,7 @@ Operations per function block:
 - FB_FkStep: 173 ops (add 36, sub 33, mul 81, div 7, sqrt 7, sin 1, cos 1, max 7)
 - FB_Velocity: 164 ops (add 32, sub 27, mul 81, div 7, neg 1, sqrt 7, sin 1, cos 1, max 7)
 - FB_Redistribute: 2787 ops (add 870, sub 173, mul 1049, div 24, neg 79, sqrt 14, abs 24, min 96, max 156, select 302)
+- FB_RedistributeClosedForm: 397 ops (add 80, sub 43, mul 155, div 14, neg 13, sqrt 4, abs 24, min 8, max 45, select 11)
 - FB_LawIntegral: 339 ops (add 61, sub 49, mul 137, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 14, select 19)
 - FB_LawTerminal: 317 ops (add 45, sub 47, mul 121, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 17, select 19)
 - FB_LawCompliant: 265 ops (add 47, sub 55, mul 110, div 11, neg 10, sqrt 7, sin 1, cos 1, max 19, select 4)
@@ -9431,6 +9432,1002 @@ Divisions by a variable: 24, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
+      <pou name="FB_RedistributeClosedForm" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="aJ">
+              <type>
+                <array>
+                  <dimension lower="1" upper="4" />
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">j: J, with l̇ = J q̇</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aW">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">w: the wrench −Jᵀu to realise (N, N·m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fUMin">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_min: lower cable-force limit (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fUMax">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_max: upper cable-force limit (N)</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="aU">
+              <type>
+                <array>
+                  <dimension lower="1" upper="4" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u: cable forces (N), always finite and in [u_min, u_max]</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fStatus">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">status: 0 solved, 1 infeasible (fallback), 2 degenerate (all u_min)</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <tempVars>
+            <variable name="fT3"><type><LREAL /></type></variable>
+            <variable name="fT6"><type><LREAL /></type></variable>
+            <variable name="fT7"><type><LREAL /></type></variable>
+            <variable name="fT8"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT13"><type><LREAL /></type></variable>
+            <variable name="fT14"><type><LREAL /></type></variable>
+            <variable name="fT15"><type><LREAL /></type></variable>
+            <variable name="fT17"><type><LREAL /></type></variable>
+            <variable name="fT18"><type><LREAL /></type></variable>
+            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT21"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT25"><type><LREAL /></type></variable>
+            <variable name="fT27"><type><LREAL /></type></variable>
+            <variable name="fT29"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
+            <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT32"><type><LREAL /></type></variable>
+            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
+            <variable name="fT35"><type><LREAL /></type></variable>
+            <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT37"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT40"><type><LREAL /></type></variable>
+            <variable name="fT41"><type><LREAL /></type></variable>
+            <variable name="fT42"><type><LREAL /></type></variable>
+            <variable name="fT43"><type><LREAL /></type></variable>
+            <variable name="fT44"><type><LREAL /></type></variable>
+            <variable name="fT45"><type><LREAL /></type></variable>
+            <variable name="fT46"><type><LREAL /></type></variable>
+            <variable name="fT47"><type><LREAL /></type></variable>
+            <variable name="fT48"><type><LREAL /></type></variable>
+            <variable name="fT49"><type><LREAL /></type></variable>
+            <variable name="fT50"><type><LREAL /></type></variable>
+            <variable name="fT51"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT54"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
+            <variable name="fT56"><type><LREAL /></type></variable>
+            <variable name="fT57"><type><LREAL /></type></variable>
+            <variable name="fT58"><type><LREAL /></type></variable>
+            <variable name="fT59"><type><LREAL /></type></variable>
+            <variable name="fT60"><type><LREAL /></type></variable>
+            <variable name="fT61"><type><LREAL /></type></variable>
+            <variable name="fT62"><type><LREAL /></type></variable>
+            <variable name="fT63"><type><LREAL /></type></variable>
+            <variable name="fT64"><type><LREAL /></type></variable>
+            <variable name="fT65"><type><LREAL /></type></variable>
+            <variable name="fT66"><type><LREAL /></type></variable>
+            <variable name="fT67"><type><LREAL /></type></variable>
+            <variable name="fT68"><type><LREAL /></type></variable>
+            <variable name="fT69"><type><LREAL /></type></variable>
+            <variable name="fT70"><type><LREAL /></type></variable>
+            <variable name="fT71"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
+            <variable name="fT75"><type><LREAL /></type></variable>
+            <variable name="fT76"><type><LREAL /></type></variable>
+            <variable name="fT77"><type><LREAL /></type></variable>
+            <variable name="fT78"><type><LREAL /></type></variable>
+            <variable name="fT79"><type><LREAL /></type></variable>
+            <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT86"><type><LREAL /></type></variable>
+            <variable name="fT87"><type><LREAL /></type></variable>
+            <variable name="fT89"><type><LREAL /></type></variable>
+            <variable name="fT91"><type><LREAL /></type></variable>
+            <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT102"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
+            <variable name="fT104"><type><LREAL /></type></variable>
+            <variable name="fT105"><type><LREAL /></type></variable>
+            <variable name="fT106"><type><LREAL /></type></variable>
+            <variable name="fT107"><type><LREAL /></type></variable>
+            <variable name="fT108"><type><LREAL /></type></variable>
+            <variable name="fT109"><type><LREAL /></type></variable>
+            <variable name="fT110"><type><LREAL /></type></variable>
+            <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT122"><type><LREAL /></type></variable>
+            <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT124"><type><LREAL /></type></variable>
+            <variable name="fT125"><type><LREAL /></type></variable>
+            <variable name="fT126"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT128"><type><LREAL /></type></variable>
+            <variable name="fT129"><type><LREAL /></type></variable>
+            <variable name="fT130"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT137"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
+            <variable name="fT139"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT148"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT150"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT168"><type><LREAL /></type></variable>
+            <variable name="fT169"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
+            <variable name="fT171"><type><LREAL /></type></variable>
+            <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT177"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT185"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT188"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT201"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT203"><type><LREAL /></type></variable>
+            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT207"><type><LREAL /></type></variable>
+            <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT209"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT216"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
+            <variable name="fT233"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT235"><type><LREAL /></type></variable>
+            <variable name="fT236"><type><LREAL /></type></variable>
+            <variable name="fT237"><type><LREAL /></type></variable>
+            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT239"><type><LREAL /></type></variable>
+            <variable name="fT240"><type><LREAL /></type></variable>
+            <variable name="fT241"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT255"><type><LREAL /></type></variable>
+            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT257"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT259"><type><LREAL /></type></variable>
+            <variable name="fT260"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT264"><type><LREAL /></type></variable>
+            <variable name="fT265"><type><LREAL /></type></variable>
+            <variable name="fT266"><type><LREAL /></type></variable>
+            <variable name="fT267"><type><LREAL /></type></variable>
+            <variable name="fT268"><type><LREAL /></type></variable>
+            <variable name="fT269"><type><LREAL /></type></variable>
+            <variable name="fT270"><type><LREAL /></type></variable>
+            <variable name="fT271"><type><LREAL /></type></variable>
+            <variable name="fT272"><type><LREAL /></type></variable>
+            <variable name="fT273"><type><LREAL /></type></variable>
+            <variable name="fT274"><type><LREAL /></type></variable>
+            <variable name="fT275"><type><LREAL /></type></variable>
+            <variable name="fT276"><type><LREAL /></type></variable>
+            <variable name="fT277"><type><LREAL /></type></variable>
+            <variable name="fT278"><type><LREAL /></type></variable>
+            <variable name="fT279"><type><LREAL /></type></variable>
+            <variable name="fT280"><type><LREAL /></type></variable>
+            <variable name="fT281"><type><LREAL /></type></variable>
+            <variable name="fT282"><type><LREAL /></type></variable>
+            <variable name="fT283"><type><LREAL /></type></variable>
+            <variable name="fT284"><type><LREAL /></type></variable>
+            <variable name="fT285"><type><LREAL /></type></variable>
+            <variable name="fT286"><type><LREAL /></type></variable>
+            <variable name="fT287"><type><LREAL /></type></variable>
+            <variable name="fT288"><type><LREAL /></type></variable>
+            <variable name="fT289"><type><LREAL /></type></variable>
+            <variable name="fT290"><type><LREAL /></type></variable>
+            <variable name="fT291"><type><LREAL /></type></variable>
+            <variable name="fT292"><type><LREAL /></type></variable>
+            <variable name="fT293"><type><LREAL /></type></variable>
+            <variable name="fT295"><type><LREAL /></type></variable>
+            <variable name="fT296"><type><LREAL /></type></variable>
+            <variable name="fT297"><type><LREAL /></type></variable>
+            <variable name="fT298"><type><LREAL /></type></variable>
+            <variable name="fT299"><type><LREAL /></type></variable>
+            <variable name="fT300"><type><LREAL /></type></variable>
+            <variable name="fT301"><type><LREAL /></type></variable>
+            <variable name="fT302"><type><LREAL /></type></variable>
+            <variable name="fT303"><type><LREAL /></type></variable>
+            <variable name="fT304"><type><LREAL /></type></variable>
+            <variable name="fT305"><type><LREAL /></type></variable>
+            <variable name="fT306"><type><LREAL /></type></variable>
+            <variable name="fT307"><type><LREAL /></type></variable>
+            <variable name="fT308"><type><LREAL /></type></variable>
+            <variable name="fT309"><type><LREAL /></type></variable>
+            <variable name="fT310"><type><LREAL /></type></variable>
+            <variable name="fT311"><type><LREAL /></type></variable>
+            <variable name="fT312"><type><LREAL /></type></variable>
+            <variable name="fT313"><type><LREAL /></type></variable>
+            <variable name="fT314"><type><LREAL /></type></variable>
+            <variable name="fT315"><type><LREAL /></type></variable>
+            <variable name="fT316"><type><LREAL /></type></variable>
+            <variable name="fT317"><type><LREAL /></type></variable>
+            <variable name="fT318"><type><LREAL /></type></variable>
+            <variable name="fT319"><type><LREAL /></type></variable>
+            <variable name="fT320"><type><LREAL /></type></variable>
+            <variable name="fT321"><type><LREAL /></type></variable>
+            <variable name="fT322"><type><LREAL /></type></variable>
+            <variable name="fT323"><type><LREAL /></type></variable>
+            <variable name="fT324"><type><LREAL /></type></variable>
+            <variable name="fT325"><type><LREAL /></type></variable>
+            <variable name="fT326"><type><LREAL /></type></variable>
+            <variable name="fT328"><type><LREAL /></type></variable>
+            <variable name="fT329"><type><LREAL /></type></variable>
+            <variable name="fT330"><type><LREAL /></type></variable>
+            <variable name="fT331"><type><LREAL /></type></variable>
+            <variable name="fT332"><type><LREAL /></type></variable>
+            <variable name="fT333"><type><LREAL /></type></variable>
+            <variable name="fT334"><type><LREAL /></type></variable>
+            <variable name="fT335"><type><LREAL /></type></variable>
+            <variable name="fT336"><type><LREAL /></type></variable>
+            <variable name="fT337"><type><LREAL /></type></variable>
+            <variable name="fT338"><type><LREAL /></type></variable>
+            <variable name="fT339"><type><LREAL /></type></variable>
+            <variable name="fT340"><type><LREAL /></type></variable>
+            <variable name="fT341"><type><LREAL /></type></variable>
+            <variable name="fT342"><type><LREAL /></type></variable>
+            <variable name="fT343"><type><LREAL /></type></variable>
+            <variable name="fT344"><type><LREAL /></type></variable>
+            <variable name="fT345"><type><LREAL /></type></variable>
+            <variable name="fT346"><type><LREAL /></type></variable>
+            <variable name="fT347"><type><LREAL /></type></variable>
+            <variable name="fT348"><type><LREAL /></type></variable>
+            <variable name="fT349"><type><LREAL /></type></variable>
+            <variable name="fT350"><type><LREAL /></type></variable>
+            <variable name="fT351"><type><LREAL /></type></variable>
+            <variable name="fT352"><type><LREAL /></type></variable>
+            <variable name="fT353"><type><LREAL /></type></variable>
+            <variable name="fT354"><type><LREAL /></type></variable>
+            <variable name="fT355"><type><LREAL /></type></variable>
+            <variable name="fT356"><type><LREAL /></type></variable>
+            <variable name="fT357"><type><LREAL /></type></variable>
+            <variable name="fT358"><type><LREAL /></type></variable>
+            <variable name="fT359"><type><LREAL /></type></variable>
+            <variable name="fT360"><type><LREAL /></type></variable>
+            <variable name="fT361"><type><LREAL /></type></variable>
+            <variable name="fT362"><type><LREAL /></type></variable>
+            <variable name="fT363"><type><LREAL /></type></variable>
+            <variable name="fT364"><type><LREAL /></type></variable>
+            <variable name="fT365"><type><LREAL /></type></variable>
+            <variable name="fT366"><type><LREAL /></type></variable>
+            <variable name="fT367"><type><LREAL /></type></variable>
+            <variable name="fT368"><type><LREAL /></type></variable>
+            <variable name="fT369"><type><LREAL /></type></variable>
+            <variable name="fT370"><type><LREAL /></type></variable>
+            <variable name="fT371"><type><LREAL /></type></variable>
+            <variable name="fT372"><type><LREAL /></type></variable>
+            <variable name="fT373"><type><LREAL /></type></variable>
+            <variable name="fT374"><type><LREAL /></type></variable>
+            <variable name="fT375"><type><LREAL /></type></variable>
+            <variable name="fT376"><type><LREAL /></type></variable>
+            <variable name="fT377"><type><LREAL /></type></variable>
+            <variable name="fT378"><type><LREAL /></type></variable>
+            <variable name="fT379"><type><LREAL /></type></variable>
+            <variable name="fT380"><type><LREAL /></type></variable>
+            <variable name="fT381"><type><LREAL /></type></variable>
+            <variable name="fT382"><type><LREAL /></type></variable>
+            <variable name="fT383"><type><LREAL /></type></variable>
+            <variable name="fT384"><type><LREAL /></type></variable>
+            <variable name="fT385"><type><LREAL /></type></variable>
+            <variable name="fT386"><type><LREAL /></type></variable>
+            <variable name="fT387"><type><LREAL /></type></variable>
+            <variable name="fT388"><type><LREAL /></type></variable>
+            <variable name="fT389"><type><LREAL /></type></variable>
+            <variable name="fT390"><type><LREAL /></type></variable>
+            <variable name="fT391"><type><LREAL /></type></variable>
+            <variable name="fT392"><type><LREAL /></type></variable>
+            <variable name="fT393"><type><LREAL /></type></variable>
+            <variable name="fT394"><type><LREAL /></type></variable>
+            <variable name="fT395"><type><LREAL /></type></variable>
+            <variable name="fT396"><type><LREAL /></type></variable>
+            <variable name="fT397"><type><LREAL /></type></variable>
+            <variable name="fT398"><type><LREAL /></type></variable>
+            <variable name="fT399"><type><LREAL /></type></variable>
+            <variable name="fT400"><type><LREAL /></type></variable>
+            <variable name="fT401"><type><LREAL /></type></variable>
+            <variable name="fT402"><type><LREAL /></type></variable>
+            <variable name="fT403"><type><LREAL /></type></variable>
+            <variable name="fT404"><type><LREAL /></type></variable>
+            <variable name="fT405"><type><LREAL /></type></variable>
+            <variable name="fT406"><type><LREAL /></type></variable>
+            <variable name="fT407"><type><LREAL /></type></variable>
+            <variable name="fT408"><type><LREAL /></type></variable>
+            <variable name="fT409"><type><LREAL /></type></variable>
+            <variable name="fT410"><type><LREAL /></type></variable>
+            <variable name="fT411"><type><LREAL /></type></variable>
+            <variable name="fT412"><type><LREAL /></type></variable>
+            <variable name="fT413"><type><LREAL /></type></variable>
+            <variable name="fT414"><type><LREAL /></type></variable>
+            <variable name="fT416"><type><LREAL /></type></variable>
+            <variable name="fT417"><type><LREAL /></type></variable>
+            <variable name="fT418"><type><LREAL /></type></variable>
+            <variable name="fT420"><type><LREAL /></type></variable>
+            <variable name="fT421"><type><LREAL /></type></variable>
+            <variable name="fT422"><type><LREAL /></type></variable>
+            <variable name="fT423"><type><LREAL /></type></variable>
+            <variable name="fT424"><type><LREAL /></type></variable>
+          </tempVars>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT3 := aJ[1, 2] * aJ[2, 3];
+fT6 := aJ[1, 3] * aJ[2, 2];
+fT7 := fT3 - fT6;
+fT8 := aJ[3, 1] * fT7;
+fT11 := aJ[2, 2] * aJ[3, 3];
+fT13 := aJ[2, 3] * aJ[3, 2];
+fT14 := fT11 - fT13;
+fT15 := aJ[1, 1] * fT14;
+fT17 := aJ[1, 2] * aJ[3, 3];
+fT18 := aJ[1, 3] * aJ[3, 2];
+fT19 := fT17 - fT18;
+fT20 := aJ[2, 1] * fT19;
+fT21 := fT15 - fT20;
+fT22 := fT8 + fT21;
+fT23 := fT22 * fT22;
+fT25 := aJ[4, 1] * fT7;
+fT27 := aJ[2, 2] * aJ[4, 3];
+fT29 := aJ[2, 3] * aJ[4, 2];
+fT30 := fT27 - fT29;
+fT31 := aJ[1, 1] * fT30;
+fT32 := aJ[1, 2] * aJ[4, 3];
+fT33 := aJ[1, 3] * aJ[4, 2];
+fT34 := fT32 - fT33;
+fT35 := aJ[2, 1] * fT34;
+fT36 := fT31 - fT35;
+fT37 := fT25 + fT36;
+fT38 := fT37 * fT37;
+fT39 := aJ[4, 1] * fT14;
+fT40 := aJ[3, 2] * aJ[4, 3];
+fT41 := aJ[3, 3] * aJ[4, 2];
+fT42 := fT40 - fT41;
+fT43 := aJ[2, 1] * fT42;
+fT44 := aJ[3, 1] * fT30;
+fT45 := fT43 - fT44;
+fT46 := fT39 + fT45;
+fT47 := fT46 * fT46;
+fT48 := aJ[4, 1] * fT19;
+fT49 := aJ[1, 1] * fT42;
+fT50 := aJ[3, 1] * fT34;
+fT51 := fT49 - fT50;
+fT52 := fT48 + fT51;
+fT53 := fT52 * fT52;
+fT54 := fT47 + fT53;
+fT55 := fT38 + fT54;
+fT56 := fT23 + fT55;
+fT57 := aJ[4, 3] * aJ[4, 3];
+fT58 := aJ[3, 3] * aJ[3, 3];
+fT59 := aJ[1, 3] * aJ[1, 3];
+fT60 := aJ[2, 3] * aJ[2, 3];
+fT61 := fT59 + fT60;
+fT62 := fT58 + fT61;
+fT63 := fT57 + fT62;
+fT64 := aJ[4, 1] * aJ[4, 1];
+fT65 := aJ[3, 1] * aJ[3, 1];
+fT66 := aJ[1, 1] * aJ[1, 1];
+fT67 := aJ[2, 1] * aJ[2, 1];
+fT68 := fT66 + fT67;
+fT69 := fT65 + fT68;
+fT70 := fT64 + fT69;
+fT71 := aJ[4, 2] * aJ[4, 2];
+fT72 := aJ[3, 2] * aJ[3, 2];
+fT73 := aJ[1, 2] * aJ[1, 2];
+fT74 := aJ[2, 2] * aJ[2, 2];
+fT75 := fT73 + fT74;
+fT76 := fT72 + fT75;
+fT77 := fT71 + fT76;
+fT78 := fT70 * fT77;
+fT79 := fT63 * fT78;
+fT81 := fT79 * 1.0E-18;
+fT82 := fT56 - fT81;
+fT84 := ABS(fUMin);
+fT86 := ABS(fUMax);
+fT87 := F_Max(fT84, fT86);
+fT89 := fT87 * 1.0E-10;
+fT91 := fUMax - fUMin;
+fT92 := 0.5 * fT91;
+fT93 := -fT92;
+fT95 := SQRT(fT56);
+fT97 := F_Max(fT95, 2.2250738585072014E-308);
+IF fT97 &lt;&gt; 0.0 THEN
+    fT98 := 1.0 / fT97;
+ELSE
+    fT98 := 0.0; (* never runs: fT97 &gt;= 2.2250738585072014E-308 &gt; 0 on every input *)
+END_IF
+fT99 := fT46 * fT98;
+fT101 := aJ[4, 1] * aJ[4, 3];
+fT102 := aJ[3, 1] * aJ[3, 3];
+fT103 := aJ[1, 1] * aJ[1, 3];
+fT104 := aJ[2, 1] * aJ[2, 3];
+fT105 := fT103 + fT104;
+fT106 := fT102 + fT105;
+fT107 := fT101 + fT106;
+fT108 := F_Max(1.0E-30, fT70);
+fT109 := SQRT(fT108);
+IF fT109 &lt;&gt; 0.0 THEN
+    fT110 := 1.0 / fT109;
+ELSE
+    fT110 := 0.0; (* never runs: fT109 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT111 := fT107 * fT110;
+fT112 := fT111 * fT111;
+fT113 := aJ[4, 2] * aJ[4, 3];
+fT114 := aJ[3, 2] * aJ[3, 3];
+fT115 := aJ[1, 2] * aJ[1, 3];
+fT116 := aJ[2, 2] * aJ[2, 3];
+fT117 := fT115 + fT116;
+fT118 := fT114 + fT117;
+fT119 := fT113 + fT118;
+fT120 := aJ[4, 1] * aJ[4, 2];
+fT121 := aJ[3, 1] * aJ[3, 2];
+fT122 := aJ[1, 1] * aJ[1, 2];
+fT123 := aJ[2, 1] * aJ[2, 2];
+fT124 := fT122 + fT123;
+fT125 := fT121 + fT124;
+fT126 := fT120 + fT125;
+fT127 := fT126 * fT110;
+fT128 := fT127 * fT111;
+fT129 := fT119 - fT128;
+fT130 := fT127 * fT127;
+fT131 := fT77 - fT130;
+fT132 := F_Max(1.0E-30, fT131);
+fT133 := SQRT(fT132);
+IF fT133 &lt;&gt; 0.0 THEN
+    fT134 := 1.0 / fT133;
+ELSE
+    fT134 := 0.0; (* never runs: fT133 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT135 := fT129 * fT134;
+fT136 := fT135 * fT135;
+fT137 := fT112 + fT136;
+fT138 := fT63 - fT137;
+fT139 := F_Max(1.0E-30, fT138);
+fT140 := SQRT(fT139);
+IF fT140 &lt;&gt; 0.0 THEN
+    fT141 := 1.0 / fT140;
+ELSE
+    fT141 := 0.0; (* never runs: fT140 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT144 := aW[1] * fT110;
+fT145 := fT111 * fT144;
+fT147 := fT127 * fT144;
+fT148 := aW[2] - fT147;
+fT149 := fT134 * fT148;
+fT150 := fT135 * fT149;
+fT151 := fT145 + fT150;
+fT152 := aW[3] - fT151;
+fT153 := fT152 * fT141;
+fT154 := fT141 * fT153;
+fT155 := aJ[1, 3] * fT154;
+fT156 := fT135 * fT154;
+fT157 := fT149 - fT156;
+fT158 := fT134 * fT157;
+fT159 := fT127 * fT158;
+fT160 := fT111 * fT154;
+fT161 := fT159 + fT160;
+fT162 := fT144 - fT161;
+fT163 := fT110 * fT162;
+fT164 := aJ[1, 1] * fT163;
+fT165 := aJ[1, 2] * fT158;
+fT166 := fT164 + fT165;
+fT167 := fT155 + fT166;
+fT168 := fUMin + fUMax;
+fT169 := 0.5 * fT168;
+fT170 := fT167 + fT169;
+fT171 := -fT170;
+IF fT99 &gt; 0.0 THEN
+    fT172 := fT171;
+ELSE
+    fT172 := fT170;
+END_IF
+fT173 := fT172 - fT92;
+fT174 := fT52 * fT98;
+fT175 := ABS(fT174);
+fT176 := fT173 * fT175;
+fT177 := ABS(fT99);
+fT178 := -fT174;
+fT179 := aJ[2, 3] * fT154;
+fT180 := aJ[2, 1] * fT163;
+fT181 := aJ[2, 2] * fT158;
+fT182 := fT180 + fT181;
+fT183 := fT179 + fT182;
+fT184 := fT183 + fT169;
+fT185 := -fT184;
+IF fT178 &gt; 0.0 THEN
+    fT186 := fT185;
+ELSE
+    fT186 := fT184;
+END_IF
+fT187 := fT92 + fT186;
+fT188 := fT177 * fT187;
+fT189 := fT176 - fT188;
+fT191 := fT177 + fT175;
+fT192 := F_Max(1.0E-12, fT191);
+IF fT192 &lt;&gt; 0.0 THEN
+    fT193 := 1.0 / fT192;
+ELSE
+    fT193 := 0.0; (* never runs: fT192 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT194 := fT189 * fT193;
+fT195 := F_Max(fT93, fT194);
+fT196 := fT37 * fT98;
+fT197 := ABS(fT196);
+fT198 := fT173 * fT197;
+fT199 := aJ[3, 3] * fT154;
+fT200 := aJ[3, 1] * fT163;
+fT201 := aJ[3, 2] * fT158;
+fT202 := fT200 + fT201;
+fT203 := fT199 + fT202;
+fT204 := fT203 + fT169;
+fT205 := -fT204;
+IF fT196 &gt; 0.0 THEN
+    fT206 := fT205;
+ELSE
+    fT206 := fT204;
+END_IF
+fT207 := fT92 + fT206;
+fT208 := fT177 * fT207;
+fT209 := fT198 - fT208;
+fT210 := fT177 + fT197;
+fT211 := F_Max(1.0E-12, fT210);
+IF fT211 &lt;&gt; 0.0 THEN
+    fT212 := 1.0 / fT211;
+ELSE
+    fT212 := 0.0; (* never runs: fT211 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT213 := fT209 * fT212;
+fT214 := F_Max(fT195, fT213);
+fT215 := fT22 * fT98;
+fT216 := ABS(fT215);
+fT217 := fT173 * fT216;
+fT218 := -fT215;
+fT219 := aJ[4, 3] * fT154;
+fT220 := aJ[4, 1] * fT163;
+fT221 := aJ[4, 2] * fT158;
+fT222 := fT220 + fT221;
+fT223 := fT219 + fT222;
+fT224 := fT223 + fT169;
+fT225 := -fT224;
+IF fT218 &gt; 0.0 THEN
+    fT226 := fT225;
+ELSE
+    fT226 := fT224;
+END_IF
+fT227 := fT92 + fT226;
+fT228 := fT177 * fT227;
+fT229 := fT217 - fT228;
+fT230 := fT177 + fT216;
+fT231 := F_Max(1.0E-12, fT230);
+IF fT231 &lt;&gt; 0.0 THEN
+    fT232 := 1.0 / fT231;
+ELSE
+    fT232 := 0.0; (* never runs: fT231 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT233 := fT229 * fT232;
+fT234 := F_Max(fT214, fT233);
+fT235 := fT186 - fT92;
+fT236 := fT177 * fT235;
+fT237 := fT92 + fT172;
+fT238 := fT237 * fT175;
+fT239 := fT236 - fT238;
+fT240 := fT193 * fT239;
+fT241 := F_Max(fT234, fT240);
+fT242 := fT235 * fT197;
+fT243 := fT175 * fT207;
+fT244 := fT242 - fT243;
+fT245 := fT175 + fT197;
+fT246 := F_Max(1.0E-12, fT245);
+IF fT246 &lt;&gt; 0.0 THEN
+    fT247 := 1.0 / fT246;
+ELSE
+    fT247 := 0.0; (* never runs: fT246 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT248 := fT244 * fT247;
+fT249 := F_Max(fT241, fT248);
+fT250 := fT235 * fT216;
+fT251 := fT175 * fT227;
+fT252 := fT250 - fT251;
+fT253 := fT175 + fT216;
+fT254 := F_Max(1.0E-12, fT253);
+IF fT254 &lt;&gt; 0.0 THEN
+    fT255 := 1.0 / fT254;
+ELSE
+    fT255 := 0.0; (* never runs: fT254 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT256 := fT252 * fT255;
+fT257 := F_Max(fT249, fT256);
+fT258 := fT206 - fT92;
+fT259 := fT177 * fT258;
+fT260 := fT237 * fT197;
+fT261 := fT259 - fT260;
+fT262 := fT212 * fT261;
+fT263 := F_Max(fT257, fT262);
+fT264 := fT175 * fT258;
+fT265 := fT187 * fT197;
+fT266 := fT264 - fT265;
+fT267 := fT247 * fT266;
+fT268 := F_Max(fT263, fT267);
+fT269 := fT258 * fT216;
+fT270 := fT197 * fT227;
+fT271 := fT269 - fT270;
+fT272 := fT197 + fT216;
+fT273 := F_Max(1.0E-12, fT272);
+IF fT273 &lt;&gt; 0.0 THEN
+    fT274 := 1.0 / fT273;
+ELSE
+    fT274 := 0.0; (* never runs: fT273 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT275 := fT271 * fT274;
+fT276 := F_Max(fT268, fT275);
+fT277 := fT226 - fT92;
+fT278 := fT177 * fT277;
+fT279 := fT237 * fT216;
+fT280 := fT278 - fT279;
+fT281 := fT232 * fT280;
+fT282 := F_Max(fT276, fT281);
+fT283 := fT175 * fT277;
+fT284 := fT187 * fT216;
+fT285 := fT283 - fT284;
+fT286 := fT255 * fT285;
+fT287 := F_Max(fT282, fT286);
+fT288 := fT197 * fT277;
+fT289 := fT207 * fT216;
+fT290 := fT288 - fT289;
+fT291 := fT274 * fT290;
+fT292 := F_Max(fT287, fT291);
+fT293 := fT89 - fT292;
+fT295 := ABS(aW[1]);
+fT296 := F_Max(0.0, fT295);
+fT297 := ABS(aW[2]);
+fT298 := F_Max(fT296, fT297);
+fT299 := ABS(aW[3]);
+fT300 := F_Max(fT298, fT299);
+fT301 := ABS(aJ[4, 1]);
+fT302 := ABS(aJ[3, 1]);
+fT303 := ABS(aJ[1, 1]);
+fT304 := ABS(aJ[2, 1]);
+fT305 := fT303 + fT304;
+fT306 := fT302 + fT305;
+fT307 := fT301 + fT306;
+fT308 := F_Max(0.0, fT307);
+fT309 := ABS(aJ[4, 2]);
+fT310 := ABS(aJ[3, 2]);
+fT311 := ABS(aJ[1, 2]);
+fT312 := ABS(aJ[2, 2]);
+fT313 := fT311 + fT312;
+fT314 := fT310 + fT313;
+fT315 := fT309 + fT314;
+fT316 := F_Max(fT308, fT315);
+fT317 := ABS(aJ[4, 3]);
+fT318 := ABS(aJ[3, 3]);
+fT319 := ABS(aJ[1, 3]);
+fT320 := ABS(aJ[2, 3]);
+fT321 := fT319 + fT320;
+fT322 := fT318 + fT321;
+fT323 := fT317 + fT322;
+fT324 := F_Max(fT316, fT323);
+fT325 := fT87 * fT324;
+fT326 := fT300 + fT325;
+fT328 := fT326 * 1.0E-9;
+fT329 := F_Max(1.0E-12, fT177);
+IF fT329 &lt;&gt; 0.0 THEN
+    fT330 := 1.0 / fT329;
+ELSE
+    fT330 := 0.0; (* never runs: fT329 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT331 := F_Max(0.0, fT292);
+fT332 := fT331 - fT173;
+fT333 := fT330 * fT332;
+fT334 := F_Max(1.0E-12, fT175);
+IF fT334 &lt;&gt; 0.0 THEN
+    fT335 := 1.0 / fT334;
+ELSE
+    fT335 := 0.0; (* never runs: fT334 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT336 := fT331 - fT235;
+fT337 := fT335 * fT336;
+fT338 := F_Min(fT333, fT337);
+fT339 := F_Max(1.0E-12, fT197);
+IF fT339 &lt;&gt; 0.0 THEN
+    fT340 := 1.0 / fT339;
+ELSE
+    fT340 := 0.0; (* never runs: fT339 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT341 := fT331 - fT258;
+fT342 := fT340 * fT341;
+fT343 := F_Min(fT338, fT342);
+fT344 := F_Max(1.0E-12, fT216);
+IF fT344 &lt;&gt; 0.0 THEN
+    fT345 := 1.0 / fT344;
+ELSE
+    fT345 := 0.0; (* never runs: fT344 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT346 := fT331 - fT277;
+fT347 := fT345 * fT346;
+fT348 := F_Min(fT343, fT347);
+fT349 := fT237 + fT331;
+fT350 := fT349 * fT330;
+fT351 := -fT350;
+fT352 := fT187 + fT331;
+fT353 := fT352 * fT335;
+fT354 := -fT353;
+fT355 := F_Max(fT351, fT354);
+fT356 := fT207 + fT331;
+fT357 := fT356 * fT340;
+fT358 := -fT357;
+fT359 := F_Max(fT355, fT358);
+fT360 := fT227 + fT331;
+fT361 := fT360 * fT345;
+fT362 := -fT361;
+fT363 := F_Max(fT359, fT362);
+fT364 := F_Max(0.0, fT363);
+fT365 := F_Min(fT348, fT364);
+fT366 := fT215 * fT365;
+fT367 := fT223 + fT366;
+fT368 := -fT367;
+fT369 := F_Max(fUMin, fT368);
+fT370 := F_Min(fUMax, fT369);
+fT371 := aJ[4, 1] * fT370;
+fT372 := fT196 * fT365;
+fT373 := fT372 - fT203;
+fT374 := F_Max(fUMin, fT373);
+fT375 := F_Min(fUMax, fT374);
+fT376 := aJ[3, 1] * fT375;
+fT377 := fT99 * fT365;
+fT378 := fT377 - fT167;
+fT379 := F_Max(fUMin, fT378);
+fT380 := F_Min(fUMax, fT379);
+fT381 := aJ[1, 1] * fT380;
+fT382 := fT174 * fT365;
+fT383 := fT183 + fT382;
+fT384 := -fT383;
+fT385 := F_Max(fUMin, fT384);
+fT386 := F_Min(fUMax, fT385);
+fT387 := aJ[2, 1] * fT386;
+fT388 := fT381 + fT387;
+fT389 := fT376 + fT388;
+fT390 := fT371 + fT389;
+fT391 := aW[1] + fT390;
+fT392 := ABS(fT391);
+fT393 := F_Max(0.0, fT392);
+fT394 := aJ[4, 2] * fT370;
+fT395 := aJ[3, 2] * fT375;
+fT396 := aJ[1, 2] * fT380;
+fT397 := aJ[2, 2] * fT386;
+fT398 := fT396 + fT397;
+fT399 := fT395 + fT398;
+fT400 := fT394 + fT399;
+fT401 := aW[2] + fT400;
+fT402 := ABS(fT401);
+fT403 := F_Max(fT393, fT402);
+fT404 := aJ[4, 3] * fT370;
+fT405 := aJ[3, 3] * fT375;
+fT406 := aJ[1, 3] * fT380;
+fT407 := aJ[2, 3] * fT386;
+fT408 := fT406 + fT407;
+fT409 := fT405 + fT408;
+fT410 := fT404 + fT409;
+fT411 := aW[3] + fT410;
+fT412 := ABS(fT411);
+fT413 := F_Max(fT403, fT412);
+fT414 := fT328 - fT413;
+IF fT414 &gt; 0.0 THEN
+    fT416 := 0.0;
+ELSE
+    fT416 := 2.0;
+END_IF
+IF fT293 &gt; 0.0 THEN
+    fT417 := fT416;
+ELSE
+    fT417 := 1.0;
+END_IF
+IF fT82 &gt; 0.0 THEN
+    fT418 := fT417;
+ELSE
+    fT418 := 2.0;
+END_IF
+fT420 := fT418 + (-1.5);
+IF fT420 &gt; 0.0 THEN
+    fT421 := fUMin;
+ELSE
+    fT421 := fT380;
+END_IF
+IF fT420 &gt; 0.0 THEN
+    fT422 := fUMin;
+ELSE
+    fT422 := fT386;
+END_IF
+IF fT420 &gt; 0.0 THEN
+    fT423 := fUMin;
+ELSE
+    fT423 := fT375;
+END_IF
+IF fT420 &gt; 0.0 THEN
+    fT424 := fUMin;
+ELSE
+    fT424 := fT370;
+END_IF
+(* Results: u, status *)
+aU[1] := fT421;
+aU[2] := fT422;
+aU[3] := fT423;
+aU[4] := fT424;
+fStatus := fT418;
+</xhtml>
+          </ST>
+        </body>
+        <documentation>
+          <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_RedistributeClosedForm: the generated function `redistribute_closed_form`.
+Generated by taut-gen 0.1.0 from robots/paper-config1.toml (fnv1a64 2619f1682f2799ad) for the robot paper-config1: 3 coordinates (x, z, beta), 4 cables. Do not edit: regenerate with taut-gen --all.
+
+Force redistribution for redundancy 1 (eqs. 34–36), closed form, no iteration:
+`u = argmin ½‖u‖²` s.t. `−Jᵀu = w`, `u_min ≤ u ≤ u_max`, as `u = u_p + λ* v̂` with
+`u_p = −J (JᵀJ)⁻¹ w`, `v̂` the unit null vector of Jᵀ and `λ*` the projection of 0 onto
+the interval of λ that the box allows.
+Infeasible: the wrench-exact forces with the smallest largest bound violation,
+clamped (the controller then calls `redistribute` for the weighted fallback).
+Degenerate (J rank-deficient): all `u_min`.
+See docs/redistribution.md.
+
+Operations: 397 ops (add 80, sub 43, mul 155, div 14, neg 13, sqrt 4, abs 24, min 8, max 45, select 11).
+Divisions by a variable: 14, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
+Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
+        </documentation>
+      </pou>
       <pou name="FB_LawIntegral" pouType="functionBlock">
         <interface>
           <inputVars>
@@ -14154,6 +15151,26 @@ Operations: 4 x FB_FkStep (173 ops (add 36, sub 33, mul 81, div 7, sqrt 7, sin 1
                 </array>
               </type>
             </variable>
+            <variable name="aXc">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+            </variable>
+            <variable name="aXcRate">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+            </variable>
             <variable name="aZ1New">
               <type>
                 <array>
@@ -14298,7 +15315,17 @@ ELSE
     nCode := 2;
 END_IF
 (* The drive layer: cable speed from the reference's cable rates and the force PI. *)
-fbCableRates(aQ := aX, aQd := aXd);
+(* The reference the law tracks: law C's compliant reference aX + aDelta, else aX. *)
+FOR nI := 1 TO 3 DO
+    IF nLaw = 2 THEN
+        aXc[nI] := aX[nI] + aDeltaNew[nI];
+        aXcRate[nI] := aXd[nI] + aDeltaRateNew[nI];
+    ELSE
+        aXc[nI] := aX[nI];
+        aXcRate[nI] := aXd[nI];
+    END_IF
+END_FOR
+fbCableRates(aQ := aXc, aQd := aXcRate);
 fbDrive(aUS := aU, aUMeas := aMeasuredForces, aLdD := fbCableRates.aLd, aPi := aPi, fForceKp := fForceKp, fForceKi := fForceKi, fMaxCableSpeed := fMaxCableSpeed, fPeriod := fPeriod, fSlackFloor := fSlackFloor);
 (* Every computed value finite, or an output fault and a hold. *)
 bFinite := TRUE;

@@ -1267,6 +1267,8 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         Var::new("aUbarNew", vec_n(), ""),
         Var::new("aDeltaNew", vec_n(), ""),
         Var::new("aDeltaRateNew", vec_n(), ""),
+        Var::new("aXc", vec_n(), ""),
+        Var::new("aXcRate", vec_n(), ""),
         Var::new("aZ1New", vec_n(), ""),
         Var::new("aZ2New", vec_n(), ""),
         Var::new("aD", vec_n(), ""),
@@ -1443,8 +1445,19 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         "END_IF".into(),
         "(* The drive layer: cable speed from the reference's cable rates and the force PI. *)"
             .into(),
+        "(* The reference the law tracks: law C's compliant reference aX + aDelta, else aX. *)"
+            .into(),
+        format!("FOR nI := 1 TO {n} DO"),
+        "    IF nLaw = 2 THEN".into(),
+        "        aXc[nI] := aX[nI] + aDeltaNew[nI];".into(),
+        "        aXcRate[nI] := aXd[nI] + aDeltaRateNew[nI];".into(),
+        "    ELSE".into(),
+        "        aXc[nI] := aX[nI];".into(),
+        "        aXcRate[nI] := aXd[nI];".into(),
+        "    END_IF".into(),
+        "END_FOR".into(),
         format!(
-            "fbCableRates({} := aX, {} := aXd);",
+            "fbCableRates({} := aXc, {} := aXcRate);",
             param_name(&rates.args[0]),
             param_name(&rates.args[1])
         ),

@@ -286,6 +286,12 @@ macro_rules! redundancy_one_functions {
                 r.finish();
                 out
             }),
+            ("FB_RedistributeClosedForm", |x| {
+                let mut r = Reader::new(x);
+                let out = flat(&g::redistribute_closed_form(&r.m(), &r.v(), r.s(), r.s()));
+                r.finish();
+                out
+            }),
         ];
         table
     }};
