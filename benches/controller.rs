@@ -382,10 +382,34 @@ fn controller_step(c: &mut Criterion) {
         reference.fk_failures
     );
 
+    // The robust mode (law C, observer on the load cells, slack floor) on the same lap.
+    let mut robust =
+        paper_config1::Controller::new(paper_config1::params(taut_core::control::Mode::Robust));
+    let mut robust_forces = [0.0; M];
+    run_lap(
+        &mut robust,
+        &lap,
+        &mut robust_forces,
+        paper_config1::jacobian,
+    );
+    let (ok, _) = run_lap(
+        &mut robust,
+        &lap,
+        &mut robust_forces,
+        paper_config1::jacobian,
+    );
+    eprintln!(
+        "controller_step: generated paper-config1 robust mode, {:.1} % of cycles Ok",
+        100.0 * ok
+    );
+
     let mut group = c.benchmark_group("controller_step");
     configure(&mut group);
     group.bench_function("generated", |b| {
         bench_step(b, generated.clone(), &lap, forces)
+    });
+    group.bench_function("generated-robust", |b| {
+        bench_step(b, robust.clone(), &lap, robust_forces)
     });
     group.bench_function("reference", |b| {
         let mut controller = reference.clone();
