@@ -505,6 +505,8 @@ fn step_parts(c: &mut Criterion) {
                 &[0.0; N],
                 z2,
                 &previous(k).forces,
+                &previous(k).forces,
+                p.observer.flag(),
                 &p.beta1,
                 &p.beta2,
                 &p.alpha,
@@ -532,7 +534,7 @@ fn step_parts(c: &mut Criterion) {
         b.iter(|| {
             let (j, w) = &problems[k];
             k = (k + 1) % cycles;
-            paper_config1::redistribute(black_box(j), black_box(w), p.u_min, p.u_max)
+            paper_config1::redistribute_closed_form(black_box(j), black_box(w), p.u_min, p.u_max)
         })
     });
     group.bench_function("cable_rates_and_drive", |b| {
@@ -549,6 +551,7 @@ fn step_parts(c: &mut Criterion) {
                 p.force_ki,
                 p.max_cable_speed,
                 p.period,
+                p.slack_floor,
             );
             k = (k + 1) % cycles;
             drive
@@ -654,15 +657,15 @@ fn scaling(c: &mut Criterion) {
     group.finish();
 }
 
+/// A redistribution problem: J and the wrench w.
+type Problem<const N: usize, const M: usize> = ([[f64; N]; M], [f64; N]);
+
 /// Feasible (`w = −Jᵀu*`, u* in the box) and infeasible (3–5 × the static load, a wrench
 /// the box cannot realise) problems at random poses near home, `count` of each.
 fn fallback_problems<const N: usize, const M: usize>(
     robot: &Robot,
     count: usize,
-) -> (
-    Vec<([[f64; N]; M], [f64; N])>,
-    Vec<([[f64; N]; M], [f64; N])>,
-) {
+) -> (Vec<Problem<N, M>>, Vec<Problem<N, M>>) {
     let feasible = random_problems(robot, count)
         .iter()
         .map(|(j, w)| fixed(j, w))

@@ -67,6 +67,9 @@
 //! is small on robots whose cables pass near the centre of mass). Measured: K from 0.5 to
 //! 10 N/mm gives the static deviation F/K within 0.5 % (runtime/tests/robust_mode.rs).
 
+// Per-coordinate algebra reads best with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
 use crate::codegen::{Function, Param, Shape};
 use crate::derive::{SymbolicModel, cholesky_solve};
 use crate::expr::{Expr, Graph};
