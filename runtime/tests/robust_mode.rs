@@ -209,3 +209,21 @@ fn a_scenario_can_switch_modes_for_any_robot() {
     let e = Scenario::from_str(&bad, Path::new(&path)).unwrap_err();
     assert!(e.to_string().contains("controller.stiffness"), "{e}");
 }
+
+#[test]
+fn the_redundancy_3_planar_robot_keeps_a_20_n_push_on_a_100_mm_circle() {
+    let path = common::root().join("scenarios/robots/planar6-circle-push.toml");
+    let sc = Scenario::load(&path).unwrap();
+    let r = run(&sc).unwrap();
+    assert_eq!(r.law, "compliant", "planar-6's default mode is the robust one");
+    let (x, z, b) = (
+        max_error(&r, "x"),
+        max_error(&r, "z"),
+        max_error(&r, "beta"),
+    );
+    eprintln!("planar-6, 100 mm circle, 20 N push: X {x:.2} mm, Z {z:.2} mm, β {b:.2}°");
+    assert!(z <= 25.0 && b <= 8.0, "Z {z} mm, β {b}°");
+    assert!(x <= 25.0, "X {x} mm");
+    assert_eq!(r.events.fault_cycles, 0);
+    assert!(position_error_after(&r, 13.5) <= 2.0);
+}
