@@ -215,7 +215,10 @@ fn the_redundancy_3_planar_robot_keeps_a_20_n_push_on_a_100_mm_circle() {
     let path = common::root().join("scenarios/robots/planar6-circle-push.toml");
     let sc = Scenario::load(&path).unwrap();
     let r = run(&sc).unwrap();
-    assert_eq!(r.law, "compliant", "planar-6's default mode is the robust one");
+    assert_eq!(
+        r.law, "compliant",
+        "planar-6's default mode is the robust one"
+    );
     let (x, z, b) = (
         max_error(&r, "x"),
         max_error(&r, "z"),
