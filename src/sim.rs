@@ -208,6 +208,7 @@ type RunOutcome = Option<Result<(SimResult, Mode, f64), SimCliError>>;
 /// Runs scenario `file` as given (`robust_companion == false`), or, for a scenario whose
 /// controller runs the paper mode, a second time in the robust mode.
 fn run_one(file: &Path, robust_companion: bool) -> RunOutcome {
+    let started = Instant::now();
     let failed = |message: String| SimCliError::Run {
         scenario: file.display().to_string(),
         message,
@@ -240,7 +241,7 @@ fn run_one(file: &Path, robust_companion: bool) -> RunOutcome {
                 if robust_companion {
                     r.scenario.push_str("-robust");
                 }
-                (r, mode, 0.0)
+                (r, mode, started.elapsed().as_secs_f64())
             })
             .map_err(|e| failed(e.to_string())),
     )
@@ -274,9 +275,7 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
         jobs,
         |i| {
             let (file, companion) = runs[i];
-            let t = Instant::now();
             run_one(file, companion)
-                .map(|o| o.map(|(r, mode, _)| (r, mode, t.elapsed().as_secs_f64())))
         },
         |k, i, outcome, seconds| {
             let (file, companion) = runs[i];
