@@ -39,6 +39,10 @@ const EXIT_DESCRIPTION: u8 = 2;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Robots without a current compiled controller run interpreted from their description.
+    taut_runtime::controllers::set_program_builder(|robot| {
+        taut_modelgen::interpreted::controller_program(robot).map_err(|e| e.to_string())
+    });
     match cli.command {
         Command::Check(args) => match check::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
@@ -65,6 +69,21 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
+    }
+}
+
+/// Prints, once per robot and process, the notice that `robot` runs an interpreted
+/// controller (nothing when its compiled controller is current).
+pub(crate) fn controller_notice(robot: &taut_model::Robot) {
+    static SEEN: std::sync::Mutex<Vec<(String, u64)>> = std::sync::Mutex::new(Vec::new());
+    let Some(notice) = taut_runtime::controllers::notice(robot) else {
+        return;
+    };
+    let key = (robot.name.clone(), robot.source_hash);
+    let mut seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
+    if !seen.contains(&key) {
+        seen.push(key);
+        eprintln!("{notice}");
     }
 }
 

@@ -219,6 +219,7 @@ fn run_one(file: &Path, robust_companion: bool) -> RunOutcome {
         Err(_) if robust_companion => return None,
         Err(e) => return Some(Err(failed(e.to_string()))),
     };
+    crate::controller_notice(&scenario.robot);
     let mode = scenario
         .controller
         .mode

@@ -53,6 +53,9 @@ pub fn run(args: &SimArgs, files: &[PathBuf], config: &SweepConfig) -> Result<()
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
+    for scenario in &scenarios {
+        crate::controller_notice(&scenario.robot);
+    }
     std::fs::create_dir_all(&args.out)
         .map_err(|e| SimCliError::Write(format!("{}: {e}", args.out.display())))?;
     let n = config.samples;

@@ -248,16 +248,15 @@ pub trait CableController<const N: usize, const M: usize> {
     fn step(&mut self, measured: &Measurements<M>, reference: &Reference<N>) -> Output<N, M>;
 }
 
-/// Code that works with any generated controller: the registry calls
-/// [`ControllerVisitor::visit`] with the robot's controller and model.
+/// Code that works with any controller (generated or interpreted): the registries call
+/// [`ControllerVisitor::visit`] with the robot's controller.
 pub trait ControllerVisitor {
     /// What the visit returns.
     type Output;
 
-    /// Called with a fresh controller (default parameters) and the robot's model.
+    /// Called with a fresh controller (default parameters).
     fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
         self,
         controller: C,
-        model: &'static dyn crate::model::RobotModel,
     ) -> Self::Output;
 }

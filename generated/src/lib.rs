@@ -46,8 +46,24 @@ pub fn by_name(name: &str) -> Option<&'static dyn RobotModel> {
     MODELS.iter().copied().find(|m| m.name() == name)
 }
 
-/// Calls `visitor` with a fresh controller (default parameters) and the model of the robot
-/// called `name`; `None` if it was not generated.
+/// The description hash (FNV-1a 64 of its bytes) the robot called `name` was generated
+/// from; `None` if it was not generated. A loaded description with another hash has
+/// changed since: its compiled module is stale.
+pub fn source_hash(name: &str) -> Option<u64> {
+    match name {
+        paper_config1::NAME => Some(paper_config1::SOURCE_HASH),
+        paper_config2::NAME => Some(paper_config2::SOURCE_HASH),
+        planar_6::NAME => Some(planar_6::SOURCE_HASH),
+        planar_8::NAME => Some(planar_8::SOURCE_HASH),
+        spatial_12::NAME => Some(spatial_12::SOURCE_HASH),
+        spatial_7::NAME => Some(spatial_7::SOURCE_HASH),
+        spatial_cube8::NAME => Some(spatial_cube8::SOURCE_HASH),
+        _ => None,
+    }
+}
+
+/// Calls `visitor` with a fresh controller (default parameters) of the robot called
+/// `name`; `None` if it was not generated.
 pub fn visit_controller<V: ControllerVisitor>(name: &str, visitor: V) -> Option<V::Output> {
     match name {
         paper_config1::NAME => Some(paper_config1::visit(visitor)),

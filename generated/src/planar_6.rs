@@ -34,6 +34,10 @@ use taut_core::model;
 /// The robot's name in its description.
 pub const NAME: &str = "planar-6";
 
+/// FNV-1a 64 hash of the description bytes this module was generated from: the registry's
+/// [`source_hash`](crate::source_hash) lets a loader tell a stale module from a current one.
+pub const SOURCE_HASH: u64 = 0x7095c5606d40d4ae;
+
 /// Number of generalized coordinates (x, z, beta).
 pub const N: usize = 3;
 
@@ -3386,7 +3390,7 @@ impl taut_core::control::CableController<N, M> for Controller {
     }
 }
 
-/// Calls `visitor` with a fresh controller (default parameters) and this robot's model.
+/// Calls `visitor` with a fresh controller (default parameters).
 pub fn visit<V: taut_core::control::ControllerVisitor>(visitor: V) -> V::Output {
-    visitor.visit(Controller::default(), &Model)
+    visitor.visit(Controller::default())
 }

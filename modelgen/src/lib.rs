@@ -10,5 +10,6 @@ pub mod control;
 pub mod derive;
 pub mod emit;
 pub mod expr;
+pub mod interpreted;
 pub mod ir;
 pub mod solver;

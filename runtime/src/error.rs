@@ -138,6 +138,10 @@ pub enum SimError {
         /// What is wrong.
         source: TrajectoryError,
     },
+    /// No controller can run the robot (no current compiled one and no interpreter, or a
+    /// hardware run without a current compiled one).
+    #[error(transparent)]
+    Controller(#[from] crate::controllers::ControllerError),
     /// No controller was generated for the robot.
     #[error(
         "no generated controller for robot `{0}`: add its description to robots/ and run \

@@ -19,6 +19,7 @@
 #![warn(missing_docs)]
 
 mod body;
+pub mod controllers;
 pub mod error;
 pub mod ethercat;
 pub mod io;

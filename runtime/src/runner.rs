@@ -68,7 +68,6 @@ use std::time::{Duration, Instant};
 use taut_core::control::{
     CableController, ControllerVisitor, Measurements, Output, Reference, Status,
 };
-use taut_core::model::RobotModel;
 
 /// Largest log a run reserves (bytes): about 1.8 h of the paper's robot at 1 ms.
 pub const MAX_LOG_BYTES: usize = 1 << 31;
@@ -1096,7 +1095,6 @@ impl ControllerVisitor for DryRun<'_> {
     fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
         self,
         controller: C,
-        _model: &'static dyn RobotModel,
     ) -> Self::Output {
         let runner = Runner::<N, M, C>::new(self.scenario, controller, self.options)?;
         let period = runner.period();
@@ -1113,11 +1111,7 @@ impl ControllerVisitor for DryRun<'_> {
 pub fn dry_run(scenario: &Scenario, options: &RunOptions) -> Result<RunResult, RunError> {
     check_trajectory(scenario)?;
     let overrides = scenario.controller_overrides();
-    crate::sim::dispatch(
-        &scenario.robot.name,
-        &overrides,
-        DryRun { scenario, options },
-    )?
+    crate::sim::dispatch(&scenario.robot, &overrides, DryRun { scenario, options })?
 }
 
 struct OnEthercat<'a, 'm> {
@@ -1134,7 +1128,6 @@ impl ControllerVisitor for OnEthercat<'_, '_> {
     fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
         self,
         controller: C,
-        _model: &'static dyn RobotModel,
     ) -> Self::Output {
         let runner = Runner::<N, M, C>::new(self.scenario, controller, self.options)?;
         let robot = &self.scenario.robot;
@@ -1223,8 +1216,8 @@ fn ethercat_checked(
     bring_up: &BringUpOptions,
 ) -> Result<RunResult, RunError> {
     let overrides = scenario.controller_overrides();
-    crate::sim::dispatch(
-        &scenario.robot.name,
+    crate::controllers::dispatch_compiled(
+        &scenario.robot,
         &overrides,
         OnEthercat {
             md,
@@ -1233,7 +1226,8 @@ fn ethercat_checked(
             options,
             bring_up,
         },
-    )?
+    )
+    .map_err(SimError::from)?
 }
 
 // ---------------------------------------------------------------------------------------

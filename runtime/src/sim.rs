@@ -7,8 +7,9 @@
 //!    ([`Sensing`](crate::scenario::Sensing));
 //! 2. sample the trajectory at t as the [`Reference`] (pose, velocity, acceleration, jerk
 //!    of the active coordinates);
-//! 3. call [`CableController::step`] — generic over the robot, dispatched by name through
-//!    [`taut_generated::visit_controller`] and a [`ControllerVisitor`];
+//! 3. call [`CableController::step`] — generic over the robot: its compiled controller when
+//!    current, else the interpreted one ([`crate::controllers`]), through a
+//!    [`ControllerVisitor`];
 //! 4. convert the cable speed commands (m/s, positive pays out) to motor speed commands,
 //!    `ω_cmd = v / effective_radius · gear_ratio`, and hold them (zero-order hold) while
 //!    the plant integrates T in steps of at most [`PlantOptions::step`](crate::plant::PlantOptions);
@@ -29,7 +30,6 @@ use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
 use taut_core::control::{CableController, ControllerVisitor, Measurements, Reference, Status};
-use taut_core::model::RobotModel;
 
 /// Everything a run produced.
 #[derive(Clone, Debug, Serialize)]
@@ -337,25 +337,24 @@ pub fn run(scenario: &Scenario) -> Result<SimResult, SimError> {
         source,
     })?;
     let overrides = scenario.controller_overrides();
-    dispatch(&scenario.robot.name, &overrides, ClosedLoop { scenario })?
+    dispatch(&scenario.robot, &overrides, ClosedLoop { scenario })?
 }
 
-/// Calls `visitor` with the generated controller of robot `name`, with `overrides` applied
-/// to its parameters (every generated robot: the parameters are one type,
-/// [`taut_core::control::Params`]).
+/// Calls `visitor` with robot `robot`'s controller (compiled when current, else
+/// interpreted: [`crate::controllers`]) with `overrides` applied to its parameters (every
+/// robot: the parameters are one type, [`taut_core::control::Params`]).
 pub(crate) fn dispatch<V: ControllerVisitor>(
-    name: &str,
+    robot: &taut_model::Robot,
     overrides: &ControllerOverrides,
     visitor: V,
 ) -> Result<V::Output, SimError> {
-    taut_generated::visit_controller(name, WithOverrides { overrides, visitor })
-        .ok_or_else(|| SimError::UnknownRobot(name.to_string()))
+    Ok(crate::controllers::dispatch(robot, overrides, visitor)?)
 }
 
 /// A visitor that applies overrides to the controller before handing it on.
-struct WithOverrides<'a, V> {
-    overrides: &'a ControllerOverrides,
-    visitor: V,
+pub(crate) struct WithOverrides<'a, V> {
+    pub(crate) overrides: &'a ControllerOverrides,
+    pub(crate) visitor: V,
 }
 
 impl<V: ControllerVisitor> ControllerVisitor for WithOverrides<'_, V> {
@@ -364,10 +363,9 @@ impl<V: ControllerVisitor> ControllerVisitor for WithOverrides<'_, V> {
     fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
         self,
         mut controller: C,
-        model: &'static dyn RobotModel,
     ) -> Self::Output {
         self.overrides.apply(&mut controller);
-        self.visitor.visit(controller, model)
+        self.visitor.visit(controller)
     }
 }
 
@@ -381,7 +379,6 @@ impl ControllerVisitor for ClosedLoop<'_> {
     fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
         self,
         controller: C,
-        _model: &'static dyn RobotModel,
     ) -> Self::Output {
         simulate::<N, M, C>(self.scenario, controller)
     }

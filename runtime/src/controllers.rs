@@ -1,0 +1,202 @@
+//! Which controller runs a robot: its compiled module when that is current, else the
+//! interpreter.
+//!
+//! A description loaded from a file carries the FNV-1a 64 hash of its bytes
+//! (`Robot::source_hash`); every generated module carries the hash of the description it
+//! was generated from (`taut_generated::source_hash`). [`source`] compares them:
+//!
+//! - equal: the compiled controller ([`Source::Compiled`]);
+//! - different (the description was edited since `taut-gen`), or no module for the name:
+//!   the controller interpreted from the description's own IR ([`Source::Interpreted`]),
+//!   built in-process by the program builder the binary installed
+//!   ([`set_program_builder`]; the `taut` CLI installs the generator's) and cached per
+//!   description hash. It is bit-identical to what the compiled code would be after
+//!   regenerating and rebuilding (tests/interpreted_controller.rs).
+//!
+//! Simulation and dry runs take either ([`dispatch`]); a run on hardware takes only a
+//! current compiled controller ([`dispatch_compiled`]) and refuses anything else with the
+//! commands that fix it.
+
+use std::sync::{Arc, Mutex, OnceLock};
+
+use taut_core::control::ControllerVisitor;
+use taut_interp::ControllerProgram;
+use taut_model::Robot;
+
+use crate::scenario::ControllerOverrides;
+use crate::sim::WithOverrides;
+
+/// Builds a description's interpreted controller (the generator's
+/// `controller_program`), or says why it cannot.
+pub type ProgramBuilder = fn(&Robot) -> Result<ControllerProgram, String>;
+
+static BUILDER: OnceLock<ProgramBuilder> = OnceLock::new();
+static CACHE: Mutex<Vec<Arc<ControllerProgram>>> = Mutex::new(Vec::new());
+
+/// The command that regenerates and rebuilds the compiled controllers.
+pub const REGENERATE: &str =
+    "cargo run -p taut-modelgen --bin taut-gen -- --all && cargo build --release";
+
+/// Installs the builder of interpreted controllers (first call wins); without one, robots
+/// without a current compiled controller cannot run.
+pub fn set_program_builder(builder: ProgramBuilder) {
+    let _ = BUILDER.set(builder);
+}
+
+/// Why a robot runs interpreted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reason {
+    /// No module of that name was generated into this binary.
+    NotCompiled,
+    /// The module was generated from another version of the description.
+    Stale {
+        /// Hash the compiled module was generated from.
+        compiled: u64,
+        /// Hash of the loaded description.
+        description: u64,
+    },
+}
+
+/// Where a robot's controller comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Source {
+    /// The compiled module, generated from exactly this description.
+    Compiled,
+    /// The interpreter, for this reason.
+    Interpreted(Reason),
+}
+
+/// Where `robot`'s controller comes from (see the [module docs](self)).
+pub fn source(robot: &Robot) -> Source {
+    match taut_generated::source_hash(&robot.name) {
+        Some(h) if h == robot.source_hash => Source::Compiled,
+        Some(compiled) => Source::Interpreted(Reason::Stale {
+            compiled,
+            description: robot.source_hash,
+        }),
+        None => Source::Interpreted(Reason::NotCompiled),
+    }
+}
+
+/// The one-line notice for a robot that runs interpreted (`None` when compiled).
+pub fn notice(robot: &Robot) -> Option<String> {
+    match source(robot) {
+        Source::Compiled => None,
+        Source::Interpreted(Reason::NotCompiled) => Some(format!(
+            "note: robot `{}` has no compiled controller in this binary: running its \
+             controller interpreted from the description (bit-identical; to compile it: {REGENERATE})",
+            robot.name
+        )),
+        Source::Interpreted(Reason::Stale {
+            compiled,
+            description,
+        }) => Some(format!(
+            "note: robot `{}`: the compiled controller is stale (generated from fnv1a64 \
+             {compiled:016x}, the description is {description:016x}): running the controller \
+             interpreted from the description (bit-identical; to compile it: {REGENERATE})",
+            robot.name
+        )),
+    }
+}
+
+/// Why no controller can run.
+#[derive(Debug, thiserror::Error)]
+pub enum ControllerError {
+    /// No compiled controller and no builder installed.
+    #[error(
+        "no generated controller for robot `{0}` and no interpreter in this program: add its \
+         description to robots/ and run `{REGENERATE}`"
+    )]
+    Unavailable(String),
+    /// The interpreter cannot build this robot's controller.
+    #[error("robot `{robot}`: no interpreted controller: {message}")]
+    Interpreter {
+        /// The robot.
+        robot: String,
+        /// Why.
+        message: String,
+    },
+    /// A hardware run refuses a robot without a current compiled controller.
+    #[error(
+        "robot `{robot}`: {why}; a run on hardware uses only a current compiled controller \
+         (simulation and `--dry-run` use the interpreter): regenerate and rebuild with \
+         `{REGENERATE}`"
+    )]
+    NotForHardware {
+        /// The robot.
+        robot: String,
+        /// What is wrong.
+        why: String,
+    },
+}
+
+/// The interpreted program of `robot`, built on first use and cached by description hash.
+pub fn program(robot: &Robot) -> Result<Arc<ControllerProgram>, ControllerError> {
+    let builder = BUILDER
+        .get()
+        .ok_or_else(|| ControllerError::Unavailable(robot.name.clone()))?;
+    let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(p) = cache
+        .iter()
+        .find(|p| p.source_hash() == robot.source_hash && p.robot() == robot.name)
+    {
+        return Ok(Arc::clone(p));
+    }
+    let program = Arc::new(
+        builder(robot).map_err(|message| ControllerError::Interpreter {
+            robot: robot.name.clone(),
+            message,
+        })?,
+    );
+    cache.push(Arc::clone(&program));
+    Ok(program)
+}
+
+/// Calls `visitor` with `robot`'s controller (compiled if current, else interpreted), its
+/// parameters overridden by `overrides`.
+pub(crate) fn dispatch<V: ControllerVisitor>(
+    robot: &Robot,
+    overrides: &ControllerOverrides,
+    visitor: V,
+) -> Result<V::Output, ControllerError> {
+    let visitor = WithOverrides { overrides, visitor };
+    if source(robot) == Source::Compiled {
+        // `source` found the module, so the registry has it.
+        return taut_generated::visit_controller(&robot.name, visitor)
+            .ok_or_else(|| ControllerError::Unavailable(robot.name.clone()));
+    }
+    let program = program(robot)?;
+    taut_interp::visit(program, visitor).map_err(|e| ControllerError::Interpreter {
+        robot: robot.name.clone(),
+        message: e.to_string(),
+    })
+}
+
+/// [`dispatch`] for a run on hardware: only a current compiled controller.
+pub(crate) fn dispatch_compiled<V: ControllerVisitor>(
+    robot: &Robot,
+    overrides: &ControllerOverrides,
+    visitor: V,
+) -> Result<V::Output, ControllerError> {
+    let why = match source(robot) {
+        Source::Compiled => {
+            return taut_generated::visit_controller(
+                &robot.name,
+                WithOverrides { overrides, visitor },
+            )
+            .ok_or_else(|| ControllerError::Unavailable(robot.name.clone()));
+        }
+        Source::Interpreted(Reason::NotCompiled) => "no compiled controller in this binary".into(),
+        Source::Interpreted(Reason::Stale {
+            compiled,
+            description,
+        }) => format!(
+            "the compiled controller is stale (generated from fnv1a64 {compiled:016x}, the \
+             description is {description:016x})"
+        ),
+    };
+    Err(ControllerError::NotForHardware {
+        robot: robot.name.clone(),
+        why,
+    })
+}
