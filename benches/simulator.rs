@@ -5,6 +5,11 @@
 //!   20 s): 20 000 control cycles of the generated controller at 1 ms and 200 000 RK4 steps
 //!   of the plant at 0.1 ms, with logging, metrics and the trajectory's feasibility check.
 //!   Goal: ≤ 0.2 s (≥ 100× real time).
+//! - `run_20s_interpreted`: the same run with the controller interpreted from the
+//!   description's IR (`taut-interp`; the description's hash is flipped so the runtime
+//!   treats its compiled module as stale, exactly as after an edit). Goal (#12): ≥ 20× real
+//!   time, i.e. ≤ 1 s. `interpreted_program_build`: building that program from the
+//!   description (what an edit costs before the first cycle).
 //! - Baselines in the same run, to see where the time goes: `plant_only_20s` (the same
 //!   plant, 200 000 RK4 steps holding its home command, no controller) and
 //!   `feasibility_check` (the pre-run check of the planned trajectory alone).
@@ -32,6 +37,23 @@ fn simulator(c: &mut Criterion) {
         b.iter(|| {
             let r = run(black_box(&sc)).expect("runs");
             black_box(r.metrics.force_max)
+        })
+    });
+    taut_runtime::controllers::set_program_builder(|robot| {
+        taut_modelgen::interpreted::controller_program(robot).map_err(|e| e.to_string())
+    });
+    let mut stale = sc.clone();
+    stale.robot.source_hash ^= 1;
+    assert!(taut_runtime::controllers::notice(&stale.robot).is_some());
+    group.bench_function("run_20s_interpreted", |b| {
+        b.iter(|| {
+            let r = run(black_box(&stale)).expect("runs");
+            black_box(r.metrics.force_max)
+        })
+    });
+    group.bench_function("interpreted_program_build", |b| {
+        b.iter(|| {
+            taut_modelgen::interpreted::controller_program(black_box(&sc.robot)).expect("builds")
         })
     });
     group.bench_function("plant_only_20s", |b| {

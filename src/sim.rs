@@ -60,6 +60,9 @@ pub enum SimCliError {
     /// An output could not be written.
     #[error("cannot write {0}")]
     Write(String),
+    /// Runs failed (each was reported).
+    #[error("{0} scenario(s) failed (above)")]
+    Failed(usize),
     /// No scenario to run.
     #[error("no scenario files found ({0})")]
     Empty(String),
@@ -287,8 +290,23 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
     let wall = started.elapsed().as_secs_f64();
     let tables = paper_tables();
     let mut summaries = Vec::new();
+    // A failed run does not hide the others: the table shows the runs that worked, then
+    // each failure with its error, and the command exits non-zero.
+    let mut failures = Vec::new();
     for outcome in results.into_iter().flatten() {
-        let (result, mode, seconds) = outcome?;
+        let (result, mode, seconds) = match outcome {
+            Ok(run) => run,
+            Err(e) => {
+                // A scenario that cannot run fails in both modes with the same error.
+                if !failures
+                    .iter()
+                    .any(|f: &SimCliError| f.to_string() == e.to_string())
+                {
+                    failures.push(e);
+                }
+                continue;
+            }
+        };
         let csv = args.out.join(format!("{}.csv", result.scenario));
         write_csv(&result.log, &csv)
             .map_err(|e| SimCliError::Write(format!("{}: {e}", csv.display())))?;
@@ -330,7 +348,13 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
             args.out.display()
         );
     }
-    Ok(())
+    for failure in &failures {
+        eprintln!("error: {failure}");
+    }
+    match failures.len() {
+        0 => Ok(()),
+        n => Err(SimCliError::Failed(n)),
+    }
 }
 
 /// Runs `work(i)` for every i in `0..count` on `jobs` threads (work stealing: each thread
@@ -407,56 +431,108 @@ fn cell(ours: f64, paper: Option<f64>) -> String {
     }
 }
 
+/// The table heading of coordinate `name` (`x` → `X`, `beta` → `β`).
+fn coordinate_heading(name: &str) -> String {
+    match name {
+        "alpha" => "α".to_string(),
+        "beta" => "β".to_string(),
+        "gamma" => "γ".to_string(),
+        other => other.to_uppercase(),
+    }
+}
+
+/// The paper's (max, RMSE) of coordinate `name`, if it measured it.
+fn paper_error(paper: Option<&PaperRow>, name: &str) -> (Option<f64>, Option<f64>) {
+    match (paper, name) {
+        (Some(p), "x") => (Some(p.x_max), Some(p.x_rmse)),
+        (Some(p), "z") => (Some(p.z_max), Some(p.z_rmse)),
+        (Some(p), "beta") => (Some(p.beta_max), Some(p.beta_rmse)),
+        _ => (None, None),
+    }
+}
+
 /// Markdown tables in the form of the paper's Tables II–V, ours with the paper's in
-/// parentheses, plus the force extremes and the event counts.
+/// parentheses (where it has them), plus the force extremes and the event counts: one
+/// table per set of coordinates (every coordinate of the robot's DoF: x, z, β for the
+/// planar robots; x, y, z, α, β, γ for the spatial ones), in order of first appearance.
 pub fn render_tables(runs: &[RunSummary]) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "| scenario | mode | u [N] | X max [mm] | X RMSE | Z max [mm] | Z RMSE | β max [°] | β RMSE | force min–max [N] (paper max) | slack / infeasible / fault cycles |"
-    );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let coordinates = |r: &RunSummary| -> Vec<(String, String)> {
+        r.metrics
+            .errors
+            .iter()
+            .map(|e| (e.coordinate.clone(), e.unit.clone()))
+            .collect()
+    };
+    let mut groups: Vec<Vec<(String, String)>> = Vec::new();
     for r in runs {
-        let e = |name: &str| {
-            r.metrics
-                .error(name)
-                .map_or((f64::NAN, f64::NAN), |c| (c.max_abs, c.rmse))
-        };
-        let (x, z, b) = (e("x"), e("z"), e("beta"));
-        let p = r.paper.as_ref();
-        let paper_force = p.map(|p| p.force_max_n).filter(|f| f.is_finite());
-        let force = match paper_force {
-            Some(f) => format!(
-                "{:.1}–{:.1} ({f:.1})",
-                r.metrics.force_min, r.metrics.force_max
-            ),
-            None => format!("{:.1}–{:.1}", r.metrics.force_min, r.metrics.force_max),
-        };
-        let _ = writeln!(
-            out,
-            "| {} | {} | [{}, {}] | {} | {} | {} | {} | {} | {} | {} | {} / {} / {} |",
-            r.scenario.trim_end_matches("-robust"),
-            r.mode,
-            r.limits.0,
-            r.limits.1,
-            cell(x.0, p.map(|p| p.x_max)),
-            cell(x.1, p.map(|p| p.x_rmse)),
-            cell(z.0, p.map(|p| p.z_max)),
-            cell(z.1, p.map(|p| p.z_rmse)),
-            cell(b.0, p.map(|p| p.beta_max)),
-            cell(b.1, p.map(|p| p.beta_rmse)),
-            force,
-            r.events.slack_cycles,
-            r.events.infeasible_cycles,
-            r.events.fault_cycles,
-        );
+        let c = coordinates(r);
+        if !groups.contains(&c) {
+            groups.push(c);
+        }
     }
+    for (g, group) in groups.iter().enumerate() {
+        if g > 0 {
+            out.push('\n');
+        }
+        let mut heading = String::from("| scenario | mode | u [N] |");
+        let mut rule = String::from("|---|---|---|");
+        for (name, unit) in group {
+            let h = coordinate_heading(name);
+            let unit = if unit == "deg" { "°" } else { unit.as_str() };
+            let _ = write!(heading, " {h} max [{unit}] | {h} RMSE |");
+            rule.push_str("---|---|");
+        }
+        let with_paper = runs
+            .iter()
+            .any(|r| coordinates(r) == *group && r.paper.is_some());
+        heading.push_str(if with_paper {
+            " force min–max [N] (paper max) | slack / infeasible / fault cycles |"
+        } else {
+            " force min–max [N] | slack / infeasible / fault cycles |"
+        });
+        rule.push_str("---|---|");
+        let _ = writeln!(out, "{heading}");
+        let _ = writeln!(out, "{rule}");
+        for r in runs.iter().filter(|r| coordinates(r) == *group) {
+            let p = r.paper.as_ref();
+            let paper_force = p.map(|p| p.force_max_n).filter(|f| f.is_finite());
+            let force = match paper_force {
+                Some(f) => format!(
+                    "{:.1}–{:.1} ({f:.1})",
+                    r.metrics.force_min, r.metrics.force_max
+                ),
+                None => format!("{:.1}–{:.1}", r.metrics.force_min, r.metrics.force_max),
+            };
+            let mut row = format!(
+                "| {} | {} | [{}, {}] |",
+                r.scenario.trim_end_matches("-robust"),
+                r.mode,
+                r.limits.0,
+                r.limits.1
+            );
+            for e in &r.metrics.errors {
+                let (max, rmse) = paper_error(p, &e.coordinate);
+                let _ = write!(row, " {} | {} |", cell(e.max_abs, max), cell(e.rmse, rmse));
+            }
+            let _ = writeln!(
+                out,
+                "{row} {force} | {} / {} / {} |",
+                r.events.slack_cycles, r.events.infeasible_cycles, r.events.fault_cycles,
+            );
+        }
+    }
+    let paper = runs.iter().any(|r| r.paper.is_some());
     let _ = writeln!(
         out,
-        "\nOurs, with the paper's hardware measurement in parentheses (Tables II–V). Mode \
-         `paper`: the paper's law and gains as printed; `robust`: law C (designed compliance, \
-         observer on the load cells, slack floor; scenarios/README.md)."
+        "\n{}Mode `paper`: the paper's law and gains as printed; `robust`: law C (designed \
+         compliance, observer on the load cells, slack floor; scenarios/README.md).",
+        if paper {
+            "Ours, with the paper's hardware measurement in parentheses (Tables II–V). "
+        } else {
+            ""
+        }
     );
     out
 }

@@ -414,6 +414,8 @@ impl<'t> Reader<'t> {
                 "drive",
                 "control",
                 "gains",
+                "compliance",
+                "workspace",
             ],
         )?;
         self.record("", root.span.clone());
@@ -513,11 +515,22 @@ impl<'t> Reader<'t> {
 
         let gains = self.gains(root)?;
         let compliance = self.compliance(root, &dof, mass, &inertia)?;
+        let floor = match root.table.get("workspace") {
+            None => 0.0,
+            Some(_) => {
+                let t = self.sub_table(root, "workspace", &["floor"])?;
+                match t.table.get("floor") {
+                    None => 0.0,
+                    Some(_) => self.field_number(&t, "floor", units.length)?,
+                }
+            }
+        };
 
         Ok(Robot {
             name,
             source: self.file.to_path_buf(),
             source_hash: fnv1a64(self.text.as_bytes()),
+            floor,
             dof,
             cables,
             mass,

@@ -204,9 +204,29 @@ pub struct Robot {
     pub compliance: Compliance,
     /// Gravitational acceleration, m/s², acting along −z.
     pub gravity: f64,
+    /// Height of the floor, m (`[workspace] floor`, default 0): the workspace box reaches
+    /// down to it, which is what gives a suspended robot (every anchor above the body) a
+    /// workspace at all.
+    pub floor: f64,
 }
 
 impl Robot {
+    /// The box the body's attachment points must stay in, `(lower, upper)` corners, m: the
+    /// anchors' bounding box, extended down to [`Robot::floor`] (for a robot with anchors
+    /// at the floor, as every frame-mounted robot here, that is the bounding box itself).
+    pub fn workspace_box(&self) -> ([f64; 3], [f64; 3]) {
+        let mut lo = [f64::MAX; 3];
+        let mut hi = [f64::MIN; 3];
+        for c in &self.cables {
+            for k in 0..3 {
+                lo[k] = lo[k].min(c.anchor[k]);
+                hi[k] = hi[k].max(c.anchor[k]);
+            }
+        }
+        lo[2] = lo[2].min(self.floor);
+        (lo, hi)
+    }
+
     /// Number of cables m.
     pub fn m(&self) -> usize {
         self.cables.len()

@@ -28,15 +28,11 @@ pub struct WorkspaceGrid {
 }
 
 impl WorkspaceGrid {
-    /// The bounding box of the anchors in x and z, sampled at `nx × nz` points.
+    /// The robot's workspace box ([`Robot::workspace_box`]: the anchors' bounding box down
+    /// to the floor) in x and z, sampled at `nx × nz` points.
     pub fn over_frame(robot: &Robot, orientation: [f64; 3], nx: usize, nz: usize) -> Self {
-        let (mut x0, mut x1, mut z0, mut z1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for c in &robot.cables {
-            x0 = x0.min(c.anchor[0]);
-            x1 = x1.max(c.anchor[0]);
-            z0 = z0.min(c.anchor[2]);
-            z1 = z1.max(c.anchor[2]);
-        }
+        let (lo, hi) = robot.workspace_box();
+        let (x0, x1, z0, z1) = (lo[0], hi[0], lo[2], hi[2]);
         WorkspaceGrid {
             orientation,
             x_range: (x0, x1),
@@ -152,20 +148,13 @@ pub fn grid_pose(robot: &Robot, grid: &WorkspaceGrid, x: f64, z: f64) -> [f64; 6
 /// Whether the robot can hold the static load at `pose` with forces in its limits.
 ///
 /// Also false where a cable has (nearly) zero length, where an attachment point would lie
-/// outside the anchors' bounding box, or where J loses rank.
+/// outside the workspace box ([`Robot::workspace_box`]), or where J loses rank.
 pub fn pose_is_feasible(robot: &Robot, pose: &[f64; 6]) -> bool {
     let states = cable_states(robot, pose);
     if states.iter().any(|s| s.length < 1e-6) {
         return false;
     }
-    let mut lo = [f64::MAX; 3];
-    let mut hi = [f64::MIN; 3];
-    for c in &robot.cables {
-        for k in 0..3 {
-            lo[k] = lo[k].min(c.anchor[k]);
-            hi[k] = hi[k].max(c.anchor[k]);
-        }
-    }
+    let (lo, hi) = robot.workspace_box();
     let inside = states.iter().all(|s| {
         (0..3).all(|k| {
             s.attachment_world[k] >= lo[k] - 1e-12 && s.attachment_world[k] <= hi[k] + 1e-12

@@ -768,7 +768,7 @@ fn close(a: &[f64; 6], b: &[f64; 6]) -> bool {
 /// `limits`, every `step` seconds from 0 to its end (and at the end).
 ///
 /// At each sample the cables must all have positive length, the attachment points must lie
-/// inside the anchors' bounding box, and the wrench `w = M(x_d) ẍ_d + C(x_d, ẋ_d) ẋ_d + G`
+/// inside the workspace box (the anchors' bounding box down to the floor), and the wrench `w = M(x_d) ẍ_d + C(x_d, ẋ_d) ẋ_d + G`
 /// (eq. 5 without disturbance) must be realisable by forces in `[u_min, u_max]`
 /// ([`workspace::feasible_with_one_redundant_cable`]: exact for redundancy 1, the reference
 /// QP otherwise). The error names the first time and pose that fail.
@@ -801,20 +801,14 @@ fn feasible_at(robot: &Robot, point: &TrajectoryPoint, limits: Limits) -> Result
     if let Some(i) = states.iter().position(|s| s.length < 1e-6) {
         return Err(format!("cable {} has zero length", robot.cables[i].name));
     }
-    let mut lo = [f64::MAX; 3];
-    let mut hi = [f64::MIN; 3];
-    for c in &robot.cables {
-        for k in 0..3 {
-            lo[k] = lo[k].min(c.anchor[k]);
-            hi[k] = hi[k].max(c.anchor[k]);
-        }
-    }
+    let (lo, hi) = robot.workspace_box();
     for (s, c) in states.iter().zip(&robot.cables) {
         if (0..3)
             .any(|k| s.attachment_world[k] < lo[k] - 1e-12 || s.attachment_world[k] > hi[k] + 1e-12)
         {
             return Err(format!(
-                "attachment of cable {} leaves the anchors' bounding box",
+                "attachment of cable {} leaves the workspace box (the anchors' bounding box \
+                 down to the floor)",
                 c.name
             ));
         }

@@ -92,6 +92,7 @@ fn paper(name: &str, half_width: f64, height: f64) -> Robot {
         name: name.to_string(),
         source: PathBuf::from(format!("robots/{name}.toml")),
         source_hash: 0,
+        floor: 0.0,
         dof: Dof::PlanarXz,
         cables: cables_mm(&[
             ([-w, 0.0, h], [-100.0, 0.0, 100.0]),
@@ -140,6 +141,7 @@ pub fn spatial_with_cables(cables: Vec<Cable>) -> Robot {
         name: "spatial-cube8".to_string(),
         source: PathBuf::from("robots/spatial-cube8.toml"),
         source_hash: 0,
+        floor: 0.0,
         dof: Dof::Spatial,
         cables,
         mass,
