@@ -15,6 +15,7 @@ pub mod planar_8;
 pub mod spatial_12;
 pub mod spatial_7;
 pub mod spatial_cube8;
+pub mod suspended_8;
 
 use taut_core::control::ControllerVisitor;
 use taut_core::model::RobotModel;
@@ -28,6 +29,7 @@ pub const ROBOTS: &[&str] = &[
     spatial_12::NAME,
     spatial_7::NAME,
     spatial_cube8::NAME,
+    suspended_8::NAME,
 ];
 
 /// Every robot's model, in the order of [`ROBOTS`].
@@ -39,6 +41,7 @@ pub static MODELS: &[&dyn RobotModel] = &[
     &spatial_12::Model,
     &spatial_7::Model,
     &spatial_cube8::Model,
+    &suspended_8::Model,
 ];
 
 /// The model of the robot called `name` in its description, if it was generated.
@@ -58,6 +61,7 @@ pub fn source_hash(name: &str) -> Option<u64> {
         spatial_12::NAME => Some(spatial_12::SOURCE_HASH),
         spatial_7::NAME => Some(spatial_7::SOURCE_HASH),
         spatial_cube8::NAME => Some(spatial_cube8::SOURCE_HASH),
+        suspended_8::NAME => Some(suspended_8::SOURCE_HASH),
         _ => None,
     }
 }
@@ -73,6 +77,7 @@ pub fn visit_controller<V: ControllerVisitor>(name: &str, visitor: V) -> Option<
         spatial_12::NAME => Some(spatial_12::visit(visitor)),
         spatial_7::NAME => Some(spatial_7::visit(visitor)),
         spatial_cube8::NAME => Some(spatial_cube8::visit(visitor)),
+        suspended_8::NAME => Some(suspended_8::visit(visitor)),
         _ => None,
     }
 }
