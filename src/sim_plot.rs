@@ -37,13 +37,20 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// Writes `<stem>-path.svg`, `<stem>-errors.svg` and `<stem>-forces.svg` into `dir`.
+/// Writes `<stem>-path.svg` (the x–z plane), for a robot that moves in y also
+/// `<stem>-path-xy.svg`, then `<stem>-errors.svg` and `<stem>-forces.svg` into `dir`.
 pub fn write_plots(result: &SimResult, dir: &Path) -> Result<Vec<String>, String> {
     let stem = &result.scenario;
     let mut written = Vec::new();
-    let path = dir.join(format!("{stem}-path.svg"));
-    path_plot(result, &path).map_err(|e| format!("{}: {e}", path.display()))?;
-    written.push(path.display().to_string());
+    let mut planes = vec![(("x", "z"), format!("{stem}-path.svg"))];
+    if index(result, "y").is_some() {
+        planes.push((("x", "y"), format!("{stem}-path-xy.svg")));
+    }
+    for (axes, name) in planes {
+        let path = dir.join(name);
+        path_plot(result, &path, axes).map_err(|e| format!("{}: {e}", path.display()))?;
+        written.push(path.display().to_string());
+    }
     let errors = dir.join(format!("{stem}-errors.svg"));
     error_plot(result, &errors).map_err(|e| format!("{}: {e}", errors.display()))?;
     written.push(errors.display().to_string());
@@ -55,13 +62,13 @@ pub fn write_plots(result: &SimResult, dir: &Path) -> Result<Vec<String>, String
 
 type PlotResult = Result<(), Box<dyn std::error::Error>>;
 
-/// Desired and actual path in the x–z plane, mm.
-fn path_plot(result: &SimResult, file: &Path) -> PlotResult {
+/// Desired and actual path in the plane of coordinates `axes` (horizontal, vertical), mm.
+fn path_plot(result: &SimResult, file: &Path, axes: (&str, &str)) -> PlotResult {
     let log = &result.log;
     let n = log.coordinates.len();
     let (ix, iz) = (
-        index(result, "x").unwrap_or(0),
-        index(result, "z").unwrap_or(1),
+        index(result, axes.0).unwrap_or(0),
+        index(result, axes.1).unwrap_or(1),
     );
     let mm = |v: Vec<f64>| v.into_iter().map(|x| x * 1e3).collect::<Vec<_>>();
     let (dx, dz) = (
@@ -78,7 +85,10 @@ fn path_plot(result: &SimResult, file: &Path) -> PlotResult {
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("{}: path in the x–z plane", result.scenario),
+            format!(
+                "{}: path in the {}–{} plane",
+                result.scenario, axes.0, axes.1
+            ),
             ("sans-serif", 16),
         )
         .margin(10)
@@ -87,8 +97,8 @@ fn path_plot(result: &SimResult, file: &Path) -> PlotResult {
         .build_cartesian_2d(cx - half..cx + half, cz - half..cz + half)?;
     chart
         .configure_mesh()
-        .x_desc("x [mm]")
-        .y_desc("z [mm]")
+        .x_desc(format!("{} [mm]", axes.0))
+        .y_desc(format!("{} [mm]", axes.1))
         .draw()?;
     chart
         .draw_series(LineSeries::new(

@@ -20,7 +20,11 @@ fn scenario() -> Scenario {
 }
 
 fn assert_tracks(metrics: &taut_runtime::Metrics, what: &str) {
-    assert_eq!(metrics.errors.len(), 6, "{what}: every coordinate of the spatial robot");
+    assert_eq!(
+        metrics.errors.len(),
+        6,
+        "{what}: every coordinate of the spatial robot"
+    );
     for e in &metrics.errors {
         let bound = if e.unit == "deg" { 0.5 } else { 5.0 };
         assert!(
@@ -37,7 +41,12 @@ fn assert_tracks(metrics: &taut_runtime::Metrics, what: &str) {
 fn every_anchor_above_the_body_and_the_workspace_reaches_the_floor() {
     let robot = taut_model::load(&root().join("robots/suspended-8.toml")).unwrap();
     let (lo, hi) = robot.workspace_box();
-    assert!(robot.cables.iter().all(|c| c.anchor[2] > robot.home[2] + 1.0));
+    assert!(
+        robot
+            .cables
+            .iter()
+            .all(|c| c.anchor[2] > robot.home[2] + 1.0)
+    );
     assert_eq!((lo[2], hi[2]), (0.0, 2.5), "anchors' box down to the floor");
     assert!(taut_model::workspace::pose_is_feasible(&robot, &robot.home));
     let o = Command::new(env!("CARGO_BIN_EXE_taut"))
@@ -47,7 +56,11 @@ fn every_anchor_above_the_body_and_the_workspace_reaches_the_floor() {
         .output()
         .expect("taut runs");
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let json: serde_json::Value = serde_json::from_str(&stdout).expect("json");
     let fraction = json["workspace"]["feasible_fraction"]
         .as_f64()
