@@ -5978,10 +5978,19 @@ impl Controller {
         self.pose
     }
 
+    /// The force limits the redistribution plans with: `[max(u_min, slack_floor), u_max]`.
+    /// The drive layer raises a set-point below the slack floor to the floor anyway; planned
+    /// for, the other cables make up the difference and the wrench is still met (the paper
+    /// mode's floor is 0: its limits are `[u_min, u_max]`).
+    fn force_limits(&self) -> (f64, f64) {
+        let p = &self.params;
+        (taut_core::scalar::max(p.u_min, p.slack_floor), p.u_max)
+    }
+
     /// Eq. (34–36) by the closed form for redundancy 1; the weighted fallback (the full
     /// `redistribute`, ten times the operations) only when the closed form says infeasible.
     fn redistribute(&mut self, j: &[[f64; N]; M], w: &[f64; N]) -> ([f64; M], u8) {
-        let (u_min, u_max) = (self.params.u_min, self.params.u_max);
+        let (u_min, u_max) = self.force_limits();
         let (mut u, status) = redistribute_closed_form(j, w, u_min, u_max);
         if status > 0.5 && status < 1.5 {
             u = redistribute(j, w, u_min, u_max).0;

@@ -189,7 +189,9 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
     /// Eq. (34–36): for redundancy 1 the closed form, the weighted fallback only when it
     /// says infeasible; otherwise the core's warm-started active-set solver.
     fn redistribute(&mut self, j: &[[f64; N]; M], w: &[f64; N]) -> ([f64; M], u8) {
-        let (u_min, u_max) = (self.params.u_min, self.params.u_max);
+        // As the generated `force_limits`: the redistribution plans with the slack floor.
+        let p = &self.params;
+        let (u_min, u_max) = (taut_core::scalar::max(p.u_min, p.slack_floor), p.u_max);
         let program = Arc::clone(&self.program);
         match &program.tapes().redundancy_one {
             Some((closed_form, fallback)) => {

@@ -36,6 +36,13 @@
 //!   (config1-circle-s4 13.3 vs 15.0 mm) and keep configuration 2 up with u_min = 0
 //!   (config2-circle-s2 Z max 9 vs 126 mm with a 5 N floor), so the robust mode uses them;
 //!   the paper mode keeps the commanded forces, as printed.
+//! - **Slack floor in the redistribution** (the generated `Controller::force_limits`, and
+//!   `FB_Controller`): the drive layer raises any set-point below the slack floor to the
+//!   floor, so the redistribution plans with `[max(u_min, floor), u_max]` and the other
+//!   cables carry the difference; otherwise the floor's extra tension is an unplanned
+//!   wrench error. Measured: with u_min = 0 (scenario 2, robust mode) the error 3 s after
+//!   the push fell from 2.7–3.0 mm to 0.27–0.55 mm and Z max from 3.7–4.4 mm to ≈ 0.5 mm.
+//!   The paper mode's floor is 0, so its limits are the paper's.
 //!
 //! # Law C (the robust mode)
 //!

@@ -106,11 +106,9 @@ fn after_the_push_the_body_returns_within_2_mm_in_3_s_and_stays() {
             let robust = position_error_after(&runs()[&(name.clone(), true)], 13.5);
             let paper = position_error_after(&runs()[&(name.clone(), false)], 13.5);
             eprintln!("{name}: error after 13.5 s: robust {robust:.3} mm, paper {paper:.2} mm");
-            // The known miss (scenarios/README.md): with u_min = 0 the lower cables run at
-            // the 2 N slack floor and the tracking error is 2.5–3 mm throughout the second
-            // lap, before and after the push alike.
-            let bound = if s == 2 { 3.5 } else { 2.0 };
-            assert!(robust <= bound, "{name}: {robust} mm after the push");
+            // Scenario 2 (u_min = 0) too: the redistribution plans with the slack floor
+            // (limits [max(u_min, floor), u_max]), so the lower cables stay taut.
+            assert!(robust <= 2.0, "{name}: {robust} mm after the push");
             assert!(
                 paper > 10.0,
                 "{name}: the paper mode stays off ({paper} mm)"

@@ -15304,8 +15304,8 @@ ELSE
     aDeltaNew := aDelta;
     aDeltaRateNew := aDeltaRate;
 END_IF
-(* Force redistribution (eqs. 34-36), closed form for redundancy 1. *)
-fbRedistribute(aJ := aJ, aW := aW, fUMin := fUMin, fUMax := fUMax);
+(* Force redistribution (eqs. 34-36), closed form for redundancy 1, with the limits [MAX(u_min, slack floor), u_max]: the drive layer raises a set-point below the floor anyway. *)
+fbRedistribute(aJ := aJ, aW := aW, fUMin := F_Max(fUMin, fSlackFloor), fUMax := fUMax);
 aU := fbRedistribute.aU;
 IF fbRedistribute.fStatus &lt; 0.5 THEN
     nCode := 0;
@@ -15411,7 +15411,7 @@ bFirst := TRUE;
 bInitialised := TRUE;
 fbJacobian(aQ := aStart);
 fbGravity(aQ := aStart);
-fbRedistribute(aJ := fbJacobian.aJ, aW := fbGravity.aG, fUMin := fUMin, fUMax := fUMax);
+fbRedistribute(aJ := fbJacobian.aJ, aW := fbGravity.aG, fUMin := F_Max(fUMin, fSlackFloor), fUMax := fUMax);
 aForcesPrev := fbRedistribute.aU;
 </xhtml>
                 </ST>

@@ -1421,9 +1421,9 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         "    aDeltaNew := aDelta;".into(),
         "    aDeltaRateNew := aDeltaRate;".into(),
         "END_IF".into(),
-        "(* Force redistribution (eqs. 34-36), closed form for redundancy 1. *)".into(),
+        "(* Force redistribution (eqs. 34-36), closed form for redundancy 1, with the limits [MAX(u_min, slack floor), u_max]: the drive layer raises a set-point below the floor anyway. *)".into(),
         format!(
-            "fbRedistribute({} := aJ, {} := aW, {} := fUMin, {} := fUMax);",
+            "fbRedistribute({} := aJ, {} := aW, {} := F_Max(fUMin, fSlackFloor), {} := fUMax);",
             param_name(&redistribute.args[0]),
             param_name(&redistribute.args[1]),
             param_name(&redistribute.args[2]),
@@ -1554,7 +1554,7 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         format!("fbJacobian({} := aStart);", param_name(&jac.args[0])),
         format!("fbGravity({} := aStart);", param_name(&grav.args[0])),
         format!(
-            "fbRedistribute({} := fbJacobian.{}, {} := fbGravity.{}, {} := fUMin, {} := fUMax);",
+            "fbRedistribute({} := fbJacobian.{}, {} := fbGravity.{}, {} := F_Max(fUMin, fSlackFloor), {} := fUMax);",
             param_name(&redistribute.args[0]),
             out(jac, 0, Shape::Matrix(m, n))?,
             param_name(&redistribute.args[1]),
