@@ -339,7 +339,7 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
         .map_err(|e| SimCliError::Write(format!("{}: {e}", json_path.display())))?;
     if args.json {
         println!("{json}");
-    } else {
+    } else if !summaries.is_empty() {
         print!("{}", render_tables(&summaries));
         println!(
             "{} runs in {wall:.1} s wall time on {jobs} threads; logs, {}sim-summary.json in {}",
