@@ -55,6 +55,12 @@ impl ObserverInput {
     }
 }
 
+/// The tare window of law C (s): for this long after a reset the controller takes the
+/// observer's force estimate as the tare F̂₀ (the body at rest: model error such as a
+/// wrong mass, not a push), and the compliance then moves with F̂ − F̂₀ only. A push that
+/// is already on the body at a reset is tared away with it.
+pub const TARE_TIME: f64 = 0.5;
+
 /// Runtime parameters of every generated controller: gains, limits, period and the robust
 /// mode's compliance (geometry, mass and inertia are baked into the generated code). One
 /// type for every robot, so generic code (the simulator's scenario overrides, a tuning

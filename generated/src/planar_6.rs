@@ -16,7 +16,7 @@
 //! - `velocity`: 233 ops (add 50, sub 40, mul 113, div 9, neg 1, sqrt 9, sin 1, cos 1, max 9)
 //! - `law_integral`: 392 ops (add 67, sub 64, mul 157, div 12, neg 14, sqrt 6, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 16, select 21)
 //! - `law_terminal`: 370 ops (add 51, sub 62, mul 141, div 12, neg 14, sqrt 6, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 19, select 21)
-//! - `law_compliant`: 318 ops (add 53, sub 70, mul 130, div 13, neg 14, sqrt 9, sin 1, cos 1, max 21, select 6)
+//! - `law_compliant`: 324 ops (add 53, sub 73, mul 130, div 13, neg 14, sqrt 9, sin 1, cos 1, max 21, select 9)
 //! - `cable_rates`: 129 ops (add 21, sub 26, mul 58, div 6, neg 4, sqrt 6, sin 1, cos 1, max 6)
 //! - `drive`: 105 ops (add 12, sub 18, mul 18, neg 1, min 18, max 20, select 18)
 #![allow(clippy::approx_constant)]
@@ -2167,7 +2167,8 @@ pub fn law_terminal(
 
 /// One cycle of the extended-state observer (eq. 14) and law C (the robust mode): the
 /// compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves the reference to
-/// x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled.
+/// x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled; the
+/// compliance sees F̂ − F̂₀, F̂₀ the tare taken at rest after a reset.
 ///
 /// # Arguments
 ///
@@ -2189,6 +2190,8 @@ pub fn law_terminal(
 /// - `bandwidth`: tracking bandwidth ω (rad/s); negative counts as 0
 /// - `delta`: compliance state δ: the compliant reference's offset
 /// - `delta_d`: compliance state δ̇
+/// - `tare`: tare F̂₀: the observed force at rest after a reset, which the compliance ignores (N, N·m)
+/// - `taring`: > 0 during the tare window after a reset: F̂₀ follows F̂
 ///
 /// # Returns
 ///
@@ -2199,8 +2202,9 @@ pub fn law_terminal(
 /// - `z1_next`: observer state z₁ after the step
 /// - `z2_next`: observer state z₂ after the step
 /// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
+/// - `tare_next`: the tare F̂₀ after the step
 ///
-/// Operations: 318 ops (add 53, sub 70, mul 130, div 13, neg 14, sqrt 9, sin 1, cos 1, max 21, select 6).
+/// Operations: 324 ops (add 53, sub 73, mul 130, div 13, neg 14, sqrt 9, sin 1, cos 1, max 21, select 9).
 #[inline]
 pub fn law_compliant(
     q: &[f64; N],
@@ -2221,11 +2225,14 @@ pub fn law_compliant(
     bandwidth: &[f64; N],
     delta: &[f64; N],
     delta_d: &[f64; N],
+    tare: &[f64; N],
+    taring: f64,
 ) -> (
     [f64; N],
     [f64; N],
     [f64; N],
     [[f64; N]; M],
+    [f64; N],
     [f64; N],
     [f64; N],
     [f64; N],
@@ -2236,331 +2243,338 @@ pub fn law_compliant(
     let t11 = period * t10;
     let t12 = z2[0] - t11;
     let t13 = 7.8 * t12;
-    let t16 = taut_core::scalar::max(0.0, stiffness[0]);
-    let t17 = 7.8 * t16;
-    let t18 = taut_core::scalar::max(0.0, t17);
-    let t19 = taut_core::math::sqrt(t18);
-    let t22 = taut_core::scalar::max(0.0, damping_ratio[0]);
-    let t23 = 2.0 * t22;
-    let t24 = t19 * t23;
-    let t26 = delta[0] * t16;
-    let t27 = t13 - t26;
-    let t28 = period * t27;
-    let t30 = 7.8 * delta_d[0];
-    let t31 = t28 + t30;
-    let t33 = period * period;
-    let t34 = t16 * t33;
-    let t35 = period * t24;
-    let t36 = 7.8 + t35;
-    let t37 = t34 + t36;
-    let t38 = taut_core::scalar::max(1e-12, t37);
-    let t39 = t31 / t38;
-    let t40 = t24 * t39;
-    let t41 = period * t39;
-    let t42 = delta[0] + t41;
-    let t43 = t16 * t42;
-    let t44 = t40 + t43;
-    let t45 = t13 - t44;
-    let t47 = 1.0 / 7.8;
-    let t48 = t45 * t47;
-    let t49 = xd_dd[0] + t48;
-    let t52 = xd[0] + t42;
-    let t53 = q[0] - t52;
-    let t55 = taut_core::scalar::max(0.0, bandwidth[0]);
-    let t56 = t55 * t55;
-    let t57 = t53 * t56;
-    let t58 = xd_d[0] + t39;
-    let t59 = qd[0] - t58;
-    let t60 = 2.0 * t55;
-    let t61 = t59 * t60;
-    let t62 = t57 + t61;
-    let t63 = t49 - t62;
-    let t64 = t63 - t12;
-    let t65 = 7.8 * t64;
-    let t73 = qd[1] - xd_d[1];
-    let t74 = z1[1] - t73;
-    let t75 = beta2[1] * t74;
-    let t76 = period * t75;
-    let t77 = z2[1] - t76;
-    let t78 = 7.8 * t77;
-    let t80 = taut_core::scalar::max(0.0, stiffness[1]);
-    let t81 = 7.8 * t80;
-    let t82 = taut_core::scalar::max(0.0, t81);
-    let t83 = taut_core::math::sqrt(t82);
-    let t85 = taut_core::scalar::max(0.0, damping_ratio[1]);
-    let t86 = 2.0 * t85;
-    let t87 = t83 * t86;
-    let t89 = delta[1] * t80;
-    let t90 = t78 - t89;
-    let t91 = period * t90;
-    let t93 = 7.8 * delta_d[1];
-    let t94 = t91 + t93;
-    let t95 = t33 * t80;
-    let t96 = period * t87;
-    let t97 = 7.8 + t96;
-    let t98 = t95 + t97;
-    let t99 = taut_core::scalar::max(1e-12, t98);
-    let t100 = t94 / t99;
-    let t101 = t87 * t100;
-    let t102 = period * t100;
-    let t103 = delta[1] + t102;
-    let t104 = t80 * t103;
-    let t105 = t101 + t104;
-    let t106 = t78 - t105;
-    let t107 = t47 * t106;
-    let t108 = xd_dd[1] + t107;
-    let t111 = xd[1] + t103;
-    let t112 = q[1] - t111;
-    let t114 = taut_core::scalar::max(0.0, bandwidth[1]);
-    let t115 = t114 * t114;
-    let t116 = t112 * t115;
-    let t117 = xd_d[1] + t100;
-    let t118 = qd[1] - t117;
-    let t119 = 2.0 * t114;
-    let t120 = t118 * t119;
-    let t121 = t116 + t120;
-    let t122 = t108 - t121;
-    let t123 = t122 - t77;
-    let t124 = 7.8 * t123;
-    let t125 = 76.518 + t124;
-    let t133 = qd[2] - xd_d[2];
-    let t134 = z1[2] - t133;
-    let t135 = beta2[2] * t134;
-    let t136 = period * t135;
-    let t137 = z2[2] - t136;
-    let t138 = 0.0955039 * t137;
-    let t140 = taut_core::scalar::max(0.0, stiffness[2]);
-    let t141 = 0.0955039 * t140;
-    let t142 = taut_core::scalar::max(0.0, t141);
-    let t143 = taut_core::math::sqrt(t142);
-    let t145 = taut_core::scalar::max(0.0, damping_ratio[2]);
-    let t146 = 2.0 * t145;
-    let t147 = t143 * t146;
-    let t149 = delta[2] * t140;
-    let t150 = t138 - t149;
-    let t151 = period * t150;
-    let t153 = 0.0955039 * delta_d[2];
-    let t154 = t151 + t153;
-    let t155 = t33 * t140;
-    let t156 = period * t147;
-    let t157 = 0.0955039 + t156;
-    let t158 = t155 + t157;
-    let t159 = taut_core::scalar::max(1e-12, t158);
-    let t160 = t154 / t159;
-    let t161 = t147 * t160;
-    let t162 = period * t160;
-    let t163 = delta[2] + t162;
-    let t164 = t140 * t163;
-    let t165 = t161 + t164;
-    let t166 = t138 - t165;
-    let t167 = t166 / 0.0955039;
-    let t168 = xd_dd[2] + t167;
-    let t171 = xd[2] + t163;
-    let t172 = q[2] - t171;
-    let t174 = taut_core::scalar::max(0.0, bandwidth[2]);
-    let t175 = t174 * t174;
-    let t176 = t172 * t175;
-    let t177 = xd_d[2] + t160;
-    let t178 = qd[2] - t177;
-    let t179 = 2.0 * t174;
-    let t180 = t178 * t179;
-    let t181 = t176 + t180;
-    let t182 = t168 - t181;
-    let t183 = t182 - t137;
-    let t184 = 0.0955039 * t183;
-    let t186 = (-0.5495) - q[0];
-    let (t187, t190) = taut_core::math::sin_cos(q[2]);
-    let t189 = t187 * 0.1;
-    let t191 = t190 * 0.1;
-    let t192 = t189 - t191;
-    let t193 = t186 - t192;
-    let t195 = t193 * t193;
-    let t197 = 1.22 - q[1];
-    let t198 = t191 + t189;
-    let t199 = t197 - t198;
-    let t200 = t199 * t199;
-    let t201 = t195 + t200;
-    let t202 = taut_core::scalar::max(1e-18, t201);
-    let t203 = taut_core::math::sqrt(t202);
-    let t204 = 1.0 / t203;
-    let t205 = t193 * t204;
-    let t206 = -t205;
-    let t207 = t199 * t204;
-    let t208 = -t207;
-    let t209 = t192 * t207;
-    let t210 = t198 * t205;
-    let t211 = t209 - t210;
-    let t213 = 0.5495 - q[0];
-    let t214 = t213 - t198;
-    let t215 = t214 * t214;
-    let t216 = t191 - t189;
-    let t217 = t197 - t216;
-    let t218 = t217 * t217;
-    let t219 = t215 + t218;
-    let t220 = taut_core::scalar::max(1e-18, t219);
-    let t221 = taut_core::math::sqrt(t220);
-    let t222 = 1.0 / t221;
-    let t223 = t214 * t222;
-    let t224 = -t223;
-    let t225 = t217 * t222;
-    let t226 = -t225;
-    let t227 = t198 * t225;
-    let t228 = t216 * t223;
-    let t229 = t227 - t228;
-    let t230 = t198 + t186;
-    let t231 = t230 * t230;
-    let t232 = q[1] + t192;
-    let t233 = t232 * t232;
-    let t234 = t231 + t233;
-    let t235 = taut_core::scalar::max(1e-18, t234);
-    let t236 = taut_core::math::sqrt(t235);
-    let t237 = 1.0 / t236;
-    let t238 = t230 * t237;
-    let t239 = -t238;
-    let t240 = t232 * t237;
-    let t241 = t198 * t240;
-    let t242 = t192 * t238;
-    let t243 = t241 - t242;
-    let t244 = t213 - t216;
-    let t245 = t244 * t244;
-    let t246 = t198 - q[1];
-    let t247 = t246 * t246;
-    let t248 = t245 + t247;
-    let t249 = taut_core::scalar::max(1e-18, t248);
-    let t250 = taut_core::math::sqrt(t249);
-    let t251 = 1.0 / t250;
-    let t252 = t244 * t251;
-    let t253 = -t252;
-    let t254 = t246 * t251;
-    let t255 = -t254;
-    let t256 = t198 * t252;
-    let t257 = t216 * t254;
-    let t258 = t256 + t257;
-    let t260 = t190 * 0.1635;
-    let t261 = t189 - t260;
-    let t262 = t186 - t261;
-    let t263 = t262 * t262;
-    let t265 = 0.61 - q[1];
-    let t266 = t187 * 0.1635;
-    let t267 = t191 + t266;
-    let t268 = t265 - t267;
-    let t269 = t268 * t268;
-    let t270 = t263 + t269;
-    let t271 = taut_core::scalar::max(1e-18, t270);
-    let t272 = taut_core::math::sqrt(t271);
-    let t273 = 1.0 / t272;
-    let t274 = t262 * t273;
-    let t275 = -t274;
-    let t276 = t268 * t273;
-    let t277 = -t276;
-    let t278 = t261 * t276;
-    let t279 = t267 * t274;
-    let t280 = t278 - t279;
-    let t281 = t189 + t260;
-    let t282 = t213 - t281;
-    let t283 = t282 * t282;
-    let t284 = t191 - t266;
-    let t285 = t265 - t284;
-    let t286 = t285 * t285;
-    let t287 = t283 + t286;
-    let t288 = taut_core::scalar::max(1e-18, t287);
-    let t289 = taut_core::math::sqrt(t288);
-    let t290 = 1.0 / t289;
-    let t291 = t282 * t290;
-    let t292 = -t291;
-    let t293 = t285 * t290;
-    let t294 = -t293;
-    let t295 = t281 * t293;
-    let t296 = t284 * t291;
-    let t297 = t295 - t296;
-    let t299 = 1.0 / 2.792848008753788;
-    let t303 = taut_core::scalar::select(observer_measured, u_meas[5], u_prev[5]);
-    let t304 = t291 * t303;
-    let t307 = taut_core::scalar::select(observer_measured, u_meas[4], u_prev[4]);
-    let t308 = t274 * t307;
-    let t311 = taut_core::scalar::select(observer_measured, u_meas[3], u_prev[3]);
-    let t312 = t252 * t311;
-    let t315 = taut_core::scalar::select(observer_measured, u_meas[2], u_prev[2]);
-    let t316 = t238 * t315;
-    let t319 = taut_core::scalar::select(observer_measured, u_meas[0], u_prev[0]);
-    let t320 = t205 * t319;
-    let t323 = taut_core::scalar::select(observer_measured, u_meas[1], u_prev[1]);
-    let t324 = t223 * t323;
-    let t325 = t320 + t324;
-    let t326 = t316 + t325;
-    let t327 = t312 + t326;
-    let t328 = t308 + t327;
-    let t329 = t304 + t328;
-    let t330 = t329 * t299;
-    let t331 = t299 * t330;
-    let t332 = z2[0] + t331;
-    let t333 = t332 - xd_dd[0];
-    let t335 = beta1[0] * t9;
-    let t336 = t333 - t335;
-    let t337 = period * t336;
-    let t338 = z1[0] + t337;
-    let t339 = t240 * t315;
-    let t340 = t207 * t319;
-    let t341 = t225 * t323;
-    let t342 = t340 + t341;
-    let t343 = t339 - t342;
-    let t344 = t254 * t311;
-    let t345 = t343 - t344;
-    let t346 = t276 * t307;
-    let t347 = t345 - t346;
-    let t348 = t293 * t303;
-    let t349 = t347 - t348;
-    let t350 = 76.518 + t349;
-    let t351 = t350 * t299;
-    let t352 = t299 * t351;
-    let t353 = z2[1] - t352;
-    let t354 = t353 - xd_dd[1];
-    let t356 = beta1[1] * t74;
-    let t357 = t354 - t356;
-    let t358 = period * t357;
-    let t359 = z1[1] + t358;
-    let t361 = 1.0 / 0.30903705279464466;
-    let t362 = t258 * t311;
-    let t363 = t242 - t241;
-    let t364 = t363 * t315;
-    let t365 = t210 - t209;
-    let t366 = t365 * t319;
-    let t367 = t228 - t227;
-    let t368 = t367 * t323;
-    let t369 = t366 + t368;
-    let t370 = t364 + t369;
-    let t371 = t362 - t370;
-    let t372 = t279 - t278;
-    let t373 = t372 * t307;
-    let t374 = t371 - t373;
-    let t375 = t296 - t295;
-    let t376 = t375 * t303;
-    let t377 = t374 - t376;
-    let t378 = t377 * t361;
-    let t379 = t361 * t378;
-    let t380 = z2[2] - t379;
-    let t381 = t380 - xd_dd[2];
-    let t383 = beta1[2] * t134;
+    let t16 = taut_core::scalar::select(taring, t13, tare[0]);
+    let t17 = t13 - t16;
+    let t20 = taut_core::scalar::max(0.0, stiffness[0]);
+    let t21 = 7.8 * t20;
+    let t22 = taut_core::scalar::max(0.0, t21);
+    let t23 = taut_core::math::sqrt(t22);
+    let t26 = taut_core::scalar::max(0.0, damping_ratio[0]);
+    let t27 = 2.0 * t26;
+    let t28 = t23 * t27;
+    let t30 = delta[0] * t20;
+    let t31 = t17 - t30;
+    let t32 = period * t31;
+    let t34 = 7.8 * delta_d[0];
+    let t35 = t32 + t34;
+    let t37 = period * period;
+    let t38 = t20 * t37;
+    let t39 = period * t28;
+    let t40 = 7.8 + t39;
+    let t41 = t38 + t40;
+    let t42 = taut_core::scalar::max(1e-12, t41);
+    let t43 = t35 / t42;
+    let t44 = t28 * t43;
+    let t45 = period * t43;
+    let t46 = delta[0] + t45;
+    let t47 = t20 * t46;
+    let t48 = t44 + t47;
+    let t49 = t17 - t48;
+    let t51 = 1.0 / 7.8;
+    let t52 = t49 * t51;
+    let t53 = xd_dd[0] + t52;
+    let t56 = xd[0] + t46;
+    let t57 = q[0] - t56;
+    let t59 = taut_core::scalar::max(0.0, bandwidth[0]);
+    let t60 = t59 * t59;
+    let t61 = t57 * t60;
+    let t62 = xd_d[0] + t43;
+    let t63 = qd[0] - t62;
+    let t64 = 2.0 * t59;
+    let t65 = t63 * t64;
+    let t66 = t61 + t65;
+    let t67 = t53 - t66;
+    let t68 = t67 - t12;
+    let t69 = 7.8 * t68;
+    let t77 = qd[1] - xd_d[1];
+    let t78 = z1[1] - t77;
+    let t79 = beta2[1] * t78;
+    let t80 = period * t79;
+    let t81 = z2[1] - t80;
+    let t82 = 7.8 * t81;
+    let t84 = taut_core::scalar::select(taring, t82, tare[1]);
+    let t85 = t82 - t84;
+    let t87 = taut_core::scalar::max(0.0, stiffness[1]);
+    let t88 = 7.8 * t87;
+    let t89 = taut_core::scalar::max(0.0, t88);
+    let t90 = taut_core::math::sqrt(t89);
+    let t92 = taut_core::scalar::max(0.0, damping_ratio[1]);
+    let t93 = 2.0 * t92;
+    let t94 = t90 * t93;
+    let t96 = delta[1] * t87;
+    let t97 = t85 - t96;
+    let t98 = period * t97;
+    let t100 = 7.8 * delta_d[1];
+    let t101 = t98 + t100;
+    let t102 = t37 * t87;
+    let t103 = period * t94;
+    let t104 = 7.8 + t103;
+    let t105 = t102 + t104;
+    let t106 = taut_core::scalar::max(1e-12, t105);
+    let t107 = t101 / t106;
+    let t108 = t94 * t107;
+    let t109 = period * t107;
+    let t110 = delta[1] + t109;
+    let t111 = t87 * t110;
+    let t112 = t108 + t111;
+    let t113 = t85 - t112;
+    let t114 = t51 * t113;
+    let t115 = xd_dd[1] + t114;
+    let t118 = xd[1] + t110;
+    let t119 = q[1] - t118;
+    let t121 = taut_core::scalar::max(0.0, bandwidth[1]);
+    let t122 = t121 * t121;
+    let t123 = t119 * t122;
+    let t124 = xd_d[1] + t107;
+    let t125 = qd[1] - t124;
+    let t126 = 2.0 * t121;
+    let t127 = t125 * t126;
+    let t128 = t123 + t127;
+    let t129 = t115 - t128;
+    let t130 = t129 - t81;
+    let t131 = 7.8 * t130;
+    let t132 = 76.518 + t131;
+    let t140 = qd[2] - xd_d[2];
+    let t141 = z1[2] - t140;
+    let t142 = beta2[2] * t141;
+    let t143 = period * t142;
+    let t144 = z2[2] - t143;
+    let t145 = 0.0955039 * t144;
+    let t147 = taut_core::scalar::select(taring, t145, tare[2]);
+    let t148 = t145 - t147;
+    let t150 = taut_core::scalar::max(0.0, stiffness[2]);
+    let t151 = 0.0955039 * t150;
+    let t152 = taut_core::scalar::max(0.0, t151);
+    let t153 = taut_core::math::sqrt(t152);
+    let t155 = taut_core::scalar::max(0.0, damping_ratio[2]);
+    let t156 = 2.0 * t155;
+    let t157 = t153 * t156;
+    let t159 = delta[2] * t150;
+    let t160 = t148 - t159;
+    let t161 = period * t160;
+    let t163 = 0.0955039 * delta_d[2];
+    let t164 = t161 + t163;
+    let t165 = t37 * t150;
+    let t166 = period * t157;
+    let t167 = 0.0955039 + t166;
+    let t168 = t165 + t167;
+    let t169 = taut_core::scalar::max(1e-12, t168);
+    let t170 = t164 / t169;
+    let t171 = t157 * t170;
+    let t172 = period * t170;
+    let t173 = delta[2] + t172;
+    let t174 = t150 * t173;
+    let t175 = t171 + t174;
+    let t176 = t148 - t175;
+    let t177 = t176 / 0.0955039;
+    let t178 = xd_dd[2] + t177;
+    let t181 = xd[2] + t173;
+    let t182 = q[2] - t181;
+    let t184 = taut_core::scalar::max(0.0, bandwidth[2]);
+    let t185 = t184 * t184;
+    let t186 = t182 * t185;
+    let t187 = xd_d[2] + t170;
+    let t188 = qd[2] - t187;
+    let t189 = 2.0 * t184;
+    let t190 = t188 * t189;
+    let t191 = t186 + t190;
+    let t192 = t178 - t191;
+    let t193 = t192 - t144;
+    let t194 = 0.0955039 * t193;
+    let t196 = (-0.5495) - q[0];
+    let (t197, t200) = taut_core::math::sin_cos(q[2]);
+    let t199 = t197 * 0.1;
+    let t201 = t200 * 0.1;
+    let t202 = t199 - t201;
+    let t203 = t196 - t202;
+    let t205 = t203 * t203;
+    let t207 = 1.22 - q[1];
+    let t208 = t201 + t199;
+    let t209 = t207 - t208;
+    let t210 = t209 * t209;
+    let t211 = t205 + t210;
+    let t212 = taut_core::scalar::max(1e-18, t211);
+    let t213 = taut_core::math::sqrt(t212);
+    let t214 = 1.0 / t213;
+    let t215 = t203 * t214;
+    let t216 = -t215;
+    let t217 = t209 * t214;
+    let t218 = -t217;
+    let t219 = t202 * t217;
+    let t220 = t208 * t215;
+    let t221 = t219 - t220;
+    let t223 = 0.5495 - q[0];
+    let t224 = t223 - t208;
+    let t225 = t224 * t224;
+    let t226 = t201 - t199;
+    let t227 = t207 - t226;
+    let t228 = t227 * t227;
+    let t229 = t225 + t228;
+    let t230 = taut_core::scalar::max(1e-18, t229);
+    let t231 = taut_core::math::sqrt(t230);
+    let t232 = 1.0 / t231;
+    let t233 = t224 * t232;
+    let t234 = -t233;
+    let t235 = t227 * t232;
+    let t236 = -t235;
+    let t237 = t208 * t235;
+    let t238 = t226 * t233;
+    let t239 = t237 - t238;
+    let t240 = t208 + t196;
+    let t241 = t240 * t240;
+    let t242 = q[1] + t202;
+    let t243 = t242 * t242;
+    let t244 = t241 + t243;
+    let t245 = taut_core::scalar::max(1e-18, t244);
+    let t246 = taut_core::math::sqrt(t245);
+    let t247 = 1.0 / t246;
+    let t248 = t240 * t247;
+    let t249 = -t248;
+    let t250 = t242 * t247;
+    let t251 = t208 * t250;
+    let t252 = t202 * t248;
+    let t253 = t251 - t252;
+    let t254 = t223 - t226;
+    let t255 = t254 * t254;
+    let t256 = t208 - q[1];
+    let t257 = t256 * t256;
+    let t258 = t255 + t257;
+    let t259 = taut_core::scalar::max(1e-18, t258);
+    let t260 = taut_core::math::sqrt(t259);
+    let t261 = 1.0 / t260;
+    let t262 = t254 * t261;
+    let t263 = -t262;
+    let t264 = t256 * t261;
+    let t265 = -t264;
+    let t266 = t208 * t262;
+    let t267 = t226 * t264;
+    let t268 = t266 + t267;
+    let t270 = t200 * 0.1635;
+    let t271 = t199 - t270;
+    let t272 = t196 - t271;
+    let t273 = t272 * t272;
+    let t275 = 0.61 - q[1];
+    let t276 = t197 * 0.1635;
+    let t277 = t201 + t276;
+    let t278 = t275 - t277;
+    let t279 = t278 * t278;
+    let t280 = t273 + t279;
+    let t281 = taut_core::scalar::max(1e-18, t280);
+    let t282 = taut_core::math::sqrt(t281);
+    let t283 = 1.0 / t282;
+    let t284 = t272 * t283;
+    let t285 = -t284;
+    let t286 = t278 * t283;
+    let t287 = -t286;
+    let t288 = t271 * t286;
+    let t289 = t277 * t284;
+    let t290 = t288 - t289;
+    let t291 = t199 + t270;
+    let t292 = t223 - t291;
+    let t293 = t292 * t292;
+    let t294 = t201 - t276;
+    let t295 = t275 - t294;
+    let t296 = t295 * t295;
+    let t297 = t293 + t296;
+    let t298 = taut_core::scalar::max(1e-18, t297);
+    let t299 = taut_core::math::sqrt(t298);
+    let t300 = 1.0 / t299;
+    let t301 = t292 * t300;
+    let t302 = -t301;
+    let t303 = t295 * t300;
+    let t304 = -t303;
+    let t305 = t291 * t303;
+    let t306 = t294 * t301;
+    let t307 = t305 - t306;
+    let t309 = 1.0 / 2.792848008753788;
+    let t313 = taut_core::scalar::select(observer_measured, u_meas[5], u_prev[5]);
+    let t314 = t301 * t313;
+    let t317 = taut_core::scalar::select(observer_measured, u_meas[4], u_prev[4]);
+    let t318 = t284 * t317;
+    let t321 = taut_core::scalar::select(observer_measured, u_meas[3], u_prev[3]);
+    let t322 = t262 * t321;
+    let t325 = taut_core::scalar::select(observer_measured, u_meas[2], u_prev[2]);
+    let t326 = t248 * t325;
+    let t329 = taut_core::scalar::select(observer_measured, u_meas[0], u_prev[0]);
+    let t330 = t215 * t329;
+    let t333 = taut_core::scalar::select(observer_measured, u_meas[1], u_prev[1]);
+    let t334 = t233 * t333;
+    let t335 = t330 + t334;
+    let t336 = t326 + t335;
+    let t337 = t322 + t336;
+    let t338 = t318 + t337;
+    let t339 = t314 + t338;
+    let t340 = t339 * t309;
+    let t341 = t309 * t340;
+    let t342 = z2[0] + t341;
+    let t343 = t342 - xd_dd[0];
+    let t345 = beta1[0] * t9;
+    let t346 = t343 - t345;
+    let t347 = period * t346;
+    let t348 = z1[0] + t347;
+    let t349 = t250 * t325;
+    let t350 = t217 * t329;
+    let t351 = t235 * t333;
+    let t352 = t350 + t351;
+    let t353 = t349 - t352;
+    let t354 = t264 * t321;
+    let t355 = t353 - t354;
+    let t356 = t286 * t317;
+    let t357 = t355 - t356;
+    let t358 = t303 * t313;
+    let t359 = t357 - t358;
+    let t360 = 76.518 + t359;
+    let t361 = t360 * t309;
+    let t362 = t309 * t361;
+    let t363 = z2[1] - t362;
+    let t364 = t363 - xd_dd[1];
+    let t366 = beta1[1] * t78;
+    let t367 = t364 - t366;
+    let t368 = period * t367;
+    let t369 = z1[1] + t368;
+    let t371 = 1.0 / 0.30903705279464466;
+    let t372 = t268 * t321;
+    let t373 = t252 - t251;
+    let t374 = t373 * t325;
+    let t375 = t220 - t219;
+    let t376 = t375 * t329;
+    let t377 = t238 - t237;
+    let t378 = t377 * t333;
+    let t379 = t376 + t378;
+    let t380 = t374 + t379;
+    let t381 = t372 - t380;
+    let t382 = t289 - t288;
+    let t383 = t382 * t317;
     let t384 = t381 - t383;
-    let t385 = period * t384;
-    let t386 = z1[2] + t385;
-    let t387 = -t13;
-    let t388 = -t78;
-    let t389 = -t138;
-    let w = [t65, t125, t184];
-    let delta_next = [t42, t103, t163];
-    let delta_d_next = [t39, t100, t160];
+    let t385 = t306 - t305;
+    let t386 = t385 * t313;
+    let t387 = t384 - t386;
+    let t388 = t387 * t371;
+    let t389 = t371 * t388;
+    let t390 = z2[2] - t389;
+    let t391 = t390 - xd_dd[2];
+    let t393 = beta1[2] * t141;
+    let t394 = t391 - t393;
+    let t395 = period * t394;
+    let t396 = z1[2] + t395;
+    let t397 = -t13;
+    let t398 = -t82;
+    let t399 = -t145;
+    let w = [t69, t132, t194];
+    let delta_next = [t46, t110, t173];
+    let delta_d_next = [t43, t107, t170];
     let j = [
-        [t206, t208, t211],
-        [t224, t226, t229],
-        [t239, t240, t243],
-        [t253, t255, t258],
-        [t275, t277, t280],
-        [t292, t294, t297],
+        [t216, t218, t221],
+        [t234, t236, t239],
+        [t249, t250, t253],
+        [t263, t265, t268],
+        [t285, t287, t290],
+        [t302, t304, t307],
     ];
-    let z1_next = [t338, t359, t386];
-    let z2_next = [t12, t77, t137];
-    let disturbance = [t387, t388, t389];
+    let z1_next = [t348, t369, t396];
+    let z2_next = [t12, t81, t144];
+    let disturbance = [t397, t398, t399];
+    let tare_next = [t16, t84, t147];
     (
         w,
         delta_next,
@@ -2569,6 +2583,7 @@ pub fn law_compliant(
         z1_next,
         z2_next,
         disturbance,
+        tare_next,
     )
 }
 
@@ -3133,6 +3148,8 @@ pub struct Controller {
     ubar: [f64; N],
     delta: [f64; N],
     delta_d: [f64; N],
+    tare: [f64; N],
+    since_reset: f64,
     forces: [f64; M],
     pi: [f64; M],
     first: bool,
@@ -3150,6 +3167,8 @@ impl Controller {
             ubar: [0.0; N],
             delta: [0.0; N],
             delta_d: [0.0; N],
+            tare: [0.0; N],
+            since_reset: 0.0,
             forces: [0.0; M],
             pi: [0.0; M],
             first: true,
@@ -3168,6 +3187,8 @@ impl Controller {
         self.ubar = [0.0; N];
         self.delta = [0.0; N];
         self.delta_d = [0.0; N];
+        self.tare = [0.0; N];
+        self.since_reset = 0.0;
         self.pi = [0.0; M];
         self.first = true;
         self.active_set = taut_core::redistribution::ActiveSet::default();
@@ -3218,6 +3239,7 @@ impl Controller {
         let init = if self.first { 1.0 } else { 0.0 };
         let observer = p.observer.flag();
         let (mut ubar, mut delta, mut delta_d) = (self.ubar, self.delta, self.delta_d);
+        let mut tare = self.tare;
         let (w, j, z1, z2, disturbance) = match p.law {
             Law::Integral => {
                 let (w, ubar_next, _, j, z1, z2, d) = law_integral(
@@ -3277,7 +3299,13 @@ impl Controller {
                 (w, j, z1, z2, d)
             }
             Law::Compliant => {
-                let (w, delta_next, delta_d_next, j, z1, z2, d) = law_compliant(
+                // Law C's tare window: the first `TARE_TIME` after a reset.
+                let taring = if self.since_reset < taut_core::control::TARE_TIME {
+                    1.0
+                } else {
+                    0.0
+                };
+                let (w, delta_next, delta_d_next, j, z1, z2, d, tare_next) = law_compliant(
                     &q,
                     &qd,
                     &reference.x,
@@ -3296,9 +3324,12 @@ impl Controller {
                     &p.bandwidth,
                     &self.delta,
                     &self.delta_d,
+                    &self.tare,
+                    taring,
                 );
                 delta = delta_next;
                 delta_d = delta_d_next;
+                tare = tare_next;
                 (w, j, z1, z2, d)
             }
         };
@@ -3329,6 +3360,7 @@ impl Controller {
             && all_finite(&ubar)
             && all_finite(&delta)
             && all_finite(&delta_d)
+            && all_finite(&tare)
             && all_finite(&z1)
             && all_finite(&z2)
             && all_finite(&forces)
@@ -3343,6 +3375,8 @@ impl Controller {
         self.ubar = ubar;
         self.delta = delta;
         self.delta_d = delta_d;
+        self.tare = tare;
+        self.since_reset += p.period;
         self.forces = forces;
         self.pi = pi;
         self.first = false;

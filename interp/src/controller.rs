@@ -12,7 +12,8 @@
 use std::sync::Arc;
 
 use taut_core::control::{
-    CableController, Law, Measurements, Mode, Output, Params, Reference, Status, all_finite,
+    CableController, Law, Measurements, Mode, Output, Params, Reference, Status, TARE_TIME,
+    all_finite,
 };
 use taut_core::redistribution::{self, ActiveSet};
 
@@ -82,6 +83,8 @@ pub struct Interpreted<const N: usize, const M: usize> {
     ubar: [f64; N],
     delta: [f64; N],
     delta_d: [f64; N],
+    tare: [f64; N],
+    since_reset: f64,
     forces: [f64; M],
     pi: [f64; M],
     first: bool,
@@ -140,6 +143,8 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
             ubar: [0.0; N],
             delta: [0.0; N],
             delta_d: [0.0; N],
+            tare: [0.0; N],
+            since_reset: 0.0,
             forces: [0.0; M],
             pi: [0.0; M],
             first: true,
@@ -168,6 +173,8 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
         self.ubar = [0.0; N];
         self.delta = [0.0; N];
         self.delta_d = [0.0; N];
+        self.tare = [0.0; N];
+        self.since_reset = 0.0;
         self.pi = [0.0; M];
         self.first = true;
         self.active_set = ActiveSet::default();
@@ -255,6 +262,7 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
         let init = if self.first { 1.0 } else { 0.0 };
         let observer = p.observer.flag();
         let (mut ubar, mut delta, mut delta_d) = (self.ubar, self.delta, self.delta_d);
+        let mut tare = self.tare;
         let (w, j, z1, z2, disturbance) = match p.law {
             Law::Integral => {
                 s.call(
@@ -326,6 +334,11 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
                 (w, r.matrix(), r.vector(), r.vector(), r.vector())
             }
             Law::Compliant => {
+                let taring = if self.since_reset < TARE_TIME {
+                    1.0
+                } else {
+                    0.0
+                };
                 s.call(
                     &t.law_compliant,
                     &[
@@ -347,13 +360,17 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
                         &p.bandwidth,
                         &self.delta,
                         &self.delta_d,
+                        &self.tare,
+                        &[taring],
                     ],
                 );
                 let mut r = results(&s.out);
                 let w: [f64; N] = r.vector();
                 delta = r.vector();
                 delta_d = r.vector();
-                (w, r.matrix(), r.vector(), r.vector(), r.vector())
+                let out = (w, r.matrix(), r.vector(), r.vector(), r.vector());
+                tare = r.vector();
+                out
             }
         };
         let (forces, code) = self.redistribute(&j, &w);
@@ -391,6 +408,7 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
             && all_finite(&ubar)
             && all_finite(&delta)
             && all_finite(&delta_d)
+            && all_finite(&tare)
             && all_finite(&z1)
             && all_finite(&z2)
             && all_finite(&forces)
@@ -405,6 +423,8 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
         self.ubar = ubar;
         self.delta = delta;
         self.delta_d = delta_d;
+        self.tare = tare;
+        self.since_reset += p.period;
         self.forces = forces;
         self.pi = pi;
         self.first = false;

@@ -169,7 +169,7 @@ pub const LAW_TERMINAL: Signature = Signature {
     ],
     results: &[N, N, MxN, N, N, N],
 };
-/// Law C: `(w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance)`.
+/// Law C: `(w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance, tare_next)`.
 pub const LAW_COMPLIANT: Signature = Signature {
     name: "law_compliant",
     args: &[
@@ -191,8 +191,10 @@ pub const LAW_COMPLIANT: Signature = Signature {
         ("bandwidth", N),
         ("delta", N),
         ("delta_d", N),
+        ("tare", N),
+        ("taring", Scalar),
     ],
-    results: &[N, N, N, MxN, N, N, N],
+    results: &[N, N, N, MxN, N, N, N, N],
 };
 /// Redundancy 1, the weighted fallback: `(u, status)`.
 pub const REDISTRIBUTE: Signature = Signature {

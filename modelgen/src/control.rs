@@ -685,6 +685,16 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
         "compliance state δ: the compliant reference's offset",
     );
     let delta_d = args.arg("delta_d", v, "compliance state δ̇");
+    let tare = args.arg(
+        "tare",
+        v,
+        "tare F̂₀: the observed force at rest after a reset, which the compliance ignores (N, N·m)",
+    );
+    let taring = args.arg(
+        "taring",
+        Shape::Scalar,
+        "> 0 during the tare window after a reset: F̂₀ follows F̂",
+    )[0];
     let (params, vars) = (args.params, args.vars);
     model.graph = graph;
     let observed = observer(
@@ -708,6 +718,13 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
     let floor = g.constant(MIN_DENOMINATOR);
     // F̂ = M z₂ = −T̂_d: the external generalized force the observer sees (SI).
     let f_hat = mat_vec(g, &model.mass, &observed.z2);
+    // The tare: during the window after a reset F̂₀ follows F̂ (the body at rest: what the
+    // observer sees then is model error — weight, inertia, stretch — not a push), after it
+    // F̂₀ stays. The compliance moves with F̂ − F̂₀; the wrench still cancels all of F̂.
+    let tare_next: Vec<Expr> = (0..n)
+        .map(|k| g.select(taring, f_hat[k], tare[k]))
+        .collect();
+    let push_hat: Vec<Expr> = (0..n).map(|k| g.sub(f_hat[k], tare_next[k])).collect();
     let mut acc = Vec::with_capacity(n);
     let mut delta_next = Vec::with_capacity(n);
     let mut delta_d_next = Vec::with_capacity(n);
@@ -723,7 +740,7 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
         let root = g.sqrt(km);
         let dk = g.product(&[two, zeta, root]);
         let k_delta = g.mul(kk, delta[k]);
-        let push = g.sub(f_hat[k], k_delta);
+        let push = g.sub(push_hat[k], k_delta);
         let t_push = g.mul(period, push);
         let momentum = g.mul(mk, delta_d[k]);
         let num = g.add(momentum, t_push);
@@ -738,7 +755,7 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
         let damp = g.mul(dk, vel);
         let spring = g.mul(kk, pos);
         let rest = g.sum(&[damp, spring]);
-        let net = g.sub(f_hat[k], rest);
+        let net = g.sub(push_hat[k], rest);
         let acc_c = guarded_div(g, net, mk);
         // Track x_c = x_d + δ⁺: ẍ_cmd = ẍ_d + δ̈⁺ − 2ω (ẋ − ẋ_c) − ω² (x − x_c).
         let w_k = g.max(bandwidth[k], zero);
@@ -795,6 +812,10 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
             ),
             disturbance,
         ),
+        (
+            Param::new("tare_next", v, "the tare F̂₀ after the step"),
+            tare_next,
+        ),
     ];
     function(
         &model.graph,
@@ -802,7 +823,8 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
         &[
             "One cycle of the extended-state observer (eq. 14) and law C (the robust mode): the",
             "compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves the reference to",
-            "x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled.",
+            "x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled; the",
+            "compliance sees F̂ − F̂₀, F̂₀ the tare taken at rest after a reset.",
         ],
         (params, vars),
         results,

@@ -17,7 +17,7 @@ Operations per function block:
 - FB_Velocity: 303 ops (add 68, sub 54, mul 145, div 11, neg 1, sqrt 11, sin 1, cos 1, max 11)
 - FB_LawIntegral: 446 ops (add 73, sub 80, mul 177, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 18, select 23)
 - FB_LawTerminal: 424 ops (add 57, sub 78, mul 161, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 21, select 23)
-- FB_LawCompliant: 372 ops (add 59, sub 86, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 8)
+- FB_LawCompliant: 378 ops (add 59, sub 89, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 11)
 - FB_CableRates: 175 ops (add 29, sub 36, mul 78, div 8, neg 6, sqrt 8, sin 1, cos 1, max 8)
 - FB_Drive: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
@@ -6672,6 +6672,27 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">delta_d: compliance state δ̇</xhtml>
               </documentation>
             </variable>
+            <variable name="aTare">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">tare: tare F̂₀: the observed force at rest after a reset, which the compliance ignores (N, N·m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fTaring">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">taring: &gt; 0 during the tare window after a reset: F̂₀ follows F̂</xhtml>
+              </documentation>
+            </variable>
           </inputVars>
           <outputVars>
             <variable name="aW">
@@ -6766,6 +6787,19 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">disturbance: disturbance estimate T̂_d = −M z₂ (N, N·m)</xhtml>
               </documentation>
             </variable>
+            <variable name="aTareNext">
+              <type>
+                <array>
+                  <dimension lower="1" upper="3" />
+                  <baseType>
+                    <LREAL />
+                  </baseType>
+                </array>
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">tare_next: the tare F̂₀ after the step</xhtml>
+              </documentation>
+            </variable>
           </outputVars>
           <tempVars>
             <variable name="fT8"><type><LREAL /></type></variable>
@@ -6776,20 +6810,18 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT16"><type><LREAL /></type></variable>
             <variable name="fT17"><type><LREAL /></type></variable>
-            <variable name="fT18"><type><LREAL /></type></variable>
-            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT21"><type><LREAL /></type></variable>
             <variable name="fT22"><type><LREAL /></type></variable>
             <variable name="fT23"><type><LREAL /></type></variable>
-            <variable name="fT24"><type><LREAL /></type></variable>
             <variable name="fT26"><type><LREAL /></type></variable>
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT28"><type><LREAL /></type></variable>
             <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
-            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT32"><type><LREAL /></type></variable>
             <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
-            <variable name="fT36"><type><LREAL /></type></variable>
             <variable name="fT37"><type><LREAL /></type></variable>
             <variable name="fT38"><type><LREAL /></type></variable>
             <variable name="fT39"><type><LREAL /></type></variable>
@@ -6799,15 +6831,15 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT43"><type><LREAL /></type></variable>
             <variable name="fT44"><type><LREAL /></type></variable>
             <variable name="fT45"><type><LREAL /></type></variable>
+            <variable name="fT46"><type><LREAL /></type></variable>
             <variable name="fT47"><type><LREAL /></type></variable>
             <variable name="fT48"><type><LREAL /></type></variable>
             <variable name="fT49"><type><LREAL /></type></variable>
+            <variable name="fT51"><type><LREAL /></type></variable>
             <variable name="fT52"><type><LREAL /></type></variable>
             <variable name="fT53"><type><LREAL /></type></variable>
-            <variable name="fT55"><type><LREAL /></type></variable>
             <variable name="fT56"><type><LREAL /></type></variable>
             <variable name="fT57"><type><LREAL /></type></variable>
-            <variable name="fT58"><type><LREAL /></type></variable>
             <variable name="fT59"><type><LREAL /></type></variable>
             <variable name="fT60"><type><LREAL /></type></variable>
             <variable name="fT61"><type><LREAL /></type></variable>
@@ -6815,29 +6847,28 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT63"><type><LREAL /></type></variable>
             <variable name="fT64"><type><LREAL /></type></variable>
             <variable name="fT65"><type><LREAL /></type></variable>
-            <variable name="fT73"><type><LREAL /></type></variable>
-            <variable name="fT74"><type><LREAL /></type></variable>
-            <variable name="fT75"><type><LREAL /></type></variable>
-            <variable name="fT76"><type><LREAL /></type></variable>
+            <variable name="fT66"><type><LREAL /></type></variable>
+            <variable name="fT67"><type><LREAL /></type></variable>
+            <variable name="fT68"><type><LREAL /></type></variable>
+            <variable name="fT69"><type><LREAL /></type></variable>
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
+            <variable name="fT79"><type><LREAL /></type></variable>
             <variable name="fT80"><type><LREAL /></type></variable>
             <variable name="fT81"><type><LREAL /></type></variable>
             <variable name="fT82"><type><LREAL /></type></variable>
-            <variable name="fT83"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
             <variable name="fT85"><type><LREAL /></type></variable>
-            <variable name="fT86"><type><LREAL /></type></variable>
             <variable name="fT87"><type><LREAL /></type></variable>
+            <variable name="fT88"><type><LREAL /></type></variable>
             <variable name="fT89"><type><LREAL /></type></variable>
             <variable name="fT90"><type><LREAL /></type></variable>
-            <variable name="fT91"><type><LREAL /></type></variable>
+            <variable name="fT92"><type><LREAL /></type></variable>
             <variable name="fT93"><type><LREAL /></type></variable>
             <variable name="fT94"><type><LREAL /></type></variable>
-            <variable name="fT95"><type><LREAL /></type></variable>
             <variable name="fT96"><type><LREAL /></type></variable>
             <variable name="fT97"><type><LREAL /></type></variable>
             <variable name="fT98"><type><LREAL /></type></variable>
-            <variable name="fT99"><type><LREAL /></type></variable>
             <variable name="fT100"><type><LREAL /></type></variable>
             <variable name="fT101"><type><LREAL /></type></variable>
             <variable name="fT102"><type><LREAL /></type></variable>
@@ -6847,88 +6878,88 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT106"><type><LREAL /></type></variable>
             <variable name="fT107"><type><LREAL /></type></variable>
             <variable name="fT108"><type><LREAL /></type></variable>
+            <variable name="fT109"><type><LREAL /></type></variable>
+            <variable name="fT110"><type><LREAL /></type></variable>
             <variable name="fT111"><type><LREAL /></type></variable>
             <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
             <variable name="fT114"><type><LREAL /></type></variable>
             <variable name="fT115"><type><LREAL /></type></variable>
-            <variable name="fT116"><type><LREAL /></type></variable>
-            <variable name="fT117"><type><LREAL /></type></variable>
             <variable name="fT118"><type><LREAL /></type></variable>
             <variable name="fT119"><type><LREAL /></type></variable>
-            <variable name="fT120"><type><LREAL /></type></variable>
             <variable name="fT121"><type><LREAL /></type></variable>
             <variable name="fT122"><type><LREAL /></type></variable>
             <variable name="fT123"><type><LREAL /></type></variable>
             <variable name="fT124"><type><LREAL /></type></variable>
             <variable name="fT125"><type><LREAL /></type></variable>
-            <variable name="fT133"><type><LREAL /></type></variable>
-            <variable name="fT134"><type><LREAL /></type></variable>
-            <variable name="fT135"><type><LREAL /></type></variable>
-            <variable name="fT136"><type><LREAL /></type></variable>
-            <variable name="fT137"><type><LREAL /></type></variable>
-            <variable name="fT138"><type><LREAL /></type></variable>
+            <variable name="fT126"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT128"><type><LREAL /></type></variable>
+            <variable name="fT129"><type><LREAL /></type></variable>
+            <variable name="fT130"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
             <variable name="fT140"><type><LREAL /></type></variable>
             <variable name="fT141"><type><LREAL /></type></variable>
             <variable name="fT142"><type><LREAL /></type></variable>
             <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
             <variable name="fT145"><type><LREAL /></type></variable>
-            <variable name="fT146"><type><LREAL /></type></variable>
             <variable name="fT147"><type><LREAL /></type></variable>
-            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT148"><type><LREAL /></type></variable>
             <variable name="fT150"><type><LREAL /></type></variable>
             <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
             <variable name="fT153"><type><LREAL /></type></variable>
-            <variable name="fT154"><type><LREAL /></type></variable>
             <variable name="fT155"><type><LREAL /></type></variable>
             <variable name="fT156"><type><LREAL /></type></variable>
             <variable name="fT157"><type><LREAL /></type></variable>
-            <variable name="fT158"><type><LREAL /></type></variable>
             <variable name="fT159"><type><LREAL /></type></variable>
             <variable name="fT160"><type><LREAL /></type></variable>
             <variable name="fT161"><type><LREAL /></type></variable>
-            <variable name="fT162"><type><LREAL /></type></variable>
             <variable name="fT163"><type><LREAL /></type></variable>
             <variable name="fT164"><type><LREAL /></type></variable>
             <variable name="fT165"><type><LREAL /></type></variable>
             <variable name="fT166"><type><LREAL /></type></variable>
             <variable name="fT167"><type><LREAL /></type></variable>
             <variable name="fT168"><type><LREAL /></type></variable>
+            <variable name="fT169"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
             <variable name="fT171"><type><LREAL /></type></variable>
             <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
             <variable name="fT174"><type><LREAL /></type></variable>
             <variable name="fT175"><type><LREAL /></type></variable>
             <variable name="fT176"><type><LREAL /></type></variable>
             <variable name="fT177"><type><LREAL /></type></variable>
             <variable name="fT178"><type><LREAL /></type></variable>
-            <variable name="fT179"><type><LREAL /></type></variable>
-            <variable name="fT180"><type><LREAL /></type></variable>
             <variable name="fT181"><type><LREAL /></type></variable>
             <variable name="fT182"><type><LREAL /></type></variable>
-            <variable name="fT183"><type><LREAL /></type></variable>
             <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT185"><type><LREAL /></type></variable>
             <variable name="fT186"><type><LREAL /></type></variable>
             <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT188"><type><LREAL /></type></variable>
             <variable name="fT189"><type><LREAL /></type></variable>
             <variable name="fT190"><type><LREAL /></type></variable>
             <variable name="fT191"><type><LREAL /></type></variable>
             <variable name="fT192"><type><LREAL /></type></variable>
             <variable name="fT193"><type><LREAL /></type></variable>
-            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
             <variable name="fT197"><type><LREAL /></type></variable>
-            <variable name="fT198"><type><LREAL /></type></variable>
             <variable name="fT199"><type><LREAL /></type></variable>
             <variable name="fT200"><type><LREAL /></type></variable>
             <variable name="fT201"><type><LREAL /></type></variable>
             <variable name="fT202"><type><LREAL /></type></variable>
             <variable name="fT203"><type><LREAL /></type></variable>
-            <variable name="fT204"><type><LREAL /></type></variable>
             <variable name="fT205"><type><LREAL /></type></variable>
-            <variable name="fT206"><type><LREAL /></type></variable>
             <variable name="fT207"><type><LREAL /></type></variable>
             <variable name="fT208"><type><LREAL /></type></variable>
             <variable name="fT209"><type><LREAL /></type></variable>
             <variable name="fT210"><type><LREAL /></type></variable>
             <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
             <variable name="fT213"><type><LREAL /></type></variable>
             <variable name="fT214"><type><LREAL /></type></variable>
             <variable name="fT215"><type><LREAL /></type></variable>
@@ -6938,7 +6969,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT219"><type><LREAL /></type></variable>
             <variable name="fT220"><type><LREAL /></type></variable>
             <variable name="fT221"><type><LREAL /></type></variable>
-            <variable name="fT222"><type><LREAL /></type></variable>
             <variable name="fT223"><type><LREAL /></type></variable>
             <variable name="fT224"><type><LREAL /></type></variable>
             <variable name="fT225"><type><LREAL /></type></variable>
@@ -6975,20 +7005,20 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT256"><type><LREAL /></type></variable>
             <variable name="fT257"><type><LREAL /></type></variable>
             <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT259"><type><LREAL /></type></variable>
             <variable name="fT260"><type><LREAL /></type></variable>
             <variable name="fT261"><type><LREAL /></type></variable>
             <variable name="fT262"><type><LREAL /></type></variable>
             <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT264"><type><LREAL /></type></variable>
             <variable name="fT265"><type><LREAL /></type></variable>
             <variable name="fT266"><type><LREAL /></type></variable>
             <variable name="fT267"><type><LREAL /></type></variable>
             <variable name="fT268"><type><LREAL /></type></variable>
-            <variable name="fT269"><type><LREAL /></type></variable>
             <variable name="fT270"><type><LREAL /></type></variable>
             <variable name="fT271"><type><LREAL /></type></variable>
             <variable name="fT272"><type><LREAL /></type></variable>
             <variable name="fT273"><type><LREAL /></type></variable>
-            <variable name="fT274"><type><LREAL /></type></variable>
             <variable name="fT275"><type><LREAL /></type></variable>
             <variable name="fT276"><type><LREAL /></type></variable>
             <variable name="fT277"><type><LREAL /></type></variable>
@@ -7012,7 +7042,9 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT295"><type><LREAL /></type></variable>
             <variable name="fT296"><type><LREAL /></type></variable>
             <variable name="fT297"><type><LREAL /></type></variable>
+            <variable name="fT298"><type><LREAL /></type></variable>
             <variable name="fT299"><type><LREAL /></type></variable>
+            <variable name="fT300"><type><LREAL /></type></variable>
             <variable name="fT301"><type><LREAL /></type></variable>
             <variable name="fT302"><type><LREAL /></type></variable>
             <variable name="fT303"><type><LREAL /></type></variable>
@@ -7020,9 +7052,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT305"><type><LREAL /></type></variable>
             <variable name="fT306"><type><LREAL /></type></variable>
             <variable name="fT307"><type><LREAL /></type></variable>
-            <variable name="fT308"><type><LREAL /></type></variable>
             <variable name="fT309"><type><LREAL /></type></variable>
-            <variable name="fT310"><type><LREAL /></type></variable>
             <variable name="fT311"><type><LREAL /></type></variable>
             <variable name="fT312"><type><LREAL /></type></variable>
             <variable name="fT313"><type><LREAL /></type></variable>
@@ -7032,6 +7062,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT317"><type><LREAL /></type></variable>
             <variable name="fT318"><type><LREAL /></type></variable>
             <variable name="fT319"><type><LREAL /></type></variable>
+            <variable name="fT320"><type><LREAL /></type></variable>
             <variable name="fT321"><type><LREAL /></type></variable>
             <variable name="fT322"><type><LREAL /></type></variable>
             <variable name="fT323"><type><LREAL /></type></variable>
@@ -7041,7 +7072,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT327"><type><LREAL /></type></variable>
             <variable name="fT328"><type><LREAL /></type></variable>
             <variable name="fT329"><type><LREAL /></type></variable>
-            <variable name="fT330"><type><LREAL /></type></variable>
             <variable name="fT331"><type><LREAL /></type></variable>
             <variable name="fT332"><type><LREAL /></type></variable>
             <variable name="fT333"><type><LREAL /></type></variable>
@@ -7050,34 +7080,35 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT336"><type><LREAL /></type></variable>
             <variable name="fT337"><type><LREAL /></type></variable>
             <variable name="fT338"><type><LREAL /></type></variable>
+            <variable name="fT339"><type><LREAL /></type></variable>
             <variable name="fT340"><type><LREAL /></type></variable>
+            <variable name="fT341"><type><LREAL /></type></variable>
+            <variable name="fT342"><type><LREAL /></type></variable>
+            <variable name="fT343"><type><LREAL /></type></variable>
             <variable name="fT344"><type><LREAL /></type></variable>
             <variable name="fT345"><type><LREAL /></type></variable>
+            <variable name="fT346"><type><LREAL /></type></variable>
+            <variable name="fT347"><type><LREAL /></type></variable>
             <variable name="fT348"><type><LREAL /></type></variable>
-            <variable name="fT349"><type><LREAL /></type></variable>
-            <variable name="fT352"><type><LREAL /></type></variable>
-            <variable name="fT353"><type><LREAL /></type></variable>
-            <variable name="fT356"><type><LREAL /></type></variable>
-            <variable name="fT357"><type><LREAL /></type></variable>
-            <variable name="fT360"><type><LREAL /></type></variable>
-            <variable name="fT361"><type><LREAL /></type></variable>
-            <variable name="fT364"><type><LREAL /></type></variable>
-            <variable name="fT365"><type><LREAL /></type></variable>
-            <variable name="fT368"><type><LREAL /></type></variable>
-            <variable name="fT369"><type><LREAL /></type></variable>
-            <variable name="fT372"><type><LREAL /></type></variable>
-            <variable name="fT373"><type><LREAL /></type></variable>
+            <variable name="fT350"><type><LREAL /></type></variable>
+            <variable name="fT354"><type><LREAL /></type></variable>
+            <variable name="fT355"><type><LREAL /></type></variable>
+            <variable name="fT358"><type><LREAL /></type></variable>
+            <variable name="fT359"><type><LREAL /></type></variable>
+            <variable name="fT362"><type><LREAL /></type></variable>
+            <variable name="fT363"><type><LREAL /></type></variable>
+            <variable name="fT366"><type><LREAL /></type></variable>
+            <variable name="fT367"><type><LREAL /></type></variable>
+            <variable name="fT370"><type><LREAL /></type></variable>
+            <variable name="fT371"><type><LREAL /></type></variable>
             <variable name="fT374"><type><LREAL /></type></variable>
             <variable name="fT375"><type><LREAL /></type></variable>
-            <variable name="fT376"><type><LREAL /></type></variable>
-            <variable name="fT377"><type><LREAL /></type></variable>
             <variable name="fT378"><type><LREAL /></type></variable>
             <variable name="fT379"><type><LREAL /></type></variable>
-            <variable name="fT380"><type><LREAL /></type></variable>
-            <variable name="fT381"><type><LREAL /></type></variable>
             <variable name="fT382"><type><LREAL /></type></variable>
             <variable name="fT383"><type><LREAL /></type></variable>
             <variable name="fT384"><type><LREAL /></type></variable>
+            <variable name="fT385"><type><LREAL /></type></variable>
             <variable name="fT386"><type><LREAL /></type></variable>
             <variable name="fT387"><type><LREAL /></type></variable>
             <variable name="fT388"><type><LREAL /></type></variable>
@@ -7087,7 +7118,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT392"><type><LREAL /></type></variable>
             <variable name="fT393"><type><LREAL /></type></variable>
             <variable name="fT394"><type><LREAL /></type></variable>
-            <variable name="fT395"><type><LREAL /></type></variable>
             <variable name="fT396"><type><LREAL /></type></variable>
             <variable name="fT397"><type><LREAL /></type></variable>
             <variable name="fT398"><type><LREAL /></type></variable>
@@ -7102,20 +7132,20 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT407"><type><LREAL /></type></variable>
             <variable name="fT408"><type><LREAL /></type></variable>
             <variable name="fT409"><type><LREAL /></type></variable>
+            <variable name="fT410"><type><LREAL /></type></variable>
             <variable name="fT411"><type><LREAL /></type></variable>
             <variable name="fT412"><type><LREAL /></type></variable>
             <variable name="fT413"><type><LREAL /></type></variable>
             <variable name="fT414"><type><LREAL /></type></variable>
+            <variable name="fT415"><type><LREAL /></type></variable>
             <variable name="fT416"><type><LREAL /></type></variable>
             <variable name="fT417"><type><LREAL /></type></variable>
             <variable name="fT418"><type><LREAL /></type></variable>
             <variable name="fT419"><type><LREAL /></type></variable>
-            <variable name="fT420"><type><LREAL /></type></variable>
             <variable name="fT421"><type><LREAL /></type></variable>
             <variable name="fT422"><type><LREAL /></type></variable>
             <variable name="fT423"><type><LREAL /></type></variable>
             <variable name="fT424"><type><LREAL /></type></variable>
-            <variable name="fT425"><type><LREAL /></type></variable>
             <variable name="fT426"><type><LREAL /></type></variable>
             <variable name="fT427"><type><LREAL /></type></variable>
             <variable name="fT428"><type><LREAL /></type></variable>
@@ -7133,6 +7163,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT440"><type><LREAL /></type></variable>
             <variable name="fT441"><type><LREAL /></type></variable>
             <variable name="fT442"><type><LREAL /></type></variable>
+            <variable name="fT443"><type><LREAL /></type></variable>
             <variable name="fT444"><type><LREAL /></type></variable>
             <variable name="fT445"><type><LREAL /></type></variable>
             <variable name="fT446"><type><LREAL /></type></variable>
@@ -7140,6 +7171,15 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT448"><type><LREAL /></type></variable>
             <variable name="fT449"><type><LREAL /></type></variable>
             <variable name="fT450"><type><LREAL /></type></variable>
+            <variable name="fT451"><type><LREAL /></type></variable>
+            <variable name="fT452"><type><LREAL /></type></variable>
+            <variable name="fT454"><type><LREAL /></type></variable>
+            <variable name="fT455"><type><LREAL /></type></variable>
+            <variable name="fT456"><type><LREAL /></type></variable>
+            <variable name="fT457"><type><LREAL /></type></variable>
+            <variable name="fT458"><type><LREAL /></type></variable>
+            <variable name="fT459"><type><LREAL /></type></variable>
+            <variable name="fT460"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -7150,491 +7190,512 @@ fT10 := aBeta2[1] * fT9;
 fT11 := fPeriod * fT10;
 fT12 := aZ2[1] - fT11;
 fT13 := 7.8 * fT12;
-fT16 := F_Max(0.0, aStiffness[1]);
-fT17 := 7.8 * fT16;
-fT18 := F_Max(0.0, fT17);
-fT19 := SQRT(fT18);
-fT22 := F_Max(0.0, aDampingRatio[1]);
-fT23 := 2.0 * fT22;
-fT24 := fT19 * fT23;
-fT26 := aDelta[1] * fT16;
-fT27 := fT13 - fT26;
-fT28 := fPeriod * fT27;
-fT30 := 7.8 * aDeltaD[1];
-fT31 := fT28 + fT30;
-fT33 := fPeriod * fPeriod;
-fT34 := fT16 * fT33;
-fT35 := fPeriod * fT24;
-fT36 := 7.8 + fT35;
-fT37 := fT34 + fT36;
-fT38 := F_Max(1.0E-12, fT37);
-IF fT38 &lt;&gt; 0.0 THEN
-    fT39 := fT31 / fT38;
+IF fTaring &gt; 0.0 THEN
+    fT16 := fT13;
 ELSE
-    fT39 := 0.0; (* never runs: fT38 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT16 := aTare[1];
 END_IF
-fT40 := fT24 * fT39;
-fT41 := fPeriod * fT39;
-fT42 := aDelta[1] + fT41;
-fT43 := fT16 * fT42;
-fT44 := fT40 + fT43;
-fT45 := fT13 - fT44;
-fT47 := 1.0 / 7.8;
-fT48 := fT45 * fT47;
-fT49 := aXdDd[1] + fT48;
-fT52 := aXd[1] + fT42;
-fT53 := aQ[1] - fT52;
-fT55 := F_Max(0.0, aBandwidth[1]);
-fT56 := fT55 * fT55;
-fT57 := fT53 * fT56;
-fT58 := aXdD[1] + fT39;
-fT59 := aQd[1] - fT58;
-fT60 := 2.0 * fT55;
-fT61 := fT59 * fT60;
-fT62 := fT57 + fT61;
-fT63 := fT49 - fT62;
-fT64 := fT63 - fT12;
-fT65 := 7.8 * fT64;
-fT73 := aQd[2] - aXdD[2];
-fT74 := aZ1[2] - fT73;
-fT75 := aBeta2[2] * fT74;
-fT76 := fPeriod * fT75;
-fT77 := aZ2[2] - fT76;
-fT78 := 7.8 * fT77;
-fT80 := F_Max(0.0, aStiffness[2]);
-fT81 := 7.8 * fT80;
-fT82 := F_Max(0.0, fT81);
-fT83 := SQRT(fT82);
-fT85 := F_Max(0.0, aDampingRatio[2]);
-fT86 := 2.0 * fT85;
-fT87 := fT83 * fT86;
-fT89 := aDelta[2] * fT80;
-fT90 := fT78 - fT89;
-fT91 := fPeriod * fT90;
-fT93 := 7.8 * aDeltaD[2];
-fT94 := fT91 + fT93;
-fT95 := fT33 * fT80;
-fT96 := fPeriod * fT87;
-fT97 := 7.8 + fT96;
-fT98 := fT95 + fT97;
-fT99 := F_Max(1.0E-12, fT98);
-IF fT99 &lt;&gt; 0.0 THEN
-    fT100 := fT94 / fT99;
+fT17 := fT13 - fT16;
+fT20 := F_Max(0.0, aStiffness[1]);
+fT21 := 7.8 * fT20;
+fT22 := F_Max(0.0, fT21);
+fT23 := SQRT(fT22);
+fT26 := F_Max(0.0, aDampingRatio[1]);
+fT27 := 2.0 * fT26;
+fT28 := fT23 * fT27;
+fT30 := aDelta[1] * fT20;
+fT31 := fT17 - fT30;
+fT32 := fPeriod * fT31;
+fT34 := 7.8 * aDeltaD[1];
+fT35 := fT32 + fT34;
+fT37 := fPeriod * fPeriod;
+fT38 := fT20 * fT37;
+fT39 := fPeriod * fT28;
+fT40 := 7.8 + fT39;
+fT41 := fT38 + fT40;
+fT42 := F_Max(1.0E-12, fT41);
+IF fT42 &lt;&gt; 0.0 THEN
+    fT43 := fT35 / fT42;
 ELSE
-    fT100 := 0.0; (* never runs: fT99 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT43 := 0.0; (* never runs: fT42 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT101 := fT87 * fT100;
-fT102 := fPeriod * fT100;
-fT103 := aDelta[2] + fT102;
-fT104 := fT80 * fT103;
-fT105 := fT101 + fT104;
-fT106 := fT78 - fT105;
-fT107 := fT47 * fT106;
-fT108 := aXdDd[2] + fT107;
-fT111 := aXd[2] + fT103;
-fT112 := aQ[2] - fT111;
-fT114 := F_Max(0.0, aBandwidth[2]);
-fT115 := fT114 * fT114;
-fT116 := fT112 * fT115;
-fT117 := aXdD[2] + fT100;
-fT118 := aQd[2] - fT117;
-fT119 := 2.0 * fT114;
-fT120 := fT118 * fT119;
-fT121 := fT116 + fT120;
-fT122 := fT108 - fT121;
-fT123 := fT122 - fT77;
-fT124 := 7.8 * fT123;
-fT125 := 76.518 + fT124;
-fT133 := aQd[3] - aXdD[3];
-fT134 := aZ1[3] - fT133;
-fT135 := aBeta2[3] * fT134;
-fT136 := fPeriod * fT135;
-fT137 := aZ2[3] - fT136;
-fT138 := 0.0955039 * fT137;
-fT140 := F_Max(0.0, aStiffness[3]);
-fT141 := 0.0955039 * fT140;
-fT142 := F_Max(0.0, fT141);
-fT143 := SQRT(fT142);
-fT145 := F_Max(0.0, aDampingRatio[3]);
-fT146 := 2.0 * fT145;
-fT147 := fT143 * fT146;
-fT149 := aDelta[3] * fT140;
-fT150 := fT138 - fT149;
-fT151 := fPeriod * fT150;
-fT153 := 0.0955039 * aDeltaD[3];
-fT154 := fT151 + fT153;
-fT155 := fT33 * fT140;
-fT156 := fPeriod * fT147;
-fT157 := 0.0955039 + fT156;
-fT158 := fT155 + fT157;
-fT159 := F_Max(1.0E-12, fT158);
-IF fT159 &lt;&gt; 0.0 THEN
-    fT160 := fT154 / fT159;
+fT44 := fT28 * fT43;
+fT45 := fPeriod * fT43;
+fT46 := aDelta[1] + fT45;
+fT47 := fT20 * fT46;
+fT48 := fT44 + fT47;
+fT49 := fT17 - fT48;
+fT51 := 1.0 / 7.8;
+fT52 := fT49 * fT51;
+fT53 := aXdDd[1] + fT52;
+fT56 := aXd[1] + fT46;
+fT57 := aQ[1] - fT56;
+fT59 := F_Max(0.0, aBandwidth[1]);
+fT60 := fT59 * fT59;
+fT61 := fT57 * fT60;
+fT62 := aXdD[1] + fT43;
+fT63 := aQd[1] - fT62;
+fT64 := 2.0 * fT59;
+fT65 := fT63 * fT64;
+fT66 := fT61 + fT65;
+fT67 := fT53 - fT66;
+fT68 := fT67 - fT12;
+fT69 := 7.8 * fT68;
+fT77 := aQd[2] - aXdD[2];
+fT78 := aZ1[2] - fT77;
+fT79 := aBeta2[2] * fT78;
+fT80 := fPeriod * fT79;
+fT81 := aZ2[2] - fT80;
+fT82 := 7.8 * fT81;
+IF fTaring &gt; 0.0 THEN
+    fT84 := fT82;
 ELSE
-    fT160 := 0.0; (* never runs: fT159 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT84 := aTare[2];
 END_IF
-fT161 := fT147 * fT160;
-fT162 := fPeriod * fT160;
-fT163 := aDelta[3] + fT162;
-fT164 := fT140 * fT163;
-fT165 := fT161 + fT164;
-fT166 := fT138 - fT165;
-fT167 := fT166 / 0.0955039;
-fT168 := aXdDd[3] + fT167;
-fT171 := aXd[3] + fT163;
-fT172 := aQ[3] - fT171;
-fT174 := F_Max(0.0, aBandwidth[3]);
-fT175 := fT174 * fT174;
-fT176 := fT172 * fT175;
-fT177 := aXdD[3] + fT160;
-fT178 := aQd[3] - fT177;
-fT179 := 2.0 * fT174;
-fT180 := fT178 * fT179;
-fT181 := fT176 + fT180;
-fT182 := fT168 - fT181;
-fT183 := fT182 - fT137;
-fT184 := 0.0955039 * fT183;
-fT186 := (-0.5495) - aQ[1];
-fT187 := SIN(aQ[3]);
-fT189 := fT187 * 0.1;
-fT190 := COS(aQ[3]);
-fT191 := fT190 * 0.1;
-fT192 := fT189 - fT191;
-fT193 := fT186 - fT192;
-fT195 := fT193 * fT193;
-fT197 := 1.22 - aQ[2];
-fT198 := fT191 + fT189;
-fT199 := fT197 - fT198;
-fT200 := fT199 * fT199;
-fT201 := fT195 + fT200;
-fT202 := F_Max(1.0E-18, fT201);
-fT203 := SQRT(fT202);
-IF fT203 &lt;&gt; 0.0 THEN
-    fT204 := 1.0 / fT203;
+fT85 := fT82 - fT84;
+fT87 := F_Max(0.0, aStiffness[2]);
+fT88 := 7.8 * fT87;
+fT89 := F_Max(0.0, fT88);
+fT90 := SQRT(fT89);
+fT92 := F_Max(0.0, aDampingRatio[2]);
+fT93 := 2.0 * fT92;
+fT94 := fT90 * fT93;
+fT96 := aDelta[2] * fT87;
+fT97 := fT85 - fT96;
+fT98 := fPeriod * fT97;
+fT100 := 7.8 * aDeltaD[2];
+fT101 := fT98 + fT100;
+fT102 := fT37 * fT87;
+fT103 := fPeriod * fT94;
+fT104 := 7.8 + fT103;
+fT105 := fT102 + fT104;
+fT106 := F_Max(1.0E-12, fT105);
+IF fT106 &lt;&gt; 0.0 THEN
+    fT107 := fT101 / fT106;
 ELSE
-    fT204 := 0.0; (* never runs: fT203 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT107 := 0.0; (* never runs: fT106 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT205 := fT193 * fT204;
-fT206 := -fT205;
-fT207 := fT199 * fT204;
-fT208 := -fT207;
-fT209 := fT192 * fT207;
-fT210 := fT198 * fT205;
-fT211 := fT209 - fT210;
-fT213 := 0.5495 - aQ[1];
-fT214 := fT213 - fT198;
-fT215 := fT214 * fT214;
-fT216 := fT191 - fT189;
-fT217 := fT197 - fT216;
-fT218 := fT217 * fT217;
-fT219 := fT215 + fT218;
-fT220 := F_Max(1.0E-18, fT219);
-fT221 := SQRT(fT220);
-IF fT221 &lt;&gt; 0.0 THEN
-    fT222 := 1.0 / fT221;
+fT108 := fT94 * fT107;
+fT109 := fPeriod * fT107;
+fT110 := aDelta[2] + fT109;
+fT111 := fT87 * fT110;
+fT112 := fT108 + fT111;
+fT113 := fT85 - fT112;
+fT114 := fT51 * fT113;
+fT115 := aXdDd[2] + fT114;
+fT118 := aXd[2] + fT110;
+fT119 := aQ[2] - fT118;
+fT121 := F_Max(0.0, aBandwidth[2]);
+fT122 := fT121 * fT121;
+fT123 := fT119 * fT122;
+fT124 := aXdD[2] + fT107;
+fT125 := aQd[2] - fT124;
+fT126 := 2.0 * fT121;
+fT127 := fT125 * fT126;
+fT128 := fT123 + fT127;
+fT129 := fT115 - fT128;
+fT130 := fT129 - fT81;
+fT131 := 7.8 * fT130;
+fT132 := 76.518 + fT131;
+fT140 := aQd[3] - aXdD[3];
+fT141 := aZ1[3] - fT140;
+fT142 := aBeta2[3] * fT141;
+fT143 := fPeriod * fT142;
+fT144 := aZ2[3] - fT143;
+fT145 := 0.0955039 * fT144;
+IF fTaring &gt; 0.0 THEN
+    fT147 := fT145;
 ELSE
-    fT222 := 0.0; (* never runs: fT221 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT147 := aTare[3];
 END_IF
-fT223 := fT214 * fT222;
-fT224 := -fT223;
-fT225 := fT217 * fT222;
-fT226 := -fT225;
-fT227 := fT198 * fT225;
-fT228 := fT216 * fT223;
-fT229 := fT227 - fT228;
-fT230 := fT198 + fT186;
-fT231 := fT230 * fT230;
-fT232 := aQ[2] + fT192;
-fT233 := fT232 * fT232;
-fT234 := fT231 + fT233;
-fT235 := F_Max(1.0E-18, fT234);
-fT236 := SQRT(fT235);
-IF fT236 &lt;&gt; 0.0 THEN
-    fT237 := 1.0 / fT236;
+fT148 := fT145 - fT147;
+fT150 := F_Max(0.0, aStiffness[3]);
+fT151 := 0.0955039 * fT150;
+fT152 := F_Max(0.0, fT151);
+fT153 := SQRT(fT152);
+fT155 := F_Max(0.0, aDampingRatio[3]);
+fT156 := 2.0 * fT155;
+fT157 := fT153 * fT156;
+fT159 := aDelta[3] * fT150;
+fT160 := fT148 - fT159;
+fT161 := fPeriod * fT160;
+fT163 := 0.0955039 * aDeltaD[3];
+fT164 := fT161 + fT163;
+fT165 := fT37 * fT150;
+fT166 := fPeriod * fT157;
+fT167 := 0.0955039 + fT166;
+fT168 := fT165 + fT167;
+fT169 := F_Max(1.0E-12, fT168);
+IF fT169 &lt;&gt; 0.0 THEN
+    fT170 := fT164 / fT169;
 ELSE
-    fT237 := 0.0; (* never runs: fT236 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT170 := 0.0; (* never runs: fT169 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT238 := fT230 * fT237;
-fT239 := -fT238;
-fT240 := fT232 * fT237;
-fT241 := fT198 * fT240;
-fT242 := fT192 * fT238;
-fT243 := fT241 - fT242;
-fT244 := fT213 - fT216;
-fT245 := fT244 * fT244;
-fT246 := fT198 - aQ[2];
-fT247 := fT246 * fT246;
-fT248 := fT245 + fT247;
-fT249 := F_Max(1.0E-18, fT248);
-fT250 := SQRT(fT249);
-IF fT250 &lt;&gt; 0.0 THEN
-    fT251 := 1.0 / fT250;
+fT171 := fT157 * fT170;
+fT172 := fPeriod * fT170;
+fT173 := aDelta[3] + fT172;
+fT174 := fT150 * fT173;
+fT175 := fT171 + fT174;
+fT176 := fT148 - fT175;
+fT177 := fT176 / 0.0955039;
+fT178 := aXdDd[3] + fT177;
+fT181 := aXd[3] + fT173;
+fT182 := aQ[3] - fT181;
+fT184 := F_Max(0.0, aBandwidth[3]);
+fT185 := fT184 * fT184;
+fT186 := fT182 * fT185;
+fT187 := aXdD[3] + fT170;
+fT188 := aQd[3] - fT187;
+fT189 := 2.0 * fT184;
+fT190 := fT188 * fT189;
+fT191 := fT186 + fT190;
+fT192 := fT178 - fT191;
+fT193 := fT192 - fT144;
+fT194 := 0.0955039 * fT193;
+fT196 := (-0.5495) - aQ[1];
+fT197 := SIN(aQ[3]);
+fT199 := fT197 * 0.1;
+fT200 := COS(aQ[3]);
+fT201 := fT200 * 0.1;
+fT202 := fT199 - fT201;
+fT203 := fT196 - fT202;
+fT205 := fT203 * fT203;
+fT207 := 1.22 - aQ[2];
+fT208 := fT201 + fT199;
+fT209 := fT207 - fT208;
+fT210 := fT209 * fT209;
+fT211 := fT205 + fT210;
+fT212 := F_Max(1.0E-18, fT211);
+fT213 := SQRT(fT212);
+IF fT213 &lt;&gt; 0.0 THEN
+    fT214 := 1.0 / fT213;
 ELSE
-    fT251 := 0.0; (* never runs: fT250 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT214 := 0.0; (* never runs: fT213 &gt;= 1.0E-9 &gt; 0 on every input *)
 END_IF
-fT252 := fT244 * fT251;
-fT253 := -fT252;
-fT254 := fT246 * fT251;
-fT255 := -fT254;
-fT256 := fT198 * fT252;
-fT257 := fT216 * fT254;
-fT258 := fT256 + fT257;
-fT260 := fT190 * 0.1635;
-fT261 := fT189 - fT260;
-fT262 := fT186 - fT261;
-fT263 := fT262 * fT262;
-fT265 := 0.61 - aQ[2];
-fT266 := fT187 * 0.1635;
-fT267 := fT191 + fT266;
-fT268 := fT265 - fT267;
-fT269 := fT268 * fT268;
-fT270 := fT263 + fT269;
-fT271 := F_Max(1.0E-18, fT270);
-fT272 := SQRT(fT271);
-IF fT272 &lt;&gt; 0.0 THEN
-    fT273 := 1.0 / fT272;
+fT215 := fT203 * fT214;
+fT216 := -fT215;
+fT217 := fT209 * fT214;
+fT218 := -fT217;
+fT219 := fT202 * fT217;
+fT220 := fT208 * fT215;
+fT221 := fT219 - fT220;
+fT223 := 0.5495 - aQ[1];
+fT224 := fT223 - fT208;
+fT225 := fT224 * fT224;
+fT226 := fT201 - fT199;
+fT227 := fT207 - fT226;
+fT228 := fT227 * fT227;
+fT229 := fT225 + fT228;
+fT230 := F_Max(1.0E-18, fT229);
+fT231 := SQRT(fT230);
+IF fT231 &lt;&gt; 0.0 THEN
+    fT232 := 1.0 / fT231;
 ELSE
-    fT273 := 0.0; (* never runs: fT272 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT232 := 0.0; (* never runs: fT231 &gt;= 1.0E-9 &gt; 0 on every input *)
 END_IF
-fT274 := fT262 * fT273;
-fT275 := -fT274;
-fT276 := fT268 * fT273;
-fT277 := -fT276;
-fT278 := fT261 * fT276;
-fT279 := fT267 * fT274;
-fT280 := fT278 - fT279;
-fT281 := fT189 + fT260;
-fT282 := fT213 - fT281;
-fT283 := fT282 * fT282;
-fT284 := fT191 - fT266;
-fT285 := fT265 - fT284;
-fT286 := fT285 * fT285;
-fT287 := fT283 + fT286;
-fT288 := F_Max(1.0E-18, fT287);
-fT289 := SQRT(fT288);
-IF fT289 &lt;&gt; 0.0 THEN
-    fT290 := 1.0 / fT289;
+fT233 := fT224 * fT232;
+fT234 := -fT233;
+fT235 := fT227 * fT232;
+fT236 := -fT235;
+fT237 := fT208 * fT235;
+fT238 := fT226 * fT233;
+fT239 := fT237 - fT238;
+fT240 := fT208 + fT196;
+fT241 := fT240 * fT240;
+fT242 := aQ[2] + fT202;
+fT243 := fT242 * fT242;
+fT244 := fT241 + fT243;
+fT245 := F_Max(1.0E-18, fT244);
+fT246 := SQRT(fT245);
+IF fT246 &lt;&gt; 0.0 THEN
+    fT247 := 1.0 / fT246;
 ELSE
-    fT290 := 0.0; (* never runs: fT289 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT247 := 0.0; (* never runs: fT246 &gt;= 1.0E-9 &gt; 0 on every input *)
 END_IF
-fT291 := fT282 * fT290;
-fT292 := -fT291;
-fT293 := fT285 * fT290;
-fT294 := -fT293;
-fT295 := fT281 * fT293;
-fT296 := fT284 * fT291;
-fT297 := fT295 - fT296;
-fT299 := (-0.1832) - aQ[1];
-fT301 := fT187 * 0.05;
-fT302 := fT301 - fT260;
-fT303 := fT299 - fT302;
-fT304 := fT303 * fT303;
-fT305 := fT190 * 0.05;
-fT306 := fT266 + fT305;
-fT307 := fT197 - fT306;
-fT308 := fT307 * fT307;
-fT309 := fT304 + fT308;
-fT310 := F_Max(1.0E-18, fT309);
-fT311 := SQRT(fT310);
-IF fT311 &lt;&gt; 0.0 THEN
-    fT312 := 1.0 / fT311;
+fT248 := fT240 * fT247;
+fT249 := -fT248;
+fT250 := fT242 * fT247;
+fT251 := fT208 * fT250;
+fT252 := fT202 * fT248;
+fT253 := fT251 - fT252;
+fT254 := fT223 - fT226;
+fT255 := fT254 * fT254;
+fT256 := fT208 - aQ[2];
+fT257 := fT256 * fT256;
+fT258 := fT255 + fT257;
+fT259 := F_Max(1.0E-18, fT258);
+fT260 := SQRT(fT259);
+IF fT260 &lt;&gt; 0.0 THEN
+    fT261 := 1.0 / fT260;
 ELSE
-    fT312 := 0.0; (* never runs: fT311 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT261 := 0.0; (* never runs: fT260 &gt;= 1.0E-9 &gt; 0 on every input *)
 END_IF
-fT313 := fT303 * fT312;
-fT314 := -fT313;
-fT315 := fT307 * fT312;
-fT316 := -fT315;
-fT317 := fT302 * fT315;
-fT318 := fT306 * fT313;
-fT319 := fT317 - fT318;
-fT321 := 0.1832 - aQ[1];
-fT322 := fT260 + fT301;
-fT323 := fT321 - fT322;
-fT324 := fT323 * fT323;
-fT325 := fT305 - fT266;
-fT326 := fT197 - fT325;
-fT327 := fT326 * fT326;
-fT328 := fT324 + fT327;
-fT329 := F_Max(1.0E-18, fT328);
-fT330 := SQRT(fT329);
-IF fT330 &lt;&gt; 0.0 THEN
-    fT331 := 1.0 / fT330;
+fT262 := fT254 * fT261;
+fT263 := -fT262;
+fT264 := fT256 * fT261;
+fT265 := -fT264;
+fT266 := fT208 * fT262;
+fT267 := fT226 * fT264;
+fT268 := fT266 + fT267;
+fT270 := fT200 * 0.1635;
+fT271 := fT199 - fT270;
+fT272 := fT196 - fT271;
+fT273 := fT272 * fT272;
+fT275 := 0.61 - aQ[2];
+fT276 := fT197 * 0.1635;
+fT277 := fT201 + fT276;
+fT278 := fT275 - fT277;
+fT279 := fT278 * fT278;
+fT280 := fT273 + fT279;
+fT281 := F_Max(1.0E-18, fT280);
+fT282 := SQRT(fT281);
+IF fT282 &lt;&gt; 0.0 THEN
+    fT283 := 1.0 / fT282;
 ELSE
-    fT331 := 0.0; (* never runs: fT330 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT283 := 0.0; (* never runs: fT282 &gt;= 1.0E-9 &gt; 0 on every input *)
 END_IF
-fT332 := fT323 * fT331;
-fT333 := -fT332;
-fT334 := fT326 * fT331;
-fT335 := -fT334;
-fT336 := fT322 * fT334;
-fT337 := fT325 * fT332;
-fT338 := fT336 - fT337;
-fT340 := 1.0 / 2.792848008753788;
+fT284 := fT272 * fT283;
+fT285 := -fT284;
+fT286 := fT278 * fT283;
+fT287 := -fT286;
+fT288 := fT271 * fT286;
+fT289 := fT277 * fT284;
+fT290 := fT288 - fT289;
+fT291 := fT199 + fT270;
+fT292 := fT223 - fT291;
+fT293 := fT292 * fT292;
+fT294 := fT201 - fT276;
+fT295 := fT275 - fT294;
+fT296 := fT295 * fT295;
+fT297 := fT293 + fT296;
+fT298 := F_Max(1.0E-18, fT297);
+fT299 := SQRT(fT298);
+IF fT299 &lt;&gt; 0.0 THEN
+    fT300 := 1.0 / fT299;
+ELSE
+    fT300 := 0.0; (* never runs: fT299 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT301 := fT292 * fT300;
+fT302 := -fT301;
+fT303 := fT295 * fT300;
+fT304 := -fT303;
+fT305 := fT291 * fT303;
+fT306 := fT294 * fT301;
+fT307 := fT305 - fT306;
+fT309 := (-0.1832) - aQ[1];
+fT311 := fT197 * 0.05;
+fT312 := fT311 - fT270;
+fT313 := fT309 - fT312;
+fT314 := fT313 * fT313;
+fT315 := fT200 * 0.05;
+fT316 := fT276 + fT315;
+fT317 := fT207 - fT316;
+fT318 := fT317 * fT317;
+fT319 := fT314 + fT318;
+fT320 := F_Max(1.0E-18, fT319);
+fT321 := SQRT(fT320);
+IF fT321 &lt;&gt; 0.0 THEN
+    fT322 := 1.0 / fT321;
+ELSE
+    fT322 := 0.0; (* never runs: fT321 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT323 := fT313 * fT322;
+fT324 := -fT323;
+fT325 := fT317 * fT322;
+fT326 := -fT325;
+fT327 := fT312 * fT325;
+fT328 := fT316 * fT323;
+fT329 := fT327 - fT328;
+fT331 := 0.1832 - aQ[1];
+fT332 := fT270 + fT311;
+fT333 := fT331 - fT332;
+fT334 := fT333 * fT333;
+fT335 := fT315 - fT276;
+fT336 := fT207 - fT335;
+fT337 := fT336 * fT336;
+fT338 := fT334 + fT337;
+fT339 := F_Max(1.0E-18, fT338);
+fT340 := SQRT(fT339);
+IF fT340 &lt;&gt; 0.0 THEN
+    fT341 := 1.0 / fT340;
+ELSE
+    fT341 := 0.0; (* never runs: fT340 &gt;= 1.0E-9 &gt; 0 on every input *)
+END_IF
+fT342 := fT333 * fT341;
+fT343 := -fT342;
+fT344 := fT336 * fT341;
+fT345 := -fT344;
+fT346 := fT332 * fT344;
+fT347 := fT335 * fT342;
+fT348 := fT346 - fT347;
+fT350 := 1.0 / 2.792848008753788;
 IF fObserverMeasured &gt; 0.0 THEN
-    fT344 := aUMeas[8];
+    fT354 := aUMeas[8];
 ELSE
-    fT344 := aUPrev[8];
+    fT354 := aUPrev[8];
 END_IF
-fT345 := fT332 * fT344;
+fT355 := fT342 * fT354;
 IF fObserverMeasured &gt; 0.0 THEN
-    fT348 := aUMeas[7];
+    fT358 := aUMeas[7];
 ELSE
-    fT348 := aUPrev[7];
+    fT358 := aUPrev[7];
 END_IF
-fT349 := fT313 * fT348;
+fT359 := fT323 * fT358;
 IF fObserverMeasured &gt; 0.0 THEN
-    fT352 := aUMeas[6];
+    fT362 := aUMeas[6];
 ELSE
-    fT352 := aUPrev[6];
+    fT362 := aUPrev[6];
 END_IF
-fT353 := fT291 * fT352;
+fT363 := fT301 * fT362;
 IF fObserverMeasured &gt; 0.0 THEN
-    fT356 := aUMeas[5];
+    fT366 := aUMeas[5];
 ELSE
-    fT356 := aUPrev[5];
+    fT366 := aUPrev[5];
 END_IF
-fT357 := fT274 * fT356;
+fT367 := fT284 * fT366;
 IF fObserverMeasured &gt; 0.0 THEN
-    fT360 := aUMeas[4];
+    fT370 := aUMeas[4];
 ELSE
-    fT360 := aUPrev[4];
+    fT370 := aUPrev[4];
 END_IF
-fT361 := fT252 * fT360;
+fT371 := fT262 * fT370;
 IF fObserverMeasured &gt; 0.0 THEN
-    fT364 := aUMeas[3];
+    fT374 := aUMeas[3];
 ELSE
-    fT364 := aUPrev[3];
+    fT374 := aUPrev[3];
 END_IF
-fT365 := fT238 * fT364;
+fT375 := fT248 * fT374;
 IF fObserverMeasured &gt; 0.0 THEN
-    fT368 := aUMeas[1];
+    fT378 := aUMeas[1];
 ELSE
-    fT368 := aUPrev[1];
+    fT378 := aUPrev[1];
 END_IF
-fT369 := fT205 * fT368;
+fT379 := fT215 * fT378;
 IF fObserverMeasured &gt; 0.0 THEN
-    fT372 := aUMeas[2];
+    fT382 := aUMeas[2];
 ELSE
-    fT372 := aUPrev[2];
+    fT382 := aUPrev[2];
 END_IF
-fT373 := fT223 * fT372;
-fT374 := fT369 + fT373;
-fT375 := fT365 + fT374;
-fT376 := fT361 + fT375;
-fT377 := fT357 + fT376;
-fT378 := fT353 + fT377;
-fT379 := fT349 + fT378;
-fT380 := fT345 + fT379;
-fT381 := fT380 * fT340;
-fT382 := fT340 * fT381;
-fT383 := aZ2[1] + fT382;
-fT384 := fT383 - aXdDd[1];
-fT386 := aBeta1[1] * fT9;
-fT387 := fT384 - fT386;
-fT388 := fPeriod * fT387;
-fT389 := aZ1[1] + fT388;
-fT390 := fT240 * fT364;
-fT391 := fT207 * fT368;
-fT392 := fT225 * fT372;
-fT393 := fT391 + fT392;
-fT394 := fT390 - fT393;
-fT395 := fT254 * fT360;
-fT396 := fT394 - fT395;
-fT397 := fT276 * fT356;
-fT398 := fT396 - fT397;
-fT399 := fT293 * fT352;
-fT400 := fT398 - fT399;
-fT401 := fT315 * fT348;
-fT402 := fT400 - fT401;
-fT403 := fT334 * fT344;
-fT404 := fT402 - fT403;
-fT405 := 76.518 + fT404;
-fT406 := fT405 * fT340;
-fT407 := fT340 * fT406;
-fT408 := aZ2[2] - fT407;
-fT409 := fT408 - aXdDd[2];
-fT411 := aBeta1[2] * fT74;
-fT412 := fT409 - fT411;
-fT413 := fPeriod * fT412;
-fT414 := aZ1[2] + fT413;
-fT416 := 1.0 / 0.30903705279464466;
-fT417 := fT258 * fT360;
-fT418 := fT242 - fT241;
-fT419 := fT418 * fT364;
-fT420 := fT210 - fT209;
-fT421 := fT420 * fT368;
-fT422 := fT228 - fT227;
-fT423 := fT422 * fT372;
-fT424 := fT421 + fT423;
-fT425 := fT419 + fT424;
-fT426 := fT417 - fT425;
-fT427 := fT279 - fT278;
-fT428 := fT427 * fT356;
-fT429 := fT426 - fT428;
-fT430 := fT296 - fT295;
-fT431 := fT430 * fT352;
-fT432 := fT429 - fT431;
-fT433 := fT318 - fT317;
-fT434 := fT433 * fT348;
-fT435 := fT432 - fT434;
-fT436 := fT337 - fT336;
-fT437 := fT436 * fT344;
-fT438 := fT435 - fT437;
-fT439 := fT438 * fT416;
-fT440 := fT416 * fT439;
-fT441 := aZ2[3] - fT440;
-fT442 := fT441 - aXdDd[3];
-fT444 := aBeta1[3] * fT134;
+fT383 := fT233 * fT382;
+fT384 := fT379 + fT383;
+fT385 := fT375 + fT384;
+fT386 := fT371 + fT385;
+fT387 := fT367 + fT386;
+fT388 := fT363 + fT387;
+fT389 := fT359 + fT388;
+fT390 := fT355 + fT389;
+fT391 := fT390 * fT350;
+fT392 := fT350 * fT391;
+fT393 := aZ2[1] + fT392;
+fT394 := fT393 - aXdDd[1];
+fT396 := aBeta1[1] * fT9;
+fT397 := fT394 - fT396;
+fT398 := fPeriod * fT397;
+fT399 := aZ1[1] + fT398;
+fT400 := fT250 * fT374;
+fT401 := fT217 * fT378;
+fT402 := fT235 * fT382;
+fT403 := fT401 + fT402;
+fT404 := fT400 - fT403;
+fT405 := fT264 * fT370;
+fT406 := fT404 - fT405;
+fT407 := fT286 * fT366;
+fT408 := fT406 - fT407;
+fT409 := fT303 * fT362;
+fT410 := fT408 - fT409;
+fT411 := fT325 * fT358;
+fT412 := fT410 - fT411;
+fT413 := fT344 * fT354;
+fT414 := fT412 - fT413;
+fT415 := 76.518 + fT414;
+fT416 := fT415 * fT350;
+fT417 := fT350 * fT416;
+fT418 := aZ2[2] - fT417;
+fT419 := fT418 - aXdDd[2];
+fT421 := aBeta1[2] * fT78;
+fT422 := fT419 - fT421;
+fT423 := fPeriod * fT422;
+fT424 := aZ1[2] + fT423;
+fT426 := 1.0 / 0.30903705279464466;
+fT427 := fT268 * fT370;
+fT428 := fT252 - fT251;
+fT429 := fT428 * fT374;
+fT430 := fT220 - fT219;
+fT431 := fT430 * fT378;
+fT432 := fT238 - fT237;
+fT433 := fT432 * fT382;
+fT434 := fT431 + fT433;
+fT435 := fT429 + fT434;
+fT436 := fT427 - fT435;
+fT437 := fT289 - fT288;
+fT438 := fT437 * fT366;
+fT439 := fT436 - fT438;
+fT440 := fT306 - fT305;
+fT441 := fT440 * fT362;
+fT442 := fT439 - fT441;
+fT443 := fT328 - fT327;
+fT444 := fT443 * fT358;
 fT445 := fT442 - fT444;
-fT446 := fPeriod * fT445;
-fT447 := aZ1[3] + fT446;
-fT448 := -fT13;
-fT449 := -fT78;
-fT450 := -fT138;
-(* Results: w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance *)
-aW[1] := fT65;
-aW[2] := fT125;
-aW[3] := fT184;
-aDeltaNext[1] := fT42;
-aDeltaNext[2] := fT103;
-aDeltaNext[3] := fT163;
-aDeltaDNext[1] := fT39;
-aDeltaDNext[2] := fT100;
-aDeltaDNext[3] := fT160;
-aJ[1, 1] := fT206;
-aJ[1, 2] := fT208;
-aJ[1, 3] := fT211;
-aJ[2, 1] := fT224;
-aJ[2, 2] := fT226;
-aJ[2, 3] := fT229;
-aJ[3, 1] := fT239;
-aJ[3, 2] := fT240;
-aJ[3, 3] := fT243;
-aJ[4, 1] := fT253;
-aJ[4, 2] := fT255;
-aJ[4, 3] := fT258;
-aJ[5, 1] := fT275;
-aJ[5, 2] := fT277;
-aJ[5, 3] := fT280;
-aJ[6, 1] := fT292;
-aJ[6, 2] := fT294;
-aJ[6, 3] := fT297;
-aJ[7, 1] := fT314;
-aJ[7, 2] := fT316;
-aJ[7, 3] := fT319;
-aJ[8, 1] := fT333;
-aJ[8, 2] := fT335;
-aJ[8, 3] := fT338;
-aZ1Next[1] := fT389;
-aZ1Next[2] := fT414;
-aZ1Next[3] := fT447;
+fT446 := fT347 - fT346;
+fT447 := fT446 * fT354;
+fT448 := fT445 - fT447;
+fT449 := fT448 * fT426;
+fT450 := fT426 * fT449;
+fT451 := aZ2[3] - fT450;
+fT452 := fT451 - aXdDd[3];
+fT454 := aBeta1[3] * fT141;
+fT455 := fT452 - fT454;
+fT456 := fPeriod * fT455;
+fT457 := aZ1[3] + fT456;
+fT458 := -fT13;
+fT459 := -fT82;
+fT460 := -fT145;
+(* Results: w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance, tare_next *)
+aW[1] := fT69;
+aW[2] := fT132;
+aW[3] := fT194;
+aDeltaNext[1] := fT46;
+aDeltaNext[2] := fT110;
+aDeltaNext[3] := fT173;
+aDeltaDNext[1] := fT43;
+aDeltaDNext[2] := fT107;
+aDeltaDNext[3] := fT170;
+aJ[1, 1] := fT216;
+aJ[1, 2] := fT218;
+aJ[1, 3] := fT221;
+aJ[2, 1] := fT234;
+aJ[2, 2] := fT236;
+aJ[2, 3] := fT239;
+aJ[3, 1] := fT249;
+aJ[3, 2] := fT250;
+aJ[3, 3] := fT253;
+aJ[4, 1] := fT263;
+aJ[4, 2] := fT265;
+aJ[4, 3] := fT268;
+aJ[5, 1] := fT285;
+aJ[5, 2] := fT287;
+aJ[5, 3] := fT290;
+aJ[6, 1] := fT302;
+aJ[6, 2] := fT304;
+aJ[6, 3] := fT307;
+aJ[7, 1] := fT324;
+aJ[7, 2] := fT326;
+aJ[7, 3] := fT329;
+aJ[8, 1] := fT343;
+aJ[8, 2] := fT345;
+aJ[8, 3] := fT348;
+aZ1Next[1] := fT399;
+aZ1Next[2] := fT424;
+aZ1Next[3] := fT457;
 aZ2Next[1] := fT12;
-aZ2Next[2] := fT77;
-aZ2Next[3] := fT137;
-aDisturbance[1] := fT448;
-aDisturbance[2] := fT449;
-aDisturbance[3] := fT450;
+aZ2Next[2] := fT81;
+aZ2Next[3] := fT144;
+aDisturbance[1] := fT458;
+aDisturbance[2] := fT459;
+aDisturbance[3] := fT460;
+aTareNext[1] := fT16;
+aTareNext[2] := fT84;
+aTareNext[3] := fT147;
 </xhtml>
           </ST>
         </body>
@@ -7644,9 +7705,10 @@ Generated by taut-gen 0.1.0 from robots/planar-8.toml (fnv1a64 b758857611cf865a)
 
 One cycle of the extended-state observer (eq. 14) and law C (the robust mode): the
 compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves the reference to
-x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled.
+x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled; the
+compliance sees F̂ − F̂₀, F̂₀ the tare taken at rest after a reset.
 
-Operations: 372 ops (add 59, sub 86, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 8).
+Operations: 378 ops (add 59, sub 89, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 11).
 Divisions by a variable: 11, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>

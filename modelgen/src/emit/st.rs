@@ -1237,6 +1237,12 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         Var::new("aUbar", vec_n(), "law B's integral state"),
         Var::new("aDelta", vec_n(), "law C's compliance offset"),
         Var::new("aDeltaRate", vec_n(), "law C's compliance offset rate"),
+        Var::new("aTare", vec_n(), "law C's tare of the observed force"),
+        Var::new(
+            "fSinceReset",
+            Ty::LReal,
+            "time since the last reset (s), for law C's tare window",
+        ),
         Var::new("aForcesPrev", vec_m(), "the last cycle's force set-points"),
         Var::new("aPi", vec_m(), "the force PI's integrals"),
         Var::new("bFirst", Ty::Bool, "no step since the last reset"),
@@ -1267,6 +1273,8 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         Var::new("aUbarNew", vec_n(), ""),
         Var::new("aDeltaNew", vec_n(), ""),
         Var::new("aDeltaRateNew", vec_n(), ""),
+        Var::new("aTareNew", vec_n(), ""),
+        Var::new("fTaring", Ty::LReal, ""),
         Var::new("aXc", vec_n(), ""),
         Var::new("aXcRate", vec_n(), ""),
         Var::new("aZ1New", vec_n(), ""),
@@ -1296,6 +1304,8 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
             "ubar" => "aUbar".into(),
             "delta" => "aDelta".into(),
             "delta_d" => "aDeltaRate".into(),
+            "tare" => "aTare".into(),
+            "taring" => "fTaring".into(),
             "init" => "fInit".into(),
             other if params.iter().any(|(n, _)| n == other) => param_name(p),
             other => {
@@ -1367,6 +1377,15 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
          or B (eqs. 23-33). *)"
             .into(),
         "IF nLaw = 2 THEN".into(),
+        "    (* Law C's tare window: the first TARE_TIME after a reset. *)".into(),
+        format!(
+            "    IF fSinceReset < {} THEN",
+            literal(taut_core::control::TARE_TIME).unwrap_or_else(|| "0.5".into())
+        ),
+        "        fTaring := 1.0;".into(),
+        "    ELSE".into(),
+        "        fTaring := 0.0;".into(),
+        "    END_IF".into(),
         format!(
             "    {}",
             call(compliant, "fbLawCompliant", &|p| law_arg(compliant, p))?
@@ -1388,6 +1407,7 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         format!("    aZ1New := fbLawCompliant.{};", out(compliant, 4, sv)?),
         format!("    aZ2New := fbLawCompliant.{};", out(compliant, 5, sv)?),
         format!("    aD := fbLawCompliant.{};", out(compliant, 6, sv)?),
+        format!("    aTareNew := fbLawCompliant.{};", out(compliant, 7, sv)?),
         "ELSIF nLaw = 1 THEN".into(),
         format!(
             "    {}",
@@ -1397,6 +1417,7 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         "    aUbarNew := aUbar;".into(),
         "    aDeltaNew := aDelta;".into(),
         "    aDeltaRateNew := aDeltaRate;".into(),
+        "    aTareNew := aTare;".into(),
         format!(
             "    aJ := fbLawTerminal.{};",
             out(terminal, 2, Shape::Matrix(m, n))?
@@ -1420,6 +1441,7 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         format!("    aD := fbLawIntegral.{};", out(integral, 6, sv)?),
         "    aDeltaNew := aDelta;".into(),
         "    aDeltaRateNew := aDeltaRate;".into(),
+        "    aTareNew := aTare;".into(),
         "END_IF".into(),
         "(* Force redistribution (eqs. 34-36), closed form for redundancy 1, with the limits [MAX(u_min, slack floor), u_max]: the drive layer raises a set-point below the floor anyway. *)".into(),
         format!(
@@ -1490,6 +1512,7 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
             "aUbarNew",
             "aDeltaNew",
             "aDeltaRateNew",
+            "aTareNew",
             "aZ1New",
             "aZ2New",
         ],
@@ -1507,6 +1530,8 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         "aUbar := aUbarNew;".into(),
         "aDelta := aDeltaNew;".into(),
         "aDeltaRate := aDeltaRateNew;".into(),
+        "aTare := aTareNew;".into(),
+        "fSinceReset := fSinceReset + fPeriod;".into(),
         "aForcesPrev := aU;".into(),
         format!("aPi := {pi_next};"),
         "bFirst := FALSE;".into(),
@@ -1545,7 +1570,9 @@ fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
         "    aUbar[nK] := 0.0;".into(),
         "    aDelta[nK] := 0.0;".into(),
         "    aDeltaRate[nK] := 0.0;".into(),
+        "    aTare[nK] := 0.0;".into(),
         "END_FOR".into(),
+        "fSinceReset := 0.0;".into(),
         format!("FOR nK := 1 TO {m} DO"),
         "    aPi[nK] := 0.0;".into(),
         "END_FOR".into(),

@@ -77,6 +77,7 @@ flat_tuple!(A 0, B 1, C 2, D 3);
 flat_tuple!(A 0, B 1, C 2, D 3, E 4);
 flat_tuple!(A 0, B 1, C 2, D 3, E 4, F 5);
 flat_tuple!(A 0, B 1, C 2, D 3, E 4, F 5, G 6);
+flat_tuple!(A 0, B 1, C 2, D 3, E 4, F 5, G 6, H 7);
 
 pub fn flat<T: Flat>(t: &T) -> Vec<f64> {
     let mut out = Vec::new();
@@ -258,6 +259,8 @@ macro_rules! common_functions {
                     &r.v(),
                     &r.v(),
                     &r.v(),
+                    &r.v(),
+                    r.s(),
                 ));
                 r.finish();
                 out
@@ -528,6 +531,8 @@ impl<'a> Inputs<'a> {
                 "aUbar" => small(self, n, 50.0),
                 "aDelta" => small(self, n, 0.05),
                 "aDeltaD" => small(self, n, 0.2),
+                "aTare" => small(self, n, 10.0),
+                "fTaring" => vec![if self.rng.random_bool(0.3) { 1.0 } else { 0.0 }],
                 "aStiffness" | "aDampingRatio" | "aBandwidth" => self.gains(&name, case),
                 "fSlackFloor" => vec![if self.rng.random_bool(0.5) {
                     0.0
