@@ -61,6 +61,17 @@
 //! F̂ = F, δ to F/K and x to x_c: the static deviation is F/K, whatever ω; when the push
 //! ends F̂ → 0, δ → 0 and the body returns. No sign function: chattering-free.
 //!
+//! **Tare.** The observer cannot tell a push from a wrong model: a mass, inertia or EA
+//! error shows in F̂ as an external force, and the compliance would yield to it by F/K (a
+//! 10 % mass error on the paper's robot is a 7.7 N "push": 3.8 mm of sag at the default
+//! 2 N/mm). So law C takes the tare F̂₀: during the first `taut_core::control::TARE_TIME`
+//! (0.5 s) after a reset — the body at rest — F̂₀ follows F̂ (`taring > 0`), then it stays,
+//! and the compliance moves with `F̂ − F̂₀`; the wrench still cancels all of F̂, so the
+//! tracking keeps the model error out. A push already on the body at a reset is tared away
+//! with it (reset with the body at rest and free). Measured (config1-circle-s1,
+//! `mass_scale = 1.1`): Z RMSE 3.84 mm without, 0.24 mm with the tare; the robustness sweep's
+//! scenario-1 Z p95 fell from 5.3 / 6.1 to 2.7 / 3.9 mm (scenarios/README.md).
+//!
 //! **Discretisation.** The compliance is stepped by backward Euler,
 //! `δ̇⁺ = (m δ̇ + T(F̂ − K δ)) / (m + T d + T² K)`, `δ⁺ = δ + T δ̇⁺` — that is
 //! `m(δ̇⁺ − δ̇)/T = F̂ − d δ̇⁺ − K δ⁺`, backward Euler on `(δ, δ̇)`. Its transition matrix
