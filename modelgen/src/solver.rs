@@ -41,7 +41,9 @@
 //! this is the core's Hadamard-ratio test with ρ = [`DEGENERACY_RATIO`]), infeasible when
 //! `h* > FEASIBILITY_TOLERANCE · max(|u_min|, |u_max|)`, and degenerate again when the
 //! returned forces fail the wrench check `‖Jᵀu + w‖∞ ≤ WRENCH_TOLERANCE · (‖w‖∞ + F ‖J‖₁)`.
-//! Degenerate returns every cable at `u_min`.
+//! Degenerate returns every cable at `u_min`; so does a non-finite wrench or limit (as
+//! in the core solver: NaN or ±∞ anywhere in `w`, `u_min`, `u_max`, or a magnitude sum past
+//! [`FINITE_BOUND`]).
 //!
 //! Every division is guarded (`|v̂_i|` and `|v̂_p| + |v̂_q|` by [`SLOPE_FLOOR`], `‖v‖` by the
 //! smallest positive normal), and the final `min`/`max` map anything non-finite into the
@@ -67,6 +69,9 @@ pub const SLOPE_FLOOR: f64 = 1e-12;
 /// (step 6); 72 for the 4-cable robots. Larger robots (spatial-7: 2172) keep the clamped
 /// wrench-exact fallback of step 5 in the generated code.
 pub const MAX_FALLBACK_CANDIDATES: usize = 200;
+
+/// Inputs whose magnitudes sum past this are treated as non-finite (status degenerate).
+pub const FINITE_BOUND: f64 = 1e307;
 
 /// Candidates of the enumeration of step 6 for m = n + 1 cables:
 /// `Σ_{k<n} C(m, k) 2^(m−k)` (free sets of at most n − 1 cables, the others at a bound).
@@ -261,7 +266,20 @@ fn closed_form(
     let degenerate = code(g, RedistributionStatus::Degenerate);
     let checked = g.select(wrench_ok, solved, degenerate);
     let feasible_status = g.select(feasible, checked, infeasible);
-    let status = g.select(rank_ok, feasible_status, degenerate);
+    let ranked_status = g.select(rank_ok, feasible_status, degenerate);
+    // Non-finite input (NaN or ±∞ in the wrench or the limits, as the core solver):
+    // degenerate. `Σ |x|` is NaN or ∞ then, and `FINITE_BOUND − Σ |x| > 0` fails (also
+    // for a sum past 10³⁰⁷, far outside any physical wrench); J's own non-finite entries
+    // already fail the rank test.
+    let magnitudes: Vec<Expr> = w
+        .iter()
+        .chain([&u_min, &u_max])
+        .map(|&x| g.abs(x))
+        .collect();
+    let total = g.sum(&magnitudes);
+    let finite_bound = g.constant(FINITE_BOUND);
+    let inputs_finite = g.sub(finite_bound, total);
+    let status = g.select(inputs_finite, ranked_status, degenerate);
 
     // Degenerate (status 2 > 1.5): every cable at u_min.
     let threshold = g.constant(1.5);

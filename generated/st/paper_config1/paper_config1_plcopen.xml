@@ -16,8 +16,8 @@ Operations per function block:
 - FB_NullSpace: 101 ops (add 16, sub 20, mul 50, div 4, neg 1, sqrt 4, sin 1, cos 1, max 4)
 - FB_FkStep: 173 ops (add 36, sub 33, mul 81, div 7, sqrt 7, sin 1, cos 1, max 7)
 - FB_Velocity: 164 ops (add 32, sub 27, mul 81, div 7, neg 1, sqrt 7, sin 1, cos 1, max 7)
-- FB_Redistribute: 2787 ops (add 870, sub 173, mul 1049, div 24, neg 79, sqrt 14, abs 24, min 96, max 156, select 302)
-- FB_RedistributeClosedForm: 397 ops (add 80, sub 43, mul 155, div 14, neg 13, sqrt 4, abs 24, min 8, max 45, select 11)
+- FB_Redistribute: 2793 ops (add 874, sub 174, mul 1049, div 24, neg 79, sqrt 14, abs 24, min 96, max 156, select 303)
+- FB_RedistributeClosedForm: 403 ops (add 84, sub 44, mul 155, div 14, neg 13, sqrt 4, abs 24, min 8, max 45, select 12)
 - FB_LawIntegral: 339 ops (add 61, sub 49, mul 137, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 14, select 19)
 - FB_LawTerminal: 317 ops (add 45, sub 47, mul 121, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 17, select 19)
 - FB_LawCompliant: 271 ops (add 47, sub 58, mul 110, div 11, neg 10, sqrt 7, sin 1, cos 1, max 19, select 7)
@@ -2523,27 +2523,24 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             </variable>
           </outputVars>
           <tempVars>
-            <variable name="fT3"><type><LREAL /></type></variable>
+            <variable name="fT2"><type><LREAL /></type></variable>
+            <variable name="fT4"><type><LREAL /></type></variable>
             <variable name="fT6"><type><LREAL /></type></variable>
-            <variable name="fT7"><type><LREAL /></type></variable>
             <variable name="fT8"><type><LREAL /></type></variable>
+            <variable name="fT10"><type><LREAL /></type></variable>
             <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT14"><type><LREAL /></type></variable>
             <variable name="fT15"><type><LREAL /></type></variable>
-            <variable name="fT17"><type><LREAL /></type></variable>
-            <variable name="fT18"><type><LREAL /></type></variable>
             <variable name="fT19"><type><LREAL /></type></variable>
-            <variable name="fT20"><type><LREAL /></type></variable>
-            <variable name="fT21"><type><LREAL /></type></variable>
             <variable name="fT22"><type><LREAL /></type></variable>
             <variable name="fT23"><type><LREAL /></type></variable>
-            <variable name="fT25"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT29"><type><LREAL /></type></variable>
             <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
-            <variable name="fT32"><type><LREAL /></type></variable>
             <variable name="fT33"><type><LREAL /></type></variable>
             <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
@@ -2551,11 +2548,8 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT37"><type><LREAL /></type></variable>
             <variable name="fT38"><type><LREAL /></type></variable>
             <variable name="fT39"><type><LREAL /></type></variable>
-            <variable name="fT40"><type><LREAL /></type></variable>
             <variable name="fT41"><type><LREAL /></type></variable>
-            <variable name="fT42"><type><LREAL /></type></variable>
             <variable name="fT43"><type><LREAL /></type></variable>
-            <variable name="fT44"><type><LREAL /></type></variable>
             <variable name="fT45"><type><LREAL /></type></variable>
             <variable name="fT46"><type><LREAL /></type></variable>
             <variable name="fT47"><type><LREAL /></type></variable>
@@ -2591,31 +2585,33 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
+            <variable name="fT80"><type><LREAL /></type></variable>
             <variable name="fT81"><type><LREAL /></type></variable>
             <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT83"><type><LREAL /></type></variable>
             <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
             <variable name="fT86"><type><LREAL /></type></variable>
             <variable name="fT87"><type><LREAL /></type></variable>
+            <variable name="fT88"><type><LREAL /></type></variable>
             <variable name="fT89"><type><LREAL /></type></variable>
+            <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT91"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
             <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT94"><type><LREAL /></type></variable>
             <variable name="fT95"><type><LREAL /></type></variable>
             <variable name="fT97"><type><LREAL /></type></variable>
             <variable name="fT98"><type><LREAL /></type></variable>
             <variable name="fT99"><type><LREAL /></type></variable>
             <variable name="fT101"><type><LREAL /></type></variable>
-            <variable name="fT102"><type><LREAL /></type></variable>
             <variable name="fT103"><type><LREAL /></type></variable>
             <variable name="fT104"><type><LREAL /></type></variable>
             <variable name="fT105"><type><LREAL /></type></variable>
-            <variable name="fT106"><type><LREAL /></type></variable>
             <variable name="fT107"><type><LREAL /></type></variable>
-            <variable name="fT108"><type><LREAL /></type></variable>
             <variable name="fT109"><type><LREAL /></type></variable>
             <variable name="fT110"><type><LREAL /></type></variable>
             <variable name="fT111"><type><LREAL /></type></variable>
-            <variable name="fT112"><type><LREAL /></type></variable>
             <variable name="fT113"><type><LREAL /></type></variable>
             <variable name="fT114"><type><LREAL /></type></variable>
             <variable name="fT115"><type><LREAL /></type></variable>
@@ -2645,8 +2641,11 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT139"><type><LREAL /></type></variable>
             <variable name="fT140"><type><LREAL /></type></variable>
             <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
             <variable name="fT144"><type><LREAL /></type></variable>
             <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT146"><type><LREAL /></type></variable>
             <variable name="fT147"><type><LREAL /></type></variable>
             <variable name="fT148"><type><LREAL /></type></variable>
             <variable name="fT149"><type><LREAL /></type></variable>
@@ -2690,6 +2689,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT187"><type><LREAL /></type></variable>
             <variable name="fT188"><type><LREAL /></type></variable>
             <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
             <variable name="fT191"><type><LREAL /></type></variable>
             <variable name="fT192"><type><LREAL /></type></variable>
             <variable name="fT193"><type><LREAL /></type></variable>
@@ -2698,7 +2698,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT196"><type><LREAL /></type></variable>
             <variable name="fT197"><type><LREAL /></type></variable>
             <variable name="fT198"><type><LREAL /></type></variable>
-            <variable name="fT199"><type><LREAL /></type></variable>
             <variable name="fT200"><type><LREAL /></type></variable>
             <variable name="fT201"><type><LREAL /></type></variable>
             <variable name="fT202"><type><LREAL /></type></variable>
@@ -2793,6 +2792,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT291"><type><LREAL /></type></variable>
             <variable name="fT292"><type><LREAL /></type></variable>
             <variable name="fT293"><type><LREAL /></type></variable>
+            <variable name="fT294"><type><LREAL /></type></variable>
             <variable name="fT295"><type><LREAL /></type></variable>
             <variable name="fT296"><type><LREAL /></type></variable>
             <variable name="fT297"><type><LREAL /></type></variable>
@@ -2801,7 +2801,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT300"><type><LREAL /></type></variable>
             <variable name="fT301"><type><LREAL /></type></variable>
             <variable name="fT302"><type><LREAL /></type></variable>
-            <variable name="fT303"><type><LREAL /></type></variable>
             <variable name="fT304"><type><LREAL /></type></variable>
             <variable name="fT305"><type><LREAL /></type></variable>
             <variable name="fT306"><type><LREAL /></type></variable>
@@ -2825,12 +2824,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT324"><type><LREAL /></type></variable>
             <variable name="fT325"><type><LREAL /></type></variable>
             <variable name="fT326"><type><LREAL /></type></variable>
+            <variable name="fT327"><type><LREAL /></type></variable>
             <variable name="fT328"><type><LREAL /></type></variable>
             <variable name="fT329"><type><LREAL /></type></variable>
             <variable name="fT330"><type><LREAL /></type></variable>
             <variable name="fT331"><type><LREAL /></type></variable>
             <variable name="fT332"><type><LREAL /></type></variable>
-            <variable name="fT333"><type><LREAL /></type></variable>
             <variable name="fT334"><type><LREAL /></type></variable>
             <variable name="fT335"><type><LREAL /></type></variable>
             <variable name="fT336"><type><LREAL /></type></variable>
@@ -2912,17 +2911,17 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT412"><type><LREAL /></type></variable>
             <variable name="fT413"><type><LREAL /></type></variable>
             <variable name="fT414"><type><LREAL /></type></variable>
+            <variable name="fT415"><type><LREAL /></type></variable>
             <variable name="fT416"><type><LREAL /></type></variable>
             <variable name="fT417"><type><LREAL /></type></variable>
             <variable name="fT418"><type><LREAL /></type></variable>
+            <variable name="fT419"><type><LREAL /></type></variable>
             <variable name="fT420"><type><LREAL /></type></variable>
             <variable name="fT422"><type><LREAL /></type></variable>
             <variable name="fT423"><type><LREAL /></type></variable>
             <variable name="fT424"><type><LREAL /></type></variable>
             <variable name="fT425"><type><LREAL /></type></variable>
-            <variable name="fT426"><type><LREAL /></type></variable>
             <variable name="fT427"><type><LREAL /></type></variable>
-            <variable name="fT428"><type><LREAL /></type></variable>
             <variable name="fT429"><type><LREAL /></type></variable>
             <variable name="fT430"><type><LREAL /></type></variable>
             <variable name="fT431"><type><LREAL /></type></variable>
@@ -5310,4107 +5309,4124 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT2813"><type><LREAL /></type></variable>
             <variable name="fT2814"><type><LREAL /></type></variable>
             <variable name="fT2815"><type><LREAL /></type></variable>
+            <variable name="fT2816"><type><LREAL /></type></variable>
+            <variable name="fT2817"><type><LREAL /></type></variable>
+            <variable name="fT2818"><type><LREAL /></type></variable>
+            <variable name="fT2819"><type><LREAL /></type></variable>
+            <variable name="fT2820"><type><LREAL /></type></variable>
+            <variable name="fT2821"><type><LREAL /></type></variable>
+            <variable name="fT2822"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
           <ST>
-            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT3 := aJ[1, 2] * aJ[2, 3];
-fT6 := aJ[1, 3] * aJ[2, 2];
-fT7 := fT3 - fT6;
-fT8 := aJ[3, 1] * fT7;
-fT11 := aJ[2, 2] * aJ[3, 3];
-fT13 := aJ[2, 3] * aJ[3, 2];
-fT14 := fT11 - fT13;
-fT15 := aJ[1, 1] * fT14;
-fT17 := aJ[1, 2] * aJ[3, 3];
-fT18 := aJ[1, 3] * aJ[3, 2];
-fT19 := fT17 - fT18;
-fT20 := aJ[2, 1] * fT19;
-fT21 := fT15 - fT20;
-fT22 := fT8 + fT21;
-fT23 := fT22 * fT22;
-fT25 := aJ[4, 1] * fT7;
-fT27 := aJ[2, 2] * aJ[4, 3];
-fT29 := aJ[2, 3] * aJ[4, 2];
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT2 := ABS(fUMax);
+fT4 := ABS(fUMin);
+fT6 := ABS(aW[3]);
+fT8 := ABS(aW[1]);
+fT10 := ABS(aW[2]);
+fT11 := fT8 + fT10;
+fT12 := fT6 + fT11;
+fT13 := fT4 + fT12;
+fT14 := fT2 + fT13;
+fT15 := 1.0E307 - fT14;
+fT19 := aJ[1, 2] * aJ[2, 3];
+fT22 := aJ[1, 3] * aJ[2, 2];
+fT23 := fT19 - fT22;
+fT24 := aJ[3, 1] * fT23;
+fT27 := aJ[2, 2] * aJ[3, 3];
+fT29 := aJ[2, 3] * aJ[3, 2];
 fT30 := fT27 - fT29;
 fT31 := aJ[1, 1] * fT30;
-fT32 := aJ[1, 2] * aJ[4, 3];
-fT33 := aJ[1, 3] * aJ[4, 2];
-fT34 := fT32 - fT33;
-fT35 := aJ[2, 1] * fT34;
-fT36 := fT31 - fT35;
-fT37 := fT25 + fT36;
-fT38 := fT37 * fT37;
-fT39 := aJ[4, 1] * fT14;
-fT40 := aJ[3, 2] * aJ[4, 3];
-fT41 := aJ[3, 3] * aJ[4, 2];
-fT42 := fT40 - fT41;
-fT43 := aJ[2, 1] * fT42;
-fT44 := aJ[3, 1] * fT30;
-fT45 := fT43 - fT44;
-fT46 := fT39 + fT45;
-fT47 := fT46 * fT46;
-fT48 := aJ[4, 1] * fT19;
-fT49 := aJ[1, 1] * fT42;
-fT50 := aJ[3, 1] * fT34;
-fT51 := fT49 - fT50;
-fT52 := fT48 + fT51;
-fT53 := fT52 * fT52;
-fT54 := fT47 + fT53;
-fT55 := fT38 + fT54;
-fT56 := fT23 + fT55;
-fT57 := aJ[4, 3] * aJ[4, 3];
-fT58 := aJ[3, 3] * aJ[3, 3];
-fT59 := aJ[1, 3] * aJ[1, 3];
-fT60 := aJ[2, 3] * aJ[2, 3];
-fT61 := fT59 + fT60;
-fT62 := fT58 + fT61;
-fT63 := fT57 + fT62;
-fT64 := aJ[4, 1] * aJ[4, 1];
-fT65 := aJ[3, 1] * aJ[3, 1];
-fT66 := aJ[1, 1] * aJ[1, 1];
-fT67 := aJ[2, 1] * aJ[2, 1];
-fT68 := fT66 + fT67;
-fT69 := fT65 + fT68;
-fT70 := fT64 + fT69;
-fT71 := aJ[4, 2] * aJ[4, 2];
-fT72 := aJ[3, 2] * aJ[3, 2];
-fT73 := aJ[1, 2] * aJ[1, 2];
-fT74 := aJ[2, 2] * aJ[2, 2];
-fT75 := fT73 + fT74;
-fT76 := fT72 + fT75;
-fT77 := fT71 + fT76;
-fT78 := fT70 * fT77;
-fT79 := fT63 * fT78;
-fT81 := fT79 * 1.0E-18;
-fT82 := fT56 - fT81;
-fT84 := ABS(fUMin);
-fT86 := ABS(fUMax);
-fT87 := F_Max(fT84, fT86);
-fT89 := fT87 * 1.0E-10;
-fT91 := fUMax - fUMin;
-fT92 := 0.5 * fT91;
-fT93 := -fT92;
-fT95 := SQRT(fT56);
-fT97 := F_Max(fT95, 2.2250738585072014E-308);
-IF fT97 &lt;&gt; 0.0 THEN
-    fT98 := 1.0 / fT97;
-ELSE
-    fT98 := 0.0; (* never runs: fT97 &gt;= 2.2250738585072014E-308 &gt; 0 on every input *)
-END_IF
-fT99 := fT46 * fT98;
-fT101 := aJ[4, 1] * aJ[4, 3];
-fT102 := aJ[3, 1] * aJ[3, 3];
-fT103 := aJ[1, 1] * aJ[1, 3];
-fT104 := aJ[2, 1] * aJ[2, 3];
-fT105 := fT103 + fT104;
-fT106 := fT102 + fT105;
-fT107 := fT101 + fT106;
-fT108 := F_Max(1.0E-30, fT70);
-fT109 := SQRT(fT108);
+fT33 := aJ[1, 2] * aJ[3, 3];
+fT34 := aJ[1, 3] * aJ[3, 2];
+fT35 := fT33 - fT34;
+fT36 := aJ[2, 1] * fT35;
+fT37 := fT31 - fT36;
+fT38 := fT24 + fT37;
+fT39 := fT38 * fT38;
+fT41 := aJ[4, 1] * fT23;
+fT43 := aJ[2, 2] * aJ[4, 3];
+fT45 := aJ[2, 3] * aJ[4, 2];
+fT46 := fT43 - fT45;
+fT47 := aJ[1, 1] * fT46;
+fT48 := aJ[1, 2] * aJ[4, 3];
+fT49 := aJ[1, 3] * aJ[4, 2];
+fT50 := fT48 - fT49;
+fT51 := aJ[2, 1] * fT50;
+fT52 := fT47 - fT51;
+fT53 := fT41 + fT52;
+fT54 := fT53 * fT53;
+fT55 := aJ[4, 1] * fT30;
+fT56 := aJ[3, 2] * aJ[4, 3];
+fT57 := aJ[3, 3] * aJ[4, 2];
+fT58 := fT56 - fT57;
+fT59 := aJ[2, 1] * fT58;
+fT60 := aJ[3, 1] * fT46;
+fT61 := fT59 - fT60;
+fT62 := fT55 + fT61;
+fT63 := fT62 * fT62;
+fT64 := aJ[4, 1] * fT35;
+fT65 := aJ[1, 1] * fT58;
+fT66 := aJ[3, 1] * fT50;
+fT67 := fT65 - fT66;
+fT68 := fT64 + fT67;
+fT69 := fT68 * fT68;
+fT70 := fT63 + fT69;
+fT71 := fT54 + fT70;
+fT72 := fT39 + fT71;
+fT73 := aJ[4, 3] * aJ[4, 3];
+fT74 := aJ[3, 3] * aJ[3, 3];
+fT75 := aJ[1, 3] * aJ[1, 3];
+fT76 := aJ[2, 3] * aJ[2, 3];
+fT77 := fT75 + fT76;
+fT78 := fT74 + fT77;
+fT79 := fT73 + fT78;
+fT80 := aJ[4, 1] * aJ[4, 1];
+fT81 := aJ[3, 1] * aJ[3, 1];
+fT82 := aJ[1, 1] * aJ[1, 1];
+fT83 := aJ[2, 1] * aJ[2, 1];
+fT84 := fT82 + fT83;
+fT85 := fT81 + fT84;
+fT86 := fT80 + fT85;
+fT87 := aJ[4, 2] * aJ[4, 2];
+fT88 := aJ[3, 2] * aJ[3, 2];
+fT89 := aJ[1, 2] * aJ[1, 2];
+fT90 := aJ[2, 2] * aJ[2, 2];
+fT91 := fT89 + fT90;
+fT92 := fT88 + fT91;
+fT93 := fT87 + fT92;
+fT94 := fT86 * fT93;
+fT95 := fT79 * fT94;
+fT97 := fT95 * 1.0E-18;
+fT98 := fT72 - fT97;
+fT99 := F_Max(fT4, fT2);
+fT101 := fT99 * 1.0E-10;
+fT103 := fUMax - fUMin;
+fT104 := 0.5 * fT103;
+fT105 := -fT104;
+fT107 := SQRT(fT72);
+fT109 := F_Max(fT107, 2.2250738585072014E-308);
 IF fT109 &lt;&gt; 0.0 THEN
     fT110 := 1.0 / fT109;
 ELSE
-    fT110 := 0.0; (* never runs: fT109 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT110 := 0.0; (* never runs: fT109 &gt;= 2.2250738585072014E-308 &gt; 0 on every input *)
 END_IF
-fT111 := fT107 * fT110;
-fT112 := fT111 * fT111;
-fT113 := aJ[4, 2] * aJ[4, 3];
-fT114 := aJ[3, 2] * aJ[3, 3];
-fT115 := aJ[1, 2] * aJ[1, 3];
-fT116 := aJ[2, 2] * aJ[2, 3];
+fT111 := fT62 * fT110;
+fT113 := aJ[4, 1] * aJ[4, 3];
+fT114 := aJ[3, 1] * aJ[3, 3];
+fT115 := aJ[1, 1] * aJ[1, 3];
+fT116 := aJ[2, 1] * aJ[2, 3];
 fT117 := fT115 + fT116;
 fT118 := fT114 + fT117;
 fT119 := fT113 + fT118;
-fT120 := aJ[4, 1] * aJ[4, 2];
-fT121 := aJ[3, 1] * aJ[3, 2];
-fT122 := aJ[1, 1] * aJ[1, 2];
-fT123 := aJ[2, 1] * aJ[2, 2];
-fT124 := fT122 + fT123;
-fT125 := fT121 + fT124;
-fT126 := fT120 + fT125;
-fT127 := fT126 * fT110;
-fT128 := fT127 * fT111;
-fT129 := fT119 - fT128;
-fT130 := fT127 * fT127;
-fT131 := fT77 - fT130;
-fT132 := F_Max(1.0E-30, fT131);
-fT133 := SQRT(fT132);
-IF fT133 &lt;&gt; 0.0 THEN
-    fT134 := 1.0 / fT133;
+fT120 := F_Max(1.0E-30, fT86);
+fT121 := SQRT(fT120);
+IF fT121 &lt;&gt; 0.0 THEN
+    fT122 := 1.0 / fT121;
 ELSE
-    fT134 := 0.0; (* never runs: fT133 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT122 := 0.0; (* never runs: fT121 &gt;= 1.0E-15 &gt; 0 on every input *)
 END_IF
-fT135 := fT129 * fT134;
-fT136 := fT135 * fT135;
-fT137 := fT112 + fT136;
-fT138 := fT63 - fT137;
-fT139 := F_Max(1.0E-30, fT138);
-fT140 := SQRT(fT139);
-IF fT140 &lt;&gt; 0.0 THEN
-    fT141 := 1.0 / fT140;
+fT123 := fT119 * fT122;
+fT124 := fT123 * fT123;
+fT125 := aJ[4, 2] * aJ[4, 3];
+fT126 := aJ[3, 2] * aJ[3, 3];
+fT127 := aJ[1, 2] * aJ[1, 3];
+fT128 := aJ[2, 2] * aJ[2, 3];
+fT129 := fT127 + fT128;
+fT130 := fT126 + fT129;
+fT131 := fT125 + fT130;
+fT132 := aJ[4, 1] * aJ[4, 2];
+fT133 := aJ[3, 1] * aJ[3, 2];
+fT134 := aJ[1, 1] * aJ[1, 2];
+fT135 := aJ[2, 1] * aJ[2, 2];
+fT136 := fT134 + fT135;
+fT137 := fT133 + fT136;
+fT138 := fT132 + fT137;
+fT139 := fT138 * fT122;
+fT140 := fT139 * fT123;
+fT141 := fT131 - fT140;
+fT142 := fT139 * fT139;
+fT143 := fT93 - fT142;
+fT144 := F_Max(1.0E-30, fT143);
+fT145 := SQRT(fT144);
+IF fT145 &lt;&gt; 0.0 THEN
+    fT146 := 1.0 / fT145;
 ELSE
-    fT141 := 0.0; (* never runs: fT140 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT146 := 0.0; (* never runs: fT145 &gt;= 1.0E-15 &gt; 0 on every input *)
 END_IF
-fT144 := aW[1] * fT110;
-fT145 := fT111 * fT144;
-fT147 := fT127 * fT144;
-fT148 := aW[2] - fT147;
-fT149 := fT134 * fT148;
-fT150 := fT135 * fT149;
-fT151 := fT145 + fT150;
-fT152 := aW[3] - fT151;
-fT153 := fT152 * fT141;
-fT154 := fT141 * fT153;
-fT155 := aJ[1, 3] * fT154;
-fT156 := fT135 * fT154;
-fT157 := fT149 - fT156;
-fT158 := fT134 * fT157;
-fT159 := fT127 * fT158;
-fT160 := fT111 * fT154;
-fT161 := fT159 + fT160;
-fT162 := fT144 - fT161;
-fT163 := fT110 * fT162;
-fT164 := aJ[1, 1] * fT163;
-fT165 := aJ[1, 2] * fT158;
-fT166 := fT164 + fT165;
-fT167 := fT155 + fT166;
-fT168 := fUMin + fUMax;
-fT169 := 0.5 * fT168;
-fT170 := fT167 + fT169;
-fT171 := -fT170;
-IF fT99 &gt; 0.0 THEN
-    fT172 := fT171;
+fT147 := fT141 * fT146;
+fT148 := fT147 * fT147;
+fT149 := fT124 + fT148;
+fT150 := fT79 - fT149;
+fT151 := F_Max(1.0E-30, fT150);
+fT152 := SQRT(fT151);
+IF fT152 &lt;&gt; 0.0 THEN
+    fT153 := 1.0 / fT152;
 ELSE
-    fT172 := fT170;
+    fT153 := 0.0; (* never runs: fT152 &gt;= 1.0E-15 &gt; 0 on every input *)
 END_IF
-fT173 := fT172 - fT92;
-fT174 := fT52 * fT98;
-fT175 := ABS(fT174);
-fT176 := fT173 * fT175;
-fT177 := ABS(fT99);
-fT178 := -fT174;
-fT179 := aJ[2, 3] * fT154;
-fT180 := aJ[2, 1] * fT163;
-fT181 := aJ[2, 2] * fT158;
-fT182 := fT180 + fT181;
-fT183 := fT179 + fT182;
-fT184 := fT183 + fT169;
-fT185 := -fT184;
-IF fT178 &gt; 0.0 THEN
-    fT186 := fT185;
+fT154 := aW[1] * fT122;
+fT155 := fT123 * fT154;
+fT156 := fT139 * fT154;
+fT157 := aW[2] - fT156;
+fT158 := fT146 * fT157;
+fT159 := fT147 * fT158;
+fT160 := fT155 + fT159;
+fT161 := aW[3] - fT160;
+fT162 := fT161 * fT153;
+fT163 := fT153 * fT162;
+fT164 := aJ[1, 3] * fT163;
+fT165 := fT147 * fT163;
+fT166 := fT158 - fT165;
+fT167 := fT146 * fT166;
+fT168 := fT139 * fT167;
+fT169 := fT123 * fT163;
+fT170 := fT168 + fT169;
+fT171 := fT154 - fT170;
+fT172 := fT122 * fT171;
+fT173 := aJ[1, 1] * fT172;
+fT174 := aJ[1, 2] * fT167;
+fT175 := fT173 + fT174;
+fT176 := fT164 + fT175;
+fT177 := fUMin + fUMax;
+fT178 := 0.5 * fT177;
+fT179 := fT176 + fT178;
+fT180 := -fT179;
+IF fT111 &gt; 0.0 THEN
+    fT181 := fT180;
 ELSE
-    fT186 := fT184;
+    fT181 := fT179;
 END_IF
-fT187 := fT92 + fT186;
-fT188 := fT177 * fT187;
-fT189 := fT176 - fT188;
-fT191 := fT177 + fT175;
-fT192 := F_Max(1.0E-12, fT191);
-IF fT192 &lt;&gt; 0.0 THEN
-    fT193 := 1.0 / fT192;
+fT182 := fT181 - fT104;
+fT183 := fT68 * fT110;
+fT184 := ABS(fT183);
+fT185 := fT182 * fT184;
+fT186 := ABS(fT111);
+fT187 := -fT183;
+fT188 := aJ[2, 3] * fT163;
+fT189 := aJ[2, 1] * fT172;
+fT190 := aJ[2, 2] * fT167;
+fT191 := fT189 + fT190;
+fT192 := fT188 + fT191;
+fT193 := fT192 + fT178;
+fT194 := -fT193;
+IF fT187 &gt; 0.0 THEN
+    fT195 := fT194;
 ELSE
-    fT193 := 0.0; (* never runs: fT192 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT195 := fT193;
 END_IF
-fT194 := fT189 * fT193;
-fT195 := F_Max(fT93, fT194);
-fT196 := fT37 * fT98;
-fT197 := ABS(fT196);
-fT198 := fT173 * fT197;
-fT199 := aJ[3, 3] * fT154;
-fT200 := aJ[3, 1] * fT163;
-fT201 := aJ[3, 2] * fT158;
-fT202 := fT200 + fT201;
-fT203 := fT199 + fT202;
-fT204 := fT203 + fT169;
-fT205 := -fT204;
-IF fT196 &gt; 0.0 THEN
-    fT206 := fT205;
+fT196 := fT104 + fT195;
+fT197 := fT186 * fT196;
+fT198 := fT185 - fT197;
+fT200 := fT186 + fT184;
+fT201 := F_Max(1.0E-12, fT200);
+IF fT201 &lt;&gt; 0.0 THEN
+    fT202 := 1.0 / fT201;
 ELSE
-    fT206 := fT204;
+    fT202 := 0.0; (* never runs: fT201 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT207 := fT92 + fT206;
-fT208 := fT177 * fT207;
-fT209 := fT198 - fT208;
-fT210 := fT177 + fT197;
-fT211 := F_Max(1.0E-12, fT210);
-IF fT211 &lt;&gt; 0.0 THEN
-    fT212 := 1.0 / fT211;
+fT203 := fT198 * fT202;
+fT204 := F_Max(fT105, fT203);
+fT205 := fT53 * fT110;
+fT206 := ABS(fT205);
+fT207 := fT182 * fT206;
+fT208 := aJ[3, 3] * fT163;
+fT209 := aJ[3, 1] * fT172;
+fT210 := aJ[3, 2] * fT167;
+fT211 := fT209 + fT210;
+fT212 := fT208 + fT211;
+fT213 := fT212 + fT178;
+fT214 := -fT213;
+IF fT205 &gt; 0.0 THEN
+    fT215 := fT214;
 ELSE
-    fT212 := 0.0; (* never runs: fT211 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT215 := fT213;
 END_IF
-fT213 := fT209 * fT212;
-fT214 := F_Max(fT195, fT213);
-fT215 := fT22 * fT98;
-fT216 := ABS(fT215);
-fT217 := fT173 * fT216;
-fT218 := -fT215;
-fT219 := aJ[4, 3] * fT154;
-fT220 := aJ[4, 1] * fT163;
-fT221 := aJ[4, 2] * fT158;
-fT222 := fT220 + fT221;
-fT223 := fT219 + fT222;
-fT224 := fT223 + fT169;
-fT225 := -fT224;
-IF fT218 &gt; 0.0 THEN
-    fT226 := fT225;
+fT216 := fT104 + fT215;
+fT217 := fT186 * fT216;
+fT218 := fT207 - fT217;
+fT219 := fT186 + fT206;
+fT220 := F_Max(1.0E-12, fT219);
+IF fT220 &lt;&gt; 0.0 THEN
+    fT221 := 1.0 / fT220;
 ELSE
-    fT226 := fT224;
+    fT221 := 0.0; (* never runs: fT220 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT227 := fT92 + fT226;
-fT228 := fT177 * fT227;
-fT229 := fT217 - fT228;
-fT230 := fT177 + fT216;
-fT231 := F_Max(1.0E-12, fT230);
-IF fT231 &lt;&gt; 0.0 THEN
-    fT232 := 1.0 / fT231;
+fT222 := fT218 * fT221;
+fT223 := F_Max(fT204, fT222);
+fT224 := fT38 * fT110;
+fT225 := ABS(fT224);
+fT226 := fT182 * fT225;
+fT227 := -fT224;
+fT228 := aJ[4, 3] * fT163;
+fT229 := aJ[4, 1] * fT172;
+fT230 := aJ[4, 2] * fT167;
+fT231 := fT229 + fT230;
+fT232 := fT228 + fT231;
+fT233 := fT232 + fT178;
+fT234 := -fT233;
+IF fT227 &gt; 0.0 THEN
+    fT235 := fT234;
 ELSE
-    fT232 := 0.0; (* never runs: fT231 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT235 := fT233;
 END_IF
-fT233 := fT229 * fT232;
-fT234 := F_Max(fT214, fT233);
-fT235 := fT186 - fT92;
-fT236 := fT177 * fT235;
-fT237 := fT92 + fT172;
-fT238 := fT237 * fT175;
-fT239 := fT236 - fT238;
-fT240 := fT193 * fT239;
-fT241 := F_Max(fT234, fT240);
-fT242 := fT235 * fT197;
-fT243 := fT175 * fT207;
-fT244 := fT242 - fT243;
-fT245 := fT175 + fT197;
-fT246 := F_Max(1.0E-12, fT245);
-IF fT246 &lt;&gt; 0.0 THEN
-    fT247 := 1.0 / fT246;
+fT236 := fT104 + fT235;
+fT237 := fT186 * fT236;
+fT238 := fT226 - fT237;
+fT239 := fT186 + fT225;
+fT240 := F_Max(1.0E-12, fT239);
+IF fT240 &lt;&gt; 0.0 THEN
+    fT241 := 1.0 / fT240;
 ELSE
-    fT247 := 0.0; (* never runs: fT246 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT241 := 0.0; (* never runs: fT240 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT248 := fT244 * fT247;
-fT249 := F_Max(fT241, fT248);
-fT250 := fT235 * fT216;
-fT251 := fT175 * fT227;
-fT252 := fT250 - fT251;
-fT253 := fT175 + fT216;
-fT254 := F_Max(1.0E-12, fT253);
-IF fT254 &lt;&gt; 0.0 THEN
-    fT255 := 1.0 / fT254;
+fT242 := fT238 * fT241;
+fT243 := F_Max(fT223, fT242);
+fT244 := fT195 - fT104;
+fT245 := fT186 * fT244;
+fT246 := fT104 + fT181;
+fT247 := fT246 * fT184;
+fT248 := fT245 - fT247;
+fT249 := fT202 * fT248;
+fT250 := F_Max(fT243, fT249);
+fT251 := fT244 * fT206;
+fT252 := fT184 * fT216;
+fT253 := fT251 - fT252;
+fT254 := fT184 + fT206;
+fT255 := F_Max(1.0E-12, fT254);
+IF fT255 &lt;&gt; 0.0 THEN
+    fT256 := 1.0 / fT255;
 ELSE
-    fT255 := 0.0; (* never runs: fT254 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT256 := 0.0; (* never runs: fT255 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT256 := fT252 * fT255;
-fT257 := F_Max(fT249, fT256);
-fT258 := fT206 - fT92;
-fT259 := fT177 * fT258;
-fT260 := fT237 * fT197;
+fT257 := fT253 * fT256;
+fT258 := F_Max(fT250, fT257);
+fT259 := fT244 * fT225;
+fT260 := fT184 * fT236;
 fT261 := fT259 - fT260;
-fT262 := fT212 * fT261;
-fT263 := F_Max(fT257, fT262);
-fT264 := fT175 * fT258;
-fT265 := fT187 * fT197;
-fT266 := fT264 - fT265;
-fT267 := fT247 * fT266;
-fT268 := F_Max(fT263, fT267);
-fT269 := fT258 * fT216;
-fT270 := fT197 * fT227;
-fT271 := fT269 - fT270;
-fT272 := fT197 + fT216;
-fT273 := F_Max(1.0E-12, fT272);
-IF fT273 &lt;&gt; 0.0 THEN
-    fT274 := 1.0 / fT273;
+fT262 := fT184 + fT225;
+fT263 := F_Max(1.0E-12, fT262);
+IF fT263 &lt;&gt; 0.0 THEN
+    fT264 := 1.0 / fT263;
 ELSE
-    fT274 := 0.0; (* never runs: fT273 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT264 := 0.0; (* never runs: fT263 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT275 := fT271 * fT274;
-fT276 := F_Max(fT268, fT275);
-fT277 := fT226 - fT92;
-fT278 := fT177 * fT277;
-fT279 := fT237 * fT216;
+fT265 := fT261 * fT264;
+fT266 := F_Max(fT258, fT265);
+fT267 := fT215 - fT104;
+fT268 := fT186 * fT267;
+fT269 := fT246 * fT206;
+fT270 := fT268 - fT269;
+fT271 := fT221 * fT270;
+fT272 := F_Max(fT266, fT271);
+fT273 := fT184 * fT267;
+fT274 := fT196 * fT206;
+fT275 := fT273 - fT274;
+fT276 := fT256 * fT275;
+fT277 := F_Max(fT272, fT276);
+fT278 := fT267 * fT225;
+fT279 := fT206 * fT236;
 fT280 := fT278 - fT279;
-fT281 := fT232 * fT280;
-fT282 := F_Max(fT276, fT281);
-fT283 := fT175 * fT277;
-fT284 := fT187 * fT216;
-fT285 := fT283 - fT284;
-fT286 := fT255 * fT285;
-fT287 := F_Max(fT282, fT286);
-fT288 := fT197 * fT277;
-fT289 := fT207 * fT216;
-fT290 := fT288 - fT289;
-fT291 := fT274 * fT290;
-fT292 := F_Max(fT287, fT291);
-fT293 := fT89 - fT292;
-fT295 := ABS(aW[1]);
-fT296 := F_Max(0.0, fT295);
-fT297 := ABS(aW[2]);
-fT298 := F_Max(fT296, fT297);
-fT299 := ABS(aW[3]);
-fT300 := F_Max(fT298, fT299);
-fT301 := ABS(aJ[4, 1]);
-fT302 := ABS(aJ[3, 1]);
-fT303 := ABS(aJ[1, 1]);
-fT304 := ABS(aJ[2, 1]);
-fT305 := fT303 + fT304;
-fT306 := fT302 + fT305;
-fT307 := fT301 + fT306;
-fT308 := F_Max(0.0, fT307);
-fT309 := ABS(aJ[4, 2]);
-fT310 := ABS(aJ[3, 2]);
-fT311 := ABS(aJ[1, 2]);
-fT312 := ABS(aJ[2, 2]);
-fT313 := fT311 + fT312;
-fT314 := fT310 + fT313;
-fT315 := fT309 + fT314;
-fT316 := F_Max(fT308, fT315);
-fT317 := ABS(aJ[4, 3]);
-fT318 := ABS(aJ[3, 3]);
-fT319 := ABS(aJ[1, 3]);
-fT320 := ABS(aJ[2, 3]);
-fT321 := fT319 + fT320;
-fT322 := fT318 + fT321;
-fT323 := fT317 + fT322;
-fT324 := F_Max(fT316, fT323);
-fT325 := fT87 * fT324;
-fT326 := fT300 + fT325;
-fT328 := fT326 * 1.0E-9;
-fT329 := F_Max(1.0E-12, fT177);
-IF fT329 &lt;&gt; 0.0 THEN
-    fT330 := 1.0 / fT329;
+fT281 := fT206 + fT225;
+fT282 := F_Max(1.0E-12, fT281);
+IF fT282 &lt;&gt; 0.0 THEN
+    fT283 := 1.0 / fT282;
 ELSE
-    fT330 := 0.0; (* never runs: fT329 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT283 := 0.0; (* never runs: fT282 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT331 := F_Max(0.0, fT292);
-fT332 := fT331 - fT173;
-fT333 := fT330 * fT332;
-fT334 := F_Max(1.0E-12, fT175);
-IF fT334 &lt;&gt; 0.0 THEN
-    fT335 := 1.0 / fT334;
+fT284 := fT280 * fT283;
+fT285 := F_Max(fT277, fT284);
+fT286 := fT235 - fT104;
+fT287 := fT186 * fT286;
+fT288 := fT246 * fT225;
+fT289 := fT287 - fT288;
+fT290 := fT241 * fT289;
+fT291 := F_Max(fT285, fT290);
+fT292 := fT184 * fT286;
+fT293 := fT196 * fT225;
+fT294 := fT292 - fT293;
+fT295 := fT264 * fT294;
+fT296 := F_Max(fT291, fT295);
+fT297 := fT206 * fT286;
+fT298 := fT216 * fT225;
+fT299 := fT297 - fT298;
+fT300 := fT283 * fT299;
+fT301 := F_Max(fT296, fT300);
+fT302 := fT101 - fT301;
+fT304 := F_Max(0.0, fT8);
+fT305 := F_Max(fT304, fT10);
+fT306 := F_Max(fT305, fT6);
+fT307 := ABS(aJ[4, 1]);
+fT308 := ABS(aJ[3, 1]);
+fT309 := ABS(aJ[1, 1]);
+fT310 := ABS(aJ[2, 1]);
+fT311 := fT309 + fT310;
+fT312 := fT308 + fT311;
+fT313 := fT307 + fT312;
+fT314 := F_Max(0.0, fT313);
+fT315 := ABS(aJ[4, 2]);
+fT316 := ABS(aJ[3, 2]);
+fT317 := ABS(aJ[1, 2]);
+fT318 := ABS(aJ[2, 2]);
+fT319 := fT317 + fT318;
+fT320 := fT316 + fT319;
+fT321 := fT315 + fT320;
+fT322 := F_Max(fT314, fT321);
+fT323 := ABS(aJ[4, 3]);
+fT324 := ABS(aJ[3, 3]);
+fT325 := ABS(aJ[1, 3]);
+fT326 := ABS(aJ[2, 3]);
+fT327 := fT325 + fT326;
+fT328 := fT324 + fT327;
+fT329 := fT323 + fT328;
+fT330 := F_Max(fT322, fT329);
+fT331 := fT99 * fT330;
+fT332 := fT306 + fT331;
+fT334 := fT332 * 1.0E-9;
+fT335 := F_Max(1.0E-12, fT186);
+IF fT335 &lt;&gt; 0.0 THEN
+    fT336 := 1.0 / fT335;
 ELSE
-    fT335 := 0.0; (* never runs: fT334 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT336 := 0.0; (* never runs: fT335 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT336 := fT331 - fT235;
-fT337 := fT335 * fT336;
-fT338 := F_Min(fT333, fT337);
-fT339 := F_Max(1.0E-12, fT197);
-IF fT339 &lt;&gt; 0.0 THEN
-    fT340 := 1.0 / fT339;
+fT337 := F_Max(0.0, fT301);
+fT338 := fT337 - fT182;
+fT339 := fT336 * fT338;
+fT340 := F_Max(1.0E-12, fT184);
+IF fT340 &lt;&gt; 0.0 THEN
+    fT341 := 1.0 / fT340;
 ELSE
-    fT340 := 0.0; (* never runs: fT339 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT341 := 0.0; (* never runs: fT340 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT341 := fT331 - fT258;
-fT342 := fT340 * fT341;
-fT343 := F_Min(fT338, fT342);
-fT344 := F_Max(1.0E-12, fT216);
-IF fT344 &lt;&gt; 0.0 THEN
-    fT345 := 1.0 / fT344;
+fT342 := fT337 - fT244;
+fT343 := fT341 * fT342;
+fT344 := F_Min(fT339, fT343);
+fT345 := F_Max(1.0E-12, fT206);
+IF fT345 &lt;&gt; 0.0 THEN
+    fT346 := 1.0 / fT345;
 ELSE
-    fT345 := 0.0; (* never runs: fT344 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT346 := 0.0; (* never runs: fT345 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT346 := fT331 - fT277;
-fT347 := fT345 * fT346;
-fT348 := F_Min(fT343, fT347);
-fT349 := fT237 + fT331;
-fT350 := fT349 * fT330;
-fT351 := -fT350;
-fT352 := fT187 + fT331;
-fT353 := fT352 * fT335;
-fT354 := -fT353;
-fT355 := F_Max(fT351, fT354);
-fT356 := fT207 + fT331;
-fT357 := fT356 * fT340;
-fT358 := -fT357;
-fT359 := F_Max(fT355, fT358);
-fT360 := fT227 + fT331;
-fT361 := fT360 * fT345;
-fT362 := -fT361;
-fT363 := F_Max(fT359, fT362);
-fT364 := F_Max(0.0, fT363);
-fT365 := F_Min(fT348, fT364);
-fT366 := fT215 * fT365;
-fT367 := fT223 + fT366;
+fT347 := fT337 - fT267;
+fT348 := fT346 * fT347;
+fT349 := F_Min(fT344, fT348);
+fT350 := F_Max(1.0E-12, fT225);
+IF fT350 &lt;&gt; 0.0 THEN
+    fT351 := 1.0 / fT350;
+ELSE
+    fT351 := 0.0; (* never runs: fT350 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT352 := fT337 - fT286;
+fT353 := fT351 * fT352;
+fT354 := F_Min(fT349, fT353);
+fT355 := fT246 + fT337;
+fT356 := fT355 * fT336;
+fT357 := -fT356;
+fT358 := fT196 + fT337;
+fT359 := fT358 * fT341;
+fT360 := -fT359;
+fT361 := F_Max(fT357, fT360);
+fT362 := fT216 + fT337;
+fT363 := fT362 * fT346;
+fT364 := -fT363;
+fT365 := F_Max(fT361, fT364);
+fT366 := fT236 + fT337;
+fT367 := fT366 * fT351;
 fT368 := -fT367;
-fT369 := F_Max(fUMin, fT368);
-fT370 := F_Min(fUMax, fT369);
-fT371 := aJ[4, 1] * fT370;
-fT372 := fT196 * fT365;
-fT373 := fT372 - fT203;
-fT374 := F_Max(fUMin, fT373);
-fT375 := F_Min(fUMax, fT374);
-fT376 := aJ[3, 1] * fT375;
-fT377 := fT99 * fT365;
-fT378 := fT377 - fT167;
-fT379 := F_Max(fUMin, fT378);
-fT380 := F_Min(fUMax, fT379);
-fT381 := aJ[1, 1] * fT380;
-fT382 := fT174 * fT365;
-fT383 := fT183 + fT382;
-fT384 := -fT383;
+fT369 := F_Max(fT365, fT368);
+fT370 := F_Max(0.0, fT369);
+fT371 := F_Min(fT354, fT370);
+fT372 := fT224 * fT371;
+fT373 := fT232 + fT372;
+fT374 := -fT373;
+fT375 := F_Max(fUMin, fT374);
+fT376 := F_Min(fUMax, fT375);
+fT377 := aJ[4, 1] * fT376;
+fT378 := fT205 * fT371;
+fT379 := fT378 - fT212;
+fT380 := F_Max(fUMin, fT379);
+fT381 := F_Min(fUMax, fT380);
+fT382 := aJ[3, 1] * fT381;
+fT383 := fT111 * fT371;
+fT384 := fT383 - fT176;
 fT385 := F_Max(fUMin, fT384);
 fT386 := F_Min(fUMax, fT385);
-fT387 := aJ[2, 1] * fT386;
-fT388 := fT381 + fT387;
-fT389 := fT376 + fT388;
-fT390 := fT371 + fT389;
-fT391 := aW[1] + fT390;
-fT392 := ABS(fT391);
-fT393 := F_Max(0.0, fT392);
-fT394 := aJ[4, 2] * fT370;
-fT395 := aJ[3, 2] * fT375;
-fT396 := aJ[1, 2] * fT380;
-fT397 := aJ[2, 2] * fT386;
-fT398 := fT396 + fT397;
-fT399 := fT395 + fT398;
-fT400 := fT394 + fT399;
-fT401 := aW[2] + fT400;
-fT402 := ABS(fT401);
-fT403 := F_Max(fT393, fT402);
-fT404 := aJ[4, 3] * fT370;
-fT405 := aJ[3, 3] * fT375;
-fT406 := aJ[1, 3] * fT380;
-fT407 := aJ[2, 3] * fT386;
-fT408 := fT406 + fT407;
-fT409 := fT405 + fT408;
-fT410 := fT404 + fT409;
-fT411 := aW[3] + fT410;
-fT412 := ABS(fT411);
-fT413 := F_Max(fT403, fT412);
-fT414 := fT328 - fT413;
-IF fT414 &gt; 0.0 THEN
-    fT416 := 0.0;
+fT387 := aJ[1, 1] * fT386;
+fT388 := fT183 * fT371;
+fT389 := fT192 + fT388;
+fT390 := -fT389;
+fT391 := F_Max(fUMin, fT390);
+fT392 := F_Min(fUMax, fT391);
+fT393 := aJ[2, 1] * fT392;
+fT394 := fT387 + fT393;
+fT395 := fT382 + fT394;
+fT396 := fT377 + fT395;
+fT397 := aW[1] + fT396;
+fT398 := ABS(fT397);
+fT399 := F_Max(0.0, fT398);
+fT400 := aJ[4, 2] * fT376;
+fT401 := aJ[3, 2] * fT381;
+fT402 := aJ[1, 2] * fT386;
+fT403 := aJ[2, 2] * fT392;
+fT404 := fT402 + fT403;
+fT405 := fT401 + fT404;
+fT406 := fT400 + fT405;
+fT407 := aW[2] + fT406;
+fT408 := ABS(fT407);
+fT409 := F_Max(fT399, fT408);
+fT410 := aJ[4, 3] * fT376;
+fT411 := aJ[3, 3] * fT381;
+fT412 := aJ[1, 3] * fT386;
+fT413 := aJ[2, 3] * fT392;
+fT414 := fT412 + fT413;
+fT415 := fT411 + fT414;
+fT416 := fT410 + fT415;
+fT417 := aW[3] + fT416;
+fT418 := ABS(fT417);
+fT419 := F_Max(fT409, fT418);
+fT420 := fT334 - fT419;
+IF fT420 &gt; 0.0 THEN
+    fT422 := 0.0;
 ELSE
-    fT416 := 2.0;
+    fT422 := 2.0;
 END_IF
-IF fT293 &gt; 0.0 THEN
-    fT417 := fT416;
+IF fT302 &gt; 0.0 THEN
+    fT423 := fT422;
 ELSE
-    fT417 := 1.0;
+    fT423 := 1.0;
 END_IF
-IF fT82 &gt; 0.0 THEN
-    fT418 := fT417;
+IF fT98 &gt; 0.0 THEN
+    fT424 := fT423;
 ELSE
-    fT418 := 2.0;
+    fT424 := 2.0;
 END_IF
-fT420 := fT418 + (-1.5);
-fT422 := aJ[4, 3] * fUMin;
-fT423 := aJ[3, 3] * fUMin;
-fT424 := aJ[2, 3] * fUMin;
-fT425 := aJ[1, 3] * fUMin;
-fT426 := aW[3] + fT425;
-fT427 := fT424 + fT426;
-fT428 := fT423 + fT427;
-fT429 := fT422 + fT428;
-fT430 := fT429 * fT429;
-fT431 := 0.020000000000000007 * fT430;
-fT432 := aJ[4, 1] * fUMin;
-fT433 := aJ[3, 1] * fUMin;
-fT434 := aJ[2, 1] * fUMin;
-fT435 := aJ[1, 1] * fUMin;
-fT436 := aW[1] + fT435;
-fT437 := fT434 + fT436;
-fT438 := fT433 + fT437;
-fT439 := fT432 + fT438;
-fT440 := fT439 * fT439;
-fT441 := aJ[4, 2] * fUMin;
-fT442 := aJ[3, 2] * fUMin;
-fT443 := aJ[2, 2] * fUMin;
-fT444 := aJ[1, 2] * fUMin;
-fT445 := aW[2] + fT444;
-fT446 := fT443 + fT445;
-fT447 := fT442 + fT446;
-fT448 := fT441 + fT447;
-fT449 := fT448 * fT448;
-fT450 := fT440 + fT449;
-fT451 := fT431 + fT450;
-fT452 := aJ[1, 3] * fUMax;
-fT453 := aW[3] + fT452;
-fT454 := fT424 + fT453;
-fT455 := fT423 + fT454;
-fT456 := fT422 + fT455;
-fT457 := fT456 * fT456;
-fT458 := 0.020000000000000007 * fT457;
-fT459 := aJ[1, 1] * fUMax;
-fT460 := aW[1] + fT459;
-fT461 := fT434 + fT460;
-fT462 := fT433 + fT461;
-fT463 := fT432 + fT462;
+IF fT15 &gt; 0.0 THEN
+    fT425 := fT424;
+ELSE
+    fT425 := 2.0;
+END_IF
+fT427 := fT425 + (-1.5);
+fT429 := aJ[4, 3] * fUMin;
+fT430 := aJ[3, 3] * fUMin;
+fT431 := aJ[2, 3] * fUMin;
+fT432 := aJ[1, 3] * fUMin;
+fT433 := aW[3] + fT432;
+fT434 := fT431 + fT433;
+fT435 := fT430 + fT434;
+fT436 := fT429 + fT435;
+fT437 := fT436 * fT436;
+fT438 := 0.020000000000000007 * fT437;
+fT439 := aJ[4, 1] * fUMin;
+fT440 := aJ[3, 1] * fUMin;
+fT441 := aJ[2, 1] * fUMin;
+fT442 := aJ[1, 1] * fUMin;
+fT443 := aW[1] + fT442;
+fT444 := fT441 + fT443;
+fT445 := fT440 + fT444;
+fT446 := fT439 + fT445;
+fT447 := fT446 * fT446;
+fT448 := aJ[4, 2] * fUMin;
+fT449 := aJ[3, 2] * fUMin;
+fT450 := aJ[2, 2] * fUMin;
+fT451 := aJ[1, 2] * fUMin;
+fT452 := aW[2] + fT451;
+fT453 := fT450 + fT452;
+fT454 := fT449 + fT453;
+fT455 := fT448 + fT454;
+fT456 := fT455 * fT455;
+fT457 := fT447 + fT456;
+fT458 := fT438 + fT457;
+fT459 := aJ[1, 3] * fUMax;
+fT460 := aW[3] + fT459;
+fT461 := fT431 + fT460;
+fT462 := fT430 + fT461;
+fT463 := fT429 + fT462;
 fT464 := fT463 * fT463;
-fT465 := aJ[1, 2] * fUMax;
-fT466 := aW[2] + fT465;
-fT467 := fT443 + fT466;
-fT468 := fT442 + fT467;
-fT469 := fT441 + fT468;
-fT470 := fT469 * fT469;
-fT471 := fT464 + fT470;
-fT472 := fT458 + fT471;
-fT473 := fT451 - fT472;
-IF fT473 &gt; 0.0 THEN
-    fT474 := fT472;
+fT465 := 0.020000000000000007 * fT464;
+fT466 := aJ[1, 1] * fUMax;
+fT467 := aW[1] + fT466;
+fT468 := fT441 + fT467;
+fT469 := fT440 + fT468;
+fT470 := fT439 + fT469;
+fT471 := fT470 * fT470;
+fT472 := aJ[1, 2] * fUMax;
+fT473 := aW[2] + fT472;
+fT474 := fT450 + fT473;
+fT475 := fT449 + fT474;
+fT476 := fT448 + fT475;
+fT477 := fT476 * fT476;
+fT478 := fT471 + fT477;
+fT479 := fT465 + fT478;
+fT480 := fT458 - fT479;
+IF fT480 &gt; 0.0 THEN
+    fT481 := fT479;
 ELSE
-    fT474 := fT451;
+    fT481 := fT458;
 END_IF
-fT475 := aJ[2, 3] * fUMax;
-fT476 := fT426 + fT475;
-fT477 := fT423 + fT476;
-fT478 := fT422 + fT477;
-fT479 := fT478 * fT478;
-fT480 := 0.020000000000000007 * fT479;
-fT481 := aJ[2, 1] * fUMax;
-fT482 := fT436 + fT481;
+fT482 := aJ[2, 3] * fUMax;
 fT483 := fT433 + fT482;
-fT484 := fT432 + fT483;
-fT485 := fT484 * fT484;
-fT486 := aJ[2, 2] * fUMax;
-fT487 := fT445 + fT486;
-fT488 := fT442 + fT487;
-fT489 := fT441 + fT488;
-fT490 := fT489 * fT489;
-fT491 := fT485 + fT490;
-fT492 := fT480 + fT491;
-fT493 := fT474 - fT492;
-IF fT493 &gt; 0.0 THEN
-    fT494 := fT492;
+fT484 := fT430 + fT483;
+fT485 := fT429 + fT484;
+fT486 := fT485 * fT485;
+fT487 := 0.020000000000000007 * fT486;
+fT488 := aJ[2, 1] * fUMax;
+fT489 := fT443 + fT488;
+fT490 := fT440 + fT489;
+fT491 := fT439 + fT490;
+fT492 := fT491 * fT491;
+fT493 := aJ[2, 2] * fUMax;
+fT494 := fT452 + fT493;
+fT495 := fT449 + fT494;
+fT496 := fT448 + fT495;
+fT497 := fT496 * fT496;
+fT498 := fT492 + fT497;
+fT499 := fT487 + fT498;
+fT500 := fT481 - fT499;
+IF fT500 &gt; 0.0 THEN
+    fT501 := fT499;
 ELSE
-    fT494 := fT474;
+    fT501 := fT481;
 END_IF
-fT495 := fT453 + fT475;
-fT496 := fT423 + fT495;
-fT497 := fT422 + fT496;
-fT498 := fT497 * fT497;
-fT499 := 0.020000000000000007 * fT498;
-fT500 := fT460 + fT481;
-fT501 := fT433 + fT500;
-fT502 := fT432 + fT501;
-fT503 := fT502 * fT502;
-fT504 := fT466 + fT486;
-fT505 := fT442 + fT504;
-fT506 := fT441 + fT505;
-fT507 := fT506 * fT506;
-fT508 := fT503 + fT507;
-fT509 := fT499 + fT508;
-fT510 := fT494 - fT509;
-IF fT510 &gt; 0.0 THEN
-    fT511 := fT509;
+fT502 := fT460 + fT482;
+fT503 := fT430 + fT502;
+fT504 := fT429 + fT503;
+fT505 := fT504 * fT504;
+fT506 := 0.020000000000000007 * fT505;
+fT507 := fT467 + fT488;
+fT508 := fT440 + fT507;
+fT509 := fT439 + fT508;
+fT510 := fT509 * fT509;
+fT511 := fT473 + fT493;
+fT512 := fT449 + fT511;
+fT513 := fT448 + fT512;
+fT514 := fT513 * fT513;
+fT515 := fT510 + fT514;
+fT516 := fT506 + fT515;
+fT517 := fT501 - fT516;
+IF fT517 &gt; 0.0 THEN
+    fT518 := fT516;
 ELSE
-    fT511 := fT494;
+    fT518 := fT501;
 END_IF
-fT512 := aJ[3, 3] * fUMax;
-fT513 := fT427 + fT512;
-fT514 := fT422 + fT513;
-fT515 := fT514 * fT514;
-fT516 := 0.020000000000000007 * fT515;
-fT517 := aJ[3, 1] * fUMax;
-fT518 := fT437 + fT517;
-fT519 := fT432 + fT518;
-fT520 := fT519 * fT519;
-fT521 := aJ[3, 2] * fUMax;
-fT522 := fT446 + fT521;
-fT523 := fT441 + fT522;
-fT524 := fT523 * fT523;
-fT525 := fT520 + fT524;
-fT526 := fT516 + fT525;
-fT527 := fT511 - fT526;
-IF fT527 &gt; 0.0 THEN
-    fT528 := fT526;
-ELSE
-    fT528 := fT511;
-END_IF
-fT529 := fT454 + fT512;
-fT530 := fT422 + fT529;
+fT519 := aJ[3, 3] * fUMax;
+fT520 := fT434 + fT519;
+fT521 := fT429 + fT520;
+fT522 := fT521 * fT521;
+fT523 := 0.020000000000000007 * fT522;
+fT524 := aJ[3, 1] * fUMax;
+fT525 := fT444 + fT524;
+fT526 := fT439 + fT525;
+fT527 := fT526 * fT526;
+fT528 := aJ[3, 2] * fUMax;
+fT529 := fT453 + fT528;
+fT530 := fT448 + fT529;
 fT531 := fT530 * fT530;
-fT532 := 0.020000000000000007 * fT531;
-fT533 := fT461 + fT517;
-fT534 := fT432 + fT533;
-fT535 := fT534 * fT534;
-fT536 := fT467 + fT521;
-fT537 := fT441 + fT536;
+fT532 := fT527 + fT531;
+fT533 := fT523 + fT532;
+fT534 := fT518 - fT533;
+IF fT534 &gt; 0.0 THEN
+    fT535 := fT533;
+ELSE
+    fT535 := fT518;
+END_IF
+fT536 := fT461 + fT519;
+fT537 := fT429 + fT536;
 fT538 := fT537 * fT537;
-fT539 := fT535 + fT538;
-fT540 := fT532 + fT539;
-fT541 := fT528 - fT540;
-IF fT541 &gt; 0.0 THEN
-    fT542 := fT540;
-ELSE
-    fT542 := fT528;
-END_IF
-fT543 := fT476 + fT512;
-fT544 := fT422 + fT543;
+fT539 := 0.020000000000000007 * fT538;
+fT540 := fT468 + fT524;
+fT541 := fT439 + fT540;
+fT542 := fT541 * fT541;
+fT543 := fT474 + fT528;
+fT544 := fT448 + fT543;
 fT545 := fT544 * fT544;
-fT546 := 0.020000000000000007 * fT545;
-fT547 := fT482 + fT517;
-fT548 := fT432 + fT547;
-fT549 := fT548 * fT548;
-fT550 := fT487 + fT521;
-fT551 := fT441 + fT550;
+fT546 := fT542 + fT545;
+fT547 := fT539 + fT546;
+fT548 := fT535 - fT547;
+IF fT548 &gt; 0.0 THEN
+    fT549 := fT547;
+ELSE
+    fT549 := fT535;
+END_IF
+fT550 := fT483 + fT519;
+fT551 := fT429 + fT550;
 fT552 := fT551 * fT551;
-fT553 := fT549 + fT552;
-fT554 := fT546 + fT553;
-fT555 := fT542 - fT554;
-IF fT555 &gt; 0.0 THEN
-    fT556 := fT554;
-ELSE
-    fT556 := fT542;
-END_IF
-fT557 := fT495 + fT512;
-fT558 := fT422 + fT557;
+fT553 := 0.020000000000000007 * fT552;
+fT554 := fT489 + fT524;
+fT555 := fT439 + fT554;
+fT556 := fT555 * fT555;
+fT557 := fT494 + fT528;
+fT558 := fT448 + fT557;
 fT559 := fT558 * fT558;
-fT560 := 0.020000000000000007 * fT559;
-fT561 := fT500 + fT517;
-fT562 := fT432 + fT561;
-fT563 := fT562 * fT562;
-fT564 := fT504 + fT521;
-fT565 := fT441 + fT564;
+fT560 := fT556 + fT559;
+fT561 := fT553 + fT560;
+fT562 := fT549 - fT561;
+IF fT562 &gt; 0.0 THEN
+    fT563 := fT561;
+ELSE
+    fT563 := fT549;
+END_IF
+fT564 := fT502 + fT519;
+fT565 := fT429 + fT564;
 fT566 := fT565 * fT565;
-fT567 := fT563 + fT566;
-fT568 := fT560 + fT567;
-fT569 := fT556 - fT568;
-IF fT569 &gt; 0.0 THEN
-    fT570 := fT568;
-ELSE
-    fT570 := fT556;
-END_IF
-fT571 := aJ[4, 3] * fUMax;
-fT572 := fT428 + fT571;
+fT567 := 0.020000000000000007 * fT566;
+fT568 := fT507 + fT524;
+fT569 := fT439 + fT568;
+fT570 := fT569 * fT569;
+fT571 := fT511 + fT528;
+fT572 := fT448 + fT571;
 fT573 := fT572 * fT572;
-fT574 := 0.020000000000000007 * fT573;
-fT575 := aJ[4, 1] * fUMax;
-fT576 := fT438 + fT575;
-fT577 := fT576 * fT576;
-fT578 := aJ[4, 2] * fUMax;
-fT579 := fT447 + fT578;
+fT574 := fT570 + fT573;
+fT575 := fT567 + fT574;
+fT576 := fT563 - fT575;
+IF fT576 &gt; 0.0 THEN
+    fT577 := fT575;
+ELSE
+    fT577 := fT563;
+END_IF
+fT578 := aJ[4, 3] * fUMax;
+fT579 := fT435 + fT578;
 fT580 := fT579 * fT579;
-fT581 := fT577 + fT580;
-fT582 := fT574 + fT581;
-fT583 := fT570 - fT582;
-IF fT583 &gt; 0.0 THEN
-    fT584 := fT582;
+fT581 := 0.020000000000000007 * fT580;
+fT582 := aJ[4, 1] * fUMax;
+fT583 := fT445 + fT582;
+fT584 := fT583 * fT583;
+fT585 := aJ[4, 2] * fUMax;
+fT586 := fT454 + fT585;
+fT587 := fT586 * fT586;
+fT588 := fT584 + fT587;
+fT589 := fT581 + fT588;
+fT590 := fT577 - fT589;
+IF fT590 &gt; 0.0 THEN
+    fT591 := fT589;
 ELSE
-    fT584 := fT570;
+    fT591 := fT577;
 END_IF
-fT585 := fT455 + fT571;
-fT586 := fT585 * fT585;
-fT587 := 0.020000000000000007 * fT586;
-fT588 := fT462 + fT575;
-fT589 := fT588 * fT588;
-fT590 := fT468 + fT578;
-fT591 := fT590 * fT590;
-fT592 := fT589 + fT591;
-fT593 := fT587 + fT592;
-fT594 := fT584 - fT593;
-IF fT594 &gt; 0.0 THEN
-    fT595 := fT593;
+fT592 := fT462 + fT578;
+fT593 := fT592 * fT592;
+fT594 := 0.020000000000000007 * fT593;
+fT595 := fT469 + fT582;
+fT596 := fT595 * fT595;
+fT597 := fT475 + fT585;
+fT598 := fT597 * fT597;
+fT599 := fT596 + fT598;
+fT600 := fT594 + fT599;
+fT601 := fT591 - fT600;
+IF fT601 &gt; 0.0 THEN
+    fT602 := fT600;
 ELSE
-    fT595 := fT584;
+    fT602 := fT591;
 END_IF
-fT596 := fT477 + fT571;
-fT597 := fT596 * fT596;
-fT598 := 0.020000000000000007 * fT597;
-fT599 := fT483 + fT575;
-fT600 := fT599 * fT599;
-fT601 := fT488 + fT578;
-fT602 := fT601 * fT601;
-fT603 := fT600 + fT602;
-fT604 := fT598 + fT603;
-fT605 := fT595 - fT604;
-IF fT605 &gt; 0.0 THEN
-    fT606 := fT604;
+fT603 := fT484 + fT578;
+fT604 := fT603 * fT603;
+fT605 := 0.020000000000000007 * fT604;
+fT606 := fT490 + fT582;
+fT607 := fT606 * fT606;
+fT608 := fT495 + fT585;
+fT609 := fT608 * fT608;
+fT610 := fT607 + fT609;
+fT611 := fT605 + fT610;
+fT612 := fT602 - fT611;
+IF fT612 &gt; 0.0 THEN
+    fT613 := fT611;
 ELSE
-    fT606 := fT595;
+    fT613 := fT602;
 END_IF
-fT607 := fT496 + fT571;
-fT608 := fT607 * fT607;
-fT609 := 0.020000000000000007 * fT608;
-fT610 := fT501 + fT575;
-fT611 := fT610 * fT610;
-fT612 := fT505 + fT578;
-fT613 := fT612 * fT612;
-fT614 := fT611 + fT613;
-fT615 := fT609 + fT614;
-fT616 := fT606 - fT615;
-IF fT616 &gt; 0.0 THEN
-    fT617 := fT615;
+fT614 := fT503 + fT578;
+fT615 := fT614 * fT614;
+fT616 := 0.020000000000000007 * fT615;
+fT617 := fT508 + fT582;
+fT618 := fT617 * fT617;
+fT619 := fT512 + fT585;
+fT620 := fT619 * fT619;
+fT621 := fT618 + fT620;
+fT622 := fT616 + fT621;
+fT623 := fT613 - fT622;
+IF fT623 &gt; 0.0 THEN
+    fT624 := fT622;
 ELSE
-    fT617 := fT606;
+    fT624 := fT613;
 END_IF
-fT618 := fT513 + fT571;
-fT619 := fT618 * fT618;
-fT620 := 0.020000000000000007 * fT619;
-fT621 := fT518 + fT575;
-fT622 := fT621 * fT621;
-fT623 := fT522 + fT578;
-fT624 := fT623 * fT623;
-fT625 := fT622 + fT624;
-fT626 := fT620 + fT625;
-fT627 := fT617 - fT626;
-IF fT627 &gt; 0.0 THEN
-    fT628 := fT626;
+fT625 := fT520 + fT578;
+fT626 := fT625 * fT625;
+fT627 := 0.020000000000000007 * fT626;
+fT628 := fT525 + fT582;
+fT629 := fT628 * fT628;
+fT630 := fT529 + fT585;
+fT631 := fT630 * fT630;
+fT632 := fT629 + fT631;
+fT633 := fT627 + fT632;
+fT634 := fT624 - fT633;
+IF fT634 &gt; 0.0 THEN
+    fT635 := fT633;
 ELSE
-    fT628 := fT617;
+    fT635 := fT624;
 END_IF
-fT629 := fT529 + fT571;
-fT630 := fT629 * fT629;
-fT631 := 0.020000000000000007 * fT630;
-fT632 := fT533 + fT575;
-fT633 := fT632 * fT632;
-fT634 := fT536 + fT578;
-fT635 := fT634 * fT634;
-fT636 := fT633 + fT635;
-fT637 := fT631 + fT636;
-fT638 := fT628 - fT637;
-IF fT638 &gt; 0.0 THEN
-    fT639 := fT637;
+fT636 := fT536 + fT578;
+fT637 := fT636 * fT636;
+fT638 := 0.020000000000000007 * fT637;
+fT639 := fT540 + fT582;
+fT640 := fT639 * fT639;
+fT641 := fT543 + fT585;
+fT642 := fT641 * fT641;
+fT643 := fT640 + fT642;
+fT644 := fT638 + fT643;
+fT645 := fT635 - fT644;
+IF fT645 &gt; 0.0 THEN
+    fT646 := fT644;
 ELSE
-    fT639 := fT628;
+    fT646 := fT635;
 END_IF
-fT640 := fT543 + fT571;
-fT641 := fT640 * fT640;
-fT642 := 0.020000000000000007 * fT641;
-fT643 := fT547 + fT575;
-fT644 := fT643 * fT643;
-fT645 := fT550 + fT578;
-fT646 := fT645 * fT645;
-fT647 := fT644 + fT646;
-fT648 := fT642 + fT647;
-fT649 := fT639 - fT648;
-IF fT649 &gt; 0.0 THEN
-    fT650 := fT648;
+fT647 := fT550 + fT578;
+fT648 := fT647 * fT647;
+fT649 := 0.020000000000000007 * fT648;
+fT650 := fT554 + fT582;
+fT651 := fT650 * fT650;
+fT652 := fT557 + fT585;
+fT653 := fT652 * fT652;
+fT654 := fT651 + fT653;
+fT655 := fT649 + fT654;
+fT656 := fT646 - fT655;
+IF fT656 &gt; 0.0 THEN
+    fT657 := fT655;
 ELSE
-    fT650 := fT639;
+    fT657 := fT646;
 END_IF
-fT651 := fT557 + fT571;
-fT652 := fT651 * fT651;
-fT653 := 0.020000000000000007 * fT652;
-fT654 := fT561 + fT575;
-fT655 := fT654 * fT654;
-fT656 := fT564 + fT578;
-fT657 := fT656 * fT656;
-fT658 := fT655 + fT657;
-fT659 := fT653 + fT658;
-fT660 := fT650 - fT659;
-IF fT660 &gt; 0.0 THEN
-    fT661 := fT659;
+fT658 := fT564 + fT578;
+fT659 := fT658 * fT658;
+fT660 := 0.020000000000000007 * fT659;
+fT661 := fT568 + fT582;
+fT662 := fT661 * fT661;
+fT663 := fT571 + fT585;
+fT664 := fT663 * fT663;
+fT665 := fT662 + fT664;
+fT666 := fT660 + fT665;
+fT667 := fT657 - fT666;
+IF fT667 &gt; 0.0 THEN
+    fT668 := fT666;
 ELSE
-    fT661 := fT650;
+    fT668 := fT657;
 END_IF
-fT662 := aJ[1, 3] * 0.020000000000000007;
-fT663 := aJ[1, 3] * fT662;
-fT664 := fT66 + fT73;
-fT665 := fT663 + fT664;
-fT666 := F_Max(1.0E-30, fT665);
-fT667 := SQRT(fT666);
-IF fT667 &lt;&gt; 0.0 THEN
-    fT668 := 1.0 / fT667;
-ELSE
-    fT668 := 0.0; (* never runs: fT667 &gt;= 1.0E-15 &gt; 0 on every input *)
-END_IF
-fT669 := aJ[4, 3] * fT662;
-fT670 := aJ[1, 1] * aJ[4, 1];
-fT671 := aJ[1, 2] * aJ[4, 2];
+fT669 := aJ[1, 3] * 0.020000000000000007;
+fT670 := aJ[1, 3] * fT669;
+fT671 := fT82 + fT89;
 fT672 := fT670 + fT671;
-fT673 := fT669 + fT672;
-fT674 := fUMin * fT673;
-fT675 := aJ[3, 3] * fT662;
-fT676 := aJ[1, 1] * aJ[3, 1];
-fT677 := aJ[1, 2] * aJ[3, 2];
-fT678 := fT676 + fT677;
-fT679 := fT675 + fT678;
-fT680 := fUMin * fT679;
-fT681 := aW[3] * fT662;
-fT682 := aJ[1, 1] * aW[1];
-fT683 := aJ[1, 2] * aW[2];
-fT684 := fT682 + fT683;
-fT685 := fT681 + fT684;
-fT686 := aJ[2, 3] * fT662;
-fT687 := aJ[1, 1] * aJ[2, 1];
-fT688 := aJ[1, 2] * aJ[2, 2];
-fT689 := fT687 + fT688;
-fT690 := fT686 + fT689;
-fT691 := fUMin * fT690;
-fT692 := fT685 + fT691;
-fT693 := fT680 + fT692;
-fT694 := fT674 + fT693;
-fT695 := fT694 * fT668;
-fT696 := fT668 * fT695;
-fT697 := -fT696;
-fT698 := F_Max(fUMin, fT697);
-fT699 := F_Min(fUMax, fT698);
-fT700 := aJ[1, 3] * fT699;
-fT701 := aW[3] + fT424;
-fT702 := fT423 + fT701;
-fT703 := fT422 + fT702;
-fT704 := fT700 + fT703;
-fT705 := fT704 * fT704;
-fT706 := 0.020000000000000007 * fT705;
-fT707 := aJ[1, 1] * fT699;
-fT708 := aW[1] + fT434;
-fT709 := fT433 + fT708;
-fT710 := fT432 + fT709;
+fT673 := F_Max(1.0E-30, fT672);
+fT674 := SQRT(fT673);
+IF fT674 &lt;&gt; 0.0 THEN
+    fT675 := 1.0 / fT674;
+ELSE
+    fT675 := 0.0; (* never runs: fT674 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT676 := aJ[4, 3] * fT669;
+fT677 := aJ[1, 1] * aJ[4, 1];
+fT678 := aJ[1, 2] * aJ[4, 2];
+fT679 := fT677 + fT678;
+fT680 := fT676 + fT679;
+fT681 := fUMin * fT680;
+fT682 := aJ[3, 3] * fT669;
+fT683 := aJ[1, 1] * aJ[3, 1];
+fT684 := aJ[1, 2] * aJ[3, 2];
+fT685 := fT683 + fT684;
+fT686 := fT682 + fT685;
+fT687 := fUMin * fT686;
+fT688 := aW[3] * fT669;
+fT689 := aJ[1, 1] * aW[1];
+fT690 := aJ[1, 2] * aW[2];
+fT691 := fT689 + fT690;
+fT692 := fT688 + fT691;
+fT693 := aJ[2, 3] * fT669;
+fT694 := aJ[1, 1] * aJ[2, 1];
+fT695 := aJ[1, 2] * aJ[2, 2];
+fT696 := fT694 + fT695;
+fT697 := fT693 + fT696;
+fT698 := fUMin * fT697;
+fT699 := fT692 + fT698;
+fT700 := fT687 + fT699;
+fT701 := fT681 + fT700;
+fT702 := fT701 * fT675;
+fT703 := fT675 * fT702;
+fT704 := -fT703;
+fT705 := F_Max(fUMin, fT704);
+fT706 := F_Min(fUMax, fT705);
+fT707 := aJ[1, 3] * fT706;
+fT708 := aW[3] + fT431;
+fT709 := fT430 + fT708;
+fT710 := fT429 + fT709;
 fT711 := fT707 + fT710;
 fT712 := fT711 * fT711;
-fT713 := aJ[1, 2] * fT699;
-fT714 := aW[2] + fT443;
-fT715 := fT442 + fT714;
-fT716 := fT441 + fT715;
-fT717 := fT713 + fT716;
-fT718 := fT717 * fT717;
-fT719 := fT712 + fT718;
-fT720 := fT706 + fT719;
-fT721 := fT661 - fT720;
-IF fT721 &gt; 0.0 THEN
-    fT722 := fT720;
+fT713 := 0.020000000000000007 * fT712;
+fT714 := aJ[1, 1] * fT706;
+fT715 := aW[1] + fT441;
+fT716 := fT440 + fT715;
+fT717 := fT439 + fT716;
+fT718 := fT714 + fT717;
+fT719 := fT718 * fT718;
+fT720 := aJ[1, 2] * fT706;
+fT721 := aW[2] + fT450;
+fT722 := fT449 + fT721;
+fT723 := fT448 + fT722;
+fT724 := fT720 + fT723;
+fT725 := fT724 * fT724;
+fT726 := fT719 + fT725;
+fT727 := fT713 + fT726;
+fT728 := fT668 - fT727;
+IF fT728 &gt; 0.0 THEN
+    fT729 := fT727;
 ELSE
-    fT722 := fT661;
+    fT729 := fT668;
 END_IF
-fT723 := fUMax * fT690;
-fT724 := fT685 + fT723;
-fT725 := fT680 + fT724;
-fT726 := fT674 + fT725;
-fT727 := fT668 * fT726;
-fT728 := fT668 * fT727;
-fT729 := -fT728;
-fT730 := F_Max(fUMin, fT729);
-fT731 := F_Min(fUMax, fT730);
-fT732 := aJ[1, 3] * fT731;
-fT733 := aW[3] + fT475;
-fT734 := fT423 + fT733;
-fT735 := fT422 + fT734;
-fT736 := fT732 + fT735;
-fT737 := fT736 * fT736;
-fT738 := 0.020000000000000007 * fT737;
-fT739 := aJ[1, 1] * fT731;
-fT740 := aW[1] + fT481;
-fT741 := fT433 + fT740;
-fT742 := fT432 + fT741;
+fT730 := fUMax * fT697;
+fT731 := fT692 + fT730;
+fT732 := fT687 + fT731;
+fT733 := fT681 + fT732;
+fT734 := fT675 * fT733;
+fT735 := fT675 * fT734;
+fT736 := -fT735;
+fT737 := F_Max(fUMin, fT736);
+fT738 := F_Min(fUMax, fT737);
+fT739 := aJ[1, 3] * fT738;
+fT740 := aW[3] + fT482;
+fT741 := fT430 + fT740;
+fT742 := fT429 + fT741;
 fT743 := fT739 + fT742;
 fT744 := fT743 * fT743;
-fT745 := aJ[1, 2] * fT731;
-fT746 := aW[2] + fT486;
-fT747 := fT442 + fT746;
-fT748 := fT441 + fT747;
-fT749 := fT745 + fT748;
-fT750 := fT749 * fT749;
-fT751 := fT744 + fT750;
-fT752 := fT738 + fT751;
-fT753 := fT722 - fT752;
-IF fT753 &gt; 0.0 THEN
-    fT754 := fT752;
+fT745 := 0.020000000000000007 * fT744;
+fT746 := aJ[1, 1] * fT738;
+fT747 := aW[1] + fT488;
+fT748 := fT440 + fT747;
+fT749 := fT439 + fT748;
+fT750 := fT746 + fT749;
+fT751 := fT750 * fT750;
+fT752 := aJ[1, 2] * fT738;
+fT753 := aW[2] + fT493;
+fT754 := fT449 + fT753;
+fT755 := fT448 + fT754;
+fT756 := fT752 + fT755;
+fT757 := fT756 * fT756;
+fT758 := fT751 + fT757;
+fT759 := fT745 + fT758;
+fT760 := fT729 - fT759;
+IF fT760 &gt; 0.0 THEN
+    fT761 := fT759;
 ELSE
-    fT754 := fT722;
+    fT761 := fT729;
 END_IF
-fT755 := fUMax * fT679;
-fT756 := fT692 + fT755;
-fT757 := fT674 + fT756;
-fT758 := fT668 * fT757;
-fT759 := fT668 * fT758;
-fT760 := -fT759;
-fT761 := F_Max(fUMin, fT760);
-fT762 := F_Min(fUMax, fT761);
-fT763 := aJ[1, 3] * fT762;
-fT764 := fT512 + fT701;
-fT765 := fT422 + fT764;
-fT766 := fT763 + fT765;
-fT767 := fT766 * fT766;
-fT768 := 0.020000000000000007 * fT767;
-fT769 := aJ[1, 1] * fT762;
-fT770 := fT517 + fT708;
-fT771 := fT432 + fT770;
-fT772 := fT769 + fT771;
-fT773 := fT772 * fT772;
-fT774 := aJ[1, 2] * fT762;
-fT775 := fT521 + fT714;
-fT776 := fT441 + fT775;
-fT777 := fT774 + fT776;
-fT778 := fT777 * fT777;
-fT779 := fT773 + fT778;
-fT780 := fT768 + fT779;
-fT781 := fT754 - fT780;
-IF fT781 &gt; 0.0 THEN
-    fT782 := fT780;
+fT762 := fUMax * fT686;
+fT763 := fT699 + fT762;
+fT764 := fT681 + fT763;
+fT765 := fT675 * fT764;
+fT766 := fT675 * fT765;
+fT767 := -fT766;
+fT768 := F_Max(fUMin, fT767);
+fT769 := F_Min(fUMax, fT768);
+fT770 := aJ[1, 3] * fT769;
+fT771 := fT519 + fT708;
+fT772 := fT429 + fT771;
+fT773 := fT770 + fT772;
+fT774 := fT773 * fT773;
+fT775 := 0.020000000000000007 * fT774;
+fT776 := aJ[1, 1] * fT769;
+fT777 := fT524 + fT715;
+fT778 := fT439 + fT777;
+fT779 := fT776 + fT778;
+fT780 := fT779 * fT779;
+fT781 := aJ[1, 2] * fT769;
+fT782 := fT528 + fT721;
+fT783 := fT448 + fT782;
+fT784 := fT781 + fT783;
+fT785 := fT784 * fT784;
+fT786 := fT780 + fT785;
+fT787 := fT775 + fT786;
+fT788 := fT761 - fT787;
+IF fT788 &gt; 0.0 THEN
+    fT789 := fT787;
 ELSE
-    fT782 := fT754;
+    fT789 := fT761;
 END_IF
-fT783 := fT724 + fT755;
-fT784 := fT674 + fT783;
-fT785 := fT668 * fT784;
-fT786 := fT668 * fT785;
-fT787 := -fT786;
-fT788 := F_Max(fUMin, fT787);
-fT789 := F_Min(fUMax, fT788);
-fT790 := aJ[1, 3] * fT789;
-fT791 := fT512 + fT733;
-fT792 := fT422 + fT791;
-fT793 := fT790 + fT792;
-fT794 := fT793 * fT793;
-fT795 := 0.020000000000000007 * fT794;
-fT796 := aJ[1, 1] * fT789;
-fT797 := fT517 + fT740;
-fT798 := fT432 + fT797;
-fT799 := fT796 + fT798;
-fT800 := fT799 * fT799;
-fT801 := aJ[1, 2] * fT789;
-fT802 := fT521 + fT746;
-fT803 := fT441 + fT802;
-fT804 := fT801 + fT803;
-fT805 := fT804 * fT804;
-fT806 := fT800 + fT805;
-fT807 := fT795 + fT806;
-fT808 := fT782 - fT807;
-IF fT808 &gt; 0.0 THEN
-    fT809 := fT807;
+fT790 := fT731 + fT762;
+fT791 := fT681 + fT790;
+fT792 := fT675 * fT791;
+fT793 := fT675 * fT792;
+fT794 := -fT793;
+fT795 := F_Max(fUMin, fT794);
+fT796 := F_Min(fUMax, fT795);
+fT797 := aJ[1, 3] * fT796;
+fT798 := fT519 + fT740;
+fT799 := fT429 + fT798;
+fT800 := fT797 + fT799;
+fT801 := fT800 * fT800;
+fT802 := 0.020000000000000007 * fT801;
+fT803 := aJ[1, 1] * fT796;
+fT804 := fT524 + fT747;
+fT805 := fT439 + fT804;
+fT806 := fT803 + fT805;
+fT807 := fT806 * fT806;
+fT808 := aJ[1, 2] * fT796;
+fT809 := fT528 + fT753;
+fT810 := fT448 + fT809;
+fT811 := fT808 + fT810;
+fT812 := fT811 * fT811;
+fT813 := fT807 + fT812;
+fT814 := fT802 + fT813;
+fT815 := fT789 - fT814;
+IF fT815 &gt; 0.0 THEN
+    fT816 := fT814;
 ELSE
-    fT809 := fT782;
+    fT816 := fT789;
 END_IF
-fT810 := fUMax * fT673;
-fT811 := fT693 + fT810;
-fT812 := fT668 * fT811;
-fT813 := fT668 * fT812;
-fT814 := -fT813;
-fT815 := F_Max(fUMin, fT814);
-fT816 := F_Min(fUMax, fT815);
-fT817 := aJ[1, 3] * fT816;
-fT818 := fT571 + fT702;
-fT819 := fT817 + fT818;
-fT820 := fT819 * fT819;
-fT821 := 0.020000000000000007 * fT820;
-fT822 := aJ[1, 1] * fT816;
-fT823 := fT575 + fT709;
-fT824 := fT822 + fT823;
-fT825 := fT824 * fT824;
-fT826 := aJ[1, 2] * fT816;
-fT827 := fT578 + fT715;
-fT828 := fT826 + fT827;
-fT829 := fT828 * fT828;
-fT830 := fT825 + fT829;
-fT831 := fT821 + fT830;
-fT832 := fT809 - fT831;
-IF fT832 &gt; 0.0 THEN
-    fT833 := fT831;
+fT817 := fUMax * fT680;
+fT818 := fT700 + fT817;
+fT819 := fT675 * fT818;
+fT820 := fT675 * fT819;
+fT821 := -fT820;
+fT822 := F_Max(fUMin, fT821);
+fT823 := F_Min(fUMax, fT822);
+fT824 := aJ[1, 3] * fT823;
+fT825 := fT578 + fT709;
+fT826 := fT824 + fT825;
+fT827 := fT826 * fT826;
+fT828 := 0.020000000000000007 * fT827;
+fT829 := aJ[1, 1] * fT823;
+fT830 := fT582 + fT716;
+fT831 := fT829 + fT830;
+fT832 := fT831 * fT831;
+fT833 := aJ[1, 2] * fT823;
+fT834 := fT585 + fT722;
+fT835 := fT833 + fT834;
+fT836 := fT835 * fT835;
+fT837 := fT832 + fT836;
+fT838 := fT828 + fT837;
+fT839 := fT816 - fT838;
+IF fT839 &gt; 0.0 THEN
+    fT840 := fT838;
 ELSE
-    fT833 := fT809;
+    fT840 := fT816;
 END_IF
-fT834 := fT725 + fT810;
-fT835 := fT668 * fT834;
-fT836 := fT668 * fT835;
-fT837 := -fT836;
-fT838 := F_Max(fUMin, fT837);
-fT839 := F_Min(fUMax, fT838);
-fT840 := aJ[1, 3] * fT839;
-fT841 := fT571 + fT734;
-fT842 := fT840 + fT841;
-fT843 := fT842 * fT842;
-fT844 := 0.020000000000000007 * fT843;
-fT845 := aJ[1, 1] * fT839;
-fT846 := fT575 + fT741;
-fT847 := fT845 + fT846;
-fT848 := fT847 * fT847;
-fT849 := aJ[1, 2] * fT839;
-fT850 := fT578 + fT747;
-fT851 := fT849 + fT850;
-fT852 := fT851 * fT851;
-fT853 := fT848 + fT852;
-fT854 := fT844 + fT853;
-fT855 := fT833 - fT854;
-IF fT855 &gt; 0.0 THEN
-    fT856 := fT854;
+fT841 := fT732 + fT817;
+fT842 := fT675 * fT841;
+fT843 := fT675 * fT842;
+fT844 := -fT843;
+fT845 := F_Max(fUMin, fT844);
+fT846 := F_Min(fUMax, fT845);
+fT847 := aJ[1, 3] * fT846;
+fT848 := fT578 + fT741;
+fT849 := fT847 + fT848;
+fT850 := fT849 * fT849;
+fT851 := 0.020000000000000007 * fT850;
+fT852 := aJ[1, 1] * fT846;
+fT853 := fT582 + fT748;
+fT854 := fT852 + fT853;
+fT855 := fT854 * fT854;
+fT856 := aJ[1, 2] * fT846;
+fT857 := fT585 + fT754;
+fT858 := fT856 + fT857;
+fT859 := fT858 * fT858;
+fT860 := fT855 + fT859;
+fT861 := fT851 + fT860;
+fT862 := fT840 - fT861;
+IF fT862 &gt; 0.0 THEN
+    fT863 := fT861;
 ELSE
-    fT856 := fT833;
+    fT863 := fT840;
 END_IF
-fT857 := fT756 + fT810;
-fT858 := fT668 * fT857;
-fT859 := fT668 * fT858;
-fT860 := -fT859;
-fT861 := F_Max(fUMin, fT860);
-fT862 := F_Min(fUMax, fT861);
-fT863 := aJ[1, 3] * fT862;
-fT864 := fT571 + fT764;
-fT865 := fT863 + fT864;
-fT866 := fT865 * fT865;
-fT867 := 0.020000000000000007 * fT866;
-fT868 := aJ[1, 1] * fT862;
-fT869 := fT575 + fT770;
-fT870 := fT868 + fT869;
-fT871 := fT870 * fT870;
-fT872 := aJ[1, 2] * fT862;
-fT873 := fT578 + fT775;
-fT874 := fT872 + fT873;
-fT875 := fT874 * fT874;
-fT876 := fT871 + fT875;
-fT877 := fT867 + fT876;
-fT878 := fT856 - fT877;
-IF fT878 &gt; 0.0 THEN
-    fT879 := fT877;
+fT864 := fT763 + fT817;
+fT865 := fT675 * fT864;
+fT866 := fT675 * fT865;
+fT867 := -fT866;
+fT868 := F_Max(fUMin, fT867);
+fT869 := F_Min(fUMax, fT868);
+fT870 := aJ[1, 3] * fT869;
+fT871 := fT578 + fT771;
+fT872 := fT870 + fT871;
+fT873 := fT872 * fT872;
+fT874 := 0.020000000000000007 * fT873;
+fT875 := aJ[1, 1] * fT869;
+fT876 := fT582 + fT777;
+fT877 := fT875 + fT876;
+fT878 := fT877 * fT877;
+fT879 := aJ[1, 2] * fT869;
+fT880 := fT585 + fT782;
+fT881 := fT879 + fT880;
+fT882 := fT881 * fT881;
+fT883 := fT878 + fT882;
+fT884 := fT874 + fT883;
+fT885 := fT863 - fT884;
+IF fT885 &gt; 0.0 THEN
+    fT886 := fT884;
 ELSE
-    fT879 := fT856;
+    fT886 := fT863;
 END_IF
-fT880 := fT783 + fT810;
-fT881 := fT668 * fT880;
-fT882 := fT668 * fT881;
-fT883 := -fT882;
-fT884 := F_Max(fUMin, fT883);
-fT885 := F_Min(fUMax, fT884);
-fT886 := aJ[1, 3] * fT885;
-fT887 := fT571 + fT791;
-fT888 := fT886 + fT887;
-fT889 := fT888 * fT888;
-fT890 := 0.020000000000000007 * fT889;
-fT891 := aJ[1, 1] * fT885;
-fT892 := fT575 + fT797;
-fT893 := fT891 + fT892;
-fT894 := fT893 * fT893;
-fT895 := aJ[1, 2] * fT885;
-fT896 := fT578 + fT802;
-fT897 := fT895 + fT896;
-fT898 := fT897 * fT897;
-fT899 := fT894 + fT898;
-fT900 := fT890 + fT899;
-fT901 := fT879 - fT900;
-IF fT901 &gt; 0.0 THEN
-    fT902 := fT900;
+fT887 := fT790 + fT817;
+fT888 := fT675 * fT887;
+fT889 := fT675 * fT888;
+fT890 := -fT889;
+fT891 := F_Max(fUMin, fT890);
+fT892 := F_Min(fUMax, fT891);
+fT893 := aJ[1, 3] * fT892;
+fT894 := fT578 + fT798;
+fT895 := fT893 + fT894;
+fT896 := fT895 * fT895;
+fT897 := 0.020000000000000007 * fT896;
+fT898 := aJ[1, 1] * fT892;
+fT899 := fT582 + fT804;
+fT900 := fT898 + fT899;
+fT901 := fT900 * fT900;
+fT902 := aJ[1, 2] * fT892;
+fT903 := fT585 + fT809;
+fT904 := fT902 + fT903;
+fT905 := fT904 * fT904;
+fT906 := fT901 + fT905;
+fT907 := fT897 + fT906;
+fT908 := fT886 - fT907;
+IF fT908 &gt; 0.0 THEN
+    fT909 := fT907;
 ELSE
-    fT902 := fT879;
+    fT909 := fT886;
 END_IF
-fT903 := aJ[2, 3] * 0.020000000000000007;
-fT904 := aJ[2, 3] * fT903;
-fT905 := fT67 + fT74;
-fT906 := fT904 + fT905;
-fT907 := F_Max(1.0E-30, fT906);
-fT908 := SQRT(fT907);
-IF fT908 &lt;&gt; 0.0 THEN
-    fT909 := 1.0 / fT908;
-ELSE
-    fT909 := 0.0; (* never runs: fT908 &gt;= 1.0E-15 &gt; 0 on every input *)
-END_IF
-fT910 := aJ[4, 3] * fT903;
-fT911 := aJ[2, 1] * aJ[4, 1];
-fT912 := aJ[2, 2] * aJ[4, 2];
+fT910 := aJ[2, 3] * 0.020000000000000007;
+fT911 := aJ[2, 3] * fT910;
+fT912 := fT83 + fT90;
 fT913 := fT911 + fT912;
-fT914 := fT910 + fT913;
-fT915 := fUMin * fT914;
-fT916 := aJ[3, 3] * fT903;
-fT917 := aJ[2, 1] * aJ[3, 1];
-fT918 := aJ[2, 2] * aJ[3, 2];
-fT919 := fT917 + fT918;
-fT920 := fT916 + fT919;
-fT921 := fUMin * fT920;
-fT922 := aW[3] * fT903;
-fT923 := aJ[2, 1] * aW[1];
-fT924 := aJ[2, 2] * aW[2];
-fT925 := fT923 + fT924;
-fT926 := fT922 + fT925;
-fT927 := fT926 + fT691;
-fT928 := fT921 + fT927;
-fT929 := fT915 + fT928;
-fT930 := fT929 * fT909;
-fT931 := fT909 * fT930;
-fT932 := -fT931;
-fT933 := F_Max(fUMin, fT932);
-fT934 := F_Min(fUMax, fT933);
-fT935 := aJ[2, 3] * fT934;
-fT936 := fT423 + fT426;
-fT937 := fT422 + fT936;
-fT938 := fT935 + fT937;
-fT939 := fT938 * fT938;
-fT940 := 0.020000000000000007 * fT939;
-fT941 := aJ[2, 1] * fT934;
-fT942 := fT433 + fT436;
-fT943 := fT432 + fT942;
-fT944 := fT941 + fT943;
-fT945 := fT944 * fT944;
-fT946 := aJ[2, 2] * fT934;
-fT947 := fT442 + fT445;
-fT948 := fT441 + fT947;
-fT949 := fT946 + fT948;
-fT950 := fT949 * fT949;
-fT951 := fT945 + fT950;
-fT952 := fT940 + fT951;
-fT953 := fT902 - fT952;
-IF fT953 &gt; 0.0 THEN
-    fT954 := fT952;
+fT914 := F_Max(1.0E-30, fT913);
+fT915 := SQRT(fT914);
+IF fT915 &lt;&gt; 0.0 THEN
+    fT916 := 1.0 / fT915;
 ELSE
-    fT954 := fT902;
+    fT916 := 0.0; (* never runs: fT915 &gt;= 1.0E-15 &gt; 0 on every input *)
 END_IF
-fT955 := fT926 + fT723;
-fT956 := fT921 + fT955;
-fT957 := fT915 + fT956;
-fT958 := fT909 * fT957;
-fT959 := fT909 * fT958;
-fT960 := -fT959;
-fT961 := F_Max(fUMin, fT960);
-fT962 := F_Min(fUMax, fT961);
-fT963 := aJ[2, 3] * fT962;
-fT964 := fT423 + fT453;
-fT965 := fT422 + fT964;
-fT966 := fT963 + fT965;
-fT967 := fT966 * fT966;
-fT968 := 0.020000000000000007 * fT967;
-fT969 := aJ[2, 1] * fT962;
-fT970 := fT433 + fT460;
-fT971 := fT432 + fT970;
-fT972 := fT969 + fT971;
-fT973 := fT972 * fT972;
-fT974 := aJ[2, 2] * fT962;
-fT975 := fT442 + fT466;
-fT976 := fT441 + fT975;
-fT977 := fT974 + fT976;
-fT978 := fT977 * fT977;
-fT979 := fT973 + fT978;
-fT980 := fT968 + fT979;
-fT981 := fT954 - fT980;
-IF fT981 &gt; 0.0 THEN
-    fT982 := fT980;
+fT917 := aJ[4, 3] * fT910;
+fT918 := aJ[2, 1] * aJ[4, 1];
+fT919 := aJ[2, 2] * aJ[4, 2];
+fT920 := fT918 + fT919;
+fT921 := fT917 + fT920;
+fT922 := fUMin * fT921;
+fT923 := aJ[3, 3] * fT910;
+fT924 := aJ[2, 1] * aJ[3, 1];
+fT925 := aJ[2, 2] * aJ[3, 2];
+fT926 := fT924 + fT925;
+fT927 := fT923 + fT926;
+fT928 := fUMin * fT927;
+fT929 := aW[3] * fT910;
+fT930 := aJ[2, 1] * aW[1];
+fT931 := aJ[2, 2] * aW[2];
+fT932 := fT930 + fT931;
+fT933 := fT929 + fT932;
+fT934 := fT933 + fT698;
+fT935 := fT928 + fT934;
+fT936 := fT922 + fT935;
+fT937 := fT936 * fT916;
+fT938 := fT916 * fT937;
+fT939 := -fT938;
+fT940 := F_Max(fUMin, fT939);
+fT941 := F_Min(fUMax, fT940);
+fT942 := aJ[2, 3] * fT941;
+fT943 := fT430 + fT433;
+fT944 := fT429 + fT943;
+fT945 := fT942 + fT944;
+fT946 := fT945 * fT945;
+fT947 := 0.020000000000000007 * fT946;
+fT948 := aJ[2, 1] * fT941;
+fT949 := fT440 + fT443;
+fT950 := fT439 + fT949;
+fT951 := fT948 + fT950;
+fT952 := fT951 * fT951;
+fT953 := aJ[2, 2] * fT941;
+fT954 := fT449 + fT452;
+fT955 := fT448 + fT954;
+fT956 := fT953 + fT955;
+fT957 := fT956 * fT956;
+fT958 := fT952 + fT957;
+fT959 := fT947 + fT958;
+fT960 := fT909 - fT959;
+IF fT960 &gt; 0.0 THEN
+    fT961 := fT959;
 ELSE
-    fT982 := fT954;
+    fT961 := fT909;
 END_IF
-fT983 := fUMax * fT920;
-fT984 := fT927 + fT983;
-fT985 := fT915 + fT984;
-fT986 := fT909 * fT985;
-fT987 := fT909 * fT986;
-fT988 := -fT987;
-fT989 := F_Max(fUMin, fT988);
-fT990 := F_Min(fUMax, fT989);
-fT991 := aJ[2, 3] * fT990;
-fT992 := fT426 + fT512;
-fT993 := fT422 + fT992;
-fT994 := fT991 + fT993;
-fT995 := fT994 * fT994;
-fT996 := 0.020000000000000007 * fT995;
-fT997 := aJ[2, 1] * fT990;
-fT998 := fT436 + fT517;
-fT999 := fT432 + fT998;
-fT1000 := fT997 + fT999;
-fT1001 := fT1000 * fT1000;
-fT1002 := aJ[2, 2] * fT990;
-fT1003 := fT445 + fT521;
-fT1004 := fT441 + fT1003;
-fT1005 := fT1002 + fT1004;
-fT1006 := fT1005 * fT1005;
-fT1007 := fT1001 + fT1006;
-fT1008 := fT996 + fT1007;
-fT1009 := fT982 - fT1008;
-IF fT1009 &gt; 0.0 THEN
-    fT1010 := fT1008;
+fT962 := fT933 + fT730;
+fT963 := fT928 + fT962;
+fT964 := fT922 + fT963;
+fT965 := fT916 * fT964;
+fT966 := fT916 * fT965;
+fT967 := -fT966;
+fT968 := F_Max(fUMin, fT967);
+fT969 := F_Min(fUMax, fT968);
+fT970 := aJ[2, 3] * fT969;
+fT971 := fT430 + fT460;
+fT972 := fT429 + fT971;
+fT973 := fT970 + fT972;
+fT974 := fT973 * fT973;
+fT975 := 0.020000000000000007 * fT974;
+fT976 := aJ[2, 1] * fT969;
+fT977 := fT440 + fT467;
+fT978 := fT439 + fT977;
+fT979 := fT976 + fT978;
+fT980 := fT979 * fT979;
+fT981 := aJ[2, 2] * fT969;
+fT982 := fT449 + fT473;
+fT983 := fT448 + fT982;
+fT984 := fT981 + fT983;
+fT985 := fT984 * fT984;
+fT986 := fT980 + fT985;
+fT987 := fT975 + fT986;
+fT988 := fT961 - fT987;
+IF fT988 &gt; 0.0 THEN
+    fT989 := fT987;
 ELSE
-    fT1010 := fT982;
+    fT989 := fT961;
 END_IF
-fT1011 := fT955 + fT983;
-fT1012 := fT915 + fT1011;
-fT1013 := fT909 * fT1012;
-fT1014 := fT909 * fT1013;
-fT1015 := -fT1014;
-fT1016 := F_Max(fUMin, fT1015);
-fT1017 := F_Min(fUMax, fT1016);
-fT1018 := aJ[2, 3] * fT1017;
-fT1019 := fT453 + fT512;
-fT1020 := fT422 + fT1019;
-fT1021 := fT1018 + fT1020;
-fT1022 := fT1021 * fT1021;
-fT1023 := 0.020000000000000007 * fT1022;
-fT1024 := aJ[2, 1] * fT1017;
-fT1025 := fT460 + fT517;
-fT1026 := fT432 + fT1025;
-fT1027 := fT1024 + fT1026;
-fT1028 := fT1027 * fT1027;
-fT1029 := aJ[2, 2] * fT1017;
-fT1030 := fT466 + fT521;
-fT1031 := fT441 + fT1030;
-fT1032 := fT1029 + fT1031;
-fT1033 := fT1032 * fT1032;
-fT1034 := fT1028 + fT1033;
-fT1035 := fT1023 + fT1034;
-fT1036 := fT1010 - fT1035;
-IF fT1036 &gt; 0.0 THEN
-    fT1037 := fT1035;
+fT990 := fUMax * fT927;
+fT991 := fT934 + fT990;
+fT992 := fT922 + fT991;
+fT993 := fT916 * fT992;
+fT994 := fT916 * fT993;
+fT995 := -fT994;
+fT996 := F_Max(fUMin, fT995);
+fT997 := F_Min(fUMax, fT996);
+fT998 := aJ[2, 3] * fT997;
+fT999 := fT433 + fT519;
+fT1000 := fT429 + fT999;
+fT1001 := fT998 + fT1000;
+fT1002 := fT1001 * fT1001;
+fT1003 := 0.020000000000000007 * fT1002;
+fT1004 := aJ[2, 1] * fT997;
+fT1005 := fT443 + fT524;
+fT1006 := fT439 + fT1005;
+fT1007 := fT1004 + fT1006;
+fT1008 := fT1007 * fT1007;
+fT1009 := aJ[2, 2] * fT997;
+fT1010 := fT452 + fT528;
+fT1011 := fT448 + fT1010;
+fT1012 := fT1009 + fT1011;
+fT1013 := fT1012 * fT1012;
+fT1014 := fT1008 + fT1013;
+fT1015 := fT1003 + fT1014;
+fT1016 := fT989 - fT1015;
+IF fT1016 &gt; 0.0 THEN
+    fT1017 := fT1015;
 ELSE
-    fT1037 := fT1010;
+    fT1017 := fT989;
 END_IF
-fT1038 := fUMax * fT914;
-fT1039 := fT928 + fT1038;
-fT1040 := fT909 * fT1039;
-fT1041 := fT909 * fT1040;
-fT1042 := -fT1041;
-fT1043 := F_Max(fUMin, fT1042);
-fT1044 := F_Min(fUMax, fT1043);
-fT1045 := aJ[2, 3] * fT1044;
-fT1046 := fT571 + fT936;
-fT1047 := fT1045 + fT1046;
-fT1048 := fT1047 * fT1047;
-fT1049 := 0.020000000000000007 * fT1048;
-fT1050 := aJ[2, 1] * fT1044;
-fT1051 := fT575 + fT942;
-fT1052 := fT1050 + fT1051;
-fT1053 := fT1052 * fT1052;
-fT1054 := aJ[2, 2] * fT1044;
-fT1055 := fT578 + fT947;
-fT1056 := fT1054 + fT1055;
-fT1057 := fT1056 * fT1056;
-fT1058 := fT1053 + fT1057;
-fT1059 := fT1049 + fT1058;
-fT1060 := fT1037 - fT1059;
-IF fT1060 &gt; 0.0 THEN
-    fT1061 := fT1059;
+fT1018 := fT962 + fT990;
+fT1019 := fT922 + fT1018;
+fT1020 := fT916 * fT1019;
+fT1021 := fT916 * fT1020;
+fT1022 := -fT1021;
+fT1023 := F_Max(fUMin, fT1022);
+fT1024 := F_Min(fUMax, fT1023);
+fT1025 := aJ[2, 3] * fT1024;
+fT1026 := fT460 + fT519;
+fT1027 := fT429 + fT1026;
+fT1028 := fT1025 + fT1027;
+fT1029 := fT1028 * fT1028;
+fT1030 := 0.020000000000000007 * fT1029;
+fT1031 := aJ[2, 1] * fT1024;
+fT1032 := fT467 + fT524;
+fT1033 := fT439 + fT1032;
+fT1034 := fT1031 + fT1033;
+fT1035 := fT1034 * fT1034;
+fT1036 := aJ[2, 2] * fT1024;
+fT1037 := fT473 + fT528;
+fT1038 := fT448 + fT1037;
+fT1039 := fT1036 + fT1038;
+fT1040 := fT1039 * fT1039;
+fT1041 := fT1035 + fT1040;
+fT1042 := fT1030 + fT1041;
+fT1043 := fT1017 - fT1042;
+IF fT1043 &gt; 0.0 THEN
+    fT1044 := fT1042;
 ELSE
-    fT1061 := fT1037;
+    fT1044 := fT1017;
 END_IF
-fT1062 := fT956 + fT1038;
-fT1063 := fT909 * fT1062;
-fT1064 := fT909 * fT1063;
-fT1065 := -fT1064;
-fT1066 := F_Max(fUMin, fT1065);
-fT1067 := F_Min(fUMax, fT1066);
-fT1068 := aJ[2, 3] * fT1067;
-fT1069 := fT571 + fT964;
-fT1070 := fT1068 + fT1069;
-fT1071 := fT1070 * fT1070;
-fT1072 := 0.020000000000000007 * fT1071;
-fT1073 := aJ[2, 1] * fT1067;
-fT1074 := fT575 + fT970;
-fT1075 := fT1073 + fT1074;
-fT1076 := fT1075 * fT1075;
-fT1077 := aJ[2, 2] * fT1067;
-fT1078 := fT578 + fT975;
-fT1079 := fT1077 + fT1078;
-fT1080 := fT1079 * fT1079;
-fT1081 := fT1076 + fT1080;
-fT1082 := fT1072 + fT1081;
-fT1083 := fT1061 - fT1082;
-IF fT1083 &gt; 0.0 THEN
-    fT1084 := fT1082;
+fT1045 := fUMax * fT921;
+fT1046 := fT935 + fT1045;
+fT1047 := fT916 * fT1046;
+fT1048 := fT916 * fT1047;
+fT1049 := -fT1048;
+fT1050 := F_Max(fUMin, fT1049);
+fT1051 := F_Min(fUMax, fT1050);
+fT1052 := aJ[2, 3] * fT1051;
+fT1053 := fT578 + fT943;
+fT1054 := fT1052 + fT1053;
+fT1055 := fT1054 * fT1054;
+fT1056 := 0.020000000000000007 * fT1055;
+fT1057 := aJ[2, 1] * fT1051;
+fT1058 := fT582 + fT949;
+fT1059 := fT1057 + fT1058;
+fT1060 := fT1059 * fT1059;
+fT1061 := aJ[2, 2] * fT1051;
+fT1062 := fT585 + fT954;
+fT1063 := fT1061 + fT1062;
+fT1064 := fT1063 * fT1063;
+fT1065 := fT1060 + fT1064;
+fT1066 := fT1056 + fT1065;
+fT1067 := fT1044 - fT1066;
+IF fT1067 &gt; 0.0 THEN
+    fT1068 := fT1066;
 ELSE
-    fT1084 := fT1061;
+    fT1068 := fT1044;
 END_IF
-fT1085 := fT984 + fT1038;
-fT1086 := fT909 * fT1085;
-fT1087 := fT909 * fT1086;
-fT1088 := -fT1087;
-fT1089 := F_Max(fUMin, fT1088);
-fT1090 := F_Min(fUMax, fT1089);
-fT1091 := aJ[2, 3] * fT1090;
-fT1092 := fT571 + fT992;
-fT1093 := fT1091 + fT1092;
-fT1094 := fT1093 * fT1093;
-fT1095 := 0.020000000000000007 * fT1094;
-fT1096 := aJ[2, 1] * fT1090;
-fT1097 := fT575 + fT998;
-fT1098 := fT1096 + fT1097;
-fT1099 := fT1098 * fT1098;
-fT1100 := aJ[2, 2] * fT1090;
-fT1101 := fT578 + fT1003;
-fT1102 := fT1100 + fT1101;
-fT1103 := fT1102 * fT1102;
-fT1104 := fT1099 + fT1103;
-fT1105 := fT1095 + fT1104;
-fT1106 := fT1084 - fT1105;
-IF fT1106 &gt; 0.0 THEN
-    fT1107 := fT1105;
+fT1069 := fT963 + fT1045;
+fT1070 := fT916 * fT1069;
+fT1071 := fT916 * fT1070;
+fT1072 := -fT1071;
+fT1073 := F_Max(fUMin, fT1072);
+fT1074 := F_Min(fUMax, fT1073);
+fT1075 := aJ[2, 3] * fT1074;
+fT1076 := fT578 + fT971;
+fT1077 := fT1075 + fT1076;
+fT1078 := fT1077 * fT1077;
+fT1079 := 0.020000000000000007 * fT1078;
+fT1080 := aJ[2, 1] * fT1074;
+fT1081 := fT582 + fT977;
+fT1082 := fT1080 + fT1081;
+fT1083 := fT1082 * fT1082;
+fT1084 := aJ[2, 2] * fT1074;
+fT1085 := fT585 + fT982;
+fT1086 := fT1084 + fT1085;
+fT1087 := fT1086 * fT1086;
+fT1088 := fT1083 + fT1087;
+fT1089 := fT1079 + fT1088;
+fT1090 := fT1068 - fT1089;
+IF fT1090 &gt; 0.0 THEN
+    fT1091 := fT1089;
 ELSE
-    fT1107 := fT1084;
+    fT1091 := fT1068;
 END_IF
-fT1108 := fT1011 + fT1038;
-fT1109 := fT909 * fT1108;
-fT1110 := fT909 * fT1109;
-fT1111 := -fT1110;
-fT1112 := F_Max(fUMin, fT1111);
-fT1113 := F_Min(fUMax, fT1112);
-fT1114 := aJ[2, 3] * fT1113;
-fT1115 := fT571 + fT1019;
-fT1116 := fT1114 + fT1115;
-fT1117 := fT1116 * fT1116;
-fT1118 := 0.020000000000000007 * fT1117;
-fT1119 := aJ[2, 1] * fT1113;
-fT1120 := fT575 + fT1025;
-fT1121 := fT1119 + fT1120;
-fT1122 := fT1121 * fT1121;
-fT1123 := aJ[2, 2] * fT1113;
-fT1124 := fT578 + fT1030;
-fT1125 := fT1123 + fT1124;
-fT1126 := fT1125 * fT1125;
-fT1127 := fT1122 + fT1126;
-fT1128 := fT1118 + fT1127;
-fT1129 := fT1107 - fT1128;
-IF fT1129 &gt; 0.0 THEN
-    fT1130 := fT1128;
+fT1092 := fT991 + fT1045;
+fT1093 := fT916 * fT1092;
+fT1094 := fT916 * fT1093;
+fT1095 := -fT1094;
+fT1096 := F_Max(fUMin, fT1095);
+fT1097 := F_Min(fUMax, fT1096);
+fT1098 := aJ[2, 3] * fT1097;
+fT1099 := fT578 + fT999;
+fT1100 := fT1098 + fT1099;
+fT1101 := fT1100 * fT1100;
+fT1102 := 0.020000000000000007 * fT1101;
+fT1103 := aJ[2, 1] * fT1097;
+fT1104 := fT582 + fT1005;
+fT1105 := fT1103 + fT1104;
+fT1106 := fT1105 * fT1105;
+fT1107 := aJ[2, 2] * fT1097;
+fT1108 := fT585 + fT1010;
+fT1109 := fT1107 + fT1108;
+fT1110 := fT1109 * fT1109;
+fT1111 := fT1106 + fT1110;
+fT1112 := fT1102 + fT1111;
+fT1113 := fT1091 - fT1112;
+IF fT1113 &gt; 0.0 THEN
+    fT1114 := fT1112;
 ELSE
-    fT1130 := fT1107;
+    fT1114 := fT1091;
 END_IF
-fT1131 := fT690 * fT668;
-fT1132 := fT1131 * fT1131;
-fT1133 := fT906 - fT1132;
-fT1134 := F_Max(1.0E-30, fT1133);
-fT1135 := SQRT(fT1134);
-IF fT1135 &lt;&gt; 0.0 THEN
-    fT1136 := 1.0 / fT1135;
+fT1115 := fT1018 + fT1045;
+fT1116 := fT916 * fT1115;
+fT1117 := fT916 * fT1116;
+fT1118 := -fT1117;
+fT1119 := F_Max(fUMin, fT1118);
+fT1120 := F_Min(fUMax, fT1119);
+fT1121 := aJ[2, 3] * fT1120;
+fT1122 := fT578 + fT1026;
+fT1123 := fT1121 + fT1122;
+fT1124 := fT1123 * fT1123;
+fT1125 := 0.020000000000000007 * fT1124;
+fT1126 := aJ[2, 1] * fT1120;
+fT1127 := fT582 + fT1032;
+fT1128 := fT1126 + fT1127;
+fT1129 := fT1128 * fT1128;
+fT1130 := aJ[2, 2] * fT1120;
+fT1131 := fT585 + fT1037;
+fT1132 := fT1130 + fT1131;
+fT1133 := fT1132 * fT1132;
+fT1134 := fT1129 + fT1133;
+fT1135 := fT1125 + fT1134;
+fT1136 := fT1114 - fT1135;
+IF fT1136 &gt; 0.0 THEN
+    fT1137 := fT1135;
 ELSE
-    fT1136 := 0.0; (* never runs: fT1135 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT1137 := fT1114;
 END_IF
-fT1137 := fT685 + fT680;
-fT1138 := fT674 + fT1137;
-fT1139 := fT668 * fT1138;
-fT1140 := fT1131 * fT1139;
-fT1141 := fT926 + fT921;
-fT1142 := fT915 + fT1141;
-fT1143 := fT1140 - fT1142;
-fT1144 := fT1143 * fT1136;
-fT1145 := fT1136 * fT1144;
-fT1146 := F_Max(fUMin, fT1145);
-fT1147 := F_Min(fUMax, fT1146);
-fT1148 := aJ[2, 3] * fT1147;
-fT1149 := fT1131 * fT1145;
-fT1150 := fT1139 + fT1149;
-fT1151 := fT668 * fT1150;
-fT1152 := -fT1151;
+fT1138 := fT697 * fT675;
+fT1139 := fT1138 * fT1138;
+fT1140 := fT913 - fT1139;
+fT1141 := F_Max(1.0E-30, fT1140);
+fT1142 := SQRT(fT1141);
+IF fT1142 &lt;&gt; 0.0 THEN
+    fT1143 := 1.0 / fT1142;
+ELSE
+    fT1143 := 0.0; (* never runs: fT1142 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1144 := fT692 + fT687;
+fT1145 := fT681 + fT1144;
+fT1146 := fT675 * fT1145;
+fT1147 := fT1138 * fT1146;
+fT1148 := fT933 + fT928;
+fT1149 := fT922 + fT1148;
+fT1150 := fT1147 - fT1149;
+fT1151 := fT1150 * fT1143;
+fT1152 := fT1143 * fT1151;
 fT1153 := F_Max(fUMin, fT1152);
 fT1154 := F_Min(fUMax, fT1153);
-fT1155 := aJ[1, 3] * fT1154;
-fT1156 := aW[3] + fT423;
-fT1157 := fT422 + fT1156;
-fT1158 := fT1155 + fT1157;
-fT1159 := fT1148 + fT1158;
-fT1160 := fT1159 * fT1159;
-fT1161 := 0.020000000000000007 * fT1160;
-fT1162 := aJ[2, 1] * fT1147;
-fT1163 := aJ[1, 1] * fT1154;
-fT1164 := aW[1] + fT433;
-fT1165 := fT432 + fT1164;
-fT1166 := fT1163 + fT1165;
-fT1167 := fT1162 + fT1166;
-fT1168 := fT1167 * fT1167;
-fT1169 := aJ[2, 2] * fT1147;
-fT1170 := aJ[1, 2] * fT1154;
-fT1171 := aW[2] + fT442;
-fT1172 := fT441 + fT1171;
+fT1155 := aJ[2, 3] * fT1154;
+fT1156 := fT1138 * fT1152;
+fT1157 := fT1146 + fT1156;
+fT1158 := fT675 * fT1157;
+fT1159 := -fT1158;
+fT1160 := F_Max(fUMin, fT1159);
+fT1161 := F_Min(fUMax, fT1160);
+fT1162 := aJ[1, 3] * fT1161;
+fT1163 := aW[3] + fT430;
+fT1164 := fT429 + fT1163;
+fT1165 := fT1162 + fT1164;
+fT1166 := fT1155 + fT1165;
+fT1167 := fT1166 * fT1166;
+fT1168 := 0.020000000000000007 * fT1167;
+fT1169 := aJ[2, 1] * fT1154;
+fT1170 := aJ[1, 1] * fT1161;
+fT1171 := aW[1] + fT440;
+fT1172 := fT439 + fT1171;
 fT1173 := fT1170 + fT1172;
 fT1174 := fT1169 + fT1173;
 fT1175 := fT1174 * fT1174;
-fT1176 := fT1168 + fT1175;
-fT1177 := fT1161 + fT1176;
-fT1178 := fT1130 - fT1177;
-IF fT1178 &gt; 0.0 THEN
-    fT1179 := fT1177;
+fT1176 := aJ[2, 2] * fT1154;
+fT1177 := aJ[1, 2] * fT1161;
+fT1178 := aW[2] + fT449;
+fT1179 := fT448 + fT1178;
+fT1180 := fT1177 + fT1179;
+fT1181 := fT1176 + fT1180;
+fT1182 := fT1181 * fT1181;
+fT1183 := fT1175 + fT1182;
+fT1184 := fT1168 + fT1183;
+fT1185 := fT1137 - fT1184;
+IF fT1185 &gt; 0.0 THEN
+    fT1186 := fT1184;
 ELSE
-    fT1179 := fT1130;
+    fT1186 := fT1137;
 END_IF
-fT1180 := fT685 + fT755;
-fT1181 := fT674 + fT1180;
-fT1182 := fT668 * fT1181;
-fT1183 := fT1131 * fT1182;
-fT1184 := fT926 + fT983;
-fT1185 := fT915 + fT1184;
-fT1186 := fT1183 - fT1185;
-fT1187 := fT1136 * fT1186;
-fT1188 := fT1136 * fT1187;
-fT1189 := F_Max(fUMin, fT1188);
-fT1190 := F_Min(fUMax, fT1189);
-fT1191 := aJ[2, 3] * fT1190;
-fT1192 := fT1131 * fT1188;
-fT1193 := fT1182 + fT1192;
-fT1194 := fT668 * fT1193;
-fT1195 := -fT1194;
+fT1187 := fT692 + fT762;
+fT1188 := fT681 + fT1187;
+fT1189 := fT675 * fT1188;
+fT1190 := fT1138 * fT1189;
+fT1191 := fT933 + fT990;
+fT1192 := fT922 + fT1191;
+fT1193 := fT1190 - fT1192;
+fT1194 := fT1143 * fT1193;
+fT1195 := fT1143 * fT1194;
 fT1196 := F_Max(fUMin, fT1195);
 fT1197 := F_Min(fUMax, fT1196);
-fT1198 := aJ[1, 3] * fT1197;
-fT1199 := aW[3] + fT512;
-fT1200 := fT422 + fT1199;
-fT1201 := fT1198 + fT1200;
-fT1202 := fT1191 + fT1201;
-fT1203 := fT1202 * fT1202;
-fT1204 := 0.020000000000000007 * fT1203;
-fT1205 := aJ[2, 1] * fT1190;
-fT1206 := aJ[1, 1] * fT1197;
-fT1207 := aW[1] + fT517;
-fT1208 := fT432 + fT1207;
-fT1209 := fT1206 + fT1208;
-fT1210 := fT1205 + fT1209;
-fT1211 := fT1210 * fT1210;
-fT1212 := aJ[2, 2] * fT1190;
-fT1213 := aJ[1, 2] * fT1197;
-fT1214 := aW[2] + fT521;
-fT1215 := fT441 + fT1214;
+fT1198 := aJ[2, 3] * fT1197;
+fT1199 := fT1138 * fT1195;
+fT1200 := fT1189 + fT1199;
+fT1201 := fT675 * fT1200;
+fT1202 := -fT1201;
+fT1203 := F_Max(fUMin, fT1202);
+fT1204 := F_Min(fUMax, fT1203);
+fT1205 := aJ[1, 3] * fT1204;
+fT1206 := aW[3] + fT519;
+fT1207 := fT429 + fT1206;
+fT1208 := fT1205 + fT1207;
+fT1209 := fT1198 + fT1208;
+fT1210 := fT1209 * fT1209;
+fT1211 := 0.020000000000000007 * fT1210;
+fT1212 := aJ[2, 1] * fT1197;
+fT1213 := aJ[1, 1] * fT1204;
+fT1214 := aW[1] + fT524;
+fT1215 := fT439 + fT1214;
 fT1216 := fT1213 + fT1215;
 fT1217 := fT1212 + fT1216;
 fT1218 := fT1217 * fT1217;
-fT1219 := fT1211 + fT1218;
-fT1220 := fT1204 + fT1219;
-fT1221 := fT1179 - fT1220;
-IF fT1221 &gt; 0.0 THEN
-    fT1222 := fT1220;
+fT1219 := aJ[2, 2] * fT1197;
+fT1220 := aJ[1, 2] * fT1204;
+fT1221 := aW[2] + fT528;
+fT1222 := fT448 + fT1221;
+fT1223 := fT1220 + fT1222;
+fT1224 := fT1219 + fT1223;
+fT1225 := fT1224 * fT1224;
+fT1226 := fT1218 + fT1225;
+fT1227 := fT1211 + fT1226;
+fT1228 := fT1186 - fT1227;
+IF fT1228 &gt; 0.0 THEN
+    fT1229 := fT1227;
 ELSE
-    fT1222 := fT1179;
+    fT1229 := fT1186;
 END_IF
-fT1223 := fT810 + fT1137;
-fT1224 := fT668 * fT1223;
-fT1225 := fT1131 * fT1224;
-fT1226 := fT1038 + fT1141;
-fT1227 := fT1225 - fT1226;
-fT1228 := fT1136 * fT1227;
-fT1229 := fT1136 * fT1228;
-fT1230 := F_Max(fUMin, fT1229);
-fT1231 := F_Min(fUMax, fT1230);
-fT1232 := aJ[2, 3] * fT1231;
-fT1233 := fT1131 * fT1229;
-fT1234 := fT1224 + fT1233;
-fT1235 := fT668 * fT1234;
-fT1236 := -fT1235;
+fT1230 := fT817 + fT1144;
+fT1231 := fT675 * fT1230;
+fT1232 := fT1138 * fT1231;
+fT1233 := fT1045 + fT1148;
+fT1234 := fT1232 - fT1233;
+fT1235 := fT1143 * fT1234;
+fT1236 := fT1143 * fT1235;
 fT1237 := F_Max(fUMin, fT1236);
 fT1238 := F_Min(fUMax, fT1237);
-fT1239 := aJ[1, 3] * fT1238;
-fT1240 := fT571 + fT1156;
-fT1241 := fT1239 + fT1240;
-fT1242 := fT1232 + fT1241;
-fT1243 := fT1242 * fT1242;
-fT1244 := 0.020000000000000007 * fT1243;
-fT1245 := aJ[2, 1] * fT1231;
-fT1246 := aJ[1, 1] * fT1238;
-fT1247 := fT575 + fT1164;
+fT1239 := aJ[2, 3] * fT1238;
+fT1240 := fT1138 * fT1236;
+fT1241 := fT1231 + fT1240;
+fT1242 := fT675 * fT1241;
+fT1243 := -fT1242;
+fT1244 := F_Max(fUMin, fT1243);
+fT1245 := F_Min(fUMax, fT1244);
+fT1246 := aJ[1, 3] * fT1245;
+fT1247 := fT578 + fT1163;
 fT1248 := fT1246 + fT1247;
-fT1249 := fT1245 + fT1248;
+fT1249 := fT1239 + fT1248;
 fT1250 := fT1249 * fT1249;
-fT1251 := aJ[2, 2] * fT1231;
-fT1252 := aJ[1, 2] * fT1238;
-fT1253 := fT578 + fT1171;
-fT1254 := fT1252 + fT1253;
-fT1255 := fT1251 + fT1254;
-fT1256 := fT1255 * fT1255;
-fT1257 := fT1250 + fT1256;
-fT1258 := fT1244 + fT1257;
-fT1259 := fT1222 - fT1258;
-IF fT1259 &gt; 0.0 THEN
-    fT1260 := fT1258;
+fT1251 := 0.020000000000000007 * fT1250;
+fT1252 := aJ[2, 1] * fT1238;
+fT1253 := aJ[1, 1] * fT1245;
+fT1254 := fT582 + fT1171;
+fT1255 := fT1253 + fT1254;
+fT1256 := fT1252 + fT1255;
+fT1257 := fT1256 * fT1256;
+fT1258 := aJ[2, 2] * fT1238;
+fT1259 := aJ[1, 2] * fT1245;
+fT1260 := fT585 + fT1178;
+fT1261 := fT1259 + fT1260;
+fT1262 := fT1258 + fT1261;
+fT1263 := fT1262 * fT1262;
+fT1264 := fT1257 + fT1263;
+fT1265 := fT1251 + fT1264;
+fT1266 := fT1229 - fT1265;
+IF fT1266 &gt; 0.0 THEN
+    fT1267 := fT1265;
 ELSE
-    fT1260 := fT1222;
+    fT1267 := fT1229;
 END_IF
-fT1261 := fT810 + fT1180;
-fT1262 := fT668 * fT1261;
-fT1263 := fT1131 * fT1262;
-fT1264 := fT1038 + fT1184;
-fT1265 := fT1263 - fT1264;
-fT1266 := fT1136 * fT1265;
-fT1267 := fT1136 * fT1266;
-fT1268 := F_Max(fUMin, fT1267);
-fT1269 := F_Min(fUMax, fT1268);
-fT1270 := aJ[2, 3] * fT1269;
-fT1271 := fT1131 * fT1267;
-fT1272 := fT1262 + fT1271;
-fT1273 := fT668 * fT1272;
-fT1274 := -fT1273;
+fT1268 := fT817 + fT1187;
+fT1269 := fT675 * fT1268;
+fT1270 := fT1138 * fT1269;
+fT1271 := fT1045 + fT1191;
+fT1272 := fT1270 - fT1271;
+fT1273 := fT1143 * fT1272;
+fT1274 := fT1143 * fT1273;
 fT1275 := F_Max(fUMin, fT1274);
 fT1276 := F_Min(fUMax, fT1275);
-fT1277 := aJ[1, 3] * fT1276;
-fT1278 := fT571 + fT1199;
-fT1279 := fT1277 + fT1278;
-fT1280 := fT1270 + fT1279;
-fT1281 := fT1280 * fT1280;
-fT1282 := 0.020000000000000007 * fT1281;
-fT1283 := aJ[2, 1] * fT1269;
-fT1284 := aJ[1, 1] * fT1276;
-fT1285 := fT575 + fT1207;
+fT1277 := aJ[2, 3] * fT1276;
+fT1278 := fT1138 * fT1274;
+fT1279 := fT1269 + fT1278;
+fT1280 := fT675 * fT1279;
+fT1281 := -fT1280;
+fT1282 := F_Max(fUMin, fT1281);
+fT1283 := F_Min(fUMax, fT1282);
+fT1284 := aJ[1, 3] * fT1283;
+fT1285 := fT578 + fT1206;
 fT1286 := fT1284 + fT1285;
-fT1287 := fT1283 + fT1286;
+fT1287 := fT1277 + fT1286;
 fT1288 := fT1287 * fT1287;
-fT1289 := aJ[2, 2] * fT1269;
-fT1290 := aJ[1, 2] * fT1276;
-fT1291 := fT578 + fT1214;
-fT1292 := fT1290 + fT1291;
-fT1293 := fT1289 + fT1292;
-fT1294 := fT1293 * fT1293;
-fT1295 := fT1288 + fT1294;
-fT1296 := fT1282 + fT1295;
-fT1297 := fT1260 - fT1296;
-IF fT1297 &gt; 0.0 THEN
-    fT1298 := fT1296;
+fT1289 := 0.020000000000000007 * fT1288;
+fT1290 := aJ[2, 1] * fT1276;
+fT1291 := aJ[1, 1] * fT1283;
+fT1292 := fT582 + fT1214;
+fT1293 := fT1291 + fT1292;
+fT1294 := fT1290 + fT1293;
+fT1295 := fT1294 * fT1294;
+fT1296 := aJ[2, 2] * fT1276;
+fT1297 := aJ[1, 2] * fT1283;
+fT1298 := fT585 + fT1221;
+fT1299 := fT1297 + fT1298;
+fT1300 := fT1296 + fT1299;
+fT1301 := fT1300 * fT1300;
+fT1302 := fT1295 + fT1301;
+fT1303 := fT1289 + fT1302;
+fT1304 := fT1267 - fT1303;
+IF fT1304 &gt; 0.0 THEN
+    fT1305 := fT1303;
 ELSE
-    fT1298 := fT1260;
+    fT1305 := fT1267;
 END_IF
-fT1299 := aJ[3, 3] * 0.020000000000000007;
-fT1300 := aJ[3, 3] * fT1299;
-fT1301 := fT65 + fT72;
-fT1302 := fT1300 + fT1301;
-fT1303 := F_Max(1.0E-30, fT1302);
-fT1304 := SQRT(fT1303);
-IF fT1304 &lt;&gt; 0.0 THEN
-    fT1305 := 1.0 / fT1304;
-ELSE
-    fT1305 := 0.0; (* never runs: fT1304 &gt;= 1.0E-15 &gt; 0 on every input *)
-END_IF
-fT1306 := aJ[4, 3] * fT1299;
-fT1307 := aJ[3, 1] * aJ[4, 1];
-fT1308 := aJ[3, 2] * aJ[4, 2];
+fT1306 := aJ[3, 3] * 0.020000000000000007;
+fT1307 := aJ[3, 3] * fT1306;
+fT1308 := fT81 + fT88;
 fT1309 := fT1307 + fT1308;
-fT1310 := fT1306 + fT1309;
-fT1311 := fUMin * fT1310;
-fT1312 := aW[3] * fT1299;
-fT1313 := aJ[3, 1] * aW[1];
-fT1314 := aJ[3, 2] * aW[2];
-fT1315 := fT1313 + fT1314;
-fT1316 := fT1312 + fT1315;
-fT1317 := fT1316 + fT680;
-fT1318 := fT921 + fT1317;
-fT1319 := fT1311 + fT1318;
-fT1320 := fT1319 * fT1305;
-fT1321 := fT1305 * fT1320;
-fT1322 := -fT1321;
-fT1323 := F_Max(fUMin, fT1322);
-fT1324 := F_Min(fUMax, fT1323);
-fT1325 := aJ[3, 3] * fT1324;
-fT1326 := fT422 + fT427;
-fT1327 := fT1325 + fT1326;
-fT1328 := fT1327 * fT1327;
-fT1329 := 0.020000000000000007 * fT1328;
-fT1330 := aJ[3, 1] * fT1324;
-fT1331 := fT432 + fT437;
-fT1332 := fT1330 + fT1331;
-fT1333 := fT1332 * fT1332;
-fT1334 := aJ[3, 2] * fT1324;
-fT1335 := fT441 + fT446;
-fT1336 := fT1334 + fT1335;
-fT1337 := fT1336 * fT1336;
-fT1338 := fT1333 + fT1337;
-fT1339 := fT1329 + fT1338;
-fT1340 := fT1298 - fT1339;
-IF fT1340 &gt; 0.0 THEN
-    fT1341 := fT1339;
+fT1310 := F_Max(1.0E-30, fT1309);
+fT1311 := SQRT(fT1310);
+IF fT1311 &lt;&gt; 0.0 THEN
+    fT1312 := 1.0 / fT1311;
 ELSE
-    fT1341 := fT1298;
+    fT1312 := 0.0; (* never runs: fT1311 &gt;= 1.0E-15 &gt; 0 on every input *)
 END_IF
-fT1342 := fT1316 + fT755;
-fT1343 := fT921 + fT1342;
-fT1344 := fT1311 + fT1343;
-fT1345 := fT1305 * fT1344;
-fT1346 := fT1305 * fT1345;
-fT1347 := -fT1346;
-fT1348 := F_Max(fUMin, fT1347);
-fT1349 := F_Min(fUMax, fT1348);
-fT1350 := aJ[3, 3] * fT1349;
-fT1351 := fT422 + fT454;
-fT1352 := fT1350 + fT1351;
-fT1353 := fT1352 * fT1352;
-fT1354 := 0.020000000000000007 * fT1353;
-fT1355 := aJ[3, 1] * fT1349;
-fT1356 := fT432 + fT461;
-fT1357 := fT1355 + fT1356;
-fT1358 := fT1357 * fT1357;
-fT1359 := aJ[3, 2] * fT1349;
-fT1360 := fT441 + fT467;
-fT1361 := fT1359 + fT1360;
-fT1362 := fT1361 * fT1361;
-fT1363 := fT1358 + fT1362;
-fT1364 := fT1354 + fT1363;
-fT1365 := fT1341 - fT1364;
-IF fT1365 &gt; 0.0 THEN
-    fT1366 := fT1364;
+fT1313 := aJ[4, 3] * fT1306;
+fT1314 := aJ[3, 1] * aJ[4, 1];
+fT1315 := aJ[3, 2] * aJ[4, 2];
+fT1316 := fT1314 + fT1315;
+fT1317 := fT1313 + fT1316;
+fT1318 := fUMin * fT1317;
+fT1319 := aW[3] * fT1306;
+fT1320 := aJ[3, 1] * aW[1];
+fT1321 := aJ[3, 2] * aW[2];
+fT1322 := fT1320 + fT1321;
+fT1323 := fT1319 + fT1322;
+fT1324 := fT1323 + fT687;
+fT1325 := fT928 + fT1324;
+fT1326 := fT1318 + fT1325;
+fT1327 := fT1326 * fT1312;
+fT1328 := fT1312 * fT1327;
+fT1329 := -fT1328;
+fT1330 := F_Max(fUMin, fT1329);
+fT1331 := F_Min(fUMax, fT1330);
+fT1332 := aJ[3, 3] * fT1331;
+fT1333 := fT429 + fT434;
+fT1334 := fT1332 + fT1333;
+fT1335 := fT1334 * fT1334;
+fT1336 := 0.020000000000000007 * fT1335;
+fT1337 := aJ[3, 1] * fT1331;
+fT1338 := fT439 + fT444;
+fT1339 := fT1337 + fT1338;
+fT1340 := fT1339 * fT1339;
+fT1341 := aJ[3, 2] * fT1331;
+fT1342 := fT448 + fT453;
+fT1343 := fT1341 + fT1342;
+fT1344 := fT1343 * fT1343;
+fT1345 := fT1340 + fT1344;
+fT1346 := fT1336 + fT1345;
+fT1347 := fT1305 - fT1346;
+IF fT1347 &gt; 0.0 THEN
+    fT1348 := fT1346;
 ELSE
-    fT1366 := fT1341;
+    fT1348 := fT1305;
 END_IF
-fT1367 := fT983 + fT1317;
-fT1368 := fT1311 + fT1367;
-fT1369 := fT1305 * fT1368;
-fT1370 := fT1305 * fT1369;
-fT1371 := -fT1370;
-fT1372 := F_Max(fUMin, fT1371);
-fT1373 := F_Min(fUMax, fT1372);
-fT1374 := aJ[3, 3] * fT1373;
-fT1375 := fT422 + fT476;
-fT1376 := fT1374 + fT1375;
-fT1377 := fT1376 * fT1376;
-fT1378 := 0.020000000000000007 * fT1377;
-fT1379 := aJ[3, 1] * fT1373;
-fT1380 := fT432 + fT482;
-fT1381 := fT1379 + fT1380;
-fT1382 := fT1381 * fT1381;
-fT1383 := aJ[3, 2] * fT1373;
-fT1384 := fT441 + fT487;
-fT1385 := fT1383 + fT1384;
-fT1386 := fT1385 * fT1385;
-fT1387 := fT1382 + fT1386;
-fT1388 := fT1378 + fT1387;
-fT1389 := fT1366 - fT1388;
-IF fT1389 &gt; 0.0 THEN
-    fT1390 := fT1388;
+fT1349 := fT1323 + fT762;
+fT1350 := fT928 + fT1349;
+fT1351 := fT1318 + fT1350;
+fT1352 := fT1312 * fT1351;
+fT1353 := fT1312 * fT1352;
+fT1354 := -fT1353;
+fT1355 := F_Max(fUMin, fT1354);
+fT1356 := F_Min(fUMax, fT1355);
+fT1357 := aJ[3, 3] * fT1356;
+fT1358 := fT429 + fT461;
+fT1359 := fT1357 + fT1358;
+fT1360 := fT1359 * fT1359;
+fT1361 := 0.020000000000000007 * fT1360;
+fT1362 := aJ[3, 1] * fT1356;
+fT1363 := fT439 + fT468;
+fT1364 := fT1362 + fT1363;
+fT1365 := fT1364 * fT1364;
+fT1366 := aJ[3, 2] * fT1356;
+fT1367 := fT448 + fT474;
+fT1368 := fT1366 + fT1367;
+fT1369 := fT1368 * fT1368;
+fT1370 := fT1365 + fT1369;
+fT1371 := fT1361 + fT1370;
+fT1372 := fT1348 - fT1371;
+IF fT1372 &gt; 0.0 THEN
+    fT1373 := fT1371;
 ELSE
-    fT1390 := fT1366;
+    fT1373 := fT1348;
 END_IF
-fT1391 := fT983 + fT1342;
-fT1392 := fT1311 + fT1391;
-fT1393 := fT1305 * fT1392;
-fT1394 := fT1305 * fT1393;
-fT1395 := -fT1394;
-fT1396 := F_Max(fUMin, fT1395);
-fT1397 := F_Min(fUMax, fT1396);
-fT1398 := aJ[3, 3] * fT1397;
-fT1399 := fT422 + fT495;
-fT1400 := fT1398 + fT1399;
-fT1401 := fT1400 * fT1400;
-fT1402 := 0.020000000000000007 * fT1401;
-fT1403 := aJ[3, 1] * fT1397;
-fT1404 := fT432 + fT500;
-fT1405 := fT1403 + fT1404;
-fT1406 := fT1405 * fT1405;
-fT1407 := aJ[3, 2] * fT1397;
-fT1408 := fT441 + fT504;
-fT1409 := fT1407 + fT1408;
-fT1410 := fT1409 * fT1409;
-fT1411 := fT1406 + fT1410;
-fT1412 := fT1402 + fT1411;
-fT1413 := fT1390 - fT1412;
-IF fT1413 &gt; 0.0 THEN
-    fT1414 := fT1412;
+fT1374 := fT990 + fT1324;
+fT1375 := fT1318 + fT1374;
+fT1376 := fT1312 * fT1375;
+fT1377 := fT1312 * fT1376;
+fT1378 := -fT1377;
+fT1379 := F_Max(fUMin, fT1378);
+fT1380 := F_Min(fUMax, fT1379);
+fT1381 := aJ[3, 3] * fT1380;
+fT1382 := fT429 + fT483;
+fT1383 := fT1381 + fT1382;
+fT1384 := fT1383 * fT1383;
+fT1385 := 0.020000000000000007 * fT1384;
+fT1386 := aJ[3, 1] * fT1380;
+fT1387 := fT439 + fT489;
+fT1388 := fT1386 + fT1387;
+fT1389 := fT1388 * fT1388;
+fT1390 := aJ[3, 2] * fT1380;
+fT1391 := fT448 + fT494;
+fT1392 := fT1390 + fT1391;
+fT1393 := fT1392 * fT1392;
+fT1394 := fT1389 + fT1393;
+fT1395 := fT1385 + fT1394;
+fT1396 := fT1373 - fT1395;
+IF fT1396 &gt; 0.0 THEN
+    fT1397 := fT1395;
 ELSE
-    fT1414 := fT1390;
+    fT1397 := fT1373;
 END_IF
-fT1415 := fUMax * fT1310;
-fT1416 := fT1318 + fT1415;
-fT1417 := fT1305 * fT1416;
-fT1418 := fT1305 * fT1417;
-fT1419 := -fT1418;
-fT1420 := F_Max(fUMin, fT1419);
-fT1421 := F_Min(fUMax, fT1420);
-fT1422 := aJ[3, 3] * fT1421;
-fT1423 := fT427 + fT571;
-fT1424 := fT1422 + fT1423;
-fT1425 := fT1424 * fT1424;
-fT1426 := 0.020000000000000007 * fT1425;
-fT1427 := aJ[3, 1] * fT1421;
-fT1428 := fT437 + fT575;
-fT1429 := fT1427 + fT1428;
-fT1430 := fT1429 * fT1429;
-fT1431 := aJ[3, 2] * fT1421;
-fT1432 := fT446 + fT578;
-fT1433 := fT1431 + fT1432;
-fT1434 := fT1433 * fT1433;
-fT1435 := fT1430 + fT1434;
-fT1436 := fT1426 + fT1435;
-fT1437 := fT1414 - fT1436;
-IF fT1437 &gt; 0.0 THEN
-    fT1438 := fT1436;
+fT1398 := fT990 + fT1349;
+fT1399 := fT1318 + fT1398;
+fT1400 := fT1312 * fT1399;
+fT1401 := fT1312 * fT1400;
+fT1402 := -fT1401;
+fT1403 := F_Max(fUMin, fT1402);
+fT1404 := F_Min(fUMax, fT1403);
+fT1405 := aJ[3, 3] * fT1404;
+fT1406 := fT429 + fT502;
+fT1407 := fT1405 + fT1406;
+fT1408 := fT1407 * fT1407;
+fT1409 := 0.020000000000000007 * fT1408;
+fT1410 := aJ[3, 1] * fT1404;
+fT1411 := fT439 + fT507;
+fT1412 := fT1410 + fT1411;
+fT1413 := fT1412 * fT1412;
+fT1414 := aJ[3, 2] * fT1404;
+fT1415 := fT448 + fT511;
+fT1416 := fT1414 + fT1415;
+fT1417 := fT1416 * fT1416;
+fT1418 := fT1413 + fT1417;
+fT1419 := fT1409 + fT1418;
+fT1420 := fT1397 - fT1419;
+IF fT1420 &gt; 0.0 THEN
+    fT1421 := fT1419;
 ELSE
-    fT1438 := fT1414;
+    fT1421 := fT1397;
 END_IF
-fT1439 := fT1343 + fT1415;
-fT1440 := fT1305 * fT1439;
-fT1441 := fT1305 * fT1440;
-fT1442 := -fT1441;
-fT1443 := F_Max(fUMin, fT1442);
-fT1444 := F_Min(fUMax, fT1443);
-fT1445 := aJ[3, 3] * fT1444;
-fT1446 := fT454 + fT571;
-fT1447 := fT1445 + fT1446;
-fT1448 := fT1447 * fT1447;
-fT1449 := 0.020000000000000007 * fT1448;
-fT1450 := aJ[3, 1] * fT1444;
-fT1451 := fT461 + fT575;
-fT1452 := fT1450 + fT1451;
-fT1453 := fT1452 * fT1452;
-fT1454 := aJ[3, 2] * fT1444;
-fT1455 := fT467 + fT578;
-fT1456 := fT1454 + fT1455;
-fT1457 := fT1456 * fT1456;
-fT1458 := fT1453 + fT1457;
-fT1459 := fT1449 + fT1458;
-fT1460 := fT1438 - fT1459;
-IF fT1460 &gt; 0.0 THEN
-    fT1461 := fT1459;
+fT1422 := fUMax * fT1317;
+fT1423 := fT1325 + fT1422;
+fT1424 := fT1312 * fT1423;
+fT1425 := fT1312 * fT1424;
+fT1426 := -fT1425;
+fT1427 := F_Max(fUMin, fT1426);
+fT1428 := F_Min(fUMax, fT1427);
+fT1429 := aJ[3, 3] * fT1428;
+fT1430 := fT434 + fT578;
+fT1431 := fT1429 + fT1430;
+fT1432 := fT1431 * fT1431;
+fT1433 := 0.020000000000000007 * fT1432;
+fT1434 := aJ[3, 1] * fT1428;
+fT1435 := fT444 + fT582;
+fT1436 := fT1434 + fT1435;
+fT1437 := fT1436 * fT1436;
+fT1438 := aJ[3, 2] * fT1428;
+fT1439 := fT453 + fT585;
+fT1440 := fT1438 + fT1439;
+fT1441 := fT1440 * fT1440;
+fT1442 := fT1437 + fT1441;
+fT1443 := fT1433 + fT1442;
+fT1444 := fT1421 - fT1443;
+IF fT1444 &gt; 0.0 THEN
+    fT1445 := fT1443;
 ELSE
-    fT1461 := fT1438;
+    fT1445 := fT1421;
 END_IF
-fT1462 := fT1367 + fT1415;
-fT1463 := fT1305 * fT1462;
-fT1464 := fT1305 * fT1463;
-fT1465 := -fT1464;
-fT1466 := F_Max(fUMin, fT1465);
-fT1467 := F_Min(fUMax, fT1466);
-fT1468 := aJ[3, 3] * fT1467;
-fT1469 := fT476 + fT571;
-fT1470 := fT1468 + fT1469;
-fT1471 := fT1470 * fT1470;
-fT1472 := 0.020000000000000007 * fT1471;
-fT1473 := aJ[3, 1] * fT1467;
-fT1474 := fT482 + fT575;
-fT1475 := fT1473 + fT1474;
-fT1476 := fT1475 * fT1475;
-fT1477 := aJ[3, 2] * fT1467;
-fT1478 := fT487 + fT578;
-fT1479 := fT1477 + fT1478;
-fT1480 := fT1479 * fT1479;
-fT1481 := fT1476 + fT1480;
-fT1482 := fT1472 + fT1481;
-fT1483 := fT1461 - fT1482;
-IF fT1483 &gt; 0.0 THEN
-    fT1484 := fT1482;
+fT1446 := fT1350 + fT1422;
+fT1447 := fT1312 * fT1446;
+fT1448 := fT1312 * fT1447;
+fT1449 := -fT1448;
+fT1450 := F_Max(fUMin, fT1449);
+fT1451 := F_Min(fUMax, fT1450);
+fT1452 := aJ[3, 3] * fT1451;
+fT1453 := fT461 + fT578;
+fT1454 := fT1452 + fT1453;
+fT1455 := fT1454 * fT1454;
+fT1456 := 0.020000000000000007 * fT1455;
+fT1457 := aJ[3, 1] * fT1451;
+fT1458 := fT468 + fT582;
+fT1459 := fT1457 + fT1458;
+fT1460 := fT1459 * fT1459;
+fT1461 := aJ[3, 2] * fT1451;
+fT1462 := fT474 + fT585;
+fT1463 := fT1461 + fT1462;
+fT1464 := fT1463 * fT1463;
+fT1465 := fT1460 + fT1464;
+fT1466 := fT1456 + fT1465;
+fT1467 := fT1445 - fT1466;
+IF fT1467 &gt; 0.0 THEN
+    fT1468 := fT1466;
 ELSE
-    fT1484 := fT1461;
+    fT1468 := fT1445;
 END_IF
-fT1485 := fT1391 + fT1415;
-fT1486 := fT1305 * fT1485;
-fT1487 := fT1305 * fT1486;
-fT1488 := -fT1487;
-fT1489 := F_Max(fUMin, fT1488);
-fT1490 := F_Min(fUMax, fT1489);
-fT1491 := aJ[3, 3] * fT1490;
-fT1492 := fT495 + fT571;
-fT1493 := fT1491 + fT1492;
-fT1494 := fT1493 * fT1493;
-fT1495 := 0.020000000000000007 * fT1494;
-fT1496 := aJ[3, 1] * fT1490;
-fT1497 := fT500 + fT575;
-fT1498 := fT1496 + fT1497;
-fT1499 := fT1498 * fT1498;
-fT1500 := aJ[3, 2] * fT1490;
-fT1501 := fT504 + fT578;
-fT1502 := fT1500 + fT1501;
-fT1503 := fT1502 * fT1502;
-fT1504 := fT1499 + fT1503;
-fT1505 := fT1495 + fT1504;
-fT1506 := fT1484 - fT1505;
-IF fT1506 &gt; 0.0 THEN
-    fT1507 := fT1505;
+fT1469 := fT1374 + fT1422;
+fT1470 := fT1312 * fT1469;
+fT1471 := fT1312 * fT1470;
+fT1472 := -fT1471;
+fT1473 := F_Max(fUMin, fT1472);
+fT1474 := F_Min(fUMax, fT1473);
+fT1475 := aJ[3, 3] * fT1474;
+fT1476 := fT483 + fT578;
+fT1477 := fT1475 + fT1476;
+fT1478 := fT1477 * fT1477;
+fT1479 := 0.020000000000000007 * fT1478;
+fT1480 := aJ[3, 1] * fT1474;
+fT1481 := fT489 + fT582;
+fT1482 := fT1480 + fT1481;
+fT1483 := fT1482 * fT1482;
+fT1484 := aJ[3, 2] * fT1474;
+fT1485 := fT494 + fT585;
+fT1486 := fT1484 + fT1485;
+fT1487 := fT1486 * fT1486;
+fT1488 := fT1483 + fT1487;
+fT1489 := fT1479 + fT1488;
+fT1490 := fT1468 - fT1489;
+IF fT1490 &gt; 0.0 THEN
+    fT1491 := fT1489;
 ELSE
-    fT1507 := fT1484;
+    fT1491 := fT1468;
 END_IF
-fT1508 := fT679 * fT668;
-fT1509 := fT1508 * fT1508;
-fT1510 := fT1302 - fT1509;
-fT1511 := F_Max(1.0E-30, fT1510);
-fT1512 := SQRT(fT1511);
-IF fT1512 &lt;&gt; 0.0 THEN
-    fT1513 := 1.0 / fT1512;
+fT1492 := fT1398 + fT1422;
+fT1493 := fT1312 * fT1492;
+fT1494 := fT1312 * fT1493;
+fT1495 := -fT1494;
+fT1496 := F_Max(fUMin, fT1495);
+fT1497 := F_Min(fUMax, fT1496);
+fT1498 := aJ[3, 3] * fT1497;
+fT1499 := fT502 + fT578;
+fT1500 := fT1498 + fT1499;
+fT1501 := fT1500 * fT1500;
+fT1502 := 0.020000000000000007 * fT1501;
+fT1503 := aJ[3, 1] * fT1497;
+fT1504 := fT507 + fT582;
+fT1505 := fT1503 + fT1504;
+fT1506 := fT1505 * fT1505;
+fT1507 := aJ[3, 2] * fT1497;
+fT1508 := fT511 + fT585;
+fT1509 := fT1507 + fT1508;
+fT1510 := fT1509 * fT1509;
+fT1511 := fT1506 + fT1510;
+fT1512 := fT1502 + fT1511;
+fT1513 := fT1491 - fT1512;
+IF fT1513 &gt; 0.0 THEN
+    fT1514 := fT1512;
 ELSE
-    fT1513 := 0.0; (* never runs: fT1512 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT1514 := fT1491;
 END_IF
-fT1514 := fT674 + fT692;
-fT1515 := fT668 * fT1514;
-fT1516 := fT1508 * fT1515;
-fT1517 := fT1316 + fT921;
-fT1518 := fT1311 + fT1517;
-fT1519 := fT1516 - fT1518;
-fT1520 := fT1519 * fT1513;
-fT1521 := fT1513 * fT1520;
-fT1522 := F_Max(fUMin, fT1521);
-fT1523 := F_Min(fUMax, fT1522);
-fT1524 := aJ[3, 3] * fT1523;
-fT1525 := fT1508 * fT1521;
-fT1526 := fT1515 + fT1525;
-fT1527 := fT668 * fT1526;
-fT1528 := -fT1527;
+fT1515 := fT686 * fT675;
+fT1516 := fT1515 * fT1515;
+fT1517 := fT1309 - fT1516;
+fT1518 := F_Max(1.0E-30, fT1517);
+fT1519 := SQRT(fT1518);
+IF fT1519 &lt;&gt; 0.0 THEN
+    fT1520 := 1.0 / fT1519;
+ELSE
+    fT1520 := 0.0; (* never runs: fT1519 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1521 := fT681 + fT699;
+fT1522 := fT675 * fT1521;
+fT1523 := fT1515 * fT1522;
+fT1524 := fT1323 + fT928;
+fT1525 := fT1318 + fT1524;
+fT1526 := fT1523 - fT1525;
+fT1527 := fT1526 * fT1520;
+fT1528 := fT1520 * fT1527;
 fT1529 := F_Max(fUMin, fT1528);
 fT1530 := F_Min(fUMax, fT1529);
-fT1531 := aJ[1, 3] * fT1530;
-fT1532 := fT422 + fT701;
-fT1533 := fT1531 + fT1532;
-fT1534 := fT1524 + fT1533;
-fT1535 := fT1534 * fT1534;
-fT1536 := 0.020000000000000007 * fT1535;
-fT1537 := aJ[3, 1] * fT1523;
-fT1538 := aJ[1, 1] * fT1530;
-fT1539 := fT432 + fT708;
+fT1531 := aJ[3, 3] * fT1530;
+fT1532 := fT1515 * fT1528;
+fT1533 := fT1522 + fT1532;
+fT1534 := fT675 * fT1533;
+fT1535 := -fT1534;
+fT1536 := F_Max(fUMin, fT1535);
+fT1537 := F_Min(fUMax, fT1536);
+fT1538 := aJ[1, 3] * fT1537;
+fT1539 := fT429 + fT708;
 fT1540 := fT1538 + fT1539;
-fT1541 := fT1537 + fT1540;
+fT1541 := fT1531 + fT1540;
 fT1542 := fT1541 * fT1541;
-fT1543 := aJ[3, 2] * fT1523;
-fT1544 := aJ[1, 2] * fT1530;
-fT1545 := fT441 + fT714;
-fT1546 := fT1544 + fT1545;
-fT1547 := fT1543 + fT1546;
-fT1548 := fT1547 * fT1547;
-fT1549 := fT1542 + fT1548;
-fT1550 := fT1536 + fT1549;
-fT1551 := fT1507 - fT1550;
-IF fT1551 &gt; 0.0 THEN
-    fT1552 := fT1550;
+fT1543 := 0.020000000000000007 * fT1542;
+fT1544 := aJ[3, 1] * fT1530;
+fT1545 := aJ[1, 1] * fT1537;
+fT1546 := fT439 + fT715;
+fT1547 := fT1545 + fT1546;
+fT1548 := fT1544 + fT1547;
+fT1549 := fT1548 * fT1548;
+fT1550 := aJ[3, 2] * fT1530;
+fT1551 := aJ[1, 2] * fT1537;
+fT1552 := fT448 + fT721;
+fT1553 := fT1551 + fT1552;
+fT1554 := fT1550 + fT1553;
+fT1555 := fT1554 * fT1554;
+fT1556 := fT1549 + fT1555;
+fT1557 := fT1543 + fT1556;
+fT1558 := fT1514 - fT1557;
+IF fT1558 &gt; 0.0 THEN
+    fT1559 := fT1557;
 ELSE
-    fT1552 := fT1507;
+    fT1559 := fT1514;
 END_IF
-fT1553 := fT674 + fT724;
-fT1554 := fT668 * fT1553;
-fT1555 := fT1508 * fT1554;
-fT1556 := fT1316 + fT983;
-fT1557 := fT1311 + fT1556;
-fT1558 := fT1555 - fT1557;
-fT1559 := fT1513 * fT1558;
-fT1560 := fT1513 * fT1559;
-fT1561 := F_Max(fUMin, fT1560);
-fT1562 := F_Min(fUMax, fT1561);
-fT1563 := aJ[3, 3] * fT1562;
-fT1564 := fT1508 * fT1560;
-fT1565 := fT1554 + fT1564;
-fT1566 := fT668 * fT1565;
-fT1567 := -fT1566;
+fT1560 := fT681 + fT731;
+fT1561 := fT675 * fT1560;
+fT1562 := fT1515 * fT1561;
+fT1563 := fT1323 + fT990;
+fT1564 := fT1318 + fT1563;
+fT1565 := fT1562 - fT1564;
+fT1566 := fT1520 * fT1565;
+fT1567 := fT1520 * fT1566;
 fT1568 := F_Max(fUMin, fT1567);
 fT1569 := F_Min(fUMax, fT1568);
-fT1570 := aJ[1, 3] * fT1569;
-fT1571 := fT422 + fT733;
-fT1572 := fT1570 + fT1571;
-fT1573 := fT1563 + fT1572;
-fT1574 := fT1573 * fT1573;
-fT1575 := 0.020000000000000007 * fT1574;
-fT1576 := aJ[3, 1] * fT1562;
-fT1577 := aJ[1, 1] * fT1569;
-fT1578 := fT432 + fT740;
+fT1570 := aJ[3, 3] * fT1569;
+fT1571 := fT1515 * fT1567;
+fT1572 := fT1561 + fT1571;
+fT1573 := fT675 * fT1572;
+fT1574 := -fT1573;
+fT1575 := F_Max(fUMin, fT1574);
+fT1576 := F_Min(fUMax, fT1575);
+fT1577 := aJ[1, 3] * fT1576;
+fT1578 := fT429 + fT740;
 fT1579 := fT1577 + fT1578;
-fT1580 := fT1576 + fT1579;
+fT1580 := fT1570 + fT1579;
 fT1581 := fT1580 * fT1580;
-fT1582 := aJ[3, 2] * fT1562;
-fT1583 := aJ[1, 2] * fT1569;
-fT1584 := fT441 + fT746;
-fT1585 := fT1583 + fT1584;
-fT1586 := fT1582 + fT1585;
-fT1587 := fT1586 * fT1586;
-fT1588 := fT1581 + fT1587;
-fT1589 := fT1575 + fT1588;
-fT1590 := fT1552 - fT1589;
-IF fT1590 &gt; 0.0 THEN
-    fT1591 := fT1589;
+fT1582 := 0.020000000000000007 * fT1581;
+fT1583 := aJ[3, 1] * fT1569;
+fT1584 := aJ[1, 1] * fT1576;
+fT1585 := fT439 + fT747;
+fT1586 := fT1584 + fT1585;
+fT1587 := fT1583 + fT1586;
+fT1588 := fT1587 * fT1587;
+fT1589 := aJ[3, 2] * fT1569;
+fT1590 := aJ[1, 2] * fT1576;
+fT1591 := fT448 + fT753;
+fT1592 := fT1590 + fT1591;
+fT1593 := fT1589 + fT1592;
+fT1594 := fT1593 * fT1593;
+fT1595 := fT1588 + fT1594;
+fT1596 := fT1582 + fT1595;
+fT1597 := fT1559 - fT1596;
+IF fT1597 &gt; 0.0 THEN
+    fT1598 := fT1596;
 ELSE
-    fT1591 := fT1552;
+    fT1598 := fT1559;
 END_IF
-fT1592 := fT692 + fT810;
-fT1593 := fT668 * fT1592;
-fT1594 := fT1508 * fT1593;
-fT1595 := fT1415 + fT1517;
-fT1596 := fT1594 - fT1595;
-fT1597 := fT1513 * fT1596;
-fT1598 := fT1513 * fT1597;
-fT1599 := F_Max(fUMin, fT1598);
-fT1600 := F_Min(fUMax, fT1599);
-fT1601 := aJ[3, 3] * fT1600;
-fT1602 := fT1508 * fT1598;
-fT1603 := fT1593 + fT1602;
-fT1604 := fT668 * fT1603;
-fT1605 := -fT1604;
+fT1599 := fT699 + fT817;
+fT1600 := fT675 * fT1599;
+fT1601 := fT1515 * fT1600;
+fT1602 := fT1422 + fT1524;
+fT1603 := fT1601 - fT1602;
+fT1604 := fT1520 * fT1603;
+fT1605 := fT1520 * fT1604;
 fT1606 := F_Max(fUMin, fT1605);
 fT1607 := F_Min(fUMax, fT1606);
-fT1608 := aJ[1, 3] * fT1607;
-fT1609 := fT571 + fT701;
-fT1610 := fT1608 + fT1609;
-fT1611 := fT1601 + fT1610;
-fT1612 := fT1611 * fT1611;
-fT1613 := 0.020000000000000007 * fT1612;
-fT1614 := aJ[3, 1] * fT1600;
-fT1615 := aJ[1, 1] * fT1607;
-fT1616 := fT575 + fT708;
+fT1608 := aJ[3, 3] * fT1607;
+fT1609 := fT1515 * fT1605;
+fT1610 := fT1600 + fT1609;
+fT1611 := fT675 * fT1610;
+fT1612 := -fT1611;
+fT1613 := F_Max(fUMin, fT1612);
+fT1614 := F_Min(fUMax, fT1613);
+fT1615 := aJ[1, 3] * fT1614;
+fT1616 := fT578 + fT708;
 fT1617 := fT1615 + fT1616;
-fT1618 := fT1614 + fT1617;
+fT1618 := fT1608 + fT1617;
 fT1619 := fT1618 * fT1618;
-fT1620 := aJ[3, 2] * fT1600;
-fT1621 := aJ[1, 2] * fT1607;
-fT1622 := fT578 + fT714;
-fT1623 := fT1621 + fT1622;
-fT1624 := fT1620 + fT1623;
-fT1625 := fT1624 * fT1624;
-fT1626 := fT1619 + fT1625;
-fT1627 := fT1613 + fT1626;
-fT1628 := fT1591 - fT1627;
-IF fT1628 &gt; 0.0 THEN
-    fT1629 := fT1627;
+fT1620 := 0.020000000000000007 * fT1619;
+fT1621 := aJ[3, 1] * fT1607;
+fT1622 := aJ[1, 1] * fT1614;
+fT1623 := fT582 + fT715;
+fT1624 := fT1622 + fT1623;
+fT1625 := fT1621 + fT1624;
+fT1626 := fT1625 * fT1625;
+fT1627 := aJ[3, 2] * fT1607;
+fT1628 := aJ[1, 2] * fT1614;
+fT1629 := fT585 + fT721;
+fT1630 := fT1628 + fT1629;
+fT1631 := fT1627 + fT1630;
+fT1632 := fT1631 * fT1631;
+fT1633 := fT1626 + fT1632;
+fT1634 := fT1620 + fT1633;
+fT1635 := fT1598 - fT1634;
+IF fT1635 &gt; 0.0 THEN
+    fT1636 := fT1634;
 ELSE
-    fT1629 := fT1591;
+    fT1636 := fT1598;
 END_IF
-fT1630 := fT724 + fT810;
-fT1631 := fT668 * fT1630;
-fT1632 := fT1508 * fT1631;
-fT1633 := fT1415 + fT1556;
-fT1634 := fT1632 - fT1633;
-fT1635 := fT1513 * fT1634;
-fT1636 := fT1513 * fT1635;
-fT1637 := F_Max(fUMin, fT1636);
-fT1638 := F_Min(fUMax, fT1637);
-fT1639 := aJ[3, 3] * fT1638;
-fT1640 := fT1508 * fT1636;
-fT1641 := fT1631 + fT1640;
-fT1642 := fT668 * fT1641;
-fT1643 := -fT1642;
+fT1637 := fT731 + fT817;
+fT1638 := fT675 * fT1637;
+fT1639 := fT1515 * fT1638;
+fT1640 := fT1422 + fT1563;
+fT1641 := fT1639 - fT1640;
+fT1642 := fT1520 * fT1641;
+fT1643 := fT1520 * fT1642;
 fT1644 := F_Max(fUMin, fT1643);
 fT1645 := F_Min(fUMax, fT1644);
-fT1646 := aJ[1, 3] * fT1645;
-fT1647 := fT571 + fT733;
-fT1648 := fT1646 + fT1647;
-fT1649 := fT1639 + fT1648;
-fT1650 := fT1649 * fT1649;
-fT1651 := 0.020000000000000007 * fT1650;
-fT1652 := aJ[3, 1] * fT1638;
-fT1653 := aJ[1, 1] * fT1645;
-fT1654 := fT575 + fT740;
+fT1646 := aJ[3, 3] * fT1645;
+fT1647 := fT1515 * fT1643;
+fT1648 := fT1638 + fT1647;
+fT1649 := fT675 * fT1648;
+fT1650 := -fT1649;
+fT1651 := F_Max(fUMin, fT1650);
+fT1652 := F_Min(fUMax, fT1651);
+fT1653 := aJ[1, 3] * fT1652;
+fT1654 := fT578 + fT740;
 fT1655 := fT1653 + fT1654;
-fT1656 := fT1652 + fT1655;
+fT1656 := fT1646 + fT1655;
 fT1657 := fT1656 * fT1656;
-fT1658 := aJ[3, 2] * fT1638;
-fT1659 := aJ[1, 2] * fT1645;
-fT1660 := fT578 + fT746;
-fT1661 := fT1659 + fT1660;
-fT1662 := fT1658 + fT1661;
-fT1663 := fT1662 * fT1662;
-fT1664 := fT1657 + fT1663;
-fT1665 := fT1651 + fT1664;
-fT1666 := fT1629 - fT1665;
-IF fT1666 &gt; 0.0 THEN
-    fT1667 := fT1665;
+fT1658 := 0.020000000000000007 * fT1657;
+fT1659 := aJ[3, 1] * fT1645;
+fT1660 := aJ[1, 1] * fT1652;
+fT1661 := fT582 + fT747;
+fT1662 := fT1660 + fT1661;
+fT1663 := fT1659 + fT1662;
+fT1664 := fT1663 * fT1663;
+fT1665 := aJ[3, 2] * fT1645;
+fT1666 := aJ[1, 2] * fT1652;
+fT1667 := fT585 + fT753;
+fT1668 := fT1666 + fT1667;
+fT1669 := fT1665 + fT1668;
+fT1670 := fT1669 * fT1669;
+fT1671 := fT1664 + fT1670;
+fT1672 := fT1658 + fT1671;
+fT1673 := fT1636 - fT1672;
+IF fT1673 &gt; 0.0 THEN
+    fT1674 := fT1672;
 ELSE
-    fT1667 := fT1629;
+    fT1674 := fT1636;
 END_IF
-fT1668 := fT920 * fT909;
-fT1669 := fT1668 * fT1668;
-fT1670 := fT1302 - fT1669;
-fT1671 := F_Max(1.0E-30, fT1670);
-fT1672 := SQRT(fT1671);
-IF fT1672 &lt;&gt; 0.0 THEN
-    fT1673 := 1.0 / fT1672;
+fT1675 := fT927 * fT916;
+fT1676 := fT1675 * fT1675;
+fT1677 := fT1309 - fT1676;
+fT1678 := F_Max(1.0E-30, fT1677);
+fT1679 := SQRT(fT1678);
+IF fT1679 &lt;&gt; 0.0 THEN
+    fT1680 := 1.0 / fT1679;
 ELSE
-    fT1673 := 0.0; (* never runs: fT1672 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT1680 := 0.0; (* never runs: fT1679 &gt;= 1.0E-15 &gt; 0 on every input *)
 END_IF
-fT1674 := fT915 + fT927;
-fT1675 := fT909 * fT1674;
-fT1676 := fT1668 * fT1675;
-fT1677 := fT1311 + fT1317;
-fT1678 := fT1676 - fT1677;
-fT1679 := fT1678 * fT1673;
-fT1680 := fT1673 * fT1679;
-fT1681 := F_Max(fUMin, fT1680);
-fT1682 := F_Min(fUMax, fT1681);
-fT1683 := aJ[3, 3] * fT1682;
-fT1684 := fT1668 * fT1680;
-fT1685 := fT1675 + fT1684;
-fT1686 := fT909 * fT1685;
-fT1687 := -fT1686;
+fT1681 := fT922 + fT934;
+fT1682 := fT916 * fT1681;
+fT1683 := fT1675 * fT1682;
+fT1684 := fT1318 + fT1324;
+fT1685 := fT1683 - fT1684;
+fT1686 := fT1685 * fT1680;
+fT1687 := fT1680 * fT1686;
 fT1688 := F_Max(fUMin, fT1687);
 fT1689 := F_Min(fUMax, fT1688);
-fT1690 := aJ[2, 3] * fT1689;
-fT1691 := fT422 + fT426;
-fT1692 := fT1690 + fT1691;
-fT1693 := fT1683 + fT1692;
-fT1694 := fT1693 * fT1693;
-fT1695 := 0.020000000000000007 * fT1694;
-fT1696 := aJ[3, 1] * fT1682;
-fT1697 := aJ[2, 1] * fT1689;
-fT1698 := fT432 + fT436;
+fT1690 := aJ[3, 3] * fT1689;
+fT1691 := fT1675 * fT1687;
+fT1692 := fT1682 + fT1691;
+fT1693 := fT916 * fT1692;
+fT1694 := -fT1693;
+fT1695 := F_Max(fUMin, fT1694);
+fT1696 := F_Min(fUMax, fT1695);
+fT1697 := aJ[2, 3] * fT1696;
+fT1698 := fT429 + fT433;
 fT1699 := fT1697 + fT1698;
-fT1700 := fT1696 + fT1699;
+fT1700 := fT1690 + fT1699;
 fT1701 := fT1700 * fT1700;
-fT1702 := aJ[3, 2] * fT1682;
-fT1703 := aJ[2, 2] * fT1689;
-fT1704 := fT441 + fT445;
-fT1705 := fT1703 + fT1704;
-fT1706 := fT1702 + fT1705;
-fT1707 := fT1706 * fT1706;
-fT1708 := fT1701 + fT1707;
-fT1709 := fT1695 + fT1708;
-fT1710 := fT1667 - fT1709;
-IF fT1710 &gt; 0.0 THEN
-    fT1711 := fT1709;
+fT1702 := 0.020000000000000007 * fT1701;
+fT1703 := aJ[3, 1] * fT1689;
+fT1704 := aJ[2, 1] * fT1696;
+fT1705 := fT439 + fT443;
+fT1706 := fT1704 + fT1705;
+fT1707 := fT1703 + fT1706;
+fT1708 := fT1707 * fT1707;
+fT1709 := aJ[3, 2] * fT1689;
+fT1710 := aJ[2, 2] * fT1696;
+fT1711 := fT448 + fT452;
+fT1712 := fT1710 + fT1711;
+fT1713 := fT1709 + fT1712;
+fT1714 := fT1713 * fT1713;
+fT1715 := fT1708 + fT1714;
+fT1716 := fT1702 + fT1715;
+fT1717 := fT1674 - fT1716;
+IF fT1717 &gt; 0.0 THEN
+    fT1718 := fT1716;
 ELSE
-    fT1711 := fT1667;
+    fT1718 := fT1674;
 END_IF
-fT1712 := fT915 + fT955;
-fT1713 := fT909 * fT1712;
-fT1714 := fT1668 * fT1713;
-fT1715 := fT1311 + fT1342;
-fT1716 := fT1714 - fT1715;
-fT1717 := fT1673 * fT1716;
-fT1718 := fT1673 * fT1717;
-fT1719 := F_Max(fUMin, fT1718);
-fT1720 := F_Min(fUMax, fT1719);
-fT1721 := aJ[3, 3] * fT1720;
-fT1722 := fT1668 * fT1718;
-fT1723 := fT1713 + fT1722;
-fT1724 := fT909 * fT1723;
-fT1725 := -fT1724;
+fT1719 := fT922 + fT962;
+fT1720 := fT916 * fT1719;
+fT1721 := fT1675 * fT1720;
+fT1722 := fT1318 + fT1349;
+fT1723 := fT1721 - fT1722;
+fT1724 := fT1680 * fT1723;
+fT1725 := fT1680 * fT1724;
 fT1726 := F_Max(fUMin, fT1725);
 fT1727 := F_Min(fUMax, fT1726);
-fT1728 := aJ[2, 3] * fT1727;
-fT1729 := fT422 + fT453;
-fT1730 := fT1728 + fT1729;
-fT1731 := fT1721 + fT1730;
-fT1732 := fT1731 * fT1731;
-fT1733 := 0.020000000000000007 * fT1732;
-fT1734 := aJ[3, 1] * fT1720;
-fT1735 := aJ[2, 1] * fT1727;
-fT1736 := fT432 + fT460;
+fT1728 := aJ[3, 3] * fT1727;
+fT1729 := fT1675 * fT1725;
+fT1730 := fT1720 + fT1729;
+fT1731 := fT916 * fT1730;
+fT1732 := -fT1731;
+fT1733 := F_Max(fUMin, fT1732);
+fT1734 := F_Min(fUMax, fT1733);
+fT1735 := aJ[2, 3] * fT1734;
+fT1736 := fT429 + fT460;
 fT1737 := fT1735 + fT1736;
-fT1738 := fT1734 + fT1737;
+fT1738 := fT1728 + fT1737;
 fT1739 := fT1738 * fT1738;
-fT1740 := aJ[3, 2] * fT1720;
-fT1741 := aJ[2, 2] * fT1727;
-fT1742 := fT441 + fT466;
-fT1743 := fT1741 + fT1742;
-fT1744 := fT1740 + fT1743;
-fT1745 := fT1744 * fT1744;
-fT1746 := fT1739 + fT1745;
-fT1747 := fT1733 + fT1746;
-fT1748 := fT1711 - fT1747;
-IF fT1748 &gt; 0.0 THEN
-    fT1749 := fT1747;
+fT1740 := 0.020000000000000007 * fT1739;
+fT1741 := aJ[3, 1] * fT1727;
+fT1742 := aJ[2, 1] * fT1734;
+fT1743 := fT439 + fT467;
+fT1744 := fT1742 + fT1743;
+fT1745 := fT1741 + fT1744;
+fT1746 := fT1745 * fT1745;
+fT1747 := aJ[3, 2] * fT1727;
+fT1748 := aJ[2, 2] * fT1734;
+fT1749 := fT448 + fT473;
+fT1750 := fT1748 + fT1749;
+fT1751 := fT1747 + fT1750;
+fT1752 := fT1751 * fT1751;
+fT1753 := fT1746 + fT1752;
+fT1754 := fT1740 + fT1753;
+fT1755 := fT1718 - fT1754;
+IF fT1755 &gt; 0.0 THEN
+    fT1756 := fT1754;
 ELSE
-    fT1749 := fT1711;
+    fT1756 := fT1718;
 END_IF
-fT1750 := fT927 + fT1038;
-fT1751 := fT909 * fT1750;
-fT1752 := fT1668 * fT1751;
-fT1753 := fT1317 + fT1415;
-fT1754 := fT1752 - fT1753;
-fT1755 := fT1673 * fT1754;
-fT1756 := fT1673 * fT1755;
-fT1757 := F_Max(fUMin, fT1756);
-fT1758 := F_Min(fUMax, fT1757);
-fT1759 := aJ[3, 3] * fT1758;
-fT1760 := fT1668 * fT1756;
-fT1761 := fT1751 + fT1760;
-fT1762 := fT909 * fT1761;
-fT1763 := -fT1762;
+fT1757 := fT934 + fT1045;
+fT1758 := fT916 * fT1757;
+fT1759 := fT1675 * fT1758;
+fT1760 := fT1324 + fT1422;
+fT1761 := fT1759 - fT1760;
+fT1762 := fT1680 * fT1761;
+fT1763 := fT1680 * fT1762;
 fT1764 := F_Max(fUMin, fT1763);
 fT1765 := F_Min(fUMax, fT1764);
-fT1766 := aJ[2, 3] * fT1765;
-fT1767 := fT426 + fT571;
-fT1768 := fT1766 + fT1767;
-fT1769 := fT1759 + fT1768;
-fT1770 := fT1769 * fT1769;
-fT1771 := 0.020000000000000007 * fT1770;
-fT1772 := aJ[3, 1] * fT1758;
-fT1773 := aJ[2, 1] * fT1765;
-fT1774 := fT436 + fT575;
+fT1766 := aJ[3, 3] * fT1765;
+fT1767 := fT1675 * fT1763;
+fT1768 := fT1758 + fT1767;
+fT1769 := fT916 * fT1768;
+fT1770 := -fT1769;
+fT1771 := F_Max(fUMin, fT1770);
+fT1772 := F_Min(fUMax, fT1771);
+fT1773 := aJ[2, 3] * fT1772;
+fT1774 := fT433 + fT578;
 fT1775 := fT1773 + fT1774;
-fT1776 := fT1772 + fT1775;
+fT1776 := fT1766 + fT1775;
 fT1777 := fT1776 * fT1776;
-fT1778 := aJ[3, 2] * fT1758;
-fT1779 := aJ[2, 2] * fT1765;
-fT1780 := fT445 + fT578;
-fT1781 := fT1779 + fT1780;
-fT1782 := fT1778 + fT1781;
-fT1783 := fT1782 * fT1782;
-fT1784 := fT1777 + fT1783;
-fT1785 := fT1771 + fT1784;
-fT1786 := fT1749 - fT1785;
-IF fT1786 &gt; 0.0 THEN
-    fT1787 := fT1785;
+fT1778 := 0.020000000000000007 * fT1777;
+fT1779 := aJ[3, 1] * fT1765;
+fT1780 := aJ[2, 1] * fT1772;
+fT1781 := fT443 + fT582;
+fT1782 := fT1780 + fT1781;
+fT1783 := fT1779 + fT1782;
+fT1784 := fT1783 * fT1783;
+fT1785 := aJ[3, 2] * fT1765;
+fT1786 := aJ[2, 2] * fT1772;
+fT1787 := fT452 + fT585;
+fT1788 := fT1786 + fT1787;
+fT1789 := fT1785 + fT1788;
+fT1790 := fT1789 * fT1789;
+fT1791 := fT1784 + fT1790;
+fT1792 := fT1778 + fT1791;
+fT1793 := fT1756 - fT1792;
+IF fT1793 &gt; 0.0 THEN
+    fT1794 := fT1792;
 ELSE
-    fT1787 := fT1749;
+    fT1794 := fT1756;
 END_IF
-fT1788 := fT955 + fT1038;
-fT1789 := fT909 * fT1788;
-fT1790 := fT1668 * fT1789;
-fT1791 := fT1342 + fT1415;
-fT1792 := fT1790 - fT1791;
-fT1793 := fT1673 * fT1792;
-fT1794 := fT1673 * fT1793;
-fT1795 := F_Max(fUMin, fT1794);
-fT1796 := F_Min(fUMax, fT1795);
-fT1797 := aJ[3, 3] * fT1796;
-fT1798 := fT1668 * fT1794;
-fT1799 := fT1789 + fT1798;
-fT1800 := fT909 * fT1799;
-fT1801 := -fT1800;
+fT1795 := fT962 + fT1045;
+fT1796 := fT916 * fT1795;
+fT1797 := fT1675 * fT1796;
+fT1798 := fT1349 + fT1422;
+fT1799 := fT1797 - fT1798;
+fT1800 := fT1680 * fT1799;
+fT1801 := fT1680 * fT1800;
 fT1802 := F_Max(fUMin, fT1801);
 fT1803 := F_Min(fUMax, fT1802);
-fT1804 := aJ[2, 3] * fT1803;
-fT1805 := fT453 + fT571;
-fT1806 := fT1804 + fT1805;
-fT1807 := fT1797 + fT1806;
-fT1808 := fT1807 * fT1807;
-fT1809 := 0.020000000000000007 * fT1808;
-fT1810 := aJ[3, 1] * fT1796;
-fT1811 := aJ[2, 1] * fT1803;
-fT1812 := fT460 + fT575;
+fT1804 := aJ[3, 3] * fT1803;
+fT1805 := fT1675 * fT1801;
+fT1806 := fT1796 + fT1805;
+fT1807 := fT916 * fT1806;
+fT1808 := -fT1807;
+fT1809 := F_Max(fUMin, fT1808);
+fT1810 := F_Min(fUMax, fT1809);
+fT1811 := aJ[2, 3] * fT1810;
+fT1812 := fT460 + fT578;
 fT1813 := fT1811 + fT1812;
-fT1814 := fT1810 + fT1813;
+fT1814 := fT1804 + fT1813;
 fT1815 := fT1814 * fT1814;
-fT1816 := aJ[3, 2] * fT1796;
-fT1817 := aJ[2, 2] * fT1803;
-fT1818 := fT466 + fT578;
-fT1819 := fT1817 + fT1818;
-fT1820 := fT1816 + fT1819;
-fT1821 := fT1820 * fT1820;
-fT1822 := fT1815 + fT1821;
-fT1823 := fT1809 + fT1822;
-fT1824 := fT1787 - fT1823;
-IF fT1824 &gt; 0.0 THEN
-    fT1825 := fT1823;
+fT1816 := 0.020000000000000007 * fT1815;
+fT1817 := aJ[3, 1] * fT1803;
+fT1818 := aJ[2, 1] * fT1810;
+fT1819 := fT467 + fT582;
+fT1820 := fT1818 + fT1819;
+fT1821 := fT1817 + fT1820;
+fT1822 := fT1821 * fT1821;
+fT1823 := aJ[3, 2] * fT1803;
+fT1824 := aJ[2, 2] * fT1810;
+fT1825 := fT473 + fT585;
+fT1826 := fT1824 + fT1825;
+fT1827 := fT1823 + fT1826;
+fT1828 := fT1827 * fT1827;
+fT1829 := fT1822 + fT1828;
+fT1830 := fT1816 + fT1829;
+fT1831 := fT1794 - fT1830;
+IF fT1831 &gt; 0.0 THEN
+    fT1832 := fT1830;
 ELSE
-    fT1825 := fT1787;
+    fT1832 := fT1794;
 END_IF
-fT1826 := aJ[4, 3] * 0.020000000000000007;
-fT1827 := aJ[4, 3] * fT1826;
-fT1828 := fT64 + fT71;
-fT1829 := fT1827 + fT1828;
-fT1830 := F_Max(1.0E-30, fT1829);
-fT1831 := SQRT(fT1830);
-IF fT1831 &lt;&gt; 0.0 THEN
-    fT1832 := 1.0 / fT1831;
-ELSE
-    fT1832 := 0.0; (* never runs: fT1831 &gt;= 1.0E-15 &gt; 0 on every input *)
-END_IF
-fT1833 := aW[3] * fT1826;
-fT1834 := aJ[4, 1] * aW[1];
-fT1835 := aJ[4, 2] * aW[2];
+fT1833 := aJ[4, 3] * 0.020000000000000007;
+fT1834 := aJ[4, 3] * fT1833;
+fT1835 := fT80 + fT87;
 fT1836 := fT1834 + fT1835;
-fT1837 := fT1833 + fT1836;
-fT1838 := fT1837 + fT674;
-fT1839 := fT915 + fT1838;
-fT1840 := fT1311 + fT1839;
-fT1841 := fT1840 * fT1832;
-fT1842 := fT1832 * fT1841;
-fT1843 := -fT1842;
-fT1844 := F_Max(fUMin, fT1843);
-fT1845 := F_Min(fUMax, fT1844);
-fT1846 := aJ[4, 3] * fT1845;
-fT1847 := fT428 + fT1846;
-fT1848 := fT1847 * fT1847;
-fT1849 := 0.020000000000000007 * fT1848;
-fT1850 := aJ[4, 1] * fT1845;
-fT1851 := fT438 + fT1850;
-fT1852 := fT1851 * fT1851;
-fT1853 := aJ[4, 2] * fT1845;
-fT1854 := fT447 + fT1853;
+fT1837 := F_Max(1.0E-30, fT1836);
+fT1838 := SQRT(fT1837);
+IF fT1838 &lt;&gt; 0.0 THEN
+    fT1839 := 1.0 / fT1838;
+ELSE
+    fT1839 := 0.0; (* never runs: fT1838 &gt;= 1.0E-15 &gt; 0 on every input *)
+END_IF
+fT1840 := aW[3] * fT1833;
+fT1841 := aJ[4, 1] * aW[1];
+fT1842 := aJ[4, 2] * aW[2];
+fT1843 := fT1841 + fT1842;
+fT1844 := fT1840 + fT1843;
+fT1845 := fT1844 + fT681;
+fT1846 := fT922 + fT1845;
+fT1847 := fT1318 + fT1846;
+fT1848 := fT1847 * fT1839;
+fT1849 := fT1839 * fT1848;
+fT1850 := -fT1849;
+fT1851 := F_Max(fUMin, fT1850);
+fT1852 := F_Min(fUMax, fT1851);
+fT1853 := aJ[4, 3] * fT1852;
+fT1854 := fT435 + fT1853;
 fT1855 := fT1854 * fT1854;
-fT1856 := fT1852 + fT1855;
-fT1857 := fT1849 + fT1856;
-fT1858 := fT1825 - fT1857;
-IF fT1858 &gt; 0.0 THEN
-    fT1859 := fT1857;
+fT1856 := 0.020000000000000007 * fT1855;
+fT1857 := aJ[4, 1] * fT1852;
+fT1858 := fT445 + fT1857;
+fT1859 := fT1858 * fT1858;
+fT1860 := aJ[4, 2] * fT1852;
+fT1861 := fT454 + fT1860;
+fT1862 := fT1861 * fT1861;
+fT1863 := fT1859 + fT1862;
+fT1864 := fT1856 + fT1863;
+fT1865 := fT1832 - fT1864;
+IF fT1865 &gt; 0.0 THEN
+    fT1866 := fT1864;
 ELSE
-    fT1859 := fT1825;
+    fT1866 := fT1832;
 END_IF
-fT1860 := fT1837 + fT810;
-fT1861 := fT915 + fT1860;
-fT1862 := fT1311 + fT1861;
-fT1863 := fT1832 * fT1862;
-fT1864 := fT1832 * fT1863;
-fT1865 := -fT1864;
-fT1866 := F_Max(fUMin, fT1865);
-fT1867 := F_Min(fUMax, fT1866);
-fT1868 := aJ[4, 3] * fT1867;
-fT1869 := fT455 + fT1868;
-fT1870 := fT1869 * fT1869;
-fT1871 := 0.020000000000000007 * fT1870;
-fT1872 := aJ[4, 1] * fT1867;
-fT1873 := fT462 + fT1872;
-fT1874 := fT1873 * fT1873;
-fT1875 := aJ[4, 2] * fT1867;
-fT1876 := fT468 + fT1875;
+fT1867 := fT1844 + fT817;
+fT1868 := fT922 + fT1867;
+fT1869 := fT1318 + fT1868;
+fT1870 := fT1839 * fT1869;
+fT1871 := fT1839 * fT1870;
+fT1872 := -fT1871;
+fT1873 := F_Max(fUMin, fT1872);
+fT1874 := F_Min(fUMax, fT1873);
+fT1875 := aJ[4, 3] * fT1874;
+fT1876 := fT462 + fT1875;
 fT1877 := fT1876 * fT1876;
-fT1878 := fT1874 + fT1877;
-fT1879 := fT1871 + fT1878;
-fT1880 := fT1859 - fT1879;
-IF fT1880 &gt; 0.0 THEN
-    fT1881 := fT1879;
+fT1878 := 0.020000000000000007 * fT1877;
+fT1879 := aJ[4, 1] * fT1874;
+fT1880 := fT469 + fT1879;
+fT1881 := fT1880 * fT1880;
+fT1882 := aJ[4, 2] * fT1874;
+fT1883 := fT475 + fT1882;
+fT1884 := fT1883 * fT1883;
+fT1885 := fT1881 + fT1884;
+fT1886 := fT1878 + fT1885;
+fT1887 := fT1866 - fT1886;
+IF fT1887 &gt; 0.0 THEN
+    fT1888 := fT1886;
 ELSE
-    fT1881 := fT1859;
+    fT1888 := fT1866;
 END_IF
-fT1882 := fT1038 + fT1838;
-fT1883 := fT1311 + fT1882;
-fT1884 := fT1832 * fT1883;
-fT1885 := fT1832 * fT1884;
-fT1886 := -fT1885;
-fT1887 := F_Max(fUMin, fT1886);
-fT1888 := F_Min(fUMax, fT1887);
-fT1889 := aJ[4, 3] * fT1888;
-fT1890 := fT477 + fT1889;
-fT1891 := fT1890 * fT1890;
-fT1892 := 0.020000000000000007 * fT1891;
-fT1893 := aJ[4, 1] * fT1888;
-fT1894 := fT483 + fT1893;
-fT1895 := fT1894 * fT1894;
-fT1896 := aJ[4, 2] * fT1888;
-fT1897 := fT488 + fT1896;
+fT1889 := fT1045 + fT1845;
+fT1890 := fT1318 + fT1889;
+fT1891 := fT1839 * fT1890;
+fT1892 := fT1839 * fT1891;
+fT1893 := -fT1892;
+fT1894 := F_Max(fUMin, fT1893);
+fT1895 := F_Min(fUMax, fT1894);
+fT1896 := aJ[4, 3] * fT1895;
+fT1897 := fT484 + fT1896;
 fT1898 := fT1897 * fT1897;
-fT1899 := fT1895 + fT1898;
-fT1900 := fT1892 + fT1899;
-fT1901 := fT1881 - fT1900;
-IF fT1901 &gt; 0.0 THEN
-    fT1902 := fT1900;
+fT1899 := 0.020000000000000007 * fT1898;
+fT1900 := aJ[4, 1] * fT1895;
+fT1901 := fT490 + fT1900;
+fT1902 := fT1901 * fT1901;
+fT1903 := aJ[4, 2] * fT1895;
+fT1904 := fT495 + fT1903;
+fT1905 := fT1904 * fT1904;
+fT1906 := fT1902 + fT1905;
+fT1907 := fT1899 + fT1906;
+fT1908 := fT1888 - fT1907;
+IF fT1908 &gt; 0.0 THEN
+    fT1909 := fT1907;
 ELSE
-    fT1902 := fT1881;
+    fT1909 := fT1888;
 END_IF
-fT1903 := fT1038 + fT1860;
-fT1904 := fT1311 + fT1903;
-fT1905 := fT1832 * fT1904;
-fT1906 := fT1832 * fT1905;
-fT1907 := -fT1906;
-fT1908 := F_Max(fUMin, fT1907);
-fT1909 := F_Min(fUMax, fT1908);
-fT1910 := aJ[4, 3] * fT1909;
-fT1911 := fT496 + fT1910;
-fT1912 := fT1911 * fT1911;
-fT1913 := 0.020000000000000007 * fT1912;
-fT1914 := aJ[4, 1] * fT1909;
-fT1915 := fT501 + fT1914;
-fT1916 := fT1915 * fT1915;
-fT1917 := aJ[4, 2] * fT1909;
-fT1918 := fT505 + fT1917;
+fT1910 := fT1045 + fT1867;
+fT1911 := fT1318 + fT1910;
+fT1912 := fT1839 * fT1911;
+fT1913 := fT1839 * fT1912;
+fT1914 := -fT1913;
+fT1915 := F_Max(fUMin, fT1914);
+fT1916 := F_Min(fUMax, fT1915);
+fT1917 := aJ[4, 3] * fT1916;
+fT1918 := fT503 + fT1917;
 fT1919 := fT1918 * fT1918;
-fT1920 := fT1916 + fT1919;
-fT1921 := fT1913 + fT1920;
-fT1922 := fT1902 - fT1921;
-IF fT1922 &gt; 0.0 THEN
-    fT1923 := fT1921;
+fT1920 := 0.020000000000000007 * fT1919;
+fT1921 := aJ[4, 1] * fT1916;
+fT1922 := fT508 + fT1921;
+fT1923 := fT1922 * fT1922;
+fT1924 := aJ[4, 2] * fT1916;
+fT1925 := fT512 + fT1924;
+fT1926 := fT1925 * fT1925;
+fT1927 := fT1923 + fT1926;
+fT1928 := fT1920 + fT1927;
+fT1929 := fT1909 - fT1928;
+IF fT1929 &gt; 0.0 THEN
+    fT1930 := fT1928;
 ELSE
-    fT1923 := fT1902;
+    fT1930 := fT1909;
 END_IF
-fT1924 := fT1415 + fT1839;
-fT1925 := fT1832 * fT1924;
-fT1926 := fT1832 * fT1925;
-fT1927 := -fT1926;
-fT1928 := F_Max(fUMin, fT1927);
-fT1929 := F_Min(fUMax, fT1928);
-fT1930 := aJ[4, 3] * fT1929;
-fT1931 := fT513 + fT1930;
-fT1932 := fT1931 * fT1931;
-fT1933 := 0.020000000000000007 * fT1932;
-fT1934 := aJ[4, 1] * fT1929;
-fT1935 := fT518 + fT1934;
-fT1936 := fT1935 * fT1935;
-fT1937 := aJ[4, 2] * fT1929;
-fT1938 := fT522 + fT1937;
+fT1931 := fT1422 + fT1846;
+fT1932 := fT1839 * fT1931;
+fT1933 := fT1839 * fT1932;
+fT1934 := -fT1933;
+fT1935 := F_Max(fUMin, fT1934);
+fT1936 := F_Min(fUMax, fT1935);
+fT1937 := aJ[4, 3] * fT1936;
+fT1938 := fT520 + fT1937;
 fT1939 := fT1938 * fT1938;
-fT1940 := fT1936 + fT1939;
-fT1941 := fT1933 + fT1940;
-fT1942 := fT1923 - fT1941;
-IF fT1942 &gt; 0.0 THEN
-    fT1943 := fT1941;
+fT1940 := 0.020000000000000007 * fT1939;
+fT1941 := aJ[4, 1] * fT1936;
+fT1942 := fT525 + fT1941;
+fT1943 := fT1942 * fT1942;
+fT1944 := aJ[4, 2] * fT1936;
+fT1945 := fT529 + fT1944;
+fT1946 := fT1945 * fT1945;
+fT1947 := fT1943 + fT1946;
+fT1948 := fT1940 + fT1947;
+fT1949 := fT1930 - fT1948;
+IF fT1949 &gt; 0.0 THEN
+    fT1950 := fT1948;
 ELSE
-    fT1943 := fT1923;
+    fT1950 := fT1930;
 END_IF
-fT1944 := fT1415 + fT1861;
-fT1945 := fT1832 * fT1944;
-fT1946 := fT1832 * fT1945;
-fT1947 := -fT1946;
-fT1948 := F_Max(fUMin, fT1947);
-fT1949 := F_Min(fUMax, fT1948);
-fT1950 := aJ[4, 3] * fT1949;
-fT1951 := fT529 + fT1950;
-fT1952 := fT1951 * fT1951;
-fT1953 := 0.020000000000000007 * fT1952;
-fT1954 := aJ[4, 1] * fT1949;
-fT1955 := fT533 + fT1954;
-fT1956 := fT1955 * fT1955;
-fT1957 := aJ[4, 2] * fT1949;
+fT1951 := fT1422 + fT1868;
+fT1952 := fT1839 * fT1951;
+fT1953 := fT1839 * fT1952;
+fT1954 := -fT1953;
+fT1955 := F_Max(fUMin, fT1954);
+fT1956 := F_Min(fUMax, fT1955);
+fT1957 := aJ[4, 3] * fT1956;
 fT1958 := fT536 + fT1957;
 fT1959 := fT1958 * fT1958;
-fT1960 := fT1956 + fT1959;
-fT1961 := fT1953 + fT1960;
-fT1962 := fT1943 - fT1961;
-IF fT1962 &gt; 0.0 THEN
-    fT1963 := fT1961;
+fT1960 := 0.020000000000000007 * fT1959;
+fT1961 := aJ[4, 1] * fT1956;
+fT1962 := fT540 + fT1961;
+fT1963 := fT1962 * fT1962;
+fT1964 := aJ[4, 2] * fT1956;
+fT1965 := fT543 + fT1964;
+fT1966 := fT1965 * fT1965;
+fT1967 := fT1963 + fT1966;
+fT1968 := fT1960 + fT1967;
+fT1969 := fT1950 - fT1968;
+IF fT1969 &gt; 0.0 THEN
+    fT1970 := fT1968;
 ELSE
-    fT1963 := fT1943;
+    fT1970 := fT1950;
 END_IF
-fT1964 := fT1415 + fT1882;
-fT1965 := fT1832 * fT1964;
-fT1966 := fT1832 * fT1965;
-fT1967 := -fT1966;
-fT1968 := F_Max(fUMin, fT1967);
-fT1969 := F_Min(fUMax, fT1968);
-fT1970 := aJ[4, 3] * fT1969;
-fT1971 := fT543 + fT1970;
-fT1972 := fT1971 * fT1971;
-fT1973 := 0.020000000000000007 * fT1972;
-fT1974 := aJ[4, 1] * fT1969;
-fT1975 := fT547 + fT1974;
-fT1976 := fT1975 * fT1975;
-fT1977 := aJ[4, 2] * fT1969;
+fT1971 := fT1422 + fT1889;
+fT1972 := fT1839 * fT1971;
+fT1973 := fT1839 * fT1972;
+fT1974 := -fT1973;
+fT1975 := F_Max(fUMin, fT1974);
+fT1976 := F_Min(fUMax, fT1975);
+fT1977 := aJ[4, 3] * fT1976;
 fT1978 := fT550 + fT1977;
 fT1979 := fT1978 * fT1978;
-fT1980 := fT1976 + fT1979;
-fT1981 := fT1973 + fT1980;
-fT1982 := fT1963 - fT1981;
-IF fT1982 &gt; 0.0 THEN
-    fT1983 := fT1981;
+fT1980 := 0.020000000000000007 * fT1979;
+fT1981 := aJ[4, 1] * fT1976;
+fT1982 := fT554 + fT1981;
+fT1983 := fT1982 * fT1982;
+fT1984 := aJ[4, 2] * fT1976;
+fT1985 := fT557 + fT1984;
+fT1986 := fT1985 * fT1985;
+fT1987 := fT1983 + fT1986;
+fT1988 := fT1980 + fT1987;
+fT1989 := fT1970 - fT1988;
+IF fT1989 &gt; 0.0 THEN
+    fT1990 := fT1988;
 ELSE
-    fT1983 := fT1963;
+    fT1990 := fT1970;
 END_IF
-fT1984 := fT1415 + fT1903;
-fT1985 := fT1832 * fT1984;
-fT1986 := fT1832 * fT1985;
-fT1987 := -fT1986;
-fT1988 := F_Max(fUMin, fT1987);
-fT1989 := F_Min(fUMax, fT1988);
-fT1990 := aJ[4, 3] * fT1989;
-fT1991 := fT557 + fT1990;
-fT1992 := fT1991 * fT1991;
-fT1993 := 0.020000000000000007 * fT1992;
-fT1994 := aJ[4, 1] * fT1989;
-fT1995 := fT561 + fT1994;
-fT1996 := fT1995 * fT1995;
-fT1997 := aJ[4, 2] * fT1989;
+fT1991 := fT1422 + fT1910;
+fT1992 := fT1839 * fT1991;
+fT1993 := fT1839 * fT1992;
+fT1994 := -fT1993;
+fT1995 := F_Max(fUMin, fT1994);
+fT1996 := F_Min(fUMax, fT1995);
+fT1997 := aJ[4, 3] * fT1996;
 fT1998 := fT564 + fT1997;
 fT1999 := fT1998 * fT1998;
-fT2000 := fT1996 + fT1999;
-fT2001 := fT1993 + fT2000;
-fT2002 := fT1983 - fT2001;
-IF fT2002 &gt; 0.0 THEN
-    fT2003 := fT2001;
+fT2000 := 0.020000000000000007 * fT1999;
+fT2001 := aJ[4, 1] * fT1996;
+fT2002 := fT568 + fT2001;
+fT2003 := fT2002 * fT2002;
+fT2004 := aJ[4, 2] * fT1996;
+fT2005 := fT571 + fT2004;
+fT2006 := fT2005 * fT2005;
+fT2007 := fT2003 + fT2006;
+fT2008 := fT2000 + fT2007;
+fT2009 := fT1990 - fT2008;
+IF fT2009 &gt; 0.0 THEN
+    fT2010 := fT2008;
 ELSE
-    fT2003 := fT1983;
+    fT2010 := fT1990;
 END_IF
-fT2004 := fT673 * fT668;
-fT2005 := fT2004 * fT2004;
-fT2006 := fT1829 - fT2005;
-fT2007 := F_Max(1.0E-30, fT2006);
-fT2008 := SQRT(fT2007);
-IF fT2008 &lt;&gt; 0.0 THEN
-    fT2009 := 1.0 / fT2008;
+fT2011 := fT680 * fT675;
+fT2012 := fT2011 * fT2011;
+fT2013 := fT1836 - fT2012;
+fT2014 := F_Max(1.0E-30, fT2013);
+fT2015 := SQRT(fT2014);
+IF fT2015 &lt;&gt; 0.0 THEN
+    fT2016 := 1.0 / fT2015;
 ELSE
-    fT2009 := 0.0; (* never runs: fT2008 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT2016 := 0.0; (* never runs: fT2015 &gt;= 1.0E-15 &gt; 0 on every input *)
 END_IF
-fT2010 := fT693 * fT668;
-fT2011 := fT2004 * fT2010;
-fT2012 := fT1837 + fT915;
-fT2013 := fT1311 + fT2012;
-fT2014 := fT2011 - fT2013;
-fT2015 := fT2014 * fT2009;
-fT2016 := fT2009 * fT2015;
-fT2017 := F_Max(fUMin, fT2016);
-fT2018 := F_Min(fUMax, fT2017);
-fT2019 := aJ[4, 3] * fT2018;
-fT2020 := fT2004 * fT2016;
-fT2021 := fT2010 + fT2020;
-fT2022 := fT668 * fT2021;
-fT2023 := -fT2022;
+fT2017 := fT700 * fT675;
+fT2018 := fT2011 * fT2017;
+fT2019 := fT1844 + fT922;
+fT2020 := fT1318 + fT2019;
+fT2021 := fT2018 - fT2020;
+fT2022 := fT2021 * fT2016;
+fT2023 := fT2016 * fT2022;
 fT2024 := F_Max(fUMin, fT2023);
 fT2025 := F_Min(fUMax, fT2024);
-fT2026 := aJ[1, 3] * fT2025;
-fT2027 := fT702 + fT2026;
-fT2028 := fT2019 + fT2027;
-fT2029 := fT2028 * fT2028;
-fT2030 := 0.020000000000000007 * fT2029;
-fT2031 := aJ[4, 1] * fT2018;
-fT2032 := aJ[1, 1] * fT2025;
-fT2033 := fT709 + fT2032;
-fT2034 := fT2031 + fT2033;
-fT2035 := fT2034 * fT2034;
-fT2036 := aJ[4, 2] * fT2018;
-fT2037 := aJ[1, 2] * fT2025;
-fT2038 := fT715 + fT2037;
-fT2039 := fT2036 + fT2038;
-fT2040 := fT2039 * fT2039;
-fT2041 := fT2035 + fT2040;
-fT2042 := fT2030 + fT2041;
-fT2043 := fT2003 - fT2042;
-IF fT2043 &gt; 0.0 THEN
-    fT2044 := fT2042;
+fT2026 := aJ[4, 3] * fT2025;
+fT2027 := fT2011 * fT2023;
+fT2028 := fT2017 + fT2027;
+fT2029 := fT675 * fT2028;
+fT2030 := -fT2029;
+fT2031 := F_Max(fUMin, fT2030);
+fT2032 := F_Min(fUMax, fT2031);
+fT2033 := aJ[1, 3] * fT2032;
+fT2034 := fT709 + fT2033;
+fT2035 := fT2026 + fT2034;
+fT2036 := fT2035 * fT2035;
+fT2037 := 0.020000000000000007 * fT2036;
+fT2038 := aJ[4, 1] * fT2025;
+fT2039 := aJ[1, 1] * fT2032;
+fT2040 := fT716 + fT2039;
+fT2041 := fT2038 + fT2040;
+fT2042 := fT2041 * fT2041;
+fT2043 := aJ[4, 2] * fT2025;
+fT2044 := aJ[1, 2] * fT2032;
+fT2045 := fT722 + fT2044;
+fT2046 := fT2043 + fT2045;
+fT2047 := fT2046 * fT2046;
+fT2048 := fT2042 + fT2047;
+fT2049 := fT2037 + fT2048;
+fT2050 := fT2010 - fT2049;
+IF fT2050 &gt; 0.0 THEN
+    fT2051 := fT2049;
 ELSE
-    fT2044 := fT2003;
+    fT2051 := fT2010;
 END_IF
-fT2045 := fT668 * fT725;
-fT2046 := fT2004 * fT2045;
-fT2047 := fT1837 + fT1038;
-fT2048 := fT1311 + fT2047;
-fT2049 := fT2046 - fT2048;
-fT2050 := fT2009 * fT2049;
-fT2051 := fT2009 * fT2050;
-fT2052 := F_Max(fUMin, fT2051);
-fT2053 := F_Min(fUMax, fT2052);
-fT2054 := aJ[4, 3] * fT2053;
-fT2055 := fT2004 * fT2051;
-fT2056 := fT2045 + fT2055;
-fT2057 := fT668 * fT2056;
-fT2058 := -fT2057;
+fT2052 := fT675 * fT732;
+fT2053 := fT2011 * fT2052;
+fT2054 := fT1844 + fT1045;
+fT2055 := fT1318 + fT2054;
+fT2056 := fT2053 - fT2055;
+fT2057 := fT2016 * fT2056;
+fT2058 := fT2016 * fT2057;
 fT2059 := F_Max(fUMin, fT2058);
 fT2060 := F_Min(fUMax, fT2059);
-fT2061 := aJ[1, 3] * fT2060;
-fT2062 := fT734 + fT2061;
-fT2063 := fT2054 + fT2062;
-fT2064 := fT2063 * fT2063;
-fT2065 := 0.020000000000000007 * fT2064;
-fT2066 := aJ[4, 1] * fT2053;
-fT2067 := aJ[1, 1] * fT2060;
-fT2068 := fT741 + fT2067;
-fT2069 := fT2066 + fT2068;
-fT2070 := fT2069 * fT2069;
-fT2071 := aJ[4, 2] * fT2053;
-fT2072 := aJ[1, 2] * fT2060;
-fT2073 := fT747 + fT2072;
-fT2074 := fT2071 + fT2073;
-fT2075 := fT2074 * fT2074;
-fT2076 := fT2070 + fT2075;
-fT2077 := fT2065 + fT2076;
-fT2078 := fT2044 - fT2077;
-IF fT2078 &gt; 0.0 THEN
-    fT2079 := fT2077;
+fT2061 := aJ[4, 3] * fT2060;
+fT2062 := fT2011 * fT2058;
+fT2063 := fT2052 + fT2062;
+fT2064 := fT675 * fT2063;
+fT2065 := -fT2064;
+fT2066 := F_Max(fUMin, fT2065);
+fT2067 := F_Min(fUMax, fT2066);
+fT2068 := aJ[1, 3] * fT2067;
+fT2069 := fT741 + fT2068;
+fT2070 := fT2061 + fT2069;
+fT2071 := fT2070 * fT2070;
+fT2072 := 0.020000000000000007 * fT2071;
+fT2073 := aJ[4, 1] * fT2060;
+fT2074 := aJ[1, 1] * fT2067;
+fT2075 := fT748 + fT2074;
+fT2076 := fT2073 + fT2075;
+fT2077 := fT2076 * fT2076;
+fT2078 := aJ[4, 2] * fT2060;
+fT2079 := aJ[1, 2] * fT2067;
+fT2080 := fT754 + fT2079;
+fT2081 := fT2078 + fT2080;
+fT2082 := fT2081 * fT2081;
+fT2083 := fT2077 + fT2082;
+fT2084 := fT2072 + fT2083;
+fT2085 := fT2051 - fT2084;
+IF fT2085 &gt; 0.0 THEN
+    fT2086 := fT2084;
 ELSE
-    fT2079 := fT2044;
+    fT2086 := fT2051;
 END_IF
-fT2080 := fT668 * fT756;
-fT2081 := fT2004 * fT2080;
-fT2082 := fT1415 + fT2012;
-fT2083 := fT2081 - fT2082;
-fT2084 := fT2009 * fT2083;
-fT2085 := fT2009 * fT2084;
-fT2086 := F_Max(fUMin, fT2085);
-fT2087 := F_Min(fUMax, fT2086);
-fT2088 := aJ[4, 3] * fT2087;
-fT2089 := fT2004 * fT2085;
-fT2090 := fT2080 + fT2089;
-fT2091 := fT668 * fT2090;
-fT2092 := -fT2091;
+fT2087 := fT675 * fT763;
+fT2088 := fT2011 * fT2087;
+fT2089 := fT1422 + fT2019;
+fT2090 := fT2088 - fT2089;
+fT2091 := fT2016 * fT2090;
+fT2092 := fT2016 * fT2091;
 fT2093 := F_Max(fUMin, fT2092);
 fT2094 := F_Min(fUMax, fT2093);
-fT2095 := aJ[1, 3] * fT2094;
-fT2096 := fT764 + fT2095;
-fT2097 := fT2088 + fT2096;
-fT2098 := fT2097 * fT2097;
-fT2099 := 0.020000000000000007 * fT2098;
-fT2100 := aJ[4, 1] * fT2087;
-fT2101 := aJ[1, 1] * fT2094;
-fT2102 := fT770 + fT2101;
-fT2103 := fT2100 + fT2102;
-fT2104 := fT2103 * fT2103;
-fT2105 := aJ[4, 2] * fT2087;
-fT2106 := aJ[1, 2] * fT2094;
-fT2107 := fT775 + fT2106;
-fT2108 := fT2105 + fT2107;
-fT2109 := fT2108 * fT2108;
-fT2110 := fT2104 + fT2109;
-fT2111 := fT2099 + fT2110;
-fT2112 := fT2079 - fT2111;
-IF fT2112 &gt; 0.0 THEN
-    fT2113 := fT2111;
+fT2095 := aJ[4, 3] * fT2094;
+fT2096 := fT2011 * fT2092;
+fT2097 := fT2087 + fT2096;
+fT2098 := fT675 * fT2097;
+fT2099 := -fT2098;
+fT2100 := F_Max(fUMin, fT2099);
+fT2101 := F_Min(fUMax, fT2100);
+fT2102 := aJ[1, 3] * fT2101;
+fT2103 := fT771 + fT2102;
+fT2104 := fT2095 + fT2103;
+fT2105 := fT2104 * fT2104;
+fT2106 := 0.020000000000000007 * fT2105;
+fT2107 := aJ[4, 1] * fT2094;
+fT2108 := aJ[1, 1] * fT2101;
+fT2109 := fT777 + fT2108;
+fT2110 := fT2107 + fT2109;
+fT2111 := fT2110 * fT2110;
+fT2112 := aJ[4, 2] * fT2094;
+fT2113 := aJ[1, 2] * fT2101;
+fT2114 := fT782 + fT2113;
+fT2115 := fT2112 + fT2114;
+fT2116 := fT2115 * fT2115;
+fT2117 := fT2111 + fT2116;
+fT2118 := fT2106 + fT2117;
+fT2119 := fT2086 - fT2118;
+IF fT2119 &gt; 0.0 THEN
+    fT2120 := fT2118;
 ELSE
-    fT2113 := fT2079;
+    fT2120 := fT2086;
 END_IF
-fT2114 := fT668 * fT783;
-fT2115 := fT2004 * fT2114;
-fT2116 := fT1415 + fT2047;
-fT2117 := fT2115 - fT2116;
-fT2118 := fT2009 * fT2117;
-fT2119 := fT2009 * fT2118;
-fT2120 := F_Max(fUMin, fT2119);
-fT2121 := F_Min(fUMax, fT2120);
-fT2122 := aJ[4, 3] * fT2121;
-fT2123 := fT2004 * fT2119;
-fT2124 := fT2114 + fT2123;
-fT2125 := fT668 * fT2124;
-fT2126 := -fT2125;
+fT2121 := fT675 * fT790;
+fT2122 := fT2011 * fT2121;
+fT2123 := fT1422 + fT2054;
+fT2124 := fT2122 - fT2123;
+fT2125 := fT2016 * fT2124;
+fT2126 := fT2016 * fT2125;
 fT2127 := F_Max(fUMin, fT2126);
 fT2128 := F_Min(fUMax, fT2127);
-fT2129 := aJ[1, 3] * fT2128;
-fT2130 := fT791 + fT2129;
-fT2131 := fT2122 + fT2130;
-fT2132 := fT2131 * fT2131;
-fT2133 := 0.020000000000000007 * fT2132;
-fT2134 := aJ[4, 1] * fT2121;
-fT2135 := aJ[1, 1] * fT2128;
-fT2136 := fT797 + fT2135;
-fT2137 := fT2134 + fT2136;
-fT2138 := fT2137 * fT2137;
-fT2139 := aJ[4, 2] * fT2121;
-fT2140 := aJ[1, 2] * fT2128;
-fT2141 := fT802 + fT2140;
-fT2142 := fT2139 + fT2141;
-fT2143 := fT2142 * fT2142;
-fT2144 := fT2138 + fT2143;
-fT2145 := fT2133 + fT2144;
-fT2146 := fT2113 - fT2145;
-IF fT2146 &gt; 0.0 THEN
-    fT2147 := fT2145;
+fT2129 := aJ[4, 3] * fT2128;
+fT2130 := fT2011 * fT2126;
+fT2131 := fT2121 + fT2130;
+fT2132 := fT675 * fT2131;
+fT2133 := -fT2132;
+fT2134 := F_Max(fUMin, fT2133);
+fT2135 := F_Min(fUMax, fT2134);
+fT2136 := aJ[1, 3] * fT2135;
+fT2137 := fT798 + fT2136;
+fT2138 := fT2129 + fT2137;
+fT2139 := fT2138 * fT2138;
+fT2140 := 0.020000000000000007 * fT2139;
+fT2141 := aJ[4, 1] * fT2128;
+fT2142 := aJ[1, 1] * fT2135;
+fT2143 := fT804 + fT2142;
+fT2144 := fT2141 + fT2143;
+fT2145 := fT2144 * fT2144;
+fT2146 := aJ[4, 2] * fT2128;
+fT2147 := aJ[1, 2] * fT2135;
+fT2148 := fT809 + fT2147;
+fT2149 := fT2146 + fT2148;
+fT2150 := fT2149 * fT2149;
+fT2151 := fT2145 + fT2150;
+fT2152 := fT2140 + fT2151;
+fT2153 := fT2120 - fT2152;
+IF fT2153 &gt; 0.0 THEN
+    fT2154 := fT2152;
 ELSE
-    fT2147 := fT2113;
+    fT2154 := fT2120;
 END_IF
-fT2148 := fT914 * fT909;
-fT2149 := fT2148 * fT2148;
-fT2150 := fT1829 - fT2149;
-fT2151 := F_Max(1.0E-30, fT2150);
-fT2152 := SQRT(fT2151);
-IF fT2152 &lt;&gt; 0.0 THEN
-    fT2153 := 1.0 / fT2152;
+fT2155 := fT921 * fT916;
+fT2156 := fT2155 * fT2155;
+fT2157 := fT1836 - fT2156;
+fT2158 := F_Max(1.0E-30, fT2157);
+fT2159 := SQRT(fT2158);
+IF fT2159 &lt;&gt; 0.0 THEN
+    fT2160 := 1.0 / fT2159;
 ELSE
-    fT2153 := 0.0; (* never runs: fT2152 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT2160 := 0.0; (* never runs: fT2159 &gt;= 1.0E-15 &gt; 0 on every input *)
 END_IF
-fT2154 := fT928 * fT909;
-fT2155 := fT2148 * fT2154;
-fT2156 := fT1311 + fT1838;
-fT2157 := fT2155 - fT2156;
-fT2158 := fT2157 * fT2153;
-fT2159 := fT2153 * fT2158;
-fT2160 := F_Max(fUMin, fT2159);
-fT2161 := F_Min(fUMax, fT2160);
-fT2162 := aJ[4, 3] * fT2161;
-fT2163 := fT2148 * fT2159;
-fT2164 := fT2154 + fT2163;
-fT2165 := fT909 * fT2164;
-fT2166 := -fT2165;
+fT2161 := fT935 * fT916;
+fT2162 := fT2155 * fT2161;
+fT2163 := fT1318 + fT1845;
+fT2164 := fT2162 - fT2163;
+fT2165 := fT2164 * fT2160;
+fT2166 := fT2160 * fT2165;
 fT2167 := F_Max(fUMin, fT2166);
 fT2168 := F_Min(fUMax, fT2167);
-fT2169 := aJ[2, 3] * fT2168;
-fT2170 := fT936 + fT2169;
-fT2171 := fT2162 + fT2170;
-fT2172 := fT2171 * fT2171;
-fT2173 := 0.020000000000000007 * fT2172;
-fT2174 := aJ[4, 1] * fT2161;
-fT2175 := aJ[2, 1] * fT2168;
-fT2176 := fT942 + fT2175;
-fT2177 := fT2174 + fT2176;
-fT2178 := fT2177 * fT2177;
-fT2179 := aJ[4, 2] * fT2161;
-fT2180 := aJ[2, 2] * fT2168;
-fT2181 := fT947 + fT2180;
-fT2182 := fT2179 + fT2181;
-fT2183 := fT2182 * fT2182;
-fT2184 := fT2178 + fT2183;
-fT2185 := fT2173 + fT2184;
-fT2186 := fT2147 - fT2185;
-IF fT2186 &gt; 0.0 THEN
-    fT2187 := fT2185;
+fT2169 := aJ[4, 3] * fT2168;
+fT2170 := fT2155 * fT2166;
+fT2171 := fT2161 + fT2170;
+fT2172 := fT916 * fT2171;
+fT2173 := -fT2172;
+fT2174 := F_Max(fUMin, fT2173);
+fT2175 := F_Min(fUMax, fT2174);
+fT2176 := aJ[2, 3] * fT2175;
+fT2177 := fT943 + fT2176;
+fT2178 := fT2169 + fT2177;
+fT2179 := fT2178 * fT2178;
+fT2180 := 0.020000000000000007 * fT2179;
+fT2181 := aJ[4, 1] * fT2168;
+fT2182 := aJ[2, 1] * fT2175;
+fT2183 := fT949 + fT2182;
+fT2184 := fT2181 + fT2183;
+fT2185 := fT2184 * fT2184;
+fT2186 := aJ[4, 2] * fT2168;
+fT2187 := aJ[2, 2] * fT2175;
+fT2188 := fT954 + fT2187;
+fT2189 := fT2186 + fT2188;
+fT2190 := fT2189 * fT2189;
+fT2191 := fT2185 + fT2190;
+fT2192 := fT2180 + fT2191;
+fT2193 := fT2154 - fT2192;
+IF fT2193 &gt; 0.0 THEN
+    fT2194 := fT2192;
 ELSE
-    fT2187 := fT2147;
+    fT2194 := fT2154;
 END_IF
-fT2188 := fT909 * fT956;
-fT2189 := fT2148 * fT2188;
-fT2190 := fT1311 + fT1860;
-fT2191 := fT2189 - fT2190;
-fT2192 := fT2153 * fT2191;
-fT2193 := fT2153 * fT2192;
-fT2194 := F_Max(fUMin, fT2193);
-fT2195 := F_Min(fUMax, fT2194);
-fT2196 := aJ[4, 3] * fT2195;
-fT2197 := fT2148 * fT2193;
-fT2198 := fT2188 + fT2197;
-fT2199 := fT909 * fT2198;
-fT2200 := -fT2199;
+fT2195 := fT916 * fT963;
+fT2196 := fT2155 * fT2195;
+fT2197 := fT1318 + fT1867;
+fT2198 := fT2196 - fT2197;
+fT2199 := fT2160 * fT2198;
+fT2200 := fT2160 * fT2199;
 fT2201 := F_Max(fUMin, fT2200);
 fT2202 := F_Min(fUMax, fT2201);
-fT2203 := aJ[2, 3] * fT2202;
-fT2204 := fT964 + fT2203;
-fT2205 := fT2196 + fT2204;
-fT2206 := fT2205 * fT2205;
-fT2207 := 0.020000000000000007 * fT2206;
-fT2208 := aJ[4, 1] * fT2195;
-fT2209 := aJ[2, 1] * fT2202;
-fT2210 := fT970 + fT2209;
-fT2211 := fT2208 + fT2210;
-fT2212 := fT2211 * fT2211;
-fT2213 := aJ[4, 2] * fT2195;
-fT2214 := aJ[2, 2] * fT2202;
-fT2215 := fT975 + fT2214;
-fT2216 := fT2213 + fT2215;
-fT2217 := fT2216 * fT2216;
-fT2218 := fT2212 + fT2217;
-fT2219 := fT2207 + fT2218;
-fT2220 := fT2187 - fT2219;
-IF fT2220 &gt; 0.0 THEN
-    fT2221 := fT2219;
+fT2203 := aJ[4, 3] * fT2202;
+fT2204 := fT2155 * fT2200;
+fT2205 := fT2195 + fT2204;
+fT2206 := fT916 * fT2205;
+fT2207 := -fT2206;
+fT2208 := F_Max(fUMin, fT2207);
+fT2209 := F_Min(fUMax, fT2208);
+fT2210 := aJ[2, 3] * fT2209;
+fT2211 := fT971 + fT2210;
+fT2212 := fT2203 + fT2211;
+fT2213 := fT2212 * fT2212;
+fT2214 := 0.020000000000000007 * fT2213;
+fT2215 := aJ[4, 1] * fT2202;
+fT2216 := aJ[2, 1] * fT2209;
+fT2217 := fT977 + fT2216;
+fT2218 := fT2215 + fT2217;
+fT2219 := fT2218 * fT2218;
+fT2220 := aJ[4, 2] * fT2202;
+fT2221 := aJ[2, 2] * fT2209;
+fT2222 := fT982 + fT2221;
+fT2223 := fT2220 + fT2222;
+fT2224 := fT2223 * fT2223;
+fT2225 := fT2219 + fT2224;
+fT2226 := fT2214 + fT2225;
+fT2227 := fT2194 - fT2226;
+IF fT2227 &gt; 0.0 THEN
+    fT2228 := fT2226;
 ELSE
-    fT2221 := fT2187;
+    fT2228 := fT2194;
 END_IF
-fT2222 := fT909 * fT984;
-fT2223 := fT2148 * fT2222;
-fT2224 := fT1415 + fT1838;
-fT2225 := fT2223 - fT2224;
-fT2226 := fT2153 * fT2225;
-fT2227 := fT2153 * fT2226;
-fT2228 := F_Max(fUMin, fT2227);
-fT2229 := F_Min(fUMax, fT2228);
-fT2230 := aJ[4, 3] * fT2229;
-fT2231 := fT2148 * fT2227;
-fT2232 := fT2222 + fT2231;
-fT2233 := fT909 * fT2232;
-fT2234 := -fT2233;
+fT2229 := fT916 * fT991;
+fT2230 := fT2155 * fT2229;
+fT2231 := fT1422 + fT1845;
+fT2232 := fT2230 - fT2231;
+fT2233 := fT2160 * fT2232;
+fT2234 := fT2160 * fT2233;
 fT2235 := F_Max(fUMin, fT2234);
 fT2236 := F_Min(fUMax, fT2235);
-fT2237 := aJ[2, 3] * fT2236;
-fT2238 := fT992 + fT2237;
-fT2239 := fT2230 + fT2238;
-fT2240 := fT2239 * fT2239;
-fT2241 := 0.020000000000000007 * fT2240;
-fT2242 := aJ[4, 1] * fT2229;
-fT2243 := aJ[2, 1] * fT2236;
-fT2244 := fT998 + fT2243;
-fT2245 := fT2242 + fT2244;
-fT2246 := fT2245 * fT2245;
-fT2247 := aJ[4, 2] * fT2229;
-fT2248 := aJ[2, 2] * fT2236;
-fT2249 := fT1003 + fT2248;
-fT2250 := fT2247 + fT2249;
-fT2251 := fT2250 * fT2250;
-fT2252 := fT2246 + fT2251;
-fT2253 := fT2241 + fT2252;
-fT2254 := fT2221 - fT2253;
-IF fT2254 &gt; 0.0 THEN
-    fT2255 := fT2253;
+fT2237 := aJ[4, 3] * fT2236;
+fT2238 := fT2155 * fT2234;
+fT2239 := fT2229 + fT2238;
+fT2240 := fT916 * fT2239;
+fT2241 := -fT2240;
+fT2242 := F_Max(fUMin, fT2241);
+fT2243 := F_Min(fUMax, fT2242);
+fT2244 := aJ[2, 3] * fT2243;
+fT2245 := fT999 + fT2244;
+fT2246 := fT2237 + fT2245;
+fT2247 := fT2246 * fT2246;
+fT2248 := 0.020000000000000007 * fT2247;
+fT2249 := aJ[4, 1] * fT2236;
+fT2250 := aJ[2, 1] * fT2243;
+fT2251 := fT1005 + fT2250;
+fT2252 := fT2249 + fT2251;
+fT2253 := fT2252 * fT2252;
+fT2254 := aJ[4, 2] * fT2236;
+fT2255 := aJ[2, 2] * fT2243;
+fT2256 := fT1010 + fT2255;
+fT2257 := fT2254 + fT2256;
+fT2258 := fT2257 * fT2257;
+fT2259 := fT2253 + fT2258;
+fT2260 := fT2248 + fT2259;
+fT2261 := fT2228 - fT2260;
+IF fT2261 &gt; 0.0 THEN
+    fT2262 := fT2260;
 ELSE
-    fT2255 := fT2221;
+    fT2262 := fT2228;
 END_IF
-fT2256 := fT909 * fT1011;
-fT2257 := fT2148 * fT2256;
-fT2258 := fT1415 + fT1860;
-fT2259 := fT2257 - fT2258;
-fT2260 := fT2153 * fT2259;
-fT2261 := fT2153 * fT2260;
-fT2262 := F_Max(fUMin, fT2261);
-fT2263 := F_Min(fUMax, fT2262);
-fT2264 := aJ[4, 3] * fT2263;
-fT2265 := fT2148 * fT2261;
-fT2266 := fT2256 + fT2265;
-fT2267 := fT909 * fT2266;
-fT2268 := -fT2267;
+fT2263 := fT916 * fT1018;
+fT2264 := fT2155 * fT2263;
+fT2265 := fT1422 + fT1867;
+fT2266 := fT2264 - fT2265;
+fT2267 := fT2160 * fT2266;
+fT2268 := fT2160 * fT2267;
 fT2269 := F_Max(fUMin, fT2268);
 fT2270 := F_Min(fUMax, fT2269);
-fT2271 := aJ[2, 3] * fT2270;
-fT2272 := fT1019 + fT2271;
-fT2273 := fT2264 + fT2272;
-fT2274 := fT2273 * fT2273;
-fT2275 := 0.020000000000000007 * fT2274;
-fT2276 := aJ[4, 1] * fT2263;
-fT2277 := aJ[2, 1] * fT2270;
-fT2278 := fT1025 + fT2277;
-fT2279 := fT2276 + fT2278;
-fT2280 := fT2279 * fT2279;
-fT2281 := aJ[4, 2] * fT2263;
-fT2282 := aJ[2, 2] * fT2270;
-fT2283 := fT1030 + fT2282;
-fT2284 := fT2281 + fT2283;
-fT2285 := fT2284 * fT2284;
-fT2286 := fT2280 + fT2285;
-fT2287 := fT2275 + fT2286;
-fT2288 := fT2255 - fT2287;
-IF fT2288 &gt; 0.0 THEN
-    fT2289 := fT2287;
+fT2271 := aJ[4, 3] * fT2270;
+fT2272 := fT2155 * fT2268;
+fT2273 := fT2263 + fT2272;
+fT2274 := fT916 * fT2273;
+fT2275 := -fT2274;
+fT2276 := F_Max(fUMin, fT2275);
+fT2277 := F_Min(fUMax, fT2276);
+fT2278 := aJ[2, 3] * fT2277;
+fT2279 := fT1026 + fT2278;
+fT2280 := fT2271 + fT2279;
+fT2281 := fT2280 * fT2280;
+fT2282 := 0.020000000000000007 * fT2281;
+fT2283 := aJ[4, 1] * fT2270;
+fT2284 := aJ[2, 1] * fT2277;
+fT2285 := fT1032 + fT2284;
+fT2286 := fT2283 + fT2285;
+fT2287 := fT2286 * fT2286;
+fT2288 := aJ[4, 2] * fT2270;
+fT2289 := aJ[2, 2] * fT2277;
+fT2290 := fT1037 + fT2289;
+fT2291 := fT2288 + fT2290;
+fT2292 := fT2291 * fT2291;
+fT2293 := fT2287 + fT2292;
+fT2294 := fT2282 + fT2293;
+fT2295 := fT2262 - fT2294;
+IF fT2295 &gt; 0.0 THEN
+    fT2296 := fT2294;
 ELSE
-    fT2289 := fT2255;
+    fT2296 := fT2262;
 END_IF
-fT2290 := fT1310 * fT1305;
-fT2291 := fT2290 * fT2290;
-fT2292 := fT1829 - fT2291;
-fT2293 := F_Max(1.0E-30, fT2292);
-fT2294 := SQRT(fT2293);
-IF fT2294 &lt;&gt; 0.0 THEN
-    fT2295 := 1.0 / fT2294;
+fT2297 := fT1317 * fT1312;
+fT2298 := fT2297 * fT2297;
+fT2299 := fT1836 - fT2298;
+fT2300 := F_Max(1.0E-30, fT2299);
+fT2301 := SQRT(fT2300);
+IF fT2301 &lt;&gt; 0.0 THEN
+    fT2302 := 1.0 / fT2301;
 ELSE
-    fT2295 := 0.0; (* never runs: fT2294 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT2302 := 0.0; (* never runs: fT2301 &gt;= 1.0E-15 &gt; 0 on every input *)
 END_IF
-fT2296 := fT1318 * fT1305;
-fT2297 := fT2290 * fT2296;
-fT2298 := fT2297 - fT1839;
-fT2299 := fT2298 * fT2295;
-fT2300 := fT2295 * fT2299;
-fT2301 := F_Max(fUMin, fT2300);
-fT2302 := F_Min(fUMax, fT2301);
-fT2303 := aJ[4, 3] * fT2302;
-fT2304 := fT2290 * fT2300;
-fT2305 := fT2296 + fT2304;
-fT2306 := fT1305 * fT2305;
-fT2307 := -fT2306;
+fT2303 := fT1325 * fT1312;
+fT2304 := fT2297 * fT2303;
+fT2305 := fT2304 - fT1846;
+fT2306 := fT2305 * fT2302;
+fT2307 := fT2302 * fT2306;
 fT2308 := F_Max(fUMin, fT2307);
 fT2309 := F_Min(fUMax, fT2308);
-fT2310 := aJ[3, 3] * fT2309;
-fT2311 := fT427 + fT2310;
+fT2310 := aJ[4, 3] * fT2309;
+fT2311 := fT2297 * fT2307;
 fT2312 := fT2303 + fT2311;
-fT2313 := fT2312 * fT2312;
-fT2314 := 0.020000000000000007 * fT2313;
-fT2315 := aJ[4, 1] * fT2302;
-fT2316 := aJ[3, 1] * fT2309;
-fT2317 := fT437 + fT2316;
-fT2318 := fT2315 + fT2317;
-fT2319 := fT2318 * fT2318;
-fT2320 := aJ[4, 2] * fT2302;
-fT2321 := aJ[3, 2] * fT2309;
-fT2322 := fT446 + fT2321;
-fT2323 := fT2320 + fT2322;
-fT2324 := fT2323 * fT2323;
-fT2325 := fT2319 + fT2324;
-fT2326 := fT2314 + fT2325;
-fT2327 := fT2289 - fT2326;
-IF fT2327 &gt; 0.0 THEN
-    fT2328 := fT2326;
+fT2313 := fT1312 * fT2312;
+fT2314 := -fT2313;
+fT2315 := F_Max(fUMin, fT2314);
+fT2316 := F_Min(fUMax, fT2315);
+fT2317 := aJ[3, 3] * fT2316;
+fT2318 := fT434 + fT2317;
+fT2319 := fT2310 + fT2318;
+fT2320 := fT2319 * fT2319;
+fT2321 := 0.020000000000000007 * fT2320;
+fT2322 := aJ[4, 1] * fT2309;
+fT2323 := aJ[3, 1] * fT2316;
+fT2324 := fT444 + fT2323;
+fT2325 := fT2322 + fT2324;
+fT2326 := fT2325 * fT2325;
+fT2327 := aJ[4, 2] * fT2309;
+fT2328 := aJ[3, 2] * fT2316;
+fT2329 := fT453 + fT2328;
+fT2330 := fT2327 + fT2329;
+fT2331 := fT2330 * fT2330;
+fT2332 := fT2326 + fT2331;
+fT2333 := fT2321 + fT2332;
+fT2334 := fT2296 - fT2333;
+IF fT2334 &gt; 0.0 THEN
+    fT2335 := fT2333;
 ELSE
-    fT2328 := fT2289;
+    fT2335 := fT2296;
 END_IF
-fT2329 := fT1305 * fT1343;
-fT2330 := fT2290 * fT2329;
-fT2331 := fT2330 - fT1861;
-fT2332 := fT2295 * fT2331;
-fT2333 := fT2295 * fT2332;
-fT2334 := F_Max(fUMin, fT2333);
-fT2335 := F_Min(fUMax, fT2334);
-fT2336 := aJ[4, 3] * fT2335;
-fT2337 := fT2290 * fT2333;
-fT2338 := fT2329 + fT2337;
-fT2339 := fT1305 * fT2338;
-fT2340 := -fT2339;
+fT2336 := fT1312 * fT1350;
+fT2337 := fT2297 * fT2336;
+fT2338 := fT2337 - fT1868;
+fT2339 := fT2302 * fT2338;
+fT2340 := fT2302 * fT2339;
 fT2341 := F_Max(fUMin, fT2340);
 fT2342 := F_Min(fUMax, fT2341);
-fT2343 := aJ[3, 3] * fT2342;
-fT2344 := fT454 + fT2343;
+fT2343 := aJ[4, 3] * fT2342;
+fT2344 := fT2297 * fT2340;
 fT2345 := fT2336 + fT2344;
-fT2346 := fT2345 * fT2345;
-fT2347 := 0.020000000000000007 * fT2346;
-fT2348 := aJ[4, 1] * fT2335;
-fT2349 := aJ[3, 1] * fT2342;
-fT2350 := fT461 + fT2349;
-fT2351 := fT2348 + fT2350;
-fT2352 := fT2351 * fT2351;
-fT2353 := aJ[4, 2] * fT2335;
-fT2354 := aJ[3, 2] * fT2342;
-fT2355 := fT467 + fT2354;
-fT2356 := fT2353 + fT2355;
-fT2357 := fT2356 * fT2356;
-fT2358 := fT2352 + fT2357;
-fT2359 := fT2347 + fT2358;
-fT2360 := fT2328 - fT2359;
-IF fT2360 &gt; 0.0 THEN
-    fT2361 := fT2359;
+fT2346 := fT1312 * fT2345;
+fT2347 := -fT2346;
+fT2348 := F_Max(fUMin, fT2347);
+fT2349 := F_Min(fUMax, fT2348);
+fT2350 := aJ[3, 3] * fT2349;
+fT2351 := fT461 + fT2350;
+fT2352 := fT2343 + fT2351;
+fT2353 := fT2352 * fT2352;
+fT2354 := 0.020000000000000007 * fT2353;
+fT2355 := aJ[4, 1] * fT2342;
+fT2356 := aJ[3, 1] * fT2349;
+fT2357 := fT468 + fT2356;
+fT2358 := fT2355 + fT2357;
+fT2359 := fT2358 * fT2358;
+fT2360 := aJ[4, 2] * fT2342;
+fT2361 := aJ[3, 2] * fT2349;
+fT2362 := fT474 + fT2361;
+fT2363 := fT2360 + fT2362;
+fT2364 := fT2363 * fT2363;
+fT2365 := fT2359 + fT2364;
+fT2366 := fT2354 + fT2365;
+fT2367 := fT2335 - fT2366;
+IF fT2367 &gt; 0.0 THEN
+    fT2368 := fT2366;
 ELSE
-    fT2361 := fT2328;
+    fT2368 := fT2335;
 END_IF
-fT2362 := fT1305 * fT1367;
-fT2363 := fT2290 * fT2362;
-fT2364 := fT2363 - fT1882;
-fT2365 := fT2295 * fT2364;
-fT2366 := fT2295 * fT2365;
-fT2367 := F_Max(fUMin, fT2366);
-fT2368 := F_Min(fUMax, fT2367);
-fT2369 := aJ[4, 3] * fT2368;
-fT2370 := fT2290 * fT2366;
-fT2371 := fT2362 + fT2370;
-fT2372 := fT1305 * fT2371;
-fT2373 := -fT2372;
+fT2369 := fT1312 * fT1374;
+fT2370 := fT2297 * fT2369;
+fT2371 := fT2370 - fT1889;
+fT2372 := fT2302 * fT2371;
+fT2373 := fT2302 * fT2372;
 fT2374 := F_Max(fUMin, fT2373);
 fT2375 := F_Min(fUMax, fT2374);
-fT2376 := aJ[3, 3] * fT2375;
-fT2377 := fT476 + fT2376;
+fT2376 := aJ[4, 3] * fT2375;
+fT2377 := fT2297 * fT2373;
 fT2378 := fT2369 + fT2377;
-fT2379 := fT2378 * fT2378;
-fT2380 := 0.020000000000000007 * fT2379;
-fT2381 := aJ[4, 1] * fT2368;
-fT2382 := aJ[3, 1] * fT2375;
-fT2383 := fT482 + fT2382;
-fT2384 := fT2381 + fT2383;
-fT2385 := fT2384 * fT2384;
-fT2386 := aJ[4, 2] * fT2368;
-fT2387 := aJ[3, 2] * fT2375;
-fT2388 := fT487 + fT2387;
-fT2389 := fT2386 + fT2388;
-fT2390 := fT2389 * fT2389;
-fT2391 := fT2385 + fT2390;
-fT2392 := fT2380 + fT2391;
-fT2393 := fT2361 - fT2392;
-IF fT2393 &gt; 0.0 THEN
-    fT2394 := fT2392;
+fT2379 := fT1312 * fT2378;
+fT2380 := -fT2379;
+fT2381 := F_Max(fUMin, fT2380);
+fT2382 := F_Min(fUMax, fT2381);
+fT2383 := aJ[3, 3] * fT2382;
+fT2384 := fT483 + fT2383;
+fT2385 := fT2376 + fT2384;
+fT2386 := fT2385 * fT2385;
+fT2387 := 0.020000000000000007 * fT2386;
+fT2388 := aJ[4, 1] * fT2375;
+fT2389 := aJ[3, 1] * fT2382;
+fT2390 := fT489 + fT2389;
+fT2391 := fT2388 + fT2390;
+fT2392 := fT2391 * fT2391;
+fT2393 := aJ[4, 2] * fT2375;
+fT2394 := aJ[3, 2] * fT2382;
+fT2395 := fT494 + fT2394;
+fT2396 := fT2393 + fT2395;
+fT2397 := fT2396 * fT2396;
+fT2398 := fT2392 + fT2397;
+fT2399 := fT2387 + fT2398;
+fT2400 := fT2368 - fT2399;
+IF fT2400 &gt; 0.0 THEN
+    fT2401 := fT2399;
 ELSE
-    fT2394 := fT2361;
+    fT2401 := fT2368;
 END_IF
-fT2395 := fT1305 * fT1391;
-fT2396 := fT2290 * fT2395;
-fT2397 := fT2396 - fT1903;
-fT2398 := fT2295 * fT2397;
-fT2399 := fT2295 * fT2398;
-fT2400 := F_Max(fUMin, fT2399);
-fT2401 := F_Min(fUMax, fT2400);
-fT2402 := aJ[4, 3] * fT2401;
-fT2403 := fT2290 * fT2399;
-fT2404 := fT2395 + fT2403;
-fT2405 := fT1305 * fT2404;
-fT2406 := -fT2405;
+fT2402 := fT1312 * fT1398;
+fT2403 := fT2297 * fT2402;
+fT2404 := fT2403 - fT1910;
+fT2405 := fT2302 * fT2404;
+fT2406 := fT2302 * fT2405;
 fT2407 := F_Max(fUMin, fT2406);
 fT2408 := F_Min(fUMax, fT2407);
-fT2409 := aJ[3, 3] * fT2408;
-fT2410 := fT495 + fT2409;
+fT2409 := aJ[4, 3] * fT2408;
+fT2410 := fT2297 * fT2406;
 fT2411 := fT2402 + fT2410;
-fT2412 := fT2411 * fT2411;
-fT2413 := 0.020000000000000007 * fT2412;
-fT2414 := aJ[4, 1] * fT2401;
-fT2415 := aJ[3, 1] * fT2408;
-fT2416 := fT500 + fT2415;
-fT2417 := fT2414 + fT2416;
-fT2418 := fT2417 * fT2417;
-fT2419 := aJ[4, 2] * fT2401;
-fT2420 := aJ[3, 2] * fT2408;
-fT2421 := fT504 + fT2420;
-fT2422 := fT2419 + fT2421;
-fT2423 := fT2422 * fT2422;
-fT2424 := fT2418 + fT2423;
-fT2425 := fT2413 + fT2424;
-fT2426 := fT2394 - fT2425;
-IF fT473 &gt; 0.0 THEN
-    fT2427 := fT456;
+fT2412 := fT1312 * fT2411;
+fT2413 := -fT2412;
+fT2414 := F_Max(fUMin, fT2413);
+fT2415 := F_Min(fUMax, fT2414);
+fT2416 := aJ[3, 3] * fT2415;
+fT2417 := fT502 + fT2416;
+fT2418 := fT2409 + fT2417;
+fT2419 := fT2418 * fT2418;
+fT2420 := 0.020000000000000007 * fT2419;
+fT2421 := aJ[4, 1] * fT2408;
+fT2422 := aJ[3, 1] * fT2415;
+fT2423 := fT507 + fT2422;
+fT2424 := fT2421 + fT2423;
+fT2425 := fT2424 * fT2424;
+fT2426 := aJ[4, 2] * fT2408;
+fT2427 := aJ[3, 2] * fT2415;
+fT2428 := fT511 + fT2427;
+fT2429 := fT2426 + fT2428;
+fT2430 := fT2429 * fT2429;
+fT2431 := fT2425 + fT2430;
+fT2432 := fT2420 + fT2431;
+fT2433 := fT2401 - fT2432;
+IF fT480 &gt; 0.0 THEN
+    fT2434 := fT463;
 ELSE
-    fT2427 := fT429;
+    fT2434 := fT436;
 END_IF
-IF fT493 &gt; 0.0 THEN
-    fT2428 := fT478;
-ELSE
-    fT2428 := fT2427;
-END_IF
-IF fT510 &gt; 0.0 THEN
-    fT2429 := fT497;
-ELSE
-    fT2429 := fT2428;
-END_IF
-IF fT527 &gt; 0.0 THEN
-    fT2430 := fT514;
-ELSE
-    fT2430 := fT2429;
-END_IF
-IF fT541 &gt; 0.0 THEN
-    fT2431 := fT530;
-ELSE
-    fT2431 := fT2430;
-END_IF
-IF fT555 &gt; 0.0 THEN
-    fT2432 := fT544;
-ELSE
-    fT2432 := fT2431;
-END_IF
-IF fT569 &gt; 0.0 THEN
-    fT2433 := fT558;
-ELSE
-    fT2433 := fT2432;
-END_IF
-IF fT583 &gt; 0.0 THEN
-    fT2434 := fT572;
-ELSE
-    fT2434 := fT2433;
-END_IF
-IF fT594 &gt; 0.0 THEN
-    fT2435 := fT585;
+IF fT500 &gt; 0.0 THEN
+    fT2435 := fT485;
 ELSE
     fT2435 := fT2434;
 END_IF
-IF fT605 &gt; 0.0 THEN
-    fT2436 := fT596;
+IF fT517 &gt; 0.0 THEN
+    fT2436 := fT504;
 ELSE
     fT2436 := fT2435;
 END_IF
-IF fT616 &gt; 0.0 THEN
-    fT2437 := fT607;
+IF fT534 &gt; 0.0 THEN
+    fT2437 := fT521;
 ELSE
     fT2437 := fT2436;
 END_IF
-IF fT627 &gt; 0.0 THEN
-    fT2438 := fT618;
+IF fT548 &gt; 0.0 THEN
+    fT2438 := fT537;
 ELSE
     fT2438 := fT2437;
 END_IF
-IF fT638 &gt; 0.0 THEN
-    fT2439 := fT629;
+IF fT562 &gt; 0.0 THEN
+    fT2439 := fT551;
 ELSE
     fT2439 := fT2438;
 END_IF
-IF fT649 &gt; 0.0 THEN
-    fT2440 := fT640;
+IF fT576 &gt; 0.0 THEN
+    fT2440 := fT565;
 ELSE
     fT2440 := fT2439;
 END_IF
-IF fT660 &gt; 0.0 THEN
-    fT2441 := fT651;
+IF fT590 &gt; 0.0 THEN
+    fT2441 := fT579;
 ELSE
     fT2441 := fT2440;
 END_IF
-IF fT721 &gt; 0.0 THEN
-    fT2442 := fT704;
+IF fT601 &gt; 0.0 THEN
+    fT2442 := fT592;
 ELSE
     fT2442 := fT2441;
 END_IF
-IF fT753 &gt; 0.0 THEN
-    fT2443 := fT736;
+IF fT612 &gt; 0.0 THEN
+    fT2443 := fT603;
 ELSE
     fT2443 := fT2442;
 END_IF
-IF fT781 &gt; 0.0 THEN
-    fT2444 := fT766;
+IF fT623 &gt; 0.0 THEN
+    fT2444 := fT614;
 ELSE
     fT2444 := fT2443;
 END_IF
-IF fT808 &gt; 0.0 THEN
-    fT2445 := fT793;
+IF fT634 &gt; 0.0 THEN
+    fT2445 := fT625;
 ELSE
     fT2445 := fT2444;
 END_IF
-IF fT832 &gt; 0.0 THEN
-    fT2446 := fT819;
+IF fT645 &gt; 0.0 THEN
+    fT2446 := fT636;
 ELSE
     fT2446 := fT2445;
 END_IF
-IF fT855 &gt; 0.0 THEN
-    fT2447 := fT842;
+IF fT656 &gt; 0.0 THEN
+    fT2447 := fT647;
 ELSE
     fT2447 := fT2446;
 END_IF
-IF fT878 &gt; 0.0 THEN
-    fT2448 := fT865;
+IF fT667 &gt; 0.0 THEN
+    fT2448 := fT658;
 ELSE
     fT2448 := fT2447;
 END_IF
-IF fT901 &gt; 0.0 THEN
-    fT2449 := fT888;
+IF fT728 &gt; 0.0 THEN
+    fT2449 := fT711;
 ELSE
     fT2449 := fT2448;
 END_IF
-IF fT953 &gt; 0.0 THEN
-    fT2450 := fT938;
+IF fT760 &gt; 0.0 THEN
+    fT2450 := fT743;
 ELSE
     fT2450 := fT2449;
 END_IF
-IF fT981 &gt; 0.0 THEN
-    fT2451 := fT966;
+IF fT788 &gt; 0.0 THEN
+    fT2451 := fT773;
 ELSE
     fT2451 := fT2450;
 END_IF
-IF fT1009 &gt; 0.0 THEN
-    fT2452 := fT994;
+IF fT815 &gt; 0.0 THEN
+    fT2452 := fT800;
 ELSE
     fT2452 := fT2451;
 END_IF
-IF fT1036 &gt; 0.0 THEN
-    fT2453 := fT1021;
+IF fT839 &gt; 0.0 THEN
+    fT2453 := fT826;
 ELSE
     fT2453 := fT2452;
 END_IF
-IF fT1060 &gt; 0.0 THEN
-    fT2454 := fT1047;
+IF fT862 &gt; 0.0 THEN
+    fT2454 := fT849;
 ELSE
     fT2454 := fT2453;
 END_IF
-IF fT1083 &gt; 0.0 THEN
-    fT2455 := fT1070;
+IF fT885 &gt; 0.0 THEN
+    fT2455 := fT872;
 ELSE
     fT2455 := fT2454;
 END_IF
-IF fT1106 &gt; 0.0 THEN
-    fT2456 := fT1093;
+IF fT908 &gt; 0.0 THEN
+    fT2456 := fT895;
 ELSE
     fT2456 := fT2455;
 END_IF
-IF fT1129 &gt; 0.0 THEN
-    fT2457 := fT1116;
+IF fT960 &gt; 0.0 THEN
+    fT2457 := fT945;
 ELSE
     fT2457 := fT2456;
 END_IF
-IF fT1178 &gt; 0.0 THEN
-    fT2458 := fT1159;
+IF fT988 &gt; 0.0 THEN
+    fT2458 := fT973;
 ELSE
     fT2458 := fT2457;
 END_IF
-IF fT1221 &gt; 0.0 THEN
-    fT2459 := fT1202;
+IF fT1016 &gt; 0.0 THEN
+    fT2459 := fT1001;
 ELSE
     fT2459 := fT2458;
 END_IF
-IF fT1259 &gt; 0.0 THEN
-    fT2460 := fT1242;
+IF fT1043 &gt; 0.0 THEN
+    fT2460 := fT1028;
 ELSE
     fT2460 := fT2459;
 END_IF
-IF fT1297 &gt; 0.0 THEN
-    fT2461 := fT1280;
+IF fT1067 &gt; 0.0 THEN
+    fT2461 := fT1054;
 ELSE
     fT2461 := fT2460;
 END_IF
-IF fT1340 &gt; 0.0 THEN
-    fT2462 := fT1327;
+IF fT1090 &gt; 0.0 THEN
+    fT2462 := fT1077;
 ELSE
     fT2462 := fT2461;
 END_IF
-IF fT1365 &gt; 0.0 THEN
-    fT2463 := fT1352;
+IF fT1113 &gt; 0.0 THEN
+    fT2463 := fT1100;
 ELSE
     fT2463 := fT2462;
 END_IF
-IF fT1389 &gt; 0.0 THEN
-    fT2464 := fT1376;
+IF fT1136 &gt; 0.0 THEN
+    fT2464 := fT1123;
 ELSE
     fT2464 := fT2463;
 END_IF
-IF fT1413 &gt; 0.0 THEN
-    fT2465 := fT1400;
+IF fT1185 &gt; 0.0 THEN
+    fT2465 := fT1166;
 ELSE
     fT2465 := fT2464;
 END_IF
-IF fT1437 &gt; 0.0 THEN
-    fT2466 := fT1424;
+IF fT1228 &gt; 0.0 THEN
+    fT2466 := fT1209;
 ELSE
     fT2466 := fT2465;
 END_IF
-IF fT1460 &gt; 0.0 THEN
-    fT2467 := fT1447;
+IF fT1266 &gt; 0.0 THEN
+    fT2467 := fT1249;
 ELSE
     fT2467 := fT2466;
 END_IF
-IF fT1483 &gt; 0.0 THEN
-    fT2468 := fT1470;
+IF fT1304 &gt; 0.0 THEN
+    fT2468 := fT1287;
 ELSE
     fT2468 := fT2467;
 END_IF
-IF fT1506 &gt; 0.0 THEN
-    fT2469 := fT1493;
+IF fT1347 &gt; 0.0 THEN
+    fT2469 := fT1334;
 ELSE
     fT2469 := fT2468;
 END_IF
-IF fT1551 &gt; 0.0 THEN
-    fT2470 := fT1534;
+IF fT1372 &gt; 0.0 THEN
+    fT2470 := fT1359;
 ELSE
     fT2470 := fT2469;
 END_IF
-IF fT1590 &gt; 0.0 THEN
-    fT2471 := fT1573;
+IF fT1396 &gt; 0.0 THEN
+    fT2471 := fT1383;
 ELSE
     fT2471 := fT2470;
 END_IF
-IF fT1628 &gt; 0.0 THEN
-    fT2472 := fT1611;
+IF fT1420 &gt; 0.0 THEN
+    fT2472 := fT1407;
 ELSE
     fT2472 := fT2471;
 END_IF
-IF fT1666 &gt; 0.0 THEN
-    fT2473 := fT1649;
+IF fT1444 &gt; 0.0 THEN
+    fT2473 := fT1431;
 ELSE
     fT2473 := fT2472;
 END_IF
-IF fT1710 &gt; 0.0 THEN
-    fT2474 := fT1693;
+IF fT1467 &gt; 0.0 THEN
+    fT2474 := fT1454;
 ELSE
     fT2474 := fT2473;
 END_IF
-IF fT1748 &gt; 0.0 THEN
-    fT2475 := fT1731;
+IF fT1490 &gt; 0.0 THEN
+    fT2475 := fT1477;
 ELSE
     fT2475 := fT2474;
 END_IF
-IF fT1786 &gt; 0.0 THEN
-    fT2476 := fT1769;
+IF fT1513 &gt; 0.0 THEN
+    fT2476 := fT1500;
 ELSE
     fT2476 := fT2475;
 END_IF
-IF fT1824 &gt; 0.0 THEN
-    fT2477 := fT1807;
+IF fT1558 &gt; 0.0 THEN
+    fT2477 := fT1541;
 ELSE
     fT2477 := fT2476;
 END_IF
-IF fT1858 &gt; 0.0 THEN
-    fT2478 := fT1847;
+IF fT1597 &gt; 0.0 THEN
+    fT2478 := fT1580;
 ELSE
     fT2478 := fT2477;
 END_IF
-IF fT1880 &gt; 0.0 THEN
-    fT2479 := fT1869;
+IF fT1635 &gt; 0.0 THEN
+    fT2479 := fT1618;
 ELSE
     fT2479 := fT2478;
 END_IF
-IF fT1901 &gt; 0.0 THEN
-    fT2480 := fT1890;
+IF fT1673 &gt; 0.0 THEN
+    fT2480 := fT1656;
 ELSE
     fT2480 := fT2479;
 END_IF
-IF fT1922 &gt; 0.0 THEN
-    fT2481 := fT1911;
+IF fT1717 &gt; 0.0 THEN
+    fT2481 := fT1700;
 ELSE
     fT2481 := fT2480;
 END_IF
-IF fT1942 &gt; 0.0 THEN
-    fT2482 := fT1931;
+IF fT1755 &gt; 0.0 THEN
+    fT2482 := fT1738;
 ELSE
     fT2482 := fT2481;
 END_IF
-IF fT1962 &gt; 0.0 THEN
-    fT2483 := fT1951;
+IF fT1793 &gt; 0.0 THEN
+    fT2483 := fT1776;
 ELSE
     fT2483 := fT2482;
 END_IF
-IF fT1982 &gt; 0.0 THEN
-    fT2484 := fT1971;
+IF fT1831 &gt; 0.0 THEN
+    fT2484 := fT1814;
 ELSE
     fT2484 := fT2483;
 END_IF
-IF fT2002 &gt; 0.0 THEN
-    fT2485 := fT1991;
+IF fT1865 &gt; 0.0 THEN
+    fT2485 := fT1854;
 ELSE
     fT2485 := fT2484;
 END_IF
-IF fT2043 &gt; 0.0 THEN
-    fT2486 := fT2028;
+IF fT1887 &gt; 0.0 THEN
+    fT2486 := fT1876;
 ELSE
     fT2486 := fT2485;
 END_IF
-IF fT2078 &gt; 0.0 THEN
-    fT2487 := fT2063;
+IF fT1908 &gt; 0.0 THEN
+    fT2487 := fT1897;
 ELSE
     fT2487 := fT2486;
 END_IF
-IF fT2112 &gt; 0.0 THEN
-    fT2488 := fT2097;
+IF fT1929 &gt; 0.0 THEN
+    fT2488 := fT1918;
 ELSE
     fT2488 := fT2487;
 END_IF
-IF fT2146 &gt; 0.0 THEN
-    fT2489 := fT2131;
+IF fT1949 &gt; 0.0 THEN
+    fT2489 := fT1938;
 ELSE
     fT2489 := fT2488;
 END_IF
-IF fT2186 &gt; 0.0 THEN
-    fT2490 := fT2171;
+IF fT1969 &gt; 0.0 THEN
+    fT2490 := fT1958;
 ELSE
     fT2490 := fT2489;
 END_IF
-IF fT2220 &gt; 0.0 THEN
-    fT2491 := fT2205;
+IF fT1989 &gt; 0.0 THEN
+    fT2491 := fT1978;
 ELSE
     fT2491 := fT2490;
 END_IF
-IF fT2254 &gt; 0.0 THEN
-    fT2492 := fT2239;
+IF fT2009 &gt; 0.0 THEN
+    fT2492 := fT1998;
 ELSE
     fT2492 := fT2491;
 END_IF
-IF fT2288 &gt; 0.0 THEN
-    fT2493 := fT2273;
+IF fT2050 &gt; 0.0 THEN
+    fT2493 := fT2035;
 ELSE
     fT2493 := fT2492;
 END_IF
-IF fT2327 &gt; 0.0 THEN
-    fT2494 := fT2312;
+IF fT2085 &gt; 0.0 THEN
+    fT2494 := fT2070;
 ELSE
     fT2494 := fT2493;
 END_IF
-IF fT2360 &gt; 0.0 THEN
-    fT2495 := fT2345;
+IF fT2119 &gt; 0.0 THEN
+    fT2495 := fT2104;
 ELSE
     fT2495 := fT2494;
 END_IF
-IF fT2393 &gt; 0.0 THEN
-    fT2496 := fT2378;
+IF fT2153 &gt; 0.0 THEN
+    fT2496 := fT2138;
 ELSE
     fT2496 := fT2495;
 END_IF
-IF fT2426 &gt; 0.0 THEN
-    fT2497 := fT2411;
+IF fT2193 &gt; 0.0 THEN
+    fT2497 := fT2178;
 ELSE
     fT2497 := fT2496;
 END_IF
-fT2498 := aW[3] - fT2497;
-IF fT473 &gt; 0.0 THEN
-    fT2499 := fT463;
+IF fT2227 &gt; 0.0 THEN
+    fT2498 := fT2212;
 ELSE
-    fT2499 := fT439;
+    fT2498 := fT2497;
 END_IF
-IF fT493 &gt; 0.0 THEN
-    fT2500 := fT484;
+IF fT2261 &gt; 0.0 THEN
+    fT2499 := fT2246;
+ELSE
+    fT2499 := fT2498;
+END_IF
+IF fT2295 &gt; 0.0 THEN
+    fT2500 := fT2280;
 ELSE
     fT2500 := fT2499;
 END_IF
-IF fT510 &gt; 0.0 THEN
-    fT2501 := fT502;
+IF fT2334 &gt; 0.0 THEN
+    fT2501 := fT2319;
 ELSE
     fT2501 := fT2500;
 END_IF
-IF fT527 &gt; 0.0 THEN
-    fT2502 := fT519;
+IF fT2367 &gt; 0.0 THEN
+    fT2502 := fT2352;
 ELSE
     fT2502 := fT2501;
 END_IF
-IF fT541 &gt; 0.0 THEN
-    fT2503 := fT534;
+IF fT2400 &gt; 0.0 THEN
+    fT2503 := fT2385;
 ELSE
     fT2503 := fT2502;
 END_IF
-IF fT555 &gt; 0.0 THEN
-    fT2504 := fT548;
+IF fT2433 &gt; 0.0 THEN
+    fT2504 := fT2418;
 ELSE
     fT2504 := fT2503;
 END_IF
-IF fT569 &gt; 0.0 THEN
-    fT2505 := fT562;
+fT2505 := aW[3] - fT2504;
+IF fT480 &gt; 0.0 THEN
+    fT2506 := fT470;
 ELSE
-    fT2505 := fT2504;
+    fT2506 := fT446;
 END_IF
-IF fT583 &gt; 0.0 THEN
-    fT2506 := fT576;
-ELSE
-    fT2506 := fT2505;
-END_IF
-IF fT594 &gt; 0.0 THEN
-    fT2507 := fT588;
+IF fT500 &gt; 0.0 THEN
+    fT2507 := fT491;
 ELSE
     fT2507 := fT2506;
 END_IF
-IF fT605 &gt; 0.0 THEN
-    fT2508 := fT599;
+IF fT517 &gt; 0.0 THEN
+    fT2508 := fT509;
 ELSE
     fT2508 := fT2507;
 END_IF
-IF fT616 &gt; 0.0 THEN
-    fT2509 := fT610;
+IF fT534 &gt; 0.0 THEN
+    fT2509 := fT526;
 ELSE
     fT2509 := fT2508;
 END_IF
-IF fT627 &gt; 0.0 THEN
-    fT2510 := fT621;
+IF fT548 &gt; 0.0 THEN
+    fT2510 := fT541;
 ELSE
     fT2510 := fT2509;
 END_IF
-IF fT638 &gt; 0.0 THEN
-    fT2511 := fT632;
+IF fT562 &gt; 0.0 THEN
+    fT2511 := fT555;
 ELSE
     fT2511 := fT2510;
 END_IF
-IF fT649 &gt; 0.0 THEN
-    fT2512 := fT643;
+IF fT576 &gt; 0.0 THEN
+    fT2512 := fT569;
 ELSE
     fT2512 := fT2511;
 END_IF
-IF fT660 &gt; 0.0 THEN
-    fT2513 := fT654;
+IF fT590 &gt; 0.0 THEN
+    fT2513 := fT583;
 ELSE
     fT2513 := fT2512;
 END_IF
-IF fT721 &gt; 0.0 THEN
-    fT2514 := fT711;
+IF fT601 &gt; 0.0 THEN
+    fT2514 := fT595;
 ELSE
     fT2514 := fT2513;
 END_IF
-IF fT753 &gt; 0.0 THEN
-    fT2515 := fT743;
+IF fT612 &gt; 0.0 THEN
+    fT2515 := fT606;
 ELSE
     fT2515 := fT2514;
 END_IF
-IF fT781 &gt; 0.0 THEN
-    fT2516 := fT772;
+IF fT623 &gt; 0.0 THEN
+    fT2516 := fT617;
 ELSE
     fT2516 := fT2515;
 END_IF
-IF fT808 &gt; 0.0 THEN
-    fT2517 := fT799;
+IF fT634 &gt; 0.0 THEN
+    fT2517 := fT628;
 ELSE
     fT2517 := fT2516;
 END_IF
-IF fT832 &gt; 0.0 THEN
-    fT2518 := fT824;
+IF fT645 &gt; 0.0 THEN
+    fT2518 := fT639;
 ELSE
     fT2518 := fT2517;
 END_IF
-IF fT855 &gt; 0.0 THEN
-    fT2519 := fT847;
+IF fT656 &gt; 0.0 THEN
+    fT2519 := fT650;
 ELSE
     fT2519 := fT2518;
 END_IF
-IF fT878 &gt; 0.0 THEN
-    fT2520 := fT870;
+IF fT667 &gt; 0.0 THEN
+    fT2520 := fT661;
 ELSE
     fT2520 := fT2519;
 END_IF
-IF fT901 &gt; 0.0 THEN
-    fT2521 := fT893;
+IF fT728 &gt; 0.0 THEN
+    fT2521 := fT718;
 ELSE
     fT2521 := fT2520;
 END_IF
-IF fT953 &gt; 0.0 THEN
-    fT2522 := fT944;
+IF fT760 &gt; 0.0 THEN
+    fT2522 := fT750;
 ELSE
     fT2522 := fT2521;
 END_IF
-IF fT981 &gt; 0.0 THEN
-    fT2523 := fT972;
+IF fT788 &gt; 0.0 THEN
+    fT2523 := fT779;
 ELSE
     fT2523 := fT2522;
 END_IF
-IF fT1009 &gt; 0.0 THEN
-    fT2524 := fT1000;
+IF fT815 &gt; 0.0 THEN
+    fT2524 := fT806;
 ELSE
     fT2524 := fT2523;
 END_IF
-IF fT1036 &gt; 0.0 THEN
-    fT2525 := fT1027;
+IF fT839 &gt; 0.0 THEN
+    fT2525 := fT831;
 ELSE
     fT2525 := fT2524;
 END_IF
-IF fT1060 &gt; 0.0 THEN
-    fT2526 := fT1052;
+IF fT862 &gt; 0.0 THEN
+    fT2526 := fT854;
 ELSE
     fT2526 := fT2525;
 END_IF
-IF fT1083 &gt; 0.0 THEN
-    fT2527 := fT1075;
+IF fT885 &gt; 0.0 THEN
+    fT2527 := fT877;
 ELSE
     fT2527 := fT2526;
 END_IF
-IF fT1106 &gt; 0.0 THEN
-    fT2528 := fT1098;
+IF fT908 &gt; 0.0 THEN
+    fT2528 := fT900;
 ELSE
     fT2528 := fT2527;
 END_IF
-IF fT1129 &gt; 0.0 THEN
-    fT2529 := fT1121;
+IF fT960 &gt; 0.0 THEN
+    fT2529 := fT951;
 ELSE
     fT2529 := fT2528;
 END_IF
-IF fT1178 &gt; 0.0 THEN
-    fT2530 := fT1167;
+IF fT988 &gt; 0.0 THEN
+    fT2530 := fT979;
 ELSE
     fT2530 := fT2529;
 END_IF
-IF fT1221 &gt; 0.0 THEN
-    fT2531 := fT1210;
+IF fT1016 &gt; 0.0 THEN
+    fT2531 := fT1007;
 ELSE
     fT2531 := fT2530;
 END_IF
-IF fT1259 &gt; 0.0 THEN
-    fT2532 := fT1249;
+IF fT1043 &gt; 0.0 THEN
+    fT2532 := fT1034;
 ELSE
     fT2532 := fT2531;
 END_IF
-IF fT1297 &gt; 0.0 THEN
-    fT2533 := fT1287;
+IF fT1067 &gt; 0.0 THEN
+    fT2533 := fT1059;
 ELSE
     fT2533 := fT2532;
 END_IF
-IF fT1340 &gt; 0.0 THEN
-    fT2534 := fT1332;
+IF fT1090 &gt; 0.0 THEN
+    fT2534 := fT1082;
 ELSE
     fT2534 := fT2533;
 END_IF
-IF fT1365 &gt; 0.0 THEN
-    fT2535 := fT1357;
+IF fT1113 &gt; 0.0 THEN
+    fT2535 := fT1105;
 ELSE
     fT2535 := fT2534;
 END_IF
-IF fT1389 &gt; 0.0 THEN
-    fT2536 := fT1381;
+IF fT1136 &gt; 0.0 THEN
+    fT2536 := fT1128;
 ELSE
     fT2536 := fT2535;
 END_IF
-IF fT1413 &gt; 0.0 THEN
-    fT2537 := fT1405;
+IF fT1185 &gt; 0.0 THEN
+    fT2537 := fT1174;
 ELSE
     fT2537 := fT2536;
 END_IF
-IF fT1437 &gt; 0.0 THEN
-    fT2538 := fT1429;
+IF fT1228 &gt; 0.0 THEN
+    fT2538 := fT1217;
 ELSE
     fT2538 := fT2537;
 END_IF
-IF fT1460 &gt; 0.0 THEN
-    fT2539 := fT1452;
+IF fT1266 &gt; 0.0 THEN
+    fT2539 := fT1256;
 ELSE
     fT2539 := fT2538;
 END_IF
-IF fT1483 &gt; 0.0 THEN
-    fT2540 := fT1475;
+IF fT1304 &gt; 0.0 THEN
+    fT2540 := fT1294;
 ELSE
     fT2540 := fT2539;
 END_IF
-IF fT1506 &gt; 0.0 THEN
-    fT2541 := fT1498;
+IF fT1347 &gt; 0.0 THEN
+    fT2541 := fT1339;
 ELSE
     fT2541 := fT2540;
 END_IF
-IF fT1551 &gt; 0.0 THEN
-    fT2542 := fT1541;
+IF fT1372 &gt; 0.0 THEN
+    fT2542 := fT1364;
 ELSE
     fT2542 := fT2541;
 END_IF
-IF fT1590 &gt; 0.0 THEN
-    fT2543 := fT1580;
+IF fT1396 &gt; 0.0 THEN
+    fT2543 := fT1388;
 ELSE
     fT2543 := fT2542;
 END_IF
-IF fT1628 &gt; 0.0 THEN
-    fT2544 := fT1618;
+IF fT1420 &gt; 0.0 THEN
+    fT2544 := fT1412;
 ELSE
     fT2544 := fT2543;
 END_IF
-IF fT1666 &gt; 0.0 THEN
-    fT2545 := fT1656;
+IF fT1444 &gt; 0.0 THEN
+    fT2545 := fT1436;
 ELSE
     fT2545 := fT2544;
 END_IF
-IF fT1710 &gt; 0.0 THEN
-    fT2546 := fT1700;
+IF fT1467 &gt; 0.0 THEN
+    fT2546 := fT1459;
 ELSE
     fT2546 := fT2545;
 END_IF
-IF fT1748 &gt; 0.0 THEN
-    fT2547 := fT1738;
+IF fT1490 &gt; 0.0 THEN
+    fT2547 := fT1482;
 ELSE
     fT2547 := fT2546;
 END_IF
-IF fT1786 &gt; 0.0 THEN
-    fT2548 := fT1776;
+IF fT1513 &gt; 0.0 THEN
+    fT2548 := fT1505;
 ELSE
     fT2548 := fT2547;
 END_IF
-IF fT1824 &gt; 0.0 THEN
-    fT2549 := fT1814;
+IF fT1558 &gt; 0.0 THEN
+    fT2549 := fT1548;
 ELSE
     fT2549 := fT2548;
 END_IF
-IF fT1858 &gt; 0.0 THEN
-    fT2550 := fT1851;
+IF fT1597 &gt; 0.0 THEN
+    fT2550 := fT1587;
 ELSE
     fT2550 := fT2549;
 END_IF
-IF fT1880 &gt; 0.0 THEN
-    fT2551 := fT1873;
+IF fT1635 &gt; 0.0 THEN
+    fT2551 := fT1625;
 ELSE
     fT2551 := fT2550;
 END_IF
-IF fT1901 &gt; 0.0 THEN
-    fT2552 := fT1894;
+IF fT1673 &gt; 0.0 THEN
+    fT2552 := fT1663;
 ELSE
     fT2552 := fT2551;
 END_IF
-IF fT1922 &gt; 0.0 THEN
-    fT2553 := fT1915;
+IF fT1717 &gt; 0.0 THEN
+    fT2553 := fT1707;
 ELSE
     fT2553 := fT2552;
 END_IF
-IF fT1942 &gt; 0.0 THEN
-    fT2554 := fT1935;
+IF fT1755 &gt; 0.0 THEN
+    fT2554 := fT1745;
 ELSE
     fT2554 := fT2553;
 END_IF
-IF fT1962 &gt; 0.0 THEN
-    fT2555 := fT1955;
+IF fT1793 &gt; 0.0 THEN
+    fT2555 := fT1783;
 ELSE
     fT2555 := fT2554;
 END_IF
-IF fT1982 &gt; 0.0 THEN
-    fT2556 := fT1975;
+IF fT1831 &gt; 0.0 THEN
+    fT2556 := fT1821;
 ELSE
     fT2556 := fT2555;
 END_IF
-IF fT2002 &gt; 0.0 THEN
-    fT2557 := fT1995;
+IF fT1865 &gt; 0.0 THEN
+    fT2557 := fT1858;
 ELSE
     fT2557 := fT2556;
 END_IF
-IF fT2043 &gt; 0.0 THEN
-    fT2558 := fT2034;
+IF fT1887 &gt; 0.0 THEN
+    fT2558 := fT1880;
 ELSE
     fT2558 := fT2557;
 END_IF
-IF fT2078 &gt; 0.0 THEN
-    fT2559 := fT2069;
+IF fT1908 &gt; 0.0 THEN
+    fT2559 := fT1901;
 ELSE
     fT2559 := fT2558;
 END_IF
-IF fT2112 &gt; 0.0 THEN
-    fT2560 := fT2103;
+IF fT1929 &gt; 0.0 THEN
+    fT2560 := fT1922;
 ELSE
     fT2560 := fT2559;
 END_IF
-IF fT2146 &gt; 0.0 THEN
-    fT2561 := fT2137;
+IF fT1949 &gt; 0.0 THEN
+    fT2561 := fT1942;
 ELSE
     fT2561 := fT2560;
 END_IF
-IF fT2186 &gt; 0.0 THEN
-    fT2562 := fT2177;
+IF fT1969 &gt; 0.0 THEN
+    fT2562 := fT1962;
 ELSE
     fT2562 := fT2561;
 END_IF
-IF fT2220 &gt; 0.0 THEN
-    fT2563 := fT2211;
+IF fT1989 &gt; 0.0 THEN
+    fT2563 := fT1982;
 ELSE
     fT2563 := fT2562;
 END_IF
-IF fT2254 &gt; 0.0 THEN
-    fT2564 := fT2245;
+IF fT2009 &gt; 0.0 THEN
+    fT2564 := fT2002;
 ELSE
     fT2564 := fT2563;
 END_IF
-IF fT2288 &gt; 0.0 THEN
-    fT2565 := fT2279;
+IF fT2050 &gt; 0.0 THEN
+    fT2565 := fT2041;
 ELSE
     fT2565 := fT2564;
 END_IF
-IF fT2327 &gt; 0.0 THEN
-    fT2566 := fT2318;
+IF fT2085 &gt; 0.0 THEN
+    fT2566 := fT2076;
 ELSE
     fT2566 := fT2565;
 END_IF
-IF fT2360 &gt; 0.0 THEN
-    fT2567 := fT2351;
+IF fT2119 &gt; 0.0 THEN
+    fT2567 := fT2110;
 ELSE
     fT2567 := fT2566;
 END_IF
-IF fT2393 &gt; 0.0 THEN
-    fT2568 := fT2384;
+IF fT2153 &gt; 0.0 THEN
+    fT2568 := fT2144;
 ELSE
     fT2568 := fT2567;
 END_IF
-IF fT2426 &gt; 0.0 THEN
-    fT2569 := fT2417;
+IF fT2193 &gt; 0.0 THEN
+    fT2569 := fT2184;
 ELSE
     fT2569 := fT2568;
 END_IF
-fT2570 := aW[1] - fT2569;
-fT2571 := fT110 * fT2570;
-fT2572 := fT111 * fT2571;
-IF fT473 &gt; 0.0 THEN
-    fT2573 := fT469;
+IF fT2227 &gt; 0.0 THEN
+    fT2570 := fT2218;
 ELSE
-    fT2573 := fT448;
+    fT2570 := fT2569;
 END_IF
-IF fT493 &gt; 0.0 THEN
-    fT2574 := fT489;
+IF fT2261 &gt; 0.0 THEN
+    fT2571 := fT2252;
+ELSE
+    fT2571 := fT2570;
+END_IF
+IF fT2295 &gt; 0.0 THEN
+    fT2572 := fT2286;
+ELSE
+    fT2572 := fT2571;
+END_IF
+IF fT2334 &gt; 0.0 THEN
+    fT2573 := fT2325;
+ELSE
+    fT2573 := fT2572;
+END_IF
+IF fT2367 &gt; 0.0 THEN
+    fT2574 := fT2358;
 ELSE
     fT2574 := fT2573;
 END_IF
-IF fT510 &gt; 0.0 THEN
-    fT2575 := fT506;
+IF fT2400 &gt; 0.0 THEN
+    fT2575 := fT2391;
 ELSE
     fT2575 := fT2574;
 END_IF
-IF fT527 &gt; 0.0 THEN
-    fT2576 := fT523;
+IF fT2433 &gt; 0.0 THEN
+    fT2576 := fT2424;
 ELSE
     fT2576 := fT2575;
 END_IF
-IF fT541 &gt; 0.0 THEN
-    fT2577 := fT537;
+fT2577 := aW[1] - fT2576;
+fT2578 := fT122 * fT2577;
+fT2579 := fT123 * fT2578;
+IF fT480 &gt; 0.0 THEN
+    fT2580 := fT476;
 ELSE
-    fT2577 := fT2576;
+    fT2580 := fT455;
 END_IF
-IF fT555 &gt; 0.0 THEN
-    fT2578 := fT551;
-ELSE
-    fT2578 := fT2577;
-END_IF
-IF fT569 &gt; 0.0 THEN
-    fT2579 := fT565;
-ELSE
-    fT2579 := fT2578;
-END_IF
-IF fT583 &gt; 0.0 THEN
-    fT2580 := fT579;
-ELSE
-    fT2580 := fT2579;
-END_IF
-IF fT594 &gt; 0.0 THEN
-    fT2581 := fT590;
+IF fT500 &gt; 0.0 THEN
+    fT2581 := fT496;
 ELSE
     fT2581 := fT2580;
 END_IF
-IF fT605 &gt; 0.0 THEN
-    fT2582 := fT601;
+IF fT517 &gt; 0.0 THEN
+    fT2582 := fT513;
 ELSE
     fT2582 := fT2581;
 END_IF
-IF fT616 &gt; 0.0 THEN
-    fT2583 := fT612;
+IF fT534 &gt; 0.0 THEN
+    fT2583 := fT530;
 ELSE
     fT2583 := fT2582;
 END_IF
-IF fT627 &gt; 0.0 THEN
-    fT2584 := fT623;
+IF fT548 &gt; 0.0 THEN
+    fT2584 := fT544;
 ELSE
     fT2584 := fT2583;
 END_IF
-IF fT638 &gt; 0.0 THEN
-    fT2585 := fT634;
+IF fT562 &gt; 0.0 THEN
+    fT2585 := fT558;
 ELSE
     fT2585 := fT2584;
 END_IF
-IF fT649 &gt; 0.0 THEN
-    fT2586 := fT645;
+IF fT576 &gt; 0.0 THEN
+    fT2586 := fT572;
 ELSE
     fT2586 := fT2585;
 END_IF
-IF fT660 &gt; 0.0 THEN
-    fT2587 := fT656;
+IF fT590 &gt; 0.0 THEN
+    fT2587 := fT586;
 ELSE
     fT2587 := fT2586;
 END_IF
-IF fT721 &gt; 0.0 THEN
-    fT2588 := fT717;
+IF fT601 &gt; 0.0 THEN
+    fT2588 := fT597;
 ELSE
     fT2588 := fT2587;
 END_IF
-IF fT753 &gt; 0.0 THEN
-    fT2589 := fT749;
+IF fT612 &gt; 0.0 THEN
+    fT2589 := fT608;
 ELSE
     fT2589 := fT2588;
 END_IF
-IF fT781 &gt; 0.0 THEN
-    fT2590 := fT777;
+IF fT623 &gt; 0.0 THEN
+    fT2590 := fT619;
 ELSE
     fT2590 := fT2589;
 END_IF
-IF fT808 &gt; 0.0 THEN
-    fT2591 := fT804;
+IF fT634 &gt; 0.0 THEN
+    fT2591 := fT630;
 ELSE
     fT2591 := fT2590;
 END_IF
-IF fT832 &gt; 0.0 THEN
-    fT2592 := fT828;
+IF fT645 &gt; 0.0 THEN
+    fT2592 := fT641;
 ELSE
     fT2592 := fT2591;
 END_IF
-IF fT855 &gt; 0.0 THEN
-    fT2593 := fT851;
+IF fT656 &gt; 0.0 THEN
+    fT2593 := fT652;
 ELSE
     fT2593 := fT2592;
 END_IF
-IF fT878 &gt; 0.0 THEN
-    fT2594 := fT874;
+IF fT667 &gt; 0.0 THEN
+    fT2594 := fT663;
 ELSE
     fT2594 := fT2593;
 END_IF
-IF fT901 &gt; 0.0 THEN
-    fT2595 := fT897;
+IF fT728 &gt; 0.0 THEN
+    fT2595 := fT724;
 ELSE
     fT2595 := fT2594;
 END_IF
-IF fT953 &gt; 0.0 THEN
-    fT2596 := fT949;
+IF fT760 &gt; 0.0 THEN
+    fT2596 := fT756;
 ELSE
     fT2596 := fT2595;
 END_IF
-IF fT981 &gt; 0.0 THEN
-    fT2597 := fT977;
+IF fT788 &gt; 0.0 THEN
+    fT2597 := fT784;
 ELSE
     fT2597 := fT2596;
 END_IF
-IF fT1009 &gt; 0.0 THEN
-    fT2598 := fT1005;
+IF fT815 &gt; 0.0 THEN
+    fT2598 := fT811;
 ELSE
     fT2598 := fT2597;
 END_IF
-IF fT1036 &gt; 0.0 THEN
-    fT2599 := fT1032;
+IF fT839 &gt; 0.0 THEN
+    fT2599 := fT835;
 ELSE
     fT2599 := fT2598;
 END_IF
-IF fT1060 &gt; 0.0 THEN
-    fT2600 := fT1056;
+IF fT862 &gt; 0.0 THEN
+    fT2600 := fT858;
 ELSE
     fT2600 := fT2599;
 END_IF
-IF fT1083 &gt; 0.0 THEN
-    fT2601 := fT1079;
+IF fT885 &gt; 0.0 THEN
+    fT2601 := fT881;
 ELSE
     fT2601 := fT2600;
 END_IF
-IF fT1106 &gt; 0.0 THEN
-    fT2602 := fT1102;
+IF fT908 &gt; 0.0 THEN
+    fT2602 := fT904;
 ELSE
     fT2602 := fT2601;
 END_IF
-IF fT1129 &gt; 0.0 THEN
-    fT2603 := fT1125;
+IF fT960 &gt; 0.0 THEN
+    fT2603 := fT956;
 ELSE
     fT2603 := fT2602;
 END_IF
-IF fT1178 &gt; 0.0 THEN
-    fT2604 := fT1174;
+IF fT988 &gt; 0.0 THEN
+    fT2604 := fT984;
 ELSE
     fT2604 := fT2603;
 END_IF
-IF fT1221 &gt; 0.0 THEN
-    fT2605 := fT1217;
+IF fT1016 &gt; 0.0 THEN
+    fT2605 := fT1012;
 ELSE
     fT2605 := fT2604;
 END_IF
-IF fT1259 &gt; 0.0 THEN
-    fT2606 := fT1255;
+IF fT1043 &gt; 0.0 THEN
+    fT2606 := fT1039;
 ELSE
     fT2606 := fT2605;
 END_IF
-IF fT1297 &gt; 0.0 THEN
-    fT2607 := fT1293;
+IF fT1067 &gt; 0.0 THEN
+    fT2607 := fT1063;
 ELSE
     fT2607 := fT2606;
 END_IF
-IF fT1340 &gt; 0.0 THEN
-    fT2608 := fT1336;
+IF fT1090 &gt; 0.0 THEN
+    fT2608 := fT1086;
 ELSE
     fT2608 := fT2607;
 END_IF
-IF fT1365 &gt; 0.0 THEN
-    fT2609 := fT1361;
+IF fT1113 &gt; 0.0 THEN
+    fT2609 := fT1109;
 ELSE
     fT2609 := fT2608;
 END_IF
-IF fT1389 &gt; 0.0 THEN
-    fT2610 := fT1385;
+IF fT1136 &gt; 0.0 THEN
+    fT2610 := fT1132;
 ELSE
     fT2610 := fT2609;
 END_IF
-IF fT1413 &gt; 0.0 THEN
-    fT2611 := fT1409;
+IF fT1185 &gt; 0.0 THEN
+    fT2611 := fT1181;
 ELSE
     fT2611 := fT2610;
 END_IF
-IF fT1437 &gt; 0.0 THEN
-    fT2612 := fT1433;
+IF fT1228 &gt; 0.0 THEN
+    fT2612 := fT1224;
 ELSE
     fT2612 := fT2611;
 END_IF
-IF fT1460 &gt; 0.0 THEN
-    fT2613 := fT1456;
+IF fT1266 &gt; 0.0 THEN
+    fT2613 := fT1262;
 ELSE
     fT2613 := fT2612;
 END_IF
-IF fT1483 &gt; 0.0 THEN
-    fT2614 := fT1479;
+IF fT1304 &gt; 0.0 THEN
+    fT2614 := fT1300;
 ELSE
     fT2614 := fT2613;
 END_IF
-IF fT1506 &gt; 0.0 THEN
-    fT2615 := fT1502;
+IF fT1347 &gt; 0.0 THEN
+    fT2615 := fT1343;
 ELSE
     fT2615 := fT2614;
 END_IF
-IF fT1551 &gt; 0.0 THEN
-    fT2616 := fT1547;
+IF fT1372 &gt; 0.0 THEN
+    fT2616 := fT1368;
 ELSE
     fT2616 := fT2615;
 END_IF
-IF fT1590 &gt; 0.0 THEN
-    fT2617 := fT1586;
+IF fT1396 &gt; 0.0 THEN
+    fT2617 := fT1392;
 ELSE
     fT2617 := fT2616;
 END_IF
-IF fT1628 &gt; 0.0 THEN
-    fT2618 := fT1624;
+IF fT1420 &gt; 0.0 THEN
+    fT2618 := fT1416;
 ELSE
     fT2618 := fT2617;
 END_IF
-IF fT1666 &gt; 0.0 THEN
-    fT2619 := fT1662;
+IF fT1444 &gt; 0.0 THEN
+    fT2619 := fT1440;
 ELSE
     fT2619 := fT2618;
 END_IF
-IF fT1710 &gt; 0.0 THEN
-    fT2620 := fT1706;
+IF fT1467 &gt; 0.0 THEN
+    fT2620 := fT1463;
 ELSE
     fT2620 := fT2619;
 END_IF
-IF fT1748 &gt; 0.0 THEN
-    fT2621 := fT1744;
+IF fT1490 &gt; 0.0 THEN
+    fT2621 := fT1486;
 ELSE
     fT2621 := fT2620;
 END_IF
-IF fT1786 &gt; 0.0 THEN
-    fT2622 := fT1782;
+IF fT1513 &gt; 0.0 THEN
+    fT2622 := fT1509;
 ELSE
     fT2622 := fT2621;
 END_IF
-IF fT1824 &gt; 0.0 THEN
-    fT2623 := fT1820;
+IF fT1558 &gt; 0.0 THEN
+    fT2623 := fT1554;
 ELSE
     fT2623 := fT2622;
 END_IF
-IF fT1858 &gt; 0.0 THEN
-    fT2624 := fT1854;
+IF fT1597 &gt; 0.0 THEN
+    fT2624 := fT1593;
 ELSE
     fT2624 := fT2623;
 END_IF
-IF fT1880 &gt; 0.0 THEN
-    fT2625 := fT1876;
+IF fT1635 &gt; 0.0 THEN
+    fT2625 := fT1631;
 ELSE
     fT2625 := fT2624;
 END_IF
-IF fT1901 &gt; 0.0 THEN
-    fT2626 := fT1897;
+IF fT1673 &gt; 0.0 THEN
+    fT2626 := fT1669;
 ELSE
     fT2626 := fT2625;
 END_IF
-IF fT1922 &gt; 0.0 THEN
-    fT2627 := fT1918;
+IF fT1717 &gt; 0.0 THEN
+    fT2627 := fT1713;
 ELSE
     fT2627 := fT2626;
 END_IF
-IF fT1942 &gt; 0.0 THEN
-    fT2628 := fT1938;
+IF fT1755 &gt; 0.0 THEN
+    fT2628 := fT1751;
 ELSE
     fT2628 := fT2627;
 END_IF
-IF fT1962 &gt; 0.0 THEN
-    fT2629 := fT1958;
+IF fT1793 &gt; 0.0 THEN
+    fT2629 := fT1789;
 ELSE
     fT2629 := fT2628;
 END_IF
-IF fT1982 &gt; 0.0 THEN
-    fT2630 := fT1978;
+IF fT1831 &gt; 0.0 THEN
+    fT2630 := fT1827;
 ELSE
     fT2630 := fT2629;
 END_IF
-IF fT2002 &gt; 0.0 THEN
-    fT2631 := fT1998;
+IF fT1865 &gt; 0.0 THEN
+    fT2631 := fT1861;
 ELSE
     fT2631 := fT2630;
 END_IF
-IF fT2043 &gt; 0.0 THEN
-    fT2632 := fT2039;
+IF fT1887 &gt; 0.0 THEN
+    fT2632 := fT1883;
 ELSE
     fT2632 := fT2631;
 END_IF
-IF fT2078 &gt; 0.0 THEN
-    fT2633 := fT2074;
+IF fT1908 &gt; 0.0 THEN
+    fT2633 := fT1904;
 ELSE
     fT2633 := fT2632;
 END_IF
-IF fT2112 &gt; 0.0 THEN
-    fT2634 := fT2108;
+IF fT1929 &gt; 0.0 THEN
+    fT2634 := fT1925;
 ELSE
     fT2634 := fT2633;
 END_IF
-IF fT2146 &gt; 0.0 THEN
-    fT2635 := fT2142;
+IF fT1949 &gt; 0.0 THEN
+    fT2635 := fT1945;
 ELSE
     fT2635 := fT2634;
 END_IF
-IF fT2186 &gt; 0.0 THEN
-    fT2636 := fT2182;
+IF fT1969 &gt; 0.0 THEN
+    fT2636 := fT1965;
 ELSE
     fT2636 := fT2635;
 END_IF
-IF fT2220 &gt; 0.0 THEN
-    fT2637 := fT2216;
+IF fT1989 &gt; 0.0 THEN
+    fT2637 := fT1985;
 ELSE
     fT2637 := fT2636;
 END_IF
-IF fT2254 &gt; 0.0 THEN
-    fT2638 := fT2250;
+IF fT2009 &gt; 0.0 THEN
+    fT2638 := fT2005;
 ELSE
     fT2638 := fT2637;
 END_IF
-IF fT2288 &gt; 0.0 THEN
-    fT2639 := fT2284;
+IF fT2050 &gt; 0.0 THEN
+    fT2639 := fT2046;
 ELSE
     fT2639 := fT2638;
 END_IF
-IF fT2327 &gt; 0.0 THEN
-    fT2640 := fT2323;
+IF fT2085 &gt; 0.0 THEN
+    fT2640 := fT2081;
 ELSE
     fT2640 := fT2639;
 END_IF
-IF fT2360 &gt; 0.0 THEN
-    fT2641 := fT2356;
+IF fT2119 &gt; 0.0 THEN
+    fT2641 := fT2115;
 ELSE
     fT2641 := fT2640;
 END_IF
-IF fT2393 &gt; 0.0 THEN
-    fT2642 := fT2389;
+IF fT2153 &gt; 0.0 THEN
+    fT2642 := fT2149;
 ELSE
     fT2642 := fT2641;
 END_IF
-IF fT2426 &gt; 0.0 THEN
-    fT2643 := fT2422;
+IF fT2193 &gt; 0.0 THEN
+    fT2643 := fT2189;
 ELSE
     fT2643 := fT2642;
 END_IF
-fT2644 := aW[2] - fT2643;
-fT2645 := fT127 * fT2571;
-fT2646 := fT2644 - fT2645;
-fT2647 := fT134 * fT2646;
-fT2648 := fT135 * fT2647;
-fT2649 := fT2572 + fT2648;
-fT2650 := fT2498 - fT2649;
-fT2651 := fT141 * fT2650;
-fT2652 := fT141 * fT2651;
-fT2653 := aJ[1, 3] * fT2652;
-fT2654 := fT135 * fT2652;
-fT2655 := fT2647 - fT2654;
-fT2656 := fT134 * fT2655;
-fT2657 := fT127 * fT2656;
-fT2658 := fT111 * fT2652;
-fT2659 := fT2657 + fT2658;
-fT2660 := fT2571 - fT2659;
-fT2661 := fT110 * fT2660;
-fT2662 := aJ[1, 1] * fT2661;
-fT2663 := aJ[1, 2] * fT2656;
-fT2664 := fT2662 + fT2663;
-fT2665 := fT2653 + fT2664;
-fT2666 := fT169 + fT2665;
-fT2667 := -fT2666;
-IF fT99 &gt; 0.0 THEN
-    fT2668 := fT2667;
+IF fT2227 &gt; 0.0 THEN
+    fT2644 := fT2223;
 ELSE
-    fT2668 := fT2666;
+    fT2644 := fT2643;
 END_IF
-fT2669 := fT2668 - fT92;
-fT2670 := fT175 * fT2669;
-fT2671 := aJ[2, 3] * fT2652;
-fT2672 := aJ[2, 1] * fT2661;
-fT2673 := aJ[2, 2] * fT2656;
-fT2674 := fT2672 + fT2673;
-fT2675 := fT2671 + fT2674;
-fT2676 := fT169 + fT2675;
-fT2677 := -fT2676;
-IF fT178 &gt; 0.0 THEN
-    fT2678 := fT2677;
+IF fT2261 &gt; 0.0 THEN
+    fT2645 := fT2257;
 ELSE
-    fT2678 := fT2676;
+    fT2645 := fT2644;
 END_IF
-fT2679 := fT92 + fT2678;
-fT2680 := fT177 * fT2679;
-fT2681 := fT2670 - fT2680;
-fT2682 := fT193 * fT2681;
-fT2683 := F_Max(fT93, fT2682);
-fT2684 := fT197 * fT2669;
-fT2685 := aJ[3, 3] * fT2652;
-fT2686 := aJ[3, 1] * fT2661;
-fT2687 := aJ[3, 2] * fT2656;
-fT2688 := fT2686 + fT2687;
-fT2689 := fT2685 + fT2688;
-fT2690 := fT169 + fT2689;
-fT2691 := -fT2690;
-IF fT196 &gt; 0.0 THEN
-    fT2692 := fT2691;
+IF fT2295 &gt; 0.0 THEN
+    fT2646 := fT2291;
 ELSE
-    fT2692 := fT2690;
+    fT2646 := fT2645;
 END_IF
-fT2693 := fT92 + fT2692;
-fT2694 := fT177 * fT2693;
-fT2695 := fT2684 - fT2694;
-fT2696 := fT212 * fT2695;
-fT2697 := F_Max(fT2683, fT2696);
-fT2698 := fT216 * fT2669;
-fT2699 := aJ[4, 3] * fT2652;
-fT2700 := aJ[4, 1] * fT2661;
-fT2701 := aJ[4, 2] * fT2656;
-fT2702 := fT2700 + fT2701;
-fT2703 := fT2699 + fT2702;
-fT2704 := fT169 + fT2703;
-fT2705 := -fT2704;
-IF fT218 &gt; 0.0 THEN
-    fT2706 := fT2705;
+IF fT2334 &gt; 0.0 THEN
+    fT2647 := fT2330;
 ELSE
-    fT2706 := fT2704;
+    fT2647 := fT2646;
 END_IF
-fT2707 := fT92 + fT2706;
-fT2708 := fT177 * fT2707;
-fT2709 := fT2698 - fT2708;
-fT2710 := fT232 * fT2709;
-fT2711 := F_Max(fT2697, fT2710);
-fT2712 := fT2678 - fT92;
-fT2713 := fT177 * fT2712;
-fT2714 := fT92 + fT2668;
-fT2715 := fT175 * fT2714;
-fT2716 := fT2713 - fT2715;
-fT2717 := fT193 * fT2716;
-fT2718 := F_Max(fT2711, fT2717);
-fT2719 := fT197 * fT2712;
-fT2720 := fT175 * fT2693;
-fT2721 := fT2719 - fT2720;
-fT2722 := fT247 * fT2721;
-fT2723 := F_Max(fT2718, fT2722);
-fT2724 := fT216 * fT2712;
-fT2725 := fT175 * fT2707;
-fT2726 := fT2724 - fT2725;
-fT2727 := fT255 * fT2726;
-fT2728 := F_Max(fT2723, fT2727);
-fT2729 := fT2692 - fT92;
-fT2730 := fT177 * fT2729;
-fT2731 := fT197 * fT2714;
-fT2732 := fT2730 - fT2731;
-fT2733 := fT212 * fT2732;
-fT2734 := F_Max(fT2728, fT2733);
-fT2735 := fT175 * fT2729;
-fT2736 := fT197 * fT2679;
-fT2737 := fT2735 - fT2736;
-fT2738 := fT247 * fT2737;
-fT2739 := F_Max(fT2734, fT2738);
-fT2740 := fT216 * fT2729;
-fT2741 := fT197 * fT2707;
-fT2742 := fT2740 - fT2741;
-fT2743 := fT274 * fT2742;
-fT2744 := F_Max(fT2739, fT2743);
-fT2745 := fT2706 - fT92;
-fT2746 := fT177 * fT2745;
-fT2747 := fT216 * fT2714;
-fT2748 := fT2746 - fT2747;
-fT2749 := fT232 * fT2748;
-fT2750 := F_Max(fT2744, fT2749);
-fT2751 := fT175 * fT2745;
-fT2752 := fT216 * fT2679;
-fT2753 := fT2751 - fT2752;
-fT2754 := fT255 * fT2753;
-fT2755 := F_Max(fT2750, fT2754);
-fT2756 := fT197 * fT2745;
-fT2757 := fT216 * fT2693;
-fT2758 := fT2756 - fT2757;
-fT2759 := fT274 * fT2758;
-fT2760 := F_Max(fT2755, fT2759);
-fT2761 := F_Max(0.0, fT2760);
-fT2762 := fT2761 - fT2669;
-fT2763 := fT330 * fT2762;
-fT2764 := fT2761 - fT2712;
-fT2765 := fT335 * fT2764;
-fT2766 := F_Min(fT2763, fT2765);
-fT2767 := fT2761 - fT2729;
-fT2768 := fT340 * fT2767;
-fT2769 := F_Min(fT2766, fT2768);
-fT2770 := fT2761 - fT2745;
-fT2771 := fT345 * fT2770;
-fT2772 := F_Min(fT2769, fT2771);
-fT2773 := fT2714 + fT2761;
-fT2774 := fT330 * fT2773;
-fT2775 := -fT2774;
-fT2776 := fT2679 + fT2761;
-fT2777 := fT335 * fT2776;
-fT2778 := -fT2777;
-fT2779 := F_Max(fT2775, fT2778);
-fT2780 := fT2693 + fT2761;
-fT2781 := fT340 * fT2780;
+IF fT2367 &gt; 0.0 THEN
+    fT2648 := fT2363;
+ELSE
+    fT2648 := fT2647;
+END_IF
+IF fT2400 &gt; 0.0 THEN
+    fT2649 := fT2396;
+ELSE
+    fT2649 := fT2648;
+END_IF
+IF fT2433 &gt; 0.0 THEN
+    fT2650 := fT2429;
+ELSE
+    fT2650 := fT2649;
+END_IF
+fT2651 := aW[2] - fT2650;
+fT2652 := fT139 * fT2578;
+fT2653 := fT2651 - fT2652;
+fT2654 := fT146 * fT2653;
+fT2655 := fT147 * fT2654;
+fT2656 := fT2579 + fT2655;
+fT2657 := fT2505 - fT2656;
+fT2658 := fT153 * fT2657;
+fT2659 := fT153 * fT2658;
+fT2660 := aJ[1, 3] * fT2659;
+fT2661 := fT147 * fT2659;
+fT2662 := fT2654 - fT2661;
+fT2663 := fT146 * fT2662;
+fT2664 := fT139 * fT2663;
+fT2665 := fT123 * fT2659;
+fT2666 := fT2664 + fT2665;
+fT2667 := fT2578 - fT2666;
+fT2668 := fT122 * fT2667;
+fT2669 := aJ[1, 1] * fT2668;
+fT2670 := aJ[1, 2] * fT2663;
+fT2671 := fT2669 + fT2670;
+fT2672 := fT2660 + fT2671;
+fT2673 := fT178 + fT2672;
+fT2674 := -fT2673;
+IF fT111 &gt; 0.0 THEN
+    fT2675 := fT2674;
+ELSE
+    fT2675 := fT2673;
+END_IF
+fT2676 := fT2675 - fT104;
+fT2677 := fT184 * fT2676;
+fT2678 := aJ[2, 3] * fT2659;
+fT2679 := aJ[2, 1] * fT2668;
+fT2680 := aJ[2, 2] * fT2663;
+fT2681 := fT2679 + fT2680;
+fT2682 := fT2678 + fT2681;
+fT2683 := fT178 + fT2682;
+fT2684 := -fT2683;
+IF fT187 &gt; 0.0 THEN
+    fT2685 := fT2684;
+ELSE
+    fT2685 := fT2683;
+END_IF
+fT2686 := fT104 + fT2685;
+fT2687 := fT186 * fT2686;
+fT2688 := fT2677 - fT2687;
+fT2689 := fT202 * fT2688;
+fT2690 := F_Max(fT105, fT2689);
+fT2691 := fT206 * fT2676;
+fT2692 := aJ[3, 3] * fT2659;
+fT2693 := aJ[3, 1] * fT2668;
+fT2694 := aJ[3, 2] * fT2663;
+fT2695 := fT2693 + fT2694;
+fT2696 := fT2692 + fT2695;
+fT2697 := fT178 + fT2696;
+fT2698 := -fT2697;
+IF fT205 &gt; 0.0 THEN
+    fT2699 := fT2698;
+ELSE
+    fT2699 := fT2697;
+END_IF
+fT2700 := fT104 + fT2699;
+fT2701 := fT186 * fT2700;
+fT2702 := fT2691 - fT2701;
+fT2703 := fT221 * fT2702;
+fT2704 := F_Max(fT2690, fT2703);
+fT2705 := fT225 * fT2676;
+fT2706 := aJ[4, 3] * fT2659;
+fT2707 := aJ[4, 1] * fT2668;
+fT2708 := aJ[4, 2] * fT2663;
+fT2709 := fT2707 + fT2708;
+fT2710 := fT2706 + fT2709;
+fT2711 := fT178 + fT2710;
+fT2712 := -fT2711;
+IF fT227 &gt; 0.0 THEN
+    fT2713 := fT2712;
+ELSE
+    fT2713 := fT2711;
+END_IF
+fT2714 := fT104 + fT2713;
+fT2715 := fT186 * fT2714;
+fT2716 := fT2705 - fT2715;
+fT2717 := fT241 * fT2716;
+fT2718 := F_Max(fT2704, fT2717);
+fT2719 := fT2685 - fT104;
+fT2720 := fT186 * fT2719;
+fT2721 := fT104 + fT2675;
+fT2722 := fT184 * fT2721;
+fT2723 := fT2720 - fT2722;
+fT2724 := fT202 * fT2723;
+fT2725 := F_Max(fT2718, fT2724);
+fT2726 := fT206 * fT2719;
+fT2727 := fT184 * fT2700;
+fT2728 := fT2726 - fT2727;
+fT2729 := fT256 * fT2728;
+fT2730 := F_Max(fT2725, fT2729);
+fT2731 := fT225 * fT2719;
+fT2732 := fT184 * fT2714;
+fT2733 := fT2731 - fT2732;
+fT2734 := fT264 * fT2733;
+fT2735 := F_Max(fT2730, fT2734);
+fT2736 := fT2699 - fT104;
+fT2737 := fT186 * fT2736;
+fT2738 := fT206 * fT2721;
+fT2739 := fT2737 - fT2738;
+fT2740 := fT221 * fT2739;
+fT2741 := F_Max(fT2735, fT2740);
+fT2742 := fT184 * fT2736;
+fT2743 := fT206 * fT2686;
+fT2744 := fT2742 - fT2743;
+fT2745 := fT256 * fT2744;
+fT2746 := F_Max(fT2741, fT2745);
+fT2747 := fT225 * fT2736;
+fT2748 := fT206 * fT2714;
+fT2749 := fT2747 - fT2748;
+fT2750 := fT283 * fT2749;
+fT2751 := F_Max(fT2746, fT2750);
+fT2752 := fT2713 - fT104;
+fT2753 := fT186 * fT2752;
+fT2754 := fT225 * fT2721;
+fT2755 := fT2753 - fT2754;
+fT2756 := fT241 * fT2755;
+fT2757 := F_Max(fT2751, fT2756);
+fT2758 := fT184 * fT2752;
+fT2759 := fT225 * fT2686;
+fT2760 := fT2758 - fT2759;
+fT2761 := fT264 * fT2760;
+fT2762 := F_Max(fT2757, fT2761);
+fT2763 := fT206 * fT2752;
+fT2764 := fT225 * fT2700;
+fT2765 := fT2763 - fT2764;
+fT2766 := fT283 * fT2765;
+fT2767 := F_Max(fT2762, fT2766);
+fT2768 := F_Max(0.0, fT2767);
+fT2769 := fT2768 - fT2676;
+fT2770 := fT336 * fT2769;
+fT2771 := fT2768 - fT2719;
+fT2772 := fT341 * fT2771;
+fT2773 := F_Min(fT2770, fT2772);
+fT2774 := fT2768 - fT2736;
+fT2775 := fT346 * fT2774;
+fT2776 := F_Min(fT2773, fT2775);
+fT2777 := fT2768 - fT2752;
+fT2778 := fT351 * fT2777;
+fT2779 := F_Min(fT2776, fT2778);
+fT2780 := fT2721 + fT2768;
+fT2781 := fT336 * fT2780;
 fT2782 := -fT2781;
-fT2783 := F_Max(fT2779, fT2782);
-fT2784 := fT2707 + fT2761;
-fT2785 := fT345 * fT2784;
-fT2786 := -fT2785;
-fT2787 := F_Max(fT2783, fT2786);
-fT2788 := F_Max(0.0, fT2787);
-fT2789 := F_Min(fT2772, fT2788);
-fT2790 := fT99 * fT2789;
-fT2791 := fT2790 - fT2665;
-fT2792 := F_Max(fUMin, fT2791);
-fT2793 := F_Min(fUMax, fT2792);
-IF fT293 &gt; 0.0 THEN
-    fT2794 := fT380;
-ELSE
-    fT2794 := fT2793;
-END_IF
-IF fT420 &gt; 0.0 THEN
-    fT2795 := fUMin;
-ELSE
-    fT2795 := fT2794;
-END_IF
-fT2796 := fT174 * fT2789;
-fT2797 := fT2675 + fT2796;
-fT2798 := -fT2797;
+fT2783 := fT2686 + fT2768;
+fT2784 := fT341 * fT2783;
+fT2785 := -fT2784;
+fT2786 := F_Max(fT2782, fT2785);
+fT2787 := fT2700 + fT2768;
+fT2788 := fT346 * fT2787;
+fT2789 := -fT2788;
+fT2790 := F_Max(fT2786, fT2789);
+fT2791 := fT2714 + fT2768;
+fT2792 := fT351 * fT2791;
+fT2793 := -fT2792;
+fT2794 := F_Max(fT2790, fT2793);
+fT2795 := F_Max(0.0, fT2794);
+fT2796 := F_Min(fT2779, fT2795);
+fT2797 := fT111 * fT2796;
+fT2798 := fT2797 - fT2672;
 fT2799 := F_Max(fUMin, fT2798);
 fT2800 := F_Min(fUMax, fT2799);
-IF fT293 &gt; 0.0 THEN
+IF fT302 &gt; 0.0 THEN
     fT2801 := fT386;
 ELSE
     fT2801 := fT2800;
 END_IF
-IF fT420 &gt; 0.0 THEN
+IF fT427 &gt; 0.0 THEN
     fT2802 := fUMin;
 ELSE
     fT2802 := fT2801;
 END_IF
-fT2803 := fT196 * fT2789;
-fT2804 := fT2803 - fT2689;
-fT2805 := F_Max(fUMin, fT2804);
-fT2806 := F_Min(fUMax, fT2805);
-IF fT293 &gt; 0.0 THEN
-    fT2807 := fT375;
-ELSE
-    fT2807 := fT2806;
-END_IF
-IF fT420 &gt; 0.0 THEN
-    fT2808 := fUMin;
+fT2803 := fT183 * fT2796;
+fT2804 := fT2682 + fT2803;
+fT2805 := -fT2804;
+fT2806 := F_Max(fUMin, fT2805);
+fT2807 := F_Min(fUMax, fT2806);
+IF fT302 &gt; 0.0 THEN
+    fT2808 := fT392;
 ELSE
     fT2808 := fT2807;
 END_IF
-fT2809 := fT215 * fT2789;
-fT2810 := fT2703 + fT2809;
-fT2811 := -fT2810;
+IF fT427 &gt; 0.0 THEN
+    fT2809 := fUMin;
+ELSE
+    fT2809 := fT2808;
+END_IF
+fT2810 := fT205 * fT2796;
+fT2811 := fT2810 - fT2696;
 fT2812 := F_Max(fUMin, fT2811);
 fT2813 := F_Min(fUMax, fT2812);
-IF fT293 &gt; 0.0 THEN
-    fT2814 := fT370;
+IF fT302 &gt; 0.0 THEN
+    fT2814 := fT381;
 ELSE
     fT2814 := fT2813;
 END_IF
-IF fT420 &gt; 0.0 THEN
+IF fT427 &gt; 0.0 THEN
     fT2815 := fUMin;
 ELSE
     fT2815 := fT2814;
 END_IF
+fT2816 := fT224 * fT2796;
+fT2817 := fT2710 + fT2816;
+fT2818 := -fT2817;
+fT2819 := F_Max(fUMin, fT2818);
+fT2820 := F_Min(fUMax, fT2819);
+IF fT302 &gt; 0.0 THEN
+    fT2821 := fT376;
+ELSE
+    fT2821 := fT2820;
+END_IF
+IF fT427 &gt; 0.0 THEN
+    fT2822 := fUMin;
+ELSE
+    fT2822 := fT2821;
+END_IF
 (* Results: u, status *)
-aU[1] := fT2795;
-aU[2] := fT2802;
-aU[3] := fT2808;
-aU[4] := fT2815;
-fStatus := fT418;
+aU[1] := fT2802;
+aU[2] := fT2809;
+aU[3] := fT2815;
+aU[4] := fT2822;
+fStatus := fT425;
 </xhtml>
           </ST>
         </body>
@@ -9427,7 +9443,7 @@ Infeasible: the box point minimising the weighted wrench error `‖W (Jᵀu + w)
 Degenerate (J rank-deficient): all `u_min`.
 See docs/redistribution.md.
 
-Operations: 2787 ops (add 870, sub 173, mul 1049, div 24, neg 79, sqrt 14, abs 24, min 96, max 156, select 302).
+Operations: 2793 ops (add 874, sub 174, mul 1049, div 24, neg 79, sqrt 14, abs 24, min 96, max 156, select 303).
 Divisions by a variable: 24, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
@@ -9503,27 +9519,24 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             </variable>
           </outputVars>
           <tempVars>
-            <variable name="fT3"><type><LREAL /></type></variable>
+            <variable name="fT2"><type><LREAL /></type></variable>
+            <variable name="fT4"><type><LREAL /></type></variable>
             <variable name="fT6"><type><LREAL /></type></variable>
-            <variable name="fT7"><type><LREAL /></type></variable>
             <variable name="fT8"><type><LREAL /></type></variable>
+            <variable name="fT10"><type><LREAL /></type></variable>
             <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT14"><type><LREAL /></type></variable>
             <variable name="fT15"><type><LREAL /></type></variable>
-            <variable name="fT17"><type><LREAL /></type></variable>
-            <variable name="fT18"><type><LREAL /></type></variable>
             <variable name="fT19"><type><LREAL /></type></variable>
-            <variable name="fT20"><type><LREAL /></type></variable>
-            <variable name="fT21"><type><LREAL /></type></variable>
             <variable name="fT22"><type><LREAL /></type></variable>
             <variable name="fT23"><type><LREAL /></type></variable>
-            <variable name="fT25"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT29"><type><LREAL /></type></variable>
             <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
-            <variable name="fT32"><type><LREAL /></type></variable>
             <variable name="fT33"><type><LREAL /></type></variable>
             <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
@@ -9531,11 +9544,8 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT37"><type><LREAL /></type></variable>
             <variable name="fT38"><type><LREAL /></type></variable>
             <variable name="fT39"><type><LREAL /></type></variable>
-            <variable name="fT40"><type><LREAL /></type></variable>
             <variable name="fT41"><type><LREAL /></type></variable>
-            <variable name="fT42"><type><LREAL /></type></variable>
             <variable name="fT43"><type><LREAL /></type></variable>
-            <variable name="fT44"><type><LREAL /></type></variable>
             <variable name="fT45"><type><LREAL /></type></variable>
             <variable name="fT46"><type><LREAL /></type></variable>
             <variable name="fT47"><type><LREAL /></type></variable>
@@ -9571,31 +9581,33 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
+            <variable name="fT80"><type><LREAL /></type></variable>
             <variable name="fT81"><type><LREAL /></type></variable>
             <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT83"><type><LREAL /></type></variable>
             <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
             <variable name="fT86"><type><LREAL /></type></variable>
             <variable name="fT87"><type><LREAL /></type></variable>
+            <variable name="fT88"><type><LREAL /></type></variable>
             <variable name="fT89"><type><LREAL /></type></variable>
+            <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT91"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
             <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT94"><type><LREAL /></type></variable>
             <variable name="fT95"><type><LREAL /></type></variable>
             <variable name="fT97"><type><LREAL /></type></variable>
             <variable name="fT98"><type><LREAL /></type></variable>
             <variable name="fT99"><type><LREAL /></type></variable>
             <variable name="fT101"><type><LREAL /></type></variable>
-            <variable name="fT102"><type><LREAL /></type></variable>
             <variable name="fT103"><type><LREAL /></type></variable>
             <variable name="fT104"><type><LREAL /></type></variable>
             <variable name="fT105"><type><LREAL /></type></variable>
-            <variable name="fT106"><type><LREAL /></type></variable>
             <variable name="fT107"><type><LREAL /></type></variable>
-            <variable name="fT108"><type><LREAL /></type></variable>
             <variable name="fT109"><type><LREAL /></type></variable>
             <variable name="fT110"><type><LREAL /></type></variable>
             <variable name="fT111"><type><LREAL /></type></variable>
-            <variable name="fT112"><type><LREAL /></type></variable>
             <variable name="fT113"><type><LREAL /></type></variable>
             <variable name="fT114"><type><LREAL /></type></variable>
             <variable name="fT115"><type><LREAL /></type></variable>
@@ -9625,8 +9637,11 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT139"><type><LREAL /></type></variable>
             <variable name="fT140"><type><LREAL /></type></variable>
             <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
             <variable name="fT144"><type><LREAL /></type></variable>
             <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT146"><type><LREAL /></type></variable>
             <variable name="fT147"><type><LREAL /></type></variable>
             <variable name="fT148"><type><LREAL /></type></variable>
             <variable name="fT149"><type><LREAL /></type></variable>
@@ -9670,6 +9685,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT187"><type><LREAL /></type></variable>
             <variable name="fT188"><type><LREAL /></type></variable>
             <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
             <variable name="fT191"><type><LREAL /></type></variable>
             <variable name="fT192"><type><LREAL /></type></variable>
             <variable name="fT193"><type><LREAL /></type></variable>
@@ -9678,7 +9694,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT196"><type><LREAL /></type></variable>
             <variable name="fT197"><type><LREAL /></type></variable>
             <variable name="fT198"><type><LREAL /></type></variable>
-            <variable name="fT199"><type><LREAL /></type></variable>
             <variable name="fT200"><type><LREAL /></type></variable>
             <variable name="fT201"><type><LREAL /></type></variable>
             <variable name="fT202"><type><LREAL /></type></variable>
@@ -9773,6 +9788,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT291"><type><LREAL /></type></variable>
             <variable name="fT292"><type><LREAL /></type></variable>
             <variable name="fT293"><type><LREAL /></type></variable>
+            <variable name="fT294"><type><LREAL /></type></variable>
             <variable name="fT295"><type><LREAL /></type></variable>
             <variable name="fT296"><type><LREAL /></type></variable>
             <variable name="fT297"><type><LREAL /></type></variable>
@@ -9781,7 +9797,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT300"><type><LREAL /></type></variable>
             <variable name="fT301"><type><LREAL /></type></variable>
             <variable name="fT302"><type><LREAL /></type></variable>
-            <variable name="fT303"><type><LREAL /></type></variable>
             <variable name="fT304"><type><LREAL /></type></variable>
             <variable name="fT305"><type><LREAL /></type></variable>
             <variable name="fT306"><type><LREAL /></type></variable>
@@ -9805,12 +9820,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT324"><type><LREAL /></type></variable>
             <variable name="fT325"><type><LREAL /></type></variable>
             <variable name="fT326"><type><LREAL /></type></variable>
+            <variable name="fT327"><type><LREAL /></type></variable>
             <variable name="fT328"><type><LREAL /></type></variable>
             <variable name="fT329"><type><LREAL /></type></variable>
             <variable name="fT330"><type><LREAL /></type></variable>
             <variable name="fT331"><type><LREAL /></type></variable>
             <variable name="fT332"><type><LREAL /></type></variable>
-            <variable name="fT333"><type><LREAL /></type></variable>
             <variable name="fT334"><type><LREAL /></type></variable>
             <variable name="fT335"><type><LREAL /></type></variable>
             <variable name="fT336"><type><LREAL /></type></variable>
@@ -9892,521 +9907,538 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT412"><type><LREAL /></type></variable>
             <variable name="fT413"><type><LREAL /></type></variable>
             <variable name="fT414"><type><LREAL /></type></variable>
+            <variable name="fT415"><type><LREAL /></type></variable>
             <variable name="fT416"><type><LREAL /></type></variable>
             <variable name="fT417"><type><LREAL /></type></variable>
             <variable name="fT418"><type><LREAL /></type></variable>
+            <variable name="fT419"><type><LREAL /></type></variable>
             <variable name="fT420"><type><LREAL /></type></variable>
-            <variable name="fT421"><type><LREAL /></type></variable>
             <variable name="fT422"><type><LREAL /></type></variable>
             <variable name="fT423"><type><LREAL /></type></variable>
             <variable name="fT424"><type><LREAL /></type></variable>
+            <variable name="fT425"><type><LREAL /></type></variable>
+            <variable name="fT427"><type><LREAL /></type></variable>
+            <variable name="fT428"><type><LREAL /></type></variable>
+            <variable name="fT429"><type><LREAL /></type></variable>
+            <variable name="fT430"><type><LREAL /></type></variable>
+            <variable name="fT431"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
           <ST>
-            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT3 := aJ[1, 2] * aJ[2, 3];
-fT6 := aJ[1, 3] * aJ[2, 2];
-fT7 := fT3 - fT6;
-fT8 := aJ[3, 1] * fT7;
-fT11 := aJ[2, 2] * aJ[3, 3];
-fT13 := aJ[2, 3] * aJ[3, 2];
-fT14 := fT11 - fT13;
-fT15 := aJ[1, 1] * fT14;
-fT17 := aJ[1, 2] * aJ[3, 3];
-fT18 := aJ[1, 3] * aJ[3, 2];
-fT19 := fT17 - fT18;
-fT20 := aJ[2, 1] * fT19;
-fT21 := fT15 - fT20;
-fT22 := fT8 + fT21;
-fT23 := fT22 * fT22;
-fT25 := aJ[4, 1] * fT7;
-fT27 := aJ[2, 2] * aJ[4, 3];
-fT29 := aJ[2, 3] * aJ[4, 2];
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT2 := ABS(fUMax);
+fT4 := ABS(fUMin);
+fT6 := ABS(aW[3]);
+fT8 := ABS(aW[1]);
+fT10 := ABS(aW[2]);
+fT11 := fT8 + fT10;
+fT12 := fT6 + fT11;
+fT13 := fT4 + fT12;
+fT14 := fT2 + fT13;
+fT15 := 1.0E307 - fT14;
+fT19 := aJ[1, 2] * aJ[2, 3];
+fT22 := aJ[1, 3] * aJ[2, 2];
+fT23 := fT19 - fT22;
+fT24 := aJ[3, 1] * fT23;
+fT27 := aJ[2, 2] * aJ[3, 3];
+fT29 := aJ[2, 3] * aJ[3, 2];
 fT30 := fT27 - fT29;
 fT31 := aJ[1, 1] * fT30;
-fT32 := aJ[1, 2] * aJ[4, 3];
-fT33 := aJ[1, 3] * aJ[4, 2];
-fT34 := fT32 - fT33;
-fT35 := aJ[2, 1] * fT34;
-fT36 := fT31 - fT35;
-fT37 := fT25 + fT36;
-fT38 := fT37 * fT37;
-fT39 := aJ[4, 1] * fT14;
-fT40 := aJ[3, 2] * aJ[4, 3];
-fT41 := aJ[3, 3] * aJ[4, 2];
-fT42 := fT40 - fT41;
-fT43 := aJ[2, 1] * fT42;
-fT44 := aJ[3, 1] * fT30;
-fT45 := fT43 - fT44;
-fT46 := fT39 + fT45;
-fT47 := fT46 * fT46;
-fT48 := aJ[4, 1] * fT19;
-fT49 := aJ[1, 1] * fT42;
-fT50 := aJ[3, 1] * fT34;
-fT51 := fT49 - fT50;
-fT52 := fT48 + fT51;
-fT53 := fT52 * fT52;
-fT54 := fT47 + fT53;
-fT55 := fT38 + fT54;
-fT56 := fT23 + fT55;
-fT57 := aJ[4, 3] * aJ[4, 3];
-fT58 := aJ[3, 3] * aJ[3, 3];
-fT59 := aJ[1, 3] * aJ[1, 3];
-fT60 := aJ[2, 3] * aJ[2, 3];
-fT61 := fT59 + fT60;
-fT62 := fT58 + fT61;
-fT63 := fT57 + fT62;
-fT64 := aJ[4, 1] * aJ[4, 1];
-fT65 := aJ[3, 1] * aJ[3, 1];
-fT66 := aJ[1, 1] * aJ[1, 1];
-fT67 := aJ[2, 1] * aJ[2, 1];
-fT68 := fT66 + fT67;
-fT69 := fT65 + fT68;
-fT70 := fT64 + fT69;
-fT71 := aJ[4, 2] * aJ[4, 2];
-fT72 := aJ[3, 2] * aJ[3, 2];
-fT73 := aJ[1, 2] * aJ[1, 2];
-fT74 := aJ[2, 2] * aJ[2, 2];
-fT75 := fT73 + fT74;
-fT76 := fT72 + fT75;
-fT77 := fT71 + fT76;
-fT78 := fT70 * fT77;
-fT79 := fT63 * fT78;
-fT81 := fT79 * 1.0E-18;
-fT82 := fT56 - fT81;
-fT84 := ABS(fUMin);
-fT86 := ABS(fUMax);
-fT87 := F_Max(fT84, fT86);
-fT89 := fT87 * 1.0E-10;
-fT91 := fUMax - fUMin;
-fT92 := 0.5 * fT91;
-fT93 := -fT92;
-fT95 := SQRT(fT56);
-fT97 := F_Max(fT95, 2.2250738585072014E-308);
-IF fT97 &lt;&gt; 0.0 THEN
-    fT98 := 1.0 / fT97;
-ELSE
-    fT98 := 0.0; (* never runs: fT97 &gt;= 2.2250738585072014E-308 &gt; 0 on every input *)
-END_IF
-fT99 := fT46 * fT98;
-fT101 := aJ[4, 1] * aJ[4, 3];
-fT102 := aJ[3, 1] * aJ[3, 3];
-fT103 := aJ[1, 1] * aJ[1, 3];
-fT104 := aJ[2, 1] * aJ[2, 3];
-fT105 := fT103 + fT104;
-fT106 := fT102 + fT105;
-fT107 := fT101 + fT106;
-fT108 := F_Max(1.0E-30, fT70);
-fT109 := SQRT(fT108);
+fT33 := aJ[1, 2] * aJ[3, 3];
+fT34 := aJ[1, 3] * aJ[3, 2];
+fT35 := fT33 - fT34;
+fT36 := aJ[2, 1] * fT35;
+fT37 := fT31 - fT36;
+fT38 := fT24 + fT37;
+fT39 := fT38 * fT38;
+fT41 := aJ[4, 1] * fT23;
+fT43 := aJ[2, 2] * aJ[4, 3];
+fT45 := aJ[2, 3] * aJ[4, 2];
+fT46 := fT43 - fT45;
+fT47 := aJ[1, 1] * fT46;
+fT48 := aJ[1, 2] * aJ[4, 3];
+fT49 := aJ[1, 3] * aJ[4, 2];
+fT50 := fT48 - fT49;
+fT51 := aJ[2, 1] * fT50;
+fT52 := fT47 - fT51;
+fT53 := fT41 + fT52;
+fT54 := fT53 * fT53;
+fT55 := aJ[4, 1] * fT30;
+fT56 := aJ[3, 2] * aJ[4, 3];
+fT57 := aJ[3, 3] * aJ[4, 2];
+fT58 := fT56 - fT57;
+fT59 := aJ[2, 1] * fT58;
+fT60 := aJ[3, 1] * fT46;
+fT61 := fT59 - fT60;
+fT62 := fT55 + fT61;
+fT63 := fT62 * fT62;
+fT64 := aJ[4, 1] * fT35;
+fT65 := aJ[1, 1] * fT58;
+fT66 := aJ[3, 1] * fT50;
+fT67 := fT65 - fT66;
+fT68 := fT64 + fT67;
+fT69 := fT68 * fT68;
+fT70 := fT63 + fT69;
+fT71 := fT54 + fT70;
+fT72 := fT39 + fT71;
+fT73 := aJ[4, 3] * aJ[4, 3];
+fT74 := aJ[3, 3] * aJ[3, 3];
+fT75 := aJ[1, 3] * aJ[1, 3];
+fT76 := aJ[2, 3] * aJ[2, 3];
+fT77 := fT75 + fT76;
+fT78 := fT74 + fT77;
+fT79 := fT73 + fT78;
+fT80 := aJ[4, 1] * aJ[4, 1];
+fT81 := aJ[3, 1] * aJ[3, 1];
+fT82 := aJ[1, 1] * aJ[1, 1];
+fT83 := aJ[2, 1] * aJ[2, 1];
+fT84 := fT82 + fT83;
+fT85 := fT81 + fT84;
+fT86 := fT80 + fT85;
+fT87 := aJ[4, 2] * aJ[4, 2];
+fT88 := aJ[3, 2] * aJ[3, 2];
+fT89 := aJ[1, 2] * aJ[1, 2];
+fT90 := aJ[2, 2] * aJ[2, 2];
+fT91 := fT89 + fT90;
+fT92 := fT88 + fT91;
+fT93 := fT87 + fT92;
+fT94 := fT86 * fT93;
+fT95 := fT79 * fT94;
+fT97 := fT95 * 1.0E-18;
+fT98 := fT72 - fT97;
+fT99 := F_Max(fT4, fT2);
+fT101 := fT99 * 1.0E-10;
+fT103 := fUMax - fUMin;
+fT104 := 0.5 * fT103;
+fT105 := -fT104;
+fT107 := SQRT(fT72);
+fT109 := F_Max(fT107, 2.2250738585072014E-308);
 IF fT109 &lt;&gt; 0.0 THEN
     fT110 := 1.0 / fT109;
 ELSE
-    fT110 := 0.0; (* never runs: fT109 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT110 := 0.0; (* never runs: fT109 &gt;= 2.2250738585072014E-308 &gt; 0 on every input *)
 END_IF
-fT111 := fT107 * fT110;
-fT112 := fT111 * fT111;
-fT113 := aJ[4, 2] * aJ[4, 3];
-fT114 := aJ[3, 2] * aJ[3, 3];
-fT115 := aJ[1, 2] * aJ[1, 3];
-fT116 := aJ[2, 2] * aJ[2, 3];
+fT111 := fT62 * fT110;
+fT113 := aJ[4, 1] * aJ[4, 3];
+fT114 := aJ[3, 1] * aJ[3, 3];
+fT115 := aJ[1, 1] * aJ[1, 3];
+fT116 := aJ[2, 1] * aJ[2, 3];
 fT117 := fT115 + fT116;
 fT118 := fT114 + fT117;
 fT119 := fT113 + fT118;
-fT120 := aJ[4, 1] * aJ[4, 2];
-fT121 := aJ[3, 1] * aJ[3, 2];
-fT122 := aJ[1, 1] * aJ[1, 2];
-fT123 := aJ[2, 1] * aJ[2, 2];
-fT124 := fT122 + fT123;
-fT125 := fT121 + fT124;
-fT126 := fT120 + fT125;
-fT127 := fT126 * fT110;
-fT128 := fT127 * fT111;
-fT129 := fT119 - fT128;
-fT130 := fT127 * fT127;
-fT131 := fT77 - fT130;
-fT132 := F_Max(1.0E-30, fT131);
-fT133 := SQRT(fT132);
-IF fT133 &lt;&gt; 0.0 THEN
-    fT134 := 1.0 / fT133;
+fT120 := F_Max(1.0E-30, fT86);
+fT121 := SQRT(fT120);
+IF fT121 &lt;&gt; 0.0 THEN
+    fT122 := 1.0 / fT121;
 ELSE
-    fT134 := 0.0; (* never runs: fT133 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT122 := 0.0; (* never runs: fT121 &gt;= 1.0E-15 &gt; 0 on every input *)
 END_IF
-fT135 := fT129 * fT134;
-fT136 := fT135 * fT135;
-fT137 := fT112 + fT136;
-fT138 := fT63 - fT137;
-fT139 := F_Max(1.0E-30, fT138);
-fT140 := SQRT(fT139);
-IF fT140 &lt;&gt; 0.0 THEN
-    fT141 := 1.0 / fT140;
+fT123 := fT119 * fT122;
+fT124 := fT123 * fT123;
+fT125 := aJ[4, 2] * aJ[4, 3];
+fT126 := aJ[3, 2] * aJ[3, 3];
+fT127 := aJ[1, 2] * aJ[1, 3];
+fT128 := aJ[2, 2] * aJ[2, 3];
+fT129 := fT127 + fT128;
+fT130 := fT126 + fT129;
+fT131 := fT125 + fT130;
+fT132 := aJ[4, 1] * aJ[4, 2];
+fT133 := aJ[3, 1] * aJ[3, 2];
+fT134 := aJ[1, 1] * aJ[1, 2];
+fT135 := aJ[2, 1] * aJ[2, 2];
+fT136 := fT134 + fT135;
+fT137 := fT133 + fT136;
+fT138 := fT132 + fT137;
+fT139 := fT138 * fT122;
+fT140 := fT139 * fT123;
+fT141 := fT131 - fT140;
+fT142 := fT139 * fT139;
+fT143 := fT93 - fT142;
+fT144 := F_Max(1.0E-30, fT143);
+fT145 := SQRT(fT144);
+IF fT145 &lt;&gt; 0.0 THEN
+    fT146 := 1.0 / fT145;
 ELSE
-    fT141 := 0.0; (* never runs: fT140 &gt;= 1.0E-15 &gt; 0 on every input *)
+    fT146 := 0.0; (* never runs: fT145 &gt;= 1.0E-15 &gt; 0 on every input *)
 END_IF
-fT144 := aW[1] * fT110;
-fT145 := fT111 * fT144;
-fT147 := fT127 * fT144;
-fT148 := aW[2] - fT147;
-fT149 := fT134 * fT148;
-fT150 := fT135 * fT149;
-fT151 := fT145 + fT150;
-fT152 := aW[3] - fT151;
-fT153 := fT152 * fT141;
-fT154 := fT141 * fT153;
-fT155 := aJ[1, 3] * fT154;
-fT156 := fT135 * fT154;
-fT157 := fT149 - fT156;
-fT158 := fT134 * fT157;
-fT159 := fT127 * fT158;
-fT160 := fT111 * fT154;
-fT161 := fT159 + fT160;
-fT162 := fT144 - fT161;
-fT163 := fT110 * fT162;
-fT164 := aJ[1, 1] * fT163;
-fT165 := aJ[1, 2] * fT158;
-fT166 := fT164 + fT165;
-fT167 := fT155 + fT166;
-fT168 := fUMin + fUMax;
-fT169 := 0.5 * fT168;
-fT170 := fT167 + fT169;
-fT171 := -fT170;
-IF fT99 &gt; 0.0 THEN
-    fT172 := fT171;
+fT147 := fT141 * fT146;
+fT148 := fT147 * fT147;
+fT149 := fT124 + fT148;
+fT150 := fT79 - fT149;
+fT151 := F_Max(1.0E-30, fT150);
+fT152 := SQRT(fT151);
+IF fT152 &lt;&gt; 0.0 THEN
+    fT153 := 1.0 / fT152;
 ELSE
-    fT172 := fT170;
+    fT153 := 0.0; (* never runs: fT152 &gt;= 1.0E-15 &gt; 0 on every input *)
 END_IF
-fT173 := fT172 - fT92;
-fT174 := fT52 * fT98;
-fT175 := ABS(fT174);
-fT176 := fT173 * fT175;
-fT177 := ABS(fT99);
-fT178 := -fT174;
-fT179 := aJ[2, 3] * fT154;
-fT180 := aJ[2, 1] * fT163;
-fT181 := aJ[2, 2] * fT158;
-fT182 := fT180 + fT181;
-fT183 := fT179 + fT182;
-fT184 := fT183 + fT169;
-fT185 := -fT184;
-IF fT178 &gt; 0.0 THEN
-    fT186 := fT185;
+fT154 := aW[1] * fT122;
+fT155 := fT123 * fT154;
+fT156 := fT139 * fT154;
+fT157 := aW[2] - fT156;
+fT158 := fT146 * fT157;
+fT159 := fT147 * fT158;
+fT160 := fT155 + fT159;
+fT161 := aW[3] - fT160;
+fT162 := fT161 * fT153;
+fT163 := fT153 * fT162;
+fT164 := aJ[1, 3] * fT163;
+fT165 := fT147 * fT163;
+fT166 := fT158 - fT165;
+fT167 := fT146 * fT166;
+fT168 := fT139 * fT167;
+fT169 := fT123 * fT163;
+fT170 := fT168 + fT169;
+fT171 := fT154 - fT170;
+fT172 := fT122 * fT171;
+fT173 := aJ[1, 1] * fT172;
+fT174 := aJ[1, 2] * fT167;
+fT175 := fT173 + fT174;
+fT176 := fT164 + fT175;
+fT177 := fUMin + fUMax;
+fT178 := 0.5 * fT177;
+fT179 := fT176 + fT178;
+fT180 := -fT179;
+IF fT111 &gt; 0.0 THEN
+    fT181 := fT180;
 ELSE
-    fT186 := fT184;
+    fT181 := fT179;
 END_IF
-fT187 := fT92 + fT186;
-fT188 := fT177 * fT187;
-fT189 := fT176 - fT188;
-fT191 := fT177 + fT175;
-fT192 := F_Max(1.0E-12, fT191);
-IF fT192 &lt;&gt; 0.0 THEN
-    fT193 := 1.0 / fT192;
+fT182 := fT181 - fT104;
+fT183 := fT68 * fT110;
+fT184 := ABS(fT183);
+fT185 := fT182 * fT184;
+fT186 := ABS(fT111);
+fT187 := -fT183;
+fT188 := aJ[2, 3] * fT163;
+fT189 := aJ[2, 1] * fT172;
+fT190 := aJ[2, 2] * fT167;
+fT191 := fT189 + fT190;
+fT192 := fT188 + fT191;
+fT193 := fT192 + fT178;
+fT194 := -fT193;
+IF fT187 &gt; 0.0 THEN
+    fT195 := fT194;
 ELSE
-    fT193 := 0.0; (* never runs: fT192 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT195 := fT193;
 END_IF
-fT194 := fT189 * fT193;
-fT195 := F_Max(fT93, fT194);
-fT196 := fT37 * fT98;
-fT197 := ABS(fT196);
-fT198 := fT173 * fT197;
-fT199 := aJ[3, 3] * fT154;
-fT200 := aJ[3, 1] * fT163;
-fT201 := aJ[3, 2] * fT158;
-fT202 := fT200 + fT201;
-fT203 := fT199 + fT202;
-fT204 := fT203 + fT169;
-fT205 := -fT204;
-IF fT196 &gt; 0.0 THEN
-    fT206 := fT205;
+fT196 := fT104 + fT195;
+fT197 := fT186 * fT196;
+fT198 := fT185 - fT197;
+fT200 := fT186 + fT184;
+fT201 := F_Max(1.0E-12, fT200);
+IF fT201 &lt;&gt; 0.0 THEN
+    fT202 := 1.0 / fT201;
 ELSE
-    fT206 := fT204;
+    fT202 := 0.0; (* never runs: fT201 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT207 := fT92 + fT206;
-fT208 := fT177 * fT207;
-fT209 := fT198 - fT208;
-fT210 := fT177 + fT197;
-fT211 := F_Max(1.0E-12, fT210);
-IF fT211 &lt;&gt; 0.0 THEN
-    fT212 := 1.0 / fT211;
+fT203 := fT198 * fT202;
+fT204 := F_Max(fT105, fT203);
+fT205 := fT53 * fT110;
+fT206 := ABS(fT205);
+fT207 := fT182 * fT206;
+fT208 := aJ[3, 3] * fT163;
+fT209 := aJ[3, 1] * fT172;
+fT210 := aJ[3, 2] * fT167;
+fT211 := fT209 + fT210;
+fT212 := fT208 + fT211;
+fT213 := fT212 + fT178;
+fT214 := -fT213;
+IF fT205 &gt; 0.0 THEN
+    fT215 := fT214;
 ELSE
-    fT212 := 0.0; (* never runs: fT211 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT215 := fT213;
 END_IF
-fT213 := fT209 * fT212;
-fT214 := F_Max(fT195, fT213);
-fT215 := fT22 * fT98;
-fT216 := ABS(fT215);
-fT217 := fT173 * fT216;
-fT218 := -fT215;
-fT219 := aJ[4, 3] * fT154;
-fT220 := aJ[4, 1] * fT163;
-fT221 := aJ[4, 2] * fT158;
-fT222 := fT220 + fT221;
-fT223 := fT219 + fT222;
-fT224 := fT223 + fT169;
-fT225 := -fT224;
-IF fT218 &gt; 0.0 THEN
-    fT226 := fT225;
+fT216 := fT104 + fT215;
+fT217 := fT186 * fT216;
+fT218 := fT207 - fT217;
+fT219 := fT186 + fT206;
+fT220 := F_Max(1.0E-12, fT219);
+IF fT220 &lt;&gt; 0.0 THEN
+    fT221 := 1.0 / fT220;
 ELSE
-    fT226 := fT224;
+    fT221 := 0.0; (* never runs: fT220 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT227 := fT92 + fT226;
-fT228 := fT177 * fT227;
-fT229 := fT217 - fT228;
-fT230 := fT177 + fT216;
-fT231 := F_Max(1.0E-12, fT230);
-IF fT231 &lt;&gt; 0.0 THEN
-    fT232 := 1.0 / fT231;
+fT222 := fT218 * fT221;
+fT223 := F_Max(fT204, fT222);
+fT224 := fT38 * fT110;
+fT225 := ABS(fT224);
+fT226 := fT182 * fT225;
+fT227 := -fT224;
+fT228 := aJ[4, 3] * fT163;
+fT229 := aJ[4, 1] * fT172;
+fT230 := aJ[4, 2] * fT167;
+fT231 := fT229 + fT230;
+fT232 := fT228 + fT231;
+fT233 := fT232 + fT178;
+fT234 := -fT233;
+IF fT227 &gt; 0.0 THEN
+    fT235 := fT234;
 ELSE
-    fT232 := 0.0; (* never runs: fT231 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT235 := fT233;
 END_IF
-fT233 := fT229 * fT232;
-fT234 := F_Max(fT214, fT233);
-fT235 := fT186 - fT92;
-fT236 := fT177 * fT235;
-fT237 := fT92 + fT172;
-fT238 := fT237 * fT175;
-fT239 := fT236 - fT238;
-fT240 := fT193 * fT239;
-fT241 := F_Max(fT234, fT240);
-fT242 := fT235 * fT197;
-fT243 := fT175 * fT207;
-fT244 := fT242 - fT243;
-fT245 := fT175 + fT197;
-fT246 := F_Max(1.0E-12, fT245);
-IF fT246 &lt;&gt; 0.0 THEN
-    fT247 := 1.0 / fT246;
+fT236 := fT104 + fT235;
+fT237 := fT186 * fT236;
+fT238 := fT226 - fT237;
+fT239 := fT186 + fT225;
+fT240 := F_Max(1.0E-12, fT239);
+IF fT240 &lt;&gt; 0.0 THEN
+    fT241 := 1.0 / fT240;
 ELSE
-    fT247 := 0.0; (* never runs: fT246 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT241 := 0.0; (* never runs: fT240 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT248 := fT244 * fT247;
-fT249 := F_Max(fT241, fT248);
-fT250 := fT235 * fT216;
-fT251 := fT175 * fT227;
-fT252 := fT250 - fT251;
-fT253 := fT175 + fT216;
-fT254 := F_Max(1.0E-12, fT253);
-IF fT254 &lt;&gt; 0.0 THEN
-    fT255 := 1.0 / fT254;
+fT242 := fT238 * fT241;
+fT243 := F_Max(fT223, fT242);
+fT244 := fT195 - fT104;
+fT245 := fT186 * fT244;
+fT246 := fT104 + fT181;
+fT247 := fT246 * fT184;
+fT248 := fT245 - fT247;
+fT249 := fT202 * fT248;
+fT250 := F_Max(fT243, fT249);
+fT251 := fT244 * fT206;
+fT252 := fT184 * fT216;
+fT253 := fT251 - fT252;
+fT254 := fT184 + fT206;
+fT255 := F_Max(1.0E-12, fT254);
+IF fT255 &lt;&gt; 0.0 THEN
+    fT256 := 1.0 / fT255;
 ELSE
-    fT255 := 0.0; (* never runs: fT254 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT256 := 0.0; (* never runs: fT255 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT256 := fT252 * fT255;
-fT257 := F_Max(fT249, fT256);
-fT258 := fT206 - fT92;
-fT259 := fT177 * fT258;
-fT260 := fT237 * fT197;
+fT257 := fT253 * fT256;
+fT258 := F_Max(fT250, fT257);
+fT259 := fT244 * fT225;
+fT260 := fT184 * fT236;
 fT261 := fT259 - fT260;
-fT262 := fT212 * fT261;
-fT263 := F_Max(fT257, fT262);
-fT264 := fT175 * fT258;
-fT265 := fT187 * fT197;
-fT266 := fT264 - fT265;
-fT267 := fT247 * fT266;
-fT268 := F_Max(fT263, fT267);
-fT269 := fT258 * fT216;
-fT270 := fT197 * fT227;
-fT271 := fT269 - fT270;
-fT272 := fT197 + fT216;
-fT273 := F_Max(1.0E-12, fT272);
-IF fT273 &lt;&gt; 0.0 THEN
-    fT274 := 1.0 / fT273;
+fT262 := fT184 + fT225;
+fT263 := F_Max(1.0E-12, fT262);
+IF fT263 &lt;&gt; 0.0 THEN
+    fT264 := 1.0 / fT263;
 ELSE
-    fT274 := 0.0; (* never runs: fT273 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT264 := 0.0; (* never runs: fT263 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT275 := fT271 * fT274;
-fT276 := F_Max(fT268, fT275);
-fT277 := fT226 - fT92;
-fT278 := fT177 * fT277;
-fT279 := fT237 * fT216;
+fT265 := fT261 * fT264;
+fT266 := F_Max(fT258, fT265);
+fT267 := fT215 - fT104;
+fT268 := fT186 * fT267;
+fT269 := fT246 * fT206;
+fT270 := fT268 - fT269;
+fT271 := fT221 * fT270;
+fT272 := F_Max(fT266, fT271);
+fT273 := fT184 * fT267;
+fT274 := fT196 * fT206;
+fT275 := fT273 - fT274;
+fT276 := fT256 * fT275;
+fT277 := F_Max(fT272, fT276);
+fT278 := fT267 * fT225;
+fT279 := fT206 * fT236;
 fT280 := fT278 - fT279;
-fT281 := fT232 * fT280;
-fT282 := F_Max(fT276, fT281);
-fT283 := fT175 * fT277;
-fT284 := fT187 * fT216;
-fT285 := fT283 - fT284;
-fT286 := fT255 * fT285;
-fT287 := F_Max(fT282, fT286);
-fT288 := fT197 * fT277;
-fT289 := fT207 * fT216;
-fT290 := fT288 - fT289;
-fT291 := fT274 * fT290;
-fT292 := F_Max(fT287, fT291);
-fT293 := fT89 - fT292;
-fT295 := ABS(aW[1]);
-fT296 := F_Max(0.0, fT295);
-fT297 := ABS(aW[2]);
-fT298 := F_Max(fT296, fT297);
-fT299 := ABS(aW[3]);
-fT300 := F_Max(fT298, fT299);
-fT301 := ABS(aJ[4, 1]);
-fT302 := ABS(aJ[3, 1]);
-fT303 := ABS(aJ[1, 1]);
-fT304 := ABS(aJ[2, 1]);
-fT305 := fT303 + fT304;
-fT306 := fT302 + fT305;
-fT307 := fT301 + fT306;
-fT308 := F_Max(0.0, fT307);
-fT309 := ABS(aJ[4, 2]);
-fT310 := ABS(aJ[3, 2]);
-fT311 := ABS(aJ[1, 2]);
-fT312 := ABS(aJ[2, 2]);
-fT313 := fT311 + fT312;
-fT314 := fT310 + fT313;
-fT315 := fT309 + fT314;
-fT316 := F_Max(fT308, fT315);
-fT317 := ABS(aJ[4, 3]);
-fT318 := ABS(aJ[3, 3]);
-fT319 := ABS(aJ[1, 3]);
-fT320 := ABS(aJ[2, 3]);
-fT321 := fT319 + fT320;
-fT322 := fT318 + fT321;
-fT323 := fT317 + fT322;
-fT324 := F_Max(fT316, fT323);
-fT325 := fT87 * fT324;
-fT326 := fT300 + fT325;
-fT328 := fT326 * 1.0E-9;
-fT329 := F_Max(1.0E-12, fT177);
-IF fT329 &lt;&gt; 0.0 THEN
-    fT330 := 1.0 / fT329;
+fT281 := fT206 + fT225;
+fT282 := F_Max(1.0E-12, fT281);
+IF fT282 &lt;&gt; 0.0 THEN
+    fT283 := 1.0 / fT282;
 ELSE
-    fT330 := 0.0; (* never runs: fT329 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT283 := 0.0; (* never runs: fT282 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT331 := F_Max(0.0, fT292);
-fT332 := fT331 - fT173;
-fT333 := fT330 * fT332;
-fT334 := F_Max(1.0E-12, fT175);
-IF fT334 &lt;&gt; 0.0 THEN
-    fT335 := 1.0 / fT334;
+fT284 := fT280 * fT283;
+fT285 := F_Max(fT277, fT284);
+fT286 := fT235 - fT104;
+fT287 := fT186 * fT286;
+fT288 := fT246 * fT225;
+fT289 := fT287 - fT288;
+fT290 := fT241 * fT289;
+fT291 := F_Max(fT285, fT290);
+fT292 := fT184 * fT286;
+fT293 := fT196 * fT225;
+fT294 := fT292 - fT293;
+fT295 := fT264 * fT294;
+fT296 := F_Max(fT291, fT295);
+fT297 := fT206 * fT286;
+fT298 := fT216 * fT225;
+fT299 := fT297 - fT298;
+fT300 := fT283 * fT299;
+fT301 := F_Max(fT296, fT300);
+fT302 := fT101 - fT301;
+fT304 := F_Max(0.0, fT8);
+fT305 := F_Max(fT304, fT10);
+fT306 := F_Max(fT305, fT6);
+fT307 := ABS(aJ[4, 1]);
+fT308 := ABS(aJ[3, 1]);
+fT309 := ABS(aJ[1, 1]);
+fT310 := ABS(aJ[2, 1]);
+fT311 := fT309 + fT310;
+fT312 := fT308 + fT311;
+fT313 := fT307 + fT312;
+fT314 := F_Max(0.0, fT313);
+fT315 := ABS(aJ[4, 2]);
+fT316 := ABS(aJ[3, 2]);
+fT317 := ABS(aJ[1, 2]);
+fT318 := ABS(aJ[2, 2]);
+fT319 := fT317 + fT318;
+fT320 := fT316 + fT319;
+fT321 := fT315 + fT320;
+fT322 := F_Max(fT314, fT321);
+fT323 := ABS(aJ[4, 3]);
+fT324 := ABS(aJ[3, 3]);
+fT325 := ABS(aJ[1, 3]);
+fT326 := ABS(aJ[2, 3]);
+fT327 := fT325 + fT326;
+fT328 := fT324 + fT327;
+fT329 := fT323 + fT328;
+fT330 := F_Max(fT322, fT329);
+fT331 := fT99 * fT330;
+fT332 := fT306 + fT331;
+fT334 := fT332 * 1.0E-9;
+fT335 := F_Max(1.0E-12, fT186);
+IF fT335 &lt;&gt; 0.0 THEN
+    fT336 := 1.0 / fT335;
 ELSE
-    fT335 := 0.0; (* never runs: fT334 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT336 := 0.0; (* never runs: fT335 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT336 := fT331 - fT235;
-fT337 := fT335 * fT336;
-fT338 := F_Min(fT333, fT337);
-fT339 := F_Max(1.0E-12, fT197);
-IF fT339 &lt;&gt; 0.0 THEN
-    fT340 := 1.0 / fT339;
+fT337 := F_Max(0.0, fT301);
+fT338 := fT337 - fT182;
+fT339 := fT336 * fT338;
+fT340 := F_Max(1.0E-12, fT184);
+IF fT340 &lt;&gt; 0.0 THEN
+    fT341 := 1.0 / fT340;
 ELSE
-    fT340 := 0.0; (* never runs: fT339 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT341 := 0.0; (* never runs: fT340 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT341 := fT331 - fT258;
-fT342 := fT340 * fT341;
-fT343 := F_Min(fT338, fT342);
-fT344 := F_Max(1.0E-12, fT216);
-IF fT344 &lt;&gt; 0.0 THEN
-    fT345 := 1.0 / fT344;
+fT342 := fT337 - fT244;
+fT343 := fT341 * fT342;
+fT344 := F_Min(fT339, fT343);
+fT345 := F_Max(1.0E-12, fT206);
+IF fT345 &lt;&gt; 0.0 THEN
+    fT346 := 1.0 / fT345;
 ELSE
-    fT345 := 0.0; (* never runs: fT344 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT346 := 0.0; (* never runs: fT345 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF
-fT346 := fT331 - fT277;
-fT347 := fT345 * fT346;
-fT348 := F_Min(fT343, fT347);
-fT349 := fT237 + fT331;
-fT350 := fT349 * fT330;
-fT351 := -fT350;
-fT352 := fT187 + fT331;
-fT353 := fT352 * fT335;
-fT354 := -fT353;
-fT355 := F_Max(fT351, fT354);
-fT356 := fT207 + fT331;
-fT357 := fT356 * fT340;
-fT358 := -fT357;
-fT359 := F_Max(fT355, fT358);
-fT360 := fT227 + fT331;
-fT361 := fT360 * fT345;
-fT362 := -fT361;
-fT363 := F_Max(fT359, fT362);
-fT364 := F_Max(0.0, fT363);
-fT365 := F_Min(fT348, fT364);
-fT366 := fT215 * fT365;
-fT367 := fT223 + fT366;
+fT347 := fT337 - fT267;
+fT348 := fT346 * fT347;
+fT349 := F_Min(fT344, fT348);
+fT350 := F_Max(1.0E-12, fT225);
+IF fT350 &lt;&gt; 0.0 THEN
+    fT351 := 1.0 / fT350;
+ELSE
+    fT351 := 0.0; (* never runs: fT350 &gt;= 1.0E-12 &gt; 0 on every input *)
+END_IF
+fT352 := fT337 - fT286;
+fT353 := fT351 * fT352;
+fT354 := F_Min(fT349, fT353);
+fT355 := fT246 + fT337;
+fT356 := fT355 * fT336;
+fT357 := -fT356;
+fT358 := fT196 + fT337;
+fT359 := fT358 * fT341;
+fT360 := -fT359;
+fT361 := F_Max(fT357, fT360);
+fT362 := fT216 + fT337;
+fT363 := fT362 * fT346;
+fT364 := -fT363;
+fT365 := F_Max(fT361, fT364);
+fT366 := fT236 + fT337;
+fT367 := fT366 * fT351;
 fT368 := -fT367;
-fT369 := F_Max(fUMin, fT368);
-fT370 := F_Min(fUMax, fT369);
-fT371 := aJ[4, 1] * fT370;
-fT372 := fT196 * fT365;
-fT373 := fT372 - fT203;
-fT374 := F_Max(fUMin, fT373);
-fT375 := F_Min(fUMax, fT374);
-fT376 := aJ[3, 1] * fT375;
-fT377 := fT99 * fT365;
-fT378 := fT377 - fT167;
-fT379 := F_Max(fUMin, fT378);
-fT380 := F_Min(fUMax, fT379);
-fT381 := aJ[1, 1] * fT380;
-fT382 := fT174 * fT365;
-fT383 := fT183 + fT382;
-fT384 := -fT383;
+fT369 := F_Max(fT365, fT368);
+fT370 := F_Max(0.0, fT369);
+fT371 := F_Min(fT354, fT370);
+fT372 := fT224 * fT371;
+fT373 := fT232 + fT372;
+fT374 := -fT373;
+fT375 := F_Max(fUMin, fT374);
+fT376 := F_Min(fUMax, fT375);
+fT377 := aJ[4, 1] * fT376;
+fT378 := fT205 * fT371;
+fT379 := fT378 - fT212;
+fT380 := F_Max(fUMin, fT379);
+fT381 := F_Min(fUMax, fT380);
+fT382 := aJ[3, 1] * fT381;
+fT383 := fT111 * fT371;
+fT384 := fT383 - fT176;
 fT385 := F_Max(fUMin, fT384);
 fT386 := F_Min(fUMax, fT385);
-fT387 := aJ[2, 1] * fT386;
-fT388 := fT381 + fT387;
-fT389 := fT376 + fT388;
-fT390 := fT371 + fT389;
-fT391 := aW[1] + fT390;
-fT392 := ABS(fT391);
-fT393 := F_Max(0.0, fT392);
-fT394 := aJ[4, 2] * fT370;
-fT395 := aJ[3, 2] * fT375;
-fT396 := aJ[1, 2] * fT380;
-fT397 := aJ[2, 2] * fT386;
-fT398 := fT396 + fT397;
-fT399 := fT395 + fT398;
-fT400 := fT394 + fT399;
-fT401 := aW[2] + fT400;
-fT402 := ABS(fT401);
-fT403 := F_Max(fT393, fT402);
-fT404 := aJ[4, 3] * fT370;
-fT405 := aJ[3, 3] * fT375;
-fT406 := aJ[1, 3] * fT380;
-fT407 := aJ[2, 3] * fT386;
-fT408 := fT406 + fT407;
-fT409 := fT405 + fT408;
-fT410 := fT404 + fT409;
-fT411 := aW[3] + fT410;
-fT412 := ABS(fT411);
-fT413 := F_Max(fT403, fT412);
-fT414 := fT328 - fT413;
-IF fT414 &gt; 0.0 THEN
-    fT416 := 0.0;
-ELSE
-    fT416 := 2.0;
-END_IF
-IF fT293 &gt; 0.0 THEN
-    fT417 := fT416;
-ELSE
-    fT417 := 1.0;
-END_IF
-IF fT82 &gt; 0.0 THEN
-    fT418 := fT417;
-ELSE
-    fT418 := 2.0;
-END_IF
-fT420 := fT418 + (-1.5);
+fT387 := aJ[1, 1] * fT386;
+fT388 := fT183 * fT371;
+fT389 := fT192 + fT388;
+fT390 := -fT389;
+fT391 := F_Max(fUMin, fT390);
+fT392 := F_Min(fUMax, fT391);
+fT393 := aJ[2, 1] * fT392;
+fT394 := fT387 + fT393;
+fT395 := fT382 + fT394;
+fT396 := fT377 + fT395;
+fT397 := aW[1] + fT396;
+fT398 := ABS(fT397);
+fT399 := F_Max(0.0, fT398);
+fT400 := aJ[4, 2] * fT376;
+fT401 := aJ[3, 2] * fT381;
+fT402 := aJ[1, 2] * fT386;
+fT403 := aJ[2, 2] * fT392;
+fT404 := fT402 + fT403;
+fT405 := fT401 + fT404;
+fT406 := fT400 + fT405;
+fT407 := aW[2] + fT406;
+fT408 := ABS(fT407);
+fT409 := F_Max(fT399, fT408);
+fT410 := aJ[4, 3] * fT376;
+fT411 := aJ[3, 3] * fT381;
+fT412 := aJ[1, 3] * fT386;
+fT413 := aJ[2, 3] * fT392;
+fT414 := fT412 + fT413;
+fT415 := fT411 + fT414;
+fT416 := fT410 + fT415;
+fT417 := aW[3] + fT416;
+fT418 := ABS(fT417);
+fT419 := F_Max(fT409, fT418);
+fT420 := fT334 - fT419;
 IF fT420 &gt; 0.0 THEN
-    fT421 := fUMin;
+    fT422 := 0.0;
 ELSE
-    fT421 := fT380;
+    fT422 := 2.0;
 END_IF
-IF fT420 &gt; 0.0 THEN
-    fT422 := fUMin;
+IF fT302 &gt; 0.0 THEN
+    fT423 := fT422;
 ELSE
-    fT422 := fT386;
+    fT423 := 1.0;
 END_IF
-IF fT420 &gt; 0.0 THEN
-    fT423 := fUMin;
+IF fT98 &gt; 0.0 THEN
+    fT424 := fT423;
 ELSE
-    fT423 := fT375;
+    fT424 := 2.0;
 END_IF
-IF fT420 &gt; 0.0 THEN
-    fT424 := fUMin;
+IF fT15 &gt; 0.0 THEN
+    fT425 := fT424;
 ELSE
-    fT424 := fT370;
+    fT425 := 2.0;
+END_IF
+fT427 := fT425 + (-1.5);
+IF fT427 &gt; 0.0 THEN
+    fT428 := fUMin;
+ELSE
+    fT428 := fT386;
+END_IF
+IF fT427 &gt; 0.0 THEN
+    fT429 := fUMin;
+ELSE
+    fT429 := fT392;
+END_IF
+IF fT427 &gt; 0.0 THEN
+    fT430 := fUMin;
+ELSE
+    fT430 := fT381;
+END_IF
+IF fT427 &gt; 0.0 THEN
+    fT431 := fUMin;
+ELSE
+    fT431 := fT376;
 END_IF
 (* Results: u, status *)
-aU[1] := fT421;
-aU[2] := fT422;
-aU[3] := fT423;
-aU[4] := fT424;
-fStatus := fT418;
+aU[1] := fT428;
+aU[2] := fT429;
+aU[3] := fT430;
+aU[4] := fT431;
+fStatus := fT425;
 </xhtml>
           </ST>
         </body>
@@ -10423,7 +10455,7 @@ clamped (the controller then calls `redistribute` for the weighted fallback).
 Degenerate (J rank-deficient): all `u_min`.
 See docs/redistribution.md.
 
-Operations: 397 ops (add 80, sub 43, mul 155, div 14, neg 13, sqrt 4, abs 24, min 8, max 45, select 11).
+Operations: 403 ops (add 84, sub 44, mul 155, div 14, neg 13, sqrt 4, abs 24, min 8, max 45, select 12).
 Divisions by a variable: 14, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
