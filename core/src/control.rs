@@ -261,3 +261,288 @@ pub trait ControllerVisitor {
         model: &'static dyn crate::model::RobotModel,
     ) -> Self::Output;
 }
+
+// ---------------------------------------------------------------------------------------
+// Validation of `Params`
+// ---------------------------------------------------------------------------------------
+
+/// Smallest control period [`Params::validate`] accepts (s): 10 µs, below any EtherCAT
+/// cycle the runtime can keep.
+pub const PERIOD_MIN: f64 = 1e-5;
+
+/// Largest control period [`Params::validate`] accepts (s): 1 s. A cable robot closed at
+/// less than 1 Hz is not controlled; the observer and laws are tuned for milliseconds.
+pub const PERIOD_MAX: f64 = 1.0;
+
+/// Largest cable force limit [`Params::validate`] accepts (N): 1 MN, beyond any winch.
+pub const FORCE_MAX: f64 = 1e6;
+
+/// Largest magnitude of any gain, stiffness, bandwidth or speed in [`Params`]: 1e9 (in
+/// the field's own SI unit). The paper's largest gain is ᾱ = 17 000; a value past 1e9 is
+/// a typing error whose products overflow long before it means anything.
+pub const GAIN_MAX: f64 = 1e9;
+
+/// Largest terminal exponent γ₁ and law-A exponent ρ [`Params::validate`] accepts: 10
+/// (the paper's γ₁ is 7/3; `|e|^γ` with a larger exponent under- or overflows for any
+/// error that is not close to 1).
+pub const EXPONENT_MAX: f64 = 10.0;
+
+/// A [`Params`] field outside its range: which field, which entry, and the rule.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamsError {
+    /// The field of [`Params`] (`"period"`, `"u_min"`, `"alpha"`, …).
+    pub field: &'static str,
+    /// The entry of a per-coordinate field (0-based), `None` for a scalar.
+    pub index: Option<usize>,
+    /// The offending value.
+    pub value: f64,
+    /// The rule it breaks, in words (`"must be at least 0 (cables can only pull)"`).
+    pub rule: &'static str,
+}
+
+impl core::fmt::Display for ParamsError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.field)?;
+        if let Some(i) = self.index {
+            write!(f, "[{i}]")?;
+        }
+        write!(f, " = {} {}", self.value, self.rule)
+    }
+}
+
+impl core::error::Error for ParamsError {}
+
+impl<const N: usize> Params<N> {
+    /// Checks every field against its documented range, the first broken rule or `Ok`:
+    ///
+    /// - `period` in [[`PERIOD_MIN`], [`PERIOD_MAX`]] s (so never 0: a zero period is a
+    ///   controller that silently does nothing);
+    /// - `0 ≤ u_min < u_max ≤` [`FORCE_MAX`] (cables can only pull);
+    /// - every gain finite and at most [`GAIN_MAX`] in magnitude; `alpha`, `beta`,
+    ///   `alpha_bar`, `beta_bar`, `beta1`, `beta2`, `k1`, `k2`, `stiffness`, `bandwidth`
+    ///   positive; `rho_bar`, `damping_ratio` at least 0; `1 < gamma2 < 2` and
+    ///   `gamma1 > gamma2`; `gamma1` and `rho` in (0, [`EXPONENT_MAX`]]; `unit > 0`;
+    /// - `force_kp`, `force_ki` at least 0, `max_cable_speed` positive, `slack_floor` in
+    ///   `[0, u_max)`.
+    ///
+    /// Never panics, allocates nothing (`no_std`).
+    pub fn validate(&self) -> Result<(), ParamsError> {
+        let fail = |field, index, value, rule| {
+            Err(ParamsError {
+                field,
+                index,
+                value,
+                rule,
+            })
+        };
+        if !(self.period >= PERIOD_MIN && self.period <= PERIOD_MAX) {
+            return fail(
+                "period",
+                None,
+                self.period,
+                "must be in [1e-5, 1] s (10 µs to 1 s)",
+            );
+        }
+        if !(self.u_min.is_finite() && self.u_min >= 0.0) {
+            return fail(
+                "u_min",
+                None,
+                self.u_min,
+                "must be at least 0 N (cables can only pull)",
+            );
+        }
+        if !(self.u_max.is_finite() && self.u_max <= FORCE_MAX) {
+            return fail(
+                "u_max",
+                None,
+                self.u_max,
+                "must be finite and at most 1e6 N",
+            );
+        }
+        if self.u_min >= self.u_max {
+            return fail("u_min", None, self.u_min, "must be below u_max");
+        }
+        // Positive (`zero_ok` false) or non-negative, finite, at most GAIN_MAX.
+        let check = |field: &'static str, value: f64, index, zero_ok: bool| {
+            let ok = value.is_finite()
+                && value <= GAIN_MAX
+                && (value > 0.0 || (zero_ok && value == 0.0));
+            if ok {
+                Ok(())
+            } else if zero_ok {
+                fail(field, index, value, "must be at least 0 and at most 1e9")
+            } else {
+                fail(field, index, value, "must be positive and at most 1e9")
+            }
+        };
+        for (field, values, zero_ok) in [
+            ("alpha", &self.alpha, false),
+            ("beta", &self.beta, false),
+            ("alpha_bar", &self.alpha_bar, false),
+            ("beta_bar", &self.beta_bar, false),
+            ("beta1", &self.beta1, false),
+            ("beta2", &self.beta2, false),
+            ("rho_bar", &self.rho_bar, true),
+            ("k1", &self.k1, false),
+            ("k2", &self.k2, false),
+            ("stiffness", &self.stiffness, false),
+            ("damping_ratio", &self.damping_ratio, true),
+            ("bandwidth", &self.bandwidth, false),
+        ] {
+            for (i, &v) in values.iter().enumerate() {
+                check(field, v, Some(i), zero_ok)?;
+            }
+        }
+        if !(self.gamma2 > 1.0 && self.gamma2 < 2.0) {
+            return fail(
+                "gamma2",
+                None,
+                self.gamma2,
+                "must lie strictly between 1 and 2",
+            );
+        }
+        if !(self.gamma1 > self.gamma2 && self.gamma1 <= EXPONENT_MAX) {
+            return fail(
+                "gamma1",
+                None,
+                self.gamma1,
+                "must be greater than gamma2 and at most 10",
+            );
+        }
+        if !(self.rho > 0.0 && self.rho <= EXPONENT_MAX) {
+            return fail("rho", None, self.rho, "must be positive and at most 10");
+        }
+        check("unit", self.unit, None, false)?;
+        check("force_kp", self.force_kp, None, true)?;
+        check("force_ki", self.force_ki, None, true)?;
+        check("max_cable_speed", self.max_cable_speed, None, false)?;
+        if !(self.slack_floor >= 0.0 && self.slack_floor < self.u_max) {
+            return fail(
+                "slack_floor",
+                None,
+                self.slack_floor,
+                "must be at least 0 N and below u_max",
+            );
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod params_validate_tests {
+    use super::*;
+
+    /// Parameters of the paper's robot (n = 3), as the generated defaults.
+    fn paper() -> Params<3> {
+        Params {
+            law: Law::Integral,
+            observer: ObserverInput::Commanded,
+            period: 1e-3,
+            u_min: 15.0,
+            u_max: 120.0,
+            alpha: [5.0; 3],
+            beta: [1.5; 3],
+            alpha_bar: [15000.0, 17000.0, 12.0],
+            beta_bar: [12000.0, 15000.0, 10.0],
+            beta1: [10.0; 3],
+            beta2: [150.0; 3],
+            rho_bar: [0.2, 0.002, 0.011],
+            gamma1: 7.0 / 3.0,
+            gamma2: 5.0 / 3.0,
+            k1: [0.5, 0.5, 0.05],
+            k2: [5.0, 5.0, 0.5],
+            rho: 0.5,
+            unit: 1e-3,
+            stiffness: [2000.0, 2000.0, 25.0],
+            damping_ratio: [1.0; 3],
+            bandwidth: [10.0, 10.0, 3.0],
+            force_kp: 0.0018,
+            force_ki: 0.02,
+            max_cable_speed: 2.2,
+            slack_floor: 2.0,
+        }
+    }
+
+    fn error(edit: impl FnOnce(&mut Params<3>)) -> ParamsError {
+        let mut p = paper();
+        edit(&mut p);
+        p.validate().expect_err("must be rejected")
+    }
+
+    #[test]
+    fn the_paper_parameters_are_valid() {
+        assert_eq!(paper().validate(), Ok(()));
+        let mut p = paper();
+        p.u_min = 0.0;
+        p.slack_floor = 0.0;
+        p.force_kp = 0.0;
+        p.rho_bar = [0.0; 3];
+        assert_eq!(p.validate(), Ok(()));
+    }
+
+    #[test]
+    fn pushing_cables_are_rejected() {
+        // The example: u_min = -50 gave pushing cables with status Ok.
+        let e = error(|p| p.u_min = -50.0);
+        assert_eq!((e.field, e.value), ("u_min", -50.0));
+        assert!(e.rule.contains("at least 0"));
+        assert_eq!(error(|p| p.u_min = 120.0).field, "u_min");
+        assert_eq!(error(|p| p.u_max = f64::NAN).field, "u_max");
+        assert_eq!(error(|p| p.u_max = 1e7).field, "u_max");
+    }
+
+    #[test]
+    fn a_period_out_of_range_is_rejected() {
+        // The example: period = 0 gave a controller that silently did nothing.
+        for bad in [
+            0.0,
+            -1e-3,
+            1e-6,
+            2.0,
+            1e308,
+            f64::NAN,
+            f64::INFINITY,
+            5e-324,
+        ] {
+            let e = error(|p| p.period = bad);
+            assert_eq!(e.field, "period", "{bad}");
+        }
+        for good in [PERIOD_MIN, 1e-3, PERIOD_MAX] {
+            let mut p = paper();
+            p.period = good;
+            assert_eq!(p.validate(), Ok(()), "{good}");
+        }
+    }
+
+    #[test]
+    fn non_finite_or_absurd_gains_name_the_field_and_entry() {
+        let e = error(|p| p.alpha[2] = 1e308);
+        assert_eq!((e.field, e.index), ("alpha", Some(2)));
+        let e = error(|p| p.beta2[1] = f64::NAN);
+        assert_eq!((e.field, e.index), ("beta2", Some(1)));
+        let e = error(|p| p.stiffness[0] = 0.0);
+        assert_eq!((e.field, e.index), ("stiffness", Some(0)));
+        let e = error(|p| p.damping_ratio[0] = -1.0);
+        assert_eq!(e.field, "damping_ratio");
+        assert_eq!(error(|p| p.gamma2 = 2.0).field, "gamma2");
+        assert_eq!(error(|p| p.gamma1 = 1.5).field, "gamma1");
+        assert_eq!(error(|p| p.rho = 0.0).field, "rho");
+        assert_eq!(error(|p| p.rho = 11.0).field, "rho");
+        assert_eq!(error(|p| p.gamma1 = 1e308).field, "gamma1");
+        assert_eq!(error(|p| p.force_ki = -0.1).field, "force_ki");
+        assert_eq!(error(|p| p.max_cable_speed = 0.0).field, "max_cable_speed");
+        assert_eq!(error(|p| p.slack_floor = 120.0).field, "slack_floor");
+        assert_eq!(error(|p| p.unit = f64::INFINITY).field, "unit");
+    }
+
+    #[test]
+    fn the_error_displays_field_entry_value_and_rule() {
+        extern crate std;
+        use std::string::ToString;
+        let e = error(|p| p.alpha[1] = -2.0);
+        assert_eq!(
+            e.to_string(),
+            "alpha[1] = -2 must be positive and at most 1e9"
+        );
+    }
+}
