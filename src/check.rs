@@ -41,6 +41,9 @@ pub enum CheckError {
         /// Why.
         source: std::io::Error,
     },
+    /// An option is out of range.
+    #[error("{0}")]
+    Usage(String),
     /// Drawing the picture failed.
     #[error("cannot draw {path}: {message}")]
     Plot {
@@ -95,6 +98,9 @@ pub struct WorkspaceSummary {
     pub plane: String,
     /// Grid size (nx, nz).
     pub samples: [usize; 2],
+    /// The grid `--resolution` asked for, when the workspace budget coarsened it to
+    /// `samples` (null otherwise).
+    pub requested_samples: Option<[usize; 2]>,
     /// Cell size (dx, dz), m.
     pub cell_m: [f64; 2],
     /// Feasible fraction of the frame's x–z bounding box.
@@ -117,22 +123,45 @@ pub fn run(args: &CheckArgs) -> Result<(), CheckError> {
         args.orientation[1],
         args.orientation[2],
     ];
-    let map = workspace(&robot, orientation_deg, args.resolution);
+    if let Some(bad) = orientation_deg.iter().find(|a| !(a.abs() <= 180.0)) {
+        return Err(CheckError::Usage(format!(
+            "--orientation: {bad} degrees is outside [-180, 180]"
+        )));
+    }
+    if !(2..=MAX_RESOLUTION).contains(&args.resolution) {
+        return Err(CheckError::Usage(format!(
+            "--resolution {}: must be in [2, {MAX_RESOLUTION}]",
+            args.resolution
+        )));
+    }
+    let (map, requested) = workspace_bounded(&robot, orientation_deg, args.resolution);
     std::fs::create_dir_all(&args.out).map_err(|source| CheckError::Write {
         path: args.out.clone(),
         source,
     })?;
     let picture = args.out.join(format!("{}-workspace.svg", robot.name));
-    plot::workspace_svg(&robot, &map, &picture).map_err(|message| CheckError::Plot {
-        path: picture.clone(),
-        message,
+    let staged = crate::atomic::temp_path(&picture);
+    plot::workspace_svg(&robot, &map, &staged).map_err(|message| {
+        let _ = std::fs::remove_file(&staged);
+        CheckError::Plot {
+            path: picture.clone(),
+            message,
+        }
     })?;
-    let summary = summarise(&robot, &map, orientation_deg, &picture);
-    let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
-    let json_path = args.out.join(format!("{}-check.json", robot.name));
-    std::fs::write(&json_path, format!("{json}\n")).map_err(|source| CheckError::Write {
-        path: json_path.clone(),
+    crate::atomic::commit(&staged, &picture).map_err(|source| CheckError::Write {
+        path: picture.clone(),
         source,
+    })?;
+    let mut summary = summarise(&robot, &map, orientation_deg, &picture);
+    summary.workspace.requested_samples = requested;
+    let json = serde_json::to_string_pretty(&summary)
+        .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+    let json_path = args.out.join(format!("{}-check.json", robot.name));
+    crate::atomic::write(&json_path, format!("{json}\n").as_bytes()).map_err(|source| {
+        CheckError::Write {
+            path: json_path.clone(),
+            source,
+        }
     })?;
     if args.json {
         println!("{json}");
@@ -143,20 +172,56 @@ pub fn run(args: &CheckArgs) -> Result<(), CheckError> {
     Ok(())
 }
 
+/// Largest `--resolution` (samples along the longer side of the frame); the workspace
+/// budget ([`taut_model::workspace::WORKSPACE_BUDGET`]) may coarsen it further.
+pub const MAX_RESOLUTION: usize = 2000;
+
 /// Samples the x–z workspace of `robot` at `orientation_deg` with about `resolution`
 /// samples along the longer side of the frame.
 pub fn workspace(robot: &Robot, orientation_deg: [f64; 3], resolution: usize) -> WorkspaceMap {
+    workspace_bounded(robot, orientation_deg, resolution).0
+}
+
+/// [`workspace`], with the grid coarsened (same aspect) so that the map stays within
+/// [`taut_model::workspace::WORKSPACE_BUDGET`]: bounded in time whatever the cable count
+/// and the resolution. Also returns the grid that was asked for, `Some` only when it was
+/// coarsened.
+pub fn workspace_bounded(
+    robot: &Robot,
+    orientation_deg: [f64; 3],
+    resolution: usize,
+) -> (WorkspaceMap, Option<[usize; 2]>) {
     let orientation = orientation_deg.map(f64::to_radians);
     let probe = WorkspaceGrid::over_frame(robot, orientation, 2, 2);
     let wx = probe.x_range.1 - probe.x_range.0;
     let wz = probe.z_range.1 - probe.z_range.0;
     let longest = wx.max(wz).max(f64::MIN_POSITIVE);
-    let nx = ((resolution as f64) * wx / longest).round().max(2.0) as usize;
-    let nz = ((resolution as f64) * wz / longest).round().max(2.0) as usize;
-    sample(
+    let resolution = resolution.clamp(2, MAX_RESOLUTION) as f64;
+    let size = |r: f64| {
+        (
+            (r * wx / longest).round().max(2.0) as usize,
+            (r * wz / longest).round().max(2.0) as usize,
+        )
+    };
+    let (nx, nz) = size(resolution);
+    let budget = taut_model::workspace::max_samples(robot);
+    let (grid, requested) = if nx * nz <= budget {
+        ((nx, nz), None)
+    } else {
+        // Shrink both sides by the same factor until the grid fits.
+        let mut r = resolution * (budget as f64 / (nx * nz) as f64).sqrt();
+        let mut g = size(r);
+        while g.0 * g.1 > budget && r > 2.0 {
+            r *= 0.95;
+            g = size(r);
+        }
+        (g, Some([nx, nz]))
+    };
+    let map = sample(
         robot,
-        &WorkspaceGrid::over_frame(robot, orientation, nx, nz),
-    )
+        &WorkspaceGrid::over_frame(robot, orientation, grid.0, grid.1),
+    );
+    (map, requested)
 }
 
 /// Condition number of a matrix: largest over smallest singular value (∞ if singular).
@@ -212,6 +277,7 @@ pub fn summarise(
             orientation_deg,
             plane: "x-z at home y".into(),
             samples: [map.grid.nx, map.grid.nz],
+            requested_samples: None,
             cell_m: [map.grid.dx(), map.grid.dz()],
             feasible_fraction: map.feasible_fraction(),
             feasible_bounds_m: map.feasible_bounds().map(|(a, b, c, d)| [a, b, c, d]),
@@ -267,6 +333,13 @@ pub fn render_text(s: &CheckSummary) -> String {
         w.samples[0],
         w.samples[1]
     );
+    if let Some([nx, nz]) = w.requested_samples {
+        let _ = writeln!(
+            out,
+            "             (coarsened from {nx} × {nz} samples: the map's time budget for {} cables)",
+            s.m
+        );
+    }
     match w.feasible_x_at_home_z_m {
         Some([a, b]) => {
             let _ = writeln!(

@@ -31,24 +31,64 @@ use toml::de::{DeArray, DeTable, DeValue};
 pub const GRAVITY: f64 = 9.81;
 
 /// Reads, converts and validates the description at `path`.
+///
+/// At most [`validate::MAX_FILE_BYTES`] are read: a larger file (or an endless one such
+/// as `/dev/zero`) is refused before any parsing.
 pub fn load(path: &Path) -> Result<Robot, DescriptionError> {
-    let text = std::fs::read_to_string(path).map_err(|e| DescriptionError {
-        file: path.to_path_buf(),
-        line: 1,
-        column: 1,
-        field: String::new(),
-        message: format!("cannot read the description: {e}"),
+    let text = read_limited(path, validate::MAX_FILE_BYTES, "description").map_err(|message| {
+        DescriptionError {
+            file: path.to_path_buf(),
+            line: 1,
+            column: 1,
+            field: String::new(),
+            message,
+        }
     })?;
     from_str(&text, path)
 }
 
+/// Reads the UTF-8 text file `path` of at most `limit` bytes (`what` names it in the
+/// message): never more than `limit + 1` bytes are read, whatever the file is.
+pub fn read_limited(path: &Path, limit: usize, what: &str) -> Result<String, String> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot read the {what}: {e}"))?;
+    let mut bytes = Vec::new();
+    file.take(limit as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| format!("cannot read the {what}: {e}"))?;
+    if bytes.len() > limit {
+        return Err(format!(
+            "the {what} is larger than the size limit of {limit} bytes (nothing was parsed)"
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "the {what} is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
+
 /// Parses, converts and validates description text; `path` is used in error messages.
+///
+/// Text longer than [`validate::MAX_FILE_BYTES`] is refused before parsing.
 pub fn from_str(text: &str, path: &Path) -> Result<Robot, DescriptionError> {
     let mut reader = Reader {
         text,
         file: path,
         spans: HashMap::new(),
     };
+    if text.len() > validate::MAX_FILE_BYTES {
+        return Err(reader.error_at(
+            0,
+            String::new(),
+            format!(
+                "the description is {} bytes, more than the limit of {} bytes",
+                text.len(),
+                validate::MAX_FILE_BYTES
+            ),
+        ));
+    }
     let root = DeTable::parse(text).map_err(|e| {
         let offset = e.span().map_or(0, |s| s.start);
         reader.error_at(
@@ -256,6 +296,17 @@ impl<'t> Reader<'t> {
                 field.to_string(),
                 format!(
                     "`{}` is not a finite number (NaN and infinities are not allowed)",
+                    self.text.get(v.span()).unwrap_or("?").trim()
+                ),
+            ));
+        }
+        if x != 0.0 && !x.is_normal() {
+            return Err(self.error(
+                &v.span(),
+                field.to_string(),
+                format!(
+                    "`{}` is a subnormal number (below 2.2e-308 in magnitude): no physical \
+                     quantity of a robot is that small; write 0 or a real value",
                     self.text.get(v.span()).unwrap_or("?").trim()
                 ),
             ));
@@ -541,6 +592,18 @@ impl<'t> Reader<'t> {
     ) -> Result<Vec<Cable>, DescriptionError> {
         let v = root.get(self, "cable")?;
         let list = self.array(v, "cable", "an array of tables (`[[cable]]` entries)")?;
+        if list.len() > validate::MAX_CABLES {
+            return Err(self.error(
+                &v.span(),
+                "cable".to_string(),
+                format!(
+                    "{} cables, more than the limit of {} (the generated controller is \
+                     unrolled; its size and the workspace map grow with the cable count)",
+                    list.len(),
+                    validate::MAX_CABLES
+                ),
+            ));
+        }
         let mut cables = Vec::with_capacity(list.len());
         for (i, entry) in list.iter().enumerate() {
             let t = self.table(entry, format!("cable[{i}]"))?;

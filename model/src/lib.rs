@@ -17,7 +17,7 @@ pub mod dynamics;
 pub mod error;
 pub mod fk;
 pub mod kinematics;
-mod locate;
+pub mod locate;
 pub mod pose;
 pub mod redistribution;
 pub mod robot;

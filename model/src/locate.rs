@@ -8,7 +8,7 @@
 /// 1-based `(line, column)` of byte `offset` in `text`, the column counted in characters.
 ///
 /// Offsets past the end (or inside a multi-byte character) are clamped, never a panic.
-pub(crate) fn line_column(text: &str, offset: usize) -> (usize, usize) {
+pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let mut offset = offset.min(text.len());
     while !text.is_char_boundary(offset) {
         offset -= 1;
@@ -27,7 +27,7 @@ pub(crate) fn line_column(text: &str, offset: usize) -> (usize, usize) {
 /// indexed from 0, as in `cable[2]`) joined with the key whose value is open at the error
 /// (a multi-line array keeps its key), else the key of the error's own line. `""` when
 /// the error lies before any header or key.
-pub(crate) fn field_near(text: &str, offset: usize) -> String {
+pub fn field_near(text: &str, offset: usize) -> String {
     let mut end = offset.min(text.len());
     while !text.is_char_boundary(end) {
         end -= 1;

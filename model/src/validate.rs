@@ -23,6 +23,77 @@ pub const ZERO_CABLE_LENGTH: f64 = 1e-9;
 /// Singular values of J below this fraction of the largest count as zero.
 pub const RANK_TOLERANCE: f64 = 1e-9;
 
+/// Largest description file, bytes (1 MiB): read and parsed only below this. A robot of
+/// [`MAX_CABLES`] cables takes about 10 kB.
+pub const MAX_FILE_BYTES: usize = 1 << 20;
+
+/// Most cables a description may have. The generated controller is unrolled (its size
+/// grows with m²) and the workspace map's quadratic programs with m; 32 is more than
+/// twice the largest robot in `robots/` (12 cables).
+pub const MAX_CABLES: usize = 32;
+
+/// Longest robot name, characters: it names a Rust module, a Structured Text folder and
+/// output files (`<name>-workspace.svg`), whose names file systems limit to 255 bytes.
+pub const MAX_NAME_CHARS: usize = 64;
+
+/// Longest cable name, characters (it labels table columns and CSV headers).
+pub const MAX_CABLE_NAME_CHARS: usize = 32;
+
+/// Largest cable speed the drive limits may imply, m/s
+/// (`max_motor_speed / gear_ratio × effective drum radius`).
+pub const MAX_CABLE_SPEED: f64 = 100.0;
+
+/// The physical range of every bounded number of a description: field, lowest, highest,
+/// unit (SI, as stored in [`Robot`]). Documented in `docs/description-format.md`,
+/// "Ranges"; [`check`] reports the first value outside its range.
+pub const RANGES: &[(&str, f64, f64, &str)] = &[
+    ("body.mass", 1e-3, 1e4, "kg"),
+    ("body.size", 1e-4, 100.0, "m"),
+    ("body.inertia (diagonal)", 1e-9, 1e4, "kg·m²"),
+    ("body.inertia (products)", -1e4, 1e4, "kg·m²"),
+    ("home.position", -100.0, 100.0, "m"),
+    (
+        "home.orientation",
+        -std::f64::consts::PI,
+        std::f64::consts::PI,
+        "rad",
+    ),
+    ("cable[i].anchor", -100.0, 100.0, "m"),
+    ("cable[i].attachment", -100.0, 100.0, "m"),
+    ("cable_properties.axial_stiffness", 1.0, 1e10, "N"),
+    ("limits.u_max", 0.0, taut_core::control::FORCE_MAX, "N"),
+    ("drive.drum_diameter", 1e-3, 2.0, "m"),
+    ("drive.helix_pitch", 0.0, 0.1, "m"),
+    ("drive.gear_ratio", 1e-2, 1e4, ""),
+    ("drive.max_motor_speed_rpm", 1e-3, 1e5, "rpm"),
+    ("drive.max_motor_acceleration_rpm_per_s", 1e-3, 1e8, "rpm/s"),
+    ("drive.speed_loop_time_constant", 1e-6, 10.0, "s"),
+    ("drive.force_kp", 0.0, 10.0, "(m/s)/N"),
+    ("drive.force_ki", 0.0, 1e3, "(m/s)/(N·s)"),
+    (
+        "control.period",
+        taut_core::control::PERIOD_MIN,
+        taut_core::control::PERIOD_MAX,
+        "s",
+    ),
+    (
+        "gains (every vector entry)",
+        0.0,
+        taut_core::control::GAIN_MAX,
+        "",
+    ),
+    ("gains.gamma1", 0.0, taut_core::control::EXPONENT_MAX, ""),
+    ("gains.rho", 0.0, taut_core::control::EXPONENT_MAX, ""),
+    (
+        "compliance.stiffness",
+        0.0,
+        taut_core::control::GAIN_MAX,
+        "N/m, N·m/rad",
+    ),
+    ("compliance.damping_ratio", 0.0, 1e3, ""),
+    ("compliance.bandwidth", 0.0, 1e6, "rad/s"),
+];
+
 /// A broken rule: the field it is about and why.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Problem {
@@ -71,7 +142,127 @@ pub fn check(robot: &Robot) -> Result<(), Problem> {
     positive("control.period", robot.control.period, "s")?;
     check_gains(robot)?;
     check_compliance(robot)?;
+    check_ranges(robot)?;
     check_home(robot)
+}
+
+/// The range of `key` in [`RANGES`].
+fn range(key: &str) -> (f64, f64, &'static str) {
+    RANGES
+        .iter()
+        .find(|r| r.0 == key)
+        .map_or((f64::NEG_INFINITY, f64::INFINITY, ""), |r| (r.1, r.2, r.3))
+}
+
+/// Every number inside its physical range ([`RANGES`]), in table order; the cable speed
+/// the drive limits imply at most [`MAX_CABLE_SPEED`].
+fn check_ranges(robot: &Robot) -> Result<(), Problem> {
+    // `field` names the error, `key` its range in RANGES.
+    let out_of = |field: &str, element: Option<usize>, x: f64, key: &str| {
+        let (lo, hi, unit) = range(key);
+        if x >= lo && x <= hi {
+            return Ok(());
+        }
+        let name = field.rsplit('.').next().unwrap_or(field);
+        let entry = element.map_or_else(String::new, |i| format!("[{i}]"));
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        Err(Problem {
+            field: field.to_string(),
+            element,
+            message: format!(
+                "{name}{entry} = {} is outside its physical range [{}, {}]{unit} \
+                 (docs/description-format.md, \"Ranges\")",
+                x, lo, hi
+            ),
+        })
+    };
+    let scalar = |field: &str, x: f64| out_of(field, None, x, field);
+    let vector = |field: &str, xs: &[f64], key: &str| {
+        xs.iter()
+            .enumerate()
+            .try_for_each(|(i, &x)| out_of(field, Some(i), x, key))
+    };
+    scalar("body.mass", robot.mass)?;
+    vector("body.size", &robot.body_size, "body.size")?;
+    for (key, (r, c)) in [
+        ("xx", (0, 0)),
+        ("yy", (1, 1)),
+        ("zz", (2, 2)),
+        ("xy", (0, 1)),
+        ("xz", (0, 2)),
+        ("yz", (1, 2)),
+    ] {
+        let range = if r == c {
+            "body.inertia (diagonal)"
+        } else {
+            "body.inertia (products)"
+        };
+        out_of(
+            &format!("body.inertia.{key}"),
+            None,
+            robot.inertia[(r, c)],
+            range,
+        )?;
+    }
+    vector("home.position", &robot.home[..3], "home.position")?;
+    vector("home.orientation", &robot.home[3..], "home.orientation")?;
+    for (i, c) in robot.cables.iter().enumerate() {
+        vector(&format!("cable[{i}].anchor"), &c.anchor, "cable[i].anchor")?;
+        vector(
+            &format!("cable[{i}].attachment"),
+            &c.attachment,
+            "cable[i].attachment",
+        )?;
+    }
+    scalar("cable_properties.axial_stiffness", robot.cable_stiffness)?;
+    scalar("limits.u_max", robot.limits.u_max)?;
+    let d = &robot.drive;
+    let rpm = 60.0 / (2.0 * std::f64::consts::PI);
+    scalar("drive.drum_diameter", d.drum_diameter)?;
+    scalar("drive.helix_pitch", d.helix_pitch)?;
+    scalar("drive.gear_ratio", d.gear_ratio)?;
+    for (field, x) in [
+        ("drive.max_motor_speed_rpm", d.max_motor_speed),
+        (
+            "drive.max_motor_acceleration_rpm_per_s",
+            d.max_motor_acceleration,
+        ),
+    ] {
+        // Ranges in rpm (the description's unit), the robot in rad/s.
+        out_of(field, None, x * rpm, field)?;
+    }
+    scalar("drive.speed_loop_time_constant", d.speed_loop_time_constant)?;
+    scalar("drive.force_kp", d.force_kp)?;
+    scalar("drive.force_ki", d.force_ki)?;
+    let cable_speed = d.max_motor_speed / d.gear_ratio * d.effective_radius();
+    if !(cable_speed <= MAX_CABLE_SPEED) {
+        return Err(problem(
+            "drive.max_motor_speed_rpm",
+            format!(
+                "the drive limits give a cable speed of {cable_speed:.4e} m/s \
+                 (max_motor_speed / gear_ratio × drum radius), more than {MAX_CABLE_SPEED} m/s"
+            ),
+        ));
+    }
+    scalar("control.period", robot.control.period)?;
+    for (key, xs) in gain_vectors(robot) {
+        vector(&format!("gains.{key}"), xs, "gains (every vector entry)")?;
+    }
+    scalar("gains.gamma1", robot.gains.gamma1)?;
+    scalar("gains.rho", robot.gains.rho)?;
+    let c = &robot.compliance;
+    vector("compliance.stiffness", &c.stiffness, "compliance.stiffness")?;
+    vector(
+        "compliance.damping_ratio",
+        &c.damping_ratio,
+        "compliance.damping_ratio",
+    )?;
+    vector("compliance.bandwidth", &c.bandwidth, "compliance.bandwidth")?;
+    Ok(())
 }
 
 /// `[compliance]`: one entry per coordinate, stiffness and bandwidth positive, damping
@@ -128,6 +319,16 @@ fn check_compliance(robot: &Robot) -> Result<(), Problem> {
 }
 
 fn check_name(robot: &Robot) -> Result<(), Problem> {
+    let chars = robot.name.chars().count();
+    if chars > MAX_NAME_CHARS {
+        return Err(problem(
+            "name",
+            format!(
+                "the name has {chars} characters, more than the limit of {MAX_NAME_CHARS} (it \
+                 names the generated module and output files)"
+            ),
+        ));
+    }
     let ok = robot.name.starts_with(|c: char| c.is_ascii_alphabetic())
         && robot
             .name
@@ -317,6 +518,12 @@ fn check_planar(robot: &Robot) -> Result<(), Problem> {
 
 fn check_cables(robot: &Robot) -> Result<(), Problem> {
     let (m, n) = (robot.m(), robot.n());
+    if m > MAX_CABLES {
+        return Err(problem(
+            "cable",
+            format!("{m} cables, more than the limit of {MAX_CABLES}"),
+        ));
+    }
     if m < n + 1 {
         return Err(problem(
             "cable",
@@ -331,6 +538,16 @@ fn check_cables(robot: &Robot) -> Result<(), Problem> {
     for (i, c) in robot.cables.iter().enumerate() {
         if c.name.trim().is_empty() {
             return Err(problem(format!("cable[{i}].name"), "cable name is empty"));
+        }
+        let chars = c.name.chars().count();
+        if chars > MAX_CABLE_NAME_CHARS {
+            return Err(problem(
+                format!("cable[{i}].name"),
+                format!(
+                    "the cable name has {chars} characters, more than the limit of \
+                     {MAX_CABLE_NAME_CHARS}"
+                ),
+            ));
         }
         if let Some(j) = robot.cables[..i].iter().position(|d| d.name == c.name) {
             return Err(problem(

@@ -12,6 +12,25 @@ use crate::redistribution::is_wrench_feasible;
 use crate::robot::{Limits, Robot};
 use nalgebra::{DMatrix, DVector};
 
+/// Work one workspace map may do, in cable-samples: the sum over samples of
+/// [`sample_cost`]. About 10 s for the 12-cable robot at 160 × 160 (its QP is the costly
+/// case); `taut check` coarsens its grid to stay inside it ([`max_samples`]).
+pub const WORKSPACE_BUDGET: f64 = 4e6;
+
+/// The relative cost of one workspace sample of `robot`: m for redundancy 1 (closed
+/// form, [`feasible_with_one_redundant_cable`]), m² otherwise (a quadratic program whose
+/// time grows about with the square of the cable count, measured on 8 and 12 cables).
+pub fn sample_cost(robot: &Robot) -> f64 {
+    let m = robot.m() as f64;
+    if robot.redundancy() == 1 { m } else { m * m }
+}
+
+/// The most grid samples a map of `robot` may have within [`WORKSPACE_BUDGET`] (at least
+/// 4, the smallest grid).
+pub fn max_samples(robot: &Robot) -> usize {
+    ((WORKSPACE_BUDGET / sample_cost(robot).max(1.0)).floor() as usize).max(4)
+}
+
 /// Where and how finely to sample.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WorkspaceGrid {

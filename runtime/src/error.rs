@@ -23,12 +23,25 @@ pub enum TrajectoryError {
         message: String,
     },
     /// A waypoint file cannot be read or parsed.
-    #[error("{}: {message}", file.display())]
+    #[error("{}{}: {message}", file.display(), if *line > 0 { format!(":{line}") } else { String::new() })]
     File {
         /// The file.
         file: PathBuf,
-        /// What is wrong, with the line.
+        /// 1-based line of the CSV the error is on (0: not about one line).
+        line: usize,
+        /// What is wrong.
         message: String,
+    },
+    /// The pre-motion check would take more samples than its budget allows.
+    #[error(
+        "the pre-motion workspace check needs more than {limit} samples (the trajectory is \
+         too long or too fast for its check step of {step} s)"
+    )]
+    CheckBudget {
+        /// The check step asked for (s).
+        step: f64,
+        /// The sample limit.
+        limit: usize,
     },
     /// The trajectory leaves the wrench-feasible set.
     #[error(
@@ -67,13 +80,21 @@ impl fmt::Display for PoseDisplay<'_> {
     }
 }
 
-/// A scenario file that is wrong: which file, which field, what.
+/// A scenario file that is wrong: which file, where, which field, what.
+///
+/// Displays as `file:line:column: field: message` (the form of a description error),
+/// or `file: field: message` when the place is unknown (`line` 0: a file that cannot be
+/// read, a check that is not about one value).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub struct ScenarioError {
-    /// The scenario file.
+    /// The scenario file (or the waypoint CSV the error is in).
     pub file: PathBuf,
-    /// Field path (`trajectory.radius`, `disturbance[0].force`); empty for a TOML syntax or
-    /// structure error, whose message carries toml's line and column.
+    /// 1-based line of the offending value (or of the table that lacks it); 0 if unknown.
+    pub line: usize,
+    /// 1-based column (characters); 0 if unknown.
+    pub column: usize,
+    /// Field path (`trajectory.radius`, `disturbance[0].force.x`, `plant.step`); for a
+    /// TOML syntax error the field guessed from the text around it, maybe empty.
     pub field: String,
     /// What is wrong.
     pub message: String,
@@ -81,7 +102,11 @@ pub struct ScenarioError {
 
 impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: ", self.file.display())?;
+        write!(f, "{}", self.file.display())?;
+        if self.line > 0 {
+            write!(f, ":{}:{}", self.line, self.column.max(1))?;
+        }
+        f.write_str(": ")?;
         if !self.field.is_empty() {
             write!(f, "{}: ", self.field)?;
         }
@@ -160,6 +185,16 @@ pub enum SimError {
         n_description: usize,
         /// m of the description.
         m_description: usize,
+    },
+    /// The controller's parameters after the scenario's overrides are out of range
+    /// ([`taut_core::control::Params::validate`]).
+    #[error(
+        "the controller's parameters after the scenario's [controller] and [limits] \
+         overrides: {source}"
+    )]
+    Params {
+        /// The field and the rule.
+        source: taut_core::control::ParamsError,
     },
     /// The plant state stopped being finite.
     #[error("the plant diverged (non-finite state) at t = {time:.4} s")]

@@ -83,9 +83,53 @@ use crate::trajectory::{
     self, CircleSpec, POSE_NAMES, Plane, RectangleSpec, Trajectory, WaypointUnits,
 };
 use serde::Deserialize;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
-use taut_core::control::{CableController, Law, Mode, ObserverInput};
+use taut_core::control::{CableController, Law, Mode, ObserverInput, ParamsError};
 use taut_model::robot::{Limits, Robot};
+
+/// Largest scenario file, bytes (1 MiB).
+pub const MAX_SCENARIO_BYTES: usize = 1 << 20;
+
+/// Longest free text (`description`), characters.
+pub const MAX_TEXT_CHARS: usize = 4096;
+
+/// Longest run (s): 1 h (the trajectory has the same bound,
+/// [`crate::trajectory::MAX_TRAJECTORY_TIME`]).
+pub const MAX_DURATION: f64 = 3600.0;
+
+/// Smallest plant integration step (s); the largest is 1e-4 s.
+pub const PLANT_STEP_MIN: f64 = 1e-6;
+
+/// Most plant integration steps of one run: 4·10⁷, 1 h at the default 0.1 ms (about a
+/// minute of computing).
+pub const MAX_PLANT_STEPS: f64 = 4e7;
+
+/// Bytes per logged value (an f64) in the run-time estimate of the log's memory.
+pub const LOG_BYTES_PER_VALUE: f64 = 8.0;
+
+/// Most memory the logs of one run may take, bytes (4 GiB; 1 h of the paper's robot at
+/// 1 ms takes about 2 GiB).
+pub const MAX_LOG_BYTES: f64 = 4.0 * (1u64 << 30) as f64;
+
+/// Smallest and largest `[check] step` (s); the check also refines its step by the
+/// trajectory's speed ([`crate::trajectory::check_feasible`]).
+pub const CHECK_STEP_MIN: f64 = 1e-4;
+/// See [`CHECK_STEP_MIN`].
+pub const CHECK_STEP_MAX: f64 = 1.0;
+
+/// Range of the plant's model-mismatch factors (`mass_scale`, `inertia_scale`,
+/// `drive_time_constant_scale`, `load_cell_gain`).
+pub const SCALE_MIN: f64 = 0.01;
+/// See [`SCALE_MIN`].
+pub const SCALE_MAX: f64 = 100.0;
+
+/// Largest disturbance force (N) or moment (N·m) amplitude.
+pub const MAX_DISTURBANCE_FORCE: f64 = 1e5;
+
+/// Largest sinusoidal disturbance frequency (Hz): a tenth of the finest plant step's
+/// sample rate at the default step.
+pub const MAX_DISTURBANCE_FREQUENCY: f64 = 1e3;
 
 /// A disturbance profile: an external generalized force on the body over time.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -225,12 +269,24 @@ impl ControllerOverrides {
     }
 
     /// Sets `controller`'s parameters: those of [`Self::mode`] (when given), then every
-    /// other override. Vectors of the wrong length (checked when the scenario is loaded)
-    /// are ignored.
+    /// other override, then checks the result with
+    /// [`Params::validate`](taut_core::control::Params::validate): an error (and the
+    /// controller's parameters as they were) instead of a silently broken controller.
+    /// Vectors of the wrong length (checked when the scenario is loaded) are ignored.
     pub fn apply<const N: usize, const M: usize, C: CableController<N, M>>(
         &self,
         controller: &mut C,
-    ) {
+    ) -> Result<(), ParamsError> {
+        let before = *controller.params();
+        self.set(controller);
+        let checked = controller.params().validate();
+        if checked.is_err() {
+            *controller.params_mut() = before;
+        }
+        checked
+    }
+
+    fn set<const N: usize, const M: usize, C: CableController<N, M>>(&self, controller: &mut C) {
         if let Some(mode) = self.mode {
             *controller.params_mut() = controller.params_for(mode);
         }
@@ -319,45 +375,118 @@ pub struct Scenario {
 
 impl Scenario {
     /// Reads and checks the scenario at `path` (and the robot description it names).
+    /// At most [`MAX_SCENARIO_BYTES`] are read.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            file: path.to_path_buf(),
-            field: String::new(),
-            message: format!("cannot read the scenario: {e}"),
-        })?;
+        let text = taut_model::description::read_limited(path, MAX_SCENARIO_BYTES, "scenario")
+            .map_err(|message| ScenarioError {
+                file: path.to_path_buf(),
+                line: 0,
+                column: 0,
+                field: String::new(),
+                message,
+            })?;
         Scenario::from_str(&text, path)
     }
 
     /// Parses and checks scenario text; `path` names it in errors and anchors relative
-    /// paths.
+    /// paths. Every error names `file:line:column` and the field; every quantity is
+    /// bounded ([`MAX_DURATION`], the plant and check steps, the trajectory's limits in
+    /// [`crate::trajectory`]) and the run's memory and time are estimated and bounded
+    /// ([`Scenario::check_budget`]) before anything runs.
     pub fn from_str(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
-        let error = |field: &str, message: String| ScenarioError {
-            file: path.to_path_buf(),
-            field: field.to_string(),
-            message,
+        let located = |offset: usize, field: String, message: String| {
+            let (line, column) = taut_model::locate::line_column(text, offset);
+            ScenarioError {
+                file: path.to_path_buf(),
+                line,
+                column,
+                field,
+                message,
+            }
         };
-        let file: ScenarioFile = toml::from_str(text).map_err(|e| {
-            error(
-                "",
-                format!("invalid scenario: {}", e.to_string().trim_end()),
+        if text.len() > MAX_SCENARIO_BYTES {
+            return Err(located(
+                0,
+                String::new(),
+                format!(
+                    "the scenario is {} bytes, more than the limit of {MAX_SCENARIO_BYTES}",
+                    text.len()
+                ),
+            ));
+        }
+        let tree = toml::de::DeTable::parse(text).map_err(|e| {
+            let offset = e.span().map_or(0, |s| s.start);
+            located(
+                offset,
+                taut_model::locate::field_near(text, offset),
+                format!("TOML syntax error: {}", e.message().trim_end()),
             )
         })?;
+        let error = |field: &str, message: String| {
+            let offset = span_of(&tree, field).map_or(0, |s| s.start);
+            located(offset, field.to_string(), message)
+        };
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| {
+            let offset = e.span().map_or(0, |s| s.start);
+            located(
+                offset,
+                taut_model::locate::field_near(text, offset),
+                format!("invalid scenario: {}", e.message().trim_end()),
+            )
+        })?;
+        if let Some(d) = &file.description {
+            if d.chars().count() > MAX_TEXT_CHARS {
+                return Err(error(
+                    "description",
+                    format!("is longer than the limit of {MAX_TEXT_CHARS} characters"),
+                ));
+            }
+        }
         let dir = path.parent().unwrap_or(Path::new("."));
         let robot_path = dir.join(&file.robot);
         let robot = taut_model::load(&robot_path)
             .map_err(|e| error("robot", format!("cannot load the robot: {e}")))?;
         positive(&error, "duration", file.duration)?;
+        if file.duration > MAX_DURATION {
+            return Err(error(
+                "duration",
+                format!(
+                    "{} s is more than the limit of {MAX_DURATION} s",
+                    file.duration
+                ),
+            ));
+        }
         let limits = Limits {
             u_min: file.limits.u_min.unwrap_or(robot.limits.u_min),
             u_max: file.limits.u_max.unwrap_or(robot.limits.u_max),
         };
-        if !(limits.u_min.is_finite()
-            && limits.u_max.is_finite()
-            && limits.u_min >= 0.0
-            && limits.u_min < limits.u_max)
-        {
+        if !(limits.u_min.is_finite() && limits.u_min >= 0.0) {
             return Err(error(
-                "limits",
+                "limits.u_min",
+                format!(
+                    "u_min = {} N must be at least 0 (cables can only pull)",
+                    limits.u_min
+                ),
+            ));
+        }
+        if !(limits.u_max <= taut_core::control::FORCE_MAX) {
+            return Err(error(
+                "limits.u_max",
+                format!(
+                    "u_max = {} N must be finite and at most {} N",
+                    limits.u_max,
+                    taut_core::control::FORCE_MAX
+                ),
+            ));
+        }
+        if limits.u_min >= limits.u_max {
+            let field = if file.limits.u_min.is_some() {
+                "limits.u_min"
+            } else {
+                "limits.u_max"
+            };
+            return Err(error(
+                field,
                 format!(
                     "need 0 ≤ u_min < u_max, got [{}, {}] N",
                     limits.u_min, limits.u_max
@@ -365,7 +494,7 @@ impl Scenario {
             ));
         }
         let trajectory = build_trajectory(&file.trajectory, &robot, dir)
-            .map_err(|e| trajectory_error(path, e))?;
+            .map_err(|e| trajectory_error(&error, e))?;
         let disturbances = file
             .disturbance
             .iter()
@@ -398,30 +527,37 @@ impl Scenario {
             length_sensor: p.length_sensor.unwrap_or_default(),
         };
         // Range checks happen when the plant is built; check here too, to name the field.
-        if !(plant.step > 0.0 && plant.step <= 1e-4 * (1.0 + 1e-12)) {
+        if !(plant.step >= PLANT_STEP_MIN && plant.step <= 1e-4 * (1.0 + 1e-12)) {
             return Err(error(
                 "plant.step",
-                format!("must be in (0, 1e-4] s, got {}", plant.step),
+                format!("must be in [1e-6, 1e-4] s, got {}", plant.step),
             ));
         }
-        for (name, v) in [
-            ("plant.cable_damping", plant.cable_damping),
-            ("plant.load_cell_noise", plant.load_cell_noise),
-            ("plant.load_cell_resolution", plant.load_cell_resolution),
+        for (name, v, max) in [
+            ("plant.cable_damping", plant.cable_damping, 1.0),
+            ("plant.load_cell_noise", plant.load_cell_noise, 1e4),
+            (
+                "plant.load_cell_resolution",
+                plant.load_cell_resolution,
+                1e4,
+            ),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(error(name, format!("must be non-negative, got {v}")));
+            if !(v.is_finite() && v >= 0.0 && v <= max) {
+                return Err(error(name, format!("must be in [0, {max}], got {v}")));
             }
         }
-        positive(&error, "plant.mass_scale", plant.mass_scale)?;
-        positive(&error, "plant.inertia_scale", plant.inertia_scale)?;
-        positive(
-            &error,
-            "plant.drive_time_constant_scale",
-            plant.drive_time_constant_scale,
-        )?;
+        for (name, v) in [
+            ("plant.mass_scale", plant.mass_scale),
+            ("plant.inertia_scale", plant.inertia_scale),
+            (
+                "plant.drive_time_constant_scale",
+                plant.drive_time_constant_scale,
+            ),
+        ] {
+            in_range(&error, name, v, SCALE_MIN, SCALE_MAX)?;
+        }
         if let Some(ea) = plant.cable_stiffness {
-            positive(&error, "plant.cable_stiffness", ea)?;
+            in_range(&error, "plant.cable_stiffness", ea, 1.0, 1e10)?;
         }
         for (name, len) in [
             ("plant.anchor_offsets", plant.anchor_offsets.len()),
@@ -439,19 +575,28 @@ impl Scenario {
             ("plant.anchor_offsets", &plant.anchor_offsets),
             ("plant.attachment_offsets", &plant.attachment_offsets),
         ] {
-            if let Some(v) = offsets.iter().flatten().find(|v| !v.is_finite()) {
-                return Err(error(name, format!("must be finite, got {v}")));
+            if let Some(v) = offsets.iter().flatten().find(|v| !(v.abs() <= 1.0)) {
+                return Err(error(
+                    name,
+                    format!("must be finite and at most 1 m in magnitude, got {v}"),
+                ));
             }
         }
         for &g in &plant.load_cell_gain {
-            positive(&error, "plant.load_cell_gain", g)?;
+            in_range(&error, "plant.load_cell_gain", g, SCALE_MIN, SCALE_MAX)?;
         }
-        let controller = controller_overrides(&file.controller, &robot, &error)?;
+        let controller = controller_overrides(&file.controller, &robot, limits, &error)?;
         let sensing = Sensing {
             stretch_compensation: file.sensing.stretch_compensation.unwrap_or(true),
         };
         let check_step = file.check.step.unwrap_or(0.01);
-        positive(&error, "check.step", check_step)?;
+        in_range(
+            &error,
+            "check.step",
+            check_step,
+            CHECK_STEP_MIN,
+            CHECK_STEP_MAX,
+        )?;
         let metrics_from = file.metrics.from.unwrap_or(0.0);
         if !(metrics_from.is_finite() && metrics_from >= 0.0 && metrics_from < file.duration) {
             return Err(error(
@@ -459,7 +604,7 @@ impl Scenario {
                 format!("must be in [0, duration), got {metrics_from}"),
             ));
         }
-        Ok(Scenario {
+        let scenario = Scenario {
             file: path.to_path_buf(),
             name: path
                 .file_stem()
@@ -475,7 +620,86 @@ impl Scenario {
             sensing,
             check_step,
             metrics_from,
-        })
+        };
+        scenario.check_budget().map_err(|e| {
+            let offset = span_of(&tree, &e.field).map_or(0, |s| s.start);
+            located(offset, e.field, e.message)
+        })?;
+        Ok(scenario)
+    }
+
+    /// The control period the run will have (s): the `[controller]` override, else the
+    /// description's.
+    pub fn control_period(&self) -> f64 {
+        self.controller.period.unwrap_or(self.robot.control.period)
+    }
+
+    /// Checks the run's memory and time before it starts: the per-cycle log
+    /// (`duration / period` rows of about [`LOG_BYTES_PER_VALUE`] bytes per logged
+    /// value, twice over for the runner's other logs) within [`MAX_LOG_BYTES`], the
+    /// plant's integration steps within [`MAX_PLANT_STEPS`], the pre-motion check's
+    /// samples within [`crate::trajectory::check_sample_limit`]. [`Scenario::from_str`]
+    /// calls it; call it again after changing [`Self::duration`] or a step.
+    pub fn check_budget(&self) -> Result<(), ScenarioError> {
+        let error = |field: &str, message: String| ScenarioError {
+            file: self.file.clone(),
+            line: 0,
+            column: 0,
+            field: field.to_string(),
+            message,
+        };
+        if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= MAX_DURATION) {
+            return Err(error(
+                "duration",
+                format!(
+                    "{} s must be positive and at most {MAX_DURATION} s",
+                    self.duration
+                ),
+            ));
+        }
+        let period = self.control_period();
+        let rows = self.duration / period;
+        let (n, m) = (self.robot.n() as f64, self.robot.m() as f64);
+        let bytes = 2.0 * rows * (LOG_BYTES_PER_VALUE * (6.0 * n + 4.0 * m + 1.0) + 1.0);
+        if !(bytes <= MAX_LOG_BYTES) {
+            return Err(error(
+                "duration",
+                format!(
+                    "{} s at a period of {period} s is {rows:.0} cycles whose logs need about \
+                     {:.1} GiB, more than the limit of {:.0} GiB: shorten the run or lengthen \
+                     the period",
+                    self.duration,
+                    bytes / (1u64 << 30) as f64,
+                    MAX_LOG_BYTES / (1u64 << 30) as f64
+                ),
+            ));
+        }
+        let steps = self.duration / self.plant.step.min(period);
+        if !(steps <= MAX_PLANT_STEPS) {
+            return Err(error(
+                "plant.step",
+                format!(
+                    "{} s in plant steps of {} s is {steps:.3e} steps, more than the limit of \
+                     {MAX_PLANT_STEPS:e}: shorten the run or lengthen the step",
+                    self.duration, self.plant.step
+                ),
+            ));
+        }
+        let samples = crate::trajectory::check_sample_estimate(&self.trajectory, self.check_step);
+        let limit = crate::trajectory::check_sample_limit(&self.robot);
+        if !(samples <= limit as f64) {
+            return Err(error(
+                "check.step",
+                format!(
+                    "the pre-motion check of the {:.1} s trajectory at steps of {} s needs \
+                     about {samples:.3e} samples, more than the limit of {limit} for this \
+                     robot: lengthen the step",
+                    self.trajectory.end_time(),
+                    self.check_step
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The external generalized force on the body at time `t` (full pose), the sum of
@@ -509,6 +733,7 @@ impl Scenario {
 fn controller_overrides(
     c: &ControllerFile,
     robot: &Robot,
+    limits: Limits,
     error: &impl Fn(&str, String) -> ScenarioError,
 ) -> Result<ControllerOverrides, ScenarioError> {
     let mode = match c.mode.as_deref() {
@@ -549,19 +774,35 @@ fn controller_overrides(
             ));
         }
     };
-    for (name, v) in [
-        ("controller.force_kp", c.force_kp),
-        ("controller.force_ki", c.force_ki),
-        ("controller.slack_floor", c.slack_floor),
+    // The ranges of the description format (model/src/validate.rs, RANGES) and of
+    // `Params::validate`.
+    for (name, v, max) in [
+        ("controller.force_kp", c.force_kp, 10.0),
+        ("controller.force_ki", c.force_ki, 1e3),
     ] {
         if let Some(v) = v {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(error(name, format!("must be non-negative, got {v}")));
-            }
+            in_range(error, name, v, 0.0, max)?;
+        }
+    }
+    if let Some(v) = c.slack_floor {
+        if !(v.is_finite() && v >= 0.0 && v < limits.u_max) {
+            return Err(error(
+                "controller.slack_floor",
+                format!(
+                    "must be at least 0 N and below u_max = {} N, got {v}",
+                    limits.u_max
+                ),
+            ));
         }
     }
     if let Some(v) = c.period {
-        positive(error, "controller.period", v)?;
+        in_range(
+            error,
+            "controller.period",
+            v,
+            taut_core::control::PERIOD_MIN,
+            taut_core::control::PERIOD_MAX,
+        )?;
     }
     let n = robot.n();
     let vector = |name: &str,
@@ -580,16 +821,21 @@ fn controller_overrides(
                 ),
             ));
         }
-        if let Some(x) = v
-            .iter()
-            .find(|x| !x.is_finite() || **x < 0.0 || (!allow_zero && **x == 0.0))
-        {
+        if let Some(x) = v.iter().find(|x| {
+            !x.is_finite()
+                || **x < 0.0
+                || (!allow_zero && **x == 0.0)
+                || **x > taut_core::control::GAIN_MAX
+        }) {
             let rule = if allow_zero {
                 "non-negative"
             } else {
                 "positive"
             };
-            return Err(error(name, format!("every entry must be {rule}, got {x}")));
+            return Err(error(
+                name,
+                format!("every entry must be {rule} and at most 1e9, got {x}"),
+            ));
         }
         Ok(Some(
             v.iter().enumerate().map(|(k, &x)| to_si(k, x)).collect(),
@@ -613,17 +859,81 @@ fn controller_overrides(
     })
 }
 
-fn trajectory_error(path: &Path, e: TrajectoryError) -> ScenarioError {
-    let (field, message) = match &e {
+/// A trajectory error as a scenario error: a parameter at its key, a waypoint file's at
+/// its own line (the error's file is then the CSV).
+fn trajectory_error(
+    error: &impl Fn(&str, String) -> ScenarioError,
+    e: TrajectoryError,
+) -> ScenarioError {
+    match e {
         TrajectoryError::Parameter { field, message } => {
-            (format!("trajectory.{field}"), message.clone())
+            error(&format!("trajectory.{field}"), message)
         }
-        _ => ("trajectory".to_string(), e.to_string()),
-    };
-    ScenarioError {
-        file: path.to_path_buf(),
-        field,
-        message,
+        TrajectoryError::File {
+            file,
+            line,
+            message,
+        } => ScenarioError {
+            file,
+            line,
+            column: usize::from(line > 0),
+            field: "trajectory.file".to_string(),
+            message,
+        },
+        other => error("trajectory", other.to_string()),
+    }
+}
+
+/// The byte span of `field` (`trajectory.radius`, `disturbance[1].force.x`,
+/// `plant.anchor_offsets`) in the parsed scenario, or of the deepest table on its path
+/// that exists (a missing key is reported at its table); `None` at the top level.
+fn span_of(tree: &toml::Spanned<toml::de::DeTable<'_>>, field: &str) -> Option<Range<usize>> {
+    use toml::de::DeValue;
+    let mut best = None;
+    let mut current: Option<&toml::Spanned<DeValue<'_>>> = None;
+    for part in field.split('.').filter(|p| !p.is_empty()) {
+        let (key, indices) = part.split_once('[').unwrap_or((part, ""));
+        let table = match current.map(|v| v.get_ref()) {
+            None => tree.get_ref(),
+            Some(DeValue::Table(t)) => t,
+            Some(_) => return best,
+        };
+        let Some(mut value) = table.get(key) else {
+            return best;
+        };
+        best = Some(value.span());
+        for index in indices.split('[') {
+            let Ok(i) = index.trim_end_matches(']').parse::<usize>() else {
+                continue;
+            };
+            match value.get_ref() {
+                DeValue::Array(a) => match a.get(i) {
+                    Some(v) => {
+                        value = v;
+                        best = Some(v.span());
+                    }
+                    None => return best,
+                },
+                _ => return best,
+            }
+        }
+        current = Some(value);
+    }
+    best
+}
+
+/// `v` finite and in `[lo, hi]`, else an error naming `field`.
+fn in_range(
+    error: &impl Fn(&str, String) -> ScenarioError,
+    field: &str,
+    v: f64,
+    lo: f64,
+    hi: f64,
+) -> Result<(), ScenarioError> {
+    if v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(error(field, format!("must be in [{lo}, {hi}], got {v}")))
     }
 }
 
@@ -850,13 +1160,19 @@ impl DisturbanceFile {
         field: &str,
         error: &impl Fn(&str, String) -> ScenarioError,
     ) -> Result<Disturbance, ScenarioError> {
+        // Times within the longest run; a frequency within the plant's resolution.
         let non_negative = |name: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
+            let max = if name == "frequency" {
+                MAX_DISTURBANCE_FREQUENCY
+            } else {
+                MAX_DURATION
+            };
+            if v.is_finite() && v >= 0.0 && v <= max {
                 Ok(())
             } else {
                 Err(error(
                     &format!("{field}.{name}"),
-                    format!("must be non-negative and finite, got {v}"),
+                    format!("must be in [0, {max}], got {v}"),
                 ))
             }
         };
@@ -894,7 +1210,7 @@ impl DisturbanceFile {
                 non_negative("start", *start)?;
                 non_negative("duration", *duration)?;
                 if let Some(e) = end {
-                    if !(e.is_finite() && *e >= *start) {
+                    if !(e.is_finite() && *e >= *start && *e <= MAX_DURATION) {
                         return Err(error(
                             &format!("{field}.end"),
                             format!("must be after the start, got {e}"),
@@ -935,10 +1251,13 @@ impl DisturbanceFile {
         let mut full = [0.0; 6];
         for (k, v) in force.entries().iter().enumerate() {
             if let Some(v) = v {
-                if !v.is_finite() {
+                if !(v.abs() <= MAX_DISTURBANCE_FORCE) {
                     return Err(error(
                         &format!("{field}.force.{}", POSE_NAMES[k]),
-                        format!("must be finite, got {v}"),
+                        format!(
+                            "must be finite and at most {MAX_DISTURBANCE_FORCE} (N or N·m) in \
+                             magnitude, got {v}"
+                        ),
                     ));
                 }
                 if !active.contains(&k) {

@@ -349,25 +349,28 @@ pub(crate) fn dispatch<V: ControllerVisitor>(
     visitor: V,
 ) -> Result<V::Output, SimError> {
     taut_generated::visit_controller(name, WithOverrides { overrides, visitor })
-        .ok_or_else(|| SimError::UnknownRobot(name.to_string()))
+        .ok_or_else(|| SimError::UnknownRobot(name.to_string()))?
 }
 
-/// A visitor that applies overrides to the controller before handing it on.
+/// A visitor that applies overrides to the controller (and validates the resulting
+/// parameters) before handing it on.
 struct WithOverrides<'a, V> {
     overrides: &'a ControllerOverrides,
     visitor: V,
 }
 
 impl<V: ControllerVisitor> ControllerVisitor for WithOverrides<'_, V> {
-    type Output = V::Output;
+    type Output = Result<V::Output, SimError>;
 
     fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
         self,
         mut controller: C,
         model: &'static dyn RobotModel,
     ) -> Self::Output {
-        self.overrides.apply(&mut controller);
-        self.visitor.visit(controller, model)
+        self.overrides
+            .apply(&mut controller)
+            .map_err(|source| SimError::Params { source })?;
+        Ok(self.visitor.visit(controller, model))
     }
 }
 

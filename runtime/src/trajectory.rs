@@ -323,13 +323,24 @@ impl Trajectory {
     /// Pose, velocity, acceleration and jerk at time `t` (s). Before 0 it is the first
     /// pose, after [`Self::end_time`] the last, at rest.
     pub fn sample(&self, t: f64) -> TrajectoryPoint {
-        // Segments are few (a rectangle lap has four): a linear scan from the end is fine.
+        // Binary search (segments are in time order): a waypoint file of 10⁶ rows is
+        // sampled in O(log n) per call, so a whole run stays linear in its length.
         let i = self
             .segments
-            .iter()
-            .rposition(|s| s.start <= t)
-            .unwrap_or(0);
+            .partition_point(|s| s.start <= t)
+            .saturating_sub(1);
         self.segments[i].at(t)
+    }
+
+    /// Number of segments (a waypoint trajectory has one per waypoint).
+    pub fn segment_count(&self) -> usize {
+        self.segments.len()
+    }
+
+    /// The times where one segment ends and the next starts, in order (the waypoints'
+    /// times for a waypoint trajectory): [`check_feasible`] samples every one.
+    pub fn boundaries(&self) -> impl Iterator<Item = f64> + '_ {
+        self.segments.iter().map(|s| s.start)
     }
 
     /// Appends a segment that starts where the chain ends.
@@ -365,6 +376,79 @@ impl Trajectory {
             self.push(duration, Shape::Line { from, to });
         }
         self
+    }
+}
+
+/// Longest trajectory (s): 1 h. The scenario's duration has the same bound
+/// (`scenario::MAX_DURATION`); a longer trajectory would only be checked, never run.
+pub const MAX_TRAJECTORY_TIME: f64 = 3600.0;
+
+/// Most turns of a circle.
+pub const MAX_TURNS: f64 = 1e4;
+
+/// Most laps of a rectangle.
+pub const MAX_LAPS: u32 = 10_000;
+
+/// Largest radius, width or height of a shape (m): the descriptions' frame bound.
+pub const MAX_SHAPE_SIZE: f64 = 100.0;
+
+/// Largest mean speed of a rectangle's sides (m/s): ten times any cable robot's.
+pub const MAX_SHAPE_SPEED: f64 = 10.0;
+
+/// Most rows (waypoints) of a waypoint CSV.
+pub const MAX_WAYPOINTS: usize = 1_000_000;
+
+/// Largest waypoint CSV, bytes (64 MiB: 10⁶ rows of seven numbers).
+pub const MAX_CSV_BYTES: usize = 64 << 20;
+
+/// Most samples of one pre-motion check ([`check_feasible`]) for a robot of 4 cables and
+/// redundancy 1; checked before the run (scenario loading estimates it from the check
+/// step) and while checking. Robots whose check needs a QP get fewer, in proportion to
+/// [`workspace::sample_cost`] ([`check_sample_limit`]): about 10 s of checking at most.
+pub const MAX_CHECK_SAMPLES: usize = 2_000_000;
+
+/// The sample limit of the pre-motion check of `robot`: [`MAX_CHECK_SAMPLES`] × 4 /
+/// [`workspace::sample_cost`] (4 for the paper's robot), at most [`MAX_CHECK_SAMPLES`].
+pub fn check_sample_limit(robot: &Robot) -> usize {
+    let limit = MAX_CHECK_SAMPLES as f64 * 4.0 / workspace::sample_cost(robot).max(1.0);
+    (limit as usize).clamp(1000, MAX_CHECK_SAMPLES)
+}
+
+/// The pre-motion check's sampling bound on translation (m): between two samples the
+/// desired position moves at most about this far (step ≤ δ/|v| and ≤ √(2δ/|a|)).
+pub const CHECK_DISPLACEMENT: f64 = 1e-3;
+
+/// The same bound on rotation (rad), about 0.06°.
+pub const CHECK_ROTATION: f64 = 1e-3;
+
+/// The smallest step the check's speed bound may take (s); a trajectory fast enough to
+/// need less meets [`MAX_CHECK_SAMPLES`] or its dynamics long before.
+pub const CHECK_STEP_MIN: f64 = 1e-5;
+
+fn at_most(name: &'static str, v: f64, max: f64, unit: &str) -> Result<(), TrajectoryError> {
+    if v <= max {
+        Ok(())
+    } else {
+        Err(TrajectoryError::Parameter {
+            field: name,
+            message: format!("{v} {unit} is more than the limit of {max} {unit}"),
+        })
+    }
+}
+
+/// The trajectory's end within [`MAX_TRAJECTORY_TIME`], named by `field`.
+fn check_end(t: &Trajectory, field: &'static str) -> Result<(), TrajectoryError> {
+    let end = t.end_time();
+    if end.is_finite() && end <= MAX_TRAJECTORY_TIME {
+        Ok(())
+    } else {
+        Err(TrajectoryError::Parameter {
+            field,
+            message: format!(
+                "the trajectory would end at t = {end} s, after the limit of \
+                 {MAX_TRAJECTORY_TIME} s"
+            ),
+        })
     }
 }
 
@@ -436,6 +520,22 @@ pub fn circle(spec: &CircleSpec) -> Result<Trajectory, TrajectoryError> {
     positive("ramp", spec.ramp)?;
     non_negative("wait", spec.wait)?;
     non_negative("approach", spec.approach)?;
+    at_most("radius", spec.radius, MAX_SHAPE_SIZE, "m")?;
+    at_most("turns", spec.turns, MAX_TURNS, "turns")?;
+    for (name, v) in [
+        ("period", spec.period),
+        ("ramp", spec.ramp),
+        ("wait", spec.wait),
+        ("approach", spec.approach),
+    ] {
+        at_most(name, v, MAX_TRAJECTORY_TIME, "s")?;
+    }
+    if !spec.start_angle.is_finite() {
+        return Err(TrajectoryError::Parameter {
+            field: "start_angle",
+            message: format!("must be finite, got {}", spec.start_angle),
+        });
+    }
     if spec.turns * spec.period < spec.ramp {
         return Err(TrajectoryError::Parameter {
             field: "ramp",
@@ -483,6 +583,7 @@ pub fn circle(spec: &CircleSpec) -> Result<Trajectory, TrajectoryError> {
         spec.turns,
         spec.ramp
     );
+    check_end(&t, "turns")?;
     Ok(t)
 }
 
@@ -536,6 +637,33 @@ pub fn rectangle(spec: &RectangleSpec) -> Result<Trajectory, TrajectoryError> {
     non_negative("wait", spec.wait)?;
     non_negative("approach", spec.approach)?;
     non_negative("dwell", spec.dwell)?;
+    at_most("width", spec.width, MAX_SHAPE_SIZE, "m")?;
+    at_most("height", spec.height, MAX_SHAPE_SIZE, "m")?;
+    at_most("speed", spec.speed, MAX_SHAPE_SPEED, "m/s")?;
+    if spec.laps > MAX_LAPS {
+        return Err(TrajectoryError::Parameter {
+            field: "laps",
+            message: format!("{} laps is more than the limit of {MAX_LAPS}", spec.laps),
+        });
+    }
+    for (name, v) in [
+        ("wait", spec.wait),
+        ("approach", spec.approach),
+        ("dwell", spec.dwell),
+    ] {
+        at_most(name, v, MAX_TRAJECTORY_TIME, "s")?;
+    }
+    // The lap time bounds the whole before anything is built.
+    let lap = 2.0 * (spec.width + spec.height) / spec.speed + 4.0 * spec.dwell;
+    if !(f64::from(spec.laps) * lap + spec.wait + spec.approach <= MAX_TRAJECTORY_TIME) {
+        return Err(TrajectoryError::Parameter {
+            field: "laps",
+            message: format!(
+                "{} laps of {lap:.3} s take longer than the limit of {MAX_TRAJECTORY_TIME} s",
+                spec.laps
+            ),
+        });
+    }
     let (a, b) = spec.plane.axes();
     let corner = |u: f64, v: f64| {
         let mut p = spec.centre;
@@ -599,6 +727,15 @@ pub fn waypoints(
     start_pose: [f64; 6],
     points: &[(f64, [f64; 6])],
 ) -> Result<Trajectory, TrajectoryError> {
+    if points.len() > MAX_WAYPOINTS {
+        return Err(TrajectoryError::Parameter {
+            field: "file",
+            message: format!(
+                "has {} waypoints, more than the limit of {MAX_WAYPOINTS}",
+                points.len()
+            ),
+        });
+    }
     let mut knots: Vec<(f64, [f64; 6])> = Vec::with_capacity(points.len() + 1);
     match points.first() {
         None => {
@@ -636,6 +773,23 @@ pub fn waypoints(
                 });
             }
         }
+        if !(t <= MAX_TRAJECTORY_TIME) {
+            return Err(TrajectoryError::Waypoint {
+                row: row + 1,
+                message: format!(
+                    "time {t} s is after the limit of {MAX_TRAJECTORY_TIME} s for a trajectory"
+                ),
+            });
+        }
+        if let Some(k) = p.iter().position(|v| !(v.abs() <= MAX_SHAPE_SIZE)) {
+            return Err(TrajectoryError::Waypoint {
+                row: row + 1,
+                message: format!(
+                    "{} = {} is outside [-{MAX_SHAPE_SIZE}, {MAX_SHAPE_SIZE}] (m or rad)",
+                    POSE_NAMES[k], p[k]
+                ),
+            });
+        }
         knots.push((t, p));
     }
     let n = knots.len();
@@ -669,21 +823,27 @@ pub fn waypoints(
 }
 
 /// Reads a waypoint CSV: a header naming `t` and some of `x, y, z, alpha, beta, gamma`,
-/// then one row per waypoint (comma separated; `#` starts a comment line). Coordinates the
-/// header does not name stay at `start_pose`. Errors name the file and the row.
+/// then one row per waypoint (comma separated; `#` starts a comment line; a UTF-8 byte
+/// order mark before the header is ignored). Coordinates the header does not name stay
+/// at `start_pose`. At most [`MAX_CSV_BYTES`] bytes and [`MAX_WAYPOINTS`] rows; parsing
+/// is one pass, linear in the file. Errors name the file and the line.
 pub fn read_waypoints(
     path: &Path,
     start_pose: [f64; 6],
     units: WaypointUnits,
 ) -> Result<Trajectory, TrajectoryError> {
-    let text = std::fs::read_to_string(path).map_err(|e| TrajectoryError::File {
-        file: path.to_path_buf(),
-        message: format!("cannot read: {e}"),
-    })?;
+    let text = taut_model::description::read_limited(path, MAX_CSV_BYTES, "waypoint file")
+        .map_err(|message| TrajectoryError::File {
+            file: path.to_path_buf(),
+            line: 0,
+            message,
+        })?;
     let file_error = |line: usize, message: String| TrajectoryError::File {
         file: path.to_path_buf(),
-        message: format!("line {line}: {message}"),
+        line,
+        message,
     };
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let mut lines = text
         .lines()
         .enumerate()
@@ -707,9 +867,13 @@ pub fn read_waypoints(
             }
             columns.push(Some(k));
         } else {
+            let shown: String = name.chars().take(40).collect();
             return Err(file_error(
                 header_line,
-                format!("unknown column `{name}` (expected t, x, y, z, alpha, beta, gamma)"),
+                format!(
+                    "unknown column `{}` (expected t, x, y, z, alpha, beta, gamma)",
+                    shown.escape_debug()
+                ),
             ));
         }
     }
@@ -717,32 +881,53 @@ pub fn read_waypoints(
         return Err(file_error(header_line, "has no `t` column".to_string()));
     }
     let mut points = Vec::new();
+    // The CSV line of each waypoint, to name it in errors.
+    let mut line_of = Vec::new();
     for (line, row) in lines {
-        let values: Vec<&str> = row.split(',').map(str::trim).collect();
-        if values.len() != columns.len() {
+        if points.len() == MAX_WAYPOINTS {
             return Err(file_error(
                 line,
-                format!("has {} values, the header {}", values.len(), columns.len()),
+                format!("more than the limit of {MAX_WAYPOINTS} waypoints"),
             ));
         }
         let (mut time, mut pose) = (0.0, start_pose);
-        for (value, column) in values.iter().zip(&columns) {
+        let mut count = 0;
+        for value in row.split(',').map(str::trim) {
+            let Some(column) = columns.get(count) else {
+                count += 1;
+                continue;
+            };
+            count += 1;
             let v: f64 = value
                 .parse()
                 .ok()
                 .filter(|v: &f64| v.is_finite())
-                .ok_or_else(|| file_error(line, format!("`{value}` is not a finite number")))?;
+                .ok_or_else(|| {
+                    let shown: String = value.chars().take(40).collect();
+                    file_error(
+                        line,
+                        format!("`{}` is not a finite number", shown.escape_debug()),
+                    )
+                })?;
             match column {
                 None => time = v,
                 Some(k) if *k < 3 => pose[*k] = v * units.length,
                 Some(k) => pose[*k] = v * units.angle,
             }
         }
+        if count != columns.len() {
+            return Err(file_error(
+                line,
+                format!("has {count} values, the header {}", columns.len()),
+            ));
+        }
         points.push((time, pose));
+        line_of.push(line);
     }
     waypoints(start_pose, &points).map_err(|e| match e {
         TrajectoryError::Waypoint { row, message } => TrajectoryError::File {
             file: path.to_path_buf(),
+            line: line_of.get(row.wrapping_sub(1)).copied().unwrap_or(0),
             message: format!("waypoint {row}: {message}"),
         },
         other => other,
@@ -765,7 +950,16 @@ fn close(a: &[f64; 6], b: &[f64; 6]) -> bool {
 }
 
 /// Checks the trajectory against the wrench-feasible workspace of `robot` with forces in
-/// `limits`, every `step` seconds from 0 to its end (and at the end).
+/// `limits`, from 0 to its end, before anything moves.
+///
+/// Samples: every `step` seconds at most, every segment boundary (each waypoint of a
+/// CSV, each corner of a rectangle), the end, and more finely where the trajectory is
+/// fast: the next sample comes after at most `δ/|v|` and `√(2δ/|a|)` with
+/// δ = [`CHECK_DISPLACEMENT`] for the position and [`CHECK_ROTATION`] for the
+/// orientation (never below [`CHECK_STEP_MIN`]), so the desired pose moves about 1 mm
+/// or 1 mrad at most between two samples, whatever `step` says. More than
+/// [`MAX_CHECK_SAMPLES`] samples is an error ([`TrajectoryError::CheckBudget`]): the
+/// check is bounded in time.
 ///
 /// At each sample the cables must all have positive length, the attachment points must lie
 /// inside the anchors' bounding box, and the wrench `w = M(x_d) ẍ_d + C(x_d, ẋ_d) ẋ_d + G`
@@ -778,10 +972,19 @@ pub fn check_feasible(
     limits: Limits,
     step: f64,
 ) -> Result<(), TrajectoryError> {
+    if !(step.is_finite() && step > 0.0) {
+        return Err(TrajectoryError::Parameter {
+            field: "check.step",
+            message: format!("must be positive and finite, got {step}"),
+        });
+    }
     let end = trajectory.end_time();
-    let samples = (end / step).ceil().max(0.0) as usize;
-    for i in 0..=samples {
-        let t = (i as f64 * step).min(end);
+    let boundaries: Vec<f64> = trajectory.boundaries().collect();
+    let mut next_boundary = 0;
+    let mut t = 0.0_f64;
+    let mut samples = 0usize;
+    let limit = check_sample_limit(robot);
+    loop {
         let point = trajectory.sample(t);
         if let Err(reason) = feasible_at(robot, &point, limits) {
             return Err(TrajectoryError::Infeasible {
@@ -791,8 +994,52 @@ pub fn check_feasible(
                 reason,
             });
         }
+        samples += 1;
+        if t >= end {
+            return Ok(());
+        }
+        if samples >= limit {
+            return Err(TrajectoryError::CheckBudget { step, limit });
+        }
+        let mut next = t + check_step_at(&point, step);
+        while next_boundary < boundaries.len() && boundaries[next_boundary] <= t {
+            next_boundary += 1;
+        }
+        if let Some(&b) = boundaries.get(next_boundary) {
+            next = next.min(b);
+        }
+        t = next.min(end);
     }
-    Ok(())
+}
+
+/// The step to the next check sample after `point`: `step`, shortened so that the pose
+/// moves at most about [`CHECK_DISPLACEMENT`] / [`CHECK_ROTATION`] (from its speed and
+/// acceleration), at least [`CHECK_STEP_MIN`].
+fn check_step_at(point: &TrajectoryPoint, step: f64) -> f64 {
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut h = step;
+    for (range, delta) in [(0..3, CHECK_DISPLACEMENT), (3..6, CHECK_ROTATION)] {
+        let v = norm(&point.velocity[range.clone()]);
+        let a = norm(&point.acceleration[range]);
+        if v > 0.0 {
+            h = h.min(delta / v);
+        }
+        if a > 0.0 {
+            h = h.min((2.0 * delta / a).sqrt());
+        }
+    }
+    if h.is_nan() {
+        CHECK_STEP_MIN
+    } else {
+        h.max(CHECK_STEP_MIN)
+    }
+}
+
+/// An estimate of the samples [`check_feasible`] takes for `trajectory` at `step`
+/// before any is taken: one per step and per segment boundary (the speed bound may add
+/// more; the check itself stops at [`MAX_CHECK_SAMPLES`]).
+pub fn check_sample_estimate(trajectory: &Trajectory, step: f64) -> f64 {
+    trajectory.end_time() / step + trajectory.segment_count() as f64 + 1.0
 }
 
 /// Why the desired motion at `point` cannot be realised, if it cannot.
