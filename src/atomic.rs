@@ -55,6 +55,36 @@ pub fn write_with<E: std::fmt::Display>(
     commit(&staged, path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
+/// `taut sim`'s plots of `result` into `dir`, each file complete or absent: drawn into a
+/// hidden staging folder of `dir`, then renamed into `dir`. Returns the final paths.
+pub fn write_plots(
+    result: &taut_runtime::sim::SimResult,
+    dir: &Path,
+) -> Result<Vec<String>, String> {
+    let staging = dir.join(format!(
+        ".staging-{}-{}",
+        result.scenario,
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&staging).map_err(|e| format!("{}: {e}", staging.display()))?;
+    let drawn = crate::sim_plot::write_plots(result, &staging);
+    let mut written = Vec::new();
+    let outcome = drawn.and_then(|files| {
+        for f in files {
+            let from = PathBuf::from(&f);
+            let Some(name) = from.file_name() else {
+                continue;
+            };
+            let to = dir.join(name);
+            std::fs::rename(&from, &to).map_err(|e| format!("{}: {e}", to.display()))?;
+            written.push(to.display().to_string());
+        }
+        Ok(())
+    });
+    let _ = std::fs::remove_dir_all(&staging);
+    outcome.map(|()| written)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -177,12 +177,7 @@ pub fn run(args: &CheckArgs) -> Result<(), CheckError> {
 pub const MAX_RESOLUTION: usize = 2000;
 
 /// Samples the x–z workspace of `robot` at `orientation_deg` with about `resolution`
-/// samples along the longer side of the frame.
-pub fn workspace(robot: &Robot, orientation_deg: [f64; 3], resolution: usize) -> WorkspaceMap {
-    workspace_bounded(robot, orientation_deg, resolution).0
-}
-
-/// [`workspace`], with the grid coarsened (same aspect) so that the map stays within
+/// samples along the longer side of the frame, the grid coarsened (same aspect) so that the map stays within
 /// [`taut_model::workspace::WORKSPACE_BUDGET`]: bounded in time whatever the cable count
 /// and the resolution. Also returns the grid that was asked for, `Some` only when it was
 /// coarsened.
@@ -192,6 +187,22 @@ pub fn workspace_bounded(
     resolution: usize,
 ) -> (WorkspaceMap, Option<[usize; 2]>) {
     let orientation = orientation_deg.map(f64::to_radians);
+    let ((nx, nz), requested) = grid_size(robot, orientation, resolution);
+    let map = sample(
+        robot,
+        &WorkspaceGrid::over_frame(robot, orientation, nx, nz),
+    );
+    (map, requested)
+}
+
+/// The grid of [`workspace_bounded`]: about `resolution` samples along the longer side
+/// of the frame, both sides shrunk by the same factor until the grid holds at most
+/// [`taut_model::workspace::max_samples`]; the size asked for when it was shrunk.
+fn grid_size(
+    robot: &Robot,
+    orientation: [f64; 3],
+    resolution: usize,
+) -> ((usize, usize), Option<[usize; 2]>) {
     let probe = WorkspaceGrid::over_frame(robot, orientation, 2, 2);
     let wx = probe.x_range.1 - probe.x_range.0;
     let wz = probe.z_range.1 - probe.z_range.0;
@@ -205,23 +216,48 @@ pub fn workspace_bounded(
     };
     let (nx, nz) = size(resolution);
     let budget = taut_model::workspace::max_samples(robot);
-    let (grid, requested) = if nx * nz <= budget {
-        ((nx, nz), None)
-    } else {
-        // Shrink both sides by the same factor until the grid fits.
-        let mut r = resolution * (budget as f64 / (nx * nz) as f64).sqrt();
-        let mut g = size(r);
-        while g.0 * g.1 > budget && r > 2.0 {
-            r *= 0.95;
-            g = size(r);
+    if nx * nz <= budget {
+        return ((nx, nz), None);
+    }
+    let mut r = resolution * (budget as f64 / (nx * nz) as f64).sqrt();
+    let mut g = size(r);
+    while g.0 * g.1 > budget && r > 2.0 {
+        r *= 0.95;
+        g = size(r);
+    }
+    (g, Some([nx, nz]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use taut_model::workspace::{WORKSPACE_BUDGET, max_samples, sample_cost};
+
+    fn robot(name: &str) -> Robot {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("robots/{name}.toml"));
+        taut_model::load(&path).expect("robot loads")
+    }
+
+    #[test]
+    fn the_workspace_grid_is_coarsened_to_stay_within_the_budget() {
+        for name in ["paper-config1", "spatial-12"] {
+            let r = robot(name);
+            let ((nx, nz), requested) = grid_size(&r, [0.0; 3], MAX_RESOLUTION);
+            let [ax, az] = requested.expect("the finest grid is over budget");
+            assert!(ax * az > max_samples(&r), "{name}: {ax} × {az}");
+            assert!(nx * nz <= max_samples(&r), "{name}: {nx} × {nz}");
+            assert!((nx * nz) as f64 * sample_cost(&r) <= WORKSPACE_BUDGET);
+            // Coarsened by about the budget, not down to nothing.
+            assert!(nx * nz > max_samples(&r) / 2, "{name}: {nx} × {nz}");
+            // The aspect is kept within a sample.
+            let aspect = |a: usize, b: usize| a as f64 / b as f64;
+            assert!((aspect(nx, nz) - aspect(ax, az)).abs() < 0.1, "{name}");
         }
-        (g, Some([nx, nz]))
-    };
-    let map = sample(
-        robot,
-        &WorkspaceGrid::over_frame(robot, orientation, grid.0, grid.1),
-    );
-    (map, requested)
+        // The default resolution of the paper's robot is left alone.
+        let r = robot("paper-config1");
+        assert_eq!(grid_size(&r, [0.0; 3], 160).1, None);
+    }
 }
 
 /// Condition number of a matrix: largest over smallest singular value (∞ if singular).

@@ -3,6 +3,7 @@
 //! runs the real-time loop on the robot (EtherCAT) or, with `--dry-run`, on the simulated
 //! plant.
 
+mod atomic;
 mod check;
 mod plot;
 mod run;
@@ -34,35 +35,45 @@ enum Command {
     Run(run::RunArgs),
 }
 
-/// Exit code for a description that is not valid (distinct from other failures, 1).
+/// Exit code for a description or scenario that is not valid, and for options out of
+/// range (distinct from other failures, 1; clap's own usage errors are 2 as well).
 const EXIT_DESCRIPTION: u8 = 2;
+
+/// Prints `e` and returns the exit code: 2 for bad input, 1 for anything else.
+fn fail(e: &dyn std::fmt::Display, input: bool) -> ExitCode {
+    eprintln!("error: {e}");
+    if input {
+        ExitCode::from(EXIT_DESCRIPTION)
+    } else {
+        ExitCode::FAILURE
+    }
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Check(args) => match check::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
-            Err(check::CheckError::Description(e)) => {
-                eprintln!("error: {e}");
-                ExitCode::from(EXIT_DESCRIPTION)
-            }
             Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
+                let input = matches!(
+                    e,
+                    check::CheckError::Description(_) | check::CheckError::Usage(_)
+                );
+                fail(&e, input)
             }
         },
         Command::Sim(args) => match sim::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
+                let input = matches!(e, sim::SimCliError::Input(_) | sim::SimCliError::Usage(_));
+                fail(&e, input)
             }
         },
         Command::Run(args) => match run::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
+                let input = matches!(e, run::RunCliError::Usage(_) | run::RunCliError::Load(_));
+                fail(&e, input)
             }
         },
     }

@@ -20,7 +20,6 @@
 //! `…-faults.csv`, `…-summary.json` and the plots of `taut sim`.
 
 use crate::sim::{RunSummary, render_tables};
-use crate::sim_plot;
 use std::path::{Path, PathBuf};
 use taut_runtime::Scenario;
 use taut_runtime::ethercat::Hardware;
@@ -160,6 +159,9 @@ fn csv_scenario(args: &RunArgs, robot_path: &Path, csv: &Path) -> Result<Scenari
     let mut scenario = Scenario::from_str(&text, csv)
         .map_err(|e| RunCliError::Load(format!("--trajectory: {e}")))?;
     scenario.duration = scenario.trajectory.end_time() + 1.0;
+    scenario
+        .check_budget()
+        .map_err(|e| RunCliError::Load(format!("--trajectory: {e}")))?;
     Ok(scenario)
 }
 
@@ -212,6 +214,14 @@ pub fn run(args: &RunArgs) -> Result<(), RunCliError> {
             )));
         }
     }
+    if let Some(d) = args.duration {
+        if d > taut_runtime::scenario::MAX_DURATION {
+            return Err(RunCliError::Usage(format!(
+                "--duration {d}: more than the limit of {} s",
+                taut_runtime::scenario::MAX_DURATION
+            )));
+        }
+    }
     let (scenario, robot_path) = resolve(args)?;
     let options = RunOptions {
         duration: args.duration,
@@ -220,9 +230,15 @@ pub fn run(args: &RunArgs) -> Result<(), RunCliError> {
     if args.dry_run && (args.iface.is_some() || args.hardware.is_some()) {
         eprintln!("note: --iface and --hardware are not used by a dry run (no network)");
     }
+    // A summary of an earlier run of the same name must not outlive this one's start.
+    let stem = |suffix: &str| format!("{}-{suffix}", scenario.name);
+    let stale = args.out.join(format!(
+        "{}-summary.json",
+        stem(if args.dry_run { "dry-run" } else { "run" })
+    ));
+    let _ = std::fs::remove_file(&stale);
     let (result, mode, suffix) = if args.dry_run {
-        let r =
-            runner::dry_run(&scenario, &options).map_err(|e| RunCliError::Run(e.to_string()))?;
+        let r = runner::dry_run(&scenario, &options).map_err(run_error)?;
         (
             r,
             "dry run: simulated plant and clock, no network".to_string(),
@@ -251,12 +267,25 @@ pub fn run(args: &RunArgs) -> Result<(), RunCliError> {
             scenario.robot.name,
             hw_path.display()
         );
-        let r = runner::run_on_interface(&iface, &hardware, &scenario, &options)
-            .map_err(|e| RunCliError::Run(bus_hint(&e, &iface)))?;
+        let r = runner::run_on_interface(&iface, &hardware, &scenario, &options).map_err(|e| {
+            match run_error_kind(&e) {
+                true => RunCliError::Load(e.to_string()),
+                false => RunCliError::Run(bus_hint(&e, &iface)),
+            }
+        })?;
         (r, format!("EtherCAT on {iface}, wall clock"), "run")
     };
-    let written = write_outputs(args, &result, suffix)?;
+    // The summary and the fault log reach the terminal whatever happens to the files:
+    // on hardware they are the record of the run.
+    let (written, write_error) = write_outputs(args, &result, suffix);
     print!("{}", summary(&result, &mode, &written));
+    if let Some(e) = write_error {
+        eprintln!(
+            "error: cannot write {e}; the summary and the fault log above are the only record \
+             of this run"
+        );
+        return Err(RunCliError::Write(e));
+    }
     match &result.ending {
         Ending::Completed => Ok(()),
         Ending::Disabled => Err(RunCliError::Stopped(format!(
@@ -270,6 +299,28 @@ pub fn run(args: &RunArgs) -> Result<(), RunCliError> {
         )),
         Ending::Io(e) => Err(RunCliError::Stopped(format!("the backend failed: {e}"))),
     }
+}
+
+/// A run that could not start: bad input (the scenario cannot run on this robot: exit 2)
+/// or anything else.
+fn run_error(e: runner::RunError) -> RunCliError {
+    if run_error_kind(&e) {
+        RunCliError::Load(e.to_string())
+    } else {
+        RunCliError::Run(e.to_string())
+    }
+}
+
+/// Whether a run error is about the input (scenario, trajectory, parameters, duration).
+fn run_error_kind(e: &runner::RunError) -> bool {
+    use taut_runtime::SimError;
+    matches!(
+        e,
+        runner::RunError::Sim(
+            SimError::Scenario(_) | SimError::Trajectory { .. } | SimError::Params { .. },
+        ) | runner::RunError::Duration(_)
+            | runner::RunError::TooLong { .. }
+    )
 }
 
 /// The error, with a hint where the bring-up timed out before any SubDevice answered.
@@ -287,20 +338,32 @@ fn bus_hint(e: &runner::RunError, iface: &str) -> String {
     }
 }
 
-fn write_outputs(args: &RunArgs, r: &RunResult, suffix: &str) -> Result<Vec<String>, RunCliError> {
-    let out = &args.out;
-    std::fs::create_dir_all(out)
-        .map_err(|e| RunCliError::Write(format!("{}: {e}", out.display())))?;
-    let stem = format!("{}-{suffix}", r.sim.scenario);
+/// Writes the run's files, each atomically (complete or absent), the JSON summary last
+/// (it names exactly these files). Returns the files written and, if one could not be,
+/// why (the files after it are not attempted).
+fn write_outputs(args: &RunArgs, r: &RunResult, suffix: &str) -> (Vec<String>, Option<String>) {
     let mut written = Vec::new();
+    let error = write_all(args, r, suffix, &mut written).err();
+    (written, error)
+}
+
+fn write_all(
+    args: &RunArgs,
+    r: &RunResult,
+    suffix: &str,
+    written: &mut Vec<String>,
+) -> Result<(), String> {
+    let out = &args.out;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let stem = format!("{}-{suffix}", r.sim.scenario);
     let csv = out.join(format!("{stem}.csv"));
-    runner::write_csv(r, &csv).map_err(|e| RunCliError::Write(e.to_string()))?;
+    crate::atomic::write_with(&csv, |p| runner::write_csv(r, p))?;
     written.push(csv.display().to_string());
     let trace = out.join(format!("{stem}-supervisor.csv"));
-    runner::write_trace_csv(r, &trace).map_err(|e| RunCliError::Write(e.to_string()))?;
+    crate::atomic::write_with(&trace, |p| runner::write_trace_csv(r, p))?;
     written.push(trace.display().to_string());
     let faults = out.join(format!("{stem}-faults.csv"));
-    runner::write_faults_csv(r, &faults).map_err(|e| RunCliError::Write(e.to_string()))?;
+    crate::atomic::write_with(&faults, |p| runner::write_faults_csv(r, p))?;
     written.push(faults.display().to_string());
     if !args.no_plots {
         let mut renamed = r.sim.clone();
@@ -312,15 +375,17 @@ fn write_outputs(args: &RunArgs, r: &RunResult, suffix: &str) -> Result<Vec<Stri
             renamed.log.pose.clone_from(&renamed.log.estimated);
             renamed.log.tension.clone_from(&renamed.log.measured_force);
         }
-        written.extend(sim_plot::write_plots(&renamed, out).map_err(RunCliError::Write)?);
+        written.extend(crate::atomic::write_plots(&renamed, out)?);
     }
     let json = out.join(format!("{stem}-summary.json"));
-    let text = serde_json::to_string_pretty(&summary_json(r, &written))
+    let mut files = written.clone();
+    files.push(json.display().to_string());
+    let text = serde_json::to_string_pretty(&summary_json(r, &files))
         .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
-    std::fs::write(&json, format!("{text}\n"))
-        .map_err(|e| RunCliError::Write(format!("{}: {e}", json.display())))?;
+    crate::atomic::write(&json, format!("{text}\n").as_bytes())
+        .map_err(|e| format!("{}: {e}", json.display()))?;
     written.push(json.display().to_string());
-    Ok(written)
+    Ok(())
 }
 
 fn describe(r: &RunResult, record: &taut_runtime::supervisor::FaultRecord) -> String {
@@ -438,6 +503,8 @@ fn summary(r: &RunResult, mode: &str, written: &[String]) -> String {
         paper: None,
         wall_time_s: 0.0,
         csv: String::new(),
+        plots: Vec::new(),
+        diverged: None,
     };
     let table = render_tables(std::slice::from_ref(&summary));
     // The table's footnote is about the paper's numbers, which a run does not show.
@@ -497,6 +564,10 @@ fn summary(r: &RunResult, mode: &str, written: &[String]) -> String {
         r.compute.mean_ns() * 1e-3,
         r.compute.max_ns as f64 * 1e-3
     );
-    let _ = writeln!(out, "\nwritten: {}", written.join(", "));
+    if written.is_empty() {
+        let _ = writeln!(out, "\nwritten: nothing");
+    } else {
+        let _ = writeln!(out, "\nwritten: {}", written.join(", "));
+    }
     out
 }

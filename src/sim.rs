@@ -1,6 +1,5 @@
 //! `taut sim`: closed-loop simulations of scenario files, with the paper's tables and plots.
 
-use crate::sim_plot;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -49,6 +48,14 @@ pub struct SimArgs {
 /// What can go wrong in `taut sim`.
 #[derive(Debug, thiserror::Error)]
 pub enum SimCliError {
+    /// A scenario or the description it names is wrong (exit code 2): the message names
+    /// file, line, column and field.
+    #[error("{0}")]
+    Input(String),
+    /// Runs diverged (the body left the frame or a tension exploded): their rows say
+    /// so; the exit code is 1.
+    #[error("{0}")]
+    Diverged(String),
     /// A scenario failed to load or run.
     #[error("{scenario}: {message}")]
     Run {
@@ -91,6 +98,12 @@ pub struct RunSummary {
     pub wall_time_s: f64,
     /// The CSV log.
     pub csv: String,
+    /// The plots of this run (none with `--no-plots`).
+    #[serde(default)]
+    pub plots: Vec<String>,
+    /// `None` for a run whose numbers are results; `Some(why)` for one that diverged
+    /// ([`divergence`]): the table prints the verdict instead of its numbers.
+    pub diverged: Option<String>,
 }
 
 /// The paper's measured numbers for one scenario (Tables II–V), mm and degrees.
@@ -201,9 +214,117 @@ fn paper_case(scenario: &str) -> Option<(String, usize)> {
         .then(|| (case.to_string(), index - 1))
 }
 
-/// A finished run with its mode and wall time (s), or why it failed; `None` for a robust
-/// companion run that is not needed (the scenario already runs in the robust mode).
-type RunOutcome = Option<Result<(SimResult, Mode, f64), SimCliError>>;
+/// A finished run with its mode, wall time (s) and divergence verdict, or why it failed;
+/// `None` for a robust companion run that is not needed (the scenario already runs in the
+/// robust mode).
+type RunOutcome = Option<Result<(SimResult, Mode, f64, Option<String>), SimCliError>>;
+
+/// How far (m) the true body may leave the anchors' bounding box before the run counts
+/// as diverged: no cable robot's body gets there while it is controlled.
+pub const DIVERGENCE_MARGIN_M: f64 = 0.5;
+
+/// A true cable tension above this many times u_max counts as diverged: the cable (or
+/// the winch) would have failed long before.
+pub const DIVERGENCE_TENSION_FACTOR: f64 = 10.0;
+
+/// Whether the run diverged, and where: the true pose left the anchors' bounding box by
+/// more than [`DIVERGENCE_MARGIN_M`], or a true tension passed
+/// [`DIVERGENCE_TENSION_FACTOR`] × u_max, or a value stopped being finite. `None` when
+/// its numbers are results.
+pub fn divergence(robot: &taut_model::Robot, result: &SimResult) -> Option<String> {
+    let log = &result.log;
+    let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
+    for c in &robot.cables {
+        for k in 0..3 {
+            lo[k] = lo[k].min(c.anchor[k] - DIVERGENCE_MARGIN_M);
+            hi[k] = hi[k].max(c.anchor[k] + DIVERGENCE_MARGIN_M);
+        }
+    }
+    let active = robot.dof.active();
+    let limit = DIVERGENCE_TENSION_FACTOR * result.limits.1;
+    for k in 0..log.len() {
+        let t = log.time[k];
+        for (c, (&axis, &v)) in active.iter().zip(log.pose_at(k)).enumerate() {
+            let outside = if axis < 3 {
+                !(v >= lo[axis] && v <= hi[axis])
+            } else {
+                !v.is_finite()
+            };
+            if outside {
+                return Some(format!(
+                    "diverged at t = {t:.3} s: the body left the frame ({} = {v:.3e})",
+                    log.coordinates.get(c).map_or("?", String::as_str)
+                ));
+            }
+        }
+        if let Some((i, u)) = log
+            .tension_at(k)
+            .iter()
+            .enumerate()
+            .find(|(_, u)| !(u.abs() <= limit))
+        {
+            return Some(format!(
+                "diverged at t = {t:.3} s: cable {} tension {u:.3e} N > {DIVERGENCE_TENSION_FACTOR} × u_max",
+                log.cables.get(i).map_or("?", String::as_str)
+            ));
+        }
+    }
+    None
+}
+
+/// Output names, one per scenario file: the file stem, or, where two files share a stem
+/// (`a/x.toml`, `b/x.toml`), the stem with as many parent folders as make it unique
+/// (`a-x`, `b-x`); a `-<k>` suffix as a last resort. No two runs write the same file.
+pub fn output_names(files: &[PathBuf]) -> Vec<String> {
+    let parts: Vec<Vec<String>> = files
+        .iter()
+        .map(|f| {
+            let mut p: Vec<String> = f
+                .with_extension("")
+                .components()
+                .filter_map(|c| match c {
+                    std::path::Component::Normal(s) => Some(s.to_string_lossy().into_owned()),
+                    _ => None,
+                })
+                .collect();
+            p.reverse(); // stem first, then its folders outwards
+            p
+        })
+        .collect();
+    let name = |i: usize, depth: usize| -> String {
+        let p = &parts[i];
+        let take = depth.min(p.len().saturating_sub(1)) + 1;
+        let mut v: Vec<&str> = p[..take.min(p.len())].iter().map(String::as_str).collect();
+        v.reverse();
+        v.join("-")
+    };
+    let mut depth = vec![0usize; files.len()];
+    for _ in 0..8 {
+        let names: Vec<String> = (0..files.len()).map(|i| name(i, depth[i])).collect();
+        let mut changed = false;
+        for i in 0..files.len() {
+            if names.iter().filter(|n| **n == names[i]).count() > 1 && depth[i] + 1 < parts[i].len()
+            {
+                depth[i] += 1;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let mut names: Vec<String> = (0..files.len()).map(|i| name(i, depth[i])).collect();
+    for i in 0..names.len() {
+        let taken = |n: &String, names: &[String]| names[..i].contains(n);
+        let mut k = 2;
+        let base = names[i].clone();
+        while taken(&names[i], &names) {
+            names[i] = format!("{base}-{k}");
+            k += 1;
+        }
+    }
+    names
+}
 
 /// Runs scenario `file` as given (`robust_companion == false`), or, for a scenario whose
 /// controller runs the paper mode, a second time in the robust mode.
@@ -217,7 +338,7 @@ fn run_one(file: &Path, robust_companion: bool) -> RunOutcome {
         Ok(s) => s,
         // The error is reported once, by the run as given.
         Err(_) if robust_companion => return None,
-        Err(e) => return Some(Err(failed(e.to_string()))),
+        Err(e) => return Some(Err(SimCliError::Input(e.to_string()))),
     };
     let mode = scenario
         .controller
@@ -241,9 +362,21 @@ fn run_one(file: &Path, robust_companion: bool) -> RunOutcome {
                 if robust_companion {
                     r.scenario.push_str("-robust");
                 }
-                (r, mode, started.elapsed().as_secs_f64())
+                let diverged = divergence(&scenario.robot, &r);
+                (r, mode, started.elapsed().as_secs_f64(), diverged)
             })
-            .map_err(|e| failed(e.to_string())),
+            .map_err(|e| {
+                use taut_runtime::SimError;
+                match e {
+                    // The scenario cannot run on this robot: an input error (exit 2).
+                    SimError::Scenario(_)
+                    | SimError::Trajectory { .. }
+                    | SimError::Params { .. } => {
+                        SimCliError::Input(format!("{}: {e}", file.display()))
+                    }
+                    e => failed(e.to_string()),
+                }
+            }),
     )
 }
 
@@ -264,8 +397,17 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
         ));
     }
     let files = scenario_files(args)?;
+    let names = output_names(&files);
     std::fs::create_dir_all(&args.out)
         .map_err(|e| SimCliError::Write(format!("{}: {e}", args.out.display())))?;
+    // A summary of an earlier run must not outlive this one's start: if this run is
+    // interrupted, no summary lists files as complete. It is written again last.
+    let json_path = args.out.join("sim-summary.json");
+    match std::fs::remove_file(&json_path) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => return Err(SimCliError::Write(format!("{}: {e}", json_path.display()))),
+    }
     let jobs = job_count(args.jobs, 2 * files.len());
     let started = Instant::now();
     // Every file as given, and in the robust mode where it runs the paper mode.
@@ -286,15 +428,23 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
     let wall = started.elapsed().as_secs_f64();
     let tables = paper_tables();
     let mut summaries = Vec::new();
-    for outcome in results.into_iter().flatten() {
-        let (result, mode, seconds) = outcome?;
+    for (i, outcome) in results.into_iter().enumerate() {
+        let Some(outcome) = outcome else { continue };
+        let (mut result, mode, seconds, diverged) = outcome?;
+        // The output name: unique among this run's files (scenarios of the same file
+        // name in different folders write different files).
+        let (file_index, companion) = (i / 2, i % 2 == 1);
+        let paper_name = result.scenario.trim_end_matches("-robust").to_string();
+        result.scenario = names[file_index].clone() + if companion { "-robust" } else { "" };
         let csv = args.out.join(format!("{}.csv", result.scenario));
-        write_csv(&result.log, &csv)
-            .map_err(|e| SimCliError::Write(format!("{}: {e}", csv.display())))?;
-        if !args.no_plots {
-            sim_plot::write_plots(&result, &args.out).map_err(SimCliError::Write)?;
-        }
-        let paper = paper_case(result.scenario.trim_end_matches("-robust"))
+        crate::atomic::write_with(&csv, |staged| write_csv(&result.log, staged))
+            .map_err(SimCliError::Write)?;
+        let plots = if args.no_plots {
+            Vec::new()
+        } else {
+            crate::atomic::write_plots(&result, &args.out).map_err(SimCliError::Write)?
+        };
+        let paper = paper_case(&paper_name)
             .and_then(|(case, i)| tables.get(&case).and_then(|rows| rows.get(i).cloned()));
         summaries.push(RunSummary {
             scenario: result.scenario,
@@ -311,12 +461,14 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
             paper,
             wall_time_s: seconds,
             csv: csv.display().to_string(),
+            plots,
+            diverged,
         });
     }
     let json = serde_json::to_string_pretty(&summaries)
         .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
-    let json_path = args.out.join("sim-summary.json");
-    std::fs::write(&json_path, format!("{json}\n"))
+    // Last: it names exactly the files this run wrote, all complete.
+    crate::atomic::write(&json_path, format!("{json}\n").as_bytes())
         .map_err(|e| SimCliError::Write(format!("{}: {e}", json_path.display())))?;
     if args.json {
         println!("{json}");
@@ -328,6 +480,22 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
             if args.no_plots { "" } else { "plots and " },
             args.out.display()
         );
+    }
+    let diverged: Vec<String> = summaries
+        .iter()
+        .filter_map(|r| {
+            r.diverged
+                .as_ref()
+                .map(|d| format!("{} ({}): {d}", r.scenario, r.mode))
+        })
+        .collect();
+    if !diverged.is_empty() {
+        return Err(SimCliError::Diverged(format!(
+            "{} of {} runs diverged (their numbers are not results):\n  {}",
+            diverged.len(),
+            summaries.len(),
+            diverged.join("\n  ")
+        )));
     }
     Ok(())
 }
@@ -432,6 +600,20 @@ pub fn render_tables(runs: &[RunSummary]) -> String {
             ),
             None => format!("{:.1}–{:.1}", r.metrics.force_min, r.metrics.force_max),
         };
+        if let Some(why) = &r.diverged {
+            let _ = writeln!(
+                out,
+                "| {} | {} | [{}, {}] | DIVERGED | – | – | – | – | – | {why} | {} / {} / {} |",
+                r.scenario.trim_end_matches("-robust"),
+                r.mode,
+                r.limits.0,
+                r.limits.1,
+                r.events.slack_cycles,
+                r.events.infeasible_cycles,
+                r.events.fault_cycles,
+            );
+            continue;
+        }
         let _ = writeln!(
             out,
             "| {} | {} | [{}, {}] | {} | {} | {} | {} | {} | {} | {} | {} / {} / {} |",

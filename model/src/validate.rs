@@ -146,6 +146,15 @@ pub fn check(robot: &Robot) -> Result<(), Problem> {
     check_home(robot)
 }
 
+/// A number as a user reads it: scientific notation when very large or small.
+fn short(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// The range of `key` in [`RANGES`].
 fn range(key: &str) -> (f64, f64, &'static str) {
     RANGES
@@ -174,9 +183,11 @@ fn check_ranges(robot: &Robot) -> Result<(), Problem> {
             field: field.to_string(),
             element,
             message: format!(
-                "{name}{entry} = {} is outside its physical range [{}, {}]{unit} \
+                "{name}{entry} = {}{unit} is outside its physical range [{}, {}]{unit} \
                  (docs/description-format.md, \"Ranges\")",
-                x, lo, hi
+                short(x),
+                short(lo),
+                short(hi)
             ),
         })
     };

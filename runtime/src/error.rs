@@ -23,7 +23,7 @@ pub enum TrajectoryError {
         message: String,
     },
     /// A waypoint file cannot be read or parsed.
-    #[error("{}{}: {message}", file.display(), if *line > 0 { format!(":{line}") } else { String::new() })]
+    #[error("{}: {}{message}", file.display(), if *line > 0 { format!("line {line}: ") } else { String::new() })]
     File {
         /// The file.
         file: PathBuf,

@@ -405,7 +405,7 @@ pub const MAX_CSV_BYTES: usize = 64 << 20;
 /// redundancy 1; checked before the run (scenario loading estimates it from the check
 /// step) and while checking. Robots whose check needs a QP get fewer, in proportion to
 /// [`workspace::sample_cost`] ([`check_sample_limit`]): about 10 s of checking at most.
-pub const MAX_CHECK_SAMPLES: usize = 2_000_000;
+pub const MAX_CHECK_SAMPLES: usize = 4_000_000;
 
 /// The sample limit of the pre-motion check of `robot`: [`MAX_CHECK_SAMPLES`] × 4 /
 /// [`workspace::sample_cost`] (4 for the paper's robot), at most [`MAX_CHECK_SAMPLES`].
@@ -420,6 +420,10 @@ pub const CHECK_DISPLACEMENT: f64 = 1e-3;
 
 /// The same bound on rotation (rad), about 0.06°.
 pub const CHECK_ROTATION: f64 = 1e-3;
+
+/// Fewest samples of the pre-motion check inside one segment (besides its ends): a
+/// waypoint piece starts and ends at rest, its motion is all in between.
+pub const CHECK_SAMPLES_PER_SEGMENT: f64 = 3.0;
 
 /// The smallest step the check's speed bound may take (s); a trajectory fast enough to
 /// need less meets [`MAX_CHECK_SAMPLES`] or its dynamics long before.
@@ -953,7 +957,8 @@ fn close(a: &[f64; 6], b: &[f64; 6]) -> bool {
 /// `limits`, from 0 to its end, before anything moves.
 ///
 /// Samples: every `step` seconds at most, every segment boundary (each waypoint of a
-/// CSV, each corner of a rectangle), the end, and more finely where the trajectory is
+/// CSV, each corner of a rectangle) and [`CHECK_SAMPLES_PER_SEGMENT`] inside each
+/// segment at least, the end, and more finely where the trajectory is
 /// fast: the next sample comes after at most `δ/|v|` and `√(2δ/|a|)` with
 /// δ = [`CHECK_DISPLACEMENT`] for the position and [`CHECK_ROTATION`] for the
 /// orientation (never below [`CHECK_STEP_MIN`]), so the desired pose moves about 1 mm
@@ -1001,14 +1006,25 @@ pub fn check_feasible(
         if samples >= limit {
             return Err(TrajectoryError::CheckBudget { step, limit });
         }
-        let mut next = t + check_step_at(&point, step);
         while next_boundary < boundaries.len() && boundaries[next_boundary] <= t {
             next_boundary += 1;
         }
-        if let Some(&b) = boundaries.get(next_boundary) {
-            next = next.min(b);
+        // The segment t lies in: at least CHECK_SAMPLES_PER_SEGMENT samples each (a
+        // waypoint piece's knots are at rest; its motion is in between).
+        let previous = next_boundary
+            .checked_sub(1)
+            .and_then(|i| boundaries.get(i))
+            .copied()
+            .unwrap_or(0.0);
+        let following = boundaries.get(next_boundary).copied().unwrap_or(end);
+        let mut h = check_step_at(&point, step);
+        let length = following - previous;
+        if length > 0.0 {
+            h = h.min(length / CHECK_SAMPLES_PER_SEGMENT);
         }
-        t = next.min(end);
+        // Always forward, whatever the rounding.
+        h = h.max(4.0 * f64::EPSILON * t.abs().max(1.0));
+        t = (t + h).min(following).min(end);
     }
 }
 
@@ -1039,7 +1055,9 @@ fn check_step_at(point: &TrajectoryPoint, step: f64) -> f64 {
 /// before any is taken: one per step and per segment boundary (the speed bound may add
 /// more; the check itself stops at [`MAX_CHECK_SAMPLES`]).
 pub fn check_sample_estimate(trajectory: &Trajectory, step: f64) -> f64 {
-    trajectory.end_time() / step + trajectory.segment_count() as f64 + 1.0
+    trajectory.end_time() / step
+        + CHECK_SAMPLES_PER_SEGMENT * trajectory.segment_count() as f64
+        + 1.0
 }
 
 /// Why the desired motion at `point` cannot be realised, if it cannot.

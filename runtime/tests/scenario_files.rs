@@ -88,7 +88,13 @@ fn an_unknown_key_is_rejected_naming_the_file_and_the_key() {
         err.contains("unknown-top.toml") && err.contains("dampin"),
         "{err}"
     );
-    assert!(err.contains("line"), "toml's message locates it: {err}");
+    // Located as `file:line:column: field:` (the [plant] table's `dampin` is on the
+    // scenario's last line).
+    let line = GOOD.lines().count() + 4;
+    assert!(
+        err.contains(&format!("unknown-top.toml:{line}:1: plant.dampin: ")),
+        "located at the key: {err}"
+    );
 }
 
 #[test]
@@ -99,7 +105,7 @@ fn a_bad_value_names_the_field() {
         (
             "[trajectory]",
             "[limits]\nu_min = 130.0\n[trajectory]",
-            "limits",
+            "limits.u_min",
         ),
         (
             "[trajectory]",
