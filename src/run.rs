@@ -214,14 +214,6 @@ pub fn run(args: &RunArgs) -> Result<(), RunCliError> {
             )));
         }
     }
-    if let Some(d) = args.duration {
-        if d > taut_runtime::scenario::MAX_DURATION {
-            return Err(RunCliError::Usage(format!(
-                "--duration {d}: more than the limit of {} s",
-                taut_runtime::scenario::MAX_DURATION
-            )));
-        }
-    }
     let (scenario, robot_path) = resolve(args)?;
     let options = RunOptions {
         duration: args.duration,

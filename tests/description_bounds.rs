@@ -29,7 +29,10 @@ fn an_absurd_mass_is_outside_its_physical_range() {
         let text = paper_with("mass = 7.8 ", &format!("mass = {mass} "));
         let e = load_error(&text);
         assert_error_at(&e, "body.mass", line_of(&text, &format!("mass = {mass}")));
-        assert!(e.message.contains("physical range [0.001, 10000] kg"), "{e}");
+        assert!(
+            e.message.contains("physical range [0.001, 10000] kg"),
+            "{e}"
+        );
     }
 }
 

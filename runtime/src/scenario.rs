@@ -1,9 +1,11 @@
 //! Scenario files: which robot, which trajectory, which force limits, which disturbance,
 //! which plant options, for how long.
 //!
-//! A scenario is a TOML file; unknown keys are errors, every error names the file and the
-//! field (toml's own message adds line and column). All values are SI: m, rad, s, N (N·m
-//! for a moment). Paths are relative to the scenario file. The 16 files in `scenarios/`
+//! A scenario is a TOML file; unknown keys are errors, every error names
+//! `file:line:column` and the field ([`ScenarioError`]). Every quantity is bounded, and
+//! the run's memory and time are estimated and bounded before it starts
+//! ([`Scenario::check_budget`]; the table of bounds is in docs/description-format.md,
+//! "Scenarios and waypoint files"). All values are SI: m, rad, s, N (N·m for a moment). Paths are relative to the scenario file. The 16 files in `scenarios/`
 //! (the paper's configurations 1 and 2 × circle and rectangle × scenarios 1–4) are the
 //! examples; the keys:
 //!
