@@ -123,7 +123,10 @@ pub fn run(args: &CheckArgs) -> Result<(), CheckError> {
         args.orientation[1],
         args.orientation[2],
     ];
-    if let Some(bad) = orientation_deg.iter().find(|a| !(a.abs() <= 180.0)) {
+    if let Some(bad) = orientation_deg
+        .iter()
+        .find(|a| a.abs().is_nan() || a.abs() > 180.0)
+    {
         return Err(CheckError::Usage(format!(
             "--orientation: {bad} degrees is outside [-180, 180]"
         )));
@@ -226,38 +229,6 @@ fn grid_size(
         g = size(r);
     }
     (g, Some([nx, nz]))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use taut_model::workspace::{WORKSPACE_BUDGET, max_samples, sample_cost};
-
-    fn robot(name: &str) -> Robot {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("robots/{name}.toml"));
-        taut_model::load(&path).expect("robot loads")
-    }
-
-    #[test]
-    fn the_workspace_grid_is_coarsened_to_stay_within_the_budget() {
-        for name in ["paper-config1", "spatial-12"] {
-            let r = robot(name);
-            let ((nx, nz), requested) = grid_size(&r, [0.0; 3], MAX_RESOLUTION);
-            let [ax, az] = requested.expect("the finest grid is over budget");
-            assert!(ax * az > max_samples(&r), "{name}: {ax} × {az}");
-            assert!(nx * nz <= max_samples(&r), "{name}: {nx} × {nz}");
-            assert!((nx * nz) as f64 * sample_cost(&r) <= WORKSPACE_BUDGET);
-            // Coarsened by about the budget, not down to nothing.
-            assert!(nx * nz > max_samples(&r) / 2, "{name}: {nx} × {nz}");
-            // The aspect is kept within a sample.
-            let aspect = |a: usize, b: usize| a as f64 / b as f64;
-            assert!((aspect(nx, nz) - aspect(ax, az)).abs() < 0.1, "{name}");
-        }
-        // The default resolution of the paper's robot is left alone.
-        let r = robot("paper-config1");
-        assert_eq!(grid_size(&r, [0.0; 3], 160).1, None);
-    }
 }
 
 /// Condition number of a matrix: largest over smallest singular value (∞ if singular).
@@ -391,4 +362,36 @@ pub fn render_text(s: &CheckSummary) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use taut_model::workspace::{WORKSPACE_BUDGET, max_samples, sample_cost};
+
+    fn robot(name: &str) -> Robot {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("robots/{name}.toml"));
+        taut_model::load(&path).expect("robot loads")
+    }
+
+    #[test]
+    fn the_workspace_grid_is_coarsened_to_stay_within_the_budget() {
+        for name in ["paper-config1", "spatial-12"] {
+            let r = robot(name);
+            let ((nx, nz), requested) = grid_size(&r, [0.0; 3], MAX_RESOLUTION);
+            let [ax, az] = requested.expect("the finest grid is over budget");
+            assert!(ax * az > max_samples(&r), "{name}: {ax} × {az}");
+            assert!(nx * nz <= max_samples(&r), "{name}: {nx} × {nz}");
+            assert!((nx * nz) as f64 * sample_cost(&r) <= WORKSPACE_BUDGET);
+            // Coarsened by about the budget, not down to nothing.
+            assert!(nx * nz > max_samples(&r) / 2, "{name}: {nx} × {nz}");
+            // The aspect is kept within a sample.
+            let aspect = |a: usize, b: usize| a as f64 / b as f64;
+            assert!((aspect(nx, nz) - aspect(ax, az)).abs() < 0.1, "{name}");
+        }
+        // The default resolution of the paper's robot is left alone.
+        let r = robot("paper-config1");
+        assert_eq!(grid_size(&r, [0.0; 3], 160).1, None);
+    }
 }

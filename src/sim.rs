@@ -261,7 +261,7 @@ pub fn divergence(robot: &taut_model::Robot, result: &SimResult) -> Option<Strin
             .tension_at(k)
             .iter()
             .enumerate()
-            .find(|(_, u)| !(u.abs() <= limit))
+            .find(|(_, u)| u.abs().is_nan() || u.abs() > limit)
         {
             return Some(format!(
                 "diverged at t = {t:.3} s: cable {} tension {u:.3e} N > {DIVERGENCE_TENSION_FACTOR} × u_max",

@@ -329,7 +329,9 @@ fn params_are_validated_where_the_overrides_are_applied() {
     }
     sc.controller.u_min = None;
     sc.controller.period = Some(0.0);
-    let e = taut_runtime::sim::run(&sc).err().expect("period 0 refused");
+    let Err(e) = taut_runtime::sim::run(&sc) else {
+        panic!("period 0 ran");
+    };
     assert!(e.to_string().contains("period = 0"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }

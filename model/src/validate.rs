@@ -250,7 +250,7 @@ fn check_ranges(robot: &Robot) -> Result<(), Problem> {
     scalar("drive.force_kp", d.force_kp)?;
     scalar("drive.force_ki", d.force_ki)?;
     let cable_speed = d.max_motor_speed / d.gear_ratio * d.effective_radius();
-    if !(cable_speed <= MAX_CABLE_SPEED) {
+    if cable_speed.is_nan() || cable_speed > MAX_CABLE_SPEED {
         return Err(problem(
             "drive.max_motor_speed_rpm",
             format!(

@@ -471,7 +471,7 @@ impl Scenario {
                 ),
             ));
         }
-        if !(limits.u_max <= taut_core::control::FORCE_MAX) {
+        if limits.u_max.is_nan() || limits.u_max > taut_core::control::FORCE_MAX {
             return Err(error(
                 "limits.u_max",
                 format!(
@@ -577,7 +577,11 @@ impl Scenario {
             ("plant.anchor_offsets", &plant.anchor_offsets),
             ("plant.attachment_offsets", &plant.attachment_offsets),
         ] {
-            if let Some(v) = offsets.iter().flatten().find(|v| !(v.abs() <= 1.0)) {
+            if let Some(v) = offsets
+                .iter()
+                .flatten()
+                .find(|v| v.abs().is_nan() || v.abs() > 1.0)
+            {
                 return Err(error(
                     name,
                     format!("must be finite and at most 1 m in magnitude, got {v}"),
@@ -663,7 +667,7 @@ impl Scenario {
         let rows = self.duration / period;
         let (n, m) = (self.robot.n() as f64, self.robot.m() as f64);
         let bytes = 2.0 * rows * (LOG_BYTES_PER_VALUE * (6.0 * n + 4.0 * m + 1.0) + 1.0);
-        if !(bytes <= MAX_LOG_BYTES) {
+        if bytes.is_nan() || bytes > MAX_LOG_BYTES {
             return Err(error(
                 "duration",
                 format!(
@@ -677,7 +681,7 @@ impl Scenario {
             ));
         }
         let steps = self.duration / self.plant.step.min(period);
-        if !(steps <= MAX_PLANT_STEPS) {
+        if steps.is_nan() || steps > MAX_PLANT_STEPS {
             return Err(error(
                 "plant.step",
                 format!(
@@ -689,7 +693,7 @@ impl Scenario {
         }
         let samples = crate::trajectory::check_sample_estimate(&self.trajectory, self.check_step);
         let limit = crate::trajectory::check_sample_limit(&self.robot);
-        if !(samples <= limit as f64) {
+        if samples.is_nan() || samples > limit as f64 {
             return Err(error(
                 "check.step",
                 format!(
@@ -1253,7 +1257,7 @@ impl DisturbanceFile {
         let mut full = [0.0; 6];
         for (k, v) in force.entries().iter().enumerate() {
             if let Some(v) = v {
-                if !(v.abs() <= MAX_DISTURBANCE_FORCE) {
+                if v.abs().is_nan() || v.abs() > MAX_DISTURBANCE_FORCE {
                     return Err(error(
                         &format!("{field}.force.{}", POSE_NAMES[k]),
                         format!(

@@ -659,7 +659,8 @@ pub fn rectangle(spec: &RectangleSpec) -> Result<Trajectory, TrajectoryError> {
     }
     // The lap time bounds the whole before anything is built.
     let lap = 2.0 * (spec.width + spec.height) / spec.speed + 4.0 * spec.dwell;
-    if !(f64::from(spec.laps) * lap + spec.wait + spec.approach <= MAX_TRAJECTORY_TIME) {
+    let total = f64::from(spec.laps) * lap + spec.wait + spec.approach;
+    if total.is_nan() || total > MAX_TRAJECTORY_TIME {
         return Err(TrajectoryError::Parameter {
             field: "laps",
             message: format!(
@@ -777,7 +778,7 @@ pub fn waypoints(
                 });
             }
         }
-        if !(t <= MAX_TRAJECTORY_TIME) {
+        if t.is_nan() || t > MAX_TRAJECTORY_TIME {
             return Err(TrajectoryError::Waypoint {
                 row: row + 1,
                 message: format!(
@@ -785,7 +786,10 @@ pub fn waypoints(
                 ),
             });
         }
-        if let Some(k) = p.iter().position(|v| !(v.abs() <= MAX_SHAPE_SIZE)) {
+        if let Some(k) = p
+            .iter()
+            .position(|v| v.abs().is_nan() || v.abs() > MAX_SHAPE_SIZE)
+        {
             return Err(TrajectoryError::Waypoint {
                 row: row + 1,
                 message: format!(
