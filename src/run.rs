@@ -88,8 +88,12 @@ enum Target {
 }
 
 fn is_scenario_file(path: &Path) -> Result<bool, RunCliError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| RunCliError::Load(format!("{}: cannot read: {e}", path.display())))?;
+    let text = taut_model::description::read_limited(
+        path,
+        taut_runtime::scenario::MAX_SCENARIO_BYTES,
+        "robot or scenario file",
+    )
+    .map_err(|e| RunCliError::Load(format!("{}:1:1: {e}", path.display())))?;
     let table: toml::Table = text
         .parse()
         .map_err(|e| RunCliError::Load(format!("{}: invalid TOML: {e}", path.display())))?;
@@ -119,7 +123,12 @@ fn target(arg: &str) -> Result<Target, RunCliError> {
 
 /// The robot description a scenario file names (relative to the scenario).
 fn scenario_robot_path(scenario: &Path) -> Option<PathBuf> {
-    let text = std::fs::read_to_string(scenario).ok()?;
+    let text = taut_model::description::read_limited(
+        scenario,
+        taut_runtime::scenario::MAX_SCENARIO_BYTES,
+        "scenario",
+    )
+    .ok()?;
     let table: toml::Table = text.parse().ok()?;
     let robot = table.get("robot")?.as_str()?;
     Some(scenario.parent().unwrap_or(Path::new(".")).join(robot))

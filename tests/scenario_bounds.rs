@@ -335,3 +335,34 @@ fn params_are_validated_where_the_overrides_are_applied() {
     assert!(e.to_string().contains("period = 0"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Every generated robot's parameters, in both modes, pass `Params::validate`: the check
+/// the runtime applies after a scenario's overrides never refuses a description's own
+/// defaults.
+#[test]
+fn every_generated_robots_default_parameters_are_valid() {
+    use taut_core::control::{CableController, ControllerVisitor, Mode};
+    struct Check;
+    impl ControllerVisitor for Check {
+        type Output = Result<(), String>;
+        fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
+            self,
+            controller: C,
+            _model: &'static dyn taut_core::model::RobotModel,
+        ) -> Self::Output {
+            for p in [
+                *controller.params(),
+                controller.params_for(Mode::Robust),
+                controller.params_for(Mode::Paper),
+            ] {
+                p.validate().map_err(|e| e.to_string())?;
+            }
+            Ok(())
+        }
+    }
+    assert!(!taut_generated::ROBOTS.is_empty());
+    for name in taut_generated::ROBOTS {
+        let checked = taut_generated::visit_controller(name, Check).expect("registered");
+        assert_eq!(checked, Ok(()), "{name}");
+    }
+}
