@@ -143,21 +143,23 @@ fn scenario_text(v: &[String; 8]) -> String {
     )
 }
 
+/// A plausible value in `range` seven times out of eight, a hostile [`number`] else.
+fn field(range: std::ops::Range<f64>) -> impl Strategy<Value = String> {
+    prop_oneof![7 => range.prop_map(|x| format!("{x}")), 1 => number()]
+}
+
 proptest! {
     #![proptest_config(config(64))]
 
     #[test]
     fn any_scenario_is_refused_located_or_bounded_in_memory_and_time(
-        v in proptest::array::uniform8(prop_oneof![
-            number(),
-            Just("1e-4".to_string()),
-            Just("0.01".to_string()),
-            Just("20.0".to_string()),
-            Just("0.03".to_string()),
-            Just("10.0".to_string()),
-        ])
+        v in (
+            (field(0.1..5.0), field(0.0..30.0), field(0.001..0.05), field(2.0..20.0)),
+            (field(0.5..3.0), field(1e-5..1e-4), field(0.005..0.1), field(0.0..0.01)),
+        )
     ) {
-        let text = scenario_text(&v);
+        let ((a, b, c, d), (e, f, g, h)) = v;
+        let text = scenario_text(&[a, b, c, d, e, f, g, h]);
         match Scenario::from_str(&text, Path::new("s.toml")) {
             Ok(s) => {
                 use taut_runtime::scenario::{MAX_DURATION, MAX_PLANT_STEPS};
