@@ -348,7 +348,6 @@ fn every_generated_robots_default_parameters_are_valid() {
         fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
             self,
             controller: C,
-            _model: &'static dyn taut_core::model::RobotModel,
         ) -> Self::Output {
             for p in [
                 *controller.params(),

@@ -58,6 +58,7 @@ pub const RANGES: &[(&str, f64, f64, &str)] = &[
         std::f64::consts::PI,
         "rad",
     ),
+    ("workspace.floor", -100.0, 100.0, "m"),
     ("cable[i].anchor", -100.0, 100.0, "m"),
     ("cable[i].attachment", -100.0, 100.0, "m"),
     ("cable_properties.axial_stiffness", 1.0, 1e10, "N"),
@@ -221,6 +222,7 @@ fn check_ranges(robot: &Robot) -> Result<(), Problem> {
     }
     vector("home.position", &robot.home[..3], "home.position")?;
     vector("home.orientation", &robot.home[3..], "home.orientation")?;
+    scalar("workspace.floor", robot.floor)?;
     for (i, c) in robot.cables.iter().enumerate() {
         vector(&format!("cable[{i}].anchor"), &c.anchor, "cable[i].anchor")?;
         vector(

@@ -272,20 +272,16 @@ impl ControllerOverrides {
 
     /// Sets `controller`'s parameters: those of [`Self::mode`] (when given), then every
     /// other override, then checks the result with
-    /// [`Params::validate`](taut_core::control::Params::validate): an error (and the
-    /// controller's parameters as they were) instead of a silently broken controller.
-    /// Vectors of the wrong length (checked when the scenario is loaded) are ignored.
+    /// [`Params::validate`](taut_core::control::Params::validate). On an error the
+    /// parameters stay as set, for the caller to report (the simulator's and the dry
+    /// run's dispatch refuses to run them). Vectors of the wrong length (checked when the
+    /// scenario is loaded) are ignored.
     pub fn apply<const N: usize, const M: usize, C: CableController<N, M>>(
         &self,
         controller: &mut C,
     ) -> Result<(), ParamsError> {
-        let before = *controller.params();
         self.set(controller);
-        let checked = controller.params().validate();
-        if checked.is_err() {
-            *controller.params_mut() = before;
-        }
-        checked
+        controller.params().validate()
     }
 
     fn set<const N: usize, const M: usize, C: CableController<N, M>>(&self, controller: &mut C) {
