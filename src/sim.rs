@@ -222,8 +222,8 @@ fn paper_case(scenario: &str) -> Option<(String, usize)> {
 /// robust mode).
 type RunOutcome = Option<Result<(SimResult, Mode, f64, Option<String>), SimCliError>>;
 
-/// How far (m) the true body may leave the anchors' bounding box before the run counts
-/// as diverged: no cable robot's body gets there while it is controlled.
+/// How far (m) the true body may leave the workspace box before the run counts as
+/// diverged: no cable robot's body gets there while it is controlled.
 pub const DIVERGENCE_MARGIN_M: f64 = 0.5;
 
 /// A true cable tension above this many times u_max counts as diverged: the cable (or
@@ -231,9 +231,9 @@ pub const DIVERGENCE_MARGIN_M: f64 = 0.5;
 pub const DIVERGENCE_TENSION_FACTOR: f64 = 10.0;
 
 /// Whether the run diverged, and where: the true pose left the workspace box (the
-/// anchors' bounding box down to the floor, `Robot::workspace_box`) by more than [`DIVERGENCE_MARGIN_M`], or a true tension passed
-/// [`DIVERGENCE_TENSION_FACTOR`] × u_max, or a value stopped being finite. `None` when
-/// its numbers are results.
+/// anchors' bounding box down to the floor, `Robot::workspace_box`) by more than
+/// [`DIVERGENCE_MARGIN_M`], or a true tension passed [`DIVERGENCE_TENSION_FACTOR`] ×
+/// u_max, or a value stopped being finite. `None` when its numbers are results.
 pub fn divergence(robot: &taut_model::Robot, result: &SimResult) -> Option<String> {
     let log = &result.log;
     let (mut lo, mut hi) = robot.workspace_box();
