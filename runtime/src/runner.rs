@@ -1216,6 +1216,10 @@ fn ethercat_checked(
     bring_up: &BringUpOptions,
 ) -> Result<RunResult, RunError> {
     let overrides = scenario.controller_overrides();
+    // The overridden parameters validated first, as in simulation.
+    crate::controllers::dispatch_compiled(&scenario.robot, &overrides, crate::sim::ValidateParams)
+        .map_err(SimError::from)?
+        .map_err(|source| SimError::Params { source })?;
     crate::controllers::dispatch_compiled(
         &scenario.robot,
         &overrides,

@@ -356,7 +356,7 @@ pub(crate) fn dispatch<V: ControllerVisitor>(
 }
 
 /// A visitor that only checks the controller's parameters (after [`WithOverrides`]).
-struct ValidateParams;
+pub(crate) struct ValidateParams;
 
 impl ControllerVisitor for ValidateParams {
     type Output = Result<(), taut_core::control::ParamsError>;
