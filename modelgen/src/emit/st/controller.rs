@@ -1,0 +1,667 @@
+//! The composed blocks: `FB_ForwardKinematics`, `FB_Controller` and the helper functions.
+
+use super::*;
+
+/// `FB_ForwardKinematics`: `FB_FkStep` iterated, as the Rust `forward_kinematics`.
+pub(super) fn forward_kinematics(code: &RobotCode, version: &str) -> Result<Pou, StError> {
+    let step = code
+        .functions
+        .iter()
+        .find(|f| f.name == "fk_step")
+        .ok_or_else(|| {
+            error(
+                "fk_step",
+                "is required for FB_ForwardKinematics but missing",
+            )
+        })?;
+    let shapes: Vec<Shape> = step.args.iter().map(|p| p.shape).collect();
+    let results: Vec<Shape> = step.results.iter().map(|p| p.shape).collect();
+    if shapes != [Shape::Vector(code.n), Shape::Vector(code.m)]
+        || results != [Shape::Vector(code.n)]
+    {
+        return Err(error(
+            "fk_step",
+            "must map (q: [n], lengths: [m]) to q_next: [n]",
+        ));
+    }
+    let (q, lengths, next) = (
+        param_name(&step.args[0]),
+        param_name(&step.args[1]),
+        param_name(&step.results[0]),
+    );
+    let fb = fb_name(&step.name);
+    let mut comment =
+        vec!["FB_ForwardKinematics: forward kinematics from measured cable lengths.".to_string()];
+    comment.extend(provenance(code, version));
+    comment.push(String::new());
+    comment.push(format!(
+        "The pose whose cable lengths are aLengths, by GVL_Robot.nFkIterations ({}) damped \
+         Gauss-Newton steps ({fb}) warm-started from aInitial, normally the pose of the \
+         previous cycle; the fixed count keeps the cost the same every cycle.",
+        crate::emit::rust::FK_ITERATIONS
+    ));
+    comment.push(format!(
+        "Operations: {} x {fb} ({}).",
+        crate::emit::rust::FK_ITERATIONS,
+        crate::emit::rust::ops(step)
+    ));
+    let pou = Pou {
+        name: "FB_ForwardKinematics".into(),
+        kind: Kind::FunctionBlock,
+        extends: None,
+        comment,
+        inputs: vec![
+            Var::new(
+                "aLengths",
+                Ty::Array(vec![code.m]),
+                "measured cable lengths (m)",
+            ),
+            Var::new(
+                "aInitial",
+                Ty::Array(vec![code.n]),
+                "the pose to start from (m, rad)",
+            ),
+        ],
+        outputs: vec![Var::new(
+            "aQ",
+            Ty::Array(vec![code.n]),
+            "the pose after the last step (m, rad)",
+        )],
+        locals: vec![
+            Var::new(
+                "fbStep",
+                Ty::Derived(fb.clone()),
+                "one damped Gauss-Newton step",
+            ),
+            Var::new("nStep", Ty::Int, "loop counter"),
+        ],
+        temps: Vec::new(),
+        body: vec![
+            "aQ := aInitial;".into(),
+            format!("FOR nStep := 1 TO {GVL}.nFkIterations DO"),
+            format!("    fbStep({q} := aQ, {lengths} := aLengths);"),
+            format!("    aQ := fbStep.{next};"),
+            "END_FOR".into(),
+        ],
+        methods: Vec::new(),
+    };
+    pou.check()?;
+    Ok(pou)
+}
+
+/// The largest finite LREAL: `ABS(x) <= FINITE_MAX` is false for NaN and ±∞.
+pub(super) const FINITE_MAX: &str = "1.7976931348623157E308";
+
+/// `FB_Controller`: the Rust `Controller` of a robot of redundancy 1 (closed-form
+/// redistribution), step for step — `None` for other robots (their redistribution is the
+/// Rust active-set solver of taut-core, which has no ST version) and for robots without
+/// control laws.
+pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
+    let Some(defaults) = &code.controller else {
+        return Ok(None);
+    };
+    let find = |name: &str| code.functions.iter().find(|f| f.name == name);
+    let (
+        Some(integral),
+        Some(terminal),
+        Some(compliant),
+        Some(redistribute),
+        Some(rates),
+        Some(drive),
+        Some(velocity),
+    ) = (
+        find("law_integral"),
+        find("law_terminal"),
+        find("law_compliant"),
+        find("redistribute"),
+        find("cable_rates"),
+        find("drive"),
+        find("velocity"),
+    )
+    else {
+        return Ok(None);
+    };
+    if code.m != code.n + 1 {
+        return Ok(None);
+    }
+    let (n, m) = (code.n, code.m);
+    let vec_n = || Ty::Array(vec![n]);
+    let vec_m = || Ty::Array(vec![m]);
+    let gvl = |name: &str| Some(vec![format!("{GVL}.{name}")]);
+    let mut inputs = vec![
+        Var::new(
+            "aLengths",
+            vec_m(),
+            "measured cable lengths (m), from the encoders",
+        ),
+        Var::new("aCableRates", vec_m(), "measured cable rates (m/s)"),
+        Var::new(
+            "aMeasuredForces",
+            vec_m(),
+            "measured cable forces (N), from the load cells",
+        ),
+        Var::new("aX", vec_n(), "reference pose (m, rad)"),
+        Var::new("aXd", vec_n(), "its first derivative"),
+        Var::new("aXdd", vec_n(), "its second derivative"),
+        Var::new("aXddd", vec_n(), "its third derivative"),
+        Var {
+            name: "nLaw".into(),
+            ty: Ty::Int,
+            init: gvl("nLaw"),
+            doc: "0 law B (integral), 1 law A (terminal), 2 law C (compliant)".into(),
+        },
+    ];
+    // The runtime parameters (the Rust `Params`), defaults from the GVL; inputs keep their
+    // values between calls, so a PLC program tunes them online.
+    let mut params: Vec<(String, String)> = Vec::new();
+    for (name, doc) in [
+        ("period", "control period T (s)"),
+        ("u_min", "lower cable-force limit (N)"),
+        ("u_max", "upper cable-force limit (N)"),
+    ] {
+        params.push((name.into(), doc.into()));
+    }
+    for (name, _, doc) in &defaults.vectors {
+        params.push((name.clone(), doc.clone()));
+    }
+    for (name, _, doc) in &defaults.scalars {
+        params.push((name.clone(), doc.clone()));
+    }
+    for (name, doc) in &params {
+        let vector = defaults.vectors.iter().any(|(v, _, _)| v == name);
+        let st = format!("{}{}", if vector { "a" } else { "f" }, camel(name));
+        inputs.push(Var {
+            init: gvl(&st),
+            ty: if vector { vec_n() } else { Ty::LReal },
+            doc: doc.clone(),
+            name: st,
+        });
+    }
+    let outputs = vec![
+        Var::new(
+            "aCableSpeed",
+            vec_m(),
+            "cable speed commands (m/s, positive pays out); zero on a fault",
+        ),
+        Var::new(
+            "aForces",
+            vec_m(),
+            "the force set-points (N); the measured forces on a fault",
+        ),
+        Var::new(
+            "aWrench",
+            vec_n(),
+            "the law's wrench (N, N m); zero on a fault",
+        ),
+        Var::new("aPose", vec_n(), "the estimated pose (m, rad)"),
+        Var::new("aRate", vec_n(), "the estimated rates; zero on a fault"),
+        Var::new(
+            "aDisturbance",
+            vec_n(),
+            "the observer's disturbance estimate; zero on a fault",
+        ),
+        Var::new(
+            "nStatus",
+            Ty::Int,
+            "0 ok, 1 infeasible, 2 degenerate, 3 input fault, 4 output fault (taut_core::control::Status)",
+        ),
+    ];
+    let fb = |name: &str| Ty::Derived(fb_name(name));
+    let locals = vec![
+        Var::new(
+            "aEstimate",
+            vec_n(),
+            "the pose estimate: the forward-kinematics warm start",
+        ),
+        Var::new("aZ1", vec_n(), "observer state z1"),
+        Var::new("aZ2", vec_n(), "observer state z2"),
+        Var::new("aUbar", vec_n(), "law B's integral state"),
+        Var::new("aDelta", vec_n(), "law C's compliance offset"),
+        Var::new("aDeltaRate", vec_n(), "law C's compliance offset rate"),
+        Var::new("aForcesPrev", vec_m(), "the last cycle's force set-points"),
+        Var::new("aPi", vec_m(), "the force PI's integrals"),
+        Var::new("bFirst", Ty::Bool, "no step since the last reset"),
+        Var::new(
+            "bInitialised",
+            Ty::Bool,
+            "Reset has run (at the first call, at the home pose)",
+        ),
+        Var::new(
+            "fbForwardKinematics",
+            Ty::Derived("FB_ForwardKinematics".into()),
+            "",
+        ),
+        Var::new("fbVelocity", fb("velocity"), ""),
+        Var::new("fbLawIntegral", fb("law_integral"), ""),
+        Var::new("fbLawTerminal", fb("law_terminal"), ""),
+        Var::new("fbLawCompliant", fb("law_compliant"), ""),
+        Var::new("fbRedistribute", fb("redistribute"), ""),
+        Var::new("fbCableRates", fb("cable_rates"), ""),
+        Var::new("fbDrive", fb("drive"), ""),
+        Var::new("fbJacobian", fb("jacobian"), ""),
+        Var::new("fbGravity", fb("gravity"), ""),
+    ];
+    let temps = vec![
+        Var::new("aQ", vec_n(), ""),
+        Var::new("aQd", vec_n(), ""),
+        Var::new("aW", vec_n(), ""),
+        Var::new("aUbarNew", vec_n(), ""),
+        Var::new("aDeltaNew", vec_n(), ""),
+        Var::new("aDeltaRateNew", vec_n(), ""),
+        Var::new("aXc", vec_n(), ""),
+        Var::new("aXcRate", vec_n(), ""),
+        Var::new("aZ1New", vec_n(), ""),
+        Var::new("aZ2New", vec_n(), ""),
+        Var::new("aD", vec_n(), ""),
+        Var::new("aJ", Ty::Array(vec![m, n]), ""),
+        Var::new("aU", vec_m(), ""),
+        Var::new("fInit", Ty::LReal, ""),
+        Var::new("nCode", Ty::Int, ""),
+        Var::new("nI", Ty::Int, ""),
+        Var::new("bFinite", Ty::Bool, ""),
+    ];
+
+    // A law's arguments by their Rust names.
+    let law_arg = |f: &Function, p: &Param| -> Result<String, StError> {
+        Ok(match p.name.as_str() {
+            "q" => "aQ".into(),
+            "qd" => "aQd".into(),
+            "xd" => "aX".into(),
+            "xd_d" => "aXd".into(),
+            "xd_dd" => "aXdd".into(),
+            "xd_ddd" => "aXddd".into(),
+            "z1" => "aZ1".into(),
+            "z2" => "aZ2".into(),
+            "u_prev" => "aForcesPrev".into(),
+            "u_meas" => "aMeasuredForces".into(),
+            "ubar" => "aUbar".into(),
+            "delta" => "aDelta".into(),
+            "delta_d" => "aDeltaRate".into(),
+            "init" => "fInit".into(),
+            other if params.iter().any(|(n, _)| n == other) => param_name(p),
+            other => {
+                return Err(error(
+                    &f.name,
+                    format!("FB_Controller has no value for `{other}`"),
+                ));
+            }
+        })
+    };
+    let call = |f: &Function, instance: &str, value: &dyn Fn(&Param) -> Result<String, StError>| {
+        let args = f
+            .args
+            .iter()
+            .map(|p| Ok(format!("{} := {}", param_name(p), value(p)?)))
+            .collect::<Result<Vec<_>, StError>>()?;
+        Ok::<String, StError>(format!("{instance}({});", args.join(", ")))
+    };
+    let out = |f: &Function, k: usize, shape: Shape| -> Result<String, StError> {
+        match f.results.get(k) {
+            Some(p) if p.shape == shape => Ok(param_name(p)),
+            _ => Err(error(
+                &f.name,
+                format!("result {k} is not what FB_Controller expects"),
+            )),
+        }
+    };
+    let finite = |arrays: &[&str], k: usize| -> Vec<String> {
+        let mut lines = vec![format!("FOR nI := 1 TO {k} DO")];
+        for a in arrays {
+            lines.push(format!(
+                "    bFinite := bFinite AND ABS({a}[nI]) <= {FINITE_MAX};"
+            ));
+        }
+        lines.push("END_FOR".into());
+        lines
+    };
+    let sv = Shape::Vector(n);
+    let mut body = vec![
+        "IF NOT bInitialised THEN".to_string(),
+        format!("    Reset(aStart := {GVL}.aHome);"),
+        "END_IF".into(),
+        "(* Inputs: NaN or infinite gives an input fault and a hold, the state kept. *)".into(),
+        "bFinite := TRUE;".into(),
+    ];
+    body.extend(finite(&["aLengths", "aCableRates", "aMeasuredForces"], m));
+    body.extend(finite(&["aX", "aXd", "aXdd", "aXddd"], n));
+    body.extend([
+        "IF NOT bFinite THEN".to_string(),
+        "    Hold(nFault := 3);".into(),
+        "    RETURN;".into(),
+        "END_IF".into(),
+        "(* Forward kinematics from the measured lengths, warm-started; velocity estimate. *)"
+            .into(),
+        "fbForwardKinematics(aLengths := aLengths, aInitial := aEstimate);".into(),
+        "aQ := fbForwardKinematics.aQ;".into(),
+        format!(
+            "fbVelocity({} := aQ, {} := aCableRates);",
+            param_name(&velocity.args[0]),
+            param_name(&velocity.args[1])
+        ),
+        format!("aQd := fbVelocity.{};", out(velocity, 0, sv)?),
+        "IF bFirst THEN".into(),
+        "    fInit := 1.0;".into(),
+        "ELSE".into(),
+        "    fInit := 0.0;".into(),
+        "END_IF".into(),
+        "(* The observer (eq. 14) and the tracking law: C (the robust mode), A (eqs. 17-18) \
+         or B (eqs. 23-33). *)"
+            .into(),
+        "IF nLaw = 2 THEN".into(),
+        format!(
+            "    {}",
+            call(compliant, "fbLawCompliant", &|p| law_arg(compliant, p))?
+        ),
+        format!("    aW := fbLawCompliant.{};", out(compliant, 0, sv)?),
+        "    aUbarNew := aUbar;".into(),
+        format!(
+            "    aDeltaNew := fbLawCompliant.{};",
+            out(compliant, 1, sv)?
+        ),
+        format!(
+            "    aDeltaRateNew := fbLawCompliant.{};",
+            out(compliant, 2, sv)?
+        ),
+        format!(
+            "    aJ := fbLawCompliant.{};",
+            out(compliant, 3, Shape::Matrix(m, n))?
+        ),
+        format!("    aZ1New := fbLawCompliant.{};", out(compliant, 4, sv)?),
+        format!("    aZ2New := fbLawCompliant.{};", out(compliant, 5, sv)?),
+        format!("    aD := fbLawCompliant.{};", out(compliant, 6, sv)?),
+        "ELSIF nLaw = 1 THEN".into(),
+        format!(
+            "    {}",
+            call(terminal, "fbLawTerminal", &|p| law_arg(terminal, p))?
+        ),
+        format!("    aW := fbLawTerminal.{};", out(terminal, 0, sv)?),
+        "    aUbarNew := aUbar;".into(),
+        "    aDeltaNew := aDelta;".into(),
+        "    aDeltaRateNew := aDeltaRate;".into(),
+        format!(
+            "    aJ := fbLawTerminal.{};",
+            out(terminal, 2, Shape::Matrix(m, n))?
+        ),
+        format!("    aZ1New := fbLawTerminal.{};", out(terminal, 3, sv)?),
+        format!("    aZ2New := fbLawTerminal.{};", out(terminal, 4, sv)?),
+        format!("    aD := fbLawTerminal.{};", out(terminal, 5, sv)?),
+        "ELSE".into(),
+        format!(
+            "    {}",
+            call(integral, "fbLawIntegral", &|p| law_arg(integral, p))?
+        ),
+        format!("    aW := fbLawIntegral.{};", out(integral, 0, sv)?),
+        format!("    aUbarNew := fbLawIntegral.{};", out(integral, 1, sv)?),
+        format!(
+            "    aJ := fbLawIntegral.{};",
+            out(integral, 3, Shape::Matrix(m, n))?
+        ),
+        format!("    aZ1New := fbLawIntegral.{};", out(integral, 4, sv)?),
+        format!("    aZ2New := fbLawIntegral.{};", out(integral, 5, sv)?),
+        format!("    aD := fbLawIntegral.{};", out(integral, 6, sv)?),
+        "    aDeltaNew := aDelta;".into(),
+        "    aDeltaRateNew := aDeltaRate;".into(),
+        "END_IF".into(),
+        "(* Force redistribution (eqs. 34-36), closed form for redundancy 1. *)".into(),
+        format!(
+            "fbRedistribute({} := aJ, {} := aW, {} := fUMin, {} := fUMax);",
+            param_name(&redistribute.args[0]),
+            param_name(&redistribute.args[1]),
+            param_name(&redistribute.args[2]),
+            param_name(&redistribute.args[3])
+        ),
+        format!(
+            "aU := fbRedistribute.{};",
+            out(redistribute, 0, Shape::Vector(m))?
+        ),
+    ]);
+    let status = format!("fbRedistribute.{}", out(redistribute, 1, Shape::Scalar)?);
+    body.extend([
+        format!("IF {status} < 0.5 THEN"),
+        "    nCode := 0;".into(),
+        format!("ELSIF {status} < 1.5 THEN"),
+        "    nCode := 1;".into(),
+        "ELSE".into(),
+        "    nCode := 2;".into(),
+        "END_IF".into(),
+        "(* The drive layer: cable speed from the reference's cable rates and the force PI. *)"
+            .into(),
+        "(* The reference the law tracks: law C's compliant reference aX + aDelta, else aX. *)"
+            .into(),
+        format!("FOR nI := 1 TO {n} DO"),
+        "    IF nLaw = 2 THEN".into(),
+        "        aXc[nI] := aX[nI] + aDeltaNew[nI];".into(),
+        "        aXcRate[nI] := aXd[nI] + aDeltaRateNew[nI];".into(),
+        "    ELSE".into(),
+        "        aXc[nI] := aX[nI];".into(),
+        "        aXcRate[nI] := aXd[nI];".into(),
+        "    END_IF".into(),
+        "END_FOR".into(),
+        format!(
+            "fbCableRates({} := aXc, {} := aXcRate);",
+            param_name(&rates.args[0]),
+            param_name(&rates.args[1])
+        ),
+    ]);
+    let drive_value = |p: &Param| -> Result<String, StError> {
+        Ok(match p.name.as_str() {
+            "u_s" => "aU".into(),
+            "u_meas" => "aMeasuredForces".into(),
+            "ld_d" => format!("fbCableRates.{}", out(rates, 0, Shape::Vector(m))?),
+            "pi" => "aPi".into(),
+            other if params.iter().any(|(n, _)| n == other) => param_name(p),
+            other => {
+                return Err(error(
+                    &drive.name,
+                    format!("FB_Controller has no value for `{other}`"),
+                ));
+            }
+        })
+    };
+    body.push(call(drive, "fbDrive", &drive_value)?);
+    let speed = format!("fbDrive.{}", out(drive, 0, Shape::Vector(m))?);
+    let pi_next = format!("fbDrive.{}", out(drive, 1, Shape::Vector(m))?);
+    body.push("(* Every computed value finite, or an output fault and a hold. *)".into());
+    body.push("bFinite := TRUE;".into());
+    body.extend(finite(
+        &[
+            "aQ",
+            "aQd",
+            "aW",
+            "aUbarNew",
+            "aDeltaNew",
+            "aDeltaRateNew",
+            "aZ1New",
+            "aZ2New",
+        ],
+        n,
+    ));
+    body.extend(finite(&["aU", &speed, &pi_next], m));
+    body.extend([
+        "IF NOT bFinite THEN".to_string(),
+        "    Hold(nFault := 4);".into(),
+        "    RETURN;".into(),
+        "END_IF".into(),
+        "aEstimate := aQ;".into(),
+        "aZ1 := aZ1New;".into(),
+        "aZ2 := aZ2New;".into(),
+        "aUbar := aUbarNew;".into(),
+        "aDelta := aDeltaNew;".into(),
+        "aDeltaRate := aDeltaRateNew;".into(),
+        "aForcesPrev := aU;".into(),
+        format!("aPi := {pi_next};"),
+        "bFirst := FALSE;".into(),
+        format!("aCableSpeed := {speed};"),
+        "aForces := aU;".into(),
+        "aWrench := aW;".into(),
+        "aPose := aQ;".into(),
+        "aRate := aQd;".into(),
+        "aDisturbance := aD;".into(),
+        "nStatus := nCode;".into(),
+    ]);
+    let jac = find("jacobian").ok_or_else(|| error("jacobian", "needed by FB_Controller"))?;
+    let grav = find("gravity").ok_or_else(|| error("gravity", "needed by FB_Controller"))?;
+    let mut reset = Method {
+        name: "Reset".into(),
+        comment: vec![
+            "Reset: restarts at aStart (the body at rest there): clears the observer, the law and \
+             the PI, and sets the last cycle's forces to the static ones at aStart (the \
+             redistribution of the gravity wrench), as the Rust Controller::reset."
+                .into(),
+        ],
+        inputs: vec![Var::new(
+            "aStart",
+            vec_n(),
+            "the pose to restart at (m, rad)",
+        )],
+        locals: Vec::new(),
+        temps: vec![Var::new("nK", Ty::Int, "")],
+        body: Vec::new(),
+    };
+    reset.body = vec![
+        "aEstimate := aStart;".into(),
+        format!("FOR nK := 1 TO {n} DO"),
+        "    aZ1[nK] := 0.0;".into(),
+        "    aZ2[nK] := 0.0;".into(),
+        "    aUbar[nK] := 0.0;".into(),
+        "    aDelta[nK] := 0.0;".into(),
+        "    aDeltaRate[nK] := 0.0;".into(),
+        "END_FOR".into(),
+        format!("FOR nK := 1 TO {m} DO"),
+        "    aPi[nK] := 0.0;".into(),
+        "END_FOR".into(),
+        "bFirst := TRUE;".into(),
+        "bInitialised := TRUE;".into(),
+        format!("fbJacobian({} := aStart);", param_name(&jac.args[0])),
+        format!("fbGravity({} := aStart);", param_name(&grav.args[0])),
+        format!(
+            "fbRedistribute({} := fbJacobian.{}, {} := fbGravity.{}, {} := fUMin, {} := fUMax);",
+            param_name(&redistribute.args[0]),
+            out(jac, 0, Shape::Matrix(m, n))?,
+            param_name(&redistribute.args[1]),
+            out(grav, 0, Shape::Vector(n))?,
+            param_name(&redistribute.args[2]),
+            param_name(&redistribute.args[3])
+        ),
+        format!(
+            "aForcesPrev := fbRedistribute.{};",
+            out(redistribute, 0, Shape::Vector(m))?
+        ),
+    ];
+    let hold = Method {
+        name: "Hold".into(),
+        comment: vec![
+            "Hold: the output of a fault: zero cable speed, wrench, rates and disturbance, the \
+             measured forces, the pose estimate of the last good cycle; the state is kept."
+                .into(),
+        ],
+        inputs: vec![Var::new("nFault", Ty::Int, "the fault: 3 input, 4 output")],
+        locals: Vec::new(),
+        temps: vec![Var::new("nK", Ty::Int, "")],
+        body: vec![
+            format!("FOR nK := 1 TO {m} DO"),
+            "    aCableSpeed[nK] := 0.0;".into(),
+            "    aForces[nK] := aMeasuredForces[nK];".into(),
+            "END_FOR".into(),
+            format!("FOR nK := 1 TO {n} DO"),
+            "    aWrench[nK] := 0.0;".into(),
+            "    aRate[nK] := 0.0;".into(),
+            "    aDisturbance[nK] := 0.0;".into(),
+            "END_FOR".into(),
+            "aPose := aEstimate;".into(),
+            "nStatus := nFault;".into(),
+        ],
+    };
+    let mut comment = vec!["FB_Controller: the robot's controller, once per fPeriod.".to_string()];
+    comment.extend(provenance(code, version));
+    comment.push(String::new());
+    comment.push(
+        "Forward kinematics, velocity estimate, observer, tracking law (B or A by \
+         nLaw), closed-form force redistribution and the drive layer, step for step \
+         as the Rust Controller::step of this robot: same blocks, same order, same state. \
+         NaN or infinite inputs, or a non-finite computed value, give a fault status and a \
+         hold (zero cable speed), the state kept. The gains, limits and period are inputs \
+         with the description's defaults (GVL_Robot); change them between calls to tune \
+         online. The first call resets at GVL_Robot.aHome (with the limits then in force); \
+         call Reset to restart elsewhere."
+            .into(),
+    );
+    let pou = Pou {
+        name: "FB_Controller".into(),
+        kind: Kind::FunctionBlock,
+        extends: None,
+        comment,
+        inputs,
+        outputs,
+        locals,
+        temps,
+        body,
+        methods: vec![reset, hold],
+    };
+    pou.check()?;
+    Ok(Some(pou))
+}
+
+/// The helper functions `F_Sign`, `F_Min`, `F_Max`.
+pub(super) fn helpers(code: &RobotCode, version: &str) -> Vec<Pou> {
+    let input = |name: &str| Var::new(name, Ty::LReal, "");
+    let helper = |name: &str, what: &str, inputs: Vec<Var>, body: &[&str]| {
+        let mut comment = vec![format!("{name}: {what}")];
+        comment.extend(provenance(code, version));
+        Pou {
+            name: name.into(),
+            kind: Kind::Function,
+            extends: None,
+            comment,
+            inputs,
+            outputs: Vec::new(),
+            locals: Vec::new(),
+            temps: Vec::new(),
+            body: body.iter().map(|s| s.to_string()).collect(),
+            methods: Vec::new(),
+        }
+    };
+    vec![
+        helper(
+            "F_Max",
+            "the larger of fA and fB as Rust's f64::max on x86-64: fB when fA is NaN or \
+             fB > fA, else fA (a NaN operand yields the other one; ties give fA).",
+            vec![input("fA"), input("fB")],
+            &[
+                "IF fA <> fA OR fB > fA THEN",
+                "    F_Max := fB;",
+                "ELSE",
+                "    F_Max := fA;",
+                "END_IF",
+            ],
+        ),
+        helper(
+            "F_Min",
+            "the smaller of fA and fB as Rust's f64::min on x86-64: fB when fA is NaN or \
+             fB < fA, else fA (a NaN operand yields the other one; ties give fA).",
+            vec![input("fA"), input("fB")],
+            &[
+                "IF fA <> fA OR fB < fA THEN",
+                "    F_Min := fB;",
+                "ELSE",
+                "    F_Min := fA;",
+                "END_IF",
+            ],
+        ),
+        helper(
+            "F_Sign",
+            "sign(fX): 1.0 if fX > 0, -1.0 if fX < 0, else 0.0 (also for NaN), as \
+             taut_core::scalar::sign.",
+            vec![input("fX")],
+            &[
+                "IF fX > 0.0 THEN",
+                "    F_Sign := 1.0;",
+                "ELSIF fX < 0.0 THEN",
+                "    F_Sign := -1.0;",
+                "ELSE",
+                "    F_Sign := 0.0;",
+                "END_IF",
+            ],
+        ),
+    ]
+}

@@ -1,0 +1,405 @@
+//! File formats: the GVL, the TwinCAT XML frames (askama templates) and PLCopen TC6 XML.
+
+use super::*;
+
+/// The constants of `GVL_Robot`.
+pub(super) fn gvl_vars(code: &RobotCode) -> Result<Vec<Var>, StError> {
+    let lit = |name: &str, x: f64| {
+        literal(x).ok_or_else(|| error(name, format!("the constant {x} has no ST literal")))
+    };
+    let int = |name: &str, k: usize, doc: &str| Var {
+        name: name.into(),
+        ty: Ty::Int,
+        init: Some(vec![k.to_string()]),
+        doc: doc.into(),
+    };
+    let mut vars = vec![
+        int(
+            "nCoordinates",
+            code.n,
+            &format!("generalized coordinates ({})", code.coordinates.join(", ")),
+        ),
+        int("nCables", code.m, "cables"),
+        int(
+            "nFkIterations",
+            crate::emit::rust::FK_ITERATIONS,
+            "Gauss-Newton steps of FB_ForwardKinematics",
+        ),
+    ];
+    for (name, value, doc) in &code.constants {
+        vars.push(Var {
+            name: format!("f{}", camel(name)),
+            ty: Ty::LReal,
+            init: Some(vec![lit(name, *value)?]),
+            doc: doc.clone(),
+        });
+    }
+    if let Some(d) = &code.controller {
+        let law = if d.robust {
+            2
+        } else if d.integral_law {
+            0
+        } else {
+            1
+        };
+        vars.push(Var {
+            name: "nLaw".into(),
+            ty: Ty::Int,
+            init: Some(vec![law.to_string()]),
+            doc: "the description's default law: 0 law B (integral), 1 law A (terminal), \
+                  2 law C (compliant, the robust mode)"
+                .into(),
+        });
+        let mut vector = |name: &str, values: &[f64], doc: &str| -> Result<(), StError> {
+            vars.push(Var {
+                name: format!("a{}", camel(name)),
+                ty: Ty::Array(vec![values.len()]),
+                init: Some(
+                    values
+                        .iter()
+                        .map(|&v| lit(name, v))
+                        .collect::<Result<_, _>>()?,
+                ),
+                doc: doc.into(),
+            });
+            Ok(())
+        };
+        vector(
+            "home",
+            &d.home,
+            "home pose (m, rad): where the controller starts",
+        )?;
+        for (name, values, doc) in &d.vectors {
+            vector(name, values, doc)?;
+        }
+        for (name, value, doc) in &d.scalars {
+            vars.push(Var {
+                name: format!("f{}", camel(name)),
+                ty: Ty::LReal,
+                init: Some(vec![lit(name, *value)?]),
+                doc: doc.clone(),
+            });
+        }
+    }
+    let mut seen: Vec<String> = Vec::new();
+    for v in &vars {
+        check_identifier(&v.name).map_err(|m| error(GVL, m))?;
+        let upper = v.name.to_ascii_uppercase();
+        if seen.contains(&upper) {
+            return Err(error(GVL, format!("`{}` is declared twice", v.name)));
+        }
+        seen.push(upper);
+    }
+    Ok(vars)
+}
+
+/// The header shared by the GVL and the PLCopen file: provenance and every POU's
+/// operation count.
+pub(super) fn summary(code: &RobotCode, version: &str) -> Vec<String> {
+    let mut lines = vec![format!(
+        "Structured Text (IEC 61131-3, TwinCAT 3) for the robot {}.",
+        code.robot
+    )];
+    lines.extend(provenance(code, version));
+    lines.push(String::new());
+    lines.push("Operations per function block:".into());
+    for f in &code.functions {
+        lines.push(format!(
+            "- {}: {}",
+            fb_name(&f.name),
+            crate::emit::rust::ops(f)
+        ));
+    }
+    lines.push(format!(
+        "- FB_ForwardKinematics: {} x FB_FkStep",
+        crate::emit::rust::FK_ITERATIONS
+    ));
+    lines
+}
+
+#[derive(Template)]
+#[template(path = "st/pou.TcPOU.txt", escape = "none")]
+pub(super) struct PouTemplate {
+    pub(super) name: String,
+    pub(super) id: String,
+    pub(super) declaration: String,
+    pub(super) body: String,
+    pub(super) methods: Vec<MethodText>,
+}
+
+pub(super) struct MethodText {
+    pub(super) name: String,
+    pub(super) id: String,
+    pub(super) declaration: String,
+    pub(super) body: String,
+}
+
+#[derive(Template)]
+#[template(path = "st/gvl.TcGVL.txt", escape = "none")]
+pub(super) struct GvlTemplate {
+    pub(super) name: String,
+    pub(super) id: String,
+    pub(super) declaration: String,
+}
+
+pub(super) fn tc_pou(module: &str, pou: &Pou) -> Result<String, StError> {
+    let t = PouTemplate {
+        name: pou.name.clone(),
+        id: guid(module, &pou.name),
+        declaration: pou.declaration(),
+        body: pou.body_text(),
+        methods: pou
+            .methods
+            .iter()
+            .map(|m| MethodText {
+                name: m.name.clone(),
+                id: guid(module, &format!("{}/{}", pou.name, m.name)),
+                declaration: m.declaration(),
+                body: joined(&m.body),
+            })
+            .collect(),
+    };
+    t.render()
+        .map(|s| s + "\n")
+        .map_err(|e| error(&pou.name, format!("template: {e}")))
+}
+
+pub(super) fn gvl_declaration(code: &RobotCode, version: &str, vars: &[Var]) -> String {
+    let mut out = comment_block(&summary(code, version));
+    out.push("{attribute 'qualified_only'}".into());
+    out.push("VAR_GLOBAL CONSTANT".into());
+    out.extend(vars.iter().map(Var::line));
+    out.push("END_VAR".into());
+    joined(&out)
+}
+
+/// XML text escaping (element content and attribute values).
+pub(super) fn xml(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// A minimal indenting XML writer for the PLCopen file.
+pub(super) struct Xml {
+    pub(super) lines: Vec<String>,
+    pub(super) depth: usize,
+}
+
+impl Xml {
+    pub(super) fn line(&mut self, text: impl AsRef<str>) {
+        self.lines
+            .push(format!("{}{}", "  ".repeat(self.depth), text.as_ref()));
+    }
+
+    pub(super) fn open(&mut self, tag: impl AsRef<str>) {
+        self.line(format!("<{}>", tag.as_ref()));
+        self.depth += 1;
+    }
+
+    pub(super) fn close(&mut self, name: &str) {
+        self.depth -= 1;
+        self.line(format!("</{name}>"));
+    }
+
+    /// `<xhtml>` with `text` verbatim (escaped), as PLCopen holds ST and documentation.
+    pub(super) fn xhtml(&mut self, text: &str) {
+        let pad = "  ".repeat(self.depth);
+        self.lines.push(format!(
+            "{pad}<xhtml xmlns=\"http://www.w3.org/1999/xhtml\">{}</xhtml>",
+            xml(text)
+        ));
+    }
+
+    pub(super) fn ty(&mut self, ty: &Ty) {
+        self.open("type");
+        match ty {
+            Ty::LReal => self.line("<LREAL />"),
+            Ty::Bool => self.line("<BOOL />"),
+            Ty::Int => self.line("<INT />"),
+            Ty::Derived(name) => self.line(format!("<derived name=\"{}\" />", xml(name))),
+            Ty::Array(dims) => {
+                self.open("array");
+                for d in dims {
+                    self.line(format!("<dimension lower=\"1\" upper=\"{d}\" />"));
+                }
+                self.open("baseType");
+                self.line("<LREAL />");
+                self.close("baseType");
+                self.close("array");
+            }
+        }
+        self.close("type");
+    }
+
+    pub(super) fn variable(&mut self, v: &Var) {
+        if v.ty == Ty::LReal && v.init.is_none() && v.doc.is_empty() {
+            // The bulk of a file: the temporaries, one line each.
+            let name = xml(&v.name);
+            self.line(format!(
+                "<variable name=\"{name}\"><type><LREAL /></type></variable>"
+            ));
+            return;
+        }
+        self.open(format!("variable name=\"{}\"", xml(&v.name)));
+        self.ty(&v.ty);
+        if let Some(values) = &v.init {
+            self.open("initialValue");
+            if matches!(v.ty, Ty::Array(_)) && !is_reference(values) {
+                self.open("arrayValue");
+                for value in values {
+                    self.line(format!(
+                        "<value><simpleValue value=\"{}\" /></value>",
+                        xml(value)
+                    ));
+                }
+                self.close("arrayValue");
+            } else {
+                self.line(format!(
+                    "<simpleValue value=\"{}\" />",
+                    xml(&values.join(", "))
+                ));
+            }
+            self.close("initialValue");
+        }
+        if !v.doc.is_empty() {
+            self.open("documentation");
+            self.xhtml(&v.doc);
+            self.close("documentation");
+        }
+        self.close("variable");
+    }
+
+    pub(super) fn vars(&mut self, tag: &str, vars: &[Var]) {
+        if vars.is_empty() {
+            return;
+        }
+        self.open(tag);
+        for v in vars {
+            self.variable(v);
+        }
+        self.close(tag);
+    }
+
+    pub(super) fn body(&mut self, body: &str) {
+        self.open("body");
+        self.open("ST");
+        self.xhtml(body);
+        self.close("ST");
+        self.close("body");
+    }
+}
+
+/// The PLCopen TC6 XML project holding `pous` and the GVL.
+pub(super) fn plcopen(code: &RobotCode, version: &str, pous: &[Pou], gvl: &[Var]) -> String {
+    let mut x = Xml {
+        lines: vec!["<?xml version=\"1.0\" encoding=\"utf-8\"?>".into()],
+        depth: 0,
+    };
+    x.open("project xmlns=\"http://www.plcopen.org/xml/tc6_0200\"");
+    // The schema requires a creation time; a fixed one keeps the file deterministic.
+    x.line(format!(
+        "<fileHeader companyName=\"taut\" productName=\"taut-gen\" productVersion=\"{}\" \
+         creationDateTime=\"2000-01-01T00:00:00\" />",
+        xml(version)
+    ));
+    x.open(format!(
+        "contentHeader name=\"{}\" version=\"{}\"",
+        xml(&code.module),
+        xml(version)
+    ));
+    x.line(format!(
+        "<Comment>{}</Comment>",
+        xml(&summary(code, version).join("\n"))
+    ));
+    x.open("coordinateInfo");
+    for language in ["fbd", "ld", "sfc"] {
+        x.line(format!(
+            "<{language}><scaling x=\"1\" y=\"1\" /></{language}>"
+        ));
+    }
+    x.close("coordinateInfo");
+    x.close("contentHeader");
+    x.open("types");
+    x.line("<dataTypes />");
+    x.open("pous");
+    for pou in pous {
+        let kind = match pou.kind {
+            Kind::Function => "function",
+            Kind::FunctionBlock => "functionBlock",
+        };
+        x.open(format!(
+            "pou name=\"{}\" pouType=\"{kind}\"",
+            xml(&pou.name)
+        ));
+        x.open("interface");
+        if pou.kind == Kind::Function {
+            x.line("<returnType><LREAL /></returnType>");
+        }
+        x.vars("inputVars", &pou.inputs);
+        x.vars("outputVars", &pou.outputs);
+        x.vars("localVars", &pou.locals);
+        x.vars("tempVars", &pou.temps);
+        x.close("interface");
+        x.body(&pou.body_text());
+        if !pou.methods.is_empty() {
+            x.open("addData");
+            for m in &pou.methods {
+                x.open(
+                    "data name=\"http://www.3s-software.com/plcopenxml/method\" \
+                     handleUnknown=\"implementation\"",
+                );
+                x.open(format!(
+                    "Method name=\"{}\" ObjectId=\"{}\"",
+                    xml(&m.name),
+                    guid(&code.module, &format!("{}/{}", pou.name, m.name))
+                ));
+                x.open("interface");
+                x.vars("inputVars", &m.inputs);
+                x.vars("tempVars", &m.temps);
+                x.close("interface");
+                x.body(&joined(&m.body));
+                x.close("Method");
+                x.close("data");
+            }
+            x.close("addData");
+        }
+        x.open("documentation");
+        x.xhtml(&pou.comment.join("\n"));
+        x.close("documentation");
+        x.close("pou");
+    }
+    x.close("pous");
+    x.close("types");
+    x.open("instances");
+    x.line("<configurations />");
+    x.close("instances");
+    x.open("addData");
+    x.open(
+        "data name=\"http://www.3s-software.com/plcopenxml/globalvars\" \
+         handleUnknown=\"implementation\"",
+    );
+    x.open(format!("globalVars name=\"{GVL}\" constant=\"true\""));
+    for v in gvl {
+        x.variable(v);
+    }
+    x.open("addData");
+    x.open(
+        "data name=\"http://www.3s-software.com/plcopenxml/attributes\" \
+         handleUnknown=\"implementation\"",
+    );
+    x.line("<Attributes><Attribute Name=\"qualified_only\" Value=\"\" /></Attributes>");
+    x.close("data");
+    x.close("addData");
+    x.close("globalVars");
+    x.close("data");
+    x.close("addData");
+    x.close("project");
+    joined(&x.lines)
+}
+
+/// The name of the PLCopen file of robot module `module`.
+pub fn plcopen_file(module: &str) -> String {
+    format!("{module}_plcopen.xml")
+}

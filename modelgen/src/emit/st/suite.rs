@@ -1,0 +1,324 @@
+//! The TcUnit suite `FB_TautTests` and its recorded vectors `GVL_TautVectors`.
+
+use super::*;
+
+/// Recorded vectors per block in the TcUnit suite.
+pub(super) const SUITE_VECTORS: usize = 2;
+
+/// The suite's relative tolerance: `|expected − actual| ≤ tol · (1 + |expected|)`. The
+/// project's interpreter reproduces the Rust bit for bit; a PLC's own SIN, COS, EXP and LN
+/// may differ from libm by an ulp, which the blocks amplify by at most their conditioning.
+pub(super) const SUITE_TOLERANCE: f64 = 1e-9;
+
+/// `SUITE_TOLERANCE · (1 + |expected|)` rounded up to two significant digits, as a literal.
+pub(super) fn suite_delta(expected: f64) -> String {
+    let delta = SUITE_TOLERANCE * (1.0 + expected.abs());
+    let scale = 10f64.powi(delta.log10().floor() as i32 - 1);
+    let rounded = (delta / scale).ceil() * scale;
+    literal(format!("{rounded:.1e}").parse().unwrap_or(rounded)).unwrap_or_default()
+}
+
+/// The TcUnit suite's vector list.
+pub const VECTORS_GVL: &str = "GVL_TautVectors";
+
+/// Evaluates `program` as the generated Rust does (libm's functions, taut-core's
+/// scalar helpers), so the recorded outputs are the Rust's bit for bit.
+pub fn eval_as_rust(program: &Program, inputs: &[f64]) -> Vec<f64> {
+    use taut_core::{math, scalar};
+    let mut v: Vec<f64> = Vec::with_capacity(program.instrs.len());
+    for instr in &program.instrs {
+        let s = |x: Slot| v[x.index()];
+        let r = match *instr {
+            Instr::Const(c) => c,
+            Instr::Input(i) => inputs.get(i).copied().unwrap_or(f64::NAN),
+            Instr::Add(a, b) => s(a) + s(b),
+            Instr::Sub(a, b) => s(a) - s(b),
+            Instr::Mul(a, b) => s(a) * s(b),
+            Instr::Div(a, b) => s(a) / s(b),
+            Instr::Neg(a) => -s(a),
+            Instr::Sqrt(a) => math::sqrt(s(a)),
+            Instr::Sin(a) => math::sin(s(a)),
+            Instr::Cos(a) => math::cos(s(a)),
+            Instr::Exp(a) => math::exp(s(a)),
+            Instr::Ln(a) => math::ln(s(a)),
+            Instr::Abs(a) => scalar::abs(s(a)),
+            Instr::Sign(a) => scalar::sign(s(a)),
+            Instr::Min(a, b) => scalar::min(s(a), s(b)),
+            Instr::Max(a, b) => scalar::max(s(a), s(b)),
+            Instr::Select {
+                cond,
+                then,
+                otherwise,
+            } => scalar::select(s(cond), s(then), s(otherwise)),
+        };
+        v.push(r);
+    }
+    program.outputs.iter().map(|(_, s)| v[s.index()]).collect()
+}
+
+/// Recorded input `v` (0-based) of `f`: poses near home, small rates, forces inside the
+/// box, the description's gains; consistent where it matters (lengths and J of a pose).
+pub(super) fn suite_inputs(code: &RobotCode, args: &[Param], v: usize) -> Vec<f64> {
+    let find = |name: &str| code.functions.iter().find(|f| f.name == name);
+    let constant = |name: &str| {
+        code.constants
+            .iter()
+            .find(|(n, _, _)| n == name)
+            .map(|c| c.1)
+    };
+    let d = code.controller.as_ref();
+    let home = d
+        .map(|d| d.home.clone())
+        .unwrap_or_else(|| vec![0.0; code.n]);
+    let wobble = |k: usize, scale: f64| scale * [0.0, 1.0, -1.5][v % 3] * (1.0 + 0.3 * k as f64);
+    let translations = if code.n == 3 { 2 } else { 3 };
+    let q: Vec<f64> = home
+        .iter()
+        .enumerate()
+        .map(|(k, h)| h + wobble(k, if k < translations { 0.004 } else { 0.01 }))
+        .collect();
+    let qd: Vec<f64> = (0..code.n).map(|k| wobble(k, 0.05)).collect();
+    let run = |name: &str, inputs: &[f64]| {
+        find(name)
+            .map(|f| eval_as_rust(&f.program, inputs))
+            .unwrap_or_default()
+    };
+    let (u_min, u_max) = (
+        constant("u_min").unwrap_or(0.0),
+        constant("u_max").unwrap_or(1.0),
+    );
+    let mid: Vec<f64> = (0..code.m)
+        .map(|i| u_min + (u_max - u_min) * (0.3 + 0.1 * ((i + v) % 4) as f64))
+        .collect();
+    let mut out = Vec::new();
+    for p in args {
+        let len = p.shape.len();
+        let gain = |name: &str| -> Option<Vec<f64>> {
+            let d = d?;
+            if let Some((_, values, _)) = d.vectors.iter().find(|(n, _, _)| n == name) {
+                return Some(values.clone());
+            }
+            d.scalars
+                .iter()
+                .find(|(n, _, _)| n == name)
+                .map(|(_, x, _)| vec![*x])
+        };
+        let value: Vec<f64> = match p.name.as_str() {
+            "q" | "initial" => q.clone(),
+            "qd" => qd.clone(),
+            "lengths" => {
+                let truth: Vec<f64> = q
+                    .iter()
+                    .enumerate()
+                    .map(|(k, x)| x + wobble(k, 0.002))
+                    .collect();
+                run("cable_lengths", &truth)
+            }
+            "ld" => [q.clone(), qd.clone()].concat(),
+            "j" => run("jacobian", &q),
+            "w" => match v {
+                0 => run("gravity", &q),
+                1 => {
+                    let j = run("jacobian", &q);
+                    (0..code.n)
+                        .map(|k| -(0..code.m).map(|i| j[i * code.n + k] * mid[i]).sum::<f64>())
+                        .collect()
+                }
+                _ => (0..code.n).map(|k| 400.0 * (1.0 + k as f64)).collect(),
+            },
+            "u_min" => vec![u_min],
+            "u_max" => vec![u_max],
+            "xd" => q
+                .iter()
+                .enumerate()
+                .map(|(k, x)| x + wobble(k, 0.001))
+                .collect(),
+            "xd_d" => (0..len).map(|k| wobble(k, 0.02)).collect(),
+            "xd_dd" => (0..len).map(|k| wobble(k, 0.2)).collect(),
+            "xd_ddd" => (0..len).map(|k| wobble(k, 2.0)).collect(),
+            "z1" => (0..len).map(|k| wobble(k, 0.01)).collect(),
+            "z2" => (0..len).map(|k| wobble(k, 1.0)).collect(),
+            "u_prev" | "u_s" => mid.clone(),
+            "u_meas" => mid.iter().map(|u| u + 0.5).collect(),
+            "ubar" => (0..len).map(|k| wobble(k, 0.5)).collect(),
+            "init" => vec![if v == 0 { 1.0 } else { 0.0 }],
+            "ld_d" => (0..len).map(|k| wobble(k, 0.01)).collect(),
+            "pi" => (0..len).map(|k| wobble(k, 0.001)).collect(),
+            "period" => vec![constant("period").unwrap_or(1e-3)],
+            other => {
+                gain(other).unwrap_or_else(|| (0..len).map(|k| 0.01 * (k + 1) as f64).collect())
+            }
+        };
+        // The velocity estimate wants cable rates: those of (q, qd).
+        let value = if p.name == "ld" {
+            run("cable_rates", &value)
+        } else {
+            value
+        };
+        let mut value = value;
+        value.resize(len, 0.0);
+        out.extend(value);
+    }
+    out
+}
+
+/// One block of the TcUnit suite: name, arguments, results, and how the Rust computes it.
+pub(super) type SuiteCase<'a> = (
+    String,
+    Vec<Param>,
+    Vec<Param>,
+    Box<dyn Fn(&[f64]) -> Vec<f64> + 'a>,
+);
+
+/// The generated TcUnit suite `FB_TautTests` (one test METHOD per block, recorded vectors
+/// from `GVL_TautVectors`) and the vectors, so that a user with TwinCAT and TcUnit can
+/// repeat the equivalence check on the PLC.
+pub(super) fn test_suite(code: &RobotCode, version: &str) -> Result<(Pou, Vec<Var>), StError> {
+    let mut methods = Vec::new();
+    let mut vectors = vec![Var {
+        name: "fTolerance".into(),
+        ty: Ty::LReal,
+        init: Some(vec![literal(SUITE_TOLERANCE).unwrap_or_default()]),
+        doc: "the relative tolerance of the Delta of every assertion: fTolerance * (1 + |expected|), rounded up"
+            .into(),
+    }];
+    let mut cases: Vec<SuiteCase<'_>> = Vec::new();
+    for f in &code.functions {
+        cases.push((
+            f.name.clone(),
+            f.args.clone(),
+            f.results.clone(),
+            Box::new(move |x: &[f64]| eval_as_rust(&f.program, x)),
+        ));
+    }
+    if let Some(step) = code.functions.iter().find(|f| f.name == "fk_step") {
+        let (n, m) = (code.n, code.m);
+        cases.push((
+            "forward_kinematics".into(),
+            vec![
+                Param::new("lengths", Shape::Vector(m), "measured cable lengths (m)"),
+                Param::new("initial", Shape::Vector(n), "the pose to start from"),
+            ],
+            vec![Param::new("q", Shape::Vector(n), "the pose")],
+            Box::new(move |x: &[f64]| {
+                let (lengths, mut q) = (x[..m].to_vec(), x[m..].to_vec());
+                for _ in 0..crate::emit::rust::FK_ITERATIONS {
+                    q = eval_as_rust(&step.program, &[q.clone(), lengths.clone()].concat());
+                }
+                q
+            }),
+        ));
+    }
+    for (name, args, results, run) in &cases {
+        let block = fb_name(name);
+        let base = camel(name);
+        let (nin, nout): (usize, usize) = (
+            args.iter().map(|p| p.shape.len()).sum(),
+            results.iter().map(|p| p.shape.len()).sum(),
+        );
+        // One scalar constant per recorded value: long array initializers are slow for
+        // some IEC parsers (blark's time grows with the cube of a list's length).
+        let mut locals = vec![Var::new("fbUnderTest", Ty::Derived(block.clone()), "")];
+        locals.extend(
+            args.iter()
+                .map(|p| Var::new(param_name(p), Ty::of(p.shape), "")),
+        );
+        let mut body = vec![format!("TEST('{block}');")];
+        for v in 1..=SUITE_VECTORS {
+            let x = suite_inputs(code, args, v - 1);
+            let y = run(&x);
+            if x.len() != nin || y.len() != nout || x.iter().chain(&y).any(|t| !t.is_finite()) {
+                return Err(error(&block, "a recorded vector is not finite"));
+            }
+            let mut column = 0;
+            for p in args {
+                for k in 0..p.shape.len() {
+                    let name = format!("f{base}In{v}_{}", column + 1);
+                    vectors.push(Var {
+                        name: name.clone(),
+                        ty: Ty::LReal,
+                        init: Some(vec![literal(x[column]).unwrap_or_default()]),
+                        doc: String::new(),
+                    });
+                    body.push(format!("{} := {VECTORS_GVL}.{name};", element(p, k)));
+                    column += 1;
+                }
+            }
+            let call: Vec<String> = args
+                .iter()
+                .map(|p| format!("{0} := {0}", param_name(p)))
+                .collect();
+            body.push(format!("fbUnderTest({});", call.join(", ")));
+            let mut column = 0;
+            for p in results {
+                for k in 0..p.shape.len() {
+                    let name = format!("f{base}Out{v}_{}", column + 1);
+                    vectors.push(Var {
+                        name: name.clone(),
+                        ty: Ty::LReal,
+                        init: Some(vec![literal(y[column]).unwrap_or_default()]),
+                        doc: String::new(),
+                    });
+                    body.push(format!(
+                        "AssertEquals_LREAL(Expected := {VECTORS_GVL}.{name}, Actual := \
+                         fbUnderTest.{}, Delta := {}, Message := '{} #{v}');",
+                        element(p, k),
+                        suite_delta(y[column]),
+                        element(p, k)
+                    ));
+                    column += 1;
+                }
+            }
+        }
+        body.push("TEST_FINISHED();".into());
+        methods.push(Method {
+            name: format!("Test{base}"),
+            comment: vec![format!(
+                "Test{base}: {block} on the {SUITE_VECTORS} recorded vectors of {VECTORS_GVL}."
+            )],
+            inputs: Vec::new(),
+            locals,
+            temps: Vec::new(),
+            body,
+        });
+    }
+    let mut comment =
+        vec!["FB_TautTests: a TcUnit test suite of the generated blocks.".to_string()];
+    comment.extend(provenance(code, version));
+    comment.push(String::new());
+    comment.push(format!(
+        "Each test method runs one block on {SUITE_VECTORS} recorded input vectors and \
+         compares every output with the Rust's result (GVL_TautVectors, computed by the \
+         generator with the Rust's arithmetic and libm), within GVL_TautVectors.fTolerance \
+         relative (each Delta): the \
+         project's own ST interpreter reproduces them bit for bit, a PLC's SIN, COS, EXP and \
+         LN may differ from libm by an ulp. Needs the TcUnit library; run it from a test \
+         program: VAR fbTests : FB_TautTests; END_VAR and TcUnit.RUN();"
+    ));
+    let pou = Pou {
+        name: "FB_TautTests".into(),
+        kind: Kind::FunctionBlock,
+        extends: Some("TcUnit.FB_TestSuite".into()),
+        comment,
+        inputs: Vec::new(),
+        outputs: Vec::new(),
+        locals: Vec::new(),
+        temps: Vec::new(),
+        body: methods.iter().map(|m| format!("{}();", m.name)).collect(),
+        methods,
+    };
+    pou.check()?;
+    let mut seen = Vec::new();
+    for v in &vectors {
+        check_identifier(&v.name).map_err(|m| error(VECTORS_GVL, m))?;
+        let upper = v.name.to_ascii_uppercase();
+        if seen.contains(&upper) {
+            return Err(error(
+                VECTORS_GVL,
+                format!("`{}` is declared twice", v.name),
+            ));
+        }
+        seen.push(upper);
+    }
+    Ok((pou, vectors))
+}
