@@ -57,6 +57,8 @@ pub enum Expr {
     Real(f64),
     /// An integer literal.
     Int(i64),
+    /// A bit-string literal (`16#…`, LWORD).
+    Word(u64),
     /// `TRUE` / `FALSE`.
     Bool(bool),
     /// A string literal (TcUnit arguments only).
@@ -189,6 +191,8 @@ pub struct Pou {
     pub body: Vec<Stmt>,
     /// Methods (of a function block).
     pub methods: Vec<Pou>,
+    /// `METHOD PRIVATE`: callable from the block's own code only.
+    pub private: bool,
 }
 
 /// A parsed global variable list.
@@ -209,4 +213,27 @@ pub struct Struct {
     pub name: String,
     /// Members.
     pub members: Vec<Decl>,
+}
+
+/// A parsed data unit type (`TYPE … END_TYPE`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Dut {
+    /// `TYPE name : STRUCT … END_STRUCT END_TYPE`.
+    Struct(Struct),
+    /// `TYPE name : <type>; END_TYPE` (a named array type).
+    Alias(String, TypeName),
+    /// `TYPE name : (A := 0, B := 1, …) [base]; END_TYPE`: members and values.
+    Enum(String, Vec<(String, i64)>),
+    /// `TYPE name : UNION … END_UNION END_TYPE`.
+    Union(String, Vec<Decl>),
+}
+
+impl Dut {
+    /// The declared type's name.
+    pub fn name(&self) -> &str {
+        match self {
+            Dut::Struct(s) => &s.name,
+            Dut::Alias(n, _) | Dut::Enum(n, _) | Dut::Union(n, _) => n,
+        }
+    }
 }

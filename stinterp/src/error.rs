@@ -34,8 +34,16 @@ pub enum Rule {
     InvalidOperation,
     /// A name that is not declared, declared twice, or used against its kind.
     Name,
-    /// A TcUnit assertion (`AssertEquals_LREAL`) failed.
+    /// A TcUnit assertion (`AssertEquals_LREAL`, `AssertTrue`) failed.
     Assertion,
+    /// Strict mode: a structured statement's end (`END_IF`, `END_FOR`) without its `;`.
+    Terminator,
+    /// Strict mode: an anonymous `ARRAY[…] OF …` in an interface (`VAR_INPUT`,
+    /// `VAR_OUTPUT`, a method's `VAR_INPUT`): strict IEC matches named types only.
+    AnonymousType,
+    /// Strict mode: a name of a block (input, output, local, temporary, method variable)
+    /// equal to a name of a global variable list, ignoring case.
+    GlobalClash,
 }
 
 /// A rejected program or a failed execution: the rule, where, and what.

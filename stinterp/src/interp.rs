@@ -20,6 +20,12 @@ pub enum Ty {
     Array(Vec<(i64, i64)>),
     /// An instance of the function block with this index.
     Fb(usize),
+    /// LWORD (64 bits).
+    Word,
+    /// The ENUM with this index (values are INT, but an INT is not an ENUM).
+    Enum(usize),
+    /// The UNION with this index (64-bit members sharing one storage).
+    Union(usize),
 }
 
 impl Ty {
@@ -45,6 +51,8 @@ pub enum Val {
     Array(Vec<f64>),
     /// A function-block instance.
     Fb(Box<Instance>),
+    /// LWORD, or the storage of a UNION.
+    Word(u64),
 }
 
 /// Where a variable lives: the instance of the running FB (or method's FB), or the frame
@@ -69,6 +77,8 @@ struct Place {
     var: usize,
     /// A member of the FB instance in `var`.
     member: Option<usize>,
+    /// A member of the UNION in `var`, of this type: the storage's bits viewed as it.
+    view: Option<Ty>,
     index: Vec<Index>,
     ty: Ty,
     text: String,
@@ -129,6 +139,11 @@ enum Cs {
         delta: Cx,
         message: String,
     },
+    /// TcUnit's `AssertTrue`.
+    AssertTrue {
+        condition: Cx,
+        message: String,
+    },
     /// TcUnit's `TEST('…')` and `TEST_FINISHED()`: bookkeeping only.
     Nop,
 }
@@ -152,6 +167,8 @@ struct Unit {
     /// The frame slot of a function's result.
     ret: Option<usize>,
     methods: Vec<Unit>,
+    /// A `METHOD PRIVATE`.
+    private: bool,
 }
 
 impl Unit {
@@ -173,9 +190,34 @@ pub struct Instance {
 pub struct Program {
     /// TcUnit assertions evaluated so far.
     assertions: std::cell::Cell<usize>,
+    /// Ordered comparisons (`<`, `<=`, `>`, `>=`) of LREALs with a NaN operand so far:
+    /// each would raise IEEE invalid-operation on a PLC with that exception enabled.
+    nan_ordered: std::cell::Cell<usize>,
+    /// Equality tests (`=`, `<>`) of LREALs with a NaN operand so far (quiet in IEEE 754).
+    nan_equality: std::cell::Cell<usize>,
+    /// Where the first NaN comparison happened.
+    nan_first: std::cell::RefCell<Option<String>>,
     units: Vec<Unit>,
     by_name: HashMap<String, usize>,
     globals: HashMap<String, HashMap<String, (Ty, Val)>>,
+    /// The names declared by global variable lists (not ENUM members), upper case.
+    gvl_names: Vec<String>,
+    /// Named types of the DUTs, by upper-case name.
+    types: HashMap<String, TypeDef>,
+    /// ENUMs: name, members.
+    enums: Vec<(String, Vec<(String, i64)>)>,
+    /// UNIONs: name, members.
+    unions: Vec<(String, Vec<(String, Ty)>)>,
+    /// Checked in the strict profile.
+    strict: bool,
+}
+
+/// A named type of a DUT.
+#[derive(Clone, Debug)]
+enum TypeDef {
+    Alias(TypeName),
+    Enum(usize),
+    Union(usize),
 }
 
 /// Parsed sources, before checking.
@@ -183,6 +225,8 @@ pub struct Program {
 pub struct Sources {
     pub(crate) pous: Vec<(String, ast::Pou)>,
     pub(crate) gvls: Vec<(String, ast::Gvl)>,
+    pub(crate) duts: Vec<(String, ast::Dut)>,
+    pub(crate) strict: bool,
 }
 
 type R<T> = Result<T, Error>;
@@ -281,7 +325,22 @@ impl Compiler<'_> {
                 "LREAL" => Ok(Ty::Real),
                 "BOOL" => Ok(Ty::Bool),
                 "INT" => Ok(Ty::Int),
+                "LWORD" => Ok(Ty::Word),
                 "REAL" => Err(self.err(Rule::Type, line, "REAL is not allowed: LREAL only")),
+                other if self.program.types.contains_key(other) => {
+                    match &self.program.types[other] {
+                        TypeDef::Alias(t) => match t {
+                            TypeName::Array(..) => self.ty(t, line),
+                            _ => Err(self.err(
+                                Rule::Type,
+                                line,
+                                format!("`{n}`: only array aliases are in the subset"),
+                            )),
+                        },
+                        TypeDef::Enum(i) => Ok(Ty::Enum(*i)),
+                        TypeDef::Union(i) => Ok(Ty::Union(*i)),
+                    }
+                }
                 other => match self.program.by_name.get(other) {
                     Some(&i) if self.program.units[i].kind == PouKind::FunctionBlock => {
                         Ok(Ty::Fb(i))
@@ -312,6 +371,9 @@ impl Compiler<'_> {
 
     fn default_value(&self, ty: &Ty) -> Val {
         match ty {
+            Ty::Word | Ty::Union(_) => Val::Word(0),
+            // An ENUM starts at its first member.
+            Ty::Enum(i) => Val::Int(self.program.enums[*i].1.first().map_or(0, |m| m.1)),
             Ty::Real => Val::Real(0.0),
             Ty::Bool => Val::Bool(false),
             Ty::Int => Val::Int(0),
@@ -373,6 +435,8 @@ impl Compiler<'_> {
             )),
             (Ty::Bool, Val::Bool(b)) => Ok(Val::Bool(b)),
             (Ty::Int, Val::Int(k)) => Ok(Val::Int(k)),
+            (Ty::Enum(_), Val::Int(k)) => Ok(Val::Int(k)),
+            (Ty::Word, Val::Word(k)) => Ok(Val::Word(k)),
             (Ty::Array(_), Val::Array(a)) if a.len() == ty.len() => Ok(Val::Array(a)),
             (t, v) => Err(self.err(Rule::Type, line, format!("{v:?} does not fit {t:?}"))),
         }
@@ -384,8 +448,21 @@ impl Compiler<'_> {
         let (scope, var, v) = self
             .lookup(first)
             .ok_or_else(|| self.err(Rule::Name, p.line, format!("`{first}` is not declared")))?;
+        let mut view = None;
         let (member, ty, index) = match (&v.ty, p.parts.len()) {
             (_, 1) => (None, v.ty.clone(), first_index),
+            (Ty::Union(u), 2) if first_index.is_empty() && p.parts[1].1.is_empty() => {
+                let (uname, members) = &self.program.unions[*u];
+                let name = &p.parts[1].0;
+                let (_, mty) = members
+                    .iter()
+                    .find(|(m, _)| upper(m) == upper(name))
+                    .ok_or_else(|| {
+                        self.err(Rule::Name, p.line, format!("`{uname}` has no `{name}`"))
+                    })?;
+                view = Some(mty.clone());
+                (None, mty.clone(), &p.parts[1].1)
+            }
             (Ty::Fb(fb), 2) if first_index.is_empty() => {
                 let unit = &self.program.units[*fb];
                 let (name, index) = &p.parts[1];
@@ -470,6 +547,7 @@ impl Compiler<'_> {
             scope,
             var,
             member,
+            view,
             index: idx,
             ty,
             text: canonical_path(p),
@@ -529,6 +607,7 @@ impl Compiler<'_> {
         Ok(match e {
             Expr::Real(v) => (Cx::Const(Val::Real(*v)), Ty::Real),
             Expr::Int(v) => (Cx::Const(Val::Int(*v)), Ty::Int),
+            Expr::Word(v) => (Cx::Const(Val::Word(*v)), Ty::Word),
             Expr::Bool(b) => (Cx::Const(Val::Bool(*b)), Ty::Bool),
             Expr::Str(_) => {
                 return Err(self.err(Rule::Type, line, "a string outside a TcUnit call"));
@@ -580,11 +659,13 @@ impl Compiler<'_> {
                         Ty::Real
                     }
                     BinOp::Eq | BinOp::Ne | BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge
-                        if matches!(ta, Ty::Real | Ty::Int) =>
+                        if matches!(ta, Ty::Real | Ty::Int | Ty::Word) =>
                     {
                         Ty::Bool
                     }
+                    BinOp::Eq | BinOp::Ne if matches!(ta, Ty::Enum(_)) => Ty::Bool,
                     BinOp::And | BinOp::Or | BinOp::Xor if ta == Ty::Bool => Ty::Bool,
+                    BinOp::And | BinOp::Or | BinOp::Xor if ta == Ty::Word => Ty::Word,
                     _ => return Err(self.err(Rule::Type, line, format!("{op:?} of {ta:?}"))),
                 };
                 (Cx::Bin(*op, Box::new(ca), Box::new(cb)), ty)
@@ -865,6 +946,33 @@ impl Compiler<'_> {
                 ([], []) => Ok(Some(Cs::Nop)),
                 _ => Err(self.err(Rule::Syntax, line, "TEST_FINISHED takes nothing")),
             },
+            "ASSERTTRUE" => {
+                let arg = |n: &str| {
+                    inputs
+                        .iter()
+                        .find(|(k, _)| upper(k) == upper(n))
+                        .map(|(_, e)| e)
+                        .ok_or_else(|| {
+                            self.err(Rule::Syntax, line, format!("AssertTrue needs {n}"))
+                        })
+                };
+                let (condition, t) = self.expr(arg("Condition")?, line)?;
+                if t != Ty::Bool {
+                    return Err(self.err(Rule::Type, line, "Condition must be BOOL"));
+                }
+                let message = match arg("Message")? {
+                    Expr::Str(m) => m.clone(),
+                    _ => return Err(self.err(Rule::Type, line, "Message must be a string")),
+                };
+                if inputs.len() != 2 || !positional.is_empty() {
+                    return Err(self.err(
+                        Rule::Syntax,
+                        line,
+                        "AssertTrue takes Condition, Message",
+                    ));
+                }
+                Ok(Some(Cs::AssertTrue { condition, message }))
+            }
             "ASSERTEQUALS_LREAL" => {
                 let arg = |n: &str| {
                     inputs
@@ -988,6 +1096,16 @@ impl Compiler<'_> {
             (None, None) => None,
         };
         if let Some(m) = method_index {
+            if target_var.is_some() && self.program.units[fb].methods[m].private {
+                return Err(self.err(
+                    Rule::Name,
+                    line,
+                    format!(
+                        "`{}.{}` is PRIVATE: only the block's own code calls it",
+                        self.program.units[fb].name, self.program.units[fb].methods[m].name
+                    ),
+                ));
+            }
             if !outputs.is_empty() {
                 return Err(self.err(Rule::Syntax, line, "methods here have no outputs"));
             }
@@ -1055,11 +1173,67 @@ fn canonical(e: &Expr) -> Option<String> {
 impl Sources {
     /// Checks everything and builds the [`Program`]: the gate's static rules apply here.
     pub fn check(self) -> Result<Program, Error> {
-        let mut program = Program::default();
-        // Global constants first (POU types never appear in them).
+        let mut program = Program {
+            strict: self.strict,
+            ..Program::default()
+        };
+        // The DUTs' names first (their array bounds may name GVL constants: resolved
+        // where used); ENUM members are qualified constants (`E_TautStatus.Ok`).
+        for (place, dut) in &self.duts {
+            check_name(place, dut.name())?;
+            let key = upper(dut.name());
+            let def = match dut {
+                ast::Dut::Alias(_, t) => TypeDef::Alias(t.clone()),
+                ast::Dut::Enum(name, members) => {
+                    let mut values = HashMap::new();
+                    for (m, v) in members {
+                        check_name(place, m)?;
+                        if values
+                            .insert(upper(m), (Ty::Enum(program.enums.len()), Val::Int(*v)))
+                            .is_some()
+                        {
+                            return Err(Error::new(
+                                Rule::Name,
+                                place,
+                                format!("`{m}` declared twice"),
+                            ));
+                        }
+                    }
+                    program.globals.insert(key.clone(), values);
+                    program.enums.push((name.clone(), members.clone()));
+                    TypeDef::Enum(program.enums.len() - 1)
+                }
+                ast::Dut::Union(name, members) => {
+                    let mut checked = Vec::new();
+                    for m in members {
+                        check_name(place, &m.name)?;
+                        let ty = match &m.ty {
+                            TypeName::Named(t) if upper(t) == "LREAL" => Ty::Real,
+                            TypeName::Named(t) if upper(t) == "LWORD" => Ty::Word,
+                            _ => {
+                                return Err(Error::new(
+                                    Rule::Type,
+                                    place,
+                                    "UNION members here are LREAL or LWORD (64 bits)",
+                                ));
+                            }
+                        };
+                        checked.push((m.name.clone(), ty));
+                    }
+                    program.unions.push((name.clone(), checked));
+                    TypeDef::Union(program.unions.len() - 1)
+                }
+                ast::Dut::Struct(_) => continue,
+            };
+            if program.types.insert(key, def).is_some() {
+                return Err(Error::new(Rule::Name, place, "two DUTs have this name"));
+            }
+        }
+        // Global constants next (POU types never appear in them), each visible to the
+        // ones after it (array types sized by `GVL.nX`).
         for (place, g) in &self.gvls {
             check_name(place, &g.name)?;
-            let mut vars = HashMap::new();
+            program.globals.insert(upper(&g.name), HashMap::new());
             for d in &g.decls {
                 let c = Compiler {
                     program: &program,
@@ -1069,6 +1243,10 @@ impl Sources {
                     this_fb: None,
                 };
                 let v = c.var(Section::Global, d)?;
+                let vars = program
+                    .globals
+                    .get_mut(&upper(&g.name))
+                    .expect("inserted above");
                 if vars.insert(upper(&d.name), (v.ty, v.init)).is_some() {
                     return Err(Error::new(
                         Rule::Name,
@@ -1076,8 +1254,8 @@ impl Sources {
                         format!("`{}` declared twice", d.name),
                     ));
                 }
+                program.gvl_names.push(upper(&d.name));
             }
-            program.globals.insert(upper(&g.name), vars);
         }
         // Register every POU (signatures need the FB types, so in dependency order:
         // functions, then FBs whose instance types are known, repeatedly).
@@ -1198,6 +1376,7 @@ fn signature(program: &Program, place: &str, p: &ast::Pou) -> R<Unit> {
                 "functions here have no VAR_OUTPUT",
             ));
         }
+        strict_decl(program, place, *section, d)?;
         vars.push(c.var(*section, d)?);
     }
     check_unique(place, p.kind == PouKind::Function, &vars, &[])?;
@@ -1214,6 +1393,7 @@ fn signature(program: &Program, place: &str, p: &ast::Pou) -> R<Unit> {
                     "methods here have VAR_INPUT and VAR_TEMP only",
                 ));
             }
+            strict_decl(program, &mplace, *section, d)?;
             mvars.push(c.var(*section, d)?);
         }
         check_unique(&mplace, false, &mvars, &vars)?;
@@ -1224,6 +1404,7 @@ fn signature(program: &Program, place: &str, p: &ast::Pou) -> R<Unit> {
             body: Vec::new(),
             ret: None,
             methods: Vec::new(),
+            private: m.private,
         });
     }
     Ok(Unit {
@@ -1233,7 +1414,40 @@ fn signature(program: &Program, place: &str, p: &ast::Pou) -> R<Unit> {
         body: Vec::new(),
         ret,
         methods,
+        private: false,
     })
+}
+
+/// The strict profile's rules on one declaration: a named type in an interface, and a
+/// name no GVL declares (ignoring case).
+fn strict_decl(program: &Program, place: &str, section: Section, d: &ast::Decl) -> R<()> {
+    if !program.strict {
+        return Ok(());
+    }
+    let place = format!("{place}:{}", d.line);
+    if matches!(section, Section::Input | Section::Output | Section::InOut)
+        && matches!(d.ty, TypeName::Array(..))
+    {
+        return Err(Error::new(
+            Rule::AnonymousType,
+            place,
+            format!(
+                "`{}` has an anonymous ARRAY type in the interface: strict IEC matches named types only (declare a DUT)",
+                d.name
+            ),
+        ));
+    }
+    if program.gvl_names.contains(&upper(&d.name)) {
+        return Err(Error::new(
+            Rule::GlobalClash,
+            place,
+            format!(
+                "`{}` is also declared by a global variable list (names are case-insensitive)",
+                d.name
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn check_unique(place: &str, skip_first: bool, vars: &[Var], outer: &[Var]) -> R<()> {
@@ -1357,6 +1571,12 @@ impl Program {
             (Some(m), Val::Fb(inst)) => &inst.vars[m],
             _ => return Err(run_err(Rule::Type, unit, "not an instance")),
         };
+        if let (Some(view), Val::Word(bits)) = (&place.view, v) {
+            return Ok(match view {
+                Ty::Real => Val::Real(f64::from_bits(*bits)),
+                _ => Val::Word(*bits),
+            });
+        }
         if place.index.is_empty() {
             return Ok(v.clone());
         }
@@ -1368,6 +1588,15 @@ impl Program {
     }
 
     fn store(&self, place: &Place, value: Val, f: &mut Frames, unit: &str) -> R<()> {
+        if place.view.is_some() {
+            let bits = match value {
+                Val::Real(x) => x.to_bits(),
+                Val::Word(b) => b,
+                v => return Err(run_err(Rule::Type, unit, format!("{v:?} in a UNION"))),
+            };
+            *f.slot(place.scope, place.var) = Val::Word(bits);
+            return Ok(());
+        }
         if place.index.is_empty() {
             *f.slot(place.scope, place.var) = value;
             return Ok(());
@@ -1443,13 +1672,32 @@ impl Program {
                             }
                             Val::Real(checked(unit, x / y, x, y, "/")?)
                         }
+                        BinOp::Eq | BinOp::Ne => {
+                            self.note_nan(false, x, y, unit);
+                            Val::Bool((x == y) == (*op == BinOp::Eq))
+                        }
+                        BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge => {
+                            self.note_nan(true, x, y, unit);
+                            Val::Bool(match op {
+                                BinOp::Lt => x < y,
+                                BinOp::Le => x <= y,
+                                BinOp::Gt => x > y,
+                                _ => x >= y,
+                            })
+                        }
+                        _ => return Err(run_err(Rule::Type, unit, format!("{op:?} of LREAL"))),
+                    },
+                    (Val::Word(x), Val::Word(y)) => match op {
+                        BinOp::And => Val::Word(x & y),
+                        BinOp::Or => Val::Word(x | y),
+                        BinOp::Xor => Val::Word(x ^ y),
                         BinOp::Eq => Val::Bool(x == y),
                         BinOp::Ne => Val::Bool(x != y),
                         BinOp::Lt => Val::Bool(x < y),
                         BinOp::Le => Val::Bool(x <= y),
                         BinOp::Gt => Val::Bool(x > y),
                         BinOp::Ge => Val::Bool(x >= y),
-                        _ => return Err(run_err(Rule::Type, unit, format!("{op:?} of LREAL"))),
+                        _ => return Err(run_err(Rule::Type, unit, format!("{op:?} of LWORD"))),
                     },
                     (Val::Int(x), Val::Int(y)) => match op {
                         BinOp::Add => Val::Int(x + y),
@@ -1654,6 +1902,16 @@ impl Program {
                 }
                 Cs::Return => return Ok(Flow::Return),
                 Cs::Nop => {}
+                Cs::AssertTrue { condition, message } => {
+                    self.assertions.set(self.assertions.get() + 1);
+                    if self.eval(condition, f, unit)? != Val::Bool(true) {
+                        return Err(run_err(
+                            Rule::Assertion,
+                            unit,
+                            format!("{message}: the condition is FALSE"),
+                        ));
+                    }
+                }
                 Cs::Assert {
                     expected,
                     actual,
@@ -1739,6 +1997,37 @@ impl Program {
         self.assertions.get()
     }
 
+    /// Ordered comparisons (`<`, `<=`, `>`, `>=`) of LREALs with a NaN operand evaluated
+    /// so far — each one an IEEE invalid-operation exception on a PLC that enables it —
+    /// and equality tests (`=`, `<>`, quiet in IEEE 754) with one, and where the first
+    /// of either happened.
+    pub fn nan_comparisons(&self) -> (usize, usize, Option<String>) {
+        (
+            self.nan_ordered.get(),
+            self.nan_equality.get(),
+            self.nan_first.borrow().clone(),
+        )
+    }
+
+    fn note_nan(&self, ordered: bool, x: f64, y: f64, unit: &str) {
+        if !(x.is_nan() || y.is_nan()) {
+            return;
+        }
+        let counter = if ordered {
+            &self.nan_ordered
+        } else {
+            &self.nan_equality
+        };
+        counter.set(counter.get() + 1);
+        let mut first = self.nan_first.borrow_mut();
+        if first.is_none() {
+            *first = Some(format!(
+                "{unit}: {} comparison of {x:e} and {y:e}",
+                if ordered { "an ordered" } else { "an equality" }
+            ));
+        }
+    }
+
     /// The names of the function blocks.
     pub fn function_blocks(&self) -> Vec<String> {
         self.units
@@ -1751,6 +2040,7 @@ impl Program {
 
 fn flatten(v: &Val) -> Vec<f64> {
     match v {
+        Val::Word(b) => vec![*b as f64],
         Val::Real(x) => vec![*x],
         Val::Int(k) => vec![*k as f64],
         Val::Bool(b) => vec![if *b { 1.0 } else { 0.0 }],
@@ -1766,6 +2056,9 @@ fn from_flat(ty: &Ty, values: &[f64]) -> Val {
         Ty::Bool => Val::Bool(values[0] != 0.0),
         Ty::Array(_) => Val::Array(values.to_vec()),
         Ty::Fb(_) => Val::Bool(false),
+        Ty::Enum(_) => Val::Int(values[0] as i64),
+        Ty::Word => Val::Word(values[0] as u64),
+        Ty::Union(_) => Val::Word(values[0].to_bits()),
     }
 }
 
@@ -1868,6 +2161,13 @@ impl Instance {
             .iter()
             .find(|m| upper(&m.name) == upper(method))
             .ok_or_else(|| Error::new(Rule::Name, &unit.name, format!("no method `{method}`")))?;
+        if m.private {
+            return Err(Error::new(
+                Rule::Name,
+                &unit.name,
+                format!("`{method}` is PRIVATE: only the block's own code calls it"),
+            ));
+        }
         let mut frame = m.template();
         let mut at = 0;
         for (k, v) in m.vars.iter().enumerate() {

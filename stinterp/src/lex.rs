@@ -14,6 +14,8 @@ pub enum Tok {
     Int(i64),
     /// A real literal (`digits.digits[E±digits]`).
     Real(f64),
+    /// A bit-string literal `16#…` (hexadecimal, `_` allowed), for LWORD.
+    Word(u64),
     /// A string literal `'…'` (TcUnit messages and test names only).
     Str(String),
     /// A punctuation or operator: `:=`, `=>`, `..`, `**`, `<>`, `<=`, `>=`, and single
@@ -38,6 +40,7 @@ const STRUCTURAL: &[&str] = &[
     "END_METHOD",
     "END_STRUCT",
     "END_TYPE",
+    "END_UNION",
     "END_VAR",
     "FALSE",
     "FOR",
@@ -55,6 +58,7 @@ const STRUCTURAL: &[&str] = &[
     "TO",
     "TRUE",
     "TYPE",
+    "UNION",
     "VAR",
     "VAR_GLOBAL",
     "VAR_INPUT",
@@ -141,6 +145,18 @@ pub fn tokens(place: &str, text: &str) -> Result<Vec<Spanned>, Error> {
             let start = i;
             while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'_') {
                 i += 1;
+            }
+            if &text[start..i] == "16" && i < b.len() && b[i] == b'#' {
+                i += 1;
+                let digits_start = i;
+                while i < b.len() && (b[i].is_ascii_hexdigit() || b[i] == b'_') {
+                    i += 1;
+                }
+                let digits = text[digits_start..i].replace('_', "");
+                let v = u64::from_str_radix(&digits, 16)
+                    .map_err(|_| err(line, format!("bad hexadecimal literal `16#{digits}`")))?;
+                out.push((Tok::Word(v), line));
+                continue;
             }
             let mut real = false;
             if i + 1 < b.len() && b[i] == b'.' && b[i + 1].is_ascii_digit() {

@@ -40,21 +40,38 @@ pub use error::{Error, Rule};
 pub use interp::{Instance, Program, Sources};
 
 impl Sources {
-    /// No sources yet.
+    /// No sources yet (TwinCAT's tolerant dialect).
     pub fn new() -> Sources {
         Sources::default()
     }
 
+    /// No sources yet, checked in the strict IEC 61131-3 profile: a `;` after every
+    /// `END_IF`/`END_FOR` ([`Rule::Terminator`]), named types only in interfaces
+    /// ([`Rule::AnonymousType`]), and no name in a block equal to a GVL's, ignoring case
+    /// ([`Rule::GlobalClash`]).
+    pub fn strict() -> Sources {
+        Sources {
+            strict: true,
+            ..Sources::default()
+        }
+    }
+
     /// Adds the POU or GVL of a `.TcPOU`/`.TcGVL` file's text (`file` names it in errors).
-    /// `.TcDUT` files are accepted and ignored (the emitted ST declares none).
+    /// `.TcDUT` files declare named array types, ENUMs, UNIONs and structs.
     pub fn add_file(&mut self, file: &str, text: &str) -> Result<(), Error> {
         let object = xml::tc_object(file, text)?;
         match object.kind.as_str() {
             "POU" => {
-                let mut pou = parse::pou(file, &object.declaration, &object.implementation)?;
+                let mut pou = parse::pou_in(
+                    file,
+                    &object.declaration,
+                    &object.implementation,
+                    self.strict,
+                )?;
                 for m in &object.methods {
                     let place = format!("{file}.{}", m.name);
-                    let method = parse::pou(&place, &m.declaration, &m.implementation)?;
+                    let method =
+                        parse::pou_in(&place, &m.declaration, &m.implementation, self.strict)?;
                     if method.kind != ast::PouKind::Method {
                         return Err(Error::new(
                             Rule::Syntax,
@@ -85,7 +102,15 @@ impl Sources {
                 self.gvls.push((file.to_string(), gvl));
             }
             _ => {
-                parse::structure(file, &object.declaration)?;
+                let dut = parse::dut(file, &object.declaration)?;
+                if dut.name() != object.name {
+                    return Err(Error::new(
+                        Rule::Name,
+                        file,
+                        format!("the DUT {} declares {}", object.name, dut.name()),
+                    ));
+                }
+                self.duts.push((file.to_string(), dut));
             }
         }
         Ok(())
@@ -98,7 +123,7 @@ impl Sources {
         declaration: &str,
         implementation: &str,
     ) -> Result<(), Error> {
-        let pou = parse::pou(name, declaration, implementation)?;
+        let pou = parse::pou_in(name, declaration, implementation, self.strict)?;
         self.pous.push((name.to_string(), pou));
         Ok(())
     }
@@ -109,10 +134,23 @@ impl Sources {
         self.gvls.push((name.to_string(), gvl));
         Ok(())
     }
+
+    /// Adds a DUT given as its declaration text (for tests).
+    pub fn add_dut(&mut self, name: &str, declaration: &str) -> Result<(), Error> {
+        let dut = parse::dut(name, declaration)?;
+        self.duts.push((name.to_string(), dut));
+        Ok(())
+    }
 }
 
-/// Loads and checks every `.TcPOU`, `.TcGVL` and `.TcDUT` file of `dir`.
+/// Loads and checks every `.TcPOU`, `.TcGVL` and `.TcDUT` file of `dir` in the strict
+/// profile ([`Sources::strict`]).
 pub fn load_dir(dir: &Path) -> Result<Program, Error> {
+    load_dir_in(dir, true)
+}
+
+/// [`load_dir`], strict or in TwinCAT's tolerant dialect.
+pub fn load_dir_in(dir: &Path, strict: bool) -> Result<Program, Error> {
     let mut entries: Vec<_> = std::fs::read_dir(dir)
         .map_err(|e| Error::new(Rule::Syntax, dir.display().to_string(), e.to_string()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -122,7 +160,11 @@ pub fn load_dir(dir: &Path) -> Result<Program, Error> {
         })
         .collect();
     entries.sort();
-    let mut sources = Sources::new();
+    let mut sources = if strict {
+        Sources::strict()
+    } else {
+        Sources::new()
+    };
     for path in entries {
         let name = path
             .file_name()

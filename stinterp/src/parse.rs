@@ -8,6 +8,8 @@ struct Parser<'a> {
     toks: Vec<Spanned>,
     pos: usize,
     place: &'a str,
+    /// Strict IEC 61131-3: `;` required after `END_IF` and `END_FOR`.
+    strict: bool,
 }
 
 type R<T> = Result<T, Error>;
@@ -18,6 +20,7 @@ impl<'a> Parser<'a> {
             toks: tokens(place, text)?,
             pos: 0,
             place,
+            strict: false,
         })
     }
 
@@ -95,6 +98,19 @@ impl<'a> Parser<'a> {
                 Err(self.err(format!("expected an identifier, found {t:?}")))
             }
         }
+    }
+
+    /// The `;` after a structured statement's `end` keyword: optional in TwinCAT's
+    /// dialect, required by the strict profile.
+    fn terminator(&mut self, end: &str) -> R<()> {
+        if !self.eat_sym(";") && self.strict {
+            return Err(Error::new(
+                Rule::Terminator,
+                format!("{}:{}", self.place, self.line()),
+                format!("`{end}` without its `;` (strict IEC 61131-3)"),
+            ));
+        }
+        Ok(())
     }
 
     fn done(&self) -> bool {
@@ -285,6 +301,7 @@ impl<'a> Parser<'a> {
         match self.next() {
             Some(Tok::Real(v)) => Ok(Expr::Real(v)),
             Some(Tok::Int(v)) => Ok(Expr::Int(v)),
+            Some(Tok::Word(v)) => Ok(Expr::Word(v)),
             Some(Tok::Kw("TRUE")) => Ok(Expr::Bool(true)),
             Some(Tok::Kw("FALSE")) => Ok(Expr::Bool(false)),
             Some(Tok::Str(text)) => Ok(Expr::Str(text)),
@@ -362,7 +379,7 @@ impl<'a> Parser<'a> {
                     break;
                 }
             }
-            self.eat_sym(";");
+            self.terminator("END_IF")?;
             return Ok(Stmt::If(arms, otherwise));
         }
         if self.eat_kw("FOR") {
@@ -383,7 +400,7 @@ impl<'a> Parser<'a> {
             self.kw("DO")?;
             let body = self.stmts(&["END_FOR"])?;
             self.kw("END_FOR")?;
-            self.eat_sym(";");
+            self.terminator("END_FOR")?;
             return Ok(Stmt::For {
                 var,
                 from,
@@ -447,7 +464,7 @@ impl<'a> Parser<'a> {
 
     // ---- units ----
 
-    fn pou_head(&mut self) -> R<(PouKind, String, Option<TypeName>, Option<String>)> {
+    fn pou_head(&mut self) -> R<(PouKind, String, Option<TypeName>, Option<String>, bool)> {
         let kind = if self.eat_kw("FUNCTION_BLOCK") {
             PouKind::FunctionBlock
         } else if self.eat_kw("FUNCTION") {
@@ -457,6 +474,21 @@ impl<'a> Parser<'a> {
         } else {
             return Err(self.err("expected FUNCTION, FUNCTION_BLOCK or METHOD"));
         };
+        // A method's access specifier.
+        let mut private = false;
+        if kind == PouKind::Method
+            && matches!(self.peek_at(1), Some(Tok::Ident(_)))
+            && let Some(Tok::Ident(w)) = self.peek()
+        {
+            match w.to_ascii_uppercase().as_str() {
+                "PRIVATE" => private = true,
+                "PUBLIC" => {}
+                other => {
+                    return Err(self.err(format!("access specifier {other} is outside the subset")));
+                }
+            }
+            self.pos += 1;
+        }
         let name = self.ident()?;
         let mut extends = None;
         if matches!(self.peek(), Some(Tok::Ident(w)) if w.eq_ignore_ascii_case("EXTENDS")) {
@@ -475,14 +507,24 @@ impl<'a> Parser<'a> {
         if kind == PouKind::Function && ret.is_none() {
             return Err(self.err("a FUNCTION needs a return type"));
         }
-        Ok((kind, name, ret, extends))
+        Ok((kind, name, ret, extends, private))
     }
 }
 
 /// Parses a POU from its declaration and implementation texts (`place` names it).
 pub fn pou(place: &str, declaration: &str, implementation: &str) -> Result<Pou, Error> {
+    pou_in(place, declaration, implementation, false)
+}
+
+/// [`pou`], in the strict profile when `strict` (a `;` after every `END_IF`/`END_FOR`).
+pub fn pou_in(
+    place: &str,
+    declaration: &str,
+    implementation: &str,
+    strict: bool,
+) -> Result<Pou, Error> {
     let mut p = Parser::new(place, declaration)?;
-    let (kind, name, ret, extends) = p.pou_head()?;
+    let (kind, name, ret, extends, private) = p.pou_head()?;
     let mut decls = Vec::new();
     p.sections(&mut decls)?;
     for end in ["END_FUNCTION", "END_FUNCTION_BLOCK", "END_METHOD"] {
@@ -492,6 +534,7 @@ pub fn pou(place: &str, declaration: &str, implementation: &str) -> Result<Pou, 
         return Err(p.err("unexpected text after the declarations"));
     }
     let mut b = Parser::new(place, implementation)?;
+    b.strict = strict;
     let body = b.stmts(&[])?;
     Ok(Pou {
         kind,
@@ -501,6 +544,7 @@ pub fn pou(place: &str, declaration: &str, implementation: &str) -> Result<Pou, 
         decls,
         body,
         methods: Vec::new(),
+        private,
     })
 }
 
@@ -524,18 +568,76 @@ pub fn gvl(place: &str, name: &str, declaration: &str) -> Result<Gvl, Error> {
 
 /// Parses a `TYPE name : STRUCT … END_STRUCT END_TYPE` declaration.
 pub fn structure(place: &str, declaration: &str) -> Result<Struct, Error> {
+    match dut(place, declaration)? {
+        Dut::Struct(s) => Ok(s),
+        _ => Err(Error::new(Rule::Syntax, place, "not a STRUCT")),
+    }
+}
+
+/// Parses a DUT declaration: `TYPE name :` then `STRUCT … END_STRUCT`, `UNION …
+/// END_UNION`, `(A := 0, …) [base];` (an ENUM) or `<type>;` (an alias), then `END_TYPE`.
+pub fn dut(place: &str, declaration: &str) -> Result<Dut, Error> {
     let mut p = Parser::new(place, declaration)?;
     p.kw("TYPE")?;
     let name = p.ident()?;
     p.sym(":")?;
-    p.kw("STRUCT")?;
-    let mut members = Vec::new();
-    p.decls(&mut members)?;
-    p.kw("END_STRUCT")?;
+    let dut = if p.eat_kw("STRUCT") {
+        let mut members = Vec::new();
+        p.decls(&mut members)?;
+        p.kw("END_STRUCT")?;
+        Dut::Struct(Struct { name, members })
+    } else if p.eat_kw("UNION") {
+        let mut members = Vec::new();
+        while !p.at_kw("END_UNION") {
+            if p.done() {
+                return Err(p.err("unterminated UNION"));
+            }
+            let line = p.line();
+            let member = p.ident()?;
+            p.sym(":")?;
+            let ty = p.type_name()?;
+            p.sym(";")?;
+            members.push(Decl {
+                name: member,
+                ty,
+                init: None,
+                line,
+            });
+        }
+        p.kw("END_UNION")?;
+        Dut::Union(name, members)
+    } else if p.eat_sym("(") {
+        let mut members = Vec::new();
+        loop {
+            let member = p.ident()?;
+            p.sym(":=")?;
+            let value = match p.next() {
+                Some(Tok::Int(v)) => v,
+                t => return Err(p.err(format!("expected an integer value, found {t:?}"))),
+            };
+            members.push((member, value));
+            if !p.eat_sym(",") {
+                break;
+            }
+        }
+        p.sym(")")?;
+        if matches!(p.peek(), Some(Tok::Ident(_))) {
+            let base = p.ident()?;
+            if !base.eq_ignore_ascii_case("INT") {
+                return Err(p.err(format!("ENUM base type {base}: only INT is in the subset")));
+            }
+        }
+        p.sym(";")?;
+        Dut::Enum(name, members)
+    } else {
+        let ty = p.type_name()?;
+        p.sym(";")?;
+        Dut::Alias(name, ty)
+    };
     p.kw("END_TYPE")?;
     p.eat_sym(";");
     if !p.done() {
         return Err(p.err("unexpected text after END_TYPE"));
     }
-    Ok(Struct { name, members })
+    Ok(dut)
 }

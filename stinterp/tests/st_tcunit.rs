@@ -27,10 +27,13 @@ fn load_edited(
     let mut paths: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "TcPOU" || e == "TcGVL"))
+        .filter(|p| {
+            p.extension()
+                .is_some_and(|e| e == "TcPOU" || e == "TcGVL" || e == "TcDUT")
+        })
         .collect();
     paths.sort();
-    let mut sources = Sources::new();
+    let mut sources = Sources::strict();
     for path in paths {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let mut text = std::fs::read_to_string(&path).unwrap();

@@ -36,8 +36,9 @@ pub(super) fn forward_kinematics(code: &RobotCode, version: &str) -> Result<Pou,
     comment.push(String::new());
     comment.push(format!(
         "The pose whose cable lengths are aLengths, by GVL_Robot.nFkIterations ({}) damped \
-         Gauss-Newton steps ({fb}) warm-started from aInitial, normally the pose of the \
-         previous cycle; the fixed count keeps the cost the same every cycle.",
+         Gauss-Newton steps ({fb}) warm-started from aPoseStart, normally the pose of the \
+         previous cycle; the fixed count keeps the cost the same every cycle (the loop bound \
+         is that constant's literal value).",
         crate::emit::rust::FK_ITERATIONS
     ));
     comment.push(format!(
@@ -53,18 +54,18 @@ pub(super) fn forward_kinematics(code: &RobotCode, version: &str) -> Result<Pou,
         inputs: vec![
             Var::new(
                 "aLengths",
-                Ty::Array(vec![code.m]),
+                Ty::array(code, &[code.m]),
                 "measured cable lengths (m)",
             ),
             Var::new(
-                "aInitial",
-                Ty::Array(vec![code.n]),
+                "aPoseStart",
+                Ty::array(code, &[code.n]),
                 "the pose to start from (m, rad)",
             ),
         ],
         outputs: vec![Var::new(
-            "aQ",
-            Ty::Array(vec![code.n]),
+            "aPose",
+            Ty::array(code, &[code.n]),
             "the pose after the last step (m, rad)",
         )],
         locals: vec![
@@ -77,20 +78,20 @@ pub(super) fn forward_kinematics(code: &RobotCode, version: &str) -> Result<Pou,
         ],
         temps: Vec::new(),
         body: vec![
-            "aQ := aInitial;".into(),
-            format!("FOR nStep := 1 TO {GVL}.nFkIterations DO"),
-            format!("    fbStep({q} := aQ, {lengths} := aLengths);"),
-            format!("    aQ := fbStep.{next};"),
-            "END_FOR".into(),
+            "aPose := aPoseStart;".into(),
+            format!(
+                "FOR nStep := 1 TO {} DO (* {GVL}.nFkIterations *)",
+                crate::emit::rust::FK_ITERATIONS
+            ),
+            format!("    fbStep({q} := aPose, {lengths} := aLengths);"),
+            format!("    aPose := fbStep.{next};"),
+            "END_FOR;".into(),
         ],
         methods: Vec::new(),
     };
     pou.check()?;
     Ok(pou)
 }
-
-/// The largest finite LREAL: `ABS(x) <= FINITE_MAX` is false for NaN and ±∞.
-pub(super) const FINITE_MAX: &str = "1.7976931348623157E308";
 
 /// `FB_Controller`: the Rust `Controller` of a robot of redundancy 1 (closed-form
 /// redistribution), step for step — `None` for other robots (their redistribution is the
@@ -125,9 +126,38 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         return Ok(None);
     }
     let (n, m) = (code.n, code.m);
-    let vec_n = || Ty::Array(vec![n]);
-    let vec_m = || Ty::Array(vec![m]);
-    let gvl = |name: &str| Some(vec![format!("{GVL}.{name}")]);
+    let vec_n = || Ty::array(code, &[n]);
+    let vec_m = || Ty::array(code, &[m]);
+    let constant = |name: &str| {
+        code.constants
+            .iter()
+            .find(|(c, _, _)| c == name)
+            .map(|(_, v, _)| vec![*v])
+    };
+    // The description's default of a runtime parameter, as literals: a start value that
+    // needs no qualified access to the GVL (whose `...Default` constant it equals).
+    let default = |name: &str| -> Result<Vec<String>, StError> {
+        let values = constant(name)
+            .or_else(|| {
+                defaults
+                    .vectors
+                    .iter()
+                    .find(|(v, _, _)| v == name)
+                    .map(|(_, v, _)| v.clone())
+            })
+            .or_else(|| {
+                defaults
+                    .scalars
+                    .iter()
+                    .find(|(v, _, _)| v == name)
+                    .map(|(_, v, _)| vec![*v])
+            })
+            .ok_or_else(|| error(name, "FB_Controller has no default for it"))?;
+        values
+            .iter()
+            .map(|&v| literal(v).ok_or_else(|| error(name, "a non-finite default")))
+            .collect()
+    };
     let mut inputs = vec![
         Var::new(
             "aLengths",
@@ -136,19 +166,22 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         ),
         Var::new("aCableRates", vec_m(), "measured cable rates (m/s)"),
         Var::new(
-            "aMeasuredForces",
+            "aForcesMeas",
             vec_m(),
             "measured cable forces (N), from the load cells",
         ),
-        Var::new("aX", vec_n(), "reference pose (m, rad)"),
-        Var::new("aXd", vec_n(), "its first derivative"),
-        Var::new("aXdd", vec_n(), "its second derivative"),
-        Var::new("aXddd", vec_n(), "its third derivative"),
+        Var::new("aPoseRef", vec_n(), "reference pose (m, rad)"),
+        Var::new("aVelRef", vec_n(), "reference rate (m/s, rad/s)"),
+        Var::new("aAccRef", vec_n(), "reference acceleration"),
+        Var::new("aJerkRef", vec_n(), "reference jerk"),
         Var {
             name: "nLaw".into(),
             ty: Ty::Int,
-            init: gvl("nLaw"),
-            doc: "0 law B (integral), 1 law A (terminal), 2 law C (compliant)".into(),
+            init: Some(vec![default_law(defaults).to_string()]),
+            doc: format!(
+                "0 law B (integral), 1 law A (terminal), 2 law C (compliant); default \
+                 {GVL}.nLawDefault"
+            ),
         },
     ];
     // The runtime parameters (the Rust `Params`), defaults from the GVL; inputs keep their
@@ -171,9 +204,13 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         let vector = defaults.vectors.iter().any(|(v, _, _)| v == name);
         let st = format!("{}{}", if vector { "a" } else { "f" }, camel(name));
         inputs.push(Var {
-            init: gvl(&st),
+            init: Some(default(name)?),
             ty: if vector { vec_n() } else { Ty::LReal },
-            doc: doc.clone(),
+            doc: format!(
+                "{}; default {GVL}.{}",
+                doc.trim_end_matches('.'),
+                gvl_name(&st, true)
+            ),
             name: st,
         });
     }
@@ -194,16 +231,16 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
             "the law's wrench (N, N m); zero on a fault",
         ),
         Var::new("aPose", vec_n(), "the estimated pose (m, rad)"),
-        Var::new("aRate", vec_n(), "the estimated rates; zero on a fault"),
+        Var::new("aVel", vec_n(), "the estimated rates; zero on a fault"),
         Var::new(
             "aDisturbance",
             vec_n(),
             "the observer's disturbance estimate; zero on a fault",
         ),
         Var::new(
-            "nStatus",
-            Ty::Int,
-            "0 ok, 1 infeasible, 2 degenerate, 3 input fault, 4 output fault (taut_core::control::Status)",
+            "eStatus",
+            Ty::Status,
+            "Ok, Infeasible, Degenerate, InputFault or OutputFault (taut_core::control::Status)",
         ),
     ];
     let fb = |name: &str| Ty::Derived(fb_name(name));
@@ -242,21 +279,21 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         Var::new("fbGravity", fb("gravity"), ""),
     ];
     let temps = vec![
-        Var::new("aQ", vec_n(), ""),
-        Var::new("aQd", vec_n(), ""),
-        Var::new("aW", vec_n(), ""),
+        Var::new("aPoseNew", vec_n(), ""),
+        Var::new("aVelNew", vec_n(), ""),
+        Var::new("aWrenchNew", vec_n(), ""),
         Var::new("aUbarNew", vec_n(), ""),
         Var::new("aDeltaNew", vec_n(), ""),
         Var::new("aDeltaRateNew", vec_n(), ""),
-        Var::new("aXc", vec_n(), ""),
-        Var::new("aXcRate", vec_n(), ""),
+        Var::new("aPoseTrack", vec_n(), ""),
+        Var::new("aVelTrack", vec_n(), ""),
         Var::new("aZ1New", vec_n(), ""),
         Var::new("aZ2New", vec_n(), ""),
-        Var::new("aD", vec_n(), ""),
-        Var::new("aJ", Ty::Array(vec![m, n]), ""),
-        Var::new("aU", vec_m(), ""),
+        Var::new("aDisturbanceNew", vec_n(), ""),
+        Var::new("aJ", Ty::array(code, &[m, n]), ""),
+        Var::new("aForcesNew", vec_m(), ""),
         Var::new("fInit", Ty::LReal, ""),
-        Var::new("nCode", Ty::Int, ""),
+        Var::new("eCode", Ty::Status, ""),
         Var::new("nI", Ty::Int, ""),
         Var::new("bFinite", Ty::Bool, ""),
     ];
@@ -264,16 +301,16 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
     // A law's arguments by their Rust names.
     let law_arg = |f: &Function, p: &Param| -> Result<String, StError> {
         Ok(match p.name.as_str() {
-            "q" => "aQ".into(),
-            "qd" => "aQd".into(),
-            "xd" => "aX".into(),
-            "xd_d" => "aXd".into(),
-            "xd_dd" => "aXdd".into(),
-            "xd_ddd" => "aXddd".into(),
+            "q" => "aPoseNew".into(),
+            "qd" => "aVelNew".into(),
+            "xd" => "aPoseRef".into(),
+            "xd_d" => "aVelRef".into(),
+            "xd_dd" => "aAccRef".into(),
+            "xd_ddd" => "aJerkRef".into(),
             "z1" => "aZ1".into(),
             "z2" => "aZ2".into(),
             "u_prev" => "aForcesPrev".into(),
-            "u_meas" => "aMeasuredForces".into(),
+            "u_meas" => "aForcesMeas".into(),
             "ubar" => "aUbar".into(),
             "delta" => "aDelta".into(),
             "delta_d" => "aDeltaRate".into(),
@@ -307,43 +344,43 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
     let finite = |arrays: &[&str], k: usize| -> Vec<String> {
         let mut lines = vec![format!("FOR nI := 1 TO {k} DO")];
         for a in arrays {
-            lines.push(format!(
-                "    bFinite := bFinite AND ABS({a}[nI]) <= {FINITE_MAX};"
-            ));
+            lines.push(format!("    bFinite := bFinite AND F_IsFinite({a}[nI]);"));
         }
-        lines.push("END_FOR".into());
+        lines.push("END_FOR;".into());
         lines
     };
     let sv = Shape::Vector(n);
     let mut body = vec![
         "IF NOT bInitialised THEN".to_string(),
         format!("    Reset(aStart := {GVL}.aHome);"),
-        "END_IF".into(),
-        "(* Inputs: NaN or infinite gives an input fault and a hold, the state kept. *)".into(),
+        "END_IF;".into(),
+        "(* Inputs: NaN or infinite gives an input fault and a hold, the state kept (tested on \
+         the bits: no comparison of a NaN, no floating-point exception). *)"
+            .into(),
         "bFinite := TRUE;".into(),
     ];
-    body.extend(finite(&["aLengths", "aCableRates", "aMeasuredForces"], m));
-    body.extend(finite(&["aX", "aXd", "aXdd", "aXddd"], n));
+    body.extend(finite(&["aLengths", "aCableRates", "aForcesMeas"], m));
+    body.extend(finite(&["aPoseRef", "aVelRef", "aAccRef", "aJerkRef"], n));
     body.extend([
         "IF NOT bFinite THEN".to_string(),
-        "    Hold(nFault := 3);".into(),
+        "    Hold(eFault := E_TautStatus.InputFault);".into(),
         "    RETURN;".into(),
-        "END_IF".into(),
+        "END_IF;".into(),
         "(* Forward kinematics from the measured lengths, warm-started; velocity estimate. *)"
             .into(),
-        "fbForwardKinematics(aLengths := aLengths, aInitial := aEstimate);".into(),
-        "aQ := fbForwardKinematics.aQ;".into(),
+        "fbForwardKinematics(aLengths := aLengths, aPoseStart := aEstimate);".into(),
+        "aPoseNew := fbForwardKinematics.aPose;".into(),
         format!(
-            "fbVelocity({} := aQ, {} := aCableRates);",
+            "fbVelocity({} := aPoseNew, {} := aCableRates);",
             param_name(&velocity.args[0]),
             param_name(&velocity.args[1])
         ),
-        format!("aQd := fbVelocity.{};", out(velocity, 0, sv)?),
+        format!("aVelNew := fbVelocity.{};", out(velocity, 0, sv)?),
         "IF bFirst THEN".into(),
         "    fInit := 1.0;".into(),
         "ELSE".into(),
         "    fInit := 0.0;".into(),
-        "END_IF".into(),
+        "END_IF;".into(),
         "(* The observer (eq. 14) and the tracking law: C (the robust mode), A (eqs. 17-18) \
          or B (eqs. 23-33). *)"
             .into(),
@@ -352,7 +389,10 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
             "    {}",
             call(compliant, "fbLawCompliant", &|p| law_arg(compliant, p))?
         ),
-        format!("    aW := fbLawCompliant.{};", out(compliant, 0, sv)?),
+        format!(
+            "    aWrenchNew := fbLawCompliant.{};",
+            out(compliant, 0, sv)?
+        ),
         "    aUbarNew := aUbar;".into(),
         format!(
             "    aDeltaNew := fbLawCompliant.{};",
@@ -368,13 +408,16 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         ),
         format!("    aZ1New := fbLawCompliant.{};", out(compliant, 4, sv)?),
         format!("    aZ2New := fbLawCompliant.{};", out(compliant, 5, sv)?),
-        format!("    aD := fbLawCompliant.{};", out(compliant, 6, sv)?),
+        format!(
+            "    aDisturbanceNew := fbLawCompliant.{};",
+            out(compliant, 6, sv)?
+        ),
         "ELSIF nLaw = 1 THEN".into(),
         format!(
             "    {}",
             call(terminal, "fbLawTerminal", &|p| law_arg(terminal, p))?
         ),
-        format!("    aW := fbLawTerminal.{};", out(terminal, 0, sv)?),
+        format!("    aWrenchNew := fbLawTerminal.{};", out(terminal, 0, sv)?),
         "    aUbarNew := aUbar;".into(),
         "    aDeltaNew := aDelta;".into(),
         "    aDeltaRateNew := aDeltaRate;".into(),
@@ -384,13 +427,16 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         ),
         format!("    aZ1New := fbLawTerminal.{};", out(terminal, 3, sv)?),
         format!("    aZ2New := fbLawTerminal.{};", out(terminal, 4, sv)?),
-        format!("    aD := fbLawTerminal.{};", out(terminal, 5, sv)?),
+        format!(
+            "    aDisturbanceNew := fbLawTerminal.{};",
+            out(terminal, 5, sv)?
+        ),
         "ELSE".into(),
         format!(
             "    {}",
             call(integral, "fbLawIntegral", &|p| law_arg(integral, p))?
         ),
-        format!("    aW := fbLawIntegral.{};", out(integral, 0, sv)?),
+        format!("    aWrenchNew := fbLawIntegral.{};", out(integral, 0, sv)?),
         format!("    aUbarNew := fbLawIntegral.{};", out(integral, 1, sv)?),
         format!(
             "    aJ := fbLawIntegral.{};",
@@ -398,55 +444,53 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         ),
         format!("    aZ1New := fbLawIntegral.{};", out(integral, 4, sv)?),
         format!("    aZ2New := fbLawIntegral.{};", out(integral, 5, sv)?),
-        format!("    aD := fbLawIntegral.{};", out(integral, 6, sv)?),
+        format!(
+            "    aDisturbanceNew := fbLawIntegral.{};",
+            out(integral, 6, sv)?
+        ),
         "    aDeltaNew := aDelta;".into(),
         "    aDeltaRateNew := aDeltaRate;".into(),
-        "END_IF".into(),
+        "END_IF;".into(),
         "(* Force redistribution (eqs. 34-36), closed form for redundancy 1. *)".into(),
         format!(
-            "fbRedistribute({} := aJ, {} := aW, {} := fUMin, {} := fUMax);",
+            "fbRedistribute({} := aJ, {} := aWrenchNew, {} := fUMin, {} := fUMax);",
             param_name(&redistribute.args[0]),
             param_name(&redistribute.args[1]),
             param_name(&redistribute.args[2]),
             param_name(&redistribute.args[3])
         ),
         format!(
-            "aU := fbRedistribute.{};",
+            "aForcesNew := fbRedistribute.{};",
             out(redistribute, 0, Shape::Vector(m))?
         ),
     ]);
     let status = format!("fbRedistribute.{}", out(redistribute, 1, Shape::Scalar)?);
     body.extend([
-        format!("IF {status} < 0.5 THEN"),
-        "    nCode := 0;".into(),
-        format!("ELSIF {status} < 1.5 THEN"),
-        "    nCode := 1;".into(),
-        "ELSE".into(),
-        "    nCode := 2;".into(),
-        "END_IF".into(),
+        format!("eCode := {status};"),
         "(* The drive layer: cable speed from the reference's cable rates and the force PI. *)"
             .into(),
-        "(* The reference the law tracks: law C's compliant reference aX + aDelta, else aX. *)"
+        "(* The reference the law tracks: law C's compliant reference aPoseRef + aDelta, else \
+         aPoseRef. *)"
             .into(),
         format!("FOR nI := 1 TO {n} DO"),
         "    IF nLaw = 2 THEN".into(),
-        "        aXc[nI] := aX[nI] + aDeltaNew[nI];".into(),
-        "        aXcRate[nI] := aXd[nI] + aDeltaRateNew[nI];".into(),
+        "        aPoseTrack[nI] := aPoseRef[nI] + aDeltaNew[nI];".into(),
+        "        aVelTrack[nI] := aVelRef[nI] + aDeltaRateNew[nI];".into(),
         "    ELSE".into(),
-        "        aXc[nI] := aX[nI];".into(),
-        "        aXcRate[nI] := aXd[nI];".into(),
-        "    END_IF".into(),
-        "END_FOR".into(),
+        "        aPoseTrack[nI] := aPoseRef[nI];".into(),
+        "        aVelTrack[nI] := aVelRef[nI];".into(),
+        "    END_IF;".into(),
+        "END_FOR;".into(),
         format!(
-            "fbCableRates({} := aXc, {} := aXcRate);",
+            "fbCableRates({} := aPoseTrack, {} := aVelTrack);",
             param_name(&rates.args[0]),
             param_name(&rates.args[1])
         ),
     ]);
     let drive_value = |p: &Param| -> Result<String, StError> {
         Ok(match p.name.as_str() {
-            "u_s" => "aU".into(),
-            "u_meas" => "aMeasuredForces".into(),
+            "u_s" => "aForcesNew".into(),
+            "u_meas" => "aForcesMeas".into(),
             "ld_d" => format!("fbCableRates.{}", out(rates, 0, Shape::Vector(m))?),
             "pi" => "aPi".into(),
             other if params.iter().any(|(n, _)| n == other) => param_name(p),
@@ -465,9 +509,9 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
     body.push("bFinite := TRUE;".into());
     body.extend(finite(
         &[
-            "aQ",
-            "aQd",
-            "aW",
+            "aPoseNew",
+            "aVelNew",
+            "aWrenchNew",
             "aUbarNew",
             "aDeltaNew",
             "aDeltaRateNew",
@@ -476,33 +520,34 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         ],
         n,
     ));
-    body.extend(finite(&["aU", &speed, &pi_next], m));
+    body.extend(finite(&["aForcesNew", &speed, &pi_next], m));
     body.extend([
         "IF NOT bFinite THEN".to_string(),
-        "    Hold(nFault := 4);".into(),
+        "    Hold(eFault := E_TautStatus.OutputFault);".into(),
         "    RETURN;".into(),
-        "END_IF".into(),
-        "aEstimate := aQ;".into(),
+        "END_IF;".into(),
+        "aEstimate := aPoseNew;".into(),
         "aZ1 := aZ1New;".into(),
         "aZ2 := aZ2New;".into(),
         "aUbar := aUbarNew;".into(),
         "aDelta := aDeltaNew;".into(),
         "aDeltaRate := aDeltaRateNew;".into(),
-        "aForcesPrev := aU;".into(),
+        "aForcesPrev := aForcesNew;".into(),
         format!("aPi := {pi_next};"),
         "bFirst := FALSE;".into(),
         format!("aCableSpeed := {speed};"),
-        "aForces := aU;".into(),
-        "aWrench := aW;".into(),
-        "aPose := aQ;".into(),
-        "aRate := aQd;".into(),
-        "aDisturbance := aD;".into(),
-        "nStatus := nCode;".into(),
+        "aForces := aForcesNew;".into(),
+        "aWrench := aWrenchNew;".into(),
+        "aPose := aPoseNew;".into(),
+        "aVel := aVelNew;".into(),
+        "aDisturbance := aDisturbanceNew;".into(),
+        "eStatus := eCode;".into(),
     ]);
     let jac = find("jacobian").ok_or_else(|| error("jacobian", "needed by FB_Controller"))?;
     let grav = find("gravity").ok_or_else(|| error("gravity", "needed by FB_Controller"))?;
     let mut reset = Method {
         name: "Reset".into(),
+        private: false,
         comment: vec![
             "Reset: restarts at aStart (the body at rest there): clears the observer, the law and \
              the PI, and sets the last cycle's forces to the static ones at aStart (the \
@@ -526,10 +571,10 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         "    aUbar[nK] := 0.0;".into(),
         "    aDelta[nK] := 0.0;".into(),
         "    aDeltaRate[nK] := 0.0;".into(),
-        "END_FOR".into(),
+        "END_FOR;".into(),
         format!("FOR nK := 1 TO {m} DO"),
         "    aPi[nK] := 0.0;".into(),
-        "END_FOR".into(),
+        "END_FOR;".into(),
         "bFirst := TRUE;".into(),
         "bInitialised := TRUE;".into(),
         format!("fbJacobian({} := aStart);", param_name(&jac.args[0])),
@@ -550,39 +595,45 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
     ];
     let hold = Method {
         name: "Hold".into(),
+        private: true,
         comment: vec![
             "Hold: the output of a fault: zero cable speed, wrench, rates and disturbance, the \
              measured forces, the pose estimate of the last good cycle; the state is kept."
                 .into(),
         ],
-        inputs: vec![Var::new("nFault", Ty::Int, "the fault: 3 input, 4 output")],
+        inputs: vec![Var::new(
+            "eFault",
+            Ty::Status,
+            "the fault: InputFault or OutputFault",
+        )],
         locals: Vec::new(),
         temps: vec![Var::new("nK", Ty::Int, "")],
         body: vec![
             format!("FOR nK := 1 TO {m} DO"),
             "    aCableSpeed[nK] := 0.0;".into(),
-            "    aForces[nK] := aMeasuredForces[nK];".into(),
-            "END_FOR".into(),
+            "    aForces[nK] := aForcesMeas[nK];".into(),
+            "END_FOR;".into(),
             format!("FOR nK := 1 TO {n} DO"),
             "    aWrench[nK] := 0.0;".into(),
-            "    aRate[nK] := 0.0;".into(),
+            "    aVel[nK] := 0.0;".into(),
             "    aDisturbance[nK] := 0.0;".into(),
-            "END_FOR".into(),
+            "END_FOR;".into(),
             "aPose := aEstimate;".into(),
-            "nStatus := nFault;".into(),
+            "eStatus := eFault;".into(),
         ],
     };
     let mut comment = vec!["FB_Controller: the robot's controller, once per fPeriod.".to_string()];
     comment.extend(provenance(code, version));
     comment.push(String::new());
     comment.push(
-        "Forward kinematics, velocity estimate, observer, tracking law (B or A by \
+        "Forward kinematics, velocity estimate, observer, tracking law (B, A or C by \
          nLaw), closed-form force redistribution and the drive layer, step for step \
          as the Rust Controller::step of this robot: same blocks, same order, same state. \
          NaN or infinite inputs, or a non-finite computed value, give a fault status and a \
          hold (zero cable speed), the state kept. The gains, limits and period are inputs \
-         with the description's defaults (GVL_Robot); change them between calls to tune \
-         online. The first call resets at GVL_Robot.aHome (with the limits then in force); \
+         whose start values are the description's defaults (the literals of the \
+         GVL_Robot ...Default constants); change them between calls to tune online. Hold, \
+         the output of a fault, is PRIVATE. The first call resets at GVL_Robot.aHome (with the limits then in force); \
          call Reset to restart elsewhere."
             .into(),
     );
@@ -602,66 +653,165 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
     Ok(Some(pou))
 }
 
-/// The helper functions `F_Sign`, `F_Min`, `F_Max`.
+/// The description's default law code: 0 law B (integral), 1 law A (terminal), 2 law C
+/// (compliant, the robust mode).
+pub(super) fn default_law(d: &crate::codegen::ControllerDefaults) -> i32 {
+    if d.robust {
+        2
+    } else if d.integral_law {
+        0
+    } else {
+        1
+    }
+}
+
+/// The masks of an IEEE binary64 as LWORD literals: exponent, mantissa, sign.
+const EXPONENT: &str = "16#7FF0000000000000";
+const MANTISSA: &str = "16#000FFFFFFFFFFFFF";
+const SIGN: &str = "16#8000000000000000";
+const ZERO: &str = "16#0000000000000000";
+
+/// The helper functions: `F_IsNaN`, `F_IsFinite`, `F_IsPositive`, `F_IsNegative` (on the
+/// bits of the value, through [`BITS_UNION`]: no floating-point comparison, so no
+/// invalid-operation exception on a NaN), and `F_Sign`, `F_Min`, `F_Max` built on them
+/// (the only ordered comparison, in `F_Min`/`F_Max`, sees two non-NaN operands).
 pub(super) fn helpers(code: &RobotCode, version: &str) -> Vec<Pou> {
     let input = |name: &str| Var::new(name, Ty::LReal, "");
-    let helper = |name: &str, what: &str, inputs: Vec<Var>, body: &[&str]| {
+    let helper = |name: &str, kind: Kind, what: &str, inputs: Vec<Var>, body: &[String]| {
         let mut comment = vec![format!("{name}: {what}")];
         comment.extend(provenance(code, version));
+        let locals = if kind == Kind::Predicate {
+            vec![Var::new(
+                "uBits",
+                Ty::Derived(BITS_UNION.into()),
+                "the argument's bits",
+            )]
+        } else {
+            Vec::new()
+        };
         Pou {
             name: name.into(),
-            kind: Kind::Function,
+            kind,
             extends: None,
             comment,
             inputs,
             outputs: Vec::new(),
-            locals: Vec::new(),
+            locals,
             temps: Vec::new(),
-            body: body.iter().map(|s| s.to_string()).collect(),
+            body: body.to_vec(),
             methods: Vec::new(),
         }
     };
+    let bits = "uBits.fValue := fX;".to_string();
+    let lines = |l: &[&str]| l.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     vec![
         helper(
-            "F_Max",
-            "the larger of fA and fB as Rust's f64::max on x86-64: fB when fA is NaN or \
-             fB > fA, else fA (a NaN operand yields the other one; ties give fA).",
-            vec![input("fA"), input("fB")],
+            "F_IsNaN",
+            Kind::Predicate,
+            "whether fX is a NaN (all exponent bits set, a non-zero mantissa), as f64::is_nan, \
+             tested on the bits: no comparison of a floating-point value, so no IEEE \
+             invalid-operation exception whatever fX is.",
+            vec![input("fX")],
             &[
-                "IF fA <> fA OR fB > fA THEN",
+                bits.clone(),
+                format!(
+                    "F_IsNaN := (uBits.nBits AND {EXPONENT}) = {EXPONENT} AND \
+                     (uBits.nBits AND {MANTISSA}) <> {ZERO};"
+                ),
+            ],
+        ),
+        helper(
+            "F_IsFinite",
+            Kind::Predicate,
+            "whether fX is neither NaN nor infinite (not all exponent bits set), as \
+             f64::is_finite, tested on the bits (no floating-point comparison).",
+            vec![input("fX")],
+            &[
+                bits.clone(),
+                format!("F_IsFinite := (uBits.nBits AND {EXPONENT}) <> {EXPONENT};"),
+            ],
+        ),
+        helper(
+            "F_IsPositive",
+            Kind::Predicate,
+            "fX > 0.0 (false for NaN and for both zeros), tested on the bits: the sign bit \
+             clear, not +0.0, not a NaN.",
+            vec![input("fX")],
+            &[
+                bits.clone(),
+                format!(
+                    "F_IsPositive := (uBits.nBits AND {SIGN}) = {ZERO} AND uBits.nBits <> {ZERO} \
+                     AND NOT F_IsNaN(fX);"
+                ),
+            ],
+        ),
+        helper(
+            "F_IsNegative",
+            Kind::Predicate,
+            "fX < 0.0 (false for NaN and for both zeros), tested on the bits: the sign bit \
+             set, not -0.0, not a NaN.",
+            vec![input("fX")],
+            &[
+                bits,
+                format!(
+                    "F_IsNegative := (uBits.nBits AND {SIGN}) <> {ZERO} AND uBits.nBits <> {SIGN} \
+                     AND NOT F_IsNaN(fX);"
+                ),
+            ],
+        ),
+        helper(
+            "F_Max",
+            Kind::Function,
+            "the larger of fA and fB as Rust's f64::max on x86-64: fB when fA is NaN, fA when \
+             fB is NaN, else fB if fB > fA, else fA (ties give fA). The ordered comparison \
+             only ever sees two non-NaN operands.",
+            vec![input("fA"), input("fB")],
+            &lines(&[
+                "IF F_IsNaN(fA) THEN",
+                "    F_Max := fB;",
+                "ELSIF F_IsNaN(fB) THEN",
+                "    F_Max := fA;",
+                "ELSIF fB > fA THEN",
                 "    F_Max := fB;",
                 "ELSE",
                 "    F_Max := fA;",
-                "END_IF",
-            ],
+                "END_IF;",
+            ]),
         ),
         helper(
             "F_Min",
-            "the smaller of fA and fB as Rust's f64::min on x86-64: fB when fA is NaN or \
-             fB < fA, else fA (a NaN operand yields the other one; ties give fA).",
+            Kind::Function,
+            "the smaller of fA and fB as Rust's f64::min on x86-64: fB when fA is NaN, fA when \
+             fB is NaN, else fB if fB < fA, else fA (ties give fA). The ordered comparison \
+             only ever sees two non-NaN operands.",
             vec![input("fA"), input("fB")],
-            &[
-                "IF fA <> fA OR fB < fA THEN",
+            &lines(&[
+                "IF F_IsNaN(fA) THEN",
+                "    F_Min := fB;",
+                "ELSIF F_IsNaN(fB) THEN",
+                "    F_Min := fA;",
+                "ELSIF fB < fA THEN",
                 "    F_Min := fB;",
                 "ELSE",
                 "    F_Min := fA;",
-                "END_IF",
-            ],
+                "END_IF;",
+            ]),
         ),
         helper(
             "F_Sign",
+            Kind::Function,
             "sign(fX): 1.0 if fX > 0, -1.0 if fX < 0, else 0.0 (also for NaN), as \
-             taut_core::scalar::sign.",
+             taut_core::scalar::sign, without a floating-point comparison.",
             vec![input("fX")],
-            &[
-                "IF fX > 0.0 THEN",
+            &lines(&[
+                "IF F_IsPositive(fX) THEN",
                 "    F_Sign := 1.0;",
-                "ELSIF fX < 0.0 THEN",
+                "ELSIF F_IsNegative(fX) THEN",
                 "    F_Sign := -1.0;",
                 "ELSE",
                 "    F_Sign := 0.0;",
-                "END_IF",
-            ],
+                "END_IF;",
+            ]),
         ),
     ]
 }

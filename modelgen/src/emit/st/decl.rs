@@ -9,19 +9,84 @@ pub(super) enum Ty {
     LReal,
     Bool,
     Int,
-    /// `ARRAY[1..d0, 1..d1, …] OF LREAL`.
-    Array(Vec<usize>),
-    /// A function block or struct type.
+    /// `LWORD` (the bit view of [`BITS_UNION`]).
+    Word,
+    /// A named array type of LREAL ([`array_type`]): the dimensions and the robot's
+    /// (coordinates, cables), which name it.
+    Array(Vec<usize>, (usize, usize)),
+    /// The status ENUM [`STATUS_ENUM`].
+    Status,
+    /// A function block, struct or union type.
     Derived(String),
 }
 
+/// The status ENUM of every block that reports one.
+pub(super) const STATUS_ENUM: &str = "E_TautStatus";
+
+/// The members of [`STATUS_ENUM`] with their values, as `taut_core::control::Status`
+/// (and the redistribution's 0 solved, 1 infeasible, 2 degenerate).
+pub(super) const STATUS_VALUES: [(&str, i32); 5] = [
+    ("Ok", 0),
+    ("Infeasible", 1),
+    ("Degenerate", 2),
+    ("InputFault", 3),
+    ("OutputFault", 4),
+];
+
+/// `E_TautStatus.<member>` of status code `code` (`Degenerate` for anything unknown).
+pub(super) fn status_member(code: i32) -> String {
+    let name = STATUS_VALUES
+        .iter()
+        .find(|(_, v)| *v == code)
+        .map_or("Degenerate", |(n, _)| n);
+    format!("{STATUS_ENUM}.{name}")
+}
+
+/// The UNION of an LREAL and its bits, for trap-free finiteness tests.
+pub(super) const BITS_UNION: &str = "U_LrealBits";
+
+/// The named array type of `dims` for a robot of `n` coordinates and `m` cables: its name
+/// and the upper bound of each dimension as written in the DUT (a `GVL_Robot` size
+/// constant where one names it, else the literal).
+pub(super) fn array_type(dims: &[usize], (n, m): (usize, usize)) -> (String, Vec<String>) {
+    let bound = |d: usize| {
+        if d == n {
+            format!("{GVL}.nCoordinates")
+        } else if d == m {
+            format!("{GVL}.nCables")
+        } else {
+            d.to_string()
+        }
+    };
+    let name = match dims {
+        [d] if *d == n => "T_CoordVector".to_string(),
+        [d] if *d == m => "T_CableVector".to_string(),
+        [r, c] if *r == m && *c == n => "T_CableCoordMatrix".to_string(),
+        [r, c] if *r == n && *c == n => "T_CoordMatrix".to_string(),
+        _ => format!(
+            "T_Array{}",
+            dims.iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join("x")
+        ),
+    };
+    (name, dims.iter().map(|&d| bound(d)).collect())
+}
+
 impl Ty {
-    pub(super) fn of(shape: Shape) -> Ty {
+    /// The type of a parameter of `shape` of `code`'s robot.
+    pub(super) fn of(code: &RobotCode, shape: Shape) -> Ty {
         match shape {
             Shape::Scalar => Ty::LReal,
-            Shape::Vector(n) => Ty::Array(vec![n]),
-            Shape::Matrix(r, c) => Ty::Array(vec![r, c]),
+            Shape::Vector(k) => Ty::array(code, &[k]),
+            Shape::Matrix(r, c) => Ty::array(code, &[r, c]),
         }
+    }
+
+    /// The named array type of `dims` of `code`'s robot.
+    pub(super) fn array(code: &RobotCode, dims: &[usize]) -> Ty {
+        Ty::Array(dims.to_vec(), (code.n, code.m))
     }
 
     pub(super) fn text(&self) -> String {
@@ -29,10 +94,9 @@ impl Ty {
             Ty::LReal => "LREAL".into(),
             Ty::Bool => "BOOL".into(),
             Ty::Int => "INT".into(),
-            Ty::Array(dims) => {
-                let ranges: Vec<String> = dims.iter().map(|d| format!("1..{d}")).collect();
-                format!("ARRAY[{}] OF LREAL", ranges.join(", "))
-            }
+            Ty::Word => "LWORD".into(),
+            Ty::Array(dims, sizes) => array_type(dims, *sizes).0,
+            Ty::Status => STATUS_ENUM.into(),
             Ty::Derived(name) => name.clone(),
         }
     }
@@ -61,7 +125,7 @@ impl Var {
     pub(super) fn line(&self) -> String {
         let init = match &self.init {
             None => String::new(),
-            Some(values) if matches!(self.ty, Ty::Array(_)) && !is_reference(values) => {
+            Some(values) if matches!(self.ty, Ty::Array(..)) && !is_reference(values) => {
                 format!(" := [{}]", values.join(", "))
             }
             Some(values) => format!(" := {}", values.join(", ")),
@@ -84,6 +148,8 @@ pub(super) fn is_reference(values: &[String]) -> bool {
 pub(super) enum Kind {
     /// `FUNCTION <name> : LREAL`.
     Function,
+    /// `FUNCTION <name> : BOOL`.
+    Predicate,
     FunctionBlock,
 }
 
@@ -91,6 +157,8 @@ pub(super) enum Kind {
 #[derive(Clone, Debug)]
 pub(super) struct Method {
     pub(super) name: String,
+    /// `METHOD PRIVATE`: callable from the block's own code only.
+    pub(super) private: bool,
     pub(super) comment: Vec<String>,
     pub(super) inputs: Vec<Var>,
     pub(super) locals: Vec<Var>,
@@ -190,6 +258,7 @@ impl Pou {
         let mut out = comment_block(&self.comment);
         out.push(match self.kind {
             Kind::Function => format!("FUNCTION {} : LREAL", self.name),
+            Kind::Predicate => format!("FUNCTION {} : BOOL", self.name),
             Kind::FunctionBlock => match &self.extends {
                 Some(base) => format!("FUNCTION_BLOCK {} EXTENDS {base}", self.name),
                 None => format!("FUNCTION_BLOCK {}", self.name),
@@ -244,7 +313,11 @@ impl Pou {
 impl Method {
     pub(super) fn declaration(&self) -> String {
         let mut out = comment_block(&self.comment);
-        out.push(format!("METHOD {}", self.name));
+        out.push(if self.private {
+            format!("METHOD PRIVATE {}", self.name)
+        } else {
+            format!("METHOD {}", self.name)
+        });
         section("VAR_INPUT", &self.inputs, &mut out);
         section("VAR", &self.locals, &mut out);
         section("VAR_TEMP", &self.temps, &mut out);

@@ -28,22 +28,19 @@ pub(super) fn gvl_vars(code: &RobotCode) -> Result<Vec<Var>, StError> {
     ];
     for (name, value, doc) in &code.constants {
         vars.push(Var {
-            name: format!("f{}", camel(name)),
+            name: gvl_name(
+                &format!("f{}", camel(name)),
+                RUNTIME_CONSTANTS.contains(&name.as_str()),
+            ),
             ty: Ty::LReal,
             init: Some(vec![lit(name, *value)?]),
             doc: doc.clone(),
         });
     }
     if let Some(d) = &code.controller {
-        let law = if d.robust {
-            2
-        } else if d.integral_law {
-            0
-        } else {
-            1
-        };
+        let law = default_law(d);
         vars.push(Var {
-            name: "nLaw".into(),
+            name: gvl_name("nLaw", true),
             ty: Ty::Int,
             init: Some(vec![law.to_string()]),
             doc: "the description's default law: 0 law B (integral), 1 law A (terminal), \
@@ -52,8 +49,8 @@ pub(super) fn gvl_vars(code: &RobotCode) -> Result<Vec<Var>, StError> {
         });
         let mut vector = |name: &str, values: &[f64], doc: &str| -> Result<(), StError> {
             vars.push(Var {
-                name: format!("a{}", camel(name)),
-                ty: Ty::Array(vec![values.len()]),
+                name: gvl_name(&format!("a{}", camel(name)), name != "home"),
+                ty: Ty::array(code, &[values.len()]),
                 init: Some(
                     values
                         .iter()
@@ -74,7 +71,7 @@ pub(super) fn gvl_vars(code: &RobotCode) -> Result<Vec<Var>, StError> {
         }
         for (name, value, doc) in &d.scalars {
             vars.push(Var {
-                name: format!("f{}", camel(name)),
+                name: gvl_name(&format!("f{}", camel(name)), true),
                 ty: Ty::LReal,
                 init: Some(vec![lit(name, *value)?]),
                 doc: doc.clone(),
@@ -218,16 +215,9 @@ impl Xml {
             Ty::LReal => self.line("<LREAL />"),
             Ty::Bool => self.line("<BOOL />"),
             Ty::Int => self.line("<INT />"),
-            Ty::Derived(name) => self.line(format!("<derived name=\"{}\" />", xml(name))),
-            Ty::Array(dims) => {
-                self.open("array");
-                for d in dims {
-                    self.line(format!("<dimension lower=\"1\" upper=\"{d}\" />"));
-                }
-                self.open("baseType");
-                self.line("<LREAL />");
-                self.close("baseType");
-                self.close("array");
+            Ty::Word => self.line("<LWORD />"),
+            Ty::Derived(_) | Ty::Array(..) | Ty::Status => {
+                self.line(format!("<derived name=\"{}\" />", xml(&ty.text())))
             }
         }
         self.close("type");
@@ -246,7 +236,7 @@ impl Xml {
         self.ty(&v.ty);
         if let Some(values) = &v.init {
             self.open("initialValue");
-            if matches!(v.ty, Ty::Array(_)) && !is_reference(values) {
+            if matches!(v.ty, Ty::Array(..)) && !is_reference(values) {
                 self.open("arrayValue");
                 for value in values {
                     self.line(format!(
@@ -282,6 +272,56 @@ impl Xml {
         self.close(tag);
     }
 
+    /// One TC6 `<dataType>`: arrays and the ENUM in the schema's own elements (array bounds
+    /// as the literals the schema requires); the UNION, which the schema lacks, as
+    /// CODESYS's vendor `union` data with its members.
+    pub(super) fn data_type(&mut self, dut: &Dut) {
+        self.open(format!("dataType name=\"{}\"", xml(&dut.name)));
+        self.open("baseType");
+        match &dut.kind {
+            DutKind::Array(dims) => {
+                self.open("array");
+                for d in dims {
+                    self.line(format!("<dimension lower=\"1\" upper=\"{d}\" />"));
+                }
+                self.open("baseType");
+                self.line("<LREAL />");
+                self.close("baseType");
+                self.close("array");
+            }
+            DutKind::Status => {
+                self.open("enum");
+                self.open("values");
+                for (name, value) in STATUS_VALUES {
+                    self.line(format!("<value name=\"{name}\" value=\"{value}\" />"));
+                }
+                self.close("values");
+                self.close("enum");
+            }
+            DutKind::Bits => {
+                self.open("struct");
+                self.variable(&Var::new("fValue", Ty::LReal, "the value"));
+                self.variable(&Var::new("nBits", Ty::Word, "its IEEE 754 bits"));
+                self.close("struct");
+            }
+        }
+        self.close("baseType");
+        if dut.kind == DutKind::Bits {
+            self.open("addData");
+            self.open(
+                "data name=\"http://www.3s-software.com/plcopenxml/union\" \
+                 handleUnknown=\"implementation\"",
+            );
+            self.line(format!("<union name=\"{BITS_UNION}\" />"));
+            self.close("data");
+            self.close("addData");
+        }
+        self.open("documentation");
+        self.xhtml(&dut.comment.join("\n"));
+        self.close("documentation");
+        self.close("dataType");
+    }
+
     pub(super) fn body(&mut self, body: &str) {
         self.open("body");
         self.open("ST");
@@ -292,7 +332,13 @@ impl Xml {
 }
 
 /// The PLCopen TC6 XML project holding `pous` and the GVL.
-pub(super) fn plcopen(code: &RobotCode, version: &str, pous: &[Pou], gvl: &[Var]) -> String {
+pub(super) fn plcopen(
+    code: &RobotCode,
+    version: &str,
+    duts: &[Dut],
+    pous: &[Pou],
+    gvl: &[Var],
+) -> String {
     let mut x = Xml {
         lines: vec!["<?xml version=\"1.0\" encoding=\"utf-8\"?>".into()],
         depth: 0,
@@ -322,11 +368,15 @@ pub(super) fn plcopen(code: &RobotCode, version: &str, pous: &[Pou], gvl: &[Var]
     x.close("coordinateInfo");
     x.close("contentHeader");
     x.open("types");
-    x.line("<dataTypes />");
+    x.open("dataTypes");
+    for dut in duts {
+        x.data_type(dut);
+    }
+    x.close("dataTypes");
     x.open("pous");
     for pou in pous {
         let kind = match pou.kind {
-            Kind::Function => "function",
+            Kind::Function | Kind::Predicate => "function",
             Kind::FunctionBlock => "functionBlock",
         };
         x.open(format!(
@@ -336,6 +386,9 @@ pub(super) fn plcopen(code: &RobotCode, version: &str, pous: &[Pou], gvl: &[Var]
         x.open("interface");
         if pou.kind == Kind::Function {
             x.line("<returnType><LREAL /></returnType>");
+        }
+        if pou.kind == Kind::Predicate {
+            x.line("<returnType><BOOL /></returnType>");
         }
         x.vars("inputVars", &pou.inputs);
         x.vars("outputVars", &pou.outputs);
@@ -350,8 +403,9 @@ pub(super) fn plcopen(code: &RobotCode, version: &str, pous: &[Pou], gvl: &[Var]
                     "data name=\"http://www.3s-software.com/plcopenxml/method\" \
                      handleUnknown=\"implementation\"",
                 );
+                let access = if m.private { "private" } else { "public" };
                 x.open(format!(
-                    "Method name=\"{}\" ObjectId=\"{}\"",
+                    "Method name=\"{}\" ObjectId=\"{}\" Accessibility=\"{access}\"",
                     xml(&m.name),
                     guid(&code.module, &format!("{}/{}", pou.name, m.name))
                 ));
@@ -372,14 +426,10 @@ pub(super) fn plcopen(code: &RobotCode, version: &str, pous: &[Pou], gvl: &[Var]
     }
     x.close("pous");
     x.close("types");
+    // The GVL as a standard TC6 global variable list of a configuration.
     x.open("instances");
-    x.line("<configurations />");
-    x.close("instances");
-    x.open("addData");
-    x.open(
-        "data name=\"http://www.3s-software.com/plcopenxml/globalvars\" \
-         handleUnknown=\"implementation\"",
-    );
+    x.open("configurations");
+    x.open(format!("configuration name=\"{}\"", xml(&code.module)));
     x.open(format!("globalVars name=\"{GVL}\" constant=\"true\""));
     for v in gvl {
         x.variable(v);
@@ -393,8 +443,9 @@ pub(super) fn plcopen(code: &RobotCode, version: &str, pous: &[Pou], gvl: &[Var]
     x.close("data");
     x.close("addData");
     x.close("globalVars");
-    x.close("data");
-    x.close("addData");
+    x.close("configuration");
+    x.close("configurations");
+    x.close("instances");
     x.close("project");
     joined(&x.lines)
 }
@@ -402,4 +453,162 @@ pub(super) fn plcopen(code: &RobotCode, version: &str, pous: &[Pou], gvl: &[Var]
 /// The name of the PLCopen file of robot module `module`.
 pub fn plcopen_file(module: &str) -> String {
     format!("{module}_plcopen.xml")
+}
+
+/// What a DUT declares.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) enum DutKind {
+    /// A named array of LREAL with these dimensions.
+    Array(Vec<usize>),
+    /// [`STATUS_ENUM`].
+    Status,
+    /// [`BITS_UNION`].
+    Bits,
+}
+
+/// One data unit type (`.TcDUT`).
+#[derive(Clone, Debug)]
+pub(super) struct Dut {
+    pub(super) name: String,
+    pub(super) kind: DutKind,
+    pub(super) comment: Vec<String>,
+    /// The declaration text (`TYPE … END_TYPE`).
+    pub(super) declaration: String,
+}
+
+#[derive(Template)]
+#[template(path = "st/dut.TcDUT.txt", escape = "none")]
+pub(super) struct DutTemplate {
+    pub(super) name: String,
+    pub(super) id: String,
+    pub(super) declaration: String,
+}
+
+/// Every array type declared by `vars`.
+fn array_types<'a>(
+    vars: impl Iterator<Item = &'a Var>,
+    out: &mut Vec<(Vec<usize>, (usize, usize))>,
+) {
+    for v in vars {
+        if let Ty::Array(dims, sizes) = &v.ty
+            && !out.iter().any(|(d, _)| d == dims)
+        {
+            out.push((dims.clone(), *sizes));
+        }
+    }
+}
+
+/// The DUTs of a robot: the status ENUM, the bits UNION and every array type the POUs
+/// and GVLs use, by name.
+pub(super) fn duts(code: &RobotCode, version: &str, pous: &[&Pou], gvls: &[&[Var]]) -> Vec<Dut> {
+    let mut arrays = Vec::new();
+    for pou in pous {
+        array_types(
+            pou.inputs
+                .iter()
+                .chain(&pou.outputs)
+                .chain(&pou.locals)
+                .chain(&pou.temps)
+                .chain(
+                    pou.methods
+                        .iter()
+                        .flat_map(|m| m.inputs.iter().chain(&m.locals).chain(&m.temps)),
+                ),
+            &mut arrays,
+        );
+    }
+    for g in gvls {
+        array_types(g.iter(), &mut arrays);
+    }
+    let header = |name: &str, what: &str| {
+        let mut c = vec![format!("{name}: {what}")];
+        c.extend(provenance(code, version));
+        c
+    };
+    let mut out = Vec::new();
+    for (dims, sizes) in arrays {
+        let (name, bounds) = array_type(&dims, sizes);
+        let ranges: Vec<String> = bounds.iter().map(|b| format!("1..{b}")).collect();
+        let what = match dims.as_slice() {
+            [_] => format!("a vector of {} LREAL ({}).", dims[0], bounds[0]),
+            _ => format!(
+                "a {} matrix of LREAL, row-major as the Rust ([{}]).",
+                dims.iter()
+                    .map(|d| d.to_string())
+                    .collect::<Vec<_>>()
+                    .join(" x "),
+                bounds.join(", ")
+            ),
+        };
+        let comment = header(&name, &what);
+        let mut text = comment_block(&comment);
+        text.push(format!(
+            "TYPE {name} : ARRAY[{}] OF LREAL;",
+            ranges.join(", ")
+        ));
+        text.push("END_TYPE".into());
+        out.push(Dut {
+            name,
+            kind: DutKind::Array(dims),
+            comment,
+            declaration: joined(&text),
+        });
+    }
+    let comment = header(
+        STATUS_ENUM,
+        "the status of FB_Controller and of the redistribution blocks, as \
+         taut_core::control::Status (the redistribution reports Ok, Infeasible or Degenerate).",
+    );
+    let mut text = comment_block(&comment);
+    text.push("{attribute 'qualified_only'}".into());
+    text.push("{attribute 'strict'}".into());
+    text.push(format!("TYPE {STATUS_ENUM} :"));
+    text.push("(".into());
+    for (k, (name, value)) in STATUS_VALUES.iter().enumerate() {
+        let sep = if k + 1 < STATUS_VALUES.len() { "," } else { "" };
+        text.push(format!("    {name} := {value}{sep}"));
+    }
+    text.push(");".into());
+    text.push("END_TYPE".into());
+    out.push(Dut {
+        name: STATUS_ENUM.into(),
+        kind: DutKind::Status,
+        comment,
+        declaration: joined(&text),
+    });
+    let comment = header(
+        BITS_UNION,
+        "an LREAL and its 64 IEEE 754 bits at the same address, so that F_IsNaN, \
+         F_IsFinite, F_IsPositive and F_IsNegative test a value on its bits (no \
+         floating-point comparison: no invalid-operation exception on a NaN). UNION is a \
+         TwinCAT/CODESYS extension of IEC 61131-3, the one construct here outside the \
+         standard's text.",
+    );
+    let mut text = comment_block(&comment);
+    text.push(format!("TYPE {BITS_UNION} :"));
+    text.push("UNION".into());
+    text.push("    fValue : LREAL;".into());
+    text.push("    nBits : LWORD;".into());
+    text.push("END_UNION".into());
+    text.push("END_TYPE".into());
+    out.push(Dut {
+        name: BITS_UNION.into(),
+        kind: DutKind::Bits,
+        comment,
+        declaration: joined(&text),
+    });
+    out.sort_by(|a, b| a.name.cmp(&b.name));
+    out
+}
+
+/// The `.TcDUT` file of `dut`.
+pub(super) fn tc_dut(module: &str, dut: &Dut) -> Result<String, StError> {
+    DutTemplate {
+        name: dut.name.clone(),
+        id: guid(module, &dut.name),
+        declaration: dut.declaration.clone(),
+    }
+    .render()
+    .map(|s| s + "\n")
+    .map_err(|e| error(&dut.name, format!("template: {e}")))
 }

@@ -133,7 +133,36 @@ pub fn robot_files(code: &RobotCode, version: &str) -> Result<Vec<(String, Strin
         return Err(error(&w[0], "two POUs have this name"));
     }
     let gvl = gvl_vars(code)?;
+    // Strict IEC: no name declared in a block equals a GVL name, even ignoring case.
+    for pou in &pous {
+        let names = pou
+            .inputs
+            .iter()
+            .chain(&pou.outputs)
+            .chain(&pou.locals)
+            .chain(&pou.temps)
+            .chain(
+                pou.methods
+                    .iter()
+                    .flat_map(|m| m.inputs.iter().chain(&m.temps)),
+            );
+        for v in names {
+            if gvl.iter().any(|g| g.name.eq_ignore_ascii_case(&v.name)) {
+                return Err(error(
+                    &pou.name,
+                    format!("`{}` is also a name of {GVL}", v.name),
+                ));
+            }
+        }
+    }
+    let (suite, vectors) = test_suite(code, version)?;
+    let mut all: Vec<&Pou> = pous.iter().collect();
+    all.push(&suite);
+    let duts = duts(code, version, &all, &[&gvl, &vectors]);
     let mut files = Vec::new();
+    for dut in &duts {
+        files.push((format!("{}.TcDUT", dut.name), tc_dut(&code.module, dut)?));
+    }
     for pou in &pous {
         files.push((format!("{}.TcPOU", pou.name), tc_pou(&code.module, pou)?));
     }
@@ -146,7 +175,6 @@ pub fn robot_files(code: &RobotCode, version: &str) -> Result<Vec<(String, Strin
     .map_err(|e| error(GVL, format!("template: {e}")))?;
     files.push((format!("{GVL}.TcGVL"), gvl_text + "\n"));
     // The TcUnit suite: native files only (it needs the TcUnit library).
-    let (suite, vectors) = test_suite(code, version)?;
     files.push((
         format!("{}.TcPOU", suite.name),
         tc_pou(&code.module, &suite)?,
@@ -169,7 +197,7 @@ pub fn robot_files(code: &RobotCode, version: &str) -> Result<Vec<(String, Strin
     files.push((format!("{VECTORS_GVL}.TcGVL"), vectors_text + "\n"));
     files.push((
         plcopen_file(&code.module),
-        plcopen(code, version, &pous, &gvl),
+        plcopen(code, version, &duts, &pous, &gvl),
     ));
     Ok(files)
 }

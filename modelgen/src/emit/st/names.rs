@@ -343,9 +343,44 @@ pub fn guid(module: &str, object: &str) -> String {
 
 /// The ST name of a parameter: `a<Name>` for arrays, `f<Name>` for scalars.
 pub(super) fn param_name(p: &Param) -> String {
+    if p.shape == Shape::Scalar && p.name == "status" {
+        return "eStatus".into();
+    }
     let prefix = if p.shape == Shape::Scalar { "f" } else { "a" };
-    format!("{prefix}{}", camel(&p.name))
+    let base = INTERFACE_NAMES
+        .iter()
+        .find(|(rust, _)| *rust == p.name)
+        .map_or_else(|| camel(&p.name), |(_, st)| st.to_string());
+    format!("{prefix}{base}")
 }
+
+/// The ST names (after the `a`/`f` prefix) of the Rust parameter names that would read
+/// badly camel-cased: one scheme for the pose, rate, acceleration and jerk of the
+/// estimate and of the reference across every block, and no two names that differ only
+/// by case (`xd_d` and `xdd` would both be `aXdd` to a case-insensitive reader).
+pub const INTERFACE_NAMES: &[(&str, &str)] = &[
+    ("q", "Pose"),
+    ("qd", "Vel"),
+    ("q_next", "PoseNext"),
+    ("initial", "PoseStart"),
+    ("xd", "PoseRef"),
+    ("xd_d", "VelRef"),
+    ("xd_dd", "AccRef"),
+    ("xd_ddd", "JerkRef"),
+    ("ld", "CableRates"),
+    ("ld_d", "CableRatesRef"),
+    ("jd", "JDot"),
+    ("u", "Forces"),
+    ("u_s", "ForcesSet"),
+    ("u_prev", "ForcesPrev"),
+    ("u_meas", "ForcesMeas"),
+    ("w", "Wrench"),
+    ("g", "Gravity"),
+    ("c", "Coriolis"),
+    ("v", "NullSpace"),
+    ("delta_d", "DeltaRate"),
+    ("delta_d_next", "DeltaRateNext"),
+];
 
 /// The ST expression of element `k` (row-major) of parameter `p`.
 pub(super) fn element(p: &Param, k: usize) -> String {
@@ -366,3 +401,18 @@ pub fn fb_name(name: &str) -> String {
 pub(super) fn temp(i: usize) -> String {
     format!("fT{i}")
 }
+
+/// The `GVL_Robot` name of the description's default of runtime parameter `st` (`fUMin`
+/// → `fUMinDefault`): never the name of a block's input, so no name in a block equals a
+/// GVL name, even ignoring case. `param` false: `st` itself (a constant of the robot).
+pub(super) fn gvl_name(st: &str, param: bool) -> String {
+    if param {
+        format!("{st}Default")
+    } else {
+        st.to_string()
+    }
+}
+
+/// The Rust names of the runtime parameters among the robot's constants (their GVL
+/// names take [`gvl_name`]'s `Default`).
+pub(super) const RUNTIME_CONSTANTS: &[&str] = &["period", "u_min", "u_max"];

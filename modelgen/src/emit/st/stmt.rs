@@ -147,7 +147,7 @@ impl Printer<'_> {
                     out.push(format!(
                         "    {t} := 0.0; (* never runs: {d} >= {floor} > 0 on every input *)"
                     ));
-                    out.push("END_IF".into());
+                    out.push("END_IF;".into());
                     return Ok(());
                 }
             }
@@ -181,11 +181,12 @@ impl Printer<'_> {
                 then,
                 otherwise,
             } => {
-                out.push(format!("IF {} > 0.0 THEN", self.op(cond)?));
+                // `c > 0.0` without an ordered comparison (false for NaN, as the Rust's).
+                out.push(format!("IF F_IsPositive({}) THEN", self.arg(cond)?));
                 out.push(format!("    {t} := {};", self.arg(then)?));
                 out.push("ELSE".into());
                 out.push(format!("    {t} := {};", self.arg(otherwise)?));
-                out.push("END_IF".into());
+                out.push("END_IF;".into());
                 return Ok(());
             }
         };
@@ -213,6 +214,11 @@ pub(super) fn check_signature(f: &Function) -> Result<(), StError> {
         .map_err(|e| error(&f.name, format!("invalid program: {e}")))
 }
 
+/// Whether `p` is a status result (printed as the ENUM).
+pub(super) fn is_status(p: &Param) -> bool {
+    p.shape == Shape::Scalar && p.name == "status"
+}
+
 /// The function block of one generated function.
 pub(super) fn function_block(
     code: &RobotCode,
@@ -222,11 +228,12 @@ pub(super) fn function_block(
     check_signature(f)?;
     let name = fb_name(&f.name);
     let var = |p: &Param| {
-        Var::new(
-            param_name(p),
-            Ty::of(p.shape),
-            format!("{}: {}", p.name, p.doc),
-        )
+        let ty = if is_status(p) {
+            Ty::Status
+        } else {
+            Ty::of(code, p.shape)
+        };
+        Var::new(param_name(p), ty, format!("{}: {}", p.name, p.doc))
     };
     let inputs: Vec<Var> = f.args.iter().map(var).collect();
     let outputs: Vec<Var> = f.results.iter().map(var).collect();
@@ -268,7 +275,21 @@ pub(super) fn function_block(
             let (_, s) = outputs_iter
                 .next()
                 .ok_or_else(|| error(&f.name, "fewer outputs than result elements"))?;
-            body.push(format!("{} := {};", element(p, k), printer.arg(*s)?));
+            let value = printer.arg(*s)?;
+            if is_status(p) {
+                // The IR's status code (0.0, 1.0 or 2.0, never NaN) as the ENUM, by
+                // equality tests only.
+                let target = element(p, k);
+                body.push(format!("IF {value} = 0.0 THEN"));
+                body.push(format!("    {target} := {};", status_member(0)));
+                body.push(format!("ELSIF {value} = 1.0 THEN"));
+                body.push(format!("    {target} := {};", status_member(1)));
+                body.push("ELSE".into());
+                body.push(format!("    {target} := {};", status_member(2)));
+                body.push("END_IF;".into());
+            } else {
+                body.push(format!("{} := {value};", element(p, k)));
+            }
         }
     }
     let mut comment = vec![format!("{name}: the generated function `{}`.", f.name)];

@@ -221,7 +221,7 @@ pub(super) fn test_suite(code: &RobotCode, version: &str) -> Result<(Pou, Vec<Va
         let mut locals = vec![Var::new("fbUnderTest", Ty::Derived(block.clone()), "")];
         locals.extend(
             args.iter()
-                .map(|p| Var::new(param_name(p), Ty::of(p.shape), "")),
+                .map(|p| Var::new(param_name(p), Ty::of(code, p.shape), "")),
         );
         let mut body = vec![format!("TEST('{block}');")];
         for v in 1..=SUITE_VECTORS {
@@ -251,6 +251,17 @@ pub(super) fn test_suite(code: &RobotCode, version: &str) -> Result<(Pou, Vec<Va
             body.push(format!("fbUnderTest({});", call.join(", ")));
             let mut column = 0;
             for p in results {
+                if is_status(p) {
+                    // The ENUM: compared by equality with the recorded member.
+                    body.push(format!(
+                        "AssertTrue(Condition := fbUnderTest.{} = {}, Message := '{} #{v}');",
+                        param_name(p),
+                        status_member(y[column] as i32),
+                        param_name(p)
+                    ));
+                    column += 1;
+                    continue;
+                }
                 for k in 0..p.shape.len() {
                     let name = format!("f{base}Out{v}_{}", column + 1);
                     vectors.push(Var {
@@ -273,6 +284,7 @@ pub(super) fn test_suite(code: &RobotCode, version: &str) -> Result<(Pou, Vec<Va
         body.push("TEST_FINISHED();".into());
         methods.push(Method {
             name: format!("Test{base}"),
+            private: false,
             comment: vec![format!(
                 "Test{base}: {block} on the {SUITE_VECTORS} recorded vectors of {VECTORS_GVL}."
             )],
