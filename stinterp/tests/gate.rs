@@ -18,6 +18,16 @@ fn check_edited(text: &str) -> Result<stinterp::Program, stinterp::Error> {
     let dir = support::st_dir("paper_config1");
     let mut sources = Sources::new();
     for helper in [
+        "T_CableCoordMatrix.TcDUT",
+        "T_CableVector.TcDUT",
+        "T_CoordMatrix.TcDUT",
+        "T_CoordVector.TcDUT",
+        "U_LrealBits.TcDUT",
+        "E_TautStatus.TcDUT",
+        "F_IsNaN.TcPOU",
+        "F_IsFinite.TcPOU",
+        "F_IsPositive.TcPOU",
+        "F_IsNegative.TcPOU",
         "F_Max.TcPOU",
         "F_Min.TcPOU",
         "F_Sign.TcPOU",
@@ -86,13 +96,13 @@ fn names_differing_only_in_case_clash() {
 #[test]
 fn an_out_of_bounds_index_is_rejected_before_running() {
     let text = jacobian();
-    assert!(text.contains("aQ[3]"));
+    assert!(text.contains("aPose[3]"));
     assert_eq!(
-        rule_of(&text.replacen("aQ[3]", "aQ[4]", 1)),
+        rule_of(&text.replacen("aPose[3]", "aPose[4]", 1)),
         Rule::OutOfBounds
     );
     assert_eq!(
-        rule_of(&text.replacen("aQ[3]", "aQ[0]", 1)),
+        rule_of(&text.replacen("aPose[3]", "aPose[0]", 1)),
         Rule::OutOfBounds
     );
     assert_eq!(
@@ -162,7 +172,7 @@ fn real_and_other_types_are_rejected() {
     let text = jacobian();
     let real = text.replacen("VAR_TEMP\n", "VAR_TEMP\n    fX : REAL;\n", 1);
     assert_eq!(rule_of(&real), Rule::Type);
-    let array = text.replacen("ARRAY[1..3] OF LREAL", "ARRAY[1..3] OF REAL", 1);
+    let array = text.replacen("VAR_TEMP\n", "VAR_TEMP\n    aX : ARRAY[1..3] OF REAL;\n", 1);
     assert_eq!(rule_of(&array), Rule::Type);
     let typed = text.replacen("* 0.1;", "* REAL#0.1;", 1);
     assert_eq!(rule_of(&typed), Rule::Type);

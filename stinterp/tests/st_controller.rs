@@ -70,11 +70,11 @@ macro_rules! lockstep {
             set(&mut fb, "fSlackFloor", &[0.0]);
             set(&mut fb, "aLengths", &g::cable_lengths(&home));
             set(&mut fb, "aCableRates", &[0.0; M]);
-            set(&mut fb, "aMeasuredForces", &[0.0; M]);
-            for r in ["aX"] {
+            set(&mut fb, "aForcesMeas", &[0.0; M]);
+            for r in ["aPoseRef"] {
                 set(&mut fb, r, &home);
             }
-            for r in ["aXd", "aXdd", "aXddd"] {
+            for r in ["aVelRef", "aAccRef", "aJerkRef"] {
                 set(&mut fb, r, &[0.0; N]);
             }
             fb.run(&program).unwrap_or_else(|e| panic!("{e}"));
@@ -167,11 +167,11 @@ macro_rules! lockstep {
                 let out = rust.step(&measurements, &reference);
                 set(&mut fb, "aLengths", &measurements.lengths);
                 set(&mut fb, "aCableRates", &measurements.cable_rates);
-                set(&mut fb, "aMeasuredForces", &measurements.forces);
-                set(&mut fb, "aX", &reference.x);
-                set(&mut fb, "aXd", &reference.xd);
-                set(&mut fb, "aXdd", &reference.xdd);
-                set(&mut fb, "aXddd", &reference.xddd);
+                set(&mut fb, "aForcesMeas", &measurements.forces);
+                set(&mut fb, "aPoseRef", &reference.x);
+                set(&mut fb, "aVelRef", &reference.xd);
+                set(&mut fb, "aAccRef", &reference.xdd);
+                set(&mut fb, "aJerkRef", &reference.xddd);
                 fb.run(&program)
                     .unwrap_or_else(|e| panic!("cycle {cycle}: {e}"));
                 let get = |name: &str| fb.get(&program, name).unwrap();
@@ -183,9 +183,9 @@ macro_rules! lockstep {
                         ("forces", &out.forces, &get("aForces")),
                         ("wrench", &out.wrench, &get("aWrench")),
                         ("pose", &out.pose, &get("aPose")),
-                        ("rate", &out.rate, &get("aRate")),
+                        ("rate", &out.rate, &get("aVel")),
                         ("disturbance", &out.disturbance, &get("aDisturbance")),
-                        ("status", &status, &get("nStatus")),
+                        ("status", &status, &get("eStatus")),
                         ("state: pose estimate", &rust.pose(), &get("aEstimate")),
                     ],
                 )
@@ -253,8 +253,8 @@ fn an_absurd_finite_length_is_an_output_fault_in_rust_and_an_invalid_operation_i
     let out = rust.step(&measured, &reference);
     assert_eq!(out.status, taut_core::control::Status::OutputFault);
     fb.set(&program, "aLengths", &lengths).unwrap();
-    fb.set(&program, "aMeasuredForces", &[50.0; g::M]).unwrap();
-    fb.set(&program, "aX", &g::defaults::HOME).unwrap();
+    fb.set(&program, "aForcesMeas", &[50.0; g::M]).unwrap();
+    fb.set(&program, "aPoseRef", &g::defaults::HOME).unwrap();
     let e = fb.run(&program).unwrap_err();
     assert_eq!(e.rule, stinterp::Rule::InvalidOperation, "{e}");
 }

@@ -407,9 +407,10 @@ impl<'a> Inputs<'a> {
             .collect()
     }
 
-    /// Per-sample scalars shared by the parameters of one vector.
+    /// Per-sample scalars shared by the parameters of one vector: the description's
+    /// default (`GVL_Robot.<input>Default`), scaled.
     fn gains(&mut self, name: &str, case: Case) -> Vec<f64> {
-        let base = self.gvl(name);
+        let base = self.gvl(&format!("{name}Default"));
         if matches!(case, Case::Home | Case::NearHomeAtRest) {
             return base;
         }
@@ -430,11 +431,11 @@ impl<'a> Inputs<'a> {
         };
         let (u_min, u_max) = match case {
             Case::AtLimits => match self.rng.random_range(0..3) {
-                0 => (self.gvl("fUMin")[0], self.gvl("fUMax")[0]),
+                0 => (self.gvl("fUMinDefault")[0], self.gvl("fUMaxDefault")[0]),
                 1 => (50.0, 50.0),
                 _ => (0.0, 300.0),
             },
-            _ => (self.gvl("fUMin")[0], self.gvl("fUMax")[0]),
+            _ => (self.gvl("fUMinDefault")[0], self.gvl("fUMaxDefault")[0]),
         };
         let forces = |s: &mut Self, k: usize| -> Vec<f64> {
             (0..k)
@@ -462,8 +463,8 @@ impl<'a> Inputs<'a> {
         let interface = self.program.interface(fb, false).expect("interface");
         for (name, len) in interface {
             let value: Vec<f64> = match name.as_str() {
-                "aQ" | "aInitial" => q.clone(),
-                "aQd" => qd.clone(),
+                "aPose" | "aPoseStart" => q.clone(),
+                "aVel" => qd.clone(),
                 "aLengths" => {
                     // Measured lengths of a pose near the estimate.
                     let offset = if at_rest { 0.001 } else { 0.02 };
@@ -473,7 +474,7 @@ impl<'a> Inputs<'a> {
                         .collect();
                     self.rust("FB_CableLengths")(&truth)
                 }
-                "aLd" => {
+                "aCableRates" => {
                     let mut x = q.clone();
                     x.extend(&qd);
                     let mut ld = self.rust("FB_CableRates")(&x);
@@ -483,7 +484,7 @@ impl<'a> Inputs<'a> {
                     ld
                 }
                 "aJ" => self.rust("FB_Jacobian")(&q),
-                "aW" => match case {
+                "aWrench" => match case {
                     Case::Home => self.rust("FB_Gravity")(&q),
                     Case::Infeasible => {
                         let scale = if self.rng.random_bool(0.5) {
@@ -504,22 +505,22 @@ impl<'a> Inputs<'a> {
                 },
                 "fUMin" => vec![u_min],
                 "fUMax" => vec![u_max],
-                "aXd" => {
+                "aPoseRef" => {
                     let d = small(self, n, 0.01);
                     q.iter().zip(d).map(|(a, b)| a + b).collect()
                 }
-                "aXdD" => small(self, n, 0.2),
-                "aXdDd" => small(self, n, 2.0),
-                "aXdDdd" => small(self, n, 20.0),
+                "aVelRef" => small(self, n, 0.2),
+                "aAccRef" => small(self, n, 2.0),
+                "aJerkRef" => small(self, n, 20.0),
                 "aZ1" => small(self, n, 0.3),
                 "aZ2" => small(self, n, 30.0),
-                "aUPrev" | "aUS" | "aUMeas" => forces(self, m),
+                "aForcesPrev" | "aForcesSet" | "aForcesMeas" => forces(self, m),
                 "aBeta1" | "aBeta2" | "aAlpha" | "aBeta" | "aAlphaBar" | "aBetaBar" | "aRhoBar"
                 | "aK1" | "aK2" => self.gains(&name, case),
-                "fGamma1" | "fGamma2" | "fRho" | "fUnit" => self.gvl(&name),
+                "fGamma1" | "fGamma2" | "fRho" | "fUnit" => self.gvl(&format!("{name}Default")),
                 "fPeriod" => {
                     if at_rest {
-                        self.gvl("fPeriod")
+                        self.gvl("fPeriodDefault")
                     } else {
                         vec![self.rng.random_range(2.5e-4..=4e-3)]
                     }
@@ -527,7 +528,7 @@ impl<'a> Inputs<'a> {
                 "fForceKp" | "fForceKi" | "fMaxCableSpeed" => self.gains(&name, case),
                 "aUbar" => small(self, n, 50.0),
                 "aDelta" => small(self, n, 0.05),
-                "aDeltaD" => small(self, n, 0.2),
+                "aDeltaRate" => small(self, n, 0.2),
                 "aStiffness" | "aDampingRatio" | "aBandwidth" => self.gains(&name, case),
                 "fSlackFloor" => vec![if self.rng.random_bool(0.5) {
                     0.0
@@ -536,7 +537,7 @@ impl<'a> Inputs<'a> {
                 }],
                 "fObserverMeasured" => vec![if self.rng.random_bool(0.5) { 1.0 } else { 0.0 }],
                 "fInit" => vec![if self.rng.random_bool(0.2) { 1.0 } else { 0.0 }],
-                "aLdD" => small(self, m, 0.2),
+                "aCableRatesRef" => small(self, m, 0.2),
                 "aPi" => small(self, m, 0.05),
                 other => panic!("{fb}: no generator for the input `{other}`"),
             };
