@@ -1,7 +1,8 @@
 //! The Structured Text printer refuses what it cannot print faithfully: a division whose
 //! divisor is not provably non-zero (the guarded ST would give 0.0 where the Rust gives
 //! ±∞ or NaN), a root of a value that may be negative, a logarithm of one that may not
-//! be positive, and names that clash once prefixed (ST is case-insensitive).
+//! be positive, names that clash once prefixed (ST is case-insensitive), and a block name
+//! equal to a name of `GVL_Robot` (the strict profile's rule).
 
 use std::path::{Path, PathBuf};
 
@@ -125,4 +126,76 @@ fn names_that_clash_in_st_are_refused() {
     assert!(with_function("sum", ["u_min", "umin"], instrs.clone()).is_err());
     // A function whose block name is taken.
     assert!(with_function("jacobian", ["a", "b"], instrs).is_err());
+}
+
+#[test]
+fn a_name_equal_to_a_gvl_name_is_refused() {
+    // `u_min_default` becomes fUMinDefault, the GVL's default of u_min.
+    let instrs = vec![
+        Instr::Input(0),
+        Instr::Input(1),
+        Instr::Add(Slot(0), Slot(1)),
+    ];
+    let e = with_function("sum", ["u_min_default", "b"], instrs.clone()).unwrap_err();
+    assert!(e.message.contains("GVL_Robot"), "{e}");
+    // Ignoring case: `n_cables` is nCables… as `fNCables`, no clash; but an array is not
+    // at stake here, a scalar `mass` is fMass, a GVL constant.
+    let e = with_function("sum", ["mass", "b"], instrs.clone()).unwrap_err();
+    assert!(e.message.contains("GVL_Robot"), "{e}");
+    with_function("sum", ["a", "b"], instrs).unwrap();
+}
+
+#[test]
+fn the_interface_reads_one_naming_scheme() {
+    let files = st::robot_files(&paper(), "test").unwrap();
+    let text = |name: &str| {
+        files
+            .iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("{name}"))
+            .1
+            .clone()
+    };
+    let law = text("FB_LawIntegral.TcPOU");
+    for name in [
+        "aPose :",
+        "aVel :",
+        "aPoseRef :",
+        "aVelRef :",
+        "aAccRef :",
+        "aJerkRef :",
+    ] {
+        assert!(law.contains(name), "FB_LawIntegral: {name}");
+    }
+    let controller = text("FB_Controller.TcPOU");
+    for name in [
+        "aPoseRef :",
+        "aVelRef :",
+        "aAccRef :",
+        "aJerkRef :",
+        "aPose :",
+        "aVel :",
+        "eStatus : E_TautStatus;",
+        "METHOD PRIVATE Hold",
+    ] {
+        assert!(controller.contains(name), "FB_Controller: {name}");
+    }
+    // No two declared names of a block equal ignoring case, and no old name is left.
+    for (file, content) in &files {
+        if !file.ends_with(".TcPOU") {
+            continue;
+        }
+        for old in [
+            " aXd :",
+            " aXdD :",
+            " aXdd :",
+            " aQd :",
+            " nStatus :",
+            "aMeasuredForces",
+        ] {
+            assert!(!content.contains(old), "{file}: {old}");
+        }
+    }
+    // The redistribution reports the ENUM.
+    assert!(text("FB_Redistribute.TcPOU").contains("eStatus : E_TautStatus;"));
 }

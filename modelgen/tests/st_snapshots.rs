@@ -19,7 +19,9 @@ fn paper_config1_structured_text() {
     let robot = emit::generate_robot(&root.join("robots/paper-config1.toml"), &root)
         .unwrap_or_else(|e| panic!("{e}"));
     let mut files = robot.st.clone();
-    files.retain(|(name, _)| name.ends_with(".TcPOU") || name.ends_with(".TcGVL"));
+    files.retain(|(name, _)| {
+        name.ends_with(".TcPOU") || name.ends_with(".TcGVL") || name.ends_with(".TcDUT")
+    });
     files.sort();
     let mut text = String::new();
     for (name, content) in &files {
