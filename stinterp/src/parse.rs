@@ -14,6 +14,9 @@ struct Parser<'a> {
 
 type R<T> = Result<T, Error>;
 
+/// A POU's head: kind, name, return type, `EXTENDS` base, `PRIVATE`.
+type Head = (PouKind, String, Option<TypeName>, Option<String>, bool);
+
 impl<'a> Parser<'a> {
     fn new(place: &'a str, text: &str) -> R<Self> {
         Ok(Parser {
@@ -464,7 +467,7 @@ impl<'a> Parser<'a> {
 
     // ---- units ----
 
-    fn pou_head(&mut self) -> R<(PouKind, String, Option<TypeName>, Option<String>, bool)> {
+    fn pou_head(&mut self) -> R<Head> {
         let kind = if self.eat_kw("FUNCTION_BLOCK") {
             PouKind::FunctionBlock
         } else if self.eat_kw("FUNCTION") {
