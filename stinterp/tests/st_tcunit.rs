@@ -93,3 +93,25 @@ fn a_wrong_recorded_value_fails_the_suite() {
     assert_eq!(e.rule, Rule::Assertion, "{e}");
     assert!(e.message.contains("aLengths[1] #1"), "{e}");
 }
+
+#[test]
+fn the_suite_tests_the_bit_helpers_and_the_controllers_input_fault() {
+    let suite =
+        std::fs::read_to_string(support::st_dir("paper_config1").join("FB_TautTests.TcPOU"))
+            .unwrap();
+    assert!(suite.contains("METHOD TestBitHelpers"));
+    assert!(suite.contains("METHOD TestControllerInputFault"));
+    // A NaN test that ignores the mantissa calls infinity NaN: the suite fails.
+    let broken = |t: String| {
+        t.replacen(
+            " AND (uBits.nBits AND 16#000FFFFFFFFFFFFF) <> 16#0000000000000000",
+            "",
+            1,
+        )
+    };
+    let program = load_edited("paper_config1", "F_IsNaN.TcPOU", &broken).unwrap();
+    let mut fb = program.instance("FB_TautTests").unwrap();
+    let e = fb.run(&program).unwrap_err();
+    assert_eq!(e.rule, Rule::Assertion, "{e}");
+    assert!(e.message.contains("F_IsNaN inf"), "{e}");
+}

@@ -173,6 +173,137 @@ pub(super) type SuiteCase<'a> = (
 /// The generated TcUnit suite `FB_TautTests` (one test METHOD per block, recorded vectors
 /// from `GVL_TautVectors`) and the vectors, so that a user with TwinCAT and TcUnit can
 /// repeat the equivalence check on the PLC.
+/// NaN and ±∞ as ST statements: the bits through [`BITS_UNION`] (ST has no literal for
+/// them, and `0.0 / 0.0` would raise the exception the helpers exist to avoid).
+fn special_values() -> Vec<String> {
+    vec![
+        "uBits.nBits := 16#7FF8000000000000;".into(),
+        "fNaN := uBits.fValue;".into(),
+        "uBits.nBits := 16#7FF0000000000000;".into(),
+        "fInf := uBits.fValue;".into(),
+        "fNegInf := -fInf;".into(),
+    ]
+}
+
+fn special_locals() -> Vec<Var> {
+    vec![
+        Var::new("uBits", Ty::Derived(BITS_UNION.into()), ""),
+        Var::new("fNaN", Ty::LReal, ""),
+        Var::new("fInf", Ty::LReal, ""),
+        Var::new("fNegInf", Ty::LReal, ""),
+    ]
+}
+
+/// `TestBitHelpers`: the trap-free tests and `F_Max`/`F_Min`/`F_Sign` on NaN, ±∞, ±0.
+fn bit_helper_test() -> Method {
+    let mut body = vec!["TEST('BitHelpers');".to_string()];
+    body.extend(special_values());
+    let cases: &[(&str, &str)] = &[
+        ("F_IsNaN(fNaN)", "F_IsNaN NaN"),
+        ("NOT F_IsNaN(fInf)", "F_IsNaN inf"),
+        ("NOT F_IsNaN(1.0)", "F_IsNaN 1"),
+        ("NOT F_IsFinite(fNaN)", "F_IsFinite NaN"),
+        ("NOT F_IsFinite(fInf)", "F_IsFinite inf"),
+        ("NOT F_IsFinite(fNegInf)", "F_IsFinite -inf"),
+        ("F_IsFinite(1.7976931348623157E308)", "F_IsFinite max"),
+        ("F_IsFinite(-0.0)", "F_IsFinite -0"),
+        ("F_IsPositive(5.0E-324)", "F_IsPositive tiny"),
+        ("NOT F_IsPositive(0.0)", "F_IsPositive 0"),
+        ("NOT F_IsPositive(-0.0)", "F_IsPositive -0"),
+        ("NOT F_IsPositive(fNaN)", "F_IsPositive NaN"),
+        ("F_IsPositive(fInf)", "F_IsPositive inf"),
+        ("F_IsNegative(fNegInf)", "F_IsNegative -inf"),
+        ("NOT F_IsNegative(-0.0)", "F_IsNegative -0"),
+        ("NOT F_IsNegative(fNaN)", "F_IsNegative NaN"),
+        ("F_Max(fNaN, 2.0) = 2.0", "F_Max NaN first"),
+        ("F_Max(2.0, fNaN) = 2.0", "F_Max NaN second"),
+        ("F_Max(1.0, 2.0) = 2.0", "F_Max"),
+        ("F_Min(fNaN, 2.0) = 2.0", "F_Min NaN first"),
+        ("F_Min(fNegInf, 2.0) = fNegInf", "F_Min -inf"),
+        ("F_Sign(fNaN) = 0.0", "F_Sign NaN"),
+        ("F_Sign(-3.0) = -1.0", "F_Sign -3"),
+        ("F_Sign(fInf) = 1.0", "F_Sign inf"),
+    ];
+    for (condition, message) in cases {
+        body.push(format!(
+            "AssertTrue(Condition := {condition}, Message := '{message}');"
+        ));
+    }
+    body.push("TEST_FINISHED();".into());
+    Method {
+        name: "TestBitHelpers".into(),
+        private: false,
+        comment: vec![
+            "TestBitHelpers: F_IsNaN, F_IsFinite, F_IsPositive, F_IsNegative, F_Max, F_Min and \
+             F_Sign on NaN, infinities and signed zeros (made from their bits)."
+                .into(),
+        ],
+        inputs: Vec::new(),
+        locals: special_locals(),
+        temps: Vec::new(),
+        body,
+    }
+}
+
+/// `TestControllerInputFault`: `FB_Controller` given a NaN or an infinite measurement
+/// holds with `InputFault`, no exception (robots with a controller).
+fn controller_fault_test(code: &RobotCode) -> Option<Method> {
+    let d = code.controller.as_ref()?;
+    if code.m != code.n + 1 || !code.functions.iter().any(|f| f.name == "redistribute") {
+        return None;
+    }
+    let lengths = code.functions.iter().find(|f| f.name == "cable_lengths")?;
+    let home_lengths = eval_as_rust(&lengths.program, &d.home);
+    let mut body = vec!["TEST('ControllerInputFault');".to_string()];
+    body.extend(special_values());
+    for (k, l) in home_lengths.iter().enumerate() {
+        body.push(format!("aLengths[{}] := {};", k + 1, literal(*l)?));
+    }
+    for (k, h) in d.home.iter().enumerate() {
+        body.push(format!("aPoseRef[{}] := {};", k + 1, literal(*h)?));
+    }
+    let call = "fbController(aLengths := aLengths, aPoseRef := aPoseRef);";
+    body.push(call.into());
+    body.push(format!(
+        "AssertTrue(Condition := fbController.eStatus <> {}, Message := 'a nominal step');",
+        status_member(3)
+    ));
+    for (value, what) in [("fNaN", "NaN"), ("fInf", "inf"), ("fNegInf", "-inf")] {
+        body.push(format!("aLengths[1] := {value};"));
+        body.push(call.into());
+        body.push(format!(
+            "AssertTrue(Condition := fbController.eStatus = {}, Message := 'a length {what}');",
+            status_member(3)
+        ));
+        body.push(format!(
+            "AssertEquals_LREAL(Expected := 0.0, Actual := fbController.aCableSpeed[1], \
+             Delta := 0.0, Message := 'held at {what}');"
+        ));
+    }
+    body.push("TEST_FINISHED();".into());
+    let mut locals = special_locals();
+    locals.push(Var::new(
+        "fbController",
+        Ty::Derived("FB_Controller".into()),
+        "",
+    ));
+    locals.push(Var::new("aLengths", Ty::array(code, &[code.m]), ""));
+    locals.push(Var::new("aPoseRef", Ty::array(code, &[code.n]), ""));
+    Some(Method {
+        name: "TestControllerInputFault".into(),
+        private: false,
+        comment: vec![
+            "TestControllerInputFault: FB_Controller on a NaN or infinite cable length: \
+             InputFault and zero cable speed, no floating-point exception."
+                .into(),
+        ],
+        inputs: Vec::new(),
+        locals,
+        temps: Vec::new(),
+        body,
+    })
+}
+
 pub(super) fn test_suite(code: &RobotCode, version: &str) -> Result<(Pou, Vec<Var>), StError> {
     let mut methods = Vec::new();
     let mut vectors = vec![Var {
@@ -293,6 +424,10 @@ pub(super) fn test_suite(code: &RobotCode, version: &str) -> Result<(Pou, Vec<Va
             temps: Vec::new(),
             body,
         });
+    }
+    methods.push(bit_helper_test());
+    if let Some(m) = controller_fault_test(code) {
+        methods.push(m);
     }
     let mut comment =
         vec!["FB_TautTests: a TcUnit test suite of the generated blocks.".to_string()];
