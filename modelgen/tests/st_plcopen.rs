@@ -1,7 +1,8 @@
 //! The PLCopen TC6 XML project of a robot carries, in the schema's own elements, what
 //! the schema has: the DUTs' array types and the status ENUM in `<types><dataTypes>`,
 //! the GVL as a `<globalVars>` list of a `<configuration>`, every POU in `<pous>`; and in
-//! vendor `<addData>` only what TC6 2.01 lacks: the METHODs (with their access), the
+//! vendor `<addData>` only what TC6 2.01 lacks: the METHODs (their declaration as text
+//! keeps `PRIVATE`), the
 //! UNION of the bit tests and the GVL's `qualified_only` attribute. No TC6 schema file
 //! is available from the package registries this project uses, so the structure is
 //! checked here element by element (CI also checks that every file is well-formed XML).
@@ -99,9 +100,7 @@ fn the_plcopen_project_holds_dut_gvl_and_pous_in_standard_elements() {
             );
         }
         if xml.contains("<pou name=\"FB_Controller\" ") {
-            assert!(
-                xml.contains("<Method name=\"Hold\"") && xml.contains("Accessibility=\"private\"")
-            );
+            assert!(xml.contains("<Method name=\"Hold\"") && xml.contains("METHOD PRIVATE Hold"));
             assert!(xml.contains("<Method name=\"Reset\""));
         }
         // Interfaces name the DUTs.

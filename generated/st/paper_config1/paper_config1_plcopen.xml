@@ -14837,7 +14837,7 @@ eStatus := eCode;
         </body>
         <addData>
           <data name="http://www.3s-software.com/plcopenxml/method" handleUnknown="implementation">
-            <Method name="Reset" ObjectId="{34dccdfd-3720-5427-ab41-57574be62a64}" Accessibility="public">
+            <Method name="Reset" ObjectId="{34dccdfd-3720-5427-ab41-57574be62a64}">
               <interface>
                 <inputVars>
                   <variable name="aStart">
@@ -14879,10 +14879,29 @@ aForcesPrev := fbRedistribute.aForces;
 </xhtml>
                 </ST>
               </body>
+              <addData>
+                <data name="http://www.3s-software.com/plcopenxml/interfaceasplaintext" handleUnknown="implementation">
+                  <InterfaceAsPlainText>
+                    <xhtml xmlns="http://www.w3.org/1999/xhtml">(*
+    Reset: restarts at aStart (the body at rest there): clears the observer, the law and the PI,
+    and sets the last cycle's forces to the static ones at aStart (the redistribution of the
+    gravity wrench), as the Rust Controller::reset.
+*)
+METHOD Reset
+VAR_INPUT
+    aStart : T_CoordVector; (* the pose to restart at (m, rad) *)
+END_VAR
+VAR_TEMP
+    nK : INT;
+END_VAR
+</xhtml>
+                  </InterfaceAsPlainText>
+                </data>
+              </addData>
             </Method>
           </data>
           <data name="http://www.3s-software.com/plcopenxml/method" handleUnknown="implementation">
-            <Method name="Hold" ObjectId="{537f9022-34bb-5e44-8c3f-b6522da736ed}" Accessibility="private">
+            <Method name="Hold" ObjectId="{537f9022-34bb-5e44-8c3f-b6522da736ed}">
               <interface>
                 <inputVars>
                   <variable name="eFault">
@@ -14918,6 +14937,24 @@ eStatus := eFault;
 </xhtml>
                 </ST>
               </body>
+              <addData>
+                <data name="http://www.3s-software.com/plcopenxml/interfaceasplaintext" handleUnknown="implementation">
+                  <InterfaceAsPlainText>
+                    <xhtml xmlns="http://www.w3.org/1999/xhtml">(*
+    Hold: the output of a fault: zero cable speed, wrench, rates and disturbance, the measured
+    forces, the pose estimate of the last good cycle; the state is kept.
+*)
+METHOD PRIVATE Hold
+VAR_INPUT
+    eFault : E_TautStatus; (* the fault: InputFault or OutputFault *)
+END_VAR
+VAR_TEMP
+    nK : INT;
+END_VAR
+</xhtml>
+                  </InterfaceAsPlainText>
+                </data>
+              </addData>
             </Method>
           </data>
         </addData>

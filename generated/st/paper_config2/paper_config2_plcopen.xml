@@ -14837,7 +14837,7 @@ eStatus := eCode;
         </body>
         <addData>
           <data name="http://www.3s-software.com/plcopenxml/method" handleUnknown="implementation">
-            <Method name="Reset" ObjectId="{c8afe22d-dc08-556c-b940-23bf994ab181}" Accessibility="public">
+            <Method name="Reset" ObjectId="{c8afe22d-dc08-556c-b940-23bf994ab181}">
               <interface>
                 <inputVars>
                   <variable name="aStart">
@@ -14879,10 +14879,29 @@ aForcesPrev := fbRedistribute.aForces;
 </xhtml>
                 </ST>
               </body>
+              <addData>
+                <data name="http://www.3s-software.com/plcopenxml/interfaceasplaintext" handleUnknown="implementation">
+                  <InterfaceAsPlainText>
+                    <xhtml xmlns="http://www.w3.org/1999/xhtml">(*
+    Reset: restarts at aStart (the body at rest there): clears the observer, the law and the PI,
+    and sets the last cycle's forces to the static ones at aStart (the redistribution of the
+    gravity wrench), as the Rust Controller::reset.
+*)
+METHOD Reset
+VAR_INPUT
+    aStart : T_CoordVector; (* the pose to restart at (m, rad) *)
+END_VAR
+VAR_TEMP
+    nK : INT;
+END_VAR
+</xhtml>
+                  </InterfaceAsPlainText>
+                </data>
+              </addData>
             </Method>
           </data>
           <data name="http://www.3s-software.com/plcopenxml/method" handleUnknown="implementation">
-            <Method name="Hold" ObjectId="{374d5f68-499f-54b7-80f4-ac09cb6db103}" Accessibility="private">
+            <Method name="Hold" ObjectId="{374d5f68-499f-54b7-80f4-ac09cb6db103}">
               <interface>
                 <inputVars>
                   <variable name="eFault">
@@ -14918,6 +14937,24 @@ eStatus := eFault;
 </xhtml>
                 </ST>
               </body>
+              <addData>
+                <data name="http://www.3s-software.com/plcopenxml/interfaceasplaintext" handleUnknown="implementation">
+                  <InterfaceAsPlainText>
+                    <xhtml xmlns="http://www.w3.org/1999/xhtml">(*
+    Hold: the output of a fault: zero cable speed, wrench, rates and disturbance, the measured
+    forces, the pose estimate of the last good cycle; the state is kept.
+*)
+METHOD PRIVATE Hold
+VAR_INPUT
+    eFault : E_TautStatus; (* the fault: InputFault or OutputFault *)
+END_VAR
+VAR_TEMP
+    nK : INT;
+END_VAR
+</xhtml>
+                  </InterfaceAsPlainText>
+                </data>
+              </addData>
             </Method>
           </data>
         </addData>

@@ -30726,7 +30726,7 @@ eStatus := eCode;
         </body>
         <addData>
           <data name="http://www.3s-software.com/plcopenxml/method" handleUnknown="implementation">
-            <Method name="Reset" ObjectId="{ae6ef19a-a2b3-54d7-91e1-eef7e18688c1}" Accessibility="public">
+            <Method name="Reset" ObjectId="{ae6ef19a-a2b3-54d7-91e1-eef7e18688c1}">
               <interface>
                 <inputVars>
                   <variable name="aStart">
@@ -30768,10 +30768,29 @@ aForcesPrev := fbRedistribute.aForces;
 </xhtml>
                 </ST>
               </body>
+              <addData>
+                <data name="http://www.3s-software.com/plcopenxml/interfaceasplaintext" handleUnknown="implementation">
+                  <InterfaceAsPlainText>
+                    <xhtml xmlns="http://www.w3.org/1999/xhtml">(*
+    Reset: restarts at aStart (the body at rest there): clears the observer, the law and the PI,
+    and sets the last cycle's forces to the static ones at aStart (the redistribution of the
+    gravity wrench), as the Rust Controller::reset.
+*)
+METHOD Reset
+VAR_INPUT
+    aStart : T_CoordVector; (* the pose to restart at (m, rad) *)
+END_VAR
+VAR_TEMP
+    nK : INT;
+END_VAR
+</xhtml>
+                  </InterfaceAsPlainText>
+                </data>
+              </addData>
             </Method>
           </data>
           <data name="http://www.3s-software.com/plcopenxml/method" handleUnknown="implementation">
-            <Method name="Hold" ObjectId="{8fc9a744-7aa0-5108-aa4b-f5db2cd069c0}" Accessibility="private">
+            <Method name="Hold" ObjectId="{8fc9a744-7aa0-5108-aa4b-f5db2cd069c0}">
               <interface>
                 <inputVars>
                   <variable name="eFault">
@@ -30807,6 +30826,24 @@ eStatus := eFault;
 </xhtml>
                 </ST>
               </body>
+              <addData>
+                <data name="http://www.3s-software.com/plcopenxml/interfaceasplaintext" handleUnknown="implementation">
+                  <InterfaceAsPlainText>
+                    <xhtml xmlns="http://www.w3.org/1999/xhtml">(*
+    Hold: the output of a fault: zero cable speed, wrench, rates and disturbance, the measured
+    forces, the pose estimate of the last good cycle; the state is kept.
+*)
+METHOD PRIVATE Hold
+VAR_INPUT
+    eFault : E_TautStatus; (* the fault: InputFault or OutputFault *)
+END_VAR
+VAR_TEMP
+    nK : INT;
+END_VAR
+</xhtml>
+                  </InterfaceAsPlainText>
+                </data>
+              </addData>
             </Method>
           </data>
         </addData>

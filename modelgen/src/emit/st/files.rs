@@ -403,9 +403,8 @@ pub(super) fn plcopen(
                     "data name=\"http://www.3s-software.com/plcopenxml/method\" \
                      handleUnknown=\"implementation\"",
                 );
-                let access = if m.private { "private" } else { "public" };
                 x.open(format!(
-                    "Method name=\"{}\" ObjectId=\"{}\" Accessibility=\"{access}\"",
+                    "Method name=\"{}\" ObjectId=\"{}\"",
                     xml(&m.name),
                     guid(&code.module, &format!("{}/{}", pou.name, m.name))
                 ));
@@ -414,6 +413,17 @@ pub(super) fn plcopen(
                 x.vars("tempVars", &m.temps);
                 x.close("interface");
                 x.body(&joined(&m.body));
+                // The declaration as text (CODESYS's form), which keeps `PRIVATE`.
+                x.open("addData");
+                x.open(
+                    "data name=\"http://www.3s-software.com/plcopenxml/interfaceasplaintext\" \
+                     handleUnknown=\"implementation\"",
+                );
+                x.open("InterfaceAsPlainText");
+                x.xhtml(&m.declaration());
+                x.close("InterfaceAsPlainText");
+                x.close("data");
+                x.close("addData");
                 x.close("Method");
                 x.close("data");
             }
