@@ -8,14 +8,25 @@
 //! ([`xml::tc_object`]), and enforces TwinCAT's rules as a gate:
 //!
 //! - statically ([`Sources::check`]): identifiers against the IEC/TwinCAT keyword list
-//!   (case-insensitive) and the 31-character limit; `REAL` and every type outside LREAL,
-//!   BOOL, INT, `ARRAY … OF LREAL` and function blocks; `**` and `EXPT`; `SEL`; integer
+//!   (case-insensitive) and the 31-character limit; `REAL` and every type outside the
+//!   subset (below); `**` and `EXPT`; `SEL`; integer
 //!   literals where reals are expected and real literals without digits around the point;
 //!   constant indices outside the declared bounds; and every division by anything but a
 //!   non-zero literal outside the `THEN` branch of `IF <divisor> <> 0.0`;
 //! - at run time: indices out of bounds, division by zero, `SQRT` of a negative number,
 //!   `LN` of a non-positive one, and NaN made of non-NaN operands (an invalid operation)
 //!   are errors, as TwinCAT's floating-point exceptions would stop the task.
+//!
+//! - in the **strict** profile ([`Sources::strict`], what [`load_dir`] uses): a `;` after
+//!   every `END_IF`/`END_FOR` ([`Rule::Terminator`]), named types only in interfaces
+//!   ([`Rule::AnonymousType`]), no name of a block equal to a GVL's ignoring case
+//!   ([`Rule::GlobalClash`]); `METHOD PRIVATE` is callable from its own block only.
+//!
+//! The subset's types: LREAL, BOOL, INT, LWORD (`16#…` literals, `AND`/`OR`/`XOR`), arrays
+//! of LREAL (anonymous or named in a `.TcDUT`), ENUMs (`E.Member`, an INT does not fit),
+//! UNIONs of 64-bit members (one storage, each member a view of its bits) and function
+//! blocks. The interpreter counts every comparison of an LREAL NaN
+//! ([`Program::nan_comparisons`]: ordered ones would raise invalid-operation on a PLC).
 //!
 //! Execution follows IEC semantics on IEEE binary64: `+ − * /` are Rust's `f64`
 //! operators, `SQRT`, `SIN`, `COS`, `EXP`, `LN` are libm's (as taut-core's, so the results

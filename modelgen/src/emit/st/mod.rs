@@ -12,23 +12,35 @@
 //! - `FB_ForwardKinematics`: [`rust::FK_ITERATIONS`](crate::emit::rust::FK_ITERATIONS) calls of
 //!   `FB_FkStep` in a `FOR` loop, as the Rust `forward_kinematics`;
 //! - `FB_Controller` (robots of redundancy 1): the Rust `Controller`, step for step, with
-//!   its state in `VAR`, `Reset` and `Hold` METHODs and the runtime parameters as
-//!   `VAR_INPUT`s defaulting to the GVL (robots of higher redundancy have none: their
-//!   redistribution is taut-core's active-set solver, which has no ST version);
+//!   its state in `VAR`, a `Reset` METHOD, a `PRIVATE` `Hold` and the runtime parameters
+//!   as `VAR_INPUT`s starting at the description's defaults (literals) (robots of higher
+//!   redundancy have none: their redistribution is taut-core's active-set solver, which
+//!   has no ST version);
+//! - the DUTs (`.TcDUT`): the named array types of the interfaces (`T_CoordVector`,
+//!   `T_CableVector`, `T_CableCoordMatrix`, `T_CoordMatrix`, sized by `GVL_Robot`), the
+//!   status ENUM `E_TautStatus` and the UNION `U_LrealBits`;
 //! - a TcUnit suite, `FB_TautTests` with one test METHOD per block and the recorded
-//!   vectors (inputs and the Rust's outputs, [`eval_as_rust`]) in `GVL_TautVectors`;
-//! - the helper `FUNCTION`s `F_Sign`, `F_Min` and `F_Max`;
+//!   vectors (inputs and the Rust's outputs, [`eval_as_rust`]) in `GVL_TautVectors`, a
+//!   test of the bit helpers and one of the controller's input fault;
+//! - the helper `FUNCTION`s `F_IsNaN`, `F_IsFinite`, `F_IsPositive`, `F_IsNegative` (on
+//!   the bits), `F_Sign`, `F_Min` and `F_Max`;
 //! - `GVL_Robot` (`.TcGVL`, `{attribute 'qualified_only'}` `VAR_GLOBAL CONSTANT`): the
-//!   robot's constants (mass, default limits and period, …), the controller's default
-//!   gains and home pose, and the sizes;
-//! - `<module>_plcopen.xml`: the same POUs (but the TcUnit suite) and GVL as one PLCopen
-//!   TC6 XML project (for CODESYS-family IDEs, or TwinCAT's "Import PLCopenXML"), bodies
-//!   byte-identical.
+//!   robot's constants (mass, …), the sizes, the home pose and the defaults of the runtime
+//!   parameters (`fUMinDefault`, `aAlphaDefault`, …: no block declares a GVL's name);
+//! - `<module>_plcopen.xml`: the same DUTs, POUs (but the TcUnit suite) and GVL as one
+//!   PLCopen TC6 XML project (for CODESYS-family IDEs, or TwinCAT's "Import PLCopenXML"),
+//!   bodies byte-identical.
+//!
+//! The text keeps to strict IEC 61131-3 (3rd edition): `;` after every `END_IF`/`END_FOR`,
+//! named types in every interface, no name equal to a GVL's ignoring case, no start value
+//! or loop bound through a qualified GVL access; the one extension is the UNION. See
+//! `docs/plc.md`.
 //!
 //! # Rules, and why the ST equals the Rust bit for bit
 //!
 //! - Only `LREAL` (IEEE 754 binary64, as `f64`) for reals; arrays are 1-based
-//!   (`q[0]` is `aQ[1]`, `j[2][1]` is `aJ[3, 2]`), matrices `ARRAY[1..rows, 1..cols]`.
+//!   (`q[0]` is `aPose[1]`, `j[2][1]` is `aJ[3, 2]`), matrices `ARRAY[1..rows, 1..cols]`
+//!   behind the named types; parameter names follow [`INTERFACE_NAMES`].
 //! - Literals are the shortest decimal that reads back to the same bits, always with a
 //!   digit on both sides of the point (`1.0`, `1.0E-12`, `-2.5`), so they parse as reals.
 //! - `+ − · /` and unary `−` are the IEEE operations of the Rust; `SQRT` is correctly
@@ -38,12 +50,16 @@
 //! - No `EXPT`/`**` exists in the IR (powers are products, fractional powers
 //!   `EXP(γ·LN(x))`, in the Rust's order). No `SEL` (it evaluates both inputs).
 //! - `Min`/`Max` are `F_Min`/`F_Max`, written with `IF` to reproduce Rust's
-//!   `f64::min`/`f64::max` on x86-64 exactly: `F_Max(a, b)` is `b` when `a` is NaN or
-//!   `b > a`, else `a` (so a NaN operand yields the other one, and ties give `a`).
-//!   `Sign` is `F_Sign` (0 for 0 and NaN), `Select` an inline `IF c > 0.0`, `Abs` the
-//!   standard `ABS`.
+//!   `f64::min`/`f64::max` on x86-64 exactly: `F_Max(a, b)` is `b` when `a` is NaN, `a`
+//!   when `b` is, else `b` if `b > a`, else `a` (ties give `a`). `Sign` is `F_Sign` (0 for
+//!   0 and NaN), `Select` an inline `IF F_IsPositive(c)`, `Abs` the standard `ABS`.
+//! - **No comparison of a NaN.** Ordered comparisons raise IEEE invalid-operation on a
+//!   NaN: finiteness (`F_IsFinite`), NaN, positive and negative are tested on the bits
+//!   through `U_LrealBits`, and the only ordered comparison (in `F_Min`/`F_Max`) sees two
+//!   non-NaN operands. Status codes become `E_TautStatus` by equality tests on values
+//!   that are never NaN.
 //! - **Division.** Every division by a value is guarded:
-//!   `IF d <> 0.0 THEN t := a / d; ELSE t := 0.0; END_IF`, so it can never raise
+//!   `IF d <> 0.0 THEN t := a / d; ELSE t := 0.0; END_IF;`, so it can never raise
 //!   TwinCAT's division-by-zero exception (which stops the task). When `d` is 0 the ST
 //!   would give 0.0 where the Rust gives ±∞ or NaN — so the printer *proves* that this
 //!   cannot happen and refuses to print a program where it cannot ([`divisor_floors`]):
@@ -82,8 +98,8 @@ pub use files::plcopen_file;
 use files::*;
 use names::*;
 pub use names::{
-    GVL, KEYWORDS, MAX_IDENTIFIER, camel, check_identifier, fb_name, guid, guid_text, is_keyword,
-    literal, uuid_v5,
+    GVL, INTERFACE_NAMES, KEYWORDS, MAX_IDENTIFIER, camel, check_identifier, fb_name, guid,
+    guid_text, is_keyword, literal, uuid_v5,
 };
 use stmt::*;
 pub use stmt::{divisor_floors, never_negative};
