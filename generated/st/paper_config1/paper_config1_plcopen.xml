@@ -2592,7 +2592,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <derived name="E_TautStatus" />
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">status: 0 solved, 1 infeasible (fallback), 2 degenerate (all u_min)</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">status: E_TautStatus.Ok, Infeasible or Degenerate for the IR's code 0 solved, 1 infeasible (fallback), 2 degenerate (all u_min)</xhtml>
               </documentation>
             </variable>
           </outputVars>
@@ -9562,7 +9562,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <derived name="E_TautStatus" />
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">status: 0 solved, 1 infeasible (fallback), 2 degenerate (all u_min)</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">status: E_TautStatus.Ok, Infeasible or Degenerate for the IR's code 0 solved, 1 infeasible (fallback), 2 degenerate (all u_min)</xhtml>
               </documentation>
             </variable>
           </outputVars>

@@ -228,12 +228,21 @@ pub(super) fn function_block(
     check_signature(f)?;
     let name = fb_name(&f.name);
     let var = |p: &Param| {
-        let ty = if is_status(p) {
-            Ty::Status
-        } else {
-            Ty::of(code, p.shape)
-        };
-        Var::new(param_name(p), ty, format!("{}: {}", p.name, p.doc))
+        if is_status(p) {
+            return Var::new(
+                param_name(p),
+                Ty::Status,
+                format!(
+                    "{}: E_TautStatus.Ok, Infeasible or Degenerate for the IR's code {}",
+                    p.name, p.doc
+                ),
+            );
+        }
+        Var::new(
+            param_name(p),
+            Ty::of(code, p.shape),
+            format!("{}: {}", p.name, p.doc),
+        )
     };
     let inputs: Vec<Var> = f.args.iter().map(var).collect();
     let outputs: Vec<Var> = f.results.iter().map(var).collect();
