@@ -199,3 +199,23 @@ fn the_interface_reads_one_naming_scheme() {
     // The redistribution reports the ENUM.
     assert!(text("FB_Redistribute.TcPOU").contains("eStatus : E_TautStatus;"));
 }
+
+#[test]
+fn no_start_value_or_loop_bound_reads_the_gvl() {
+    for (file, content) in st::robot_files(&paper(), "test").unwrap() {
+        if !file.ends_with(".TcPOU") {
+            continue;
+        }
+        for line in content.lines() {
+            let code = line.split("(*").next().unwrap_or("");
+            assert!(
+                !(code.contains(" : ") && code.contains(":= GVL_")),
+                "{file}: a start value reads the GVL: {line}"
+            );
+            assert!(
+                !(code.trim_start().starts_with("FOR ") && code.contains("GVL_")),
+                "{file}: a loop bound reads the GVL: {line}"
+            );
+        }
+    }
+}
