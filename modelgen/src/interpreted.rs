@@ -239,8 +239,10 @@ fn check_signature(
     Ok(())
 }
 
-/// The function's program as a tape (its inputs are its arguments' scalars in order).
-fn to_tape(f: &Function) -> Result<Tape, String> {
+/// The function's program as a tape (its inputs are its arguments' scalars in order): the
+/// generated Rust function's bits, without compiling it (the ST tests check every robot's
+/// blocks against these).
+pub fn to_tape(f: &Function) -> Result<Tape, String> {
     let index = |s: crate::ir::Slot| s.0;
     let ops = f
         .program
