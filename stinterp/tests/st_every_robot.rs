@@ -60,10 +60,11 @@ fn every_robot_in_robots_has_st_equal_to_its_derived_functions() {
                 // valid); exact home for the first vector.
                 let mut x = Vec::with_capacity(tape.inputs());
                 for arg in &f.args {
-                    for k in 0..arg.shape.len() {
+                    // (`q` has n scalars, one per home coordinate.)
+                    for home_k in home.iter().cycle().take(arg.shape.len()) {
                         let value = match arg.name.as_str() {
-                            "q" if v == 0 => home[k],
-                            "q" => home[k] + rng.random_range(-0.03..0.03),
+                            "q" if v == 0 => *home_k,
+                            "q" => home_k + rng.random_range(-0.03..0.03),
                             "lengths" => rng.random_range(0.3..1.5),
                             "u_min" => rng.random_range(0.0..20.0),
                             "u_max" => rng.random_range(80.0..150.0),
