@@ -3,6 +3,7 @@
 //! runs the real-time loop on the robot (EtherCAT) or, with `--dry-run`, on the simulated
 //! plant.
 
+mod calibrate;
 mod check;
 mod plot;
 mod run;
@@ -32,6 +33,9 @@ enum Command {
     /// Run the real-time loop with the safety supervisor on the robot over EtherCAT, or
     /// with --dry-run on the simulated plant; CSV telemetry with taut sim's columns.
     Run(run::RunArgs),
+    /// Self-calibration after a reconfiguration: `plan` an excitation run, then estimate
+    /// the moved anchors and encoder zero offsets from its log (docs/calibration.md).
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 /// Exit code for a description that is not valid (distinct from other failures, 1).
@@ -56,6 +60,13 @@ fn main() -> ExitCode {
             Err(e) => {
                 eprintln!("error: {e}");
                 ExitCode::FAILURE
+            }
+        },
+        Command::Calibrate(args) => match calibrate::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(e.exit_code())
             }
         },
         Command::Run(args) => match run::run(&args) {

@@ -106,6 +106,22 @@ pub struct PlantOptions {
     /// What the length sensor measures. Default [`LengthSensor::Encoder`]; the others are
     /// for diagnosis.
     pub length_sensor: LengthSensor,
+    /// Which length the encoders are zeroed to at the initial pose. Default
+    /// [`EncoderZero::Plant`].
+    pub encoder_zero: EncoderZero,
+}
+
+/// Which length each encoder is set to read at the initial pose.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EncoderZero {
+    /// The plant's own (perturbed) span: the encoders start exact, whatever the mismatch.
+    #[default]
+    Plant,
+    /// The description's span at the initial pose, as a real robot homed with its old
+    /// description is zeroed (`taut run` zeroes to the description's home lengths): after
+    /// an anchor moved, the zero of its cable is off by the change of its span.
+    Description,
 }
 
 /// What the controller's cable-length measurement is.
@@ -139,6 +155,7 @@ impl Default for PlantOptions {
             load_cell_gain: Vec::new(),
             drive_time_constant_scale: 1.0,
             length_sensor: LengthSensor::Encoder,
+            encoder_zero: EncoderZero::Plant,
         }
     }
 }
@@ -431,6 +448,7 @@ impl Plant {
         options: &PlantOptions,
     ) -> Result<Plant, PlantError> {
         options.validate()?;
+        let description = robot;
         let robot = options.plant_robot(robot)?;
         let (n, m) = (robot.n(), robot.m());
         if q0.len() != n {
@@ -496,7 +514,13 @@ impl Plant {
             lengths: lengths.clone(),
             command: vec![0.0; m],
             counts_zero,
-            length_zero: lengths,
+            length_zero: match options.encoder_zero {
+                EncoderZero::Plant => lengths,
+                EncoderZero::Description => cable_states(description, &description.pose(q0))
+                    .iter()
+                    .map(|s| s.length)
+                    .collect(),
+            },
             noise: Noise::new(options.seed),
             radius,
             gear,
@@ -564,6 +588,12 @@ impl Plant {
     pub fn encoder_count(&self, i: usize) -> i64 {
         let counts_per_radian = f64::from(self.robot.drive.encoder_counts) / TAU;
         (self.motor_angles()[i] * counts_per_radian).floor() as i64
+    }
+
+    /// The length the encoder of drive i was zeroed to read at the initial pose (m): the
+    /// plant's span there, or the description's ([`PlantOptions::encoder_zero`]).
+    pub fn encoder_zero(&self, i: usize) -> f64 {
+        self.length_zero[i]
     }
 
     /// Cable length the encoder of drive i reports (m), without noise.

@@ -607,7 +607,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
 
     /// Bytes of log and trace per cycle.
     const fn row_bytes() -> usize {
-        8 * (6 * N + 4 * M + 1) + 1 + (8 + 1 + 2 + 2 + 8 + 8 + 4 * M)
+        8 * (6 * N + 5 * M + 1) + 1 + (8 + 1 + 2 + 2 + 8 + 8 + 4 * M)
     }
 
     /// The supervisor's configuration in force.
@@ -753,6 +753,18 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                 }
             }
 
+            // Raw encoder lengths, before the stretch compensation; the encoder zero used is
+            // the first complete reading (the encoders are zeroed on it: the plant's own zero
+            // in a dry run, `rezero` on hardware).
+            if room {
+                put(&mut log.encoder_length, &measured.lengths);
+            }
+            if log.encoder_zero.is_empty()
+                && health.wkc_ok()
+                && measured.lengths.iter().all(|l| l.is_finite())
+            {
+                log.encoder_zero.extend_from_slice(&measured.lengths);
+            }
             if scenario.sensing.stretch_compensation {
                 // The encoders were zeroed at home under the first load-cell readings (of
                 // the first complete exchange: a lost frame's readings are stale).
@@ -1043,6 +1055,8 @@ fn truncated(log: &Log, rows: usize) -> Log {
         tension: cut(&log.tension, m),
         commanded_force: cut(&log.commanded_force, m),
         measured_force: cut(&log.measured_force, m),
+        encoder_length: cut(&log.encoder_length, m),
+        encoder_zero: log.encoder_zero.clone(),
         cable_speed: cut(&log.cable_speed, m),
         wrench: cut(&log.wrench, n),
         disturbance: cut(&log.disturbance, n),

@@ -55,6 +55,7 @@
 //! load_cell_gain = 1.0                       # 1 = exact; or one per cable [1.0, 1.03, ...]
 //! drive_time_constant_scale = 1.0            # factor on the drives' speed-loop τ
 //! length_sensor = "encoder"                  # or "geometric", "geometric-quantised" (diagnosis)
+//! encoder_zero = "plant"                     # or "description": zero to the description's spans
 //!
 //! [controller]                               # optional overrides of the generated Params
 //! mode = "robust"                            # or "paper": start from that mode's parameters
@@ -78,7 +79,7 @@
 //! ```
 
 use crate::error::{ScenarioError, TrajectoryError};
-use crate::plant::{LengthSensor, PlantOptions};
+use crate::plant::{EncoderZero, LengthSensor, PlantOptions};
 use crate::trajectory::{
     self, CircleSpec, POSE_NAMES, Plane, RectangleSpec, Trajectory, WaypointUnits,
 };
@@ -396,6 +397,7 @@ impl Scenario {
                 .drive_time_constant_scale
                 .unwrap_or(defaults.drive_time_constant_scale),
             length_sensor: p.length_sensor.unwrap_or_default(),
+            encoder_zero: p.encoder_zero.unwrap_or_default(),
         };
         // Range checks happen when the plant is built; check here too, to name the field.
         if !(plant.step > 0.0 && plant.step <= 1e-4 * (1.0 + 1e-12)) {
@@ -977,6 +979,7 @@ struct PlantFile {
     load_cell_gain: Option<GainFile>,
     drive_time_constant_scale: Option<f64>,
     length_sensor: Option<LengthSensor>,
+    encoder_zero: Option<EncoderZero>,
 }
 
 /// `load_cell_gain`: one gain for every cable, or one per cable.

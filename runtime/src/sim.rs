@@ -141,8 +141,18 @@ pub struct Log {
     pub tension: Vec<f64>,
     /// Forces from the redistribution u_s, m per row (N).
     pub commanded_force: Vec<f64>,
-    /// Load-cell readings, m per row (N).
+    /// Load-cell readings, m per row (N): the raw force the controller saw (CSV
+    /// `measured_i`).
     pub measured_force: Vec<f64>,
+    /// Raw encoder lengths, m per row (m): the encoder's reading after zeroing and
+    /// **before** the stretch compensation (CSV `encoder_i`). With the load cells and the
+    /// encoder zero these are the only sensor truth on hardware; `taut calibrate` reads them.
+    pub encoder_length: Vec<f64>,
+    /// The encoder zero used, one per cable (m; CSV `encoder_zero_i`, repeated on every
+    /// row): the length each encoder was set to read when it was zeroed (the plant's
+    /// [`Plant::encoder_zero`](crate::plant::Plant::encoder_zero) in `taut sim`, the
+    /// first complete reading in `taut run`). Empty until known.
+    pub encoder_zero: Vec<f64>,
     /// Cable speed commands, m per row (m/s, positive pays out).
     pub cable_speed: Vec<f64>,
     /// The law's wrench `w = −Jᵀu` the redistribution was asked for, n per row (N, N·m).
@@ -207,10 +217,12 @@ impl Log {
             &mut log.tension,
             &mut log.commanded_force,
             &mut log.measured_force,
+            &mut log.encoder_length,
             &mut log.cable_speed,
         ] {
             v.reserve_exact(rows * m);
         }
+        log.encoder_zero.reserve_exact(m);
         log.time.reserve_exact(rows);
         log.status.reserve_exact(rows);
         log
@@ -268,6 +280,12 @@ impl Log {
     pub fn measured_force_at(&self, k: usize) -> &[f64] {
         let m = self.m();
         &self.measured_force[k * m..(k + 1) * m]
+    }
+
+    /// Raw encoder lengths (after zeroing, before stretch compensation) at cycle k.
+    pub fn encoder_length_at(&self, k: usize) -> &[f64] {
+        let m = self.m();
+        &self.encoder_length[k * m..(k + 1) * m]
     }
 
     /// Cable speed commands at cycle k.
@@ -440,6 +458,8 @@ fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
     let ea = robot.cable_stiffness;
     let mut stretch: Option<StretchCompensation<M>> = None;
     let mut td = vec![0.0; N];
+    log.encoder_zero
+        .extend((0..M).map(|i| plant.encoder_zero(i)));
 
     for k in 0..cycles {
         let t = k as f64 * period;
@@ -448,6 +468,7 @@ fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
             &mut measured.cable_rates,
             &mut measured.forces,
         );
+        log.encoder_length.extend_from_slice(&measured.lengths);
         if scenario.sensing.stretch_compensation {
             // The encoders were zeroed at home under the first load-cell readings.
             stretch
@@ -572,7 +593,9 @@ pub fn write_csv(log: &Log, path: &Path) -> Result<(), SimError> {
 /// `t`; per coordinate c `c_true`, `c_desired`, `c_estimated` (m or rad); per cable i
 /// `tension_i`, `u_s_i`, `measured_i` (N), `speed_i` (m/s); per coordinate `wrench_c`
 /// (the law's wrench), `push_c` (external push) and `td_hat_c` (observer estimate);
-/// `status`.
+/// `status`; then the raw sensors per cable i: `encoder_i` (m, the encoder's length after
+/// zeroing, before stretch compensation) and `encoder_zero_i` (m, the encoder zero used,
+/// the same on every row). The raw load-cell force is `measured_i`.
 pub fn write_csv_to<W: Write>(log: &Log, w: &mut W) -> std::io::Result<()> {
     let mut header = vec!["t".to_string()];
     for suffix in ["true", "desired", "estimated"] {
@@ -591,6 +614,11 @@ pub fn write_csv_to<W: Write>(log: &Log, w: &mut W) -> std::io::Result<()> {
         }
     }
     header.push("status".to_string());
+    for prefix in ["encoder", "encoder_zero"] {
+        for c in &log.cables {
+            header.push(format!("{prefix}_{c}"));
+        }
+    }
     writeln!(w, "{}", header.join(","))?;
     let (n, m) = (log.n(), log.m());
     for k in 0..log.len() {
@@ -615,7 +643,16 @@ pub fn write_csv_to<W: Write>(log: &Log, w: &mut W) -> std::io::Result<()> {
                 write!(w, ",{v}")?;
             }
         }
-        writeln!(w, ",{}", status_name(log.status[k]))?;
+        write!(w, ",{}", status_name(log.status[k]))?;
+        for i in 0..m {
+            let v = log.encoder_length.get(k * m + i).copied().unwrap_or(f64::NAN);
+            write!(w, ",{v}")?;
+        }
+        for i in 0..m {
+            let v = log.encoder_zero.get(i).copied().unwrap_or(f64::NAN);
+            write!(w, ",{v}")?;
+        }
+        writeln!(w)?;
     }
     Ok(())
 }

@@ -1,0 +1,983 @@
+//! The estimator: anchor coordinates and encoder zero offsets by nonlinear least squares
+//! over every sample of a run (docs/calibration.md has the model and its conventions).
+//!
+//! # Model
+//!
+//! The encoder of cable i counts the cable paid out; with `c_i` the constant between its
+//! reading `e_i` and the unstretched length, the span between anchor and body is
+//! `(e_i − c_i)·(1 + u_i/EA)` with `u_i` the load cell (the stretch correction of
+//! `taut_runtime::sensing`). Every sample k with all cables taut gives, for each cable,
+//!
+//! ```text
+//! r_ki = ((e_ki − c_i)(1 + u_ki/EA) − l_i(q_k; a)) / σ_l
+//! ```
+//!
+//! and every dwell (the body at rest, found in the encoder lengths) adds the statics of
+//! eq. (5) at rest on its mean readings, `(Jᵀ(q; a)·u + G) / σ_F`. The unknowns are the
+//! free anchors `a`, the constants `c` and one pose `q_k` per sample. The poses are
+//! eliminated by variable projection: for given `(a, c)` each sample's pose is its own
+//! small Gauss–Newton problem, and the outer problem in `(a, c)` alone, with the Jacobian
+//! projected onto the complement of the pose directions (Kaufman), is solved by
+//! [`levenberg_marquardt`]. The covariance of `(a, c)` is the inverse of that projected
+//! information: the Schur complement of the full problem, poses marginalised.
+//!
+//! The reported encoder offset is `δ_i = z_i − l_i(home)`: the length the encoder was
+//! zeroed to minus the true span at that instant (0 when the zero was right).
+
+use crate::geometry::{CableKinematics, Geometry};
+use crate::log::SensorLog;
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::{DMatrix, Matrix6, SymmetricEigen, Vector6};
+use nalgebra034 as na34;
+use taut_model::Robot;
+
+/// How the frame is fixed when every anchor is free.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Frame {
+    /// Fixed anchors fix the frame; when every anchor is free, the centroid of the
+    /// anchors keeps its described position (and, spatial robots, their mean bearing about
+    /// the vertical its described value). Gravity fixes the vertical in both cases.
+    Auto,
+    /// No convention: with every anchor free the frame is not determined and the
+    /// calibration is refused.
+    None,
+}
+
+/// Options of [`calibrate`].
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Indices of the cables whose anchors are estimated.
+    pub free: Vec<usize>,
+    /// How the frame is fixed.
+    pub frame: Frame,
+    /// Standard deviation of an encoder span (m); default: the quantisation
+    /// `cable_per_count / √12` of the description's encoders.
+    pub length_sigma: Option<f64>,
+    /// Standard deviation of the statics' force balance at a dwell (N). Default 0.05.
+    pub force_sigma: f64,
+    /// Largest acceptable 1σ of an anchor coordinate or an encoder offset (m); a
+    /// parameter worse determined is refused as not identifiable. Default 1 mm.
+    pub max_sigma: f64,
+    /// Samples with a load cell below this (N) are left out (a slack cable's encoder
+    /// length is not its span). Default 2 N.
+    pub slack_threshold: f64,
+}
+
+impl Options {
+    /// Every anchor free, frame [`Frame::Auto`], default noise.
+    pub fn all_free(robot: &Robot) -> Self {
+        Options {
+            free: (0..robot.m()).collect(),
+            frame: Frame::Auto,
+            length_sigma: None,
+            force_sigma: 0.05,
+            max_sigma: 1e-3,
+            slack_threshold: 2.0,
+        }
+    }
+
+    /// Only the anchors of `free` (cable indices) free.
+    pub fn with_free(robot: &Robot, free: Vec<usize>) -> Self {
+        Options {
+            free,
+            ..Options::all_free(robot)
+        }
+    }
+}
+
+/// The estimate of one anchor.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct AnchorEstimate {
+    /// Cable name.
+    pub cable: String,
+    /// Cable index.
+    #[serde(skip)]
+    pub index: usize,
+    /// Estimated anchor (m, world frame).
+    pub estimate: [f64; 3],
+    /// 1σ per coordinate (m; 0 for a coordinate a planar robot does not move in).
+    pub sigma: [f64; 3],
+    /// The description's anchor (m).
+    pub described: [f64; 3],
+}
+
+/// The estimate of one encoder zero offset.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct OffsetEstimate {
+    /// Cable name.
+    pub cable: String,
+    /// `δ = zero − true span at zeroing` (m).
+    pub estimate: f64,
+    /// 1σ (m).
+    pub sigma: f64,
+}
+
+/// What [`calibrate`] found.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Calibration {
+    /// The free anchors.
+    pub anchors: Vec<AnchorEstimate>,
+    /// Every cable's encoder zero offset.
+    pub encoder_offsets: Vec<OffsetEstimate>,
+    /// RMS of the encoder-span residuals (m).
+    pub residual_rms: f64,
+    /// Largest |encoder-span residual| (m).
+    pub residual_max: f64,
+    /// RMS of the dwells' force-balance residuals (N; N·m for moments), 0 without dwells.
+    pub static_residual_rms: f64,
+    /// Singular values of the weighted, pose-projected Jacobian with the parameters in mm,
+    /// largest first.
+    pub singular_values: Vec<f64>,
+    /// Parameter names, in the order of the estimator (`A4.x`, …, `offset 1`, …).
+    pub parameters: Vec<String>,
+    /// Samples used (moving) and dwells found.
+    pub samples: usize,
+    /// Dwells (the body at rest) used for the statics.
+    pub dwells: usize,
+    /// Samples left out (a slack cable).
+    pub skipped: usize,
+    /// Factor applied to the formal covariance for the samples' correlation in time
+    /// (`(1 + ρ)/(1 − ρ)`, ρ the lag-1 autocorrelation of the residuals).
+    pub correlation_factor: f64,
+    /// How the frame was fixed, in words.
+    pub frame: String,
+    /// Residual evaluations of the solver.
+    pub evaluations: usize,
+}
+
+/// Why no estimate is given.
+#[derive(Debug, thiserror::Error)]
+pub enum CalibError {
+    /// The data cannot determine some parameter.
+    #[error("not identifiable: {reason}")]
+    NotIdentifiable {
+        /// Why, naming the parameters.
+        reason: String,
+        /// Singular values (parameters in mm).
+        singular_values: Vec<f64>,
+    },
+    /// The log has no usable samples.
+    #[error("no usable samples: {0}")]
+    NoData(String),
+    /// An option is wrong.
+    #[error("{0}")]
+    Option(String),
+    /// The solver did not converge.
+    #[error("the least-squares solver failed: {0}")]
+    Solver(String),
+}
+
+/// One sample: the raw readings and its pose.
+#[derive(Clone, Debug)]
+struct Sample {
+    /// Encoder readings (m).
+    encoder: Vec<f64>,
+    /// `1 + u_i/EA`.
+    stretch: Vec<f64>,
+    /// Mean load-cell forces of a dwell (N); `None` for a moving sample.
+    statics: Option<Vec<f64>>,
+    /// The pose (generalized coordinates), updated by every inner solve.
+    q: Vec<f64>,
+}
+
+/// The outer least-squares problem in `(a, c)` for levenberg-marquardt.
+struct Problem {
+    geometry: Geometry,
+    described: Vec<[f64; 3]>,
+    /// Free cable indices and the anchor coordinates estimated per free cable.
+    free: Vec<usize>,
+    coords: Vec<usize>,
+    samples: Vec<Sample>,
+    sigma_l: f64,
+    sigma_f: f64,
+    /// Characteristic length for moment rows (m).
+    arm: f64,
+    /// Gauge rows (centroid convention): `None` or the yaw lever arms.
+    gauge: Option<Vec<[f64; 3]>>,
+    params: na34::DVector<f64>,
+    residuals: na34::DVector<f64>,
+    jacobian: na34::DMatrix<f64>,
+    rows: usize,
+}
+
+const GAUGE_WEIGHT: f64 = 1e6; // 1/m: the convention holds to 1 µm
+
+impl Problem {
+    fn p(&self) -> usize {
+        self.free.len() * self.coords.len() + self.geometry.m()
+    }
+
+    fn anchors(&self, theta: &[f64]) -> Vec<[f64; 3]> {
+        let mut a = self.described.clone();
+        let d = self.coords.len();
+        for (f, &i) in self.free.iter().enumerate() {
+            for (j, &k) in self.coords.iter().enumerate() {
+                a[i][k] = theta[f * d + j];
+            }
+        }
+        a
+    }
+
+    fn sample_rows(&self, s: &Sample) -> usize {
+        self.geometry.m() + if s.statics.is_some() { self.geometry.n() } else { 0 }
+    }
+
+    fn gauge_rows(&self) -> usize {
+        match &self.gauge {
+            None => 0,
+            Some(_) => self.coords.len() + usize::from(self.coords.len() == 3),
+        }
+    }
+
+    /// Residuals and pose Jacobian of sample `s` at pose `q` into `r` and `b`
+    /// (rows × n, row-major); with `a_jac`, also the Jacobian in `(a, c)` (rows × p).
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate(
+        &self,
+        s: &Sample,
+        q: &[f64],
+        anchors: &[[f64; 3]],
+        c: &[f64],
+        kin: &mut CableKinematics,
+        r: &mut [f64],
+        b: &mut [f64],
+        a_jac: Option<&mut [f64]>,
+    ) {
+        let (n, m) = (self.geometry.n(), self.geometry.m());
+        self.geometry.kinematics(q, anchors, kin);
+        for i in 0..m {
+            r[i] = ((s.encoder[i] - c[i]) * s.stretch[i] - kin.length[i]) / self.sigma_l;
+            for k in 0..n {
+                b[i * n + k] = -kin.jacobian[i * n + k] / self.sigma_l;
+            }
+        }
+        let p = self.p();
+        let d = self.coords.len();
+        let mut a_jac = a_jac;
+        if let Some(a) = a_jac.as_deref_mut() {
+            a.iter_mut().for_each(|v| *v = 0.0);
+            for (f, &i) in self.free.iter().enumerate() {
+                for (j, &k) in self.coords.iter().enumerate() {
+                    a[i * p + f * d + j] = -kin.unit[i][k] / self.sigma_l;
+                }
+            }
+            for i in 0..m {
+                a[i * p + self.free.len() * d + i] = -s.stretch[i] / self.sigma_l;
+            }
+        }
+        if let Some(forces) = &s.statics {
+            let scale: Vec<f64> = (0..n)
+                .map(|k| {
+                    if self.geometry.active[k] < 3 {
+                        1.0 / self.sigma_f
+                    } else {
+                        1.0 / (self.sigma_f * self.arm)
+                    }
+                })
+                .collect();
+            let mut st = vec![0.0; n];
+            self.geometry.statics(q, anchors, forces, &mut st);
+            for k in 0..n {
+                r[m + k] = st[k] * scale[k];
+            }
+            // Second derivatives by central differences (dwells are few).
+            const H: f64 = 1e-6;
+            let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
+            let mut qq = q.to_vec();
+            for c2 in 0..n {
+                qq[c2] = q[c2] + H;
+                self.geometry.statics(&qq, anchors, forces, &mut plus);
+                qq[c2] = q[c2] - H;
+                self.geometry.statics(&qq, anchors, forces, &mut minus);
+                qq[c2] = q[c2];
+                for k in 0..n {
+                    b[(m + k) * n + c2] = (plus[k] - minus[k]) / (2.0 * H) * scale[k];
+                }
+            }
+            if let Some(a) = a_jac {
+                let mut aa = anchors.to_vec();
+                for (f, &i) in self.free.iter().enumerate() {
+                    for (j, &kk) in self.coords.iter().enumerate() {
+                        aa[i][kk] = anchors[i][kk] + H;
+                        self.geometry.statics(q, &aa, forces, &mut plus);
+                        aa[i][kk] = anchors[i][kk] - H;
+                        self.geometry.statics(q, &aa, forces, &mut minus);
+                        aa[i][kk] = anchors[i][kk];
+                        for k in 0..n {
+                            a[(m + k) * p + f * d + j] =
+                                (plus[k] - minus[k]) / (2.0 * H) * scale[k];
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Solves every sample's pose for `theta` (warm-started), then fills the residuals and
+    /// the projected Jacobian.
+    fn update(&mut self, theta: &[f64]) {
+        let (n, m) = (self.geometry.n(), self.geometry.m());
+        let p = self.p();
+        let anchors = self.anchors(theta);
+        let c = theta[self.free.len() * self.coords.len()..].to_vec();
+        let mut kin = CableKinematics::default();
+        let maxr = m + n;
+        let (mut r, mut b, mut a) = (vec![0.0; maxr], vec![0.0; maxr * n], vec![0.0; maxr * p]);
+        let mut row = 0;
+        let mut samples = std::mem::take(&mut self.samples);
+        for s in samples.iter_mut() {
+            let rows = self.sample_rows(s);
+            let mut q = s.q.clone();
+            // Gauss–Newton on the pose.
+            for _ in 0..20 {
+                self.evaluate(s, &q, &anchors, &c, &mut kin, &mut r, &mut b, None);
+                let (h, g) = normal(&b[..rows * n], &r[..rows], n);
+                let Some(chol) = h.cholesky() else { break };
+                let dq = chol.solve(&g);
+                let mut step = 0.0_f64;
+                for k in 0..n {
+                    q[k] -= dq[k];
+                    step = step.max(dq[k].abs());
+                }
+                if !q.iter().all(|v| v.is_finite()) {
+                    q.clone_from(&s.q);
+                    break;
+                }
+                if step < 1e-11 {
+                    break;
+                }
+            }
+            self.evaluate(s, &q, &anchors, &c, &mut kin, &mut r, &mut b, Some(&mut a));
+            s.q = q;
+            // Project the parameter Jacobian off the pose directions: A − B (BᵀB)⁻¹ BᵀA.
+            let (h, _) = normal(&b[..rows * n], &r[..rows], n);
+            let inv = h.try_inverse().unwrap_or_else(Matrix6::zeros);
+            for j in 0..p {
+                let mut bta = Vector6::zeros();
+                for i in 0..rows {
+                    for k in 0..n {
+                        bta[k] += b[i * n + k] * a[i * p + j];
+                    }
+                }
+                let x = inv * bta;
+                for i in 0..rows {
+                    let mut v = a[i * p + j];
+                    for k in 0..n {
+                        v -= b[i * n + k] * x[k];
+                    }
+                    self.jacobian[(row + i, j)] = v;
+                }
+            }
+            for i in 0..rows {
+                self.residuals[row + i] = r[i];
+            }
+            row += rows;
+        }
+        self.samples = samples;
+        // The frame convention's rows.
+        if let Some(levers) = &self.gauge {
+            let d = self.coords.len();
+            for j in 0..self.gauge_rows() {
+                for col in 0..p {
+                    self.jacobian[(row + j, col)] = 0.0;
+                }
+                self.residuals[row + j] = 0.0;
+            }
+            for (f, &i) in self.free.iter().enumerate() {
+                for (j, &k) in self.coords.iter().enumerate() {
+                    let delta = anchors[i][k] - self.described[i][k];
+                    self.residuals[row + j] += GAUGE_WEIGHT * delta;
+                    self.jacobian[(row + j, f * d + j)] = GAUGE_WEIGHT;
+                }
+                if d == 3 {
+                    // Bearing about z: Σ (lever × δ)_z = Σ lx δy − ly δx.
+                    let l = levers[f];
+                    let dx = anchors[i][0] - self.described[i][0];
+                    let dy = anchors[i][1] - self.described[i][1];
+                    self.residuals[row + 3] += GAUGE_WEIGHT * (l[0] * dy - l[1] * dx);
+                    self.jacobian[(row + 3, f * d)] = -GAUGE_WEIGHT * l[1];
+                    self.jacobian[(row + 3, f * d + 1)] = GAUGE_WEIGHT * l[0];
+                }
+            }
+        }
+    }
+}
+
+/// `(BᵀB, Bᵀr)` padded to 6 × 6 (identity in the unused coordinates).
+fn normal(b: &[f64], r: &[f64], n: usize) -> (Matrix6<f64>, Vector6<f64>) {
+    let mut h = Matrix6::identity();
+    let mut g = Vector6::zeros();
+    for k in 0..n {
+        for l in 0..n {
+            h[(k, l)] = 0.0;
+        }
+    }
+    for (i, &ri) in r.iter().enumerate() {
+        let row = &b[i * n..(i + 1) * n];
+        for k in 0..n {
+            g[k] += row[k] * ri;
+            for l in 0..n {
+                h[(k, l)] += row[k] * row[l];
+            }
+        }
+    }
+    (h, g)
+}
+
+impl LeastSquaresProblem<f64, na34::Dyn, na34::Dyn> for Problem {
+    type ResidualStorage = na34::VecStorage<f64, na34::Dyn, na34::U1>;
+    type JacobianStorage = na34::VecStorage<f64, na34::Dyn, na34::Dyn>;
+    type ParameterStorage = na34::VecStorage<f64, na34::Dyn, na34::U1>;
+
+    fn set_params(&mut self, x: &na34::DVector<f64>) {
+        self.params.copy_from(x);
+        let theta: Vec<f64> = x.iter().copied().collect();
+        self.update(&theta);
+    }
+
+    fn params(&self) -> na34::DVector<f64> {
+        self.params.clone()
+    }
+
+    fn residuals(&self) -> Option<na34::DVector<f64>> {
+        self.residuals
+            .iter()
+            .all(|v| v.is_finite())
+            .then(|| self.residuals.clone())
+    }
+
+    fn jacobian(&self) -> Option<na34::DMatrix<f64>> {
+        self.jacobian
+            .iter()
+            .all(|v| v.is_finite())
+            .then(|| self.jacobian.clone())
+    }
+}
+
+/// Rows at rest: the encoders moved less than `counts` counts within ±`half` seconds.
+fn dwells(log: &SensorLog, cpc: f64) -> Vec<(usize, usize)> {
+    let rows = log.len();
+    if rows < 3 {
+        return Vec::new();
+    }
+    let dt = (log.time[rows - 1] - log.time[0]) / (rows - 1) as f64;
+    let half = ((0.05 / dt).round() as usize).max(1);
+    let limit = 2.5 * cpc;
+    let still = |k: usize| {
+        let (lo, hi) = (k.saturating_sub(half), (k + half).min(rows - 1));
+        (0..log.m()).all(|i| {
+            let mut mn = f64::INFINITY;
+            let mut mx = f64::NEG_INFINITY;
+            for r in lo..=hi {
+                let v = log.encoder[r * log.m() + i];
+                mn = mn.min(v);
+                mx = mx.max(v);
+            }
+            mx - mn <= limit
+        })
+    };
+    let min_rows = (0.6 / dt).round() as usize;
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < rows {
+        if still(k) {
+            let start = k;
+            while k < rows && still(k) {
+                k += 1;
+            }
+            if k - start >= min_rows {
+                // The settled part: the last 60 %.
+                out.push((start + (k - start) * 2 / 5, k));
+            }
+        } else {
+            k += 1;
+        }
+    }
+    out
+}
+
+/// Estimates the free anchors of `robot` and every encoder's zero offset from `log`.
+///
+/// Refuses ([`CalibError::NotIdentifiable`]) before solving when the data cannot
+/// determine a parameter (a singular value of the projected Jacobian near zero, or a 1σ
+/// above [`Options::max_sigma`]), and again after solving with the a-posteriori noise.
+pub fn calibrate(robot: &Robot, log: &SensorLog, options: &Options) -> Result<Calibration, CalibError> {
+    let m = robot.m();
+    let n = robot.n();
+    if options.free.iter().any(|&i| i >= m) {
+        return Err(CalibError::Option(format!(
+            "a free cable index is out of range (the robot has {m} cables)"
+        )));
+    }
+    let mut free = options.free.clone();
+    free.sort_unstable();
+    free.dedup();
+    let planar = robot.dof.active().len() == 3 && !robot.dof.active().contains(&1);
+    let coords: Vec<usize> = if planar { vec![0, 2] } else { vec![0, 1, 2] };
+    let ea = robot.cable_stiffness;
+    let cpc = robot.drive.cable_per_count();
+    let sigma_l = options.length_sigma.unwrap_or(cpc / 12f64.sqrt());
+    if !(sigma_l > 0.0 && options.force_sigma > 0.0 && options.max_sigma > 0.0) {
+        return Err(CalibError::Option("noise levels and max_sigma must be positive".into()));
+    }
+    let all_free = free.len() == m;
+    let gauge = (all_free && options.frame == Frame::Auto).then(|| {
+        let mut centroid = [0.0; 3];
+        for c in &robot.cables {
+            for k in 0..3 {
+                centroid[k] += c.anchor[k] / m as f64;
+            }
+        }
+        free.iter()
+            .map(|&i| {
+                let a = robot.cables[i].anchor;
+                [a[0] - centroid[0], a[1] - centroid[1], a[2] - centroid[2]]
+            })
+            .collect::<Vec<_>>()
+    });
+    let frame = if !all_free {
+        format!(
+            "fixed by the anchors of cables {} (as described) and gravity",
+            robot
+                .cables
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| !free.contains(i))
+                .map(|(_, c)| c.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    } else if gauge.is_some() {
+        if planar {
+            "every anchor free: the anchors' centroid keeps its described position; gravity fixes the vertical".to_string()
+        } else {
+            "every anchor free: the anchors' centroid keeps its described position and their mean bearing about z its described value; gravity fixes the vertical".to_string()
+        }
+    } else {
+        "every anchor free and no convention: only gravity fixes the frame".to_string()
+    };
+
+    // Samples: dwells (averaged, with statics) and every moving row with all cables taut.
+    let rests = dwells(log, cpc);
+    let in_rest = |k: usize| rests.iter().any(|&(a, b)| k >= a && k < b);
+    let mut skipped = 0usize;
+    let mut samples: Vec<Sample> = Vec::new();
+    let mut rest_iter = rests.iter().peekable();
+    let home = robot.home_coordinates();
+    let stretch = |u: f64| 1.0 + u.max(0.0) / ea;
+    let mut k = 0;
+    while k < log.len() {
+        if let Some(&&(a, b)) = rest_iter.peek() {
+            if k == a {
+                let rows = (b - a) as f64;
+                let mut e = vec![0.0; m];
+                let mut u = vec![0.0; m];
+                for r in a..b {
+                    for i in 0..m {
+                        e[i] += log.encoder[r * m + i] / rows;
+                        u[i] += log.force[r * m + i] / rows;
+                    }
+                }
+                if u.iter().all(|&f| f >= options.slack_threshold) {
+                    samples.push(Sample {
+                        stretch: u.iter().map(|&f| stretch(f)).collect(),
+                        encoder: e,
+                        statics: Some(u),
+                        q: home.clone(),
+                    });
+                } else {
+                    skipped += b - a;
+                }
+                rest_iter.next();
+                k = b;
+                continue;
+            }
+        }
+        if !in_rest(k) {
+            let u = log.force_at(k);
+            if u.iter().all(|&f| f >= options.slack_threshold) {
+                samples.push(Sample {
+                    encoder: log.encoder_at(k).to_vec(),
+                    stretch: u.iter().map(|&f| stretch(f)).collect(),
+                    statics: None,
+                    q: home.clone(),
+                });
+            } else {
+                skipped += 1;
+            }
+        }
+        k += 1;
+    }
+    if samples.is_empty() {
+        return Err(CalibError::NoData(
+            "every sample has a slack cable (a load cell below the threshold)".into(),
+        ));
+    }
+
+    // Initial guess: the description's anchors, the encoders zeroed right (δ = 0).
+    let u_h: Vec<f64> = log.force_at(0).iter().map(|u| u.max(0.0)).collect();
+    let nominal_c: Vec<f64> = (0..m)
+        .map(|i| log.zero[i] * u_h[i] / (ea + u_h[i]))
+        .collect();
+    let described: Vec<[f64; 3]> = robot.cables.iter().map(|c| c.anchor).collect();
+    let mut theta0 = Vec::new();
+    for &i in &free {
+        for &k in &coords {
+            theta0.push(described[i][k]);
+        }
+    }
+    theta0.extend_from_slice(&nominal_c);
+    let mut problem = Problem {
+        geometry: Geometry::of(robot),
+        described: described.clone(),
+        free: free.clone(),
+        coords: coords.clone(),
+        samples,
+        sigma_l,
+        sigma_f: options.force_sigma,
+        arm: robot.characteristic_length().max(1e-3),
+        gauge,
+        params: na34::DVector::from_column_slice(&theta0),
+        residuals: na34::DVector::zeros(0),
+        jacobian: na34::DMatrix::zeros(0, 0),
+        rows: 0,
+    };
+    let rows: usize = problem.samples.iter().map(|s| problem.sample_rows(s)).sum::<usize>()
+        + problem.gauge_rows();
+    let p = problem.p();
+    problem.rows = rows;
+    problem.residuals = na34::DVector::zeros(rows);
+    problem.jacobian = na34::DMatrix::zeros(rows, p);
+    // Poses at the initial guess, warm-started sample to sample in time order.
+    {
+        let mut prev = home.clone();
+        for s in problem.samples.iter_mut() {
+            s.q.clone_from(&prev);
+            let _ = &mut prev;
+        }
+        // One pass of sequential solves: each sample starts from the previous one's pose.
+        let theta = theta0.clone();
+        let anchors = problem.anchors(&theta);
+        let c = theta[free.len() * coords.len()..].to_vec();
+        let mut kin = CableKinematics::default();
+        let maxr = m + n;
+        let (mut r, mut b) = (vec![0.0; maxr], vec![0.0; maxr * n]);
+        let mut q = home.clone();
+        let samples = std::mem::take(&mut problem.samples);
+        let mut solved = Vec::with_capacity(samples.len());
+        for mut s in samples {
+            let rows = problem.sample_rows(&s);
+            for _ in 0..30 {
+                problem.evaluate(&s, &q, &anchors, &c, &mut kin, &mut r, &mut b, None);
+                let (h, g) = normal(&b[..rows * n], &r[..rows], n);
+                let Some(chol) = h.cholesky() else { break };
+                let dq = chol.solve(&g);
+                let mut step = 0.0_f64;
+                for k in 0..n {
+                    q[k] -= dq[k];
+                    step = step.max(dq[k].abs());
+                }
+                if step < 1e-11 || !q.iter().all(|v| v.is_finite()) {
+                    break;
+                }
+            }
+            if !q.iter().all(|v| v.is_finite()) {
+                q.clone_from(&home);
+            }
+            s.q.clone_from(&q);
+            solved.push(s);
+        }
+        problem.samples = solved;
+    }
+    let n_samples = problem.samples.iter().filter(|s| s.statics.is_none()).count();
+    let n_dwells = problem.samples.len() - n_samples;
+    let names = parameter_names(robot, &free, &coords);
+
+    // Observability at the initial guess: refuse before giving a wrong answer.
+    problem.update(&theta0);
+    let dof = rows as f64 - (problem.samples.len() * n) as f64 - p as f64;
+    if dof <= 0.0 {
+        let (sv, _, _) = information(&problem.jacobian, p);
+        return Err(CalibError::NotIdentifiable {
+            reason: format!(
+                "{} residuals for {} poses × {n} coordinates and {p} parameters: the run has \
+                 too little data (it needs motion between several poses, and dwells at rest)",
+                rows,
+                problem.samples.len()
+            ),
+            singular_values: sv,
+        });
+    }
+    observability(&problem.jacobian, p, &names, 1.0, options.max_sigma)?;
+
+    let (solved, report) = LevenbergMarquardt::new()
+        .with_patience(50)
+        .with_tol(1e-12)
+        .minimize(problem);
+    let mut problem = solved;
+    if !report.termination.was_successful() {
+        return Err(CalibError::Solver(format!("{:?}", report.termination)));
+    }
+    let theta: Vec<f64> = problem.params.iter().copied().collect();
+    problem.update(&theta);
+
+    // Residuals.
+    let mut sq = 0.0;
+    let mut count = 0usize;
+    let mut max = 0.0_f64;
+    let mut st_sq = 0.0;
+    let mut st_count = 0usize;
+    let mut row = 0;
+    let mut series: Vec<Vec<f64>> = vec![Vec::new(); m];
+    for s in &problem.samples {
+        let rows_s = problem.sample_rows(s);
+        for i in 0..m {
+            let v = problem.residuals[row + i] * sigma_l;
+            sq += v * v;
+            count += 1;
+            max = max.max(v.abs());
+            if s.statics.is_none() {
+                series[i].push(v);
+            }
+        }
+        for k in m..rows_s {
+            let v = problem.residuals[row + k] * options.force_sigma;
+            st_sq += v * v;
+            st_count += 1;
+        }
+        row += rows_s;
+    }
+    let rss: f64 = problem.residuals.iter().map(|v| v * v).sum();
+    let s2 = rss / dof;
+    // Correlation in time of the residuals: AR(1) variance inflation.
+    let rho = {
+        let (mut num, mut den) = (0.0, 0.0);
+        for sr in &series {
+            for w in sr.windows(2) {
+                num += w[0] * w[1];
+            }
+            den += sr.iter().map(|v| v * v).sum::<f64>();
+        }
+        if den > 0.0 { (num / den).clamp(0.0, 0.99) } else { 0.0 }
+    };
+    let factor = (1.0 + rho) / (1.0 - rho);
+    let cov = observability(&problem.jacobian, p, &names, s2 * factor, options.max_sigma)?;
+    let (sv, _, _) = information(&problem.jacobian, p);
+
+    let d = coords.len();
+    let anchors_est = problem.anchors(&theta);
+    let anchors = free
+        .iter()
+        .enumerate()
+        .map(|(f, &i)| {
+            let mut sigma = [0.0; 3];
+            for (j, &k) in coords.iter().enumerate() {
+                sigma[k] = cov[(f * d + j, f * d + j)].max(0.0).sqrt();
+            }
+            AnchorEstimate {
+                cable: robot.cables[i].name.clone(),
+                index: i,
+                estimate: anchors_est[i],
+                sigma,
+                described: described[i],
+            }
+        })
+        .collect();
+    let base = free.len() * d;
+    let encoder_offsets = (0..m)
+        .map(|i| {
+            let c = theta[base + i];
+            let scale = (ea + u_h[i]) / ea;
+            OffsetEstimate {
+                cable: robot.cables[i].name.clone(),
+                estimate: c * scale - log.zero[i] * u_h[i] / ea,
+                sigma: cov[(base + i, base + i)].max(0.0).sqrt() * scale,
+            }
+        })
+        .collect();
+    Ok(Calibration {
+        anchors,
+        encoder_offsets,
+        residual_rms: if count > 0 { (sq / count as f64).sqrt() } else { 0.0 },
+        residual_max: max,
+        static_residual_rms: if st_count > 0 { (st_sq / st_count as f64).sqrt() } else { 0.0 },
+        singular_values: sv,
+        parameters: names,
+        samples: n_samples,
+        dwells: n_dwells,
+        skipped,
+        correlation_factor: factor,
+        frame,
+        evaluations: report.number_of_evaluations,
+    })
+}
+
+fn parameter_names(robot: &Robot, free: &[usize], coords: &[usize]) -> Vec<String> {
+    let axis = ["x", "y", "z"];
+    let mut names = Vec::new();
+    for &i in free {
+        for &k in coords {
+            names.push(format!("A{}.{}", robot.cables[i].name, axis[k]));
+        }
+    }
+    for c in &robot.cables {
+        names.push(format!("offset {}", c.name));
+    }
+    names
+}
+
+/// `(singular values in mm units, eigenvalues, eigenvectors)` of JᵀJ.
+fn information(j: &na34::DMatrix<f64>, p: usize) -> (Vec<f64>, Vec<f64>, DMatrix<f64>) {
+    let info = normal_matrix(j, p);
+    let eig = SymmetricEigen::new(info.clone() * 1e-6);
+    let mut order: Vec<usize> = (0..p).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    let sv = order.iter().map(|&k| eig.eigenvalues[k].max(0.0).sqrt()).collect();
+    let ev = order.iter().map(|&k| eig.eigenvalues[k]).collect();
+    let vecs = DMatrix::from_fn(p, p, |r, c| eig.eigenvectors[(r, order[c])]);
+    (sv, ev, vecs)
+}
+
+fn normal_matrix(j: &na34::DMatrix<f64>, p: usize) -> DMatrix<f64> {
+    let mut info = DMatrix::<f64>::zeros(p, p);
+    let rows = j.nrows();
+    for a in 0..p {
+        let ca = j.column(a);
+        for b in a..p {
+            let cb = j.column(b);
+            let mut s = 0.0;
+            for r in 0..rows {
+                s += ca[r] * cb[r];
+            }
+            info[(a, b)] = s;
+            info[(b, a)] = s;
+        }
+    }
+    info
+}
+
+/// The covariance `scale · (JᵀJ)⁻¹`, or the refusal naming the undetermined parameters.
+fn observability(
+    j: &na34::DMatrix<f64>,
+    p: usize,
+    names: &[String],
+    scale: f64,
+    max_sigma: f64,
+) -> Result<DMatrix<f64>, CalibError> {
+    let (sv, _, vecs) = information(j, p);
+    let largest = sv.first().copied().unwrap_or(0.0);
+    let smallest = sv.last().copied().unwrap_or(0.0);
+    let direction = |col: usize| {
+        let v = vecs.column(col);
+        let mut parts: Vec<(f64, &String)> = v.iter().copied().zip(names).collect();
+        parts.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
+        parts
+            .iter()
+            .filter(|(w, _)| w.abs() >= 0.2)
+            .map(|(w, name)| format!("{w:+.2}·{name}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    if !(smallest > 1e-9 * largest) {
+        return Err(CalibError::NotIdentifiable {
+            reason: format!(
+                "the data do not determine the combination {} (singular value {:.3e} against \
+                 the largest {:.3e}): a change of it leaves every residual unchanged",
+                direction(p - 1),
+                smallest,
+                largest
+            ),
+            singular_values: sv,
+        });
+    }
+    let info = normal_matrix(j, p);
+    let Some(inv) = info.try_inverse() else {
+        return Err(CalibError::NotIdentifiable {
+            reason: format!("the information matrix is singular along {}", direction(p - 1)),
+            singular_values: sv,
+        });
+    };
+    let cov = inv * scale;
+    if let Some(k) = (0..p).find(|&k| !(cov[(k, k)].sqrt() <= max_sigma)) {
+        return Err(CalibError::NotIdentifiable {
+            reason: format!(
+                "{} is determined only to 1σ = {:.3} mm (limit {:.3} mm); the weakest \
+                 combination is {}: the run needs poses that tell these apart",
+                names[k],
+                cov[(k, k)].sqrt() * 1e3,
+                max_sigma * 1e3,
+                direction(p - 1)
+            ),
+            singular_values: sv,
+        });
+    }
+    Ok(cov)
+}
+
+/// The information `AᵀP⊥A` one dwell at coordinates `q` (with cable forces `forces`)
+/// gives about the parameters of `free` (their anchors' coordinates, then every encoder
+/// constant), the pose projected out: what the planner maximises.
+pub(crate) fn pose_information(
+    robot: &Robot,
+    free: &[usize],
+    q: &[f64],
+    forces: &[f64],
+    options: &Options,
+) -> DMatrix<f64> {
+    let m = robot.m();
+    let n = robot.n();
+    let planar = !robot.dof.active().contains(&1);
+    let coords: Vec<usize> = if planar { vec![0, 2] } else { vec![0, 1, 2] };
+    let ea = robot.cable_stiffness;
+    let sigma_l = options
+        .length_sigma
+        .unwrap_or(robot.drive.cable_per_count() / 12f64.sqrt());
+    let described: Vec<[f64; 3]> = robot.cables.iter().map(|c| c.anchor).collect();
+    let problem = Problem {
+        geometry: Geometry::of(robot),
+        described: described.clone(),
+        free: free.to_vec(),
+        coords,
+        samples: Vec::new(),
+        sigma_l,
+        sigma_f: options.force_sigma,
+        arm: robot.characteristic_length().max(1e-3),
+        gauge: None,
+        params: na34::DVector::zeros(0),
+        residuals: na34::DVector::zeros(0),
+        jacobian: na34::DMatrix::zeros(0, 0),
+        rows: 0,
+    };
+    let p = problem.p();
+    let sample = Sample {
+        encoder: vec![0.0; m],
+        stretch: forces.iter().map(|u| 1.0 + u.max(0.0) / ea).collect(),
+        statics: Some(forces.to_vec()),
+        q: q.to_vec(),
+    };
+    let rows = m + n;
+    let mut kin = CableKinematics::default();
+    let (mut r, mut b, mut a) = (vec![0.0; rows], vec![0.0; rows * n], vec![0.0; rows * p]);
+    let c = vec![0.0; m];
+    problem.evaluate(&sample, q, &described, &c, &mut kin, &mut r, &mut b, Some(&mut a));
+    let (h, _) = normal(&b, &r, n);
+    let inv = h.try_inverse().unwrap_or_else(Matrix6::zeros);
+    let mut proj = DMatrix::<f64>::zeros(rows, p);
+    for j in 0..p {
+        let mut bta = Vector6::zeros();
+        for i in 0..rows {
+            for k in 0..n {
+                bta[k] += b[i * n + k] * a[i * p + j];
+            }
+        }
+        let x = inv * bta;
+        for i in 0..rows {
+            let mut v = a[i * p + j];
+            for k in 0..n {
+                v -= b[i * n + k] * x[k];
+            }
+            proj[(i, j)] = v;
+        }
+    }
+    proj.transpose() * proj
+}

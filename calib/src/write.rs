@@ -1,0 +1,84 @@
+//! The corrected description: the original text with the estimated anchors written in,
+//! every comment and the layout kept (toml_edit), and a line diff.
+
+use crate::estimate::AnchorEstimate;
+
+/// Why the description cannot be rewritten.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    /// The text is not TOML (it was loaded before, so this means it changed since).
+    #[error("the description does not parse as TOML: {0}")]
+    Parse(String),
+    /// The structure is not the one the loader accepted.
+    #[error("the description has no {0}")]
+    Structure(String),
+}
+
+/// `text` (a robot description) with the anchors of `anchors` replaced by their
+/// estimates, in the file's `units.length`, rounded to 1 µm. Only the estimated
+/// coordinates change; comments, spacing and the other keys are kept byte for byte.
+pub fn corrected_description(text: &str, anchors: &[AnchorEstimate]) -> Result<String, WriteError> {
+    let mut doc: toml_edit::DocumentMut =
+        text.parse().map_err(|e: toml_edit::TomlError| WriteError::Parse(e.to_string()))?;
+    let unit = doc
+        .get("units")
+        .and_then(|u| u.get("length"))
+        .and_then(|l| l.as_str())
+        .unwrap_or("m")
+        .to_string();
+    let (scale, decimals) = if unit == "mm" { (1e3, 3) } else { (1.0, 6) };
+    let mut cables: Vec<&mut dyn toml_edit::TableLike> = match doc.get_mut("cable") {
+        Some(toml_edit::Item::ArrayOfTables(a)) => a
+            .iter_mut()
+            .map(|t| t as &mut dyn toml_edit::TableLike)
+            .collect(),
+        Some(toml_edit::Item::Value(toml_edit::Value::Array(a))) => a
+            .iter_mut()
+            .filter_map(|v| v.as_inline_table_mut())
+            .map(|t| t as &mut dyn toml_edit::TableLike)
+            .collect(),
+        _ => return Err(WriteError::Structure("[[cable]] entries".into())),
+    };
+    for est in anchors {
+        let table = cables
+            .iter_mut()
+            .find(|t| t.get("name").and_then(|n| n.as_str()) == Some(est.cable.as_str()))
+            .ok_or_else(|| WriteError::Structure(format!("cable named \"{}\"", est.cable)))?;
+        let array = table
+            .get_mut("anchor")
+            .and_then(|a| a.as_array_mut())
+            .ok_or_else(|| WriteError::Structure(format!("anchor of cable \"{}\"", est.cable)))?;
+        for k in 0..3 {
+            if (est.estimate[k] - est.described[k]).abs() < 1e-12 {
+                continue; // a coordinate that was not estimated keeps its text
+            }
+            let v = round(est.estimate[k] * scale, decimals);
+            let value = if v.fract() == 0.0 && v.abs() < 1e15 {
+                toml_edit::Value::from(v as i64)
+            } else {
+                toml_edit::Value::from(v)
+            };
+            if k < array.len() {
+                array.replace(k, value);
+            }
+        }
+    }
+    Ok(doc.to_string())
+}
+
+fn round(v: f64, decimals: i32) -> f64 {
+    let f = 10f64.powi(decimals);
+    (v * f).round() / f
+}
+
+/// The lines that differ between `old` and `new` (same layout: line for line), as a
+/// unified-style diff naming `path`.
+pub fn line_diff(path: &str, new_path: &str, old: &str, new: &str) -> String {
+    let mut out = format!("--- {path}\n+++ {new_path}\n");
+    for (k, (a, b)) in old.lines().zip(new.lines()).enumerate() {
+        if a != b {
+            out.push_str(&format!("@@ line {} @@\n-{a}\n+{b}\n", k + 1));
+        }
+    }
+    out
+}
