@@ -36,9 +36,9 @@ pub struct PlanOptions {
     pub poses: usize,
     /// Seconds at rest at each pose. Default 2.
     pub dwell: f64,
-    /// Peak speed of a leg (m/s). Default 0.03.
+    /// Peak speed of a leg (m/s). Default 0.05.
     pub speed: f64,
-    /// Grid points per axis. Default 15 (planar), 5 (spatial).
+    /// Grid points per axis. Default 31 (planar), 5 (spatial).
     pub grid: usize,
 }
 
@@ -52,8 +52,8 @@ impl PlanOptions {
             limits: robot.limits,
             poses: if spatial { 12 } else { 8 },
             dwell: 2.0,
-            speed: 0.03,
-            grid: if spatial { 5 } else { 15 },
+            speed: 0.05,
+            grid: if spatial { 5 } else { 31 },
         }
     }
 }
