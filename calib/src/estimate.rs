@@ -710,9 +710,12 @@ pub fn calibrate(robot: &Robot, log: &SensorLog, options: &Options) -> Result<Ca
     }
     observability(&problem.jacobian, p, &names, 1.0, options.max_sigma)?;
 
+    // A small first trust region (1 % of the scaled parameters, a few mm of anchor): the
+    // valley between an anchor moving along its cable and its encoder offset is long and
+    // narrow, and MINPACK's default (100 ×) jumps out of it into another basin.
     let (solved, report) = LevenbergMarquardt::new()
-        .with_patience(50)
-        .with_tol(1e-12)
+        .with_stepbound(0.01)
+        .with_patience(100)
         .minimize(problem);
     let mut problem = solved;
     if !report.termination.was_successful() {
