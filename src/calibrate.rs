@@ -127,7 +127,10 @@ fn free_cables(robot: &Robot, names: &[String]) -> Result<Vec<usize>, CalibrateE
         .iter()
         .map(|name| {
             let name = name.trim();
-            let name = name.strip_prefix('A').filter(|_| !robot.cables.iter().any(|c| c.name == name)).unwrap_or(name);
+            let name = name
+                .strip_prefix('A')
+                .filter(|_| !robot.cables.iter().any(|c| c.name == name))
+                .unwrap_or(name);
             robot
                 .cables
                 .iter()
@@ -182,10 +185,11 @@ pub fn run(args: &CalibrateArgs) -> Result<(), CalibrateError> {
     let elapsed = started.elapsed().as_secs_f64();
     let written = match &args.write {
         Some(path) => {
-            let text = std::fs::read_to_string(robot_path).map_err(|source| CalibrateError::Io {
-                path: robot_path.clone(),
-                source,
-            })?;
+            let text =
+                std::fs::read_to_string(robot_path).map_err(|source| CalibrateError::Io {
+                    path: robot_path.clone(),
+                    source,
+                })?;
             let new = taut_calib::write::corrected_description(&text, &result.anchors)?;
             std::fs::write(path, &new).map_err(|source| CalibrateError::Io {
                 path: path.clone(),
@@ -205,7 +209,10 @@ pub fn run(args: &CalibrateArgs) -> Result<(), CalibrateError> {
     } else {
         print_text(&robot, log_path, &result, elapsed);
         if let (Some(diff), Some(path)) = (&written, &args.write) {
-            println!("\nwrote {} (comments and layout kept):\n{diff}", path.display());
+            println!(
+                "\nwrote {} (comments and layout kept):\n{diff}",
+                path.display()
+            );
         }
     }
     Ok(())
@@ -258,7 +265,12 @@ fn json(robot: &Robot, r: &Calibration, elapsed: f64) -> String {
 }
 
 fn mm3(v: [f64; 3]) -> String {
-    format!("({:9.3}, {:9.3}, {:9.3})", v[0] * 1e3, v[1] * 1e3, v[2] * 1e3)
+    format!(
+        "({:9.3}, {:9.3}, {:9.3})",
+        v[0] * 1e3,
+        v[1] * 1e3,
+        v[2] * 1e3
+    )
 }
 
 fn print_text(robot: &Robot, log: &Path, r: &Calibration, elapsed: f64) {
@@ -295,7 +307,12 @@ fn print_text(robot: &Robot, log: &Path, r: &Calibration, elapsed: f64) {
     }
     println!("\nencoder zero offsets (zero − true span at zeroing), mm:");
     for o in &r.encoder_offsets {
-        println!("  cable {:<4} {:+9.3} ± {:.3}", o.cable, o.estimate * 1e3, o.sigma * 1e3);
+        println!(
+            "  cable {:<4} {:+9.3} ± {:.3}",
+            o.cable,
+            o.estimate * 1e3,
+            o.sigma * 1e3
+        );
     }
     println!(
         "\nresiduals: encoder spans rms {:.4} mm, max {:.4} mm; dwell statics rms {:.3} N",
@@ -323,7 +340,9 @@ fn run_plan(args: &PlanArgs) -> Result<(), CalibrateError> {
     let free = free_cables(&robot, &args.free)?;
     let mut options = PlanOptions::new(&robot, free);
     if !(args.expected_error.is_finite() && args.expected_error >= 0.0) {
-        return Err(CalibrateError::Usage("--expected-error must be ≥ 0 mm".into()));
+        return Err(CalibrateError::Usage(
+            "--expected-error must be ≥ 0 mm".into(),
+        ));
     }
     options.expected_error = args.expected_error * 1e-3;
     options.dwell = args.dwell;
@@ -340,11 +359,15 @@ fn run_plan(args: &PlanArgs) -> Result<(), CalibrateError> {
         options.limits.u_min = u;
     }
     let plan = taut_calib::plan(&robot, &options)?;
-    let stem = args
+    let stem = args.out.file_stem().map_or_else(
+        || "calibration".to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    );
+    let dir = args
         .out
-        .file_stem()
-        .map_or_else(|| "calibration".to_string(), |s| s.to_string_lossy().into_owned());
-    let dir = args.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|source| CalibrateError::Io {
         path: dir.to_path_buf(),
         source,
@@ -357,7 +380,8 @@ fn run_plan(args: &PlanArgs) -> Result<(), CalibrateError> {
         path: waypoints_path.clone(),
         source,
     })?;
-    let text = taut_calib::plan::scenario_toml(&robot, &robot_rel, &waypoints_name, &plan, &options);
+    let text =
+        taut_calib::plan::scenario_toml(&robot, &robot_rel, &waypoints_name, &plan, &options);
     std::fs::write(&args.out, text).map_err(|source| CalibrateError::Io {
         path: args.out.clone(),
         source,

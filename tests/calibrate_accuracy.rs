@@ -29,13 +29,19 @@ fn assert_safe(run: &Run, case: &str, u_max: f64) {
     );
     for e in &r.metrics.errors {
         if e.unit == "mm" {
-            assert!(e.max_abs < 50.0, "{case}: {} off by {:.1} mm", e.coordinate, e.max_abs);
+            assert!(
+                e.max_abs < 50.0,
+                "{case}: {} off by {:.1} mm",
+                e.coordinate,
+                e.max_abs
+            );
         }
     }
 }
 
-/// Five seeded cases of `file` with A4 (cable index 3) moved in x and z.
-fn a4_cases(file: &str, tag: &str) {
+/// Five seeded cases of `file` with A4 (cable index 3) moved in x and z, every
+/// `stride`-th moving sample (CI time; dwells always use all their rows).
+fn a4_cases(file: &str, tag: &str, stride: usize) {
     let (robot, plan, scenario) = planned(file, &[3], tag, |_| {});
     let mut rng = Rng(0x5EED_0000 + file.len() as u64);
     let mut worst = (0.0_f64, 0.0_f64);
@@ -48,11 +54,18 @@ fn a4_cases(file: &str, tag: &str) {
         };
         let mut offsets = vec![[0.0; 3]; robot.m()];
         offsets[3] = [dx, 0.0, dz];
-        let name = format!("{tag} case {case} (A4 {:+.1}, {:+.1} mm)", dx * 1e3, dz * 1e3);
+        let name = format!(
+            "{tag} case {case} (A4 {:+.1}, {:+.1} mm)",
+            dx * 1e3,
+            dz * 1e3
+        );
         let run = simulate(&scenario, &offsets, 100 + case, None);
         assert_safe(&run, &name, robot.limits.u_max);
-        let cal = calibrate(&robot, &run.log, &Options::with_free(&robot, vec![3]))
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let options = Options {
+            stride,
+            ..Options::with_free(&robot, vec![3])
+        };
+        let cal = calibrate(&robot, &run.log, &options).unwrap_or_else(|e| panic!("{name}: {e}"));
         let (anchor, offset) = errors(&cal, &run);
         eprintln!(
             "{name}: A4 error {:.4} mm (1σ {:.4}, {:.4}), worst offset error {:.4} mm, {} samples, {} dwells",
@@ -64,7 +77,11 @@ fn a4_cases(file: &str, tag: &str) {
             cal.dwells
         );
         assert!(anchor <= 0.5e-3, "{name}: A4 off by {:.3} mm", anchor * 1e3);
-        assert!(offset <= 0.1e-3, "{name}: an encoder offset off by {:.3} mm", offset * 1e3);
+        assert!(
+            offset <= 0.1e-3,
+            "{name}: an encoder offset off by {:.3} mm",
+            offset * 1e3
+        );
         worst = (worst.0.max(anchor), worst.1.max(offset));
     }
     eprintln!(
@@ -78,12 +95,12 @@ fn a4_cases(file: &str, tag: &str) {
 
 #[test]
 fn configuration_1_finds_a4_moved_by_up_to_20_mm_within_half_a_millimetre() {
-    a4_cases("paper-config1.toml", "config1");
+    a4_cases("paper-config1.toml", "config1", 1);
 }
 
 #[test]
 fn configuration_2_finds_a4_moved_by_up_to_20_mm_within_half_a_millimetre() {
-    a4_cases("paper-config2.toml", "config2");
+    a4_cases("paper-config2.toml", "config2", 2);
 }
 
 #[test]
@@ -94,13 +111,21 @@ fn spatial_cube8_finds_two_anchors_moved_by_up_to_20_mm_in_xyz_within_a_millimet
     for case in 0..2 {
         let mut offsets = vec![[0.0; 3]; robot.m()];
         for &i in &free {
-            offsets[i] = [0.02 * rng.symmetric(), 0.02 * rng.symmetric(), 0.02 * rng.symmetric()];
+            offsets[i] = [
+                0.02 * rng.symmetric(),
+                0.02 * rng.symmetric(),
+                0.02 * rng.symmetric(),
+            ];
         }
         let name = format!("cube8 case {case}");
         let run = simulate(&scenario, &offsets, 200 + case, None);
         assert_safe(&run, &name, robot.limits.u_max);
-        let cal = calibrate(&robot, &run.log, &Options::with_free(&robot, free.to_vec()))
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        // Every 4th moving sample: 250 s × 8 cables is 2 million rows otherwise.
+        let options = Options {
+            stride: 4,
+            ..Options::with_free(&robot, free.to_vec())
+        };
+        let cal = calibrate(&robot, &run.log, &options).unwrap_or_else(|e| panic!("{name}: {e}"));
         let (anchor, offset) = errors(&cal, &run);
         eprintln!(
             "{name}: {} poses, {:.1} s; worst anchor error {:.4} mm, worst offset error {:.4} mm",
@@ -109,6 +134,10 @@ fn spatial_cube8_finds_two_anchors_moved_by_up_to_20_mm_in_xyz_within_a_millimet
             anchor * 1e3,
             offset * 1e3
         );
-        assert!(anchor <= 1e-3, "{name}: an anchor off by {:.3} mm", anchor * 1e3);
+        assert!(
+            anchor <= 1e-3,
+            "{name}: an anchor off by {:.3} mm",
+            anchor * 1e3
+        );
     }
 }

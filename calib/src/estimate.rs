@@ -27,7 +27,7 @@
 use crate::geometry::{CableKinematics, Geometry};
 use crate::log::SensorLog;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
-use nalgebra::{DMatrix, Matrix6, SymmetricEigen, Vector6};
+use nalgebra::{DMatrix, SymmetricEigen};
 use nalgebra034 as na34;
 use taut_model::Robot;
 
@@ -61,6 +61,9 @@ pub struct Options {
     /// Samples with a load cell below this (N) are left out (a slack cable's encoder
     /// length is not its span). Default 2 N.
     pub slack_threshold: f64,
+    /// Use every `stride`-th moving sample (dwells always average all their rows).
+    /// Default 1: every sample.
+    pub stride: usize,
 }
 
 impl Options {
@@ -73,6 +76,7 @@ impl Options {
             force_sigma: 0.05,
             max_sigma: 1e-3,
             slack_threshold: 2.0,
+            stride: 1,
         }
     }
 
@@ -219,7 +223,12 @@ impl Problem {
     }
 
     fn sample_rows(&self, s: &Sample) -> usize {
-        self.geometry.m() + if s.statics.is_some() { self.geometry.n() } else { 0 }
+        self.geometry.m()
+            + if s.statics.is_some() {
+                self.geometry.n()
+            } else {
+                0
+            }
     }
 
     fn gauge_rows(&self) -> usize {
@@ -327,12 +336,14 @@ impl Problem {
         let mut samples = std::mem::take(&mut self.samples);
         for s in samples.iter_mut() {
             let rows = self.sample_rows(s);
-            let mut q = s.q.clone();
+            let mut q = [0.0; 6];
+            q[..n].copy_from_slice(&s.q);
+            let q = &mut q[..n];
             // Gauss–Newton on the pose.
             for _ in 0..20 {
-                self.evaluate(s, &q, &anchors, &c, &mut kin, &mut r, &mut b, None);
+                self.evaluate(s, q, &anchors, &c, &mut kin, &mut r, &mut b, None);
                 let (h, g) = normal(&b[..rows * n], &r[..rows], n);
-                let Some(chol) = h.cholesky() else { break };
+                let Some(chol) = Chol::new(&h, n) else { break };
                 let dq = chol.solve(&g);
                 let mut step = 0.0_f64;
                 for k in 0..n {
@@ -340,26 +351,26 @@ impl Problem {
                     step = step.max(dq[k].abs());
                 }
                 if !q.iter().all(|v| v.is_finite()) {
-                    q.clone_from(&s.q);
+                    q.copy_from_slice(&s.q);
                     break;
                 }
-                if step < 1e-11 {
+                if step < 1e-10 {
                     break;
                 }
             }
-            self.evaluate(s, &q, &anchors, &c, &mut kin, &mut r, &mut b, Some(&mut a));
-            s.q = q;
+            self.evaluate(s, q, &anchors, &c, &mut kin, &mut r, &mut b, Some(&mut a));
+            s.q.copy_from_slice(q);
             // Project the parameter Jacobian off the pose directions: A − B (BᵀB)⁻¹ BᵀA.
             let (h, _) = normal(&b[..rows * n], &r[..rows], n);
-            let inv = h.try_inverse().unwrap_or_else(Matrix6::zeros);
+            let chol = Chol::new(&h, n);
             for j in 0..p {
-                let mut bta = Vector6::zeros();
+                let mut bta = [0.0; 6];
                 for i in 0..rows {
                     for k in 0..n {
                         bta[k] += b[i * n + k] * a[i * p + j];
                     }
                 }
-                let x = inv * bta;
+                let x = chol.map_or([0.0; 6], |c| c.solve(&bta));
                 for i in 0..rows {
                     let mut v = a[i * p + j];
                     for k in 0..n {
@@ -403,22 +414,72 @@ impl Problem {
     }
 }
 
-/// `(BᵀB, Bᵀr)` padded to 6 × 6 (identity in the unused coordinates).
-fn normal(b: &[f64], r: &[f64], n: usize) -> (Matrix6<f64>, Vector6<f64>) {
-    let mut h = Matrix6::identity();
-    let mut g = Vector6::zeros();
-    for k in 0..n {
-        for l in 0..n {
-            h[(k, l)] = 0.0;
+/// A Cholesky factor of an n × n (n ≤ 6) symmetric positive definite matrix.
+#[derive(Clone, Copy)]
+struct Chol {
+    l: [[f64; 6]; 6],
+    n: usize,
+}
+
+impl Chol {
+    fn new(h: &[[f64; 6]; 6], n: usize) -> Option<Chol> {
+        let mut l = [[0.0; 6]; 6];
+        for i in 0..n {
+            for j in 0..=i {
+                let mut s = h[i][j];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                if i == j {
+                    if !(s > 0.0) {
+                        return None;
+                    }
+                    l[i][i] = s.sqrt();
+                } else {
+                    l[i][j] = s / l[j][j];
+                }
+            }
         }
+        Some(Chol { l, n })
     }
+
+    fn solve(&self, b: &[f64; 6]) -> [f64; 6] {
+        let (l, n) = (&self.l, self.n);
+        let mut y = [0.0; 6];
+        for i in 0..n {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= l[i][k] * y[k];
+            }
+            y[i] = s / l[i][i];
+        }
+        for i in (0..n).rev() {
+            let mut s = y[i];
+            for k in i + 1..n {
+                s -= l[k][i] * y[k];
+            }
+            y[i] = s / l[i][i];
+        }
+        y
+    }
+}
+
+/// `(BᵀB, Bᵀr)` for B of `r.len()` rows × n.
+fn normal(b: &[f64], r: &[f64], n: usize) -> ([[f64; 6]; 6], [f64; 6]) {
+    let mut h = [[0.0; 6]; 6];
+    let mut g = [0.0; 6];
     for (i, &ri) in r.iter().enumerate() {
         let row = &b[i * n..(i + 1) * n];
         for k in 0..n {
             g[k] += row[k] * ri;
-            for l in 0..n {
-                h[(k, l)] += row[k] * row[l];
+            for l in 0..=k {
+                h[k][l] += row[k] * row[l];
             }
+        }
+    }
+    for k in 0..n {
+        for l in 0..k {
+            h[l][k] = h[k][l];
         }
     }
     (h, g)
@@ -501,7 +562,11 @@ fn dwells(log: &SensorLog, cpc: f64) -> Vec<(usize, usize)> {
 /// Refuses ([`CalibError::NotIdentifiable`]) before solving when the data cannot
 /// determine a parameter (a singular value of the projected Jacobian near zero, or a 1σ
 /// above [`Options::max_sigma`]), and again after solving with the a-posteriori noise.
-pub fn calibrate(robot: &Robot, log: &SensorLog, options: &Options) -> Result<Calibration, CalibError> {
+pub fn calibrate(
+    robot: &Robot,
+    log: &SensorLog,
+    options: &Options,
+) -> Result<Calibration, CalibError> {
     let m = robot.m();
     let n = robot.n();
     if options.free.iter().any(|&i| i >= m) {
@@ -518,7 +583,9 @@ pub fn calibrate(robot: &Robot, log: &SensorLog, options: &Options) -> Result<Ca
     let cpc = robot.drive.cable_per_count();
     let sigma_l = options.length_sigma.unwrap_or(cpc / 12f64.sqrt());
     if !(sigma_l > 0.0 && options.force_sigma > 0.0 && options.max_sigma > 0.0) {
-        return Err(CalibError::Option("noise levels and max_sigma must be positive".into()));
+        return Err(CalibError::Option(
+            "noise levels and max_sigma must be positive".into(),
+        ));
     }
     let all_free = free.len() == m;
     let gauge = (all_free && options.frame == Frame::Auto).then(|| {
@@ -593,7 +660,7 @@ pub fn calibrate(robot: &Robot, log: &SensorLog, options: &Options) -> Result<Ca
                 continue;
             }
         }
-        if !in_rest(k) {
+        if !in_rest(k) && k % options.stride.max(1) == 0 {
             let u = log.force_at(k);
             if u.iter().all(|&f| f >= options.slack_threshold) {
                 samples.push(Sample {
@@ -642,7 +709,11 @@ pub fn calibrate(robot: &Robot, log: &SensorLog, options: &Options) -> Result<Ca
         jacobian: na34::DMatrix::zeros(0, 0),
         rows: 0,
     };
-    let rows: usize = problem.samples.iter().map(|s| problem.sample_rows(s)).sum::<usize>()
+    let rows: usize = problem
+        .samples
+        .iter()
+        .map(|s| problem.sample_rows(s))
+        .sum::<usize>()
         + problem.gauge_rows();
     let p = problem.p();
     problem.rows = rows;
@@ -670,7 +741,7 @@ pub fn calibrate(robot: &Robot, log: &SensorLog, options: &Options) -> Result<Ca
             for _ in 0..30 {
                 problem.evaluate(&s, &q, &anchors, &c, &mut kin, &mut r, &mut b, None);
                 let (h, g) = normal(&b[..rows * n], &r[..rows], n);
-                let Some(chol) = h.cholesky() else { break };
+                let Some(chol) = Chol::new(&h, n) else { break };
                 let dq = chol.solve(&g);
                 let mut step = 0.0_f64;
                 for k in 0..n {
@@ -689,7 +760,11 @@ pub fn calibrate(robot: &Robot, log: &SensorLog, options: &Options) -> Result<Ca
         }
         problem.samples = solved;
     }
-    let n_samples = problem.samples.iter().filter(|s| s.statics.is_none()).count();
+    let n_samples = problem
+        .samples
+        .iter()
+        .filter(|s| s.statics.is_none())
+        .count();
     let n_dwells = problem.samples.len() - n_samples;
     let names = parameter_names(robot, &free, &coords);
 
@@ -761,7 +836,11 @@ pub fn calibrate(robot: &Robot, log: &SensorLog, options: &Options) -> Result<Ca
             }
             den += sr.iter().map(|v| v * v).sum::<f64>();
         }
-        if den > 0.0 { (num / den).clamp(0.0, 0.99) } else { 0.0 }
+        if den > 0.0 {
+            (num / den).clamp(0.0, 0.99)
+        } else {
+            0.0
+        }
     };
     let factor = (1.0 + rho) / (1.0 - rho);
     let cov = observability(&problem.jacobian, p, &names, s2 * factor, options.max_sigma)?;
@@ -801,9 +880,17 @@ pub fn calibrate(robot: &Robot, log: &SensorLog, options: &Options) -> Result<Ca
     Ok(Calibration {
         anchors,
         encoder_offsets,
-        residual_rms: if count > 0 { (sq / count as f64).sqrt() } else { 0.0 },
+        residual_rms: if count > 0 {
+            (sq / count as f64).sqrt()
+        } else {
+            0.0
+        },
         residual_max: max,
-        static_residual_rms: if st_count > 0 { (st_sq / st_count as f64).sqrt() } else { 0.0 },
+        static_residual_rms: if st_count > 0 {
+            (st_sq / st_count as f64).sqrt()
+        } else {
+            0.0
+        },
         singular_values: sv,
         parameters: names,
         samples: n_samples,
@@ -835,7 +922,10 @@ fn information(j: &na34::DMatrix<f64>, p: usize) -> (Vec<f64>, Vec<f64>, DMatrix
     let eig = SymmetricEigen::new(info.clone() * 1e-6);
     let mut order: Vec<usize> = (0..p).collect();
     order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
-    let sv = order.iter().map(|&k| eig.eigenvalues[k].max(0.0).sqrt()).collect();
+    let sv = order
+        .iter()
+        .map(|&k| eig.eigenvalues[k].max(0.0).sqrt())
+        .collect();
     let ev = order.iter().map(|&k| eig.eigenvalues[k]).collect();
     let vecs = DMatrix::from_fn(p, p, |r, c| eig.eigenvectors[(r, order[c])]);
     (sv, ev, vecs)
@@ -896,7 +986,10 @@ fn observability(
     let info = normal_matrix(j, p);
     let Some(inv) = info.try_inverse() else {
         return Err(CalibError::NotIdentifiable {
-            reason: format!("the information matrix is singular along {}", direction(p - 1)),
+            reason: format!(
+                "the information matrix is singular along {}",
+                direction(p - 1)
+            ),
             singular_values: sv,
         });
     };
@@ -962,18 +1055,27 @@ pub(crate) fn pose_information(
     let mut kin = CableKinematics::default();
     let (mut r, mut b, mut a) = (vec![0.0; rows], vec![0.0; rows * n], vec![0.0; rows * p]);
     let c = vec![0.0; m];
-    problem.evaluate(&sample, q, &described, &c, &mut kin, &mut r, &mut b, Some(&mut a));
+    problem.evaluate(
+        &sample,
+        q,
+        &described,
+        &c,
+        &mut kin,
+        &mut r,
+        &mut b,
+        Some(&mut a),
+    );
     let (h, _) = normal(&b, &r, n);
-    let inv = h.try_inverse().unwrap_or_else(Matrix6::zeros);
+    let chol = Chol::new(&h, n);
     let mut proj = DMatrix::<f64>::zeros(rows, p);
     for j in 0..p {
-        let mut bta = Vector6::zeros();
+        let mut bta = [0.0; 6];
         for i in 0..rows {
             for k in 0..n {
                 bta[k] += b[i * n + k] * a[i * p + j];
             }
         }
-        let x = inv * bta;
+        let x = chol.map_or([0.0; 6], |c| c.solve(&bta));
         for i in 0..rows {
             let mut v = a[i * p + j];
             for k in 0..n {

@@ -7,30 +7,31 @@
 use taut_model::Robot;
 
 /// The rotation `R = Rz(γ)·Ry(β)·Rx(α)` and its partial derivatives with respect to α,
-/// β and γ, row-major.
+/// β and γ, row-major, in closed form (the hot path of the estimator).
 fn rotation_and_partials(alpha: f64, beta: f64, gamma: f64) -> ([[f64; 3]; 3], [[[f64; 3]; 3]; 3]) {
     let (sa, ca) = alpha.sin_cos();
     let (sb, cb) = beta.sin_cos();
     let (sg, cg) = gamma.sin_cos();
-    let rx = [[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]];
-    let ry = [[cb, 0.0, sb], [0.0, 1.0, 0.0], [-sb, 0.0, cb]];
-    let rz = [[cg, -sg, 0.0], [sg, cg, 0.0], [0.0, 0.0, 1.0]];
-    let drx = [[0.0, 0.0, 0.0], [0.0, -sa, -ca], [0.0, ca, -sa]];
-    let dry = [[-sb, 0.0, cb], [0.0, 0.0, 0.0], [-cb, 0.0, -sb]];
-    let drz = [[-sg, -cg, 0.0], [cg, -sg, 0.0], [0.0, 0.0, 0.0]];
-    let mul = |a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]| {
-        let mut c = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                c[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-            }
-        }
-        c
-    };
-    let r = mul(&rz, &mul(&ry, &rx));
-    let da = mul(&rz, &mul(&ry, &drx));
-    let db = mul(&rz, &mul(&dry, &rx));
-    let dg = mul(&drz, &mul(&ry, &rx));
+    let r = [
+        [cg * cb, cg * sb * sa - sg * ca, cg * sb * ca + sg * sa],
+        [sg * cb, sg * sb * sa + cg * ca, sg * sb * ca - cg * sa],
+        [-sb, cb * sa, cb * ca],
+    ];
+    let da = [
+        [0.0, cg * sb * ca + sg * sa, -cg * sb * sa + sg * ca],
+        [0.0, sg * sb * ca - cg * sa, -sg * sb * sa - cg * ca],
+        [0.0, cb * ca, -cb * sa],
+    ];
+    let db = [
+        [-cg * sb, cg * cb * sa, cg * cb * ca],
+        [-sg * sb, sg * cb * sa, sg * cb * ca],
+        [-cb, -sb * sa, -sb * ca],
+    ];
+    let dg = [
+        [-sg * cb, -sg * sb * sa - cg * ca, -sg * sb * ca + cg * sa],
+        [cg * cb, cg * sb * sa - sg * ca, cg * sb * ca + sg * sa],
+        [0.0, 0.0, 0.0],
+    ];
     (r, [da, db, dg])
 }
 
@@ -131,7 +132,11 @@ impl Geometry {
         self.kinematics(q, anchors, &mut k);
         let n = self.n();
         for (c, o) in out.iter_mut().enumerate().take(n) {
-            let mut s = if self.active[c] == 2 { self.weight } else { 0.0 };
+            let mut s = if self.active[c] == 2 {
+                self.weight
+            } else {
+                0.0
+            };
             for (i, &u) in forces.iter().enumerate() {
                 s += u * k.jacobian[i * n + c];
             }
@@ -145,7 +150,8 @@ mod tests {
     use super::*;
 
     fn robot() -> Robot {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots/spatial-cube8.toml");
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots/spatial-cube8.toml");
         taut_model::load(&path).expect("robot")
     }
 
@@ -162,7 +168,10 @@ mod tests {
         for i in 0..r.m() {
             assert!((k.length[i] - l[i]).abs() < 1e-12);
             for c in 0..6 {
-                assert!((k.jacobian[i * 6 + c] - j[(i, c)]).abs() < 1e-9, "J[{i},{c}]");
+                assert!(
+                    (k.jacobian[i * 6 + c] - j[(i, c)]).abs() < 1e-9,
+                    "J[{i},{c}]"
+                );
             }
         }
     }

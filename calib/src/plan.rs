@@ -196,7 +196,11 @@ pub fn plan(robot: &Robot, options: &PlanOptions) -> Result<Plan, PlanError> {
             .map(|s| lo[k] + (hi[k] - lo[k]) * (0.1 + 0.8 * s as f64 / (g - 1) as f64))
             .collect()
     };
-    let (xs, ys, zs) = (steps(0), if planar { vec![0.0] } else { steps(1) }, steps(2));
+    let (xs, ys, zs) = (
+        steps(0),
+        if planar { vec![0.0] } else { steps(1) },
+        steps(2),
+    );
     for &x in &xs {
         for &y in &ys {
             for &z in &zs {
@@ -237,7 +241,9 @@ pub fn plan(robot: &Robot, options: &PlanOptions) -> Result<Plan, PlanError> {
     let opts = Options::with_free(robot, options.free.clone());
     let home_info = static_forces(robot, &home, options.limits)
         .map(|f| pose_information(robot, &options.free, &robot.coordinates(&home), &f, &opts))
-        .ok_or_else(|| PlanError::Option("home is not wrench-feasible in the plan's limits".into()))?;
+        .ok_or_else(|| {
+            PlanError::Option("home is not wrench-feasible in the plan's limits".into())
+        })?;
     let mut info = home_info;
     let mut chosen = vec![home];
     let mut used = vec![false; kept.len()];
@@ -248,7 +254,10 @@ pub fn plan(robot: &Robot, options: &PlanOptions) -> Result<Plan, PlanError> {
                 continue;
             }
             // Never the same pose twice, nor one within 1 cm of a chosen one.
-            if chosen.iter().any(|c| (0..3).map(|j| (c[j] - p[j]).powi(2)).sum::<f64>() < 1e-4) {
+            if chosen
+                .iter()
+                .any(|c| (0..3).map(|j| (c[j] - p[j]).powi(2)).sum::<f64>() < 1e-4)
+            {
                 used[k] = true;
                 continue;
             }
@@ -300,7 +309,10 @@ pub fn plan(robot: &Robot, options: &PlanOptions) -> Result<Plan, PlanError> {
     let mut t = options.dwell;
     let mut waypoints = vec![(t, home)];
     for w in path.windows(2) {
-        let d = (0..3).map(|j| (w[0][j] - w[1][j]).powi(2)).sum::<f64>().sqrt();
+        let d = (0..3)
+            .map(|j| (w[0][j] - w[1][j]).powi(2))
+            .sum::<f64>()
+            .sqrt();
         if d < 1e-9 {
             continue;
         }

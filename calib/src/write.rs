@@ -18,8 +18,9 @@ pub enum WriteError {
 /// estimates, in the file's `units.length`, rounded to 1 µm. Only the estimated
 /// coordinates change; comments, spacing and the other keys are kept byte for byte.
 pub fn corrected_description(text: &str, anchors: &[AnchorEstimate]) -> Result<String, WriteError> {
-    let mut doc: toml_edit::DocumentMut =
-        text.parse().map_err(|e: toml_edit::TomlError| WriteError::Parse(e.to_string()))?;
+    let mut doc: toml_edit::DocumentMut = text
+        .parse()
+        .map_err(|e: toml_edit::TomlError| WriteError::Parse(e.to_string()))?;
     let unit = doc
         .get("units")
         .and_then(|u| u.get("length"))

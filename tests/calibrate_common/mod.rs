@@ -38,15 +38,23 @@ impl Rng {
 
 /// The plan and scenario files of `robot` with the anchors of `free` free, in a fresh
 /// temporary folder named after `tag`.
-pub fn planned(file: &str, free: &[usize], tag: &str, tune: impl Fn(&mut PlanOptions)) -> (Robot, Plan, PathBuf) {
+pub fn planned(
+    file: &str,
+    free: &[usize],
+    tag: &str,
+    tune: impl Fn(&mut PlanOptions),
+) -> (Robot, Plan, PathBuf) {
     let robot = robot(file);
     let mut options = PlanOptions::new(&robot, free.to_vec());
     tune(&mut options);
     let plan = taut_calib::plan(&robot, &options).expect("a plan");
     let dir = std::env::temp_dir().join(format!("taut-calib-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
-    std::fs::write(dir.join("tour-waypoints.csv"), taut_calib::plan::waypoints_csv(&robot, &plan))
-        .expect("waypoints");
+    std::fs::write(
+        dir.join("tour-waypoints.csv"),
+        taut_calib::plan::waypoints_csv(&robot, &plan),
+    )
+    .expect("waypoints");
     let robot_path = robots().join(file);
     let text = taut_calib::plan::scenario_toml(
         &robot,
@@ -83,7 +91,10 @@ pub fn simulate(path: &Path, offsets: &[[f64; 3]], seed: u64, duration: Option<f
         scenario.duration = d;
     }
     let result = taut_runtime::sim::run(&scenario).expect("the calibration run completes");
-    let plant = scenario.plant.plant_robot(&scenario.robot).expect("plant robot");
+    let plant = scenario
+        .plant
+        .plant_robot(&scenario.robot)
+        .expect("plant robot");
     let anchors: Vec<[f64; 3]> = plant.cables.iter().map(|c| c.anchor).collect();
     let spans = taut_model::kinematics::lengths(&plant, &plant.home_coordinates());
     let l = &result.log;
