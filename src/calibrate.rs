@@ -285,8 +285,8 @@ fn print_text(robot: &Robot, log: &Path, r: &Calibration, elapsed: f64) {
     );
     println!("frame: {}", r.frame);
     println!(
-        "\n{:<7} {:<33} {:<33} {:<27} {}",
-        "anchor", "described (mm)", "estimate (mm)", "1σ (mm)", "moved (mm)"
+        "\n{:<7} {:<33} {:<33} {:<27} moved (mm)",
+        "anchor", "described (mm)", "estimate (mm)", "1σ (mm)"
     );
     for a in &r.anchors {
         let moved = [

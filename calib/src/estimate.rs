@@ -431,7 +431,7 @@ impl Chol {
                     s -= l[i][k] * l[j][k];
                 }
                 if i == j {
-                    if !(s > 0.0) {
+                    if s.is_nan() || s <= 0.0 {
                         return None;
                     }
                     l[i][i] = s.sqrt();
@@ -971,7 +971,7 @@ fn observability(
             .collect::<Vec<_>>()
             .join(" ")
     };
-    if !(smallest > 1e-9 * largest) {
+    if smallest.is_nan() || smallest <= 1e-9 * largest {
         return Err(CalibError::NotIdentifiable {
             reason: format!(
                 "the data do not determine the combination {} (singular value {:.3e} against \
@@ -994,7 +994,7 @@ fn observability(
         });
     };
     let cov = inv * scale;
-    if let Some(k) = (0..p).find(|&k| !(cov[(k, k)].sqrt() <= max_sigma)) {
+    if let Some(k) = (0..p).find(|&k| cov[(k, k)].is_nan() || cov[(k, k)].sqrt() > max_sigma) {
         return Err(CalibError::NotIdentifiable {
             reason: format!(
                 "{} is determined only to 1σ = {:.3} mm (limit {:.3} mm); the weakest \

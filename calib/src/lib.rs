@@ -8,6 +8,10 @@
 //! [`write::corrected_description`] writes the corrected description, comments kept.
 //! `taut calibrate` is the command line over these; docs/calibration.md the method.
 
+// Index loops are the clearest form of the small dense linear algebra here (rows, cables,
+// coordinates indexing several arrays at once).
+#![allow(clippy::needless_range_loop)]
+
 pub mod estimate;
 pub mod geometry;
 pub mod log;
