@@ -31,6 +31,7 @@ fn sixty_second_log() -> (taut_model::Robot, SensorLog) {
     let text = taut_calib::plan::scenario_toml(
         &robot,
         &robot_path.display().to_string(),
+        &robot_path.display().to_string(),
         "w.csv",
         &plan,
         &options,

@@ -259,6 +259,7 @@ fn json(robot: &Robot, r: &Calibration, elapsed: f64) -> String {
         "skipped": r.skipped,
         "correlation_factor": r.correlation_factor,
         "frame": r.frame,
+        "evaluations": r.evaluations,
         "seconds": elapsed,
     });
     serde_json::to_string_pretty(&value).unwrap_or_default()
@@ -380,8 +381,14 @@ fn run_plan(args: &PlanArgs) -> Result<(), CalibrateError> {
         path: waypoints_path.clone(),
         source,
     })?;
-    let text =
-        taut_calib::plan::scenario_toml(&robot, &robot_rel, &waypoints_name, &plan, &options);
+    let text = taut_calib::plan::scenario_toml(
+        &robot,
+        &args.robot.display().to_string(),
+        &robot_rel,
+        &waypoints_name,
+        &plan,
+        &options,
+    );
     std::fs::write(&args.out, text).map_err(|source| CalibrateError::Io {
         path: args.out.clone(),
         source,

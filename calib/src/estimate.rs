@@ -339,30 +339,32 @@ impl Problem {
             let mut q = [0.0; 6];
             q[..n].copy_from_slice(&s.q);
             let q = &mut q[..n];
-            // Gauss–Newton on the pose.
-            for _ in 0..20 {
-                self.evaluate(s, q, &anchors, &c, &mut kin, &mut r, &mut b, None);
+            // Gauss–Newton on the pose; the residuals and Jacobians of the last iterate are
+            // kept (its step was below 0.1 nm).
+            let mut chol = None;
+            for it in 0..20 {
+                self.evaluate(s, q, &anchors, &c, &mut kin, &mut r, &mut b, Some(&mut a));
                 let (h, g) = normal(&b[..rows * n], &r[..rows], n);
-                let Some(chol) = Chol::new(&h, n) else { break };
-                let dq = chol.solve(&g);
-                let mut step = 0.0_f64;
+                chol = Chol::new(&h, n);
+                let Some(ch) = chol else { break };
+                let dq = ch.solve(&g);
+                let step = dq[..n].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                if step < 1e-10 || it == 19 {
+                    break;
+                }
                 for k in 0..n {
                     q[k] -= dq[k];
-                    step = step.max(dq[k].abs());
                 }
                 if !q.iter().all(|v| v.is_finite()) {
                     q.copy_from_slice(&s.q);
-                    break;
-                }
-                if step < 1e-10 {
+                    self.evaluate(s, q, &anchors, &c, &mut kin, &mut r, &mut b, Some(&mut a));
+                    let (h, _) = normal(&b[..rows * n], &r[..rows], n);
+                    chol = Chol::new(&h, n);
                     break;
                 }
             }
-            self.evaluate(s, q, &anchors, &c, &mut kin, &mut r, &mut b, Some(&mut a));
             s.q.copy_from_slice(q);
             // Project the parameter Jacobian off the pose directions: A − B (BᵀB)⁻¹ BᵀA.
-            let (h, _) = normal(&b[..rows * n], &r[..rows], n);
-            let chol = Chol::new(&h, n);
             for j in 0..p {
                 let mut bta = [0.0; 6];
                 for i in 0..rows {
@@ -790,6 +792,9 @@ pub fn calibrate(
     // narrow, and MINPACK's default (100 ×) jumps out of it into another basin.
     let (solved, report) = LevenbergMarquardt::new()
         .with_stepbound(0.01)
+        .with_ftol(1e-10)
+        .with_xtol(1e-10)
+        .with_gtol(1e-10)
         .with_patience(100)
         .minimize(problem);
     let mut problem = solved;

@@ -14,7 +14,7 @@
 //!    encoder constants (the estimator's projected Jacobian, statics included) is added,
 //!    until `poses` are chosen.
 //! 4. Tour: nearest neighbour from home and back; a leg that leaves the robust set at
-//!    any 5 mm step goes through home instead. Legs are septic (C³, at rest at both ends)
+//!    any check (every 5 mm, at most 20 per leg) goes through home instead. Legs are septic (C³, at rest at both ends)
 //!    at a peak speed of at most `speed`, each pose held for `dwell` seconds.
 
 use crate::estimate::{Options, pose_information};
@@ -288,7 +288,8 @@ pub fn plan(robot: &Robot, options: &PlanOptions) -> Result<Plan, PlanError> {
     // Legs that leave the robust set go through home.
     let leg_ok = |a: &[f64; 6], b: &[f64; 6]| {
         let d = (0..3).map(|j| (a[j] - b[j]).powi(2)).sum::<f64>().sqrt();
-        let steps = (d / 0.005).ceil().max(1.0) as usize;
+        // Every 5 mm, at most 20 checks a leg (a spatial check is a QP per variant).
+        let steps = (d / 0.005).ceil().clamp(1.0, 20.0) as usize;
         (0..=steps).all(|s| {
             let t = s as f64 / steps as f64;
             let mut p = *a;
@@ -359,9 +360,11 @@ pub fn waypoints_csv(robot: &Robot, plan: &Plan) -> String {
 }
 
 /// The calibration scenario: `robot_path` (relative to the scenario), the waypoint file
-/// `waypoints_file` (relative), the robust mode, and the simulated plant's keys commented.
+/// `waypoints_file` (relative), the robust mode, and the simulated plant's keys commented;
+/// `robot_arg` is the description's path as the user gave it (for the comment's command).
 pub fn scenario_toml(
     robot: &Robot,
+    robot_arg: &str,
     robot_path: &str,
     waypoints_file: &str,
     plan: &Plan,
@@ -386,7 +389,7 @@ pub fn scenario_toml(
 # Free anchors: cables {free}. A slow tour of {poses} dwell poses ({dwell} s at rest each)
 # over the wrench-feasible workspace, every pose and leg feasible with the anchors off by up
 # to {err} mm. Run it with the *old* description (`taut sim` or `taut run`), then
-# `taut calibrate {robot_path} --log <the run's CSV> --free {free_list}`.
+# `taut calibrate {robot_arg} --log <the run's CSV> --free {free_list}`.
 description = "calibration tour of {name} ({poses} poses, anchors {free} free, ±{err} mm)"
 robot = "{robot_path}"
 duration = {duration:.3}

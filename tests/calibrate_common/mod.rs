@@ -59,6 +59,7 @@ pub fn planned(
     let text = taut_calib::plan::scenario_toml(
         &robot,
         &robot_path.display().to_string(),
+        &robot_path.display().to_string(),
         "tour-waypoints.csv",
         &plan,
         &options,
