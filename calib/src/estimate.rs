@@ -564,11 +564,38 @@ fn dwells(log: &SensorLog, cpc: f64) -> Vec<(usize, usize)> {
 /// Refuses ([`CalibError::NotIdentifiable`]) before solving when the data cannot
 /// determine a parameter (a singular value of the projected Jacobian near zero, or a 1σ
 /// above [`Options::max_sigma`]), and again after solving with the a-posteriori noise.
+///
+/// Two stages: on a long log the solver first travels from the description to the
+/// solution on every k-th sample (about 3000 samples), then polishes it on every sample;
+/// the answer and its uncertainty are those of the second stage.
 pub fn calibrate(
     robot: &Robot,
     log: &SensorLog,
     options: &Options,
 ) -> Result<Calibration, CalibError> {
+    let stride = options.stride.max(1);
+    let coarse = log.len() / (3000 * stride);
+    let start = if coarse >= 4 {
+        let o = Options {
+            stride: stride * coarse,
+            max_sigma: f64::INFINITY,
+            ..options.clone()
+        };
+        solve(robot, log, &o, None).ok().map(|(_, theta)| theta)
+    } else {
+        None
+    };
+    solve(robot, log, options, start).map(|(c, _)| c)
+}
+
+/// One least-squares solve from `start` (default: the description, right encoder zeros);
+/// also returns the parameter vector.
+fn solve(
+    robot: &Robot,
+    log: &SensorLog,
+    options: &Options,
+    start: Option<Vec<f64>>,
+) -> Result<(Calibration, Vec<f64>), CalibError> {
     let m = robot.m();
     let n = robot.n();
     if options.free.iter().any(|&i| i >= m) {
@@ -696,6 +723,9 @@ pub fn calibrate(
         }
     }
     theta0.extend_from_slice(&nominal_c);
+    if let Some(s) = start.filter(|s| s.len() == theta0.len() && s.iter().all(|v| v.is_finite())) {
+        theta0 = s;
+    }
     let mut problem = Problem {
         geometry: Geometry::of(robot),
         described: described.clone(),
@@ -882,29 +912,32 @@ pub fn calibrate(
             }
         })
         .collect();
-    Ok(Calibration {
-        anchors,
-        encoder_offsets,
-        residual_rms: if count > 0 {
-            (sq / count as f64).sqrt()
-        } else {
-            0.0
+    Ok((
+        Calibration {
+            anchors,
+            encoder_offsets,
+            residual_rms: if count > 0 {
+                (sq / count as f64).sqrt()
+            } else {
+                0.0
+            },
+            residual_max: max,
+            static_residual_rms: if st_count > 0 {
+                (st_sq / st_count as f64).sqrt()
+            } else {
+                0.0
+            },
+            singular_values: sv,
+            parameters: names,
+            samples: n_samples,
+            dwells: n_dwells,
+            skipped,
+            correlation_factor: factor,
+            frame,
+            evaluations: report.number_of_evaluations,
         },
-        residual_max: max,
-        static_residual_rms: if st_count > 0 {
-            (st_sq / st_count as f64).sqrt()
-        } else {
-            0.0
-        },
-        singular_values: sv,
-        parameters: names,
-        samples: n_samples,
-        dwells: n_dwells,
-        skipped,
-        correlation_factor: factor,
-        frame,
-        evaluations: report.number_of_evaluations,
-    })
+        theta,
+    ))
 }
 
 fn parameter_names(robot: &Robot, free: &[usize], coords: &[usize]) -> Vec<String> {
