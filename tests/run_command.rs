@@ -70,6 +70,11 @@ fn dry_run_writes_the_csv_with_the_simulator_columns() {
             expected.push(format!("{prefix}_{c}"));
         }
     }
+    for prefix in ["encoder", "encoder_zero"] {
+        for c in ["1", "2", "3", "4"] {
+            expected.push(format!("{prefix}_{c}"));
+        }
+    }
     expected.push("status".to_string());
     assert_eq!(header, expected.join(","));
     let rows: Vec<&str> = lines.collect();

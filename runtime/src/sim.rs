@@ -592,10 +592,10 @@ pub fn write_csv(log: &Log, path: &Path) -> Result<(), SimError> {
 /// Writes the log as CSV: one header line, one row per control cycle. Columns, SI units:
 /// `t`; per coordinate c `c_true`, `c_desired`, `c_estimated` (m or rad); per cable i
 /// `tension_i`, `u_s_i`, `measured_i` (N), `speed_i` (m/s); per coordinate `wrench_c`
-/// (the law's wrench), `push_c` (external push) and `td_hat_c` (observer estimate);
-/// `status`; then the raw sensors per cable i: `encoder_i` (m, the encoder's length after
-/// zeroing, before stretch compensation) and `encoder_zero_i` (m, the encoder zero used,
-/// the same on every row). The raw load-cell force is `measured_i`.
+/// (the law's wrench), `push_c` (external push) and `td_hat_c` (observer estimate); the
+/// raw sensors per cable i: `encoder_i` (m, the encoder's length after zeroing, before
+/// stretch compensation) and `encoder_zero_i` (m, the encoder zero used, the same on every
+/// row) — the raw load-cell force is `measured_i`; `status` last.
 pub fn write_csv_to<W: Write>(log: &Log, w: &mut W) -> std::io::Result<()> {
     let mut header = vec!["t".to_string()];
     for suffix in ["true", "desired", "estimated"] {
@@ -613,12 +613,12 @@ pub fn write_csv_to<W: Write>(log: &Log, w: &mut W) -> std::io::Result<()> {
             header.push(format!("{prefix}_{c}"));
         }
     }
-    header.push("status".to_string());
     for prefix in ["encoder", "encoder_zero"] {
         for c in &log.cables {
             header.push(format!("{prefix}_{c}"));
         }
     }
+    header.push("status".to_string());
     writeln!(w, "{}", header.join(","))?;
     let (n, m) = (log.n(), log.m());
     for k in 0..log.len() {
@@ -643,20 +643,15 @@ pub fn write_csv_to<W: Write>(log: &Log, w: &mut W) -> std::io::Result<()> {
                 write!(w, ",{v}")?;
             }
         }
-        write!(w, ",{}", status_name(log.status[k]))?;
         for i in 0..m {
-            let v = log
-                .encoder_length
-                .get(k * m + i)
-                .copied()
-                .unwrap_or(f64::NAN);
+            let v = log.encoder_length.get(k * m + i).copied().unwrap_or(f64::NAN);
             write!(w, ",{v}")?;
         }
         for i in 0..m {
             let v = log.encoder_zero.get(i).copied().unwrap_or(f64::NAN);
             write!(w, ",{v}")?;
         }
-        writeln!(w)?;
+        writeln!(w, ",{}", status_name(log.status[k]))?;
     }
     Ok(())
 }
