@@ -269,3 +269,52 @@ fn another_robots_log_is_recognised() {
         assert!(stderr.contains(says), "{robot}: {stderr}");
     }
 }
+
+#[test]
+fn a_taut_run_dry_run_log_carries_the_raw_sensors_and_calibrates() {
+    let (_, _, scenario) = planned("paper-config1.toml", &[3], "cmd-run", |_| {});
+    let text = std::fs::read_to_string(&scenario).expect("scenario");
+    let text = text
+        .replace("# [plant]", "[plant]")
+        .replace(
+            "# anchor_offsets = [[0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0]]",
+            "anchor_offsets = [[0, 0, 0], [0, 0, 0], [0, 0, 0], [-0.010, 0, 0.014]]",
+        )
+        .replace("# encoder_zero", "encoder_zero");
+    assert!(text.contains("[-0.010, 0, 0.014]"), "{text}");
+    std::fs::write(&scenario, text).expect("write");
+    let out = dir().join("run-out");
+    let o = taut(&[
+        "run",
+        "paper-config1",
+        "--dry-run",
+        "--trajectory",
+        &scenario.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = out.join("tour-dry-run.csv");
+    let o = taut(&[
+        "calibrate",
+        &config1(),
+        "--log",
+        &log.display().to_string(),
+        "--free",
+        "4",
+        "--json",
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout).expect("JSON");
+    let est = &v["anchors"][0]["estimate"];
+    let (x, z) = (est[0].as_f64().expect("x"), est[2].as_f64().expect("z"));
+    assert!(
+        (x - 0.5395).abs() < 0.5e-3 && (z - 0.014).abs() < 0.5e-3,
+        "A4 = ({x}, {z})"
+    );
+}

@@ -644,7 +644,11 @@ pub fn write_csv_to<W: Write>(log: &Log, w: &mut W) -> std::io::Result<()> {
             }
         }
         for i in 0..m {
-            let v = log.encoder_length.get(k * m + i).copied().unwrap_or(f64::NAN);
+            let v = log
+                .encoder_length
+                .get(k * m + i)
+                .copied()
+                .unwrap_or(f64::NAN);
             write!(w, ",{v}")?;
         }
         for i in 0..m {
