@@ -83,3 +83,59 @@ pub fn line_diff(path: &str, new_path: &str, old: &str, new: &str) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn estimate(cable: &str, described: [f64; 3], estimate: [f64; 3]) -> AnchorEstimate {
+        AnchorEstimate {
+            cable: cable.to_string(),
+            index: 0,
+            estimate,
+            sigma: [0.0; 3],
+            described,
+        }
+    }
+
+    #[test]
+    fn only_the_estimated_numbers_change_in_a_millimetre_file() {
+        let text = "[units]\nlength = \"mm\" # all lengths\n\n[[cable]]\nname = \"1\"\nanchor = [1, 0, 2]   # A1\n\n[[cable]]\nname = \"2\"\nanchor = [549.5, 0, 0]      # A2, moved\n";
+        let new = corrected_description(
+            text,
+            &[estimate(
+                "2",
+                [0.5495, 0.0, 0.0],
+                [0.5614921, 0.0, -0.0170104],
+            )],
+        )
+        .expect("rewrites");
+        assert_eq!(
+            new,
+            text.replace("[549.5, 0, 0]", "[561.492, 0, -17.01]"),
+            "{new}"
+        );
+    }
+
+    #[test]
+    fn inline_cable_tables_in_metres_are_rewritten_too() {
+        let text = "cable = [\n  { name = \"a\", anchor = [0.5, 0, 0] }, # first\n  { name = \"b\", anchor = [1, 0, 2] },\n]\n";
+        let new = corrected_description(
+            text,
+            &[estimate("b", [1.0, 0.0, 2.0], [1.0012345, 0.0, 2.0])],
+        )
+        .expect("rewrites");
+        assert!(new.contains("anchor = [1.001235, 0, 2]"), "{new}");
+        assert!(new.contains("# first"), "{new}");
+    }
+
+    #[test]
+    fn a_cable_the_description_lacks_is_an_error() {
+        let e = corrected_description(
+            "[[cable]]\nname = \"1\"\nanchor = [0, 0, 0]\n",
+            &[estimate("9", [0.0; 3], [1.0; 3])],
+        )
+        .expect_err("no cable 9");
+        assert!(e.to_string().contains("\"9\""), "{e}");
+    }
+}
