@@ -55,6 +55,12 @@ impl ObserverInput {
     }
 }
 
+/// The tare window of law C (s): for this long after a reset the controller takes the
+/// observer's force estimate as the tare F̂₀ (the body at rest: model error such as a
+/// wrong mass, not a push), and the compliance then moves with F̂ − F̂₀ only. A push that
+/// is already on the body at a reset is tared away with it.
+pub const TARE_TIME: f64 = 0.5;
+
 /// Runtime parameters of every generated controller: gains, limits, period and the robust
 /// mode's compliance (geometry, mass and inertia are baked into the generated code). One
 /// type for every robot, so generic code (the simulator's scenario overrides, a tuning
@@ -248,16 +254,15 @@ pub trait CableController<const N: usize, const M: usize> {
     fn step(&mut self, measured: &Measurements<M>, reference: &Reference<N>) -> Output<N, M>;
 }
 
-/// Code that works with any generated controller: the registry calls
-/// [`ControllerVisitor::visit`] with the robot's controller and model.
+/// Code that works with any controller (generated or interpreted): the registries call
+/// [`ControllerVisitor::visit`] with the robot's controller.
 pub trait ControllerVisitor {
     /// What the visit returns.
     type Output;
 
-    /// Called with a fresh controller (default parameters) and the robot's model.
+    /// Called with a fresh controller (default parameters).
     fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
         self,
         controller: C,
-        model: &'static dyn crate::model::RobotModel,
     ) -> Self::Output;
 }

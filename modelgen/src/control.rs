@@ -36,6 +36,13 @@
 //!   (config1-circle-s4 13.3 vs 15.0 mm) and keep configuration 2 up with u_min = 0
 //!   (config2-circle-s2 Z max 9 vs 126 mm with a 5 N floor), so the robust mode uses them;
 //!   the paper mode keeps the commanded forces, as printed.
+//! - **Slack floor in the redistribution** (the generated `Controller::force_limits`, and
+//!   `FB_Controller`): the drive layer raises any set-point below the slack floor to the
+//!   floor, so the redistribution plans with `[max(u_min, floor), u_max]` and the other
+//!   cables carry the difference; otherwise the floor's extra tension is an unplanned
+//!   wrench error. Measured: with u_min = 0 (scenario 2, robust mode) the error 3 s after
+//!   the push fell from 2.7–3.0 mm to 0.27–0.55 mm and Z max from 3.7–4.4 mm to ≈ 0.5 mm.
+//!   The paper mode's floor is 0, so its limits are the paper's.
 //!
 //! # Law C (the robust mode)
 //!
@@ -53,6 +60,17 @@
 //! `w = M(ẍ_cmd − z₂) + C ẋ + G`. Under a constant push F the observer converges to
 //! F̂ = F, δ to F/K and x to x_c: the static deviation is F/K, whatever ω; when the push
 //! ends F̂ → 0, δ → 0 and the body returns. No sign function: chattering-free.
+//!
+//! **Tare.** The observer cannot tell a push from a wrong model: a mass, inertia or EA
+//! error shows in F̂ as an external force, and the compliance would yield to it by F/K (a
+//! 10 % mass error on the paper's robot is a 7.7 N "push": 3.8 mm of sag at the default
+//! 2 N/mm). So law C takes the tare F̂₀: during the first `taut_core::control::TARE_TIME`
+//! (0.5 s) after a reset — the body at rest — F̂₀ follows F̂ (`taring > 0`), then it stays,
+//! and the compliance moves with `F̂ − F̂₀`; the wrench still cancels all of F̂, so the
+//! tracking keeps the model error out. A push already on the body at a reset is tared away
+//! with it (reset with the body at rest and free). Measured (config1-circle-s1,
+//! `mass_scale = 1.1`): Z RMSE 3.84 mm without, 0.24 mm with the tare; the robustness sweep's
+//! scenario-1 Z p95 fell from 5.3 / 6.1 to 2.7 / 3.9 mm (scenarios/README.md).
 //!
 //! **Discretisation.** The compliance is stepped by backward Euler,
 //! `δ̇⁺ = (m δ̇ + T(F̂ − K δ)) / (m + T d + T² K)`, `δ⁺ = δ + T δ̇⁺` — that is
@@ -678,6 +696,16 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
         "compliance state δ: the compliant reference's offset",
     );
     let delta_d = args.arg("delta_d", v, "compliance state δ̇");
+    let tare = args.arg(
+        "tare",
+        v,
+        "tare F̂₀: the observed force at rest after a reset, which the compliance ignores (N, N·m)",
+    );
+    let taring = args.arg(
+        "taring",
+        Shape::Scalar,
+        "> 0 during the tare window after a reset: F̂₀ follows F̂",
+    )[0];
     let (params, vars) = (args.params, args.vars);
     model.graph = graph;
     let observed = observer(
@@ -701,6 +729,13 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
     let floor = g.constant(MIN_DENOMINATOR);
     // F̂ = M z₂ = −T̂_d: the external generalized force the observer sees (SI).
     let f_hat = mat_vec(g, &model.mass, &observed.z2);
+    // The tare: during the window after a reset F̂₀ follows F̂ (the body at rest: what the
+    // observer sees then is model error — weight, inertia, stretch — not a push), after it
+    // F̂₀ stays. The compliance moves with F̂ − F̂₀; the wrench still cancels all of F̂.
+    let tare_next: Vec<Expr> = (0..n)
+        .map(|k| g.select(taring, f_hat[k], tare[k]))
+        .collect();
+    let push_hat: Vec<Expr> = (0..n).map(|k| g.sub(f_hat[k], tare_next[k])).collect();
     let mut acc = Vec::with_capacity(n);
     let mut delta_next = Vec::with_capacity(n);
     let mut delta_d_next = Vec::with_capacity(n);
@@ -716,7 +751,7 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
         let root = g.sqrt(km);
         let dk = g.product(&[two, zeta, root]);
         let k_delta = g.mul(kk, delta[k]);
-        let push = g.sub(f_hat[k], k_delta);
+        let push = g.sub(push_hat[k], k_delta);
         let t_push = g.mul(period, push);
         let momentum = g.mul(mk, delta_d[k]);
         let num = g.add(momentum, t_push);
@@ -731,7 +766,7 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
         let damp = g.mul(dk, vel);
         let spring = g.mul(kk, pos);
         let rest = g.sum(&[damp, spring]);
-        let net = g.sub(f_hat[k], rest);
+        let net = g.sub(push_hat[k], rest);
         let acc_c = guarded_div(g, net, mk);
         // Track x_c = x_d + δ⁺: ẍ_cmd = ẍ_d + δ̈⁺ − 2ω (ẋ − ẋ_c) − ω² (x − x_c).
         let w_k = g.max(bandwidth[k], zero);
@@ -788,6 +823,10 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
             ),
             disturbance,
         ),
+        (
+            Param::new("tare_next", v, "the tare F̂₀ after the step"),
+            tare_next,
+        ),
     ];
     function(
         &model.graph,
@@ -795,7 +834,8 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
         &[
             "One cycle of the extended-state observer (eq. 14) and law C (the robust mode): the",
             "compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves the reference to",
-            "x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled.",
+            "x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled; the",
+            "compliance sees F̂ − F̂₀, F̂₀ the tare taken at rest after a reset.",
         ],
         (params, vars),
         results,

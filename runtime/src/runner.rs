@@ -68,7 +68,6 @@ use std::time::{Duration, Instant};
 use taut_core::control::{
     CableController, ControllerVisitor, Measurements, Output, Reference, Status,
 };
-use taut_core::model::RobotModel;
 
 /// Largest log a run reserves (bytes): about 1.8 h of the paper's robot at 1 ms.
 pub const MAX_LOG_BYTES: usize = 1 << 31;
@@ -1110,7 +1109,6 @@ impl ControllerVisitor for DryRun<'_> {
     fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
         self,
         controller: C,
-        _model: &'static dyn RobotModel,
     ) -> Self::Output {
         let runner = Runner::<N, M, C>::new(self.scenario, controller, self.options)?;
         let period = runner.period();
@@ -1127,11 +1125,7 @@ impl ControllerVisitor for DryRun<'_> {
 pub fn dry_run(scenario: &Scenario, options: &RunOptions) -> Result<RunResult, RunError> {
     check_trajectory(scenario)?;
     let overrides = scenario.controller_overrides();
-    crate::sim::dispatch(
-        &scenario.robot.name,
-        &overrides,
-        DryRun { scenario, options },
-    )?
+    crate::sim::dispatch(&scenario.robot, &overrides, DryRun { scenario, options })?
 }
 
 struct OnEthercat<'a, 'm> {
@@ -1148,7 +1142,6 @@ impl ControllerVisitor for OnEthercat<'_, '_> {
     fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
         self,
         controller: C,
-        _model: &'static dyn RobotModel,
     ) -> Self::Output {
         let runner = Runner::<N, M, C>::new(self.scenario, controller, self.options)?;
         let robot = &self.scenario.robot;
@@ -1237,8 +1230,8 @@ fn ethercat_checked(
     bring_up: &BringUpOptions,
 ) -> Result<RunResult, RunError> {
     let overrides = scenario.controller_overrides();
-    crate::sim::dispatch(
-        &scenario.robot.name,
+    crate::controllers::dispatch_compiled(
+        &scenario.robot,
         &overrides,
         OnEthercat {
             md,
@@ -1247,7 +1240,8 @@ fn ethercat_checked(
             options,
             bring_up,
         },
-    )?
+    )
+    .map_err(SimError::from)?
 }
 
 // ---------------------------------------------------------------------------------------
