@@ -109,10 +109,11 @@ pub enum CalibrateError {
 }
 
 impl CalibrateError {
-    /// Exit code: 2 a bad description, 3 not identifiable, 1 otherwise.
+    /// Exit code: 2 a bad description or argument (as `taut sim`), 3 not identifiable,
+    /// 1 otherwise (a bad log included).
     pub fn exit_code(&self) -> u8 {
         match self {
-            CalibrateError::Description(_) => 2,
+            CalibrateError::Description(_) | CalibrateError::Usage(_) => 2,
             CalibrateError::Calib(taut_calib::CalibError::NotIdentifiable { .. }) => 3,
             _ => 1,
         }

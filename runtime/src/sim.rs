@@ -366,10 +366,30 @@ pub(crate) fn dispatch<V: ControllerVisitor>(
     overrides: &ControllerOverrides,
     visitor: V,
 ) -> Result<V::Output, SimError> {
+    // The parameters after the overrides first, validated (`Params::validate`): an error
+    // instead of a silently broken controller; then the run itself.
+    crate::controllers::dispatch(robot, overrides, ValidateParams)?
+        .map_err(|source| SimError::Params { source })?;
     Ok(crate::controllers::dispatch(robot, overrides, visitor)?)
 }
 
-/// A visitor that applies overrides to the controller before handing it on.
+/// A visitor that only checks the controller's parameters (after [`WithOverrides`]).
+pub(crate) struct ValidateParams;
+
+impl ControllerVisitor for ValidateParams {
+    type Output = Result<(), taut_core::control::ParamsError>;
+
+    fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
+        self,
+        controller: C,
+    ) -> Self::Output {
+        controller.params().validate()
+    }
+}
+
+/// A visitor that applies overrides to the controller before handing it on. Parameters
+/// that the overrides make invalid are refused by [`dispatch`] before any run
+/// ([`ValidateParams`]).
 pub(crate) struct WithOverrides<'a, V> {
     pub(crate) overrides: &'a ControllerOverrides,
     pub(crate) visitor: V,
@@ -382,7 +402,9 @@ impl<V: ControllerVisitor> ControllerVisitor for WithOverrides<'_, V> {
         self,
         mut controller: C,
     ) -> Self::Output {
-        self.overrides.apply(&mut controller);
+        // An error leaves the overridden (invalid) parameters in place, so that
+        // `ValidateParams` sees and reports them; `dispatch` never runs past it.
+        let _checked = self.overrides.apply(&mut controller);
         self.visitor.visit(controller)
     }
 }
