@@ -4,6 +4,7 @@
 //! plant.
 
 mod atomic;
+mod calibrate;
 mod check;
 mod plot;
 mod run;
@@ -33,6 +34,9 @@ enum Command {
     /// Run the real-time loop with the safety supervisor on the robot over EtherCAT, or
     /// with --dry-run on the simulated plant; CSV telemetry with taut sim's columns.
     Run(run::RunArgs),
+    /// Self-calibration after a reconfiguration: `plan` an excitation run, then estimate
+    /// the moved anchors and encoder zero offsets from its log (docs/calibration.md).
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 /// Exit code for a description or scenario that is not valid, and for options out of
@@ -71,6 +75,13 @@ fn main() -> ExitCode {
             Err(e) => {
                 let input = matches!(e, sim::SimCliError::Input(_) | sim::SimCliError::Usage(_));
                 fail(&e, input)
+            }
+        },
+        Command::Calibrate(args) => match calibrate::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(e.exit_code())
             }
         },
         Command::Run(args) => match run::run(&args) {
