@@ -214,30 +214,6 @@ fn resolve(args: &RunArgs) -> Result<(Scenario, PathBuf), RunCliError> {
     Ok((scenario, robot_path))
 }
 
-/// Why a hardware run must not start with `robot`'s controller: not compiled into this
-/// binary, or compiled from another version of the description (`None`: current).
-fn hardware_refusal(robot: &taut_model::Robot) -> Option<String> {
-    use taut_runtime::controllers::{REGENERATE, Reason, Source, source};
-    let why = match source(robot) {
-        Source::Compiled => return None,
-        Source::Interpreted(Reason::NotCompiled) => {
-            "has no compiled controller in this binary".to_string()
-        }
-        Source::Interpreted(Reason::Stale {
-            compiled,
-            description,
-        }) => format!(
-            "has a stale compiled controller (generated from a description with fnv1a64 \
-             {compiled:016x}; this one is {description:016x})"
-        ),
-    };
-    Some(format!(
-        "robot `{}` {why}: a run on hardware uses only a current compiled controller (`taut \
-         sim` and `taut run --dry-run` use the interpreter); regenerate and rebuild: {REGENERATE}",
-        robot.name
-    ))
-}
-
 /// Runs `taut run`.
 pub fn run(args: &RunArgs) -> Result<(), RunCliError> {
     if let Some(d) = args.duration {
@@ -257,9 +233,9 @@ pub fn run(args: &RunArgs) -> Result<(), RunCliError> {
     }
     if args.dry_run {
         crate::controller_notice(&scenario.robot);
-    } else if let Some(why) = hardware_refusal(&scenario.robot) {
+    } else if let Some(refusal) = taut_runtime::controllers::hardware_refusal(&scenario.robot) {
         // Before the hardware file and the network: a stale controller never reaches a drive.
-        return Err(RunCliError::Run(why));
+        return Err(RunCliError::Run(refusal.to_string()));
     }
     // A summary of an earlier run of the same name must not outlive this one's start.
     let stem = |suffix: &str| format!("{}-{suffix}", scenario.name);

@@ -160,7 +160,7 @@ fn an_edited_compiled_robot_is_stale_interpreted_in_simulation_and_refused_on_ha
     let (stdout, stderr) = text(&o);
     assert!(o.status.success(), "{stdout}\n{stderr}");
     assert!(
-        stderr.contains("robot `paper-config1`: the compiled controller is stale")
+        stderr.contains("robot `paper-config1` has a stale compiled controller")
             && stderr.contains("interpreted")
             && stderr.contains("taut-gen"),
         "{stderr}"
@@ -194,6 +194,7 @@ fn an_edited_compiled_robot_is_stale_interpreted_in_simulation_and_refused_on_ha
     assert!(!o.status.success(), "{stdout}\n{stderr}");
     assert!(
         stderr.contains("stale compiled controller")
+            && stderr.contains("a run on hardware uses only a current compiled controller")
             && stderr.contains("taut-gen -- --all && cargo build --release"),
         "{stderr}"
     );

@@ -78,24 +78,45 @@ pub fn source(robot: &Robot) -> Source {
     }
 }
 
+impl std::fmt::Display for Reason {
+    /// The reason as a predicate of "robot `name`": "has no compiled controller …".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Reason::NotCompiled => write!(f, "has no compiled controller in this binary"),
+            Reason::Stale {
+                compiled,
+                description,
+            } => write!(
+                f,
+                "has a stale compiled controller (generated from fnv1a64 {compiled:016x}, the \
+                 description is {description:016x})"
+            ),
+        }
+    }
+}
+
 /// The one-line notice for a robot that runs interpreted (`None` when compiled).
 pub fn notice(robot: &Robot) -> Option<String> {
     match source(robot) {
         Source::Compiled => None,
-        Source::Interpreted(Reason::NotCompiled) => Some(format!(
-            "note: robot `{}` has no compiled controller in this binary: running its \
-             controller interpreted from the description (bit-identical; to compile it: {REGENERATE})",
+        Source::Interpreted(reason) => Some(format!(
+            "note: robot `{}` {reason}: running its controller interpreted from the \
+             description (bit-identical; to compile it: {REGENERATE})",
             robot.name
         )),
-        Source::Interpreted(Reason::Stale {
-            compiled,
-            description,
-        }) => Some(format!(
-            "note: robot `{}`: the compiled controller is stale (generated from fnv1a64 \
-             {compiled:016x}, the description is {description:016x}): running the controller \
-             interpreted from the description (bit-identical; to compile it: {REGENERATE})",
-            robot.name
-        )),
+    }
+}
+
+/// Why a run on hardware must not start with `robot` (`None`: its compiled controller is
+/// current). [`dispatch_compiled`] refuses with it; the CLI asks before it touches the
+/// hardware file or the network.
+pub fn hardware_refusal(robot: &Robot) -> Option<ControllerError> {
+    match source(robot) {
+        Source::Compiled => None,
+        Source::Interpreted(reason) => Some(ControllerError::NotForHardware {
+            robot: robot.name.clone(),
+            reason,
+        }),
     }
 }
 
@@ -118,15 +139,15 @@ pub enum ControllerError {
     },
     /// A hardware run refuses a robot without a current compiled controller.
     #[error(
-        "robot `{robot}`: {why}; a run on hardware uses only a current compiled controller \
-         (simulation and `--dry-run` use the interpreter): regenerate and rebuild with \
-         `{REGENERATE}`"
+        "robot `{robot}` {reason}: a run on hardware uses only a current compiled controller \
+         (simulation and `--dry-run` use the interpreter); regenerate and rebuild: \
+         {REGENERATE}"
     )]
     NotForHardware {
         /// The robot.
         robot: String,
-        /// What is wrong.
-        why: String,
+        /// Why its compiled controller cannot run.
+        reason: Reason,
     },
 }
 
@@ -178,25 +199,9 @@ pub(crate) fn dispatch_compiled<V: ControllerVisitor>(
     overrides: &ControllerOverrides,
     visitor: V,
 ) -> Result<V::Output, ControllerError> {
-    let why = match source(robot) {
-        Source::Compiled => {
-            return taut_generated::visit_controller(
-                &robot.name,
-                WithOverrides { overrides, visitor },
-            )
-            .ok_or_else(|| ControllerError::Unavailable(robot.name.clone()));
-        }
-        Source::Interpreted(Reason::NotCompiled) => "no compiled controller in this binary".into(),
-        Source::Interpreted(Reason::Stale {
-            compiled,
-            description,
-        }) => format!(
-            "the compiled controller is stale (generated from fnv1a64 {compiled:016x}, the \
-             description is {description:016x})"
-        ),
-    };
-    Err(ControllerError::NotForHardware {
-        robot: robot.name.clone(),
-        why,
-    })
+    if let Some(refusal) = hardware_refusal(robot) {
+        return Err(refusal);
+    }
+    taut_generated::visit_controller(&robot.name, WithOverrides { overrides, visitor })
+        .ok_or_else(|| ControllerError::Unavailable(robot.name.clone()))
 }
