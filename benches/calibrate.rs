@@ -15,7 +15,17 @@ use taut_calib::{Options, SensorLog, calibrate};
 use taut_runtime::Scenario;
 use taut_runtime::plant::EncoderZero;
 
+/// Installs the generated registry's compiled controllers, as the `taut` binary does (the
+/// runtime does not depend on generated code).
+fn install_compiled() {
+    taut_runtime::controllers::set_compiled(taut_runtime::controllers::Compiled {
+        source_hash: taut_generated::source_hash,
+        controller: taut_generated::controller,
+    });
+}
+
 fn sixty_second_log() -> (taut_model::Robot, SensorLog) {
+    install_compiled();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let robot_path = root.join("robots/paper-config1.toml");
     let robot = taut_model::load(&robot_path).expect("robot");

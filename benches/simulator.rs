@@ -21,7 +21,17 @@ use std::time::Duration;
 use taut_runtime::plant::Plant;
 use taut_runtime::{Scenario, run};
 
+/// Installs the generated registry's compiled controllers, as the `taut` binary does (the
+/// runtime does not depend on generated code).
+fn install_compiled() {
+    taut_runtime::controllers::set_compiled(taut_runtime::controllers::Compiled {
+        source_hash: taut_generated::source_hash,
+        controller: taut_generated::controller,
+    });
+}
+
 fn scenario() -> Scenario {
+    install_compiled();
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/config1-circle-s1.toml");
     let mut sc = Scenario::load(&path).expect("scenario loads");
     sc.duration = 20.0;

@@ -10,6 +10,15 @@ mod calibrate_common;
 use calibrate_common::{planned, simulate};
 use taut_calib::{Options, calibrate};
 
+/// Installs the generated registry's compiled controllers, as the `taut` binary does (the
+/// runtime does not depend on generated code).
+fn install_compiled() {
+    taut_runtime::controllers::set_compiled(taut_runtime::controllers::Compiled {
+        source_hash: taut_generated::source_hash,
+        controller: taut_generated::controller,
+    });
+}
+
 /// The corrected description is as close to the plant as the estimate: the geometry the
 /// regenerated controller would bake in (A4 within 0.5 mm), and it is a valid
 /// description that `taut check` and the generator accept (it loads).
@@ -54,6 +63,7 @@ fn scenario_1(
     sc.plant.anchor_offsets = offsets;
     sc.plant.encoder_zero = taut_runtime::plant::EncoderZero::Description;
     sc.controller.mode = mode;
+    install_compiled();
     taut_runtime::sim::run(&sc).expect("scenario 1 runs")
 }
 

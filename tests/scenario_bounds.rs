@@ -11,6 +11,15 @@ use std::time::{Duration, Instant};
 use taut_runtime::Scenario;
 use taut_runtime::trajectory::{WaypointUnits, check_feasible, read_waypoints};
 
+/// Installs the generated registry's compiled controllers, as the `taut` binary does (the
+/// runtime does not depend on generated code).
+fn install_compiled() {
+    taut_runtime::controllers::set_compiled(taut_runtime::controllers::Compiled {
+        source_hash: taut_generated::source_hash,
+        controller: taut_generated::controller,
+    });
+}
+
 fn robot() -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("robots/paper-config1.toml")
@@ -314,6 +323,7 @@ fn a_300_n_push_ends_with_a_diverged_verdict_and_a_non_zero_exit() {
 
 #[test]
 fn params_are_validated_where_the_overrides_are_applied() {
+    install_compiled();
     // A scenario changed in code after loading (as a tuning tool would): the runtime
     // refuses the controller instead of running pushing cables.
     let dir = temp_dir("params");

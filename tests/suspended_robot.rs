@@ -10,11 +10,21 @@ use std::process::Command;
 
 use taut_runtime::Scenario;
 
+/// Installs the generated registry's compiled controllers, as the `taut` binary does (the
+/// runtime does not depend on generated code).
+fn install_compiled() {
+    taut_runtime::controllers::set_compiled(taut_runtime::controllers::Compiled {
+        source_hash: taut_generated::source_hash,
+        controller: taut_generated::controller,
+    });
+}
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn scenario() -> Scenario {
+    install_compiled();
     Scenario::load(&root().join("scenarios/robots/suspended8-circle-xy.toml"))
         .unwrap_or_else(|e| panic!("{e}"))
 }

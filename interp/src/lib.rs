@@ -15,6 +15,6 @@ pub mod program;
 pub mod tape;
 
 pub use controller::Interpreted;
-pub use dispatch::{supports, visit};
+pub use dispatch::{AnyController, Erased, SUPPORTED, supports, visit};
 pub use program::{ControllerProgram, Defaults, ProgramError, Tapes};
 pub use tape::{Op, Tape, TapeError};

@@ -327,7 +327,10 @@ fn emitted_code_is_already_rustfmt_formatted() {
         ],
         "9.9.9",
     );
-    assert!(registry.find("pub mod a_robot").unwrap() < registry.find("pub mod b;").unwrap());
+    assert!(
+        registry.find("pub use taut_robot_a_robot").unwrap()
+            < registry.find("pub use taut_robot_b as b;").unwrap()
+    );
     if let Some(result) = rustfmt_accepts(&registry) {
         result.unwrap_or_else(|diff| panic!("rustfmt would change lib.rs:\n{diff}"));
     }
@@ -384,4 +387,44 @@ fn a_missing_standard_function_is_an_error() {
     code.constants
         .push(("n".into(), 1.0, "clashes with N".into()));
     assert_eq!(emit(&code).unwrap_err().item, "n");
+}
+
+#[test]
+fn the_workspace_manifest_gets_exactly_the_robot_profiles_and_keeps_the_rest() {
+    use taut_modelgen::emit::workspace_manifest;
+    let text = "[workspace]\nmembers = [\"a\"] # the crates\n\n# hand-written\n\
+                [profile.dev.package.taut-core]\nopt-level = 3\n\
+                [profile.dev.package.taut-robot-gone]\nopt-level = 3\n";
+    let modules = ["b_robot".to_string(), "a_robot".to_string()];
+    let synced = workspace_manifest(text, &modules).expect("parses");
+    assert!(
+        synced.starts_with(
+            "[workspace]\nmembers = [\"a\"] # the crates\n\n# hand-written\n\
+             [profile.dev.package.taut-core]\nopt-level = 3\n"
+        ),
+        "{synced}"
+    );
+    assert!(!synced.contains("taut-robot-gone"), "{synced}");
+    for profile in ["dev", "test"] {
+        let a = synced
+            .find(&format!(
+                "[profile.{profile}.package.taut-robot-a-robot]\nopt-level = 3"
+            ))
+            .unwrap_or_else(|| panic!("{synced}"));
+        let b = synced
+            .find(&format!(
+                "[profile.{profile}.package.taut-robot-b-robot]\nopt-level = 3"
+            ))
+            .unwrap_or_else(|| panic!("{synced}"));
+        assert!(a < b, "in name order");
+    }
+    // In step: unchanged, byte for byte.
+    assert_eq!(
+        workspace_manifest(&synced, &modules).expect("parses"),
+        synced
+    );
+    // No robots: no robot entries.
+    let none = workspace_manifest(&synced, &[]).expect("parses");
+    assert!(!none.contains("taut-robot-"), "{none}");
+    assert!(workspace_manifest("[workspace", &modules).is_err());
 }

@@ -22,25 +22,41 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-/// File name → content of every file in `dir`.
-fn read_dir(dir: &Path) -> BTreeMap<String, String> {
-    std::fs::read_dir(dir)
-        .expect("folder exists")
-        .map(|e| {
-            let path = e.expect("entry").path();
-            let name = path.file_name().unwrap().to_string_lossy().into_owned();
-            (name, std::fs::read_to_string(&path).expect("text file"))
-        })
-        .collect()
+/// Path relative to `dir` (`/`-separated) → content of every file under `dir`, except the
+/// Structured Text (`st/`).
+fn read_tree(dir: &Path) -> BTreeMap<String, String> {
+    fn walk(base: &Path, dir: &Path, out: &mut BTreeMap<String, String>) {
+        for entry in std::fs::read_dir(dir).expect("folder exists") {
+            let path = entry.expect("entry").path();
+            let rel = relative(base, &path);
+            if path.is_dir() {
+                if rel != "st" {
+                    walk(base, &path, out);
+                }
+            } else {
+                out.insert(rel, std::fs::read_to_string(&path).expect("text file"));
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
 }
 
-fn by_file_name(files: &BTreeMap<PathBuf, String>) -> BTreeMap<String, String> {
+fn relative(base: &Path, path: &Path) -> String {
+    let rel = path.strip_prefix(base).expect("under base");
+    rel.components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join("/")
+}
+
+/// `files` under `dir`, by path relative to it.
+fn under(files: &BTreeMap<PathBuf, String>, dir: &Path) -> BTreeMap<String, String> {
     files
         .iter()
-        .map(|(p, c)| {
-            let name = p.file_name().unwrap().to_string_lossy().into_owned();
-            (name, c.clone())
-        })
+        .filter(|(p, _)| p.starts_with(dir))
+        .map(|(p, c)| (relative(dir, p), c.clone()))
         .collect()
 }
 
@@ -94,10 +110,13 @@ fn the_binary_writes_the_same_bytes_twice_and_the_same_as_in_memory() {
             robots.len(),
             "a line per robot:\n{stdout}"
         );
-        outputs.push(read_dir(&out.join("src")));
+        outputs.push(read_tree(&out));
     }
     assert_eq!(outputs[0], outputs[1], "two runs differ");
-    let in_memory = by_file_name(&emit::generate_all(&root).unwrap_or_else(|e| panic!("{e}")));
+    let in_memory = under(
+        &emit::generate_all(&root).unwrap_or_else(|e| panic!("{e}")),
+        &emit::generated_dir(&root),
+    );
     assert_eq!(
         outputs[0], in_memory,
         "the binary differs from generate_all"
@@ -105,7 +124,7 @@ fn the_binary_writes_the_same_bytes_twice_and_the_same_as_in_memory() {
 }
 
 #[test]
-fn all_regenerates_a_workspace_and_removes_modules_of_deleted_robots() {
+fn all_regenerates_a_workspace_and_removes_crates_of_deleted_robots() {
     let root = workspace_root();
     let ws = scratch("taut-gen-all");
     std::fs::write(ws.join("Cargo.toml"), "[workspace]\nmembers = []\n").unwrap();
@@ -115,9 +134,10 @@ fn all_regenerates_a_workspace_and_removes_modules_of_deleted_robots() {
         ws.join("robots/paper-config1.toml"),
     )
     .unwrap();
-    let src = ws.join("generated/src");
-    std::fs::create_dir_all(&src).unwrap();
-    std::fs::write(src.join("old_robot.rs"), "// a robot that was removed\n").unwrap();
+    let old = ws.join("generated/robots/old_robot");
+    std::fs::create_dir_all(old.join("src")).unwrap();
+    std::fs::write(old.join("Cargo.toml"), "# a robot that was removed\n").unwrap();
+    std::fs::write(old.join("src/lib.rs"), "// a robot that was removed\n").unwrap();
 
     let result = taut_gen(&ws, &["--all"]);
     assert!(
@@ -125,18 +145,40 @@ fn all_regenerates_a_workspace_and_removes_modules_of_deleted_robots() {
         "{}",
         String::from_utf8_lossy(&result.stderr)
     );
-    assert!(
-        !src.join("old_robot.rs").exists(),
-        "the stale module is removed"
-    );
-    let expected = by_file_name(&emit::generate_all(&ws).unwrap_or_else(|e| panic!("{e}")));
-    assert_eq!(read_dir(&src), expected);
+    assert!(!old.exists(), "the stale crate is removed, folder and all");
+    let files = emit::generate_all(&ws).unwrap_or_else(|e| panic!("{e}"));
+    let generated = ws.join("generated");
+    let expected = under(&files, &generated);
+    assert_eq!(read_tree(&generated), expected);
     assert_eq!(
         expected.keys().collect::<Vec<_>>(),
-        ["lib.rs", "paper_config1.rs"]
+        [
+            "Cargo.toml",
+            "robots/paper_config1/Cargo.toml",
+            "robots/paper_config1/src/lib.rs",
+            "src/lib.rs"
+        ]
     );
-    let lib = &expected["lib.rs"];
-    assert!(lib.contains("pub mod paper_config1;") && !lib.contains("old_robot"));
+    let lib = &expected["src/lib.rs"];
+    assert!(
+        lib.contains("pub use taut_robot_paper_config1 as paper_config1;")
+            && !lib.contains("old_robot")
+    );
+    // The workspace manifest gained the robot crate's profiles, and is what the generator
+    // makes of it (a second run changes nothing).
+    let manifest = std::fs::read_to_string(ws.join("Cargo.toml")).unwrap();
+    assert_eq!(manifest, files[&ws.join("Cargo.toml")]);
+    assert!(
+        manifest.starts_with("[workspace]\nmembers = []\n")
+            && manifest.contains("[profile.dev.package.taut-robot-paper-config1]\nopt-level = 3")
+            && manifest.contains("[profile.test.package.taut-robot-paper-config1]\nopt-level = 3"),
+        "{manifest}"
+    );
+    assert!(taut_gen(&ws, &["--all"]).status.success());
+    assert_eq!(
+        std::fs::read_to_string(ws.join("Cargo.toml")).unwrap(),
+        manifest
+    );
 }
 
 #[test]
@@ -159,5 +201,5 @@ fn a_description_error_names_file_line_and_field_and_exits_with_2() {
         stderr.contains("bad.toml:") && stderr.contains("body.mass"),
         "{stderr}"
     );
-    assert!(!out.join("src").exists(), "nothing is written");
+    assert!(!out.exists(), "nothing is written");
 }

@@ -1,4 +1,5 @@
-//! The checked-in `generated/` is exactly what the generator makes of `robots/` today
+//! The checked-in `generated/` (the robot crates, the registry and the workspace
+//! manifest's robot profiles) is exactly what the generator makes of `robots/` today
 //! (rust-analyzer's `ensure_file_contents`): a stale file fails with a diff and the command
 //! that fixes it. `TAUT_UPDATE_GENERATED=1` writes the files instead of failing.
 
@@ -73,11 +74,11 @@ fn generated_code_is_what_taut_gen_makes_of_robots() {
             problems.push(format!("{} is stale:\n{}", shown(path), diff(&have, want)));
         }
     }
-    let src = emit::generated_src(&root);
-    for path in emit::stale_files(&src, &files).unwrap_or_else(|e| panic!("{e}")) {
+    let out = emit::generated_dir(&root);
+    for path in emit::stale_files(&out, &files).unwrap_or_else(|e| panic!("{e}")) {
         if update {
             let name = shown(&path);
-            std::fs::remove_file(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            emit::remove_file_and_empty_parents(&path, &out).unwrap_or_else(|e| panic!("{e}"));
             eprintln!("removed {name}");
         } else {
             problems.push(format!(

@@ -86,6 +86,46 @@ fn every_description_is_registered_once_in_module_order() {
     assert!(taut_generated::by_name("no-such-robot").is_none());
 }
 
+/// What a controller's visit reports: its dimensions and default parameters' period.
+struct Dims;
+
+impl taut_core::control::ControllerVisitor for Dims {
+    type Output = (usize, usize, f64);
+    fn visit<const N: usize, const M: usize, C: taut_core::control::CableController<N, M>>(
+        self,
+        controller: C,
+    ) -> Self::Output {
+        (N, M, controller.period())
+    }
+}
+
+#[test]
+fn every_robot_has_its_compiled_controller_behind_the_dimension_dispatch() {
+    // The runtime sees compiled controllers only through `controller` (type-erased by
+    // dimensions): every robot must be there, with its own dimensions and defaults, and
+    // the hash it was generated from.
+    for (_, robot, _) in models() {
+        let erased = taut_generated::controller(&robot.name)
+            .unwrap_or_else(|| panic!("{}: no erased controller", robot.name));
+        assert_eq!(
+            (erased.n(), erased.m()),
+            (robot.n(), robot.m()),
+            "{}",
+            robot.name
+        );
+        let by_type = taut_generated::visit_controller(&robot.name, Dims).expect("registered");
+        assert_eq!(erased.visit(Dims), by_type, "{}", robot.name);
+        assert_eq!(
+            taut_generated::source_hash(&robot.name),
+            Some(robot.source_hash),
+            "{}: generated from this description",
+            robot.name
+        );
+    }
+    assert!(taut_generated::controller("no-such-robot").is_none());
+    assert!(taut_generated::source_hash("no-such-robot").is_none());
+}
+
 #[test]
 fn adapters_reject_wrong_lengths_and_leave_out_untouched() {
     for (model, _, _) in models() {

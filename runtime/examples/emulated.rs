@@ -201,6 +201,11 @@ fn rezero(io: &mut EthercatIo<'_, M>, home_lengths: [f64; M]) -> Result<(), Stri
 }
 
 fn main() -> ExitCode {
+    // The compiled controllers, as the `taut` binary installs them.
+    taut_runtime::controllers::set_compiled(taut_runtime::controllers::Compiled {
+        source_hash: taut_generated::source_hash,
+        controller: taut_generated::controller,
+    });
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -24,6 +24,11 @@ use taut_runtime::ethercat::Hardware;
 use taut_runtime::runner::{self, RunOptions};
 
 fn main() -> ExitCode {
+    // The compiled controllers, as the `taut` binary installs them.
+    taut_runtime::controllers::set_compiled(taut_runtime::controllers::Compiled {
+        source_hash: taut_generated::source_hash,
+        controller: taut_generated::controller,
+    });
     let mut args = std::env::args().skip(1);
     let Some(iface) = args.next() else {
         eprintln!("usage: hardware <iface> [scenario.toml] [duration_s]");

@@ -1,9 +1,12 @@
 //! Which controller runs a robot: its compiled module when that is current, else the
 //! interpreter.
 //!
-//! A description loaded from a file carries the FNV-1a 64 hash of its bytes
-//! (`Robot::source_hash`); every generated module carries the hash of the description it
-//! was generated from (`taut_generated::source_hash`). [`source`] compares them:
+//! The runtime does not depend on the generated code: the binary installs the registry of
+//! its compiled controllers ([`set_compiled`], [`Compiled`]; the `taut` CLI installs
+//! `taut_generated`'s), so an edit of one robot rebuilds that robot's crate and the
+//! registry, not the runtime. A description loaded from a file carries the FNV-1a 64 hash
+//! of its bytes (`Robot::source_hash`); every generated crate carries the hash of the
+//! description it was generated from. [`source`] compares them:
 //!
 //! - equal: the compiled controller ([`Source::Compiled`]);
 //! - different (the description was edited since `taut-gen`), or no module for the name:
@@ -20,7 +23,7 @@
 use std::sync::{Arc, Mutex, OnceLock};
 
 use taut_core::control::ControllerVisitor;
-use taut_interp::ControllerProgram;
+use taut_interp::{AnyController, ControllerProgram};
 use taut_model::Robot;
 
 use crate::scenario::ControllerOverrides;
@@ -31,6 +34,33 @@ use crate::sim::WithOverrides;
 pub type ProgramBuilder = fn(&Robot) -> Result<ControllerProgram, String>;
 
 static BUILDER: OnceLock<ProgramBuilder> = OnceLock::new();
+
+/// The compiled controllers of a binary: what the generated registry (`taut_generated`)
+/// offers, as plain functions so the runtime need not depend on it.
+#[derive(Clone, Copy, Debug)]
+pub struct Compiled {
+    /// The description hash the robot called `name` was compiled from (`None`: no
+    /// compiled controller of that name).
+    pub source_hash: fn(&str) -> Option<u64>,
+    /// A fresh controller of the robot called `name`, default parameters.
+    pub controller: fn(&str) -> Option<AnyController>,
+}
+
+static COMPILED: OnceLock<Compiled> = OnceLock::new();
+
+/// Installs the binary's compiled controllers (first call wins); without them every robot
+/// runs interpreted, and runs on hardware are refused.
+pub fn set_compiled(compiled: Compiled) {
+    let _ = COMPILED.set(compiled);
+}
+
+fn compiled_hash(name: &str) -> Option<u64> {
+    COMPILED.get().and_then(|c| (c.source_hash)(name))
+}
+
+fn compiled_controller(name: &str) -> Option<AnyController> {
+    COMPILED.get().and_then(|c| (c.controller)(name))
+}
 static CACHE: Mutex<Vec<Arc<ControllerProgram>>> = Mutex::new(Vec::new());
 
 /// The command that regenerates and rebuilds the compiled controllers.
@@ -68,7 +98,7 @@ pub enum Source {
 
 /// Where `robot`'s controller comes from (see the [module docs](self)).
 pub fn source(robot: &Robot) -> Source {
-    match taut_generated::source_hash(&robot.name) {
+    match compiled_hash(&robot.name) {
         Some(h) if h == robot.source_hash => Source::Compiled,
         Some(compiled) => Source::Interpreted(Reason::Stale {
             compiled,
@@ -182,15 +212,19 @@ pub(crate) fn dispatch<V: ControllerVisitor>(
 ) -> Result<V::Output, ControllerError> {
     let visitor = WithOverrides { overrides, visitor };
     if source(robot) == Source::Compiled {
-        // `source` found the module, so the registry has it.
-        return taut_generated::visit_controller(&robot.name, visitor)
+        // `source` found the robot, so the registry has it (unless its dimensions are
+        // outside the dispatch's, which the generator's tests rule out).
+        return compiled_controller(&robot.name)
+            .map(|c| c.visit(visitor))
             .ok_or_else(|| ControllerError::Unavailable(robot.name.clone()));
     }
     let program = program(robot)?;
-    taut_interp::visit(program, visitor).map_err(|e| ControllerError::Interpreter {
-        robot: robot.name.clone(),
-        message: e.to_string(),
-    })
+    AnyController::interpreted(program)
+        .map(|c| c.visit(visitor))
+        .map_err(|e| ControllerError::Interpreter {
+            robot: robot.name.clone(),
+            message: e.to_string(),
+        })
 }
 
 /// [`dispatch`] for a run on hardware: only a current compiled controller.
@@ -202,6 +236,7 @@ pub(crate) fn dispatch_compiled<V: ControllerVisitor>(
     if let Some(refusal) = hardware_refusal(robot) {
         return Err(refusal);
     }
-    taut_generated::visit_controller(&robot.name, WithOverrides { overrides, visitor })
+    compiled_controller(&robot.name)
+        .map(|c| c.visit(WithOverrides { overrides, visitor }))
         .ok_or_else(|| ControllerError::Unavailable(robot.name.clone()))
 }

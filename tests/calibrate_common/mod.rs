@@ -11,6 +11,15 @@ use taut_runtime::plant::EncoderZero;
 use taut_runtime::scenario::Scenario;
 use taut_runtime::sim::SimResult;
 
+/// Installs the generated registry's compiled controllers, as the `taut` binary does (the
+/// runtime does not depend on generated code).
+fn install_compiled() {
+    taut_runtime::controllers::set_compiled(taut_runtime::controllers::Compiled {
+        source_hash: taut_generated::source_hash,
+        controller: taut_generated::controller,
+    });
+}
+
 /// The repository's robots folder.
 pub fn robots() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("robots")
@@ -91,6 +100,7 @@ pub fn simulate(path: &Path, offsets: &[[f64; 3]], seed: u64, duration: Option<f
     if let Some(d) = duration {
         scenario.duration = d;
     }
+    install_compiled();
     let result = taut_runtime::sim::run(&scenario).expect("the calibration run completes");
     let plant = scenario
         .plant

@@ -1,12 +1,18 @@
-//! `taut-gen`: generates the Rust code of robot descriptions into the `taut-generated`
-//! crate.
+//! `taut-gen`: generates the Rust code of robot descriptions: one crate per robot under
+//! `generated/robots/<module>/` and the `taut-generated` registry over them.
 //!
 //! ```text
-//! taut-gen --all                        every robots/*.toml → generated/ (removes stale modules)
-//! taut-gen robots/a.toml … [--out DIR]  those robots → DIR/src/<module>.rs, then DIR/src/lib.rs
+//! taut-gen --all                        every robots/*.toml → generated/ (removes stale crates)
+//! taut-gen robots/a.toml … [--out DIR]  those robots → DIR/robots/<module>/, then the
+//!                                       registry DIR/{Cargo.toml,src/lib.rs} over DIR/robots
 //! ```
 //!
-//! Both also write each robot's Structured Text for TwinCAT into `st/<module>/` beside `src/`.
+//! Both keep the workspace manifest's per-robot optimisation profiles in step
+//! (`emit::workspace_manifest`) when they write into the workspace's own `generated/`, and
+//! write only files whose content changes, so an edit of one description rebuilds one
+//! robot's crate.
+//!
+//! Both also write each robot's Structured Text for TwinCAT into `st/<module>/`.
 //!
 //! A description error prints `file:line:col: field: message` and exits with status 2;
 //! any other failure exits with 1.
@@ -25,12 +31,12 @@ struct Args {
     #[arg(required_unless_present = "all", conflicts_with = "all")]
     robots: Vec<PathBuf>,
 
-    /// Regenerate every robots/*.toml of the workspace into generated/, removing modules
-    /// of robots that no longer exist.
+    /// Regenerate every robots/*.toml of the workspace into generated/, removing the
+    /// crates of robots that no longer exist.
     #[arg(long)]
     all: bool,
 
-    /// The generated crate to write into [default: <workspace>/generated].
+    /// The generated folder to write into [default: <workspace>/generated].
     #[arg(long, value_name = "DIR", conflicts_with = "all")]
     out: Option<PathBuf>,
 
@@ -60,48 +66,65 @@ fn run(args: &Args) -> Result<(), Error> {
         .or_else(|| emit::find_workspace_root(&cwd))
         .unwrap_or_else(|| cwd.clone());
     if args.all {
-        let src = emit::generated_src(&root);
+        let out = emit::generated_dir(&root);
         let generation = emit::generate_workspace(&root)?;
-        for path in emit::stale_files(&src, &generation.files)? {
-            let name = emit::source_name(&path, &root);
-            std::fs::remove_file(&path).map_err(|error| Error::Io {
-                path: path.clone(),
-                error,
-            })?;
-            println!("removed {name}");
-        }
+        let stale = emit::stale_files(&out, &generation.files)?
+            .into_iter()
+            .map(|p| (p, out.clone()));
         let st = emit::generated_st(&root);
-        for path in emit::stale_st_files(&st, &generation.st_files)? {
+        let stale_st = emit::stale_st_files(&st, &generation.st_files)?
+            .into_iter()
+            .map(|p| (p, st.clone()));
+        for (path, stop) in stale.chain(stale_st) {
             let name = emit::source_name(&path, &root);
-            std::fs::remove_file(&path).map_err(|error| Error::Io {
-                path: path.clone(),
-                error,
-            })?;
+            // Folders left empty (a robot that was removed) go too.
+            emit::remove_file_and_empty_parents(&path, &stop)?;
             println!("removed {name}");
-            if let Some(dir) = path.parent() {
-                // Only succeeds when the folder is now empty (a robot that was removed).
-                let _ = std::fs::remove_dir(dir);
-            }
         }
         for (path, content) in generation.files.iter().chain(&generation.st_files) {
             emit::write_if_changed(path, content)?;
         }
         for robot in &generation.robots {
-            report(robot, &src.join(format!("{}.rs", robot.code.module)), &root);
+            report(
+                robot,
+                &emit::robot_crate_dir(&out, &robot.code.module),
+                &root,
+            );
         }
         return Ok(());
     }
-    let out = args.out.clone().unwrap_or_else(|| root.join("generated"));
-    let src = out.join("src");
-    let generation = emit::generate_into(&args.robots, &root, &src)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| emit::generated_dir(&root));
+    let generation = emit::generate_into(&args.robots, &root, &out)?;
     for (path, content) in generation.files.iter().chain(&generation.st_files) {
         emit::write_if_changed(path, content)?;
     }
     for robot in &generation.robots {
-        report(robot, &src.join(format!("{}.rs", robot.code.module)), &root);
+        report(
+            robot,
+            &emit::robot_crate_dir(&out, &robot.code.module),
+            &root,
+        );
     }
-    let registry = emit::rust::registry(&emit::modules_in(&src)?, emit::VERSION);
-    emit::write_if_changed(&src.join("lib.rs"), &registry)?;
+    // The registry over every robot crate now in `out`, and (in the workspace's own
+    // generated folder) the workspace manifest's robot profiles.
+    let modules = emit::modules_in(&out)?;
+    for (path, content) in emit::registry_files(&out, &modules) {
+        emit::write_if_changed(&path, &content)?;
+    }
+    if out == emit::generated_dir(&root) {
+        let manifest = root.join("Cargo.toml");
+        if let Ok(text) = std::fs::read_to_string(&manifest) {
+            let synced =
+                emit::workspace_manifest(&text, &modules).map_err(|error| Error::Manifest {
+                    path: manifest.clone(),
+                    error,
+                })?;
+            emit::write_if_changed(&manifest, &synced)?;
+        }
+    }
     Ok(())
 }
 

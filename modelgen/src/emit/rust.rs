@@ -921,7 +921,8 @@ fn header(code: &RobotCode, version: &str) -> Vec<String> {
     doc_lines("", "//!", text.iter().map(String::as_str))
 }
 
-/// The Rust module for one robot (`generated/src/<module>.rs`), by generator `version`.
+/// The Rust source of one robot's crate (`generated/robots/<module>/src/lib.rs`), by
+/// generator `version`.
 pub fn robot_module(code: &RobotCode, version: &str) -> Result<String, EmitError> {
     if !is_plain_identifier(&code.module) {
         return Err(error(&code.module, "is not a usable module name"));
@@ -1110,23 +1111,106 @@ fn controller(
     .map_err(|e| error(&code.robot, format!("controller template: {e}")))
 }
 
+/// The package name of a robot's generated crate: `taut-robot-` and the module name with
+/// `-` for `_` (`paper_config1` → `taut-robot-paper-config1`).
+pub fn robot_crate_name(module: &str) -> String {
+    format!("taut-robot-{}", module.replace('_', "-"))
+}
+
+/// `(module, package name, crate identifier)` of each module, sorted and deduplicated.
+fn crates(modules: &[String]) -> Vec<(String, String, String)> {
+    let mut modules = modules.to_vec();
+    modules.sort();
+    modules.dedup();
+    modules
+        .into_iter()
+        .map(|m| {
+            let name = robot_crate_name(&m);
+            let ident = name.replace('-', "_");
+            (m, name, ident)
+        })
+        .collect()
+}
+
+#[derive(Template)]
+#[template(path = "rust/robot-Cargo.toml.txt", escape = "none")]
+struct RobotManifestTemplate<'a> {
+    version: &'a str,
+    robot: &'a str,
+    source: &'a str,
+    name: String,
+}
+
+/// The `Cargo.toml` of one robot's crate (`generated/robots/<module>/Cargo.toml`): a
+/// workspace member that depends on `taut-core` alone.
+pub fn robot_manifest(code: &RobotCode, version: &str) -> String {
+    RobotManifestTemplate {
+        version,
+        robot: &code.robot,
+        source: &code.source,
+        name: robot_crate_name(&code.module),
+    }
+    .render()
+    .map(|text| text + "\n")
+    .unwrap_or_else(|e| format!("# template error: {e}\n"))
+}
+
+#[derive(Template)]
+#[template(path = "rust/registry-Cargo.toml.txt", escape = "none")]
+struct RegistryManifestTemplate<'a> {
+    version: &'a str,
+    crates: &'a [(String, String, String)],
+}
+
+/// The registry's `Cargo.toml` (`generated/Cargo.toml`): a path dependency on every
+/// robot's crate.
+pub fn registry_manifest(modules: &[String], version: &str) -> String {
+    RegistryManifestTemplate {
+        version,
+        crates: &crates(modules),
+    }
+    .render()
+    .map(|text| text + "\n")
+    .unwrap_or_else(|e| format!("# template error: {e}\n"))
+}
+
+/// `s` cut into runs of digits (compared as numbers) and of other characters: the "version
+/// sort" rustfmt orders `use` items by (`spatial_7` before `spatial_12`).
+fn version_key(s: &str) -> Vec<(String, u128)> {
+    let mut key = Vec::new();
+    let mut rest = s;
+    while !rest.is_empty() {
+        let digits = rest.len() - rest.trim_start_matches(|c: char| c.is_ascii_digit()).len();
+        if digits > 0 {
+            key.push((String::new(), rest[..digits].parse().unwrap_or(u128::MAX)));
+            rest = &rest[digits..];
+        } else {
+            let text = rest.len() - rest.trim_start_matches(|c: char| !c.is_ascii_digit()).len();
+            key.push((rest[..text].to_string(), 0));
+            rest = &rest[text..];
+        }
+    }
+    key
+}
+
 #[derive(Template)]
 #[template(path = "rust/registry.rs.txt", escape = "none")]
 struct RegistryTemplate<'a> {
     version: &'a str,
-    modules: &'a [String],
+    crates: &'a [(String, String, String)],
+    /// `crates` in rustfmt's order of `use` items, for the re-exports.
+    uses: &'a [(String, String, String)],
     robots: String,
     models: String,
 }
 
-/// The `lib.rs` of the generated crate: one `pub mod` per module (sorted), the robot
-/// names, their models and `by_name`.
+/// The registry's `lib.rs` (`generated/src/lib.rs`): each robot's crate re-exported
+/// under its module name (sorted), the robot names, their models, `by_name`,
+/// `source_hash`, `controller` and `visit_controller`.
 pub fn registry(modules: &[String], version: &str) -> String {
-    let mut modules = modules.to_vec();
-    modules.sort();
-    modules.dedup();
+    let crates = crates(modules);
     let leaves = |f: &dyn Fn(&String) -> String| -> Vec<Item> {
-        modules.iter().map(|m| Item::Leaf(f(m))).collect()
+        crates.iter().map(|(m, _, _)| Item::Leaf(f(m))).collect()
     };
     let (robots, _) = array_statement(
         0,
@@ -1140,9 +1224,12 @@ pub fn registry(modules: &[String], version: &str) -> String {
         &leaves(&|m| format!("&{m}::Model")),
         ";",
     );
+    let mut uses = crates.clone();
+    uses.sort_by_key(|(_, _, ident)| version_key(ident));
     RegistryTemplate {
         version,
-        modules: &modules,
+        crates: &crates,
+        uses: &uses,
         robots: robots.join("\n"),
         models: models.join("\n"),
     }

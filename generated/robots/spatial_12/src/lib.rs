@@ -19,6 +19,7 @@
 //! - `law_compliant`: 1469 ops (add 314, sub 287, mul 702, div 26, neg 44, sqrt 21, sin 3, cos 3, max 51, select 18)
 //! - `cable_rates`: 591 ops (add 119, sub 122, mul 302, div 12, neg 6, sqrt 12, sin 3, cos 3, max 12)
 //! - `drive`: 207 ops (add 24, sub 36, mul 36, neg 1, min 36, max 38, select 36)
+#![no_std]
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -34,8 +35,8 @@ use taut_core::model;
 /// The robot's name in its description.
 pub const NAME: &str = "spatial-12";
 
-/// FNV-1a 64 hash of the description bytes this module was generated from: the registry's
-/// [`source_hash`](crate::source_hash) lets a loader tell a stale module from a current one.
+/// FNV-1a 64 hash of the description bytes this crate was generated from: the registry's
+/// `taut_generated::source_hash` lets a loader tell a stale crate from a current one.
 pub const SOURCE_HASH: u64 = 0x5d4415d6a997f8c2;
 
 /// Number of generalized coordinates (x, y, z, alpha, beta, gamma).

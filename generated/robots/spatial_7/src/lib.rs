@@ -22,6 +22,7 @@
 //! - `law_compliant`: 1221 ops (add 263, sub 239, mul 590, div 21, neg 27, sqrt 16, sin 3, cos 3, max 46, select 13)
 //! - `cable_rates`: 380 ops (add 78, sub 82, mul 190, div 7, neg 3, sqrt 7, sin 3, cos 3, max 7)
 //! - `drive`: 122 ops (add 14, sub 21, mul 21, neg 1, min 21, max 23, select 21)
+#![no_std]
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -37,8 +38,8 @@ use taut_core::model;
 /// The robot's name in its description.
 pub const NAME: &str = "spatial-7";
 
-/// FNV-1a 64 hash of the description bytes this module was generated from: the registry's
-/// [`source_hash`](crate::source_hash) lets a loader tell a stale module from a current one.
+/// FNV-1a 64 hash of the description bytes this crate was generated from: the registry's
+/// `taut_generated::source_hash` lets a loader tell a stale crate from a current one.
 pub const SOURCE_HASH: u64 = 0x4d443f795d747bed;
 
 /// Number of generalized coordinates (x, y, z, alpha, beta, gamma).

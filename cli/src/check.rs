@@ -371,7 +371,7 @@ mod tests {
 
     fn robot(name: &str) -> Robot {
         let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("robots/{name}.toml"));
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../robots/{name}.toml"));
         taut_model::load(&path).expect("robot loads")
     }
 

@@ -142,7 +142,8 @@ fn scenario_dir() -> PathBuf {
     if local.is_dir() {
         return local;
     }
-    let repository = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    // CARGO_MANIFEST_DIR is cli/; the repository is its parent.
+    let repository = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
     if repository.is_dir() {
         repository
     } else {
@@ -173,7 +174,7 @@ pub(crate) fn scenario_files(args: &SimArgs) -> Result<Vec<PathBuf>, SimCliError
 
 /// The paper's tables, keyed by `configN-shape` → scenario index 0..4.
 fn paper_tables() -> BTreeMap<String, Vec<PaperRow>> {
-    let text = include_str!("../docs/paper-tables.toml");
+    let text = include_str!("../../docs/paper-tables.toml");
     let Ok(value) = text.parse::<toml::Table>() else {
         return BTreeMap::new();
     };

@@ -22,6 +22,7 @@
 //! - `law_compliant`: 271 ops (add 47, sub 58, mul 110, div 11, neg 10, sqrt 7, sin 1, cos 1, max 19, select 7)
 //! - `cable_rates`: 84 ops (add 13, sub 17, mul 38, div 4, neg 2, sqrt 4, sin 1, cos 1, max 4)
 //! - `drive`: 71 ops (add 8, sub 12, mul 12, neg 1, min 12, max 14, select 12)
+#![no_std]
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -37,8 +38,8 @@ use taut_core::model;
 /// The robot's name in its description.
 pub const NAME: &str = "paper-config1";
 
-/// FNV-1a 64 hash of the description bytes this module was generated from: the registry's
-/// [`source_hash`](crate::source_hash) lets a loader tell a stale module from a current one.
+/// FNV-1a 64 hash of the description bytes this crate was generated from: the registry's
+/// `taut_generated::source_hash` lets a loader tell a stale crate from a current one.
 pub const SOURCE_HASH: u64 = 0x2619f1682f2799ad;
 
 /// Number of generalized coordinates (x, z, beta).

@@ -19,6 +19,7 @@
 //! - `law_compliant`: 1257 ops (add 275, sub 238, mul 607, div 22, neg 31, sqrt 17, sin 3, cos 3, max 47, select 14)
 //! - `cable_rates`: 407 ops (add 79, sub 88, mul 207, div 8, neg 3, sqrt 8, sin 3, cos 3, max 8)
 //! - `drive`: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24)
+#![no_std]
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -34,8 +35,8 @@ use taut_core::model;
 /// The robot's name in its description.
 pub const NAME: &str = "spatial-cube8";
 
-/// FNV-1a 64 hash of the description bytes this module was generated from: the registry's
-/// [`source_hash`](crate::source_hash) lets a loader tell a stale module from a current one.
+/// FNV-1a 64 hash of the description bytes this crate was generated from: the registry's
+/// `taut_generated::source_hash` lets a loader tell a stale crate from a current one.
 pub const SOURCE_HASH: u64 = 0x1cdd315225b4e999;
 
 /// Number of generalized coordinates (x, y, z, alpha, beta, gamma).
