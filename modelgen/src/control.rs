@@ -89,9 +89,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::codegen::{Function, Param, Shape};
-use crate::derive::{SymbolicModel, cholesky_solve};
 use crate::expr::{Expr, Graph};
 use crate::ir::{IrError, Program};
+use crate::symbolic::{SymbolicModel, cholesky_solve};
 use taut_model::Robot;
 
 /// Magnitudes below this count as zero in `|v|^γ` (and keep `ln` finite).
@@ -195,7 +195,7 @@ fn mat_vec(g: &mut Graph, m: &[Vec<Expr>], v: &[Expr]) -> Vec<Expr> {
 
 /// `M⁻¹ v` by the unrolled Cholesky factorisation of M.
 fn solve_mass(g: &mut Graph, mass: &[Vec<Expr>], v: &[Expr]) -> Vec<Expr> {
-    let floor = g.constant(crate::derive::MIN_PIVOT);
+    let floor = g.constant(crate::symbolic::MIN_PIVOT);
     cholesky_solve(g, mass, v, floor)
 }
 

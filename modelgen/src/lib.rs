@@ -13,3 +13,4 @@ pub mod expr;
 pub mod interpreted;
 pub mod ir;
 pub mod solver;
+pub mod symbolic;

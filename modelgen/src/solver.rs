@@ -5,8 +5,8 @@
 //! emitter prints it (controller-math.md "Force redistribution"; `docs/redistribution.md`):
 //!
 //! 1. `u_p = −J (JᵀJ)⁻¹ w`, the least-norm solution of `−Jᵀu = w` (unrolled Cholesky,
-//!    clamped pivots: `derive::cholesky_solve`).
-//! 2. `v_i = (−1)^i det J_{−i}` spans null(Jᵀ) (`derive::null_space_vector`);
+//!    clamped pivots: `symbolic::cholesky_solve`).
+//! 2. `v_i = (−1)^i det J_{−i}` spans null(Jᵀ) (`symbolic::null_space_vector`);
 //!    `v̂ = v / ‖v‖`. Every solution is `u = u_p + λ v̂`, and `u_p ⊥ v̂`, so
 //!    `‖u‖² = ‖u_p‖² + λ²`: the optimum is the λ of least magnitude that keeps every cable
 //!    in the box.
@@ -53,9 +53,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::codegen::{Function, Param, Shape};
-use crate::derive::{cholesky_solve, gram_matrix, null_space_vector};
 use crate::expr::{Expr, Graph};
 use crate::ir::{IrError, Program};
+use crate::symbolic::{cholesky_solve, gram_matrix, null_space_vector};
 use taut_core::redistribution::{
     DEGENERACY_RATIO, FEASIBILITY_TOLERANCE, RedistributionStatus, WRENCH_TOLERANCE,
 };
@@ -412,7 +412,7 @@ fn least_norm(g: &mut Graph, j: &[Vec<Expr>], w: &[Expr], u_min: Expr, u_max: Ex
 ///
 /// For a free set F (the other cables A at `u_min` or `u_max`, pattern p) the candidate is
 /// the minimiser over `u_F` with `u_A` fixed, `(J_F W² J_Fᵀ) u_F = −J_F W² (w + J_Aᵀ u_A)`
-/// (Cholesky, pivots clamped to [`crate::derive::MIN_PIVOT`]), clamped into the box. Every
+/// (Cholesky, pivots clamped to [`crate::symbolic::MIN_PIVOT`]), clamped into the box. Every
 /// candidate is a point of the box and its objective is evaluated at that point, so the
 /// smallest objective over the candidates is at least the optimum; the optimum is a
 /// candidate, because (module docs, step 6) some minimiser has a free set with at most
@@ -451,7 +451,7 @@ fn weighted_least_squares(
         })
         .collect();
     let bound = [u_min, u_max];
-    let min_pivot = g.constant(crate::derive::MIN_PIVOT);
+    let min_pivot = g.constant(crate::symbolic::MIN_PIVOT);
 
     let mut best: Option<(Expr, Vec<Expr>)> = None;
     for mask in 0u32..(1 << m) {
@@ -483,7 +483,7 @@ fn weighted_least_squares(
             let u_f: Vec<Expr> = if free.is_empty() {
                 Vec::new()
             } else {
-                crate::derive::cholesky_solve(g, &h_ff, &rhs, min_pivot)
+                crate::symbolic::cholesky_solve(g, &h_ff, &rhs, min_pivot)
                     .into_iter()
                     .map(|x| {
                         let x = g.max(x, u_min);
