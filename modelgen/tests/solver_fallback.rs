@@ -19,19 +19,14 @@ use taut_core::redistribution::{self as core_solver, ActiveSet, RedistributionSt
 use taut_model::redistribution::{QpSettings, weighted_least_squares};
 use taut_model::{Limits, Robot, dynamics, kinematics};
 
+/// Every robot of `robots/` (a new description is covered without an edit here).
 fn all_robots() -> Vec<Robot> {
-    [
-        "paper-config1",
-        "paper-config2",
-        "planar-6",
-        "planar-8",
-        "spatial-7",
-        "spatial-cube8",
-        "spatial-12",
-    ]
-    .iter()
-    .map(|name| robot(name))
-    .collect()
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    taut_modelgen::emit::descriptions(&root)
+        .expect("robots/ lists")
+        .iter()
+        .map(|path| taut_model::load(path).expect("loads"))
+        .collect()
 }
 
 /// The core solver with `weights` for the dimensions of the robots in `robots/`.
@@ -266,42 +261,61 @@ fn box_run(
 
 #[test]
 fn fallback_stays_in_the_box_on_a_million_problems_per_robot() {
-    // 10⁶ per robot (TAUT_FALLBACK_BOX_PROBLEMS=1000000) takes ~3 min in the test profile
-    // (docs/redistribution.md, "Measured"); the default run is 10⁵.
-    let problems = count("FALLBACK_BOX_PROBLEMS", 100_000);
-    for robot in all_robots() {
-        let weights = robot.redistribution_weights();
-        let start = Instant::now();
-        let mut statuses = [0usize; 3];
-        let (violations, _) = box_run(&robot, problems, |j, w| {
-            let r = core_weighted(j, w, robot.limits, &weights);
-            statuses[usize::from(r.status.code())] += 1;
-            r.u
-        });
+    // 10⁶ per robot, as the issue asks (TAUT_FALLBACK_BOX_PROBLEMS overrides): ≈ 150 s of
+    // CPU in the test profile for the eight robots, spread over the cores (one thread per
+    // robot). docs/redistribution.md, "Measured".
+    let problems = count("FALLBACK_BOX_PROBLEMS", 1_000_000);
+    let robots = all_robots();
+    assert!(robots.len() >= 8, "every robot of robots/");
+    let reports: Vec<(String, usize, [usize; 3], f64)> = std::thread::scope(|scope| {
+        let runs: Vec<_> = robots
+            .iter()
+            .map(|robot| {
+                scope.spawn(move || {
+                    let weights = robot.redistribution_weights();
+                    let start = Instant::now();
+                    let mut statuses = [0usize; 3];
+                    let (violations, _) = box_run(robot, problems, |j, w| {
+                        let r = core_weighted(j, w, robot.limits, &weights);
+                        statuses[usize::from(r.status.code())] += 1;
+                        r.u
+                    });
+                    let seconds = start.elapsed().as_secs_f64();
+                    (robot.name.clone(), violations, statuses, seconds)
+                })
+            })
+            .collect();
+        runs.into_iter()
+            .map(|run| run.join().expect("no panic"))
+            .collect()
+    });
+    for (name, violations, statuses, seconds) in &reports {
         println!(
-            "{} core: {problems} problems in {:.1} s, {violations} box violations, \
-             status solved/infeasible/degenerate {statuses:?}",
-            robot.name,
-            start.elapsed().as_secs_f64()
+            "{name} core: {problems} problems in {seconds:.1} s, {violations} box violations, \
+             status solved/infeasible/degenerate {statuses:?}"
         );
-        assert_eq!(violations, 0, "{}", robot.name);
+        assert_eq!(*violations, 0, "{name}");
         assert!(
             statuses[1] > problems / 4,
-            "{}: too few infeasible problems",
-            robot.name
+            "{name}: too few infeasible problems"
         );
     }
     // The generated closed forms (r = 1), compiled.
-    for name in ["paper-config1", "paper-config2", "spatial-7"] {
-        let robot = robot(name);
-        let start = Instant::now();
-        let (violations, _) = box_run(&robot, problems, |j, w| generated(&robot, j, w).0);
-        println!(
-            "{name} generated: {problems} problems in {:.1} s, {violations} box violations",
-            start.elapsed().as_secs_f64()
-        );
-        assert_eq!(violations, 0, "{name}");
-    }
+    std::thread::scope(|scope| {
+        for name in ["paper-config1", "paper-config2", "spatial-7"] {
+            scope.spawn(move || {
+                let robot = robot(name);
+                let start = Instant::now();
+                let (violations, _) = box_run(&robot, problems, |j, w| generated(&robot, j, w).0);
+                println!(
+                    "{name} generated: {problems} problems in {:.1} s, {violations} box \
+                     violations",
+                    start.elapsed().as_secs_f64()
+                );
+                assert_eq!(violations, 0, "{name}");
+            });
+        }
+    });
 }
 
 /// The compiled generated `redistribute` of an r = 1 robot.
