@@ -130,15 +130,15 @@ pub const DEGENERACY_RATIO: f64 = 1e-9;
 /// A new bound is linearly dependent on the active ones when the part of its normal
 /// outside their span has a norm at most this (normals are rows of an orthonormal basis,
 /// so their norms are at most 1).
-const DEPENDENCE_TOLERANCE: f64 = 1e-10;
+pub const DEPENDENCE_TOLERANCE: f64 = 1e-10;
 
 /// A bound counts as violated when it is exceeded by more than this times
 /// `max(F, ‖u_p‖∞) + t` (rounding in `u_p + N z` is a few ulps of that).
-const VIOLATION_TOLERANCE: f64 = 1e-12;
+pub const VIOLATION_TOLERANCE: f64 = 1e-12;
 
 /// A dual step component `r̃_k` counts as positive above this (`r̃` expresses a normal of
 /// norm ≤ 1 in the active normals).
-const STEP_TOLERANCE: f64 = 1e-13;
+pub const STEP_TOLERANCE: f64 = 1e-13;
 
 /// Outcome of a redistribution. The discriminants are the status codes of the generated
 /// closed form (`status` output of `redistribute`): 0, 1, 2.
@@ -461,7 +461,7 @@ pub const fn fallback_iteration_limit(m: usize, _n: usize) -> u32 {
 /// Relative tolerance of the optimality test of stage 1: a cable at a bound may leave it
 /// when its gradient `g_i = j_iᵀ W² e` has the wrong sign by more than this times
 /// `‖W j_i‖ ‖W e‖` (the Cauchy–Schwarz bound of `|g_i|`).
-const GRADIENT_TOLERANCE: f64 = 1e-12;
+pub const GRADIENT_TOLERANCE: f64 = 1e-12;
 
 /// The weights of the fallback's wrench error for a robot's coordinates: 1 for a
 /// translational coordinate (N), `length` for a rotational one (N·m, scaled by the
@@ -482,7 +482,7 @@ pub fn wrench_weights<const N: usize>(dof: crate::Dof, length: f64) -> [f64; N] 
 /// norm, wins every tie up to rounding of the error; it can sit ~3e-8 F off a bound that
 /// u₁ has exactly, from rounding in the degenerate stage 2): u₂ is taken
 /// when `‖W e(u₂)‖ ≤ ‖W e(u₁)‖ + tol · (‖W w‖ + F Σ_i ‖W j_i‖)`.
-const TIE_TOLERANCE: f64 = 1e-12;
+pub const TIE_TOLERANCE: f64 = 1e-12;
 
 /// `‖W (Jᵀu + w)‖₂` and the scale `‖W w‖₂ + F Σ_i ‖W j_i‖₂` of its rounding.
 fn weighted_error<const M: usize, const N: usize>(
@@ -963,8 +963,13 @@ enum Chebyshev<const M: usize> {
     Limit,
 }
 
+/// A pivot of the dual simplex's Gaussian elimination counts as zero at or below this
+/// times the largest entry of its column.
+pub const PIVOT_TOLERANCE: f64 = 1e-12;
+
 /// Solves the `d × d` system `a x = b` by Gaussian elimination with partial pivoting;
-/// `None` if a pivot is not above `1e-12` times the largest entry of its column.
+/// `None` if a pivot is not above [`PIVOT_TOLERANCE`] times the largest entry of its
+/// column.
 fn gauss_solve<const M: usize>(
     mut a: [[f64; M]; M],
     mut b: [f64; M],
@@ -981,7 +986,7 @@ fn gauss_solve<const M: usize>(
         for r in 0..d {
             column_max = column_max.max(abs(a[r][c]));
         }
-        if !above(abs(a[p][c]), 1e-12 * column_max) {
+        if !above(abs(a[p][c]), PIVOT_TOLERANCE * column_max) {
             return None;
         }
         a.swap(c, p);

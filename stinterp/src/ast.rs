@@ -161,6 +161,8 @@ pub enum Stmt {
     },
     /// `RETURN;`.
     Return,
+    /// `EXIT;`: leaves the innermost `FOR`.
+    Exit,
 }
 
 /// Kinds of POU.

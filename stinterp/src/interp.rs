@@ -16,8 +16,8 @@ pub enum Ty {
     Bool,
     /// INT (loop counters, sizes).
     Int,
-    /// ARRAY[lo..hi, …] OF LREAL.
-    Array(Vec<(i64, i64)>),
+    /// ARRAY[lo..hi, …] OF LREAL, INT or BOOL (the element type).
+    Array(Vec<(i64, i64)>, Box<Ty>),
     /// An instance of the function block with this index.
     Fb(usize),
     /// LWORD (64 bits).
@@ -31,7 +31,7 @@ pub enum Ty {
 impl Ty {
     fn len(&self) -> usize {
         match self {
-            Ty::Array(dims) => dims.iter().map(|(lo, hi)| (hi - lo + 1) as usize).product(),
+            Ty::Array(dims, _) => dims.iter().map(|(lo, hi)| (hi - lo + 1) as usize).product(),
             Ty::Fb(_) => 0,
             _ => 1,
         }
@@ -47,7 +47,7 @@ pub enum Val {
     Bool(bool),
     /// INT.
     Int(i64),
-    /// Array elements, row-major.
+    /// Array elements, row-major (INT and BOOL elements stored as exact `f64`, 0/1).
     Array(Vec<f64>),
     /// A function-block instance.
     Fb(Box<Instance>),
@@ -132,6 +132,8 @@ enum Cs {
         inputs: Vec<(usize, Cx)>,
     },
     Return,
+    /// `EXIT`: leaves the innermost `FOR`.
+    Exit,
     /// TcUnit's `AssertEquals_LREAL`.
     Assert {
         expected: Cx,
@@ -197,6 +199,9 @@ pub struct Program {
     nan_equality: std::cell::Cell<usize>,
     /// Where the first NaN comparison happened.
     nan_first: std::cell::RefCell<Option<String>>,
+    /// LREAL operations executed so far: `+ − * /`, negation, comparisons and the
+    /// standard functions (`SQRT`, `ABS`, …), wherever they run.
+    operations: std::cell::Cell<u64>,
     units: Vec<Unit>,
     by_name: HashMap<String, usize>,
     globals: HashMap<String, HashMap<String, (Ty, Val)>>,
@@ -250,6 +255,8 @@ struct Compiler<'a> {
     guards: Vec<String>,
     /// The FB whose method is compiled (for calls of sibling methods).
     this_fb: Option<usize>,
+    /// `FOR` loops around the statement being compiled (`EXIT` needs one).
+    loops: usize,
 }
 
 impl Compiler<'_> {
@@ -258,9 +265,12 @@ impl Compiler<'_> {
     }
 
     fn lookup(&self, name: &str) -> Option<(Scope, usize, &Var)> {
-        let key = upper(name);
         for (scope, vars) in &self.frames {
-            if let Some((i, v)) = vars.iter().enumerate().find(|(_, v)| upper(&v.name) == key) {
+            if let Some((i, v)) = vars
+                .iter()
+                .enumerate()
+                .find(|(_, v)| v.name.eq_ignore_ascii_case(name))
+            {
                 return Some((*scope, i, v));
             }
         }
@@ -353,8 +363,9 @@ impl Compiler<'_> {
                 },
             },
             TypeName::Array(dims, element) => {
-                if self.ty(element, line)? != Ty::Real {
-                    return Err(self.err(Rule::Type, line, "arrays must be of LREAL"));
+                let element = self.ty(element, line)?;
+                if !matches!(element, Ty::Real | Ty::Int | Ty::Bool) {
+                    return Err(self.err(Rule::Type, line, "arrays must be of LREAL, INT or BOOL"));
                 }
                 let mut out = Vec::new();
                 for (lo, hi) in dims {
@@ -364,7 +375,7 @@ impl Compiler<'_> {
                     }
                     out.push((lo, hi));
                 }
-                Ok(Ty::Array(out))
+                Ok(Ty::Array(out, Box::new(element)))
             }
         }
     }
@@ -377,7 +388,7 @@ impl Compiler<'_> {
             Ty::Real => Val::Real(0.0),
             Ty::Bool => Val::Bool(false),
             Ty::Int => Val::Int(0),
-            Ty::Array(_) => Val::Array(vec![0.0; ty.len()]),
+            Ty::Array(..) => Val::Array(vec![0.0; ty.len()]),
             Ty::Fb(i) => Val::Fb(Box::new(Instance {
                 fb: *i,
                 vars: self.program.units[*i].template(),
@@ -407,7 +418,7 @@ impl Compiler<'_> {
                         v => Err(self.err(Rule::Type, d.line, format!("{v:?} in an LREAL array"))),
                     })
                     .collect::<R<Vec<f64>>>()?;
-                if !matches!(ty, Ty::Array(_)) || values.len() != ty.len() {
+                if !matches!(&ty, Ty::Array(_, e) if **e == Ty::Real) || values.len() != ty.len() {
                     return Err(self.err(
                         Rule::Type,
                         d.line,
@@ -437,7 +448,7 @@ impl Compiler<'_> {
             (Ty::Int, Val::Int(k)) => Ok(Val::Int(k)),
             (Ty::Enum(_), Val::Int(k)) => Ok(Val::Int(k)),
             (Ty::Word, Val::Word(k)) => Ok(Val::Word(k)),
-            (Ty::Array(_), Val::Array(a)) if a.len() == ty.len() => Ok(Val::Array(a)),
+            (Ty::Array(..), Val::Array(a)) if a.len() == ty.len() => Ok(Val::Array(a)),
             (t, v) => Err(self.err(Rule::Type, line, format!("{v:?} does not fit {t:?}"))),
         }
     }
@@ -456,7 +467,7 @@ impl Compiler<'_> {
                 let name = &p.parts[1].0;
                 let (_, mty) = members
                     .iter()
-                    .find(|(m, _)| upper(m) == upper(name))
+                    .find(|(m, _)| m.eq_ignore_ascii_case(name))
                     .ok_or_else(|| {
                         self.err(Rule::Name, p.line, format!("`{uname}` has no `{name}`"))
                     })?;
@@ -470,7 +481,7 @@ impl Compiler<'_> {
                     .vars
                     .iter()
                     .enumerate()
-                    .find(|(_, mv)| upper(&mv.name) == upper(name))
+                    .find(|(_, mv)| mv.name.eq_ignore_ascii_case(name))
                     .ok_or_else(|| {
                         self.err(
                             Rule::Name,
@@ -499,7 +510,7 @@ impl Compiler<'_> {
         let ty = if index.is_empty() {
             ty
         } else {
-            let Ty::Array(dims) = &ty else {
+            let Ty::Array(dims, element) = &ty else {
                 return Err(self.err(
                     Rule::Type,
                     p.line,
@@ -541,7 +552,7 @@ impl Compiler<'_> {
                     stride: strides[k],
                 });
             }
-            Ty::Real
+            (**element).clone()
         };
         Ok(Place {
             scope,
@@ -556,7 +567,7 @@ impl Compiler<'_> {
 
     /// An element of an array constant at (possibly run-time) indices: `GVL.a[nV, 2]`.
     fn const_index(&self, p: &ast::Path, ty: &Ty, v: Val) -> R<(Cx, Ty)> {
-        let (Ty::Array(dims), Val::Array(values)) = (ty, v) else {
+        let (Ty::Array(dims, _), Val::Array(values)) = (ty, v) else {
             return Err(self.err(
                 Rule::Type,
                 p.line,
@@ -761,7 +772,7 @@ impl Compiler<'_> {
                 None => k,
                 Some(n) => inputs
                     .iter()
-                    .position(|(_, v)| upper(&v.name) == upper(n))
+                    .position(|(_, v)| v.name.eq_ignore_ascii_case(n))
                     .ok_or_else(|| {
                         self.err(Rule::Name, line, format!("`{name}` has no input `{n}`"))
                     })?,
@@ -890,7 +901,10 @@ impl Compiler<'_> {
                     None => Cx::Const(Val::Int(1)),
                 };
                 let saved = self.guards.clone();
-                let body = self.stmts(body)?;
+                self.loops += 1;
+                let body = self.stmts(body);
+                self.loops -= 1;
+                let body = body?;
                 self.guards = saved;
                 Cs::For {
                     var,
@@ -919,6 +933,12 @@ impl Compiler<'_> {
                 }
             }
             Stmt::Return => Cs::Return,
+            Stmt::Exit => {
+                if self.loops == 0 {
+                    return Err(self.err(Rule::Syntax, 0, "EXIT outside a FOR loop"));
+                }
+                Cs::Exit
+            }
         })
     }
 
@@ -950,7 +970,7 @@ impl Compiler<'_> {
                 let arg = |n: &str| {
                     inputs
                         .iter()
-                        .find(|(k, _)| upper(k) == upper(n))
+                        .find(|(k, _)| k.eq_ignore_ascii_case(n))
                         .map(|(_, e)| e)
                         .ok_or_else(|| {
                             self.err(Rule::Syntax, line, format!("AssertTrue needs {n}"))
@@ -977,7 +997,7 @@ impl Compiler<'_> {
                 let arg = |n: &str| {
                     inputs
                         .iter()
-                        .find(|(k, _)| upper(k) == upper(n))
+                        .find(|(k, _)| k.eq_ignore_ascii_case(n))
                         .map(|(_, e)| e)
                         .ok_or_else(|| {
                             self.err(Rule::Syntax, line, format!("AssertEquals_LREAL needs {n}"))
@@ -1035,7 +1055,7 @@ impl Compiler<'_> {
             (Some(n), None, Some(fb)) if self.lookup(n).is_none() => self.program.units[fb]
                 .methods
                 .iter()
-                .position(|m| upper(&m.name) == upper(n))
+                .position(|m| m.name.eq_ignore_ascii_case(n))
                 .map(|m| (fb, m)),
             _ => None,
         };
@@ -1060,7 +1080,7 @@ impl Compiler<'_> {
                     Some(m) => self.program.units[fb]
                         .methods
                         .iter()
-                        .find(|u| upper(&u.name) == upper(m))
+                        .find(|u| u.name.eq_ignore_ascii_case(m))
                         .ok_or_else(|| self.err(Rule::Name, line, format!("no method `{m}`")))?
                         .vars
                         .clone(),
@@ -1070,7 +1090,7 @@ impl Compiler<'_> {
         let find = |n: &str, section: Section| {
             callee_vars
                 .iter()
-                .position(|v| upper(&v.name) == upper(n) && v.section == section)
+                .position(|v| v.name.eq_ignore_ascii_case(n) && v.section == section)
         };
         let mut ins = Vec::new();
         for (n, e) in inputs {
@@ -1092,7 +1112,7 @@ impl Compiler<'_> {
             (None, Some(m)) => self.program.units[fb]
                 .methods
                 .iter()
-                .position(|u| upper(&u.name) == upper(m)),
+                .position(|u| u.name.eq_ignore_ascii_case(m)),
             (None, None) => None,
         };
         if let Some(m) = method_index {
@@ -1241,6 +1261,7 @@ impl Sources {
                     frames: Vec::new(),
                     guards: Vec::new(),
                     this_fb: None,
+                    loops: 0,
                 };
                 let v = c.var(Section::Global, d)?;
                 let vars = program
@@ -1345,6 +1366,7 @@ fn signature(program: &Program, place: &str, p: &ast::Pou) -> R<Unit> {
         frames: Vec::new(),
         guards: Vec::new(),
         this_fb: None,
+        loops: 0,
     };
     let mut vars = Vec::new();
     let mut ret = None;
@@ -1492,6 +1514,7 @@ fn compile_body(
         frames,
         guards: Vec::new(),
         this_fb,
+        loops: 0,
     };
     c.stmts(body)
 }
@@ -1502,6 +1525,8 @@ fn compile_body(
 enum Flow {
     Next,
     Return,
+    /// `EXIT`: the innermost `FOR` ends.
+    Exit,
 }
 
 struct Frames<'a> {
@@ -1582,7 +1607,11 @@ impl Program {
         }
         let off = self.offset(place, f, unit)?;
         match v {
-            Val::Array(a) => Ok(Val::Real(a[off])),
+            Val::Array(a) => Ok(match place.ty {
+                Ty::Int => Val::Int(a[off] as i64),
+                Ty::Bool => Val::Bool(a[off] != 0.0),
+                _ => Val::Real(a[off]),
+            }),
             _ => Err(run_err(Rule::Type, unit, "not an array")),
         }
     }
@@ -1602,8 +1631,11 @@ impl Program {
             return Ok(());
         }
         let off = self.offset(place, f, unit)?;
-        let Val::Real(x) = value else {
-            return Err(run_err(Rule::Type, unit, "element of LREAL expected"));
+        let x = match value {
+            Val::Real(x) => x,
+            Val::Int(k) => k as f64,
+            Val::Bool(b) => f64::from(u8::from(b)),
+            _ => return Err(run_err(Rule::Type, unit, "an array element expected")),
         };
         match f.slot(place.scope, place.var) {
             Val::Array(a) => {
@@ -1647,7 +1679,10 @@ impl Program {
             }
             Cx::Load(p) => self.load(p, f, unit)?,
             Cx::Neg(a) => match self.eval(a, f, unit)? {
-                Val::Real(x) => Val::Real(-x),
+                Val::Real(x) => {
+                    self.count();
+                    Val::Real(-x)
+                }
                 Val::Int(k) => Val::Int(-k),
                 v => return Err(run_err(Rule::Type, unit, format!("-{v:?}"))),
             },
@@ -1658,35 +1693,38 @@ impl Program {
             Cx::Bin(op, a, b) => {
                 let (va, vb) = (self.eval(a, f, unit)?, self.eval(b, f, unit)?);
                 match (va, vb) {
-                    (Val::Real(x), Val::Real(y)) => match op {
-                        BinOp::Add => Val::Real(checked(unit, x + y, x, y, "+")?),
-                        BinOp::Sub => Val::Real(checked(unit, x - y, x, y, "-")?),
-                        BinOp::Mul => Val::Real(checked(unit, x * y, x, y, "*")?),
-                        BinOp::Div => {
-                            if y == 0.0 {
-                                return Err(run_err(
-                                    Rule::DivisionByZero,
-                                    unit,
-                                    format!("{x:e} / {y:e}"),
-                                ));
+                    (Val::Real(x), Val::Real(y)) => {
+                        self.count();
+                        match op {
+                            BinOp::Add => Val::Real(checked(unit, x + y, x, y, "+")?),
+                            BinOp::Sub => Val::Real(checked(unit, x - y, x, y, "-")?),
+                            BinOp::Mul => Val::Real(checked(unit, x * y, x, y, "*")?),
+                            BinOp::Div => {
+                                if y == 0.0 {
+                                    return Err(run_err(
+                                        Rule::DivisionByZero,
+                                        unit,
+                                        format!("{x:e} / {y:e}"),
+                                    ));
+                                }
+                                Val::Real(checked(unit, x / y, x, y, "/")?)
                             }
-                            Val::Real(checked(unit, x / y, x, y, "/")?)
+                            BinOp::Eq | BinOp::Ne => {
+                                self.note_nan(false, x, y, unit);
+                                Val::Bool((x == y) == (*op == BinOp::Eq))
+                            }
+                            BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge => {
+                                self.note_nan(true, x, y, unit);
+                                Val::Bool(match op {
+                                    BinOp::Lt => x < y,
+                                    BinOp::Le => x <= y,
+                                    BinOp::Gt => x > y,
+                                    _ => x >= y,
+                                })
+                            }
+                            _ => return Err(run_err(Rule::Type, unit, format!("{op:?} of LREAL"))),
                         }
-                        BinOp::Eq | BinOp::Ne => {
-                            self.note_nan(false, x, y, unit);
-                            Val::Bool((x == y) == (*op == BinOp::Eq))
-                        }
-                        BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge => {
-                            self.note_nan(true, x, y, unit);
-                            Val::Bool(match op {
-                                BinOp::Lt => x < y,
-                                BinOp::Le => x <= y,
-                                BinOp::Gt => x > y,
-                                _ => x >= y,
-                            })
-                        }
-                        _ => return Err(run_err(Rule::Type, unit, format!("{op:?} of LREAL"))),
-                    },
+                    }
                     (Val::Word(x), Val::Word(y)) => match op {
                         BinOp::And => Val::Word(x & y),
                         BinOp::Or => Val::Word(x | y),
@@ -1737,6 +1775,7 @@ impl Program {
             }
             Cx::Builtin(b, a) => {
                 let x = self.real(a, f, unit)?;
+                self.count();
                 let r = match b {
                     Builtin::Sqrt => {
                         if x < 0.0 {
@@ -1796,14 +1835,18 @@ impl Program {
                     for (cond, body) in arms {
                         if self.eval(cond, f, unit)? == Val::Bool(true) {
                             taken = true;
-                            if let Flow::Return = self.exec(body, f, unit)? {
-                                return Ok(Flow::Return);
+                            match self.exec(body, f, unit)? {
+                                Flow::Next => {}
+                                flow => return Ok(flow),
                             }
                             break;
                         }
                     }
-                    if !taken && let Flow::Return = self.exec(otherwise, f, unit)? {
-                        return Ok(Flow::Return);
+                    if !taken {
+                        match self.exec(otherwise, f, unit)? {
+                            Flow::Next => {}
+                            flow => return Ok(flow),
+                        }
                     }
                 }
                 Cs::For {
@@ -1823,8 +1866,10 @@ impl Program {
                     }
                     while (by > 0 && i <= to) || (by < 0 && i >= to) {
                         self.store(var, Val::Int(i), f, unit)?;
-                        if let Flow::Return = self.exec(body, f, unit)? {
-                            return Ok(Flow::Return);
+                        match self.exec(body, f, unit)? {
+                            Flow::Next => {}
+                            Flow::Exit => break,
+                            Flow::Return => return Ok(Flow::Return),
                         }
                         i += by;
                     }
@@ -1901,6 +1946,7 @@ impl Program {
                     }
                 }
                 Cs::Return => return Ok(Flow::Return),
+                Cs::Exit => return Ok(Flow::Exit),
                 Cs::Nop => {}
                 Cs::AssertTrue { condition, message } => {
                     self.assertions.set(self.assertions.get() + 1);
@@ -2009,6 +2055,17 @@ impl Program {
         )
     }
 
+    /// The LREAL operations executed so far by every call of this program (`+ − * /`,
+    /// negation, comparisons, `SQRT`, `ABS` and the other standard functions), for cycle
+    /// cost measurements.
+    pub fn operations(&self) -> u64 {
+        self.operations.get()
+    }
+
+    fn count(&self) {
+        self.operations.set(self.operations.get() + 1);
+    }
+
     fn note_nan(&self, ordered: bool, x: f64, y: f64, unit: &str) {
         if !(x.is_nan() || y.is_nan()) {
             return;
@@ -2054,7 +2111,7 @@ fn from_flat(ty: &Ty, values: &[f64]) -> Val {
         Ty::Real => Val::Real(values[0]),
         Ty::Int => Val::Int(values[0] as i64),
         Ty::Bool => Val::Bool(values[0] != 0.0),
-        Ty::Array(_) => Val::Array(values.to_vec()),
+        Ty::Array(..) => Val::Array(values.to_vec()),
         Ty::Fb(_) => Val::Bool(false),
         Ty::Enum(_) => Val::Int(values[0] as i64),
         Ty::Word => Val::Word(values[0] as u64),
@@ -2102,7 +2159,7 @@ impl Instance {
             .vars
             .iter()
             .enumerate()
-            .find(|(_, v)| v.section == Section::Input && upper(&v.name) == upper(name))
+            .find(|(_, v)| v.section == Section::Input && v.name.eq_ignore_ascii_case(name))
             .ok_or_else(|| Error::new(Rule::Name, &unit.name, format!("no input `{name}`")))?;
         if values.len() != v.ty.len() {
             return Err(Error::new(
@@ -2144,7 +2201,7 @@ impl Instance {
         let k = unit
             .vars
             .iter()
-            .position(|v| upper(&v.name) == upper(name))?;
+            .position(|v| v.name.eq_ignore_ascii_case(name))?;
         Some(flatten(&self.vars[k]))
     }
 
@@ -2159,7 +2216,7 @@ impl Instance {
         let m = unit
             .methods
             .iter()
-            .find(|m| upper(&m.name) == upper(method))
+            .find(|m| m.name.eq_ignore_ascii_case(method))
             .ok_or_else(|| Error::new(Rule::Name, &unit.name, format!("no method `{method}`")))?;
         if m.private {
             return Err(Error::new(

@@ -42,6 +42,7 @@ const STRUCTURAL: &[&str] = &[
     "END_TYPE",
     "END_UNION",
     "END_VAR",
+    "EXIT",
     "FALSE",
     "FOR",
     "FUNCTION",

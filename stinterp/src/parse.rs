@@ -416,6 +416,10 @@ impl<'a> Parser<'a> {
             self.sym(";")?;
             return Ok(Stmt::Return);
         }
+        if self.eat_kw("EXIT") {
+            self.sym(";")?;
+            return Ok(Stmt::Exit);
+        }
         let first = self.ident()?;
         let target = self.path_rest(first, line)?;
         if self.eat_sym(":=") {

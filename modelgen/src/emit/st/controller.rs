@@ -93,10 +93,9 @@ pub(super) fn forward_kinematics(code: &RobotCode, version: &str) -> Result<Pou,
     Ok(pou)
 }
 
-/// `FB_Controller`: the Rust `Controller` of a robot of redundancy 1 (closed-form
-/// redistribution), step for step — `None` for other robots (their redistribution is the
-/// Rust active-set solver of taut-core, which has no ST version) and for robots without
-/// control laws.
+/// `FB_Controller`: the Rust `Controller` of the robot, step for step, with its robot's
+/// `FB_Redistribute` (the closed form of redundancy 1, the active-set block of r ≥ 2:
+/// [`redistribute_call`]) — `None` for robots without control laws.
 pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>, StError> {
     let Some(defaults) = &code.controller else {
         return Ok(None);
@@ -114,7 +113,7 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         find("law_integral"),
         find("law_terminal"),
         find("law_compliant"),
-        find("redistribute"),
+        redistribute_call(code)?,
         find("cable_rates"),
         find("drive"),
         find("velocity"),
@@ -122,9 +121,6 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
     else {
         return Ok(None);
     };
-    if code.m != code.n + 1 {
-        return Ok(None);
-    }
     let (n, m) = (code.n, code.m);
     let vec_n = || Ty::array(code, &[n]);
     let vec_m = || Ty::array(code, &[m]);
@@ -278,7 +274,7 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         Var::new("fbLawIntegral", fb("law_integral"), ""),
         Var::new("fbLawTerminal", fb("law_terminal"), ""),
         Var::new("fbLawCompliant", fb("law_compliant"), ""),
-        Var::new("fbRedistribute", fb("redistribute"), ""),
+        Var::new("fbRedistribute", Ty::Derived("FB_Redistribute".into()), ""),
         Var::new("fbCableRates", fb("cable_rates"), ""),
         Var::new("fbDrive", fb("drive"), ""),
         Var::new("fbJacobian", fb("jacobian"), ""),
@@ -475,20 +471,20 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         "    aDeltaRateNew := aDeltaRate;".into(),
         "    aTareNew := aTare;".into(),
         "END_IF;".into(),
-        "(* Force redistribution (eqs. 34-36), closed form for redundancy 1, with the limits [MAX(u_min, slack floor), u_max]: the drive layer raises a set-point below the floor anyway. *)".into(),
+        format!(
+            "(* Force redistribution (eqs. 34-36), {}, with the limits [MAX(u_min, slack floor), u_max]: the drive layer raises a set-point below the floor anyway. *)",
+            redistribute.what
+        ),
         format!(
             "fbRedistribute({} := aJ, {} := aWrenchNew, {} := F_Max(fUMin, fSlackFloor), {} := fUMax);",
-            param_name(&redistribute.args[0]),
-            param_name(&redistribute.args[1]),
-            param_name(&redistribute.args[2]),
-            param_name(&redistribute.args[3])
+            redistribute.inputs[0],
+            redistribute.inputs[1],
+            redistribute.inputs[2],
+            redistribute.inputs[3]
         ),
-        format!(
-            "aForcesNew := fbRedistribute.{};",
-            out(redistribute, 0, Shape::Vector(m))?
-        ),
+        format!("aForcesNew := fbRedistribute.{};", redistribute.forces),
     ]);
-    let status = format!("fbRedistribute.{}", out(redistribute, 1, Shape::Scalar)?);
+    let status = format!("fbRedistribute.{}", redistribute.status);
     body.extend([
         format!("eCode := {status};"),
         "(* The drive layer: cable speed from the reference's cable rates and the force PI. *)"
@@ -608,20 +604,24 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         "bInitialised := TRUE;".into(),
         format!("fbJacobian({} := aStart);", param_name(&jac.args[0])),
         format!("fbGravity({} := aStart);", param_name(&grav.args[0])),
+    ];
+    if let Some(cold) = redistribute.cold_start {
+        reset.body.push(format!(
+            "fbRedistribute.{cold}(); (* the active set starts cold *)"
+        ));
+    }
+    reset.body.extend([
         format!(
             "fbRedistribute({} := fbJacobian.{}, {} := fbGravity.{}, {} := F_Max(fUMin, fSlackFloor), {} := fUMax);",
-            param_name(&redistribute.args[0]),
+            redistribute.inputs[0],
             out(jac, 0, Shape::Matrix(m, n))?,
-            param_name(&redistribute.args[1]),
+            redistribute.inputs[1],
             out(grav, 0, Shape::Vector(n))?,
-            param_name(&redistribute.args[2]),
-            param_name(&redistribute.args[3])
+            redistribute.inputs[2],
+            redistribute.inputs[3]
         ),
-        format!(
-            "aForcesPrev := fbRedistribute.{};",
-            out(redistribute, 0, Shape::Vector(m))?
-        ),
-    ];
+        format!("aForcesPrev := fbRedistribute.{};", redistribute.forces),
+    ]);
     let hold = Method {
         name: "Hold".into(),
         private: true,
@@ -655,16 +655,15 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
     comment.extend(provenance(code, version));
     comment.push(String::new());
     comment.push(
-        "Forward kinematics, velocity estimate, observer, tracking law (B, A or C by \
-         nLaw), closed-form force redistribution and the drive layer, step for step \
+        format!("Forward kinematics, velocity estimate, observer, tracking law (B, A or C by \
+         nLaw), force redistribution ({}) and the drive layer, step for step \
          as the Rust Controller::step of this robot: same blocks, same order, same state. \
          NaN or infinite inputs, or a non-finite computed value, give a fault status and a \
          hold (zero cable speed), the state kept. The gains, limits and period are inputs \
          whose start values are the description's defaults (the literals of the \
          GVL_Robot ...Default constants); change them between calls to tune online. Hold, \
          the output of a fault, is PRIVATE. The first call resets at GVL_Robot.aHome (with the limits then in force); \
-         call Reset to restart elsewhere."
-            .into(),
+         call Reset to restart elsewhere.", redistribute.what),
     );
     let pou = Pou {
         name: "FB_Controller".into(),

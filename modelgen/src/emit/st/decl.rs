@@ -14,6 +14,9 @@ pub(super) enum Ty {
     /// A named array type of LREAL ([`array_type`]): the dimensions and the robot's
     /// (coordinates, cables), which name it.
     Array(Vec<usize>, (usize, usize)),
+    /// An anonymous `ARRAY[1..d1, …] OF` LREAL, INT or BOOL: a block's working storage
+    /// (`VAR`/`VAR_TEMP` only, never in an interface, never assigned whole).
+    Work(Vec<usize>, Box<Ty>),
     /// The status ENUM [`STATUS_ENUM`].
     Status,
     /// A function block, struct or union type.
@@ -96,6 +99,14 @@ impl Ty {
             Ty::Int => "INT".into(),
             Ty::Word => "LWORD".into(),
             Ty::Array(dims, sizes) => array_type(dims, *sizes).0,
+            Ty::Work(dims, elem) => format!(
+                "ARRAY[{}] OF {}",
+                dims.iter()
+                    .map(|d| format!("1..{d}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                elem.text()
+            ),
             Ty::Status => STATUS_ENUM.into(),
             Ty::Derived(name) => name.clone(),
         }

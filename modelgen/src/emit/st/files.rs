@@ -78,6 +78,26 @@ pub(super) fn gvl_vars(code: &RobotCode) -> Result<Vec<Var>, StError> {
             });
         }
     }
+    if has_active_set(code) {
+        // The fallback's weights: the IR of redundancy 1 bakes them in, the active-set
+        // block reads them here.
+        let (name, values, doc) = code
+            .vector_constants
+            .iter()
+            .find(|(name, _, _)| name == "redistribution_weights")
+            .ok_or_else(|| error(GVL, "the robot has no redistribution weights"))?;
+        vars.push(Var {
+            name: WEIGHTS.into(),
+            ty: Ty::array(code, &[values.len()]),
+            init: Some(
+                values
+                    .iter()
+                    .map(|&v| lit(name, v))
+                    .collect::<Result<_, _>>()?,
+            ),
+            doc: doc.clone(),
+        });
+    }
     let mut seen: Vec<String> = Vec::new();
     for v in &vars {
         check_identifier(&v.name).map_err(|m| error(GVL, m))?;
@@ -111,6 +131,12 @@ pub(super) fn summary(code: &RobotCode, version: &str) -> Vec<String> {
         "- FB_ForwardKinematics: {} x FB_FkStep",
         crate::emit::rust::FK_ITERATIONS
     ));
+    if has_active_set(code) {
+        let (bound, _) = active_set_operations(code.m, code.n);
+        lines.push(format!(
+            "- FB_Redistribute (the active-set method, iterative): at most {bound} ops per call"
+        ));
+    }
     lines
 }
 
@@ -218,6 +244,16 @@ impl Xml {
             Ty::Word => self.line("<LWORD />"),
             Ty::Derived(_) | Ty::Array(..) | Ty::Status => {
                 self.line(format!("<derived name=\"{}\" />", xml(&ty.text())))
+            }
+            Ty::Work(dims, elem) => {
+                self.open("array");
+                for d in dims {
+                    self.line(format!("<dimension lower=\"1\" upper=\"{d}\" />"));
+                }
+                self.open("baseType");
+                self.line(format!("<{} />", elem.text()));
+                self.close("baseType");
+                self.close("array");
             }
         }
         self.close("type");

@@ -80,6 +80,7 @@
 //!
 //! The file frames come from the askama templates in `templates/st/`.
 
+mod active_set;
 mod controller;
 mod decl;
 mod files;
@@ -92,6 +93,8 @@ use askama::Template;
 use crate::codegen::{Function, Param, RobotCode, Shape};
 use crate::ir::{Instr, Program, Slot};
 
+pub use active_set::active_set_operations;
+use active_set::*;
 use controller::*;
 use decl::*;
 pub use files::plcopen_file;
@@ -135,10 +138,16 @@ fn error(item: &str, message: impl Into<String>) -> StError {
 /// GVL, the PLCopen XML).
 pub fn robot_files(code: &RobotCode, version: &str) -> Result<Vec<(String, String)>, StError> {
     let mut pous = helpers(code, version);
+    if has_active_set(code) {
+        pous.extend(active_set_helpers(code, version));
+    }
     for f in &code.functions {
         pous.push(function_block(code, f, version)?);
     }
     pous.push(forward_kinematics(code, version)?);
+    if has_active_set(code) {
+        pous.push(active_set_block(code, version)?);
+    }
     if let Some(c) = controller(code, version)? {
         pous.push(c);
     }

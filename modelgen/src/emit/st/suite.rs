@@ -249,9 +249,7 @@ fn bit_helper_test() -> Method {
 /// holds with `InputFault`, no exception (robots with a controller).
 fn controller_fault_test(code: &RobotCode) -> Option<Method> {
     let d = code.controller.as_ref()?;
-    if code.m != code.n + 1 || !code.functions.iter().any(|f| f.name == "redistribute") {
-        return None;
-    }
+    redistribute_call(code).ok()??;
     let lengths = code.functions.iter().find(|f| f.name == "cable_lengths")?;
     let home_lengths = eval_as_rust(&lengths.program, &d.home);
     let mut body = vec!["TEST('ControllerInputFault');".to_string()];
