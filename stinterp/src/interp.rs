@@ -100,11 +100,34 @@ enum Cx {
     /// An element of a constant array (a GVL constant) at run-time indices.
     ConstIndex(Vec<f64>, Vec<Index>, String),
     Load(Box<Place>),
+    /// A whole variable (no index, member or view): the fast path of `Load`, small enough
+    /// to keep the compiled blocks in cache.
+    Var(Scope, usize),
+    /// `+ − * /` of two LREAL variables or constants: the fast path of `Bin` (the
+    /// statements of the straight-line blocks), without boxed operands.
+    Arith(BinOp, Operand, Operand),
     Neg(Box<Cx>),
     Not(Box<Cx>),
     Bin(BinOp, Box<Cx>, Box<Cx>),
     Builtin(Builtin, Box<Cx>),
     Func(usize, Vec<Cx>),
+}
+
+/// An operand of [`Cx::Arith`].
+#[derive(Clone, Copy, Debug)]
+enum Operand {
+    Var(Scope, usize),
+    Real(f64),
+}
+
+impl Operand {
+    fn of(c: &Cx) -> Option<Operand> {
+        match c {
+            Cx::Var(scope, var) => Some(Operand::Var(*scope, *var)),
+            Cx::Const(Val::Real(x)) => Some(Operand::Real(*x)),
+            _ => None,
+        }
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -633,7 +656,13 @@ impl Compiler<'_> {
                 } else {
                     let place = self.place(p)?;
                     let ty = place.ty.clone();
-                    (Cx::Load(Box::new(place)), ty)
+                    let simple =
+                        place.member.is_none() && place.view.is_none() && place.index.is_empty();
+                    if simple {
+                        (Cx::Var(place.scope, place.var), ty)
+                    } else {
+                        (Cx::Load(Box::new(place)), ty)
+                    }
                 }
             }
             Expr::Neg(inner) => {
@@ -679,7 +708,11 @@ impl Compiler<'_> {
                     BinOp::And | BinOp::Or | BinOp::Xor if ta == Ty::Word => Ty::Word,
                     _ => return Err(self.err(Rule::Type, line, format!("{op:?} of {ta:?}"))),
                 };
-                (Cx::Bin(*op, Box::new(ca), Box::new(cb)), ty)
+                let arith = matches!(op, BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div);
+                match (Operand::of(&ca), Operand::of(&cb)) {
+                    (Some(x), Some(y)) if arith && tb == Ty::Real => (Cx::Arith(*op, x, y), ty),
+                    _ => (Cx::Bin(*op, Box::new(ca), Box::new(cb)), ty),
+                }
             }
             Expr::Call(name, args, line) => self.call(name, args, *line)?,
         })
@@ -1678,6 +1711,37 @@ impl Program {
                 Val::Real(values[off])
             }
             Cx::Load(p) => self.load(p, f, unit)?,
+            Cx::Var(scope, var) => f.get(*scope, *var).clone(),
+            Cx::Arith(op, a, b) => {
+                let value = |o: &Operand| match o {
+                    Operand::Real(x) => Ok(*x),
+                    Operand::Var(scope, var) => match f.get(*scope, *var) {
+                        Val::Real(x) => Ok(*x),
+                        v => Err(run_err(
+                            Rule::Type,
+                            unit,
+                            format!("expected LREAL, got {v:?}"),
+                        )),
+                    },
+                };
+                let (x, y) = (value(a)?, value(b)?);
+                self.count();
+                Val::Real(match op {
+                    BinOp::Add => checked(unit, x + y, x, y, "+")?,
+                    BinOp::Sub => checked(unit, x - y, x, y, "-")?,
+                    BinOp::Mul => checked(unit, x * y, x, y, "*")?,
+                    _ => {
+                        if y == 0.0 {
+                            return Err(run_err(
+                                Rule::DivisionByZero,
+                                unit,
+                                format!("{x:e} / {y:e}"),
+                            ));
+                        }
+                        checked(unit, x / y, x, y, "/")?
+                    }
+                })
+            }
             Cx::Neg(a) => match self.eval(a, f, unit)? {
                 Val::Real(x) => {
                     self.count();

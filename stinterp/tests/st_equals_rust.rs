@@ -5,6 +5,9 @@
 //! exactly home, tensions at the limits, infeasible and huge wrenches for
 //! `FB_Redistribute`. No tolerance is needed anywhere: SIN, COS, EXP, LN and SQRT are
 //! libm's on both sides (the Rust's fused `sin_cos` is bit-identical to SIN and COS).
+//! The active-set `FB_Redistribute` of robots of redundancy ≥ 2 keeps a warm start
+//! between calls, so it is compared with taut-core's solver in sequences of problems
+//! (st_redistribute.rs), and in closed loop with `FB_Controller` (st_controller.rs).
 
 mod support;
 
@@ -13,13 +16,18 @@ use support::{CASES, Caller, Inputs, same, ulps};
 /// Input vectors per function block and robot.
 const VECTORS: usize = 3_000;
 
-fn check_robot(module: &str, rust: Vec<(&'static str, Caller)>) {
+/// `stateful`: the blocks compared elsewhere because they keep state between calls (the
+/// active-set `FB_Redistribute` of r ≥ 2 and its warm start: st_redistribute.rs).
+fn check_robot(module: &str, rust: Vec<(&'static str, Caller)>, stateful: &[&str]) {
     let program = support::load(module);
     let mut inputs = Inputs::new(&program, &rust, 0x5eed ^ module.len() as u64);
-    // Every block but the controller (tested in lockstep in st_controller.rs) and the
-    // TcUnit suite.
+    // Every block but the controller (tested in lockstep in st_controller.rs), the TcUnit
+    // suite and the stateful blocks.
     let mut fbs = program.function_blocks();
-    fbs.retain(|f| f != "FB_Controller" && f != "FB_TautTests");
+    for f in stateful {
+        assert!(fbs.iter().any(|b| b == f), "{module}: no {f}");
+    }
+    fbs.retain(|f| f != "FB_Controller" && f != "FB_TautTests" && !stateful.contains(&f.as_str()));
     fbs.sort();
     assert_eq!(
         fbs.len(),
@@ -81,7 +89,7 @@ macro_rules! robot_test {
     ($test:ident, $m:ident) => {
         #[test]
         fn $test() {
-            check_robot(stringify!($m), common_functions!($m));
+            check_robot(stringify!($m), common_functions!($m), &["FB_Redistribute"]);
         }
     };
     ($test:ident, $m:ident, redundancy_one) => {
@@ -89,7 +97,7 @@ macro_rules! robot_test {
         fn $test() {
             let mut rust = common_functions!($m);
             rust.extend(redundancy_one_functions!($m));
-            check_robot(stringify!($m), rust);
+            check_robot(stringify!($m), rust, &[]);
         }
     };
 }
@@ -113,3 +121,4 @@ robot_test!(
 );
 robot_test!(spatial_12_st_equals_rust_bit_for_bit, spatial_12);
 robot_test!(spatial_cube8_st_equals_rust_bit_for_bit, spatial_cube8);
+robot_test!(suspended_8_st_equals_rust_bit_for_bit, suspended_8);

@@ -5,7 +5,7 @@
 //! checks, `F_Max`, `F_Min`, `F_Sign` and the inline selects test the bits
 //! (`U_LrealBits`), and `F_Max`/`F_Min` compare only two non-NaN values.
 //!
-//! - `FB_Controller` (robots of redundancy 1): NaN, +∞ and −∞ in each element of every
+//! - `FB_Controller` (every robot): NaN, +∞ and −∞ in each element of every
 //!   measurement and reference input, one at a time, between normal cycles: the call
 //!   completes (no exception), the status is `InputFault`, and no NaN is compared; NaN
 //!   runtime parameters (gains, limits) give a fault status, no exception either.
@@ -96,6 +96,7 @@ blocks_test!(planar_8_blocks_compare_no_nan, planar_8);
 blocks_test!(spatial_7_blocks_compare_no_nan, spatial_7, redundancy_one);
 blocks_test!(spatial_12_blocks_compare_no_nan, spatial_12);
 blocks_test!(spatial_cube8_blocks_compare_no_nan, spatial_cube8);
+blocks_test!(suspended_8_blocks_compare_no_nan, suspended_8);
 
 /// `FB_Controller` of `module` (home pose `home`, lengths there `lengths`): every
 /// measurement and reference element poisoned in turn.
@@ -168,24 +169,34 @@ fn check_controller(module: &str, home: &[f64], lengths: &[f64]) {
     eprintln!("{module}: {poisoned} poisoned FB_Controller calls, no NaN compared");
 }
 
+/// Every robot of the compiled registry (the closed-form and the active-set
+/// redistribution alike), on the cores available.
 #[test]
-fn paper_config1_controller_compares_no_nan_on_nan_or_infinite_inputs() {
-    use taut_generated::paper_config1 as g;
-    check_controller(
-        "paper_config1",
-        &g::defaults::HOME,
-        &g::cable_lengths(&g::defaults::HOME),
-    );
-}
-
-#[test]
-fn spatial_7_controller_compares_no_nan_on_nan_or_infinite_inputs() {
-    use taut_generated::spatial_7 as g;
-    check_controller(
-        "spatial_7",
-        &g::defaults::HOME,
-        &g::cable_lengths(&g::defaults::HOME),
-    );
+fn every_controller_compares_no_nan_on_nan_or_infinite_inputs() {
+    let robots = taut_generated::ROBOTS;
+    assert!(robots.len() >= 8, "{robots:?}");
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    std::thread::scope(|scope| {
+        for _ in 0..threads.min(robots.len()) {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(&name) = robots.get(k) else { break };
+                    let model = taut_generated::by_name(name).expect("in the registry");
+                    let module = name.replace('-', "_");
+                    let home = support::load(&module)
+                        .global("GVL_Robot", "aHome")
+                        .expect("GVL_Robot.aHome");
+                    let mut lengths = vec![0.0; model.m()];
+                    model
+                        .cable_lengths(&home, &mut lengths)
+                        .expect("dimensions");
+                    check_controller(&module, &home, &lengths);
+                }
+            });
+        }
+    });
 }
 
 /// The counter itself counts: a hand-made block comparing a NaN is caught.

@@ -22,7 +22,7 @@ use taut_core::control::{CableController, ControllerVisitor};
 use taut_core::redistribution::{ActiveSet, Bound, RedistributionStatus, redistribute};
 
 /// Problems per robot.
-const PROBLEMS: usize = 400;
+const PROBLEMS: usize = 10_000;
 
 /// Problems per run (one warm start).
 const RUN: usize = 40;
