@@ -103,11 +103,20 @@ fn the_plcopen_project_holds_dut_gvl_and_pous_in_standard_elements() {
             assert!(xml.contains("<Method name=\"Hold\"") && xml.contains("METHOD PRIVATE Hold"));
             assert!(xml.contains("<Method name=\"Reset\""));
         }
-        // Interfaces name the DUTs.
+        // Interfaces name the DUTs (the active-set FB_Redistribute's working storage in
+        // VAR is anonymous arrays, which IEC allows outside interfaces).
         assert!(xml.contains("<derived name=\"T_CoordVector\" />"));
-        assert!(
-            !element(xml, "pous").contains("<array>"),
-            "{robot}: an anonymous array"
-        );
+        let pous = element(xml, "pous");
+        for section in ["inputVars", "outputVars", "inOutVars"] {
+            let mut rest = pous;
+            while let Some(at) = rest.find(&format!("<{section}>")) {
+                let vars = element(&rest[at..], section);
+                assert!(
+                    !vars.contains("<array>"),
+                    "{robot}: an anonymous array in {section}"
+                );
+                rest = &rest[at + section.len() + 2..];
+            }
+        }
     }
 }

@@ -9,7 +9,7 @@
 //! The problems come in runs that share one warm start, as in a controller: a pose that
 //! drifts, with feasible wrenches (`−Jᵀu` for forces in the box, the gravity load),
 //! wrenches just past and far past the wrench-feasible set, forces at the limits, a
-//! point box (u_min = u_max), u_min = 0, exact zeros (home, a zero wrench), a
+//! point box (u_min = u_max), u_min = 0, exact zeros (home, a zero wrench, −0.0), a
 //! rank-deficient J, NaN and ±∞ inputs; between runs the warm start is kept (an
 //! unrelated problem) or cleared (`Reset`). Every status must occur, and the operation
 //! count of every call must stay within the bound the block's header states.
@@ -112,7 +112,7 @@ fn compare<const N: usize, const M: usize>(name: &str, weights: &[f64], home: [f
         g
     };
     let translations = if N == 3 { 2 } else { 3 };
-    let mut pose = home;
+    let mut pose;
     let mut run = 0;
     while report.problems < PROBLEMS {
         // A new run: a new pose (home for the first), the warm start kept or cleared.
@@ -163,6 +163,8 @@ fn compare<const N: usize, const M: usize>(name: &str, weights: &[f64], home: [f
                 5 => feasible.map(|x| 3.0 * x),
                 6 => std::array::from_fn(|_| rng.random_range(-1e4..=1e4)),
                 7 => [0.0; N],
+                // Negative zeros: the sign of a zero the solver passes on shows.
+                10 => [-0.0; N],
                 8 => {
                     // Past the boundary in one coordinate only.
                     let mut w = feasible;

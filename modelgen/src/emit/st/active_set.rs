@@ -165,6 +165,53 @@ pub(super) fn redistribute_call(code: &RobotCode) -> Result<Option<RedistributeC
     }))
 }
 
+/// taut-core's solver (the function the compiled controller calls) on `problems` in
+/// order, with one warm start: each problem is J (row-major, m × n), w, u_min, u_max
+/// flattened; each result the forces and the status code. For the TcUnit suite's
+/// recorded vectors. `None` for dimensions without an instance here (the solver is
+/// generic over m and n): n = 3 with m = 5..=8, n = 6 with m = 8..=12.
+pub(super) fn core_sequence(
+    m: usize,
+    n: usize,
+    weights: &[f64],
+    problems: &[Vec<f64>],
+) -> Option<Vec<Vec<f64>>> {
+    fn run<const M: usize, const N: usize>(
+        weights: &[f64],
+        problems: &[Vec<f64>],
+    ) -> Option<Vec<Vec<f64>>> {
+        let weights: [f64; N] = weights.try_into().ok()?;
+        let mut warm = taut_core::redistribution::ActiveSet::<M>::new();
+        problems
+            .iter()
+            .map(|x| {
+                if x.len() != M * N + N + 2 {
+                    return None;
+                }
+                let j: [[f64; N]; M] =
+                    std::array::from_fn(|i| std::array::from_fn(|k| x[i * N + k]));
+                let w: [f64; N] = std::array::from_fn(|k| x[M * N + k]);
+                let (u_min, u_max) = (x[M * N + N], x[M * N + N + 1]);
+                let r = taut_core::redistribution::redistribute(
+                    &j, &w, u_min, u_max, &weights, &mut warm,
+                );
+                let mut out = r.u.to_vec();
+                out.push(f64::from(r.status.code()));
+                Some(out)
+            })
+            .collect()
+    }
+    macro_rules! dispatch {
+        ($($n:literal => [$($m:literal),*]);*) => {
+            match (m, n) {
+                $($(($m, $n) => run::<$m, $n>(weights, problems),)*)*
+                _ => None,
+            }
+        };
+    }
+    dispatch!(3 => [5, 6, 7, 8]; 6 => [8, 9, 10, 11, 12])
+}
+
 /// The sizes and constants the ST text of the solver is written in.
 struct Sizes {
     m: usize,

@@ -338,6 +338,54 @@ pub(super) fn test_suite(code: &RobotCode, version: &str) -> Result<(Pou, Vec<Va
             }),
         ));
     }
+    // The active-set FB_Redistribute of r >= 2 keeps a warm start: its recorded outputs are
+    // taut-core's solver on the suite's vectors in order (one instance, as in the test).
+    let mut without_redistribution = None;
+    if has_active_set(code) {
+        let (m, n) = (code.m, code.n);
+        let args = vec![
+            Param::new("j", Shape::Matrix(m, n), "J"),
+            Param::new("w", Shape::Vector(n), "the wrench"),
+            Param::new("u_min", Shape::Scalar, "lower force limit"),
+            Param::new("u_max", Shape::Scalar, "upper force limit"),
+        ];
+        let problems: Vec<Vec<f64>> = (0..SUITE_VECTORS)
+            .map(|v| suite_inputs(code, &args, v))
+            .collect();
+        let weights = code
+            .vector_constants
+            .iter()
+            .find(|(name, _, _)| name == "redistribution_weights")
+            .map(|(_, w, _)| w.clone())
+            .unwrap_or_default();
+        match core_sequence(m, n, &weights, &problems) {
+            Some(outputs) => {
+                let table: Vec<(Vec<f64>, Vec<f64>)> = problems.into_iter().zip(outputs).collect();
+                cases.push((
+                    "redistribute".into(),
+                    args,
+                    vec![
+                        Param::new("u", Shape::Vector(m), "cable forces"),
+                        Param::new("status", Shape::Scalar, "the status"),
+                    ],
+                    Box::new(move |x: &[f64]| {
+                        table
+                            .iter()
+                            .find(|(input, _)| input.as_slice() == x)
+                            .map(|(_, output)| output.clone())
+                            .unwrap_or_default()
+                    }),
+                ));
+            }
+            None => {
+                without_redistribution = Some(format!(
+                    "FB_Redistribute has no test here: the generator records its vectors only \
+                     for n = 3 with m = 5..8 and n = 6 with m = 8..12 (this robot: n = {n}, \
+                     m = {m})."
+                ));
+            }
+        }
+    }
     for (name, args, results, run) in &cases {
         let block = fb_name(name);
         let base = camel(name);
@@ -440,6 +488,9 @@ pub(super) fn test_suite(code: &RobotCode, version: &str) -> Result<(Pou, Vec<Va
          LN may differ from libm by an ulp. Needs the TcUnit library; run it from a test \
          program: VAR fbTests : FB_TautTests; END_VAR and TcUnit.RUN();"
     ));
+    if let Some(note) = without_redistribution {
+        comment.push(note);
+    }
     let pou = Pou {
         name: "FB_TautTests".into(),
         kind: Kind::FunctionBlock,
