@@ -246,16 +246,33 @@ fn every_active_set_redistribution_equals_the_core_solver_bit_for_bit() {
         robots.len() >= 5,
         "the robots of redundancy >= 2 in robots/: {robots:?}"
     );
+    // The robots on every core (each comparison is independent).
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let reports = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..threads.min(robots.len()) {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some((name, weights)) = robots.get(k) else {
+                        break;
+                    };
+                    let compare = Compare {
+                        name: name.clone(),
+                        weights: weights.clone(),
+                    };
+                    let report = taut_generated::visit_controller(name, compare).expect("registry");
+                    reports.lock().unwrap().push((name.clone(), report));
+                }
+            });
+        }
+    });
+    let mut reports = reports.into_inner().unwrap();
+    reports.sort_by(|a, b| a.0.cmp(&b.0));
+    assert_eq!(reports.len(), robots.len());
     let mut failures = Vec::new();
-    for (name, weights) in robots {
-        let report = taut_generated::visit_controller(
-            &name,
-            Compare {
-                name: name.clone(),
-                weights,
-            },
-        )
-        .expect("registry");
+    for (name, report) in reports {
         eprintln!(
             "{name}: {} problems, statuses (solved, infeasible, degenerate) {:?}, at most {} \
              iterations, operations per call {:.0} mean, {} max",
