@@ -23,10 +23,12 @@
 //!   ([`Rule::GlobalClash`]); `METHOD PRIVATE` is callable from its own block only.
 //!
 //! The subset's types: LREAL, BOOL, INT, LWORD (`16#…` literals, `AND`/`OR`/`XOR`), arrays
-//! of LREAL (anonymous or named in a `.TcDUT`), ENUMs (`E.Member`, an INT does not fit),
-//! UNIONs of 64-bit members (one storage, each member a view of its bits) and function
-//! blocks. The interpreter counts every comparison of an LREAL NaN
-//! ([`Program::nan_comparisons`]: ordered ones would raise invalid-operation on a PLC).
+//! of LREAL (anonymous or named in a `.TcDUT`) and anonymous arrays of INT and BOOL,
+//! ENUMs (`E.Member`, an INT does not fit), UNIONs of 64-bit members (one storage, each
+//! member a view of its bits) and function blocks; the statements `:=`, `IF`, `FOR` (with
+//! `EXIT`), `RETURN` and calls. The interpreter counts every comparison of an LREAL NaN
+//! ([`Program::nan_comparisons`]: ordered ones would raise invalid-operation on a PLC)
+//! and every LREAL operation ([`Program::operations`], for cycle costs).
 //!
 //! Execution follows IEC semantics on IEEE binary64: `+ − * /` are Rust's `f64`
 //! operators, `SQRT`, `SIN`, `COS`, `EXP`, `LN` are libm's (as taut-core's, so the results

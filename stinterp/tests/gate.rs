@@ -374,3 +374,81 @@ fn the_plcopen_file_holds_the_same_bodies_as_the_native_files() {
         assert_eq!(native, bodies.len(), "{robot}: the same POUs and methods");
     }
 }
+
+/// `EXIT` leaves the innermost `FOR` only; outside a `FOR` it is rejected.
+#[test]
+fn exit_leaves_the_innermost_for_and_is_rejected_outside_one() {
+    let declaration = "FUNCTION_BLOCK FB_Test
+VAR_OUTPUT
+    nInner : INT;
+    nOuter : INT;
+END_VAR
+VAR_TEMP
+    nI : INT;
+    nK : INT;
+END_VAR";
+    let body = "nInner := 0;
+nOuter := 0;
+FOR nI := 1 TO 5 DO
+    nOuter := nOuter + 1;
+    FOR nK := 1 TO 5 DO
+        IF nK = 3 THEN
+            EXIT;
+        END_IF;
+        nInner := nInner + 1;
+    END_FOR;
+END_FOR;";
+    let mut s = Sources::strict();
+    s.add_pou("FB_Test", declaration, body).unwrap();
+    let p = s.check().unwrap();
+    let mut fb = p.instance("FB_Test").unwrap();
+    assert_eq!(fb.call(&p, &[]).unwrap(), vec![10.0, 5.0]);
+    let mut s = Sources::strict();
+    s.add_pou("FB_Test", declaration, "nInner := 1;\nEXIT;")
+        .unwrap();
+    assert_eq!(s.check().unwrap_err().rule, Rule::Syntax);
+}
+
+/// Arrays of INT and BOOL (the active set's bounds and flags) hold exact values; an INT
+/// does not fit an LREAL element; the LREAL operation counter counts `+ − * /`,
+/// negations, comparisons and the standard functions, not INT arithmetic.
+#[test]
+fn int_and_bool_arrays_hold_their_values_and_lreal_operations_are_counted() {
+    let declaration = "FUNCTION_BLOCK FB_Test
+VAR_INPUT
+    fX : LREAL;
+END_VAR
+VAR_OUTPUT
+    nSum : INT;
+    bAll : BOOL;
+    fY : LREAL;
+END_VAR
+VAR
+    aCon : ARRAY[1..3] OF INT;
+    aFree : ARRAY[1..3] OF BOOL;
+    nI : INT;
+END_VAR";
+    let body = "FOR nI := 1 TO 3 DO
+    aCon[nI] := -nI * 1000;
+    aFree[nI] := nI <> 2;
+END_FOR;
+nSum := aCon[1] + aCon[2] + aCon[3];
+bAll := aFree[1] AND aFree[2] AND aFree[3];
+fY := SQRT(ABS(-fX * 2.0 + 1.0));
+IF fY > 1.0 THEN
+    fY := fY / 2.0;
+END_IF;";
+    let mut s = Sources::strict();
+    s.add_pou("FB_Test", declaration, body).unwrap();
+    let p = s.check().unwrap();
+    let mut fb = p.instance("FB_Test").unwrap();
+    assert_eq!(p.operations(), 0);
+    let out = fb.call(&p, &[4.0]).unwrap();
+    assert_eq!(out, vec![-6000.0, 0.0, 7f64.sqrt() / 2.0]);
+    // −fX, ·2, +1, ABS, SQRT, the comparison, the division.
+    assert_eq!(p.operations(), 7);
+    assert_eq!(fb.get(&p, "aCon").unwrap(), vec![-1000.0, -2000.0, -3000.0]);
+    let mut s = Sources::strict();
+    s.add_pou("FB_Test", declaration, "aCon[1] := fX;").unwrap();
+    assert_eq!(s.check().unwrap_err().rule, Rule::Type);
+}

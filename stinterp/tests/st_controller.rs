@@ -39,19 +39,24 @@ fn compare(cycle: usize, names: &[(&str, &[f64], &[f64])]) -> Result<(), String>
     Ok(())
 }
 
-/// One robot's lockstep run; returns the statuses seen (ok, infeasible, degenerate, input
-/// fault, output fault).
+/// One robot's lockstep run.
 struct Lockstep {
     name: &'static str,
 }
 
-impl ControllerVisitor for Lockstep {
-    type Output = [usize; 5];
+/// What a run saw: the statuses (ok, infeasible, degenerate, input fault, output fault)
+/// and the LREAL operations of `FB_Controller` per cycle (total and most).
+#[derive(Debug, PartialEq, Eq, PartialOrd, Ord)]
+struct Run {
+    statuses: [usize; 5],
+    operations: u64,
+    max_operations: u64,
+}
 
-    fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
-        self,
-        rust: C,
-    ) -> [usize; 5] {
+impl ControllerVisitor for Lockstep {
+    type Output = Run;
+
+    fn visit<const N: usize, const M: usize, C: CableController<N, M>>(self, rust: C) -> Run {
         lockstep::<N, M, C>(self.name, rust)
     }
 }
@@ -59,7 +64,7 @@ impl ControllerVisitor for Lockstep {
 fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
     name: &str,
     mut rust: C,
-) -> [usize; 5] {
+) -> Run {
     let module = name.replace('-', "_");
     let program = support::load(&module);
     let model = taut_generated::by_name(name).expect("in the registry");
@@ -109,6 +114,7 @@ fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
     }
     fb.run(&program).unwrap_or_else(|e| panic!("{name}: {e}"));
     let mut statuses = [0usize; 5];
+    let (mut operations, mut max_operations) = (0u64, 0u64);
     let mut rates = [0.0; M];
     let mut t = 0.0;
     // Near u_max: every robot's box is then too small for its wrench (the fallback).
@@ -206,8 +212,12 @@ fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
         set(&mut fb, "aVelRef", &reference.xd);
         set(&mut fb, "aAccRef", &reference.xdd);
         set(&mut fb, "aJerkRef", &reference.xddd);
+        let before = program.operations();
         fb.run(&program)
             .unwrap_or_else(|e| panic!("{name}, cycle {cycle}: {e}"));
+        let ops = program.operations() - before;
+        operations += ops;
+        max_operations = max_operations.max(ops);
         let get = |output: &str| fb.get(&program, output).unwrap();
         let status = [out.status as u8 as f64];
         compare(
@@ -241,7 +251,11 @@ fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
         rates = cable_rates(&pose, &qd);
         t += dt;
     }
-    statuses
+    Run {
+        statuses,
+        operations,
+        max_operations,
+    }
 }
 
 #[test]
@@ -258,9 +272,9 @@ fn every_robot_controller_fb_equals_rust_every_cycle() {
                 loop {
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     let Some(&name) = robots.get(k) else { break };
-                    let statuses = taut_generated::visit_controller(name, Lockstep { name })
+                    let run = taut_generated::visit_controller(name, Lockstep { name })
                         .expect("in the registry");
-                    results.lock().unwrap().push((name, statuses));
+                    results.lock().unwrap().push((name, run));
                 }
             });
         }
@@ -268,12 +282,16 @@ fn every_robot_controller_fb_equals_rust_every_cycle() {
     let mut results = results.into_inner().unwrap();
     results.sort();
     assert_eq!(results.len(), robots.len());
-    for (name, statuses) in &results {
+    for (name, run) in &results {
         let model = taut_generated::by_name(name).unwrap();
+        let statuses = run.statuses;
         eprintln!(
             "{name} (redundancy {}): {CYCLES} cycles bit-identical; statuses (ok, infeasible, \
-             degenerate, input fault, output fault) {statuses:?}",
-            model.redundancy()
+             degenerate, input fault, output fault) {statuses:?}; FB_Controller LREAL \
+             operations per cycle {:.0} mean, {} max",
+            model.redundancy(),
+            run.operations as f64 / CYCLES as f64,
+            run.max_operations
         );
         assert!(statuses[0] > CYCLES / 2, "{name}: mostly ok: {statuses:?}");
         assert!(

@@ -138,9 +138,9 @@ fn compare<const N: usize, const M: usize>(name: &str, weights: &[f64], home: [f
         };
         for step in 0..RUN {
             // The pose drifts along the run.
-            for k in 0..N {
+            for (k, x) in pose.iter_mut().enumerate() {
                 let s = if k < translations { 1e-3 } else { 3e-3 };
-                pose[k] += rng.random_range(-s..=s);
+                *x += rng.random_range(-s..=s);
             }
             let mut j = jacobian(&pose);
             let kind = (step + run) % 11;
@@ -186,8 +186,8 @@ fn compare<const N: usize, const M: usize>(name: &str, weights: &[f64], home: [f
                     let row = j[0];
                     j[1] = row;
                     j[2] = row.map(|x| 2.0 * x);
-                    for i in 3..M.min(N + 1) {
-                        j[i] = row.map(|x| x * i as f64);
+                    for (i, r) in j.iter_mut().enumerate().take(M.min(N + 1)).skip(3) {
+                        *r = row.map(|x| x * i as f64);
                     }
                 }
                 2 => w[0] = f64::NAN,
@@ -291,4 +291,50 @@ fn every_active_set_redistribution_equals_the_core_solver_bit_for_bit() {
         failures.extend(report.mismatches);
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// What the ST's `F_PositivePart` and `F_Max` reproduce: Rust's `x.max(0.0)` (a constant
+/// second operand, compiled to `x > 0.0 ? x : 0.0`) gives +0.0 for −0.0, a `max` of two
+/// run-time values keeps the first on a tie (−0.0) — and the ST helpers do the same.
+#[test]
+fn the_rust_max_of_a_negative_zero_and_the_st_helpers_agree() {
+    use std::hint::black_box;
+    let negative_zero = black_box(-0.0f64);
+    let constant = negative_zero.max(0.0);
+    let generic = negative_zero.max(black_box(0.0));
+    assert!(constant.is_sign_positive(), "x.max(0.0) of -0.0");
+    assert!(generic.is_sign_negative(), "a.max(b) of (-0.0, 0.0)");
+    let mut s = stinterp::Sources::strict();
+    let dir = root().join("generated/st/spatial_cube8");
+    for file in [
+        "U_LrealBits.TcDUT",
+        "F_IsNaN.TcPOU",
+        "F_IsPositive.TcPOU",
+        "F_Max.TcPOU",
+        "F_PositivePart.TcPOU",
+    ] {
+        let text = std::fs::read_to_string(dir.join(file)).unwrap();
+        s.add_file(file, &text).unwrap();
+    }
+    s.add_pou(
+        "FB_Probe",
+        "FUNCTION_BLOCK FB_Probe
+VAR_INPUT
+    fX : LREAL;
+END_VAR
+VAR_OUTPUT
+    fPositivePart : LREAL;
+    fMax : LREAL;
+END_VAR",
+        "fPositivePart := F_PositivePart(fX);\nfMax := F_Max(fX, 0.0);",
+    )
+    .unwrap();
+    let probe = s.check().unwrap();
+    let out = probe
+        .instance("FB_Probe")
+        .unwrap()
+        .call(&probe, &[-0.0])
+        .unwrap();
+    assert_eq!(out[0].to_bits(), constant.to_bits(), "F_PositivePart(-0.0)");
+    assert_eq!(out[1].to_bits(), generic.to_bits(), "F_Max(-0.0, 0.0)");
 }

@@ -11,11 +11,13 @@
 //!   nothing else (no state survives a call);
 //! - `FB_ForwardKinematics`: [`rust::FK_ITERATIONS`](crate::emit::rust::FK_ITERATIONS) calls of
 //!   `FB_FkStep` in a `FOR` loop, as the Rust `forward_kinematics`;
-//! - `FB_Controller` (robots of redundancy 1): the Rust `Controller`, step for step, with
-//!   its state in `VAR`, a `Reset` METHOD, a `PRIVATE` `Hold` and the runtime parameters
-//!   as `VAR_INPUT`s starting at the description's defaults (literals) (robots of higher
-//!   redundancy have none: their redistribution is taut-core's active-set solver, which
-//!   has no ST version);
+//! - for redundancy r ≥ 2, `FB_Redistribute`: taut-core's active-set solver printed METHOD
+//!   for function (`active_set.rs`), its warm start in `VAR`, with the helpers
+//!   `F_PositivePart` and `F_Clamp` and the weights in `GVL_Robot` (r = 1 prints the
+//!   closed form from the IR, as every other block);
+//! - `FB_Controller` (every robot): the Rust `Controller`, step for step, with its state
+//!   in `VAR`, a `Reset` METHOD, a `PRIVATE` `Hold` and the runtime parameters as
+//!   `VAR_INPUT`s starting at the description's defaults (literals);
 //! - the DUTs (`.TcDUT`): the named array types of the interfaces (`T_CoordVector`,
 //!   `T_CableVector`, `T_CableCoordMatrix`, `T_CoordMatrix`, sized by `GVL_Robot`), the
 //!   status ENUM `E_TautStatus` and the UNION `U_LrealBits`;
