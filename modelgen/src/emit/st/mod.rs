@@ -11,11 +11,13 @@
 //!   nothing else (no state survives a call);
 //! - `FB_ForwardKinematics`: [`rust::FK_ITERATIONS`](crate::emit::rust::FK_ITERATIONS) calls of
 //!   `FB_FkStep` in a `FOR` loop, as the Rust `forward_kinematics`;
-//! - `FB_Controller` (robots of redundancy 1): the Rust `Controller`, step for step, with
-//!   its state in `VAR`, a `Reset` METHOD, a `PRIVATE` `Hold` and the runtime parameters
-//!   as `VAR_INPUT`s starting at the description's defaults (literals) (robots of higher
-//!   redundancy have none: their redistribution is taut-core's active-set solver, which
-//!   has no ST version);
+//! - for redundancy r ≥ 2, `FB_Redistribute`: taut-core's active-set solver printed METHOD
+//!   for function (`active_set.rs`), its warm start in `VAR`, with the helpers
+//!   `F_PositivePart` and `F_Clamp` and the weights in `GVL_Robot` (r = 1 prints the
+//!   closed form from the IR, as every other block);
+//! - `FB_Controller` (every robot): the Rust `Controller`, step for step, with its state
+//!   in `VAR`, a `Reset` METHOD, a `PRIVATE` `Hold` and the runtime parameters as
+//!   `VAR_INPUT`s starting at the description's defaults (literals);
 //! - the DUTs (`.TcDUT`): the named array types of the interfaces (`T_CoordVector`,
 //!   `T_CableVector`, `T_CableCoordMatrix`, `T_CoordMatrix`, sized by `GVL_Robot`), the
 //!   status ENUM `E_TautStatus` and the UNION `U_LrealBits`;
@@ -80,6 +82,7 @@
 //!
 //! The file frames come from the askama templates in `templates/st/`.
 
+mod active_set;
 mod controller;
 mod decl;
 mod files;
@@ -92,6 +95,8 @@ use askama::Template;
 use crate::codegen::{Function, Param, RobotCode, Shape};
 use crate::ir::{Instr, Program, Slot};
 
+pub use active_set::active_set_operations;
+use active_set::*;
 use controller::*;
 use decl::*;
 pub use files::plcopen_file;
@@ -135,10 +140,16 @@ fn error(item: &str, message: impl Into<String>) -> StError {
 /// GVL, the PLCopen XML).
 pub fn robot_files(code: &RobotCode, version: &str) -> Result<Vec<(String, String)>, StError> {
     let mut pous = helpers(code, version);
+    if has_active_set(code) {
+        pous.extend(active_set_helpers(code, version));
+    }
     for f in &code.functions {
         pous.push(function_block(code, f, version)?);
     }
     pous.push(forward_kinematics(code, version)?);
+    if has_active_set(code) {
+        pous.push(active_set_block(code, version)?);
+    }
     if let Some(c) = controller(code, version)? {
         pous.push(c);
     }
