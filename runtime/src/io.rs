@@ -19,6 +19,7 @@
 //! with the exchange that starts cycle k + 1 (one frame per cycle carries both).
 
 use crate::plant::Plant;
+use crate::plant::faults::{Fault, FaultInjector, SYNC_MANAGER_WATCHDOG};
 use crate::scenario::Disturbance;
 use taut_core::control::Measurements;
 
@@ -298,6 +299,13 @@ pub trait Io<const M: usize> {
     fn truth(&self) -> Option<Truth<'_>> {
         None
     }
+
+    /// How long (ns) the simulated host froze before this cycle (a
+    /// `cycle_stall` fault, [`crate::plant::faults`]): the runner skips its simulated clock
+    /// ahead by as much. Real backends never stall on purpose: 0.
+    fn stall_ns(&mut self) -> u64 {
+        0
+    }
 }
 
 /// The device side of the CiA 402 state machine, as the simulated drives of [`SimIo`]
@@ -398,6 +406,9 @@ pub struct SimIo<const M: usize> {
     previous_cw: [u16; M],
     assume_enabled: bool,
     toggle: bool,
+    faults: FaultInjector,
+    /// Time the loop was stalled (s), added to the cycle count's time.
+    stalled: f64,
 }
 
 impl<const M: usize> SimIo<M> {
@@ -431,7 +442,16 @@ impl<const M: usize> SimIo<M> {
             previous_cw: [0; M],
             assume_enabled: false,
             toggle: false,
+            faults: FaultInjector::default(),
+            stalled: 0.0,
         }
+    }
+
+    /// Injects `faults` ([`crate::plant::faults`]) into the plant, its readings and its
+    /// drives, at their start times on this backend's clock ([`SimIo::time`]).
+    pub fn with_faults(mut self, faults: &[Fault]) -> Self {
+        self.faults = FaultInjector::new(faults);
+        self
     }
 
     /// Drives follow the speed command whatever the controlword (as `taut sim`).
@@ -453,7 +473,22 @@ impl<const M: usize> SimIo<M> {
 
     /// Simulation time of the next read (s).
     pub fn time(&self) -> f64 {
-        self.cycle as f64 * self.period
+        self.cycle as f64 * self.period + self.stalled
+    }
+
+    /// Integrates the plant over `h` with the current motor commands and disturbances,
+    /// from time `t`, in steps of at most the substep.
+    fn integrate(&mut self, t: f64, duration: f64) {
+        let steps = ((duration / self.h) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+        let h = duration / steps as f64;
+        for s in 0..steps {
+            let ts = t + s as f64 * h;
+            let push = self.disturbance_at(ts);
+            for (d, &c) in self.td.iter_mut().zip(&self.active) {
+                *d = -push[c]; // eq. (5): T_d on the left-hand side
+            }
+            self.plant.step_by(h, &self.motor, &self.td);
+        }
     }
 
     /// Plant steps per control period.
@@ -489,6 +524,8 @@ impl<const M: usize> Io<M> for SimIo<M> {
             &mut measured.cable_rates,
             &mut measured.forces,
         );
+        self.faults
+            .sensors(t, self.period, &mut measured.lengths, &mut measured.forces);
         let push = self.disturbance_at(t);
         for (p, &c) in self.push.iter_mut().zip(&self.active) {
             *p = push[c];
@@ -524,6 +561,8 @@ impl<const M: usize> Io<M> for SimIo<M> {
                 0.0
             };
         }
+        self.faults.plant(t, self.period, &mut self.plant);
+        self.faults.drives(t, self.period, &mut self.motor);
         for s in 0..self.substeps {
             let ts = t + s as f64 * self.h;
             let push = self.disturbance_at(ts);
@@ -545,5 +584,30 @@ impl<const M: usize> Io<M> for SimIo<M> {
             tensions: self.plant.tensions(),
             push: &self.push,
         })
+    }
+
+    /// A `cycle_stall` due at this cycle: the plant runs on for the stall with the last
+    /// commands (the drives keep them; after [`SYNC_MANAGER_WATCHDOG`] without new outputs
+    /// they stop and go to Fault), and the next read is that much later.
+    fn stall_ns(&mut self) -> u64 {
+        let t = self.time();
+        let Some(stall) = self.faults.take_stall(t, self.period) else {
+            return 0;
+        };
+        // Whole control periods, at least one.
+        let stall = (stall / self.period).round().max(1.0) * self.period;
+        let running = stall.min(SYNC_MANAGER_WATCHDOG);
+        self.integrate(t, running);
+        if stall > running {
+            for i in 0..M {
+                self.motor[i] = 0.0;
+                if self.drives[i] == cia402::State::OperationEnabled {
+                    self.drives[i] = cia402::State::Fault;
+                }
+            }
+            self.integrate(t + running, stall - running);
+        }
+        self.stalled += stall;
+        (stall * 1e9).round() as u64
     }
 }

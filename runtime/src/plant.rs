@@ -61,6 +61,8 @@
 //! own (perturbed) lengths at the initial pose, as with anchor offsets before: at the
 //! start the controller reads the true lengths of the perturbed plant.
 
+pub mod faults;
+
 use crate::body::{Body, CableWrench, Trig};
 use crate::error::PlantError;
 use std::f64::consts::TAU;
@@ -348,6 +350,8 @@ struct Dynamics {
     /// Damping time constant η (s).
     damping: f64,
     drive: taut_model::robot::Drive,
+    /// Broken cables (bit i: cable i carries no tension, [`Plant::break_cable`]).
+    broken: u64,
 }
 
 impl Dynamics {
@@ -366,7 +370,7 @@ impl Dynamics {
             .cables(&y[..n], &y[n..2 * n], trig, |i, l, l_rate| {
                 let l0 = self.length_per_motor_radian * paid_out[i];
                 let l0_rate = self.length_per_motor_radian * paying_out[i];
-                let u = if l > l0 && l0 > 0.0 {
+                let u = if l > l0 && l0 > 0.0 && self.broken & (1 << i.min(63)) == 0 {
                     let k = self.ea / l0;
                     (k * (l - l0) + self.damping * k * (l_rate - l0_rate)).max(0.0)
                 } else {
@@ -496,6 +500,7 @@ impl Plant {
             ea,
             damping: options.cable_damping,
             drive,
+            broken: 0,
         };
         let mut plant = Plant {
             dynamics,
@@ -601,6 +606,21 @@ impl Plant {
         self.length_zero[i]
             + (self.encoder_count(i) - self.counts_zero[i]) as f64
                 * self.robot.drive.cable_per_count()
+    }
+
+    /// Breaks cable `i` (fault injection, [`faults`]): from now on it carries no tension;
+    /// its winch, encoder and load cell go on (the load cell reads its noise). An index
+    /// past the cables does nothing.
+    pub fn break_cable(&mut self, i: usize) {
+        if i < self.m {
+            self.dynamics.broken |= 1 << i.min(63);
+            self.refresh();
+        }
+    }
+
+    /// Whether cable `i` is broken ([`Self::break_cable`]).
+    pub fn is_broken(&self, i: usize) -> bool {
+        i < self.m && self.dynamics.broken & (1 << i.min(63)) != 0
     }
 
     /// Whether every state entry is finite.

@@ -103,6 +103,12 @@ pub trait CycleClock {
 
     /// Whether time is simulated (no sleeping, durations are not measured).
     fn is_simulated(&self) -> bool;
+
+    /// Moves simulated time on by `ns` (the simulated host froze: [`Io::stall_ns`]); the
+    /// wall clock does nothing (real time passes by itself).
+    fn skip_ns(&mut self, ns: u64) {
+        let _ = ns;
+    }
 }
 
 /// Simulated time: cycle k starts at exactly `k · period`, never late; every cycle's work
@@ -114,6 +120,8 @@ pub struct SimClock {
     /// Simulated duration of every cycle's work (ns).
     pub work_ns: u64,
     now_ns: u64,
+    /// Time skipped by stalls (ns), added to every cycle's start.
+    skipped_ns: u64,
 }
 
 impl SimClock {
@@ -123,13 +131,16 @@ impl SimClock {
             period_ns,
             work_ns: 0,
             now_ns: 0,
+            skipped_ns: 0,
         }
     }
 }
 
 impl CycleClock for SimClock {
     fn start_cycle(&mut self, k: u64) -> CycleStart {
-        self.now_ns = k.saturating_mul(self.period_ns);
+        self.now_ns = k
+            .saturating_mul(self.period_ns)
+            .saturating_add(self.skipped_ns);
         CycleStart {
             time_ns: self.now_ns,
             late_ns: 0,
@@ -146,6 +157,10 @@ impl CycleClock for SimClock {
 
     fn is_simulated(&self) -> bool {
         true
+    }
+
+    fn skip_ns(&mut self, ns: u64) {
+        self.skipped_ns = self.skipped_ns.saturating_add(ns);
     }
 }
 
@@ -707,7 +722,14 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                 };
                 break;
             }
-            let start = clock.start_cycle(k);
+            let mut start = clock.start_cycle(k);
+            let stall = io.stall_ns();
+            if stall > 0 {
+                // The (simulated) host froze before this cycle: its start is that much
+                // later.
+                clock.skip_ns(stall);
+                start = clock.start_cycle(k);
+            }
             let work = Instant::now();
             let t = start.time_ns as f64 * 1e-9;
             if let Err(e) = io.read(&mut measured, &mut health) {
@@ -1080,7 +1102,7 @@ pub fn sim_io<const M: usize>(scenario: &Scenario, period: f64) -> Result<SimIo<
                 source,
             }
         })?;
-    Ok(SimIo::new(plant, period, scenario.disturbances.clone()))
+    Ok(SimIo::new(plant, period, scenario.disturbances.clone()).with_faults(&scenario.faults))
 }
 
 fn check_trajectory(scenario: &Scenario) -> Result<(), RunError> {

@@ -43,6 +43,13 @@
 //! # ramp:     start, duration (linear rise), force, end (optional: back to 0 at `end`)
 //! # sinusoid: start, duration, force (amplitude), frequency (Hz), phase (rad, optional)
 //!
+//! [[fault]]                                  # any number: hardware faults injected into the
+//! kind = "load_cell_gain"                    #   simulated plant (crate::plant::faults: every
+//! start = 5.0                                #   kind, its value and duration); a scenario
+//! cable = "2"                                #   with faults runs supervised in `taut sim`
+//! value = 0.5                                # kind-dependent: factor, N, m or s
+//! duration = 0.5                             # s, optional (default: the kind's)
+//!
 //! [plant]                                    # optional, defaults in PlantOptions
 //! step = 1e-4                                # s
 //! cable_damping = 5e-4                       # s
@@ -81,6 +88,7 @@
 //! ```
 
 use crate::error::{ScenarioError, TrajectoryError};
+use crate::plant::faults::{Fault, FaultKind};
 use crate::plant::{EncoderZero, LengthSensor, PlantOptions};
 use crate::trajectory::{
     self, CircleSpec, POSE_NAMES, Plane, RectangleSpec, Trajectory, WaypointUnits,
@@ -359,6 +367,9 @@ pub struct Scenario {
     pub trajectory: Trajectory,
     /// External pushes on the body.
     pub disturbances: Vec<Disturbance>,
+    /// Hardware faults injected into the simulated plant (`[[fault]]`,
+    /// [`crate::plant::faults`]); a scenario with faults runs supervised in `taut sim`.
+    pub faults: Vec<Fault>,
     /// Plant options.
     pub plant: PlantOptions,
     /// Controller overrides from `[controller]` (the limits are applied separately, from
@@ -500,6 +511,12 @@ impl Scenario {
             .enumerate()
             .map(|(i, d)| d.resolve(&robot, &format!("disturbance[{i}]"), &error))
             .collect::<Result<Vec<_>, _>>()?;
+        let faults = file
+            .fault
+            .iter()
+            .enumerate()
+            .map(|(i, f)| f.resolve(&robot, file.duration, &format!("fault[{i}]"), &error))
+            .collect::<Result<Vec<_>, _>>()?;
         let defaults = PlantOptions::default();
         let p = &file.plant;
         let plant = PlantOptions {
@@ -619,6 +636,7 @@ impl Scenario {
             limits,
             trajectory,
             disturbances,
+            faults,
             plant,
             controller,
             sensing,
@@ -1053,6 +1071,8 @@ struct ScenarioFile {
     #[serde(default)]
     disturbance: Vec<DisturbanceFile>,
     #[serde(default)]
+    fault: Vec<FaultFile>,
+    #[serde(default)]
     plant: PlantFile,
     #[serde(default)]
     controller: ControllerFile,
@@ -1282,6 +1302,124 @@ impl DisturbanceFile {
             force: full,
         })
     }
+}
+
+/// Most `[[fault]]` entries of one scenario.
+pub const MAX_FAULTS: usize = 64;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FaultFile {
+    kind: FaultKind,
+    start: f64,
+    cable: Option<String>,
+    value: Option<f64>,
+    duration: Option<f64>,
+}
+
+impl FaultFile {
+    /// The fault, checked: start within the run, the cable one of the robot's (named, for
+    /// every kind but `cycle_stall`), a value where the kind takes one and in its range,
+    /// a duration only where the kind takes one.
+    fn resolve(
+        &self,
+        robot: &Robot,
+        run: f64,
+        field: &str,
+        error: &impl Fn(&str, String) -> ScenarioError,
+    ) -> Result<Fault, ScenarioError> {
+        let kind = self.kind;
+        let name = kind.name();
+        let at = |key: &str| format!("{field}.{key}");
+        if index_of(field) >= MAX_FAULTS {
+            return Err(error(
+                field,
+                format!("more than {MAX_FAULTS} faults in one scenario"),
+            ));
+        }
+        if !(self.start.is_finite() && self.start >= 0.0 && self.start < run) {
+            return Err(error(
+                &at("start"),
+                format!(
+                    "must be in [0, duration = {run}) s (a fault within the run), got {}",
+                    self.start
+                ),
+            ));
+        }
+        let cable = match (&self.cable, kind.needs_cable()) {
+            (Some(c), true) => match robot.cables.iter().position(|k| k.name == *c) {
+                Some(i) => Some(i),
+                None => {
+                    let names: Vec<&str> = robot.cables.iter().map(|k| k.name.as_str()).collect();
+                    return Err(error(
+                        &at("cable"),
+                        format!(
+                            "no cable named `{c}` (the robot's cables: {})",
+                            names.join(", ")
+                        ),
+                    ));
+                }
+            },
+            (None, true) => {
+                return Err(error(
+                    field,
+                    format!("{name} needs `cable` (the name of the cable it affects)"),
+                ));
+            }
+            (Some(_), false) => {
+                return Err(error(
+                    &at("cable"),
+                    format!("{name} is not about one cable: leave `cable` out"),
+                ));
+            }
+            (None, false) => None,
+        };
+        let value = match (self.value, kind.value_unit()) {
+            (Some(v), Some(unit)) => {
+                let (lo, hi) = kind.value_range();
+                if !(v >= lo && v <= hi) {
+                    return Err(error(
+                        &at("value"),
+                        format!("{name}: must be in [{lo}, {hi}] {unit}, got {v}"),
+                    ));
+                }
+                v
+            }
+            (None, Some(unit)) => {
+                return Err(error(field, format!("{name} needs `value` ({unit})")));
+            }
+            (Some(_), None) => {
+                return Err(error(&at("value"), format!("{name} takes no value")));
+            }
+            (None, None) => 0.0,
+        };
+        if let Some(d) = self.duration {
+            if !kind.takes_duration() {
+                return Err(error(&at("duration"), format!("{name} takes no duration")));
+            }
+            if !(d.is_finite() && d > 0.0 && d <= MAX_DURATION) {
+                return Err(error(
+                    &at("duration"),
+                    format!("must be positive and at most {MAX_DURATION} s, got {d}"),
+                ));
+            }
+        }
+        Ok(Fault {
+            kind,
+            start: self.start,
+            cable,
+            value,
+            duration: self.duration,
+        })
+    }
+}
+
+/// The index of `name[i]` (0 without one).
+fn index_of(field: &str) -> usize {
+    field
+        .rsplit_once('[')
+        .and_then(|(_, i)| i.trim_end_matches(']').parse().ok())
+        .unwrap_or(0)
 }
 
 #[derive(Debug, Default, Deserialize)]
