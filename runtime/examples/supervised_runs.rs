@@ -17,7 +17,8 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Mutex;
 use taut_core::control::Mode;
-use taut_runtime::runner::{RunOptions, dry_run};
+use taut_runtime::runner::reaction::Reaction;
+use taut_runtime::runner::{RunOptions, default_config, dry_run};
 use taut_runtime::scenario::Scenario;
 use taut_runtime::sweep::{SweepConfig, sample_scenario};
 
@@ -25,12 +26,18 @@ struct Job {
     scenario: Scenario,
     mode: Mode,
     sample: Option<usize>,
+    monitor: bool,
+    hold: Option<(f64, f64)>,
+    no_governor: bool,
 }
 
 fn main() {
     let mut samples = 0i64;
     let mut seed = 1u64;
     let mut jobs = 2usize;
+    let mut monitor = false;
+    let mut no_governor = false;
+    let mut hold: Option<(f64, f64)> = None;
     let mut files: Vec<PathBuf> = Vec::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -38,6 +45,16 @@ fn main() {
             "--samples" => samples = args.next().and_then(|v| v.parse().ok()).unwrap_or(0),
             "--seed" => seed = args.next().and_then(|v| v.parse().ok()).unwrap_or(1),
             "--jobs" => jobs = args.next().and_then(|v| v.parse().ok()).unwrap_or(2),
+            // The plausibility checks' thresholds out of reach: their signals over whole
+            // runs.
+            "--monitor" => monitor = true,
+            "--no-governor" => no_governor = true,
+            // The hold's gain ((m/s)/N) and speed limit (m/s).
+            "--hold" => {
+                let g = args.next().and_then(|v| v.parse().ok()).unwrap_or(0.001);
+                let v = args.next().and_then(|v| v.parse().ok()).unwrap_or(0.05);
+                hold = Some((g, v));
+            }
             _ => files.push(PathBuf::from(a)),
         }
     }
@@ -67,6 +84,9 @@ fn main() {
                 scenario: base.clone(),
                 mode,
                 sample: None,
+                monitor,
+                hold,
+                no_governor,
             });
             if let Some(cfg) = &sweep {
                 for k in 0..cfg.samples {
@@ -75,6 +95,9 @@ fn main() {
                         scenario: s,
                         mode,
                         sample: Some(k),
+                        monitor,
+                        hold,
+                        no_governor,
                     });
                 }
             }
@@ -120,9 +143,51 @@ fn run(job: &Job) -> String {
         .sample
         .map_or("nominal".to_string(), |k| format!("s{k}"));
     let head = format!("{} | {mode} | {sample}", job.scenario.name);
-    match dry_run(&job.scenario, &RunOptions::default()) {
+    let mut options = RunOptions::default();
+    let period_ns = (job.scenario.control_period() * 1e9).round() as u64;
+    if let Some((gain, speed)) = job.hold {
+        let mut c = default_config(&job.scenario, period_ns);
+        c.hold.gain = gain;
+        c.hold.speed_limit = speed;
+        options.supervisor = Some(c);
+    }
+    if job.monitor {
+        let mut c = options
+            .supervisor
+            .unwrap_or_else(|| default_config(&job.scenario, period_ns));
+        let p = &mut c.plausibility;
+        let far = 1e9;
+        p.length_tolerance = far;
+        p.encoder_tolerance = far;
+        p.wrench_jump = far;
+        p.wrench_force = far;
+        p.wrench_moment = far;
+        p.force_step = far;
+        p.stuck_motion = far;
+        p.drive_tolerance = far;
+        p.tracking_position = far;
+        p.tracking_angle = far;
+        p.workspace_margin = far;
+        p.max_angle = far;
+        options.supervisor = Some(c);
+    }
+    if job.no_governor {
+        let mut c = options
+            .supervisor
+            .unwrap_or_else(|| default_config(&job.scenario, period_ns));
+        c.governor.enabled = false;
+        options.supervisor = Some(c);
+    }
+    match dry_run(&job.scenario, &options) {
         Err(e) => format!("{head} | error | {e}"),
         Ok(r) => {
+            if let Ok(dir) = std::env::var("SUPERVISED_RUNS_CSV") {
+                let path =
+                    PathBuf::from(dir).join(format!("{}-{mode}-{sample}.csv", job.scenario.name));
+                let _ = taut_runtime::runner::write_csv(&r, &path);
+                let _ =
+                    taut_runtime::runner::write_trace_csv(&r, &path.with_extension("trace.csv"));
+            }
             let cause = r
                 .stop_cause
                 .map_or("-".to_string(), |c| format!("{:?}", c.cause.check()));
@@ -139,13 +204,52 @@ fn run(job: &Job) -> String {
             let when = r.stop_cause.map_or(String::new(), |c| {
                 format!(" at {:.3} s", c.time_ns as f64 * 1e-9)
             });
+            let reaction = job
+                .scenario
+                .faults
+                .first()
+                .and_then(|f| Reaction::of(&r, f))
+                .map_or(String::new(), |x| {
+                    format!(
+                        " | REACTION latency {} ms, logged {:?}, peak {:.1} N (cable {}), least {:.1} N, \
+                         least in hold {:.1} N, drop {:.1} mm, excursion {:.1} mm, before {:.1} N",
+                        x.latency.map_or("-".into(), |l| format!("{:.0}", l * 1e3)),
+                        x.logged
+                            .iter()
+                            .map(|(c, t)| format!("{c:?}@{:.0}", (t - x.start) * 1e3))
+                            .collect::<Vec<_>>(),
+                        x.peak_tension.0,
+                        x.peak_tension.1 + 1,
+                        x.least_tension.0,
+                        x.least_tension_in_hold,
+                        x.drop * 1e3,
+                        x.excursion * 1e3,
+                        x.peak_before
+                    )
+                });
+            let p = &r.plausibility;
             format!(
-                "{head} | {:?} | {cause}{when} | X {:.2} Z {:.2} | metrics max {:.1} N, log max {peak:.1} N",
+                "{head} | {:?} | {cause}{when} | X {:.2} Z {:.2} | metrics max {:.1} N, log max {peak:.1} N \
+                 | len {:.3} mm, enc {:.3} mm, wrench {:.1} / jump {:.1} N / moment {:.2} N m, step {:.1} N, stuck {}, drive {:.4} m/s, \
+                 track {:.1} mm {:.2} deg, box {:.0} mm, angle {:.2} deg, infeasible {}",
                 r.ending,
                 err("x"),
                 err("z"),
                 r.sim.metrics.force_max,
-            )
+                p.length_residual * 1e3,
+                p.encoder_error * 1e3,
+                p.wrench_force,
+                p.wrench_jump,
+                p.wrench_moment,
+                p.force_step,
+                p.stuck_run,
+                p.drive_error,
+                p.position_error * 1e3,
+                p.angle_error.to_degrees(),
+                p.workspace_excess * 1e3,
+                p.angle.to_degrees(),
+                p.infeasible_run,
+            ) + &reaction
         }
     }
 }

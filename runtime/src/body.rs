@@ -310,6 +310,56 @@ impl Body {
             qdd[k] = full_qdd[c];
         }
     }
+
+    /// What eq. (5) leaves unexplained with the cables' resultant `wrench` (from
+    /// [`Self::cables`] at the state) and the generalized acceleration `qdd`: the
+    /// disturbance `T_d = −Jᵀu − C q̇ − G − M q̈`, per active coordinate into `out` (N,
+    /// N·m). The supervisor's load-cell plausibility check evaluates it with the measured
+    /// tensions at the controller's estimate and the desired acceleration.
+    pub fn residual(&self, wrench: &CableWrench, qdd: &[f64], out: &mut [f64]) {
+        let f = &wrench.frame;
+        let (force, torque) = (wrench.force, wrench.torque);
+        // As in `acceleration`: the right-hand side Aᵀ (Rᵀ τ − bias) and M_θθ = Aᵀ I_b A.
+        let rt = f.rotation.transpose();
+        let omega_b = rt * f.omega;
+        let bias_b = self.inertia * (rt * f.euler_rate_dot_times_rate)
+            + omega_b.cross(&(self.inertia * omega_b));
+        let rhs_b = rt * torque - bias_b;
+        let mut full = [
+            force.x,
+            force.y,
+            force.z - self.mass * self.gravity,
+            0.0,
+            0.0,
+            0.0,
+        ];
+        let mut full_qdd = [0.0; 6];
+        for (k, &c) in self.active.iter().enumerate() {
+            full_qdd[c] = qdd.get(k).copied().unwrap_or(0.0);
+        }
+        for k in 0..3 {
+            full[k] -= self.mass * full_qdd[k];
+        }
+        let angles = &self.angles[..self.angle_count];
+        let mut columns = [Vector3::zeros(); 3];
+        for (slot, &a) in angles.iter().enumerate() {
+            columns[slot] = rt * f.euler_rate.column(a);
+        }
+        // A θ̈ over the active angles, then Aᵀ I_b (A θ̈) per angle.
+        let mut a_qdd = Vector3::zeros();
+        for (slot, &a) in angles.iter().enumerate() {
+            a_qdd += columns[slot] * full_qdd[3 + a];
+        }
+        let inertia_a_qdd = self.inertia * a_qdd;
+        for (slot, &a) in angles.iter().enumerate() {
+            full[3 + a] = columns[slot].dot(&rhs_b) - columns[slot].dot(&inertia_a_qdd);
+        }
+        for (k, &c) in self.active.iter().enumerate() {
+            if let Some(o) = out.get_mut(k) {
+                *o = full[c];
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -358,7 +408,7 @@ mod tests {
             let (mut l, mut ld) = (vec![0.0; m], vec![0.0; m]);
             let mut rnd = sequence(7);
             let home = robot.home_coordinates();
-            let mut worst = [0.0f64; 3];
+            let mut worst = [0.0f64; 4];
             for _ in 0..200 {
                 let q: Vec<f64> = home.iter().map(|h| h + 0.05 * rnd()).collect();
                 let qd: Vec<f64> = (0..n).map(|_| 0.8 * rnd()).collect();
@@ -371,6 +421,12 @@ mod tests {
                 });
                 let mut qdd = vec![0.0; n];
                 body.acceleration(&wrench, &td, &mut qdd);
+                // The residual at that acceleration is the disturbance that caused it.
+                let mut r = vec![0.0; n];
+                body.residual(&wrench, &qdd, &mut r);
+                for k in 0..n {
+                    worst[3] = worst[3].max((r[k] - td[k]).abs() / (1.0 + u[0]));
+                }
 
                 let l_ref = lengths(&robot, &q);
                 let ld_ref = jacobian(&robot, &q) * DVector::from_column_slice(&qd);
@@ -401,6 +457,12 @@ mod tests {
                 "{}: q̈ differs by {} (relative)",
                 robot.name,
                 worst[2]
+            );
+            assert!(
+                worst[3] < 1e-9,
+                "{}: the residual at the model's q̈ differs from T_d by {} (relative)",
+                robot.name,
+                worst[3]
             );
         }
     }

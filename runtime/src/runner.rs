@@ -50,6 +50,9 @@
 //! telemetry (state, working counter, cycle time, controlwords, statuswords) is in
 //! [`SupervisorTrace`], written by [`write_trace_csv`].
 
+pub mod reaction;
+
+use crate::body::Body;
 use crate::error::SimError;
 use crate::ethercat::bus::{BringUpOptions, BusError, bring_up};
 use crate::ethercat::hardware::Hardware;
@@ -59,8 +62,8 @@ use crate::scenario::Scenario;
 use crate::sensing::StretchCompensation;
 use crate::sim::{Events, Log, Metrics, SimResult};
 use crate::supervisor::{
-    self, Config, ConfigError, CycleReport, CycleStats, FaultRecord, Goal, LoadCell, Outputs,
-    Sequencer, State, Supervisor, Wkc,
+    self, Config, ConfigError, CycleReport, CycleStats, FaultRecord, Goal, LoadCell, ModelReport,
+    Outputs, PlausibilityStats, Sequencer, State, Supervisor, Wkc,
 };
 use std::io::Write;
 use std::path::Path;
@@ -493,6 +496,9 @@ pub struct RunResult {
     pub faults_dropped: u64,
     /// The supervisor's cycle statistics.
     pub stats: CycleStats,
+    /// The largest value each plausibility signal reached while Running (the margins of
+    /// the supervisor's plausibility checks in this run).
+    pub plausibility: PlausibilityStats,
     /// The loop's own compute time.
     pub compute: ComputeTime,
     /// Per-cycle supervisor telemetry.
@@ -552,6 +558,113 @@ pub enum RunError {
 // The loop
 // ---------------------------------------------------------------------------------------
 
+/// The supervisor's configuration for `scenario` at period `period_ns`: [`Config::new`]
+/// from its limits, with the robot's cables and drives ([`Config::with_drive`]: the hold
+/// decelerates at the drives' limit, the tension governor is on) and the moment bound of
+/// the load-cell wrench check at u_max times the body's characteristic length.
+pub fn default_config(scenario: &Scenario, period_ns: u64) -> Config {
+    let robot = &scenario.robot;
+    let drive = robot.drive;
+    let home = robot.home_coordinates();
+    let shortest = taut_model::kinematics::lengths(robot, &home)
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    // Half the shortest cable at home: a stiffer cable than any the workspace has.
+    let shortest = if shortest.is_finite() && shortest > 0.0 {
+        0.5 * shortest
+    } else {
+        1.0
+    };
+    let acceleration = drive.max_motor_acceleration * drive.effective_radius() / drive.gear_ratio;
+    let mut config = Config::new(scenario.limits.u_min, scenario.limits.u_max, period_ns)
+        .with_drive(
+            robot.cable_stiffness,
+            shortest,
+            acceleration,
+            drive.speed_loop_time_constant,
+        );
+    // Moments as the largest push at the longest lever: u_max at the characteristic
+    // length.
+    let arm = robot.characteristic_length();
+    if arm.is_finite() && arm > 0.0 {
+        config.plausibility.wrench_moment = scenario.limits.u_max * arm;
+    }
+    config
+}
+
+/// The model side of one cycle for the supervisor's plausibility checks
+/// ([`ModelReport`]): the measured tensions' wrench and the stretch-compensated lengths
+/// against the model at the controller's estimate, the tracking error, the workspace.
+/// Allocation-free.
+#[allow(clippy::too_many_arguments)]
+fn model_report<const N: usize, const M: usize>(
+    body: &Body,
+    active: &[usize],
+    angular: &[bool],
+    workspace: &([f64; 3], [f64; 3]),
+    raw_lengths: &[f64; M],
+    measured: &Measurements<M>,
+    out: &Output<N, M>,
+    reference: &Reference<N>,
+) -> ModelReport<M> {
+    let mut spans = [0.0; M];
+    let trig = body.trig(&out.pose);
+    let wrench = body.cables(&out.pose, &out.rate, &trig, |i, l, _| {
+        if let Some(s) = spans.get_mut(i) {
+            *s = l;
+        }
+        measured.forces.get(i).copied().unwrap_or(0.0)
+    });
+    let mut r = [0.0; N];
+    body.residual(&wrench, &reference.xdd, &mut r);
+    let mut residual = [0.0; 6];
+    let mut disturbance_estimate = [0.0; 6];
+    let mut pose = [0.0; 6];
+    let (mut position_error, mut angle_error, mut angle) = (0.0f64, 0.0f64, 0.0f64);
+    for (k, &c) in active.iter().enumerate().take(N) {
+        residual[c] = r[k];
+        disturbance_estimate[c] = out.disturbance[k];
+        pose[c] = out.pose[k];
+        let e = (out.pose[k] - reference.x[k]).abs();
+        let e = if e.is_nan() { f64::INFINITY } else { e };
+        if angular.get(k).copied().unwrap_or(false) {
+            angle_error = angle_error.max(e);
+            angle = angle.max(if out.pose[k].is_nan() {
+                f64::INFINITY
+            } else {
+                out.pose[k].abs()
+            });
+        } else {
+            position_error = position_error.max(e);
+        }
+    }
+    let (lo, hi) = workspace;
+    let mut workspace_excess = f64::NEG_INFINITY;
+    for &k in active.iter().filter(|&&c| c < 3) {
+        let p = pose[k];
+        let excess = if p.is_nan() {
+            f64::INFINITY
+        } else {
+            (lo[k] - p).max(p - hi[k])
+        };
+        workspace_excess = workspace_excess.max(excess);
+    }
+    let length_residual: [f64; M] = core::array::from_fn(|i| measured.lengths[i] - spans[i]);
+    ModelReport {
+        encoder_lengths: *raw_lengths,
+        length_residual,
+        residual,
+        disturbance_estimate,
+        position_error,
+        angle_error,
+        workspace_excess,
+        angle,
+        infeasible: out.status == Status::Infeasible,
+        controller_fault: out.status.is_fault().then_some(out.status as u8),
+    }
+}
+
 /// Pushes `values` if the column has room (never reallocates).
 fn put<T: Copy>(column: &mut Vec<T>, values: &[T]) {
     if column.capacity() - column.len() >= values.len() {
@@ -594,9 +707,9 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             return Err(RunError::Duration(duration));
         }
         let period_ns = (controller.period() * 1e9).round().max(1.0) as u64;
-        let config = options.supervisor.unwrap_or_else(|| {
-            Config::new(scenario.limits.u_min, scenario.limits.u_max, period_ns)
-        });
+        let config = options
+            .supervisor
+            .unwrap_or_else(|| default_config(scenario, period_ns));
         config.validate()?;
         // The log is reserved up front: refuse a run whose log would not fit.
         let cycles = (duration + options.start_allowance.max(0.0) + options.end_allowance.max(0.0))
@@ -677,6 +790,10 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             ..Events::default()
         };
 
+        // The model for the plausibility checks (built before the loop: it allocates).
+        let body = Body::new(robot);
+        let angular: Vec<bool> = (0..N).map(|k| robot.dof.is_angle(k)).collect();
+        let workspace = robot.workspace_box();
         let mut supervisor = match Supervisor::<M>::new(cfg, 0) {
             Ok(s) => s,
             Err(e) => {
@@ -780,6 +897,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             if room {
                 put(&mut log.encoder_length, &measured.lengths);
             }
+            let raw_lengths = measured.lengths;
             if log.encoder_zero.is_empty()
                 && health.wkc_ok()
                 && measured.lengths.iter().all(|l| l.is_finite())
@@ -817,6 +935,16 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             let (x, xd, xdd, xddd) = point.restrict::<N>(active);
             let reference = Reference { x, xd, xdd, xddd };
             let out: Output<N, M> = self.controller.step(&measured, &reference);
+            let model = model_report(
+                &body,
+                active,
+                &angular,
+                &workspace,
+                &raw_lengths,
+                &measured,
+                &out,
+                &reference,
+            );
             let cycle_ns = clock.now_ns().saturating_sub(start.time_ns);
 
             let exchange = if health.exchange == Exchange::Ok {
@@ -869,6 +997,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                     load_cells,
                     commanded_speed: out.cable_speed,
                     measured_speed: measured.cable_rates,
+                    model: Some(&model),
                 };
                 let outputs: Outputs<M> = *supervisor.step(&report);
                 for record in supervisor.drain_faults() {
@@ -1015,6 +1144,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             faults,
             faults_dropped,
             stats: *supervisor.stats(),
+            plausibility: *supervisor.plausibility_stats(),
             compute,
             trace,
             rows_dropped,
@@ -1052,6 +1182,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             faults: Vec::new(),
             faults_dropped: 0,
             stats: CycleStats::new(),
+            plausibility: PlausibilityStats::default(),
             compute: ComputeTime::default(),
             trace,
             rows_dropped: 0,

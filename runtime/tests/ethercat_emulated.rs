@@ -137,6 +137,7 @@ impl Rig {
             }),
             commanded_speed: [0.0; M],
             measured_speed: self.measured.cable_rates,
+            model: None,
         };
         let out = *self.sup.step(&report);
         self.faults.extend(self.sup.drain_faults());

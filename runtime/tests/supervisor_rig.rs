@@ -194,6 +194,7 @@ impl Rig {
             load_cells: self.load_cells(),
             commanded_speed: self.commanded,
             measured_speed: self.measured,
+            model: None,
         };
         self.out = *self.sup.step(&report);
         self.after(true);

@@ -1,10 +1,21 @@
 //! The supervisor's configuration and the worst-case latency of its checks.
 
 use super::cia402::SequencerConfig;
+use super::governor::GovernorConfig;
+use super::plausibility::PlausibilityConfig;
 use super::report::load_cell_bits;
 
 /// The safe hold must be in effect within this time of a fault's occurrence (ns).
 pub const MAX_HOLD_LATENCY_NS: u64 = 10_000_000;
+
+/// The plausibility checks ([`super::plausibility`]) compare signals over several
+/// reports; their worst-case latency for a fault above the threshold must stay within
+/// this (ns).
+pub const MAX_PLAUSIBILITY_LATENCY_NS: u64 = 100_000_000;
+
+/// The documented margin of the tension governor and the hold (N): no true tension should
+/// exceed u_max by more.
+pub const TENSION_MARGIN: f64 = 10.0;
 
 /// The fault reaction's hold: per cable a speed ramped from the last command towards
 /// `gain · (u − u_release)` above `u_release`, `gain · (u − u_hold)` below `u_hold`, and 0
@@ -83,6 +94,12 @@ pub struct Config {
     /// report starts the hold like any other fault; a bus that comes back before this
     /// count keeps the hold running. At least 1. Default 10 (10 ms at 1 ms).
     pub bus_lost_cycles: u32,
+    /// The plausibility checks (they run when the report carries a
+    /// [`super::ModelReport`]; the model-free ones always).
+    pub plausibility: PlausibilityConfig,
+    /// The tension governor on every speed sent ([`super::governor`]); off until
+    /// [`Config::with_drive`].
+    pub governor: GovernorConfig,
 }
 
 /// A configuration the supervisor refuses.
@@ -143,7 +160,48 @@ impl Config {
             sequencer: SequencerConfig::default(),
             disable_timeout_ns: 500_000_000,
             bus_lost_cycles: 10,
+            plausibility: PlausibilityConfig::default(),
+            governor: GovernorConfig {
+                enabled: false,
+                axial_stiffness: f64::INFINITY,
+                u_limit: u_max + TENSION_MARGIN,
+                u_floor: 0.5 * u_min,
+                deceleration: 2.0,
+                reaction_time: 2.0 * period_ns as f64 * 1e-9,
+                length: 1.0,
+            },
         }
+    }
+
+    /// The configuration for cables of axial stiffness `axial_stiffness` (N), the
+    /// shortest `shortest_cable` m long, on drives that accelerate and decelerate at most
+    /// `acceleration` (cable m/s²) with a speed loop of time constant `time_constant` (s):
+    /// the hold decelerates at the drives' limit and steers faster (gain 0.003 (m/s)/N,
+    /// up to 0.5 m/s), the tension governor is on (reaction
+    /// time two periods plus the speed loop's time constant), the drive-response check
+    /// follows their speed loop.
+    pub fn with_drive(
+        mut self,
+        axial_stiffness: f64,
+        shortest_cable: f64,
+        acceleration: f64,
+        time_constant: f64,
+    ) -> Self {
+        self.hold.decel_limit = acceleration;
+        // A hold that can catch a dynamic load (a cable break's swing): pay out at up to
+        // 0.5 m/s, 0.003 (m/s)/N beyond the band. Its loop gain on the shortest cable,
+        // gain · EA/l · (2T + τ), stays below 1 (paper robot: 0.003 × 57 kN/m × 4 ms =
+        // 0.69).
+        self.hold.gain = 0.003;
+        self.hold.speed_limit = 0.5;
+        self.governor.enabled = true;
+        self.governor.axial_stiffness = axial_stiffness;
+        self.governor.length = shortest_cable;
+        self.governor.deceleration = acceleration;
+        self.governor.reaction_time = 2.0 * self.period_s() + time_constant;
+        self.plausibility.drive_acceleration = acceleration;
+        self.plausibility.drive_time_constant = time_constant;
+        self
     }
 
     /// The period in seconds.
@@ -184,6 +242,29 @@ impl Config {
                 "watchdog",
                 self.watchdog_ns.saturating_add(p).saturating_add(p),
             ),
+        ]
+    }
+
+    /// Worst-case time (ns) from a fault's occurrence to the first frame with the hold
+    /// for the plausibility checks ([`super::plausibility`]), for a fault that puts the
+    /// compared signal past its threshold at once: the reports each needs in a row, plus
+    /// the frame. A signal that grows into its threshold (a drifting gain, a frozen encoder
+    /// on a slowly moving cable) is seen later, when it crosses it; the stuck load cell
+    /// needs its cable to move by `stuck_motion` within the window.
+    pub fn plausibility_latencies_ns(&self) -> [(&'static str, u64); 9] {
+        let p = self.period_ns;
+        let c = &self.plausibility;
+        let cycles = |n: u32| u64::from(n.max(1)).saturating_mul(p).saturating_add(p);
+        [
+            ("length consistency", cycles(c.length_cycles)),
+            ("encoder / drive speed", cycles(1)),
+            ("load-cell wrench", cycles(c.wrench_cycles)),
+            ("force step", cycles(1)),
+            ("stuck load cell", cycles(c.stuck_cycles)),
+            ("drive response", cycles(c.drive_cycles)),
+            ("tracking error", cycles(c.tracking_cycles)),
+            ("workspace", cycles(1)),
+            ("controller fault", cycles(1)),
         ]
     }
 
@@ -246,6 +327,72 @@ impl Config {
         for (check, latency_ns) in self.latencies_ns() {
             if latency_ns > MAX_HOLD_LATENCY_NS {
                 return Err(ConfigError::TooSlow { check, latency_ns });
+            }
+        }
+        for (check, latency_ns) in self.plausibility_latencies_ns() {
+            if latency_ns > MAX_PLAUSIBILITY_LATENCY_NS {
+                return Err(ConfigError::TooSlow { check, latency_ns });
+            }
+        }
+        let c = &self.plausibility;
+        let plausibility = [
+            ("plausibility.length_tolerance", c.length_tolerance),
+            ("plausibility.encoder_tolerance", c.encoder_tolerance),
+            ("plausibility.wrench_jump", c.wrench_jump),
+            ("plausibility.wrench_force", c.wrench_force),
+            ("plausibility.wrench_moment", c.wrench_moment),
+            ("plausibility.force_step", c.force_step),
+            ("plausibility.stuck_band", c.stuck_band),
+            ("plausibility.stuck_motion", c.stuck_motion),
+            ("plausibility.drive_tolerance", c.drive_tolerance),
+            ("plausibility.drive_time_constant", c.drive_time_constant),
+            ("plausibility.drive_acceleration", c.drive_acceleration),
+            ("plausibility.tracking_position", c.tracking_position),
+            ("plausibility.tracking_angle", c.tracking_angle),
+            ("plausibility.max_angle", c.max_angle),
+        ];
+        for (field, value) in plausibility {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ConfigError::NotPositive { field, value });
+            }
+        }
+        for (field, value) in [
+            ("plausibility.drive_relative", c.drive_relative),
+            ("plausibility.workspace_margin", c.workspace_margin),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ConfigError::NotPositive { field, value });
+            }
+        }
+        if c.encoder_window == 0 {
+            return Err(ConfigError::Zero {
+                field: "plausibility.encoder_window",
+            });
+        }
+        let g = &self.governor;
+        if g.enabled {
+            for (field, value) in [
+                ("governor.axial_stiffness", g.axial_stiffness),
+                ("governor.u_limit", g.u_limit),
+                ("governor.deceleration", g.deceleration),
+                ("governor.length", g.length),
+            ] {
+                if !(value.is_finite() && value > 0.0) {
+                    return Err(ConfigError::NotPositive { field, value });
+                }
+            }
+            for (field, value) in [
+                ("governor.u_floor", g.u_floor),
+                ("governor.reaction_time", g.reaction_time),
+            ] {
+                if !(value.is_finite() && value >= 0.0) {
+                    return Err(ConfigError::NotPositive { field, value });
+                }
+            }
+            if g.u_floor >= g.u_limit {
+                return Err(ConfigError::Order(
+                    "governor.u_floor must be below governor.u_limit",
+                ));
             }
         }
         Ok(())

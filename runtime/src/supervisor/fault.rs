@@ -3,7 +3,7 @@
 use super::report::AlState;
 
 /// Which check found a fault (the data-free part of [`Cause`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
 pub enum Check {
     /// A working counter differed from the expected one.
     WorkingCounter,
@@ -39,6 +39,24 @@ pub enum Check {
     Overrun,
     /// Drives did not confirm the power stage off within the disable timeout.
     DisableTimeout,
+    /// A stretch-compensated encoder length disagrees with the span at the pose estimate.
+    LengthInconsistent,
+    /// An encoder's change disagrees with its drive's integrated speed.
+    EncoderMismatch,
+    /// The load cells' wrench disagrees with the model (and the observer).
+    LoadCellImplausible,
+    /// A load-cell reading jumped between two reports.
+    ForceStep,
+    /// A load cell repeated its reading while its cable moved.
+    LoadCellStuck,
+    /// A drive's measured speed did not follow the speeds sent.
+    DriveResponse,
+    /// The pose estimate left the desired pose by more than the tracking bound.
+    TrackingError,
+    /// The pose estimate left the workspace (box, angle bound, feasibility).
+    OutsideWorkspace,
+    /// The controller reported a fault status (it held).
+    ControllerFault,
 }
 
 /// A fault with the value that triggered it. Indices are cable / drive order for drives
@@ -158,6 +176,81 @@ pub enum Cause {
         /// Its last statusword.
         statusword: u16,
     },
+    /// A stretch-compensated encoder length off the span at the pose estimate. The robot
+    /// has as many redundant lengths as cables beyond its coordinates: the residual shows
+    /// an inconsistency, the cable named is where it is largest, not necessarily the
+    /// faulty sensor.
+    LengthInconsistent {
+        /// Cable index.
+        cable: u8,
+        /// The residual (m).
+        residual: f64,
+    },
+    /// An encoder's change off its drive's integrated speed.
+    EncoderMismatch {
+        /// Cable index.
+        cable: u8,
+        /// Encoder change minus integrated speed, leaky window (m).
+        error: f64,
+    },
+    /// The disturbance the load cells imply (`−Jᵀu − Cẋ − G − Mẍ_d`) is larger than any
+    /// expected push, or jumped away from the observer's estimate.
+    LoadCellImplausible {
+        /// |r|, force part (N).
+        residual: f64,
+        /// |r − T̂_d|, force part (N).
+        jump: f64,
+        /// |r|, moment part (N·m).
+        moment: f64,
+    },
+    /// A load-cell reading jumped between two reports (a spike, a step of the sensor, or
+    /// a cable that snapped).
+    ForceStep {
+        /// Cable index.
+        cable: u8,
+        /// The previous reading (N).
+        from: f64,
+        /// This reading (N).
+        to: f64,
+    },
+    /// A load cell repeated its reading while its encoder moved.
+    LoadCellStuck {
+        /// Cable index.
+        cable: u8,
+        /// The repeated reading (N).
+        force: f64,
+    },
+    /// A drive's measured speed off what its speed loop should do with the speeds sent.
+    DriveResponse {
+        /// Drive (cable) index.
+        drive: u8,
+        /// The expected speed (m/s).
+        expected: f64,
+        /// The measured speed (m/s).
+        measured: f64,
+    },
+    /// The pose estimate off the desired pose.
+    TrackingError {
+        /// Largest length-coordinate error (m).
+        position: f64,
+        /// Largest angle error (rad).
+        angle: f64,
+    },
+    /// The pose estimate outside the workspace.
+    OutsideWorkspace {
+        /// Distance outside the workspace box (m; ≤ 0 inside).
+        excess: f64,
+        /// Largest |angle| (rad).
+        angle: f64,
+        /// Infeasible redistributions in a row.
+        infeasible: u32,
+    },
+    /// The controller reported a fault status: it refused an input or a computed value
+    /// and held.
+    ControllerFault {
+        /// Its status code (`taut_core::control::Status as u8`).
+        status: u8,
+    },
 }
 
 impl Cause {
@@ -181,6 +274,15 @@ impl Cause {
             Cause::Watchdog { .. } => Check::Watchdog,
             Cause::Overrun { .. } => Check::Overrun,
             Cause::DisableTimeout { .. } => Check::DisableTimeout,
+            Cause::LengthInconsistent { .. } => Check::LengthInconsistent,
+            Cause::EncoderMismatch { .. } => Check::EncoderMismatch,
+            Cause::LoadCellImplausible { .. } => Check::LoadCellImplausible,
+            Cause::ForceStep { .. } => Check::ForceStep,
+            Cause::LoadCellStuck { .. } => Check::LoadCellStuck,
+            Cause::DriveResponse { .. } => Check::DriveResponse,
+            Cause::TrackingError { .. } => Check::TrackingError,
+            Cause::OutsideWorkspace { .. } => Check::OutsideWorkspace,
+            Cause::ControllerFault { .. } => Check::ControllerFault,
         }
     }
 
@@ -191,16 +293,37 @@ impl Cause {
             | Cause::DriveLeftOperation { drive, .. }
             | Cause::EnableTimeout { drive, .. }
             | Cause::FaultResetExhausted { drive, .. }
-            | Cause::DisableTimeout { drive, .. } => Some(drive),
+            | Cause::DisableTimeout { drive, .. }
+            | Cause::DriveResponse { drive, .. } => Some(drive),
             Cause::LoadCellStale { cable, .. }
             | Cause::LoadCellError { cable, .. }
             | Cause::ForceNotFinite { cable }
             | Cause::Slack { cable, .. }
             | Cause::OverForce { cable, .. }
             | Cause::OverSpeed { cable, .. }
-            | Cause::CommandNotFinite { cable } => Some(cable),
+            | Cause::CommandNotFinite { cable }
+            | Cause::LengthInconsistent { cable, .. }
+            | Cause::EncoderMismatch { cable, .. }
+            | Cause::ForceStep { cable, .. }
+            | Cause::LoadCellStuck { cable, .. } => Some(cable),
             _ => None,
         }
+    }
+
+    /// Whether the cause makes the named cable's own sensors or drive suspect: the hold
+    /// then keeps that cable's winch still instead of steering it by its load cell (a
+    /// stuck or jumping load cell, an encoder that disagrees, a drive that does not
+    /// follow). Slack and over-force are states of the cable, not of its sensors: the hold
+    /// acts on them.
+    pub const fn suspects_cable(&self) -> bool {
+        matches!(
+            self,
+            Cause::LengthInconsistent { .. }
+                | Cause::EncoderMismatch { .. }
+                | Cause::ForceStep { .. }
+                | Cause::LoadCellStuck { .. }
+                | Cause::DriveResponse { .. }
+        )
     }
 
     /// Whether the cause means the bus itself is gone. It starts the safe hold like any

@@ -7,6 +7,8 @@ use super::cia402::{
 };
 use super::config::{Config, ConfigError};
 use super::fault::{Cause, Drain, FaultLog, FaultRecord};
+use super::governor::governed;
+use super::plausibility::{Finding, Plausibility, PlausibilityStats};
 use super::report::CycleReport;
 use super::stats::CycleStats;
 
@@ -51,7 +53,8 @@ pub struct Outputs<const M: usize> {
     /// Controlword (0x6040) per drive.
     pub controlwords: [u16; M],
     /// Cable speed per drive (m/s, positive pays out): the controller's command while
-    /// running, the hold / ramp otherwise.
+    /// running, the hold / ramp otherwise, limited by the tension governor
+    /// ([`super::governor`]) when it is on.
     pub cable_speed: [f64; M],
     /// The supervisor's state after this cycle.
     pub state: State,
@@ -176,6 +179,10 @@ pub struct Supervisor<const M: usize> {
     have_report: bool,
     bus_lost: bool,
     checks: Checks<M>,
+    plausibility: Plausibility<M>,
+    /// Cables whose sensors or drive a fault made suspect ([`Cause::suspects_cable`]):
+    /// the hold keeps their winch still.
+    suspect: [bool; M],
 }
 
 impl<const M: usize> Supervisor<M> {
@@ -201,7 +208,20 @@ impl<const M: usize> Supervisor<M> {
             have_report: false,
             bus_lost: false,
             checks: Checks::new(),
+            plausibility: Plausibility::new(),
+            suspect: [false; M],
         })
+    }
+
+    /// The largest value each plausibility signal reached while Running (the checks'
+    /// margins in this run).
+    pub const fn plausibility_stats(&self) -> &PlausibilityStats {
+        &self.plausibility.stats
+    }
+
+    /// Cables a fault made suspect (the hold keeps their winch still).
+    pub const fn suspect_cables(&self) -> &[bool; M] {
+        &self.suspect
     }
 
     /// The configuration.
@@ -263,6 +283,8 @@ impl<const M: usize> Supervisor<M> {
             s.reset();
         }
         self.checks = Checks::new();
+        self.plausibility.disarm();
+        self.suspect = [false; M];
         self.stop_cause = None;
         self.last_report_ns = now_ns;
         self.have_report = false;
@@ -317,6 +339,14 @@ impl<const M: usize> Supervisor<M> {
         self.log.push(record);
         if self.stop_cause.is_none() {
             self.stop_cause = Some(record);
+        }
+        if cause.suspects_cable() {
+            if let Some(s) = cause
+                .cable()
+                .and_then(|i| self.suspect.get_mut(usize::from(i)))
+            {
+                *s = true;
+            }
         }
         // Every fault, a lost bus included, starts the hold; a lost bus ends it early
         // (see `transitions`).
@@ -532,6 +562,34 @@ impl<const M: usize> Supervisor<M> {
                 self.raise(now, Cause::CommandNotFinite { cable });
             }
         }
+
+        // The plausibility checks: Running only (the trajectory and the model hold then).
+        if self.state == State::Running {
+            let forces: [f64; M] = core::array::from_fn(|i| r.load_cells[i].force);
+            let sent = self.outputs.cable_speed;
+            let mut findings: [Option<Finding>; 24] = [None; 24];
+            let mut n = 0usize;
+            self.plausibility.check(
+                &cfg.plausibility,
+                cfg.period_s(),
+                &forces,
+                &trusted,
+                &r.measured_speed,
+                &sent,
+                r.model,
+                |f| {
+                    if let Some(slot) = findings.get_mut(n) {
+                        *slot = Some(f);
+                    }
+                    n += 1;
+                },
+            );
+            for f in findings.into_iter().flatten() {
+                self.raise(now, cause_of(f));
+            }
+        } else {
+            self.plausibility.disarm();
+        }
         trusted
     }
 
@@ -673,10 +731,20 @@ impl<const M: usize> Supervisor<M> {
                         CW_DISABLE_VOLTAGE
                     };
                     let target = match report {
-                        Some(r) if trust && enabled => hold_target(r.load_cells[i].force, &hold),
+                        Some(r) if trust && enabled && !self.suspect[i] => {
+                            hold_target(r.load_cells[i].force, &hold)
+                        }
                         _ => 0.0,
                     };
-                    out.cable_speed[i] = ramp(last.cable_speed[i], target, dv);
+                    // From where the drive is, not from the last command: a drive still
+                    // accelerating towards a large command is stopped from its own speed.
+                    let from = match report {
+                        Some(r) if !self.bus_lost && r.measured_speed[i].is_finite() => {
+                            r.measured_speed[i]
+                        }
+                        _ => last.cable_speed[i],
+                    };
+                    out.cable_speed[i] = ramp(from, target, dv);
                 }
             }
             State::Disabling { .. } => {
@@ -699,8 +767,68 @@ impl<const M: usize> Supervisor<M> {
                 out.controlwords = [CW_DISABLE_VOLTAGE; M];
             }
         }
+        if let Some(r) = report.filter(|_| !self.bus_lost) {
+            for (i, v) in out.cable_speed.iter_mut().enumerate() {
+                if trusted[i] {
+                    let length = r.model.map_or(f64::NAN, |m| m.encoder_lengths[i]);
+                    *v = governed(*v, r.load_cells[i].force, length, &self.config.governor);
+                }
+            }
+        }
         out.state = self.state;
         self.outputs = out;
+    }
+}
+
+/// The cause of a plausibility finding.
+fn cause_of(f: Finding) -> Cause {
+    match f {
+        Finding::Length { cable, residual } => Cause::LengthInconsistent {
+            cable: idx(cable),
+            residual,
+        },
+        Finding::Encoder { cable, error } => Cause::EncoderMismatch {
+            cable: idx(cable),
+            error,
+        },
+        Finding::Wrench {
+            residual,
+            jump,
+            moment,
+        } => Cause::LoadCellImplausible {
+            residual,
+            jump,
+            moment,
+        },
+        Finding::ForceStep { cable, from, to } => Cause::ForceStep {
+            cable: idx(cable),
+            from,
+            to,
+        },
+        Finding::Stuck { cable, force } => Cause::LoadCellStuck {
+            cable: idx(cable),
+            force,
+        },
+        Finding::Drive {
+            cable,
+            expected,
+            measured,
+        } => Cause::DriveResponse {
+            drive: idx(cable),
+            expected,
+            measured,
+        },
+        Finding::Tracking { position, angle } => Cause::TrackingError { position, angle },
+        Finding::Workspace {
+            excess,
+            angle,
+            infeasible,
+        } => Cause::OutsideWorkspace {
+            excess,
+            angle,
+            infeasible,
+        },
+        Finding::Controller { status } => Cause::ControllerFault { status },
     }
 }
 

@@ -72,13 +72,20 @@
 pub mod cia402;
 mod config;
 mod fault;
+pub mod governor;
 mod machine;
+pub mod plausibility;
 mod report;
 mod stats;
 
 pub use cia402::{DriveState, Goal, Sequencer, SequencerConfig, SequencerStatus, SequencerStep};
-pub use config::{Config, ConfigError, HoldConfig, MAX_HOLD_LATENCY_NS};
+pub use config::{
+    Config, ConfigError, HoldConfig, MAX_HOLD_LATENCY_NS, MAX_PLAUSIBILITY_LATENCY_NS,
+    TENSION_MARGIN,
+};
 pub use fault::{Cause, Check, Drain, FAULT_LOG_CAPACITY, FaultLog, FaultRecord};
+pub use governor::{GovernorConfig, governed};
 pub use machine::{Outputs, State, Supervisor, hold_target, ramp};
+pub use plausibility::{ModelReport, PlausibilityConfig, PlausibilityStats};
 pub use report::{AlState, CycleReport, LoadCell, Wkc, load_cell_bits};
 pub use stats::{CycleStats, JITTER_BIN_EDGES_NS, JITTER_BINS};

@@ -139,4 +139,8 @@ pub struct CycleReport<'a, const M: usize> {
     pub commanded_speed: [f64; M],
     /// Measured cable speeds from the drives (m/s, positive pays out).
     pub measured_speed: [f64; M],
+    /// What the runner derived from the model and the controller's estimate, for the
+    /// plausibility checks ([`super::plausibility`]); `None`: only the model-free ones
+    /// run.
+    pub model: Option<&'a super::ModelReport<M>>,
 }

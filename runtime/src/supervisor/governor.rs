@@ -1,0 +1,134 @@
+//! The tension governor: every cable speed the supervisor sends (the controller's while
+//! Running, the hold's after a fault) is limited so that the drive can still stop in time.
+//!
+//! A cable reeled in at speed v, with the body held by the others, stretches by
+//! `v · t_react + v² / (2 a)` before its drive stands still (`t_react` from the reading to
+//! the drive decelerating, `a` the drive's deceleration limit), which raises its tension by
+//! `EA/l` times that. Reel-in is therefore limited to the speed whose stopping stretch
+//! fits the room left below `u_limit` (u_max + the documented margin, 10 N):
+//!
+//! ```text
+//! room = max(0, u_limit − u) · l / EA                       (m of stretch left)
+//! v_in ≤ a · (√(t_react² + 2 room / a) − t_react)
+//! ```
+//!
+//! and pay-out the same way above `u_floor`, so that stopping a paying-out cable never
+//! takes it below the floor. At full reel-in (2.19 m/s on the paper robot) the stopping
+//! distance is 0.18 m of cable, 5 kN of stretch: no hold can stop that within u_max; the
+//! governor never lets a drive get there with a taut cable. On the paper robot (EA =
+//! 20 kN, l ≈ 0.7 m, a = 13.1 m/s², t_react = 4 ms) it allows 0.21 m/s of reel-in at
+//! 60 N, 0.057 m/s at 120 N and 0 at 130 N; the paper's trajectories need below 0.05 m/s.
+//!
+//! The governor trusts the load cell; a wrong reading makes it wrong, which is what the
+//! plausibility checks are for ([`super::plausibility`]).
+
+/// The governor's parameters ([`super::Config::governor`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GovernorConfig {
+    /// Whether it acts. Off by default ([`super::Config::new`] knows no cable);
+    /// [`super::Config::with_drive`] turns it on.
+    pub enabled: bool,
+    /// The cables' axial stiffness EA (N).
+    pub axial_stiffness: f64,
+    /// Reel-in stops short of this tension (N): u_max + 10 N by default.
+    pub u_limit: f64,
+    /// Pay-out stops short of this tension (N): the slack threshold by default.
+    pub u_floor: f64,
+    /// The drives' deceleration limit (cable m/s²).
+    pub deceleration: f64,
+    /// Time from a load-cell reading to the drive decelerating (s): the reading's age
+    /// (one period), the frame (one period) and the drive's speed-loop time constant.
+    pub reaction_time: f64,
+    /// The cable length used when none is reported (m): the shortest the robot has (the
+    /// stiffest cable, the conservative choice).
+    pub length: f64,
+}
+
+/// The largest speed (m/s) whose stop fits `room` metres of stretch with deceleration
+/// `a` after `t` seconds of reaction.
+pub fn stopping_speed(room: f64, a: f64, t: f64) -> f64 {
+    if !(room > 0.0 && a > 0.0) {
+        return 0.0;
+    }
+    let t = t.max(0.0);
+    a * ((t * t + 2.0 * room / a).sqrt() - t)
+}
+
+/// `speed` (m/s, positive pays out) limited for a cable of length `length` (m) reading
+/// `force` (N). A non-finite force or length leaves the speed as it is (the force is not
+/// trusted: the supervisor holds anyway); a non-finite speed gives 0.
+pub fn governed(speed: f64, force: f64, length: f64, g: &GovernorConfig) -> f64 {
+    if !speed.is_finite() {
+        return 0.0;
+    }
+    if !g.enabled || !force.is_finite() {
+        return speed;
+    }
+    let l = if length.is_finite() && length > 0.0 {
+        length
+    } else {
+        g.length
+    };
+    let per_newton = l / g.axial_stiffness;
+    if speed < 0.0 {
+        let room = (g.u_limit - force) * per_newton;
+        speed.max(-stopping_speed(room, g.deceleration, g.reaction_time))
+    } else {
+        let room = (force - g.u_floor) * per_newton;
+        speed.min(stopping_speed(room, g.deceleration, g.reaction_time))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper() -> GovernorConfig {
+        GovernorConfig {
+            enabled: true,
+            axial_stiffness: 20_000.0,
+            u_limit: 130.0,
+            u_floor: 7.5,
+            deceleration: 13.09,
+            reaction_time: 4e-3,
+            length: 0.7,
+        }
+    }
+
+    #[test]
+    fn the_numbers_of_the_module_docs() {
+        let g = paper();
+        let v = |u: f64| -governed(-10.0, u, 0.7, &g);
+        assert!((v(60.0) - 0.206).abs() < 0.002, "{}", v(60.0));
+        assert!((v(120.0) - 0.057).abs() < 0.002, "{}", v(120.0));
+        assert_eq!(v(130.0), 0.0);
+        assert_eq!(v(500.0), 0.0);
+        // Pay-out is limited above the floor the same way; a slack cable is not paid out.
+        assert_eq!(governed(1.0, 7.0, 0.7, &g), 0.0);
+        assert!(governed(1.0, 60.0, 0.7, &g) < 0.21);
+        // Within the limits nothing changes.
+        assert_eq!(governed(-0.03, 60.0, 0.7, &g), -0.03);
+        assert_eq!(governed(0.03, 60.0, 0.7, &g), 0.03);
+    }
+
+    #[test]
+    fn the_stop_from_the_governed_speed_fits_the_room() {
+        // Integrate the stop: reaction at full speed, then the deceleration limit.
+        let g = paper();
+        for u in [15.0, 60.0, 100.0, 125.0, 129.0] {
+            let v = -governed(-10.0, u, 0.7, &g);
+            let travel = v * g.reaction_time + v * v / (2.0 * g.deceleration);
+            let rise = travel * g.axial_stiffness / 0.7;
+            assert!(u + rise <= 130.0 + 1e-9, "u = {u}: {u} + {rise}");
+        }
+    }
+
+    #[test]
+    fn off_or_untrusted_leaves_the_speed() {
+        let mut g = paper();
+        assert_eq!(governed(-2.0, f64::NAN, 0.7, &g), -2.0);
+        assert_eq!(governed(f64::NAN, 60.0, 0.7, &g), 0.0);
+        g.enabled = false;
+        assert_eq!(governed(-2.0, 129.0, 0.7, &g), -2.0);
+    }
+}
