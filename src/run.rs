@@ -512,6 +512,7 @@ fn summary(r: &RunResult, mode: &str, written: &[String]) -> String {
         csv: String::new(),
         plots: Vec::new(),
         diverged: None,
+        supervision: None,
     };
     let table = render_tables(std::slice::from_ref(&summary));
     // The table's footnote is about the paper's numbers, which a run does not show.

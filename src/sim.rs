@@ -107,6 +107,9 @@ pub struct RunSummary {
     /// `None` for a run whose numbers are results; `Some(why)` for one that diverged
     /// ([`divergence`]): the table prints the verdict instead of its numbers.
     pub diverged: Option<String>,
+    /// What the safety supervisor did: a scenario with injected faults runs supervised.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub supervision: Option<taut_runtime::Supervision>,
 }
 
 /// The paper's measured numbers for one scenario (Tables II–V), mm and degrees.
@@ -480,6 +483,7 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
             csv: csv.display().to_string(),
             plots,
             diverged,
+            supervision: result.supervision,
         });
     }
     let json = serde_json::to_string_pretty(&summaries)
@@ -491,6 +495,7 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
         println!("{json}");
     } else if !summaries.is_empty() {
         print!("{}", render_tables(&summaries));
+        print!("{}", render_supervision(&summaries));
         println!(
             "{} runs in {wall:.1} s wall time on {jobs} threads; logs, {}sim-summary.json in {}",
             summaries.len(),
@@ -528,6 +533,50 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
         )));
     }
     Ok(())
+}
+
+/// The supervisor's account of each supervised run (scenarios with injected faults):
+/// the faults, the stop cause, the hold and the reaction's numbers. Empty without one.
+pub fn render_supervision(runs: &[RunSummary]) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    for r in runs {
+        let Some(s) = &r.supervision else { continue };
+        let _ = writeln!(
+            out,
+            "\n{} ({}), supervised: {}",
+            r.scenario, r.mode, s.ending
+        );
+        for f in &s.injected {
+            let _ = writeln!(out, "  injected: {f}");
+        }
+        match &s.stop_cause {
+            Some(c) => {
+                let _ = writeln!(out, "  stop cause: {c}");
+            }
+            None => {
+                let _ = writeln!(out, "  stop cause: none (no fault detected)");
+            }
+        }
+        if let Some(x) = &s.reaction {
+            let _ = writeln!(
+                out,
+                "  reaction: hold {} after the fault; true tension {:.1}–{:.1} N from the fault \
+                 on (peak {:.1} N before it), the body fell {:.1} mm and moved {:.1} mm",
+                x.latency
+                    .map_or("never".to_string(), |l| format!("{:.0} ms", l * 1e3)),
+                x.least_tension.0,
+                x.peak_tension.0,
+                x.peak_before,
+                x.drop * 1e3,
+                x.excursion * 1e3
+            );
+        }
+        for f in s.faults.iter().skip(1) {
+            let _ = writeln!(out, "  then: {f}");
+        }
+    }
+    out
 }
 
 /// Runs `work(i)` for every i in `0..count` on `jobs` threads (work stealing: each thread

@@ -163,7 +163,7 @@ fn run(job: &Job) -> String {
         p.wrench_force = far;
         p.wrench_moment = far;
         p.force_step = far;
-        p.stuck_motion = far;
+        p.stuck_error = far;
         p.drive_tolerance = far;
         p.tracking_position = far;
         p.tracking_angle = far;

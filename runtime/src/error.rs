@@ -200,6 +200,15 @@ pub enum SimError {
         /// The field and the rule.
         source: taut_core::control::ParamsError,
     },
+    /// A supervised run (a scenario with injected faults) could not start: the
+    /// supervisor's configuration or the run's length.
+    #[error("{}: the supervised run: {message}", file.display())]
+    Supervised {
+        /// The scenario file.
+        file: PathBuf,
+        /// Why.
+        message: String,
+    },
     /// The plant state stopped being finite.
     #[error("the plant diverged (non-finite state) at t = {time:.4} s")]
     Diverged {

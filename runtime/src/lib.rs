@@ -34,4 +34,4 @@ pub mod trajectory;
 
 pub use error::{PlantError, ScenarioError, SimError, TrajectoryError};
 pub use scenario::Scenario;
-pub use sim::{Events, Log, Metrics, SimResult, run, run_scenario, write_csv};
+pub use sim::{Events, Log, Metrics, SimResult, Supervision, run, run_scenario, write_csv};

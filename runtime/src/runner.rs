@@ -653,6 +653,7 @@ fn model_report<const N: usize, const M: usize>(
     let length_residual: [f64; M] = core::array::from_fn(|i| measured.lengths[i] - spans[i]);
     ModelReport {
         encoder_lengths: *raw_lengths,
+        commanded_forces: out.forces,
         length_residual,
         residual,
         disturbance_estimate,
@@ -1124,7 +1125,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             samples,
         };
         faults_dropped += u64::from(supervisor.log().dropped());
-        RunResult {
+        let mut result = RunResult {
             sim: SimResult {
                 scenario: scenario.name.clone(),
                 robot: robot.name.clone(),
@@ -1133,6 +1134,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                 law: crate::sim::law_name(self.controller.params().law).to_string(),
                 metrics,
                 events,
+                supervision: None,
                 log,
             },
             has_truth,
@@ -1149,7 +1151,9 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             trace,
             rows_dropped,
             period,
-        }
+        };
+        result.sim.supervision = Some(supervision(&result, scenario));
+        result
     }
 
     fn finish_early(self, log: Log, trace: SupervisorTrace, ending: Ending) -> RunResult {
@@ -1171,6 +1175,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                     samples: 0,
                 },
                 events: Events::default(),
+                supervision: None,
                 log,
             },
             has_truth: false,
@@ -1268,6 +1273,66 @@ impl ControllerVisitor for DryRun<'_> {
         let mut io = sim_io::<M>(self.scenario, period)?;
         let mut clock = SimClock::new(runner.config().period_ns);
         Ok(runner.run(&mut io, &mut clock))
+    }
+}
+
+/// `taut sim` of a scenario with injected faults: the dry run with the default options,
+/// as a [`SimResult`] whose [`SimResult::supervision`] says what the supervisor did
+/// (the log starts with the drives' enable sequence, a few ms; every run of the loop
+/// fills it).
+pub fn supervised(scenario: &Scenario) -> Result<SimResult, SimError> {
+    let result = dry_run(scenario, &RunOptions::default()).map_err(|e| match e {
+        RunError::Sim(e) => e,
+        other => SimError::Supervised {
+            file: scenario.file.clone(),
+            message: other.to_string(),
+        },
+    })?;
+    Ok(result.sim)
+}
+
+/// What the supervisor did in `result`, a run of `scenario`, in words and numbers.
+pub fn supervision(result: &RunResult, scenario: &Scenario) -> crate::sim::Supervision {
+    let cables = &result.sim.log.cables;
+    crate::sim::Supervision {
+        injected: scenario.faults.iter().map(|f| f.describe(cables)).collect(),
+        ending: ending_text(&result.ending),
+        stop_cause: result.stop_cause.map(|r| describe_fault(&r, cables)),
+        faults: result
+            .faults
+            .iter()
+            .map(|r| describe_fault(r, cables))
+            .collect(),
+        hold_from: result.first_time_in(Phase::SafeHold),
+        reaction: scenario
+            .faults
+            .first()
+            .and_then(|f| reaction::Reaction::of(result, f)),
+    }
+}
+
+/// A fault record in words: `t = 5.0010 s: ForceStep (cable 1): ForceStep { … }`.
+pub fn describe_fault(record: &FaultRecord, cables: &[String]) -> String {
+    let cable = record
+        .cause
+        .cable()
+        .and_then(|i| cables.get(usize::from(i)))
+        .map_or_else(String::new, |c| format!(" (cable {c})"));
+    format!(
+        "t = {:.4} s: {:?}{cable}: {:?}",
+        record.time_ns as f64 * 1e-9,
+        record.cause.check(),
+        record.cause
+    )
+}
+
+/// How a run ended, in words.
+pub fn ending_text(e: &Ending) -> String {
+    match e {
+        Ending::Completed => "completed; drives brought down".to_string(),
+        Ending::Disabled => "stopped by the supervisor (hold, then disabled)".to_string(),
+        Ending::NotEnabled => "drives not enabled in time".to_string(),
+        Ending::Io(m) => format!("backend failed: {m}"),
     }
 }
 

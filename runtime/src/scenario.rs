@@ -49,6 +49,7 @@
 //! cable = "2"                                #   with faults runs supervised in `taut sim`
 //! value = 0.5                                # kind-dependent: factor, N, m or s
 //! duration = 0.5                             # s, optional (default: the kind's)
+//! ramp = 2.0                                 # s, optional: a gain or offset drifts in
 //!
 //! [plant]                                    # optional, defaults in PlantOptions
 //! step = 1e-4                                # s
@@ -1315,6 +1316,7 @@ struct FaultFile {
     cable: Option<String>,
     value: Option<f64>,
     duration: Option<f64>,
+    ramp: Option<f64>,
 }
 
 impl FaultFile {
@@ -1404,12 +1406,27 @@ impl FaultFile {
                 ));
             }
         }
+        if let Some(r) = self.ramp {
+            if !kind.takes_ramp() {
+                return Err(error(
+                    &at("ramp"),
+                    format!("{name} takes no ramp (only a load cell's gain or offset drifts)"),
+                ));
+            }
+            if !(r.is_finite() && r > 0.0 && r <= MAX_DURATION) {
+                return Err(error(
+                    &at("ramp"),
+                    format!("must be positive and at most {MAX_DURATION} s, got {r}"),
+                ));
+            }
+        }
         Ok(Fault {
             kind,
             start: self.start,
             cable,
             value,
             duration: self.duration,
+            ramp: self.ramp,
         })
     }
 }

@@ -48,8 +48,29 @@ pub struct SimResult {
     pub metrics: Metrics,
     /// Counts of noteworthy cycles.
     pub events: Events,
+    /// What the safety supervisor did, for a supervised run (a scenario with `[[fault]]`
+    /// in `taut sim`, every `taut run`); `None` for the plain closed loop.
+    pub supervision: Option<Supervision>,
     /// Every control cycle.
     pub log: Log,
+}
+
+/// What the safety supervisor did in a supervised run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Supervision {
+    /// The injected faults, in words ([`crate::plant::faults::Fault::describe`]).
+    pub injected: Vec<String>,
+    /// How the run ended, in words.
+    pub ending: String,
+    /// The first fault the supervisor logged (why the robot stopped), in words.
+    pub stop_cause: Option<String>,
+    /// Every fault record, in words.
+    pub faults: Vec<String>,
+    /// Time of the first cycle in the safe hold (s).
+    pub hold_from: Option<f64>,
+    /// The reaction to the first injected fault (latency, true tensions, fall), when the
+    /// run has a simulated truth.
+    pub reaction: Option<crate::runner::reaction::Reaction>,
 }
 
 /// Tracking error of one coordinate.
@@ -343,7 +364,15 @@ pub fn run_scenario(path: &Path) -> Result<SimResult, SimError> {
 /// Runs a loaded scenario: checks its trajectory against the wrench-feasible workspace,
 /// builds the plant and the robot's generated controller (with the scenario's overrides),
 /// and closes the loop for [`Scenario::duration`] seconds.
+///
+/// A scenario with injected faults (`[[fault]]`) runs **supervised**: the loop of
+/// `taut run --dry-run` ([`crate::runner::dry_run`]: the safety supervisor, its checks,
+/// hold and disable, the drives' enable sequence first), so that what detects a fault and
+/// what the hold does shows; [`SimResult::supervision`] says it.
 pub fn run(scenario: &Scenario) -> Result<SimResult, SimError> {
+    if !scenario.faults.is_empty() {
+        return crate::runner::supervised(scenario);
+    }
     crate::trajectory::check_feasible(
         &scenario.trajectory,
         &scenario.robot,
@@ -592,6 +621,7 @@ fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
         law: law_name(controller.params().law).to_string(),
         metrics,
         events,
+        supervision: None,
         log,
     })
 }

@@ -1005,9 +1005,10 @@ fn rising_edge_logging_and_the_first_fault_is_the_stop_cause() {
     );
 }
 
-/// One hold cycle checked against the law: speeds ramp from the last output towards
-/// `hold_target` of the reported force (0 where the force is not trusted), changing by at
-/// most `decel_limit · T`, never above `speed_limit`.
+/// One hold cycle checked against the law: speeds ramp from the drive's measured speed
+/// (the last output when the bus is lost) towards `hold_target` of the reported force (0
+/// where the force is not trusted), changing by at most `decel_limit · T`, never above
+/// `speed_limit`.
 fn hold_cycle(rig: &mut Rig) -> Outputs<M> {
     let hold = rig.config.hold;
     let dv = hold.decel_limit * rig.config.period_s();
@@ -1016,6 +1017,16 @@ fn hold_cycle(rig: &mut Rig) -> Outputs<M> {
         .statuswords()
         .map(|s| DriveState::decode(s) == Some(DriveState::OperationEnabled));
     let prev = rig.out.cable_speed;
+    // The hold ramps from the drive's measured speed when the bus brings it, else from
+    // the last command.
+    let lost = rig.wkc.iter().all(|w| w.is_lost());
+    let from: [f64; M] = std::array::from_fn(|i| {
+        if !lost && rig.measured[i].is_finite() {
+            rig.measured[i]
+        } else {
+            prev[i]
+        }
+    });
     let out = rig.cycle();
     assert!(
         matches!(out.state, State::SafeHold { .. }),
@@ -1029,9 +1040,9 @@ fn hold_cycle(rig: &mut Rig) -> Outputs<M> {
         } else {
             0.0
         };
-        assert_eq!(out.cable_speed[i], ramp(prev[i], target, dv), "cable {i}");
+        assert_eq!(out.cable_speed[i], ramp(from[i], target, dv), "cable {i}");
         assert!(
-            (out.cable_speed[i] - prev[i]).abs() <= dv + 1e-12,
+            (out.cable_speed[i] - from[i]).abs() <= dv + 1e-12,
             "cable {i}"
         );
         assert!(out.cable_speed[i].abs() <= hold.speed_limit + 1e-12);

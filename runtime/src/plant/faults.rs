@@ -12,8 +12,8 @@
 //! | `encoder_glitch` | the encoder length reads `value` m off | m | s (one control period) |
 //! | `encoder_frozen` | the encoder length stays at its reading at `start` | — | s (for good) |
 //! | `encoder_sign` | the encoder counts the wrong way from its reading at `start` | — | s (for good) |
-//! | `load_cell_gain` | the load cell reads `value` × its reading | factor | s (for good) |
-//! | `load_cell_offset` | the load cell reads its reading + `value` | N | s (for good) |
+//! | `load_cell_gain` | the load cell reads `value` × its reading (over `ramp` s from 1 if given: a drift) | factor | s (for good) |
+//! | `load_cell_offset` | the load cell reads its reading + `value` (over `ramp` s from 0 if given: a drift) | N | s (for good) |
 //! | `load_cell_stuck` | the load cell repeats its reading at `start` (its toggle bit still flips) | — | s (for good) |
 //! | `load_cell_spike` | the load cell reads `value` | N | s (one control period) |
 //! | `drive_sign` | the drive turns opposite to its command (a target-velocity polarity error); its encoder and speed report the true motion | — | s (for good) |
@@ -129,6 +129,11 @@ impl FaultKind {
         !matches!(self, FaultKind::CableBreak | FaultKind::CycleStall)
     }
 
+    /// Whether the kind can drift in over a `ramp` (the load cell's gain and offset).
+    pub const fn takes_ramp(self) -> bool {
+        matches!(self, FaultKind::LoadCellGain | FaultKind::LoadCellOffset)
+    }
+
     /// Whether the fault lasts one control period unless a duration is given.
     pub const fn one_period_by_default(self) -> bool {
         matches!(self, FaultKind::EncoderGlitch | FaultKind::LoadCellSpike)
@@ -148,6 +153,9 @@ pub struct Fault {
     pub value: f64,
     /// How long (s); `None`: the kind's default.
     pub duration: Option<f64>,
+    /// For a load cell's gain or offset: the time (s) over which the fault grows from
+    /// nothing to `value` (a drift); `None`: at once.
+    pub ramp: Option<f64>,
 }
 
 impl Fault {
@@ -173,10 +181,21 @@ impl Fault {
         if let Some(unit) = self.kind.value_unit() {
             s.push_str(&format!(", value {} {unit}", self.value));
         }
+        if let Some(r) = self.ramp {
+            s.push_str(&format!(", drifting in over {r} s"));
+        }
         if let Some(d) = self.duration {
             s.push_str(&format!(", for {d} s"));
         }
         s
+    }
+
+    /// How much of the fault is in at `t` (0 to 1): 1 without a ramp.
+    fn grown(&self, t: f64) -> f64 {
+        match self.ramp {
+            Some(r) if r > 0.0 => ((t - self.start) / r).clamp(0.0, 1.0),
+            _ => 1.0,
+        }
     }
 }
 
@@ -249,8 +268,8 @@ impl FaultInjector {
                 FaultKind::EncoderGlitch => *reading + f.value,
                 FaultKind::EncoderFrozen | FaultKind::LoadCellStuck => latched,
                 FaultKind::EncoderSign => 2.0 * latched - *reading,
-                FaultKind::LoadCellGain => f.value * *reading,
-                FaultKind::LoadCellOffset => *reading + f.value,
+                FaultKind::LoadCellGain => (1.0 + (f.value - 1.0) * f.grown(t)) * *reading,
+                FaultKind::LoadCellOffset => *reading + f.value * f.grown(t),
                 FaultKind::LoadCellSpike => f.value,
                 _ => *reading,
             };
@@ -300,7 +319,25 @@ mod tests {
             cable: Some(1),
             value,
             duration: None,
+            ramp: None,
         }
+    }
+
+    #[test]
+    fn a_drift_grows_linearly_over_its_ramp() {
+        let f = Fault {
+            ramp: Some(0.010),
+            ..fault(FaultKind::LoadCellGain, 0.5)
+        };
+        let mut inj = FaultInjector::new(&[f]);
+        let mut readings = Vec::new();
+        for k in [10, 15, 20, 30] {
+            let mut l = [0.7; 2];
+            let mut u = [60.0, 60.0];
+            inj.sensors(k as f64 * 1e-3, 1e-3, &mut l, &mut u);
+            readings.push(u[1]);
+        }
+        assert_eq!(readings, [60.0, 45.0, 30.0, 30.0]);
     }
 
     #[test]
@@ -325,8 +362,8 @@ mod tests {
         let cases = [
             (
                 FaultKind::EncoderGlitch,
-                0.2,
-                [0.7, 0.9, 0.7],
+                0.25,
+                [0.7, 0.95, 0.7],
                 [60.0, 50.0, 40.0],
             ),
             (

@@ -250,7 +250,7 @@ impl Config {
     /// compared signal past its threshold at once: the reports each needs in a row, plus
     /// the frame. A signal that grows into its threshold (a drifting gain, a frozen encoder
     /// on a slowly moving cable) is seen later, when it crosses it; the stuck load cell
-    /// needs its cable to move by `stuck_motion` within the window.
+    /// needs the controller's set-point to differ from the stuck reading by `stuck_error`.
     pub fn plausibility_latencies_ns(&self) -> [(&'static str, u64); 9] {
         let p = self.period_ns;
         let c = &self.plausibility;
@@ -343,7 +343,7 @@ impl Config {
             ("plausibility.wrench_moment", c.wrench_moment),
             ("plausibility.force_step", c.force_step),
             ("plausibility.stuck_band", c.stuck_band),
-            ("plausibility.stuck_motion", c.stuck_motion),
+            ("plausibility.stuck_error", c.stuck_error),
             ("plausibility.drive_tolerance", c.drive_tolerance),
             ("plausibility.drive_time_constant", c.drive_time_constant),
             ("plausibility.drive_acceleration", c.drive_acceleration),

@@ -563,8 +563,9 @@ impl<const M: usize> Supervisor<M> {
             }
         }
 
-        // The plausibility checks: Running only (the trajectory and the model hold then).
-        if self.state == State::Running {
+        // The plausibility checks: Running only (the trajectory and the model hold then),
+        // when the runner sent the model's side.
+        if self.state == State::Running && r.model.is_some() {
             let forces: [f64; M] = core::array::from_fn(|i| r.load_cells[i].force);
             let sent = self.outputs.cable_speed;
             let mut findings: [Option<Finding>; 24] = [None; 24];

@@ -4,8 +4,9 @@
 //! The supervisor itself knows no model. The runner computes what needs one (the
 //! controller's estimate, the description's geometry and dynamics) into a
 //! [`ModelReport`] and hands it in with the [`super::CycleReport`]; the checks here only
-//! compare, count and latch. Without a model report only the model-free checks run (force
-//! step, stuck load cell, drive response).
+//! compare, count and latch. They run when the report carries a model report (the
+//! runner always sends one; a report without, as from a test rig, runs the checks of
+//! [`super::Config::latencies_ns`] only).
 //!
 //! | check | compares | trips when |
 //! |---|---|---|
@@ -13,7 +14,7 @@
 //! | encoder / drive speed | each encoder's change with the drive's own speed integrated over the same cycles (leaky window of `encoder_window` cycles) | \|difference\| > `encoder_tolerance` |
 //! | load-cell wrench | the load cells' resultant `−Jᵀu − Cẋ − G − Mẍ_d` (the disturbance they imply) with the observer's estimate T̂_d, and its size | force part: \|r − T̂_d\| > `wrench_jump` or \|r\| > `wrench_force`; moment part: both above `wrench_moment`; for `wrench_cycles` reports |
 //! | force step | each load cell with its previous reading | \|Δu\| > `force_step` in one report |
-//! | stuck load cell | each load cell's readings over `stuck_cycles` reports while its encoder moved | range ≤ `stuck_band` and the encoder moved ≥ `stuck_motion` |
+//! | stuck load cell | each load cell's readings over `stuck_cycles` reports, and the controller's force set-point | range ≤ `stuck_band` while the set-point differs from the reading by ≥ `stuck_error` |
 //! | drive response | each drive's measured speed with a model of its speed loop following the speeds sent (time constant, acceleration limit) | \|difference\| > `drive_tolerance` + `drive_relative` · \|expected\| for `drive_cycles` reports |
 //! | tracking error | the estimate with the desired pose | a length error > `tracking_position` or an angle error > `tracking_angle` for `tracking_cycles` reports |
 //! | workspace | the estimate with the workspace box (the anchors' bounding box) and the angle bound | outside by more than `workspace_margin`, or an angle > `max_angle` |
@@ -26,6 +27,9 @@
 pub struct ModelReport<const M: usize> {
     /// Raw encoder lengths (m), before the stretch compensation.
     pub encoder_lengths: [f64; M],
+    /// The forces the controller's redistribution asks for, u_s (N): the force PI's
+    /// set-points.
+    pub commanded_forces: [f64; M],
     /// Per cable: the stretch-compensated measured length minus the span `l_i(x̂)` at the
     /// controller's pose estimate (m); what forward kinematics could not fit.
     pub length_residual: [f64; M],
@@ -55,6 +59,7 @@ impl<const M: usize> ModelReport<M> {
     pub const fn nominal(encoder_lengths: [f64; M]) -> Self {
         ModelReport {
             encoder_lengths,
+            commanded_forces: [0.0; M],
             length_residual: [0.0; M],
             residual: [0.0; 6],
             disturbance_estimate: [0.0; 6],
@@ -102,8 +107,9 @@ pub struct PlausibilityConfig {
     pub stuck_band: f64,
     /// …for this many reports… Default 50.
     pub stuck_cycles: u32,
-    /// …while its encoder moved at least this much (m) is stuck. Default 0.2 mm.
-    pub stuck_motion: f64,
+    /// …while the controller's force set-point differs from it by at least this much (N)
+    /// is stuck. Default 1 N.
+    pub stuck_error: f64,
     /// Drive response: absolute tolerance (m/s). Default 0.02.
     pub drive_tolerance: f64,
     /// Drive response: tolerance relative to the expected speed. Default 0.3.
@@ -142,7 +148,7 @@ impl Default for PlausibilityConfig {
             force_step: 20.0,
             stuck_band: 1e-3,
             stuck_cycles: 50,
-            stuck_motion: 2e-4,
+            stuck_error: 1.0,
             drive_tolerance: 0.02,
             drive_relative: 0.3,
             drive_cycles: 10,
@@ -176,8 +182,8 @@ pub struct PlausibilityStats {
     pub wrench_moment: f64,
     /// Largest change of a load-cell reading in one report.
     pub force_step: f64,
-    /// Longest run of reports of a load cell within the stuck band while its encoder moved
-    /// at least `stuck_motion`.
+    /// Longest run of reports of a load cell within the stuck band, counted where the
+    /// set-point differed from it by at least `stuck_error`.
     pub stuck_run: u32,
     /// Largest |measured − expected drive speed|.
     pub drive_error: f64,
@@ -250,7 +256,6 @@ pub(crate) struct Plausibility<const M: usize> {
     expected_speed: [f64; M],
     stuck_low: [f64; M],
     stuck_high: [f64; M],
-    stuck_length: [f64; M],
     stuck_count: [u32; M],
     length_count: [u32; M],
     drive_count: [u32; M],
@@ -307,7 +312,6 @@ impl<const M: usize> Plausibility<M> {
             expected_speed: [0.0; M],
             stuck_low: [0.0; M],
             stuck_high: [0.0; M],
-            stuck_length: [0.0; M],
             stuck_count: [0; M],
             length_count: [0; M],
             drive_count: [0; M],
@@ -406,15 +410,14 @@ impl<const M: usize> Plausibility<M> {
             }
 
             // Stuck: the readings' range over the run of reports since the band was
-            // left, while the encoder moved.
-            let length = model.map(|m| m.encoder_lengths[i]);
+            // left, while the controller asks for another force (the force PI then winds
+            // up against a reading that does not answer).
             if ok {
                 let lo = self.stuck_low[i].min(f);
                 let hi = self.stuck_high[i].max(f);
                 if first || self.stuck_count[i] == 0 || hi - lo > cfg.stuck_band {
                     self.stuck_low[i] = f;
                     self.stuck_high[i] = f;
-                    self.stuck_length[i] = length.unwrap_or(f64::NAN);
                     self.stuck_count[i] = 1;
                 } else {
                     self.stuck_low[i] = lo;
@@ -424,11 +427,12 @@ impl<const M: usize> Plausibility<M> {
             } else {
                 self.stuck_count[i] = 0;
             }
-            let moved = match length {
-                Some(l) => (l - self.stuck_length[i]).abs() >= cfg.stuck_motion,
-                None => false,
+            let asked = model.map_or(0.0, |m| (m.commanded_forces[i] - f).abs());
+            let stuck_run = if asked >= cfg.stuck_error {
+                self.stuck_count[i]
+            } else {
+                0
             };
-            let stuck_run = if moved { self.stuck_count[i] } else { 0 };
             stats.stuck_run = stats.stuck_run.max(stuck_run);
             if rising(
                 &mut self.latch_stuck[i],
