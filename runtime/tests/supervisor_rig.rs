@@ -7,8 +7,8 @@
 
 use taut_runtime::supervisor::cia402::CW_FAULT_RESET;
 use taut_runtime::supervisor::{
-    AlState, Config, CycleReport, DriveState, LoadCell, Outputs, State, Supervisor, Wkc,
-    load_cell_bits,
+    AlState, Config, CycleReport, DriveState, LoadCell, ModelReport, Outputs, State, Supervisor,
+    Wkc, load_cell_bits,
 };
 
 /// Cables / drives.
@@ -127,6 +127,8 @@ pub struct Rig {
     pub outputs_lost: bool,
     /// The cable speed each drive follows (the last one that reached it).
     pub applied: [f64; M],
+    /// The model side of the report (the plausibility checks run only with one).
+    pub model: Option<ModelReport<M>>,
 }
 
 impl Rig {
@@ -154,6 +156,7 @@ impl Rig {
             out,
             outputs_lost: false,
             applied: [0.0; M],
+            model: None,
         }
     }
 
@@ -194,7 +197,7 @@ impl Rig {
             load_cells: self.load_cells(),
             commanded_speed: self.commanded,
             measured_speed: self.measured,
-            model: None,
+            model: self.model.as_ref(),
         };
         self.out = *self.sup.step(&report);
         self.after(true);

@@ -52,6 +52,45 @@
 //! | overrun | more than `overrun_tolerance` (2) overruns in a row | 3 + 1 = 4 ms |
 //! | watchdog | no report for more than `watchdog_ns` (4 ms), seen by the next `step` or `check_watchdog` | 4 + 1 + 1 = 6 ms |
 //!
+//! ## Plausibility checks
+//!
+//! With a [`ModelReport`] in the report (the runner always sends one: what it derives from
+//! the description's model and the controller's estimate), the supervisor also compares
+//! the sensors with each other, with the drives and with the model while Running
+//! ([`plausibility`], thresholds in [`PlausibilityConfig`], chosen from the paper robot's
+//! nominal runs and its ±2 mm robustness sweep: docs/hardware-checklist.md). Their
+//! latency, for a fault that puts the compared signal past its threshold at once
+//! ([`Config::plausibility_latencies_ns`]; [`Config::validate`] refuses more than
+//! 100 ms):
+//!
+//! | plausibility check | trips when | latency |
+//! |---|---|---|
+//! | length consistency | a stretch-compensated encoder length is more than 10 mm off the span at the pose estimate for 3 reports | 3 + 1 = 4 ms |
+//! | encoder / drive speed | an encoder's change differs from its drive's integrated speed by more than 0.5 mm (leaky window of 100 cycles) | 1 + 1 = 2 ms |
+//! | load-cell wrench | the disturbance the load cells imply, `r = −Jᵀu − Cẋ − G − Mẍ_d`, exceeds 40 N, or differs from the observer's T̂_d by more than 40 N, for 2 reports (moments: both above u_max · L) | 2 + 1 = 3 ms |
+//! | force step | a load-cell reading changes by more than 20 N between two reports | 1 + 1 = 2 ms |
+//! | stuck load cell | a reading stays within 1 mN for 50 reports while the controller's set-point differs from it by 1 N or more | 50 + 1 = 51 ms |
+//! | drive response | a drive's measured speed is off the speed its speed loop should reach with the speeds sent by more than 0.02 m/s + 30 % for 10 reports | 10 + 1 = 11 ms |
+//! | tracking error | the estimate is more than 40 mm (or 20°) off the desired pose for 10 reports | 10 + 1 = 11 ms |
+//! | workspace | the estimate leaves the workspace box (the anchors' bounding box) or an angle exceeds 30° | 1 + 1 = 2 ms |
+//! | controller fault | the controller reports a fault status (it refused an input or a computed value and held) | 1 + 1 = 2 ms |
+//!
+//! A signal that grows into its threshold is seen when it crosses it: a load cell that
+//! drifts, an encoder frozen on a slowly moving cable. What each injected fault of the
+//! simulated plant takes to be seen, and what the true tensions do meanwhile, is the
+//! fault-injection table of docs/hardware-checklist.md.
+//!
+//! ## The hold and the tension governor
+//!
+//! Every speed the supervisor sends — the controller's while Running, the hold's after a
+//! fault — passes the tension governor when it is on ([`governor`], [`Config::with_drive`]):
+//! reel-in and pay-out are limited so that the drive, stopping at its deceleration limit,
+//! keeps the cable within `[u_floor, u_max + TENSION_MARGIN]`. The hold starts from the
+//! drive's *measured* speed (not from the last command: a drive still accelerating
+//! towards a large command is stopped from where it is) and ramps at the drives' real
+//! deceleration limit; a cable whose own sensors or drive a fault named
+//! ([`Cause::suspects_cable`]) is kept still instead of being steered by its load cell.
+//!
 //! The watchdog needs the runner to keep calling; if the runner itself stops, the drives'
 //! own EtherCAT sync-manager watchdog is the backstop. Force checks (slack, over-force,
 //! over-speed) are armed in Running and SafeHold only, so pre-tensioning during the
