@@ -13,7 +13,7 @@ mod rig;
 
 use rig::{M, PERIOD, Rig};
 use taut_runtime::supervisor::{
-    Cause, Check, Config, ModelReport, State, governed, hold_target, ramp,
+    Cause, Check, Config, ModelReport, State, govern, governed, hold_target, ramp,
 };
 
 /// The numbers (ms) of the latency column of the plausibility table in the row whose first
@@ -298,7 +298,14 @@ fn values_just_inside_every_bound_are_not_faults() {
         jitter(&mut rig, k);
         let m = model(&mut rig);
         m.length_residual = [0.99 * c.length_tolerance; M];
-        m.residual = [0.99 * c.wrench_force, 0.0, 0.0, 0.0, 0.99 * c.wrench_moment, 0.0];
+        m.residual = [
+            0.99 * c.wrench_force,
+            0.0,
+            0.0,
+            0.0,
+            0.99 * c.wrench_moment,
+            0.0,
+        ];
         m.disturbance_estimate = m.residual;
         m.position_error = 0.99 * c.tracking_position;
         m.angle_error = 0.99 * c.tracking_angle;
@@ -375,7 +382,11 @@ fn the_hold_stops_from_the_measured_speed_at_the_drives_deceleration() {
     let out = rig.cycle();
     assert!(matches!(out.state, State::SafeHold { .. }));
     let dv = 13.09 * config.period_s();
-    assert!((out.cable_speed[0] - (0.03 - dv)).abs() < 1e-12, "{:?}", out.cable_speed);
+    assert!(
+        (out.cable_speed[0] - (0.03 - dv)).abs() < 1e-12,
+        "{:?}",
+        out.cable_speed
+    );
 }
 
 #[test]
@@ -383,7 +394,7 @@ fn the_governor_limits_what_running_sends() {
     let config = Config::default().with_drive(20_000.0, 0.35, 13.09, 0.002);
     let g = config.governor;
     assert!(g.enabled);
-    assert_eq!(g.u_limit, 130.0);
+    assert_eq!(g.u_limit, 125.0);
     let mut rig = Rig::running(config);
     // Full reel-in on a cable at 125 N, full pay-out on one at 10 N, a modest command on
     // the others.
@@ -392,13 +403,25 @@ fn the_governor_limits_what_running_sends() {
     let out = rig.cycle();
     assert_eq!(out.state, State::Running);
     assert!(out.controller_in_use);
-    for i in 0..M {
-        // No model report: the governor uses its fallback length.
-        let expected = governed(rig.commanded[i], rig.forces[i], f64::NAN, &g);
-        assert_eq!(out.cable_speed[i], expected, "cable {i}");
-    }
-    assert!(out.cable_speed[0] > -0.05 && out.cable_speed[0] < 0.0, "{:?}", out.cable_speed);
-    assert!(out.cable_speed[1] < 0.01 && out.cable_speed[1] >= 0.0, "{:?}", out.cable_speed);
-    assert_eq!(out.cable_speed[2], -0.02);
-    assert_eq!(out.cable_speed[3], 0.02);
+    // No model report: the governor uses its fallback length; reel-in by the tightest
+    // cable's room, pay-out by the slackest's.
+    let mut expected = rig.commanded;
+    govern(&mut expected, &rig.forces, &[true; M], &[f64::NAN; M], &g);
+    assert_eq!(out.cable_speed, expected);
+    assert_eq!(expected[0], governed(-2.19, 125.0, f64::NAN, &g));
+    assert_eq!(expected[1], governed(2.19, 10.0, f64::NAN, &g));
+    assert!(
+        out.cable_speed[0] > -0.05 && out.cable_speed[0] < 0.0,
+        "{:?}",
+        out.cable_speed
+    );
+    assert!(
+        out.cable_speed[1] < 0.01 && out.cable_speed[1] >= 0.0,
+        "{:?}",
+        out.cable_speed
+    );
+    // The others are limited as the tightest / slackest cable.
+    assert_eq!(out.cable_speed[2], governed(-0.02, 125.0, f64::NAN, &g));
+    assert_eq!(out.cable_speed[3], governed(0.02, 10.0, f64::NAN, &g));
+    assert!(out.cable_speed[3] < 0.02);
 }

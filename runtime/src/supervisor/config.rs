@@ -164,7 +164,10 @@ impl Config {
             governor: GovernorConfig {
                 enabled: false,
                 axial_stiffness: f64::INFINITY,
-                u_limit: u_max + TENSION_MARGIN,
+                // Half the margin: the governor stops reel-in there, leaving the other
+                // half for what the body does meanwhile (a still winch whose neighbours
+                // move, the drive's lag).
+                u_limit: u_max + 0.5 * TENSION_MARGIN,
                 u_floor: 0.5 * u_min,
                 deceleration: 2.0,
                 reaction_time: 2.0 * period_ns as f64 * 1e-9,
@@ -177,9 +180,9 @@ impl Config {
     /// shortest `shortest_cable` m long, on drives that accelerate and decelerate at most
     /// `acceleration` (cable m/s²) with a speed loop of time constant `time_constant` (s):
     /// the hold decelerates at the drives' limit and steers faster (gain 0.003 (m/s)/N,
-    /// up to 0.5 m/s), the tension governor is on (reaction
-    /// time two periods plus the speed loop's time constant), the drive-response check
-    /// follows their speed loop.
+    /// up to 0.5 m/s), the tension governor is on, the drive-response check
+    /// follows their speed loop. The governor's reaction time is three periods (the
+    /// reading's age, the report, the frame) plus the speed loop's time constant.
     pub fn with_drive(
         mut self,
         axial_stiffness: f64,
@@ -198,7 +201,7 @@ impl Config {
         self.governor.axial_stiffness = axial_stiffness;
         self.governor.length = shortest_cable;
         self.governor.deceleration = acceleration;
-        self.governor.reaction_time = 2.0 * self.period_s() + time_constant;
+        self.governor.reaction_time = 3.0 * self.period_s() + time_constant;
         self.plausibility.drive_acceleration = acceleration;
         self.plausibility.drive_time_constant = time_constant;
         self

@@ -5,7 +5,7 @@
 //! `v · t_react + v² / (2 a)` before its drive stands still (`t_react` from the reading to
 //! the drive decelerating, `a` the drive's deceleration limit), which raises its tension by
 //! `EA/l` times that. Reel-in is therefore limited to the speed whose stopping stretch
-//! fits the room left below `u_limit` (u_max + the documented margin, 10 N):
+//! fits the room left below `u_limit` (u_max + half the documented 10 N margin):
 //!
 //! ```text
 //! room = max(0, u_limit − u) · l / EA                       (m of stretch left)
@@ -13,11 +13,20 @@
 //! ```
 //!
 //! and pay-out the same way above `u_floor`, so that stopping a paying-out cable never
-//! takes it below the floor. At full reel-in (2.19 m/s on the paper robot) the stopping
+//! takes it below the floor.
+//!
+//! The cables are treated together ([`govern`]): when several reel in at once the body is
+//! pulled too, and a cable's tension rises by more than its own winch's travel implies
+//! (quasi-statically, on the paper robot, by about EA/(4 l) per metre reeled in by *any*
+//! cable: only the internal-force direction stretches). So every cable's reel-in is
+//! limited by the room of the tightest cable, and every pay-out by the room of the
+//! slackest one: with all cables moving alike that is exact, with fewer it is
+//! conservative. At full reel-in (2.19 m/s on the paper robot) the stopping
 //! distance is 0.18 m of cable, 5 kN of stretch: no hold can stop that within u_max; the
 //! governor never lets a drive get there with a taut cable. On the paper robot (EA =
-//! 20 kN, l ≈ 0.7 m, a = 13.1 m/s², t_react = 4 ms) it allows 0.21 m/s of reel-in at
-//! 60 N, 0.057 m/s at 120 N and 0 at 130 N; the paper's trajectories need below 0.05 m/s.
+//! 20 kN, l ≈ 0.7 m, a = 13.1 m/s², t_react = 5 ms, u_limit = 125 N) it allows 0.19 m/s
+//! of reel-in at 60 N, 0.10 m/s at 100 N, 0.034 m/s at 120 N and 0 from 125 N; the
+//! paper's trajectories need below 0.05 m/s at tensions below 100 N.
 //!
 //! The governor trusts the load cell; a wrong reading makes it wrong, which is what the
 //! plausibility checks are for ([`super::plausibility`]).
@@ -30,14 +39,16 @@ pub struct GovernorConfig {
     pub enabled: bool,
     /// The cables' axial stiffness EA (N).
     pub axial_stiffness: f64,
-    /// Reel-in stops short of this tension (N): u_max + 10 N by default.
+    /// Reel-in stops short of this tension (N): u_max + 5 N by default, half the
+    /// documented margin ([`super::TENSION_MARGIN`]); the other half is for what the body
+    /// does meanwhile (a winch held still while its neighbours move, the drive's lag).
     pub u_limit: f64,
     /// Pay-out stops short of this tension (N): the slack threshold by default.
     pub u_floor: f64,
     /// The drives' deceleration limit (cable m/s²).
     pub deceleration: f64,
-    /// Time from a load-cell reading to the drive decelerating (s): the reading's age
-    /// (one period), the frame (one period) and the drive's speed-loop time constant.
+    /// Time from a load-cell reading to the drive decelerating (s): the reading's age,
+    /// the report and the frame (three periods) and the drive's speed-loop time constant.
     pub reaction_time: f64,
     /// The cable length used when none is reported (m): the shortest the robot has (the
     /// stiffest cable, the conservative choice).
@@ -79,6 +90,43 @@ pub fn governed(speed: f64, force: f64, length: f64, g: &GovernorConfig) -> f64 
     }
 }
 
+/// [`governed`] for all cables at once (module docs): `speeds` (m/s) limited in place,
+/// reel-in by the room of the tightest trusted cable, pay-out by the room of the slackest,
+/// each with its own length (`lengths`, m; non-finite: the fallback). Untrusted cables
+/// (`trusted[i]` false) keep their speed and do not count.
+pub fn govern<const M: usize>(
+    speeds: &mut [f64; M],
+    forces: &[f64; M],
+    trusted: &[bool; M],
+    lengths: &[f64; M],
+    g: &GovernorConfig,
+) {
+    if !g.enabled {
+        return;
+    }
+    let (mut tightest, mut slackest) = (f64::NEG_INFINITY, f64::INFINITY);
+    for i in 0..M {
+        if trusted[i] && forces[i].is_finite() {
+            tightest = tightest.max(forces[i]);
+            slackest = slackest.min(forces[i]);
+        }
+    }
+    if !tightest.is_finite() {
+        return;
+    }
+    for i in 0..M {
+        if !trusted[i] {
+            continue;
+        }
+        let v = speeds[i];
+        speeds[i] = if v < 0.0 {
+            governed(v, tightest, lengths[i], g)
+        } else {
+            governed(v, slackest, lengths[i], g)
+        };
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,10 +135,10 @@ mod tests {
         GovernorConfig {
             enabled: true,
             axial_stiffness: 20_000.0,
-            u_limit: 130.0,
+            u_limit: 125.0,
             u_floor: 7.5,
             deceleration: 13.09,
-            reaction_time: 4e-3,
+            reaction_time: 5e-3,
             length: 0.7,
         }
     }
@@ -99,13 +147,14 @@ mod tests {
     fn the_numbers_of_the_module_docs() {
         let g = paper();
         let v = |u: f64| -governed(-10.0, u, 0.7, &g);
-        assert!((v(60.0) - 0.206).abs() < 0.002, "{}", v(60.0));
-        assert!((v(120.0) - 0.057).abs() < 0.002, "{}", v(120.0));
-        assert_eq!(v(130.0), 0.0);
+        assert!((v(60.0) - 0.19).abs() < 0.005, "{}", v(60.0));
+        assert!((v(100.0) - 0.10).abs() < 0.005, "{}", v(100.0));
+        assert!((v(120.0) - 0.034).abs() < 0.002, "{}", v(120.0));
+        assert_eq!(v(125.0), 0.0);
         assert_eq!(v(500.0), 0.0);
         // Pay-out is limited above the floor the same way; a slack cable is not paid out.
         assert_eq!(governed(1.0, 7.0, 0.7, &g), 0.0);
-        assert!(governed(1.0, 60.0, 0.7, &g) < 0.21);
+        assert!(governed(1.0, 60.0, 0.7, &g) < 0.2);
         // Within the limits nothing changes.
         assert_eq!(governed(-0.03, 60.0, 0.7, &g), -0.03);
         assert_eq!(governed(0.03, 60.0, 0.7, &g), 0.03);
@@ -115,12 +164,36 @@ mod tests {
     fn the_stop_from_the_governed_speed_fits_the_room() {
         // Integrate the stop: reaction at full speed, then the deceleration limit.
         let g = paper();
-        for u in [15.0, 60.0, 100.0, 125.0, 129.0] {
+        for u in [15.0, 60.0, 100.0, 120.0, 124.0] {
             let v = -governed(-10.0, u, 0.7, &g);
             let travel = v * g.reaction_time + v * v / (2.0 * g.deceleration);
             let rise = travel * g.axial_stiffness / 0.7;
-            assert!(u + rise <= 130.0 + 1e-9, "u = {u}: {u} + {rise}");
+            assert!(u + rise <= g.u_limit + 1e-9, "u = {u}: {u} + {rise}");
         }
+    }
+
+    #[test]
+    fn the_cables_are_limited_together() {
+        let g = paper();
+        // Cable 0 is near u_limit: every cable's reel-in is limited as if it were; the
+        // slack cable 3 limits every pay-out.
+        let mut v = [-1.0, -1.0, 1.0, 1.0];
+        govern(&mut v, &[128.0, 20.0, 60.0, 8.0], &[true; 4], &[0.7; 4], &g);
+        let lim_in = -governed(-1.0, 128.0, 0.7, &g);
+        let lim_out = governed(1.0, 8.0, 0.7, &g);
+        assert_eq!(v, [-lim_in, -lim_in, lim_out, lim_out]);
+        // An untrusted cable neither counts nor is limited.
+        let mut v = [-1.0, -1.0, 1.0, 1.0];
+        govern(
+            &mut v,
+            &[f64::NAN, 20.0, 60.0, 60.0],
+            &[false, true, true, true],
+            &[0.7; 4],
+            &g,
+        );
+        assert_eq!(v[0], -1.0);
+        assert_eq!(v[1], governed(-1.0, 60.0, 0.7, &g));
+        assert_eq!(v[2], governed(1.0, 20.0, 0.7, &g));
     }
 
     #[test]

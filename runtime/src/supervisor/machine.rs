@@ -7,7 +7,7 @@ use super::cia402::{
 };
 use super::config::{Config, ConfigError};
 use super::fault::{Cause, Drain, FaultLog, FaultRecord};
-use super::governor::governed;
+use super::governor::govern;
 use super::plausibility::{Finding, Plausibility, PlausibilityStats};
 use super::report::CycleReport;
 use super::stats::CycleStats;
@@ -563,9 +563,12 @@ impl<const M: usize> Supervisor<M> {
             }
         }
 
-        // The plausibility checks: Running only (the trajectory and the model hold then),
-        // when the runner sent the model's side.
-        if self.state == State::Running && r.model.is_some() {
+        // The plausibility checks, when the runner sent the model's side: all of them
+        // while Running; in the hold those that need neither the trajectory nor the
+        // controller (a sensor that fails during the hold makes its cable suspect too).
+        let running = self.state == State::Running;
+        let holding = matches!(self.state, State::SafeHold { .. });
+        if (running || holding) && r.model.is_some() {
             let forces: [f64; M] = core::array::from_fn(|i| r.load_cells[i].force);
             let sent = self.outputs.cable_speed;
             let mut findings: [Option<Finding>; 24] = [None; 24];
@@ -578,6 +581,7 @@ impl<const M: usize> Supervisor<M> {
                 &r.measured_speed,
                 &sent,
                 r.model,
+                running,
                 |f| {
                     if let Some(slot) = findings.get_mut(n) {
                         *slot = Some(f);
@@ -769,12 +773,18 @@ impl<const M: usize> Supervisor<M> {
             }
         }
         if let Some(r) = report.filter(|_| !self.bus_lost) {
-            for (i, v) in out.cable_speed.iter_mut().enumerate() {
-                if trusted[i] {
-                    let length = r.model.map_or(f64::NAN, |m| m.encoder_lengths[i]);
-                    *v = governed(*v, r.load_cells[i].force, length, &self.config.governor);
-                }
-            }
+            let forces: [f64; M] = core::array::from_fn(|i| r.load_cells[i].force);
+            let lengths = r.model.map_or([f64::NAN; M], |m| m.encoder_lengths);
+            // A suspect cable's reading steers nothing, the governor included (its winch
+            // is kept still anyway).
+            let counted: [bool; M] = core::array::from_fn(|i| trusted[i] && !self.suspect[i]);
+            govern(
+                &mut out.cable_speed,
+                &forces,
+                &counted,
+                &lengths,
+                &self.config.governor,
+            );
         }
         out.state = self.state;
         self.outputs = out;

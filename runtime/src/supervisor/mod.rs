@@ -123,7 +123,7 @@ pub use config::{
     TENSION_MARGIN,
 };
 pub use fault::{Cause, Check, Drain, FAULT_LOG_CAPACITY, FaultLog, FaultRecord};
-pub use governor::{GovernorConfig, governed};
+pub use governor::{GovernorConfig, govern, governed};
 pub use machine::{Outputs, State, Supervisor, hold_target, ramp};
 pub use plausibility::{ModelReport, PlausibilityConfig, PlausibilityStats};
 pub use report::{AlState, CycleReport, LoadCell, Wkc, load_cell_bits};

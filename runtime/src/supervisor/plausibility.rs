@@ -354,7 +354,9 @@ impl<const M: usize> Plausibility<M> {
         self.stats = stats;
     }
 
-    /// Runs the checks on one report: `forces` (the load cells, trusted ones only count),
+    /// Runs the checks on one report (`running`: all of them; in the hold only those
+    /// that need neither the trajectory nor the controller: force step, drive response,
+    /// encoder / drive speed): `forces` (the load cells, trusted ones only count),
     /// `measured_speed` (the drives' cable speeds), `sent` (the speeds sent in the last
     /// frame, which the drives followed since), the optional model report; calls `found`
     /// with each finding on its rising edge.
@@ -368,9 +370,16 @@ impl<const M: usize> Plausibility<M> {
         measured_speed: &[f64; M],
         sent: &[f64; M],
         model: Option<&ModelReport<M>>,
+        running: bool,
         mut found: impl FnMut(Finding),
     ) {
-        let stats = &mut self.stats;
+        // The statistics are of Running (the hold's own transients are not the margins).
+        let mut scratch = self.stats;
+        let stats = if running {
+            &mut self.stats
+        } else {
+            &mut scratch
+        };
         stats.reports = stats.reports.saturating_add(1);
         let first = !self.primed;
         self.primed = true;
@@ -427,7 +436,11 @@ impl<const M: usize> Plausibility<M> {
             } else {
                 self.stuck_count[i] = 0;
             }
-            let asked = model.map_or(0.0, |m| (m.commanded_forces[i] - f).abs());
+            // (Running only: the hold has no set-points.)
+            let asked = match model {
+                Some(m) if running => (m.commanded_forces[i] - f).abs(),
+                _ => 0.0,
+            };
             let stuck_run = if asked >= cfg.stuck_error {
                 self.stuck_count[i]
             } else {
@@ -502,6 +515,9 @@ impl<const M: usize> Plausibility<M> {
                 });
             }
 
+            if !running {
+                continue;
+            }
             // Length consistency.
             let r = m.length_residual[i];
             let big = !(r.abs() <= cfg.length_tolerance);
@@ -522,6 +538,9 @@ impl<const M: usize> Plausibility<M> {
             }
         }
         self.last_speed = *measured_speed;
+        if !running {
+            return;
+        }
 
         // The load cells' wrench: the force part against its bounds, the moment part
         // against its own.

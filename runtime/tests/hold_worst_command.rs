@@ -1,0 +1,232 @@
+//! The hold from the worst last command (issue 14, item 3): the controller of the paper
+//! robot (configuration 1, robust mode, body at rest at home) suddenly commands full
+//! reel-in or full pay-out (2.19 m/s, the drives' limit) on every cable, or the top
+//! cables one way and the bottom ones the other, and a fault follows Δ = 0–500 ms later
+//! (a +60 N load-cell step the supervisor sees at once; with the mixed commands the
+//! load-cell wrench check sees the body being thrown about first). From the bad command
+//! to the end of the hold every true tension must stay at most u_max + 10 N
+//! ([`TENSION_MARGIN`]); no cable may go slack (≥ 1 N); with every cable commanded alike,
+//! none may go below the slack threshold u_min / 2 = 7.5 N by more than 0.5 N; 50 ms into
+//! the hold every cable is above 7.5 N again. The plant has the drives' real acceleration
+//! limit (13.1 m/s²).
+//!
+//! What makes this hold: the tension governor limits every speed sent so that the drives
+//! can still stop within the room left, the cables taken together (governor.rs), and the
+//! hold stops each drive from its measured speed at the drives' deceleration limit, a
+//! suspect cable still. Measured (printed with `--nocapture`): 1.4–126.3 N over every
+//! case; the 1.4 N is the mixed command "top out, bottom in" shaking the body for 13 ms
+//! before the hold. Without the governor, full reel-in for 100 ms reaches 403 N (asserted
+//! below: the governor is what holds the bound).
+
+mod common;
+
+use taut_core::control::{CableController, Measurements, Mode, Output, Params, Reference};
+use taut_generated::paper_config1 as robot;
+use taut_runtime::Scenario;
+use taut_runtime::runner::{RunOptions, RunResult, Runner, SimClock, default_config, sim_io};
+use taut_runtime::supervisor::TENSION_MARGIN;
+
+/// The worst command starts here (s, run time).
+const BAD_FROM: f64 = 1.0;
+
+/// A controller that behaves until [`BAD_FROM`], then commands `speeds` (m/s) whatever it
+/// measures.
+struct Worst<C> {
+    inner: C,
+    cycle: u64,
+    from_cycle: u64,
+    speeds: [f64; 4],
+}
+
+impl<C: CableController<3, 4>> CableController<3, 4> for Worst<C> {
+    fn params(&self) -> &Params<3> {
+        self.inner.params()
+    }
+    fn params_mut(&mut self) -> &mut Params<3> {
+        self.inner.params_mut()
+    }
+    fn params_for(&self, mode: Mode) -> Params<3> {
+        self.inner.params_for(mode)
+    }
+    fn period(&self) -> f64 {
+        self.inner.period()
+    }
+    fn reset(&mut self, pose: [f64; 3]) {
+        self.inner.reset(pose);
+    }
+    fn pose(&self) -> [f64; 3] {
+        self.inner.pose()
+    }
+    fn step(&mut self, m: &Measurements<4>, r: &Reference<3>) -> Output<3, 4> {
+        let mut out = self.inner.step(m, r);
+        if self.cycle >= self.from_cycle {
+            out.cable_speed = self.speeds;
+        }
+        self.cycle += 1;
+        out
+    }
+}
+
+/// The body at rest at home for 3 s, robust mode, u in [15, 120] N, and the fault: a
+/// +60 N step of load cell 1 at `BAD_FROM + delta`.
+fn scenario(delta: f64) -> Scenario {
+    let text = format!(
+        r#"robot = "../../robots/paper-config1.toml"
+duration = 3.0
+[limits]
+u_min = 15.0
+u_max = 120.0
+[trajectory]
+shape = "hold"
+[controller]
+mode = "robust"
+[[fault]]
+kind = "load_cell_offset"
+start = {}
+cable = "1"
+value = 60.0
+"#,
+        BAD_FROM + delta
+    );
+    let path = common::root().join("scenarios/faults/worst-command.toml");
+    Scenario::from_str(&text, &path).expect("scenario")
+}
+
+/// The run with the worst command `speeds` from [`BAD_FROM`], the fault Δ later, the
+/// governor on or off.
+fn run(speeds: [f64; 4], delta: f64, governor: bool) -> RunResult {
+    let sc = scenario(delta);
+    let mut controller = robot::Controller::new(robot::default_params());
+    sc.controller_overrides()
+        .apply(&mut controller)
+        .expect("params");
+    let period = controller.period();
+    let mut config = default_config(&sc, (period * 1e9).round() as u64);
+    config.governor.enabled = governor;
+    let options = RunOptions {
+        supervisor: Some(config),
+        ..RunOptions::default()
+    };
+    let worst = Worst {
+        inner: controller,
+        cycle: 0,
+        from_cycle: (BAD_FROM / period).round() as u64,
+        speeds,
+    };
+    let runner = Runner::new(&sc, worst, &options).expect("runner");
+    let mut io = sim_io::<4>(&sc, period).expect("plant");
+    let mut clock = SimClock::new(runner.config().period_ns);
+    runner.run(&mut io, &mut clock)
+}
+
+/// Time (s) any cable spent below `floor` from the bad command on, and the smallest true
+/// tension from `after` s after the hold's start to the end.
+fn below(r: &RunResult, floor: f64, after: f64) -> (f64, f64) {
+    let log = &r.sim.log;
+    let hold = r
+        .first_time_in(taut_runtime::runner::Phase::SafeHold)
+        .unwrap_or(f64::INFINITY);
+    let (mut time, mut least) = (0.0, f64::INFINITY);
+    for k in 0..log.len() {
+        let t = log.time[k];
+        if t + 1e-9 < BAD_FROM {
+            continue;
+        }
+        let lo = log
+            .tension_at(k)
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        if lo < floor {
+            time += r.period;
+        }
+        if t >= hold + after {
+            least = least.min(lo);
+        }
+    }
+    (time, least)
+}
+
+/// Smallest and largest true tension from the bad command to the end of the log (N).
+fn extremes(r: &RunResult) -> (f64, f64) {
+    let log = &r.sim.log;
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for k in 0..log.len() {
+        if log.time[k] + 1e-9 < BAD_FROM {
+            continue;
+        }
+        for &u in log.tension_at(k) {
+            lo = lo.min(u);
+            hi = hi.max(u);
+        }
+    }
+    (lo, hi)
+}
+
+const FULL: f64 = 2.186_202_073_445_447;
+
+#[test]
+fn the_hold_from_full_reel_in_or_pay_out_keeps_every_tension_within_the_limits() {
+    let u_max = 120.0;
+    let slack_threshold = 7.5; // u_min / 2, the slack check's
+    let cases = [
+        ("full reel-in", [-FULL; 4], true),
+        ("full pay-out", [FULL; 4], true),
+        ("top in, bottom out", [-FULL, -FULL, FULL, FULL], false),
+        ("top out, bottom in", [FULL, FULL, -FULL, -FULL], false),
+    ];
+    let mut worst_high = f64::NEG_INFINITY;
+    let mut worst_low = f64::INFINITY;
+    for (what, speeds, uniform) in cases {
+        for delta in [0.0, 0.002, 0.005, 0.02, 0.1, 0.5] {
+            let r = run(speeds, delta, true);
+            let (lo, hi) = extremes(&r);
+            let (low_time, settled) = below(&r, slack_threshold, 0.05);
+            eprintln!(
+                "{what}, Δ = {:.0} ms: true tension {lo:.1}–{hi:.1} N; stop cause {:?} at \
+                 {:?} s; below {slack_threshold} N for {:.0} ms; from 50 ms into the hold \
+                 ≥ {settled:.1} N",
+                delta * 1e3,
+                r.stop_cause.map(|c| c.cause.check()),
+                r.stop_cause.map(|c| c.time_ns as f64 * 1e-9),
+                low_time * 1e3
+            );
+            assert!(
+                r.first_time_in(taut_runtime::runner::Phase::SafeHold)
+                    .is_some(),
+                "{what}, Δ = {delta}: no hold"
+            );
+            // Never above u_max + the margin.
+            assert!(
+                hi <= u_max + TENSION_MARGIN,
+                "{what}, Δ = {delta}: {hi:.1} N > u_max + {TENSION_MARGIN} N"
+            );
+            // No cable goes slack; with every cable commanded alike, none goes below the
+            // governor's floor (the slack threshold) by more than the body's dynamics.
+            assert!(lo >= 1.0, "{what}, Δ = {delta}: {lo:.1} N");
+            if uniform {
+                assert!(
+                    lo >= slack_threshold - 0.5,
+                    "{what}, Δ = {delta}: {lo:.1} N"
+                );
+            }
+            // Once the hold has stopped the drives (50 ms), every cable is above the slack
+            // threshold again.
+            assert!(
+                settled >= slack_threshold,
+                "{what}, Δ = {delta}: {settled:.1} N 50 ms into the hold"
+            );
+            worst_high = worst_high.max(hi);
+            worst_low = worst_low.min(lo);
+        }
+    }
+    eprintln!("over every case: {worst_low:.1}–{worst_high:.1} N");
+}
+
+#[test]
+fn without_the_governor_full_reel_in_overloads() {
+    let r = run([-FULL; 4], 0.1, false);
+    let (_, hi) = extremes(&r);
+    eprintln!("no governor, full reel-in, Δ = 100 ms: peak {hi:.1} N");
+    assert!(hi > 120.0 + TENSION_MARGIN, "{hi:.1} N");
+}
