@@ -120,19 +120,19 @@ fn rows() -> Vec<Row> {
             },
         },
         Row {
-            // The load cells imply a 45 N push along x; the observer agrees (no jump).
+            // The load cells imply a 55 N push along x; the observer agrees (no jump).
             doc: "load-cell wrench",
             key: "load-cell wrench",
             check: Check::LoadCellImplausible,
-            cause: |c| matches!(*c, Cause::LoadCellImplausible { residual, jump, .. } if residual == 45.0 && jump == 0.0),
+            cause: |c| matches!(*c, Cause::LoadCellImplausible { residual, jump, .. } if residual == 55.0 && jump == 0.0),
             inject: |r, k| {
                 jitter(r, k);
-                model(r).residual[0] = 45.0;
-                model(r).disturbance_estimate[0] = 45.0;
+                model(r).residual[0] = 55.0;
+                model(r).disturbance_estimate[0] = 55.0;
             },
         },
         Row {
-            // 30 N implied in z (below the 40 N bound), but the observer says −15 N.
+            // 30 N implied in z (below the 50 N bound), but the observer says −15 N.
             doc: "load-cell wrench",
             key: "load-cell wrench",
             check: Check::LoadCellImplausible,
@@ -403,25 +403,13 @@ fn the_governor_limits_what_running_sends() {
     let out = rig.cycle();
     assert_eq!(out.state, State::Running);
     assert!(out.controller_in_use);
-    // No model report: the governor uses its fallback length; reel-in by the tightest
-    // cable's room, pay-out by the slackest's.
+    // No model report: the governor uses its fallback length.
     let mut expected = rig.commanded;
     govern(&mut expected, &rig.forces, &[true; M], &[f64::NAN; M], &g);
     assert_eq!(out.cable_speed, expected);
     assert_eq!(expected[0], governed(-2.19, 125.0, f64::NAN, &g));
     assert_eq!(expected[1], governed(2.19, 10.0, f64::NAN, &g));
-    assert!(
-        out.cable_speed[0] > -0.05 && out.cable_speed[0] < 0.0,
-        "{:?}",
-        out.cable_speed
-    );
-    assert!(
-        out.cable_speed[1] < 0.01 && out.cable_speed[1] >= 0.0,
-        "{:?}",
-        out.cable_speed
-    );
-    // The others are limited as the tightest / slackest cable.
-    assert_eq!(out.cable_speed[2], governed(-0.02, 125.0, f64::NAN, &g));
-    assert_eq!(out.cable_speed[3], governed(0.02, 10.0, f64::NAN, &g));
-    assert!(out.cable_speed[3] < 0.02);
+    // Every reel-in is limited by the tightest cable's room (none left at 125 N).
+    assert_eq!(out.cable_speed[2], 0.0);
+    assert_eq!(out.cable_speed[3], 0.02);
 }

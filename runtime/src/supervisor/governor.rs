@@ -18,10 +18,17 @@
 //! The cables are treated together ([`govern`]): when several reel in at once the body is
 //! pulled too, and a cable's tension rises by more than its own winch's travel implies
 //! (quasi-statically, on the paper robot, by about EA/(4 l) per metre reeled in by *any*
-//! cable: only the internal-force direction stretches). So every cable's reel-in is
-//! limited by the room of the tightest cable, and every pay-out by the room of the
-//! slackest one: with all cables moving alike that is exact, with fewer it is
-//! conservative. At full reel-in (2.19 m/s on the paper robot) the stopping
+//! cable: only the internal-force direction stretches, equally in every cable), and
+//! cables reeled in at different speeds throw the body about, which raises it further.
+//! So every cable's reel-in is limited by the room of the tightest cable (all cables then
+//! reel in alike), except a cable that is going slack (below `u_slack`, 3/4 of u_min),
+//! which takes up its slack at its own limit. Pay-out is limited by each cable's own room
+//! and by the slackest cable's allowance plus [`SPREAD`] (0.05 m/s: the paper scenarios
+//! pay out at up to 0.07 m/s, the slackest cable at u_min allows 0.046 m/s). Tried and measured
+//! (`tests/hold_worst_command.rs`): each cable by its own room only lets full reel-in of
+//! all four reach 187 N after 20 ms (the slack bottom cables reel in faster than the top
+//! ones); the reel-in speeds scaled to a common sum, 147 N; limiting pay-out by the
+//! slackest cable too stops the body from yielding to the paper scenarios' push. At full reel-in (2.19 m/s on the paper robot) the stopping
 //! distance is 0.18 m of cable, 5 kN of stretch: no hold can stop that within u_max; the
 //! governor never lets a drive get there with a taut cable. On the paper robot (EA =
 //! 20 kN, l ≈ 0.7 m, a = 13.1 m/s², t_react = 5 ms, u_limit = 125 N) it allows 0.19 m/s
@@ -45,6 +52,9 @@ pub struct GovernorConfig {
     pub u_limit: f64,
     /// Pay-out stops short of this tension (N): the slack threshold by default.
     pub u_floor: f64,
+    /// A cable below this tension (N) reels in at its own limit, not the tightest
+    /// cable's: it is taking up slack. Default 3/4 of u_min.
+    pub u_slack: f64,
     /// The drives' deceleration limit (cable m/s²).
     pub deceleration: f64,
     /// Time from a load-cell reading to the drive decelerating (s): the reading's age,
@@ -90,10 +100,18 @@ pub fn governed(speed: f64, force: f64, length: f64, g: &GovernorConfig) -> f64 
     }
 }
 
+/// How much faster than the slackest cable's allowance any cable may pay out (m/s): the
+/// relative motion of the cables the body needs to move (the paper scenarios pay out at
+/// up to 0.07 m/s), without letting a bad command drop the body onto slack cables
+/// ([`govern`]).
+pub const SPREAD: f64 = 0.05;
+
 /// [`governed`] for all cables at once (module docs): `speeds` (m/s) limited in place,
-/// reel-in by the room of the tightest trusted cable, pay-out by the room of the slackest,
-/// each with its own length (`lengths`, m; non-finite: the fallback). Untrusted cables
-/// (`trusted[i]` false) keep their speed and do not count.
+/// each by its own cable's room and, reeling in, by the tightest trusted cable's
+/// allowance (but a cable below `u_slack`, taking up slack), paying out, by the
+/// slackest's plus [`SPREAD`]; each with its own length
+/// (`lengths`, m; non-finite: the fallback). Untrusted cables (`trusted[i]` false) keep
+/// their speed and do not count.
 pub fn govern<const M: usize>(
     speeds: &mut [f64; M],
     forces: &[f64; M],
@@ -115,15 +133,18 @@ pub fn govern<const M: usize>(
         return;
     }
     for i in 0..M {
-        if !trusted[i] {
-            continue;
+        if trusted[i] {
+            let v = governed(speeds[i], forces[i], lengths[i], g);
+            speeds[i] = if v < 0.0 && forces[i] >= g.u_slack {
+                v.max(governed(-f64::MAX, tightest, lengths[i], g))
+            } else if v < 0.0 {
+                // A cable about to go slack takes up its slack at its own limit.
+                v
+            } else {
+                let common = governed(f64::MAX, slackest, lengths[i], g) + SPREAD;
+                v.min(common)
+            };
         }
-        let v = speeds[i];
-        speeds[i] = if v < 0.0 {
-            governed(v, tightest, lengths[i], g)
-        } else {
-            governed(v, slackest, lengths[i], g)
-        };
     }
 }
 
@@ -137,6 +158,7 @@ mod tests {
             axial_stiffness: 20_000.0,
             u_limit: 125.0,
             u_floor: 7.5,
+            u_slack: 11.25,
             deceleration: 13.09,
             reaction_time: 5e-3,
             length: 0.7,
@@ -175,13 +197,21 @@ mod tests {
     #[test]
     fn the_cables_are_limited_together() {
         let g = paper();
-        // Cable 0 is near u_limit: every cable's reel-in is limited as if it were; the
-        // slack cable 3 limits every pay-out.
+        // Cable 0 is the tightest: every cable's reel-in is limited as if it were; each
+        // pay-out by its own cable's room.
         let mut v = [-1.0, -1.0, 1.0, 1.0];
-        govern(&mut v, &[128.0, 20.0, 60.0, 8.0], &[true; 4], &[0.7; 4], &g);
-        let lim_in = -governed(-1.0, 128.0, 0.7, &g);
-        let lim_out = governed(1.0, 8.0, 0.7, &g);
-        assert_eq!(v, [-lim_in, -lim_in, lim_out, lim_out]);
+        govern(&mut v, &[120.0, 20.0, 60.0, 8.0], &[true; 4], &[0.7; 4], &g);
+        let lim_in = -governed(-1.0, 120.0, 0.7, &g);
+        assert!(lim_in > 0.0);
+        assert_eq!(
+            v,
+            [
+                -lim_in,
+                -lim_in,
+                governed(1.0, 60.0, 0.7, &g),
+                governed(1.0, 8.0, 0.7, &g)
+            ]
+        );
         // An untrusted cable neither counts nor is limited.
         let mut v = [-1.0, -1.0, 1.0, 1.0];
         govern(
@@ -193,7 +223,7 @@ mod tests {
         );
         assert_eq!(v[0], -1.0);
         assert_eq!(v[1], governed(-1.0, 60.0, 0.7, &g));
-        assert_eq!(v[2], governed(1.0, 20.0, 0.7, &g));
+        assert_eq!(v[2], governed(1.0, 60.0, 0.7, &g));
     }
 
     #[test]

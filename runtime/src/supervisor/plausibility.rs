@@ -92,8 +92,9 @@ pub struct PlausibilityConfig {
     /// |r − T̂_d| (N). Default 40 N.
     pub wrench_jump: f64,
     /// Largest disturbance force the load cells may imply, |r| (N): the largest push the
-    /// robot is expected to take, plus model error. Default 40 N (the paper scenarios'
-    /// 20 N push with the sweep's model error reaches 29 N).
+    /// robot is expected to take, plus model error. Default 50 N (the paper scenarios'
+    /// 20 N push with the sweep's model error reaches 29 N, and up to 49 N where the
+    /// tension governor holds a cable near u_max).
     pub wrench_force: f64,
     /// Largest moment the load cells may imply, the smaller of |r| and |r − T̂_d| of the
     /// moment part (N·m). Default 10 N·m (the moments depend on the pitch estimate, which
@@ -142,7 +143,7 @@ impl Default for PlausibilityConfig {
             encoder_tolerance: 0.5e-3,
             encoder_window: 100,
             wrench_jump: 40.0,
-            wrench_force: 40.0,
+            wrench_force: 50.0,
             wrench_moment: 10.0,
             wrench_cycles: 2,
             force_step: 20.0,
