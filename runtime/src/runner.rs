@@ -50,6 +50,9 @@
 //! telemetry (state, working counter, cycle time, controlwords, statuswords) is in
 //! [`SupervisorTrace`], written by [`write_trace_csv`].
 
+pub mod reaction;
+
+use crate::body::Body;
 use crate::error::SimError;
 use crate::ethercat::bus::{BringUpOptions, BusError, bring_up};
 use crate::ethercat::hardware::Hardware;
@@ -59,8 +62,8 @@ use crate::scenario::Scenario;
 use crate::sensing::StretchCompensation;
 use crate::sim::{Events, Log, Metrics, SimResult};
 use crate::supervisor::{
-    self, Config, ConfigError, CycleReport, CycleStats, FaultRecord, Goal, LoadCell, Outputs,
-    Sequencer, State, Supervisor, Wkc,
+    self, Config, ConfigError, CycleReport, CycleStats, FaultRecord, Goal, LoadCell, ModelReport,
+    Outputs, PlausibilityStats, Sequencer, State, Supervisor, Wkc,
 };
 use std::io::Write;
 use std::path::Path;
@@ -103,6 +106,12 @@ pub trait CycleClock {
 
     /// Whether time is simulated (no sleeping, durations are not measured).
     fn is_simulated(&self) -> bool;
+
+    /// Moves simulated time on by `ns` (the simulated host froze: [`Io::stall_ns`]); the
+    /// wall clock does nothing (real time passes by itself).
+    fn skip_ns(&mut self, ns: u64) {
+        let _ = ns;
+    }
 }
 
 /// Simulated time: cycle k starts at exactly `k · period`, never late; every cycle's work
@@ -114,6 +123,8 @@ pub struct SimClock {
     /// Simulated duration of every cycle's work (ns).
     pub work_ns: u64,
     now_ns: u64,
+    /// Time skipped by stalls (ns), added to every cycle's start.
+    skipped_ns: u64,
 }
 
 impl SimClock {
@@ -123,13 +134,16 @@ impl SimClock {
             period_ns,
             work_ns: 0,
             now_ns: 0,
+            skipped_ns: 0,
         }
     }
 }
 
 impl CycleClock for SimClock {
     fn start_cycle(&mut self, k: u64) -> CycleStart {
-        self.now_ns = k.saturating_mul(self.period_ns);
+        self.now_ns = k
+            .saturating_mul(self.period_ns)
+            .saturating_add(self.skipped_ns);
         CycleStart {
             time_ns: self.now_ns,
             late_ns: 0,
@@ -146,6 +160,10 @@ impl CycleClock for SimClock {
 
     fn is_simulated(&self) -> bool {
         true
+    }
+
+    fn skip_ns(&mut self, ns: u64) {
+        self.skipped_ns = self.skipped_ns.saturating_add(ns);
     }
 }
 
@@ -478,6 +496,9 @@ pub struct RunResult {
     pub faults_dropped: u64,
     /// The supervisor's cycle statistics.
     pub stats: CycleStats,
+    /// The largest value each plausibility signal reached while Running (the margins of
+    /// the supervisor's plausibility checks in this run).
+    pub plausibility: PlausibilityStats,
     /// The loop's own compute time.
     pub compute: ComputeTime,
     /// Per-cycle supervisor telemetry.
@@ -537,6 +558,114 @@ pub enum RunError {
 // The loop
 // ---------------------------------------------------------------------------------------
 
+/// The supervisor's configuration for `scenario` at period `period_ns`: [`Config::new`]
+/// from its limits, with the robot's cables and drives ([`Config::with_drive`]: the hold
+/// decelerates at the drives' limit, the tension governor is on) and the moment bound of
+/// the load-cell wrench check at u_max times the body's characteristic length.
+pub fn default_config(scenario: &Scenario, period_ns: u64) -> Config {
+    let robot = &scenario.robot;
+    let drive = robot.drive;
+    let home = robot.home_coordinates();
+    let shortest = taut_model::kinematics::lengths(robot, &home)
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    // Half the shortest cable at home: a stiffer cable than any the workspace has.
+    let shortest = if shortest.is_finite() && shortest > 0.0 {
+        0.5 * shortest
+    } else {
+        1.0
+    };
+    let acceleration = drive.max_motor_acceleration * drive.effective_radius() / drive.gear_ratio;
+    let mut config = Config::new(scenario.limits.u_min, scenario.limits.u_max, period_ns)
+        .with_drive(
+            robot.cable_stiffness,
+            shortest,
+            acceleration,
+            drive.speed_loop_time_constant,
+        );
+    // Moments as the largest push at the longest lever: u_max at the characteristic
+    // length.
+    let arm = robot.characteristic_length();
+    if arm.is_finite() && arm > 0.0 {
+        config.plausibility.wrench_moment = scenario.limits.u_max * arm;
+    }
+    config
+}
+
+/// The model side of one cycle for the supervisor's plausibility checks
+/// ([`ModelReport`]): the measured tensions' wrench and the stretch-compensated lengths
+/// against the model at the controller's estimate, the tracking error, the workspace.
+/// Allocation-free.
+#[allow(clippy::too_many_arguments)]
+fn model_report<const N: usize, const M: usize>(
+    body: &Body,
+    active: &[usize],
+    angular: &[bool],
+    workspace: &([f64; 3], [f64; 3]),
+    raw_lengths: &[f64; M],
+    measured: &Measurements<M>,
+    out: &Output<N, M>,
+    reference: &Reference<N>,
+) -> ModelReport<M> {
+    let mut spans = [0.0; M];
+    let trig = body.trig(&out.pose);
+    let wrench = body.cables(&out.pose, &out.rate, &trig, |i, l, _| {
+        if let Some(s) = spans.get_mut(i) {
+            *s = l;
+        }
+        measured.forces.get(i).copied().unwrap_or(0.0)
+    });
+    let mut r = [0.0; N];
+    body.residual(&wrench, &reference.xdd, &mut r);
+    let mut residual = [0.0; 6];
+    let mut disturbance_estimate = [0.0; 6];
+    let mut pose = [0.0; 6];
+    let (mut position_error, mut angle_error, mut angle) = (0.0f64, 0.0f64, 0.0f64);
+    for (k, &c) in active.iter().enumerate().take(N) {
+        residual[c] = r[k];
+        disturbance_estimate[c] = out.disturbance[k];
+        pose[c] = out.pose[k];
+        let e = (out.pose[k] - reference.x[k]).abs();
+        let e = if e.is_nan() { f64::INFINITY } else { e };
+        if angular.get(k).copied().unwrap_or(false) {
+            angle_error = angle_error.max(e);
+            angle = angle.max(if out.pose[k].is_nan() {
+                f64::INFINITY
+            } else {
+                out.pose[k].abs()
+            });
+        } else {
+            position_error = position_error.max(e);
+        }
+    }
+    let (lo, hi) = workspace;
+    let mut workspace_excess = f64::NEG_INFINITY;
+    for &k in active.iter().filter(|&&c| c < 3) {
+        let p = pose[k];
+        let excess = if p.is_nan() {
+            f64::INFINITY
+        } else {
+            (lo[k] - p).max(p - hi[k])
+        };
+        workspace_excess = workspace_excess.max(excess);
+    }
+    let length_residual: [f64; M] = core::array::from_fn(|i| measured.lengths[i] - spans[i]);
+    ModelReport {
+        encoder_lengths: *raw_lengths,
+        commanded_forces: out.forces,
+        length_residual,
+        residual,
+        disturbance_estimate,
+        position_error,
+        angle_error,
+        workspace_excess,
+        angle,
+        infeasible: out.status == Status::Infeasible,
+        controller_fault: out.status.is_fault().then_some(out.status as u8),
+    }
+}
+
 /// Pushes `values` if the column has room (never reallocates).
 fn put<T: Copy>(column: &mut Vec<T>, values: &[T]) {
     if column.capacity() - column.len() >= values.len() {
@@ -579,9 +708,9 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             return Err(RunError::Duration(duration));
         }
         let period_ns = (controller.period() * 1e9).round().max(1.0) as u64;
-        let config = options.supervisor.unwrap_or_else(|| {
-            Config::new(scenario.limits.u_min, scenario.limits.u_max, period_ns)
-        });
+        let config = options
+            .supervisor
+            .unwrap_or_else(|| default_config(scenario, period_ns));
         config.validate()?;
         // The log is reserved up front: refuse a run whose log would not fit.
         let cycles = (duration + options.start_allowance.max(0.0) + options.end_allowance.max(0.0))
@@ -662,6 +791,10 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             ..Events::default()
         };
 
+        // The model for the plausibility checks (built before the loop: it allocates).
+        let body = Body::new(robot);
+        let angular: Vec<bool> = (0..N).map(|k| robot.dof.is_angle(k)).collect();
+        let workspace = robot.workspace_box();
         let mut supervisor = match Supervisor::<M>::new(cfg, 0) {
             Ok(s) => s,
             Err(e) => {
@@ -707,7 +840,14 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                 };
                 break;
             }
-            let start = clock.start_cycle(k);
+            let mut start = clock.start_cycle(k);
+            let stall = io.stall_ns();
+            if stall > 0 {
+                // The (simulated) host froze before this cycle: its start is that much
+                // later.
+                clock.skip_ns(stall);
+                start = clock.start_cycle(k);
+            }
             let work = Instant::now();
             let t = start.time_ns as f64 * 1e-9;
             if let Err(e) = io.read(&mut measured, &mut health) {
@@ -758,6 +898,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             if room {
                 put(&mut log.encoder_length, &measured.lengths);
             }
+            let raw_lengths = measured.lengths;
             if log.encoder_zero.is_empty()
                 && health.wkc_ok()
                 && measured.lengths.iter().all(|l| l.is_finite())
@@ -795,6 +936,16 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             let (x, xd, xdd, xddd) = point.restrict::<N>(active);
             let reference = Reference { x, xd, xdd, xddd };
             let out: Output<N, M> = self.controller.step(&measured, &reference);
+            let model = model_report(
+                &body,
+                active,
+                &angular,
+                &workspace,
+                &raw_lengths,
+                &measured,
+                &out,
+                &reference,
+            );
             let cycle_ns = clock.now_ns().saturating_sub(start.time_ns);
 
             let exchange = if health.exchange == Exchange::Ok {
@@ -847,6 +998,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                     load_cells,
                     commanded_speed: out.cable_speed,
                     measured_speed: measured.cable_rates,
+                    model: Some(&model),
                 };
                 let outputs: Outputs<M> = *supervisor.step(&report);
                 for record in supervisor.drain_faults() {
@@ -973,7 +1125,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             samples,
         };
         faults_dropped += u64::from(supervisor.log().dropped());
-        RunResult {
+        let mut result = RunResult {
             sim: SimResult {
                 scenario: scenario.name.clone(),
                 robot: robot.name.clone(),
@@ -982,6 +1134,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                 law: crate::sim::law_name(self.controller.params().law).to_string(),
                 metrics,
                 events,
+                supervision: None,
                 log,
             },
             has_truth,
@@ -993,11 +1146,14 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             faults,
             faults_dropped,
             stats: *supervisor.stats(),
+            plausibility: *supervisor.plausibility_stats(),
             compute,
             trace,
             rows_dropped,
             period,
-        }
+        };
+        result.sim.supervision = Some(supervision(&result, scenario));
+        result
     }
 
     fn finish_early(self, log: Log, trace: SupervisorTrace, ending: Ending) -> RunResult {
@@ -1019,6 +1175,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                     samples: 0,
                 },
                 events: Events::default(),
+                supervision: None,
                 log,
             },
             has_truth: false,
@@ -1030,6 +1187,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             faults: Vec::new(),
             faults_dropped: 0,
             stats: CycleStats::new(),
+            plausibility: PlausibilityStats::default(),
             compute: ComputeTime::default(),
             trace,
             rows_dropped: 0,
@@ -1080,7 +1238,7 @@ pub fn sim_io<const M: usize>(scenario: &Scenario, period: f64) -> Result<SimIo<
                 source,
             }
         })?;
-    Ok(SimIo::new(plant, period, scenario.disturbances.clone()))
+    Ok(SimIo::new(plant, period, scenario.disturbances.clone()).with_faults(&scenario.faults))
 }
 
 fn check_trajectory(scenario: &Scenario) -> Result<(), RunError> {
@@ -1115,6 +1273,66 @@ impl ControllerVisitor for DryRun<'_> {
         let mut io = sim_io::<M>(self.scenario, period)?;
         let mut clock = SimClock::new(runner.config().period_ns);
         Ok(runner.run(&mut io, &mut clock))
+    }
+}
+
+/// `taut sim` of a scenario with injected faults: the dry run with the default options,
+/// as a [`SimResult`] whose [`SimResult::supervision`] says what the supervisor did
+/// (the log starts with the drives' enable sequence, a few ms; every run of the loop
+/// fills it).
+pub fn supervised(scenario: &Scenario) -> Result<SimResult, SimError> {
+    let result = dry_run(scenario, &RunOptions::default()).map_err(|e| match e {
+        RunError::Sim(e) => e,
+        other => SimError::Supervised {
+            file: scenario.file.clone(),
+            message: other.to_string(),
+        },
+    })?;
+    Ok(result.sim)
+}
+
+/// What the supervisor did in `result`, a run of `scenario`, in words and numbers.
+pub fn supervision(result: &RunResult, scenario: &Scenario) -> crate::sim::Supervision {
+    let cables = &result.sim.log.cables;
+    crate::sim::Supervision {
+        injected: scenario.faults.iter().map(|f| f.describe(cables)).collect(),
+        ending: ending_text(&result.ending),
+        stop_cause: result.stop_cause.map(|r| describe_fault(&r, cables)),
+        faults: result
+            .faults
+            .iter()
+            .map(|r| describe_fault(r, cables))
+            .collect(),
+        hold_from: result.first_time_in(Phase::SafeHold),
+        reaction: scenario
+            .faults
+            .first()
+            .and_then(|f| reaction::Reaction::of(result, f)),
+    }
+}
+
+/// A fault record in words: `t = 5.0010 s: ForceStep (cable 1): ForceStep { … }`.
+pub fn describe_fault(record: &FaultRecord, cables: &[String]) -> String {
+    let cable = record
+        .cause
+        .cable()
+        .and_then(|i| cables.get(usize::from(i)))
+        .map_or_else(String::new, |c| format!(" (cable {c})"));
+    format!(
+        "t = {:.4} s: {:?}{cable}: {:?}",
+        record.time_ns as f64 * 1e-9,
+        record.cause.check(),
+        record.cause
+    )
+}
+
+/// How a run ended, in words.
+pub fn ending_text(e: &Ending) -> String {
+    match e {
+        Ending::Completed => "completed; drives brought down".to_string(),
+        Ending::Disabled => "stopped by the supervisor (hold, then disabled)".to_string(),
+        Ending::NotEnabled => "drives not enabled in time".to_string(),
+        Ending::Io(m) => format!("backend failed: {m}"),
     }
 }
 
