@@ -20,6 +20,10 @@
 //! | workspace | the estimate with the workspace box (the anchors' bounding box) and the angle bound | outside by more than `workspace_margin`, or an angle > `max_angle` |
 //! | controller fault | the controller's status | a fault status (it refused an input or a computed value and held) |
 
+// `!(x <= bound)` on purpose: a NaN reading is out of bounds (an ordered comparison with
+// NaN is false, so the negated form flags it); per-cable loops index several arrays.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
 /// What the runner derives each cycle from the model and the controller's estimate, for
 /// the plausibility checks. Full-pose vectors are indexed `(x, y, z, α, β, γ)`, inactive
 /// coordinates 0.
