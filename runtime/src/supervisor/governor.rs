@@ -32,7 +32,7 @@
 //! distance is 0.18 m of cable, 5 kN of stretch: no hold can stop that within u_max; the
 //! governor never lets a drive get there with a taut cable. On the paper robot (EA =
 //! 20 kN, l ≈ 0.7 m, a = 13.1 m/s², t_react = 5 ms, u_limit = 125 N) it allows 0.19 m/s
-//! of reel-in at 60 N, 0.10 m/s at 100 N, 0.034 m/s at 120 N and 0 from 125 N; the
+//! of reel-in at 60 N, 0.10 m/s at 100 N, 0.029 m/s at 120 N and 0 from 125 N; the
 //! paper's trajectories need below 0.05 m/s at tensions below 100 N.
 //!
 //! The governor trusts the load cell; a wrong reading makes it wrong, which is what the
@@ -171,7 +171,7 @@ mod tests {
         let v = |u: f64| -governed(-10.0, u, 0.7, &g);
         assert!((v(60.0) - 0.19).abs() < 0.005, "{}", v(60.0));
         assert!((v(100.0) - 0.10).abs() < 0.005, "{}", v(100.0));
-        assert!((v(120.0) - 0.034).abs() < 0.002, "{}", v(120.0));
+        assert!((v(120.0) - 0.029).abs() < 0.002, "{}", v(120.0));
         assert_eq!(v(125.0), 0.0);
         assert_eq!(v(500.0), 0.0);
         // Pay-out is limited above the floor the same way; a slack cable is not paid out.
@@ -197,21 +197,30 @@ mod tests {
     #[test]
     fn the_cables_are_limited_together() {
         let g = paper();
-        // Cable 0 is the tightest: every cable's reel-in is limited as if it were; each
-        // pay-out by its own cable's room.
+        // Cable 0 is the tightest: every taut cable's reel-in is limited as if it were;
+        // each pay-out by its own cable's room and by the slackest cable's (8 N) allowance
+        // plus SPREAD.
         let mut v = [-1.0, -1.0, 1.0, 1.0];
         govern(&mut v, &[120.0, 20.0, 60.0, 8.0], &[true; 4], &[0.7; 4], &g);
         let lim_in = -governed(-1.0, 120.0, 0.7, &g);
         assert!(lim_in > 0.0);
+        let slackest_out = governed(f64::MAX, 8.0, 0.7, &g) + SPREAD;
+        assert!(slackest_out < governed(1.0, 60.0, 0.7, &g));
         assert_eq!(
             v,
-            [
-                -lim_in,
-                -lim_in,
-                governed(1.0, 60.0, 0.7, &g),
-                governed(1.0, 8.0, 0.7, &g)
-            ]
+            [-lim_in, -lim_in, slackest_out, governed(1.0, 8.0, 0.7, &g)]
         );
+        // A cable going slack (below u_slack) reels in at its own limit.
+        let mut v = [-1.0, -1.0, 0.0, 0.0];
+        govern(
+            &mut v,
+            &[120.0, 10.0, 60.0, 60.0],
+            &[true; 4],
+            &[0.7; 4],
+            &g,
+        );
+        assert_eq!(v[1], governed(-1.0, 10.0, 0.7, &g));
+        assert!(v[1] < v[0]);
         // An untrusted cable neither counts nor is limited.
         let mut v = [-1.0, -1.0, 1.0, 1.0];
         govern(
@@ -223,7 +232,10 @@ mod tests {
         );
         assert_eq!(v[0], -1.0);
         assert_eq!(v[1], governed(-1.0, 60.0, 0.7, &g));
-        assert_eq!(v[2], governed(1.0, 60.0, 0.7, &g));
+        assert_eq!(
+            v[2],
+            governed(1.0, 60.0, 0.7, &g).min(governed(f64::MAX, 20.0, 0.7, &g) + SPREAD)
+        );
     }
 
     #[test]
