@@ -170,6 +170,7 @@ impl Config {
                 u_limit: u_max + 0.5 * TENSION_MARGIN,
                 u_floor: 0.5 * u_min,
                 u_slack: 0.75 * u_min,
+                u_max,
                 deceleration: 2.0,
                 reaction_time: 2.0 * period_ns as f64 * 1e-9,
                 length: 1.0,

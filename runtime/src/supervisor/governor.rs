@@ -24,7 +24,8 @@
 //! reel in alike), except a cable that is going slack (below `u_slack`, 3/4 of u_min),
 //! which takes up its slack at its own limit. Pay-out is limited by each cable's own room
 //! and by the slackest cable's allowance plus [`SPREAD`] (0.05 m/s: the paper scenarios
-//! pay out at up to 0.07 m/s, the slackest cable at u_min allows 0.046 m/s). Tried and measured
+//! pay out at up to 0.07 m/s, the slackest cable at u_min allows 0.046 m/s), but an
+//! overloaded cable (above u_max) may always pay out at its own limit. Tried and measured
 //! (`tests/hold_worst_command.rs`): each cable by its own room only lets full reel-in of
 //! all four reach 187 N after 20 ms (the slack bottom cables reel in faster than the top
 //! ones); the reel-in speeds scaled to a common sum, 147 N; limiting pay-out by the
@@ -55,6 +56,9 @@ pub struct GovernorConfig {
     /// A cable below this tension (N) reels in at its own limit, not the tightest
     /// cable's: it is taking up slack. Default 3/4 of u_min.
     pub u_slack: f64,
+    /// A cable above this tension (N) pays out at its own limit, not the slackest
+    /// cable's: it is overloaded. Default u_max.
+    pub u_max: f64,
     /// The drives' deceleration limit (cable m/s²).
     pub deceleration: f64,
     /// Time from a load-cell reading to the drive decelerating (s): the reading's age,
@@ -140,6 +144,9 @@ pub fn govern<const M: usize>(
             } else if v < 0.0 {
                 // A cable about to go slack takes up its slack at its own limit.
                 v
+            } else if forces[i] > g.u_max {
+                // An overloaded cable (above u_max) may always pay out at its own limit.
+                v
             } else {
                 let common = governed(f64::MAX, slackest, lengths[i], g) + SPREAD;
                 v.min(common)
@@ -159,6 +166,7 @@ mod tests {
             u_limit: 125.0,
             u_floor: 7.5,
             u_slack: 11.25,
+            u_max: 120.0,
             deceleration: 13.09,
             reaction_time: 5e-3,
             length: 0.7,
