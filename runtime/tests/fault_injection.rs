@@ -175,7 +175,11 @@ fn every_injected_fault_is_seen_and_held_as_documented() {
         );
         check(
             x.drop * 1e3 <= row.fall[m] + 0.05,
-            format!("fell {:.2} mm > documented {} mm", x.drop * 1e3, row.fall[m]),
+            format!(
+                "fell {:.2} mm > documented {} mm",
+                x.drop * 1e3,
+                row.fall[m]
+            ),
         );
         if !row.miss {
             check(
