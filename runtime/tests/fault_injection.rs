@@ -14,7 +14,7 @@
 
 mod common;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use taut_core::control::Mode;
 use taut_runtime::Scenario;
 use taut_runtime::plant::faults::FaultKind;
@@ -82,7 +82,7 @@ fn files() -> Vec<PathBuf> {
 }
 
 /// The measured reaction of a file in a mode (0 robust, 1 paper), and the stop cause.
-fn measure(file: &PathBuf, mode: Mode) -> (Option<String>, Reaction, f64) {
+fn measure(file: &Path, mode: Mode) -> (Option<String>, Reaction, f64) {
     let mut sc = Scenario::load(file).expect("scenario loads");
     sc.controller.mode = Some(mode);
     let fault = *sc.faults.first().expect("one fault");

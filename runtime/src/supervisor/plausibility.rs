@@ -288,6 +288,11 @@ fn wrench_parts(v: &[f64; 6]) -> (f64, f64) {
     (f, m)
 }
 
+/// Whether `v` is past `bound` (NaN counts as past: a value that cannot be judged).
+fn exceeds(v: f64, bound: f64) -> bool {
+    v.is_nan() || v > bound
+}
+
 /// NaN as ∞ (a statistic that saw a non-finite value keeps it).
 fn finite_or_inf(v: f64) -> f64 {
     if v.is_nan() { f64::INFINITY } else { v }
@@ -492,11 +497,10 @@ impl<const M: usize> Plausibility<M> {
             return;
         };
 
-        for i in 0..M {
+        for (i, &v) in measured_speed.iter().enumerate() {
             // Encoder against the drive's own speed (trapezoid over the period), summed in
             // a leaky window.
             let l = m.encoder_lengths[i];
-            let v = measured_speed[i];
             if first {
                 self.encoder_error[i] = 0.0;
             } else {
@@ -521,7 +525,7 @@ impl<const M: usize> Plausibility<M> {
             }
             // Length consistency.
             let r = m.length_residual[i];
-            let big = !(r.abs() <= cfg.length_tolerance);
+            let big = exceeds(r.abs(), cfg.length_tolerance);
             stats.length_residual = stats.length_residual.max(r.abs());
             self.length_count[i] = if big {
                 self.length_count[i].saturating_add(1)
@@ -560,9 +564,9 @@ impl<const M: usize> Plausibility<M> {
                 .max(finite_or_inf(moment.max(jump_moment)));
         }
         let bad = all_trusted
-            && (!(force <= cfg.wrench_force)
-                || !(jump_force <= cfg.wrench_jump)
-                || !(moment.min(jump_moment) <= cfg.wrench_moment));
+            && (exceeds(force, cfg.wrench_force)
+                || exceeds(jump_force, cfg.wrench_jump)
+                || exceeds(moment.min(jump_moment), cfg.wrench_moment));
         self.wrench_count = if bad {
             self.wrench_count.saturating_add(1)
         } else {
@@ -582,8 +586,8 @@ impl<const M: usize> Plausibility<M> {
         // Tracking.
         stats.position_error = stats.position_error.max(m.position_error);
         stats.angle_error = stats.angle_error.max(m.angle_error);
-        let off =
-            !(m.position_error <= cfg.tracking_position) || !(m.angle_error <= cfg.tracking_angle);
+        let off = exceeds(m.position_error, cfg.tracking_position)
+            || exceeds(m.angle_error, cfg.tracking_angle);
         self.tracking_count = if off {
             self.tracking_count.saturating_add(1)
         } else {
@@ -615,7 +619,8 @@ impl<const M: usize> Plausibility<M> {
             0
         };
         stats.infeasible_run = stats.infeasible_run.max(self.infeasible_count);
-        let outside = !(m.workspace_excess <= cfg.workspace_margin) || !(m.angle <= cfg.max_angle);
+        let outside =
+            exceeds(m.workspace_excess, cfg.workspace_margin) || exceeds(m.angle, cfg.max_angle);
         if rising(&mut self.latch_workspace, outside) {
             found(Finding::Workspace {
                 excess: m.workspace_excess,
