@@ -17,19 +17,24 @@ pub const MAX_PLAUSIBILITY_LATENCY_NS: u64 = 100_000_000;
 /// exceed u_max by more.
 pub const TENSION_MARGIN: f64 = 10.0;
 
-/// The fault reaction's hold: per cable a speed ramped from the last command towards
-/// `gain · (u − u_release)` above `u_release`, `gain · (u − u_hold)` below `u_hold`, and 0
-/// in between (positive pays out: a tight cable is paid out, a loose one reeled in).
+/// The fault reaction's hold: per cable a speed ramped from the drive's measured speed
+/// (the last command when the bus is lost) towards `gain · (u − u_release)` above
+/// `u_release`, `gain · (u − u_hold)` below `u_hold`, and 0 in between (positive pays out:
+/// a tight cable is paid out, a loose one reeled in). A cable a fault made suspect
+/// ([`super::Cause::suspects_cable`]) ramps to 0 instead.
 ///
 /// With `u_release = u_hold` this is the plain law `gain · (u − u_hold)` on every cable.
 /// The band (default `[u_min, u_max]`) keeps the body where it is as long as every cable
 /// is between the limits, instead of lowering it until all cables are at `u_hold`.
 ///
 /// The ramp never changes the command by more than `decel_limit · period` per cycle and
-/// the target never exceeds `speed_limit`. For the ramp to follow the law without
-/// overshoot, `gain · k_cable · speed_limit < decel_limit` should hold, `k_cable` being
-/// the cable's stiffness EA/L (paper robot: 20 kN / 0.7 m ≈ 29 kN/m, so
-/// 0.001 · 29 000 · 0.05 ≈ 1.4 m/s² < 2 m/s²).
+/// the target never exceeds `speed_limit`. [`Config::new`]'s defaults (gain 0.001, 0.05
+/// m/s, 2 m/s²) know no drive: the ramp follows the law without overshoot when
+/// `gain · k_cable · speed_limit < decel_limit`, `k_cable` the cable's stiffness EA/L
+/// (paper robot: 20 kN / 0.7 m ≈ 29 kN/m, so 0.001 · 29 000 · 0.05 ≈ 1.4 m/s² < 2 m/s²).
+/// [`Config::with_drive`] (what `taut run` uses) sets the drives' real deceleration and a
+/// faster law (0.003 (m/s)/N, 0.5 m/s) for dynamic loads such as a cable break's swing; its
+/// loop gain on the stiffest cable, `gain · k_cable · (2T + τ)`, stays below 1.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HoldConfig {
     /// Tension the hold keeps at least (N). Default u_min.

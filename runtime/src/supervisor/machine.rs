@@ -157,7 +157,8 @@ fn idx(i: usize) -> u8 {
 ///
 /// ```ignore
 /// let report = CycleReport { time_ns, cycle_duration_ns, overran, exchanges: &wkcs,
-///     al_states: &al, statuswords, load_cells, commanded_speed, measured_speed };
+///     al_states: &al, statuswords, load_cells, commanded_speed, measured_speed,
+///     model: Some(&model_report) };
 /// let out = supervisor.step(&report);          // or, with no inputs this cycle:
 /// // let out = supervisor.check_watchdog(now_ns);
 /// write_outputs(out.controlwords, out.cable_speed);

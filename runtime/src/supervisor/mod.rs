@@ -102,7 +102,8 @@
 //! ```ignore
 //! let out = supervisor.step(&CycleReport { time_ns, cycle_duration_ns, overran,
 //!     exchanges: &wkcs, al_states: &al, statuswords, load_cells,
-//!     commanded_speed: controller_out.cable_speed, measured_speed });
+//!     commanded_speed: controller_out.cable_speed, measured_speed,
+//!     model: Some(&model_report) });
 //! // or, in a cycle whose inputs did not arrive: supervisor.check_watchdog(now_ns)
 //! send(out.controlwords, out.cable_speed);
 //! for record in supervisor.drain_faults() { /* log it */ }
