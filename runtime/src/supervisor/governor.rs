@@ -229,6 +229,11 @@ mod tests {
         );
         assert_eq!(v[1], governed(-1.0, 10.0, 0.7, &g));
         assert!(v[1] < v[0]);
+        // An overloaded cable (above u_max) pays out at its own limit, not the slackest's.
+        let mut v = [1.0, 0.0, 0.0, 0.0];
+        govern(&mut v, &[124.0, 8.0, 60.0, 60.0], &[true; 4], &[0.7; 4], &g);
+        assert_eq!(v[0], governed(1.0, 124.0, 0.7, &g));
+        assert!(v[0] > governed(f64::MAX, 8.0, 0.7, &g) + SPREAD);
         // An untrusted cable neither counts nor is limited.
         let mut v = [-1.0, -1.0, 1.0, 1.0];
         govern(
