@@ -384,7 +384,8 @@ fn controller_step(c: &mut Criterion) {
 
     // The robust mode (law C, observer on the load cells, slack floor) on the same lap.
     let mut robust =
-        paper_config1::Controller::new(paper_config1::params(taut_core::control::Mode::Robust));
+        paper_config1::Controller::new(paper_config1::params(taut_core::control::Mode::Robust))
+            .expect("valid parameters");
     let mut robust_forces = [0.0; M];
     run_lap(
         &mut robust,

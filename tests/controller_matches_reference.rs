@@ -132,9 +132,10 @@ macro_rules! generated {
             }
 
             fn new(params: &Params) -> Self {
-                $adapter(taut_generated::$module::Controller::new(Self::params(
-                    params,
-                )))
+                $adapter(
+                    taut_generated::$module::Controller::new(Self::params(params))
+                        .expect("valid parameters"),
+                )
             }
 
             fn step(&mut self, measured: &Measurements, reference: &Reference) -> Output {

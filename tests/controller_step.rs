@@ -172,7 +172,7 @@ fn plant_step(robot: &taut_model::Robot, q: &mut [f64], qd: &mut [f64], forces: 
 fn generated_controller_moves_the_rigid_plant_along_a_line_within_a_millimetre() {
     let robot = description();
     let params = robot1::default_params();
-    let mut controller = Controller::new(params);
+    let mut controller = Controller::new(params).expect("valid parameters");
     let home = robot1::defaults::HOME;
     let (mut q, mut qd) = (home.to_vec(), vec![0.0; 3]);
     let mut applied = [66.0, 66.0, 15.0, 15.0];

@@ -3,8 +3,9 @@
 //! robot in `robots/` (the folder is listed, not a hand-written list): both run the same
 //! closed loop in lockstep for 10⁴ cycles and agree bit for bit (`f64::to_bits`) on every
 //! output and on the pose estimate, through the events a controller sees: NaN and
-//! infinite inputs, an absurd force reading, u_min raised into infeasibility and lowered
-//! back, a reset elsewhere, law switches (B or A → C → A → B), the observer input and
+//! infinite inputs, an absurd force reading, single-sample length and force spikes (the
+//! plausibility checks), parameters broken online (`period = 0`, `u_min < 0`, a NaN gain)
+//! and restored, u_min raised into infeasibility and lowered back, a reset elsewhere, law switches (B or A → C → A → B), the observer input and
 //! slack floor changed, the period doubled. The plant is a stiff servo that follows the
 //! reference with a lag and a wobble, measured through the reference model's cable lengths
 //! with noise; the measured forces are the last commanded ones with noise.
@@ -64,7 +65,7 @@ struct Lockstep<'a> {
 }
 
 impl ControllerVisitor for Lockstep<'_> {
-    type Output = Result<[usize; 5], String>;
+    type Output = Result<[usize; 10], String>;
 
     fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
         self,
@@ -99,7 +100,7 @@ impl ControllerVisitor for Lockstep<'_> {
         let mut lengths_prev = lengths_at(&home);
         let mut rates = [0.0; M];
         let mut forces = [0.0; M];
-        let mut statuses = [0usize; 5];
+        let mut statuses = [0usize; 10];
         let mut t = 0.0;
         let (u_min, u_max) = (paper.u_min, paper.u_max);
         for cycle in 0..CYCLES {
@@ -129,6 +130,13 @@ impl ControllerVisitor for Lockstep<'_> {
                 }),
                 7_000 => change(&|p| p.law = Law::Integral),
                 8_000 => change(&|p| p.period *= 2.0),
+                // Parameters broken online (a held ParamsFault), then restored.
+                1_500 => change(&|p| p.period = 0.0),
+                2_500 => change(&|p| p.u_min = -50.0),
+                3_500 => change(&|p| p.alpha[N - 1] = f64::NAN),
+                1_503 => change(&|p| p.period = paper.period),
+                2_503 => change(&|p| p.u_min = u_min),
+                3_501 => change(&|p| p.alpha[N - 1] = paper.alpha[N - 1]),
                 _ => {}
             }
             let dt = compiled.period();
@@ -162,6 +170,16 @@ impl ControllerVisitor for Lockstep<'_> {
             }
             if cycle % 1999 == 900 {
                 measured.forces[0] = 1e300;
+            }
+            // Single-sample spikes the plausibility checks reject.
+            if cycle % 1301 == 600 {
+                measured.lengths[0] += 0.1;
+            }
+            if cycle % 1601 == 800 {
+                measured.lengths[M - 1] = 5e-324;
+            }
+            if cycle % 1201 == 1000 {
+                measured.forces[M - 1] += 2000.0;
             }
             let a = compiled.step(&measured, &reference);
             let b = interpreted.step(&measured, &reference);
@@ -216,7 +234,8 @@ fn interpreted_controller_is_bit_identical_to_the_compiled_one_for_every_robot()
         .unwrap_or_else(|e| panic!("{}: {e}", robot.name));
         eprintln!(
             "{}: program built in {built:.2?}; statuses (ok, infeasible, degenerate, input \
-             fault, output fault) {statuses:?}",
+             fault, output fault, params fault, length spike, force spike, length residual, \
+             pose jump) {statuses:?}",
             robot.name
         );
         assert!(
@@ -234,5 +253,16 @@ fn interpreted_controller_is_bit_identical_to_the_compiled_one_for_every_robot()
             "{}: input faults exercised: {statuses:?}",
             robot.name
         );
+        for (code, what) in [
+            (5, "params faults"),
+            (6, "length spikes"),
+            (7, "force spikes"),
+        ] {
+            assert!(
+                statuses[code] > 0,
+                "{}: {what} exercised: {statuses:?}",
+                robot.name
+            );
+        }
     }
 }

@@ -143,14 +143,151 @@ pub enum Status {
     /// A computed quantity was not finite (an input far outside its physical range): the
     /// controller held and kept its state.
     OutputFault = 4,
+    /// The parameters in force break [`Params::validate`] (a zero period, pushing cables,
+    /// a NaN gain — set through the public field after construction): the controller held
+    /// and kept its state; it runs again once they are valid.
+    ParamsFault = 5,
+    /// A cable length moved more than its drive can wind in the time since the last
+    /// accepted sample ([`LENGTH_SPIKE_TOLERANCE`]): a single-sample spike of an encoder.
+    /// The sample was rejected: the controller held and kept its state.
+    LengthSpike = 6,
+    /// A load-cell reading outside `[FORCE_READING_MIN·u_max, FORCE_READING_MAX·u_max]`,
+    /// or changed by more than [`FORCE_JUMP`]` · u_max` since the last accepted sample: a
+    /// spike. The sample was rejected: the controller held and kept its state.
+    ForceSpike = 7,
+    /// No pose explains the measured lengths: the forward kinematics' residual exceeds
+    /// [`FK_RESIDUAL_MAX`]. The sample was rejected: the controller held and kept its state.
+    LengthResidual = 8,
+    /// The pose estimate moved more than the body can in the time since the last accepted
+    /// sample ([`POSE_JUMP_LENGTH`], [`POSE_JUMP_ANGLE`]). The sample was rejected: the
+    /// controller held and kept its state.
+    PoseJump = 9,
 }
 
 impl Status {
-    /// Whether the step is a fault (the output is a hold, not a command).
+    /// Every status, in code order.
+    pub const ALL: [Status; 10] = [
+        Status::Ok,
+        Status::Infeasible,
+        Status::Degenerate,
+        Status::InputFault,
+        Status::OutputFault,
+        Status::ParamsFault,
+        Status::LengthSpike,
+        Status::ForceSpike,
+        Status::LengthResidual,
+        Status::PoseJump,
+    ];
+
+    /// Whether the step is a fault (the output is a hold, not a command): every status
+    /// from [`Status::InputFault`] on.
     pub const fn is_fault(self) -> bool {
-        matches!(self, Status::InputFault | Status::OutputFault)
+        (self as u8) >= (Status::InputFault as u8)
+    }
+
+    /// The status of code `code` (`self as u8`), `None` for an unknown code.
+    pub const fn from_code(code: u8) -> Option<Status> {
+        if (code as usize) < Status::ALL.len() {
+            Some(Status::ALL[code as usize])
+        } else {
+            None
+        }
+    }
+
+    /// The status's name in logs and CSV files: `ok`, `infeasible`, `degenerate`,
+    /// `input-fault`, `output-fault`, `params-fault`, `length-spike`, `force-spike`,
+    /// `length-residual`, `pose-jump`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Infeasible => "infeasible",
+            Status::Degenerate => "degenerate",
+            Status::InputFault => "input-fault",
+            Status::OutputFault => "output-fault",
+            Status::ParamsFault => "params-fault",
+            Status::LengthSpike => "length-spike",
+            Status::ForceSpike => "force-spike",
+            Status::LengthResidual => "length-residual",
+            Status::PoseJump => "pose-jump",
+        }
+    }
+
+    /// The status of the generated `plausibility` function's `check` result: 0 none
+    /// (`Ok`), 1 [`Status::ForceSpike`], 2 [`Status::LengthSpike`], 3
+    /// [`Status::LengthResidual`], 4 [`Status::PoseJump`] (what the cycle holds with).
+    pub fn of_check(check: f64) -> Status {
+        if check < 0.5 {
+            Status::Ok
+        } else if check < 1.5 {
+            Status::ForceSpike
+        } else if check < 2.5 {
+            Status::LengthSpike
+        } else if check < 3.5 {
+            Status::LengthResidual
+        } else {
+            Status::PoseJump
+        }
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// Plausibility of the measurements (the generated `plausibility` function)
+// ---------------------------------------------------------------------------------------
+//
+// Every control cycle, after the finiteness test and the forward kinematics, the
+// generated controller (Rust, interpreted and Structured Text alike) rejects a sample that
+// no physical motion explains and holds (zero cable speed, the state kept), with its own
+// status. "Elapsed" counts the control periods since the last accepted sample (1 in
+// normal running; each held cycle adds one, so a sample after a rejected one is compared
+// over two periods). The checks against the last accepted sample are skipped on the first
+// cycle after a reset (there is none). Measured maxima behind the bounds, the 8
+// configuration-1 scenarios × both modes, nominal and 20 samples of the robustness sweep
+// at ±2 mm (and 10 at ±5 mm), every cycle (`tests/plausibility.rs`, `stats`): length change
+// per period 0.63 mm; load-cell change per period 31 N; readings −0.24 to 335 N
+// (u_max 120 N, the paper mode's u_min = 0 collapse); FK residual ≤ 0.3 mm nominal, 72 mm
+// with slack cables (the paper mode's u_min = 0 collapse), 27 mm in a plant 5 mm off its
+// description; pose-estimate change per period ≤ 0.12 mm and 3.3 mrad nominal, up to
+// 7.6 mm and 0.76 rad in perturbed plants (the estimate, not the body: with cables that
+// nearly pass through the centre of mass the pitch is weakly determined).
+
+/// Length spike: a measured cable length may change by at most
+/// `max_cable_speed · period + LENGTH_SPIKE_TOLERANCE` per elapsed period (m): what the
+/// drive can wind, plus 1 mm for the encoder quantum and the stretch compensation's share
+/// of a force change (measured: at most 0.63 mm per period in every scenario).
+pub const LENGTH_SPIKE_TOLERANCE: f64 = 1e-3;
+
+/// Force spike: a load-cell reading may change by at most `FORCE_JUMP · u_max` since the
+/// last accepted sample (measured: 31 N per period with u_max = 120 N, in the collapse of
+/// the paper mode with u_min = 0).
+pub const FORCE_JUMP: f64 = 1.0;
+
+/// Force spike: the lowest plausible reading, `FORCE_READING_MIN · u_max` (a cable cannot
+/// push; a slack cable reads its noise, −0.24 N at worst in the scenarios).
+pub const FORCE_READING_MIN: f64 = -1.0;
+
+/// Force spike: the highest plausible reading, `FORCE_READING_MAX · u_max` (measured: 2.8
+/// u_max in the paper mode's u_min = 0 collapse with a perturbed plant). A reading above
+/// it is a broken load cell or a cable overloaded fivefold: either way a hold.
+pub const FORCE_READING_MAX: f64 = 5.0;
+
+/// Length residual: the largest `|l_i(q̂) − l_measured,i|` (m) the forward kinematics may
+/// leave. Coarse on purpose: slack cables (their encoder length is longer than the span)
+/// leave up to 72 mm in the paper mode's u_min = 0 collapse, where the paper's controller
+/// must still run; a length no pose can explain (a cable reading 0, negative, or 0.2 m off
+/// at the first cycle after a reset) is well above it.
+pub const FK_RESIDUAL_MAX: f64 = 0.1;
+
+/// Pose jump: a length coordinate of the estimate may move by at most
+/// `|q̇| · period + POSE_JUMP_LENGTH` per elapsed period (m), q̇ the last accepted rate
+/// estimate.
+pub const POSE_JUMP_LENGTH: f64 = 0.02;
+
+/// Pose jump: an angle of the estimate may move by at most `|q̇| · period +
+/// POSE_JUMP_ANGLE` per elapsed period (rad). The body cannot (the paper robot's pitch
+/// moves < 1 mrad per period at full cable force); the estimate can, in a plant whose
+/// geometry is off (0.76 rad measured), and a robot that tracks must not be stopped for
+/// that. What it catches: a jump to another branch (2π) or a diverging estimate.
+pub const POSE_JUMP_ANGLE: f64 = 1.0;
 
 /// Whether every entry is finite.
 #[inline]

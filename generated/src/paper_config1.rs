@@ -21,7 +21,8 @@
 //! - `law_terminal`: 317 ops (add 45, sub 47, mul 121, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 17, select 19)
 //! - `law_compliant`: 271 ops (add 47, sub 58, mul 110, div 11, neg 10, sqrt 7, sin 1, cos 1, max 19, select 7)
 //! - `cable_rates`: 84 ops (add 13, sub 17, mul 38, div 4, neg 2, sqrt 4, sin 1, cos 1, max 4)
-//! - `drive`: 71 ops (add 8, sub 12, mul 12, neg 1, min 12, max 14, select 12)
+//! - `drive`: 115 ops (add 16, sub 28, mul 12, neg 5, min 20, max 14, select 20)
+//! - `plausibility`: 150 ops (add 22, sub 43, mul 19, neg 4, sqrt 4, sin 1, cos 1, abs 18, max 29, select 9)
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -5599,7 +5600,7 @@ pub fn cable_rates(q: &[f64; N], qd: &[f64; N]) -> [f64; M] {
 /// - `cable_speed`: cable speed commands (m/s)
 /// - `pi_next`: PI state after the step
 ///
-/// Operations: 71 ops (add 8, sub 12, mul 12, neg 1, min 12, max 14, select 12).
+/// Operations: 115 ops (add 16, sub 28, mul 12, neg 5, min 20, max 14, select 20).
 #[inline]
 pub fn drive(
     u_s: &[f64; M],
@@ -5616,76 +5617,316 @@ pub fn drive(
     let t3 = -t2;
     let t5 = taut_core::scalar::max(0.0, slack_floor);
     let t7 = t5 - u_meas[0];
-    let t13 = taut_core::scalar::max(u_s[0], t5);
-    let t14 = taut_core::scalar::select(t5, t13, u_s[0]);
-    let t15 = t14 - u_meas[0];
-    let t16 = force_ki * t15;
-    let t17 = period * t16;
-    let t18 = pi[0] + t17;
-    let t19 = taut_core::scalar::min(t2, t18);
-    let t20 = taut_core::scalar::max(t3, t19);
-    let t22 = force_kp * t15;
-    let t23 = t20 + t22;
+    let t11 = taut_core::scalar::max(u_s[0], t5);
+    let t12 = taut_core::scalar::select(t5, t11, u_s[0]);
+    let t13 = t12 - u_meas[0];
+    let t14 = force_kp * t13;
+    let t18 = force_ki * t13;
+    let t19 = period * t18;
+    let t20 = pi[0] + t19;
+    let t21 = taut_core::scalar::min(t2, t20);
+    let t22 = taut_core::scalar::max(t3, t21);
+    let t23 = t22 + t14;
     let t24 = ld_d[0] - t23;
-    let t25 = taut_core::scalar::min(0.0, t24);
-    let t26 = taut_core::scalar::select(t7, t25, t24);
-    let t27 = taut_core::scalar::select(t5, t26, t24);
-    let t28 = taut_core::scalar::min(t2, t27);
-    let t29 = taut_core::scalar::max(t3, t28);
-    let t31 = t5 - u_meas[1];
-    let t35 = taut_core::scalar::max(u_s[1], t5);
-    let t36 = taut_core::scalar::select(t5, t35, u_s[1]);
-    let t37 = t36 - u_meas[1];
-    let t38 = force_ki * t37;
-    let t39 = period * t38;
-    let t40 = pi[1] + t39;
-    let t41 = taut_core::scalar::min(t2, t40);
-    let t42 = taut_core::scalar::max(t3, t41);
-    let t43 = force_kp * t37;
-    let t44 = t42 + t43;
-    let t45 = ld_d[1] - t44;
-    let t46 = taut_core::scalar::min(0.0, t45);
-    let t47 = taut_core::scalar::select(t31, t46, t45);
-    let t48 = taut_core::scalar::select(t5, t47, t45);
-    let t49 = taut_core::scalar::min(t2, t48);
-    let t50 = taut_core::scalar::max(t3, t49);
-    let t52 = t5 - u_meas[2];
-    let t56 = taut_core::scalar::max(u_s[2], t5);
-    let t57 = taut_core::scalar::select(t5, t56, u_s[2]);
-    let t58 = t57 - u_meas[2];
-    let t59 = force_ki * t58;
-    let t60 = period * t59;
-    let t61 = pi[2] + t60;
-    let t62 = taut_core::scalar::min(t2, t61);
-    let t63 = taut_core::scalar::max(t3, t62);
-    let t64 = force_kp * t58;
-    let t65 = t63 + t64;
-    let t66 = ld_d[2] - t65;
-    let t67 = taut_core::scalar::min(0.0, t66);
-    let t68 = taut_core::scalar::select(t52, t67, t66);
-    let t69 = taut_core::scalar::select(t5, t68, t66);
-    let t70 = taut_core::scalar::min(t2, t69);
-    let t71 = taut_core::scalar::max(t3, t70);
-    let t73 = t5 - u_meas[3];
-    let t77 = taut_core::scalar::max(u_s[3], t5);
-    let t78 = taut_core::scalar::select(t5, t77, u_s[3]);
-    let t79 = t78 - u_meas[3];
-    let t80 = force_ki * t79;
-    let t81 = period * t80;
-    let t82 = pi[3] + t81;
-    let t83 = taut_core::scalar::min(t2, t82);
-    let t84 = taut_core::scalar::max(t3, t83);
-    let t85 = force_kp * t79;
-    let t86 = t84 + t85;
-    let t87 = ld_d[3] - t86;
-    let t88 = taut_core::scalar::min(0.0, t87);
-    let t89 = taut_core::scalar::select(t73, t88, t87);
-    let t90 = taut_core::scalar::select(t5, t89, t87);
-    let t91 = taut_core::scalar::min(t2, t90);
-    let t92 = taut_core::scalar::max(t3, t91);
-    let cable_speed = [t29, t50, t71, t92];
-    let pi_next = [t20, t42, t63, t84];
+    let t25 = t24 - t2;
+    let t26 = pi[0] - t22;
+    let t27 = taut_core::scalar::min(t25, t26);
+    let t28 = t2 + t24;
+    let t29 = -t28;
+    let t30 = t22 - pi[0];
+    let t31 = taut_core::scalar::min(t29, t30);
+    let t32 = taut_core::scalar::select(t31, pi[0], t22);
+    let t33 = taut_core::scalar::select(t27, pi[0], t32);
+    let t34 = t14 + t33;
+    let t35 = ld_d[0] - t34;
+    let t36 = taut_core::scalar::min(0.0, t35);
+    let t37 = taut_core::scalar::select(t7, t36, t35);
+    let t38 = taut_core::scalar::select(t5, t37, t35);
+    let t39 = taut_core::scalar::min(t2, t38);
+    let t40 = taut_core::scalar::max(t3, t39);
+    let t42 = t5 - u_meas[1];
+    let t45 = taut_core::scalar::max(u_s[1], t5);
+    let t46 = taut_core::scalar::select(t5, t45, u_s[1]);
+    let t47 = t46 - u_meas[1];
+    let t48 = force_kp * t47;
+    let t50 = force_ki * t47;
+    let t51 = period * t50;
+    let t52 = pi[1] + t51;
+    let t53 = taut_core::scalar::min(t2, t52);
+    let t54 = taut_core::scalar::max(t3, t53);
+    let t55 = t54 + t48;
+    let t56 = ld_d[1] - t55;
+    let t57 = t56 - t2;
+    let t58 = pi[1] - t54;
+    let t59 = taut_core::scalar::min(t57, t58);
+    let t60 = t2 + t56;
+    let t61 = -t60;
+    let t62 = t54 - pi[1];
+    let t63 = taut_core::scalar::min(t61, t62);
+    let t64 = taut_core::scalar::select(t63, pi[1], t54);
+    let t65 = taut_core::scalar::select(t59, pi[1], t64);
+    let t66 = t48 + t65;
+    let t67 = ld_d[1] - t66;
+    let t68 = taut_core::scalar::min(0.0, t67);
+    let t69 = taut_core::scalar::select(t42, t68, t67);
+    let t70 = taut_core::scalar::select(t5, t69, t67);
+    let t71 = taut_core::scalar::min(t2, t70);
+    let t72 = taut_core::scalar::max(t3, t71);
+    let t74 = t5 - u_meas[2];
+    let t77 = taut_core::scalar::max(u_s[2], t5);
+    let t78 = taut_core::scalar::select(t5, t77, u_s[2]);
+    let t79 = t78 - u_meas[2];
+    let t80 = force_kp * t79;
+    let t82 = force_ki * t79;
+    let t83 = period * t82;
+    let t84 = pi[2] + t83;
+    let t85 = taut_core::scalar::min(t2, t84);
+    let t86 = taut_core::scalar::max(t3, t85);
+    let t87 = t86 + t80;
+    let t88 = ld_d[2] - t87;
+    let t89 = t88 - t2;
+    let t90 = pi[2] - t86;
+    let t91 = taut_core::scalar::min(t89, t90);
+    let t92 = t2 + t88;
+    let t93 = -t92;
+    let t94 = t86 - pi[2];
+    let t95 = taut_core::scalar::min(t93, t94);
+    let t96 = taut_core::scalar::select(t95, pi[2], t86);
+    let t97 = taut_core::scalar::select(t91, pi[2], t96);
+    let t98 = t80 + t97;
+    let t99 = ld_d[2] - t98;
+    let t100 = taut_core::scalar::min(0.0, t99);
+    let t101 = taut_core::scalar::select(t74, t100, t99);
+    let t102 = taut_core::scalar::select(t5, t101, t99);
+    let t103 = taut_core::scalar::min(t2, t102);
+    let t104 = taut_core::scalar::max(t3, t103);
+    let t106 = t5 - u_meas[3];
+    let t109 = taut_core::scalar::max(u_s[3], t5);
+    let t110 = taut_core::scalar::select(t5, t109, u_s[3]);
+    let t111 = t110 - u_meas[3];
+    let t112 = force_kp * t111;
+    let t114 = force_ki * t111;
+    let t115 = period * t114;
+    let t116 = pi[3] + t115;
+    let t117 = taut_core::scalar::min(t2, t116);
+    let t118 = taut_core::scalar::max(t3, t117);
+    let t119 = t118 + t112;
+    let t120 = ld_d[3] - t119;
+    let t121 = t120 - t2;
+    let t122 = pi[3] - t118;
+    let t123 = taut_core::scalar::min(t121, t122);
+    let t124 = t2 + t120;
+    let t125 = -t124;
+    let t126 = t118 - pi[3];
+    let t127 = taut_core::scalar::min(t125, t126);
+    let t128 = taut_core::scalar::select(t127, pi[3], t118);
+    let t129 = taut_core::scalar::select(t123, pi[3], t128);
+    let t130 = t112 + t129;
+    let t131 = ld_d[3] - t130;
+    let t132 = taut_core::scalar::min(0.0, t131);
+    let t133 = taut_core::scalar::select(t106, t132, t131);
+    let t134 = taut_core::scalar::select(t5, t133, t131);
+    let t135 = taut_core::scalar::min(t2, t134);
+    let t136 = taut_core::scalar::max(t3, t135);
+    let cable_speed = [t40, t72, t104, t136];
+    let pi_next = [t33, t65, t97, t129];
     (cable_speed, pi_next)
+}
+
+/// Plausibility of one cycle's measurements: force spike, length spike, forward-kinematics
+/// residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with
+/// every angle on the branch of the reference (taut_core::control, "Plausibility").
+///
+/// # Arguments
+///
+/// - `q`: the pose estimate of the forward kinematics (m, rad)
+/// - `lengths`: measured cable lengths (m)
+/// - `u_meas`: load-cell readings (N)
+/// - `lengths_last`: the cable lengths of the last accepted sample (m)
+/// - `forces_last`: the load-cell readings of the last accepted sample (N)
+/// - `q_last`: the pose estimate of the last accepted sample (m, rad)
+/// - `qd_last`: the rate estimate of the last accepted sample (m/s, rad/s)
+/// - `xd`: desired pose x_d (the angles' branch)
+/// - `first`: > 0: no sample accepted since the reset (the jump checks are skipped)
+/// - `cycles`: control periods since the last accepted sample (1 in normal running)
+/// - `period`: control period T (s)
+/// - `u_max`: upper cable-force limit (N)
+/// - `max_cable_speed`: cable speed limit (m/s)
+///
+/// # Returns
+///
+/// - `q_branch`: q with every angle within π of the reference (m, rad)
+/// - `check`: 0 plausible; 1 force spike, 2 length spike, 3 length residual, 4 pose jump
+///
+/// Operations: 150 ops (add 22, sub 43, mul 19, neg 4, sqrt 4, sin 1, cos 1, abs 18, max 29, select 9).
+#[inline]
+pub fn plausibility(
+    q: &[f64; N],
+    lengths: &[f64; M],
+    u_meas: &[f64; M],
+    lengths_last: &[f64; M],
+    forces_last: &[f64; M],
+    q_last: &[f64; N],
+    qd_last: &[f64; N],
+    xd: &[f64; N],
+    first: f64,
+    cycles: f64,
+    period: f64,
+    u_max: f64,
+    max_cable_speed: f64,
+) -> ([f64; N], f64) {
+    let t4 = q[2] - xd[2];
+    let t6 = t4 + (-3.141592653589793);
+    let t8 = q[2] + (-6.283185307179586);
+    let t9 = (-3.141592653589793) - t4;
+    let t11 = q[2] + 6.283185307179586;
+    let t12 = taut_core::scalar::select(t9, t11, q[2]);
+    let t13 = taut_core::scalar::select(t6, t8, t12);
+    let t16 = u_meas[3] + u_max;
+    let t17 = -t16;
+    let t19 = u_max * 5.0;
+    let t20 = u_meas[3] - t19;
+    let t22 = u_meas[2] + u_max;
+    let t23 = -t22;
+    let t24 = u_meas[2] - t19;
+    let t26 = u_meas[1] + u_max;
+    let t27 = -t26;
+    let t28 = u_meas[1] - t19;
+    let t30 = u_meas[0] + u_max;
+    let t31 = -t30;
+    let t33 = u_meas[0] - t19;
+    let t34 = taut_core::scalar::max(-1.0, t33);
+    let t35 = taut_core::scalar::max(t31, t34);
+    let t36 = taut_core::scalar::max(t28, t35);
+    let t37 = taut_core::scalar::max(t27, t36);
+    let t38 = taut_core::scalar::max(t24, t37);
+    let t39 = taut_core::scalar::max(t23, t38);
+    let t40 = taut_core::scalar::max(t20, t39);
+    let t41 = taut_core::scalar::max(t17, t40);
+    let t44 = u_meas[3] - forces_last[3];
+    let t45 = taut_core::scalar::abs(t44);
+    let t46 = t45 - u_max;
+    let t48 = u_meas[2] - forces_last[2];
+    let t49 = taut_core::scalar::abs(t48);
+    let t50 = t49 - u_max;
+    let t52 = u_meas[1] - forces_last[1];
+    let t53 = taut_core::scalar::abs(t52);
+    let t54 = t53 - u_max;
+    let t56 = u_meas[0] - forces_last[0];
+    let t57 = taut_core::scalar::abs(t56);
+    let t58 = t57 - u_max;
+    let t59 = taut_core::scalar::max(-1.0, t58);
+    let t60 = taut_core::scalar::max(t54, t59);
+    let t61 = taut_core::scalar::max(t50, t60);
+    let t62 = taut_core::scalar::max(t46, t61);
+    let t63 = taut_core::scalar::select(first, -1.0, t62);
+    let t64 = taut_core::scalar::max(t41, t63);
+    let t68 = lengths[3] - lengths_last[3];
+    let t69 = taut_core::scalar::abs(t68);
+    let t74 = taut_core::scalar::max(0.0, max_cable_speed);
+    let t75 = period * t74;
+    let t77 = t75 + 0.001;
+    let t78 = cycles * t77;
+    let t79 = t69 - t78;
+    let t82 = lengths[2] - lengths_last[2];
+    let t83 = taut_core::scalar::abs(t82);
+    let t84 = t83 - t78;
+    let t87 = lengths[1] - lengths_last[1];
+    let t88 = taut_core::scalar::abs(t87);
+    let t89 = t88 - t78;
+    let t92 = lengths[0] - lengths_last[0];
+    let t93 = taut_core::scalar::abs(t92);
+    let t94 = t93 - t78;
+    let t95 = taut_core::scalar::max(-1.0, t94);
+    let t96 = taut_core::scalar::max(t89, t95);
+    let t97 = taut_core::scalar::max(t84, t96);
+    let t98 = taut_core::scalar::max(t79, t97);
+    let t99 = taut_core::scalar::select(first, -1.0, t98);
+    let t104 = 0.5495 - q[0];
+    let (t108, t105) = taut_core::math::sin_cos(q[2]);
+    let t107 = t105 * 0.1;
+    let t109 = t108 * 0.1;
+    let t110 = t107 - t109;
+    let t111 = t104 - t110;
+    let t112 = t111 * t111;
+    let t113 = t107 + t109;
+    let t114 = t113 - q[1];
+    let t115 = t114 * t114;
+    let t116 = t112 + t115;
+    let t117 = taut_core::scalar::max(1e-18, t116);
+    let t118 = taut_core::math::sqrt(t117);
+    let t119 = t118 - lengths[3];
+    let t120 = taut_core::scalar::abs(t119);
+    let t121 = (-0.1) + t120;
+    let t123 = (-0.5495) - q[0];
+    let t124 = t113 + t123;
+    let t125 = t124 * t124;
+    let t126 = t109 - t107;
+    let t127 = q[1] + t126;
+    let t128 = t127 * t127;
+    let t129 = t125 + t128;
+    let t130 = taut_core::scalar::max(1e-18, t129);
+    let t131 = taut_core::math::sqrt(t130);
+    let t132 = t131 - lengths[2];
+    let t133 = taut_core::scalar::abs(t132);
+    let t134 = (-0.1) + t133;
+    let t135 = t104 - t113;
+    let t136 = t135 * t135;
+    let t138 = 1.22 - q[1];
+    let t139 = t138 - t110;
+    let t140 = t139 * t139;
+    let t141 = t136 + t140;
+    let t142 = taut_core::scalar::max(1e-18, t141);
+    let t143 = taut_core::math::sqrt(t142);
+    let t144 = t143 - lengths[1];
+    let t145 = taut_core::scalar::abs(t144);
+    let t146 = (-0.1) + t145;
+    let t147 = t123 - t126;
+    let t148 = t147 * t147;
+    let t149 = t138 - t113;
+    let t150 = t149 * t149;
+    let t151 = t148 + t150;
+    let t152 = taut_core::scalar::max(1e-18, t151);
+    let t153 = taut_core::math::sqrt(t152);
+    let t154 = t153 - lengths[0];
+    let t155 = taut_core::scalar::abs(t154);
+    let t156 = (-0.1) + t155;
+    let t157 = taut_core::scalar::max(-1.0, t156);
+    let t158 = taut_core::scalar::max(t146, t157);
+    let t159 = taut_core::scalar::max(t134, t158);
+    let t160 = taut_core::scalar::max(t121, t159);
+    let t163 = q[2] - q_last[2];
+    let t164 = taut_core::scalar::abs(t163);
+    let t166 = taut_core::scalar::abs(qd_last[2]);
+    let t167 = period * t166;
+    let t168 = 1.0 + t167;
+    let t169 = cycles * t168;
+    let t170 = t164 - t169;
+    let t172 = q[1] - q_last[1];
+    let t173 = taut_core::scalar::abs(t172);
+    let t176 = taut_core::scalar::abs(qd_last[1]);
+    let t177 = period * t176;
+    let t178 = 0.02 + t177;
+    let t179 = cycles * t178;
+    let t180 = t173 - t179;
+    let t182 = q[0] - q_last[0];
+    let t183 = taut_core::scalar::abs(t182);
+    let t185 = taut_core::scalar::abs(qd_last[0]);
+    let t186 = period * t185;
+    let t187 = 0.02 + t186;
+    let t188 = cycles * t187;
+    let t189 = t183 - t188;
+    let t190 = taut_core::scalar::max(-1.0, t189);
+    let t191 = taut_core::scalar::max(t180, t190);
+    let t192 = taut_core::scalar::max(t170, t191);
+    let t193 = taut_core::scalar::select(first, -1.0, t192);
+    let t195 = taut_core::scalar::select(t193, 4.0, 0.0);
+    let t196 = taut_core::scalar::select(t160, 3.0, t195);
+    let t197 = taut_core::scalar::select(t99, 2.0, t196);
+    let t198 = taut_core::scalar::select(t64, 1.0, t197);
+    let q_branch = [q[0], q[1], t13];
+    let check = t198;
+    (q_branch, check)
 }
 
 /// Gauss–Newton steps of [`forward_kinematics`].
@@ -5950,12 +6191,20 @@ pub type Output = taut_core::control::Output<N, M>;
 
 /// The controller of this robot: forward kinematics, velocity estimate, observer, tracking
 /// law, force redistribution and drive layer, once per [`Params::period`]. No allocation,
-/// no panic; NaN or infinite inputs give a fault status and a hold (zero cable speed).
+/// no panic. Every fault gives its status and a hold (zero cable speed, the state kept):
+/// parameters that break [`Params::validate`], NaN or infinite inputs, and measurements no
+/// motion explains ([`plausibility`]: a length or force spike, lengths no pose fits, a pose
+/// jump).
 #[derive(Clone, Debug)]
 pub struct Controller {
-    /// The parameters in force; change them between steps to tune online.
+    /// The parameters in force; change them between steps to tune online (a step with
+    /// parameters that break [`Params::validate`] holds with `Status::ParamsFault`).
     pub params: Params,
     pose: [f64; N],
+    rate: [f64; N],
+    lengths_last: [f64; M],
+    forces_last: [f64; M],
+    stale: f64,
     z1: [f64; N],
     z2: [f64; N],
     ubar: [f64; N],
@@ -5969,11 +6218,22 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// A controller at the home pose, holding the static load.
-    pub fn new(params: Params) -> Self {
+    /// A controller at the home pose, holding the static load; an error (the field, the
+    /// value and the rule) for parameters that break [`Params::validate`], never a silently
+    /// broken controller.
+    pub fn new(params: Params) -> Result<Self, taut_core::control::ParamsError> {
+        params.validate()?;
+        Ok(Controller::with(params))
+    }
+
+    fn with(params: Params) -> Self {
         let mut controller = Controller {
             params,
             pose: defaults::HOME,
+            rate: [0.0; N],
+            lengths_last: [0.0; M],
+            forces_last: [0.0; M],
+            stale: 0.0,
             z1: [0.0; N],
             z2: [0.0; N],
             ubar: [0.0; N],
@@ -5990,9 +6250,13 @@ impl Controller {
     }
 
     /// Restarts at `pose` (the body at rest there): clears the observer, the laws' states
-    /// and the PI, and sets the forces of the last cycle to the static ones at `pose`.
+    /// and the PI, forgets the last accepted sample (the next step's plausibility checks
+    /// do not compare with it), and sets the forces of the last cycle to the static ones
+    /// at `pose`.
     pub fn reset(&mut self, pose: [f64; N]) {
         self.pose = pose;
+        self.rate = [0.0; N];
+        self.stale = 0.0;
         self.z1 = [0.0; N];
         self.z2 = [0.0; N];
         self.ubar = [0.0; N];
@@ -6039,7 +6303,10 @@ impl Controller {
         (u, code)
     }
 
-    /// One control cycle.
+    /// One control cycle. A fault (parameters, inputs, plausibility, a non-finite result)
+    /// returns its status with the hold: zero cable speed, wrench, rate and disturbance,
+    /// the measured forces, the last accepted pose; the state is kept, the sample is not
+    /// accepted (the next one is compared over one more period).
     pub fn step(&mut self, measured: &Measurements, reference: &Reference) -> Output {
         use taut_core::control::{Law, Status, all_finite};
         let hold = |status: Status, pose: [f64; N]| Output {
@@ -6051,13 +6318,39 @@ impl Controller {
             disturbance: [0.0; N],
             status,
         };
+        let p = self.params;
+        if p.validate().is_err() {
+            self.stale += 1.0;
+            return hold(Status::ParamsFault, self.pose);
+        }
         if !(measured.is_finite() && reference.is_finite()) {
+            self.stale += 1.0;
             return hold(Status::InputFault, self.pose);
         }
-        let p = self.params;
-        let q = forward_kinematics(&measured.lengths, &self.pose);
-        let qd = velocity(&q, &measured.cable_rates);
+        let q_fk = forward_kinematics(&measured.lengths, &self.pose);
         let init = if self.first { 1.0 } else { 0.0 };
+        // Plausibility: a sample no motion explains is rejected (taut_core::control,
+        // "Plausibility"); the angles are brought to the reference's branch.
+        let (q, check) = plausibility(
+            &q_fk,
+            &measured.lengths,
+            &measured.forces,
+            &self.lengths_last,
+            &self.forces_last,
+            &self.pose,
+            &self.rate,
+            &reference.x,
+            init,
+            self.stale + 1.0,
+            p.period,
+            p.u_max,
+            p.max_cable_speed,
+        );
+        if check > 0.5 {
+            self.stale += 1.0;
+            return hold(Status::of_check(check), self.pose);
+        }
+        let qd = velocity(&q, &measured.cable_rates);
         let observer = p.observer.flag();
         let (mut ubar, mut delta, mut delta_d) = (self.ubar, self.delta, self.delta_d);
         let mut tare = self.tare;
@@ -6188,9 +6481,14 @@ impl Controller {
             && all_finite(&cable_speed)
             && all_finite(&pi);
         if !outputs_finite {
+            self.stale += 1.0;
             return hold(Status::OutputFault, self.pose);
         }
         self.pose = q;
+        self.rate = qd;
+        self.lengths_last = measured.lengths;
+        self.forces_last = measured.forces;
+        self.stale = 0.0;
         self.z1 = z1;
         self.z2 = z2;
         self.ubar = ubar;
@@ -6219,8 +6517,11 @@ impl Controller {
 }
 
 impl Default for Controller {
+    /// The controller with the description's parameters ([`default_params`], valid: the
+    /// description's validation holds them to the same ranges, and a test checks every
+    /// generated robot's).
     fn default() -> Self {
-        Controller::new(default_params())
+        Controller::with(default_params())
     }
 }
 

@@ -18,7 +18,8 @@
 //! - `law_terminal`: 1549 ops (add 309, sub 264, mul 722, div 23, neg 44, sqrt 15, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 40, select 42)
 //! - `law_compliant`: 1469 ops (add 314, sub 287, mul 702, div 26, neg 44, sqrt 21, sin 3, cos 3, max 51, select 18)
 //! - `cable_rates`: 591 ops (add 119, sub 122, mul 302, div 12, neg 6, sqrt 12, sin 3, cos 3, max 12)
-//! - `drive`: 207 ops (add 24, sub 36, mul 36, neg 1, min 36, max 38, select 36)
+//! - `drive`: 339 ops (add 48, sub 84, mul 36, neg 13, min 60, max 38, select 60)
+//! - `plausibility`: 487 ops (add 91, sub 148, mul 77, neg 12, sqrt 12, sin 3, cos 3, abs 48, max 80, select 13)
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -11345,7 +11346,7 @@ pub fn cable_rates(q: &[f64; N], qd: &[f64; N]) -> [f64; M] {
 /// - `cable_speed`: cable speed commands (m/s)
 /// - `pi_next`: PI state after the step
 ///
-/// Operations: 207 ops (add 24, sub 36, mul 36, neg 1, min 36, max 38, select 36).
+/// Operations: 339 ops (add 48, sub 84, mul 36, neg 13, min 60, max 38, select 60).
 #[inline]
 pub fn drive(
     u_s: &[f64; M],
@@ -11362,216 +11363,879 @@ pub fn drive(
     let t3 = -t2;
     let t5 = taut_core::scalar::max(0.0, slack_floor);
     let t7 = t5 - u_meas[0];
-    let t13 = taut_core::scalar::max(u_s[0], t5);
-    let t14 = taut_core::scalar::select(t5, t13, u_s[0]);
-    let t15 = t14 - u_meas[0];
-    let t16 = force_ki * t15;
-    let t17 = period * t16;
-    let t18 = pi[0] + t17;
-    let t19 = taut_core::scalar::min(t2, t18);
-    let t20 = taut_core::scalar::max(t3, t19);
-    let t22 = force_kp * t15;
-    let t23 = t20 + t22;
+    let t11 = taut_core::scalar::max(u_s[0], t5);
+    let t12 = taut_core::scalar::select(t5, t11, u_s[0]);
+    let t13 = t12 - u_meas[0];
+    let t14 = force_kp * t13;
+    let t18 = force_ki * t13;
+    let t19 = period * t18;
+    let t20 = pi[0] + t19;
+    let t21 = taut_core::scalar::min(t2, t20);
+    let t22 = taut_core::scalar::max(t3, t21);
+    let t23 = t22 + t14;
     let t24 = ld_d[0] - t23;
-    let t25 = taut_core::scalar::min(0.0, t24);
-    let t26 = taut_core::scalar::select(t7, t25, t24);
-    let t27 = taut_core::scalar::select(t5, t26, t24);
-    let t28 = taut_core::scalar::min(t2, t27);
-    let t29 = taut_core::scalar::max(t3, t28);
-    let t31 = t5 - u_meas[1];
-    let t35 = taut_core::scalar::max(u_s[1], t5);
-    let t36 = taut_core::scalar::select(t5, t35, u_s[1]);
-    let t37 = t36 - u_meas[1];
-    let t38 = force_ki * t37;
-    let t39 = period * t38;
-    let t40 = pi[1] + t39;
-    let t41 = taut_core::scalar::min(t2, t40);
-    let t42 = taut_core::scalar::max(t3, t41);
-    let t43 = force_kp * t37;
-    let t44 = t42 + t43;
-    let t45 = ld_d[1] - t44;
-    let t46 = taut_core::scalar::min(0.0, t45);
-    let t47 = taut_core::scalar::select(t31, t46, t45);
-    let t48 = taut_core::scalar::select(t5, t47, t45);
-    let t49 = taut_core::scalar::min(t2, t48);
-    let t50 = taut_core::scalar::max(t3, t49);
-    let t52 = t5 - u_meas[2];
-    let t56 = taut_core::scalar::max(u_s[2], t5);
-    let t57 = taut_core::scalar::select(t5, t56, u_s[2]);
-    let t58 = t57 - u_meas[2];
-    let t59 = force_ki * t58;
-    let t60 = period * t59;
-    let t61 = pi[2] + t60;
-    let t62 = taut_core::scalar::min(t2, t61);
-    let t63 = taut_core::scalar::max(t3, t62);
-    let t64 = force_kp * t58;
-    let t65 = t63 + t64;
-    let t66 = ld_d[2] - t65;
-    let t67 = taut_core::scalar::min(0.0, t66);
-    let t68 = taut_core::scalar::select(t52, t67, t66);
-    let t69 = taut_core::scalar::select(t5, t68, t66);
-    let t70 = taut_core::scalar::min(t2, t69);
-    let t71 = taut_core::scalar::max(t3, t70);
-    let t73 = t5 - u_meas[3];
-    let t77 = taut_core::scalar::max(u_s[3], t5);
-    let t78 = taut_core::scalar::select(t5, t77, u_s[3]);
-    let t79 = t78 - u_meas[3];
-    let t80 = force_ki * t79;
-    let t81 = period * t80;
-    let t82 = pi[3] + t81;
-    let t83 = taut_core::scalar::min(t2, t82);
-    let t84 = taut_core::scalar::max(t3, t83);
-    let t85 = force_kp * t79;
-    let t86 = t84 + t85;
-    let t87 = ld_d[3] - t86;
-    let t88 = taut_core::scalar::min(0.0, t87);
-    let t89 = taut_core::scalar::select(t73, t88, t87);
-    let t90 = taut_core::scalar::select(t5, t89, t87);
-    let t91 = taut_core::scalar::min(t2, t90);
-    let t92 = taut_core::scalar::max(t3, t91);
-    let t94 = t5 - u_meas[4];
-    let t98 = taut_core::scalar::max(u_s[4], t5);
-    let t99 = taut_core::scalar::select(t5, t98, u_s[4]);
-    let t100 = t99 - u_meas[4];
-    let t101 = force_ki * t100;
-    let t102 = period * t101;
-    let t103 = pi[4] + t102;
-    let t104 = taut_core::scalar::min(t2, t103);
-    let t105 = taut_core::scalar::max(t3, t104);
-    let t106 = force_kp * t100;
-    let t107 = t105 + t106;
-    let t108 = ld_d[4] - t107;
-    let t109 = taut_core::scalar::min(0.0, t108);
-    let t110 = taut_core::scalar::select(t94, t109, t108);
-    let t111 = taut_core::scalar::select(t5, t110, t108);
-    let t112 = taut_core::scalar::min(t2, t111);
-    let t113 = taut_core::scalar::max(t3, t112);
-    let t115 = t5 - u_meas[5];
-    let t119 = taut_core::scalar::max(u_s[5], t5);
-    let t120 = taut_core::scalar::select(t5, t119, u_s[5]);
-    let t121 = t120 - u_meas[5];
-    let t122 = force_ki * t121;
-    let t123 = period * t122;
-    let t124 = pi[5] + t123;
-    let t125 = taut_core::scalar::min(t2, t124);
-    let t126 = taut_core::scalar::max(t3, t125);
-    let t127 = force_kp * t121;
-    let t128 = t126 + t127;
-    let t129 = ld_d[5] - t128;
-    let t130 = taut_core::scalar::min(0.0, t129);
-    let t131 = taut_core::scalar::select(t115, t130, t129);
-    let t132 = taut_core::scalar::select(t5, t131, t129);
-    let t133 = taut_core::scalar::min(t2, t132);
-    let t134 = taut_core::scalar::max(t3, t133);
-    let t136 = t5 - u_meas[6];
-    let t140 = taut_core::scalar::max(u_s[6], t5);
-    let t141 = taut_core::scalar::select(t5, t140, u_s[6]);
-    let t142 = t141 - u_meas[6];
-    let t143 = force_ki * t142;
-    let t144 = period * t143;
-    let t145 = pi[6] + t144;
-    let t146 = taut_core::scalar::min(t2, t145);
-    let t147 = taut_core::scalar::max(t3, t146);
-    let t148 = force_kp * t142;
-    let t149 = t147 + t148;
-    let t150 = ld_d[6] - t149;
-    let t151 = taut_core::scalar::min(0.0, t150);
-    let t152 = taut_core::scalar::select(t136, t151, t150);
-    let t153 = taut_core::scalar::select(t5, t152, t150);
-    let t154 = taut_core::scalar::min(t2, t153);
-    let t155 = taut_core::scalar::max(t3, t154);
-    let t157 = t5 - u_meas[7];
-    let t161 = taut_core::scalar::max(u_s[7], t5);
-    let t162 = taut_core::scalar::select(t5, t161, u_s[7]);
-    let t163 = t162 - u_meas[7];
-    let t164 = force_ki * t163;
-    let t165 = period * t164;
-    let t166 = pi[7] + t165;
+    let t25 = t24 - t2;
+    let t26 = pi[0] - t22;
+    let t27 = taut_core::scalar::min(t25, t26);
+    let t28 = t2 + t24;
+    let t29 = -t28;
+    let t30 = t22 - pi[0];
+    let t31 = taut_core::scalar::min(t29, t30);
+    let t32 = taut_core::scalar::select(t31, pi[0], t22);
+    let t33 = taut_core::scalar::select(t27, pi[0], t32);
+    let t34 = t14 + t33;
+    let t35 = ld_d[0] - t34;
+    let t36 = taut_core::scalar::min(0.0, t35);
+    let t37 = taut_core::scalar::select(t7, t36, t35);
+    let t38 = taut_core::scalar::select(t5, t37, t35);
+    let t39 = taut_core::scalar::min(t2, t38);
+    let t40 = taut_core::scalar::max(t3, t39);
+    let t42 = t5 - u_meas[1];
+    let t45 = taut_core::scalar::max(u_s[1], t5);
+    let t46 = taut_core::scalar::select(t5, t45, u_s[1]);
+    let t47 = t46 - u_meas[1];
+    let t48 = force_kp * t47;
+    let t50 = force_ki * t47;
+    let t51 = period * t50;
+    let t52 = pi[1] + t51;
+    let t53 = taut_core::scalar::min(t2, t52);
+    let t54 = taut_core::scalar::max(t3, t53);
+    let t55 = t54 + t48;
+    let t56 = ld_d[1] - t55;
+    let t57 = t56 - t2;
+    let t58 = pi[1] - t54;
+    let t59 = taut_core::scalar::min(t57, t58);
+    let t60 = t2 + t56;
+    let t61 = -t60;
+    let t62 = t54 - pi[1];
+    let t63 = taut_core::scalar::min(t61, t62);
+    let t64 = taut_core::scalar::select(t63, pi[1], t54);
+    let t65 = taut_core::scalar::select(t59, pi[1], t64);
+    let t66 = t48 + t65;
+    let t67 = ld_d[1] - t66;
+    let t68 = taut_core::scalar::min(0.0, t67);
+    let t69 = taut_core::scalar::select(t42, t68, t67);
+    let t70 = taut_core::scalar::select(t5, t69, t67);
+    let t71 = taut_core::scalar::min(t2, t70);
+    let t72 = taut_core::scalar::max(t3, t71);
+    let t74 = t5 - u_meas[2];
+    let t77 = taut_core::scalar::max(u_s[2], t5);
+    let t78 = taut_core::scalar::select(t5, t77, u_s[2]);
+    let t79 = t78 - u_meas[2];
+    let t80 = force_kp * t79;
+    let t82 = force_ki * t79;
+    let t83 = period * t82;
+    let t84 = pi[2] + t83;
+    let t85 = taut_core::scalar::min(t2, t84);
+    let t86 = taut_core::scalar::max(t3, t85);
+    let t87 = t86 + t80;
+    let t88 = ld_d[2] - t87;
+    let t89 = t88 - t2;
+    let t90 = pi[2] - t86;
+    let t91 = taut_core::scalar::min(t89, t90);
+    let t92 = t2 + t88;
+    let t93 = -t92;
+    let t94 = t86 - pi[2];
+    let t95 = taut_core::scalar::min(t93, t94);
+    let t96 = taut_core::scalar::select(t95, pi[2], t86);
+    let t97 = taut_core::scalar::select(t91, pi[2], t96);
+    let t98 = t80 + t97;
+    let t99 = ld_d[2] - t98;
+    let t100 = taut_core::scalar::min(0.0, t99);
+    let t101 = taut_core::scalar::select(t74, t100, t99);
+    let t102 = taut_core::scalar::select(t5, t101, t99);
+    let t103 = taut_core::scalar::min(t2, t102);
+    let t104 = taut_core::scalar::max(t3, t103);
+    let t106 = t5 - u_meas[3];
+    let t109 = taut_core::scalar::max(u_s[3], t5);
+    let t110 = taut_core::scalar::select(t5, t109, u_s[3]);
+    let t111 = t110 - u_meas[3];
+    let t112 = force_kp * t111;
+    let t114 = force_ki * t111;
+    let t115 = period * t114;
+    let t116 = pi[3] + t115;
+    let t117 = taut_core::scalar::min(t2, t116);
+    let t118 = taut_core::scalar::max(t3, t117);
+    let t119 = t118 + t112;
+    let t120 = ld_d[3] - t119;
+    let t121 = t120 - t2;
+    let t122 = pi[3] - t118;
+    let t123 = taut_core::scalar::min(t121, t122);
+    let t124 = t2 + t120;
+    let t125 = -t124;
+    let t126 = t118 - pi[3];
+    let t127 = taut_core::scalar::min(t125, t126);
+    let t128 = taut_core::scalar::select(t127, pi[3], t118);
+    let t129 = taut_core::scalar::select(t123, pi[3], t128);
+    let t130 = t112 + t129;
+    let t131 = ld_d[3] - t130;
+    let t132 = taut_core::scalar::min(0.0, t131);
+    let t133 = taut_core::scalar::select(t106, t132, t131);
+    let t134 = taut_core::scalar::select(t5, t133, t131);
+    let t135 = taut_core::scalar::min(t2, t134);
+    let t136 = taut_core::scalar::max(t3, t135);
+    let t138 = t5 - u_meas[4];
+    let t141 = taut_core::scalar::max(u_s[4], t5);
+    let t142 = taut_core::scalar::select(t5, t141, u_s[4]);
+    let t143 = t142 - u_meas[4];
+    let t144 = force_kp * t143;
+    let t146 = force_ki * t143;
+    let t147 = period * t146;
+    let t148 = pi[4] + t147;
+    let t149 = taut_core::scalar::min(t2, t148);
+    let t150 = taut_core::scalar::max(t3, t149);
+    let t151 = t150 + t144;
+    let t152 = ld_d[4] - t151;
+    let t153 = t152 - t2;
+    let t154 = pi[4] - t150;
+    let t155 = taut_core::scalar::min(t153, t154);
+    let t156 = t2 + t152;
+    let t157 = -t156;
+    let t158 = t150 - pi[4];
+    let t159 = taut_core::scalar::min(t157, t158);
+    let t160 = taut_core::scalar::select(t159, pi[4], t150);
+    let t161 = taut_core::scalar::select(t155, pi[4], t160);
+    let t162 = t144 + t161;
+    let t163 = ld_d[4] - t162;
+    let t164 = taut_core::scalar::min(0.0, t163);
+    let t165 = taut_core::scalar::select(t138, t164, t163);
+    let t166 = taut_core::scalar::select(t5, t165, t163);
     let t167 = taut_core::scalar::min(t2, t166);
     let t168 = taut_core::scalar::max(t3, t167);
-    let t169 = force_kp * t163;
-    let t170 = t168 + t169;
-    let t171 = ld_d[7] - t170;
-    let t172 = taut_core::scalar::min(0.0, t171);
-    let t173 = taut_core::scalar::select(t157, t172, t171);
-    let t174 = taut_core::scalar::select(t5, t173, t171);
-    let t175 = taut_core::scalar::min(t2, t174);
-    let t176 = taut_core::scalar::max(t3, t175);
-    let t178 = t5 - u_meas[8];
-    let t182 = taut_core::scalar::max(u_s[8], t5);
-    let t183 = taut_core::scalar::select(t5, t182, u_s[8]);
-    let t184 = t183 - u_meas[8];
-    let t185 = force_ki * t184;
-    let t186 = period * t185;
-    let t187 = pi[8] + t186;
-    let t188 = taut_core::scalar::min(t2, t187);
-    let t189 = taut_core::scalar::max(t3, t188);
-    let t190 = force_kp * t184;
-    let t191 = t189 + t190;
-    let t192 = ld_d[8] - t191;
-    let t193 = taut_core::scalar::min(0.0, t192);
-    let t194 = taut_core::scalar::select(t178, t193, t192);
-    let t195 = taut_core::scalar::select(t5, t194, t192);
-    let t196 = taut_core::scalar::min(t2, t195);
-    let t197 = taut_core::scalar::max(t3, t196);
-    let t199 = t5 - u_meas[9];
-    let t203 = taut_core::scalar::max(u_s[9], t5);
-    let t204 = taut_core::scalar::select(t5, t203, u_s[9]);
-    let t205 = t204 - u_meas[9];
-    let t206 = force_ki * t205;
-    let t207 = period * t206;
-    let t208 = pi[9] + t207;
-    let t209 = taut_core::scalar::min(t2, t208);
-    let t210 = taut_core::scalar::max(t3, t209);
-    let t211 = force_kp * t205;
-    let t212 = t210 + t211;
-    let t213 = ld_d[9] - t212;
-    let t214 = taut_core::scalar::min(0.0, t213);
-    let t215 = taut_core::scalar::select(t199, t214, t213);
-    let t216 = taut_core::scalar::select(t5, t215, t213);
-    let t217 = taut_core::scalar::min(t2, t216);
-    let t218 = taut_core::scalar::max(t3, t217);
-    let t220 = t5 - u_meas[10];
-    let t224 = taut_core::scalar::max(u_s[10], t5);
-    let t225 = taut_core::scalar::select(t5, t224, u_s[10]);
-    let t226 = t225 - u_meas[10];
-    let t227 = force_ki * t226;
-    let t228 = period * t227;
-    let t229 = pi[10] + t228;
-    let t230 = taut_core::scalar::min(t2, t229);
-    let t231 = taut_core::scalar::max(t3, t230);
-    let t232 = force_kp * t226;
-    let t233 = t231 + t232;
-    let t234 = ld_d[10] - t233;
-    let t235 = taut_core::scalar::min(0.0, t234);
-    let t236 = taut_core::scalar::select(t220, t235, t234);
-    let t237 = taut_core::scalar::select(t5, t236, t234);
-    let t238 = taut_core::scalar::min(t2, t237);
-    let t239 = taut_core::scalar::max(t3, t238);
-    let t241 = t5 - u_meas[11];
-    let t245 = taut_core::scalar::max(u_s[11], t5);
-    let t246 = taut_core::scalar::select(t5, t245, u_s[11]);
-    let t247 = t246 - u_meas[11];
-    let t248 = force_ki * t247;
-    let t249 = period * t248;
-    let t250 = pi[11] + t249;
-    let t251 = taut_core::scalar::min(t2, t250);
-    let t252 = taut_core::scalar::max(t3, t251);
-    let t253 = force_kp * t247;
-    let t254 = t252 + t253;
-    let t255 = ld_d[11] - t254;
-    let t256 = taut_core::scalar::min(0.0, t255);
-    let t257 = taut_core::scalar::select(t241, t256, t255);
-    let t258 = taut_core::scalar::select(t5, t257, t255);
-    let t259 = taut_core::scalar::min(t2, t258);
-    let t260 = taut_core::scalar::max(t3, t259);
+    let t170 = t5 - u_meas[5];
+    let t173 = taut_core::scalar::max(u_s[5], t5);
+    let t174 = taut_core::scalar::select(t5, t173, u_s[5]);
+    let t175 = t174 - u_meas[5];
+    let t176 = force_kp * t175;
+    let t178 = force_ki * t175;
+    let t179 = period * t178;
+    let t180 = pi[5] + t179;
+    let t181 = taut_core::scalar::min(t2, t180);
+    let t182 = taut_core::scalar::max(t3, t181);
+    let t183 = t182 + t176;
+    let t184 = ld_d[5] - t183;
+    let t185 = t184 - t2;
+    let t186 = pi[5] - t182;
+    let t187 = taut_core::scalar::min(t185, t186);
+    let t188 = t2 + t184;
+    let t189 = -t188;
+    let t190 = t182 - pi[5];
+    let t191 = taut_core::scalar::min(t189, t190);
+    let t192 = taut_core::scalar::select(t191, pi[5], t182);
+    let t193 = taut_core::scalar::select(t187, pi[5], t192);
+    let t194 = t176 + t193;
+    let t195 = ld_d[5] - t194;
+    let t196 = taut_core::scalar::min(0.0, t195);
+    let t197 = taut_core::scalar::select(t170, t196, t195);
+    let t198 = taut_core::scalar::select(t5, t197, t195);
+    let t199 = taut_core::scalar::min(t2, t198);
+    let t200 = taut_core::scalar::max(t3, t199);
+    let t202 = t5 - u_meas[6];
+    let t205 = taut_core::scalar::max(u_s[6], t5);
+    let t206 = taut_core::scalar::select(t5, t205, u_s[6]);
+    let t207 = t206 - u_meas[6];
+    let t208 = force_kp * t207;
+    let t210 = force_ki * t207;
+    let t211 = period * t210;
+    let t212 = pi[6] + t211;
+    let t213 = taut_core::scalar::min(t2, t212);
+    let t214 = taut_core::scalar::max(t3, t213);
+    let t215 = t214 + t208;
+    let t216 = ld_d[6] - t215;
+    let t217 = t216 - t2;
+    let t218 = pi[6] - t214;
+    let t219 = taut_core::scalar::min(t217, t218);
+    let t220 = t2 + t216;
+    let t221 = -t220;
+    let t222 = t214 - pi[6];
+    let t223 = taut_core::scalar::min(t221, t222);
+    let t224 = taut_core::scalar::select(t223, pi[6], t214);
+    let t225 = taut_core::scalar::select(t219, pi[6], t224);
+    let t226 = t208 + t225;
+    let t227 = ld_d[6] - t226;
+    let t228 = taut_core::scalar::min(0.0, t227);
+    let t229 = taut_core::scalar::select(t202, t228, t227);
+    let t230 = taut_core::scalar::select(t5, t229, t227);
+    let t231 = taut_core::scalar::min(t2, t230);
+    let t232 = taut_core::scalar::max(t3, t231);
+    let t234 = t5 - u_meas[7];
+    let t237 = taut_core::scalar::max(u_s[7], t5);
+    let t238 = taut_core::scalar::select(t5, t237, u_s[7]);
+    let t239 = t238 - u_meas[7];
+    let t240 = force_kp * t239;
+    let t242 = force_ki * t239;
+    let t243 = period * t242;
+    let t244 = pi[7] + t243;
+    let t245 = taut_core::scalar::min(t2, t244);
+    let t246 = taut_core::scalar::max(t3, t245);
+    let t247 = t246 + t240;
+    let t248 = ld_d[7] - t247;
+    let t249 = t248 - t2;
+    let t250 = pi[7] - t246;
+    let t251 = taut_core::scalar::min(t249, t250);
+    let t252 = t2 + t248;
+    let t253 = -t252;
+    let t254 = t246 - pi[7];
+    let t255 = taut_core::scalar::min(t253, t254);
+    let t256 = taut_core::scalar::select(t255, pi[7], t246);
+    let t257 = taut_core::scalar::select(t251, pi[7], t256);
+    let t258 = t240 + t257;
+    let t259 = ld_d[7] - t258;
+    let t260 = taut_core::scalar::min(0.0, t259);
+    let t261 = taut_core::scalar::select(t234, t260, t259);
+    let t262 = taut_core::scalar::select(t5, t261, t259);
+    let t263 = taut_core::scalar::min(t2, t262);
+    let t264 = taut_core::scalar::max(t3, t263);
+    let t266 = t5 - u_meas[8];
+    let t269 = taut_core::scalar::max(u_s[8], t5);
+    let t270 = taut_core::scalar::select(t5, t269, u_s[8]);
+    let t271 = t270 - u_meas[8];
+    let t272 = force_kp * t271;
+    let t274 = force_ki * t271;
+    let t275 = period * t274;
+    let t276 = pi[8] + t275;
+    let t277 = taut_core::scalar::min(t2, t276);
+    let t278 = taut_core::scalar::max(t3, t277);
+    let t279 = t278 + t272;
+    let t280 = ld_d[8] - t279;
+    let t281 = t280 - t2;
+    let t282 = pi[8] - t278;
+    let t283 = taut_core::scalar::min(t281, t282);
+    let t284 = t2 + t280;
+    let t285 = -t284;
+    let t286 = t278 - pi[8];
+    let t287 = taut_core::scalar::min(t285, t286);
+    let t288 = taut_core::scalar::select(t287, pi[8], t278);
+    let t289 = taut_core::scalar::select(t283, pi[8], t288);
+    let t290 = t272 + t289;
+    let t291 = ld_d[8] - t290;
+    let t292 = taut_core::scalar::min(0.0, t291);
+    let t293 = taut_core::scalar::select(t266, t292, t291);
+    let t294 = taut_core::scalar::select(t5, t293, t291);
+    let t295 = taut_core::scalar::min(t2, t294);
+    let t296 = taut_core::scalar::max(t3, t295);
+    let t298 = t5 - u_meas[9];
+    let t301 = taut_core::scalar::max(u_s[9], t5);
+    let t302 = taut_core::scalar::select(t5, t301, u_s[9]);
+    let t303 = t302 - u_meas[9];
+    let t304 = force_kp * t303;
+    let t306 = force_ki * t303;
+    let t307 = period * t306;
+    let t308 = pi[9] + t307;
+    let t309 = taut_core::scalar::min(t2, t308);
+    let t310 = taut_core::scalar::max(t3, t309);
+    let t311 = t310 + t304;
+    let t312 = ld_d[9] - t311;
+    let t313 = t312 - t2;
+    let t314 = pi[9] - t310;
+    let t315 = taut_core::scalar::min(t313, t314);
+    let t316 = t2 + t312;
+    let t317 = -t316;
+    let t318 = t310 - pi[9];
+    let t319 = taut_core::scalar::min(t317, t318);
+    let t320 = taut_core::scalar::select(t319, pi[9], t310);
+    let t321 = taut_core::scalar::select(t315, pi[9], t320);
+    let t322 = t304 + t321;
+    let t323 = ld_d[9] - t322;
+    let t324 = taut_core::scalar::min(0.0, t323);
+    let t325 = taut_core::scalar::select(t298, t324, t323);
+    let t326 = taut_core::scalar::select(t5, t325, t323);
+    let t327 = taut_core::scalar::min(t2, t326);
+    let t328 = taut_core::scalar::max(t3, t327);
+    let t330 = t5 - u_meas[10];
+    let t333 = taut_core::scalar::max(u_s[10], t5);
+    let t334 = taut_core::scalar::select(t5, t333, u_s[10]);
+    let t335 = t334 - u_meas[10];
+    let t336 = force_kp * t335;
+    let t338 = force_ki * t335;
+    let t339 = period * t338;
+    let t340 = pi[10] + t339;
+    let t341 = taut_core::scalar::min(t2, t340);
+    let t342 = taut_core::scalar::max(t3, t341);
+    let t343 = t342 + t336;
+    let t344 = ld_d[10] - t343;
+    let t345 = t344 - t2;
+    let t346 = pi[10] - t342;
+    let t347 = taut_core::scalar::min(t345, t346);
+    let t348 = t2 + t344;
+    let t349 = -t348;
+    let t350 = t342 - pi[10];
+    let t351 = taut_core::scalar::min(t349, t350);
+    let t352 = taut_core::scalar::select(t351, pi[10], t342);
+    let t353 = taut_core::scalar::select(t347, pi[10], t352);
+    let t354 = t336 + t353;
+    let t355 = ld_d[10] - t354;
+    let t356 = taut_core::scalar::min(0.0, t355);
+    let t357 = taut_core::scalar::select(t330, t356, t355);
+    let t358 = taut_core::scalar::select(t5, t357, t355);
+    let t359 = taut_core::scalar::min(t2, t358);
+    let t360 = taut_core::scalar::max(t3, t359);
+    let t362 = t5 - u_meas[11];
+    let t365 = taut_core::scalar::max(u_s[11], t5);
+    let t366 = taut_core::scalar::select(t5, t365, u_s[11]);
+    let t367 = t366 - u_meas[11];
+    let t368 = force_kp * t367;
+    let t370 = force_ki * t367;
+    let t371 = period * t370;
+    let t372 = pi[11] + t371;
+    let t373 = taut_core::scalar::min(t2, t372);
+    let t374 = taut_core::scalar::max(t3, t373);
+    let t375 = t374 + t368;
+    let t376 = ld_d[11] - t375;
+    let t377 = t376 - t2;
+    let t378 = pi[11] - t374;
+    let t379 = taut_core::scalar::min(t377, t378);
+    let t380 = t2 + t376;
+    let t381 = -t380;
+    let t382 = t374 - pi[11];
+    let t383 = taut_core::scalar::min(t381, t382);
+    let t384 = taut_core::scalar::select(t383, pi[11], t374);
+    let t385 = taut_core::scalar::select(t379, pi[11], t384);
+    let t386 = t368 + t385;
+    let t387 = ld_d[11] - t386;
+    let t388 = taut_core::scalar::min(0.0, t387);
+    let t389 = taut_core::scalar::select(t362, t388, t387);
+    let t390 = taut_core::scalar::select(t5, t389, t387);
+    let t391 = taut_core::scalar::min(t2, t390);
+    let t392 = taut_core::scalar::max(t3, t391);
     let cable_speed = [
-        t29, t50, t71, t92, t113, t134, t155, t176, t197, t218, t239, t260,
+        t40, t72, t104, t136, t168, t200, t232, t264, t296, t328, t360, t392,
     ];
     let pi_next = [
-        t20, t42, t63, t84, t105, t126, t147, t168, t189, t210, t231, t252,
+        t33, t65, t97, t129, t161, t193, t225, t257, t289, t321, t353, t385,
     ];
     (cable_speed, pi_next)
+}
+
+/// Plausibility of one cycle's measurements: force spike, length spike, forward-kinematics
+/// residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with
+/// every angle on the branch of the reference (taut_core::control, "Plausibility").
+///
+/// # Arguments
+///
+/// - `q`: the pose estimate of the forward kinematics (m, rad)
+/// - `lengths`: measured cable lengths (m)
+/// - `u_meas`: load-cell readings (N)
+/// - `lengths_last`: the cable lengths of the last accepted sample (m)
+/// - `forces_last`: the load-cell readings of the last accepted sample (N)
+/// - `q_last`: the pose estimate of the last accepted sample (m, rad)
+/// - `qd_last`: the rate estimate of the last accepted sample (m/s, rad/s)
+/// - `xd`: desired pose x_d (the angles' branch)
+/// - `first`: > 0: no sample accepted since the reset (the jump checks are skipped)
+/// - `cycles`: control periods since the last accepted sample (1 in normal running)
+/// - `period`: control period T (s)
+/// - `u_max`: upper cable-force limit (N)
+/// - `max_cable_speed`: cable speed limit (m/s)
+///
+/// # Returns
+///
+/// - `q_branch`: q with every angle within π of the reference (m, rad)
+/// - `check`: 0 plausible; 1 force spike, 2 length spike, 3 length residual, 4 pose jump
+///
+/// Operations: 487 ops (add 91, sub 148, mul 77, neg 12, sqrt 12, sin 3, cos 3, abs 48, max 80, select 13).
+#[inline]
+pub fn plausibility(
+    q: &[f64; N],
+    lengths: &[f64; M],
+    u_meas: &[f64; M],
+    lengths_last: &[f64; M],
+    forces_last: &[f64; M],
+    q_last: &[f64; N],
+    qd_last: &[f64; N],
+    xd: &[f64; N],
+    first: f64,
+    cycles: f64,
+    period: f64,
+    u_max: f64,
+    max_cable_speed: f64,
+) -> ([f64; N], f64) {
+    let t5 = q[3] - xd[3];
+    let t7 = t5 + (-3.141592653589793);
+    let t9 = q[3] + (-6.283185307179586);
+    let t10 = (-3.141592653589793) - t5;
+    let t12 = q[3] + 6.283185307179586;
+    let t13 = taut_core::scalar::select(t10, t12, q[3]);
+    let t14 = taut_core::scalar::select(t7, t9, t13);
+    let t17 = q[4] - xd[4];
+    let t18 = t17 + (-3.141592653589793);
+    let t19 = q[4] + (-6.283185307179586);
+    let t20 = (-3.141592653589793) - t17;
+    let t21 = q[4] + 6.283185307179586;
+    let t22 = taut_core::scalar::select(t20, t21, q[4]);
+    let t23 = taut_core::scalar::select(t18, t19, t22);
+    let t26 = q[5] - xd[5];
+    let t27 = t26 + (-3.141592653589793);
+    let t28 = q[5] + (-6.283185307179586);
+    let t29 = (-3.141592653589793) - t26;
+    let t30 = q[5] + 6.283185307179586;
+    let t31 = taut_core::scalar::select(t29, t30, q[5]);
+    let t32 = taut_core::scalar::select(t27, t28, t31);
+    let t35 = u_meas[11] + u_max;
+    let t36 = -t35;
+    let t38 = 5.0 * u_max;
+    let t39 = u_meas[11] - t38;
+    let t41 = u_meas[10] + u_max;
+    let t42 = -t41;
+    let t43 = u_meas[10] - t38;
+    let t45 = u_meas[9] + u_max;
+    let t46 = -t45;
+    let t47 = u_meas[9] - t38;
+    let t49 = u_meas[8] + u_max;
+    let t50 = -t49;
+    let t51 = u_meas[8] - t38;
+    let t53 = u_meas[7] + u_max;
+    let t54 = -t53;
+    let t55 = u_meas[7] - t38;
+    let t57 = u_meas[6] + u_max;
+    let t58 = -t57;
+    let t59 = u_meas[6] - t38;
+    let t61 = u_meas[5] + u_max;
+    let t62 = -t61;
+    let t63 = u_meas[5] - t38;
+    let t65 = u_meas[4] + u_max;
+    let t66 = -t65;
+    let t67 = u_meas[4] - t38;
+    let t69 = u_meas[3] + u_max;
+    let t70 = -t69;
+    let t71 = u_meas[3] - t38;
+    let t73 = u_meas[2] + u_max;
+    let t74 = -t73;
+    let t75 = u_meas[2] - t38;
+    let t77 = u_meas[1] + u_max;
+    let t78 = -t77;
+    let t79 = u_meas[1] - t38;
+    let t81 = u_meas[0] + u_max;
+    let t82 = -t81;
+    let t84 = u_meas[0] - t38;
+    let t85 = taut_core::scalar::max(-1.0, t84);
+    let t86 = taut_core::scalar::max(t82, t85);
+    let t87 = taut_core::scalar::max(t79, t86);
+    let t88 = taut_core::scalar::max(t78, t87);
+    let t89 = taut_core::scalar::max(t75, t88);
+    let t90 = taut_core::scalar::max(t74, t89);
+    let t91 = taut_core::scalar::max(t71, t90);
+    let t92 = taut_core::scalar::max(t70, t91);
+    let t93 = taut_core::scalar::max(t67, t92);
+    let t94 = taut_core::scalar::max(t66, t93);
+    let t95 = taut_core::scalar::max(t63, t94);
+    let t96 = taut_core::scalar::max(t62, t95);
+    let t97 = taut_core::scalar::max(t59, t96);
+    let t98 = taut_core::scalar::max(t58, t97);
+    let t99 = taut_core::scalar::max(t55, t98);
+    let t100 = taut_core::scalar::max(t54, t99);
+    let t101 = taut_core::scalar::max(t51, t100);
+    let t102 = taut_core::scalar::max(t50, t101);
+    let t103 = taut_core::scalar::max(t47, t102);
+    let t104 = taut_core::scalar::max(t46, t103);
+    let t105 = taut_core::scalar::max(t43, t104);
+    let t106 = taut_core::scalar::max(t42, t105);
+    let t107 = taut_core::scalar::max(t39, t106);
+    let t108 = taut_core::scalar::max(t36, t107);
+    let t111 = u_meas[11] - forces_last[11];
+    let t112 = taut_core::scalar::abs(t111);
+    let t113 = t112 - u_max;
+    let t115 = u_meas[10] - forces_last[10];
+    let t116 = taut_core::scalar::abs(t115);
+    let t117 = t116 - u_max;
+    let t119 = u_meas[9] - forces_last[9];
+    let t120 = taut_core::scalar::abs(t119);
+    let t121 = t120 - u_max;
+    let t123 = u_meas[8] - forces_last[8];
+    let t124 = taut_core::scalar::abs(t123);
+    let t125 = t124 - u_max;
+    let t127 = u_meas[7] - forces_last[7];
+    let t128 = taut_core::scalar::abs(t127);
+    let t129 = t128 - u_max;
+    let t131 = u_meas[6] - forces_last[6];
+    let t132 = taut_core::scalar::abs(t131);
+    let t133 = t132 - u_max;
+    let t135 = u_meas[5] - forces_last[5];
+    let t136 = taut_core::scalar::abs(t135);
+    let t137 = t136 - u_max;
+    let t139 = u_meas[4] - forces_last[4];
+    let t140 = taut_core::scalar::abs(t139);
+    let t141 = t140 - u_max;
+    let t143 = u_meas[3] - forces_last[3];
+    let t144 = taut_core::scalar::abs(t143);
+    let t145 = t144 - u_max;
+    let t147 = u_meas[2] - forces_last[2];
+    let t148 = taut_core::scalar::abs(t147);
+    let t149 = t148 - u_max;
+    let t151 = u_meas[1] - forces_last[1];
+    let t152 = taut_core::scalar::abs(t151);
+    let t153 = t152 - u_max;
+    let t155 = u_meas[0] - forces_last[0];
+    let t156 = taut_core::scalar::abs(t155);
+    let t157 = t156 - u_max;
+    let t158 = taut_core::scalar::max(-1.0, t157);
+    let t159 = taut_core::scalar::max(t153, t158);
+    let t160 = taut_core::scalar::max(t149, t159);
+    let t161 = taut_core::scalar::max(t145, t160);
+    let t162 = taut_core::scalar::max(t141, t161);
+    let t163 = taut_core::scalar::max(t137, t162);
+    let t164 = taut_core::scalar::max(t133, t163);
+    let t165 = taut_core::scalar::max(t129, t164);
+    let t166 = taut_core::scalar::max(t125, t165);
+    let t167 = taut_core::scalar::max(t121, t166);
+    let t168 = taut_core::scalar::max(t117, t167);
+    let t169 = taut_core::scalar::max(t113, t168);
+    let t170 = taut_core::scalar::select(first, -1.0, t169);
+    let t171 = taut_core::scalar::max(t108, t170);
+    let t175 = lengths[11] - lengths_last[11];
+    let t176 = taut_core::scalar::abs(t175);
+    let t181 = taut_core::scalar::max(0.0, max_cable_speed);
+    let t182 = period * t181;
+    let t184 = t182 + 0.001;
+    let t185 = cycles * t184;
+    let t186 = t176 - t185;
+    let t189 = lengths[10] - lengths_last[10];
+    let t190 = taut_core::scalar::abs(t189);
+    let t191 = t190 - t185;
+    let t194 = lengths[9] - lengths_last[9];
+    let t195 = taut_core::scalar::abs(t194);
+    let t196 = t195 - t185;
+    let t199 = lengths[8] - lengths_last[8];
+    let t200 = taut_core::scalar::abs(t199);
+    let t201 = t200 - t185;
+    let t204 = lengths[7] - lengths_last[7];
+    let t205 = taut_core::scalar::abs(t204);
+    let t206 = t205 - t185;
+    let t209 = lengths[6] - lengths_last[6];
+    let t210 = taut_core::scalar::abs(t209);
+    let t211 = t210 - t185;
+    let t214 = lengths[5] - lengths_last[5];
+    let t215 = taut_core::scalar::abs(t214);
+    let t216 = t215 - t185;
+    let t219 = lengths[4] - lengths_last[4];
+    let t220 = taut_core::scalar::abs(t219);
+    let t221 = t220 - t185;
+    let t224 = lengths[3] - lengths_last[3];
+    let t225 = taut_core::scalar::abs(t224);
+    let t226 = t225 - t185;
+    let t229 = lengths[2] - lengths_last[2];
+    let t230 = taut_core::scalar::abs(t229);
+    let t231 = t230 - t185;
+    let t234 = lengths[1] - lengths_last[1];
+    let t235 = taut_core::scalar::abs(t234);
+    let t236 = t235 - t185;
+    let t239 = lengths[0] - lengths_last[0];
+    let t240 = taut_core::scalar::abs(t239);
+    let t241 = t240 - t185;
+    let t242 = taut_core::scalar::max(-1.0, t241);
+    let t243 = taut_core::scalar::max(t236, t242);
+    let t244 = taut_core::scalar::max(t231, t243);
+    let t245 = taut_core::scalar::max(t226, t244);
+    let t246 = taut_core::scalar::max(t221, t245);
+    let t247 = taut_core::scalar::max(t216, t246);
+    let t248 = taut_core::scalar::max(t211, t247);
+    let t249 = taut_core::scalar::max(t206, t248);
+    let t250 = taut_core::scalar::max(t201, t249);
+    let t251 = taut_core::scalar::max(t196, t250);
+    let t252 = taut_core::scalar::max(t191, t251);
+    let t253 = taut_core::scalar::max(t186, t252);
+    let t254 = taut_core::scalar::select(first, -1.0, t253);
+    let t258 = 1.0 - q[2];
+    let (t259, t262) = taut_core::math::sin_cos(q[4]);
+    let t261 = t259 * 0.15;
+    let (t263, t275) = taut_core::math::sin_cos(q[3]);
+    let t264 = t262 * t263;
+    let t266 = t264 * 0.05;
+    let t267 = t261 + t266;
+    let t268 = t258 - t267;
+    let t269 = t268 * t268;
+    let t270 = (-1.0) - q[0];
+    let (t274, t271) = taut_core::math::sin_cos(q[5]);
+    let t272 = t271 * t259;
+    let t273 = t263 * t272;
+    let t276 = t274 * t275;
+    let t277 = t273 - t276;
+    let t278 = t277 * 0.05;
+    let t279 = t271 * t262;
+    let t280 = t279 * 0.15;
+    let t281 = t278 - t280;
+    let t282 = t270 - t281;
+    let t283 = t282 * t282;
+    let t284 = (-1.0) - q[1];
+    let t285 = t271 * t275;
+    let t286 = t274 * t259;
+    let t287 = t263 * t286;
+    let t288 = t285 + t287;
+    let t289 = t288 * 0.05;
+    let t290 = t274 * t262;
+    let t291 = t290 * 0.15;
+    let t292 = t289 - t291;
+    let t293 = t284 - t292;
+    let t294 = t293 * t293;
+    let t295 = t283 + t294;
+    let t296 = t269 + t295;
+    let t297 = taut_core::scalar::max(1e-18, t296);
+    let t298 = taut_core::math::sqrt(t297);
+    let t299 = t298 - lengths[11];
+    let t300 = taut_core::scalar::abs(t299);
+    let t301 = (-0.1) + t300;
+    let t302 = t261 - t266;
+    let t303 = t258 - t302;
+    let t304 = t303 * t303;
+    let t305 = t280 + t278;
+    let t306 = t270 + t305;
+    let t307 = t306 * t306;
+    let t308 = 1.0 - q[1];
+    let t309 = t291 + t289;
+    let t310 = t308 + t309;
+    let t311 = t310 * t310;
+    let t312 = t307 + t311;
+    let t313 = t304 + t312;
+    let t314 = taut_core::scalar::max(1e-18, t313);
+    let t315 = taut_core::math::sqrt(t314);
+    let t316 = t315 - lengths[10];
+    let t317 = taut_core::scalar::abs(t316);
+    let t318 = (-0.1) + t317;
+    let t319 = t266 - t261;
+    let t320 = t258 - t319;
+    let t321 = t320 * t320;
+    let t322 = 1.0 - q[0];
+    let t323 = t322 - t305;
+    let t324 = t323 * t323;
+    let t325 = t284 - t309;
+    let t326 = t325 * t325;
+    let t327 = t324 + t326;
+    let t328 = t321 + t327;
+    let t329 = taut_core::scalar::max(1e-18, t328);
+    let t330 = taut_core::math::sqrt(t329);
+    let t331 = t330 - lengths[9];
+    let t332 = taut_core::scalar::abs(t331);
+    let t333 = (-0.1) + t332;
+    let t334 = t267 + t258;
+    let t335 = t334 * t334;
+    let t336 = t280 - t278;
+    let t337 = t322 - t336;
+    let t338 = t337 * t337;
+    let t339 = t291 - t289;
+    let t340 = t308 - t339;
+    let t341 = t340 * t340;
+    let t342 = t338 + t341;
+    let t343 = t335 + t342;
+    let t344 = taut_core::scalar::max(1e-18, t343);
+    let t345 = taut_core::math::sqrt(t344);
+    let t346 = t345 - lengths[8];
+    let t347 = taut_core::scalar::abs(t346);
+    let t348 = (-0.1) + t347;
+    let t349 = t262 * t275;
+    let t351 = t349 * 0.1;
+    let t352 = t264 * 0.15;
+    let t353 = t261 + t352;
+    let t354 = t351 - t353;
+    let t355 = q[2] + t354;
+    let t356 = t355 * t355;
+    let t357 = t274 * t263;
+    let t358 = t275 * t272;
+    let t359 = t357 + t358;
+    let t360 = t359 * 0.1;
+    let t361 = t277 * 0.15;
+    let t362 = t280 - t361;
+    let t363 = t360 + t362;
+    let t364 = t322 - t363;
+    let t365 = t364 * t364;
+    let t366 = t275 * t286;
+    let t367 = t271 * t263;
+    let t368 = t366 - t367;
+    let t369 = t368 * 0.1;
+    let t370 = t288 * 0.15;
+    let t371 = t291 - t370;
+    let t372 = t369 + t371;
+    let t373 = t284 - t372;
+    let t374 = t373 * t373;
+    let t375 = t365 + t374;
+    let t376 = t356 + t375;
+    let t377 = taut_core::scalar::max(1e-18, t376);
+    let t378 = taut_core::math::sqrt(t377);
+    let t379 = t378 - lengths[7];
+    let t380 = taut_core::scalar::abs(t379);
+    let t381 = (-0.1) + t380;
+    let t382 = t261 - t352;
+    let t383 = t351 + t382;
+    let t384 = q[2] + t383;
+    let t385 = t384 * t384;
+    let t386 = t280 + t361;
+    let t387 = t360 - t386;
+    let t388 = t270 - t387;
+    let t389 = t388 * t388;
+    let t390 = t291 + t370;
+    let t391 = t369 - t390;
+    let t392 = t284 - t391;
+    let t393 = t392 * t392;
+    let t394 = t389 + t393;
+    let t395 = t385 + t394;
+    let t396 = taut_core::scalar::max(1e-18, t395);
+    let t397 = taut_core::math::sqrt(t396);
+    let t398 = t397 - lengths[6];
+    let t399 = taut_core::scalar::abs(t398);
+    let t400 = (-0.1) + t399;
+    let t401 = t351 + t353;
+    let t402 = q[2] + t401;
+    let t403 = t402 * t402;
+    let t404 = t361 - t280;
+    let t405 = t360 + t404;
+    let t406 = t270 - t405;
+    let t407 = t406 * t406;
+    let t408 = t370 - t291;
+    let t409 = t369 + t408;
+    let t410 = t308 - t409;
+    let t411 = t410 * t410;
+    let t412 = t407 + t411;
+    let t413 = t403 + t412;
+    let t414 = taut_core::scalar::max(1e-18, t413);
+    let t415 = taut_core::math::sqrt(t414);
+    let t416 = t415 - lengths[5];
+    let t417 = taut_core::scalar::abs(t416);
+    let t418 = (-0.1) + t417;
+    let t419 = t352 - t261;
+    let t420 = t351 + t419;
+    let t421 = q[2] + t420;
+    let t422 = t421 * t421;
+    let t423 = t360 + t386;
+    let t424 = t322 - t423;
+    let t425 = t424 * t424;
+    let t426 = t369 + t390;
+    let t427 = t308 - t426;
+    let t428 = t427 * t427;
+    let t429 = t425 + t428;
+    let t430 = t422 + t429;
+    let t431 = taut_core::scalar::max(1e-18, t430);
+    let t432 = taut_core::math::sqrt(t431);
+    let t433 = t432 - lengths[4];
+    let t434 = taut_core::scalar::abs(t433);
+    let t435 = (-0.1) + t434;
+    let t436 = 2.0 - q[2];
+    let t437 = t419 - t351;
+    let t438 = t436 - t437;
+    let t439 = t438 * t438;
+    let t440 = t386 - t360;
+    let t441 = t322 - t440;
+    let t442 = t441 * t441;
+    let t443 = t390 - t369;
+    let t444 = t284 - t443;
+    let t445 = t444 * t444;
+    let t446 = t442 + t445;
+    let t447 = t439 + t446;
+    let t448 = taut_core::scalar::max(1e-18, t447);
+    let t449 = taut_core::math::sqrt(t448);
+    let t450 = t449 - lengths[3];
+    let t451 = taut_core::scalar::abs(t450);
+    let t452 = (-0.1) + t451;
+    let t453 = t353 - t351;
+    let t454 = t436 - t453;
+    let t455 = t454 * t454;
+    let t456 = t404 - t360;
+    let t457 = t270 - t456;
+    let t458 = t457 * t457;
+    let t459 = t408 - t369;
+    let t460 = t284 - t459;
+    let t461 = t460 * t460;
+    let t462 = t458 + t461;
+    let t463 = t455 + t462;
+    let t464 = taut_core::scalar::max(1e-18, t463);
+    let t465 = taut_core::math::sqrt(t464);
+    let t466 = t465 - lengths[2];
+    let t467 = taut_core::scalar::abs(t466);
+    let t468 = (-0.1) + t467;
+    let t469 = t382 - t351;
+    let t470 = t436 - t469;
+    let t471 = t470 * t470;
+    let t472 = t423 + t270;
+    let t473 = t472 * t472;
+    let t474 = t308 + t426;
+    let t475 = t474 * t474;
+    let t476 = t473 + t475;
+    let t477 = t471 + t476;
+    let t478 = taut_core::scalar::max(1e-18, t477);
+    let t479 = taut_core::math::sqrt(t478);
+    let t480 = t479 - lengths[1];
+    let t481 = taut_core::scalar::abs(t480);
+    let t482 = (-0.1) + t481;
+    let t483 = t401 + t436;
+    let t484 = t483 * t483;
+    let t485 = t362 - t360;
+    let t486 = t322 - t485;
+    let t487 = t486 * t486;
+    let t488 = t371 - t369;
+    let t489 = t308 - t488;
+    let t490 = t489 * t489;
+    let t491 = t487 + t490;
+    let t492 = t484 + t491;
+    let t493 = taut_core::scalar::max(1e-18, t492);
+    let t494 = taut_core::math::sqrt(t493);
+    let t495 = t494 - lengths[0];
+    let t496 = taut_core::scalar::abs(t495);
+    let t497 = (-0.1) + t496;
+    let t498 = taut_core::scalar::max(-1.0, t497);
+    let t499 = taut_core::scalar::max(t482, t498);
+    let t500 = taut_core::scalar::max(t468, t499);
+    let t501 = taut_core::scalar::max(t452, t500);
+    let t502 = taut_core::scalar::max(t435, t501);
+    let t503 = taut_core::scalar::max(t418, t502);
+    let t504 = taut_core::scalar::max(t400, t503);
+    let t505 = taut_core::scalar::max(t381, t504);
+    let t506 = taut_core::scalar::max(t348, t505);
+    let t507 = taut_core::scalar::max(t333, t506);
+    let t508 = taut_core::scalar::max(t318, t507);
+    let t509 = taut_core::scalar::max(t301, t508);
+    let t512 = q[5] - q_last[5];
+    let t513 = taut_core::scalar::abs(t512);
+    let t515 = taut_core::scalar::abs(qd_last[5]);
+    let t516 = period * t515;
+    let t517 = 1.0 + t516;
+    let t518 = cycles * t517;
+    let t519 = t513 - t518;
+    let t521 = q[4] - q_last[4];
+    let t522 = taut_core::scalar::abs(t521);
+    let t524 = taut_core::scalar::abs(qd_last[4]);
+    let t525 = period * t524;
+    let t526 = 1.0 + t525;
+    let t527 = cycles * t526;
+    let t528 = t522 - t527;
+    let t530 = q[3] - q_last[3];
+    let t531 = taut_core::scalar::abs(t530);
+    let t533 = taut_core::scalar::abs(qd_last[3]);
+    let t534 = period * t533;
+    let t535 = 1.0 + t534;
+    let t536 = cycles * t535;
+    let t537 = t531 - t536;
+    let t539 = q[2] - q_last[2];
+    let t540 = taut_core::scalar::abs(t539);
+    let t543 = taut_core::scalar::abs(qd_last[2]);
+    let t544 = period * t543;
+    let t545 = 0.02 + t544;
+    let t546 = cycles * t545;
+    let t547 = t540 - t546;
+    let t549 = q[1] - q_last[1];
+    let t550 = taut_core::scalar::abs(t549);
+    let t552 = taut_core::scalar::abs(qd_last[1]);
+    let t553 = period * t552;
+    let t554 = 0.02 + t553;
+    let t555 = cycles * t554;
+    let t556 = t550 - t555;
+    let t558 = q[0] - q_last[0];
+    let t559 = taut_core::scalar::abs(t558);
+    let t561 = taut_core::scalar::abs(qd_last[0]);
+    let t562 = period * t561;
+    let t563 = 0.02 + t562;
+    let t564 = cycles * t563;
+    let t565 = t559 - t564;
+    let t566 = taut_core::scalar::max(-1.0, t565);
+    let t567 = taut_core::scalar::max(t556, t566);
+    let t568 = taut_core::scalar::max(t547, t567);
+    let t569 = taut_core::scalar::max(t537, t568);
+    let t570 = taut_core::scalar::max(t528, t569);
+    let t571 = taut_core::scalar::max(t519, t570);
+    let t572 = taut_core::scalar::select(first, -1.0, t571);
+    let t574 = taut_core::scalar::select(t572, 4.0, 0.0);
+    let t575 = taut_core::scalar::select(t509, 3.0, t574);
+    let t576 = taut_core::scalar::select(t254, 2.0, t575);
+    let t577 = taut_core::scalar::select(t171, 1.0, t576);
+    let q_branch = [q[0], q[1], q[2], t14, t23, t32];
+    let check = t577;
+    (q_branch, check)
 }
 
 /// Gauss–Newton steps of [`forward_kinematics`].
@@ -11843,12 +12507,20 @@ pub type Output = taut_core::control::Output<N, M>;
 
 /// The controller of this robot: forward kinematics, velocity estimate, observer, tracking
 /// law, force redistribution and drive layer, once per [`Params::period`]. No allocation,
-/// no panic; NaN or infinite inputs give a fault status and a hold (zero cable speed).
+/// no panic. Every fault gives its status and a hold (zero cable speed, the state kept):
+/// parameters that break [`Params::validate`], NaN or infinite inputs, and measurements no
+/// motion explains ([`plausibility`]: a length or force spike, lengths no pose fits, a pose
+/// jump).
 #[derive(Clone, Debug)]
 pub struct Controller {
-    /// The parameters in force; change them between steps to tune online.
+    /// The parameters in force; change them between steps to tune online (a step with
+    /// parameters that break [`Params::validate`] holds with `Status::ParamsFault`).
     pub params: Params,
     pose: [f64; N],
+    rate: [f64; N],
+    lengths_last: [f64; M],
+    forces_last: [f64; M],
+    stale: f64,
     z1: [f64; N],
     z2: [f64; N],
     ubar: [f64; N],
@@ -11863,11 +12535,22 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// A controller at the home pose, holding the static load.
-    pub fn new(params: Params) -> Self {
+    /// A controller at the home pose, holding the static load; an error (the field, the
+    /// value and the rule) for parameters that break [`Params::validate`], never a silently
+    /// broken controller.
+    pub fn new(params: Params) -> Result<Self, taut_core::control::ParamsError> {
+        params.validate()?;
+        Ok(Controller::with(params))
+    }
+
+    fn with(params: Params) -> Self {
         let mut controller = Controller {
             params,
             pose: defaults::HOME,
+            rate: [0.0; N],
+            lengths_last: [0.0; M],
+            forces_last: [0.0; M],
+            stale: 0.0,
             z1: [0.0; N],
             z2: [0.0; N],
             ubar: [0.0; N],
@@ -11885,9 +12568,13 @@ impl Controller {
     }
 
     /// Restarts at `pose` (the body at rest there): clears the observer, the laws' states
-    /// and the PI, and sets the forces of the last cycle to the static ones at `pose`.
+    /// and the PI, forgets the last accepted sample (the next step's plausibility checks
+    /// do not compare with it), and sets the forces of the last cycle to the static ones
+    /// at `pose`.
     pub fn reset(&mut self, pose: [f64; N]) {
         self.pose = pose;
+        self.rate = [0.0; N];
+        self.stale = 0.0;
         self.z1 = [0.0; N];
         self.z2 = [0.0; N];
         self.ubar = [0.0; N];
@@ -11924,7 +12611,10 @@ impl Controller {
         (r.u, r.status.code())
     }
 
-    /// One control cycle.
+    /// One control cycle. A fault (parameters, inputs, plausibility, a non-finite result)
+    /// returns its status with the hold: zero cable speed, wrench, rate and disturbance,
+    /// the measured forces, the last accepted pose; the state is kept, the sample is not
+    /// accepted (the next one is compared over one more period).
     pub fn step(&mut self, measured: &Measurements, reference: &Reference) -> Output {
         use taut_core::control::{Law, Status, all_finite};
         let hold = |status: Status, pose: [f64; N]| Output {
@@ -11936,13 +12626,39 @@ impl Controller {
             disturbance: [0.0; N],
             status,
         };
+        let p = self.params;
+        if p.validate().is_err() {
+            self.stale += 1.0;
+            return hold(Status::ParamsFault, self.pose);
+        }
         if !(measured.is_finite() && reference.is_finite()) {
+            self.stale += 1.0;
             return hold(Status::InputFault, self.pose);
         }
-        let p = self.params;
-        let q = forward_kinematics(&measured.lengths, &self.pose);
-        let qd = velocity(&q, &measured.cable_rates);
+        let q_fk = forward_kinematics(&measured.lengths, &self.pose);
         let init = if self.first { 1.0 } else { 0.0 };
+        // Plausibility: a sample no motion explains is rejected (taut_core::control,
+        // "Plausibility"); the angles are brought to the reference's branch.
+        let (q, check) = plausibility(
+            &q_fk,
+            &measured.lengths,
+            &measured.forces,
+            &self.lengths_last,
+            &self.forces_last,
+            &self.pose,
+            &self.rate,
+            &reference.x,
+            init,
+            self.stale + 1.0,
+            p.period,
+            p.u_max,
+            p.max_cable_speed,
+        );
+        if check > 0.5 {
+            self.stale += 1.0;
+            return hold(Status::of_check(check), self.pose);
+        }
+        let qd = velocity(&q, &measured.cable_rates);
         let observer = p.observer.flag();
         let (mut ubar, mut delta, mut delta_d) = (self.ubar, self.delta, self.delta_d);
         let mut tare = self.tare;
@@ -12073,9 +12789,14 @@ impl Controller {
             && all_finite(&cable_speed)
             && all_finite(&pi);
         if !outputs_finite {
+            self.stale += 1.0;
             return hold(Status::OutputFault, self.pose);
         }
         self.pose = q;
+        self.rate = qd;
+        self.lengths_last = measured.lengths;
+        self.forces_last = measured.forces;
+        self.stale = 0.0;
         self.z1 = z1;
         self.z2 = z2;
         self.ubar = ubar;
@@ -12104,8 +12825,11 @@ impl Controller {
 }
 
 impl Default for Controller {
+    /// The controller with the description's parameters ([`default_params`], valid: the
+    /// description's validation holds them to the same ranges, and a test checks every
+    /// generated robot's).
     fn default() -> Self {
-        Controller::new(default_params())
+        Controller::with(default_params())
     }
 }
 

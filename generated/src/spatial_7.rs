@@ -21,7 +21,8 @@
 //! - `law_terminal`: 1301 ops (add 258, sub 216, mul 610, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 35, select 37)
 //! - `law_compliant`: 1221 ops (add 263, sub 239, mul 590, div 21, neg 27, sqrt 16, sin 3, cos 3, max 46, select 13)
 //! - `cable_rates`: 380 ops (add 78, sub 82, mul 190, div 7, neg 3, sqrt 7, sin 3, cos 3, max 7)
-//! - `drive`: 122 ops (add 14, sub 21, mul 21, neg 1, min 21, max 23, select 21)
+//! - `drive`: 199 ops (add 28, sub 49, mul 21, neg 8, min 35, max 23, select 35)
+//! - `plausibility`: 354 ops (add 68, sub 105, mul 65, neg 7, sqrt 7, sin 3, cos 3, abs 33, max 50, select 13)
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -13604,7 +13605,7 @@ pub fn cable_rates(q: &[f64; N], qd: &[f64; N]) -> [f64; M] {
 /// - `cable_speed`: cable speed commands (m/s)
 /// - `pi_next`: PI state after the step
 ///
-/// Operations: 122 ops (add 14, sub 21, mul 21, neg 1, min 21, max 23, select 21).
+/// Operations: 199 ops (add 28, sub 49, mul 21, neg 8, min 35, max 23, select 35).
 #[inline]
 pub fn drive(
     u_s: &[f64; M],
@@ -13621,127 +13622,602 @@ pub fn drive(
     let t3 = -t2;
     let t5 = taut_core::scalar::max(0.0, slack_floor);
     let t7 = t5 - u_meas[0];
-    let t13 = taut_core::scalar::max(u_s[0], t5);
-    let t14 = taut_core::scalar::select(t5, t13, u_s[0]);
-    let t15 = t14 - u_meas[0];
-    let t16 = force_ki * t15;
-    let t17 = period * t16;
-    let t18 = pi[0] + t17;
-    let t19 = taut_core::scalar::min(t2, t18);
-    let t20 = taut_core::scalar::max(t3, t19);
-    let t22 = force_kp * t15;
-    let t23 = t20 + t22;
+    let t11 = taut_core::scalar::max(u_s[0], t5);
+    let t12 = taut_core::scalar::select(t5, t11, u_s[0]);
+    let t13 = t12 - u_meas[0];
+    let t14 = force_kp * t13;
+    let t18 = force_ki * t13;
+    let t19 = period * t18;
+    let t20 = pi[0] + t19;
+    let t21 = taut_core::scalar::min(t2, t20);
+    let t22 = taut_core::scalar::max(t3, t21);
+    let t23 = t22 + t14;
     let t24 = ld_d[0] - t23;
-    let t25 = taut_core::scalar::min(0.0, t24);
-    let t26 = taut_core::scalar::select(t7, t25, t24);
-    let t27 = taut_core::scalar::select(t5, t26, t24);
-    let t28 = taut_core::scalar::min(t2, t27);
-    let t29 = taut_core::scalar::max(t3, t28);
-    let t31 = t5 - u_meas[1];
-    let t35 = taut_core::scalar::max(u_s[1], t5);
-    let t36 = taut_core::scalar::select(t5, t35, u_s[1]);
-    let t37 = t36 - u_meas[1];
-    let t38 = force_ki * t37;
-    let t39 = period * t38;
-    let t40 = pi[1] + t39;
-    let t41 = taut_core::scalar::min(t2, t40);
-    let t42 = taut_core::scalar::max(t3, t41);
-    let t43 = force_kp * t37;
-    let t44 = t42 + t43;
-    let t45 = ld_d[1] - t44;
-    let t46 = taut_core::scalar::min(0.0, t45);
-    let t47 = taut_core::scalar::select(t31, t46, t45);
-    let t48 = taut_core::scalar::select(t5, t47, t45);
-    let t49 = taut_core::scalar::min(t2, t48);
-    let t50 = taut_core::scalar::max(t3, t49);
-    let t52 = t5 - u_meas[2];
-    let t56 = taut_core::scalar::max(u_s[2], t5);
-    let t57 = taut_core::scalar::select(t5, t56, u_s[2]);
-    let t58 = t57 - u_meas[2];
-    let t59 = force_ki * t58;
-    let t60 = period * t59;
-    let t61 = pi[2] + t60;
-    let t62 = taut_core::scalar::min(t2, t61);
-    let t63 = taut_core::scalar::max(t3, t62);
-    let t64 = force_kp * t58;
-    let t65 = t63 + t64;
-    let t66 = ld_d[2] - t65;
-    let t67 = taut_core::scalar::min(0.0, t66);
-    let t68 = taut_core::scalar::select(t52, t67, t66);
-    let t69 = taut_core::scalar::select(t5, t68, t66);
-    let t70 = taut_core::scalar::min(t2, t69);
-    let t71 = taut_core::scalar::max(t3, t70);
-    let t73 = t5 - u_meas[3];
-    let t77 = taut_core::scalar::max(u_s[3], t5);
-    let t78 = taut_core::scalar::select(t5, t77, u_s[3]);
-    let t79 = t78 - u_meas[3];
-    let t80 = force_ki * t79;
-    let t81 = period * t80;
-    let t82 = pi[3] + t81;
-    let t83 = taut_core::scalar::min(t2, t82);
-    let t84 = taut_core::scalar::max(t3, t83);
-    let t85 = force_kp * t79;
-    let t86 = t84 + t85;
-    let t87 = ld_d[3] - t86;
-    let t88 = taut_core::scalar::min(0.0, t87);
-    let t89 = taut_core::scalar::select(t73, t88, t87);
-    let t90 = taut_core::scalar::select(t5, t89, t87);
-    let t91 = taut_core::scalar::min(t2, t90);
-    let t92 = taut_core::scalar::max(t3, t91);
-    let t94 = t5 - u_meas[4];
-    let t98 = taut_core::scalar::max(u_s[4], t5);
-    let t99 = taut_core::scalar::select(t5, t98, u_s[4]);
-    let t100 = t99 - u_meas[4];
-    let t101 = force_ki * t100;
-    let t102 = period * t101;
-    let t103 = pi[4] + t102;
-    let t104 = taut_core::scalar::min(t2, t103);
-    let t105 = taut_core::scalar::max(t3, t104);
-    let t106 = force_kp * t100;
-    let t107 = t105 + t106;
-    let t108 = ld_d[4] - t107;
-    let t109 = taut_core::scalar::min(0.0, t108);
-    let t110 = taut_core::scalar::select(t94, t109, t108);
-    let t111 = taut_core::scalar::select(t5, t110, t108);
-    let t112 = taut_core::scalar::min(t2, t111);
-    let t113 = taut_core::scalar::max(t3, t112);
-    let t115 = t5 - u_meas[5];
-    let t119 = taut_core::scalar::max(u_s[5], t5);
-    let t120 = taut_core::scalar::select(t5, t119, u_s[5]);
-    let t121 = t120 - u_meas[5];
-    let t122 = force_ki * t121;
-    let t123 = period * t122;
-    let t124 = pi[5] + t123;
-    let t125 = taut_core::scalar::min(t2, t124);
-    let t126 = taut_core::scalar::max(t3, t125);
-    let t127 = force_kp * t121;
-    let t128 = t126 + t127;
-    let t129 = ld_d[5] - t128;
-    let t130 = taut_core::scalar::min(0.0, t129);
-    let t131 = taut_core::scalar::select(t115, t130, t129);
-    let t132 = taut_core::scalar::select(t5, t131, t129);
-    let t133 = taut_core::scalar::min(t2, t132);
-    let t134 = taut_core::scalar::max(t3, t133);
-    let t136 = t5 - u_meas[6];
-    let t140 = taut_core::scalar::max(u_s[6], t5);
-    let t141 = taut_core::scalar::select(t5, t140, u_s[6]);
-    let t142 = t141 - u_meas[6];
-    let t143 = force_ki * t142;
-    let t144 = period * t143;
-    let t145 = pi[6] + t144;
-    let t146 = taut_core::scalar::min(t2, t145);
-    let t147 = taut_core::scalar::max(t3, t146);
-    let t148 = force_kp * t142;
-    let t149 = t147 + t148;
-    let t150 = ld_d[6] - t149;
-    let t151 = taut_core::scalar::min(0.0, t150);
-    let t152 = taut_core::scalar::select(t136, t151, t150);
-    let t153 = taut_core::scalar::select(t5, t152, t150);
-    let t154 = taut_core::scalar::min(t2, t153);
-    let t155 = taut_core::scalar::max(t3, t154);
-    let cable_speed = [t29, t50, t71, t92, t113, t134, t155];
-    let pi_next = [t20, t42, t63, t84, t105, t126, t147];
+    let t25 = t24 - t2;
+    let t26 = pi[0] - t22;
+    let t27 = taut_core::scalar::min(t25, t26);
+    let t28 = t2 + t24;
+    let t29 = -t28;
+    let t30 = t22 - pi[0];
+    let t31 = taut_core::scalar::min(t29, t30);
+    let t32 = taut_core::scalar::select(t31, pi[0], t22);
+    let t33 = taut_core::scalar::select(t27, pi[0], t32);
+    let t34 = t14 + t33;
+    let t35 = ld_d[0] - t34;
+    let t36 = taut_core::scalar::min(0.0, t35);
+    let t37 = taut_core::scalar::select(t7, t36, t35);
+    let t38 = taut_core::scalar::select(t5, t37, t35);
+    let t39 = taut_core::scalar::min(t2, t38);
+    let t40 = taut_core::scalar::max(t3, t39);
+    let t42 = t5 - u_meas[1];
+    let t45 = taut_core::scalar::max(u_s[1], t5);
+    let t46 = taut_core::scalar::select(t5, t45, u_s[1]);
+    let t47 = t46 - u_meas[1];
+    let t48 = force_kp * t47;
+    let t50 = force_ki * t47;
+    let t51 = period * t50;
+    let t52 = pi[1] + t51;
+    let t53 = taut_core::scalar::min(t2, t52);
+    let t54 = taut_core::scalar::max(t3, t53);
+    let t55 = t54 + t48;
+    let t56 = ld_d[1] - t55;
+    let t57 = t56 - t2;
+    let t58 = pi[1] - t54;
+    let t59 = taut_core::scalar::min(t57, t58);
+    let t60 = t2 + t56;
+    let t61 = -t60;
+    let t62 = t54 - pi[1];
+    let t63 = taut_core::scalar::min(t61, t62);
+    let t64 = taut_core::scalar::select(t63, pi[1], t54);
+    let t65 = taut_core::scalar::select(t59, pi[1], t64);
+    let t66 = t48 + t65;
+    let t67 = ld_d[1] - t66;
+    let t68 = taut_core::scalar::min(0.0, t67);
+    let t69 = taut_core::scalar::select(t42, t68, t67);
+    let t70 = taut_core::scalar::select(t5, t69, t67);
+    let t71 = taut_core::scalar::min(t2, t70);
+    let t72 = taut_core::scalar::max(t3, t71);
+    let t74 = t5 - u_meas[2];
+    let t77 = taut_core::scalar::max(u_s[2], t5);
+    let t78 = taut_core::scalar::select(t5, t77, u_s[2]);
+    let t79 = t78 - u_meas[2];
+    let t80 = force_kp * t79;
+    let t82 = force_ki * t79;
+    let t83 = period * t82;
+    let t84 = pi[2] + t83;
+    let t85 = taut_core::scalar::min(t2, t84);
+    let t86 = taut_core::scalar::max(t3, t85);
+    let t87 = t86 + t80;
+    let t88 = ld_d[2] - t87;
+    let t89 = t88 - t2;
+    let t90 = pi[2] - t86;
+    let t91 = taut_core::scalar::min(t89, t90);
+    let t92 = t2 + t88;
+    let t93 = -t92;
+    let t94 = t86 - pi[2];
+    let t95 = taut_core::scalar::min(t93, t94);
+    let t96 = taut_core::scalar::select(t95, pi[2], t86);
+    let t97 = taut_core::scalar::select(t91, pi[2], t96);
+    let t98 = t80 + t97;
+    let t99 = ld_d[2] - t98;
+    let t100 = taut_core::scalar::min(0.0, t99);
+    let t101 = taut_core::scalar::select(t74, t100, t99);
+    let t102 = taut_core::scalar::select(t5, t101, t99);
+    let t103 = taut_core::scalar::min(t2, t102);
+    let t104 = taut_core::scalar::max(t3, t103);
+    let t106 = t5 - u_meas[3];
+    let t109 = taut_core::scalar::max(u_s[3], t5);
+    let t110 = taut_core::scalar::select(t5, t109, u_s[3]);
+    let t111 = t110 - u_meas[3];
+    let t112 = force_kp * t111;
+    let t114 = force_ki * t111;
+    let t115 = period * t114;
+    let t116 = pi[3] + t115;
+    let t117 = taut_core::scalar::min(t2, t116);
+    let t118 = taut_core::scalar::max(t3, t117);
+    let t119 = t118 + t112;
+    let t120 = ld_d[3] - t119;
+    let t121 = t120 - t2;
+    let t122 = pi[3] - t118;
+    let t123 = taut_core::scalar::min(t121, t122);
+    let t124 = t2 + t120;
+    let t125 = -t124;
+    let t126 = t118 - pi[3];
+    let t127 = taut_core::scalar::min(t125, t126);
+    let t128 = taut_core::scalar::select(t127, pi[3], t118);
+    let t129 = taut_core::scalar::select(t123, pi[3], t128);
+    let t130 = t112 + t129;
+    let t131 = ld_d[3] - t130;
+    let t132 = taut_core::scalar::min(0.0, t131);
+    let t133 = taut_core::scalar::select(t106, t132, t131);
+    let t134 = taut_core::scalar::select(t5, t133, t131);
+    let t135 = taut_core::scalar::min(t2, t134);
+    let t136 = taut_core::scalar::max(t3, t135);
+    let t138 = t5 - u_meas[4];
+    let t141 = taut_core::scalar::max(u_s[4], t5);
+    let t142 = taut_core::scalar::select(t5, t141, u_s[4]);
+    let t143 = t142 - u_meas[4];
+    let t144 = force_kp * t143;
+    let t146 = force_ki * t143;
+    let t147 = period * t146;
+    let t148 = pi[4] + t147;
+    let t149 = taut_core::scalar::min(t2, t148);
+    let t150 = taut_core::scalar::max(t3, t149);
+    let t151 = t150 + t144;
+    let t152 = ld_d[4] - t151;
+    let t153 = t152 - t2;
+    let t154 = pi[4] - t150;
+    let t155 = taut_core::scalar::min(t153, t154);
+    let t156 = t2 + t152;
+    let t157 = -t156;
+    let t158 = t150 - pi[4];
+    let t159 = taut_core::scalar::min(t157, t158);
+    let t160 = taut_core::scalar::select(t159, pi[4], t150);
+    let t161 = taut_core::scalar::select(t155, pi[4], t160);
+    let t162 = t144 + t161;
+    let t163 = ld_d[4] - t162;
+    let t164 = taut_core::scalar::min(0.0, t163);
+    let t165 = taut_core::scalar::select(t138, t164, t163);
+    let t166 = taut_core::scalar::select(t5, t165, t163);
+    let t167 = taut_core::scalar::min(t2, t166);
+    let t168 = taut_core::scalar::max(t3, t167);
+    let t170 = t5 - u_meas[5];
+    let t173 = taut_core::scalar::max(u_s[5], t5);
+    let t174 = taut_core::scalar::select(t5, t173, u_s[5]);
+    let t175 = t174 - u_meas[5];
+    let t176 = force_kp * t175;
+    let t178 = force_ki * t175;
+    let t179 = period * t178;
+    let t180 = pi[5] + t179;
+    let t181 = taut_core::scalar::min(t2, t180);
+    let t182 = taut_core::scalar::max(t3, t181);
+    let t183 = t182 + t176;
+    let t184 = ld_d[5] - t183;
+    let t185 = t184 - t2;
+    let t186 = pi[5] - t182;
+    let t187 = taut_core::scalar::min(t185, t186);
+    let t188 = t2 + t184;
+    let t189 = -t188;
+    let t190 = t182 - pi[5];
+    let t191 = taut_core::scalar::min(t189, t190);
+    let t192 = taut_core::scalar::select(t191, pi[5], t182);
+    let t193 = taut_core::scalar::select(t187, pi[5], t192);
+    let t194 = t176 + t193;
+    let t195 = ld_d[5] - t194;
+    let t196 = taut_core::scalar::min(0.0, t195);
+    let t197 = taut_core::scalar::select(t170, t196, t195);
+    let t198 = taut_core::scalar::select(t5, t197, t195);
+    let t199 = taut_core::scalar::min(t2, t198);
+    let t200 = taut_core::scalar::max(t3, t199);
+    let t202 = t5 - u_meas[6];
+    let t205 = taut_core::scalar::max(u_s[6], t5);
+    let t206 = taut_core::scalar::select(t5, t205, u_s[6]);
+    let t207 = t206 - u_meas[6];
+    let t208 = force_kp * t207;
+    let t210 = force_ki * t207;
+    let t211 = period * t210;
+    let t212 = pi[6] + t211;
+    let t213 = taut_core::scalar::min(t2, t212);
+    let t214 = taut_core::scalar::max(t3, t213);
+    let t215 = t214 + t208;
+    let t216 = ld_d[6] - t215;
+    let t217 = t216 - t2;
+    let t218 = pi[6] - t214;
+    let t219 = taut_core::scalar::min(t217, t218);
+    let t220 = t2 + t216;
+    let t221 = -t220;
+    let t222 = t214 - pi[6];
+    let t223 = taut_core::scalar::min(t221, t222);
+    let t224 = taut_core::scalar::select(t223, pi[6], t214);
+    let t225 = taut_core::scalar::select(t219, pi[6], t224);
+    let t226 = t208 + t225;
+    let t227 = ld_d[6] - t226;
+    let t228 = taut_core::scalar::min(0.0, t227);
+    let t229 = taut_core::scalar::select(t202, t228, t227);
+    let t230 = taut_core::scalar::select(t5, t229, t227);
+    let t231 = taut_core::scalar::min(t2, t230);
+    let t232 = taut_core::scalar::max(t3, t231);
+    let cable_speed = [t40, t72, t104, t136, t168, t200, t232];
+    let pi_next = [t33, t65, t97, t129, t161, t193, t225];
     (cable_speed, pi_next)
+}
+
+/// Plausibility of one cycle's measurements: force spike, length spike, forward-kinematics
+/// residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with
+/// every angle on the branch of the reference (taut_core::control, "Plausibility").
+///
+/// # Arguments
+///
+/// - `q`: the pose estimate of the forward kinematics (m, rad)
+/// - `lengths`: measured cable lengths (m)
+/// - `u_meas`: load-cell readings (N)
+/// - `lengths_last`: the cable lengths of the last accepted sample (m)
+/// - `forces_last`: the load-cell readings of the last accepted sample (N)
+/// - `q_last`: the pose estimate of the last accepted sample (m, rad)
+/// - `qd_last`: the rate estimate of the last accepted sample (m/s, rad/s)
+/// - `xd`: desired pose x_d (the angles' branch)
+/// - `first`: > 0: no sample accepted since the reset (the jump checks are skipped)
+/// - `cycles`: control periods since the last accepted sample (1 in normal running)
+/// - `period`: control period T (s)
+/// - `u_max`: upper cable-force limit (N)
+/// - `max_cable_speed`: cable speed limit (m/s)
+///
+/// # Returns
+///
+/// - `q_branch`: q with every angle within π of the reference (m, rad)
+/// - `check`: 0 plausible; 1 force spike, 2 length spike, 3 length residual, 4 pose jump
+///
+/// Operations: 354 ops (add 68, sub 105, mul 65, neg 7, sqrt 7, sin 3, cos 3, abs 33, max 50, select 13).
+#[inline]
+pub fn plausibility(
+    q: &[f64; N],
+    lengths: &[f64; M],
+    u_meas: &[f64; M],
+    lengths_last: &[f64; M],
+    forces_last: &[f64; M],
+    q_last: &[f64; N],
+    qd_last: &[f64; N],
+    xd: &[f64; N],
+    first: f64,
+    cycles: f64,
+    period: f64,
+    u_max: f64,
+    max_cable_speed: f64,
+) -> ([f64; N], f64) {
+    let t5 = q[3] - xd[3];
+    let t7 = t5 + (-3.141592653589793);
+    let t9 = q[3] + (-6.283185307179586);
+    let t10 = (-3.141592653589793) - t5;
+    let t12 = q[3] + 6.283185307179586;
+    let t13 = taut_core::scalar::select(t10, t12, q[3]);
+    let t14 = taut_core::scalar::select(t7, t9, t13);
+    let t17 = q[4] - xd[4];
+    let t18 = t17 + (-3.141592653589793);
+    let t19 = q[4] + (-6.283185307179586);
+    let t20 = (-3.141592653589793) - t17;
+    let t21 = q[4] + 6.283185307179586;
+    let t22 = taut_core::scalar::select(t20, t21, q[4]);
+    let t23 = taut_core::scalar::select(t18, t19, t22);
+    let t26 = q[5] - xd[5];
+    let t27 = t26 + (-3.141592653589793);
+    let t28 = q[5] + (-6.283185307179586);
+    let t29 = (-3.141592653589793) - t26;
+    let t30 = q[5] + 6.283185307179586;
+    let t31 = taut_core::scalar::select(t29, t30, q[5]);
+    let t32 = taut_core::scalar::select(t27, t28, t31);
+    let t35 = u_meas[6] + u_max;
+    let t36 = -t35;
+    let t38 = 5.0 * u_max;
+    let t39 = u_meas[6] - t38;
+    let t41 = u_meas[5] + u_max;
+    let t42 = -t41;
+    let t43 = u_meas[5] - t38;
+    let t45 = u_meas[4] + u_max;
+    let t46 = -t45;
+    let t47 = u_meas[4] - t38;
+    let t49 = u_meas[3] + u_max;
+    let t50 = -t49;
+    let t51 = u_meas[3] - t38;
+    let t53 = u_meas[2] + u_max;
+    let t54 = -t53;
+    let t55 = u_meas[2] - t38;
+    let t57 = u_meas[1] + u_max;
+    let t58 = -t57;
+    let t59 = u_meas[1] - t38;
+    let t61 = u_meas[0] + u_max;
+    let t62 = -t61;
+    let t64 = u_meas[0] - t38;
+    let t65 = taut_core::scalar::max(-1.0, t64);
+    let t66 = taut_core::scalar::max(t62, t65);
+    let t67 = taut_core::scalar::max(t59, t66);
+    let t68 = taut_core::scalar::max(t58, t67);
+    let t69 = taut_core::scalar::max(t55, t68);
+    let t70 = taut_core::scalar::max(t54, t69);
+    let t71 = taut_core::scalar::max(t51, t70);
+    let t72 = taut_core::scalar::max(t50, t71);
+    let t73 = taut_core::scalar::max(t47, t72);
+    let t74 = taut_core::scalar::max(t46, t73);
+    let t75 = taut_core::scalar::max(t43, t74);
+    let t76 = taut_core::scalar::max(t42, t75);
+    let t77 = taut_core::scalar::max(t39, t76);
+    let t78 = taut_core::scalar::max(t36, t77);
+    let t81 = u_meas[6] - forces_last[6];
+    let t82 = taut_core::scalar::abs(t81);
+    let t83 = t82 - u_max;
+    let t85 = u_meas[5] - forces_last[5];
+    let t86 = taut_core::scalar::abs(t85);
+    let t87 = t86 - u_max;
+    let t89 = u_meas[4] - forces_last[4];
+    let t90 = taut_core::scalar::abs(t89);
+    let t91 = t90 - u_max;
+    let t93 = u_meas[3] - forces_last[3];
+    let t94 = taut_core::scalar::abs(t93);
+    let t95 = t94 - u_max;
+    let t97 = u_meas[2] - forces_last[2];
+    let t98 = taut_core::scalar::abs(t97);
+    let t99 = t98 - u_max;
+    let t101 = u_meas[1] - forces_last[1];
+    let t102 = taut_core::scalar::abs(t101);
+    let t103 = t102 - u_max;
+    let t105 = u_meas[0] - forces_last[0];
+    let t106 = taut_core::scalar::abs(t105);
+    let t107 = t106 - u_max;
+    let t108 = taut_core::scalar::max(-1.0, t107);
+    let t109 = taut_core::scalar::max(t103, t108);
+    let t110 = taut_core::scalar::max(t99, t109);
+    let t111 = taut_core::scalar::max(t95, t110);
+    let t112 = taut_core::scalar::max(t91, t111);
+    let t113 = taut_core::scalar::max(t87, t112);
+    let t114 = taut_core::scalar::max(t83, t113);
+    let t115 = taut_core::scalar::select(first, -1.0, t114);
+    let t116 = taut_core::scalar::max(t78, t115);
+    let t120 = lengths[6] - lengths_last[6];
+    let t121 = taut_core::scalar::abs(t120);
+    let t126 = taut_core::scalar::max(0.0, max_cable_speed);
+    let t127 = period * t126;
+    let t129 = t127 + 0.001;
+    let t130 = cycles * t129;
+    let t131 = t121 - t130;
+    let t134 = lengths[5] - lengths_last[5];
+    let t135 = taut_core::scalar::abs(t134);
+    let t136 = t135 - t130;
+    let t139 = lengths[4] - lengths_last[4];
+    let t140 = taut_core::scalar::abs(t139);
+    let t141 = t140 - t130;
+    let t144 = lengths[3] - lengths_last[3];
+    let t145 = taut_core::scalar::abs(t144);
+    let t146 = t145 - t130;
+    let t149 = lengths[2] - lengths_last[2];
+    let t150 = taut_core::scalar::abs(t149);
+    let t151 = t150 - t130;
+    let t154 = lengths[1] - lengths_last[1];
+    let t155 = taut_core::scalar::abs(t154);
+    let t156 = t155 - t130;
+    let t159 = lengths[0] - lengths_last[0];
+    let t160 = taut_core::scalar::abs(t159);
+    let t161 = t160 - t130;
+    let t162 = taut_core::scalar::max(-1.0, t161);
+    let t163 = taut_core::scalar::max(t156, t162);
+    let t164 = taut_core::scalar::max(t151, t163);
+    let t165 = taut_core::scalar::max(t146, t164);
+    let t166 = taut_core::scalar::max(t141, t165);
+    let t167 = taut_core::scalar::max(t136, t166);
+    let t168 = taut_core::scalar::max(t131, t167);
+    let t169 = taut_core::scalar::select(first, -1.0, t168);
+    let (t178, t173) = taut_core::math::sin_cos(q[4]);
+    let (t181, t174) = taut_core::math::sin_cos(q[3]);
+    let t175 = t173 * t174;
+    let t177 = t175 * 0.1;
+    let t180 = t178 * 0.075;
+    let t182 = t173 * t181;
+    let t184 = t182 * 0.12990000000000002;
+    let t185 = t180 - t184;
+    let t186 = t177 + t185;
+    let t187 = q[2] + t186;
+    let t188 = t187 * t187;
+    let t190 = (-0.5) - q[0];
+    let (t191, t193) = taut_core::math::sin_cos(q[5]);
+    let t192 = t191 * t181;
+    let t194 = t193 * t178;
+    let t195 = t174 * t194;
+    let t196 = t192 + t195;
+    let t197 = t196 * 0.1;
+    let t198 = t193 * t173;
+    let t199 = t198 * 0.075;
+    let t200 = t181 * t194;
+    let t201 = t191 * t174;
+    let t202 = t200 - t201;
+    let t203 = t202 * 0.12990000000000002;
+    let t204 = t199 + t203;
+    let t205 = t197 - t204;
+    let t206 = t190 - t205;
+    let t207 = t206 * t206;
+    let t209 = (-0.866) - q[1];
+    let t210 = t191 * t178;
+    let t211 = t174 * t210;
+    let t212 = t193 * t181;
+    let t213 = t211 - t212;
+    let t214 = t213 * 0.1;
+    let t215 = t191 * t173;
+    let t216 = t215 * 0.075;
+    let t217 = t193 * t174;
+    let t218 = t181 * t210;
+    let t219 = t217 + t218;
+    let t220 = t219 * 0.12990000000000002;
+    let t221 = t216 + t220;
+    let t222 = t214 - t221;
+    let t223 = t209 - t222;
+    let t224 = t223 * t223;
+    let t225 = t207 + t224;
+    let t226 = t188 + t225;
+    let t227 = taut_core::scalar::max(1e-18, t226);
+    let t228 = taut_core::math::sqrt(t227);
+    let t229 = t228 - lengths[6];
+    let t230 = taut_core::scalar::abs(t229);
+    let t231 = (-0.1) + t230;
+    let t232 = t180 + t184;
+    let t233 = t177 + t232;
+    let t234 = q[2] + t233;
+    let t235 = t234 * t234;
+    let t236 = t203 - t199;
+    let t237 = t197 + t236;
+    let t238 = t190 - t237;
+    let t239 = t238 * t238;
+    let t241 = 0.866 - q[1];
+    let t242 = t220 - t216;
+    let t243 = t214 + t242;
+    let t244 = t241 - t243;
+    let t245 = t244 * t244;
+    let t246 = t239 + t245;
+    let t247 = t235 + t246;
+    let t248 = taut_core::scalar::max(1e-18, t247);
+    let t249 = taut_core::math::sqrt(t248);
+    let t250 = t249 - lengths[5];
+    let t251 = taut_core::scalar::abs(t250);
+    let t252 = (-0.1) + t251;
+    let t254 = t178 * 0.15;
+    let t255 = t177 - t254;
+    let t256 = q[2] + t255;
+    let t257 = t256 * t256;
+    let t258 = 1.0 - q[0];
+    let t259 = t198 * 0.15;
+    let t260 = t259 + t197;
+    let t261 = t258 - t260;
+    let t262 = t261 * t261;
+    let t263 = t215 * 0.15;
+    let t264 = t263 + t214;
+    let t265 = q[1] + t264;
+    let t266 = t265 * t265;
+    let t267 = t262 + t266;
+    let t268 = t257 + t267;
+    let t269 = taut_core::scalar::max(1e-18, t268);
+    let t270 = taut_core::math::sqrt(t269);
+    let t271 = t270 - lengths[4];
+    let t272 = taut_core::scalar::abs(t271);
+    let t273 = (-0.1) + t272;
+    let t274 = 2.0 - q[2];
+    let t275 = t182 * 0.15;
+    let t276 = t275 - t254;
+    let t277 = t276 - t177;
+    let t278 = t274 - t277;
+    let t279 = t278 * t278;
+    let t280 = t202 * 0.15;
+    let t281 = t259 + t280;
+    let t282 = t281 - t197;
+    let t283 = t258 - t282;
+    let t284 = t283 * t283;
+    let t285 = (-1.0) - q[1];
+    let t286 = t219 * 0.15;
+    let t287 = t263 + t286;
+    let t288 = t287 - t214;
+    let t289 = t285 - t288;
+    let t290 = t289 * t289;
+    let t291 = t284 + t290;
+    let t292 = t279 + t291;
+    let t293 = taut_core::scalar::max(1e-18, t292);
+    let t294 = taut_core::math::sqrt(t293);
+    let t295 = t294 - lengths[3];
+    let t296 = taut_core::scalar::abs(t295);
+    let t297 = (-0.1) + t296;
+    let t298 = t254 + t275;
+    let t299 = t298 - t177;
+    let t300 = t274 - t299;
+    let t301 = t300 * t300;
+    let t302 = (-1.0) - q[0];
+    let t303 = t280 - t259;
+    let t304 = t303 - t197;
+    let t305 = t302 - t304;
+    let t306 = t305 * t305;
+    let t307 = t286 - t263;
+    let t308 = t307 - t214;
+    let t309 = t285 - t308;
+    let t310 = t309 * t309;
+    let t311 = t306 + t310;
+    let t312 = t301 + t311;
+    let t313 = taut_core::scalar::max(1e-18, t312);
+    let t314 = taut_core::math::sqrt(t313);
+    let t315 = t314 - lengths[2];
+    let t316 = taut_core::scalar::abs(t315);
+    let t317 = (-0.1) + t316;
+    let t318 = t254 - t275;
+    let t319 = t318 - t177;
+    let t320 = t274 - t319;
+    let t321 = t320 * t320;
+    let t322 = t197 + t281;
+    let t323 = t322 + t302;
+    let t324 = t323 * t323;
+    let t325 = 1.0 - q[1];
+    let t326 = t214 + t287;
+    let t327 = t325 + t326;
+    let t328 = t327 * t327;
+    let t329 = t324 + t328;
+    let t330 = t321 + t329;
+    let t331 = taut_core::scalar::max(1e-18, t330);
+    let t332 = taut_core::math::sqrt(t331);
+    let t333 = t332 - lengths[1];
+    let t334 = taut_core::scalar::abs(t333);
+    let t335 = (-0.1) + t334;
+    let t336 = t177 + t298;
+    let t337 = t336 + t274;
+    let t338 = t337 * t337;
+    let t339 = t259 - t280;
+    let t340 = t339 - t197;
+    let t341 = t258 - t340;
+    let t342 = t341 * t341;
+    let t343 = t263 - t286;
+    let t344 = t343 - t214;
+    let t345 = t325 - t344;
+    let t346 = t345 * t345;
+    let t347 = t342 + t346;
+    let t348 = t338 + t347;
+    let t349 = taut_core::scalar::max(1e-18, t348);
+    let t350 = taut_core::math::sqrt(t349);
+    let t351 = t350 - lengths[0];
+    let t352 = taut_core::scalar::abs(t351);
+    let t353 = (-0.1) + t352;
+    let t354 = taut_core::scalar::max(-1.0, t353);
+    let t355 = taut_core::scalar::max(t335, t354);
+    let t356 = taut_core::scalar::max(t317, t355);
+    let t357 = taut_core::scalar::max(t297, t356);
+    let t358 = taut_core::scalar::max(t273, t357);
+    let t359 = taut_core::scalar::max(t252, t358);
+    let t360 = taut_core::scalar::max(t231, t359);
+    let t363 = q[5] - q_last[5];
+    let t364 = taut_core::scalar::abs(t363);
+    let t366 = taut_core::scalar::abs(qd_last[5]);
+    let t367 = period * t366;
+    let t368 = 1.0 + t367;
+    let t369 = cycles * t368;
+    let t370 = t364 - t369;
+    let t372 = q[4] - q_last[4];
+    let t373 = taut_core::scalar::abs(t372);
+    let t375 = taut_core::scalar::abs(qd_last[4]);
+    let t376 = period * t375;
+    let t377 = 1.0 + t376;
+    let t378 = cycles * t377;
+    let t379 = t373 - t378;
+    let t381 = q[3] - q_last[3];
+    let t382 = taut_core::scalar::abs(t381);
+    let t384 = taut_core::scalar::abs(qd_last[3]);
+    let t385 = period * t384;
+    let t386 = 1.0 + t385;
+    let t387 = cycles * t386;
+    let t388 = t382 - t387;
+    let t390 = q[2] - q_last[2];
+    let t391 = taut_core::scalar::abs(t390);
+    let t394 = taut_core::scalar::abs(qd_last[2]);
+    let t395 = period * t394;
+    let t396 = 0.02 + t395;
+    let t397 = cycles * t396;
+    let t398 = t391 - t397;
+    let t400 = q[1] - q_last[1];
+    let t401 = taut_core::scalar::abs(t400);
+    let t403 = taut_core::scalar::abs(qd_last[1]);
+    let t404 = period * t403;
+    let t405 = 0.02 + t404;
+    let t406 = cycles * t405;
+    let t407 = t401 - t406;
+    let t409 = q[0] - q_last[0];
+    let t410 = taut_core::scalar::abs(t409);
+    let t412 = taut_core::scalar::abs(qd_last[0]);
+    let t413 = period * t412;
+    let t414 = 0.02 + t413;
+    let t415 = cycles * t414;
+    let t416 = t410 - t415;
+    let t417 = taut_core::scalar::max(-1.0, t416);
+    let t418 = taut_core::scalar::max(t407, t417);
+    let t419 = taut_core::scalar::max(t398, t418);
+    let t420 = taut_core::scalar::max(t388, t419);
+    let t421 = taut_core::scalar::max(t379, t420);
+    let t422 = taut_core::scalar::max(t370, t421);
+    let t423 = taut_core::scalar::select(first, -1.0, t422);
+    let t425 = taut_core::scalar::select(t423, 4.0, 0.0);
+    let t426 = taut_core::scalar::select(t360, 3.0, t425);
+    let t427 = taut_core::scalar::select(t169, 2.0, t426);
+    let t428 = taut_core::scalar::select(t116, 1.0, t427);
+    let q_branch = [q[0], q[1], q[2], t14, t23, t32];
+    let check = t428;
+    (q_branch, check)
 }
 
 /// Gauss–Newton steps of [`forward_kinematics`].
@@ -14013,12 +14489,20 @@ pub type Output = taut_core::control::Output<N, M>;
 
 /// The controller of this robot: forward kinematics, velocity estimate, observer, tracking
 /// law, force redistribution and drive layer, once per [`Params::period`]. No allocation,
-/// no panic; NaN or infinite inputs give a fault status and a hold (zero cable speed).
+/// no panic. Every fault gives its status and a hold (zero cable speed, the state kept):
+/// parameters that break [`Params::validate`], NaN or infinite inputs, and measurements no
+/// motion explains ([`plausibility`]: a length or force spike, lengths no pose fits, a pose
+/// jump).
 #[derive(Clone, Debug)]
 pub struct Controller {
-    /// The parameters in force; change them between steps to tune online.
+    /// The parameters in force; change them between steps to tune online (a step with
+    /// parameters that break [`Params::validate`] holds with `Status::ParamsFault`).
     pub params: Params,
     pose: [f64; N],
+    rate: [f64; N],
+    lengths_last: [f64; M],
+    forces_last: [f64; M],
+    stale: f64,
     z1: [f64; N],
     z2: [f64; N],
     ubar: [f64; N],
@@ -14032,11 +14516,22 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// A controller at the home pose, holding the static load.
-    pub fn new(params: Params) -> Self {
+    /// A controller at the home pose, holding the static load; an error (the field, the
+    /// value and the rule) for parameters that break [`Params::validate`], never a silently
+    /// broken controller.
+    pub fn new(params: Params) -> Result<Self, taut_core::control::ParamsError> {
+        params.validate()?;
+        Ok(Controller::with(params))
+    }
+
+    fn with(params: Params) -> Self {
         let mut controller = Controller {
             params,
             pose: defaults::HOME,
+            rate: [0.0; N],
+            lengths_last: [0.0; M],
+            forces_last: [0.0; M],
+            stale: 0.0,
             z1: [0.0; N],
             z2: [0.0; N],
             ubar: [0.0; N],
@@ -14053,9 +14548,13 @@ impl Controller {
     }
 
     /// Restarts at `pose` (the body at rest there): clears the observer, the laws' states
-    /// and the PI, and sets the forces of the last cycle to the static ones at `pose`.
+    /// and the PI, forgets the last accepted sample (the next step's plausibility checks
+    /// do not compare with it), and sets the forces of the last cycle to the static ones
+    /// at `pose`.
     pub fn reset(&mut self, pose: [f64; N]) {
         self.pose = pose;
+        self.rate = [0.0; N];
+        self.stale = 0.0;
         self.z1 = [0.0; N];
         self.z2 = [0.0; N];
         self.ubar = [0.0; N];
@@ -14102,7 +14601,10 @@ impl Controller {
         (u, code)
     }
 
-    /// One control cycle.
+    /// One control cycle. A fault (parameters, inputs, plausibility, a non-finite result)
+    /// returns its status with the hold: zero cable speed, wrench, rate and disturbance,
+    /// the measured forces, the last accepted pose; the state is kept, the sample is not
+    /// accepted (the next one is compared over one more period).
     pub fn step(&mut self, measured: &Measurements, reference: &Reference) -> Output {
         use taut_core::control::{Law, Status, all_finite};
         let hold = |status: Status, pose: [f64; N]| Output {
@@ -14114,13 +14616,39 @@ impl Controller {
             disturbance: [0.0; N],
             status,
         };
+        let p = self.params;
+        if p.validate().is_err() {
+            self.stale += 1.0;
+            return hold(Status::ParamsFault, self.pose);
+        }
         if !(measured.is_finite() && reference.is_finite()) {
+            self.stale += 1.0;
             return hold(Status::InputFault, self.pose);
         }
-        let p = self.params;
-        let q = forward_kinematics(&measured.lengths, &self.pose);
-        let qd = velocity(&q, &measured.cable_rates);
+        let q_fk = forward_kinematics(&measured.lengths, &self.pose);
         let init = if self.first { 1.0 } else { 0.0 };
+        // Plausibility: a sample no motion explains is rejected (taut_core::control,
+        // "Plausibility"); the angles are brought to the reference's branch.
+        let (q, check) = plausibility(
+            &q_fk,
+            &measured.lengths,
+            &measured.forces,
+            &self.lengths_last,
+            &self.forces_last,
+            &self.pose,
+            &self.rate,
+            &reference.x,
+            init,
+            self.stale + 1.0,
+            p.period,
+            p.u_max,
+            p.max_cable_speed,
+        );
+        if check > 0.5 {
+            self.stale += 1.0;
+            return hold(Status::of_check(check), self.pose);
+        }
+        let qd = velocity(&q, &measured.cable_rates);
         let observer = p.observer.flag();
         let (mut ubar, mut delta, mut delta_d) = (self.ubar, self.delta, self.delta_d);
         let mut tare = self.tare;
@@ -14251,9 +14779,14 @@ impl Controller {
             && all_finite(&cable_speed)
             && all_finite(&pi);
         if !outputs_finite {
+            self.stale += 1.0;
             return hold(Status::OutputFault, self.pose);
         }
         self.pose = q;
+        self.rate = qd;
+        self.lengths_last = measured.lengths;
+        self.forces_last = measured.forces;
+        self.stale = 0.0;
         self.z1 = z1;
         self.z2 = z2;
         self.ubar = ubar;
@@ -14282,8 +14815,11 @@ impl Controller {
 }
 
 impl Default for Controller {
+    /// The controller with the description's parameters ([`default_params`], valid: the
+    /// description's validation holds them to the same ranges, and a test checks every
+    /// generated robot's).
     fn default() -> Self {
-        Controller::new(default_params())
+        Controller::with(default_params())
     }
 }
 

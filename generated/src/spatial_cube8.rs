@@ -18,7 +18,8 @@
 //! - `law_terminal`: 1337 ops (add 270, sub 215, mul 627, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 36, select 38)
 //! - `law_compliant`: 1257 ops (add 275, sub 238, mul 607, div 22, neg 31, sqrt 17, sin 3, cos 3, max 47, select 14)
 //! - `cable_rates`: 407 ops (add 79, sub 88, mul 207, div 8, neg 3, sqrt 8, sin 3, cos 3, max 8)
-//! - `drive`: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24)
+//! - `drive`: 227 ops (add 32, sub 56, mul 24, neg 9, min 40, max 26, select 40)
+//! - `plausibility`: 366 ops (add 69, sub 108, mul 62, neg 8, sqrt 8, sin 3, cos 3, abs 36, max 56, select 13)
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -8994,7 +8995,7 @@ pub fn cable_rates(q: &[f64; N], qd: &[f64; N]) -> [f64; M] {
 /// - `cable_speed`: cable speed commands (m/s)
 /// - `pi_next`: PI state after the step
 ///
-/// Operations: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24).
+/// Operations: 227 ops (add 32, sub 56, mul 24, neg 9, min 40, max 26, select 40).
 #[inline]
 pub fn drive(
     u_s: &[f64; M],
@@ -9011,144 +9012,642 @@ pub fn drive(
     let t3 = -t2;
     let t5 = taut_core::scalar::max(0.0, slack_floor);
     let t7 = t5 - u_meas[0];
-    let t13 = taut_core::scalar::max(u_s[0], t5);
-    let t14 = taut_core::scalar::select(t5, t13, u_s[0]);
-    let t15 = t14 - u_meas[0];
-    let t16 = force_ki * t15;
-    let t17 = period * t16;
-    let t18 = pi[0] + t17;
-    let t19 = taut_core::scalar::min(t2, t18);
-    let t20 = taut_core::scalar::max(t3, t19);
-    let t22 = force_kp * t15;
-    let t23 = t20 + t22;
+    let t11 = taut_core::scalar::max(u_s[0], t5);
+    let t12 = taut_core::scalar::select(t5, t11, u_s[0]);
+    let t13 = t12 - u_meas[0];
+    let t14 = force_kp * t13;
+    let t18 = force_ki * t13;
+    let t19 = period * t18;
+    let t20 = pi[0] + t19;
+    let t21 = taut_core::scalar::min(t2, t20);
+    let t22 = taut_core::scalar::max(t3, t21);
+    let t23 = t22 + t14;
     let t24 = ld_d[0] - t23;
-    let t25 = taut_core::scalar::min(0.0, t24);
-    let t26 = taut_core::scalar::select(t7, t25, t24);
-    let t27 = taut_core::scalar::select(t5, t26, t24);
-    let t28 = taut_core::scalar::min(t2, t27);
-    let t29 = taut_core::scalar::max(t3, t28);
-    let t31 = t5 - u_meas[1];
-    let t35 = taut_core::scalar::max(u_s[1], t5);
-    let t36 = taut_core::scalar::select(t5, t35, u_s[1]);
-    let t37 = t36 - u_meas[1];
-    let t38 = force_ki * t37;
-    let t39 = period * t38;
-    let t40 = pi[1] + t39;
-    let t41 = taut_core::scalar::min(t2, t40);
-    let t42 = taut_core::scalar::max(t3, t41);
-    let t43 = force_kp * t37;
-    let t44 = t42 + t43;
-    let t45 = ld_d[1] - t44;
-    let t46 = taut_core::scalar::min(0.0, t45);
-    let t47 = taut_core::scalar::select(t31, t46, t45);
-    let t48 = taut_core::scalar::select(t5, t47, t45);
-    let t49 = taut_core::scalar::min(t2, t48);
-    let t50 = taut_core::scalar::max(t3, t49);
-    let t52 = t5 - u_meas[2];
-    let t56 = taut_core::scalar::max(u_s[2], t5);
-    let t57 = taut_core::scalar::select(t5, t56, u_s[2]);
-    let t58 = t57 - u_meas[2];
-    let t59 = force_ki * t58;
-    let t60 = period * t59;
-    let t61 = pi[2] + t60;
-    let t62 = taut_core::scalar::min(t2, t61);
-    let t63 = taut_core::scalar::max(t3, t62);
-    let t64 = force_kp * t58;
-    let t65 = t63 + t64;
-    let t66 = ld_d[2] - t65;
-    let t67 = taut_core::scalar::min(0.0, t66);
-    let t68 = taut_core::scalar::select(t52, t67, t66);
-    let t69 = taut_core::scalar::select(t5, t68, t66);
-    let t70 = taut_core::scalar::min(t2, t69);
-    let t71 = taut_core::scalar::max(t3, t70);
-    let t73 = t5 - u_meas[3];
-    let t77 = taut_core::scalar::max(u_s[3], t5);
-    let t78 = taut_core::scalar::select(t5, t77, u_s[3]);
-    let t79 = t78 - u_meas[3];
-    let t80 = force_ki * t79;
-    let t81 = period * t80;
-    let t82 = pi[3] + t81;
-    let t83 = taut_core::scalar::min(t2, t82);
-    let t84 = taut_core::scalar::max(t3, t83);
-    let t85 = force_kp * t79;
-    let t86 = t84 + t85;
-    let t87 = ld_d[3] - t86;
-    let t88 = taut_core::scalar::min(0.0, t87);
-    let t89 = taut_core::scalar::select(t73, t88, t87);
-    let t90 = taut_core::scalar::select(t5, t89, t87);
-    let t91 = taut_core::scalar::min(t2, t90);
-    let t92 = taut_core::scalar::max(t3, t91);
-    let t94 = t5 - u_meas[4];
-    let t98 = taut_core::scalar::max(u_s[4], t5);
-    let t99 = taut_core::scalar::select(t5, t98, u_s[4]);
-    let t100 = t99 - u_meas[4];
-    let t101 = force_ki * t100;
-    let t102 = period * t101;
-    let t103 = pi[4] + t102;
-    let t104 = taut_core::scalar::min(t2, t103);
-    let t105 = taut_core::scalar::max(t3, t104);
-    let t106 = force_kp * t100;
-    let t107 = t105 + t106;
-    let t108 = ld_d[4] - t107;
-    let t109 = taut_core::scalar::min(0.0, t108);
-    let t110 = taut_core::scalar::select(t94, t109, t108);
-    let t111 = taut_core::scalar::select(t5, t110, t108);
-    let t112 = taut_core::scalar::min(t2, t111);
-    let t113 = taut_core::scalar::max(t3, t112);
-    let t115 = t5 - u_meas[5];
-    let t119 = taut_core::scalar::max(u_s[5], t5);
-    let t120 = taut_core::scalar::select(t5, t119, u_s[5]);
-    let t121 = t120 - u_meas[5];
-    let t122 = force_ki * t121;
-    let t123 = period * t122;
-    let t124 = pi[5] + t123;
-    let t125 = taut_core::scalar::min(t2, t124);
-    let t126 = taut_core::scalar::max(t3, t125);
-    let t127 = force_kp * t121;
-    let t128 = t126 + t127;
-    let t129 = ld_d[5] - t128;
-    let t130 = taut_core::scalar::min(0.0, t129);
-    let t131 = taut_core::scalar::select(t115, t130, t129);
-    let t132 = taut_core::scalar::select(t5, t131, t129);
-    let t133 = taut_core::scalar::min(t2, t132);
-    let t134 = taut_core::scalar::max(t3, t133);
-    let t136 = t5 - u_meas[6];
-    let t140 = taut_core::scalar::max(u_s[6], t5);
-    let t141 = taut_core::scalar::select(t5, t140, u_s[6]);
-    let t142 = t141 - u_meas[6];
-    let t143 = force_ki * t142;
-    let t144 = period * t143;
-    let t145 = pi[6] + t144;
-    let t146 = taut_core::scalar::min(t2, t145);
-    let t147 = taut_core::scalar::max(t3, t146);
-    let t148 = force_kp * t142;
-    let t149 = t147 + t148;
-    let t150 = ld_d[6] - t149;
-    let t151 = taut_core::scalar::min(0.0, t150);
-    let t152 = taut_core::scalar::select(t136, t151, t150);
-    let t153 = taut_core::scalar::select(t5, t152, t150);
-    let t154 = taut_core::scalar::min(t2, t153);
-    let t155 = taut_core::scalar::max(t3, t154);
-    let t157 = t5 - u_meas[7];
-    let t161 = taut_core::scalar::max(u_s[7], t5);
-    let t162 = taut_core::scalar::select(t5, t161, u_s[7]);
-    let t163 = t162 - u_meas[7];
-    let t164 = force_ki * t163;
-    let t165 = period * t164;
-    let t166 = pi[7] + t165;
+    let t25 = t24 - t2;
+    let t26 = pi[0] - t22;
+    let t27 = taut_core::scalar::min(t25, t26);
+    let t28 = t2 + t24;
+    let t29 = -t28;
+    let t30 = t22 - pi[0];
+    let t31 = taut_core::scalar::min(t29, t30);
+    let t32 = taut_core::scalar::select(t31, pi[0], t22);
+    let t33 = taut_core::scalar::select(t27, pi[0], t32);
+    let t34 = t14 + t33;
+    let t35 = ld_d[0] - t34;
+    let t36 = taut_core::scalar::min(0.0, t35);
+    let t37 = taut_core::scalar::select(t7, t36, t35);
+    let t38 = taut_core::scalar::select(t5, t37, t35);
+    let t39 = taut_core::scalar::min(t2, t38);
+    let t40 = taut_core::scalar::max(t3, t39);
+    let t42 = t5 - u_meas[1];
+    let t45 = taut_core::scalar::max(u_s[1], t5);
+    let t46 = taut_core::scalar::select(t5, t45, u_s[1]);
+    let t47 = t46 - u_meas[1];
+    let t48 = force_kp * t47;
+    let t50 = force_ki * t47;
+    let t51 = period * t50;
+    let t52 = pi[1] + t51;
+    let t53 = taut_core::scalar::min(t2, t52);
+    let t54 = taut_core::scalar::max(t3, t53);
+    let t55 = t54 + t48;
+    let t56 = ld_d[1] - t55;
+    let t57 = t56 - t2;
+    let t58 = pi[1] - t54;
+    let t59 = taut_core::scalar::min(t57, t58);
+    let t60 = t2 + t56;
+    let t61 = -t60;
+    let t62 = t54 - pi[1];
+    let t63 = taut_core::scalar::min(t61, t62);
+    let t64 = taut_core::scalar::select(t63, pi[1], t54);
+    let t65 = taut_core::scalar::select(t59, pi[1], t64);
+    let t66 = t48 + t65;
+    let t67 = ld_d[1] - t66;
+    let t68 = taut_core::scalar::min(0.0, t67);
+    let t69 = taut_core::scalar::select(t42, t68, t67);
+    let t70 = taut_core::scalar::select(t5, t69, t67);
+    let t71 = taut_core::scalar::min(t2, t70);
+    let t72 = taut_core::scalar::max(t3, t71);
+    let t74 = t5 - u_meas[2];
+    let t77 = taut_core::scalar::max(u_s[2], t5);
+    let t78 = taut_core::scalar::select(t5, t77, u_s[2]);
+    let t79 = t78 - u_meas[2];
+    let t80 = force_kp * t79;
+    let t82 = force_ki * t79;
+    let t83 = period * t82;
+    let t84 = pi[2] + t83;
+    let t85 = taut_core::scalar::min(t2, t84);
+    let t86 = taut_core::scalar::max(t3, t85);
+    let t87 = t86 + t80;
+    let t88 = ld_d[2] - t87;
+    let t89 = t88 - t2;
+    let t90 = pi[2] - t86;
+    let t91 = taut_core::scalar::min(t89, t90);
+    let t92 = t2 + t88;
+    let t93 = -t92;
+    let t94 = t86 - pi[2];
+    let t95 = taut_core::scalar::min(t93, t94);
+    let t96 = taut_core::scalar::select(t95, pi[2], t86);
+    let t97 = taut_core::scalar::select(t91, pi[2], t96);
+    let t98 = t80 + t97;
+    let t99 = ld_d[2] - t98;
+    let t100 = taut_core::scalar::min(0.0, t99);
+    let t101 = taut_core::scalar::select(t74, t100, t99);
+    let t102 = taut_core::scalar::select(t5, t101, t99);
+    let t103 = taut_core::scalar::min(t2, t102);
+    let t104 = taut_core::scalar::max(t3, t103);
+    let t106 = t5 - u_meas[3];
+    let t109 = taut_core::scalar::max(u_s[3], t5);
+    let t110 = taut_core::scalar::select(t5, t109, u_s[3]);
+    let t111 = t110 - u_meas[3];
+    let t112 = force_kp * t111;
+    let t114 = force_ki * t111;
+    let t115 = period * t114;
+    let t116 = pi[3] + t115;
+    let t117 = taut_core::scalar::min(t2, t116);
+    let t118 = taut_core::scalar::max(t3, t117);
+    let t119 = t118 + t112;
+    let t120 = ld_d[3] - t119;
+    let t121 = t120 - t2;
+    let t122 = pi[3] - t118;
+    let t123 = taut_core::scalar::min(t121, t122);
+    let t124 = t2 + t120;
+    let t125 = -t124;
+    let t126 = t118 - pi[3];
+    let t127 = taut_core::scalar::min(t125, t126);
+    let t128 = taut_core::scalar::select(t127, pi[3], t118);
+    let t129 = taut_core::scalar::select(t123, pi[3], t128);
+    let t130 = t112 + t129;
+    let t131 = ld_d[3] - t130;
+    let t132 = taut_core::scalar::min(0.0, t131);
+    let t133 = taut_core::scalar::select(t106, t132, t131);
+    let t134 = taut_core::scalar::select(t5, t133, t131);
+    let t135 = taut_core::scalar::min(t2, t134);
+    let t136 = taut_core::scalar::max(t3, t135);
+    let t138 = t5 - u_meas[4];
+    let t141 = taut_core::scalar::max(u_s[4], t5);
+    let t142 = taut_core::scalar::select(t5, t141, u_s[4]);
+    let t143 = t142 - u_meas[4];
+    let t144 = force_kp * t143;
+    let t146 = force_ki * t143;
+    let t147 = period * t146;
+    let t148 = pi[4] + t147;
+    let t149 = taut_core::scalar::min(t2, t148);
+    let t150 = taut_core::scalar::max(t3, t149);
+    let t151 = t150 + t144;
+    let t152 = ld_d[4] - t151;
+    let t153 = t152 - t2;
+    let t154 = pi[4] - t150;
+    let t155 = taut_core::scalar::min(t153, t154);
+    let t156 = t2 + t152;
+    let t157 = -t156;
+    let t158 = t150 - pi[4];
+    let t159 = taut_core::scalar::min(t157, t158);
+    let t160 = taut_core::scalar::select(t159, pi[4], t150);
+    let t161 = taut_core::scalar::select(t155, pi[4], t160);
+    let t162 = t144 + t161;
+    let t163 = ld_d[4] - t162;
+    let t164 = taut_core::scalar::min(0.0, t163);
+    let t165 = taut_core::scalar::select(t138, t164, t163);
+    let t166 = taut_core::scalar::select(t5, t165, t163);
     let t167 = taut_core::scalar::min(t2, t166);
     let t168 = taut_core::scalar::max(t3, t167);
-    let t169 = force_kp * t163;
-    let t170 = t168 + t169;
-    let t171 = ld_d[7] - t170;
-    let t172 = taut_core::scalar::min(0.0, t171);
-    let t173 = taut_core::scalar::select(t157, t172, t171);
-    let t174 = taut_core::scalar::select(t5, t173, t171);
-    let t175 = taut_core::scalar::min(t2, t174);
-    let t176 = taut_core::scalar::max(t3, t175);
-    let cable_speed = [t29, t50, t71, t92, t113, t134, t155, t176];
-    let pi_next = [t20, t42, t63, t84, t105, t126, t147, t168];
+    let t170 = t5 - u_meas[5];
+    let t173 = taut_core::scalar::max(u_s[5], t5);
+    let t174 = taut_core::scalar::select(t5, t173, u_s[5]);
+    let t175 = t174 - u_meas[5];
+    let t176 = force_kp * t175;
+    let t178 = force_ki * t175;
+    let t179 = period * t178;
+    let t180 = pi[5] + t179;
+    let t181 = taut_core::scalar::min(t2, t180);
+    let t182 = taut_core::scalar::max(t3, t181);
+    let t183 = t182 + t176;
+    let t184 = ld_d[5] - t183;
+    let t185 = t184 - t2;
+    let t186 = pi[5] - t182;
+    let t187 = taut_core::scalar::min(t185, t186);
+    let t188 = t2 + t184;
+    let t189 = -t188;
+    let t190 = t182 - pi[5];
+    let t191 = taut_core::scalar::min(t189, t190);
+    let t192 = taut_core::scalar::select(t191, pi[5], t182);
+    let t193 = taut_core::scalar::select(t187, pi[5], t192);
+    let t194 = t176 + t193;
+    let t195 = ld_d[5] - t194;
+    let t196 = taut_core::scalar::min(0.0, t195);
+    let t197 = taut_core::scalar::select(t170, t196, t195);
+    let t198 = taut_core::scalar::select(t5, t197, t195);
+    let t199 = taut_core::scalar::min(t2, t198);
+    let t200 = taut_core::scalar::max(t3, t199);
+    let t202 = t5 - u_meas[6];
+    let t205 = taut_core::scalar::max(u_s[6], t5);
+    let t206 = taut_core::scalar::select(t5, t205, u_s[6]);
+    let t207 = t206 - u_meas[6];
+    let t208 = force_kp * t207;
+    let t210 = force_ki * t207;
+    let t211 = period * t210;
+    let t212 = pi[6] + t211;
+    let t213 = taut_core::scalar::min(t2, t212);
+    let t214 = taut_core::scalar::max(t3, t213);
+    let t215 = t214 + t208;
+    let t216 = ld_d[6] - t215;
+    let t217 = t216 - t2;
+    let t218 = pi[6] - t214;
+    let t219 = taut_core::scalar::min(t217, t218);
+    let t220 = t2 + t216;
+    let t221 = -t220;
+    let t222 = t214 - pi[6];
+    let t223 = taut_core::scalar::min(t221, t222);
+    let t224 = taut_core::scalar::select(t223, pi[6], t214);
+    let t225 = taut_core::scalar::select(t219, pi[6], t224);
+    let t226 = t208 + t225;
+    let t227 = ld_d[6] - t226;
+    let t228 = taut_core::scalar::min(0.0, t227);
+    let t229 = taut_core::scalar::select(t202, t228, t227);
+    let t230 = taut_core::scalar::select(t5, t229, t227);
+    let t231 = taut_core::scalar::min(t2, t230);
+    let t232 = taut_core::scalar::max(t3, t231);
+    let t234 = t5 - u_meas[7];
+    let t237 = taut_core::scalar::max(u_s[7], t5);
+    let t238 = taut_core::scalar::select(t5, t237, u_s[7]);
+    let t239 = t238 - u_meas[7];
+    let t240 = force_kp * t239;
+    let t242 = force_ki * t239;
+    let t243 = period * t242;
+    let t244 = pi[7] + t243;
+    let t245 = taut_core::scalar::min(t2, t244);
+    let t246 = taut_core::scalar::max(t3, t245);
+    let t247 = t246 + t240;
+    let t248 = ld_d[7] - t247;
+    let t249 = t248 - t2;
+    let t250 = pi[7] - t246;
+    let t251 = taut_core::scalar::min(t249, t250);
+    let t252 = t2 + t248;
+    let t253 = -t252;
+    let t254 = t246 - pi[7];
+    let t255 = taut_core::scalar::min(t253, t254);
+    let t256 = taut_core::scalar::select(t255, pi[7], t246);
+    let t257 = taut_core::scalar::select(t251, pi[7], t256);
+    let t258 = t240 + t257;
+    let t259 = ld_d[7] - t258;
+    let t260 = taut_core::scalar::min(0.0, t259);
+    let t261 = taut_core::scalar::select(t234, t260, t259);
+    let t262 = taut_core::scalar::select(t5, t261, t259);
+    let t263 = taut_core::scalar::min(t2, t262);
+    let t264 = taut_core::scalar::max(t3, t263);
+    let cable_speed = [t40, t72, t104, t136, t168, t200, t232, t264];
+    let pi_next = [t33, t65, t97, t129, t161, t193, t225, t257];
     (cable_speed, pi_next)
+}
+
+/// Plausibility of one cycle's measurements: force spike, length spike, forward-kinematics
+/// residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with
+/// every angle on the branch of the reference (taut_core::control, "Plausibility").
+///
+/// # Arguments
+///
+/// - `q`: the pose estimate of the forward kinematics (m, rad)
+/// - `lengths`: measured cable lengths (m)
+/// - `u_meas`: load-cell readings (N)
+/// - `lengths_last`: the cable lengths of the last accepted sample (m)
+/// - `forces_last`: the load-cell readings of the last accepted sample (N)
+/// - `q_last`: the pose estimate of the last accepted sample (m, rad)
+/// - `qd_last`: the rate estimate of the last accepted sample (m/s, rad/s)
+/// - `xd`: desired pose x_d (the angles' branch)
+/// - `first`: > 0: no sample accepted since the reset (the jump checks are skipped)
+/// - `cycles`: control periods since the last accepted sample (1 in normal running)
+/// - `period`: control period T (s)
+/// - `u_max`: upper cable-force limit (N)
+/// - `max_cable_speed`: cable speed limit (m/s)
+///
+/// # Returns
+///
+/// - `q_branch`: q with every angle within π of the reference (m, rad)
+/// - `check`: 0 plausible; 1 force spike, 2 length spike, 3 length residual, 4 pose jump
+///
+/// Operations: 366 ops (add 69, sub 108, mul 62, neg 8, sqrt 8, sin 3, cos 3, abs 36, max 56, select 13).
+#[inline]
+pub fn plausibility(
+    q: &[f64; N],
+    lengths: &[f64; M],
+    u_meas: &[f64; M],
+    lengths_last: &[f64; M],
+    forces_last: &[f64; M],
+    q_last: &[f64; N],
+    qd_last: &[f64; N],
+    xd: &[f64; N],
+    first: f64,
+    cycles: f64,
+    period: f64,
+    u_max: f64,
+    max_cable_speed: f64,
+) -> ([f64; N], f64) {
+    let t5 = q[3] - xd[3];
+    let t7 = t5 + (-3.141592653589793);
+    let t9 = q[3] + (-6.283185307179586);
+    let t10 = (-3.141592653589793) - t5;
+    let t12 = q[3] + 6.283185307179586;
+    let t13 = taut_core::scalar::select(t10, t12, q[3]);
+    let t14 = taut_core::scalar::select(t7, t9, t13);
+    let t17 = q[4] - xd[4];
+    let t18 = t17 + (-3.141592653589793);
+    let t19 = q[4] + (-6.283185307179586);
+    let t20 = (-3.141592653589793) - t17;
+    let t21 = q[4] + 6.283185307179586;
+    let t22 = taut_core::scalar::select(t20, t21, q[4]);
+    let t23 = taut_core::scalar::select(t18, t19, t22);
+    let t26 = q[5] - xd[5];
+    let t27 = t26 + (-3.141592653589793);
+    let t28 = q[5] + (-6.283185307179586);
+    let t29 = (-3.141592653589793) - t26;
+    let t30 = q[5] + 6.283185307179586;
+    let t31 = taut_core::scalar::select(t29, t30, q[5]);
+    let t32 = taut_core::scalar::select(t27, t28, t31);
+    let t35 = u_meas[7] + u_max;
+    let t36 = -t35;
+    let t38 = 5.0 * u_max;
+    let t39 = u_meas[7] - t38;
+    let t41 = u_meas[6] + u_max;
+    let t42 = -t41;
+    let t43 = u_meas[6] - t38;
+    let t45 = u_meas[5] + u_max;
+    let t46 = -t45;
+    let t47 = u_meas[5] - t38;
+    let t49 = u_meas[4] + u_max;
+    let t50 = -t49;
+    let t51 = u_meas[4] - t38;
+    let t53 = u_meas[3] + u_max;
+    let t54 = -t53;
+    let t55 = u_meas[3] - t38;
+    let t57 = u_meas[2] + u_max;
+    let t58 = -t57;
+    let t59 = u_meas[2] - t38;
+    let t61 = u_meas[1] + u_max;
+    let t62 = -t61;
+    let t63 = u_meas[1] - t38;
+    let t65 = u_meas[0] + u_max;
+    let t66 = -t65;
+    let t68 = u_meas[0] - t38;
+    let t69 = taut_core::scalar::max(-1.0, t68);
+    let t70 = taut_core::scalar::max(t66, t69);
+    let t71 = taut_core::scalar::max(t63, t70);
+    let t72 = taut_core::scalar::max(t62, t71);
+    let t73 = taut_core::scalar::max(t59, t72);
+    let t74 = taut_core::scalar::max(t58, t73);
+    let t75 = taut_core::scalar::max(t55, t74);
+    let t76 = taut_core::scalar::max(t54, t75);
+    let t77 = taut_core::scalar::max(t51, t76);
+    let t78 = taut_core::scalar::max(t50, t77);
+    let t79 = taut_core::scalar::max(t47, t78);
+    let t80 = taut_core::scalar::max(t46, t79);
+    let t81 = taut_core::scalar::max(t43, t80);
+    let t82 = taut_core::scalar::max(t42, t81);
+    let t83 = taut_core::scalar::max(t39, t82);
+    let t84 = taut_core::scalar::max(t36, t83);
+    let t87 = u_meas[7] - forces_last[7];
+    let t88 = taut_core::scalar::abs(t87);
+    let t89 = t88 - u_max;
+    let t91 = u_meas[6] - forces_last[6];
+    let t92 = taut_core::scalar::abs(t91);
+    let t93 = t92 - u_max;
+    let t95 = u_meas[5] - forces_last[5];
+    let t96 = taut_core::scalar::abs(t95);
+    let t97 = t96 - u_max;
+    let t99 = u_meas[4] - forces_last[4];
+    let t100 = taut_core::scalar::abs(t99);
+    let t101 = t100 - u_max;
+    let t103 = u_meas[3] - forces_last[3];
+    let t104 = taut_core::scalar::abs(t103);
+    let t105 = t104 - u_max;
+    let t107 = u_meas[2] - forces_last[2];
+    let t108 = taut_core::scalar::abs(t107);
+    let t109 = t108 - u_max;
+    let t111 = u_meas[1] - forces_last[1];
+    let t112 = taut_core::scalar::abs(t111);
+    let t113 = t112 - u_max;
+    let t115 = u_meas[0] - forces_last[0];
+    let t116 = taut_core::scalar::abs(t115);
+    let t117 = t116 - u_max;
+    let t118 = taut_core::scalar::max(-1.0, t117);
+    let t119 = taut_core::scalar::max(t113, t118);
+    let t120 = taut_core::scalar::max(t109, t119);
+    let t121 = taut_core::scalar::max(t105, t120);
+    let t122 = taut_core::scalar::max(t101, t121);
+    let t123 = taut_core::scalar::max(t97, t122);
+    let t124 = taut_core::scalar::max(t93, t123);
+    let t125 = taut_core::scalar::max(t89, t124);
+    let t126 = taut_core::scalar::select(first, -1.0, t125);
+    let t127 = taut_core::scalar::max(t84, t126);
+    let t131 = lengths[7] - lengths_last[7];
+    let t132 = taut_core::scalar::abs(t131);
+    let t137 = taut_core::scalar::max(0.0, max_cable_speed);
+    let t138 = period * t137;
+    let t140 = t138 + 0.001;
+    let t141 = cycles * t140;
+    let t142 = t132 - t141;
+    let t145 = lengths[6] - lengths_last[6];
+    let t146 = taut_core::scalar::abs(t145);
+    let t147 = t146 - t141;
+    let t150 = lengths[5] - lengths_last[5];
+    let t151 = taut_core::scalar::abs(t150);
+    let t152 = t151 - t141;
+    let t155 = lengths[4] - lengths_last[4];
+    let t156 = taut_core::scalar::abs(t155);
+    let t157 = t156 - t141;
+    let t160 = lengths[3] - lengths_last[3];
+    let t161 = taut_core::scalar::abs(t160);
+    let t162 = t161 - t141;
+    let t165 = lengths[2] - lengths_last[2];
+    let t166 = taut_core::scalar::abs(t165);
+    let t167 = t166 - t141;
+    let t170 = lengths[1] - lengths_last[1];
+    let t171 = taut_core::scalar::abs(t170);
+    let t172 = t171 - t141;
+    let t175 = lengths[0] - lengths_last[0];
+    let t176 = taut_core::scalar::abs(t175);
+    let t177 = t176 - t141;
+    let t178 = taut_core::scalar::max(-1.0, t177);
+    let t179 = taut_core::scalar::max(t172, t178);
+    let t180 = taut_core::scalar::max(t167, t179);
+    let t181 = taut_core::scalar::max(t162, t180);
+    let t182 = taut_core::scalar::max(t157, t181);
+    let t183 = taut_core::scalar::max(t152, t182);
+    let t184 = taut_core::scalar::max(t147, t183);
+    let t185 = taut_core::scalar::max(t142, t184);
+    let t186 = taut_core::scalar::select(first, -1.0, t185);
+    let (t195, t190) = taut_core::math::sin_cos(q[4]);
+    let (t198, t191) = taut_core::math::sin_cos(q[3]);
+    let t192 = t190 * t191;
+    let t194 = t192 * 0.1;
+    let t197 = t195 * 0.15;
+    let t199 = t190 * t198;
+    let t200 = t199 * 0.15;
+    let t201 = t197 + t200;
+    let t202 = t194 - t201;
+    let t203 = q[2] + t202;
+    let t204 = t203 * t203;
+    let t205 = 1.0 - q[0];
+    let (t206, t208) = taut_core::math::sin_cos(q[5]);
+    let t207 = t206 * t198;
+    let t209 = t208 * t195;
+    let t210 = t191 * t209;
+    let t211 = t207 + t210;
+    let t212 = t211 * 0.1;
+    let t213 = t208 * t190;
+    let t214 = t213 * 0.15;
+    let t215 = t198 * t209;
+    let t216 = t206 * t191;
+    let t217 = t215 - t216;
+    let t218 = t217 * 0.15;
+    let t219 = t214 - t218;
+    let t220 = t212 + t219;
+    let t221 = t205 - t220;
+    let t222 = t221 * t221;
+    let t223 = (-1.0) - q[1];
+    let t224 = t206 * t195;
+    let t225 = t191 * t224;
+    let t226 = t208 * t198;
+    let t227 = t225 - t226;
+    let t228 = t227 * 0.1;
+    let t229 = t206 * t190;
+    let t230 = t229 * 0.15;
+    let t231 = t208 * t191;
+    let t232 = t198 * t224;
+    let t233 = t231 + t232;
+    let t234 = t233 * 0.15;
+    let t235 = t230 - t234;
+    let t236 = t228 + t235;
+    let t237 = t223 - t236;
+    let t238 = t237 * t237;
+    let t239 = t222 + t238;
+    let t240 = t204 + t239;
+    let t241 = taut_core::scalar::max(1e-18, t240);
+    let t242 = taut_core::math::sqrt(t241);
+    let t243 = t242 - lengths[7];
+    let t244 = taut_core::scalar::abs(t243);
+    let t245 = (-0.1) + t244;
+    let t246 = t197 - t200;
+    let t247 = t194 + t246;
+    let t248 = q[2] + t247;
+    let t249 = t248 * t248;
+    let t250 = (-1.0) - q[0];
+    let t251 = t214 + t218;
+    let t252 = t212 - t251;
+    let t253 = t250 - t252;
+    let t254 = t253 * t253;
+    let t255 = t230 + t234;
+    let t256 = t228 - t255;
+    let t257 = t223 - t256;
+    let t258 = t257 * t257;
+    let t259 = t254 + t258;
+    let t260 = t249 + t259;
+    let t261 = taut_core::scalar::max(1e-18, t260);
+    let t262 = taut_core::math::sqrt(t261);
+    let t263 = t262 - lengths[6];
+    let t264 = taut_core::scalar::abs(t263);
+    let t265 = (-0.1) + t264;
+    let t266 = t194 + t201;
+    let t267 = q[2] + t266;
+    let t268 = t267 * t267;
+    let t269 = t218 - t214;
+    let t270 = t212 + t269;
+    let t271 = t250 - t270;
+    let t272 = t271 * t271;
+    let t273 = 1.0 - q[1];
+    let t274 = t234 - t230;
+    let t275 = t228 + t274;
+    let t276 = t273 - t275;
+    let t277 = t276 * t276;
+    let t278 = t272 + t277;
+    let t279 = t268 + t278;
+    let t280 = taut_core::scalar::max(1e-18, t279);
+    let t281 = taut_core::math::sqrt(t280);
+    let t282 = t281 - lengths[5];
+    let t283 = taut_core::scalar::abs(t282);
+    let t284 = (-0.1) + t283;
+    let t285 = t200 - t197;
+    let t286 = t194 + t285;
+    let t287 = q[2] + t286;
+    let t288 = t287 * t287;
+    let t289 = t212 + t251;
+    let t290 = t205 - t289;
+    let t291 = t290 * t290;
+    let t292 = t228 + t255;
+    let t293 = t273 - t292;
+    let t294 = t293 * t293;
+    let t295 = t291 + t294;
+    let t296 = t288 + t295;
+    let t297 = taut_core::scalar::max(1e-18, t296);
+    let t298 = taut_core::math::sqrt(t297);
+    let t299 = t298 - lengths[4];
+    let t300 = taut_core::scalar::abs(t299);
+    let t301 = (-0.1) + t300;
+    let t302 = 2.0 - q[2];
+    let t303 = t285 - t194;
+    let t304 = t302 - t303;
+    let t305 = t304 * t304;
+    let t306 = t251 - t212;
+    let t307 = t205 - t306;
+    let t308 = t307 * t307;
+    let t309 = t255 - t228;
+    let t310 = t223 - t309;
+    let t311 = t310 * t310;
+    let t312 = t308 + t311;
+    let t313 = t305 + t312;
+    let t314 = taut_core::scalar::max(1e-18, t313);
+    let t315 = taut_core::math::sqrt(t314);
+    let t316 = t315 - lengths[3];
+    let t317 = taut_core::scalar::abs(t316);
+    let t318 = (-0.1) + t317;
+    let t319 = t201 - t194;
+    let t320 = t302 - t319;
+    let t321 = t320 * t320;
+    let t322 = t269 - t212;
+    let t323 = t250 - t322;
+    let t324 = t323 * t323;
+    let t325 = t274 - t228;
+    let t326 = t223 - t325;
+    let t327 = t326 * t326;
+    let t328 = t324 + t327;
+    let t329 = t321 + t328;
+    let t330 = taut_core::scalar::max(1e-18, t329);
+    let t331 = taut_core::math::sqrt(t330);
+    let t332 = t331 - lengths[2];
+    let t333 = taut_core::scalar::abs(t332);
+    let t334 = (-0.1) + t333;
+    let t335 = t246 - t194;
+    let t336 = t302 - t335;
+    let t337 = t336 * t336;
+    let t338 = t289 + t250;
+    let t339 = t338 * t338;
+    let t340 = t273 + t292;
+    let t341 = t340 * t340;
+    let t342 = t339 + t341;
+    let t343 = t337 + t342;
+    let t344 = taut_core::scalar::max(1e-18, t343);
+    let t345 = taut_core::math::sqrt(t344);
+    let t346 = t345 - lengths[1];
+    let t347 = taut_core::scalar::abs(t346);
+    let t348 = (-0.1) + t347;
+    let t349 = t266 + t302;
+    let t350 = t349 * t349;
+    let t351 = t219 - t212;
+    let t352 = t205 - t351;
+    let t353 = t352 * t352;
+    let t354 = t235 - t228;
+    let t355 = t273 - t354;
+    let t356 = t355 * t355;
+    let t357 = t353 + t356;
+    let t358 = t350 + t357;
+    let t359 = taut_core::scalar::max(1e-18, t358);
+    let t360 = taut_core::math::sqrt(t359);
+    let t361 = t360 - lengths[0];
+    let t362 = taut_core::scalar::abs(t361);
+    let t363 = (-0.1) + t362;
+    let t364 = taut_core::scalar::max(-1.0, t363);
+    let t365 = taut_core::scalar::max(t348, t364);
+    let t366 = taut_core::scalar::max(t334, t365);
+    let t367 = taut_core::scalar::max(t318, t366);
+    let t368 = taut_core::scalar::max(t301, t367);
+    let t369 = taut_core::scalar::max(t284, t368);
+    let t370 = taut_core::scalar::max(t265, t369);
+    let t371 = taut_core::scalar::max(t245, t370);
+    let t374 = q[5] - q_last[5];
+    let t375 = taut_core::scalar::abs(t374);
+    let t377 = taut_core::scalar::abs(qd_last[5]);
+    let t378 = period * t377;
+    let t379 = 1.0 + t378;
+    let t380 = cycles * t379;
+    let t381 = t375 - t380;
+    let t383 = q[4] - q_last[4];
+    let t384 = taut_core::scalar::abs(t383);
+    let t386 = taut_core::scalar::abs(qd_last[4]);
+    let t387 = period * t386;
+    let t388 = 1.0 + t387;
+    let t389 = cycles * t388;
+    let t390 = t384 - t389;
+    let t392 = q[3] - q_last[3];
+    let t393 = taut_core::scalar::abs(t392);
+    let t395 = taut_core::scalar::abs(qd_last[3]);
+    let t396 = period * t395;
+    let t397 = 1.0 + t396;
+    let t398 = cycles * t397;
+    let t399 = t393 - t398;
+    let t401 = q[2] - q_last[2];
+    let t402 = taut_core::scalar::abs(t401);
+    let t405 = taut_core::scalar::abs(qd_last[2]);
+    let t406 = period * t405;
+    let t407 = 0.02 + t406;
+    let t408 = cycles * t407;
+    let t409 = t402 - t408;
+    let t411 = q[1] - q_last[1];
+    let t412 = taut_core::scalar::abs(t411);
+    let t414 = taut_core::scalar::abs(qd_last[1]);
+    let t415 = period * t414;
+    let t416 = 0.02 + t415;
+    let t417 = cycles * t416;
+    let t418 = t412 - t417;
+    let t420 = q[0] - q_last[0];
+    let t421 = taut_core::scalar::abs(t420);
+    let t423 = taut_core::scalar::abs(qd_last[0]);
+    let t424 = period * t423;
+    let t425 = 0.02 + t424;
+    let t426 = cycles * t425;
+    let t427 = t421 - t426;
+    let t428 = taut_core::scalar::max(-1.0, t427);
+    let t429 = taut_core::scalar::max(t418, t428);
+    let t430 = taut_core::scalar::max(t409, t429);
+    let t431 = taut_core::scalar::max(t399, t430);
+    let t432 = taut_core::scalar::max(t390, t431);
+    let t433 = taut_core::scalar::max(t381, t432);
+    let t434 = taut_core::scalar::select(first, -1.0, t433);
+    let t436 = taut_core::scalar::select(t434, 4.0, 0.0);
+    let t437 = taut_core::scalar::select(t371, 3.0, t436);
+    let t438 = taut_core::scalar::select(t186, 2.0, t437);
+    let t439 = taut_core::scalar::select(t127, 1.0, t438);
+    let q_branch = [q[0], q[1], q[2], t14, t23, t32];
+    let check = t439;
+    (q_branch, check)
 }
 
 /// Gauss–Newton steps of [`forward_kinematics`].
@@ -9420,12 +9919,20 @@ pub type Output = taut_core::control::Output<N, M>;
 
 /// The controller of this robot: forward kinematics, velocity estimate, observer, tracking
 /// law, force redistribution and drive layer, once per [`Params::period`]. No allocation,
-/// no panic; NaN or infinite inputs give a fault status and a hold (zero cable speed).
+/// no panic. Every fault gives its status and a hold (zero cable speed, the state kept):
+/// parameters that break [`Params::validate`], NaN or infinite inputs, and measurements no
+/// motion explains ([`plausibility`]: a length or force spike, lengths no pose fits, a pose
+/// jump).
 #[derive(Clone, Debug)]
 pub struct Controller {
-    /// The parameters in force; change them between steps to tune online.
+    /// The parameters in force; change them between steps to tune online (a step with
+    /// parameters that break [`Params::validate`] holds with `Status::ParamsFault`).
     pub params: Params,
     pose: [f64; N],
+    rate: [f64; N],
+    lengths_last: [f64; M],
+    forces_last: [f64; M],
+    stale: f64,
     z1: [f64; N],
     z2: [f64; N],
     ubar: [f64; N],
@@ -9440,11 +9947,22 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// A controller at the home pose, holding the static load.
-    pub fn new(params: Params) -> Self {
+    /// A controller at the home pose, holding the static load; an error (the field, the
+    /// value and the rule) for parameters that break [`Params::validate`], never a silently
+    /// broken controller.
+    pub fn new(params: Params) -> Result<Self, taut_core::control::ParamsError> {
+        params.validate()?;
+        Ok(Controller::with(params))
+    }
+
+    fn with(params: Params) -> Self {
         let mut controller = Controller {
             params,
             pose: defaults::HOME,
+            rate: [0.0; N],
+            lengths_last: [0.0; M],
+            forces_last: [0.0; M],
+            stale: 0.0,
             z1: [0.0; N],
             z2: [0.0; N],
             ubar: [0.0; N],
@@ -9462,9 +9980,13 @@ impl Controller {
     }
 
     /// Restarts at `pose` (the body at rest there): clears the observer, the laws' states
-    /// and the PI, and sets the forces of the last cycle to the static ones at `pose`.
+    /// and the PI, forgets the last accepted sample (the next step's plausibility checks
+    /// do not compare with it), and sets the forces of the last cycle to the static ones
+    /// at `pose`.
     pub fn reset(&mut self, pose: [f64; N]) {
         self.pose = pose;
+        self.rate = [0.0; N];
+        self.stale = 0.0;
         self.z1 = [0.0; N];
         self.z2 = [0.0; N];
         self.ubar = [0.0; N];
@@ -9501,7 +10023,10 @@ impl Controller {
         (r.u, r.status.code())
     }
 
-    /// One control cycle.
+    /// One control cycle. A fault (parameters, inputs, plausibility, a non-finite result)
+    /// returns its status with the hold: zero cable speed, wrench, rate and disturbance,
+    /// the measured forces, the last accepted pose; the state is kept, the sample is not
+    /// accepted (the next one is compared over one more period).
     pub fn step(&mut self, measured: &Measurements, reference: &Reference) -> Output {
         use taut_core::control::{Law, Status, all_finite};
         let hold = |status: Status, pose: [f64; N]| Output {
@@ -9513,13 +10038,39 @@ impl Controller {
             disturbance: [0.0; N],
             status,
         };
+        let p = self.params;
+        if p.validate().is_err() {
+            self.stale += 1.0;
+            return hold(Status::ParamsFault, self.pose);
+        }
         if !(measured.is_finite() && reference.is_finite()) {
+            self.stale += 1.0;
             return hold(Status::InputFault, self.pose);
         }
-        let p = self.params;
-        let q = forward_kinematics(&measured.lengths, &self.pose);
-        let qd = velocity(&q, &measured.cable_rates);
+        let q_fk = forward_kinematics(&measured.lengths, &self.pose);
         let init = if self.first { 1.0 } else { 0.0 };
+        // Plausibility: a sample no motion explains is rejected (taut_core::control,
+        // "Plausibility"); the angles are brought to the reference's branch.
+        let (q, check) = plausibility(
+            &q_fk,
+            &measured.lengths,
+            &measured.forces,
+            &self.lengths_last,
+            &self.forces_last,
+            &self.pose,
+            &self.rate,
+            &reference.x,
+            init,
+            self.stale + 1.0,
+            p.period,
+            p.u_max,
+            p.max_cable_speed,
+        );
+        if check > 0.5 {
+            self.stale += 1.0;
+            return hold(Status::of_check(check), self.pose);
+        }
+        let qd = velocity(&q, &measured.cable_rates);
         let observer = p.observer.flag();
         let (mut ubar, mut delta, mut delta_d) = (self.ubar, self.delta, self.delta_d);
         let mut tare = self.tare;
@@ -9650,9 +10201,14 @@ impl Controller {
             && all_finite(&cable_speed)
             && all_finite(&pi);
         if !outputs_finite {
+            self.stale += 1.0;
             return hold(Status::OutputFault, self.pose);
         }
         self.pose = q;
+        self.rate = qd;
+        self.lengths_last = measured.lengths;
+        self.forces_last = measured.forces;
+        self.stale = 0.0;
         self.z1 = z1;
         self.z2 = z2;
         self.ubar = ubar;
@@ -9681,8 +10237,11 @@ impl Controller {
 }
 
 impl Default for Controller {
+    /// The controller with the description's parameters ([`default_params`], valid: the
+    /// description's validation holds them to the same ranges, and a test checks every
+    /// generated robot's).
     fn default() -> Self {
-        Controller::new(default_params())
+        Controller::with(default_params())
     }
 }
 

@@ -1,7 +1,8 @@
 //! [`Interpreted`]: a robot's controller run from its [`ControllerProgram`].
 //!
 //! The cycle is the generated `Controller::step` (templates/rust/controller.rs.txt)
-//! statement for statement: forward kinematics, velocity estimate, the law of
+//! statement for statement: the parameters' validation, the finiteness test, forward
+//! kinematics, the plausibility checks, velocity estimate, the law of
 //! `params.law`, redistribution (closed form with the weighted fallback for redundancy 1,
 //! the core's active-set solver otherwise), cable rates of the tracked reference, the drive
 //! layer, the finiteness checks and the state update. Each generated function is a
@@ -78,6 +79,10 @@ pub struct Interpreted<const N: usize, const M: usize> {
     weights: [f64; N],
     home: [f64; N],
     pose: [f64; N],
+    rate: [f64; N],
+    lengths_last: [f64; M],
+    forces_last: [f64; M],
+    stale: f64,
     z1: [f64; N],
     z2: [f64; N],
     ubar: [f64; N],
@@ -94,14 +99,25 @@ pub struct Interpreted<const N: usize, const M: usize> {
 
 impl<const N: usize, const M: usize> Interpreted<N, M> {
     /// The controller at the home pose with the description's default parameters; an error
-    /// if `N`, `M` are not the program's dimensions.
+    /// if `N`, `M` are not the program's dimensions or the defaults break
+    /// [`Params::validate`].
     pub fn new(program: Arc<ControllerProgram>) -> Result<Self, ProgramError> {
         let mode = program.defaults().mode;
         let params = program.params::<N>(mode);
-        Self::with_params(program, params)
+        Self::build(program, params)
     }
 
-    fn with_params(
+    /// The controller at the home pose with `params`; an error if `N`, `M` are not the
+    /// program's dimensions or `params` break [`Params::validate`] (as the generated
+    /// `Controller::new`).
+    pub fn with_params(
+        program: Arc<ControllerProgram>,
+        params: Params<N>,
+    ) -> Result<Self, ProgramError> {
+        Self::build(program, Some(params))
+    }
+
+    fn build(
         program: Arc<ControllerProgram>,
         params: Option<Params<N>>,
     ) -> Result<Self, ProgramError> {
@@ -110,10 +126,12 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
             Some(p) if n == N && m == M => p,
             _ => return Err(ProgramError::Dimensions { n, m }),
         };
+        params.validate().map_err(ProgramError::Params)?;
         let weights: [f64; N] = core::array::from_fn(|k| program.weights()[k]);
         let home: [f64; N] = core::array::from_fn(|k| program.defaults().home[k]);
         let t = program.tapes();
         let mut all = vec![
+            &t.plausibility,
             &t.fk_step,
             &t.velocity,
             &t.jacobian,
@@ -138,6 +156,10 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
             weights,
             home,
             pose: home,
+            rate: [0.0; N],
+            lengths_last: [0.0; M],
+            forces_last: [0.0; M],
+            stale: 0.0,
             z1: [0.0; N],
             z2: [0.0; N],
             ubar: [0.0; N],
@@ -168,6 +190,8 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
     /// Restarts at `pose`, as the generated `Controller::reset`.
     pub fn reset(&mut self, pose: [f64; N]) {
         self.pose = pose;
+        self.rate = [0.0; N];
+        self.stale = 0.0;
         self.z1 = [0.0; N];
         self.z2 = [0.0; N];
         self.ubar = [0.0; N];
@@ -245,21 +269,52 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
             disturbance: [0.0; N],
             status,
         };
+        let p = self.params;
+        if p.validate().is_err() {
+            self.stale += 1.0;
+            return hold(Status::ParamsFault, self.pose);
+        }
         if !(measured.is_finite() && reference.is_finite()) {
+            self.stale += 1.0;
             return hold(Status::InputFault, self.pose);
         }
         let program = Arc::clone(&self.program);
         let t = program.tapes();
-        let p = self.params;
         let s = &mut self.scratch;
-        let mut q = self.pose;
+        let mut q_fk = self.pose;
         for _ in 0..program.fk_iterations() {
-            s.call(&t.fk_step, &[&q, &measured.lengths]);
-            q = results(&s.out).vector();
+            s.call(&t.fk_step, &[&q_fk, &measured.lengths]);
+            q_fk = results(&s.out).vector();
+        }
+        let init = if self.first { 1.0 } else { 0.0 };
+        // Plausibility, as the generated step.
+        s.call(
+            &t.plausibility,
+            &[
+                &q_fk,
+                &measured.lengths,
+                &measured.forces,
+                &self.lengths_last,
+                &self.forces_last,
+                &self.pose,
+                &self.rate,
+                &reference.x,
+                &[init],
+                &[self.stale + 1.0],
+                &[p.period],
+                &[p.u_max],
+                &[p.max_cable_speed],
+            ],
+        );
+        let mut r = results(&s.out);
+        let q: [f64; N] = r.vector();
+        let check = r.next();
+        if check > 0.5 {
+            self.stale += 1.0;
+            return hold(Status::of_check(check), self.pose);
         }
         s.call(&t.velocity, &[&q, &measured.cable_rates]);
         let qd: [f64; N] = results(&s.out).vector();
-        let init = if self.first { 1.0 } else { 0.0 };
         let observer = p.observer.flag();
         let (mut ubar, mut delta, mut delta_d) = (self.ubar, self.delta, self.delta_d);
         let mut tare = self.tare;
@@ -415,9 +470,14 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
             && all_finite(&cable_speed)
             && all_finite(&pi);
         if !outputs_finite {
+            self.stale += 1.0;
             return hold(Status::OutputFault, self.pose);
         }
         self.pose = q;
+        self.rate = qd;
+        self.lengths_last = measured.lengths;
+        self.forces_last = measured.forces;
+        self.stale = 0.0;
         self.z1 = z1;
         self.z2 = z2;
         self.ubar = ubar;

@@ -7,7 +7,7 @@
 
 use core::fmt;
 
-use taut_core::control::{Law, Mode, ObserverInput, Params};
+use taut_core::control::{Law, Mode, ObserverInput, Params, ParamsError};
 
 use crate::tape::{Tape, TapeError};
 
@@ -209,9 +209,31 @@ pub const REDISTRIBUTE_CLOSED_FORM: Signature = Signature {
     results: &[M, Scalar],
 };
 
+/// The plausibility checks: `(q_branch, check)`.
+pub const PLAUSIBILITY: Signature = Signature {
+    name: "plausibility",
+    args: &[
+        ("q", N),
+        ("lengths", M),
+        ("u_meas", M),
+        ("lengths_last", M),
+        ("forces_last", M),
+        ("q_last", N),
+        ("qd_last", N),
+        ("xd", N),
+        ("first", Scalar),
+        ("cycles", Scalar),
+        ("period", Scalar),
+        ("u_max", Scalar),
+        ("max_cable_speed", Scalar),
+    ],
+    results: &[N, Scalar],
+};
+
 /// Every function the interpreter calls (the two redistribution functions only for
 /// redundancy 1).
 pub const SIGNATURES: &[Signature] = &[
+    PLAUSIBILITY,
     FK_STEP,
     VELOCITY,
     JACOBIAN,
@@ -288,6 +310,8 @@ pub struct Defaults {
 /// The tapes of one robot's controller.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tapes {
+    /// [`PLAUSIBILITY`].
+    pub plausibility: Tape,
     /// [`FK_STEP`].
     pub fk_step: Tape,
     /// [`VELOCITY`].
@@ -311,8 +335,9 @@ pub struct Tapes {
     pub redundancy_one: Option<(Tape, Tape)>,
 }
 
-/// Why a [`ControllerProgram`] cannot be assembled.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// Why a [`ControllerProgram`] cannot be assembled, or an [`Interpreted`](crate::Interpreted)
+/// controller not built.
+#[derive(Clone, Debug, PartialEq)]
 pub enum ProgramError {
     /// A tape is malformed.
     Tape(TapeError),
@@ -329,6 +354,8 @@ pub enum ProgramError {
     },
     /// A per-coordinate default does not have n elements.
     Defaults(&'static str),
+    /// The parameters break [`Params::validate`]: the controller is not built.
+    Params(ParamsError),
     /// The interpreter has no instance for these dimensions.
     Dimensions {
         /// Coordinates.
@@ -349,6 +376,7 @@ impl fmt::Display for ProgramError {
                 found,
             } => write!(f, "{function}: {found} {what}, expected {expected}"),
             ProgramError::Defaults(name) => write!(f, "default `{name}` has the wrong length"),
+            ProgramError::Params(e) => write!(f, "invalid controller parameters: {e}"),
             ProgramError::Dimensions { n, m } => write!(
                 f,
                 "the interpreter has no controller for n = {n} coordinates and m = {m} cables \
@@ -414,6 +442,7 @@ impl ControllerProgram {
             }
             Ok(())
         };
+        check(&PLAUSIBILITY, &tapes.plausibility)?;
         check(&FK_STEP, &tapes.fk_step)?;
         check(&VELOCITY, &tapes.velocity)?;
         check(&JACOBIAN, &tapes.jacobian)?;

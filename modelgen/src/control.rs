@@ -844,7 +844,8 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
 
 /// `cable_rates(q, qd) = J(q) q̇` (for the desired cable rates `l̇_d = J(x_d) ẋ_d`) and the
 /// drive layer: `l̇_cmd = l̇_d − (k_p e + PI state)` with `e = u_s − u_meas`, the PI state
-/// integrating `k_i e` and both it and the command clamped to `±v_max`.
+/// integrating `k_i e` and both it and the command clamped to `±v_max`; the integral does
+/// not wind further into a saturated command (conditional integration).
 pub fn drive_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<Function>, IrError> {
     let (n, m) = (robot.n(), robot.m());
     let mut functions = Vec::new();
@@ -901,10 +902,28 @@ pub fn drive_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<F
         let e = g.sub(target, u_meas[i]);
         let ke = g.mul(ki, e);
         let step = g.mul(period, ke);
-        let integ = g.add(pi[i], step);
-        let integ = g.min(integ, vmax);
-        let integ = g.max(integ, neg_vmax);
+        let tried = g.add(pi[i], step);
+        let tried = g.min(tried, vmax);
+        let tried = g.max(tried, neg_vmax);
         let pe = g.mul(kp, e);
+        // Anti-windup (conditional integration): while the command with the updated
+        // integral saturates at ±v_max, the integral does not move further into that
+        // saturation (it may move out of it). Without this a force error that saturates
+        // the speed (a load cell reading kilonewtons for tens of cycles) wound the integral
+        // up to v_max, and the cable paid out at full speed for seconds after the error
+        // was gone.
+        let sum = g.add(pe, tried);
+        let unclamped = g.sub(ld_d[i], sum);
+        let above = g.sub(unclamped, vmax);
+        let below = g.sub(neg_vmax, unclamped);
+        let change = g.sub(tried, pi[i]);
+        let neg_change = g.neg(change);
+        // Paying out at the limit and the integral falling (more pay-out), or reeling in
+        // at the limit and the integral rising (more reel-in): keep the integral.
+        let deeper_out = g.min(above, neg_change);
+        let deeper_in = g.min(below, change);
+        let held = g.select(deeper_in, pi[i], tried);
+        let integ = g.select(deeper_out, pi[i], held);
         let correction = g.add(pe, integ);
         // More tension wanted (e > 0) → reel in: a negative cable speed.
         let c = g.sub(ld_d[i], correction);
@@ -945,4 +964,207 @@ pub fn drive_functions(model: &mut SymbolicModel, robot: &Robot) -> Result<Vec<F
     model.graph = graph;
     let _ = n;
     Ok(functions)
+}
+
+/// The plausibility of one cycle's measurements (issue 14; the bounds and the measured
+/// maxima behind them: `taut_core::control`, "Plausibility"). After the forward
+/// kinematics gave `q` from `lengths`, per check a margin that is positive when the check
+/// fails, then `check` = the first failed check in this order (0 none):
+///
+/// 1. **force spike**: a reading outside `[FORCE_READING_MIN, FORCE_READING_MAX]·u_max`,
+///    or `max_i |u_i − u_last,i| − FORCE_JUMP·u_max` (first: a load-cell spike also moves
+///    the stretch-compensated length of its cable, and it is the cause);
+/// 2. **length spike**: `max_i |l_i − l_last,i| − (v_max T + LENGTH_SPIKE_TOLERANCE)·c`;
+/// 3. **length residual**: `max_i |l_i(q) − l_i| − FK_RESIDUAL_MAX`;
+/// 4. **pose jump**: `max_k |q_k − q_last,k| − (|q̇_last,k| T + POSE_JUMP_{LENGTH,ANGLE})·c`,
+///
+/// with `c` the control periods elapsed since the last accepted sample (`cycles`). The
+/// comparisons with the last accepted sample (the jump of 1, 2, 4) are skipped when
+/// `first > 0` (no sample accepted since the reset). `q_branch` is `q` with every angle
+/// brought back to its branch: `q_k ∓ 2π` when it lies more than π above (below) the
+/// reference angle — the same physical pose (l(x) is 2π-periodic in each angle), so one
+/// glitch can no longer leave the estimate at 4π for ever. One correction per cycle: with
+/// the pose-jump bound below 2π the estimate cannot get further.
+pub fn plausibility_function(
+    model: &mut SymbolicModel,
+    robot: &Robot,
+) -> Result<Function, IrError> {
+    use taut_core::control as c;
+    let (n, m) = (robot.n(), robot.m());
+    let (vn, vm) = (Shape::Vector(n), Shape::Vector(m));
+    let q = model.q.clone();
+    let mut graph = std::mem::take(&mut model.graph);
+    let mut args = Args::new(&mut graph);
+    args.existing(
+        "q",
+        &q,
+        "the pose estimate of the forward kinematics (m, rad)",
+    );
+    let lengths = args.arg("lengths", vm, "measured cable lengths (m)");
+    let u_meas = args.arg("u_meas", vm, "load-cell readings (N)");
+    let lengths_last = args.arg(
+        "lengths_last",
+        vm,
+        "the cable lengths of the last accepted sample (m)",
+    );
+    let forces_last = args.arg(
+        "forces_last",
+        vm,
+        "the load-cell readings of the last accepted sample (N)",
+    );
+    let q_last = args.arg(
+        "q_last",
+        vn,
+        "the pose estimate of the last accepted sample (m, rad)",
+    );
+    let qd_last = args.arg(
+        "qd_last",
+        vn,
+        "the rate estimate of the last accepted sample (m/s, rad/s)",
+    );
+    let xd = args.arg("xd", vn, "desired pose x_d (the angles' branch)");
+    let first = args.arg(
+        "first",
+        Shape::Scalar,
+        "> 0: no sample accepted since the reset (the jump checks are skipped)",
+    )[0];
+    let cycles = args.arg(
+        "cycles",
+        Shape::Scalar,
+        "control periods since the last accepted sample (1 in normal running)",
+    )[0];
+    let period = args.arg("period", Shape::Scalar, "control period T (s)")[0];
+    let u_max = args.arg("u_max", Shape::Scalar, "upper cable-force limit (N)")[0];
+    let vmax = args.arg("max_cable_speed", Shape::Scalar, "cable speed limit (m/s)")[0];
+    let (params, vars) = (args.params, args.vars);
+    model.graph = graph;
+    let g = &mut model.graph;
+    let zero = g.zero();
+    let minus_one = g.constant(-1.0);
+    // The largest of `margins` (f64::max: a NaN margin counts as no margin).
+    let largest = |g: &mut Graph, margins: &[Expr]| -> Expr {
+        let mut acc = minus_one;
+        for &x in margins {
+            acc = g.max(acc, x);
+        }
+        acc
+    };
+    // 1. Length spike: what the drive can wind in the elapsed periods.
+    let v = g.max(vmax, zero);
+    let wound = g.mul(v, period);
+    let tol = g.constant(c::LENGTH_SPIKE_TOLERANCE);
+    let per_period = g.add(wound, tol);
+    let allowed = g.mul(per_period, cycles);
+    let spikes: Vec<Expr> = (0..m)
+        .map(|i| {
+            let d = g.sub(lengths[i], lengths_last[i]);
+            let a = g.abs(d);
+            g.sub(a, allowed)
+        })
+        .collect();
+    let length_spike = largest(g, &spikes);
+    let length_spike = g.select(first, minus_one, length_spike);
+    // 2. Force spike: out of the plausible range, or a jump since the last sample.
+    let hi = g.constant(c::FORCE_READING_MAX);
+    let lo = g.constant(c::FORCE_READING_MIN);
+    let jump = g.constant(c::FORCE_JUMP);
+    let top = g.mul(hi, u_max);
+    let bottom = g.mul(lo, u_max);
+    let step = g.mul(jump, u_max);
+    let mut range = Vec::with_capacity(2 * m);
+    let mut jumps = Vec::with_capacity(m);
+    for i in 0..m {
+        range.push(g.sub(u_meas[i], top));
+        range.push(g.sub(bottom, u_meas[i]));
+        let d = g.sub(u_meas[i], forces_last[i]);
+        let a = g.abs(d);
+        jumps.push(g.sub(a, step));
+    }
+    let out_of_range = largest(g, &range);
+    let force_jump = largest(g, &jumps);
+    let force_jump = g.select(first, minus_one, force_jump);
+    let force_spike = g.max(out_of_range, force_jump);
+    // 3. Length residual: the lengths at the estimate against the measured ones.
+    let residual_max = g.constant(c::FK_RESIDUAL_MAX);
+    let residuals: Vec<Expr> = (0..m)
+        .map(|i| {
+            let d = g.sub(model.lengths[i], lengths[i]);
+            let a = g.abs(d);
+            g.sub(a, residual_max)
+        })
+        .collect();
+    let residual = largest(g, &residuals);
+    // 4. Pose jump: what the body can move in the elapsed periods.
+    let jump_length = g.constant(c::POSE_JUMP_LENGTH);
+    let jump_angle = g.constant(c::POSE_JUMP_ANGLE);
+    let moves: Vec<Expr> = (0..n)
+        .map(|k| {
+            let slack = if robot.dof.is_angle(k) {
+                jump_angle
+            } else {
+                jump_length
+            };
+            let r = g.abs(qd_last[k]);
+            let travelled = g.mul(r, period);
+            let per = g.add(travelled, slack);
+            let allowed = g.mul(per, cycles);
+            let d = g.sub(q[k], q_last[k]);
+            let a = g.abs(d);
+            g.sub(a, allowed)
+        })
+        .collect();
+    let pose_jump = largest(g, &moves);
+    let pose_jump = g.select(first, minus_one, pose_jump);
+    // The first failed check (0 none).
+    let (one, two, three, four) = (g.one(), g.constant(2.0), g.constant(3.0), g.constant(4.0));
+    let check = g.select(pose_jump, four, zero);
+    let check = g.select(residual, three, check);
+    let check = g.select(length_spike, two, check);
+    let check = g.select(force_spike, one, check);
+    // The angles' branch: within π of the reference.
+    let pi = g.constant(core::f64::consts::PI);
+    let tau = g.constant(core::f64::consts::TAU);
+    let q_branch: Vec<Expr> = (0..n)
+        .map(|k| {
+            if !robot.dof.is_angle(k) {
+                return q[k];
+            }
+            let d = g.sub(q[k], xd[k]);
+            let above = g.sub(d, pi);
+            let neg_pi = g.neg(pi);
+            let below = g.sub(neg_pi, d);
+            let down = g.sub(q[k], tau);
+            let up = g.add(q[k], tau);
+            let kept = g.select(below, up, q[k]);
+            g.select(above, down, kept)
+        })
+        .collect();
+    function(
+        &model.graph,
+        "plausibility",
+        &[
+            "Plausibility of one cycle's measurements: force spike, length spike, forward-kinematics",
+            "residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with",
+            "every angle on the branch of the reference (taut_core::control, \"Plausibility\").",
+        ],
+        (params, vars),
+        vec![
+            (
+                Param::new(
+                    "q_branch",
+                    vn,
+                    "q with every angle within π of the reference (m, rad)",
+                ),
+                q_branch,
+            ),
+            (
+                Param::new(
+                    "check",
+                    Shape::Scalar,
+                    "0 plausible; 1 force spike, 2 length spike, 3 length residual, 4 pose jump",
+                ),
+                vec![check],
+            ),
+        ],
+    )
 }

@@ -533,6 +533,7 @@ pub fn robot_code(robot: &Robot, source: &str) -> Result<RobotCode, IrError> {
     // The controller's parts (crate::control): observer and laws, drive layer, cable rates.
     functions.extend(crate::control::law_functions(&mut model, robot)?);
     functions.extend(crate::control::drive_functions(&mut model, robot)?);
+    functions.push(crate::control::plausibility_function(&mut model, robot)?);
     let controller = Some(controller_defaults(robot));
 
     Ok(RobotCode {

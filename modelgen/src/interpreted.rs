@@ -90,6 +90,7 @@ pub fn program_from_code(code: &RobotCode) -> Result<ControllerProgram, Interpre
         None
     };
     let tapes = Tapes {
+        plausibility: tape(&program::PLAUSIBILITY)?,
         fk_step: tape(&program::FK_STEP)?,
         velocity: tape(&program::VELOCITY)?,
         jacobian: tape(&program::JACOBIAN)?,

@@ -361,7 +361,7 @@ pub fn closed_loop(
     segment.set_application(Box::new(app));
 
     let (transport, md) = connect(segment, &clock)?;
-    let controller = robot::Controller::new(robot::default_params());
+    let controller = robot::Controller::default();
     let options = RunOptions {
         duration,
         ..RunOptions::default()

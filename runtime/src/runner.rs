@@ -899,7 +899,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                     events.first_infeasible.get_or_insert(t);
                 }
                 Status::Degenerate => events.degenerate_cycles += 1,
-                Status::InputFault | Status::OutputFault => {
+                _ => {
                     events.fault_cycles += 1;
                     events.first_fault.get_or_insert(t);
                 }

@@ -108,7 +108,7 @@ pub struct Events {
     pub infeasible_cycles: u64,
     /// Cycles with [`Status::Degenerate`].
     pub degenerate_cycles: u64,
-    /// Cycles with a fault status (input or output fault: the controller held).
+    /// Cycles with a fault status ([`Status::is_fault`]: the controller held).
     pub fault_cycles: u64,
     /// Time of the first slack cable (s).
     pub first_slack: Option<f64>,
@@ -161,8 +161,8 @@ pub struct Log {
     pub disturbance: Vec<f64>,
     /// The observer's estimate T̂_d, n per row (eq. 5's sign: a push f shows as −f).
     pub disturbance_estimate: Vec<f64>,
-    /// Status of each step: 0 ok, 1 infeasible, 2 degenerate, 3 input fault, 4 output
-    /// fault ([`Status`] as `u8`; [`status_name`]).
+    /// Status of each step ([`Status`] as `u8`: 0 ok, 1 infeasible, 2 degenerate, 3 input
+    /// fault, 4 output fault, 5–9 the parameter and plausibility faults; [`status_name`]).
     pub status: Vec<u8>,
 }
 
@@ -175,16 +175,9 @@ pub fn law_name(law: taut_core::control::Law) -> &'static str {
     }
 }
 
-/// Name of a logged status code.
+/// Name of a logged status code ([`Status::name`]; `unknown` for a code no status has).
 pub fn status_name(code: u8) -> &'static str {
-    match code {
-        0 => "ok",
-        1 => "infeasible",
-        2 => "degenerate",
-        3 => "input-fault",
-        4 => "output-fault",
-        _ => "unknown",
-    }
+    Status::from_code(code).map_or("unknown", Status::name)
 }
 
 impl Log {
@@ -526,7 +519,7 @@ fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
                 events.first_infeasible.get_or_insert(t);
             }
             Status::Degenerate => events.degenerate_cycles += 1,
-            Status::InputFault | Status::OutputFault => {
+            _ => {
                 events.fault_cycles += 1;
                 events.first_fault.get_or_insert(t);
             }

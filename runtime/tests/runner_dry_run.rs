@@ -185,7 +185,7 @@ fn run_with(inject: Inject) -> RunResult {
         sc.controller_overrides().is_empty(),
         "scenario 1 runs the generated defaults"
     );
-    let controller = robot::Controller::new(robot::default_params());
+    let controller = robot::Controller::default();
     let period = controller.period();
     let runner = Runner::new(&sc, controller, &RunOptions::default()).expect("runner");
     let mut io = Faulty {
@@ -325,7 +325,7 @@ static ALLOCATOR: counting::Counting = counting::Counting;
 fn the_loop_does_not_allocate_per_cycle() {
     let sc = scenario();
     let count = |duration: f64| {
-        let controller = robot::Controller::new(robot::default_params());
+        let controller = robot::Controller::default();
         let period = controller.period();
         let options = RunOptions {
             duration: Some(duration),
@@ -417,7 +417,7 @@ impl CycleClock for SlowFrom {
 #[test]
 fn overruns_end_in_the_safe_hold_within_10_ms() {
     let sc = scenario();
-    let controller = robot::Controller::new(robot::default_params());
+    let controller = robot::Controller::default();
     let period = controller.period();
     let runner = Runner::new(&sc, controller, &RunOptions::default()).expect("runner");
     let mut io = sim_io::<4>(&sc, period).expect("plant");

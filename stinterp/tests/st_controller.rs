@@ -6,7 +6,9 @@
 //! loop tracks a 2 cm circle on a servo-like plant (the body follows the reference with a
 //! lag and a wobble; encoders and load cells are noisy; the measured forces are the last
 //! commanded ones) and goes through the events a PLC sees: NaN and infinite inputs (input
-//! faults), absurd forces, a `Reset` elsewhere, a switch from law B to law A, u_min raised
+//! faults), absurd forces, single-sample length and force spikes (the plausibility checks),
+//! parameters broken online (`fPeriod = 0`, `fUMin < 0`, a NaN gain, an infinite slack
+//! floor: a ParamsFault) and restored, a `Reset` elsewhere, a switch from law B to law A, u_min raised
 //! (into infeasibility) and lowered online, the period changed.
 
 mod support;
@@ -46,7 +48,7 @@ macro_rules! lockstep {
             let mut fb = program.instance("FB_Controller").unwrap();
             // The paper mode first (this plant is a kinematic servo, deaf to forces, on which
             // law C's observer-driven compliance drifts), law C from cycle 5000.
-            let mut rust = g::Controller::new(g::params(Mode::Paper));
+            let mut rust = g::Controller::new(g::params(Mode::Paper)).expect("valid parameters");
             let mut rng = SmallRng::seed_from_u64(7);
             let home = g::defaults::HOME;
             let mut pose = home;
@@ -78,7 +80,7 @@ macro_rules! lockstep {
                 set(&mut fb, r, &[0.0; N]);
             }
             fb.run(&program).unwrap_or_else(|e| panic!("{e}"));
-            let mut statuses = [0usize; 5];
+            let mut statuses = [0usize; 10];
             let mut rates = [0.0; M];
             let mut t = 0.0;
             for cycle in 0..CYCLES {
@@ -125,6 +127,41 @@ macro_rules! lockstep {
                         rust.params.period = 2.0 * g::PERIOD;
                         set(&mut fb, "fPeriod", &[2.0 * g::PERIOD]);
                     }
+                    // Parameters broken online (a held ParamsFault), then restored.
+                    1_500 => {
+                        rust.params.period = 0.0;
+                        set(&mut fb, "fPeriod", &[0.0]);
+                    }
+                    1_503 => {
+                        rust.params.period = g::PERIOD;
+                        set(&mut fb, "fPeriod", &[g::PERIOD]);
+                    }
+                    2_500 => {
+                        rust.params.u_min = -50.0;
+                        set(&mut fb, "fUMin", &[-50.0]);
+                    }
+                    2_503 => {
+                        rust.params.u_min = g::U_MIN;
+                        set(&mut fb, "fUMin", &[g::U_MIN]);
+                    }
+                    3_500 => {
+                        let mut alpha = rust.params.alpha;
+                        alpha[N - 1] = f64::NAN;
+                        rust.params.alpha = alpha;
+                        set(&mut fb, "aAlpha", &alpha);
+                    }
+                    3_501 => {
+                        rust.params.alpha = g::defaults::ALPHA;
+                        set(&mut fb, "aAlpha", &g::defaults::ALPHA);
+                    }
+                    3_700 => {
+                        rust.params.slack_floor = f64::INFINITY;
+                        set(&mut fb, "fSlackFloor", &[f64::INFINITY]);
+                    }
+                    3_701 => {
+                        rust.params.slack_floor = 0.0;
+                        set(&mut fb, "fSlackFloor", &[0.0]);
+                    }
                     _ => {}
                 }
                 let dt = rust.params.period;
@@ -163,6 +200,16 @@ macro_rules! lockstep {
                 }
                 if cycle % 1999 == 900 {
                     measurements.forces[0] = 1e300;
+                }
+                // Single-sample spikes the plausibility checks reject.
+                if cycle % 1301 == 600 {
+                    measurements.lengths[0] += 0.1;
+                }
+                if cycle % 1601 == 800 {
+                    measurements.lengths[M - 1] = 5e-324;
+                }
+                if cycle % 1201 == 1000 {
+                    measurements.forces[M - 1] += 2000.0;
                 }
                 let out = rust.step(&measurements, &reference);
                 set(&mut fb, "aLengths", &measurements.lengths);
@@ -208,11 +255,15 @@ macro_rules! lockstep {
                 t += dt;
             }
             eprintln!(
-                "{}: statuses (ok, infeasible, degenerate, input fault, output fault) {statuses:?}",
+                "{}: statuses (ok, infeasible, degenerate, input fault, output fault, params \
+                 fault, length spike, force spike, length residual, pose jump) {statuses:?}",
                 stringify!($m)
             );
             assert!(statuses[0] > CYCLES / 2, "mostly ok: {statuses:?}");
             assert!(statuses[3] > 0, "input faults exercised: {statuses:?}");
+            for (code, what) in [(5, "params faults"), (6, "length spikes"), (7, "force spikes")] {
+                assert!(statuses[code] > 0, "{what} exercised: {statuses:?}");
+            }
             assert!(
                 statuses[1] > 0,
                 "the infeasible fallback exercised: {statuses:?}"
@@ -241,7 +292,7 @@ fn an_absurd_finite_length_is_an_output_fault_in_rust_and_an_invalid_operation_i
     use taut_generated::paper_config1 as g;
     let program = support::load("paper_config1");
     let mut fb = program.instance("FB_Controller").unwrap();
-    let mut rust = g::Controller::new(g::default_params());
+    let mut rust = g::Controller::default();
     let mut lengths = g::cable_lengths(&g::defaults::HOME);
     lengths[0] = 1e300;
     let measured = g::Measurements {

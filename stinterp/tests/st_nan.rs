@@ -7,8 +7,9 @@
 //!
 //! - `FB_Controller` (robots of redundancy 1): NaN, +∞ and −∞ in each element of every
 //!   measurement and reference input, one at a time, between normal cycles: the call
-//!   completes (no exception), the status is `InputFault`, and no NaN is compared; NaN
-//!   runtime parameters (gains, limits) give a fault status, no exception either.
+//!   completes (no exception), the status is `InputFault`, and no NaN is compared; NaN or
+//!   infinite runtime parameters (gains, limits, period) give `ParamsFault`, no exception
+//!   either.
 //! - every other block of every robot: NaN in each input element in turn (and all at
 //!   once) completes without an exception and compares no NaN; ±∞ may raise the
 //!   invalid-operation exception inside the arithmetic (∞ − ∞, 0 · ∞: the blocks take
@@ -145,25 +146,43 @@ fn check_controller(module: &str, home: &[f64], lengths: &[f64]) {
             }
         }
     }
-    // NaN parameters: not checked on input (as in the Rust), caught as an output fault
-    // or passed through, but never an exception or a NaN comparison.
+    // NaN and infinite parameters (gains, limits, period): a ParamsFault and a hold (as the
+    // Rust `Params::validate` in the step), tested before any arithmetic: never an
+    // exception or a NaN comparison, on the first call (before the reset at home) and
+    // after normal cycles. `fObserverMeasured` is a flag (any value: the Rust has an
+    // enum), not a range.
     for (name, len) in program.interface("FB_Controller", false).unwrap() {
         if nominal.iter().any(|(n, _)| *n == name) || name == "nLaw" {
             continue;
         }
-        let mut fresh = program.instance("FB_Controller").unwrap();
-        set_all(&mut fresh, &nominal);
-        fresh.set(&program, &name, &vec![f64::NAN; len]).unwrap();
-        fresh
-            .run(&program)
-            .unwrap_or_else(|e| panic!("{module} {name} = NaN: {e}"));
-        let (ordered, equality, first) = program.nan_comparisons();
-        assert_eq!(
-            (ordered, equality),
-            (0, 0),
-            "{module} {name} = NaN: NaN compared ({first:?})"
-        );
-        poisoned += 1;
+        for poison in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for warm in [false, true] {
+                let mut fresh = program.instance("FB_Controller").unwrap();
+                set_all(&mut fresh, &nominal);
+                if warm {
+                    fresh.run(&program).unwrap();
+                    assert!(status(&fresh) < 3.0, "{module}: a normal cycle faulted");
+                }
+                fresh.set(&program, &name, &vec![poison; len]).unwrap();
+                fresh
+                    .run(&program)
+                    .unwrap_or_else(|e| panic!("{module} {name} = {poison}: {e}"));
+                let (ordered, equality, first) = program.nan_comparisons();
+                assert_eq!(
+                    (ordered, equality),
+                    (0, 0),
+                    "{module} {name} = {poison}: NaN compared ({first:?})"
+                );
+                if name != "fObserverMeasured" {
+                    assert_eq!(
+                        status(&fresh),
+                        5.0,
+                        "{module} {name} = {poison}: ParamsFault"
+                    );
+                }
+                poisoned += 1;
+            }
+        }
     }
     eprintln!("{module}: {poisoned} poisoned FB_Controller calls, no NaN compared");
 }

@@ -22,7 +22,8 @@ Operations per function block:
 - FB_LawTerminal: 317 ops (add 45, sub 47, mul 121, div 10, neg 10, sqrt 4, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 17, select 19)
 - FB_LawCompliant: 271 ops (add 47, sub 58, mul 110, div 11, neg 10, sqrt 7, sin 1, cos 1, max 19, select 7)
 - FB_CableRates: 84 ops (add 13, sub 17, mul 38, div 4, neg 2, sqrt 4, sin 1, cos 1, max 4)
-- FB_Drive: 71 ops (add 8, sub 12, mul 12, neg 1, min 12, max 14, select 12)
+- FB_Drive: 115 ops (add 16, sub 28, mul 12, neg 5, min 20, max 14, select 20)
+- FB_Plausibility: 150 ops (add 22, sub 43, mul 19, neg 4, sqrt 4, sin 1, cos 1, abs 18, max 29, select 9)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -41,6 +42,11 @@ Operations per function block:
               <value name="Degenerate" value="2" />
               <value name="InputFault" value="3" />
               <value name="OutputFault" value="4" />
+              <value name="ParamsFault" value="5" />
+              <value name="LengthSpike" value="6" />
+              <value name="ForceSpike" value="7" />
+              <value name="LengthResidual" value="8" />
+              <value name="PoseJump" value="9" />
             </values>
           </enum>
         </baseType>
@@ -13861,14 +13867,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT3"><type><LREAL /></type></variable>
             <variable name="fT5"><type><LREAL /></type></variable>
             <variable name="fT7"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT14"><type><LREAL /></type></variable>
-            <variable name="fT15"><type><LREAL /></type></variable>
-            <variable name="fT16"><type><LREAL /></type></variable>
-            <variable name="fT17"><type><LREAL /></type></variable>
             <variable name="fT18"><type><LREAL /></type></variable>
             <variable name="fT19"><type><LREAL /></type></variable>
             <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT21"><type><LREAL /></type></variable>
             <variable name="fT22"><type><LREAL /></type></variable>
             <variable name="fT23"><type><LREAL /></type></variable>
             <variable name="fT24"><type><LREAL /></type></variable>
@@ -13877,24 +13883,28 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT28"><type><LREAL /></type></variable>
             <variable name="fT29"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT32"><type><LREAL /></type></variable>
+            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
             <variable name="fT36"><type><LREAL /></type></variable>
             <variable name="fT37"><type><LREAL /></type></variable>
             <variable name="fT38"><type><LREAL /></type></variable>
             <variable name="fT39"><type><LREAL /></type></variable>
             <variable name="fT40"><type><LREAL /></type></variable>
-            <variable name="fT41"><type><LREAL /></type></variable>
             <variable name="fT42"><type><LREAL /></type></variable>
-            <variable name="fT43"><type><LREAL /></type></variable>
-            <variable name="fT44"><type><LREAL /></type></variable>
             <variable name="fT45"><type><LREAL /></type></variable>
             <variable name="fT46"><type><LREAL /></type></variable>
             <variable name="fT47"><type><LREAL /></type></variable>
             <variable name="fT48"><type><LREAL /></type></variable>
-            <variable name="fT49"><type><LREAL /></type></variable>
             <variable name="fT50"><type><LREAL /></type></variable>
+            <variable name="fT51"><type><LREAL /></type></variable>
             <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT54"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
             <variable name="fT56"><type><LREAL /></type></variable>
             <variable name="fT57"><type><LREAL /></type></variable>
             <variable name="fT58"><type><LREAL /></type></variable>
@@ -13911,12 +13921,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT69"><type><LREAL /></type></variable>
             <variable name="fT70"><type><LREAL /></type></variable>
             <variable name="fT71"><type><LREAL /></type></variable>
-            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
             <variable name="fT80"><type><LREAL /></type></variable>
-            <variable name="fT81"><type><LREAL /></type></variable>
             <variable name="fT82"><type><LREAL /></type></variable>
             <variable name="fT83"><type><LREAL /></type></variable>
             <variable name="fT84"><type><LREAL /></type></variable>
@@ -13928,6 +13938,46 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT91"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT102"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
+            <variable name="fT104"><type><LREAL /></type></variable>
+            <variable name="fT106"><type><LREAL /></type></variable>
+            <variable name="fT109"><type><LREAL /></type></variable>
+            <variable name="fT110"><type><LREAL /></type></variable>
+            <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT122"><type><LREAL /></type></variable>
+            <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT124"><type><LREAL /></type></variable>
+            <variable name="fT125"><type><LREAL /></type></variable>
+            <variable name="fT126"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT128"><type><LREAL /></type></variable>
+            <variable name="fT129"><type><LREAL /></type></variable>
+            <variable name="fT130"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -13936,130 +13986,206 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
 fT3 := -fT2;
 fT5 := F_Max(0.0, fSlackFloor);
 fT7 := fT5 - aForcesMeas[1];
-fT13 := F_Max(aForcesSet[1], fT5);
+fT11 := F_Max(aForcesSet[1], fT5);
 IF F_IsPositive(fT5) THEN
-    fT14 := fT13;
+    fT12 := fT11;
 ELSE
-    fT14 := aForcesSet[1];
+    fT12 := aForcesSet[1];
 END_IF;
-fT15 := fT14 - aForcesMeas[1];
-fT16 := fForceKi * fT15;
-fT17 := fPeriod * fT16;
-fT18 := aPi[1] + fT17;
-fT19 := F_Min(fT2, fT18);
-fT20 := F_Max(fT3, fT19);
-fT22 := fForceKp * fT15;
-fT23 := fT20 + fT22;
+fT13 := fT12 - aForcesMeas[1];
+fT14 := fForceKp * fT13;
+fT18 := fForceKi * fT13;
+fT19 := fPeriod * fT18;
+fT20 := aPi[1] + fT19;
+fT21 := F_Min(fT2, fT20);
+fT22 := F_Max(fT3, fT21);
+fT23 := fT22 + fT14;
 fT24 := aCableRatesRef[1] - fT23;
-fT25 := F_Min(0.0, fT24);
-IF F_IsPositive(fT7) THEN
-    fT26 := fT25;
-ELSE
-    fT26 := fT24;
-END_IF;
-IF F_IsPositive(fT5) THEN
-    fT27 := fT26;
-ELSE
-    fT27 := fT24;
-END_IF;
-fT28 := F_Min(fT2, fT27);
-fT29 := F_Max(fT3, fT28);
-fT31 := fT5 - aForcesMeas[2];
-fT35 := F_Max(aForcesSet[2], fT5);
-IF F_IsPositive(fT5) THEN
-    fT36 := fT35;
-ELSE
-    fT36 := aForcesSet[2];
-END_IF;
-fT37 := fT36 - aForcesMeas[2];
-fT38 := fForceKi * fT37;
-fT39 := fPeriod * fT38;
-fT40 := aPi[2] + fT39;
-fT41 := F_Min(fT2, fT40);
-fT42 := F_Max(fT3, fT41);
-fT43 := fForceKp * fT37;
-fT44 := fT42 + fT43;
-fT45 := aCableRatesRef[2] - fT44;
-fT46 := F_Min(0.0, fT45);
+fT25 := fT24 - fT2;
+fT26 := aPi[1] - fT22;
+fT27 := F_Min(fT25, fT26);
+fT28 := fT2 + fT24;
+fT29 := -fT28;
+fT30 := fT22 - aPi[1];
+fT31 := F_Min(fT29, fT30);
 IF F_IsPositive(fT31) THEN
-    fT47 := fT46;
+    fT32 := aPi[1];
 ELSE
-    fT47 := fT45;
+    fT32 := fT22;
+END_IF;
+IF F_IsPositive(fT27) THEN
+    fT33 := aPi[1];
+ELSE
+    fT33 := fT32;
+END_IF;
+fT34 := fT14 + fT33;
+fT35 := aCableRatesRef[1] - fT34;
+fT36 := F_Min(0.0, fT35);
+IF F_IsPositive(fT7) THEN
+    fT37 := fT36;
+ELSE
+    fT37 := fT35;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT48 := fT47;
+    fT38 := fT37;
 ELSE
-    fT48 := fT45;
+    fT38 := fT35;
 END_IF;
-fT49 := F_Min(fT2, fT48);
-fT50 := F_Max(fT3, fT49);
-fT52 := fT5 - aForcesMeas[3];
-fT56 := F_Max(aForcesSet[3], fT5);
+fT39 := F_Min(fT2, fT38);
+fT40 := F_Max(fT3, fT39);
+fT42 := fT5 - aForcesMeas[2];
+fT45 := F_Max(aForcesSet[2], fT5);
 IF F_IsPositive(fT5) THEN
-    fT57 := fT56;
+    fT46 := fT45;
 ELSE
-    fT57 := aForcesSet[3];
+    fT46 := aForcesSet[2];
 END_IF;
-fT58 := fT57 - aForcesMeas[3];
-fT59 := fForceKi * fT58;
-fT60 := fPeriod * fT59;
-fT61 := aPi[3] + fT60;
-fT62 := F_Min(fT2, fT61);
-fT63 := F_Max(fT3, fT62);
-fT64 := fForceKp * fT58;
-fT65 := fT63 + fT64;
-fT66 := aCableRatesRef[3] - fT65;
-fT67 := F_Min(0.0, fT66);
-IF F_IsPositive(fT52) THEN
-    fT68 := fT67;
+fT47 := fT46 - aForcesMeas[2];
+fT48 := fForceKp * fT47;
+fT50 := fForceKi * fT47;
+fT51 := fPeriod * fT50;
+fT52 := aPi[2] + fT51;
+fT53 := F_Min(fT2, fT52);
+fT54 := F_Max(fT3, fT53);
+fT55 := fT54 + fT48;
+fT56 := aCableRatesRef[2] - fT55;
+fT57 := fT56 - fT2;
+fT58 := aPi[2] - fT54;
+fT59 := F_Min(fT57, fT58);
+fT60 := fT2 + fT56;
+fT61 := -fT60;
+fT62 := fT54 - aPi[2];
+fT63 := F_Min(fT61, fT62);
+IF F_IsPositive(fT63) THEN
+    fT64 := aPi[2];
 ELSE
-    fT68 := fT66;
+    fT64 := fT54;
 END_IF;
-IF F_IsPositive(fT5) THEN
+IF F_IsPositive(fT59) THEN
+    fT65 := aPi[2];
+ELSE
+    fT65 := fT64;
+END_IF;
+fT66 := fT48 + fT65;
+fT67 := aCableRatesRef[2] - fT66;
+fT68 := F_Min(0.0, fT67);
+IF F_IsPositive(fT42) THEN
     fT69 := fT68;
 ELSE
-    fT69 := fT66;
+    fT69 := fT67;
 END_IF;
-fT70 := F_Min(fT2, fT69);
-fT71 := F_Max(fT3, fT70);
-fT73 := fT5 - aForcesMeas[4];
-fT77 := F_Max(aForcesSet[4], fT5);
+IF F_IsPositive(fT5) THEN
+    fT70 := fT69;
+ELSE
+    fT70 := fT67;
+END_IF;
+fT71 := F_Min(fT2, fT70);
+fT72 := F_Max(fT3, fT71);
+fT74 := fT5 - aForcesMeas[3];
+fT77 := F_Max(aForcesSet[3], fT5);
 IF F_IsPositive(fT5) THEN
     fT78 := fT77;
 ELSE
-    fT78 := aForcesSet[4];
+    fT78 := aForcesSet[3];
 END_IF;
-fT79 := fT78 - aForcesMeas[4];
-fT80 := fForceKi * fT79;
-fT81 := fPeriod * fT80;
-fT82 := aPi[4] + fT81;
-fT83 := F_Min(fT2, fT82);
-fT84 := F_Max(fT3, fT83);
-fT85 := fForceKp * fT79;
-fT86 := fT84 + fT85;
-fT87 := aCableRatesRef[4] - fT86;
-fT88 := F_Min(0.0, fT87);
-IF F_IsPositive(fT73) THEN
-    fT89 := fT88;
+fT79 := fT78 - aForcesMeas[3];
+fT80 := fForceKp * fT79;
+fT82 := fForceKi * fT79;
+fT83 := fPeriod * fT82;
+fT84 := aPi[3] + fT83;
+fT85 := F_Min(fT2, fT84);
+fT86 := F_Max(fT3, fT85);
+fT87 := fT86 + fT80;
+fT88 := aCableRatesRef[3] - fT87;
+fT89 := fT88 - fT2;
+fT90 := aPi[3] - fT86;
+fT91 := F_Min(fT89, fT90);
+fT92 := fT2 + fT88;
+fT93 := -fT92;
+fT94 := fT86 - aPi[3];
+fT95 := F_Min(fT93, fT94);
+IF F_IsPositive(fT95) THEN
+    fT96 := aPi[3];
 ELSE
-    fT89 := fT87;
+    fT96 := fT86;
+END_IF;
+IF F_IsPositive(fT91) THEN
+    fT97 := aPi[3];
+ELSE
+    fT97 := fT96;
+END_IF;
+fT98 := fT80 + fT97;
+fT99 := aCableRatesRef[3] - fT98;
+fT100 := F_Min(0.0, fT99);
+IF F_IsPositive(fT74) THEN
+    fT101 := fT100;
+ELSE
+    fT101 := fT99;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT90 := fT89;
+    fT102 := fT101;
 ELSE
-    fT90 := fT87;
+    fT102 := fT99;
 END_IF;
-fT91 := F_Min(fT2, fT90);
-fT92 := F_Max(fT3, fT91);
+fT103 := F_Min(fT2, fT102);
+fT104 := F_Max(fT3, fT103);
+fT106 := fT5 - aForcesMeas[4];
+fT109 := F_Max(aForcesSet[4], fT5);
+IF F_IsPositive(fT5) THEN
+    fT110 := fT109;
+ELSE
+    fT110 := aForcesSet[4];
+END_IF;
+fT111 := fT110 - aForcesMeas[4];
+fT112 := fForceKp * fT111;
+fT114 := fForceKi * fT111;
+fT115 := fPeriod * fT114;
+fT116 := aPi[4] + fT115;
+fT117 := F_Min(fT2, fT116);
+fT118 := F_Max(fT3, fT117);
+fT119 := fT118 + fT112;
+fT120 := aCableRatesRef[4] - fT119;
+fT121 := fT120 - fT2;
+fT122 := aPi[4] - fT118;
+fT123 := F_Min(fT121, fT122);
+fT124 := fT2 + fT120;
+fT125 := -fT124;
+fT126 := fT118 - aPi[4];
+fT127 := F_Min(fT125, fT126);
+IF F_IsPositive(fT127) THEN
+    fT128 := aPi[4];
+ELSE
+    fT128 := fT118;
+END_IF;
+IF F_IsPositive(fT123) THEN
+    fT129 := aPi[4];
+ELSE
+    fT129 := fT128;
+END_IF;
+fT130 := fT112 + fT129;
+fT131 := aCableRatesRef[4] - fT130;
+fT132 := F_Min(0.0, fT131);
+IF F_IsPositive(fT106) THEN
+    fT133 := fT132;
+ELSE
+    fT133 := fT131;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT134 := fT133;
+ELSE
+    fT134 := fT131;
+END_IF;
+fT135 := F_Min(fT2, fT134);
+fT136 := F_Max(fT3, fT135);
 (* Results: cable_speed, pi_next *)
-aCableSpeed[1] := fT29;
-aCableSpeed[2] := fT50;
-aCableSpeed[3] := fT71;
-aCableSpeed[4] := fT92;
-aPiNext[1] := fT20;
-aPiNext[2] := fT42;
-aPiNext[3] := fT63;
-aPiNext[4] := fT84;
+aCableSpeed[1] := fT40;
+aCableSpeed[2] := fT72;
+aCableSpeed[3] := fT104;
+aCableSpeed[4] := fT136;
+aPiNext[1] := fT33;
+aPiNext[2] := fT65;
+aPiNext[3] := fT97;
+aPiNext[4] := fT129;
 </xhtml>
           </ST>
         </body>
@@ -14070,7 +14196,494 @@ Generated by taut-gen 0.1.0 from robots/paper-config2.toml (fnv1a64 960d9c908ae2
 Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;
 the drives run in speed mode, the runtime converts cable speed to motor speed.
 
-Operations: 71 ops (add 8, sub 12, mul 12, neg 1, min 12, max 14, select 12).
+Operations: 115 ops (add 16, sub 28, mul 12, neg 5, min 20, max 14, select 20).
+Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
+        </documentation>
+      </pou>
+      <pou name="FB_Plausibility" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="aPose">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q: the pose estimate of the forward kinematics (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengths">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lengths: measured cable lengths (m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesMeas">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: load-cell readings (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengthsLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lengths_last: the cable lengths of the last accepted sample (m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">forces_last: the load-cell readings of the last accepted sample (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPoseLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q_last: the pose estimate of the last accepted sample (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aVelLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">qd_last: the rate estimate of the last accepted sample (m/s, rad/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPoseRef">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd: desired pose x_d (the angles' branch)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fFirst">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">first: &gt; 0: no sample accepted since the reset (the jump checks are skipped)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fCycles">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">cycles: control periods since the last accepted sample (1 in normal running)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fPeriod">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fUMax">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_max: upper cable-force limit (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fMaxCableSpeed">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">max_cable_speed: cable speed limit (m/s)</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="aPoseBranch">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q_branch: q with every angle within π of the reference (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fCheck">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">check: 0 plausible; 1 force spike, 2 length spike, 3 length residual, 4 pose jump</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <tempVars>
+            <variable name="fT4"><type><LREAL /></type></variable>
+            <variable name="fT6"><type><LREAL /></type></variable>
+            <variable name="fT8"><type><LREAL /></type></variable>
+            <variable name="fT9"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT13"><type><LREAL /></type></variable>
+            <variable name="fT16"><type><LREAL /></type></variable>
+            <variable name="fT17"><type><LREAL /></type></variable>
+            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
+            <variable name="fT26"><type><LREAL /></type></variable>
+            <variable name="fT27"><type><LREAL /></type></variable>
+            <variable name="fT28"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
+            <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
+            <variable name="fT35"><type><LREAL /></type></variable>
+            <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT37"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT40"><type><LREAL /></type></variable>
+            <variable name="fT41"><type><LREAL /></type></variable>
+            <variable name="fT44"><type><LREAL /></type></variable>
+            <variable name="fT45"><type><LREAL /></type></variable>
+            <variable name="fT46"><type><LREAL /></type></variable>
+            <variable name="fT48"><type><LREAL /></type></variable>
+            <variable name="fT49"><type><LREAL /></type></variable>
+            <variable name="fT50"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT54"><type><LREAL /></type></variable>
+            <variable name="fT56"><type><LREAL /></type></variable>
+            <variable name="fT57"><type><LREAL /></type></variable>
+            <variable name="fT58"><type><LREAL /></type></variable>
+            <variable name="fT59"><type><LREAL /></type></variable>
+            <variable name="fT60"><type><LREAL /></type></variable>
+            <variable name="fT61"><type><LREAL /></type></variable>
+            <variable name="fT62"><type><LREAL /></type></variable>
+            <variable name="fT63"><type><LREAL /></type></variable>
+            <variable name="fT64"><type><LREAL /></type></variable>
+            <variable name="fT68"><type><LREAL /></type></variable>
+            <variable name="fT69"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
+            <variable name="fT75"><type><LREAL /></type></variable>
+            <variable name="fT77"><type><LREAL /></type></variable>
+            <variable name="fT78"><type><LREAL /></type></variable>
+            <variable name="fT79"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT83"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT87"><type><LREAL /></type></variable>
+            <variable name="fT88"><type><LREAL /></type></variable>
+            <variable name="fT89"><type><LREAL /></type></variable>
+            <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT104"><type><LREAL /></type></variable>
+            <variable name="fT105"><type><LREAL /></type></variable>
+            <variable name="fT107"><type><LREAL /></type></variable>
+            <variable name="fT108"><type><LREAL /></type></variable>
+            <variable name="fT109"><type><LREAL /></type></variable>
+            <variable name="fT110"><type><LREAL /></type></variable>
+            <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT124"><type><LREAL /></type></variable>
+            <variable name="fT125"><type><LREAL /></type></variable>
+            <variable name="fT126"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT128"><type><LREAL /></type></variable>
+            <variable name="fT129"><type><LREAL /></type></variable>
+            <variable name="fT130"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
+            <variable name="fT139"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT146"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT148"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT150"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT168"><type><LREAL /></type></variable>
+            <variable name="fT169"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
+            <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT177"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT185"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT188"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+          </tempVars>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT4 := aPose[3] - aPoseRef[3];
+fT6 := fT4 + (-3.141592653589793);
+fT8 := aPose[3] + (-6.283185307179586);
+fT9 := (-3.141592653589793) - fT4;
+fT11 := aPose[3] + 6.283185307179586;
+IF F_IsPositive(fT9) THEN
+    fT12 := fT11;
+ELSE
+    fT12 := aPose[3];
+END_IF;
+IF F_IsPositive(fT6) THEN
+    fT13 := fT8;
+ELSE
+    fT13 := fT12;
+END_IF;
+fT16 := aForcesMeas[4] + fUMax;
+fT17 := -fT16;
+fT19 := fUMax * 5.0;
+fT20 := aForcesMeas[4] - fT19;
+fT22 := aForcesMeas[3] + fUMax;
+fT23 := -fT22;
+fT24 := aForcesMeas[3] - fT19;
+fT26 := aForcesMeas[2] + fUMax;
+fT27 := -fT26;
+fT28 := aForcesMeas[2] - fT19;
+fT30 := aForcesMeas[1] + fUMax;
+fT31 := -fT30;
+fT33 := aForcesMeas[1] - fT19;
+fT34 := F_Max(-1.0, fT33);
+fT35 := F_Max(fT31, fT34);
+fT36 := F_Max(fT28, fT35);
+fT37 := F_Max(fT27, fT36);
+fT38 := F_Max(fT24, fT37);
+fT39 := F_Max(fT23, fT38);
+fT40 := F_Max(fT20, fT39);
+fT41 := F_Max(fT17, fT40);
+fT44 := aForcesMeas[4] - aForcesLast[4];
+fT45 := ABS(fT44);
+fT46 := fT45 - fUMax;
+fT48 := aForcesMeas[3] - aForcesLast[3];
+fT49 := ABS(fT48);
+fT50 := fT49 - fUMax;
+fT52 := aForcesMeas[2] - aForcesLast[2];
+fT53 := ABS(fT52);
+fT54 := fT53 - fUMax;
+fT56 := aForcesMeas[1] - aForcesLast[1];
+fT57 := ABS(fT56);
+fT58 := fT57 - fUMax;
+fT59 := F_Max(-1.0, fT58);
+fT60 := F_Max(fT54, fT59);
+fT61 := F_Max(fT50, fT60);
+fT62 := F_Max(fT46, fT61);
+IF F_IsPositive(fFirst) THEN
+    fT63 := -1.0;
+ELSE
+    fT63 := fT62;
+END_IF;
+fT64 := F_Max(fT41, fT63);
+fT68 := aLengths[4] - aLengthsLast[4];
+fT69 := ABS(fT68);
+fT74 := F_Max(0.0, fMaxCableSpeed);
+fT75 := fPeriod * fT74;
+fT77 := fT75 + 0.001;
+fT78 := fCycles * fT77;
+fT79 := fT69 - fT78;
+fT82 := aLengths[3] - aLengthsLast[3];
+fT83 := ABS(fT82);
+fT84 := fT83 - fT78;
+fT87 := aLengths[2] - aLengthsLast[2];
+fT88 := ABS(fT87);
+fT89 := fT88 - fT78;
+fT92 := aLengths[1] - aLengthsLast[1];
+fT93 := ABS(fT92);
+fT94 := fT93 - fT78;
+fT95 := F_Max(-1.0, fT94);
+fT96 := F_Max(fT89, fT95);
+fT97 := F_Max(fT84, fT96);
+fT98 := F_Max(fT79, fT97);
+IF F_IsPositive(fFirst) THEN
+    fT99 := -1.0;
+ELSE
+    fT99 := fT98;
+END_IF;
+fT104 := 1.1595 - aPose[1];
+fT105 := COS(aPose[3]);
+fT107 := fT105 * 0.1;
+fT108 := SIN(aPose[3]);
+fT109 := fT108 * 0.1;
+fT110 := fT107 - fT109;
+fT111 := fT104 - fT110;
+fT112 := fT111 * fT111;
+fT113 := fT107 + fT109;
+fT114 := fT113 - aPose[2];
+fT115 := fT114 * fT114;
+fT116 := fT112 + fT115;
+fT117 := F_Max(1.0E-18, fT116);
+fT118 := SQRT(fT117);
+fT119 := fT118 - aLengths[4];
+fT120 := ABS(fT119);
+fT121 := (-0.1) + fT120;
+fT123 := (-1.1595) - aPose[1];
+fT124 := fT113 + fT123;
+fT125 := fT124 * fT124;
+fT126 := fT109 - fT107;
+fT127 := aPose[2] + fT126;
+fT128 := fT127 * fT127;
+fT129 := fT125 + fT128;
+fT130 := F_Max(1.0E-18, fT129);
+fT131 := SQRT(fT130);
+fT132 := fT131 - aLengths[3];
+fT133 := ABS(fT132);
+fT134 := (-0.1) + fT133;
+fT135 := fT104 - fT113;
+fT136 := fT135 * fT135;
+fT138 := 1.747 - aPose[2];
+fT139 := fT138 - fT110;
+fT140 := fT139 * fT139;
+fT141 := fT136 + fT140;
+fT142 := F_Max(1.0E-18, fT141);
+fT143 := SQRT(fT142);
+fT144 := fT143 - aLengths[2];
+fT145 := ABS(fT144);
+fT146 := (-0.1) + fT145;
+fT147 := fT123 - fT126;
+fT148 := fT147 * fT147;
+fT149 := fT138 - fT113;
+fT150 := fT149 * fT149;
+fT151 := fT148 + fT150;
+fT152 := F_Max(1.0E-18, fT151);
+fT153 := SQRT(fT152);
+fT154 := fT153 - aLengths[1];
+fT155 := ABS(fT154);
+fT156 := (-0.1) + fT155;
+fT157 := F_Max(-1.0, fT156);
+fT158 := F_Max(fT146, fT157);
+fT159 := F_Max(fT134, fT158);
+fT160 := F_Max(fT121, fT159);
+fT163 := aPose[3] - aPoseLast[3];
+fT164 := ABS(fT163);
+fT166 := ABS(aVelLast[3]);
+fT167 := fPeriod * fT166;
+fT168 := 1.0 + fT167;
+fT169 := fCycles * fT168;
+fT170 := fT164 - fT169;
+fT172 := aPose[2] - aPoseLast[2];
+fT173 := ABS(fT172);
+fT176 := ABS(aVelLast[2]);
+fT177 := fPeriod * fT176;
+fT178 := 0.02 + fT177;
+fT179 := fCycles * fT178;
+fT180 := fT173 - fT179;
+fT182 := aPose[1] - aPoseLast[1];
+fT183 := ABS(fT182);
+fT185 := ABS(aVelLast[1]);
+fT186 := fPeriod * fT185;
+fT187 := 0.02 + fT186;
+fT188 := fCycles * fT187;
+fT189 := fT183 - fT188;
+fT190 := F_Max(-1.0, fT189);
+fT191 := F_Max(fT180, fT190);
+fT192 := F_Max(fT170, fT191);
+IF F_IsPositive(fFirst) THEN
+    fT193 := -1.0;
+ELSE
+    fT193 := fT192;
+END_IF;
+IF F_IsPositive(fT193) THEN
+    fT195 := 4.0;
+ELSE
+    fT195 := 0.0;
+END_IF;
+IF F_IsPositive(fT160) THEN
+    fT196 := 3.0;
+ELSE
+    fT196 := fT195;
+END_IF;
+IF F_IsPositive(fT99) THEN
+    fT197 := 2.0;
+ELSE
+    fT197 := fT196;
+END_IF;
+IF F_IsPositive(fT64) THEN
+    fT198 := 1.0;
+ELSE
+    fT198 := fT197;
+END_IF;
+(* Results: q_branch, check *)
+aPoseBranch[1] := aPose[1];
+aPoseBranch[2] := aPose[2];
+aPoseBranch[3] := fT13;
+fCheck := fT198;
+</xhtml>
+          </ST>
+        </body>
+        <documentation>
+          <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_Plausibility: the generated function `plausibility`.
+Generated by taut-gen 0.1.0 from robots/paper-config2.toml (fnv1a64 960d9c908ae26c01) for the robot paper-config2: 3 coordinates (x, z, beta), 4 cables. Do not edit: regenerate with taut-gen --all.
+
+Plausibility of one cycle's measurements: force spike, length spike, forward-kinematics
+residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with
+every angle on the branch of the reference (taut_core::control, &quot;Plausibility&quot;).
+
+Operations: 150 ops (add 22, sub 43, mul 19, neg 4, sqrt 4, sin 1, cos 1, abs 18, max 29, select 9).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
@@ -14578,7 +15191,7 @@ Operations: 4 x FB_FkStep (173 ops (add 36, sub 33, mul 81, div 7, sqrt 7, sin 1
                 <derived name="E_TautStatus" />
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">Ok, Infeasible, Degenerate, InputFault or OutputFault (taut_core::control::Status)</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Ok, Infeasible, Degenerate, or a fault with the hold: InputFault, OutputFault, ParamsFault, LengthSpike, ForceSpike, LengthResidual, PoseJump (taut_core::control::Status)</xhtml>
               </documentation>
             </variable>
           </outputVars>
@@ -14663,6 +15276,38 @@ Operations: 4 x FB_FkStep (173 ops (add 36, sub 33, mul 81, div 7, sqrt 7, sin 1
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">the force PI's integrals</xhtml>
               </documentation>
             </variable>
+            <variable name="aVelLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the rate estimate of the last accepted sample</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengthsLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the cable lengths of the last accepted sample</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the load-cell readings of the last accepted sample</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fStale">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">control periods since the last accepted sample, minus one (0 in normal running)</xhtml>
+              </documentation>
+            </variable>
             <variable name="bFirst">
               <type>
                 <BOOL />
@@ -14682,6 +15327,11 @@ Operations: 4 x FB_FkStep (173 ops (add 36, sub 33, mul 81, div 7, sqrt 7, sin 1
             <variable name="fbForwardKinematics">
               <type>
                 <derived name="FB_ForwardKinematics" />
+              </type>
+            </variable>
+            <variable name="fbPlausibility">
+              <type>
+                <derived name="FB_Plausibility" />
               </type>
             </variable>
             <variable name="fbVelocity">
@@ -14818,11 +15468,144 @@ Operations: 4 x FB_FkStep (173 ops (add 36, sub 33, mul 81, div 7, sqrt 7, sin 1
                 <BOOL />
               </type>
             </variable>
+            <variable name="bParams">
+              <type>
+                <BOOL />
+              </type>
+            </variable>
           </tempVars>
         </interface>
         <body>
           <ST>
-            <xhtml xmlns="http://www.w3.org/1999/xhtml">IF NOT bInitialised THEN
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">(* Parameters: each in its range (taut_core::control::Params::validate), or a ParamsFault and a hold. Tested finite on the bits first, then by the sign of a difference of finite values: no comparison of a NaN. *)
+bParams := TRUE;
+IF NOT (F_IsFinite(fPeriod)) THEN
+    bParams := FALSE;
+ELSIF F_IsNegative(fPeriod - 1.0E-5) OR F_IsPositive(fPeriod - 1.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fUMin)) THEN
+    bParams := FALSE;
+ELSIF F_IsNegative(fUMin) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fUMax)) THEN
+    bParams := FALSE;
+ELSIF F_IsPositive(fUMax - 1000000.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fUMin) AND F_IsFinite(fUMax)) THEN
+    bParams := FALSE;
+ELSIF NOT F_IsPositive(fUMax - fUMin) THEN
+    bParams := FALSE;
+END_IF;
+FOR nI := 1 TO 3 DO
+    IF NOT (F_IsFinite(aAlpha[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aAlpha[nI]) OR F_IsPositive(aAlpha[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aBeta[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aBeta[nI]) OR F_IsPositive(aBeta[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aAlphaBar[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aAlphaBar[nI]) OR F_IsPositive(aAlphaBar[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aBetaBar[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aBetaBar[nI]) OR F_IsPositive(aBetaBar[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aBeta1[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aBeta1[nI]) OR F_IsPositive(aBeta1[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aBeta2[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aBeta2[nI]) OR F_IsPositive(aBeta2[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aRhoBar[nI])) THEN
+        bParams := FALSE;
+    ELSIF F_IsNegative(aRhoBar[nI]) OR F_IsPositive(aRhoBar[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aK1[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aK1[nI]) OR F_IsPositive(aK1[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aK2[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aK2[nI]) OR F_IsPositive(aK2[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aStiffness[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aStiffness[nI]) OR F_IsPositive(aStiffness[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aDampingRatio[nI])) THEN
+        bParams := FALSE;
+    ELSIF F_IsNegative(aDampingRatio[nI]) OR F_IsPositive(aDampingRatio[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aBandwidth[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aBandwidth[nI]) OR F_IsPositive(aBandwidth[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+END_FOR;
+IF NOT (F_IsFinite(fGamma2)) THEN
+    bParams := FALSE;
+ELSIF NOT F_IsPositive(fGamma2 - 1.0) OR NOT F_IsNegative(fGamma2 - 2.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fGamma1) AND F_IsFinite(fGamma2)) THEN
+    bParams := FALSE;
+ELSIF NOT F_IsPositive(fGamma1 - fGamma2) OR F_IsPositive(fGamma1 - 10.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fRho)) THEN
+    bParams := FALSE;
+ELSIF NOT F_IsPositive(fRho) OR F_IsPositive(fRho - 10.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fUnit)) THEN
+    bParams := FALSE;
+ELSIF NOT F_IsPositive(fUnit) OR F_IsPositive(fUnit - 1000000000.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fForceKp)) THEN
+    bParams := FALSE;
+ELSIF F_IsNegative(fForceKp) OR F_IsPositive(fForceKp - 1000000000.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fForceKi)) THEN
+    bParams := FALSE;
+ELSIF F_IsNegative(fForceKi) OR F_IsPositive(fForceKi - 1000000000.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fMaxCableSpeed)) THEN
+    bParams := FALSE;
+ELSIF NOT F_IsPositive(fMaxCableSpeed) OR F_IsPositive(fMaxCableSpeed - 1000000000.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fSlackFloor) AND F_IsFinite(fUMax)) THEN
+    bParams := FALSE;
+ELSIF F_IsNegative(fSlackFloor) OR NOT F_IsPositive(fUMax - fSlackFloor) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT bParams THEN
+    Hold(eFault := E_TautStatus.ParamsFault);
+    RETURN;
+END_IF;
+IF NOT bInitialised THEN
     Reset(aStart := GVL_Robot.aHome);
 END_IF;
 (* Inputs: NaN or infinite gives an input fault and a hold, the state kept (tested on the bits: no comparison of a NaN, no floating-point exception). *)
@@ -14844,14 +15627,32 @@ IF NOT bFinite THEN
 END_IF;
 (* Forward kinematics from the measured lengths, warm-started; velocity estimate. *)
 fbForwardKinematics(aLengths := aLengths, aPoseStart := aEstimate);
-aPoseNew := fbForwardKinematics.aPose;
-fbVelocity(aPose := aPoseNew, aCableRates := aCableRates);
-aVelNew := fbVelocity.aVel;
 IF bFirst THEN
     fInit := 1.0;
 ELSE
     fInit := 0.0;
 END_IF;
+(* Plausibility (taut_core::control, Plausibility): a force or length spike, lengths no pose fits, a pose jump: a hold with its status, the sample rejected; the angles brought to the reference's branch. *)
+fbPlausibility(aPose := fbForwardKinematics.aPose, aLengths := aLengths, aForcesMeas := aForcesMeas, aLengthsLast := aLengthsLast, aForcesLast := aForcesLast, aPoseLast := aEstimate, aVelLast := aVelLast, aPoseRef := aPoseRef, fFirst := fInit, fCycles := fStale + 1.0, fPeriod := fPeriod, fUMax := fUMax, fMaxCableSpeed := fMaxCableSpeed);
+IF fbPlausibility.fCheck = 1.0 THEN
+    Hold(eFault := E_TautStatus.ForceSpike);
+    RETURN;
+END_IF;
+IF fbPlausibility.fCheck = 2.0 THEN
+    Hold(eFault := E_TautStatus.LengthSpike);
+    RETURN;
+END_IF;
+IF fbPlausibility.fCheck = 3.0 THEN
+    Hold(eFault := E_TautStatus.LengthResidual);
+    RETURN;
+END_IF;
+IF fbPlausibility.fCheck = 4.0 THEN
+    Hold(eFault := E_TautStatus.PoseJump);
+    RETURN;
+END_IF;
+aPoseNew := fbPlausibility.aPoseBranch;
+fbVelocity(aPose := aPoseNew, aCableRates := aCableRates);
+aVelNew := fbVelocity.aVel;
 (* The observer (eq. 14) and the tracking law: C (the robust mode), A (eqs. 17-18) or B (eqs. 23-33). *)
 IF nLaw = 2 THEN
     (* Law C's tare window: the first TARE_TIME after a reset (fSinceReset &lt; TARE_TIME, tested on the bits). *)
@@ -14933,6 +15734,10 @@ IF NOT bFinite THEN
     RETURN;
 END_IF;
 aEstimate := aPoseNew;
+aVelLast := aVelNew;
+aLengthsLast := aLengths;
+aForcesLast := aForcesMeas;
+fStale := 0.0;
 aZ1 := aZ1New;
 aZ2 := aZ2New;
 aUbar := aUbarNew;
@@ -14985,8 +15790,10 @@ FOR nK := 1 TO 3 DO
     aDelta[nK] := 0.0;
     aDeltaRate[nK] := 0.0;
     aTare[nK] := 0.0;
+    aVelLast[nK] := 0.0;
 END_FOR;
 fSinceReset := 0.0;
+fStale := 0.0;
 FOR nK := 1 TO 4 DO
     aPi[nK] := 0.0;
 END_FOR;
@@ -15004,8 +15811,9 @@ aForcesPrev := fbRedistribute.aForces;
                   <InterfaceAsPlainText>
                     <xhtml xmlns="http://www.w3.org/1999/xhtml">(*
     Reset: restarts at aStart (the body at rest there): clears the observer, the law and the PI,
-    and sets the last cycle's forces to the static ones at aStart (the redistribution of the
-    gravity wrench), as the Rust Controller::reset.
+    forgets the last accepted sample (the next call's plausibility checks do not compare with
+    it), and sets the last cycle's forces to the static ones at aStart (the redistribution of
+    the gravity wrench), as the Rust Controller::reset.
 *)
 METHOD Reset
 VAR_INPUT
@@ -15029,7 +15837,7 @@ END_VAR
                       <derived name="E_TautStatus" />
                     </type>
                     <documentation>
-                      <xhtml xmlns="http://www.w3.org/1999/xhtml">the fault: InputFault or OutputFault</xhtml>
+                      <xhtml xmlns="http://www.w3.org/1999/xhtml">the fault (InputFault, OutputFault, ParamsFault, LengthSpike, ForceSpike, LengthResidual or PoseJump)</xhtml>
                     </documentation>
                   </variable>
                 </inputVars>
@@ -15053,6 +15861,7 @@ FOR nK := 1 TO 3 DO
     aDisturbance[nK] := 0.0;
 END_FOR;
 aPose := aEstimate;
+fStale := fStale + 1.0;
 eStatus := eFault;
 </xhtml>
                 </ST>
@@ -15062,11 +15871,12 @@ eStatus := eFault;
                   <InterfaceAsPlainText>
                     <xhtml xmlns="http://www.w3.org/1999/xhtml">(*
     Hold: the output of a fault: zero cable speed, wrench, rates and disturbance, the measured
-    forces, the pose estimate of the last good cycle; the state is kept.
+    forces, the pose estimate of the last accepted cycle; the state is kept, the sample not
+    accepted (one more period since the last accepted one).
 *)
 METHOD PRIVATE Hold
 VAR_INPUT
-    eFault : E_TautStatus; (* the fault: InputFault or OutputFault *)
+    eFault : E_TautStatus; (* the fault (InputFault, OutputFault, ParamsFault, LengthSpike, ForceSpike, LengthResidual or PoseJump) *)
 END_VAR
 VAR_TEMP
     nK : INT;
@@ -15082,7 +15892,7 @@ END_VAR
           <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_Controller: the robot's controller, once per fPeriod.
 Generated by taut-gen 0.1.0 from robots/paper-config2.toml (fnv1a64 960d9c908ae26c01) for the robot paper-config2: 3 coordinates (x, z, beta), 4 cables. Do not edit: regenerate with taut-gen --all.
 
-Forward kinematics, velocity estimate, observer, tracking law (B, A or C by nLaw), closed-form force redistribution and the drive layer, step for step as the Rust Controller::step of this robot: same blocks, same order, same state. NaN or infinite inputs, or a non-finite computed value, give a fault status and a hold (zero cable speed), the state kept. The gains, limits and period are inputs whose start values are the description's defaults (the literals of the GVL_Robot ...Default constants); change them between calls to tune online. Hold, the output of a fault, is PRIVATE. The first call resets at GVL_Robot.aHome (with the limits then in force); call Reset to restart elsewhere.</xhtml>
+Forward kinematics, plausibility checks, velocity estimate, observer, tracking law (B, A or C by nLaw), closed-form force redistribution and the drive layer, step for step as the Rust Controller::step of this robot: same blocks, same order, same state. Parameters outside their ranges (as taut_core::control::Params::validate), NaN or infinite inputs, measurements no motion explains (FB_Plausibility), or a non-finite computed value give a fault status and a hold (zero cable speed), the state kept. The gains, limits and period are inputs whose start values are the description's defaults (the literals of the GVL_Robot ...Default constants); change them between calls to tune online. Hold, the output of a fault, is PRIVATE. The first call resets at GVL_Robot.aHome (with the limits then in force); call Reset to restart elsewhere.</xhtml>
         </documentation>
       </pou>
     </pous>

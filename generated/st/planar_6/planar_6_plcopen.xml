@@ -19,7 +19,8 @@ Operations per function block:
 - FB_LawTerminal: 370 ops (add 51, sub 62, mul 141, div 12, neg 14, sqrt 6, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 19, select 21)
 - FB_LawCompliant: 324 ops (add 53, sub 73, mul 130, div 13, neg 14, sqrt 9, sin 1, cos 1, max 21, select 9)
 - FB_CableRates: 129 ops (add 21, sub 26, mul 58, div 6, neg 4, sqrt 6, sin 1, cos 1, max 6)
-- FB_Drive: 105 ops (add 12, sub 18, mul 18, neg 1, min 18, max 20, select 18)
+- FB_Drive: 171 ops (add 24, sub 42, mul 18, neg 7, min 30, max 20, select 30)
+- FB_Plausibility: 205 ops (add 30, sub 62, mul 25, neg 6, sqrt 6, sin 1, cos 1, abs 24, max 41, select 9)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -38,6 +39,11 @@ Operations per function block:
               <value name="Degenerate" value="2" />
               <value name="InputFault" value="3" />
               <value name="OutputFault" value="4" />
+              <value name="ParamsFault" value="5" />
+              <value name="LengthSpike" value="6" />
+              <value name="ForceSpike" value="7" />
+              <value name="LengthResidual" value="8" />
+              <value name="PoseJump" value="9" />
             </values>
           </enum>
         </baseType>
@@ -6787,14 +6793,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT3"><type><LREAL /></type></variable>
             <variable name="fT5"><type><LREAL /></type></variable>
             <variable name="fT7"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT14"><type><LREAL /></type></variable>
-            <variable name="fT15"><type><LREAL /></type></variable>
-            <variable name="fT16"><type><LREAL /></type></variable>
-            <variable name="fT17"><type><LREAL /></type></variable>
             <variable name="fT18"><type><LREAL /></type></variable>
             <variable name="fT19"><type><LREAL /></type></variable>
             <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT21"><type><LREAL /></type></variable>
             <variable name="fT22"><type><LREAL /></type></variable>
             <variable name="fT23"><type><LREAL /></type></variable>
             <variable name="fT24"><type><LREAL /></type></variable>
@@ -6803,24 +6809,28 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT28"><type><LREAL /></type></variable>
             <variable name="fT29"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT32"><type><LREAL /></type></variable>
+            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
             <variable name="fT36"><type><LREAL /></type></variable>
             <variable name="fT37"><type><LREAL /></type></variable>
             <variable name="fT38"><type><LREAL /></type></variable>
             <variable name="fT39"><type><LREAL /></type></variable>
             <variable name="fT40"><type><LREAL /></type></variable>
-            <variable name="fT41"><type><LREAL /></type></variable>
             <variable name="fT42"><type><LREAL /></type></variable>
-            <variable name="fT43"><type><LREAL /></type></variable>
-            <variable name="fT44"><type><LREAL /></type></variable>
             <variable name="fT45"><type><LREAL /></type></variable>
             <variable name="fT46"><type><LREAL /></type></variable>
             <variable name="fT47"><type><LREAL /></type></variable>
             <variable name="fT48"><type><LREAL /></type></variable>
-            <variable name="fT49"><type><LREAL /></type></variable>
             <variable name="fT50"><type><LREAL /></type></variable>
+            <variable name="fT51"><type><LREAL /></type></variable>
             <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT54"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
             <variable name="fT56"><type><LREAL /></type></variable>
             <variable name="fT57"><type><LREAL /></type></variable>
             <variable name="fT58"><type><LREAL /></type></variable>
@@ -6837,12 +6847,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT69"><type><LREAL /></type></variable>
             <variable name="fT70"><type><LREAL /></type></variable>
             <variable name="fT71"><type><LREAL /></type></variable>
-            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
             <variable name="fT80"><type><LREAL /></type></variable>
-            <variable name="fT81"><type><LREAL /></type></variable>
             <variable name="fT82"><type><LREAL /></type></variable>
             <variable name="fT83"><type><LREAL /></type></variable>
             <variable name="fT84"><type><LREAL /></type></variable>
@@ -6854,7 +6864,11 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT91"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
             <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
             <variable name="fT98"><type><LREAL /></type></variable>
             <variable name="fT99"><type><LREAL /></type></variable>
             <variable name="fT100"><type><LREAL /></type></variable>
@@ -6862,16 +6876,16 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT102"><type><LREAL /></type></variable>
             <variable name="fT103"><type><LREAL /></type></variable>
             <variable name="fT104"><type><LREAL /></type></variable>
-            <variable name="fT105"><type><LREAL /></type></variable>
             <variable name="fT106"><type><LREAL /></type></variable>
-            <variable name="fT107"><type><LREAL /></type></variable>
-            <variable name="fT108"><type><LREAL /></type></variable>
             <variable name="fT109"><type><LREAL /></type></variable>
             <variable name="fT110"><type><LREAL /></type></variable>
             <variable name="fT111"><type><LREAL /></type></variable>
             <variable name="fT112"><type><LREAL /></type></variable>
-            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
             <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
             <variable name="fT119"><type><LREAL /></type></variable>
             <variable name="fT120"><type><LREAL /></type></variable>
             <variable name="fT121"><type><LREAL /></type></variable>
@@ -6888,6 +6902,64 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT132"><type><LREAL /></type></variable>
             <variable name="fT133"><type><LREAL /></type></variable>
             <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
+            <variable name="fT146"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT148"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT150"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT168"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT185"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT188"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -6896,192 +6968,306 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
 fT3 := -fT2;
 fT5 := F_Max(0.0, fSlackFloor);
 fT7 := fT5 - aForcesMeas[1];
-fT13 := F_Max(aForcesSet[1], fT5);
+fT11 := F_Max(aForcesSet[1], fT5);
 IF F_IsPositive(fT5) THEN
-    fT14 := fT13;
+    fT12 := fT11;
 ELSE
-    fT14 := aForcesSet[1];
+    fT12 := aForcesSet[1];
 END_IF;
-fT15 := fT14 - aForcesMeas[1];
-fT16 := fForceKi * fT15;
-fT17 := fPeriod * fT16;
-fT18 := aPi[1] + fT17;
-fT19 := F_Min(fT2, fT18);
-fT20 := F_Max(fT3, fT19);
-fT22 := fForceKp * fT15;
-fT23 := fT20 + fT22;
+fT13 := fT12 - aForcesMeas[1];
+fT14 := fForceKp * fT13;
+fT18 := fForceKi * fT13;
+fT19 := fPeriod * fT18;
+fT20 := aPi[1] + fT19;
+fT21 := F_Min(fT2, fT20);
+fT22 := F_Max(fT3, fT21);
+fT23 := fT22 + fT14;
 fT24 := aCableRatesRef[1] - fT23;
-fT25 := F_Min(0.0, fT24);
-IF F_IsPositive(fT7) THEN
-    fT26 := fT25;
-ELSE
-    fT26 := fT24;
-END_IF;
-IF F_IsPositive(fT5) THEN
-    fT27 := fT26;
-ELSE
-    fT27 := fT24;
-END_IF;
-fT28 := F_Min(fT2, fT27);
-fT29 := F_Max(fT3, fT28);
-fT31 := fT5 - aForcesMeas[2];
-fT35 := F_Max(aForcesSet[2], fT5);
-IF F_IsPositive(fT5) THEN
-    fT36 := fT35;
-ELSE
-    fT36 := aForcesSet[2];
-END_IF;
-fT37 := fT36 - aForcesMeas[2];
-fT38 := fForceKi * fT37;
-fT39 := fPeriod * fT38;
-fT40 := aPi[2] + fT39;
-fT41 := F_Min(fT2, fT40);
-fT42 := F_Max(fT3, fT41);
-fT43 := fForceKp * fT37;
-fT44 := fT42 + fT43;
-fT45 := aCableRatesRef[2] - fT44;
-fT46 := F_Min(0.0, fT45);
+fT25 := fT24 - fT2;
+fT26 := aPi[1] - fT22;
+fT27 := F_Min(fT25, fT26);
+fT28 := fT2 + fT24;
+fT29 := -fT28;
+fT30 := fT22 - aPi[1];
+fT31 := F_Min(fT29, fT30);
 IF F_IsPositive(fT31) THEN
-    fT47 := fT46;
+    fT32 := aPi[1];
 ELSE
-    fT47 := fT45;
+    fT32 := fT22;
+END_IF;
+IF F_IsPositive(fT27) THEN
+    fT33 := aPi[1];
+ELSE
+    fT33 := fT32;
+END_IF;
+fT34 := fT14 + fT33;
+fT35 := aCableRatesRef[1] - fT34;
+fT36 := F_Min(0.0, fT35);
+IF F_IsPositive(fT7) THEN
+    fT37 := fT36;
+ELSE
+    fT37 := fT35;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT48 := fT47;
+    fT38 := fT37;
 ELSE
-    fT48 := fT45;
+    fT38 := fT35;
 END_IF;
-fT49 := F_Min(fT2, fT48);
-fT50 := F_Max(fT3, fT49);
-fT52 := fT5 - aForcesMeas[3];
-fT56 := F_Max(aForcesSet[3], fT5);
+fT39 := F_Min(fT2, fT38);
+fT40 := F_Max(fT3, fT39);
+fT42 := fT5 - aForcesMeas[2];
+fT45 := F_Max(aForcesSet[2], fT5);
 IF F_IsPositive(fT5) THEN
-    fT57 := fT56;
+    fT46 := fT45;
 ELSE
-    fT57 := aForcesSet[3];
+    fT46 := aForcesSet[2];
 END_IF;
-fT58 := fT57 - aForcesMeas[3];
-fT59 := fForceKi * fT58;
-fT60 := fPeriod * fT59;
-fT61 := aPi[3] + fT60;
-fT62 := F_Min(fT2, fT61);
-fT63 := F_Max(fT3, fT62);
-fT64 := fForceKp * fT58;
-fT65 := fT63 + fT64;
-fT66 := aCableRatesRef[3] - fT65;
-fT67 := F_Min(0.0, fT66);
-IF F_IsPositive(fT52) THEN
-    fT68 := fT67;
+fT47 := fT46 - aForcesMeas[2];
+fT48 := fForceKp * fT47;
+fT50 := fForceKi * fT47;
+fT51 := fPeriod * fT50;
+fT52 := aPi[2] + fT51;
+fT53 := F_Min(fT2, fT52);
+fT54 := F_Max(fT3, fT53);
+fT55 := fT54 + fT48;
+fT56 := aCableRatesRef[2] - fT55;
+fT57 := fT56 - fT2;
+fT58 := aPi[2] - fT54;
+fT59 := F_Min(fT57, fT58);
+fT60 := fT2 + fT56;
+fT61 := -fT60;
+fT62 := fT54 - aPi[2];
+fT63 := F_Min(fT61, fT62);
+IF F_IsPositive(fT63) THEN
+    fT64 := aPi[2];
 ELSE
-    fT68 := fT66;
+    fT64 := fT54;
 END_IF;
-IF F_IsPositive(fT5) THEN
+IF F_IsPositive(fT59) THEN
+    fT65 := aPi[2];
+ELSE
+    fT65 := fT64;
+END_IF;
+fT66 := fT48 + fT65;
+fT67 := aCableRatesRef[2] - fT66;
+fT68 := F_Min(0.0, fT67);
+IF F_IsPositive(fT42) THEN
     fT69 := fT68;
 ELSE
-    fT69 := fT66;
+    fT69 := fT67;
 END_IF;
-fT70 := F_Min(fT2, fT69);
-fT71 := F_Max(fT3, fT70);
-fT73 := fT5 - aForcesMeas[4];
-fT77 := F_Max(aForcesSet[4], fT5);
+IF F_IsPositive(fT5) THEN
+    fT70 := fT69;
+ELSE
+    fT70 := fT67;
+END_IF;
+fT71 := F_Min(fT2, fT70);
+fT72 := F_Max(fT3, fT71);
+fT74 := fT5 - aForcesMeas[3];
+fT77 := F_Max(aForcesSet[3], fT5);
 IF F_IsPositive(fT5) THEN
     fT78 := fT77;
 ELSE
-    fT78 := aForcesSet[4];
+    fT78 := aForcesSet[3];
 END_IF;
-fT79 := fT78 - aForcesMeas[4];
-fT80 := fForceKi * fT79;
-fT81 := fPeriod * fT80;
-fT82 := aPi[4] + fT81;
-fT83 := F_Min(fT2, fT82);
-fT84 := F_Max(fT3, fT83);
-fT85 := fForceKp * fT79;
-fT86 := fT84 + fT85;
-fT87 := aCableRatesRef[4] - fT86;
-fT88 := F_Min(0.0, fT87);
-IF F_IsPositive(fT73) THEN
-    fT89 := fT88;
+fT79 := fT78 - aForcesMeas[3];
+fT80 := fForceKp * fT79;
+fT82 := fForceKi * fT79;
+fT83 := fPeriod * fT82;
+fT84 := aPi[3] + fT83;
+fT85 := F_Min(fT2, fT84);
+fT86 := F_Max(fT3, fT85);
+fT87 := fT86 + fT80;
+fT88 := aCableRatesRef[3] - fT87;
+fT89 := fT88 - fT2;
+fT90 := aPi[3] - fT86;
+fT91 := F_Min(fT89, fT90);
+fT92 := fT2 + fT88;
+fT93 := -fT92;
+fT94 := fT86 - aPi[3];
+fT95 := F_Min(fT93, fT94);
+IF F_IsPositive(fT95) THEN
+    fT96 := aPi[3];
 ELSE
-    fT89 := fT87;
+    fT96 := fT86;
+END_IF;
+IF F_IsPositive(fT91) THEN
+    fT97 := aPi[3];
+ELSE
+    fT97 := fT96;
+END_IF;
+fT98 := fT80 + fT97;
+fT99 := aCableRatesRef[3] - fT98;
+fT100 := F_Min(0.0, fT99);
+IF F_IsPositive(fT74) THEN
+    fT101 := fT100;
+ELSE
+    fT101 := fT99;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT90 := fT89;
+    fT102 := fT101;
 ELSE
-    fT90 := fT87;
+    fT102 := fT99;
 END_IF;
-fT91 := F_Min(fT2, fT90);
-fT92 := F_Max(fT3, fT91);
-fT94 := fT5 - aForcesMeas[5];
-fT98 := F_Max(aForcesSet[5], fT5);
+fT103 := F_Min(fT2, fT102);
+fT104 := F_Max(fT3, fT103);
+fT106 := fT5 - aForcesMeas[4];
+fT109 := F_Max(aForcesSet[4], fT5);
 IF F_IsPositive(fT5) THEN
-    fT99 := fT98;
-ELSE
-    fT99 := aForcesSet[5];
-END_IF;
-fT100 := fT99 - aForcesMeas[5];
-fT101 := fForceKi * fT100;
-fT102 := fPeriod * fT101;
-fT103 := aPi[5] + fT102;
-fT104 := F_Min(fT2, fT103);
-fT105 := F_Max(fT3, fT104);
-fT106 := fForceKp * fT100;
-fT107 := fT105 + fT106;
-fT108 := aCableRatesRef[5] - fT107;
-fT109 := F_Min(0.0, fT108);
-IF F_IsPositive(fT94) THEN
     fT110 := fT109;
 ELSE
-    fT110 := fT108;
+    fT110 := aForcesSet[4];
+END_IF;
+fT111 := fT110 - aForcesMeas[4];
+fT112 := fForceKp * fT111;
+fT114 := fForceKi * fT111;
+fT115 := fPeriod * fT114;
+fT116 := aPi[4] + fT115;
+fT117 := F_Min(fT2, fT116);
+fT118 := F_Max(fT3, fT117);
+fT119 := fT118 + fT112;
+fT120 := aCableRatesRef[4] - fT119;
+fT121 := fT120 - fT2;
+fT122 := aPi[4] - fT118;
+fT123 := F_Min(fT121, fT122);
+fT124 := fT2 + fT120;
+fT125 := -fT124;
+fT126 := fT118 - aPi[4];
+fT127 := F_Min(fT125, fT126);
+IF F_IsPositive(fT127) THEN
+    fT128 := aPi[4];
+ELSE
+    fT128 := fT118;
+END_IF;
+IF F_IsPositive(fT123) THEN
+    fT129 := aPi[4];
+ELSE
+    fT129 := fT128;
+END_IF;
+fT130 := fT112 + fT129;
+fT131 := aCableRatesRef[4] - fT130;
+fT132 := F_Min(0.0, fT131);
+IF F_IsPositive(fT106) THEN
+    fT133 := fT132;
+ELSE
+    fT133 := fT131;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT111 := fT110;
+    fT134 := fT133;
 ELSE
-    fT111 := fT108;
+    fT134 := fT131;
 END_IF;
-fT112 := F_Min(fT2, fT111);
-fT113 := F_Max(fT3, fT112);
-fT115 := fT5 - aForcesMeas[6];
-fT119 := F_Max(aForcesSet[6], fT5);
+fT135 := F_Min(fT2, fT134);
+fT136 := F_Max(fT3, fT135);
+fT138 := fT5 - aForcesMeas[5];
+fT141 := F_Max(aForcesSet[5], fT5);
 IF F_IsPositive(fT5) THEN
-    fT120 := fT119;
+    fT142 := fT141;
 ELSE
-    fT120 := aForcesSet[6];
+    fT142 := aForcesSet[5];
 END_IF;
-fT121 := fT120 - aForcesMeas[6];
-fT122 := fForceKi * fT121;
-fT123 := fPeriod * fT122;
-fT124 := aPi[6] + fT123;
-fT125 := F_Min(fT2, fT124);
-fT126 := F_Max(fT3, fT125);
-fT127 := fForceKp * fT121;
-fT128 := fT126 + fT127;
-fT129 := aCableRatesRef[6] - fT128;
-fT130 := F_Min(0.0, fT129);
-IF F_IsPositive(fT115) THEN
-    fT131 := fT130;
+fT143 := fT142 - aForcesMeas[5];
+fT144 := fForceKp * fT143;
+fT146 := fForceKi * fT143;
+fT147 := fPeriod * fT146;
+fT148 := aPi[5] + fT147;
+fT149 := F_Min(fT2, fT148);
+fT150 := F_Max(fT3, fT149);
+fT151 := fT150 + fT144;
+fT152 := aCableRatesRef[5] - fT151;
+fT153 := fT152 - fT2;
+fT154 := aPi[5] - fT150;
+fT155 := F_Min(fT153, fT154);
+fT156 := fT2 + fT152;
+fT157 := -fT156;
+fT158 := fT150 - aPi[5];
+fT159 := F_Min(fT157, fT158);
+IF F_IsPositive(fT159) THEN
+    fT160 := aPi[5];
 ELSE
-    fT131 := fT129;
+    fT160 := fT150;
+END_IF;
+IF F_IsPositive(fT155) THEN
+    fT161 := aPi[5];
+ELSE
+    fT161 := fT160;
+END_IF;
+fT162 := fT144 + fT161;
+fT163 := aCableRatesRef[5] - fT162;
+fT164 := F_Min(0.0, fT163);
+IF F_IsPositive(fT138) THEN
+    fT165 := fT164;
+ELSE
+    fT165 := fT163;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT132 := fT131;
+    fT166 := fT165;
 ELSE
-    fT132 := fT129;
+    fT166 := fT163;
 END_IF;
-fT133 := F_Min(fT2, fT132);
-fT134 := F_Max(fT3, fT133);
+fT167 := F_Min(fT2, fT166);
+fT168 := F_Max(fT3, fT167);
+fT170 := fT5 - aForcesMeas[6];
+fT173 := F_Max(aForcesSet[6], fT5);
+IF F_IsPositive(fT5) THEN
+    fT174 := fT173;
+ELSE
+    fT174 := aForcesSet[6];
+END_IF;
+fT175 := fT174 - aForcesMeas[6];
+fT176 := fForceKp * fT175;
+fT178 := fForceKi * fT175;
+fT179 := fPeriod * fT178;
+fT180 := aPi[6] + fT179;
+fT181 := F_Min(fT2, fT180);
+fT182 := F_Max(fT3, fT181);
+fT183 := fT182 + fT176;
+fT184 := aCableRatesRef[6] - fT183;
+fT185 := fT184 - fT2;
+fT186 := aPi[6] - fT182;
+fT187 := F_Min(fT185, fT186);
+fT188 := fT2 + fT184;
+fT189 := -fT188;
+fT190 := fT182 - aPi[6];
+fT191 := F_Min(fT189, fT190);
+IF F_IsPositive(fT191) THEN
+    fT192 := aPi[6];
+ELSE
+    fT192 := fT182;
+END_IF;
+IF F_IsPositive(fT187) THEN
+    fT193 := aPi[6];
+ELSE
+    fT193 := fT192;
+END_IF;
+fT194 := fT176 + fT193;
+fT195 := aCableRatesRef[6] - fT194;
+fT196 := F_Min(0.0, fT195);
+IF F_IsPositive(fT170) THEN
+    fT197 := fT196;
+ELSE
+    fT197 := fT195;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT198 := fT197;
+ELSE
+    fT198 := fT195;
+END_IF;
+fT199 := F_Min(fT2, fT198);
+fT200 := F_Max(fT3, fT199);
 (* Results: cable_speed, pi_next *)
-aCableSpeed[1] := fT29;
-aCableSpeed[2] := fT50;
-aCableSpeed[3] := fT71;
-aCableSpeed[4] := fT92;
-aCableSpeed[5] := fT113;
-aCableSpeed[6] := fT134;
-aPiNext[1] := fT20;
-aPiNext[2] := fT42;
-aPiNext[3] := fT63;
-aPiNext[4] := fT84;
-aPiNext[5] := fT105;
-aPiNext[6] := fT126;
+aCableSpeed[1] := fT40;
+aCableSpeed[2] := fT72;
+aCableSpeed[3] := fT104;
+aCableSpeed[4] := fT136;
+aCableSpeed[5] := fT168;
+aCableSpeed[6] := fT200;
+aPiNext[1] := fT33;
+aPiNext[2] := fT65;
+aPiNext[3] := fT97;
+aPiNext[4] := fT129;
+aPiNext[5] := fT161;
+aPiNext[6] := fT193;
 </xhtml>
           </ST>
         </body>
@@ -7092,7 +7278,604 @@ Generated by taut-gen 0.1.0 from robots/planar-6.toml (fnv1a64 7095c5606d40d4ae)
 Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;
 the drives run in speed mode, the runtime converts cable speed to motor speed.
 
-Operations: 105 ops (add 12, sub 18, mul 18, neg 1, min 18, max 20, select 18).
+Operations: 171 ops (add 24, sub 42, mul 18, neg 7, min 30, max 20, select 30).
+Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
+        </documentation>
+      </pou>
+      <pou name="FB_Plausibility" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="aPose">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q: the pose estimate of the forward kinematics (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengths">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lengths: measured cable lengths (m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesMeas">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: load-cell readings (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengthsLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lengths_last: the cable lengths of the last accepted sample (m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">forces_last: the load-cell readings of the last accepted sample (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPoseLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q_last: the pose estimate of the last accepted sample (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aVelLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">qd_last: the rate estimate of the last accepted sample (m/s, rad/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPoseRef">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd: desired pose x_d (the angles' branch)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fFirst">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">first: &gt; 0: no sample accepted since the reset (the jump checks are skipped)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fCycles">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">cycles: control periods since the last accepted sample (1 in normal running)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fPeriod">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fUMax">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_max: upper cable-force limit (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fMaxCableSpeed">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">max_cable_speed: cable speed limit (m/s)</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="aPoseBranch">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q_branch: q with every angle within π of the reference (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fCheck">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">check: 0 plausible; 1 force spike, 2 length spike, 3 length residual, 4 pose jump</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <tempVars>
+            <variable name="fT4"><type><LREAL /></type></variable>
+            <variable name="fT6"><type><LREAL /></type></variable>
+            <variable name="fT8"><type><LREAL /></type></variable>
+            <variable name="fT9"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT13"><type><LREAL /></type></variable>
+            <variable name="fT16"><type><LREAL /></type></variable>
+            <variable name="fT17"><type><LREAL /></type></variable>
+            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
+            <variable name="fT26"><type><LREAL /></type></variable>
+            <variable name="fT27"><type><LREAL /></type></variable>
+            <variable name="fT28"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
+            <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT32"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
+            <variable name="fT35"><type><LREAL /></type></variable>
+            <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT41"><type><LREAL /></type></variable>
+            <variable name="fT42"><type><LREAL /></type></variable>
+            <variable name="fT43"><type><LREAL /></type></variable>
+            <variable name="fT44"><type><LREAL /></type></variable>
+            <variable name="fT45"><type><LREAL /></type></variable>
+            <variable name="fT46"><type><LREAL /></type></variable>
+            <variable name="fT47"><type><LREAL /></type></variable>
+            <variable name="fT48"><type><LREAL /></type></variable>
+            <variable name="fT49"><type><LREAL /></type></variable>
+            <variable name="fT50"><type><LREAL /></type></variable>
+            <variable name="fT51"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT56"><type><LREAL /></type></variable>
+            <variable name="fT57"><type><LREAL /></type></variable>
+            <variable name="fT58"><type><LREAL /></type></variable>
+            <variable name="fT60"><type><LREAL /></type></variable>
+            <variable name="fT61"><type><LREAL /></type></variable>
+            <variable name="fT62"><type><LREAL /></type></variable>
+            <variable name="fT64"><type><LREAL /></type></variable>
+            <variable name="fT65"><type><LREAL /></type></variable>
+            <variable name="fT66"><type><LREAL /></type></variable>
+            <variable name="fT68"><type><LREAL /></type></variable>
+            <variable name="fT69"><type><LREAL /></type></variable>
+            <variable name="fT70"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
+            <variable name="fT76"><type><LREAL /></type></variable>
+            <variable name="fT77"><type><LREAL /></type></variable>
+            <variable name="fT78"><type><LREAL /></type></variable>
+            <variable name="fT79"><type><LREAL /></type></variable>
+            <variable name="fT80"><type><LREAL /></type></variable>
+            <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT83"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
+            <variable name="fT86"><type><LREAL /></type></variable>
+            <variable name="fT90"><type><LREAL /></type></variable>
+            <variable name="fT91"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT104"><type><LREAL /></type></variable>
+            <variable name="fT105"><type><LREAL /></type></variable>
+            <variable name="fT106"><type><LREAL /></type></variable>
+            <variable name="fT109"><type><LREAL /></type></variable>
+            <variable name="fT110"><type><LREAL /></type></variable>
+            <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT124"><type><LREAL /></type></variable>
+            <variable name="fT125"><type><LREAL /></type></variable>
+            <variable name="fT126"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT128"><type><LREAL /></type></variable>
+            <variable name="fT129"><type><LREAL /></type></variable>
+            <variable name="fT130"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
+            <variable name="fT139"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT146"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT150"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT168"><type><LREAL /></type></variable>
+            <variable name="fT169"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
+            <variable name="fT171"><type><LREAL /></type></variable>
+            <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT177"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT185"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT188"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT201"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT203"><type><LREAL /></type></variable>
+            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT207"><type><LREAL /></type></variable>
+            <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT209"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT216"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
+            <variable name="fT233"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT235"><type><LREAL /></type></variable>
+            <variable name="fT237"><type><LREAL /></type></variable>
+            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT241"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT255"><type><LREAL /></type></variable>
+            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT257"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT260"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+          </tempVars>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT4 := aPose[3] - aPoseRef[3];
+fT6 := fT4 + (-3.141592653589793);
+fT8 := aPose[3] + (-6.283185307179586);
+fT9 := (-3.141592653589793) - fT4;
+fT11 := aPose[3] + 6.283185307179586;
+IF F_IsPositive(fT9) THEN
+    fT12 := fT11;
+ELSE
+    fT12 := aPose[3];
+END_IF;
+IF F_IsPositive(fT6) THEN
+    fT13 := fT8;
+ELSE
+    fT13 := fT12;
+END_IF;
+fT16 := aForcesMeas[6] + fUMax;
+fT17 := -fT16;
+fT19 := fUMax * 5.0;
+fT20 := aForcesMeas[6] - fT19;
+fT22 := aForcesMeas[5] + fUMax;
+fT23 := -fT22;
+fT24 := aForcesMeas[5] - fT19;
+fT26 := aForcesMeas[4] + fUMax;
+fT27 := -fT26;
+fT28 := aForcesMeas[4] - fT19;
+fT30 := aForcesMeas[3] + fUMax;
+fT31 := -fT30;
+fT32 := aForcesMeas[3] - fT19;
+fT34 := aForcesMeas[2] + fUMax;
+fT35 := -fT34;
+fT36 := aForcesMeas[2] - fT19;
+fT38 := aForcesMeas[1] + fUMax;
+fT39 := -fT38;
+fT41 := aForcesMeas[1] - fT19;
+fT42 := F_Max(-1.0, fT41);
+fT43 := F_Max(fT39, fT42);
+fT44 := F_Max(fT36, fT43);
+fT45 := F_Max(fT35, fT44);
+fT46 := F_Max(fT32, fT45);
+fT47 := F_Max(fT31, fT46);
+fT48 := F_Max(fT28, fT47);
+fT49 := F_Max(fT27, fT48);
+fT50 := F_Max(fT24, fT49);
+fT51 := F_Max(fT23, fT50);
+fT52 := F_Max(fT20, fT51);
+fT53 := F_Max(fT17, fT52);
+fT56 := aForcesMeas[6] - aForcesLast[6];
+fT57 := ABS(fT56);
+fT58 := fT57 - fUMax;
+fT60 := aForcesMeas[5] - aForcesLast[5];
+fT61 := ABS(fT60);
+fT62 := fT61 - fUMax;
+fT64 := aForcesMeas[4] - aForcesLast[4];
+fT65 := ABS(fT64);
+fT66 := fT65 - fUMax;
+fT68 := aForcesMeas[3] - aForcesLast[3];
+fT69 := ABS(fT68);
+fT70 := fT69 - fUMax;
+fT72 := aForcesMeas[2] - aForcesLast[2];
+fT73 := ABS(fT72);
+fT74 := fT73 - fUMax;
+fT76 := aForcesMeas[1] - aForcesLast[1];
+fT77 := ABS(fT76);
+fT78 := fT77 - fUMax;
+fT79 := F_Max(-1.0, fT78);
+fT80 := F_Max(fT74, fT79);
+fT81 := F_Max(fT70, fT80);
+fT82 := F_Max(fT66, fT81);
+fT83 := F_Max(fT62, fT82);
+fT84 := F_Max(fT58, fT83);
+IF F_IsPositive(fFirst) THEN
+    fT85 := -1.0;
+ELSE
+    fT85 := fT84;
+END_IF;
+fT86 := F_Max(fT53, fT85);
+fT90 := aLengths[6] - aLengthsLast[6];
+fT91 := ABS(fT90);
+fT96 := F_Max(0.0, fMaxCableSpeed);
+fT97 := fPeriod * fT96;
+fT99 := fT97 + 0.001;
+fT100 := fCycles * fT99;
+fT101 := fT91 - fT100;
+fT104 := aLengths[5] - aLengthsLast[5];
+fT105 := ABS(fT104);
+fT106 := fT105 - fT100;
+fT109 := aLengths[4] - aLengthsLast[4];
+fT110 := ABS(fT109);
+fT111 := fT110 - fT100;
+fT114 := aLengths[3] - aLengthsLast[3];
+fT115 := ABS(fT114);
+fT116 := fT115 - fT100;
+fT119 := aLengths[2] - aLengthsLast[2];
+fT120 := ABS(fT119);
+fT121 := fT120 - fT100;
+fT124 := aLengths[1] - aLengthsLast[1];
+fT125 := ABS(fT124);
+fT126 := fT125 - fT100;
+fT127 := F_Max(-1.0, fT126);
+fT128 := F_Max(fT121, fT127);
+fT129 := F_Max(fT116, fT128);
+fT130 := F_Max(fT111, fT129);
+fT131 := F_Max(fT106, fT130);
+fT132 := F_Max(fT101, fT131);
+IF F_IsPositive(fFirst) THEN
+    fT133 := -1.0;
+ELSE
+    fT133 := fT132;
+END_IF;
+fT138 := 0.5495 - aPose[1];
+fT139 := SIN(aPose[3]);
+fT141 := fT139 * 0.1;
+fT142 := COS(aPose[3]);
+fT144 := fT142 * 0.1635;
+fT145 := fT141 + fT144;
+fT146 := fT138 - fT145;
+fT147 := fT146 * fT146;
+fT149 := 0.61 - aPose[2];
+fT150 := fT142 * 0.1;
+fT151 := fT139 * 0.1635;
+fT152 := fT150 - fT151;
+fT153 := fT149 - fT152;
+fT154 := fT153 * fT153;
+fT155 := fT147 + fT154;
+fT156 := F_Max(1.0E-18, fT155);
+fT157 := SQRT(fT156);
+fT158 := fT157 - aLengths[6];
+fT159 := ABS(fT158);
+fT160 := (-0.1) + fT159;
+fT162 := (-0.5495) - aPose[1];
+fT163 := fT141 - fT144;
+fT164 := fT162 - fT163;
+fT165 := fT164 * fT164;
+fT166 := fT150 + fT151;
+fT167 := fT149 - fT166;
+fT168 := fT167 * fT167;
+fT169 := fT165 + fT168;
+fT170 := F_Max(1.0E-18, fT169);
+fT171 := SQRT(fT170);
+fT172 := fT171 - aLengths[5];
+fT173 := ABS(fT172);
+fT174 := (-0.1) + fT173;
+fT175 := fT150 - fT141;
+fT176 := fT138 - fT175;
+fT177 := fT176 * fT176;
+fT178 := fT150 + fT141;
+fT179 := fT178 - aPose[2];
+fT180 := fT179 * fT179;
+fT181 := fT177 + fT180;
+fT182 := F_Max(1.0E-18, fT181);
+fT183 := SQRT(fT182);
+fT184 := fT183 - aLengths[4];
+fT185 := ABS(fT184);
+fT186 := (-0.1) + fT185;
+fT187 := fT178 + fT162;
+fT188 := fT187 * fT187;
+fT189 := fT141 - fT150;
+fT190 := aPose[2] + fT189;
+fT191 := fT190 * fT190;
+fT192 := fT188 + fT191;
+fT193 := F_Max(1.0E-18, fT192);
+fT194 := SQRT(fT193);
+fT195 := fT194 - aLengths[3];
+fT196 := ABS(fT195);
+fT197 := (-0.1) + fT196;
+fT198 := fT138 - fT178;
+fT199 := fT198 * fT198;
+fT201 := 1.22 - aPose[2];
+fT202 := fT201 - fT175;
+fT203 := fT202 * fT202;
+fT204 := fT199 + fT203;
+fT205 := F_Max(1.0E-18, fT204);
+fT206 := SQRT(fT205);
+fT207 := fT206 - aLengths[2];
+fT208 := ABS(fT207);
+fT209 := (-0.1) + fT208;
+fT210 := fT162 - fT189;
+fT211 := fT210 * fT210;
+fT212 := fT201 - fT178;
+fT213 := fT212 * fT212;
+fT214 := fT211 + fT213;
+fT215 := F_Max(1.0E-18, fT214);
+fT216 := SQRT(fT215);
+fT217 := fT216 - aLengths[1];
+fT218 := ABS(fT217);
+fT219 := (-0.1) + fT218;
+fT220 := F_Max(-1.0, fT219);
+fT221 := F_Max(fT209, fT220);
+fT222 := F_Max(fT197, fT221);
+fT223 := F_Max(fT186, fT222);
+fT224 := F_Max(fT174, fT223);
+fT225 := F_Max(fT160, fT224);
+fT228 := aPose[3] - aPoseLast[3];
+fT229 := ABS(fT228);
+fT231 := ABS(aVelLast[3]);
+fT232 := fPeriod * fT231;
+fT233 := 1.0 + fT232;
+fT234 := fCycles * fT233;
+fT235 := fT229 - fT234;
+fT237 := aPose[2] - aPoseLast[2];
+fT238 := ABS(fT237);
+fT241 := ABS(aVelLast[2]);
+fT242 := fPeriod * fT241;
+fT243 := 0.02 + fT242;
+fT244 := fCycles * fT243;
+fT245 := fT238 - fT244;
+fT247 := aPose[1] - aPoseLast[1];
+fT248 := ABS(fT247);
+fT250 := ABS(aVelLast[1]);
+fT251 := fPeriod * fT250;
+fT252 := 0.02 + fT251;
+fT253 := fCycles * fT252;
+fT254 := fT248 - fT253;
+fT255 := F_Max(-1.0, fT254);
+fT256 := F_Max(fT245, fT255);
+fT257 := F_Max(fT235, fT256);
+IF F_IsPositive(fFirst) THEN
+    fT258 := -1.0;
+ELSE
+    fT258 := fT257;
+END_IF;
+IF F_IsPositive(fT258) THEN
+    fT260 := 4.0;
+ELSE
+    fT260 := 0.0;
+END_IF;
+IF F_IsPositive(fT225) THEN
+    fT261 := 3.0;
+ELSE
+    fT261 := fT260;
+END_IF;
+IF F_IsPositive(fT133) THEN
+    fT262 := 2.0;
+ELSE
+    fT262 := fT261;
+END_IF;
+IF F_IsPositive(fT86) THEN
+    fT263 := 1.0;
+ELSE
+    fT263 := fT262;
+END_IF;
+(* Results: q_branch, check *)
+aPoseBranch[1] := aPose[1];
+aPoseBranch[2] := aPose[2];
+aPoseBranch[3] := fT13;
+fCheck := fT263;
+</xhtml>
+          </ST>
+        </body>
+        <documentation>
+          <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_Plausibility: the generated function `plausibility`.
+Generated by taut-gen 0.1.0 from robots/planar-6.toml (fnv1a64 7095c5606d40d4ae) for the robot planar-6: 3 coordinates (x, z, beta), 6 cables. Do not edit: regenerate with taut-gen --all.
+
+Plausibility of one cycle's measurements: force spike, length spike, forward-kinematics
+residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with
+every angle on the branch of the reference (taut_core::control, &quot;Plausibility&quot;).
+
+Operations: 205 ops (add 30, sub 62, mul 25, neg 6, sqrt 6, sin 1, cos 1, abs 24, max 41, select 9).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>

@@ -19,7 +19,8 @@ Operations per function block:
 - FB_LawTerminal: 424 ops (add 57, sub 78, mul 161, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 21, select 23)
 - FB_LawCompliant: 378 ops (add 59, sub 89, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 11)
 - FB_CableRates: 175 ops (add 29, sub 36, mul 78, div 8, neg 6, sqrt 8, sin 1, cos 1, max 8)
-- FB_Drive: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24)
+- FB_Drive: 227 ops (add 32, sub 56, mul 24, neg 9, min 40, max 26, select 40)
+- FB_Plausibility: 261 ops (add 38, sub 82, mul 31, neg 8, sqrt 8, sin 1, cos 1, abs 30, max 53, select 9)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -38,6 +39,11 @@ Operations per function block:
               <value name="Degenerate" value="2" />
               <value name="InputFault" value="3" />
               <value name="OutputFault" value="4" />
+              <value name="ParamsFault" value="5" />
+              <value name="LengthSpike" value="6" />
+              <value name="ForceSpike" value="7" />
+              <value name="LengthResidual" value="8" />
+              <value name="PoseJump" value="9" />
             </values>
           </enum>
         </baseType>
@@ -7989,14 +7995,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT3"><type><LREAL /></type></variable>
             <variable name="fT5"><type><LREAL /></type></variable>
             <variable name="fT7"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT14"><type><LREAL /></type></variable>
-            <variable name="fT15"><type><LREAL /></type></variable>
-            <variable name="fT16"><type><LREAL /></type></variable>
-            <variable name="fT17"><type><LREAL /></type></variable>
             <variable name="fT18"><type><LREAL /></type></variable>
             <variable name="fT19"><type><LREAL /></type></variable>
             <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT21"><type><LREAL /></type></variable>
             <variable name="fT22"><type><LREAL /></type></variable>
             <variable name="fT23"><type><LREAL /></type></variable>
             <variable name="fT24"><type><LREAL /></type></variable>
@@ -8005,24 +8011,28 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT28"><type><LREAL /></type></variable>
             <variable name="fT29"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT32"><type><LREAL /></type></variable>
+            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
             <variable name="fT36"><type><LREAL /></type></variable>
             <variable name="fT37"><type><LREAL /></type></variable>
             <variable name="fT38"><type><LREAL /></type></variable>
             <variable name="fT39"><type><LREAL /></type></variable>
             <variable name="fT40"><type><LREAL /></type></variable>
-            <variable name="fT41"><type><LREAL /></type></variable>
             <variable name="fT42"><type><LREAL /></type></variable>
-            <variable name="fT43"><type><LREAL /></type></variable>
-            <variable name="fT44"><type><LREAL /></type></variable>
             <variable name="fT45"><type><LREAL /></type></variable>
             <variable name="fT46"><type><LREAL /></type></variable>
             <variable name="fT47"><type><LREAL /></type></variable>
             <variable name="fT48"><type><LREAL /></type></variable>
-            <variable name="fT49"><type><LREAL /></type></variable>
             <variable name="fT50"><type><LREAL /></type></variable>
+            <variable name="fT51"><type><LREAL /></type></variable>
             <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT54"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
             <variable name="fT56"><type><LREAL /></type></variable>
             <variable name="fT57"><type><LREAL /></type></variable>
             <variable name="fT58"><type><LREAL /></type></variable>
@@ -8039,12 +8049,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT69"><type><LREAL /></type></variable>
             <variable name="fT70"><type><LREAL /></type></variable>
             <variable name="fT71"><type><LREAL /></type></variable>
-            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
             <variable name="fT80"><type><LREAL /></type></variable>
-            <variable name="fT81"><type><LREAL /></type></variable>
             <variable name="fT82"><type><LREAL /></type></variable>
             <variable name="fT83"><type><LREAL /></type></variable>
             <variable name="fT84"><type><LREAL /></type></variable>
@@ -8056,7 +8066,11 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT91"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
             <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
             <variable name="fT98"><type><LREAL /></type></variable>
             <variable name="fT99"><type><LREAL /></type></variable>
             <variable name="fT100"><type><LREAL /></type></variable>
@@ -8064,16 +8078,16 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT102"><type><LREAL /></type></variable>
             <variable name="fT103"><type><LREAL /></type></variable>
             <variable name="fT104"><type><LREAL /></type></variable>
-            <variable name="fT105"><type><LREAL /></type></variable>
             <variable name="fT106"><type><LREAL /></type></variable>
-            <variable name="fT107"><type><LREAL /></type></variable>
-            <variable name="fT108"><type><LREAL /></type></variable>
             <variable name="fT109"><type><LREAL /></type></variable>
             <variable name="fT110"><type><LREAL /></type></variable>
             <variable name="fT111"><type><LREAL /></type></variable>
             <variable name="fT112"><type><LREAL /></type></variable>
-            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
             <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
             <variable name="fT119"><type><LREAL /></type></variable>
             <variable name="fT120"><type><LREAL /></type></variable>
             <variable name="fT121"><type><LREAL /></type></variable>
@@ -8090,13 +8104,13 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT132"><type><LREAL /></type></variable>
             <variable name="fT133"><type><LREAL /></type></variable>
             <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
             <variable name="fT136"><type><LREAL /></type></variable>
-            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
             <variable name="fT141"><type><LREAL /></type></variable>
             <variable name="fT142"><type><LREAL /></type></variable>
             <variable name="fT143"><type><LREAL /></type></variable>
             <variable name="fT144"><type><LREAL /></type></variable>
-            <variable name="fT145"><type><LREAL /></type></variable>
             <variable name="fT146"><type><LREAL /></type></variable>
             <variable name="fT147"><type><LREAL /></type></variable>
             <variable name="fT148"><type><LREAL /></type></variable>
@@ -8107,7 +8121,11 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT153"><type><LREAL /></type></variable>
             <variable name="fT154"><type><LREAL /></type></variable>
             <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
             <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
             <variable name="fT161"><type><LREAL /></type></variable>
             <variable name="fT162"><type><LREAL /></type></variable>
             <variable name="fT163"><type><LREAL /></type></variable>
@@ -8116,14 +8134,90 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT166"><type><LREAL /></type></variable>
             <variable name="fT167"><type><LREAL /></type></variable>
             <variable name="fT168"><type><LREAL /></type></variable>
-            <variable name="fT169"><type><LREAL /></type></variable>
             <variable name="fT170"><type><LREAL /></type></variable>
-            <variable name="fT171"><type><LREAL /></type></variable>
-            <variable name="fT172"><type><LREAL /></type></variable>
             <variable name="fT173"><type><LREAL /></type></variable>
             <variable name="fT174"><type><LREAL /></type></variable>
             <variable name="fT175"><type><LREAL /></type></variable>
             <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT185"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT188"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT207"><type><LREAL /></type></variable>
+            <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT216"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT237"><type><LREAL /></type></variable>
+            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT239"><type><LREAL /></type></variable>
+            <variable name="fT240"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT255"><type><LREAL /></type></variable>
+            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT257"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT259"><type><LREAL /></type></variable>
+            <variable name="fT260"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT264"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -8132,254 +8226,406 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
 fT3 := -fT2;
 fT5 := F_Max(0.0, fSlackFloor);
 fT7 := fT5 - aForcesMeas[1];
-fT13 := F_Max(aForcesSet[1], fT5);
+fT11 := F_Max(aForcesSet[1], fT5);
 IF F_IsPositive(fT5) THEN
-    fT14 := fT13;
+    fT12 := fT11;
 ELSE
-    fT14 := aForcesSet[1];
+    fT12 := aForcesSet[1];
 END_IF;
-fT15 := fT14 - aForcesMeas[1];
-fT16 := fForceKi * fT15;
-fT17 := fPeriod * fT16;
-fT18 := aPi[1] + fT17;
-fT19 := F_Min(fT2, fT18);
-fT20 := F_Max(fT3, fT19);
-fT22 := fForceKp * fT15;
-fT23 := fT20 + fT22;
+fT13 := fT12 - aForcesMeas[1];
+fT14 := fForceKp * fT13;
+fT18 := fForceKi * fT13;
+fT19 := fPeriod * fT18;
+fT20 := aPi[1] + fT19;
+fT21 := F_Min(fT2, fT20);
+fT22 := F_Max(fT3, fT21);
+fT23 := fT22 + fT14;
 fT24 := aCableRatesRef[1] - fT23;
-fT25 := F_Min(0.0, fT24);
-IF F_IsPositive(fT7) THEN
-    fT26 := fT25;
-ELSE
-    fT26 := fT24;
-END_IF;
-IF F_IsPositive(fT5) THEN
-    fT27 := fT26;
-ELSE
-    fT27 := fT24;
-END_IF;
-fT28 := F_Min(fT2, fT27);
-fT29 := F_Max(fT3, fT28);
-fT31 := fT5 - aForcesMeas[2];
-fT35 := F_Max(aForcesSet[2], fT5);
-IF F_IsPositive(fT5) THEN
-    fT36 := fT35;
-ELSE
-    fT36 := aForcesSet[2];
-END_IF;
-fT37 := fT36 - aForcesMeas[2];
-fT38 := fForceKi * fT37;
-fT39 := fPeriod * fT38;
-fT40 := aPi[2] + fT39;
-fT41 := F_Min(fT2, fT40);
-fT42 := F_Max(fT3, fT41);
-fT43 := fForceKp * fT37;
-fT44 := fT42 + fT43;
-fT45 := aCableRatesRef[2] - fT44;
-fT46 := F_Min(0.0, fT45);
+fT25 := fT24 - fT2;
+fT26 := aPi[1] - fT22;
+fT27 := F_Min(fT25, fT26);
+fT28 := fT2 + fT24;
+fT29 := -fT28;
+fT30 := fT22 - aPi[1];
+fT31 := F_Min(fT29, fT30);
 IF F_IsPositive(fT31) THEN
-    fT47 := fT46;
+    fT32 := aPi[1];
 ELSE
-    fT47 := fT45;
+    fT32 := fT22;
+END_IF;
+IF F_IsPositive(fT27) THEN
+    fT33 := aPi[1];
+ELSE
+    fT33 := fT32;
+END_IF;
+fT34 := fT14 + fT33;
+fT35 := aCableRatesRef[1] - fT34;
+fT36 := F_Min(0.0, fT35);
+IF F_IsPositive(fT7) THEN
+    fT37 := fT36;
+ELSE
+    fT37 := fT35;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT48 := fT47;
+    fT38 := fT37;
 ELSE
-    fT48 := fT45;
+    fT38 := fT35;
 END_IF;
-fT49 := F_Min(fT2, fT48);
-fT50 := F_Max(fT3, fT49);
-fT52 := fT5 - aForcesMeas[3];
-fT56 := F_Max(aForcesSet[3], fT5);
+fT39 := F_Min(fT2, fT38);
+fT40 := F_Max(fT3, fT39);
+fT42 := fT5 - aForcesMeas[2];
+fT45 := F_Max(aForcesSet[2], fT5);
 IF F_IsPositive(fT5) THEN
-    fT57 := fT56;
+    fT46 := fT45;
 ELSE
-    fT57 := aForcesSet[3];
+    fT46 := aForcesSet[2];
 END_IF;
-fT58 := fT57 - aForcesMeas[3];
-fT59 := fForceKi * fT58;
-fT60 := fPeriod * fT59;
-fT61 := aPi[3] + fT60;
-fT62 := F_Min(fT2, fT61);
-fT63 := F_Max(fT3, fT62);
-fT64 := fForceKp * fT58;
-fT65 := fT63 + fT64;
-fT66 := aCableRatesRef[3] - fT65;
-fT67 := F_Min(0.0, fT66);
-IF F_IsPositive(fT52) THEN
-    fT68 := fT67;
+fT47 := fT46 - aForcesMeas[2];
+fT48 := fForceKp * fT47;
+fT50 := fForceKi * fT47;
+fT51 := fPeriod * fT50;
+fT52 := aPi[2] + fT51;
+fT53 := F_Min(fT2, fT52);
+fT54 := F_Max(fT3, fT53);
+fT55 := fT54 + fT48;
+fT56 := aCableRatesRef[2] - fT55;
+fT57 := fT56 - fT2;
+fT58 := aPi[2] - fT54;
+fT59 := F_Min(fT57, fT58);
+fT60 := fT2 + fT56;
+fT61 := -fT60;
+fT62 := fT54 - aPi[2];
+fT63 := F_Min(fT61, fT62);
+IF F_IsPositive(fT63) THEN
+    fT64 := aPi[2];
 ELSE
-    fT68 := fT66;
+    fT64 := fT54;
 END_IF;
-IF F_IsPositive(fT5) THEN
+IF F_IsPositive(fT59) THEN
+    fT65 := aPi[2];
+ELSE
+    fT65 := fT64;
+END_IF;
+fT66 := fT48 + fT65;
+fT67 := aCableRatesRef[2] - fT66;
+fT68 := F_Min(0.0, fT67);
+IF F_IsPositive(fT42) THEN
     fT69 := fT68;
 ELSE
-    fT69 := fT66;
+    fT69 := fT67;
 END_IF;
-fT70 := F_Min(fT2, fT69);
-fT71 := F_Max(fT3, fT70);
-fT73 := fT5 - aForcesMeas[4];
-fT77 := F_Max(aForcesSet[4], fT5);
+IF F_IsPositive(fT5) THEN
+    fT70 := fT69;
+ELSE
+    fT70 := fT67;
+END_IF;
+fT71 := F_Min(fT2, fT70);
+fT72 := F_Max(fT3, fT71);
+fT74 := fT5 - aForcesMeas[3];
+fT77 := F_Max(aForcesSet[3], fT5);
 IF F_IsPositive(fT5) THEN
     fT78 := fT77;
 ELSE
-    fT78 := aForcesSet[4];
+    fT78 := aForcesSet[3];
 END_IF;
-fT79 := fT78 - aForcesMeas[4];
-fT80 := fForceKi * fT79;
-fT81 := fPeriod * fT80;
-fT82 := aPi[4] + fT81;
-fT83 := F_Min(fT2, fT82);
-fT84 := F_Max(fT3, fT83);
-fT85 := fForceKp * fT79;
-fT86 := fT84 + fT85;
-fT87 := aCableRatesRef[4] - fT86;
-fT88 := F_Min(0.0, fT87);
-IF F_IsPositive(fT73) THEN
-    fT89 := fT88;
+fT79 := fT78 - aForcesMeas[3];
+fT80 := fForceKp * fT79;
+fT82 := fForceKi * fT79;
+fT83 := fPeriod * fT82;
+fT84 := aPi[3] + fT83;
+fT85 := F_Min(fT2, fT84);
+fT86 := F_Max(fT3, fT85);
+fT87 := fT86 + fT80;
+fT88 := aCableRatesRef[3] - fT87;
+fT89 := fT88 - fT2;
+fT90 := aPi[3] - fT86;
+fT91 := F_Min(fT89, fT90);
+fT92 := fT2 + fT88;
+fT93 := -fT92;
+fT94 := fT86 - aPi[3];
+fT95 := F_Min(fT93, fT94);
+IF F_IsPositive(fT95) THEN
+    fT96 := aPi[3];
 ELSE
-    fT89 := fT87;
+    fT96 := fT86;
+END_IF;
+IF F_IsPositive(fT91) THEN
+    fT97 := aPi[3];
+ELSE
+    fT97 := fT96;
+END_IF;
+fT98 := fT80 + fT97;
+fT99 := aCableRatesRef[3] - fT98;
+fT100 := F_Min(0.0, fT99);
+IF F_IsPositive(fT74) THEN
+    fT101 := fT100;
+ELSE
+    fT101 := fT99;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT90 := fT89;
+    fT102 := fT101;
 ELSE
-    fT90 := fT87;
+    fT102 := fT99;
 END_IF;
-fT91 := F_Min(fT2, fT90);
-fT92 := F_Max(fT3, fT91);
-fT94 := fT5 - aForcesMeas[5];
-fT98 := F_Max(aForcesSet[5], fT5);
+fT103 := F_Min(fT2, fT102);
+fT104 := F_Max(fT3, fT103);
+fT106 := fT5 - aForcesMeas[4];
+fT109 := F_Max(aForcesSet[4], fT5);
 IF F_IsPositive(fT5) THEN
-    fT99 := fT98;
-ELSE
-    fT99 := aForcesSet[5];
-END_IF;
-fT100 := fT99 - aForcesMeas[5];
-fT101 := fForceKi * fT100;
-fT102 := fPeriod * fT101;
-fT103 := aPi[5] + fT102;
-fT104 := F_Min(fT2, fT103);
-fT105 := F_Max(fT3, fT104);
-fT106 := fForceKp * fT100;
-fT107 := fT105 + fT106;
-fT108 := aCableRatesRef[5] - fT107;
-fT109 := F_Min(0.0, fT108);
-IF F_IsPositive(fT94) THEN
     fT110 := fT109;
 ELSE
-    fT110 := fT108;
+    fT110 := aForcesSet[4];
+END_IF;
+fT111 := fT110 - aForcesMeas[4];
+fT112 := fForceKp * fT111;
+fT114 := fForceKi * fT111;
+fT115 := fPeriod * fT114;
+fT116 := aPi[4] + fT115;
+fT117 := F_Min(fT2, fT116);
+fT118 := F_Max(fT3, fT117);
+fT119 := fT118 + fT112;
+fT120 := aCableRatesRef[4] - fT119;
+fT121 := fT120 - fT2;
+fT122 := aPi[4] - fT118;
+fT123 := F_Min(fT121, fT122);
+fT124 := fT2 + fT120;
+fT125 := -fT124;
+fT126 := fT118 - aPi[4];
+fT127 := F_Min(fT125, fT126);
+IF F_IsPositive(fT127) THEN
+    fT128 := aPi[4];
+ELSE
+    fT128 := fT118;
+END_IF;
+IF F_IsPositive(fT123) THEN
+    fT129 := aPi[4];
+ELSE
+    fT129 := fT128;
+END_IF;
+fT130 := fT112 + fT129;
+fT131 := aCableRatesRef[4] - fT130;
+fT132 := F_Min(0.0, fT131);
+IF F_IsPositive(fT106) THEN
+    fT133 := fT132;
+ELSE
+    fT133 := fT131;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT111 := fT110;
+    fT134 := fT133;
 ELSE
-    fT111 := fT108;
+    fT134 := fT131;
 END_IF;
-fT112 := F_Min(fT2, fT111);
-fT113 := F_Max(fT3, fT112);
-fT115 := fT5 - aForcesMeas[6];
-fT119 := F_Max(aForcesSet[6], fT5);
+fT135 := F_Min(fT2, fT134);
+fT136 := F_Max(fT3, fT135);
+fT138 := fT5 - aForcesMeas[5];
+fT141 := F_Max(aForcesSet[5], fT5);
 IF F_IsPositive(fT5) THEN
-    fT120 := fT119;
+    fT142 := fT141;
 ELSE
-    fT120 := aForcesSet[6];
+    fT142 := aForcesSet[5];
 END_IF;
-fT121 := fT120 - aForcesMeas[6];
-fT122 := fForceKi * fT121;
-fT123 := fPeriod * fT122;
-fT124 := aPi[6] + fT123;
-fT125 := F_Min(fT2, fT124);
-fT126 := F_Max(fT3, fT125);
-fT127 := fForceKp * fT121;
-fT128 := fT126 + fT127;
-fT129 := aCableRatesRef[6] - fT128;
-fT130 := F_Min(0.0, fT129);
-IF F_IsPositive(fT115) THEN
-    fT131 := fT130;
+fT143 := fT142 - aForcesMeas[5];
+fT144 := fForceKp * fT143;
+fT146 := fForceKi * fT143;
+fT147 := fPeriod * fT146;
+fT148 := aPi[5] + fT147;
+fT149 := F_Min(fT2, fT148);
+fT150 := F_Max(fT3, fT149);
+fT151 := fT150 + fT144;
+fT152 := aCableRatesRef[5] - fT151;
+fT153 := fT152 - fT2;
+fT154 := aPi[5] - fT150;
+fT155 := F_Min(fT153, fT154);
+fT156 := fT2 + fT152;
+fT157 := -fT156;
+fT158 := fT150 - aPi[5];
+fT159 := F_Min(fT157, fT158);
+IF F_IsPositive(fT159) THEN
+    fT160 := aPi[5];
 ELSE
-    fT131 := fT129;
+    fT160 := fT150;
 END_IF;
-IF F_IsPositive(fT5) THEN
-    fT132 := fT131;
+IF F_IsPositive(fT155) THEN
+    fT161 := aPi[5];
 ELSE
-    fT132 := fT129;
+    fT161 := fT160;
 END_IF;
-fT133 := F_Min(fT2, fT132);
-fT134 := F_Max(fT3, fT133);
-fT136 := fT5 - aForcesMeas[7];
-fT140 := F_Max(aForcesSet[7], fT5);
-IF F_IsPositive(fT5) THEN
-    fT141 := fT140;
+fT162 := fT144 + fT161;
+fT163 := aCableRatesRef[5] - fT162;
+fT164 := F_Min(0.0, fT163);
+IF F_IsPositive(fT138) THEN
+    fT165 := fT164;
 ELSE
-    fT141 := aForcesSet[7];
-END_IF;
-fT142 := fT141 - aForcesMeas[7];
-fT143 := fForceKi * fT142;
-fT144 := fPeriod * fT143;
-fT145 := aPi[7] + fT144;
-fT146 := F_Min(fT2, fT145);
-fT147 := F_Max(fT3, fT146);
-fT148 := fForceKp * fT142;
-fT149 := fT147 + fT148;
-fT150 := aCableRatesRef[7] - fT149;
-fT151 := F_Min(0.0, fT150);
-IF F_IsPositive(fT136) THEN
-    fT152 := fT151;
-ELSE
-    fT152 := fT150;
+    fT165 := fT163;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT153 := fT152;
+    fT166 := fT165;
 ELSE
-    fT153 := fT150;
+    fT166 := fT163;
 END_IF;
-fT154 := F_Min(fT2, fT153);
-fT155 := F_Max(fT3, fT154);
-fT157 := fT5 - aForcesMeas[8];
-fT161 := F_Max(aForcesSet[8], fT5);
-IF F_IsPositive(fT5) THEN
-    fT162 := fT161;
-ELSE
-    fT162 := aForcesSet[8];
-END_IF;
-fT163 := fT162 - aForcesMeas[8];
-fT164 := fForceKi * fT163;
-fT165 := fPeriod * fT164;
-fT166 := aPi[8] + fT165;
 fT167 := F_Min(fT2, fT166);
 fT168 := F_Max(fT3, fT167);
-fT169 := fForceKp * fT163;
-fT170 := fT168 + fT169;
-fT171 := aCableRatesRef[8] - fT170;
-fT172 := F_Min(0.0, fT171);
-IF F_IsPositive(fT157) THEN
-    fT173 := fT172;
-ELSE
-    fT173 := fT171;
-END_IF;
+fT170 := fT5 - aForcesMeas[6];
+fT173 := F_Max(aForcesSet[6], fT5);
 IF F_IsPositive(fT5) THEN
     fT174 := fT173;
 ELSE
-    fT174 := fT171;
+    fT174 := aForcesSet[6];
 END_IF;
-fT175 := F_Min(fT2, fT174);
-fT176 := F_Max(fT3, fT175);
+fT175 := fT174 - aForcesMeas[6];
+fT176 := fForceKp * fT175;
+fT178 := fForceKi * fT175;
+fT179 := fPeriod * fT178;
+fT180 := aPi[6] + fT179;
+fT181 := F_Min(fT2, fT180);
+fT182 := F_Max(fT3, fT181);
+fT183 := fT182 + fT176;
+fT184 := aCableRatesRef[6] - fT183;
+fT185 := fT184 - fT2;
+fT186 := aPi[6] - fT182;
+fT187 := F_Min(fT185, fT186);
+fT188 := fT2 + fT184;
+fT189 := -fT188;
+fT190 := fT182 - aPi[6];
+fT191 := F_Min(fT189, fT190);
+IF F_IsPositive(fT191) THEN
+    fT192 := aPi[6];
+ELSE
+    fT192 := fT182;
+END_IF;
+IF F_IsPositive(fT187) THEN
+    fT193 := aPi[6];
+ELSE
+    fT193 := fT192;
+END_IF;
+fT194 := fT176 + fT193;
+fT195 := aCableRatesRef[6] - fT194;
+fT196 := F_Min(0.0, fT195);
+IF F_IsPositive(fT170) THEN
+    fT197 := fT196;
+ELSE
+    fT197 := fT195;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT198 := fT197;
+ELSE
+    fT198 := fT195;
+END_IF;
+fT199 := F_Min(fT2, fT198);
+fT200 := F_Max(fT3, fT199);
+fT202 := fT5 - aForcesMeas[7];
+fT205 := F_Max(aForcesSet[7], fT5);
+IF F_IsPositive(fT5) THEN
+    fT206 := fT205;
+ELSE
+    fT206 := aForcesSet[7];
+END_IF;
+fT207 := fT206 - aForcesMeas[7];
+fT208 := fForceKp * fT207;
+fT210 := fForceKi * fT207;
+fT211 := fPeriod * fT210;
+fT212 := aPi[7] + fT211;
+fT213 := F_Min(fT2, fT212);
+fT214 := F_Max(fT3, fT213);
+fT215 := fT214 + fT208;
+fT216 := aCableRatesRef[7] - fT215;
+fT217 := fT216 - fT2;
+fT218 := aPi[7] - fT214;
+fT219 := F_Min(fT217, fT218);
+fT220 := fT2 + fT216;
+fT221 := -fT220;
+fT222 := fT214 - aPi[7];
+fT223 := F_Min(fT221, fT222);
+IF F_IsPositive(fT223) THEN
+    fT224 := aPi[7];
+ELSE
+    fT224 := fT214;
+END_IF;
+IF F_IsPositive(fT219) THEN
+    fT225 := aPi[7];
+ELSE
+    fT225 := fT224;
+END_IF;
+fT226 := fT208 + fT225;
+fT227 := aCableRatesRef[7] - fT226;
+fT228 := F_Min(0.0, fT227);
+IF F_IsPositive(fT202) THEN
+    fT229 := fT228;
+ELSE
+    fT229 := fT227;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT230 := fT229;
+ELSE
+    fT230 := fT227;
+END_IF;
+fT231 := F_Min(fT2, fT230);
+fT232 := F_Max(fT3, fT231);
+fT234 := fT5 - aForcesMeas[8];
+fT237 := F_Max(aForcesSet[8], fT5);
+IF F_IsPositive(fT5) THEN
+    fT238 := fT237;
+ELSE
+    fT238 := aForcesSet[8];
+END_IF;
+fT239 := fT238 - aForcesMeas[8];
+fT240 := fForceKp * fT239;
+fT242 := fForceKi * fT239;
+fT243 := fPeriod * fT242;
+fT244 := aPi[8] + fT243;
+fT245 := F_Min(fT2, fT244);
+fT246 := F_Max(fT3, fT245);
+fT247 := fT246 + fT240;
+fT248 := aCableRatesRef[8] - fT247;
+fT249 := fT248 - fT2;
+fT250 := aPi[8] - fT246;
+fT251 := F_Min(fT249, fT250);
+fT252 := fT2 + fT248;
+fT253 := -fT252;
+fT254 := fT246 - aPi[8];
+fT255 := F_Min(fT253, fT254);
+IF F_IsPositive(fT255) THEN
+    fT256 := aPi[8];
+ELSE
+    fT256 := fT246;
+END_IF;
+IF F_IsPositive(fT251) THEN
+    fT257 := aPi[8];
+ELSE
+    fT257 := fT256;
+END_IF;
+fT258 := fT240 + fT257;
+fT259 := aCableRatesRef[8] - fT258;
+fT260 := F_Min(0.0, fT259);
+IF F_IsPositive(fT234) THEN
+    fT261 := fT260;
+ELSE
+    fT261 := fT259;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT262 := fT261;
+ELSE
+    fT262 := fT259;
+END_IF;
+fT263 := F_Min(fT2, fT262);
+fT264 := F_Max(fT3, fT263);
 (* Results: cable_speed, pi_next *)
-aCableSpeed[1] := fT29;
-aCableSpeed[2] := fT50;
-aCableSpeed[3] := fT71;
-aCableSpeed[4] := fT92;
-aCableSpeed[5] := fT113;
-aCableSpeed[6] := fT134;
-aCableSpeed[7] := fT155;
-aCableSpeed[8] := fT176;
-aPiNext[1] := fT20;
-aPiNext[2] := fT42;
-aPiNext[3] := fT63;
-aPiNext[4] := fT84;
-aPiNext[5] := fT105;
-aPiNext[6] := fT126;
-aPiNext[7] := fT147;
-aPiNext[8] := fT168;
+aCableSpeed[1] := fT40;
+aCableSpeed[2] := fT72;
+aCableSpeed[3] := fT104;
+aCableSpeed[4] := fT136;
+aCableSpeed[5] := fT168;
+aCableSpeed[6] := fT200;
+aCableSpeed[7] := fT232;
+aCableSpeed[8] := fT264;
+aPiNext[1] := fT33;
+aPiNext[2] := fT65;
+aPiNext[3] := fT97;
+aPiNext[4] := fT129;
+aPiNext[5] := fT161;
+aPiNext[6] := fT193;
+aPiNext[7] := fT225;
+aPiNext[8] := fT257;
 </xhtml>
           </ST>
         </body>
@@ -8390,7 +8636,716 @@ Generated by taut-gen 0.1.0 from robots/planar-8.toml (fnv1a64 b758857611cf865a)
 Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;
 the drives run in speed mode, the runtime converts cable speed to motor speed.
 
-Operations: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24).
+Operations: 227 ops (add 32, sub 56, mul 24, neg 9, min 40, max 26, select 40).
+Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
+        </documentation>
+      </pou>
+      <pou name="FB_Plausibility" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="aPose">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q: the pose estimate of the forward kinematics (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengths">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lengths: measured cable lengths (m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesMeas">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: load-cell readings (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengthsLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lengths_last: the cable lengths of the last accepted sample (m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">forces_last: the load-cell readings of the last accepted sample (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPoseLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q_last: the pose estimate of the last accepted sample (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aVelLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">qd_last: the rate estimate of the last accepted sample (m/s, rad/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPoseRef">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd: desired pose x_d (the angles' branch)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fFirst">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">first: &gt; 0: no sample accepted since the reset (the jump checks are skipped)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fCycles">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">cycles: control periods since the last accepted sample (1 in normal running)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fPeriod">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fUMax">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_max: upper cable-force limit (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fMaxCableSpeed">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">max_cable_speed: cable speed limit (m/s)</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="aPoseBranch">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q_branch: q with every angle within π of the reference (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fCheck">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">check: 0 plausible; 1 force spike, 2 length spike, 3 length residual, 4 pose jump</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <tempVars>
+            <variable name="fT4"><type><LREAL /></type></variable>
+            <variable name="fT6"><type><LREAL /></type></variable>
+            <variable name="fT8"><type><LREAL /></type></variable>
+            <variable name="fT9"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT13"><type><LREAL /></type></variable>
+            <variable name="fT16"><type><LREAL /></type></variable>
+            <variable name="fT17"><type><LREAL /></type></variable>
+            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT24"><type><LREAL /></type></variable>
+            <variable name="fT26"><type><LREAL /></type></variable>
+            <variable name="fT27"><type><LREAL /></type></variable>
+            <variable name="fT28"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
+            <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT32"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
+            <variable name="fT35"><type><LREAL /></type></variable>
+            <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT40"><type><LREAL /></type></variable>
+            <variable name="fT42"><type><LREAL /></type></variable>
+            <variable name="fT43"><type><LREAL /></type></variable>
+            <variable name="fT44"><type><LREAL /></type></variable>
+            <variable name="fT46"><type><LREAL /></type></variable>
+            <variable name="fT47"><type><LREAL /></type></variable>
+            <variable name="fT49"><type><LREAL /></type></variable>
+            <variable name="fT50"><type><LREAL /></type></variable>
+            <variable name="fT51"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT54"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
+            <variable name="fT56"><type><LREAL /></type></variable>
+            <variable name="fT57"><type><LREAL /></type></variable>
+            <variable name="fT58"><type><LREAL /></type></variable>
+            <variable name="fT59"><type><LREAL /></type></variable>
+            <variable name="fT60"><type><LREAL /></type></variable>
+            <variable name="fT61"><type><LREAL /></type></variable>
+            <variable name="fT62"><type><LREAL /></type></variable>
+            <variable name="fT63"><type><LREAL /></type></variable>
+            <variable name="fT64"><type><LREAL /></type></variable>
+            <variable name="fT65"><type><LREAL /></type></variable>
+            <variable name="fT68"><type><LREAL /></type></variable>
+            <variable name="fT69"><type><LREAL /></type></variable>
+            <variable name="fT70"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
+            <variable name="fT76"><type><LREAL /></type></variable>
+            <variable name="fT77"><type><LREAL /></type></variable>
+            <variable name="fT78"><type><LREAL /></type></variable>
+            <variable name="fT80"><type><LREAL /></type></variable>
+            <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
+            <variable name="fT86"><type><LREAL /></type></variable>
+            <variable name="fT88"><type><LREAL /></type></variable>
+            <variable name="fT89"><type><LREAL /></type></variable>
+            <variable name="fT90"><type><LREAL /></type></variable>
+            <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT102"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
+            <variable name="fT104"><type><LREAL /></type></variable>
+            <variable name="fT105"><type><LREAL /></type></variable>
+            <variable name="fT106"><type><LREAL /></type></variable>
+            <variable name="fT107"><type><LREAL /></type></variable>
+            <variable name="fT108"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT122"><type><LREAL /></type></variable>
+            <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT126"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT128"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT137"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT146"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT148"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT185"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT188"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT201"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT203"><type><LREAL /></type></variable>
+            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT207"><type><LREAL /></type></variable>
+            <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
+            <variable name="fT233"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT235"><type><LREAL /></type></variable>
+            <variable name="fT236"><type><LREAL /></type></variable>
+            <variable name="fT237"><type><LREAL /></type></variable>
+            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT239"><type><LREAL /></type></variable>
+            <variable name="fT240"><type><LREAL /></type></variable>
+            <variable name="fT241"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT255"><type><LREAL /></type></variable>
+            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT257"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT259"><type><LREAL /></type></variable>
+            <variable name="fT260"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT264"><type><LREAL /></type></variable>
+            <variable name="fT265"><type><LREAL /></type></variable>
+            <variable name="fT266"><type><LREAL /></type></variable>
+            <variable name="fT267"><type><LREAL /></type></variable>
+            <variable name="fT268"><type><LREAL /></type></variable>
+            <variable name="fT269"><type><LREAL /></type></variable>
+            <variable name="fT270"><type><LREAL /></type></variable>
+            <variable name="fT271"><type><LREAL /></type></variable>
+            <variable name="fT272"><type><LREAL /></type></variable>
+            <variable name="fT273"><type><LREAL /></type></variable>
+            <variable name="fT274"><type><LREAL /></type></variable>
+            <variable name="fT275"><type><LREAL /></type></variable>
+            <variable name="fT276"><type><LREAL /></type></variable>
+            <variable name="fT277"><type><LREAL /></type></variable>
+            <variable name="fT278"><type><LREAL /></type></variable>
+            <variable name="fT279"><type><LREAL /></type></variable>
+            <variable name="fT280"><type><LREAL /></type></variable>
+            <variable name="fT281"><type><LREAL /></type></variable>
+            <variable name="fT282"><type><LREAL /></type></variable>
+            <variable name="fT283"><type><LREAL /></type></variable>
+            <variable name="fT284"><type><LREAL /></type></variable>
+            <variable name="fT285"><type><LREAL /></type></variable>
+            <variable name="fT286"><type><LREAL /></type></variable>
+            <variable name="fT287"><type><LREAL /></type></variable>
+            <variable name="fT288"><type><LREAL /></type></variable>
+            <variable name="fT289"><type><LREAL /></type></variable>
+            <variable name="fT290"><type><LREAL /></type></variable>
+            <variable name="fT291"><type><LREAL /></type></variable>
+            <variable name="fT292"><type><LREAL /></type></variable>
+            <variable name="fT295"><type><LREAL /></type></variable>
+            <variable name="fT296"><type><LREAL /></type></variable>
+            <variable name="fT298"><type><LREAL /></type></variable>
+            <variable name="fT299"><type><LREAL /></type></variable>
+            <variable name="fT300"><type><LREAL /></type></variable>
+            <variable name="fT301"><type><LREAL /></type></variable>
+            <variable name="fT302"><type><LREAL /></type></variable>
+            <variable name="fT304"><type><LREAL /></type></variable>
+            <variable name="fT305"><type><LREAL /></type></variable>
+            <variable name="fT308"><type><LREAL /></type></variable>
+            <variable name="fT309"><type><LREAL /></type></variable>
+            <variable name="fT310"><type><LREAL /></type></variable>
+            <variable name="fT311"><type><LREAL /></type></variable>
+            <variable name="fT312"><type><LREAL /></type></variable>
+            <variable name="fT314"><type><LREAL /></type></variable>
+            <variable name="fT315"><type><LREAL /></type></variable>
+            <variable name="fT317"><type><LREAL /></type></variable>
+            <variable name="fT318"><type><LREAL /></type></variable>
+            <variable name="fT319"><type><LREAL /></type></variable>
+            <variable name="fT320"><type><LREAL /></type></variable>
+            <variable name="fT321"><type><LREAL /></type></variable>
+            <variable name="fT322"><type><LREAL /></type></variable>
+            <variable name="fT323"><type><LREAL /></type></variable>
+            <variable name="fT324"><type><LREAL /></type></variable>
+            <variable name="fT325"><type><LREAL /></type></variable>
+            <variable name="fT327"><type><LREAL /></type></variable>
+            <variable name="fT328"><type><LREAL /></type></variable>
+            <variable name="fT329"><type><LREAL /></type></variable>
+            <variable name="fT330"><type><LREAL /></type></variable>
+          </tempVars>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT4 := aPose[3] - aPoseRef[3];
+fT6 := fT4 + (-3.141592653589793);
+fT8 := aPose[3] + (-6.283185307179586);
+fT9 := (-3.141592653589793) - fT4;
+fT11 := aPose[3] + 6.283185307179586;
+IF F_IsPositive(fT9) THEN
+    fT12 := fT11;
+ELSE
+    fT12 := aPose[3];
+END_IF;
+IF F_IsPositive(fT6) THEN
+    fT13 := fT8;
+ELSE
+    fT13 := fT12;
+END_IF;
+fT16 := aForcesMeas[8] + fUMax;
+fT17 := -fT16;
+fT19 := fUMax * 5.0;
+fT20 := aForcesMeas[8] - fT19;
+fT22 := aForcesMeas[7] + fUMax;
+fT23 := -fT22;
+fT24 := aForcesMeas[7] - fT19;
+fT26 := aForcesMeas[6] + fUMax;
+fT27 := -fT26;
+fT28 := aForcesMeas[6] - fT19;
+fT30 := aForcesMeas[5] + fUMax;
+fT31 := -fT30;
+fT32 := aForcesMeas[5] - fT19;
+fT34 := aForcesMeas[4] + fUMax;
+fT35 := -fT34;
+fT36 := aForcesMeas[4] - fT19;
+fT38 := aForcesMeas[3] + fUMax;
+fT39 := -fT38;
+fT40 := aForcesMeas[3] - fT19;
+fT42 := aForcesMeas[2] + fUMax;
+fT43 := -fT42;
+fT44 := aForcesMeas[2] - fT19;
+fT46 := aForcesMeas[1] + fUMax;
+fT47 := -fT46;
+fT49 := aForcesMeas[1] - fT19;
+fT50 := F_Max(-1.0, fT49);
+fT51 := F_Max(fT47, fT50);
+fT52 := F_Max(fT44, fT51);
+fT53 := F_Max(fT43, fT52);
+fT54 := F_Max(fT40, fT53);
+fT55 := F_Max(fT39, fT54);
+fT56 := F_Max(fT36, fT55);
+fT57 := F_Max(fT35, fT56);
+fT58 := F_Max(fT32, fT57);
+fT59 := F_Max(fT31, fT58);
+fT60 := F_Max(fT28, fT59);
+fT61 := F_Max(fT27, fT60);
+fT62 := F_Max(fT24, fT61);
+fT63 := F_Max(fT23, fT62);
+fT64 := F_Max(fT20, fT63);
+fT65 := F_Max(fT17, fT64);
+fT68 := aForcesMeas[8] - aForcesLast[8];
+fT69 := ABS(fT68);
+fT70 := fT69 - fUMax;
+fT72 := aForcesMeas[7] - aForcesLast[7];
+fT73 := ABS(fT72);
+fT74 := fT73 - fUMax;
+fT76 := aForcesMeas[6] - aForcesLast[6];
+fT77 := ABS(fT76);
+fT78 := fT77 - fUMax;
+fT80 := aForcesMeas[5] - aForcesLast[5];
+fT81 := ABS(fT80);
+fT82 := fT81 - fUMax;
+fT84 := aForcesMeas[4] - aForcesLast[4];
+fT85 := ABS(fT84);
+fT86 := fT85 - fUMax;
+fT88 := aForcesMeas[3] - aForcesLast[3];
+fT89 := ABS(fT88);
+fT90 := fT89 - fUMax;
+fT92 := aForcesMeas[2] - aForcesLast[2];
+fT93 := ABS(fT92);
+fT94 := fT93 - fUMax;
+fT96 := aForcesMeas[1] - aForcesLast[1];
+fT97 := ABS(fT96);
+fT98 := fT97 - fUMax;
+fT99 := F_Max(-1.0, fT98);
+fT100 := F_Max(fT94, fT99);
+fT101 := F_Max(fT90, fT100);
+fT102 := F_Max(fT86, fT101);
+fT103 := F_Max(fT82, fT102);
+fT104 := F_Max(fT78, fT103);
+fT105 := F_Max(fT74, fT104);
+fT106 := F_Max(fT70, fT105);
+IF F_IsPositive(fFirst) THEN
+    fT107 := -1.0;
+ELSE
+    fT107 := fT106;
+END_IF;
+fT108 := F_Max(fT65, fT107);
+fT112 := aLengths[8] - aLengthsLast[8];
+fT113 := ABS(fT112);
+fT118 := F_Max(0.0, fMaxCableSpeed);
+fT119 := fPeriod * fT118;
+fT121 := fT119 + 0.001;
+fT122 := fCycles * fT121;
+fT123 := fT113 - fT122;
+fT126 := aLengths[7] - aLengthsLast[7];
+fT127 := ABS(fT126);
+fT128 := fT127 - fT122;
+fT131 := aLengths[6] - aLengthsLast[6];
+fT132 := ABS(fT131);
+fT133 := fT132 - fT122;
+fT136 := aLengths[5] - aLengthsLast[5];
+fT137 := ABS(fT136);
+fT138 := fT137 - fT122;
+fT141 := aLengths[4] - aLengthsLast[4];
+fT142 := ABS(fT141);
+fT143 := fT142 - fT122;
+fT146 := aLengths[3] - aLengthsLast[3];
+fT147 := ABS(fT146);
+fT148 := fT147 - fT122;
+fT151 := aLengths[2] - aLengthsLast[2];
+fT152 := ABS(fT151);
+fT153 := fT152 - fT122;
+fT156 := aLengths[1] - aLengthsLast[1];
+fT157 := ABS(fT156);
+fT158 := fT157 - fT122;
+fT159 := F_Max(-1.0, fT158);
+fT160 := F_Max(fT153, fT159);
+fT161 := F_Max(fT148, fT160);
+fT162 := F_Max(fT143, fT161);
+fT163 := F_Max(fT138, fT162);
+fT164 := F_Max(fT133, fT163);
+fT165 := F_Max(fT128, fT164);
+fT166 := F_Max(fT123, fT165);
+IF F_IsPositive(fFirst) THEN
+    fT167 := -1.0;
+ELSE
+    fT167 := fT166;
+END_IF;
+fT172 := 0.1832 - aPose[1];
+fT173 := COS(aPose[3]);
+fT175 := fT173 * 0.1635;
+fT176 := SIN(aPose[3]);
+fT178 := fT176 * 0.05;
+fT179 := fT175 + fT178;
+fT180 := fT172 - fT179;
+fT181 := fT180 * fT180;
+fT183 := 1.22 - aPose[2];
+fT184 := fT173 * 0.05;
+fT185 := fT176 * 0.1635;
+fT186 := fT184 - fT185;
+fT187 := fT183 - fT186;
+fT188 := fT187 * fT187;
+fT189 := fT181 + fT188;
+fT190 := F_Max(1.0E-18, fT189);
+fT191 := SQRT(fT190);
+fT192 := fT191 - aLengths[8];
+fT193 := ABS(fT192);
+fT194 := (-0.1) + fT193;
+fT196 := (-0.1832) - aPose[1];
+fT197 := fT178 - fT175;
+fT198 := fT196 - fT197;
+fT199 := fT198 * fT198;
+fT200 := fT185 + fT184;
+fT201 := fT183 - fT200;
+fT202 := fT201 * fT201;
+fT203 := fT199 + fT202;
+fT204 := F_Max(1.0E-18, fT203);
+fT205 := SQRT(fT204);
+fT206 := fT205 - aLengths[7];
+fT207 := ABS(fT206);
+fT208 := (-0.1) + fT207;
+fT210 := 0.5495 - aPose[1];
+fT212 := fT176 * 0.1;
+fT213 := fT212 + fT175;
+fT214 := fT210 - fT213;
+fT215 := fT214 * fT214;
+fT217 := 0.61 - aPose[2];
+fT218 := fT173 * 0.1;
+fT219 := fT218 - fT185;
+fT220 := fT217 - fT219;
+fT221 := fT220 * fT220;
+fT222 := fT215 + fT221;
+fT223 := F_Max(1.0E-18, fT222);
+fT224 := SQRT(fT223);
+fT225 := fT224 - aLengths[6];
+fT226 := ABS(fT225);
+fT227 := (-0.1) + fT226;
+fT229 := (-0.5495) - aPose[1];
+fT230 := fT212 - fT175;
+fT231 := fT229 - fT230;
+fT232 := fT231 * fT231;
+fT233 := fT218 + fT185;
+fT234 := fT217 - fT233;
+fT235 := fT234 * fT234;
+fT236 := fT232 + fT235;
+fT237 := F_Max(1.0E-18, fT236);
+fT238 := SQRT(fT237);
+fT239 := fT238 - aLengths[5];
+fT240 := ABS(fT239);
+fT241 := (-0.1) + fT240;
+fT242 := fT218 - fT212;
+fT243 := fT210 - fT242;
+fT244 := fT243 * fT243;
+fT245 := fT218 + fT212;
+fT246 := fT245 - aPose[2];
+fT247 := fT246 * fT246;
+fT248 := fT244 + fT247;
+fT249 := F_Max(1.0E-18, fT248);
+fT250 := SQRT(fT249);
+fT251 := fT250 - aLengths[4];
+fT252 := ABS(fT251);
+fT253 := (-0.1) + fT252;
+fT254 := fT245 + fT229;
+fT255 := fT254 * fT254;
+fT256 := fT212 - fT218;
+fT257 := aPose[2] + fT256;
+fT258 := fT257 * fT257;
+fT259 := fT255 + fT258;
+fT260 := F_Max(1.0E-18, fT259);
+fT261 := SQRT(fT260);
+fT262 := fT261 - aLengths[3];
+fT263 := ABS(fT262);
+fT264 := (-0.1) + fT263;
+fT265 := fT210 - fT245;
+fT266 := fT265 * fT265;
+fT267 := fT183 - fT242;
+fT268 := fT267 * fT267;
+fT269 := fT266 + fT268;
+fT270 := F_Max(1.0E-18, fT269);
+fT271 := SQRT(fT270);
+fT272 := fT271 - aLengths[2];
+fT273 := ABS(fT272);
+fT274 := (-0.1) + fT273;
+fT275 := fT229 - fT256;
+fT276 := fT275 * fT275;
+fT277 := fT183 - fT245;
+fT278 := fT277 * fT277;
+fT279 := fT276 + fT278;
+fT280 := F_Max(1.0E-18, fT279);
+fT281 := SQRT(fT280);
+fT282 := fT281 - aLengths[1];
+fT283 := ABS(fT282);
+fT284 := (-0.1) + fT283;
+fT285 := F_Max(-1.0, fT284);
+fT286 := F_Max(fT274, fT285);
+fT287 := F_Max(fT264, fT286);
+fT288 := F_Max(fT253, fT287);
+fT289 := F_Max(fT241, fT288);
+fT290 := F_Max(fT227, fT289);
+fT291 := F_Max(fT208, fT290);
+fT292 := F_Max(fT194, fT291);
+fT295 := aPose[3] - aPoseLast[3];
+fT296 := ABS(fT295);
+fT298 := ABS(aVelLast[3]);
+fT299 := fPeriod * fT298;
+fT300 := 1.0 + fT299;
+fT301 := fCycles * fT300;
+fT302 := fT296 - fT301;
+fT304 := aPose[2] - aPoseLast[2];
+fT305 := ABS(fT304);
+fT308 := ABS(aVelLast[2]);
+fT309 := fPeriod * fT308;
+fT310 := 0.02 + fT309;
+fT311 := fCycles * fT310;
+fT312 := fT305 - fT311;
+fT314 := aPose[1] - aPoseLast[1];
+fT315 := ABS(fT314);
+fT317 := ABS(aVelLast[1]);
+fT318 := fPeriod * fT317;
+fT319 := 0.02 + fT318;
+fT320 := fCycles * fT319;
+fT321 := fT315 - fT320;
+fT322 := F_Max(-1.0, fT321);
+fT323 := F_Max(fT312, fT322);
+fT324 := F_Max(fT302, fT323);
+IF F_IsPositive(fFirst) THEN
+    fT325 := -1.0;
+ELSE
+    fT325 := fT324;
+END_IF;
+IF F_IsPositive(fT325) THEN
+    fT327 := 4.0;
+ELSE
+    fT327 := 0.0;
+END_IF;
+IF F_IsPositive(fT292) THEN
+    fT328 := 3.0;
+ELSE
+    fT328 := fT327;
+END_IF;
+IF F_IsPositive(fT167) THEN
+    fT329 := 2.0;
+ELSE
+    fT329 := fT328;
+END_IF;
+IF F_IsPositive(fT108) THEN
+    fT330 := 1.0;
+ELSE
+    fT330 := fT329;
+END_IF;
+(* Results: q_branch, check *)
+aPoseBranch[1] := aPose[1];
+aPoseBranch[2] := aPose[2];
+aPoseBranch[3] := fT13;
+fCheck := fT330;
+</xhtml>
+          </ST>
+        </body>
+        <documentation>
+          <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_Plausibility: the generated function `plausibility`.
+Generated by taut-gen 0.1.0 from robots/planar-8.toml (fnv1a64 b758857611cf865a) for the robot planar-8: 3 coordinates (x, z, beta), 8 cables. Do not edit: regenerate with taut-gen --all.
+
+Plausibility of one cycle's measurements: force spike, length spike, forward-kinematics
+residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with
+every angle on the branch of the reference (taut_core::control, &quot;Plausibility&quot;).
+
+Operations: 261 ops (add 38, sub 82, mul 31, neg 8, sqrt 8, sin 1, cos 1, abs 30, max 53, select 9).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>

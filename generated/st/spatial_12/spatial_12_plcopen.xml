@@ -19,7 +19,8 @@ Operations per function block:
 - FB_LawTerminal: 1549 ops (add 309, sub 264, mul 722, div 23, neg 44, sqrt 15, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 40, select 42)
 - FB_LawCompliant: 1469 ops (add 314, sub 287, mul 702, div 26, neg 44, sqrt 21, sin 3, cos 3, max 51, select 18)
 - FB_CableRates: 591 ops (add 119, sub 122, mul 302, div 12, neg 6, sqrt 12, sin 3, cos 3, max 12)
-- FB_Drive: 207 ops (add 24, sub 36, mul 36, neg 1, min 36, max 38, select 36)
+- FB_Drive: 339 ops (add 48, sub 84, mul 36, neg 13, min 60, max 38, select 60)
+- FB_Plausibility: 487 ops (add 91, sub 148, mul 77, neg 12, sqrt 12, sin 3, cos 3, abs 48, max 80, select 13)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -38,6 +39,11 @@ Operations per function block:
               <value name="Degenerate" value="2" />
               <value name="InputFault" value="3" />
               <value name="OutputFault" value="4" />
+              <value name="ParamsFault" value="5" />
+              <value name="LengthSpike" value="6" />
+              <value name="ForceSpike" value="7" />
+              <value name="LengthResidual" value="8" />
+              <value name="PoseJump" value="9" />
             </values>
           </enum>
         </baseType>
@@ -24940,14 +24946,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT3"><type><LREAL /></type></variable>
             <variable name="fT5"><type><LREAL /></type></variable>
             <variable name="fT7"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT14"><type><LREAL /></type></variable>
-            <variable name="fT15"><type><LREAL /></type></variable>
-            <variable name="fT16"><type><LREAL /></type></variable>
-            <variable name="fT17"><type><LREAL /></type></variable>
             <variable name="fT18"><type><LREAL /></type></variable>
             <variable name="fT19"><type><LREAL /></type></variable>
             <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT21"><type><LREAL /></type></variable>
             <variable name="fT22"><type><LREAL /></type></variable>
             <variable name="fT23"><type><LREAL /></type></variable>
             <variable name="fT24"><type><LREAL /></type></variable>
@@ -24956,24 +24962,28 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT28"><type><LREAL /></type></variable>
             <variable name="fT29"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT32"><type><LREAL /></type></variable>
+            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
             <variable name="fT36"><type><LREAL /></type></variable>
             <variable name="fT37"><type><LREAL /></type></variable>
             <variable name="fT38"><type><LREAL /></type></variable>
             <variable name="fT39"><type><LREAL /></type></variable>
             <variable name="fT40"><type><LREAL /></type></variable>
-            <variable name="fT41"><type><LREAL /></type></variable>
             <variable name="fT42"><type><LREAL /></type></variable>
-            <variable name="fT43"><type><LREAL /></type></variable>
-            <variable name="fT44"><type><LREAL /></type></variable>
             <variable name="fT45"><type><LREAL /></type></variable>
             <variable name="fT46"><type><LREAL /></type></variable>
             <variable name="fT47"><type><LREAL /></type></variable>
             <variable name="fT48"><type><LREAL /></type></variable>
-            <variable name="fT49"><type><LREAL /></type></variable>
             <variable name="fT50"><type><LREAL /></type></variable>
+            <variable name="fT51"><type><LREAL /></type></variable>
             <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT54"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
             <variable name="fT56"><type><LREAL /></type></variable>
             <variable name="fT57"><type><LREAL /></type></variable>
             <variable name="fT58"><type><LREAL /></type></variable>
@@ -24990,12 +25000,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT69"><type><LREAL /></type></variable>
             <variable name="fT70"><type><LREAL /></type></variable>
             <variable name="fT71"><type><LREAL /></type></variable>
-            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
             <variable name="fT80"><type><LREAL /></type></variable>
-            <variable name="fT81"><type><LREAL /></type></variable>
             <variable name="fT82"><type><LREAL /></type></variable>
             <variable name="fT83"><type><LREAL /></type></variable>
             <variable name="fT84"><type><LREAL /></type></variable>
@@ -25007,7 +25017,11 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT91"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
             <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
             <variable name="fT98"><type><LREAL /></type></variable>
             <variable name="fT99"><type><LREAL /></type></variable>
             <variable name="fT100"><type><LREAL /></type></variable>
@@ -25015,16 +25029,16 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT102"><type><LREAL /></type></variable>
             <variable name="fT103"><type><LREAL /></type></variable>
             <variable name="fT104"><type><LREAL /></type></variable>
-            <variable name="fT105"><type><LREAL /></type></variable>
             <variable name="fT106"><type><LREAL /></type></variable>
-            <variable name="fT107"><type><LREAL /></type></variable>
-            <variable name="fT108"><type><LREAL /></type></variable>
             <variable name="fT109"><type><LREAL /></type></variable>
             <variable name="fT110"><type><LREAL /></type></variable>
             <variable name="fT111"><type><LREAL /></type></variable>
             <variable name="fT112"><type><LREAL /></type></variable>
-            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
             <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
             <variable name="fT119"><type><LREAL /></type></variable>
             <variable name="fT120"><type><LREAL /></type></variable>
             <variable name="fT121"><type><LREAL /></type></variable>
@@ -25041,13 +25055,13 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT132"><type><LREAL /></type></variable>
             <variable name="fT133"><type><LREAL /></type></variable>
             <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
             <variable name="fT136"><type><LREAL /></type></variable>
-            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
             <variable name="fT141"><type><LREAL /></type></variable>
             <variable name="fT142"><type><LREAL /></type></variable>
             <variable name="fT143"><type><LREAL /></type></variable>
             <variable name="fT144"><type><LREAL /></type></variable>
-            <variable name="fT145"><type><LREAL /></type></variable>
             <variable name="fT146"><type><LREAL /></type></variable>
             <variable name="fT147"><type><LREAL /></type></variable>
             <variable name="fT148"><type><LREAL /></type></variable>
@@ -25058,7 +25072,11 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT153"><type><LREAL /></type></variable>
             <variable name="fT154"><type><LREAL /></type></variable>
             <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
             <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
             <variable name="fT161"><type><LREAL /></type></variable>
             <variable name="fT162"><type><LREAL /></type></variable>
             <variable name="fT163"><type><LREAL /></type></variable>
@@ -25067,15 +25085,15 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT166"><type><LREAL /></type></variable>
             <variable name="fT167"><type><LREAL /></type></variable>
             <variable name="fT168"><type><LREAL /></type></variable>
-            <variable name="fT169"><type><LREAL /></type></variable>
             <variable name="fT170"><type><LREAL /></type></variable>
-            <variable name="fT171"><type><LREAL /></type></variable>
-            <variable name="fT172"><type><LREAL /></type></variable>
             <variable name="fT173"><type><LREAL /></type></variable>
             <variable name="fT174"><type><LREAL /></type></variable>
             <variable name="fT175"><type><LREAL /></type></variable>
             <variable name="fT176"><type><LREAL /></type></variable>
             <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
             <variable name="fT182"><type><LREAL /></type></variable>
             <variable name="fT183"><type><LREAL /></type></variable>
             <variable name="fT184"><type><LREAL /></type></variable>
@@ -25092,14 +25110,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT195"><type><LREAL /></type></variable>
             <variable name="fT196"><type><LREAL /></type></variable>
             <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
             <variable name="fT199"><type><LREAL /></type></variable>
-            <variable name="fT203"><type><LREAL /></type></variable>
-            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
             <variable name="fT205"><type><LREAL /></type></variable>
             <variable name="fT206"><type><LREAL /></type></variable>
             <variable name="fT207"><type><LREAL /></type></variable>
             <variable name="fT208"><type><LREAL /></type></variable>
-            <variable name="fT209"><type><LREAL /></type></variable>
             <variable name="fT210"><type><LREAL /></type></variable>
             <variable name="fT211"><type><LREAL /></type></variable>
             <variable name="fT212"><type><LREAL /></type></variable>
@@ -25109,7 +25127,11 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT216"><type><LREAL /></type></variable>
             <variable name="fT217"><type><LREAL /></type></variable>
             <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
             <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
             <variable name="fT224"><type><LREAL /></type></variable>
             <variable name="fT225"><type><LREAL /></type></variable>
             <variable name="fT226"><type><LREAL /></type></variable>
@@ -25119,14 +25141,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT230"><type><LREAL /></type></variable>
             <variable name="fT231"><type><LREAL /></type></variable>
             <variable name="fT232"><type><LREAL /></type></variable>
-            <variable name="fT233"><type><LREAL /></type></variable>
             <variable name="fT234"><type><LREAL /></type></variable>
-            <variable name="fT235"><type><LREAL /></type></variable>
-            <variable name="fT236"><type><LREAL /></type></variable>
             <variable name="fT237"><type><LREAL /></type></variable>
             <variable name="fT238"><type><LREAL /></type></variable>
             <variable name="fT239"><type><LREAL /></type></variable>
-            <variable name="fT241"><type><LREAL /></type></variable>
+            <variable name="fT240"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
             <variable name="fT245"><type><LREAL /></type></variable>
             <variable name="fT246"><type><LREAL /></type></variable>
             <variable name="fT247"><type><LREAL /></type></variable>
@@ -25143,6 +25165,122 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT258"><type><LREAL /></type></variable>
             <variable name="fT259"><type><LREAL /></type></variable>
             <variable name="fT260"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT264"><type><LREAL /></type></variable>
+            <variable name="fT266"><type><LREAL /></type></variable>
+            <variable name="fT269"><type><LREAL /></type></variable>
+            <variable name="fT270"><type><LREAL /></type></variable>
+            <variable name="fT271"><type><LREAL /></type></variable>
+            <variable name="fT272"><type><LREAL /></type></variable>
+            <variable name="fT274"><type><LREAL /></type></variable>
+            <variable name="fT275"><type><LREAL /></type></variable>
+            <variable name="fT276"><type><LREAL /></type></variable>
+            <variable name="fT277"><type><LREAL /></type></variable>
+            <variable name="fT278"><type><LREAL /></type></variable>
+            <variable name="fT279"><type><LREAL /></type></variable>
+            <variable name="fT280"><type><LREAL /></type></variable>
+            <variable name="fT281"><type><LREAL /></type></variable>
+            <variable name="fT282"><type><LREAL /></type></variable>
+            <variable name="fT283"><type><LREAL /></type></variable>
+            <variable name="fT284"><type><LREAL /></type></variable>
+            <variable name="fT285"><type><LREAL /></type></variable>
+            <variable name="fT286"><type><LREAL /></type></variable>
+            <variable name="fT287"><type><LREAL /></type></variable>
+            <variable name="fT288"><type><LREAL /></type></variable>
+            <variable name="fT289"><type><LREAL /></type></variable>
+            <variable name="fT290"><type><LREAL /></type></variable>
+            <variable name="fT291"><type><LREAL /></type></variable>
+            <variable name="fT292"><type><LREAL /></type></variable>
+            <variable name="fT293"><type><LREAL /></type></variable>
+            <variable name="fT294"><type><LREAL /></type></variable>
+            <variable name="fT295"><type><LREAL /></type></variable>
+            <variable name="fT296"><type><LREAL /></type></variable>
+            <variable name="fT298"><type><LREAL /></type></variable>
+            <variable name="fT301"><type><LREAL /></type></variable>
+            <variable name="fT302"><type><LREAL /></type></variable>
+            <variable name="fT303"><type><LREAL /></type></variable>
+            <variable name="fT304"><type><LREAL /></type></variable>
+            <variable name="fT306"><type><LREAL /></type></variable>
+            <variable name="fT307"><type><LREAL /></type></variable>
+            <variable name="fT308"><type><LREAL /></type></variable>
+            <variable name="fT309"><type><LREAL /></type></variable>
+            <variable name="fT310"><type><LREAL /></type></variable>
+            <variable name="fT311"><type><LREAL /></type></variable>
+            <variable name="fT312"><type><LREAL /></type></variable>
+            <variable name="fT313"><type><LREAL /></type></variable>
+            <variable name="fT314"><type><LREAL /></type></variable>
+            <variable name="fT315"><type><LREAL /></type></variable>
+            <variable name="fT316"><type><LREAL /></type></variable>
+            <variable name="fT317"><type><LREAL /></type></variable>
+            <variable name="fT318"><type><LREAL /></type></variable>
+            <variable name="fT319"><type><LREAL /></type></variable>
+            <variable name="fT320"><type><LREAL /></type></variable>
+            <variable name="fT321"><type><LREAL /></type></variable>
+            <variable name="fT322"><type><LREAL /></type></variable>
+            <variable name="fT323"><type><LREAL /></type></variable>
+            <variable name="fT324"><type><LREAL /></type></variable>
+            <variable name="fT325"><type><LREAL /></type></variable>
+            <variable name="fT326"><type><LREAL /></type></variable>
+            <variable name="fT327"><type><LREAL /></type></variable>
+            <variable name="fT328"><type><LREAL /></type></variable>
+            <variable name="fT330"><type><LREAL /></type></variable>
+            <variable name="fT333"><type><LREAL /></type></variable>
+            <variable name="fT334"><type><LREAL /></type></variable>
+            <variable name="fT335"><type><LREAL /></type></variable>
+            <variable name="fT336"><type><LREAL /></type></variable>
+            <variable name="fT338"><type><LREAL /></type></variable>
+            <variable name="fT339"><type><LREAL /></type></variable>
+            <variable name="fT340"><type><LREAL /></type></variable>
+            <variable name="fT341"><type><LREAL /></type></variable>
+            <variable name="fT342"><type><LREAL /></type></variable>
+            <variable name="fT343"><type><LREAL /></type></variable>
+            <variable name="fT344"><type><LREAL /></type></variable>
+            <variable name="fT345"><type><LREAL /></type></variable>
+            <variable name="fT346"><type><LREAL /></type></variable>
+            <variable name="fT347"><type><LREAL /></type></variable>
+            <variable name="fT348"><type><LREAL /></type></variable>
+            <variable name="fT349"><type><LREAL /></type></variable>
+            <variable name="fT350"><type><LREAL /></type></variable>
+            <variable name="fT351"><type><LREAL /></type></variable>
+            <variable name="fT352"><type><LREAL /></type></variable>
+            <variable name="fT353"><type><LREAL /></type></variable>
+            <variable name="fT354"><type><LREAL /></type></variable>
+            <variable name="fT355"><type><LREAL /></type></variable>
+            <variable name="fT356"><type><LREAL /></type></variable>
+            <variable name="fT357"><type><LREAL /></type></variable>
+            <variable name="fT358"><type><LREAL /></type></variable>
+            <variable name="fT359"><type><LREAL /></type></variable>
+            <variable name="fT360"><type><LREAL /></type></variable>
+            <variable name="fT362"><type><LREAL /></type></variable>
+            <variable name="fT365"><type><LREAL /></type></variable>
+            <variable name="fT366"><type><LREAL /></type></variable>
+            <variable name="fT367"><type><LREAL /></type></variable>
+            <variable name="fT368"><type><LREAL /></type></variable>
+            <variable name="fT370"><type><LREAL /></type></variable>
+            <variable name="fT371"><type><LREAL /></type></variable>
+            <variable name="fT372"><type><LREAL /></type></variable>
+            <variable name="fT373"><type><LREAL /></type></variable>
+            <variable name="fT374"><type><LREAL /></type></variable>
+            <variable name="fT375"><type><LREAL /></type></variable>
+            <variable name="fT376"><type><LREAL /></type></variable>
+            <variable name="fT377"><type><LREAL /></type></variable>
+            <variable name="fT378"><type><LREAL /></type></variable>
+            <variable name="fT379"><type><LREAL /></type></variable>
+            <variable name="fT380"><type><LREAL /></type></variable>
+            <variable name="fT381"><type><LREAL /></type></variable>
+            <variable name="fT382"><type><LREAL /></type></variable>
+            <variable name="fT383"><type><LREAL /></type></variable>
+            <variable name="fT384"><type><LREAL /></type></variable>
+            <variable name="fT385"><type><LREAL /></type></variable>
+            <variable name="fT386"><type><LREAL /></type></variable>
+            <variable name="fT387"><type><LREAL /></type></variable>
+            <variable name="fT388"><type><LREAL /></type></variable>
+            <variable name="fT389"><type><LREAL /></type></variable>
+            <variable name="fT390"><type><LREAL /></type></variable>
+            <variable name="fT391"><type><LREAL /></type></variable>
+            <variable name="fT392"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -25151,378 +25289,606 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
 fT3 := -fT2;
 fT5 := F_Max(0.0, fSlackFloor);
 fT7 := fT5 - aForcesMeas[1];
-fT13 := F_Max(aForcesSet[1], fT5);
+fT11 := F_Max(aForcesSet[1], fT5);
 IF F_IsPositive(fT5) THEN
-    fT14 := fT13;
+    fT12 := fT11;
 ELSE
-    fT14 := aForcesSet[1];
+    fT12 := aForcesSet[1];
 END_IF;
-fT15 := fT14 - aForcesMeas[1];
-fT16 := fForceKi * fT15;
-fT17 := fPeriod * fT16;
-fT18 := aPi[1] + fT17;
-fT19 := F_Min(fT2, fT18);
-fT20 := F_Max(fT3, fT19);
-fT22 := fForceKp * fT15;
-fT23 := fT20 + fT22;
+fT13 := fT12 - aForcesMeas[1];
+fT14 := fForceKp * fT13;
+fT18 := fForceKi * fT13;
+fT19 := fPeriod * fT18;
+fT20 := aPi[1] + fT19;
+fT21 := F_Min(fT2, fT20);
+fT22 := F_Max(fT3, fT21);
+fT23 := fT22 + fT14;
 fT24 := aCableRatesRef[1] - fT23;
-fT25 := F_Min(0.0, fT24);
-IF F_IsPositive(fT7) THEN
-    fT26 := fT25;
-ELSE
-    fT26 := fT24;
-END_IF;
-IF F_IsPositive(fT5) THEN
-    fT27 := fT26;
-ELSE
-    fT27 := fT24;
-END_IF;
-fT28 := F_Min(fT2, fT27);
-fT29 := F_Max(fT3, fT28);
-fT31 := fT5 - aForcesMeas[2];
-fT35 := F_Max(aForcesSet[2], fT5);
-IF F_IsPositive(fT5) THEN
-    fT36 := fT35;
-ELSE
-    fT36 := aForcesSet[2];
-END_IF;
-fT37 := fT36 - aForcesMeas[2];
-fT38 := fForceKi * fT37;
-fT39 := fPeriod * fT38;
-fT40 := aPi[2] + fT39;
-fT41 := F_Min(fT2, fT40);
-fT42 := F_Max(fT3, fT41);
-fT43 := fForceKp * fT37;
-fT44 := fT42 + fT43;
-fT45 := aCableRatesRef[2] - fT44;
-fT46 := F_Min(0.0, fT45);
+fT25 := fT24 - fT2;
+fT26 := aPi[1] - fT22;
+fT27 := F_Min(fT25, fT26);
+fT28 := fT2 + fT24;
+fT29 := -fT28;
+fT30 := fT22 - aPi[1];
+fT31 := F_Min(fT29, fT30);
 IF F_IsPositive(fT31) THEN
-    fT47 := fT46;
+    fT32 := aPi[1];
 ELSE
-    fT47 := fT45;
+    fT32 := fT22;
+END_IF;
+IF F_IsPositive(fT27) THEN
+    fT33 := aPi[1];
+ELSE
+    fT33 := fT32;
+END_IF;
+fT34 := fT14 + fT33;
+fT35 := aCableRatesRef[1] - fT34;
+fT36 := F_Min(0.0, fT35);
+IF F_IsPositive(fT7) THEN
+    fT37 := fT36;
+ELSE
+    fT37 := fT35;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT48 := fT47;
+    fT38 := fT37;
 ELSE
-    fT48 := fT45;
+    fT38 := fT35;
 END_IF;
-fT49 := F_Min(fT2, fT48);
-fT50 := F_Max(fT3, fT49);
-fT52 := fT5 - aForcesMeas[3];
-fT56 := F_Max(aForcesSet[3], fT5);
+fT39 := F_Min(fT2, fT38);
+fT40 := F_Max(fT3, fT39);
+fT42 := fT5 - aForcesMeas[2];
+fT45 := F_Max(aForcesSet[2], fT5);
 IF F_IsPositive(fT5) THEN
-    fT57 := fT56;
+    fT46 := fT45;
 ELSE
-    fT57 := aForcesSet[3];
+    fT46 := aForcesSet[2];
 END_IF;
-fT58 := fT57 - aForcesMeas[3];
-fT59 := fForceKi * fT58;
-fT60 := fPeriod * fT59;
-fT61 := aPi[3] + fT60;
-fT62 := F_Min(fT2, fT61);
-fT63 := F_Max(fT3, fT62);
-fT64 := fForceKp * fT58;
-fT65 := fT63 + fT64;
-fT66 := aCableRatesRef[3] - fT65;
-fT67 := F_Min(0.0, fT66);
-IF F_IsPositive(fT52) THEN
-    fT68 := fT67;
+fT47 := fT46 - aForcesMeas[2];
+fT48 := fForceKp * fT47;
+fT50 := fForceKi * fT47;
+fT51 := fPeriod * fT50;
+fT52 := aPi[2] + fT51;
+fT53 := F_Min(fT2, fT52);
+fT54 := F_Max(fT3, fT53);
+fT55 := fT54 + fT48;
+fT56 := aCableRatesRef[2] - fT55;
+fT57 := fT56 - fT2;
+fT58 := aPi[2] - fT54;
+fT59 := F_Min(fT57, fT58);
+fT60 := fT2 + fT56;
+fT61 := -fT60;
+fT62 := fT54 - aPi[2];
+fT63 := F_Min(fT61, fT62);
+IF F_IsPositive(fT63) THEN
+    fT64 := aPi[2];
 ELSE
-    fT68 := fT66;
+    fT64 := fT54;
 END_IF;
-IF F_IsPositive(fT5) THEN
+IF F_IsPositive(fT59) THEN
+    fT65 := aPi[2];
+ELSE
+    fT65 := fT64;
+END_IF;
+fT66 := fT48 + fT65;
+fT67 := aCableRatesRef[2] - fT66;
+fT68 := F_Min(0.0, fT67);
+IF F_IsPositive(fT42) THEN
     fT69 := fT68;
 ELSE
-    fT69 := fT66;
+    fT69 := fT67;
 END_IF;
-fT70 := F_Min(fT2, fT69);
-fT71 := F_Max(fT3, fT70);
-fT73 := fT5 - aForcesMeas[4];
-fT77 := F_Max(aForcesSet[4], fT5);
+IF F_IsPositive(fT5) THEN
+    fT70 := fT69;
+ELSE
+    fT70 := fT67;
+END_IF;
+fT71 := F_Min(fT2, fT70);
+fT72 := F_Max(fT3, fT71);
+fT74 := fT5 - aForcesMeas[3];
+fT77 := F_Max(aForcesSet[3], fT5);
 IF F_IsPositive(fT5) THEN
     fT78 := fT77;
 ELSE
-    fT78 := aForcesSet[4];
+    fT78 := aForcesSet[3];
 END_IF;
-fT79 := fT78 - aForcesMeas[4];
-fT80 := fForceKi * fT79;
-fT81 := fPeriod * fT80;
-fT82 := aPi[4] + fT81;
-fT83 := F_Min(fT2, fT82);
-fT84 := F_Max(fT3, fT83);
-fT85 := fForceKp * fT79;
-fT86 := fT84 + fT85;
-fT87 := aCableRatesRef[4] - fT86;
-fT88 := F_Min(0.0, fT87);
-IF F_IsPositive(fT73) THEN
-    fT89 := fT88;
+fT79 := fT78 - aForcesMeas[3];
+fT80 := fForceKp * fT79;
+fT82 := fForceKi * fT79;
+fT83 := fPeriod * fT82;
+fT84 := aPi[3] + fT83;
+fT85 := F_Min(fT2, fT84);
+fT86 := F_Max(fT3, fT85);
+fT87 := fT86 + fT80;
+fT88 := aCableRatesRef[3] - fT87;
+fT89 := fT88 - fT2;
+fT90 := aPi[3] - fT86;
+fT91 := F_Min(fT89, fT90);
+fT92 := fT2 + fT88;
+fT93 := -fT92;
+fT94 := fT86 - aPi[3];
+fT95 := F_Min(fT93, fT94);
+IF F_IsPositive(fT95) THEN
+    fT96 := aPi[3];
 ELSE
-    fT89 := fT87;
+    fT96 := fT86;
+END_IF;
+IF F_IsPositive(fT91) THEN
+    fT97 := aPi[3];
+ELSE
+    fT97 := fT96;
+END_IF;
+fT98 := fT80 + fT97;
+fT99 := aCableRatesRef[3] - fT98;
+fT100 := F_Min(0.0, fT99);
+IF F_IsPositive(fT74) THEN
+    fT101 := fT100;
+ELSE
+    fT101 := fT99;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT90 := fT89;
+    fT102 := fT101;
 ELSE
-    fT90 := fT87;
+    fT102 := fT99;
 END_IF;
-fT91 := F_Min(fT2, fT90);
-fT92 := F_Max(fT3, fT91);
-fT94 := fT5 - aForcesMeas[5];
-fT98 := F_Max(aForcesSet[5], fT5);
+fT103 := F_Min(fT2, fT102);
+fT104 := F_Max(fT3, fT103);
+fT106 := fT5 - aForcesMeas[4];
+fT109 := F_Max(aForcesSet[4], fT5);
 IF F_IsPositive(fT5) THEN
-    fT99 := fT98;
-ELSE
-    fT99 := aForcesSet[5];
-END_IF;
-fT100 := fT99 - aForcesMeas[5];
-fT101 := fForceKi * fT100;
-fT102 := fPeriod * fT101;
-fT103 := aPi[5] + fT102;
-fT104 := F_Min(fT2, fT103);
-fT105 := F_Max(fT3, fT104);
-fT106 := fForceKp * fT100;
-fT107 := fT105 + fT106;
-fT108 := aCableRatesRef[5] - fT107;
-fT109 := F_Min(0.0, fT108);
-IF F_IsPositive(fT94) THEN
     fT110 := fT109;
 ELSE
-    fT110 := fT108;
+    fT110 := aForcesSet[4];
+END_IF;
+fT111 := fT110 - aForcesMeas[4];
+fT112 := fForceKp * fT111;
+fT114 := fForceKi * fT111;
+fT115 := fPeriod * fT114;
+fT116 := aPi[4] + fT115;
+fT117 := F_Min(fT2, fT116);
+fT118 := F_Max(fT3, fT117);
+fT119 := fT118 + fT112;
+fT120 := aCableRatesRef[4] - fT119;
+fT121 := fT120 - fT2;
+fT122 := aPi[4] - fT118;
+fT123 := F_Min(fT121, fT122);
+fT124 := fT2 + fT120;
+fT125 := -fT124;
+fT126 := fT118 - aPi[4];
+fT127 := F_Min(fT125, fT126);
+IF F_IsPositive(fT127) THEN
+    fT128 := aPi[4];
+ELSE
+    fT128 := fT118;
+END_IF;
+IF F_IsPositive(fT123) THEN
+    fT129 := aPi[4];
+ELSE
+    fT129 := fT128;
+END_IF;
+fT130 := fT112 + fT129;
+fT131 := aCableRatesRef[4] - fT130;
+fT132 := F_Min(0.0, fT131);
+IF F_IsPositive(fT106) THEN
+    fT133 := fT132;
+ELSE
+    fT133 := fT131;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT111 := fT110;
+    fT134 := fT133;
 ELSE
-    fT111 := fT108;
+    fT134 := fT131;
 END_IF;
-fT112 := F_Min(fT2, fT111);
-fT113 := F_Max(fT3, fT112);
-fT115 := fT5 - aForcesMeas[6];
-fT119 := F_Max(aForcesSet[6], fT5);
+fT135 := F_Min(fT2, fT134);
+fT136 := F_Max(fT3, fT135);
+fT138 := fT5 - aForcesMeas[5];
+fT141 := F_Max(aForcesSet[5], fT5);
 IF F_IsPositive(fT5) THEN
-    fT120 := fT119;
+    fT142 := fT141;
 ELSE
-    fT120 := aForcesSet[6];
+    fT142 := aForcesSet[5];
 END_IF;
-fT121 := fT120 - aForcesMeas[6];
-fT122 := fForceKi * fT121;
-fT123 := fPeriod * fT122;
-fT124 := aPi[6] + fT123;
-fT125 := F_Min(fT2, fT124);
-fT126 := F_Max(fT3, fT125);
-fT127 := fForceKp * fT121;
-fT128 := fT126 + fT127;
-fT129 := aCableRatesRef[6] - fT128;
-fT130 := F_Min(0.0, fT129);
-IF F_IsPositive(fT115) THEN
-    fT131 := fT130;
+fT143 := fT142 - aForcesMeas[5];
+fT144 := fForceKp * fT143;
+fT146 := fForceKi * fT143;
+fT147 := fPeriod * fT146;
+fT148 := aPi[5] + fT147;
+fT149 := F_Min(fT2, fT148);
+fT150 := F_Max(fT3, fT149);
+fT151 := fT150 + fT144;
+fT152 := aCableRatesRef[5] - fT151;
+fT153 := fT152 - fT2;
+fT154 := aPi[5] - fT150;
+fT155 := F_Min(fT153, fT154);
+fT156 := fT2 + fT152;
+fT157 := -fT156;
+fT158 := fT150 - aPi[5];
+fT159 := F_Min(fT157, fT158);
+IF F_IsPositive(fT159) THEN
+    fT160 := aPi[5];
 ELSE
-    fT131 := fT129;
+    fT160 := fT150;
 END_IF;
-IF F_IsPositive(fT5) THEN
-    fT132 := fT131;
+IF F_IsPositive(fT155) THEN
+    fT161 := aPi[5];
 ELSE
-    fT132 := fT129;
+    fT161 := fT160;
 END_IF;
-fT133 := F_Min(fT2, fT132);
-fT134 := F_Max(fT3, fT133);
-fT136 := fT5 - aForcesMeas[7];
-fT140 := F_Max(aForcesSet[7], fT5);
-IF F_IsPositive(fT5) THEN
-    fT141 := fT140;
+fT162 := fT144 + fT161;
+fT163 := aCableRatesRef[5] - fT162;
+fT164 := F_Min(0.0, fT163);
+IF F_IsPositive(fT138) THEN
+    fT165 := fT164;
 ELSE
-    fT141 := aForcesSet[7];
-END_IF;
-fT142 := fT141 - aForcesMeas[7];
-fT143 := fForceKi * fT142;
-fT144 := fPeriod * fT143;
-fT145 := aPi[7] + fT144;
-fT146 := F_Min(fT2, fT145);
-fT147 := F_Max(fT3, fT146);
-fT148 := fForceKp * fT142;
-fT149 := fT147 + fT148;
-fT150 := aCableRatesRef[7] - fT149;
-fT151 := F_Min(0.0, fT150);
-IF F_IsPositive(fT136) THEN
-    fT152 := fT151;
-ELSE
-    fT152 := fT150;
+    fT165 := fT163;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT153 := fT152;
+    fT166 := fT165;
 ELSE
-    fT153 := fT150;
+    fT166 := fT163;
 END_IF;
-fT154 := F_Min(fT2, fT153);
-fT155 := F_Max(fT3, fT154);
-fT157 := fT5 - aForcesMeas[8];
-fT161 := F_Max(aForcesSet[8], fT5);
-IF F_IsPositive(fT5) THEN
-    fT162 := fT161;
-ELSE
-    fT162 := aForcesSet[8];
-END_IF;
-fT163 := fT162 - aForcesMeas[8];
-fT164 := fForceKi * fT163;
-fT165 := fPeriod * fT164;
-fT166 := aPi[8] + fT165;
 fT167 := F_Min(fT2, fT166);
 fT168 := F_Max(fT3, fT167);
-fT169 := fForceKp * fT163;
-fT170 := fT168 + fT169;
-fT171 := aCableRatesRef[8] - fT170;
-fT172 := F_Min(0.0, fT171);
-IF F_IsPositive(fT157) THEN
-    fT173 := fT172;
-ELSE
-    fT173 := fT171;
-END_IF;
+fT170 := fT5 - aForcesMeas[6];
+fT173 := F_Max(aForcesSet[6], fT5);
 IF F_IsPositive(fT5) THEN
     fT174 := fT173;
 ELSE
-    fT174 := fT171;
+    fT174 := aForcesSet[6];
 END_IF;
-fT175 := F_Min(fT2, fT174);
-fT176 := F_Max(fT3, fT175);
-fT178 := fT5 - aForcesMeas[9];
-fT182 := F_Max(aForcesSet[9], fT5);
-IF F_IsPositive(fT5) THEN
-    fT183 := fT182;
+fT175 := fT174 - aForcesMeas[6];
+fT176 := fForceKp * fT175;
+fT178 := fForceKi * fT175;
+fT179 := fPeriod * fT178;
+fT180 := aPi[6] + fT179;
+fT181 := F_Min(fT2, fT180);
+fT182 := F_Max(fT3, fT181);
+fT183 := fT182 + fT176;
+fT184 := aCableRatesRef[6] - fT183;
+fT185 := fT184 - fT2;
+fT186 := aPi[6] - fT182;
+fT187 := F_Min(fT185, fT186);
+fT188 := fT2 + fT184;
+fT189 := -fT188;
+fT190 := fT182 - aPi[6];
+fT191 := F_Min(fT189, fT190);
+IF F_IsPositive(fT191) THEN
+    fT192 := aPi[6];
 ELSE
-    fT183 := aForcesSet[9];
+    fT192 := fT182;
 END_IF;
-fT184 := fT183 - aForcesMeas[9];
-fT185 := fForceKi * fT184;
-fT186 := fPeriod * fT185;
-fT187 := aPi[9] + fT186;
-fT188 := F_Min(fT2, fT187);
-fT189 := F_Max(fT3, fT188);
-fT190 := fForceKp * fT184;
-fT191 := fT189 + fT190;
-fT192 := aCableRatesRef[9] - fT191;
-fT193 := F_Min(0.0, fT192);
-IF F_IsPositive(fT178) THEN
-    fT194 := fT193;
+IF F_IsPositive(fT187) THEN
+    fT193 := aPi[6];
 ELSE
-    fT194 := fT192;
+    fT193 := fT192;
 END_IF;
-IF F_IsPositive(fT5) THEN
-    fT195 := fT194;
+fT194 := fT176 + fT193;
+fT195 := aCableRatesRef[6] - fT194;
+fT196 := F_Min(0.0, fT195);
+IF F_IsPositive(fT170) THEN
+    fT197 := fT196;
 ELSE
-    fT195 := fT192;
-END_IF;
-fT196 := F_Min(fT2, fT195);
-fT197 := F_Max(fT3, fT196);
-fT199 := fT5 - aForcesMeas[10];
-fT203 := F_Max(aForcesSet[10], fT5);
-IF F_IsPositive(fT5) THEN
-    fT204 := fT203;
-ELSE
-    fT204 := aForcesSet[10];
-END_IF;
-fT205 := fT204 - aForcesMeas[10];
-fT206 := fForceKi * fT205;
-fT207 := fPeriod * fT206;
-fT208 := aPi[10] + fT207;
-fT209 := F_Min(fT2, fT208);
-fT210 := F_Max(fT3, fT209);
-fT211 := fForceKp * fT205;
-fT212 := fT210 + fT211;
-fT213 := aCableRatesRef[10] - fT212;
-fT214 := F_Min(0.0, fT213);
-IF F_IsPositive(fT199) THEN
-    fT215 := fT214;
-ELSE
-    fT215 := fT213;
+    fT197 := fT195;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT216 := fT215;
+    fT198 := fT197;
 ELSE
-    fT216 := fT213;
+    fT198 := fT195;
 END_IF;
-fT217 := F_Min(fT2, fT216);
-fT218 := F_Max(fT3, fT217);
-fT220 := fT5 - aForcesMeas[11];
-fT224 := F_Max(aForcesSet[11], fT5);
+fT199 := F_Min(fT2, fT198);
+fT200 := F_Max(fT3, fT199);
+fT202 := fT5 - aForcesMeas[7];
+fT205 := F_Max(aForcesSet[7], fT5);
 IF F_IsPositive(fT5) THEN
+    fT206 := fT205;
+ELSE
+    fT206 := aForcesSet[7];
+END_IF;
+fT207 := fT206 - aForcesMeas[7];
+fT208 := fForceKp * fT207;
+fT210 := fForceKi * fT207;
+fT211 := fPeriod * fT210;
+fT212 := aPi[7] + fT211;
+fT213 := F_Min(fT2, fT212);
+fT214 := F_Max(fT3, fT213);
+fT215 := fT214 + fT208;
+fT216 := aCableRatesRef[7] - fT215;
+fT217 := fT216 - fT2;
+fT218 := aPi[7] - fT214;
+fT219 := F_Min(fT217, fT218);
+fT220 := fT2 + fT216;
+fT221 := -fT220;
+fT222 := fT214 - aPi[7];
+fT223 := F_Min(fT221, fT222);
+IF F_IsPositive(fT223) THEN
+    fT224 := aPi[7];
+ELSE
+    fT224 := fT214;
+END_IF;
+IF F_IsPositive(fT219) THEN
+    fT225 := aPi[7];
+ELSE
     fT225 := fT224;
-ELSE
-    fT225 := aForcesSet[11];
 END_IF;
-fT226 := fT225 - aForcesMeas[11];
-fT227 := fForceKi * fT226;
-fT228 := fPeriod * fT227;
-fT229 := aPi[11] + fT228;
-fT230 := F_Min(fT2, fT229);
-fT231 := F_Max(fT3, fT230);
-fT232 := fForceKp * fT226;
-fT233 := fT231 + fT232;
-fT234 := aCableRatesRef[11] - fT233;
-fT235 := F_Min(0.0, fT234);
-IF F_IsPositive(fT220) THEN
-    fT236 := fT235;
+fT226 := fT208 + fT225;
+fT227 := aCableRatesRef[7] - fT226;
+fT228 := F_Min(0.0, fT227);
+IF F_IsPositive(fT202) THEN
+    fT229 := fT228;
 ELSE
-    fT236 := fT234;
+    fT229 := fT227;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT237 := fT236;
+    fT230 := fT229;
 ELSE
-    fT237 := fT234;
+    fT230 := fT227;
 END_IF;
-fT238 := F_Min(fT2, fT237);
-fT239 := F_Max(fT3, fT238);
-fT241 := fT5 - aForcesMeas[12];
-fT245 := F_Max(aForcesSet[12], fT5);
+fT231 := F_Min(fT2, fT230);
+fT232 := F_Max(fT3, fT231);
+fT234 := fT5 - aForcesMeas[8];
+fT237 := F_Max(aForcesSet[8], fT5);
 IF F_IsPositive(fT5) THEN
-    fT246 := fT245;
+    fT238 := fT237;
 ELSE
-    fT246 := aForcesSet[12];
+    fT238 := aForcesSet[8];
 END_IF;
-fT247 := fT246 - aForcesMeas[12];
-fT248 := fForceKi * fT247;
-fT249 := fPeriod * fT248;
-fT250 := aPi[12] + fT249;
-fT251 := F_Min(fT2, fT250);
-fT252 := F_Max(fT3, fT251);
-fT253 := fForceKp * fT247;
-fT254 := fT252 + fT253;
-fT255 := aCableRatesRef[12] - fT254;
-fT256 := F_Min(0.0, fT255);
-IF F_IsPositive(fT241) THEN
+fT239 := fT238 - aForcesMeas[8];
+fT240 := fForceKp * fT239;
+fT242 := fForceKi * fT239;
+fT243 := fPeriod * fT242;
+fT244 := aPi[8] + fT243;
+fT245 := F_Min(fT2, fT244);
+fT246 := F_Max(fT3, fT245);
+fT247 := fT246 + fT240;
+fT248 := aCableRatesRef[8] - fT247;
+fT249 := fT248 - fT2;
+fT250 := aPi[8] - fT246;
+fT251 := F_Min(fT249, fT250);
+fT252 := fT2 + fT248;
+fT253 := -fT252;
+fT254 := fT246 - aPi[8];
+fT255 := F_Min(fT253, fT254);
+IF F_IsPositive(fT255) THEN
+    fT256 := aPi[8];
+ELSE
+    fT256 := fT246;
+END_IF;
+IF F_IsPositive(fT251) THEN
+    fT257 := aPi[8];
+ELSE
     fT257 := fT256;
+END_IF;
+fT258 := fT240 + fT257;
+fT259 := aCableRatesRef[8] - fT258;
+fT260 := F_Min(0.0, fT259);
+IF F_IsPositive(fT234) THEN
+    fT261 := fT260;
 ELSE
-    fT257 := fT255;
+    fT261 := fT259;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT258 := fT257;
+    fT262 := fT261;
 ELSE
-    fT258 := fT255;
+    fT262 := fT259;
 END_IF;
-fT259 := F_Min(fT2, fT258);
-fT260 := F_Max(fT3, fT259);
+fT263 := F_Min(fT2, fT262);
+fT264 := F_Max(fT3, fT263);
+fT266 := fT5 - aForcesMeas[9];
+fT269 := F_Max(aForcesSet[9], fT5);
+IF F_IsPositive(fT5) THEN
+    fT270 := fT269;
+ELSE
+    fT270 := aForcesSet[9];
+END_IF;
+fT271 := fT270 - aForcesMeas[9];
+fT272 := fForceKp * fT271;
+fT274 := fForceKi * fT271;
+fT275 := fPeriod * fT274;
+fT276 := aPi[9] + fT275;
+fT277 := F_Min(fT2, fT276);
+fT278 := F_Max(fT3, fT277);
+fT279 := fT278 + fT272;
+fT280 := aCableRatesRef[9] - fT279;
+fT281 := fT280 - fT2;
+fT282 := aPi[9] - fT278;
+fT283 := F_Min(fT281, fT282);
+fT284 := fT2 + fT280;
+fT285 := -fT284;
+fT286 := fT278 - aPi[9];
+fT287 := F_Min(fT285, fT286);
+IF F_IsPositive(fT287) THEN
+    fT288 := aPi[9];
+ELSE
+    fT288 := fT278;
+END_IF;
+IF F_IsPositive(fT283) THEN
+    fT289 := aPi[9];
+ELSE
+    fT289 := fT288;
+END_IF;
+fT290 := fT272 + fT289;
+fT291 := aCableRatesRef[9] - fT290;
+fT292 := F_Min(0.0, fT291);
+IF F_IsPositive(fT266) THEN
+    fT293 := fT292;
+ELSE
+    fT293 := fT291;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT294 := fT293;
+ELSE
+    fT294 := fT291;
+END_IF;
+fT295 := F_Min(fT2, fT294);
+fT296 := F_Max(fT3, fT295);
+fT298 := fT5 - aForcesMeas[10];
+fT301 := F_Max(aForcesSet[10], fT5);
+IF F_IsPositive(fT5) THEN
+    fT302 := fT301;
+ELSE
+    fT302 := aForcesSet[10];
+END_IF;
+fT303 := fT302 - aForcesMeas[10];
+fT304 := fForceKp * fT303;
+fT306 := fForceKi * fT303;
+fT307 := fPeriod * fT306;
+fT308 := aPi[10] + fT307;
+fT309 := F_Min(fT2, fT308);
+fT310 := F_Max(fT3, fT309);
+fT311 := fT310 + fT304;
+fT312 := aCableRatesRef[10] - fT311;
+fT313 := fT312 - fT2;
+fT314 := aPi[10] - fT310;
+fT315 := F_Min(fT313, fT314);
+fT316 := fT2 + fT312;
+fT317 := -fT316;
+fT318 := fT310 - aPi[10];
+fT319 := F_Min(fT317, fT318);
+IF F_IsPositive(fT319) THEN
+    fT320 := aPi[10];
+ELSE
+    fT320 := fT310;
+END_IF;
+IF F_IsPositive(fT315) THEN
+    fT321 := aPi[10];
+ELSE
+    fT321 := fT320;
+END_IF;
+fT322 := fT304 + fT321;
+fT323 := aCableRatesRef[10] - fT322;
+fT324 := F_Min(0.0, fT323);
+IF F_IsPositive(fT298) THEN
+    fT325 := fT324;
+ELSE
+    fT325 := fT323;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT326 := fT325;
+ELSE
+    fT326 := fT323;
+END_IF;
+fT327 := F_Min(fT2, fT326);
+fT328 := F_Max(fT3, fT327);
+fT330 := fT5 - aForcesMeas[11];
+fT333 := F_Max(aForcesSet[11], fT5);
+IF F_IsPositive(fT5) THEN
+    fT334 := fT333;
+ELSE
+    fT334 := aForcesSet[11];
+END_IF;
+fT335 := fT334 - aForcesMeas[11];
+fT336 := fForceKp * fT335;
+fT338 := fForceKi * fT335;
+fT339 := fPeriod * fT338;
+fT340 := aPi[11] + fT339;
+fT341 := F_Min(fT2, fT340);
+fT342 := F_Max(fT3, fT341);
+fT343 := fT342 + fT336;
+fT344 := aCableRatesRef[11] - fT343;
+fT345 := fT344 - fT2;
+fT346 := aPi[11] - fT342;
+fT347 := F_Min(fT345, fT346);
+fT348 := fT2 + fT344;
+fT349 := -fT348;
+fT350 := fT342 - aPi[11];
+fT351 := F_Min(fT349, fT350);
+IF F_IsPositive(fT351) THEN
+    fT352 := aPi[11];
+ELSE
+    fT352 := fT342;
+END_IF;
+IF F_IsPositive(fT347) THEN
+    fT353 := aPi[11];
+ELSE
+    fT353 := fT352;
+END_IF;
+fT354 := fT336 + fT353;
+fT355 := aCableRatesRef[11] - fT354;
+fT356 := F_Min(0.0, fT355);
+IF F_IsPositive(fT330) THEN
+    fT357 := fT356;
+ELSE
+    fT357 := fT355;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT358 := fT357;
+ELSE
+    fT358 := fT355;
+END_IF;
+fT359 := F_Min(fT2, fT358);
+fT360 := F_Max(fT3, fT359);
+fT362 := fT5 - aForcesMeas[12];
+fT365 := F_Max(aForcesSet[12], fT5);
+IF F_IsPositive(fT5) THEN
+    fT366 := fT365;
+ELSE
+    fT366 := aForcesSet[12];
+END_IF;
+fT367 := fT366 - aForcesMeas[12];
+fT368 := fForceKp * fT367;
+fT370 := fForceKi * fT367;
+fT371 := fPeriod * fT370;
+fT372 := aPi[12] + fT371;
+fT373 := F_Min(fT2, fT372);
+fT374 := F_Max(fT3, fT373);
+fT375 := fT374 + fT368;
+fT376 := aCableRatesRef[12] - fT375;
+fT377 := fT376 - fT2;
+fT378 := aPi[12] - fT374;
+fT379 := F_Min(fT377, fT378);
+fT380 := fT2 + fT376;
+fT381 := -fT380;
+fT382 := fT374 - aPi[12];
+fT383 := F_Min(fT381, fT382);
+IF F_IsPositive(fT383) THEN
+    fT384 := aPi[12];
+ELSE
+    fT384 := fT374;
+END_IF;
+IF F_IsPositive(fT379) THEN
+    fT385 := aPi[12];
+ELSE
+    fT385 := fT384;
+END_IF;
+fT386 := fT368 + fT385;
+fT387 := aCableRatesRef[12] - fT386;
+fT388 := F_Min(0.0, fT387);
+IF F_IsPositive(fT362) THEN
+    fT389 := fT388;
+ELSE
+    fT389 := fT387;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT390 := fT389;
+ELSE
+    fT390 := fT387;
+END_IF;
+fT391 := F_Min(fT2, fT390);
+fT392 := F_Max(fT3, fT391);
 (* Results: cable_speed, pi_next *)
-aCableSpeed[1] := fT29;
-aCableSpeed[2] := fT50;
-aCableSpeed[3] := fT71;
-aCableSpeed[4] := fT92;
-aCableSpeed[5] := fT113;
-aCableSpeed[6] := fT134;
-aCableSpeed[7] := fT155;
-aCableSpeed[8] := fT176;
-aCableSpeed[9] := fT197;
-aCableSpeed[10] := fT218;
-aCableSpeed[11] := fT239;
-aCableSpeed[12] := fT260;
-aPiNext[1] := fT20;
-aPiNext[2] := fT42;
-aPiNext[3] := fT63;
-aPiNext[4] := fT84;
-aPiNext[5] := fT105;
-aPiNext[6] := fT126;
-aPiNext[7] := fT147;
-aPiNext[8] := fT168;
-aPiNext[9] := fT189;
-aPiNext[10] := fT210;
-aPiNext[11] := fT231;
-aPiNext[12] := fT252;
+aCableSpeed[1] := fT40;
+aCableSpeed[2] := fT72;
+aCableSpeed[3] := fT104;
+aCableSpeed[4] := fT136;
+aCableSpeed[5] := fT168;
+aCableSpeed[6] := fT200;
+aCableSpeed[7] := fT232;
+aCableSpeed[8] := fT264;
+aCableSpeed[9] := fT296;
+aCableSpeed[10] := fT328;
+aCableSpeed[11] := fT360;
+aCableSpeed[12] := fT392;
+aPiNext[1] := fT33;
+aPiNext[2] := fT65;
+aPiNext[3] := fT97;
+aPiNext[4] := fT129;
+aPiNext[5] := fT161;
+aPiNext[6] := fT193;
+aPiNext[7] := fT225;
+aPiNext[8] := fT257;
+aPiNext[9] := fT289;
+aPiNext[10] := fT321;
+aPiNext[11] := fT353;
+aPiNext[12] := fT385;
 </xhtml>
           </ST>
         </body>
@@ -25533,7 +25899,1187 @@ Generated by taut-gen 0.1.0 from robots/spatial-12.toml (fnv1a64 5d4415d6a997f8c
 Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;
 the drives run in speed mode, the runtime converts cable speed to motor speed.
 
-Operations: 207 ops (add 24, sub 36, mul 36, neg 1, min 36, max 38, select 36).
+Operations: 339 ops (add 48, sub 84, mul 36, neg 13, min 60, max 38, select 60).
+Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
+        </documentation>
+      </pou>
+      <pou name="FB_Plausibility" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="aPose">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q: the pose estimate of the forward kinematics (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengths">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lengths: measured cable lengths (m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesMeas">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: load-cell readings (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengthsLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lengths_last: the cable lengths of the last accepted sample (m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">forces_last: the load-cell readings of the last accepted sample (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPoseLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q_last: the pose estimate of the last accepted sample (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aVelLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">qd_last: the rate estimate of the last accepted sample (m/s, rad/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPoseRef">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd: desired pose x_d (the angles' branch)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fFirst">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">first: &gt; 0: no sample accepted since the reset (the jump checks are skipped)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fCycles">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">cycles: control periods since the last accepted sample (1 in normal running)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fPeriod">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fUMax">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_max: upper cable-force limit (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fMaxCableSpeed">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">max_cable_speed: cable speed limit (m/s)</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="aPoseBranch">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q_branch: q with every angle within π of the reference (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fCheck">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">check: 0 plausible; 1 force spike, 2 length spike, 3 length residual, 4 pose jump</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <tempVars>
+            <variable name="fT5"><type><LREAL /></type></variable>
+            <variable name="fT7"><type><LREAL /></type></variable>
+            <variable name="fT9"><type><LREAL /></type></variable>
+            <variable name="fT10"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT13"><type><LREAL /></type></variable>
+            <variable name="fT14"><type><LREAL /></type></variable>
+            <variable name="fT17"><type><LREAL /></type></variable>
+            <variable name="fT18"><type><LREAL /></type></variable>
+            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT21"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT26"><type><LREAL /></type></variable>
+            <variable name="fT27"><type><LREAL /></type></variable>
+            <variable name="fT28"><type><LREAL /></type></variable>
+            <variable name="fT29"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
+            <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT32"><type><LREAL /></type></variable>
+            <variable name="fT35"><type><LREAL /></type></variable>
+            <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT41"><type><LREAL /></type></variable>
+            <variable name="fT42"><type><LREAL /></type></variable>
+            <variable name="fT43"><type><LREAL /></type></variable>
+            <variable name="fT45"><type><LREAL /></type></variable>
+            <variable name="fT46"><type><LREAL /></type></variable>
+            <variable name="fT47"><type><LREAL /></type></variable>
+            <variable name="fT49"><type><LREAL /></type></variable>
+            <variable name="fT50"><type><LREAL /></type></variable>
+            <variable name="fT51"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT54"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
+            <variable name="fT57"><type><LREAL /></type></variable>
+            <variable name="fT58"><type><LREAL /></type></variable>
+            <variable name="fT59"><type><LREAL /></type></variable>
+            <variable name="fT61"><type><LREAL /></type></variable>
+            <variable name="fT62"><type><LREAL /></type></variable>
+            <variable name="fT63"><type><LREAL /></type></variable>
+            <variable name="fT65"><type><LREAL /></type></variable>
+            <variable name="fT66"><type><LREAL /></type></variable>
+            <variable name="fT67"><type><LREAL /></type></variable>
+            <variable name="fT69"><type><LREAL /></type></variable>
+            <variable name="fT70"><type><LREAL /></type></variable>
+            <variable name="fT71"><type><LREAL /></type></variable>
+            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
+            <variable name="fT75"><type><LREAL /></type></variable>
+            <variable name="fT77"><type><LREAL /></type></variable>
+            <variable name="fT78"><type><LREAL /></type></variable>
+            <variable name="fT79"><type><LREAL /></type></variable>
+            <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
+            <variable name="fT86"><type><LREAL /></type></variable>
+            <variable name="fT87"><type><LREAL /></type></variable>
+            <variable name="fT88"><type><LREAL /></type></variable>
+            <variable name="fT89"><type><LREAL /></type></variable>
+            <variable name="fT90"><type><LREAL /></type></variable>
+            <variable name="fT91"><type><LREAL /></type></variable>
+            <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT102"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
+            <variable name="fT104"><type><LREAL /></type></variable>
+            <variable name="fT105"><type><LREAL /></type></variable>
+            <variable name="fT106"><type><LREAL /></type></variable>
+            <variable name="fT107"><type><LREAL /></type></variable>
+            <variable name="fT108"><type><LREAL /></type></variable>
+            <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT124"><type><LREAL /></type></variable>
+            <variable name="fT125"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT128"><type><LREAL /></type></variable>
+            <variable name="fT129"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT137"><type><LREAL /></type></variable>
+            <variable name="fT139"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT148"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT168"><type><LREAL /></type></variable>
+            <variable name="fT169"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
+            <variable name="fT171"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT185"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT201"><type><LREAL /></type></variable>
+            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT209"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT216"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT235"><type><LREAL /></type></variable>
+            <variable name="fT236"><type><LREAL /></type></variable>
+            <variable name="fT239"><type><LREAL /></type></variable>
+            <variable name="fT240"><type><LREAL /></type></variable>
+            <variable name="fT241"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT259"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT264"><type><LREAL /></type></variable>
+            <variable name="fT266"><type><LREAL /></type></variable>
+            <variable name="fT267"><type><LREAL /></type></variable>
+            <variable name="fT268"><type><LREAL /></type></variable>
+            <variable name="fT269"><type><LREAL /></type></variable>
+            <variable name="fT270"><type><LREAL /></type></variable>
+            <variable name="fT271"><type><LREAL /></type></variable>
+            <variable name="fT272"><type><LREAL /></type></variable>
+            <variable name="fT273"><type><LREAL /></type></variable>
+            <variable name="fT274"><type><LREAL /></type></variable>
+            <variable name="fT275"><type><LREAL /></type></variable>
+            <variable name="fT276"><type><LREAL /></type></variable>
+            <variable name="fT277"><type><LREAL /></type></variable>
+            <variable name="fT278"><type><LREAL /></type></variable>
+            <variable name="fT279"><type><LREAL /></type></variable>
+            <variable name="fT280"><type><LREAL /></type></variable>
+            <variable name="fT281"><type><LREAL /></type></variable>
+            <variable name="fT282"><type><LREAL /></type></variable>
+            <variable name="fT283"><type><LREAL /></type></variable>
+            <variable name="fT284"><type><LREAL /></type></variable>
+            <variable name="fT285"><type><LREAL /></type></variable>
+            <variable name="fT286"><type><LREAL /></type></variable>
+            <variable name="fT287"><type><LREAL /></type></variable>
+            <variable name="fT288"><type><LREAL /></type></variable>
+            <variable name="fT289"><type><LREAL /></type></variable>
+            <variable name="fT290"><type><LREAL /></type></variable>
+            <variable name="fT291"><type><LREAL /></type></variable>
+            <variable name="fT292"><type><LREAL /></type></variable>
+            <variable name="fT293"><type><LREAL /></type></variable>
+            <variable name="fT294"><type><LREAL /></type></variable>
+            <variable name="fT295"><type><LREAL /></type></variable>
+            <variable name="fT296"><type><LREAL /></type></variable>
+            <variable name="fT297"><type><LREAL /></type></variable>
+            <variable name="fT298"><type><LREAL /></type></variable>
+            <variable name="fT299"><type><LREAL /></type></variable>
+            <variable name="fT300"><type><LREAL /></type></variable>
+            <variable name="fT301"><type><LREAL /></type></variable>
+            <variable name="fT302"><type><LREAL /></type></variable>
+            <variable name="fT303"><type><LREAL /></type></variable>
+            <variable name="fT304"><type><LREAL /></type></variable>
+            <variable name="fT305"><type><LREAL /></type></variable>
+            <variable name="fT306"><type><LREAL /></type></variable>
+            <variable name="fT307"><type><LREAL /></type></variable>
+            <variable name="fT308"><type><LREAL /></type></variable>
+            <variable name="fT309"><type><LREAL /></type></variable>
+            <variable name="fT310"><type><LREAL /></type></variable>
+            <variable name="fT311"><type><LREAL /></type></variable>
+            <variable name="fT312"><type><LREAL /></type></variable>
+            <variable name="fT313"><type><LREAL /></type></variable>
+            <variable name="fT314"><type><LREAL /></type></variable>
+            <variable name="fT315"><type><LREAL /></type></variable>
+            <variable name="fT316"><type><LREAL /></type></variable>
+            <variable name="fT317"><type><LREAL /></type></variable>
+            <variable name="fT318"><type><LREAL /></type></variable>
+            <variable name="fT319"><type><LREAL /></type></variable>
+            <variable name="fT320"><type><LREAL /></type></variable>
+            <variable name="fT321"><type><LREAL /></type></variable>
+            <variable name="fT322"><type><LREAL /></type></variable>
+            <variable name="fT323"><type><LREAL /></type></variable>
+            <variable name="fT324"><type><LREAL /></type></variable>
+            <variable name="fT325"><type><LREAL /></type></variable>
+            <variable name="fT326"><type><LREAL /></type></variable>
+            <variable name="fT327"><type><LREAL /></type></variable>
+            <variable name="fT328"><type><LREAL /></type></variable>
+            <variable name="fT329"><type><LREAL /></type></variable>
+            <variable name="fT330"><type><LREAL /></type></variable>
+            <variable name="fT331"><type><LREAL /></type></variable>
+            <variable name="fT332"><type><LREAL /></type></variable>
+            <variable name="fT333"><type><LREAL /></type></variable>
+            <variable name="fT334"><type><LREAL /></type></variable>
+            <variable name="fT335"><type><LREAL /></type></variable>
+            <variable name="fT336"><type><LREAL /></type></variable>
+            <variable name="fT337"><type><LREAL /></type></variable>
+            <variable name="fT338"><type><LREAL /></type></variable>
+            <variable name="fT339"><type><LREAL /></type></variable>
+            <variable name="fT340"><type><LREAL /></type></variable>
+            <variable name="fT341"><type><LREAL /></type></variable>
+            <variable name="fT342"><type><LREAL /></type></variable>
+            <variable name="fT343"><type><LREAL /></type></variable>
+            <variable name="fT344"><type><LREAL /></type></variable>
+            <variable name="fT345"><type><LREAL /></type></variable>
+            <variable name="fT346"><type><LREAL /></type></variable>
+            <variable name="fT347"><type><LREAL /></type></variable>
+            <variable name="fT348"><type><LREAL /></type></variable>
+            <variable name="fT349"><type><LREAL /></type></variable>
+            <variable name="fT351"><type><LREAL /></type></variable>
+            <variable name="fT352"><type><LREAL /></type></variable>
+            <variable name="fT353"><type><LREAL /></type></variable>
+            <variable name="fT354"><type><LREAL /></type></variable>
+            <variable name="fT355"><type><LREAL /></type></variable>
+            <variable name="fT356"><type><LREAL /></type></variable>
+            <variable name="fT357"><type><LREAL /></type></variable>
+            <variable name="fT358"><type><LREAL /></type></variable>
+            <variable name="fT359"><type><LREAL /></type></variable>
+            <variable name="fT360"><type><LREAL /></type></variable>
+            <variable name="fT361"><type><LREAL /></type></variable>
+            <variable name="fT362"><type><LREAL /></type></variable>
+            <variable name="fT363"><type><LREAL /></type></variable>
+            <variable name="fT364"><type><LREAL /></type></variable>
+            <variable name="fT365"><type><LREAL /></type></variable>
+            <variable name="fT366"><type><LREAL /></type></variable>
+            <variable name="fT367"><type><LREAL /></type></variable>
+            <variable name="fT368"><type><LREAL /></type></variable>
+            <variable name="fT369"><type><LREAL /></type></variable>
+            <variable name="fT370"><type><LREAL /></type></variable>
+            <variable name="fT371"><type><LREAL /></type></variable>
+            <variable name="fT372"><type><LREAL /></type></variable>
+            <variable name="fT373"><type><LREAL /></type></variable>
+            <variable name="fT374"><type><LREAL /></type></variable>
+            <variable name="fT375"><type><LREAL /></type></variable>
+            <variable name="fT376"><type><LREAL /></type></variable>
+            <variable name="fT377"><type><LREAL /></type></variable>
+            <variable name="fT378"><type><LREAL /></type></variable>
+            <variable name="fT379"><type><LREAL /></type></variable>
+            <variable name="fT380"><type><LREAL /></type></variable>
+            <variable name="fT381"><type><LREAL /></type></variable>
+            <variable name="fT382"><type><LREAL /></type></variable>
+            <variable name="fT383"><type><LREAL /></type></variable>
+            <variable name="fT384"><type><LREAL /></type></variable>
+            <variable name="fT385"><type><LREAL /></type></variable>
+            <variable name="fT386"><type><LREAL /></type></variable>
+            <variable name="fT387"><type><LREAL /></type></variable>
+            <variable name="fT388"><type><LREAL /></type></variable>
+            <variable name="fT389"><type><LREAL /></type></variable>
+            <variable name="fT390"><type><LREAL /></type></variable>
+            <variable name="fT391"><type><LREAL /></type></variable>
+            <variable name="fT392"><type><LREAL /></type></variable>
+            <variable name="fT393"><type><LREAL /></type></variable>
+            <variable name="fT394"><type><LREAL /></type></variable>
+            <variable name="fT395"><type><LREAL /></type></variable>
+            <variable name="fT396"><type><LREAL /></type></variable>
+            <variable name="fT397"><type><LREAL /></type></variable>
+            <variable name="fT398"><type><LREAL /></type></variable>
+            <variable name="fT399"><type><LREAL /></type></variable>
+            <variable name="fT400"><type><LREAL /></type></variable>
+            <variable name="fT401"><type><LREAL /></type></variable>
+            <variable name="fT402"><type><LREAL /></type></variable>
+            <variable name="fT403"><type><LREAL /></type></variable>
+            <variable name="fT404"><type><LREAL /></type></variable>
+            <variable name="fT405"><type><LREAL /></type></variable>
+            <variable name="fT406"><type><LREAL /></type></variable>
+            <variable name="fT407"><type><LREAL /></type></variable>
+            <variable name="fT408"><type><LREAL /></type></variable>
+            <variable name="fT409"><type><LREAL /></type></variable>
+            <variable name="fT410"><type><LREAL /></type></variable>
+            <variable name="fT411"><type><LREAL /></type></variable>
+            <variable name="fT412"><type><LREAL /></type></variable>
+            <variable name="fT413"><type><LREAL /></type></variable>
+            <variable name="fT414"><type><LREAL /></type></variable>
+            <variable name="fT415"><type><LREAL /></type></variable>
+            <variable name="fT416"><type><LREAL /></type></variable>
+            <variable name="fT417"><type><LREAL /></type></variable>
+            <variable name="fT418"><type><LREAL /></type></variable>
+            <variable name="fT419"><type><LREAL /></type></variable>
+            <variable name="fT420"><type><LREAL /></type></variable>
+            <variable name="fT421"><type><LREAL /></type></variable>
+            <variable name="fT422"><type><LREAL /></type></variable>
+            <variable name="fT423"><type><LREAL /></type></variable>
+            <variable name="fT424"><type><LREAL /></type></variable>
+            <variable name="fT425"><type><LREAL /></type></variable>
+            <variable name="fT426"><type><LREAL /></type></variable>
+            <variable name="fT427"><type><LREAL /></type></variable>
+            <variable name="fT428"><type><LREAL /></type></variable>
+            <variable name="fT429"><type><LREAL /></type></variable>
+            <variable name="fT430"><type><LREAL /></type></variable>
+            <variable name="fT431"><type><LREAL /></type></variable>
+            <variable name="fT432"><type><LREAL /></type></variable>
+            <variable name="fT433"><type><LREAL /></type></variable>
+            <variable name="fT434"><type><LREAL /></type></variable>
+            <variable name="fT435"><type><LREAL /></type></variable>
+            <variable name="fT436"><type><LREAL /></type></variable>
+            <variable name="fT437"><type><LREAL /></type></variable>
+            <variable name="fT438"><type><LREAL /></type></variable>
+            <variable name="fT439"><type><LREAL /></type></variable>
+            <variable name="fT440"><type><LREAL /></type></variable>
+            <variable name="fT441"><type><LREAL /></type></variable>
+            <variable name="fT442"><type><LREAL /></type></variable>
+            <variable name="fT443"><type><LREAL /></type></variable>
+            <variable name="fT444"><type><LREAL /></type></variable>
+            <variable name="fT445"><type><LREAL /></type></variable>
+            <variable name="fT446"><type><LREAL /></type></variable>
+            <variable name="fT447"><type><LREAL /></type></variable>
+            <variable name="fT448"><type><LREAL /></type></variable>
+            <variable name="fT449"><type><LREAL /></type></variable>
+            <variable name="fT450"><type><LREAL /></type></variable>
+            <variable name="fT451"><type><LREAL /></type></variable>
+            <variable name="fT452"><type><LREAL /></type></variable>
+            <variable name="fT453"><type><LREAL /></type></variable>
+            <variable name="fT454"><type><LREAL /></type></variable>
+            <variable name="fT455"><type><LREAL /></type></variable>
+            <variable name="fT456"><type><LREAL /></type></variable>
+            <variable name="fT457"><type><LREAL /></type></variable>
+            <variable name="fT458"><type><LREAL /></type></variable>
+            <variable name="fT459"><type><LREAL /></type></variable>
+            <variable name="fT460"><type><LREAL /></type></variable>
+            <variable name="fT461"><type><LREAL /></type></variable>
+            <variable name="fT462"><type><LREAL /></type></variable>
+            <variable name="fT463"><type><LREAL /></type></variable>
+            <variable name="fT464"><type><LREAL /></type></variable>
+            <variable name="fT465"><type><LREAL /></type></variable>
+            <variable name="fT466"><type><LREAL /></type></variable>
+            <variable name="fT467"><type><LREAL /></type></variable>
+            <variable name="fT468"><type><LREAL /></type></variable>
+            <variable name="fT469"><type><LREAL /></type></variable>
+            <variable name="fT470"><type><LREAL /></type></variable>
+            <variable name="fT471"><type><LREAL /></type></variable>
+            <variable name="fT472"><type><LREAL /></type></variable>
+            <variable name="fT473"><type><LREAL /></type></variable>
+            <variable name="fT474"><type><LREAL /></type></variable>
+            <variable name="fT475"><type><LREAL /></type></variable>
+            <variable name="fT476"><type><LREAL /></type></variable>
+            <variable name="fT477"><type><LREAL /></type></variable>
+            <variable name="fT478"><type><LREAL /></type></variable>
+            <variable name="fT479"><type><LREAL /></type></variable>
+            <variable name="fT480"><type><LREAL /></type></variable>
+            <variable name="fT481"><type><LREAL /></type></variable>
+            <variable name="fT482"><type><LREAL /></type></variable>
+            <variable name="fT483"><type><LREAL /></type></variable>
+            <variable name="fT484"><type><LREAL /></type></variable>
+            <variable name="fT485"><type><LREAL /></type></variable>
+            <variable name="fT486"><type><LREAL /></type></variable>
+            <variable name="fT487"><type><LREAL /></type></variable>
+            <variable name="fT488"><type><LREAL /></type></variable>
+            <variable name="fT489"><type><LREAL /></type></variable>
+            <variable name="fT490"><type><LREAL /></type></variable>
+            <variable name="fT491"><type><LREAL /></type></variable>
+            <variable name="fT492"><type><LREAL /></type></variable>
+            <variable name="fT493"><type><LREAL /></type></variable>
+            <variable name="fT494"><type><LREAL /></type></variable>
+            <variable name="fT495"><type><LREAL /></type></variable>
+            <variable name="fT496"><type><LREAL /></type></variable>
+            <variable name="fT497"><type><LREAL /></type></variable>
+            <variable name="fT498"><type><LREAL /></type></variable>
+            <variable name="fT499"><type><LREAL /></type></variable>
+            <variable name="fT500"><type><LREAL /></type></variable>
+            <variable name="fT501"><type><LREAL /></type></variable>
+            <variable name="fT502"><type><LREAL /></type></variable>
+            <variable name="fT503"><type><LREAL /></type></variable>
+            <variable name="fT504"><type><LREAL /></type></variable>
+            <variable name="fT505"><type><LREAL /></type></variable>
+            <variable name="fT506"><type><LREAL /></type></variable>
+            <variable name="fT507"><type><LREAL /></type></variable>
+            <variable name="fT508"><type><LREAL /></type></variable>
+            <variable name="fT509"><type><LREAL /></type></variable>
+            <variable name="fT512"><type><LREAL /></type></variable>
+            <variable name="fT513"><type><LREAL /></type></variable>
+            <variable name="fT515"><type><LREAL /></type></variable>
+            <variable name="fT516"><type><LREAL /></type></variable>
+            <variable name="fT517"><type><LREAL /></type></variable>
+            <variable name="fT518"><type><LREAL /></type></variable>
+            <variable name="fT519"><type><LREAL /></type></variable>
+            <variable name="fT521"><type><LREAL /></type></variable>
+            <variable name="fT522"><type><LREAL /></type></variable>
+            <variable name="fT524"><type><LREAL /></type></variable>
+            <variable name="fT525"><type><LREAL /></type></variable>
+            <variable name="fT526"><type><LREAL /></type></variable>
+            <variable name="fT527"><type><LREAL /></type></variable>
+            <variable name="fT528"><type><LREAL /></type></variable>
+            <variable name="fT530"><type><LREAL /></type></variable>
+            <variable name="fT531"><type><LREAL /></type></variable>
+            <variable name="fT533"><type><LREAL /></type></variable>
+            <variable name="fT534"><type><LREAL /></type></variable>
+            <variable name="fT535"><type><LREAL /></type></variable>
+            <variable name="fT536"><type><LREAL /></type></variable>
+            <variable name="fT537"><type><LREAL /></type></variable>
+            <variable name="fT539"><type><LREAL /></type></variable>
+            <variable name="fT540"><type><LREAL /></type></variable>
+            <variable name="fT543"><type><LREAL /></type></variable>
+            <variable name="fT544"><type><LREAL /></type></variable>
+            <variable name="fT545"><type><LREAL /></type></variable>
+            <variable name="fT546"><type><LREAL /></type></variable>
+            <variable name="fT547"><type><LREAL /></type></variable>
+            <variable name="fT549"><type><LREAL /></type></variable>
+            <variable name="fT550"><type><LREAL /></type></variable>
+            <variable name="fT552"><type><LREAL /></type></variable>
+            <variable name="fT553"><type><LREAL /></type></variable>
+            <variable name="fT554"><type><LREAL /></type></variable>
+            <variable name="fT555"><type><LREAL /></type></variable>
+            <variable name="fT556"><type><LREAL /></type></variable>
+            <variable name="fT558"><type><LREAL /></type></variable>
+            <variable name="fT559"><type><LREAL /></type></variable>
+            <variable name="fT561"><type><LREAL /></type></variable>
+            <variable name="fT562"><type><LREAL /></type></variable>
+            <variable name="fT563"><type><LREAL /></type></variable>
+            <variable name="fT564"><type><LREAL /></type></variable>
+            <variable name="fT565"><type><LREAL /></type></variable>
+            <variable name="fT566"><type><LREAL /></type></variable>
+            <variable name="fT567"><type><LREAL /></type></variable>
+            <variable name="fT568"><type><LREAL /></type></variable>
+            <variable name="fT569"><type><LREAL /></type></variable>
+            <variable name="fT570"><type><LREAL /></type></variable>
+            <variable name="fT571"><type><LREAL /></type></variable>
+            <variable name="fT572"><type><LREAL /></type></variable>
+            <variable name="fT574"><type><LREAL /></type></variable>
+            <variable name="fT575"><type><LREAL /></type></variable>
+            <variable name="fT576"><type><LREAL /></type></variable>
+            <variable name="fT577"><type><LREAL /></type></variable>
+          </tempVars>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT5 := aPose[4] - aPoseRef[4];
+fT7 := fT5 + (-3.141592653589793);
+fT9 := aPose[4] + (-6.283185307179586);
+fT10 := (-3.141592653589793) - fT5;
+fT12 := aPose[4] + 6.283185307179586;
+IF F_IsPositive(fT10) THEN
+    fT13 := fT12;
+ELSE
+    fT13 := aPose[4];
+END_IF;
+IF F_IsPositive(fT7) THEN
+    fT14 := fT9;
+ELSE
+    fT14 := fT13;
+END_IF;
+fT17 := aPose[5] - aPoseRef[5];
+fT18 := fT17 + (-3.141592653589793);
+fT19 := aPose[5] + (-6.283185307179586);
+fT20 := (-3.141592653589793) - fT17;
+fT21 := aPose[5] + 6.283185307179586;
+IF F_IsPositive(fT20) THEN
+    fT22 := fT21;
+ELSE
+    fT22 := aPose[5];
+END_IF;
+IF F_IsPositive(fT18) THEN
+    fT23 := fT19;
+ELSE
+    fT23 := fT22;
+END_IF;
+fT26 := aPose[6] - aPoseRef[6];
+fT27 := fT26 + (-3.141592653589793);
+fT28 := aPose[6] + (-6.283185307179586);
+fT29 := (-3.141592653589793) - fT26;
+fT30 := aPose[6] + 6.283185307179586;
+IF F_IsPositive(fT29) THEN
+    fT31 := fT30;
+ELSE
+    fT31 := aPose[6];
+END_IF;
+IF F_IsPositive(fT27) THEN
+    fT32 := fT28;
+ELSE
+    fT32 := fT31;
+END_IF;
+fT35 := aForcesMeas[12] + fUMax;
+fT36 := -fT35;
+fT38 := 5.0 * fUMax;
+fT39 := aForcesMeas[12] - fT38;
+fT41 := aForcesMeas[11] + fUMax;
+fT42 := -fT41;
+fT43 := aForcesMeas[11] - fT38;
+fT45 := aForcesMeas[10] + fUMax;
+fT46 := -fT45;
+fT47 := aForcesMeas[10] - fT38;
+fT49 := aForcesMeas[9] + fUMax;
+fT50 := -fT49;
+fT51 := aForcesMeas[9] - fT38;
+fT53 := aForcesMeas[8] + fUMax;
+fT54 := -fT53;
+fT55 := aForcesMeas[8] - fT38;
+fT57 := aForcesMeas[7] + fUMax;
+fT58 := -fT57;
+fT59 := aForcesMeas[7] - fT38;
+fT61 := aForcesMeas[6] + fUMax;
+fT62 := -fT61;
+fT63 := aForcesMeas[6] - fT38;
+fT65 := aForcesMeas[5] + fUMax;
+fT66 := -fT65;
+fT67 := aForcesMeas[5] - fT38;
+fT69 := aForcesMeas[4] + fUMax;
+fT70 := -fT69;
+fT71 := aForcesMeas[4] - fT38;
+fT73 := aForcesMeas[3] + fUMax;
+fT74 := -fT73;
+fT75 := aForcesMeas[3] - fT38;
+fT77 := aForcesMeas[2] + fUMax;
+fT78 := -fT77;
+fT79 := aForcesMeas[2] - fT38;
+fT81 := aForcesMeas[1] + fUMax;
+fT82 := -fT81;
+fT84 := aForcesMeas[1] - fT38;
+fT85 := F_Max(-1.0, fT84);
+fT86 := F_Max(fT82, fT85);
+fT87 := F_Max(fT79, fT86);
+fT88 := F_Max(fT78, fT87);
+fT89 := F_Max(fT75, fT88);
+fT90 := F_Max(fT74, fT89);
+fT91 := F_Max(fT71, fT90);
+fT92 := F_Max(fT70, fT91);
+fT93 := F_Max(fT67, fT92);
+fT94 := F_Max(fT66, fT93);
+fT95 := F_Max(fT63, fT94);
+fT96 := F_Max(fT62, fT95);
+fT97 := F_Max(fT59, fT96);
+fT98 := F_Max(fT58, fT97);
+fT99 := F_Max(fT55, fT98);
+fT100 := F_Max(fT54, fT99);
+fT101 := F_Max(fT51, fT100);
+fT102 := F_Max(fT50, fT101);
+fT103 := F_Max(fT47, fT102);
+fT104 := F_Max(fT46, fT103);
+fT105 := F_Max(fT43, fT104);
+fT106 := F_Max(fT42, fT105);
+fT107 := F_Max(fT39, fT106);
+fT108 := F_Max(fT36, fT107);
+fT111 := aForcesMeas[12] - aForcesLast[12];
+fT112 := ABS(fT111);
+fT113 := fT112 - fUMax;
+fT115 := aForcesMeas[11] - aForcesLast[11];
+fT116 := ABS(fT115);
+fT117 := fT116 - fUMax;
+fT119 := aForcesMeas[10] - aForcesLast[10];
+fT120 := ABS(fT119);
+fT121 := fT120 - fUMax;
+fT123 := aForcesMeas[9] - aForcesLast[9];
+fT124 := ABS(fT123);
+fT125 := fT124 - fUMax;
+fT127 := aForcesMeas[8] - aForcesLast[8];
+fT128 := ABS(fT127);
+fT129 := fT128 - fUMax;
+fT131 := aForcesMeas[7] - aForcesLast[7];
+fT132 := ABS(fT131);
+fT133 := fT132 - fUMax;
+fT135 := aForcesMeas[6] - aForcesLast[6];
+fT136 := ABS(fT135);
+fT137 := fT136 - fUMax;
+fT139 := aForcesMeas[5] - aForcesLast[5];
+fT140 := ABS(fT139);
+fT141 := fT140 - fUMax;
+fT143 := aForcesMeas[4] - aForcesLast[4];
+fT144 := ABS(fT143);
+fT145 := fT144 - fUMax;
+fT147 := aForcesMeas[3] - aForcesLast[3];
+fT148 := ABS(fT147);
+fT149 := fT148 - fUMax;
+fT151 := aForcesMeas[2] - aForcesLast[2];
+fT152 := ABS(fT151);
+fT153 := fT152 - fUMax;
+fT155 := aForcesMeas[1] - aForcesLast[1];
+fT156 := ABS(fT155);
+fT157 := fT156 - fUMax;
+fT158 := F_Max(-1.0, fT157);
+fT159 := F_Max(fT153, fT158);
+fT160 := F_Max(fT149, fT159);
+fT161 := F_Max(fT145, fT160);
+fT162 := F_Max(fT141, fT161);
+fT163 := F_Max(fT137, fT162);
+fT164 := F_Max(fT133, fT163);
+fT165 := F_Max(fT129, fT164);
+fT166 := F_Max(fT125, fT165);
+fT167 := F_Max(fT121, fT166);
+fT168 := F_Max(fT117, fT167);
+fT169 := F_Max(fT113, fT168);
+IF F_IsPositive(fFirst) THEN
+    fT170 := -1.0;
+ELSE
+    fT170 := fT169;
+END_IF;
+fT171 := F_Max(fT108, fT170);
+fT175 := aLengths[12] - aLengthsLast[12];
+fT176 := ABS(fT175);
+fT181 := F_Max(0.0, fMaxCableSpeed);
+fT182 := fPeriod * fT181;
+fT184 := fT182 + 0.001;
+fT185 := fCycles * fT184;
+fT186 := fT176 - fT185;
+fT189 := aLengths[11] - aLengthsLast[11];
+fT190 := ABS(fT189);
+fT191 := fT190 - fT185;
+fT194 := aLengths[10] - aLengthsLast[10];
+fT195 := ABS(fT194);
+fT196 := fT195 - fT185;
+fT199 := aLengths[9] - aLengthsLast[9];
+fT200 := ABS(fT199);
+fT201 := fT200 - fT185;
+fT204 := aLengths[8] - aLengthsLast[8];
+fT205 := ABS(fT204);
+fT206 := fT205 - fT185;
+fT209 := aLengths[7] - aLengthsLast[7];
+fT210 := ABS(fT209);
+fT211 := fT210 - fT185;
+fT214 := aLengths[6] - aLengthsLast[6];
+fT215 := ABS(fT214);
+fT216 := fT215 - fT185;
+fT219 := aLengths[5] - aLengthsLast[5];
+fT220 := ABS(fT219);
+fT221 := fT220 - fT185;
+fT224 := aLengths[4] - aLengthsLast[4];
+fT225 := ABS(fT224);
+fT226 := fT225 - fT185;
+fT229 := aLengths[3] - aLengthsLast[3];
+fT230 := ABS(fT229);
+fT231 := fT230 - fT185;
+fT234 := aLengths[2] - aLengthsLast[2];
+fT235 := ABS(fT234);
+fT236 := fT235 - fT185;
+fT239 := aLengths[1] - aLengthsLast[1];
+fT240 := ABS(fT239);
+fT241 := fT240 - fT185;
+fT242 := F_Max(-1.0, fT241);
+fT243 := F_Max(fT236, fT242);
+fT244 := F_Max(fT231, fT243);
+fT245 := F_Max(fT226, fT244);
+fT246 := F_Max(fT221, fT245);
+fT247 := F_Max(fT216, fT246);
+fT248 := F_Max(fT211, fT247);
+fT249 := F_Max(fT206, fT248);
+fT250 := F_Max(fT201, fT249);
+fT251 := F_Max(fT196, fT250);
+fT252 := F_Max(fT191, fT251);
+fT253 := F_Max(fT186, fT252);
+IF F_IsPositive(fFirst) THEN
+    fT254 := -1.0;
+ELSE
+    fT254 := fT253;
+END_IF;
+fT258 := 1.0 - aPose[3];
+fT259 := SIN(aPose[5]);
+fT261 := fT259 * 0.15;
+fT262 := COS(aPose[5]);
+fT263 := SIN(aPose[4]);
+fT264 := fT262 * fT263;
+fT266 := fT264 * 0.05;
+fT267 := fT261 + fT266;
+fT268 := fT258 - fT267;
+fT269 := fT268 * fT268;
+fT270 := (-1.0) - aPose[1];
+fT271 := COS(aPose[6]);
+fT272 := fT271 * fT259;
+fT273 := fT263 * fT272;
+fT274 := SIN(aPose[6]);
+fT275 := COS(aPose[4]);
+fT276 := fT274 * fT275;
+fT277 := fT273 - fT276;
+fT278 := fT277 * 0.05;
+fT279 := fT271 * fT262;
+fT280 := fT279 * 0.15;
+fT281 := fT278 - fT280;
+fT282 := fT270 - fT281;
+fT283 := fT282 * fT282;
+fT284 := (-1.0) - aPose[2];
+fT285 := fT271 * fT275;
+fT286 := fT274 * fT259;
+fT287 := fT263 * fT286;
+fT288 := fT285 + fT287;
+fT289 := fT288 * 0.05;
+fT290 := fT274 * fT262;
+fT291 := fT290 * 0.15;
+fT292 := fT289 - fT291;
+fT293 := fT284 - fT292;
+fT294 := fT293 * fT293;
+fT295 := fT283 + fT294;
+fT296 := fT269 + fT295;
+fT297 := F_Max(1.0E-18, fT296);
+fT298 := SQRT(fT297);
+fT299 := fT298 - aLengths[12];
+fT300 := ABS(fT299);
+fT301 := (-0.1) + fT300;
+fT302 := fT261 - fT266;
+fT303 := fT258 - fT302;
+fT304 := fT303 * fT303;
+fT305 := fT280 + fT278;
+fT306 := fT270 + fT305;
+fT307 := fT306 * fT306;
+fT308 := 1.0 - aPose[2];
+fT309 := fT291 + fT289;
+fT310 := fT308 + fT309;
+fT311 := fT310 * fT310;
+fT312 := fT307 + fT311;
+fT313 := fT304 + fT312;
+fT314 := F_Max(1.0E-18, fT313);
+fT315 := SQRT(fT314);
+fT316 := fT315 - aLengths[11];
+fT317 := ABS(fT316);
+fT318 := (-0.1) + fT317;
+fT319 := fT266 - fT261;
+fT320 := fT258 - fT319;
+fT321 := fT320 * fT320;
+fT322 := 1.0 - aPose[1];
+fT323 := fT322 - fT305;
+fT324 := fT323 * fT323;
+fT325 := fT284 - fT309;
+fT326 := fT325 * fT325;
+fT327 := fT324 + fT326;
+fT328 := fT321 + fT327;
+fT329 := F_Max(1.0E-18, fT328);
+fT330 := SQRT(fT329);
+fT331 := fT330 - aLengths[10];
+fT332 := ABS(fT331);
+fT333 := (-0.1) + fT332;
+fT334 := fT267 + fT258;
+fT335 := fT334 * fT334;
+fT336 := fT280 - fT278;
+fT337 := fT322 - fT336;
+fT338 := fT337 * fT337;
+fT339 := fT291 - fT289;
+fT340 := fT308 - fT339;
+fT341 := fT340 * fT340;
+fT342 := fT338 + fT341;
+fT343 := fT335 + fT342;
+fT344 := F_Max(1.0E-18, fT343);
+fT345 := SQRT(fT344);
+fT346 := fT345 - aLengths[9];
+fT347 := ABS(fT346);
+fT348 := (-0.1) + fT347;
+fT349 := fT262 * fT275;
+fT351 := fT349 * 0.1;
+fT352 := fT264 * 0.15;
+fT353 := fT261 + fT352;
+fT354 := fT351 - fT353;
+fT355 := aPose[3] + fT354;
+fT356 := fT355 * fT355;
+fT357 := fT274 * fT263;
+fT358 := fT275 * fT272;
+fT359 := fT357 + fT358;
+fT360 := fT359 * 0.1;
+fT361 := fT277 * 0.15;
+fT362 := fT280 - fT361;
+fT363 := fT360 + fT362;
+fT364 := fT322 - fT363;
+fT365 := fT364 * fT364;
+fT366 := fT275 * fT286;
+fT367 := fT271 * fT263;
+fT368 := fT366 - fT367;
+fT369 := fT368 * 0.1;
+fT370 := fT288 * 0.15;
+fT371 := fT291 - fT370;
+fT372 := fT369 + fT371;
+fT373 := fT284 - fT372;
+fT374 := fT373 * fT373;
+fT375 := fT365 + fT374;
+fT376 := fT356 + fT375;
+fT377 := F_Max(1.0E-18, fT376);
+fT378 := SQRT(fT377);
+fT379 := fT378 - aLengths[8];
+fT380 := ABS(fT379);
+fT381 := (-0.1) + fT380;
+fT382 := fT261 - fT352;
+fT383 := fT351 + fT382;
+fT384 := aPose[3] + fT383;
+fT385 := fT384 * fT384;
+fT386 := fT280 + fT361;
+fT387 := fT360 - fT386;
+fT388 := fT270 - fT387;
+fT389 := fT388 * fT388;
+fT390 := fT291 + fT370;
+fT391 := fT369 - fT390;
+fT392 := fT284 - fT391;
+fT393 := fT392 * fT392;
+fT394 := fT389 + fT393;
+fT395 := fT385 + fT394;
+fT396 := F_Max(1.0E-18, fT395);
+fT397 := SQRT(fT396);
+fT398 := fT397 - aLengths[7];
+fT399 := ABS(fT398);
+fT400 := (-0.1) + fT399;
+fT401 := fT351 + fT353;
+fT402 := aPose[3] + fT401;
+fT403 := fT402 * fT402;
+fT404 := fT361 - fT280;
+fT405 := fT360 + fT404;
+fT406 := fT270 - fT405;
+fT407 := fT406 * fT406;
+fT408 := fT370 - fT291;
+fT409 := fT369 + fT408;
+fT410 := fT308 - fT409;
+fT411 := fT410 * fT410;
+fT412 := fT407 + fT411;
+fT413 := fT403 + fT412;
+fT414 := F_Max(1.0E-18, fT413);
+fT415 := SQRT(fT414);
+fT416 := fT415 - aLengths[6];
+fT417 := ABS(fT416);
+fT418 := (-0.1) + fT417;
+fT419 := fT352 - fT261;
+fT420 := fT351 + fT419;
+fT421 := aPose[3] + fT420;
+fT422 := fT421 * fT421;
+fT423 := fT360 + fT386;
+fT424 := fT322 - fT423;
+fT425 := fT424 * fT424;
+fT426 := fT369 + fT390;
+fT427 := fT308 - fT426;
+fT428 := fT427 * fT427;
+fT429 := fT425 + fT428;
+fT430 := fT422 + fT429;
+fT431 := F_Max(1.0E-18, fT430);
+fT432 := SQRT(fT431);
+fT433 := fT432 - aLengths[5];
+fT434 := ABS(fT433);
+fT435 := (-0.1) + fT434;
+fT436 := 2.0 - aPose[3];
+fT437 := fT419 - fT351;
+fT438 := fT436 - fT437;
+fT439 := fT438 * fT438;
+fT440 := fT386 - fT360;
+fT441 := fT322 - fT440;
+fT442 := fT441 * fT441;
+fT443 := fT390 - fT369;
+fT444 := fT284 - fT443;
+fT445 := fT444 * fT444;
+fT446 := fT442 + fT445;
+fT447 := fT439 + fT446;
+fT448 := F_Max(1.0E-18, fT447);
+fT449 := SQRT(fT448);
+fT450 := fT449 - aLengths[4];
+fT451 := ABS(fT450);
+fT452 := (-0.1) + fT451;
+fT453 := fT353 - fT351;
+fT454 := fT436 - fT453;
+fT455 := fT454 * fT454;
+fT456 := fT404 - fT360;
+fT457 := fT270 - fT456;
+fT458 := fT457 * fT457;
+fT459 := fT408 - fT369;
+fT460 := fT284 - fT459;
+fT461 := fT460 * fT460;
+fT462 := fT458 + fT461;
+fT463 := fT455 + fT462;
+fT464 := F_Max(1.0E-18, fT463);
+fT465 := SQRT(fT464);
+fT466 := fT465 - aLengths[3];
+fT467 := ABS(fT466);
+fT468 := (-0.1) + fT467;
+fT469 := fT382 - fT351;
+fT470 := fT436 - fT469;
+fT471 := fT470 * fT470;
+fT472 := fT423 + fT270;
+fT473 := fT472 * fT472;
+fT474 := fT308 + fT426;
+fT475 := fT474 * fT474;
+fT476 := fT473 + fT475;
+fT477 := fT471 + fT476;
+fT478 := F_Max(1.0E-18, fT477);
+fT479 := SQRT(fT478);
+fT480 := fT479 - aLengths[2];
+fT481 := ABS(fT480);
+fT482 := (-0.1) + fT481;
+fT483 := fT401 + fT436;
+fT484 := fT483 * fT483;
+fT485 := fT362 - fT360;
+fT486 := fT322 - fT485;
+fT487 := fT486 * fT486;
+fT488 := fT371 - fT369;
+fT489 := fT308 - fT488;
+fT490 := fT489 * fT489;
+fT491 := fT487 + fT490;
+fT492 := fT484 + fT491;
+fT493 := F_Max(1.0E-18, fT492);
+fT494 := SQRT(fT493);
+fT495 := fT494 - aLengths[1];
+fT496 := ABS(fT495);
+fT497 := (-0.1) + fT496;
+fT498 := F_Max(-1.0, fT497);
+fT499 := F_Max(fT482, fT498);
+fT500 := F_Max(fT468, fT499);
+fT501 := F_Max(fT452, fT500);
+fT502 := F_Max(fT435, fT501);
+fT503 := F_Max(fT418, fT502);
+fT504 := F_Max(fT400, fT503);
+fT505 := F_Max(fT381, fT504);
+fT506 := F_Max(fT348, fT505);
+fT507 := F_Max(fT333, fT506);
+fT508 := F_Max(fT318, fT507);
+fT509 := F_Max(fT301, fT508);
+fT512 := aPose[6] - aPoseLast[6];
+fT513 := ABS(fT512);
+fT515 := ABS(aVelLast[6]);
+fT516 := fPeriod * fT515;
+fT517 := 1.0 + fT516;
+fT518 := fCycles * fT517;
+fT519 := fT513 - fT518;
+fT521 := aPose[5] - aPoseLast[5];
+fT522 := ABS(fT521);
+fT524 := ABS(aVelLast[5]);
+fT525 := fPeriod * fT524;
+fT526 := 1.0 + fT525;
+fT527 := fCycles * fT526;
+fT528 := fT522 - fT527;
+fT530 := aPose[4] - aPoseLast[4];
+fT531 := ABS(fT530);
+fT533 := ABS(aVelLast[4]);
+fT534 := fPeriod * fT533;
+fT535 := 1.0 + fT534;
+fT536 := fCycles * fT535;
+fT537 := fT531 - fT536;
+fT539 := aPose[3] - aPoseLast[3];
+fT540 := ABS(fT539);
+fT543 := ABS(aVelLast[3]);
+fT544 := fPeriod * fT543;
+fT545 := 0.02 + fT544;
+fT546 := fCycles * fT545;
+fT547 := fT540 - fT546;
+fT549 := aPose[2] - aPoseLast[2];
+fT550 := ABS(fT549);
+fT552 := ABS(aVelLast[2]);
+fT553 := fPeriod * fT552;
+fT554 := 0.02 + fT553;
+fT555 := fCycles * fT554;
+fT556 := fT550 - fT555;
+fT558 := aPose[1] - aPoseLast[1];
+fT559 := ABS(fT558);
+fT561 := ABS(aVelLast[1]);
+fT562 := fPeriod * fT561;
+fT563 := 0.02 + fT562;
+fT564 := fCycles * fT563;
+fT565 := fT559 - fT564;
+fT566 := F_Max(-1.0, fT565);
+fT567 := F_Max(fT556, fT566);
+fT568 := F_Max(fT547, fT567);
+fT569 := F_Max(fT537, fT568);
+fT570 := F_Max(fT528, fT569);
+fT571 := F_Max(fT519, fT570);
+IF F_IsPositive(fFirst) THEN
+    fT572 := -1.0;
+ELSE
+    fT572 := fT571;
+END_IF;
+IF F_IsPositive(fT572) THEN
+    fT574 := 4.0;
+ELSE
+    fT574 := 0.0;
+END_IF;
+IF F_IsPositive(fT509) THEN
+    fT575 := 3.0;
+ELSE
+    fT575 := fT574;
+END_IF;
+IF F_IsPositive(fT254) THEN
+    fT576 := 2.0;
+ELSE
+    fT576 := fT575;
+END_IF;
+IF F_IsPositive(fT171) THEN
+    fT577 := 1.0;
+ELSE
+    fT577 := fT576;
+END_IF;
+(* Results: q_branch, check *)
+aPoseBranch[1] := aPose[1];
+aPoseBranch[2] := aPose[2];
+aPoseBranch[3] := aPose[3];
+aPoseBranch[4] := fT14;
+aPoseBranch[5] := fT23;
+aPoseBranch[6] := fT32;
+fCheck := fT577;
+</xhtml>
+          </ST>
+        </body>
+        <documentation>
+          <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_Plausibility: the generated function `plausibility`.
+Generated by taut-gen 0.1.0 from robots/spatial-12.toml (fnv1a64 5d4415d6a997f8c2) for the robot spatial-12: 6 coordinates (x, y, z, alpha, beta, gamma), 12 cables. Do not edit: regenerate with taut-gen --all.
+
+Plausibility of one cycle's measurements: force spike, length spike, forward-kinematics
+residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with
+every angle on the branch of the reference (taut_core::control, &quot;Plausibility&quot;).
+
+Operations: 487 ops (add 91, sub 148, mul 77, neg 12, sqrt 12, sin 3, cos 3, abs 48, max 80, select 13).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>

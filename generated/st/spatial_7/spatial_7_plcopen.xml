@@ -22,7 +22,8 @@ Operations per function block:
 - FB_LawTerminal: 1301 ops (add 258, sub 216, mul 610, div 18, neg 27, sqrt 10, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 35, select 37)
 - FB_LawCompliant: 1221 ops (add 263, sub 239, mul 590, div 21, neg 27, sqrt 16, sin 3, cos 3, max 46, select 13)
 - FB_CableRates: 380 ops (add 78, sub 82, mul 190, div 7, neg 3, sqrt 7, sin 3, cos 3, max 7)
-- FB_Drive: 122 ops (add 14, sub 21, mul 21, neg 1, min 21, max 23, select 21)
+- FB_Drive: 199 ops (add 28, sub 49, mul 21, neg 8, min 35, max 23, select 35)
+- FB_Plausibility: 354 ops (add 68, sub 105, mul 65, neg 7, sqrt 7, sin 3, cos 3, abs 33, max 50, select 13)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -41,6 +42,11 @@ Operations per function block:
               <value name="Degenerate" value="2" />
               <value name="InputFault" value="3" />
               <value name="OutputFault" value="4" />
+              <value name="ParamsFault" value="5" />
+              <value name="LengthSpike" value="6" />
+              <value name="ForceSpike" value="7" />
+              <value name="LengthResidual" value="8" />
+              <value name="PoseJump" value="9" />
             </values>
           </enum>
         </baseType>
@@ -29609,14 +29615,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT3"><type><LREAL /></type></variable>
             <variable name="fT5"><type><LREAL /></type></variable>
             <variable name="fT7"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT14"><type><LREAL /></type></variable>
-            <variable name="fT15"><type><LREAL /></type></variable>
-            <variable name="fT16"><type><LREAL /></type></variable>
-            <variable name="fT17"><type><LREAL /></type></variable>
             <variable name="fT18"><type><LREAL /></type></variable>
             <variable name="fT19"><type><LREAL /></type></variable>
             <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT21"><type><LREAL /></type></variable>
             <variable name="fT22"><type><LREAL /></type></variable>
             <variable name="fT23"><type><LREAL /></type></variable>
             <variable name="fT24"><type><LREAL /></type></variable>
@@ -29625,24 +29631,28 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT28"><type><LREAL /></type></variable>
             <variable name="fT29"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT32"><type><LREAL /></type></variable>
+            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
             <variable name="fT36"><type><LREAL /></type></variable>
             <variable name="fT37"><type><LREAL /></type></variable>
             <variable name="fT38"><type><LREAL /></type></variable>
             <variable name="fT39"><type><LREAL /></type></variable>
             <variable name="fT40"><type><LREAL /></type></variable>
-            <variable name="fT41"><type><LREAL /></type></variable>
             <variable name="fT42"><type><LREAL /></type></variable>
-            <variable name="fT43"><type><LREAL /></type></variable>
-            <variable name="fT44"><type><LREAL /></type></variable>
             <variable name="fT45"><type><LREAL /></type></variable>
             <variable name="fT46"><type><LREAL /></type></variable>
             <variable name="fT47"><type><LREAL /></type></variable>
             <variable name="fT48"><type><LREAL /></type></variable>
-            <variable name="fT49"><type><LREAL /></type></variable>
             <variable name="fT50"><type><LREAL /></type></variable>
+            <variable name="fT51"><type><LREAL /></type></variable>
             <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT54"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
             <variable name="fT56"><type><LREAL /></type></variable>
             <variable name="fT57"><type><LREAL /></type></variable>
             <variable name="fT58"><type><LREAL /></type></variable>
@@ -29659,12 +29669,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT69"><type><LREAL /></type></variable>
             <variable name="fT70"><type><LREAL /></type></variable>
             <variable name="fT71"><type><LREAL /></type></variable>
-            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
             <variable name="fT80"><type><LREAL /></type></variable>
-            <variable name="fT81"><type><LREAL /></type></variable>
             <variable name="fT82"><type><LREAL /></type></variable>
             <variable name="fT83"><type><LREAL /></type></variable>
             <variable name="fT84"><type><LREAL /></type></variable>
@@ -29676,7 +29686,11 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT91"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
             <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
             <variable name="fT98"><type><LREAL /></type></variable>
             <variable name="fT99"><type><LREAL /></type></variable>
             <variable name="fT100"><type><LREAL /></type></variable>
@@ -29684,16 +29698,16 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT102"><type><LREAL /></type></variable>
             <variable name="fT103"><type><LREAL /></type></variable>
             <variable name="fT104"><type><LREAL /></type></variable>
-            <variable name="fT105"><type><LREAL /></type></variable>
             <variable name="fT106"><type><LREAL /></type></variable>
-            <variable name="fT107"><type><LREAL /></type></variable>
-            <variable name="fT108"><type><LREAL /></type></variable>
             <variable name="fT109"><type><LREAL /></type></variable>
             <variable name="fT110"><type><LREAL /></type></variable>
             <variable name="fT111"><type><LREAL /></type></variable>
             <variable name="fT112"><type><LREAL /></type></variable>
-            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
             <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
             <variable name="fT119"><type><LREAL /></type></variable>
             <variable name="fT120"><type><LREAL /></type></variable>
             <variable name="fT121"><type><LREAL /></type></variable>
@@ -29710,13 +29724,13 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT132"><type><LREAL /></type></variable>
             <variable name="fT133"><type><LREAL /></type></variable>
             <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
             <variable name="fT136"><type><LREAL /></type></variable>
-            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
             <variable name="fT141"><type><LREAL /></type></variable>
             <variable name="fT142"><type><LREAL /></type></variable>
             <variable name="fT143"><type><LREAL /></type></variable>
             <variable name="fT144"><type><LREAL /></type></variable>
-            <variable name="fT145"><type><LREAL /></type></variable>
             <variable name="fT146"><type><LREAL /></type></variable>
             <variable name="fT147"><type><LREAL /></type></variable>
             <variable name="fT148"><type><LREAL /></type></variable>
@@ -29727,6 +29741,75 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT153"><type><LREAL /></type></variable>
             <variable name="fT154"><type><LREAL /></type></variable>
             <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT168"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT185"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT188"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT207"><type><LREAL /></type></variable>
+            <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT216"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -29735,223 +29818,356 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
 fT3 := -fT2;
 fT5 := F_Max(0.0, fSlackFloor);
 fT7 := fT5 - aForcesMeas[1];
-fT13 := F_Max(aForcesSet[1], fT5);
+fT11 := F_Max(aForcesSet[1], fT5);
 IF F_IsPositive(fT5) THEN
-    fT14 := fT13;
+    fT12 := fT11;
 ELSE
-    fT14 := aForcesSet[1];
+    fT12 := aForcesSet[1];
 END_IF;
-fT15 := fT14 - aForcesMeas[1];
-fT16 := fForceKi * fT15;
-fT17 := fPeriod * fT16;
-fT18 := aPi[1] + fT17;
-fT19 := F_Min(fT2, fT18);
-fT20 := F_Max(fT3, fT19);
-fT22 := fForceKp * fT15;
-fT23 := fT20 + fT22;
+fT13 := fT12 - aForcesMeas[1];
+fT14 := fForceKp * fT13;
+fT18 := fForceKi * fT13;
+fT19 := fPeriod * fT18;
+fT20 := aPi[1] + fT19;
+fT21 := F_Min(fT2, fT20);
+fT22 := F_Max(fT3, fT21);
+fT23 := fT22 + fT14;
 fT24 := aCableRatesRef[1] - fT23;
-fT25 := F_Min(0.0, fT24);
-IF F_IsPositive(fT7) THEN
-    fT26 := fT25;
-ELSE
-    fT26 := fT24;
-END_IF;
-IF F_IsPositive(fT5) THEN
-    fT27 := fT26;
-ELSE
-    fT27 := fT24;
-END_IF;
-fT28 := F_Min(fT2, fT27);
-fT29 := F_Max(fT3, fT28);
-fT31 := fT5 - aForcesMeas[2];
-fT35 := F_Max(aForcesSet[2], fT5);
-IF F_IsPositive(fT5) THEN
-    fT36 := fT35;
-ELSE
-    fT36 := aForcesSet[2];
-END_IF;
-fT37 := fT36 - aForcesMeas[2];
-fT38 := fForceKi * fT37;
-fT39 := fPeriod * fT38;
-fT40 := aPi[2] + fT39;
-fT41 := F_Min(fT2, fT40);
-fT42 := F_Max(fT3, fT41);
-fT43 := fForceKp * fT37;
-fT44 := fT42 + fT43;
-fT45 := aCableRatesRef[2] - fT44;
-fT46 := F_Min(0.0, fT45);
+fT25 := fT24 - fT2;
+fT26 := aPi[1] - fT22;
+fT27 := F_Min(fT25, fT26);
+fT28 := fT2 + fT24;
+fT29 := -fT28;
+fT30 := fT22 - aPi[1];
+fT31 := F_Min(fT29, fT30);
 IF F_IsPositive(fT31) THEN
-    fT47 := fT46;
+    fT32 := aPi[1];
 ELSE
-    fT47 := fT45;
+    fT32 := fT22;
+END_IF;
+IF F_IsPositive(fT27) THEN
+    fT33 := aPi[1];
+ELSE
+    fT33 := fT32;
+END_IF;
+fT34 := fT14 + fT33;
+fT35 := aCableRatesRef[1] - fT34;
+fT36 := F_Min(0.0, fT35);
+IF F_IsPositive(fT7) THEN
+    fT37 := fT36;
+ELSE
+    fT37 := fT35;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT48 := fT47;
+    fT38 := fT37;
 ELSE
-    fT48 := fT45;
+    fT38 := fT35;
 END_IF;
-fT49 := F_Min(fT2, fT48);
-fT50 := F_Max(fT3, fT49);
-fT52 := fT5 - aForcesMeas[3];
-fT56 := F_Max(aForcesSet[3], fT5);
+fT39 := F_Min(fT2, fT38);
+fT40 := F_Max(fT3, fT39);
+fT42 := fT5 - aForcesMeas[2];
+fT45 := F_Max(aForcesSet[2], fT5);
 IF F_IsPositive(fT5) THEN
-    fT57 := fT56;
+    fT46 := fT45;
 ELSE
-    fT57 := aForcesSet[3];
+    fT46 := aForcesSet[2];
 END_IF;
-fT58 := fT57 - aForcesMeas[3];
-fT59 := fForceKi * fT58;
-fT60 := fPeriod * fT59;
-fT61 := aPi[3] + fT60;
-fT62 := F_Min(fT2, fT61);
-fT63 := F_Max(fT3, fT62);
-fT64 := fForceKp * fT58;
-fT65 := fT63 + fT64;
-fT66 := aCableRatesRef[3] - fT65;
-fT67 := F_Min(0.0, fT66);
-IF F_IsPositive(fT52) THEN
-    fT68 := fT67;
+fT47 := fT46 - aForcesMeas[2];
+fT48 := fForceKp * fT47;
+fT50 := fForceKi * fT47;
+fT51 := fPeriod * fT50;
+fT52 := aPi[2] + fT51;
+fT53 := F_Min(fT2, fT52);
+fT54 := F_Max(fT3, fT53);
+fT55 := fT54 + fT48;
+fT56 := aCableRatesRef[2] - fT55;
+fT57 := fT56 - fT2;
+fT58 := aPi[2] - fT54;
+fT59 := F_Min(fT57, fT58);
+fT60 := fT2 + fT56;
+fT61 := -fT60;
+fT62 := fT54 - aPi[2];
+fT63 := F_Min(fT61, fT62);
+IF F_IsPositive(fT63) THEN
+    fT64 := aPi[2];
 ELSE
-    fT68 := fT66;
+    fT64 := fT54;
 END_IF;
-IF F_IsPositive(fT5) THEN
+IF F_IsPositive(fT59) THEN
+    fT65 := aPi[2];
+ELSE
+    fT65 := fT64;
+END_IF;
+fT66 := fT48 + fT65;
+fT67 := aCableRatesRef[2] - fT66;
+fT68 := F_Min(0.0, fT67);
+IF F_IsPositive(fT42) THEN
     fT69 := fT68;
 ELSE
-    fT69 := fT66;
+    fT69 := fT67;
 END_IF;
-fT70 := F_Min(fT2, fT69);
-fT71 := F_Max(fT3, fT70);
-fT73 := fT5 - aForcesMeas[4];
-fT77 := F_Max(aForcesSet[4], fT5);
+IF F_IsPositive(fT5) THEN
+    fT70 := fT69;
+ELSE
+    fT70 := fT67;
+END_IF;
+fT71 := F_Min(fT2, fT70);
+fT72 := F_Max(fT3, fT71);
+fT74 := fT5 - aForcesMeas[3];
+fT77 := F_Max(aForcesSet[3], fT5);
 IF F_IsPositive(fT5) THEN
     fT78 := fT77;
 ELSE
-    fT78 := aForcesSet[4];
+    fT78 := aForcesSet[3];
 END_IF;
-fT79 := fT78 - aForcesMeas[4];
-fT80 := fForceKi * fT79;
-fT81 := fPeriod * fT80;
-fT82 := aPi[4] + fT81;
-fT83 := F_Min(fT2, fT82);
-fT84 := F_Max(fT3, fT83);
-fT85 := fForceKp * fT79;
-fT86 := fT84 + fT85;
-fT87 := aCableRatesRef[4] - fT86;
-fT88 := F_Min(0.0, fT87);
-IF F_IsPositive(fT73) THEN
-    fT89 := fT88;
+fT79 := fT78 - aForcesMeas[3];
+fT80 := fForceKp * fT79;
+fT82 := fForceKi * fT79;
+fT83 := fPeriod * fT82;
+fT84 := aPi[3] + fT83;
+fT85 := F_Min(fT2, fT84);
+fT86 := F_Max(fT3, fT85);
+fT87 := fT86 + fT80;
+fT88 := aCableRatesRef[3] - fT87;
+fT89 := fT88 - fT2;
+fT90 := aPi[3] - fT86;
+fT91 := F_Min(fT89, fT90);
+fT92 := fT2 + fT88;
+fT93 := -fT92;
+fT94 := fT86 - aPi[3];
+fT95 := F_Min(fT93, fT94);
+IF F_IsPositive(fT95) THEN
+    fT96 := aPi[3];
 ELSE
-    fT89 := fT87;
+    fT96 := fT86;
+END_IF;
+IF F_IsPositive(fT91) THEN
+    fT97 := aPi[3];
+ELSE
+    fT97 := fT96;
+END_IF;
+fT98 := fT80 + fT97;
+fT99 := aCableRatesRef[3] - fT98;
+fT100 := F_Min(0.0, fT99);
+IF F_IsPositive(fT74) THEN
+    fT101 := fT100;
+ELSE
+    fT101 := fT99;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT90 := fT89;
+    fT102 := fT101;
 ELSE
-    fT90 := fT87;
+    fT102 := fT99;
 END_IF;
-fT91 := F_Min(fT2, fT90);
-fT92 := F_Max(fT3, fT91);
-fT94 := fT5 - aForcesMeas[5];
-fT98 := F_Max(aForcesSet[5], fT5);
+fT103 := F_Min(fT2, fT102);
+fT104 := F_Max(fT3, fT103);
+fT106 := fT5 - aForcesMeas[4];
+fT109 := F_Max(aForcesSet[4], fT5);
 IF F_IsPositive(fT5) THEN
-    fT99 := fT98;
-ELSE
-    fT99 := aForcesSet[5];
-END_IF;
-fT100 := fT99 - aForcesMeas[5];
-fT101 := fForceKi * fT100;
-fT102 := fPeriod * fT101;
-fT103 := aPi[5] + fT102;
-fT104 := F_Min(fT2, fT103);
-fT105 := F_Max(fT3, fT104);
-fT106 := fForceKp * fT100;
-fT107 := fT105 + fT106;
-fT108 := aCableRatesRef[5] - fT107;
-fT109 := F_Min(0.0, fT108);
-IF F_IsPositive(fT94) THEN
     fT110 := fT109;
 ELSE
-    fT110 := fT108;
+    fT110 := aForcesSet[4];
+END_IF;
+fT111 := fT110 - aForcesMeas[4];
+fT112 := fForceKp * fT111;
+fT114 := fForceKi * fT111;
+fT115 := fPeriod * fT114;
+fT116 := aPi[4] + fT115;
+fT117 := F_Min(fT2, fT116);
+fT118 := F_Max(fT3, fT117);
+fT119 := fT118 + fT112;
+fT120 := aCableRatesRef[4] - fT119;
+fT121 := fT120 - fT2;
+fT122 := aPi[4] - fT118;
+fT123 := F_Min(fT121, fT122);
+fT124 := fT2 + fT120;
+fT125 := -fT124;
+fT126 := fT118 - aPi[4];
+fT127 := F_Min(fT125, fT126);
+IF F_IsPositive(fT127) THEN
+    fT128 := aPi[4];
+ELSE
+    fT128 := fT118;
+END_IF;
+IF F_IsPositive(fT123) THEN
+    fT129 := aPi[4];
+ELSE
+    fT129 := fT128;
+END_IF;
+fT130 := fT112 + fT129;
+fT131 := aCableRatesRef[4] - fT130;
+fT132 := F_Min(0.0, fT131);
+IF F_IsPositive(fT106) THEN
+    fT133 := fT132;
+ELSE
+    fT133 := fT131;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT111 := fT110;
+    fT134 := fT133;
 ELSE
-    fT111 := fT108;
+    fT134 := fT131;
 END_IF;
-fT112 := F_Min(fT2, fT111);
-fT113 := F_Max(fT3, fT112);
-fT115 := fT5 - aForcesMeas[6];
-fT119 := F_Max(aForcesSet[6], fT5);
+fT135 := F_Min(fT2, fT134);
+fT136 := F_Max(fT3, fT135);
+fT138 := fT5 - aForcesMeas[5];
+fT141 := F_Max(aForcesSet[5], fT5);
 IF F_IsPositive(fT5) THEN
-    fT120 := fT119;
+    fT142 := fT141;
 ELSE
-    fT120 := aForcesSet[6];
+    fT142 := aForcesSet[5];
 END_IF;
-fT121 := fT120 - aForcesMeas[6];
-fT122 := fForceKi * fT121;
-fT123 := fPeriod * fT122;
-fT124 := aPi[6] + fT123;
-fT125 := F_Min(fT2, fT124);
-fT126 := F_Max(fT3, fT125);
-fT127 := fForceKp * fT121;
-fT128 := fT126 + fT127;
-fT129 := aCableRatesRef[6] - fT128;
-fT130 := F_Min(0.0, fT129);
-IF F_IsPositive(fT115) THEN
-    fT131 := fT130;
+fT143 := fT142 - aForcesMeas[5];
+fT144 := fForceKp * fT143;
+fT146 := fForceKi * fT143;
+fT147 := fPeriod * fT146;
+fT148 := aPi[5] + fT147;
+fT149 := F_Min(fT2, fT148);
+fT150 := F_Max(fT3, fT149);
+fT151 := fT150 + fT144;
+fT152 := aCableRatesRef[5] - fT151;
+fT153 := fT152 - fT2;
+fT154 := aPi[5] - fT150;
+fT155 := F_Min(fT153, fT154);
+fT156 := fT2 + fT152;
+fT157 := -fT156;
+fT158 := fT150 - aPi[5];
+fT159 := F_Min(fT157, fT158);
+IF F_IsPositive(fT159) THEN
+    fT160 := aPi[5];
 ELSE
-    fT131 := fT129;
+    fT160 := fT150;
 END_IF;
-IF F_IsPositive(fT5) THEN
-    fT132 := fT131;
+IF F_IsPositive(fT155) THEN
+    fT161 := aPi[5];
 ELSE
-    fT132 := fT129;
+    fT161 := fT160;
 END_IF;
-fT133 := F_Min(fT2, fT132);
-fT134 := F_Max(fT3, fT133);
-fT136 := fT5 - aForcesMeas[7];
-fT140 := F_Max(aForcesSet[7], fT5);
-IF F_IsPositive(fT5) THEN
-    fT141 := fT140;
+fT162 := fT144 + fT161;
+fT163 := aCableRatesRef[5] - fT162;
+fT164 := F_Min(0.0, fT163);
+IF F_IsPositive(fT138) THEN
+    fT165 := fT164;
 ELSE
-    fT141 := aForcesSet[7];
-END_IF;
-fT142 := fT141 - aForcesMeas[7];
-fT143 := fForceKi * fT142;
-fT144 := fPeriod * fT143;
-fT145 := aPi[7] + fT144;
-fT146 := F_Min(fT2, fT145);
-fT147 := F_Max(fT3, fT146);
-fT148 := fForceKp * fT142;
-fT149 := fT147 + fT148;
-fT150 := aCableRatesRef[7] - fT149;
-fT151 := F_Min(0.0, fT150);
-IF F_IsPositive(fT136) THEN
-    fT152 := fT151;
-ELSE
-    fT152 := fT150;
+    fT165 := fT163;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT153 := fT152;
+    fT166 := fT165;
 ELSE
-    fT153 := fT150;
+    fT166 := fT163;
 END_IF;
-fT154 := F_Min(fT2, fT153);
-fT155 := F_Max(fT3, fT154);
+fT167 := F_Min(fT2, fT166);
+fT168 := F_Max(fT3, fT167);
+fT170 := fT5 - aForcesMeas[6];
+fT173 := F_Max(aForcesSet[6], fT5);
+IF F_IsPositive(fT5) THEN
+    fT174 := fT173;
+ELSE
+    fT174 := aForcesSet[6];
+END_IF;
+fT175 := fT174 - aForcesMeas[6];
+fT176 := fForceKp * fT175;
+fT178 := fForceKi * fT175;
+fT179 := fPeriod * fT178;
+fT180 := aPi[6] + fT179;
+fT181 := F_Min(fT2, fT180);
+fT182 := F_Max(fT3, fT181);
+fT183 := fT182 + fT176;
+fT184 := aCableRatesRef[6] - fT183;
+fT185 := fT184 - fT2;
+fT186 := aPi[6] - fT182;
+fT187 := F_Min(fT185, fT186);
+fT188 := fT2 + fT184;
+fT189 := -fT188;
+fT190 := fT182 - aPi[6];
+fT191 := F_Min(fT189, fT190);
+IF F_IsPositive(fT191) THEN
+    fT192 := aPi[6];
+ELSE
+    fT192 := fT182;
+END_IF;
+IF F_IsPositive(fT187) THEN
+    fT193 := aPi[6];
+ELSE
+    fT193 := fT192;
+END_IF;
+fT194 := fT176 + fT193;
+fT195 := aCableRatesRef[6] - fT194;
+fT196 := F_Min(0.0, fT195);
+IF F_IsPositive(fT170) THEN
+    fT197 := fT196;
+ELSE
+    fT197 := fT195;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT198 := fT197;
+ELSE
+    fT198 := fT195;
+END_IF;
+fT199 := F_Min(fT2, fT198);
+fT200 := F_Max(fT3, fT199);
+fT202 := fT5 - aForcesMeas[7];
+fT205 := F_Max(aForcesSet[7], fT5);
+IF F_IsPositive(fT5) THEN
+    fT206 := fT205;
+ELSE
+    fT206 := aForcesSet[7];
+END_IF;
+fT207 := fT206 - aForcesMeas[7];
+fT208 := fForceKp * fT207;
+fT210 := fForceKi * fT207;
+fT211 := fPeriod * fT210;
+fT212 := aPi[7] + fT211;
+fT213 := F_Min(fT2, fT212);
+fT214 := F_Max(fT3, fT213);
+fT215 := fT214 + fT208;
+fT216 := aCableRatesRef[7] - fT215;
+fT217 := fT216 - fT2;
+fT218 := aPi[7] - fT214;
+fT219 := F_Min(fT217, fT218);
+fT220 := fT2 + fT216;
+fT221 := -fT220;
+fT222 := fT214 - aPi[7];
+fT223 := F_Min(fT221, fT222);
+IF F_IsPositive(fT223) THEN
+    fT224 := aPi[7];
+ELSE
+    fT224 := fT214;
+END_IF;
+IF F_IsPositive(fT219) THEN
+    fT225 := aPi[7];
+ELSE
+    fT225 := fT224;
+END_IF;
+fT226 := fT208 + fT225;
+fT227 := aCableRatesRef[7] - fT226;
+fT228 := F_Min(0.0, fT227);
+IF F_IsPositive(fT202) THEN
+    fT229 := fT228;
+ELSE
+    fT229 := fT227;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT230 := fT229;
+ELSE
+    fT230 := fT227;
+END_IF;
+fT231 := F_Min(fT2, fT230);
+fT232 := F_Max(fT3, fT231);
 (* Results: cable_speed, pi_next *)
-aCableSpeed[1] := fT29;
-aCableSpeed[2] := fT50;
-aCableSpeed[3] := fT71;
-aCableSpeed[4] := fT92;
-aCableSpeed[5] := fT113;
-aCableSpeed[6] := fT134;
-aCableSpeed[7] := fT155;
-aPiNext[1] := fT20;
-aPiNext[2] := fT42;
-aPiNext[3] := fT63;
-aPiNext[4] := fT84;
-aPiNext[5] := fT105;
-aPiNext[6] := fT126;
-aPiNext[7] := fT147;
+aCableSpeed[1] := fT40;
+aCableSpeed[2] := fT72;
+aCableSpeed[3] := fT104;
+aCableSpeed[4] := fT136;
+aCableSpeed[5] := fT168;
+aCableSpeed[6] := fT200;
+aCableSpeed[7] := fT232;
+aPiNext[1] := fT33;
+aPiNext[2] := fT65;
+aPiNext[3] := fT97;
+aPiNext[4] := fT129;
+aPiNext[5] := fT161;
+aPiNext[6] := fT193;
+aPiNext[7] := fT225;
 </xhtml>
           </ST>
         </body>
@@ -29962,7 +30178,921 @@ Generated by taut-gen 0.1.0 from robots/spatial-7.toml (fnv1a64 4d443f795d747bed
 Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;
 the drives run in speed mode, the runtime converts cable speed to motor speed.
 
-Operations: 122 ops (add 14, sub 21, mul 21, neg 1, min 21, max 23, select 21).
+Operations: 199 ops (add 28, sub 49, mul 21, neg 8, min 35, max 23, select 35).
+Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
+        </documentation>
+      </pou>
+      <pou name="FB_Plausibility" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="aPose">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q: the pose estimate of the forward kinematics (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengths">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lengths: measured cable lengths (m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesMeas">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: load-cell readings (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengthsLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lengths_last: the cable lengths of the last accepted sample (m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">forces_last: the load-cell readings of the last accepted sample (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPoseLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q_last: the pose estimate of the last accepted sample (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aVelLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">qd_last: the rate estimate of the last accepted sample (m/s, rad/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPoseRef">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd: desired pose x_d (the angles' branch)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fFirst">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">first: &gt; 0: no sample accepted since the reset (the jump checks are skipped)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fCycles">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">cycles: control periods since the last accepted sample (1 in normal running)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fPeriod">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fUMax">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_max: upper cable-force limit (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fMaxCableSpeed">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">max_cable_speed: cable speed limit (m/s)</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="aPoseBranch">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q_branch: q with every angle within π of the reference (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fCheck">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">check: 0 plausible; 1 force spike, 2 length spike, 3 length residual, 4 pose jump</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <tempVars>
+            <variable name="fT5"><type><LREAL /></type></variable>
+            <variable name="fT7"><type><LREAL /></type></variable>
+            <variable name="fT9"><type><LREAL /></type></variable>
+            <variable name="fT10"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT13"><type><LREAL /></type></variable>
+            <variable name="fT14"><type><LREAL /></type></variable>
+            <variable name="fT17"><type><LREAL /></type></variable>
+            <variable name="fT18"><type><LREAL /></type></variable>
+            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT21"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT26"><type><LREAL /></type></variable>
+            <variable name="fT27"><type><LREAL /></type></variable>
+            <variable name="fT28"><type><LREAL /></type></variable>
+            <variable name="fT29"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
+            <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT32"><type><LREAL /></type></variable>
+            <variable name="fT35"><type><LREAL /></type></variable>
+            <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT41"><type><LREAL /></type></variable>
+            <variable name="fT42"><type><LREAL /></type></variable>
+            <variable name="fT43"><type><LREAL /></type></variable>
+            <variable name="fT45"><type><LREAL /></type></variable>
+            <variable name="fT46"><type><LREAL /></type></variable>
+            <variable name="fT47"><type><LREAL /></type></variable>
+            <variable name="fT49"><type><LREAL /></type></variable>
+            <variable name="fT50"><type><LREAL /></type></variable>
+            <variable name="fT51"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT54"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
+            <variable name="fT57"><type><LREAL /></type></variable>
+            <variable name="fT58"><type><LREAL /></type></variable>
+            <variable name="fT59"><type><LREAL /></type></variable>
+            <variable name="fT61"><type><LREAL /></type></variable>
+            <variable name="fT62"><type><LREAL /></type></variable>
+            <variable name="fT64"><type><LREAL /></type></variable>
+            <variable name="fT65"><type><LREAL /></type></variable>
+            <variable name="fT66"><type><LREAL /></type></variable>
+            <variable name="fT67"><type><LREAL /></type></variable>
+            <variable name="fT68"><type><LREAL /></type></variable>
+            <variable name="fT69"><type><LREAL /></type></variable>
+            <variable name="fT70"><type><LREAL /></type></variable>
+            <variable name="fT71"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
+            <variable name="fT75"><type><LREAL /></type></variable>
+            <variable name="fT76"><type><LREAL /></type></variable>
+            <variable name="fT77"><type><LREAL /></type></variable>
+            <variable name="fT78"><type><LREAL /></type></variable>
+            <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT83"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
+            <variable name="fT86"><type><LREAL /></type></variable>
+            <variable name="fT87"><type><LREAL /></type></variable>
+            <variable name="fT89"><type><LREAL /></type></variable>
+            <variable name="fT90"><type><LREAL /></type></variable>
+            <variable name="fT91"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
+            <variable name="fT98"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT102"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
+            <variable name="fT105"><type><LREAL /></type></variable>
+            <variable name="fT106"><type><LREAL /></type></variable>
+            <variable name="fT107"><type><LREAL /></type></variable>
+            <variable name="fT108"><type><LREAL /></type></variable>
+            <variable name="fT109"><type><LREAL /></type></variable>
+            <variable name="fT110"><type><LREAL /></type></variable>
+            <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT126"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT129"><type><LREAL /></type></variable>
+            <variable name="fT130"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT139"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT144"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT146"><type><LREAL /></type></variable>
+            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT150"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT168"><type><LREAL /></type></variable>
+            <variable name="fT169"><type><LREAL /></type></variable>
+            <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT177"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT185"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT188"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT201"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT203"><type><LREAL /></type></variable>
+            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT207"><type><LREAL /></type></variable>
+            <variable name="fT209"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT216"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
+            <variable name="fT233"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT235"><type><LREAL /></type></variable>
+            <variable name="fT236"><type><LREAL /></type></variable>
+            <variable name="fT237"><type><LREAL /></type></variable>
+            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT239"><type><LREAL /></type></variable>
+            <variable name="fT241"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT255"><type><LREAL /></type></variable>
+            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT257"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT259"><type><LREAL /></type></variable>
+            <variable name="fT260"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT264"><type><LREAL /></type></variable>
+            <variable name="fT265"><type><LREAL /></type></variable>
+            <variable name="fT266"><type><LREAL /></type></variable>
+            <variable name="fT267"><type><LREAL /></type></variable>
+            <variable name="fT268"><type><LREAL /></type></variable>
+            <variable name="fT269"><type><LREAL /></type></variable>
+            <variable name="fT270"><type><LREAL /></type></variable>
+            <variable name="fT271"><type><LREAL /></type></variable>
+            <variable name="fT272"><type><LREAL /></type></variable>
+            <variable name="fT273"><type><LREAL /></type></variable>
+            <variable name="fT274"><type><LREAL /></type></variable>
+            <variable name="fT275"><type><LREAL /></type></variable>
+            <variable name="fT276"><type><LREAL /></type></variable>
+            <variable name="fT277"><type><LREAL /></type></variable>
+            <variable name="fT278"><type><LREAL /></type></variable>
+            <variable name="fT279"><type><LREAL /></type></variable>
+            <variable name="fT280"><type><LREAL /></type></variable>
+            <variable name="fT281"><type><LREAL /></type></variable>
+            <variable name="fT282"><type><LREAL /></type></variable>
+            <variable name="fT283"><type><LREAL /></type></variable>
+            <variable name="fT284"><type><LREAL /></type></variable>
+            <variable name="fT285"><type><LREAL /></type></variable>
+            <variable name="fT286"><type><LREAL /></type></variable>
+            <variable name="fT287"><type><LREAL /></type></variable>
+            <variable name="fT288"><type><LREAL /></type></variable>
+            <variable name="fT289"><type><LREAL /></type></variable>
+            <variable name="fT290"><type><LREAL /></type></variable>
+            <variable name="fT291"><type><LREAL /></type></variable>
+            <variable name="fT292"><type><LREAL /></type></variable>
+            <variable name="fT293"><type><LREAL /></type></variable>
+            <variable name="fT294"><type><LREAL /></type></variable>
+            <variable name="fT295"><type><LREAL /></type></variable>
+            <variable name="fT296"><type><LREAL /></type></variable>
+            <variable name="fT297"><type><LREAL /></type></variable>
+            <variable name="fT298"><type><LREAL /></type></variable>
+            <variable name="fT299"><type><LREAL /></type></variable>
+            <variable name="fT300"><type><LREAL /></type></variable>
+            <variable name="fT301"><type><LREAL /></type></variable>
+            <variable name="fT302"><type><LREAL /></type></variable>
+            <variable name="fT303"><type><LREAL /></type></variable>
+            <variable name="fT304"><type><LREAL /></type></variable>
+            <variable name="fT305"><type><LREAL /></type></variable>
+            <variable name="fT306"><type><LREAL /></type></variable>
+            <variable name="fT307"><type><LREAL /></type></variable>
+            <variable name="fT308"><type><LREAL /></type></variable>
+            <variable name="fT309"><type><LREAL /></type></variable>
+            <variable name="fT310"><type><LREAL /></type></variable>
+            <variable name="fT311"><type><LREAL /></type></variable>
+            <variable name="fT312"><type><LREAL /></type></variable>
+            <variable name="fT313"><type><LREAL /></type></variable>
+            <variable name="fT314"><type><LREAL /></type></variable>
+            <variable name="fT315"><type><LREAL /></type></variable>
+            <variable name="fT316"><type><LREAL /></type></variable>
+            <variable name="fT317"><type><LREAL /></type></variable>
+            <variable name="fT318"><type><LREAL /></type></variable>
+            <variable name="fT319"><type><LREAL /></type></variable>
+            <variable name="fT320"><type><LREAL /></type></variable>
+            <variable name="fT321"><type><LREAL /></type></variable>
+            <variable name="fT322"><type><LREAL /></type></variable>
+            <variable name="fT323"><type><LREAL /></type></variable>
+            <variable name="fT324"><type><LREAL /></type></variable>
+            <variable name="fT325"><type><LREAL /></type></variable>
+            <variable name="fT326"><type><LREAL /></type></variable>
+            <variable name="fT327"><type><LREAL /></type></variable>
+            <variable name="fT328"><type><LREAL /></type></variable>
+            <variable name="fT329"><type><LREAL /></type></variable>
+            <variable name="fT330"><type><LREAL /></type></variable>
+            <variable name="fT331"><type><LREAL /></type></variable>
+            <variable name="fT332"><type><LREAL /></type></variable>
+            <variable name="fT333"><type><LREAL /></type></variable>
+            <variable name="fT334"><type><LREAL /></type></variable>
+            <variable name="fT335"><type><LREAL /></type></variable>
+            <variable name="fT336"><type><LREAL /></type></variable>
+            <variable name="fT337"><type><LREAL /></type></variable>
+            <variable name="fT338"><type><LREAL /></type></variable>
+            <variable name="fT339"><type><LREAL /></type></variable>
+            <variable name="fT340"><type><LREAL /></type></variable>
+            <variable name="fT341"><type><LREAL /></type></variable>
+            <variable name="fT342"><type><LREAL /></type></variable>
+            <variable name="fT343"><type><LREAL /></type></variable>
+            <variable name="fT344"><type><LREAL /></type></variable>
+            <variable name="fT345"><type><LREAL /></type></variable>
+            <variable name="fT346"><type><LREAL /></type></variable>
+            <variable name="fT347"><type><LREAL /></type></variable>
+            <variable name="fT348"><type><LREAL /></type></variable>
+            <variable name="fT349"><type><LREAL /></type></variable>
+            <variable name="fT350"><type><LREAL /></type></variable>
+            <variable name="fT351"><type><LREAL /></type></variable>
+            <variable name="fT352"><type><LREAL /></type></variable>
+            <variable name="fT353"><type><LREAL /></type></variable>
+            <variable name="fT354"><type><LREAL /></type></variable>
+            <variable name="fT355"><type><LREAL /></type></variable>
+            <variable name="fT356"><type><LREAL /></type></variable>
+            <variable name="fT357"><type><LREAL /></type></variable>
+            <variable name="fT358"><type><LREAL /></type></variable>
+            <variable name="fT359"><type><LREAL /></type></variable>
+            <variable name="fT360"><type><LREAL /></type></variable>
+            <variable name="fT363"><type><LREAL /></type></variable>
+            <variable name="fT364"><type><LREAL /></type></variable>
+            <variable name="fT366"><type><LREAL /></type></variable>
+            <variable name="fT367"><type><LREAL /></type></variable>
+            <variable name="fT368"><type><LREAL /></type></variable>
+            <variable name="fT369"><type><LREAL /></type></variable>
+            <variable name="fT370"><type><LREAL /></type></variable>
+            <variable name="fT372"><type><LREAL /></type></variable>
+            <variable name="fT373"><type><LREAL /></type></variable>
+            <variable name="fT375"><type><LREAL /></type></variable>
+            <variable name="fT376"><type><LREAL /></type></variable>
+            <variable name="fT377"><type><LREAL /></type></variable>
+            <variable name="fT378"><type><LREAL /></type></variable>
+            <variable name="fT379"><type><LREAL /></type></variable>
+            <variable name="fT381"><type><LREAL /></type></variable>
+            <variable name="fT382"><type><LREAL /></type></variable>
+            <variable name="fT384"><type><LREAL /></type></variable>
+            <variable name="fT385"><type><LREAL /></type></variable>
+            <variable name="fT386"><type><LREAL /></type></variable>
+            <variable name="fT387"><type><LREAL /></type></variable>
+            <variable name="fT388"><type><LREAL /></type></variable>
+            <variable name="fT390"><type><LREAL /></type></variable>
+            <variable name="fT391"><type><LREAL /></type></variable>
+            <variable name="fT394"><type><LREAL /></type></variable>
+            <variable name="fT395"><type><LREAL /></type></variable>
+            <variable name="fT396"><type><LREAL /></type></variable>
+            <variable name="fT397"><type><LREAL /></type></variable>
+            <variable name="fT398"><type><LREAL /></type></variable>
+            <variable name="fT400"><type><LREAL /></type></variable>
+            <variable name="fT401"><type><LREAL /></type></variable>
+            <variable name="fT403"><type><LREAL /></type></variable>
+            <variable name="fT404"><type><LREAL /></type></variable>
+            <variable name="fT405"><type><LREAL /></type></variable>
+            <variable name="fT406"><type><LREAL /></type></variable>
+            <variable name="fT407"><type><LREAL /></type></variable>
+            <variable name="fT409"><type><LREAL /></type></variable>
+            <variable name="fT410"><type><LREAL /></type></variable>
+            <variable name="fT412"><type><LREAL /></type></variable>
+            <variable name="fT413"><type><LREAL /></type></variable>
+            <variable name="fT414"><type><LREAL /></type></variable>
+            <variable name="fT415"><type><LREAL /></type></variable>
+            <variable name="fT416"><type><LREAL /></type></variable>
+            <variable name="fT417"><type><LREAL /></type></variable>
+            <variable name="fT418"><type><LREAL /></type></variable>
+            <variable name="fT419"><type><LREAL /></type></variable>
+            <variable name="fT420"><type><LREAL /></type></variable>
+            <variable name="fT421"><type><LREAL /></type></variable>
+            <variable name="fT422"><type><LREAL /></type></variable>
+            <variable name="fT423"><type><LREAL /></type></variable>
+            <variable name="fT425"><type><LREAL /></type></variable>
+            <variable name="fT426"><type><LREAL /></type></variable>
+            <variable name="fT427"><type><LREAL /></type></variable>
+            <variable name="fT428"><type><LREAL /></type></variable>
+          </tempVars>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT5 := aPose[4] - aPoseRef[4];
+fT7 := fT5 + (-3.141592653589793);
+fT9 := aPose[4] + (-6.283185307179586);
+fT10 := (-3.141592653589793) - fT5;
+fT12 := aPose[4] + 6.283185307179586;
+IF F_IsPositive(fT10) THEN
+    fT13 := fT12;
+ELSE
+    fT13 := aPose[4];
+END_IF;
+IF F_IsPositive(fT7) THEN
+    fT14 := fT9;
+ELSE
+    fT14 := fT13;
+END_IF;
+fT17 := aPose[5] - aPoseRef[5];
+fT18 := fT17 + (-3.141592653589793);
+fT19 := aPose[5] + (-6.283185307179586);
+fT20 := (-3.141592653589793) - fT17;
+fT21 := aPose[5] + 6.283185307179586;
+IF F_IsPositive(fT20) THEN
+    fT22 := fT21;
+ELSE
+    fT22 := aPose[5];
+END_IF;
+IF F_IsPositive(fT18) THEN
+    fT23 := fT19;
+ELSE
+    fT23 := fT22;
+END_IF;
+fT26 := aPose[6] - aPoseRef[6];
+fT27 := fT26 + (-3.141592653589793);
+fT28 := aPose[6] + (-6.283185307179586);
+fT29 := (-3.141592653589793) - fT26;
+fT30 := aPose[6] + 6.283185307179586;
+IF F_IsPositive(fT29) THEN
+    fT31 := fT30;
+ELSE
+    fT31 := aPose[6];
+END_IF;
+IF F_IsPositive(fT27) THEN
+    fT32 := fT28;
+ELSE
+    fT32 := fT31;
+END_IF;
+fT35 := aForcesMeas[7] + fUMax;
+fT36 := -fT35;
+fT38 := 5.0 * fUMax;
+fT39 := aForcesMeas[7] - fT38;
+fT41 := aForcesMeas[6] + fUMax;
+fT42 := -fT41;
+fT43 := aForcesMeas[6] - fT38;
+fT45 := aForcesMeas[5] + fUMax;
+fT46 := -fT45;
+fT47 := aForcesMeas[5] - fT38;
+fT49 := aForcesMeas[4] + fUMax;
+fT50 := -fT49;
+fT51 := aForcesMeas[4] - fT38;
+fT53 := aForcesMeas[3] + fUMax;
+fT54 := -fT53;
+fT55 := aForcesMeas[3] - fT38;
+fT57 := aForcesMeas[2] + fUMax;
+fT58 := -fT57;
+fT59 := aForcesMeas[2] - fT38;
+fT61 := aForcesMeas[1] + fUMax;
+fT62 := -fT61;
+fT64 := aForcesMeas[1] - fT38;
+fT65 := F_Max(-1.0, fT64);
+fT66 := F_Max(fT62, fT65);
+fT67 := F_Max(fT59, fT66);
+fT68 := F_Max(fT58, fT67);
+fT69 := F_Max(fT55, fT68);
+fT70 := F_Max(fT54, fT69);
+fT71 := F_Max(fT51, fT70);
+fT72 := F_Max(fT50, fT71);
+fT73 := F_Max(fT47, fT72);
+fT74 := F_Max(fT46, fT73);
+fT75 := F_Max(fT43, fT74);
+fT76 := F_Max(fT42, fT75);
+fT77 := F_Max(fT39, fT76);
+fT78 := F_Max(fT36, fT77);
+fT81 := aForcesMeas[7] - aForcesLast[7];
+fT82 := ABS(fT81);
+fT83 := fT82 - fUMax;
+fT85 := aForcesMeas[6] - aForcesLast[6];
+fT86 := ABS(fT85);
+fT87 := fT86 - fUMax;
+fT89 := aForcesMeas[5] - aForcesLast[5];
+fT90 := ABS(fT89);
+fT91 := fT90 - fUMax;
+fT93 := aForcesMeas[4] - aForcesLast[4];
+fT94 := ABS(fT93);
+fT95 := fT94 - fUMax;
+fT97 := aForcesMeas[3] - aForcesLast[3];
+fT98 := ABS(fT97);
+fT99 := fT98 - fUMax;
+fT101 := aForcesMeas[2] - aForcesLast[2];
+fT102 := ABS(fT101);
+fT103 := fT102 - fUMax;
+fT105 := aForcesMeas[1] - aForcesLast[1];
+fT106 := ABS(fT105);
+fT107 := fT106 - fUMax;
+fT108 := F_Max(-1.0, fT107);
+fT109 := F_Max(fT103, fT108);
+fT110 := F_Max(fT99, fT109);
+fT111 := F_Max(fT95, fT110);
+fT112 := F_Max(fT91, fT111);
+fT113 := F_Max(fT87, fT112);
+fT114 := F_Max(fT83, fT113);
+IF F_IsPositive(fFirst) THEN
+    fT115 := -1.0;
+ELSE
+    fT115 := fT114;
+END_IF;
+fT116 := F_Max(fT78, fT115);
+fT120 := aLengths[7] - aLengthsLast[7];
+fT121 := ABS(fT120);
+fT126 := F_Max(0.0, fMaxCableSpeed);
+fT127 := fPeriod * fT126;
+fT129 := fT127 + 0.001;
+fT130 := fCycles * fT129;
+fT131 := fT121 - fT130;
+fT134 := aLengths[6] - aLengthsLast[6];
+fT135 := ABS(fT134);
+fT136 := fT135 - fT130;
+fT139 := aLengths[5] - aLengthsLast[5];
+fT140 := ABS(fT139);
+fT141 := fT140 - fT130;
+fT144 := aLengths[4] - aLengthsLast[4];
+fT145 := ABS(fT144);
+fT146 := fT145 - fT130;
+fT149 := aLengths[3] - aLengthsLast[3];
+fT150 := ABS(fT149);
+fT151 := fT150 - fT130;
+fT154 := aLengths[2] - aLengthsLast[2];
+fT155 := ABS(fT154);
+fT156 := fT155 - fT130;
+fT159 := aLengths[1] - aLengthsLast[1];
+fT160 := ABS(fT159);
+fT161 := fT160 - fT130;
+fT162 := F_Max(-1.0, fT161);
+fT163 := F_Max(fT156, fT162);
+fT164 := F_Max(fT151, fT163);
+fT165 := F_Max(fT146, fT164);
+fT166 := F_Max(fT141, fT165);
+fT167 := F_Max(fT136, fT166);
+fT168 := F_Max(fT131, fT167);
+IF F_IsPositive(fFirst) THEN
+    fT169 := -1.0;
+ELSE
+    fT169 := fT168;
+END_IF;
+fT173 := COS(aPose[5]);
+fT174 := COS(aPose[4]);
+fT175 := fT173 * fT174;
+fT177 := fT175 * 0.1;
+fT178 := SIN(aPose[5]);
+fT180 := fT178 * 0.075;
+fT181 := SIN(aPose[4]);
+fT182 := fT173 * fT181;
+fT184 := fT182 * 0.12990000000000002;
+fT185 := fT180 - fT184;
+fT186 := fT177 + fT185;
+fT187 := aPose[3] + fT186;
+fT188 := fT187 * fT187;
+fT190 := (-0.5) - aPose[1];
+fT191 := SIN(aPose[6]);
+fT192 := fT191 * fT181;
+fT193 := COS(aPose[6]);
+fT194 := fT193 * fT178;
+fT195 := fT174 * fT194;
+fT196 := fT192 + fT195;
+fT197 := fT196 * 0.1;
+fT198 := fT193 * fT173;
+fT199 := fT198 * 0.075;
+fT200 := fT181 * fT194;
+fT201 := fT191 * fT174;
+fT202 := fT200 - fT201;
+fT203 := fT202 * 0.12990000000000002;
+fT204 := fT199 + fT203;
+fT205 := fT197 - fT204;
+fT206 := fT190 - fT205;
+fT207 := fT206 * fT206;
+fT209 := (-0.866) - aPose[2];
+fT210 := fT191 * fT178;
+fT211 := fT174 * fT210;
+fT212 := fT193 * fT181;
+fT213 := fT211 - fT212;
+fT214 := fT213 * 0.1;
+fT215 := fT191 * fT173;
+fT216 := fT215 * 0.075;
+fT217 := fT193 * fT174;
+fT218 := fT181 * fT210;
+fT219 := fT217 + fT218;
+fT220 := fT219 * 0.12990000000000002;
+fT221 := fT216 + fT220;
+fT222 := fT214 - fT221;
+fT223 := fT209 - fT222;
+fT224 := fT223 * fT223;
+fT225 := fT207 + fT224;
+fT226 := fT188 + fT225;
+fT227 := F_Max(1.0E-18, fT226);
+fT228 := SQRT(fT227);
+fT229 := fT228 - aLengths[7];
+fT230 := ABS(fT229);
+fT231 := (-0.1) + fT230;
+fT232 := fT180 + fT184;
+fT233 := fT177 + fT232;
+fT234 := aPose[3] + fT233;
+fT235 := fT234 * fT234;
+fT236 := fT203 - fT199;
+fT237 := fT197 + fT236;
+fT238 := fT190 - fT237;
+fT239 := fT238 * fT238;
+fT241 := 0.866 - aPose[2];
+fT242 := fT220 - fT216;
+fT243 := fT214 + fT242;
+fT244 := fT241 - fT243;
+fT245 := fT244 * fT244;
+fT246 := fT239 + fT245;
+fT247 := fT235 + fT246;
+fT248 := F_Max(1.0E-18, fT247);
+fT249 := SQRT(fT248);
+fT250 := fT249 - aLengths[6];
+fT251 := ABS(fT250);
+fT252 := (-0.1) + fT251;
+fT254 := fT178 * 0.15;
+fT255 := fT177 - fT254;
+fT256 := aPose[3] + fT255;
+fT257 := fT256 * fT256;
+fT258 := 1.0 - aPose[1];
+fT259 := fT198 * 0.15;
+fT260 := fT259 + fT197;
+fT261 := fT258 - fT260;
+fT262 := fT261 * fT261;
+fT263 := fT215 * 0.15;
+fT264 := fT263 + fT214;
+fT265 := aPose[2] + fT264;
+fT266 := fT265 * fT265;
+fT267 := fT262 + fT266;
+fT268 := fT257 + fT267;
+fT269 := F_Max(1.0E-18, fT268);
+fT270 := SQRT(fT269);
+fT271 := fT270 - aLengths[5];
+fT272 := ABS(fT271);
+fT273 := (-0.1) + fT272;
+fT274 := 2.0 - aPose[3];
+fT275 := fT182 * 0.15;
+fT276 := fT275 - fT254;
+fT277 := fT276 - fT177;
+fT278 := fT274 - fT277;
+fT279 := fT278 * fT278;
+fT280 := fT202 * 0.15;
+fT281 := fT259 + fT280;
+fT282 := fT281 - fT197;
+fT283 := fT258 - fT282;
+fT284 := fT283 * fT283;
+fT285 := (-1.0) - aPose[2];
+fT286 := fT219 * 0.15;
+fT287 := fT263 + fT286;
+fT288 := fT287 - fT214;
+fT289 := fT285 - fT288;
+fT290 := fT289 * fT289;
+fT291 := fT284 + fT290;
+fT292 := fT279 + fT291;
+fT293 := F_Max(1.0E-18, fT292);
+fT294 := SQRT(fT293);
+fT295 := fT294 - aLengths[4];
+fT296 := ABS(fT295);
+fT297 := (-0.1) + fT296;
+fT298 := fT254 + fT275;
+fT299 := fT298 - fT177;
+fT300 := fT274 - fT299;
+fT301 := fT300 * fT300;
+fT302 := (-1.0) - aPose[1];
+fT303 := fT280 - fT259;
+fT304 := fT303 - fT197;
+fT305 := fT302 - fT304;
+fT306 := fT305 * fT305;
+fT307 := fT286 - fT263;
+fT308 := fT307 - fT214;
+fT309 := fT285 - fT308;
+fT310 := fT309 * fT309;
+fT311 := fT306 + fT310;
+fT312 := fT301 + fT311;
+fT313 := F_Max(1.0E-18, fT312);
+fT314 := SQRT(fT313);
+fT315 := fT314 - aLengths[3];
+fT316 := ABS(fT315);
+fT317 := (-0.1) + fT316;
+fT318 := fT254 - fT275;
+fT319 := fT318 - fT177;
+fT320 := fT274 - fT319;
+fT321 := fT320 * fT320;
+fT322 := fT197 + fT281;
+fT323 := fT322 + fT302;
+fT324 := fT323 * fT323;
+fT325 := 1.0 - aPose[2];
+fT326 := fT214 + fT287;
+fT327 := fT325 + fT326;
+fT328 := fT327 * fT327;
+fT329 := fT324 + fT328;
+fT330 := fT321 + fT329;
+fT331 := F_Max(1.0E-18, fT330);
+fT332 := SQRT(fT331);
+fT333 := fT332 - aLengths[2];
+fT334 := ABS(fT333);
+fT335 := (-0.1) + fT334;
+fT336 := fT177 + fT298;
+fT337 := fT336 + fT274;
+fT338 := fT337 * fT337;
+fT339 := fT259 - fT280;
+fT340 := fT339 - fT197;
+fT341 := fT258 - fT340;
+fT342 := fT341 * fT341;
+fT343 := fT263 - fT286;
+fT344 := fT343 - fT214;
+fT345 := fT325 - fT344;
+fT346 := fT345 * fT345;
+fT347 := fT342 + fT346;
+fT348 := fT338 + fT347;
+fT349 := F_Max(1.0E-18, fT348);
+fT350 := SQRT(fT349);
+fT351 := fT350 - aLengths[1];
+fT352 := ABS(fT351);
+fT353 := (-0.1) + fT352;
+fT354 := F_Max(-1.0, fT353);
+fT355 := F_Max(fT335, fT354);
+fT356 := F_Max(fT317, fT355);
+fT357 := F_Max(fT297, fT356);
+fT358 := F_Max(fT273, fT357);
+fT359 := F_Max(fT252, fT358);
+fT360 := F_Max(fT231, fT359);
+fT363 := aPose[6] - aPoseLast[6];
+fT364 := ABS(fT363);
+fT366 := ABS(aVelLast[6]);
+fT367 := fPeriod * fT366;
+fT368 := 1.0 + fT367;
+fT369 := fCycles * fT368;
+fT370 := fT364 - fT369;
+fT372 := aPose[5] - aPoseLast[5];
+fT373 := ABS(fT372);
+fT375 := ABS(aVelLast[5]);
+fT376 := fPeriod * fT375;
+fT377 := 1.0 + fT376;
+fT378 := fCycles * fT377;
+fT379 := fT373 - fT378;
+fT381 := aPose[4] - aPoseLast[4];
+fT382 := ABS(fT381);
+fT384 := ABS(aVelLast[4]);
+fT385 := fPeriod * fT384;
+fT386 := 1.0 + fT385;
+fT387 := fCycles * fT386;
+fT388 := fT382 - fT387;
+fT390 := aPose[3] - aPoseLast[3];
+fT391 := ABS(fT390);
+fT394 := ABS(aVelLast[3]);
+fT395 := fPeriod * fT394;
+fT396 := 0.02 + fT395;
+fT397 := fCycles * fT396;
+fT398 := fT391 - fT397;
+fT400 := aPose[2] - aPoseLast[2];
+fT401 := ABS(fT400);
+fT403 := ABS(aVelLast[2]);
+fT404 := fPeriod * fT403;
+fT405 := 0.02 + fT404;
+fT406 := fCycles * fT405;
+fT407 := fT401 - fT406;
+fT409 := aPose[1] - aPoseLast[1];
+fT410 := ABS(fT409);
+fT412 := ABS(aVelLast[1]);
+fT413 := fPeriod * fT412;
+fT414 := 0.02 + fT413;
+fT415 := fCycles * fT414;
+fT416 := fT410 - fT415;
+fT417 := F_Max(-1.0, fT416);
+fT418 := F_Max(fT407, fT417);
+fT419 := F_Max(fT398, fT418);
+fT420 := F_Max(fT388, fT419);
+fT421 := F_Max(fT379, fT420);
+fT422 := F_Max(fT370, fT421);
+IF F_IsPositive(fFirst) THEN
+    fT423 := -1.0;
+ELSE
+    fT423 := fT422;
+END_IF;
+IF F_IsPositive(fT423) THEN
+    fT425 := 4.0;
+ELSE
+    fT425 := 0.0;
+END_IF;
+IF F_IsPositive(fT360) THEN
+    fT426 := 3.0;
+ELSE
+    fT426 := fT425;
+END_IF;
+IF F_IsPositive(fT169) THEN
+    fT427 := 2.0;
+ELSE
+    fT427 := fT426;
+END_IF;
+IF F_IsPositive(fT116) THEN
+    fT428 := 1.0;
+ELSE
+    fT428 := fT427;
+END_IF;
+(* Results: q_branch, check *)
+aPoseBranch[1] := aPose[1];
+aPoseBranch[2] := aPose[2];
+aPoseBranch[3] := aPose[3];
+aPoseBranch[4] := fT14;
+aPoseBranch[5] := fT23;
+aPoseBranch[6] := fT32;
+fCheck := fT428;
+</xhtml>
+          </ST>
+        </body>
+        <documentation>
+          <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_Plausibility: the generated function `plausibility`.
+Generated by taut-gen 0.1.0 from robots/spatial-7.toml (fnv1a64 4d443f795d747bed) for the robot spatial-7: 6 coordinates (x, y, z, alpha, beta, gamma), 7 cables. Do not edit: regenerate with taut-gen --all.
+
+Plausibility of one cycle's measurements: force spike, length spike, forward-kinematics
+residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with
+every angle on the branch of the reference (taut_core::control, &quot;Plausibility&quot;).
+
+Operations: 354 ops (add 68, sub 105, mul 65, neg 7, sqrt 7, sin 3, cos 3, abs 33, max 50, select 13).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
@@ -30506,7 +31636,7 @@ Operations: 4 x FB_FkStep (845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, 
                 <derived name="E_TautStatus" />
               </type>
               <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">Ok, Infeasible, Degenerate, InputFault or OutputFault (taut_core::control::Status)</xhtml>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">Ok, Infeasible, Degenerate, or a fault with the hold: InputFault, OutputFault, ParamsFault, LengthSpike, ForceSpike, LengthResidual, PoseJump (taut_core::control::Status)</xhtml>
               </documentation>
             </variable>
           </outputVars>
@@ -30591,6 +31721,38 @@ Operations: 4 x FB_FkStep (845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, 
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">the force PI's integrals</xhtml>
               </documentation>
             </variable>
+            <variable name="aVelLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the rate estimate of the last accepted sample</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengthsLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the cable lengths of the last accepted sample</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">the load-cell readings of the last accepted sample</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fStale">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">control periods since the last accepted sample, minus one (0 in normal running)</xhtml>
+              </documentation>
+            </variable>
             <variable name="bFirst">
               <type>
                 <BOOL />
@@ -30610,6 +31772,11 @@ Operations: 4 x FB_FkStep (845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, 
             <variable name="fbForwardKinematics">
               <type>
                 <derived name="FB_ForwardKinematics" />
+              </type>
+            </variable>
+            <variable name="fbPlausibility">
+              <type>
+                <derived name="FB_Plausibility" />
               </type>
             </variable>
             <variable name="fbVelocity">
@@ -30746,11 +31913,144 @@ Operations: 4 x FB_FkStep (845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, 
                 <BOOL />
               </type>
             </variable>
+            <variable name="bParams">
+              <type>
+                <BOOL />
+              </type>
+            </variable>
           </tempVars>
         </interface>
         <body>
           <ST>
-            <xhtml xmlns="http://www.w3.org/1999/xhtml">IF NOT bInitialised THEN
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">(* Parameters: each in its range (taut_core::control::Params::validate), or a ParamsFault and a hold. Tested finite on the bits first, then by the sign of a difference of finite values: no comparison of a NaN. *)
+bParams := TRUE;
+IF NOT (F_IsFinite(fPeriod)) THEN
+    bParams := FALSE;
+ELSIF F_IsNegative(fPeriod - 1.0E-5) OR F_IsPositive(fPeriod - 1.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fUMin)) THEN
+    bParams := FALSE;
+ELSIF F_IsNegative(fUMin) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fUMax)) THEN
+    bParams := FALSE;
+ELSIF F_IsPositive(fUMax - 1000000.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fUMin) AND F_IsFinite(fUMax)) THEN
+    bParams := FALSE;
+ELSIF NOT F_IsPositive(fUMax - fUMin) THEN
+    bParams := FALSE;
+END_IF;
+FOR nI := 1 TO 6 DO
+    IF NOT (F_IsFinite(aAlpha[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aAlpha[nI]) OR F_IsPositive(aAlpha[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aBeta[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aBeta[nI]) OR F_IsPositive(aBeta[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aAlphaBar[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aAlphaBar[nI]) OR F_IsPositive(aAlphaBar[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aBetaBar[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aBetaBar[nI]) OR F_IsPositive(aBetaBar[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aBeta1[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aBeta1[nI]) OR F_IsPositive(aBeta1[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aBeta2[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aBeta2[nI]) OR F_IsPositive(aBeta2[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aRhoBar[nI])) THEN
+        bParams := FALSE;
+    ELSIF F_IsNegative(aRhoBar[nI]) OR F_IsPositive(aRhoBar[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aK1[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aK1[nI]) OR F_IsPositive(aK1[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aK2[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aK2[nI]) OR F_IsPositive(aK2[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aStiffness[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aStiffness[nI]) OR F_IsPositive(aStiffness[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aDampingRatio[nI])) THEN
+        bParams := FALSE;
+    ELSIF F_IsNegative(aDampingRatio[nI]) OR F_IsPositive(aDampingRatio[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+    IF NOT (F_IsFinite(aBandwidth[nI])) THEN
+        bParams := FALSE;
+    ELSIF NOT F_IsPositive(aBandwidth[nI]) OR F_IsPositive(aBandwidth[nI] - 1000000000.0) THEN
+        bParams := FALSE;
+    END_IF;
+END_FOR;
+IF NOT (F_IsFinite(fGamma2)) THEN
+    bParams := FALSE;
+ELSIF NOT F_IsPositive(fGamma2 - 1.0) OR NOT F_IsNegative(fGamma2 - 2.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fGamma1) AND F_IsFinite(fGamma2)) THEN
+    bParams := FALSE;
+ELSIF NOT F_IsPositive(fGamma1 - fGamma2) OR F_IsPositive(fGamma1 - 10.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fRho)) THEN
+    bParams := FALSE;
+ELSIF NOT F_IsPositive(fRho) OR F_IsPositive(fRho - 10.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fUnit)) THEN
+    bParams := FALSE;
+ELSIF NOT F_IsPositive(fUnit) OR F_IsPositive(fUnit - 1000000000.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fForceKp)) THEN
+    bParams := FALSE;
+ELSIF F_IsNegative(fForceKp) OR F_IsPositive(fForceKp - 1000000000.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fForceKi)) THEN
+    bParams := FALSE;
+ELSIF F_IsNegative(fForceKi) OR F_IsPositive(fForceKi - 1000000000.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fMaxCableSpeed)) THEN
+    bParams := FALSE;
+ELSIF NOT F_IsPositive(fMaxCableSpeed) OR F_IsPositive(fMaxCableSpeed - 1000000000.0) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT (F_IsFinite(fSlackFloor) AND F_IsFinite(fUMax)) THEN
+    bParams := FALSE;
+ELSIF F_IsNegative(fSlackFloor) OR NOT F_IsPositive(fUMax - fSlackFloor) THEN
+    bParams := FALSE;
+END_IF;
+IF NOT bParams THEN
+    Hold(eFault := E_TautStatus.ParamsFault);
+    RETURN;
+END_IF;
+IF NOT bInitialised THEN
     Reset(aStart := GVL_Robot.aHome);
 END_IF;
 (* Inputs: NaN or infinite gives an input fault and a hold, the state kept (tested on the bits: no comparison of a NaN, no floating-point exception). *)
@@ -30772,14 +32072,32 @@ IF NOT bFinite THEN
 END_IF;
 (* Forward kinematics from the measured lengths, warm-started; velocity estimate. *)
 fbForwardKinematics(aLengths := aLengths, aPoseStart := aEstimate);
-aPoseNew := fbForwardKinematics.aPose;
-fbVelocity(aPose := aPoseNew, aCableRates := aCableRates);
-aVelNew := fbVelocity.aVel;
 IF bFirst THEN
     fInit := 1.0;
 ELSE
     fInit := 0.0;
 END_IF;
+(* Plausibility (taut_core::control, Plausibility): a force or length spike, lengths no pose fits, a pose jump: a hold with its status, the sample rejected; the angles brought to the reference's branch. *)
+fbPlausibility(aPose := fbForwardKinematics.aPose, aLengths := aLengths, aForcesMeas := aForcesMeas, aLengthsLast := aLengthsLast, aForcesLast := aForcesLast, aPoseLast := aEstimate, aVelLast := aVelLast, aPoseRef := aPoseRef, fFirst := fInit, fCycles := fStale + 1.0, fPeriod := fPeriod, fUMax := fUMax, fMaxCableSpeed := fMaxCableSpeed);
+IF fbPlausibility.fCheck = 1.0 THEN
+    Hold(eFault := E_TautStatus.ForceSpike);
+    RETURN;
+END_IF;
+IF fbPlausibility.fCheck = 2.0 THEN
+    Hold(eFault := E_TautStatus.LengthSpike);
+    RETURN;
+END_IF;
+IF fbPlausibility.fCheck = 3.0 THEN
+    Hold(eFault := E_TautStatus.LengthResidual);
+    RETURN;
+END_IF;
+IF fbPlausibility.fCheck = 4.0 THEN
+    Hold(eFault := E_TautStatus.PoseJump);
+    RETURN;
+END_IF;
+aPoseNew := fbPlausibility.aPoseBranch;
+fbVelocity(aPose := aPoseNew, aCableRates := aCableRates);
+aVelNew := fbVelocity.aVel;
 (* The observer (eq. 14) and the tracking law: C (the robust mode), A (eqs. 17-18) or B (eqs. 23-33). *)
 IF nLaw = 2 THEN
     (* Law C's tare window: the first TARE_TIME after a reset (fSinceReset &lt; TARE_TIME, tested on the bits). *)
@@ -30861,6 +32179,10 @@ IF NOT bFinite THEN
     RETURN;
 END_IF;
 aEstimate := aPoseNew;
+aVelLast := aVelNew;
+aLengthsLast := aLengths;
+aForcesLast := aForcesMeas;
+fStale := 0.0;
 aZ1 := aZ1New;
 aZ2 := aZ2New;
 aUbar := aUbarNew;
@@ -30913,8 +32235,10 @@ FOR nK := 1 TO 6 DO
     aDelta[nK] := 0.0;
     aDeltaRate[nK] := 0.0;
     aTare[nK] := 0.0;
+    aVelLast[nK] := 0.0;
 END_FOR;
 fSinceReset := 0.0;
+fStale := 0.0;
 FOR nK := 1 TO 7 DO
     aPi[nK] := 0.0;
 END_FOR;
@@ -30932,8 +32256,9 @@ aForcesPrev := fbRedistribute.aForces;
                   <InterfaceAsPlainText>
                     <xhtml xmlns="http://www.w3.org/1999/xhtml">(*
     Reset: restarts at aStart (the body at rest there): clears the observer, the law and the PI,
-    and sets the last cycle's forces to the static ones at aStart (the redistribution of the
-    gravity wrench), as the Rust Controller::reset.
+    forgets the last accepted sample (the next call's plausibility checks do not compare with
+    it), and sets the last cycle's forces to the static ones at aStart (the redistribution of
+    the gravity wrench), as the Rust Controller::reset.
 *)
 METHOD Reset
 VAR_INPUT
@@ -30957,7 +32282,7 @@ END_VAR
                       <derived name="E_TautStatus" />
                     </type>
                     <documentation>
-                      <xhtml xmlns="http://www.w3.org/1999/xhtml">the fault: InputFault or OutputFault</xhtml>
+                      <xhtml xmlns="http://www.w3.org/1999/xhtml">the fault (InputFault, OutputFault, ParamsFault, LengthSpike, ForceSpike, LengthResidual or PoseJump)</xhtml>
                     </documentation>
                   </variable>
                 </inputVars>
@@ -30981,6 +32306,7 @@ FOR nK := 1 TO 6 DO
     aDisturbance[nK] := 0.0;
 END_FOR;
 aPose := aEstimate;
+fStale := fStale + 1.0;
 eStatus := eFault;
 </xhtml>
                 </ST>
@@ -30990,11 +32316,12 @@ eStatus := eFault;
                   <InterfaceAsPlainText>
                     <xhtml xmlns="http://www.w3.org/1999/xhtml">(*
     Hold: the output of a fault: zero cable speed, wrench, rates and disturbance, the measured
-    forces, the pose estimate of the last good cycle; the state is kept.
+    forces, the pose estimate of the last accepted cycle; the state is kept, the sample not
+    accepted (one more period since the last accepted one).
 *)
 METHOD PRIVATE Hold
 VAR_INPUT
-    eFault : E_TautStatus; (* the fault: InputFault or OutputFault *)
+    eFault : E_TautStatus; (* the fault (InputFault, OutputFault, ParamsFault, LengthSpike, ForceSpike, LengthResidual or PoseJump) *)
 END_VAR
 VAR_TEMP
     nK : INT;
@@ -31010,7 +32337,7 @@ END_VAR
           <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_Controller: the robot's controller, once per fPeriod.
 Generated by taut-gen 0.1.0 from robots/spatial-7.toml (fnv1a64 4d443f795d747bed) for the robot spatial-7: 6 coordinates (x, y, z, alpha, beta, gamma), 7 cables. Do not edit: regenerate with taut-gen --all.
 
-Forward kinematics, velocity estimate, observer, tracking law (B, A or C by nLaw), closed-form force redistribution and the drive layer, step for step as the Rust Controller::step of this robot: same blocks, same order, same state. NaN or infinite inputs, or a non-finite computed value, give a fault status and a hold (zero cable speed), the state kept. The gains, limits and period are inputs whose start values are the description's defaults (the literals of the GVL_Robot ...Default constants); change them between calls to tune online. Hold, the output of a fault, is PRIVATE. The first call resets at GVL_Robot.aHome (with the limits then in force); call Reset to restart elsewhere.</xhtml>
+Forward kinematics, plausibility checks, velocity estimate, observer, tracking law (B, A or C by nLaw), closed-form force redistribution and the drive layer, step for step as the Rust Controller::step of this robot: same blocks, same order, same state. Parameters outside their ranges (as taut_core::control::Params::validate), NaN or infinite inputs, measurements no motion explains (FB_Plausibility), or a non-finite computed value give a fault status and a hold (zero cable speed), the state kept. The gains, limits and period are inputs whose start values are the description's defaults (the literals of the GVL_Robot ...Default constants); change them between calls to tune online. Hold, the output of a fault, is PRIVATE. The first call resets at GVL_Robot.aHome (with the limits then in force); call Reset to restart elsewhere.</xhtml>
         </documentation>
       </pou>
     </pous>

@@ -19,7 +19,8 @@ Operations per function block:
 - FB_LawTerminal: 1345 ops (add 258, sub 235, mul 627, div 19, neg 31, sqrt 11, sin 3, cos 3, exp 30, ln 18, abs 18, sign 18, max 36, select 38)
 - FB_LawCompliant: 1265 ops (add 263, sub 258, mul 607, div 22, neg 31, sqrt 17, sin 3, cos 3, max 47, select 14)
 - FB_CableRates: 415 ops (add 83, sub 88, mul 207, div 8, neg 7, sqrt 8, sin 3, cos 3, max 8)
-- FB_Drive: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24)
+- FB_Drive: 227 ops (add 32, sub 56, mul 24, neg 9, min 40, max 26, select 40)
+- FB_Plausibility: 370 ops (add 65, sub 116, mul 62, neg 8, sqrt 8, sin 3, cos 3, abs 36, max 56, select 13)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -38,6 +39,11 @@ Operations per function block:
               <value name="Degenerate" value="2" />
               <value name="InputFault" value="3" />
               <value name="OutputFault" value="4" />
+              <value name="ParamsFault" value="5" />
+              <value name="LengthSpike" value="6" />
+              <value name="ForceSpike" value="7" />
+              <value name="LengthResidual" value="8" />
+              <value name="PoseJump" value="9" />
             </values>
           </enum>
         </baseType>
@@ -20056,14 +20062,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT3"><type><LREAL /></type></variable>
             <variable name="fT5"><type><LREAL /></type></variable>
             <variable name="fT7"><type><LREAL /></type></variable>
+            <variable name="fT11"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT14"><type><LREAL /></type></variable>
-            <variable name="fT15"><type><LREAL /></type></variable>
-            <variable name="fT16"><type><LREAL /></type></variable>
-            <variable name="fT17"><type><LREAL /></type></variable>
             <variable name="fT18"><type><LREAL /></type></variable>
             <variable name="fT19"><type><LREAL /></type></variable>
             <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT21"><type><LREAL /></type></variable>
             <variable name="fT22"><type><LREAL /></type></variable>
             <variable name="fT23"><type><LREAL /></type></variable>
             <variable name="fT24"><type><LREAL /></type></variable>
@@ -20072,24 +20078,28 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT28"><type><LREAL /></type></variable>
             <variable name="fT29"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
             <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT32"><type><LREAL /></type></variable>
+            <variable name="fT33"><type><LREAL /></type></variable>
+            <variable name="fT34"><type><LREAL /></type></variable>
             <variable name="fT35"><type><LREAL /></type></variable>
             <variable name="fT36"><type><LREAL /></type></variable>
             <variable name="fT37"><type><LREAL /></type></variable>
             <variable name="fT38"><type><LREAL /></type></variable>
             <variable name="fT39"><type><LREAL /></type></variable>
             <variable name="fT40"><type><LREAL /></type></variable>
-            <variable name="fT41"><type><LREAL /></type></variable>
             <variable name="fT42"><type><LREAL /></type></variable>
-            <variable name="fT43"><type><LREAL /></type></variable>
-            <variable name="fT44"><type><LREAL /></type></variable>
             <variable name="fT45"><type><LREAL /></type></variable>
             <variable name="fT46"><type><LREAL /></type></variable>
             <variable name="fT47"><type><LREAL /></type></variable>
             <variable name="fT48"><type><LREAL /></type></variable>
-            <variable name="fT49"><type><LREAL /></type></variable>
             <variable name="fT50"><type><LREAL /></type></variable>
+            <variable name="fT51"><type><LREAL /></type></variable>
             <variable name="fT52"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT54"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
             <variable name="fT56"><type><LREAL /></type></variable>
             <variable name="fT57"><type><LREAL /></type></variable>
             <variable name="fT58"><type><LREAL /></type></variable>
@@ -20106,12 +20116,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT69"><type><LREAL /></type></variable>
             <variable name="fT70"><type><LREAL /></type></variable>
             <variable name="fT71"><type><LREAL /></type></variable>
-            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
             <variable name="fT77"><type><LREAL /></type></variable>
             <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
             <variable name="fT80"><type><LREAL /></type></variable>
-            <variable name="fT81"><type><LREAL /></type></variable>
             <variable name="fT82"><type><LREAL /></type></variable>
             <variable name="fT83"><type><LREAL /></type></variable>
             <variable name="fT84"><type><LREAL /></type></variable>
@@ -20123,7 +20133,11 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT91"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
             <variable name="fT94"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
             <variable name="fT98"><type><LREAL /></type></variable>
             <variable name="fT99"><type><LREAL /></type></variable>
             <variable name="fT100"><type><LREAL /></type></variable>
@@ -20131,16 +20145,16 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT102"><type><LREAL /></type></variable>
             <variable name="fT103"><type><LREAL /></type></variable>
             <variable name="fT104"><type><LREAL /></type></variable>
-            <variable name="fT105"><type><LREAL /></type></variable>
             <variable name="fT106"><type><LREAL /></type></variable>
-            <variable name="fT107"><type><LREAL /></type></variable>
-            <variable name="fT108"><type><LREAL /></type></variable>
             <variable name="fT109"><type><LREAL /></type></variable>
             <variable name="fT110"><type><LREAL /></type></variable>
             <variable name="fT111"><type><LREAL /></type></variable>
             <variable name="fT112"><type><LREAL /></type></variable>
-            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT114"><type><LREAL /></type></variable>
             <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
             <variable name="fT119"><type><LREAL /></type></variable>
             <variable name="fT120"><type><LREAL /></type></variable>
             <variable name="fT121"><type><LREAL /></type></variable>
@@ -20157,13 +20171,13 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT132"><type><LREAL /></type></variable>
             <variable name="fT133"><type><LREAL /></type></variable>
             <variable name="fT134"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
             <variable name="fT136"><type><LREAL /></type></variable>
-            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
             <variable name="fT141"><type><LREAL /></type></variable>
             <variable name="fT142"><type><LREAL /></type></variable>
             <variable name="fT143"><type><LREAL /></type></variable>
             <variable name="fT144"><type><LREAL /></type></variable>
-            <variable name="fT145"><type><LREAL /></type></variable>
             <variable name="fT146"><type><LREAL /></type></variable>
             <variable name="fT147"><type><LREAL /></type></variable>
             <variable name="fT148"><type><LREAL /></type></variable>
@@ -20174,7 +20188,11 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT153"><type><LREAL /></type></variable>
             <variable name="fT154"><type><LREAL /></type></variable>
             <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
             <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT158"><type><LREAL /></type></variable>
+            <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
             <variable name="fT161"><type><LREAL /></type></variable>
             <variable name="fT162"><type><LREAL /></type></variable>
             <variable name="fT163"><type><LREAL /></type></variable>
@@ -20183,14 +20201,90 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT166"><type><LREAL /></type></variable>
             <variable name="fT167"><type><LREAL /></type></variable>
             <variable name="fT168"><type><LREAL /></type></variable>
-            <variable name="fT169"><type><LREAL /></type></variable>
             <variable name="fT170"><type><LREAL /></type></variable>
-            <variable name="fT171"><type><LREAL /></type></variable>
-            <variable name="fT172"><type><LREAL /></type></variable>
             <variable name="fT173"><type><LREAL /></type></variable>
             <variable name="fT174"><type><LREAL /></type></variable>
             <variable name="fT175"><type><LREAL /></type></variable>
             <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT185"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
+            <variable name="fT188"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT207"><type><LREAL /></type></variable>
+            <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT216"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT237"><type><LREAL /></type></variable>
+            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT239"><type><LREAL /></type></variable>
+            <variable name="fT240"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT255"><type><LREAL /></type></variable>
+            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT257"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT259"><type><LREAL /></type></variable>
+            <variable name="fT260"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT264"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -20199,254 +20293,406 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
 fT3 := -fT2;
 fT5 := F_Max(0.0, fSlackFloor);
 fT7 := fT5 - aForcesMeas[1];
-fT13 := F_Max(aForcesSet[1], fT5);
+fT11 := F_Max(aForcesSet[1], fT5);
 IF F_IsPositive(fT5) THEN
-    fT14 := fT13;
+    fT12 := fT11;
 ELSE
-    fT14 := aForcesSet[1];
+    fT12 := aForcesSet[1];
 END_IF;
-fT15 := fT14 - aForcesMeas[1];
-fT16 := fForceKi * fT15;
-fT17 := fPeriod * fT16;
-fT18 := aPi[1] + fT17;
-fT19 := F_Min(fT2, fT18);
-fT20 := F_Max(fT3, fT19);
-fT22 := fForceKp * fT15;
-fT23 := fT20 + fT22;
+fT13 := fT12 - aForcesMeas[1];
+fT14 := fForceKp * fT13;
+fT18 := fForceKi * fT13;
+fT19 := fPeriod * fT18;
+fT20 := aPi[1] + fT19;
+fT21 := F_Min(fT2, fT20);
+fT22 := F_Max(fT3, fT21);
+fT23 := fT22 + fT14;
 fT24 := aCableRatesRef[1] - fT23;
-fT25 := F_Min(0.0, fT24);
-IF F_IsPositive(fT7) THEN
-    fT26 := fT25;
-ELSE
-    fT26 := fT24;
-END_IF;
-IF F_IsPositive(fT5) THEN
-    fT27 := fT26;
-ELSE
-    fT27 := fT24;
-END_IF;
-fT28 := F_Min(fT2, fT27);
-fT29 := F_Max(fT3, fT28);
-fT31 := fT5 - aForcesMeas[2];
-fT35 := F_Max(aForcesSet[2], fT5);
-IF F_IsPositive(fT5) THEN
-    fT36 := fT35;
-ELSE
-    fT36 := aForcesSet[2];
-END_IF;
-fT37 := fT36 - aForcesMeas[2];
-fT38 := fForceKi * fT37;
-fT39 := fPeriod * fT38;
-fT40 := aPi[2] + fT39;
-fT41 := F_Min(fT2, fT40);
-fT42 := F_Max(fT3, fT41);
-fT43 := fForceKp * fT37;
-fT44 := fT42 + fT43;
-fT45 := aCableRatesRef[2] - fT44;
-fT46 := F_Min(0.0, fT45);
+fT25 := fT24 - fT2;
+fT26 := aPi[1] - fT22;
+fT27 := F_Min(fT25, fT26);
+fT28 := fT2 + fT24;
+fT29 := -fT28;
+fT30 := fT22 - aPi[1];
+fT31 := F_Min(fT29, fT30);
 IF F_IsPositive(fT31) THEN
-    fT47 := fT46;
+    fT32 := aPi[1];
 ELSE
-    fT47 := fT45;
+    fT32 := fT22;
+END_IF;
+IF F_IsPositive(fT27) THEN
+    fT33 := aPi[1];
+ELSE
+    fT33 := fT32;
+END_IF;
+fT34 := fT14 + fT33;
+fT35 := aCableRatesRef[1] - fT34;
+fT36 := F_Min(0.0, fT35);
+IF F_IsPositive(fT7) THEN
+    fT37 := fT36;
+ELSE
+    fT37 := fT35;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT48 := fT47;
+    fT38 := fT37;
 ELSE
-    fT48 := fT45;
+    fT38 := fT35;
 END_IF;
-fT49 := F_Min(fT2, fT48);
-fT50 := F_Max(fT3, fT49);
-fT52 := fT5 - aForcesMeas[3];
-fT56 := F_Max(aForcesSet[3], fT5);
+fT39 := F_Min(fT2, fT38);
+fT40 := F_Max(fT3, fT39);
+fT42 := fT5 - aForcesMeas[2];
+fT45 := F_Max(aForcesSet[2], fT5);
 IF F_IsPositive(fT5) THEN
-    fT57 := fT56;
+    fT46 := fT45;
 ELSE
-    fT57 := aForcesSet[3];
+    fT46 := aForcesSet[2];
 END_IF;
-fT58 := fT57 - aForcesMeas[3];
-fT59 := fForceKi * fT58;
-fT60 := fPeriod * fT59;
-fT61 := aPi[3] + fT60;
-fT62 := F_Min(fT2, fT61);
-fT63 := F_Max(fT3, fT62);
-fT64 := fForceKp * fT58;
-fT65 := fT63 + fT64;
-fT66 := aCableRatesRef[3] - fT65;
-fT67 := F_Min(0.0, fT66);
-IF F_IsPositive(fT52) THEN
-    fT68 := fT67;
+fT47 := fT46 - aForcesMeas[2];
+fT48 := fForceKp * fT47;
+fT50 := fForceKi * fT47;
+fT51 := fPeriod * fT50;
+fT52 := aPi[2] + fT51;
+fT53 := F_Min(fT2, fT52);
+fT54 := F_Max(fT3, fT53);
+fT55 := fT54 + fT48;
+fT56 := aCableRatesRef[2] - fT55;
+fT57 := fT56 - fT2;
+fT58 := aPi[2] - fT54;
+fT59 := F_Min(fT57, fT58);
+fT60 := fT2 + fT56;
+fT61 := -fT60;
+fT62 := fT54 - aPi[2];
+fT63 := F_Min(fT61, fT62);
+IF F_IsPositive(fT63) THEN
+    fT64 := aPi[2];
 ELSE
-    fT68 := fT66;
+    fT64 := fT54;
 END_IF;
-IF F_IsPositive(fT5) THEN
+IF F_IsPositive(fT59) THEN
+    fT65 := aPi[2];
+ELSE
+    fT65 := fT64;
+END_IF;
+fT66 := fT48 + fT65;
+fT67 := aCableRatesRef[2] - fT66;
+fT68 := F_Min(0.0, fT67);
+IF F_IsPositive(fT42) THEN
     fT69 := fT68;
 ELSE
-    fT69 := fT66;
+    fT69 := fT67;
 END_IF;
-fT70 := F_Min(fT2, fT69);
-fT71 := F_Max(fT3, fT70);
-fT73 := fT5 - aForcesMeas[4];
-fT77 := F_Max(aForcesSet[4], fT5);
+IF F_IsPositive(fT5) THEN
+    fT70 := fT69;
+ELSE
+    fT70 := fT67;
+END_IF;
+fT71 := F_Min(fT2, fT70);
+fT72 := F_Max(fT3, fT71);
+fT74 := fT5 - aForcesMeas[3];
+fT77 := F_Max(aForcesSet[3], fT5);
 IF F_IsPositive(fT5) THEN
     fT78 := fT77;
 ELSE
-    fT78 := aForcesSet[4];
+    fT78 := aForcesSet[3];
 END_IF;
-fT79 := fT78 - aForcesMeas[4];
-fT80 := fForceKi * fT79;
-fT81 := fPeriod * fT80;
-fT82 := aPi[4] + fT81;
-fT83 := F_Min(fT2, fT82);
-fT84 := F_Max(fT3, fT83);
-fT85 := fForceKp * fT79;
-fT86 := fT84 + fT85;
-fT87 := aCableRatesRef[4] - fT86;
-fT88 := F_Min(0.0, fT87);
-IF F_IsPositive(fT73) THEN
-    fT89 := fT88;
+fT79 := fT78 - aForcesMeas[3];
+fT80 := fForceKp * fT79;
+fT82 := fForceKi * fT79;
+fT83 := fPeriod * fT82;
+fT84 := aPi[3] + fT83;
+fT85 := F_Min(fT2, fT84);
+fT86 := F_Max(fT3, fT85);
+fT87 := fT86 + fT80;
+fT88 := aCableRatesRef[3] - fT87;
+fT89 := fT88 - fT2;
+fT90 := aPi[3] - fT86;
+fT91 := F_Min(fT89, fT90);
+fT92 := fT2 + fT88;
+fT93 := -fT92;
+fT94 := fT86 - aPi[3];
+fT95 := F_Min(fT93, fT94);
+IF F_IsPositive(fT95) THEN
+    fT96 := aPi[3];
 ELSE
-    fT89 := fT87;
+    fT96 := fT86;
+END_IF;
+IF F_IsPositive(fT91) THEN
+    fT97 := aPi[3];
+ELSE
+    fT97 := fT96;
+END_IF;
+fT98 := fT80 + fT97;
+fT99 := aCableRatesRef[3] - fT98;
+fT100 := F_Min(0.0, fT99);
+IF F_IsPositive(fT74) THEN
+    fT101 := fT100;
+ELSE
+    fT101 := fT99;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT90 := fT89;
+    fT102 := fT101;
 ELSE
-    fT90 := fT87;
+    fT102 := fT99;
 END_IF;
-fT91 := F_Min(fT2, fT90);
-fT92 := F_Max(fT3, fT91);
-fT94 := fT5 - aForcesMeas[5];
-fT98 := F_Max(aForcesSet[5], fT5);
+fT103 := F_Min(fT2, fT102);
+fT104 := F_Max(fT3, fT103);
+fT106 := fT5 - aForcesMeas[4];
+fT109 := F_Max(aForcesSet[4], fT5);
 IF F_IsPositive(fT5) THEN
-    fT99 := fT98;
-ELSE
-    fT99 := aForcesSet[5];
-END_IF;
-fT100 := fT99 - aForcesMeas[5];
-fT101 := fForceKi * fT100;
-fT102 := fPeriod * fT101;
-fT103 := aPi[5] + fT102;
-fT104 := F_Min(fT2, fT103);
-fT105 := F_Max(fT3, fT104);
-fT106 := fForceKp * fT100;
-fT107 := fT105 + fT106;
-fT108 := aCableRatesRef[5] - fT107;
-fT109 := F_Min(0.0, fT108);
-IF F_IsPositive(fT94) THEN
     fT110 := fT109;
 ELSE
-    fT110 := fT108;
+    fT110 := aForcesSet[4];
+END_IF;
+fT111 := fT110 - aForcesMeas[4];
+fT112 := fForceKp * fT111;
+fT114 := fForceKi * fT111;
+fT115 := fPeriod * fT114;
+fT116 := aPi[4] + fT115;
+fT117 := F_Min(fT2, fT116);
+fT118 := F_Max(fT3, fT117);
+fT119 := fT118 + fT112;
+fT120 := aCableRatesRef[4] - fT119;
+fT121 := fT120 - fT2;
+fT122 := aPi[4] - fT118;
+fT123 := F_Min(fT121, fT122);
+fT124 := fT2 + fT120;
+fT125 := -fT124;
+fT126 := fT118 - aPi[4];
+fT127 := F_Min(fT125, fT126);
+IF F_IsPositive(fT127) THEN
+    fT128 := aPi[4];
+ELSE
+    fT128 := fT118;
+END_IF;
+IF F_IsPositive(fT123) THEN
+    fT129 := aPi[4];
+ELSE
+    fT129 := fT128;
+END_IF;
+fT130 := fT112 + fT129;
+fT131 := aCableRatesRef[4] - fT130;
+fT132 := F_Min(0.0, fT131);
+IF F_IsPositive(fT106) THEN
+    fT133 := fT132;
+ELSE
+    fT133 := fT131;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT111 := fT110;
+    fT134 := fT133;
 ELSE
-    fT111 := fT108;
+    fT134 := fT131;
 END_IF;
-fT112 := F_Min(fT2, fT111);
-fT113 := F_Max(fT3, fT112);
-fT115 := fT5 - aForcesMeas[6];
-fT119 := F_Max(aForcesSet[6], fT5);
+fT135 := F_Min(fT2, fT134);
+fT136 := F_Max(fT3, fT135);
+fT138 := fT5 - aForcesMeas[5];
+fT141 := F_Max(aForcesSet[5], fT5);
 IF F_IsPositive(fT5) THEN
-    fT120 := fT119;
+    fT142 := fT141;
 ELSE
-    fT120 := aForcesSet[6];
+    fT142 := aForcesSet[5];
 END_IF;
-fT121 := fT120 - aForcesMeas[6];
-fT122 := fForceKi * fT121;
-fT123 := fPeriod * fT122;
-fT124 := aPi[6] + fT123;
-fT125 := F_Min(fT2, fT124);
-fT126 := F_Max(fT3, fT125);
-fT127 := fForceKp * fT121;
-fT128 := fT126 + fT127;
-fT129 := aCableRatesRef[6] - fT128;
-fT130 := F_Min(0.0, fT129);
-IF F_IsPositive(fT115) THEN
-    fT131 := fT130;
+fT143 := fT142 - aForcesMeas[5];
+fT144 := fForceKp * fT143;
+fT146 := fForceKi * fT143;
+fT147 := fPeriod * fT146;
+fT148 := aPi[5] + fT147;
+fT149 := F_Min(fT2, fT148);
+fT150 := F_Max(fT3, fT149);
+fT151 := fT150 + fT144;
+fT152 := aCableRatesRef[5] - fT151;
+fT153 := fT152 - fT2;
+fT154 := aPi[5] - fT150;
+fT155 := F_Min(fT153, fT154);
+fT156 := fT2 + fT152;
+fT157 := -fT156;
+fT158 := fT150 - aPi[5];
+fT159 := F_Min(fT157, fT158);
+IF F_IsPositive(fT159) THEN
+    fT160 := aPi[5];
 ELSE
-    fT131 := fT129;
+    fT160 := fT150;
 END_IF;
-IF F_IsPositive(fT5) THEN
-    fT132 := fT131;
+IF F_IsPositive(fT155) THEN
+    fT161 := aPi[5];
 ELSE
-    fT132 := fT129;
+    fT161 := fT160;
 END_IF;
-fT133 := F_Min(fT2, fT132);
-fT134 := F_Max(fT3, fT133);
-fT136 := fT5 - aForcesMeas[7];
-fT140 := F_Max(aForcesSet[7], fT5);
-IF F_IsPositive(fT5) THEN
-    fT141 := fT140;
+fT162 := fT144 + fT161;
+fT163 := aCableRatesRef[5] - fT162;
+fT164 := F_Min(0.0, fT163);
+IF F_IsPositive(fT138) THEN
+    fT165 := fT164;
 ELSE
-    fT141 := aForcesSet[7];
-END_IF;
-fT142 := fT141 - aForcesMeas[7];
-fT143 := fForceKi * fT142;
-fT144 := fPeriod * fT143;
-fT145 := aPi[7] + fT144;
-fT146 := F_Min(fT2, fT145);
-fT147 := F_Max(fT3, fT146);
-fT148 := fForceKp * fT142;
-fT149 := fT147 + fT148;
-fT150 := aCableRatesRef[7] - fT149;
-fT151 := F_Min(0.0, fT150);
-IF F_IsPositive(fT136) THEN
-    fT152 := fT151;
-ELSE
-    fT152 := fT150;
+    fT165 := fT163;
 END_IF;
 IF F_IsPositive(fT5) THEN
-    fT153 := fT152;
+    fT166 := fT165;
 ELSE
-    fT153 := fT150;
+    fT166 := fT163;
 END_IF;
-fT154 := F_Min(fT2, fT153);
-fT155 := F_Max(fT3, fT154);
-fT157 := fT5 - aForcesMeas[8];
-fT161 := F_Max(aForcesSet[8], fT5);
-IF F_IsPositive(fT5) THEN
-    fT162 := fT161;
-ELSE
-    fT162 := aForcesSet[8];
-END_IF;
-fT163 := fT162 - aForcesMeas[8];
-fT164 := fForceKi * fT163;
-fT165 := fPeriod * fT164;
-fT166 := aPi[8] + fT165;
 fT167 := F_Min(fT2, fT166);
 fT168 := F_Max(fT3, fT167);
-fT169 := fForceKp * fT163;
-fT170 := fT168 + fT169;
-fT171 := aCableRatesRef[8] - fT170;
-fT172 := F_Min(0.0, fT171);
-IF F_IsPositive(fT157) THEN
-    fT173 := fT172;
-ELSE
-    fT173 := fT171;
-END_IF;
+fT170 := fT5 - aForcesMeas[6];
+fT173 := F_Max(aForcesSet[6], fT5);
 IF F_IsPositive(fT5) THEN
     fT174 := fT173;
 ELSE
-    fT174 := fT171;
+    fT174 := aForcesSet[6];
 END_IF;
-fT175 := F_Min(fT2, fT174);
-fT176 := F_Max(fT3, fT175);
+fT175 := fT174 - aForcesMeas[6];
+fT176 := fForceKp * fT175;
+fT178 := fForceKi * fT175;
+fT179 := fPeriod * fT178;
+fT180 := aPi[6] + fT179;
+fT181 := F_Min(fT2, fT180);
+fT182 := F_Max(fT3, fT181);
+fT183 := fT182 + fT176;
+fT184 := aCableRatesRef[6] - fT183;
+fT185 := fT184 - fT2;
+fT186 := aPi[6] - fT182;
+fT187 := F_Min(fT185, fT186);
+fT188 := fT2 + fT184;
+fT189 := -fT188;
+fT190 := fT182 - aPi[6];
+fT191 := F_Min(fT189, fT190);
+IF F_IsPositive(fT191) THEN
+    fT192 := aPi[6];
+ELSE
+    fT192 := fT182;
+END_IF;
+IF F_IsPositive(fT187) THEN
+    fT193 := aPi[6];
+ELSE
+    fT193 := fT192;
+END_IF;
+fT194 := fT176 + fT193;
+fT195 := aCableRatesRef[6] - fT194;
+fT196 := F_Min(0.0, fT195);
+IF F_IsPositive(fT170) THEN
+    fT197 := fT196;
+ELSE
+    fT197 := fT195;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT198 := fT197;
+ELSE
+    fT198 := fT195;
+END_IF;
+fT199 := F_Min(fT2, fT198);
+fT200 := F_Max(fT3, fT199);
+fT202 := fT5 - aForcesMeas[7];
+fT205 := F_Max(aForcesSet[7], fT5);
+IF F_IsPositive(fT5) THEN
+    fT206 := fT205;
+ELSE
+    fT206 := aForcesSet[7];
+END_IF;
+fT207 := fT206 - aForcesMeas[7];
+fT208 := fForceKp * fT207;
+fT210 := fForceKi * fT207;
+fT211 := fPeriod * fT210;
+fT212 := aPi[7] + fT211;
+fT213 := F_Min(fT2, fT212);
+fT214 := F_Max(fT3, fT213);
+fT215 := fT214 + fT208;
+fT216 := aCableRatesRef[7] - fT215;
+fT217 := fT216 - fT2;
+fT218 := aPi[7] - fT214;
+fT219 := F_Min(fT217, fT218);
+fT220 := fT2 + fT216;
+fT221 := -fT220;
+fT222 := fT214 - aPi[7];
+fT223 := F_Min(fT221, fT222);
+IF F_IsPositive(fT223) THEN
+    fT224 := aPi[7];
+ELSE
+    fT224 := fT214;
+END_IF;
+IF F_IsPositive(fT219) THEN
+    fT225 := aPi[7];
+ELSE
+    fT225 := fT224;
+END_IF;
+fT226 := fT208 + fT225;
+fT227 := aCableRatesRef[7] - fT226;
+fT228 := F_Min(0.0, fT227);
+IF F_IsPositive(fT202) THEN
+    fT229 := fT228;
+ELSE
+    fT229 := fT227;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT230 := fT229;
+ELSE
+    fT230 := fT227;
+END_IF;
+fT231 := F_Min(fT2, fT230);
+fT232 := F_Max(fT3, fT231);
+fT234 := fT5 - aForcesMeas[8];
+fT237 := F_Max(aForcesSet[8], fT5);
+IF F_IsPositive(fT5) THEN
+    fT238 := fT237;
+ELSE
+    fT238 := aForcesSet[8];
+END_IF;
+fT239 := fT238 - aForcesMeas[8];
+fT240 := fForceKp * fT239;
+fT242 := fForceKi * fT239;
+fT243 := fPeriod * fT242;
+fT244 := aPi[8] + fT243;
+fT245 := F_Min(fT2, fT244);
+fT246 := F_Max(fT3, fT245);
+fT247 := fT246 + fT240;
+fT248 := aCableRatesRef[8] - fT247;
+fT249 := fT248 - fT2;
+fT250 := aPi[8] - fT246;
+fT251 := F_Min(fT249, fT250);
+fT252 := fT2 + fT248;
+fT253 := -fT252;
+fT254 := fT246 - aPi[8];
+fT255 := F_Min(fT253, fT254);
+IF F_IsPositive(fT255) THEN
+    fT256 := aPi[8];
+ELSE
+    fT256 := fT246;
+END_IF;
+IF F_IsPositive(fT251) THEN
+    fT257 := aPi[8];
+ELSE
+    fT257 := fT256;
+END_IF;
+fT258 := fT240 + fT257;
+fT259 := aCableRatesRef[8] - fT258;
+fT260 := F_Min(0.0, fT259);
+IF F_IsPositive(fT234) THEN
+    fT261 := fT260;
+ELSE
+    fT261 := fT259;
+END_IF;
+IF F_IsPositive(fT5) THEN
+    fT262 := fT261;
+ELSE
+    fT262 := fT259;
+END_IF;
+fT263 := F_Min(fT2, fT262);
+fT264 := F_Max(fT3, fT263);
 (* Results: cable_speed, pi_next *)
-aCableSpeed[1] := fT29;
-aCableSpeed[2] := fT50;
-aCableSpeed[3] := fT71;
-aCableSpeed[4] := fT92;
-aCableSpeed[5] := fT113;
-aCableSpeed[6] := fT134;
-aCableSpeed[7] := fT155;
-aCableSpeed[8] := fT176;
-aPiNext[1] := fT20;
-aPiNext[2] := fT42;
-aPiNext[3] := fT63;
-aPiNext[4] := fT84;
-aPiNext[5] := fT105;
-aPiNext[6] := fT126;
-aPiNext[7] := fT147;
-aPiNext[8] := fT168;
+aCableSpeed[1] := fT40;
+aCableSpeed[2] := fT72;
+aCableSpeed[3] := fT104;
+aCableSpeed[4] := fT136;
+aCableSpeed[5] := fT168;
+aCableSpeed[6] := fT200;
+aCableSpeed[7] := fT232;
+aCableSpeed[8] := fT264;
+aPiNext[1] := fT33;
+aPiNext[2] := fT65;
+aPiNext[3] := fT97;
+aPiNext[4] := fT129;
+aPiNext[5] := fT161;
+aPiNext[6] := fT193;
+aPiNext[7] := fT225;
+aPiNext[8] := fT257;
 </xhtml>
           </ST>
         </body>
@@ -20457,7 +20703,953 @@ Generated by taut-gen 0.1.0 from robots/suspended-8.toml (fnv1a64 cd98b946bafc35
 Drive layer (paper Section V): cable speed command `l̇_d − PI(u_s − u_meas)`;
 the drives run in speed mode, the runtime converts cable speed to motor speed.
 
-Operations: 139 ops (add 16, sub 24, mul 24, neg 1, min 24, max 26, select 24).
+Operations: 227 ops (add 32, sub 56, mul 24, neg 9, min 40, max 26, select 40).
+Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
+        </documentation>
+      </pou>
+      <pou name="FB_Plausibility" pouType="functionBlock">
+        <interface>
+          <inputVars>
+            <variable name="aPose">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q: the pose estimate of the forward kinematics (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengths">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lengths: measured cable lengths (m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesMeas">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_meas: load-cell readings (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aLengthsLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">lengths_last: the cable lengths of the last accepted sample (m)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aForcesLast">
+              <type>
+                <derived name="T_CableVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">forces_last: the load-cell readings of the last accepted sample (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPoseLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q_last: the pose estimate of the last accepted sample (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aVelLast">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">qd_last: the rate estimate of the last accepted sample (m/s, rad/s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="aPoseRef">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">xd: desired pose x_d (the angles' branch)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fFirst">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">first: &gt; 0: no sample accepted since the reset (the jump checks are skipped)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fCycles">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">cycles: control periods since the last accepted sample (1 in normal running)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fPeriod">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">period: control period T (s)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fUMax">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">u_max: upper cable-force limit (N)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fMaxCableSpeed">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">max_cable_speed: cable speed limit (m/s)</xhtml>
+              </documentation>
+            </variable>
+          </inputVars>
+          <outputVars>
+            <variable name="aPoseBranch">
+              <type>
+                <derived name="T_CoordVector" />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">q_branch: q with every angle within π of the reference (m, rad)</xhtml>
+              </documentation>
+            </variable>
+            <variable name="fCheck">
+              <type>
+                <LREAL />
+              </type>
+              <documentation>
+                <xhtml xmlns="http://www.w3.org/1999/xhtml">check: 0 plausible; 1 force spike, 2 length spike, 3 length residual, 4 pose jump</xhtml>
+              </documentation>
+            </variable>
+          </outputVars>
+          <tempVars>
+            <variable name="fT5"><type><LREAL /></type></variable>
+            <variable name="fT7"><type><LREAL /></type></variable>
+            <variable name="fT9"><type><LREAL /></type></variable>
+            <variable name="fT10"><type><LREAL /></type></variable>
+            <variable name="fT12"><type><LREAL /></type></variable>
+            <variable name="fT13"><type><LREAL /></type></variable>
+            <variable name="fT14"><type><LREAL /></type></variable>
+            <variable name="fT17"><type><LREAL /></type></variable>
+            <variable name="fT18"><type><LREAL /></type></variable>
+            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT21"><type><LREAL /></type></variable>
+            <variable name="fT22"><type><LREAL /></type></variable>
+            <variable name="fT23"><type><LREAL /></type></variable>
+            <variable name="fT26"><type><LREAL /></type></variable>
+            <variable name="fT27"><type><LREAL /></type></variable>
+            <variable name="fT28"><type><LREAL /></type></variable>
+            <variable name="fT29"><type><LREAL /></type></variable>
+            <variable name="fT30"><type><LREAL /></type></variable>
+            <variable name="fT31"><type><LREAL /></type></variable>
+            <variable name="fT32"><type><LREAL /></type></variable>
+            <variable name="fT35"><type><LREAL /></type></variable>
+            <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
+            <variable name="fT39"><type><LREAL /></type></variable>
+            <variable name="fT41"><type><LREAL /></type></variable>
+            <variable name="fT42"><type><LREAL /></type></variable>
+            <variable name="fT43"><type><LREAL /></type></variable>
+            <variable name="fT45"><type><LREAL /></type></variable>
+            <variable name="fT46"><type><LREAL /></type></variable>
+            <variable name="fT47"><type><LREAL /></type></variable>
+            <variable name="fT49"><type><LREAL /></type></variable>
+            <variable name="fT50"><type><LREAL /></type></variable>
+            <variable name="fT51"><type><LREAL /></type></variable>
+            <variable name="fT53"><type><LREAL /></type></variable>
+            <variable name="fT54"><type><LREAL /></type></variable>
+            <variable name="fT55"><type><LREAL /></type></variable>
+            <variable name="fT57"><type><LREAL /></type></variable>
+            <variable name="fT58"><type><LREAL /></type></variable>
+            <variable name="fT59"><type><LREAL /></type></variable>
+            <variable name="fT61"><type><LREAL /></type></variable>
+            <variable name="fT62"><type><LREAL /></type></variable>
+            <variable name="fT63"><type><LREAL /></type></variable>
+            <variable name="fT65"><type><LREAL /></type></variable>
+            <variable name="fT66"><type><LREAL /></type></variable>
+            <variable name="fT68"><type><LREAL /></type></variable>
+            <variable name="fT69"><type><LREAL /></type></variable>
+            <variable name="fT70"><type><LREAL /></type></variable>
+            <variable name="fT71"><type><LREAL /></type></variable>
+            <variable name="fT72"><type><LREAL /></type></variable>
+            <variable name="fT73"><type><LREAL /></type></variable>
+            <variable name="fT74"><type><LREAL /></type></variable>
+            <variable name="fT75"><type><LREAL /></type></variable>
+            <variable name="fT76"><type><LREAL /></type></variable>
+            <variable name="fT77"><type><LREAL /></type></variable>
+            <variable name="fT78"><type><LREAL /></type></variable>
+            <variable name="fT79"><type><LREAL /></type></variable>
+            <variable name="fT80"><type><LREAL /></type></variable>
+            <variable name="fT81"><type><LREAL /></type></variable>
+            <variable name="fT82"><type><LREAL /></type></variable>
+            <variable name="fT83"><type><LREAL /></type></variable>
+            <variable name="fT84"><type><LREAL /></type></variable>
+            <variable name="fT87"><type><LREAL /></type></variable>
+            <variable name="fT88"><type><LREAL /></type></variable>
+            <variable name="fT89"><type><LREAL /></type></variable>
+            <variable name="fT91"><type><LREAL /></type></variable>
+            <variable name="fT92"><type><LREAL /></type></variable>
+            <variable name="fT93"><type><LREAL /></type></variable>
+            <variable name="fT95"><type><LREAL /></type></variable>
+            <variable name="fT96"><type><LREAL /></type></variable>
+            <variable name="fT97"><type><LREAL /></type></variable>
+            <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT100"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
+            <variable name="fT104"><type><LREAL /></type></variable>
+            <variable name="fT105"><type><LREAL /></type></variable>
+            <variable name="fT107"><type><LREAL /></type></variable>
+            <variable name="fT108"><type><LREAL /></type></variable>
+            <variable name="fT109"><type><LREAL /></type></variable>
+            <variable name="fT111"><type><LREAL /></type></variable>
+            <variable name="fT112"><type><LREAL /></type></variable>
+            <variable name="fT113"><type><LREAL /></type></variable>
+            <variable name="fT115"><type><LREAL /></type></variable>
+            <variable name="fT116"><type><LREAL /></type></variable>
+            <variable name="fT117"><type><LREAL /></type></variable>
+            <variable name="fT118"><type><LREAL /></type></variable>
+            <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT120"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT122"><type><LREAL /></type></variable>
+            <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT124"><type><LREAL /></type></variable>
+            <variable name="fT125"><type><LREAL /></type></variable>
+            <variable name="fT126"><type><LREAL /></type></variable>
+            <variable name="fT127"><type><LREAL /></type></variable>
+            <variable name="fT131"><type><LREAL /></type></variable>
+            <variable name="fT132"><type><LREAL /></type></variable>
+            <variable name="fT137"><type><LREAL /></type></variable>
+            <variable name="fT138"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT145"><type><LREAL /></type></variable>
+            <variable name="fT146"><type><LREAL /></type></variable>
+            <variable name="fT147"><type><LREAL /></type></variable>
+            <variable name="fT150"><type><LREAL /></type></variable>
+            <variable name="fT151"><type><LREAL /></type></variable>
+            <variable name="fT152"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
+            <variable name="fT156"><type><LREAL /></type></variable>
+            <variable name="fT157"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
+            <variable name="fT166"><type><LREAL /></type></variable>
+            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
+            <variable name="fT171"><type><LREAL /></type></variable>
+            <variable name="fT172"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
+            <variable name="fT176"><type><LREAL /></type></variable>
+            <variable name="fT177"><type><LREAL /></type></variable>
+            <variable name="fT178"><type><LREAL /></type></variable>
+            <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT180"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
+            <variable name="fT182"><type><LREAL /></type></variable>
+            <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT185"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT191"><type><LREAL /></type></variable>
+            <variable name="fT192"><type><LREAL /></type></variable>
+            <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT196"><type><LREAL /></type></variable>
+            <variable name="fT197"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT201"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT203"><type><LREAL /></type></variable>
+            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
+            <variable name="fT206"><type><LREAL /></type></variable>
+            <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT209"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
+            <variable name="fT213"><type><LREAL /></type></variable>
+            <variable name="fT214"><type><LREAL /></type></variable>
+            <variable name="fT215"><type><LREAL /></type></variable>
+            <variable name="fT216"><type><LREAL /></type></variable>
+            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT218"><type><LREAL /></type></variable>
+            <variable name="fT219"><type><LREAL /></type></variable>
+            <variable name="fT220"><type><LREAL /></type></variable>
+            <variable name="fT221"><type><LREAL /></type></variable>
+            <variable name="fT222"><type><LREAL /></type></variable>
+            <variable name="fT223"><type><LREAL /></type></variable>
+            <variable name="fT224"><type><LREAL /></type></variable>
+            <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
+            <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
+            <variable name="fT231"><type><LREAL /></type></variable>
+            <variable name="fT232"><type><LREAL /></type></variable>
+            <variable name="fT233"><type><LREAL /></type></variable>
+            <variable name="fT234"><type><LREAL /></type></variable>
+            <variable name="fT235"><type><LREAL /></type></variable>
+            <variable name="fT236"><type><LREAL /></type></variable>
+            <variable name="fT237"><type><LREAL /></type></variable>
+            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT239"><type><LREAL /></type></variable>
+            <variable name="fT240"><type><LREAL /></type></variable>
+            <variable name="fT241"><type><LREAL /></type></variable>
+            <variable name="fT242"><type><LREAL /></type></variable>
+            <variable name="fT243"><type><LREAL /></type></variable>
+            <variable name="fT244"><type><LREAL /></type></variable>
+            <variable name="fT245"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT247"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
+            <variable name="fT250"><type><LREAL /></type></variable>
+            <variable name="fT251"><type><LREAL /></type></variable>
+            <variable name="fT252"><type><LREAL /></type></variable>
+            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
+            <variable name="fT255"><type><LREAL /></type></variable>
+            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT259"><type><LREAL /></type></variable>
+            <variable name="fT260"><type><LREAL /></type></variable>
+            <variable name="fT261"><type><LREAL /></type></variable>
+            <variable name="fT262"><type><LREAL /></type></variable>
+            <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT264"><type><LREAL /></type></variable>
+            <variable name="fT265"><type><LREAL /></type></variable>
+            <variable name="fT266"><type><LREAL /></type></variable>
+            <variable name="fT267"><type><LREAL /></type></variable>
+            <variable name="fT268"><type><LREAL /></type></variable>
+            <variable name="fT269"><type><LREAL /></type></variable>
+            <variable name="fT270"><type><LREAL /></type></variable>
+            <variable name="fT271"><type><LREAL /></type></variable>
+            <variable name="fT272"><type><LREAL /></type></variable>
+            <variable name="fT273"><type><LREAL /></type></variable>
+            <variable name="fT274"><type><LREAL /></type></variable>
+            <variable name="fT275"><type><LREAL /></type></variable>
+            <variable name="fT276"><type><LREAL /></type></variable>
+            <variable name="fT277"><type><LREAL /></type></variable>
+            <variable name="fT278"><type><LREAL /></type></variable>
+            <variable name="fT279"><type><LREAL /></type></variable>
+            <variable name="fT280"><type><LREAL /></type></variable>
+            <variable name="fT281"><type><LREAL /></type></variable>
+            <variable name="fT282"><type><LREAL /></type></variable>
+            <variable name="fT283"><type><LREAL /></type></variable>
+            <variable name="fT284"><type><LREAL /></type></variable>
+            <variable name="fT285"><type><LREAL /></type></variable>
+            <variable name="fT286"><type><LREAL /></type></variable>
+            <variable name="fT287"><type><LREAL /></type></variable>
+            <variable name="fT288"><type><LREAL /></type></variable>
+            <variable name="fT289"><type><LREAL /></type></variable>
+            <variable name="fT290"><type><LREAL /></type></variable>
+            <variable name="fT291"><type><LREAL /></type></variable>
+            <variable name="fT292"><type><LREAL /></type></variable>
+            <variable name="fT293"><type><LREAL /></type></variable>
+            <variable name="fT294"><type><LREAL /></type></variable>
+            <variable name="fT295"><type><LREAL /></type></variable>
+            <variable name="fT296"><type><LREAL /></type></variable>
+            <variable name="fT297"><type><LREAL /></type></variable>
+            <variable name="fT298"><type><LREAL /></type></variable>
+            <variable name="fT299"><type><LREAL /></type></variable>
+            <variable name="fT300"><type><LREAL /></type></variable>
+            <variable name="fT301"><type><LREAL /></type></variable>
+            <variable name="fT302"><type><LREAL /></type></variable>
+            <variable name="fT303"><type><LREAL /></type></variable>
+            <variable name="fT304"><type><LREAL /></type></variable>
+            <variable name="fT305"><type><LREAL /></type></variable>
+            <variable name="fT306"><type><LREAL /></type></variable>
+            <variable name="fT307"><type><LREAL /></type></variable>
+            <variable name="fT308"><type><LREAL /></type></variable>
+            <variable name="fT309"><type><LREAL /></type></variable>
+            <variable name="fT310"><type><LREAL /></type></variable>
+            <variable name="fT311"><type><LREAL /></type></variable>
+            <variable name="fT312"><type><LREAL /></type></variable>
+            <variable name="fT313"><type><LREAL /></type></variable>
+            <variable name="fT314"><type><LREAL /></type></variable>
+            <variable name="fT315"><type><LREAL /></type></variable>
+            <variable name="fT316"><type><LREAL /></type></variable>
+            <variable name="fT317"><type><LREAL /></type></variable>
+            <variable name="fT318"><type><LREAL /></type></variable>
+            <variable name="fT319"><type><LREAL /></type></variable>
+            <variable name="fT320"><type><LREAL /></type></variable>
+            <variable name="fT321"><type><LREAL /></type></variable>
+            <variable name="fT322"><type><LREAL /></type></variable>
+            <variable name="fT323"><type><LREAL /></type></variable>
+            <variable name="fT324"><type><LREAL /></type></variable>
+            <variable name="fT325"><type><LREAL /></type></variable>
+            <variable name="fT326"><type><LREAL /></type></variable>
+            <variable name="fT327"><type><LREAL /></type></variable>
+            <variable name="fT328"><type><LREAL /></type></variable>
+            <variable name="fT329"><type><LREAL /></type></variable>
+            <variable name="fT330"><type><LREAL /></type></variable>
+            <variable name="fT331"><type><LREAL /></type></variable>
+            <variable name="fT332"><type><LREAL /></type></variable>
+            <variable name="fT333"><type><LREAL /></type></variable>
+            <variable name="fT334"><type><LREAL /></type></variable>
+            <variable name="fT335"><type><LREAL /></type></variable>
+            <variable name="fT336"><type><LREAL /></type></variable>
+            <variable name="fT337"><type><LREAL /></type></variable>
+            <variable name="fT338"><type><LREAL /></type></variable>
+            <variable name="fT339"><type><LREAL /></type></variable>
+            <variable name="fT340"><type><LREAL /></type></variable>
+            <variable name="fT341"><type><LREAL /></type></variable>
+            <variable name="fT342"><type><LREAL /></type></variable>
+            <variable name="fT343"><type><LREAL /></type></variable>
+            <variable name="fT344"><type><LREAL /></type></variable>
+            <variable name="fT345"><type><LREAL /></type></variable>
+            <variable name="fT346"><type><LREAL /></type></variable>
+            <variable name="fT347"><type><LREAL /></type></variable>
+            <variable name="fT348"><type><LREAL /></type></variable>
+            <variable name="fT349"><type><LREAL /></type></variable>
+            <variable name="fT350"><type><LREAL /></type></variable>
+            <variable name="fT351"><type><LREAL /></type></variable>
+            <variable name="fT352"><type><LREAL /></type></variable>
+            <variable name="fT353"><type><LREAL /></type></variable>
+            <variable name="fT354"><type><LREAL /></type></variable>
+            <variable name="fT355"><type><LREAL /></type></variable>
+            <variable name="fT356"><type><LREAL /></type></variable>
+            <variable name="fT357"><type><LREAL /></type></variable>
+            <variable name="fT358"><type><LREAL /></type></variable>
+            <variable name="fT359"><type><LREAL /></type></variable>
+            <variable name="fT360"><type><LREAL /></type></variable>
+            <variable name="fT361"><type><LREAL /></type></variable>
+            <variable name="fT362"><type><LREAL /></type></variable>
+            <variable name="fT363"><type><LREAL /></type></variable>
+            <variable name="fT364"><type><LREAL /></type></variable>
+            <variable name="fT365"><type><LREAL /></type></variable>
+            <variable name="fT366"><type><LREAL /></type></variable>
+            <variable name="fT367"><type><LREAL /></type></variable>
+            <variable name="fT368"><type><LREAL /></type></variable>
+            <variable name="fT369"><type><LREAL /></type></variable>
+            <variable name="fT370"><type><LREAL /></type></variable>
+            <variable name="fT371"><type><LREAL /></type></variable>
+            <variable name="fT372"><type><LREAL /></type></variable>
+            <variable name="fT373"><type><LREAL /></type></variable>
+            <variable name="fT374"><type><LREAL /></type></variable>
+            <variable name="fT375"><type><LREAL /></type></variable>
+            <variable name="fT376"><type><LREAL /></type></variable>
+            <variable name="fT377"><type><LREAL /></type></variable>
+            <variable name="fT378"><type><LREAL /></type></variable>
+            <variable name="fT381"><type><LREAL /></type></variable>
+            <variable name="fT382"><type><LREAL /></type></variable>
+            <variable name="fT384"><type><LREAL /></type></variable>
+            <variable name="fT385"><type><LREAL /></type></variable>
+            <variable name="fT386"><type><LREAL /></type></variable>
+            <variable name="fT387"><type><LREAL /></type></variable>
+            <variable name="fT388"><type><LREAL /></type></variable>
+            <variable name="fT390"><type><LREAL /></type></variable>
+            <variable name="fT391"><type><LREAL /></type></variable>
+            <variable name="fT393"><type><LREAL /></type></variable>
+            <variable name="fT394"><type><LREAL /></type></variable>
+            <variable name="fT395"><type><LREAL /></type></variable>
+            <variable name="fT396"><type><LREAL /></type></variable>
+            <variable name="fT397"><type><LREAL /></type></variable>
+            <variable name="fT399"><type><LREAL /></type></variable>
+            <variable name="fT400"><type><LREAL /></type></variable>
+            <variable name="fT402"><type><LREAL /></type></variable>
+            <variable name="fT403"><type><LREAL /></type></variable>
+            <variable name="fT404"><type><LREAL /></type></variable>
+            <variable name="fT405"><type><LREAL /></type></variable>
+            <variable name="fT406"><type><LREAL /></type></variable>
+            <variable name="fT408"><type><LREAL /></type></variable>
+            <variable name="fT409"><type><LREAL /></type></variable>
+            <variable name="fT412"><type><LREAL /></type></variable>
+            <variable name="fT413"><type><LREAL /></type></variable>
+            <variable name="fT414"><type><LREAL /></type></variable>
+            <variable name="fT415"><type><LREAL /></type></variable>
+            <variable name="fT416"><type><LREAL /></type></variable>
+            <variable name="fT418"><type><LREAL /></type></variable>
+            <variable name="fT419"><type><LREAL /></type></variable>
+            <variable name="fT421"><type><LREAL /></type></variable>
+            <variable name="fT422"><type><LREAL /></type></variable>
+            <variable name="fT423"><type><LREAL /></type></variable>
+            <variable name="fT424"><type><LREAL /></type></variable>
+            <variable name="fT425"><type><LREAL /></type></variable>
+            <variable name="fT427"><type><LREAL /></type></variable>
+            <variable name="fT428"><type><LREAL /></type></variable>
+            <variable name="fT430"><type><LREAL /></type></variable>
+            <variable name="fT431"><type><LREAL /></type></variable>
+            <variable name="fT432"><type><LREAL /></type></variable>
+            <variable name="fT433"><type><LREAL /></type></variable>
+            <variable name="fT434"><type><LREAL /></type></variable>
+            <variable name="fT435"><type><LREAL /></type></variable>
+            <variable name="fT436"><type><LREAL /></type></variable>
+            <variable name="fT437"><type><LREAL /></type></variable>
+            <variable name="fT438"><type><LREAL /></type></variable>
+            <variable name="fT439"><type><LREAL /></type></variable>
+            <variable name="fT440"><type><LREAL /></type></variable>
+            <variable name="fT441"><type><LREAL /></type></variable>
+            <variable name="fT443"><type><LREAL /></type></variable>
+            <variable name="fT444"><type><LREAL /></type></variable>
+            <variable name="fT445"><type><LREAL /></type></variable>
+            <variable name="fT446"><type><LREAL /></type></variable>
+          </tempVars>
+        </interface>
+        <body>
+          <ST>
+            <xhtml xmlns="http://www.w3.org/1999/xhtml">fT5 := aPose[4] - aPoseRef[4];
+fT7 := fT5 + (-3.141592653589793);
+fT9 := aPose[4] + (-6.283185307179586);
+fT10 := (-3.141592653589793) - fT5;
+fT12 := aPose[4] + 6.283185307179586;
+IF F_IsPositive(fT10) THEN
+    fT13 := fT12;
+ELSE
+    fT13 := aPose[4];
+END_IF;
+IF F_IsPositive(fT7) THEN
+    fT14 := fT9;
+ELSE
+    fT14 := fT13;
+END_IF;
+fT17 := aPose[5] - aPoseRef[5];
+fT18 := fT17 + (-3.141592653589793);
+fT19 := aPose[5] + (-6.283185307179586);
+fT20 := (-3.141592653589793) - fT17;
+fT21 := aPose[5] + 6.283185307179586;
+IF F_IsPositive(fT20) THEN
+    fT22 := fT21;
+ELSE
+    fT22 := aPose[5];
+END_IF;
+IF F_IsPositive(fT18) THEN
+    fT23 := fT19;
+ELSE
+    fT23 := fT22;
+END_IF;
+fT26 := aPose[6] - aPoseRef[6];
+fT27 := fT26 + (-3.141592653589793);
+fT28 := aPose[6] + (-6.283185307179586);
+fT29 := (-3.141592653589793) - fT26;
+fT30 := aPose[6] + 6.283185307179586;
+IF F_IsPositive(fT29) THEN
+    fT31 := fT30;
+ELSE
+    fT31 := aPose[6];
+END_IF;
+IF F_IsPositive(fT27) THEN
+    fT32 := fT28;
+ELSE
+    fT32 := fT31;
+END_IF;
+fT35 := aForcesMeas[8] + fUMax;
+fT36 := -fT35;
+fT38 := fUMax * 5.0;
+fT39 := aForcesMeas[8] - fT38;
+fT41 := aForcesMeas[7] + fUMax;
+fT42 := -fT41;
+fT43 := aForcesMeas[7] - fT38;
+fT45 := aForcesMeas[6] + fUMax;
+fT46 := -fT45;
+fT47 := aForcesMeas[6] - fT38;
+fT49 := aForcesMeas[5] + fUMax;
+fT50 := -fT49;
+fT51 := aForcesMeas[5] - fT38;
+fT53 := aForcesMeas[4] + fUMax;
+fT54 := -fT53;
+fT55 := aForcesMeas[4] - fT38;
+fT57 := aForcesMeas[3] + fUMax;
+fT58 := -fT57;
+fT59 := aForcesMeas[3] - fT38;
+fT61 := aForcesMeas[2] + fUMax;
+fT62 := -fT61;
+fT63 := aForcesMeas[2] - fT38;
+fT65 := aForcesMeas[1] + fUMax;
+fT66 := -fT65;
+fT68 := aForcesMeas[1] - fT38;
+fT69 := F_Max(-1.0, fT68);
+fT70 := F_Max(fT66, fT69);
+fT71 := F_Max(fT63, fT70);
+fT72 := F_Max(fT62, fT71);
+fT73 := F_Max(fT59, fT72);
+fT74 := F_Max(fT58, fT73);
+fT75 := F_Max(fT55, fT74);
+fT76 := F_Max(fT54, fT75);
+fT77 := F_Max(fT51, fT76);
+fT78 := F_Max(fT50, fT77);
+fT79 := F_Max(fT47, fT78);
+fT80 := F_Max(fT46, fT79);
+fT81 := F_Max(fT43, fT80);
+fT82 := F_Max(fT42, fT81);
+fT83 := F_Max(fT39, fT82);
+fT84 := F_Max(fT36, fT83);
+fT87 := aForcesMeas[8] - aForcesLast[8];
+fT88 := ABS(fT87);
+fT89 := fT88 - fUMax;
+fT91 := aForcesMeas[7] - aForcesLast[7];
+fT92 := ABS(fT91);
+fT93 := fT92 - fUMax;
+fT95 := aForcesMeas[6] - aForcesLast[6];
+fT96 := ABS(fT95);
+fT97 := fT96 - fUMax;
+fT99 := aForcesMeas[5] - aForcesLast[5];
+fT100 := ABS(fT99);
+fT101 := fT100 - fUMax;
+fT103 := aForcesMeas[4] - aForcesLast[4];
+fT104 := ABS(fT103);
+fT105 := fT104 - fUMax;
+fT107 := aForcesMeas[3] - aForcesLast[3];
+fT108 := ABS(fT107);
+fT109 := fT108 - fUMax;
+fT111 := aForcesMeas[2] - aForcesLast[2];
+fT112 := ABS(fT111);
+fT113 := fT112 - fUMax;
+fT115 := aForcesMeas[1] - aForcesLast[1];
+fT116 := ABS(fT115);
+fT117 := fT116 - fUMax;
+fT118 := F_Max(-1.0, fT117);
+fT119 := F_Max(fT113, fT118);
+fT120 := F_Max(fT109, fT119);
+fT121 := F_Max(fT105, fT120);
+fT122 := F_Max(fT101, fT121);
+fT123 := F_Max(fT97, fT122);
+fT124 := F_Max(fT93, fT123);
+fT125 := F_Max(fT89, fT124);
+IF F_IsPositive(fFirst) THEN
+    fT126 := -1.0;
+ELSE
+    fT126 := fT125;
+END_IF;
+fT127 := F_Max(fT84, fT126);
+fT131 := aLengths[8] - aLengthsLast[8];
+fT132 := ABS(fT131);
+fT137 := F_Max(0.0, fMaxCableSpeed);
+fT138 := fPeriod * fT137;
+fT140 := fT138 + 0.001;
+fT141 := fCycles * fT140;
+fT142 := fT132 - fT141;
+fT145 := aLengths[7] - aLengthsLast[7];
+fT146 := ABS(fT145);
+fT147 := fT146 - fT141;
+fT150 := aLengths[6] - aLengthsLast[6];
+fT151 := ABS(fT150);
+fT152 := fT151 - fT141;
+fT155 := aLengths[5] - aLengthsLast[5];
+fT156 := ABS(fT155);
+fT157 := fT156 - fT141;
+fT160 := aLengths[4] - aLengthsLast[4];
+fT161 := ABS(fT160);
+fT162 := fT161 - fT141;
+fT165 := aLengths[3] - aLengthsLast[3];
+fT166 := ABS(fT165);
+fT167 := fT166 - fT141;
+fT170 := aLengths[2] - aLengthsLast[2];
+fT171 := ABS(fT170);
+fT172 := fT171 - fT141;
+fT175 := aLengths[1] - aLengthsLast[1];
+fT176 := ABS(fT175);
+fT177 := fT176 - fT141;
+fT178 := F_Max(-1.0, fT177);
+fT179 := F_Max(fT172, fT178);
+fT180 := F_Max(fT167, fT179);
+fT181 := F_Max(fT162, fT180);
+fT182 := F_Max(fT157, fT181);
+fT183 := F_Max(fT152, fT182);
+fT184 := F_Max(fT147, fT183);
+fT185 := F_Max(fT142, fT184);
+IF F_IsPositive(fFirst) THEN
+    fT186 := -1.0;
+ELSE
+    fT186 := fT185;
+END_IF;
+fT191 := 2.5 - aPose[3];
+fT192 := COS(aPose[5]);
+fT193 := COS(aPose[4]);
+fT194 := fT192 * fT193;
+fT196 := fT194 * 0.1;
+fT197 := SIN(aPose[5]);
+fT199 := fT197 * 0.15;
+fT200 := SIN(aPose[4]);
+fT201 := fT192 * fT200;
+fT202 := fT201 * 0.15;
+fT203 := fT199 - fT202;
+fT204 := fT196 + fT203;
+fT205 := fT191 - fT204;
+fT206 := fT205 * fT205;
+fT208 := 0.9 - aPose[1];
+fT209 := SIN(aPose[6]);
+fT210 := fT209 * fT200;
+fT211 := COS(aPose[6]);
+fT212 := fT211 * fT197;
+fT213 := fT193 * fT212;
+fT214 := fT210 + fT213;
+fT215 := fT214 * 0.1;
+fT216 := fT211 * fT192;
+fT217 := fT216 * 0.15;
+fT218 := fT200 * fT212;
+fT219 := fT209 * fT193;
+fT220 := fT218 - fT219;
+fT221 := fT220 * 0.15;
+fT222 := fT217 + fT221;
+fT223 := fT215 - fT222;
+fT224 := fT208 - fT223;
+fT225 := fT224 * fT224;
+fT226 := (-1.0) - aPose[2];
+fT227 := fT209 * fT197;
+fT228 := fT193 * fT227;
+fT229 := fT211 * fT200;
+fT230 := fT228 - fT229;
+fT231 := fT230 * 0.1;
+fT232 := fT209 * fT192;
+fT233 := fT232 * 0.15;
+fT234 := fT211 * fT193;
+fT235 := fT200 * fT227;
+fT236 := fT234 + fT235;
+fT237 := fT236 * 0.15;
+fT238 := fT233 + fT237;
+fT239 := fT231 - fT238;
+fT240 := fT226 - fT239;
+fT241 := fT240 * fT240;
+fT242 := fT225 + fT241;
+fT243 := fT206 + fT242;
+fT244 := F_Max(1.0E-18, fT243);
+fT245 := SQRT(fT244);
+fT246 := fT245 - aLengths[8];
+fT247 := ABS(fT246);
+fT248 := (-0.1) + fT247;
+fT249 := fT202 - fT199;
+fT250 := fT249 - fT196;
+fT251 := fT191 - fT250;
+fT252 := fT251 * fT251;
+fT253 := 1.0 - aPose[1];
+fT254 := fT222 - fT215;
+fT255 := fT253 - fT254;
+fT256 := fT255 * fT255;
+fT258 := (-0.9) - aPose[2];
+fT259 := fT238 - fT231;
+fT260 := fT258 - fT259;
+fT261 := fT260 * fT260;
+fT262 := fT256 + fT261;
+fT263 := fT252 + fT262;
+fT264 := F_Max(1.0E-18, fT263);
+fT265 := SQRT(fT264);
+fT266 := fT265 - aLengths[7];
+fT267 := ABS(fT266);
+fT268 := (-0.1) + fT267;
+fT269 := fT199 + fT202;
+fT270 := fT196 - fT269;
+fT271 := fT191 - fT270;
+fT272 := fT271 * fT271;
+fT273 := (-0.9) - aPose[1];
+fT274 := fT217 - fT221;
+fT275 := fT215 + fT274;
+fT276 := fT273 - fT275;
+fT277 := fT276 * fT276;
+fT278 := fT233 - fT237;
+fT279 := fT231 + fT278;
+fT280 := fT226 - fT279;
+fT281 := fT280 * fT280;
+fT282 := fT277 + fT281;
+fT283 := fT272 + fT282;
+fT284 := F_Max(1.0E-18, fT283);
+fT285 := SQRT(fT284);
+fT286 := fT285 - aLengths[6];
+fT287 := ABS(fT286);
+fT288 := (-0.1) + fT287;
+fT289 := fT269 - fT196;
+fT290 := fT191 - fT289;
+fT291 := fT290 * fT290;
+fT292 := (-1.0) - aPose[1];
+fT293 := fT221 - fT217;
+fT294 := fT293 - fT215;
+fT295 := fT292 - fT294;
+fT296 := fT295 * fT295;
+fT297 := fT237 - fT233;
+fT298 := fT297 - fT231;
+fT299 := fT258 - fT298;
+fT300 := fT299 * fT299;
+fT301 := fT296 + fT300;
+fT302 := fT291 + fT301;
+fT303 := F_Max(1.0E-18, fT302);
+fT304 := SQRT(fT303);
+fT305 := fT304 - aLengths[5];
+fT306 := ABS(fT305);
+fT307 := (-0.1) + fT306;
+fT308 := fT196 + fT249;
+fT309 := fT191 - fT308;
+fT310 := fT309 * fT309;
+fT311 := fT215 + fT222;
+fT312 := fT273 - fT311;
+fT313 := fT312 * fT312;
+fT314 := 1.0 - aPose[2];
+fT315 := fT231 + fT238;
+fT316 := fT314 - fT315;
+fT317 := fT316 * fT316;
+fT318 := fT313 + fT317;
+fT319 := fT310 + fT318;
+fT320 := F_Max(1.0E-18, fT319);
+fT321 := SQRT(fT320);
+fT322 := fT321 - aLengths[4];
+fT323 := ABS(fT322);
+fT324 := (-0.1) + fT323;
+fT325 := fT203 - fT196;
+fT326 := fT191 - fT325;
+fT327 := fT326 * fT326;
+fT328 := fT311 + fT292;
+fT329 := fT328 * fT328;
+fT330 := 0.9 - aPose[2];
+fT331 := fT330 + fT315;
+fT332 := fT331 * fT331;
+fT333 := fT329 + fT332;
+fT334 := fT327 + fT333;
+fT335 := F_Max(1.0E-18, fT334);
+fT336 := SQRT(fT335);
+fT337 := fT336 - aLengths[3];
+fT338 := ABS(fT337);
+fT339 := (-0.1) + fT338;
+fT340 := fT196 + fT269;
+fT341 := fT191 - fT340;
+fT342 := fT341 * fT341;
+fT343 := fT215 + fT293;
+fT344 := fT208 - fT343;
+fT345 := fT344 * fT344;
+fT346 := fT231 + fT297;
+fT347 := fT314 - fT346;
+fT348 := fT347 * fT347;
+fT349 := fT345 + fT348;
+fT350 := fT342 + fT349;
+fT351 := F_Max(1.0E-18, fT350);
+fT352 := SQRT(fT351);
+fT353 := fT352 - aLengths[2];
+fT354 := ABS(fT353);
+fT355 := (-0.1) + fT354;
+fT356 := fT340 + fT191;
+fT357 := fT356 * fT356;
+fT358 := fT274 - fT215;
+fT359 := fT253 - fT358;
+fT360 := fT359 * fT359;
+fT361 := fT278 - fT231;
+fT362 := fT330 - fT361;
+fT363 := fT362 * fT362;
+fT364 := fT360 + fT363;
+fT365 := fT357 + fT364;
+fT366 := F_Max(1.0E-18, fT365);
+fT367 := SQRT(fT366);
+fT368 := fT367 - aLengths[1];
+fT369 := ABS(fT368);
+fT370 := (-0.1) + fT369;
+fT371 := F_Max(-1.0, fT370);
+fT372 := F_Max(fT355, fT371);
+fT373 := F_Max(fT339, fT372);
+fT374 := F_Max(fT324, fT373);
+fT375 := F_Max(fT307, fT374);
+fT376 := F_Max(fT288, fT375);
+fT377 := F_Max(fT268, fT376);
+fT378 := F_Max(fT248, fT377);
+fT381 := aPose[6] - aPoseLast[6];
+fT382 := ABS(fT381);
+fT384 := ABS(aVelLast[6]);
+fT385 := fPeriod * fT384;
+fT386 := 1.0 + fT385;
+fT387 := fCycles * fT386;
+fT388 := fT382 - fT387;
+fT390 := aPose[5] - aPoseLast[5];
+fT391 := ABS(fT390);
+fT393 := ABS(aVelLast[5]);
+fT394 := fPeriod * fT393;
+fT395 := 1.0 + fT394;
+fT396 := fCycles * fT395;
+fT397 := fT391 - fT396;
+fT399 := aPose[4] - aPoseLast[4];
+fT400 := ABS(fT399);
+fT402 := ABS(aVelLast[4]);
+fT403 := fPeriod * fT402;
+fT404 := 1.0 + fT403;
+fT405 := fCycles * fT404;
+fT406 := fT400 - fT405;
+fT408 := aPose[3] - aPoseLast[3];
+fT409 := ABS(fT408);
+fT412 := ABS(aVelLast[3]);
+fT413 := fPeriod * fT412;
+fT414 := 0.02 + fT413;
+fT415 := fCycles * fT414;
+fT416 := fT409 - fT415;
+fT418 := aPose[2] - aPoseLast[2];
+fT419 := ABS(fT418);
+fT421 := ABS(aVelLast[2]);
+fT422 := fPeriod * fT421;
+fT423 := 0.02 + fT422;
+fT424 := fCycles * fT423;
+fT425 := fT419 - fT424;
+fT427 := aPose[1] - aPoseLast[1];
+fT428 := ABS(fT427);
+fT430 := ABS(aVelLast[1]);
+fT431 := fPeriod * fT430;
+fT432 := 0.02 + fT431;
+fT433 := fCycles * fT432;
+fT434 := fT428 - fT433;
+fT435 := F_Max(-1.0, fT434);
+fT436 := F_Max(fT425, fT435);
+fT437 := F_Max(fT416, fT436);
+fT438 := F_Max(fT406, fT437);
+fT439 := F_Max(fT397, fT438);
+fT440 := F_Max(fT388, fT439);
+IF F_IsPositive(fFirst) THEN
+    fT441 := -1.0;
+ELSE
+    fT441 := fT440;
+END_IF;
+IF F_IsPositive(fT441) THEN
+    fT443 := 4.0;
+ELSE
+    fT443 := 0.0;
+END_IF;
+IF F_IsPositive(fT378) THEN
+    fT444 := 3.0;
+ELSE
+    fT444 := fT443;
+END_IF;
+IF F_IsPositive(fT186) THEN
+    fT445 := 2.0;
+ELSE
+    fT445 := fT444;
+END_IF;
+IF F_IsPositive(fT127) THEN
+    fT446 := 1.0;
+ELSE
+    fT446 := fT445;
+END_IF;
+(* Results: q_branch, check *)
+aPoseBranch[1] := aPose[1];
+aPoseBranch[2] := aPose[2];
+aPoseBranch[3] := aPose[3];
+aPoseBranch[4] := fT14;
+aPoseBranch[5] := fT23;
+aPoseBranch[6] := fT32;
+fCheck := fT446;
+</xhtml>
+          </ST>
+        </body>
+        <documentation>
+          <xhtml xmlns="http://www.w3.org/1999/xhtml">FB_Plausibility: the generated function `plausibility`.
+Generated by taut-gen 0.1.0 from robots/suspended-8.toml (fnv1a64 cd98b946bafc353c) for the robot suspended-8: 6 coordinates (x, y, z, alpha, beta, gamma), 8 cables. Do not edit: regenerate with taut-gen --all.
+
+Plausibility of one cycle's measurements: force spike, length spike, forward-kinematics
+residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with
+every angle on the branch of the reference (taut_core::control, &quot;Plausibility&quot;).
+
+Operations: 370 ops (add 65, sub 116, mul 62, neg 8, sqrt 8, sin 3, cos 3, abs 36, max 56, select 13).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>

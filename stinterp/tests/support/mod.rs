@@ -238,6 +238,26 @@ macro_rules! common_functions {
                 r.finish();
                 out
             }),
+            ("FB_Plausibility", |x| {
+                let mut r = Reader::new(x);
+                let out = flat(&g::plausibility(
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    &r.v(),
+                    r.s(),
+                    r.s(),
+                    r.s(),
+                    r.s(),
+                    r.s(),
+                ));
+                r.finish();
+                out
+            }),
             ("FB_LawCompliant", |x| {
                 let mut r = Reader::new(x);
                 let out = flat(&g::law_compliant(
@@ -542,6 +562,48 @@ impl<'a> Inputs<'a> {
                 }],
                 "fObserverMeasured" => vec![if self.rng.random_bool(0.5) { 1.0 } else { 0.0 }],
                 "fInit" => vec![if self.rng.random_bool(0.2) { 1.0 } else { 0.0 }],
+                // The plausibility checks' last accepted sample: near this one, or (now and
+                // then) far enough for each check to fail.
+                "aLengthsLast" => {
+                    let far = if self.rng.random_bool(0.2) {
+                        0.01
+                    } else {
+                        0.001
+                    };
+                    let truth: Vec<f64> = q
+                        .iter()
+                        .map(|x| x + self.rng.random_range(-far..=far))
+                        .collect();
+                    self.rust("FB_CableLengths")(&truth)
+                }
+                "aForcesLast" => {
+                    let jump = if self.rng.random_bool(0.2) {
+                        300.0
+                    } else {
+                        5.0
+                    };
+                    forces(self, m)
+                        .iter()
+                        .map(|u| u + self.rng.random_range(-jump..=jump))
+                        .collect()
+                }
+                "aPoseLast" => {
+                    let far = if self.rng.random_bool(0.2) {
+                        0.5
+                    } else {
+                        0.005
+                    };
+                    q.iter()
+                        .map(|x| x + self.rng.random_range(-far..=far))
+                        .collect()
+                }
+                "aVelLast" => small(self, n, 0.2),
+                "fFirst" => vec![if self.rng.random_bool(0.2) { 1.0 } else { 0.0 }],
+                "fCycles" => vec![if self.rng.random_bool(0.7) {
+                    1.0
+                } else {
+                    f64::from(self.rng.random_range(2..20))
+                }],
                 "aCableRatesRef" => small(self, m, 0.2),
                 "aPi" => small(self, m, 0.05),
                 other => panic!("{fb}: no generator for the input `{other}`"),

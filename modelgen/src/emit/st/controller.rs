@@ -110,6 +110,7 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         Some(rates),
         Some(drive),
         Some(velocity),
+        Some(plausibility),
     ) = (
         find("law_integral"),
         find("law_terminal"),
@@ -118,6 +119,7 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         find("cable_rates"),
         find("drive"),
         find("velocity"),
+        find("plausibility"),
     )
     else {
         return Ok(None);
@@ -240,7 +242,9 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         Var::new(
             "eStatus",
             Ty::Status,
-            "Ok, Infeasible, Degenerate, InputFault or OutputFault (taut_core::control::Status)",
+            "Ok, Infeasible, Degenerate, or a fault with the hold: InputFault, OutputFault, \
+             ParamsFault, LengthSpike, ForceSpike, LengthResidual, PoseJump \
+             (taut_core::control::Status)",
         ),
     ];
     let fb = |name: &str| Ty::Derived(fb_name(name));
@@ -263,6 +267,26 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         ),
         Var::new("aForcesPrev", vec_m(), "the last cycle's force set-points"),
         Var::new("aPi", vec_m(), "the force PI's integrals"),
+        Var::new(
+            "aVelLast",
+            vec_n(),
+            "the rate estimate of the last accepted sample",
+        ),
+        Var::new(
+            "aLengthsLast",
+            vec_m(),
+            "the cable lengths of the last accepted sample",
+        ),
+        Var::new(
+            "aForcesLast",
+            vec_m(),
+            "the load-cell readings of the last accepted sample",
+        ),
+        Var::new(
+            "fStale",
+            Ty::LReal,
+            "control periods since the last accepted sample, minus one (0 in normal running)",
+        ),
         Var::new("bFirst", Ty::Bool, "no step since the last reset"),
         Var::new(
             "bInitialised",
@@ -274,6 +298,7 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
             Ty::Derived("FB_ForwardKinematics".into()),
             "",
         ),
+        Var::new("fbPlausibility", fb("plausibility"), ""),
         Var::new("fbVelocity", fb("velocity"), ""),
         Var::new("fbLawIntegral", fb("law_integral"), ""),
         Var::new("fbLawTerminal", fb("law_terminal"), ""),
@@ -304,6 +329,7 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         Var::new("eCode", Ty::Status, ""),
         Var::new("nI", Ty::Int, ""),
         Var::new("bFinite", Ty::Bool, ""),
+        Var::new("bParams", Ty::Bool, ""),
     ];
 
     // A law's arguments by their Rust names.
@@ -360,7 +386,8 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         lines
     };
     let sv = Shape::Vector(n);
-    let mut body = vec![
+    let mut body = params_check(n)?;
+    body.extend([
         "IF NOT bInitialised THEN".to_string(),
         format!("    Reset(aStart := {GVL}.aHome);"),
         "END_IF;".into(),
@@ -368,7 +395,7 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
          the bits: no comparison of a NaN, no floating-point exception). *)"
             .into(),
         "bFinite := TRUE;".into(),
-    ];
+    ]);
     body.extend(finite(&["aLengths", "aCableRates", "aForcesMeas"], m));
     body.extend(finite(&["aPoseRef", "aVelRef", "aAccRef", "aJerkRef"], n));
     body.extend([
@@ -379,18 +406,63 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         "(* Forward kinematics from the measured lengths, warm-started; velocity estimate. *)"
             .into(),
         "fbForwardKinematics(aLengths := aLengths, aPoseStart := aEstimate);".into(),
-        "aPoseNew := fbForwardKinematics.aPose;".into(),
+        "IF bFirst THEN".into(),
+        "    fInit := 1.0;".into(),
+        "ELSE".into(),
+        "    fInit := 0.0;".into(),
+        "END_IF;".into(),
+        "(* Plausibility (taut_core::control, Plausibility): a force or length spike, lengths \
+         no pose fits, a pose jump: a hold with its status, the sample rejected; the angles \
+         brought to the reference's branch. *)"
+            .into(),
+    ]);
+    let plausibility_value = |p: &Param| -> Result<String, StError> {
+        Ok(match p.name.as_str() {
+            "q" => "fbForwardKinematics.aPose".into(),
+            "lengths" => "aLengths".into(),
+            "u_meas" => "aForcesMeas".into(),
+            "lengths_last" => "aLengthsLast".into(),
+            "forces_last" => "aForcesLast".into(),
+            "q_last" => "aEstimate".into(),
+            "qd_last" => "aVelLast".into(),
+            "xd" => "aPoseRef".into(),
+            "first" => "fInit".into(),
+            "cycles" => "fStale + 1.0".into(),
+            other if params.iter().any(|(n, _)| n == other) => param_name(p),
+            other => {
+                return Err(error(
+                    &plausibility.name,
+                    format!("FB_Controller has no value for `{other}`"),
+                ));
+            }
+        })
+    };
+    body.push(call(plausibility, "fbPlausibility", &plausibility_value)?);
+    let check = format!("fbPlausibility.{}", out(plausibility, 1, Shape::Scalar)?);
+    for (k, status) in [
+        (1, "ForceSpike"),
+        (2, "LengthSpike"),
+        (3, "LengthResidual"),
+        (4, "PoseJump"),
+    ] {
+        body.extend([
+            format!("IF {check} = {k}.0 THEN"),
+            format!("    Hold(eFault := E_TautStatus.{status});"),
+            "    RETURN;".into(),
+            "END_IF;".into(),
+        ]);
+    }
+    body.extend([
+        format!(
+            "aPoseNew := fbPlausibility.{};",
+            out(plausibility, 0, sv)?
+        ),
         format!(
             "fbVelocity({} := aPoseNew, {} := aCableRates);",
             param_name(&velocity.args[0]),
             param_name(&velocity.args[1])
         ),
         format!("aVelNew := fbVelocity.{};", out(velocity, 0, sv)?),
-        "IF bFirst THEN".into(),
-        "    fInit := 1.0;".into(),
-        "ELSE".into(),
-        "    fInit := 0.0;".into(),
-        "END_IF;".into(),
         "(* The observer (eq. 14) and the tracking law: C (the robust mode), A (eqs. 17-18) \
          or B (eqs. 23-33). *)"
             .into(),
@@ -552,6 +624,10 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         "    RETURN;".into(),
         "END_IF;".into(),
         "aEstimate := aPoseNew;".into(),
+        "aVelLast := aVelNew;".into(),
+        "aLengthsLast := aLengths;".into(),
+        "aForcesLast := aForcesMeas;".into(),
+        "fStale := 0.0;".into(),
         "aZ1 := aZ1New;".into(),
         "aZ2 := aZ2New;".into(),
         "aUbar := aUbarNew;".into(),
@@ -577,8 +653,9 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         private: false,
         comment: vec![
             "Reset: restarts at aStart (the body at rest there): clears the observer, the law and \
-             the PI, and sets the last cycle's forces to the static ones at aStart (the \
-             redistribution of the gravity wrench), as the Rust Controller::reset."
+             the PI, forgets the last accepted sample (the next call's plausibility checks do \
+             not compare with it), and sets the last cycle's forces to the static ones at \
+             aStart (the redistribution of the gravity wrench), as the Rust Controller::reset."
                 .into(),
         ],
         inputs: vec![Var::new(
@@ -599,8 +676,10 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         "    aDelta[nK] := 0.0;".into(),
         "    aDeltaRate[nK] := 0.0;".into(),
         "    aTare[nK] := 0.0;".into(),
+        "    aVelLast[nK] := 0.0;".into(),
         "END_FOR;".into(),
         "fSinceReset := 0.0;".into(),
+        "fStale := 0.0;".into(),
         format!("FOR nK := 1 TO {m} DO"),
         "    aPi[nK] := 0.0;".into(),
         "END_FOR;".into(),
@@ -627,13 +706,15 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
         private: true,
         comment: vec![
             "Hold: the output of a fault: zero cable speed, wrench, rates and disturbance, the \
-             measured forces, the pose estimate of the last good cycle; the state is kept."
+             measured forces, the pose estimate of the last accepted cycle; the state is kept, \
+             the sample not accepted (one more period since the last accepted one)."
                 .into(),
         ],
         inputs: vec![Var::new(
             "eFault",
             Ty::Status,
-            "the fault: InputFault or OutputFault",
+            "the fault (InputFault, OutputFault, ParamsFault, LengthSpike, ForceSpike, \
+             LengthResidual or PoseJump)",
         )],
         locals: Vec::new(),
         temps: vec![Var::new("nK", Ty::Int, "")],
@@ -648,6 +729,7 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
             "    aDisturbance[nK] := 0.0;".into(),
             "END_FOR;".into(),
             "aPose := aEstimate;".into(),
+            "fStale := fStale + 1.0;".into(),
             "eStatus := eFault;".into(),
         ],
     };
@@ -655,11 +737,13 @@ pub(super) fn controller(code: &RobotCode, version: &str) -> Result<Option<Pou>,
     comment.extend(provenance(code, version));
     comment.push(String::new());
     comment.push(
-        "Forward kinematics, velocity estimate, observer, tracking law (B, A or C by \
-         nLaw), closed-form force redistribution and the drive layer, step for step \
-         as the Rust Controller::step of this robot: same blocks, same order, same state. \
-         NaN or infinite inputs, or a non-finite computed value, give a fault status and a \
-         hold (zero cable speed), the state kept. The gains, limits and period are inputs \
+        "Forward kinematics, plausibility checks, velocity estimate, observer, tracking law \
+         (B, A or C by nLaw), closed-form force redistribution and the drive layer, step for \
+         step as the Rust Controller::step of this robot: same blocks, same order, same \
+         state. Parameters outside their ranges (as taut_core::control::Params::validate), \
+         NaN or infinite inputs, measurements no motion explains (FB_Plausibility), or a \
+         non-finite computed value give a fault status and a hold (zero cable speed), the \
+         state kept. The gains, limits and period are inputs \
          whose start values are the description's defaults (the literals of the \
          GVL_Robot ...Default constants); change them between calls to tune online. Hold, \
          the output of a fault, is PRIVATE. The first call resets at GVL_Robot.aHome (with the limits then in force); \
@@ -843,4 +927,129 @@ pub(super) fn helpers(code: &RobotCode, version: &str) -> Vec<Pou> {
             ]),
         ),
     ]
+}
+
+/// The statements of `FB_Controller` that test its parameter inputs against
+/// `taut_core::control::Params::validate` (the same rules, the same bounds: a zero period,
+/// pushing cables or a NaN gain give `ParamsFault` and a hold, as the Rust step), trap-free:
+/// every value is tested finite on its bits before any arithmetic, and the ordered tests
+/// are signs of differences of finite values (`F_IsPositive`, `F_IsNegative`).
+fn params_check(n: usize) -> Result<Vec<String>, StError> {
+    use taut_core::control as c;
+    let lit = |v: f64| literal(v).ok_or_else(|| error("FB_Controller", "a non-finite bound"));
+    let (gain_max, exponent_max) = (lit(c::GAIN_MAX)?, lit(c::EXPONENT_MAX)?);
+    let mut lines = vec![
+        "(* Parameters: each in its range (taut_core::control::Params::validate), or a \
+         ParamsFault and a hold. Tested finite on the bits first, then by the sign of a \
+         difference of finite values: no comparison of a NaN. *)"
+            .to_string(),
+        "bParams := TRUE;".into(),
+    ];
+    // `fail` is evaluated only when `x` (and every name in `also`) is finite.
+    let rule = |lines: &mut Vec<String>, x: &str, also: &[&str], fail: String| {
+        let mut finite = format!("F_IsFinite({x})");
+        for a in also {
+            finite.push_str(&format!(" AND F_IsFinite({a})"));
+        }
+        lines.extend([
+            format!("IF NOT ({finite}) THEN"),
+            "    bParams := FALSE;".into(),
+            format!("ELSIF {fail} THEN"),
+            "    bParams := FALSE;".into(),
+            "END_IF;".into(),
+        ]);
+    };
+    rule(
+        &mut lines,
+        "fPeriod",
+        &[],
+        format!(
+            "F_IsNegative(fPeriod - {}) OR F_IsPositive(fPeriod - {})",
+            lit(c::PERIOD_MIN)?,
+            lit(c::PERIOD_MAX)?
+        ),
+    );
+    rule(&mut lines, "fUMin", &[], "F_IsNegative(fUMin)".into());
+    rule(
+        &mut lines,
+        "fUMax",
+        &[],
+        format!("F_IsPositive(fUMax - {})", lit(c::FORCE_MAX)?),
+    );
+    rule(
+        &mut lines,
+        "fUMin",
+        &["fUMax"],
+        "NOT F_IsPositive(fUMax - fUMin)".into(),
+    );
+    // Positive, or (`zero_ok`) at least 0; at most GAIN_MAX.
+    let gain = |x: &str, zero_ok: bool| {
+        if zero_ok {
+            format!("F_IsNegative({x}) OR F_IsPositive({x} - {gain_max})")
+        } else {
+            format!("NOT F_IsPositive({x}) OR F_IsPositive({x} - {gain_max})")
+        }
+    };
+    let mut vectors = vec![format!("FOR nI := 1 TO {n} DO")];
+    for (name, zero_ok) in [
+        ("aAlpha", false),
+        ("aBeta", false),
+        ("aAlphaBar", false),
+        ("aBetaBar", false),
+        ("aBeta1", false),
+        ("aBeta2", false),
+        ("aRhoBar", true),
+        ("aK1", false),
+        ("aK2", false),
+        ("aStiffness", false),
+        ("aDampingRatio", true),
+        ("aBandwidth", false),
+    ] {
+        let x = format!("{name}[nI]");
+        let mut inner = Vec::new();
+        rule(&mut inner, &x, &[], gain(&x, zero_ok));
+        vectors.extend(inner.into_iter().map(|l| format!("    {l}")));
+    }
+    vectors.push("END_FOR;".into());
+    lines.extend(vectors);
+    rule(
+        &mut lines,
+        "fGamma2",
+        &[],
+        "NOT F_IsPositive(fGamma2 - 1.0) OR NOT F_IsNegative(fGamma2 - 2.0)".into(),
+    );
+    rule(
+        &mut lines,
+        "fGamma1",
+        &["fGamma2"],
+        format!("NOT F_IsPositive(fGamma1 - fGamma2) OR F_IsPositive(fGamma1 - {exponent_max})"),
+    );
+    rule(
+        &mut lines,
+        "fRho",
+        &[],
+        format!("NOT F_IsPositive(fRho) OR F_IsPositive(fRho - {exponent_max})"),
+    );
+    rule(&mut lines, "fUnit", &[], gain("fUnit", false));
+    rule(&mut lines, "fForceKp", &[], gain("fForceKp", true));
+    rule(&mut lines, "fForceKi", &[], gain("fForceKi", true));
+    rule(
+        &mut lines,
+        "fMaxCableSpeed",
+        &[],
+        gain("fMaxCableSpeed", false),
+    );
+    rule(
+        &mut lines,
+        "fSlackFloor",
+        &["fUMax"],
+        "F_IsNegative(fSlackFloor) OR NOT F_IsPositive(fUMax - fSlackFloor)".into(),
+    );
+    lines.extend([
+        "IF NOT bParams THEN".into(),
+        "    Hold(eFault := E_TautStatus.ParamsFault);".into(),
+        "    RETURN;".into(),
+        "END_IF;".into(),
+    ]);
+    Ok(lines)
 }

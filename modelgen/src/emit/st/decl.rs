@@ -25,12 +25,17 @@ pub(super) const STATUS_ENUM: &str = "E_TautStatus";
 
 /// The members of [`STATUS_ENUM`] with their values, as `taut_core::control::Status`
 /// (and the redistribution's 0 solved, 1 infeasible, 2 degenerate).
-pub(super) const STATUS_VALUES: [(&str, i32); 5] = [
+pub(super) const STATUS_VALUES: [(&str, i32); 10] = [
     ("Ok", 0),
     ("Infeasible", 1),
     ("Degenerate", 2),
     ("InputFault", 3),
     ("OutputFault", 4),
+    ("ParamsFault", 5),
+    ("LengthSpike", 6),
+    ("ForceSpike", 7),
+    ("LengthResidual", 8),
+    ("PoseJump", 9),
 ];
 
 /// `E_TautStatus.<member>` of status code `code` (`Degenerate` for anything unknown).

@@ -380,6 +380,9 @@ pub const INTERFACE_NAMES: &[(&str, &str)] = &[
     ("v", "NullSpace"),
     ("delta_d", "DeltaRate"),
     ("delta_d_next", "DeltaRateNext"),
+    ("q_last", "PoseLast"),
+    ("qd_last", "VelLast"),
+    ("q_branch", "PoseBranch"),
 ];
 
 /// The ST expression of element `k` (row-major) of parameter `p`.
