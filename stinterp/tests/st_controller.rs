@@ -283,12 +283,13 @@ lockstep!(
 lockstep!(spatial_7_controller_fb_equals_rust_every_cycle, spatial_7);
 
 /// A known difference, kept visible: a finite but absurd input (a 10³⁰⁰ m cable length)
-/// overflows inside the forward kinematics. The Rust computes NaN and reports an output
-/// fault (a hold); on a PLC whose invalid-operation exception is enabled, the same
-/// `0 · ∞` stops the task — the interpreter reports it as that exception. Inputs within
-/// physical ranges never get there.
+/// overflows inside the forward kinematics. The Rust computes on (∞ and NaN) and the
+/// plausibility checks reject the sample (no pose fits the lengths: `LengthResidual`, a
+/// hold); on a PLC whose invalid-operation exception is enabled, the `0 · ∞` in the forward
+/// kinematics stops the task first — the interpreter reports it as that exception. Inputs
+/// within physical ranges never get there.
 #[test]
-fn an_absurd_finite_length_is_an_output_fault_in_rust_and_an_invalid_operation_in_st() {
+fn an_absurd_finite_length_is_a_length_residual_in_rust_and_an_invalid_operation_in_st() {
     use taut_generated::paper_config1 as g;
     let program = support::load("paper_config1");
     let mut fb = program.instance("FB_Controller").unwrap();
@@ -302,7 +303,8 @@ fn an_absurd_finite_length_is_an_output_fault_in_rust_and_an_invalid_operation_i
     };
     let reference = g::Reference::at_rest(g::defaults::HOME);
     let out = rust.step(&measured, &reference);
-    assert_eq!(out.status, taut_core::control::Status::OutputFault);
+    assert_eq!(out.status, taut_core::control::Status::LengthResidual);
+    assert_eq!(out.cable_speed, [0.0; g::M], "the hold");
     fb.set(&program, "aLengths", &lengths).unwrap();
     fb.set(&program, "aForcesMeas", &[50.0; g::M]).unwrap();
     fb.set(&program, "aPoseRef", &g::defaults::HOME).unwrap();

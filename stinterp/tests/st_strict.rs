@@ -171,9 +171,11 @@ fn a_name_equal_to_a_gvl_name_ignoring_case_is_rejected() {
     assert_eq!(rule, Rule::GlobalClash);
     // An input of the controller named as the GVL's default (as the emitter once did).
     let rule = strict_rule("FB_Controller.TcPOU", &|t| {
-        t.replacen("    fUMin : LREAL := ", "    fumindefault : LREAL := ", 1)
-            .replace(":= fUMin", ":= fumindefault")
-            .replace("F_Max(fUMin,", "F_Max(fumindefault,")
+        // Every use (the parameter checks, the limits), the declaration and the comments,
+        // but not the formal inputs of the redistribution calls (`fUMin := …`).
+        t.replace("fUMin := ", "\u{1}")
+            .replace("fUMin", "fumindefault")
+            .replace('\u{1}', "fUMin := ")
     });
     assert_eq!(rule, Rule::GlobalClash);
     // A method's variable.
