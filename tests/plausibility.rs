@@ -11,8 +11,8 @@
 //! validation (construction refuses, the step holds).
 //!
 //! `cargo test --release --test plausibility -- --ignored --nocapture` measures the maxima
-//! behind the bounds over the configuration-1 scenarios and a robustness sweep (`SWEEP_D`
-//! mm, default 2): what `taut_core::control`'s "Plausibility" constants quote.
+//! behind the bounds over the 16 paper scenarios and a robustness sweep (`SWEEP_D` mm,
+//! default 2): what `taut_core::control`'s "Plausibility" constants quote.
 
 use std::path::Path;
 
@@ -32,9 +32,92 @@ struct Run {
     estimate: Vec<[f64; 3]>,
     speed: Vec<[f64; 4]>,
     tension: Vec<[f64; 4]>,
-    /// Per cycle: max |Δl_i| of the controller's input, FK residual, |Δq̂| per coordinate,
-    /// max |Δu_i| of the readings, min and max reading.
-    stats: Vec<[f64; 8]>,
+    /// What each cycle's measurements and estimate did (for the measurement test).
+    stats: Vec<CycleStats>,
+}
+
+/// One cycle against the previous one (the first cycle: zero changes).
+#[derive(Clone, Copy, Debug, Default)]
+struct CycleStats {
+    /// max |Δl_i| of the controller's input (m).
+    length_change: f64,
+    /// max |l_i(q̂) − l_i| (m).
+    residual: f64,
+    /// |Δq̂_k| (m, rad).
+    pose_change: [f64; 3],
+    /// max |Δu_i| of the readings (N).
+    force_change: f64,
+    /// The lowest and highest reading (N).
+    lowest: f64,
+    highest: f64,
+    /// Every reading at least `TAUT_READING`.
+    taut: bool,
+}
+
+/// The worst of many cycles; `_taut` over the cycles with every cable taut.
+#[derive(Clone, Copy, Debug)]
+struct Worst {
+    length_change: f64,
+    residual: f64,
+    residual_taut: f64,
+    pose_change: [f64; 3],
+    pose_change_taut: [f64; 3],
+    force_change: f64,
+    lowest: f64,
+    highest: f64,
+}
+
+impl Default for Worst {
+    fn default() -> Self {
+        Worst {
+            length_change: 0.0,
+            residual: 0.0,
+            residual_taut: 0.0,
+            pose_change: [0.0; 3],
+            pose_change_taut: [0.0; 3],
+            force_change: 0.0,
+            lowest: f64::INFINITY,
+            highest: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl Worst {
+    fn add(&mut self, c: &CycleStats) {
+        self.length_change = self.length_change.max(c.length_change);
+        self.residual = self.residual.max(c.residual);
+        self.force_change = self.force_change.max(c.force_change);
+        self.lowest = self.lowest.min(c.lowest);
+        self.highest = self.highest.max(c.highest);
+        for k in 0..3 {
+            self.pose_change[k] = self.pose_change[k].max(c.pose_change[k]);
+        }
+        if c.taut {
+            self.residual_taut = self.residual_taut.max(c.residual);
+            for k in 0..3 {
+                self.pose_change_taut[k] = self.pose_change_taut[k].max(c.pose_change[k]);
+            }
+        }
+    }
+
+    fn line(&self) -> String {
+        format!(
+            "dl {:.2} mm, residual {:.2} mm (taut {:.2}), dq {:.2} / {:.2} mm {:.4} rad (taut \
+             {:.2} / {:.2} mm {:.4} rad), du {:.1} N, u in [{:.2}, {:.1}] N",
+            self.length_change * 1e3,
+            self.residual * 1e3,
+            self.residual_taut * 1e3,
+            self.pose_change[0] * 1e3,
+            self.pose_change[1] * 1e3,
+            self.pose_change[2],
+            self.pose_change_taut[0] * 1e3,
+            self.pose_change_taut[1] * 1e3,
+            self.pose_change_taut[2],
+            self.force_change,
+            self.lowest,
+            self.highest
+        )
+    }
 }
 
 impl Run {
@@ -88,12 +171,22 @@ fn run_loaded(
     at: At,
     glitch: &mut dyn FnMut(usize, &mut Measurements<4>),
 ) -> Run {
-    let mut controller = robot::Controller::default();
-    controller.params = robot::params(mode);
-    controller.params.u_min = scenario.limits.u_min;
-    controller.params.u_max = scenario.limits.u_max;
+    // The scenario's robot: configuration 1 (the tests) or 2 (the measurement).
+    let (mut controller, lengths_of): (Box<dyn CableController<3, 4>>, fn(&[f64; 3]) -> [f64; 4]) =
+        match scenario.robot.name.as_str() {
+            "paper-config2" => (
+                Box::new(taut_generated::paper_config2::Controller::default()),
+                taut_generated::paper_config2::cable_lengths,
+            ),
+            _ => (Box::new(robot::Controller::default()), robot::cable_lengths),
+        };
+    let params = controller.params_for(mode);
+    let p = controller.params_mut();
+    *p = params;
+    p.u_min = scenario.limits.u_min;
+    p.u_max = scenario.limits.u_max;
     if let Some(law) = law {
-        controller.params.law = law;
+        p.law = law;
     }
     let sim_robot = &scenario.robot;
     let home = sim_robot.home_coordinates();
@@ -135,26 +228,28 @@ fn run_loaded(
         let y = controller.step(&m, &Reference { x, xd, xdd, xddd });
         let q = plant.q();
         {
-            let l = robot::cable_lengths(&y.pose);
-            let res = (0..4)
+            let l = lengths_of(&y.pose);
+            let residual = (0..4)
                 .map(|i| (l[i] - m.lengths[i]).abs())
                 .fold(0.0, f64::max);
-            let (dl, du, dq) = match &last {
-                Some((lm, lq)) => (
-                    (0..4)
-                        .map(|i| (m.lengths[i] - lm.lengths[i]).abs())
-                        .fold(0.0, f64::max),
-                    (0..4)
-                        .map(|i| (m.forces[i] - lm.forces[i]).abs())
-                        .fold(0.0, f64::max),
-                    std::array::from_fn::<f64, 3, _>(|c| (y.pose[c] - lq[c]).abs()),
-                ),
-                None => (0.0, 0.0, [0.0; 3]),
+            let lowest = m.forces.iter().copied().fold(f64::INFINITY, f64::min);
+            let mut c = CycleStats {
+                residual,
+                lowest,
+                highest: m.forces.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                taut: lowest >= taut_core::control::TAUT_READING,
+                ..CycleStats::default()
             };
-            let fmin = m.forces.iter().copied().fold(f64::INFINITY, f64::min);
-            let fmax = m.forces.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            out.stats
-                .push([dl, res, dq[0], dq[1], dq[2], du, fmin, fmax]);
+            if let Some((lm, lq)) = &last {
+                c.length_change = (0..4)
+                    .map(|i| (m.lengths[i] - lm.lengths[i]).abs())
+                    .fold(0.0, f64::max);
+                c.force_change = (0..4)
+                    .map(|i| (m.forces[i] - lm.forces[i]).abs())
+                    .fold(0.0, f64::max);
+                c.pose_change = std::array::from_fn(|k| (y.pose[k] - lq[k]).abs());
+            }
+            out.stats.push(c);
             last = Some((m, y.pose));
         }
         out.status.push(y.status);
@@ -741,8 +836,7 @@ fn every_generated_robot_s_parameters_are_valid_in_both_modes() {
     }
 }
 
-/// The measurement behind the bounds (module docs): per configuration-1 scenario and
-/// mode, nominal and `SWEEP_D`-mm sweep samples, the largest per-period length change,
+/// The measurement behind the bounds (module docs): per paper scenario and mode, nominal and `SWEEP_D`-mm sweep samples, the largest per-period length change,
 /// FK residual, pose-estimate change and load-cell change, and the reading range; every
 /// fault cycle is printed (none, in the runs the bounds were set on).
 #[test]
@@ -755,15 +849,14 @@ fn measure_what_the_bounds_must_allow() {
         .filter(|p| {
             p.extension().is_some_and(|e| e == "toml")
                 && p.file_name()
-                    .is_some_and(|n| n.to_string_lossy().starts_with("config1"))
+                    .is_some_and(|n| n.to_string_lossy().starts_with("config"))
         })
         .collect();
     files.sort();
     let d: f64 = std::env::var("SWEEP_D").map_or(2.0, |v| v.parse().expect("SWEEP_D in mm"));
-    let samples = 20;
+    let samples: i64 = std::env::var("SAMPLES").map_or(20, |v| v.parse().expect("SAMPLES"));
     let config = taut_runtime::sweep::SweepConfig::new(samples, 1, d).expect("sweep");
-    let mut all = [0.0f64; 8];
-    all[6] = f64::INFINITY;
+    let mut all = Worst::default();
     for f in &files {
         let base = Scenario::load(f).expect("loads");
         for mode in [Mode::Paper, Mode::Robust] {
@@ -778,50 +871,24 @@ fn measure_what_the_bounds_must_allow() {
                     continue; // the sweep refuses it too (cannot hold the body at home)
                 }
                 let r = run_loaded(&sc, mode, None, sc.duration, At::Controller, &mut |_, _| {});
-                let mut w = [0.0f64; 8];
-                w[6] = f64::INFINITY;
-                for st in r.stats.iter().skip(1) {
-                    for c in 0..8 {
-                        w[c] = if c == 6 {
-                            w[c].min(st[c])
-                        } else {
-                            w[c].max(st[c])
-                        };
-                        all[c] = if c == 6 {
-                            all[c].min(st[c])
-                        } else {
-                            all[c].max(st[c])
-                        };
-                    }
+                let mut w = Worst::default();
+                for c in r.stats.iter().skip(1) {
+                    w.add(c);
+                    all.add(c);
                 }
-                let faults = r.status.iter().filter(|s| s.is_fault()).count();
+                let faults: Vec<(usize, Status)> = (0..r.status.len())
+                    .filter(|&k| r.status[k].is_fault())
+                    .map(|k| (k, r.status[k]))
+                    .take(5)
+                    .collect();
                 println!(
-                    "{} {mode:?} sample {k}: dl {:.2} mm, residual {:.2} mm, dq {:.2} / {:.2} mm \
-                     {:.4} rad, du {:.1} N, u in [{:.2}, {:.1}] N, z max {:.1} mm, {faults} faults",
+                    "{} {mode:?} sample {k}: {}, z max {:.1} mm, faults {faults:?}",
                     base.name,
-                    w[0] * 1e3,
-                    w[1] * 1e3,
-                    w[2] * 1e3,
-                    w[3] * 1e3,
-                    w[4],
-                    w[5],
-                    w[6],
-                    w[7],
+                    w.line(),
                     r.max_error_after(0, 1) * 1e3
                 );
             }
         }
     }
-    println!(
-        "all: dl {:.2} mm, residual {:.2} mm, dq {:.2} / {:.2} mm {:.4} rad, du {:.1} N, u in \
-         [{:.2}, {:.1}] N",
-        all[0] * 1e3,
-        all[1] * 1e3,
-        all[2] * 1e3,
-        all[3] * 1e3,
-        all[4],
-        all[5],
-        all[6],
-        all[7]
-    );
+    println!("all: {}", all.line());
 }

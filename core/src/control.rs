@@ -275,7 +275,12 @@ pub const FORCE_READING_MAX: f64 = 5.0;
 /// leave up to 72 mm in the paper mode's u_min = 0 collapse, where the paper's controller
 /// must still run; a length no pose can explain (a cable reading 0, negative, or 0.2 m off
 /// at the first cycle after a reset) is well above it.
-pub const FK_RESIDUAL_MAX: f64 = 0.1;
+pub const FK_RESIDUAL_MAX: f64 = 0.05;
+
+/// Length residual: the check runs only when every load cell reads at least this (N): a
+/// slack cable's encoder length is longer than its span, so with a slack cable no pose
+/// need fit the lengths (the paper mode's u_min = 0 collapse: residuals up to 130 mm).
+pub const TAUT_READING: f64 = 1.0;
 
 /// Pose jump: a length coordinate of the estimate may move by at most
 /// `|q̇| · period + POSE_JUMP_LENGTH` per elapsed period (m), q̇ the last accepted rate
@@ -287,7 +292,7 @@ pub const POSE_JUMP_LENGTH: f64 = 0.02;
 /// moves < 1 mrad per period at full cable force); the estimate can, in a plant whose
 /// geometry is off (0.76 rad measured), and a robot that tracks must not be stopped for
 /// that. What it catches: a jump to another branch (2π) or a diverging estimate.
-pub const POSE_JUMP_ANGLE: f64 = 1.0;
+pub const POSE_JUMP_ANGLE: f64 = core::f64::consts::FRAC_PI_2;
 
 /// Whether every entry is finite.
 #[inline]

@@ -22,7 +22,7 @@
 //! - `law_compliant`: 271 ops (add 47, sub 58, mul 110, div 11, neg 10, sqrt 7, sin 1, cos 1, max 19, select 7)
 //! - `cable_rates`: 84 ops (add 13, sub 17, mul 38, div 4, neg 2, sqrt 4, sin 1, cos 1, max 4)
 //! - `drive`: 115 ops (add 16, sub 28, mul 12, neg 5, min 20, max 14, select 20)
-//! - `plausibility`: 150 ops (add 22, sub 43, mul 19, neg 4, sqrt 4, sin 1, cos 1, abs 18, max 29, select 9)
+//! - `plausibility`: 156 ops (add 22, sub 44, mul 19, neg 4, sqrt 4, sin 1, cos 1, abs 18, min 3, max 29, select 11)
 #![allow(clippy::approx_constant)]
 #![allow(clippy::eq_op)]
 #![allow(clippy::excessive_precision)]
@@ -5758,7 +5758,7 @@ pub fn drive(
 /// - `q_branch`: q with every angle within π of the reference (m, rad)
 /// - `check`: 0 plausible; 1 force spike, 2 length spike, 3 length residual, 4 pose jump
 ///
-/// Operations: 150 ops (add 22, sub 43, mul 19, neg 4, sqrt 4, sin 1, cos 1, abs 18, max 29, select 9).
+/// Operations: 156 ops (add 22, sub 44, mul 19, neg 4, sqrt 4, sin 1, cos 1, abs 18, min 3, max 29, select 11).
 #[inline]
 pub fn plausibility(
     q: &[f64; N],
@@ -5842,90 +5842,96 @@ pub fn plausibility(
     let t97 = taut_core::scalar::max(t84, t96);
     let t98 = taut_core::scalar::max(t79, t97);
     let t99 = taut_core::scalar::select(first, -1.0, t98);
-    let t104 = 1.1595 - q[0];
-    let (t108, t105) = taut_core::math::sin_cos(q[2]);
-    let t107 = t105 * 0.1;
-    let t109 = t108 * 0.1;
-    let t110 = t107 - t109;
-    let t111 = t104 - t110;
-    let t112 = t111 * t111;
-    let t113 = t107 + t109;
-    let t114 = t113 - q[1];
-    let t115 = t114 * t114;
-    let t116 = t112 + t115;
-    let t117 = taut_core::scalar::max(1e-18, t116);
-    let t118 = taut_core::math::sqrt(t117);
-    let t119 = t118 - lengths[3];
-    let t120 = taut_core::scalar::abs(t119);
-    let t121 = (-0.1) + t120;
-    let t123 = (-1.1595) - q[0];
-    let t124 = t113 + t123;
-    let t125 = t124 * t124;
-    let t126 = t109 - t107;
-    let t127 = q[1] + t126;
-    let t128 = t127 * t127;
-    let t129 = t125 + t128;
-    let t130 = taut_core::scalar::max(1e-18, t129);
-    let t131 = taut_core::math::sqrt(t130);
-    let t132 = t131 - lengths[2];
-    let t133 = taut_core::scalar::abs(t132);
-    let t134 = (-0.1) + t133;
-    let t135 = t104 - t113;
-    let t136 = t135 * t135;
-    let t138 = 1.747 - q[1];
-    let t139 = t138 - t110;
+    let t101 = taut_core::scalar::min(u_meas[0], u_meas[1]);
+    let t102 = taut_core::scalar::min(u_meas[2], t101);
+    let t103 = taut_core::scalar::min(u_meas[3], t102);
+    let t104 = 1.0 - t103;
+    let t108 = 1.1595 - q[0];
+    let (t112, t109) = taut_core::math::sin_cos(q[2]);
+    let t111 = t109 * 0.1;
+    let t113 = t112 * 0.1;
+    let t114 = t111 - t113;
+    let t115 = t108 - t114;
+    let t116 = t115 * t115;
+    let t117 = t111 + t113;
+    let t118 = t117 - q[1];
+    let t119 = t118 * t118;
+    let t120 = t116 + t119;
+    let t121 = taut_core::scalar::max(1e-18, t120);
+    let t122 = taut_core::math::sqrt(t121);
+    let t123 = t122 - lengths[3];
+    let t124 = taut_core::scalar::abs(t123);
+    let t125 = (-0.05) + t124;
+    let t127 = (-1.1595) - q[0];
+    let t128 = t117 + t127;
+    let t129 = t128 * t128;
+    let t130 = t113 - t111;
+    let t131 = q[1] + t130;
+    let t132 = t131 * t131;
+    let t133 = t129 + t132;
+    let t134 = taut_core::scalar::max(1e-18, t133);
+    let t135 = taut_core::math::sqrt(t134);
+    let t136 = t135 - lengths[2];
+    let t137 = taut_core::scalar::abs(t136);
+    let t138 = (-0.05) + t137;
+    let t139 = t108 - t117;
     let t140 = t139 * t139;
-    let t141 = t136 + t140;
-    let t142 = taut_core::scalar::max(1e-18, t141);
-    let t143 = taut_core::math::sqrt(t142);
-    let t144 = t143 - lengths[1];
-    let t145 = taut_core::scalar::abs(t144);
-    let t146 = (-0.1) + t145;
-    let t147 = t123 - t126;
-    let t148 = t147 * t147;
-    let t149 = t138 - t113;
-    let t150 = t149 * t149;
-    let t151 = t148 + t150;
-    let t152 = taut_core::scalar::max(1e-18, t151);
-    let t153 = taut_core::math::sqrt(t152);
-    let t154 = t153 - lengths[0];
-    let t155 = taut_core::scalar::abs(t154);
-    let t156 = (-0.1) + t155;
-    let t157 = taut_core::scalar::max(-1.0, t156);
-    let t158 = taut_core::scalar::max(t146, t157);
-    let t159 = taut_core::scalar::max(t134, t158);
-    let t160 = taut_core::scalar::max(t121, t159);
-    let t163 = q[2] - q_last[2];
-    let t164 = taut_core::scalar::abs(t163);
-    let t166 = taut_core::scalar::abs(qd_last[2]);
-    let t167 = period * t166;
-    let t168 = 1.0 + t167;
-    let t169 = cycles * t168;
-    let t170 = t164 - t169;
-    let t172 = q[1] - q_last[1];
-    let t173 = taut_core::scalar::abs(t172);
-    let t176 = taut_core::scalar::abs(qd_last[1]);
-    let t177 = period * t176;
-    let t178 = 0.02 + t177;
-    let t179 = cycles * t178;
-    let t180 = t173 - t179;
-    let t182 = q[0] - q_last[0];
-    let t183 = taut_core::scalar::abs(t182);
-    let t185 = taut_core::scalar::abs(qd_last[0]);
-    let t186 = period * t185;
-    let t187 = 0.02 + t186;
-    let t188 = cycles * t187;
-    let t189 = t183 - t188;
-    let t190 = taut_core::scalar::max(-1.0, t189);
-    let t191 = taut_core::scalar::max(t180, t190);
-    let t192 = taut_core::scalar::max(t170, t191);
-    let t193 = taut_core::scalar::select(first, -1.0, t192);
-    let t195 = taut_core::scalar::select(t193, 4.0, 0.0);
-    let t196 = taut_core::scalar::select(t160, 3.0, t195);
-    let t197 = taut_core::scalar::select(t99, 2.0, t196);
-    let t198 = taut_core::scalar::select(t64, 1.0, t197);
+    let t142 = 1.747 - q[1];
+    let t143 = t142 - t114;
+    let t144 = t143 * t143;
+    let t145 = t140 + t144;
+    let t146 = taut_core::scalar::max(1e-18, t145);
+    let t147 = taut_core::math::sqrt(t146);
+    let t148 = t147 - lengths[1];
+    let t149 = taut_core::scalar::abs(t148);
+    let t150 = (-0.05) + t149;
+    let t151 = t127 - t130;
+    let t152 = t151 * t151;
+    let t153 = t142 - t117;
+    let t154 = t153 * t153;
+    let t155 = t152 + t154;
+    let t156 = taut_core::scalar::max(1e-18, t155);
+    let t157 = taut_core::math::sqrt(t156);
+    let t158 = t157 - lengths[0];
+    let t159 = taut_core::scalar::abs(t158);
+    let t160 = t159 + (-0.05);
+    let t161 = taut_core::scalar::max(-1.0, t160);
+    let t162 = taut_core::scalar::max(t150, t161);
+    let t163 = taut_core::scalar::max(t138, t162);
+    let t164 = taut_core::scalar::max(t125, t163);
+    let t165 = taut_core::scalar::select(t104, -1.0, t164);
+    let t168 = q[2] - q_last[2];
+    let t169 = taut_core::scalar::abs(t168);
+    let t172 = taut_core::scalar::abs(qd_last[2]);
+    let t173 = period * t172;
+    let t174 = 1.5707963267948966 + t173;
+    let t175 = cycles * t174;
+    let t176 = t169 - t175;
+    let t178 = q[1] - q_last[1];
+    let t179 = taut_core::scalar::abs(t178);
+    let t182 = taut_core::scalar::abs(qd_last[1]);
+    let t183 = period * t182;
+    let t184 = 0.02 + t183;
+    let t185 = cycles * t184;
+    let t186 = t179 - t185;
+    let t188 = q[0] - q_last[0];
+    let t189 = taut_core::scalar::abs(t188);
+    let t191 = taut_core::scalar::abs(qd_last[0]);
+    let t192 = period * t191;
+    let t193 = 0.02 + t192;
+    let t194 = cycles * t193;
+    let t195 = t189 - t194;
+    let t196 = taut_core::scalar::max(-1.0, t195);
+    let t197 = taut_core::scalar::max(t186, t196);
+    let t198 = taut_core::scalar::max(t176, t197);
+    let t199 = taut_core::scalar::select(first, -1.0, t198);
+    let t200 = taut_core::scalar::select(t104, -1.0, t199);
+    let t202 = taut_core::scalar::select(t200, 4.0, 0.0);
+    let t203 = taut_core::scalar::select(t165, 3.0, t202);
+    let t204 = taut_core::scalar::select(t99, 2.0, t203);
+    let t205 = taut_core::scalar::select(t64, 1.0, t204);
     let q_branch = [q[0], q[1], t13];
-    let check = t198;
+    let check = t205;
     (q_branch, check)
 }
 

@@ -1094,6 +1094,15 @@ pub fn plausibility_function(
         })
         .collect();
     let residual = largest(g, &residuals);
+    // Only with every cable taut: a slack cable's encoder length is longer than its span,
+    // no pose need fit the lengths then, and the fit (the estimate) may jump.
+    let taut_reading = g.constant(c::TAUT_READING);
+    let mut lowest = u_meas[0];
+    for &u in &u_meas[1..] {
+        lowest = g.min(lowest, u);
+    }
+    let slack = g.sub(taut_reading, lowest);
+    let residual = g.select(slack, minus_one, residual);
     // 4. Pose jump: what the body can move in the elapsed periods.
     let jump_length = g.constant(c::POSE_JUMP_LENGTH);
     let jump_angle = g.constant(c::POSE_JUMP_ANGLE);
@@ -1115,6 +1124,7 @@ pub fn plausibility_function(
         .collect();
     let pose_jump = largest(g, &moves);
     let pose_jump = g.select(first, minus_one, pose_jump);
+    let pose_jump = g.select(slack, minus_one, pose_jump);
     // The first failed check (0 none).
     let (one, two, three, four) = (g.one(), g.constant(2.0), g.constant(3.0), g.constant(4.0));
     let check = g.select(pose_jump, four, zero);

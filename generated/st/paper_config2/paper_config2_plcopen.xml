@@ -23,7 +23,7 @@ Operations per function block:
 - FB_LawCompliant: 271 ops (add 47, sub 58, mul 110, div 11, neg 10, sqrt 7, sin 1, cos 1, max 19, select 7)
 - FB_CableRates: 84 ops (add 13, sub 17, mul 38, div 4, neg 2, sqrt 4, sin 1, cos 1, max 4)
 - FB_Drive: 115 ops (add 16, sub 28, mul 12, neg 5, min 20, max 14, select 20)
-- FB_Plausibility: 150 ops (add 22, sub 43, mul 19, neg 4, sqrt 4, sin 1, cos 1, abs 18, max 29, select 9)
+- FB_Plausibility: 156 ops (add 22, sub 44, mul 19, neg 4, sqrt 4, sin 1, cos 1, abs 18, min 3, max 29, select 11)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -14394,12 +14394,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT97"><type><LREAL /></type></variable>
             <variable name="fT98"><type><LREAL /></type></variable>
             <variable name="fT99"><type><LREAL /></type></variable>
+            <variable name="fT101"><type><LREAL /></type></variable>
+            <variable name="fT102"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
             <variable name="fT104"><type><LREAL /></type></variable>
-            <variable name="fT105"><type><LREAL /></type></variable>
-            <variable name="fT107"><type><LREAL /></type></variable>
             <variable name="fT108"><type><LREAL /></type></variable>
             <variable name="fT109"><type><LREAL /></type></variable>
-            <variable name="fT110"><type><LREAL /></type></variable>
             <variable name="fT111"><type><LREAL /></type></variable>
             <variable name="fT112"><type><LREAL /></type></variable>
             <variable name="fT113"><type><LREAL /></type></variable>
@@ -14411,10 +14411,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT119"><type><LREAL /></type></variable>
             <variable name="fT120"><type><LREAL /></type></variable>
             <variable name="fT121"><type><LREAL /></type></variable>
+            <variable name="fT122"><type><LREAL /></type></variable>
             <variable name="fT123"><type><LREAL /></type></variable>
             <variable name="fT124"><type><LREAL /></type></variable>
             <variable name="fT125"><type><LREAL /></type></variable>
-            <variable name="fT126"><type><LREAL /></type></variable>
             <variable name="fT127"><type><LREAL /></type></variable>
             <variable name="fT128"><type><LREAL /></type></variable>
             <variable name="fT129"><type><LREAL /></type></variable>
@@ -14425,10 +14425,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT134"><type><LREAL /></type></variable>
             <variable name="fT135"><type><LREAL /></type></variable>
             <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT137"><type><LREAL /></type></variable>
             <variable name="fT138"><type><LREAL /></type></variable>
             <variable name="fT139"><type><LREAL /></type></variable>
             <variable name="fT140"><type><LREAL /></type></variable>
-            <variable name="fT141"><type><LREAL /></type></variable>
             <variable name="fT142"><type><LREAL /></type></variable>
             <variable name="fT143"><type><LREAL /></type></variable>
             <variable name="fT144"><type><LREAL /></type></variable>
@@ -14448,35 +14448,41 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT158"><type><LREAL /></type></variable>
             <variable name="fT159"><type><LREAL /></type></variable>
             <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
+            <variable name="fT162"><type><LREAL /></type></variable>
             <variable name="fT163"><type><LREAL /></type></variable>
             <variable name="fT164"><type><LREAL /></type></variable>
-            <variable name="fT166"><type><LREAL /></type></variable>
-            <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT165"><type><LREAL /></type></variable>
             <variable name="fT168"><type><LREAL /></type></variable>
             <variable name="fT169"><type><LREAL /></type></variable>
-            <variable name="fT170"><type><LREAL /></type></variable>
             <variable name="fT172"><type><LREAL /></type></variable>
             <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
+            <variable name="fT175"><type><LREAL /></type></variable>
             <variable name="fT176"><type><LREAL /></type></variable>
-            <variable name="fT177"><type><LREAL /></type></variable>
             <variable name="fT178"><type><LREAL /></type></variable>
             <variable name="fT179"><type><LREAL /></type></variable>
-            <variable name="fT180"><type><LREAL /></type></variable>
             <variable name="fT182"><type><LREAL /></type></variable>
             <variable name="fT183"><type><LREAL /></type></variable>
+            <variable name="fT184"><type><LREAL /></type></variable>
             <variable name="fT185"><type><LREAL /></type></variable>
             <variable name="fT186"><type><LREAL /></type></variable>
-            <variable name="fT187"><type><LREAL /></type></variable>
             <variable name="fT188"><type><LREAL /></type></variable>
             <variable name="fT189"><type><LREAL /></type></variable>
-            <variable name="fT190"><type><LREAL /></type></variable>
             <variable name="fT191"><type><LREAL /></type></variable>
             <variable name="fT192"><type><LREAL /></type></variable>
             <variable name="fT193"><type><LREAL /></type></variable>
+            <variable name="fT194"><type><LREAL /></type></variable>
             <variable name="fT195"><type><LREAL /></type></variable>
             <variable name="fT196"><type><LREAL /></type></variable>
             <variable name="fT197"><type><LREAL /></type></variable>
             <variable name="fT198"><type><LREAL /></type></variable>
+            <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT202"><type><LREAL /></type></variable>
+            <variable name="fT203"><type><LREAL /></type></variable>
+            <variable name="fT204"><type><LREAL /></type></variable>
+            <variable name="fT205"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -14564,114 +14570,128 @@ IF F_IsPositive(fFirst) THEN
 ELSE
     fT99 := fT98;
 END_IF;
-fT104 := 1.1595 - aPose[1];
-fT105 := COS(aPose[3]);
-fT107 := fT105 * 0.1;
-fT108 := SIN(aPose[3]);
-fT109 := fT108 * 0.1;
-fT110 := fT107 - fT109;
-fT111 := fT104 - fT110;
-fT112 := fT111 * fT111;
-fT113 := fT107 + fT109;
-fT114 := fT113 - aPose[2];
-fT115 := fT114 * fT114;
-fT116 := fT112 + fT115;
-fT117 := F_Max(1.0E-18, fT116);
-fT118 := SQRT(fT117);
-fT119 := fT118 - aLengths[4];
-fT120 := ABS(fT119);
-fT121 := (-0.1) + fT120;
-fT123 := (-1.1595) - aPose[1];
-fT124 := fT113 + fT123;
-fT125 := fT124 * fT124;
-fT126 := fT109 - fT107;
-fT127 := aPose[2] + fT126;
-fT128 := fT127 * fT127;
-fT129 := fT125 + fT128;
-fT130 := F_Max(1.0E-18, fT129);
-fT131 := SQRT(fT130);
-fT132 := fT131 - aLengths[3];
-fT133 := ABS(fT132);
-fT134 := (-0.1) + fT133;
-fT135 := fT104 - fT113;
-fT136 := fT135 * fT135;
-fT138 := 1.747 - aPose[2];
-fT139 := fT138 - fT110;
+fT101 := F_Min(aForcesMeas[1], aForcesMeas[2]);
+fT102 := F_Min(aForcesMeas[3], fT101);
+fT103 := F_Min(aForcesMeas[4], fT102);
+fT104 := 1.0 - fT103;
+fT108 := 1.1595 - aPose[1];
+fT109 := COS(aPose[3]);
+fT111 := fT109 * 0.1;
+fT112 := SIN(aPose[3]);
+fT113 := fT112 * 0.1;
+fT114 := fT111 - fT113;
+fT115 := fT108 - fT114;
+fT116 := fT115 * fT115;
+fT117 := fT111 + fT113;
+fT118 := fT117 - aPose[2];
+fT119 := fT118 * fT118;
+fT120 := fT116 + fT119;
+fT121 := F_Max(1.0E-18, fT120);
+fT122 := SQRT(fT121);
+fT123 := fT122 - aLengths[4];
+fT124 := ABS(fT123);
+fT125 := (-0.05) + fT124;
+fT127 := (-1.1595) - aPose[1];
+fT128 := fT117 + fT127;
+fT129 := fT128 * fT128;
+fT130 := fT113 - fT111;
+fT131 := aPose[2] + fT130;
+fT132 := fT131 * fT131;
+fT133 := fT129 + fT132;
+fT134 := F_Max(1.0E-18, fT133);
+fT135 := SQRT(fT134);
+fT136 := fT135 - aLengths[3];
+fT137 := ABS(fT136);
+fT138 := (-0.05) + fT137;
+fT139 := fT108 - fT117;
 fT140 := fT139 * fT139;
-fT141 := fT136 + fT140;
-fT142 := F_Max(1.0E-18, fT141);
-fT143 := SQRT(fT142);
-fT144 := fT143 - aLengths[2];
-fT145 := ABS(fT144);
-fT146 := (-0.1) + fT145;
-fT147 := fT123 - fT126;
-fT148 := fT147 * fT147;
-fT149 := fT138 - fT113;
-fT150 := fT149 * fT149;
-fT151 := fT148 + fT150;
-fT152 := F_Max(1.0E-18, fT151);
-fT153 := SQRT(fT152);
-fT154 := fT153 - aLengths[1];
-fT155 := ABS(fT154);
-fT156 := (-0.1) + fT155;
-fT157 := F_Max(-1.0, fT156);
-fT158 := F_Max(fT146, fT157);
-fT159 := F_Max(fT134, fT158);
-fT160 := F_Max(fT121, fT159);
-fT163 := aPose[3] - aPoseLast[3];
-fT164 := ABS(fT163);
-fT166 := ABS(aVelLast[3]);
-fT167 := fPeriod * fT166;
-fT168 := 1.0 + fT167;
-fT169 := fCycles * fT168;
-fT170 := fT164 - fT169;
-fT172 := aPose[2] - aPoseLast[2];
-fT173 := ABS(fT172);
-fT176 := ABS(aVelLast[2]);
-fT177 := fPeriod * fT176;
-fT178 := 0.02 + fT177;
-fT179 := fCycles * fT178;
-fT180 := fT173 - fT179;
-fT182 := aPose[1] - aPoseLast[1];
-fT183 := ABS(fT182);
-fT185 := ABS(aVelLast[1]);
-fT186 := fPeriod * fT185;
-fT187 := 0.02 + fT186;
-fT188 := fCycles * fT187;
-fT189 := fT183 - fT188;
-fT190 := F_Max(-1.0, fT189);
-fT191 := F_Max(fT180, fT190);
-fT192 := F_Max(fT170, fT191);
+fT142 := 1.747 - aPose[2];
+fT143 := fT142 - fT114;
+fT144 := fT143 * fT143;
+fT145 := fT140 + fT144;
+fT146 := F_Max(1.0E-18, fT145);
+fT147 := SQRT(fT146);
+fT148 := fT147 - aLengths[2];
+fT149 := ABS(fT148);
+fT150 := (-0.05) + fT149;
+fT151 := fT127 - fT130;
+fT152 := fT151 * fT151;
+fT153 := fT142 - fT117;
+fT154 := fT153 * fT153;
+fT155 := fT152 + fT154;
+fT156 := F_Max(1.0E-18, fT155);
+fT157 := SQRT(fT156);
+fT158 := fT157 - aLengths[1];
+fT159 := ABS(fT158);
+fT160 := fT159 + (-0.05);
+fT161 := F_Max(-1.0, fT160);
+fT162 := F_Max(fT150, fT161);
+fT163 := F_Max(fT138, fT162);
+fT164 := F_Max(fT125, fT163);
+IF F_IsPositive(fT104) THEN
+    fT165 := -1.0;
+ELSE
+    fT165 := fT164;
+END_IF;
+fT168 := aPose[3] - aPoseLast[3];
+fT169 := ABS(fT168);
+fT172 := ABS(aVelLast[3]);
+fT173 := fPeriod * fT172;
+fT174 := 1.5707963267948966 + fT173;
+fT175 := fCycles * fT174;
+fT176 := fT169 - fT175;
+fT178 := aPose[2] - aPoseLast[2];
+fT179 := ABS(fT178);
+fT182 := ABS(aVelLast[2]);
+fT183 := fPeriod * fT182;
+fT184 := 0.02 + fT183;
+fT185 := fCycles * fT184;
+fT186 := fT179 - fT185;
+fT188 := aPose[1] - aPoseLast[1];
+fT189 := ABS(fT188);
+fT191 := ABS(aVelLast[1]);
+fT192 := fPeriod * fT191;
+fT193 := 0.02 + fT192;
+fT194 := fCycles * fT193;
+fT195 := fT189 - fT194;
+fT196 := F_Max(-1.0, fT195);
+fT197 := F_Max(fT186, fT196);
+fT198 := F_Max(fT176, fT197);
 IF F_IsPositive(fFirst) THEN
-    fT193 := -1.0;
+    fT199 := -1.0;
 ELSE
-    fT193 := fT192;
+    fT199 := fT198;
 END_IF;
-IF F_IsPositive(fT193) THEN
-    fT195 := 4.0;
+IF F_IsPositive(fT104) THEN
+    fT200 := -1.0;
 ELSE
-    fT195 := 0.0;
+    fT200 := fT199;
 END_IF;
-IF F_IsPositive(fT160) THEN
-    fT196 := 3.0;
+IF F_IsPositive(fT200) THEN
+    fT202 := 4.0;
 ELSE
-    fT196 := fT195;
+    fT202 := 0.0;
+END_IF;
+IF F_IsPositive(fT165) THEN
+    fT203 := 3.0;
+ELSE
+    fT203 := fT202;
 END_IF;
 IF F_IsPositive(fT99) THEN
-    fT197 := 2.0;
+    fT204 := 2.0;
 ELSE
-    fT197 := fT196;
+    fT204 := fT203;
 END_IF;
 IF F_IsPositive(fT64) THEN
-    fT198 := 1.0;
+    fT205 := 1.0;
 ELSE
-    fT198 := fT197;
+    fT205 := fT204;
 END_IF;
 (* Results: q_branch, check *)
 aPoseBranch[1] := aPose[1];
 aPoseBranch[2] := aPose[2];
 aPoseBranch[3] := fT13;
-fCheck := fT198;
+fCheck := fT205;
 </xhtml>
           </ST>
         </body>
@@ -14683,7 +14703,7 @@ Plausibility of one cycle's measurements: force spike, length spike, forward-kin
 residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with
 every angle on the branch of the reference (taut_core::control, &quot;Plausibility&quot;).
 
-Operations: 150 ops (add 22, sub 43, mul 19, neg 4, sqrt 4, sin 1, cos 1, abs 18, max 29, select 9).
+Operations: 156 ops (add 22, sub 44, mul 19, neg 4, sqrt 4, sin 1, cos 1, abs 18, min 3, max 29, select 11).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>

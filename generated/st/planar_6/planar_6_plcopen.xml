@@ -20,7 +20,7 @@ Operations per function block:
 - FB_LawCompliant: 324 ops (add 53, sub 73, mul 130, div 13, neg 14, sqrt 9, sin 1, cos 1, max 21, select 9)
 - FB_CableRates: 129 ops (add 21, sub 26, mul 58, div 6, neg 4, sqrt 6, sin 1, cos 1, max 6)
 - FB_Drive: 171 ops (add 24, sub 42, mul 18, neg 7, min 30, max 20, select 30)
-- FB_Plausibility: 205 ops (add 30, sub 62, mul 25, neg 6, sqrt 6, sin 1, cos 1, abs 24, max 41, select 9)
+- FB_Plausibility: 213 ops (add 30, sub 63, mul 25, neg 6, sqrt 6, sin 1, cos 1, abs 24, min 5, max 41, select 11)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -7502,32 +7502,32 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT131"><type><LREAL /></type></variable>
             <variable name="fT132"><type><LREAL /></type></variable>
             <variable name="fT133"><type><LREAL /></type></variable>
+            <variable name="fT135"><type><LREAL /></type></variable>
+            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT137"><type><LREAL /></type></variable>
             <variable name="fT138"><type><LREAL /></type></variable>
             <variable name="fT139"><type><LREAL /></type></variable>
-            <variable name="fT141"><type><LREAL /></type></variable>
-            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
             <variable name="fT144"><type><LREAL /></type></variable>
             <variable name="fT145"><type><LREAL /></type></variable>
-            <variable name="fT146"><type><LREAL /></type></variable>
             <variable name="fT147"><type><LREAL /></type></variable>
-            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT148"><type><LREAL /></type></variable>
             <variable name="fT150"><type><LREAL /></type></variable>
             <variable name="fT151"><type><LREAL /></type></variable>
             <variable name="fT152"><type><LREAL /></type></variable>
             <variable name="fT153"><type><LREAL /></type></variable>
-            <variable name="fT154"><type><LREAL /></type></variable>
             <variable name="fT155"><type><LREAL /></type></variable>
             <variable name="fT156"><type><LREAL /></type></variable>
             <variable name="fT157"><type><LREAL /></type></variable>
             <variable name="fT158"><type><LREAL /></type></variable>
             <variable name="fT159"><type><LREAL /></type></variable>
             <variable name="fT160"><type><LREAL /></type></variable>
+            <variable name="fT161"><type><LREAL /></type></variable>
             <variable name="fT162"><type><LREAL /></type></variable>
             <variable name="fT163"><type><LREAL /></type></variable>
             <variable name="fT164"><type><LREAL /></type></variable>
             <variable name="fT165"><type><LREAL /></type></variable>
             <variable name="fT166"><type><LREAL /></type></variable>
-            <variable name="fT167"><type><LREAL /></type></variable>
             <variable name="fT168"><type><LREAL /></type></variable>
             <variable name="fT169"><type><LREAL /></type></variable>
             <variable name="fT170"><type><LREAL /></type></variable>
@@ -7560,12 +7560,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT197"><type><LREAL /></type></variable>
             <variable name="fT198"><type><LREAL /></type></variable>
             <variable name="fT199"><type><LREAL /></type></variable>
+            <variable name="fT200"><type><LREAL /></type></variable>
             <variable name="fT201"><type><LREAL /></type></variable>
             <variable name="fT202"><type><LREAL /></type></variable>
             <variable name="fT203"><type><LREAL /></type></variable>
             <variable name="fT204"><type><LREAL /></type></variable>
             <variable name="fT205"><type><LREAL /></type></variable>
-            <variable name="fT206"><type><LREAL /></type></variable>
             <variable name="fT207"><type><LREAL /></type></variable>
             <variable name="fT208"><type><LREAL /></type></variable>
             <variable name="fT209"><type><LREAL /></type></variable>
@@ -7585,35 +7585,43 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT223"><type><LREAL /></type></variable>
             <variable name="fT224"><type><LREAL /></type></variable>
             <variable name="fT225"><type><LREAL /></type></variable>
+            <variable name="fT226"><type><LREAL /></type></variable>
+            <variable name="fT227"><type><LREAL /></type></variable>
             <variable name="fT228"><type><LREAL /></type></variable>
             <variable name="fT229"><type><LREAL /></type></variable>
+            <variable name="fT230"><type><LREAL /></type></variable>
             <variable name="fT231"><type><LREAL /></type></variable>
             <variable name="fT232"><type><LREAL /></type></variable>
-            <variable name="fT233"><type><LREAL /></type></variable>
-            <variable name="fT234"><type><LREAL /></type></variable>
             <variable name="fT235"><type><LREAL /></type></variable>
-            <variable name="fT237"><type><LREAL /></type></variable>
-            <variable name="fT238"><type><LREAL /></type></variable>
+            <variable name="fT236"><type><LREAL /></type></variable>
+            <variable name="fT239"><type><LREAL /></type></variable>
+            <variable name="fT240"><type><LREAL /></type></variable>
             <variable name="fT241"><type><LREAL /></type></variable>
             <variable name="fT242"><type><LREAL /></type></variable>
             <variable name="fT243"><type><LREAL /></type></variable>
-            <variable name="fT244"><type><LREAL /></type></variable>
             <variable name="fT245"><type><LREAL /></type></variable>
-            <variable name="fT247"><type><LREAL /></type></variable>
-            <variable name="fT248"><type><LREAL /></type></variable>
+            <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT249"><type><LREAL /></type></variable>
             <variable name="fT250"><type><LREAL /></type></variable>
             <variable name="fT251"><type><LREAL /></type></variable>
             <variable name="fT252"><type><LREAL /></type></variable>
             <variable name="fT253"><type><LREAL /></type></variable>
-            <variable name="fT254"><type><LREAL /></type></variable>
             <variable name="fT255"><type><LREAL /></type></variable>
             <variable name="fT256"><type><LREAL /></type></variable>
-            <variable name="fT257"><type><LREAL /></type></variable>
             <variable name="fT258"><type><LREAL /></type></variable>
+            <variable name="fT259"><type><LREAL /></type></variable>
             <variable name="fT260"><type><LREAL /></type></variable>
             <variable name="fT261"><type><LREAL /></type></variable>
             <variable name="fT262"><type><LREAL /></type></variable>
             <variable name="fT263"><type><LREAL /></type></variable>
+            <variable name="fT264"><type><LREAL /></type></variable>
+            <variable name="fT265"><type><LREAL /></type></variable>
+            <variable name="fT266"><type><LREAL /></type></variable>
+            <variable name="fT267"><type><LREAL /></type></variable>
+            <variable name="fT269"><type><LREAL /></type></variable>
+            <variable name="fT270"><type><LREAL /></type></variable>
+            <variable name="fT271"><type><LREAL /></type></variable>
+            <variable name="fT272"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -7727,143 +7735,159 @@ IF F_IsPositive(fFirst) THEN
 ELSE
     fT133 := fT132;
 END_IF;
-fT138 := 0.5495 - aPose[1];
-fT139 := SIN(aPose[3]);
-fT141 := fT139 * 0.1;
-fT142 := COS(aPose[3]);
-fT144 := fT142 * 0.1635;
-fT145 := fT141 + fT144;
-fT146 := fT138 - fT145;
-fT147 := fT146 * fT146;
-fT149 := 0.61 - aPose[2];
-fT150 := fT142 * 0.1;
-fT151 := fT139 * 0.1635;
-fT152 := fT150 - fT151;
-fT153 := fT149 - fT152;
-fT154 := fT153 * fT153;
-fT155 := fT147 + fT154;
-fT156 := F_Max(1.0E-18, fT155);
-fT157 := SQRT(fT156);
-fT158 := fT157 - aLengths[6];
-fT159 := ABS(fT158);
-fT160 := (-0.1) + fT159;
-fT162 := (-0.5495) - aPose[1];
-fT163 := fT141 - fT144;
-fT164 := fT162 - fT163;
-fT165 := fT164 * fT164;
-fT166 := fT150 + fT151;
-fT167 := fT149 - fT166;
-fT168 := fT167 * fT167;
-fT169 := fT165 + fT168;
-fT170 := F_Max(1.0E-18, fT169);
-fT171 := SQRT(fT170);
-fT172 := fT171 - aLengths[5];
-fT173 := ABS(fT172);
-fT174 := (-0.1) + fT173;
-fT175 := fT150 - fT141;
-fT176 := fT138 - fT175;
-fT177 := fT176 * fT176;
-fT178 := fT150 + fT141;
-fT179 := fT178 - aPose[2];
-fT180 := fT179 * fT179;
-fT181 := fT177 + fT180;
-fT182 := F_Max(1.0E-18, fT181);
-fT183 := SQRT(fT182);
-fT184 := fT183 - aLengths[4];
-fT185 := ABS(fT184);
-fT186 := (-0.1) + fT185;
-fT187 := fT178 + fT162;
-fT188 := fT187 * fT187;
-fT189 := fT141 - fT150;
-fT190 := aPose[2] + fT189;
-fT191 := fT190 * fT190;
-fT192 := fT188 + fT191;
-fT193 := F_Max(1.0E-18, fT192);
-fT194 := SQRT(fT193);
-fT195 := fT194 - aLengths[3];
-fT196 := ABS(fT195);
-fT197 := (-0.1) + fT196;
-fT198 := fT138 - fT178;
-fT199 := fT198 * fT198;
-fT201 := 1.22 - aPose[2];
-fT202 := fT201 - fT175;
-fT203 := fT202 * fT202;
-fT204 := fT199 + fT203;
-fT205 := F_Max(1.0E-18, fT204);
-fT206 := SQRT(fT205);
-fT207 := fT206 - aLengths[2];
-fT208 := ABS(fT207);
-fT209 := (-0.1) + fT208;
-fT210 := fT162 - fT189;
-fT211 := fT210 * fT210;
-fT212 := fT201 - fT178;
-fT213 := fT212 * fT212;
-fT214 := fT211 + fT213;
-fT215 := F_Max(1.0E-18, fT214);
-fT216 := SQRT(fT215);
-fT217 := fT216 - aLengths[1];
-fT218 := ABS(fT217);
-fT219 := (-0.1) + fT218;
-fT220 := F_Max(-1.0, fT219);
-fT221 := F_Max(fT209, fT220);
-fT222 := F_Max(fT197, fT221);
-fT223 := F_Max(fT186, fT222);
-fT224 := F_Max(fT174, fT223);
-fT225 := F_Max(fT160, fT224);
-fT228 := aPose[3] - aPoseLast[3];
-fT229 := ABS(fT228);
-fT231 := ABS(aVelLast[3]);
-fT232 := fPeriod * fT231;
-fT233 := 1.0 + fT232;
-fT234 := fCycles * fT233;
-fT235 := fT229 - fT234;
-fT237 := aPose[2] - aPoseLast[2];
-fT238 := ABS(fT237);
-fT241 := ABS(aVelLast[2]);
-fT242 := fPeriod * fT241;
-fT243 := 0.02 + fT242;
-fT244 := fCycles * fT243;
-fT245 := fT238 - fT244;
-fT247 := aPose[1] - aPoseLast[1];
-fT248 := ABS(fT247);
-fT250 := ABS(aVelLast[1]);
-fT251 := fPeriod * fT250;
-fT252 := 0.02 + fT251;
-fT253 := fCycles * fT252;
-fT254 := fT248 - fT253;
-fT255 := F_Max(-1.0, fT254);
-fT256 := F_Max(fT245, fT255);
-fT257 := F_Max(fT235, fT256);
+fT135 := F_Min(aForcesMeas[1], aForcesMeas[2]);
+fT136 := F_Min(aForcesMeas[3], fT135);
+fT137 := F_Min(aForcesMeas[4], fT136);
+fT138 := F_Min(aForcesMeas[5], fT137);
+fT139 := F_Min(aForcesMeas[6], fT138);
+fT140 := 1.0 - fT139;
+fT144 := 0.5495 - aPose[1];
+fT145 := SIN(aPose[3]);
+fT147 := fT145 * 0.1;
+fT148 := COS(aPose[3]);
+fT150 := fT148 * 0.1635;
+fT151 := fT147 + fT150;
+fT152 := fT144 - fT151;
+fT153 := fT152 * fT152;
+fT155 := 0.61 - aPose[2];
+fT156 := fT148 * 0.1;
+fT157 := fT145 * 0.1635;
+fT158 := fT156 - fT157;
+fT159 := fT155 - fT158;
+fT160 := fT159 * fT159;
+fT161 := fT153 + fT160;
+fT162 := F_Max(1.0E-18, fT161);
+fT163 := SQRT(fT162);
+fT164 := fT163 - aLengths[6];
+fT165 := ABS(fT164);
+fT166 := (-0.05) + fT165;
+fT168 := (-0.5495) - aPose[1];
+fT169 := fT147 - fT150;
+fT170 := fT168 - fT169;
+fT171 := fT170 * fT170;
+fT172 := fT156 + fT157;
+fT173 := fT155 - fT172;
+fT174 := fT173 * fT173;
+fT175 := fT171 + fT174;
+fT176 := F_Max(1.0E-18, fT175);
+fT177 := SQRT(fT176);
+fT178 := fT177 - aLengths[5];
+fT179 := ABS(fT178);
+fT180 := (-0.05) + fT179;
+fT181 := fT156 - fT147;
+fT182 := fT144 - fT181;
+fT183 := fT182 * fT182;
+fT184 := fT156 + fT147;
+fT185 := fT184 - aPose[2];
+fT186 := fT185 * fT185;
+fT187 := fT183 + fT186;
+fT188 := F_Max(1.0E-18, fT187);
+fT189 := SQRT(fT188);
+fT190 := fT189 - aLengths[4];
+fT191 := ABS(fT190);
+fT192 := (-0.05) + fT191;
+fT193 := fT184 + fT168;
+fT194 := fT193 * fT193;
+fT195 := fT147 - fT156;
+fT196 := aPose[2] + fT195;
+fT197 := fT196 * fT196;
+fT198 := fT194 + fT197;
+fT199 := F_Max(1.0E-18, fT198);
+fT200 := SQRT(fT199);
+fT201 := fT200 - aLengths[3];
+fT202 := ABS(fT201);
+fT203 := (-0.05) + fT202;
+fT204 := fT144 - fT184;
+fT205 := fT204 * fT204;
+fT207 := 1.22 - aPose[2];
+fT208 := fT207 - fT181;
+fT209 := fT208 * fT208;
+fT210 := fT205 + fT209;
+fT211 := F_Max(1.0E-18, fT210);
+fT212 := SQRT(fT211);
+fT213 := fT212 - aLengths[2];
+fT214 := ABS(fT213);
+fT215 := (-0.05) + fT214;
+fT216 := fT168 - fT195;
+fT217 := fT216 * fT216;
+fT218 := fT207 - fT184;
+fT219 := fT218 * fT218;
+fT220 := fT217 + fT219;
+fT221 := F_Max(1.0E-18, fT220);
+fT222 := SQRT(fT221);
+fT223 := fT222 - aLengths[1];
+fT224 := ABS(fT223);
+fT225 := fT224 + (-0.05);
+fT226 := F_Max(-1.0, fT225);
+fT227 := F_Max(fT215, fT226);
+fT228 := F_Max(fT203, fT227);
+fT229 := F_Max(fT192, fT228);
+fT230 := F_Max(fT180, fT229);
+fT231 := F_Max(fT166, fT230);
+IF F_IsPositive(fT140) THEN
+    fT232 := -1.0;
+ELSE
+    fT232 := fT231;
+END_IF;
+fT235 := aPose[3] - aPoseLast[3];
+fT236 := ABS(fT235);
+fT239 := ABS(aVelLast[3]);
+fT240 := fPeriod * fT239;
+fT241 := 1.5707963267948966 + fT240;
+fT242 := fCycles * fT241;
+fT243 := fT236 - fT242;
+fT245 := aPose[2] - aPoseLast[2];
+fT246 := ABS(fT245);
+fT249 := ABS(aVelLast[2]);
+fT250 := fPeriod * fT249;
+fT251 := 0.02 + fT250;
+fT252 := fCycles * fT251;
+fT253 := fT246 - fT252;
+fT255 := aPose[1] - aPoseLast[1];
+fT256 := ABS(fT255);
+fT258 := ABS(aVelLast[1]);
+fT259 := fPeriod * fT258;
+fT260 := 0.02 + fT259;
+fT261 := fCycles * fT260;
+fT262 := fT256 - fT261;
+fT263 := F_Max(-1.0, fT262);
+fT264 := F_Max(fT253, fT263);
+fT265 := F_Max(fT243, fT264);
 IF F_IsPositive(fFirst) THEN
-    fT258 := -1.0;
+    fT266 := -1.0;
 ELSE
-    fT258 := fT257;
+    fT266 := fT265;
 END_IF;
-IF F_IsPositive(fT258) THEN
-    fT260 := 4.0;
+IF F_IsPositive(fT140) THEN
+    fT267 := -1.0;
 ELSE
-    fT260 := 0.0;
+    fT267 := fT266;
 END_IF;
-IF F_IsPositive(fT225) THEN
-    fT261 := 3.0;
+IF F_IsPositive(fT267) THEN
+    fT269 := 4.0;
 ELSE
-    fT261 := fT260;
+    fT269 := 0.0;
+END_IF;
+IF F_IsPositive(fT232) THEN
+    fT270 := 3.0;
+ELSE
+    fT270 := fT269;
 END_IF;
 IF F_IsPositive(fT133) THEN
-    fT262 := 2.0;
+    fT271 := 2.0;
 ELSE
-    fT262 := fT261;
+    fT271 := fT270;
 END_IF;
 IF F_IsPositive(fT86) THEN
-    fT263 := 1.0;
+    fT272 := 1.0;
 ELSE
-    fT263 := fT262;
+    fT272 := fT271;
 END_IF;
 (* Results: q_branch, check *)
 aPoseBranch[1] := aPose[1];
 aPoseBranch[2] := aPose[2];
 aPoseBranch[3] := fT13;
-fCheck := fT263;
+fCheck := fT272;
 </xhtml>
           </ST>
         </body>
@@ -7875,7 +7899,7 @@ Plausibility of one cycle's measurements: force spike, length spike, forward-kin
 residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with
 every angle on the branch of the reference (taut_core::control, &quot;Plausibility&quot;).
 
-Operations: 205 ops (add 30, sub 62, mul 25, neg 6, sqrt 6, sin 1, cos 1, abs 24, max 41, select 9).
+Operations: 213 ops (add 30, sub 63, mul 25, neg 6, sqrt 6, sin 1, cos 1, abs 24, min 5, max 41, select 11).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>

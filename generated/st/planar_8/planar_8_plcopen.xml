@@ -20,7 +20,7 @@ Operations per function block:
 - FB_LawCompliant: 378 ops (add 59, sub 89, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 11)
 - FB_CableRates: 175 ops (add 29, sub 36, mul 78, div 8, neg 6, sqrt 8, sin 1, cos 1, max 8)
 - FB_Drive: 227 ops (add 32, sub 56, mul 24, neg 9, min 40, max 26, select 40)
-- FB_Plausibility: 261 ops (add 38, sub 82, mul 31, neg 8, sqrt 8, sin 1, cos 1, abs 30, max 53, select 9)
+- FB_Plausibility: 271 ops (add 38, sub 83, mul 31, neg 8, sqrt 8, sin 1, cos 1, abs 30, min 7, max 53, select 11)
 - FB_ForwardKinematics: 4 x FB_FkStep</Comment>
     <coordinateInfo>
       <fbd><scaling x="1" y="1" /></fbd>
@@ -8886,26 +8886,27 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT165"><type><LREAL /></type></variable>
             <variable name="fT166"><type><LREAL /></type></variable>
             <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT169"><type><LREAL /></type></variable>
+            <variable name="fT170"><type><LREAL /></type></variable>
+            <variable name="fT171"><type><LREAL /></type></variable>
             <variable name="fT172"><type><LREAL /></type></variable>
             <variable name="fT173"><type><LREAL /></type></variable>
+            <variable name="fT174"><type><LREAL /></type></variable>
             <variable name="fT175"><type><LREAL /></type></variable>
             <variable name="fT176"><type><LREAL /></type></variable>
-            <variable name="fT178"><type><LREAL /></type></variable>
-            <variable name="fT179"><type><LREAL /></type></variable>
             <variable name="fT180"><type><LREAL /></type></variable>
             <variable name="fT181"><type><LREAL /></type></variable>
             <variable name="fT183"><type><LREAL /></type></variable>
             <variable name="fT184"><type><LREAL /></type></variable>
-            <variable name="fT185"><type><LREAL /></type></variable>
             <variable name="fT186"><type><LREAL /></type></variable>
             <variable name="fT187"><type><LREAL /></type></variable>
             <variable name="fT188"><type><LREAL /></type></variable>
             <variable name="fT189"><type><LREAL /></type></variable>
-            <variable name="fT190"><type><LREAL /></type></variable>
             <variable name="fT191"><type><LREAL /></type></variable>
             <variable name="fT192"><type><LREAL /></type></variable>
             <variable name="fT193"><type><LREAL /></type></variable>
             <variable name="fT194"><type><LREAL /></type></variable>
+            <variable name="fT195"><type><LREAL /></type></variable>
             <variable name="fT196"><type><LREAL /></type></variable>
             <variable name="fT197"><type><LREAL /></type></variable>
             <variable name="fT198"><type><LREAL /></type></variable>
@@ -8913,28 +8914,28 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT200"><type><LREAL /></type></variable>
             <variable name="fT201"><type><LREAL /></type></variable>
             <variable name="fT202"><type><LREAL /></type></variable>
-            <variable name="fT203"><type><LREAL /></type></variable>
             <variable name="fT204"><type><LREAL /></type></variable>
             <variable name="fT205"><type><LREAL /></type></variable>
             <variable name="fT206"><type><LREAL /></type></variable>
             <variable name="fT207"><type><LREAL /></type></variable>
             <variable name="fT208"><type><LREAL /></type></variable>
+            <variable name="fT209"><type><LREAL /></type></variable>
             <variable name="fT210"><type><LREAL /></type></variable>
+            <variable name="fT211"><type><LREAL /></type></variable>
             <variable name="fT212"><type><LREAL /></type></variable>
             <variable name="fT213"><type><LREAL /></type></variable>
             <variable name="fT214"><type><LREAL /></type></variable>
             <variable name="fT215"><type><LREAL /></type></variable>
-            <variable name="fT217"><type><LREAL /></type></variable>
+            <variable name="fT216"><type><LREAL /></type></variable>
             <variable name="fT218"><type><LREAL /></type></variable>
-            <variable name="fT219"><type><LREAL /></type></variable>
             <variable name="fT220"><type><LREAL /></type></variable>
             <variable name="fT221"><type><LREAL /></type></variable>
             <variable name="fT222"><type><LREAL /></type></variable>
             <variable name="fT223"><type><LREAL /></type></variable>
-            <variable name="fT224"><type><LREAL /></type></variable>
             <variable name="fT225"><type><LREAL /></type></variable>
             <variable name="fT226"><type><LREAL /></type></variable>
             <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
             <variable name="fT229"><type><LREAL /></type></variable>
             <variable name="fT230"><type><LREAL /></type></variable>
             <variable name="fT231"><type><LREAL /></type></variable>
@@ -8942,7 +8943,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT233"><type><LREAL /></type></variable>
             <variable name="fT234"><type><LREAL /></type></variable>
             <variable name="fT235"><type><LREAL /></type></variable>
-            <variable name="fT236"><type><LREAL /></type></variable>
             <variable name="fT237"><type><LREAL /></type></variable>
             <variable name="fT238"><type><LREAL /></type></variable>
             <variable name="fT239"><type><LREAL /></type></variable>
@@ -8999,13 +8999,15 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT290"><type><LREAL /></type></variable>
             <variable name="fT291"><type><LREAL /></type></variable>
             <variable name="fT292"><type><LREAL /></type></variable>
+            <variable name="fT293"><type><LREAL /></type></variable>
+            <variable name="fT294"><type><LREAL /></type></variable>
             <variable name="fT295"><type><LREAL /></type></variable>
             <variable name="fT296"><type><LREAL /></type></variable>
+            <variable name="fT297"><type><LREAL /></type></variable>
             <variable name="fT298"><type><LREAL /></type></variable>
             <variable name="fT299"><type><LREAL /></type></variable>
             <variable name="fT300"><type><LREAL /></type></variable>
             <variable name="fT301"><type><LREAL /></type></variable>
-            <variable name="fT302"><type><LREAL /></type></variable>
             <variable name="fT304"><type><LREAL /></type></variable>
             <variable name="fT305"><type><LREAL /></type></variable>
             <variable name="fT308"><type><LREAL /></type></variable>
@@ -9015,19 +9017,27 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT312"><type><LREAL /></type></variable>
             <variable name="fT314"><type><LREAL /></type></variable>
             <variable name="fT315"><type><LREAL /></type></variable>
-            <variable name="fT317"><type><LREAL /></type></variable>
             <variable name="fT318"><type><LREAL /></type></variable>
             <variable name="fT319"><type><LREAL /></type></variable>
             <variable name="fT320"><type><LREAL /></type></variable>
             <variable name="fT321"><type><LREAL /></type></variable>
             <variable name="fT322"><type><LREAL /></type></variable>
-            <variable name="fT323"><type><LREAL /></type></variable>
             <variable name="fT324"><type><LREAL /></type></variable>
             <variable name="fT325"><type><LREAL /></type></variable>
             <variable name="fT327"><type><LREAL /></type></variable>
             <variable name="fT328"><type><LREAL /></type></variable>
             <variable name="fT329"><type><LREAL /></type></variable>
             <variable name="fT330"><type><LREAL /></type></variable>
+            <variable name="fT331"><type><LREAL /></type></variable>
+            <variable name="fT332"><type><LREAL /></type></variable>
+            <variable name="fT333"><type><LREAL /></type></variable>
+            <variable name="fT334"><type><LREAL /></type></variable>
+            <variable name="fT335"><type><LREAL /></type></variable>
+            <variable name="fT336"><type><LREAL /></type></variable>
+            <variable name="fT338"><type><LREAL /></type></variable>
+            <variable name="fT339"><type><LREAL /></type></variable>
+            <variable name="fT340"><type><LREAL /></type></variable>
+            <variable name="fT341"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -9167,173 +9177,191 @@ IF F_IsPositive(fFirst) THEN
 ELSE
     fT167 := fT166;
 END_IF;
-fT172 := 0.1832 - aPose[1];
-fT173 := COS(aPose[3]);
-fT175 := fT173 * 0.1635;
-fT176 := SIN(aPose[3]);
-fT178 := fT176 * 0.05;
-fT179 := fT175 + fT178;
-fT180 := fT172 - fT179;
-fT181 := fT180 * fT180;
-fT183 := 1.22 - aPose[2];
-fT184 := fT173 * 0.05;
-fT185 := fT176 * 0.1635;
-fT186 := fT184 - fT185;
-fT187 := fT183 - fT186;
-fT188 := fT187 * fT187;
-fT189 := fT181 + fT188;
-fT190 := F_Max(1.0E-18, fT189);
-fT191 := SQRT(fT190);
-fT192 := fT191 - aLengths[8];
-fT193 := ABS(fT192);
-fT194 := (-0.1) + fT193;
-fT196 := (-0.1832) - aPose[1];
-fT197 := fT178 - fT175;
-fT198 := fT196 - fT197;
-fT199 := fT198 * fT198;
-fT200 := fT185 + fT184;
-fT201 := fT183 - fT200;
-fT202 := fT201 * fT201;
-fT203 := fT199 + fT202;
-fT204 := F_Max(1.0E-18, fT203);
-fT205 := SQRT(fT204);
-fT206 := fT205 - aLengths[7];
-fT207 := ABS(fT206);
-fT208 := (-0.1) + fT207;
-fT210 := 0.5495 - aPose[1];
-fT212 := fT176 * 0.1;
-fT213 := fT212 + fT175;
-fT214 := fT210 - fT213;
-fT215 := fT214 * fT214;
-fT217 := 0.61 - aPose[2];
-fT218 := fT173 * 0.1;
-fT219 := fT218 - fT185;
-fT220 := fT217 - fT219;
-fT221 := fT220 * fT220;
-fT222 := fT215 + fT221;
-fT223 := F_Max(1.0E-18, fT222);
-fT224 := SQRT(fT223);
-fT225 := fT224 - aLengths[6];
-fT226 := ABS(fT225);
-fT227 := (-0.1) + fT226;
-fT229 := (-0.5495) - aPose[1];
-fT230 := fT212 - fT175;
-fT231 := fT229 - fT230;
-fT232 := fT231 * fT231;
-fT233 := fT218 + fT185;
-fT234 := fT217 - fT233;
-fT235 := fT234 * fT234;
-fT236 := fT232 + fT235;
-fT237 := F_Max(1.0E-18, fT236);
-fT238 := SQRT(fT237);
-fT239 := fT238 - aLengths[5];
-fT240 := ABS(fT239);
-fT241 := (-0.1) + fT240;
-fT242 := fT218 - fT212;
-fT243 := fT210 - fT242;
-fT244 := fT243 * fT243;
-fT245 := fT218 + fT212;
-fT246 := fT245 - aPose[2];
-fT247 := fT246 * fT246;
-fT248 := fT244 + fT247;
-fT249 := F_Max(1.0E-18, fT248);
-fT250 := SQRT(fT249);
-fT251 := fT250 - aLengths[4];
-fT252 := ABS(fT251);
-fT253 := (-0.1) + fT252;
-fT254 := fT245 + fT229;
+fT169 := F_Min(aForcesMeas[1], aForcesMeas[2]);
+fT170 := F_Min(aForcesMeas[3], fT169);
+fT171 := F_Min(aForcesMeas[4], fT170);
+fT172 := F_Min(aForcesMeas[5], fT171);
+fT173 := F_Min(aForcesMeas[6], fT172);
+fT174 := F_Min(aForcesMeas[7], fT173);
+fT175 := F_Min(aForcesMeas[8], fT174);
+fT176 := 1.0 - fT175;
+fT180 := 0.1832 - aPose[1];
+fT181 := COS(aPose[3]);
+fT183 := fT181 * 0.1635;
+fT184 := SIN(aPose[3]);
+fT186 := fT184 * 0.05;
+fT187 := fT183 + fT186;
+fT188 := fT180 - fT187;
+fT189 := fT188 * fT188;
+fT191 := 1.22 - aPose[2];
+fT192 := fT181 * 0.05;
+fT193 := fT184 * 0.1635;
+fT194 := fT192 - fT193;
+fT195 := fT191 - fT194;
+fT196 := fT195 * fT195;
+fT197 := fT189 + fT196;
+fT198 := F_Max(1.0E-18, fT197);
+fT199 := SQRT(fT198);
+fT200 := fT199 - aLengths[8];
+fT201 := ABS(fT200);
+fT202 := (-0.05) + fT201;
+fT204 := (-0.1832) - aPose[1];
+fT205 := fT186 - fT183;
+fT206 := fT204 - fT205;
+fT207 := fT206 * fT206;
+fT208 := fT193 + fT192;
+fT209 := fT191 - fT208;
+fT210 := fT209 * fT209;
+fT211 := fT207 + fT210;
+fT212 := F_Max(1.0E-18, fT211);
+fT213 := SQRT(fT212);
+fT214 := fT213 - aLengths[7];
+fT215 := ABS(fT214);
+fT216 := (-0.05) + fT215;
+fT218 := 0.5495 - aPose[1];
+fT220 := fT184 * 0.1;
+fT221 := fT220 + fT183;
+fT222 := fT218 - fT221;
+fT223 := fT222 * fT222;
+fT225 := 0.61 - aPose[2];
+fT226 := fT181 * 0.1;
+fT227 := fT226 - fT193;
+fT228 := fT225 - fT227;
+fT229 := fT228 * fT228;
+fT230 := fT223 + fT229;
+fT231 := F_Max(1.0E-18, fT230);
+fT232 := SQRT(fT231);
+fT233 := fT232 - aLengths[6];
+fT234 := ABS(fT233);
+fT235 := (-0.05) + fT234;
+fT237 := (-0.5495) - aPose[1];
+fT238 := fT220 - fT183;
+fT239 := fT237 - fT238;
+fT240 := fT239 * fT239;
+fT241 := fT226 + fT193;
+fT242 := fT225 - fT241;
+fT243 := fT242 * fT242;
+fT244 := fT240 + fT243;
+fT245 := F_Max(1.0E-18, fT244);
+fT246 := SQRT(fT245);
+fT247 := fT246 - aLengths[5];
+fT248 := ABS(fT247);
+fT249 := (-0.05) + fT248;
+fT250 := fT226 - fT220;
+fT251 := fT218 - fT250;
+fT252 := fT251 * fT251;
+fT253 := fT226 + fT220;
+fT254 := fT253 - aPose[2];
 fT255 := fT254 * fT254;
-fT256 := fT212 - fT218;
-fT257 := aPose[2] + fT256;
-fT258 := fT257 * fT257;
-fT259 := fT255 + fT258;
-fT260 := F_Max(1.0E-18, fT259);
-fT261 := SQRT(fT260);
-fT262 := fT261 - aLengths[3];
-fT263 := ABS(fT262);
-fT264 := (-0.1) + fT263;
-fT265 := fT210 - fT245;
+fT256 := fT252 + fT255;
+fT257 := F_Max(1.0E-18, fT256);
+fT258 := SQRT(fT257);
+fT259 := fT258 - aLengths[4];
+fT260 := ABS(fT259);
+fT261 := (-0.05) + fT260;
+fT262 := fT253 + fT237;
+fT263 := fT262 * fT262;
+fT264 := fT220 - fT226;
+fT265 := aPose[2] + fT264;
 fT266 := fT265 * fT265;
-fT267 := fT183 - fT242;
-fT268 := fT267 * fT267;
-fT269 := fT266 + fT268;
-fT270 := F_Max(1.0E-18, fT269);
-fT271 := SQRT(fT270);
-fT272 := fT271 - aLengths[2];
-fT273 := ABS(fT272);
-fT274 := (-0.1) + fT273;
-fT275 := fT229 - fT256;
+fT267 := fT263 + fT266;
+fT268 := F_Max(1.0E-18, fT267);
+fT269 := SQRT(fT268);
+fT270 := fT269 - aLengths[3];
+fT271 := ABS(fT270);
+fT272 := (-0.05) + fT271;
+fT273 := fT218 - fT253;
+fT274 := fT273 * fT273;
+fT275 := fT191 - fT250;
 fT276 := fT275 * fT275;
-fT277 := fT183 - fT245;
-fT278 := fT277 * fT277;
-fT279 := fT276 + fT278;
-fT280 := F_Max(1.0E-18, fT279);
-fT281 := SQRT(fT280);
-fT282 := fT281 - aLengths[1];
-fT283 := ABS(fT282);
-fT284 := (-0.1) + fT283;
-fT285 := F_Max(-1.0, fT284);
-fT286 := F_Max(fT274, fT285);
-fT287 := F_Max(fT264, fT286);
-fT288 := F_Max(fT253, fT287);
-fT289 := F_Max(fT241, fT288);
-fT290 := F_Max(fT227, fT289);
-fT291 := F_Max(fT208, fT290);
-fT292 := F_Max(fT194, fT291);
-fT295 := aPose[3] - aPoseLast[3];
-fT296 := ABS(fT295);
-fT298 := ABS(aVelLast[3]);
-fT299 := fPeriod * fT298;
-fT300 := 1.0 + fT299;
-fT301 := fCycles * fT300;
-fT302 := fT296 - fT301;
-fT304 := aPose[2] - aPoseLast[2];
+fT277 := fT274 + fT276;
+fT278 := F_Max(1.0E-18, fT277);
+fT279 := SQRT(fT278);
+fT280 := fT279 - aLengths[2];
+fT281 := ABS(fT280);
+fT282 := (-0.05) + fT281;
+fT283 := fT237 - fT264;
+fT284 := fT283 * fT283;
+fT285 := fT191 - fT253;
+fT286 := fT285 * fT285;
+fT287 := fT284 + fT286;
+fT288 := F_Max(1.0E-18, fT287);
+fT289 := SQRT(fT288);
+fT290 := fT289 - aLengths[1];
+fT291 := ABS(fT290);
+fT292 := fT291 + (-0.05);
+fT293 := F_Max(-1.0, fT292);
+fT294 := F_Max(fT282, fT293);
+fT295 := F_Max(fT272, fT294);
+fT296 := F_Max(fT261, fT295);
+fT297 := F_Max(fT249, fT296);
+fT298 := F_Max(fT235, fT297);
+fT299 := F_Max(fT216, fT298);
+fT300 := F_Max(fT202, fT299);
+IF F_IsPositive(fT176) THEN
+    fT301 := -1.0;
+ELSE
+    fT301 := fT300;
+END_IF;
+fT304 := aPose[3] - aPoseLast[3];
 fT305 := ABS(fT304);
-fT308 := ABS(aVelLast[2]);
+fT308 := ABS(aVelLast[3]);
 fT309 := fPeriod * fT308;
-fT310 := 0.02 + fT309;
+fT310 := 1.5707963267948966 + fT309;
 fT311 := fCycles * fT310;
 fT312 := fT305 - fT311;
-fT314 := aPose[1] - aPoseLast[1];
+fT314 := aPose[2] - aPoseLast[2];
 fT315 := ABS(fT314);
-fT317 := ABS(aVelLast[1]);
-fT318 := fPeriod * fT317;
-fT319 := 0.02 + fT318;
-fT320 := fCycles * fT319;
-fT321 := fT315 - fT320;
-fT322 := F_Max(-1.0, fT321);
-fT323 := F_Max(fT312, fT322);
-fT324 := F_Max(fT302, fT323);
+fT318 := ABS(aVelLast[2]);
+fT319 := fPeriod * fT318;
+fT320 := 0.02 + fT319;
+fT321 := fCycles * fT320;
+fT322 := fT315 - fT321;
+fT324 := aPose[1] - aPoseLast[1];
+fT325 := ABS(fT324);
+fT327 := ABS(aVelLast[1]);
+fT328 := fPeriod * fT327;
+fT329 := 0.02 + fT328;
+fT330 := fCycles * fT329;
+fT331 := fT325 - fT330;
+fT332 := F_Max(-1.0, fT331);
+fT333 := F_Max(fT322, fT332);
+fT334 := F_Max(fT312, fT333);
 IF F_IsPositive(fFirst) THEN
-    fT325 := -1.0;
+    fT335 := -1.0;
 ELSE
-    fT325 := fT324;
+    fT335 := fT334;
 END_IF;
-IF F_IsPositive(fT325) THEN
-    fT327 := 4.0;
+IF F_IsPositive(fT176) THEN
+    fT336 := -1.0;
 ELSE
-    fT327 := 0.0;
+    fT336 := fT335;
 END_IF;
-IF F_IsPositive(fT292) THEN
-    fT328 := 3.0;
+IF F_IsPositive(fT336) THEN
+    fT338 := 4.0;
 ELSE
-    fT328 := fT327;
+    fT338 := 0.0;
+END_IF;
+IF F_IsPositive(fT301) THEN
+    fT339 := 3.0;
+ELSE
+    fT339 := fT338;
 END_IF;
 IF F_IsPositive(fT167) THEN
-    fT329 := 2.0;
+    fT340 := 2.0;
 ELSE
-    fT329 := fT328;
+    fT340 := fT339;
 END_IF;
 IF F_IsPositive(fT108) THEN
-    fT330 := 1.0;
+    fT341 := 1.0;
 ELSE
-    fT330 := fT329;
+    fT341 := fT340;
 END_IF;
 (* Results: q_branch, check *)
 aPoseBranch[1] := aPose[1];
 aPoseBranch[2] := aPose[2];
 aPoseBranch[3] := fT13;
-fCheck := fT330;
+fCheck := fT341;
 </xhtml>
           </ST>
         </body>
@@ -9345,7 +9373,7 @@ Plausibility of one cycle's measurements: force spike, length spike, forward-kin
 residual and pose jump (`check`: the first that failed, 1–4, or 0), and the pose with
 every angle on the branch of the reference (taut_core::control, &quot;Plausibility&quot;).
 
-Operations: 261 ops (add 38, sub 82, mul 31, neg 8, sqrt 8, sin 1, cos 1, abs 30, max 53, select 9).
+Operations: 271 ops (add 38, sub 83, mul 31, neg 8, sqrt 8, sin 1, cos 1, abs 30, min 7, max 53, select 11).
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
       </pou>
