@@ -12,9 +12,10 @@
 //!   `tests/reference_controller/mod.rs` (taut-model FK to convergence, SVD velocity,
 //!   M/C/G, the law, clarabel redistribution, drive layer) on the same trajectory.
 //!   Goal: ≤ 1 µs median, ≥ 10× faster than the reference.
-//! - `step_parts`: the parts of the paper robot's step (forward kinematics, velocity, law
-//!   B, redistribution, cable rates and drive) timed alone on the states of a steady lap,
-//!   to see where the step's time goes.
+//! - `step_parts`: the parts of the paper robot's step (forward kinematics, the
+//!   plausibility checks, the parameters' validation, velocity, law B, redistribution,
+//!   cable rates and drive) timed alone on the states of a steady lap, to see where the
+//!   step's time goes.
 //! - `scaling`: for every generated robot (m = 4, 6, 7, 8, 12 cables, planar and spatial),
 //!   the redistribution solver the controller uses (closed form for r = 1, the core
 //!   active set otherwise, warm-started along the trajectory as in the controller; for
@@ -470,6 +471,32 @@ fn step_parts(c: &mut Criterion) {
             k = (k + 1) % cycles;
             q
         })
+    });
+    group.bench_function("plausibility", |b| {
+        let mut k = 0;
+        b.iter(|| {
+            let last = previous(k);
+            let check = paper_config1::plausibility(
+                black_box(&outputs[k].pose),
+                black_box(&lap.measurements[k].lengths),
+                black_box(&previous(k).forces),
+                &lap.measurements[(k + cycles - 1) % cycles].lengths,
+                &previous((k + cycles - 1) % cycles).forces,
+                &last.pose,
+                &last.rate,
+                &lap.references[k].x,
+                0.0,
+                1.0,
+                p.period,
+                p.u_max,
+                p.max_cable_speed,
+            );
+            k = (k + 1) % cycles;
+            check
+        })
+    });
+    group.bench_function("params_validate", |b| {
+        b.iter(|| black_box(&p).validate())
     });
     group.bench_function("velocity", |b| {
         let mut k = 0;

@@ -732,10 +732,11 @@ fn a_pitch_estimate_whole_turns_off_comes_back_to_its_branch() {
 #[test]
 fn the_first_cycle_after_a_reset_rejects_lengths_no_pose_fits() {
     // No sample to compare with: the length residual catches a cable reading 5e-324, its
-    // negative length or one 0.5 m too long at once. (A single cable's error δ leaves a
-    // residual of about n_i² δ, n the unit null vector of Jᵀ — n_i² ≈ 0.25 on this robot:
+    // negative length or one 0.3 m too long at once. (A single cable's error δ leaves a
+    // residual of about n_i² δ, n the unit null vector of Jᵀ — n_i² = 0.25 on this robot:
     // the fit moves the pose to absorb the rest — so at the first cycle an error below
-    // about 0.4 m is not caught; after it, the length-spike check catches 3.2 mm.)
+    // FK_RESIDUAL_MAX / 0.25 = 0.2 m is not caught; after it, the length spike catches
+    // 3.2 mm.)
     let home = robot::defaults::HOME;
     let good = Measurements {
         lengths: robot::cable_lengths(&home),
@@ -746,7 +747,7 @@ fn the_first_cycle_after_a_reset_rejects_lengths_no_pose_fits() {
     let v = robot::null_space(&home);
     let share = v[0] * v[0] / v.iter().map(|x| x * x).sum::<f64>();
     assert!((0.15..0.35).contains(&share), "n_0² = {share}");
-    for bad in [5e-324, -good.lengths[0], good.lengths[0] + 0.5] {
+    for bad in [5e-324, -good.lengths[0], good.lengths[0] + 0.3] {
         for mode in [Mode::Paper, Mode::Robust] {
             let mut c = robot::Controller::new(robot::params(mode)).expect("valid");
             let mut m = good;
@@ -758,6 +759,11 @@ fn the_first_cycle_after_a_reset_rejects_lengths_no_pose_fits() {
             assert_eq!(c.step(&good, &r).status, Status::Ok, "then a good sample");
         }
     }
+    // The limit, kept visible: 0.15 m too long at the first cycle is absorbed by the fit.
+    let mut c = robot::Controller::default();
+    let mut m = good;
+    m.lengths[0] += 0.15;
+    assert!(!c.step(&m, &r).status.is_fault());
 }
 
 #[test]

@@ -236,24 +236,35 @@ impl Status {
 //
 // Every control cycle, after the finiteness test and the forward kinematics, the
 // generated controller (Rust, interpreted and Structured Text alike) rejects a sample that
-// no physical motion explains and holds (zero cable speed, the state kept), with its own
-// status. "Elapsed" counts the control periods since the last accepted sample (1 in
-// normal running; each held cycle adds one, so a sample after a rejected one is compared
-// over two periods). The checks against the last accepted sample are skipped on the first
-// cycle after a reset (there is none). Measured maxima behind the bounds, the 8
-// configuration-1 scenarios × both modes, nominal and 20 samples of the robustness sweep
-// at ±2 mm (and 10 at ±5 mm), every cycle (`tests/plausibility.rs`, `stats`): length change
-// per period 0.63 mm; load-cell change per period 31 N; readings −0.24 to 335 N
-// (u_max 120 N, the paper mode's u_min = 0 collapse); FK residual ≤ 0.3 mm nominal, 72 mm
-// with slack cables (the paper mode's u_min = 0 collapse), 27 mm in a plant 5 mm off its
-// description; pose-estimate change per period ≤ 0.12 mm and 3.3 mrad nominal, up to
-// 7.6 mm and 0.76 rad in perturbed plants (the estimate, not the body: with cables that
-// nearly pass through the centre of mass the pitch is weakly determined).
+// no physical motion explains and holds (zero cable speed, the state kept, the sample not
+// accepted), with its own status. "Elapsed" counts the control periods since the last
+// accepted sample (1 in normal running; each held cycle adds one, so the sample after a
+// rejected one is compared over two periods). The comparisons with the last accepted
+// sample are skipped on the first cycle after a reset (there is none); the length residual
+// and the pose jump are judged only when every load cell reads at least [`TAUT_READING`]
+// (a slack cable's encoder length is longer than its span: no pose need fit the lengths,
+// and the fit may jump).
+//
+// What the bounds must allow, measured every cycle (`tests/plausibility.rs`,
+// `measure_what_the_bounds_must_allow`) over the 16 paper scenarios in both modes, nominal
+// and 10 samples each of the robustness sweep at ±2 mm and at ±5 mm (and 20 at ±2 mm for
+// configuration 1): a length changed by at most 0.63 mm per period; a reading by at most
+// 31 N; readings from −0.24 to 335 N (u_max 120 N; the peaks in the paper mode's
+// u_min = 0 collapse); with every cable taut the FK residual stayed ≤ 0.1 mm nominal,
+// 6.6 mm at ±2 mm and 27 mm at ±5 mm, and the estimate moved by at most 0.3 mm / 5 mrad
+// per period nominal, 2.7 mm / 0.28 rad at ±2 mm and 7.6 mm / 0.76 rad at ±5 mm (the
+// estimate, not the body: the paper robot's cables nearly pass through the centre of
+// mass, its pitch is weakly determined in a plant whose geometry is off); with a slack
+// cable (the paper mode's u_min = 0 collapse) the residual reached 130 mm and the pitch
+// estimate jumped by 1.35 rad. With the bounds below no check fires in any of these runs:
+// the 32 logs of `taut sim --all` and the sweep summaries are byte-identical to those
+// without the checks.
 
 /// Length spike: a measured cable length may change by at most
 /// `max_cable_speed · period + LENGTH_SPIKE_TOLERANCE` per elapsed period (m): what the
 /// drive can wind, plus 1 mm for the encoder quantum and the stretch compensation's share
-/// of a force change (measured: at most 0.63 mm per period in every scenario).
+/// of a force change (measured: at most 0.63 mm per period; the bound is 3.2 mm for the
+/// paper robot at 1 ms).
 pub const LENGTH_SPIKE_TOLERANCE: f64 = 1e-3;
 
 /// Force spike: a load-cell reading may change by at most `FORCE_JUMP · u_max` since the
@@ -271,27 +282,31 @@ pub const FORCE_READING_MIN: f64 = -1.0;
 pub const FORCE_READING_MAX: f64 = 5.0;
 
 /// Length residual: the largest `|l_i(q̂) − l_measured,i|` (m) the forward kinematics may
-/// leave. Coarse on purpose: slack cables (their encoder length is longer than the span)
-/// leave up to 72 mm in the paper mode's u_min = 0 collapse, where the paper's controller
-/// must still run; a length no pose can explain (a cable reading 0, negative, or 0.2 m off
-/// at the first cycle after a reset) is well above it.
+/// leave, judged with every cable taut (measured: 27 mm in a plant 5 mm off its
+/// description). A single cable's error δ leaves about `n_i² δ` (n the unit null vector
+/// of Jᵀ; 0.25 δ on the paper robot: the fit absorbs the rest into the pose), so on the
+/// first cycle after a reset, with no sample to compare with, a cable reading 0, its
+/// negative length or 0.3 m too long is caught (0.2 m is not); after it the length spike
+/// catches 3.2 mm.
 pub const FK_RESIDUAL_MAX: f64 = 0.05;
 
-/// Length residual: the check runs only when every load cell reads at least this (N): a
-/// slack cable's encoder length is longer than its span, so with a slack cable no pose
-/// need fit the lengths (the paper mode's u_min = 0 collapse: residuals up to 130 mm).
+/// Length residual and pose jump: judged only when every load cell reads at least this
+/// (N). A slack cable's encoder length is longer than its span, so no pose need fit the
+/// lengths, and the fit may jump (the paper mode's u_min = 0 collapse: residuals up to
+/// 130 mm, pitch jumps of 1.35 rad). A load cell that reads below it (broken, or a slack
+/// cable) switches the two checks off; the spikes are checked whatever the readings.
 pub const TAUT_READING: f64 = 1.0;
 
 /// Pose jump: a length coordinate of the estimate may move by at most
 /// `|q̇| · period + POSE_JUMP_LENGTH` per elapsed period (m), q̇ the last accepted rate
-/// estimate.
+/// estimate (measured with every cable taut: 7.6 mm per period in a plant 5 mm off).
 pub const POSE_JUMP_LENGTH: f64 = 0.02;
 
 /// Pose jump: an angle of the estimate may move by at most `|q̇| · period +
-/// POSE_JUMP_ANGLE` per elapsed period (rad). The body cannot (the paper robot's pitch
-/// moves < 1 mrad per period at full cable force); the estimate can, in a plant whose
-/// geometry is off (0.76 rad measured), and a robot that tracks must not be stopped for
-/// that. What it catches: a jump to another branch (2π) or a diverging estimate.
+/// POSE_JUMP_ANGLE` per elapsed period (rad). The body cannot (from rest the paper robot's
+/// pitch moves < 0.4 mrad per period at full cable force); the estimate can, in a plant
+/// whose geometry is off (0.76 rad measured), and a robot that tracks must not be stopped
+/// for that. What it catches: a jump to another branch (2π) or a diverging estimate.
 pub const POSE_JUMP_ANGLE: f64 = core::f64::consts::FRAC_PI_2;
 
 /// Whether every entry is finite.
