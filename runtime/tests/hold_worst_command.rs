@@ -96,7 +96,7 @@ value = 60.0
 /// governor on or off.
 fn run(speeds: [f64; 4], delta: f64, governor: bool) -> RunResult {
     let sc = scenario(delta);
-    let mut controller = robot::Controller::new(robot::default_params());
+    let mut controller = robot::Controller::default();
     sc.controller_overrides()
         .apply(&mut controller)
         .expect("params");

@@ -8,8 +8,11 @@
 //! tracks a 2 cm circle on a servo-like plant (the body follows the reference with a lag
 //! and a wobble; encoders and load cells are noisy; the measured forces are the last
 //! commanded ones) and goes through the events a PLC sees: NaN and infinite inputs (input
-//! faults), absurd forces, a `Reset` elsewhere, a switch between the laws, u_min raised
-//! near u_max (into infeasibility: the fallback) and lowered online, the period changed.
+//! faults), absurd forces, single-sample length and force spikes (the plausibility checks),
+//! parameters broken online (`fPeriod = 0`, `fUMin < 0`, a NaN gain, an infinite slack
+//! floor: a ParamsFault) and restored, a `Reset` elsewhere, a switch between the laws,
+//! u_min raised near u_max (into infeasibility: the fallback) and lowered online, the
+//! period changed.
 
 mod support;
 
@@ -17,7 +20,7 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use support::same;
 use taut_core::control::{
-    CableController, ControllerVisitor, Law, Measurements, Mode, ObserverInput, Reference, Status,
+    CableController, ControllerVisitor, Law, Measurements, Mode, ObserverInput, Reference,
 };
 
 const CYCLES: usize = 10_000;
@@ -44,11 +47,12 @@ struct Lockstep {
     name: &'static str,
 }
 
-/// What a run saw: the statuses (ok, infeasible, degenerate, input fault, output fault)
-/// and the LREAL operations of `FB_Controller` per cycle (total and most).
+/// What a run saw: the statuses (ok, infeasible, degenerate, input fault, output fault,
+/// params fault, length spike, force spike, length residual, pose jump) and the LREAL
+/// operations of `FB_Controller` per cycle (total and most).
 #[derive(Debug, PartialEq, Eq, PartialOrd, Ord)]
 struct Run {
-    statuses: [usize; 5],
+    statuses: [usize; 10],
     operations: u64,
     max_operations: u64,
 }
@@ -113,7 +117,7 @@ fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
         set(&mut fb, r, &[0.0; N]);
     }
     fb.run(&program).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let mut statuses = [0usize; 5];
+    let mut statuses = [0usize; 10];
     let (mut operations, mut max_operations) = (0u64, 0u64);
     let mut rates = [0.0; M];
     let mut t = 0.0;
@@ -129,6 +133,41 @@ fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
             2_600 => {
                 rust.params_mut().u_min = paper.u_min;
                 set(&mut fb, "fUMin", &[paper.u_min]);
+            }
+            // Parameters broken online (a held ParamsFault), then restored.
+            1_500 => {
+                rust.params_mut().period = 0.0;
+                set(&mut fb, "fPeriod", &[0.0]);
+            }
+            1_503 => {
+                rust.params_mut().period = paper.period;
+                set(&mut fb, "fPeriod", &[paper.period]);
+            }
+            2_800 => {
+                rust.params_mut().u_min = -50.0;
+                set(&mut fb, "fUMin", &[-50.0]);
+            }
+            2_803 => {
+                rust.params_mut().u_min = paper.u_min;
+                set(&mut fb, "fUMin", &[paper.u_min]);
+            }
+            3_500 => {
+                let mut alpha = paper.alpha;
+                alpha[N - 1] = f64::NAN;
+                rust.params_mut().alpha = alpha;
+                set(&mut fb, "aAlpha", &alpha);
+            }
+            3_501 => {
+                rust.params_mut().alpha = paper.alpha;
+                set(&mut fb, "aAlpha", &paper.alpha);
+            }
+            3_700 => {
+                rust.params_mut().slack_floor = f64::INFINITY;
+                set(&mut fb, "fSlackFloor", &[f64::INFINITY]);
+            }
+            3_701 => {
+                rust.params_mut().slack_floor = 0.0;
+                set(&mut fb, "fSlackFloor", &[0.0]);
             }
             4_000 => {
                 let start: [f64; N] =
@@ -203,6 +242,16 @@ fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
         }
         if cycle % 1999 == 900 {
             measurements.forces[0] = 1e300;
+        }
+        // Single-sample spikes the plausibility checks reject.
+        if cycle % 1301 == 600 {
+            measurements.lengths[0] += 0.1;
+        }
+        if cycle % 1601 == 800 {
+            measurements.lengths[M - 1] = 5e-324;
+        }
+        if cycle % 1201 == 1000 {
+            measurements.forces[M - 1] += 2000.0;
         }
         let out = rust.step(&measurements, &reference);
         set(&mut fb, "aLengths", &measurements.lengths);
@@ -287,7 +336,8 @@ fn every_robot_controller_fb_equals_rust_every_cycle() {
         let statuses = run.statuses;
         eprintln!(
             "{name} (redundancy {}): {CYCLES} cycles bit-identical; statuses (ok, infeasible, \
-             degenerate, input fault, output fault) {statuses:?}; FB_Controller LREAL \
+             degenerate, input fault, output fault, params fault, length spike, force spike, \
+             length residual, pose jump) {statuses:?}; FB_Controller LREAL \
              operations per cycle {:.0} mean, {} max",
             model.redundancy(),
             run.operations as f64 / CYCLES as f64,
@@ -302,6 +352,13 @@ fn every_robot_controller_fb_equals_rust_every_cycle() {
             statuses[1] > 0,
             "{name}: the infeasible fallback exercised: {statuses:?}"
         );
+        for (code, what) in [
+            (5, "params faults"),
+            (6, "length spikes"),
+            (7, "force spikes"),
+        ] {
+            assert!(statuses[code] > 0, "{name}: {what} exercised: {statuses:?}");
+        }
     }
     assert!(
         results
@@ -312,16 +369,17 @@ fn every_robot_controller_fb_equals_rust_every_cycle() {
 }
 
 /// A known difference, kept visible: a finite but absurd input (a 10³⁰⁰ m cable length)
-/// overflows inside the forward kinematics. The Rust computes NaN and reports an output
-/// fault (a hold); on a PLC whose invalid-operation exception is enabled, the same
-/// `0 · ∞` stops the task — the interpreter reports it as that exception. Inputs within
-/// physical ranges never get there.
+/// overflows inside the forward kinematics. The Rust computes on (∞ and NaN) and the
+/// plausibility checks reject the sample (no pose fits the lengths: `LengthResidual`, a
+/// hold); on a PLC whose invalid-operation exception is enabled, the `0 · ∞` in the forward
+/// kinematics stops the task first — the interpreter reports it as that exception. Inputs
+/// within physical ranges never get there.
 #[test]
-fn an_absurd_finite_length_is_an_output_fault_in_rust_and_an_invalid_operation_in_st() {
+fn an_absurd_finite_length_is_a_length_residual_in_rust_and_an_invalid_operation_in_st() {
     use taut_generated::paper_config1 as g;
     let program = support::load("paper_config1");
     let mut fb = program.instance("FB_Controller").unwrap();
-    let mut rust = g::Controller::new(g::default_params());
+    let mut rust = g::Controller::default();
     let mut lengths = g::cable_lengths(&g::defaults::HOME);
     lengths[0] = 1e300;
     let measured = g::Measurements {
@@ -331,7 +389,8 @@ fn an_absurd_finite_length_is_an_output_fault_in_rust_and_an_invalid_operation_i
     };
     let reference = g::Reference::at_rest(g::defaults::HOME);
     let out = rust.step(&measured, &reference);
-    assert_eq!(out.status, Status::OutputFault);
+    assert_eq!(out.status, taut_core::control::Status::LengthResidual);
+    assert_eq!(out.cable_speed, [0.0; g::M], "the hold");
     fb.set(&program, "aLengths", &lengths).unwrap();
     fb.set(&program, "aForcesMeas", &[50.0; g::M]).unwrap();
     fb.set(&program, "aPoseRef", &g::defaults::HOME).unwrap();
