@@ -735,8 +735,9 @@ fn the_first_cycle_after_a_reset_rejects_lengths_no_pose_fits() {
     // negative length or one 0.3 m too long at once. (A single cable's error δ leaves a
     // residual of about n_i² δ, n the unit null vector of Jᵀ — n_i² = 0.25 on this robot:
     // the fit moves the pose to absorb the rest — so at the first cycle an error below
-    // FK_RESIDUAL_MAX / 0.25 = 0.2 m is not caught; after it, the length spike catches
-    // 3.2 mm.)
+    // FK_RESIDUAL_MAX / 0.25 = 0.2 m need not be caught (from 0.1 m the four Gauss–Newton
+    // steps from home may not converge and leave a residual that is); after it, the length
+    // spike catches 3.2 mm.)
     let home = robot::defaults::HOME;
     let good = Measurements {
         lengths: robot::cable_lengths(&home),
@@ -759,11 +760,15 @@ fn the_first_cycle_after_a_reset_rejects_lengths_no_pose_fits() {
             assert_eq!(c.step(&good, &r).status, Status::Ok, "then a good sample");
         }
     }
-    // The limit, kept visible: 0.15 m too long at the first cycle is absorbed by the fit.
+    // The limit, kept visible: 0.05 m too long at the first cycle is absorbed by the fit
+    // (the paper robot's weakly determined pitch takes it: the estimate tilts by about
+    // 0.4 rad, every residual under 11 mm); only the next cycles' comparisons catch more.
     let mut c = robot::Controller::default();
     let mut m = good;
-    m.lengths[0] += 0.15;
-    assert!(!c.step(&m, &r).status.is_fault());
+    m.lengths[0] += 0.05;
+    let status = c.step(&m, &r).status;
+    assert!(!status.is_fault(), "{status:?}");
+    assert!(c.pose()[2].abs() > 0.1, "the pitch took it: {:?}", c.pose());
 }
 
 #[test]

@@ -283,7 +283,7 @@ fn a_4_ms_spike_cannot_slip_between_check_samples() {
 }
 
 #[test]
-fn a_300_n_push_ends_with_a_diverged_verdict_and_a_non_zero_exit() {
+fn a_300_n_push_ends_with_a_diverged_verdict_or_a_hold_and_a_non_zero_exit() {
     let text = format!(
         "robot = \"{}\"\nduration = 12.0\n[limits]\nu_min = 0.0\n{}wait = 0.5\n\
          [[disturbance]]\nkind = \"pulse\"\nstart = 9.0\nduration = 1.5\nrise = 0.3\nforce = {{ x = 300.0 }}\n",
@@ -303,12 +303,29 @@ fn a_300_n_push_ends_with_a_diverged_verdict_and_a_non_zero_exit() {
         .collect();
     assert_eq!(rows.len(), 2, "{stdout}");
     for row in rows {
+        // The paper mode diverges. The robust mode used to as well (X 6.7e7 mm); since the
+        // controller's plausibility checks (a reading above 5 u_max is a ForceSpike) it
+        // holds the cables instead, and the push stretches them: physical numbers (0.8 m,
+        // 940 N, 7.8 u_max) with the held cycles counted — a result, not a divergence.
+        if row.contains("| paper |") {
+            assert!(
+                row.contains("| DIVERGED |") && row.contains("diverged at t = "),
+                "{row}"
+            );
+        } else {
+            let faults: u64 = row
+                .trim_end_matches(" |")
+                .rsplit(" / ")
+                .next()
+                .and_then(|f| f.trim().parse().ok())
+                .unwrap_or_else(|| panic!("fault cycles in {row}"));
+            assert!(
+                row.contains("| DIVERGED |") || faults > 0,
+                "diverged, or the controller held: {row}"
+            );
+        }
         assert!(
-            row.contains("| DIVERGED |") && row.contains("diverged at t = "),
-            "{row}"
-        );
-        assert!(
-            !row.contains("e14"),
+            !row.contains("e14") && !row.contains("e+"),
             "no absurd number printed as a result: {row}"
         );
     }

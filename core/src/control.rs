@@ -286,8 +286,9 @@ pub const FORCE_READING_MAX: f64 = 5.0;
 /// description). A single cable's error δ leaves about `n_i² δ` (n the unit null vector
 /// of Jᵀ; 0.25 δ on the paper robot: the fit absorbs the rest into the pose), so on the
 /// first cycle after a reset, with no sample to compare with, a cable reading 0, its
-/// negative length or 0.3 m too long is caught (0.2 m is not); after it the length spike
-/// catches 3.2 mm.
+/// negative length or 0.3 m too long is caught, 0.05 m is not (the pitch takes it), and
+/// between them it depends on where the four Gauss–Newton steps from the reset pose end;
+/// after the first cycle the length spike catches 3.2 mm.
 pub const FK_RESIDUAL_MAX: f64 = 0.05;
 
 /// Length residual and pose jump: judged only when every load cell reads at least this
@@ -299,8 +300,14 @@ pub const TAUT_READING: f64 = 1.0;
 
 /// Pose jump: a length coordinate of the estimate may move by at most
 /// `|q̇| · period + POSE_JUMP_LENGTH` per elapsed period (m), q̇ the last accepted rate
-/// estimate (measured with every cable taut: 7.6 mm per period in a plant 5 mm off).
-pub const POSE_JUMP_LENGTH: f64 = 0.02;
+/// estimate. The body cannot move that far in a period; the estimate can where the pose is
+/// weakly determined by the lengths and the description is off (measured: 7.6 mm per
+/// period in the scenarios' plants 5 mm off; 33 and 45 mm on the calibration tour of
+/// configuration 1 with A4 moved by (20, −20) and (1.8, −16) mm — the run `taut
+/// calibrate` needs, `tests/calibrate_accuracy.rs` — where 20 mm stopped the tour). What
+/// it catches: a diverging or wildly wrong estimate (a length 3.2 mm off in a period is
+/// the length spike's).
+pub const POSE_JUMP_LENGTH: f64 = 0.1;
 
 /// Pose jump: an angle of the estimate may move by at most `|q̇| · period +
 /// POSE_JUMP_ANGLE` per elapsed period (rad). The body cannot (from rest the paper robot's

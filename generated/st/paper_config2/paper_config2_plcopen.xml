@@ -14462,13 +14462,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT176"><type><LREAL /></type></variable>
             <variable name="fT178"><type><LREAL /></type></variable>
             <variable name="fT179"><type><LREAL /></type></variable>
+            <variable name="fT181"><type><LREAL /></type></variable>
             <variable name="fT182"><type><LREAL /></type></variable>
             <variable name="fT183"><type><LREAL /></type></variable>
             <variable name="fT184"><type><LREAL /></type></variable>
             <variable name="fT185"><type><LREAL /></type></variable>
-            <variable name="fT186"><type><LREAL /></type></variable>
+            <variable name="fT187"><type><LREAL /></type></variable>
             <variable name="fT188"><type><LREAL /></type></variable>
-            <variable name="fT189"><type><LREAL /></type></variable>
+            <variable name="fT190"><type><LREAL /></type></variable>
             <variable name="fT191"><type><LREAL /></type></variable>
             <variable name="fT192"><type><LREAL /></type></variable>
             <variable name="fT193"><type><LREAL /></type></variable>
@@ -14478,11 +14479,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT197"><type><LREAL /></type></variable>
             <variable name="fT198"><type><LREAL /></type></variable>
             <variable name="fT199"><type><LREAL /></type></variable>
-            <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT201"><type><LREAL /></type></variable>
             <variable name="fT202"><type><LREAL /></type></variable>
             <variable name="fT203"><type><LREAL /></type></variable>
             <variable name="fT204"><type><LREAL /></type></variable>
-            <variable name="fT205"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -14642,56 +14642,56 @@ fT175 := fCycles * fT174;
 fT176 := fT169 - fT175;
 fT178 := aPose[2] - aPoseLast[2];
 fT179 := ABS(fT178);
-fT182 := ABS(aVelLast[2]);
-fT183 := fPeriod * fT182;
-fT184 := 0.02 + fT183;
-fT185 := fCycles * fT184;
-fT186 := fT179 - fT185;
-fT188 := aPose[1] - aPoseLast[1];
-fT189 := ABS(fT188);
-fT191 := ABS(aVelLast[1]);
-fT192 := fPeriod * fT191;
-fT193 := 0.02 + fT192;
-fT194 := fCycles * fT193;
-fT195 := fT189 - fT194;
-fT196 := F_Max(-1.0, fT195);
-fT197 := F_Max(fT186, fT196);
-fT198 := F_Max(fT176, fT197);
+fT181 := ABS(aVelLast[2]);
+fT182 := fPeriod * fT181;
+fT183 := 0.1 + fT182;
+fT184 := fCycles * fT183;
+fT185 := fT179 - fT184;
+fT187 := aPose[1] - aPoseLast[1];
+fT188 := ABS(fT187);
+fT190 := ABS(aVelLast[1]);
+fT191 := fPeriod * fT190;
+fT192 := 0.1 + fT191;
+fT193 := fCycles * fT192;
+fT194 := fT188 - fT193;
+fT195 := F_Max(-1.0, fT194);
+fT196 := F_Max(fT185, fT195);
+fT197 := F_Max(fT176, fT196);
 IF F_IsPositive(fFirst) THEN
+    fT198 := -1.0;
+ELSE
+    fT198 := fT197;
+END_IF;
+IF F_IsPositive(fT104) THEN
     fT199 := -1.0;
 ELSE
     fT199 := fT198;
 END_IF;
-IF F_IsPositive(fT104) THEN
-    fT200 := -1.0;
+IF F_IsPositive(fT199) THEN
+    fT201 := 4.0;
 ELSE
-    fT200 := fT199;
-END_IF;
-IF F_IsPositive(fT200) THEN
-    fT202 := 4.0;
-ELSE
-    fT202 := 0.0;
+    fT201 := 0.0;
 END_IF;
 IF F_IsPositive(fT165) THEN
-    fT203 := 3.0;
+    fT202 := 3.0;
+ELSE
+    fT202 := fT201;
+END_IF;
+IF F_IsPositive(fT99) THEN
+    fT203 := 2.0;
 ELSE
     fT203 := fT202;
 END_IF;
-IF F_IsPositive(fT99) THEN
-    fT204 := 2.0;
+IF F_IsPositive(fT64) THEN
+    fT204 := 1.0;
 ELSE
     fT204 := fT203;
-END_IF;
-IF F_IsPositive(fT64) THEN
-    fT205 := 1.0;
-ELSE
-    fT205 := fT204;
 END_IF;
 (* Results: q_branch, check *)
 aPoseBranch[1] := aPose[1];
 aPoseBranch[2] := aPose[2];
 aPoseBranch[3] := fT13;
-fCheck := fT205;
+fCheck := fT204;
 </xhtml>
           </ST>
         </body>

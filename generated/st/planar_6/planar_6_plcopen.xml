@@ -7652,13 +7652,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT243"><type><LREAL /></type></variable>
             <variable name="fT245"><type><LREAL /></type></variable>
             <variable name="fT246"><type><LREAL /></type></variable>
+            <variable name="fT248"><type><LREAL /></type></variable>
             <variable name="fT249"><type><LREAL /></type></variable>
             <variable name="fT250"><type><LREAL /></type></variable>
             <variable name="fT251"><type><LREAL /></type></variable>
             <variable name="fT252"><type><LREAL /></type></variable>
-            <variable name="fT253"><type><LREAL /></type></variable>
+            <variable name="fT254"><type><LREAL /></type></variable>
             <variable name="fT255"><type><LREAL /></type></variable>
-            <variable name="fT256"><type><LREAL /></type></variable>
+            <variable name="fT257"><type><LREAL /></type></variable>
             <variable name="fT258"><type><LREAL /></type></variable>
             <variable name="fT259"><type><LREAL /></type></variable>
             <variable name="fT260"><type><LREAL /></type></variable>
@@ -7668,11 +7669,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT264"><type><LREAL /></type></variable>
             <variable name="fT265"><type><LREAL /></type></variable>
             <variable name="fT266"><type><LREAL /></type></variable>
-            <variable name="fT267"><type><LREAL /></type></variable>
+            <variable name="fT268"><type><LREAL /></type></variable>
             <variable name="fT269"><type><LREAL /></type></variable>
             <variable name="fT270"><type><LREAL /></type></variable>
             <variable name="fT271"><type><LREAL /></type></variable>
-            <variable name="fT272"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -7889,56 +7889,56 @@ fT242 := fCycles * fT241;
 fT243 := fT236 - fT242;
 fT245 := aPose[2] - aPoseLast[2];
 fT246 := ABS(fT245);
-fT249 := ABS(aVelLast[2]);
-fT250 := fPeriod * fT249;
-fT251 := 0.02 + fT250;
-fT252 := fCycles * fT251;
-fT253 := fT246 - fT252;
-fT255 := aPose[1] - aPoseLast[1];
-fT256 := ABS(fT255);
-fT258 := ABS(aVelLast[1]);
-fT259 := fPeriod * fT258;
-fT260 := 0.02 + fT259;
-fT261 := fCycles * fT260;
-fT262 := fT256 - fT261;
-fT263 := F_Max(-1.0, fT262);
-fT264 := F_Max(fT253, fT263);
-fT265 := F_Max(fT243, fT264);
+fT248 := ABS(aVelLast[2]);
+fT249 := fPeriod * fT248;
+fT250 := 0.1 + fT249;
+fT251 := fCycles * fT250;
+fT252 := fT246 - fT251;
+fT254 := aPose[1] - aPoseLast[1];
+fT255 := ABS(fT254);
+fT257 := ABS(aVelLast[1]);
+fT258 := fPeriod * fT257;
+fT259 := 0.1 + fT258;
+fT260 := fCycles * fT259;
+fT261 := fT255 - fT260;
+fT262 := F_Max(-1.0, fT261);
+fT263 := F_Max(fT252, fT262);
+fT264 := F_Max(fT243, fT263);
 IF F_IsPositive(fFirst) THEN
+    fT265 := -1.0;
+ELSE
+    fT265 := fT264;
+END_IF;
+IF F_IsPositive(fT140) THEN
     fT266 := -1.0;
 ELSE
     fT266 := fT265;
 END_IF;
-IF F_IsPositive(fT140) THEN
-    fT267 := -1.0;
+IF F_IsPositive(fT266) THEN
+    fT268 := 4.0;
 ELSE
-    fT267 := fT266;
-END_IF;
-IF F_IsPositive(fT267) THEN
-    fT269 := 4.0;
-ELSE
-    fT269 := 0.0;
+    fT268 := 0.0;
 END_IF;
 IF F_IsPositive(fT232) THEN
-    fT270 := 3.0;
+    fT269 := 3.0;
+ELSE
+    fT269 := fT268;
+END_IF;
+IF F_IsPositive(fT133) THEN
+    fT270 := 2.0;
 ELSE
     fT270 := fT269;
 END_IF;
-IF F_IsPositive(fT133) THEN
-    fT271 := 2.0;
+IF F_IsPositive(fT86) THEN
+    fT271 := 1.0;
 ELSE
     fT271 := fT270;
-END_IF;
-IF F_IsPositive(fT86) THEN
-    fT272 := 1.0;
-ELSE
-    fT272 := fT271;
 END_IF;
 (* Results: q_branch, check *)
 aPoseBranch[1] := aPose[1];
 aPoseBranch[2] := aPose[2];
 aPoseBranch[3] := fT13;
-fCheck := fT272;
+fCheck := fT271;
 </xhtml>
           </ST>
         </body>

@@ -9068,13 +9068,14 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT312"><type><LREAL /></type></variable>
             <variable name="fT314"><type><LREAL /></type></variable>
             <variable name="fT315"><type><LREAL /></type></variable>
+            <variable name="fT317"><type><LREAL /></type></variable>
             <variable name="fT318"><type><LREAL /></type></variable>
             <variable name="fT319"><type><LREAL /></type></variable>
             <variable name="fT320"><type><LREAL /></type></variable>
             <variable name="fT321"><type><LREAL /></type></variable>
-            <variable name="fT322"><type><LREAL /></type></variable>
+            <variable name="fT323"><type><LREAL /></type></variable>
             <variable name="fT324"><type><LREAL /></type></variable>
-            <variable name="fT325"><type><LREAL /></type></variable>
+            <variable name="fT326"><type><LREAL /></type></variable>
             <variable name="fT327"><type><LREAL /></type></variable>
             <variable name="fT328"><type><LREAL /></type></variable>
             <variable name="fT329"><type><LREAL /></type></variable>
@@ -9084,11 +9085,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT333"><type><LREAL /></type></variable>
             <variable name="fT334"><type><LREAL /></type></variable>
             <variable name="fT335"><type><LREAL /></type></variable>
-            <variable name="fT336"><type><LREAL /></type></variable>
+            <variable name="fT337"><type><LREAL /></type></variable>
             <variable name="fT338"><type><LREAL /></type></variable>
             <variable name="fT339"><type><LREAL /></type></variable>
             <variable name="fT340"><type><LREAL /></type></variable>
-            <variable name="fT341"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -9363,56 +9363,56 @@ fT311 := fCycles * fT310;
 fT312 := fT305 - fT311;
 fT314 := aPose[2] - aPoseLast[2];
 fT315 := ABS(fT314);
-fT318 := ABS(aVelLast[2]);
-fT319 := fPeriod * fT318;
-fT320 := 0.02 + fT319;
-fT321 := fCycles * fT320;
-fT322 := fT315 - fT321;
-fT324 := aPose[1] - aPoseLast[1];
-fT325 := ABS(fT324);
-fT327 := ABS(aVelLast[1]);
-fT328 := fPeriod * fT327;
-fT329 := 0.02 + fT328;
-fT330 := fCycles * fT329;
-fT331 := fT325 - fT330;
-fT332 := F_Max(-1.0, fT331);
-fT333 := F_Max(fT322, fT332);
-fT334 := F_Max(fT312, fT333);
+fT317 := ABS(aVelLast[2]);
+fT318 := fPeriod * fT317;
+fT319 := 0.1 + fT318;
+fT320 := fCycles * fT319;
+fT321 := fT315 - fT320;
+fT323 := aPose[1] - aPoseLast[1];
+fT324 := ABS(fT323);
+fT326 := ABS(aVelLast[1]);
+fT327 := fPeriod * fT326;
+fT328 := 0.1 + fT327;
+fT329 := fCycles * fT328;
+fT330 := fT324 - fT329;
+fT331 := F_Max(-1.0, fT330);
+fT332 := F_Max(fT321, fT331);
+fT333 := F_Max(fT312, fT332);
 IF F_IsPositive(fFirst) THEN
+    fT334 := -1.0;
+ELSE
+    fT334 := fT333;
+END_IF;
+IF F_IsPositive(fT176) THEN
     fT335 := -1.0;
 ELSE
     fT335 := fT334;
 END_IF;
-IF F_IsPositive(fT176) THEN
-    fT336 := -1.0;
+IF F_IsPositive(fT335) THEN
+    fT337 := 4.0;
 ELSE
-    fT336 := fT335;
-END_IF;
-IF F_IsPositive(fT336) THEN
-    fT338 := 4.0;
-ELSE
-    fT338 := 0.0;
+    fT337 := 0.0;
 END_IF;
 IF F_IsPositive(fT301) THEN
-    fT339 := 3.0;
+    fT338 := 3.0;
+ELSE
+    fT338 := fT337;
+END_IF;
+IF F_IsPositive(fT167) THEN
+    fT339 := 2.0;
 ELSE
     fT339 := fT338;
 END_IF;
-IF F_IsPositive(fT167) THEN
-    fT340 := 2.0;
+IF F_IsPositive(fT108) THEN
+    fT340 := 1.0;
 ELSE
     fT340 := fT339;
-END_IF;
-IF F_IsPositive(fT108) THEN
-    fT341 := 1.0;
-ELSE
-    fT341 := fT340;
 END_IF;
 (* Results: q_branch, check *)
 aPoseBranch[1] := aPose[1];
 aPoseBranch[2] := aPose[2];
 aPoseBranch[3] := fT13;
-fCheck := fT341;
+fCheck := fT340;
 </xhtml>
           </ST>
         </body>

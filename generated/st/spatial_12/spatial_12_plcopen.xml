@@ -26551,20 +26551,21 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT551"><type><LREAL /></type></variable>
             <variable name="fT553"><type><LREAL /></type></variable>
             <variable name="fT554"><type><LREAL /></type></variable>
+            <variable name="fT556"><type><LREAL /></type></variable>
             <variable name="fT557"><type><LREAL /></type></variable>
             <variable name="fT558"><type><LREAL /></type></variable>
             <variable name="fT559"><type><LREAL /></type></variable>
             <variable name="fT560"><type><LREAL /></type></variable>
-            <variable name="fT561"><type><LREAL /></type></variable>
+            <variable name="fT562"><type><LREAL /></type></variable>
             <variable name="fT563"><type><LREAL /></type></variable>
-            <variable name="fT564"><type><LREAL /></type></variable>
+            <variable name="fT565"><type><LREAL /></type></variable>
             <variable name="fT566"><type><LREAL /></type></variable>
             <variable name="fT567"><type><LREAL /></type></variable>
             <variable name="fT568"><type><LREAL /></type></variable>
             <variable name="fT569"><type><LREAL /></type></variable>
-            <variable name="fT570"><type><LREAL /></type></variable>
+            <variable name="fT571"><type><LREAL /></type></variable>
             <variable name="fT572"><type><LREAL /></type></variable>
-            <variable name="fT573"><type><LREAL /></type></variable>
+            <variable name="fT574"><type><LREAL /></type></variable>
             <variable name="fT575"><type><LREAL /></type></variable>
             <variable name="fT576"><type><LREAL /></type></variable>
             <variable name="fT577"><type><LREAL /></type></variable>
@@ -26577,11 +26578,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT584"><type><LREAL /></type></variable>
             <variable name="fT585"><type><LREAL /></type></variable>
             <variable name="fT586"><type><LREAL /></type></variable>
-            <variable name="fT587"><type><LREAL /></type></variable>
+            <variable name="fT588"><type><LREAL /></type></variable>
             <variable name="fT589"><type><LREAL /></type></variable>
             <variable name="fT590"><type><LREAL /></type></variable>
             <variable name="fT591"><type><LREAL /></type></variable>
-            <variable name="fT592"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -27092,60 +27092,60 @@ fT550 := fCycles * fT549;
 fT551 := fT545 - fT550;
 fT553 := aPose[3] - aPoseLast[3];
 fT554 := ABS(fT553);
-fT557 := ABS(aVelLast[3]);
-fT558 := fPeriod * fT557;
-fT559 := 0.02 + fT558;
-fT560 := fCycles * fT559;
-fT561 := fT554 - fT560;
-fT563 := aPose[2] - aPoseLast[2];
-fT564 := ABS(fT563);
-fT566 := ABS(aVelLast[2]);
-fT567 := fPeriod * fT566;
-fT568 := 0.02 + fT567;
-fT569 := fCycles * fT568;
-fT570 := fT564 - fT569;
-fT572 := aPose[1] - aPoseLast[1];
-fT573 := ABS(fT572);
-fT575 := ABS(aVelLast[1]);
-fT576 := fPeriod * fT575;
-fT577 := 0.02 + fT576;
-fT578 := fCycles * fT577;
-fT579 := fT573 - fT578;
-fT580 := F_Max(-1.0, fT579);
-fT581 := F_Max(fT570, fT580);
-fT582 := F_Max(fT561, fT581);
-fT583 := F_Max(fT551, fT582);
-fT584 := F_Max(fT542, fT583);
-fT585 := F_Max(fT533, fT584);
+fT556 := ABS(aVelLast[3]);
+fT557 := fPeriod * fT556;
+fT558 := 0.1 + fT557;
+fT559 := fCycles * fT558;
+fT560 := fT554 - fT559;
+fT562 := aPose[2] - aPoseLast[2];
+fT563 := ABS(fT562);
+fT565 := ABS(aVelLast[2]);
+fT566 := fPeriod * fT565;
+fT567 := 0.1 + fT566;
+fT568 := fCycles * fT567;
+fT569 := fT563 - fT568;
+fT571 := aPose[1] - aPoseLast[1];
+fT572 := ABS(fT571);
+fT574 := ABS(aVelLast[1]);
+fT575 := fPeriod * fT574;
+fT576 := 0.1 + fT575;
+fT577 := fCycles * fT576;
+fT578 := fT572 - fT577;
+fT579 := F_Max(-1.0, fT578);
+fT580 := F_Max(fT569, fT579);
+fT581 := F_Max(fT560, fT580);
+fT582 := F_Max(fT551, fT581);
+fT583 := F_Max(fT542, fT582);
+fT584 := F_Max(fT533, fT583);
 IF F_IsPositive(fFirst) THEN
+    fT585 := -1.0;
+ELSE
+    fT585 := fT584;
+END_IF;
+IF F_IsPositive(fT267) THEN
     fT586 := -1.0;
 ELSE
     fT586 := fT585;
 END_IF;
-IF F_IsPositive(fT267) THEN
-    fT587 := -1.0;
+IF F_IsPositive(fT586) THEN
+    fT588 := 4.0;
 ELSE
-    fT587 := fT586;
-END_IF;
-IF F_IsPositive(fT587) THEN
-    fT589 := 4.0;
-ELSE
-    fT589 := 0.0;
+    fT588 := 0.0;
 END_IF;
 IF F_IsPositive(fT522) THEN
-    fT590 := 3.0;
+    fT589 := 3.0;
+ELSE
+    fT589 := fT588;
+END_IF;
+IF F_IsPositive(fT254) THEN
+    fT590 := 2.0;
 ELSE
     fT590 := fT589;
 END_IF;
-IF F_IsPositive(fT254) THEN
-    fT591 := 2.0;
+IF F_IsPositive(fT171) THEN
+    fT591 := 1.0;
 ELSE
     fT591 := fT590;
-END_IF;
-IF F_IsPositive(fT171) THEN
-    fT592 := 1.0;
-ELSE
-    fT592 := fT591;
 END_IF;
 (* Results: q_branch, check *)
 aPoseBranch[1] := aPose[1];
@@ -27154,7 +27154,7 @@ aPoseBranch[3] := aPose[3];
 aPoseBranch[4] := fT14;
 aPoseBranch[5] := fT23;
 aPoseBranch[6] := fT32;
-fCheck := fT592;
+fCheck := fT591;
 </xhtml>
           </ST>
         </body>

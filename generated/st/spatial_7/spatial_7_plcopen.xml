@@ -30641,20 +30641,21 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT397"><type><LREAL /></type></variable>
             <variable name="fT399"><type><LREAL /></type></variable>
             <variable name="fT400"><type><LREAL /></type></variable>
+            <variable name="fT402"><type><LREAL /></type></variable>
             <variable name="fT403"><type><LREAL /></type></variable>
             <variable name="fT404"><type><LREAL /></type></variable>
             <variable name="fT405"><type><LREAL /></type></variable>
             <variable name="fT406"><type><LREAL /></type></variable>
-            <variable name="fT407"><type><LREAL /></type></variable>
+            <variable name="fT408"><type><LREAL /></type></variable>
             <variable name="fT409"><type><LREAL /></type></variable>
-            <variable name="fT410"><type><LREAL /></type></variable>
+            <variable name="fT411"><type><LREAL /></type></variable>
             <variable name="fT412"><type><LREAL /></type></variable>
             <variable name="fT413"><type><LREAL /></type></variable>
             <variable name="fT414"><type><LREAL /></type></variable>
             <variable name="fT415"><type><LREAL /></type></variable>
-            <variable name="fT416"><type><LREAL /></type></variable>
+            <variable name="fT417"><type><LREAL /></type></variable>
             <variable name="fT418"><type><LREAL /></type></variable>
-            <variable name="fT419"><type><LREAL /></type></variable>
+            <variable name="fT420"><type><LREAL /></type></variable>
             <variable name="fT421"><type><LREAL /></type></variable>
             <variable name="fT422"><type><LREAL /></type></variable>
             <variable name="fT423"><type><LREAL /></type></variable>
@@ -30667,11 +30668,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT430"><type><LREAL /></type></variable>
             <variable name="fT431"><type><LREAL /></type></variable>
             <variable name="fT432"><type><LREAL /></type></variable>
-            <variable name="fT433"><type><LREAL /></type></variable>
+            <variable name="fT434"><type><LREAL /></type></variable>
             <variable name="fT435"><type><LREAL /></type></variable>
             <variable name="fT436"><type><LREAL /></type></variable>
             <variable name="fT437"><type><LREAL /></type></variable>
-            <variable name="fT438"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -31044,60 +31044,60 @@ fT396 := fCycles * fT395;
 fT397 := fT391 - fT396;
 fT399 := aPose[3] - aPoseLast[3];
 fT400 := ABS(fT399);
-fT403 := ABS(aVelLast[3]);
-fT404 := fPeriod * fT403;
-fT405 := 0.02 + fT404;
-fT406 := fCycles * fT405;
-fT407 := fT400 - fT406;
-fT409 := aPose[2] - aPoseLast[2];
-fT410 := ABS(fT409);
-fT412 := ABS(aVelLast[2]);
-fT413 := fPeriod * fT412;
-fT414 := 0.02 + fT413;
-fT415 := fCycles * fT414;
-fT416 := fT410 - fT415;
-fT418 := aPose[1] - aPoseLast[1];
-fT419 := ABS(fT418);
-fT421 := ABS(aVelLast[1]);
-fT422 := fPeriod * fT421;
-fT423 := 0.02 + fT422;
-fT424 := fCycles * fT423;
-fT425 := fT419 - fT424;
-fT426 := F_Max(-1.0, fT425);
-fT427 := F_Max(fT416, fT426);
-fT428 := F_Max(fT407, fT427);
-fT429 := F_Max(fT397, fT428);
-fT430 := F_Max(fT388, fT429);
-fT431 := F_Max(fT379, fT430);
+fT402 := ABS(aVelLast[3]);
+fT403 := fPeriod * fT402;
+fT404 := 0.1 + fT403;
+fT405 := fCycles * fT404;
+fT406 := fT400 - fT405;
+fT408 := aPose[2] - aPoseLast[2];
+fT409 := ABS(fT408);
+fT411 := ABS(aVelLast[2]);
+fT412 := fPeriod * fT411;
+fT413 := 0.1 + fT412;
+fT414 := fCycles * fT413;
+fT415 := fT409 - fT414;
+fT417 := aPose[1] - aPoseLast[1];
+fT418 := ABS(fT417);
+fT420 := ABS(aVelLast[1]);
+fT421 := fPeriod * fT420;
+fT422 := 0.1 + fT421;
+fT423 := fCycles * fT422;
+fT424 := fT418 - fT423;
+fT425 := F_Max(-1.0, fT424);
+fT426 := F_Max(fT415, fT425);
+fT427 := F_Max(fT406, fT426);
+fT428 := F_Max(fT397, fT427);
+fT429 := F_Max(fT388, fT428);
+fT430 := F_Max(fT379, fT429);
 IF F_IsPositive(fFirst) THEN
+    fT431 := -1.0;
+ELSE
+    fT431 := fT430;
+END_IF;
+IF F_IsPositive(fT177) THEN
     fT432 := -1.0;
 ELSE
     fT432 := fT431;
 END_IF;
-IF F_IsPositive(fT177) THEN
-    fT433 := -1.0;
+IF F_IsPositive(fT432) THEN
+    fT434 := 4.0;
 ELSE
-    fT433 := fT432;
-END_IF;
-IF F_IsPositive(fT433) THEN
-    fT435 := 4.0;
-ELSE
-    fT435 := 0.0;
+    fT434 := 0.0;
 END_IF;
 IF F_IsPositive(fT368) THEN
-    fT436 := 3.0;
+    fT435 := 3.0;
+ELSE
+    fT435 := fT434;
+END_IF;
+IF F_IsPositive(fT169) THEN
+    fT436 := 2.0;
 ELSE
     fT436 := fT435;
 END_IF;
-IF F_IsPositive(fT169) THEN
-    fT437 := 2.0;
+IF F_IsPositive(fT116) THEN
+    fT437 := 1.0;
 ELSE
     fT437 := fT436;
-END_IF;
-IF F_IsPositive(fT116) THEN
-    fT438 := 1.0;
-ELSE
-    fT438 := fT437;
 END_IF;
 (* Results: q_branch, check *)
 aPoseBranch[1] := aPose[1];
@@ -31106,7 +31106,7 @@ aPoseBranch[3] := aPose[3];
 aPoseBranch[4] := fT14;
 aPoseBranch[5] := fT23;
 aPoseBranch[6] := fT32;
-fCheck := fT438;
+fCheck := fT437;
 </xhtml>
           </ST>
         </body>

@@ -21108,20 +21108,21 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT409"><type><LREAL /></type></variable>
             <variable name="fT411"><type><LREAL /></type></variable>
             <variable name="fT412"><type><LREAL /></type></variable>
+            <variable name="fT414"><type><LREAL /></type></variable>
             <variable name="fT415"><type><LREAL /></type></variable>
             <variable name="fT416"><type><LREAL /></type></variable>
             <variable name="fT417"><type><LREAL /></type></variable>
             <variable name="fT418"><type><LREAL /></type></variable>
-            <variable name="fT419"><type><LREAL /></type></variable>
+            <variable name="fT420"><type><LREAL /></type></variable>
             <variable name="fT421"><type><LREAL /></type></variable>
-            <variable name="fT422"><type><LREAL /></type></variable>
+            <variable name="fT423"><type><LREAL /></type></variable>
             <variable name="fT424"><type><LREAL /></type></variable>
             <variable name="fT425"><type><LREAL /></type></variable>
             <variable name="fT426"><type><LREAL /></type></variable>
             <variable name="fT427"><type><LREAL /></type></variable>
-            <variable name="fT428"><type><LREAL /></type></variable>
+            <variable name="fT429"><type><LREAL /></type></variable>
             <variable name="fT430"><type><LREAL /></type></variable>
-            <variable name="fT431"><type><LREAL /></type></variable>
+            <variable name="fT432"><type><LREAL /></type></variable>
             <variable name="fT433"><type><LREAL /></type></variable>
             <variable name="fT434"><type><LREAL /></type></variable>
             <variable name="fT435"><type><LREAL /></type></variable>
@@ -21134,11 +21135,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT442"><type><LREAL /></type></variable>
             <variable name="fT443"><type><LREAL /></type></variable>
             <variable name="fT444"><type><LREAL /></type></variable>
-            <variable name="fT445"><type><LREAL /></type></variable>
+            <variable name="fT446"><type><LREAL /></type></variable>
             <variable name="fT447"><type><LREAL /></type></variable>
             <variable name="fT448"><type><LREAL /></type></variable>
             <variable name="fT449"><type><LREAL /></type></variable>
-            <variable name="fT450"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -21524,60 +21524,60 @@ fT408 := fCycles * fT407;
 fT409 := fT403 - fT408;
 fT411 := aPose[3] - aPoseLast[3];
 fT412 := ABS(fT411);
-fT415 := ABS(aVelLast[3]);
-fT416 := fPeriod * fT415;
-fT417 := 0.02 + fT416;
-fT418 := fCycles * fT417;
-fT419 := fT412 - fT418;
-fT421 := aPose[2] - aPoseLast[2];
-fT422 := ABS(fT421);
-fT424 := ABS(aVelLast[2]);
-fT425 := fPeriod * fT424;
-fT426 := 0.02 + fT425;
-fT427 := fCycles * fT426;
-fT428 := fT422 - fT427;
-fT430 := aPose[1] - aPoseLast[1];
-fT431 := ABS(fT430);
-fT433 := ABS(aVelLast[1]);
-fT434 := fPeriod * fT433;
-fT435 := 0.02 + fT434;
-fT436 := fCycles * fT435;
-fT437 := fT431 - fT436;
-fT438 := F_Max(-1.0, fT437);
-fT439 := F_Max(fT428, fT438);
-fT440 := F_Max(fT419, fT439);
-fT441 := F_Max(fT409, fT440);
-fT442 := F_Max(fT400, fT441);
-fT443 := F_Max(fT391, fT442);
+fT414 := ABS(aVelLast[3]);
+fT415 := fPeriod * fT414;
+fT416 := 0.1 + fT415;
+fT417 := fCycles * fT416;
+fT418 := fT412 - fT417;
+fT420 := aPose[2] - aPoseLast[2];
+fT421 := ABS(fT420);
+fT423 := ABS(aVelLast[2]);
+fT424 := fPeriod * fT423;
+fT425 := 0.1 + fT424;
+fT426 := fCycles * fT425;
+fT427 := fT421 - fT426;
+fT429 := aPose[1] - aPoseLast[1];
+fT430 := ABS(fT429);
+fT432 := ABS(aVelLast[1]);
+fT433 := fPeriod * fT432;
+fT434 := 0.1 + fT433;
+fT435 := fCycles * fT434;
+fT436 := fT430 - fT435;
+fT437 := F_Max(-1.0, fT436);
+fT438 := F_Max(fT427, fT437);
+fT439 := F_Max(fT418, fT438);
+fT440 := F_Max(fT409, fT439);
+fT441 := F_Max(fT400, fT440);
+fT442 := F_Max(fT391, fT441);
 IF F_IsPositive(fFirst) THEN
+    fT443 := -1.0;
+ELSE
+    fT443 := fT442;
+END_IF;
+IF F_IsPositive(fT195) THEN
     fT444 := -1.0;
 ELSE
     fT444 := fT443;
 END_IF;
-IF F_IsPositive(fT195) THEN
-    fT445 := -1.0;
+IF F_IsPositive(fT444) THEN
+    fT446 := 4.0;
 ELSE
-    fT445 := fT444;
-END_IF;
-IF F_IsPositive(fT445) THEN
-    fT447 := 4.0;
-ELSE
-    fT447 := 0.0;
+    fT446 := 0.0;
 END_IF;
 IF F_IsPositive(fT380) THEN
-    fT448 := 3.0;
+    fT447 := 3.0;
+ELSE
+    fT447 := fT446;
+END_IF;
+IF F_IsPositive(fT186) THEN
+    fT448 := 2.0;
 ELSE
     fT448 := fT447;
 END_IF;
-IF F_IsPositive(fT186) THEN
-    fT449 := 2.0;
+IF F_IsPositive(fT127) THEN
+    fT449 := 1.0;
 ELSE
     fT449 := fT448;
-END_IF;
-IF F_IsPositive(fT127) THEN
-    fT450 := 1.0;
-ELSE
-    fT450 := fT449;
 END_IF;
 (* Results: q_branch, check *)
 aPoseBranch[1] := aPose[1];
@@ -21586,7 +21586,7 @@ aPoseBranch[3] := aPose[3];
 aPoseBranch[4] := fT14;
 aPoseBranch[5] := fT23;
 aPoseBranch[6] := fT32;
-fCheck := fT450;
+fCheck := fT449;
 </xhtml>
           </ST>
         </body>

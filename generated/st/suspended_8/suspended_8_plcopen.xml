@@ -21234,20 +21234,21 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT416"><type><LREAL /></type></variable>
             <variable name="fT418"><type><LREAL /></type></variable>
             <variable name="fT419"><type><LREAL /></type></variable>
+            <variable name="fT421"><type><LREAL /></type></variable>
             <variable name="fT422"><type><LREAL /></type></variable>
             <variable name="fT423"><type><LREAL /></type></variable>
             <variable name="fT424"><type><LREAL /></type></variable>
             <variable name="fT425"><type><LREAL /></type></variable>
-            <variable name="fT426"><type><LREAL /></type></variable>
+            <variable name="fT427"><type><LREAL /></type></variable>
             <variable name="fT428"><type><LREAL /></type></variable>
-            <variable name="fT429"><type><LREAL /></type></variable>
+            <variable name="fT430"><type><LREAL /></type></variable>
             <variable name="fT431"><type><LREAL /></type></variable>
             <variable name="fT432"><type><LREAL /></type></variable>
             <variable name="fT433"><type><LREAL /></type></variable>
             <variable name="fT434"><type><LREAL /></type></variable>
-            <variable name="fT435"><type><LREAL /></type></variable>
+            <variable name="fT436"><type><LREAL /></type></variable>
             <variable name="fT437"><type><LREAL /></type></variable>
-            <variable name="fT438"><type><LREAL /></type></variable>
+            <variable name="fT439"><type><LREAL /></type></variable>
             <variable name="fT440"><type><LREAL /></type></variable>
             <variable name="fT441"><type><LREAL /></type></variable>
             <variable name="fT442"><type><LREAL /></type></variable>
@@ -21260,11 +21261,10 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT449"><type><LREAL /></type></variable>
             <variable name="fT450"><type><LREAL /></type></variable>
             <variable name="fT451"><type><LREAL /></type></variable>
-            <variable name="fT452"><type><LREAL /></type></variable>
+            <variable name="fT453"><type><LREAL /></type></variable>
             <variable name="fT454"><type><LREAL /></type></variable>
             <variable name="fT455"><type><LREAL /></type></variable>
             <variable name="fT456"><type><LREAL /></type></variable>
-            <variable name="fT457"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -21654,60 +21654,60 @@ fT415 := fCycles * fT414;
 fT416 := fT410 - fT415;
 fT418 := aPose[3] - aPoseLast[3];
 fT419 := ABS(fT418);
-fT422 := ABS(aVelLast[3]);
-fT423 := fPeriod * fT422;
-fT424 := 0.02 + fT423;
-fT425 := fCycles * fT424;
-fT426 := fT419 - fT425;
-fT428 := aPose[2] - aPoseLast[2];
-fT429 := ABS(fT428);
-fT431 := ABS(aVelLast[2]);
-fT432 := fPeriod * fT431;
-fT433 := 0.02 + fT432;
-fT434 := fCycles * fT433;
-fT435 := fT429 - fT434;
-fT437 := aPose[1] - aPoseLast[1];
-fT438 := ABS(fT437);
-fT440 := ABS(aVelLast[1]);
-fT441 := fPeriod * fT440;
-fT442 := 0.02 + fT441;
-fT443 := fCycles * fT442;
-fT444 := fT438 - fT443;
-fT445 := F_Max(-1.0, fT444);
-fT446 := F_Max(fT435, fT445);
-fT447 := F_Max(fT426, fT446);
-fT448 := F_Max(fT416, fT447);
-fT449 := F_Max(fT407, fT448);
-fT450 := F_Max(fT398, fT449);
+fT421 := ABS(aVelLast[3]);
+fT422 := fPeriod * fT421;
+fT423 := 0.1 + fT422;
+fT424 := fCycles * fT423;
+fT425 := fT419 - fT424;
+fT427 := aPose[2] - aPoseLast[2];
+fT428 := ABS(fT427);
+fT430 := ABS(aVelLast[2]);
+fT431 := fPeriod * fT430;
+fT432 := 0.1 + fT431;
+fT433 := fCycles * fT432;
+fT434 := fT428 - fT433;
+fT436 := aPose[1] - aPoseLast[1];
+fT437 := ABS(fT436);
+fT439 := ABS(aVelLast[1]);
+fT440 := fPeriod * fT439;
+fT441 := 0.1 + fT440;
+fT442 := fCycles * fT441;
+fT443 := fT437 - fT442;
+fT444 := F_Max(-1.0, fT443);
+fT445 := F_Max(fT434, fT444);
+fT446 := F_Max(fT425, fT445);
+fT447 := F_Max(fT416, fT446);
+fT448 := F_Max(fT407, fT447);
+fT449 := F_Max(fT398, fT448);
 IF F_IsPositive(fFirst) THEN
+    fT450 := -1.0;
+ELSE
+    fT450 := fT449;
+END_IF;
+IF F_IsPositive(fT195) THEN
     fT451 := -1.0;
 ELSE
     fT451 := fT450;
 END_IF;
-IF F_IsPositive(fT195) THEN
-    fT452 := -1.0;
+IF F_IsPositive(fT451) THEN
+    fT453 := 4.0;
 ELSE
-    fT452 := fT451;
-END_IF;
-IF F_IsPositive(fT452) THEN
-    fT454 := 4.0;
-ELSE
-    fT454 := 0.0;
+    fT453 := 0.0;
 END_IF;
 IF F_IsPositive(fT387) THEN
-    fT455 := 3.0;
+    fT454 := 3.0;
+ELSE
+    fT454 := fT453;
+END_IF;
+IF F_IsPositive(fT186) THEN
+    fT455 := 2.0;
 ELSE
     fT455 := fT454;
 END_IF;
-IF F_IsPositive(fT186) THEN
-    fT456 := 2.0;
+IF F_IsPositive(fT127) THEN
+    fT456 := 1.0;
 ELSE
     fT456 := fT455;
-END_IF;
-IF F_IsPositive(fT127) THEN
-    fT457 := 1.0;
-ELSE
-    fT457 := fT456;
 END_IF;
 (* Results: q_branch, check *)
 aPoseBranch[1] := aPose[1];
@@ -21716,7 +21716,7 @@ aPoseBranch[3] := aPose[3];
 aPoseBranch[4] := fT14;
 aPoseBranch[5] := fT23;
 aPoseBranch[6] := fT32;
-fCheck := fT457;
+fCheck := fT456;
 </xhtml>
           </ST>
         </body>
