@@ -13,7 +13,8 @@
 //!   M/C/G, the law, clarabel redistribution, drive layer) on the same trajectory.
 //!   Goal: ≤ 1 µs median, ≥ 10× faster than the reference.
 //! - `step_parts`: the parts of the paper robot's step (forward kinematics, the
-//!   plausibility checks, the parameters' validation, velocity, law B, redistribution,
+//!   plausibility checks, the parameters' validation (`validate`, and the step's
+//!   `is_valid`), velocity, law B, redistribution,
 //!   cable rates and drive) timed alone on the states of a steady lap, to see where the
 //!   step's time goes.
 //! - `scaling`: for every generated robot (m = 4, 6, 7, 8, 12 cables, planar and spatial),
@@ -496,6 +497,8 @@ fn step_parts(c: &mut Criterion) {
         })
     });
     group.bench_function("params_validate", |b| b.iter(|| black_box(&p).validate()));
+    // What the step checks every cycle.
+    group.bench_function("params_is_valid", |b| b.iter(|| black_box(&p).is_valid()));
     group.bench_function("velocity", |b| {
         let mut k = 0;
         b.iter(|| {

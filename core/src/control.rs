@@ -482,6 +482,53 @@ impl core::fmt::Display for ParamsError {
 impl core::error::Error for ParamsError {}
 
 impl<const N: usize> Params<N> {
+    /// Whether [`Params::validate`] accepts these parameters: the same rules, evaluated
+    /// together without early exits (every comparison, no error built), so that the
+    /// controller can check its parameters every cycle for a few nanoseconds (validate's
+    /// first-failure search cost ≈ 130 ns on the paper robot). `tests` below check the two
+    /// agree on every rule's boundary.
+    #[inline]
+    pub fn is_valid(&self) -> bool {
+        // Positive (`zero_ok` false) or non-negative, finite, at most GAIN_MAX.
+        let gain = |v: f64, zero_ok: bool| {
+            v.is_finite() & (v <= GAIN_MAX) & ((v > 0.0) | (zero_ok & (v == 0.0)))
+        };
+        let mut ok = (self.period >= PERIOD_MIN)
+            & (self.period <= PERIOD_MAX)
+            & self.u_min.is_finite()
+            & (self.u_min >= 0.0)
+            & self.u_max.is_finite()
+            & (self.u_max <= FORCE_MAX)
+            & !(self.u_min >= self.u_max)
+            & (self.gamma2 > 1.0)
+            & (self.gamma2 < 2.0)
+            & (self.gamma1 > self.gamma2)
+            & (self.gamma1 <= EXPONENT_MAX)
+            & (self.rho > 0.0)
+            & (self.rho <= EXPONENT_MAX)
+            & gain(self.unit, false)
+            & gain(self.force_kp, true)
+            & gain(self.force_ki, true)
+            & gain(self.max_cable_speed, false)
+            & (self.slack_floor >= 0.0)
+            & (self.slack_floor < self.u_max);
+        for k in 0..N {
+            ok &= gain(self.alpha[k], false)
+                & gain(self.beta[k], false)
+                & gain(self.alpha_bar[k], false)
+                & gain(self.beta_bar[k], false)
+                & gain(self.beta1[k], false)
+                & gain(self.beta2[k], false)
+                & gain(self.rho_bar[k], true)
+                & gain(self.k1[k], false)
+                & gain(self.k2[k], false)
+                & gain(self.stiffness[k], false)
+                & gain(self.damping_ratio[k], true)
+                & gain(self.bandwidth[k], false);
+        }
+        ok
+    }
+
     /// Checks every field against its documented range, the first broken rule or `Ok`:
     ///
     /// - `period` in [[`PERIOD_MIN`], [`PERIOD_MAX`]] s (so never 0: a zero period is a
@@ -494,8 +541,18 @@ impl<const N: usize> Params<N> {
     /// - `force_kp`, `force_ki` at least 0, `max_cable_speed` positive, `slack_floor` in
     ///   `[0, u_max)`.
     ///
-    /// Never panics, allocates nothing (`no_std`).
+    /// Never panics, allocates nothing (`no_std`). [`Params::is_valid`] is the same test
+    /// without the error, for the step.
     pub fn validate(&self) -> Result<(), ParamsError> {
+        if self.is_valid() {
+            return Ok(());
+        }
+        self.first_violation()
+    }
+
+    /// The first broken rule, in the order [`Params::validate`] documents (`Ok` when none:
+    /// exactly when [`Params::is_valid`], which the tests check rule by rule).
+    fn first_violation(&self) -> Result<(), ParamsError> {
         let fail = |field, index, value, rule| {
             Err(ParamsError {
                 field,
@@ -636,6 +693,101 @@ mod params_validate_tests {
         let mut p = paper();
         edit(&mut p);
         p.validate().expect_err("must be rejected")
+    }
+
+    /// `is_valid` (the step's test) and `first_violation` (the error) agree with every
+    /// field, alone, at every boundary value, and on random combinations of them.
+    #[test]
+    fn is_valid_agrees_with_the_detailed_rules_at_every_boundary() {
+        let values = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -1.0,
+            -0.0,
+            0.0,
+            5e-324,
+            1e-6,
+            PERIOD_MIN,
+            0.5,
+            1.0,
+            1.5,
+            5.0 / 3.0,
+            2.0,
+            2.5,
+            EXPONENT_MAX,
+            11.0,
+            120.0,
+            FORCE_MAX,
+            GAIN_MAX,
+            2e9,
+            1e308,
+        ];
+        type Field = fn(&mut Params<3>) -> &mut f64;
+        let fields: [Field; 21] = [
+            |p| &mut p.period,
+            |p| &mut p.u_min,
+            |p| &mut p.u_max,
+            |p| &mut p.gamma1,
+            |p| &mut p.gamma2,
+            |p| &mut p.rho,
+            |p| &mut p.unit,
+            |p| &mut p.force_kp,
+            |p| &mut p.force_ki,
+            |p| &mut p.max_cable_speed,
+            |p| &mut p.slack_floor,
+            |p| &mut p.alpha[0],
+            |p| &mut p.beta[1],
+            |p| &mut p.alpha_bar[2],
+            |p| &mut p.beta_bar[0],
+            |p| &mut p.beta1[1],
+            |p| &mut p.beta2[2],
+            |p| &mut p.rho_bar[0],
+            |p| &mut p.k1[1],
+            |p| &mut p.k2[2],
+            |p| &mut p.damping_ratio[0],
+        ];
+        let mut checked = (0, 0);
+        let mut agree = |p: &Params<3>| {
+            assert_eq!(p.is_valid(), p.first_violation().is_ok(), "{p:?}");
+            assert_eq!(p.is_valid(), p.validate().is_ok());
+            if p.is_valid() {
+                checked.0 += 1;
+            } else {
+                checked.1 += 1;
+            }
+        };
+        for field in fields {
+            for &v in &values {
+                let mut p = paper();
+                *field(&mut p) = v;
+                agree(&p);
+            }
+        }
+        for k in [0, 2] {
+            for &v in &values {
+                let mut p = paper();
+                p.stiffness[k] = v;
+                p.bandwidth[2 - k] = v;
+                agree(&p);
+            }
+        }
+        // Random pairs of fields at boundary values (a fixed LCG: reproducible).
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = |n: usize| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 33) as usize % n
+        };
+        for _ in 0..20_000 {
+            let mut p = paper();
+            for _ in 0..2 {
+                *fields[next(fields.len())](&mut p) = values[next(values.len())];
+            }
+            agree(&p);
+        }
+        assert!(checked.0 > 1000 && checked.1 > 1000, "{checked:?}");
     }
 
     #[test]

@@ -270,7 +270,7 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
             status,
         };
         let p = self.params;
-        if p.validate().is_err() {
+        if !p.is_valid() {
             self.stale += 1.0;
             return hold(Status::ParamsFault, self.pose);
         }

@@ -12642,7 +12642,7 @@ impl Controller {
             status,
         };
         let p = self.params;
-        if p.validate().is_err() {
+        if !p.is_valid() {
             self.stale += 1.0;
             return hold(Status::ParamsFault, self.pose);
         }
