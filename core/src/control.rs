@@ -499,7 +499,7 @@ impl<const N: usize> Params<N> {
             & (self.u_min >= 0.0)
             & self.u_max.is_finite()
             & (self.u_max <= FORCE_MAX)
-            & !(self.u_min >= self.u_max)
+            & (self.u_min < self.u_max)
             & (self.gamma2 > 1.0)
             & (self.gamma2 < 2.0)
             & (self.gamma1 > self.gamma2)
