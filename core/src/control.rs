@@ -489,9 +489,10 @@ impl<const N: usize> Params<N> {
     /// agree on every rule's boundary.
     #[inline]
     pub fn is_valid(&self) -> bool {
-        // Positive (`zero_ok` false) or non-negative, finite, at most GAIN_MAX.
+        // Positive (`zero_ok` false) or non-negative (−0 included), at most GAIN_MAX: two
+        // comparisons, false for NaN and ±∞ (as validate's finiteness test).
         let gain = |v: f64, zero_ok: bool| {
-            v.is_finite() & (v <= GAIN_MAX) & ((v > 0.0) | (zero_ok & (v == 0.0)))
+            (v <= GAIN_MAX) & if zero_ok { v >= 0.0 } else { v > 0.0 }
         };
         let mut ok = (self.period >= PERIOD_MIN)
             & (self.period <= PERIOD_MAX)
