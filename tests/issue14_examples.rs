@@ -14,7 +14,14 @@
 //! - "a BOM in the CSV header is an unknown column", from the command line: `taut run
 //!   --trajectory` with a CSV whose header starts with a byte order mark runs.
 //!
-//! Fast: every case fails at load, before any simulation, except the one short BOM run.
+//! - "a load-cell gain of ×0.5 … no fault", "a load cell stuck at a valid value …
+//!   undetected for 1.35 s", "an inverted drive sign → caught only by the slack check
+//!   after 4.6 s", with the fault present from power-on (the fault-injection table has
+//!   them appear mid-run): no cable overloaded, detected in time (but the ×0.5 gain in the
+//!   robust mode, a documented miss).
+//!
+//! Fast: every description and scenario case fails at load, before any simulation; the
+//! BOM run and the six supervised fault runs take under a second together.
 
 mod common;
 use common::*;
@@ -195,10 +202,7 @@ fn taut_check_and_taut_gen_refuse_every_invalid_description_with_the_same_error(
             direct.line,
             direct.column
         );
-        assert!(
-            direct.to_string().starts_with(&located),
-            "{what}: {direct}"
-        );
+        assert!(direct.to_string().starts_with(&located), "{what}: {direct}");
         match taut_modelgen::emit::generate_robot(&path, root) {
             Err(taut_modelgen::emit::Error::Description(g)) => {
                 assert_eq!(g, direct, "{what}: taut-gen and taut check agree")
@@ -305,7 +309,7 @@ fn every_invalid_scenario_exits_2_with_its_line_and_field_from_sim_and_run() {
             &format!("robot = \"{robot}\""),
             "robot = \"no-such-robot.toml\"",
             "robot",
-            "robot",
+            "robot = ",
         ),
         (
             "pushing cables",
@@ -377,4 +381,77 @@ fn taut_run_reads_a_csv_whose_header_starts_with_a_byte_order_mark() {
     assert!(!stderr.contains("unknown column"), "{stderr}");
     assert_eq!(o.status.code(), Some(0), "{stdout}\n{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The issue's sensor faults as they would be on a real robot: there from power-on
+/// (t = 0), not appearing mid-run as in the fault-injection table (docs/hardware-
+/// checklist.md § 9, faults at t = 5 s, where a load-cell gain shows as a step the
+/// ForceStep check sees in 2 ms). Each file of `scenarios/faults/` with its fault moved to
+/// t = 0, in both modes: every true tension stays within u_max + 10 N, the body falls less
+/// than 10 mm, and the fault is detected by the expected check within the bound given —
+/// except a load-cell gain of ×0.5 in the robust mode, which is **not** detected (a miss,
+/// docs/faults-and-bad-input.md, row 6; its compliance keeps the tensions at 11–88 N).
+///
+/// - "a load-cell gain of ×0.5 → true tension 203 N (u_max 120), 55 mm error, no fault";
+/// - "a load cell stuck at a valid value (toggle still flipping) → undetected for 1.35 s
+///   until 205 N";
+/// - "an inverted drive sign → caught only by the slack check after 4.6 s".
+#[test]
+fn sensor_faults_present_from_power_on_overload_no_cable_and_are_detected() {
+    use taut_core::control::Mode;
+    use taut_runtime::runner::reaction::Reaction;
+    use taut_runtime::runner::{RunOptions, dry_run};
+    taut_runtime::controllers::set_compiled(taut_runtime::controllers::Compiled {
+        source_hash: taut_generated::source_hash,
+        controller: taut_generated::controller,
+    });
+    // (file, expected check in the paper / robust mode (None: not detected), latency bound s)
+    let cases = [
+        ("load-cell-gain", [Some("LoadCellImplausible"), None], 0.05),
+        ("load-cell-stuck", [Some("LoadCellStuck"); 2], 0.15),
+        ("drive-sign", [Some("DriveResponse"); 2], 0.15),
+    ];
+    let mut failures = Vec::new();
+    for (name, expected, latency_bound) in cases {
+        let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios/faults")
+            .join(format!("{name}.toml"));
+        for (mode, expected) in [Mode::Paper, Mode::Robust].into_iter().zip(expected) {
+            let mut sc = taut_runtime::Scenario::load(&file).expect("loads");
+            sc.controller.mode = Some(mode);
+            sc.faults[0].start = 0.0;
+            let fault = sc.faults[0];
+            let r = dry_run(&sc, &RunOptions::default()).expect("dry run");
+            let x = Reaction::of(&r, &fault).expect("reaction");
+            let cause = r.stop_cause.map(|c| format!("{:?}", c.cause.check()));
+            let what = format!(
+                "{name} ({mode:?}): stopped by {cause:?}, latency {:?} s, true tension \
+                 {:.1}–{:.1} N, fell {:.1} mm",
+                x.latency,
+                x.least_tension.0,
+                x.peak_tension.0,
+                x.drop * 1e3
+            );
+            eprintln!("{what}");
+            let limit = sc.limits.u_max + taut_runtime::supervisor::TENSION_MARGIN;
+            let mut check = |ok: bool, why: &str| {
+                if !ok {
+                    failures.push(format!("{why}: {what}"));
+                }
+            };
+            check(
+                x.peak_tension.0 <= limit,
+                "a true tension above u_max + 10 N",
+            );
+            check(x.drop < 0.01, "a fall of 10 mm or more");
+            if let Some(expected) = expected {
+                check(cause.as_deref() == Some(expected), expected);
+                check(
+                    x.latency.is_some_and(|l| l <= latency_bound),
+                    "detected too late",
+                );
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
