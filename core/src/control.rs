@@ -491,9 +491,8 @@ impl<const N: usize> Params<N> {
     pub fn is_valid(&self) -> bool {
         // Positive (`zero_ok` false) or non-negative (−0 included), at most GAIN_MAX: two
         // comparisons, false for NaN and ±∞ (as validate's finiteness test).
-        let gain = |v: f64, zero_ok: bool| {
-            (v <= GAIN_MAX) & if zero_ok { v >= 0.0 } else { v > 0.0 }
-        };
+        let gain =
+            |v: f64, zero_ok: bool| (v <= GAIN_MAX) & if zero_ok { v >= 0.0 } else { v > 0.0 };
         let mut ok = (self.period >= PERIOD_MIN)
             & (self.period <= PERIOD_MAX)
             & self.u_min.is_finite()

@@ -266,22 +266,33 @@ fn forward_kinematics_and_the_model_adapters_are_emitted() {
     assert!(text.contains("        model::check(out, \"out\", M)?;\n        Ok(false)\n"));
 }
 
-/// `rustfmt --check` on `text` (from stdin), or `None` when rustfmt is not installed.
-fn rustfmt_accepts(text: &str) -> Option<Result<(), String>> {
+/// `rustfmt --check` on `text` (from stdin): `Err` with rustfmt's diff when it would
+/// change the text. rustfmt is part of the toolchain this project needs (CI's `cargo fmt`
+/// step); without it the test fails and says so rather than skipping the check.
+fn rustfmt_accepts(text: &str) -> Result<(), String> {
     let mut child = Command::new("rustfmt")
         .args(["--edition", "2024", "--check"])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .ok()?;
-    child.stdin.take()?.write_all(text.as_bytes()).ok()?;
-    let out = child.wait_with_output().ok()?;
-    Some(if out.status.success() {
+        .unwrap_or_else(|e| {
+            panic!(
+                "rustfmt is needed to check the emitted layout (rustup component add rustfmt): {e}"
+            )
+        });
+    child
+        .stdin
+        .take()
+        .expect("piped stdin")
+        .write_all(text.as_bytes())
+        .expect("rustfmt reads the text");
+    let out = child.wait_with_output().expect("rustfmt runs");
+    if out.status.success() {
         Ok(())
     } else {
         Err(String::from_utf8_lossy(&out.stdout).into_owned())
-    })
+    }
 }
 
 #[test]
@@ -314,10 +325,8 @@ fn emitted_code_is_already_rustfmt_formatted() {
         !text.contains("rustfmt::skip"),
         "every layout here is a known one"
     );
-    match rustfmt_accepts(&text) {
-        None => eprintln!("rustfmt is not installed; layout not checked"),
-        Some(Ok(())) => {}
-        Some(Err(diff)) => panic!("rustfmt would change the emitted code:\n{diff}"),
+    if let Err(diff) = rustfmt_accepts(&text) {
+        panic!("rustfmt would change the emitted code:\n{diff}");
     }
     let registry = rust::registry(
         &[
@@ -331,12 +340,10 @@ fn emitted_code_is_already_rustfmt_formatted() {
         registry.find("pub use taut_robot_a_robot").unwrap()
             < registry.find("pub use taut_robot_b as b;").unwrap()
     );
-    if let Some(result) = rustfmt_accepts(&registry) {
-        result.unwrap_or_else(|diff| panic!("rustfmt would change lib.rs:\n{diff}"));
-    }
-    if let Some(result) = rustfmt_accepts(&rust::registry(&[], "9.9.9")) {
-        result.unwrap_or_else(|diff| panic!("rustfmt would change an empty lib.rs:\n{diff}"));
-    }
+    rustfmt_accepts(&registry)
+        .unwrap_or_else(|diff| panic!("rustfmt would change lib.rs:\n{diff}"));
+    rustfmt_accepts(&rust::registry(&[], "9.9.9"))
+        .unwrap_or_else(|diff| panic!("rustfmt would change an empty lib.rs:\n{diff}"));
 }
 
 #[test]
