@@ -1,5 +1,6 @@
-//! The plant's rigid body on its cables, evaluated on fixed-size vectors without
-//! allocation: the hot path of the simulator (five evaluations per 0.1 ms plant step).
+//! The rigid body on its cables, evaluated on fixed-size vectors without allocation: the
+//! hot path of taut-sim's plant (five evaluations per 0.1 ms plant step) and the model of
+//! the supervisor's plausibility checks in the real-time loop ([`crate::runner`]).
 //!
 //! It implements the same equations as the reference model (`taut_model::kinematics`,
 //! `taut_model::dynamics`, controller-math.md) in their Newton–Euler form, which is
@@ -24,7 +25,7 @@ use taut_model::robot::Robot;
 
 /// The body's constant data, taken from a robot description once.
 #[derive(Clone, Debug)]
-pub(crate) struct Body {
+pub struct Body {
     /// Full-pose index of each generalized coordinate.
     active: &'static [usize],
     /// The active angles (0: α, 1: β, 2: γ), the first `angle_count` entries.
@@ -40,7 +41,7 @@ pub(crate) struct Body {
 /// The cables' resultant on the body and the pose's frame at one state, from
 /// [`Body::cables`]; what [`Body::acceleration`] needs.
 #[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct CableWrench {
+pub struct CableWrench {
     /// `F = Σ u_i r_i` (N).
     force: Vector3<f64>,
     /// `τ = Σ ρ_i × u_i r_i` about the body origin, world frame (N·m).
@@ -61,7 +62,7 @@ struct Frame {
 
 /// Sines and cosines of the three Euler angles at one pose (inactive angles: 0 and 1).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Trig {
+pub struct Trig {
     angles: [f64; 3],
     sin: [f64; 3],
     cos: [f64; 3],

@@ -22,12 +22,13 @@
 
 use std::sync::{Arc, Mutex, OnceLock};
 
-use taut_core::control::ControllerVisitor;
+use taut_core::control::{
+    CableController, ControllerVisitor, Law, Mode, ObserverInput, ParamsError,
+};
 use taut_interp::{AnyController, ControllerProgram};
 use taut_model::Robot;
 
-use crate::scenario::ControllerOverrides;
-use crate::sim::WithOverrides;
+use crate::error::RunError;
 
 /// Builds a description's interpreted controller (the generator's
 /// `controller_program`), or says why it cannot.
@@ -205,7 +206,7 @@ pub fn program(robot: &Robot) -> Result<Arc<ControllerProgram>, ControllerError>
 
 /// Calls `visitor` with `robot`'s controller (compiled if current, else interpreted), its
 /// parameters overridden by `overrides`.
-pub(crate) fn dispatch<V: ControllerVisitor>(
+pub fn dispatch<V: ControllerVisitor>(
     robot: &Robot,
     overrides: &ControllerOverrides,
     visitor: V,
@@ -228,7 +229,7 @@ pub(crate) fn dispatch<V: ControllerVisitor>(
 }
 
 /// [`dispatch`] for a run on hardware: only a current compiled controller.
-pub(crate) fn dispatch_compiled<V: ControllerVisitor>(
+pub fn dispatch_compiled<V: ControllerVisitor>(
     robot: &Robot,
     overrides: &ControllerOverrides,
     visitor: V,
@@ -239,4 +240,140 @@ pub(crate) fn dispatch_compiled<V: ControllerVisitor>(
     compiled_controller(&robot.name)
         .map(|c| c.visit(WithOverrides { overrides, visitor }))
         .ok_or_else(|| ControllerError::Unavailable(robot.name.clone()))
+}
+
+/// Calls `visitor` with robot `robot`'s controller (compiled when current, else
+/// interpreted: [`dispatch`]) with `overrides` applied to its parameters (every
+/// robot: the parameters are one type, [`taut_core::control::Params`]).
+pub fn dispatch_validated<V: ControllerVisitor>(
+    robot: &Robot,
+    overrides: &ControllerOverrides,
+    visitor: V,
+) -> Result<V::Output, RunError> {
+    // The parameters after the overrides first, validated (`Params::validate`): an error
+    // instead of a silently broken controller; then the run itself.
+    dispatch(robot, overrides, ValidateParams)?
+        .map_err(|source| RunError::Params { source })?;
+    Ok(dispatch(robot, overrides, visitor)?)
+}
+
+/// A visitor that only checks the controller's parameters (after [`WithOverrides`]).
+pub struct ValidateParams;
+
+impl ControllerVisitor for ValidateParams {
+    type Output = Result<(), taut_core::control::ParamsError>;
+
+    fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
+        self,
+        controller: C,
+    ) -> Self::Output {
+        controller.params().validate()
+    }
+}
+
+/// A visitor that applies overrides to the controller before handing it on. Parameters
+/// that the overrides make invalid are refused by [`dispatch_validated`] before any run
+/// ([`ValidateParams`]).
+pub struct WithOverrides<'a, V> {
+    /// The overrides.
+    pub overrides: &'a ControllerOverrides,
+    /// The visitor handed the overridden controller.
+    pub visitor: V,
+}
+
+impl<V: ControllerVisitor> ControllerVisitor for WithOverrides<'_, V> {
+    type Output = V::Output;
+
+    fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
+        self,
+        mut controller: C,
+    ) -> Self::Output {
+        // An error leaves the overridden (invalid) parameters in place, so that
+        // `ValidateParams` sees and reports them; `dispatch_validated` never runs past it.
+        let _checked = self.overrides.apply(&mut controller);
+        self.visitor.visit(controller)
+    }
+}
+
+/// Controller parameters a scenario sets instead of the generated defaults.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ControllerOverrides {
+    /// The mode whose parameters the others start from (the description's by default).
+    pub mode: Option<Mode>,
+    /// Lower force limit u_min (N).
+    pub u_min: Option<f64>,
+    /// Upper force limit u_max (N).
+    pub u_max: Option<f64>,
+    /// The tracking law.
+    pub law: Option<Law>,
+    /// Force PI proportional gain ((m/s)/N).
+    pub force_kp: Option<f64>,
+    /// Force PI integral gain ((m/s)/(N·s)).
+    pub force_ki: Option<f64>,
+    /// Control period (s).
+    pub period: Option<f64>,
+    /// Law C's stiffness per coordinate, SI (N/m, N·m/rad).
+    pub stiffness: Option<Vec<f64>>,
+    /// Law C's damping ratio per coordinate.
+    pub damping_ratio: Option<Vec<f64>>,
+    /// Law C's tracking bandwidth per coordinate (rad/s).
+    pub bandwidth: Option<Vec<f64>>,
+    /// The drive layer's slack floor (N).
+    pub slack_floor: Option<f64>,
+    /// Which forces the observer sees.
+    pub observer: Option<ObserverInput>,
+}
+
+impl ControllerOverrides {
+    /// Whether nothing is overridden.
+    pub fn is_empty(&self) -> bool {
+        *self == ControllerOverrides::default()
+    }
+
+    /// Sets `controller`'s parameters: those of [`Self::mode`] (when given), then every
+    /// other override, then checks the result with
+    /// [`Params::validate`](taut_core::control::Params::validate). On an error the
+    /// parameters stay as set, for the caller to report (the simulator's and the dry
+    /// run's dispatch refuses to run them). Vectors of the wrong length (checked when the
+    /// scenario is loaded) are ignored.
+    pub fn apply<const N: usize, const M: usize, C: CableController<N, M>>(
+        &self,
+        controller: &mut C,
+    ) -> Result<(), ParamsError> {
+        self.set(controller);
+        controller.params().validate()
+    }
+
+    fn set<const N: usize, const M: usize, C: CableController<N, M>>(&self, controller: &mut C) {
+        if let Some(mode) = self.mode {
+            *controller.params_mut() = controller.params_for(mode);
+        }
+        let p = controller.params_mut();
+        let set = |target: &mut f64, v: Option<f64>| {
+            if let Some(v) = v {
+                *target = v;
+            }
+        };
+        set(&mut p.u_min, self.u_min);
+        set(&mut p.u_max, self.u_max);
+        set(&mut p.force_kp, self.force_kp);
+        set(&mut p.force_ki, self.force_ki);
+        set(&mut p.period, self.period);
+        set(&mut p.slack_floor, self.slack_floor);
+        if let Some(law) = self.law {
+            p.law = law;
+        }
+        if let Some(observer) = self.observer {
+            p.observer = observer;
+        }
+        for (target, v) in [
+            (&mut p.stiffness, &self.stiffness),
+            (&mut p.damping_ratio, &self.damping_ratio),
+            (&mut p.bandwidth, &self.bandwidth),
+        ] {
+            if let Some(v) = v.as_deref().and_then(|v| <[f64; N]>::try_from(v).ok()) {
+                *target = v;
+            }
+        }
+    }
 }

@@ -1,178 +1,17 @@
-//! What can go wrong in the simulator, named the way a user can act on it.
+//! What can go wrong in a run of the real-time loop (on the simulated plant or on
+//! hardware) before or around its cycles, named the way a user can act on it.
 
-use std::fmt;
+use crate::ethercat::BusError;
+use crate::supervisor::ConfigError;
 use std::path::PathBuf;
 
-/// A trajectory that cannot be built or that the robot cannot follow.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum TrajectoryError {
-    /// A parameter is out of its range.
-    #[error("trajectory.{field}: {message}")]
-    Parameter {
-        /// The parameter's name (`radius`, `period`, …).
-        field: &'static str,
-        /// What is wrong.
-        message: String,
-    },
-    /// A waypoint is wrong (1-based row among the waypoints).
-    #[error("waypoint {row}: {message}")]
-    Waypoint {
-        /// 1-based index of the waypoint.
-        row: usize,
-        /// What is wrong.
-        message: String,
-    },
-    /// A waypoint file cannot be read or parsed.
-    #[error("{}: {}{message}", file.display(), if *line > 0 { format!("line {line}: ") } else { String::new() })]
-    File {
-        /// The file.
-        file: PathBuf,
-        /// 1-based line of the CSV the error is on (0: not about one line).
-        line: usize,
-        /// What is wrong.
-        message: String,
-    },
-    /// The pre-motion check would take more samples than its budget allows.
-    #[error(
-        "the pre-motion workspace check needs more than {limit} samples (the trajectory is \
-         too long or too fast for its check step of {step} s)"
-    )]
-    CheckBudget {
-        /// The check step asked for (s).
-        step: f64,
-        /// The sample limit.
-        limit: usize,
-    },
-    /// The trajectory leaves the wrench-feasible set.
-    #[error(
-        "the trajectory leaves the wrench-feasible set at t = {time:.3} s, pose {}: {reason} \
-         (u in [{}, {}] N)",
-        PoseDisplay(pose), limits.0, limits.1
-    )]
-    Infeasible {
-        /// First sampled time where it fails (s).
-        time: f64,
-        /// The desired pose there (m, rad).
-        pose: [f64; 6],
-        /// The force limits `(u_min, u_max)` checked (N).
-        limits: (f64, f64),
-        /// Why (a cable force, a zero-length cable, the frame).
-        reason: String,
-    },
-}
-
-/// A full pose in mm and degrees.
-pub struct PoseDisplay<'a>(pub &'a [f64; 6]);
-
-impl fmt::Display for PoseDisplay<'_> {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let p = self.0;
-        write!(
-            f,
-            "x = {:.1} mm, y = {:.1} mm, z = {:.1} mm, α = {:.2}°, β = {:.2}°, γ = {:.2}°",
-            p[0] * 1e3,
-            p[1] * 1e3,
-            p[2] * 1e3,
-            p[3].to_degrees(),
-            p[4].to_degrees(),
-            p[5].to_degrees()
-        )
-    }
-}
-
-/// A scenario file that is wrong: which file, where, which field, what.
-///
-/// Displays as `file:line:column: field: message` (the form of a description error),
-/// or `file: field: message` when the place is unknown (`line` 0: a file that cannot be
-/// read, a check that is not about one value).
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub struct ScenarioError {
-    /// The scenario file (or the waypoint CSV the error is in).
-    pub file: PathBuf,
-    /// 1-based line of the offending value (or of the table that lacks it); 0 if unknown.
-    pub line: usize,
-    /// 1-based column (characters); 0 if unknown.
-    pub column: usize,
-    /// Field path (`trajectory.radius`, `disturbance[0].force.x`, `plant.step`); for a
-    /// TOML syntax error the field guessed from the text around it, maybe empty.
-    pub field: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl fmt::Display for ScenarioError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file.display())?;
-        if self.line > 0 {
-            write!(f, ":{}:{}", self.line, self.column.max(1))?;
-        }
-        f.write_str(": ")?;
-        if !self.field.is_empty() {
-            write!(f, "{}: ", self.field)?;
-        }
-        f.write_str(&self.message)
-    }
-}
-
-/// The plant cannot be set up.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum PlantError {
-    /// No cable forces in the limits hold the body at rest at the initial pose.
-    #[error(
-        "no cable forces in [{u_min}, {u_max}] N hold the body at rest at the initial pose \
-         {}",
-        PoseDisplay(pose)
-    )]
-    InitialPoseInfeasible {
-        /// The initial pose.
-        pose: [f64; 6],
-        /// Lower force limit (N).
-        u_min: f64,
-        /// Upper force limit (N).
-        u_max: f64,
-    },
-    /// An option is out of range.
-    #[error("plant.{field}: {message}")]
-    Option {
-        /// The option's name.
-        field: &'static str,
-        /// What is wrong.
-        message: String,
-    },
-}
-
-/// A closed-loop run that could not be done.
+/// A run that could not be started, or a log that could not be written.
 #[derive(Debug, thiserror::Error)]
-pub enum SimError {
-    /// The scenario file is wrong.
-    #[error(transparent)]
-    Scenario(#[from] ScenarioError),
-    /// The plant cannot be set up.
-    #[error("{}: {source}", file.display())]
-    Plant {
-        /// The scenario file.
-        file: PathBuf,
-        /// What is wrong.
-        source: PlantError,
-    },
-    /// The trajectory is not followable (typically: it leaves the wrench-feasible set).
-    #[error("{}: {source}", file.display())]
-    Trajectory {
-        /// The scenario file.
-        file: PathBuf,
-        /// What is wrong.
-        source: TrajectoryError,
-    },
+pub enum RunError {
     /// No controller can run the robot (no current compiled one and no interpreter, or a
     /// hardware run without a current compiled one).
     #[error(transparent)]
     Controller(#[from] crate::controllers::ControllerError),
-    /// No controller was generated for the robot.
-    #[error(
-        "no generated controller for robot `{0}`: add its description to robots/ and run \
-         `taut-gen --all`"
-    )]
-    UnknownRobot(String),
     /// The generated controller and the description disagree on the dimensions.
     #[error(
         "robot `{robot}`: the generated controller has n = {n}, m = {m}, the description \
@@ -200,20 +39,25 @@ pub enum SimError {
         /// The field and the rule.
         source: taut_core::control::ParamsError,
     },
-    /// A supervised run (a scenario with injected faults) could not start: the
-    /// supervisor's configuration or the run's length.
-    #[error("{}: the supervised run: {message}", file.display())]
-    Supervised {
-        /// The scenario file.
-        file: PathBuf,
-        /// Why.
-        message: String,
-    },
-    /// The plant state stopped being finite.
-    #[error("the plant diverged (non-finite state) at t = {time:.4} s")]
-    Diverged {
-        /// Simulation time (s).
-        time: f64,
+    /// The supervisor refuses its configuration.
+    #[error(transparent)]
+    Supervisor(#[from] ConfigError),
+    /// The EtherCAT bus could not be brought up.
+    #[error(transparent)]
+    Bus(#[from] BusError),
+    /// The duration is not a positive finite number.
+    #[error("duration = {0} s must be positive and finite")]
+    Duration(f64),
+    /// The run's log would not fit in [`crate::runner::MAX_LOG_BYTES`].
+    #[error(
+        "duration = {duration} s: the run's log (reserved before the first cycle) would \
+         exceed 2 GiB; at most about {max:.0} s per run"
+    )]
+    TooLong {
+        /// The duration asked for (s).
+        duration: f64,
+        /// About the longest that fits (s).
+        max: f64,
     },
     /// Writing a log failed.
     #[error("{}: {source}", path.display())]

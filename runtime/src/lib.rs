@@ -1,37 +1,38 @@
 //! # taut-runtime
 //!
-//! Runs a generated controller. For now: the closed-loop **simulator** of the paper's
-//! experiments.
+//! What runs on the robot, and the contract the simulator plugs into:
 //!
-//! - [`plant`]: the simulated robot (reference-model rigid body, elastic cables with slack,
-//!   speed-mode winches, encoder quantisation, noisy load cells, disturbances, mismatch);
-//! - [`trajectory`]: C³ trajectories (circle, rectangle, CSV waypoints) and their check
-//!   against the wrench-feasible workspace;
-//! - [`scenario`]: scenario files (TOML) naming robot, trajectory, limits, disturbance and
-//!   plant options;
-//! - [`sim`]: the closed loop, its log, events and the paper's metrics (Tables II–V).
-//! - [`sweep`]: Monte-Carlo robustness sweeps of plant model error over the closed loop.
+//! - [`io`]: the [`Io`](io::Io) contract between the control loop and the world
+//!   (measurements, bus health, commands, the drives' and load cells' units);
+//! - [`runner`]: the cyclic real-time loop of a generated controller and the safety
+//!   [`supervisor`] over any [`Io`](io::Io) backend, along a [`Plan`] (a reference
+//!   trajectory, [`ReferenceSource`], and how to measure it), and the run on hardware;
+//! - [`ethercat`]: the ethercrab backend (EPOS4 drives, EK1100, EL3356 load cells);
+//! - [`controllers`]: which controller runs a robot (compiled when current, else
+//!   interpreted) and the parameters a run overrides ([`controllers::ControllerOverrides`]);
+//! - [`log`]: what a run records (the per-cycle [`Log`], the paper's [`Metrics`]), in the
+//!   same form for the simulator and the real-time loop;
+//! - [`body`], [`sensing`]: the allocation-free rigid-body model (the plausibility checks,
+//!   and taut-sim's plant) and the stretch compensation of the encoder lengths.
 //!
-//! Main entry point: [`run_scenario`] (a scenario file → [`SimResult`]), then
-//! [`write_csv`] for the log. It never depends on the symbolic engine; the plant uses the
-//! numeric reference model of `taut-model`, never generated code.
+//! The simulated plant, trajectories, scenarios, the simulated [`Io`](io::Io) and the
+//! closed loop are in taut-sim, which depends on this crate (never the other way). It never
+//! depends on the symbolic engine nor on generated code (the binary installs the compiled
+//! controllers: [`controllers::set_compiled`]).
 
 #![warn(missing_docs)]
 
-mod body;
+pub mod body;
 pub mod controllers;
 pub mod error;
 pub mod ethercat;
 pub mod io;
-pub mod plant;
+pub mod log;
+pub mod reference;
 pub mod runner;
-pub mod scenario;
 pub mod sensing;
-pub mod sim;
 pub mod supervisor;
-pub mod sweep;
-pub mod trajectory;
 
-pub use error::{PlantError, ScenarioError, SimError, TrajectoryError};
-pub use scenario::Scenario;
-pub use sim::{Events, Log, Metrics, SimResult, Supervision, run, run_scenario, write_csv};
+pub use error::RunError;
+pub use log::{Events, Log, Metrics, SimResult, Supervision, write_csv};
+pub use reference::{Plan, ReferenceSource, TrajectoryPoint};

@@ -8,16 +8,17 @@
 //! 2. [`Io::read`]: measurements and bus [`Health`]; the true state ([`Io::truth`], dry
 //!    run only) is copied into the log now, before the plant moves on;
 //! 3. stretch compensation of the encoder lengths by the load cells, exactly as
-//!    [`crate::sim`] does ([`StretchCompensation`], zeroed at the first reading, on unless
-//!    the scenario's `[sensing]` turns it off);
-//! 4. the generated controller steps against the trajectory at `τ = t − t_run`, `t_run`
-//!    being the time the supervisor reached `Running`. Until then (`Starting`) the
-//!    controller is reset to the home pose every cycle and steps against the trajectory's
-//!    start, so at `t_run` it is in exactly the state [`crate::sim::run`] starts from;
+//!    taut-sim's closed loop does ([`StretchCompensation`], zeroed at the first reading,
+//!    on unless the plan turns it off: [`Plan::stretch_compensation`]);
+//! 4. the generated controller steps against the plan's reference trajectory
+//!    ([`ReferenceSource`]) at `τ = t − t_run`, `t_run` being the time the supervisor
+//!    reached `Running`. Until then (`Starting`) the controller is reset to the home pose
+//!    every cycle and steps against the trajectory's start, so at `t_run` it is in exactly
+//!    the state taut-sim's closed loop starts from;
 //! 5. a [`CycleReport`] from the health and the measurements goes to
 //!    [`Supervisor::step`]; its [`Outputs`] (controlwords and cable speeds: the
 //!    controller's while `Running`, the safe hold after a fault) go to [`Io::write`];
-//! 6. the cycle is logged (columns of `taut sim`, [`crate::sim::write_csv`]), the
+//! 6. the cycle is logged (columns of `taut sim`, [`crate::log::write_csv`]), the
 //!    supervisor's faults are drained into [`RunResult::faults`].
 //!
 //! The run ends when the trajectory time reaches the duration (then the drives are
@@ -32,8 +33,8 @@
 //! before the first cycle for the largest number of cycles the run can have; a row that
 //! would not fit is dropped and counted ([`RunResult::rows_dropped`]), never grown into.
 //! The controller and the supervisor never allocate; [`crate::ethercat::EthercatIo`]
-//! does not either. (The simulated plant behind [`SimIo`] is the simulated world, not the
-//! loop; it may use heap scratch of its own.)
+//! does not either. (The simulated plant behind taut-sim's `SimIo` is the simulated world,
+//! not the loop; it may use heap scratch of its own.)
 //!
 //! # What the log holds
 //!
@@ -45,24 +46,32 @@
 //! memory and **empty cells** in the CSV ([`write_csv`]; [`RunResult::has_truth`]), the
 //! metrics then compare the *estimated* pose with the desired one and the force extremes
 //! come from the load cells. The metrics cover the cycles in which the controller drove
-//! the robot (`Running`, from [`Scenario::metrics_from`] after the trajectory's start),
+//! the robot (`Running`, from [`Plan::metrics_from`] after the trajectory's start),
 //! not a fault's hold or the end phase; the log has every cycle. Per-cycle supervisor
 //! telemetry (state, working counter, cycle time, controlwords, statuswords) is in
 //! [`SupervisorTrace`], written by [`write_trace_csv`].
+//!
+//! # What the runner does not do
+//!
+//! It does not know where the trajectory comes from, nor check it: the caller checks it
+//! against the wrench-feasible workspace before the motion (taut-sim's
+//! `trajectory::check_feasible`; the dry run, `taut run` and the examples do) and hands
+//! the runner a [`Plan`]. The simulated plant as a backend and the dry run are taut-sim's
+//! (`taut_sim::SimIo`, `taut_sim::dry_run`).
 
 pub mod reaction;
 
 use crate::body::Body;
-use crate::error::SimError;
+use crate::controllers::ControllerOverrides;
+pub use crate::error::RunError;
 use crate::ethercat::bus::{BringUpOptions, BusError, bring_up};
 use crate::ethercat::hardware::Hardware;
-use crate::io::{Command, Exchange, Health, Io, MAX_DEVICES, SimIo};
-use crate::plant::Plant;
-use crate::scenario::Scenario;
+use crate::io::{Command, Exchange, Health, Io, MAX_DEVICES};
+use crate::log::{Events, Log, Metrics, SimResult, Supervision};
+pub use crate::reference::{Plan, ReferenceSource};
 use crate::sensing::StretchCompensation;
-use crate::sim::{Events, Log, Metrics, SimResult};
 use crate::supervisor::{
-    self, Config, ConfigError, CycleReport, CycleStats, FaultRecord, Goal, LoadCell, ModelReport,
+    self, Config, CycleReport, CycleStats, FaultRecord, Goal, LoadCell, ModelReport,
     Outputs, PlausibilityStats, Sequencer, State, Supervisor, Wkc,
 };
 use std::io::Write;
@@ -71,6 +80,7 @@ use std::time::{Duration, Instant};
 use taut_core::control::{
     CableController, ControllerVisitor, Measurements, Output, Reference, Status,
 };
+use taut_model::robot::{Limits, Robot};
 
 /// Largest log a run reserves (bytes): about 1.8 h of the paper's robot at 1 ms.
 pub const MAX_LOG_BYTES: usize = 1 << 31;
@@ -317,8 +327,8 @@ impl CycleClock for WallClock {
 /// How to run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunOptions {
-    /// Trajectory time to run (s) once the drives are enabled; default the scenario's
-    /// duration.
+    /// Trajectory time to run (s) once the drives are enabled; default the plan's
+    /// duration ([`Plan::duration`]).
     pub duration: Option<f64>,
     /// Time allowed for the enable sequence (s); if the supervisor is not `Running` by
     /// then the run ends ([`Ending::NotEnabled`]). Default 2 s (the sequencer's own
@@ -326,8 +336,8 @@ pub struct RunOptions {
     pub start_allowance: f64,
     /// Time allowed for bringing the drives down at the end (s). Default 0.5 s.
     pub end_allowance: f64,
-    /// The supervisor's configuration; default [`Config::new`] from the scenario's limits
-    /// and the controller's period.
+    /// The supervisor's configuration; default [`default_config`] from the plan's robot
+    /// and limits and the controller's period.
     pub supervisor: Option<Config>,
 }
 
@@ -526,44 +536,16 @@ impl RunResult {
     }
 }
 
-/// A run that could not be started.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    /// The scenario, robot, controller or plant (same errors as `taut sim`).
-    #[error(transparent)]
-    Sim(#[from] SimError),
-    /// The supervisor refuses its configuration.
-    #[error(transparent)]
-    Supervisor(#[from] ConfigError),
-    /// The EtherCAT bus could not be brought up.
-    #[error(transparent)]
-    Bus(#[from] BusError),
-    /// The duration is not a positive finite number.
-    #[error("duration = {0} s must be positive and finite")]
-    Duration(f64),
-    /// The run's log would not fit in [`MAX_LOG_BYTES`].
-    #[error(
-        "duration = {duration} s: the run's log (reserved before the first cycle) would \
-         exceed 2 GiB; at most about {max:.0} s per run"
-    )]
-    TooLong {
-        /// The duration asked for (s).
-        duration: f64,
-        /// About the longest that fits (s).
-        max: f64,
-    },
-}
-
 // ---------------------------------------------------------------------------------------
 // The loop
 // ---------------------------------------------------------------------------------------
 
-/// The supervisor's configuration for `scenario` at period `period_ns`: [`Config::new`]
-/// from its limits, with the robot's cables and drives ([`Config::with_drive`]: the hold
-/// decelerates at the drives' limit, the tension governor is on) and the moment bound of
-/// the load-cell wrench check at u_max times the body's characteristic length.
-pub fn default_config(scenario: &Scenario, period_ns: u64) -> Config {
-    let robot = &scenario.robot;
+/// The supervisor's configuration for `robot` with force limits `limits` at period
+/// `period_ns`: [`Config::new`] from the limits, with the robot's cables and drives
+/// ([`Config::with_drive`]: the hold decelerates at the drives' limit, the tension
+/// governor is on) and the moment bound of the load-cell wrench check at u_max times the
+/// body's characteristic length.
+pub fn default_config(robot: &Robot, limits: Limits, period_ns: u64) -> Config {
     let drive = robot.drive;
     let home = robot.home_coordinates();
     let shortest = taut_model::kinematics::lengths(robot, &home)
@@ -577,7 +559,7 @@ pub fn default_config(scenario: &Scenario, period_ns: u64) -> Config {
         1.0
     };
     let acceleration = drive.max_motor_acceleration * drive.effective_radius() / drive.gear_ratio;
-    let mut config = Config::new(scenario.limits.u_min, scenario.limits.u_max, period_ns)
+    let mut config = Config::new(limits.u_min, limits.u_max, period_ns)
         .with_drive(
             robot.cable_stiffness,
             shortest,
@@ -588,7 +570,7 @@ pub fn default_config(scenario: &Scenario, period_ns: u64) -> Config {
     // length.
     let arm = robot.characteristic_length();
     if arm.is_finite() && arm > 0.0 {
-        config.plausibility.wrench_moment = scenario.limits.u_max * arm;
+        config.plausibility.wrench_moment = limits.u_max * arm;
     }
     config
 }
@@ -676,7 +658,7 @@ fn put<T: Copy>(column: &mut Vec<T>, values: &[T]) {
 /// The loop for a controller of known dimensions; build with [`Runner::new`], run over
 /// any backend with [`Runner::run`].
 pub struct Runner<'s, const N: usize, const M: usize, C: CableController<N, M>> {
-    scenario: &'s Scenario,
+    plan: Plan<'s>,
     controller: C,
     config: Config,
     duration: f64,
@@ -684,33 +666,29 @@ pub struct Runner<'s, const N: usize, const M: usize, C: CableController<N, M>> 
 }
 
 impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N, M, C> {
-    /// The loop of `controller` (the robot's generated controller with the scenario's
-    /// parameters) along `scenario`'s trajectory. Checks the dimensions against the
-    /// description, the duration and the supervisor's configuration.
-    pub fn new(
-        scenario: &'s Scenario,
-        controller: C,
-        options: &RunOptions,
-    ) -> Result<Self, RunError> {
-        let robot = &scenario.robot;
+    /// The loop of `controller` (the robot's generated controller with the run's
+    /// parameters) along `plan`'s reference trajectory (checked by the caller). Checks the
+    /// dimensions against the description, the duration and the supervisor's
+    /// configuration.
+    pub fn new(plan: Plan<'s>, controller: C, options: &RunOptions) -> Result<Self, RunError> {
+        let robot = plan.robot;
         if robot.n() != N || robot.m() != M {
-            return Err(SimError::Dimensions {
+            return Err(RunError::Dimensions {
                 robot: robot.name.clone(),
                 n: N,
                 m: M,
                 n_description: robot.n(),
                 m_description: robot.m(),
-            }
-            .into());
+            });
         }
-        let duration = options.duration.unwrap_or(scenario.duration);
+        let duration = options.duration.unwrap_or(plan.duration);
         if !(duration.is_finite() && duration > 0.0) {
             return Err(RunError::Duration(duration));
         }
         let period_ns = (controller.period() * 1e9).round().max(1.0) as u64;
         let config = options
             .supervisor
-            .unwrap_or_else(|| default_config(scenario, period_ns));
+            .unwrap_or_else(|| default_config(robot, plan.limits, period_ns));
         config.validate()?;
         // The log is reserved up front: refuse a run whose log would not fit.
         let cycles = (duration + options.start_allowance.max(0.0) + options.end_allowance.max(0.0))
@@ -725,7 +703,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             });
         }
         Ok(Runner {
-            scenario,
+            plan,
             controller,
             config,
             duration,
@@ -752,8 +730,8 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
     /// supervisor has disabled the drives, the enable sequence did not finish, or `io`
     /// failed. Never panics; does not allocate inside the loop.
     pub fn run<I: Io<M>, K: CycleClock>(mut self, io: &mut I, clock: &mut K) -> RunResult {
-        let scenario = self.scenario;
-        let robot = &scenario.robot;
+        let plan = self.plan;
+        let robot = plan.robot;
         let active = robot.dof.active();
         let home = robot.home_coordinates();
         let home_q: [f64; N] = core::array::from_fn(|k| home.get(k).copied().unwrap_or(0.0));
@@ -905,7 +883,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             {
                 log.encoder_zero.extend_from_slice(&measured.lengths);
             }
-            if scenario.sensing.stretch_compensation {
+            if plan.stretch_compensation {
                 // The encoders were zeroed at home under the first load-cell readings (of
                 // the first complete exchange: a lost frame's readings are stale).
                 if stretch.is_none()
@@ -932,7 +910,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                     0.0
                 }
             };
-            let point = scenario.trajectory.sample(tau);
+            let point = plan.reference.sample(tau);
             let (x, xd, xdd, xddd) = point.restrict::<N>(active);
             let reference = Reference { x, xd, xdd, xddd };
             let out: Output<N, M> = self.controller.step(&measured, &reference);
@@ -1095,7 +1073,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             k += 1;
         }
 
-        let from = t_run.unwrap_or(0.0) + scenario.metrics_from;
+        let from = t_run.unwrap_or(0.0) + plan.metrics_from;
         let mut view = truncated(&log, end_row.unwrap_or(log.len()));
         if !has_truth {
             // No truth: the estimate against the plan.
@@ -1127,11 +1105,11 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
         faults_dropped += u64::from(supervisor.log().dropped());
         let mut result = RunResult {
             sim: SimResult {
-                scenario: scenario.name.clone(),
+                scenario: plan.name.to_string(),
                 robot: robot.name.clone(),
-                trajectory: scenario.trajectory.description.clone(),
-                limits: (scenario.limits.u_min, scenario.limits.u_max),
-                law: crate::sim::law_name(self.controller.params().law).to_string(),
+                trajectory: plan.reference.description().to_string(),
+                limits: (plan.limits.u_min, plan.limits.u_max),
+                law: crate::log::law_name(self.controller.params().law).to_string(),
                 metrics,
                 events,
                 supervision: None,
@@ -1152,19 +1130,19 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             rows_dropped,
             period,
         };
-        result.sim.supervision = Some(supervision(&result, scenario));
+        result.sim.supervision = Some(supervision(&result));
         result
     }
 
     fn finish_early(self, log: Log, trace: SupervisorTrace, ending: Ending) -> RunResult {
-        let scenario = self.scenario;
+        let plan = self.plan;
         RunResult {
             sim: SimResult {
-                scenario: scenario.name.clone(),
-                robot: scenario.robot.name.clone(),
-                trajectory: scenario.trajectory.description.clone(),
-                limits: (scenario.limits.u_min, scenario.limits.u_max),
-                law: crate::sim::law_name(self.controller.params().law).to_string(),
+                scenario: plan.name.to_string(),
+                robot: plan.robot.name.clone(),
+                trajectory: plan.reference.description().to_string(),
+                limits: (plan.limits.u_min, plan.limits.u_max),
+                law: crate::log::law_name(self.controller.params().law).to_string(),
                 metrics: Metrics {
                     errors: Vec::new(),
                     force_min: f64::NAN,
@@ -1223,79 +1201,15 @@ fn truncated(log: &Log, rows: usize) -> Log {
 }
 
 // ---------------------------------------------------------------------------------------
-// Backends: the simulated plant (dry run) and EtherCAT
+// The EtherCAT backend
 // ---------------------------------------------------------------------------------------
 
-/// The simulated plant of `scenario` (its plant options, mismatch and disturbances) as
-/// an [`Io`] at control period `period` (s), the drives emulated as CiA 402 devices that
-/// start in switch-on disabled.
-pub fn sim_io<const M: usize>(scenario: &Scenario, period: f64) -> Result<SimIo<M>, RunError> {
-    let home = scenario.robot.home_coordinates();
-    let plant =
-        Plant::new(&scenario.robot, &home, scenario.limits, &scenario.plant).map_err(|source| {
-            SimError::Plant {
-                file: scenario.file.clone(),
-                source,
-            }
-        })?;
-    Ok(SimIo::new(plant, period, scenario.disturbances.clone()).with_faults(&scenario.faults))
-}
-
-fn check_trajectory(scenario: &Scenario) -> Result<(), RunError> {
-    crate::trajectory::check_feasible(
-        &scenario.trajectory,
-        &scenario.robot,
-        scenario.limits,
-        scenario.check_step,
-    )
-    .map_err(|source| {
-        RunError::Sim(SimError::Trajectory {
-            file: scenario.file.clone(),
-            source,
-        })
-    })
-}
-
-struct DryRun<'a> {
-    scenario: &'a Scenario,
-    options: &'a RunOptions,
-}
-
-impl ControllerVisitor for DryRun<'_> {
-    type Output = Result<RunResult, RunError>;
-
-    fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
-        self,
-        controller: C,
-    ) -> Self::Output {
-        let runner = Runner::<N, M, C>::new(self.scenario, controller, self.options)?;
-        let period = runner.period();
-        let mut io = sim_io::<M>(self.scenario, period)?;
-        let mut clock = SimClock::new(runner.config().period_ns);
-        Ok(runner.run(&mut io, &mut clock))
-    }
-}
-
-/// `taut sim` of a scenario with injected faults: the dry run with the default options,
-/// as a [`SimResult`] whose [`SimResult::supervision`] says what the supervisor did
-/// (the log starts with the drives' enable sequence, a few ms; every run of the loop
-/// fills it).
-pub fn supervised(scenario: &Scenario) -> Result<SimResult, SimError> {
-    let result = dry_run(scenario, &RunOptions::default()).map_err(|e| match e {
-        RunError::Sim(e) => e,
-        other => SimError::Supervised {
-            file: scenario.file.clone(),
-            message: other.to_string(),
-        },
-    })?;
-    Ok(result.sim)
-}
-
-/// What the supervisor did in `result`, a run of `scenario`, in words and numbers.
-pub fn supervision(result: &RunResult, scenario: &Scenario) -> crate::sim::Supervision {
+/// What the supervisor did in `result`, in words and numbers (no injected fault: the
+/// simulator adds its own, [`Supervision::injected`] and [`Supervision::reaction`]).
+pub fn supervision(result: &RunResult) -> Supervision {
     let cables = &result.sim.log.cables;
-    crate::sim::Supervision {
-        injected: scenario.faults.iter().map(|f| f.describe(cables)).collect(),
+    Supervision {
+        injected: Vec::new(),
         ending: ending_text(&result.ending),
         stop_cause: result.stop_cause.map(|r| describe_fault(&r, cables)),
         faults: result
@@ -1304,10 +1218,7 @@ pub fn supervision(result: &RunResult, scenario: &Scenario) -> crate::sim::Super
             .map(|r| describe_fault(r, cables))
             .collect(),
         hold_from: result.first_time_in(Phase::SafeHold),
-        reaction: scenario
-            .faults
-            .first()
-            .and_then(|f| reaction::Reaction::of(result, f)),
+        reaction: None,
     }
 }
 
@@ -1336,20 +1247,10 @@ pub fn ending_text(e: &Ending) -> String {
     }
 }
 
-/// The dry run: the scenario's trajectory checked against the wrench-feasible workspace,
-/// then the robot's generated controller (with the scenario's overrides, as `taut sim`)
-/// and the supervisor over the simulated plant ([`SimIo`], drives enabled through their
-/// CiA 402 sequence), on a simulated clock.
-pub fn dry_run(scenario: &Scenario, options: &RunOptions) -> Result<RunResult, RunError> {
-    check_trajectory(scenario)?;
-    let overrides = scenario.controller_overrides();
-    crate::sim::dispatch(&scenario.robot, &overrides, DryRun { scenario, options })?
-}
-
 struct OnEthercat<'a, 'm> {
     md: &'a ethercrab::MainDevice<'m>,
     hardware: &'a Hardware,
-    scenario: &'a Scenario,
+    plan: Plan<'a>,
     options: &'a RunOptions,
     bring_up: &'a BringUpOptions,
 }
@@ -1361,8 +1262,8 @@ impl ControllerVisitor for OnEthercat<'_, '_> {
         self,
         controller: C,
     ) -> Self::Output {
-        let runner = Runner::<N, M, C>::new(self.scenario, controller, self.options)?;
-        let robot = &self.scenario.robot;
+        let runner = Runner::<N, M, C>::new(self.plan, controller, self.options)?;
+        let robot = self.plan.robot;
         let home = robot.home_coordinates();
         let lengths = taut_model::kinematics::lengths(robot, &home);
         let home_lengths: [f64; M] =
@@ -1398,18 +1299,20 @@ impl ControllerVisitor for OnEthercat<'_, '_> {
 
 /// The run on the robot over the network interface `iface` (ethercrab's raw-socket
 /// transport, which needs `CAP_NET_RAW`: run as root or `setcap cap_net_raw,cap_net_admin=eip`
-/// the binary): the trajectory checked first, then the socket opened
-/// ([`crate::ethercat::spawn_raw_socket`]; its error names `CAP_NET_RAW` or a missing
-/// interface), then [`run_ethercat`] with the hardware's 1 ms defaults
-/// ([`BringUpOptions::default`], ethercrab's default timeouts). The frame storage is
-/// leaked and the TX/RX thread runs until the process ends: call it once per process.
+/// the binary): the socket opened ([`crate::ethercat::spawn_raw_socket`]; its error names
+/// `CAP_NET_RAW` or a missing interface), then [`run_ethercat`] with the hardware's 1 ms
+/// defaults ([`BringUpOptions::default`], ethercrab's default timeouts). The frame storage
+/// is leaked and the TX/RX thread runs until the process ends: call it once per process.
+///
+/// The plan's trajectory must have been checked against the wrench-feasible workspace
+/// before (taut-sim's `trajectory::check_feasible`; `taut run` does).
 pub fn run_on_interface(
     iface: &str,
     hardware: &Hardware,
-    scenario: &Scenario,
+    plan: Plan<'_>,
+    overrides: &ControllerOverrides,
     options: &RunOptions,
 ) -> Result<RunResult, RunError> {
-    check_trajectory(scenario)?;
     let storage = crate::ethercat::leak_storage();
     let (tx, rx, pdu_loop) = storage.try_split().map_err(|()| BusError::Interface {
         iface: iface.to_string(),
@@ -1421,67 +1324,67 @@ pub fn run_on_interface(
         ethercrab::Timeouts::default(),
         ethercrab::MainDeviceConfig::default(),
     );
-    ethercat_checked(&md, hardware, scenario, options, &BringUpOptions::default())
+    run_ethercat(
+        &md,
+        hardware,
+        plan,
+        overrides,
+        options,
+        &BringUpOptions::default(),
+    )
 }
 
-/// The run on the robot: the trajectory checked, the bus brought up on `md` (whose
+/// The run on the robot: the robot's current compiled controller with `overrides` (its
+/// parameters validated first, as in simulation), the bus brought up on `md` (whose
 /// transport must be running, e.g. [`crate::ethercat::spawn_raw_socket`]) as `hardware`
 /// describes it, the encoders zeroed with the body at home, then the loop over
-/// [`crate::ethercat::EthercatIo`] on the wall clock, and the segment taken back to INIT.
+/// [`crate::ethercat::EthercatIo`] on the wall clock along `plan`, and the segment taken
+/// back to INIT. The plan's trajectory must have been checked before, as for
+/// [`run_on_interface`].
 pub fn run_ethercat(
     md: &ethercrab::MainDevice<'_>,
     hardware: &Hardware,
-    scenario: &Scenario,
+    plan: Plan<'_>,
+    overrides: &ControllerOverrides,
     options: &RunOptions,
     bring_up: &BringUpOptions,
 ) -> Result<RunResult, RunError> {
-    check_trajectory(scenario)?;
-    ethercat_checked(md, hardware, scenario, options, bring_up)
-}
-
-/// [`run_ethercat`] after the trajectory check.
-fn ethercat_checked(
-    md: &ethercrab::MainDevice<'_>,
-    hardware: &Hardware,
-    scenario: &Scenario,
-    options: &RunOptions,
-    bring_up: &BringUpOptions,
-) -> Result<RunResult, RunError> {
-    let overrides = scenario.controller_overrides();
     // The overridden parameters validated first, as in simulation.
-    crate::controllers::dispatch_compiled(&scenario.robot, &overrides, crate::sim::ValidateParams)
-        .map_err(SimError::from)?
-        .map_err(|source| SimError::Params { source })?;
     crate::controllers::dispatch_compiled(
-        &scenario.robot,
-        &overrides,
+        plan.robot,
+        overrides,
+        crate::controllers::ValidateParams,
+    )?
+    .map_err(|source| RunError::Params { source })?;
+    crate::controllers::dispatch_compiled(
+        plan.robot,
+        overrides,
         OnEthercat {
             md,
             hardware,
-            scenario,
+            plan,
             options,
             bring_up,
         },
-    )
-    .map_err(SimError::from)?
+    )?
 }
 
 // ---------------------------------------------------------------------------------------
 // Output files
 // ---------------------------------------------------------------------------------------
 
-fn io_error(path: &Path) -> impl Fn(std::io::Error) -> SimError + '_ {
-    move |source| SimError::Io {
+fn io_error(path: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io {
         path: path.to_path_buf(),
         source,
     }
 }
 
-/// Writes the log as CSV with `taut sim`'s columns ([`crate::sim::write_csv_to`]);
+/// Writes the log as CSV with `taut sim`'s columns ([`crate::log::write_csv_to`]);
 /// non-finite values (the missing truth on hardware) become empty cells.
-pub fn write_csv(result: &RunResult, path: &Path) -> Result<(), SimError> {
+pub fn write_csv(result: &RunResult, path: &Path) -> Result<(), RunError> {
     let mut bytes = Vec::new();
-    crate::sim::write_csv_to(&result.sim.log, &mut bytes).map_err(io_error(path))?;
+    crate::log::write_csv_to(&result.sim.log, &mut bytes).map_err(io_error(path))?;
     let text = String::from_utf8_lossy(&bytes);
     let file = std::fs::File::create(path).map_err(io_error(path))?;
     let mut w = std::io::BufWriter::new(file);
@@ -1503,7 +1406,7 @@ pub fn write_csv(result: &RunResult, path: &Path) -> Result<(), SimError> {
 
 /// Writes the supervisor telemetry as CSV: `t, phase, wkc_expected, wkc, cycle_ns,
 /// late_ns`, then `statusword_<cable>` and `controlword_<cable>` (hex) per drive.
-pub fn write_trace_csv(result: &RunResult, path: &Path) -> Result<(), SimError> {
+pub fn write_trace_csv(result: &RunResult, path: &Path) -> Result<(), RunError> {
     let e = io_error(path);
     let file = std::fs::File::create(path).map_err(&e)?;
     let mut w = std::io::BufWriter::new(file);
@@ -1552,7 +1455,7 @@ pub fn write_trace_csv(result: &RunResult, path: &Path) -> Result<(), SimError> 
 
 /// Writes the fault records as CSV: `t_s, check, cable, cause` (the cause in Rust's
 /// debug form, with every value that tripped it).
-pub fn write_faults_csv(result: &RunResult, path: &Path) -> Result<(), SimError> {
+pub fn write_faults_csv(result: &RunResult, path: &Path) -> Result<(), RunError> {
     let e = io_error(path);
     let file = std::fs::File::create(path).map_err(&e)?;
     let mut w = std::io::BufWriter::new(file);

@@ -1,10 +1,10 @@
-//! What a supervised run did about an injected fault ([`crate::plant::faults`]): when the
+//! What a supervised run did about a fault (injected into the simulated plant by taut-sim,
+//! which says when it occurred and which cable it breaks: `taut_sim::reaction`): when the
 //! supervisor saw it, how fast the hold went out, and what the true tensions and the body
 //! did from the fault on. The numbers of the fault-injection table
 //! (docs/hardware-checklist.md) and of its test.
 
 use super::{Phase, RunResult};
-use crate::plant::faults::{Fault, FaultKind};
 use crate::supervisor::Check;
 
 /// The supervisor's reaction to the first fault of a run, measured on its log.
@@ -46,22 +46,23 @@ pub struct Reaction {
 }
 
 impl Reaction {
-    /// The reaction of `result` to `fault` (a fault of its scenario; a cable it breaks is
-    /// left out of the tension extremes after the start). `None` when the run has no
-    /// simulated truth or ended before the fault started.
-    pub fn of(result: &RunResult, fault: &Fault) -> Option<Reaction> {
+    /// The reaction of `result` to a fault that starts at `start` (s, run time) and
+    /// occurred, for the latency, at `occurred` ([`Self::occurred`]); a cable it breaks
+    /// (`broken`) is left out of the tension extremes after the start. `None` when the run
+    /// has no simulated truth or ended before the fault started.
+    pub fn after(
+        result: &RunResult,
+        start: f64,
+        occurred: f64,
+        broken: Option<usize>,
+    ) -> Option<Reaction> {
         if !result.has_truth {
             return None;
         }
         let log = &result.sim.log;
         let period = result.period;
-        let start = fault.start;
         let first = log.time.iter().position(|&t| t + 0.5 * period >= start)?;
-        let occurred = match fault.kind {
-            FaultKind::CableBreak | FaultKind::DriveSign | FaultKind::DriveStall => start,
-            _ => start - period,
-        };
-        let broken = |i: usize| fault.kind == FaultKind::CableBreak && fault.cable == Some(i);
+        let broken = |i: usize| broken == Some(i);
         let logged: Vec<(Check, f64)> = result
             .faults
             .iter()

@@ -30,43 +30,7 @@ use taut_model::kinematics::{cable_states, jacobian};
 use taut_model::robot::{Limits, Robot};
 use taut_model::{dynamics, workspace};
 
-/// The desired motion at one instant, over the full pose `(x, y, z, α, β, γ)`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TrajectoryPoint {
-    /// Pose (m, rad).
-    pub pose: [f64; 6],
-    /// First time derivative.
-    pub velocity: [f64; 6],
-    /// Second time derivative.
-    pub acceleration: [f64; 6],
-    /// Third time derivative (jerk).
-    pub jerk: [f64; 6],
-}
-
-impl TrajectoryPoint {
-    /// At rest at `pose`.
-    pub fn at_rest(pose: [f64; 6]) -> Self {
-        TrajectoryPoint {
-            pose,
-            ..TrajectoryPoint::default()
-        }
-    }
-
-    /// The active coordinates `active` (indices into the full pose) of pose, velocity,
-    /// acceleration and jerk, as a controller reference `(x, ẋ, ẍ, x⃛)`.
-    pub fn restrict<const N: usize>(
-        &self,
-        active: &[usize],
-    ) -> ([f64; N], [f64; N], [f64; N], [f64; N]) {
-        let pick = |v: &[f64; 6]| -> [f64; N] { core::array::from_fn(|k| v[active[k]]) };
-        (
-            pick(&self.pose),
-            pick(&self.velocity),
-            pick(&self.acceleration),
-            pick(&self.jerk),
-        )
-    }
-}
+pub use taut_runtime::reference::TrajectoryPoint;
 
 /// 7th-order smoothstep and its first three derivatives at `s ∈ [0, 1]` (clamped).
 pub fn smoothstep7(s: f64) -> [f64; 4] {
@@ -300,6 +264,16 @@ pub struct Trajectory {
     segments: Vec<Segment>,
     /// What it is, for reports (`"circle r = 35.0 mm, period 8.0 s, 2 turns"`).
     pub description: String,
+}
+
+impl taut_runtime::reference::ReferenceSource for Trajectory {
+    fn sample(&self, t: f64) -> TrajectoryPoint {
+        Trajectory::sample(self, t)
+    }
+
+    fn description(&self) -> &str {
+        &self.description
+    }
 }
 
 impl Trajectory {

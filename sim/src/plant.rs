@@ -7,7 +7,7 @@
 //! # Model
 //!
 //! **Body.** `M(q) q̈ + C(q, q̇) q̇ + G + T_d = −Jᵀ u` (eq. 5), evaluated allocation-free
-//! by `crate::body` in Newton–Euler form and tested equal to the reference
+//! by `taut_runtime::body` in Newton–Euler form and tested equal to the reference
 //! [`taut_model::dynamics::forward_dynamics`], with `u` the cable tensions below and `T_d`
 //! the disturbance in the equation's convention (an external push `f` on the body enters as
 //! `T_d = −f`). Integrated by classical RK4 at [`PlantOptions::step`] (default 0.1 ms),
@@ -63,7 +63,7 @@
 
 pub mod faults;
 
-use crate::body::{Body, CableWrench, Trig};
+use taut_runtime::body::{Body, CableWrench, Trig};
 use crate::error::PlantError;
 use std::f64::consts::TAU;
 use taut_model::dynamics::static_wrench;

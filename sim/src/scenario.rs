@@ -97,8 +97,10 @@ use crate::trajectory::{
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use taut_core::control::{CableController, Law, Mode, ObserverInput, ParamsError};
+use taut_core::control::{Law, Mode, ObserverInput};
 use taut_model::robot::{Limits, Robot};
+pub use taut_runtime::controllers::ControllerOverrides;
+use taut_runtime::reference::Plan;
 
 /// Largest scenario file, bytes (1 MiB).
 pub const MAX_SCENARIO_BYTES: usize = 1 << 20;
@@ -245,94 +247,11 @@ impl Disturbance {
     }
 }
 
-/// Controller parameters a scenario sets instead of the generated defaults.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct ControllerOverrides {
-    /// The mode whose parameters the others start from (the description's by default).
-    pub mode: Option<Mode>,
-    /// Lower force limit u_min (N).
-    pub u_min: Option<f64>,
-    /// Upper force limit u_max (N).
-    pub u_max: Option<f64>,
-    /// The tracking law.
-    pub law: Option<Law>,
-    /// Force PI proportional gain ((m/s)/N).
-    pub force_kp: Option<f64>,
-    /// Force PI integral gain ((m/s)/(N·s)).
-    pub force_ki: Option<f64>,
-    /// Control period (s).
-    pub period: Option<f64>,
-    /// Law C's stiffness per coordinate, SI (N/m, N·m/rad).
-    pub stiffness: Option<Vec<f64>>,
-    /// Law C's damping ratio per coordinate.
-    pub damping_ratio: Option<Vec<f64>>,
-    /// Law C's tracking bandwidth per coordinate (rad/s).
-    pub bandwidth: Option<Vec<f64>>,
-    /// The drive layer's slack floor (N).
-    pub slack_floor: Option<f64>,
-    /// Which forces the observer sees.
-    pub observer: Option<ObserverInput>,
-}
-
-impl ControllerOverrides {
-    /// Whether nothing is overridden.
-    pub fn is_empty(&self) -> bool {
-        *self == ControllerOverrides::default()
-    }
-
-    /// Sets `controller`'s parameters: those of [`Self::mode`] (when given), then every
-    /// other override, then checks the result with
-    /// [`Params::validate`](taut_core::control::Params::validate). On an error the
-    /// parameters stay as set, for the caller to report (the simulator's and the dry
-    /// run's dispatch refuses to run them). Vectors of the wrong length (checked when the
-    /// scenario is loaded) are ignored.
-    pub fn apply<const N: usize, const M: usize, C: CableController<N, M>>(
-        &self,
-        controller: &mut C,
-    ) -> Result<(), ParamsError> {
-        self.set(controller);
-        controller.params().validate()
-    }
-
-    fn set<const N: usize, const M: usize, C: CableController<N, M>>(&self, controller: &mut C) {
-        if let Some(mode) = self.mode {
-            *controller.params_mut() = controller.params_for(mode);
-        }
-        let p = controller.params_mut();
-        let set = |target: &mut f64, v: Option<f64>| {
-            if let Some(v) = v {
-                *target = v;
-            }
-        };
-        set(&mut p.u_min, self.u_min);
-        set(&mut p.u_max, self.u_max);
-        set(&mut p.force_kp, self.force_kp);
-        set(&mut p.force_ki, self.force_ki);
-        set(&mut p.period, self.period);
-        set(&mut p.slack_floor, self.slack_floor);
-        if let Some(law) = self.law {
-            p.law = law;
-        }
-        if let Some(observer) = self.observer {
-            p.observer = observer;
-        }
-        for (target, v) in [
-            (&mut p.stiffness, &self.stiffness),
-            (&mut p.damping_ratio, &self.damping_ratio),
-            (&mut p.bandwidth, &self.bandwidth),
-        ] {
-            if let Some(v) = v.as_deref().and_then(|v| <[f64; N]>::try_from(v).ok()) {
-                *target = v;
-            }
-        }
-    }
-}
-
 /// How the runtime converts sensor readings into [`taut_core::control::Measurements`].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Sensing {
     /// Correct the encoder lengths for cable stretch with the load cells
-    /// ([`crate::sensing::StretchCompensation`], EA of the description, encoders zeroed at
+    /// ([`taut_runtime::sensing::StretchCompensation`], EA of the description, encoders zeroed at
     /// home under the first readings). The encoders measure the cable paid out, blind to
     /// stretch; without this the forward kinematics sees every tension change as motion.
     /// Default **true** (docs/decisions/0002-stretch-compensation.md).
@@ -748,6 +667,22 @@ impl Scenario {
             o.u_max = Some(self.limits.u_max);
         }
         o
+    }
+
+    /// The scenario as the plan of a run of the real-time loop (taut-runtime's
+    /// [`Runner`](taut_runtime::runner::Runner)): its robot, limits, trajectory, duration,
+    /// metrics window and sensing. The trajectory is checked separately
+    /// ([`crate::dry_run::check_trajectory`]), before the motion.
+    pub fn plan(&self) -> Plan<'_> {
+        Plan {
+            name: &self.name,
+            robot: &self.robot,
+            limits: self.limits,
+            reference: &self.trajectory,
+            duration: self.duration,
+            metrics_from: self.metrics_from,
+            stretch_compensation: self.sensing.stretch_compensation,
+        }
     }
 }
 

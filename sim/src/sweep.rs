@@ -29,7 +29,7 @@
 
 use crate::plant::{Noise, PlantOptions};
 use crate::scenario::Scenario;
-use crate::sim::{CoordinateError, SimResult};
+use taut_runtime::log::{CoordinateError, SimResult};
 use serde::Serialize;
 use taut_model::Robot;
 
