@@ -12,8 +12,8 @@ use std::path::Path;
 use std::time::Duration;
 use taut_calib::plan::PlanOptions;
 use taut_calib::{Options, SensorLog, calibrate};
-use taut_runtime::Scenario;
-use taut_runtime::plant::EncoderZero;
+use taut_sim::Scenario;
+use taut_sim::plant::EncoderZero;
 
 /// Installs the generated registry's compiled controllers, as the `taut` binary does (the
 /// runtime does not depend on generated code).
@@ -52,7 +52,7 @@ fn sixty_second_log() -> (taut_model::Robot, SensorLog) {
     sc.duration = 60.0;
     sc.plant.anchor_offsets = vec![[0.0; 3], [0.0; 3], [0.0; 3], [0.012, 0.0, -0.017]];
     sc.plant.encoder_zero = EncoderZero::Description;
-    let r = taut_runtime::run(&sc).expect("runs");
+    let r = taut_sim::run(&sc).expect("runs");
     let l = r.log;
     let log = SensorLog {
         cables: l.cables.clone(),

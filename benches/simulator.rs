@@ -18,8 +18,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
-use taut_runtime::plant::Plant;
-use taut_runtime::{Scenario, run};
+use taut_sim::plant::Plant;
+use taut_sim::{Scenario, run};
 
 /// Installs the generated registry's compiled controllers, as the `taut` binary does (the
 /// runtime does not depend on generated code).
@@ -80,7 +80,7 @@ fn simulator(c: &mut Criterion) {
     });
     group.bench_function("feasibility_check", |b| {
         b.iter(|| {
-            taut_runtime::trajectory::check_feasible(
+            taut_sim::trajectory::check_feasible(
                 &sc.trajectory,
                 &sc.robot,
                 sc.limits,

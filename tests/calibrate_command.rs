@@ -29,7 +29,7 @@ fn log() -> &'static Path {
         offsets[3] = A4_OFFSET;
         let run = simulate(&scenario, &offsets, 7, None);
         let path = dir().join("config1-a4.csv");
-        taut_runtime::sim::write_csv(&run.result.log, &path).expect("csv");
+        taut_sim::write_csv(&run.result.log, &path).expect("csv");
         path
     })
 }
@@ -66,8 +66,8 @@ fn plan_writes_a_robust_mode_scenario_that_loads_and_is_feasible() {
     assert!(stdout.contains("8 dwell poses"), "{stdout}");
     let text = std::fs::read_to_string(&out).expect("scenario written");
     assert!(text.contains("mode = \"robust\""), "{text}");
-    let scenario = taut_runtime::scenario::Scenario::load(&out).expect("the scenario loads");
-    taut_runtime::trajectory::check_feasible(
+    let scenario = taut_sim::scenario::Scenario::load(&out).expect("the scenario loads");
+    taut_sim::trajectory::check_feasible(
         &scenario.trajectory,
         &scenario.robot,
         scenario.limits,
@@ -155,7 +155,7 @@ fn a_run_without_motion_is_refused_as_not_identifiable() {
     .expect("scenario");
     let run = simulate(&path, &[[0.0; 3]; 4], 3, None);
     let csv = dir().join("hold.csv");
-    taut_runtime::sim::write_csv(&run.result.log, &csv).expect("csv");
+    taut_sim::write_csv(&run.result.log, &csv).expect("csv");
     let o = taut(&[
         "calibrate",
         &config1(),

@@ -52,19 +52,19 @@ fn scenario_1(
     robot: &taut_model::Robot,
     true_a4: [f64; 3],
     mode: Option<taut_core::control::Mode>,
-) -> taut_runtime::sim::SimResult {
+) -> taut_sim::SimResult {
     let path = calibrate_common::robots().join("../scenarios/config1-circle-s1.toml");
-    let mut sc = taut_runtime::Scenario::load(&path).expect("scenario 1");
+    let mut sc = taut_sim::Scenario::load(&path).expect("scenario 1");
     sc.robot = robot.clone();
     let mut offsets = vec![[0.0; 3]; robot.m()];
     for k in 0..3 {
         offsets[3][k] = true_a4[k] - robot.cables[3].anchor[k];
     }
     sc.plant.anchor_offsets = offsets;
-    sc.plant.encoder_zero = taut_runtime::plant::EncoderZero::Description;
+    sc.plant.encoder_zero = taut_sim::plant::EncoderZero::Description;
     sc.controller.mode = mode;
     install_compiled();
-    taut_runtime::sim::run(&sc).expect("scenario 1 runs")
+    taut_sim::run(&sc).expect("scenario 1 runs")
 }
 
 /// The criterion: after `--write` and regeneration (here: the controller

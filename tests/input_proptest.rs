@@ -8,7 +8,7 @@ use common::CONFIG1;
 use proptest::prelude::*;
 use proptest::test_runner::Config;
 use std::path::Path;
-use taut_runtime::Scenario;
+use taut_sim::Scenario;
 
 /// Hostile and ordinary numbers: any finite bit pattern, specials, tiny, huge, the
 /// boundaries of the documented ranges and values near the paper robot's.
@@ -162,13 +162,13 @@ proptest! {
         let text = scenario_text(&[a, b, c, d, e, f, g, h]);
         match Scenario::from_str(&text, Path::new("s.toml")) {
             Ok(s) => {
-                use taut_runtime::scenario::{MAX_DURATION, MAX_PLANT_STEPS};
+                use taut_sim::scenario::{MAX_DURATION, MAX_PLANT_STEPS};
                 prop_assert!(s.duration > 0.0 && s.duration <= MAX_DURATION);
                 prop_assert!(s.duration / s.plant.step <= MAX_PLANT_STEPS * (1.0 + 1e-12));
                 prop_assert!(s.trajectory.end_time() <= 3600.0);
                 prop_assert!(s.check_step >= 1e-4 && s.check_step <= 1.0);
-                let estimate = taut_runtime::trajectory::check_sample_estimate(&s.trajectory, s.check_step);
-                prop_assert!(estimate <= taut_runtime::trajectory::check_sample_limit(&s.robot) as f64);
+                let estimate = taut_sim::trajectory::check_sample_estimate(&s.trajectory, s.check_step);
+                prop_assert!(estimate <= taut_sim::trajectory::check_sample_limit(&s.robot) as f64);
                 prop_assert!(s.check_budget().is_ok());
             }
             Err(e) => {

@@ -18,9 +18,9 @@ use std::path::Path;
 
 use taut_core::control::{CableController, Law, Measurements, Mode, Reference, Status};
 use taut_generated::paper_config1 as robot;
-use taut_runtime::Scenario;
-use taut_runtime::plant::Plant;
 use taut_runtime::sensing::StretchCompensation;
+use taut_sim::Scenario;
+use taut_sim::plant::Plant;
 
 /// What a run gives the tests: per cycle the status, the true pose error (m, rad), the
 /// pose estimate, the cable speed commands and the true tensions.
@@ -861,7 +861,7 @@ fn measure_what_the_bounds_must_allow() {
     files.sort();
     let d: f64 = std::env::var("SWEEP_D").map_or(2.0, |v| v.parse().expect("SWEEP_D in mm"));
     let samples: i64 = std::env::var("SAMPLES").map_or(20, |v| v.parse().expect("SAMPLES"));
-    let config = taut_runtime::sweep::SweepConfig::new(samples, 1, d).expect("sweep");
+    let config = taut_sim::sweep::SweepConfig::new(samples, 1, d).expect("sweep");
     let mut all = Worst::default();
     for f in &files {
         let base = Scenario::load(f).expect("loads");
@@ -870,7 +870,7 @@ fn measure_what_the_bounds_must_allow() {
                 let sc = if k == 0 {
                     base.clone()
                 } else {
-                    taut_runtime::sweep::sample_scenario(&base, &config, k - 1).0
+                    taut_sim::sweep::sample_scenario(&base, &config, k - 1).0
                 };
                 let home = sc.robot.home_coordinates();
                 if Plant::new(&sc.robot, &home, sc.limits, &sc.plant).is_err() {

@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
-use taut_runtime::Scenario;
-use taut_runtime::trajectory::{WaypointUnits, check_feasible, read_waypoints};
+use taut_sim::Scenario;
+use taut_sim::trajectory::{WaypointUnits, check_feasible, read_waypoints};
 
 /// Installs the generated registry's compiled controllers, as the `taut` binary does (the
 /// runtime does not depend on generated code).
@@ -263,7 +263,7 @@ fn a_4_ms_spike_cannot_slip_between_check_samples() {
     // Even with the largest check step allowed, 1 s.
     let e = check_feasible(&t, &robot, robot.limits, 1.0).unwrap_err();
     match e {
-        taut_runtime::TrajectoryError::Infeasible { time, .. } => {
+        taut_sim::TrajectoryError::Infeasible { time, .. } => {
             assert!(
                 time > 1.0 && time < 1.004,
                 "caught inside the spike, t = {time}"
@@ -330,8 +330,8 @@ fn params_are_validated_where_the_overrides_are_applied() {
     let path = write(&dir, "p.toml", &scenario(""));
     let mut sc = Scenario::load(&path).unwrap();
     sc.controller.u_min = Some(-50.0);
-    match taut_runtime::sim::run(&sc) {
-        Err(taut_runtime::SimError::Params { source }) => {
+    match taut_sim::run(&sc) {
+        Err(taut_sim::SimError::Run(taut_runtime::RunError::Params { source })) => {
             assert_eq!((source.field, source.value), ("u_min", -50.0));
         }
         Err(other) => panic!("{other}"),
@@ -339,7 +339,7 @@ fn params_are_validated_where_the_overrides_are_applied() {
     }
     sc.controller.u_min = None;
     sc.controller.period = Some(0.0);
-    let Err(e) = taut_runtime::sim::run(&sc) else {
+    let Err(e) = taut_sim::run(&sc) else {
         panic!("period 0 ran");
     };
     assert!(e.to_string().contains("period = 0"), "{e}");

@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use taut_runtime::Scenario;
+use taut_sim::Scenario;
 
 /// Installs the generated registry's compiled controllers, as the `taut` binary does (the
 /// runtime does not depend on generated code).
@@ -29,7 +29,7 @@ fn scenario() -> Scenario {
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn assert_tracks(metrics: &taut_runtime::Metrics, what: &str) {
+fn assert_tracks(metrics: &taut_sim::Metrics, what: &str) {
     assert_eq!(
         metrics.errors.len(),
         6,
@@ -85,7 +85,7 @@ fn the_suspended_robot_tracks_an_xy_circle_within_5_mm_in_simulation() {
         taut_runtime::controllers::source(&sc.robot),
         taut_runtime::controllers::Source::Compiled
     );
-    let r = taut_runtime::sim::run(&sc).unwrap_or_else(|e| panic!("{e}"));
+    let r = taut_sim::run(&sc).unwrap_or_else(|e| panic!("{e}"));
     assert_tracks(&r.metrics, "taut sim");
     assert_eq!(r.events.fault_cycles, 0);
     assert_eq!(r.events.slack_cycles, 0);
@@ -95,7 +95,7 @@ fn the_suspended_robot_tracks_an_xy_circle_within_5_mm_in_simulation() {
 #[test]
 fn the_suspended_robot_completes_a_dry_run() {
     let sc = scenario();
-    let r = taut_runtime::runner::dry_run(&sc, &taut_runtime::runner::RunOptions::default())
+    let r = taut_sim::dry_run::dry_run(&sc, &taut_runtime::runner::RunOptions::default())
         .unwrap_or_else(|e| panic!("{e}"));
     assert!(
         matches!(r.ending, taut_runtime::runner::Ending::Completed),

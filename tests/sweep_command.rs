@@ -96,7 +96,7 @@ fn sweep_of_three_samples_prints_the_table_and_writes_json_and_plot() {
         .map(|o| o["perturbation"]["seed"].as_u64().unwrap())
         .collect();
     let expected: Vec<u64> = (0..3)
-        .map(|k| taut_runtime::sweep::sample_seed(1, "config1-circle-s1", k))
+        .map(|k| taut_sim::sweep::sample_seed(1, "config1-circle-s1", k))
         .collect();
     assert_eq!(seeds, expected);
     let svg = std::fs::metadata(out.join("sweep-max-errors.svg")).expect("plot written");

@@ -57,10 +57,7 @@ pub fn write_with<E: std::fmt::Display>(
 
 /// `taut sim`'s plots of `result` into `dir`, each file complete or absent: drawn into a
 /// hidden staging folder of `dir`, then renamed into `dir`. Returns the final paths.
-pub fn write_plots(
-    result: &taut_runtime::sim::SimResult,
-    dir: &Path,
-) -> Result<Vec<String>, String> {
+pub fn write_plots(result: &taut_sim::SimResult, dir: &Path) -> Result<Vec<String>, String> {
     let staging = dir.join(format!(
         ".staging-{}-{}",
         result.scenario,

@@ -21,10 +21,10 @@
 
 use crate::sim::{RunSummary, render_tables};
 use std::path::{Path, PathBuf};
-use taut_runtime::Scenario;
 use taut_runtime::ethercat::Hardware;
 use taut_runtime::runner::{self, Ending, Phase, RunOptions, RunResult};
 use taut_runtime::supervisor::JITTER_BIN_EDGES_NS;
+use taut_sim::{Scenario, SimError};
 
 /// Arguments of `taut run`.
 #[derive(clap::Args, Debug)]
@@ -90,7 +90,7 @@ enum Target {
 fn is_scenario_file(path: &Path) -> Result<bool, RunCliError> {
     let text = taut_model::description::read_limited(
         path,
-        taut_runtime::scenario::MAX_SCENARIO_BYTES,
+        taut_sim::scenario::MAX_SCENARIO_BYTES,
         "robot or scenario file",
     )
     .map_err(|e| RunCliError::Load(format!("{}:1:1: {e}", path.display())))?;
@@ -125,7 +125,7 @@ fn target(arg: &str) -> Result<Target, RunCliError> {
 fn scenario_robot_path(scenario: &Path) -> Option<PathBuf> {
     let text = taut_model::description::read_limited(
         scenario,
-        taut_runtime::scenario::MAX_SCENARIO_BYTES,
+        taut_sim::scenario::MAX_SCENARIO_BYTES,
         "scenario",
     )
     .ok()?;
@@ -245,7 +245,7 @@ pub fn run(args: &RunArgs) -> Result<(), RunCliError> {
     ));
     let _ = std::fs::remove_file(&stale);
     let (result, mode, suffix) = if args.dry_run {
-        let r = runner::dry_run(&scenario, &options).map_err(run_error)?;
+        let r = taut_sim::dry_run::dry_run(&scenario, &options).map_err(run_error)?;
         (
             r,
             "dry run: simulated plant and clock, no network".to_string(),
@@ -274,12 +274,18 @@ pub fn run(args: &RunArgs) -> Result<(), RunCliError> {
             scenario.robot.name,
             hw_path.display()
         );
-        let r = runner::run_on_interface(&iface, &hardware, &scenario, &options).map_err(|e| {
-            match run_error_kind(&e) {
+        // The trajectory checked against the wrench-feasible workspace before the motion
+        // (the runtime's loop follows the plan it is given), then the run on the bus.
+        let r = taut_sim::dry_run::check_trajectory(&scenario)
+            .and_then(|()| {
+                let overrides = scenario.controller_overrides();
+                runner::run_on_interface(&iface, &hardware, scenario.plan(), &overrides, &options)
+                    .map_err(SimError::from)
+            })
+            .map_err(|e| match run_error_kind(&e) {
                 true => RunCliError::Load(e.to_string()),
                 false => RunCliError::Run(bus_hint(&e, &iface)),
-            }
-        })?;
+            })?;
         (r, format!("EtherCAT on {iface}, wall clock"), "run")
     };
     // The summary and the fault log reach the terminal whatever happens to the files:
@@ -310,7 +316,7 @@ pub fn run(args: &RunArgs) -> Result<(), RunCliError> {
 
 /// A run that could not start: bad input (the scenario cannot run on this robot: exit 2)
 /// or anything else.
-fn run_error(e: runner::RunError) -> RunCliError {
+fn run_error(e: SimError) -> RunCliError {
     if run_error_kind(&e) {
         RunCliError::Load(e.to_string())
     } else {
@@ -319,25 +325,26 @@ fn run_error(e: runner::RunError) -> RunCliError {
 }
 
 /// Whether a run error is about the input (scenario, trajectory, parameters, duration).
-fn run_error_kind(e: &runner::RunError) -> bool {
-    use taut_runtime::SimError;
+fn run_error_kind(e: &SimError) -> bool {
+    use runner::RunError;
     matches!(
         e,
-        runner::RunError::Sim(
-            SimError::Scenario(_) | SimError::Trajectory { .. } | SimError::Params { .. },
-        ) | runner::RunError::Duration(_)
-            | runner::RunError::TooLong { .. }
+        SimError::Scenario(_)
+            | SimError::Trajectory { .. }
+            | SimError::Run(
+                RunError::Params { .. } | RunError::Duration(_) | RunError::TooLong { .. }
+            )
     )
 }
 
 /// The error, with a hint where the bring-up timed out before any SubDevice answered.
-fn bus_hint(e: &runner::RunError, iface: &str) -> String {
+fn bus_hint(e: &SimError, iface: &str) -> String {
     use taut_runtime::ethercat::BusError;
     match e {
-        runner::RunError::Bus(BusError::Ethercrab {
+        SimError::Run(runner::RunError::Bus(BusError::Ethercrab {
             stage: "INIT → PRE-OP",
             source: ethercrab_timeout,
-        }) if ethercrab_timeout.to_string().contains("timeout") => format!(
+        })) if ethercrab_timeout.to_string().contains("timeout") => format!(
             "{e} (no EtherCAT SubDevice answered on `{iface}`: is it the port the segment is \
              cabled to, is the segment powered, is the link up?)"
         ),

@@ -8,8 +8,8 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 use taut_core::control::Mode;
-use taut_runtime::scenario::Scenario;
-use taut_runtime::sim::{Events, Metrics, SimResult, write_csv};
+use taut_sim::scenario::Scenario;
+use taut_sim::{Events, Metrics, SimResult, write_csv};
 
 /// Arguments of `taut sim`.
 #[derive(clap::Args, Debug)]
@@ -109,7 +109,7 @@ pub struct RunSummary {
     pub diverged: Option<String>,
     /// What the safety supervisor did: a scenario with injected faults runs supervised.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub supervision: Option<taut_runtime::Supervision>,
+    pub supervision: Option<taut_sim::Supervision>,
 }
 
 /// The paper's measured numbers for one scenario (Tables II–V), mm and degrees.
@@ -363,7 +363,7 @@ fn run_one(file: &Path, robust_companion: bool) -> RunOutcome {
         mode
     };
     Some(
-        taut_runtime::sim::run(&scenario)
+        taut_sim::run(&scenario)
             .map(|mut r| {
                 if robust_companion {
                     r.scenario.push_str("-robust");
@@ -372,12 +372,13 @@ fn run_one(file: &Path, robust_companion: bool) -> RunOutcome {
                 (r, mode, started.elapsed().as_secs_f64(), diverged)
             })
             .map_err(|e| {
-                use taut_runtime::SimError;
+                use taut_runtime::RunError;
+                use taut_sim::SimError;
                 match e {
                     // The scenario cannot run on this robot: an input error (exit 2).
                     SimError::Scenario(_)
                     | SimError::Trajectory { .. }
-                    | SimError::Params { .. } => {
+                    | SimError::Run(RunError::Params { .. }) => {
                         SimCliError::Input(format!("{}: {e}", file.display()))
                     }
                     e => failed(e.to_string()),
@@ -389,7 +390,7 @@ fn run_one(file: &Path, robust_companion: bool) -> RunOutcome {
 /// Runs `taut sim`.
 pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
     if let Some(samples) = args.sweep {
-        let config = taut_runtime::sweep::SweepConfig::new(
+        let config = taut_sim::sweep::SweepConfig::new(
             samples,
             args.seed.unwrap_or(1),
             args.sweep_d.unwrap_or(2.0),

@@ -3,7 +3,7 @@
 
 use plotters::prelude::*;
 use std::path::Path;
-use taut_runtime::sim::SimResult;
+use taut_sim::SimResult;
 
 const COLORS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),

@@ -1,5 +1,5 @@
 //! `taut sim --sweep N`: Monte-Carlo robustness sweep of plant model error (the sampling,
-//! runs and statistics are `taut_runtime::sweep`; this is the command line: parallel runs,
+//! runs and statistics are `taut_sim::sweep`; this is the command line: parallel runs,
 //! progress bar, table, JSON and plot).
 
 use crate::sim::{SimArgs, SimCliError, bar, job_count, parallel_map};
@@ -8,8 +8,8 @@ use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use taut_runtime::Scenario;
-use taut_runtime::sweep::{
+use taut_sim::Scenario;
+use taut_sim::sweep::{
     FALL_LIMIT_MM, Quantiles, SampleOutcome, SweepConfig, SweepSummary, run_sample, summarize,
 };
 

@@ -252,8 +252,7 @@ pub fn dispatch_validated<V: ControllerVisitor>(
 ) -> Result<V::Output, RunError> {
     // The parameters after the overrides first, validated (`Params::validate`): an error
     // instead of a silently broken controller; then the run itself.
-    dispatch(robot, overrides, ValidateParams)?
-        .map_err(|source| RunError::Params { source })?;
+    dispatch(robot, overrides, ValidateParams)?.map_err(|source| RunError::Params { source })?;
     Ok(dispatch(robot, overrides, visitor)?)
 }
 

@@ -71,8 +71,8 @@ use crate::log::{Events, Log, Metrics, SimResult, Supervision};
 pub use crate::reference::{Plan, ReferenceSource};
 use crate::sensing::StretchCompensation;
 use crate::supervisor::{
-    self, Config, CycleReport, CycleStats, FaultRecord, Goal, LoadCell, ModelReport,
-    Outputs, PlausibilityStats, Sequencer, State, Supervisor, Wkc,
+    self, Config, CycleReport, CycleStats, FaultRecord, Goal, LoadCell, ModelReport, Outputs,
+    PlausibilityStats, Sequencer, State, Supervisor, Wkc,
 };
 use std::io::Write;
 use std::path::Path;
@@ -559,13 +559,12 @@ pub fn default_config(robot: &Robot, limits: Limits, period_ns: u64) -> Config {
         1.0
     };
     let acceleration = drive.max_motor_acceleration * drive.effective_radius() / drive.gear_ratio;
-    let mut config = Config::new(limits.u_min, limits.u_max, period_ns)
-        .with_drive(
-            robot.cable_stiffness,
-            shortest,
-            acceleration,
-            drive.speed_loop_time_constant,
-        );
+    let mut config = Config::new(limits.u_min, limits.u_max, period_ns).with_drive(
+        robot.cable_stiffness,
+        shortest,
+        acceleration,
+        drive.speed_loop_time_constant,
+    );
     // Moments as the largest push at the longest lever: u_max at the characteristic
     // length.
     let arm = robot.characteristic_length();

@@ -63,13 +63,13 @@
 
 pub mod faults;
 
-use taut_runtime::body::{Body, CableWrench, Trig};
 use crate::error::PlantError;
 use std::f64::consts::TAU;
 use taut_model::dynamics::static_wrench;
 use taut_model::kinematics::{cable_states, jacobian};
 use taut_model::redistribution::{QpSettings, RedistributionStatus, redistribute};
 use taut_model::robot::{Limits, Robot};
+use taut_runtime::body::{Body, CableWrench, Trig};
 
 /// Options of the simulated plant. Defaults: see each field.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]

@@ -247,4 +247,3 @@ fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
         log,
     })
 }
-

@@ -29,9 +29,9 @@
 
 use crate::plant::{Noise, PlantOptions};
 use crate::scenario::Scenario;
-use taut_runtime::log::{CoordinateError, SimResult};
 use serde::Serialize;
 use taut_model::Robot;
+use taut_runtime::log::{CoordinateError, SimResult};
 
 /// A sample falls when its z error (or largest length error) reaches this (mm).
 pub const FALL_LIMIT_MM: f64 = 50.0;

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use taut_calib::SensorLog;
 use taut_calib::plan::{Plan, PlanOptions};
 use taut_model::Robot;
-use taut_runtime::plant::EncoderZero;
-use taut_runtime::scenario::Scenario;
-use taut_runtime::sim::SimResult;
+use taut_sim::SimResult;
+use taut_sim::plant::EncoderZero;
+use taut_sim::scenario::Scenario;
 
 /// Installs the generated registry's compiled controllers, as the `taut` binary does (the
 /// runtime does not depend on generated code).
@@ -101,7 +101,7 @@ pub fn simulate(path: &Path, offsets: &[[f64; 3]], seed: u64, duration: Option<f
         scenario.duration = d;
     }
     install_compiled();
-    let result = taut_runtime::sim::run(&scenario).expect("the calibration run completes");
+    let result = taut_sim::run(&scenario).expect("the calibration run completes");
     let plant = scenario
         .plant
         .plant_robot(&scenario.robot)

@@ -5,8 +5,8 @@ mod common;
 
 use common::{root, scenario_path};
 use std::path::Path;
-use taut_runtime::Scenario;
-use taut_runtime::trajectory::check_feasible;
+use taut_sim::Scenario;
+use taut_sim::trajectory::check_feasible;
 
 #[test]
 fn the_sixteen_scenarios_load_follow_the_paper_and_fit_the_workspace() {
@@ -68,7 +68,7 @@ fn a_good_scenario_loads_with_the_descriptions_defaults() {
     let sc = Scenario::load(&write("good.toml", GOOD)).unwrap();
     assert_eq!((sc.limits.u_min, sc.limits.u_max), (15.0, 120.0));
     assert!(sc.controller_overrides().is_empty());
-    assert_eq!(sc.plant, taut_runtime::plant::PlantOptions::default());
+    assert_eq!(sc.plant, taut_sim::plant::PlantOptions::default());
 }
 
 #[test]
@@ -157,7 +157,7 @@ fn a_missing_robot_file_names_the_robot_field() {
 
 #[test]
 fn disturbance_profiles_have_the_documented_shapes() {
-    use taut_runtime::scenario::Profile;
+    use taut_sim::scenario::Profile;
     let pulse = Profile::Pulse {
         start: 1.0,
         duration: 1.5,

@@ -6,7 +6,7 @@ use common::robot;
 use taut_model::dynamics::gravity;
 use taut_model::kinematics::jacobian;
 use taut_model::robot::Limits;
-use taut_runtime::plant::{Noise, Plant, PlantOptions};
+use taut_sim::plant::{Noise, Plant, PlantOptions};
 
 const PAPER: Limits = Limits {
     u_min: 15.0,

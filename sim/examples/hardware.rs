@@ -19,9 +19,9 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use taut_runtime::Scenario;
 use taut_runtime::ethercat::Hardware;
 use taut_runtime::runner::{self, RunOptions};
+use taut_sim::Scenario;
 
 fn main() -> ExitCode {
     // The compiled controllers, as the `taut` binary installs them.
@@ -59,13 +59,20 @@ fn main() -> ExitCode {
         duration,
         ..RunOptions::default()
     };
-    let result = match runner::run_on_interface(&iface, &hardware, &scenario, &options) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
+    // The trajectory checked against the wrench-feasible workspace before any motion.
+    if let Err(e) = taut_sim::dry_run::check_trajectory(&scenario) {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
+    let overrides = scenario.controller_overrides();
+    let result =
+        match runner::run_on_interface(&iface, &hardware, scenario.plan(), &overrides, &options) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
+        };
     println!(
         "{}: {} cycles, drives enabled at t = {:?} s, ended: {:?}",
         result.sim.scenario,

@@ -9,7 +9,7 @@ mod common;
 use common::{root, scenario_path};
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
-use taut_runtime::{Scenario, SimResult, run};
+use taut_sim::{Scenario, SimResult, run};
 
 const CASES: [&str; 4] = [
     "config1-circle",

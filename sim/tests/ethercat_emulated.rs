@@ -21,13 +21,13 @@ use ethercrab::MainDevice;
 use futures_lite::future::block_on;
 use taut_core::control::Measurements;
 use taut_ecemu::{Segment, SimClock, Timing, Transport};
-use taut_runtime::Scenario;
 use taut_runtime::ethercat::{BringUpReport, EthercatIo, Hardware, bring_up};
 use taut_runtime::io::{self, Command, Exchange, Health, Io, MAX_DEVICES};
-use taut_runtime::plant::Plant;
 use taut_runtime::supervisor::{
     self, Check, Config, CycleReport, FaultRecord, LoadCell, Outputs, State, Supervisor, Wkc,
 };
+use taut_sim::Scenario;
+use taut_sim::plant::Plant;
 
 const M: usize = 4;
 const PERIOD_NS: u64 = 1_000_000;

@@ -10,8 +10,8 @@ mod emulated;
 
 mod common;
 
-use taut_runtime::Scenario;
 use taut_runtime::runner::{Ending, Phase};
+use taut_sim::Scenario;
 
 /// Configuration 1's circle, scenario 1, first 5 s (wait, approach, the start of the
 /// circle) through the emulated bus, against `taut sim` on the same 5 s. The bus adds one
@@ -26,7 +26,7 @@ fn the_runner_tracks_over_the_emulated_segment_like_the_simulator() {
     let r = emulated::closed_loop(&sc, &hw, Some(5.0), false).expect("closed loop");
     let mut short = sc.clone();
     short.duration = 5.0;
-    let sim = taut_runtime::run(&short).expect("simulator");
+    let sim = taut_sim::run(&short).expect("simulator");
 
     assert!(r.faults.is_empty(), "faults: {:?}", r.faults);
     assert_eq!(r.ending, Ending::Completed);

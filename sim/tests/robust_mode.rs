@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::OnceLock;
 use taut_core::control::Mode;
-use taut_runtime::{Scenario, SimResult, run};
+use taut_sim::{Scenario, SimResult, run};
 
 const CASES: [&str; 4] = [
     "config1-circle",

@@ -3,7 +3,7 @@
 mod common;
 
 use common::scenario_path;
-use taut_runtime::{Scenario, run, write_csv};
+use taut_sim::{Scenario, run, write_csv};
 
 /// Scenario 1 of configuration 1 (circle), first 4 s: wait, approach and the start of the
 /// circle, with the default sensing (encoder lengths corrected for stretch). Measured when
@@ -102,7 +102,7 @@ fn the_scenarios_force_limits_reach_the_controller() {
 #[test]
 fn configuration_2_holds_at_home_better_with_stretch_compensation() {
     let mut sc = Scenario::load(&scenario_path("config2-circle-s1")).unwrap();
-    sc.trajectory = taut_runtime::trajectory::Trajectory::hold(sc.robot.home);
+    sc.trajectory = taut_sim::trajectory::Trajectory::hold(sc.robot.home);
     sc.duration = 5.0;
     assert!(sc.sensing.stretch_compensation, "the default");
     let r = run(&sc).unwrap();

@@ -11,8 +11,8 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use taut_runtime::Scenario;
 use taut_runtime::runner::{self, RunOptions};
+use taut_sim::Scenario;
 
 fn main() -> ExitCode {
     // The compiled controllers, as the `taut` binary installs them.
@@ -37,7 +37,7 @@ fn main() -> ExitCode {
         duration,
         ..RunOptions::default()
     };
-    let result = match runner::dry_run(&scenario, &options) {
+    let result = match taut_sim::dry_run::dry_run(&scenario, &options) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");

@@ -5,8 +5,8 @@ mod common;
 
 use common::robot;
 use taut_model::robot::Limits;
-use taut_runtime::TrajectoryError;
-use taut_runtime::trajectory::{
+use taut_sim::TrajectoryError;
+use taut_sim::trajectory::{
     CircleSpec, Plane, RectangleSpec, Trajectory, TrajectoryPoint, WaypointUnits, check_feasible,
     circle, read_waypoints, rectangle, smoothstep7, waypoints,
 };

@@ -16,10 +16,11 @@ mod common;
 
 use std::path::{Path, PathBuf};
 use taut_core::control::Mode;
-use taut_runtime::Scenario;
-use taut_runtime::plant::faults::FaultKind;
-use taut_runtime::runner::reaction::Reaction;
-use taut_runtime::runner::{RunOptions, dry_run};
+use taut_runtime::runner::RunOptions;
+use taut_sim::Scenario;
+use taut_sim::dry_run::dry_run;
+use taut_sim::plant::faults::FaultKind;
+use taut_sim::reaction::{self, Reaction};
 
 /// One row of the documented table.
 #[derive(Debug)]
@@ -87,7 +88,7 @@ fn measure(file: &Path, mode: Mode) -> (Option<String>, Reaction, f64) {
     sc.controller.mode = Some(mode);
     let fault = *sc.faults.first().expect("one fault");
     let r = dry_run(&sc, &RunOptions::default()).expect("dry run");
-    let reaction = Reaction::of(&r, &fault).expect("reaction");
+    let reaction = reaction::of(&r, &fault).expect("reaction");
     let cause = r.stop_cause.map(|c| format!("{:?}", c.cause.check()));
     (cause, reaction, sc.limits.u_max)
 }

@@ -22,9 +22,10 @@ mod common;
 
 use taut_core::control::{CableController, Measurements, Mode, Output, Params, Reference};
 use taut_generated::paper_config1 as robot;
-use taut_runtime::Scenario;
-use taut_runtime::runner::{RunOptions, RunResult, Runner, SimClock, default_config, sim_io};
+use taut_runtime::runner::{RunOptions, RunResult, Runner, SimClock, default_config};
 use taut_runtime::supervisor::TENSION_MARGIN;
+use taut_sim::Scenario;
+use taut_sim::dry_run::sim_io;
 
 /// The worst command starts here (s, run time).
 const BAD_FROM: f64 = 1.0;
@@ -101,7 +102,7 @@ fn run(speeds: [f64; 4], delta: f64, governor: bool) -> RunResult {
         .apply(&mut controller)
         .expect("params");
     let period = controller.period();
-    let mut config = default_config(&sc, (period * 1e9).round() as u64);
+    let mut config = default_config(&sc.robot, sc.limits, (period * 1e9).round() as u64);
     config.governor.enabled = governor;
     let options = RunOptions {
         supervisor: Some(config),
@@ -113,7 +114,7 @@ fn run(speeds: [f64; 4], delta: f64, governor: bool) -> RunResult {
         from_cycle: (BAD_FROM / period).round() as u64,
         speeds,
     };
-    let runner = Runner::new(&sc, worst, &options).expect("runner");
+    let runner = Runner::new(sc.plan(), worst, &options).expect("runner");
     let mut io = sim_io::<4>(&sc, period).expect("plant");
     let mut clock = SimClock::new(runner.config().period_ns);
     runner.run(&mut io, &mut clock)

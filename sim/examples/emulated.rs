@@ -31,15 +31,15 @@ use taut_ecemu::{
     thread_clock_now,
 };
 use taut_generated::paper_config1 as robot;
-use taut_runtime::Scenario;
 use taut_runtime::ethercat::{
     BringUpOptions, EthercatIo, Hardware, bring_up, generous_timeouts, leak_storage,
 };
 use taut_runtime::io::{Command, Health, Io, IoError, Truth};
-use taut_runtime::plant::Plant;
 use taut_runtime::runner::{
     self, CycleClock, CycleStart, RunOptions, RunResult, Runner, write_csv,
 };
+use taut_sim::Scenario;
+use taut_sim::plant::Plant;
 
 const M: usize = 4;
 
@@ -260,7 +260,7 @@ fn run() -> Result<(), String> {
         // The same scenario in `taut sim`'s loop (no bus, no supervisor), for comparison.
         let mut short = scenario.clone();
         short.duration = duration.unwrap_or(scenario.duration);
-        let sim = taut_runtime::run(&short).map_err(|e| e.to_string())?;
+        let sim = taut_sim::run(&short).map_err(|e| e.to_string())?;
         println!("  true error over EtherCAT (emulated) | taut sim:");
         for e in &result.sim.metrics.errors {
             let s = sim.metrics.error(&e.coordinate);
@@ -374,12 +374,24 @@ pub fn closed_loop(
     let period_ns = (controller.period() * 1e9).round() as u64;
     let bring_up_options = bring_up_options(period_ns);
     if wall {
-        let result = runner::run_ethercat(&md, &hardware, scenario, &options, &bring_up_options)
-            .map_err(|e| e.to_string());
+        let overrides = scenario.controller_overrides();
+        let result = taut_sim::dry_run::check_trajectory(scenario)
+            .map_err(|e| e.to_string())
+            .and_then(|()| {
+                runner::run_ethercat(
+                    &md,
+                    &hardware,
+                    scenario.plan(),
+                    &overrides,
+                    &options,
+                    &bring_up_options,
+                )
+                .map_err(|e| e.to_string())
+            });
         transport.stop();
         return result;
     }
-    let runner = Runner::new(scenario, controller, &options).map_err(|e| e.to_string())?;
+    let runner = Runner::new(scenario.plan(), controller, &options).map_err(|e| e.to_string())?;
     let mut io = block_on(bring_up::<M>(
         &md,
         &hardware,

@@ -1,6 +1,6 @@
 //! The supervised loop (`taut run --dry-run`) over many runs: every given scenario in both
 //! modes, nominal and with N robustness-sweep samples of plant model error
-//! (`taut_runtime::sweep::sample_scenario`), counting what the supervisor stopped. Used to
+//! (`taut_sim::sweep::sample_scenario`), counting what the supervisor stopped. Used to
 //! judge a change of the supervisor by the closed loop: a check that trips in a nominal
 //! run or in a d = 2 mm sample of a run that stays up is a false detection.
 //!
@@ -17,10 +17,11 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Mutex;
 use taut_core::control::Mode;
-use taut_runtime::runner::reaction::Reaction;
-use taut_runtime::runner::{RunOptions, default_config, dry_run};
-use taut_runtime::scenario::Scenario;
-use taut_runtime::sweep::{SweepConfig, sample_scenario};
+use taut_runtime::runner::{RunOptions, default_config};
+use taut_sim::dry_run::dry_run;
+use taut_sim::reaction;
+use taut_sim::scenario::Scenario;
+use taut_sim::sweep::{SweepConfig, sample_scenario};
 
 struct Job {
     scenario: Scenario,
@@ -151,7 +152,7 @@ fn run(job: &Job) -> String {
     let mut options = RunOptions::default();
     let period_ns = (job.scenario.control_period() * 1e9).round() as u64;
     if let Some((gain, speed)) = job.hold {
-        let mut c = default_config(&job.scenario, period_ns);
+        let mut c = default_config(&job.scenario.robot, job.scenario.limits, period_ns);
         c.hold.gain = gain;
         c.hold.speed_limit = speed;
         options.supervisor = Some(c);
@@ -159,7 +160,7 @@ fn run(job: &Job) -> String {
     if job.monitor {
         let mut c = options
             .supervisor
-            .unwrap_or_else(|| default_config(&job.scenario, period_ns));
+            .unwrap_or_else(|| default_config(&job.scenario.robot, job.scenario.limits, period_ns));
         let p = &mut c.plausibility;
         let far = 1e9;
         p.length_tolerance = far;
@@ -179,7 +180,7 @@ fn run(job: &Job) -> String {
     if job.no_governor {
         let mut c = options
             .supervisor
-            .unwrap_or_else(|| default_config(&job.scenario, period_ns));
+            .unwrap_or_else(|| default_config(&job.scenario.robot, job.scenario.limits, period_ns));
         c.governor.enabled = false;
         options.supervisor = Some(c);
     }
@@ -213,7 +214,7 @@ fn run(job: &Job) -> String {
                 .scenario
                 .faults
                 .first()
-                .and_then(|f| Reaction::of(&r, f))
+                .and_then(|f| reaction::of(&r, f))
                 .map_or(String::new(), |x| {
                     format!(
                         " | REACTION latency {} ms, logged {:?}, peak {:.1} N (cable {}), least {:.1} N, \

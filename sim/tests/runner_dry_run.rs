@@ -8,19 +8,19 @@ use common::scenario_path;
 use taut_core::control::CableController;
 use taut_core::control::Measurements;
 use taut_generated::paper_config1 as robot;
-use taut_runtime::io::{Command, Health, Io, IoError, SimIo, Truth};
+use taut_runtime::io::{Command, Health, Io, IoError, Truth};
 use taut_runtime::runner::{
-    CycleClock, CycleStart, Ending, Phase, RunOptions, RunResult, Runner, SimClock, dry_run,
-    sim_io, write_csv,
+    CycleClock, CycleStart, Ending, Phase, RunOptions, RunResult, Runner, SimClock, write_csv,
 };
 use taut_runtime::supervisor::{Cause, Check, State};
-use taut_runtime::{Scenario, run};
+use taut_sim::dry_run::{dry_run, sim_io};
+use taut_sim::{Scenario, SimIo, run};
 
 fn scenario() -> Scenario {
     Scenario::load(&scenario_path("config1-circle-s1")).expect("scenario loads")
 }
 
-fn error(r: &taut_runtime::sim::Metrics, c: &str) -> (f64, f64) {
+fn error(r: &taut_sim::Metrics, c: &str) -> (f64, f64) {
     let e = r.error(c).expect("coordinate");
     (e.max_abs, e.rmse)
 }
@@ -113,7 +113,7 @@ fn dry_run_enables_the_drives_then_tracks_like_the_simulator() {
     write_csv(&r, &path).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
     let sim_path = dir.join("sim.csv");
-    taut_runtime::write_csv(&sim.log, &sim_path).unwrap();
+    taut_sim::write_csv(&sim.log, &sim_path).unwrap();
     let sim_text = std::fs::read_to_string(&sim_path).unwrap();
     assert_eq!(text.lines().next(), sim_text.lines().next(), "same header");
     assert!(!text.contains("NaN"));
@@ -187,7 +187,7 @@ fn run_with(inject: Inject) -> RunResult {
     );
     let controller = robot::Controller::default();
     let period = controller.period();
-    let runner = Runner::new(&sc, controller, &RunOptions::default()).expect("runner");
+    let runner = Runner::new(sc.plan(), controller, &RunOptions::default()).expect("runner");
     let mut io = Faulty {
         inner: sim_io::<4>(&sc, period).expect("plant"),
         inject,
@@ -331,7 +331,7 @@ fn the_loop_does_not_allocate_per_cycle() {
             duration: Some(duration),
             ..RunOptions::default()
         };
-        let runner = Runner::new(&sc, controller, &options).expect("runner");
+        let runner = Runner::new(sc.plan(), controller, &options).expect("runner");
         let mut io = sim_io::<4>(&sc, period).expect("plant");
         let mut clock = SimClock::new(runner.config().period_ns);
         let before = counting::allocations();
@@ -419,7 +419,7 @@ fn overruns_end_in_the_safe_hold_within_10_ms() {
     let sc = scenario();
     let controller = robot::Controller::default();
     let period = controller.period();
-    let runner = Runner::new(&sc, controller, &RunOptions::default()).expect("runner");
+    let runner = Runner::new(sc.plan(), controller, &RunOptions::default()).expect("runner");
     let mut io = sim_io::<4>(&sc, period).expect("plant");
     let mut clock = SlowFrom {
         inner: SimClock::new(runner.config().period_ns),

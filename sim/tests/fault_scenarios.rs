@@ -3,9 +3,9 @@
 
 mod common;
 
-use taut_runtime::Scenario;
-use taut_runtime::error::ScenarioError;
-use taut_runtime::plant::faults::FaultKind;
+use taut_sim::Scenario;
+use taut_sim::error::ScenarioError;
+use taut_sim::plant::faults::FaultKind;
 
 const BASE: &str = r#"robot = "../robots/paper-config1.toml"
 duration = 8.0
