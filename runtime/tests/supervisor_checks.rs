@@ -478,7 +478,13 @@ fn every_check_reaches_the_hold_within_its_documented_latency() {
     // Every check of the docs table has a row (the sequencer's rows run with a shorter
     // timeout; `sequencer_give_up_with_the_defaults` checks the docs' numbers).
     let docs = include_str!("../src/supervisor/mod.rs");
-    for line in docs.lines().filter(|l| l.starts_with("//! | ")).skip(1) {
+    // The first table (the plausibility checks' table after it has its own tests,
+    // supervisor_plausibility.rs).
+    let table = docs
+        .lines()
+        .skip_while(|l| !l.starts_with("//! | "))
+        .take_while(|l| l.starts_with("//! |"));
+    for line in table.filter(|l| l.starts_with("//! | ")).skip(1) {
         let name = line["//! | ".len()..].split(" |").next().unwrap();
         if name == "enable timeout / resets exhausted" {
             continue;
