@@ -83,7 +83,7 @@
 //! the drives, a lag of ≈ 20 ms the controller cannot see; its bandwidth ω is kept well
 //! below that (defaults: 10 rad/s for lengths, 3 rad/s for angles, whose moment authority
 //! is small on robots whose cables pass near the centre of mass). Measured: K from 0.5 to
-//! 10 N/mm gives the static deviation F/K within 0.5 % (runtime/tests/robust_mode.rs).
+//! 10 N/mm gives the static deviation F/K within 0.5 % (sim/tests/robust_mode.rs).
 
 // Per-coordinate algebra reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]

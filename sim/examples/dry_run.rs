@@ -2,7 +2,7 @@
 //! on the robot, on a simulated clock, no network.
 //!
 //! ```sh
-//! cargo run --release -p taut-runtime --example dry_run [scenarios/<name>.toml] [duration_s]
+//! cargo run --release -p taut-sim --example dry_run [scenarios/<name>.toml] [duration_s]
 //! ```
 //!
 //! Prints the supervisor's phases, the metrics (as `taut sim`) and the fault log, and

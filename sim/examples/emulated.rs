@@ -4,7 +4,7 @@
 //! in-process, the simulated plant behind the emulated drives and load cells.
 //!
 //! ```sh
-//! cargo run --release -p taut-runtime --example emulated [--wall] [scenarios/<name>.toml] [duration_s]
+//! cargo run --release -p taut-sim --example emulated [--wall] [scenarios/<name>.toml] [duration_s]
 //! ```
 //!
 //! `--wall`: the hardware path unchanged (`runner::run_ethercat`: the DC-paced wall clock,

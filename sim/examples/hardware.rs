@@ -3,7 +3,7 @@
 //! transport, with the safety supervisor, on the wall clock at the controller's period.
 //!
 //! ```sh
-//! cargo build --release -p taut-runtime --example hardware
+//! cargo build --release -p taut-sim --example hardware
 //! sudo setcap cap_net_raw,cap_net_admin=eip target/release/examples/hardware   # or run as root
 //! target/release/examples/hardware <iface> [scenarios/<name>.toml] [duration_s]
 //! ```

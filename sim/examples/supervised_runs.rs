@@ -5,7 +5,7 @@
 //! run or in a d = 2 mm sample of a run that stays up is a false detection.
 //!
 //! ```sh
-//! cargo run --release -p taut-runtime --example supervised_runs -- [--samples N] \
+//! cargo run --release -p taut-sim --example supervised_runs -- [--samples N] \
 //!     [--seed S] [--jobs J] [scenario.toml …]
 //! ```
 //!
