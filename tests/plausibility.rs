@@ -22,6 +22,12 @@ use taut_runtime::sensing::StretchCompensation;
 use taut_sim::Scenario;
 use taut_sim::plant::Plant;
 
+/// A robot's compiled controller and its cable lengths at a pose.
+type ControllerAndLengths = (Box<dyn CableController<3, 4>>, fn(&[f64; 3]) -> [f64; 4]);
+
+/// A named edit of the controller's parameters.
+type ParamsEdit = (&'static str, fn(&mut taut_core::control::Params<3>));
+
 /// What a run gives the tests: per cycle the status, the true pose error (m, rad), the
 /// pose estimate, the cable speed commands and the true tensions.
 #[derive(Default)]
@@ -172,14 +178,13 @@ fn run_loaded(
     glitch: &mut dyn FnMut(usize, &mut Measurements<4>),
 ) -> Run {
     // The scenario's robot: configuration 1 (the tests) or 2 (the measurement).
-    let (mut controller, lengths_of): (Box<dyn CableController<3, 4>>, fn(&[f64; 3]) -> [f64; 4]) =
-        match scenario.robot.name.as_str() {
-            "paper-config2" => (
-                Box::new(taut_generated::paper_config2::Controller::default()),
-                taut_generated::paper_config2::cable_lengths,
-            ),
-            _ => (Box::new(robot::Controller::default()), robot::cable_lengths),
-        };
+    let (mut controller, lengths_of): ControllerAndLengths = match scenario.robot.name.as_str() {
+        "paper-config2" => (
+            Box::new(taut_generated::paper_config2::Controller::default()),
+            taut_generated::paper_config2::cable_lengths,
+        ),
+        _ => (Box::new(robot::Controller::default()), robot::cable_lengths),
+    };
     let params = controller.params_for(mode);
     let p = controller.params_mut();
     *p = params;
@@ -768,8 +773,7 @@ fn the_first_cycle_after_a_reset_rejects_lengths_no_pose_fits() {
 
 #[test]
 fn invalid_parameters_are_refused_at_construction_and_held_in_the_step() {
-    use taut_core::control::Params;
-    let edits: [(&str, fn(&mut Params<3>)); 5] = [
+    let edits: [ParamsEdit; 5] = [
         ("u_min", |p| p.u_min = -50.0),
         ("period", |p| p.period = 0.0),
         ("u_min", |p| p.u_min = p.u_max),
