@@ -5,45 +5,8 @@
 //! (docs/hardware-checklist.md) and of its test.
 
 use super::{Phase, RunResult};
+pub use crate::log::Reaction;
 use crate::supervisor::Check;
-
-/// The supervisor's reaction to the first fault of a run, measured on its log.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Reaction {
-    /// The fault's start (s, run time).
-    pub start: f64,
-    /// When the fault occurred for the latency (s): the last report that could not show
-    /// it — one period before the start for a sensor or the loop (its first faulty report
-    /// is at the start), the start itself for the plant and the drives (they change from
-    /// the start on, the first report to show it is one period later).
-    pub occurred: f64,
-    /// The check that stopped the robot and when it logged it (s), if any did.
-    pub detected: Option<(Check, f64)>,
-    /// Every check logged from the start on, in order, with its time (s).
-    pub logged: Vec<(Check, f64)>,
-    /// Time of the first cycle in the safe hold (s).
-    pub hold_from: Option<f64>,
-    /// From the fault's occurrence to the first frame carrying the hold (s): the hold's
-    /// report time plus one period, minus [`Self::occurred`].
-    pub latency: Option<f64>,
-    /// Largest true tension from the start to the end of the log (N), over the unbroken
-    /// cables, and its cable (index).
-    pub peak_tension: (f64, usize),
-    /// Smallest true tension from the start to the end of the log (N), over the unbroken
-    /// cables, and its cable.
-    pub least_tension: (f64, usize),
-    /// Smallest true tension over the unbroken cables from the hold's first frame to the
-    /// end (N).
-    pub least_tension_in_hold: f64,
-    /// How far the body fell: the largest drop of the true z (or the last length
-    /// coordinate for a robot without z) below its value at the start (m; 0 if it never
-    /// went lower).
-    pub drop: f64,
-    /// Largest distance of the true position from where it was at the start (m).
-    pub excursion: f64,
-    /// Largest true tension before the start (N): the run's own level without the fault.
-    pub peak_before: f64,
-}
 
 impl Reaction {
     /// The reaction of `result` to a fault that starts at `start` (s, run time) and
