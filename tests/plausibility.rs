@@ -18,9 +18,15 @@ use std::path::Path;
 
 use taut_core::control::{CableController, Law, Measurements, Mode, Reference, Status};
 use taut_generated::paper_config1 as robot;
-use taut_runtime::Scenario;
-use taut_runtime::plant::Plant;
 use taut_runtime::sensing::StretchCompensation;
+use taut_sim::Scenario;
+use taut_sim::plant::Plant;
+
+/// A robot's compiled controller and its cable lengths at a pose.
+type ControllerAndLengths = (Box<dyn CableController<3, 4>>, fn(&[f64; 3]) -> [f64; 4]);
+
+/// A named edit of the controller's parameters.
+type ParamsEdit = (&'static str, fn(&mut taut_core::control::Params<3>));
 
 /// What a run gives the tests: per cycle the status, the true pose error (m, rad), the
 /// pose estimate, the cable speed commands and the true tensions.
@@ -172,14 +178,13 @@ fn run_loaded(
     glitch: &mut dyn FnMut(usize, &mut Measurements<4>),
 ) -> Run {
     // The scenario's robot: configuration 1 (the tests) or 2 (the measurement).
-    let (mut controller, lengths_of): (Box<dyn CableController<3, 4>>, fn(&[f64; 3]) -> [f64; 4]) =
-        match scenario.robot.name.as_str() {
-            "paper-config2" => (
-                Box::new(taut_generated::paper_config2::Controller::default()),
-                taut_generated::paper_config2::cable_lengths,
-            ),
-            _ => (Box::new(robot::Controller::default()), robot::cable_lengths),
-        };
+    let (mut controller, lengths_of): ControllerAndLengths = match scenario.robot.name.as_str() {
+        "paper-config2" => (
+            Box::new(taut_generated::paper_config2::Controller::default()),
+            taut_generated::paper_config2::cable_lengths,
+        ),
+        _ => (Box::new(robot::Controller::default()), robot::cable_lengths),
+    };
     let params = controller.params_for(mode);
     let p = controller.params_mut();
     *p = params;
@@ -773,8 +778,7 @@ fn the_first_cycle_after_a_reset_rejects_lengths_no_pose_fits() {
 
 #[test]
 fn invalid_parameters_are_refused_at_construction_and_held_in_the_step() {
-    use taut_core::control::Params;
-    let edits: [(&str, fn(&mut Params<3>)); 5] = [
+    let edits: [ParamsEdit; 5] = [
         ("u_min", |p| p.u_min = -50.0),
         ("period", |p| p.period = 0.0),
         ("u_min", |p| p.u_min = p.u_max),
@@ -866,7 +870,7 @@ fn measure_what_the_bounds_must_allow() {
     files.sort();
     let d: f64 = std::env::var("SWEEP_D").map_or(2.0, |v| v.parse().expect("SWEEP_D in mm"));
     let samples: i64 = std::env::var("SAMPLES").map_or(20, |v| v.parse().expect("SAMPLES"));
-    let config = taut_runtime::sweep::SweepConfig::new(samples, 1, d).expect("sweep");
+    let config = taut_sim::sweep::SweepConfig::new(samples, 1, d).expect("sweep");
     let mut all = Worst::default();
     for f in &files {
         let base = Scenario::load(f).expect("loads");
@@ -875,7 +879,7 @@ fn measure_what_the_bounds_must_allow() {
                 let sc = if k == 0 {
                     base.clone()
                 } else {
-                    taut_runtime::sweep::sample_scenario(&base, &config, k - 1).0
+                    taut_sim::sweep::sample_scenario(&base, &config, k - 1).0
                 };
                 let home = sc.robot.home_coordinates();
                 if Plant::new(&sc.robot, &home, sc.limits, &sc.plant).is_err() {

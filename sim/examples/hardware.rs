@@ -3,7 +3,7 @@
 //! transport, with the safety supervisor, on the wall clock at the controller's period.
 //!
 //! ```sh
-//! cargo build --release -p taut-runtime --example hardware
+//! cargo build --release -p taut-sim --example hardware
 //! sudo setcap cap_net_raw,cap_net_admin=eip target/release/examples/hardware   # or run as root
 //! target/release/examples/hardware <iface> [scenarios/<name>.toml] [duration_s]
 //! ```
@@ -19,9 +19,9 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use taut_runtime::Scenario;
 use taut_runtime::ethercat::Hardware;
 use taut_runtime::runner::{self, RunOptions};
+use taut_sim::Scenario;
 
 fn main() -> ExitCode {
     // The compiled controllers, as the `taut` binary installs them.
@@ -59,13 +59,20 @@ fn main() -> ExitCode {
         duration,
         ..RunOptions::default()
     };
-    let result = match runner::run_on_interface(&iface, &hardware, &scenario, &options) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
+    // The trajectory checked against the wrench-feasible workspace before any motion.
+    if let Err(e) = taut_sim::dry_run::check_trajectory(&scenario) {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
+    let overrides = scenario.controller_overrides();
+    let result =
+        match runner::run_on_interface(&iface, &hardware, scenario.plan(), &overrides, &options) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
+        };
     println!(
         "{}: {} cycles, drives enabled at t = {:?} s, ended: {:?}",
         result.sim.scenario,
