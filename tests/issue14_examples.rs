@@ -399,8 +399,8 @@ fn taut_run_reads_a_csv_whose_header_starts_with_a_byte_order_mark() {
 #[test]
 fn sensor_faults_present_from_power_on_overload_no_cable_and_are_detected() {
     use taut_core::control::Mode;
-    use taut_runtime::runner::reaction::Reaction;
-    use taut_runtime::runner::{RunOptions, dry_run};
+    use taut_runtime::runner::RunOptions;
+    use taut_sim::dry_run::dry_run;
     taut_runtime::controllers::set_compiled(taut_runtime::controllers::Compiled {
         source_hash: taut_generated::source_hash,
         controller: taut_generated::controller,
@@ -417,12 +417,12 @@ fn sensor_faults_present_from_power_on_overload_no_cable_and_are_detected() {
             .join("scenarios/faults")
             .join(format!("{name}.toml"));
         for (mode, expected) in [Mode::Paper, Mode::Robust].into_iter().zip(expected) {
-            let mut sc = taut_runtime::Scenario::load(&file).expect("loads");
+            let mut sc = taut_sim::Scenario::load(&file).expect("loads");
             sc.controller.mode = Some(mode);
             sc.faults[0].start = 0.0;
             let fault = sc.faults[0];
             let r = dry_run(&sc, &RunOptions::default()).expect("dry run");
-            let x = Reaction::of(&r, &fault).expect("reaction");
+            let x = taut_sim::reaction::of(&r, &fault).expect("reaction");
             let cause = r.stop_cause.map(|c| format!("{:?}", c.cause.check()));
             let what = format!(
                 "{name} ({mode:?}): stopped by {cause:?}, latency {:?} s, true tension \
