@@ -253,6 +253,8 @@ fn every_invalid_description_exits_2_with_its_field_from_check_sim_and_run() {
                 args[0]
             );
             assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+            // The progress line does not call a failed run done.
+            assert!(!stderr.contains(" done in "), "{what}: {stderr}");
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -353,6 +355,8 @@ fn every_invalid_scenario_exits_2_with_its_line_and_field_from_sim_and_run() {
                 args[0]
             );
             assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+            // The progress line does not call a failed run done.
+            assert!(!stderr.contains(" done in "), "{what}: {stderr}");
         }
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -428,8 +428,14 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
         },
         |k, i, outcome, seconds| {
             let (file, companion) = runs[i];
-            let ok = outcome.as_ref().is_none_or(|o| o.is_ok());
-            progress(k, runs.len(), file, companion, seconds, ok);
+            // No robust companion: the scenario runs the robust mode already, or it does
+            // not load (the run as given reports that).
+            let verdict = match outcome {
+                Some(Ok(_)) => "done",
+                Some(Err(_)) => "FAILED",
+                None => "not run",
+            };
+            progress(k, runs.len(), file, companion, seconds, verdict);
         },
     );
     let wall = started.elapsed().as_secs_f64();
@@ -634,13 +640,12 @@ pub(crate) fn bar(k: usize, total: usize) -> String {
     "#".repeat(filled) + &"-".repeat(width - filled)
 }
 
-fn progress(k: usize, total: usize, file: &Path, robust: bool, seconds: f64, ok: bool) {
+fn progress(k: usize, total: usize, file: &Path, robust: bool, seconds: f64, verdict: &str) {
     let bar = bar(k, total);
     let name = file
         .file_stem()
         .map_or_else(String::new, |s| s.to_string_lossy().into_owned())
         + if robust { " (robust)" } else { "" };
-    let verdict = if ok { "done" } else { "FAILED" };
     let mut err = std::io::stderr().lock();
     let _ = writeln!(
         err,
