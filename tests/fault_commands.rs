@@ -3,30 +3,17 @@
 //! summary carries it; `taut run --dry-run` injects the same fault and logs it; a wrong
 //! `[[fault]]` entry exits 2 with file, line and field.
 
+mod common;
+
+use common::{stdout_stderr, taut};
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn taut(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_taut"))
-        .current_dir(root())
-        .args(args)
-        .output()
-        .expect("taut runs")
-}
-
 fn out_dir(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("taut-faults-{name}-{}", std::process::id()))
-}
-
-fn text(o: &Output) -> (String, String) {
-    (
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
 }
 
 #[test]
@@ -40,7 +27,7 @@ fn taut_sim_runs_a_fault_scenario_supervised_and_says_what_stopped_it() {
         &out_s,
         "--no-plots",
     ]);
-    let (stdout, stderr) = text(&o);
+    let (stdout, stderr) = stdout_stderr(&o);
     assert!(o.status.success(), "{stdout}\n{stderr}");
     assert!(
         stdout.contains("supervised: stopped by the supervisor"),
@@ -87,7 +74,7 @@ fn taut_run_dry_run_injects_the_fault_and_logs_it() {
         "--out",
         &out_s,
     ]);
-    let (stdout, stderr) = text(&o);
+    let (stdout, stderr) = stdout_stderr(&o);
     // The run ended on a fault: not a success, but the summary and the fault log are out.
     assert!(!o.status.success(), "{stdout}\n{stderr}");
     assert!(stdout.contains("DriveResponse (cable 2)"), "{stdout}");
@@ -122,7 +109,7 @@ fn a_wrong_fault_entry_exits_2_with_its_place() {
     .expect("write");
     let out_s = dir.join("out").display().to_string();
     let o = taut(&["sim", &file.display().to_string(), "--out", &out_s]);
-    let (stdout, stderr) = text(&o);
+    let (stdout, stderr) = stdout_stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{stdout}\n{stderr}");
     assert!(
         stderr.contains("bad-fault.toml:8:9: fault[0].cable: no cable named `9`"),

@@ -26,7 +26,6 @@
 mod common;
 use common::*;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A fresh folder under the temp dir, unique per process and call.
@@ -40,21 +39,6 @@ fn temp_dir(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
-}
-
-fn taut(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_taut"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("taut runs")
-}
-
-fn text_of(o: &Output) -> (String, String) {
-    (
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
 }
 
 /// Invalid descriptions: (what, edit of configuration 1's text, the field the error names).
@@ -240,7 +224,7 @@ fn every_invalid_description_exits_2_with_its_field_from_check_sim_and_run() {
             &["run", "--dry-run", "--no-plots", scenario_s, "--out", out_s][..],
         ] {
             let o = taut(args);
-            let (stdout, stderr) = text_of(&o);
+            let (stdout, stderr) = stdout_stderr(&o);
             assert_eq!(
                 o.status.code(),
                 Some(2),
@@ -342,7 +326,7 @@ fn every_invalid_scenario_exits_2_with_its_line_and_field_from_sim_and_run() {
             &["run", "--dry-run", "--no-plots", path_s, "--out", out_s][..],
         ] {
             let o = taut(args);
-            let (stdout, stderr) = text_of(&o);
+            let (stdout, stderr) = stdout_stderr(&o);
             assert_eq!(
                 o.status.code(),
                 Some(2),
@@ -381,7 +365,7 @@ fn taut_run_reads_a_csv_whose_header_starts_with_a_byte_order_mark() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    let (stdout, stderr) = text_of(&o);
+    let (stdout, stderr) = stdout_stderr(&o);
     assert!(!stderr.contains("unknown column"), "{stderr}");
     assert_eq!(o.status.code(), Some(0), "{stdout}\n{stderr}");
     let _ = std::fs::remove_dir_all(&dir);

@@ -2,30 +2,13 @@
 //! the telemetry CSV with `taut sim`'s columns, the supervisor trace, the fault log and the
 //! summary; wrong arguments fail with a message naming what is wrong. No network.
 
+mod common;
+
+use common::{stdout_stderr, taut};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn taut(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_taut"))
-        .current_dir(root())
-        .args(args)
-        .output()
-        .expect("taut runs")
-}
 
 fn out_dir(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("taut-run-{name}-{}", std::process::id()))
-}
-
-fn text(o: &Output) -> (String, String) {
-    (
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
 }
 
 #[test]
@@ -44,7 +27,7 @@ fn dry_run_writes_the_csv_with_the_simulator_columns() {
         "--out",
         &out_s,
     ]);
-    let (stdout, stderr) = text(&o);
+    let (stdout, stderr) = stdout_stderr(&o);
     assert!(o.status.success(), "taut run failed:\n{stdout}\n{stderr}");
     assert!(stdout.contains("drives enabled (Running)"), "{stdout}");
     assert!(stdout.contains("faults (0)"), "{stdout}");
@@ -143,7 +126,7 @@ fn a_waypoint_csv_runs_for_its_own_duration() {
         "--out",
         &out_s,
     ]);
-    let (stdout, stderr) = text(&o);
+    let (stdout, stderr) = stdout_stderr(&o);
     assert!(o.status.success(), "taut run failed:\n{stdout}\n{stderr}");
     let log = std::fs::read_to_string(out.join("nudge-dry-run.csv")).expect("csv");
     // 2 s of waypoints + 1 s settling.
@@ -194,7 +177,7 @@ fn wrong_arguments_fail_with_a_clear_message() {
     ];
     for (args, needle) in cases {
         let o = taut(args);
-        let (_, stderr) = text(&o);
+        let (_, stderr) = stdout_stderr(&o);
         assert!(!o.status.success(), "{args:?} succeeded");
         assert!(
             stderr.contains(needle) && stderr.starts_with("error: "),
@@ -218,7 +201,7 @@ fn hardware_run_names_a_missing_hardware_file() {
         "--iface",
         "does-not-exist0",
     ]);
-    let (_, stderr) = text(&o);
+    let (_, stderr) = stdout_stderr(&o);
     assert!(!o.status.success());
     assert!(stderr.contains("no-such.hardware.toml"), "{stderr}");
 }
@@ -237,7 +220,7 @@ fn hardware_run_names_a_missing_interface_or_the_missing_capability() {
         "--out",
         &out_dir("iface").display().to_string(),
     ]);
-    let (_, stderr) = text(&o);
+    let (_, stderr) = stdout_stderr(&o);
     assert!(!o.status.success());
     assert!(
         stderr.contains("`taut-no-such0`")

@@ -1,9 +1,10 @@
-//! Shared helpers for the `description_*` tests: the paper robots' text, edits of it that
-//! must apply exactly once, the line a piece of text sits on, and a run of `taut check`.
+//! Shared helpers of the root tests: the paper robots' text, edits of it that
+//! must apply exactly once, the line a piece of text sits on, a run of `taut check`, and the
+//! `taut` binary run with its output as text.
 #![allow(dead_code)] // each test file uses a different part
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use taut_model::{DescriptionError, Robot};
 
@@ -104,4 +105,21 @@ pub fn assert_check_rejects(name: &str, text: &str, field: &str, line: usize) {
         "stderr does not name the field `{field}`:\n{stderr}"
     );
     assert!(!stderr.contains("panicked"), "taut panicked:\n{stderr}");
+}
+
+/// Runs the `taut` binary with `args` from the project root.
+pub fn taut(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_taut"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .expect("taut runs")
+}
+
+/// A command's stdout and stderr as text.
+pub fn stdout_stderr(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
 }
