@@ -485,7 +485,7 @@ impl<const N: usize> Params<N> {
     /// Whether [`Params::validate`] accepts these parameters: the same rules, evaluated
     /// together without early exits (every comparison, no error built), so that the
     /// controller can check its parameters every cycle for a few nanoseconds (validate's
-    /// first-failure search cost ≈ 130 ns on the paper robot). `tests` below check the two
+    /// first-failure search cost 100–145 ns on the paper robot, loaded machine). `tests` below check the two
     /// agree on every rule's boundary.
     #[inline]
     pub fn is_valid(&self) -> bool {
