@@ -485,8 +485,8 @@ impl<const N: usize> Params<N> {
     /// Whether [`Params::validate`] accepts these parameters: the same rules, evaluated
     /// together without early exits (every comparison, no error built), so that the
     /// controller can check its parameters every cycle for a few nanoseconds (validate's
-    /// first-failure search cost 100–145 ns on the paper robot, loaded machine). `tests` below check the two
-    /// agree on every rule's boundary.
+    /// first-failure search cost 100–145 ns on the paper robot, loaded machine). `tests`
+    /// below check the two agree on every rule's boundary.
     #[inline]
     pub fn is_valid(&self) -> bool {
         // Positive (`zero_ok` false) or non-negative (−0 included), at most GAIN_MAX: two
