@@ -317,7 +317,7 @@ fn controller_step(c: &mut Criterion) {
     let mut generated = paper_config1::Controller::default();
     let lap = Lap::<N, M>::new(
         paper_config1::defaults::HOME,
-        generated.params.period,
+        generated.params().period,
         paper_config1::cable_lengths,
         paper_config1::cable_rates,
     );
@@ -434,7 +434,7 @@ fn controller_step(c: &mut Criterion) {
 fn step_parts(c: &mut Criterion) {
     use paper_config1::{M, N};
     let mut controller = paper_config1::Controller::default();
-    let p = controller.params;
+    let p = *controller.params();
     let lap = Lap::<N, M>::new(
         paper_config1::defaults::HOME,
         p.period,

@@ -815,13 +815,13 @@ fn invalid_parameters_are_refused_at_construction_and_held_in_the_step() {
             let mut c = robot::Controller::new(robot::params(mode)).expect("valid");
             assert_eq!(c.step(&m, &r).status, Status::Ok);
             let before = c.pose();
-            let good = c.params;
-            c.params = p;
+            let good = *c.params();
+            *c.params_mut() = p;
             let out = c.step(&m, &r);
             assert_eq!(out.status, Status::ParamsFault, "{field}");
             assert_eq!(out.cable_speed, [0.0; 4]);
             assert_eq!(c.pose(), before);
-            c.params = good;
+            *c.params_mut() = good;
             assert_eq!(c.step(&m, &r).status, Status::Ok);
         }
     }

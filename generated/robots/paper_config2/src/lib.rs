@@ -6204,9 +6204,14 @@ pub type Output = taut_core::control::Output<N, M>;
 /// jump).
 #[derive(Clone, Debug)]
 pub struct Controller {
-    /// The parameters in force; change them between steps to tune online (a step with
-    /// parameters that break [`Params::validate`] holds with `Status::ParamsFault`).
-    pub params: Params,
+    /// The parameters in force; [`Controller::params_mut`] changes them between steps to
+    /// tune online (a step with parameters that break [`Params::validate`] holds with
+    /// `Status::ParamsFault`).
+    params: Params,
+    /// [`Params::is_valid`] of `params` when last checked; `None` once
+    /// [`Controller::params_mut`] has handed them out, so the next step checks again (the
+    /// check then costs nothing on the cycles between changes).
+    params_valid: Option<bool>,
     pose: [f64; N],
     rate: [f64; N],
     lengths_last: [f64; M],
@@ -6236,6 +6241,7 @@ impl Controller {
     fn with(params: Params) -> Self {
         let mut controller = Controller {
             params,
+            params_valid: None,
             pose: defaults::HOME,
             rate: [0.0; N],
             lengths_last: [0.0; M],
@@ -6282,6 +6288,19 @@ impl Controller {
         self.pose
     }
 
+    /// The parameters in force.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The parameters, to tune between steps: anything may be written (the next step
+    /// checks them with [`Params::is_valid`] and holds with `Status::ParamsFault` while
+    /// they break [`Params::validate`]).
+    pub fn params_mut(&mut self) -> &mut Params {
+        self.params_valid = None;
+        &mut self.params
+    }
+
     /// The force limits the redistribution plans with: `[max(u_min, slack_floor), u_max]`.
     /// The drive layer raises a set-point below the slack floor to the floor anyway; planned
     /// for, the other cables make up the difference and the wrench is still met (the paper
@@ -6326,7 +6345,17 @@ impl Controller {
             status,
         };
         let p = self.params;
-        if !p.is_valid() {
+        // Checked once after every change (params_mut), the verdict kept for the cycles
+        // between.
+        let params_valid = match self.params_valid {
+            Some(valid) => valid,
+            None => {
+                let valid = p.is_valid();
+                self.params_valid = Some(valid);
+                valid
+            }
+        };
+        if !params_valid {
             self.stale += 1.0;
             return hold(Status::ParamsFault, self.pose);
         }
@@ -6538,7 +6567,7 @@ impl taut_core::control::CableController<N, M> for Controller {
     }
 
     fn params_mut(&mut self) -> &mut Params {
-        &mut self.params
+        Controller::params_mut(self)
     }
 
     fn params_for(&self, mode: taut_core::control::Mode) -> Params {
