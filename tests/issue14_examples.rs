@@ -376,9 +376,11 @@ fn taut_run_reads_a_csv_whose_header_starts_with_a_byte_order_mark() {
 /// checklist.md § 9, faults at t = 5 s, where a load-cell gain shows as a step the
 /// ForceStep check sees in 2 ms). Each file of `scenarios/faults/` with its fault moved to
 /// t = 0, in both modes: every true tension stays within u_max + 10 N, the body falls less
-/// than 10 mm, and the fault is detected by the expected check within the bound given —
-/// except a load-cell gain of ×0.5 in the robust mode, which is **not** detected (a miss,
-/// docs/faults-and-bad-input.md, row 6; its compliance keeps the tensions at 11–88 N).
+/// than 10 mm, and the fault is detected by the expected check within the bound given.
+/// The load-cell gain of ×0.5 and the +30 N offset are seen by the wrench check at enable
+/// (the load cells' resultant against the weight in the first 0.5 s, before law C's tare
+/// could take the error for model error; in the robust mode nothing else sees them: its
+/// compliance keeps the tensions at 11–88 N).
 ///
 /// - "a load-cell gain of ×0.5 → true tension 203 N (u_max 120), 55 mm error, no fault";
 /// - "a load cell stuck at a valid value (toggle still flipping) → undetected for 1.35 s
@@ -393,11 +395,12 @@ fn sensor_faults_present_from_power_on_overload_no_cable_and_are_detected() {
         source_hash: taut_generated::source_hash,
         controller: taut_generated::controller,
     });
-    // (file, expected check in the paper / robust mode (None: not detected), latency bound s)
+    // (file, expected check in the paper / robust mode, latency bound s)
     let cases = [
-        ("load-cell-gain", [Some("LoadCellImplausible"), None], 0.05),
-        ("load-cell-stuck", [Some("LoadCellStuck"); 2], 0.15),
-        ("drive-sign", [Some("DriveResponse"); 2], 0.15),
+        ("load-cell-gain", ["LoadCellImplausible"; 2], 0.01),
+        ("load-cell-offset", ["LoadCellImplausible"; 2], 0.01),
+        ("load-cell-stuck", ["LoadCellStuck"; 2], 0.15),
+        ("drive-sign", ["DriveResponse"; 2], 0.15),
     ];
     let mut failures = Vec::new();
     for (name, expected, latency_bound) in cases {
@@ -432,13 +435,11 @@ fn sensor_faults_present_from_power_on_overload_no_cable_and_are_detected() {
                 "a true tension above u_max + 10 N",
             );
             check(x.drop < 0.01, "a fall of 10 mm or more");
-            if let Some(expected) = expected {
-                check(cause.as_deref() == Some(expected), expected);
-                check(
-                    x.latency.is_some_and(|l| l <= latency_bound),
-                    "detected too late",
-                );
-            }
+            check(cause.as_deref() == Some(expected), expected);
+            check(
+                x.latency.is_some_and(|l| l <= latency_bound),
+                "detected too late",
+            );
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));

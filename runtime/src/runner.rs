@@ -571,6 +571,12 @@ pub fn default_config(robot: &Robot, limits: Limits, period_ns: u64) -> Config {
     if arm.is_finite() && arm > 0.0 {
         config.plausibility.wrench_moment = limits.u_max * arm;
     }
+    // At enable: 2 × a 10 % error of the weight (the gain part is per newton of the
+    // tensions, PlausibilityConfig::wrench_at_enable_relative).
+    let weight = robot.mass * robot.gravity;
+    if weight.is_finite() && weight > 0.0 {
+        config.plausibility.wrench_at_enable = 0.2 * weight;
+    }
     config
 }
 

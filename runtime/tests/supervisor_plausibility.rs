@@ -132,6 +132,20 @@ fn rows() -> Vec<Row> {
             },
         },
         Row {
+            // At enable (the rig's first reports): 30 N implied along z, below the 50 N
+            // and 40 N bounds of the rest of the run, the observer agreeing; the enable
+            // bound is 10 N + 6 % of 4 × 60 N = 24.4 N.
+            doc: "load-cell wrench at enable",
+            key: "load-cell wrench at enable",
+            check: Check::LoadCellImplausible,
+            cause: |c| matches!(*c, Cause::LoadCellImplausible { residual, jump, .. } if residual == 30.0 && jump == 0.0),
+            inject: |r, k| {
+                jitter(r, k);
+                model(r).residual[2] = 30.0;
+                model(r).disturbance_estimate[2] = 30.0;
+            },
+        },
+        Row {
             // 30 N implied in z (below the 50 N bound), but the observer says −15 N.
             doc: "load-cell wrench",
             key: "load-cell wrench",
@@ -243,7 +257,7 @@ fn every_plausibility_check_reaches_the_hold_within_its_documented_latency() {
         .take_while(|l| l.starts_with("//! | "))
         .map(|l| l["//! | ".len()..].split(" |").next().unwrap_or(""))
         .collect();
-    assert_eq!(table.len(), 9, "{table:?}");
+    assert_eq!(table.len(), 10, "{table:?}");
     for name in &table {
         assert!(rows.iter().any(|r| r.doc == *name), "no row for {name:?}");
     }
@@ -294,18 +308,20 @@ fn every_plausibility_check_reaches_the_hold_within_its_documented_latency() {
 fn values_just_inside_every_bound_are_not_faults() {
     let mut rig = running();
     let c = Config::default().plausibility;
-    for k in 0..300 {
+    // The enable window (the rig's first 0.5 s of Running), then 300 reports after it.
+    let enable_reports = (c.enable_time / (PERIOD as f64 * 1e-9)).ceil() as u32;
+    // 10 N + 6 % of the four cells' sum (each within 5 mN of 60 N).
+    let enable_bound = c.wrench_at_enable + c.wrench_at_enable_relative * (4.0 * 60.0 - 0.02);
+    for k in 0..enable_reports + 300 {
         jitter(&mut rig, k);
         let m = model(&mut rig);
         m.length_residual = [0.99 * c.length_tolerance; M];
-        m.residual = [
-            0.99 * c.wrench_force,
-            0.0,
-            0.0,
-            0.0,
-            0.99 * c.wrench_moment,
-            0.0,
-        ];
+        let force = if k < enable_reports {
+            0.99 * enable_bound
+        } else {
+            0.99 * c.wrench_force
+        };
+        m.residual = [force, 0.0, 0.0, 0.0, 0.99 * c.wrench_moment, 0.0];
         m.disturbance_estimate = m.residual;
         m.position_error = 0.99 * c.tracking_position;
         m.angle_error = 0.99 * c.tracking_angle;
@@ -324,6 +340,11 @@ fn values_just_inside_every_bound_are_not_faults() {
     assert!(faults.is_empty(), "{faults:?}");
     let s = rig.sup.plausibility_stats();
     assert!(s.reports >= 300);
+    assert!(
+        s.wrench_at_enable > 0.98 * enable_bound,
+        "{}",
+        s.wrench_at_enable
+    );
     assert!(s.length_residual > 0.9 * c.length_tolerance);
     // Half a period of 0.05 m/s where the speed starts (the trapezoid's error).
     assert!(s.encoder_error < 1e-4, "{}", s.encoder_error);

@@ -6,7 +6,7 @@
 //!
 //! ```sh
 //! cargo run --release -p taut-sim --example supervised_runs -- [--samples N] \
-//!     [--seed S] [--jobs J] [scenario.toml …]
+//!     [--seed S] [--offset D_MM] [--jobs J] [--monitor] [scenario.toml …]
 //! ```
 //!
 //! Default: the 16 scenarios of `scenarios/`, 0 samples. One line per run: scenario, mode,
@@ -40,6 +40,7 @@ fn main() {
     });
     let mut samples = 0i64;
     let mut seed = 1u64;
+    let mut offset_mm = 2.0;
     let mut jobs = 2usize;
     let mut monitor = false;
     let mut no_governor = false;
@@ -50,6 +51,8 @@ fn main() {
         match a.as_str() {
             "--samples" => samples = args.next().and_then(|v| v.parse().ok()).unwrap_or(0),
             "--seed" => seed = args.next().and_then(|v| v.parse().ok()).unwrap_or(1),
+            // The sweep's anchor / attachment spread d (mm).
+            "--offset" => offset_mm = args.next().and_then(|v| v.parse().ok()).unwrap_or(2.0),
             "--jobs" => jobs = args.next().and_then(|v| v.parse().ok()).unwrap_or(2),
             // The plausibility checks' thresholds out of reach: their signals over whole
             // runs.
@@ -73,7 +76,7 @@ fn main() {
         found.sort();
         files = found;
     }
-    let sweep = (samples > 0).then(|| SweepConfig::new(samples, seed, 2.0).expect("sweep"));
+    let sweep = (samples > 0).then(|| SweepConfig::new(samples, seed, offset_mm).expect("sweep"));
     let mut queue = Vec::new();
     for file in &files {
         let scenario = match Scenario::load(file) {
@@ -168,6 +171,7 @@ fn run(job: &Job) -> String {
         p.wrench_jump = far;
         p.wrench_force = far;
         p.wrench_moment = far;
+        p.wrench_at_enable = far;
         p.force_step = far;
         p.stuck_error = far;
         p.drive_tolerance = far;
@@ -236,7 +240,7 @@ fn run(job: &Job) -> String {
             let p = &r.plausibility;
             format!(
                 "{head} | {:?} | {cause}{when} | X {:.2} Z {:.2} | metrics max {:.1} N, log max {peak:.1} N \
-                 | len {:.3} mm, enc {:.3} mm, wrench {:.1} / jump {:.1} N / moment {:.2} N m, step {:.1} N, stuck {}, drive {:.4} m/s, \
+                 | len {:.3} mm, enc {:.3} mm, wrench {:.1} / jump {:.1} N / moment {:.2} N m / at enable {:.1} N, step {:.1} N, stuck {}, drive {:.4} m/s, \
                  track {:.1} mm {:.2} deg, box {:.0} mm, angle {:.2} deg, infeasible {}",
                 r.ending,
                 err("x"),
@@ -247,6 +251,7 @@ fn run(job: &Job) -> String {
                 p.wrench_force,
                 p.wrench_jump,
                 p.wrench_moment,
+                p.wrench_at_enable,
                 p.force_step,
                 p.stuck_run,
                 p.drive_error,

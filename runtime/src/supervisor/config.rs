@@ -261,7 +261,7 @@ impl Config {
     /// the frame. A signal that grows into its threshold (a drifting gain, a frozen encoder
     /// on a slowly moving cable) is seen later, when it crosses it; the stuck load cell
     /// needs the controller's set-point to differ from the stuck reading by `stuck_error`.
-    pub fn plausibility_latencies_ns(&self) -> [(&'static str, u64); 9] {
+    pub fn plausibility_latencies_ns(&self) -> [(&'static str, u64); 10] {
         let p = self.period_ns;
         let c = &self.plausibility;
         let cycles = |n: u32| u64::from(n.max(1)).saturating_mul(p).saturating_add(p);
@@ -269,6 +269,7 @@ impl Config {
             ("length consistency", cycles(c.length_cycles)),
             ("encoder / drive speed", cycles(1)),
             ("load-cell wrench", cycles(c.wrench_cycles)),
+            ("load-cell wrench at enable", cycles(c.wrench_cycles)),
             ("force step", cycles(1)),
             ("stuck load cell", cycles(c.stuck_cycles)),
             ("drive response", cycles(c.drive_cycles)),
@@ -351,6 +352,7 @@ impl Config {
             ("plausibility.wrench_jump", c.wrench_jump),
             ("plausibility.wrench_force", c.wrench_force),
             ("plausibility.wrench_moment", c.wrench_moment),
+            ("plausibility.wrench_at_enable", c.wrench_at_enable),
             ("plausibility.force_step", c.force_step),
             ("plausibility.stuck_band", c.stuck_band),
             ("plausibility.stuck_error", c.stuck_error),
@@ -368,6 +370,11 @@ impl Config {
         }
         for (field, value) in [
             ("plausibility.drive_relative", c.drive_relative),
+            ("plausibility.enable_time", c.enable_time),
+            (
+                "plausibility.wrench_at_enable_relative",
+                c.wrench_at_enable_relative,
+            ),
             ("plausibility.workspace_margin", c.workspace_margin),
         ] {
             if !(value.is_finite() && value >= 0.0) {

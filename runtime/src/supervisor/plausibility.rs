@@ -13,6 +13,7 @@
 //! | length consistency | each stretch-compensated encoder length with the span at the controller's pose estimate | \|residual\| > `length_tolerance` for `length_cycles` reports |
 //! | encoder / drive speed | each encoder's change with the drive's own speed integrated over the same cycles (leaky window of `encoder_window` cycles) | \|difference\| > `encoder_tolerance` |
 //! | load-cell wrench | the load cells' resultant `−Jᵀu − Cẋ − G − Mẍ_d` (the disturbance they imply) with the observer's estimate T̂_d, and its size | force part: \|r − T̂_d\| > `wrench_jump` or \|r\| > `wrench_force`; moment part: both above `wrench_moment`; for `wrench_cycles` reports |
+//! | load-cell wrench at enable | the same resultant in the first `enable_time` of Running, when nothing but the model acts on the body (law C's tare window: the tare would take a sensor error for model error and hide it) | force part \|r\| > `wrench_at_enable` + `wrench_at_enable_relative` · Σ\|u_meas\| for `wrench_cycles` reports |
 //! | force step | each load cell with its previous reading | \|Δu\| > `force_step` in one report |
 //! | stuck load cell | each load cell's readings over `stuck_cycles` reports, and the controller's force set-point | range ≤ `stuck_band` while the set-point differs from the reading by ≥ `stuck_error` |
 //! | drive response | each drive's measured speed with a model of its speed loop following the speeds sent (time constant, acceleration limit) | \|difference\| > `drive_tolerance` + `drive_relative` · \|expected\| for `drive_cycles` reports |
@@ -104,6 +105,18 @@ pub struct PlausibilityConfig {
     /// moment part (N·m). Default 10 N·m (the moments depend on the pitch estimate, which
     /// the paper robot's short moment arms make poor).
     pub wrench_moment: f64,
+    /// Largest disturbance force the load cells may imply in the first `enable_time` of
+    /// Running (N), the part independent of the tensions: the body at rest, untouched, so
+    /// only model error acts. Default 10 N; [`crate::runner::default_config`] sets
+    /// 0.2 · m g (2 × a 10 % mass error; docs/hardware-checklist.md, "Sensor
+    /// plausibility").
+    pub wrench_at_enable: f64,
+    /// The part of that bound per newton of the load cells' sum Σ|u_meas| (a load-cell
+    /// gain error's share). Default 0.06 (2 × a 3 % gain tolerance).
+    pub wrench_at_enable_relative: f64,
+    /// How long after Running begins `wrench_at_enable` applies (s). Default 0.5 s, law
+    /// C's tare window (`taut_core::control::TARE_TIME`).
+    pub enable_time: f64,
     /// Reports in a row above either wrench bound. Default 2.
     pub wrench_cycles: u32,
     /// Largest change of one load-cell reading between two reports (N). Default 20 N.
@@ -149,6 +162,9 @@ impl Default for PlausibilityConfig {
             wrench_jump: 40.0,
             wrench_force: 50.0,
             wrench_moment: 10.0,
+            wrench_at_enable: 10.0,
+            wrench_at_enable_relative: 0.06,
+            enable_time: taut_core::control::TARE_TIME,
             wrench_cycles: 2,
             force_step: 20.0,
             stuck_band: 1e-3,
@@ -185,6 +201,8 @@ pub struct PlausibilityStats {
     pub wrench_force: f64,
     /// Largest moment part of r and of r − T̂_d.
     pub wrench_moment: f64,
+    /// Largest |r|, force part, in the first `enable_time` of Running.
+    pub wrench_at_enable: f64,
     /// Largest change of a load-cell reading in one report.
     pub force_step: f64,
     /// Longest run of reports of a load cell within the stuck band, counted where the
@@ -254,6 +272,8 @@ pub(crate) enum Finding {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Plausibility<const M: usize> {
     primed: bool,
+    /// Reports while Running since the checks were armed (saturating).
+    running_reports: u32,
     last_force: [f64; M],
     last_length: [f64; M],
     last_speed: [f64; M],
@@ -315,6 +335,7 @@ impl<const M: usize> Plausibility<M> {
     pub(crate) const fn new() -> Self {
         Plausibility {
             primed: false,
+            running_reports: 0,
             last_force: [0.0; M],
             last_length: [0.0; M],
             last_speed: [0.0; M],
@@ -344,6 +365,7 @@ impl<const M: usize> Plausibility<M> {
                 wrench_jump: 0.0,
                 wrench_force: 0.0,
                 wrench_moment: 0.0,
+                wrench_at_enable: 0.0,
                 force_step: 0.0,
                 stuck_run: 0,
                 drive_error: 0.0,
@@ -560,7 +582,15 @@ impl<const M: usize> Plausibility<M> {
         }
         let (force, moment) = wrench_parts(&m.residual);
         let (jump_force, jump_moment) = wrench_parts(&jump_v);
+        // The enable window: the reports before this one cover less than `enable_time`.
+        let at_enable = f64::from(self.running_reports) * period < cfg.enable_time;
+        self.running_reports = self.running_reports.saturating_add(1);
+        let tension_sum: f64 = forces.iter().map(|f| f.abs()).sum();
+        let enable_bound = cfg.wrench_at_enable + cfg.wrench_at_enable_relative * tension_sum;
         if all_trusted {
+            if at_enable {
+                stats.wrench_at_enable = stats.wrench_at_enable.max(finite_or_inf(force));
+            }
             stats.wrench_force = stats.wrench_force.max(finite_or_inf(force));
             stats.wrench_jump = stats.wrench_jump.max(finite_or_inf(jump_force));
             stats.wrench_moment = stats
@@ -569,6 +599,7 @@ impl<const M: usize> Plausibility<M> {
         }
         let bad = all_trusted
             && (exceeds(force, cfg.wrench_force)
+                || (at_enable && exceeds(force, enable_bound))
                 || exceeds(jump_force, cfg.wrench_jump)
                 || exceeds(moment.min(jump_moment), cfg.wrench_moment));
         self.wrench_count = if bad {
