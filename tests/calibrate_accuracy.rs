@@ -11,11 +11,103 @@
 //!
 //! Every run must also be safe: no fault, no slack cable, true tensions within
 //! [0, u_max + 10 N], the body never more than 50 mm off its path.
+//!
+//! And the reported 1σ must be honest: every estimated coordinate (anchor coordinates and
+//! encoder offsets) within 3σ of the truth, every σ within the default `--max-sigma`
+//! (1 mm), and σ still useful: per robot, the largest σ at most 5× the largest actual
+//! error.
 
 mod calibrate_common;
 
 use calibrate_common::{Rng, Run, errors, planned, simulate};
 use taut_calib::{Options, calibrate};
+
+/// The uncertainty over a robot's cases: the worst |error|/σ (and where), the largest σ,
+/// the largest |error| (m).
+#[derive(Default)]
+struct Honesty {
+    ratio: f64,
+    at: String,
+    sigma: f64,
+    error: f64,
+}
+
+impl Honesty {
+    /// Checks every estimated coordinate of `cal` against the truth of `run`: |error| ≤ 3σ
+    /// and σ ≤ 1 mm; a coordinate that is not estimated (σ = 0) must be the truth.
+    fn check(&mut self, cal: &taut_calib::Calibration, run: &Run, case: &str) {
+        let axis = ["x", "y", "z"];
+        let mut items = Vec::new();
+        for a in &cal.anchors {
+            for k in 0..3 {
+                let error = a.estimate[k] - run.anchors[a.index][k];
+                if a.sigma[k] == 0.0 {
+                    assert!(
+                        error.abs() < 1e-12,
+                        "{case}: A{}.{} not estimated but off by {error:e} m",
+                        a.cable,
+                        axis[k]
+                    );
+                } else {
+                    items.push((format!("A{}.{}", a.cable, axis[k]), error, a.sigma[k]));
+                }
+            }
+        }
+        for (o, truth) in cal.encoder_offsets.iter().zip(&run.offsets) {
+            items.push((format!("offset {}", o.cable), o.estimate - truth, o.sigma));
+        }
+        let (mut worst, mut at) = (0.0_f64, String::new());
+        for (name, error, sigma) in &items {
+            assert!(
+                *sigma > 0.0 && *sigma <= 1e-3,
+                "{case}: 1σ of {name} is {:.4} mm (refusal threshold 1 mm)",
+                sigma * 1e3
+            );
+            let ratio = error.abs() / sigma;
+            assert!(
+                ratio <= 3.0,
+                "{case}: {name} off by {:.4} mm, {ratio:.2}σ (1σ = {:.4} mm)",
+                error * 1e3,
+                sigma * 1e3
+            );
+            if ratio > worst {
+                (worst, at) = (ratio, name.clone());
+            }
+            self.sigma = self.sigma.max(*sigma);
+            self.error = self.error.max(error.abs());
+        }
+        eprintln!(
+            "{case}: |error|/σ per coordinate {}; worst {worst:.2} ({at})",
+            items
+                .iter()
+                .map(|(n, e, s)| format!("{n} {:.2}", e.abs() / s))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        if worst > self.ratio {
+            (self.ratio, self.at) = (worst, format!("{case}, {at}"));
+        }
+    }
+
+    /// σ still useful: the largest σ at most 5× the largest actual error.
+    fn finish(&self, tag: &str) {
+        eprintln!(
+            "{tag}: worst |error|/σ {:.2} ({}); largest σ {:.4} mm, largest error {:.4} mm \
+             (σ/error {:.2})",
+            self.ratio,
+            self.at,
+            self.sigma * 1e3,
+            self.error * 1e3,
+            self.sigma / self.error
+        );
+        assert!(
+            self.sigma <= 5.0 * self.error,
+            "{tag}: σ inflated: largest 1σ {:.4} mm against a largest error of {:.4} mm",
+            self.sigma * 1e3,
+            self.error * 1e3
+        );
+    }
+}
 
 fn assert_safe(run: &Run, case: &str, u_max: f64) {
     let r = &run.result;
@@ -45,6 +137,7 @@ fn a4_cases(file: &str, tag: &str, stride: usize) {
     let (robot, plan, scenario) = planned(file, &[3], tag, |_| {});
     let mut rng = Rng(0x5EED_0000 + file.len() as u64);
     let mut worst = (0.0_f64, 0.0_f64);
+    let mut honesty = Honesty::default();
     for case in 0..5 {
         // The first case at a corner of the ±20 mm square, then uniform draws.
         let (dx, dz) = if case == 0 {
@@ -83,7 +176,9 @@ fn a4_cases(file: &str, tag: &str, stride: usize) {
             offset * 1e3
         );
         worst = (worst.0.max(anchor), worst.1.max(offset));
+        honesty.check(&cal, &run, &name);
     }
+    honesty.finish(tag);
     eprintln!(
         "{tag}: {} dwell poses, {:.1} s tour; worst A4 error {:.4} mm, worst offset error {:.4} mm",
         plan.poses.len(),
@@ -108,6 +203,7 @@ fn spatial_cube8_finds_two_anchors_moved_by_up_to_20_mm_in_xyz_within_a_millimet
     let free = [0usize, 6];
     let (robot, plan, scenario) = planned("spatial-cube8.toml", &free, "cube8", |_| {});
     let mut rng = Rng(0xC0BE_0008);
+    let mut honesty = Honesty::default();
     for case in 0..2 {
         let mut offsets = vec![[0.0; 3]; robot.m()];
         for &i in &free {
@@ -139,5 +235,7 @@ fn spatial_cube8_finds_two_anchors_moved_by_up_to_20_mm_in_xyz_within_a_millimet
             "{name}: an anchor off by {:.3} mm",
             anchor * 1e3
         );
+        honesty.check(&cal, &run, &name);
     }
+    honesty.finish("cube8");
 }

@@ -18,8 +18,27 @@
 //! eliminated by variable projection: for given `(a, c)` each sample's pose is its own
 //! small Gauss–Newton problem, and the outer problem in `(a, c)` alone, with the Jacobian
 //! projected onto the complement of the pose directions (Kaufman), is solved by
-//! [`levenberg_marquardt`]. The covariance of `(a, c)` is the inverse of that projected
-//! information: the Schur complement of the full problem, poses marginalised.
+//! [`levenberg_marquardt`].
+//!
+//! # Uncertainty
+//!
+//! The residual errors are not white: the encoder's floor quantisation and the cables'
+//! damping force in the load cells during motion are correlated over hundreds of
+//! milliseconds. The covariance of `(a, c)` is therefore the sandwich of the projected
+//! problem (the poses marginalised: the Schur complement of the full problem),
+//!
+//! ```text
+//! C = κ² · H⁻¹ S H⁻¹,   H = ĴᵀĴ,   S = Σ_{|l| < L} (1 − |l|/L) Σ_k g_k g_{k+l}ᵀ,   g_k = Ĵ_kᵀ r_k
+//! ```
+//!
+//! with `g_k` the score of sample k (its rows of the projected Jacobian times its
+//! residuals), `S` the Bartlett (Newey–West) long-run covariance of the scores over a
+//! bandwidth `L` of [`Options::correlation_time`] (2 s), and `κ` = [`SIGMA_FACTOR`] (1.5)
+//! measured on the seeded accuracy cases (docs/calibration.md, "Uncertainty"). An error
+//! constant over the whole log is absorbed by a parameter and invisible to `S`: the
+//! encoder zero's quantisation phase is one, a bias of each encoder uniform within one
+//! count, exactly absorbed by its `c_i`; its variance `cable_per_count²/12` is added to
+//! every `c_i`.
 //!
 //! The reported encoder offset is `δ_i = z_i − l_i(home)`: the length the encoder was
 //! zeroed to minus the true span at that instant (0 when the zero was right).
@@ -64,7 +83,15 @@ pub struct Options {
     /// Use every `stride`-th moving sample (dwells always average all their rows).
     /// Default 1: every sample.
     pub stride: usize,
+    /// Bandwidth of the long-run (Newey–West, Bartlett) covariance of the samples' scores
+    /// (s): lags up to it are counted. Default 2 s (docs/calibration.md, "Uncertainty").
+    pub correlation_time: f64,
 }
+
+/// Factor on the sandwich covariance's 1σ: measured on the seeded accuracy cases, the
+/// Bartlett estimate alone leaves the actual errors at 1.1–1.3 σ (rms; it cannot see the
+/// part of a correlated error that the poses and parameters absorb).
+pub const SIGMA_FACTOR: f64 = 1.5;
 
 impl Options {
     /// Every anchor free, frame [`Frame::Auto`], default noise.
@@ -77,6 +104,7 @@ impl Options {
             max_sigma: 1e-3,
             slack_threshold: 2.0,
             stride: 1,
+            correlation_time: 2.0,
         }
     }
 
@@ -140,8 +168,10 @@ pub struct Calibration {
     pub dwells: usize,
     /// Samples left out (a slack cable).
     pub skipped: usize,
-    /// Factor applied to the formal covariance for the samples' correlation in time
-    /// (`(1 + ρ)/(1 − ρ)`, ρ the lag-1 autocorrelation of the residuals).
+    /// How much the reported variance exceeds the white-noise one `s²(ĴᵀĴ)⁻¹` (`s²` the
+    /// residual sum of squares over the degrees of freedom) for the samples' correlation
+    /// in time: the largest ratio over the parameters, without the encoder offsets'
+    /// quantisation term, [`SIGMA_FACTOR`]² included.
     pub correlation_factor: f64,
     /// How the frame was fixed, in words.
     pub frame: String,
@@ -611,9 +641,13 @@ fn solve(
     let ea = robot.cable_stiffness;
     let cpc = robot.drive.cable_per_count();
     let sigma_l = options.length_sigma.unwrap_or(cpc / 12f64.sqrt());
-    if !(sigma_l > 0.0 && options.force_sigma > 0.0 && options.max_sigma > 0.0) {
+    if !(sigma_l > 0.0
+        && options.force_sigma > 0.0
+        && options.max_sigma > 0.0
+        && options.correlation_time >= 0.0)
+    {
         return Err(CalibError::Option(
-            "noise levels and max_sigma must be positive".into(),
+            "noise levels and max_sigma must be positive, the correlation time not negative".into(),
         ));
     }
     let all_free = free.len() == m;
@@ -815,7 +849,7 @@ fn solve(
             singular_values: sv,
         });
     }
-    observability(&problem.jacobian, p, &names, 1.0, options.max_sigma)?;
+    observability(&problem.jacobian, p, &names, options.max_sigma, |inv| inv)?;
 
     // A small first trust region (1 % of the scaled parameters, a few mm of anchor): the
     // valley between an anchor moving along its cable and its encoder offset is long and
@@ -841,7 +875,6 @@ fn solve(
     let mut st_sq = 0.0;
     let mut st_count = 0usize;
     let mut row = 0;
-    let mut series: Vec<Vec<f64>> = vec![Vec::new(); m];
     for s in &problem.samples {
         let rows_s = problem.sample_rows(s);
         for i in 0..m {
@@ -849,9 +882,6 @@ fn solve(
             sq += v * v;
             count += 1;
             max = max.max(v.abs());
-            if s.statics.is_none() {
-                series[i].push(v);
-            }
         }
         for k in m..rows_s {
             let v = problem.residuals[row + k] * options.force_sigma;
@@ -862,23 +892,34 @@ fn solve(
     }
     let rss: f64 = problem.residuals.iter().map(|v| v * v).sum();
     let s2 = rss / dof;
-    // Correlation in time of the residuals: AR(1) variance inflation.
-    let rho = {
-        let (mut num, mut den) = (0.0, 0.0);
-        for sr in &series {
-            for w in sr.windows(2) {
-                num += w[0] * w[1];
-            }
-            den += sr.iter().map(|v| v * v).sum::<f64>();
-        }
-        if den > 0.0 {
-            (num / den).clamp(0.0, 0.99)
-        } else {
-            0.0
-        }
+    // The sandwich covariance with the scores' long-run covariance over the correlation
+    // time (the module's "Uncertainty"), the encoder zeros' quantisation on every c_i.
+    let dt = if log.len() > 1 {
+        (log.time[log.len() - 1] - log.time[0]) / (log.len() - 1) as f64
+    } else {
+        0.0
     };
-    let factor = (1.0 + rho) / (1.0 - rho);
-    let cov = observability(&problem.jacobian, p, &names, s2 * factor, options.max_sigma)?;
+    let lags = if dt > 0.0 {
+        ((options.correlation_time / (dt * stride_of(options) as f64)).round() as usize).max(1)
+    } else {
+        1
+    };
+    let long_run = bartlett(&scores(&problem), p, lags);
+    let base = free.len() * coords.len();
+    let quantisation = cpc * cpc / 12.0;
+    let mut factor = 0.0_f64;
+    let cov = observability(&problem.jacobian, p, &names, options.max_sigma, |inv| {
+        let mut cov = &inv * &long_run * &inv * (SIGMA_FACTOR * SIGMA_FACTOR);
+        for k in 0..p {
+            if inv[(k, k)] > 0.0 {
+                factor = factor.max(cov[(k, k)] / (s2 * inv[(k, k)]));
+            }
+        }
+        for k in base..p {
+            cov[(k, k)] += quantisation;
+        }
+        cov
+    })?;
     let (sv, _, _) = information(&problem.jacobian, p);
 
     let d = coords.len();
@@ -900,7 +941,6 @@ fn solve(
             }
         })
         .collect();
-    let base = free.len() * d;
     let encoder_offsets = (0..m)
         .map(|i| {
             let c = theta[base + i];
@@ -938,6 +978,64 @@ fn solve(
         },
         theta,
     ))
+}
+
+fn stride_of(options: &Options) -> usize {
+    options.stride.max(1)
+}
+
+/// Per sample (in time order) its score `Ĵ_kᵀ r_k`, p values a sample.
+fn scores(problem: &Problem) -> Vec<f64> {
+    let p = problem.p();
+    let mut g = vec![0.0; problem.samples.len() * p];
+    let mut row = 0;
+    for (k, s) in problem.samples.iter().enumerate() {
+        let rows = problem.sample_rows(s);
+        for i in row..row + rows {
+            let r = problem.residuals[i];
+            for j in 0..p {
+                g[k * p + j] += problem.jacobian[(i, j)] * r;
+            }
+        }
+        row += rows;
+    }
+    g
+}
+
+/// The Bartlett (Newey–West) long-run covariance of the sum of the scores `g` (p values a
+/// sample), bandwidth `lags` samples: `Σ_k Σ_j (1 − |k − j|/L)₊ g_k g_jᵀ`, computed as
+/// `(1/L) Σ_t W_t W_tᵀ` over every window `W_t` of L consecutive scores (zero-padded at
+/// both ends), in O(N p²) from prefix sums.
+fn bartlett(g: &[f64], p: usize, lags: usize) -> DMatrix<f64> {
+    let n = if p == 0 { 0 } else { g.len() / p };
+    let l = lags.max(1);
+    let mut prefix = vec![0.0; (n + 1) * p];
+    for k in 0..n {
+        for j in 0..p {
+            prefix[(k + 1) * p + j] = prefix[k * p + j] + g[k * p + j];
+        }
+    }
+    let mut s = DMatrix::<f64>::zeros(p, p);
+    let mut w = vec![0.0; p];
+    for t in 0..n + l - 1 {
+        // Window [t + 1 − L, t] clipped to the samples.
+        let hi = (t + 1).min(n);
+        let lo = (t + 1).saturating_sub(l);
+        for j in 0..p {
+            w[j] = prefix[hi * p + j] - prefix[lo * p + j];
+        }
+        for a in 0..p {
+            for b in a..p {
+                s[(a, b)] += w[a] * w[b];
+            }
+        }
+    }
+    for a in 0..p {
+        for b in 0..a {
+            s[(a, b)] = s[(b, a)];
+        }
+    }
+    s / l as f64
 }
 
 fn parameter_names(robot: &Robot, free: &[usize], coords: &[usize]) -> Vec<String> {
@@ -987,13 +1085,14 @@ fn normal_matrix(j: &na34::DMatrix<f64>, p: usize) -> DMatrix<f64> {
     info
 }
 
-/// The covariance `scale · (JᵀJ)⁻¹`, or the refusal naming the undetermined parameters.
+/// The covariance `covariance((JᵀJ)⁻¹)`, or the refusal naming the undetermined
+/// parameters (a singular information, or a 1σ above `max_sigma`).
 fn observability(
     j: &na34::DMatrix<f64>,
     p: usize,
     names: &[String],
-    scale: f64,
     max_sigma: f64,
+    covariance: impl FnOnce(DMatrix<f64>) -> DMatrix<f64>,
 ) -> Result<DMatrix<f64>, CalibError> {
     let (sv, _, vecs) = information(j, p);
     let largest = sv.first().copied().unwrap_or(0.0);
@@ -1031,7 +1130,7 @@ fn observability(
             singular_values: sv,
         });
     };
-    let cov = inv * scale;
+    let cov = covariance(inv);
     if let Some(k) = (0..p).find(|&k| cov[(k, k)].is_nan() || cov[(k, k)].sqrt() > max_sigma) {
         return Err(CalibError::NotIdentifiable {
             reason: format!(
