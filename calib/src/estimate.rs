@@ -1007,7 +1007,7 @@ fn scores(problem: &Problem) -> Vec<f64> {
 /// `(1/L) Σ_t W_t W_tᵀ` over every window `W_t` of L consecutive scores (zero-padded at
 /// both ends), in O(N p²) from prefix sums.
 fn bartlett(g: &[f64], p: usize, lags: usize) -> DMatrix<f64> {
-    let n = if p == 0 { 0 } else { g.len() / p };
+    let n = g.len().checked_div(p).unwrap_or(0);
     let l = lags.max(1);
     let mut prefix = vec![0.0; (n + 1) * p];
     for k in 0..n {
