@@ -77,10 +77,10 @@ impl Honesty {
             self.error = self.error.max(error.abs());
         }
         eprintln!(
-            "{case}: |error|/σ per coordinate {}; worst {worst:.2} ({at})",
+            "{case}: |error|/σ (1σ in mm) per coordinate {}; worst {worst:.2} ({at})",
             items
                 .iter()
-                .map(|(n, e, s)| format!("{n} {:.2}", e.abs() / s))
+                .map(|(n, e, s)| format!("{n} {:.2} (σ {:.4})", e.abs() / s, s * 1e3))
                 .collect::<Vec<_>>()
                 .join(", ")
         );
