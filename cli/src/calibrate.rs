@@ -331,8 +331,10 @@ fn print_text(robot: &Robot, log: &Path, r: &Calibration, elapsed: f64) {
             .join(" ")
     );
     println!(
-        "1σ includes ×{:.2} for the samples' correlation in time",
-        r.correlation_factor.sqrt()
+        "1σ is up to ×{:.2} the white-noise value: the residuals' correlation in time \
+         (Newey–West over 2 s, ×{}; docs/calibration.md, \"Uncertainty\")",
+        r.correlation_factor.sqrt(),
+        taut_calib::estimate::SIGMA_FACTOR
     );
 }
 
