@@ -883,7 +883,7 @@ fn measure_what_the_bounds_must_allow() {
                 };
                 let home = sc.robot.home_coordinates();
                 if Plant::new(&sc.robot, &home, sc.limits, &sc.plant).is_err() {
-                    continue; // the sweep refuses it too (cannot hold the body at home)
+                    continue; // the sweep refuses it too (limits the description cannot start in)
                 }
                 let r = run_loaded(&sc, mode, None, sc.duration, At::Controller, &mut |_, _| {});
                 let mut w = Worst::default();

@@ -45,7 +45,11 @@
 //! Box–Muller, rounded to [`PlantOptions::load_cell_resolution`] (default 0.01 N).
 //!
 //! **Initial condition.** The body at rest at `q₀`; the tensions equal the redistribution
-//! of the static load at `q₀` (the reference QP, with the run's `[u_min, u_max]`), which
+//! of the static load at `q₀` (the reference QP, with the run's `[u_min, u_max]`; for a
+//! plant whose model error puts that load outside the limits while the description holds
+//! its own within them — a robustness sample — the least-norm forces in
+//! `[0, PERTURBED_START_FACTOR · u_max]`: such a robot still rests, and what the
+//! controller makes of it is the sample's result; before, the sample was refused), which
 //! sets `l0_i = EA·l_i/(EA + u_i)` (exactly `u_i = EA/l0_i·(l_i − l0_i)`); motor angles
 //! `φ_i = gear_ratio · l0_i / effective_radius`, motor speeds 0; the encoder zero makes the
 //! measured length equal the true length at the start.
@@ -441,6 +445,11 @@ pub struct Plant {
     gear: f64,
 }
 
+/// How far beyond `u_max` the pretension at the start may go for a plant whose model
+/// error puts its static load at `q₀` outside the run's limits (module docs, "Initial
+/// condition").
+pub const PERTURBED_START_FACTOR: f64 = 2.0;
+
 impl Plant {
     /// The plant at rest at generalized coordinates `q0`, pretensioned to the
     /// redistribution of the static load with forces in `limits` (module docs). `robot` is
@@ -464,7 +473,26 @@ impl Plant {
         let pose = robot.pose(q0);
         let j = jacobian(&robot, q0);
         let w = static_wrench(&robot, q0);
-        let r = redistribute(&j, &w, limits, &QpSettings::default());
+        let mut r = redistribute(&j, &w, limits, &QpSettings::default());
+        if r.status == RedistributionStatus::Infeasible && {
+            // The description holds its own load there within the limits.
+            let nominal = redistribute(
+                &jacobian(description, q0),
+                &static_wrench(description, q0),
+                limits,
+                &QpSettings::default(),
+            );
+            nominal.status == RedistributionStatus::Solved
+        } {
+            // A plant whose model error puts its static load outside the run's limits
+            // still rests somewhere: the least-norm non-negative forces, up to
+            // `PERTURBED_START_FACTOR · u_max` (module docs, "Initial condition").
+            let wide = Limits {
+                u_min: 0.0,
+                u_max: PERTURBED_START_FACTOR * limits.u_max,
+            };
+            r = redistribute(&j, &w, wide, &QpSettings::default());
+        }
         if r.status != RedistributionStatus::Solved {
             return Err(PlantError::InitialPoseInfeasible {
                 pose,

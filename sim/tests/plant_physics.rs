@@ -45,6 +45,44 @@ fn initial_tensions_hold_the_body_at_rest_at_home() {
 }
 
 #[test]
+fn a_plant_whose_model_error_puts_its_load_beyond_the_limits_still_starts_at_rest() {
+    // 2.5 × the description's mass: the upper cables need more than u_max = 120 N at home,
+    // which the description itself holds within [15, 120] N.
+    let options = PlantOptions {
+        mass_scale: 2.5,
+        ..quiet()
+    };
+    let plant = at_home("paper-config1", &options);
+    let r = plant.robot();
+    let q = r.home_coordinates();
+    let u = nalgebra::DVector::from_column_slice(plant.tensions());
+    let residual = -jacobian(r, &q).transpose() * &u - gravity(r, &q);
+    assert!(residual.amax() < 1e-6, "−Jᵀu − G = {residual}");
+    let limit = taut_sim::plant::PERTURBED_START_FACTOR * PAPER.u_max;
+    assert!(plant.tensions().iter().all(|&t| (0.0..=limit).contains(&t)));
+    assert!(
+        plant.tensions().iter().any(|&t| t > PAPER.u_max),
+        "{:?}",
+        plant.tensions()
+    );
+    // Limits the description cannot meet at its own start are still refused.
+    let description = robot("paper-config1");
+    let tight = Limits {
+        u_min: 15.0,
+        u_max: 40.0,
+    };
+    let refused = Plant::new(&description, &q, tight, &quiet());
+    assert!(
+        matches!(
+            refused,
+            Err(taut_sim::PlantError::InitialPoseInfeasible { .. })
+        ),
+        "{:?}",
+        refused.err()
+    );
+}
+
+#[test]
 fn body_held_at_home_with_zero_speed_commands_stays_within_a_tenth_of_a_millimetre() {
     for name in ["paper-config1", "paper-config2"] {
         let mut plant = at_home(name, &PlantOptions::default());
