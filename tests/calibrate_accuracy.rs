@@ -39,17 +39,17 @@ impl Honesty {
         let axis = ["x", "y", "z"];
         let mut items = Vec::new();
         for a in &cal.anchors {
-            for k in 0..3 {
+            for (k, name) in axis.iter().enumerate() {
                 let error = a.estimate[k] - run.anchors[a.index][k];
                 if a.sigma[k] == 0.0 {
                     assert!(
                         error.abs() < 1e-12,
                         "{case}: A{}.{} not estimated but off by {error:e} m",
                         a.cable,
-                        axis[k]
+                        name
                     );
                 } else {
-                    items.push((format!("A{}.{}", a.cable, axis[k]), error, a.sigma[k]));
+                    items.push((format!("A{}.{}", a.cable, name), error, a.sigma[k]));
                 }
             }
         }
