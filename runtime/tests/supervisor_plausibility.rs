@@ -138,7 +138,7 @@ fn rows() -> Vec<Row> {
             doc: "load-cell wrench at enable",
             key: "load-cell wrench at enable",
             check: Check::LoadCellImplausible,
-            cause: |c| matches!(*c, Cause::LoadCellImplausible { residual, jump, .. } if residual == 30.0 && jump == 0.0),
+            cause: |c| matches!(*c, Cause::LoadCellImplausible { residual, jump, at_enable: true, .. } if residual == 30.0 && jump == 0.0),
             inject: |r, k| {
                 jitter(r, k);
                 model(r).residual[2] = 30.0;

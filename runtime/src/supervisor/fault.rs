@@ -202,6 +202,9 @@ pub enum Cause {
         jump: f64,
         /// |r|, moment part (N·m).
         moment: f64,
+        /// In the enable window (the first `enable_time` of Running), where the bound is
+        /// `wrench_at_enable` + `wrench_at_enable_relative` · Σ|u|.
+        at_enable: bool,
     },
     /// A load-cell reading jumped between two reports (a spike, a step of the sensor, or
     /// a cable that snapped).

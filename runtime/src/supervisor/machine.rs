@@ -807,10 +807,12 @@ fn cause_of(f: Finding) -> Cause {
             residual,
             jump,
             moment,
+            at_enable,
         } => Cause::LoadCellImplausible {
             residual,
             jump,
             moment,
+            at_enable,
         },
         Finding::ForceStep { cable, from, to } => Cause::ForceStep {
             cable: idx(cable),

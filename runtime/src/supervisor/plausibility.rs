@@ -238,6 +238,7 @@ pub(crate) enum Finding {
         residual: f64,
         jump: f64,
         moment: f64,
+        at_enable: bool,
     },
     ForceStep {
         cable: usize,
@@ -615,6 +616,7 @@ impl<const M: usize> Plausibility<M> {
                 residual: force,
                 jump: jump_force,
                 moment,
+                at_enable,
             });
         }
 
