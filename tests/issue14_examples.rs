@@ -401,6 +401,11 @@ fn sensor_faults_present_from_power_on_overload_no_cable_and_are_detected() {
         ("load-cell-offset", ["LoadCellImplausible"; 2], 0.01),
         ("load-cell-stuck", ["LoadCellStuck"; 2], 0.15),
         ("drive-sign", ["DriveResponse"; 2], 0.15),
+        // No probe motion at enable: these are seen once the trajectory moves the cable
+        // (after the scenario's 0.5 s wait, in the approach): 1.01–1.12 s, ≤ 125 N meanwhile.
+        ("encoder-sign", ["EncoderMismatch"; 2], 1.2),
+        ("encoder-frozen", ["EncoderMismatch"; 2], 1.2),
+        ("drive-stall", ["DriveResponse"; 2], 1.2),
     ];
     let mut failures = Vec::new();
     for (name, expected, latency_bound) in cases {
