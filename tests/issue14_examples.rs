@@ -374,7 +374,7 @@ fn taut_run_reads_a_csv_whose_header_starts_with_a_byte_order_mark() {
 /// The sensor faults as they would be on a real robot: there from power-on
 /// (t = 0), not appearing mid-run as in the fault-injection table (docs/hardware-
 /// checklist.md § 9, faults at t = 5 s, where a load-cell gain shows as a step the
-/// ForceStep check sees in 2 ms). Each file of `scenarios/faults/` with its fault moved to
+/// ForceStep check sees in 2 ms). Seven files of `scenarios/faults/` with the fault moved to
 /// t = 0, in both modes: every true tension stays within u_max + 10 N, the body falls less
 /// than 10 mm, and the fault is detected by the expected check within the bound given.
 /// The load-cell gain of ×0.5 and the +30 N offset are seen by the wrench check at enable
