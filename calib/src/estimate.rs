@@ -86,6 +86,12 @@ pub struct Options {
     /// Bandwidth of the long-run (Newey–West, Bartlett) covariance of the samples' scores
     /// (s): lags up to it are counted. Default 2 s (docs/calibration.md, "Uncertainty").
     pub correlation_time: f64,
+    /// Also estimate the cables' axial stiffness EA (one for every cable, as the
+    /// description has one). Default false: the description's EA is used. The parameter
+    /// is the stretch `l_ref·u_ref/EA` of the longest described home span at `u_max` (m),
+    /// so [`Options::max_sigma`] bounds its 1σ in metres of stretch (docs/calibration.md,
+    /// "EA").
+    pub estimate_ea: bool,
 }
 
 /// Factor on the sandwich covariance's 1σ: measured on the seeded accuracy cases, the
@@ -105,6 +111,7 @@ impl Options {
             slack_threshold: 2.0,
             stride: 1,
             correlation_time: 2.0,
+            estimate_ea: false,
         }
     }
 
@@ -144,6 +151,24 @@ pub struct OffsetEstimate {
     pub sigma: f64,
 }
 
+/// The estimate of the cables' axial stiffness ([`Options::estimate_ea`]).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct EaEstimate {
+    /// Estimated EA (N).
+    pub estimate: f64,
+    /// 1σ (N).
+    pub sigma: f64,
+    /// The description's EA (N).
+    pub described: f64,
+    /// The parameter's reference: the stretch of `reference_length` at `reference_force`
+    /// is what the estimator solves for (its 1σ is checked against `max_sigma`).
+    pub reference_length: f64,
+    /// The reference force (N): the description's `u_max`.
+    pub reference_force: f64,
+    /// 1σ of that reference stretch (m).
+    pub stretch_sigma: f64,
+}
+
 /// What [`calibrate`] found.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Calibration {
@@ -151,6 +176,9 @@ pub struct Calibration {
     pub anchors: Vec<AnchorEstimate>,
     /// Every cable's encoder zero offset.
     pub encoder_offsets: Vec<OffsetEstimate>,
+    /// The axial stiffness, when [`Options::estimate_ea`] asked for it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ea: Option<EaEstimate>,
     /// RMS of the encoder-span residuals (m).
     pub residual_rms: f64,
     /// Largest |encoder-span residual| (m).
@@ -206,8 +234,10 @@ pub enum CalibError {
 struct Sample {
     /// Encoder readings (m).
     encoder: Vec<f64>,
-    /// `1 + u_i/EA`.
+    /// `1 + u_i/EA` with the description's EA.
     stretch: Vec<f64>,
+    /// The load cells `max(u_i, 0)` (N; a dwell's mean), for an estimated EA.
+    force: Vec<f64>,
     /// Mean load-cell forces of a dwell (N); `None` for a moving sample.
     statics: Option<Vec<f64>>,
     /// The pose (generalized coordinates), updated by every inner solve.
@@ -228,6 +258,9 @@ struct Problem {
     arm: f64,
     /// Gauge rows (centroid convention): `None` or the yaw lever arms.
     gauge: Option<Vec<[f64; 3]>>,
+    /// With EA estimated, `l_ref·u_ref` (N·m): the last parameter is the stretch
+    /// `θ = l_ref·u_ref/EA` (m), so the compliance is `θ / l_ref·u_ref`.
+    ea_scale: Option<f64>,
     params: na34::DVector<f64>,
     residuals: na34::DVector<f64>,
     jacobian: na34::DMatrix<f64>,
@@ -238,7 +271,7 @@ const GAUGE_WEIGHT: f64 = 1e6; // 1/m: the convention holds to 1 µm
 
 impl Problem {
     fn p(&self) -> usize {
-        self.free.len() * self.coords.len() + self.geometry.m()
+        self.free.len() * self.coords.len() + self.geometry.m() + usize::from(self.ea_scale.is_some())
     }
 
     fn anchors(&self, theta: &[f64]) -> Vec<[f64; 3]> {
@@ -270,6 +303,8 @@ impl Problem {
 
     /// Residuals and pose Jacobian of sample `s` at pose `q` into `r` and `b`
     /// (rows × n, row-major); with `a_jac`, also the Jacobian in `(a, c)` (rows × p).
+    /// `c` holds the encoder constants and, with EA estimated, the stretch parameter θ
+    /// after them.
     #[allow(clippy::too_many_arguments)]
     fn evaluate(
         &self,
@@ -284,8 +319,10 @@ impl Problem {
     ) {
         let (n, m) = (self.geometry.n(), self.geometry.m());
         self.geometry.kinematics(q, anchors, kin);
+        let compliance = self.ea_scale.map(|scale| c[m] / scale);
+        let stretch = |i: usize| compliance.map_or(s.stretch[i], |k| 1.0 + s.force[i] * k);
         for i in 0..m {
-            r[i] = ((s.encoder[i] - c[i]) * s.stretch[i] - kin.length[i]) / self.sigma_l;
+            r[i] = ((s.encoder[i] - c[i]) * stretch(i) - kin.length[i]) / self.sigma_l;
             for k in 0..n {
                 b[i * n + k] = -kin.jacobian[i * n + k] / self.sigma_l;
             }
@@ -301,7 +338,14 @@ impl Problem {
                 }
             }
             for i in 0..m {
-                a[i * p + self.free.len() * d + i] = -s.stretch[i] / self.sigma_l;
+                a[i * p + self.free.len() * d + i] = -stretch(i) / self.sigma_l;
+            }
+            if let Some(scale) = self.ea_scale {
+                // ∂/∂θ of (e − c)(1 + u θ/scale): (e − c) u / scale.
+                for i in 0..m {
+                    a[i * p + p - 1] =
+                        (s.encoder[i] - c[i]) * s.force[i] / scale / self.sigma_l;
+                }
             }
         }
         if let Some(forces) = &s.statics {
@@ -711,6 +755,7 @@ fn solve(
                 if u.iter().all(|&f| f >= options.slack_threshold) {
                     samples.push(Sample {
                         stretch: u.iter().map(|&f| stretch(f)).collect(),
+                        force: u.iter().map(|&f| f.max(0.0)).collect(),
                         encoder: e,
                         statics: Some(u),
                         q: home.clone(),
@@ -729,6 +774,7 @@ fn solve(
                 samples.push(Sample {
                     encoder: log.encoder_at(k).to_vec(),
                     stretch: u.iter().map(|&f| stretch(f)).collect(),
+                    force: u.iter().map(|&f| f.max(0.0)).collect(),
                     statics: None,
                     q: home.clone(),
                 });
@@ -757,6 +803,14 @@ fn solve(
         }
     }
     theta0.extend_from_slice(&nominal_c);
+    // EA: the stretch of the longest described home span at u_max (m).
+    let ea_scale = options.estimate_ea.then(|| {
+        let spans = taut_model::kinematics::lengths(robot, &home);
+        spans.iter().copied().fold(0.0_f64, f64::max) * robot.limits.u_max
+    });
+    if let Some(scale) = ea_scale {
+        theta0.push(scale / ea);
+    }
     if let Some(s) = start.filter(|s| s.len() == theta0.len() && s.iter().all(|v| v.is_finite())) {
         theta0 = s;
     }
@@ -770,6 +824,7 @@ fn solve(
         sigma_f: options.force_sigma,
         arm: robot.characteristic_length().max(1e-3),
         gauge,
+        ea_scale,
         params: na34::DVector::from_column_slice(&theta0),
         residuals: na34::DVector::zeros(0),
         jacobian: na34::DMatrix::zeros(0, 0),
@@ -832,7 +887,10 @@ fn solve(
         .filter(|s| s.statics.is_none())
         .count();
     let n_dwells = problem.samples.len() - n_samples;
-    let names = parameter_names(robot, &free, &coords);
+    let mut names = parameter_names(robot, &free, &coords);
+    if ea_scale.is_some() {
+        names.push("EA".to_string());
+    }
 
     // Observability at the initial guess: refuse before giving a wrong answer.
     problem.update(&theta0);
@@ -849,7 +907,15 @@ fn solve(
             singular_values: sv,
         });
     }
-    observability(&problem.jacobian, p, &names, options.max_sigma, |inv| inv)?;
+    let ea_at = |theta: &[f64]| ea_scale.map(|_| theta[p - 1]);
+    observability(
+        &problem.jacobian,
+        p,
+        &names,
+        options.max_sigma,
+        ea_at(&theta0),
+        |inv| inv,
+    )?;
 
     // A small first trust region (1 % of the scaled parameters, a few mm of anchor): the
     // valley between an anchor moving along its cable and its encoder offset is long and
@@ -908,18 +974,25 @@ fn solve(
     let base = free.len() * coords.len();
     let quantisation = cpc * cpc / 12.0;
     let mut factor = 0.0_f64;
-    let cov = observability(&problem.jacobian, p, &names, options.max_sigma, |inv| {
+    let cov = observability(
+        &problem.jacobian,
+        p,
+        &names,
+        options.max_sigma,
+        ea_at(&theta),
+        |inv| {
         let mut cov = &inv * &long_run * &inv * (SIGMA_FACTOR * SIGMA_FACTOR);
         for k in 0..p {
             if inv[(k, k)] > 0.0 {
                 factor = factor.max(cov[(k, k)] / (s2 * inv[(k, k)]));
             }
         }
-        for k in base..p {
+        for k in base..base + m {
             cov[(k, k)] += quantisation;
         }
         cov
-    })?;
+    },
+    )?;
     let (sv, _, _) = information(&problem.jacobian, p);
 
     let d = coords.len();
@@ -941,21 +1014,69 @@ fn solve(
             }
         })
         .collect();
-    let encoder_offsets = (0..m)
-        .map(|i| {
-            let c = theta[base + i];
-            let scale = (ea + u_h[i]) / ea;
-            OffsetEstimate {
-                cable: robot.cables[i].name.clone(),
-                estimate: c * scale - log.zero[i] * u_h[i] / ea,
-                sigma: cov[(base + i, base + i)].max(0.0).sqrt() * scale,
+    let encoder_offsets = match ea_scale {
+        None => (0..m)
+            .map(|i| {
+                let c = theta[base + i];
+                let scale = (ea + u_h[i]) / ea;
+                OffsetEstimate {
+                    cable: robot.cables[i].name.clone(),
+                    estimate: c * scale - log.zero[i] * u_h[i] / ea,
+                    sigma: cov[(base + i, base + i)].max(0.0).sqrt() * scale,
+                }
+            })
+            .collect(),
+        Some(ea_ref) => {
+            // δ = c + (c − z) u_h κ with κ = θ/ea_ref; its variance from the gradient
+            // (1 + u_h κ on c, (c − z) u_h / ea_ref on θ) and the covariance of (c, θ).
+            let kappa = theta[p - 1] / ea_ref;
+            (0..m)
+                .map(|i| {
+                    let (c, k) = (theta[base + i], base + i);
+                    let gc = 1.0 + u_h[i] * kappa;
+                    let gt = (c - log.zero[i]) * u_h[i] / ea_ref;
+                    let var = gc * gc * cov[(k, k)]
+                        + 2.0 * gc * gt * cov[(k, p - 1)]
+                        + gt * gt * cov[(p - 1, p - 1)];
+                    OffsetEstimate {
+                        cable: robot.cables[i].name.clone(),
+                        estimate: c + (c - log.zero[i]) * u_h[i] * kappa,
+                        sigma: var.max(0.0).sqrt(),
+                    }
+                })
+                .collect()
+        }
+    };
+    let ea_estimate = match ea_scale {
+        None => None,
+        Some(ea_ref) => {
+            let t = theta[p - 1];
+            if !(t > 0.0) {
+                return Err(CalibError::NotIdentifiable {
+                    reason: format!(
+                        "the estimated EA is not positive (stretch parameter {:.3} mm): the \
+                         data do not determine EA",
+                        t * 1e3
+                    ),
+                    singular_values: sv,
+                });
             }
-        })
-        .collect();
+            let st = cov[(p - 1, p - 1)].max(0.0).sqrt();
+            Some(EaEstimate {
+                estimate: ea_ref / t,
+                sigma: ea_ref * st / (t * t),
+                described: ea,
+                reference_length: ea_ref / robot.limits.u_max,
+                reference_force: robot.limits.u_max,
+                stretch_sigma: st,
+            })
+        }
+    };
     Ok((
         Calibration {
             anchors,
             encoder_offsets,
+            ea: ea_estimate,
             residual_rms: if count > 0 {
                 (sq / count as f64).sqrt()
             } else {
@@ -1092,6 +1213,7 @@ fn observability(
     p: usize,
     names: &[String],
     max_sigma: f64,
+    ea_stretch: Option<f64>,
     covariance: impl FnOnce(DMatrix<f64>) -> DMatrix<f64>,
 ) -> Result<DMatrix<f64>, CalibError> {
     let (sv, _, vecs) = information(j, p);
@@ -1132,6 +1254,21 @@ fn observability(
     };
     let cov = covariance(inv);
     if let Some(k) = (0..p).find(|&k| cov[(k, k)].is_nan() || cov[(k, k)].sqrt() > max_sigma) {
+        if let (Some(t), true) = (ea_stretch, k == p - 1) {
+            return Err(CalibError::NotIdentifiable {
+                reason: format!(
+                    "EA is determined only to 1σ = {:.3} mm of stretch of the longest home \
+                     span at u_max (±{:.0} % of EA; limit {:.3} mm): the cable tensions vary \
+                     too little over the run to tell the cables' stretch from their encoder \
+                     offsets and the anchors; the weakest combination is {}",
+                    cov[(k, k)].sqrt() * 1e3,
+                    100.0 * cov[(k, k)].sqrt() / t.abs(),
+                    max_sigma * 1e3,
+                    direction(p - 1)
+                ),
+                singular_values: sv,
+            });
+        }
         return Err(CalibError::NotIdentifiable {
             reason: format!(
                 "{} is determined only to 1σ = {:.3} mm (limit {:.3} mm); the weakest \
@@ -1176,6 +1313,7 @@ pub(crate) fn pose_information(
         sigma_f: options.force_sigma,
         arm: robot.characteristic_length().max(1e-3),
         gauge: None,
+        ea_scale: None,
         params: na34::DVector::zeros(0),
         residuals: na34::DVector::zeros(0),
         jacobian: na34::DMatrix::zeros(0, 0),
@@ -1185,6 +1323,7 @@ pub(crate) fn pose_information(
     let sample = Sample {
         encoder: vec![0.0; m],
         stretch: forces.iter().map(|u| 1.0 + u.max(0.0) / ea).collect(),
+        force: forces.iter().map(|u| u.max(0.0)).collect(),
         statics: Some(forces.to_vec()),
         q: q.to_vec(),
     };

@@ -18,6 +18,6 @@ pub mod log;
 pub mod plan;
 pub mod write;
 
-pub use estimate::{CalibError, Calibration, Frame, Options, calibrate};
+pub use estimate::{CalibError, Calibration, EaEstimate, Frame, Options, calibrate};
 pub use log::{LogError, SensorLog};
 pub use plan::{Plan, PlanError, PlanOptions, plan};

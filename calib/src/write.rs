@@ -1,5 +1,6 @@
-//! The corrected description: the original text with the estimated anchors written in,
-//! every comment and the layout kept (toml_edit), and a line diff.
+//! The corrected description: the original text with the estimated anchors (and, when
+//! estimated, the axial stiffness EA) written in, every comment and the layout kept
+//! (toml_edit), and a line diff.
 
 use crate::estimate::AnchorEstimate;
 
@@ -67,6 +68,26 @@ pub fn corrected_description(text: &str, anchors: &[AnchorEstimate]) -> Result<S
     Ok(doc.to_string())
 }
 
+/// `text` (a robot description) with `[cable_properties] axial_stiffness` replaced by
+/// `ea` (N), rounded to 1 N and written as a float (`16000.0`); comments, spacing and the
+/// other keys are kept (the value's own trailing comment included).
+pub fn corrected_axial_stiffness(text: &str, ea: f64) -> Result<String, WriteError> {
+    let mut doc: toml_edit::DocumentMut = text
+        .parse()
+        .map_err(|e: toml_edit::TomlError| WriteError::Parse(e.to_string()))?;
+    let value = doc
+        .get_mut("cable_properties")
+        .and_then(|t| t.as_table_like_mut())
+        .and_then(|t| t.get_mut("axial_stiffness"))
+        .and_then(|v| v.as_value_mut())
+        .ok_or_else(|| WriteError::Structure("[cable_properties] axial_stiffness".into()))?;
+    let decor = value.decor().clone();
+    let mut new = toml_edit::Value::from(ea.round());
+    *new.decor_mut() = decor;
+    *value = new;
+    Ok(doc.to_string())
+}
+
 fn round(v: f64, decimals: i32) -> f64 {
     let f = 10f64.powi(decimals);
     (v * f).round() / f
@@ -127,6 +148,21 @@ mod tests {
         .expect("rewrites");
         assert!(new.contains("anchor = [1.001235, 0, 2]"), "{new}");
         assert!(new.contains("# first"), "{new}");
+    }
+
+    #[test]
+    fn the_axial_stiffness_is_rewritten_keeping_its_comments() {
+        let text = "[cable_properties]\n# EA, N\naxial_stiffness = 20000.0   # assumed\n\n[limits]\nu_max = 120.0\n";
+        let new = corrected_axial_stiffness(text, 16_123.4).expect("rewrites");
+        assert_eq!(
+            new,
+            text.replace("20000.0", "16123.0"),
+            "{new}"
+        );
+        let inline = "cable_properties = { axial_stiffness = 2e4 }\n";
+        let new = corrected_axial_stiffness(inline, 15_000.0).expect("rewrites");
+        assert!(new.contains("axial_stiffness = 15000.0"), "{new}");
+        assert!(corrected_axial_stiffness("[limits]\nu_max = 1\n", 1.0).is_err());
     }
 
     #[test]

@@ -2,8 +2,9 @@
 //!
 //! - `taut calibrate plan ROBOT.toml [--free CABLES] [--expected-error MM] --out CALIB.toml`
 //!   writes an excitation scenario (and its waypoint CSV beside it);
-//! - `taut calibrate ROBOT.toml --log RUN.csv [--free CABLES] [--write NEW.toml] [--json]`
-//!   estimates the free anchors and the encoder zero offsets from the run's raw sensors.
+//! - `taut calibrate ROBOT.toml --log RUN.csv [--free CABLES] [--estimate-ea]
+//!   [--write NEW.toml] [--json]` estimates the free anchors and the encoder zero offsets
+//!   (and, with `--estimate-ea`, the cables' axial stiffness EA) from the run's raw sensors.
 
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
@@ -33,9 +34,14 @@ pub struct CalibrateArgs {
     /// (refused: not identifiable).
     #[arg(long, default_value = "auto")]
     pub frame: String,
-    /// Refuse when a parameter's 1σ exceeds this (mm).
+    /// Refuse when a parameter's 1σ exceeds this (mm; for EA: mm of stretch of the longest
+    /// described home span at u_max).
     #[arg(long, default_value_t = 1.0)]
     pub max_sigma: f64,
+    /// Also estimate the cables' axial stiffness EA (one for all cables); `--write` then
+    /// writes `[cable_properties] axial_stiffness` too.
+    #[arg(long)]
+    pub estimate_ea: bool,
     /// Write the corrected description here (comments and layout kept) and print a diff.
     #[arg(long)]
     pub write: Option<PathBuf>,
@@ -180,6 +186,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(), CalibrateError> {
     let options = Options {
         frame,
         max_sigma: args.max_sigma * 1e-3,
+        estimate_ea: args.estimate_ea,
         ..Options::with_free(&robot, free_cables(&robot, &args.free)?)
     };
     let result = taut_calib::calibrate(&robot, &log, &options)?;
@@ -191,7 +198,10 @@ pub fn run(args: &CalibrateArgs) -> Result<(), CalibrateError> {
                     path: robot_path.clone(),
                     source,
                 })?;
-            let new = taut_calib::write::corrected_description(&text, &result.anchors)?;
+            let mut new = taut_calib::write::corrected_description(&text, &result.anchors)?;
+            if let Some(ea) = &result.ea {
+                new = taut_calib::write::corrected_axial_stiffness(&new, ea.estimate)?;
+            }
             std::fs::write(path, &new).map_err(|source| CalibrateError::Io {
                 path: path.clone(),
                 source,
@@ -245,7 +255,7 @@ fn json(robot: &Robot, r: &Calibration, elapsed: f64) -> String {
             })
         })
         .collect();
-    let value = serde_json::json!({
+    let mut value = serde_json::json!({
         "robot": robot.name,
         "anchors": anchors,
         "encoder_offsets": offsets,
@@ -263,6 +273,14 @@ fn json(robot: &Robot, r: &Calibration, elapsed: f64) -> String {
         "evaluations": r.evaluations,
         "seconds": elapsed,
     });
+    if let Some(ea) = &r.ea {
+        value["ea"] = serde_json::json!({
+            "estimate": ea.estimate,
+            "sigma": ea.sigma,
+            "described": ea.described,
+            "unit": "N",
+        });
+    }
     serde_json::to_string_pretty(&value).unwrap_or_default()
 }
 
@@ -314,6 +332,19 @@ fn print_text(robot: &Robot, log: &Path, r: &Calibration, elapsed: f64) {
             o.cable,
             o.estimate * 1e3,
             o.sigma * 1e3
+        );
+    }
+    if let Some(ea) = &r.ea {
+        println!(
+            "\naxial stiffness EA: {:.0} ± {:.0} N (described {:.0} N, {:+.1} %); 1σ of the \
+             stretch of a {:.0} mm span at {:.0} N: {:.3} mm",
+            ea.estimate,
+            ea.sigma,
+            ea.described,
+            100.0 * (ea.estimate / ea.described - 1.0),
+            ea.reference_length * 1e3,
+            ea.reference_force,
+            ea.stretch_sigma * 1e3
         );
     }
     println!(
