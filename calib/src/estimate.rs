@@ -271,7 +271,9 @@ const GAUGE_WEIGHT: f64 = 1e6; // 1/m: the convention holds to 1 µm
 
 impl Problem {
     fn p(&self) -> usize {
-        self.free.len() * self.coords.len() + self.geometry.m() + usize::from(self.ea_scale.is_some())
+        self.free.len() * self.coords.len()
+            + self.geometry.m()
+            + usize::from(self.ea_scale.is_some())
     }
 
     fn anchors(&self, theta: &[f64]) -> Vec<[f64; 3]> {
@@ -343,8 +345,7 @@ impl Problem {
             if let Some(scale) = self.ea_scale {
                 // ∂/∂θ of (e − c)(1 + u θ/scale): (e − c) u / scale.
                 for i in 0..m {
-                    a[i * p + p - 1] =
-                        (s.encoder[i] - c[i]) * s.force[i] / scale / self.sigma_l;
+                    a[i * p + p - 1] = (s.encoder[i] - c[i]) * s.force[i] / scale / self.sigma_l;
                 }
             }
         }
@@ -981,17 +982,17 @@ fn solve(
         options.max_sigma,
         ea_at(&theta),
         |inv| {
-        let mut cov = &inv * &long_run * &inv * (SIGMA_FACTOR * SIGMA_FACTOR);
-        for k in 0..p {
-            if inv[(k, k)] > 0.0 {
-                factor = factor.max(cov[(k, k)] / (s2 * inv[(k, k)]));
+            let mut cov = &inv * &long_run * &inv * (SIGMA_FACTOR * SIGMA_FACTOR);
+            for k in 0..p {
+                if inv[(k, k)] > 0.0 {
+                    factor = factor.max(cov[(k, k)] / (s2 * inv[(k, k)]));
+                }
             }
-        }
-        for k in base..base + m {
-            cov[(k, k)] += quantisation;
-        }
-        cov
-    },
+            for k in base..base + m {
+                cov[(k, k)] += quantisation;
+            }
+            cov
+        },
     )?;
     let (sv, _, _) = information(&problem.jacobian, p);
 
@@ -1253,17 +1254,35 @@ fn observability(
         });
     };
     let cov = covariance(inv);
-    if let Some(k) = (0..p).find(|&k| cov[(k, k)].is_nan() || cov[(k, k)].sqrt() > max_sigma) {
+    // EA (the last parameter) first: a stretch the data cannot tell from the encoder
+    // offsets makes the offsets undetermined too, and EA is the reason to name.
+    let order = ea_stretch
+        .map(|_| p - 1)
+        .into_iter()
+        .chain(0..p - usize::from(ea_stretch.is_some()));
+    if let Some(k) = order
+        .into_iter()
+        .find(|&k| cov[(k, k)].is_nan() || cov[(k, k)].sqrt() > max_sigma)
+    {
         if let (Some(t), true) = (ea_stretch, k == p - 1) {
+            let others: Vec<&str> = (0..p - 1)
+                .filter(|&j| cov[(j, j)].is_nan() || cov[(j, j)].sqrt() > max_sigma)
+                .map(|j| names[j].as_str())
+                .collect();
             return Err(CalibError::NotIdentifiable {
                 reason: format!(
                     "EA is determined only to 1σ = {:.3} mm of stretch of the longest home \
                      span at u_max (±{:.0} % of EA; limit {:.3} mm): the cable tensions vary \
                      too little over the run to tell the cables' stretch from their encoder \
-                     offsets and the anchors; the weakest combination is {}",
+                     offsets and the anchors{}; the weakest combination is {}",
                     cov[(k, k)].sqrt() * 1e3,
                     100.0 * cov[(k, k)].sqrt() / t.abs(),
                     max_sigma * 1e3,
+                    if others.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (also over the limit: {})", others.join(", "))
+                    },
                     direction(p - 1)
                 ),
                 singular_values: sv,

@@ -154,11 +154,7 @@ mod tests {
     fn the_axial_stiffness_is_rewritten_keeping_its_comments() {
         let text = "[cable_properties]\n# EA, N\naxial_stiffness = 20000.0   # assumed\n\n[limits]\nu_max = 120.0\n";
         let new = corrected_axial_stiffness(text, 16_123.4).expect("rewrites");
-        assert_eq!(
-            new,
-            text.replace("20000.0", "16123.0"),
-            "{new}"
-        );
+        assert_eq!(new, text.replace("20000.0", "16123.0"), "{new}");
         let inline = "cable_properties = { axial_stiffness = 2e4 }\n";
         let new = corrected_axial_stiffness(inline, 15_000.0).expect("rewrites");
         assert!(new.contains("axial_stiffness = 15000.0"), "{new}");

@@ -93,7 +93,19 @@ pub struct Run {
 /// Runs the scenario at `path` with the plant's anchors moved by `offsets`, the encoders
 /// zeroed to the description's spans (as on the robot), load-cell noise seed `seed`.
 pub fn simulate(path: &Path, offsets: &[[f64; 3]], seed: u64, duration: Option<f64>) -> Run {
+    simulate_with(path, offsets, seed, duration, |_| {})
+}
+
+/// [`simulate`] with the scenario changed by `tune` first (e.g. the plant's EA).
+pub fn simulate_with(
+    path: &Path,
+    offsets: &[[f64; 3]],
+    seed: u64,
+    duration: Option<f64>,
+    tune: impl FnOnce(&mut Scenario),
+) -> Run {
     let mut scenario = Scenario::load(path).expect("scenario loads");
+    tune(&mut scenario);
     scenario.plant.anchor_offsets = offsets.to_vec();
     scenario.plant.encoder_zero = EncoderZero::Description;
     scenario.plant.seed = seed;
