@@ -120,6 +120,11 @@ fn calibrate_prints_the_issue_json_and_writes_a_corrected_description_keeping_co
     assert_eq!(anchors[0]["sigma"].as_array().map(Vec::len), Some(3));
     assert_eq!(v["encoder_offsets"].as_array().map(Vec::len), Some(4));
     assert!(v["residual_rms"].as_f64().expect("rms") < 0.05e-3);
+    assert!(
+        v.get("ea").is_none(),
+        "EA estimated without --estimate-ea: {stdout}"
+    );
+    assert!(!v["parameters"].to_string().contains("\"EA\""), "{stdout}");
 
     // The corrected description: loads, has the new A4, and differs from the original
     // on A4's anchor line only (comments and layout kept).
@@ -140,6 +145,95 @@ fn calibrate_prints_the_issue_json_and_writes_a_corrected_description_keeping_co
         changed[0].1.starts_with("anchor = [") && changed[0].1.ends_with("# A4"),
         "{changed:?}"
     );
+}
+
+#[test]
+fn estimate_ea_prints_the_ea_entry_and_writes_the_axial_stiffness() {
+    // The shared log's plant has the description's EA (20 000 N).
+    let new = dir().join("paper-config1-calibrated-ea.toml");
+    let args = |json: bool| {
+        let mut a = vec![
+            "calibrate".to_string(),
+            config1(),
+            "--log".into(),
+            log().display().to_string(),
+            "--free".into(),
+            "4".into(),
+            "--estimate-ea".into(),
+        ];
+        if json {
+            a.extend(["--json".into(), "--write".into(), new.display().to_string()]);
+        }
+        a
+    };
+    let run = |a: Vec<String>| {
+        let o = Command::new(env!("CARGO_BIN_EXE_taut"))
+            .args(&a)
+            .output()
+            .expect("taut runs");
+        let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(
+            o.status.success(),
+            "{stdout}{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        stdout
+    };
+    let stdout = run(args(true));
+    let v: serde_json::Value = serde_json::from_str(&stdout).expect("JSON");
+    let ea = &v["ea"];
+    assert_eq!(ea["unit"], "N", "{stdout}");
+    assert_eq!(ea["described"].as_f64(), Some(20_000.0));
+    let (est, sigma) = (
+        ea["estimate"].as_f64().expect("estimate"),
+        ea["sigma"].as_f64().expect("sigma"),
+    );
+    eprintln!("--estimate-ea on the shared log (plant EA 20000 N): EA {est:.1} ± {sigma:.1} N");
+    assert!((est / 20_000.0 - 1.0).abs() < 0.002, "EA {est} ± {sigma} N");
+    assert!(
+        sigma > 0.0 && (est - 20_000.0).abs() <= 3.0 * sigma,
+        "EA {est} ± {sigma} N"
+    );
+    assert_eq!(
+        v["parameters"]
+            .as_array()
+            .and_then(|p| p.last())
+            .and_then(|p| p.as_str()),
+        Some("EA")
+    );
+    let a4 = &v["anchors"][0]["estimate"];
+    let truth = [0.5495 + A4_OFFSET[0], 0.0, A4_OFFSET[2]];
+    for k in [0, 2] {
+        let e = a4[k].as_f64().expect("number");
+        assert!((e - truth[k]).abs() < 0.5e-3, "A4[{k}] = {e}");
+    }
+
+    // --write: A4's line and the axial stiffness's line change, nothing else.
+    let old = std::fs::read_to_string(robots().join("paper-config1.toml")).expect("old");
+    let text = std::fs::read_to_string(&new).expect("written");
+    let robot = taut_model::load(&new).expect("the corrected description loads");
+    assert!(
+        (robot.cable_stiffness - est.round()).abs() < 1e-9,
+        "{}",
+        robot.cable_stiffness
+    );
+    let changed: Vec<(&str, &str)> = old
+        .lines()
+        .zip(text.lines())
+        .filter(|(a, b)| a != b)
+        .collect();
+    assert_eq!(old.lines().count(), text.lines().count());
+    assert_eq!(changed.len(), 2, "{changed:?}");
+    assert!(changed[0].1.starts_with("anchor = ["), "{changed:?}");
+    assert!(
+        changed[1].1.starts_with("axial_stiffness = "),
+        "{changed:?}"
+    );
+
+    // The text output reports it beside the description's value.
+    let stdout = run(args(false));
+    assert!(stdout.contains("axial stiffness EA:"), "{stdout}");
+    assert!(stdout.contains("(described 20000 N"), "{stdout}");
 }
 
 #[test]
