@@ -42,6 +42,14 @@
 //!
 //! The reported encoder offset is `δ_i = z_i − l_i(home)`: the length the encoder was
 //! zeroed to minus the true span at that instant (0 when the zero was right).
+//!
+//! # EA
+//!
+//! With [`Options::estimate_ea`] the cables' axial stiffness (one for all) is one more
+//! parameter, the last: the stretch `θ = l_ref·u_ref/EA` (m) of the longest described
+//! home span at `u_max`, so that it is a length like the others (LM scaling, singular
+//! values in mm, [`Options::max_sigma`]). Off by default: the description's EA is used
+//! and nothing else changes.
 
 use crate::geometry::{CableKinematics, Geometry};
 use crate::log::SensorLog;
