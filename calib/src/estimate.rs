@@ -1060,7 +1060,7 @@ fn solve(
         None => None,
         Some(ea_ref) => {
             let t = theta[p - 1];
-            if !(t > 0.0) {
+            if t.is_nan() || t <= 0.0 {
                 return Err(CalibError::NotIdentifiable {
                     reason: format!(
                         "the estimated EA is not positive (stretch parameter {:.3} mm): the \
