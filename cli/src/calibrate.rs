@@ -336,7 +336,7 @@ fn print_text(robot: &Robot, log: &Path, r: &Calibration, elapsed: f64) {
     }
     if let Some(ea) = &r.ea {
         println!(
-            "\naxial stiffness EA: {:.0} ± {:.0} N (described {:.0} N, {:+.1} %); 1σ of the \
+            "\naxial stiffness EA: {:.0} ± {:.0} N (described {:.0} N, {:+.2} %); 1σ of the \
              stretch of a {:.0} mm span at {:.0} N: {:.3} mm",
             ea.estimate,
             ea.sigma,
