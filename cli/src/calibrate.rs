@@ -202,7 +202,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(), CalibrateError> {
             if let Some(ea) = &result.ea {
                 new = taut_calib::write::corrected_axial_stiffness(&new, ea.estimate)?;
             }
-            std::fs::write(path, &new).map_err(|source| CalibrateError::Io {
+            crate::atomic::write(path, new.as_bytes()).map_err(|source| CalibrateError::Io {
                 path: path.clone(),
                 source,
             })?;
@@ -411,7 +411,7 @@ fn run_plan(args: &PlanArgs) -> Result<(), CalibrateError> {
     let waypoints_path = dir.join(&waypoints_name);
     let robot_rel = relative(&args.robot, dir);
     let csv = taut_calib::plan::waypoints_csv(&robot, &plan);
-    std::fs::write(&waypoints_path, csv).map_err(|source| CalibrateError::Io {
+    crate::atomic::write(&waypoints_path, csv.as_bytes()).map_err(|source| CalibrateError::Io {
         path: waypoints_path.clone(),
         source,
     })?;
@@ -423,7 +423,7 @@ fn run_plan(args: &PlanArgs) -> Result<(), CalibrateError> {
         &plan,
         &options,
     );
-    std::fs::write(&args.out, text).map_err(|source| CalibrateError::Io {
+    crate::atomic::write(&args.out, text.as_bytes()).map_err(|source| CalibrateError::Io {
         path: args.out.clone(),
         source,
     })?;

@@ -110,7 +110,7 @@ pub fn run(args: &SimArgs, files: &[PathBuf], config: &SweepConfig) -> Result<()
     let json =
         serde_json::to_string_pretty(&report).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
     let json_path = args.out.join("sweep-summary.json");
-    std::fs::write(&json_path, format!("{json}\n"))
+    crate::atomic::write(&json_path, format!("{json}\n").as_bytes())
         .map_err(|e| SimCliError::Write(format!("{}: {e}", json_path.display())))?;
     let plot_path = args.out.join("sweep-max-errors.svg");
     if !args.no_plots {
