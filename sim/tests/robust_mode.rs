@@ -228,3 +228,38 @@ fn the_redundancy_3_planar_robot_keeps_a_20_n_push_on_a_100_mm_circle() {
     assert_eq!(r.events.fault_cycles, 0);
     assert!(position_error_after(&r, 13.5) <= 2.0);
 }
+
+/// The same scenario under the supervisor (`taut run --dry-run`): a known limit of the
+/// tension governor, asserted as measured so that a fix (or a change) shows here
+/// (docs/hardware-checklist.md § 9, "Known limit of the governor"). Its coupled reel-in
+/// rule (every cable limited by the tightest cable's room) clamps the other cables while
+/// cable 1 runs at 108–120 N on this circle: the tensions ring and the supervisor stops
+/// the run before the push (at 8.9 s); with the governor off it completes.
+#[test]
+fn supervised_the_governor_stops_the_planar_6_circle_before_the_push() {
+    use taut_runtime::runner::{Ending, RunOptions, default_config};
+    common::install_compiled();
+    let path = common::root().join("scenarios/robots/planar6-circle-push.toml");
+    let sc = Scenario::load(&path).unwrap();
+    let period_ns = (sc.control_period() * 1e9).round() as u64;
+    let governed = taut_sim::dry_run::dry_run(&sc, &RunOptions::default()).unwrap();
+    let stop = governed.stop_cause.expect("stopped");
+    let at = stop.time_ns as f64 * 1e-9;
+    eprintln!(
+        "planar-6 supervised: {:?} at {at:.3} s ({:?})",
+        stop.cause.check(),
+        governed.ending
+    );
+    assert!((8.0..9.0).contains(&at), "stopped at {at} s");
+    let mut config = default_config(&sc.robot, sc.limits, period_ns);
+    config.governor.enabled = false;
+    let free = taut_sim::dry_run::dry_run(
+        &sc,
+        &RunOptions {
+            supervisor: Some(config),
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(free.ending, Ending::Completed, "{:?}", free.stop_cause);
+}
