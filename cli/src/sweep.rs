@@ -109,14 +109,15 @@ pub fn run(args: &SimArgs, files: &[PathBuf], config: &SweepConfig) -> Result<()
     }
     let json =
         serde_json::to_string_pretty(&report).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+    // The plot, then the summary last (each complete or absent: crate::atomic).
+    let plot_path = args.out.join("sweep-max-errors.svg");
+    if !args.no_plots {
+        crate::atomic::write_with(&plot_path, |staged| plot(&report, staged))
+            .map_err(|e| SimCliError::Write(format!("{}: {e}", plot_path.display())))?;
+    }
     let json_path = args.out.join("sweep-summary.json");
     crate::atomic::write(&json_path, format!("{json}\n").as_bytes())
         .map_err(|e| SimCliError::Write(format!("{}: {e}", json_path.display())))?;
-    let plot_path = args.out.join("sweep-max-errors.svg");
-    if !args.no_plots {
-        plot(&report, &plot_path)
-            .map_err(|e| SimCliError::Write(format!("{}: {e}", plot_path.display())))?;
-    }
     if args.json {
         println!("{json}");
     } else {
