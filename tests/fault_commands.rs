@@ -117,3 +117,43 @@ fn a_wrong_fault_entry_exits_2_with_its_place() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_load_cell_wrong_from_power_on_is_stopped_at_enable_with_a_hint() {
+    // scenarios/faults/load-cell-gain.toml with its fault at t = 0: load cell 2 reads half
+    // from power-on.
+    let dir = out_dir("enable");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let text = std::fs::read_to_string(root().join("scenarios/faults/load-cell-gain.toml"))
+        .expect("scenario");
+    let robot = root().join("robots/paper-config1.toml");
+    let text = text
+        .replace(
+            "robot = \"../../robots/paper-config1.toml\"",
+            &format!("robot = \"{}\"", robot.display()),
+        )
+        .replace("start = 5.0", "start = 0.0");
+    assert!(text.contains("start = 0.0"), "{text}");
+    let file = dir.join("gain-from-power-on.toml");
+    std::fs::write(&file, text).expect("write");
+    let out_s = dir.join("out").display().to_string();
+    let o = taut(&[
+        "run",
+        "paper-config1",
+        "--dry-run",
+        "--trajectory",
+        &file.display().to_string(),
+        "--out",
+        &out_s,
+    ]);
+    let (stdout, stderr) = stdout_stderr(&o);
+    assert!(!o.status.success(), "{stdout}\n{stderr}");
+    let all = format!("{stdout}\n{stderr}");
+    assert!(all.contains("LoadCellImplausible"), "{all}");
+    assert!(all.contains("at_enable: true"), "{all}");
+    assert!(
+        all.contains("at enable the load cells' resultant disagrees with the description's weight"),
+        "{all}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

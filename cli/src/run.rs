@@ -402,27 +402,9 @@ fn write_all(
     Ok(())
 }
 
+/// A fault record in words, with the run's cable names.
 fn describe(r: &RunResult, record: &taut_runtime::supervisor::FaultRecord) -> String {
-    let cable = record
-        .cause
-        .cable()
-        .and_then(|i| r.sim.log.cables.get(usize::from(i)))
-        .map_or_else(String::new, |c| format!(" (cable {c})"));
-    format!(
-        "t = {:.4} s: {:?}{cable}: {:?}",
-        record.time_ns as f64 * 1e-9,
-        record.cause.check(),
-        record.cause
-    )
-}
-
-fn ending_text(e: &Ending) -> String {
-    match e {
-        Ending::Completed => "completed; drives brought down".to_string(),
-        Ending::Disabled => "stopped by the supervisor (hold, then disabled)".to_string(),
-        Ending::NotEnabled => "drives not enabled in time".to_string(),
-        Ending::Io(m) => format!("backend failed: {m}"),
-    }
+    runner::describe_fault(record, &r.sim.log.cables)
 }
 
 fn summary_json(r: &RunResult, written: &[String]) -> serde_json::Value {
@@ -436,7 +418,7 @@ fn summary_json(r: &RunResult, written: &[String]) -> serde_json::Value {
         "events": r.sim.events,
         "has_truth": r.has_truth,
         "trajectory_start_s": r.trajectory_start,
-        "ending": ending_text(&r.ending),
+        "ending": runner::ending_text(&r.ending),
         "final_phase": r.final_phase.name(),
         "final_state": format!("{:?}", r.final_state),
         "stop_cause": r.stop_cause.map(|c| describe(r, &c)),
@@ -476,14 +458,14 @@ fn summary(r: &RunResult, mode: &str, written: &[String]) -> String {
                 out,
                 "supervisor: drives enabled (Running) at t = {t:.3} s; run {} (quick stop, \
                  disable voltage; speeds ramped to 0)",
-                ending_text(&r.ending),
+                runner::ending_text(&r.ending),
             );
         }
         Some(t) => {
             let _ = writeln!(
                 out,
                 "supervisor: drives enabled (Running) at t = {t:.3} s; run {}; final state {:?}",
-                ending_text(&r.ending),
+                runner::ending_text(&r.ending),
                 r.final_state
             );
         }
@@ -491,7 +473,7 @@ fn summary(r: &RunResult, mode: &str, written: &[String]) -> String {
             let _ = writeln!(
                 out,
                 "supervisor: never Running; run {}; final phase {}, state {:?}",
-                ending_text(&r.ending),
+                runner::ending_text(&r.ending),
                 r.final_phase.name(),
                 r.final_state
             );

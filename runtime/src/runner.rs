@@ -1227,15 +1227,20 @@ pub fn supervision(result: &RunResult) -> Supervision {
     }
 }
 
-/// A fault record in words: `t = 5.0010 s: ForceStep (cable 1): ForceStep { … }`.
+/// A fault record in words: `t = 5.0010 s: ForceStep (cable 1): ForceStep { … }`, with
+/// the cause's hint ([`crate::supervisor::Cause::hint`]) after ` — ` where it has one.
 pub fn describe_fault(record: &FaultRecord, cables: &[String]) -> String {
     let cable = record
         .cause
         .cable()
         .and_then(|i| cables.get(usize::from(i)))
         .map_or_else(String::new, |c| format!(" (cable {c})"));
+    let hint = record
+        .cause
+        .hint()
+        .map_or_else(String::new, |h| format!(" — {h}"));
     format!(
-        "t = {:.4} s: {:?}{cable}: {:?}",
+        "t = {:.4} s: {:?}{cable}: {:?}{hint}",
         record.time_ns as f64 * 1e-9,
         record.cause.check(),
         record.cause

@@ -289,6 +289,20 @@ impl Cause {
         }
     }
 
+    /// What to look at on the robot, where the cause alone does not say.
+    pub const fn hint(&self) -> Option<&'static str> {
+        match *self {
+            Cause::LoadCellImplausible {
+                at_enable: true, ..
+            } => Some(
+                "at enable the load cells' resultant disagrees with the description's weight: \
+                 check their calibration (scale, offset, sign), the description's mass, and \
+                 that nothing touches the body in the first 0.5 s",
+            ),
+            _ => None,
+        }
+    }
+
     /// The cable / drive index the cause names, if any.
     pub const fn cable(&self) -> Option<u8> {
         match *self {
