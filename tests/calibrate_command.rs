@@ -5,10 +5,12 @@
 //! NaN row, another robot's log) are clear errors with their own exit codes.
 
 mod calibrate_common;
+mod common;
 
 use calibrate_common::{planned, robots, simulate};
+use common::taut;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::sync::OnceLock;
 
 /// A4 of the plant, moved from the description's (549.5, 0, 0) mm.
@@ -32,13 +34,6 @@ fn log() -> &'static Path {
         taut_sim::write_csv(&run.result.log, &path).expect("csv");
         path
     })
-}
-
-fn taut(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_taut"))
-        .args(args)
-        .output()
-        .expect("taut runs")
 }
 
 fn config1() -> String {
