@@ -198,6 +198,28 @@ fn taut_check_and_taut_gen_refuse_every_invalid_description_with_the_same_error(
     }
 }
 
+/// `taut args` exits 2 (an input error) with every one of `needles` on stderr, without a
+/// panic, and its progress line does not call the failed run done.
+fn assert_refused(args: &[&str], what: &str, needles: &[&str]) {
+    let o = taut(args);
+    let (stdout, stderr) = stdout_stderr(&o);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{what}: taut {}: {stdout}\n{stderr}",
+        args[0]
+    );
+    for needle in needles {
+        assert!(
+            stderr.contains(needle),
+            "{what}: taut {}: `{needle}` not in:\n{stderr}",
+            args[0]
+        );
+    }
+    assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+    assert!(!stderr.contains(" done in "), "{what}: {stderr}");
+}
+
 #[test]
 fn every_invalid_description_exits_2_with_its_field_from_check_sim_and_run() {
     for (what, text, field) in bad_descriptions() {
@@ -223,22 +245,7 @@ fn every_invalid_description_exits_2_with_its_field_from_check_sim_and_run() {
             &["sim", "--no-plots", scenario_s, "--out", out_s][..],
             &["run", "--dry-run", "--no-plots", scenario_s, "--out", out_s][..],
         ] {
-            let o = taut(args);
-            let (stdout, stderr) = stdout_stderr(&o);
-            assert_eq!(
-                o.status.code(),
-                Some(2),
-                "{what}: taut {}: {stdout}\n{stderr}",
-                args[0]
-            );
-            assert!(
-                stderr.contains(&located),
-                "{what}: taut {}: `{located}` not in:\n{stderr}",
-                args[0]
-            );
-            assert!(!stderr.contains("panicked"), "{what}: {stderr}");
-            // The progress line does not call a failed run done.
-            assert!(!stderr.contains(" done in "), "{what}: {stderr}");
+            assert_refused(args, what, &[&located]);
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -325,22 +332,7 @@ fn every_invalid_scenario_exits_2_with_its_line_and_field_from_sim_and_run() {
             &["sim", "--no-plots", path_s, "--out", out_s][..],
             &["run", "--dry-run", "--no-plots", path_s, "--out", out_s][..],
         ] {
-            let o = taut(args);
-            let (stdout, stderr) = stdout_stderr(&o);
-            assert_eq!(
-                o.status.code(),
-                Some(2),
-                "{what}: taut {}: {stdout}\n{stderr}",
-                args[0]
-            );
-            assert!(
-                stderr.contains(&located) && stderr.contains(&format!("{field}:")),
-                "{what}: taut {}: `{located}` and `{field}:` not in:\n{stderr}",
-                args[0]
-            );
-            assert!(!stderr.contains("panicked"), "{what}: {stderr}");
-            // The progress line does not call a failed run done.
-            assert!(!stderr.contains(" done in "), "{what}: {stderr}");
+            assert_refused(args, what, &[&located, &format!("{field}:")]);
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
