@@ -49,7 +49,7 @@
 //! plant whose model error puts that load outside the limits while the description holds
 //! its own within them — a robustness sample — the least-norm forces in
 //! `[0, PERTURBED_START_FACTOR · u_max]`: such a robot still rests, and what the
-//! controller makes of it is the sample's result; before, the sample was refused), which
+//! controller makes of it is the sample's result), which
 //! sets `l0_i = EA·l_i/(EA + u_i)` (exactly `u_i = EA/l0_i·(l_i − l0_i)`); motor angles
 //! `φ_i = gear_ratio · l0_i / effective_radius`, motor speeds 0; the encoder zero makes the
 //! measured length equal the true length at the start.
@@ -445,6 +445,12 @@ pub struct Plant {
     gear: f64,
 }
 
+/// Whether forces within `limits` hold `robot`'s body at rest at `q0`.
+fn holds_at_rest(robot: &Robot, q0: &[f64], limits: Limits) -> bool {
+    let (j, w) = (jacobian(robot, q0), static_wrench(robot, q0));
+    redistribute(&j, &w, limits, &QpSettings::default()).status == RedistributionStatus::Solved
+}
+
 /// How far beyond `u_max` the pretension at the start may go for a plant whose model
 /// error puts its static load at `q₀` outside the run's limits (module docs, "Initial
 /// condition").
@@ -474,16 +480,7 @@ impl Plant {
         let j = jacobian(&robot, q0);
         let w = static_wrench(&robot, q0);
         let mut r = redistribute(&j, &w, limits, &QpSettings::default());
-        if r.status == RedistributionStatus::Infeasible && {
-            // The description holds its own load there within the limits.
-            let nominal = redistribute(
-                &jacobian(description, q0),
-                &static_wrench(description, q0),
-                limits,
-                &QpSettings::default(),
-            );
-            nominal.status == RedistributionStatus::Solved
-        } {
+        if r.status == RedistributionStatus::Infeasible && holds_at_rest(description, q0, limits) {
             // A plant whose model error puts its static load outside the run's limits
             // still rests somewhere: the least-norm non-negative forces, up to
             // `PERTURBED_START_FACTOR · u_max` (module docs, "Initial condition").

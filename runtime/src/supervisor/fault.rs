@@ -297,7 +297,7 @@ impl Cause {
             } => Some(
                 "at enable the load cells' resultant disagrees with the description's weight: \
                  check their calibration (scale, offset, sign), the description's mass, and \
-                 that nothing touches the body in the first 0.5 s",
+                 that nothing touches the body right after enable",
             ),
             _ => None,
         }

@@ -586,8 +586,6 @@ impl<const M: usize> Plausibility<M> {
         // The enable window: the reports before this one cover less than `enable_time`.
         let at_enable = f64::from(self.running_reports) * period < cfg.enable_time;
         self.running_reports = self.running_reports.saturating_add(1);
-        let tension_sum: f64 = forces.iter().map(|f| f.abs()).sum();
-        let enable_bound = cfg.wrench_at_enable + cfg.wrench_at_enable_relative * tension_sum;
         if all_trusted {
             if at_enable {
                 stats.wrench_at_enable = stats.wrench_at_enable.max(finite_or_inf(force));
@@ -600,7 +598,13 @@ impl<const M: usize> Plausibility<M> {
         }
         let bad = all_trusted
             && (exceeds(force, cfg.wrench_force)
-                || (at_enable && exceeds(force, enable_bound))
+                || (at_enable
+                    && exceeds(
+                        force,
+                        cfg.wrench_at_enable
+                            + cfg.wrench_at_enable_relative
+                                * forces.iter().map(|f| f.abs()).sum::<f64>(),
+                    ))
                 || exceeds(jump_force, cfg.wrench_jump)
                 || exceeds(moment.min(jump_moment), cfg.wrench_moment));
         self.wrench_count = if bad {

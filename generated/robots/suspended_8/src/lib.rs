@@ -10136,15 +10136,7 @@ impl Controller {
         let p = self.params;
         // Checked once after every change (params_mut), the verdict kept for the cycles
         // between.
-        let params_valid = match self.params_valid {
-            Some(valid) => valid,
-            None => {
-                let valid = p.is_valid();
-                self.params_valid = Some(valid);
-                valid
-            }
-        };
-        if !params_valid {
+        if !*self.params_valid.get_or_insert_with(|| p.is_valid()) {
             self.stale += 1.0;
             return hold(Status::ParamsFault, self.pose);
         }
