@@ -82,10 +82,11 @@ pub struct Reaction {
     /// end (N).
     pub least_tension_in_hold: f64,
     /// How far the body fell: the largest drop of the true z (or the last length
-    /// coordinate for a robot without z) below its value at the start (m; 0 if it never
-    /// went lower).
+    /// coordinate for a robot without z) below its value at the start, moved along with
+    /// the desired path until the hold began (m; 0 if it never went lower): what the
+    /// path itself does before a slow fault is seen is no fall.
     pub drop: f64,
-    /// Largest distance of the true position from where it was at the start (m).
+    /// Largest distance of the true position from the same reference (m).
     pub excursion: f64,
     /// Largest true tension before the start (N): the run's own level without the fault.
     pub peak_before: f64,

@@ -72,14 +72,27 @@ impl Reaction {
         let lengths: Vec<usize> = (0..log.coordinates.len())
             .filter(|&c| !log.angular[c])
             .collect();
+        // Measured from where the body was at the start, carried along with the path
+        // until the hold began (the hold keeps the body where it is): before a slow
+        // fault is seen the path itself moves (the circle descends by up to 60 mm), which
+        // is no fall, and the tracking error the run had at the start is not the fault's.
         let at_start = log.pose_at(first).to_vec();
+        let desired = |k: usize| -> Option<&[f64]> {
+            let d = log.desired_at(k);
+            (d.len() == at_start.len() && d.iter().all(|v| v.is_finite())).then_some(d)
+        };
+        let path_from = desired(first);
         let (mut drop, mut excursion) = (0.0f64, 0.0f64);
         for k in first..log.len() {
             let p = log.pose_at(k);
-            drop = drop.max(at_start[z] - p[z]);
+            let moved = |c: usize| match (path_from, desired(hold_row.map_or(k, |h| k.min(h)))) {
+                (Some(from), Some(now)) => now[c] - from[c],
+                _ => 0.0,
+            };
+            drop = drop.max(at_start[z] + moved(z) - p[z]);
             let d: f64 = lengths
                 .iter()
-                .map(|&c| (p[c] - at_start[c]).powi(2))
+                .map(|&c| (p[c] - at_start[c] - moved(c)).powi(2))
                 .sum::<f64>()
                 .sqrt();
             excursion = excursion.max(d);
