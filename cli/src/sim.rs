@@ -428,12 +428,12 @@ pub fn run(args: &SimArgs) -> Result<(), SimCliError> {
         },
         |k, i, outcome, seconds| {
             let (file, companion) = runs[i];
-            // No robust companion: the scenario runs the robust mode already, or it does
-            // not load (the run as given reports that).
+            // No robust companion (the scenario runs the robust mode already, or it does
+            // not load, which the run as given reports): nothing to show.
             let verdict = match outcome {
                 Some(Ok(_)) => "done",
                 Some(Err(_)) => "FAILED",
-                None => "not run",
+                None => return,
             };
             progress(k, runs.len(), file, companion, seconds, verdict);
         },
