@@ -638,6 +638,16 @@ fn model_report<const N: usize, const M: usize>(
         workspace_excess = workspace_excess.max(excess);
     }
     let length_residual: [f64; M] = core::array::from_fn(|i| measured.lengths[i] - spans[i]);
+    // The spans' rates along the reference (for the governor: the motion the trajectory
+    // asks the cables to follow).
+    let mut planned_span_rates = [0.0; M];
+    let planned_trig = body.trig(&reference.x);
+    body.cables(&reference.x, &reference.xd, &planned_trig, |i, _, rate| {
+        if let Some(p) = planned_span_rates.get_mut(i) {
+            *p = rate;
+        }
+        0.0
+    });
     ModelReport {
         encoder_lengths: *raw_lengths,
         commanded_forces: out.forces,
@@ -650,6 +660,7 @@ fn model_report<const N: usize, const M: usize>(
         angle,
         infeasible: out.status == Status::Infeasible,
         controller_fault: out.status.is_fault().then_some(out.status as u8),
+        planned_span_rates,
     }
 }
 

@@ -229,37 +229,31 @@ fn the_redundancy_3_planar_robot_keeps_a_20_n_push_on_a_100_mm_circle() {
     assert!(position_error_after(&r, 13.5) <= 2.0);
 }
 
-/// The same scenario under the supervisor (`taut run --dry-run`): a known limit of the
-/// tension governor, asserted as measured so that a fix (or a change) shows here
-/// (docs/hardware-checklist.md § 9, "Known limit of the governor"). Its coupled reel-in
-/// rule (every cable limited by the tightest cable's room) clamps the other cables while
-/// cable 1 runs at 108–120 N on this circle: the tensions ring and the supervisor stops
-/// the run before the push (at 8.9 s); with the governor off it completes.
+/// The same scenario under the supervisor (`taut run --dry-run`), both modes: it
+/// completes, with the peak true tension of the unsupervised loop. Until 2026-12-18 the
+/// tension governor stopped it at 8.9 s, before the push: taking the body as still, its
+/// coupled reel-in rule (every cable limited by the tightest cable's room) clamped the
+/// other cables while cable 1 runs at 108–120 N on this circle. It now limits each speed
+/// relative to the motion the plan and the measurements agree on
+/// (`taut_runtime::supervisor::governor::agreed_rates`; docs/hardware-checklist.md § 9).
 #[test]
-fn supervised_the_governor_stops_the_planar_6_circle_before_the_push() {
-    use taut_runtime::runner::{Ending, RunOptions, default_config};
+fn supervised_the_planar_6_circle_completes_with_the_governor_on() {
+    use taut_runtime::runner::{Ending, RunOptions};
     common::install_compiled();
     let path = common::root().join("scenarios/robots/planar6-circle-push.toml");
-    let sc = Scenario::load(&path).unwrap();
-    let period_ns = (sc.control_period() * 1e9).round() as u64;
-    let governed = taut_sim::dry_run::dry_run(&sc, &RunOptions::default()).unwrap();
-    let stop = governed.stop_cause.expect("stopped");
-    let at = stop.time_ns as f64 * 1e-9;
-    eprintln!(
-        "planar-6 supervised: {:?} at {at:.3} s ({:?})",
-        stop.cause.check(),
-        governed.ending
-    );
-    assert!((8.0..9.0).contains(&at), "stopped at {at} s");
-    let mut config = default_config(&sc.robot, sc.limits, period_ns);
-    config.governor.enabled = false;
-    let free = taut_sim::dry_run::dry_run(
-        &sc,
-        &RunOptions {
-            supervisor: Some(config),
-            ..RunOptions::default()
-        },
-    )
-    .unwrap();
-    assert_eq!(free.ending, Ending::Completed, "{:?}", free.stop_cause);
+    for mode in [Mode::Robust, Mode::Paper] {
+        let mut sc = Scenario::load(&path).unwrap();
+        sc.controller.mode = Some(mode);
+        let r = taut_sim::dry_run::dry_run(&sc, &RunOptions::default()).unwrap();
+        assert_eq!(r.ending, Ending::Completed, "{mode:?}: {:?}", r.stop_cause);
+        let peak = r
+            .sim
+            .log
+            .tension
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        eprintln!("planar-6 supervised, {mode:?}: completed, peak true tension {peak:.1} N");
+        assert!(peak <= sc.limits.u_max, "{mode:?}: {peak:.1} N");
+    }
 }

@@ -36,6 +36,12 @@
 //! of reel-in at 60 N, 0.10 m/s at 100 N, 0.029 m/s at 120 N and 0 from 125 N; the
 //! paper's trajectories need below 0.05 m/s at tensions below 100 N.
 //!
+//! All of this is about a speed *relative to the cable's span*: the supervisor passes the
+//! motion the plan and the measurements agree on ([`agreed_rates`], 0 outside Running)
+//! and [`govern_moving`] applies the rules to each speed's departure from it, so a
+//! trajectory that moves the body is not cut (docs/hardware-checklist.md, "The governor
+//! on other robots").
+//!
 //! The governor trusts the load cell; a wrong reading makes it wrong, which is what the
 //! plausibility checks are for ([`super::plausibility`]).
 
@@ -155,6 +161,61 @@ pub fn govern<const M: usize>(
     }
 }
 
+/// [`govern`] relative to the spans' motion: each speed is limited as its difference from
+/// its span's rate `span_rates[i]` (m/s, positive lengthening), which is what stretches or
+/// slackens the cable. A command that follows the spans keeps its speed; the further it
+/// departs from them, the more the cables' room limits it, as [`govern`] limits departures
+/// from a body at rest. With every rate 0 (the hold: the body is to stay where it is) this
+/// is [`govern`], bit for bit. A non-finite rate counts as 0; a speed the governor leaves
+/// alone is returned unchanged. The supervisor passes [`agreed_rates`].
+pub fn govern_moving<const M: usize>(
+    speeds: &mut [f64; M],
+    forces: &[f64; M],
+    trusted: &[bool; M],
+    lengths: &[f64; M],
+    span_rates: &[f64; M],
+    g: &GovernorConfig,
+) {
+    // A non-finite command is governed as it is (to 0 where trusted).
+    let rate: [f64; M] = core::array::from_fn(|i| {
+        if span_rates[i].is_finite() && speeds[i].is_finite() {
+            span_rates[i]
+        } else {
+            0.0
+        }
+    });
+    let mut relative: [f64; M] = core::array::from_fn(|i| speeds[i] - rate[i]);
+    let before = relative;
+    govern(&mut relative, forces, trusted, lengths, g);
+    for i in 0..M {
+        if relative[i].to_bits() != before[i].to_bits() {
+            speeds[i] = relative[i] + rate[i];
+        }
+    }
+}
+
+/// The span rates the governor may let the cables follow (m/s): per cable the motion the
+/// plan (`planned`, `d/dt l_i(x_d)` along the reference) and the measurements
+/// (`measured`, the drive's speed plus the load cell's stretch rate) agree on — the smaller
+/// of the two where they have the same sign, else 0 (also where either is not finite).
+///
+/// Neither alone will do. The measured motion alone lets a bad command throw the body
+/// and then follow it (on the paper robot, full reel-in of the top cables with pay-out of
+/// the bottom ones reaches 130.4 N after the hold, above u_max + 10 N); the plan alone
+/// lets the cables follow a plan the body is not following (pushed 26 mm off it in the
+/// paper mode, a bottom cable paid out to slack). docs/hardware-checklist.md, "Tension
+/// governor".
+pub fn agreed_rates<const M: usize>(planned: &[f64; M], measured: &[f64; M]) -> [f64; M] {
+    core::array::from_fn(|i| {
+        let (p, s) = (planned[i], measured[i]);
+        if p.is_finite() && s.is_finite() && p * s > 0.0 {
+            p.signum() * p.abs().min(s.abs())
+        } else {
+            0.0
+        }
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -258,5 +319,67 @@ mod tests {
         assert_eq!(governed(f64::NAN, 60.0, 0.7, &g), 0.0);
         g.enabled = false;
         assert_eq!(governed(-2.0, 129.0, 0.7, &g), -2.0);
+    }
+
+    #[test]
+    fn moving_with_the_spans_at_rest_is_the_plain_governor() {
+        let g = paper();
+        let forces = [120.0, 20.0, 60.0, 8.0];
+        for v in [[-1.0, -1.0, 1.0, 1.0], [0.3, -0.02, f64::NAN, -2.0]] {
+            let mut plain = v;
+            govern(&mut plain, &forces, &[true; 4], &[0.7; 4], &g);
+            let mut moving = v;
+            govern_moving(&mut moving, &forces, &[true; 4], &[0.7; 4], &[0.0; 4], &g);
+            assert_eq!(plain.map(f64::to_bits), moving.map(f64::to_bits));
+            let mut nan_rates = v;
+            govern_moving(
+                &mut nan_rates,
+                &forces,
+                &[true; 4],
+                &[0.7; 4],
+                &[f64::NAN; 4],
+                &g,
+            );
+            assert_eq!(plain.map(f64::to_bits), nan_rates.map(f64::to_bits));
+        }
+    }
+
+    #[test]
+    fn a_command_that_follows_the_spans_keeps_its_speed_and_a_departure_is_limited() {
+        let g = paper();
+        // Cable 0 near the limit, every cable at 15 N or more: at rest, reel-in of
+        // 0.08 m/s and pay-out of 0.06 m/s are both cut.
+        let forces = [118.0, 15.0, 60.0, 15.0];
+        let v = [-0.08, 0.06, -0.08, 0.06];
+        let mut at_rest = v;
+        govern(&mut at_rest, &forces, &[true; 4], &[0.7; 4], &g);
+        assert!(
+            at_rest.iter().zip(&v).all(|(a, b)| a.abs() < b.abs()),
+            "{at_rest:?}"
+        );
+        // The spans move that way: nothing is cut.
+        let mut following = v;
+        govern_moving(&mut following, &forces, &[true; 4], &[0.7; 4], &v, &g);
+        assert_eq!(following, v);
+        // Twice as fast as the spans: the departure is limited as a departure from rest.
+        let fast = v.map(|x| 2.0 * x);
+        let mut limited = fast;
+        govern_moving(&mut limited, &forces, &[true; 4], &[0.7; 4], &v, &g);
+        for i in 0..4 {
+            assert!(
+                (limited[i] - (v[i] + at_rest[i])).abs() < 1e-12,
+                "{i}: {limited:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_agreed_rate_is_the_smaller_motion_of_the_same_sign() {
+        let planned = [0.05, -0.05, 0.05, 0.0, f64::NAN, 0.05];
+        let measured = [0.02, -0.08, -0.03, 0.04, 0.05, f64::INFINITY];
+        assert_eq!(
+            agreed_rates(&planned, &measured),
+            [0.02, -0.05, 0.0, 0.0, 0.0, 0.0]
+        );
     }
 }

@@ -125,7 +125,7 @@ pub use config::{
     TENSION_MARGIN,
 };
 pub use fault::{Cause, Check, Drain, FAULT_LOG_CAPACITY, FaultLog, FaultRecord};
-pub use governor::{GovernorConfig, SPREAD, govern, governed};
+pub use governor::{GovernorConfig, SPREAD, agreed_rates, govern, govern_moving, governed};
 pub use machine::{Outputs, State, Supervisor, hold_target, ramp};
 pub use plausibility::{ModelReport, PlausibilityConfig, PlausibilityStats};
 pub use report::{AlState, CycleReport, LoadCell, Wkc, load_cell_bits};

@@ -57,6 +57,10 @@ pub struct ModelReport<const M: usize> {
     /// The controller's status code when it is a fault (it held: an input or a computed
     /// quantity it refused, `taut_core::control::Status::is_fault`), else `None`.
     pub controller_fault: Option<u8>,
+    /// How fast each cable's span changes along the reference trajectory, `d/dt l_i(x_d)`
+    /// (m/s, positive lengthening): the motion the tension governor lets the cables
+    /// follow while Running ([`super::governor::govern_moving`]).
+    pub planned_span_rates: [f64; M],
 }
 
 impl<const M: usize> ModelReport<M> {
@@ -74,6 +78,7 @@ impl<const M: usize> ModelReport<M> {
             angle: 0.0,
             infeasible: false,
             controller_fault: None,
+            planned_span_rates: [0.0; M],
         }
     }
 }
