@@ -824,18 +824,29 @@ impl<const M: usize> Supervisor<M> {
             let counted: [bool; M] = core::array::from_fn(|i| trusted[i] && !self.suspect[i]);
             // While the controller drives, the cables may follow the motion the plan and
             // the measurements agree on; every other state keeps the body where it is
-            // (rates 0: the plain governor).
+            // (rates 0: the plain governor), but for an overloaded cable in the hold.
             let measured = self.measured_span_rates(r, &forces, &lengths, &counted);
             let planned = match (self.state, r.model) {
                 (State::Running, Some(m)) => m.planned_span_rates,
                 _ => [0.0; M],
             };
+            let mut rates = agreed_rates(&planned, &measured);
+            if matches!(self.state, State::SafeHold { .. }) {
+                // In the hold an overloaded cable (above u_release) pays out with its
+                // span as the body pulls it out: following it only lowers the tension (a
+                // cable break's swing: 217 → 165 N on the paper robot).
+                for i in 0..M {
+                    if forces[i] > self.config.hold.u_release && measured[i] > 0.0 {
+                        rates[i] = measured[i];
+                    }
+                }
+            }
             govern_moving(
                 &mut out.cable_speed,
                 &forces,
                 &counted,
                 &lengths,
-                &agreed_rates(&planned, &measured),
+                &rates,
                 &self.config.governor,
             );
         }
