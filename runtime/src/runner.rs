@@ -580,6 +580,20 @@ pub fn default_config(robot: &Robot, limits: Limits, period_ns: u64) -> Config {
     config
 }
 
+/// [`default_config`] for the controller that will run (what a run without an explicit
+/// supervisor configuration uses): one with a drive-layer slack floor (the robust mode's,
+/// `Params::slack_floor`) holds a cable a push unloads at that floor, which the slack
+/// check must not call slack ([`Config::with_slack_floor`]: its threshold becomes at
+/// most half the floor). The paper mode (no floor) gets [`default_config`] as it is.
+pub fn controller_config<const N: usize, const M: usize, C: CableController<N, M>>(
+    robot: &Robot,
+    limits: Limits,
+    period_ns: u64,
+    controller: &C,
+) -> Config {
+    default_config(robot, limits, period_ns).with_slack_floor(controller.params().slack_floor)
+}
+
 /// The model side of one cycle for the supervisor's plausibility checks
 /// ([`ModelReport`]): the measured tensions' wrench and the stretch-compensated lengths
 /// against the model at the controller's estimate, the tracking error, the workspace.
@@ -704,7 +718,7 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
         let period_ns = (controller.period() * 1e9).round().max(1.0) as u64;
         let config = options
             .supervisor
-            .unwrap_or_else(|| default_config(robot, plan.limits, period_ns));
+            .unwrap_or_else(|| controller_config(robot, plan.limits, period_ns, &controller));
         config.validate()?;
         // The log is reserved up front: refuse a run whose log would not fit.
         let cycles = (duration + options.start_allowance.max(0.0) + options.end_allowance.max(0.0))

@@ -233,6 +233,16 @@ fn rows() -> Vec<Row> {
             },
         },
         Row {
+            doc: "command",
+            key: "command",
+            check: Check::CommandImplausible,
+            cause: |c| matches!(*c, Cause::CommandImplausible { cable: 2, commanded, .. } if commanded == 1.0),
+            inject: |r, k| {
+                jitter(r, k);
+                r.commanded[2] = 1.0;
+            },
+        },
+        Row {
             doc: "controller fault",
             key: "controller fault",
             check: Check::ControllerFault,
@@ -257,7 +267,7 @@ fn every_plausibility_check_reaches_the_hold_within_its_documented_latency() {
         .take_while(|l| l.starts_with("//! | "))
         .map(|l| l["//! | ".len()..].split(" |").next().unwrap_or(""))
         .collect();
-    assert_eq!(table.len(), 10, "{table:?}");
+    assert_eq!(table.len(), 11, "{table:?}");
     for name in &table {
         assert!(rows.iter().any(|r| r.doc == *name), "no row for {name:?}");
     }

@@ -179,6 +179,7 @@ fn run(job: &Job) -> String {
         p.tracking_angle = far;
         p.workspace_margin = far;
         p.max_angle = far;
+        p.command_departure = far;
         options.supervisor = Some(c);
     }
     if job.no_governor {
@@ -241,7 +242,7 @@ fn run(job: &Job) -> String {
             format!(
                 "{head} | {:?} | {cause}{when} | X {:.2} Z {:.2} | metrics max {:.1} N, log max {peak:.1} N \
                  | len {:.3} mm, enc {:.3} mm, wrench {:.1} / jump {:.1} N / moment {:.2} N m / at enable {:.1} N, step {:.1} N, stuck {}, drive {:.4} m/s, \
-                 track {:.1} mm {:.2} deg, box {:.0} mm, angle {:.2} deg, infeasible {}",
+                 track {:.1} mm {:.2} deg, box {:.0} mm, angle {:.2} deg, infeasible {}, command {:.3} m/s",
                 r.ending,
                 err("x"),
                 err("z"),
@@ -260,6 +261,7 @@ fn run(job: &Job) -> String {
                 p.workspace_excess * 1e3,
                 p.angle.to_degrees(),
                 p.infeasible_run,
+                p.command_departure,
             ) + &reaction
         }
     }

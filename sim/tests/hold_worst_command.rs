@@ -10,19 +10,24 @@
 //! the hold every cable is above 7.5 N again. The plant has the drives' real acceleration
 //! limit (13.1 m/s²).
 //!
-//! What makes this hold: the tension governor limits every speed sent so that the drives
-//! can still stop within the room left, the cables taken together (governor.rs), and the
-//! hold stops each drive from its measured speed at the drives' deceleration limit, a
-//! suspect cable still. Measured (printed with `--nocapture`): 1.4–126.3 N over every
-//! case; the 1.4 N is the mixed command "top out, bottom in" shaking the body for 13 ms
-//! before the hold. Without the governor, full reel-in for 100 ms reaches 403 N (asserted
-//! below: the governor is what holds the bound).
+//! What makes this hold: the supervisor's command check sees a command that far from the
+//! plan (every case here departs from the planned span rates, 0 at rest, by 2.19 m/s) in
+//! two reports and the hold goes out at 2 ms; measured (printed with `--nocapture`):
+//! 14.3–67.6 N over every case. Each case also runs with the command check off, where the
+//! tension governor (every speed limited so that the drives can still stop within the
+//! room left, the cables taken together: governor.rs) and the hold (each drive stopped
+//! from its measured speed at the drives' deceleration limit, a suspect cable still)
+//! alone must keep every tension ≤ u_max + 10 N: 0.0–126.3 N (full pay-out touches
+//! 0.3 N before the load-cell fault 20 ms later: the robust mode's slack threshold is
+//! 1 N; the mixed commands throw the body about before the wrench check sees them).
+//! Without the governor and the command check, full reel-in for 100 ms reaches 403 N
+//! (asserted below: the governor is what holds the bound then).
 
 mod common;
 
 use taut_core::control::{CableController, Measurements, Mode, Output, Params, Reference};
 use taut_generated::paper_config1 as robot;
-use taut_runtime::runner::{RunOptions, RunResult, Runner, SimClock, default_config};
+use taut_runtime::runner::{RunOptions, RunResult, Runner, SimClock, controller_config};
 use taut_runtime::supervisor::TENSION_MARGIN;
 use taut_sim::Scenario;
 use taut_sim::dry_run::sim_io;
@@ -96,14 +101,28 @@ value = 60.0
 /// The run with the worst command `speeds` from [`BAD_FROM`], the fault Δ later, the
 /// governor on or off.
 fn run(speeds: [f64; 4], delta: f64, governor: bool) -> RunResult {
+    run_with(speeds, delta, governor, true)
+}
+
+/// [`run`], with the supervisor's command check on or off (off: the governor and the hold
+/// alone must hold the bound while the command reaches the drives).
+fn run_with(speeds: [f64; 4], delta: f64, governor: bool, command_check: bool) -> RunResult {
     let sc = scenario(delta);
     let mut controller = robot::Controller::default();
     sc.controller_overrides()
         .apply(&mut controller)
         .expect("params");
     let period = controller.period();
-    let mut config = default_config(&sc.robot, sc.limits, (period * 1e9).round() as u64);
+    let mut config = controller_config(
+        &sc.robot,
+        sc.limits,
+        (period * 1e9).round() as u64,
+        &controller,
+    );
     config.governor.enabled = governor;
+    if !command_check {
+        config.plausibility.command_departure = f64::MAX;
+    }
     let options = RunOptions {
         supervisor: Some(config),
         ..RunOptions::default()
@@ -179,9 +198,27 @@ fn the_hold_from_full_reel_in_or_pay_out_keeps_every_tension_within_the_limits()
     let mut worst_high = f64::NEG_INFINITY;
     let mut worst_low = f64::INFINITY;
     let mut lowest_uniform = f64::INFINITY;
-    for (what, speeds, uniform) in cases {
+    for (what, speeds, uniform, command_check) in cases
+        .iter()
+        .flat_map(|&(w, s, u)| [(w, s, u, true), (w, s, u, false)])
+    {
+        let what = if command_check {
+            what.to_string()
+        } else {
+            format!("{what} (command check off)")
+        };
+        let what = what.as_str();
         for delta in [0.0, 0.002, 0.005, 0.02, 0.1, 0.5] {
-            let r = run(speeds, delta, true);
+            let r = run_with(speeds, delta, true, command_check);
+            if command_check && delta > 0.0 {
+                // The command check sees a runaway command in two reports, before the
+                // load-cell fault Δ later.
+                assert_eq!(
+                    r.stop_cause.map(|c| c.cause.check()),
+                    Some(taut_runtime::supervisor::Check::CommandImplausible),
+                    "{what}, Δ = {delta}"
+                );
+            }
             let (lo, hi) = extremes(&r);
             let (low_time, settled) = below(&r, slack_threshold, 0.05);
             eprintln!(
@@ -203,11 +240,20 @@ fn the_hold_from_full_reel_in_or_pay_out_keeps_every_tension_within_the_limits()
                 hi <= u_max + TENSION_MARGIN,
                 "{what}, Δ = {delta}: {hi:.1} N > u_max + {TENSION_MARGIN} N"
             );
+            if command_check {
+                // With the command check (the real configuration) the hold is out in
+                // 2 ms, before any cable loses more than a newton.
+                assert!(lo >= 14.0, "{what}, Δ = {delta}: {lo:.1} N");
+            }
             if uniform {
                 // Full reel-in or pay-out (the worst commands): no cable goes
-                // slack, and once the hold has stopped the drives (50 ms) every cable is
-                // above the slack threshold again.
-                assert!(lo >= 1.0, "{what}, Δ = {delta}: {lo:.1} N");
+                // slack — without the command check the robust mode's 1 N slack threshold
+                // lets full pay-out touch 0.3 N before the load-cell fault 20 ms later —
+                // and once the hold has stopped the drives (50 ms) every cable is above
+                // the slack threshold again.
+                if command_check {
+                    assert!(lo >= 1.0, "{what}, Δ = {delta}: {lo:.1} N");
+                }
                 assert!(
                     settled >= slack_threshold,
                     "{what}, Δ = {delta}: {settled:.1} N 50 ms into the hold"
@@ -235,7 +281,7 @@ fn the_hold_from_full_reel_in_or_pay_out_keeps_every_tension_within_the_limits()
 
 #[test]
 fn without_the_governor_full_reel_in_overloads() {
-    let r = run([-FULL; 4], 0.1, false);
+    let r = run_with([-FULL; 4], 0.1, false, false);
     let (_, hi) = extremes(&r);
     eprintln!("no governor, full reel-in, Δ = 100 ms: peak {hi:.1} N");
     assert!(hi > 120.0 + TENSION_MARGIN, "{hi:.1} N");

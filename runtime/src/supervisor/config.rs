@@ -183,6 +183,21 @@ impl Config {
         }
     }
 
+    /// The configuration for a controller that keeps a taut cable at no less than
+    /// `slack_floor` (N: its drive layer's floor, `Params::slack_floor`, at which the
+    /// robust mode holds a cable a push unloads below u_min): the slack check's threshold
+    /// becomes at most half of it, so that a cable the controller holds at its floor is
+    /// not called slack. A floor of 0 (the paper mode has none) or a non-finite one
+    /// changes nothing. What the higher threshold also did — stop a runaway pay-out
+    /// before the cables go slack — the command check does first
+    /// (`PlausibilityConfig::command_departure`).
+    pub fn with_slack_floor(mut self, slack_floor: f64) -> Self {
+        if slack_floor.is_finite() && slack_floor > 0.0 {
+            self.slack_force = self.slack_force.min(0.5 * slack_floor);
+        }
+        self
+    }
+
     /// The configuration for cables of axial stiffness `axial_stiffness` (N), the
     /// shortest `shortest_cable` m long, on drives that accelerate and decelerate at most
     /// `acceleration` (cable m/s²) with a speed loop of time constant `time_constant` (s):
@@ -261,7 +276,7 @@ impl Config {
     /// the frame. A signal that grows into its threshold (a drifting gain, a frozen encoder
     /// on a slowly moving cable) is seen later, when it crosses it; the stuck load cell
     /// needs the controller's set-point to differ from the stuck reading by `stuck_error`.
-    pub fn plausibility_latencies_ns(&self) -> [(&'static str, u64); 10] {
+    pub fn plausibility_latencies_ns(&self) -> [(&'static str, u64); 11] {
         let p = self.period_ns;
         let c = &self.plausibility;
         let cycles = |n: u32| u64::from(n.max(1)).saturating_mul(p).saturating_add(p);
@@ -276,6 +291,7 @@ impl Config {
             ("tracking error", cycles(c.tracking_cycles)),
             ("workspace", cycles(1)),
             ("controller fault", cycles(1)),
+            ("command", cycles(c.command_cycles)),
         ]
     }
 
@@ -362,6 +378,7 @@ impl Config {
             ("plausibility.tracking_position", c.tracking_position),
             ("plausibility.tracking_angle", c.tracking_angle),
             ("plausibility.max_angle", c.max_angle),
+            ("plausibility.command_departure", c.command_departure),
         ];
         for (field, value) in plausibility {
             if !(value.is_finite() && value > 0.0) {

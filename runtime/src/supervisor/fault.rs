@@ -57,6 +57,8 @@ pub enum Check {
     OutsideWorkspace,
     /// The controller reported a fault status (it held).
     ControllerFault,
+    /// The controller commanded a cable speed far from its span's planned rate.
+    CommandImplausible,
 }
 
 /// A fault with the value that triggered it. Indices are cable / drive order for drives
@@ -232,6 +234,15 @@ pub enum Cause {
         /// The measured speed (m/s).
         measured: f64,
     },
+    /// A commanded cable speed far from the rate the plan moves its span at.
+    CommandImplausible {
+        /// Cable index.
+        cable: u8,
+        /// The controller's command (m/s, positive pays out).
+        commanded: f64,
+        /// The span's planned rate (m/s).
+        planned: f64,
+    },
     /// The pose estimate off the desired pose.
     TrackingError {
         /// Largest length-coordinate error (m).
@@ -286,6 +297,7 @@ impl Cause {
             Cause::TrackingError { .. } => Check::TrackingError,
             Cause::OutsideWorkspace { .. } => Check::OutsideWorkspace,
             Cause::ControllerFault { .. } => Check::ControllerFault,
+            Cause::CommandImplausible { .. } => Check::CommandImplausible,
         }
     }
 
@@ -319,6 +331,7 @@ impl Cause {
             | Cause::OverForce { cable, .. }
             | Cause::OverSpeed { cable, .. }
             | Cause::CommandNotFinite { cable }
+            | Cause::CommandImplausible { cable, .. }
             | Cause::LengthInconsistent { cable, .. }
             | Cause::EncoderMismatch { cable, .. }
             | Cause::ForceStep { cable, .. }

@@ -586,6 +586,7 @@ impl<const M: usize> Supervisor<M> {
                 &trusted,
                 &r.measured_speed,
                 &sent,
+                &r.commanded_speed,
                 r.model,
                 running,
                 |f| {
@@ -906,6 +907,15 @@ fn cause_of(f: Finding) -> Cause {
             infeasible,
         },
         Finding::Controller { status } => Cause::ControllerFault { status },
+        Finding::Command {
+            cable,
+            commanded,
+            planned,
+        } => Cause::CommandImplausible {
+            cable: idx(cable),
+            commanded,
+            planned,
+        },
     }
 }
 

@@ -45,7 +45,7 @@
 //! | enable timeout / resets exhausted | the [`Sequencer`] gives up (Starting; speeds are 0 anyway) | its timeout: (`transition_timeout_cycles` + 1) reports in one state + 1 = 202 ms, or `max_fault_resets` × (`fault_reset_hold_cycles` + 1) reports + 1 = 64 ms |
 //! | load-cell error / NaN | status & error mask ≠ 0, or a non-finite force | 2 ms |
 //! | load-cell stale | toggle unchanged for more than `stale_cycles` (5) reports | 6 + 1 = 7 ms |
-//! | slack | force < `slack_force` (u_min/2) for `slack_cycles` (3) reports | 3 + 1 = 4 ms |
+//! | slack | force < `slack_force` (u_min/2; at most half the controller's slack floor under `taut run`: 1 N in the robust mode) for `slack_cycles` (3) reports | 3 + 1 = 4 ms |
 //! | over-force | force > `over_force` (1.25 u_max) for `over_force_cycles` (2) reports | 3 ms |
 //! | over-speed | \|measured speed\| > `max_cable_speed` (off by default; a non-finite measured speed counts also when off) for 3 reports | 4 ms |
 //! | command NaN | the controller's command is not finite (Running, and the report that enters Running) | 2 ms |
@@ -75,6 +75,7 @@
 //! | tracking error | the estimate is more than 40 mm (or 20°) off the desired pose for 10 reports | 10 + 1 = 11 ms |
 //! | workspace | the estimate leaves the workspace box (the anchors' bounding box) or an angle exceeds 30° | 1 + 1 = 2 ms |
 //! | controller fault | the controller reports a fault status (it refused an input or a computed value and held) | 1 + 1 = 2 ms |
+//! | command | a speed the controller commands differs from the rate the plan moves its cable's span at by more than 0.5 m/s for 2 reports (a runaway command: the paper scenarios stay below 0.17 m/s) | 2 + 1 = 3 ms |
 //!
 //! A signal that grows into its threshold is seen when it crosses it: a load cell that
 //! drifts, an encoder frozen on a slowly moving cable. What each injected fault of the

@@ -20,6 +20,7 @@
 //! | tracking error | the estimate with the desired pose | a length error > `tracking_position` or an angle error > `tracking_angle` for `tracking_cycles` reports |
 //! | workspace | the estimate with the workspace box (the anchors' bounding box) and the angle bound | outside by more than `workspace_margin`, or an angle > `max_angle` |
 //! | controller fault | the controller's status | a fault status (it refused an input or a computed value and held) |
+//! | command | each speed the controller commands with the rate the plan moves its span at (`ModelReport::planned_span_rates`) | \|difference\| > `command_departure` for `command_cycles` reports |
 
 // `!(x <= bound)` on purpose: a NaN reading is out of bounds (an ordered comparison with
 // NaN is false, so the negated form flags it); per-cable loops index several arrays.
@@ -151,6 +152,13 @@ pub struct PlausibilityConfig {
     pub tracking_angle: f64,
     /// Reports in a row above a tracking bound. Default 10.
     pub tracking_cycles: u32,
+    /// Largest difference between a commanded cable speed and its span's planned rate
+    /// (m/s). Default 0.5 m/s: the force loop's corrections of the paper scenarios and
+    /// their pushes stay below 0.2 m/s; a runaway command (full speed, 2.19 m/s on the
+    /// paper robot) is seen in `command_cycles` reports.
+    pub command_departure: f64,
+    /// Reports in a row above `command_departure`. Default 2.
+    pub command_cycles: u32,
     /// How far outside the workspace box the estimate may be (m). Default 0.
     pub workspace_margin: f64,
     /// Largest |angle| of the estimate (rad). Default 30°.
@@ -183,6 +191,8 @@ impl Default for PlausibilityConfig {
             tracking_position: 0.04,
             tracking_angle: 20f64.to_radians(),
             tracking_cycles: 10,
+            command_departure: 0.5,
+            command_cycles: 2,
             workspace_margin: 0.0,
             max_angle: 30f64.to_radians(),
         }
@@ -226,6 +236,8 @@ pub struct PlausibilityStats {
     /// Longest run of infeasible redistributions (not a check: the robust mode rides
     /// through seconds of them under model error).
     pub infeasible_run: u32,
+    /// Largest |commanded speed − planned span rate| (m/s).
+    pub command_departure: f64,
 }
 
 /// A plausibility finding, before the supervisor turns it into a [`super::Cause`].
@@ -271,6 +283,11 @@ pub(crate) enum Finding {
     Controller {
         status: u8,
     },
+    Command {
+        cable: usize,
+        commanded: f64,
+        planned: f64,
+    },
 }
 
 /// The checks' memory (counters, previous values, latches: each check reports on its
@@ -290,6 +307,7 @@ pub(crate) struct Plausibility<const M: usize> {
     stuck_count: [u32; M],
     length_count: [u32; M],
     drive_count: [u32; M],
+    command_count: [u32; M],
     wrench_count: u32,
     tracking_count: u32,
     infeasible_count: u32,
@@ -298,6 +316,7 @@ pub(crate) struct Plausibility<const M: usize> {
     latch_step: [bool; M],
     latch_stuck: [bool; M],
     latch_drive: [bool; M],
+    latch_command: [bool; M],
     latch_wrench: bool,
     latch_tracking: bool,
     latch_workspace: bool,
@@ -352,6 +371,7 @@ impl<const M: usize> Plausibility<M> {
             stuck_count: [0; M],
             length_count: [0; M],
             drive_count: [0; M],
+            command_count: [0; M],
             wrench_count: 0,
             tracking_count: 0,
             infeasible_count: 0,
@@ -360,6 +380,7 @@ impl<const M: usize> Plausibility<M> {
             latch_step: [false; M],
             latch_stuck: [false; M],
             latch_drive: [false; M],
+            latch_command: [false; M],
             latch_wrench: false,
             latch_tracking: false,
             latch_workspace: false,
@@ -380,6 +401,7 @@ impl<const M: usize> Plausibility<M> {
                 workspace_excess: f64::NEG_INFINITY,
                 angle: 0.0,
                 infeasible_run: 0,
+                command_departure: 0.0,
             },
         }
     }
@@ -407,6 +429,7 @@ impl<const M: usize> Plausibility<M> {
         trusted: &[bool; M],
         measured_speed: &[f64; M],
         sent: &[f64; M],
+        commanded: &[f64; M],
         model: Option<&ModelReport<M>>,
         running: bool,
         mut found: impl FnMut(Finding),
@@ -647,6 +670,32 @@ impl<const M: usize> Plausibility<M> {
                 position: m.position_error,
                 angle: m.angle_error,
             });
+        }
+
+        // The controller's command against the plan (a non-finite one is the
+        // supervisor's command check's).
+        for i in 0..M {
+            let (v, p) = (commanded[i], m.planned_span_rates[i]);
+            if !v.is_finite() {
+                continue;
+            }
+            let departure = (v - p).abs();
+            stats.command_departure = stats.command_departure.max(finite_or_inf(departure));
+            self.command_count[i] = if exceeds(departure, cfg.command_departure) {
+                self.command_count[i].saturating_add(1)
+            } else {
+                0
+            };
+            if rising(
+                &mut self.latch_command[i],
+                self.command_count[i] >= cfg.command_cycles.max(1),
+            ) {
+                found(Finding::Command {
+                    cable: i,
+                    commanded: v,
+                    planned: p,
+                });
+            }
         }
 
         // The controller's own verdict.
