@@ -99,13 +99,8 @@ value = 60.0
 }
 
 /// The run with the worst command `speeds` from [`BAD_FROM`], the fault Δ later, the
-/// governor on or off.
-fn run(speeds: [f64; 4], delta: f64, governor: bool) -> RunResult {
-    run_with(speeds, delta, governor, true)
-}
-
-/// [`run`], with the supervisor's command check on or off (off: the governor and the hold
-/// alone must hold the bound while the command reaches the drives).
+/// governor and the supervisor's command check on or off (check off: the governor and the
+/// hold alone must hold the bound while the command reaches the drives).
 fn run_with(speeds: [f64; 4], delta: f64, governor: bool, command_check: bool) -> RunResult {
     let sc = scenario(delta);
     let mut controller = robot::Controller::default();
