@@ -186,6 +186,25 @@ fn wrong_arguments_fail_with_a_clear_message() {
     }
 }
 
+/// A scenario with u_min = 0 (the paper's scenario 2) cannot run supervised: the
+/// supervisor's slack check needs u_min > 0. `taut run` says so and what to do, with the
+/// input-error exit code 2.
+#[test]
+fn a_scenario_with_u_min_0_is_refused_as_input_with_what_to_do() {
+    let o = taut(&[
+        "run",
+        "paper-config1",
+        "--dry-run",
+        "--trajectory",
+        "scenarios/config1-circle-s2.toml",
+    ]);
+    let (_, stderr) = stdout_stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    for needle in ["u in [0, 120] N", "u_min > 0", "[limits]", "taut sim"] {
+        assert!(stderr.contains(needle), "{needle:?} not in: {stderr}");
+    }
+}
+
 /// The hardware path refuses a hardware file that does not exist, naming it (before any
 /// network access).
 #[test]

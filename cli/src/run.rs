@@ -332,7 +332,10 @@ fn run_error_kind(e: &SimError) -> bool {
         SimError::Scenario(_)
             | SimError::Trajectory { .. }
             | SimError::Run(
-                RunError::Params { .. } | RunError::Duration(_) | RunError::TooLong { .. }
+                RunError::Params { .. }
+                    | RunError::Duration(_)
+                    | RunError::TooLong { .. }
+                    | RunError::Limits { .. }
             )
     )
 }

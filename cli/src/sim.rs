@@ -378,7 +378,7 @@ fn run_one(file: &Path, robust_companion: bool) -> RunOutcome {
                     // The scenario cannot run on this robot: an input error (exit 2).
                     SimError::Scenario(_)
                     | SimError::Trajectory { .. }
-                    | SimError::Run(RunError::Params { .. }) => {
+                    | SimError::Run(RunError::Params { .. } | RunError::Limits { .. }) => {
                         SimCliError::Input(format!("{}: {e}", file.display()))
                     }
                     e => failed(e.to_string()),

@@ -42,6 +42,21 @@ pub enum RunError {
     /// The supervisor refuses its configuration.
     #[error(transparent)]
     Supervisor(#[from] ConfigError),
+    /// The supervisor cannot watch a run with these force limits (its default
+    /// configuration is derived from them and refused): an input error.
+    #[error(
+        "the supervisor cannot watch this run with u in [{u_min}, {u_max}] N ({source}): its \
+         slack check needs u_min > 0 — give the scenario's [limits] a positive u_min, or run \
+         it unsupervised with `taut sim`"
+    )]
+    Limits {
+        /// The run's u_min (N).
+        u_min: f64,
+        /// The run's u_max (N).
+        u_max: f64,
+        /// What the supervisor refused.
+        source: ConfigError,
+    },
     /// The EtherCAT bus could not be brought up.
     #[error(transparent)]
     Bus(#[from] BusError),

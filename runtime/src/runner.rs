@@ -716,10 +716,21 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
             return Err(RunError::Duration(duration));
         }
         let period_ns = (controller.period() * 1e9).round().max(1.0) as u64;
-        let config = options
-            .supervisor
-            .unwrap_or_else(|| controller_config(robot, plan.limits, period_ns, &controller));
-        config.validate()?;
+        let config = match options.supervisor {
+            Some(config) => {
+                config.validate()?;
+                config
+            }
+            None => {
+                let config = controller_config(robot, plan.limits, period_ns, &controller);
+                config.validate().map_err(|source| RunError::Limits {
+                    u_min: plan.limits.u_min,
+                    u_max: plan.limits.u_max,
+                    source,
+                })?;
+                config
+            }
+        };
         // The log is reserved up front: refuse a run whose log would not fit.
         let cycles = (duration + options.start_allowance.max(0.0) + options.end_allowance.max(0.0))
             / controller.period()
