@@ -46,8 +46,9 @@ pub enum RunError {
     /// configuration is derived from them and refused): an input error.
     #[error(
         "the supervisor cannot watch this run with u in [{u_min}, {u_max}] N ({source}): its \
-         slack check needs u_min > 0 — give the scenario's [limits] a positive u_min, or run \
-         it unsupervised with `taut sim`"
+         slack check needs u_min > 0 — give the scenario's [limits] a positive u_min, run it \
+         in the robust mode ([controller] mode = \"robust\": its slack floor is the \
+         supervisor's least tension then), or run it unsupervised with `taut sim`"
     )]
     Limits {
         /// The run's u_min (N).

@@ -581,17 +581,28 @@ pub fn default_config(robot: &Robot, limits: Limits, period_ns: u64) -> Config {
 }
 
 /// [`default_config`] for the controller that will run (what a run without an explicit
-/// supervisor configuration uses): one with a drive-layer slack floor (the robust mode's,
-/// `Params::slack_floor`) holds a cable a push unloads at that floor, which the slack
-/// check must not call slack ([`Config::with_slack_floor`]: its threshold becomes at
-/// most half the floor). The paper mode (no floor) gets [`default_config`] as it is.
+/// supervisor configuration uses). One with a drive-layer slack floor (the robust mode's,
+/// `Params::slack_floor`) plans every cable at `max(u_min, floor)` or more — the
+/// supervisor's least tension, which lets a description with u_min = 0 run supervised —
+/// and holds a cable a push unloads at the floor, which the slack check must not call
+/// slack ([`Config::with_slack_floor`]: its threshold becomes at most half the floor).
+/// The paper mode (no floor) gets [`default_config`] as it is.
 pub fn controller_config<const N: usize, const M: usize, C: CableController<N, M>>(
     robot: &Robot,
     limits: Limits,
     period_ns: u64,
     controller: &C,
 ) -> Config {
-    default_config(robot, limits, period_ns).with_slack_floor(controller.params().slack_floor)
+    let floor = controller.params().slack_floor;
+    let limits = if floor.is_finite() && floor > limits.u_min && floor < limits.u_max {
+        Limits {
+            u_min: floor,
+            ..limits
+        }
+    } else {
+        limits
+    };
+    default_config(robot, limits, period_ns).with_slack_floor(floor)
 }
 
 /// The model side of one cycle for the supervisor's plausibility checks

@@ -17,14 +17,30 @@ use taut_runtime::runner::{RunOptions, RunResult, Runner, SimClock};
 /// injected faults) as an [`Io`](taut_runtime::io::Io) at control period `period` (s),
 /// the drives emulated as CiA 402 devices that start in switch-on disabled.
 pub fn sim_io<const M: usize>(scenario: &Scenario, period: f64) -> Result<SimIo<M>, SimError> {
+    sim_io_pretensioned(scenario, period, 0.0)
+}
+
+/// [`sim_io`] with the plant pretensioned for a controller whose drive layer keeps every
+/// cable at `slack_floor` (N) or more: the plant starts on the static load's forces in
+/// `[max(u_min, slack_floor), u_max]`, as an operator pretensions the robot before a
+/// supervised run (a floor of 0: [`sim_io`]). The unsupervised closed loop
+/// ([`crate::run`]) starts on the run's own limits.
+pub fn sim_io_pretensioned<const M: usize>(
+    scenario: &Scenario,
+    period: f64,
+    slack_floor: f64,
+) -> Result<SimIo<M>, SimError> {
     let home = scenario.robot.home_coordinates();
-    let plant =
-        Plant::new(&scenario.robot, &home, scenario.limits, &scenario.plant).map_err(|source| {
-            SimError::Plant {
-                file: scenario.file.clone(),
-                source,
-            }
-        })?;
+    let mut limits = scenario.limits;
+    if slack_floor.is_finite() && slack_floor > limits.u_min && slack_floor < limits.u_max {
+        limits.u_min = slack_floor;
+    }
+    let plant = Plant::new(&scenario.robot, &home, limits, &scenario.plant).map_err(|source| {
+        SimError::Plant {
+            file: scenario.file.clone(),
+            source,
+        }
+    })?;
     Ok(SimIo::new(plant, period, scenario.disturbances.clone()).with_faults(&scenario.faults))
 }
 
@@ -56,9 +72,10 @@ impl ControllerVisitor for DryRun<'_> {
         self,
         controller: C,
     ) -> Self::Output {
+        let slack_floor = controller.params().slack_floor;
         let runner = Runner::<N, M, C>::new(self.scenario.plan(), controller, self.options)?;
         let period = runner.period();
-        let mut io = sim_io::<M>(self.scenario, period)?;
+        let mut io = sim_io_pretensioned::<M>(self.scenario, period, slack_floor)?;
         let mut clock = SimClock::new(runner.config().period_ns);
         let mut result = runner.run(&mut io, &mut clock);
         add_injected(&mut result, self.scenario);

@@ -257,3 +257,33 @@ fn supervised_the_planar_6_circle_completes_with_the_governor_on() {
         assert!(peak <= sc.limits.u_max, "{mode:?}: {peak:.1} N");
     }
 }
+
+/// A u_min = 0 scenario (the paper's scenario 2) runs supervised in the robust mode: the
+/// supervisor's least tension is the controller's slack floor (2 N) and the dry run's
+/// plant starts pretensioned to it (`runner::controller_config`,
+/// `dry_run::sim_io_pretensioned`). The nominal run tracks until the push unloads a lower
+/// cable to true slack, which the slack check stops; the paper mode, without a floor, is
+/// refused as input (tests/run_command.rs).
+#[test]
+fn supervised_u_min_0_runs_in_the_robust_mode_until_a_cable_truly_goes_slack() {
+    use taut_runtime::runner::{Ending, RunOptions};
+    use taut_runtime::supervisor::Check;
+    common::install_compiled();
+    let mut sc = Scenario::load(&scenario_path("config1-circle-s2")).unwrap();
+    assert_eq!(sc.limits.u_min, 0.0);
+    sc.controller.mode = Some(Mode::Robust);
+    let r = taut_sim::dry_run::dry_run(&sc, &RunOptions::default()).unwrap();
+    let stop = r.stop_cause.expect("stopped at the push");
+    let at = stop.time_ns as f64 * 1e-9;
+    eprintln!(
+        "config1-circle-s2 robust supervised: {:?} at {at:.3} s",
+        stop.cause.check()
+    );
+    assert_eq!(r.ending, Ending::Disabled);
+    assert_eq!(stop.cause.check(), Check::Slack);
+    // The push starts at 9 s; before it the run tracks (enabled at once, no stop).
+    assert!(at > 9.0, "stopped at {at} s");
+    // Metrics in mm, over the rows before the hold.
+    let x = r.sim.metrics.error("x").expect("x").max_abs;
+    assert!(x < 1.0, "x max {x} mm before the push");
+}
