@@ -594,15 +594,21 @@ pub fn controller_config<const N: usize, const M: usize, C: CableController<N, M
     controller: &C,
 ) -> Config {
     let floor = controller.params().slack_floor;
-    let limits = if floor.is_finite() && floor > limits.u_min && floor < limits.u_max {
+    default_config(robot, planned_limits(limits, floor), period_ns).with_slack_floor(floor)
+}
+
+/// The force limits a controller plans in: `[max(u_min, slack_floor), u_max]` (the robust
+/// mode's redistribution raises u_min to its drive layer's floor; a floor of 0, not
+/// finite, or not below u_max leaves `limits` as they are).
+pub fn planned_limits(limits: Limits, slack_floor: f64) -> Limits {
+    if slack_floor.is_finite() && slack_floor > limits.u_min && slack_floor < limits.u_max {
         Limits {
-            u_min: floor,
+            u_min: slack_floor,
             ..limits
         }
     } else {
         limits
-    };
-    default_config(robot, limits, period_ns).with_slack_floor(floor)
+    }
 }
 
 /// The model side of one cycle for the supervisor's plausibility checks

@@ -31,10 +31,7 @@ pub fn sim_io_pretensioned<const M: usize>(
     slack_floor: f64,
 ) -> Result<SimIo<M>, SimError> {
     let home = scenario.robot.home_coordinates();
-    let mut limits = scenario.limits;
-    if slack_floor.is_finite() && slack_floor > limits.u_min && slack_floor < limits.u_max {
-        limits.u_min = slack_floor;
-    }
+    let limits = taut_runtime::runner::planned_limits(scenario.limits, slack_floor);
     let plant = Plant::new(&scenario.robot, &home, limits, &scenario.plant).map_err(|source| {
         SimError::Plant {
             file: scenario.file.clone(),

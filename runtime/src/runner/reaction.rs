@@ -85,7 +85,8 @@ impl Reaction {
         let (mut drop, mut excursion) = (0.0f64, 0.0f64);
         for k in first..log.len() {
             let p = log.pose_at(k);
-            let moved = |c: usize| match (path_from, desired(hold_row.map_or(k, |h| k.min(h)))) {
+            let now = desired(hold_row.map_or(k, |h| k.min(h)));
+            let moved = |c: usize| match (path_from, now) {
                 (Some(from), Some(now)) => now[c] - from[c],
                 _ => 0.0,
             };

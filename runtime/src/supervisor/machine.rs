@@ -184,9 +184,6 @@ pub struct Supervisor<const M: usize> {
     /// Cables whose sensors or drive a fault made suspect ([`Cause::suspects_cable`]):
     /// the hold keeps their winch still.
     suspect: [bool; M],
-    /// The last report's load-cell readings and time (for the spans' measured rates).
-    last_forces: [f64; M],
-    last_forces_ns: Option<u64>,
 }
 
 impl<const M: usize> Supervisor<M> {
@@ -214,8 +211,6 @@ impl<const M: usize> Supervisor<M> {
             checks: Checks::new(),
             plausibility: Plausibility::new(),
             suspect: [false; M],
-            last_forces: [f64::NAN; M],
-            last_forces_ns: None,
         })
     }
 
@@ -648,41 +643,31 @@ impl<const M: usize> Supervisor<M> {
     }
 
     /// How fast each cable's span lengthens by the measurements (m/s): the drive's
-    /// measured speed plus the stretch rate its load cell shows, `v + (l / EA) · du/dt`
-    /// between this report and the last; NaN for a cable whose reading is not trusted,
-    /// stepped by more than the force-step bound, or not from the last period.
+    /// measured speed plus the stretch rate its load cell shows, `v + (l / EA) · du/dt`,
+    /// `du` the change the plausibility checks saw since the last report; NaN where
+    /// they saw none to trust (or outside Running and the hold, where they do not run) or
+    /// the cable is not `counted`.
     fn measured_span_rates(
-        &mut self,
+        &self,
         r: &CycleReport<'_, M>,
-        forces: &[f64; M],
         lengths: &[f64; M],
         counted: &[bool; M],
     ) -> [f64; M] {
         let g = &self.config.governor;
-        let period_ns = self.config.period_ns.max(1);
-        let dt_ns = self
-            .last_forces_ns
-            .map_or(0, |t| r.time_ns.saturating_sub(t));
-        let fresh = dt_ns > 0 && dt_ns <= 2 * period_ns;
-        let dt = dt_ns as f64 * 1e-9;
-        let step = self.config.plausibility.force_step;
-        let rates = core::array::from_fn(|i| {
-            let du = forces[i] - self.last_forces[i];
+        let period = self.config.period_s();
+        core::array::from_fn(|i| {
             let l = if lengths[i].is_finite() && lengths[i] > 0.0 {
                 lengths[i]
             } else {
                 g.length
             };
-            let s = r.measured_speed[i] + l / g.axial_stiffness * du / dt;
-            if fresh && counted[i] && du.abs() <= step && s.is_finite() {
-                s
+            let du = self.plausibility.force_change[i];
+            if counted[i] {
+                r.measured_speed[i] + l / g.axial_stiffness * du / period
             } else {
                 f64::NAN
             }
-        });
-        self.last_forces = *forces;
-        self.last_forces_ns = Some(r.time_ns);
-        rates
+        })
     }
 
     /// The outputs of the current state.
@@ -826,7 +811,7 @@ impl<const M: usize> Supervisor<M> {
             // While the controller drives, the cables may follow the motion the plan and
             // the measurements agree on; every other state keeps the body where it is
             // (rates 0: the plain governor), but for an overloaded cable in the hold.
-            let measured = self.measured_span_rates(r, &forces, &lengths, &counted);
+            let measured = self.measured_span_rates(r, &lengths, &counted);
             let planned = match (self.state, r.model) {
                 (State::Running, Some(m)) => m.planned_span_rates,
                 _ => [0.0; M],

@@ -298,6 +298,11 @@ pub(crate) struct Plausibility<const M: usize> {
     /// Reports while Running since the checks were armed (saturating).
     running_reports: u32,
     last_force: [f64; M],
+    /// Each trusted load cell's change since the last report (N), NaN where there is
+    /// none to trust (the first report, an untrusted or non-finite reading, a step above
+    /// `force_step`): the stretch rate the tension governor reads
+    /// (`Supervisor::measured_span_rates`).
+    pub(crate) force_change: [f64; M],
     last_length: [f64; M],
     last_speed: [f64; M],
     encoder_error: [f64; M],
@@ -362,6 +367,7 @@ impl<const M: usize> Plausibility<M> {
             primed: false,
             running_reports: 0,
             last_force: [0.0; M],
+            force_change: [f64::NAN; M],
             last_length: [0.0; M],
             last_speed: [0.0; M],
             encoder_error: [0.0; M],
@@ -465,10 +471,16 @@ impl<const M: usize> Plausibility<M> {
             let f = forces[i];
             let ok = trusted[i] && f.is_finite();
             // Force step.
-            let step = if ok && !first && self.last_force[i].is_finite() {
-                (f - self.last_force[i]).abs()
+            let change = if ok && !first && self.last_force[i].is_finite() {
+                f - self.last_force[i]
             } else {
-                0.0
+                f64::NAN
+            };
+            let step = if change.is_nan() { 0.0 } else { change.abs() };
+            self.force_change[i] = if step <= cfg.force_step {
+                change
+            } else {
+                f64::NAN
             };
             stats.force_step = stats.force_step.max(step);
             if rising(&mut self.latch_step[i], step > cfg.force_step) {
