@@ -467,6 +467,7 @@ impl<'t> Reader<'t> {
                 "gains",
                 "compliance",
                 "workspace",
+                "supervision",
             ],
         )?;
         self.record("", root.span.clone());
@@ -576,12 +577,23 @@ impl<'t> Reader<'t> {
                 }
             }
         };
+        let length_drift = match root.table.get("supervision") {
+            None => None,
+            Some(_) => {
+                let t = self.sub_table(root, "supervision", &["length_drift"])?;
+                match t.table.get("length_drift") {
+                    None => None,
+                    Some(_) => Some(self.field_number(&t, "length_drift", units.length)?),
+                }
+            }
+        };
 
         Ok(Robot {
             name,
             source: self.file.to_path_buf(),
             source_hash: fnv1a64(self.text.as_bytes()),
             floor,
+            length_drift,
             dof,
             cables,
             mass,

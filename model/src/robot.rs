@@ -208,6 +208,11 @@ pub struct Robot {
     /// down to it, which is what gives a suspended robot (every anchor above the body) a
     /// workspace at all.
     pub floor: f64,
+    /// `[supervision] length_drift`, m: how far a cable's length residual may move from
+    /// its value at enable before the supervisor stops (a load cell drifting in, seen
+    /// through its cable's stretch compensation). Only for a description whose geometry
+    /// and EA are calibrated; `None` (the default): no such check.
+    pub length_drift: Option<f64>,
 }
 
 impl Robot {

@@ -59,6 +59,7 @@ pub const RANGES: &[(&str, f64, f64, &str)] = &[
         "rad",
     ),
     ("workspace.floor", -100.0, 100.0, "m"),
+    ("supervision.length_drift", 1e-6, 0.01, "m"),
     ("cable[i].anchor", -100.0, 100.0, "m"),
     ("cable[i].attachment", -100.0, 100.0, "m"),
     ("cable_properties.axial_stiffness", 1.0, 1e10, "N"),
@@ -223,6 +224,9 @@ fn check_ranges(robot: &Robot) -> Result<(), Problem> {
     vector("home.position", &robot.home[..3], "home.position")?;
     vector("home.orientation", &robot.home[3..], "home.orientation")?;
     scalar("workspace.floor", robot.floor)?;
+    if let Some(d) = robot.length_drift {
+        scalar("supervision.length_drift", d)?;
+    }
     for (i, c) in robot.cables.iter().enumerate() {
         vector(&format!("cable[{i}].anchor"), &c.anchor, "cable[i].anchor")?;
         vector(

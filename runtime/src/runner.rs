@@ -577,6 +577,8 @@ pub fn default_config(robot: &Robot, limits: Limits, period_ns: u64) -> Config {
     if weight.is_finite() && weight > 0.0 {
         config.plausibility.wrench_at_enable = 0.2 * weight;
     }
+    // A calibrated description's length-drift bound (`[supervision] length_drift`).
+    config.plausibility.length_drift = robot.length_drift;
     config
 }
 

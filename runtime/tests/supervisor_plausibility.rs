@@ -56,7 +56,13 @@ fn running() -> Rig {
 
 /// [`running`] with the cables at `base` (N).
 fn running_at(base: [f64; M]) -> Rig {
-    let mut rig = Rig::new(Config::default());
+    running_with(Config::default(), base, 20)
+}
+
+/// A running rig on `config` with the cables at `base` (N), primed with `prime` clean
+/// reports.
+fn running_with(config: Config, base: [f64; M], prime: u32) -> Rig {
+    let mut rig = Rig::new(config);
     rig.forces = base;
     rig.model = Some(ModelReport {
         commanded_forces: base,
@@ -64,12 +70,35 @@ fn running_at(base: [f64; M]) -> Rig {
     });
     rig.start();
     // Prime the checks with clean reports.
-    for k in 0..20 {
+    for k in 0..prime {
         jitter_around(&mut rig, k, base);
         assert_eq!(rig.cycle().state, State::Running);
     }
     assert_eq!(rig.sup.drain_faults().count(), 0);
     rig
+}
+
+/// The default configuration with the length-drift check on at 0.3 mm (a calibrated
+/// description's).
+fn drift_config() -> Config {
+    let mut c = Config::default();
+    c.plausibility.length_drift = Some(0.3e-3);
+    c
+}
+
+/// Reports in the enable window (the first `enable_time` of Running).
+fn enable_reports() -> u32 {
+    (Config::default().plausibility.enable_time / (PERIOD as f64 * 1e-9)).ceil() as u32
+}
+
+/// The rig a row runs on: the length-drift row's has the check on and is primed past the
+/// enable window (its reference is the residual at the window's end).
+fn rig_for(row: &Row) -> Rig {
+    if row.key == "length drift" {
+        running_with(drift_config(), [60.0; M], enable_reports() + 20)
+    } else {
+        running()
+    }
 }
 
 /// Live load cells: ±5 mN around 60 N.
@@ -106,6 +135,17 @@ fn rows() -> Vec<Row> {
             inject: |r, k| {
                 jitter(r, k);
                 model(r).length_residual[2] = 0.012;
+            },
+        },
+        Row {
+            // 0.4 mm of change against the 0.3 mm bound, the residual 0 at enable.
+            doc: "length drift",
+            key: "length drift",
+            check: Check::LengthDrift,
+            cause: |c| matches!(*c, Cause::LengthDrift { cable: 2, drift } if drift == 0.0004),
+            inject: |r, k| {
+                jitter(r, k);
+                model(r).length_residual[2] = 0.0004;
             },
         },
         Row {
@@ -267,7 +307,7 @@ fn every_plausibility_check_reaches_the_hold_within_its_documented_latency() {
         .take_while(|l| l.starts_with("//! | "))
         .map(|l| l["//! | ".len()..].split(" |").next().unwrap_or(""))
         .collect();
-    assert_eq!(table.len(), 11, "{table:?}");
+    assert_eq!(table.len(), 12, "{table:?}");
     for name in &table {
         assert!(rows.iter().any(|r| r.doc == *name), "no row for {name:?}");
     }
@@ -275,7 +315,7 @@ fn every_plausibility_check_reaches_the_hold_within_its_documented_latency() {
     assert_eq!(config.plausibility_latencies_ns().len(), table.len());
 
     for row in &rows {
-        let mut rig = running();
+        let mut rig = rig_for(row);
         let t0 = rig.time_ns - PERIOD;
         let mut decided = None;
         for k in 0..200 {
@@ -443,4 +483,60 @@ fn the_governor_limits_what_running_sends() {
     // Every reel-in is limited by the tightest cable's room (none left at 125 N).
     assert_eq!(out.cable_speed[2], 0.0);
     assert_eq!(out.cable_speed[3], 0.02);
+}
+
+#[test]
+fn the_length_drift_check_is_off_by_default_and_judges_change_since_enable() {
+    let bound = drift_config().plausibility.length_drift.expect("on");
+    // Off by default: a residual that moves 5 mm after enable (below the 10 mm length
+    // tolerance) stops nothing, and the statistics still record the change.
+    let mut rig = running_with(Config::default(), [60.0; M], enable_reports() + 20);
+    for k in 0..100 {
+        jitter(&mut rig, k);
+        model(&mut rig).length_residual[1] = 5e-3;
+        assert_eq!(rig.cycle().state, State::Running);
+    }
+    assert_eq!(rig.sup.drain_faults().count(), 0);
+    assert!(
+        (rig.sup.plausibility_stats().length_drift - 5e-3).abs() < 1e-12,
+        "{:?}",
+        rig.sup.plausibility_stats()
+    );
+
+    // On: a residual of 5 mm already there in the enable window (geometry error the
+    // description carries) and moving within the enable window is the reference, not a
+    // fault; after the window, a change just inside the bound is not a fault either…
+    let mut rig = running_with(drift_config(), [60.0; M], 0);
+    for k in 0..enable_reports() {
+        jitter(&mut rig, k);
+        model(&mut rig).length_residual[1] = 5e-3 + 1e-3 * f64::from(k % 3);
+        assert_eq!(rig.cycle().state, State::Running, "report {k}");
+    }
+    let reference = model(&mut rig).length_residual[1];
+    for k in 0..300 {
+        jitter(&mut rig, k);
+        model(&mut rig).length_residual[1] = reference + 0.99 * bound;
+        assert_eq!(rig.cycle().state, State::Running, "report {k}");
+    }
+    assert_eq!(rig.sup.drain_faults().count(), 0);
+    // …and one just past it is, on the cable it shows on.
+    for k in 0..3 {
+        jitter(&mut rig, k);
+        model(&mut rig).length_residual[1] = reference - 1.01 * bound;
+        rig.cycle();
+    }
+    let faults: Vec<_> = rig.sup.drain_faults().collect();
+    assert!(
+        matches!(faults.first().map(|f| f.cause), Some(Cause::LengthDrift { cable: 1, drift }) if drift < 0.0),
+        "{faults:?}"
+    );
+}
+
+#[test]
+fn a_non_positive_length_drift_bound_is_refused() {
+    for bad in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
+        let mut c = Config::default();
+        c.plausibility.length_drift = Some(bad);
+        assert!(c.validate().is_err(), "{bad}");
+    }
 }

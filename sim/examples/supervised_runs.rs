@@ -30,6 +30,7 @@ struct Job {
     monitor: bool,
     hold: Option<(f64, f64)>,
     no_governor: bool,
+    length_drift: Option<f64>,
 }
 
 fn main() {
@@ -45,6 +46,7 @@ fn main() {
     let mut monitor = false;
     let mut no_governor = false;
     let mut hold: Option<(f64, f64)> = None;
+    let mut length_drift: Option<f64> = None;
     let mut files: Vec<PathBuf> = Vec::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -64,6 +66,10 @@ fn main() {
                 let v = args.next().and_then(|v| v.parse().ok()).unwrap_or(0.05);
                 hold = Some((g, v));
             }
+            // The length-drift check's bound (mm; a calibrated description's).
+            "--length-drift" => {
+                length_drift = args.next().and_then(|v| v.parse::<f64>().ok()).map(|v| v * 1e-3)
+            }
             _ => files.push(PathBuf::from(a)),
         }
     }
@@ -76,7 +82,12 @@ fn main() {
         found.sort();
         files = found;
     }
-    let sweep = (samples > 0).then(|| SweepConfig::new(samples, seed, offset_mm).expect("sweep"));
+    let ea: f64 = std::env::var("SWEEP_EA").ok().and_then(|v| v.parse().ok()).unwrap_or(0.30);
+    let sweep = (samples > 0).then(|| {
+        let mut c = SweepConfig::new(samples, seed, offset_mm).expect("sweep");
+        c.spread.cable_stiffness = ea;
+        c
+    });
     let mut queue = Vec::new();
     for file in &files {
         let scenario = match Scenario::load(file) {
@@ -96,6 +107,7 @@ fn main() {
                 monitor,
                 hold,
                 no_governor,
+                length_drift,
             });
             if let Some(cfg) = &sweep {
                 for k in 0..cfg.samples {
@@ -107,6 +119,7 @@ fn main() {
                         monitor,
                         hold,
                         no_governor,
+                        length_drift,
                     });
                 }
             }
@@ -182,6 +195,13 @@ fn run(job: &Job) -> String {
         p.command_departure = far;
         options.supervisor = Some(c);
     }
+    if job.length_drift.is_some() {
+        let mut c = options
+            .supervisor
+            .unwrap_or_else(|| default_config(&job.scenario.robot, job.scenario.limits, period_ns));
+        c.plausibility.length_drift = job.length_drift;
+        options.supervisor = Some(c);
+    }
     if job.no_governor {
         let mut c = options
             .supervisor
@@ -241,13 +261,14 @@ fn run(job: &Job) -> String {
             let p = &r.plausibility;
             format!(
                 "{head} | {:?} | {cause}{when} | X {:.2} Z {:.2} | metrics max {:.1} N, log max {peak:.1} N \
-                 | len {:.3} mm, enc {:.3} mm, wrench {:.1} / jump {:.1} N / moment {:.2} N m / at enable {:.1} N, step {:.1} N, stuck {}, drive {:.4} m/s, \
+                 | len {:.3} mm, drift {:.3} mm, enc {:.3} mm, wrench {:.1} / jump {:.1} N / moment {:.2} N m / at enable {:.1} N, step {:.1} N, stuck {}, drive {:.4} m/s, \
                  track {:.1} mm {:.2} deg, box {:.0} mm, angle {:.2} deg, infeasible {}, command {:.3} m/s",
                 r.ending,
                 err("x"),
                 err("z"),
                 r.sim.metrics.force_max,
                 p.length_residual * 1e3,
+                p.length_drift * 1e3,
                 p.encoder_error * 1e3,
                 p.wrench_force,
                 p.wrench_jump,

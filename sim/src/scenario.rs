@@ -78,6 +78,10 @@
 //! force_kp = 0.0018
 //! force_ki = 0.02
 //!
+//! [supervision]                              # optional: over the description's [supervision]
+//! length_drift = 0.0003                      # m: the length-drift check (a calibrated robot,
+//!                                            #   or a plant that is the description)
+//!
 //! [sensing]                                  # optional: the runtime's sensor conversion
 //! stretch_compensation = true                # correct encoder lengths for stretch (load cells)
 //!
@@ -374,8 +378,13 @@ impl Scenario {
         }
         let dir = path.parent().unwrap_or(Path::new("."));
         let robot_path = dir.join(&file.robot);
-        let robot = taut_model::load(&robot_path)
+        let mut robot = taut_model::load(&robot_path)
             .map_err(|e| error("robot", format!("cannot load the robot: {e}")))?;
+        if let Some(d) = file.supervision.length_drift {
+            // The description format's range (model/src/validate.rs, RANGES).
+            in_range(&error, "supervision.length_drift", d, 1e-6, 0.01)?;
+            robot.length_drift = Some(d);
+        }
         positive(&error, "duration", file.duration)?;
         if file.duration > MAX_DURATION {
             return Err(error(
@@ -1013,6 +1022,8 @@ struct ScenarioFile {
     #[serde(default)]
     controller: ControllerFile,
     #[serde(default)]
+    supervision: SupervisionFile,
+    #[serde(default)]
     sensing: SensingFile,
     #[serde(default)]
     check: CheckFile,
@@ -1414,6 +1425,12 @@ struct ControllerFile {
     bandwidth: Option<Vec<f64>>,
     slack_floor: Option<f64>,
     observer: Option<String>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SupervisionFile {
+    length_drift: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]

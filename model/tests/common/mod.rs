@@ -93,6 +93,7 @@ fn paper(name: &str, half_width: f64, height: f64) -> Robot {
         source: PathBuf::from(format!("robots/{name}.toml")),
         source_hash: 0,
         floor: 0.0,
+        length_drift: None,
         dof: Dof::PlanarXz,
         cables: cables_mm(&[
             ([-w, 0.0, h], [-100.0, 0.0, 100.0]),
@@ -142,6 +143,7 @@ pub fn spatial_with_cables(cables: Vec<Cable>) -> Robot {
         source: PathBuf::from("robots/spatial-cube8.toml"),
         source_hash: 0,
         floor: 0.0,
+        length_drift: None,
         dof: Dof::Spatial,
         cables,
         mass,

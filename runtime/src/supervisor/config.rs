@@ -276,12 +276,13 @@ impl Config {
     /// the frame. A signal that grows into its threshold (a drifting gain, a frozen encoder
     /// on a slowly moving cable) is seen later, when it crosses it; the stuck load cell
     /// needs the controller's set-point to differ from the stuck reading by `stuck_error`.
-    pub fn plausibility_latencies_ns(&self) -> [(&'static str, u64); 11] {
+    pub fn plausibility_latencies_ns(&self) -> [(&'static str, u64); 12] {
         let p = self.period_ns;
         let c = &self.plausibility;
         let cycles = |n: u32| u64::from(n.max(1)).saturating_mul(p).saturating_add(p);
         [
             ("length consistency", cycles(c.length_cycles)),
+            ("length drift", cycles(c.length_cycles)),
             ("encoder / drive speed", cycles(1)),
             ("load-cell wrench", cycles(c.wrench_cycles)),
             ("load-cell wrench at enable", cycles(c.wrench_cycles)),
@@ -397,6 +398,14 @@ impl Config {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(ConfigError::NotPositive { field, value });
             }
+        }
+        if let Some(value) = c.length_drift
+            && !(value.is_finite() && value > 0.0)
+        {
+            return Err(ConfigError::NotPositive {
+                field: "plausibility.length_drift",
+                value,
+            });
         }
         if c.encoder_window == 0 {
             return Err(ConfigError::Zero {

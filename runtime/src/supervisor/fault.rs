@@ -41,6 +41,9 @@ pub enum Check {
     DisableTimeout,
     /// A stretch-compensated encoder length disagrees with the span at the pose estimate.
     LengthInconsistent,
+    /// A length residual moved away from its value at enable (a calibrated description's
+    /// check: a load cell drifting, seen through its cable's stretch).
+    LengthDrift,
     /// An encoder's change disagrees with its drive's integrated speed.
     EncoderMismatch,
     /// The load cells' wrench disagrees with the model (and the observer).
@@ -188,6 +191,16 @@ pub enum Cause {
         /// The residual (m).
         residual: f64,
     },
+    /// A length residual changed since the enable window by more than a calibrated
+    /// description allows: a stretch compensation gone wrong (a load cell's offset or gain
+    /// drifting in), or an encoder. As with [`Cause::LengthInconsistent`] the cable named is
+    /// where the change is largest, not necessarily the faulty sensor.
+    LengthDrift {
+        /// Cable index.
+        cable: u8,
+        /// The residual's change (m).
+        drift: f64,
+    },
     /// An encoder's change off its drive's integrated speed.
     EncoderMismatch {
         /// Cable index.
@@ -289,6 +302,7 @@ impl Cause {
             Cause::Overrun { .. } => Check::Overrun,
             Cause::DisableTimeout { .. } => Check::DisableTimeout,
             Cause::LengthInconsistent { .. } => Check::LengthInconsistent,
+            Cause::LengthDrift { .. } => Check::LengthDrift,
             Cause::EncoderMismatch { .. } => Check::EncoderMismatch,
             Cause::LoadCellImplausible { .. } => Check::LoadCellImplausible,
             Cause::ForceStep { .. } => Check::ForceStep,
@@ -333,6 +347,7 @@ impl Cause {
             | Cause::CommandNotFinite { cable }
             | Cause::CommandImplausible { cable, .. }
             | Cause::LengthInconsistent { cable, .. }
+            | Cause::LengthDrift { cable, .. }
             | Cause::EncoderMismatch { cable, .. }
             | Cause::ForceStep { cable, .. }
             | Cause::LoadCellStuck { cable, .. } => Some(cable),

@@ -848,6 +848,10 @@ fn cause_of(f: Finding) -> Cause {
             cable: idx(cable),
             residual,
         },
+        Finding::LengthDrift { cable, drift } => Cause::LengthDrift {
+            cable: idx(cable),
+            drift,
+        },
         Finding::Encoder { cable, error } => Cause::EncoderMismatch {
             cable: idx(cable),
             error,

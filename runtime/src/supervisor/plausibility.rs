@@ -11,6 +11,7 @@
 //! | check | compares | trips when |
 //! |---|---|---|
 //! | length consistency | each stretch-compensated encoder length with the span at the controller's pose estimate | \|residual\| > `length_tolerance` for `length_cycles` reports |
+//! | length drift (only with `length_drift` set: a calibrated description) | each cable's length residual with its value at the end of the enable window | \|change\| > `length_drift` for `length_cycles` reports |
 //! | encoder / drive speed | each encoder's change with the drive's own speed integrated over the same cycles (leaky window of `encoder_window` cycles) | \|difference\| > `encoder_tolerance` |
 //! | load-cell wrench | the load cells' resultant `−Jᵀu − Cẋ − G − Mẍ_d` (the disturbance they imply) with the observer's estimate T̂_d, and its size | force part: \|r − T̂_d\| > `wrench_jump` or \|r\| > `wrench_force`; moment part: both above `wrench_moment`; for `wrench_cycles` reports |
 //! | load-cell wrench at enable | the same resultant in the first `enable_time` of Running, when nothing but the model acts on the body (law C's tare window: the tare would take a sensor error for model error and hide it) | force part \|r\| > `wrench_at_enable` + `wrench_at_enable_relative` · Σ\|u_meas\| for `wrench_cycles` reports |
@@ -92,8 +93,17 @@ pub struct PlausibilityConfig {
     /// Largest length residual (m). Default 10 mm (the robustness sweep's ±2 mm anchors
     /// and attachments give up to 6.7 mm on the paper robot).
     pub length_tolerance: f64,
-    /// Reports in a row above it. Default 3.
+    /// Reports in a row above it (or above `length_drift`). Default 3.
     pub length_cycles: u32,
+    /// Largest change of a length residual from its value at the end of the enable
+    /// window (m), or `None` (the default): no length-drift check. What a load-cell
+    /// offset or gain drifting in after enable changes besides the wrench is the stretch
+    /// compensation of its cable: the forward kinematics cannot fit a length that is
+    /// `δu · l / EA` off, and the residuals move. So does model error as the body moves
+    /// (the ±2 mm sweep: up to 1.1 mm), so the check is only for a description whose
+    /// geometry and EA are known (calibrated): the description's `[supervision]
+    /// length_drift` sets it (docs/hardware-checklist.md, "Length drift").
+    pub length_drift: Option<f64>,
     /// Largest difference between an encoder's change and its drive's integrated speed
     /// (m). Default 0.5 mm (13 counts of the paper robot's encoders).
     pub encoder_tolerance: f64,
@@ -170,6 +180,7 @@ impl Default for PlausibilityConfig {
         PlausibilityConfig {
             length_tolerance: 10e-3,
             length_cycles: 3,
+            length_drift: None,
             encoder_tolerance: 0.5e-3,
             encoder_window: 100,
             wrench_jump: 40.0,
@@ -208,6 +219,9 @@ pub struct PlausibilityStats {
     pub reports: u64,
     /// Largest |length residual|.
     pub length_residual: f64,
+    /// Largest |length residual − its value at the end of the enable window| (computed
+    /// whether or not the length-drift check is on).
+    pub length_drift: f64,
     /// Largest |encoder change − integrated drive speed| (leaky window).
     pub encoder_error: f64,
     /// Largest |r − T̂_d|, force part.
@@ -246,6 +260,10 @@ pub(crate) enum Finding {
     Length {
         cable: usize,
         residual: f64,
+    },
+    LengthDrift {
+        cable: usize,
+        drift: f64,
     },
     Encoder {
         cable: usize,
@@ -304,6 +322,9 @@ pub(crate) struct Plausibility<const M: usize> {
     /// (`Supervisor::measured_span_rates`).
     pub(crate) force_change: [f64; M],
     last_length: [f64; M],
+    /// Each cable's length residual at the end of the enable window (NaN until then):
+    /// the length-drift check's reference.
+    length_baseline: [f64; M],
     last_speed: [f64; M],
     encoder_error: [f64; M],
     expected_speed: [f64; M],
@@ -311,12 +332,14 @@ pub(crate) struct Plausibility<const M: usize> {
     stuck_high: [f64; M],
     stuck_count: [u32; M],
     length_count: [u32; M],
+    drift_count: [u32; M],
     drive_count: [u32; M],
     command_count: [u32; M],
     wrench_count: u32,
     tracking_count: u32,
     infeasible_count: u32,
     latch_length: [bool; M],
+    latch_drift: [bool; M],
     latch_encoder: [bool; M],
     latch_step: [bool; M],
     latch_stuck: [bool; M],
@@ -369,6 +392,7 @@ impl<const M: usize> Plausibility<M> {
             last_force: [0.0; M],
             force_change: [f64::NAN; M],
             last_length: [0.0; M],
+            length_baseline: [f64::NAN; M],
             last_speed: [0.0; M],
             encoder_error: [0.0; M],
             expected_speed: [0.0; M],
@@ -376,12 +400,14 @@ impl<const M: usize> Plausibility<M> {
             stuck_high: [0.0; M],
             stuck_count: [0; M],
             length_count: [0; M],
+            drift_count: [0; M],
             drive_count: [0; M],
             command_count: [0; M],
             wrench_count: 0,
             tracking_count: 0,
             infeasible_count: 0,
             latch_length: [false; M],
+            latch_drift: [false; M],
             latch_encoder: [false; M],
             latch_step: [false; M],
             latch_stuck: [false; M],
@@ -394,6 +420,7 @@ impl<const M: usize> Plausibility<M> {
             stats: PlausibilityStats {
                 reports: 0,
                 length_residual: 0.0,
+                length_drift: 0.0,
                 encoder_error: 0.0,
                 wrench_jump: 0.0,
                 wrench_force: 0.0,
@@ -563,6 +590,9 @@ impl<const M: usize> Plausibility<M> {
             self.last_speed = *measured_speed;
             return;
         };
+        // The enable window: the reports before this one cover less than `enable_time`.
+        let at_enable = f64::from(self.running_reports) * period < cfg.enable_time;
+        let all_trusted = trusted.iter().all(|&t| t);
 
         for (i, &v) in measured_speed.iter().enumerate() {
             // Encoder against the drive's own speed (trapezoid over the period), summed in
@@ -608,6 +638,33 @@ impl<const M: usize> Plausibility<M> {
                     residual: r,
                 });
             }
+
+            // Length drift: the residual's change since the enable window, judged with
+            // every load cell trusted (the stretch compensation reads them all through
+            // the pose estimate).
+            if !(all_trusted && r.is_finite()) {
+                continue;
+            }
+            if at_enable || self.length_baseline[i].is_nan() {
+                self.length_baseline[i] = r;
+                continue;
+            }
+            let drift = r - self.length_baseline[i];
+            stats.length_drift = stats.length_drift.max(drift.abs());
+            let Some(bound) = cfg.length_drift else {
+                continue;
+            };
+            self.drift_count[i] = if drift.abs() > bound {
+                self.drift_count[i].saturating_add(1)
+            } else {
+                0
+            };
+            if rising(
+                &mut self.latch_drift[i],
+                self.drift_count[i] >= cfg.length_cycles.max(1),
+            ) {
+                found(Finding::LengthDrift { cable: i, drift });
+            }
         }
         self.last_speed = *measured_speed;
         if !running {
@@ -616,15 +673,12 @@ impl<const M: usize> Plausibility<M> {
 
         // The load cells' wrench: the force part against its bounds, the moment part
         // against its own.
-        let all_trusted = trusted.iter().all(|&t| t);
         let mut jump_v = [0.0; 6];
         for (j, v) in jump_v.iter_mut().enumerate() {
             *v = m.residual[j] - m.disturbance_estimate[j];
         }
         let (force, moment) = wrench_parts(&m.residual);
         let (jump_force, jump_moment) = wrench_parts(&jump_v);
-        // The enable window: the reports before this one cover less than `enable_time`.
-        let at_enable = f64::from(self.running_reports) * period < cfg.enable_time;
         self.running_reports = self.running_reports.saturating_add(1);
         if all_trusted {
             if at_enable {
