@@ -440,6 +440,7 @@ fn summary_json(r: &RunResult, written: &[String]) -> serde_json::Value {
             "jitter_bin_edges_ns": JITTER_BIN_EDGES_NS,
             "jitter_histogram": s.jitter_histogram,
         },
+        "plausibility": r.plausibility,
         "compute_mean_ns": r.compute.mean_ns(),
         "compute_max_ns": r.compute.max_ns,
         "files": written,
@@ -557,6 +558,24 @@ fn summary(r: &RunResult, mode: &str, written: &[String]) -> String {
         s.max_duration_ns as f64 * 1e-3,
         s.overruns,
         s.max_jitter_ns as f64 * 1e-3
+    );
+    // The plausibility signals' largest values while Running: the margins of this run
+    // against the checks' bounds (docs/hardware-checklist.md, § 9), e.g. to confirm a
+    // calibrated description's `[supervision] length_drift`.
+    let p = &r.plausibility;
+    let _ = writeln!(
+        out,
+        "plausibility (largest while Running): length residual {:.3} mm, length drift {:.3} mm, \
+         encoder {:.3} mm, load-cell wrench {:.1} N (vs observer {:.1} N), force step {:.1} N, \
+         drive {:.4} m/s, command {:.3} m/s",
+        p.length_residual * 1e3,
+        p.length_drift * 1e3,
+        p.encoder_error * 1e3,
+        p.wrench_force,
+        p.wrench_jump,
+        p.force_step,
+        p.drive_error,
+        p.command_departure
     );
     let _ = writeln!(
         out,

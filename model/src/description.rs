@@ -939,6 +939,38 @@ mod tests {
     }
 
     #[test]
+    fn the_length_drift_bound_is_read_in_the_description_units_and_range_checked() {
+        assert_eq!(parse(CONFIG1).unwrap().length_drift, None);
+        let text = format!("{CONFIG1}\n[supervision]\nlength_drift = 0.3\n");
+        let r = parse(&text).unwrap();
+        assert!((r.length_drift.unwrap() - 0.3e-3).abs() < 1e-15);
+        // An empty table is no bound.
+        let text = format!("{CONFIG1}\n[supervision]\n");
+        assert_eq!(parse(&text).unwrap().length_drift, None);
+        // 20 mm is past the 10 mm range; 0 and negative below it; an unknown key named.
+        for (value, needle) in [
+            ("20", "length_drift = 20"),
+            ("0", "length_drift = 0"),
+            ("-1", "length_drift = -1"),
+        ] {
+            let text = format!("{CONFIG1}\n[supervision]\nlength_drift = {value}\n");
+            let e = error(&text);
+            assert_eq!(e.field, "supervision.length_drift", "{e}");
+            assert!(e.message.contains("physical range"), "{e}");
+            // At the value.
+            let (line, column) = position_of(&text, needle);
+            assert_eq!(
+                (e.line, e.column),
+                (line, column + "length_drift = ".len()),
+                "{e}"
+            );
+        }
+        let text = format!("{CONFIG1}\n[supervision]\nlength_drfit = 0.3\n");
+        let e = error(&text);
+        assert!(e.field.contains("supervision"), "{e}");
+    }
+
+    #[test]
     fn missing_field_points_at_its_table() {
         let text = edited("mass = 7.8 ", "# no mass ");
         let e = error(&text);

@@ -6,7 +6,8 @@
 //!
 //! ```sh
 //! cargo run --release -p taut-sim --example supervised_runs -- [--samples N] \
-//!     [--seed S] [--offset D_MM] [--jobs J] [--monitor] [scenario.toml …]
+//!     [--seed S] [--offset D_MM] [--ea-spread F] [--jobs J] [--monitor] \
+//!     [--length-drift MM] [--no-governor] [--hold GAIN SPEED] [scenario.toml …]
 //! ```
 //!
 //! Default: the 16 scenarios of `scenarios/`, 0 samples. One line per run: scenario, mode,
@@ -47,6 +48,7 @@ fn main() {
     let mut no_governor = false;
     let mut hold: Option<(f64, f64)> = None;
     let mut length_drift: Option<f64> = None;
+    let mut ea_spread: Option<f64> = None;
     let mut files: Vec<PathBuf> = Vec::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -66,9 +68,15 @@ fn main() {
                 let v = args.next().and_then(|v| v.parse().ok()).unwrap_or(0.05);
                 hold = Some((g, v));
             }
+            // The sweep's EA spread (a factor in 1 ± F; default 0.30): 0.01 with
+            // `--offset 0.1` is a calibrated robot.
+            "--ea-spread" => ea_spread = args.next().and_then(|v| v.parse().ok()),
             // The length-drift check's bound (mm; a calibrated description's).
             "--length-drift" => {
-                length_drift = args.next().and_then(|v| v.parse::<f64>().ok()).map(|v| v * 1e-3)
+                length_drift = args
+                    .next()
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .map(|v| v * 1e-3)
             }
             _ => files.push(PathBuf::from(a)),
         }
@@ -82,10 +90,11 @@ fn main() {
         found.sort();
         files = found;
     }
-    let ea: f64 = std::env::var("SWEEP_EA").ok().and_then(|v| v.parse().ok()).unwrap_or(0.30);
     let sweep = (samples > 0).then(|| {
         let mut c = SweepConfig::new(samples, seed, offset_mm).expect("sweep");
-        c.spread.cable_stiffness = ea;
+        if let Some(ea) = ea_spread {
+            c.spread.cable_stiffness = ea;
+        }
         c
     });
     let mut queue = Vec::new();

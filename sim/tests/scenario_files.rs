@@ -239,3 +239,29 @@ fn the_new_plant_mismatch_keys_load_and_bad_values_name_the_field() {
         .to_string();
     assert!(err.contains("load_cell_gain"), "{err}");
 }
+
+#[test]
+fn the_supervision_table_sets_the_length_drift_bound_and_bad_values_name_the_field() {
+    let sc = Scenario::load(&write("no-supervision.toml", GOOD)).unwrap();
+    assert_eq!(sc.robot.length_drift, None);
+    let text = GOOD.replace(
+        "[trajectory]",
+        "[supervision]\nlength_drift = 0.0003\n[trajectory]",
+    );
+    let sc = Scenario::load(&write("supervision.toml", &text)).unwrap();
+    assert_eq!(sc.robot.length_drift, Some(0.0003));
+    // The supervisor of the run takes it.
+    let period_ns = (sc.control_period() * 1e9).round() as u64;
+    let config = taut_runtime::runner::default_config(&sc.robot, sc.limits, period_ns);
+    assert_eq!(config.plausibility.length_drift, Some(0.0003));
+    for bad in ["0.0", "-0.001", "0.05", "nan"] {
+        let text = GOOD.replace(
+            "[trajectory]",
+            &format!("[supervision]\nlength_drift = {bad}\n[trajectory]"),
+        );
+        let path = write("bad-supervision.toml", &text);
+        let err = Scenario::load(&path).unwrap_err();
+        assert_eq!(err.field, "supervision.length_drift", "{bad}: {err}");
+        assert!(err.line > 0, "{err}");
+    }
+}
