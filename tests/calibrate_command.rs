@@ -122,13 +122,33 @@ fn calibrate_prints_the_issue_json_and_writes_a_corrected_description_keeping_co
     assert!(!v["parameters"].to_string().contains("\"EA\""), "{stdout}");
 
     // The corrected description: loads, has the new A4, and differs from the original
-    // on A4's anchor line only (comments and layout kept).
+    // on A4's anchor line only (comments and layout kept), with the length-drift check
+    // appended (the fit explains the spans to 0.1 mm: a calibrated description).
     let old = std::fs::read_to_string(robots().join("paper-config1.toml")).expect("old");
     let text = std::fs::read_to_string(&new).expect("written");
     let robot = taut_model::load(&new).expect("the corrected description loads");
     for k in [0, 2] {
         assert!((robot.cables[3].anchor[k] - truth[k]).abs() < 0.5e-3);
     }
+    assert!(
+        v["residual_max"].as_f64().expect("max") <= 0.1e-3,
+        "{stdout}"
+    );
+    assert_eq!(robot.length_drift, Some(0.3e-3));
+    assert!(
+        text.contains("\n[supervision]\n# Written by `taut calibrate`"),
+        "{text}"
+    );
+    assert!(
+        text.trim_end().ends_with("length_drift = 0.3   # mm"),
+        "{text}"
+    );
+    let text: String = text
+        .split("\n\n[supervision]\n")
+        .next()
+        .expect("before the appended table")
+        .to_string()
+        + "\n";
     assert_eq!(old.lines().count(), text.lines().count());
     let changed: Vec<(&str, &str)> = old
         .lines()
@@ -212,6 +232,13 @@ fn estimate_ea_prints_the_ea_entry_and_writes_the_axial_stiffness() {
         "{}",
         robot.cable_stiffness
     );
+    assert_eq!(robot.length_drift, Some(0.3e-3));
+    let text: String = text
+        .split("\n\n[supervision]\n")
+        .next()
+        .expect("before the appended table")
+        .to_string()
+        + "\n";
     let changed: Vec<(&str, &str)> = old
         .lines()
         .zip(text.lines())

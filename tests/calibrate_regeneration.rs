@@ -136,3 +136,91 @@ fn scenario_1_with_the_calibrated_description_is_within_10_percent_of_the_true_g
         }
     }
 }
+
+/// The calibrated description `taut calibrate --write` produces turns the supervisor's
+/// length-drift check on (`[supervision] length_drift`, the fit within 0.1 mm), and on
+/// the plant it was calibrated on the check stays quiet in the robot's own runs (scenario
+/// 1 and scenario 4's push, both modes, supervised: a third of the bound at most; measured
+/// 0.027–0.039 mm) while it stops a load cell drifting in below the wrench check's reach
+/// (+40 N over 2 s on cable 1: the same fault goes through on the uncalibrated default).
+#[test]
+fn the_calibrated_description_turns_the_length_drift_check_on_and_it_holds() {
+    taut_runtime::controllers::set_program_builder(|robot| {
+        taut_modelgen::interpreted::controller_program(robot).map_err(|e| e.to_string())
+    });
+    install_compiled();
+    let (robot, _, scenario) = planned("paper-config1.toml", &[3], "drift", |_| {});
+    let mut offsets = vec![[0.0; 3]; robot.m()];
+    offsets[3] = [0.012, 0.0, -0.017];
+    let run = simulate(&scenario, &offsets, 31, None);
+    let cal =
+        calibrate(&robot, &run.log, &Options::with_free(&robot, vec![3])).expect("calibrates");
+    assert!(
+        cal.residual_max <= taut_calib::write::LENGTH_DRIFT_FIT,
+        "{}",
+        cal.residual_max
+    );
+    let text = std::fs::read_to_string(calibrate_common::robots().join("paper-config1.toml"))
+        .expect("description");
+    let new = taut_calib::write::corrected_description(&text, &cal.anchors).expect("rewrites");
+    let new = taut_calib::write::with_length_drift(
+        &new,
+        taut_calib::write::CALIBRATED_LENGTH_DRIFT,
+        cal.residual_max,
+    )
+    .expect("writes")
+    .expect("appended");
+    let path = std::env::temp_dir().join(format!("taut-calib-drift-{}.toml", std::process::id()));
+    std::fs::write(&path, &new).expect("write");
+    let calibrated = taut_model::load(&path).expect("loads");
+    let bound = taut_calib::write::CALIBRATED_LENGTH_DRIFT;
+    assert_eq!(calibrated.length_drift, Some(bound));
+
+    let root = calibrate_common::robots().join("..");
+    let on_the_plant = |file: &str, mode: taut_core::control::Mode| {
+        let mut sc = taut_sim::Scenario::load(&root.join(file)).expect("scenario");
+        sc.robot = calibrated.clone();
+        let mut o = vec![[0.0; 3]; calibrated.m()];
+        for k in 0..3 {
+            o[3][k] = run.anchors[3][k] - calibrated.cables[3].anchor[k];
+        }
+        sc.plant.anchor_offsets = o;
+        sc.controller.mode = Some(mode);
+        taut_sim::dry_run::dry_run(&sc, &taut_runtime::runner::RunOptions::default())
+            .expect("dry run")
+    };
+    for mode in [
+        taut_core::control::Mode::Paper,
+        taut_core::control::Mode::Robust,
+    ] {
+        for file in [
+            "scenarios/config1-circle-s1.toml",
+            "scenarios/config1-circle-s4.toml",
+        ] {
+            let r = on_the_plant(file, mode);
+            eprintln!(
+                "{file} ({mode:?}): length drift {:.4} mm, stop {:?}",
+                r.plausibility.length_drift * 1e3,
+                r.stop_cause
+            );
+            assert!(
+                r.stop_cause.is_none(),
+                "{file} ({mode:?}): {:?}",
+                r.stop_cause
+            );
+            assert!(
+                r.plausibility.length_drift < bound / 3.0,
+                "{file} ({mode:?}): {} m",
+                r.plausibility.length_drift
+            );
+        }
+        let r = on_the_plant("scenarios/faults/load-cell-offset-drift-small.toml", mode);
+        let cause = r.stop_cause.map(|c| c.cause.check());
+        eprintln!("offset drift ({mode:?}): {:?}", r.stop_cause);
+        assert_eq!(
+            cause,
+            Some(taut_runtime::supervisor::Check::LengthDrift),
+            "{mode:?}"
+        );
+    }
+}

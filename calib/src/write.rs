@@ -1,6 +1,7 @@
 //! The corrected description: the original text with the estimated anchors (and, when
 //! estimated, the axial stiffness EA) written in, every comment and the layout kept
-//! (toml_edit), and a line diff.
+//! (toml_edit), the length-drift check of a calibrated description appended, and a line
+//! diff.
 
 use crate::estimate::AnchorEstimate;
 
@@ -88,6 +89,75 @@ pub fn corrected_axial_stiffness(text: &str, ea: f64) -> Result<String, WriteErr
     Ok(doc.to_string())
 }
 
+/// The length-drift bound `taut calibrate --write` sets (m): 1.7× the largest residual
+/// change measured over the 16 scenarios with a calibrated robot's model error
+/// (docs/hardware-checklist.md, "Length drift").
+pub const CALIBRATED_LENGTH_DRIFT: f64 = 0.3e-3;
+
+/// Largest encoder-span residual of the calibration (m) for which `taut calibrate
+/// --write` turns the length-drift check on: the geometry spread (±0.1 mm) the bound was
+/// measured with. A larger misfit means an anchor, EA or load cell the estimate does not
+/// explain, whose error moves the residuals along a path.
+pub const LENGTH_DRIFT_FIT: f64 = 0.1e-3;
+
+/// `text` (a robot description) with `[supervision] length_drift = drift` (m, written in
+/// the file's `units.length`) appended, with a comment saying where it came from
+/// (`residual_max`, m, the calibration's largest encoder-span residual). `None` when the
+/// description already sets `length_drift` (a value its owner chose is kept).
+pub fn with_length_drift(
+    text: &str,
+    drift: f64,
+    residual_max: f64,
+) -> Result<Option<String>, WriteError> {
+    let doc: toml_edit::DocumentMut = text
+        .parse()
+        .map_err(|e: toml_edit::TomlError| WriteError::Parse(e.to_string()))?;
+    if doc
+        .get("supervision")
+        .and_then(|t| t.as_table_like())
+        .is_some_and(|t| t.contains_key("length_drift"))
+    {
+        return Ok(None);
+    }
+    let unit = doc
+        .get("units")
+        .and_then(|u| u.get("length"))
+        .and_then(|l| l.as_str())
+        .unwrap_or("m");
+    let (scale, decimals, name) = if unit == "mm" {
+        (1e3, 3, "mm")
+    } else {
+        (1.0, 6, "m")
+    };
+    let comment = format!(
+        "# Written by `taut calibrate`: the supervisor stops when a cable's length residual moves\n\
+         # more than this from its value at enable (a load cell drifting in;\n\
+         # docs/hardware-checklist.md, \"Length drift\"). The calibration's encoder spans\n\
+         # fitted within {:.4} mm; a calibration tour turns it off for its run.\n",
+        residual_max * 1e3
+    );
+    let value = round(drift * scale, decimals);
+    let line = format!("length_drift = {value}   # {name}\n");
+    if doc.get("supervision").is_some() {
+        // An existing table without the key: the key goes into it.
+        let mut doc = doc;
+        let table = doc
+            .get_mut("supervision")
+            .and_then(|t| t.as_table_mut())
+            .ok_or_else(|| WriteError::Structure("[supervision] as a table".into()))?;
+        table.insert("length_drift", toml_edit::value(value));
+        return Ok(Some(doc.to_string()));
+    }
+    let mut out = text.to_string();
+    if !out.ends_with('\n') {
+        out.push('\n');
+    }
+    out.push_str("\n[supervision]\n");
+    out.push_str(&comment);
+    out.push_str(&line);
+    Ok(Some(out))
+}
+
 fn round(v: f64, decimals: i32) -> f64 {
     let f = 10f64.powi(decimals);
     (v * f).round() / f
@@ -100,6 +170,15 @@ pub fn line_diff(path: &str, new_path: &str, old: &str, new: &str) -> String {
     for (k, (a, b)) in old.lines().zip(new.lines()).enumerate() {
         if a != b {
             out.push_str(&format!("@@ line {} @@\n-{a}\n+{b}\n", k + 1));
+        }
+    }
+    // Lines appended at the end (the `[supervision]` table).
+    let kept = old.lines().count();
+    let added: Vec<&str> = new.lines().skip(kept).collect();
+    if !added.is_empty() {
+        out.push_str(&format!("@@ after line {kept} @@\n"));
+        for line in added {
+            out.push_str(&format!("+{line}\n"));
         }
     }
     out
@@ -159,6 +238,39 @@ mod tests {
         let new = corrected_axial_stiffness(inline, 15_000.0).expect("rewrites");
         assert!(new.contains("axial_stiffness = 15000.0"), "{new}");
         assert!(corrected_axial_stiffness("[limits]\nu_max = 1\n", 1.0).is_err());
+    }
+
+    #[test]
+    fn the_length_drift_is_appended_in_the_file_units_and_a_set_one_is_kept() {
+        let mm = "[units]\nlength = \"mm\"\n\n[limits]\nu_max = 120.0 # N";
+        let new = with_length_drift(mm, 0.3e-3, 0.05e-3)
+            .expect("writes")
+            .expect("appended");
+        assert!(new.starts_with(mm), "{new}");
+        assert!(new.ends_with("\n[supervision]\n# Written by `taut calibrate`: the supervisor stops when a cable's length residual moves\n# more than this from its value at enable (a load cell drifting in;\n# docs/hardware-checklist.md, \"Length drift\"). The calibration's encoder spans\n# fitted within 0.0500 mm; a calibration tour turns it off for its run.\nlength_drift = 0.3   # mm\n"), "{new}");
+        let diff = line_diff("a", "b", mm, &new);
+        assert!(
+            diff.contains("@@ after line 5 @@\n+\n+[supervision]\n"),
+            "{diff}"
+        );
+        assert!(diff.ends_with("+length_drift = 0.3   # mm\n"), "{diff}");
+        // Metres.
+        let m = "[limits]\nu_max = 120.0\n";
+        let new = with_length_drift(m, 0.3e-3, 0.0)
+            .expect("writes")
+            .expect("appended");
+        assert!(new.contains("length_drift = 0.0003   # m\n"), "{new}");
+        // A table without the key gets it; a value already set is kept.
+        let table = "[supervision]\n\n[limits]\nu_max = 1.0\n";
+        let new = with_length_drift(table, 0.3e-3, 0.0)
+            .expect("writes")
+            .expect("inserted");
+        assert!(
+            new.contains("[supervision]\nlength_drift = 0.0003\n"),
+            "{new}"
+        );
+        let set = "[supervision]\nlength_drift = 0.5\n";
+        assert_eq!(with_length_drift(set, 0.3e-3, 0.0).expect("reads"), None);
     }
 
     #[test]

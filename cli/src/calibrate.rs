@@ -202,6 +202,26 @@ pub fn run(args: &CalibrateArgs) -> Result<(), CalibrateError> {
             if let Some(ea) = &result.ea {
                 new = taut_calib::write::corrected_axial_stiffness(&new, ea.estimate)?;
             }
+            // A description whose lengths the fit explains to 0.1 mm is a calibrated one:
+            // the supervisor's length-drift check goes on (docs/hardware-checklist.md,
+            // "Length drift"); a larger misfit is something the model lacks.
+            if result.residual_max <= taut_calib::write::LENGTH_DRIFT_FIT {
+                if let Some(with) = taut_calib::write::with_length_drift(
+                    &new,
+                    taut_calib::write::CALIBRATED_LENGTH_DRIFT,
+                    result.residual_max,
+                )? {
+                    new = with;
+                }
+            } else {
+                eprintln!(
+                    "note: the length-drift check is not turned on: the encoder spans fitted \
+                     only within {:.3} mm (more than {:.1} mm: an anchor, EA or load cell the \
+                     estimate does not explain); docs/hardware-checklist.md, \"Length drift\"",
+                    result.residual_max * 1e3,
+                    taut_calib::write::LENGTH_DRIFT_FIT * 1e3
+                );
+            }
             crate::atomic::write(path, new.as_bytes()).map_err(|source| CalibrateError::Io {
                 path: path.clone(),
                 source,

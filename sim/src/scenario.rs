@@ -80,7 +80,8 @@
 //!
 //! [supervision]                              # optional: over the description's [supervision]
 //! length_drift = 0.0003                      # m: the length-drift check (a calibrated robot,
-//!                                            #   or a plant that is the description)
+//!                                            #   or a plant that is the description); 0: off
+//!                                            #   (a calibration tour after an anchor moved)
 //!
 //! [sensing]                                  # optional: the runtime's sensor conversion
 //! stretch_compensation = true                # correct encoder lengths for stretch (load cells)
@@ -380,10 +381,16 @@ impl Scenario {
         let robot_path = dir.join(&file.robot);
         let mut robot = taut_model::load(&robot_path)
             .map_err(|e| error("robot", format!("cannot load the robot: {e}")))?;
-        if let Some(d) = file.supervision.length_drift {
-            // The description format's range (model/src/validate.rs, RANGES).
-            in_range(&error, "supervision.length_drift", d, 1e-6, 0.01)?;
-            robot.length_drift = Some(d);
+        match file.supervision.length_drift {
+            None => {}
+            // Off, whatever the description says: the run that measures a moved anchor
+            // moves the residuals by millimetres.
+            Some(0.0) => robot.length_drift = None,
+            Some(d) => {
+                // The description format's range (model/src/validate.rs, RANGES).
+                in_range(&error, "supervision.length_drift", d, 1e-6, 0.01)?;
+                robot.length_drift = Some(d);
+            }
         }
         positive(&error, "duration", file.duration)?;
         if file.duration > MAX_DURATION {

@@ -254,7 +254,24 @@ fn the_supervision_table_sets_the_length_drift_bound_and_bad_values_name_the_fie
     let period_ns = (sc.control_period() * 1e9).round() as u64;
     let config = taut_runtime::runner::default_config(&sc.robot, sc.limits, period_ns);
     assert_eq!(config.plausibility.length_drift, Some(0.0003));
-    for bad in ["0.0", "-0.001", "0.05", "nan"] {
+    // 0 turns off what the description sets.
+    let dir = std::env::temp_dir().join(format!("taut-supervision-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let robot = std::fs::read_to_string(sc.robot.source.as_path()).unwrap()
+        + "\n[supervision]\nlength_drift = 0.3\n";
+    std::fs::write(dir.join("robot.toml"), robot).unwrap();
+    let own = GOOD.replace("ROBOT", "robot.toml");
+    std::fs::write(dir.join("own.toml"), &own).unwrap();
+    let sc = Scenario::load(&dir.join("own.toml")).unwrap();
+    assert_eq!(sc.robot.length_drift, Some(0.3e-3));
+    let off = own.replace(
+        "[trajectory]",
+        "[supervision]\nlength_drift = 0\n[trajectory]",
+    );
+    std::fs::write(dir.join("off.toml"), &off).unwrap();
+    let sc = Scenario::load(&dir.join("off.toml")).unwrap();
+    assert_eq!(sc.robot.length_drift, None);
+    for bad in ["-0.001", "1e-9", "0.05", "nan"] {
         let text = GOOD.replace(
             "[trajectory]",
             &format!("[supervision]\nlength_drift = {bad}\n[trajectory]"),
