@@ -181,9 +181,7 @@ fn the_calibrated_description_turns_the_length_drift_check_on_and_it_holds() {
         let mut sc = taut_sim::Scenario::load(&root.join(file)).expect("scenario");
         sc.robot = calibrated.clone();
         let mut o = vec![[0.0; 3]; calibrated.m()];
-        for k in 0..3 {
-            o[3][k] = run.anchors[3][k] - calibrated.cables[3].anchor[k];
-        }
+        o[3] = core::array::from_fn(|k| run.anchors[3][k] - calibrated.cables[3].anchor[k]);
         sc.plant.anchor_offsets = o;
         sc.controller.mode = Some(mode);
         taut_sim::dry_run::dry_run(&sc, &taut_runtime::runner::RunOptions::default())
