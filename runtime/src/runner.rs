@@ -540,11 +540,20 @@ impl RunResult {
 // The loop
 // ---------------------------------------------------------------------------------------
 
+/// The u_max (N) the plausibility checks' force bounds were chosen at (the paper robot's,
+/// [`crate::supervisor::PlausibilityConfig::default`]); [`default_config`] scales them to a
+/// robot's u_max.
+pub const PLAUSIBILITY_REFERENCE_U_MAX: f64 = 120.0;
+
 /// The supervisor's configuration for `robot` with force limits `limits` at period
 /// `period_ns`: [`Config::new`] from the limits, with the robot's cables and drives
 /// ([`Config::with_drive`]: the hold decelerates at the drives' limit, the tension
-/// governor is on) and the moment bound of the load-cell wrench check at u_max times the
-/// body's characteristic length.
+/// governor is on), the moment bound of the load-cell wrench check at u_max times the
+/// body's characteristic length, the force bounds of the load-cell checks (wrench force
+/// and jump, force step) scaled from the paper robot's by u_max / 120 N (a robot built
+/// for ten times the tension takes ten times the push and steps ten times as large; the
+/// paper robots keep 50 / 40 / 20 N), the enable-time bound from the weight, and a
+/// calibrated description's length-drift bound.
 pub fn default_config(robot: &Robot, limits: Limits, period_ns: u64) -> Config {
     let drive = robot.drive;
     let home = robot.home_coordinates();
@@ -565,6 +574,15 @@ pub fn default_config(robot: &Robot, limits: Limits, period_ns: u64) -> Config {
         acceleration,
         drive.speed_loop_time_constant,
     );
+    // The load cells' force bounds in proportion to the cables' rating.
+    let scale = limits.u_max / PLAUSIBILITY_REFERENCE_U_MAX;
+    if scale.is_finite() && scale > 0.0 {
+        let reference = crate::supervisor::PlausibilityConfig::default();
+        let p = &mut config.plausibility;
+        p.wrench_force = reference.wrench_force * scale;
+        p.wrench_jump = reference.wrench_jump * scale;
+        p.force_step = reference.force_step * scale;
+    }
     // Moments as the largest push at the longest lever: u_max at the characteristic
     // length.
     let arm = robot.characteristic_length();

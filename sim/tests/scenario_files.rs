@@ -282,3 +282,31 @@ fn the_supervision_table_sets_the_length_drift_bound_and_bad_values_name_the_fie
         assert!(err.line > 0, "{err}");
     }
 }
+
+/// The supervisor's load-cell force bounds are the paper robot's at u_max = 120 N and
+/// scale with u_max for another robot (a robot built for ten times the tension takes ten
+/// times the push); the moment bound follows u_max as before.
+#[test]
+fn the_plausibility_force_bounds_scale_with_u_max() {
+    let sc = Scenario::load(&write("bounds.toml", GOOD)).unwrap();
+    let period_ns = (sc.control_period() * 1e9).round() as u64;
+    let paper = taut_runtime::runner::default_config(&sc.robot, sc.limits, period_ns);
+    let p = &paper.plausibility;
+    assert_eq!(sc.limits.u_max, 120.0);
+    assert_eq!(
+        (p.wrench_force, p.wrench_jump, p.force_step),
+        (50.0, 40.0, 20.0)
+    );
+    let mut limits = sc.limits;
+    limits.u_max = 1200.0;
+    let big = taut_runtime::runner::default_config(&sc.robot, limits, period_ns);
+    let q = &big.plausibility;
+    assert!((q.wrench_force - 500.0).abs() < 1e-9, "{q:?}");
+    assert!((q.wrench_jump - 400.0).abs() < 1e-9, "{q:?}");
+    assert!((q.force_step - 200.0).abs() < 1e-9, "{q:?}");
+    assert!(
+        (q.wrench_moment - 10.0 * p.wrench_moment).abs() < 1e-9,
+        "{q:?}"
+    );
+    big.validate().expect("valid");
+}

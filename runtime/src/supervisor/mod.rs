@@ -68,9 +68,9 @@
 //! | length consistency | a stretch-compensated encoder length is more than 10 mm off the span at the pose estimate for 3 reports | 3 + 1 = 4 ms |
 //! | length drift | only with `length_drift` set (a calibrated description's `[supervision] length_drift`; 0.3 mm for the paper robots): a cable's length residual moves more than that from its value at the end of the enable window (the first 0.5 s of Running) for 3 reports | 3 + 1 = 4 ms |
 //! | encoder / drive speed | an encoder's change differs from its drive's integrated speed by more than 0.5 mm (leaky window of 100 cycles) | 1 + 1 = 2 ms |
-//! | load-cell wrench | the disturbance the load cells imply, `r = −Jᵀu − Cẋ − G − Mẍ_d`, exceeds 50 N, or differs from the observer's T̂_d by more than 40 N, for 2 reports (moments: both above 10 N·m; the runner's default: u_max times the body's characteristic length) | 2 + 1 = 3 ms |
+//! | load-cell wrench | the disturbance the load cells imply, `r = −Jᵀu − Cẋ − G − Mẍ_d`, exceeds 50 N, or differs from the observer's T̂_d by more than 40 N, for 2 reports (the runner's default: both × u_max / 120 N; moments: both above 10 N·m, the runner's default: u_max times the body's characteristic length) | 2 + 1 = 3 ms |
 //! | load-cell wrench at enable | in the first 0.5 s of Running (law C's tare window: the body at rest, untouched) the force part of `r` exceeds 0.2 m g + 6 % of the load cells' sum Σ\|u\| (without the runner's default: 10 N + 6 %), for 2 reports | 2 + 1 = 3 ms |
-//! | force step | a load-cell reading changes by more than 20 N between two reports | 1 + 1 = 2 ms |
+//! | force step | a load-cell reading changes by more than 20 N between two reports (the runner's default: × u_max / 120 N) | 1 + 1 = 2 ms |
 //! | stuck load cell | a reading stays within 1 mN for 50 reports while the controller's set-point differs from it by 1 N or more | 50 + 1 = 51 ms |
 //! | drive response | a drive's measured speed is off the speed its speed loop should reach with the speeds sent by more than 0.02 m/s + 30 % for 10 reports | 10 + 1 = 11 ms |
 //! | tracking error | the estimate is more than 40 mm (or 20°) off the desired pose for 10 reports | 10 + 1 = 11 ms |
