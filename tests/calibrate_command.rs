@@ -143,12 +143,7 @@ fn calibrate_prints_the_issue_json_and_writes_a_corrected_description_keeping_co
         text.trim_end().ends_with("length_drift = 0.3   # mm"),
         "{text}"
     );
-    let text: String = text
-        .split("\n\n[supervision]\n")
-        .next()
-        .expect("before the appended table")
-        .to_string()
-        + "\n";
+    let text = before_the_supervision_table(&text);
     assert_eq!(old.lines().count(), text.lines().count());
     let changed: Vec<(&str, &str)> = old
         .lines()
@@ -233,12 +228,7 @@ fn estimate_ea_prints_the_ea_entry_and_writes_the_axial_stiffness() {
         robot.cable_stiffness
     );
     assert_eq!(robot.length_drift, Some(0.3e-3));
-    let text: String = text
-        .split("\n\n[supervision]\n")
-        .next()
-        .expect("before the appended table")
-        .to_string()
-        + "\n";
+    let text = before_the_supervision_table(&text);
     let changed: Vec<(&str, &str)> = old
         .lines()
         .zip(text.lines())
@@ -433,4 +423,15 @@ fn a_taut_run_dry_run_log_carries_the_raw_sensors_and_calibrates() {
         (x - 0.5395).abs() < 0.5e-3 && (z - 0.014).abs() < 0.5e-3,
         "A4 = ({x}, {z})"
     );
+}
+
+/// The written description without the `[supervision]` table `--write` appends (a
+/// calibrated description's length-drift check): what must equal the original line for
+/// line but for the estimated numbers.
+fn before_the_supervision_table(text: &str) -> String {
+    let kept = text
+        .split("\n\n[supervision]\n")
+        .next()
+        .expect("before the appended table");
+    format!("{kept}\n")
 }
