@@ -320,10 +320,12 @@ static ALLOCATOR: counting::Counting = counting::Counting;
 
 /// No allocation per cycle: a run of 3 s allocates exactly as often as a run of 1 s
 /// (everything is reserved up front; the count covers the runner, the controller, the
-/// supervisor and the simulated plant behind `SimIo`).
+/// supervisor — every plausibility check on, a calibrated description's length drift
+/// included — and the simulated plant behind `SimIo`).
 #[test]
 fn the_loop_does_not_allocate_per_cycle() {
-    let sc = scenario();
+    let mut sc = scenario();
+    sc.robot.length_drift = Some(0.3e-3);
     let count = |duration: f64| {
         let controller = robot::Controller::default();
         let period = controller.period();
