@@ -24,7 +24,7 @@ use taut_core::control::{Measurements, Reference};
 use taut_generated::paper_config1;
 use taut_runtime::supervisor::{Config, ModelReport, State};
 
-#[allow(dead_code)] // the bench drives the rig, not every accessor
+// The rig allows its own unused accessors (`#![allow(dead_code)]` in the file).
 #[path = "../runtime/tests/supervisor_rig.rs"]
 mod rig;
 
