@@ -34,7 +34,7 @@
 //! # waypoints: file = "path.csv", length_unit = "m" | "mm", angle_unit = "rad" | "deg"
 //! # hold:      no keys (stand at home)
 //!
-//! [[disturbance]]                            # any number; kind = "pulse" | "ramp" | "sinusoid"
+//! [[disturbance]]                            # any number; kind = "pulse" | "ramp" | "sinusoid" | "hand"
 //! kind = "pulse"                             # smoothstep up over `rise`, hold, down over `rise`
 //! start = 9.0                                # s
 //! duration = 1.5                             # s, whole pulse
@@ -42,6 +42,11 @@
 //! force = { x = 20.0 }                       # external push on the body, N (N·m for angles)
 //! # ramp:     start, duration (linear rise), force, end (optional: back to 0 at `end`)
 //! # sinusoid: start, duration, force (amplitude), frequency (Hz), phase (rad, optional)
+//! # hand:     start, duration, rise, stiffness (N/m), travel = { x = 0.01 } (m): a hand (or
+//! #           an obstacle) that touches the body where its desired position is at `start`,
+//! #           moves `travel` in and back out like a pulse, and pushes as a spring that only
+//! #           pushes: stiffness · max(0, how far it is pressed in), through the centre of
+//! #           mass. The push then depends on how much the body yields (compliance).
 //!
 //! [[fault]]                                  # any number: hardware faults injected into the
 //! kind = "load_cell_gain"                    #   simulated plant (crate::plant::faults: every
@@ -234,21 +239,61 @@ impl Profile {
     }
 }
 
-/// An external push on the body: `force · profile(t)`.
+/// An external push on the body: `force · profile(t)`, or a hand's spring
+/// ([`Contact`]) moved by `profile(t)`.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Disturbance {
     /// Time profile.
     pub profile: Profile,
     /// Generalized force at full scale over the full pose `(x, y, z, α, β, γ)`: N along
-    /// x, y, z; N·m about the angle axes (in the generalized coordinates' sense).
+    /// x, y, z; N·m about the angle axes (in the generalized coordinates' sense). Zero for
+    /// a hand.
     pub force: [f64; 6],
+    /// A hand pressing the body (`kind = "hand"`): its force depends on the pose.
+    pub contact: Option<Contact>,
+}
+
+/// A hand (or an obstacle) pressing the body through its centre of mass: a spring of
+/// `stiffness` that only pushes, whose end moves from `origin` along `direction` by
+/// `travel · profile(t)`. The force on the body is `stiffness · max(0, s) · direction`
+/// with `s = travel · profile(t) − (p − origin) · direction` (how far it is pressed in;
+/// `p` the body's position).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Contact {
+    /// Where the hand touches the body at the start: the desired position then (m).
+    pub origin: [f64; 3],
+    /// Unit direction of the push.
+    pub direction: [f64; 3],
+    /// How far the hand moves in at full profile (m).
+    pub travel: f64,
+    /// The hand's stiffness (N/m).
+    pub stiffness: f64,
+}
+
+impl Contact {
+    /// The force on the body (N along x, y, z) with the profile at `f` and the body at
+    /// `position`.
+    pub fn force(&self, f: f64, position: &[f64; 3]) -> [f64; 3] {
+        let moved: f64 = (0..3)
+            .map(|k| (position[k] - self.origin[k]) * self.direction[k])
+            .sum();
+        let pressed = (self.travel * f - moved).max(0.0);
+        self.direction.map(|d| self.stiffness * pressed * d)
+    }
 }
 
 impl Disturbance {
-    /// The generalized force (full pose) at time `t`.
-    pub fn at(&self, t: f64) -> [f64; 6] {
+    /// The generalized force (full pose) at time `t` with the body at `pose` (full pose;
+    /// only a hand's force depends on it).
+    pub fn at(&self, t: f64, pose: &[f64; 6]) -> [f64; 6] {
         let f = self.profile.at(t);
-        self.force.map(|v| v * f)
+        match &self.contact {
+            None => self.force.map(|v| v * f),
+            Some(c) => {
+                let [x, y, z] = c.force(f, &[pose[0], pose[1], pose[2]]);
+                [x, y, z, 0.0, 0.0, 0.0]
+            }
+        }
     }
 }
 
@@ -447,6 +492,17 @@ impl Scenario {
             .enumerate()
             .map(|(i, d)| d.resolve(&robot, &format!("disturbance[{i}]"), &error))
             .collect::<Result<Vec<_>, _>>()?;
+        // A hand touches the body where its desired position is when it starts.
+        let disturbances: Vec<Disturbance> = disturbances
+            .into_iter()
+            .map(|mut d| {
+                if let (Some(c), Profile::Pulse { start, .. }) = (d.contact.as_mut(), d.profile) {
+                    let p = trajectory.sample(start).pose;
+                    c.origin = [p[0], p[1], p[2]];
+                }
+                d
+            })
+            .collect();
         let faults = file
             .fault
             .iter()
@@ -660,12 +716,12 @@ impl Scenario {
         Ok(())
     }
 
-    /// The external generalized force on the body at time `t` (full pose), the sum of
-    /// the disturbances.
-    pub fn disturbance_at(&self, t: f64) -> [f64; 6] {
+    /// The external generalized force on the body at time `t` with the body at `pose`
+    /// (full pose), the sum of the disturbances.
+    pub fn disturbance_at(&self, t: f64, pose: &[f64; 6]) -> [f64; 6] {
         let mut f = [0.0; 6];
         for d in &self.disturbances {
-            for (a, b) in f.iter_mut().zip(d.at(t)) {
+            for (a, b) in f.iter_mut().zip(d.at(t, pose)) {
                 *a += b;
             }
         }
@@ -1129,6 +1185,13 @@ enum DisturbanceFile {
         phase: Option<f64>,
         force: PoseFile,
     },
+    Hand {
+        start: f64,
+        duration: f64,
+        rise: f64,
+        stiffness: f64,
+        travel: PoseFile,
+    },
 }
 
 impl DisturbanceFile {
@@ -1224,6 +1287,29 @@ impl DisturbanceFile {
                     force,
                 )
             }
+            DisturbanceFile::Hand {
+                start,
+                duration,
+                rise,
+                stiffness,
+                travel,
+            } => {
+                non_negative("start", *start)?;
+                non_negative("duration", *duration)?;
+                non_negative("rise", *rise)?;
+                if 2.0 * rise > *duration {
+                    return Err(error(
+                        &format!("{field}.rise"),
+                        format!("2 × rise ({rise} s) is longer than the push ({duration} s)"),
+                    ));
+                }
+                let profile = Profile::Pulse {
+                    start: *start,
+                    duration: *duration,
+                    rise: *rise,
+                };
+                return hand(robot, field, profile, *stiffness, travel, error);
+            }
         };
         let active = robot.dof.active();
         let mut full = [0.0; 6];
@@ -1254,8 +1340,80 @@ impl DisturbanceFile {
         Ok(Disturbance {
             profile,
             force: full,
+            contact: None,
         })
     }
+}
+
+/// Largest hand stiffness (N/m): 10 N/mm, a stiff obstacle; the plant's step resolves it
+/// on any body of the description format's masses.
+pub const MAX_HAND_STIFFNESS: f64 = 1e6;
+
+/// Largest hand travel (m).
+pub const MAX_HAND_TRAVEL: f64 = 1.0;
+
+/// A `kind = "hand"` disturbance: `travel` along translational coordinates only (it pushes
+/// through the centre of mass); the origin is set from the trajectory once it is known.
+fn hand(
+    robot: &Robot,
+    field: &str,
+    profile: Profile,
+    stiffness: f64,
+    travel: &PoseFile,
+    error: &impl Fn(&str, String) -> ScenarioError,
+) -> Result<Disturbance, ScenarioError> {
+    if !(stiffness.is_finite() && stiffness > 0.0 && stiffness <= MAX_HAND_STIFFNESS) {
+        return Err(error(
+            &format!("{field}.stiffness"),
+            format!("must be in (0, {MAX_HAND_STIFFNESS}] N/m, got {stiffness}"),
+        ));
+    }
+    let active = robot.dof.active();
+    let mut v = [0.0; 3];
+    for (k, t) in travel.entries().iter().enumerate() {
+        let Some(t) = t else { continue };
+        let name = format!("{field}.travel.{}", POSE_NAMES[k]);
+        if k >= 3 {
+            return Err(error(
+                &name,
+                "a hand pushes through the centre of mass: travel along x, y, z only".into(),
+            ));
+        }
+        if !active.contains(&k) {
+            return Err(error(
+                &name,
+                format!(
+                    "the robot ({}) does not move along {}",
+                    robot.dof.name(),
+                    POSE_NAMES[k]
+                ),
+            ));
+        }
+        if !(t.is_finite() && t.abs() <= MAX_HAND_TRAVEL) {
+            return Err(error(
+                &name,
+                format!("must be finite and at most {MAX_HAND_TRAVEL} m in magnitude, got {t}"),
+            ));
+        }
+        v[k] = *t;
+    }
+    let length = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if !(length > 0.0) {
+        return Err(error(
+            &format!("{field}.travel"),
+            "must move the hand: give at least one of x, y, z non-zero".into(),
+        ));
+    }
+    Ok(Disturbance {
+        profile,
+        force: [0.0; 6],
+        contact: Some(Contact {
+            origin: [0.0; 3],
+            direction: v.map(|c| c / length),
+            travel: length,
+            stiffness,
+        }),
+    })
 }
 
 /// Most `[[fault]]` entries of one scenario.

@@ -156,7 +156,7 @@ fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
         }
 
         // Log the cycle (state at t, what the controller saw and decided).
-        let push = scenario.disturbance_at(t);
+        let push = scenario.disturbance_at(t, &plant.pose());
         log.time.push(t);
         log.pose.extend_from_slice(plant.q());
         log.desired.extend_from_slice(&x);
@@ -193,7 +193,7 @@ fn simulate<const N: usize, const M: usize, C: CableController<N, M>>(
         let mut flags = StepFlags::default();
         for s in 0..substeps {
             let ts = t + s as f64 * h;
-            let push = scenario.disturbance_at(ts);
+            let push = scenario.disturbance_at(ts, &plant.pose());
             for (d, &c) in td.iter_mut().zip(active) {
                 *d = -push[c]; // eq. (5): T_d on the left-hand side
             }

@@ -129,10 +129,13 @@ impl<const M: usize> SimIo<M> {
         &self.drives
     }
 
+    /// The disturbances' force at `t` on the body where the plant has it now (a hand's
+    /// depends on the pose).
     fn disturbance_at(&self, t: f64) -> [f64; 6] {
         let mut f = [0.0; 6];
+        let pose = self.plant.pose();
         for d in &self.disturbances {
-            for (a, b) in f.iter_mut().zip(d.at(t)) {
+            for (a, b) in f.iter_mut().zip(d.at(t, &pose)) {
                 *a += b;
             }
         }

@@ -287,3 +287,123 @@ fn supervised_u_min_0_runs_in_the_robust_mode_until_a_cable_truly_goes_slack() {
     let x = r.sim.metrics.error("x").expect("x").max_abs;
     assert!(x < 1.0, "x max {x} mm before the push");
 }
+
+/// The paper's robot at rest at home in the robust mode with compliance `k` (N/mm) and
+/// damping ratio `zeta` along x, pressed by a hand of stiffness `hand` (N/mm) that moves
+/// 10 mm in over 1 s from t = 1 s, holds until 6 s and withdraws by 7 s
+/// (`kind = "hand"`: a spring that only pushes).
+fn hand_at_rest(k: f64, hand: f64, zeta: f64) -> SimResult {
+    let text = format!(
+        r#"
+robot = "../robots/paper-config1.toml"
+duration = 9.0
+[trajectory]
+shape = "hold"
+[[disturbance]]
+kind = "hand"
+start = 1.0
+duration = 6.0
+rise = 1.0
+stiffness = {}
+travel = {{ x = 0.010 }}
+[controller]
+mode = "robust"
+stiffness = [{k}, 2.0, 25.0]
+damping_ratio = [{zeta}, 1.0, 1.0]
+"#,
+        hand * 1e3
+    );
+    let path = scenario_path("config1-circle-s1");
+    let dir = path.parent().unwrap();
+    let sc = Scenario::from_str(&text, &dir.join("hand.toml")).unwrap();
+    run(&sc).unwrap()
+}
+
+/// The hand's force while it holds still (3–6 s): least and largest (N).
+fn contact_range(r: &SimResult) -> (f64, f64) {
+    let n = r.log.len();
+    let held: Vec<f64> = (0..n)
+        .filter(|&i| (3.0..6.0).contains(&r.log.time[i]))
+        .map(|i| r.log.disturbance[i * 3])
+        .collect();
+    (
+        held.iter().copied().fold(f64::INFINITY, f64::min),
+        held.iter().copied().fold(0.0, f64::max),
+    )
+}
+
+/// The damping ratio that keeps law C in contact with an environment of stiffness
+/// `environment` (N/mm) at compliance `k` (N/mm): in contact the body sees K + K_e with
+/// the damping designed for K, an effective ratio ζ·√(K / (K + K_e)); ≥ 0.7 of it keeps
+/// the contact (docs/description-format.md, "[compliance]").
+fn contact_damping(k: f64, environment: f64) -> f64 {
+    (0.7 * ((k + environment) / k).sqrt()).max(1.0)
+}
+
+/// Interaction (a hand or an obstacle, stiffness K_e, pressing 10 mm): the body yields
+/// K_e δ / (K + K_e) and the contact force is K K_e δ / (K + K_e), rising as the
+/// compliance falls — the trade-off compliance is for. With the damping ratio of
+/// [`contact_damping`] the contact holds (never lost, within 20 % of the static force)
+/// across the documented range of K against hands of 1 and 10 N/mm, and the body returns
+/// after the hand lets go. With the default ζ = 1 the contact is lost — the body bounces
+/// off the hand — once K_e ≳ 4 K (the documented limit; measured 0.5 N/mm against 5 N/mm).
+#[test]
+fn a_hand_pressing_the_body_is_held_with_contact_damping_and_its_force_rises_with_k() {
+    let stiffness = [0.5, 1.0, 2.0, 5.0, 10.0];
+    for hand in [1.0, 10.0] {
+        let results: Vec<SimResult> = std::thread::scope(|s| {
+            let handles: Vec<_> = stiffness
+                .iter()
+                .map(|&k| s.spawn(move || hand_at_rest(k, hand, contact_damping(k, hand))))
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        let mut forces = Vec::new();
+        for (&k, r) in stiffness.iter().zip(&results) {
+            let (lo, hi) = contact_range(r);
+            let expected = k * hand * 10.0 / (k + hand);
+            let after = position_error_after(r, 8.5);
+            eprintln!(
+                "hand {hand} N/mm, K = {k} N/mm (ζ {:.2}): contact {lo:.2}–{hi:.2} N (static \
+                 {expected:.2} N), peak tension {:.1} N, {after:.3} mm after 8.5 s",
+                contact_damping(k, hand),
+                r.metrics.force_max
+            );
+            // Held: never lost, within 20 % of the static force (measured: within 3 %, but
+            // ±13 % at K_e = 20 K), its middle within 5 %.
+            assert!(
+                lo >= 0.8 * expected
+                    && hi <= 1.2 * expected
+                    && (0.5 * (lo + hi) - expected).abs() <= 0.05 * expected,
+                "hand {hand}, K = {k}: contact {lo}–{hi} N, static {expected} N"
+            );
+            assert!(
+                after <= 2.0,
+                "hand {hand}, K = {k}: {after} mm after the hand"
+            );
+            forces.push(0.5 * (lo + hi));
+        }
+        assert!(
+            forces.windows(2).all(|w| w[0] < w[1]),
+            "the contact force rises as K rises: {forces:?}"
+        );
+        if hand == 10.0 {
+            // Against the firm hand the cables carry it: the peak true tension rises as
+            // the compliance falls (measured 73.4 → 103.5 N; against the 1 N/mm hand the
+            // 3–9 N of contact is lost in the pretension's 70 N).
+            let peaks: Vec<f64> = results.iter().map(|r| r.metrics.force_max).collect();
+            assert!(
+                peaks.windows(2).all(|w| w[0] < w[1]),
+                "peak tension rises with K: {peaks:?}"
+            );
+        }
+    }
+    // The default ζ = 1 at the soft end against a firm hand: the contact is lost.
+    let r = hand_at_rest(0.5, 5.0, 1.0);
+    let (lo, hi) = contact_range(&r);
+    eprintln!("ζ = 1, K = 0.5 N/mm, hand 5 N/mm: contact {lo:.2}–{hi:.2} N");
+    assert!(
+        lo == 0.0 && hi > 4.0 * 4.55,
+        "{lo}–{hi} N: the documented bouncing"
+    );
+}

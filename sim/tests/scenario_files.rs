@@ -310,3 +310,66 @@ fn the_plausibility_force_bounds_scale_with_u_max() {
     );
     big.validate().expect("valid");
 }
+
+/// `kind = "hand"`: a spring that only pushes, touching the body where its desired
+/// position is at the start; bad values name the field.
+#[test]
+fn a_hand_disturbance_loads_touching_the_desired_pose_and_bad_values_name_the_field() {
+    let hand = |keys: &str| {
+        GOOD.replace(
+            "[trajectory]",
+            &format!("[[disturbance]]\nkind = \"hand\"\nstart = 0.5\nduration = 0.4\nrise = 0.1\n{keys}\n[trajectory]"),
+        )
+    };
+    let sc = Scenario::load(&write(
+        "hand.toml",
+        &hand("stiffness = 2000.0\ntravel = { x = 0.006, z = -0.008 }"),
+    ))
+    .unwrap();
+    let c = sc.disturbances[0].contact.expect("a contact");
+    assert!((c.travel - 0.010).abs() < 1e-12);
+    assert!((c.direction[0] - 0.6).abs() < 1e-12 && (c.direction[2] + 0.8).abs() < 1e-12);
+    let p = sc.trajectory.sample(0.5).pose;
+    assert_eq!(c.origin, [p[0], p[1], p[2]]);
+    // Not pressed in before the start; pressed in by the travel at full profile, the body
+    // at the origin: stiffness · travel along the direction.
+    let at_origin = [p[0], p[1], p[2], 0.0, 0.0, 0.0];
+    assert_eq!(sc.disturbance_at(0.2, &at_origin), [0.0; 6]);
+    let f = sc.disturbance_at(0.7, &at_origin);
+    assert!(
+        (f[0] - 12.0).abs() < 1e-9 && (f[2] + 16.0).abs() < 1e-9,
+        "{f:?}"
+    );
+    // A body that yielded past the hand is not pulled back.
+    let away = [p[0] + 0.02, p[1], p[2] - 0.02, 0.0, 0.0, 0.0];
+    assert_eq!(sc.disturbance_at(0.7, &away), [0.0; 6]);
+    for (keys, field) in [
+        (
+            "stiffness = 0.0\ntravel = { x = 0.01 }",
+            "disturbance[0].stiffness",
+        ),
+        (
+            "stiffness = 1e9\ntravel = { x = 0.01 }",
+            "disturbance[0].stiffness",
+        ),
+        (
+            "stiffness = 1000.0\ntravel = { beta = 0.1 }",
+            "disturbance[0].travel.beta",
+        ),
+        (
+            "stiffness = 1000.0\ntravel = { y = 0.01 }",
+            "disturbance[0].travel.y",
+        ),
+        (
+            "stiffness = 1000.0\ntravel = { x = 2.0 }",
+            "disturbance[0].travel.x",
+        ),
+        (
+            "stiffness = 1000.0\ntravel = { x = 0.0 }",
+            "disturbance[0].travel",
+        ),
+    ] {
+        let err = Scenario::load(&write("bad-hand.toml", &hand(keys))).unwrap_err();
+        assert_eq!(err.field, field, "{keys}: {err}");
+    }
+}
