@@ -1398,7 +1398,7 @@ fn hand(
         v[k] = *t;
     }
     let length = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    if !(length > 0.0) {
+    if length <= 0.0 {
         return Err(error(
             &format!("{field}.travel"),
             "must move the hand: give at least one of x, y, z non-zero".into(),
