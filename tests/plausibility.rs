@@ -265,7 +265,7 @@ fn run_loaded(
             .push(std::array::from_fn(|i| plant.tensions()[i]));
         let motor: Vec<f64> = y.cable_speed.iter().map(|v| v * to_motor).collect();
         for s in 0..substeps {
-            let push = scenario.disturbance_at(t + s as f64 * h);
+            let push = scenario.disturbance_at(t + s as f64 * h, &plant.pose());
             for (d, &c) in td.iter_mut().zip(&active) {
                 *d = -push[c];
             }
