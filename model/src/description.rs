@@ -786,6 +786,7 @@ impl Reader<'_> {
                 "bandwidth",
                 "slack_floor",
                 "observer",
+                "contact_stiffness",
             ],
         )?;
         if t.table.get("stiffness").is_some() {
@@ -798,7 +799,49 @@ impl Reader<'_> {
                 .collect();
         }
         if t.table.get("damping_ratio").is_some() {
+            if let Some(v) = t.table.get("contact_stiffness") {
+                return Err(self.error(
+                    &v.span(),
+                    "compliance.contact_stiffness".to_string(),
+                    "give either damping_ratio or contact_stiffness (which sets the damping \
+                     ratio that holds contact with it), not both"
+                        .to_string(),
+                ));
+            }
             c.damping_ratio = self.field_numbers(&t, "damping_ratio")?;
+        }
+        if t.table.get("contact_stiffness").is_some() {
+            // N/mm for lengths, N·m/rad for angles, like the stiffness.
+            let values = self.field_numbers(&t, "contact_stiffness")?;
+            if values.len() != n {
+                let v = t.table.get("contact_stiffness").expect("present");
+                return Err(self.error(
+                    &v.span(),
+                    "compliance.contact_stiffness".to_string(),
+                    format!(
+                        "has {} entries; the robot has {n} coordinates ({})",
+                        values.len(),
+                        dof.name()
+                    ),
+                ));
+            }
+            for (k, &v) in values.iter().enumerate() {
+                if !(v.is_finite() && (0.0..=CONTACT_STIFFNESS_MAX).contains(&v)) {
+                    let item = t.table.get("contact_stiffness").expect("present");
+                    return Err(self.error(
+                        &item.span(),
+                        "compliance.contact_stiffness".to_string(),
+                        format!(
+                            "entry {k} = {v} must be finite and in [0, {CONTACT_STIFFNESS_MAX}] \
+                             (N/mm for lengths, N·m/rad for angles)"
+                        ),
+                    ));
+                }
+                let environment = if dof.is_angle(k) { v } else { v * 1e3 };
+                // (A stiffness of the wrong length is validation's to report.)
+                let stiffness = c.stiffness.get(k).copied().unwrap_or(0.0);
+                c.damping_ratio[k] = contact_damping_ratio(stiffness, environment);
+            }
         }
         if t.table.get("bandwidth").is_some() {
             c.bandwidth = self.field_numbers(&t, "bandwidth")?;
@@ -814,6 +857,24 @@ impl Reader<'_> {
             )?;
         }
         Ok(c)
+    }
+}
+
+/// Largest `[compliance] contact_stiffness` entry (N/mm or N·m/rad): a rigid fixture
+/// through a load path of a few centimetres of steel.
+pub const CONTACT_STIFFNESS_MAX: f64 = 1e6;
+
+/// The damping ratio law C needs to hold contact with an environment of stiffness
+/// `environment` at compliance `stiffness` (same units, SI): in contact the body sees
+/// K + K_e with damping designed for K, an effective ratio ζ·√(K/(K + K_e)), which must
+/// stay at 0.7 or more (measured on the paper's robot: below about 0.5 it loses contact
+/// and bounces; scenarios/README.md, "Contact"): `max(1, 0.7·√((K + K_e)/K))`. A
+/// non-positive stiffness (refused by validation) gives 1.
+pub fn contact_damping_ratio(stiffness: f64, environment: f64) -> f64 {
+    if stiffness > 0.0 {
+        (0.7 * ((stiffness + environment) / stiffness).sqrt()).max(1.0)
+    } else {
+        1.0
     }
 }
 
@@ -968,6 +1029,40 @@ mod tests {
         let text = format!("{CONFIG1}\n[supervision]\nlength_drfit = 0.3\n");
         let e = error(&text);
         assert!(e.field.contains("supervision"), "{e}");
+    }
+
+    #[test]
+    fn the_contact_stiffness_sets_the_damping_ratio_that_holds_contact() {
+        let with = |keys: &str| format!("{CONFIG1}\n[compliance]\n{keys}\n");
+        let r = parse(&with(
+            "stiffness = [0.5, 2, 25]\ncontact_stiffness = [10, 0, 0]",
+        ))
+        .unwrap();
+        let expected = 0.7 * ((500.0f64 + 10_000.0) / 500.0).sqrt();
+        assert!((r.compliance.damping_ratio[0] - expected).abs() < 1e-12);
+        assert_eq!(&r.compliance.damping_ratio[1..], &[1.0, 1.0]);
+        // The default stiffness (≈ 2 N/mm) against 5 N/mm.
+        let r = parse(&with("contact_stiffness = [5, 5, 0]")).unwrap();
+        let k = r.compliance.stiffness[0];
+        let expected = 0.7 * ((k + 5000.0) / k).sqrt();
+        assert!((r.compliance.damping_ratio[0] - expected).abs() < 1e-12);
+        assert_eq!(contact_damping_ratio(1000.0, 0.0), 1.0);
+        for (keys, needle) in [
+            (
+                "damping_ratio = [1, 1, 1]\ncontact_stiffness = [5, 5, 0]",
+                "[5, 5, 0]",
+            ),
+            ("contact_stiffness = [5, 5]", "[5, 5]"),
+            ("contact_stiffness = [5, -1, 0]", "[5, -1, 0]"),
+        ] {
+            let text = with(keys);
+            let e = error(&text);
+            assert_eq!(e.field, "compliance.contact_stiffness", "{e}");
+            assert_eq!((e.line, e.column), position_of(&text, needle), "{e}");
+        }
+        // A stiffness of the wrong length is reported, not a panic.
+        let e = error(&with("stiffness = [1]\ncontact_stiffness = [5, 5, 0]"));
+        assert!(e.field.starts_with("compliance.stiffness"), "{e}");
     }
 
     #[test]

@@ -333,11 +333,10 @@ fn contact_range(r: &SimResult) -> (f64, f64) {
 }
 
 /// The damping ratio that keeps law C in contact with an environment of stiffness
-/// `environment` (N/mm) at compliance `k` (N/mm): in contact the body sees K + K_e with
-/// the damping designed for K, an effective ratio ζ·√(K / (K + K_e)); ≥ 0.7 of it keeps
-/// the contact (docs/description-format.md, "[compliance]").
+/// `environment` (N/mm) at compliance `k` (N/mm): what `[compliance] contact_stiffness`
+/// sets (`taut_model::description::contact_damping_ratio`; docs/description-format.md).
 fn contact_damping(k: f64, environment: f64) -> f64 {
-    (0.7 * ((k + environment) / k).sqrt()).max(1.0)
+    taut_model::description::contact_damping_ratio(k * 1e3, environment * 1e3)
 }
 
 /// Interaction (a hand or an obstacle, stiffness K_e, pressing 10 mm): the body yields
