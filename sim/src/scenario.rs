@@ -1217,31 +1217,30 @@ impl DisturbanceFile {
                 ))
             }
         };
+        // A pulse's times: up over `rise`, down over `rise`, within `duration`.
+        let pulse = |start: f64, duration: f64, rise: f64| {
+            non_negative("start", start)?;
+            non_negative("duration", duration)?;
+            non_negative("rise", rise)?;
+            if 2.0 * rise > duration {
+                return Err(error(
+                    &format!("{field}.rise"),
+                    format!("2 × rise ({rise} s) is longer than the pulse ({duration} s)"),
+                ));
+            }
+            Ok(Profile::Pulse {
+                start,
+                duration,
+                rise,
+            })
+        };
         let (profile, force) = match self {
             DisturbanceFile::Pulse {
                 start,
                 duration,
                 rise,
                 force,
-            } => {
-                non_negative("start", *start)?;
-                non_negative("duration", *duration)?;
-                non_negative("rise", *rise)?;
-                if 2.0 * rise > *duration {
-                    return Err(error(
-                        &format!("{field}.rise"),
-                        format!("2 × rise ({rise} s) is longer than the pulse ({duration} s)"),
-                    ));
-                }
-                (
-                    Profile::Pulse {
-                        start: *start,
-                        duration: *duration,
-                        rise: *rise,
-                    },
-                    force,
-                )
-            }
+            } => (pulse(*start, *duration, *rise)?, force),
             DisturbanceFile::Ramp {
                 start,
                 duration,
@@ -1294,20 +1293,7 @@ impl DisturbanceFile {
                 stiffness,
                 travel,
             } => {
-                non_negative("start", *start)?;
-                non_negative("duration", *duration)?;
-                non_negative("rise", *rise)?;
-                if 2.0 * rise > *duration {
-                    return Err(error(
-                        &format!("{field}.rise"),
-                        format!("2 × rise ({rise} s) is longer than the push ({duration} s)"),
-                    ));
-                }
-                let profile = Profile::Pulse {
-                    start: *start,
-                    duration: *duration,
-                    rise: *rise,
-                };
+                let profile = pulse(*start, *duration, *rise)?;
                 return hand(robot, field, profile, *stiffness, travel, error);
             }
         };
