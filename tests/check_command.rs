@@ -98,3 +98,48 @@ fn check_reports_the_narrow_band_of_configuration_1() {
     assert!((t[0] - t[1]).abs() < 1e-6 && t[0] > 15.0, "{t:?}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `taut check` reports the robust mode's compliance and the stiffest contact its damping
+/// holds (the rule of `taut_model::description::contact_damping_ratio`), and a
+/// description's `contact_stiffness` raises it to what it names.
+#[test]
+fn check_reports_the_compliance_and_the_contact_its_damping_holds() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("taut-check-contact-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string(root.join("robots/paper-config1.toml")).unwrap();
+    let path = dir.join("paper-config1.toml");
+    std::fs::write(
+        &path,
+        format!("{base}\n[compliance]\nstiffness = [0.5, 2, 25]\ncontact_stiffness = [10, 0, 0]\n"),
+    )
+    .unwrap();
+    let s = run_check(&path, &dir.join("out"));
+    let c = s["compliance"].as_array().expect("compliance");
+    assert_eq!(c.len(), 3);
+    assert_eq!(
+        (c[0]["coordinate"].as_str(), c[0]["unit"].as_str()),
+        (Some("x"), Some("N/mm"))
+    );
+    let num = |v: &serde_json::Value| v.as_f64().expect("number");
+    assert!((num(&c[0]["stiffness"]) - 0.5).abs() < 1e-12);
+    assert!((num(&c[0]["contact_held"]) - 10.0).abs() < 1e-9, "{c:?}");
+    assert!((num(&c[1]["damping_ratio"]) - 1.0).abs() < 1e-12);
+    assert!(
+        (num(&c[1]["contact_held"]) - 2.0 * (1.0 / 0.49 - 1.0)).abs() < 1e-9,
+        "{c:?}"
+    );
+    assert_eq!(c[2]["unit"].as_str(), Some("N·m/rad"));
+    // The text says the same.
+    let output = Command::new(env!("CARGO_BIN_EXE_taut"))
+        .args(["check", "--resolution", "40", "--out"])
+        .arg(dir.join("out"))
+        .arg(&path)
+        .output()
+        .expect("taut runs");
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        text.contains("compliance x 0.500 N/mm ζ 3.21 (contact ≤ 10.000 N/mm)"),
+        "{text}"
+    );
+}

@@ -85,8 +85,27 @@ pub struct CheckSummary {
     pub home_status: String,
     /// Condition number of J at home (largest / smallest singular value).
     pub jacobian_condition_home: f64,
+    /// The robust mode's compliance per coordinate.
+    pub compliance: Vec<CoordinateCompliance>,
     /// The workspace map.
     pub workspace: WorkspaceSummary,
+}
+
+/// One coordinate's compliance (law C, the robust mode), in the description's units.
+#[derive(Debug, Serialize)]
+pub struct CoordinateCompliance {
+    /// Coordinate name.
+    pub coordinate: String,
+    /// The unit of `stiffness` and `contact_held`: `N/mm` or `N·m/rad`.
+    pub unit: String,
+    /// Stiffness K: N/mm for lengths, N·m/rad for angles.
+    pub stiffness: f64,
+    /// Damping ratio ζ.
+    pub damping_ratio: f64,
+    /// The stiffest environment (same unit as K) the damping holds contact with by the
+    /// rule ζ ≥ 0.7·√((K + K_e)/K) (`taut_model::description::contact_held`; a lower
+    /// bound, scenarios/README.md, "Contact").
+    pub contact_held: f64,
 }
 
 /// The sampled workspace, in numbers.
@@ -280,6 +299,33 @@ pub fn summarise(
         home_tensions_n: home.forces.iter().copied().collect(),
         home_status: status.to_string(),
         jacobian_condition_home: condition_number(&j),
+        compliance: robot
+            .dof
+            .coordinate_names()
+            .iter()
+            .enumerate()
+            .map(|(k, name)| {
+                let (scale, unit) = if robot.dof.is_angle(k) {
+                    (1.0, "N·m/rad")
+                } else {
+                    (1e-3, "N/mm")
+                };
+                let stiffness = robot.compliance.stiffness.get(k).copied().unwrap_or(0.0);
+                let zeta = robot
+                    .compliance
+                    .damping_ratio
+                    .get(k)
+                    .copied()
+                    .unwrap_or(0.0);
+                CoordinateCompliance {
+                    coordinate: name.to_string(),
+                    unit: unit.to_string(),
+                    stiffness: stiffness * scale,
+                    damping_ratio: zeta,
+                    contact_held: taut_model::description::contact_held(stiffness, zeta) * scale,
+                }
+            })
+            .collect(),
         workspace: WorkspaceSummary {
             orientation_deg,
             plane: "x-z at home y".into(),
@@ -329,6 +375,27 @@ pub fn render_text(s: &CheckSummary) -> String {
         s.home_status
     );
     let _ = writeln!(out, "  cond(J)    {:.3} at home", s.jacobian_condition_home);
+    // The robust mode's compliance, and the stiffest contact its damping holds.
+    let per: Vec<String> = s
+        .compliance
+        .iter()
+        .map(|c| {
+            format!(
+                "{} {:.3} {u} ζ {:.2} (contact ≤ {:.3} {u})",
+                c.coordinate,
+                c.stiffness,
+                c.damping_ratio,
+                c.contact_held,
+                u = c.unit
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        out,
+        "  compliance {}\n             (the robust mode's; contact ≤: the stiffest environment \
+         its damping holds, which [compliance] contact_stiffness raises)",
+        per.join(", ")
+    );
     let w = &s.workspace;
     let _ = writeln!(
         out,

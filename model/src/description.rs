@@ -878,6 +878,14 @@ pub fn contact_damping_ratio(stiffness: f64, environment: f64) -> f64 {
     }
 }
 
+/// The stiffest environment a compliance `stiffness` with damping ratio `zeta` holds
+/// contact with by the rule of [`contact_damping_ratio`] (same units, SI):
+/// `((ζ / 0.7)² − 1) · K`, 0 when ζ ≤ 0.7. A lower bound: measured on the paper's robot,
+/// ζ = 1 at K = 2 N/mm held a 5 N/mm hand where the rule promises 2.1 N/mm.
+pub fn contact_held(stiffness: f64, zeta: f64) -> f64 {
+    (((zeta / 0.7).powi(2) - 1.0) * stiffness).max(0.0)
+}
+
 /// Natural frequency (rad/s) of the default compliance: stiffness `m ω₀²` per coordinate
 /// (≈ 2 N/mm for the paper's 7.8 kg body).
 pub const DEFAULT_COMPLIANCE_FREQUENCY: f64 = 16.0;
