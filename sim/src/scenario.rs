@@ -77,6 +77,8 @@
 //! law = "integral"                           # or "terminal", "compliant"
 //! stiffness = [2.0, 2.0, 25.0]               # law C: N/mm for lengths, N·m/rad for angles
 //! damping_ratio = [1.0, 1.0, 1.0]            # law C
+//! contact_stiffness = [5.0, 5.0, 0.0]        # law C, instead of damping_ratio: the stiffest
+//!                                            #   environment (N/mm, N·m/rad) to hold contact with
 //! bandwidth = [10.0, 10.0, 10.0]             # law C: rad/s
 //! slack_floor = 2.0                          # N, the drive layer's (0: off)
 //! observer = "measured"                      # or "commanded": the forces the observer sees
@@ -873,6 +875,41 @@ fn controller_overrides(
     };
     let same = |_: usize, x: f64| x;
     let per_mm = |k: usize, x: f64| if robot.dof.is_angle(k) { x } else { x * 1e3 };
+    let stiffness = vector("controller.stiffness", &c.stiffness, false, &per_mm)?;
+    let mut damping_ratio = vector("controller.damping_ratio", &c.damping_ratio, true, &same)?;
+    // The description's rule: the damping ratio that holds contact with the stiffest
+    // environment named, for the stiffness that will run (this table's or the
+    // description's).
+    if let Some(contact) = vector(
+        "controller.contact_stiffness",
+        &c.contact_stiffness,
+        true,
+        &per_mm,
+    )? {
+        if damping_ratio.is_some() {
+            return Err(error(
+                "controller.contact_stiffness",
+                "give either damping_ratio or contact_stiffness (which sets the damping ratio \
+                 that holds contact with it), not both"
+                    .into(),
+            ));
+        }
+        let k = stiffness
+            .clone()
+            .unwrap_or_else(|| robot.compliance.stiffness.clone());
+        damping_ratio = Some(
+            contact
+                .iter()
+                .enumerate()
+                .map(|(i, &e)| {
+                    taut_model::description::contact_damping_ratio(
+                        k.get(i).copied().unwrap_or(0.0),
+                        e,
+                    )
+                })
+                .collect(),
+        );
+    }
     Ok(ControllerOverrides {
         mode,
         u_min: None,
@@ -881,8 +918,8 @@ fn controller_overrides(
         force_kp: c.force_kp,
         force_ki: c.force_ki,
         period: c.period,
-        stiffness: vector("controller.stiffness", &c.stiffness, false, &per_mm)?,
-        damping_ratio: vector("controller.damping_ratio", &c.damping_ratio, true, &same)?,
+        stiffness,
+        damping_ratio,
         bandwidth: vector("controller.bandwidth", &c.bandwidth, false, &same)?,
         slack_floor: c.slack_floor,
         observer,
@@ -1573,6 +1610,7 @@ struct ControllerFile {
     period: Option<f64>,
     stiffness: Option<Vec<f64>>,
     damping_ratio: Option<Vec<f64>>,
+    contact_stiffness: Option<Vec<f64>>,
     bandwidth: Option<Vec<f64>>,
     slack_floor: Option<f64>,
     observer: Option<String>,

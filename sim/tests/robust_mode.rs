@@ -397,6 +397,25 @@ fn a_hand_pressing_the_body_is_held_with_contact_damping_and_its_force_rises_wit
             );
         }
     }
+    // The scenario's `[controller] contact_stiffness` sets the same damping ratio.
+    let text = format!(
+        "robot = \"../robots/paper-config1.toml\"\nduration = 1.0\n[trajectory]\nshape = \"hold\"\n\
+         [controller]\nmode = \"robust\"\nstiffness = [0.5, 2.0, 25.0]\ncontact_stiffness = [10.0, 0.0, 0.0]\n"
+    );
+    let dir = scenario_path("config1-circle-s1");
+    let sc = Scenario::from_str(&text, &dir.parent().unwrap().join("c.toml")).unwrap();
+    let zeta = sc.controller.damping_ratio.clone().expect("set");
+    assert!(
+        (zeta[0] - contact_damping(0.5, 10.0)).abs() < 1e-12,
+        "{zeta:?}"
+    );
+    assert_eq!(&zeta[1..], &[1.0, 1.0]);
+    let both = text.replace(
+        "[controller]\n",
+        "[controller]\ndamping_ratio = [1.0, 1.0, 1.0]\n",
+    );
+    let e = Scenario::from_str(&both, &dir.parent().unwrap().join("c.toml")).unwrap_err();
+    assert_eq!(e.field, "controller.contact_stiffness", "{e}");
     // The default ζ = 1 at the soft end against a firm hand: the contact is lost.
     let r = hand_at_rest(0.5, 5.0, 1.0);
     let (lo, hi) = contact_range(&r);
