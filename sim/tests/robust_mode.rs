@@ -398,12 +398,11 @@ fn a_hand_pressing_the_body_is_held_with_contact_damping_and_its_force_rises_wit
         }
     }
     // The scenario's `[controller] contact_stiffness` sets the same damping ratio.
-    let text = format!(
-        "robot = \"../robots/paper-config1.toml\"\nduration = 1.0\n[trajectory]\nshape = \"hold\"\n\
-         [controller]\nmode = \"robust\"\nstiffness = [0.5, 2.0, 25.0]\ncontact_stiffness = [10.0, 0.0, 0.0]\n"
-    );
+    let text = "robot = \"../robots/paper-config1.toml\"\nduration = 1.0\n[trajectory]\n\
+                shape = \"hold\"\n[controller]\nmode = \"robust\"\nstiffness = [0.5, 2.0, 25.0]\n\
+                contact_stiffness = [10.0, 0.0, 0.0]\n";
     let dir = scenario_path("config1-circle-s1");
-    let sc = Scenario::from_str(&text, &dir.parent().unwrap().join("c.toml")).unwrap();
+    let sc = Scenario::from_str(text, &dir.parent().unwrap().join("c.toml")).unwrap();
     let zeta = sc.controller.damping_ratio.clone().expect("set");
     assert!(
         (zeta[0] - contact_damping(0.5, 10.0)).abs() < 1e-12,
