@@ -424,3 +424,25 @@ fn a_hand_pressing_the_body_is_held_with_contact_damping_and_its_force_rises_wit
         "{lo}–{hi} N: the documented bouncing"
     );
 }
+
+/// The two example files of `scenarios/contact/` do what their comments say: with the
+/// default damping the soft compliance bounces off the 10 N/mm hand, with
+/// `contact_stiffness` it holds the contact near its static force.
+#[test]
+fn the_contact_examples_bounce_and_hold_as_they_say() {
+    let dir = common::root().join("scenarios/contact");
+    let static_force = 0.5 * 10.0 * 10.0 / 10.5;
+    let run_file = |name: &str| {
+        let sc = Scenario::load(&dir.join(name)).unwrap();
+        contact_range(&run(&sc).unwrap())
+    };
+    let (lo, hi) = run_file("hand-soft-default-damping.toml");
+    eprintln!("default damping: contact {lo:.2}–{hi:.2} N");
+    assert!(lo == 0.0 && hi > 5.0 * static_force, "{lo}–{hi} N");
+    let (lo, hi) = run_file("hand-soft-contact-damping.toml");
+    eprintln!("contact damping: contact {lo:.2}–{hi:.2} N");
+    assert!(
+        lo >= 0.8 * static_force && hi <= 1.2 * static_force,
+        "{lo}–{hi} N"
+    );
+}
