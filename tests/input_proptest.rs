@@ -180,3 +180,68 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(config(64))]
+
+    /// The keys added for calibrated supervision and contact (`[supervision]
+    /// length_drift`, `[compliance] contact_stiffness`): whatever the numbers, the
+    /// description is refused with a location or accepted with the bound in its range and
+    /// every damping ratio finite and at least 1 where a contact stiffness set it.
+    #[test]
+    fn the_supervision_and_contact_keys_are_refused_located_or_in_range(
+        v in (field(1e-3..2.0), field(0.1..20.0), field(0.0..20.0), field(0.0..50.0))
+    ) {
+        let (drift, k, contact_x, contact_beta) = v;
+        let text = format!(
+            "{CONFIG1}\n[supervision]\nlength_drift = {drift}\n\n[compliance]\nstiffness = [{k}, 2, 25]\n\
+             contact_stiffness = [{contact_x}, 0, {contact_beta}]\n"
+        );
+        match taut_model::from_str(&text, Path::new("p.toml")) {
+            Ok(r) => {
+                let d = r.length_drift.expect("given");
+                prop_assert!((1e-6..=0.01).contains(&d), "length_drift {d}");
+                for z in &r.compliance.damping_ratio {
+                    prop_assert!(z.is_finite() && *z >= 1.0, "ζ {z}");
+                }
+                prop_assert!(taut_model::validate::check(&r).is_ok());
+            }
+            Err(e) => {
+                prop_assert!(e.line >= 1 && e.line <= text.lines().count() + 1, "{e}");
+                prop_assert!(!e.field.is_empty(), "{e}");
+            }
+        }
+    }
+
+    /// A hand disturbance with any numbers: refused with a location and field, or accepted
+    /// with a unit direction, a travel and a stiffness in their ranges.
+    #[test]
+    fn a_hand_disturbance_is_refused_located_or_in_range(
+        v in (field(0.0..5.0), field(0.5..5.0), field(100.0..1e5), field(-0.05..0.05), field(-0.05..0.05))
+    ) {
+        let (start, duration, stiffness, x, z) = v;
+        let text = format!(
+            "robot = \"{}\"\nduration = 1.0\n[trajectory]\nshape = \"hold\"\n[[disturbance]]\n\
+             kind = \"hand\"\nstart = {start}\nduration = {duration}\nrise = 0.1\n\
+             stiffness = {stiffness}\ntravel = {{ x = {x}, z = {z} }}\n",
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("robots/paper-config1.toml")
+                .display()
+        );
+        match Scenario::from_str(&text, Path::new("s.toml")) {
+            Ok(s) => {
+                let c = s.disturbances[0].contact.expect("a hand");
+                let norm: f64 = c.direction.iter().map(|d| d * d).sum::<f64>().sqrt();
+                prop_assert!((norm - 1.0).abs() < 1e-9, "direction {:?}", c.direction);
+                prop_assert!(c.travel > 0.0 && c.travel <= 1.0 * 3f64.sqrt());
+                prop_assert!(c.stiffness > 0.0 && c.stiffness <= taut_sim::scenario::MAX_HAND_STIFFNESS);
+                let f = s.disturbance_at(0.5, &[0.0; 6]);
+                prop_assert!(f.iter().all(|v| v.is_finite()), "{f:?}");
+            }
+            Err(e) => {
+                prop_assert!(e.line >= 1, "located: {e}");
+                prop_assert!(!e.field.is_empty() || e.message.contains("TOML"), "{e}");
+            }
+        }
+    }
+}
