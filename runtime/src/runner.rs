@@ -78,7 +78,7 @@ use std::io::Write;
 use std::path::Path;
 use std::time::{Duration, Instant};
 use taut_core::control::{
-    CableController, ControllerVisitor, Measurements, Output, Reference, Status,
+    CableController, ControllerVisitor, Law, Measurements, Output, Reference, Status,
 };
 use taut_model::robot::{Limits, Robot};
 
@@ -606,16 +606,38 @@ pub fn default_config(robot: &Robot, limits: Limits, period_ns: u64) -> Config {
 /// supervisor's least tension, which lets a description with u_min = 0 run supervised —
 /// and holds a cable a push unloads at the floor, which the slack check must not call
 /// slack ([`Config::with_slack_floor`]: its threshold becomes at most half the floor).
-/// The paper mode (no floor) gets [`default_config`] as it is.
+/// The paper mode (no floor) gets [`default_config`] as it is. Law C yields to a push by
+/// design (F/K): its tracking bound is at least 1.5 × the largest push the load-cell
+/// check lets through over the softest length stiffness (a 20 N push at K = 0.5 N/mm is
+/// 40 mm of designed deviation, the default bound's; the default K ≈ 2 N/mm keeps the
+/// 40 mm).
 pub fn controller_config<const N: usize, const M: usize, C: CableController<N, M>>(
     robot: &Robot,
     limits: Limits,
     period_ns: u64,
     controller: &C,
 ) -> Config {
-    let floor = controller.params().slack_floor;
-    default_config(robot, planned_limits(limits, floor), period_ns).with_slack_floor(floor)
+    let params = controller.params();
+    let floor = params.slack_floor;
+    let mut config =
+        default_config(robot, planned_limits(limits, floor), period_ns).with_slack_floor(floor);
+    if params.law == Law::Compliant {
+        let softest = (0..N)
+            .filter(|&k| !robot.dof.is_angle(k))
+            .map(|k| params.stiffness[k])
+            .fold(f64::INFINITY, f64::min);
+        let p = &mut config.plausibility;
+        let designed = COMPLIANCE_TRACKING_MARGIN * p.wrench_force / softest;
+        if designed.is_finite() && designed > p.tracking_position {
+            p.tracking_position = designed;
+        }
+    }
+    config
 }
+
+/// The margin over law C's static yield to the largest accepted push (its peak under a
+/// step push overshoots the static F/K by up to 20 %: 48 against 40 mm at 0.5 N/mm).
+pub const COMPLIANCE_TRACKING_MARGIN: f64 = 1.5;
 
 /// The force limits a controller plans in: `[max(u_min, slack_floor), u_max]` (the robust
 /// mode's redistribution raises u_min to its drive layer's floor; a floor of 0, not

@@ -119,6 +119,11 @@ fn after_the_push_the_body_returns_within_2_mm_in_3_s_and_stays() {
 
 /// A constant 20 N push along x on the paper's robot at rest at home with stiffness K.
 fn push_at_rest(k_n_per_mm: f64) -> SimResult {
+    run(&push_scenario(k_n_per_mm)).unwrap()
+}
+
+/// The scenario of [`push_at_rest`].
+fn push_scenario(k_n_per_mm: f64) -> Scenario {
     let text = format!(
         r#"
 robot = "../robots/paper-config1.toml"
@@ -138,8 +143,40 @@ stiffness = [{k_n_per_mm}, 2.0, 25.0]
     );
     let path = scenario_path("config1-circle-s1");
     let dir = path.parent().unwrap();
-    let sc = Scenario::from_str(&text, &dir.join("push.toml")).unwrap();
-    run(&sc).unwrap()
+    Scenario::from_str(&text, &dir.join("push.toml")).unwrap()
+}
+
+/// The same pushes supervised (`taut run --dry-run`): the designed yield is not a
+/// tracking fault. Law C's tracking bound is at least 1.5 × the largest push the load-cell
+/// check lets through (50 N) over the softest length stiffness
+/// (`runner::controller_config`): at K = 0.5 N/mm the 20 N push moves the body 48 mm, past
+/// the default 40 mm, which stopped it before.
+#[test]
+fn supervised_the_documented_compliance_range_takes_the_push_without_a_tracking_fault() {
+    let results: Vec<_> = std::thread::scope(|s| {
+        let handles: Vec<_> = [0.5, 1.0, 2.0, 5.0, 10.0]
+            .iter()
+            .map(|&k| {
+                s.spawn(move || {
+                    let sc = push_scenario(k);
+                    let r = taut_sim::dry_run::dry_run(
+                        &sc,
+                        &taut_runtime::runner::RunOptions::default(),
+                    )
+                    .expect("dry run");
+                    (k, r.stop_cause, r.plausibility.position_error)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (k, stop, error) in results {
+        eprintln!(
+            "K = {k} N/mm supervised: largest tracking error {:.1} mm, stop {stop:?}",
+            error * 1e3
+        );
+        assert!(stop.is_none(), "K = {k}: {stop:?}");
+    }
 }
 
 fn x_error(r: &SimResult, k: usize) -> f64 {

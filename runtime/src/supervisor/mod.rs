@@ -73,7 +73,7 @@
 //! | force step | a load-cell reading changes by more than 20 N between two reports (the runner's default: × u_max / 120 N) | 1 + 1 = 2 ms |
 //! | stuck load cell | a reading stays within 1 mN for 50 reports while the controller's set-point differs from it by 1 N or more | 50 + 1 = 51 ms |
 //! | drive response | a drive's measured speed is off the speed its speed loop should reach with the speeds sent by more than 0.02 m/s + 30 % for 10 reports | 10 + 1 = 11 ms |
-//! | tracking error | the estimate is more than 40 mm (or 20°) off the desired pose for 10 reports | 10 + 1 = 11 ms |
+//! | tracking error | the estimate is more than 40 mm (or 20°) off the desired pose for 10 reports (law C under `taut run`: at least 1.5 × the load-cell wrench bound over the softest length stiffness, its designed yield to the largest accepted push; 37.5 → 40 mm at the default 2 N/mm, 150 mm at 0.5 N/mm) | 10 + 1 = 11 ms |
 //! | workspace | the estimate leaves the workspace box (the anchors' bounding box) or an angle exceeds 30° | 1 + 1 = 2 ms |
 //! | controller fault | the controller reports a fault status (it refused an input or a computed value and held) | 1 + 1 = 2 ms |
 //! | command | a speed the controller commands differs from the rate the plan moves its cable's span at by more than 0.5 m/s for 2 reports (a runaway command: the paper scenarios stay below 0.17 m/s) | 2 + 1 = 3 ms |
