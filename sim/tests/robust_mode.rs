@@ -483,3 +483,22 @@ fn the_contact_examples_bounce_and_hold_as_they_say() {
         "{lo}–{hi} N"
     );
 }
+
+/// Supervised (`taut run --dry-run`), the held contact completes without a fault and the
+/// bouncing one is stopped within 2 s of the hand's touch (by the load-cell wrench check's
+/// jump bound, measured: the observer lags the contact's on and off by more than 40 N).
+#[test]
+fn supervised_the_held_contact_completes_and_the_bouncing_one_is_stopped() {
+    let dir = common::root().join("scenarios/contact");
+    let dry = |name: &str| {
+        let sc = Scenario::load(&dir.join(name)).unwrap();
+        taut_sim::dry_run::dry_run(&sc, &taut_runtime::runner::RunOptions::default())
+            .expect("dry run")
+    };
+    let held = dry("hand-soft-contact-damping.toml");
+    assert!(held.stop_cause.is_none(), "{:?}", held.stop_cause);
+    let bouncing = dry("hand-soft-default-damping.toml");
+    let stop = bouncing.stop_cause.expect("stopped");
+    eprintln!("bouncing contact: {stop:?}");
+    assert!(stop.time_ns as f64 * 1e-9 < 3.0, "{stop:?}");
+}
