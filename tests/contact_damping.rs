@@ -14,21 +14,16 @@ fn a_description_with_contact_stiffness_holds_a_firm_hand_at_the_soft_end() {
     let dir = std::env::temp_dir().join(format!("taut-contact-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let base = std::fs::read_to_string(root.join("robots/paper-config1.toml")).unwrap();
-    let hand = r#"
-robot = "robot.toml"
-duration = 9.0
-[trajectory]
-shape = "hold"
-[[disturbance]]
-kind = "hand"
-start = 1.0
-duration = 6.0
-rise = 1.0
-stiffness = 10000.0
-travel = { x = 0.010 }
-[controller]
-mode = "robust"
-"#;
+    // The example of scenarios/contact/ (K = 0.5 N/mm, a 10 N/mm hand), on the edited
+    // description.
+    let hand =
+        std::fs::read_to_string(root.join("scenarios/contact/hand-soft-default-damping.toml"))
+            .unwrap()
+            .replace(
+                "robot = \"../../robots/paper-config1.toml\"",
+                "robot = \"robot.toml\"",
+            );
+    assert!(hand.contains("robot = \"robot.toml\""));
     // The hand's force while it holds still (3–6 s): least and largest (N).
     let contact = |compliance: &str| {
         std::fs::write(
@@ -36,7 +31,7 @@ mode = "robust"
             format!("{base}\n[compliance]\n{compliance}\n"),
         )
         .unwrap();
-        let sc = Scenario::from_str(hand, &dir.join("hand.toml")).unwrap();
+        let sc = Scenario::from_str(&hand, &dir.join("hand.toml")).unwrap();
         let zeta = sc.robot.compliance.damping_ratio[0];
         let r = run(&sc).unwrap();
         let held: Vec<f64> = (0..r.log.len())
