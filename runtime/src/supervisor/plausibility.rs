@@ -358,6 +358,17 @@ fn rising(latch: &mut bool, condition: bool) -> bool {
     r
 }
 
+/// A condition that must hold for `cycles` reports in a row: counts the run in `count`
+/// (0 when it breaks) and returns the rising edge of "`cycles` in a row" ([`rising`]).
+fn persists(count: &mut u32, latch: &mut bool, condition: bool, cycles: u32) -> bool {
+    *count = if condition {
+        count.saturating_add(1)
+    } else {
+        0
+    };
+    rising(latch, *count >= cycles.max(1))
+}
+
 /// Norms of the translational part (N) and of the rotational part (N·m).
 fn wrench_parts(v: &[f64; 6]) -> (f64, f64) {
     let f = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
@@ -569,14 +580,11 @@ impl<const M: usize> Plausibility<M> {
             if !first {
                 stats.drive_error = stats.drive_error.max((v - expected).abs());
             }
-            self.drive_count[i] = if !first && excess > 0.0 {
-                self.drive_count[i].saturating_add(1)
-            } else {
-                0
-            };
-            if rising(
+            if persists(
+                &mut self.drive_count[i],
                 &mut self.latch_drive[i],
-                self.drive_count[i] >= cfg.drive_cycles.max(1),
+                !first && excess > 0.0,
+                cfg.drive_cycles,
             ) {
                 found(Finding::Drive {
                     cable: i,
@@ -624,14 +632,11 @@ impl<const M: usize> Plausibility<M> {
             let r = m.length_residual[i];
             let big = exceeds(r.abs(), cfg.length_tolerance);
             stats.length_residual = stats.length_residual.max(r.abs());
-            self.length_count[i] = if big {
-                self.length_count[i].saturating_add(1)
-            } else {
-                0
-            };
-            if rising(
+            if persists(
+                &mut self.length_count[i],
                 &mut self.latch_length[i],
-                self.length_count[i] >= cfg.length_cycles.max(1),
+                big,
+                cfg.length_cycles,
             ) {
                 found(Finding::Length {
                     cable: i,
@@ -654,14 +659,11 @@ impl<const M: usize> Plausibility<M> {
             let Some(bound) = cfg.length_drift else {
                 continue;
             };
-            self.drift_count[i] = if drift.abs() > bound {
-                self.drift_count[i].saturating_add(1)
-            } else {
-                0
-            };
-            if rising(
+            if persists(
+                &mut self.drift_count[i],
                 &mut self.latch_drift[i],
-                self.drift_count[i] >= cfg.length_cycles.max(1),
+                drift.abs() > bound,
+                cfg.length_cycles,
             ) {
                 found(Finding::LengthDrift { cable: i, drift });
             }
@@ -701,14 +703,11 @@ impl<const M: usize> Plausibility<M> {
                     ))
                 || exceeds(jump_force, cfg.wrench_jump)
                 || exceeds(moment.min(jump_moment), cfg.wrench_moment));
-        self.wrench_count = if bad {
-            self.wrench_count.saturating_add(1)
-        } else {
-            0
-        };
-        if rising(
+        if persists(
+            &mut self.wrench_count,
             &mut self.latch_wrench,
-            self.wrench_count >= cfg.wrench_cycles.max(1),
+            bad,
+            cfg.wrench_cycles,
         ) {
             found(Finding::Wrench {
                 residual: force,
@@ -723,14 +722,11 @@ impl<const M: usize> Plausibility<M> {
         stats.angle_error = stats.angle_error.max(m.angle_error);
         let off = exceeds(m.position_error, cfg.tracking_position)
             || exceeds(m.angle_error, cfg.tracking_angle);
-        self.tracking_count = if off {
-            self.tracking_count.saturating_add(1)
-        } else {
-            0
-        };
-        if rising(
+        if persists(
+            &mut self.tracking_count,
             &mut self.latch_tracking,
-            self.tracking_count >= cfg.tracking_cycles.max(1),
+            off,
+            cfg.tracking_cycles,
         ) {
             found(Finding::Tracking {
                 position: m.position_error,
@@ -747,14 +743,11 @@ impl<const M: usize> Plausibility<M> {
             }
             let departure = (v - p).abs();
             stats.command_departure = stats.command_departure.max(finite_or_inf(departure));
-            self.command_count[i] = if exceeds(departure, cfg.command_departure) {
-                self.command_count[i].saturating_add(1)
-            } else {
-                0
-            };
-            if rising(
+            if persists(
+                &mut self.command_count[i],
                 &mut self.latch_command[i],
-                self.command_count[i] >= cfg.command_cycles.max(1),
+                exceeds(departure, cfg.command_departure),
+                cfg.command_cycles,
             ) {
                 found(Finding::Command {
                     cable: i,
