@@ -43,6 +43,9 @@ pub const MAX_CABLE_NAME_CHARS: usize = 32;
 /// (`max_motor_speed / gear_ratio × effective drum radius`).
 pub const MAX_CABLE_SPEED: f64 = 100.0;
 
+/// Range of `[supervision] length_drift` (m): a micrometre to the length check's 10 mm.
+pub const LENGTH_DRIFT_RANGE: (f64, f64) = (1e-6, 0.01);
+
 /// The physical range of every bounded number of a description: field, lowest, highest,
 /// unit (SI, as stored in [`Robot`]). Documented in `docs/description-format.md`,
 /// "Ranges"; [`check`] reports the first value outside its range.
@@ -59,7 +62,12 @@ pub const RANGES: &[(&str, f64, f64, &str)] = &[
         "rad",
     ),
     ("workspace.floor", -100.0, 100.0, "m"),
-    ("supervision.length_drift", 1e-6, 0.01, "m"),
+    (
+        "supervision.length_drift",
+        LENGTH_DRIFT_RANGE.0,
+        LENGTH_DRIFT_RANGE.1,
+        "m",
+    ),
     ("cable[i].anchor", -100.0, 100.0, "m"),
     ("cable[i].attachment", -100.0, 100.0, "m"),
     ("cable_properties.axial_stiffness", 1.0, 1e10, "N"),

@@ -325,7 +325,7 @@ impl CycleClock for WallClock {
 // ---------------------------------------------------------------------------------------
 
 /// How to run.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct RunOptions {
     /// Trajectory time to run (s) once the drives are enabled; default the plan's
     /// duration ([`Plan::duration`]).
@@ -336,9 +336,13 @@ pub struct RunOptions {
     pub start_allowance: f64,
     /// Time allowed for bringing the drives down at the end (s). Default 0.5 s.
     pub end_allowance: f64,
-    /// The supervisor's configuration; default [`default_config`] from the plan's robot
-    /// and limits and the controller's period.
+    /// The supervisor's configuration; default [`controller_config`] (from the plan's
+    /// robot and limits, the controller's period and its parameters).
     pub supervisor: Option<Config>,
+    /// Applied to that default configuration when `supervisor` is `None`: for tools that
+    /// change a threshold and keep everything else as a real run has it
+    /// (`sim/examples/supervised_runs.rs`).
+    pub adjust_supervisor: Option<fn(&mut Config)>,
 }
 
 impl Default for RunOptions {
@@ -348,6 +352,7 @@ impl Default for RunOptions {
             start_allowance: 2.0,
             end_allowance: 0.5,
             supervisor: None,
+            adjust_supervisor: None,
         }
     }
 }
@@ -781,7 +786,10 @@ impl<'s, const N: usize, const M: usize, C: CableController<N, M>> Runner<'s, N,
                 config
             }
             None => {
-                let config = controller_config(robot, plan.limits, period_ns, &controller);
+                let mut config = controller_config(robot, plan.limits, period_ns, &controller);
+                if let Some(adjust) = options.adjust_supervisor {
+                    adjust(&mut config);
+                }
                 config.validate().map_err(|source| RunError::Limits {
                     u_min: plan.limits.u_min,
                     u_max: plan.limits.u_max,

@@ -18,7 +18,8 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Mutex;
 use taut_core::control::Mode;
-use taut_runtime::runner::{RunOptions, default_config};
+use taut_runtime::runner::RunOptions;
+use taut_runtime::supervisor::Config;
 use taut_sim::dry_run::dry_run;
 use taut_sim::reaction;
 use taut_sim::scenario::Scenario;
@@ -28,10 +29,56 @@ struct Job {
     scenario: Scenario,
     mode: Mode,
     sample: Option<usize>,
+}
+
+/// The command line's changes to the supervisor's configuration, the same for every run:
+/// applied to the configuration a real run would use (`RunOptions::adjust_supervisor` on
+/// `runner::controller_config`), so everything not named stays as `taut run` has it.
+#[derive(Clone, Copy, Default)]
+struct Changes {
+    /// The plausibility thresholds out of reach (their signals over whole runs).
     monitor: bool,
+    /// The hold's gain ((m/s)/N) and speed limit (m/s).
     hold: Option<(f64, f64)>,
+    /// The tension governor off.
     no_governor: bool,
+    /// The length-drift check's bound (m).
     length_drift: Option<f64>,
+}
+
+static CHANGES: std::sync::OnceLock<Changes> = std::sync::OnceLock::new();
+
+/// [`CHANGES`] applied to `c`.
+fn adjust(c: &mut Config) {
+    let changes = CHANGES.get().copied().unwrap_or_default();
+    if let Some((gain, speed)) = changes.hold {
+        c.hold.gain = gain;
+        c.hold.speed_limit = speed;
+    }
+    if changes.monitor {
+        let p = &mut c.plausibility;
+        let far = 1e9;
+        p.length_tolerance = far;
+        p.encoder_tolerance = far;
+        p.wrench_jump = far;
+        p.wrench_force = far;
+        p.wrench_moment = far;
+        p.wrench_at_enable = far;
+        p.force_step = far;
+        p.stuck_error = far;
+        p.drive_tolerance = far;
+        p.tracking_position = far;
+        p.tracking_angle = far;
+        p.workspace_margin = far;
+        p.max_angle = far;
+        p.command_departure = far;
+    }
+    if changes.length_drift.is_some() {
+        c.plausibility.length_drift = changes.length_drift;
+    }
+    if changes.no_governor {
+        c.governor.enabled = false;
+    }
 }
 
 fn main() {
@@ -90,6 +137,12 @@ fn main() {
         found.sort();
         files = found;
     }
+    let _ = CHANGES.set(Changes {
+        monitor,
+        hold,
+        no_governor,
+        length_drift,
+    });
     let sweep = (samples > 0).then(|| {
         let mut c = SweepConfig::new(samples, seed, offset_mm).expect("sweep");
         if let Some(ea) = ea_spread {
@@ -113,10 +166,6 @@ fn main() {
                 scenario: base.clone(),
                 mode,
                 sample: None,
-                monitor,
-                hold,
-                no_governor,
-                length_drift,
             });
             if let Some(cfg) = &sweep {
                 for k in 0..cfg.samples {
@@ -125,10 +174,6 @@ fn main() {
                         scenario: s,
                         mode,
                         sample: Some(k),
-                        monitor,
-                        hold,
-                        no_governor,
-                        length_drift,
                     });
                 }
             }
@@ -174,50 +219,10 @@ fn run(job: &Job) -> String {
         .sample
         .map_or("nominal".to_string(), |k| format!("s{k}"));
     let head = format!("{} | {mode} | {sample}", job.scenario.name);
-    let mut options = RunOptions::default();
-    let period_ns = (job.scenario.control_period() * 1e9).round() as u64;
-    if let Some((gain, speed)) = job.hold {
-        let mut c = default_config(&job.scenario.robot, job.scenario.limits, period_ns);
-        c.hold.gain = gain;
-        c.hold.speed_limit = speed;
-        options.supervisor = Some(c);
-    }
-    if job.monitor {
-        let mut c = options
-            .supervisor
-            .unwrap_or_else(|| default_config(&job.scenario.robot, job.scenario.limits, period_ns));
-        let p = &mut c.plausibility;
-        let far = 1e9;
-        p.length_tolerance = far;
-        p.encoder_tolerance = far;
-        p.wrench_jump = far;
-        p.wrench_force = far;
-        p.wrench_moment = far;
-        p.wrench_at_enable = far;
-        p.force_step = far;
-        p.stuck_error = far;
-        p.drive_tolerance = far;
-        p.tracking_position = far;
-        p.tracking_angle = far;
-        p.workspace_margin = far;
-        p.max_angle = far;
-        p.command_departure = far;
-        options.supervisor = Some(c);
-    }
-    if job.length_drift.is_some() {
-        let mut c = options
-            .supervisor
-            .unwrap_or_else(|| default_config(&job.scenario.robot, job.scenario.limits, period_ns));
-        c.plausibility.length_drift = job.length_drift;
-        options.supervisor = Some(c);
-    }
-    if job.no_governor {
-        let mut c = options
-            .supervisor
-            .unwrap_or_else(|| default_config(&job.scenario.robot, job.scenario.limits, period_ns));
-        c.governor.enabled = false;
-        options.supervisor = Some(c);
-    }
+    let options = RunOptions {
+        adjust_supervisor: Some(adjust),
+        ..RunOptions::default()
+    };
     match dry_run(&job.scenario, &options) {
         Err(e) => format!("{head} | error | {e}"),
         Ok(r) => {

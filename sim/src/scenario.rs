@@ -434,8 +434,9 @@ impl Scenario {
             // moves the residuals by millimetres.
             Some(0.0) => robot.length_drift = None,
             Some(d) => {
-                // The description format's range (model/src/validate.rs, RANGES).
-                in_range(&error, "supervision.length_drift", d, 1e-6, 0.01)?;
+                // The description format's range.
+                let (lo, hi) = taut_model::validate::LENGTH_DRIFT_RANGE;
+                in_range(&error, "supervision.length_drift", d, lo, hi)?;
                 robot.length_drift = Some(d);
             }
         }
@@ -492,19 +493,8 @@ impl Scenario {
             .disturbance
             .iter()
             .enumerate()
-            .map(|(i, d)| d.resolve(&robot, &format!("disturbance[{i}]"), &error))
+            .map(|(i, d)| d.resolve(&robot, &trajectory, &format!("disturbance[{i}]"), &error))
             .collect::<Result<Vec<_>, _>>()?;
-        // A hand touches the body where its desired position is when it starts.
-        let disturbances: Vec<Disturbance> = disturbances
-            .into_iter()
-            .map(|mut d| {
-                if let (Some(c), Profile::Pulse { start, .. }) = (d.contact.as_mut(), d.profile) {
-                    let p = trajectory.sample(start).pose;
-                    c.origin = [p[0], p[1], p[2]];
-                }
-                d
-            })
-            .collect();
         let faults = file
             .fault
             .iter()
@@ -1235,6 +1225,7 @@ impl DisturbanceFile {
     fn resolve(
         &self,
         robot: &Robot,
+        trajectory: &Trajectory,
         field: &str,
         error: &impl Fn(&str, String) -> ScenarioError,
     ) -> Result<Disturbance, ScenarioError> {
@@ -1331,7 +1322,10 @@ impl DisturbanceFile {
                 travel,
             } => {
                 let profile = pulse(*start, *duration, *rise)?;
-                return hand(robot, field, profile, *stiffness, travel, error);
+                // It touches the body where its desired position is when it starts.
+                let p = trajectory.sample(*start).pose;
+                let origin = [p[0], p[1], p[2]];
+                return hand(robot, field, profile, origin, *stiffness, travel, error);
             }
         };
         let active = robot.dof.active();
@@ -1375,12 +1369,13 @@ pub const MAX_HAND_STIFFNESS: f64 = 1e6;
 /// Largest hand travel (m).
 pub const MAX_HAND_TRAVEL: f64 = 1.0;
 
-/// A `kind = "hand"` disturbance: `travel` along translational coordinates only (it pushes
-/// through the centre of mass); the origin is set from the trajectory once it is known.
+/// A `kind = "hand"` disturbance touching the body at `origin`: `travel` along
+/// translational coordinates only (it pushes through the centre of mass).
 fn hand(
     robot: &Robot,
     field: &str,
     profile: Profile,
+    origin: [f64; 3],
     stiffness: f64,
     travel: &PoseFile,
     error: &impl Fn(&str, String) -> ScenarioError,
@@ -1431,7 +1426,7 @@ fn hand(
         profile,
         force: [0.0; 6],
         contact: Some(Contact {
-            origin: [0.0; 3],
+            origin,
             direction: v.map(|c| c / length),
             travel: length,
             stiffness,

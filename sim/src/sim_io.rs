@@ -133,6 +133,9 @@ impl<const M: usize> SimIo<M> {
     /// depends on the pose).
     fn disturbance_at(&self, t: f64) -> [f64; 6] {
         let mut f = [0.0; 6];
+        if self.disturbances.is_empty() {
+            return f;
+        }
         let pose = self.plant.pose();
         for d in &self.disturbances {
             for (a, b) in f.iter_mut().zip(d.at(t, &pose)) {
