@@ -100,7 +100,7 @@ pub struct PlausibilityConfig {
     /// offset or gain drifting in after enable changes besides the wrench is the stretch
     /// compensation of its cable: the forward kinematics cannot fit a length that is
     /// `δu · l / EA` off, and the residuals move. So does model error as the body moves
-    /// (the ±2 mm sweep: up to 1.1 mm), so the check is only for a description whose
+    /// (the ±2 mm sweep: up to 4.8 mm), so the check is only for a description whose
     /// geometry and EA are known (calibrated): the description's `[supervision]
     /// length_drift` sets it (docs/hardware-checklist.md, "Length drift").
     pub length_drift: Option<f64>,
