@@ -143,3 +143,41 @@ fn check_reports_the_compliance_and_the_contact_its_damping_holds() {
         "{text}"
     );
 }
+
+/// `taut check` reports the largest push per coordinate the cables hold at home, at rest
+/// (`taut_model::capacity`): on the paper's configuration 1 a 20 N push through the centre
+/// of mass is held, but less than 1 N·m of pitch — a 20 N push 50 mm off centre is not.
+#[test]
+fn check_reports_the_push_the_cables_hold_at_home() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("taut-check-push-{}", std::process::id()));
+    let s = run_check(&root.join("robots/paper-config1.toml"), &dir.join("out"));
+    let p = s["push_capacity"].as_array().expect("push_capacity");
+    let num = |v: &serde_json::Value| v.as_f64().expect("number");
+    assert_eq!(p.len(), 3);
+    assert_eq!(
+        (p[0]["coordinate"].as_str(), p[0]["unit"].as_str()),
+        (Some("x"), Some("N"))
+    );
+    assert!(
+        num(&p[0]["positive"]) > 20.0 && num(&p[0]["negative"]) > 20.0,
+        "{p:?}"
+    );
+    // Up, the top cables may unload to u_min; down, they reach u_max first.
+    assert!(num(&p[1]["positive"]) > num(&p[1]["negative"]), "{p:?}");
+    assert_eq!(p[2]["unit"].as_str(), Some("N·m"));
+    let beta = num(&p[2]["positive"]);
+    assert!(beta > 0.5 && beta < 1.0, "{p:?}");
+    let output = Command::new(env!("CARGO_BIN_EXE_taut"))
+        .args(["check", "--resolution", "40", "--out"])
+        .arg(dir.join("out"))
+        .arg(root.join("robots/paper-config1.toml"))
+        .output()
+        .expect("taut runs");
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        text.contains(&format!("beta −{beta:.2}…+{beta:.2} N·m")),
+        "{text}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

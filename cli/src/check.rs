@@ -4,6 +4,7 @@ use crate::plot;
 use nalgebra::DMatrix;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use taut_model::capacity::push_capacity;
 use taut_model::redistribution::{QpSettings, RedistributionStatus, redistribute};
 use taut_model::workspace::{WorkspaceGrid, WorkspaceMap, sample};
 use taut_model::{DescriptionError, Robot, dynamics, kinematics};
@@ -87,6 +88,9 @@ pub struct CheckSummary {
     pub jacobian_condition_home: f64,
     /// The robust mode's compliance per coordinate.
     pub compliance: Vec<CoordinateCompliance>,
+    /// The largest push per coordinate the cables hold at home, at rest
+    /// (`taut_model::capacity`); null when home cannot hold the weight.
+    pub push_capacity: Option<Vec<CoordinatePush>>,
     /// The workspace map.
     pub workspace: WorkspaceSummary,
 }
@@ -106,6 +110,19 @@ pub struct CoordinateCompliance {
     /// rule ζ ≥ 0.7·√((K + K_e)/K) (`taut_model::description::contact_held`; a lower
     /// bound, scenarios/README.md, "Contact").
     pub contact_held: f64,
+}
+
+/// The largest push one coordinate holds at home (`taut_model::capacity::push_capacity`).
+#[derive(Debug, Serialize)]
+pub struct CoordinatePush {
+    /// Coordinate name.
+    pub coordinate: String,
+    /// `N` for a length, `N·m` for an angle.
+    pub unit: String,
+    /// Along +coordinate.
+    pub positive: f64,
+    /// Along −coordinate (a magnitude).
+    pub negative: f64,
 }
 
 /// The sampled workspace, in numbers.
@@ -279,6 +296,7 @@ pub fn summarise(
         RedistributionStatus::SolverFailure => "solver failure",
     };
     let interval = map.feasible_x_interval_at(robot.home[2]);
+    let capacity = push_capacity(robot, &q);
     CheckSummary {
         name: robot.name.clone(),
         source: robot.source.display().to_string(),
@@ -326,6 +344,17 @@ pub fn summarise(
                 }
             })
             .collect(),
+        push_capacity: capacity.map(|caps| {
+            caps.iter()
+                .enumerate()
+                .map(|(k, c)| CoordinatePush {
+                    coordinate: robot.dof.coordinate_names()[k].to_string(),
+                    unit: if robot.dof.is_angle(k) { "N·m" } else { "N" }.to_string(),
+                    positive: c.positive,
+                    negative: c.negative,
+                })
+                .collect()
+        }),
         workspace: WorkspaceSummary {
             orientation_deg,
             plane: "x-z at home y".into(),
@@ -396,6 +425,29 @@ pub fn render_text(s: &CheckSummary) -> String {
          its damping holds, which [compliance] contact_stiffness raises)",
         per.join(", ")
     );
+    match &s.push_capacity {
+        Some(caps) => {
+            let per: Vec<String> = caps
+                .iter()
+                .map(|c| {
+                    format!(
+                        "{} −{:.2}…+{:.2} {}",
+                        c.coordinate, c.negative, c.positive, c.unit
+                    )
+                })
+                .collect();
+            let _ = writeln!(
+                out,
+                "  push       {}\n             (the largest push the cables hold at home, at rest, \
+                 within the limits; a push F at r from the centre\n             of mass adds \
+                 F·r of moment; beyond it the body yields until a pose holds it)",
+                per.join(", ")
+            );
+        }
+        None => {
+            let _ = writeln!(out, "  push       none: home cannot hold the weight");
+        }
+    }
     let w = &s.workspace;
     let _ = writeln!(
         out,

@@ -12,6 +12,7 @@
 //! Conventions (controller-math.md): pose `x = [p; θ]`, `R = Rz(γ)·Ry(β)·Rx(α)`, cable
 //! vector `l_i = a_i − p − R·b_i`, `l̇ = J·ẋ`, dynamics `M ẍ + C ẋ + G + T_d = −Jᵀ u`.
 
+pub mod capacity;
 pub mod description;
 pub mod dynamics;
 pub mod error;

@@ -502,3 +502,55 @@ fn supervised_the_held_contact_completes_and_the_bouncing_one_is_stopped() {
     eprintln!("bouncing contact: {stop:?}");
     assert!(stop.time_ns as f64 * 1e-9 < 3.0, "{stop:?}");
 }
+
+/// Off-centre pushes (scenarios/README.md, "Off-centre pushes"): the paper's 20 N push at
+/// the top edge of configuration 1's body carries 2 N·m of pitch, twice what its cables
+/// hold at home (`taut_model::capacity`). The body yields in pitch until a pose holds the
+/// moment — the redistribution reports the cycles it cannot realise as infeasible — stays
+/// up within the issue's bounds and returns. Supervised, the push rising in 1 s completes;
+/// at the paper's 0.3 s the release throws the body back past the pitch its cables hold at
+/// rest and the slack check stops it within 0.1 s of the push's end (measured 78 ms),
+/// every true tension within u_max + 10 N. Not prevented: a known limit of this geometry's
+/// moment authority, written down rather than hidden.
+#[test]
+fn a_push_at_the_top_edge_yields_in_pitch_and_returns_and_a_fast_release_is_stopped() {
+    let dir = common::root().join("scenarios/contact");
+    let fast = Scenario::load(&dir.join("push-top-edge.toml")).unwrap();
+    let slow = Scenario::load(&dir.join("push-top-edge-slow.toml")).unwrap();
+    let q = fast.robot.home_coordinates();
+    let pitch = taut_model::capacity::push_capacity(&fast.robot, &q).expect("holds")[2];
+    eprintln!("pitch held at home: {pitch:?} N·m");
+    assert!(pitch.positive < 0.5 * 2.0, "{pitch:?}");
+    for (sc, end) in [(&fast, 3.5), (&slow, 5.0)] {
+        let r = run(sc).unwrap();
+        let (beta, z) = (max_error(&r, "beta"), max_error(&r, "z"));
+        let after = position_error_after(&r, end + 3.0);
+        eprintln!(
+            "{}: β max {beta:.2}°, Z max {z:.2} mm, {} infeasible cycles, tensions \
+             {:.1}–{:.1} N, {after:.3} mm 3 s after the push",
+            sc.name, r.events.infeasible_cycles, r.metrics.force_min, r.metrics.force_max
+        );
+        assert!(r.events.infeasible_cycles > 100, "{}", sc.name);
+        assert!(beta > 4.0 && beta <= 8.0, "{}: β {beta}°", sc.name);
+        assert!(z <= 25.0, "{}: Z {z} mm", sc.name);
+        assert!(r.metrics.force_max <= 130.0, "{}", sc.name);
+        assert!(after <= 2.0, "{}: {after} mm", sc.name);
+    }
+    let dry = |sc: &Scenario| {
+        taut_sim::dry_run::dry_run(sc, &taut_runtime::runner::RunOptions::default())
+            .expect("dry run")
+    };
+    let held = dry(&slow);
+    assert!(held.stop_cause.is_none(), "{:?}", held.stop_cause);
+    let stopped = dry(&fast);
+    let stop = stopped.stop_cause.expect("stopped");
+    let at = stop.time_ns as f64 * 1e-9;
+    eprintln!("top-edge push, supervised: {stop:?} at {at:.3} s");
+    assert_eq!(stop.cause.check(), taut_runtime::supervisor::Check::Slack);
+    assert!((3.5..3.6).contains(&at), "{at} s");
+    assert!(
+        stopped.sim.metrics.force_max <= 130.0,
+        "{}",
+        stopped.sim.metrics.force_max
+    );
+}

@@ -1,0 +1,161 @@
+//! How hard the body can be pushed at a pose: the largest external force (or moment) per
+//! coordinate the cables hold at rest within `[u_min, u_max]`.
+//!
+//! At rest eq. (5) is `−Jᵀu = G + T_d`, and an external push `F` along coordinate k is
+//! `T_d = −F e_k`, so the pose holds the push when `G − F e_k` is wrench-feasible. The
+//! wrench-feasible set is a convex polytope (the image of the force box), so along the line
+//! `G − F e_k` it is one interval: its ends, found by bisection, are the push capacity in
+//! the two directions. A larger push cannot be held where the body is: the body yields
+//! (the robust mode's compliance, or the redistribution's fallback when the compliance asks
+//! for a pose the cables cannot hold) until a pose holds it. A push `F` at a distance `r`
+//! from the centre of mass adds a moment `F r`: on a robot whose cables pass close to the
+//! centre of mass that moment, not the force, is what runs out first (the paper's
+//! configuration 1 holds about 0.9 N·m of pitch at home, a 20 N push 45 mm off centre;
+//! scenarios/README.md, "Off-centre pushes").
+
+use crate::Robot;
+use crate::dynamics::static_wrench;
+use crate::kinematics::jacobian;
+use crate::redistribution::is_wrench_feasible;
+use crate::workspace::feasible_with_one_redundant_cable;
+use nalgebra::{DMatrix, DVector};
+
+/// Relative resolution of the capacities (bisection stops below it).
+const RESOLUTION: f64 = 1e-6;
+
+/// The push one coordinate holds at a pose, in SI units (N for a length, N·m for an angle).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PushCapacity {
+    /// The largest push along +k the cables hold (≥ 0; 0 when the pose holds none).
+    pub positive: f64,
+    /// The largest push along −k, as a magnitude (≥ 0).
+    pub negative: f64,
+}
+
+/// The push capacity of every generalized coordinate at the coordinates `q` (the body at
+/// rest), or `None` when the pose cannot hold even the body's weight.
+///
+/// Exact for redundancy 1 (the closed-form feasibility of
+/// [`feasible_with_one_redundant_cable`]), through the QP otherwise; each end to
+/// [`RESOLUTION`] relative to the bound it is searched in, `m u_max` for forces and
+/// `m u_max` times the farthest attachment for moments (no push beyond it can be held).
+pub fn push_capacity(robot: &Robot, q: &[f64]) -> Option<Vec<PushCapacity>> {
+    let j = jacobian(robot, q);
+    let g = static_wrench(robot, q);
+    let holds = |k: usize, push: f64| -> bool {
+        let mut w = g.clone();
+        w[k] -= push;
+        feasible(robot, &j, &w)
+    };
+    if !holds(0, 0.0) {
+        return None;
+    }
+    let m = robot.m() as f64;
+    let reach = robot
+        .cables
+        .iter()
+        .map(|c| c.attachment.iter().map(|v| v * v).sum::<f64>().sqrt())
+        .fold(0.0, f64::max);
+    Some(
+        (0..robot.n())
+            .map(|k| {
+                let bound = if robot.dof.is_angle(k) {
+                    m * robot.limits.u_max * reach
+                } else {
+                    m * robot.limits.u_max
+                };
+                PushCapacity {
+                    positive: largest_held(|f| holds(k, f), bound),
+                    negative: largest_held(|f| holds(k, -f), bound),
+                }
+            })
+            .collect(),
+    )
+}
+
+fn feasible(robot: &Robot, j: &DMatrix<f64>, w: &DVector<f64>) -> bool {
+    if robot.redundancy() == 1 {
+        feasible_with_one_redundant_cable(j, w, robot.limits)
+    } else {
+        is_wrench_feasible(j, w, robot.limits)
+    }
+}
+
+/// The largest `f` in `[0, bound]` with `held(f)`, for a `held` that is true on an interval
+/// starting at 0 (checked by the caller).
+fn largest_held(held: impl Fn(f64) -> bool, bound: f64) -> f64 {
+    if bound.is_nan() || bound <= 0.0 || held(bound) {
+        return bound.max(0.0);
+    }
+    let (mut lo, mut hi) = (0.0, bound);
+    while hi - lo > RESOLUTION * bound {
+        let mid = 0.5 * (lo + hi);
+        if held(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+
+    fn robot(name: &str) -> Robot {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../robots")
+            .join(format!("{name}.toml"));
+        crate::load(&path).unwrap()
+    }
+
+    /// Just inside each end the push is held, just outside it is not; on the paper's
+    /// configuration 1 the pitch runs out first: < 1 N·m either way (a 20 N push 50 mm
+    /// off the centre of mass), while a 20 N push through it is held.
+    #[test]
+    fn each_end_is_the_edge_of_what_the_cables_hold() {
+        for name in [
+            "paper-config1",
+            "paper-config2",
+            "planar-6",
+            "spatial-cube8",
+        ] {
+            let r = robot(name);
+            let q = r.home_coordinates();
+            let caps = push_capacity(&r, &q).expect("home holds the weight");
+            let j = jacobian(&r, &q);
+            let g = static_wrench(&r, &q);
+            for (k, c) in caps.iter().enumerate() {
+                for (sign, end) in [(1.0, c.positive), (-1.0, c.negative)] {
+                    assert!(end > 0.0, "{name} coordinate {k}: {c:?}");
+                    let at = |f: f64| {
+                        let mut w = g.clone();
+                        w[k] -= sign * f;
+                        feasible(&r, &j, &w)
+                    };
+                    assert!(at(end * (1.0 - 1e-4)), "{name} {k} {sign}: {end}");
+                    assert!(!at(end * (1.0 + 1e-3)), "{name} {k} {sign}: {end}");
+                }
+            }
+            eprintln!("{name}: {caps:?}");
+        }
+        let r = robot("paper-config1");
+        let caps = push_capacity(&r, &r.home_coordinates()).unwrap();
+        assert!(
+            caps[0].positive > 20.0 && caps[0].negative > 20.0,
+            "{caps:?}"
+        );
+        assert!(caps[2].positive < 1.0 && caps[2].negative < 1.0, "{caps:?}");
+    }
+
+    /// A pose that cannot hold the weight has no capacity.
+    #[test]
+    fn a_pose_that_cannot_hold_the_weight_has_none() {
+        let r = robot("paper-config1");
+        let mut q = r.home_coordinates();
+        q[0] += 0.3; // far outside the 12 cm wide feasible band at the home height
+        assert!(push_capacity(&r, &q).is_none());
+    }
+}
