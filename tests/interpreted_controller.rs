@@ -5,7 +5,7 @@
 //! output and on the pose estimate, through the events a controller sees: NaN and
 //! infinite inputs, an absurd force reading, single-sample length and force spikes (the
 //! plausibility checks), parameters broken online (`period = 0`, `u_min < 0`, a NaN gain)
-//! and restored, u_min raised into infeasibility and lowered back, a reset elsewhere, law switches (B or A → C → A → B), the observer input and
+//! and restored, u_min raised into infeasibility and lowered back, a reset elsewhere, law switches (B or A → C, into infeasibility and back, → A → B), the observer input and
 //! slack floor changed, the period doubled. The plant is a stiff servo that follows the
 //! reference with a lag and a wobble, measured through the reference model's cable lengths
 //! with noise; the measured forces are the last commanded ones with noise.
@@ -17,6 +17,7 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use taut_core::control::{
     CableController, ControllerVisitor, Law, Measurements, Mode, ObserverInput, Output, Reference,
+    Status,
 };
 use taut_interp::{ControllerProgram, Interpreted};
 use taut_model::Robot;
@@ -65,7 +66,8 @@ struct Lockstep<'a> {
 }
 
 impl ControllerVisitor for Lockstep<'_> {
-    type Output = Result<[usize; 10], String>;
+    /// The statuses seen, and the infeasible cycles under law C.
+    type Output = Result<([usize; 10], usize), String>;
 
     fn visit<const N: usize, const M: usize, C: CableController<N, M>>(
         self,
@@ -101,6 +103,7 @@ impl ControllerVisitor for Lockstep<'_> {
         let mut rates = [0.0; M];
         let mut forces = [0.0; M];
         let mut statuses = [0usize; 10];
+        let mut compliant_infeasible = 0usize;
         let mut t = 0.0;
         let (u_min, u_max) = (paper.u_min, paper.u_max);
         for cycle in 0..CYCLES {
@@ -123,6 +126,9 @@ impl ControllerVisitor for Lockstep<'_> {
                     p.observer = ObserverInput::Measured;
                     p.slack_floor = 20.0;
                 }),
+                // Law C into infeasibility and back: its compliance yields to the shortfall.
+                5_400 => change(&|p| p.u_min = 0.9 * u_max),
+                5_600 => change(&|p| p.u_min = u_min),
                 6_000 => change(&|p| {
                     p.law = Law::Terminal;
                     p.observer = ObserverInput::Commanded;
@@ -190,6 +196,9 @@ impl ControllerVisitor for Lockstep<'_> {
                 return Err(format!("cycle {cycle}: pose estimates differ"));
             }
             statuses[a.status as usize] += 1;
+            if (5_000..6_000).contains(&cycle) && a.status == Status::Infeasible {
+                compliant_infeasible += 1;
+            }
             if !a.status.is_fault() {
                 forces = a.forces;
             }
@@ -205,7 +214,7 @@ impl ControllerVisitor for Lockstep<'_> {
             lengths_prev = now;
             t += dt;
         }
-        Ok(statuses)
+        Ok((statuses, compliant_infeasible))
     }
 }
 
@@ -223,7 +232,7 @@ fn interpreted_controller_is_bit_identical_to_the_compiled_one_for_every_robot()
         let program = taut_modelgen::interpreted::controller_program(&robot)
             .unwrap_or_else(|e| panic!("{}: {e}", robot.name));
         let built = started.elapsed();
-        let statuses = taut_generated::visit_controller(
+        let (statuses, compliant_infeasible) = taut_generated::visit_controller(
             &robot.name,
             Lockstep {
                 robot: &robot,
@@ -246,6 +255,11 @@ fn interpreted_controller_is_bit_identical_to_the_compiled_one_for_every_robot()
         assert!(
             statuses[1] > 0,
             "{}: infeasible exercised: {statuses:?}",
+            robot.name
+        );
+        assert!(
+            compliant_infeasible > 0,
+            "{}: law C's shortfall exercised: {statuses:?}",
             robot.name
         );
         assert!(

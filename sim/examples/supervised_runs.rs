@@ -7,8 +7,14 @@
 //! ```sh
 //! cargo run --release -p taut-sim --example supervised_runs -- [--samples N] \
 //!     [--seed S] [--offset D_MM] [--ea-spread F] [--jobs J] [--monitor] \
-//!     [--length-drift MM] [--no-governor] [--hold GAIN SPEED] [scenario.toml …]
+//!     [--length-drift MM] [--no-governor] [--hold GAIN SPEED] [--spread NAME F] \
+//!     [--only-sample K] [--only-mode paper|robust] [scenario.toml …]
 //! ```
+//!
+//! `--spread NAME F` sets one of the sweep's spreads (`mass`, `inertia`, `load_cell_gain`,
+//! `drive_time_constant`; the draws stay the same, only their scale changes);
+//! `--only-sample K` runs sample K alone (no nominal run), `--only-mode` one mode.
+//! `SUPERVISED_RUNS_CSV=DIR` writes each run's log and supervisor trace there.
 //!
 //! Default: the 16 scenarios of `scenarios/`, 0 samples. One line per run: scenario, mode,
 //! sample, ending, stop cause, X / Z max error (mm), largest true tension (N); then the
@@ -96,6 +102,9 @@ fn main() {
     let mut hold: Option<(f64, f64)> = None;
     let mut length_drift: Option<f64> = None;
     let mut ea_spread: Option<f64> = None;
+    let mut spreads: Vec<(String, f64)> = Vec::new();
+    let mut only_sample: Option<usize> = None;
+    let mut only_mode: Option<Mode> = None;
     let mut files: Vec<PathBuf> = Vec::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -125,6 +134,22 @@ fn main() {
                     .and_then(|v| v.parse::<f64>().ok())
                     .map(|v| v * 1e-3)
             }
+            "--spread" => {
+                let name = args.next().unwrap_or_default();
+                let f = args.next().and_then(|v| v.parse().ok()).unwrap_or(0.0);
+                spreads.push((name, f));
+            }
+            "--only-sample" => only_sample = args.next().and_then(|v| v.parse().ok()),
+            "--only-mode" => {
+                only_mode = match args.next().as_deref() {
+                    Some("paper") => Some(Mode::Paper),
+                    Some("robust") => Some(Mode::Robust),
+                    other => {
+                        eprintln!("--only-mode paper|robust, not {other:?}");
+                        std::process::exit(2);
+                    }
+                }
+            }
             _ => files.push(PathBuf::from(a)),
         }
     }
@@ -148,6 +173,18 @@ fn main() {
         if let Some(ea) = ea_spread {
             c.spread.cable_stiffness = ea;
         }
+        for (name, f) in &spreads {
+            match name.as_str() {
+                "mass" => c.spread.mass = *f,
+                "inertia" => c.spread.inertia = *f,
+                "load_cell_gain" => c.spread.load_cell_gain = *f,
+                "drive_time_constant" => c.spread.drive_time_constant = *f,
+                other => {
+                    eprintln!("--spread: unknown {other}");
+                    std::process::exit(2);
+                }
+            }
+        }
         c
     });
     let mut queue = Vec::new();
@@ -160,15 +197,23 @@ fn main() {
             }
         };
         for mode in [Mode::Paper, Mode::Robust] {
+            if only_mode.is_some_and(|m| m != mode) {
+                continue;
+            }
             let mut base = scenario.clone();
             base.controller.mode = Some(mode);
-            queue.push(Job {
-                scenario: base.clone(),
-                mode,
-                sample: None,
-            });
+            if only_sample.is_none() {
+                queue.push(Job {
+                    scenario: base.clone(),
+                    mode,
+                    sample: None,
+                });
+            }
             if let Some(cfg) = &sweep {
                 for k in 0..cfg.samples {
+                    if only_sample.is_some_and(|o| o != k) {
+                        continue;
+                    }
                     let (s, _) = sample_scenario(&base, cfg, k);
                     queue.push(Job {
                         scenario: s,

@@ -20,7 +20,7 @@ use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use support::same;
 use taut_core::control::{
-    CableController, ControllerVisitor, Law, Measurements, Mode, ObserverInput, Reference,
+    CableController, ControllerVisitor, Law, Measurements, Mode, ObserverInput, Reference, Status,
 };
 
 const CYCLES: usize = 10_000;
@@ -53,6 +53,8 @@ struct Lockstep {
 #[derive(Debug, PartialEq, Eq, PartialOrd, Ord)]
 struct Run {
     statuses: [usize; 10],
+    /// Infeasible cycles under law C (its compliance then yields to the shortfall).
+    compliant_infeasible: usize,
     operations: u64,
     max_operations: u64,
 }
@@ -118,6 +120,7 @@ fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
     }
     fb.run(&program).unwrap_or_else(|e| panic!("{name}: {e}"));
     let mut statuses = [0usize; 10];
+    let mut compliant_infeasible = 0usize;
     let (mut operations, mut max_operations) = (0u64, 0u64);
     let mut rates = [0.0; M];
     let mut t = 0.0;
@@ -186,6 +189,16 @@ fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
                 set(&mut fb, "nLaw", &[2.0]);
                 set(&mut fb, "fObserverMeasured", &[1.0]);
                 set(&mut fb, "fSlackFloor", &[20.0]);
+            }
+            // Law C into infeasibility and back: its compliance yields to the wrench the
+            // cables cannot realise (taut_core::control::wrench_shortfall).
+            5_400 => {
+                rust.params_mut().u_min = u_high;
+                set(&mut fb, "fUMin", &[u_high]);
+            }
+            5_600 => {
+                rust.params_mut().u_min = paper.u_min;
+                set(&mut fb, "fUMin", &[paper.u_min]);
             }
             6_000 => {
                 let p = rust.params_mut();
@@ -284,6 +297,9 @@ fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
         )
         .unwrap_or_else(|e| panic!("{name}: {e}"));
         statuses[out.status as usize] += 1;
+        if (5_000..6_000).contains(&cycle) && out.status == Status::Infeasible {
+            compliant_infeasible += 1;
+        }
         if !out.status.is_fault() {
             forces = out.forces;
         }
@@ -302,6 +318,7 @@ fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
     }
     Run {
         statuses,
+        compliant_infeasible,
         operations,
         max_operations,
     }
@@ -351,6 +368,10 @@ fn every_robot_controller_fb_equals_rust_every_cycle() {
         assert!(
             statuses[1] > 0,
             "{name}: the infeasible fallback exercised: {statuses:?}"
+        );
+        assert!(
+            run.compliant_infeasible > 0,
+            "{name}: law C's shortfall exercised: {statuses:?}"
         );
         for (code, what) in [
             (5, "params faults"),
