@@ -281,6 +281,7 @@ macro_rules! common_functions {
                     &r.v(),
                     &r.v(),
                     r.s(),
+                    &r.v(),
                 ));
                 r.finish();
                 out
