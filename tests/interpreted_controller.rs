@@ -126,7 +126,7 @@ impl ControllerVisitor for Lockstep<'_> {
                     p.observer = ObserverInput::Measured;
                     p.slack_floor = 20.0;
                 }),
-                // Law C into infeasibility and back: its compliance yields to the shortfall.
+                // Law C into infeasibility (the weighted fallback) and back.
                 5_400 => change(&|p| p.u_min = 0.9 * u_max),
                 5_600 => change(&|p| p.u_min = u_min),
                 6_000 => change(&|p| {
@@ -259,7 +259,7 @@ fn interpreted_controller_is_bit_identical_to_the_compiled_one_for_every_robot()
         );
         assert!(
             compliant_infeasible > 0,
-            "{}: law C's shortfall exercised: {statuses:?}",
+            "{}: law C through the infeasible fallback exercised: {statuses:?}",
             robot.name
         );
         assert!(

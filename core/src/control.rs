@@ -316,31 +316,6 @@ pub const POSE_JUMP_LENGTH: f64 = 0.1;
 /// for that. What it catches: a jump to another branch (2π) or a diverging estimate.
 pub const POSE_JUMP_ANGLE: f64 = core::f64::consts::FRAC_PI_2;
 
-/// The part of the wrench `w` the forces `u` do not realise, `w + Jᵀu` (eq. 5 with
-/// `−Jᵀu = w`), for law C's compliance to yield to in the next cycle. Only an infeasible
-/// redistribution leaves one: for any other status (and the other laws) it is 0, so a
-/// cycle whose wrench is realised is not touched by rounding. Summed in a fixed order
-/// (`w_k`, then cable 1 … m), as the ST's `FB_Controller` does, for bit-equal results.
-#[inline]
-pub fn wrench_shortfall<const N: usize, const M: usize>(
-    compliant: bool,
-    infeasible: bool,
-    j: &[[f64; N]; M],
-    w: &[f64; N],
-    u: &[f64; M],
-) -> [f64; N] {
-    let mut shortfall = [0.0; N];
-    if compliant && infeasible {
-        for (k, s) in shortfall.iter_mut().enumerate() {
-            *s = w[k];
-            for i in 0..M {
-                *s += j[i][k] * u[i];
-            }
-        }
-    }
-    shortfall
-}
-
 /// Whether every entry is finite.
 #[inline]
 pub fn all_finite(values: &[f64]) -> bool {

@@ -89,7 +89,6 @@ pub struct Interpreted<const N: usize, const M: usize> {
     delta: [f64; N],
     delta_d: [f64; N],
     tare: [f64; N],
-    shortfall: [f64; N],
     since_reset: f64,
     forces: [f64; M],
     pi: [f64; M],
@@ -167,7 +166,6 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
             delta: [0.0; N],
             delta_d: [0.0; N],
             tare: [0.0; N],
-            shortfall: [0.0; N],
             since_reset: 0.0,
             forces: [0.0; M],
             pi: [0.0; M],
@@ -200,7 +198,6 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
         self.delta = [0.0; N];
         self.delta_d = [0.0; N];
         self.tare = [0.0; N];
-        self.shortfall = [0.0; N];
         self.since_reset = 0.0;
         self.pi = [0.0; M];
         self.first = true;
@@ -420,7 +417,6 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
                         &self.delta_d,
                         &self.tare,
                         &[taring],
-                        &self.shortfall,
                     ],
                 );
                 let mut r = results(&s.out);
@@ -433,13 +429,6 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
             }
         };
         let (forces, code) = self.redistribute(&j, &w);
-        let shortfall = taut_core::control::wrench_shortfall(
-            p.law == Law::Compliant,
-            code == 1,
-            &j,
-            &w,
-            &forces,
-        );
         let s = &mut self.scratch;
         // The desired cable rates of the reference the law tracks: law C's compliant
         // reference x_d + δ, else x_d.
@@ -475,7 +464,6 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
             && all_finite(&delta)
             && all_finite(&delta_d)
             && all_finite(&tare)
-            && all_finite(&shortfall)
             && all_finite(&z1)
             && all_finite(&z2)
             && all_finite(&forces)
@@ -496,7 +484,6 @@ impl<const N: usize, const M: usize> Interpreted<N, M> {
         self.delta = delta;
         self.delta_d = delta_d;
         self.tare = tare;
-        self.shortfall = shortfall;
         self.since_reset += p.period;
         self.forces = forces;
         self.pi = pi;

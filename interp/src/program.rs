@@ -193,7 +193,6 @@ pub const LAW_COMPLIANT: Signature = Signature {
         ("delta_d", N),
         ("tare", N),
         ("taring", Scalar),
-        ("shortfall", N),
     ],
     results: &[N, N, N, MxN, N, N, N, N],
 };

@@ -72,18 +72,6 @@
 //! `mass_scale = 1.1`): Z RMSE 3.84 mm without, 0.24 mm with the tare; the robustness sweep's
 //! scenario-1 Z p95 fell from 5.3 / 6.1 to 2.7 / 3.9 mm (scenarios/README.md).
 //!
-//! **Shortfall.** When no forces in `[u_min, u_max]` realise `w` the redistribution returns
-//! the weighted best `u`, and the body is short of `s = w + Jᵀu`: it acts on the body like
-//! a push `−s`. The compliance yields to it too — it sees `F̂ − F̂₀ − s`, `s` from the last
-//! cycle (`taut_core::control::wrench_shortfall`; 0 whenever `w` is realised, so a run
-//! without infeasible cycles is unchanged to the bit). Without it the compliant reference
-//! kept moving where the cables could not take the body — an integrator winding up
-//! against a saturated actuator. Measured (scenarios/README.md, "Shortfall"): the paper's
-//! 20 N push at the top edge of configuration 1 (2 N·m, twice its pitch capacity)
-//! completes supervised instead of a slack stop after its release; supervised sweep runs
-//! at d = 2 mm complete 227 of 252 (221 before); the d = 5 mm sweep survives 100 %
-//! (99 % in one scenario before).
-//!
 //! **Discretisation.** The compliance is stepped by backward Euler,
 //! `δ̇⁺ = (m δ̇ + T(F̂ − K δ)) / (m + T d + T² K)`, `δ⁺ = δ + T δ̇⁺` — that is
 //! `m(δ̇⁺ − δ̇)/T = F̂ − d δ̇⁺ − K δ⁺`, backward Euler on `(δ, δ̇)`. Its transition matrix
@@ -718,11 +706,6 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
         Shape::Scalar,
         "> 0 during the tare window after a reset: F̂₀ follows F̂",
     )[0];
-    let shortfall = args.arg(
-        "shortfall",
-        v,
-        "the part of the last cycle's wrench the cables could not realise, w + Jᵀu (N, N·m): 0 unless the redistribution was infeasible",
-    );
     let (params, vars) = (args.params, args.vars);
     model.graph = graph;
     let observed = observer(
@@ -752,15 +735,7 @@ fn compliant_law(model: &mut SymbolicModel, robot: &Robot) -> Result<Function, I
     let tare_next: Vec<Expr> = (0..n)
         .map(|k| g.select(taring, f_hat[k], tare[k]))
         .collect();
-    // What the compliance yields to: the observed push F̂ − F̂₀ and the wrench the cables
-    // could not realise (it acts on the body like a push the other way, so the compliant
-    // reference follows the body instead of asking for more than the cables can give).
-    let push_hat: Vec<Expr> = (0..n)
-        .map(|k| {
-            let observed = g.sub(f_hat[k], tare_next[k]);
-            g.sub(observed, shortfall[k])
-        })
-        .collect();
+    let push_hat: Vec<Expr> = (0..n).map(|k| g.sub(f_hat[k], tare_next[k])).collect();
     let mut acc = Vec::with_capacity(n);
     let mut delta_next = Vec::with_capacity(n);
     let mut delta_d_next = Vec::with_capacity(n);

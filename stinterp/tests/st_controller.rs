@@ -11,7 +11,8 @@
 //! faults), absurd forces, single-sample length and force spikes (the plausibility checks),
 //! parameters broken online (`fPeriod = 0`, `fUMin < 0`, a NaN gain, an infinite slack
 //! floor: a ParamsFault) and restored, a `Reset` elsewhere, a switch between the laws,
-//! u_min raised near u_max (into infeasibility: the fallback) and lowered online, the
+//! u_min raised near u_max (into infeasibility: the fallback; under law B and again under
+//! law C) and lowered online, the
 //! period changed.
 
 mod support;
@@ -53,7 +54,7 @@ struct Lockstep {
 #[derive(Debug, PartialEq, Eq, PartialOrd, Ord)]
 struct Run {
     statuses: [usize; 10],
-    /// Infeasible cycles under law C (its compliance then yields to the shortfall).
+    /// Infeasible cycles under law C.
     compliant_infeasible: usize,
     operations: u64,
     max_operations: u64,
@@ -190,8 +191,7 @@ fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
                 set(&mut fb, "fObserverMeasured", &[1.0]);
                 set(&mut fb, "fSlackFloor", &[20.0]);
             }
-            // Law C into infeasibility and back: its compliance yields to the wrench the
-            // cables cannot realise (taut_core::control::wrench_shortfall).
+            // Law C into infeasibility (its wrench through the weighted fallback) and back.
             5_400 => {
                 rust.params_mut().u_min = u_high;
                 set(&mut fb, "fUMin", &[u_high]);
@@ -371,7 +371,7 @@ fn every_robot_controller_fb_equals_rust_every_cycle() {
         );
         assert!(
             run.compliant_infeasible > 0,
-            "{name}: law C's shortfall exercised: {statuses:?}"
+            "{name}: law C through the infeasible fallback exercised: {statuses:?}"
         );
         for (code, what) in [
             (5, "params faults"),

@@ -17,7 +17,7 @@ Operations per function block:
 - FB_Velocity: 233 ops (add 50, sub 40, mul 113, div 9, neg 1, sqrt 9, sin 1, cos 1, max 9)
 - FB_LawIntegral: 392 ops (add 67, sub 64, mul 157, div 12, neg 14, sqrt 6, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 16, select 21)
 - FB_LawTerminal: 370 ops (add 51, sub 62, mul 141, div 12, neg 14, sqrt 6, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 19, select 21)
-- FB_LawCompliant: 327 ops (add 53, sub 76, mul 130, div 13, neg 14, sqrt 9, sin 1, cos 1, max 21, select 9)
+- FB_LawCompliant: 324 ops (add 53, sub 73, mul 130, div 13, neg 14, sqrt 9, sin 1, cos 1, max 21, select 9)
 - FB_CableRates: 129 ops (add 21, sub 26, mul 58, div 6, neg 4, sqrt 6, sin 1, cos 1, max 6)
 - FB_Drive: 171 ops (add 24, sub 42, mul 18, neg 7, min 30, max 20, select 30)
 - FB_Plausibility: 213 ops (add 30, sub 63, mul 25, neg 6, sqrt 6, sin 1, cos 1, abs 24, min 5, max 41, select 11)
@@ -5558,14 +5558,6 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">taring: &gt; 0 during the tare window after a reset: F̂₀ follows F̂</xhtml>
               </documentation>
             </variable>
-            <variable name="aShortfall">
-              <type>
-                <derived name="T_CoordVector" />
-              </type>
-              <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">shortfall: the part of the last cycle's wrench the cables could not realise, w + Jᵀu (N, N·m): 0 unless the redistribution was infeasible</xhtml>
-              </documentation>
-            </variable>
           </inputVars>
           <outputVars>
             <variable name="aWrench">
@@ -5642,19 +5634,20 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT13"><type><LREAL /></type></variable>
             <variable name="fT16"><type><LREAL /></type></variable>
             <variable name="fT17"><type><LREAL /></type></variable>
-            <variable name="fT19"><type><LREAL /></type></variable>
+            <variable name="fT20"><type><LREAL /></type></variable>
+            <variable name="fT21"><type><LREAL /></type></variable>
             <variable name="fT22"><type><LREAL /></type></variable>
             <variable name="fT23"><type><LREAL /></type></variable>
-            <variable name="fT24"><type><LREAL /></type></variable>
-            <variable name="fT25"><type><LREAL /></type></variable>
+            <variable name="fT26"><type><LREAL /></type></variable>
+            <variable name="fT27"><type><LREAL /></type></variable>
             <variable name="fT28"><type><LREAL /></type></variable>
-            <variable name="fT29"><type><LREAL /></type></variable>
             <variable name="fT30"><type><LREAL /></type></variable>
+            <variable name="fT31"><type><LREAL /></type></variable>
             <variable name="fT32"><type><LREAL /></type></variable>
-            <variable name="fT33"><type><LREAL /></type></variable>
             <variable name="fT34"><type><LREAL /></type></variable>
-            <variable name="fT36"><type><LREAL /></type></variable>
+            <variable name="fT35"><type><LREAL /></type></variable>
             <variable name="fT37"><type><LREAL /></type></variable>
+            <variable name="fT38"><type><LREAL /></type></variable>
             <variable name="fT39"><type><LREAL /></type></variable>
             <variable name="fT40"><type><LREAL /></type></variable>
             <variable name="fT41"><type><LREAL /></type></variable>
@@ -5666,13 +5659,13 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT47"><type><LREAL /></type></variable>
             <variable name="fT48"><type><LREAL /></type></variable>
             <variable name="fT49"><type><LREAL /></type></variable>
-            <variable name="fT50"><type><LREAL /></type></variable>
             <variable name="fT51"><type><LREAL /></type></variable>
+            <variable name="fT52"><type><LREAL /></type></variable>
             <variable name="fT53"><type><LREAL /></type></variable>
-            <variable name="fT54"><type><LREAL /></type></variable>
-            <variable name="fT55"><type><LREAL /></type></variable>
-            <variable name="fT58"><type><LREAL /></type></variable>
+            <variable name="fT56"><type><LREAL /></type></variable>
+            <variable name="fT57"><type><LREAL /></type></variable>
             <variable name="fT59"><type><LREAL /></type></variable>
+            <variable name="fT60"><type><LREAL /></type></variable>
             <variable name="fT61"><type><LREAL /></type></variable>
             <variable name="fT62"><type><LREAL /></type></variable>
             <variable name="fT63"><type><LREAL /></type></variable>
@@ -5682,18 +5675,18 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT67"><type><LREAL /></type></variable>
             <variable name="fT68"><type><LREAL /></type></variable>
             <variable name="fT69"><type><LREAL /></type></variable>
-            <variable name="fT70"><type><LREAL /></type></variable>
-            <variable name="fT71"><type><LREAL /></type></variable>
+            <variable name="fT77"><type><LREAL /></type></variable>
+            <variable name="fT78"><type><LREAL /></type></variable>
             <variable name="fT79"><type><LREAL /></type></variable>
             <variable name="fT80"><type><LREAL /></type></variable>
             <variable name="fT81"><type><LREAL /></type></variable>
             <variable name="fT82"><type><LREAL /></type></variable>
-            <variable name="fT83"><type><LREAL /></type></variable>
             <variable name="fT84"><type><LREAL /></type></variable>
-            <variable name="fT86"><type><LREAL /></type></variable>
+            <variable name="fT85"><type><LREAL /></type></variable>
             <variable name="fT87"><type><LREAL /></type></variable>
+            <variable name="fT88"><type><LREAL /></type></variable>
             <variable name="fT89"><type><LREAL /></type></variable>
-            <variable name="fT91"><type><LREAL /></type></variable>
+            <variable name="fT90"><type><LREAL /></type></variable>
             <variable name="fT92"><type><LREAL /></type></variable>
             <variable name="fT93"><type><LREAL /></type></variable>
             <variable name="fT94"><type><LREAL /></type></variable>
@@ -5703,6 +5696,7 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT100"><type><LREAL /></type></variable>
             <variable name="fT101"><type><LREAL /></type></variable>
             <variable name="fT102"><type><LREAL /></type></variable>
+            <variable name="fT103"><type><LREAL /></type></variable>
             <variable name="fT104"><type><LREAL /></type></variable>
             <variable name="fT105"><type><LREAL /></type></variable>
             <variable name="fT106"><type><LREAL /></type></variable>
@@ -5715,12 +5709,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT113"><type><LREAL /></type></variable>
             <variable name="fT114"><type><LREAL /></type></variable>
             <variable name="fT115"><type><LREAL /></type></variable>
-            <variable name="fT116"><type><LREAL /></type></variable>
-            <variable name="fT117"><type><LREAL /></type></variable>
             <variable name="fT118"><type><LREAL /></type></variable>
             <variable name="fT119"><type><LREAL /></type></variable>
+            <variable name="fT121"><type><LREAL /></type></variable>
             <variable name="fT122"><type><LREAL /></type></variable>
             <variable name="fT123"><type><LREAL /></type></variable>
+            <variable name="fT124"><type><LREAL /></type></variable>
             <variable name="fT125"><type><LREAL /></type></variable>
             <variable name="fT126"><type><LREAL /></type></variable>
             <variable name="fT127"><type><LREAL /></type></variable>
@@ -5729,29 +5723,30 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT130"><type><LREAL /></type></variable>
             <variable name="fT131"><type><LREAL /></type></variable>
             <variable name="fT132"><type><LREAL /></type></variable>
-            <variable name="fT133"><type><LREAL /></type></variable>
-            <variable name="fT134"><type><LREAL /></type></variable>
-            <variable name="fT135"><type><LREAL /></type></variable>
-            <variable name="fT136"><type><LREAL /></type></variable>
+            <variable name="fT140"><type><LREAL /></type></variable>
+            <variable name="fT141"><type><LREAL /></type></variable>
+            <variable name="fT142"><type><LREAL /></type></variable>
+            <variable name="fT143"><type><LREAL /></type></variable>
             <variable name="fT144"><type><LREAL /></type></variable>
             <variable name="fT145"><type><LREAL /></type></variable>
-            <variable name="fT146"><type><LREAL /></type></variable>
             <variable name="fT147"><type><LREAL /></type></variable>
             <variable name="fT148"><type><LREAL /></type></variable>
-            <variable name="fT149"><type><LREAL /></type></variable>
+            <variable name="fT150"><type><LREAL /></type></variable>
             <variable name="fT151"><type><LREAL /></type></variable>
             <variable name="fT152"><type><LREAL /></type></variable>
-            <variable name="fT154"><type><LREAL /></type></variable>
+            <variable name="fT153"><type><LREAL /></type></variable>
+            <variable name="fT155"><type><LREAL /></type></variable>
             <variable name="fT156"><type><LREAL /></type></variable>
             <variable name="fT157"><type><LREAL /></type></variable>
-            <variable name="fT158"><type><LREAL /></type></variable>
             <variable name="fT159"><type><LREAL /></type></variable>
+            <variable name="fT160"><type><LREAL /></type></variable>
             <variable name="fT161"><type><LREAL /></type></variable>
-            <variable name="fT162"><type><LREAL /></type></variable>
             <variable name="fT163"><type><LREAL /></type></variable>
+            <variable name="fT164"><type><LREAL /></type></variable>
             <variable name="fT165"><type><LREAL /></type></variable>
             <variable name="fT166"><type><LREAL /></type></variable>
             <variable name="fT167"><type><LREAL /></type></variable>
+            <variable name="fT168"><type><LREAL /></type></variable>
             <variable name="fT169"><type><LREAL /></type></variable>
             <variable name="fT170"><type><LREAL /></type></variable>
             <variable name="fT171"><type><LREAL /></type></variable>
@@ -5762,33 +5757,33 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT176"><type><LREAL /></type></variable>
             <variable name="fT177"><type><LREAL /></type></variable>
             <variable name="fT178"><type><LREAL /></type></variable>
-            <variable name="fT179"><type><LREAL /></type></variable>
-            <variable name="fT180"><type><LREAL /></type></variable>
             <variable name="fT181"><type><LREAL /></type></variable>
             <variable name="fT182"><type><LREAL /></type></variable>
-            <variable name="fT183"><type><LREAL /></type></variable>
             <variable name="fT184"><type><LREAL /></type></variable>
+            <variable name="fT185"><type><LREAL /></type></variable>
+            <variable name="fT186"><type><LREAL /></type></variable>
             <variable name="fT187"><type><LREAL /></type></variable>
             <variable name="fT188"><type><LREAL /></type></variable>
+            <variable name="fT189"><type><LREAL /></type></variable>
             <variable name="fT190"><type><LREAL /></type></variable>
             <variable name="fT191"><type><LREAL /></type></variable>
             <variable name="fT192"><type><LREAL /></type></variable>
             <variable name="fT193"><type><LREAL /></type></variable>
             <variable name="fT194"><type><LREAL /></type></variable>
-            <variable name="fT195"><type><LREAL /></type></variable>
             <variable name="fT196"><type><LREAL /></type></variable>
             <variable name="fT197"><type><LREAL /></type></variable>
-            <variable name="fT198"><type><LREAL /></type></variable>
             <variable name="fT199"><type><LREAL /></type></variable>
             <variable name="fT200"><type><LREAL /></type></variable>
+            <variable name="fT201"><type><LREAL /></type></variable>
             <variable name="fT202"><type><LREAL /></type></variable>
             <variable name="fT203"><type><LREAL /></type></variable>
             <variable name="fT205"><type><LREAL /></type></variable>
-            <variable name="fT206"><type><LREAL /></type></variable>
             <variable name="fT207"><type><LREAL /></type></variable>
             <variable name="fT208"><type><LREAL /></type></variable>
             <variable name="fT209"><type><LREAL /></type></variable>
+            <variable name="fT210"><type><LREAL /></type></variable>
             <variable name="fT211"><type><LREAL /></type></variable>
+            <variable name="fT212"><type><LREAL /></type></variable>
             <variable name="fT213"><type><LREAL /></type></variable>
             <variable name="fT214"><type><LREAL /></type></variable>
             <variable name="fT215"><type><LREAL /></type></variable>
@@ -5798,12 +5793,12 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT219"><type><LREAL /></type></variable>
             <variable name="fT220"><type><LREAL /></type></variable>
             <variable name="fT221"><type><LREAL /></type></variable>
-            <variable name="fT222"><type><LREAL /></type></variable>
             <variable name="fT223"><type><LREAL /></type></variable>
             <variable name="fT224"><type><LREAL /></type></variable>
             <variable name="fT225"><type><LREAL /></type></variable>
             <variable name="fT226"><type><LREAL /></type></variable>
             <variable name="fT227"><type><LREAL /></type></variable>
+            <variable name="fT228"><type><LREAL /></type></variable>
             <variable name="fT229"><type><LREAL /></type></variable>
             <variable name="fT230"><type><LREAL /></type></variable>
             <variable name="fT231"><type><LREAL /></type></variable>
@@ -5844,16 +5839,16 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT266"><type><LREAL /></type></variable>
             <variable name="fT267"><type><LREAL /></type></variable>
             <variable name="fT268"><type><LREAL /></type></variable>
-            <variable name="fT269"><type><LREAL /></type></variable>
             <variable name="fT270"><type><LREAL /></type></variable>
             <variable name="fT271"><type><LREAL /></type></variable>
             <variable name="fT272"><type><LREAL /></type></variable>
             <variable name="fT273"><type><LREAL /></type></variable>
-            <variable name="fT274"><type><LREAL /></type></variable>
+            <variable name="fT275"><type><LREAL /></type></variable>
             <variable name="fT276"><type><LREAL /></type></variable>
             <variable name="fT277"><type><LREAL /></type></variable>
             <variable name="fT278"><type><LREAL /></type></variable>
             <variable name="fT279"><type><LREAL /></type></variable>
+            <variable name="fT280"><type><LREAL /></type></variable>
             <variable name="fT281"><type><LREAL /></type></variable>
             <variable name="fT282"><type><LREAL /></type></variable>
             <variable name="fT283"><type><LREAL /></type></variable>
@@ -5881,34 +5876,34 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT305"><type><LREAL /></type></variable>
             <variable name="fT306"><type><LREAL /></type></variable>
             <variable name="fT307"><type><LREAL /></type></variable>
-            <variable name="fT308"><type><LREAL /></type></variable>
             <variable name="fT309"><type><LREAL /></type></variable>
-            <variable name="fT310"><type><LREAL /></type></variable>
-            <variable name="fT311"><type><LREAL /></type></variable>
-            <variable name="fT312"><type><LREAL /></type></variable>
             <variable name="fT313"><type><LREAL /></type></variable>
-            <variable name="fT315"><type><LREAL /></type></variable>
-            <variable name="fT319"><type><LREAL /></type></variable>
-            <variable name="fT320"><type><LREAL /></type></variable>
-            <variable name="fT323"><type><LREAL /></type></variable>
-            <variable name="fT324"><type><LREAL /></type></variable>
-            <variable name="fT327"><type><LREAL /></type></variable>
-            <variable name="fT328"><type><LREAL /></type></variable>
-            <variable name="fT331"><type><LREAL /></type></variable>
-            <variable name="fT332"><type><LREAL /></type></variable>
+            <variable name="fT314"><type><LREAL /></type></variable>
+            <variable name="fT317"><type><LREAL /></type></variable>
+            <variable name="fT318"><type><LREAL /></type></variable>
+            <variable name="fT321"><type><LREAL /></type></variable>
+            <variable name="fT322"><type><LREAL /></type></variable>
+            <variable name="fT325"><type><LREAL /></type></variable>
+            <variable name="fT326"><type><LREAL /></type></variable>
+            <variable name="fT329"><type><LREAL /></type></variable>
+            <variable name="fT330"><type><LREAL /></type></variable>
+            <variable name="fT333"><type><LREAL /></type></variable>
+            <variable name="fT334"><type><LREAL /></type></variable>
             <variable name="fT335"><type><LREAL /></type></variable>
             <variable name="fT336"><type><LREAL /></type></variable>
+            <variable name="fT337"><type><LREAL /></type></variable>
+            <variable name="fT338"><type><LREAL /></type></variable>
             <variable name="fT339"><type><LREAL /></type></variable>
             <variable name="fT340"><type><LREAL /></type></variable>
             <variable name="fT341"><type><LREAL /></type></variable>
             <variable name="fT342"><type><LREAL /></type></variable>
             <variable name="fT343"><type><LREAL /></type></variable>
-            <variable name="fT344"><type><LREAL /></type></variable>
             <variable name="fT345"><type><LREAL /></type></variable>
             <variable name="fT346"><type><LREAL /></type></variable>
             <variable name="fT347"><type><LREAL /></type></variable>
             <variable name="fT348"><type><LREAL /></type></variable>
             <variable name="fT349"><type><LREAL /></type></variable>
+            <variable name="fT350"><type><LREAL /></type></variable>
             <variable name="fT351"><type><LREAL /></type></variable>
             <variable name="fT352"><type><LREAL /></type></variable>
             <variable name="fT353"><type><LREAL /></type></variable>
@@ -5923,16 +5918,16 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT362"><type><LREAL /></type></variable>
             <variable name="fT363"><type><LREAL /></type></variable>
             <variable name="fT364"><type><LREAL /></type></variable>
-            <variable name="fT365"><type><LREAL /></type></variable>
             <variable name="fT366"><type><LREAL /></type></variable>
             <variable name="fT367"><type><LREAL /></type></variable>
             <variable name="fT368"><type><LREAL /></type></variable>
             <variable name="fT369"><type><LREAL /></type></variable>
-            <variable name="fT370"><type><LREAL /></type></variable>
+            <variable name="fT371"><type><LREAL /></type></variable>
             <variable name="fT372"><type><LREAL /></type></variable>
             <variable name="fT373"><type><LREAL /></type></variable>
             <variable name="fT374"><type><LREAL /></type></variable>
             <variable name="fT375"><type><LREAL /></type></variable>
+            <variable name="fT376"><type><LREAL /></type></variable>
             <variable name="fT377"><type><LREAL /></type></variable>
             <variable name="fT378"><type><LREAL /></type></variable>
             <variable name="fT379"><type><LREAL /></type></variable>
@@ -5948,19 +5943,13 @@ Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEM
             <variable name="fT389"><type><LREAL /></type></variable>
             <variable name="fT390"><type><LREAL /></type></variable>
             <variable name="fT391"><type><LREAL /></type></variable>
-            <variable name="fT392"><type><LREAL /></type></variable>
             <variable name="fT393"><type><LREAL /></type></variable>
             <variable name="fT394"><type><LREAL /></type></variable>
             <variable name="fT395"><type><LREAL /></type></variable>
             <variable name="fT396"><type><LREAL /></type></variable>
             <variable name="fT397"><type><LREAL /></type></variable>
+            <variable name="fT398"><type><LREAL /></type></variable>
             <variable name="fT399"><type><LREAL /></type></variable>
-            <variable name="fT400"><type><LREAL /></type></variable>
-            <variable name="fT401"><type><LREAL /></type></variable>
-            <variable name="fT402"><type><LREAL /></type></variable>
-            <variable name="fT403"><type><LREAL /></type></variable>
-            <variable name="fT404"><type><LREAL /></type></variable>
-            <variable name="fT405"><type><LREAL /></type></variable>
           </tempVars>
         </interface>
         <body>
@@ -5977,433 +5966,430 @@ ELSE
     fT16 := aTare[1];
 END_IF;
 fT17 := fT13 - fT16;
-fT19 := fT17 - aShortfall[1];
-fT22 := F_Max(0.0, aStiffness[1]);
-fT23 := 7.8 * fT22;
-fT24 := F_Max(0.0, fT23);
-fT25 := SQRT(fT24);
-fT28 := F_Max(0.0, aDampingRatio[1]);
-fT29 := 2.0 * fT28;
-fT30 := fT25 * fT29;
-fT32 := aDelta[1] * fT22;
-fT33 := fT19 - fT32;
-fT34 := fPeriod * fT33;
-fT36 := 7.8 * aDeltaRate[1];
-fT37 := fT34 + fT36;
-fT39 := fPeriod * fPeriod;
-fT40 := fT22 * fT39;
-fT41 := fPeriod * fT30;
-fT42 := 7.8 + fT41;
-fT43 := fT40 + fT42;
-fT44 := F_Max(1.0E-12, fT43);
-IF fT44 &lt;&gt; 0.0 THEN
-    fT45 := fT37 / fT44;
+fT20 := F_Max(0.0, aStiffness[1]);
+fT21 := 7.8 * fT20;
+fT22 := F_Max(0.0, fT21);
+fT23 := SQRT(fT22);
+fT26 := F_Max(0.0, aDampingRatio[1]);
+fT27 := 2.0 * fT26;
+fT28 := fT23 * fT27;
+fT30 := aDelta[1] * fT20;
+fT31 := fT17 - fT30;
+fT32 := fPeriod * fT31;
+fT34 := 7.8 * aDeltaRate[1];
+fT35 := fT32 + fT34;
+fT37 := fPeriod * fPeriod;
+fT38 := fT20 * fT37;
+fT39 := fPeriod * fT28;
+fT40 := 7.8 + fT39;
+fT41 := fT38 + fT40;
+fT42 := F_Max(1.0E-12, fT41);
+IF fT42 &lt;&gt; 0.0 THEN
+    fT43 := fT35 / fT42;
 ELSE
-    fT45 := 0.0; (* never runs: fT44 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT43 := 0.0; (* never runs: fT42 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF;
-fT46 := fT30 * fT45;
-fT47 := fPeriod * fT45;
-fT48 := aDelta[1] + fT47;
-fT49 := fT22 * fT48;
-fT50 := fT46 + fT49;
-fT51 := fT19 - fT50;
-fT53 := 1.0 / 7.8;
-fT54 := fT51 * fT53;
-fT55 := aAccRef[1] + fT54;
-fT58 := aPoseRef[1] + fT48;
-fT59 := aPose[1] - fT58;
-fT61 := F_Max(0.0, aBandwidth[1]);
-fT62 := fT61 * fT61;
-fT63 := fT59 * fT62;
-fT64 := aVelRef[1] + fT45;
-fT65 := aVel[1] - fT64;
-fT66 := 2.0 * fT61;
-fT67 := fT65 * fT66;
-fT68 := fT63 + fT67;
-fT69 := fT55 - fT68;
-fT70 := fT69 - fT12;
-fT71 := 7.8 * fT70;
-fT79 := aVel[2] - aVelRef[2];
-fT80 := aZ1[2] - fT79;
-fT81 := aBeta2[2] * fT80;
-fT82 := fPeriod * fT81;
-fT83 := aZ2[2] - fT82;
-fT84 := 7.8 * fT83;
+fT44 := fT28 * fT43;
+fT45 := fPeriod * fT43;
+fT46 := aDelta[1] + fT45;
+fT47 := fT20 * fT46;
+fT48 := fT44 + fT47;
+fT49 := fT17 - fT48;
+fT51 := 1.0 / 7.8;
+fT52 := fT49 * fT51;
+fT53 := aAccRef[1] + fT52;
+fT56 := aPoseRef[1] + fT46;
+fT57 := aPose[1] - fT56;
+fT59 := F_Max(0.0, aBandwidth[1]);
+fT60 := fT59 * fT59;
+fT61 := fT57 * fT60;
+fT62 := aVelRef[1] + fT43;
+fT63 := aVel[1] - fT62;
+fT64 := 2.0 * fT59;
+fT65 := fT63 * fT64;
+fT66 := fT61 + fT65;
+fT67 := fT53 - fT66;
+fT68 := fT67 - fT12;
+fT69 := 7.8 * fT68;
+fT77 := aVel[2] - aVelRef[2];
+fT78 := aZ1[2] - fT77;
+fT79 := aBeta2[2] * fT78;
+fT80 := fPeriod * fT79;
+fT81 := aZ2[2] - fT80;
+fT82 := 7.8 * fT81;
 IF F_IsPositive(fTaring) THEN
-    fT86 := fT84;
+    fT84 := fT82;
 ELSE
-    fT86 := aTare[2];
+    fT84 := aTare[2];
 END_IF;
-fT87 := fT84 - fT86;
-fT89 := fT87 - aShortfall[2];
-fT91 := F_Max(0.0, aStiffness[2]);
-fT92 := 7.8 * fT91;
-fT93 := F_Max(0.0, fT92);
-fT94 := SQRT(fT93);
-fT96 := F_Max(0.0, aDampingRatio[2]);
-fT97 := 2.0 * fT96;
-fT98 := fT94 * fT97;
-fT100 := aDelta[2] * fT91;
-fT101 := fT89 - fT100;
-fT102 := fPeriod * fT101;
-fT104 := 7.8 * aDeltaRate[2];
+fT85 := fT82 - fT84;
+fT87 := F_Max(0.0, aStiffness[2]);
+fT88 := 7.8 * fT87;
+fT89 := F_Max(0.0, fT88);
+fT90 := SQRT(fT89);
+fT92 := F_Max(0.0, aDampingRatio[2]);
+fT93 := 2.0 * fT92;
+fT94 := fT90 * fT93;
+fT96 := aDelta[2] * fT87;
+fT97 := fT85 - fT96;
+fT98 := fPeriod * fT97;
+fT100 := 7.8 * aDeltaRate[2];
+fT101 := fT98 + fT100;
+fT102 := fT37 * fT87;
+fT103 := fPeriod * fT94;
+fT104 := 7.8 + fT103;
 fT105 := fT102 + fT104;
-fT106 := fT39 * fT91;
-fT107 := fPeriod * fT98;
-fT108 := 7.8 + fT107;
-fT109 := fT106 + fT108;
-fT110 := F_Max(1.0E-12, fT109);
-IF fT110 &lt;&gt; 0.0 THEN
-    fT111 := fT105 / fT110;
+fT106 := F_Max(1.0E-12, fT105);
+IF fT106 &lt;&gt; 0.0 THEN
+    fT107 := fT101 / fT106;
 ELSE
-    fT111 := 0.0; (* never runs: fT110 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT107 := 0.0; (* never runs: fT106 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF;
-fT112 := fT98 * fT111;
-fT113 := fPeriod * fT111;
-fT114 := aDelta[2] + fT113;
-fT115 := fT91 * fT114;
-fT116 := fT112 + fT115;
-fT117 := fT89 - fT116;
-fT118 := fT53 * fT117;
-fT119 := aAccRef[2] + fT118;
-fT122 := aPoseRef[2] + fT114;
-fT123 := aPose[2] - fT122;
-fT125 := F_Max(0.0, aBandwidth[2]);
-fT126 := fT125 * fT125;
-fT127 := fT123 * fT126;
-fT128 := aVelRef[2] + fT111;
-fT129 := aVel[2] - fT128;
-fT130 := 2.0 * fT125;
-fT131 := fT129 * fT130;
-fT132 := fT127 + fT131;
-fT133 := fT119 - fT132;
-fT134 := fT133 - fT83;
-fT135 := 7.8 * fT134;
-fT136 := 76.518 + fT135;
-fT144 := aVel[3] - aVelRef[3];
-fT145 := aZ1[3] - fT144;
-fT146 := aBeta2[3] * fT145;
-fT147 := fPeriod * fT146;
-fT148 := aZ2[3] - fT147;
-fT149 := 0.0955039 * fT148;
+fT108 := fT94 * fT107;
+fT109 := fPeriod * fT107;
+fT110 := aDelta[2] + fT109;
+fT111 := fT87 * fT110;
+fT112 := fT108 + fT111;
+fT113 := fT85 - fT112;
+fT114 := fT51 * fT113;
+fT115 := aAccRef[2] + fT114;
+fT118 := aPoseRef[2] + fT110;
+fT119 := aPose[2] - fT118;
+fT121 := F_Max(0.0, aBandwidth[2]);
+fT122 := fT121 * fT121;
+fT123 := fT119 * fT122;
+fT124 := aVelRef[2] + fT107;
+fT125 := aVel[2] - fT124;
+fT126 := 2.0 * fT121;
+fT127 := fT125 * fT126;
+fT128 := fT123 + fT127;
+fT129 := fT115 - fT128;
+fT130 := fT129 - fT81;
+fT131 := 7.8 * fT130;
+fT132 := 76.518 + fT131;
+fT140 := aVel[3] - aVelRef[3];
+fT141 := aZ1[3] - fT140;
+fT142 := aBeta2[3] * fT141;
+fT143 := fPeriod * fT142;
+fT144 := aZ2[3] - fT143;
+fT145 := 0.0955039 * fT144;
 IF F_IsPositive(fTaring) THEN
-    fT151 := fT149;
+    fT147 := fT145;
 ELSE
-    fT151 := aTare[3];
+    fT147 := aTare[3];
 END_IF;
-fT152 := fT149 - fT151;
-fT154 := fT152 - aShortfall[3];
-fT156 := F_Max(0.0, aStiffness[3]);
-fT157 := 0.0955039 * fT156;
-fT158 := F_Max(0.0, fT157);
-fT159 := SQRT(fT158);
-fT161 := F_Max(0.0, aDampingRatio[3]);
-fT162 := 2.0 * fT161;
-fT163 := fT159 * fT162;
-fT165 := aDelta[3] * fT156;
-fT166 := fT154 - fT165;
-fT167 := fPeriod * fT166;
-fT169 := 0.0955039 * aDeltaRate[3];
-fT170 := fT167 + fT169;
-fT171 := fT39 * fT156;
-fT172 := fPeriod * fT163;
-fT173 := 0.0955039 + fT172;
-fT174 := fT171 + fT173;
-fT175 := F_Max(1.0E-12, fT174);
-IF fT175 &lt;&gt; 0.0 THEN
-    fT176 := fT170 / fT175;
+fT148 := fT145 - fT147;
+fT150 := F_Max(0.0, aStiffness[3]);
+fT151 := 0.0955039 * fT150;
+fT152 := F_Max(0.0, fT151);
+fT153 := SQRT(fT152);
+fT155 := F_Max(0.0, aDampingRatio[3]);
+fT156 := 2.0 * fT155;
+fT157 := fT153 * fT156;
+fT159 := aDelta[3] * fT150;
+fT160 := fT148 - fT159;
+fT161 := fPeriod * fT160;
+fT163 := 0.0955039 * aDeltaRate[3];
+fT164 := fT161 + fT163;
+fT165 := fT37 * fT150;
+fT166 := fPeriod * fT157;
+fT167 := 0.0955039 + fT166;
+fT168 := fT165 + fT167;
+fT169 := F_Max(1.0E-12, fT168);
+IF fT169 &lt;&gt; 0.0 THEN
+    fT170 := fT164 / fT169;
 ELSE
-    fT176 := 0.0; (* never runs: fT175 &gt;= 1.0E-12 &gt; 0 on every input *)
+    fT170 := 0.0; (* never runs: fT169 &gt;= 1.0E-12 &gt; 0 on every input *)
 END_IF;
-fT177 := fT163 * fT176;
-fT178 := fPeriod * fT176;
-fT179 := aDelta[3] + fT178;
-fT180 := fT156 * fT179;
-fT181 := fT177 + fT180;
-fT182 := fT154 - fT181;
-fT183 := fT182 / 0.0955039;
-fT184 := aAccRef[3] + fT183;
-fT187 := aPoseRef[3] + fT179;
-fT188 := aPose[3] - fT187;
-fT190 := F_Max(0.0, aBandwidth[3]);
-fT191 := fT190 * fT190;
-fT192 := fT188 * fT191;
-fT193 := aVelRef[3] + fT176;
-fT194 := aVel[3] - fT193;
-fT195 := 2.0 * fT190;
-fT196 := fT194 * fT195;
-fT197 := fT192 + fT196;
-fT198 := fT184 - fT197;
-fT199 := fT198 - fT148;
-fT200 := 0.0955039 * fT199;
-fT202 := (-0.5495) - aPose[1];
-fT203 := SIN(aPose[3]);
-fT205 := fT203 * 0.1;
-fT206 := COS(aPose[3]);
-fT207 := fT206 * 0.1;
-fT208 := fT205 - fT207;
-fT209 := fT202 - fT208;
-fT211 := fT209 * fT209;
-fT213 := 1.22 - aPose[2];
-fT214 := fT207 + fT205;
-fT215 := fT213 - fT214;
-fT216 := fT215 * fT215;
-fT217 := fT211 + fT216;
-fT218 := F_Max(1.0E-18, fT217);
-fT219 := SQRT(fT218);
-IF fT219 &lt;&gt; 0.0 THEN
-    fT220 := 1.0 / fT219;
+fT171 := fT157 * fT170;
+fT172 := fPeriod * fT170;
+fT173 := aDelta[3] + fT172;
+fT174 := fT150 * fT173;
+fT175 := fT171 + fT174;
+fT176 := fT148 - fT175;
+fT177 := fT176 / 0.0955039;
+fT178 := aAccRef[3] + fT177;
+fT181 := aPoseRef[3] + fT173;
+fT182 := aPose[3] - fT181;
+fT184 := F_Max(0.0, aBandwidth[3]);
+fT185 := fT184 * fT184;
+fT186 := fT182 * fT185;
+fT187 := aVelRef[3] + fT170;
+fT188 := aVel[3] - fT187;
+fT189 := 2.0 * fT184;
+fT190 := fT188 * fT189;
+fT191 := fT186 + fT190;
+fT192 := fT178 - fT191;
+fT193 := fT192 - fT144;
+fT194 := 0.0955039 * fT193;
+fT196 := (-0.5495) - aPose[1];
+fT197 := SIN(aPose[3]);
+fT199 := fT197 * 0.1;
+fT200 := COS(aPose[3]);
+fT201 := fT200 * 0.1;
+fT202 := fT199 - fT201;
+fT203 := fT196 - fT202;
+fT205 := fT203 * fT203;
+fT207 := 1.22 - aPose[2];
+fT208 := fT201 + fT199;
+fT209 := fT207 - fT208;
+fT210 := fT209 * fT209;
+fT211 := fT205 + fT210;
+fT212 := F_Max(1.0E-18, fT211);
+fT213 := SQRT(fT212);
+IF fT213 &lt;&gt; 0.0 THEN
+    fT214 := 1.0 / fT213;
 ELSE
-    fT220 := 0.0; (* never runs: fT219 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT214 := 0.0; (* never runs: fT213 &gt;= 1.0E-9 &gt; 0 on every input *)
 END_IF;
-fT221 := fT209 * fT220;
-fT222 := -fT221;
-fT223 := fT215 * fT220;
-fT224 := -fT223;
-fT225 := fT208 * fT223;
-fT226 := fT214 * fT221;
-fT227 := fT225 - fT226;
-fT229 := 0.5495 - aPose[1];
-fT230 := fT229 - fT214;
-fT231 := fT230 * fT230;
-fT232 := fT207 - fT205;
-fT233 := fT213 - fT232;
-fT234 := fT233 * fT233;
-fT235 := fT231 + fT234;
-fT236 := F_Max(1.0E-18, fT235);
-fT237 := SQRT(fT236);
-IF fT237 &lt;&gt; 0.0 THEN
-    fT238 := 1.0 / fT237;
+fT215 := fT203 * fT214;
+fT216 := -fT215;
+fT217 := fT209 * fT214;
+fT218 := -fT217;
+fT219 := fT202 * fT217;
+fT220 := fT208 * fT215;
+fT221 := fT219 - fT220;
+fT223 := 0.5495 - aPose[1];
+fT224 := fT223 - fT208;
+fT225 := fT224 * fT224;
+fT226 := fT201 - fT199;
+fT227 := fT207 - fT226;
+fT228 := fT227 * fT227;
+fT229 := fT225 + fT228;
+fT230 := F_Max(1.0E-18, fT229);
+fT231 := SQRT(fT230);
+IF fT231 &lt;&gt; 0.0 THEN
+    fT232 := 1.0 / fT231;
 ELSE
-    fT238 := 0.0; (* never runs: fT237 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT232 := 0.0; (* never runs: fT231 &gt;= 1.0E-9 &gt; 0 on every input *)
 END_IF;
-fT239 := fT230 * fT238;
-fT240 := -fT239;
-fT241 := fT233 * fT238;
-fT242 := -fT241;
-fT243 := fT214 * fT241;
-fT244 := fT232 * fT239;
-fT245 := fT243 - fT244;
-fT246 := fT214 + fT202;
-fT247 := fT246 * fT246;
-fT248 := aPose[2] + fT208;
-fT249 := fT248 * fT248;
-fT250 := fT247 + fT249;
-fT251 := F_Max(1.0E-18, fT250);
-fT252 := SQRT(fT251);
-IF fT252 &lt;&gt; 0.0 THEN
-    fT253 := 1.0 / fT252;
+fT233 := fT224 * fT232;
+fT234 := -fT233;
+fT235 := fT227 * fT232;
+fT236 := -fT235;
+fT237 := fT208 * fT235;
+fT238 := fT226 * fT233;
+fT239 := fT237 - fT238;
+fT240 := fT208 + fT196;
+fT241 := fT240 * fT240;
+fT242 := aPose[2] + fT202;
+fT243 := fT242 * fT242;
+fT244 := fT241 + fT243;
+fT245 := F_Max(1.0E-18, fT244);
+fT246 := SQRT(fT245);
+IF fT246 &lt;&gt; 0.0 THEN
+    fT247 := 1.0 / fT246;
 ELSE
-    fT253 := 0.0; (* never runs: fT252 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT247 := 0.0; (* never runs: fT246 &gt;= 1.0E-9 &gt; 0 on every input *)
 END_IF;
-fT254 := fT246 * fT253;
-fT255 := -fT254;
-fT256 := fT248 * fT253;
-fT257 := fT214 * fT256;
-fT258 := fT208 * fT254;
-fT259 := fT257 - fT258;
-fT260 := fT229 - fT232;
-fT261 := fT260 * fT260;
-fT262 := fT214 - aPose[2];
-fT263 := fT262 * fT262;
-fT264 := fT261 + fT263;
-fT265 := F_Max(1.0E-18, fT264);
-fT266 := SQRT(fT265);
-IF fT266 &lt;&gt; 0.0 THEN
-    fT267 := 1.0 / fT266;
+fT248 := fT240 * fT247;
+fT249 := -fT248;
+fT250 := fT242 * fT247;
+fT251 := fT208 * fT250;
+fT252 := fT202 * fT248;
+fT253 := fT251 - fT252;
+fT254 := fT223 - fT226;
+fT255 := fT254 * fT254;
+fT256 := fT208 - aPose[2];
+fT257 := fT256 * fT256;
+fT258 := fT255 + fT257;
+fT259 := F_Max(1.0E-18, fT258);
+fT260 := SQRT(fT259);
+IF fT260 &lt;&gt; 0.0 THEN
+    fT261 := 1.0 / fT260;
 ELSE
-    fT267 := 0.0; (* never runs: fT266 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT261 := 0.0; (* never runs: fT260 &gt;= 1.0E-9 &gt; 0 on every input *)
 END_IF;
-fT268 := fT260 * fT267;
-fT269 := -fT268;
-fT270 := fT262 * fT267;
-fT271 := -fT270;
-fT272 := fT214 * fT268;
-fT273 := fT232 * fT270;
-fT274 := fT272 + fT273;
-fT276 := fT206 * 0.1635;
-fT277 := fT205 - fT276;
-fT278 := fT202 - fT277;
+fT262 := fT254 * fT261;
+fT263 := -fT262;
+fT264 := fT256 * fT261;
+fT265 := -fT264;
+fT266 := fT208 * fT262;
+fT267 := fT226 * fT264;
+fT268 := fT266 + fT267;
+fT270 := fT200 * 0.1635;
+fT271 := fT199 - fT270;
+fT272 := fT196 - fT271;
+fT273 := fT272 * fT272;
+fT275 := 0.61 - aPose[2];
+fT276 := fT197 * 0.1635;
+fT277 := fT201 + fT276;
+fT278 := fT275 - fT277;
 fT279 := fT278 * fT278;
-fT281 := 0.61 - aPose[2];
-fT282 := fT203 * 0.1635;
-fT283 := fT207 + fT282;
-fT284 := fT281 - fT283;
-fT285 := fT284 * fT284;
-fT286 := fT279 + fT285;
-fT287 := F_Max(1.0E-18, fT286);
-fT288 := SQRT(fT287);
-IF fT288 &lt;&gt; 0.0 THEN
-    fT289 := 1.0 / fT288;
+fT280 := fT273 + fT279;
+fT281 := F_Max(1.0E-18, fT280);
+fT282 := SQRT(fT281);
+IF fT282 &lt;&gt; 0.0 THEN
+    fT283 := 1.0 / fT282;
 ELSE
-    fT289 := 0.0; (* never runs: fT288 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT283 := 0.0; (* never runs: fT282 &gt;= 1.0E-9 &gt; 0 on every input *)
 END_IF;
-fT290 := fT278 * fT289;
-fT291 := -fT290;
-fT292 := fT284 * fT289;
-fT293 := -fT292;
-fT294 := fT277 * fT292;
-fT295 := fT283 * fT290;
-fT296 := fT294 - fT295;
-fT297 := fT205 + fT276;
-fT298 := fT229 - fT297;
-fT299 := fT298 * fT298;
-fT300 := fT207 - fT282;
-fT301 := fT281 - fT300;
-fT302 := fT301 * fT301;
-fT303 := fT299 + fT302;
-fT304 := F_Max(1.0E-18, fT303);
-fT305 := SQRT(fT304);
-IF fT305 &lt;&gt; 0.0 THEN
-    fT306 := 1.0 / fT305;
+fT284 := fT272 * fT283;
+fT285 := -fT284;
+fT286 := fT278 * fT283;
+fT287 := -fT286;
+fT288 := fT271 * fT286;
+fT289 := fT277 * fT284;
+fT290 := fT288 - fT289;
+fT291 := fT199 + fT270;
+fT292 := fT223 - fT291;
+fT293 := fT292 * fT292;
+fT294 := fT201 - fT276;
+fT295 := fT275 - fT294;
+fT296 := fT295 * fT295;
+fT297 := fT293 + fT296;
+fT298 := F_Max(1.0E-18, fT297);
+fT299 := SQRT(fT298);
+IF fT299 &lt;&gt; 0.0 THEN
+    fT300 := 1.0 / fT299;
 ELSE
-    fT306 := 0.0; (* never runs: fT305 &gt;= 1.0E-9 &gt; 0 on every input *)
+    fT300 := 0.0; (* never runs: fT299 &gt;= 1.0E-9 &gt; 0 on every input *)
 END_IF;
-fT307 := fT298 * fT306;
-fT308 := -fT307;
-fT309 := fT301 * fT306;
-fT310 := -fT309;
-fT311 := fT297 * fT309;
-fT312 := fT300 * fT307;
-fT313 := fT311 - fT312;
-fT315 := 1.0 / 2.792848008753788;
+fT301 := fT292 * fT300;
+fT302 := -fT301;
+fT303 := fT295 * fT300;
+fT304 := -fT303;
+fT305 := fT291 * fT303;
+fT306 := fT294 * fT301;
+fT307 := fT305 - fT306;
+fT309 := 1.0 / 2.792848008753788;
 IF F_IsPositive(fObserverMeasured) THEN
-    fT319 := aForcesMeas[6];
+    fT313 := aForcesMeas[6];
 ELSE
-    fT319 := aForcesPrev[6];
+    fT313 := aForcesPrev[6];
 END_IF;
-fT320 := fT307 * fT319;
+fT314 := fT301 * fT313;
 IF F_IsPositive(fObserverMeasured) THEN
-    fT323 := aForcesMeas[5];
+    fT317 := aForcesMeas[5];
 ELSE
-    fT323 := aForcesPrev[5];
+    fT317 := aForcesPrev[5];
 END_IF;
-fT324 := fT290 * fT323;
+fT318 := fT284 * fT317;
 IF F_IsPositive(fObserverMeasured) THEN
-    fT327 := aForcesMeas[4];
+    fT321 := aForcesMeas[4];
 ELSE
-    fT327 := aForcesPrev[4];
+    fT321 := aForcesPrev[4];
 END_IF;
-fT328 := fT268 * fT327;
+fT322 := fT262 * fT321;
 IF F_IsPositive(fObserverMeasured) THEN
-    fT331 := aForcesMeas[3];
+    fT325 := aForcesMeas[3];
 ELSE
-    fT331 := aForcesPrev[3];
+    fT325 := aForcesPrev[3];
 END_IF;
-fT332 := fT254 * fT331;
+fT326 := fT248 * fT325;
 IF F_IsPositive(fObserverMeasured) THEN
-    fT335 := aForcesMeas[1];
+    fT329 := aForcesMeas[1];
 ELSE
-    fT335 := aForcesPrev[1];
+    fT329 := aForcesPrev[1];
 END_IF;
-fT336 := fT221 * fT335;
+fT330 := fT215 * fT329;
 IF F_IsPositive(fObserverMeasured) THEN
-    fT339 := aForcesMeas[2];
+    fT333 := aForcesMeas[2];
 ELSE
-    fT339 := aForcesPrev[2];
+    fT333 := aForcesPrev[2];
 END_IF;
-fT340 := fT239 * fT339;
-fT341 := fT336 + fT340;
-fT342 := fT332 + fT341;
-fT343 := fT328 + fT342;
-fT344 := fT324 + fT343;
-fT345 := fT320 + fT344;
-fT346 := fT345 * fT315;
-fT347 := fT315 * fT346;
-fT348 := aZ2[1] + fT347;
-fT349 := fT348 - aAccRef[1];
-fT351 := aBeta1[1] * fT9;
-fT352 := fT349 - fT351;
-fT353 := fPeriod * fT352;
-fT354 := aZ1[1] + fT353;
-fT355 := fT256 * fT331;
-fT356 := fT223 * fT335;
-fT357 := fT241 * fT339;
-fT358 := fT356 + fT357;
-fT359 := fT355 - fT358;
-fT360 := fT270 * fT327;
-fT361 := fT359 - fT360;
-fT362 := fT292 * fT323;
-fT363 := fT361 - fT362;
-fT364 := fT309 * fT319;
-fT365 := fT363 - fT364;
-fT366 := 76.518 + fT365;
-fT367 := fT366 * fT315;
-fT368 := fT315 * fT367;
-fT369 := aZ2[2] - fT368;
-fT370 := fT369 - aAccRef[2];
-fT372 := aBeta1[2] * fT80;
-fT373 := fT370 - fT372;
-fT374 := fPeriod * fT373;
-fT375 := aZ1[2] + fT374;
-fT377 := 1.0 / 0.30903705279464466;
-fT378 := fT274 * fT327;
-fT379 := fT258 - fT257;
-fT380 := fT379 * fT331;
-fT381 := fT226 - fT225;
-fT382 := fT381 * fT335;
-fT383 := fT244 - fT243;
-fT384 := fT383 * fT339;
-fT385 := fT382 + fT384;
-fT386 := fT380 + fT385;
-fT387 := fT378 - fT386;
-fT388 := fT295 - fT294;
-fT389 := fT388 * fT323;
-fT390 := fT387 - fT389;
-fT391 := fT312 - fT311;
-fT392 := fT391 * fT319;
-fT393 := fT390 - fT392;
-fT394 := fT393 * fT377;
-fT395 := fT377 * fT394;
-fT396 := aZ2[3] - fT395;
-fT397 := fT396 - aAccRef[3];
-fT399 := aBeta1[3] * fT145;
-fT400 := fT397 - fT399;
-fT401 := fPeriod * fT400;
-fT402 := aZ1[3] + fT401;
-fT403 := -fT13;
-fT404 := -fT84;
-fT405 := -fT149;
+fT334 := fT233 * fT333;
+fT335 := fT330 + fT334;
+fT336 := fT326 + fT335;
+fT337 := fT322 + fT336;
+fT338 := fT318 + fT337;
+fT339 := fT314 + fT338;
+fT340 := fT339 * fT309;
+fT341 := fT309 * fT340;
+fT342 := aZ2[1] + fT341;
+fT343 := fT342 - aAccRef[1];
+fT345 := aBeta1[1] * fT9;
+fT346 := fT343 - fT345;
+fT347 := fPeriod * fT346;
+fT348 := aZ1[1] + fT347;
+fT349 := fT250 * fT325;
+fT350 := fT217 * fT329;
+fT351 := fT235 * fT333;
+fT352 := fT350 + fT351;
+fT353 := fT349 - fT352;
+fT354 := fT264 * fT321;
+fT355 := fT353 - fT354;
+fT356 := fT286 * fT317;
+fT357 := fT355 - fT356;
+fT358 := fT303 * fT313;
+fT359 := fT357 - fT358;
+fT360 := 76.518 + fT359;
+fT361 := fT360 * fT309;
+fT362 := fT309 * fT361;
+fT363 := aZ2[2] - fT362;
+fT364 := fT363 - aAccRef[2];
+fT366 := aBeta1[2] * fT78;
+fT367 := fT364 - fT366;
+fT368 := fPeriod * fT367;
+fT369 := aZ1[2] + fT368;
+fT371 := 1.0 / 0.30903705279464466;
+fT372 := fT268 * fT321;
+fT373 := fT252 - fT251;
+fT374 := fT373 * fT325;
+fT375 := fT220 - fT219;
+fT376 := fT375 * fT329;
+fT377 := fT238 - fT237;
+fT378 := fT377 * fT333;
+fT379 := fT376 + fT378;
+fT380 := fT374 + fT379;
+fT381 := fT372 - fT380;
+fT382 := fT289 - fT288;
+fT383 := fT382 * fT317;
+fT384 := fT381 - fT383;
+fT385 := fT306 - fT305;
+fT386 := fT385 * fT313;
+fT387 := fT384 - fT386;
+fT388 := fT387 * fT371;
+fT389 := fT371 * fT388;
+fT390 := aZ2[3] - fT389;
+fT391 := fT390 - aAccRef[3];
+fT393 := aBeta1[3] * fT141;
+fT394 := fT391 - fT393;
+fT395 := fPeriod * fT394;
+fT396 := aZ1[3] + fT395;
+fT397 := -fT13;
+fT398 := -fT82;
+fT399 := -fT145;
 (* Results: w, delta_next, delta_d_next, j, z1_next, z2_next, disturbance, tare_next *)
-aWrench[1] := fT71;
-aWrench[2] := fT136;
-aWrench[3] := fT200;
-aDeltaNext[1] := fT48;
-aDeltaNext[2] := fT114;
-aDeltaNext[3] := fT179;
-aDeltaRateNext[1] := fT45;
-aDeltaRateNext[2] := fT111;
-aDeltaRateNext[3] := fT176;
-aJ[1, 1] := fT222;
-aJ[1, 2] := fT224;
-aJ[1, 3] := fT227;
-aJ[2, 1] := fT240;
-aJ[2, 2] := fT242;
-aJ[2, 3] := fT245;
-aJ[3, 1] := fT255;
-aJ[3, 2] := fT256;
-aJ[3, 3] := fT259;
-aJ[4, 1] := fT269;
-aJ[4, 2] := fT271;
-aJ[4, 3] := fT274;
-aJ[5, 1] := fT291;
-aJ[5, 2] := fT293;
-aJ[5, 3] := fT296;
-aJ[6, 1] := fT308;
-aJ[6, 2] := fT310;
-aJ[6, 3] := fT313;
-aZ1Next[1] := fT354;
-aZ1Next[2] := fT375;
-aZ1Next[3] := fT402;
+aWrench[1] := fT69;
+aWrench[2] := fT132;
+aWrench[3] := fT194;
+aDeltaNext[1] := fT46;
+aDeltaNext[2] := fT110;
+aDeltaNext[3] := fT173;
+aDeltaRateNext[1] := fT43;
+aDeltaRateNext[2] := fT107;
+aDeltaRateNext[3] := fT170;
+aJ[1, 1] := fT216;
+aJ[1, 2] := fT218;
+aJ[1, 3] := fT221;
+aJ[2, 1] := fT234;
+aJ[2, 2] := fT236;
+aJ[2, 3] := fT239;
+aJ[3, 1] := fT249;
+aJ[3, 2] := fT250;
+aJ[3, 3] := fT253;
+aJ[4, 1] := fT263;
+aJ[4, 2] := fT265;
+aJ[4, 3] := fT268;
+aJ[5, 1] := fT285;
+aJ[5, 2] := fT287;
+aJ[5, 3] := fT290;
+aJ[6, 1] := fT302;
+aJ[6, 2] := fT304;
+aJ[6, 3] := fT307;
+aZ1Next[1] := fT348;
+aZ1Next[2] := fT369;
+aZ1Next[3] := fT396;
 aZ2Next[1] := fT12;
-aZ2Next[2] := fT83;
-aZ2Next[3] := fT148;
-aDisturbance[1] := fT403;
-aDisturbance[2] := fT404;
-aDisturbance[3] := fT405;
+aZ2Next[2] := fT81;
+aZ2Next[3] := fT144;
+aDisturbance[1] := fT397;
+aDisturbance[2] := fT398;
+aDisturbance[3] := fT399;
 aTareNext[1] := fT16;
-aTareNext[2] := fT86;
-aTareNext[3] := fT151;
+aTareNext[2] := fT84;
+aTareNext[3] := fT147;
 </xhtml>
           </ST>
         </body>
@@ -6416,7 +6402,7 @@ compliance m δ̈ + d δ̇ + K δ = F̂ (F̂ = −T̂_d, backward Euler) moves t
 x_d + δ, tracked at bandwidth ω with the observed disturbance cancelled; the
 compliance sees F̂ − F̂₀, F̂₀ the tare taken at rest after a reset.
 
-Operations: 327 ops (add 53, sub 76, mul 130, div 13, neg 14, sqrt 9, sin 1, cos 1, max 21, select 9).
+Operations: 324 ops (add 53, sub 73, mul 130, div 13, neg 14, sqrt 9, sin 1, cos 1, max 21, select 9).
 Divisions by a variable: 9, each guarded by IF &lt;divisor&gt; &lt;&gt; 0.0 (no floating-point exception); every divisor is provably at least a positive floor (a MAX with a positive constant), so no ELSE branch ever runs and the results equal the Rust's bit for bit.
 Stateless: the outputs depend on this call's inputs only (temporaries in VAR_TEMP).</xhtml>
         </documentation>
@@ -12130,14 +12116,6 @@ Cycle cost: at most 24 active-set steps and dual-simplex pivots per LeastNorm (t
                 <xhtml xmlns="http://www.w3.org/1999/xhtml">law C's tare of the observed force</xhtml>
               </documentation>
             </variable>
-            <variable name="aShortfall">
-              <type>
-                <derived name="T_CoordVector" />
-              </type>
-              <documentation>
-                <xhtml xmlns="http://www.w3.org/1999/xhtml">law C: the wrench the cables could not realise in the last cycle (w + J^T u; 0 unless the redistribution was infeasible)</xhtml>
-              </documentation>
-            </variable>
             <variable name="fSinceReset">
               <type>
                 <LREAL />
@@ -12302,11 +12280,6 @@ Cycle cost: at most 24 active-set steps and dual-simplex pivots per LeastNorm (t
                 <derived name="T_CoordVector" />
               </type>
             </variable>
-            <variable name="aShortfallNew">
-              <type>
-                <derived name="T_CoordVector" />
-              </type>
-            </variable>
             <variable name="fTaring"><type><LREAL /></type></variable>
             <variable name="aPoseTrack">
               <type>
@@ -12350,11 +12323,6 @@ Cycle cost: at most 24 active-set steps and dual-simplex pivots per LeastNorm (t
               </type>
             </variable>
             <variable name="nI">
-              <type>
-                <INT />
-              </type>
-            </variable>
-            <variable name="nJ">
               <type>
                 <INT />
               </type>
@@ -12557,7 +12525,7 @@ IF nLaw = 2 THEN
     ELSE
         fTaring := 0.0;
     END_IF;
-    fbLawCompliant(aPose := aPoseNew, aVel := aVelNew, aPoseRef := aPoseRef, aVelRef := aVelRef, aAccRef := aAccRef, aZ1 := aZ1, aZ2 := aZ2, aForcesPrev := aForcesPrev, aForcesMeas := aForcesMeas, fObserverMeasured := fObserverMeasured, aBeta1 := aBeta1, aBeta2 := aBeta2, fPeriod := fPeriod, aStiffness := aStiffness, aDampingRatio := aDampingRatio, aBandwidth := aBandwidth, aDelta := aDelta, aDeltaRate := aDeltaRate, aTare := aTare, fTaring := fTaring, aShortfall := aShortfall);
+    fbLawCompliant(aPose := aPoseNew, aVel := aVelNew, aPoseRef := aPoseRef, aVelRef := aVelRef, aAccRef := aAccRef, aZ1 := aZ1, aZ2 := aZ2, aForcesPrev := aForcesPrev, aForcesMeas := aForcesMeas, fObserverMeasured := fObserverMeasured, aBeta1 := aBeta1, aBeta2 := aBeta2, fPeriod := fPeriod, aStiffness := aStiffness, aDampingRatio := aDampingRatio, aBandwidth := aBandwidth, aDelta := aDelta, aDeltaRate := aDeltaRate, aTare := aTare, fTaring := fTaring);
     aWrenchNew := fbLawCompliant.aWrench;
     aUbarNew := aUbar;
     aDeltaNew := fbLawCompliant.aDeltaNext;
@@ -12594,16 +12562,6 @@ END_IF;
 fbRedistribute(aJ := aJ, aWrench := aWrenchNew, fUMin := F_Max(fUMin, fSlackFloor), fUMax := fUMax);
 aForcesNew := fbRedistribute.aForces;
 eCode := fbRedistribute.eStatus;
-(* Law C's compliance yields to the wrench the cables could not realise, w + J^T u, in the next cycle; 0 while the redistribution realises w (taut_core::control::wrench_shortfall, summed in its order). *)
-FOR nI := 1 TO 3 DO
-    aShortfallNew[nI] := 0.0;
-    IF nLaw = 2 AND eCode = E_TautStatus.Infeasible THEN
-        aShortfallNew[nI] := aWrenchNew[nI];
-        FOR nJ := 1 TO 6 DO
-            aShortfallNew[nI] := aShortfallNew[nI] + aJ[nJ, nI] * aForcesNew[nJ];
-        END_FOR;
-    END_IF;
-END_FOR;
 (* The drive layer: cable speed from the reference's cable rates and the force PI. *)
 (* The reference the law tracks: law C's compliant reference aPoseRef + aDelta, else aPoseRef. *)
 FOR nI := 1 TO 3 DO
@@ -12627,7 +12585,6 @@ FOR nI := 1 TO 3 DO
     bFinite := bFinite AND F_IsFinite(aDeltaNew[nI]);
     bFinite := bFinite AND F_IsFinite(aDeltaRateNew[nI]);
     bFinite := bFinite AND F_IsFinite(aTareNew[nI]);
-    bFinite := bFinite AND F_IsFinite(aShortfallNew[nI]);
     bFinite := bFinite AND F_IsFinite(aZ1New[nI]);
     bFinite := bFinite AND F_IsFinite(aZ2New[nI]);
 END_FOR;
@@ -12651,7 +12608,6 @@ aUbar := aUbarNew;
 aDelta := aDeltaNew;
 aDeltaRate := aDeltaRateNew;
 aTare := aTareNew;
-aShortfall := aShortfallNew;
 fSinceReset := fSinceReset + fPeriod;
 aForcesPrev := aForcesNew;
 aPi := fbDrive.aPiNext;
@@ -12698,7 +12654,6 @@ FOR nK := 1 TO 3 DO
     aDelta[nK] := 0.0;
     aDeltaRate[nK] := 0.0;
     aTare[nK] := 0.0;
-    aShortfall[nK] := 0.0;
     aVelLast[nK] := 0.0;
 END_FOR;
 fSinceReset := 0.0;

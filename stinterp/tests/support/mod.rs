@@ -281,7 +281,6 @@ macro_rules! common_functions {
                     &r.v(),
                     &r.v(),
                     r.s(),
-                    &r.v(),
                 ));
                 r.finish();
                 out
@@ -555,14 +554,6 @@ impl<'a> Inputs<'a> {
                 "aDeltaRate" => small(self, n, 0.2),
                 "aTare" => small(self, n, 10.0),
                 "fTaring" => vec![if self.rng.random_bool(0.3) { 1.0 } else { 0.0 }],
-                // Law C's shortfall: 0 on most cycles, a few newtons after an infeasible one.
-                "aShortfall" => {
-                    if self.rng.random_bool(0.5) {
-                        vec![0.0; n]
-                    } else {
-                        small(self, n, 20.0)
-                    }
-                }
                 "aStiffness" | "aDampingRatio" | "aBandwidth" => self.gains(&name, case),
                 "fSlackFloor" => vec![if self.rng.random_bool(0.5) {
                     0.0

@@ -16,7 +16,7 @@
 //! - `velocity`: 303 ops (add 68, sub 54, mul 145, div 11, neg 1, sqrt 11, sin 1, cos 1, max 11)
 //! - `law_integral`: 446 ops (add 73, sub 80, mul 177, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 12, ln 6, abs 6, sign 9, max 18, select 23)
 //! - `law_terminal`: 424 ops (add 57, sub 78, mul 161, div 14, neg 18, sqrt 8, sin 1, cos 1, exp 15, ln 9, abs 9, sign 9, max 21, select 23)
-//! - `law_compliant`: 381 ops (add 59, sub 92, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 11)
+//! - `law_compliant`: 378 ops (add 59, sub 89, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 11)
 //! - `cable_rates`: 175 ops (add 29, sub 36, mul 78, div 8, neg 6, sqrt 8, sin 1, cos 1, max 8)
 //! - `drive`: 227 ops (add 32, sub 56, mul 24, neg 9, min 40, max 26, select 40)
 //! - `plausibility`: 271 ops (add 38, sub 83, mul 31, neg 8, sqrt 8, sin 1, cos 1, abs 30, min 7, max 53, select 11)
@@ -2634,7 +2634,6 @@ pub fn law_terminal(
 /// - `delta_d`: compliance state δ̇
 /// - `tare`: tare F̂₀: the observed force at rest after a reset, which the compliance ignores (N, N·m)
 /// - `taring`: > 0 during the tare window after a reset: F̂₀ follows F̂
-/// - `shortfall`: the part of the last cycle's wrench the cables could not realise, w + Jᵀu (N, N·m): 0 unless the redistribution was infeasible
 ///
 /// # Returns
 ///
@@ -2647,7 +2646,7 @@ pub fn law_terminal(
 /// - `disturbance`: disturbance estimate T̂_d = −M z₂ (N, N·m)
 /// - `tare_next`: the tare F̂₀ after the step
 ///
-/// Operations: 381 ops (add 59, sub 92, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 11).
+/// Operations: 378 ops (add 59, sub 89, mul 150, div 15, neg 18, sqrt 11, sin 1, cos 1, max 23, select 11).
 #[inline]
 pub fn law_compliant(
     q: &[f64; N],
@@ -2670,7 +2669,6 @@ pub fn law_compliant(
     delta_d: &[f64; N],
     tare: &[f64; N],
     taring: f64,
-    shortfall: &[f64; N],
 ) -> (
     [f64; N],
     [f64; N],
@@ -2689,395 +2687,392 @@ pub fn law_compliant(
     let t13 = 7.8 * t12;
     let t16 = taut_core::scalar::select(taring, t13, tare[0]);
     let t17 = t13 - t16;
-    let t19 = t17 - shortfall[0];
-    let t22 = taut_core::scalar::max(0.0, stiffness[0]);
-    let t23 = 7.8 * t22;
-    let t24 = taut_core::scalar::max(0.0, t23);
-    let t25 = taut_core::math::sqrt(t24);
-    let t28 = taut_core::scalar::max(0.0, damping_ratio[0]);
-    let t29 = 2.0 * t28;
-    let t30 = t25 * t29;
-    let t32 = delta[0] * t22;
-    let t33 = t19 - t32;
-    let t34 = period * t33;
-    let t36 = 7.8 * delta_d[0];
-    let t37 = t34 + t36;
-    let t39 = period * period;
-    let t40 = t22 * t39;
-    let t41 = period * t30;
-    let t42 = 7.8 + t41;
-    let t43 = t40 + t42;
-    let t44 = taut_core::scalar::max(1e-12, t43);
-    let t45 = t37 / t44;
-    let t46 = t30 * t45;
-    let t47 = period * t45;
-    let t48 = delta[0] + t47;
-    let t49 = t22 * t48;
-    let t50 = t46 + t49;
-    let t51 = t19 - t50;
-    let t53 = 1.0 / 7.8;
-    let t54 = t51 * t53;
-    let t55 = xd_dd[0] + t54;
-    let t58 = xd[0] + t48;
-    let t59 = q[0] - t58;
-    let t61 = taut_core::scalar::max(0.0, bandwidth[0]);
-    let t62 = t61 * t61;
-    let t63 = t59 * t62;
-    let t64 = xd_d[0] + t45;
-    let t65 = qd[0] - t64;
-    let t66 = 2.0 * t61;
-    let t67 = t65 * t66;
-    let t68 = t63 + t67;
-    let t69 = t55 - t68;
-    let t70 = t69 - t12;
-    let t71 = 7.8 * t70;
-    let t79 = qd[1] - xd_d[1];
-    let t80 = z1[1] - t79;
-    let t81 = beta2[1] * t80;
-    let t82 = period * t81;
-    let t83 = z2[1] - t82;
-    let t84 = 7.8 * t83;
-    let t86 = taut_core::scalar::select(taring, t84, tare[1]);
-    let t87 = t84 - t86;
-    let t89 = t87 - shortfall[1];
-    let t91 = taut_core::scalar::max(0.0, stiffness[1]);
-    let t92 = 7.8 * t91;
-    let t93 = taut_core::scalar::max(0.0, t92);
-    let t94 = taut_core::math::sqrt(t93);
-    let t96 = taut_core::scalar::max(0.0, damping_ratio[1]);
-    let t97 = 2.0 * t96;
-    let t98 = t94 * t97;
-    let t100 = delta[1] * t91;
-    let t101 = t89 - t100;
-    let t102 = period * t101;
-    let t104 = 7.8 * delta_d[1];
+    let t20 = taut_core::scalar::max(0.0, stiffness[0]);
+    let t21 = 7.8 * t20;
+    let t22 = taut_core::scalar::max(0.0, t21);
+    let t23 = taut_core::math::sqrt(t22);
+    let t26 = taut_core::scalar::max(0.0, damping_ratio[0]);
+    let t27 = 2.0 * t26;
+    let t28 = t23 * t27;
+    let t30 = delta[0] * t20;
+    let t31 = t17 - t30;
+    let t32 = period * t31;
+    let t34 = 7.8 * delta_d[0];
+    let t35 = t32 + t34;
+    let t37 = period * period;
+    let t38 = t20 * t37;
+    let t39 = period * t28;
+    let t40 = 7.8 + t39;
+    let t41 = t38 + t40;
+    let t42 = taut_core::scalar::max(1e-12, t41);
+    let t43 = t35 / t42;
+    let t44 = t28 * t43;
+    let t45 = period * t43;
+    let t46 = delta[0] + t45;
+    let t47 = t20 * t46;
+    let t48 = t44 + t47;
+    let t49 = t17 - t48;
+    let t51 = 1.0 / 7.8;
+    let t52 = t49 * t51;
+    let t53 = xd_dd[0] + t52;
+    let t56 = xd[0] + t46;
+    let t57 = q[0] - t56;
+    let t59 = taut_core::scalar::max(0.0, bandwidth[0]);
+    let t60 = t59 * t59;
+    let t61 = t57 * t60;
+    let t62 = xd_d[0] + t43;
+    let t63 = qd[0] - t62;
+    let t64 = 2.0 * t59;
+    let t65 = t63 * t64;
+    let t66 = t61 + t65;
+    let t67 = t53 - t66;
+    let t68 = t67 - t12;
+    let t69 = 7.8 * t68;
+    let t77 = qd[1] - xd_d[1];
+    let t78 = z1[1] - t77;
+    let t79 = beta2[1] * t78;
+    let t80 = period * t79;
+    let t81 = z2[1] - t80;
+    let t82 = 7.8 * t81;
+    let t84 = taut_core::scalar::select(taring, t82, tare[1]);
+    let t85 = t82 - t84;
+    let t87 = taut_core::scalar::max(0.0, stiffness[1]);
+    let t88 = 7.8 * t87;
+    let t89 = taut_core::scalar::max(0.0, t88);
+    let t90 = taut_core::math::sqrt(t89);
+    let t92 = taut_core::scalar::max(0.0, damping_ratio[1]);
+    let t93 = 2.0 * t92;
+    let t94 = t90 * t93;
+    let t96 = delta[1] * t87;
+    let t97 = t85 - t96;
+    let t98 = period * t97;
+    let t100 = 7.8 * delta_d[1];
+    let t101 = t98 + t100;
+    let t102 = t37 * t87;
+    let t103 = period * t94;
+    let t104 = 7.8 + t103;
     let t105 = t102 + t104;
-    let t106 = t39 * t91;
-    let t107 = period * t98;
-    let t108 = 7.8 + t107;
-    let t109 = t106 + t108;
-    let t110 = taut_core::scalar::max(1e-12, t109);
-    let t111 = t105 / t110;
-    let t112 = t98 * t111;
-    let t113 = period * t111;
-    let t114 = delta[1] + t113;
-    let t115 = t91 * t114;
-    let t116 = t112 + t115;
-    let t117 = t89 - t116;
-    let t118 = t53 * t117;
-    let t119 = xd_dd[1] + t118;
-    let t122 = xd[1] + t114;
-    let t123 = q[1] - t122;
-    let t125 = taut_core::scalar::max(0.0, bandwidth[1]);
-    let t126 = t125 * t125;
-    let t127 = t123 * t126;
-    let t128 = xd_d[1] + t111;
-    let t129 = qd[1] - t128;
-    let t130 = 2.0 * t125;
-    let t131 = t129 * t130;
-    let t132 = t127 + t131;
-    let t133 = t119 - t132;
-    let t134 = t133 - t83;
-    let t135 = 7.8 * t134;
-    let t136 = 76.518 + t135;
-    let t144 = qd[2] - xd_d[2];
-    let t145 = z1[2] - t144;
-    let t146 = beta2[2] * t145;
-    let t147 = period * t146;
-    let t148 = z2[2] - t147;
-    let t149 = 0.0955039 * t148;
-    let t151 = taut_core::scalar::select(taring, t149, tare[2]);
-    let t152 = t149 - t151;
-    let t154 = t152 - shortfall[2];
-    let t156 = taut_core::scalar::max(0.0, stiffness[2]);
-    let t157 = 0.0955039 * t156;
-    let t158 = taut_core::scalar::max(0.0, t157);
-    let t159 = taut_core::math::sqrt(t158);
-    let t161 = taut_core::scalar::max(0.0, damping_ratio[2]);
-    let t162 = 2.0 * t161;
-    let t163 = t159 * t162;
-    let t165 = delta[2] * t156;
-    let t166 = t154 - t165;
-    let t167 = period * t166;
-    let t169 = 0.0955039 * delta_d[2];
-    let t170 = t167 + t169;
-    let t171 = t39 * t156;
-    let t172 = period * t163;
-    let t173 = 0.0955039 + t172;
-    let t174 = t171 + t173;
-    let t175 = taut_core::scalar::max(1e-12, t174);
-    let t176 = t170 / t175;
-    let t177 = t163 * t176;
-    let t178 = period * t176;
-    let t179 = delta[2] + t178;
-    let t180 = t156 * t179;
-    let t181 = t177 + t180;
-    let t182 = t154 - t181;
-    let t183 = t182 / 0.0955039;
-    let t184 = xd_dd[2] + t183;
-    let t187 = xd[2] + t179;
-    let t188 = q[2] - t187;
-    let t190 = taut_core::scalar::max(0.0, bandwidth[2]);
-    let t191 = t190 * t190;
-    let t192 = t188 * t191;
-    let t193 = xd_d[2] + t176;
-    let t194 = qd[2] - t193;
-    let t195 = 2.0 * t190;
-    let t196 = t194 * t195;
-    let t197 = t192 + t196;
-    let t198 = t184 - t197;
-    let t199 = t198 - t148;
-    let t200 = 0.0955039 * t199;
-    let t202 = (-0.5495) - q[0];
-    let (t203, t206) = taut_core::math::sin_cos(q[2]);
-    let t205 = t203 * 0.1;
-    let t207 = t206 * 0.1;
-    let t208 = t205 - t207;
-    let t209 = t202 - t208;
-    let t211 = t209 * t209;
-    let t213 = 1.22 - q[1];
-    let t214 = t207 + t205;
-    let t215 = t213 - t214;
-    let t216 = t215 * t215;
-    let t217 = t211 + t216;
-    let t218 = taut_core::scalar::max(1e-18, t217);
-    let t219 = taut_core::math::sqrt(t218);
-    let t220 = 1.0 / t219;
-    let t221 = t209 * t220;
-    let t222 = -t221;
-    let t223 = t215 * t220;
-    let t224 = -t223;
-    let t225 = t208 * t223;
-    let t226 = t214 * t221;
-    let t227 = t225 - t226;
-    let t229 = 0.5495 - q[0];
-    let t230 = t229 - t214;
-    let t231 = t230 * t230;
-    let t232 = t207 - t205;
-    let t233 = t213 - t232;
-    let t234 = t233 * t233;
-    let t235 = t231 + t234;
-    let t236 = taut_core::scalar::max(1e-18, t235);
-    let t237 = taut_core::math::sqrt(t236);
-    let t238 = 1.0 / t237;
-    let t239 = t230 * t238;
-    let t240 = -t239;
-    let t241 = t233 * t238;
-    let t242 = -t241;
-    let t243 = t214 * t241;
-    let t244 = t232 * t239;
-    let t245 = t243 - t244;
-    let t246 = t214 + t202;
-    let t247 = t246 * t246;
-    let t248 = q[1] + t208;
-    let t249 = t248 * t248;
-    let t250 = t247 + t249;
-    let t251 = taut_core::scalar::max(1e-18, t250);
-    let t252 = taut_core::math::sqrt(t251);
-    let t253 = 1.0 / t252;
-    let t254 = t246 * t253;
-    let t255 = -t254;
-    let t256 = t248 * t253;
-    let t257 = t214 * t256;
-    let t258 = t208 * t254;
-    let t259 = t257 - t258;
-    let t260 = t229 - t232;
-    let t261 = t260 * t260;
-    let t262 = t214 - q[1];
-    let t263 = t262 * t262;
-    let t264 = t261 + t263;
-    let t265 = taut_core::scalar::max(1e-18, t264);
-    let t266 = taut_core::math::sqrt(t265);
-    let t267 = 1.0 / t266;
-    let t268 = t260 * t267;
-    let t269 = -t268;
-    let t270 = t262 * t267;
-    let t271 = -t270;
-    let t272 = t214 * t268;
-    let t273 = t232 * t270;
-    let t274 = t272 + t273;
-    let t276 = t206 * 0.1635;
-    let t277 = t205 - t276;
-    let t278 = t202 - t277;
+    let t106 = taut_core::scalar::max(1e-12, t105);
+    let t107 = t101 / t106;
+    let t108 = t94 * t107;
+    let t109 = period * t107;
+    let t110 = delta[1] + t109;
+    let t111 = t87 * t110;
+    let t112 = t108 + t111;
+    let t113 = t85 - t112;
+    let t114 = t51 * t113;
+    let t115 = xd_dd[1] + t114;
+    let t118 = xd[1] + t110;
+    let t119 = q[1] - t118;
+    let t121 = taut_core::scalar::max(0.0, bandwidth[1]);
+    let t122 = t121 * t121;
+    let t123 = t119 * t122;
+    let t124 = xd_d[1] + t107;
+    let t125 = qd[1] - t124;
+    let t126 = 2.0 * t121;
+    let t127 = t125 * t126;
+    let t128 = t123 + t127;
+    let t129 = t115 - t128;
+    let t130 = t129 - t81;
+    let t131 = 7.8 * t130;
+    let t132 = 76.518 + t131;
+    let t140 = qd[2] - xd_d[2];
+    let t141 = z1[2] - t140;
+    let t142 = beta2[2] * t141;
+    let t143 = period * t142;
+    let t144 = z2[2] - t143;
+    let t145 = 0.0955039 * t144;
+    let t147 = taut_core::scalar::select(taring, t145, tare[2]);
+    let t148 = t145 - t147;
+    let t150 = taut_core::scalar::max(0.0, stiffness[2]);
+    let t151 = 0.0955039 * t150;
+    let t152 = taut_core::scalar::max(0.0, t151);
+    let t153 = taut_core::math::sqrt(t152);
+    let t155 = taut_core::scalar::max(0.0, damping_ratio[2]);
+    let t156 = 2.0 * t155;
+    let t157 = t153 * t156;
+    let t159 = delta[2] * t150;
+    let t160 = t148 - t159;
+    let t161 = period * t160;
+    let t163 = 0.0955039 * delta_d[2];
+    let t164 = t161 + t163;
+    let t165 = t37 * t150;
+    let t166 = period * t157;
+    let t167 = 0.0955039 + t166;
+    let t168 = t165 + t167;
+    let t169 = taut_core::scalar::max(1e-12, t168);
+    let t170 = t164 / t169;
+    let t171 = t157 * t170;
+    let t172 = period * t170;
+    let t173 = delta[2] + t172;
+    let t174 = t150 * t173;
+    let t175 = t171 + t174;
+    let t176 = t148 - t175;
+    let t177 = t176 / 0.0955039;
+    let t178 = xd_dd[2] + t177;
+    let t181 = xd[2] + t173;
+    let t182 = q[2] - t181;
+    let t184 = taut_core::scalar::max(0.0, bandwidth[2]);
+    let t185 = t184 * t184;
+    let t186 = t182 * t185;
+    let t187 = xd_d[2] + t170;
+    let t188 = qd[2] - t187;
+    let t189 = 2.0 * t184;
+    let t190 = t188 * t189;
+    let t191 = t186 + t190;
+    let t192 = t178 - t191;
+    let t193 = t192 - t144;
+    let t194 = 0.0955039 * t193;
+    let t196 = (-0.5495) - q[0];
+    let (t197, t200) = taut_core::math::sin_cos(q[2]);
+    let t199 = t197 * 0.1;
+    let t201 = t200 * 0.1;
+    let t202 = t199 - t201;
+    let t203 = t196 - t202;
+    let t205 = t203 * t203;
+    let t207 = 1.22 - q[1];
+    let t208 = t201 + t199;
+    let t209 = t207 - t208;
+    let t210 = t209 * t209;
+    let t211 = t205 + t210;
+    let t212 = taut_core::scalar::max(1e-18, t211);
+    let t213 = taut_core::math::sqrt(t212);
+    let t214 = 1.0 / t213;
+    let t215 = t203 * t214;
+    let t216 = -t215;
+    let t217 = t209 * t214;
+    let t218 = -t217;
+    let t219 = t202 * t217;
+    let t220 = t208 * t215;
+    let t221 = t219 - t220;
+    let t223 = 0.5495 - q[0];
+    let t224 = t223 - t208;
+    let t225 = t224 * t224;
+    let t226 = t201 - t199;
+    let t227 = t207 - t226;
+    let t228 = t227 * t227;
+    let t229 = t225 + t228;
+    let t230 = taut_core::scalar::max(1e-18, t229);
+    let t231 = taut_core::math::sqrt(t230);
+    let t232 = 1.0 / t231;
+    let t233 = t224 * t232;
+    let t234 = -t233;
+    let t235 = t227 * t232;
+    let t236 = -t235;
+    let t237 = t208 * t235;
+    let t238 = t226 * t233;
+    let t239 = t237 - t238;
+    let t240 = t208 + t196;
+    let t241 = t240 * t240;
+    let t242 = q[1] + t202;
+    let t243 = t242 * t242;
+    let t244 = t241 + t243;
+    let t245 = taut_core::scalar::max(1e-18, t244);
+    let t246 = taut_core::math::sqrt(t245);
+    let t247 = 1.0 / t246;
+    let t248 = t240 * t247;
+    let t249 = -t248;
+    let t250 = t242 * t247;
+    let t251 = t208 * t250;
+    let t252 = t202 * t248;
+    let t253 = t251 - t252;
+    let t254 = t223 - t226;
+    let t255 = t254 * t254;
+    let t256 = t208 - q[1];
+    let t257 = t256 * t256;
+    let t258 = t255 + t257;
+    let t259 = taut_core::scalar::max(1e-18, t258);
+    let t260 = taut_core::math::sqrt(t259);
+    let t261 = 1.0 / t260;
+    let t262 = t254 * t261;
+    let t263 = -t262;
+    let t264 = t256 * t261;
+    let t265 = -t264;
+    let t266 = t208 * t262;
+    let t267 = t226 * t264;
+    let t268 = t266 + t267;
+    let t270 = t200 * 0.1635;
+    let t271 = t199 - t270;
+    let t272 = t196 - t271;
+    let t273 = t272 * t272;
+    let t275 = 0.61 - q[1];
+    let t276 = t197 * 0.1635;
+    let t277 = t201 + t276;
+    let t278 = t275 - t277;
     let t279 = t278 * t278;
-    let t281 = 0.61 - q[1];
-    let t282 = t203 * 0.1635;
-    let t283 = t207 + t282;
-    let t284 = t281 - t283;
-    let t285 = t284 * t284;
-    let t286 = t279 + t285;
-    let t287 = taut_core::scalar::max(1e-18, t286);
-    let t288 = taut_core::math::sqrt(t287);
-    let t289 = 1.0 / t288;
-    let t290 = t278 * t289;
-    let t291 = -t290;
-    let t292 = t284 * t289;
-    let t293 = -t292;
-    let t294 = t277 * t292;
-    let t295 = t283 * t290;
-    let t296 = t294 - t295;
-    let t297 = t205 + t276;
-    let t298 = t229 - t297;
-    let t299 = t298 * t298;
-    let t300 = t207 - t282;
-    let t301 = t281 - t300;
-    let t302 = t301 * t301;
-    let t303 = t299 + t302;
-    let t304 = taut_core::scalar::max(1e-18, t303);
-    let t305 = taut_core::math::sqrt(t304);
-    let t306 = 1.0 / t305;
-    let t307 = t298 * t306;
-    let t308 = -t307;
-    let t309 = t301 * t306;
-    let t310 = -t309;
-    let t311 = t297 * t309;
-    let t312 = t300 * t307;
-    let t313 = t311 - t312;
-    let t315 = (-0.1832) - q[0];
-    let t317 = t203 * 0.05;
-    let t318 = t317 - t276;
-    let t319 = t315 - t318;
-    let t320 = t319 * t319;
-    let t321 = t206 * 0.05;
-    let t322 = t282 + t321;
-    let t323 = t213 - t322;
-    let t324 = t323 * t323;
-    let t325 = t320 + t324;
-    let t326 = taut_core::scalar::max(1e-18, t325);
-    let t327 = taut_core::math::sqrt(t326);
-    let t328 = 1.0 / t327;
-    let t329 = t319 * t328;
-    let t330 = -t329;
-    let t331 = t323 * t328;
-    let t332 = -t331;
-    let t333 = t318 * t331;
-    let t334 = t322 * t329;
-    let t335 = t333 - t334;
-    let t337 = 0.1832 - q[0];
-    let t338 = t276 + t317;
-    let t339 = t337 - t338;
-    let t340 = t339 * t339;
-    let t341 = t321 - t282;
-    let t342 = t213 - t341;
-    let t343 = t342 * t342;
-    let t344 = t340 + t343;
-    let t345 = taut_core::scalar::max(1e-18, t344);
-    let t346 = taut_core::math::sqrt(t345);
-    let t347 = 1.0 / t346;
-    let t348 = t339 * t347;
-    let t349 = -t348;
-    let t350 = t342 * t347;
-    let t351 = -t350;
-    let t352 = t338 * t350;
-    let t353 = t341 * t348;
-    let t354 = t352 - t353;
-    let t356 = 1.0 / 2.792848008753788;
-    let t360 = taut_core::scalar::select(observer_measured, u_meas[7], u_prev[7]);
-    let t361 = t348 * t360;
-    let t364 = taut_core::scalar::select(observer_measured, u_meas[6], u_prev[6]);
-    let t365 = t329 * t364;
-    let t368 = taut_core::scalar::select(observer_measured, u_meas[5], u_prev[5]);
-    let t369 = t307 * t368;
-    let t372 = taut_core::scalar::select(observer_measured, u_meas[4], u_prev[4]);
-    let t373 = t290 * t372;
-    let t376 = taut_core::scalar::select(observer_measured, u_meas[3], u_prev[3]);
-    let t377 = t268 * t376;
-    let t380 = taut_core::scalar::select(observer_measured, u_meas[2], u_prev[2]);
-    let t381 = t254 * t380;
-    let t384 = taut_core::scalar::select(observer_measured, u_meas[0], u_prev[0]);
-    let t385 = t221 * t384;
-    let t388 = taut_core::scalar::select(observer_measured, u_meas[1], u_prev[1]);
-    let t389 = t239 * t388;
-    let t390 = t385 + t389;
-    let t391 = t381 + t390;
-    let t392 = t377 + t391;
-    let t393 = t373 + t392;
-    let t394 = t369 + t393;
-    let t395 = t365 + t394;
-    let t396 = t361 + t395;
-    let t397 = t396 * t356;
-    let t398 = t356 * t397;
-    let t399 = z2[0] + t398;
-    let t400 = t399 - xd_dd[0];
-    let t402 = beta1[0] * t9;
-    let t403 = t400 - t402;
-    let t404 = period * t403;
-    let t405 = z1[0] + t404;
-    let t406 = t256 * t380;
-    let t407 = t223 * t384;
-    let t408 = t241 * t388;
-    let t409 = t407 + t408;
-    let t410 = t406 - t409;
-    let t411 = t270 * t376;
+    let t280 = t273 + t279;
+    let t281 = taut_core::scalar::max(1e-18, t280);
+    let t282 = taut_core::math::sqrt(t281);
+    let t283 = 1.0 / t282;
+    let t284 = t272 * t283;
+    let t285 = -t284;
+    let t286 = t278 * t283;
+    let t287 = -t286;
+    let t288 = t271 * t286;
+    let t289 = t277 * t284;
+    let t290 = t288 - t289;
+    let t291 = t199 + t270;
+    let t292 = t223 - t291;
+    let t293 = t292 * t292;
+    let t294 = t201 - t276;
+    let t295 = t275 - t294;
+    let t296 = t295 * t295;
+    let t297 = t293 + t296;
+    let t298 = taut_core::scalar::max(1e-18, t297);
+    let t299 = taut_core::math::sqrt(t298);
+    let t300 = 1.0 / t299;
+    let t301 = t292 * t300;
+    let t302 = -t301;
+    let t303 = t295 * t300;
+    let t304 = -t303;
+    let t305 = t291 * t303;
+    let t306 = t294 * t301;
+    let t307 = t305 - t306;
+    let t309 = (-0.1832) - q[0];
+    let t311 = t197 * 0.05;
+    let t312 = t311 - t270;
+    let t313 = t309 - t312;
+    let t314 = t313 * t313;
+    let t315 = t200 * 0.05;
+    let t316 = t276 + t315;
+    let t317 = t207 - t316;
+    let t318 = t317 * t317;
+    let t319 = t314 + t318;
+    let t320 = taut_core::scalar::max(1e-18, t319);
+    let t321 = taut_core::math::sqrt(t320);
+    let t322 = 1.0 / t321;
+    let t323 = t313 * t322;
+    let t324 = -t323;
+    let t325 = t317 * t322;
+    let t326 = -t325;
+    let t327 = t312 * t325;
+    let t328 = t316 * t323;
+    let t329 = t327 - t328;
+    let t331 = 0.1832 - q[0];
+    let t332 = t270 + t311;
+    let t333 = t331 - t332;
+    let t334 = t333 * t333;
+    let t335 = t315 - t276;
+    let t336 = t207 - t335;
+    let t337 = t336 * t336;
+    let t338 = t334 + t337;
+    let t339 = taut_core::scalar::max(1e-18, t338);
+    let t340 = taut_core::math::sqrt(t339);
+    let t341 = 1.0 / t340;
+    let t342 = t333 * t341;
+    let t343 = -t342;
+    let t344 = t336 * t341;
+    let t345 = -t344;
+    let t346 = t332 * t344;
+    let t347 = t335 * t342;
+    let t348 = t346 - t347;
+    let t350 = 1.0 / 2.792848008753788;
+    let t354 = taut_core::scalar::select(observer_measured, u_meas[7], u_prev[7]);
+    let t355 = t342 * t354;
+    let t358 = taut_core::scalar::select(observer_measured, u_meas[6], u_prev[6]);
+    let t359 = t323 * t358;
+    let t362 = taut_core::scalar::select(observer_measured, u_meas[5], u_prev[5]);
+    let t363 = t301 * t362;
+    let t366 = taut_core::scalar::select(observer_measured, u_meas[4], u_prev[4]);
+    let t367 = t284 * t366;
+    let t370 = taut_core::scalar::select(observer_measured, u_meas[3], u_prev[3]);
+    let t371 = t262 * t370;
+    let t374 = taut_core::scalar::select(observer_measured, u_meas[2], u_prev[2]);
+    let t375 = t248 * t374;
+    let t378 = taut_core::scalar::select(observer_measured, u_meas[0], u_prev[0]);
+    let t379 = t215 * t378;
+    let t382 = taut_core::scalar::select(observer_measured, u_meas[1], u_prev[1]);
+    let t383 = t233 * t382;
+    let t384 = t379 + t383;
+    let t385 = t375 + t384;
+    let t386 = t371 + t385;
+    let t387 = t367 + t386;
+    let t388 = t363 + t387;
+    let t389 = t359 + t388;
+    let t390 = t355 + t389;
+    let t391 = t390 * t350;
+    let t392 = t350 * t391;
+    let t393 = z2[0] + t392;
+    let t394 = t393 - xd_dd[0];
+    let t396 = beta1[0] * t9;
+    let t397 = t394 - t396;
+    let t398 = period * t397;
+    let t399 = z1[0] + t398;
+    let t400 = t250 * t374;
+    let t401 = t217 * t378;
+    let t402 = t235 * t382;
+    let t403 = t401 + t402;
+    let t404 = t400 - t403;
+    let t405 = t264 * t370;
+    let t406 = t404 - t405;
+    let t407 = t286 * t366;
+    let t408 = t406 - t407;
+    let t409 = t303 * t362;
+    let t410 = t408 - t409;
+    let t411 = t325 * t358;
     let t412 = t410 - t411;
-    let t413 = t292 * t372;
+    let t413 = t344 * t354;
     let t414 = t412 - t413;
-    let t415 = t309 * t368;
-    let t416 = t414 - t415;
-    let t417 = t331 * t364;
-    let t418 = t416 - t417;
-    let t419 = t350 * t360;
-    let t420 = t418 - t419;
-    let t421 = 76.518 + t420;
-    let t422 = t421 * t356;
-    let t423 = t356 * t422;
-    let t424 = z2[1] - t423;
-    let t425 = t424 - xd_dd[1];
-    let t427 = beta1[1] * t80;
-    let t428 = t425 - t427;
-    let t429 = period * t428;
-    let t430 = z1[1] + t429;
-    let t432 = 1.0 / 0.30903705279464466;
-    let t433 = t274 * t376;
-    let t434 = t258 - t257;
-    let t435 = t434 * t380;
-    let t436 = t226 - t225;
-    let t437 = t436 * t384;
-    let t438 = t244 - t243;
-    let t439 = t438 * t388;
-    let t440 = t437 + t439;
-    let t441 = t435 + t440;
-    let t442 = t433 - t441;
-    let t443 = t295 - t294;
-    let t444 = t443 * t372;
+    let t415 = 76.518 + t414;
+    let t416 = t415 * t350;
+    let t417 = t350 * t416;
+    let t418 = z2[1] - t417;
+    let t419 = t418 - xd_dd[1];
+    let t421 = beta1[1] * t78;
+    let t422 = t419 - t421;
+    let t423 = period * t422;
+    let t424 = z1[1] + t423;
+    let t426 = 1.0 / 0.30903705279464466;
+    let t427 = t268 * t370;
+    let t428 = t252 - t251;
+    let t429 = t428 * t374;
+    let t430 = t220 - t219;
+    let t431 = t430 * t378;
+    let t432 = t238 - t237;
+    let t433 = t432 * t382;
+    let t434 = t431 + t433;
+    let t435 = t429 + t434;
+    let t436 = t427 - t435;
+    let t437 = t289 - t288;
+    let t438 = t437 * t366;
+    let t439 = t436 - t438;
+    let t440 = t306 - t305;
+    let t441 = t440 * t362;
+    let t442 = t439 - t441;
+    let t443 = t328 - t327;
+    let t444 = t443 * t358;
     let t445 = t442 - t444;
-    let t446 = t312 - t311;
-    let t447 = t446 * t368;
+    let t446 = t347 - t346;
+    let t447 = t446 * t354;
     let t448 = t445 - t447;
-    let t449 = t334 - t333;
-    let t450 = t449 * t364;
-    let t451 = t448 - t450;
-    let t452 = t353 - t352;
-    let t453 = t452 * t360;
-    let t454 = t451 - t453;
-    let t455 = t454 * t432;
-    let t456 = t432 * t455;
-    let t457 = z2[2] - t456;
-    let t458 = t457 - xd_dd[2];
-    let t460 = beta1[2] * t145;
-    let t461 = t458 - t460;
-    let t462 = period * t461;
-    let t463 = z1[2] + t462;
-    let t464 = -t13;
-    let t465 = -t84;
-    let t466 = -t149;
-    let w = [t71, t136, t200];
-    let delta_next = [t48, t114, t179];
-    let delta_d_next = [t45, t111, t176];
+    let t449 = t448 * t426;
+    let t450 = t426 * t449;
+    let t451 = z2[2] - t450;
+    let t452 = t451 - xd_dd[2];
+    let t454 = beta1[2] * t141;
+    let t455 = t452 - t454;
+    let t456 = period * t455;
+    let t457 = z1[2] + t456;
+    let t458 = -t13;
+    let t459 = -t82;
+    let t460 = -t145;
+    let w = [t69, t132, t194];
+    let delta_next = [t46, t110, t173];
+    let delta_d_next = [t43, t107, t170];
     let j = [
-        [t222, t224, t227],
-        [t240, t242, t245],
-        [t255, t256, t259],
-        [t269, t271, t274],
-        [t291, t293, t296],
-        [t308, t310, t313],
-        [t330, t332, t335],
-        [t349, t351, t354],
+        [t216, t218, t221],
+        [t234, t236, t239],
+        [t249, t250, t253],
+        [t263, t265, t268],
+        [t285, t287, t290],
+        [t302, t304, t307],
+        [t324, t326, t329],
+        [t343, t345, t348],
     ];
-    let z1_next = [t405, t430, t463];
-    let z2_next = [t12, t83, t148];
-    let disturbance = [t464, t465, t466];
-    let tare_next = [t16, t86, t151];
+    let z1_next = [t399, t424, t457];
+    let z2_next = [t12, t81, t144];
+    let disturbance = [t458, t459, t460];
+    let tare_next = [t16, t84, t147];
     (
         w,
         delta_next,
@@ -4150,7 +4145,6 @@ pub struct Controller {
     delta: [f64; N],
     delta_d: [f64; N],
     tare: [f64; N],
-    shortfall: [f64; N],
     since_reset: f64,
     forces: [f64; M],
     pi: [f64; M],
@@ -4182,7 +4176,6 @@ impl Controller {
             delta: [0.0; N],
             delta_d: [0.0; N],
             tare: [0.0; N],
-            shortfall: [0.0; N],
             since_reset: 0.0,
             forces: [0.0; M],
             pi: [0.0; M],
@@ -4207,7 +4200,6 @@ impl Controller {
         self.delta = [0.0; N];
         self.delta_d = [0.0; N];
         self.tare = [0.0; N];
-        self.shortfall = [0.0; N];
         self.since_reset = 0.0;
         self.pi = [0.0; M];
         self.first = true;
@@ -4390,7 +4382,6 @@ impl Controller {
                     &self.delta_d,
                     &self.tare,
                     taring,
-                    &self.shortfall,
                 );
                 delta = delta_next;
                 delta_d = delta_d_next;
@@ -4399,15 +4390,6 @@ impl Controller {
             }
         };
         let (forces, code) = self.redistribute(&j, &w);
-        // Law C's compliance yields to the wrench the cables could not realise, w + Jᵀu,
-        // in the next cycle; 0 while the redistribution realises w.
-        let shortfall = taut_core::control::wrench_shortfall(
-            p.law == Law::Compliant,
-            code == 1,
-            &j,
-            &w,
-            &forces,
-        );
         // The desired cable rates of the reference the law tracks: law C's compliant
         // reference x_d + δ, else x_d.
         let ld_d = if p.law == Law::Compliant {
@@ -4435,7 +4417,6 @@ impl Controller {
             && all_finite(&delta)
             && all_finite(&delta_d)
             && all_finite(&tare)
-            && all_finite(&shortfall)
             && all_finite(&z1)
             && all_finite(&z2)
             && all_finite(&forces)
@@ -4456,7 +4437,6 @@ impl Controller {
         self.delta = delta;
         self.delta_d = delta_d;
         self.tare = tare;
-        self.shortfall = shortfall;
         self.since_reset += p.period;
         self.forces = forces;
         self.pi = pi;
