@@ -146,7 +146,8 @@ fn check_reports_the_compliance_and_the_contact_its_damping_holds() {
 
 /// `taut check` reports the largest push per coordinate the cables hold at home, at rest
 /// (`taut_model::capacity`): on the paper's configuration 1 a 20 N push through the centre
-/// of mass is held, but less than 1 N·m of pitch — a 20 N push 50 mm off centre is not.
+/// of mass is held, but less than 1 N·m of pitch — a 20 N push 50 mm off centre is not —
+/// and at rest it holds its weight only within about ±1.1° of pitch.
 #[test]
 fn check_reports_the_push_the_cables_hold_at_home() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -168,6 +169,12 @@ fn check_reports_the_push_the_cables_hold_at_home() {
     assert_eq!(p[2]["unit"].as_str(), Some("N·m"));
     let beta = num(&p[2]["positive"]);
     assert!(beta > 0.5 && beta < 1.0, "{p:?}");
+    // And the pitch it holds its weight at: about ±1.1°.
+    let t = s["tilt_range"].as_array().expect("tilt_range");
+    assert_eq!(t.len(), 1);
+    assert_eq!(t[0]["coordinate"].as_str(), Some("beta"));
+    let (lo, hi) = (num(&t[0]["below_deg"]), num(&t[0]["above_deg"]));
+    assert!(lo < -1.0 && lo > -1.3 && hi > 1.0 && hi < 1.3, "{t:?}");
     let output = Command::new(env!("CARGO_BIN_EXE_taut"))
         .args(["check", "--resolution", "40", "--out"])
         .arg(dir.join("out"))
@@ -177,6 +184,10 @@ fn check_reports_the_push_the_cables_hold_at_home() {
     let text = String::from_utf8_lossy(&output.stdout);
     assert!(
         text.contains(&format!("beta −{beta:.2}…+{beta:.2} N·m")),
+        "{text}"
+    );
+    assert!(
+        text.contains(&format!("tilt       beta {lo:+.2}…{hi:+.2}°")),
         "{text}"
     );
     let _ = std::fs::remove_dir_all(&dir);

@@ -4,7 +4,7 @@ use crate::plot;
 use nalgebra::DMatrix;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-use taut_model::capacity::push_capacity;
+use taut_model::capacity::{push_capacity, tilt_range};
 use taut_model::redistribution::{QpSettings, RedistributionStatus, redistribute};
 use taut_model::workspace::{WorkspaceGrid, WorkspaceMap, sample};
 use taut_model::{DescriptionError, Robot, dynamics, kinematics};
@@ -91,6 +91,9 @@ pub struct CheckSummary {
     /// The largest push per coordinate the cables hold at home, at rest
     /// (`taut_model::capacity`); null when home cannot hold the weight.
     pub push_capacity: Option<Vec<CoordinatePush>>,
+    /// Per angle coordinate, the range around home (the others held) in which the cables
+    /// hold the weight at rest (`taut_model::capacity::tilt_range`), degrees.
+    pub tilt_range: Vec<CoordinateTilt>,
     /// The workspace map.
     pub workspace: WorkspaceSummary,
 }
@@ -123,6 +126,17 @@ pub struct CoordinatePush {
     pub positive: f64,
     /// Along −coordinate (a magnitude).
     pub negative: f64,
+}
+
+/// How far one angle may turn at home with the weight still held.
+#[derive(Debug, Serialize)]
+pub struct CoordinateTilt {
+    /// Coordinate name.
+    pub coordinate: String,
+    /// The least angle, degrees.
+    pub below_deg: f64,
+    /// The largest angle, degrees.
+    pub above_deg: f64,
 }
 
 /// The sampled workspace, in numbers.
@@ -297,6 +311,7 @@ pub fn summarise(
     };
     let interval = map.feasible_x_interval_at(robot.home[2]);
     let capacity = push_capacity(robot, &q);
+    let tilts = tilt_range(robot, &q);
     CheckSummary {
         name: robot.name.clone(),
         source: robot.source.display().to_string(),
@@ -355,6 +370,14 @@ pub fn summarise(
                 })
                 .collect()
         }),
+        tilt_range: tilts
+            .into_iter()
+            .map(|(k, below, above)| CoordinateTilt {
+                coordinate: robot.dof.coordinate_names()[k].to_string(),
+                below_deg: below.to_degrees(),
+                above_deg: above.to_degrees(),
+            })
+            .collect(),
         workspace: WorkspaceSummary {
             orientation_deg,
             plane: "x-z at home y".into(),
@@ -447,6 +470,19 @@ pub fn render_text(s: &CheckSummary) -> String {
         None => {
             let _ = writeln!(out, "  push       none: home cannot hold the weight");
         }
+    }
+    if !s.tilt_range.is_empty() {
+        let per: Vec<String> = s
+            .tilt_range
+            .iter()
+            .map(|t| format!("{} {:+.2}…{:+.2}°", t.coordinate, t.below_deg, t.above_deg))
+            .collect();
+        let _ = writeln!(
+            out,
+            "  tilt       {}\n             (each angle alone at home: where the cables hold the \
+             weight at rest within the limits; scanned to ±45°)",
+            per.join(", ")
+        );
     }
     let w = &s.workspace;
     let _ = writeln!(

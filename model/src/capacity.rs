@@ -73,6 +73,49 @@ pub fn push_capacity(robot: &Robot, q: &[f64]) -> Option<Vec<PushCapacity>> {
     )
 }
 
+/// Step of the tilt scan (rad): 0.05°.
+const TILT_STEP: f64 = 0.05 * std::f64::consts::PI / 180.0;
+/// How far the tilt scan looks on each side (rad): 45°.
+const TILT_REACH: f64 = std::f64::consts::FRAC_PI_4;
+
+/// For every angle coordinate, the range of that angle around `q` (the others held) in
+/// which the cables hold the body's weight at rest within the limits: `(k, below, above)`,
+/// the angle's least and largest value (rad), scanned in steps of 0.05° up to 45° each
+/// way (the contiguous range around `q`; 45° means "at least"). Empty for a robot
+/// without angle coordinates, and `below = above = q[k]` when even `q` cannot hold it.
+/// A moment pushes the body to where the cables can hold it, so this is also how far a
+/// released body may swing before it reaches a pose they cannot (configuration 1 of the
+/// paper's robot: ±1.1° of pitch; scenarios/README.md, "Off-centre pushes").
+pub fn tilt_range(robot: &Robot, q: &[f64]) -> Vec<(usize, f64, f64)> {
+    let holds = |k: usize, angle: f64| -> bool {
+        let mut p = q.to_vec();
+        p[k] = angle;
+        let w = static_wrench(robot, &p);
+        feasible(robot, &jacobian(robot, &p), &w)
+    };
+    (0..robot.n())
+        .filter(|&k| robot.dof.is_angle(k))
+        .map(|k| {
+            let steps = (TILT_REACH / TILT_STEP).round() as usize;
+            let reach = |sign: f64| -> f64 {
+                let mut last = q[k];
+                if !holds(k, q[k]) {
+                    return last;
+                }
+                for i in 1..=steps {
+                    let a = q[k] + sign * i as f64 * TILT_STEP;
+                    if !holds(k, a) {
+                        break;
+                    }
+                    last = a;
+                }
+                last
+            };
+            (k, reach(-1.0), reach(1.0))
+        })
+        .collect()
+}
+
 fn feasible(robot: &Robot, j: &DMatrix<f64>, w: &DVector<f64>) -> bool {
     if robot.redundancy() == 1 {
         feasible_with_one_redundant_cable(j, w, robot.limits)
@@ -148,6 +191,40 @@ mod tests {
             "{caps:?}"
         );
         assert!(caps[2].positive < 1.0 && caps[2].negative < 1.0, "{caps:?}");
+    }
+
+    /// Configuration 1 holds its body at home only within about ±1.1° of pitch (the band
+    /// at zero moment of scenarios/README.md); configuration 2, with its wider frame,
+    /// more; spatial-cube8 every angle by more than 10°.
+    #[test]
+    fn the_tilt_range_is_where_the_weight_is_held() {
+        let deg = 180.0 / std::f64::consts::PI;
+        let r = robot("paper-config1");
+        let q = r.home_coordinates();
+        let t = tilt_range(&r, &q);
+        assert_eq!(t.len(), 1);
+        let (k, lo, hi) = t[0];
+        eprintln!("config1 pitch {:.2}…{:.2}°", lo * deg, hi * deg);
+        assert_eq!(k, 2);
+        assert!(
+            (hi * deg - 1.1).abs() < 0.1 && (lo * deg + 1.1).abs() < 0.1,
+            "{t:?}"
+        );
+        // Just beyond each end the weight is not held.
+        for end in [lo - 2.0 * TILT_STEP, hi + 2.0 * TILT_STEP] {
+            let mut p = q.clone();
+            p[k] = end;
+            assert!(!feasible(&r, &jacobian(&r, &p), &static_wrench(&r, &p)));
+        }
+        let c2 = robot("paper-config2");
+        let (_, lo2, hi2) = tilt_range(&c2, &c2.home_coordinates())[0];
+        assert!(hi2 > hi && lo2 < lo, "{lo2} {hi2}");
+        let cube = robot("spatial-cube8");
+        let t = tilt_range(&cube, &cube.home_coordinates());
+        assert_eq!(t.len(), 3);
+        for (_, lo, hi) in t {
+            assert!(hi * deg > 10.0 && lo * deg < -10.0, "{lo} {hi}");
+        }
     }
 
     /// A pose that cannot hold the weight has no capacity.
