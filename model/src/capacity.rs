@@ -10,7 +10,7 @@
 //! for a pose the cables cannot hold) until a pose holds it. A push `F` at a distance `r`
 //! from the centre of mass adds a moment `F r`: on a robot whose cables pass close to the
 //! centre of mass that moment, not the force, is what runs out first (the paper's
-//! configuration 1 holds about 0.9 N·m of pitch at home, a 20 N push 45 mm off centre;
+//! configuration 1 holds 0.96 N·m of pitch at home, a 20 N push 48 mm off centre;
 //! scenarios/README.md, "Off-centre pushes").
 
 use crate::Robot;
