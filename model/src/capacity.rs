@@ -96,20 +96,17 @@ pub fn tilt_range(robot: &Robot, q: &[f64]) -> Vec<(usize, f64, f64)> {
     (0..robot.n())
         .filter(|&k| robot.dof.is_angle(k))
         .map(|k| {
+            if !holds(k, q[k]) {
+                return (k, q[k], q[k]);
+            }
             let steps = (TILT_REACH / TILT_STEP).round() as usize;
+            // The last angle held, scanning away from q[k] in the direction `sign`.
             let reach = |sign: f64| -> f64 {
-                let mut last = q[k];
-                if !holds(k, q[k]) {
-                    return last;
-                }
-                for i in 1..=steps {
-                    let a = q[k] + sign * i as f64 * TILT_STEP;
-                    if !holds(k, a) {
-                        break;
-                    }
-                    last = a;
-                }
-                last
+                (1..=steps)
+                    .map(|i| q[k] + sign * i as f64 * TILT_STEP)
+                    .take_while(|&a| holds(k, a))
+                    .last()
+                    .unwrap_or(q[k])
             };
             (k, reach(-1.0), reach(1.0))
         })

@@ -803,45 +803,45 @@ impl Reader<'_> {
                 return Err(self.error(
                     &v.span(),
                     "compliance.contact_stiffness".to_string(),
-                    "give either damping_ratio or contact_stiffness (which sets the damping \
-                     ratio that holds contact with it), not both"
-                        .to_string(),
+                    DAMPING_OR_CONTACT.to_string(),
                 ));
             }
             c.damping_ratio = self.field_numbers(&t, "damping_ratio")?;
         }
-        if t.table.get("contact_stiffness").is_some() {
+        if let Some(item) = t.table.get("contact_stiffness") {
             // N/mm for lengths, N·m/rad for angles, like the stiffness.
             let values = self.field_numbers(&t, "contact_stiffness")?;
-            if values.len() != n {
-                let v = t.table.get("contact_stiffness").expect("present");
-                return Err(self.error(
-                    &v.span(),
+            let at = |message: String| {
+                self.error(
+                    &item.span(),
                     "compliance.contact_stiffness".to_string(),
-                    format!(
-                        "has {} entries; the robot has {n} coordinates ({})",
-                        values.len(),
-                        dof.name()
-                    ),
-                ));
+                    message,
+                )
+            };
+            if values.len() != n {
+                return Err(at(format!(
+                    "has {} entries; the robot has {n} coordinates ({})",
+                    values.len(),
+                    dof.name()
+                )));
             }
-            for (k, &v) in values.iter().enumerate() {
-                if !(v.is_finite() && (0.0..=CONTACT_STIFFNESS_MAX).contains(&v)) {
-                    let item = t.table.get("contact_stiffness").expect("present");
-                    return Err(self.error(
-                        &item.span(),
-                        "compliance.contact_stiffness".to_string(),
-                        format!(
-                            "entry {k} = {v} must be finite and in [0, {CONTACT_STIFFNESS_MAX}] \
-                             (N/mm for lengths, N·m/rad for angles)"
-                        ),
-                    ));
-                }
-                let environment = if dof.is_angle(k) { v } else { v * 1e3 };
-                // (A stiffness of the wrong length is validation's to report.)
-                let stiffness = c.stiffness.get(k).copied().unwrap_or(0.0);
-                c.damping_ratio[k] = contact_damping_ratio(stiffness, environment);
+            if let Some((k, v)) = values
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !(v.is_finite() && (0.0..=CONTACT_STIFFNESS_MAX).contains(*v)))
+            {
+                return Err(at(format!(
+                    "entry {k} = {v} must be finite and in [0, {CONTACT_STIFFNESS_MAX}] \
+                     (N/mm for lengths, N·m/rad for angles)"
+                )));
             }
+            let environment: Vec<f64> = values
+                .iter()
+                .enumerate()
+                .map(|(k, &v)| if dof.is_angle(k) { v } else { v * 1e3 })
+                .collect();
+            // (A stiffness of the wrong length is validation's to report.)
+            c.damping_ratio = contact_damping_ratios(&c.stiffness, &environment);
         }
         if t.table.get("bandwidth").is_some() {
             c.bandwidth = self.field_numbers(&t, "bandwidth")?;
@@ -877,6 +877,22 @@ pub fn contact_damping_ratio(stiffness: f64, environment: f64) -> f64 {
         1.0
     }
 }
+
+/// [`contact_damping_ratio`] per coordinate: one ratio for each environment stiffness
+/// (SI), with the compliance `stiffness` of that coordinate (a missing one counts as 0,
+/// which gives 1). What `[compliance] contact_stiffness` (description) and `[controller]
+/// contact_stiffness` (scenario) set.
+pub fn contact_damping_ratios(stiffness: &[f64], environment: &[f64]) -> Vec<f64> {
+    environment
+        .iter()
+        .enumerate()
+        .map(|(k, &e)| contact_damping_ratio(stiffness.get(k).copied().unwrap_or(0.0), e))
+        .collect()
+}
+
+/// Why `damping_ratio` and `contact_stiffness` cannot be given together.
+pub const DAMPING_OR_CONTACT: &str = "give either damping_ratio or contact_stiffness (which \
+     sets the damping ratio that holds contact with it), not both";
 
 /// The stiffest environment a compliance `stiffness` with damping ratio `zeta` holds
 /// contact with by the rule of [`contact_damping_ratio`] (same units, SI):

@@ -11,8 +11,9 @@
 //!     [--only-sample K] [--only-mode paper|robust] [scenario.toml …]
 //! ```
 //!
-//! `--spread NAME F` sets one of the sweep's spreads (`mass`, `inertia`, `load_cell_gain`,
-//! `drive_time_constant`; the draws stay the same, only their scale changes);
+//! `--spread NAME F` sets one of the sweep's spreads (`cable_stiffness`, `mass`, `inertia`,
+//! `load_cell_gain`, `drive_time_constant`; the draws stay the same, only their scale
+//! changes; `--ea-spread F` is `--spread cable_stiffness F`);
 //! `--only-sample K` runs sample K alone (no nominal run), `--only-mode` one mode.
 //! `SUPERVISED_RUNS_CSV=DIR` writes each run's log and supervisor trace there.
 //!
@@ -101,7 +102,6 @@ fn main() {
     let mut no_governor = false;
     let mut hold: Option<(f64, f64)> = None;
     let mut length_drift: Option<f64> = None;
-    let mut ea_spread: Option<f64> = None;
     let mut spreads: Vec<(String, f64)> = Vec::new();
     let mut only_sample: Option<usize> = None;
     let mut only_mode: Option<Mode> = None;
@@ -126,7 +126,10 @@ fn main() {
             }
             // The sweep's EA spread (a factor in 1 ± F; default 0.30): 0.01 with
             // `--offset 0.1` is a calibrated robot.
-            "--ea-spread" => ea_spread = args.next().and_then(|v| v.parse().ok()),
+            "--ea-spread" => spreads.push((
+                "cable_stiffness".into(),
+                args.next().and_then(|v| v.parse().ok()).unwrap_or(0.30),
+            )),
             // The length-drift check's bound (mm; a calibrated description's).
             "--length-drift" => {
                 length_drift = args
@@ -170,11 +173,9 @@ fn main() {
     });
     let sweep = (samples > 0).then(|| {
         let mut c = SweepConfig::new(samples, seed, offset_mm).expect("sweep");
-        if let Some(ea) = ea_spread {
-            c.spread.cable_stiffness = ea;
-        }
         for (name, f) in &spreads {
             match name.as_str() {
+                "cable_stiffness" => c.spread.cable_stiffness = *f,
                 "mass" => c.spread.mass = *f,
                 "inertia" => c.spread.inertia = *f,
                 "load_cell_gain" => c.spread.load_cell_gain = *f,

@@ -879,26 +879,11 @@ fn controller_overrides(
         if damping_ratio.is_some() {
             return Err(error(
                 "controller.contact_stiffness",
-                "give either damping_ratio or contact_stiffness (which sets the damping ratio \
-                 that holds contact with it), not both"
-                    .into(),
+                taut_model::description::DAMPING_OR_CONTACT.into(),
             ));
         }
-        let k = stiffness
-            .clone()
-            .unwrap_or_else(|| robot.compliance.stiffness.clone());
-        damping_ratio = Some(
-            contact
-                .iter()
-                .enumerate()
-                .map(|(i, &e)| {
-                    taut_model::description::contact_damping_ratio(
-                        k.get(i).copied().unwrap_or(0.0),
-                        e,
-                    )
-                })
-                .collect(),
-        );
+        let k = stiffness.as_deref().unwrap_or(&robot.compliance.stiffness);
+        damping_ratio = Some(taut_model::description::contact_damping_ratios(k, &contact));
     }
     Ok(ControllerOverrides {
         mode,
