@@ -737,8 +737,8 @@ impl Reader<'_> {
     /// The optional `[compliance]` table (law C, the robust mode); without it (or without
     /// a key) the defaults of [`crate::robot::Compliance`]'s documentation: the stiffness
     /// that gives each coordinate a natural frequency of [`DEFAULT_COMPLIANCE_FREQUENCY`]
-    /// with the body's own mass or inertia, critical damping, a tracking bandwidth of
-    /// [`DEFAULT_TRACKING_BANDWIDTH`], a slack floor of [`DEFAULT_SLACK_FLOOR`] and the
+    /// with the body's own mass or inertia, critical damping, the tracking bandwidth of
+    /// [`tracking_bandwidth`] for the stiffness that runs, a slack floor of [`DEFAULT_SLACK_FLOOR`] and the
     /// observer on the load cells (angles: [`DEFAULT_ANGLE_BANDWIDTH`]).
     fn compliance(
         &mut self,
@@ -748,29 +748,15 @@ impl Reader<'_> {
         inertia: &Matrix3<f64>,
     ) -> Result<Compliance, DescriptionError> {
         let n = dof.n();
-        let inertia_of = |k: usize| -> f64 {
-            // The coordinate's own inertia: mass for a length, the body-frame moment
-            // about the rotation's axis for an angle (at zero orientation).
-            let axis = dof.active()[k];
-            if axis < 3 {
-                mass
-            } else {
-                inertia[(axis - 3, axis - 3)]
-            }
-        };
         let w0 = DEFAULT_COMPLIANCE_FREQUENCY;
+        let stiffness: Vec<f64> = (0..n)
+            .map(|k| coordinate_inertia(dof, mass, inertia, k) * w0 * w0)
+            .collect();
         let mut c = Compliance {
-            stiffness: (0..n).map(|k| inertia_of(k) * w0 * w0).collect(),
+            bandwidth: tracking_bandwidths(dof, mass, inertia, &stiffness),
+            stiffness,
             damping_ratio: vec![1.0; n],
-            bandwidth: (0..n)
-                .map(|k| {
-                    if dof.is_angle(k) {
-                        DEFAULT_ANGLE_BANDWIDTH
-                    } else {
-                        DEFAULT_TRACKING_BANDWIDTH
-                    }
-                })
-                .collect(),
+            bandwidth_given: false,
             slack_floor: DEFAULT_SLACK_FLOOR,
             observer_measured: true,
         };
@@ -845,6 +831,11 @@ impl Reader<'_> {
         }
         if t.table.get("bandwidth").is_some() {
             c.bandwidth = self.field_numbers(&t, "bandwidth")?;
+            c.bandwidth_given = true;
+        } else {
+            // The default follows the stiffness that runs (a stiffness of the wrong
+            // length is validation's to report).
+            c.bandwidth = tracking_bandwidths(dof, mass, inertia, &c.stiffness);
         }
         if t.table.get("slack_floor").is_some() {
             c.slack_floor = self.field_number(&t, "slack_floor", 1.0)?;
@@ -905,8 +896,70 @@ pub fn contact_held(stiffness: f64, zeta: f64) -> f64 {
 /// Natural frequency (rad/s) of the default compliance: stiffness `m ω₀²` per coordinate
 /// (≈ 2 N/mm for the paper's 7.8 kg body).
 pub const DEFAULT_COMPLIANCE_FREQUENCY: f64 = 16.0;
-/// Default tracking bandwidth of law C for lengths (rad/s).
+/// Least default tracking bandwidth of law C for lengths (rad/s); the default is
+/// [`tracking_bandwidth`]'s `max(10, √(K/m))`, at most [`MAX_FOLLOWING_BANDWIDTH`].
 pub const DEFAULT_TRACKING_BANDWIDTH: f64 = 10.0;
+/// Largest tracking bandwidth the default rule gives a length (rad/s). The drives' force
+/// loop closes in ≈ 20 ms, a lag the tracking loop cannot see: measured on the paper's
+/// robot (K = 10 N/mm, a 10 N/mm hand), 36, 50 and 70 rad/s track without a slack or
+/// infeasible cycle, 100 rad/s oscillates (cables slack for 832 cycles). A stiffness
+/// above `m · 40²` is realised statically but yields more than F/K while a push rises.
+pub const MAX_FOLLOWING_BANDWIDTH: f64 = 40.0;
+
+/// The coordinate's own inertia at zero orientation: the mass for a length, the
+/// body-frame moment about the rotation's axis for an angle.
+pub fn coordinate_inertia(dof: &Dof, mass: f64, inertia: &Matrix3<f64>, k: usize) -> f64 {
+    let axis = dof.active()[k];
+    if axis < 3 {
+        mass
+    } else {
+        inertia[(axis - 3, axis - 3)]
+    }
+}
+
+/// Law C's default tracking bandwidth of one coordinate (rad/s), for compliance
+/// `stiffness` (SI) and the coordinate's own inertia `inertia` (kg or kg·m²).
+///
+/// Lengths: `max(DEFAULT_TRACKING_BANDWIDTH, √(K/m))`, at most
+/// [`MAX_FOLLOWING_BANDWIDTH`] — the tracking loop at least as stiff as the compliance it
+/// realises (`m ω² ≥ K`). Below that the loop, not K, sets how far a rising push moves
+/// the body: measured on the paper's robot at K = 10 N/mm (√(K/m) = 36 rad/s) a 2 N/mm
+/// hand pressing 20 mm moved it 6.5 mm at 10 rad/s against 3.4 mm static, and 3.4 mm at
+/// 36 rad/s (scenarios/README.md, "compliance"). The default stiffness (natural frequency
+/// [`DEFAULT_COMPLIANCE_FREQUENCY`]) gets 16 rad/s.
+///
+/// Angles: [`DEFAULT_ANGLE_BANDWIDTH`], whatever the stiffness (moment authority is
+/// small on robots whose cables pass near the centre of mass).
+pub fn tracking_bandwidth(is_angle: bool, stiffness: f64, inertia: f64) -> f64 {
+    if is_angle {
+        return DEFAULT_ANGLE_BANDWIDTH;
+    }
+    let own = if stiffness > 0.0 && inertia > 0.0 {
+        (stiffness / inertia).sqrt()
+    } else {
+        0.0
+    };
+    own.clamp(DEFAULT_TRACKING_BANDWIDTH, MAX_FOLLOWING_BANDWIDTH)
+}
+
+/// [`tracking_bandwidth`] per coordinate of `dof`, for the compliance `stiffness` (SI; a
+/// missing entry counts as 0).
+pub fn tracking_bandwidths(
+    dof: &Dof,
+    mass: f64,
+    inertia: &Matrix3<f64>,
+    stiffness: &[f64],
+) -> Vec<f64> {
+    (0..dof.n())
+        .map(|k| {
+            tracking_bandwidth(
+                dof.is_angle(k),
+                stiffness.get(k).copied().unwrap_or(0.0),
+                coordinate_inertia(dof, mass, inertia, k),
+            )
+        })
+        .collect()
+}
 /// Default tracking bandwidth of law C for angles (rad/s): lower than for lengths, because a
 /// body whose cables pass close to its centre of mass has little moment authority. Measured
 /// on the paper's robot (scenarios/README.md): 10 rad/s asks for infeasible pitch moments

@@ -119,6 +119,10 @@ pub struct Compliance {
     pub damping_ratio: Vec<f64>,
     /// Bandwidth of the tracking loop per coordinate, rad/s.
     pub bandwidth: Vec<f64>,
+    /// Whether the description gave `bandwidth`; otherwise it is the default of
+    /// [`crate::description::tracking_bandwidth`], which follows the stiffness (a scenario
+    /// that sets another stiffness gets the bandwidth that follows it).
+    pub bandwidth_given: bool,
     /// Slack floor of the drive layer, N (0: off).
     pub slack_floor: f64,
     /// Whether the observer sees the load cells (else the commanded forces).

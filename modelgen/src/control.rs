@@ -80,9 +80,11 @@
 //! compliance is stable for every T > 0, K > 0, ζ ≥ 0 and m > 0, not only in the documented
 //! range (K = 0.5–10 N/mm), and it never amplifies (no overshoot beyond the continuous
 //! system's for ζ ≥ 1). The tracking loop acts through the force loop of
-//! the drives, a lag of ≈ 20 ms the controller cannot see; its bandwidth ω is kept well
-//! below that (defaults: 10 rad/s for lengths, 3 rad/s for angles, whose moment authority
-//! is small on robots whose cables pass near the centre of mass). Measured: K from 0.5 to
+//! the drives, a lag of ≈ 20 ms the controller cannot see; its bandwidth ω is kept below
+//! that (defaults, `taut_model::description::tracking_bandwidth`: for lengths
+//! `max(10, √(K/m))` rad/s, at most 40, so that the tracking loop is at least as stiff as
+//! the compliance, `m ω² ≥ K` — 16 rad/s for the default K; 3 rad/s for angles, whose
+//! moment authority is small on robots whose cables pass near the centre of mass). Measured: K from 0.5 to
 //! 10 N/mm gives the static deviation F/K within 0.5 % (sim/tests/robust_mode.rs).
 
 // Per-coordinate algebra reads best with explicit indices.

@@ -79,7 +79,9 @@
 //! damping_ratio = [1.0, 1.0, 1.0]            # law C
 //! contact_stiffness = [5.0, 5.0, 0.0]        # law C, instead of damping_ratio: the stiffest
 //!                                            #   environment (N/mm, N·m/rad) to hold contact with
-//! bandwidth = [10.0, 10.0, 10.0]             # law C: rad/s
+//! bandwidth = [16.0, 16.0, 3.0]              # law C: rad/s (default: the description's; with
+//!                                            #   `stiffness` and none given, max(10, √(K/m)) ≤ 40
+//!                                            #   for lengths, 3 for angles)
 //! slack_floor = 2.0                          # N, the drive layer's (0: off)
 //! observer = "measured"                      # or "commanded": the forces the observer sees
 //! force_kp = 0.0018
@@ -885,6 +887,17 @@ fn controller_overrides(
         let k = stiffness.as_deref().unwrap_or(&robot.compliance.stiffness);
         damping_ratio = Some(taut_model::description::contact_damping_ratios(k, &contact));
     }
+    let mut bandwidth = vector("controller.bandwidth", &c.bandwidth, false, &same)?;
+    // The description's default: a bandwidth nobody gave follows the stiffness that runs
+    // (`taut_model::description::tracking_bandwidth`).
+    if let (None, Some(k), false) = (&bandwidth, &stiffness, robot.compliance.bandwidth_given) {
+        bandwidth = Some(taut_model::description::tracking_bandwidths(
+            &robot.dof,
+            robot.mass,
+            &robot.inertia,
+            k,
+        ));
+    }
     Ok(ControllerOverrides {
         mode,
         u_min: None,
@@ -895,7 +908,7 @@ fn controller_overrides(
         period: c.period,
         stiffness,
         damping_ratio,
-        bandwidth: vector("controller.bandwidth", &c.bandwidth, false, &same)?,
+        bandwidth,
         slack_floor: c.slack_floor,
         observer,
     })

@@ -356,6 +356,99 @@ damping_ratio = [{zeta}, 1.0, 1.0]
     run(&sc).unwrap()
 }
 
+/// The paper's robot `robot` (a file in `robots/`) at rest at home in the robust mode,
+/// compliance `k` (N/mm) in coordinate `axis` (0 = x, 1 = z; the other length 2 N/mm,
+/// the pitch 25 N·m/rad),
+/// pressed along it by a 2 N/mm hand whose end travels `travel` (m, signed) in over 1 s
+/// from t = 1 s, holds until 6 s and withdraws by 7 s; the contact damping of the rule
+/// (`[controller] contact_stiffness`) and the default bandwidth, which follows the
+/// stiffness.
+fn hand_trade_off(robot: &str, axis: usize, travel: f64, k: f64) -> SimResult {
+    let name = ["x", "z"][axis];
+    let mut stiffness = [2.0, 2.0, 25.0];
+    stiffness[axis] = k;
+    let mut contact = [0.0; 3];
+    contact[axis] = 2.0;
+    let text = format!(
+        r#"
+robot = "../robots/{robot}.toml"
+duration = 9.0
+[trajectory]
+shape = "hold"
+[[disturbance]]
+kind = "hand"
+start = 1.0
+duration = 6.0
+rise = 1.0
+stiffness = 2000.0
+travel = {{ {name} = {travel} }}
+[controller]
+mode = "robust"
+stiffness = {stiffness:?}
+contact_stiffness = {contact:?}
+"#
+    );
+    let path = scenario_path("config1-circle-s1");
+    let sc = Scenario::from_str(&text, &path.parent().unwrap().join("hand.toml")).unwrap();
+    run(&sc).unwrap()
+}
+
+/// Issue 11's trade-off with one push: across the documented range K = 0.5 … 10 N/mm the
+/// deviation falls by ≥ 4× and the peak cable force rises — the paper's 78.2 → 111.3 N,
+/// made by the compliance parameter instead of the pretension. The push is a hand (2 N/mm,
+/// 20 mm of travel): a push that is a force is carried by the same cable forces whatever
+/// K (the test above), one that is a position meets K K_e δ / (K + K_e). Measured
+/// (scenarios/README.md, "compliance"): configuration 2 along x 16.7 → 3.4 mm and
+/// 87.5 → 100.7 N; configuration 1 pressed down 16.6 → 3.4 mm and 75.2 → 89.7 N. Along
+/// x on configuration 1 the deviation falls 4.9× but the peak force is not monotone at the
+/// soft end (77.4 N at 0.5 N/mm against 76.7 N at 1 N/mm: the 16 mm of yield tilts the
+/// body 0.4°, and that geometry's cables pass so near the centre of mass that the
+/// pretension shifts by several newtons); asserted only for the deviation.
+#[test]
+fn one_hand_push_trades_deviation_for_cable_force_across_the_compliance_range() {
+    let stiffness = [0.5, 1.0, 2.0, 5.0, 10.0];
+    let cases = [
+        ("paper-config2", 0, 0.020, true),
+        ("paper-config1", 1, -0.020, true),
+        ("paper-config1", 0, 0.020, false),
+    ];
+    for (robot, axis, travel, force_rises) in cases {
+        let results: Vec<SimResult> = std::thread::scope(|s| {
+            let handles: Vec<_> = stiffness
+                .iter()
+                .map(|&k| s.spawn(move || hand_trade_off(robot, axis, travel, k)))
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        let name = ["x", "z"][axis];
+        let deviation: Vec<f64> = results.iter().map(|r| max_error(r, name)).collect();
+        let force: Vec<f64> = results.iter().map(|r| r.metrics.force_max).collect();
+        eprintln!(
+            "{robot}, hand along {name} ({travel} m): {name} max {deviation:.2?} mm, peak \
+             tension {force:.1?} N for K = {stiffness:?} N/mm"
+        );
+        for r in &results {
+            assert_eq!(r.events.fault_cycles, 0, "{robot}");
+            assert_eq!(r.events.slack_cycles, 0, "{robot}");
+            assert!(position_error_after(r, 8.5) <= 2.0, "{robot}: returns");
+        }
+        assert!(
+            deviation.windows(2).all(|w| w[0] > w[1]),
+            "{robot} {name}: the deviation falls as K rises: {deviation:?}"
+        );
+        assert!(
+            deviation[0] >= 4.0 * deviation[4],
+            "{robot} {name}: at least 4x across the range: {deviation:?}"
+        );
+        if force_rises {
+            assert!(
+                force.windows(2).all(|w| w[0] < w[1]),
+                "{robot} {name}: the peak cable force rises as K rises: {force:?}"
+            );
+        }
+    }
+}
+
 /// The hand's force while it holds still (3–6 s): least and largest (N).
 fn contact_range(r: &SimResult) -> (f64, f64) {
     let n = r.log.len();
@@ -425,7 +518,7 @@ fn a_hand_pressing_the_body_is_held_with_contact_damping_and_its_force_rises_wit
         );
         if hand == 10.0 {
             // Against the firm hand the cables carry it: the peak true tension rises as
-            // the compliance falls (measured 73.4 → 103.5 N; against the 1 N/mm hand the
+            // the compliance falls (measured 73.4 → 103.3 N; against the 1 N/mm hand the
             // 3–9 N of contact is lost in the pretension's 70 N).
             let peaks: Vec<f64> = results.iter().map(|r| r.metrics.force_max).collect();
             assert!(
@@ -507,13 +600,13 @@ fn supervised_the_held_contact_completes_and_the_bouncing_one_is_stopped() {
 /// the top edge of configuration 1's body carries 2 N·m of pitch, twice what its cables
 /// hold at home (`taut_model::capacity`). The body yields in pitch until a pose holds the
 /// moment — the redistribution reports the cycles it cannot realise as infeasible — stays
-/// up within the issue's bounds and returns. Supervised, the push rising in 1 s completes;
-/// at the paper's 0.3 s the release throws the body back past the pitch its cables hold at
-/// rest and the slack check stops it within 0.1 s of the push's end (measured 78 ms),
-/// every true tension within u_max + 10 N. Not prevented: a known limit of this geometry's
-/// moment authority, written down rather than hidden.
+/// up within the issue's bounds and returns. Supervised, both the push rising in 1 s and
+/// the paper's 0.3 s complete, every true tension within u_max + 10 N (measured 124.7 /
+/// 124.3 N). Until the tracking bandwidth followed the compliance (10 rad/s) the fast
+/// release threw the body back past the pitch its cables hold at rest and the slack check
+/// stopped it 78 ms after the push.
 #[test]
-fn a_push_at_the_top_edge_yields_in_pitch_and_returns_and_a_fast_release_is_stopped() {
+fn a_push_at_the_top_edge_yields_in_pitch_and_returns_and_completes_supervised() {
     let dir = common::root().join("scenarios/contact");
     let fast = Scenario::load(&dir.join("push-top-edge.toml")).unwrap();
     let slow = Scenario::load(&dir.join("push-top-edge-slow.toml")).unwrap();
@@ -540,17 +633,25 @@ fn a_push_at_the_top_edge_yields_in_pitch_and_returns_and_a_fast_release_is_stop
         taut_sim::dry_run::dry_run(sc, &taut_runtime::runner::RunOptions::default())
             .expect("dry run")
     };
-    let held = dry(&slow);
-    assert!(held.stop_cause.is_none(), "{:?}", held.stop_cause);
-    let stopped = dry(&fast);
-    let stop = stopped.stop_cause.expect("stopped");
-    let at = stop.time_ns as f64 * 1e-9;
-    eprintln!("top-edge push, supervised: {stop:?} at {at:.3} s");
-    assert_eq!(stop.cause.check(), taut_runtime::supervisor::Check::Slack);
-    assert!((3.5..3.6).contains(&at), "{at} s");
-    assert!(
-        stopped.sim.metrics.force_max <= 130.0,
-        "{}",
-        stopped.sim.metrics.force_max
-    );
+    for sc in [&slow, &fast] {
+        let supervised = dry(sc);
+        let peak = supervised
+            .sim
+            .log
+            .tension
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        eprintln!(
+            "{} supervised: {:?}, peak true tension {peak:.1} N",
+            sc.name, supervised.stop_cause
+        );
+        assert!(
+            supervised.stop_cause.is_none(),
+            "{}: {:?}",
+            sc.name,
+            supervised.stop_cause
+        );
+        assert!(peak <= 130.0, "{}: {peak} N", sc.name);
+    }
 }

@@ -15048,8 +15048,8 @@ Operations: 4 x FB_FkStep (173 ops (add 36, sub 33, mul 81, div 7, sqrt 7, sin 1
               </type>
               <initialValue>
                 <arrayValue>
-                  <value><simpleValue value="10.0" /></value>
-                  <value><simpleValue value="10.0" /></value>
+                  <value><simpleValue value="16.0" /></value>
+                  <value><simpleValue value="16.0" /></value>
                   <value><simpleValue value="3.0" /></value>
                 </arrayValue>
               </initialValue>
@@ -16217,8 +16217,8 @@ Forward kinematics, plausibility checks, velocity estimate, observer, tracking l
             </type>
             <initialValue>
               <arrayValue>
-                <value><simpleValue value="10.0" /></value>
-                <value><simpleValue value="10.0" /></value>
+                <value><simpleValue value="16.0" /></value>
+                <value><simpleValue value="16.0" /></value>
                 <value><simpleValue value="3.0" /></value>
               </arrayValue>
             </initialValue>

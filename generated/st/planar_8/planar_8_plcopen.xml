@@ -13366,8 +13366,8 @@ Cycle cost: at most 32 active-set steps and dual-simplex pivots per LeastNorm (t
               </type>
               <initialValue>
                 <arrayValue>
-                  <value><simpleValue value="10.0" /></value>
-                  <value><simpleValue value="10.0" /></value>
+                  <value><simpleValue value="16.0" /></value>
+                  <value><simpleValue value="16.0" /></value>
                   <value><simpleValue value="3.0" /></value>
                 </arrayValue>
               </initialValue>
@@ -14536,8 +14536,8 @@ Forward kinematics, plausibility checks, velocity estimate, observer, tracking l
             </type>
             <initialValue>
               <arrayValue>
-                <value><simpleValue value="10.0" /></value>
-                <value><simpleValue value="10.0" /></value>
+                <value><simpleValue value="16.0" /></value>
+                <value><simpleValue value="16.0" /></value>
                 <value><simpleValue value="3.0" /></value>
               </arrayValue>
             </initialValue>

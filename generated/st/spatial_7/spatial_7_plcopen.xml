@@ -31496,9 +31496,9 @@ Operations: 4 x FB_FkStep (845 ops (add 224, sub 147, mul 429, div 13, sqrt 13, 
               </type>
               <initialValue>
                 <arrayValue>
-                  <value><simpleValue value="10.0" /></value>
-                  <value><simpleValue value="10.0" /></value>
-                  <value><simpleValue value="10.0" /></value>
+                  <value><simpleValue value="16.0" /></value>
+                  <value><simpleValue value="16.0" /></value>
+                  <value><simpleValue value="16.0" /></value>
                   <value><simpleValue value="3.0" /></value>
                   <value><simpleValue value="3.0" /></value>
                   <value><simpleValue value="3.0" /></value>
@@ -32704,9 +32704,9 @@ Forward kinematics, plausibility checks, velocity estimate, observer, tracking l
             </type>
             <initialValue>
               <arrayValue>
-                <value><simpleValue value="10.0" /></value>
-                <value><simpleValue value="10.0" /></value>
-                <value><simpleValue value="10.0" /></value>
+                <value><simpleValue value="16.0" /></value>
+                <value><simpleValue value="16.0" /></value>
+                <value><simpleValue value="16.0" /></value>
                 <value><simpleValue value="3.0" /></value>
                 <value><simpleValue value="3.0" /></value>
                 <value><simpleValue value="3.0" /></value>

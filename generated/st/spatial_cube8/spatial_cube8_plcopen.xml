@@ -25573,9 +25573,9 @@ Cycle cost: at most 32 active-set steps and dual-simplex pivots per LeastNorm (t
               </type>
               <initialValue>
                 <arrayValue>
-                  <value><simpleValue value="10.0" /></value>
-                  <value><simpleValue value="10.0" /></value>
-                  <value><simpleValue value="10.0" /></value>
+                  <value><simpleValue value="16.0" /></value>
+                  <value><simpleValue value="16.0" /></value>
+                  <value><simpleValue value="16.0" /></value>
                   <value><simpleValue value="3.0" /></value>
                   <value><simpleValue value="3.0" /></value>
                   <value><simpleValue value="3.0" /></value>
@@ -26782,9 +26782,9 @@ Forward kinematics, plausibility checks, velocity estimate, observer, tracking l
             </type>
             <initialValue>
               <arrayValue>
-                <value><simpleValue value="10.0" /></value>
-                <value><simpleValue value="10.0" /></value>
-                <value><simpleValue value="10.0" /></value>
+                <value><simpleValue value="16.0" /></value>
+                <value><simpleValue value="16.0" /></value>
+                <value><simpleValue value="16.0" /></value>
                 <value><simpleValue value="3.0" /></value>
                 <value><simpleValue value="3.0" /></value>
                 <value><simpleValue value="3.0" /></value>

@@ -69,6 +69,7 @@ fn paper_compliance() -> Compliance {
         stiffness: vec![2000.0, 2000.0, 25.0],
         damping_ratio: vec![1.0; 3],
         bandwidth: vec![10.0; 3],
+        bandwidth_given: true,
         slack_floor: 2.0,
         observer_measured: true,
     }
@@ -176,6 +177,7 @@ pub fn spatial_with_cables(cables: Vec<Cable>) -> Robot {
             stiffness: vec![2000.0, 2000.0, 2000.0, 25.0, 25.0, 25.0],
             damping_ratio: vec![1.0; 6],
             bandwidth: vec![10.0; 6],
+            bandwidth_given: true,
             slack_floor: 2.0,
             observer_measured: true,
         },

@@ -4024,7 +4024,7 @@ pub mod defaults {
     pub const DAMPING_RATIO: [f64; super::N] = [1.0, 1.0, 1.0];
 
     /// Law C: tracking bandwidth ω (rad/s).
-    pub const BANDWIDTH: [f64; super::N] = [10.0, 10.0, 3.0];
+    pub const BANDWIDTH: [f64; super::N] = [16.0, 16.0, 3.0];
 
     /// Terminal exponent γ₁.
     pub const GAMMA1: f64 = 2.3333333333333335;
