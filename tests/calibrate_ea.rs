@@ -189,9 +189,11 @@ fn a_log_whose_tensions_hardly_vary_is_refused_naming_ea() {
     let (robot, runs) = runs();
     let run = &runs[0];
     let m = robot.m();
-    // The first 3 s: the home dwell and the start of the first leg, every tension within
-    // a 3 N range.
-    let rows = run.log.time.iter().take_while(|t| **t < 3.0).count();
+    // The first second: the home dwell, every tension within 1 N. (With the first 3 s —
+    // the start of the first leg too — tensions vary by 1–2.7 N since the tracking
+    // bandwidth follows the compliance, and EA is determined to ±11 %.) Accepted before
+    // `EA_MAX_RELATIVE_SIGMA`: EA 13.6 MN ± 31 % from a stretch of 0.006 mm.
+    let rows = run.log.time.iter().take_while(|t| **t < 1.0).count();
     let mut log = run.log.clone();
     log.time.truncate(rows);
     log.encoder.truncate(rows * m);
@@ -199,7 +201,7 @@ fn a_log_whose_tensions_hardly_vary_is_refused_naming_ea() {
     for i in 0..m {
         let f = (0..rows).map(|k| log.force[k * m + i]);
         let range = f.clone().fold(f64::NEG_INFINITY, f64::max) - f.fold(f64::INFINITY, f64::min);
-        assert!(range < 4.0, "cable {i}: tensions vary by {range:.1} N");
+        assert!(range < 1.0, "cable {i}: tensions vary by {range:.1} N");
     }
     // The anchors known (no cable free): only the encoder offsets and EA.
     let options = Options {

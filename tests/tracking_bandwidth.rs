@@ -92,7 +92,8 @@ fn a_scenario_stiffness_brings_its_bandwidth_unless_one_was_given() {
     let default = description("scenario-default", "");
     let k10 = (10_000.0f64 / 7.8).sqrt();
     let follows = scenario(&default, "stiffness = [10, 2, 25]").expect("set");
-    assert!(close(&follows, &[k10, 16.0, 3.0]), "{follows:?}");
+    let k2 = (2000.0f64 / 7.8).sqrt(); // 2 N/mm, just above the default m·16²
+    assert!(close(&follows, &[k10, k2, 3.0]), "{follows:?}");
     // No stiffness: nothing to follow, the description's stands.
     assert_eq!(scenario(&default, ""), None);
     // The scenario's own bandwidth wins.

@@ -107,6 +107,13 @@ pub struct Options {
 /// part of a correlated error that the poses and parameters absorb).
 pub const SIGMA_FACTOR: f64 = 1.5;
 
+/// Largest acceptable 1σ of the estimated EA relative to the estimate (its stretch's 1σ
+/// over the stretch), on top of [`Options::max_sigma`] in metres of stretch: 25 %, what
+/// the default 1 mm is at the paper robot's 4.1 mm of stretch. Without it a log whose
+/// tensions hardly vary (a dwell at home, 0.5 N of variation) was accepted with EA =
+/// 13.6 MN ± 31 % against the plant's 20 kN: a stretch of 0.006 mm known to 0.002 mm.
+pub const EA_MAX_RELATIVE_SIGMA: f64 = 0.25;
+
 impl Options {
     /// Every anchor free, frame [`Frame::Auto`], default noise.
     pub fn all_free(robot: &Robot) -> Self {
@@ -1268,9 +1275,15 @@ fn observability(
         .map(|_| p - 1)
         .into_iter()
         .chain(0..p - usize::from(ea_stretch.is_some()));
+    // EA's limit is also relative: a stretch near zero (EA near infinity) with a small
+    // absolute 1σ is not a determined EA.
+    let limit = |k: usize| match ea_stretch {
+        Some(t) if k == p - 1 => max_sigma.min(EA_MAX_RELATIVE_SIGMA * t.abs()),
+        _ => max_sigma,
+    };
     if let Some(k) = order
         .into_iter()
-        .find(|&k| cov[(k, k)].is_nan() || cov[(k, k)].sqrt() > max_sigma)
+        .find(|&k| cov[(k, k)].is_nan() || cov[(k, k)].sqrt() > limit(k))
     {
         if let (Some(t), true) = (ea_stretch, k == p - 1) {
             let others: Vec<&str> = (0..p - 1)
@@ -1280,12 +1293,14 @@ fn observability(
             return Err(CalibError::NotIdentifiable {
                 reason: format!(
                     "EA is determined only to 1σ = {:.3} mm of stretch of the longest home \
-                     span at u_max (±{:.0} % of EA; limit {:.3} mm): the cable tensions vary \
+                     span at u_max (±{:.0} % of EA; limit {:.3} mm, at most {:.0} % of EA): the \
+                     cable tensions vary \
                      too little over the run to tell the cables' stretch from their encoder \
                      offsets and the anchors{}; the weakest combination is {}",
                     cov[(k, k)].sqrt() * 1e3,
                     100.0 * cov[(k, k)].sqrt() / t.abs(),
-                    max_sigma * 1e3,
+                    limit(k) * 1e3,
+                    100.0 * EA_MAX_RELATIVE_SIGMA,
                     if others.is_empty() {
                         String::new()
                     } else {
