@@ -44,24 +44,20 @@ fn the_default_bandwidth_follows_the_stiffness_and_a_given_one_wins() {
         "{:?}",
         robot.compliance.bandwidth
     );
-    let robot = description::load(&description("stiff", "stiffness = [10, 0.5, 25]")).unwrap();
+    let bandwidth = |tag: &str, compliance: &str| {
+        description::load(&description(tag, compliance))
+            .unwrap()
+            .compliance
+            .bandwidth
+    };
+    let stiff = bandwidth("stiff", "stiffness = [10, 0.5, 25]");
     assert!(
-        close(
-            &robot.compliance.bandwidth,
-            &[(10_000.0 / m).sqrt(), 10.0, 3.0]
-        ),
-        "{:?}",
-        robot.compliance.bandwidth
+        close(&stiff, &[(10_000.0 / m).sqrt(), 10.0, 3.0]),
+        "{stiff:?}"
     );
-    let robot = description::load(&description("capped", "stiffness = [100, 2, 2500]")).unwrap();
-    assert!(
-        close(
-            &robot.compliance.bandwidth,
-            &[MAX_FOLLOWING_BANDWIDTH, (2000.0 / m).sqrt(), 3.0]
-        ),
-        "{:?}",
-        robot.compliance.bandwidth
-    );
+    let capped = bandwidth("capped", "stiffness = [100, 2, 2500]");
+    let expected = [MAX_FOLLOWING_BANDWIDTH, (2000.0 / m).sqrt(), 3.0];
+    assert!(close(&capped, &expected), "{capped:?}");
     let robot = description::load(&description(
         "given",
         "stiffness = [10, 2, 25]\nbandwidth = [5, 6, 2]",

@@ -179,6 +179,15 @@ fn supervised_the_documented_compliance_range_takes_the_push_without_a_tracking_
     }
 }
 
+/// The largest true cable tension of a run's log (N), the hold included.
+fn peak_true_tension(r: &SimResult) -> f64 {
+    r.log
+        .tension
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
 fn x_error(r: &SimResult, k: usize) -> f64 {
     r.log.pose_at(k)[0] - r.log.desired_at(k)[0]
 }
@@ -283,13 +292,7 @@ fn supervised_the_planar_6_circle_completes_with_the_governor_on() {
         sc.controller.mode = Some(mode);
         let r = taut_sim::dry_run::dry_run(&sc, &RunOptions::default()).unwrap();
         assert_eq!(r.ending, Ending::Completed, "{mode:?}: {:?}", r.stop_cause);
-        let peak = r
-            .sim
-            .log
-            .tension
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
+        let peak = peak_true_tension(&r.sim);
         eprintln!("planar-6 supervised, {mode:?}: completed, peak true tension {peak:.1} N");
         assert!(peak <= sc.limits.u_max, "{mode:?}: {peak:.1} N");
     }
@@ -325,50 +328,11 @@ fn supervised_u_min_0_runs_in_the_robust_mode_until_a_cable_truly_goes_slack() {
     assert!(x < 1.0, "x max {x} mm before the push");
 }
 
-/// The paper's robot at rest at home in the robust mode with compliance `k` (N/mm) and
-/// damping ratio `zeta` along x, pressed by a hand of stiffness `hand` (N/mm) that moves
-/// 10 mm in over 1 s from t = 1 s, holds until 6 s and withdraws by 7 s
-/// (`kind = "hand"`: a spring that only pushes).
-fn hand_at_rest(k: f64, hand: f64, zeta: f64) -> SimResult {
-    let text = format!(
-        r#"
-robot = "../robots/paper-config1.toml"
-duration = 9.0
-[trajectory]
-shape = "hold"
-[[disturbance]]
-kind = "hand"
-start = 1.0
-duration = 6.0
-rise = 1.0
-stiffness = {}
-travel = {{ x = 0.010 }}
-[controller]
-mode = "robust"
-stiffness = [{k}, 2.0, 25.0]
-damping_ratio = [{zeta}, 1.0, 1.0]
-"#,
-        hand * 1e3
-    );
-    let path = scenario_path("config1-circle-s1");
-    let dir = path.parent().unwrap();
-    let sc = Scenario::from_str(&text, &dir.join("hand.toml")).unwrap();
-    run(&sc).unwrap()
-}
-
-/// The paper's robot `robot` (a file in `robots/`) at rest at home in the robust mode,
-/// compliance `k` (N/mm) in coordinate `axis` (0 = x, 1 = z; the other length 2 N/mm,
-/// the pitch 25 N·m/rad),
-/// pressed along it by a 2 N/mm hand whose end travels `travel` (m, signed) in over 1 s
-/// from t = 1 s, holds until 6 s and withdraws by 7 s; the contact damping of the rule
-/// (`[controller] contact_stiffness`) and the default bandwidth, which follows the
-/// stiffness.
-fn hand_trade_off(robot: &str, axis: usize, travel: f64, k: f64) -> SimResult {
-    let name = ["x", "z"][axis];
-    let mut stiffness = [2.0, 2.0, 25.0];
-    stiffness[axis] = k;
-    let mut contact = [0.0; 3];
-    contact[axis] = 2.0;
+/// `robot` (a file in `robots/`) at rest at home in the robust mode with the `[controller]`
+/// lines `controller`, pressed by a hand of stiffness `hand` (N/mm) whose end travels
+/// `travel` (a TOML inline table's body, m) in over 1 s from t = 1 s, holds until 6 s and
+/// withdraws by 7 s (`kind = "hand"`: a spring that only pushes).
+fn hand_press(robot: &str, travel: &str, hand: f64, controller: &str) -> SimResult {
     let text = format!(
         r#"
 robot = "../robots/{robot}.toml"
@@ -380,17 +344,46 @@ kind = "hand"
 start = 1.0
 duration = 6.0
 rise = 1.0
-stiffness = 2000.0
-travel = {{ {name} = {travel} }}
+stiffness = {}
+travel = {{ {travel} }}
 [controller]
 mode = "robust"
-stiffness = {stiffness:?}
-contact_stiffness = {contact:?}
-"#
+{controller}
+"#,
+        hand * 1e3
     );
     let path = scenario_path("config1-circle-s1");
     let sc = Scenario::from_str(&text, &path.parent().unwrap().join("hand.toml")).unwrap();
     run(&sc).unwrap()
+}
+
+/// [`hand_press`] on configuration 1 along x, 10 mm, with compliance `k` (N/mm) and
+/// damping ratio `zeta` along x.
+fn hand_at_rest(k: f64, hand: f64, zeta: f64) -> SimResult {
+    hand_press(
+        "paper-config1",
+        "x = 0.010",
+        hand,
+        &format!("stiffness = [{k}, 2.0, 25.0]\ndamping_ratio = [{zeta}, 1.0, 1.0]"),
+    )
+}
+
+/// [`hand_press`] with a 2 N/mm hand along coordinate `axis` (0 = x, 1 = z) travelling
+/// `travel` (m, signed), compliance `k` (N/mm) in that coordinate (the other length
+/// 2 N/mm, the pitch 25 N·m/rad), the contact damping of the rule (`[controller]
+/// contact_stiffness`) and the default bandwidth, which follows the stiffness.
+fn hand_trade_off(robot: &str, axis: usize, travel: f64, k: f64) -> SimResult {
+    let name = ["x", "z"][axis];
+    let mut stiffness = [2.0, 2.0, 25.0];
+    stiffness[axis] = k;
+    let mut contact = [0.0; 3];
+    contact[axis] = 2.0;
+    hand_press(
+        robot,
+        &format!("{name} = {travel}"),
+        2.0,
+        &format!("stiffness = {stiffness:?}\ncontact_stiffness = {contact:?}"),
+    )
 }
 
 /// Issue 11's trade-off with one push: across the documented range K = 0.5 … 10 N/mm the
@@ -399,9 +392,9 @@ contact_stiffness = {contact:?}
 /// 20 mm of travel): a push that is a force is carried by the same cable forces whatever
 /// K (the test above), one that is a position meets K K_e δ / (K + K_e). Measured
 /// (scenarios/README.md, "compliance"): configuration 2 along x 16.7 → 3.4 mm and
-/// 87.5 → 100.7 N; configuration 1 pressed down 16.6 → 3.4 mm and 75.2 → 89.7 N. Along
+/// 87.5 → 100.7 N; configuration 1 pressed down 16.6 → 3.4 mm and 75.5 → 90.3 N. Along
 /// x on configuration 1 the deviation falls 4.9× but the peak force is not monotone at the
-/// soft end (77.4 N at 0.5 N/mm against 76.7 N at 1 N/mm: the 16 mm of yield tilts the
+/// soft end (77.8 N at 0.5 N/mm against 76.7 N at 1 N/mm: the 16 mm of yield tilts the
 /// body 0.4°, and that geometry's cables pass so near the centre of mass that the
 /// pretension shifts by several newtons); asserted only for the deviation.
 #[test]
@@ -635,13 +628,7 @@ fn a_push_at_the_top_edge_yields_in_pitch_and_returns_and_completes_supervised()
     };
     for sc in [&slow, &fast] {
         let supervised = dry(sc);
-        let peak = supervised
-            .sim
-            .log
-            .tension
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
+        let peak = peak_true_tension(&supervised.sim);
         eprintln!(
             "{} supervised: {:?}, peak true tension {peak:.1} N",
             sc.name, supervised.stop_cause
