@@ -130,6 +130,13 @@ fn check_reports_the_compliance_and_the_contact_its_damping_holds() {
         "{c:?}"
     );
     assert_eq!(c[2]["unit"].as_str(), Some("N·m/rad"));
+    // The tracking bandwidth follows the stiffness (`tracking_bandwidth`): x at its floor
+    // (√(K/m) = 8 rad/s at 0.5 N/mm), z at √(K/m), the pitch at 3 rad/s, below its own.
+    assert!((num(&c[0]["bandwidth"]) - 10.0).abs() < 1e-12, "{c:?}");
+    assert!((num(&c[0]["own_frequency"]) - (500.0f64 / 7.8).sqrt()).abs() < 1e-9);
+    assert!((num(&c[1]["bandwidth"]) - (2000.0f64 / 7.8).sqrt()).abs() < 1e-9);
+    assert!((num(&c[2]["bandwidth"]) - 3.0).abs() < 1e-12);
+    assert!(num(&c[2]["own_frequency"]) > 15.0, "{c:?}");
     // The text says the same.
     let output = Command::new(env!("CARGO_BIN_EXE_taut"))
         .args(["check", "--resolution", "40", "--out"])
@@ -139,9 +146,10 @@ fn check_reports_the_compliance_and_the_contact_its_damping_holds() {
         .expect("taut runs");
     let text = String::from_utf8_lossy(&output.stdout);
     assert!(
-        text.contains("compliance x 0.500 N/mm ζ 3.21 (contact ≤ 10.000 N/mm)"),
+        text.contains("compliance x 0.500 N/mm ζ 3.21 ω 10.0 rad/s (contact ≤ 10.000 N/mm)"),
         "{text}"
     );
+    assert!(text.contains("ζ 1.00 ω 3.0* rad/s"), "{text}");
 }
 
 /// `taut check` reports the largest push per coordinate the cables hold at home, at rest

@@ -113,6 +113,12 @@ pub struct CoordinateCompliance {
     /// rule ζ ≥ 0.7·√((K + K_e)/K) (`taut_model::description::contact_held`; a lower
     /// bound, scenarios/README.md, "Contact").
     pub contact_held: f64,
+    /// The tracking loop's bandwidth ω (rad/s): by default it follows the stiffness
+    /// (`taut_model::description::tracking_bandwidth`).
+    pub bandwidth: f64,
+    /// The compliance's own frequency √(K/m) with the coordinate's own inertia (rad/s):
+    /// a loop tracked below it yields more than F/K while a push rises.
+    pub own_frequency: f64,
 }
 
 /// The largest push one coordinate holds at home (`taut_model::capacity::push_capacity`).
@@ -350,12 +356,24 @@ pub fn summarise(
                     .get(k)
                     .copied()
                     .unwrap_or(0.0);
+                let inertia = taut_model::description::coordinate_inertia(
+                    &robot.dof,
+                    robot.mass,
+                    &robot.inertia,
+                    k,
+                );
                 CoordinateCompliance {
                     coordinate: name.to_string(),
                     unit: unit.to_string(),
                     stiffness: stiffness * scale,
                     damping_ratio: zeta,
                     contact_held: taut_model::description::contact_held(stiffness, zeta) * scale,
+                    bandwidth: robot.compliance.bandwidth.get(k).copied().unwrap_or(0.0),
+                    own_frequency: if inertia > 0.0 {
+                        (stiffness.max(0.0) / inertia).sqrt()
+                    } else {
+                        0.0
+                    },
                 }
             })
             .collect(),
@@ -432,11 +450,18 @@ pub fn render_text(s: &CheckSummary) -> String {
         .compliance
         .iter()
         .map(|c| {
+            // Below the compliance's own frequency (1 % of slack for rounding).
+            let slow = if c.bandwidth < 0.99 * c.own_frequency {
+                "*"
+            } else {
+                ""
+            };
             format!(
-                "{} {:.3} {u} ζ {:.2} (contact ≤ {:.3} {u})",
+                "{} {:.3} {u} ζ {:.2} ω {:.1}{slow} rad/s (contact ≤ {:.3} {u})",
                 c.coordinate,
                 c.stiffness,
                 c.damping_ratio,
+                c.bandwidth,
                 c.contact_held,
                 u = c.unit
             )
@@ -444,8 +469,10 @@ pub fn render_text(s: &CheckSummary) -> String {
         .collect();
     let _ = writeln!(
         out,
-        "  compliance {}\n             (the robust mode's; contact ≤: the stiffest environment \
-         its damping holds, which [compliance] contact_stiffness raises)",
+        "  compliance {}\n             (the robust mode's; ω: the tracking bandwidth, *: below the \
+         compliance's own √(K/m), where a rising push\n             yields more than F/K — by \
+         design for angles, whose moment authority is small; contact ≤: the stiffest\n             \
+         environment its damping holds, which [compliance] contact_stiffness raises)",
         per.join(", ")
     );
     match &s.push_capacity {
