@@ -112,8 +112,10 @@ impl ControllerVisitor for Lockstep<'_> {
                 f(&mut interpreted.params);
             };
             match cycle {
-                2_000 => change(&|p| p.u_min = 0.9 * u_max),
-                3_000 => change(&|p| p.u_min = u_min),
+                // Into infeasibility (the weighted fallback) and back: under the starting
+                // law, and at 5 400 under law C (from 5 000).
+                2_000 | 5_400 => change(&|p| p.u_min = 0.9 * u_max),
+                3_000 | 5_600 => change(&|p| p.u_min = u_min),
                 4_000 => {
                     let start: [f64; N] =
                         std::array::from_fn(|k| home[k] + rng.random_range(-0.005..0.005));
@@ -126,9 +128,6 @@ impl ControllerVisitor for Lockstep<'_> {
                     p.observer = ObserverInput::Measured;
                     p.slack_floor = 20.0;
                 }),
-                // Law C into infeasibility (the weighted fallback) and back.
-                5_400 => change(&|p| p.u_min = 0.9 * u_max),
-                5_600 => change(&|p| p.u_min = u_min),
                 6_000 => change(&|p| {
                     p.law = Law::Terminal;
                     p.observer = ObserverInput::Commanded;

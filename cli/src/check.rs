@@ -369,11 +369,9 @@ pub fn summarise(
                     damping_ratio: zeta,
                     contact_held: taut_model::description::contact_held(stiffness, zeta) * scale,
                     bandwidth: robot.compliance.bandwidth.get(k).copied().unwrap_or(0.0),
-                    own_frequency: if inertia > 0.0 {
-                        (stiffness.max(0.0) / inertia).sqrt()
-                    } else {
-                        0.0
-                    },
+                    own_frequency: taut_model::description::compliance_frequency(
+                        stiffness, inertia,
+                    ),
                 }
             })
             .collect(),

@@ -738,8 +738,8 @@ impl Reader<'_> {
     /// a key) the defaults of [`crate::robot::Compliance`]'s documentation: the stiffness
     /// that gives each coordinate a natural frequency of [`DEFAULT_COMPLIANCE_FREQUENCY`]
     /// with the body's own mass or inertia, critical damping, the tracking bandwidth of
-    /// [`tracking_bandwidth`] for the stiffness that runs, a slack floor of [`DEFAULT_SLACK_FLOOR`] and the
-    /// observer on the load cells (angles: [`DEFAULT_ANGLE_BANDWIDTH`]).
+    /// [`tracking_bandwidth`] for the stiffness that runs, a slack floor of
+    /// [`DEFAULT_SLACK_FLOOR`] and the observer on the load cells.
     fn compliance(
         &mut self,
         root: &Table<'_, '_>,
@@ -906,6 +906,16 @@ pub const DEFAULT_TRACKING_BANDWIDTH: f64 = 10.0;
 /// above `m · 40²` is realised statically but yields more than F/K while a push rises.
 pub const MAX_FOLLOWING_BANDWIDTH: f64 = 40.0;
 
+/// Default tracking bandwidth of law C for angles (rad/s): lower than for lengths, because a
+/// body whose cables pass close to its centre of mass has little moment authority. Measured
+/// on the paper's robot (scenarios/README.md): 10 rad/s asks for infeasible pitch moments
+/// every cycle, 5 rad/s in a few hundred cycles of scenario 1, 1 rad/s lets the pitch
+/// oscillate when the plant's EA is 20–30 % below the description's; 3 rad/s is the best of
+/// those.
+pub const DEFAULT_ANGLE_BANDWIDTH: f64 = 3.0;
+/// Default slack floor of the drive layer in the robust mode (N).
+pub const DEFAULT_SLACK_FLOOR: f64 = 2.0;
+
 /// The coordinate's own inertia at zero orientation: the mass for a length, the
 /// body-frame moment about the rotation's axis for an angle.
 pub fn coordinate_inertia(dof: &Dof, mass: f64, inertia: &Matrix3<f64>, k: usize) -> f64 {
@@ -934,12 +944,18 @@ pub fn tracking_bandwidth(is_angle: bool, stiffness: f64, inertia: f64) -> f64 {
     if is_angle {
         return DEFAULT_ANGLE_BANDWIDTH;
     }
-    let own = if stiffness > 0.0 && inertia > 0.0 {
+    compliance_frequency(stiffness, inertia)
+        .clamp(DEFAULT_TRACKING_BANDWIDTH, MAX_FOLLOWING_BANDWIDTH)
+}
+
+/// The compliance's own natural frequency `√(K/m)` (rad/s) for stiffness `stiffness` (SI)
+/// and the coordinate's own inertia `inertia`; 0 when either is not positive.
+pub fn compliance_frequency(stiffness: f64, inertia: f64) -> f64 {
+    if stiffness > 0.0 && inertia > 0.0 {
         (stiffness / inertia).sqrt()
     } else {
         0.0
-    };
-    own.clamp(DEFAULT_TRACKING_BANDWIDTH, MAX_FOLLOWING_BANDWIDTH)
+    }
 }
 
 /// [`tracking_bandwidth`] per coordinate of `dof`, for the compliance `stiffness` (SI; a
@@ -960,15 +976,6 @@ pub fn tracking_bandwidths(
         })
         .collect()
 }
-/// Default tracking bandwidth of law C for angles (rad/s): lower than for lengths, because a
-/// body whose cables pass close to its centre of mass has little moment authority. Measured
-/// on the paper's robot (scenarios/README.md): 10 rad/s asks for infeasible pitch moments
-/// every cycle, 5 rad/s in a few hundred cycles of scenario 1, 1 rad/s lets the pitch
-/// oscillate when the plant's EA is 20–30 % below the description's; 3 rad/s is the best of
-/// those.
-pub const DEFAULT_ANGLE_BANDWIDTH: f64 = 3.0;
-/// Default slack floor of the drive layer in the robust mode (N).
-pub const DEFAULT_SLACK_FLOOR: f64 = 2.0;
 
 /// A TOML type in words, with its article.
 fn type_name(v: &DeValue<'_>) -> &'static str {

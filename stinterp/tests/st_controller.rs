@@ -130,11 +130,13 @@ fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
     for cycle in 0..CYCLES {
         // Online changes, on both sides.
         match cycle {
-            2_000 => {
+            // u_min near u_max (into infeasibility: the fallback) under law B, and at
+            // 5 400 under law C (from 5 000), and back.
+            2_000 | 5_400 => {
                 rust.params_mut().u_min = u_high;
                 set(&mut fb, "fUMin", &[u_high]);
             }
-            2_600 => {
+            2_600 | 5_600 => {
                 rust.params_mut().u_min = paper.u_min;
                 set(&mut fb, "fUMin", &[paper.u_min]);
             }
@@ -190,15 +192,6 @@ fn lockstep<const N: usize, const M: usize, C: CableController<N, M>>(
                 set(&mut fb, "nLaw", &[2.0]);
                 set(&mut fb, "fObserverMeasured", &[1.0]);
                 set(&mut fb, "fSlackFloor", &[20.0]);
-            }
-            // Law C into infeasibility (its wrench through the weighted fallback) and back.
-            5_400 => {
-                rust.params_mut().u_min = u_high;
-                set(&mut fb, "fUMin", &[u_high]);
-            }
-            5_600 => {
-                rust.params_mut().u_min = paper.u_min;
-                set(&mut fb, "fUMin", &[paper.u_min]);
             }
             6_000 => {
                 let p = rust.params_mut();
