@@ -22,8 +22,8 @@ use rig::{K_CABLE, M, PERIOD, Rig};
 use taut_runtime::supervisor::cia402::{CW_DISABLE_VOLTAGE, CW_ENABLE_OPERATION, CW_QUICK_STOP};
 use taut_runtime::supervisor::{
     AlState, Cause, Check, Config, ConfigError, DriveState, FaultRecord, JITTER_BINS,
-    MAX_HOLD_LATENCY_NS, Outputs, SequencerConfig, State, Supervisor, hold_target, load_cell_bits,
-    ramp,
+    MAX_HOLD_LATENCY_NS, Outputs, SequencerConfig, State, Supervisor, catch_target, hold_target,
+    load_cell_bits, ramp,
 };
 
 const MS: u64 = 1_000_000;
@@ -1092,6 +1092,47 @@ fn hold_law_and_ramp() {
     assert!((ramp(0.01, -1.0, 0.002) - 0.008).abs() < 1e-15);
     assert_eq!(ramp(0.001, 0.0, 0.002), 0.0);
     assert_eq!(ramp(f64::NAN, 0.0, 0.002), 0.0);
+}
+
+#[test]
+fn the_catch_pays_out_from_two_margins_below_u_max_and_reels_in_as_the_hold() {
+    // The paper robot's drives (with_drive): the catch releases at 120 − 2 · 10 = 100 N,
+    // 0.03 (m/s)/N up to 1.5 m/s; below its release the hold's own law.
+    let h = Config::new(15.0, 120.0, PERIOD)
+        .with_drive(20_000.0, 0.35, 13.09, 0.002)
+        .hold;
+    assert_eq!(h.catch.u_release, 100.0);
+    let table = [
+        (60.0, 0.0),
+        (100.0, 0.0),
+        (110.0, 0.3),
+        (130.0, 0.9),
+        (1000.0, 1.5),
+        (10.0, hold_target(10.0, &h)),
+        (0.0, -0.045),
+        (f64::NAN, 0.0),
+        (f64::INFINITY, 0.0),
+    ];
+    for (u, v) in table {
+        assert!(
+            (catch_target(u, &h) - v).abs() < 1e-12,
+            "{u}: {}",
+            catch_target(u, &h)
+        );
+    }
+    // The hold's own law still releases at u_max, at its own gain.
+    assert_eq!(hold_target(110.0, &h), 0.0);
+    assert!((hold_target(130.0, &h) - 0.03).abs() < 1e-12);
+    // Narrow limits: never below the band's middle.
+    let narrow = Config::new(100.0, 110.0, PERIOD)
+        .with_drive(20_000.0, 0.35, 13.09, 0.002)
+        .hold;
+    assert_eq!(narrow.catch.u_release, 105.0);
+    // Without drives the catch is the hold's own law.
+    let plain = Config::default().hold;
+    for u in [0.0, 10.0, 60.0, 125.0, 1000.0] {
+        assert_eq!(catch_target(u, &plain), hold_target(u, &plain), "{u}");
+    }
 }
 
 #[test]

@@ -21,7 +21,8 @@ pub const TENSION_MARGIN: f64 = 10.0;
 /// (the last command when the bus is lost) towards `gain · (u − u_release)` above
 /// `u_release`, `gain · (u − u_hold)` below `u_hold`, and 0 in between (positive pays out:
 /// a tight cable is paid out, a loose one reeled in). A cable a fault made suspect
-/// ([`super::Cause::suspects_cable`]) ramps to 0 instead.
+/// ([`super::Cause::suspects_cable`]) ramps to 0 instead. A hold that began because a
+/// cable lost its tension pays out by [`CatchConfig`] instead above its release.
 ///
 /// With `u_release = u_hold` this is the plain law `gain · (u − u_hold)` on every cable.
 /// The band (default `[u_min, u_max]`) keeps the body where it is as long as every cable
@@ -50,6 +51,29 @@ pub struct HoldConfig {
     pub decel_limit: f64,
     /// Time in the hold before disabling the drives (ns). Default 2 s.
     pub hold_time_ns: u64,
+    /// The pay-out law of a hold that began because a cable lost its tension.
+    pub catch: CatchConfig,
+}
+
+/// The hold's pay-out after a cable lost its tension (a Slack fault, or a ForceStep to
+/// below the slack threshold: perhaps a snapped cable, the body falling onto the
+/// others): above `u_release` a cable is paid out at `gain · (u − u_release)`, at most
+/// `speed_limit`, instead of the hold's own law. Defaults: the hold's own law (u_max,
+/// its gain and speed limit). [`Config::with_drive`] releases two margins below u_max at
+/// 0.03 (m/s)/N up to 1.5 m/s: a catch's tension overshoots the release by about 25 N on
+/// the paper robot, whatever the gain beyond 0.03 (the drives' lag and acceleration
+/// limit), so it ends within the margin; paying out only lowers a tension, so the loop
+/// gain above 1 makes no overload (docs/hardware-checklist.md, "Why the top-cable
+/// break"). Other holds keep their law: a load cell reading high would have its cable
+/// paid out the earlier.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CatchConfig {
+    /// Tension above which the catch pays out (N).
+    pub u_release: f64,
+    /// (m/s)/N.
+    pub gain: f64,
+    /// Largest pay-out speed (m/s).
+    pub speed_limit: f64,
 }
 
 /// Everything the supervisor needs to know. Build with [`Config::new`] from the robot's
@@ -161,6 +185,11 @@ impl Config {
                 speed_limit: 0.05,
                 decel_limit: 2.0,
                 hold_time_ns: 2_000_000_000,
+                catch: CatchConfig {
+                    u_release: u_max,
+                    gain: 0.001,
+                    speed_limit: 0.05,
+                },
             },
             sequencer: SequencerConfig::default(),
             disable_timeout_ns: 500_000_000,
@@ -219,6 +248,16 @@ impl Config {
         // 0.69).
         self.hold.gain = 0.003;
         self.hold.speed_limit = 0.5;
+        // After a cable lost its tension (CatchConfig): from two margins below u_max (not
+        // below the band's middle), 0.03 (m/s)/N up to 1.5 m/s (the paper robot's
+        // top-cable break: 128.4 N, 164.6 N with the law above).
+        self.hold.catch = CatchConfig {
+            u_release: (self.u_max - 2.0 * TENSION_MARGIN)
+                .max(0.5 * (self.u_min + self.u_max))
+                .max(self.hold.u_hold),
+            gain: 0.03,
+            speed_limit: 1.5,
+        };
         self.governor.enabled = true;
         self.governor.axial_stiffness = axial_stiffness;
         self.governor.length = shortest_cable;
@@ -318,6 +357,9 @@ impl Config {
             ("hold.gain", self.hold.gain),
             ("hold.speed_limit", self.hold.speed_limit),
             ("hold.decel_limit", self.hold.decel_limit),
+            ("hold.catch.u_release", self.hold.catch.u_release),
+            ("hold.catch.gain", self.hold.catch.gain),
+            ("hold.catch.speed_limit", self.hold.catch.speed_limit),
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
@@ -347,6 +389,11 @@ impl Config {
         if self.hold.u_hold > self.hold.u_release {
             return Err(ConfigError::Order(
                 "hold.u_hold must not exceed hold.u_release",
+            ));
+        }
+        if self.hold.u_hold > self.hold.catch.u_release {
+            return Err(ConfigError::Order(
+                "hold.u_hold must not exceed hold.catch.u_release",
             ));
         }
         if self.slack_force >= self.hold.u_hold {

@@ -749,9 +749,10 @@ impl<const M: usize> Supervisor<M> {
                     }
                 }
             }
-            State::SafeHold { .. } => {
+            State::SafeHold { cause, .. } => {
                 out.controller_in_use = false;
                 let hold = self.config.hold;
+                let catching = self.lost_tension(&cause);
                 for (i, &trust) in trusted.iter().enumerate() {
                     let enabled = match report {
                         Some(r) if !self.bus_lost => {
@@ -767,7 +768,12 @@ impl<const M: usize> Supervisor<M> {
                     };
                     let target = match report {
                         Some(r) if trust && enabled && !self.suspect[i] => {
-                            hold_target(r.load_cells[i].force, &hold)
+                            let force = r.load_cells[i].force;
+                            if catching {
+                                catch_target(force, &hold)
+                            } else {
+                                hold_target(force, &hold)
+                            }
                         }
                         _ => 0.0,
                     };
@@ -817,12 +823,19 @@ impl<const M: usize> Supervisor<M> {
                 _ => [0.0; M],
             };
             let mut rates = agreed_rates(&planned, &measured);
-            if matches!(self.state, State::SafeHold { .. }) {
-                // In the hold an overloaded cable (above u_release) pays out with its
+            if let State::SafeHold { cause, .. } = self.state {
+                // In the hold an overloaded cable (above the release) pays out with its
                 // span as the body pulls it out: following it only lowers the tension (a
-                // cable break's swing: 217 → 165 N on the paper robot).
+                // cable break's swing: 217 → 165 N on the paper robot, 128 N with the
+                // catch's release).
+                let hold = self.config.hold;
+                let release = if self.lost_tension(&cause) {
+                    hold.catch.u_release
+                } else {
+                    hold.u_release
+                };
                 for i in 0..M {
-                    if forces[i] > self.config.hold.u_release && measured[i] > 0.0 {
+                    if forces[i] > release && measured[i] > 0.0 {
                         rates[i] = measured[i];
                     }
                 }
@@ -838,6 +851,18 @@ impl<const M: usize> Supervisor<M> {
         }
         out.state = self.state;
         self.outputs = out;
+    }
+}
+
+impl<const M: usize> Supervisor<M> {
+    /// Whether `cause` says a cable lost its tension (Slack, or a ForceStep to below the
+    /// slack threshold): the hold then pays out by [`super::CatchConfig`].
+    fn lost_tension(&self, cause: &Cause) -> bool {
+        match *cause {
+            Cause::Slack { .. } => true,
+            Cause::ForceStep { to, .. } => to < self.config.slack_force,
+            _ => false,
+        }
     }
 }
 
@@ -905,6 +930,22 @@ fn cause_of(f: Finding) -> Cause {
             commanded,
             planned,
         },
+    }
+}
+
+/// The hold law after a cable lost its tension (see [`super::CatchConfig`]): the catch's
+/// pay-out above its release, [`hold_target`] below it.
+pub fn catch_target(force: f64, hold: &super::HoldConfig) -> f64 {
+    let c = hold.catch;
+    if force > c.u_release {
+        let t = c.gain * (force - c.u_release);
+        if t.is_finite() {
+            t.min(c.speed_limit)
+        } else {
+            0.0
+        }
+    } else {
+        hold_target(force, hold)
     }
 }
 

@@ -93,6 +93,10 @@
 //! towards a large command is stopped from where it is) and ramps at the drives' real
 //! deceleration limit; a cable whose own sensors or drive a fault named
 //! ([`Cause::suspects_cable`]) is kept still instead of being steered by its load cell.
+//! A hold begun because a cable lost its tension (Slack, or a ForceStep to below the
+//! slack threshold: perhaps a snapped cable) is a catch ([`CatchConfig`]): the other
+//! cables are paid out from two margins below u_max, fast, so that a falling body is
+//! lowered to where the cables left can hold it with its overshoot within the margin.
 //!
 //! The watchdog needs the runner to keep calling; if the runner itself stops, the drives'
 //! own EtherCAT sync-manager watchdog is the backstop. Force checks (slack, over-force,
@@ -123,12 +127,12 @@ mod stats;
 
 pub use cia402::{DriveState, Goal, Sequencer, SequencerConfig, SequencerStatus, SequencerStep};
 pub use config::{
-    Config, ConfigError, HoldConfig, MAX_HOLD_LATENCY_NS, MAX_PLAUSIBILITY_LATENCY_NS,
+    CatchConfig, Config, ConfigError, HoldConfig, MAX_HOLD_LATENCY_NS, MAX_PLAUSIBILITY_LATENCY_NS,
     TENSION_MARGIN,
 };
 pub use fault::{Cause, Check, Drain, FAULT_LOG_CAPACITY, FaultLog, FaultRecord};
 pub use governor::{GovernorConfig, SPREAD, agreed_rates, govern, govern_moving, governed};
-pub use machine::{Outputs, State, Supervisor, hold_target, ramp};
+pub use machine::{Outputs, State, Supervisor, catch_target, hold_target, ramp};
 pub use plausibility::{ModelReport, PlausibilityConfig, PlausibilityStats};
 pub use report::{AlState, CycleReport, LoadCell, Wkc, load_cell_bits};
 pub use stats::{CycleStats, JITTER_BIN_EDGES_NS, JITTER_BINS};
