@@ -602,7 +602,21 @@ pub fn default_config(robot: &Robot, limits: Limits, period_ns: u64) -> Config {
     }
     // A calibrated description's length-drift bound (`[supervision] length_drift`).
     config.plausibility.length_drift = robot.length_drift;
+    // The catch lets the cables anchored below their attachment (at home) go first.
+    config.hold.catch.below = anchored_below(robot);
     config
+}
+
+/// The cables whose anchor is below their attachment point at home (bit i: cable i; the
+/// world's z is up): they cannot lift the body ([`crate::supervisor::CatchConfig`]).
+pub fn anchored_below(robot: &Robot) -> u64 {
+    let pose = robot.pose(&robot.home_coordinates());
+    taut_model::kinematics::cable_states(robot, &pose)
+        .iter()
+        .enumerate()
+        .take(64)
+        .filter(|(_, s)| s.unit[2] < 0.0)
+        .fold(0, |mask, (i, _)| mask | (1 << i))
 }
 
 /// [`default_config`] for the controller that will run (what a run without an explicit

@@ -1096,8 +1096,9 @@ fn hold_law_and_ramp() {
 
 #[test]
 fn the_catch_pays_out_from_two_margins_below_u_max_and_reels_in_as_the_hold() {
-    // The paper robot's drives (with_drive): the catch releases at 120 − 2 · 10 = 100 N,
-    // 0.03 (m/s)/N up to 1.5 m/s; below its release the hold's own law.
+    // The paper robot's drives (with_drive): the catch releases at 120 − 2 · 10 = 100 N
+    // (the cables anchored below at 0.45 u_max), 0.03 (m/s)/N up to 1.5 m/s; below its
+    // release the hold's own law.
     let h = Config::new(15.0, 120.0, PERIOD)
         .with_drive(20_000.0, 0.35, 13.09, 0.002)
         .hold;
@@ -1115,11 +1116,19 @@ fn the_catch_pays_out_from_two_margins_below_u_max_and_reels_in_as_the_hold() {
     ];
     for (u, v) in table {
         assert!(
-            (catch_target(u, &h) - v).abs() < 1e-12,
+            (catch_target(u, 0, &h) - v).abs() < 1e-12,
             "{u}: {}",
-            catch_target(u, &h)
+            catch_target(u, 0, &h)
         );
     }
+    // A cable anchored below (the runner marks them) releases from 0.45 u_max = 54 N.
+    let mut below = h;
+    below.catch.below = 0b1100;
+    assert_eq!(below.catch.u_release_below, 54.0);
+    assert!((catch_target(60.0, 2, &below) - 0.18).abs() < 1e-12);
+    assert!((catch_target(60.0, 3, &below) - 0.18).abs() < 1e-12);
+    assert_eq!(catch_target(60.0, 1, &below), 0.0);
+    assert!((catch_target(110.0, 0, &below) - 0.3).abs() < 1e-12);
     // The hold's own law still releases at u_max, at its own gain.
     assert_eq!(hold_target(110.0, &h), 0.0);
     assert!((hold_target(130.0, &h) - 0.03).abs() < 1e-12);
@@ -1131,7 +1140,7 @@ fn the_catch_pays_out_from_two_margins_below_u_max_and_reels_in_as_the_hold() {
     // Without drives the catch is the hold's own law.
     let plain = Config::default().hold;
     for u in [0.0, 10.0, 60.0, 125.0, 1000.0] {
-        assert_eq!(catch_target(u, &plain), hold_target(u, &plain), "{u}");
+        assert_eq!(catch_target(u, 0, &plain), hold_target(u, &plain), "{u}");
     }
 }
 

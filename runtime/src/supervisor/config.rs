@@ -57,23 +57,43 @@ pub struct HoldConfig {
 
 /// The hold's pay-out after a cable lost its tension (a Slack fault, or a ForceStep to
 /// below the slack threshold: perhaps a snapped cable, the body falling onto the
-/// others): above `u_release` a cable is paid out at `gain · (u − u_release)`, at most
+/// others): above its release a cable is paid out at `gain · (u − release)`, at most
 /// `speed_limit`, instead of the hold's own law. Defaults: the hold's own law (u_max,
-/// its gain and speed limit). [`Config::with_drive`] releases two margins below u_max at
-/// 0.03 (m/s)/N up to 1.5 m/s: a catch's tension overshoots the release by about 25 N on
-/// the paper robot, whatever the gain beyond 0.03 (the drives' lag and acceleration
-/// limit), so it ends within the margin; paying out only lowers a tension, so the loop
-/// gain above 1 makes no overload (docs/hardware-checklist.md, "Why the top-cable
-/// break"). Other holds keep their law: a load cell reading high would have its cable
-/// paid out the earlier.
+/// its gain and speed limit). [`Config::with_drive`] releases two margins below u_max,
+/// the cables anchored below (`below`, which the runner sets from the geometry) from
+/// 0.45 u_max, at 0.03 (m/s)/N up to 1.5 m/s. The catch's tension overshoots the
+/// release by 20–40 N on the paper robot whatever the gain beyond 0.03; a cable anchored
+/// below cannot lift the body and what it pulls loads the others, so it is let go
+/// early, but not so early that the body swings into the frame's post (50 N let it
+/// swing 32 mm past the post under a push, 60 N peaked at 130.2 N;
+/// docs/hardware-checklist.md, "The top-cable break"). Paying out only lowers a tension,
+/// so the loop gain above 1 makes no overload. Other holds keep their law: a load cell
+/// reading high would have its cable paid out the earlier.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CatchConfig {
     /// Tension above which the catch pays out (N).
     pub u_release: f64,
+    /// Cables anchored below their attachment (bit i: cable i): they cannot lift the
+    /// body, and what they pull adds to the load of the others. Default none.
+    pub below: u64,
+    /// Their release (N). Default `u_release`.
+    pub u_release_below: f64,
     /// (m/s)/N.
     pub gain: f64,
     /// Largest pay-out speed (m/s).
     pub speed_limit: f64,
+}
+
+impl CatchConfig {
+    /// The release of cable `i`: `u_release_below` for a cable in `below`, else
+    /// `u_release`.
+    pub fn release(&self, i: usize) -> f64 {
+        if i < 64 && self.below & (1 << i) != 0 {
+            self.u_release_below
+        } else {
+            self.u_release
+        }
+    }
 }
 
 /// Everything the supervisor needs to know. Build with [`Config::new`] from the robot's
@@ -187,6 +207,8 @@ impl Config {
                 hold_time_ns: 2_000_000_000,
                 catch: CatchConfig {
                     u_release: u_max,
+                    below: 0,
+                    u_release_below: u_max,
                     gain: 0.001,
                     speed_limit: 0.05,
                 },
@@ -249,12 +271,17 @@ impl Config {
         self.hold.gain = 0.003;
         self.hold.speed_limit = 0.5;
         // After a cable lost its tension (CatchConfig): from two margins below u_max (not
-        // below the band's middle), 0.03 (m/s)/N up to 1.5 m/s (the paper robot's
-        // top-cable break: 128.4 N, 164.6 N with the law above).
+        // below the band's middle), the cables anchored below from 0.45 u_max (the
+        // runner marks them, runner::default_config), 0.03 (m/s)/N up to 1.5 m/s (the
+        // paper robot's top-cable break, either top cable, in any paper scenario: at
+        // most 129 N; 165 N with the hold's law).
+        let release = (self.u_max - 2.0 * TENSION_MARGIN)
+            .max(0.5 * (self.u_min + self.u_max))
+            .max(self.hold.u_hold);
         self.hold.catch = CatchConfig {
-            u_release: (self.u_max - 2.0 * TENSION_MARGIN)
-                .max(0.5 * (self.u_min + self.u_max))
-                .max(self.hold.u_hold),
+            u_release: release,
+            below: self.hold.catch.below,
+            u_release_below: (0.45 * self.u_max).min(release).max(self.hold.u_hold),
             gain: 0.03,
             speed_limit: 1.5,
         };
@@ -358,6 +385,10 @@ impl Config {
             ("hold.speed_limit", self.hold.speed_limit),
             ("hold.decel_limit", self.hold.decel_limit),
             ("hold.catch.u_release", self.hold.catch.u_release),
+            (
+                "hold.catch.u_release_below",
+                self.hold.catch.u_release_below,
+            ),
             ("hold.catch.gain", self.hold.catch.gain),
             ("hold.catch.speed_limit", self.hold.catch.speed_limit),
         ];
@@ -391,7 +422,13 @@ impl Config {
                 "hold.u_hold must not exceed hold.u_release",
             ));
         }
-        if self.hold.u_hold > self.hold.catch.u_release {
+        if self.hold.u_hold
+            > self
+                .hold
+                .catch
+                .u_release
+                .min(self.hold.catch.u_release_below)
+        {
             return Err(ConfigError::Order(
                 "hold.u_hold must not exceed hold.catch.u_release",
             ));

@@ -770,7 +770,7 @@ impl<const M: usize> Supervisor<M> {
                         Some(r) if trust && enabled && !self.suspect[i] => {
                             let force = r.load_cells[i].force;
                             if catching {
-                                catch_target(force, &hold)
+                                catch_target(force, i, &hold)
                             } else {
                                 hold_target(force, &hold)
                             }
@@ -826,15 +826,16 @@ impl<const M: usize> Supervisor<M> {
             if let State::SafeHold { cause, .. } = self.state {
                 // In the hold an overloaded cable (above the release) pays out with its
                 // span as the body pulls it out: following it only lowers the tension (a
-                // cable break's swing: 217 → 165 N on the paper robot, 128 N with the
-                // catch's release).
+                // cable break's swing: 217 → 165 N on the paper robot, 121 N with the
+                // catch's releases).
                 let hold = self.config.hold;
-                let release = if self.lost_tension(&cause) {
-                    hold.catch.u_release
-                } else {
-                    hold.u_release
-                };
+                let catching = self.lost_tension(&cause);
                 for i in 0..M {
+                    let release = if catching {
+                        hold.catch.release(i)
+                    } else {
+                        hold.u_release
+                    };
                     if forces[i] > release && measured[i] > 0.0 {
                         rates[i] = measured[i];
                     }
@@ -935,10 +936,11 @@ fn cause_of(f: Finding) -> Cause {
 
 /// The hold law after a cable lost its tension (see [`super::CatchConfig`]): the catch's
 /// pay-out above its release, [`hold_target`] below it.
-pub fn catch_target(force: f64, hold: &super::HoldConfig) -> f64 {
+pub fn catch_target(force: f64, cable: usize, hold: &super::HoldConfig) -> f64 {
     let c = hold.catch;
-    if force > c.u_release {
-        let t = c.gain * (force - c.u_release);
+    let release = c.release(cable);
+    if force > release {
+        let t = c.gain * (force - release);
         if t.is_finite() {
             t.min(c.speed_limit)
         } else {

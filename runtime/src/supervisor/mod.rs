@@ -95,8 +95,9 @@
 //! ([`Cause::suspects_cable`]) is kept still instead of being steered by its load cell.
 //! A hold begun because a cable lost its tension (Slack, or a ForceStep to below the
 //! slack threshold: perhaps a snapped cable) is a catch ([`CatchConfig`]): the other
-//! cables are paid out from two margins below u_max, fast, so that a falling body is
-//! lowered to where the cables left can hold it with its overshoot within the margin.
+//! cables are paid out from two margins below u_max (those anchored below from 0.45
+//! u_max), fast, so that a falling body is lowered to where the cables left can hold it
+//! with its overshoot within the margin.
 //!
 //! The watchdog needs the runner to keep calling; if the runner itself stops, the drives'
 //! own EtherCAT sync-manager watchdog is the backstop. Force checks (slack, over-force,

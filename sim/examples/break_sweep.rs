@@ -1,0 +1,163 @@
+//! A top-cable break anywhere: every paper scenario, each top cable, several break times,
+//! both modes, run supervised (`taut run --dry-run`'s loop); prints the catch's peak true
+//! tension, the stop cause and the fall.
+//!
+//! `cargo run --release -p taut-sim --example break_sweep -- [scenarios/*.toml …]`
+
+use std::path::PathBuf;
+use taut_core::control::Mode;
+use taut_runtime::runner::RunOptions;
+use taut_sim::Scenario;
+use taut_sim::plant::faults::{Fault, FaultKind};
+use taut_sim::reaction;
+
+use std::sync::atomic::{AtomicU64, Ordering};
+/// `--release R`: the catch's release (N) instead of the configuration's; 0 keeps it.
+static RELEASE: AtomicU64 = AtomicU64::new(0);
+/// `--below R`: the catch's release for the cables anchored below (N); 0 keeps it.
+static BELOW: AtomicU64 = AtomicU64::new(0);
+
+fn adjust(c: &mut taut_runtime::supervisor::Config) {
+    let r = f64::from_bits(RELEASE.load(Ordering::Relaxed));
+    if r > 0.0 {
+        c.hold.catch.u_release = r;
+        c.hold.catch.u_release_below = r;
+    }
+    let b = f64::from_bits(BELOW.load(Ordering::Relaxed));
+    if b > 0.0 {
+        c.hold.catch.below = 0b1100;
+        c.hold.catch.u_release_below = b;
+    }
+}
+
+fn main() {
+    taut_runtime::controllers::set_compiled(taut_runtime::controllers::Compiled {
+        source_hash: taut_generated::source_hash,
+        controller: taut_generated::controller,
+    });
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut files: Vec<PathBuf> = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        if a == "--release" {
+            let r: f64 = it.next().and_then(|v| v.parse().ok()).expect("--release N");
+            RELEASE.store(r.to_bits(), Ordering::Relaxed);
+        } else if a == "--below" {
+            let r: f64 = it.next().and_then(|v| v.parse().ok()).expect("--below N");
+            BELOW.store(r.to_bits(), Ordering::Relaxed);
+        } else {
+            files.push(PathBuf::from(a));
+        }
+    }
+    if files.is_empty() {
+        files = std::fs::read_dir("scenarios")
+            .expect("scenarios/")
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        files.sort();
+    }
+    let times = [3.0, 5.0, 7.0, 9.0, 11.0, 13.0];
+    let mut jobs = Vec::new();
+    for f in &files {
+        for cable in [0usize, 1] {
+            for mode in [Mode::Robust, Mode::Paper] {
+                jobs.push((f.clone(), cable, mode));
+            }
+        }
+    }
+    let run = |(file, cable, mode): &(PathBuf, usize, Mode)| -> String {
+        let mut worst = (0.0_f64, 0.0, String::new(), 0.0_f64);
+        let mut u_max = 0.0;
+        let (mut breaks, mut skipped) = (0, 0);
+        let mut lowest = f64::INFINITY;
+        let mut outside = f64::NEG_INFINITY;
+        let mut below_floor = f64::NEG_INFINITY;
+        for &t in &times {
+            let Ok(mut sc) = Scenario::load(file) else {
+                return format!("{}: does not load", file.display());
+            };
+            sc.controller.mode = Some(*mode);
+            u_max = sc.limits.u_max;
+            let fault = Fault {
+                kind: FaultKind::CableBreak,
+                start: t,
+                cable: Some(*cable),
+                value: 0.0,
+                duration: None,
+                ramp: None,
+            };
+            sc.faults = vec![fault];
+            sc.duration = sc.duration.max(t + 3.0);
+            let Ok(r) = taut_sim::dry_run::dry_run(
+                &sc,
+                &RunOptions {
+                    adjust_supervisor: Some(adjust),
+                    ..RunOptions::default()
+                },
+            ) else {
+                return format!("{} cable {} {mode:?}: refused", file.display(), cable + 1);
+            };
+            let Some(re) = reaction::of(&r, &fault) else {
+                continue; // ended before the break
+            };
+            if r.stop_cause.is_some_and(|c| (c.time_ns as f64) * 1e-9 < t) {
+                skipped += 1; // the supervisor had stopped the run before the break
+                continue;
+            }
+            breaks += 1;
+            let cause = re
+                .detected
+                .map(|(c, _)| format!("{c:?}"))
+                .unwrap_or_else(|| "none".into());
+            let n = r.sim.log.coordinates.len();
+            let z_min = r
+                .sim
+                .log
+                .pose
+                .chunks(n)
+                .map(|q| q[1])
+                .fold(f64::INFINITY, f64::min);
+            lowest = lowest.min(z_min);
+            // How far the body's outline (planar: x, z, pitch) leaves the anchors' box.
+            let (lo, hi) = sc.robot.workspace_box();
+            let (hx, hz) = (sc.robot.body_size[0] / 2.0, sc.robot.body_size[2] / 2.0);
+            for q in r.sim.log.pose.chunks(n) {
+                let (cb, sb) = (q[2].cos(), q[2].sin());
+                for (dx, dz) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                    let px = q[0] + cb * dx * hx + sb * dz * hz;
+                    let pz = q[1] - sb * dx * hx + cb * dz * hz;
+                    outside = outside.max((lo[0] - px).max(px - hi[0]));
+                    below_floor = below_floor.max(lo[2] - pz);
+                }
+            }
+            if re.peak_tension.0 > worst.0 {
+                worst = (re.peak_tension.0, t, cause, re.drop * 1e3);
+            }
+        }
+        format!(
+            "{:28} cable {} {:6}: worst peak {:6.1} N (u_max {u_max}) at a break at t = {:4.1} s ({}), fall {:4.0} mm, lowest centre z {:4.0} mm, outline past the posts {:+4.0} mm, below the bottom anchors {:+4.0} mm; {breaks} breaks, {skipped} after a stop",
+            file.file_stem().unwrap_or_default().to_string_lossy(),
+            cable + 1,
+            format!("{mode:?}"),
+            worst.0,
+            worst.1,
+            worst.2,
+            worst.3,
+            lowest * 1e3,
+            outside * 1e3,
+            below_floor * 1e3
+        )
+    };
+    let (a, b) = jobs.split_at(jobs.len() / 2);
+    let lines: Vec<String> = std::thread::scope(|s| {
+        let h = s.spawn(|| a.iter().map(run).collect::<Vec<_>>());
+        let mut second: Vec<String> = b.iter().map(run).collect();
+        let mut first = h.join().expect("thread");
+        first.append(&mut second);
+        first
+    });
+    for l in lines {
+        println!("{l}");
+    }
+}
