@@ -2,7 +2,9 @@
 //! both modes, run supervised (`taut run --dry-run`'s loop); prints the catch's peak true
 //! tension, the stop cause and the fall.
 //!
-//! `cargo run --release -p taut-sim --example break_sweep -- [scenarios/*.toml …]`
+//! `cargo run --release -p taut-sim --example break_sweep -- [--samples N] [--release R]
+//! [--below R] [scenarios/*.toml …]`: `--samples N` runs each break on the robustness
+//! sweep's first N model-error samples (d = 2 mm, seed 1) instead of the nominal plant.
 
 use std::path::PathBuf;
 use taut_core::control::Mode;
@@ -37,11 +39,14 @@ fn main() {
     });
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut files: Vec<PathBuf> = Vec::new();
+    let mut samples = 0usize;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         if a == "--release" {
             let r: f64 = it.next().and_then(|v| v.parse().ok()).expect("--release N");
             RELEASE.store(r.to_bits(), Ordering::Relaxed);
+        } else if a == "--samples" {
+            samples = it.next().and_then(|v| v.parse().ok()).expect("--samples N");
         } else if a == "--below" {
             let r: f64 = it.next().and_then(|v| v.parse().ok()).expect("--below N");
             BELOW.store(r.to_bits(), Ordering::Relaxed);
@@ -66,6 +71,13 @@ fn main() {
             }
         }
     }
+    let sweep = (samples > 0)
+        .then(|| taut_sim::sweep::SweepConfig::new(samples as i64, 1, 2.0).expect("sweep config"));
+    let variants: Vec<Option<usize>> = if samples > 0 {
+        (0..samples).map(Some).collect()
+    } else {
+        vec![None]
+    };
     let run = |(file, cable, mode): &(PathBuf, usize, Mode)| -> String {
         let mut worst = (0.0_f64, 0.0, String::new(), 0.0_f64);
         let mut u_max = 0.0;
@@ -73,10 +85,16 @@ fn main() {
         let mut lowest = f64::INFINITY;
         let mut outside = f64::NEG_INFINITY;
         let mut below_floor = f64::NEG_INFINITY;
-        for &t in &times {
+        for (&t, &k) in times
+            .iter()
+            .flat_map(|t| variants.iter().map(move |k| (t, k)))
+        {
             let Ok(mut sc) = Scenario::load(file) else {
                 return format!("{}: does not load", file.display());
             };
+            if let (Some(k), Some(cfg)) = (k, sweep.as_ref()) {
+                sc = taut_sim::sweep::sample_scenario(&sc, cfg, k).0;
+            }
             sc.controller.mode = Some(*mode);
             u_max = sc.limits.u_max;
             let fault = Fault {
