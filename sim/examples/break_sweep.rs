@@ -85,6 +85,7 @@ fn main() {
         let mut lowest = f64::INFINITY;
         let mut outside = f64::NEG_INFINITY;
         let mut below_floor = f64::NEG_INFINITY;
+        let mut landing = 0.0_f64;
         for (&t, &k) in times
             .iter()
             .flat_map(|t| variants.iter().map(move |k| (t, k)))
@@ -140,21 +141,30 @@ fn main() {
             // How far the body's outline (planar: x, z, pitch) leaves the anchors' box.
             let (lo, hi) = sc.robot.workspace_box();
             let (hx, hz) = (sc.robot.body_size[0] / 2.0, sc.robot.body_size[2] / 2.0);
-            for q in r.sim.log.pose.chunks(n) {
+            let mut last_bottom = f64::INFINITY;
+            for (k, q) in r.sim.log.pose.chunks(n).enumerate() {
                 let (cb, sb) = (q[2].cos(), q[2].sin());
+                let mut bottom = f64::INFINITY;
                 for (dx, dz) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
                     let px = q[0] + cb * dx * hx + sb * dz * hz;
                     let pz = q[1] - sb * dx * hx + cb * dz * hz;
                     outside = outside.max((lo[0] - px).max(px - hi[0]));
                     below_floor = below_floor.max(lo[2] - pz);
+                    bottom = bottom.min(pz);
                 }
+                // Where the outline first reaches the bottom anchors' level: how fast.
+                if k > 0 && last_bottom >= lo[2] && bottom < lo[2] {
+                    let dt = r.sim.log.time[k] - r.sim.log.time[k - 1];
+                    landing = landing.max((last_bottom - bottom) / dt);
+                }
+                last_bottom = bottom;
             }
             if re.peak_tension.0 > worst.0 {
                 worst = (re.peak_tension.0, t, cause, re.drop * 1e3);
             }
         }
         format!(
-            "{:28} cable {} {:6}: worst peak {:6.1} N (u_max {u_max}) at a break at t = {:4.1} s ({}), fall {:4.0} mm, lowest centre z {:4.0} mm, outline past the posts {:+4.0} mm, below the bottom anchors {:+4.0} mm; {breaks} breaks, {skipped} after a stop",
+            "{:28} cable {} {:6}: worst peak {:6.1} N (u_max {u_max}) at a break at t = {:4.1} s ({}), fall {:4.0} mm, lowest centre z {:4.0} mm, outline past the posts {:+4.0} mm, below the bottom anchors {:+4.0} mm (reached at up to {:.2} m/s); {breaks} breaks, {skipped} after a stop",
             file.file_stem().unwrap_or_default().to_string_lossy(),
             cable + 1,
             format!("{mode:?}"),
@@ -164,7 +174,8 @@ fn main() {
             worst.3,
             lowest * 1e3,
             outside * 1e3,
-            below_floor * 1e3
+            below_floor * 1e3,
+            landing
         )
     };
     let (a, b) = jobs.split_at(jobs.len() / 2);
