@@ -138,6 +138,12 @@ fn a_plant_step_of_1e_8_is_refused() {
 }
 
 #[test]
+fn a_floor_a_billion_metres_down_is_refused() {
+    let text = scenario("\n[plant]\nfloor = -1e9\n");
+    assert_refused("plant-floor", &text, "plant.floor", "floor = -1e9");
+}
+
+#[test]
 fn a_controller_period_of_zero_or_pushing_limits_are_refused() {
     let text = scenario("\n[controller]\nperiod = 0.0\n");
     assert_refused("period", &text, "controller.period", "period = 0.0");

@@ -240,6 +240,30 @@ impl Body {
         }
     }
 
+    /// Adds to `wrench` (the cables' resultant at the state `q`, `qd`, from
+    /// [`Self::cables`]) the forces `force(point, velocity)` (world frame, N) acting at the
+    /// body-frame points `points` (m), each from the point's world position and velocity:
+    /// a contact, say. The torque is taken about the body origin, as the cables'.
+    pub fn add_point_forces(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        wrench: &mut CableWrench,
+        points: &[Vector3<f64>],
+        mut force: impl FnMut(Vector3<f64>, Vector3<f64>) -> Vector3<f64>,
+    ) {
+        let (x, xd) = self.full(q, qd);
+        let position = Vector3::new(x[0], x[1], x[2]);
+        let p_dot = Vector3::new(xd[0], xd[1], xd[2]);
+        for b in points {
+            let lever = wrench.frame.rotation * b;
+            let velocity = p_dot + wrench.frame.omega.cross(&lever);
+            let f = force(position + lever, velocity);
+            wrench.force += f;
+            wrench.torque += lever.cross(&f);
+        }
+    }
+
     /// Generalized acceleration `q̈` (n entries into `qdd`) from eq. (5) with the cables'
     /// resultant `wrench` (from [`Self::cables`] at the state) and the disturbance `T_d`
     /// (n entries). NaN only where the reference is singular too (`cos β = 0` with

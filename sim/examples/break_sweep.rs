@@ -4,7 +4,8 @@
 //!
 //! `cargo run --release -p taut-sim --example break_sweep -- [--samples N] [--release R]
 //! [--below R] [scenarios/*.toml …]`: `--samples N` runs each break on the robustness
-//! sweep's first N model-error samples (d = 2 mm, seed 1) instead of the nominal plant.
+//! sweep's first N model-error samples (d = 2 mm, seed 1) instead of the nominal plant;
+//! `--floor` puts a floor at the bottom anchors' level (`[plant] floor`).
 
 use std::path::PathBuf;
 use taut_core::control::Mode;
@@ -40,11 +41,14 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut files: Vec<PathBuf> = Vec::new();
     let mut samples = 0usize;
+    let mut floor = false;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         if a == "--release" {
             let r: f64 = it.next().and_then(|v| v.parse().ok()).expect("--release N");
             RELEASE.store(r.to_bits(), Ordering::Relaxed);
+        } else if a == "--floor" {
+            floor = true;
         } else if a == "--samples" {
             samples = it.next().and_then(|v| v.parse().ok()).expect("--samples N");
         } else if a == "--below" {
@@ -98,6 +102,10 @@ fn main() {
             }
             sc.controller.mode = Some(*mode);
             u_max = sc.limits.u_max;
+            if floor {
+                // A floor at the bottom anchors' level.
+                sc.plant.floor = Some(sc.robot.workspace_box().0[2]);
+            }
             let fault = Fault {
                 kind: FaultKind::CableBreak,
                 start: t,

@@ -54,6 +54,14 @@
 //! `φ_i = gear_ratio · l0_i / effective_radius`, motor speeds 0; the encoder zero makes the
 //! measured length equal the true length at the start.
 //!
+//! **Floor** (only with [`PlantOptions::floor`]): a horizontal surface at world z
+//! `floor`, met by the eight corners of the body's box (the description's `size`, centred
+//! on the body origin). A corner below it gets a normal force `max(0, k d − c ż)` (depth
+//! d, [`FLOOR_STIFFNESS`], [`FLOOR_DAMPING`]) and friction `−μ N v / √(|v|² + v₀²)`
+//! against its horizontal velocity ([`FLOOR_FRICTION`], [`FLOOR_SLIP_SPEED`]), applied at
+//! the corner. For a body lowered onto the frame's bottom (a cable break's catch); the
+//! cables and attachments pass through it.
+//!
 //! **Model mismatch** (robustness runs, `taut sim --sweep`): [`PlantOptions::mass_scale`]
 //! scales the plant's mass and inertia, [`PlantOptions::inertia_scale`] the inertia once
 //! more (so the inertia factor is `mass_scale · inertia_scale`),
@@ -68,6 +76,7 @@
 pub mod faults;
 
 use crate::error::PlantError;
+use nalgebra::Vector3;
 use std::f64::consts::TAU;
 use taut_model::dynamics::static_wrench;
 use taut_model::kinematics::{cable_states, jacobian};
@@ -115,6 +124,10 @@ pub struct PlantOptions {
     /// Which length the encoders are zeroed to at the initial pose. Default
     /// [`EncoderZero::Plant`].
     pub encoder_zero: EncoderZero,
+    /// A floor under the robot: the world z (m) of a horizontal surface the body's box
+    /// (the description's `size`) lands on (module docs, "Floor"). Default none: no
+    /// description says where its robot's floor is.
+    pub floor: Option<f64>,
 }
 
 /// Which length each encoder is set to read at the initial pose.
@@ -162,6 +175,7 @@ impl Default for PlantOptions {
             drive_time_constant_scale: 1.0,
             length_sensor: LengthSensor::Encoder,
             encoder_zero: EncoderZero::Plant,
+            floor: None,
         }
     }
 }
@@ -259,7 +273,9 @@ impl PlantOptions {
             "load_cell_resolution",
             self.load_cell_resolution.is_finite() && self.load_cell_resolution >= 0.0,
             self.load_cell_resolution,
-        )
+        )?;
+        let floor = self.floor.unwrap_or(0.0);
+        check("floor", floor.is_finite(), floor)
     }
 }
 
@@ -356,6 +372,35 @@ struct Dynamics {
     drive: taut_model::robot::Drive,
     /// Broken cables (bit i: cable i carries no tension, [`Plant::break_cable`]).
     broken: u64,
+    /// The floor's z (m), if any, and the body box's corners (body frame, m).
+    floor: Option<f64>,
+    corners: [Vector3<f64>; 8],
+}
+
+/// The floor's stiffness per corner of the body's box in contact (N/m): 100 N/mm, so the
+/// paper robot's 7.8 kg body rests on two corners 0.4 mm deep.
+pub const FLOOR_STIFFNESS: f64 = 1e5;
+/// The floor's damping per corner in contact (N·s/m): a damping ratio of about 0.4 with
+/// two corners under the paper robot's body.
+pub const FLOOR_DAMPING: f64 = 500.0;
+/// The floor's friction coefficient.
+pub const FLOOR_FRICTION: f64 = 0.5;
+/// The sliding speed (m/s) below which friction is viscous (`μ N v / √(v² + v₀²)`).
+pub const FLOOR_SLIP_SPEED: f64 = 0.01;
+
+/// The floor's force on a corner at world `point` moving at `velocity` (module docs,
+/// "Floor"): none above `floor`; below it a spring-damper normal force that never pulls
+/// and a regularised Coulomb friction against the sliding velocity.
+fn floor_force(floor: f64, point: Vector3<f64>, velocity: Vector3<f64>) -> Vector3<f64> {
+    let depth = floor - point.z;
+    if depth <= 0.0 {
+        return Vector3::zeros();
+    }
+    let normal = (FLOOR_STIFFNESS * depth - FLOOR_DAMPING * velocity.z).max(0.0);
+    let slide =
+        (velocity.x * velocity.x + velocity.y * velocity.y + FLOOR_SLIP_SPEED.powi(2)).sqrt();
+    let friction = FLOOR_FRICTION * normal / slide;
+    Vector3::new(-friction * velocity.x, -friction * velocity.y, normal)
 }
 
 impl Dynamics {
@@ -370,7 +415,8 @@ impl Dynamics {
     ) -> CableWrench {
         let (n, m) = (self.n, self.m);
         let (paid_out, paying_out) = (&y[2 * n + m..], &y[2 * n..2 * n + m]);
-        self.body
+        let mut wrench = self
+            .body
             .cables(&y[..n], &y[n..2 * n], trig, |i, l, l_rate| {
                 let l0 = self.length_per_motor_radian * paid_out[i];
                 let l0_rate = self.length_per_motor_radian * paying_out[i];
@@ -382,7 +428,17 @@ impl Dynamics {
                 };
                 record(i, l, u);
                 u
-            })
+            });
+        if let Some(floor) = self.floor {
+            self.body.add_point_forces(
+                &y[..n],
+                &y[n..2 * n],
+                &mut wrench,
+                &self.corners,
+                |p, v| floor_force(floor, p, v),
+            );
+        }
+        wrench
     }
 
     /// `ẏ` at state `y` whose cables' resultant is `wrench`, with the (saturated) speed
@@ -526,6 +582,18 @@ impl Plant {
             damping: options.cable_damping,
             drive,
             broken: 0,
+            floor: options.floor,
+            corners: {
+                let h = [
+                    0.5 * robot.body_size[0],
+                    0.5 * robot.body_size[1],
+                    0.5 * robot.body_size[2],
+                ];
+                std::array::from_fn(|k| {
+                    let s = |bit: usize| if k & (1 << bit) == 0 { -1.0 } else { 1.0 };
+                    Vector3::new(s(0) * h[0], s(1) * h[1], s(2) * h[2])
+                })
+            },
         };
         let mut plant = Plant {
             dynamics,

@@ -4,9 +4,9 @@
 //! loop). The break is seen within the hold latency, the hold that follows is a catch
 //! (`taut_runtime::supervisor::CatchConfig`) and keeps every true tension within u_max +
 //! 10 N; in configuration 1 the body stays between the frame's posts and above its
-//! bottom anchors; configuration 2's body is lowered to the bottom anchors' level (the
-//! plant has no floor: there it would land on the frame's bottom), held to the measured
-//! depth. docs/hardware-checklist.md § 9, "The top-cable break"; the whole sweep (every
+//! bottom anchors; configuration 2's body is lowered onto the frame's bottom (a floor at
+//! the bottom anchors' level, `[plant] floor`), landing at no more than the measured
+//! speed. docs/hardware-checklist.md § 9, "The top-cable break"; the whole sweep (every
 //! paper scenario): `sim/examples/break_sweep.rs`.
 
 mod common;
@@ -27,14 +27,17 @@ struct Worst {
     past_posts: f64,
     /// How far it went below the bottom anchors (m, < 0 above).
     below_anchors: f64,
+    /// How fast its outline's lowest point reached the bottom anchors' level (m/s).
+    landing: f64,
 }
 
-fn breaks(scenario: &str) -> (Worst, Vec<String>) {
+fn breaks(scenario: &str, floor: bool) -> (Worst, Vec<String>) {
     let path = common::scenario_path(scenario);
     let mut worst = Worst {
         peak: 0.0,
         past_posts: f64::NEG_INFINITY,
         below_anchors: f64::NEG_INFINITY,
+        landing: 0.0,
     };
     let mut failures = Vec::new();
     let jobs: Vec<(Mode, usize, f64)> = [Mode::Robust, Mode::Paper]
@@ -50,6 +53,9 @@ fn breaks(scenario: &str) -> (Worst, Vec<String>) {
         let run = |&(mode, cable, t): &(Mode, usize, f64)| {
             let mut sc = Scenario::load(&path).expect("scenario loads");
             sc.controller.mode = Some(mode);
+            if floor {
+                sc.plant.floor = Some(sc.robot.workspace_box().0[2]);
+            }
             let fault = Fault {
                 kind: FaultKind::CableBreak,
                 start: t,
@@ -91,14 +97,22 @@ fn breaks(scenario: &str) -> (Worst, Vec<String>) {
         let (lo, hi) = sc.robot.workspace_box();
         let (hx, hz) = (sc.robot.body_size[0] / 2.0, sc.robot.body_size[2] / 2.0);
         let n = r.sim.log.coordinates.len();
-        for q in r.sim.log.pose.chunks(n) {
+        let mut last_bottom = f64::INFINITY;
+        for (k, q) in r.sim.log.pose.chunks(n).enumerate() {
             let (cb, sb) = (q[2].cos(), q[2].sin());
+            let mut bottom = f64::INFINITY;
             for (dx, dz) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
                 let x = q[0] + cb * dx * hx + sb * dz * hz;
                 let z = q[1] - sb * dx * hx + cb * dz * hz;
                 worst.past_posts = worst.past_posts.max((lo[0] - x).max(x - hi[0]));
                 worst.below_anchors = worst.below_anchors.max(lo[2] - z);
+                bottom = bottom.min(z);
             }
+            if k > 0 && last_bottom >= lo[2] && bottom < lo[2] {
+                let dt = r.sim.log.time[k] - r.sim.log.time[k - 1];
+                worst.landing = worst.landing.max((last_bottom - bottom) / dt);
+            }
+            last_bottom = bottom;
         }
     }
     (worst, failures)
@@ -106,8 +120,8 @@ fn breaks(scenario: &str) -> (Worst, Vec<String>) {
 
 #[test]
 fn a_top_cable_break_on_the_paper_robot_is_caught_within_the_margin() {
-    let (one, mut failures) = breaks("config1-circle-s1");
-    let (two, more) = breaks("config2-circle-s1");
+    let (one, mut failures) = breaks("config1-circle-s1", false);
+    let (two, more) = breaks("config2-circle-s1", true);
     failures.extend(more);
     eprintln!("configuration 1: {one:?}\nconfiguration 2: {two:?}");
     // Configuration 1: between the posts (measured 67 mm inside) and above the bottom
@@ -124,18 +138,25 @@ fn a_top_cable_break_on_the_paper_robot_is_caught_within_the_margin() {
             one.below_anchors * 1e3
         ));
     }
-    // Configuration 2: between the posts (424 mm inside); lowered to the bottom anchors'
-    // level — documented, held to the measured 70 mm.
+    // Configuration 2: between the posts (424 mm inside); lowered onto the floor at the
+    // bottom anchors' level, landing at up to 0.74 m/s (measured), sinking into the
+    // penalty floor a millimetre or two.
     if two.past_posts > 0.0 {
         failures.push(format!(
             "configuration 2: the body went {:.0} mm past a post",
             two.past_posts * 1e3
         ));
     }
-    if two.below_anchors > 0.075 {
+    if !(two.below_anchors > -0.01 && two.below_anchors < 0.005) {
         failures.push(format!(
-            "configuration 2: the body went {:.0} mm below the bottom anchors (documented: 70)",
+            "configuration 2: the body's lowest point ended {:.1} mm below the floor (documented: lands on it)",
             two.below_anchors * 1e3
+        ));
+    }
+    if two.landing > 0.8 {
+        failures.push(format!(
+            "configuration 2: landed at {:.2} m/s (documented: 0.74)",
+            two.landing
         ));
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));

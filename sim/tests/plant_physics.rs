@@ -404,3 +404,59 @@ fn new_mismatch_options_out_of_range_are_errors_naming_the_option() {
         assert!(err.to_string().contains(field), "{field}: {err}");
     }
 }
+
+/// The floor (`PlantOptions::floor`): with every cable cut, the paper robot's body falls
+/// 200 mm onto it (2 m/s), sinks into the penalty contact less than 10 mm on impact (4.6
+/// mm measured: 100 N/mm per corner) and comes to rest flat on it (its centre half the
+/// box's height above, within 1 mm), held by the floor alone. Without a floor the same
+/// body falls through.
+#[test]
+fn a_body_dropped_onto_the_floor_comes_to_rest_on_it() {
+    let r = robot("paper-config1");
+    let home = r.home_coordinates();
+    let (hx, half) = (0.5 * r.body_size[0], 0.5 * r.body_size[2]);
+    let floor = home[1] - half - 0.2;
+    let options = PlantOptions {
+        floor: Some(floor),
+        ..quiet()
+    };
+    let mut plant = Plant::new(&r, &home, PAPER, &options).expect("plant");
+    for i in 0..r.m() {
+        plant.break_cable(i);
+    }
+    let (speeds, push) = (vec![0.0; r.m()], vec![0.0; r.n()]);
+    let mut deepest = f64::INFINITY;
+    for _ in 0..20_000 {
+        plant.step(&speeds, &push);
+        let q = plant.q();
+        let (c, s) = (q[2].cos(), q[2].sin());
+        for (dx, dz) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+            deepest = deepest.min(q[1] - s * dx * hx + c * dz * half);
+        }
+    }
+    let (q, qd) = (plant.q(), plant.qd());
+    assert!(plant.tensions().iter().all(|&u| u == 0.0));
+    assert!(deepest > floor - 1e-2, "sank to {deepest} (floor {floor})");
+    assert!(
+        (q[1] - (floor + half)).abs() < 1e-3,
+        "rests at z = {} (floor + half height {})",
+        q[1],
+        floor + half
+    );
+    assert!(q[2].abs() < 1e-3, "rests at β = {}", q[2]);
+    assert!(qd.iter().all(|v| v.abs() < 1e-3), "still moving {qd:?}");
+    // No floor: the same body falls through where the floor was.
+    let mut plant = Plant::new(&r, &home, PAPER, &quiet()).expect("plant");
+    for i in 0..r.m() {
+        plant.break_cable(i);
+    }
+    let (speeds, push) = (vec![0.0; r.m()], vec![0.0; r.n()]);
+    for _ in 0..5_000 {
+        plant.step(&speeds, &push);
+    }
+    assert!(
+        plant.q()[1] < floor,
+        "without a floor: z = {}",
+        plant.q()[1]
+    );
+}
