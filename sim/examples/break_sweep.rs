@@ -146,27 +146,10 @@ fn main() {
                 .map(|q| q[1])
                 .fold(f64::INFINITY, f64::min);
             lowest = lowest.min(z_min);
-            // How far the body's outline (planar: x, z, pitch) leaves the anchors' box.
-            let (lo, hi) = sc.robot.workspace_box();
-            let (hx, hz) = (sc.robot.body_size[0] / 2.0, sc.robot.body_size[2] / 2.0);
-            let mut last_bottom = f64::INFINITY;
-            for (k, q) in r.sim.log.pose.chunks(n).enumerate() {
-                let (cb, sb) = (q[2].cos(), q[2].sin());
-                let mut bottom = f64::INFINITY;
-                for (dx, dz) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-                    let px = q[0] + cb * dx * hx + sb * dz * hz;
-                    let pz = q[1] - sb * dx * hx + cb * dz * hz;
-                    outside = outside.max((lo[0] - px).max(px - hi[0]));
-                    below_floor = below_floor.max(lo[2] - pz);
-                    bottom = bottom.min(pz);
-                }
-                // Where the outline first reaches the bottom anchors' level: how fast.
-                if k > 0 && last_bottom >= lo[2] && bottom < lo[2] {
-                    let dt = r.sim.log.time[k] - r.sim.log.time[k - 1];
-                    landing = landing.max((last_bottom - bottom) / dt);
-                }
-                last_bottom = bottom;
-            }
+            let extent = reaction::box_extent(&sc.robot, &r.sim.log);
+            outside = outside.max(extent.past_sides);
+            below_floor = below_floor.max(extent.below_bottom);
+            landing = landing.max(extent.landing_speed);
             if re.peak_tension.0 > worst.0 {
                 worst = (re.peak_tension.0, t, cause, re.drop * 1e3);
             }

@@ -94,26 +94,10 @@ fn breaks(scenario: &str, floor: bool) -> (Worst, Vec<String>) {
             ));
         }
         worst.peak = worst.peak.max(re.peak_tension.0);
-        let (lo, hi) = sc.robot.workspace_box();
-        let (hx, hz) = (sc.robot.body_size[0] / 2.0, sc.robot.body_size[2] / 2.0);
-        let n = r.sim.log.coordinates.len();
-        let mut last_bottom = f64::INFINITY;
-        for (k, q) in r.sim.log.pose.chunks(n).enumerate() {
-            let (cb, sb) = (q[2].cos(), q[2].sin());
-            let mut bottom = f64::INFINITY;
-            for (dx, dz) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-                let x = q[0] + cb * dx * hx + sb * dz * hz;
-                let z = q[1] - sb * dx * hx + cb * dz * hz;
-                worst.past_posts = worst.past_posts.max((lo[0] - x).max(x - hi[0]));
-                worst.below_anchors = worst.below_anchors.max(lo[2] - z);
-                bottom = bottom.min(z);
-            }
-            if k > 0 && last_bottom >= lo[2] && bottom < lo[2] {
-                let dt = r.sim.log.time[k] - r.sim.log.time[k - 1];
-                worst.landing = worst.landing.max((last_bottom - bottom) / dt);
-            }
-            last_bottom = bottom;
-        }
+        let extent = reaction::box_extent(&sc.robot, &r.sim.log);
+        worst.past_posts = worst.past_posts.max(extent.past_sides);
+        worst.below_anchors = worst.below_anchors.max(extent.below_bottom);
+        worst.landing = worst.landing.max(extent.landing_speed);
     }
     (worst, failures)
 }
