@@ -5,7 +5,8 @@
 //! `cargo run --release -p taut-sim --example break_sweep -- [--samples N] [--release R]
 //! [--below R] [scenarios/*.toml …]`: `--samples N` runs each break on the robustness
 //! sweep's first N model-error samples (d = 2 mm, seed 1) instead of the nominal plant;
-//! `--floor` puts a floor at the bottom anchors' level (`[plant] floor`).
+//! `--floor` puts a floor at the bottom anchors' level (`[plant] floor`); `--no-catch`
+//! makes the catch the hold's own law (the supervisor before the catch).
 
 use std::path::PathBuf;
 use taut_core::control::Mode;
@@ -19,12 +20,20 @@ use std::sync::atomic::{AtomicU64, Ordering};
 static RELEASE: AtomicU64 = AtomicU64::new(0);
 /// `--below R`: the catch's release for the cables anchored below (N); 0 keeps it.
 static BELOW: AtomicU64 = AtomicU64::new(0);
+/// `--no-catch`: the catch is the hold's own law (as before the catch).
+static NO_CATCH: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 fn adjust(c: &mut taut_runtime::supervisor::Config) {
     let r = f64::from_bits(RELEASE.load(Ordering::Relaxed));
     if r > 0.0 {
         c.hold.catch.u_release = r;
         c.hold.catch.u_release_below = r;
+    }
+    if NO_CATCH.load(Ordering::Relaxed) {
+        c.hold.catch.u_release = c.hold.u_release;
+        c.hold.catch.u_release_below = c.hold.u_release;
+        c.hold.catch.gain = c.hold.gain;
+        c.hold.catch.speed_limit = c.hold.speed_limit;
     }
     let b = f64::from_bits(BELOW.load(Ordering::Relaxed));
     if b > 0.0 {
@@ -47,6 +56,8 @@ fn main() {
         if a == "--release" {
             let r: f64 = it.next().and_then(|v| v.parse().ok()).expect("--release N");
             RELEASE.store(r.to_bits(), Ordering::Relaxed);
+        } else if a == "--no-catch" {
+            NO_CATCH.store(true, Ordering::Relaxed);
         } else if a == "--floor" {
             floor = true;
         } else if a == "--samples" {
