@@ -430,7 +430,7 @@ impl Config {
                 .min(self.hold.catch.u_release_below)
         {
             return Err(ConfigError::Order(
-                "hold.u_hold must not exceed hold.catch.u_release",
+                "hold.u_hold must not exceed hold.catch.u_release or u_release_below",
             ));
         }
         if self.slack_force >= self.hold.u_hold {

@@ -749,10 +749,10 @@ impl<const M: usize> Supervisor<M> {
                     }
                 }
             }
-            State::SafeHold { cause, .. } => {
+            State::SafeHold { .. } => {
                 out.controller_in_use = false;
                 let hold = self.config.hold;
-                let catching = self.lost_tension(&cause);
+                let catching = self.catching();
                 for (i, &trust) in trusted.iter().enumerate() {
                     let enabled = match report {
                         Some(r) if !self.bus_lost => {
@@ -823,13 +823,13 @@ impl<const M: usize> Supervisor<M> {
                 _ => [0.0; M],
             };
             let mut rates = agreed_rates(&planned, &measured);
-            if let State::SafeHold { cause, .. } = self.state {
+            if matches!(self.state, State::SafeHold { .. }) {
                 // In the hold an overloaded cable (above the release) pays out with its
                 // span as the body pulls it out: following it only lowers the tension (a
                 // cable break's swing: 217 → 165 N on the paper robot, 121 N with the
                 // catch's releases).
+                let catching = self.catching();
                 let hold = self.config.hold;
-                let catching = self.lost_tension(&cause);
                 for i in 0..M {
                     let release = if catching {
                         hold.catch.release(i)
@@ -853,15 +853,20 @@ impl<const M: usize> Supervisor<M> {
         out.state = self.state;
         self.outputs = out;
     }
-}
 
-impl<const M: usize> Supervisor<M> {
-    /// Whether `cause` says a cable lost its tension (Slack, or a ForceStep to below the
-    /// slack threshold): the hold then pays out by [`super::CatchConfig`].
-    fn lost_tension(&self, cause: &Cause) -> bool {
-        match *cause {
-            Cause::Slack { .. } => true,
-            Cause::ForceStep { to, .. } => to < self.config.slack_force,
+    /// Whether this is a hold begun because a cable lost its tension (Slack, or a
+    /// ForceStep to below the slack threshold): a catch, which pays out by
+    /// [`super::CatchConfig`].
+    fn catching(&self) -> bool {
+        match self.state {
+            State::SafeHold {
+                cause: Cause::Slack { .. },
+                ..
+            } => true,
+            State::SafeHold {
+                cause: Cause::ForceStep { to, .. },
+                ..
+            } => to < self.config.slack_force,
             _ => false,
         }
     }
