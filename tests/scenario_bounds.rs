@@ -138,7 +138,9 @@ fn a_plant_step_of_1e_8_is_refused() {
 }
 
 #[test]
-fn a_floor_a_billion_metres_down_is_refused() {
+fn a_floor_that_is_not_true_or_false_is_refused() {
+    // The floor is the description's (`[workspace] floor`, bounded there); the scenario
+    // only says whether the body lands on it.
     let text = scenario("\n[plant]\nfloor = -1e9\n");
     assert_refused("plant-floor", &text, "plant.floor", "floor = -1e9");
 }

@@ -97,14 +97,9 @@ pub fn workspace_svg(robot: &Robot, map: &WorkspaceMap, path: &Path) -> Result<(
     // The body's box outline at home, its 12 edges projected onto x–z.
     let r = rotation(angles(&robot.home));
     let p = position(&robot.home);
-    let half = robot.body_size.map(|s| s / 2.0);
+    let corners = robot.body_corners();
     let corner = |bits: usize| {
-        let local = nalgebra::Vector3::new(
-            if bits & 1 == 0 { -half[0] } else { half[0] },
-            if bits & 2 == 0 { -half[1] } else { half[1] },
-            if bits & 4 == 0 { -half[2] } else { half[2] },
-        );
-        let w = p + r * local;
+        let w = p + r * corners[bits];
         (w[0], w[2])
     };
     let edges = (0..8usize).flat_map(|a| {

@@ -5,7 +5,7 @@
 //! assume the checks hold (positive mass, positive definite inertia, `0 ≤ u_min < u_max`,
 //! full-rank J and a wrench-feasible home pose).
 
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
 use std::path::PathBuf;
 use taut_core::Dof;
 
@@ -190,7 +190,8 @@ pub struct Robot {
     pub mass: f64,
     /// Inertia about the centre of mass in the body frame, kg·m², symmetric positive definite.
     pub inertia: Matrix3<f64>,
-    /// Box outline of the body (x, y, z extents), m; for pictures.
+    /// Box outline of the body (x, y, z extents), m: for pictures, and what meets the
+    /// simulated plant's floor.
     pub body_size: [f64; 3],
     /// Home pose `(x, y, z, α, β, γ)`, m and rad (inactive coordinates are zero).
     pub home: [f64; 6],
@@ -234,6 +235,16 @@ impl Robot {
         }
         lo[2] = lo[2].min(self.floor);
         (lo, hi)
+    }
+
+    /// The eight corners of the body's box ([`Robot::body_size`], centred on the body
+    /// origin), body frame, m: corner k is on the + side of axis i where bit i of k is set.
+    pub fn body_corners(&self) -> [Vector3<f64>; 8] {
+        let h = self.body_size.map(|s| 0.5 * s);
+        std::array::from_fn(|k| {
+            let side = |i: usize| if k & (1 << i) == 0 { -h[i] } else { h[i] };
+            Vector3::new(side(0), side(1), side(2))
+        })
     }
 
     /// Number of cables m.

@@ -5,7 +5,8 @@
 //! `cargo run --release -p taut-sim --example break_sweep -- [--samples N] [--release R]
 //! [--below R] [scenarios/*.toml …]`: `--samples N` runs each break on the robustness
 //! sweep's first N model-error samples (d = 2 mm, seed 1) instead of the nominal plant;
-//! `--floor` puts a floor at the bottom anchors' level (`[plant] floor`); `--no-catch`
+//! `--floor` lands the body on the description's floor (`[plant] floor = true`; the
+//! paper robots' is at their bottom anchors); `--no-catch`
 //! makes the catch the hold's own law (the supervisor before the catch).
 
 use std::path::PathBuf;
@@ -114,8 +115,8 @@ fn main() {
             sc.controller.mode = Some(*mode);
             u_max = sc.limits.u_max;
             if floor {
-                // A floor at the bottom anchors' level.
-                sc.plant.floor = Some(sc.robot.workspace_box().0[2]);
+                // The paper robots' floor is at their bottom anchors.
+                sc.plant.floor = true;
             }
             let fault = Fault {
                 kind: FaultKind::CableBreak,

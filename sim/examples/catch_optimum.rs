@@ -65,7 +65,7 @@ fn simulate(
     let mut plant = base.clone();
     let robot = plant.robot().clone();
     let per_motor_radian = robot.drive.effective_radius() / robot.drive.gear_ratio;
-    let (half_x, half_z) = (robot.body_size[0] / 2.0, robot.body_size[2] / 2.0);
+    let corners = robot.body_corners();
     let q_start = plant.q().to_vec();
     plant.break_cable(0);
     let h = plant.options().step;
@@ -96,13 +96,11 @@ fn simulate(
             );
         }
         peak = plant.tensions().iter().fold(peak, |a, &u| a.max(u));
-        let q = plant.q();
-        let (x, z, b) = (q[0], q[1], q[2]);
-        let (cb, sb) = (b.cos(), b.sin());
-        for (dx, dz) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-            let (bx, bz) = (dx * half_x, dz * half_z);
-            let px = x + cb * bx + sb * bz;
-            let pz = z - sb * bx + cb * bz;
+        let pose = plant.pose();
+        let rotation = taut_model::pose::rotation([pose[3], pose[4], pose[5]]);
+        for corner in &corners {
+            let c = rotation * corner;
+            let (px, pz) = (pose[0] + c.x, pose[2] + c.z);
             let over = (frame.0[0] + margin - px).max(0.0)
                 + (px - frame.1[0] + margin).max(0.0)
                 + (frame.0[2] - pz).max(0.0)

@@ -54,9 +54,9 @@
 //! `φ_i = gear_ratio · l0_i / effective_radius`, motor speeds 0; the encoder zero makes the
 //! measured length equal the true length at the start.
 //!
-//! **Floor** (only with [`PlantOptions::floor`]): a horizontal surface at world z
-//! `floor`, met by the eight corners of the body's box (the description's `size`, centred
-//! on the body origin). A corner below it gets a normal force `max(0, k d − c ż)` (depth
+//! **Floor** (only with [`PlantOptions::floor`]): the description's floor (`[workspace]
+//! floor`, [`Robot::floor`]), a horizontal surface met by the eight corners of the body's
+//! box ([`Robot::body_corners`]). A corner below it gets a normal force `max(0, k d − c ż)` (depth
 //! d, [`FLOOR_STIFFNESS`], [`FLOOR_DAMPING`]) and friction `−μ N v / √(|v|² + v₀²)`
 //! against its horizontal velocity ([`FLOOR_FRICTION`], [`FLOOR_SLIP_SPEED`]), applied at
 //! the corner. For a body lowered onto the frame's bottom (a cable break's catch); the
@@ -124,10 +124,9 @@ pub struct PlantOptions {
     /// Which length the encoders are zeroed to at the initial pose. Default
     /// [`EncoderZero::Plant`].
     pub encoder_zero: EncoderZero,
-    /// A floor under the robot: the world z (m) of a horizontal surface the body's box
-    /// (the description's `size`) lands on (module docs, "Floor"). Default none: no
-    /// description says where its robot's floor is.
-    pub floor: Option<f64>,
+    /// Whether the body's box lands on the description's floor (`[workspace] floor`;
+    /// module docs, "Floor"). Default false: the body passes through it.
+    pub floor: bool,
 }
 
 /// Which length each encoder is set to read at the initial pose.
@@ -175,7 +174,7 @@ impl Default for PlantOptions {
             drive_time_constant_scale: 1.0,
             length_sensor: LengthSensor::Encoder,
             encoder_zero: EncoderZero::Plant,
-            floor: None,
+            floor: false,
         }
     }
 }
@@ -273,9 +272,7 @@ impl PlantOptions {
             "load_cell_resolution",
             self.load_cell_resolution.is_finite() && self.load_cell_resolution >= 0.0,
             self.load_cell_resolution,
-        )?;
-        let floor = self.floor.unwrap_or(0.0);
-        check("floor", floor.is_finite(), floor)
+        )
     }
 }
 
@@ -582,18 +579,8 @@ impl Plant {
             damping: options.cable_damping,
             drive,
             broken: 0,
-            floor: options.floor,
-            corners: {
-                let h = [
-                    0.5 * robot.body_size[0],
-                    0.5 * robot.body_size[1],
-                    0.5 * robot.body_size[2],
-                ];
-                std::array::from_fn(|k| {
-                    let s = |bit: usize| if k & (1 << bit) == 0 { -1.0 } else { 1.0 };
-                    Vector3::new(s(0) * h[0], s(1) * h[1], s(2) * h[2])
-                })
-            },
+            floor: options.floor.then_some(robot.floor),
+            corners: robot.body_corners(),
         };
         let mut plant = Plant {
             dynamics,

@@ -28,24 +28,26 @@ pub fn of(result: &RunResult, fault: &Fault) -> Option<Reaction> {
 }
 
 /// Where the body's box (the description's `size`, centred on the body origin) went over
-/// a run, against the anchors' box ([`taut_model::robot::Robot::workspace_box`]).
+/// a run, against the anchors' box extended down to the floor
+/// ([`taut_model::robot::Robot::workspace_box`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BoxExtent {
     /// How far a corner went past the anchors' box sideways, in x or y (m; negative:
     /// it stayed inside by that much). On a frame whose posts carry the anchors, past
     /// the posts.
     pub past_sides: f64,
-    /// How far a corner went below the lowest anchors (m; negative: above).
+    /// How far a corner went below the anchors' box, the lowest anchors or the floor
+    /// (m; negative: above).
     pub below_bottom: f64,
-    /// How fast the lowest corner was falling when it first reached the lowest anchors'
-    /// level (m/s; 0 if it never did): a landing's speed on a frame whose bottom is there.
+    /// How fast the lowest corner was falling when it first reached that level (m/s; 0
+    /// if it never did): a landing's speed on a frame whose bottom is there.
     pub landing_speed: f64,
 }
 
 /// The [`BoxExtent`] of the true poses in `log`, a run of `robot`.
 pub fn box_extent(robot: &taut_model::robot::Robot, log: &taut_runtime::log::Log) -> BoxExtent {
     let (lo, hi) = robot.workspace_box();
-    let h = robot.body_size.map(|s| 0.5 * s);
+    let corners = robot.body_corners();
     let mut extent = BoxExtent {
         past_sides: f64::NEG_INFINITY,
         below_bottom: f64::NEG_INFINITY,
@@ -56,15 +58,8 @@ pub fn box_extent(robot: &taut_model::robot::Robot, log: &taut_runtime::log::Log
         let pose = robot.pose(log.pose_at(k));
         let r = taut_model::pose::rotation([pose[3], pose[4], pose[5]]);
         let mut bottom = f64::INFINITY;
-        for corner in 0..8 {
-            let s = |bit: usize| {
-                if corner & (1 << bit) == 0 {
-                    -h[bit]
-                } else {
-                    h[bit]
-                }
-            };
-            let p = r * nalgebra::Vector3::new(s(0), s(1), s(2));
+        for corner in &corners {
+            let p = r * corner;
             let (x, y, z) = (pose[0] + p.x, pose[1] + p.y, pose[2] + p.z);
             let side = (lo[0] - x).max(x - hi[0]);
             // A planar robot's box has no extent to check along y.

@@ -68,7 +68,7 @@
 //! attachment_offsets = [[0, 0, 0], ...]      # m, body frame, one per cable
 //! cable_stiffness = 20000.0                  # N, the plant's EA (default: the description's)
 //! load_cell_gain = 1.0                       # 1 = exact; or one per cable [1.0, 1.03, ...]
-//! floor = 0.0                                # m, world z of a floor the body lands on (default: none)
+//! floor = true                               # the body lands on the description's [workspace] floor (default: false)
 //! drive_time_constant_scale = 1.0            # factor on the drives' speed-loop τ
 //! length_sensor = "encoder"                  # or "geometric", "geometric-quantised" (diagnosis)
 //! encoder_zero = "plant"                     # or "description": zero to the description's spans
@@ -529,11 +529,8 @@ impl Scenario {
                 .unwrap_or(defaults.drive_time_constant_scale),
             length_sensor: p.length_sensor.unwrap_or_default(),
             encoder_zero: p.encoder_zero.unwrap_or_default(),
-            floor: p.floor,
+            floor: p.floor.unwrap_or(false),
         };
-        if let Some(floor) = plant.floor {
-            in_range(&error, "plant.floor", floor, -1e3, 1e3)?;
-        }
         // Range checks happen when the plant is built; check here too, to name the field.
         if !(plant.step >= PLANT_STEP_MIN && plant.step <= 1e-4 * (1.0 + 1e-12)) {
             return Err(error(
@@ -1588,7 +1585,7 @@ struct PlantFile {
     drive_time_constant_scale: Option<f64>,
     length_sensor: Option<LengthSensor>,
     encoder_zero: Option<EncoderZero>,
-    floor: Option<f64>,
+    floor: Option<bool>,
 }
 
 /// `load_cell_gain`: one gain for every cable, or one per cable.

@@ -4,9 +4,9 @@
 //! loop). The break is seen within the hold latency, the hold that follows is a catch
 //! (`taut_runtime::supervisor::CatchConfig`) and keeps every true tension within u_max +
 //! 10 N; in configuration 1 the body stays between the frame's posts and above its
-//! bottom anchors; configuration 2's body is lowered onto the frame's bottom (a floor at
-//! the bottom anchors' level, `[plant] floor`), landing at no more than the measured
-//! speed. docs/hardware-checklist.md § 9, "The top-cable break"; the whole sweep (every
+//! bottom anchors; configuration 2's body is lowered onto the frame's bottom (the
+//! description's floor, at the bottom anchors: `[plant] floor = true`), landing at no
+//! more than the measured speed. docs/hardware-checklist.md § 9, "The top-cable break"; the whole sweep (every
 //! paper scenario): `sim/examples/break_sweep.rs`.
 
 mod common;
@@ -54,7 +54,7 @@ fn breaks(scenario: &str, floor: bool) -> (Worst, Vec<String>) {
             let mut sc = Scenario::load(&path).expect("scenario loads");
             sc.controller.mode = Some(mode);
             if floor {
-                sc.plant.floor = Some(sc.robot.workspace_box().0[2]);
+                sc.plant.floor = true;
             }
             let fault = Fault {
                 kind: FaultKind::CableBreak,

@@ -405,19 +405,21 @@ fn new_mismatch_options_out_of_range_are_errors_naming_the_option() {
     }
 }
 
-/// The floor (`PlantOptions::floor`): with every cable cut, the paper robot's body falls
-/// 200 mm onto it (2 m/s), sinks into the penalty contact less than 10 mm on impact (4.6
+/// The floor (`PlantOptions::floor`: the description's `[workspace] floor`, here moved up
+/// under the body): with every cable cut, the paper robot's body falls 200 mm onto it
+/// (2 m/s), sinks into the penalty contact less than 10 mm on impact (4.6
 /// mm measured: 100 N/mm per corner) and comes to rest flat on it (its centre half the
 /// box's height above, within 1 mm), held by the floor alone. Without a floor the same
 /// body falls through.
 #[test]
 fn a_body_dropped_onto_the_floor_comes_to_rest_on_it() {
-    let r = robot("paper-config1");
+    let mut r = robot("paper-config1");
     let home = r.home_coordinates();
-    let (hx, half) = (0.5 * r.body_size[0], 0.5 * r.body_size[2]);
+    let half = 0.5 * r.body_size[2];
     let floor = home[1] - half - 0.2;
+    r.floor = floor;
     let options = PlantOptions {
-        floor: Some(floor),
+        floor: true,
         ..quiet()
     };
     let mut plant = Plant::new(&r, &home, PAPER, &options).expect("plant");
@@ -425,13 +427,14 @@ fn a_body_dropped_onto_the_floor_comes_to_rest_on_it() {
         plant.break_cable(i);
     }
     let (speeds, push) = (vec![0.0; r.m()], vec![0.0; r.n()]);
+    let corners = r.body_corners();
     let mut deepest = f64::INFINITY;
     for _ in 0..20_000 {
         plant.step(&speeds, &push);
-        let q = plant.q();
-        let (c, s) = (q[2].cos(), q[2].sin());
-        for (dx, dz) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-            deepest = deepest.min(q[1] - s * dx * hx + c * dz * half);
+        let pose = plant.pose();
+        let rotation = taut_model::pose::rotation([pose[3], pose[4], pose[5]]);
+        for corner in &corners {
+            deepest = deepest.min(pose[2] + (rotation * corner).z);
         }
     }
     let (q, qd) = (plant.q(), plant.qd());
